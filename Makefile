@@ -1,0 +1,70 @@
+# sparky-dyn top-level Makefile.
+#
+#   make            build everything this machine can build
+#   make check      build and run every test (the README's test command)
+#   make deps       install missing Debian packages (apt-get as root, else print the command)
+#   make install    PREFIX=/usr/local DESTDIR=
+#   make fixed-cost instruction counts of the hot path under callgrind
+#
+# Each part of the tree has its own fragment (lib/lib.mk, cli/cli.mk, ...),
+# which appends to ALL_TARGETS, CHECK_TARGETS and INSTALL_TARGETS.
+
+.DEFAULT_GOAL := all
+SHELL := /bin/bash
+
+PREFIX ?= /usr/local
+DESTDIR ?=
+BUILD ?= build
+BIN := $(BUILD)/bin
+LIBDIR := $(BUILD)/lib
+OBJ := $(BUILD)/obj
+
+CC ?= cc
+CXX ?= c++
+ifeq ($(origin CC),default)
+CC := gcc
+endif
+ifeq ($(origin CXX),default)
+CXX := g++
+endif
+
+OPT ?= -O2 -g
+WARN := -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion -Wshadow -Werror
+# -ffp-contract=off: the same results on the host and on the Cortex-M4F (no fused multiply-add).
+CFLAGS_COMMON := -std=c11 $(OPT) $(WARN) -ffp-contract=off -fno-math-errno
+
+# SANITIZE=1: AddressSanitizer + UndefinedBehaviorSanitizer on every host build.
+ifeq ($(SANITIZE),1)
+SAN_FLAGS := -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=all
+CFLAGS_COMMON += $(SAN_FLAGS)
+LDFLAGS += $(SAN_FLAGS)
+endif
+
+ALL_TARGETS :=
+CHECK_TARGETS :=
+INSTALL_TARGETS :=
+
+include mk/deps.mk
+include lib/lib.mk
+# Fragments of the other parts, each owned by its folder.
+-include $(sort $(wildcard cli/*.mk firmware/*.mk tests/*/*.mk bench/*.mk))
+
+.PHONY: all check install clean
+all: $(ALL_TARGETS)
+
+# Tests run one after another so their summaries stay readable; each runner
+# prints its own summary and the last line says how many suites passed.
+check: deps-check all
+	@pass=0; fail=0; failed=""; \
+	for t in $(CHECK_TARGETS); do \
+	  echo "=== $$t"; \
+	  if $(MAKE) --no-print-directory $$t; then pass=$$((pass+1)); else fail=$$((fail+1)); failed="$$failed $$t"; fi; \
+	done; \
+	echo "=== check summary: suites$${failed:+ failed:$$failed}"; \
+	echo "$$pass passed, $$fail failed"; \
+	test $$fail -eq 0
+
+install: all $(INSTALL_TARGETS)
+
+clean:
+	rm -rf $(BUILD)

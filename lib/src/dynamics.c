@@ -1,0 +1,320 @@
+/*
+ * dynamics.c - the closed-form solution of the Newton-Euler balances.
+ *
+ * Every unknown is affine in the torque T once theta, phi, the direction and
+ * the mode are fixed, so the solve produces coefficient pairs (c0, c1) and
+ * the forward dynamics, the envelope and the inverse all read off them.
+ * See docs/model.md for the derivation of each line.
+ */
+#include "solve.h"
+
+const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT] = {
+    SPARKY_FLAG_FLOOR,     SPARKY_FLAG_CONTACT,  SPARKY_FLAG_CONTACT_DIR, SPARKY_FLAG_CONTACT_DIR,
+    SPARKY_FLAG_TIP_FRONT, SPARKY_FLAG_TIP_BACK, SPARKY_FLAG_SLIP,        SPARKY_FLAG_SLIP,
+    SPARKY_FLAG_TORQUE,    SPARKY_FLAG_TORQUE,   SPARKY_FLAG_STICK,       SPARKY_FLAG_STICK};
+
+/* A harmless, valid parameter set substituted when the caller's is invalid,
+ * so that invalid input still runs the same instructions and yields finite
+ * numbers (flagged SPARKY_FLAG_PARAMS). */
+static const sparky_params safe_params = {
+    SP_R(1.0), SP_R(1.0), SP_R(1.0), SP_R(0.1), SP_R(0.5), SP_R(1.0), SP_R(0.0), SP_R(9.81),
+    SP_R(1.0), SP_R(1.0), SP_R(0.0), SP_R(0.0), SP_R(0.0), SP_R(1.0), SP_R(-1.0)};
+
+static void sanitize_params(const sparky_params *p, uint32_t bad, sparky_params *q) {
+  const sparky_params *s = &safe_params;
+  q->m1_kg = sp_sel(bad, s->m1_kg, p->m1_kg);
+  q->m2_kg = sp_sel(bad, s->m2_kg, p->m2_kg);
+  q->M_kg = sp_sel(bad, s->M_kg, p->M_kg);
+  q->r1_m = sp_sel(bad, s->r1_m, p->r1_m);
+  q->r2_m = sp_sel(bad, s->r2_m, p->r2_m);
+  q->l2_m = sp_sel(bad, s->l2_m, p->l2_m);
+  q->mu3 = sp_sel(bad, s->mu3, p->mu3);
+  q->g_mps2 = sp_sel(bad, s->g_mps2, p->g_mps2);
+  q->e_x_m = sp_sel(bad, s->e_x_m, p->e_x_m);
+  q->e_y_m = sp_sel(bad, s->e_y_m, p->e_y_m);
+  q->l_L_m = sp_sel(bad, s->l_L_m, p->l_L_m);
+  q->mu_w = sp_sel(bad, s->mu_w, p->mu_w);
+  q->mu_L = sp_sel(bad, s->mu_L, p->mu_L);
+  q->T_max_Nm = sp_sel(bad, s->T_max_Nm, p->T_max_Nm);
+  q->eq6_inertia = sp_sel(bad, s->eq6_inertia, p->eq6_inertia);
+}
+
+static sparky_affine aff(sparky_real c0, sparky_real c1) {
+  sparky_affine r;
+  r.c0 = c0;
+  r.c1 = c1;
+  return r;
+}
+
+static sparky_affine aff_scale(sparky_real k, sparky_affine x) { return aff(k * x.c0, k * x.c1); }
+
+static sparky_affine aff_add(sparky_affine x, sparky_affine y) {
+  return aff(x.c0 + y.c0, x.c1 + y.c1);
+}
+
+static sparky_affine aff_sel(uint32_t c, sparky_affine x, sparky_affine y) {
+  return aff(sp_sel(c, x.c0, y.c0), sp_sel(c, x.c1, y.c1));
+}
+
+/* The contact-direction constraints of each mode, as two affine functions:
+ * push: friction cone mu_L F_Lx -/+ F_Ly; lift modes: F_Ly >= 0 (twice). */
+static void contact_dir_constraints(uint32_t is_push, sparky_real mu_L, sparky_affine F_Lx,
+                                    sparky_affine F_Ly, sparky_affine *c_a, sparky_affine *c_b) {
+  sparky_affine cone = aff_scale(mu_L, F_Lx);
+  *c_a = aff_sel(is_push, aff_add(cone, aff_scale(SP_R(-1.0), F_Ly)), F_Ly);
+  *c_b = aff_sel(is_push, aff_add(cone, F_Ly), F_Ly);
+}
+
+uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                          sparky_mode mode, sparky_linear *lin) {
+  uint32_t params_bad = (uint32_t)(sparky_params_check(p) != 0u);
+  sparky_params q;
+  sanitize_params(p, params_bad, &q);
+
+  int32_t d = (int32_t)dir;
+  int32_t m = (int32_t)mode;
+  uint32_t dir_ok = (uint32_t)(d >= -1) & (uint32_t)(d <= 1);
+  uint32_t mode_ok = (uint32_t)(m >= 0) & (uint32_t)(m < (int32_t)SPARKY_MODE_COUNT);
+  uint32_t angles_ok = sp_bounded(in->theta_rad, (sparky_real)SPARKY_TRIG_MAX_RAD) &
+                       sp_bounded(in->phi_rad, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  uint32_t torque_ok = sp_bounded(in->torque_Nm, (sparky_real)SPARKY_VALUE_MAX);
+  uint32_t input_bad = (dir_ok & mode_ok & angles_ok & torque_ok) ^ 1u;
+
+  d = (int32_t)sp_usel(dir_ok, (uint32_t)d, 0u);
+  m = (int32_t)sp_usel(mode_ok, (uint32_t)m, 0u);
+  sparky_real theta = sp_sel(angles_ok, in->theta_rad, SP_R(1.5707963267948966));
+  sparky_real phi = sp_sel(angles_ok, in->phi_rad, SP_R(0.0));
+  sparky_real s = (sparky_real)d;
+  sparky_real moving = s * s;
+
+  sparky_real st, ct, sphi, cphi;
+  sparky_sincos(theta, &st, &ct);
+  sparky_sincos(phi, &sphi, &cphi);
+
+  sparky_real K = SP_R(2.0) * q.m1_kg + q.m2_kg; /* mass translating with the robot */
+  sparky_real Mt = q.M_kg + K;                    /* total mass */
+  sparky_real Fg1 = SP_R(2.0) * q.m1_kg * q.g_mps2;
+  sparky_real Fg2 = q.m2_kg * q.g_mps2;
+  sparky_real FG = q.M_kg * q.g_mps2;
+  sparky_real inv_r1 = SP_R(1.0) / q.r1_m;
+
+  /* Eq. 12 divides by S = l2 sin(theta); keep S away from 0. */
+  sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);
+  uint32_t geometry_ok = (uint32_t)(geometry_margin >= SP_R(0.0));
+  sparky_real S = q.l2_m * sp_sel(geometry_ok, st, ((sparky_real)SPARKY_SIN_THETA_MIN));
+  sparky_real C = q.l2_m * ct;
+
+  /* Eq. 6 solved for F_Ly with F_Lx = T/r1 - K a (Eq. 11):
+   *   S F_Ly = n0 + n1 T - Q a. */
+  sparky_real n0 = -q.r2_m * sphi * Fg2;
+  sparky_real n1 = SP_R(1.0) + C * inv_r1;
+  sparky_real Q = C * K - q.eq6_inertia * q.r2_m * cphi * q.m2_kg;
+
+  /* Eq. 7 with Coulomb friction F_Ox = -s mu3 F_Oy and Eq. 8, times S:
+   *   D a = (S/r1 + s mu3 n1) T + s mu3 (n0 - S FG). */
+  sparky_real smu = s * q.mu3;
+  sparky_real D = S * Mt + smu * Q;
+  sparky_real wellposed_margin = D / (S * Mt) - ((sparky_real)SPARKY_WELLPOSED_MIN);
+  uint32_t wellposed_ok = (uint32_t)(wellposed_margin >= SP_R(0.0));
+  sparky_real D_safe = sp_sel(wellposed_ok, D, ((sparky_real)SPARKY_WELLPOSED_MIN) * S * Mt);
+  sparky_real inv_D = SP_R(1.0) / D_safe;
+  sparky_real inv_S = SP_R(1.0) / S;
+
+  sparky_affine a = aff(smu * (n0 - S * FG) * inv_D, moving * (S * inv_r1 + smu * n1) * inv_D);
+  sparky_affine F_Wx = aff(SP_R(0.0), inv_r1);                                  /* Eq. 3 */
+  sparky_affine N_x = aff_add(aff_scale(SP_R(2.0) * q.m1_kg, a), aff_scale(SP_R(-1.0), F_Wx)); /* Eq. 1 */
+  sparky_affine F_Lx = aff_add(F_Wx, aff_scale(-K, a));                         /* Eq. 11 */
+  sparky_affine F_Ly = aff_scale(inv_S, aff_add(aff(n0, n1), aff_scale(-Q, a))); /* Eq. 12 */
+  sparky_affine N_y = aff_add(aff(Fg2, SP_R(0.0)), F_Ly);                       /* Eq. 5 */
+  sparky_affine F_Wy = aff_add(aff(Fg1, SP_R(0.0)), N_y);                       /* Eq. 2 */
+  sparky_affine F_Oy = aff_add(aff(FG, SP_R(0.0)), aff_scale(SP_R(-1.0), F_Ly)); /* Eq. 8 */
+  /* Moving: Coulomb.  At rest: whatever Eq. 7 needs (a = 0). */
+  sparky_affine F_Ox = aff_sel((uint32_t)(moving > SP_R(0.5)), aff_scale(-smu, F_Oy),
+                               aff_add(aff_scale(q.M_kg, a), aff_scale(SP_R(-1.0), F_Lx)));
+
+  uint32_t is_push = (uint32_t)(m == (int32_t)SPARKY_MODE_PUSH);
+  uint32_t is_pull = (uint32_t)(m == (int32_t)SPARKY_MODE_LIFT_PULL);
+  sparky_real h = sp_sel(is_push, q.l_L_m, SP_R(0.5) * q.e_y_m);
+  sparky_real half_ex = SP_R(0.5) * q.e_x_m;
+  /* Moment of the robot's and the friction's forces about G (Eq. 9). */
+  sparky_affine tip_moment = aff_add(aff_add(aff_scale(h, F_Lx), aff_scale(half_ex, F_Ly)),
+                                     aff_scale(SP_R(-0.5) * q.e_y_m, F_Ox));
+
+  lin->a = a;
+  lin->N_x = N_x;
+  lin->N_y = N_y;
+  lin->F_Wx = F_Wx;
+  lin->F_Wy = F_Wy;
+  lin->F_Lx = F_Lx;
+  lin->F_Ly = F_Ly;
+  lin->F_Ox = F_Ox;
+  lin->F_Oy = F_Oy;
+  lin->tip_moment = tip_moment;
+  lin->h_L_m = h;
+  lin->sin_theta = st;
+  lin->cos_theta = ct;
+  lin->sin_phi = sphi;
+  lin->cos_phi = cphi;
+  lin->D = D;
+  lin->geometry_margin = geometry_margin;
+  lin->wellposed_margin = wellposed_margin;
+  lin->gain_ref = inv_r1 / Mt;
+  lin->s = s;
+  lin->mode = m;
+
+  sparky_affine *c = lin->constraint;
+  c[0] = F_Oy;
+  c[1] = aff_scale(sp_sel(is_pull, SP_R(-1.0), SP_R(1.0)), F_Lx);
+  contact_dir_constraints(is_push, q.mu_L, F_Lx, F_Ly, &c[2], &c[3]);
+  c[4] = aff_add(aff_scale(half_ex, F_Oy), aff_scale(SP_R(-1.0), tip_moment));
+  c[5] = aff_add(aff_scale(half_ex, F_Oy), tip_moment);
+  c[6] = aff_add(aff_scale(q.mu_w, F_Wy), aff_scale(SP_R(-1.0), F_Wx));
+  c[7] = aff_add(aff_scale(q.mu_w, F_Wy), F_Wx);
+  c[8] = aff(q.T_max_Nm, SP_R(-1.0));
+  c[9] = aff(q.T_max_Nm, SP_R(1.0));
+  sparky_real at_rest = SP_R(1.0) - moving;
+  sparky_affine stick = aff_scale(at_rest * q.mu3, F_Oy);
+  sparky_affine F_Ox_rest = aff_scale(at_rest, F_Ox);
+  c[10] = aff_add(stick, aff_scale(SP_R(-1.0), F_Ox_rest));
+  c[11] = aff_add(stick, F_Ox_rest);
+
+  lin->flags = sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
+               sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
+               sp_bit_if(input_bad, SPARKY_FLAG_INPUT) | sp_bit_if(params_bad, SPARKY_FLAG_PARAMS);
+  return lin->flags;
+}
+
+static uint32_t all_outputs_finite(const sparky_state *o) {
+  const sparky_margins *g = &o->margins;
+  return sp_finite(o->a_mps2) & sp_finite(o->N_x_N) & sp_finite(o->N_y_N) & sp_finite(o->F_Wx_N) &
+         sp_finite(o->F_Wy_N) & sp_finite(o->F_Lx_N) & sp_finite(o->F_Ly_N) & sp_finite(o->F_Ox_N) &
+         sp_finite(o->F_Oy_N) & sp_finite(o->x_p_m) & sp_finite(g->floor_N) &
+         sp_finite(g->contact_N) & sp_finite(g->contact_dir_N) & sp_finite(g->tip_front_Nm) &
+         sp_finite(g->tip_back_Nm) & sp_finite(g->slip_N) & sp_finite(g->torque_Nm) &
+         sp_finite(g->stick_N) & sp_finite(g->geometry) & sp_finite(g->wellposed);
+}
+
+/* Overflowed outputs are replaced by zero: a flagged 0 is safer for a caller
+ * that ignores flags than an infinity. */
+static void zero_outputs(uint32_t c, sparky_state *o) {
+  sparky_margins *g = &o->margins;
+  sparky_real z = SP_R(0.0);
+  o->a_mps2 = sp_sel(c, z, o->a_mps2);
+  o->N_x_N = sp_sel(c, z, o->N_x_N);
+  o->N_y_N = sp_sel(c, z, o->N_y_N);
+  o->F_Wx_N = sp_sel(c, z, o->F_Wx_N);
+  o->F_Wy_N = sp_sel(c, z, o->F_Wy_N);
+  o->F_Lx_N = sp_sel(c, z, o->F_Lx_N);
+  o->F_Ly_N = sp_sel(c, z, o->F_Ly_N);
+  o->F_Ox_N = sp_sel(c, z, o->F_Ox_N);
+  o->F_Oy_N = sp_sel(c, z, o->F_Oy_N);
+  o->x_p_m = sp_sel(c, z, o->x_p_m);
+  g->floor_N = sp_sel(c, z, g->floor_N);
+  g->contact_N = sp_sel(c, z, g->contact_N);
+  g->contact_dir_N = sp_sel(c, z, g->contact_dir_N);
+  g->tip_front_Nm = sp_sel(c, z, g->tip_front_Nm);
+  g->tip_back_Nm = sp_sel(c, z, g->tip_back_Nm);
+  g->slip_N = sp_sel(c, z, g->slip_N);
+  g->torque_Nm = sp_sel(c, z, g->torque_Nm);
+  g->stick_N = sp_sel(c, z, g->stick_N);
+  g->geometry = sp_sel(c, z, g->geometry);
+  g->wellposed = sp_sel(c, z, g->wellposed);
+}
+
+#define SP_VIOLATED_BIT(i) sp_bit_if(sp_violated(lin->constraint[i], T), sp_constraint_bit[i])
+
+void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out) {
+  const sparky_affine *c = lin->constraint;
+  out->a_mps2 = sp_affine_at(lin->a, T);
+  out->N_x_N = sp_affine_at(lin->N_x, T);
+  out->N_y_N = sp_affine_at(lin->N_y, T);
+  out->F_Wx_N = sp_affine_at(lin->F_Wx, T);
+  out->F_Wy_N = sp_affine_at(lin->F_Wy, T);
+  out->F_Lx_N = sp_affine_at(lin->F_Lx, T);
+  out->F_Ly_N = sp_affine_at(lin->F_Ly, T);
+  out->F_Ox_N = sp_affine_at(lin->F_Ox, T);
+  out->F_Oy_N = sp_affine_at(lin->F_Oy, T);
+  out->h_L_m = lin->h_L_m;
+
+  sparky_real m_L = sp_affine_at(lin->tip_moment, T);
+  sparky_real F_Oy = out->F_Oy_N;
+  uint32_t has_floor = sp_gt(sp_abs(F_Oy), SP_R(1e-30));
+  out->x_p_m = sp_sel(has_floor, m_L / sp_sel(has_floor, F_Oy, SP_R(1.0)), SP_R(0.0));
+
+  sparky_margins *g = &out->margins;
+  g->floor_N = sp_affine_at(c[0], T);
+  g->contact_N = sp_affine_at(c[1], T);
+  g->contact_dir_N = sp_min(sp_affine_at(c[2], T), sp_affine_at(c[3], T));
+  g->tip_front_Nm = sp_affine_at(c[4], T);
+  g->tip_back_Nm = sp_affine_at(c[5], T);
+  g->slip_N = sp_min(sp_affine_at(c[6], T), sp_affine_at(c[7], T));
+  g->torque_Nm = sp_min(sp_affine_at(c[8], T), sp_affine_at(c[9], T));
+  g->stick_N = sp_min(sp_affine_at(c[10], T), sp_affine_at(c[11], T));
+  g->geometry = lin->geometry_margin;
+  g->wellposed = lin->wellposed_margin;
+
+  uint32_t flags = lin->flags | sp_bit_if(input_bad, SPARKY_FLAG_INPUT) | SP_VIOLATED_BIT(0) |
+                   SP_VIOLATED_BIT(1) | SP_VIOLATED_BIT(2) | SP_VIOLATED_BIT(3) |
+                   SP_VIOLATED_BIT(4) | SP_VIOLATED_BIT(5) | SP_VIOLATED_BIT(6) |
+                   SP_VIOLATED_BIT(7) | SP_VIOLATED_BIT(8) | SP_VIOLATED_BIT(9) |
+                   SP_VIOLATED_BIT(10) | SP_VIOLATED_BIT(11);
+  uint32_t overflow = all_outputs_finite(out) ^ 1u;
+  zero_outputs(overflow, out);
+  out->flags = flags | sp_bit_if(overflow, SPARKY_FLAG_NUMERIC);
+}
+
+uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                        sparky_mode mode, sparky_state *out) {
+  sparky_linear lin;
+  uint32_t flags = sparky_linearize(p, in, dir, mode, &lin);
+  sparky_real T = sp_sel((flags & SPARKY_FLAG_INPUT) == 0u, in->torque_Nm, SP_R(0.0));
+  sp_evaluate(&lin, T, 0u, out);
+  return out->flags;
+}
+
+uint32_t sparky_inverse(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                        sparky_real a_mps2, sparky_real *torque_Nm) {
+  sparky_linear lin;
+  uint32_t flags = sparky_linearize(p, in, dir, SPARKY_MODE_PUSH, &lin);
+  uint32_t a_ok = sp_bounded(a_mps2, (sparky_real)SPARKY_VALUE_MAX);
+  /* The torque must move a noticeably, against the frictionless gain. */
+  sparky_real gain = lin.a.c1;
+  uint32_t gain_ok = sp_gt(sp_abs(gain), SP_R(1e-6) * lin.gain_ref);
+  sparky_real T = (sp_sel(a_ok, a_mps2, SP_R(0.0)) - lin.a.c0) / sp_sel(gain_ok, gain, SP_R(1.0));
+  uint32_t T_ok = sp_finite(T);
+  flags |= sp_bit_if(a_ok ^ 1u, SPARKY_FLAG_INPUT) | sp_bit_if(gain_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
+           sp_bit_if(T_ok ^ 1u, SPARKY_FLAG_NUMERIC);
+  *torque_Nm = sp_sel((uint32_t)((flags & SPARKY_FLAGS_INVALID) == 0u), T, SP_R(0.0));
+  return flags;
+}
+
+void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                      const sparky_state *x, sparky_residual_report *res) {
+  sparky_real st, ct, sphi, cphi;
+  sparky_sincos(in->theta_rad, &st, &ct);
+  sparky_sincos(in->phi_rad, &sphi, &cphi);
+  sparky_real T = in->torque_Nm;
+  sparky_real a = x->a_mps2;
+  sparky_real s = (sparky_real)(int32_t)dir;
+  sparky_real Fg1 = SP_R(2.0) * p->m1_kg * p->g_mps2;
+  sparky_real Fg2 = p->m2_kg * p->g_mps2;
+  sparky_real FG = p->M_kg * p->g_mps2;
+  res->eq[0] = SP_R(2.0) * p->m1_kg * a - x->N_x_N - x->F_Wx_N;
+  res->eq[1] = -x->N_y_N - Fg1 + x->F_Wy_N;
+  res->eq[2] = -T + p->r1_m * x->F_Wx_N;
+  res->eq[3] = p->m2_kg * a + x->N_x_N + x->F_Lx_N;
+  res->eq[4] = x->N_y_N - Fg2 - x->F_Ly_N;
+  res->eq[5] = T - p->r2_m * (sphi * Fg2 - p->eq6_inertia * cphi * p->m2_kg * a) +
+               p->l2_m * (ct * x->F_Lx_N - st * x->F_Ly_N);
+  res->eq[6] = p->M_kg * a - x->F_Lx_N - x->F_Ox_N;
+  res->eq[7] = x->F_Ly_N - FG + x->F_Oy_N;
+  res->eq[8] = -x->F_Lx_N * x->h_L_m - x->F_Ly_N * SP_R(0.5) * p->e_x_m + x->F_Oy_N * x->x_p_m +
+               x->F_Ox_N * SP_R(0.5) * p->e_y_m;
+  res->friction = sp_sel(sp_gt(s * s, SP_R(0.5)), x->F_Ox_N + s * p->mu3 * x->F_Oy_N, a);
+  sparky_real scale = sp_max(sp_abs(T / p->r1_m), sp_max(FG, Fg1 + Fg2));
+  scale = sp_max(scale, sp_max(sp_abs(x->N_x_N), sp_abs(x->N_y_N)));
+  scale = sp_max(scale, sp_max(sp_abs(x->F_Wx_N), sp_abs(x->F_Wy_N)));
+  scale = sp_max(scale, sp_max(sp_abs(x->F_Lx_N), sp_abs(x->F_Ly_N)));
+  scale = sp_max(scale, sp_max(sp_abs(x->F_Ox_N), sp_abs(x->F_Oy_N)));
+  res->force_scale_N = scale;
+}

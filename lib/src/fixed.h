@@ -1,0 +1,86 @@
+/*
+ * fixed.h - branch-free building blocks of the library's hot path (internal).
+ *
+ * Why: every hot-path function must execute the same instructions for every
+ * input, so choices are made with bit masks instead of if/?: (which a
+ * compiler may turn into branches).  Comparisons yield 0/1 through setcc
+ * (x86) or IT blocks (Thumb-2), neither of which is a branch.
+ */
+#ifndef SPARKY_FIXED_H
+#define SPARKY_FIXED_H
+
+#include <stddef.h>
+
+#include "sparky/sparky.h"
+
+#if SPARKY_REAL_IS_FLOAT
+typedef uint32_t sp_bits;
+#define SP_SIGN_MASK ((sp_bits)0x80000000u)
+#define SP_EXP_MASK ((sp_bits)0x7f800000u)
+#define SP_EPS 1.1920928955078125e-07f
+#define SP_R(x) ((sparky_real)(x##f))
+#else
+typedef uint64_t sp_bits;
+#define SP_SIGN_MASK ((sp_bits)0x8000000000000000u)
+#define SP_EXP_MASK ((sp_bits)0x7ff0000000000000u)
+#define SP_EPS 2.220446049250313e-16
+#define SP_R(x) ((sparky_real)(x))
+#endif
+
+/** Relative rounding tolerance when deciding that a margin is violated. */
+#define SP_TOL (SP_R(64.0) * SP_EPS)
+
+static inline sp_bits sp_to_bits(sparky_real x) {
+  union {
+    sparky_real r;
+    sp_bits b;
+  } u;
+  u.r = x;
+  return u.b;
+}
+
+static inline sparky_real sp_from_bits(sp_bits b) {
+  union {
+    sparky_real r;
+    sp_bits b;
+  } u;
+  u.b = b;
+  return u.r;
+}
+
+/** All ones if c (0 or 1) is 1, else zero. */
+static inline sp_bits sp_mask(uint32_t c) { return (sp_bits)0 - (sp_bits)(c & 1u); }
+
+/** c ? a : b, without a branch. */
+static inline sparky_real sp_sel(uint32_t c, sparky_real a, sparky_real b) {
+  sp_bits m = sp_mask(c);
+  return sp_from_bits((sp_to_bits(a) & m) | (sp_to_bits(b) & ~m));
+}
+
+/** c ? a : b for integers. */
+static inline uint32_t sp_usel(uint32_t c, uint32_t a, uint32_t b) {
+  uint32_t m = 0u - (c & 1u);
+  return (a & m) | (b & ~m);
+}
+
+/** bit if c else 0. */
+static inline uint32_t sp_bit_if(uint32_t c, uint32_t bit) { return (0u - (c & 1u)) & bit; }
+
+static inline sparky_real sp_abs(sparky_real x) { return sp_from_bits(sp_to_bits(x) & ~SP_SIGN_MASK); }
+
+/** 1 if x is neither NaN nor infinite. */
+static inline uint32_t sp_finite(sparky_real x) {
+  return (uint32_t)((sp_to_bits(x) & SP_EXP_MASK) != SP_EXP_MASK);
+}
+
+/** 1 if x is finite and |x| <= lim. */
+static inline uint32_t sp_bounded(sparky_real x, sparky_real lim) {
+  return sp_finite(x) & (uint32_t)(sp_abs(x) <= lim);
+}
+
+static inline uint32_t sp_gt(sparky_real a, sparky_real b) { return (uint32_t)(a > b); }
+static inline uint32_t sp_lt(sparky_real a, sparky_real b) { return (uint32_t)(a < b); }
+static inline sparky_real sp_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
+static inline sparky_real sp_min(sparky_real a, sparky_real b) { return sp_sel(sp_lt(a, b), a, b); }
+
+#endif /* SPARKY_FIXED_H */

@@ -1,0 +1,63 @@
+/*
+ * params.c - parameter validation.
+ *
+ * sparky_params_check() is branch-free so the hot path can call it on every
+ * evaluation; sparky_params_validate() turns its bit set into the first
+ * error, for callers that report one message.
+ */
+#include "fixed.h"
+
+#define VMAX ((sparky_real)SPARKY_VALUE_MAX)
+
+static uint32_t err_bit(uint32_t c, sparky_error e) { return sp_bit_if(c, 1u << (uint32_t)e); }
+
+static uint32_t all_finite(const sparky_params *p) {
+  return sp_finite(p->m1_kg) & sp_finite(p->m2_kg) & sp_finite(p->M_kg) & sp_finite(p->r1_m) &
+         sp_finite(p->r2_m) & sp_finite(p->l2_m) & sp_finite(p->mu3) & sp_finite(p->g_mps2) &
+         sp_finite(p->e_x_m) & sp_finite(p->e_y_m) & sp_finite(p->l_L_m) & sp_finite(p->mu_w) &
+         sp_finite(p->mu_L) & sp_finite(p->T_max_Nm) & sp_finite(p->eq6_inertia);
+}
+
+static uint32_t all_in_range(const sparky_params *p) {
+  return sp_bounded(p->m1_kg, VMAX) & sp_bounded(p->m2_kg, VMAX) & sp_bounded(p->M_kg, VMAX) &
+         sp_bounded(p->r1_m, VMAX) & sp_bounded(p->r2_m, VMAX) & sp_bounded(p->l2_m, VMAX) &
+         sp_bounded(p->mu3, VMAX) & sp_bounded(p->g_mps2, VMAX) & sp_bounded(p->e_x_m, VMAX) &
+         sp_bounded(p->e_y_m, VMAX) & sp_bounded(p->l_L_m, VMAX) & sp_bounded(p->mu_w, VMAX) &
+         sp_bounded(p->mu_L, VMAX) & sp_bounded(p->T_max_Nm, VMAX) &
+         sp_bounded(p->eq6_inertia, VMAX);
+}
+
+static uint32_t positive(sparky_real x) { return sp_gt(x, SP_R(0.0)); }
+static uint32_t nonnegative(sparky_real x) { return (uint32_t)(x >= SP_R(0.0)); }
+
+uint32_t sparky_params_check(const sparky_params *p) {
+  uint32_t finite = all_finite(p);
+  uint32_t masses = positive(p->m1_kg) & positive(p->m2_kg) & positive(p->M_kg);
+  uint32_t lengths = positive(p->r1_m) & positive(p->r2_m) & positive(p->l2_m) &
+                     positive(p->e_x_m) & positive(p->e_y_m);
+  uint32_t friction = nonnegative(p->mu3) & nonnegative(p->mu_w) & nonnegative(p->mu_L);
+  uint32_t on_face = (uint32_t)(sp_abs(p->l_L_m) <= SP_R(0.5) * p->e_y_m);
+  uint32_t option = (uint32_t)(p->eq6_inertia == SP_R(1.0)) | (uint32_t)(p->eq6_inertia == SP_R(-1.0));
+  return err_bit(finite ^ 1u, SPARKY_ERR_NOT_FINITE) | err_bit(all_in_range(p) ^ 1u, SPARKY_ERR_RANGE) |
+         err_bit(masses ^ 1u, SPARKY_ERR_MASS) | err_bit(lengths ^ 1u, SPARKY_ERR_LENGTH) |
+         err_bit(positive(p->g_mps2) ^ 1u, SPARKY_ERR_GRAVITY) |
+         err_bit(friction ^ 1u, SPARKY_ERR_FRICTION) |
+         err_bit(positive(p->T_max_Nm) ^ 1u, SPARKY_ERR_LIMIT) |
+         err_bit(on_face ^ 1u, SPARKY_ERR_GEOMETRY) | err_bit(option ^ 1u, SPARKY_ERR_OPTION);
+}
+
+sparky_error sparky_params_validate(const sparky_params *p) {
+  static const sparky_error order[] = {SPARKY_ERR_NOT_FINITE, SPARKY_ERR_RANGE,    SPARKY_ERR_MASS,
+                                       SPARKY_ERR_LENGTH,     SPARKY_ERR_GRAVITY,  SPARKY_ERR_FRICTION,
+                                       SPARKY_ERR_LIMIT,      SPARKY_ERR_GEOMETRY, SPARKY_ERR_OPTION};
+  if (p == NULL) {
+    return SPARKY_ERR_NULL;
+  }
+  uint32_t bits = sparky_params_check(p);
+  for (unsigned i = 0; i < sizeof order / sizeof order[0]; ++i) {
+    if (bits & (1u << (uint32_t)order[i])) {
+      return order[i];
+    }
+  }
+  return SPARKY_OK;
+}
