@@ -47,7 +47,7 @@ INSTALL_TARGETS :=
 include mk/deps.mk
 include lib/lib.mk
 # Fragments of the other parts, each owned by its folder.
--include $(sort $(wildcard cli/*.mk firmware/*.mk tests/*/*.mk bench/*.mk))
+-include $(sort $(wildcard cli/*.mk firmware/*.mk tests/*/*.mk bench/*.mk docs/*.mk))
 
 .PHONY: all check install clean
 all: $(ALL_TARGETS)
