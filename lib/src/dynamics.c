@@ -151,11 +151,6 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
   lin->F_Oy = F_Oy;
   lin->tip_moment = tip_moment;
   lin->h_L_m = h;
-  lin->sin_theta = st;
-  lin->cos_theta = ct;
-  lin->sin_phi = sphi;
-  lin->cos_phi = cphi;
-  lin->D = D;
   lin->geometry_margin = geometry_margin;
   lin->wellposed_margin = wellposed_margin;
   lin->gain_ref = inv_r1 / Mt;

@@ -285,8 +285,6 @@ typedef struct sparky_linear {
   sparky_affine a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy;
   sparky_affine tip_moment; /**< m_L of sparky_margins.tip_front_Nm */
   sparky_real h_L_m;        /**< contact height above G used */
-  sparky_real sin_theta, cos_theta, sin_phi, cos_phi;
-  sparky_real D;            /**< coefficient of a (times l2 sin theta) */
   uint32_t flags;           /**< torque-independent flags: GEOMETRY, ILL_POSED, INPUT, PARAMS */
   sparky_real geometry_margin, wellposed_margin;
   /** Torque-dependent constraints, each satisfied iff c0 + c1 T >= 0, in
