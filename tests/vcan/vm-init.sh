@@ -1,0 +1,32 @@
+#!/bin/busybox sh
+# /init of the harness's virtual machine: mount the basics, load the CAN
+# modules, bring vcan0 up, run the suite, power off.  Every line it prints
+# goes to the serial console, which run.sh reads.
+/bin/busybox --install -s /bin
+export PATH=/bin:/sbin:/usr/bin:/usr/sbin:/opt/sparky/bin
+mount -t proc proc /proc
+mount -t sysfs sys /sys
+mount -t devtmpfs dev /dev
+mount -t tmpfs tmp /tmp
+echo 1 > /proc/sys/kernel/printk
+setup_ok=1
+setup_fail=0
+for m in $(cat /modules.order); do
+    insmod "/lib/modules/$m" || { echo "FAIL: vm-setup (insmod $m)"; setup_ok=0; setup_fail=$((setup_fail + 1)); }
+done
+ip link set lo up
+if ! ip link add dev vcan0 type vcan || ! ip link set up vcan0; then
+    echo "FAIL: vm-setup (cannot create vcan0)"
+    setup_ok=0
+    setup_fail=$((setup_fail + 1))
+fi
+if [ "$setup_ok" = 1 ]; then
+    . /opt/sparky/tests/env
+    export SPARKY_FW SPARKY_DYN
+    IFACE=vcan0 TOOLS=/opt/sparky/bin WORK=/tmp/vcan-suite sh /opt/sparky/tests/suite.sh
+    echo "@@EXIT $?"
+else
+    echo "@@DONE passed=0 failed=$setup_fail"
+fi
+sync
+poweroff -f

@@ -1,0 +1,166 @@
+# vm.sh - the harness's virtual machine, sourced by run.sh (bash).
+#
+# vm_prepare: fetch (once) and unpack Debian's stock kernel into $CACHE, and
+#             build the initramfs in $VCAN_DIR.  Returns 1 with VM_ERROR set.
+# vm_boot:    boot it under qemu-system-x86_64 -accel tcg; the serial console
+#             goes to stdout.  Bounded by $VM_TIMEOUT seconds.
+#
+# Cache layout ($CACHE, kept across runs; `make clean` removes it with build/):
+#   linux-image-*.deb    the one package fetched with apt-get download
+#   kernel/              its dpkg -x, written to kernel.tmp then renamed
+VM_ERROR=""
+VM_ROOT="$VCAN_DIR/initramfs"
+VM_INITRD="$VCAN_DIR/initramfs.cpio.gz"
+# Modules the bus needs; their dependencies are added from their modinfo.
+VM_MODULES="can can-raw can-dev vcan"
+
+vm_fail() {
+    VM_ERROR="$*"
+    return 1
+}
+
+# The kernel package linux-image-amd64 depends on (linux-image-6.1.0-NN-amd64).
+vm_kernel_package() {
+    apt-cache depends linux-image-amd64 2> /dev/null |
+        sed -n 's/^ *|\{0,1\}Depends: \(linux-image-[0-9][^ ]*-amd64\)$/\1/p' | head -n 1
+}
+
+vm_fetch_kernel() {
+    KDIR="$CACHE/kernel"
+    if ls "$KDIR"/boot/vmlinuz-* > /dev/null 2>&1; then
+        return 0
+    fi
+    command -v apt-get > /dev/null || vm_fail "no kernel in $CACHE and no apt-get to fetch one" || return 1
+    command -v dpkg > /dev/null || vm_fail "no dpkg to unpack the kernel package" || return 1
+    mkdir -p "$CACHE" || vm_fail "cannot create $CACHE" || return 1
+    local pkg deb
+    pkg=$(vm_kernel_package)
+    if [ -z "$pkg" ]; then
+        echo "INFO: apt-cache does not know linux-image-amd64; running apt-get update" >&2
+        apt-get update -qq > /dev/null 2>&1
+        pkg=$(vm_kernel_package)
+    fi
+    [ -n "$pkg" ] || vm_fail "cannot resolve linux-image-amd64's kernel package with apt-cache depends" || return 1
+    deb=$(ls "$CACHE"/"$pkg"_*.deb 2> /dev/null | head -n 1)
+    if [ -z "$deb" ]; then
+        echo "INFO: fetching $pkg once into $CACHE (apt-get download)" >&2
+        if ! (cd "$CACHE" && apt-get download "$pkg" > "$CACHE/download.log" 2>&1); then
+            # The mirror may have moved on since the package lists were read.
+            apt-get update -qq > /dev/null 2>&1
+            pkg=$(vm_kernel_package)
+            (cd "$CACHE" && apt-get download "$pkg" > "$CACHE/download.log" 2>&1) ||
+                vm_fail "apt-get download $pkg failed: $(tail -n 2 "$CACHE/download.log" | tr '\n' ' ')" || return 1
+        fi
+        deb=$(ls "$CACHE"/"$pkg"_*.deb 2> /dev/null | head -n 1)
+        [ -n "$deb" ] || vm_fail "apt-get download $pkg left no .deb in $CACHE" || return 1
+    fi
+    rm -rf "$KDIR.tmp"
+    dpkg -x "$deb" "$KDIR.tmp" || vm_fail "dpkg -x $deb failed" || return 1
+    ls "$KDIR.tmp"/boot/vmlinuz-* > /dev/null 2>&1 || vm_fail "$deb holds no boot/vmlinuz-*" || return 1
+    mv "$KDIR.tmp" "$KDIR" || vm_fail "cannot rename $KDIR.tmp" || return 1
+    rm -f "$deb" # unpacked; the package itself is not needed again
+}
+
+# vm_module_file NAME: the module's file under the kernel's tree.
+vm_module_file() {
+    local n1=$1 n2
+    n2=$(echo "$1" | tr '_-' '-_')
+    find "$KMODDIR/kernel" \( -name "$n1.ko" -o -name "$n1.ko.*" -o -name "$n2.ko" -o -name "$n2.ko.*" \) | head -n 1
+}
+
+# vm_add_module NAME: copy NAME (decompressed) and, first, its dependencies
+# into the initramfs; append to modules.order in load order.
+vm_add_module() {
+    local name=$1 src dst dep
+    grep -qx "$name.ko" "$VM_ROOT/modules.order" 2> /dev/null && return 0
+    src=$(vm_module_file "$name")
+    [ -n "$src" ] || vm_fail "module $name is not in $KMODDIR" || return 1
+    dst="$VM_ROOT/lib/modules/$name.ko"
+    case "$src" in
+    *.ko) cp "$src" "$dst" ;;
+    *.ko.xz) xz -dc "$src" > "$dst" ;;
+    *.ko.zst) zstd -qdc "$src" > "$dst" ;;
+    *.ko.gz) gzip -dc "$src" > "$dst" ;;
+    *) false ;;
+    esac || vm_fail "cannot copy or decompress $src" || return 1
+    # modinfo's depends= from the module's .modinfo strings (no kmod needed).
+    for dep in $(tr '\0' '\n' < "$dst" | sed -n 's/^depends=//p' | head -n 1 | tr ',' ' '); do
+        vm_add_module "$dep" || return 1
+    done
+    echo "$name.ko" >> "$VM_ROOT/modules.order"
+}
+
+# vm_add_program SRC [DEST]: copy an executable and the shared libraries ldd
+# lists, each to the same path inside the initramfs.
+vm_add_program() {
+    local src=$1 dst=${2:-$1} lib
+    [ -f "$src" ] || vm_fail "program $src not found" || return 1
+    mkdir -p "$VM_ROOT$(dirname "$dst")"
+    cp -L "$src" "$VM_ROOT$dst" || vm_fail "cannot copy $src" || return 1
+    for lib in $(ldd "$src" 2> /dev/null | sed -n -e 's/.*=> \(\/[^ ]*\) .*/\1/p' -e 's/^[[:space:]]*\(\/[^ ]*\) .*/\1/p'); do
+        [ -e "$VM_ROOT$lib" ] && continue
+        mkdir -p "$VM_ROOT$(dirname "$lib")"
+        cp -L "$lib" "$VM_ROOT$lib" || vm_fail "cannot copy $lib for $src" || return 1
+    done
+}
+
+vm_prepare() {
+    local tool
+    for tool in qemu-system-x86_64 cpio gzip ldd; do
+        command -v "$tool" > /dev/null || vm_fail "no vcan in this kernel and '$tool' is missing for the VM (make deps)" || return 1
+    done
+    BUSYBOX=$(command -v busybox)
+    [ -n "$BUSYBOX" ] || vm_fail "no vcan in this kernel and busybox (busybox-static) is missing for the VM" || return 1
+    ldd "$BUSYBOX" > /dev/null 2>&1 && vm_fail "$BUSYBOX is dynamically linked; the VM needs busybox-static" && return 1
+    vm_fetch_kernel || return 1
+    VMLINUZ=$(ls "$KDIR"/boot/vmlinuz-* | head -n 1)
+    KVER=${VMLINUZ##*/vmlinuz-}
+    KMODDIR="$KDIR/lib/modules/$KVER"
+    [ -d "$KMODDIR/kernel" ] || vm_fail "no modules for $KVER in $KDIR" || return 1
+
+    rm -rf "$VM_ROOT"
+    mkdir -p "$VM_ROOT"/{bin,sbin,usr/bin,usr/sbin,lib/modules,proc,sys,dev,tmp,opt/sparky/bin,opt/sparky/tests} ||
+        vm_fail "cannot create $VM_ROOT" || return 1
+    : > "$VM_ROOT/modules.order"
+    cp "$BUSYBOX" "$VM_ROOT/bin/busybox" || vm_fail "cannot copy busybox" || return 1
+    local m
+    for m in $VM_MODULES; do
+        vm_add_module "$m" || return 1
+    done
+    for tool in candump cansend cangen; do
+        local p
+        p=$(command -v "$tool") || vm_fail "can-utils' $tool is missing (make deps)" || return 1
+        vm_add_program "$p" "/usr/bin/$tool" || return 1
+    done
+    for tool in "$TOOLS"/*; do
+        [ -x "$tool" ] && { vm_add_program "$tool" "/opt/sparky/bin/${tool##*/}" || return 1; }
+    done
+    if [ -n "$SPARKY_FW" ]; then
+        vm_add_program "$SPARKY_FW" /opt/sparky/bin/sparky-fw || return 1
+    fi
+    if [ -n "$SPARKY_DYN" ]; then
+        vm_add_program "$SPARKY_DYN" /opt/sparky/bin/sparky-dyn || return 1
+    fi
+    cp "$HERE"/suite*.sh "$VM_ROOT/opt/sparky/tests/" || vm_fail "cannot copy the suite" || return 1
+    cp "$HERE/vm-init.sh" "$VM_ROOT/init" && chmod 755 "$VM_ROOT/init" || vm_fail "cannot install /init" || return 1
+    {
+        echo "SPARKY_FW=${SPARKY_FW:+/opt/sparky/bin/sparky-fw}"
+        echo "SPARKY_DYN=${SPARKY_DYN:+/opt/sparky/bin/sparky-dyn}"
+    } > "$VM_ROOT/opt/sparky/tests/env" || return 1
+    (cd "$VM_ROOT" && find . -print0 | LC_ALL=C sort -z | cpio --null -o -H newc --quiet | gzip -1 > "$VM_INITRD.tmp") ||
+        vm_fail "cannot build the initramfs" || return 1
+    mv "$VM_INITRD.tmp" "$VM_INITRD" || vm_fail "cannot rename the initramfs" || return 1
+    echo "INFO: kernel $KVER, modules $(tr '\n' ' ' < "$VM_ROOT/modules.order"), initramfs $(($(stat -c %s "$VM_INITRD") / 1024)) KiB" >&2
+}
+
+vm_boot() {
+    # -accel tcg: KVM is present on such machines but hangs.  -no-reboot with
+    # panic=-1: a kernel panic ends qemu instead of looping.  No network.
+    timeout --kill-after=10 "$VM_TIMEOUT" qemu-system-x86_64 -accel tcg -m 1024 -smp 2 \
+        -display none -monitor none -serial stdio -no-reboot -net none \
+        -kernel "$VMLINUZ" -initrd "$VM_INITRD" \
+        -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" < /dev/null 2>&1
+    local rc=$?
+    [ $rc -eq 124 ] && echo "FAIL: vm-timeout (the VM ran longer than ${VM_TIMEOUT}s and was killed)"
+    return 0
+}
