@@ -1,0 +1,85 @@
+# bench/: benchmarks (see bench/RESULTS.md).
+#
+#   make bench              build and run every benchmark, write bench/RESULTS.md and plots
+#   make bench-build        only build the benchmark programs
+#   make check-bench-smoke  each benchmark runs a few iterations and checks its answers
+#
+# MuJoCo, scipy and numpy come from PyPI into the venv $(BENCH_VENV)
+# (bench/requirements.txt); nothing else outside Debian.
+
+BENCH_PYTHON ?= python3
+BENCH_VENV := $(BUILD)/venv-bench
+BENCH_STAMP := $(BENCH_VENV)/.installed
+BENCH_OBJ := $(OBJ)/bench
+# Stable links into the venv's mujoco package (made when the venv is built).
+BENCH_MJ := $(BUILD)/bench/mujoco
+
+BENCH_CXXFLAGS := -std=c++17 $(OPT) -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Werror \
+                  -ffp-contract=off -fno-math-errno -DNDEBUG $(SAN_FLAGS) \
+                  -isystem /usr/include/eigen3 -Ibench -Ilib/include
+BENCH_CFLAGS := $(CFLAGS_COMMON) -Ibench -Ilib/include
+BENCH_HDR := $(wildcard bench/*.h) lib/include/sparky/sparky.h
+
+$(BENCH_STAMP): bench/requirements.txt
+	rm -rf $(BENCH_VENV) $(BENCH_MJ)
+	$(BENCH_PYTHON) -m venv $(BENCH_VENV)
+	$(BENCH_VENV)/bin/pip install --quiet --disable-pip-version-check -r bench/requirements.txt
+	@mkdir -p $(BENCH_MJ)
+	d=$$($(BENCH_VENV)/bin/python -c 'import mujoco, os; print(os.path.dirname(mujoco.__file__))') && \
+	  test -f $$d/include/mujoco/mujoco.h && lib=$$(ls $$d/libmujoco.so.* | head -n 1) && \
+	  test -n "$$lib" && ln -sfn $$d/include $(BENCH_MJ)/include && ln -sfn $$lib $(BENCH_MJ)/libmujoco.so && \
+	  echo "$$d" > $(BENCH_MJ)/dir
+	touch $@
+
+$(BENCH_OBJ)/%.o: bench/%.c $(BENCH_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -c $< -o $@
+$(BENCH_OBJ)/%_f.o: bench/%.c $(BENCH_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+$(BENCH_OBJ)/%.o: bench/%.cpp $(BENCH_HDR)
+	@mkdir -p $(@D)
+	$(CXX) $(BENCH_CXXFLAGS) -c $< -o $@
+$(BENCH_OBJ)/eval_mujoco.o: bench/eval_mujoco.c $(BENCH_HDR) $(BENCH_STAMP)
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -isystem $(BENCH_MJ)/include -c $< -o $@
+
+# libsparky_f32 exports two internal names (sp_evaluate, sp_constraint_bit) that
+# libsparky exports too, so the two cannot be linked into one program as they
+# are; a private copy with those two renamed lets both precisions run side by
+# side (reported to the lead in /tmp/brief/lib-requests.md).
+BENCH_F32_A := $(BENCH_OBJ)/libsparky_f32_renamed.a
+$(BENCH_F32_A): $(SPARKY_F32_A)
+	@mkdir -p $(@D)
+	objcopy --redefine-sym sp_evaluate=sp_f32_evaluate \
+	  --redefine-sym sp_constraint_bit=sp_f32_constraint_bit $< $@
+
+BENCH_EVAL_OBJ := $(addprefix $(BENCH_OBJ)/,bench_eval.o bench_common.o eval_sparky.o eval_sparky_f.o \
+                  eval_eigen.o eval_mujoco.o)
+$(BIN)/bench_eval: $(BENCH_EVAL_OBJ) $(SPARKY_A) $(BENCH_F32_A) $(BENCH_STAMP)
+	@mkdir -p $(@D)
+	$(CXX) $(LDFLAGS) -o $@ $(BENCH_EVAL_OBJ) $(SPARKY_A) $(BENCH_F32_A) \
+	  $(BENCH_MJ)/libmujoco.so -Wl,-rpath,$$(cat $(BENCH_MJ)/dir) -linih -lm
+
+# The fixed-cost programs run under callgrind, and bench/flops.py joins
+# callgrind's instruction addresses with objdump's, hence -no-pie.
+$(BIN)/bench_fixedcost: bench/fixedcost.c $(SPARKY_A) lib/include/sparky/sparky.h
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -no-pie $(LDFLAGS) -o $@ $< $(SPARKY_A)
+$(BIN)/bench_fixedcost_f32: bench/fixedcost.c $(SPARKY_F32_A) lib/include/sparky/sparky.h
+	@mkdir -p $(@D)
+	$(CC) $(BENCH_CFLAGS) -DSPARKY_SINGLE -no-pie $(LDFLAGS) -o $@ $< $(SPARKY_F32_A)
+
+BENCH_BINS := $(BIN)/bench_eval $(BIN)/bench_fixedcost $(BIN)/bench_fixedcost_f32
+
+.PHONY: bench bench-build check-bench-smoke
+bench-build: $(BENCH_BINS)
+
+check-bench-smoke: $(BENCH_BINS)
+	BIN=$(BIN) SANITIZE=$(SANITIZE) ./bench/smoke.sh
+
+bench: $(BENCH_BINS)
+	./bench/run_bench.sh
+
+CHECK_TARGETS += check-bench-smoke
+DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binutils

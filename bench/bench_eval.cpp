@@ -1,0 +1,283 @@
+// bench_eval.cpp - cost of one evaluation of the dynamics on the host.
+//
+// Contenders, all in this one process and interleaved round by round (the
+// machine is shared and noisy, so only ratios measured together mean much):
+//   sparky_d / sparky_f   sparky_forward(), libsparky (double) / libsparky_f32
+//   eigen_d / eigen_f     assemble the 9x9 Newton-Euler system, Eigen PartialPivLU
+//   mujoco                mj_forward() on bench/sparky_mujoco.xml (double)
+//   grid_d / grid_f       sparky_forward() over a theta x T grid, inputs made in the loop
+// Before timing, the answers are cross-checked (closed form against the dense
+// solve) and the program fails if they disagree.  Prints a table and, with
+// --out, "key value" lines for bench/RESULTS.md.
+//
+// Usage: bench_eval [--params FILE] [--mujoco XML] [--rounds N] [--batch-ms MS]
+//                   [--grid NTHETA NTORQUE] [--out FILE] [--smoke]
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "bench_common.h"
+#include "bench_sparky.h"
+#include "eval_eigen.h"
+#include "eval_mujoco.h"
+
+namespace {
+
+struct Options {
+  const char *params = "data/sparky.params";
+  const char *mujoco_xml = "bench/sparky_mujoco.xml";
+  const char *out = nullptr;
+  int rounds = 15;
+  double batch_ms = 20.0;
+  size_t grid_theta = 500, grid_torque = 400;
+  bool smoke = false;
+};
+
+const size_t kInputs = 64;
+std::vector<bench_input> g_in;
+bench_params g_p;
+double g_sink = 0.0;
+Options g_opt;
+
+enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, NCONT };
+const char *kName[NCONT] = {"sparky_d", "sparky_f", "eigen_d", "eigen_f",
+                            "mujoco",   "grid_d",   "grid_f"};
+const char *kWhat[NCONT] = {
+    "sparky_forward, double (closed form)",
+    "sparky_forward, float (closed form)",
+    "Eigen 9x9 assemble + PartialPivLU, double",
+    "Eigen 9x9 assemble + PartialPivLU, float",
+    "MuJoCo mj_forward (double)",
+    "sparky_forward over a theta x T grid, double",
+    "sparky_forward over a theta x T grid, float"};
+
+// One timed batch of contender c with the given repetition count; ns/call.
+double run_batch(int c, size_t reps) {
+  const bench_input *in = g_in.data();
+  size_t n = g_in.size();
+  switch (c) {
+    case SPARKY_D: return bsp_time_ns_d(&g_p, in, n, reps, &g_sink);
+    case SPARKY_F: return bsp_time_ns_f(&g_p, in, n, reps, &g_sink);
+    case EIGEN_D: return beigen_time_ns_d(&g_p, in, n, reps, &g_sink);
+    case EIGEN_F: return beigen_time_ns_f(&g_p, in, n, reps, &g_sink);
+    case MUJOCO: return bmj_time_ns(in, n, reps, &g_sink);
+    case GRID_D: {
+      double t = 0.0;
+      for (size_t r = 0; r < reps; r++)
+        t += bsp_grid_ns_d(&g_p, g_opt.grid_theta, g_opt.grid_torque, &g_sink);
+      return t / double(reps);
+    }
+    case GRID_F: {
+      double t = 0.0;
+      for (size_t r = 0; r < reps; r++)
+        t += bsp_grid_ns_f(&g_p, g_opt.grid_theta, g_opt.grid_torque, &g_sink);
+      return t / double(reps);
+    }
+  }
+  return -1.0;
+}
+
+size_t calls_per_rep(int c) {
+  return (c == GRID_D || c == GRID_F) ? g_opt.grid_theta * g_opt.grid_torque : g_in.size();
+}
+
+void usage() {
+  std::fprintf(stderr,
+               "usage: bench_eval [--params FILE] [--mujoco XML] [--rounds N] [--batch-ms MS]\n"
+               "                  [--grid NTHETA NTORQUE] [--out FILE] [--smoke]\n");
+}
+
+bool parse_args(int argc, char **argv) {
+  for (int i = 1; i < argc; i++) {
+    std::string a = argv[i];
+    bool has1 = i + 1 < argc, has2 = i + 2 < argc;
+    if (a == "--params" && has1) {
+      g_opt.params = argv[++i];
+    } else if (a == "--mujoco" && has1) {
+      g_opt.mujoco_xml = argv[++i];
+    } else if (a == "--out" && has1) {
+      g_opt.out = argv[++i];
+    } else if (a == "--rounds" && has1) {
+      g_opt.rounds = std::atoi(argv[++i]);
+      if (g_opt.rounds < 1 || g_opt.rounds > 1000) return false;
+    } else if (a == "--batch-ms" && has1) {
+      g_opt.batch_ms = std::atof(argv[++i]);
+      if (!(g_opt.batch_ms > 0.0 && g_opt.batch_ms < 10000.0)) return false;
+    } else if (a == "--grid" && has2) {
+      long nt = std::atol(argv[++i]), nT = std::atol(argv[++i]);
+      if (nt < 1 || nT < 1 || nt > 100000 || nT > 100000) return false;
+      g_opt.grid_theta = size_t(nt);
+      g_opt.grid_torque = size_t(nT);
+    } else if (a == "--smoke") {
+      g_opt.smoke = true;
+      g_opt.rounds = 3;
+      g_opt.batch_ms = 1.0;
+      g_opt.grid_theta = 50;
+      g_opt.grid_torque = 40;
+    } else {
+      return false;
+    }
+  }
+  return true;
+}
+
+// Largest difference over the unknowns, relative to the largest force of the
+// reference solution (accelerations are scaled by the total mass first so
+// that all nine entries are in newtons).
+double rel_diff(const bench_solution &x, const bench_solution &ref) {
+  double mt = g_p.M + 2.0 * g_p.m1 + g_p.m2;
+  double scale = std::fabs(ref.x[BX_A]) * mt, d = std::fabs(x.x[BX_A] - ref.x[BX_A]) * mt;
+  for (int i = 1; i < BX_COUNT; i++) scale = std::fmax(scale, std::fabs(ref.x[i]));
+  for (int i = 1; i < BX_COUNT; i++) d = std::fmax(d, std::fabs(x.x[i] - ref.x[i]));
+  return d / scale;
+}
+
+// Closed form against the dense solve, and the engine's sanity.  Returns the
+// number of failures.
+int cross_check(FILE *out) {
+  int fails = 0;
+  double e_d = 0.0, e_f = 0.0, e_ef = 0.0;
+  for (size_t i = 0; i < g_in.size(); i++) {
+    bench_solution sd, sf, ed, ef;
+    bsp_solve_d(&g_p, &g_in[i], &sd);
+    bsp_solve_f(&g_p, &g_in[i], &sf);
+    beigen_solve_d(&g_p, &g_in[i], &ed);
+    beigen_solve_f(&g_p, &g_in[i], &ef);
+    if (sd.flags & (1u << 9 | 1u << 8 | 1u << 10 | 1u << 11 | 1u << 12)) {
+      std::fprintf(stderr, "bench: input %zu flagged invalid by the library (0x%x)\n", i, sd.flags);
+      fails++;
+    }
+    e_d = std::fmax(e_d, rel_diff(sd, ed));
+    e_f = std::fmax(e_f, rel_diff(sf, ed));
+    e_ef = std::fmax(e_ef, rel_diff(ef, ed));
+  }
+  std::printf("cross-check over %zu inputs (max difference / largest force):\n", g_in.size());
+  std::printf("  sparky_d vs eigen_d %.2e (limit 1e-9)\n", e_d);
+  std::printf("  sparky_f vs eigen_d %.2e (limit 1e-4)\n", e_f);
+  std::printf("  eigen_f  vs eigen_d %.2e (limit 1e-4)\n", e_ef);
+  if (!(e_d <= 1e-9)) fails++;
+  if (!(e_f <= 1e-4)) fails++;
+  if (!(e_ef <= 1e-4)) fails++;
+  int cmin = 1 << 30, cmax = 0;
+  for (size_t i = 0; i < g_in.size(); i++) {
+    int ncon = 0;
+    double ax = 0.0;
+    if (bmj_eval(&g_in[i], &ncon, &ax) != 0) {
+      std::fprintf(stderr, "bench: MuJoCo qacc not finite at input %zu\n", i);
+      fails++;
+    }
+    cmin = ncon < cmin ? ncon : cmin;
+    cmax = ncon > cmax ? ncon : cmax;
+  }
+  std::printf("  mujoco: contacts per call %d..%d (need >= 3: wheel, box on floor, hand)\n", cmin,
+              cmax);
+  if (cmin < 3) fails++;
+  if (out) {
+    std::fprintf(out, "check_sparky_d_vs_eigen %.3e\ncheck_sparky_f_vs_eigen %.3e\n", e_d, e_f);
+    std::fprintf(out, "check_eigen_f_vs_eigen %.3e\nmujoco_contacts %d..%d\n", e_ef, cmin, cmax);
+  }
+  return fails;
+}
+
+}  // namespace
+
+int main(int argc, char **argv) {
+  if (!parse_args(argc, argv)) {
+    usage();
+    return 2;
+  }
+  if (bench_load_params(g_opt.params, &g_p) != 0) return 1;
+  if (!bsp_params_ok_d(&g_p) || !bsp_params_ok_f(&g_p)) {
+    std::fprintf(stderr, "bench: the library rejects %s\n", g_opt.params);
+    return 1;
+  }
+  if (bmj_open(g_opt.mujoco_xml, &g_p) != 0) return 1;
+  g_in.resize(kInputs);
+  bench_make_inputs(g_in.data(), g_in.size(), 12345u);
+
+  FILE *out = nullptr;
+  if (g_opt.out) {
+    out = std::fopen(g_opt.out, "w");
+    if (!out) {
+      std::perror(g_opt.out);
+      return 1;
+    }
+  }
+  std::printf("MuJoCo %s; %zu inputs; %d rounds of ~%.0f ms per contender; grid %zux%zu\n",
+              bmj_version(), g_in.size(), g_opt.rounds, g_opt.batch_ms, g_opt.grid_theta,
+              g_opt.grid_torque);
+  int fails = cross_check(out);
+
+  // Calibrate: repetitions per batch so that one batch lasts about batch_ms.
+  size_t reps[NCONT];
+  for (int c = 0; c < NCONT; c++) {
+    double ns = run_batch(c, 1);
+    double per_rep_ms = ns * double(calls_per_rep(c)) * 1e-6;
+    double r = g_opt.batch_ms / (per_rep_ms > 1e-6 ? per_rep_ms : 1e-6);
+    reps[c] = r < 1.0 ? 1 : size_t(r);
+  }
+  std::vector<double> t[NCONT];
+  for (int round = 0; round < g_opt.rounds; round++) {
+    for (int k = 0; k < NCONT; k++) {
+      int c = (k + round) % NCONT;  // rotate the order every round
+      t[c].push_back(run_batch(c, reps[c]));
+    }
+  }
+  double med[NCONT];
+  std::printf("\n%-9s %10s %10s %10s %14s  %s\n", "name", "median ns", "min ns", "max ns",
+              "calls/s/core", "what");
+  for (int c = 0; c < NCONT; c++) {
+    std::vector<double> v = t[c];
+    double lo = v[0], hi = v[0];
+    for (double x : v) {
+      lo = std::fmin(lo, x);
+      hi = std::fmax(hi, x);
+      if (!(x > 0.0) || !std::isfinite(x)) {
+        std::fprintf(stderr, "bench: %s: bad time %g\n", kName[c], x);
+        fails++;
+      }
+    }
+    med[c] = bench_median(v.data(), v.size());
+    std::printf("%-9s %10.1f %10.1f %10.1f %14.3e  %s\n", kName[c], med[c], lo, hi, 1e9 / med[c],
+                kWhat[c]);
+    if (out)
+      std::fprintf(out, "ns_%s %.2f\nns_min_%s %.2f\nns_max_%s %.2f\nreps_%s %zu\n", kName[c],
+                   med[c], kName[c], lo, kName[c], hi, kName[c], reps[c] * calls_per_rep(c));
+  }
+  struct Ratio {
+    const char *key;
+    int num, den;
+  } ratios[] = {{"eigen_d_over_sparky_d", EIGEN_D, SPARKY_D},
+                {"eigen_f_over_sparky_f", EIGEN_F, SPARKY_F},
+                {"mujoco_over_sparky_d", MUJOCO, SPARKY_D},
+                {"mujoco_over_sparky_f", MUJOCO, SPARKY_F}};
+  std::printf("\nratios of medians (goal >= 100)%s:\n", g_opt.smoke ? " [smoke run: timings not meaningful]" : "");
+  for (const Ratio &r : ratios) {
+    double q = med[r.num] / med[r.den];
+    std::printf("  %-24s %8.1f  %s\n", r.key, q, q >= 100.0 ? "meets" : "MISSES");
+    if (out) std::fprintf(out, "ratio_%s %.2f\n", r.key, q);
+  }
+  // Per-round ratios, to show the spread the noise causes.
+  if (out) {
+    for (const Ratio &r : ratios) {
+      std::vector<double> q;
+      for (size_t i = 0; i < t[r.num].size(); i++) q.push_back(t[r.num][i] / t[r.den][i]);
+      double lo = q[0], hi = q[0];
+      for (double x : q) lo = std::fmin(lo, x), hi = std::fmax(hi, x);
+      std::fprintf(out, "ratio_range_%s %.1f..%.1f\n", r.key, lo, hi);
+    }
+    std::fprintf(out, "rounds %d\nbatch_ms %.1f\ngrid %zux%zu\nmujoco_version %s\n", g_opt.rounds,
+                 g_opt.batch_ms, g_opt.grid_theta, g_opt.grid_torque, bmj_version());
+    if (std::fclose(out) != 0) {
+      std::perror(g_opt.out);
+      fails++;
+    }
+  }
+  bmj_close();
+  std::printf("(sink %g)\n", g_sink);
+  std::printf("bench_eval: %s (%d problem(s))\n", fails == 0 ? "ok" : "FAILED", fails);
+  return fails == 0 ? 0 : 1;
+}
