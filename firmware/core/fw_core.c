@@ -1,0 +1,676 @@
+/*
+ * fw_core.c - the motor controller's tick: frames in, torque out, frames out.
+ * See fw_core.h for the state machine, the timing and the rejection rules.
+ */
+#include "fw_core.h"
+
+#include <stddef.h>
+#include <string.h>
+
+#include "sparky_can.h"
+
+#define R(x) ((sparky_real)(x))
+
+/* Physical ranges of the telemetry signals (data/sparky.dbc).  Values are
+ * saturated to these before encoding; tests/firmware checks that they agree
+ * with the generated *_is_in_phys_range() functions. */
+#define TORQUE_LIM 300.0f
+#define ACCEL_LIM 30.0f
+#define FORCE_LIM 3000.0f
+#define MOMENT_LIM 300.0f
+
+/* ------------------------------------------------------------------------ */
+/* Small helpers                                                            */
+/* ------------------------------------------------------------------------ */
+
+/* Saturate to [-lim, lim]; NaN becomes 0 (never passed off as a value). */
+static float sat(sparky_real x, float lim) {
+  float f = (float)x;
+  if (!(f == f)) {
+    return 0.0f;
+  }
+  return f > lim ? lim : (f < -lim ? -lim : f);
+}
+
+static uint16_t sat_u16(uint32_t x) { return x > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)x; }
+
+static void send_frame(fw_core *c, uint32_t frame_id_node1, const uint8_t data[8]) {
+  fw_frame f;
+  f.id = FW_FRAME_ID(c->cfg.node_id, frame_id_node1);
+  f.dlc = 8;
+  f.flags = 0;
+  memcpy(f.data, data, 8);
+  if (c->tx_this_tick >= FW_TX_MAX_PER_TICK) {
+    c->tx_failures++;
+    return;
+  }
+  c->tx_this_tick++;
+  if (c->hw.send(c->hw.ctx, &f) != 0) {
+    c->tx_failures++;
+  }
+}
+
+static uint32_t period_ticks(uint32_t tick_hz, sparky_real hz) {
+  if (!(hz > R(0.0))) {
+    return 0u;
+  }
+  sparky_real p = (sparky_real)tick_hz / hz + R(0.5);
+  uint32_t n = p >= R(4.0e9) ? 4000000000u : (uint32_t)p;
+  return n < 1u ? 1u : n;
+}
+
+static void update_periods(fw_core *c) {
+  c->hb_period_ticks = period_ticks(c->cfg.tick_hz, c->cfg.heartbeat_hz);
+  if (c->hb_period_ticks == 0u) {
+    c->hb_period_ticks = 1u; /* heartbeat_hz >= 0.1 by fw_config_check */
+  }
+  uint32_t t = period_ticks(c->cfg.tick_hz, c->cfg.telemetry_hz);
+  if (t != 0u && c->tlm_period_ticks == 0u) {
+    c->next_tlm_tick = c->ticks; /* telemetry switched on: start now */
+  }
+  c->tlm_period_ticks = t;
+  if (c->next_hb_tick > c->ticks + c->hb_period_ticks) {
+    c->next_hb_tick = c->ticks + c->hb_period_ticks;
+  }
+  if (t != 0u && c->next_tlm_tick > c->ticks + t) {
+    c->next_tlm_tick = c->ticks + t;
+  }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Faults                                                                   */
+/* ------------------------------------------------------------------------ */
+
+static uint8_t fault_bit(fw_fault code) { return (uint8_t)(1u << ((unsigned)code - 1u)); }
+
+static void send_fault(fw_core *c, fw_fault code, uint8_t active, uint32_t detail) {
+  struct sparky_can_fault_t m;
+  uint8_t d[8];
+  sparky_can_fault_init(&m);
+  m.code = (uint8_t)code;
+  m.active = active;
+  m.fault_bits = c->fault_bits;
+  m.fault_seq = c->fault_seq++;
+  m.detail = detail;
+  sparky_can_fault_pack(d, &m, sizeof d);
+  send_frame(c, SPARKY_CAN_FAULT_FRAME_ID, d);
+}
+
+static void raise_fault(fw_core *c, fw_fault code, uint32_t detail) {
+  if (c->fault_bits & fault_bit(code)) {
+    return;
+  }
+  c->fault_bits = (uint8_t)(c->fault_bits | fault_bit(code));
+  send_fault(c, code, 1u, detail);
+  if (c->state != FW_STATE_ESTOP) {
+    c->state = FW_STATE_FAULT;
+  }
+  /* A controlled stop only for the watchdog, and only when asked for. */
+  c->ramping = (uint8_t)(code == FW_FAULT_WATCHDOG && c->cfg.timeout_action == FW_TIMEOUT_RAMP &&
+                         c->state == FW_STATE_FAULT);
+  if (!c->ramping) {
+    c->torque_Nm = R(0.0);
+  }
+}
+
+/* Clear every latched fault whose condition is gone; returns the remaining bits. */
+static uint8_t clear_faults(fw_core *c) {
+  for (unsigned code = 1; code < FW_FAULT_COUNT; ++code) {
+    uint8_t bit = fault_bit((fw_fault)code);
+    if (!(c->fault_bits & bit)) {
+      continue;
+    }
+    int still = (code == FW_FAULT_PARAMS &&
+                 (sparky_params_validate(&c->params) != SPARKY_OK || fw_config_check(&c->cfg) != 0)) ||
+                (code == FW_FAULT_BUS_OFF && c->bus.bus_off);
+    if (!still) {
+      c->fault_bits = (uint8_t)(c->fault_bits & ~bit);
+      send_fault(c, (fw_fault)code, 0u, 0u);
+    }
+  }
+  return c->fault_bits;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Evaluation                                                               */
+/* ------------------------------------------------------------------------ */
+
+static sparky_direction dir_of(int8_t d) {
+  return d > 0 ? SPARKY_DIR_FORWARD : (d < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
+}
+
+void fw_core_evaluate(const sparky_params *p, const fw_command *cmd, fw_eval *out) {
+  sparky_input in;
+  in.theta_rad = cmd->theta_rad;
+  in.phi_rad = cmd->phi_rad;
+  in.torque_Nm = R(0.0);
+  sparky_direction dir = dir_of(cmd->dir);
+  sparky_mode mode = (sparky_mode)cmd->contact_mode;
+  if (cmd->mode == FW_MODE_ACCEL && dir == SPARKY_DIR_REST && cmd->setpoint != R(0.0)) {
+    dir = cmd->setpoint > R(0.0) ? SPARKY_DIR_FORWARD : SPARKY_DIR_BACKWARD;
+  }
+  out->dir = dir;
+  uint32_t flags = sparky_torque_range(p, &in, dir, mode, &out->range);
+  sparky_real req = R(0.0);
+  if (cmd->mode == FW_MODE_TORQUE) {
+    req = cmd->setpoint;
+  } else if (cmd->mode == FW_MODE_ACCEL && dir != SPARKY_DIR_REST) {
+    flags |= sparky_inverse(p, &in, dir, cmd->setpoint, &req);
+  }
+  out->flags = flags & SPARKY_FLAGS_INVALID;
+  out->torque_req_Nm = req;
+  if (cmd->mode == FW_MODE_IDLE || out->flags != 0u) {
+    out->torque_Nm = R(0.0);
+    out->limiter_bits = 0u;
+    return;
+  }
+  if (out->range.flags & SPARKY_FLAG_INFEASIBLE) {
+    out->torque_Nm = R(0.0);
+    out->limiter_bits = FW_LIMIT_INFEASIBLE;
+  } else if (req < out->range.lo_Nm) {
+    out->torque_Nm = out->range.lo_Nm;
+    out->limiter_bits = out->range.lo_bits;
+  } else if (req > out->range.hi_Nm) {
+    out->torque_Nm = out->range.hi_Nm;
+    out->limiter_bits = out->range.hi_bits;
+  } else {
+    out->torque_Nm = req;
+    out->limiter_bits = 0u;
+  }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Received frames                                                          */
+/* ------------------------------------------------------------------------ */
+
+static void reject(fw_core *c, fw_reject r) { c->rejects[r]++; }
+
+static void go_estop(fw_core *c) {
+  c->state = FW_STATE_ESTOP;
+  c->ramping = 0u;
+  c->torque_Nm = R(0.0);
+  c->cmd.mode = FW_MODE_IDLE;
+}
+
+/* New session: any Seq accepted next; setpoint back to idle. */
+static void to_idle(fw_core *c) {
+  c->state = FW_STATE_IDLE;
+  c->ramping = 0u;
+  c->torque_Nm = R(0.0);
+  c->cmd.mode = FW_MODE_IDLE;
+  c->have_seq = 0u;
+}
+
+static void handle_command(fw_core *c, const uint8_t *data) {
+  struct sparky_can_command_t m;
+  sparky_can_command_unpack(&m, data, 8);
+  fw_command cmd = c->cmd;
+  if (m.mode > FW_MODE_ACCEL || !sparky_can_command_contact_mode_is_in_range(m.contact_mode) ||
+      !sparky_can_command_direction_is_in_range(m.direction)) {
+    reject(c, FW_REJ_RANGE);
+    return;
+  }
+  cmd.mode = m.mode;
+  cmd.seq = m.seq;
+  if (m.mode != FW_MODE_IDLE) {
+    int ok = sparky_can_command_theta_is_in_range(m.theta) && sparky_can_command_phi_is_in_range(m.phi);
+    if (m.mode == FW_MODE_TORQUE) {
+      ok = ok && sparky_can_command_torque_setpoint_is_in_range(m.torque_setpoint);
+      cmd.setpoint = (sparky_real)sparky_can_command_torque_setpoint_decode(m.torque_setpoint);
+    } else {
+      ok = ok && sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint);
+      cmd.setpoint = (sparky_real)sparky_can_command_accel_setpoint_decode(m.accel_setpoint);
+    }
+    if (!ok) {
+      reject(c, FW_REJ_RANGE);
+      return;
+    }
+    cmd.contact_mode = m.contact_mode;
+    cmd.dir = (int8_t)(m.direction == 1u ? 1 : (m.direction == 2u ? -1 : 0));
+    cmd.theta_rad = (sparky_real)sparky_can_command_theta_decode(m.theta);
+    cmd.phi_rad = (sparky_real)sparky_can_command_phi_decode(m.phi);
+    fw_eval ev;
+    fw_core_evaluate(&c->params, &cmd, &ev);
+    if (ev.flags != 0u) {
+      reject(c, FW_REJ_RANGE);
+      return;
+    }
+  } else {
+    cmd.setpoint = R(0.0);
+  }
+  if (c->state == FW_STATE_ESTOP || c->state == FW_STATE_BOOT ||
+      (c->state == FW_STATE_FAULT && m.mode != FW_MODE_IDLE)) {
+    reject(c, FW_REJ_STATE);
+    return;
+  }
+  if (c->have_seq) {
+    uint8_t d = (uint8_t)(m.seq - c->cmd.seq);
+    if (d == 0u || d >= 128u) {
+      reject(c, FW_REJ_SEQ);
+      return;
+    }
+  }
+  /* Accepted. */
+  c->cmd = cmd;
+  c->have_seq = 1u;
+  c->last_cmd_us = c->now_us;
+  c->wd_expired = 0u;
+  c->reply_due = c->cfg.reply_on_command;
+  if (c->state == FW_STATE_IDLE && cmd.mode != FW_MODE_IDLE) {
+    c->state = FW_STATE_ACTIVE;
+  } else if (c->state == FW_STATE_ACTIVE && cmd.mode == FW_MODE_IDLE) {
+    c->state = FW_STATE_IDLE;
+  }
+}
+
+static void send_param_reply(fw_core *c, uint8_t id, uint8_t token, fw_param_status st,
+                             sparky_error err) {
+  struct sparky_can_param_reply_t r;
+  uint8_t d[8];
+  float v = 0.0f;
+  sparky_can_param_reply_init(&r);
+  (void)fw_param_get(&c->params, &c->cfg, id, &v);
+  r.param_id = id;
+  r.token = token;
+  r.status = (uint8_t)st;
+  r.error = (uint8_t)err;
+  r.value = v;
+  sparky_can_param_reply_pack(d, &r, sizeof d);
+  send_frame(c, SPARKY_CAN_PARAM_REPLY_FRAME_ID, d);
+}
+
+static void handle_param_set(fw_core *c, const uint8_t *data) {
+  struct sparky_can_param_set_t m;
+  sparky_can_param_set_unpack(&m, data, 8);
+  fw_param_status st;
+  sparky_error err = SPARKY_OK;
+  if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
+    st = FW_PARAM_WRONG_STATE;
+  } else {
+    st = fw_param_set(&c->params, &c->cfg, m.param_id, m.value, &err);
+  }
+  switch (st) {
+  case FW_PARAM_OK: update_periods(c); break;
+  case FW_PARAM_NOT_FINITE: reject(c, FW_REJ_NOT_FINITE); break;
+  case FW_PARAM_WRONG_STATE: reject(c, FW_REJ_STATE); break;
+  default: reject(c, FW_REJ_RANGE); break;
+  }
+  send_param_reply(c, m.param_id, m.token, st, err);
+}
+
+static void handle_param_get(fw_core *c, const uint8_t *data) {
+  struct sparky_can_param_get_t m;
+  sparky_can_param_get_unpack(&m, data, 8);
+  float v;
+  fw_param_status st = fw_param_get(&c->params, &c->cfg, m.param_id, &v);
+  if (st != FW_PARAM_OK) {
+    reject(c, FW_REJ_RANGE);
+  }
+  send_param_reply(c, m.param_id, m.token, st, SPARKY_OK);
+}
+
+static void send_version(fw_core *c) {
+  struct sparky_can_version_t m;
+  uint8_t d[8];
+  sparky_can_version_init(&m);
+  m.protocol_major = FW_PROTOCOL_MAJOR;
+  m.protocol_minor = FW_PROTOCOL_MINOR;
+  m.firmware_major = FW_VERSION_MAJOR;
+  m.firmware_minor = FW_VERSION_MINOR;
+  m.firmware_patch = FW_VERSION_PATCH;
+  m.build_id = c->ident.build_id & 0xFFFFFFu;
+  sparky_can_version_pack(d, &m, sizeof d);
+  send_frame(c, SPARKY_CAN_VERSION_FRAME_ID, d);
+}
+
+static void handle_clear_faults(fw_core *c, const uint8_t *data) {
+  struct sparky_can_clear_faults_t m;
+  sparky_can_clear_faults_unpack(&m, data, 8);
+  if (c->state == FW_STATE_ESTOP && !m.clear_estop) {
+    reject(c, FW_REJ_STATE);
+    return;
+  }
+  if (c->state != FW_STATE_ESTOP && c->state != FW_STATE_FAULT) {
+    return; /* nothing to clear: accepted, no effect */
+  }
+  if (clear_faults(c) == 0u) {
+    to_idle(c);
+  } else {
+    c->state = FW_STATE_FAULT;
+    c->ramping = 0u;
+    c->torque_Nm = R(0.0);
+    c->cmd.mode = FW_MODE_IDLE;
+    c->have_seq = 0u;
+  }
+}
+
+static int is_estop(const fw_core *c, const fw_frame *f) {
+  return !(f->flags & (FW_FRAME_EXT | FW_FRAME_RTR | FW_FRAME_ERR)) && f->dlc == 8u &&
+         (f->id == SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID ||
+          f->id == FW_FRAME_ID(c->cfg.node_id, SPARKY_CAN_ESTOP_FRAME_ID));
+}
+
+static void handle_frame(fw_core *c, const fw_frame *f) {
+  if (f->flags & FW_FRAME_ERR) {
+    return;
+  }
+  if (f->flags & (FW_FRAME_EXT | FW_FRAME_RTR)) {
+    reject(c, FW_REJ_FORMAT);
+    return;
+  }
+  uint32_t node = (f->id >> FW_NODE_SHIFT) & FW_NODE_MAX;
+  uint32_t cmd = f->id & FW_CMD_MASK;
+  if (f->id > 0x7FFu || (node != c->cfg.node_id && node != 0u)) {
+    return; /* another node's traffic */
+  }
+  c->frames_handled++;
+  int known = node == 0u ? cmd == (SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID & FW_CMD_MASK)
+                         : (cmd == (SPARKY_CAN_ESTOP_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_COMMAND_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_VERSION_GET_FRAME_ID & FW_CMD_MASK));
+  if (!known) {
+    reject(c, FW_REJ_UNKNOWN_ID);
+    return;
+  }
+  if (f->dlc != 8u) {
+    reject(c, FW_REJ_DLC);
+    return;
+  }
+  switch (cmd) {
+  case SPARKY_CAN_ESTOP_FRAME_ID & FW_CMD_MASK: go_estop(c); break; /* also broadcast (cmd 0) */
+  case SPARKY_CAN_COMMAND_FRAME_ID & FW_CMD_MASK: handle_command(c, f->data); break;
+  case SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK: handle_clear_faults(c, f->data); break;
+  case SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK: handle_param_set(c, f->data); break;
+  case SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK: handle_param_get(c, f->data); break;
+  default: send_version(c); break; /* VersionGet */
+  }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Periodic frames                                                          */
+/* ------------------------------------------------------------------------ */
+
+static void send_heartbeat_group(fw_core *c) {
+  uint8_t d[8];
+  uint64_t up_us = c->now_us - c->boot_us;
+
+  struct sparky_can_heartbeat_t hb;
+  sparky_can_heartbeat_init(&hb);
+  hb.state = (uint8_t)c->state;
+  hb.control_mode = c->cmd.mode;
+  hb.watchdog_expired = c->wd_expired;
+  hb.hb_seq = c->hb_seq++;
+  hb.cmd_seq_echo = c->cmd.seq;
+  hb.fault_bits = c->fault_bits;
+  hb.limiter_bits = (uint16_t)(c->out.limiter_bits & 0x3FFFu);
+  hb.uptime = (uint16_t)((up_us / 100000u) & 0xFFFFu);
+  sparky_can_heartbeat_pack(d, &hb, sizeof d);
+  send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, d);
+
+  struct sparky_can_bus_health_t bh;
+  sparky_can_bus_health_init(&bh);
+  bh.tx_errors = c->bus.tx_errors;
+  bh.rx_errors = c->bus.rx_errors;
+  bh.bus_off_count = sat_u16(c->bus.bus_off_count);
+  bh.rx_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost);
+  bh.tx_failures = sat_u16(c->tx_failures);
+  sparky_can_bus_health_pack(d, &bh, sizeof d);
+  send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, d);
+
+  struct sparky_can_rejects_t rj;
+  sparky_can_rejects_init(&rj);
+  rj.rej_dlc = (uint8_t)c->rejects[FW_REJ_DLC];
+  rj.rej_unknown_id = (uint8_t)c->rejects[FW_REJ_UNKNOWN_ID];
+  rj.rej_format = (uint8_t)c->rejects[FW_REJ_FORMAT];
+  rj.rej_not_finite = (uint8_t)c->rejects[FW_REJ_NOT_FINITE];
+  rj.rej_range = (uint8_t)c->rejects[FW_REJ_RANGE];
+  rj.rej_state = (uint8_t)c->rejects[FW_REJ_STATE];
+  rj.rej_seq = (uint8_t)c->rejects[FW_REJ_SEQ];
+  rj.rej_overrun = (uint8_t)c->rejects[FW_REJ_OVERRUN];
+  sparky_can_rejects_pack(d, &rj, sizeof d);
+  send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, d);
+
+  struct sparky_can_timing_t tm;
+  sparky_can_timing_init(&tm);
+  tm.uptime_ms = (uint32_t)((up_us / 1000u) & 0xFFFFFFFFu);
+  tm.tick_cycles = sat_u16(c->tick_cycles);
+  tm.tick_cycles_max = sat_u16(c->tick_cycles_max);
+  sparky_can_timing_pack(d, &tm, sizeof d);
+  send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, d);
+}
+
+static void send_telemetry_torque(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_telemetry_torque_t t;
+  sparky_can_telemetry_torque_init(&t);
+  t.torque_applied = sparky_can_telemetry_torque_torque_applied_encode(sat(c->torque_Nm, TORQUE_LIM));
+  t.torque_requested =
+      sparky_can_telemetry_torque_torque_requested_encode(sat(c->out.torque_req_Nm, TORQUE_LIM));
+  t.accel_predicted = sparky_can_telemetry_torque_accel_predicted_encode(sat(c->st.a_mps2, ACCEL_LIM));
+  t.cmd_seq_echo = c->cmd.seq;
+  t.tlm_seq = c->tlm_seq++;
+  sparky_can_telemetry_torque_pack(d, &t, sizeof d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, d);
+}
+
+static void send_telemetry(fw_core *c) {
+  uint8_t d[8];
+  const sparky_state *s = &c->st;
+  send_telemetry_torque(c);
+
+  struct sparky_can_telemetry_forces_t f;
+  sparky_can_telemetry_forces_init(&f);
+  f.f_lx = sparky_can_telemetry_forces_f_lx_encode(sat(s->F_Lx_N, FORCE_LIM));
+  f.f_ly = sparky_can_telemetry_forces_f_ly_encode(sat(s->F_Ly_N, FORCE_LIM));
+  f.f_ox = sparky_can_telemetry_forces_f_ox_encode(sat(s->F_Ox_N, FORCE_LIM));
+  f.f_oy = sparky_can_telemetry_forces_f_oy_encode(sat(s->F_Oy_N, FORCE_LIM));
+  sparky_can_telemetry_forces_pack(d, &f, sizeof d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, d);
+
+  struct sparky_can_telemetry_margins_a_t a;
+  sparky_can_telemetry_margins_a_init(&a);
+  a.margin_floor = sparky_can_telemetry_margins_a_margin_floor_encode(sat(s->margins.floor_N, FORCE_LIM));
+  a.margin_contact =
+      sparky_can_telemetry_margins_a_margin_contact_encode(sat(s->margins.contact_N, FORCE_LIM));
+  a.margin_contact_dir =
+      sparky_can_telemetry_margins_a_margin_contact_dir_encode(sat(s->margins.contact_dir_N, FORCE_LIM));
+  a.margin_slip = sparky_can_telemetry_margins_a_margin_slip_encode(sat(s->margins.slip_N, FORCE_LIM));
+  sparky_can_telemetry_margins_a_pack(d, &a, sizeof d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, d);
+
+  struct sparky_can_telemetry_margins_b_t b;
+  sparky_can_telemetry_margins_b_init(&b);
+  b.margin_tip_front =
+      sparky_can_telemetry_margins_b_margin_tip_front_encode(sat(s->margins.tip_front_Nm, MOMENT_LIM));
+  b.margin_tip_back =
+      sparky_can_telemetry_margins_b_margin_tip_back_encode(sat(s->margins.tip_back_Nm, MOMENT_LIM));
+  b.margin_torque =
+      sparky_can_telemetry_margins_b_margin_torque_encode(sat(s->margins.torque_Nm, TORQUE_LIM));
+  b.margin_stick = sparky_can_telemetry_margins_b_margin_stick_encode(sat(s->margins.stick_N, FORCE_LIM));
+  sparky_can_telemetry_margins_b_pack(d, &b, sizeof d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, d);
+
+  struct sparky_can_telemetry_range_t r;
+  sparky_can_telemetry_range_init(&r);
+  r.torque_lo = sparky_can_telemetry_range_torque_lo_encode(sat(c->out.range.lo_Nm, TORQUE_LIM));
+  r.torque_hi = sparky_can_telemetry_range_torque_hi_encode(sat(c->out.range.hi_Nm, TORQUE_LIM));
+  r.lo_bits = (uint16_t)(c->out.range.lo_bits & 0x3FFFu);
+  r.hi_bits = (uint16_t)(c->out.range.hi_bits & 0x3FFFu);
+  sparky_can_telemetry_range_pack(d, &r, sizeof d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, d);
+}
+
+/* ------------------------------------------------------------------------ */
+/* The tick                                                                 */
+/* ------------------------------------------------------------------------ */
+
+fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
+  fw_config cfg;
+  cfg.node_id = node_id;
+  cfg.tick_hz = tick_hz;
+  cfg.watchdog_s = R(0.1);
+  cfg.timeout_action = FW_TIMEOUT_ZERO;
+  cfg.stop_ramp_Nmps = R(100.0);
+  cfg.telemetry_hz = (sparky_real)tick_hz < R(100.0) ? (sparky_real)tick_hz : R(100.0);
+  cfg.heartbeat_hz = (sparky_real)tick_hz < R(10.0) ? (sparky_real)tick_hz : R(10.0);
+  cfg.reply_on_command = 0u;
+  return cfg;
+}
+
+int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky_params *params,
+                 const fw_identity *ident) {
+  if (c == NULL || hw == NULL || cfg == NULL || params == NULL || hw->send == NULL ||
+      hw->receive == NULL || hw->now_us == NULL || hw->set_torque == NULL) {
+    return -1;
+  }
+  memset(c, 0, sizeof *c);
+  c->hw = *hw;
+  c->cfg = *cfg;
+  c->params = *params;
+  if (ident != NULL) {
+    c->ident = *ident;
+  }
+  c->state = FW_STATE_BOOT;
+  c->cmd.mode = FW_MODE_IDLE;
+  c->cmd.contact_mode = SPARKY_MODE_PUSH;
+  c->cmd.dir = 0;
+  c->cmd.theta_rad = R(1.5707963267948966);
+  c->cmd.phi_rad = R(0.0);
+  return 0;
+}
+
+static void boot(fw_core *c) {
+  c->boot_us = c->now_us;
+  uint32_t bits = sparky_params_check(&c->params);
+  int cfg_bad = fw_config_check(&c->cfg) != 0;
+  if (cfg_bad) {
+    /* Keep running with sane periods so the fault can be reported. */
+    fw_config d = fw_config_default(c->cfg.node_id >= 1u && c->cfg.node_id <= 63u ? c->cfg.node_id : 63u,
+                                    c->cfg.tick_hz >= 1u && c->cfg.tick_hz <= 10000u ? c->cfg.tick_hz
+                                                                                   : 1000u);
+    c->cfg = d;
+  }
+  update_periods(c);
+  c->next_hb_tick = 0u;
+  c->next_tlm_tick = 0u;
+  send_version(c);
+  if (bits != 0u || cfg_bad) {
+    raise_fault(c, FW_FAULT_PARAMS, cfg_bad ? 0x80000000u : bits);
+  } else {
+    c->state = FW_STATE_IDLE;
+  }
+}
+
+static void read_frames(fw_core *c) {
+  fw_frame f;
+  unsigned n = 0;
+  while (n < FW_RX_HANDLE_MAX && c->hw.receive(c->hw.ctx, &f) == 1) {
+    handle_frame(c, &f);
+    ++n;
+  }
+  if (n < FW_RX_HANDLE_MAX) {
+    return;
+  }
+  for (unsigned i = 0; i < FW_RX_DRAIN_MAX && c->hw.receive(c->hw.ctx, &f) == 1; ++i) {
+    if (is_estop(c, &f)) {
+      go_estop(c);
+    } else {
+      reject(c, FW_REJ_OVERRUN);
+    }
+  }
+}
+
+static void update_bus(fw_core *c) {
+  if (c->hw.bus_status != NULL) {
+    c->hw.bus_status(c->hw.ctx, &c->bus);
+  }
+  if (c->bus.bus_off && !c->bus_off_prev) {
+    raise_fault(c, FW_FAULT_BUS_OFF, c->bus.bus_off_count);
+  }
+  c->bus_off_prev = c->bus.bus_off;
+}
+
+static void watchdog(fw_core *c) {
+  if (!c->have_seq && c->state != FW_STATE_ACTIVE) {
+    return;
+  }
+  uint64_t age_us = c->now_us - c->last_cmd_us;
+  uint64_t limit_us = (uint64_t)(c->cfg.watchdog_s * R(1.0e6) + R(0.5));
+  if (age_us < limit_us) {
+    return;
+  }
+  c->have_seq = 0u; /* session over: the next Command may use any Seq */
+  if (c->state == FW_STATE_ACTIVE) {
+    c->wd_expired = 1u;
+    uint64_t ms = age_us / 1000u;
+    raise_fault(c, FW_FAULT_WATCHDOG, ms > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)ms);
+    c->cmd.mode = FW_MODE_IDLE;
+  }
+}
+
+static void control(fw_core *c) {
+  fw_core_evaluate(&c->params, &c->cmd, &c->out);
+  if (c->state == FW_STATE_ACTIVE) {
+    if (c->out.flags != 0u) {
+      raise_fault(c, FW_FAULT_NUMERIC, c->out.flags);
+    } else {
+      c->torque_Nm = c->out.torque_Nm;
+    }
+  }
+  if (c->state != FW_STATE_ACTIVE) {
+    if (c->ramping) {
+      sparky_real step = c->cfg.stop_ramp_Nmps / (sparky_real)c->cfg.tick_hz;
+      sparky_real t = c->torque_Nm;
+      t = t > step ? t - step : (t < -step ? t + step : R(0.0));
+      c->torque_Nm = t;
+      c->ramping = (uint8_t)(t != R(0.0));
+    } else {
+      c->torque_Nm = R(0.0);
+    }
+  }
+  sparky_input in;
+  in.theta_rad = c->cmd.theta_rad;
+  in.phi_rad = c->cmd.phi_rad;
+  in.torque_Nm = c->torque_Nm;
+  (void)sparky_forward(&c->params, &in, c->out.dir, (sparky_mode)c->cmd.contact_mode, &c->st);
+  c->hw.set_torque(c->hw.ctx, c->torque_Nm);
+}
+
+static void periodic(fw_core *c) {
+  if (c->ticks >= c->next_hb_tick) {
+    send_heartbeat_group(c);
+    c->next_hb_tick = c->ticks + c->hb_period_ticks;
+  }
+  if (c->tlm_period_ticks != 0u && c->ticks >= c->next_tlm_tick) {
+    send_telemetry(c);
+    c->next_tlm_tick = c->ticks + c->tlm_period_ticks;
+    c->reply_due = 0u; /* the periodic TelemetryTorque already carries the echo */
+  }
+  if (c->reply_due) {
+    send_telemetry_torque(c);
+    c->reply_due = 0u;
+  }
+}
+
+void fw_core_tick(fw_core *c) {
+  uint32_t c0 = c->hw.cycles != NULL ? c->hw.cycles(c->hw.ctx) : 0u;
+  c->tx_this_tick = 0u;
+  c->now_us = c->hw.now_us(c->hw.ctx);
+  if (c->state == FW_STATE_BOOT) {
+    boot(c);
+  }
+  read_frames(c);
+  update_bus(c);
+  watchdog(c);
+  control(c);
+  periodic(c);
+  c->ticks++;
+  uint32_t c1 = c->hw.cycles != NULL ? c->hw.cycles(c->hw.ctx) : 0u;
+  c->tick_cycles = c1 - c0;
+  if (c->tick_cycles > c->tick_cycles_max) {
+    c->tick_cycles_max = c->tick_cycles;
+  }
+}

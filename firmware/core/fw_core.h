@@ -1,0 +1,242 @@
+/*
+ * fw_core.h - the Sparky motor controller: state machine, watchdog, command
+ * handling, CAN protocol.  One call of fw_core_tick() is one control tick.
+ *
+ * Platform-independent C11: no heap, no stdio, no OS, no global mutable
+ * state (everything lives in struct fw_core, owned by the port).  Compiles
+ * against either build of the library (define SPARKY_SINGLE for the float
+ * build used on the Cortex-M4F).  The port supplies the hardware layer
+ * (fw_hw.h) and calls fw_core_tick() at cfg.tick_hz.
+ *
+ * PROTOCOL (data/sparky.dbc, docs/protocol.md): 11-bit ids
+ *   id = node_id << 5 | command_id, node_id 1..63, command_id 0..31;
+ *   node id 0 is the broadcast address (EstopBroadcast, id 0, only).
+ *   All frames are 8 bytes, little-endian; packing is the cantools-generated
+ *   firmware/proto/sparky_can.[ch].
+ *
+ * STATES (Heartbeat.State) and transitions:
+ *   BOOT   -> IDLE    first tick, when the parameters and config are valid
+ *   BOOT   -> FAULT   first tick otherwise (fault params_invalid)
+ *   IDLE   -> ACTIVE  accepted Command with mode torque or accel
+ *   ACTIVE -> IDLE    accepted Command with mode idle
+ *   ACTIVE -> FAULT   watchdog expiry (fault watchdog; timeout action),
+ *                     bus-off (fault bus_off), invalid evaluation (numeric)
+ *   IDLE   -> FAULT   bus-off
+ *   FAULT  -> IDLE    ClearFaults, once no fault condition remains
+ *                     (params valid, bus not off)
+ *   any    -> ESTOP   Estop or EstopBroadcast: torque 0 in the same tick
+ *   ESTOP  -> IDLE    ClearFaults with ClearEstop = 1 (-> FAULT if a fault
+ *                     condition remains)
+ *   Torque is 0 in every state but ACTIVE, except during a controlled stop
+ *   (FAULT by watchdog with timeout_action = ramp: linear ramp to 0).
+ *
+ * PER TICK (fixed work; the order matters for the timing guarantees):
+ *   1. read the clock once (now);
+ *   2. BOOT only: validate, send Version;
+ *   3. handle up to FW_RX_HANDLE_MAX received frames; then take up to
+ *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
+ *      except that an Estop among them is still obeyed;
+ *   4. bus status (bus-off fault);
+ *   5. watchdog: in ACTIVE, if now - (time of the last accepted Command)
+ *      >= watchdog_s, the fault is raised and the torque drops in this
+ *      same tick, so the drop comes at most one tick period after the
+ *      deadline;
+ *   6. evaluate the setpoint with the library (torque range, inverse
+ *      dynamics, forward solution at the applied torque) and call
+ *      set_torque() once;
+ *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing every
+ *      round(tick_hz / heartbeat_hz) ticks, the five Telemetry* frames every
+ *      round(tick_hz / telemetry_hz) ticks (both from the first tick).
+ *
+ * COMMANDS: the setpoint stays in force until the next accepted Command.
+ *   torque mode: the requested torque is clamped into the feasible interval
+ *     of sparky_torque_range() (torque limit, traction, tipping, contact,
+ *     floor, stick); LimiterBits = lo_bits or hi_bits of the side that
+ *     clamps (0 when nothing clamps); INFEASIBLE (bit 13) when no torque is
+ *     feasible: the torque is then 0.  Clamping is not a fault.
+ *   accel mode: torque = sparky_inverse(setpoint), then clamped the same
+ *     way.  Direction REST with a non-zero acceleration uses the sign of the
+ *     acceleration (the object starts to slide that way); REST with 0 holds
+ *     torque 0 clamped into the rest interval.
+ *   idle mode: torque 0; Theta, Phi and the setpoint are not checked.
+ *
+ * REJECTED FRAMES (counted per class, reported in Rejects; a rejected
+ * frame never changes the torque, the state, the watchdog or the sequence):
+ *   format     extended (29-bit) id or remote frame
+ *   unknown_id command id not in the protocol for this direction, or a
+ *              broadcast id other than EstopBroadcast
+ *   dlc        length != 8
+ *   not_finite ParamSet value NaN or infinite
+ *   range      a signal outside its DBC range, an enum out of range, a
+ *              Command whose theta/phi/mode make the model invalid
+ *              (SPARKY_FLAGS_INVALID), ParamSet out of limits / invalid
+ *              model / read-only / unknown parameter id
+ *   state      Command with mode torque/accel in FAULT, any Command in
+ *              ESTOP, ParamSet in ACTIVE, ClearFaults without ClearEstop
+ *              in ESTOP
+ *   seq        Command whose Seq does not advance: (seq - last) mod 256
+ *              is 0 or >= 128.  The check restarts (any Seq accepted) at
+ *              boot, after ClearFaults, and when no Command was accepted
+ *              for watchdog_s (a new session)
+ *   overrun    frames beyond FW_RX_HANDLE_MAX in one tick
+ * Frames for other node ids are ignored and not counted; error frames are
+ * the port's (fw_bus_status).
+ */
+#ifndef SPARKY_FW_CORE_H
+#define SPARKY_FW_CORE_H
+
+#include <stdint.h>
+
+#include <sparky/sparky.h>
+
+#include "fw_hw.h"
+#include "fw_params.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define FW_PROTOCOL_MAJOR 1
+#define FW_PROTOCOL_MINOR 0
+#define FW_VERSION_MAJOR 1
+#define FW_VERSION_MINOR 0
+#define FW_VERSION_PATCH 0
+
+/** Frames fully handled per tick. */
+#define FW_RX_HANDLE_MAX 16
+/** Frames discarded (counted as overrun) per tick after the handled ones. */
+#define FW_RX_DRAIN_MAX 64
+/** Upper bound of send() calls per tick: one reply per handled frame, four
+ *  fault events, Version, four heartbeat-group and five telemetry frames,
+ *  one reply-on-command TelemetryTorque. */
+#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 1 + 4 + 5 + 1)
+
+/** Command id = low 5 bits of the frame id. */
+#define FW_NODE_SHIFT 5u
+#define FW_CMD_MASK 0x1Fu
+#define FW_NODE_MAX 63u
+/** Frame id of command cmd_id (a *_FRAME_ID of sparky_can.h, node 1) for node. */
+#define FW_FRAME_ID(node, frame_id_node1) \
+  ((((uint32_t)(node)) << FW_NODE_SHIFT) | ((uint32_t)(frame_id_node1) & FW_CMD_MASK))
+
+typedef enum fw_state {
+  FW_STATE_BOOT = 0,
+  FW_STATE_IDLE = 1,
+  FW_STATE_ACTIVE = 2,
+  FW_STATE_FAULT = 3,
+  FW_STATE_ESTOP = 4
+} fw_state;
+
+typedef enum fw_control_mode { FW_MODE_IDLE = 0, FW_MODE_TORQUE = 1, FW_MODE_ACCEL = 2 } fw_control_mode;
+
+/** Fault codes (Fault.Code); latched fault bit = 1 << (code - 1). */
+typedef enum fw_fault {
+  FW_FAULT_NONE = 0,
+  FW_FAULT_WATCHDOG = 1, /**< no valid Command for watchdog_s while ACTIVE; detail: ms since the last */
+  FW_FAULT_PARAMS = 2,   /**< parameter set invalid at boot; detail: sparky_params_check() bits,
+                              or 0x80000000 when the controller config is invalid */
+  FW_FAULT_BUS_OFF = 3,  /**< the CAN controller went bus-off / the link went down; detail: count */
+  FW_FAULT_NUMERIC = 4,  /**< the library flagged an invalid evaluation while ACTIVE; detail: flags */
+  FW_FAULT_COUNT = 5
+} fw_fault;
+
+/** Rejected-frame classes (index into fw_core.rejects). */
+typedef enum fw_reject {
+  FW_REJ_DLC = 0,
+  FW_REJ_UNKNOWN_ID,
+  FW_REJ_FORMAT,
+  FW_REJ_NOT_FINITE,
+  FW_REJ_RANGE,
+  FW_REJ_STATE,
+  FW_REJ_SEQ,
+  FW_REJ_OVERRUN,
+  FW_REJ_COUNT
+} fw_reject;
+
+/** LimiterBits value when no torque is feasible. */
+#define FW_LIMIT_INFEASIBLE SPARKY_FLAG_INFEASIBLE
+
+/** The setpoint in force. */
+typedef struct fw_command {
+  uint8_t mode;         /**< fw_control_mode */
+  uint8_t contact_mode; /**< sparky_mode */
+  int8_t dir;           /**< sparky_direction as sent */
+  uint8_t seq;
+  sparky_real setpoint; /**< N*m (torque) or m/s^2 (accel) */
+  sparky_real theta_rad, phi_rad;
+} fw_command;
+
+/** Result of evaluating a setpoint. */
+typedef struct fw_eval {
+  sparky_real torque_req_Nm; /**< before clamping */
+  sparky_real torque_Nm;     /**< after clamping */
+  uint32_t limiter_bits;     /**< constraint bits that clamp (0: none) */
+  uint32_t flags;            /**< invalid flags of the evaluation (0 if usable) */
+  sparky_direction dir;      /**< direction used */
+  sparky_torque_interval range;
+} fw_eval;
+
+/** Firmware identity for the Version frame. */
+typedef struct fw_identity {
+  uint32_t build_id; /**< 24 bits of the source revision, 0 if unknown */
+} fw_identity;
+
+typedef struct fw_core {
+  fw_hw hw;
+  fw_config cfg;
+  sparky_params params;
+  fw_identity ident;
+
+  fw_state state;
+  uint8_t fault_bits; /**< latched faults */
+  fw_command cmd;
+  uint8_t have_seq;      /**< a Command was accepted in the current session */
+  uint64_t last_cmd_us;  /**< time of the last accepted Command */
+  uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
+  uint8_t ramping;       /**< controlled stop in progress */
+  uint8_t reply_due;     /**< send TelemetryTorque at the end of this tick */
+
+  fw_eval out;           /**< evaluation of this tick */
+  sparky_state st;       /**< forward solution at the applied torque */
+  sparky_real torque_Nm; /**< torque given to set_torque() this tick */
+
+  uint32_t rejects[FW_REJ_COUNT];
+  uint32_t tx_failures;
+  uint32_t frames_handled;
+  uint8_t hb_seq, tlm_seq, fault_seq;
+  uint8_t bus_off_prev;
+  fw_bus_status bus;
+
+  uint64_t now_us, boot_us;
+  uint64_t ticks; /**< ticks run */
+  uint32_t hb_period_ticks, tlm_period_ticks; /**< tlm 0: off */
+  uint64_t next_hb_tick, next_tlm_tick;
+  uint32_t tick_cycles, tick_cycles_max;
+  uint32_t tx_this_tick;
+} fw_core;
+
+/** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,
+ *  receive, now_us and set_torque must be non-NULL.  cfg and params are
+ *  copied (params: usually SPARKY_PARAMS_DEFAULT_INIT from
+ *  firmware/params/sparky_params_default.h); they are validated in the first
+ *  tick.  Returns 0, or -1 if a required pointer is NULL. */
+int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky_params *params,
+                 const fw_identity *ident);
+
+/** Default controller settings for node_id at tick_hz: watchdog 0.1 s, zero
+ *  torque on timeout, ramp 100 N*m/s, telemetry 100 Hz (capped at tick_hz),
+ *  heartbeat 10 Hz (capped at tick_hz), no reply on command. */
+fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz);
+
+/** One control tick (see the file comment). */
+void fw_core_tick(fw_core *c);
+
+/** Evaluate a setpoint with the core's parameters (pure; used by the tick
+ *  and by tests). */
+void fw_core_evaluate(const sparky_params *p, const fw_command *cmd, fw_eval *out);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

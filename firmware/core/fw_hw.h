@@ -1,0 +1,86 @@
+/*
+ * fw_hw.h - the hardware layer under the firmware core: what a port implements.
+ *
+ * The core (fw_core.h) never touches a device, an OS or a clock directly; it
+ * calls these functions through a fw_hw table that the port fills in:
+ *   firmware/port/linux/     SocketCAN raw socket, CLOCK_MONOTONIC
+ *   firmware/port/stm32f405/ bxCAN, SysTick/TIM, DWT cycle counter
+ *   tests/firmware/          a fake with a scripted clock and frame queues
+ *
+ * Contract for every function (the core relies on it):
+ *   - Non-blocking and bounded: each call returns in a fixed, short time.
+ *     The core calls receive() at most FW_RX_HANDLE_MAX + FW_RX_DRAIN_MAX
+ *     times, send() at most FW_TX_MAX_PER_TICK times and set_torque()
+ *     exactly once per fw_core_tick().
+ *   - Called only from the context that runs fw_core_tick() (no locking in
+ *     the core).  An interrupt-driven port buffers frames in its own queue.
+ *   - ctx is the port's own pointer, passed back unchanged.
+ */
+#ifndef SPARKY_FW_HW_H
+#define SPARKY_FW_HW_H
+
+#include <stdint.h>
+
+#include <sparky/sparky.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Frame flags (fw_frame.flags). */
+enum {
+  FW_FRAME_EXT = 1u << 0, /**< 29-bit identifier (the protocol uses 11-bit only: rejected) */
+  FW_FRAME_RTR = 1u << 1, /**< remote request (not used by the protocol: rejected) */
+  FW_FRAME_ERR = 1u << 2  /**< an error frame reported by the controller (ignored by the core;
+                               the port accounts for it in fw_bus_status) */
+};
+
+/** One classic CAN frame. */
+typedef struct fw_frame {
+  uint32_t id;     /**< 11-bit (0..0x7FF) unless FW_FRAME_EXT */
+  uint8_t dlc;     /**< data length 0..8; the protocol's frames are all 8 */
+  uint8_t flags;   /**< FW_FRAME_* */
+  uint8_t data[8]; /**< payload; bytes beyond dlc are unspecified */
+} fw_frame;
+
+/** Controller-level bus health, as the port knows it. */
+typedef struct fw_bus_status {
+  uint8_t tx_errors;      /**< transmit error counter (TEC), 0 if the device hides it */
+  uint8_t rx_errors;      /**< receive error counter (REC), 0 if unknown (saturated at 255) */
+  uint32_t bus_off_count; /**< times the controller went bus-off since boot */
+  uint32_t rx_lost;       /**< frames the port/driver dropped before the core saw them
+                               (hardware FIFO overrun, socket queue overflow) */
+  uint8_t bus_off;        /**< 1 while the controller is bus-off (or the link is down) */
+} fw_bus_status;
+
+/** The hardware layer.  All function pointers are required except cycles
+ *  and bus_status, which may be NULL (then 0 / all-zero are reported). */
+typedef struct fw_hw {
+  void *ctx;
+  /** Queue one frame for transmission.  Returns 0 when queued, non-zero when
+   *  it could not be (TX queue full, link down); the core counts failures
+   *  (BusHealth.TxFailures) and never retries. */
+  int (*send)(void *ctx, const fw_frame *f);
+  /** Take the oldest received frame.  Returns 1 and fills *f when there was
+   *  one, 0 when the queue is empty.  Frames the port filtered out (other
+   *  nodes' ids) need not be delivered. */
+  int (*receive)(void *ctx, fw_frame *f);
+  /** Monotonic time in microseconds since an arbitrary origin; never goes
+   *  back.  Read once per tick.  Wraps after 2^64 us (never, in practice). */
+  uint64_t (*now_us)(void *ctx);
+  /** Drive the motor: total wheel torque in N*m (both wheels), T > 0 forward.
+   *  Called exactly once per tick with a finite value in [-T_max, T_max]. */
+  void (*set_torque)(void *ctx, sparky_real torque_Nm);
+  /** Free-running cycle counter (DWT CYCCNT on the MCU; ns on Linux).  Read
+   *  at the start and end of each tick; differences are taken modulo 2^32.
+   *  May be NULL. */
+  uint32_t (*cycles)(void *ctx);
+  /** Fill *st with the current bus health.  May be NULL. */
+  void (*bus_status)(void *ctx, fw_bus_status *st);
+} fw_hw;
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

@@ -1,0 +1,161 @@
+/*
+ * fw_params.c - parameter table, read and write with validation.
+ */
+#include "fw_params.h"
+
+#include <stddef.h>
+#include <string.h>
+
+#define VMAX SPARKY_VALUE_MAX
+
+const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
+    {FW_PARAM_M1, "m1", "kg", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_M2, "m2", "kg", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_M, "M", "kg", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_R1, "r1", "m", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_R2, "r2", "m", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_L2, "l2", "m", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_MU3, "mu3", "", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_G, "g", "m/s^2", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_E_X, "e_x", "m", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_E_Y, "e_y", "m", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_L_L, "l_L", "m", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_MU_W, "mu_w", "", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_MU_L, "mu_L", "", 0, 0, -VMAX, VMAX},
+    {FW_PARAM_T_MAX, "T_max", "Nm", 0, 0, -VMAX, FW_TORQUE_MAX_NM},
+    {FW_PARAM_EQ6_INERTIA, "eq6_inertia", "", 0, 1, -VMAX, VMAX},
+    {FW_PARAM_WATCHDOG_S, "watchdog_s", "s", 0, 0, 0.001, 60.0},
+    {FW_PARAM_TIMEOUT_ACTION, "timeout_action", "", 0, 1, 0.0, 1.0},
+    {FW_PARAM_STOP_RAMP, "stop_ramp_Nmps", "Nm/s", 0, 0, 0.001, 1e5},
+    {FW_PARAM_TELEMETRY_HZ, "telemetry_hz", "Hz", 0, 0, 0.0, 10000.0},
+    {FW_PARAM_HEARTBEAT_HZ, "heartbeat_hz", "Hz", 0, 0, 0.1, 10000.0},
+    {FW_PARAM_REPLY_ON_COMMAND, "reply_on_command", "", 0, 1, 0.0, 1.0},
+    {FW_PARAM_TICK_HZ, "tick_hz", "Hz", 1, 1, 1.0, 10000.0},
+    {FW_PARAM_NODE_ID, "node_id", "", 1, 1, 1.0, 63.0},
+};
+
+/* Offsets of the model fields, indexed by id 0..14 (struct order). */
+static const size_t model_offset[FW_PARAM_EQ6_INERTIA + 1] = {
+    offsetof(sparky_params, m1_kg),  offsetof(sparky_params, m2_kg),    offsetof(sparky_params, M_kg),
+    offsetof(sparky_params, r1_m),   offsetof(sparky_params, r2_m),     offsetof(sparky_params, l2_m),
+    offsetof(sparky_params, mu3),    offsetof(sparky_params, g_mps2),   offsetof(sparky_params, e_x_m),
+    offsetof(sparky_params, e_y_m),  offsetof(sparky_params, l_L_m),    offsetof(sparky_params, mu_w),
+    offsetof(sparky_params, mu_L),   offsetof(sparky_params, T_max_Nm), offsetof(sparky_params, eq6_inertia),
+};
+
+static sparky_real *model_field(sparky_params *p, uint32_t id) {
+  return (sparky_real *)(void *)((unsigned char *)p + model_offset[id]);
+}
+
+static sparky_real model_value(const sparky_params *p, uint32_t id) {
+  return *(const sparky_real *)(const void *)((const unsigned char *)p + model_offset[id]);
+}
+
+const fw_param_desc *fw_param_by_id(uint32_t id) {
+  for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
+    if (fw_param_table[i].id == id) {
+      return &fw_param_table[i];
+    }
+  }
+  return NULL;
+}
+
+const fw_param_desc *fw_param_by_name(const char *name) {
+  if (name == NULL) {
+    return NULL;
+  }
+  for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
+    if (strcmp(fw_param_table[i].name, name) == 0) {
+      return &fw_param_table[i];
+    }
+  }
+  return NULL;
+}
+
+fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint32_t id,
+                             float *value) {
+  if (fw_param_by_id(id) == NULL) {
+    *value = 0.0f;
+    return FW_PARAM_UNKNOWN_ID;
+  }
+  if (id <= FW_PARAM_EQ6_INERTIA) {
+    *value = (float)model_value(p, id);
+    return FW_PARAM_OK;
+  }
+  switch (id) {
+  case FW_PARAM_WATCHDOG_S: *value = (float)cfg->watchdog_s; break;
+  case FW_PARAM_TIMEOUT_ACTION: *value = (float)cfg->timeout_action; break;
+  case FW_PARAM_STOP_RAMP: *value = (float)cfg->stop_ramp_Nmps; break;
+  case FW_PARAM_TELEMETRY_HZ: *value = (float)cfg->telemetry_hz; break;
+  case FW_PARAM_HEARTBEAT_HZ: *value = (float)cfg->heartbeat_hz; break;
+  case FW_PARAM_REPLY_ON_COMMAND: *value = (float)cfg->reply_on_command; break;
+  case FW_PARAM_TICK_HZ: *value = (float)cfg->tick_hz; break;
+  default: *value = (float)cfg->node_id; break; /* FW_PARAM_NODE_ID */
+  }
+  return FW_PARAM_OK;
+}
+
+static int is_finite_f(float v) { return v == v && v - v == 0.0f; }
+
+/* Rate limits that depend on the tick rate: 0 (telemetry only) or >= 0.1 Hz
+ * and no faster than the tick. */
+static int rate_ok(double hz, uint32_t tick_hz, int allow_zero) {
+  if (allow_zero && hz == 0.0) {
+    return 1;
+  }
+  return hz >= 0.1 && hz <= (double)tick_hz;
+}
+
+fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, float value,
+                             sparky_error *sparky_err) {
+  *sparky_err = SPARKY_OK;
+  const fw_param_desc *d = fw_param_by_id(id);
+  if (d == NULL) {
+    return FW_PARAM_UNKNOWN_ID;
+  }
+  if (d->read_only) {
+    return FW_PARAM_READ_ONLY;
+  }
+  if (!is_finite_f(value)) {
+    return FW_PARAM_NOT_FINITE;
+  }
+  double v = (double)value;
+  if (v < d->min || v > d->max || (d->integer && v != (double)(int32_t)value)) {
+    return FW_PARAM_OUT_OF_RANGE;
+  }
+  if (id <= FW_PARAM_EQ6_INERTIA) {
+    sparky_params cand = *p;
+    *model_field(&cand, id) = (sparky_real)value;
+    sparky_error e = sparky_params_validate(&cand);
+    if (e != SPARKY_OK) {
+      *sparky_err = e;
+      return FW_PARAM_INVALID;
+    }
+    *p = cand;
+    return FW_PARAM_OK;
+  }
+  fw_config cand = *cfg;
+  switch (id) {
+  case FW_PARAM_WATCHDOG_S: cand.watchdog_s = (sparky_real)value; break;
+  case FW_PARAM_TIMEOUT_ACTION: cand.timeout_action = (uint8_t)value; break;
+  case FW_PARAM_STOP_RAMP: cand.stop_ramp_Nmps = (sparky_real)value; break;
+  case FW_PARAM_TELEMETRY_HZ: cand.telemetry_hz = (sparky_real)value; break;
+  case FW_PARAM_HEARTBEAT_HZ: cand.heartbeat_hz = (sparky_real)value; break;
+  default: cand.reply_on_command = (uint8_t)value; break; /* FW_PARAM_REPLY_ON_COMMAND */
+  }
+  if (fw_config_check(&cand) != 0) {
+    return FW_PARAM_OUT_OF_RANGE;
+  }
+  *cfg = cand;
+  return FW_PARAM_OK;
+}
+
+int fw_config_check(const fw_config *cfg) {
+  int ok = cfg->node_id >= 1u && cfg->node_id <= 63u && cfg->tick_hz >= 1u && cfg->tick_hz <= 10000u &&
+           (double)cfg->watchdog_s >= 0.001 && (double)cfg->watchdog_s <= 60.0 &&
+           cfg->timeout_action <= 1u && (double)cfg->stop_ramp_Nmps >= 0.001 &&
+           (double)cfg->stop_ramp_Nmps <= 1e5 &&
+           rate_ok((double)cfg->telemetry_hz, cfg->tick_hz, 1) &&
+           rate_ok((double)cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u;
+  return ok ? 0 : -1;
+}

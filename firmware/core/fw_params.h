@@ -1,0 +1,133 @@
+/*
+ * fw_params.h - the parameter table of the motor controller: ids, names,
+ * units, limits, read and write with validation.
+ *
+ * Every model parameter (struct sparky_params) and every controller limit is
+ * reachable over CAN by a numeric id (ParamSet / ParamGet / ParamReply) and by
+ * name in the host tools (`sparky-dyn can param get --name T_max`).  This
+ * table is the one place the mapping lives; the host tools link it.
+ *
+ * Ids (stable; docs/protocol.md lists them):
+ *   0..14   model parameters, in struct sparky_params order; names are the
+ *           keys of data/sparky.params (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L
+ *           mu_w mu_L T_max eq6_inertia).  A write replaces the field in a
+ *           candidate copy, which must pass sparky_params_validate(), and
+ *           also the protocol's own limits (T_max <= FW_TORQUE_MAX_NM, the
+ *           largest torque a frame can carry).
+ *   32..    controller settings (fw_config): see fw_param_info[].
+ * Values are floats on the wire (IEEE float32).  No heap, no stdio.
+ */
+#ifndef SPARKY_FW_PARAMS_H
+#define SPARKY_FW_PARAMS_H
+
+#include <stdint.h>
+
+#include <sparky/sparky.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/** Largest |torque| a frame carries (TorqueSetpoint, TelemetryTorque): T_max
+ *  may not exceed it. */
+#define FW_TORQUE_MAX_NM 300.0
+
+/** What the controller does when the watchdog expires in ACTIVE. */
+typedef enum fw_timeout_action {
+  FW_TIMEOUT_ZERO = 0, /**< torque 0 in the tick that detects the timeout */
+  FW_TIMEOUT_RAMP = 1  /**< controlled stop: torque ramps linearly to 0 at
+                            stop_ramp_Nmps, starting in that tick */
+} fw_timeout_action;
+
+/** Controller settings (runtime-changeable ones have a parameter id). */
+typedef struct fw_config {
+  uint8_t node_id;              /**< 1..63 (read-only at run time) */
+  uint32_t tick_hz;             /**< control rate, 1..10000 Hz (read-only at run time) */
+  sparky_real watchdog_s;       /**< time without a valid Command before the
+                                     timeout action, [0.001, 60] s */
+  uint8_t timeout_action;       /**< fw_timeout_action */
+  sparky_real stop_ramp_Nmps;   /**< ramp rate of the controlled stop, (0, 1e5] N*m/s */
+  sparky_real telemetry_hz;     /**< telemetry rate, 0 (off) or [0.1, tick_hz] Hz */
+  sparky_real heartbeat_hz;     /**< heartbeat rate, [0.1, tick_hz] Hz */
+  uint8_t reply_on_command;     /**< 1: also send TelemetryTorque in the tick of each
+                                     accepted Command (round-trip replies) */
+} fw_config;
+
+/** Parameter ids. */
+enum {
+  FW_PARAM_M1 = 0,
+  FW_PARAM_M2,
+  FW_PARAM_M,
+  FW_PARAM_R1,
+  FW_PARAM_R2,
+  FW_PARAM_L2,
+  FW_PARAM_MU3,
+  FW_PARAM_G,
+  FW_PARAM_E_X,
+  FW_PARAM_E_Y,
+  FW_PARAM_L_L,
+  FW_PARAM_MU_W,
+  FW_PARAM_MU_L,
+  FW_PARAM_T_MAX,
+  FW_PARAM_EQ6_INERTIA, /* 14 */
+  FW_PARAM_WATCHDOG_S = 32,
+  FW_PARAM_TIMEOUT_ACTION = 33,
+  FW_PARAM_STOP_RAMP = 34,
+  FW_PARAM_TELEMETRY_HZ = 35,
+  FW_PARAM_HEARTBEAT_HZ = 36,
+  FW_PARAM_REPLY_ON_COMMAND = 37,
+  FW_PARAM_TICK_HZ = 38,  /* read-only */
+  FW_PARAM_NODE_ID = 39   /* read-only */
+};
+
+/** ParamReply status codes (ParamReply.Status). */
+typedef enum fw_param_status {
+  FW_PARAM_OK = 0,
+  FW_PARAM_UNKNOWN_ID = 1,  /**< no parameter has this id */
+  FW_PARAM_NOT_FINITE = 2,  /**< the value is NaN or infinite */
+  FW_PARAM_OUT_OF_RANGE = 3,/**< outside the controller's own limit for this id */
+  FW_PARAM_INVALID = 4,     /**< the model would fail sparky_params_validate();
+                                 ParamReply.Error is the sparky_error code */
+  FW_PARAM_WRONG_STATE = 5, /**< writes are refused while ACTIVE */
+  FW_PARAM_READ_ONLY = 6    /**< the id cannot be written */
+} fw_param_status;
+
+/** Description of one parameter. */
+typedef struct fw_param_desc {
+  uint8_t id;
+  const char *name;  /**< key (data/sparky.params key for model parameters) */
+  const char *unit;  /**< SI unit, "" when dimensionless */
+  uint8_t read_only;
+  uint8_t integer;   /**< 1 when only whole numbers are meaningful */
+  double min, max;   /**< the controller's own limits (model parameters:
+                          +-SPARKY_VALUE_MAX; the library validates the rest) */
+} fw_param_desc;
+
+/** The table, terminated by FW_PARAM_COUNT entries. */
+#define FW_PARAM_COUNT 23
+extern const fw_param_desc fw_param_table[FW_PARAM_COUNT];
+
+/** Descriptor by id, NULL if unknown. */
+const fw_param_desc *fw_param_by_id(uint32_t id);
+/** Descriptor by name (exact match), NULL if unknown. */
+const fw_param_desc *fw_param_by_name(const char *name);
+
+/** Read parameter id into *value.  Returns FW_PARAM_OK or FW_PARAM_UNKNOWN_ID. */
+fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint32_t id,
+                             float *value);
+
+/** Write parameter id.  On success the new value is in *p or *cfg; on any
+ *  failure nothing changes and the status says why (*sparky_err is the
+ *  library's code for FW_PARAM_INVALID, else SPARKY_OK).  The state check
+ *  (WRONG_STATE) is the caller's. */
+fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, float value,
+                             sparky_error *sparky_err);
+
+/** Check a whole configuration (used at boot): 0 if valid. */
+int fw_config_check(const fw_config *cfg);
+
+#ifdef __cplusplus
+}
+#endif
+
+#endif

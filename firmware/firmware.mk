@@ -1,0 +1,114 @@
+# firmware/: the motor-controller core, its CAN packing code (generated from
+# data/sparky.dbc with cantools), the compiled-in parameter defaults
+# (generated from data/sparky.params) and the Linux port build/bin/sparky-fw.
+#
+#   make sparky-fw     the Linux port (SocketCAN)
+#   make regen         regenerate firmware/proto/ and firmware/params/
+#   make check-proto   fails if the committed generated files differ from a
+#                      fresh generation (in CHECK_TARGETS)
+#
+# The core is built twice: against libsparky (double) for the host and
+# against libsparky_f32 (float, SPARKY_SINGLE) as the MCU uses it.
+
+FW_CORE_SRC := $(wildcard firmware/core/*.c)
+FW_PROTO_SRC := firmware/proto/sparky_can.c
+FW_HDR := $(wildcard firmware/core/*.h) firmware/proto/sparky_can.h \
+          firmware/params/sparky_params_default.h $(wildcard lib/include/sparky/*.h)
+FW_INC := -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params
+FW_CFLAGS := $(CFLAGS_COMMON) $(FW_INC)
+
+FW_OBJ_D := $(patsubst firmware/%.c,$(OBJ)/firmware/d/%.o,$(FW_CORE_SRC) $(FW_PROTO_SRC))
+FW_OBJ_F := $(patsubst firmware/%.c,$(OBJ)/firmware/f/%.o,$(FW_CORE_SRC) $(FW_PROTO_SRC))
+FW_CORE_A := $(LIBDIR)/libsparky_fw.a
+FW_CORE_F32_A := $(LIBDIR)/libsparky_fw_f32.a
+
+$(OBJ)/firmware/d/%.o: firmware/%.c $(FW_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(FW_CFLAGS) -c $< -o $@
+$(OBJ)/firmware/f/%.o: firmware/%.c $(FW_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(FW_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+
+$(FW_CORE_A): $(FW_OBJ_D)
+	@mkdir -p $(@D)
+	rm -f $@ && ar rcs $@ $^
+$(FW_CORE_F32_A): $(FW_OBJ_F)
+	@mkdir -p $(@D)
+	rm -f $@ && ar rcs $@ $^
+
+# --- the Linux port ----------------------------------------------------------
+ifneq ($(wildcard firmware/port/linux/main.c),)
+FW_LINUX_SRC := $(wildcard firmware/port/linux/*.c)
+FW_LINUX_LIBSRC := $(filter-out firmware/port/linux/main.c,$(FW_LINUX_SRC))
+FW_LINUX_HDR := $(wildcard firmware/port/linux/*.h)
+FW_LINUX_OBJ := $(patsubst firmware/%.c,$(OBJ)/firmware/d/%.o,$(FW_LINUX_LIBSRC))
+FW_LINUX_MAIN_OBJ := $(OBJ)/firmware/d/port/linux/main.o
+FW_LINUX_A := $(LIBDIR)/libsparky_fw_linux.a
+# 24 bits of the source revision for the Version frame (0 outside git).
+FW_BUILD_ID := 0x$(or $(shell git rev-parse --short=6 HEAD 2>/dev/null),0)
+# A static binary copies into a minimal VM as it is (libc and libm only);
+# the sanitizers cannot link statically.
+FW_STATIC := $(if $(filter 1,$(SANITIZE)),,-static)
+
+$(OBJ)/firmware/d/port/linux/%.o: firmware/port/linux/%.c $(FW_HDR) $(FW_LINUX_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(FW_CFLAGS) -D_GNU_SOURCE -DFW_BUILD_ID=$(FW_BUILD_ID) -c $< -o $@
+
+$(FW_LINUX_A): $(FW_LINUX_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@ && ar rcs $@ $^
+
+$(BIN)/sparky-fw: $(FW_LINUX_MAIN_OBJ) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $(FW_LINUX_MAIN_OBJ) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A) -lm
+
+.PHONY: sparky-fw
+sparky-fw: $(BIN)/sparky-fw
+ALL_TARGETS += sparky-fw
+
+.PHONY: install-sparky-fw
+install-sparky-fw: $(BIN)/sparky-fw
+	install -d $(DESTDIR)$(PREFIX)/bin $(DESTDIR)$(PREFIX)/share/sparky
+	install -m 755 $(BIN)/sparky-fw $(DESTDIR)$(PREFIX)/bin/
+	install -m 644 data/sparky.dbc $(DESTDIR)$(PREFIX)/share/sparky/
+INSTALL_TARGETS += install-sparky-fw
+endif
+
+ALL_TARGETS += firmware-core
+.PHONY: firmware-core
+firmware-core: $(FW_CORE_A) $(FW_CORE_F32_A)
+
+# --- generated code ------------------------------------------------------------
+# cantools pinned by firmware/proto/requirements.txt, in a venv of our own.
+FW_VENV := $(BUILD)/venv
+FW_PY := $(FW_VENV)/bin/python3
+FW_REQ := firmware/proto/requirements.txt
+$(FW_VENV)/.cantools-ok: $(FW_REQ)
+	@rm -rf $(FW_VENV)
+	python3 -m venv $(FW_VENV)
+	$(FW_VENV)/bin/pip install --quiet --disable-pip-version-check -r $(FW_REQ)
+	@touch $@
+
+.PHONY: regen check-proto
+regen: $(FW_VENV)/.cantools-ok
+	firmware/proto/regen.sh $(FW_PY) data/sparky.dbc firmware/proto
+	python3 firmware/params/gen_params.py data/sparky.params firmware/params/sparky_params_default.h
+
+# Regenerate into a temporary folder and compare with the committed files.
+check-proto: $(FW_VENV)/.cantools-ok
+	@tmp=$$(mktemp -d); pass=0; fail=0; \
+	firmware/proto/regen.sh $(FW_PY) data/sparky.dbc $$tmp/proto || fail=$$((fail+1)); \
+	python3 firmware/params/gen_params.py data/sparky.params $$tmp/sparky_params_default.h || fail=$$((fail+1)); \
+	for f in sparky_can.c sparky_can.h; do \
+	  if diff -u firmware/proto/$$f $$tmp/proto/$$f; then echo "ok: firmware/proto/$$f matches data/sparky.dbc"; pass=$$((pass+1)); \
+	  else echo "FAIL: firmware/proto/$$f differs from a fresh generation (run make regen)"; fail=$$((fail+1)); fi; \
+	done; \
+	if diff -u firmware/params/sparky_params_default.h $$tmp/sparky_params_default.h; then \
+	  echo "ok: firmware/params/sparky_params_default.h matches data/sparky.params"; pass=$$((pass+1)); \
+	else echo "FAIL: firmware/params/sparky_params_default.h differs (run make regen)"; fail=$$((fail+1)); fi; \
+	if $(FW_PY) -m cantools dump data/sparky.dbc > /dev/null; then echo "ok: cantools parses data/sparky.dbc"; pass=$$((pass+1)); \
+	else echo "FAIL: cantools cannot parse data/sparky.dbc"; fail=$$((fail+1)); fi; \
+	rm -rf $$tmp; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
+CHECK_TARGETS += check-proto
+
+DEB_PACKAGES += python3-venv

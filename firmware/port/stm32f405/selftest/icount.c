@@ -1,0 +1,224 @@
+/*
+ * icount.c - instructions executed per call, measured with SysTick under
+ * qemu's -icount.
+ *
+ * With -icount shift=10 qemu advances its virtual clock by 2^10 ns per guest
+ * instruction and derives SysTick (processor clock, 168 MHz on
+ * netduinoplus2) from that clock, so the counter moves by a constant number
+ * of ticks per instruction (about 172).  The constant is calibrated here
+ * rather than assumed: a call to a function of 200 NOPs against a call to an
+ * empty function of the same shape.  A count is then
+ *   round((ticks(wrapper) - ticks(empty)) * 200 / (ticks(nops) - ticks(empty)))
+ * i.e. the instructions of the wrapper's body: the library call itself plus
+ * its argument set-up (a handful of moves and loads, the same for every
+ * input).  Interrupts are masked during each measurement.  Deltas are taken
+ * modulo 2^24 (SysTick's width): one wrap is handled, and nothing measured
+ * here runs long enough for two (about 97 000 instructions).
+ */
+#include "icount.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "../regs.h"
+#include "selftest_core.h"
+
+typedef struct bench_case {
+  const char *name;
+  sparky_params p;
+  sparky_input in;
+  sparky_direction dir;
+  sparky_mode mode;
+  float a_mps2; /* inverse */
+  float x;      /* sincos */
+} bench_case;
+
+typedef void (*bench_fn)(const bench_case *c);
+
+/* Outputs go to globals so the calls cannot be optimised away. */
+static sparky_state out_state;
+static sparky_linear out_lin;
+static sparky_residual_report out_res;
+static sparky_torque_interval out_range;
+static sparky_envelope_result out_env;
+static sparky_strategy_comparison out_cmp;
+static volatile float out_f[2];
+static volatile uint32_t out_u;
+
+#define NOINLINE __attribute__((noinline))
+
+static NOINLINE void run_empty(const bench_case *c) { __asm volatile("" ::"r"(c) : "memory"); }
+static NOINLINE void run_nops(const bench_case *c) {
+  __asm volatile(".rept 200\n\tnop\n\t.endr" ::"r"(c) : "memory");
+}
+static NOINLINE void run_sincos(const bench_case *c) {
+  float s, k;
+  sparky_sincos(c->x, &s, &k);
+  out_f[0] = s;
+  out_f[1] = k;
+}
+static NOINLINE void run_params_check(const bench_case *c) { out_u = sparky_params_check(&c->p); }
+static NOINLINE void run_linearize(const bench_case *c) {
+  out_u = sparky_linearize(&c->p, &c->in, c->dir, c->mode, &out_lin);
+}
+static NOINLINE void run_forward(const bench_case *c) {
+  out_u = sparky_forward(&c->p, &c->in, c->dir, c->mode, &out_state);
+}
+static NOINLINE void run_inverse(const bench_case *c) {
+  float T;
+  out_u = sparky_inverse(&c->p, &c->in, c->dir, c->a_mps2, &T);
+  out_f[0] = T;
+}
+static NOINLINE void run_residuals(const bench_case *c) {
+  sparky_residuals(&c->p, &c->in, c->dir, &out_state, &out_res);
+}
+static NOINLINE void run_torque_range(const bench_case *c) {
+  out_u = sparky_torque_range(&c->p, &c->in, c->dir, c->mode, &out_range);
+}
+static NOINLINE void run_envelope(const bench_case *c) {
+  out_u = sparky_envelope(&c->p, &c->in, c->dir, c->mode, &out_env);
+}
+static NOINLINE void run_push_pull(const bench_case *c) { out_u = sparky_push_pull(&c->p, &c->in, &out_cmp); }
+static NOINLINE void run_corner(const bench_case *c) {
+  out_f[0] = sparky_corner_tip_lift(c->p.mu3, c->in.torque_Nm, c->a_mps2, c->dir);
+}
+
+static NOINLINE uint32_t measure(bench_fn fn, const bench_case *c) {
+  __asm volatile("cpsid i" ::: "memory");
+  uint32_t a = SYST_CVR;
+  fn(c);
+  uint32_t b = SYST_CVR;
+  __asm volatile("cpsie i" ::: "memory");
+  return (a - b) & SYST_MAX;
+}
+
+static float nanf_bits(void) {
+  uint32_t u = 0x7FC00000u;
+  float f;
+  memcpy(&f, &u, sizeof f);
+  return f;
+}
+
+#define NCASES 12u
+
+static void make_cases(const sparky_params *p, bench_case *c) {
+  const float nan = nanf_bits();
+  const float inf = HUGE_VALF;
+  for (unsigned i = 0; i < NCASES; ++i) {
+    c[i].p = *p;
+    c[i].in.theta_rad = 1.1f;
+    c[i].in.phi_rad = 0.05f;
+    c[i].in.torque_Nm = 8.0f;
+    c[i].dir = SPARKY_DIR_FORWARD;
+    c[i].mode = SPARKY_MODE_PUSH;
+    c[i].a_mps2 = 0.5f;
+    c[i].x = 0.7f;
+  }
+  c[0].name = "normal-push";
+  c[1].name = "normal-lift-push";
+  c[1].mode = SPARKY_MODE_LIFT_PUSH, c[1].in.theta_rad = 0.6f, c[1].x = -2.0f;
+  c[2].name = "normal-lift-pull";
+  c[2].mode = SPARKY_MODE_LIFT_PULL, c[2].dir = SPARKY_DIR_BACKWARD, c[2].in.torque_Nm = -12.0f,
+  c[2].x = 100.0f, c[2].a_mps2 = -1.0f;
+  c[3].name = "rest";
+  c[3].dir = SPARKY_DIR_REST, c[3].x = 4096.0f;
+  c[4].name = "nan-theta";
+  c[4].in.theta_rad = nan, c[4].x = nan, c[4].a_mps2 = nan;
+  c[5].name = "singular-theta-0";
+  c[5].in.theta_rad = 0.0f, c[5].x = 0.0f;
+  c[6].name = "theta-beyond-domain";
+  c[6].in.theta_rad = 5000.0f, c[6].x = 5000.0f;
+  c[7].name = "inf-torque";
+  c[7].in.torque_Nm = inf, c[7].x = inf, c[7].a_mps2 = inf;
+  c[8].name = "nan-params";
+  c[8].p.M_kg = nan, c[8].x = -inf;
+  c[9].name = "negative-friction";
+  c[9].p.mu3 = -1.0f, c[9].x = 1e-40f;
+  c[10].name = "bad-enums";
+  c[10].dir = (sparky_direction)5, c[10].mode = (sparky_mode)9, c[10].x = -0.0f;
+  c[11].name = "over-torque-tipping";
+  c[11].in.torque_Nm = 60.0f, c[11].in.phi_rad = -0.8f, c[11].x = 3.1415927f;
+}
+
+typedef struct bench {
+  const char *name;
+  bench_fn fn;
+} bench;
+
+static const bench benches[] = {
+    {"sparky_sincos", run_sincos},
+    {"sparky_params_check", run_params_check},
+    {"sparky_linearize", run_linearize},
+    {"sparky_forward", run_forward},
+    {"sparky_inverse", run_inverse},
+    {"sparky_residuals", run_residuals},
+    {"sparky_torque_range", run_torque_range},
+    {"sparky_envelope", run_envelope},
+    {"sparky_push_pull", run_push_pull},
+    {"sparky_corner_tip_lift", run_corner},
+};
+
+static uint32_t to_instructions(uint32_t ticks, uint32_t base, uint32_t per200) {
+  uint32_t d = ticks > base ? ticks - base : 0u;
+  return (uint32_t)(((uint64_t)d * 200u + per200 / 2u) / per200);
+}
+
+static uint32_t cal_base, cal_per200;
+
+static NOINLINE uint32_t measure_ctx(void (*fn)(void *ctx), void *ctx) {
+  __asm volatile("cpsid i" ::: "memory");
+  uint32_t a = SYST_CVR;
+  fn(ctx);
+  uint32_t b = SYST_CVR;
+  __asm volatile("cpsie i" ::: "memory");
+  return (a - b) & SYST_MAX;
+}
+
+static NOINLINE void ctx_empty(void *ctx) { __asm volatile("" ::"r"(ctx) : "memory"); }
+
+uint32_t icount_instructions(void (*fn)(void *ctx), void *ctx) {
+  uint32_t base = measure_ctx(ctx_empty, ctx);
+  return to_instructions(measure_ctx(fn, ctx), base, cal_per200);
+}
+
+static bench_case cases[NCASES];
+
+int icount_run(const sparky_params *p) {
+  SYST_RVR = SYST_MAX;
+  SYST_CVR = 0u;
+  SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_CLKSOURCE;
+  make_cases(p, cases);
+  (void)measure(run_empty, &cases[0]); /* warm-up: first read after enable */
+  uint32_t base = measure(run_empty, &cases[0]);
+  uint32_t base2 = measure(run_empty, &cases[0]);
+  uint32_t nops = measure(run_nops, &cases[0]);
+  uint32_t per200 = nops > base ? nops - base : 0u;
+  printf("icount-calibration: empty call %lu ticks (again %lu), +200 nop %lu ticks: %.3f ticks per instruction\n",
+         (unsigned long)base, (unsigned long)base2, (unsigned long)per200, (double)per200 / 200.0);
+  if (per200 < 200u || base != base2) {
+    printf("icount: SysTick does not advance per instruction (run under qemu -icount shift=10)\n");
+    return 2;
+  }
+  cal_base = base;
+  cal_per200 = per200;
+  int rc = 0;
+  for (unsigned b = 0; b < sizeof benches / sizeof benches[0]; ++b) {
+    uint32_t lo = UINT32_MAX, hi = 0u;
+    for (unsigned i = 0; i < NCASES; ++i) {
+      (void)measure(benches[b].fn, &cases[i]);
+      uint32_t n = to_instructions(measure(benches[b].fn, &cases[i]), base, per200);
+      printf("icount %s %s %lu\n", benches[b].name, cases[i].name, (unsigned long)n);
+      lo = n < lo ? n : lo;
+      hi = n > hi ? n : hi;
+    }
+    printf("icount-summary %s %lu %s %lu %lu %u\n", benches[b].name, (unsigned long)hi,
+           lo == hi ? "same" : "VARIES", (unsigned long)lo, (unsigned long)hi, NCASES);
+    if (lo != hi) {
+      rc = 1;
+    }
+  }
+  rc |= selftest_core_icount();
+  printf("icount: %s\n", rc == 0 ? "PASS" : "FAIL");
+  return rc;
+}

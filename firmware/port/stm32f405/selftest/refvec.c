@@ -1,0 +1,256 @@
+/* refvec.c - see refvec.h.  The case lists are fixed; do not reorder them
+ * without regenerating (the expected file is regenerated on every build). */
+#include "refvec.h"
+
+#include <string.h>
+
+typedef struct sink {
+  refvec_emit_fn emit;
+  void *ctx;
+  unsigned count;
+  const char *group;
+  unsigned index;
+} sink;
+
+static uint32_t fbits(float x) {
+  uint32_t u;
+  memcpy(&u, &x, sizeof u);
+  return u;
+}
+
+static float from_bits(uint32_t u) {
+  float x;
+  memcpy(&x, &u, sizeof x);
+  return x;
+}
+
+static void putf(sink *s, const char *field, float x) {
+  s->emit(s->ctx, s->group, s->index, field, fbits(x), 1);
+  s->count++;
+}
+
+static void putu(sink *s, const char *field, uint32_t u) {
+  s->emit(s->ctx, s->group, s->index, field, u, 0);
+  s->count++;
+}
+
+static void put_state(sink *s, const sparky_state *st) {
+  putf(s, "a", st->a_mps2);
+  putf(s, "N_x", st->N_x_N);
+  putf(s, "N_y", st->N_y_N);
+  putf(s, "F_Wx", st->F_Wx_N);
+  putf(s, "F_Wy", st->F_Wy_N);
+  putf(s, "F_Lx", st->F_Lx_N);
+  putf(s, "F_Ly", st->F_Ly_N);
+  putf(s, "F_Ox", st->F_Ox_N);
+  putf(s, "F_Oy", st->F_Oy_N);
+  putf(s, "x_p", st->x_p_m);
+  putf(s, "h_L", st->h_L_m);
+  putf(s, "m.floor", st->margins.floor_N);
+  putf(s, "m.contact", st->margins.contact_N);
+  putf(s, "m.contact_dir", st->margins.contact_dir_N);
+  putf(s, "m.tip_front", st->margins.tip_front_Nm);
+  putf(s, "m.tip_back", st->margins.tip_back_Nm);
+  putf(s, "m.slip", st->margins.slip_N);
+  putf(s, "m.torque", st->margins.torque_Nm);
+  putf(s, "m.stick", st->margins.stick_N);
+  putf(s, "m.geometry", st->margins.geometry);
+  putf(s, "m.wellposed", st->margins.wellposed);
+  putu(s, "flags", st->flags);
+}
+
+static void put_range(sink *s, const sparky_torque_interval *r) {
+  putf(s, "lo", r->lo_Nm);
+  putf(s, "hi", r->hi_Nm);
+  putu(s, "lo_bits", r->lo_bits);
+  putu(s, "hi_bits", r->hi_bits);
+  putu(s, "range_flags", r->flags);
+}
+
+/* Inputs: ordinary values, the edges of each domain, and every class of
+ * bad input (NaN, infinities, singular geometry, beyond the trig domain). */
+static const uint32_t trig_x_bits[] = {
+    0x00000000u, /* 0 */
+    0x80000000u, /* -0 */
+    0x00000001u, /* smallest subnormal */
+    0x0DA24260u, /* 1e-30 */
+    0x3DCCCCCDu, /* 0.1 */
+    0xBDCCCCCDu, /* -0.1 */
+    0x3F000000u, /* 0.5 */
+    0x3F490FDBu, /* pi/4 */
+    0x3F800000u, /* 1 */
+    0x3FC90FDBu, /* pi/2 */
+    0x40000000u, /* 2 */
+    0x40490FDBu, /* pi */
+    0xC0490FDBu, /* -pi */
+    0x40800000u, /* 4 */
+    0x40C90FDBu, /* 2 pi */
+    0x41200000u, /* 10 */
+    0xC1200000u, /* -10 */
+    0x42C80000u, /* 100 */
+    0x447A0000u, /* 1000 */
+    0x457FF000u, /* 4095 */
+    0x45800000u, /* 4096: domain edge */
+    0xC5800000u, /* -4096 */
+    0x45800800u, /* 4096.5: outside */
+    0x49742400u, /* 1e6 */
+    0x7F800000u, /* +inf */
+    0xFF800000u, /* -inf */
+    0x7FC00000u, /* NaN */
+    0xFFC00001u, /* negative NaN with payload */
+};
+
+static const float theta_list[] = {0.3f, 0.8f, 1.2f, 1.5707964f, 2.5f, 0.0f, 1e-4f, 3.1415f, 5000.0f};
+static const float phi_list[] = {0.0f, 0.1f, -0.2f};
+static const float torque_list[] = {-40.0f, -5.0f, 0.0f, 3.0f, 12.0f, 35.0f, 0.5f};
+static const int dir_list[] = {-1, 0, 1};
+static const int mode_list[] = {0, 1, 2};
+static const float accel_list[] = {-3.0f, -0.5f, 0.0f, 0.25f, 1.0f, 4.0f};
+
+#define N(a) (sizeof(a) / sizeof((a)[0]))
+
+/* Case i of a 63-long sweep: co-prime strides through each list. */
+static void sweep_input(unsigned i, sparky_input *in, sparky_direction *dir, sparky_mode *mode) {
+  in->theta_rad = theta_list[i % N(theta_list)];
+  in->phi_rad = phi_list[(i / 3u) % N(phi_list)];
+  in->torque_Nm = torque_list[i % N(torque_list)];
+  *dir = (sparky_direction)dir_list[(i / 2u) % N(dir_list)];
+  *mode = (sparky_mode)mode_list[(i / 7u) % N(mode_list)];
+}
+
+#define SWEEP 63u
+
+/* Special inputs appended after the sweep: NaN, infinite, huge, bad enums,
+ * bad parameters. */
+typedef struct special {
+  float theta, phi, torque;
+  int dir, mode;
+  int bad_params; /* 0 none, 1 NaN mass, 2 negative friction, 3 l_L off the face */
+} special;
+
+static const special specials[] = {
+    {0x1p0f, 0.0f, 5.0f, 1, 0, 0},
+    {0.9f, 0.0f, 5.0f, 1, 0, 1},
+    {0.9f, 0.0f, 5.0f, -1, 2, 2},
+    {0.9f, 0.0f, 5.0f, 0, 1, 3},
+    {0.9f, 0.0f, 5.0f, 2, 0, 0},   /* direction out of range */
+    {0.9f, 0.0f, 5.0f, 1, 7, 0},   /* mode out of range */
+    {0.9f, 0.0f, 2e6f, 1, 0, 0},   /* torque beyond SPARKY_VALUE_MAX */
+    {-0.4f, 0.3f, 10.0f, 1, 1, 0}, /* contact behind the axle */
+};
+
+static sparky_params bad_params(const sparky_params *p, int kind) {
+  sparky_params q = *p;
+  if (kind == 1) {
+    q.M_kg = from_bits(0x7FC00000u);
+  } else if (kind == 2) {
+    q.mu3 = -0.1f;
+  } else if (kind == 3) {
+    q.l_L_m = q.e_y_m;
+  }
+  return q;
+}
+
+static void special_input(unsigned k, const sparky_params *p, sparky_params *q, sparky_input *in,
+                          sparky_direction *dir, sparky_mode *mode) {
+  const special *sp = &specials[k];
+  in->theta_rad = sp->theta;
+  in->phi_rad = sp->phi;
+  in->torque_Nm = sp->torque;
+  *dir = (sparky_direction)sp->dir;
+  *mode = (sparky_mode)sp->mode;
+  *q = bad_params(p, sp->bad_params);
+  if (k == 0u) {
+    in->theta_rad = from_bits(0x7FC00000u); /* NaN angle */
+  }
+}
+
+unsigned refvec_run(const sparky_params *p, refvec_emit_fn emit, void *ctx) {
+  sink s = {emit, ctx, 0u, "", 0u};
+
+  s.group = "sincos";
+  for (unsigned i = 0; i < N(trig_x_bits); ++i) {
+    float sn, cs;
+    s.index = i;
+    sparky_sincos(from_bits(trig_x_bits[i]), &sn, &cs);
+    putf(&s, "sin", sn);
+    putf(&s, "cos", cs);
+  }
+
+  s.group = "params_check";
+  for (unsigned k = 0; k < 4u; ++k) {
+    sparky_params q = bad_params(p, (int)k);
+    s.index = k;
+    putu(&s, "bits", sparky_params_check(&q));
+  }
+
+  unsigned total = SWEEP + (unsigned)N(specials);
+  for (unsigned i = 0; i < total; ++i) {
+    sparky_input in;
+    sparky_direction dir;
+    sparky_mode mode;
+    sparky_params q = *p;
+    if (i < SWEEP) {
+      sweep_input(i, &in, &dir, &mode);
+    } else {
+      special_input(i - SWEEP, p, &q, &in, &dir, &mode);
+    }
+
+    sparky_state st;
+    s.group = "forward";
+    s.index = i;
+    putu(&s, "ret", sparky_forward(&q, &in, dir, mode, &st));
+    put_state(&s, &st);
+
+    sparky_residual_report res;
+    sparky_residuals(&q, &in, dir, &st, &res);
+    s.group = "residuals";
+    for (unsigned e = 0; e < 9u; ++e) {
+      static const char *const eq_name[9] = {"eq1", "eq2", "eq3", "eq4", "eq5",
+                                             "eq6", "eq7", "eq8", "eq9"};
+      putf(&s, eq_name[e], res.eq[e]);
+    }
+    putf(&s, "friction", res.friction);
+    putf(&s, "scale", res.force_scale_N);
+
+    float T = 0.0f;
+    s.group = "inverse";
+    putu(&s, "ret", sparky_inverse(&q, &in, dir, accel_list[i % N(accel_list)], &T));
+    putf(&s, "torque", T);
+
+    sparky_torque_interval r;
+    s.group = "torque_range";
+    putu(&s, "ret", sparky_torque_range(&q, &in, dir, mode, &r));
+    put_range(&s, &r);
+
+    sparky_envelope_result env;
+    s.group = "envelope";
+    putu(&s, "ret", sparky_envelope(&q, &in, dir, mode, &env));
+    putf(&s, "a", env.a_mps2);
+    putf(&s, "torque", env.torque_Nm);
+    putu(&s, "limit_bits", env.limit_bits);
+    putu(&s, "flags", env.flags);
+    put_range(&s, &env.range);
+    put_state(&s, &env.state);
+
+    s.group = "corner_tip_lift";
+    putf(&s, "lift", sparky_corner_tip_lift(q.mu3, st.F_Oy_N, st.F_Lx_N, dir));
+  }
+
+  s.group = "push_pull";
+  for (unsigned i = 0; i < 9u; ++i) {
+    sparky_input in = {theta_list[i], phi_list[i % N(phi_list)], 0.0f};
+    sparky_strategy_comparison cmp;
+    s.index = i;
+    putu(&s, "ret", sparky_push_pull(p, &in, &cmp));
+    for (unsigned m = 0; m < (unsigned)SPARKY_MODE_COUNT; ++m) {
+      static const char *const gain_name[3] = {"gain.push", "gain.lift_push", "gain.lift_pull"};
+      static const char *const torque_name[3] = {"T.push", "T.lift_push", "T.lift_pull"};
+      putf(&s, gain_name[m], cmp.gain_mps2[m]);
+      putf(&s, torque_name[m], cmp.env[m].torque_Nm);
+    }
+    putu(&s, "feasible", cmp.feasible_mask);
+    putu(&s, "winner", (uint32_t)cmp.winner);
+  }
+  return s.count;
+}
