@@ -55,7 +55,7 @@ $(BENCH_F32_A): $(SPARKY_F32_A)
 	  --redefine-sym sp_constraint_bit=sp_f32_constraint_bit $< $@
 
 BENCH_EVAL_OBJ := $(addprefix $(BENCH_OBJ)/,bench_eval.o bench_common.o eval_sparky.o eval_sparky_f.o \
-                  eval_eigen.o eval_mujoco.o)
+                  eval_eigen.o eval_mujoco.o eval_bare.o)
 $(BIN)/bench_eval: $(BENCH_EVAL_OBJ) $(SPARKY_A) $(BENCH_F32_A) $(BENCH_STAMP)
 	@mkdir -p $(@D)
 	$(CXX) $(LDFLAGS) -o $@ $(BENCH_EVAL_OBJ) $(SPARKY_A) $(BENCH_F32_A) \

@@ -6,6 +6,7 @@
 //   eigen_d / eigen_f     assemble the 9x9 Newton-Euler system, Eigen PartialPivLU
 //   mujoco                mj_forward() on bench/sparky_mujoco.xml (double)
 //   grid_d / grid_f       sparky_forward() over a theta x T grid, inputs made in the loop
+//   bare_d                Eq. 13 alone with libm sin/cos (a floor, not the library)
 // Before timing, the answers are cross-checked (closed form against the dense
 // solve) and the program fails if they disagree.  Prints a table and, with
 // --out, "key value" lines for bench/RESULTS.md.
@@ -21,6 +22,7 @@
 
 #include "bench_common.h"
 #include "bench_sparky.h"
+#include "eval_bare.h"
 #include "eval_eigen.h"
 #include "eval_mujoco.h"
 
@@ -42,9 +44,9 @@ bench_params g_p;
 double g_sink = 0.0;
 Options g_opt;
 
-enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, NCONT };
+enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, BARE_D, NCONT };
 const char *kName[NCONT] = {"sparky_d", "sparky_f", "eigen_d", "eigen_f",
-                            "mujoco",   "grid_d",   "grid_f"};
+                            "mujoco",   "grid_d",   "grid_f",  "bare_d"};
 const char *kWhat[NCONT] = {
     "sparky_forward, double (closed form)",
     "sparky_forward, float (closed form)",
@@ -52,7 +54,8 @@ const char *kWhat[NCONT] = {
     "Eigen 9x9 assemble + PartialPivLU, float",
     "MuJoCo mj_forward (double)",
     "sparky_forward over a theta x T grid, double",
-    "sparky_forward over a theta x T grid, float"};
+    "sparky_forward over a theta x T grid, float",
+    "Eq. 13 alone, a only, libm sin/cos (floor; not the library)"};
 
 // One timed batch of contender c with the given repetition count; ns/call.
 double run_batch(int c, size_t reps) {
@@ -64,6 +67,7 @@ double run_batch(int c, size_t reps) {
     case EIGEN_D: return beigen_time_ns_d(&g_p, in, n, reps, &g_sink);
     case EIGEN_F: return beigen_time_ns_f(&g_p, in, n, reps, &g_sink);
     case MUJOCO: return bmj_time_ns(in, n, reps, &g_sink);
+    case BARE_D: return bbare_time_ns(&g_p, in, n, reps, &g_sink);
     case GRID_D: {
       double t = 0.0;
       for (size_t r = 0; r < reps; r++)
@@ -139,7 +143,7 @@ double rel_diff(const bench_solution &x, const bench_solution &ref) {
 // number of failures.
 int cross_check(FILE *out) {
   int fails = 0;
-  double e_d = 0.0, e_f = 0.0, e_ef = 0.0;
+  double e_d = 0.0, e_f = 0.0, e_ef = 0.0, e_bare = 0.0;
   for (size_t i = 0; i < g_in.size(); i++) {
     bench_solution sd, sf, ed, ef;
     bsp_solve_d(&g_p, &g_in[i], &sd);
@@ -153,11 +157,15 @@ int cross_check(FILE *out) {
     e_d = std::fmax(e_d, rel_diff(sd, ed));
     e_f = std::fmax(e_f, rel_diff(sf, ed));
     e_ef = std::fmax(e_ef, rel_diff(ef, ed));
+    e_bare = std::fmax(e_bare, std::fabs(bbare_accel(&g_p, &g_in[i]) - sd.x[BX_A]) /
+                                   std::fmax(1.0, std::fabs(sd.x[BX_A])));
   }
   std::printf("cross-check over %zu inputs (max difference / largest force):\n", g_in.size());
   std::printf("  sparky_d vs eigen_d %.2e (limit 1e-9)\n", e_d);
   std::printf("  sparky_f vs eigen_d %.2e (limit 1e-4)\n", e_f);
   std::printf("  eigen_f  vs eigen_d %.2e (limit 1e-4)\n", e_ef);
+  std::printf("  bare_d a vs sparky_d a %.2e (relative, limit 1e-12)\n", e_bare);
+  if (!(e_bare <= 1e-12)) fails++;
   if (!(e_d <= 1e-9)) fails++;
   if (!(e_f <= 1e-4)) fails++;
   if (!(e_ef <= 1e-4)) fails++;

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# run_bench.sh - `make bench`: run every benchmark once and write
+# bench/RESULTS.md and the plots in bench/ (each written whole: temporary
+# file, then rename).  Raw outputs go to build/bench/results/.
+set -euo pipefail
+BIN=${BIN:-build/bin}
+PY=${PY:-build/venv-bench/bin/python}
+R=build/bench/results
+rm -rf "$R"
+mkdir -p "$R"
+{
+  echo "date_utc $(date -u '+%Y-%m-%d %H:%M:%S')"
+  echo "cpu_model $(sed -n 's/^model name[[:space:]]*: //p' /proc/cpuinfo | head -n 1)"
+  echo "cpu_mhz $(sed -n 's/^cpu MHz[[:space:]]*: //p' /proc/cpuinfo | head -n 1)"
+  echo "cpus $(nproc)"
+  echo "kernel $(uname -sr)"
+  echo "cc $(${CC:-gcc} --version | head -n 1)"
+  echo "cxx $(${CXX:-g++} --version | head -n 1)"
+  echo "git_commit $(git rev-parse --short HEAD 2>/dev/null || echo unknown)$(git diff --quiet HEAD -- lib bench 2>/dev/null || echo ' (with uncommitted changes in lib/ or bench/)')"
+  echo "loadavg_start $(cut -d ' ' -f 1-3 /proc/loadavg)"
+} > "$R/machine.kv"
+
+echo "== 1. cost of one evaluation (bench_eval)"
+"$BIN/bench_eval" --out "$R/eval.kv" | tee "$R/eval.txt"
+
+echo "== 2-3. fixed cost and flop count (fixedcost.sh)"
+BIN=$BIN PY=$PY bench/fixedcost.sh --out "$R/fixedcost.kv" | tee "$R/fixedcost.txt"
+
+if [ -x "$BIN/sparky-dyn" ] && [ -f bench/sim_bench.py ]; then
+  echo "== 4-6. simulate, sweep, growth (sim_bench.py)"
+  "$PY" bench/sim_bench.py --out "$R/sim.kv" --plots bench | tee "$R/sim.txt"
+else
+  echo "== 4-6. skipped: $BIN/sparky-dyn is not built" | tee "$R/sim.txt"
+fi
+echo "loadavg_end $(cut -d ' ' -f 1-3 /proc/loadavg)" >> "$R/machine.kv"
+
+"$PY" bench/gen_results.py "$R" bench/RESULTS.md
+echo "wrote bench/RESULTS.md"
