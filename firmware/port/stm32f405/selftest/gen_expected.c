@@ -6,7 +6,8 @@
  *   gen_expected PARAMS_FILE OUT.c
  *
  * OUT.c defines refvec_params (the parameters, as exact hexadecimal float
- * literals) and refvec_expected[] (every value's bits in emission order).
+ * literals), refvec_expected[] (every library value's bits in emission order)
+ * and corevec_expected[] (the core's scripted run, corevec.h).
  * Written to OUT.c.tmp and renamed, so a failed run leaves no partial file.
  * Exit status 0 on success, 1 with a message on any error.
  */
@@ -15,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "corevec.h"
 #include "refvec.h"
 
 typedef struct field {
@@ -158,7 +160,12 @@ int main(int argc, char **argv) {
   fprintf(o.f, "};\n\nconst uint32_t refvec_expected[] = {\n");
   unsigned n = refvec_run(&p, emit, &o);
   fprintf(o.f, "};\n\nconst unsigned refvec_expected_count = %uu;\n", n);
-  int bad = o.err || ferror(o.f) || n != o.n;
+  int bad = n != o.n;
+  fprintf(o.f, "\nconst uint32_t corevec_expected[] = {\n");
+  o.n = 0u;
+  unsigned nc = corevec_run(emit, &o, NULL, NULL);
+  fprintf(o.f, "};\n\nconst unsigned corevec_expected_count = %uu;\n", nc);
+  bad = bad || o.err || ferror(o.f) || nc != o.n;
   if (fclose(o.f) != 0) {
     bad = 1;
   }
@@ -169,6 +176,6 @@ int main(int argc, char **argv) {
     return 1;
   }
   free(tmp);
-  printf("gen_expected: %u reference values written to %s\n", n, argv[2]);
+  printf("gen_expected: %u library and %u core reference values written to %s\n", n, nc, argv[2]);
   return 0;
 }

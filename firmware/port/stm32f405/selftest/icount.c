@@ -164,7 +164,7 @@ static uint32_t to_instructions(uint32_t ticks, uint32_t base, uint32_t per200) 
   return (uint32_t)(((uint64_t)d * 200u + per200 / 2u) / per200);
 }
 
-static uint32_t cal_base, cal_per200;
+static uint32_t cal_per200;
 
 static NOINLINE uint32_t measure_ctx(void (*fn)(void *ctx), void *ctx) {
   __asm volatile("cpsid i" ::: "memory");
@@ -200,7 +200,6 @@ int icount_run(const sparky_params *p) {
     printf("icount: SysTick does not advance per instruction (run under qemu -icount shift=10)\n");
     return 2;
   }
-  cal_base = base;
   cal_per200 = per200;
   int rc = 0;
   for (unsigned b = 0; b < sizeof benches / sizeof benches[0]; ++b) {

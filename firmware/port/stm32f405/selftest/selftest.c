@@ -130,21 +130,40 @@ static void check_refvec(void) {
 
 /* ---- peripherals --------------------------------------------------------- */
 static void check_tick(void) {
-  char buf[128];
+  char buf[192];
   check(tick_start(7u) == TICK_ERR_RATE && tick_start(20000u) == TICK_ERR_RATE &&
             tick_start(3000u) == TICK_ERR_RATE,
         "tick rejects rates outside 100..10000 Hz or not dividing 1 MHz", "7, 20000, 3000 Hz");
+  /* Bounded busy wait (no WFI: if the timer never fired, WFI would hang),
+   * timed by SysTick on the processor clock: qemu runs it at 168 MHz of
+   * virtual time whatever the RCC says; give up after 24 wraps (~2.4 s). */
+  SYST_RVR = SYST_MAX;
+  SYST_CVR = 0u;
+  SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_CLKSOURCE;
   tick_status st = tick_start(TICK_RATE_DEFAULT_HZ);
-  /* Bounded busy wait (no WFI: if the timer never fires, WFI would hang). */
-  uint32_t spins = 0u;
-  while (tick_count() < 5u && spins < 20000000u) {
-    spins++;
+  uint32_t wraps = 0u, first = 0u, first_wraps = 0u, first_cvr = 0u;
+  while (tick_count() < 6u && wraps < 24u) {
+    if ((SYST_CSR & (1u << 16)) != 0u) { /* COUNTFLAG: wrapped since the last read */
+      wraps++;
+    }
+    if (first == 0u && tick_count() >= 1u) {
+      first = 1u;
+      first_wraps = wraps;
+      first_cvr = SYST_CVR;
+    }
   }
+  uint32_t last_cvr = SYST_CVR;
   uint32_t n = tick_count();
   tick_stop();
-  snprintf(buf, sizeof buf, "status %d, %lu interrupts after %lu polls", (int)st, (unsigned long)n,
-           (unsigned long)spins);
-  check(st == TICK_OK && n >= 5u, "TIM2 update interrupt at 1 kHz arrives", buf);
+  SYST_CSR = 0u;
+  /* SysTick counts down: elapsed = wraps * 2^24 + (first_cvr - last_cvr). */
+  double span = (double)(wraps - first_wraps) * 16777216.0 + (double)first_cvr - (double)last_cvr;
+  double period_ms = n > 1u ? span / (double)(n - 1u) / 168000.0 : 0.0;
+  snprintf(buf, sizeof buf,
+           "status %d, %lu interrupts; period %.3f ms of SysTick time (informational: qemu clocks "
+           "TIM2 at its own rate, the port assumes the HSI fallback)",
+           (int)st, (unsigned long)n, period_ms);
+  check(st == TICK_OK && n >= 6u, "TIM2 update interrupt at 1 kHz arrives", buf);
   check(tick_start(10000u) == TICK_OK, "tick accepts 10 kHz", "");
   tick_stop();
 }

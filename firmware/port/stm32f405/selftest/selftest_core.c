@@ -1,14 +1,92 @@
-/* selftest_core.c - placeholder until firmware/core/ exists: says so, adds no check. */
-#include <stdio.h>
-
+/*
+ * selftest_core.c - the firmware core's scripted run (corevec.c) on the
+ * emulated MCU, compared value by value with the host's run
+ * (corevec_expected[]): sent frames must be bit-identical, torques within
+ * REFVEC_ULP_TOLERANCE ulps (0).  Under -icount: instructions per
+ * fw_core_tick() over the whole script.
+ */
 #include "selftest_core.h"
 
-void selftest_core(selftest_check_fn check) {
-  (void)check;
-  printf("note: firmware/core not integrated in this build: no core checks run\n");
+#include <stdio.h>
+#include <string.h>
+
+#include "corevec.h"
+#include "fw_core.h"
+#include "icount.h"
+#include "refvec_expected.h"
+
+typedef struct cmp {
+  unsigned n, mismatches;
+  unsigned printed;
+} cmp;
+
+static void core_emit(void *ctx, const char *group, unsigned index, const char *field, uint32_t bits,
+                      int is_float) {
+  cmp *c = ctx;
+  uint32_t want = c->n < corevec_expected_count ? corevec_expected[c->n] : ~bits;
+  (void)is_float; /* torques too must match exactly: REFVEC_ULP_TOLERANCE is 0 */
+  printf("vec %s %u %s 0x%08lx\n", group, index, field, (unsigned long)bits);
+  if (bits != want) {
+    if (c->printed < 20u) {
+      printf("MISMATCH %s %u %s: mcu 0x%08lx host 0x%08lx\n", group, index, field,
+             (unsigned long)bits, (unsigned long)want);
+      c->printed++;
+    }
+    c->mismatches++;
+  }
+  c->n++;
 }
 
+void selftest_core(selftest_check_fn check) {
+  cmp c = {0u, 0u, 0u};
+  unsigned n = corevec_run(core_emit, &c, NULL, NULL);
+  char buf[128];
+  snprintf(buf, sizeof buf, "%u ticks, %u values (host expected %u), %u differ", COREVEC_TICKS, n,
+           corevec_expected_count, c.mismatches);
+  check(n == corevec_expected_count && c.mismatches == 0u && n > COREVEC_TICKS,
+        "firmware core's tick over the scripted frames identical to the host's", buf);
+}
+
+typedef struct tick_meas {
+  fw_core *core;
+  uint32_t count[COREVEC_TICKS];
+} tick_meas;
+
+static void tick_body(void *ctx) { fw_core_tick(((tick_meas *)ctx)->core); }
+
+static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
+  tick_meas *m = ctx;
+  m->core = core;
+  m->count[tick] = icount_instructions(tick_body, m);
+}
+
+static void null_emit(void *ctx, const char *group, unsigned index, const char *field,
+                      uint32_t bits, int is_float) {
+  (void)ctx, (void)group, (void)index, (void)field, (void)bits, (void)is_float;
+}
+
+static tick_meas meas;
+
 int selftest_core_icount(void) {
-  printf("note: firmware/core not integrated in this build: no tick instruction count\n");
-  return 0;
+  (void)corevec_run(null_emit, NULL, measuring_tick, &meas);
+  uint32_t lo = UINT32_MAX, hi = 0u;
+  unsigned hi_tick = 0u;
+  uint64_t sum = 0u;
+  for (unsigned t = 0; t < COREVEC_TICKS; ++t) {
+    uint32_t n = meas.count[t];
+    printf("icount fw_core_tick tick-%u %lu\n", t, (unsigned long)n);
+    sum += n;
+    if (n < lo) {
+      lo = n;
+    }
+    if (n > hi) {
+      hi = n;
+      hi_tick = t;
+    }
+  }
+  printf("icount-summary fw_core_tick %lu %s %lu %lu %u\n", (unsigned long)hi,
+         lo == hi ? "same" : "varies-with-frames", (unsigned long)lo, (unsigned long)hi, COREVEC_TICKS);
+  printf("icount-core: min %lu, mean %lu, max %lu instructions (max at scripted tick %u)\n",
+         (unsigned long)lo, (unsigned long)(sum / COREVEC_TICKS), (unsigned long)hi, hi_tick);
+  return 0; /* the core's work depends on the frames received; the budget is judged by the report */
 }

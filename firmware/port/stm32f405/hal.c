@@ -1,0 +1,122 @@
+/* hal.c - see hal.h. */
+#include "hal.h"
+
+#include "clock.h"
+#include "cycles.h"
+#include "motor.h"
+#include "regs.h"
+#include "tick.h"
+
+#define CAN_BITRATE 1000000u
+#define NODE_MASK 0x7E0u /* id = node << 5 | command: the node bits */
+
+static int hal_send(void *ctx, const fw_frame *f) {
+  stm32_hal *h = ctx;
+  if (h->can_status != BXCAN_OK || f->dlc > 8u) {
+    return 1;
+  }
+  bxcan_frame b;
+  b.id = f->id;
+  b.extended = (uint8_t)((f->flags & FW_FRAME_EXT) != 0u);
+  b.rtr = (uint8_t)((f->flags & FW_FRAME_RTR) != 0u);
+  b.dlc = f->dlc;
+  for (unsigned i = 0; i < 8u; ++i) {
+    b.data[i] = f->data[i];
+  }
+  return bxcan_send(&h->can, &b, NULL) == BXCAN_OK ? 0 : 1;
+}
+
+static int hal_receive(void *ctx, fw_frame *f) {
+  stm32_hal *h = ctx;
+  if (h->can_status != BXCAN_OK) {
+    return 0;
+  }
+  bxcan_frame b;
+  if (bxcan_receive(&h->can, &b) != BXCAN_OK) {
+    return 0;
+  }
+  f->id = b.id;
+  f->dlc = b.dlc;
+  f->flags = (uint8_t)((b.extended ? FW_FRAME_EXT : 0u) | (b.rtr ? FW_FRAME_RTR : 0u));
+  for (unsigned i = 0; i < 8u; ++i) {
+    f->data[i] = b.data[i];
+  }
+  return 1;
+}
+
+/* 64-bit microseconds from the 32-bit tick time: the core reads it once per
+ * tick (at least every 10 ms), far more often than its 71-minute wrap. */
+static uint64_t hal_now_us(void *ctx) {
+  stm32_hal *h = ctx;
+  uint32_t t = tick_time_us();
+  if (t < h->time_last_us) {
+    h->time_high_us += (uint64_t)1 << 32;
+  }
+  h->time_last_us = t;
+  return h->time_high_us | t;
+}
+
+static void hal_set_torque(void *ctx, sparky_real torque_Nm) {
+  (void)ctx;
+  motor_output_set((float)torque_Nm);
+}
+
+static uint32_t hal_cycles(void *ctx) {
+  (void)ctx;
+  return cycles_now();
+}
+
+static void hal_bus_status(void *ctx, fw_bus_status *st) {
+  const stm32_hal *h = ctx;
+  st->tx_errors = h->can.err.tec;
+  st->rx_errors = h->can.err.rec;
+  st->bus_off_count = h->can.stats.bus_off;
+  st->rx_lost = h->can.stats.rx_overrun;
+  /* CAN never came up: report it as bus-off so the core faults. */
+  st->bus_off = (uint8_t)(h->can.err.bus_off || h->can_status != BXCAN_OK);
+}
+
+/* PB8 = CAN1_RX, PB9 = CAN1_TX: alternate function 9 (DS8626 table 9). */
+static void can_pins(void) {
+  RCC_AHB1ENR |= RCC_AHB1ENR_GPIOBEN;
+  (void)RCC_AHB1ENR;
+  GPIOB_MODER = (GPIOB_MODER & ~((3u << 16) | (3u << 18))) | (2u << 16) | (2u << 18);
+  GPIOB_OSPEEDR |= (3u << 16) | (3u << 18);
+  GPIOB_PUPDR = (GPIOB_PUPDR & ~((3u << 16) | (3u << 18))) | (1u << 16); /* pull-up on RX */
+  GPIOB_AFRH = (GPIOB_AFRH & ~0xFFu) | (9u << 0) | (9u << 4);
+}
+
+bxcan_status stm32_hal_init(stm32_hal *hal, uint8_t node_id, bxcan_regs *regs, fw_hw *hw) {
+  hal->time_last_us = 0u;
+  hal->time_high_us = 0u;
+  can_pins();
+  RCC_APB1ENR |= RCC_APB1ENR_CAN1EN;
+  (void)RCC_APB1ENR;
+  bxcan_attach(&hal->can, regs);
+  bxcan_config cfg = {clock_get()->pclk1_hz, CAN_BITRATE, BXCAN_RECOVERY_AUTO, 0u, 0u, 0u};
+  bxcan_status st = bxcan_init(&hal->can, &cfg);
+  if (st == BXCAN_OK) {
+    st = bxcan_filter(&hal->can, 0u, (uint32_t)node_id << 5, NODE_MASK, 0u);
+  }
+  if (st == BXCAN_OK) {
+    st = bxcan_filter(&hal->can, 1u, 0u, 0x7FFu, 0u);
+  }
+  if (st == BXCAN_OK) {
+    st = bxcan_start(&hal->can);
+  }
+  hal->can_status = st;
+  hw->ctx = hal;
+  hw->send = hal_send;
+  hw->receive = hal_receive;
+  hw->now_us = hal_now_us;
+  hw->set_torque = hal_set_torque;
+  hw->cycles = hal_cycles;
+  hw->bus_status = hal_bus_status;
+  return st;
+}
+
+void stm32_hal_poll(stm32_hal *hal) {
+  if (hal->can_status == BXCAN_OK) {
+    (void)bxcan_poll(&hal->can);
+  }
+}

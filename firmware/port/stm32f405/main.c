@@ -1,0 +1,69 @@
+/*
+ * main.c - the flash image: the firmware core (firmware/core) on the
+ * STM32F405.
+ *
+ * Reset_Handler has enabled the FPU, set up .data/.bss and the clocks
+ * (port_system_init).  Here: the DWT, the hardware layer (CAN1 at 1 Mbit/s),
+ * the core with the compiled-in parameters (data/sparky.params through
+ * firmware/params), and the TIM2 tick at FW_TICK_HZ.  Each tick runs in
+ * thread mode: bus upkeep, fw_core_tick() (which drives the motor hook
+ * exactly once), and the DWT cycle count of the whole tick.
+ * A fault anywhere sets zero torque and resets the MCU.
+ */
+#include "cycles.h"
+#include "fw_core.h"
+#include "hal.h"
+#include "motor.h"
+#include "port.h"
+#include "regs.h"
+#include "sparky_params_default.h"
+#include "tick.h"
+
+#ifndef FW_NODE_ID
+#define FW_NODE_ID 1
+#endif
+#ifndef FW_TICK_HZ
+#define FW_TICK_HZ TICK_RATE_DEFAULT_HZ
+#endif
+#ifndef FW_BUILD_ID
+#define FW_BUILD_ID 0
+#endif
+
+static fw_core core;
+static stm32_hal hal;
+
+int main(void) {
+  cycles_init();
+  fw_hw hw;
+  (void)stm32_hal_init(&hal, (uint8_t)FW_NODE_ID, (bxcan_regs *)(uintptr_t)CAN1_BASE, &hw);
+  fw_config cfg = fw_config_default((uint8_t)FW_NODE_ID, (uint32_t)FW_TICK_HZ);
+  const sparky_params params = SPARKY_PARAMS_DEFAULT_INIT;
+  const fw_identity ident = {(uint32_t)FW_BUILD_ID};
+  if (fw_core_init(&core, &hw, &cfg, &params, &ident) != 0 || tick_start((uint32_t)FW_TICK_HZ) != TICK_OK) {
+    motor_output_safe();
+    port_reset();
+  }
+  uint32_t last = tick_count();
+  for (;;) {
+    last = tick_wait(last);
+    uint32_t start = cycles_now();
+    stm32_hal_poll(&hal);
+    fw_core_tick(&core);
+    cycles_tick_done(start);
+  }
+}
+
+void port_main_returned(int status) {
+  (void)status;
+  motor_output_safe();
+  port_reset();
+}
+
+void port_fatal(uint32_t exception, uint32_t cfsr, uint32_t hfsr, uint32_t bfar) {
+  (void)exception;
+  (void)cfsr;
+  (void)hfsr;
+  (void)bfar;
+  motor_output_safe();
+  port_reset();
+}

@@ -1,0 +1,226 @@
+/* corevec.c - see corevec.h.  The script covers every state (BOOT, IDLE,
+ * ACTIVE, FAULT by watchdog, ESTOP), torque and acceleration commands with and
+ * without clamping, every bad-frame class, parameter get/set, and a burst
+ * beyond FW_RX_HANDLE_MAX. */
+#include "corevec.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "fw_core.h"
+#include "sparky_can.h"
+#include "sparky_params_default.h"
+
+#define NODE 3u
+#define TICK_HZ 1000u
+#define QMAX 96u
+
+typedef struct fake {
+  fw_frame q[QMAX];
+  unsigned head, tail;
+  uint64_t now_us;
+  refvec_emit_fn emit;
+  void *ctx;
+  unsigned tick;
+  unsigned count;
+  unsigned sent;
+} fake;
+
+static void put(fake *f, const char *field, uint32_t bits, int is_float) {
+  f->emit(f->ctx, "core", f->tick, field, bits, is_float);
+  f->count++;
+}
+
+static uint32_t word(const uint8_t *b) {
+  return (uint32_t)b[0] | ((uint32_t)b[1] << 8) | ((uint32_t)b[2] << 16) | ((uint32_t)b[3] << 24);
+}
+
+static int fake_send(void *ctx, const fw_frame *fr) {
+  fake *f = ctx;
+  put(f, "tx.id", fr->id | ((uint32_t)fr->dlc << 16) | ((uint32_t)fr->flags << 24), 0);
+  put(f, "tx.lo", word(&fr->data[0]), 0);
+  put(f, "tx.hi", word(&fr->data[4]), 0);
+  f->sent++;
+  return 0;
+}
+
+static int fake_receive(void *ctx, fw_frame *fr) {
+  fake *f = ctx;
+  if (f->head == f->tail) {
+    return 0;
+  }
+  *fr = f->q[f->head];
+  f->head = (f->head + 1u) % QMAX;
+  return 1;
+}
+
+static uint64_t fake_now(void *ctx) { return ((fake *)ctx)->now_us; }
+
+static void fake_torque(void *ctx, sparky_real T) {
+  fake *f = ctx;
+  uint32_t u;
+  float t = (float)T;
+  memcpy(&u, &t, sizeof u);
+  put(f, "torque", u, 1);
+}
+
+static uint32_t fake_cycles(void *ctx) {
+  (void)ctx;
+  return 0u; /* deterministic on both sides (qemu's DWT reads 0 anyway) */
+}
+
+static void fake_bus(void *ctx, fw_bus_status *st) {
+  (void)ctx;
+  memset(st, 0, sizeof *st);
+}
+
+static void push(fake *f, uint32_t id_node1, const uint8_t *data, uint8_t dlc, uint8_t flags) {
+  unsigned next = (f->tail + 1u) % QMAX;
+  if (next == f->head) {
+    return; /* full: the script never gets here */
+  }
+  fw_frame *fr = &f->q[f->tail];
+  memset(fr, 0, sizeof *fr);
+  fr->id = FW_FRAME_ID(NODE, id_node1);
+  fr->dlc = dlc;
+  fr->flags = flags;
+  memcpy(fr->data, data, dlc);
+  f->tail = next;
+}
+
+static void command(fake *f, uint8_t mode, float setpoint, float theta, float phi, uint8_t dir,
+                    uint8_t contact, uint8_t seq) {
+  struct sparky_can_command_t m;
+  memset(&m, 0, sizeof m);
+  m.mode = mode;
+  m.contact_mode = contact;
+  m.direction = dir;
+  m.seq = seq;
+  if (mode == 1u) {
+    m.torque_setpoint = sparky_can_command_torque_setpoint_encode(setpoint);
+  } else if (mode == 2u) {
+    m.accel_setpoint = sparky_can_command_accel_setpoint_encode(setpoint);
+  }
+  m.theta = sparky_can_command_theta_encode(theta);
+  m.phi = sparky_can_command_phi_encode(phi);
+  uint8_t b[8];
+  if (sparky_can_command_pack(b, &m, sizeof b) == 8) {
+    push(f, SPARKY_CAN_COMMAND_FRAME_ID, b, 8u, 0u);
+  }
+}
+
+static void param_set(fake *f, uint8_t id, float value, uint8_t token) {
+  struct sparky_can_param_set_t m;
+  memset(&m, 0, sizeof m);
+  m.param_id = id;
+  m.token = token;
+  m.value = value;
+  uint8_t b[8];
+  if (sparky_can_param_set_pack(b, &m, sizeof b) == 8) {
+    push(f, SPARKY_CAN_PARAM_SET_FRAME_ID, b, 8u, 0u);
+  }
+}
+
+static void param_get(fake *f, uint8_t id, uint8_t token) {
+  struct sparky_can_param_get_t m;
+  memset(&m, 0, sizeof m);
+  m.param_id = id;
+  m.token = token;
+  uint8_t b[8];
+  if (sparky_can_param_get_pack(b, &m, sizeof b) == 8) {
+    push(f, SPARKY_CAN_PARAM_GET_FRAME_ID, b, 8u, 0u);
+  }
+}
+
+static void clear_faults(fake *f, uint8_t estop) {
+  struct sparky_can_clear_faults_t m;
+  memset(&m, 0, sizeof m);
+  m.clear_estop = estop;
+  uint8_t b[8];
+  if (sparky_can_clear_faults_pack(b, &m, sizeof b) == 8) {
+    push(f, SPARKY_CAN_CLEAR_FAULTS_FRAME_ID, b, 8u, 0u);
+  }
+}
+
+static void estop(fake *f) {
+  struct sparky_can_estop_t m;
+  memset(&m, 0, sizeof m);
+  uint8_t b[8];
+  if (sparky_can_estop_pack(b, &m, sizeof b) == 8) {
+    push(f, SPARKY_CAN_ESTOP_FRAME_ID, b, 8u, 0u);
+  }
+}
+
+/* The frames arriving before tick t. */
+static void script(fake *f, unsigned t) {
+  static const uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
+  switch (t) {
+  case 2: command(f, 1u, 10.0f, 1.0f, 0.05f, 1u, 0u, 1u); break;           /* IDLE -> ACTIVE */
+  case 5: command(f, 1u, 50.0f, 1.0f, 0.05f, 1u, 0u, 2u); break;           /* clamped */
+  case 8: command(f, 2u, 0.5f, 1.1f, 0.0f, 1u, 1u, 3u); break;             /* accel, lift-push */
+  case 10:
+    push(f, SPARKY_CAN_COMMAND_FRAME_ID, junk, 4u, 0u);                    /* dlc */
+    push(f, 0x1Fu, junk, 8u, 0u);                                          /* unknown id */
+    push(f, SPARKY_CAN_COMMAND_FRAME_ID, junk, 8u, FW_FRAME_EXT);          /* format */
+    param_set(f, 6u, NAN, 1u);                                              /* NaN value */
+    command(f, 1u, 5.0f, 1.0f, 0.0f, 1u, 0u, 1u);                          /* seq back */
+    command(f, 1u, 5.0f, 0.0f, 0.0f, 1u, 0u, 4u);                          /* theta 0: range */
+    break;
+  case 12: param_get(f, 13u, 7u); param_set(f, 6u, 0.3f, 8u); break;      /* set in ACTIVE: state */
+  case 15: command(f, 0u, 0.0f, 1.0f, 0.0f, 1u, 0u, 5u); break;            /* -> IDLE */
+  case 16: param_set(f, 6u, 0.3f, 9u); param_get(f, 6u, 10u); break;      /* mu3 = 0.3 */
+  case 20: command(f, 2u, -1.0f, 0.9f, -0.1f, 2u, 2u, 6u); break;          /* lift-pull backward */
+  case 40: command(f, 2u, -0.5f, 0.9f, -0.1f, 2u, 2u, 7u); break;
+  /* no Command from tick 41: the watchdog (0.1 s) expires near tick 140 */
+  case 170: clear_faults(f, 0u); break;                                    /* FAULT -> IDLE */
+  case 180: command(f, 1u, 4.0f, 1.2f, 0.0f, 0u, 0u, 8u); break;           /* rest, torque */
+  case 190: estop(f); break;                                               /* -> ESTOP */
+  case 195: command(f, 1u, 4.0f, 1.2f, 0.0f, 1u, 0u, 9u); break;           /* refused in ESTOP */
+  case 200: clear_faults(f, 0u); clear_faults(f, 1u); break;               /* state, then IDLE */
+  case 210:
+    for (uint8_t i = 0; i < 20u; ++i) {                                    /* beyond the handled max */
+      command(f, 1u, (float)i, 1.0f, 0.0f, 1u, 0u, (uint8_t)(10u + i));
+    }
+    break;
+  case 230: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 40u); break;          /* envelope clamp */
+  default: break;
+  }
+}
+
+static void plain_tick(void *ctx, fw_core *core, unsigned tick) {
+  (void)ctx;
+  (void)tick;
+  fw_core_tick(core);
+}
+
+static fake fk;
+static fw_core core;
+
+unsigned corevec_run(refvec_emit_fn emit, void *ctx, corevec_tick_fn tick_fn, void *tick_ctx) {
+  memset(&fk, 0, sizeof fk);
+  fk.emit = emit;
+  fk.ctx = ctx;
+  fk.now_us = 1000000u;
+  fw_hw hw = {&fk, fake_send, fake_receive, fake_now, fake_torque, fake_cycles, fake_bus};
+  fw_config cfg = fw_config_default((uint8_t)NODE, TICK_HZ);
+  const sparky_params params = SPARKY_PARAMS_DEFAULT_INIT;
+  const fw_identity ident = {0x123456u};
+  if (fw_core_init(&core, &hw, &cfg, &params, &ident) != 0) {
+    put(&fk, "init-failed", 1u, 0);
+    return fk.count;
+  }
+  corevec_tick_fn run = tick_fn != NULL ? tick_fn : plain_tick;
+  for (unsigned t = 0; t < COREVEC_TICKS; ++t) {
+    fk.tick = t;
+    script(&fk, t);
+    run(tick_ctx, &core, t);
+    put(&fk, "state", (uint32_t)core.state, 0);
+    put(&fk, "faults", (uint32_t)core.fault_bits, 0);
+    fk.now_us += 1000000u / TICK_HZ;
+  }
+  for (unsigned r = 0; r < (unsigned)FW_REJ_COUNT; ++r) {
+    put(&fk, "rejects", core.rejects[r], 0);
+  }
+  put(&fk, "frames_sent", fk.sent, 0);
+  return fk.count;
+}

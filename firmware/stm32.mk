@@ -1,0 +1,166 @@
+# firmware/stm32.mk - the STM32F405 (Cortex-M4F, 168 MHz, bxCAN) images.
+#
+#   make firmware         flash image build/firmware/sparky-stm32f405.{elf,bin,hex,map}
+#   make firmware-test    self-test image on qemu-system-arm -M netduinoplus2 (semihosting):
+#                         start-up, the library's reference vectors and the core's tick
+#                         against the host's single-precision build; needs exit status 0
+#                         AND a "selftest: PASS" line
+#   make firmware-report  flash/RAM use, library code size, worst stack per function,
+#                         branch check of the hot path from the disassembly, instruction
+#                         counts per call under qemu -icount, against the budgets
+#   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
+#                         OpenOCD); needs an ST-LINK and the board (not tried here)
+#
+# Build variables: FW_NODE_ID (1), FW_TICK_HZ (1000; 100..10000 dividing 1 MHz).
+# The toolchain is Debian's gcc-arm-none-eabi + libnewlib-arm-none-eabi; without
+# it `make` skips the images (and says so) and these targets fail with a message.
+
+DEB_PACKAGES += gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm
+
+ARM_CC := arm-none-eabi-gcc
+ARM_SIZE := arm-none-eabi-size
+ARM_OBJCOPY := arm-none-eabi-objcopy
+ARM_OBJDUMP := arm-none-eabi-objdump
+QEMU_ARM := qemu-system-arm
+HAVE_ARM_CC := $(shell command -v $(ARM_CC) 2>/dev/null)
+
+FW_NODE_ID ?= 1
+FW_TICK_HZ ?= 1000
+# Stack limits that fail the build (bytes per function, -Werror=stack-usage):
+# the library's budget (issue 6), the port and the core, the self-test code
+# (semihosting printf buffers).
+FW_LIB_STACK_MAX ?= 256
+FW_PORT_STACK_MAX ?= 512
+FW_TEST_STACK_MAX ?= 1024
+
+STM_DIR := firmware/port/stm32f405
+FWB := $(BUILD)/firmware
+ARM_OBJ := $(OBJ)/arm
+
+ARM_ARCH := -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16
+ARM_CFLAGS := -std=c11 $(WARN) $(ARM_ARCH) -DSPARKY_SINGLE -fno-math-errno -ffp-contract=off \
+              -O2 -g -ffunction-sections -fdata-sections -fstack-usage -fcallgraph-info=su
+ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles -T $(STM_DIR)/stm32f405.ld -Wl,--gc-sections
+
+# --- the library, compiled for the MCU -----------------------------------------
+ARM_LIB_OBJ := $(patsubst lib/src/%.c,$(ARM_OBJ)/lib/%.o,$(LIB_SRC))
+$(ARM_OBJ)/lib/%.o: lib/src/%.c $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_LIB_STACK_MAX) -Ilib/include -c $< -o $@
+
+# --- the core and the generated packing code (firmware/core, firmware/proto) ---
+STM_CORE_SRC := $(wildcard firmware/core/*.c) $(wildcard firmware/proto/*.c)
+STM_CORE_HDR := $(wildcard firmware/core/*.h firmware/proto/*.h firmware/params/*.h)
+STM_CORE_INC := -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params
+ARM_CORE_OBJ := $(patsubst firmware/%.c,$(ARM_OBJ)/fw/%.o,$(STM_CORE_SRC))
+$(ARM_OBJ)/fw/%.o: firmware/%.c $(STM_CORE_HDR) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) -c $< -o $@
+
+# --- the port ---------------------------------------------------------------------
+STM_HDR := $(wildcard $(STM_DIR)/*.h)
+STM_PORT_SRC := bxcan.c clock.c tick.c cycles.c motor.c vectors.c system.c hal.c
+ARM_PORT_OBJ := $(patsubst %.c,$(ARM_OBJ)/port/%.o,$(STM_PORT_SRC)) $(ARM_OBJ)/port/startup.o
+ARM_MAIN_OBJ := $(ARM_OBJ)/port/main.o
+$(ARM_OBJ)/port/%.o: $(STM_DIR)/%.c $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) \
+	  -DFW_NODE_ID=$(FW_NODE_ID) -DFW_TICK_HZ=$(FW_TICK_HZ) -DFW_BUILD_ID=$(or $(FW_BUILD_ID),0) \
+	  -c $< -o $@
+$(ARM_OBJ)/port/startup.o: $(STM_DIR)/startup.S
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_ARCH) -c $< -o $@
+
+# --- the flash image ----------------------------------------------------------------
+# newlib-nano with nosys stubs: the image uses no stdio and never exits.
+FW_ELF := $(FWB)/sparky-stm32f405.elf
+$(FW_ELF): $(ARM_MAIN_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs --specs=nosys.specs -Wl,-Map=$(FWB)/sparky-stm32f405.map \
+	  -o $@ $(ARM_MAIN_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) -lm
+$(FWB)/%.bin: $(FWB)/%.elf
+	$(ARM_OBJCOPY) -O binary $< $@
+$(FWB)/%.hex: $(FWB)/%.elf
+	$(ARM_OBJCOPY) -O ihex $< $@
+
+.PHONY: firmware firmware-test firmware-report flash firmware-need-arm
+firmware-need-arm:
+	@if [ -z "$(HAVE_ARM_CC)" ]; then \
+	  echo "firmware: $(ARM_CC) not found: install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm (make deps)"; \
+	  exit 1; fi
+firmware: firmware-need-arm $(FW_ELF) $(FWB)/sparky-stm32f405.bin $(FWB)/sparky-stm32f405.hex
+	@$(ARM_SIZE) $(FW_ELF)
+
+ifneq ($(HAVE_ARM_CC),)
+ALL_TARGETS += firmware
+CHECK_TARGETS += firmware-test
+else
+ALL_TARGETS += firmware-skipped
+.PHONY: firmware-skipped
+firmware-skipped:
+	@echo "firmware: skipped ($(ARM_CC) not installed; make deps installs it)"
+endif
+
+# --- the self-test image --------------------------------------------------------------
+STM_TEST_DIR := $(STM_DIR)/selftest
+STM_GEN := $(FWB)/gen
+STM_HOST_OBJ := $(OBJ)/stm32host
+STM_TEST_HDR := $(wildcard $(STM_TEST_DIR)/*.h)
+# Shared by the host generator and the MCU self-test.
+STM_SHARED_SRC := refvec.c corevec.c
+STM_TEST_SRC := selftest.c icount.c semihost.c selftest_core.c $(STM_SHARED_SRC)
+ARM_TEST_OBJ := $(patsubst %.c,$(ARM_OBJ)/selftest/%.o,$(STM_TEST_SRC)) $(ARM_OBJ)/selftest/expected.o
+STM_TEST_CFLAGS = $(ARM_CFLAGS) -Werror=stack-usage=$(FW_TEST_STACK_MAX) $(STM_CORE_INC) \
+                  -I$(STM_TEST_DIR) -I$(STM_DIR)
+$(ARM_OBJ)/selftest/%.o: $(STM_TEST_DIR)/%.c $(STM_TEST_HDR) $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(STM_TEST_CFLAGS) -c $< -o $@
+$(ARM_OBJ)/selftest/expected.o: $(STM_GEN)/expected.c $(STM_TEST_HDR) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(STM_TEST_CFLAGS) -c $< -o $@
+
+# The host generator: the same vector code against the host's libsparky_f32
+# (and the core built for the host in single precision).
+STM_HOST_SRC := gen_expected.c $(STM_SHARED_SRC)
+STM_HOST_OBJS := $(patsubst %.c,$(STM_HOST_OBJ)/%.o,$(STM_HOST_SRC)) \
+                 $(patsubst firmware/%.c,$(STM_HOST_OBJ)/fw/%.o,$(STM_CORE_SRC))
+$(STM_HOST_OBJ)/%.o: $(STM_TEST_DIR)/%.c $(STM_TEST_HDR) $(STM_CORE_HDR) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_COMMON) -DSPARKY_SINGLE $(STM_CORE_INC) -I$(STM_TEST_DIR) -c $< -o $@
+$(STM_HOST_OBJ)/fw/%.o: firmware/%.c $(STM_CORE_HDR) $(LIB_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(CFLAGS_COMMON) -DSPARKY_SINGLE $(STM_CORE_INC) -c $< -o $@
+$(STM_HOST_OBJ)/gen_expected: $(STM_HOST_OBJS) $(SPARKY_F32_A)
+	$(CC) $(LDFLAGS) -o $@ $(STM_HOST_OBJS) $(SPARKY_F32_A) -lm
+$(STM_GEN)/expected.c: $(STM_HOST_OBJ)/gen_expected data/sparky.params
+	@mkdir -p $(@D)
+	$(STM_HOST_OBJ)/gen_expected data/sparky.params $@
+
+FW_TEST_ELF := $(FWB)/sparky-stm32f405-selftest.elf
+$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(filter-out $(ARM_OBJ)/port/hal.o,$(ARM_PORT_OBJ)) $(ARM_CORE_OBJ) \
+                $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_LDFLAGS) --specs=rdimon.specs -Wl,-Map=$(FWB)/sparky-stm32f405-selftest.map \
+	  -o $@ $(ARM_TEST_OBJ) $(filter-out $(ARM_OBJ)/port/hal.o,$(ARM_PORT_OBJ)) $(ARM_CORE_OBJ) \
+	  $(ARM_LIB_OBJ) -lm
+
+QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \
+            -semihosting-config enable=on,target=native
+firmware-test: firmware-need-arm $(FW_TEST_ELF) firmware
+	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log
+
+firmware-report: firmware-need-arm $(FW_TEST_ELF) firmware
+	@$(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
+
+# st-flash (Debian package stlink-tools) writes the raw binary at the start of
+# flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.
+FLASH_TOOL ?= st-flash
+flash: firmware
+	@case "$(FLASH_TOOL)" in \
+	  st-flash) command -v st-flash >/dev/null || { echo "flash: st-flash not found (apt-get install stlink-tools)"; exit 1; }; \
+	    st-flash --reset write $(FWB)/sparky-stm32f405.bin 0x08000000 ;; \
+	  openocd) command -v openocd >/dev/null || { echo "flash: openocd not found (apt-get install openocd)"; exit 1; }; \
+	    openocd -f interface/stlink.cfg -f target/stm32f4x.cfg \
+	      -c "program $(FW_ELF) verify reset exit" ;; \
+	  *) echo "flash: FLASH_TOOL must be st-flash or openocd"; exit 1 ;; \
+	esac
