@@ -1,0 +1,104 @@
+/*
+ * cli.h - shared pieces of the sparky-dyn command: exit codes, messages,
+ * the options every subcommand understands.
+ *
+ * The CLI owns user interaction and files; every number it prints comes from
+ * the library (sparky.h).  Exit status: CLI_OK (0) success, CLI_RUNTIME (1) a
+ * failure while running (integrator, gnuplot, I/O), CLI_USAGE (2) bad command
+ * line or bad input file.  Data go to stdout (or --output), diagnostics to
+ * stderr; nothing is printed on stderr unless something goes wrong, except
+ * simulate's event notes (see sparky-dyn(1)) and --verbose.
+ */
+#ifndef SPARKY_CLI_CLI_H
+#define SPARKY_CLI_CLI_H
+
+#include <stddef.h>
+#include <stdio.h>
+
+#include "sparky/sparky.h"
+
+enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2 };
+
+#define CLI_PROG "sparky-dyn"
+
+/** Print "sparky-dyn: MESSAGE\n" on stderr (one line). */
+void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
+
+/** Output format of tabular data. */
+typedef enum cli_format { CLI_FMT_AUTO = 0, CLI_FMT_TABLE, CLI_FMT_CSV, CLI_FMT_JSON } cli_format;
+
+/** Upper bound on --set options on one command line. */
+#define CLI_MAX_SETS 64
+
+/** Options shared by the subcommands (filled by cli_common_parse). */
+typedef struct cli_common {
+  const char *sub;          /**< subcommand name, for messages */
+  const char *params_path;  /**< --params FILE, or NULL for the default set */
+  const char *sets[CLI_MAX_SETS]; /**< --set KEY=VALUE, in order */
+  size_t nsets;
+  sparky_params params;     /**< loaded, --set applied, validated */
+  char params_used[4096];   /**< the file actually read */
+  sparky_input in;          /**< --theta (rad), --phi (rad), --torque (N*m) */
+  sparky_direction dir;     /**< --direction */
+  int dir_given;
+  sparky_mode mode;         /**< --mode */
+  int mode_given;
+  cli_format format;        /**< --format; resolved by cli_resolve_format */
+  const char *output;       /**< --output FILE, or NULL for stdout */
+  const char *gnuplot;      /**< --gnuplot FILE.gp, or NULL */
+  const char *plot;         /**< --plot FILE.png|svg, or NULL */
+  int verbose, quiet;
+  int help;
+} cli_common;
+
+/** Which shared options a subcommand accepts (bit set). */
+enum {
+  CLI_OPT_INPUT = 1 << 0,     /* --theta --phi --torque */
+  CLI_OPT_DIR = 1 << 1,       /* --direction */
+  CLI_OPT_MODE = 1 << 2,      /* --mode */
+  CLI_OPT_PLOT = 1 << 3,      /* --gnuplot --plot */
+  CLI_OPT_ALL = 0xf
+};
+
+/** A subcommand-specific long option: name, whether it takes an argument
+ *  (0/1), and the code handed back to the subcommand's handler. */
+typedef struct cli_extra_opt {
+  const char *name;
+  int has_arg;
+  int code;
+} cli_extra_opt;
+
+/** Handler for subcommand options; returns CLI_OK or CLI_USAGE (after
+ *  printing the error). */
+typedef int (*cli_extra_fn)(int code, const char *arg, void *ctx);
+
+/** Parse argv (argv[0] is the subcommand name): shared options and the
+ *  subcommand's extras.  Then, unless --help was given, load the parameters
+ *  (file + --set + validation).  Positional arguments are rejected.
+ *  Returns CLI_OK or CLI_USAGE (message printed). */
+int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras,
+                     cli_extra_fn fn, void *ctx, cli_common *c);
+
+/** Resolve CLI_FMT_AUTO: table when the data go to a terminal, else CSV. */
+cli_format cli_resolve_format(cli_format f, FILE *dest);
+
+/** Help text of the shared options (printed by each subcommand's --help). */
+void cli_print_common_help(FILE *f, unsigned accept);
+
+/** Names of the set flag bits joined by '|' ("none" when 0) into buf. */
+const char *cli_flag_names(unsigned flags, char *buf, size_t len);
+
+/** Parse a mode / direction name; return 0 on success, -1 if unknown. */
+int cli_parse_mode(const char *s, sparky_mode *m);
+int cli_parse_direction(const char *s, sparky_direction *d);
+const char *cli_direction_name(sparky_direction d);
+
+/* Subcommands: argv[0] is the subcommand's name. */
+int cmd_eval(int argc, char **argv);
+int cmd_simulate(int argc, char **argv);
+int cmd_sweep(int argc, char **argv);
+int cmd_push_pull(int argc, char **argv);
+int cmd_envelope(int argc, char **argv);
+int cmd_can(int argc, char **argv);
+
+#endif

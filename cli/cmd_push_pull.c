@@ -1,0 +1,233 @@
+/* cmd_push_pull.c - `sparky-dyn push-pull`: the strategies compared over a
+ * range of one parameter (object mass M, friction mu3, ...). */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "gnuplot.h"
+#include "output.h"
+#include "paramfile.h"
+#include "parse.h"
+#include "strategy_core.h"
+
+enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID };
+static const cli_extra_opt extras[] = {
+    {"vary", 1, O_VARY}, {"theta-grid", 1, O_THETA_GRID}, {"phi-grid", 1, O_PHI_GRID}, {NULL, 0, 0}};
+
+static void usage(FILE *f) {
+  fputs("Usage: " CLI_PROG " push-pull [--vary KEY=START:STOP:N] [options]\n"
+        "Compare the contact strategies (source Section 4): push and lift-push moving\n"
+        "forward, lift-pull moving backward.  For every value of the varied parameter\n"
+        "(default M=5:60:56, the object mass) each strategy's best feasible acceleration\n"
+        "(no tipping, slipping, loss of contact, lift-off, torque limit) is maximised over\n"
+        "a grid of theta and phi.\n\n"
+        "  --vary KEY=START:STOP:N    parameter to vary (M, mu3 or any key but eq6_inertia)\n"
+        "  --theta-grid START:STOP:N  theta grid of the optimisation (default 0.1:1.5:57)\n"
+        "  --phi-grid START:STOP:N    phi grid of the optimisation (default -0.6:0.6:49)\n\n"
+        "Columns: KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
+        "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
+        "constraints); then winner (name or none) and winner_index (0 1 2, -1 none).\n\n",
+        f);
+  cli_print_common_help(f, CLI_OPT_PLOT);
+}
+
+typedef struct pp_opts {
+  cli_range vary, theta, phi;
+  int have_vary;
+} pp_opts;
+
+static int grid(const char *name, const char *arg, cli_range *r) {
+  char buf[300], err[512];
+  snprintf(buf, sizeof buf, "%s=%s", name, arg);
+  if (cli_parse_range(buf, r, err, sizeof err) != 0) {
+    cli_error("--%s-grid %s", name, err);
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+static int on_opt(int code, const char *arg, void *ctx) {
+  pp_opts *o = ctx;
+  char err[512];
+  switch (code) {
+  case O_VARY:
+    if (cli_parse_range(arg, &o->vary, err, sizeof err) != 0) {
+      cli_error("push-pull: --vary %s", err);
+      return CLI_USAGE;
+    }
+    o->have_vary = 1;
+    return CLI_OK;
+  case O_THETA_GRID: return grid("theta", arg, &o->theta);
+  case O_PHI_GRID: return grid("phi", arg, &o->phi);
+  default: return CLI_USAGE;
+  }
+}
+
+static const char *const sname[SPARKY_MODE_COUNT] = {"push", "lift_push", "lift_pull"};
+#define PER 6
+#define NCOLS (1 + PER * SPARKY_MODE_COUNT + 2)
+
+typedef struct pp_job {
+  const cli_common *c;
+  pp_opts *o;
+  char colnames[NCOLS][40];
+  out_col cols[NCOLS];
+  pp_best *best; /* one per value */
+} pp_job;
+
+static void build_cols(pp_job *j) {
+  const char *unit = "";
+  const char *k = j->o->vary.name;
+  if (strcmp(k, "M") == 0 || strcmp(k, "m1") == 0 || strcmp(k, "m2") == 0) unit = "kg";
+  else if (strncmp(k, "mu", 2) == 0) unit = "";
+  else if (strcmp(k, "g") == 0) unit = "m/s^2";
+  else if (strcmp(k, "T_max") == 0) unit = "N*m";
+  else unit = "m";
+  j->cols[0] = (out_col){k, unit, 0};
+  static const char *const what[PER] = {"gain", "feasible", "theta", "phi", "torque", "limit"};
+  static const char *const units[PER] = {"m/s^2", "", "rad", "rad", "N*m", ""};
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    for (int w = 0; w < PER; ++w) {
+      int idx = 1 + m * PER + w;
+      snprintf(j->colnames[idx], sizeof j->colnames[idx], "%s_%s", what[w], sname[m]);
+      j->cols[idx] = (out_col){j->colnames[idx], units[w], w == PER - 1};
+    }
+  }
+  j->cols[NCOLS - 2] = (out_col){"winner", "", 1};
+  j->cols[NCOLS - 1] = (out_col){"winner_index", "", 0};
+}
+
+static int write_pp(FILE *f, cli_format fmt, void *ctx) {
+  pp_job *j = ctx;
+  out_writer w;
+  out_begin(&w, f, fmt, j->cols, NCOLS, 0);
+  for (long i = 0; i < j->o->vary.n; ++i) {
+    const pp_best *b = &j->best[i];
+    out_cell cells[NCOLS];
+    char limits[SPARKY_MODE_COUNT][256];
+    cells[0] = (out_cell){cli_range_value(&j->o->vary, i), NULL};
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+      int k = 1 + m * PER;
+      cells[k + 0] = (out_cell){b->gain_mps2[m], NULL};
+      cells[k + 1] = (out_cell){b->feasible[m] ? 1.0 : 0.0, NULL};
+      cells[k + 2] = (out_cell){b->theta_rad[m], NULL};
+      cells[k + 3] = (out_cell){b->phi_rad[m], NULL};
+      cells[k + 4] = (out_cell){b->torque_Nm[m], NULL};
+      cells[k + 5] = (out_cell){0.0, cli_flag_names(b->limit_bits[m], limits[m], sizeof limits[m])};
+    }
+    cells[NCOLS - 2] = (out_cell){0.0, b->winner >= 0 ? sparky_mode_name((sparky_mode)b->winner) : "none"};
+    cells[NCOLS - 1] = (out_cell){(double)b->winner, NULL};
+    if (out_row(&w, cells) != 0) {
+      cli_error("push-pull: internal error: a non-finite number");
+      return -1;
+    }
+  }
+  if (out_end(&w) != 0) {
+    cli_error("push-pull: write error");
+    return -1;
+  }
+  return 0;
+}
+
+static void plot_pp(FILE *f, const char *data, void *ctx) {
+  const pp_job *j = ctx;
+  fprintf(f, "set multiplot layout 2,1 title 'sparky-dyn push-pull: best feasible acceleration per strategy'\n");
+  fprintf(f, "set xlabel '%s%s%s%s'\n", j->cols[0].name, j->cols[0].unit[0] ? " [" : "", j->cols[0].unit,
+          j->cols[0].unit[0] ? "]" : "");
+  fputs("set ylabel 'best gain in the direction of travel [m/s^2]'\nset title 'best feasible acceleration (gaps: infeasible)'\nplot ", f);
+  gp_quote(f, data);
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    int g = 2 + m * PER, fe = 3 + m * PER;
+    fprintf(f, "%s using 1:($%d > 0 ? $%d : 1/0) with linespoints lw 2 pt %d title '%s'", m > 0 ? ", ''" : "", fe, g,
+            5 + 2 * m, sparky_mode_name((sparky_mode)m));
+  }
+  fputs("\nset title 'winning strategy'\nset ylabel 'winner'\nset yrange [-1.5:2.5]\n"
+        "set ytics ('none' -1, 'push' 0, 'lift-push' 1, 'lift-pull' 2)\nplot ",
+        f);
+  gp_quote(f, data);
+  fprintf(f, " using 1:%d with steps lw 3 title 'winner'\nunset multiplot\n", NCOLS);
+}
+
+/* One line per run of equal winners, on stderr (--verbose). */
+static void summary(const pp_opts *o, const pp_best *best) {
+  long start = 0;
+  for (long i = 1; i <= o->vary.n; ++i) {
+    if (i < o->vary.n && best[i].winner == best[start].winner) continue;
+    int w = best[start].winner;
+    double g0 = w >= 0 ? best[start].gain_mps2[w] : 0.0, g1 = w >= 0 ? best[i - 1].gain_mps2[w] : 0.0;
+    fprintf(stderr, CLI_PROG ": push-pull: %s %.6g .. %.6g: %s", o->vary.name, cli_range_value(&o->vary, start),
+            cli_range_value(&o->vary, i - 1), w >= 0 ? sparky_mode_name((sparky_mode)w) : "no strategy feasible");
+    if (w >= 0) {
+      fprintf(stderr, " wins (best %.4g .. %.4g m/s^2; push %.4g .. %.4g, lift-push %.4g .. %.4g, lift-pull %.4g .. %.4g)",
+              g0, g1, best[start].gain_mps2[0], best[i - 1].gain_mps2[0], best[start].gain_mps2[1],
+              best[i - 1].gain_mps2[1], best[start].gain_mps2[2], best[i - 1].gain_mps2[2]);
+    }
+    fputc('\n', stderr);
+    start = i;
+  }
+}
+
+int cmd_push_pull(int argc, char **argv) {
+  static pp_opts o;
+  memset(&o, 0, sizeof o);
+  pp_default_grids(&o.theta, &o.phi);
+  cli_common c;
+  memset(&c, 0, sizeof c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_PLOT, extras, on_opt, &o, &c);
+  if (rc != CLI_OK) {
+    return rc;
+  }
+  if (c.help) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  if (!o.have_vary) {
+    char err[256];
+    cli_parse_range("M=5:60:56", &o.vary, err, sizeof err);
+  }
+  sparky_params p = c.params;
+  sparky_real *field = cli_param_field(&p, o.vary.name);
+  if (field == NULL || strcmp(o.vary.name, "eq6_inertia") == 0) {
+    cli_error("push-pull: --vary: '%s' is not a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
+              o.vary.name);
+    return CLI_USAGE;
+  }
+  if (o.vary.n > 100000) {
+    cli_error("push-pull: --vary: at most 100000 values");
+    return CLI_USAGE;
+  }
+  static pp_best best[100000];
+  for (int end = 0; end < 2; ++end) {
+    *field = (sparky_real)(end ? o.vary.stop : o.vary.start);
+    sparky_error e = sparky_params_validate(&p);
+    if (e != SPARKY_OK) {
+      cli_error("push-pull: --vary %s=%.17g: invalid parameters: %s", o.vary.name, (double)*field, sparky_error_name(e));
+      return CLI_USAGE;
+    }
+  }
+  unsigned bad_all = 0;
+  long bad_points = 0;
+  for (long i = 0; i < o.vary.n; ++i) {
+    *field = (sparky_real)cli_range_value(&o.vary, i);
+    unsigned bad = pp_best_over_grid(&p, &o.theta, &o.phi, &best[i]);
+    if (bad != 0u) {
+      bad_all |= bad;
+      bad_points += best[i].invalid_points;
+    }
+  }
+  if (c.verbose && bad_all != 0u) {
+    char names[256];
+    fprintf(stderr, CLI_PROG ": push-pull: %ld of %.0f theta x phi evaluations had no physical solution for some strategy (%s); they count as infeasible\n",
+            bad_points, (double)o.vary.n * (double)o.theta.n * (double)o.phi.n, cli_flag_names(bad_all, names, sizeof names));
+  }
+  if (c.verbose) {
+    summary(&o, best);
+  }
+  pp_job j;
+  memset(&j, 0, sizeof j);
+  j.c = &c;
+  j.o = &o;
+  j.best = best;
+  build_cols(&j);
+  return cli_emit(&c, write_pp, &j, plot_pp, &j);
+}

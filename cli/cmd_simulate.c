@@ -1,0 +1,286 @@
+/* cmd_simulate.c - `sparky-dyn simulate`: forward motion with CVODE. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "cli.h"
+#include "gnuplot.h"
+#include "output.h"
+#include "parse.h"
+#include "profile.h"
+#include "sim.h"
+#include "statecols.h"
+
+enum {
+  O_X0 = 1,
+  O_V0,
+  O_DURATION,
+  O_DT_OUT,
+  O_PROFILE,
+  O_TRACK,
+  O_GAIN,
+  O_RTOL,
+  O_ATOL,
+  O_ON_VIOLATION,
+  O_MAX_EVENTS
+};
+
+static const cli_extra_opt extras[] = {
+    {"x0", 1, O_X0},         {"v0", 1, O_V0},     {"duration", 1, O_DURATION},
+    {"dt-out", 1, O_DT_OUT}, {"profile", 1, O_PROFILE}, {"track-velocity", 1, O_TRACK},
+    {"gain", 1, O_GAIN},     {"rtol", 1, O_RTOL}, {"atol", 1, O_ATOL},
+    {"on-violation", 1, O_ON_VIOLATION}, {"max-events", 1, O_MAX_EVENTS}, {NULL, 0, 0}};
+
+static void usage(FILE *f) {
+  fputs("Usage: " CLI_PROG " simulate [options]\n"
+        "Integrate the motion of robot and object (moving together) with SUNDIALS CVODE,\n"
+        "with Coulomb and static friction and events found by root finding.\n\n"
+        "Simulation:\n"
+        "  --x0 M               initial position (default 0)\n"
+        "  --v0 M/S             initial velocity (default 0)\n"
+        "  --duration S         simulated time (default 2)\n"
+        "  --dt-out S           sample spacing (default 0.01)\n"
+        "  --profile FILE       inputs from a CSV t,torque,theta,phi (linear interpolation)\n"
+        "  --track-velocity V   velocity controller: torque from the inverse dynamics,\n"
+        "                       clamped into the feasible torque range\n"
+        "  --gain K             controller gain, a_cmd = K (V - v) (1/s, default 5)\n"
+        "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12)\n"
+        "  --on-violation W     stop|continue at a constraint violation (default continue)\n"
+        "  --max-events N       give up after N events (default 10000)\n\n"
+        "Inputs are constant (--theta --phi --torque) unless --profile or --track-velocity.\n"
+        "Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,phi,direction,\n"
+        "event.  Event rows repeat the state at the event time with `event` set to its kind\n"
+        "(start stop reverse floor contact contact_dir tip_front tip_back slip torque\n"
+        "saturation, and NAME_cleared when a violation ends); regular rows have event\n"
+        "none.  Each event is also noted on stderr unless --quiet.\n\n",
+        f);
+  cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT);
+}
+
+typedef struct sim_opts {
+  sim_config cfg;
+  const char *profile_path;
+  int track;
+  int torque_given;
+} sim_opts;
+
+static int num(const char *opt, const char *arg, double *out) {
+  cli_num_status st = cli_parse_double(arg, out);
+  if (st != CLI_NUM_OK) {
+    cli_error("simulate: --%s: '%s' %s", opt, arg, cli_num_status_text(st));
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+static int on_opt(int code, const char *arg, void *ctx) {
+  sim_opts *o = ctx;
+  sim_config *c = &o->cfg;
+  switch (code) {
+  case O_X0: return num("x0", arg, &c->x0_m);
+  case O_V0: return num("v0", arg, &c->v0_mps);
+  case O_DURATION: return num("duration", arg, &c->duration_s);
+  case O_DT_OUT: return num("dt-out", arg, &c->dt_out_s);
+  case O_PROFILE: o->profile_path = arg; return CLI_OK;
+  case O_TRACK: o->track = 1; return num("track-velocity", arg, &c->v_ref_mps);
+  case O_GAIN: return num("gain", arg, &c->gain_per_s);
+  case O_RTOL: return num("rtol", arg, &c->rtol);
+  case O_ATOL: return num("atol", arg, &c->atol);
+  case O_ON_VIOLATION:
+    if (strcmp(arg, "stop") == 0) {
+      c->stop_on_violation = 1;
+    } else if (strcmp(arg, "continue") == 0) {
+      c->stop_on_violation = 0;
+    } else {
+      cli_error("simulate: --on-violation: '%s' is not stop or continue", arg);
+      return CLI_USAGE;
+    }
+    return CLI_OK;
+  case O_MAX_EVENTS:
+    if (cli_parse_count(arg, 100000000L, &c->max_events) != 0) {
+      cli_error("simulate: --max-events: '%s' is not a whole number from 1 to 1e8", arg);
+      return CLI_USAGE;
+    }
+    return CLI_OK;
+  default: return CLI_USAGE;
+  }
+}
+
+/* Compact record of one row; the state is recomputed when writing. */
+typedef struct row {
+  double t, x, v;
+  sparky_input in;
+  int dir;
+  const char *event;
+} row;
+
+typedef struct sim_job {
+  const cli_common *c;
+  const sim_config *cfg;
+  row *rows;
+  size_t n, cap;
+  int too_many;
+} sim_job;
+
+#define MAX_ROWS 20000000u
+
+static int sink(const sim_sample *s, void *ctx) {
+  sim_job *j = ctx;
+  if (s->event != NULL && !j->c->quiet) {
+    fprintf(stderr, CLI_PROG ": simulate: t=%.9g s: event %s (x=%.6g m, v=%.6g m/s, direction %s)\n", s->t_s,
+            s->event, s->x_m, s->v_mps, cli_direction_name(s->dir));
+  }
+  if (j->n == j->cap) {
+    size_t ncap = j->cap == 0 ? 1024 : 2 * j->cap;
+    row *q = ncap <= MAX_ROWS ? realloc(j->rows, ncap * sizeof *q) : NULL;
+    if (q == NULL) {
+      j->too_many = 1;
+      return -1;
+    }
+    j->rows = q;
+    j->cap = ncap;
+  }
+  j->rows[j->n++] = (row){s->t_s, s->x_m, s->v_mps, s->in, (int)s->dir, s->event};
+  return 0;
+}
+
+#define NCOLS (3 + CLI_STATE_NCOLS + 5)
+
+static void columns(out_col *cols) {
+  cols[0] = (out_col){"t", "s", 0};
+  cols[1] = (out_col){"x", "m", 0};
+  cols[2] = (out_col){"v", "m/s", 0};
+  memcpy(cols + 3, cli_state_cols, sizeof cli_state_cols);
+  cols[3 + CLI_STATE_NCOLS + 0] = (out_col){"torque", "N*m", 0};
+  cols[3 + CLI_STATE_NCOLS + 1] = (out_col){"theta", "rad", 0};
+  cols[3 + CLI_STATE_NCOLS + 2] = (out_col){"phi", "rad", 0};
+  cols[3 + CLI_STATE_NCOLS + 3] = (out_col){"direction", "", 1};
+  cols[3 + CLI_STATE_NCOLS + 4] = (out_col){"event", "", 1};
+}
+
+static int col_index(const char *name) {
+  out_col cols[NCOLS];
+  columns(cols);
+  for (int i = 0; i < NCOLS; ++i) {
+    if (strcmp(cols[i].name, name) == 0) return i + 1; /* gnuplot counts from 1 */
+  }
+  return 1;
+}
+
+static int write_sim(FILE *f, cli_format fmt, void *ctx) {
+  sim_job *j = ctx;
+  out_col cols[NCOLS];
+  columns(cols);
+  out_writer w;
+  out_begin(&w, f, fmt, cols, NCOLS, 0);
+  for (size_t i = 0; i < j->n; ++i) {
+    const row *r = &j->rows[i];
+    sparky_state st;
+    sparky_forward(&j->cfg->p, &r->in, (sparky_direction)r->dir, j->cfg->mode, &st);
+    out_cell cells[NCOLS];
+    char flagbuf[512];
+    cells[0] = (out_cell){r->t, NULL};
+    cells[1] = (out_cell){r->x, NULL};
+    cells[2] = (out_cell){r->v, NULL};
+    cli_state_cells(&st, cells + 3, flagbuf, sizeof flagbuf);
+    cells[3 + CLI_STATE_NCOLS + 0] = (out_cell){(double)r->in.torque_Nm, NULL};
+    cells[3 + CLI_STATE_NCOLS + 1] = (out_cell){(double)r->in.theta_rad, NULL};
+    cells[3 + CLI_STATE_NCOLS + 2] = (out_cell){(double)r->in.phi_rad, NULL};
+    cells[3 + CLI_STATE_NCOLS + 3] = (out_cell){0.0, cli_direction_name((sparky_direction)r->dir)};
+    cells[3 + CLI_STATE_NCOLS + 4] = (out_cell){0.0, r->event != NULL ? r->event : "none"};
+    if (out_row(&w, cells) != 0) {
+      cli_error("simulate: internal error: a non-finite number at t = %.9g s", r->t);
+      return -1;
+    }
+  }
+  if (out_end(&w) != 0) {
+    cli_error("simulate: write error");
+    return -1;
+  }
+  return 0;
+}
+
+static void plot_sim(FILE *f, const char *data, void *ctx) {
+  (void)ctx;
+  int t = col_index("t"), x = col_index("x"), v = col_index("v"), a = col_index("a");
+  int T = col_index("torque"), ev = col_index("event");
+  int flx = col_index("F_Lx"), fly = col_index("F_Ly"), fox = col_index("F_Ox"), foy = col_index("F_Oy");
+  fputs("set multiplot layout 3,1 title 'sparky-dyn simulate'\n", f);
+  fputs("set xlabel 't [s]'\nset ylabel 'x [m]'\nset y2label 'v [m/s]'\nset y2tics\nset ytics nomirror\n", f);
+  fputs("set title 'position and velocity (points: events)'\nplot ", f);
+  gp_quote(f, data);
+  fprintf(f, " using %d:%d every ::1 with lines lw 2 title 'x [m]', '' using %d:%d axes x1y2 with lines lw 2 title 'v [m/s]', "
+             "'' using %d:(strcol(%d) ne 'none' ? $%d : 1/0) with points pt 7 ps 1 title 'event'\n",
+          t, x, t, v, t, ev, x);
+  fputs("set ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title 'acceleration and motor torque'\nplot ", f);
+  gp_quote(f, data);
+  fprintf(f, " using %d:%d with lines lw 2 title 'a [m/s^2]', '' using %d:%d axes x1y2 with lines lw 2 title 'torque [N m]'\n",
+          t, a, t, T);
+  fputs("unset y2tics\nunset y2label\nset ytics mirror\nset ylabel 'force [N]'\nset title 'contact forces'\nplot ", f);
+  gp_quote(f, data);
+  fprintf(f, " using %d:%d with lines title 'F_{Lx}', '' using %d:%d with lines title 'F_{Ly}', "
+             "'' using %d:%d with lines title 'F_{Ox}', '' using %d:%d with lines title 'F_{Oy}'\n",
+          t, flx, t, fly, t, fox, t, foy);
+  fputs("unset multiplot\n", f);
+}
+
+int cmd_simulate(int argc, char **argv) {
+  sim_opts o;
+  memset(&o, 0, sizeof o);
+  sim_config_defaults(&o.cfg);
+  cli_common c;
+  memset(&c, 0, sizeof c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT, extras, on_opt, &o, &c);
+  if (rc != CLI_OK) {
+    return rc;
+  }
+  if (c.help) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  if (o.track && o.profile_path != NULL) {
+    cli_error("simulate: --profile and --track-velocity exclude each other");
+    return CLI_USAGE;
+  }
+  cli_profile prof;
+  memset(&prof, 0, sizeof prof);
+  char err[8192];
+  if (o.profile_path != NULL) {
+    if (cli_profile_load(o.profile_path, &prof, err, sizeof err) != 0) {
+      cli_error("simulate: %s", err);
+      return CLI_USAGE;
+    }
+    o.cfg.source = SIM_PROFILE;
+    o.cfg.profile = &prof;
+  } else if (o.track) {
+    o.cfg.source = SIM_TRACK;
+  }
+  o.cfg.p = c.params;
+  o.cfg.mode = c.mode;
+  o.cfg.u = c.in;
+  sim_job j;
+  memset(&j, 0, sizeof j);
+  j.c = &c;
+  j.cfg = &o.cfg;
+  sim_result res;
+  int src = sim_run(&o.cfg, sink, &j, &res, err, sizeof err);
+  if (src != 0) {
+    if (j.too_many) {
+      cli_error("simulate: too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
+    } else {
+      cli_error("simulate: %s", err);
+    }
+    free(j.rows);
+    cli_profile_free(&prof);
+    return src == 2 ? CLI_USAGE : CLI_RUNTIME;
+  }
+  if (c.verbose) {
+    fprintf(stderr, CLI_PROG ": simulate: %ld samples, %ld events, %ld CVODE steps, end t=%.9g s x=%.9g m v=%.9g m/s%s\n",
+            res.samples, res.events, res.steps, res.t_end_s, res.x_end_m, res.v_end_mps,
+            res.stopped ? " (stopped at a violation)" : "");
+  }
+  rc = cli_emit(&c, write_sim, &j, plot_sim, NULL);
+  free(j.rows);
+  cli_profile_free(&prof);
+  return rc;
+}

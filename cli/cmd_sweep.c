@@ -1,0 +1,236 @@
+/* cmd_sweep.c - `sparky-dyn sweep`: a grid of forward evaluations. */
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "gnuplot.h"
+#include "output.h"
+#include "parse.h"
+#include "statecols.h"
+#include "sweep_core.h"
+
+enum { O_VARY = 1, O_ALL };
+static const cli_extra_opt extras[] = {{"vary", 1, O_VARY}, {"all-columns", 0, O_ALL}, {NULL, 0, 0}};
+
+static void usage(FILE *f) {
+  fputs("Usage: " CLI_PROG " sweep --vary NAME=START:STOP:N [--vary NAME=START:STOP:N] [options]\n"
+        "Evaluate the forward dynamics on a grid of one or two inputs or parameters.\n"
+        "NAME is theta, phi, torque or a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L\n"
+        "mu_w mu_L T_max); N points from START to STOP inclusive.  The other inputs come from\n"
+        "--theta --phi --torque --direction --mode.  The first axis is the outer loop.\n\n"
+        "  --vary NAME=START:STOP:N   an axis (one or two)\n"
+        "  --all-columns              every state column (as eval), not the short set\n\n"
+        "Columns: the axes, then a,F_Lx,F_Ly,F_Ox,F_Oy,x_p,feasible,flag_bits,flags\n"
+        "(feasible = 1 when no constraint is violated).  The plot is a heat map of a and of\n"
+        "feasibility for two axes, curves for one.  A progress bar is drawn on stderr when it\n"
+        "is a terminal and the grid has more than a million points.\n\n",
+        f);
+  cli_print_common_help(f, CLI_OPT_ALL);
+}
+
+typedef struct sweep_opts {
+  cli_range axis[2];
+  size_t naxes;
+  int all;
+  int bad;
+} sweep_opts;
+
+static int on_opt(int code, const char *arg, void *ctx) {
+  sweep_opts *o = ctx;
+  if (code == O_ALL) {
+    o->all = 1;
+    return CLI_OK;
+  }
+  if (o->naxes >= 2) {
+    cli_error("sweep: at most two --vary axes");
+    return CLI_USAGE;
+  }
+  char err[512];
+  if (cli_parse_range(arg, &o->axis[o->naxes], err, sizeof err) != 0) {
+    cli_error("sweep: --vary %s", err);
+    return CLI_USAGE;
+  }
+  o->naxes++;
+  return CLI_OK;
+}
+
+/* Short column set: indices into cli_state_cols. */
+static const int short_cols[] = {0, 5, 6, 7, 8, 9, 13, 12, 11};
+#define N_SHORT (sizeof short_cols / sizeof short_cols[0])
+#define MAX_COLS (2 + CLI_STATE_NCOLS)
+
+typedef struct sweep_job {
+  const cli_common *c;
+  sweep_spec spec;
+  int all;
+  out_col cols[MAX_COLS];
+  size_t ncols;
+  out_writer w;
+  /* progress */
+  int progress;
+  double total, done;
+  int last_pct;
+  int failed;
+} sweep_job;
+
+static void build_columns(sweep_job *j) {
+  size_t n = 0;
+  for (size_t a = 0; a < j->spec.naxes; ++a) {
+    const char *name = j->spec.axis[a].name;
+    const char *unit = "";
+    if (strcmp(name, "theta") == 0 || strcmp(name, "phi") == 0) unit = "rad";
+    else if (strcmp(name, "torque") == 0 || strcmp(name, "T_max") == 0) unit = "N*m";
+    else if (name[0] == 'm' && name[1] != 'u') unit = "kg";
+    else if (strcmp(name, "M") == 0) unit = "kg";
+    else if (strcmp(name, "g") == 0) unit = "m/s^2";
+    else if (strncmp(name, "mu", 2) != 0) unit = "m";
+    j->cols[n++] = (out_col){name, unit, 0};
+  }
+  if (j->all) {
+    for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) j->cols[n++] = cli_state_cols[i];
+  } else {
+    for (size_t i = 0; i < N_SHORT; ++i) j->cols[n++] = cli_state_cols[short_cols[i]];
+  }
+  j->ncols = n;
+}
+
+static void progress(sweep_job *j) {
+  int pct = (int)(100.0 * j->done / j->total);
+  if (pct == j->last_pct) return;
+  j->last_pct = pct;
+  char bar[41];
+  int fill = pct * 40 / 100;
+  for (int i = 0; i < 40; ++i) bar[i] = i < fill ? '#' : '.';
+  bar[40] = '\0';
+  fprintf(stderr, "\r" CLI_PROG " sweep: [%s] %3d%%", bar, pct);
+  if (pct >= 100) fputc('\n', stderr);
+}
+
+static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
+  sweep_job *j = ctx;
+  out_cell state[CLI_STATE_NCOLS];
+  out_cell cells[MAX_COLS];
+  char flagbuf[512];
+  cli_state_cells(st, state, flagbuf, sizeof flagbuf);
+  size_t n = 0;
+  for (size_t a = 0; a < j->spec.naxes; ++a) cells[n++] = (out_cell){vals[a], NULL};
+  if (j->all) {
+    for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) cells[n++] = state[i];
+  } else {
+    for (size_t i = 0; i < N_SHORT; ++i) cells[n++] = state[short_cols[i]];
+  }
+  if (out_row(&j->w, cells) != 0) {
+    cli_error("sweep: internal error: a non-finite number");
+    return -1;
+  }
+  if (j->progress) {
+    j->done += 1.0;
+    if (((long)j->done & 0xffff) == 0 || j->done >= j->total) progress(j);
+  }
+  return 0;
+}
+
+static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
+  sweep_job *j = ctx;
+  j->done = 0.0;
+  j->last_pct = -1;
+  out_begin(&j->w, f, fmt, j->cols, j->ncols, 0);
+  struct timespec t0, t1;
+  clock_gettime(CLOCK_MONOTONIC, &t0);
+  if (sweep_run(&j->spec, on_cell, j) != 0) {
+    return -1;
+  }
+  if (out_end(&j->w) != 0) {
+    cli_error("sweep: write error");
+    return -1;
+  }
+  clock_gettime(CLOCK_MONOTONIC, &t1);
+  if (j->c->verbose) {
+    double s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    fprintf(stderr, CLI_PROG ": sweep: %.0f points in %.3f s (%.3g points/s, evaluation and formatting)\n",
+            j->total, s, s > 0 ? j->total / s : 0.0);
+  }
+  return 0;
+}
+
+static int col_of(const sweep_job *j, const char *name) {
+  for (size_t i = 0; i < j->ncols; ++i) {
+    if (strcmp(j->cols[i].name, name) == 0) return (int)i + 1;
+  }
+  return 1;
+}
+
+static void axis_label(FILE *f, const char *which, const out_col *c) {
+  fprintf(f, "set %s '%s%s%s%s'\n", which, c->name, c->unit[0] ? " [" : "", c->unit, c->unit[0] ? "]" : "");
+}
+
+static void plot_sweep(FILE *f, const char *data, void *ctx) {
+  const sweep_job *j = ctx;
+  int a = col_of(j, "a"), feas = col_of(j, "feasible"), bits = col_of(j, "flag_bits");
+  const unsigned invalid = SPARKY_FLAGS_INVALID;
+  if (j->spec.naxes == 1) {
+    fputs("set multiplot layout 2,1 title 'sparky-dyn sweep'\n", f);
+    axis_label(f, "xlabel", &j->cols[0]);
+    fputs("set ylabel 'a [m/s^2]'\nset title 'acceleration (points: all constraints satisfied)'\nplot ", f);
+    gp_quote(f, data);
+    fprintf(f, " using 1:((int($%d) & %u) ? 1/0 : $%d) with lines lw 2 title 'a [m/s^2]', '' using 1:($%d > 0 ? $%d : 1/0) with points pt 7 ps 0.6 title 'feasible'\n",
+            bits, invalid, a, feas, a);
+    fputs("set ylabel 'feasible (1 = yes)'\nset yrange [-0.1:1.1]\nset title 'feasibility'\nplot ", f);
+    gp_quote(f, data);
+    fprintf(f, " using 1:%d with steps lw 2 title 'feasible'\n", feas);
+    fputs("unset multiplot\n", f);
+    return;
+  }
+  fputs("set multiplot layout 1,2 title 'sparky-dyn sweep'\nset view map\nset size ratio -1\nunset key\n", f);
+  axis_label(f, "xlabel", &j->cols[0]);
+  axis_label(f, "ylabel", &j->cols[1]);
+  fputs("set size noratio\nset title 'acceleration a [m/s^2]'\nset cblabel 'a [m/s^2]'\nset palette rgbformulae 33,13,10\nplot ", f);
+  gp_quote(f, data);
+  fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title 'a'\n", bits, invalid, a);
+  fputs("set title 'feasible (green) / violated (red)'\nset cblabel 'feasible'\nset cbrange [0:1]\n"
+        "set palette defined (0 'red', 1 'green')\nplot ",
+        f);
+  gp_quote(f, data);
+  fprintf(f, " using 1:2:%d with image title 'feasible'\n", feas);
+  fputs("unset multiplot\n", f);
+}
+
+int cmd_sweep(int argc, char **argv) {
+  sweep_opts o;
+  memset(&o, 0, sizeof o);
+  cli_common c;
+  memset(&c, 0, sizeof c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_ALL, extras, on_opt, &o, &c);
+  if (rc != CLI_OK) {
+    return rc;
+  }
+  if (c.help) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  if (o.naxes == 0) {
+    cli_error("sweep: give at least one --vary NAME=START:STOP:N");
+    return CLI_USAGE;
+  }
+  static sweep_job j; /* large; one per process */
+  memset(&j, 0, sizeof j);
+  j.c = &c;
+  j.all = o.all;
+  j.spec.p = c.params;
+  j.spec.in = c.in;
+  j.spec.dir = c.dir;
+  j.spec.mode = c.mode;
+  j.spec.naxes = o.naxes;
+  memcpy(j.spec.axis, o.axis, sizeof o.axis);
+  char err[512];
+  if (sweep_check(&j.spec, err, sizeof err) != 0) {
+    cli_error("sweep: %s", err);
+    return CLI_USAGE;
+  }
+  build_columns(&j);
+  j.total = sweep_points(&j.spec);
+  j.progress = !c.quiet && isatty(STDERR_FILENO) && j.total > 1e6;
+  return cli_emit(&c, write_sweep, &j, plot_sweep, &j);
+}

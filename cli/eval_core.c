@@ -1,0 +1,37 @@
+/* eval_core.c - one forward evaluation (eval_core.h). */
+#include "eval_core.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+
+int eval_run(const sparky_params *p, const sparky_input *in, sparky_direction dir, sparky_mode mode,
+             sparky_state *st, char *err, size_t errlen) {
+  uint32_t flags = sparky_forward(p, in, dir, mode, st);
+  if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
+    char names[256];
+    snprintf(err, errlen, "theta=%.17g phi=%.17g torque=%.17g: no physical solution (%s)", (double)in->theta_rad,
+             (double)in->phi_rad, (double)in->torque_Nm,
+             cli_flag_names(flags & SPARKY_FLAGS_INVALID, names, sizeof names));
+    return -1;
+  }
+  return 0;
+}
+
+void eval_columns(out_col *cols) {
+  static const out_col head[5] = {
+      {"theta", "rad", 0}, {"phi", "rad", 0}, {"torque", "N*m", 0}, {"direction", "", 1}, {"mode", "", 1}};
+  memcpy(cols, head, sizeof head);
+  memcpy(cols + 5, cli_state_cols, sizeof cli_state_cols);
+}
+
+void eval_cells(const sparky_input *in, sparky_direction dir, sparky_mode mode, const sparky_state *st,
+                out_cell *cells, char *flagbuf, size_t flaglen) {
+  cells[0] = (out_cell){(double)in->theta_rad, NULL};
+  cells[1] = (out_cell){(double)in->phi_rad, NULL};
+  cells[2] = (out_cell){(double)in->torque_Nm, NULL};
+  cells[3] = (out_cell){0.0, cli_direction_name(dir)};
+  cells[4] = (out_cell){0.0, sparky_mode_name(mode)};
+  cli_state_cells(st, cells + 5, flagbuf, flaglen);
+}

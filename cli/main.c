@@ -1,0 +1,68 @@
+/* main.c - sparky-dyn: dispatch to the subcommands. */
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "atomic.h"
+#include "cli.h"
+#include "ode.h"
+
+typedef struct subcommand {
+  const char *name;
+  int (*run)(int argc, char **argv);
+  const char *summary;
+} subcommand;
+
+static const subcommand subs[] = {
+    {"eval", cmd_eval, "one evaluation: acceleration, internal forces, flags and margins"},
+    {"simulate", cmd_simulate, "integrate the motion with SUNDIALS CVODE, with events"},
+    {"sweep", cmd_sweep, "vary one or two inputs or parameters over a grid"},
+    {"push-pull", cmd_push_pull, "compare push, lift-push and lift-pull over masses or frictions"},
+    {"envelope", cmd_envelope, "largest feasible acceleration over a theta x phi grid"},
+    {"can", cmd_can, "SocketCAN tools for the motor controller (send, param, monitor, log)"},
+};
+
+static void usage(FILE *f) {
+  fputs("Usage: " CLI_PROG " SUBCOMMAND [options]\n"
+        "       " CLI_PROG " SUBCOMMAND --help\n"
+        "       " CLI_PROG " --version\n\n"
+        "Dynamics of the Sparky mobile manipulator pushing or pulling a box (SI units).\n\n"
+        "Subcommands:\n",
+        f);
+  for (size_t i = 0; i < sizeof subs / sizeof subs[0]; ++i) {
+    fprintf(f, "  %-10s %s\n", subs[i].name, subs[i].summary);
+  }
+  fputs("\nExit status: 0 ok, 1 runtime failure, 2 usage error or bad input.\n"
+        "See sparky-dyn(1).\n",
+        f);
+}
+
+int main(int argc, char **argv) {
+  atomic_install_signal_cleanup();
+  if (argc < 2) {
+    usage(stderr);
+    return CLI_USAGE;
+  }
+  const char *cmd = argv[1];
+  if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) {
+    printf(CLI_PROG " %s (libsparky %s, %s)\n", SPARKY_VERSION_STRING, SPARKY_VERSION_STRING, ode_version());
+    return CLI_OK;
+  }
+  for (size_t i = 0; i < sizeof subs / sizeof subs[0]; ++i) {
+    if (strcmp(cmd, subs[i].name) == 0) {
+      int rc = subs[i].run(argc - 1, argv + 1);
+      if (fflush(stdout) != 0 && rc == CLI_OK) {
+        cli_error("write error on standard output");
+        rc = CLI_RUNTIME;
+      }
+      atomic_cleanup_all();
+      return rc;
+    }
+  }
+  cli_error("unknown subcommand '%s' (try " CLI_PROG " --help)", cmd);
+  return CLI_USAGE;
+}

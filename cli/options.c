@@ -1,0 +1,313 @@
+/* options.c - the options every subcommand shares (see cli.h). */
+#include <getopt.h>
+#include <stdarg.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "cli.h"
+#include "paramfile.h"
+#include "parse.h"
+
+void cli_error(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  fputs(CLI_PROG ": ", stderr);
+  vfprintf(stderr, fmt, ap);
+  fputc('\n', stderr);
+  va_end(ap);
+}
+
+enum {
+  OPT_PARAMS = 1000,
+  OPT_SET,
+  OPT_THETA,
+  OPT_PHI,
+  OPT_TORQUE,
+  OPT_DIRECTION,
+  OPT_MODE,
+  OPT_FORMAT,
+  OPT_OUTPUT,
+  OPT_GNUPLOT,
+  OPT_PLOT,
+  OPT_VERBOSE,
+  OPT_QUIET,
+  OPT_HELP
+};
+
+typedef struct common_opt {
+  const char *name;
+  int has_arg;
+  int code;
+  unsigned need; /* CLI_OPT_* bit that enables it; 0 = always */
+} common_opt;
+
+static const common_opt common_opts[] = {
+    {"params", 1, OPT_PARAMS, 0},       {"set", 1, OPT_SET, 0},
+    {"theta", 1, OPT_THETA, CLI_OPT_INPUT}, {"phi", 1, OPT_PHI, CLI_OPT_INPUT},
+    {"torque", 1, OPT_TORQUE, CLI_OPT_INPUT}, {"direction", 1, OPT_DIRECTION, CLI_OPT_DIR},
+    {"mode", 1, OPT_MODE, CLI_OPT_MODE}, {"format", 1, OPT_FORMAT, 0},
+    {"output", 1, OPT_OUTPUT, 0},       {"gnuplot", 1, OPT_GNUPLOT, CLI_OPT_PLOT},
+    {"plot", 1, OPT_PLOT, CLI_OPT_PLOT}, {"verbose", 0, OPT_VERBOSE, 0},
+    {"quiet", 0, OPT_QUIET, 0},         {"help", 0, OPT_HELP, 0},
+};
+#define N_COMMON (sizeof common_opts / sizeof common_opts[0])
+#define MAX_OPTS 64
+
+int cli_parse_mode(const char *s, sparky_mode *m) {
+  for (int i = 0; i < SPARKY_MODE_COUNT; ++i) {
+    if (strcmp(s, sparky_mode_name((sparky_mode)i)) == 0) {
+      *m = (sparky_mode)i;
+      return 0;
+    }
+  }
+  return -1;
+}
+
+int cli_parse_direction(const char *s, sparky_direction *d) {
+  if (strcmp(s, "forward") == 0) {
+    *d = SPARKY_DIR_FORWARD;
+  } else if (strcmp(s, "backward") == 0) {
+    *d = SPARKY_DIR_BACKWARD;
+  } else if (strcmp(s, "rest") == 0) {
+    *d = SPARKY_DIR_REST;
+  } else {
+    return -1;
+  }
+  return 0;
+}
+
+const char *cli_direction_name(sparky_direction d) {
+  switch (d) {
+  case SPARKY_DIR_FORWARD: return "forward";
+  case SPARKY_DIR_BACKWARD: return "backward";
+  case SPARKY_DIR_REST: return "rest";
+  }
+  return "?";
+}
+
+const char *cli_flag_names(unsigned flags, char *buf, size_t len) {
+  size_t used = 0;
+  buf[0] = '\0';
+  for (unsigned i = 0; i < SPARKY_FLAG_COUNT; ++i) {
+    if ((flags & (1u << i)) != 0u) {
+      int n = snprintf(buf + used, len - used, "%s%s", used > 0 ? "|" : "", sparky_flag_name(1u << i));
+      if (n < 0 || (size_t)n >= len - used) {
+        break;
+      }
+      used += (size_t)n;
+    }
+  }
+  if (used == 0) {
+    snprintf(buf, len, "none");
+  }
+  return buf;
+}
+
+cli_format cli_resolve_format(cli_format f, FILE *dest) {
+  if (f != CLI_FMT_AUTO) {
+    return f;
+  }
+  return isatty(fileno(dest)) ? CLI_FMT_TABLE : CLI_FMT_CSV;
+}
+
+static int number_opt(const cli_common *c, const char *opt, const char *arg, double *out) {
+  cli_num_status st = cli_parse_double(arg, out);
+  if (st != CLI_NUM_OK) {
+    cli_error("%s: --%s: '%s' %s", c->sub, opt, arg, cli_num_status_text(st));
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+static int load_params(cli_common *c) {
+  char err[8192];
+  if (c->params_path != NULL) {
+    snprintf(c->params_used, sizeof c->params_used, "%s", c->params_path);
+  } else if (cli_params_default_path(c->params_used, sizeof c->params_used, err, sizeof err) != 0) {
+    cli_error("%s: %s", c->sub, err);
+    return CLI_USAGE;
+  }
+  if (cli_params_load(c->params_used, &c->params, err, sizeof err) != 0) {
+    cli_error("%s: %s", c->sub, err);
+    return CLI_USAGE;
+  }
+  for (size_t i = 0; i < c->nsets; ++i) {
+    if (cli_params_set(&c->params, c->sets[i], err, sizeof err) != 0) {
+      cli_error("%s: %s", c->sub, err);
+      return CLI_USAGE;
+    }
+  }
+  sparky_error e = sparky_params_validate(&c->params);
+  if (e != SPARKY_OK) {
+    cli_error("%s: %s%s: invalid parameters: %s", c->sub, c->params_used, c->nsets > 0 ? " with --set" : "",
+              sparky_error_name(e));
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras, cli_extra_fn fn,
+                     void *ctx, cli_common *c) {
+  struct option longopts[MAX_OPTS];
+  size_t n = 0;
+  for (size_t i = 0; i < N_COMMON; ++i) {
+    if (common_opts[i].need == 0 || (accept & common_opts[i].need) != 0) {
+      longopts[n++] = (struct option){common_opts[i].name, common_opts[i].has_arg, NULL, common_opts[i].code};
+    }
+  }
+  for (size_t i = 0; extras != NULL && extras[i].name != NULL && n + 1 < MAX_OPTS; ++i) {
+    longopts[n++] = (struct option){extras[i].name, extras[i].has_arg, NULL, extras[i].code};
+  }
+  longopts[n] = (struct option){NULL, 0, NULL, 0};
+
+  c->sub = argv[0];
+  c->in.theta_rad = 1.0;
+  c->in.phi_rad = 0.1;
+  c->in.torque_Nm = 10.0;
+  c->dir = SPARKY_DIR_FORWARD;
+  c->mode = SPARKY_MODE_PUSH;
+
+  optind = 1;
+  opterr = 0;
+  for (;;) {
+    int prev = optind;
+    int code = getopt_long(argc, argv, ":hqvo:", longopts, NULL);
+    if (code == -1) {
+      break;
+    }
+    const char *arg = optarg;
+    const char *word = argv[optind - 1 >= prev ? optind - 1 : prev];
+    switch (code) {
+    case '?':
+      if (optopt != 0) {
+        cli_error("%s: unknown option '-%c' (see %s %s --help)", c->sub, optopt, CLI_PROG, c->sub);
+      } else {
+        cli_error("%s: unknown option '%s' (see %s %s --help)", c->sub, argv[optind - 1], CLI_PROG, c->sub);
+      }
+      return CLI_USAGE;
+    case ':':
+      cli_error("%s: option '%s' needs a value", c->sub, argv[optind - 1]);
+      return CLI_USAGE;
+    case 'h':
+    case OPT_HELP: c->help = 1; break;
+    case 'q':
+    case OPT_QUIET: c->quiet = 1; break;
+    case 'v':
+    case OPT_VERBOSE: c->verbose = 1; break;
+    case 'o':
+    case OPT_OUTPUT: c->output = arg; break;
+    case OPT_PARAMS: c->params_path = arg; break;
+    case OPT_SET:
+      if (c->nsets >= CLI_MAX_SETS) {
+        cli_error("%s: too many --set options (at most %d)", c->sub, CLI_MAX_SETS);
+        return CLI_USAGE;
+      }
+      c->sets[c->nsets++] = arg;
+      break;
+    case OPT_THETA: {
+      double v = 0.0;
+      if (number_opt(c, "theta", arg, &v) != CLI_OK) return CLI_USAGE;
+      c->in.theta_rad = v;
+      break;
+    }
+    case OPT_PHI: {
+      double v = 0.0;
+      if (number_opt(c, "phi", arg, &v) != CLI_OK) return CLI_USAGE;
+      c->in.phi_rad = v;
+      break;
+    }
+    case OPT_TORQUE: {
+      double v = 0.0;
+      if (number_opt(c, "torque", arg, &v) != CLI_OK) return CLI_USAGE;
+      c->in.torque_Nm = v;
+      break;
+    }
+    case OPT_DIRECTION:
+      if (cli_parse_direction(arg, &c->dir) != 0) {
+        cli_error("%s: --direction: '%s' is not forward, backward or rest", c->sub, arg);
+        return CLI_USAGE;
+      }
+      c->dir_given = 1;
+      break;
+    case OPT_MODE:
+      if (cli_parse_mode(arg, &c->mode) != 0) {
+        cli_error("%s: --mode: '%s' is not push, lift-push or lift-pull", c->sub, arg);
+        return CLI_USAGE;
+      }
+      c->mode_given = 1;
+      break;
+    case OPT_FORMAT:
+      if (strcmp(arg, "table") == 0) {
+        c->format = CLI_FMT_TABLE;
+      } else if (strcmp(arg, "csv") == 0) {
+        c->format = CLI_FMT_CSV;
+      } else if (strcmp(arg, "json") == 0) {
+        c->format = CLI_FMT_JSON;
+      } else {
+        cli_error("%s: --format: '%s' is not table, csv or json", c->sub, arg);
+        return CLI_USAGE;
+      }
+      break;
+    case OPT_GNUPLOT: c->gnuplot = arg; break;
+    case OPT_PLOT: c->plot = arg; break;
+    default:
+      if (fn == NULL || fn(code, arg, ctx) != CLI_OK) {
+        if (fn == NULL) {
+          cli_error("%s: option '%s' is not handled", c->sub, word);
+        }
+        return CLI_USAGE;
+      }
+      break;
+    }
+  }
+  if (optind < argc) {
+    cli_error("%s: unexpected argument '%s' (see %s %s --help)", c->sub, argv[optind], CLI_PROG, c->sub);
+    return CLI_USAGE;
+  }
+  if (c->help) {
+    return CLI_OK;
+  }
+  if (c->plot != NULL) {
+    size_t len = strlen(c->plot);
+    if (!(len > 4 && (strcmp(c->plot + len - 4, ".png") == 0 || strcmp(c->plot + len - 4, ".svg") == 0))) {
+      cli_error("%s: --plot: '%s' must end in .png or .svg", c->sub, c->plot);
+      return CLI_USAGE;
+    }
+  }
+  return load_params(c);
+}
+
+void cli_print_common_help(FILE *f, unsigned accept) {
+  fputs("Parameters:\n"
+        "  --params FILE        parameter file (default: the Sparky set, data/sparky.params)\n"
+        "  --set KEY=VALUE      override one parameter (repeatable); keys: m1 m2 M r1 r2 l2\n"
+        "                       mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia (SI units)\n",
+        f);
+  if (accept & CLI_OPT_INPUT) {
+    fputs("Inputs:\n"
+          "  --theta RAD          link angle at the contact, from vertical (default 1.0)\n"
+          "  --phi RAD            torso lean, from vertical (default 0.1)\n"
+          "  --torque NM          motor torque, both wheels (default 10)\n",
+          f);
+  }
+  if (accept & CLI_OPT_DIR) {
+    fputs("  --direction D        forward|backward|rest: sign of Coulomb friction (default forward)\n", f);
+  }
+  if (accept & CLI_OPT_MODE) {
+    fputs("  --mode M             push|lift-push|lift-pull contact strategy (default push)\n", f);
+  }
+  fputs("Output:\n"
+        "  --format F           table|csv|json (default: table on a terminal, else csv)\n"
+        "  -o, --output FILE    write the data to FILE (whole or not at all)\n",
+        f);
+  if (accept & CLI_OPT_PLOT) {
+    fputs("  --gnuplot FILE.gp    also write a gnuplot script (data beside it if no --output)\n"
+          "  --plot FILE.png|svg  render the plot with gnuplot\n",
+          f);
+  }
+  fputs("  -q, --quiet          no notes on stderr (errors only)\n"
+        "  -v, --verbose        extra notes on stderr\n"
+        "  -h, --help           this help\n",
+        f);
+}

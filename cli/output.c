@@ -1,0 +1,165 @@
+/* output.c - table, CSV and JSON writers (see output.h). */
+#include "output.h"
+
+#include <math.h>
+#include <string.h>
+
+#define TABLE_WIDTH 13
+
+void out_format_double(char *buf, size_t len, double v) { snprintf(buf, len, "%.17g", v); }
+
+static size_t col_width(const out_col *c) {
+  size_t w = strlen(c->name);
+  size_t u = strlen(c->unit) + 2;
+  if (u > w) w = u;
+  if (w < TABLE_WIDTH) w = TABLE_WIDTH;
+  return w;
+}
+
+static void csv_text(FILE *f, const char *s) {
+  if (strpbrk(s, ",\"\n\r") == NULL) {
+    fputs(s, f);
+    return;
+  }
+  fputc('"', f);
+  for (const char *p = s; *p != '\0'; ++p) {
+    if (*p == '"') fputc('"', f);
+    fputc(*p, f);
+  }
+  fputc('"', f);
+}
+
+static void json_text(FILE *f, const char *s) {
+  fputc('"', f);
+  for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
+    if (*p == '"' || *p == '\\') {
+      fputc('\\', f);
+      fputc(*p, f);
+    } else if (*p < 0x20) {
+      fprintf(f, "\\u%04x", (unsigned)*p);
+    } else {
+      fputc(*p, f);
+    }
+  }
+  fputc('"', f);
+}
+
+void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size_t ncols, int vertical) {
+  w->f = f;
+  w->fmt = fmt == CLI_FMT_AUTO ? CLI_FMT_CSV : fmt;
+  w->cols = cols;
+  w->ncols = ncols;
+  w->nrows = 0;
+  w->vertical = vertical;
+  switch (w->fmt) {
+  case CLI_FMT_CSV:
+    for (size_t i = 0; i < ncols; ++i) {
+      if (i > 0) fputc(',', f);
+      fputs(cols[i].name, f);
+    }
+    fputc('\n', f);
+    break;
+  case CLI_FMT_JSON:
+    fputs("{\"units\": {", f);
+    for (size_t i = 0; i < ncols; ++i) {
+      fputs(i > 0 ? ", " : "", f);
+      json_text(f, cols[i].name);
+      fputs(": ", f);
+      json_text(f, cols[i].unit);
+    }
+    fputs("},\n \"rows\": [", f);
+    break;
+  case CLI_FMT_TABLE:
+  case CLI_FMT_AUTO:
+    if (vertical) {
+      fprintf(f, "%-20s %-24s %s\n", "quantity", "value", "unit");
+      break;
+    }
+    for (size_t i = 0; i < ncols; ++i) {
+      fprintf(f, "%s%*s", i > 0 ? " " : "", (int)col_width(&cols[i]), cols[i].name);
+    }
+    fputc('\n', f);
+    for (size_t i = 0; i < ncols; ++i) {
+      char u[64];
+      snprintf(u, sizeof u, "[%s]", cols[i].unit[0] != '\0' ? cols[i].unit : "-");
+      fprintf(f, "%s%*s", i > 0 ? " " : "", (int)col_width(&cols[i]), u);
+    }
+    fputc('\n', f);
+    break;
+  }
+}
+
+int out_row(out_writer *w, const out_cell *cells) {
+  for (size_t i = 0; i < w->ncols; ++i) {
+    if (!w->cols[i].is_text && !isfinite(cells[i].num)) {
+      return -1;
+    }
+  }
+  FILE *f = w->f;
+  char buf[64];
+  switch (w->fmt) {
+  case CLI_FMT_CSV:
+    for (size_t i = 0; i < w->ncols; ++i) {
+      if (i > 0) fputc(',', f);
+      if (w->cols[i].is_text) {
+        csv_text(f, cells[i].text != NULL ? cells[i].text : "");
+      } else {
+        out_format_double(buf, sizeof buf, cells[i].num);
+        fputs(buf, f);
+      }
+    }
+    fputc('\n', f);
+    break;
+  case CLI_FMT_JSON:
+    fputs(w->nrows > 0 ? ",\n  {" : "\n  {", f);
+    for (size_t i = 0; i < w->ncols; ++i) {
+      fputs(i > 0 ? ", " : "", f);
+      json_text(f, w->cols[i].name);
+      fputs(": ", f);
+      if (w->cols[i].is_text) {
+        json_text(f, cells[i].text != NULL ? cells[i].text : "");
+      } else {
+        out_format_double(buf, sizeof buf, cells[i].num);
+        fputs(buf, f);
+      }
+    }
+    fputc('}', f);
+    break;
+  case CLI_FMT_TABLE:
+  case CLI_FMT_AUTO:
+    if (w->vertical) {
+      if (w->nrows > 0) fputc('\n', f);
+      for (size_t i = 0; i < w->ncols; ++i) {
+        if (w->cols[i].is_text) {
+          fprintf(f, "%-20s %-24s %s\n", w->cols[i].name, cells[i].text != NULL ? cells[i].text : "",
+                  w->cols[i].unit);
+        } else {
+          fprintf(f, "%-20s %-24.10g %s\n", w->cols[i].name, cells[i].num, w->cols[i].unit);
+        }
+      }
+      break;
+    }
+    for (size_t i = 0; i < w->ncols; ++i) {
+      int wd = (int)col_width(&w->cols[i]);
+      if (w->cols[i].is_text) {
+        fprintf(f, "%s%*s", i > 0 ? " " : "", wd, cells[i].text != NULL ? cells[i].text : "");
+      } else {
+        fprintf(f, "%s%*.6g", i > 0 ? " " : "", wd, cells[i].num);
+      }
+    }
+    fputc('\n', f);
+    break;
+  }
+  w->nrows++;
+  return 0;
+}
+
+int out_end(out_writer *w) {
+  if (w->fmt == CLI_FMT_JSON) {
+    fputs("\n ]}\n", w->f);
+  }
+  if (fflush(w->f) != 0) {
+    return -1;
+  }
+  return ferror(w->f) ? -1 : 0;
+}

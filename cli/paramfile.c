@@ -1,0 +1,228 @@
+/* paramfile.c - parameter files through libinih, --set, default location. */
+#include "paramfile.h"
+
+#include <errno.h>
+#include <ini.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "parse.h"
+
+#ifndef SPARKY_DYN_DATADIR
+#define SPARKY_DYN_DATADIR "/usr/local/share/sparky-dyn"
+#endif
+
+const char *const cli_param_keys[CLI_PARAM_COUNT] = {
+    "m1", "m2", "M", "r1", "r2", "l2", "mu3", "g", "e_x", "e_y", "l_L", "mu_w", "mu_L", "T_max", "eq6_inertia"};
+
+sparky_real *cli_param_field(sparky_params *p, const char *key) {
+  sparky_real *const fields[CLI_PARAM_COUNT] = {
+      &p->m1_kg, &p->m2_kg, &p->M_kg,   &p->r1_m,  &p->r2_m, &p->l2_m,     &p->mu3,       &p->g_mps2,
+      &p->e_x_m, &p->e_y_m, &p->l_L_m, &p->mu_w, &p->mu_L, &p->T_max_Nm, &p->eq6_inertia};
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
+    if (strcmp(key, cli_param_keys[i]) == 0) {
+      return fields[i];
+    }
+  }
+  return NULL;
+}
+
+/* State shared by the line reader and the inih handler.  libinih (as built
+ * by Debian) does not pass line numbers to the handler, so the reader counts
+ * the lines it hands over: when the handler runs, `line` is the line being
+ * parsed (multi-line values are switched off). */
+typedef struct load_ctx {
+  FILE *f;
+  const char *path;
+  sparky_params *p;
+  int line;
+  int seen_line[CLI_PARAM_COUNT];
+  int failed;
+  int too_long;
+  char *err;
+  size_t errlen;
+} load_ctx;
+
+static char *reader(char *str, int num, void *stream) {
+  load_ctx *c = stream;
+  if (c->failed) {
+    return NULL;
+  }
+  if (fgets(str, num, c->f) == NULL) {
+    return NULL;
+  }
+  ++c->line;
+  size_t len = strlen(str);
+  if (len + 1 == (size_t)num && str[len - 1] != '\n' && !feof(c->f)) {
+    c->too_long = 1;
+    c->failed = 1;
+    snprintf(c->err, c->errlen, "%s:%d: line too long (at most %d characters)", c->path, c->line, num - 3);
+    return NULL;
+  }
+  return str;
+}
+
+static int handler(void *user, const char *section, const char *name, const char *value) {
+  load_ctx *c = user;
+  if (c->failed) {
+    return 0;
+  }
+  c->failed = 1; /* cleared at the end on success */
+  if (section != NULL && section[0] != '\0') {
+    snprintf(c->err, c->errlen, "%s:%d: key '%s': sections ([%s]) are not allowed", c->path, c->line, name,
+             section);
+    return 0;
+  }
+  sparky_real *field = cli_param_field(c->p, name);
+  if (field == NULL) {
+    snprintf(c->err, c->errlen, "%s:%d: unknown key '%s' (keys: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia)",
+             c->path, c->line, name);
+    return 0;
+  }
+  size_t idx = 0;
+  while (strcmp(cli_param_keys[idx], name) != 0) {
+    ++idx;
+  }
+  if (c->seen_line[idx] != 0) {
+    snprintf(c->err, c->errlen, "%s:%d: key '%s': duplicate (first given on line %d)", c->path, c->line, name,
+             c->seen_line[idx]);
+    return 0;
+  }
+  double v = 0.0;
+  cli_num_status st = cli_parse_double(value, &v);
+  if (st != CLI_NUM_OK) {
+    snprintf(c->err, c->errlen, "%s:%d: key '%s': value '%s' %s", c->path, c->line, name, value,
+             cli_num_status_text(st));
+    return 0;
+  }
+  c->seen_line[idx] = c->line;
+  *field = (sparky_real)v;
+  c->failed = 0;
+  return 1;
+}
+
+int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen) {
+  /* '#' starts a comment anywhere (after blanks), as in data/sparky.params. */
+  static char inline_prefixes[] = "#;";
+  static char start_prefixes[] = "#;";
+  ini_inline_comment_prefixes = inline_prefixes;
+  ini_start_comment_prefixes = start_prefixes;
+  ini_allow_inline_comments = true;
+  ini_allow_multiline = false;
+  ini_allow_no_value = false;
+  ini_stop_on_first_error = true;
+
+  load_ctx c;
+  memset(&c, 0, sizeof c);
+  c.path = path;
+  c.p = p;
+  c.err = err;
+  c.errlen = errlen;
+  c.f = fopen(path, "r");
+  if (c.f == NULL) {
+    snprintf(err, errlen, "%s: cannot open parameter file: %s", path, strerror(errno));
+    return -1;
+  }
+  int rc = ini_parse_stream(reader, &c, handler, &c);
+  int read_error = ferror(c.f);
+  fclose(c.f);
+  if (c.failed) {
+    return -1; /* message already written */
+  }
+  if (read_error) {
+    snprintf(err, errlen, "%s: read error", path);
+    return -1;
+  }
+  if (rc > 0) {
+    snprintf(err, errlen, "%s:%d: expected 'key = value'", path, rc);
+    return -1;
+  }
+  if (rc < 0) {
+    snprintf(err, errlen, "%s: cannot parse (libinih error %d)", path, rc);
+    return -1;
+  }
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
+    if (c.seen_line[i] == 0) {
+      snprintf(err, errlen, "%s:%d: key '%s' is missing (every key must be given)", path, c.line,
+               cli_param_keys[i]);
+      return -1;
+    }
+  }
+  return 0;
+}
+
+int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t errlen) {
+  const char *eq = strchr(assignment, '=');
+  if (eq == NULL) {
+    snprintf(err, errlen, "--set '%s': expected KEY=VALUE", assignment);
+    return -1;
+  }
+  char key[64];
+  size_t klen = (size_t)(eq - assignment);
+  if (klen == 0 || klen >= sizeof key) {
+    snprintf(err, errlen, "--set '%s': expected KEY=VALUE", assignment);
+    return -1;
+  }
+  memcpy(key, assignment, klen);
+  key[klen] = '\0';
+  sparky_real *field = cli_param_field(p, key);
+  if (field == NULL) {
+    snprintf(err, errlen, "--set: unknown key '%s' (keys: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia)", key);
+    return -1;
+  }
+  double v = 0.0;
+  cli_num_status st = cli_parse_double(eq + 1, &v);
+  if (st != CLI_NUM_OK) {
+    snprintf(err, errlen, "--set: key '%s': value '%s' %s", key, eq + 1, cli_num_status_text(st));
+    return -1;
+  }
+  *field = (sparky_real)v;
+  return 0;
+}
+
+static int readable(const char *path) { return access(path, R_OK) == 0; }
+
+int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen) {
+  const char *env = getenv("SPARKY_DYN_PARAMS");
+  if (env != NULL && env[0] != '\0') {
+    if ((size_t)snprintf(out, outlen, "%s", env) >= outlen) {
+      snprintf(err, errlen, "SPARKY_DYN_PARAMS is too long");
+      return -1;
+    }
+    return 0;
+  }
+  char exe[4096];
+  ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
+  char tried[2 * 4096 + 256];
+  tried[0] = '\0';
+  if (n > 0) {
+    exe[n] = '\0';
+    char *slash = strrchr(exe, '/');
+    if (slash != NULL) {
+      *slash = '\0';
+      const char *rel[2] = {"/../../data/sparky.params", "/../share/sparky-dyn/sparky.params"};
+      for (int i = 0; i < 2; ++i) {
+        char cand[4200];
+        if ((size_t)snprintf(cand, sizeof cand, "%s%s", exe, rel[i]) < sizeof cand && readable(cand)) {
+          char *real = realpath(cand, NULL);
+          int ok = real != NULL && (size_t)snprintf(out, outlen, "%s", real) < outlen;
+          free(real);
+          if (ok) {
+            return 0;
+          }
+        }
+        size_t used = strlen(tried);
+        snprintf(tried + used, sizeof tried - used, "%s%s, ", exe, rel[i]);
+      }
+    }
+  }
+  const char *inst = SPARKY_DYN_DATADIR "/sparky.params";
+  if (readable(inst) && (size_t)snprintf(out, outlen, "%s", inst) < outlen) {
+    return 0;
+  }
+  snprintf(err, errlen, "no default parameter file found (tried %s%s); give --params FILE or set SPARKY_DYN_PARAMS",
+           tried, inst);
+  return -1;
+}

@@ -1,0 +1,43 @@
+/*
+ * paramfile.h - parameter files (key = value, '#' comments) and --set.
+ *
+ * A parameter file must give every key of sparky_params exactly once (keys
+ * as in data/sparky.params: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L
+ * T_max eq6_inertia), each with one finite number.  Sections, unknown keys,
+ * duplicates, missing values, text where a number belongs, NaN and infinity
+ * are errors; the message names the file, the line and the key.  Parsing is
+ * done by libinih (Debian's libinih-dev), with '#' and ';' comments.
+ */
+#ifndef SPARKY_CLI_PARAMFILE_H
+#define SPARKY_CLI_PARAMFILE_H
+
+#include <stddef.h>
+
+#include "sparky/sparky.h"
+
+/** Number of parameter keys. */
+#define CLI_PARAM_COUNT 15
+
+/** Key names, in struct order. */
+extern const char *const cli_param_keys[CLI_PARAM_COUNT];
+
+/** Pointer to the field named key in p, or NULL if key is not a parameter. */
+sparky_real *cli_param_field(sparky_params *p, const char *key);
+
+/** Load a file into *p.  On failure writes a one-line message (file, line,
+ *  key) into err and returns -1; *p may be partly written then. */
+int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen);
+
+/** Apply one "KEY=VALUE" override.  On failure writes a message into err
+ *  and returns -1. */
+int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t errlen);
+
+/** Find the default parameter file: $SPARKY_DYN_PARAMS if set and not empty;
+ *  else, relative to the running executable, ../../data/sparky.params (the
+ *  build tree: build/bin/sparky-dyn) and ../share/sparky-dyn/sparky.params
+ *  (an installed tree); else SPARKY_DYN_DATADIR/sparky.params (compiled in:
+ *  $(PREFIX)/share/sparky-dyn).  Writes the path into out and returns 0, or
+ *  writes the places tried into err and returns -1. */
+int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen);
+
+#endif

@@ -1,0 +1,125 @@
+/* parse.c - strict numbers and --vary ranges (see parse.h). */
+#include "parse.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+cli_num_status cli_parse_double(const char *text, double *out) {
+  const char *s = text;
+  while (*s != '\0' && isspace((unsigned char)*s)) {
+    ++s;
+  }
+  if (*s == '\0') {
+    return CLI_NUM_EMPTY;
+  }
+  /* strtod also accepts "nan" and "inf" spelled out: those are "not finite",
+   * which is the clearer message for them. */
+  char *end = NULL;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (end == s) {
+    return CLI_NUM_SYNTAX;
+  }
+  int overflow = (errno == ERANGE && fabs(v) > 1.0);
+  while (*end != '\0' && isspace((unsigned char)*end)) {
+    ++end;
+  }
+  if (*end != '\0') {
+    return CLI_NUM_SYNTAX;
+  }
+  if (overflow || !isfinite(v)) {
+    return CLI_NUM_NOT_FINITE;
+  }
+  *out = v;
+  return CLI_NUM_OK;
+}
+
+const char *cli_num_status_text(cli_num_status s) {
+  switch (s) {
+  case CLI_NUM_OK: return "is a number";
+  case CLI_NUM_EMPTY: return "is missing (empty value)";
+  case CLI_NUM_SYNTAX: return "is not a number";
+  case CLI_NUM_NOT_FINITE: return "is not finite (NaN, infinity or overflow)";
+  }
+  return "is invalid";
+}
+
+int cli_parse_count(const char *text, long max, long *out) {
+  const char *s = text;
+  if (*s == '\0' || !isdigit((unsigned char)*s)) {
+    return -1;
+  }
+  char *end = NULL;
+  errno = 0;
+  long v = strtol(s, &end, 10);
+  if (errno != 0 || *end != '\0' || v < 1 || v > max) {
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
+  const char *eq = strchr(text, '=');
+  if (eq == NULL || eq == text) {
+    snprintf(err, errlen, "'%s': expected NAME=START:STOP:N", text);
+    return -1;
+  }
+  size_t nlen = (size_t)(eq - text);
+  if (nlen >= sizeof r->name) {
+    snprintf(err, errlen, "'%s': name too long", text);
+    return -1;
+  }
+  char buf[256];
+  const char *rest = eq + 1;
+  if (strlen(rest) >= sizeof buf) {
+    snprintf(err, errlen, "'%s': range too long", text);
+    return -1;
+  }
+  memcpy(r->name, text, nlen);
+  r->name[nlen] = '\0';
+  strcpy(buf, rest);
+  char *c1 = strchr(buf, ':');
+  char *c2 = c1 != NULL ? strchr(c1 + 1, ':') : NULL;
+  if (c1 == NULL || c2 == NULL || strchr(c2 + 1, ':') != NULL) {
+    snprintf(err, errlen, "'%s': expected NAME=START:STOP:N (three fields separated by ':')", text);
+    return -1;
+  }
+  *c1 = '\0';
+  *c2 = '\0';
+  cli_num_status st = cli_parse_double(buf, &r->start);
+  if (st != CLI_NUM_OK) {
+    snprintf(err, errlen, "'%s': START '%s' %s", text, buf, cli_num_status_text(st));
+    return -1;
+  }
+  st = cli_parse_double(c1 + 1, &r->stop);
+  if (st != CLI_NUM_OK) {
+    snprintf(err, errlen, "'%s': STOP '%s' %s", text, c1 + 1, cli_num_status_text(st));
+    return -1;
+  }
+  if (cli_parse_count(c2 + 1, CLI_VARY_MAX_POINTS, &r->n) != 0) {
+    snprintf(err, errlen, "'%s': N '%s' must be a whole number from 1 to %ld", text, c2 + 1,
+             CLI_VARY_MAX_POINTS);
+    return -1;
+  }
+  if (r->n == 1 && r->start != r->stop) {
+    snprintf(err, errlen, "'%s': N = 1 needs START = STOP", text);
+    return -1;
+  }
+  return 0;
+}
+
+double cli_range_value(const cli_range *r, long i) {
+  if (r->n <= 1 || i <= 0) {
+    return r->start;
+  }
+  if (i >= r->n - 1) {
+    return r->stop;
+  }
+  double f = (double)i / (double)(r->n - 1);
+  return r->start + (r->stop - r->start) * f;
+}

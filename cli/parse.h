@@ -1,0 +1,50 @@
+/*
+ * parse.h - strict text-to-number conversion and --vary ranges.
+ *
+ * Every number the CLI reads (command line, parameter file, profile) goes
+ * through cli_parse_double: the whole text must be one decimal or hex
+ * floating-point number, optionally surrounded by blanks, finite (NaN and
+ * infinity are rejected, and so is overflow).
+ */
+#ifndef SPARKY_CLI_PARSE_H
+#define SPARKY_CLI_PARSE_H
+
+#include <stddef.h>
+
+/** Result of cli_parse_double. */
+typedef enum cli_num_status {
+  CLI_NUM_OK = 0,
+  CLI_NUM_EMPTY,      /**< nothing but blanks */
+  CLI_NUM_SYNTAX,     /**< not a number (or trailing text) */
+  CLI_NUM_NOT_FINITE, /**< NaN, infinity or overflow */
+} cli_num_status;
+
+/** Parse text as a finite double into *out (untouched on failure). */
+cli_num_status cli_parse_double(const char *text, double *out);
+
+/** A short English description of a failure, e.g. "is not a number". */
+const char *cli_num_status_text(cli_num_status s);
+
+/** Parse a positive count (1 .. max) into *out; return 0 or -1. */
+int cli_parse_count(const char *text, long max, long *out);
+
+/** Largest number of points on one --vary axis. */
+#define CLI_VARY_MAX_POINTS 100000000L
+
+/** One --vary NAME=START:STOP:N axis: N equally spaced values from START to
+ *  STOP inclusive (N = 1 gives START alone; then STOP must equal START). */
+typedef struct cli_range {
+  char name[32];
+  double start, stop;
+  long n;
+} cli_range;
+
+/** Parse "NAME=START:STOP:N".  On failure write a one-line reason into err
+ *  and return -1.  The name is not checked here (the caller knows which
+ *  names exist). */
+int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen);
+
+/** Value i (0 .. n-1) of a range; exact at both ends. */
+double cli_range_value(const cli_range *r, long i);
+
+#endif

@@ -1,0 +1,44 @@
+/*
+ * profile.h - input profiles for simulate: CSV files of t,torque,theta,phi.
+ *
+ * Format: a header row naming the four columns t, torque, theta, phi (any
+ * order, no other columns), then one row per knot; blank lines and lines
+ * starting with '#' are ignored.  Every field is a finite number; t is in
+ * seconds and strictly increasing; at least one knot.  Between knots the
+ * inputs are interpolated linearly; before the first and after the last knot
+ * they are held at the end values.  Errors name the file, the line and the
+ * column.
+ */
+#ifndef SPARKY_CLI_PROFILE_H
+#define SPARKY_CLI_PROFILE_H
+
+#include <stddef.h>
+
+#include "sparky/sparky.h"
+
+typedef struct cli_profile {
+  size_t n;           /**< number of knots, >= 1 */
+  double *t_s;        /**< knot times, strictly increasing */
+  double *torque_Nm;
+  double *theta_rad;
+  double *phi_rad;
+} cli_profile;
+
+/** Largest number of knots accepted. */
+#define CLI_PROFILE_MAX 10000000u
+
+/** Read a profile.  Returns 0, or -1 with a one-line message in err. */
+int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen);
+
+/** Parse a profile from text (name is used in messages). */
+int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err, size_t errlen);
+
+/** Inputs at time t (linear interpolation, held outside the knots). */
+void cli_profile_at(const cli_profile *p, double t, sparky_input *in);
+
+/** Index of the first knot time strictly greater than t, or n. */
+size_t cli_profile_next_knot(const cli_profile *p, double t);
+
+void cli_profile_free(cli_profile *p);
+
+#endif

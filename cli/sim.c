@@ -1,0 +1,406 @@
+/* sim.c - forward motion with CVODE and events (sim.h). */
+#include "sim.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "ode.h"
+
+#define NROOTS (1 + SIM_V_COUNT)
+#define MAX_SAMPLES 50000000.0
+
+static const char *const vnames[SIM_V_COUNT] = {"floor", "contact", "contact_dir", "tip_front",
+                                                "tip_back", "slip", "torque", "saturation"};
+static const char *const vcleared[SIM_V_COUNT] = {
+    "floor_cleared", "contact_cleared", "contact_dir_cleared", "tip_front_cleared",
+    "tip_back_cleared", "slip_cleared", "torque_cleared", "saturation_cleared"};
+
+const char *sim_violation_name(int i) { return (i >= 0 && i < SIM_V_COUNT) ? vnames[i] : NULL; }
+
+void sim_config_defaults(sim_config *c) {
+  memset(c, 0, sizeof *c);
+  c->mode = SPARKY_MODE_PUSH;
+  c->source = SIM_CONST;
+  c->duration_s = 2.0;
+  c->dt_out_s = 0.01;
+  c->rtol = 1e-10;
+  c->atol = 1e-12;
+  c->gain_per_s = 5.0;
+  c->max_events = 10000;
+}
+
+typedef struct sim {
+  const sim_config *c;
+  double tol; /* margins count as violated below -tol (see margin_tol) */
+  sparky_direction dir;
+  int invalid;          /* the model became invalid inside the RHS */
+  double invalid_t;
+  uint32_t invalid_flags;
+} sim;
+
+/* Inputs and solution at (t, v) for direction dir; *sat is the controller's
+ * saturation margin (1 when there is no controller). */
+static void evaluate(const sim *s, double t, double v, sparky_direction dir, sparky_input *in,
+                     sparky_state *st, double *sat) {
+  const sim_config *c = s->c;
+  *sat = 1.0;
+  switch (c->source) {
+  case SIM_CONST: *in = c->u; break;
+  case SIM_PROFILE: cli_profile_at(c->profile, t, in); break;
+  case SIM_TRACK: {
+    *in = c->u;
+    sparky_direction dc = dir;
+    if (dc == SPARKY_DIR_REST) {
+      dc = c->v_ref_mps > 0.0 ? SPARKY_DIR_FORWARD : (c->v_ref_mps < 0.0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
+    }
+    double T = 0.0;
+    if (dc != SPARKY_DIR_REST) {
+      sparky_real tq = 0;
+      sparky_inverse(&c->p, in, dc, (sparky_real)(c->gain_per_s * (c->v_ref_mps - v)), &tq);
+      sparky_torque_interval r;
+      sparky_torque_range(&c->p, in, dc, c->mode, &r);
+      double lo = (double)r.lo_Nm, hi = (double)r.hi_Nm;
+      if ((r.flags & SPARKY_FLAG_INFEASIBLE) != 0u) {
+        lo = -(double)c->p.T_max_Nm;
+        hi = (double)c->p.T_max_Nm;
+      }
+      T = (double)tq;
+      *sat = fmin(T - lo, hi - T);
+      T = fmin(fmax(T, lo), hi);
+    }
+    in->torque_Nm = (sparky_real)T;
+    break;
+  }
+  }
+  sparky_forward(&c->p, in, dir, c->mode, st);
+}
+
+/* A constraint counts as violated when its margin is below -tol, not below
+ * 0: a clamping controller holds the binding margin at exactly 0, and a root
+ * function that stays at 0 is an error for CVODE.  tol is 1e-9 of the total
+ * weight (in N; the moment margins use it as N*m, a smaller relative
+ * tolerance), i.e. far below any physical effect. */
+static double margin_tol(const sparky_params *p) {
+  return 1e-9 * (double)((p->M_kg + 2 * p->m1_kg + p->m2_kg) * p->g_mps2);
+}
+
+static unsigned violated_mask(const sparky_state *st, double sat, double tol) {
+  const sparky_margins *m = &st->margins;
+  const double g[SIM_V_COUNT] = {(double)m->floor_N,     (double)m->contact_N, (double)m->contact_dir_N,
+                                 (double)m->tip_front_Nm, (double)m->tip_back_Nm, (double)m->slip_N,
+                                 (double)m->torque_Nm,   sat};
+  unsigned mask = 0;
+  for (int i = 0; i < SIM_V_COUNT; ++i) {
+    if (g[i] < -tol) mask |= 1u << i;
+  }
+  return mask;
+}
+
+static int rhs(double t, const double *y, double *ydot, void *user) {
+  sim *s = user;
+  if (s->dir == SPARKY_DIR_REST) {
+    ydot[0] = 0.0;
+    ydot[1] = 0.0;
+    return 0;
+  }
+  sparky_input in;
+  sparky_state st;
+  double sat;
+  evaluate(s, t, y[1], s->dir, &in, &st, &sat);
+  if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+    s->invalid = 1;
+    s->invalid_t = t;
+    s->invalid_flags = st.flags;
+    return -1;
+  }
+  ydot[0] = y[1];
+  ydot[1] = (double)st.a_mps2;
+  return 0;
+}
+
+static int roots(double t, const double *y, double *g, void *user) {
+  sim *s = user;
+  sparky_input in;
+  sparky_state st;
+  double sat;
+  evaluate(s, t, y[1], s->dir, &in, &st, &sat);
+  const sparky_margins *m = &st.margins;
+  const double tol = s->tol;
+  g[0] = s->dir == SPARKY_DIR_REST ? (double)m->stick_N + tol : y[1] * (double)s->dir;
+  g[1] = (double)m->floor_N + tol;
+  g[2] = (double)m->contact_N + tol;
+  g[3] = (double)m->contact_dir_N + tol;
+  g[4] = (double)m->tip_front_Nm + tol;
+  g[5] = (double)m->tip_back_Nm + tol;
+  g[6] = (double)m->slip_N + tol;
+  g[7] = (double)m->torque_Nm + tol;
+  g[8] = sat + tol;
+  return 0;
+}
+
+/* Direction taken from rest at time t (see sim.h).  -1 if invalid. */
+static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) {
+  sparky_input in;
+  sparky_state st;
+  double sat;
+  evaluate(s, t, 0.0, SPARKY_DIR_FORWARD, &in, &st, &sat);
+  if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+    *bad = st.flags;
+    return -1;
+  }
+  if (st.a_mps2 > 0) {
+    *out = SPARKY_DIR_FORWARD;
+    return 0;
+  }
+  evaluate(s, t, 0.0, SPARKY_DIR_BACKWARD, &in, &st, &sat);
+  if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+    *bad = st.flags;
+    return -1;
+  }
+  *out = st.a_mps2 < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST;
+  return 0;
+}
+
+typedef struct emitter {
+  sim *s;
+  sim_sink sink;
+  void *ctx;
+  sim_result *res;
+  unsigned violated;
+} emitter;
+
+static int emit(emitter *e, double t, const double *y, const char *event) {
+  sim_sample smp;
+  double sat;
+  smp.t_s = t;
+  smp.x_m = y[0];
+  smp.v_mps = y[1];
+  smp.dir = e->s->dir;
+  evaluate(e->s, t, y[1], e->s->dir, &smp.in, &smp.st, &sat);
+  smp.violated = violated_mask(&smp.st, sat, e->s->tol);
+  smp.event = event;
+  if (event != NULL) {
+    e->res->events++;
+  } else {
+    e->res->samples++;
+  }
+  return e->sink(&smp, e->ctx);
+}
+
+/* Report violations that started or ended; *entered is set when one started. */
+static int check_violations(emitter *e, double t, const double *y, int *entered) {
+  sparky_input in;
+  sparky_state st;
+  double sat;
+  evaluate(e->s, t, y[1], e->s->dir, &in, &st, &sat);
+  unsigned now = violated_mask(&st, sat, e->s->tol);
+  unsigned diff = now ^ e->violated;
+  e->violated = now;
+  *entered = 0;
+  for (int i = 0; i < SIM_V_COUNT; ++i) {
+    if ((diff & (1u << i)) == 0u) continue;
+    int on = (now & (1u << i)) != 0u;
+    if (on && i != SIM_V_SATURATION) *entered = 1;
+    if (emit(e, t, y, on ? vnames[i] : vcleared[i]) != 0) return -1;
+  }
+  return 0;
+}
+
+static int check_config(const sim_config *c, char *err, size_t errlen) {
+  const double vals[] = {c->x0_m, c->v0_mps, c->duration_s, c->dt_out_s, c->rtol, c->atol, c->v_ref_mps, c->gain_per_s};
+  for (size_t i = 0; i < sizeof vals / sizeof vals[0]; ++i) {
+    if (!isfinite(vals[i]) || fabs(vals[i]) > SPARKY_VALUE_MAX) {
+      snprintf(err, errlen, "simulation settings must be finite and at most 1e6 in magnitude");
+      return -1;
+    }
+  }
+  if (!(c->duration_s > 0.0)) { snprintf(err, errlen, "--duration must be positive"); return -1; }
+  if (!(c->dt_out_s > 0.0)) { snprintf(err, errlen, "--dt-out must be positive"); return -1; }
+  if (c->duration_s / c->dt_out_s > MAX_SAMPLES) {
+    snprintf(err, errlen, "--duration / --dt-out gives more than %.0f samples", MAX_SAMPLES);
+    return -1;
+  }
+  if (!(c->rtol > 0.0) || !(c->atol > 0.0) || c->rtol >= 1.0) {
+    snprintf(err, errlen, "--rtol must be in (0, 1) and --atol positive");
+    return -1;
+  }
+  if (c->source == SIM_TRACK && !(c->gain_per_s > 0.0)) {
+    snprintf(err, errlen, "--gain must be positive");
+    return -1;
+  }
+  if (c->source == SIM_PROFILE && (c->profile == NULL || c->profile->n == 0)) {
+    snprintf(err, errlen, "empty profile");
+    return -1;
+  }
+  return 0;
+}
+
+/* The inputs must give a valid model at every knot (profiles) or at all. */
+static int check_inputs(const sim *s, char *err, size_t errlen) {
+  const sim_config *c = s->c;
+  size_t n = c->source == SIM_PROFILE ? c->profile->n : 1;
+  for (size_t k = 0; k < n; ++k) {
+    double t = c->source == SIM_PROFILE ? c->profile->t_s[k] : 0.0;
+    const sparky_direction dirs[3] = {SPARKY_DIR_FORWARD, SPARKY_DIR_BACKWARD, SPARKY_DIR_REST};
+    for (int d = 0; d < 3; ++d) {
+      sparky_input in;
+      sparky_state st;
+      double sat;
+      evaluate(s, t, c->v0_mps, dirs[d], &in, &st, &sat);
+      if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+        char names[256];
+        cli_flag_names(st.flags & SPARKY_FLAGS_INVALID, names, sizeof names);
+        if (c->source == SIM_PROFILE) {
+          snprintf(err, errlen, "profile knot %zu (t=%.17g s, theta=%.17g, phi=%.17g): no physical solution (%s)",
+                   k + 1, t, (double)in.theta_rad, (double)in.phi_rad, names);
+        } else {
+          snprintf(err, errlen, "theta=%.17g phi=%.17g: no physical solution (%s)", (double)in.theta_rad,
+                   (double)in.phi_rad, names);
+        }
+        return -1;
+      }
+    }
+  }
+  return 0;
+}
+
+int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen) {
+  memset(res, 0, sizeof *res);
+  if (check_config(c, err, errlen) != 0) {
+    return 2;
+  }
+  sim s = {c, margin_tol(&c->p), SPARKY_DIR_REST, 0, 0.0, 0u};
+  if (check_inputs(&s, err, errlen) != 0) {
+    return 2;
+  }
+  double y[2] = {c->x0_m, c->v0_mps};
+  double t = 0.0;
+  uint32_t bad = 0;
+  const char *first_event = NULL;
+  if (c->v0_mps > 0.0) {
+    s.dir = SPARKY_DIR_FORWARD;
+  } else if (c->v0_mps < 0.0) {
+    s.dir = SPARKY_DIR_BACKWARD;
+  } else {
+    if (decide(&s, 0.0, &s.dir, &bad) != 0) {
+      snprintf(err, errlen, "the model is invalid at t = 0");
+      return 2;
+    }
+    if (s.dir != SPARKY_DIR_REST) first_event = "start";
+  }
+  ode *o = ode_create(2, NROOTS, rhs, roots, &s, 0.0, y, c->rtol, c->atol, err, errlen);
+  if (o == NULL) {
+    return 1;
+  }
+  emitter e = {&s, sink, ctx, res, 0u};
+  int rc = 0;
+  int entered = 0;
+  if (emit(&e, t, y, NULL) != 0 || (first_event != NULL && emit(&e, t, y, first_event) != 0) ||
+      check_violations(&e, t, y, &entered) != 0) {
+    snprintf(err, errlen, "output failed");
+    ode_free(o);
+    return 1;
+  }
+  if (entered && c->stop_on_violation) {
+    res->stopped = 1;
+    goto done;
+  }
+  if (c->source != SIM_PROFILE && ode_set_stop(o, c->duration_s) != 0) {
+    snprintf(err, errlen, "%s", ode_message(o));
+    rc = 1;
+    goto done;
+  }
+  for (long k = 1;;) {
+    double tout = fmin((double)k * c->dt_out_s, c->duration_s);
+    if (c->source == SIM_PROFILE) {
+      size_t kn = cli_profile_next_knot(c->profile, t);
+      double stop = kn < c->profile->n ? fmin(c->profile->t_s[kn], c->duration_s) : c->duration_s;
+      if (ode_set_stop(o, stop) != 0) {
+        snprintf(err, errlen, "%s", ode_message(o));
+        rc = 1;
+        break;
+      }
+    }
+    int rr[ODE_MAX_ROOTS];
+    int r = ode_advance(o, tout, &t, y, rr);
+    if (r < 0) {
+      if (s.invalid) {
+        char names[256];
+        snprintf(err, errlen, "at t = %.9g s the model became invalid (%s)", s.invalid_t,
+                 cli_flag_names(s.invalid_flags & SPARKY_FLAGS_INVALID, names, sizeof names));
+      } else {
+        snprintf(err, errlen, "%s", ode_message(o));
+      }
+      rc = 1;
+      break;
+    }
+    if (res->events > c->max_events) {
+      snprintf(err, errlen, "more than %ld events by t = %.9g s (chattering?)", c->max_events, t);
+      rc = 1;
+      break;
+    }
+    const char *ev = NULL;
+    int restart = 0;
+    if (r == ODE_ROOT && rr[0] != 0) {
+      sparky_direction nd = s.dir;
+      if (s.dir != SPARKY_DIR_REST) {
+        y[1] = 0.0;
+        restart = 1;
+        if (decide(&s, t, &nd, &bad) != 0) {
+          snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
+          rc = 1;
+          break;
+        }
+        ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s.dir ? "reverse" : NULL);
+      } else if (rr[0] < 0) {
+        if (decide(&s, t, &nd, &bad) != 0) {
+          snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
+          rc = 1;
+          break;
+        }
+        if (nd != SPARKY_DIR_REST) {
+          ev = "start";
+          restart = 1;
+        }
+      }
+      s.dir = nd;
+    }
+    if (r == ODE_TSTOP) {
+      restart = 1; /* a profile knot: the inputs have a kink here */
+    }
+    if (restart && ode_reinit(o, t, y) != 0) {
+      snprintf(err, errlen, "%s", ode_message(o));
+      rc = 1;
+      break;
+    }
+    if ((ev != NULL && emit(&e, t, y, ev) != 0) || check_violations(&e, t, y, &entered) != 0) {
+      snprintf(err, errlen, "output failed");
+      rc = 1;
+      break;
+    }
+    if (entered && c->stop_on_violation) {
+      res->stopped = 1;
+      break;
+    }
+    if (r == ODE_REACHED || (r == ODE_TSTOP && t >= tout)) {
+      if (emit(&e, t, y, NULL) != 0) {
+        snprintf(err, errlen, "output failed");
+        rc = 1;
+        break;
+      }
+      if (tout >= c->duration_s) {
+        break;
+      }
+      ++k;
+    }
+  }
+done:
+  res->t_end_s = t;
+  res->x_end_m = y[0];
+  res->v_end_mps = y[1];
+  res->steps = ode_steps(o);
+  ode_free(o);
+  return rc;
+}

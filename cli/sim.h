@@ -1,0 +1,102 @@
+/*
+ * sim.h - the core of `sparky-dyn simulate`: the forward motion of robot and
+ * object together, integrated with CVODE (ode.h), with events.
+ *
+ * STATE (x, v): position and velocity of robot and object (they move
+ * together), with a discrete direction d in {FORWARD, BACKWARD, REST} that
+ * selects the sign of Coulomb friction.  Moving: x' = v, v' = a from
+ * sparky_forward(inputs(t), d).  REST: x' = v' = 0 (static friction holds).
+ *
+ * STATIC FRICTION.  Whenever the object is at rest (v0 = 0 at the start, or
+ * v reaches 0), the direction is decided by trying both ways: if
+ * sparky_forward(..., FORWARD).a > 0 it starts forward; else if
+ * sparky_forward(..., BACKWARD).a < 0 it starts backward; else it sticks
+ * (REST).  At rest, the stick margin of the REST solution (mu3 F_Oy - |F_Ox|)
+ * is a root function: when it falls through zero (inputs changed enough to
+ * overcome static friction) the direction is decided again.
+ *
+ * EVENTS (root functions, located by CVODE): "stop" (v reached 0 and the
+ * object sticks), "reverse" (v reached 0 and it moves back), "start"
+ * (leaves rest), and for each constraint its violation starting / ending:
+ * floor, contact, contact_dir, tip_front, tip_back, slip, torque (margins
+ * of sparky_margins crossing zero) and, with the velocity controller,
+ * saturation (the commanded torque left the feasible interval and is
+ * clamped).  A violation ending is reported as NAME_cleared.  Constraints
+ * already violated at t = 0 are reported at t = 0.
+ *
+ * INPUTS: constant; from a profile (profile.h; CVODE is stopped and
+ * restarted at every knot, where the inputs have kinks); or a velocity
+ * controller: a_cmd = gain (v_ref - v), torque = sparky_inverse(a_cmd)
+ * clamped into sparky_torque_range (into [-T_max, T_max] when that interval
+ * is empty); at rest the controller's torque is computed for the direction
+ * of v_ref.
+ */
+#ifndef SPARKY_CLI_SIM_H
+#define SPARKY_CLI_SIM_H
+
+#include <stddef.h>
+
+#include "profile.h"
+#include "sparky/sparky.h"
+
+typedef enum sim_source { SIM_CONST = 0, SIM_PROFILE, SIM_TRACK } sim_source;
+
+typedef struct sim_config {
+  sparky_params p;
+  sparky_mode mode;
+  sim_source source;
+  sparky_input u;              /**< SIM_CONST inputs; SIM_TRACK: theta, phi */
+  const cli_profile *profile;  /**< SIM_PROFILE */
+  double v_ref_mps;            /**< SIM_TRACK target velocity */
+  double gain_per_s;           /**< SIM_TRACK gain K > 0: a_cmd = K (v_ref - v) */
+  double x0_m, v0_mps;
+  double duration_s;           /**< > 0 */
+  double dt_out_s;             /**< > 0: sample spacing */
+  double rtol, atol;           /**< CVODE tolerances, > 0 */
+  int stop_on_violation;       /**< stop at the first constraint violation */
+  long max_events;             /**< guard against chattering */
+} sim_config;
+
+/** Root / violation indices (bits of sim_sample.violated). */
+enum {
+  SIM_V_FLOOR = 0,
+  SIM_V_CONTACT,
+  SIM_V_CONTACT_DIR,
+  SIM_V_TIP_FRONT,
+  SIM_V_TIP_BACK,
+  SIM_V_SLIP,
+  SIM_V_TORQUE,
+  SIM_V_SATURATION,
+  SIM_V_COUNT
+};
+
+/** Name of violation i ("floor" ... "saturation"). */
+const char *sim_violation_name(int i);
+
+typedef struct sim_sample {
+  double t_s, x_m, v_mps;
+  sparky_direction dir;
+  sparky_input in;         /**< inputs applied */
+  sparky_state st;         /**< solution at (t, x, v, dir) */
+  unsigned violated;       /**< bits SIM_V_* currently violated */
+  const char *event;       /**< NULL for a regular sample, else the event kind */
+} sim_sample;
+
+/** Receives every sample and event in time order; return 0 to go on. */
+typedef int (*sim_sink)(const sim_sample *s, void *ctx);
+
+typedef struct sim_result {
+  long samples, events, steps;
+  int stopped;             /**< ended early by stop_on_violation */
+  double t_end_s;
+  double x_end_m, v_end_mps;
+} sim_result;
+
+/** Defaults: tolerances, event guard. */
+void sim_config_defaults(sim_config *c);
+
+/** Run.  Returns 0; 1 on a runtime failure (CVODE, sink); 2 on a bad
+ *  configuration or inputs that make the model invalid (message in err). */
+int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen);
+
+#endif

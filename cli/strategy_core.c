@@ -1,0 +1,54 @@
+/* strategy_core.c - best strategy over a theta x phi grid (strategy_core.h). */
+#include "strategy_core.h"
+
+#include <string.h>
+
+void pp_default_grids(cli_range *theta, cli_range *phi) {
+  memset(theta, 0, sizeof *theta);
+  memset(phi, 0, sizeof *phi);
+  strcpy(theta->name, "theta");
+  theta->start = 0.1;
+  theta->stop = 1.5;
+  theta->n = 57;
+  strcpy(phi->name, "phi");
+  phi->start = -0.6;
+  phi->stop = 0.6;
+  phi->n = 49;
+}
+
+unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out) {
+  memset(out, 0, sizeof *out);
+  out->winner = -1;
+  unsigned bad = 0;
+  sparky_input in;
+  in.torque_Nm = 0;
+  sparky_strategy_comparison cmp;
+  for (long i = 0; i < theta->n; ++i) {
+    in.theta_rad = (sparky_real)cli_range_value(theta, i);
+    for (long j = 0; j < phi->n; ++j) {
+      in.phi_rad = (sparky_real)cli_range_value(phi, j);
+      uint32_t b = sparky_push_pull(p, &in, &cmp);
+      bad |= b;
+      out->invalid_points += b != 0u;
+      for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+        if ((cmp.feasible_mask & (1u << m)) == 0u) continue;
+        out->feasible_points[m]++;
+        double g = (double)cmp.gain_mps2[m];
+        if (!out->feasible[m] || g > out->gain_mps2[m]) {
+          out->feasible[m] = 1;
+          out->gain_mps2[m] = g;
+          out->theta_rad[m] = (double)in.theta_rad;
+          out->phi_rad[m] = (double)in.phi_rad;
+          out->torque_Nm[m] = (double)cmp.env[m].torque_Nm;
+          out->limit_bits[m] = cmp.env[m].limit_bits;
+        }
+      }
+    }
+  }
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    if (out->feasible[m] && (out->winner < 0 || out->gain_mps2[m] > out->gain_mps2[out->winner])) {
+      out->winner = m;
+    }
+  }
+  return bad;
+}
