@@ -65,6 +65,38 @@ static void contact_dir_constraints(uint32_t is_push, sparky_real mu_L, sparky_a
   *c_b = aff_sel(is_push, aff_add(cone, F_Ly), F_Ly);
 }
 
+static uint32_t aff_finite(sparky_affine x) { return sp_finite(x.c0) & sp_finite(x.c1); }
+
+static void aff_zero_if(uint32_t c, sparky_affine *x) {
+  x->c0 = sp_sel(c, SP_R(0.0), x->c0);
+  x->c1 = sp_sel(c, SP_R(0.0), x->c1);
+}
+
+/* Applies X to every affine member of a linearisation. */
+#define SP_FOR_EACH_AFFINE(X, lin)                                                               \
+  X((lin)->a) X((lin)->N_x) X((lin)->N_y) X((lin)->F_Wx) X((lin)->F_Wy) X((lin)->F_Lx)            \
+  X((lin)->F_Ly) X((lin)->F_Ox) X((lin)->F_Oy) X((lin)->tip_moment) X((lin)->constraint[0])         \
+  X((lin)->constraint[1]) X((lin)->constraint[2]) X((lin)->constraint[3]) X((lin)->constraint[4])   \
+  X((lin)->constraint[5]) X((lin)->constraint[6]) X((lin)->constraint[7]) X((lin)->constraint[8])   \
+  X((lin)->constraint[9]) X((lin)->constraint[10]) X((lin)->constraint[11])
+
+/* If any coefficient overflowed, zero them all (a flagged zero map is safer
+ * for a caller that ignores flags than infinities).  Returns 1 then. */
+static uint32_t sanitize_linear(sparky_linear *lin) {
+  uint32_t ok = 1u;
+#define SP_AND_FINITE(x) ok &= aff_finite(x);
+  SP_FOR_EACH_AFFINE(SP_AND_FINITE, lin)
+#undef SP_AND_FINITE
+  ok &= sp_finite(lin->geometry_margin) & sp_finite(lin->wellposed_margin);
+  uint32_t bad = ok ^ 1u;
+#define SP_ZERO(x) aff_zero_if(bad, &(x));
+  SP_FOR_EACH_AFFINE(SP_ZERO, lin)
+#undef SP_ZERO
+  lin->geometry_margin = sp_sel(bad, SP_R(0.0), lin->geometry_margin);
+  lin->wellposed_margin = sp_sel(bad, SP_R(0.0), lin->wellposed_margin);
+  return bad;
+}
+
 uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                           sparky_mode mode, sparky_linear *lin) {
   uint32_t params_bad = (uint32_t)(sparky_params_check(p) != 0u);
@@ -173,7 +205,9 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
   c[10] = aff_add(stick, aff_scale(SP_R(-1.0), F_Ox_rest));
   c[11] = aff_add(stick, F_Ox_rest);
 
-  lin->flags = sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
+  uint32_t overflow = sanitize_linear(lin);
+  lin->flags = sp_bit_if(overflow, SPARKY_FLAG_NUMERIC) |
+               sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
                sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
                sp_bit_if(input_bad, SPARKY_FLAG_INPUT) | sp_bit_if(params_bad, SPARKY_FLAG_PARAMS);
   return lin->flags;

@@ -125,13 +125,15 @@ uint32_t sparky_push_pull(const sparky_params *p, const sparky_input *in, sparky
   cmp->gain_mps2[1] = g1;
   cmp->gain_mps2[2] = g2;
   cmp->feasible_mask = ok0 | (ok1 << 1) | (ok2 << 2);
-  /* Arg-max over the feasible ones; ties go to the lower index. */
-  sparky_real best = sp_sel(ok0, g0, -SP_BIG);
+  /* Arg-max over the feasible ones; ties go to the lower index.  The first
+   * feasible strategy is taken whatever its gain (it may be any negative
+   * number), later ones only when strictly better. */
+  sparky_real best = g0;
   int32_t win = (int32_t)sp_usel(ok0, 0u, 0xffffffffu);
-  uint32_t take1 = ok1 & sp_gt(g1, best);
+  uint32_t take1 = ok1 & ((ok0 ^ 1u) | sp_gt(g1, best));
   best = sp_sel(take1, g1, best);
   win = (int32_t)sp_usel(take1, 1u, (uint32_t)win);
-  uint32_t take2 = ok2 & sp_gt(g2, best);
+  uint32_t take2 = ok2 & (((ok0 | ok1) ^ 1u) | sp_gt(g2, best));
   win = (int32_t)sp_usel(take2, 2u, (uint32_t)win);
   cmp->winner = win;
   return (f0 | f1 | f2) & SPARKY_FLAGS_INVALID;

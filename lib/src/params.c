@@ -28,6 +28,17 @@ static uint32_t all_in_range(const sparky_params *p) {
 }
 
 static uint32_t positive(sparky_real x) { return sp_gt(x, SP_R(0.0)); }
+
+/* A positive parameter below SPARKY_VALUE_MIN: tiny but legal-looking values
+ * would overflow reciprocals or sink into subnormals. */
+static uint32_t tiny(sparky_real x) {
+  return positive(x) & sp_lt(x, (sparky_real)SPARKY_VALUE_MIN);
+}
+
+static uint32_t any_tiny(const sparky_params *p) {
+  return tiny(p->m1_kg) | tiny(p->m2_kg) | tiny(p->M_kg) | tiny(p->r1_m) | tiny(p->r2_m) |
+         tiny(p->l2_m) | tiny(p->g_mps2) | tiny(p->e_x_m) | tiny(p->e_y_m) | tiny(p->T_max_Nm);
+}
 static uint32_t nonnegative(sparky_real x) { return (uint32_t)(x >= SP_R(0.0)); }
 
 uint32_t sparky_params_check(const sparky_params *p) {
@@ -38,7 +49,7 @@ uint32_t sparky_params_check(const sparky_params *p) {
   uint32_t friction = nonnegative(p->mu3) & nonnegative(p->mu_w) & nonnegative(p->mu_L);
   uint32_t on_face = (uint32_t)(sp_abs(p->l_L_m) <= SP_R(0.5) * p->e_y_m);
   uint32_t option = (uint32_t)(p->eq6_inertia == SP_R(1.0)) | (uint32_t)(p->eq6_inertia == SP_R(-1.0));
-  return err_bit(finite ^ 1u, SPARKY_ERR_NOT_FINITE) | err_bit(all_in_range(p) ^ 1u, SPARKY_ERR_RANGE) |
+  return err_bit(finite ^ 1u, SPARKY_ERR_NOT_FINITE) | err_bit((all_in_range(p) ^ 1u) | any_tiny(p), SPARKY_ERR_RANGE) |
          err_bit(masses ^ 1u, SPARKY_ERR_MASS) | err_bit(lengths ^ 1u, SPARKY_ERR_LENGTH) |
          err_bit(positive(p->g_mps2) ^ 1u, SPARKY_ERR_GRAVITY) |
          err_bit(friction ^ 1u, SPARKY_ERR_FRICTION) |

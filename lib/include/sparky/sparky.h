@@ -105,6 +105,11 @@ typedef double sparky_real;
  *  precision build far from overflow). */
 #define SPARKY_VALUE_MAX 1e6
 
+/** Smallest value accepted for the parameters that must be positive (masses,
+ *  lengths, g, T_max): keeps every reciprocal below 1e3 and both builds away
+ *  from subnormal numbers.  Smaller values give SPARKY_ERR_RANGE. */
+#define SPARKY_VALUE_MIN 1e-3
+
 /* ------------------------------------------------------------------------ */
 /* Parameters                                                               */
 /* ------------------------------------------------------------------------ */
@@ -142,7 +147,8 @@ typedef enum sparky_error {
   SPARKY_OK = 0,
   SPARKY_ERR_NULL = 1,       /**< a required pointer was NULL */
   SPARKY_ERR_NOT_FINITE = 2, /**< some parameter is NaN or infinite */
-  SPARKY_ERR_RANGE = 3,      /**< some |parameter| > SPARKY_VALUE_MAX */
+  SPARKY_ERR_RANGE = 3,      /**< some |parameter| > SPARKY_VALUE_MAX, or a positive
+                                  parameter (mass, length, g, T_max) in (0, SPARKY_VALUE_MIN) */
   SPARKY_ERR_MASS = 4,       /**< m1, m2 or M is <= 0 */
   SPARKY_ERR_LENGTH = 5,     /**< r1, r2, l2, e_x or e_y is <= 0 */
   SPARKY_ERR_GRAVITY = 6,    /**< g <= 0 */
@@ -285,7 +291,8 @@ typedef struct sparky_linear {
   sparky_affine a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy;
   sparky_affine tip_moment; /**< m_L of sparky_margins.tip_front_Nm */
   sparky_real h_L_m;        /**< contact height above G used */
-  uint32_t flags;           /**< torque-independent flags: GEOMETRY, ILL_POSED, INPUT, PARAMS */
+  uint32_t flags;           /**< torque-independent flags: GEOMETRY, ILL_POSED, INPUT, PARAMS,
+                                 NUMERIC (a coefficient overflowed: all coefficients zeroed) */
   sparky_real geometry_margin, wellposed_margin;
   /** Torque-dependent constraints, each satisfied iff c0 + c1 T >= 0, in
    *  this order: floor; contact; contact direction (two sides); tip front;
