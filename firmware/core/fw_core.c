@@ -284,7 +284,9 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
   sparky_can_param_set_unpack(&m, data, 8);
   fw_param_status st;
   sparky_error err = SPARKY_OK;
-  if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
+  if (!(m.value == m.value) || m.value - m.value != 0.0f) {
+    st = FW_PARAM_NOT_FINITE; /* a bad value is a bad frame, in any state */
+  } else if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
     st = FW_PARAM_WRONG_STATE;
   } else {
     st = fw_param_set(&c->params, &c->cfg, m.param_id, m.value, &err);
@@ -662,8 +664,8 @@ void fw_core_tick(fw_core *c) {
   if (c->state == FW_STATE_BOOT) {
     boot(c);
   }
-  read_frames(c);
   update_bus(c);
+  read_frames(c);
   watchdog(c);
   control(c);
   periodic(c);

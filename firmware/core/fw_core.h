@@ -33,10 +33,10 @@
  * PER TICK (fixed work; the order matters for the timing guarantees):
  *   1. read the clock once (now);
  *   2. BOOT only: validate, send Version;
- *   3. handle up to FW_RX_HANDLE_MAX received frames; then take up to
+ *   3. bus status (bus-off fault);
+ *   4. handle up to FW_RX_HANDLE_MAX received frames; then take up to
  *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
  *      except that an Estop among them is still obeyed;
- *   4. bus status (bus-off fault);
  *   5. watchdog: in ACTIVE, if now - (time of the last accepted Command)
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the

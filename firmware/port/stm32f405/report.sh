@@ -1,0 +1,174 @@
+#!/bin/bash
+# report.sh QEMU_COMMAND BUILD_FIRMWARE_DIR ARM_OBJ_DIR LIB_STACK_LIMIT
+#
+# The firmware report (make firmware-report), also written to
+# BUILD_FIRMWARE_DIR/report.txt:
+#   1. flash and RAM use of the flash image and of the self-test image;
+#   2. the library's code size as linked (from the map files);
+#   3. the worst stack use per function (.su files of the MCU build);
+#   4. the branch check of the library's hot path from the disassembly of the
+#      linked self-test image: every HOT function of sparky.h and every
+#      function they call (followed through bl), no conditional branch
+#      (b<cond>), no cbz/cbnz, no table branch, no backward branch (loop), no
+#      indirect branch other than a return; IT blocks are allowed;
+#      unconditional forward branches (jumps over literal pools, fixed for
+#      every input) are listed separately;
+#   5. instructions per call of each hot function and of the core's tick,
+#      measured on the emulated core (qemu -icount shift=10, SysTick);
+#   6. the budgets of issue 6, each MET or NOT MET.
+# Exit status 0 when the report could be produced (whatever the verdicts),
+# 1 when a tool or the measurement failed.
+set -u
+qemu=$1 fwb=$2 armobj=$3 lib_stack=$4
+elf=$fwb/sparky-stm32f405.elf
+map=$fwb/sparky-stm32f405.map
+telf=$fwb/sparky-stm32f405-selftest.elf
+tmap=$fwb/sparky-stm32f405-selftest.map
+out=$fwb/report.txt
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+
+HOT="sincos params_check linearize forward inverse residuals torque_range envelope push_pull corner_tip_lift"
+
+{
+echo "== firmware report: STM32F405 (Cortex-M4F), sparky $(sed -n 's/^#define SPARKY_VERSION_STRING "\(.*\)"/\1/p' lib/include/sparky/sparky.h)"
+echo "toolchain: $(arm-none-eabi-gcc --version | head -1); $($qemu -version 2>/dev/null | head -1 || true)"
+
+# ---- 1. memory --------------------------------------------------------------
+echo
+echo "== 1. memory use (arm-none-eabi-size -A; flash 1024 KiB, RAM 128 KiB)"
+for f in "$elf" "$telf"; do
+  arm-none-eabi-size -A "$f" | awk -v name="$(basename "$f")" '
+    $1 ~ /^\.(isr_vector|text|ARM\.extab|ARM\.exidx|init_array|preinit_array|fini_array)$/ { flash += $2 }
+    $1 == ".data" { flash += $2; ram += $2 }
+    $1 == ".bss" { ram += $2; bss = $2 }
+    $1 == ".stack" { stack = $2 }
+    END { printf "%-34s flash %7d B (%5.1f KiB)   RAM %6d B static (.data+.bss; .bss %d) + %d B stack reserved\n",
+                 name, flash, flash/1024, ram, bss, stack }'
+done
+
+# ---- 2. library code size ---------------------------------------------------
+echo
+echo "== 2. library code size as linked (input sections from $armobj/lib/*.o, from the map files)"
+libsize() { # map -> "text rodata"
+  awk -v dir="$armobj/lib/" '
+    function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v }
+    /^ \.(text|rodata)[^ ]*$/ { sec = $1; getline; if (index($0, dir) && $2 ~ /^0x/) add(sec, $2); next }
+    /^ \.(text|rodata)[^ ]* +0x/ { if (index($0, dir)) add($1, $3) }
+    function add(s, hex) { v = hex(hex); if (s ~ /^\.text/) t += v; else r += v }
+    END { printf "%d %d\n", t, r }' "$1"
+}
+read -r lt lr < <(libsize "$map")
+read -r tt tr < <(libsize "$tmap")
+echo "flash image (what the core calls):      code $lt B + read-only data $lr B = $((lt + lr)) B"
+echo "self-test image (every HOT function):   code $tt B + read-only data $tr B = $((tt + tr)) B"
+echo "per function (self-test image):"
+arm-none-eabi-nm -S --size-sort "$telf" | awk '$3 ~ /^[tT]$/' > "$tmp/syms"
+for o in "$armobj"/lib/*.o; do arm-none-eabi-nm --defined-only "$o" | awk '$2 ~ /^[tT]$/ {print $3}'; done | sort -u > "$tmp/libsyms"
+awk 'function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v } NR==FNR { lib[$1] = 1; next } ($4 in lib) { printf "  %-34s %5d B\n", $4, hex($2) }' "$tmp/libsyms" "$tmp/syms" | sort -k2 -n -r
+
+# ---- 3. stack ------------------------------------------------------------------
+echo
+echo "== 3. stack use per function (-fstack-usage; build limits: library $lib_stack B, port/core 512 B, self-test 1024 B)"
+echo "library (goal <= 256 B per call):"
+cat "$armobj"/lib/*.su | awk -F'\t' '{ split($1, a, ":"); printf "  %-34s %4d B %s\n", a[4], $2, $3 }' | sort -k2 -n -r
+libmax=$(cat "$armobj"/lib/*.su | awk -F'\t' '$2 > m { m = $2 } END { print m + 0 }')
+echo "core and port, the 8 largest:"
+cat "$armobj"/fw/*/*.su "$armobj"/port/*.su 2>/dev/null | awk -F'\t' '{ split($1, a, ":"); printf "  %-34s %4d B %s\n", a[4], $2, $3 }' | sort -k2 -n -r | head -8
+
+# ---- 4. branch check ----------------------------------------------------------
+echo
+echo "== 4. branch check of the hot path (disassembly of $(basename "$telf"))"
+arm-none-eabi-objdump -d --no-show-raw-insn "$telf" > "$tmp/dis"
+roots=""
+for h in $HOT; do roots="$roots sparky_f32_$h"; done
+awk -v roots="$roots" '
+  function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v }
+  # Collect each function body by address, then follow bl from the roots.
+  /^[0-9a-f]+ <[^>]+>:$/ { cur = $2; gsub(/[<>:]/, "", cur); addr[cur] = $1; next }
+  /^ +[0-9a-f]+:\t/ && cur != "" { n[cur]++; line[cur, n[cur]] = $0 }
+  END {
+    split(roots, r, " ")
+    for (i in r) { todo[r[i]] = 1; isroot[r[i]] = 1 }
+    changed = 1
+    while (changed) {
+      changed = 0
+      for (f in todo) {
+        if (f in seen) continue
+        seen[f] = 1; changed = 1
+        for (k = 1; k <= n[f]; k++) {
+          if (match(line[f, k], /\tbl\t[0-9a-f]+ <[^>+]+>/)) {
+            t = substr(line[f, k], RSTART, RLENGTH); sub(/.*</, "", t); sub(/>.*/, "", t)
+            if (!(t in seen)) todo[t] = 1
+            calls[f] = calls[f] " " t
+          }
+        }
+      }
+    }
+    bad = 0; jumps = 0
+    for (f in seen) {
+      if (!(f in n)) { printf "  %-34s NOT FOUND in the image\n", f; bad++; continue }
+      nb = 0; nj = 0; detail = ""
+      for (k = 1; k <= n[f]; k++) {
+        l = line[f, k]
+        split(l, p, "\t"); a = p[1]; gsub(/[ :]/, "", a); op = p[2]; arg = p[3]
+        if (op ~ /^(cbz|cbnz|tbb|tbh)/) { nb++; detail = detail "\n      " l; continue }
+        if (op ~ /^b(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?$/) { nb++; detail = detail "\n      " l; continue }
+        if (op ~ /^bx$/ && arg !~ /^lr/) { nb++; detail = detail "\n      " l; continue }
+        if (op ~ /^blx$/) { nb++; detail = detail "\n      " l; continue }
+        if (op ~ /^b(\.[nw])?$/) {
+          tgt = arg; sub(/ .*/, "", tgt)
+          if (hex(tgt) <= hex(a)) { nb++; detail = detail "\n      (loop) " l }
+          else { nj++; jdetail[f] = jdetail[f] "\n      " l }
+          continue
+        }
+      }
+      kind = (f in isroot) ? "HOT" : "helper"
+      printf "  %-34s %-6s %4d instructions, %d branch(es), %d unconditional forward jump(s)%s\n", f, kind, n[f], nb, nj, (calls[f] != "" ? ", calls:" calls[f] : "")
+      if (nb > 0) { printf "    BRANCHES:%s\n", detail; bad += nb }
+      if (nj > 0) printf "    forward jumps (not data-dependent):%s\n", jdetail[f]
+      jumps += nj
+    }
+    printf "branch-check: %d function(s) checked, %d branch(es), %d unconditional forward jump(s): %s\n", length(seen), bad, jumps, bad == 0 ? "PASS" : "FAIL"
+  }' "$tmp/dis" | sort -s -k1,1 | awk '/^branch-check/ { last = $0; next } { print } END { print last }' > "$tmp/branches"
+cat "$tmp/branches"
+branch_verdict=$(sed -n 's/^branch-check: .*: \(PASS\|FAIL\)$/\1/p' "$tmp/branches")
+
+# ---- 5. instruction counts ------------------------------------------------------
+echo
+echo "== 5. instructions per call on the emulated Cortex-M4F (qemu -icount shift=10, SysTick; 12 inputs per function:"
+echo "   normal push / lift-push / lift-pull, rest, NaN theta, theta 0 (singular), theta beyond the trig domain,"
+echo "   infinite torque, NaN parameter, negative friction, enums out of range, over-torque with tipping)"
+timeout 300 $qemu -icount shift=10 -semihosting-config enable=on,target=native,arg=count -kernel "$telf" > "$tmp/icount.log" 2>&1
+irc=$?
+cp "$tmp/icount.log" "$fwb/icount.log"
+grep '^icount-calibration' "$tmp/icount.log"
+awk '/^icount-summary / { printf "  %-24s %6d instructions  %s%s\n", $2, $3, $4, ($4 == "same" ? " for every input" : " (min " $5 ", max " $6 ")") }' "$tmp/icount.log"
+grep '^icount-core' "$tmp/icount.log"
+echo "(counts include the wrapper's argument set-up, a few instructions; icount exit status $irc:"
+echo " 0 = every library function had the same count for every input)"
+fwd=$(awk '$1 == "icount-summary" && $2 == "sparky_forward" { print $3 }' "$tmp/icount.log")
+tick_max=$(awk '$1 == "icount-summary" && $2 == "fw_core_tick" { print $6 }' "$tmp/icount.log")
+tick_min=$(awk '$1 == "icount-summary" && $2 == "fw_core_tick" { print $5 }' "$tmp/icount.log")
+varies=$(awk '$1 == "icount-summary" && $2 != "fw_core_tick" && $4 != "same" { printf " %s", $2 }' "$tmp/icount.log")
+
+# ---- 6. budgets -------------------------------------------------------------------
+echo
+echo "== 6. budgets (issue 6)"
+verdict() { if [ "$1" = 1 ]; then echo "MET"; else echo "NOT MET"; fi; }
+[ -n "$fwd" ] || fwd=999999
+[ -n "$tick_max" ] || tick_max=999999
+[ -n "$tick_min" ] || tick_min=999999
+echo "forward dynamics + constraints (sparky_forward) <= 300 instructions per call: $fwd -> $(verdict $((fwd <= 300)))"
+echo "whole control tick <= 2 % of 168 MHz at 1 kHz = 3360 cycles: fw_core_tick executes $tick_min..$tick_max instructions"
+echo "  over the scripted ticks (cycles >= instructions on the Cortex-M4; VDIV/VSQRT take 14 cycles, loads 2)"
+echo "  -> $(verdict $((tick_max <= 3360))) (the quietest tick alone: $(verdict $((tick_min <= 3360))))"
+echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image, $((tt + tr)) B with every HOT function -> flash image $(verdict $((lt + lr <= 4096))), all HOT functions $(verdict $((tt + tr <= 4096)))"
+echo "library stack <= 256 B per call (largest frame): $libmax B -> $(verdict $((libmax <= 256)))"
+echo "no heap in the flash image: $(if arm-none-eabi-nm "$elf" | grep -qw -e malloc -e _sbrk -e _malloc_r; then echo "malloc/_sbrk linked -> NOT MET"; else echo "no malloc/_sbrk linked -> MET"; fi)"
+echo "hot path without branches or loops: $branch_verdict -> $(verdict $([ "$branch_verdict" = PASS ] && echo 1 || echo 0))"
+echo "same instruction count for every input: $(if [ -z "$varies" ]; then echo "all equal -> MET"; else echo "varies for$varies -> NOT MET"; fi)"
+} 2>&1 | tee "$out.tmp"
+mv "$out.tmp" "$out"
+echo "(report written to $out)"
+grep -q '^icount-summary sparky_forward' "$fwb/icount.log"

@@ -1,0 +1,35 @@
+/* fake_hw.h - a scripted hardware layer for the core's tests: a receive
+ * queue, a log of sent frames, a clock the test advances, the last torque. */
+#ifndef SPARKY_TESTS_FAKE_HW_H
+#define SPARKY_TESTS_FAKE_HW_H
+
+#include <stdint.h>
+
+#include "fw_core.h"
+
+#define FAKE_RX_CAP 256
+#define FAKE_TX_CAP 4096
+
+typedef struct fake_hw {
+  fw_frame rx[FAKE_RX_CAP];
+  unsigned rx_head, rx_count;
+  fw_frame tx[FAKE_TX_CAP];
+  unsigned tx_count;
+  int tx_fail;          /* send() fails while non-zero */
+  uint64_t now_us;
+  sparky_real torque_Nm;
+  unsigned torque_calls;
+  uint32_t cycles;
+  fw_bus_status bus;
+} fake_hw;
+
+void fake_init(fake_hw *f);
+fw_hw fake_table(fake_hw *f);
+/* Queue a frame for the core to receive. */
+void fake_push(fake_hw *f, uint32_t id, const uint8_t *data, uint8_t dlc, uint8_t flags);
+/* Number of frames sent with id, and the last one (NULL if none). */
+unsigned fake_count(const fake_hw *f, uint32_t id);
+const fw_frame *fake_last(const fake_hw *f, uint32_t id);
+void fake_clear_tx(fake_hw *f);
+
+#endif

@@ -1,0 +1,19 @@
+/* main.c - runner of the firmware's Check suites. */
+#include <check.h>
+#include <stdlib.h>
+
+Suite *core_suite(void);
+Suite *proto_suite(void);
+Suite *port_suite(void);
+
+int main(void) {
+  SRunner *sr = srunner_create(core_suite());
+  srunner_add_suite(sr, proto_suite());
+#ifdef FW_TEST_PORT
+  srunner_add_suite(sr, port_suite());
+#endif
+  srunner_run_all(sr, CK_NORMAL);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}

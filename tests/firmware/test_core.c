@@ -1,0 +1,1101 @@
+/* test_core.c - Check tests of the firmware core against a fake hardware
+ * layer and a fake clock: state transitions, watchdog timing to the tick,
+ * every bad-frame class, parameters, sequence counters, clamp and limiter
+ * reports, periodic frame rates.  Built twice: double and float
+ * (SPARKY_SINGLE) library builds. */
+#include <check.h>
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "fake_hw.h"
+#include "fw_core.h"
+#include "sparky_can.h"
+
+#define FEQ(a, b, tol) ck_assert_double_eq_tol((double)(a), (double)(b), (double)(tol))
+#include "sparky_params_default.h"
+
+#define NODE 1u
+#define TICK_HZ 1000u
+#define TICK_US 1000u
+
+#if SPARKY_REAL_IS_FLOAT
+#define TOL 1e-3
+#else
+#define TOL 1e-9
+#endif
+
+static fake_hw hw;
+static fw_core core;
+
+static uint32_t id_of(uint32_t frame_id_node1) { return FW_FRAME_ID(NODE, frame_id_node1); }
+
+static void setup_with(const fw_config *cfg, const sparky_params *p) {
+  fake_init(&hw);
+  fw_hw t = fake_table(&hw);
+  fw_identity ident = {0x123456u};
+  ck_assert_int_eq(fw_core_init(&core, &t, cfg, p, &ident), 0);
+}
+
+static void setup(void) {
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  setup_with(&cfg, &p);
+}
+
+/* One tick at the current time, then advance the clock by one period. */
+static void tick(void) {
+  fw_core_tick(&core);
+  hw.now_us += TICK_US;
+}
+
+static void ticks(unsigned n) {
+  for (unsigned i = 0; i < n; ++i) {
+    tick();
+  }
+}
+
+static void push8(uint32_t frame_id_node1, const uint8_t d[8]) { fake_push(&hw, id_of(frame_id_node1), d, 8, 0); }
+
+static void send_cmd(uint8_t mode, double setpoint, double theta, double phi, uint8_t contact, uint8_t dir,
+                     uint8_t seq) {
+  struct sparky_can_command_t m;
+  uint8_t d[8];
+  sparky_can_command_init(&m);
+  m.mode = mode;
+  m.contact_mode = contact;
+  m.direction = dir;
+  m.seq = seq;
+  if (mode == FW_MODE_TORQUE) {
+    m.torque_setpoint = sparky_can_command_torque_setpoint_encode((float)setpoint);
+  } else if (mode == FW_MODE_ACCEL) {
+    m.accel_setpoint = sparky_can_command_accel_setpoint_encode((float)setpoint);
+  }
+  m.theta = sparky_can_command_theta_encode((float)theta);
+  m.phi = sparky_can_command_phi_encode((float)phi);
+  ck_assert_int_eq(sparky_can_command_pack(d, &m, 8), 8);
+  push8(SPARKY_CAN_COMMAND_FRAME_ID, d);
+}
+
+/* Torque command at theta = 1.2 rad, phi = 0.1 rad, push, forward. */
+static void torque_cmd(double T, uint8_t seq) { send_cmd(FW_MODE_TORQUE, T, 1.2, 0.1, 0, 1, seq); }
+
+static void param_set(uint8_t id, float v, uint8_t token) {
+  struct sparky_can_param_set_t m;
+  uint8_t d[8];
+  sparky_can_param_set_init(&m);
+  m.param_id = id;
+  m.token = token;
+  m.value = v;
+  ck_assert_int_eq(sparky_can_param_set_pack(d, &m, 8), 8);
+  push8(SPARKY_CAN_PARAM_SET_FRAME_ID, d);
+}
+
+static void param_get(uint8_t id, uint8_t token) {
+  uint8_t d[8] = {id, token, 0, 0, 0, 0, 0, 0};
+  push8(SPARKY_CAN_PARAM_GET_FRAME_ID, d);
+}
+
+static void clear_faults(uint8_t clear_estop) {
+  uint8_t d[8] = {clear_estop, 0, 0, 0, 0, 0, 0, 0};
+  push8(SPARKY_CAN_CLEAR_FAULTS_FRAME_ID, d);
+}
+
+static void estop(void) {
+  uint8_t d[8] = {0};
+  push8(SPARKY_CAN_ESTOP_FRAME_ID, d);
+}
+
+static struct sparky_can_param_reply_t last_reply(void) {
+  const fw_frame *f = fake_last(&hw, id_of(SPARKY_CAN_PARAM_REPLY_FRAME_ID));
+  ck_assert_ptr_nonnull(f);
+  struct sparky_can_param_reply_t r;
+  ck_assert_int_eq(sparky_can_param_reply_unpack(&r, f->data, f->dlc), 0);
+  return r;
+}
+
+static struct sparky_can_heartbeat_t last_hb(void) {
+  const fw_frame *f = fake_last(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID));
+  ck_assert_ptr_nonnull(f);
+  struct sparky_can_heartbeat_t h;
+  ck_assert_int_eq(sparky_can_heartbeat_unpack(&h, f->data, f->dlc), 0);
+  return h;
+}
+
+static struct sparky_can_fault_t last_fault(void) {
+  const fw_frame *f = fake_last(&hw, id_of(SPARKY_CAN_FAULT_FRAME_ID));
+  ck_assert_ptr_nonnull(f);
+  struct sparky_can_fault_t m;
+  ck_assert_int_eq(sparky_can_fault_unpack(&m, f->data, f->dlc), 0);
+  return m;
+}
+
+/* Boot and go ACTIVE with a torque command of T (seq 1). */
+static void boot_active(double T) {
+  tick();
+  torque_cmd(T, 1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+}
+
+static uint32_t rejects_total(void) {
+  uint32_t n = 0;
+  for (int i = 0; i < FW_REJ_COUNT; ++i) {
+    n += core.rejects[i];
+  }
+  return n;
+}
+
+/* ------------------------------------------------------------------------ */
+/* States                                                                   */
+/* ------------------------------------------------------------------------ */
+
+START_TEST(boot_to_idle) {
+  ck_assert_int_eq(core.state, FW_STATE_BOOT);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID)), 1);
+  const fw_frame *v = fake_last(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID));
+  struct sparky_can_version_t m;
+  sparky_can_version_unpack(&m, v->data, 8);
+  ck_assert_uint_eq(m.protocol_major, FW_PROTOCOL_MAJOR);
+  ck_assert_uint_eq(m.build_id, 0x123456u);
+  ck_assert_uint_eq(last_hb().state, FW_STATE_IDLE);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(hw.torque_calls, 1);
+}
+END_TEST
+
+START_TEST(boot_invalid_params_faults) {
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  p.m1_kg = (sparky_real)-1.0;
+  setup_with(&cfg, &p);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  struct sparky_can_fault_t f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_PARAMS);
+  ck_assert_uint_eq(f.active, 1);
+  ck_assert_uint_eq(f.detail, 1u << SPARKY_ERR_MASS);
+  /* ClearFaults cannot clear it while the parameters stay invalid. */
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  /* Fix m1 by ParamSet (allowed in FAULT), then clear. */
+  param_set(FW_PARAM_M1, 1.5f, 9);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_PARAMS);
+  ck_assert_uint_eq(f.active, 0);
+}
+END_TEST
+
+START_TEST(boot_invalid_config_faults) {
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  cfg.watchdog_s = (sparky_real)0.0;
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  setup_with(&cfg, &p);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(last_fault().detail, 0x80000000u);
+}
+END_TEST
+
+START_TEST(idle_active_idle) {
+  tick();
+  torque_cmd(5.0, 1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
+  ck_assert_uint_eq(core.out.limiter_bits, 0);
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 2); /* idle: theta/phi not checked */
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(rejects_total(), 0);
+}
+END_TEST
+
+START_TEST(estop_from_active) {
+  boot_active(5.0);
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert(hw.torque_Nm == 0);
+  /* Any command is rejected (wrong state). */
+  torque_cmd(5.0, 2);
+  send_cmd(FW_MODE_IDLE, 0, 1.2, 0, 0, 0, 3);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 2);
+  ck_assert(hw.torque_Nm == 0);
+  /* ClearFaults without ClearEstop: rejected. */
+  clear_faults(0);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 3);
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  /* New session: any seq accepted. */
+  torque_cmd(2.0, 200);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+}
+END_TEST
+
+START_TEST(estop_broadcast) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  fake_push(&hw, SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID, d, 8, 0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+START_TEST(estop_from_idle_and_fault) {
+  tick();
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  hw.bus.bus_off = 1;
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  /* Leaving ESTOP while a fault condition remains goes to FAULT. */
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  hw.bus.bus_off = 0;
+  tick();
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
+START_TEST(bus_off_fault) {
+  boot_active(5.0);
+  hw.bus.bus_off = 1;
+  hw.bus.bus_off_count = 1;
+  torque_cmd(5.0, 2); /* same tick: the bus fault is seen first, the command is then refused */
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert(hw.torque_Nm == 0);
+  struct sparky_can_fault_t f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_BUS_OFF);
+  ck_assert_uint_eq(f.detail, 1);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT); /* still bus-off */
+  hw.bus.bus_off = 0;
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
+START_TEST(torque_mode_in_fault_rejected) {
+  boot_active(5.0);
+  ticks(100); /* watchdog */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  send_cmd(FW_MODE_IDLE, 0, 1.2, 0, 0, 0, 1);
+  tick();
+  ck_assert_uint_eq(rejects_total(), 0); /* idle commands are accepted in FAULT */
+  torque_cmd(5.0, 2);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+START_TEST(clear_faults_when_none) {
+  tick();
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert_uint_eq(rejects_total(), 0);
+}
+END_TEST
+
+/* ------------------------------------------------------------------------ */
+/* Watchdog                                                                 */
+/* ------------------------------------------------------------------------ */
+
+/* Command at the tick at t = 1 ms; watchdog 0.1 s: the tick at 101 ms is the
+ * first whose age reaches 100 ms, and the torque is 0 in that very tick. */
+START_TEST(watchdog_to_the_tick) {
+  tick();                  /* t = 0: boot */
+  torque_cmd(5.0, 1);
+  tick();                  /* t = 1 ms: accepted */
+  for (unsigned i = 0; i < 99; ++i) {
+    tick();                /* t = 2 .. 100 ms: age 1 .. 99 ms */
+    ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+    ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
+  }
+  ck_assert_uint_eq(hw.now_us, 101000u);
+  tick();                  /* t = 101 ms: age 100 ms */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert(hw.torque_Nm == 0);
+  struct sparky_can_fault_t f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_WATCHDOG);
+  ck_assert_uint_eq(f.active, 1);
+  ck_assert_uint_eq(f.detail, 100);
+  ticks(100);
+  ck_assert_uint_eq(last_hb().watchdog_expired, 1);
+  ck_assert_uint_eq(last_hb().fault_bits, 1u << (FW_FAULT_WATCHDOG - 1));
+}
+END_TEST
+
+START_TEST(watchdog_fed_by_commands_only) {
+  tick();
+  torque_cmd(5.0, 1);
+  tick(); /* t = 1 ms */
+  for (unsigned i = 0; i < 99; ++i) {
+    param_get(FW_PARAM_T_MAX, 1);
+    uint8_t d[8] = {0};
+    push8(SPARKY_CAN_VERSION_GET_FRAME_ID, d);
+    torque_cmd(5.0, 1); /* duplicate seq: rejected, must not feed */
+    torque_cmd(999.0, 2); /* out of range: rejected, must not feed */
+    tick();
+  }
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  tick(); /* t = 101 ms */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+START_TEST(watchdog_kept_alive) {
+  tick();
+  for (unsigned i = 0; i < 1000; ++i) {
+    if (i % 50 == 0) {
+      torque_cmd(5.0, (uint8_t)(i / 50 + 1));
+    }
+    tick();
+    ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  }
+}
+END_TEST
+
+START_TEST(watchdog_controlled_stop) {
+  tick();
+  param_set(FW_PARAM_TIMEOUT_ACTION, 1.0f, 1);
+  param_set(FW_PARAM_STOP_RAMP, 1000.0f, 2); /* 1 N*m per tick */
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+  torque_cmd(5.0, 1);
+  tick(); /* t = 2 ms */
+  ticks(99);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
+  tick(); /* deadline: the ramp starts in this tick */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 4.0, 1e-3);
+  tick();
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 3.0, 1e-3);
+  ticks(3);
+  ck_assert(fabs((double)hw.torque_Nm) < 1e-3);
+  ticks(2);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(core.ramping, 0);
+}
+END_TEST
+
+START_TEST(ramp_cut_by_estop) {
+  tick();
+  param_set(FW_PARAM_TIMEOUT_ACTION, 1.0f, 1);
+  param_set(FW_PARAM_STOP_RAMP, 1.0f, 2);
+  tick();
+  torque_cmd(5.0, 1);
+  ticks(101);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert((double)hw.torque_Nm > 4.9);
+  estop();
+  tick();
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+/* ------------------------------------------------------------------------ */
+/* Bad frames: counted, and the torque never changes                        */
+/* ------------------------------------------------------------------------ */
+
+static void expect_rejected(fw_reject cls, uint32_t before) {
+  ck_assert_uint_eq(core.rejects[cls], before + 1);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
+  ck_assert_uint_eq(core.cmd.seq, 1);
+}
+
+START_TEST(reject_dlc) {
+  boot_active(5.0);
+  for (uint8_t dlc = 0; dlc < 8; ++dlc) {
+    uint32_t before = core.rejects[FW_REJ_DLC];
+    struct sparky_can_command_t m;
+    uint8_t d[8];
+    sparky_can_command_init(&m);
+    m.mode = FW_MODE_TORQUE;
+    m.seq = 2;
+    m.torque_setpoint = 1000;
+    m.theta = 12000;
+    sparky_can_command_pack(d, &m, 8);
+    fake_push(&hw, id_of(SPARKY_CAN_COMMAND_FRAME_ID), d, dlc, 0);
+    tick();
+    expect_rejected(FW_REJ_DLC, before);
+  }
+}
+END_TEST
+
+START_TEST(reject_unknown_id) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  uint32_t before = core.rejects[FW_REJ_UNKNOWN_ID];
+  fake_push(&hw, FW_FRAME_ID(NODE, 0x1F), d, 8, 0); /* unused command id */
+  tick();
+  expect_rejected(FW_REJ_UNKNOWN_ID, before);
+  fake_push(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID), d, 8, 0); /* node-to-host id */
+  tick();
+  expect_rejected(FW_REJ_UNKNOWN_ID, before + 1);
+  fake_push(&hw, 0x003, d, 8, 0); /* broadcast id other than estop */
+  tick();
+  expect_rejected(FW_REJ_UNKNOWN_ID, before + 2);
+}
+END_TEST
+
+START_TEST(other_nodes_ignored) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  fake_push(&hw, FW_FRAME_ID(2, SPARKY_CAN_ESTOP_FRAME_ID), d, 8, 0);
+  fake_push(&hw, FW_FRAME_ID(63, SPARKY_CAN_COMMAND_FRAME_ID), d, 8, 0);
+  tick();
+  ck_assert_uint_eq(rejects_total(), 0);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+}
+END_TEST
+
+START_TEST(reject_format) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  uint32_t before = core.rejects[FW_REJ_FORMAT];
+  fake_push(&hw, id_of(SPARKY_CAN_ESTOP_FRAME_ID), d, 8, FW_FRAME_EXT);
+  tick();
+  expect_rejected(FW_REJ_FORMAT, before);
+  fake_push(&hw, id_of(SPARKY_CAN_ESTOP_FRAME_ID), d, 8, FW_FRAME_RTR);
+  tick();
+  expect_rejected(FW_REJ_FORMAT, before + 1);
+  fake_push(&hw, id_of(SPARKY_CAN_ESTOP_FRAME_ID), d, 8, FW_FRAME_ERR); /* ignored */
+  tick();
+  ck_assert_uint_eq(rejects_total(), 2);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+}
+END_TEST
+
+START_TEST(reject_not_finite) {
+  boot_active(5.0);
+  uint32_t before = core.rejects[FW_REJ_NOT_FINITE];
+  param_set(FW_PARAM_T_MAX, NAN, 1);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_NOT_FINITE);
+  expect_rejected(FW_REJ_NOT_FINITE, before);
+  param_set(FW_PARAM_WATCHDOG_S, INFINITY, 2);
+  tick();
+  expect_rejected(FW_REJ_NOT_FINITE, before + 1);
+  param_set(FW_PARAM_MU3, -INFINITY, 3);
+  tick();
+  expect_rejected(FW_REJ_NOT_FINITE, before + 2);
+  /* Even in IDLE (where writes are allowed), a NaN changes nothing. */
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 2);
+  tick();
+  param_set(FW_PARAM_T_MAX, NAN, 4);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_NOT_FINITE);
+  ck_assert_double_eq_tol((double)core.params.T_max_Nm, 30.0, 1e-6);
+}
+END_TEST
+
+static void raw_cmd(uint8_t b0, uint8_t seq, int16_t sp, uint16_t theta, int16_t phi) {
+  uint8_t d[8] = {b0, seq, (uint8_t)((uint16_t)sp & 0xFF), (uint8_t)((uint16_t)sp >> 8), (uint8_t)(theta & 0xFF),
+                  (uint8_t)(theta >> 8), (uint8_t)((uint16_t)phi & 0xFF), (uint8_t)((uint16_t)phi >> 8)};
+  push8(SPARKY_CAN_COMMAND_FRAME_ID, d);
+}
+
+START_TEST(reject_range) {
+  boot_active(5.0);
+  uint32_t n = core.rejects[FW_REJ_RANGE];
+  raw_cmd(3, 2, 100, 12000, 0); /* mode 3 */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1 | (3 << 2), 2, 100, 12000, 0); /* contact mode 3 */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1 | (3 << 4), 2, 100, 12000, 0); /* direction 3 */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1, 2, 30001, 12000, 0); /* torque 300.01 N*m */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1, 2, -30001, 12000, 0);
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(2, 2, 30001, 12000, 0); /* accel 30.001 m/s^2 */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1, 2, 100, 0, 0); /* theta 0: singular */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1, 2, 100, 40000, 0); /* theta 4 rad */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  raw_cmd(1, 2, 100, 12000, 15709); /* phi beyond pi/2 */
+  tick();
+  expect_rejected(FW_REJ_RANGE, n++);
+  /* Out-of-range parameter values. */
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 2);
+  tick();
+  param_set(FW_PARAM_T_MAX, 400.0f, 1);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OUT_OF_RANGE);
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], n++ + 1);
+  /* The accepted range edges: 300 N*m, theta at its minimum. */
+  raw_cmd(1, 3, 30000, 20, 0);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], n);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+}
+END_TEST
+
+START_TEST(reject_state_param_set_active) {
+  boot_active(5.0);
+  uint32_t before = core.rejects[FW_REJ_STATE];
+  param_set(FW_PARAM_T_MAX, 10.0f, 7);
+  tick();
+  struct sparky_can_param_reply_t r = last_reply();
+  ck_assert_uint_eq(r.status, FW_PARAM_WRONG_STATE);
+  ck_assert_uint_eq(r.token, 7);
+  FEQ(r.value, 30.0f, 1e-6f);
+  expect_rejected(FW_REJ_STATE, before);
+}
+END_TEST
+
+START_TEST(reject_seq) {
+  boot_active(5.0);
+  uint32_t n = core.rejects[FW_REJ_SEQ];
+  torque_cmd(7.0, 1); /* duplicate */
+  tick();
+  expect_rejected(FW_REJ_SEQ, n++);
+  torque_cmd(7.0, 0); /* back by one */
+  tick();
+  expect_rejected(FW_REJ_SEQ, n++);
+  torque_cmd(7.0, 129); /* 128 ahead: treated as behind */
+  tick();
+  expect_rejected(FW_REJ_SEQ, n++);
+  torque_cmd(7.0, 128); /* 127 ahead: accepted */
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], n);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 7.0, 1e-4);
+  /* Wrap-around 255 -> 0 is forward. */
+  torque_cmd(6.0, 255);
+  tick();
+  torque_cmd(5.0, 0);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], n);
+  ck_assert_uint_eq(core.cmd.seq, 0);
+}
+END_TEST
+
+START_TEST(seq_restarts_after_silence) {
+  tick();
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 100);
+  tick();
+  ticks(150); /* longer than watchdog_s without a command */
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 5);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 0);
+  ck_assert_uint_eq(core.cmd.seq, 5);
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
+START_TEST(overrun_counted_estop_obeyed) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  for (unsigned i = 0; i < FW_RX_HANDLE_MAX; ++i) {
+    param_get(FW_PARAM_T_MAX, (uint8_t)i);
+  }
+  for (unsigned i = 0; i < 10; ++i) {
+    param_get(FW_PARAM_T_MAX, 99);
+  }
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_OVERRUN], 10);
+  ck_assert_uint_eq(hw.rx_count, 0);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_uint_eq(last_reply().token, FW_RX_HANDLE_MAX - 1);
+  /* More than the drain bound stays queued for the next tick. */
+  for (unsigned i = 0; i < FW_RX_HANDLE_MAX + FW_RX_DRAIN_MAX + 5; ++i) {
+    param_get(FW_PARAM_T_MAX, 1);
+  }
+  tick();
+  ck_assert_uint_eq(hw.rx_count, 5);
+  ck_assert_uint_eq(core.rejects[FW_REJ_OVERRUN], 10 + FW_RX_DRAIN_MAX);
+  ticks(1);
+  /* An Estop beyond the handled frames is still obeyed. */
+  for (unsigned i = 0; i < FW_RX_HANDLE_MAX + 3; ++i) {
+    param_get(FW_PARAM_T_MAX, 1);
+  }
+  push8(SPARKY_CAN_ESTOP_FRAME_ID, d);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+/* ------------------------------------------------------------------------ */
+/* Parameters                                                               */
+/* ------------------------------------------------------------------------ */
+
+START_TEST(param_get_every_id) {
+  tick();
+  for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
+    const fw_param_desc *d = &fw_param_table[i];
+    param_get(d->id, (uint8_t)i);
+    tick();
+    struct sparky_can_param_reply_t r = last_reply();
+    ck_assert_uint_eq(r.status, FW_PARAM_OK);
+    ck_assert_uint_eq(r.param_id, d->id);
+    ck_assert_uint_eq(r.token, i);
+    float v;
+    ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, d->id, &v), FW_PARAM_OK);
+    ck_assert(r.value == v);
+    ck_assert_ptr_eq(fw_param_by_name(d->name), d);
+    ck_assert_ptr_eq(fw_param_by_id(d->id), d);
+  }
+  FEQ(last_reply().value, (float)NODE, 1e-6); /* node_id is last */
+  param_get(200, 3);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_UNKNOWN_ID);
+  ck_assert_ptr_null(fw_param_by_name("nope"));
+  ck_assert_ptr_null(fw_param_by_name(NULL));
+}
+END_TEST
+
+START_TEST(param_set_valid_and_used) {
+  tick();
+  param_set(FW_PARAM_T_MAX, 4.0f, 1);
+  tick();
+  struct sparky_can_param_reply_t r = last_reply();
+  ck_assert_uint_eq(r.status, FW_PARAM_OK);
+  FEQ(r.value, 4.0f, 1e-6);
+  ck_assert_double_eq_tol((double)core.params.T_max_Nm, 4.0, 1e-6);
+  torque_cmd(10.0, 1);
+  tick();
+  ck_assert((double)hw.torque_Nm <= 4.0 + 1e-4);
+  ck_assert_uint_ne(core.out.limiter_bits, 0);
+}
+END_TEST
+
+START_TEST(param_set_validated_by_library) {
+  tick();
+  struct {
+    uint8_t id;
+    float v;
+    sparky_error e;
+  } cases[] = {
+      {FW_PARAM_M1, -1.0f, SPARKY_ERR_MASS},     {FW_PARAM_M, 0.0f, SPARKY_ERR_MASS},
+      {FW_PARAM_R1, 0.0f, SPARKY_ERR_LENGTH},    {FW_PARAM_G, -9.81f, SPARKY_ERR_GRAVITY},
+      {FW_PARAM_MU3, -0.1f, SPARKY_ERR_FRICTION}, {FW_PARAM_T_MAX, 0.0f, SPARKY_ERR_LIMIT},
+      {FW_PARAM_L_L, 0.3f, SPARKY_ERR_GEOMETRY}, {FW_PARAM_EQ6_INERTIA, 0.0f, SPARKY_ERR_OPTION},
+  };
+  for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+    sparky_params before = core.params;
+    param_set(cases[i].id, cases[i].v, (uint8_t)i);
+    tick();
+    struct sparky_can_param_reply_t r = last_reply();
+    ck_assert_uint_eq(r.status, FW_PARAM_INVALID);
+    ck_assert_uint_eq(r.error, cases[i].e);
+    ck_assert_int_eq(memcmp(&before, &core.params, sizeof before), 0);
+  }
+  /* eq6_inertia is an integer option: 0.5 out of range, 1 valid. */
+  sparky_error e;
+  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 0.5f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 2.0f, &e), FW_PARAM_INVALID);
+  ck_assert_int_eq(e, SPARKY_ERR_OPTION);
+  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 1.0f, &e), FW_PARAM_OK);
+  /* Read-only and unknown ids. */
+  param_set(FW_PARAM_NODE_ID, 5.0f, 1);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_READ_ONLY);
+  param_set(FW_PARAM_TICK_HZ, 5.0f, 1);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_READ_ONLY);
+  param_set(15, 5.0f, 1);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_UNKNOWN_ID);
+}
+END_TEST
+
+START_TEST(param_controller_limits) {
+  tick();
+  sparky_error e;
+  fw_config *c = &core.cfg;
+  sparky_params *p = &core.params;
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_WATCHDOG_S, 0.0005f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_WATCHDOG_S, 61.0f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_WATCHDOG_S, 0.5f, &e), FW_PARAM_OK);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_TIMEOUT_ACTION, 2.0f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_STOP_RAMP, 0.0f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_TELEMETRY_HZ, 2000.0f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_TELEMETRY_HZ, 0.05f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_TELEMETRY_HZ, 0.0f, &e), FW_PARAM_OK);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_HEARTBEAT_HZ, 0.0f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(p, c, FW_PARAM_REPLY_ON_COMMAND, 0.5f, &e), FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_config_check(c), 0);
+  fw_config bad = *c;
+  bad.node_id = 0;
+  ck_assert_int_ne(fw_config_check(&bad), 0);
+  bad = *c;
+  bad.tick_hz = 20000;
+  ck_assert_int_ne(fw_config_check(&bad), 0);
+}
+END_TEST
+
+/* ------------------------------------------------------------------------ */
+/* Clamp and limiter reports                                                */
+/* ------------------------------------------------------------------------ */
+
+static sparky_torque_interval range_at(double theta, double phi, sparky_direction dir, sparky_mode mode) {
+  sparky_input in = {(sparky_real)theta, (sparky_real)phi, 0};
+  sparky_torque_interval r;
+  sparky_torque_range(&core.params, &in, dir, mode, &r);
+  return r;
+}
+
+START_TEST(torque_clamped_and_reported) {
+  tick();
+  /* theta/phi as the wire carries them (0.1 mrad steps). */
+  double th = (double)sparky_can_command_theta_decode(sparky_can_command_theta_encode(1.2f));
+  double ph = (double)sparky_can_command_phi_decode(sparky_can_command_phi_encode(0.1f));
+  sparky_torque_interval r = range_at(th, ph, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH);
+  ck_assert_uint_eq(r.flags & SPARKY_FLAG_INFEASIBLE, 0);
+  torque_cmd(250.0, 1);
+  tick();
+  ck_assert_double_eq_tol((double)hw.torque_Nm, (double)r.hi_Nm, TOL);
+  ck_assert_uint_eq(core.out.limiter_bits, r.hi_bits);
+  ck_assert_uint_ne(core.out.limiter_bits, 0);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE); /* clamping is not a fault */
+  ck_assert_uint_eq(core.fault_bits, 0);
+  ticks(100 - 2);
+  torque_cmd(-250.0, 2);
+  tick(); /* tick 100: a heartbeat and a telemetry tick */
+  ck_assert_double_eq_tol((double)hw.torque_Nm, (double)r.lo_Nm, TOL);
+  ck_assert_uint_eq(core.out.limiter_bits, r.lo_bits);
+  /* Heartbeat carries the limiter bits; telemetry the requested torque. */
+  ck_assert_uint_eq(last_hb().limiter_bits, r.lo_bits & 0x3FFF);
+  const fw_frame *t = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+  struct sparky_can_telemetry_torque_t m;
+  sparky_can_telemetry_torque_unpack(&m, t->data, 8);
+  ck_assert_int_eq(m.torque_requested, -25000);
+  ck_assert_double_eq_tol((double)sparky_can_telemetry_torque_torque_applied_decode(m.torque_applied),
+                          (double)r.lo_Nm, 0.006);
+  const fw_frame *rf = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID));
+  struct sparky_can_telemetry_range_t rm;
+  sparky_can_telemetry_range_unpack(&rm, rf->data, 8);
+  ck_assert_uint_eq(rm.lo_bits, r.lo_bits & 0x3FFF);
+  ck_assert_uint_eq(rm.hi_bits, r.hi_bits & 0x3FFF);
+  /* Inside the interval: no limiter. */
+  torque_cmd(0.5 * (double)(r.lo_Nm + r.hi_Nm), 3);
+  tick();
+  ck_assert_uint_eq(core.out.limiter_bits, 0);
+}
+END_TEST
+
+START_TEST(accel_mode_inverse_then_clamp) {
+  tick();
+  fw_command cmd = {FW_MODE_ACCEL, SPARKY_MODE_PUSH, 1, 0, (sparky_real)0.2, (sparky_real)1.2, (sparky_real)0.1};
+  fw_eval ev;
+  fw_core_evaluate(&core.params, &cmd, &ev);
+  ck_assert_uint_eq(ev.flags, 0);
+  sparky_input in = {cmd.theta_rad, cmd.phi_rad, 0};
+  sparky_real T;
+  sparky_inverse(&core.params, &in, SPARKY_DIR_FORWARD, cmd.setpoint, &T);
+  ck_assert_double_eq_tol((double)ev.torque_req_Nm, (double)T, TOL);
+  ck_assert_double_eq_tol((double)ev.torque_Nm, (double)T, TOL);
+  ck_assert_uint_eq(ev.limiter_bits, 0);
+  /* Through the frame: the predicted acceleration equals the setpoint. */
+  send_cmd(FW_MODE_ACCEL, 0.2, 1.2, 0.1, 0, 1, 1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_double_eq_tol((double)core.st.a_mps2, 0.2, 1e-3);
+  /* Far beyond the envelope: clamped to the end of the interval. */
+  send_cmd(FW_MODE_ACCEL, 29.0, 1.2, 0.1, 0, 1, 2);
+  tick();
+  sparky_torque_interval r = core.out.range;
+  ck_assert_double_eq_tol((double)hw.torque_Nm, (double)r.hi_Nm, TOL);
+  ck_assert_uint_eq(core.out.limiter_bits, r.hi_bits);
+  ck_assert_uint_ne(core.out.limiter_bits, 0);
+  /* REST with a = 0: torque 0 clamped into the rest interval. */
+  cmd.dir = 0;
+  cmd.setpoint = 0;
+  fw_core_evaluate(&core.params, &cmd, &ev);
+  ck_assert_int_eq(ev.dir, SPARKY_DIR_REST);
+  ck_assert(ev.torque_req_Nm == 0);
+  /* REST with a < 0: the direction follows the sign. */
+  cmd.setpoint = (sparky_real)-0.1;
+  fw_core_evaluate(&core.params, &cmd, &ev);
+  ck_assert_int_eq(ev.dir, SPARKY_DIR_BACKWARD);
+}
+END_TEST
+
+START_TEST(infeasible_gives_zero_torque) {
+  /* Push mode, the link nearly horizontal and leaning back: find a command
+   * where sparky_torque_range says infeasible, and check the core's answer. */
+  tick();
+  fw_command cmd = {FW_MODE_TORQUE, SPARKY_MODE_LIFT_PULL, 1, 0, (sparky_real)5.0, 0, 0};
+  int found = 0;
+  for (int i = 1; i < 300 && !found; ++i) {
+    for (int j = -150; j <= 150 && !found; j += 10) {
+      cmd.theta_rad = (sparky_real)(0.01 * i);
+      cmd.phi_rad = (sparky_real)(0.01 * j);
+      fw_eval ev;
+      fw_core_evaluate(&core.params, &cmd, &ev);
+      if (ev.flags == 0 && (ev.range.flags & SPARKY_FLAG_INFEASIBLE)) {
+        found = 1;
+        ck_assert(ev.torque_Nm == 0);
+        ck_assert_uint_eq(ev.limiter_bits, FW_LIMIT_INFEASIBLE);
+      }
+    }
+  }
+  ck_assert_msg(found, "no infeasible configuration found to test");
+}
+END_TEST
+
+/* ------------------------------------------------------------------------ */
+/* Sequence counters and periodic frames                                    */
+/* ------------------------------------------------------------------------ */
+
+START_TEST(heartbeat_sequence_and_echo) {
+  tick();
+  torque_cmd(5.0, 42);
+  ticks(999); /* ticks 0 .. 999: heartbeats at 0, 100, ..., 900 */
+  unsigned n = fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID));
+  ck_assert_uint_eq(n, 10);
+  /* Walk the heartbeats: HbSeq 0, 1, 2, ...; echo 0 before the command. */
+  unsigned k = 0;
+  for (unsigned i = 0; i < hw.tx_count; ++i) {
+    if (hw.tx[i].id != id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)) {
+      continue;
+    }
+    struct sparky_can_heartbeat_t h;
+    sparky_can_heartbeat_unpack(&h, hw.tx[i].data, 8);
+    ck_assert_uint_eq(h.hb_seq, k);
+    ck_assert_uint_eq(h.cmd_seq_echo, k == 0 ? 0 : 42);
+    ++k;
+  }
+  /* TelemetryTorque carries its own counter and the same echo. */
+  k = 0;
+  for (unsigned i = 0; i < hw.tx_count; ++i) {
+    if (hw.tx[i].id != id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)) {
+      continue;
+    }
+    struct sparky_can_telemetry_torque_t t;
+    sparky_can_telemetry_torque_unpack(&t, hw.tx[i].data, 8);
+    ck_assert_uint_eq(t.tlm_seq, k & 0xFF);
+    ++k;
+  }
+  ck_assert_uint_gt(k, 0);
+}
+END_TEST
+
+START_TEST(periodic_rates) {
+  /* 1000 ticks at 1 kHz = 1 s: 10 heartbeats (each with BusHealth, Rejects,
+   * Timing) and 100 of each telemetry frame. */
+  ticks(1000);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 10);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_BUS_HEALTH_FRAME_ID)), 10);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_REJECTS_FRAME_ID)), 10);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID)), 10);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 100);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)), 100);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)), 100);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)), 100);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)), 100);
+  /* 250 Hz telemetry, 50 Hz heartbeat. */
+  param_set(FW_PARAM_TELEMETRY_HZ, 250.0f, 1);
+  param_set(FW_PARAM_HEARTBEAT_HZ, 50.0f, 2);
+  tick();
+  fake_clear_tx(&hw);
+  ticks(1000);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 250);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 50);
+  /* Telemetry off. */
+  param_set(FW_PARAM_TELEMETRY_HZ, 0.0f, 3);
+  tick();
+  fake_clear_tx(&hw);
+  ticks(1000);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 0);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 50);
+  /* Timing and uptime. */
+  const fw_frame *t = fake_last(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID));
+  struct sparky_can_timing_t tm;
+  sparky_can_timing_unpack(&tm, t->data, 8);
+  ck_assert_uint_eq(tm.tick_cycles, 1000); /* the fake counter */
+  ck_assert_uint_eq(tm.uptime_ms, 3000);   /* last heartbeat at tick 3000 */
+}
+END_TEST
+
+START_TEST(reply_on_command) {
+  tick();
+  param_set(FW_PARAM_REPLY_ON_COMMAND, 1.0f, 1);
+  param_set(FW_PARAM_TELEMETRY_HZ, 0.0f, 2);
+  tick();
+  fake_clear_tx(&hw);
+  for (unsigned i = 1; i <= 20; ++i) {
+    torque_cmd(1.0, (uint8_t)i);
+    tick();
+    const fw_frame *t = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+    struct sparky_can_telemetry_torque_t m;
+    sparky_can_telemetry_torque_unpack(&m, t->data, 8);
+    ck_assert_uint_eq(m.cmd_seq_echo, i);
+    ck_assert_int_eq(m.torque_requested, 100);
+  }
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 20);
+  ticks(5); /* no command, no reply */
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 20);
+}
+END_TEST
+
+START_TEST(tx_failures_counted) {
+  tick();
+  hw.tx_fail = 1;
+  ticks(100);
+  hw.tx_fail = 0;
+  ck_assert_uint_gt(core.tx_failures, 0);
+  ticks(100);
+  const fw_frame *b = fake_last(&hw, id_of(SPARKY_CAN_BUS_HEALTH_FRAME_ID));
+  struct sparky_can_bus_health_t m;
+  sparky_can_bus_health_unpack(&m, b->data, 8);
+  ck_assert_uint_eq(m.tx_failures, core.tx_failures);
+}
+END_TEST
+
+START_TEST(node_id_in_frame_ids) {
+  fw_config cfg = fw_config_default(37, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  setup_with(&cfg, &p);
+  tick();
+  ck_assert_uint_eq(fake_count(&hw, (37u << 5) | 0x02u), 1); /* heartbeat */
+  ck_assert_uint_eq(fake_count(&hw, (37u << 5) | 0x09u), 1); /* version */
+  uint8_t d[8] = {0};
+  fake_push(&hw, (37u << 5) | 0x00u, d, 8, 0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+}
+END_TEST
+
+START_TEST(init_rejects_null) {
+  fw_hw t = fake_table(&hw);
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  ck_assert_int_eq(fw_core_init(NULL, &t, &cfg, &p, NULL), -1);
+  t.send = NULL;
+  ck_assert_int_eq(fw_core_init(&core, &t, &cfg, &p, NULL), -1);
+}
+END_TEST
+
+/* Every tick calls set_torque exactly once, with a finite torque within T_max. */
+START_TEST(torque_always_finite_and_bounded) {
+  srand(7);
+  tick();
+  for (unsigned i = 0; i < 3000; ++i) {
+    if (rand() % 3 == 0) {
+      uint8_t d[8];
+      for (int k = 0; k < 8; ++k) {
+        d[k] = (uint8_t)rand();
+      }
+      uint32_t cmds[] = {SPARKY_CAN_COMMAND_FRAME_ID, SPARKY_CAN_PARAM_SET_FRAME_ID, 0x3F};
+      fake_push(&hw, id_of(cmds[rand() % 3]), d, (uint8_t)(rand() % 9), 0);
+    }
+    unsigned before = hw.torque_calls;
+    tick();
+    ck_assert_uint_eq(hw.torque_calls, before + 1);
+    ck_assert(isfinite((double)hw.torque_Nm));
+    ck_assert((double)fabs((double)hw.torque_Nm) <= (double)core.params.T_max_Nm + 1e-6);
+    if (core.state == FW_STATE_ESTOP || core.state == FW_STATE_FAULT) {
+      clear_faults(1);
+    }
+  }
+}
+END_TEST
+
+Suite *core_suite(void);
+Suite *core_suite(void) {
+  Suite *s = suite_create(SPARKY_REAL_IS_FLOAT ? "firmware-core-f32" : "firmware-core");
+  TCase *st = tcase_create("states");
+  tcase_add_checked_fixture(st, setup, NULL);
+  tcase_add_test(st, boot_to_idle);
+  tcase_add_test(st, boot_invalid_params_faults);
+  tcase_add_test(st, boot_invalid_config_faults);
+  tcase_add_test(st, idle_active_idle);
+  tcase_add_test(st, estop_from_active);
+  tcase_add_test(st, estop_broadcast);
+  tcase_add_test(st, estop_from_idle_and_fault);
+  tcase_add_test(st, bus_off_fault);
+  tcase_add_test(st, torque_mode_in_fault_rejected);
+  tcase_add_test(st, clear_faults_when_none);
+  tcase_add_test(st, node_id_in_frame_ids);
+  tcase_add_test(st, init_rejects_null);
+  suite_add_tcase(s, st);
+  TCase *wd = tcase_create("watchdog");
+  tcase_add_checked_fixture(wd, setup, NULL);
+  tcase_add_test(wd, watchdog_to_the_tick);
+  tcase_add_test(wd, watchdog_fed_by_commands_only);
+  tcase_add_test(wd, watchdog_kept_alive);
+  tcase_add_test(wd, watchdog_controlled_stop);
+  tcase_add_test(wd, ramp_cut_by_estop);
+  suite_add_tcase(s, wd);
+  TCase *bad = tcase_create("bad-frames");
+  tcase_add_checked_fixture(bad, setup, NULL);
+  tcase_add_test(bad, reject_dlc);
+  tcase_add_test(bad, reject_unknown_id);
+  tcase_add_test(bad, other_nodes_ignored);
+  tcase_add_test(bad, reject_format);
+  tcase_add_test(bad, reject_not_finite);
+  tcase_add_test(bad, reject_range);
+  tcase_add_test(bad, reject_state_param_set_active);
+  tcase_add_test(bad, reject_seq);
+  tcase_add_test(bad, seq_restarts_after_silence);
+  tcase_add_test(bad, overrun_counted_estop_obeyed);
+  tcase_add_test(bad, torque_always_finite_and_bounded);
+  suite_add_tcase(s, bad);
+  TCase *pa = tcase_create("params");
+  tcase_add_checked_fixture(pa, setup, NULL);
+  tcase_add_test(pa, param_get_every_id);
+  tcase_add_test(pa, param_set_valid_and_used);
+  tcase_add_test(pa, param_set_validated_by_library);
+  tcase_add_test(pa, param_controller_limits);
+  suite_add_tcase(s, pa);
+  TCase *cl = tcase_create("clamp");
+  tcase_add_checked_fixture(cl, setup, NULL);
+  tcase_add_test(cl, torque_clamped_and_reported);
+  tcase_add_test(cl, accel_mode_inverse_then_clamp);
+  tcase_add_test(cl, infeasible_gives_zero_torque);
+  suite_add_tcase(s, cl);
+  TCase *pe = tcase_create("periodic");
+  tcase_add_checked_fixture(pe, setup, NULL);
+  tcase_add_test(pe, heartbeat_sequence_and_echo);
+  tcase_add_test(pe, periodic_rates);
+  tcase_add_test(pe, reply_on_command);
+  tcase_add_test(pe, tx_failures_counted);
+  suite_add_tcase(s, pe);
+  return s;
+}
