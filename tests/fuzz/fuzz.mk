@@ -1,0 +1,162 @@
+# tests/fuzz/: libFuzzer targets (clang), their seed corpora and regression inputs.
+#
+#   make fuzz                 run every target for FUZZ_SECONDS (default 60) each
+#   make fuzz-lib             one target (fuzz-<name> for each name in FUZZ_NAMES)
+#   make check-fuzz           CI: every target for FUZZ_CI_SECONDS (default 20) each; fails on a finding
+#   make check-fuzz-regress   every corpus and regression input through a standalone driver
+#                             built with $(CC) (so also gcc, SANITIZE=1 and valgrind see them)
+#   make fuzz-merge           minimise what `make fuzz` found back into tests/fuzz/corpus/
+#
+# A crash is written to $(BUILD)/fuzz/artifacts/<name>/; copy it to
+# tests/fuzz/regress/<name>/ once fixed and check-fuzz-regress replays it for ever.
+#
+# Targets appear as their code lands: lib and lib_f32 always; the others when
+# the sources they drive exist (see FUZZ_HAVE_* below).
+
+FUZZ_CC ?= clang
+FUZZ_SECONDS ?= 60
+FUZZ_CI_SECONDS ?= 20
+FUZZ_DIR := $(BUILD)/fuzz
+FUZZ_OBJ := $(OBJ)/fuzz
+# The fuzz build makes its own choice of sanitizers, whatever SANITIZE says.
+FUZZ_BASE_CFLAGS := $(filter-out -fsanitize=% -fno-sanitize-recover=%,$(CFLAGS_COMMON))
+FUZZ_SAN := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+# Code under test: coverage instrumentation without libFuzzer's main.
+FUZZ_CFLAGS_LIB := $(FUZZ_BASE_CFLAGS) $(FUZZ_SAN) -fsanitize=fuzzer-no-link -Ilib/include
+FUZZ_CFLAGS := $(FUZZ_CFLAGS_LIB) -Itests/fuzz
+FUZZ_LDFLAGS := $(FUZZ_SAN) -fsanitize=fuzzer
+FUZZ_RUN_FLAGS := -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
+
+FUZZ_NAMES := lib lib_f32
+FUZZ_MAXLEN_lib := 512
+FUZZ_MAXLEN_lib_f32 := 512
+
+# The library, instrumented, in both precisions.
+FUZZ_LIB_SRC := $(wildcard lib/src/*.c)
+FUZZ_LIB_HDR := $(wildcard lib/include/sparky/*.h lib/src/*.h)
+FUZZ_LIB_OBJ_D := $(patsubst lib/src/%.c,$(FUZZ_OBJ)/lib/d/%.o,$(FUZZ_LIB_SRC))
+FUZZ_LIB_OBJ_F := $(patsubst lib/src/%.c,$(FUZZ_OBJ)/lib/f/%.o,$(FUZZ_LIB_SRC))
+
+$(FUZZ_OBJ)/lib/d/%.o: lib/src/%.c $(FUZZ_LIB_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS_LIB) -c $< -o $@
+$(FUZZ_OBJ)/lib/f/%.o: lib/src/%.c $(FUZZ_LIB_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS_LIB) -DSPARKY_SINGLE -c $< -o $@
+
+FUZZ_COMMON_HDR := tests/fuzz/fuzz_common.h $(FUZZ_LIB_HDR)
+
+$(FUZZ_OBJ)/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+
+$(FUZZ_DIR)/fuzz_lib: $(FUZZ_OBJ)/fuzz_lib.o $(FUZZ_LIB_OBJ_D)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
+$(FUZZ_DIR)/fuzz_lib_f32: $(FUZZ_OBJ)/fuzz_lib_f32.o $(FUZZ_LIB_OBJ_F)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
+
+# Standalone regression drivers: the same target code, built with the
+# project's compiler and flags (SANITIZE=1 applies), against the real libraries.
+FUZZ_REG_CFLAGS := $(CFLAGS_COMMON) -Ilib/include -Itests/fuzz
+$(FUZZ_OBJ)/reg/fuzz_main.o: tests/fuzz/fuzz_main.c tests/fuzz/fuzz_common.h
+	@mkdir -p $(@D)
+	$(CC) $(FUZZ_REG_CFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/reg/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(FUZZ_REG_CFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/reg/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(FUZZ_REG_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+$(FUZZ_DIR)/regress_lib: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_lib.o $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ -lm
+$(FUZZ_DIR)/regress_lib_f32: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_lib_f32.o $(SPARKY_F32_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ -lm
+
+# Further targets, added by tests/fuzz/targets-*.mk as the code they drive lands.
+-include $(sort $(wildcard tests/fuzz/targets-*.mk))
+
+FUZZ_BINS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
+FUZZ_REGRESS_BINS := $(addprefix $(FUZZ_DIR)/regress_,$(FUZZ_NAMES))
+
+.PHONY: fuzz-build fuzz check-fuzz check-fuzz-regress fuzz-merge $(addprefix fuzz-,$(FUZZ_NAMES))
+fuzz-build: $(FUZZ_BINS)
+
+# One bounded run: seeds from tests/fuzz/corpus/<name> (read only), new inputs
+# into $(FUZZ_DIR)/corpus/<name>, findings into $(FUZZ_DIR)/artifacts/<name>/.
+# $(1) = name, $(2) = seconds.
+define fuzz_run
+	@mkdir -p $(FUZZ_DIR)/corpus/$(1) $(FUZZ_DIR)/artifacts/$(1)
+	@echo "fuzz: $(1) for $(2) s"
+	@$(FUZZ_DIR)/fuzz_$(1) $(FUZZ_RUN_FLAGS) -max_total_time=$(2) -max_len=$(FUZZ_MAXLEN_$(1)) \
+	  -artifact_prefix=$(FUZZ_DIR)/artifacts/$(1)/ $(FUZZ_DIR)/corpus/$(1) tests/fuzz/corpus/$(1) \
+	  > $(FUZZ_DIR)/$(1).log 2>&1; rc=$$?; \
+	  grep -E '^(#[0-9]+ +DONE|stat::number_of_executed_units|stat::peak_rss_mb)' $(FUZZ_DIR)/$(1).log; \
+	  if [ $$rc -ne 0 ]; then tail -n 40 $(FUZZ_DIR)/$(1).log; \
+	    echo "fuzz: $(1) FAILED (exit $$rc); log $(FUZZ_DIR)/$(1).log; artifacts:"; \
+	    ls $(FUZZ_DIR)/artifacts/$(1)/; exit 1; fi
+endef
+
+$(foreach n,$(FUZZ_NAMES),$(eval fuzz-$(n): $(FUZZ_DIR)/fuzz_$(n) ; $$(call fuzz_run,$(n),$$(FUZZ_SECONDS))))
+
+fuzz: fuzz-build
+	@pass=0; fail=0; for n in $(FUZZ_NAMES); do \
+	  if $(MAKE) --no-print-directory fuzz-$$n; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	done; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
+
+check-fuzz: fuzz-build
+	@pass=0; fail=0; for n in $(FUZZ_NAMES); do \
+	  if $(MAKE) --no-print-directory fuzz-$$n FUZZ_SECONDS=$(FUZZ_CI_SECONDS); then \
+	    pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	done; echo "fuzz targets: $(FUZZ_NAMES)"; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
+
+# Every seed and regression input, one process each, so a failure names its file.
+check-fuzz-regress: $(FUZZ_REGRESS_BINS)
+	@pass=0; fail=0; for n in $(FUZZ_NAMES); do \
+	  files=$$(find tests/fuzz/corpus/$$n tests/fuzz/regress/$$n -type f 2>/dev/null | sort); \
+	  if [ -z "$$files" ]; then echo "FAIL $$n: no seed or regression inputs"; fail=$$((fail+1)); continue; fi; \
+	  k=0; bad=0; for f in $$files; do k=$$((k+1)); \
+	    if ! $(FUZZ_DIR)/regress_$$n "$$f" >/dev/null 2>$(FUZZ_DIR)/regress_$$n.err; then \
+	      echo "FAIL $$n: $$f"; cat $(FUZZ_DIR)/regress_$$n.err; bad=$$((bad+1)); fi; \
+	  done; \
+	  echo "$$n: $$k inputs, $$bad failed"; pass=$$((pass+k-bad)); fail=$$((fail+bad)); \
+	done; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
+
+# Strict build (-DFUZZ_STRICT): also demands that an unflagged solve keeps at
+# least 6 correct digits whatever the length ratios (a known, accepted
+# limitation of the library: see fuzz_lib.c).  Informational, not in check:
+# `make fuzz-strict FUZZ_SECONDS=60` runs it.
+$(FUZZ_OBJ)/strict/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT -c $< -o $@
+$(FUZZ_OBJ)/strict/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	@mkdir -p $(@D)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT -DSPARKY_SINGLE -c $< -o $@
+$(FUZZ_DIR)/fuzz_strict_lib: $(FUZZ_OBJ)/strict/fuzz_lib.o $(FUZZ_LIB_OBJ_D)
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
+$(FUZZ_DIR)/fuzz_strict_lib_f32: $(FUZZ_OBJ)/strict/fuzz_lib_f32.o $(FUZZ_LIB_OBJ_F)
+	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
+FUZZ_MAXLEN_strict_lib := 512
+FUZZ_MAXLEN_strict_lib_f32 := 512
+.PHONY: fuzz-strict
+fuzz-strict: $(FUZZ_DIR)/fuzz_strict_lib $(FUZZ_DIR)/fuzz_strict_lib_f32
+	-$(call fuzz_run,strict_lib,$(FUZZ_SECONDS))
+	-$(call fuzz_run,strict_lib_f32,$(FUZZ_SECONDS))
+
+define fuzz_merge
+	@mkdir -p $(FUZZ_DIR)/merged/$(1) && rm -f $(FUZZ_DIR)/merged/$(1)/*
+	@$(FUZZ_DIR)/fuzz_$(1) -merge=1 -max_len=$(FUZZ_MAXLEN_$(1)) $(FUZZ_DIR)/merged/$(1) \
+	  tests/fuzz/corpus/$(1) $(FUZZ_DIR)/corpus/$(1) > $(FUZZ_DIR)/merge-$(1).log 2>&1
+	@echo "$(1): $$(ls $(FUZZ_DIR)/merged/$(1) | wc -l) inputs in $(FUZZ_DIR)/merged/$(1) (copy to tests/fuzz/corpus/$(1))"
+endef
+$(foreach n,$(FUZZ_NAMES),$(eval fuzz-merge-$(n): $(FUZZ_DIR)/fuzz_$(n) ; $$(call fuzz_merge,$(n))))
+fuzz-merge: $(addprefix fuzz-merge-,$(FUZZ_NAMES))
+
+DEB_PACKAGES += clang
+CHECK_TARGETS += check-fuzz-regress check-fuzz
