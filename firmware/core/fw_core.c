@@ -666,6 +666,7 @@ void fw_core_tick(fw_core *c) {
   }
   update_bus(c);
   read_frames(c);
+  update_bus(c); /* a link lost while receiving counts in this tick */
   watchdog(c);
   control(c);
   periodic(c);

@@ -36,7 +36,8 @@
  *   3. bus status (bus-off fault);
  *   4. handle up to FW_RX_HANDLE_MAX received frames; then take up to
  *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
- *      except that an Estop among them is still obeyed;
+ *      except that an Estop among them is still obeyed; bus status again
+ *      (a link lost while receiving faults in this same tick);
  *   5. watchdog: in ACTIVE, if now - (time of the last accepted Command)
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the

@@ -53,9 +53,11 @@ echo "== 2. library code size as linked (input sections from $armobj/lib/*.o, fr
 libsize() { # map -> "text rodata"
   awk -v dir="$armobj/lib/" '
     function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v }
+    /^Linker script and memory map/ { live = 1; next }
+    !live { next }
     /^ \.(text|rodata)[^ ]*$/ { sec = $1; getline; if (index($0, dir) && $2 ~ /^0x/) add(sec, $2); next }
     /^ \.(text|rodata)[^ ]* +0x/ { if (index($0, dir)) add($1, $3) }
-    function add(s, hex) { v = hex(hex); if (s ~ /^\.text/) t += v; else r += v }
+    function add(s, h) { v = hex(h); if (s ~ /^\.text/) t += v; else r += v }
     END { printf "%d %d\n", t, r }' "$1"
 }
 read -r lt lr < <(libsize "$map")
@@ -100,7 +102,7 @@ awk -v roots="$roots" '
           if (match(line[f, k], /\tbl\t[0-9a-f]+ <[^>+]+>/)) {
             t = substr(line[f, k], RSTART, RLENGTH); sub(/.*</, "", t); sub(/>.*/, "", t)
             if (!(t in seen)) todo[t] = 1
-            calls[f] = calls[f] " " t
+            if (index(calls[f] " ", " " t " ") == 0) calls[f] = calls[f] " " t
           }
         }
       }
@@ -112,25 +114,26 @@ awk -v roots="$roots" '
       for (k = 1; k <= n[f]; k++) {
         l = line[f, k]
         split(l, p, "\t"); a = p[1]; gsub(/[ :]/, "", a); op = p[2]; arg = p[3]
-        if (op ~ /^(cbz|cbnz|tbb|tbh)/) { nb++; detail = detail "\n      " l; continue }
-        if (op ~ /^b(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?$/) { nb++; detail = detail "\n      " l; continue }
-        if (op ~ /^bx$/ && arg !~ /^lr/) { nb++; detail = detail "\n      " l; continue }
-        if (op ~ /^blx$/) { nb++; detail = detail "\n      " l; continue }
+        if (op ~ /^(cbz|cbnz|tbb|tbh)/) { nb++; detail = detail "@      " l; continue }
+        if (op ~ /^b(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?$/) { nb++; detail = detail "@      " l; continue }
+        if (op ~ /^bx$/ && arg !~ /^lr/) { nb++; detail = detail "@      " l; continue }
+        if (op ~ /^blx$/) { nb++; detail = detail "@      " l; continue }
         if (op ~ /^b(\.[nw])?$/) {
           tgt = arg; sub(/ .*/, "", tgt)
-          if (hex(tgt) <= hex(a)) { nb++; detail = detail "\n      (loop) " l }
-          else { nj++; jdetail[f] = jdetail[f] "\n      " l }
+          if (hex(tgt) <= hex(a)) { nb++; detail = detail "@      (loop) " l }
+          else { nj++; jdetail[f] = jdetail[f] "@      " l }
           continue
         }
       }
       kind = (f in isroot) ? "HOT" : "helper"
-      printf "  %-34s %-6s %4d instructions, %d branch(es), %d unconditional forward jump(s)%s\n", f, kind, n[f], nb, nj, (calls[f] != "" ? ", calls:" calls[f] : "")
-      if (nb > 0) { printf "    BRANCHES:%s\n", detail; bad += nb }
-      if (nj > 0) printf "    forward jumps (not data-dependent):%s\n", jdetail[f]
+      printf "  %-34s %-6s %4d instructions, %d branch(es), %d unconditional forward jump(s)%s", f, kind, n[f], nb, nj, (calls[f] != "" ? ", calls:" calls[f] : "")
+      if (nb > 0) { printf "@    BRANCHES:%s", detail; bad += nb }
+      if (nj > 0) printf "@    forward jumps (not data-dependent):%s", jdetail[f]
+      printf "\n"
       jumps += nj
     }
     printf "branch-check: %d function(s) checked, %d branch(es), %d unconditional forward jump(s): %s\n", length(seen), bad, jumps, bad == 0 ? "PASS" : "FAIL"
-  }' "$tmp/dis" | sort -s -k1,1 | awk '/^branch-check/ { last = $0; next } { print } END { print last }' > "$tmp/branches"
+  }' "$tmp/dis" | sort -s -k1,1 | awk '/^branch-check/ { last = $0; next } { print } END { print last }' | tr '@' '\n' > "$tmp/branches"
 cat "$tmp/branches"
 branch_verdict=$(sed -n 's/^branch-check: .*: \(PASS\|FAIL\)$/\1/p' "$tmp/branches")
 
