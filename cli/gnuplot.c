@@ -61,10 +61,10 @@ static int ends_with(const char *s, const char *suf) {
   return a >= b && strcmp(s + a - b, suf) == 0;
 }
 
-/* Header of every script: terminal by the image's extension, output, CSV. */
-static void script_header(FILE *f, const char *image) {
+/* Header of every script: output file, terminal by kind's extension, CSV. */
+static void script_header(FILE *f, const char *image, const char *kind) {
   fputs("# gnuplot script written by " CLI_PROG " (run: gnuplot THIS_FILE)\n", f);
-  if (ends_with(image, ".svg")) {
+  if (ends_with(kind, ".svg")) {
     fputs("set terminal svg size 1000,750 dynamic enhanced font 'sans,11'\n", f);
   } else {
     fputs("set terminal pngcairo size 1000,750 enhanced font 'sans,10'\n", f);
@@ -81,7 +81,7 @@ static int write_script(const char *path, const char *image, const char *data, c
     cli_error("%s", err);
     return CLI_RUNTIME;
   }
-  script_header(af.f, image);
+  script_header(af.f, image, image);
   plot(af.f, data, ctx);
   fputs("unset output\n", af.f);
   if (atomic_commit(&af, err, sizeof err) != 0) {
@@ -126,7 +126,7 @@ static int render(const char *image, const char *data, cli_plot_fn plot, void *c
     atomic_abort(&img);
     return CLI_RUNTIME;
   }
-  script_header(gp.f, img.tmp);
+  script_header(gp.f, img.tmp, image);
   plot(gp.f, data, ctx);
   fputs("unset output\n", gp.f);
   int bad = fflush(gp.f) != 0 || ferror(gp.f);

@@ -1,0 +1,818 @@
+/*
+ * check_cli.c - Check tests of the sparky-dyn cores: number and range
+ * parsing, parameter files and --set, profiles, output formatting, atomic
+ * files, eval, simulate (against the analytic answer), sweep, push-pull.
+ */
+#include <check.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "atomic.h"
+#include "cli.h"
+#include "eval_core.h"
+#include "output.h"
+#include "paramfile.h"
+#include "parse.h"
+#include "profile.h"
+#include "sim.h"
+#include "strategy_core.h"
+#include "sweep_core.h"
+
+#ifndef PARAMS_FILE
+#define PARAMS_FILE "data/sparky.params"
+#endif
+
+static char tmpdir[256];
+
+static void setup_tmp(void) {
+  snprintf(tmpdir, sizeof tmpdir, "/tmp/check_cli.XXXXXX");
+  ck_assert_ptr_nonnull(mkdtemp(tmpdir));
+}
+
+static void teardown_tmp(void) {
+  char cmd[300];
+  snprintf(cmd, sizeof cmd, "rm -rf '%s'", tmpdir);
+  ck_assert_int_eq(system(cmd), 0);
+}
+
+static const char *write_tmp(const char *name, const char *text) {
+  static char path[400];
+  snprintf(path, sizeof path, "%s/%s", tmpdir, name);
+  FILE *f = fopen(path, "w");
+  ck_assert_ptr_nonnull(f);
+  fputs(text, f);
+  ck_assert_int_eq(fclose(f), 0);
+  return path;
+}
+
+static sparky_params default_params(void) {
+  sparky_params p;
+  char err[1024];
+  ck_assert_msg(cli_params_load(PARAMS_FILE, &p, err, sizeof err) == 0, "%s", err);
+  return p;
+}
+
+/* ---------------------------------------------------------------- parse */
+
+START_TEST(num_ok) {
+  double v = 0;
+  ck_assert_int_eq(cli_parse_double("1.5", &v), CLI_NUM_OK);
+  ck_assert(v == 1.5);
+  ck_assert_int_eq(cli_parse_double("  -2e-3 \t", &v), CLI_NUM_OK);
+  ck_assert(v == -2e-3);
+  ck_assert_int_eq(cli_parse_double("0.10000000000000001", &v), CLI_NUM_OK);
+  ck_assert(v == 0.1);
+}
+END_TEST
+
+START_TEST(num_bad) {
+  double v = 7.0;
+  ck_assert_int_eq(cli_parse_double("", &v), CLI_NUM_EMPTY);
+  ck_assert_int_eq(cli_parse_double("   ", &v), CLI_NUM_EMPTY);
+  ck_assert_int_eq(cli_parse_double("abc", &v), CLI_NUM_SYNTAX);
+  ck_assert_int_eq(cli_parse_double("1.5kg", &v), CLI_NUM_SYNTAX);
+  ck_assert_int_eq(cli_parse_double("1 2", &v), CLI_NUM_SYNTAX);
+  ck_assert_int_eq(cli_parse_double("nan", &v), CLI_NUM_NOT_FINITE);
+  ck_assert_int_eq(cli_parse_double("-inf", &v), CLI_NUM_NOT_FINITE);
+  ck_assert_int_eq(cli_parse_double("infinity", &v), CLI_NUM_NOT_FINITE);
+  ck_assert_int_eq(cli_parse_double("1e999", &v), CLI_NUM_NOT_FINITE);
+  ck_assert(v == 7.0); /* untouched */
+}
+END_TEST
+
+START_TEST(count_parse) {
+  long n = 0;
+  ck_assert_int_eq(cli_parse_count("12", 100, &n), 0);
+  ck_assert_int_eq(n, 12);
+  ck_assert_int_eq(cli_parse_count("0", 100, &n), -1);
+  ck_assert_int_eq(cli_parse_count("-3", 100, &n), -1);
+  ck_assert_int_eq(cli_parse_count("101", 100, &n), -1);
+  ck_assert_int_eq(cli_parse_count("1.5", 100, &n), -1);
+  ck_assert_int_eq(cli_parse_count("", 100, &n), -1);
+}
+END_TEST
+
+START_TEST(range_ok) {
+  cli_range r;
+  char err[256];
+  ck_assert_int_eq(cli_parse_range("theta=0.2:1.4:7", &r, err, sizeof err), 0);
+  ck_assert_str_eq(r.name, "theta");
+  ck_assert_int_eq(r.n, 7);
+  ck_assert(cli_range_value(&r, 0) == 0.2);
+  ck_assert(cli_range_value(&r, 6) == 1.4);
+  ck_assert(fabs(cli_range_value(&r, 3) - 0.8) < 1e-15);
+  ck_assert_int_eq(cli_parse_range("M=5:5:1", &r, err, sizeof err), 0);
+  ck_assert(cli_range_value(&r, 0) == 5.0);
+  ck_assert_int_eq(cli_parse_range("torque=40:0:3", &r, err, sizeof err), 0); /* descending is fine */
+  ck_assert(cli_range_value(&r, 1) == 20.0);
+}
+END_TEST
+
+START_TEST(range_bad) {
+  cli_range r;
+  char err[256];
+  const char *bad[] = {"theta",         "=1:2:3",        "theta=1:2",    "theta=1:2:3:4", "theta=a:2:3",
+                       "theta=1:nan:3", "theta=1:2:0",   "theta=1:2:x",  "theta=1:2:1",   "theta=1:2:-4",
+                       "theta=:2:3",    "theta=1:inf:3", "theta=1:2:2.5"};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+    ck_assert_msg(cli_parse_range(bad[i], &r, err, sizeof err) == -1, "accepted %s", bad[i]);
+    ck_assert_msg(strlen(err) > 0 && strchr(err, '\n') == NULL, "message for %s", bad[i]);
+  }
+}
+END_TEST
+
+/* ---------------------------------------------------------------- params */
+
+START_TEST(params_default_file) {
+  sparky_params p = default_params();
+  ck_assert(p.m1_kg == 1.5);
+  ck_assert(p.M_kg == 15.0);
+  ck_assert(p.T_max_Nm == 30.0);
+  ck_assert(p.eq6_inertia == -1.0);
+  ck_assert_int_eq(sparky_params_validate(&p), SPARKY_OK);
+}
+END_TEST
+
+/* Copy of the default file with one line replaced / appended. */
+static const char *params_variant(const char *drop_key, const char *extra) {
+  FILE *f = fopen(PARAMS_FILE, "r");
+  ck_assert_ptr_nonnull(f);
+  static char text[8192];
+  text[0] = '\0';
+  char line[512];
+  while (fgets(line, sizeof line, f) != NULL) {
+    char key[64] = "";
+    if (drop_key != NULL && sscanf(line, " %63[A-Za-z0-9_]", key) == 1 && strcmp(key, drop_key) == 0) {
+      continue;
+    }
+    strncat(text, line, sizeof text - strlen(text) - 1);
+  }
+  fclose(f);
+  if (extra != NULL) strncat(text, extra, sizeof text - strlen(text) - 1);
+  return write_tmp("p.params", text);
+}
+
+static void expect_load_error(const char *path, const char *needle1, const char *needle2) {
+  sparky_params p;
+  char err[1024];
+  ck_assert_int_eq(cli_params_load(path, &p, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, needle1) != NULL, "'%s' lacks '%s'", err, needle1);
+  if (needle2 != NULL) ck_assert_msg(strstr(err, needle2) != NULL, "'%s' lacks '%s'", err, needle2);
+  ck_assert(strchr(err, '\n') == NULL);
+}
+
+START_TEST(params_errors) {
+  /* Each message names the file, the line and the key. */
+  expect_load_error(write_tmp("a.params", "m1 = 1\nfoo = 3\n"), "a.params:2:", "'foo'");
+  expect_load_error(params_variant(NULL, "m2 = 3\n"), ":28:", "'m2': duplicate (first given on line 14)");
+  expect_load_error(params_variant("mu3", "mu3 =\n"), "'mu3'", "missing");
+  expect_load_error(params_variant("mu3", "mu3 = abc\n"), "'mu3': value 'abc' is not a number", NULL);
+  expect_load_error(params_variant("g", "g = nan\n"), "'g'", "not finite");
+  expect_load_error(params_variant("g", "g = inf\n"), "'g'", "not finite");
+  expect_load_error(params_variant("g", "g = 9.81 m/s\n"), "'g'", "not a number");
+  expect_load_error(params_variant("T_max", NULL), "key 'T_max' is missing", NULL);
+  expect_load_error(params_variant(NULL, "[robot]\nm1 = 2\n"), ":29:", "sections");
+  expect_load_error(params_variant(NULL, "just words\n"), ":28:", "expected 'key = value'");
+  char longline[400];
+  memset(longline, 'x', sizeof longline);
+  longline[sizeof longline - 2] = '\n';
+  longline[sizeof longline - 1] = '\0';
+  expect_load_error(write_tmp("long.params", longline), "long.params:1:", "too long");
+  expect_load_error("/nonexistent/x.params", "/nonexistent/x.params", "cannot open");
+}
+END_TEST
+
+START_TEST(params_set) {
+  sparky_params p = default_params();
+  char err[512];
+  ck_assert_int_eq(cli_params_set(&p, "M=42.5", err, sizeof err), 0);
+  ck_assert(p.M_kg == 42.5);
+  ck_assert_int_eq(cli_params_set(&p, "mu3=0", err, sizeof err), 0);
+  ck_assert(p.mu3 == 0.0);
+  ck_assert_int_eq(cli_params_set(&p, "zz=1", err, sizeof err), -1);
+  ck_assert(strstr(err, "unknown key 'zz'") != NULL);
+  ck_assert_int_eq(cli_params_set(&p, "M", err, sizeof err), -1);
+  ck_assert_int_eq(cli_params_set(&p, "M=", err, sizeof err), -1);
+  ck_assert(strstr(err, "'M'") != NULL);
+  ck_assert_int_eq(cli_params_set(&p, "M=heavy", err, sizeof err), -1);
+  ck_assert_int_eq(cli_params_set(&p, "M=nan", err, sizeof err), -1);
+  ck_assert(p.M_kg == 42.5);
+  ck_assert_int_eq(cli_params_set(&p, "M=-1", err, sizeof err), 0); /* parsed; validation rejects it */
+  ck_assert_int_eq(sparky_params_validate(&p), SPARKY_ERR_MASS);
+}
+END_TEST
+
+START_TEST(params_default_path_env) {
+  char out[512], err[1024];
+  setenv("SPARKY_DYN_PARAMS", "/some/where.params", 1);
+  ck_assert_int_eq(cli_params_default_path(out, sizeof out, err, sizeof err), 0);
+  ck_assert_str_eq(out, "/some/where.params");
+  unsetenv("SPARKY_DYN_PARAMS");
+}
+END_TEST
+
+/* --------------------------------------------------------------- profile */
+
+START_TEST(profile_ok) {
+  cli_profile p;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("p.csv", "# comment\nt,torque,theta,phi\n0,0,1,0.1\n\n2,20,1.2,0.3\n", &p, err, sizeof err), 0);
+  ck_assert_uint_eq(p.n, 2);
+  sparky_input in;
+  cli_profile_at(&p, 1.0, &in);
+  ck_assert(fabs(in.torque_Nm - 10.0) < 1e-12);
+  ck_assert(fabs(in.theta_rad - 1.1) < 1e-12);
+  ck_assert(fabs(in.phi_rad - 0.2) < 1e-12);
+  cli_profile_at(&p, -5.0, &in); /* held before the first knot */
+  ck_assert(in.torque_Nm == 0.0);
+  cli_profile_at(&p, 9.0, &in); /* and after the last */
+  ck_assert(in.torque_Nm == 20.0);
+  ck_assert_uint_eq(cli_profile_next_knot(&p, 0.0), 1);
+  ck_assert_uint_eq(cli_profile_next_knot(&p, 2.0), 2);
+  cli_profile_free(&p);
+  /* columns in another order */
+  ck_assert_int_eq(cli_profile_parse("p.csv", "phi,theta,t,torque\n0.1,1,0,5\n", &p, err, sizeof err), 0);
+  cli_profile_at(&p, 0.0, &in);
+  ck_assert(in.torque_Nm == 5.0 && in.theta_rad == 1.0 && in.phi_rad == 0.1);
+  cli_profile_free(&p);
+}
+END_TEST
+
+static void expect_profile_error(const char *text, const char *needle) {
+  cli_profile p;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("p.csv", text, &p, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, needle) != NULL, "'%s' lacks '%s'", err, needle);
+  ck_assert(strchr(err, '\n') == NULL);
+}
+
+START_TEST(profile_errors) {
+  expect_profile_error("", "empty profile");
+  expect_profile_error("t,torque,theta,phi\n", "no data rows");
+  expect_profile_error("t,torque,theta\n0,1,1\n", "p.csv:1: header");
+  expect_profile_error("t,torque,theta,psi\n0,1,1,0\n", "column 'psi': unknown");
+  expect_profile_error("t,torque,t,phi\n", "duplicate");
+  expect_profile_error("t,torque,theta,phi\n0,1,1,0\n1,x,1,0\n", "p.csv:3: column 'torque': value 'x' is not a number");
+  expect_profile_error("t,torque,theta,phi\n0,1,nan,0\n", "p.csv:2: column 'theta'");
+  expect_profile_error("t,torque,theta,phi\n0,1,1,inf\n", "not finite");
+  expect_profile_error("t,torque,theta,phi\n0,1,1,0\n0,1,1,0\n", "p.csv:3: column 't'");
+  expect_profile_error("t,torque,theta,phi\n1,1,1,0\n0.5,1,1,0\n", "t must increase");
+  expect_profile_error("t,torque,theta,phi\n0,1,1\n", "p.csv:2: expected 4 fields");
+  expect_profile_error("t,torque,theta,phi\n0,1,1,0,\n", "expected 4 fields");
+  expect_profile_error("t,torque,theta,phi\n0,,1,0\n", "column 'torque'");
+}
+END_TEST
+
+START_TEST(profile_file) {
+  cli_profile p;
+  char err[512];
+  ck_assert_int_eq(cli_profile_load("/nonexistent.csv", &p, err, sizeof err), -1);
+  ck_assert(strstr(err, "cannot open") != NULL);
+  const char *path = write_tmp("ok.csv", "t,torque,theta,phi\n0,1,1,0\n1,2,1,0\n");
+  ck_assert_int_eq(cli_profile_load(path, &p, err, sizeof err), 0);
+  ck_assert_uint_eq(p.n, 2);
+  cli_profile_free(&p);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- output */
+
+START_TEST(output_csv_roundtrip) {
+  char path[400];
+  snprintf(path, sizeof path, "%s/o.csv", tmpdir);
+  FILE *f = fopen(path, "w+");
+  ck_assert_ptr_nonnull(f);
+  const out_col cols[3] = {{"x", "m", 0}, {"name", "", 1}, {"y", "N", 0}};
+  out_writer w;
+  out_begin(&w, f, CLI_FMT_CSV, cols, 3, 0);
+  const double vals[4] = {0.1, 1.0 / 3.0, -2.5e-300, 123456789.123456789};
+  for (int i = 0; i < 4; ++i) {
+    out_cell c[3] = {{vals[i], NULL}, {0, i == 1 ? "a,b" : "plain"}, {-vals[i], NULL}};
+    ck_assert_int_eq(out_row(&w, c), 0);
+  }
+  out_cell badc[3] = {{NAN, NULL}, {0, "x"}, {1, NULL}};
+  ck_assert_int_eq(out_row(&w, badc), -1); /* never written */
+  ck_assert_int_eq(out_end(&w), 0);
+  rewind(f);
+  char line[256];
+  ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+  ck_assert_str_eq(line, "x,name,y\n");
+  for (int i = 0; i < 4; ++i) {
+    ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+    char *end = NULL;
+    double back = strtod(line, &end);
+    ck_assert_msg(back == vals[i], "%s", line);
+    if (i == 1) ck_assert(strstr(line, "\"a,b\"") != NULL);
+  }
+  ck_assert_ptr_null(fgets(line, sizeof line, f));
+  fclose(f);
+}
+END_TEST
+
+START_TEST(output_json) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  const out_col cols[2] = {{"a", "m/s^2", 0}, {"s", "", 1}};
+  out_writer w;
+  out_begin(&w, f, CLI_FMT_JSON, cols, 2, 0);
+  out_cell c[2] = {{0.5, NULL}, {0, "q\"\\"}};
+  ck_assert_int_eq(out_row(&w, c), 0);
+  ck_assert_int_eq(out_end(&w), 0);
+  fclose(f);
+  ck_assert(strstr(buf, "\"units\": {\"a\": \"m/s^2\", \"s\": \"\"}") != NULL);
+  ck_assert(strstr(buf, "{\"a\": 0.5, \"s\": \"q\\\"\\\\\"}") != NULL);
+  free(buf);
+}
+END_TEST
+
+START_TEST(output_table_units) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  const out_col cols[2] = {{"a", "m/s^2", 0}, {"F_Lx", "N", 0}};
+  out_writer w;
+  out_begin(&w, f, CLI_FMT_TABLE, cols, 2, 0);
+  out_cell c[2] = {{0.5, NULL}, {12.0, NULL}};
+  ck_assert_int_eq(out_row(&w, c), 0);
+  ck_assert_int_eq(out_end(&w), 0);
+  fclose(f);
+  ck_assert(strstr(buf, "[m/s^2]") != NULL && strstr(buf, "[N]") != NULL);
+  free(buf);
+}
+END_TEST
+
+/* ---------------------------------------------------------------- atomic */
+
+START_TEST(atomic_commit_abort) {
+  char target[400], err[512];
+  snprintf(target, sizeof target, "%s/out.csv", tmpdir);
+  atomic_file af;
+  ck_assert_int_eq(atomic_open(&af, target, err, sizeof err), 0);
+  fputs("partial", af.f);
+  ck_assert_int_eq(access(target, F_OK), -1); /* nothing under the target name yet */
+  atomic_abort(&af);
+  ck_assert_int_eq(access(target, F_OK), -1);
+  ck_assert_int_eq(access(af.tmp, F_OK), -1); /* temporary removed */
+  ck_assert_int_eq(atomic_open(&af, target, err, sizeof err), 0);
+  fputs("whole\n", af.f);
+  ck_assert_int_eq(atomic_commit(&af, err, sizeof err), 0);
+  FILE *f = fopen(target, "r");
+  char line[32];
+  ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+  ck_assert_str_eq(line, "whole\n");
+  fclose(f);
+  ck_assert_int_eq(atomic_open(&af, "/nonexistent/dir/x.csv", err, sizeof err), -1);
+  ck_assert(strstr(err, "/nonexistent/dir/x.csv") != NULL);
+}
+END_TEST
+
+START_TEST(atomic_cleanup_pending) {
+  char target[400], err[512];
+  snprintf(target, sizeof target, "%s/pending.csv", tmpdir);
+  atomic_file af;
+  ck_assert_int_eq(atomic_open(&af, target, err, sizeof err), 0);
+  fflush(af.f);
+  ck_assert_int_eq(access(af.tmp, F_OK), 0);
+  atomic_cleanup_all();
+  ck_assert_int_eq(access(af.tmp, F_OK), -1);
+  fclose(af.f);
+}
+END_TEST
+
+/* ------------------------------------------------------------------ eval */
+
+START_TEST(eval_core_matches_library) {
+  sparky_params p = default_params();
+  sparky_input in = {1.0, 0.1, 10.0};
+  sparky_state st, ref;
+  char err[256];
+  ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err), 0);
+  sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &ref);
+  ck_assert(memcmp(&st, &ref, sizeof st) == 0);
+  out_col cols[EVAL_NCOLS];
+  out_cell cells[EVAL_NCOLS];
+  char flags[256];
+  eval_columns(cols);
+  eval_cells(&in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, cells, flags, sizeof flags);
+  const char *want[] = {"a", "N_x", "N_y", "F_Wx", "F_Wy", "F_Lx", "F_Ly", "F_Ox", "F_Oy"};
+  for (size_t k = 0; k < 9; ++k) {
+    int found = 0;
+    for (size_t i = 0; i < EVAL_NCOLS; ++i) found |= strcmp(cols[i].name, want[k]) == 0;
+    ck_assert_msg(found, "column %s", want[k]);
+  }
+  ck_assert(cells[5].num == ref.a_mps2);
+}
+END_TEST
+
+START_TEST(eval_core_invalid) {
+  sparky_params p = default_params();
+  sparky_input in = {0.0, 0.1, 10.0}; /* theta = 0: Eq. 12 singular */
+  sparky_state st;
+  char err[256];
+  ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err), -1);
+  ck_assert(strstr(err, "geometry") != NULL);
+}
+END_TEST
+
+START_TEST(flag_names_join) {
+  char buf[128];
+  ck_assert_str_eq(cli_flag_names(0, buf, sizeof buf), "none");
+  ck_assert_str_eq(cli_flag_names(SPARKY_FLAG_TIP_FRONT | SPARKY_FLAG_SLIP, buf, sizeof buf), "tip_front|slip");
+}
+END_TEST
+
+/* -------------------------------------------------------------- simulate */
+
+typedef struct collect {
+  sim_sample s[4096];
+  size_t n;
+} collect;
+
+static int collect_sink(const sim_sample *s, void *ctx) {
+  collect *c = ctx;
+  if (c->n < 4096) c->s[c->n++] = *s;
+  return 0;
+}
+
+static collect col;
+
+/* Constant inputs: constant acceleration, x = x0 + v0 t + a t^2/2 (1e-9
+ * relative), and, decelerating, the stop at -v0/a, then rest. */
+START_TEST(sim_analytic_decelerating) {
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.u = (sparky_input){1.0, 0.1, 2.0};
+  c.x0_m = 0.25;
+  c.v0_mps = 1.0;
+  c.duration_s = 2.0;
+  c.dt_out_s = 0.05;
+  sparky_state ref;
+  sparky_forward(&c.p, &c.u, SPARKY_DIR_FORWARD, c.mode, &ref);
+  double a = ref.a_mps2;
+  ck_assert(a < 0.0);
+  double tstop = -c.v0_mps / a;
+  ck_assert(tstop < c.duration_s);
+  col.n = 0;
+  sim_result res;
+  char err[512];
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  int saw_stop = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *s = &col.s[i];
+    double t = fmin(s->t_s, tstop);
+    double x = c.x0_m + c.v0_mps * t + 0.5 * a * t * t;
+    ck_assert_msg(fabs(s->x_m - x) <= 1e-9 * fabs(x), "t=%g x=%.17g want %.17g", s->t_s, s->x_m, x);
+    if (s->t_s < tstop * (1 - 1e-9)) {
+      double v = c.v0_mps + a * s->t_s;
+      ck_assert_msg(fabs(s->v_mps - v) <= 1e-9 * fabs(c.v0_mps), "t=%g v=%.17g want %.17g", s->t_s, s->v_mps, v);
+      ck_assert(s->st.a_mps2 == a);
+    } else {
+      ck_assert(s->v_mps == 0.0);
+      ck_assert_int_eq(s->dir, SPARKY_DIR_REST);
+    }
+    if (s->event != NULL && strcmp(s->event, "stop") == 0) {
+      saw_stop = 1;
+      ck_assert_msg(fabs(s->t_s - tstop) <= 1e-9 * tstop, "stop at %.17g want %.17g", s->t_s, tstop);
+    }
+  }
+  ck_assert(saw_stop);
+  ck_assert(col.s[col.n - 1].t_s == c.duration_s);
+}
+END_TEST
+
+START_TEST(sim_analytic_accelerating) {
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.u = (sparky_input){1.0, 0.1, 10.0};
+  c.x0_m = 0.5;
+  c.v0_mps = 0.3;
+  c.duration_s = 1.5;
+  c.dt_out_s = 0.1;
+  sparky_state ref;
+  sparky_forward(&c.p, &c.u, SPARKY_DIR_FORWARD, c.mode, &ref);
+  double a = ref.a_mps2;
+  ck_assert(a > 0.0);
+  col.n = 0;
+  sim_result res;
+  char err[512];
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(res.samples, 16);
+  ck_assert_int_eq(res.events, 0);
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *s = &col.s[i];
+    double x = c.x0_m + c.v0_mps * s->t_s + 0.5 * a * s->t_s * s->t_s;
+    ck_assert_msg(fabs(s->x_m - x) <= 1e-9 * fabs(x), "t=%g x=%.17g want %.17g", s->t_s, s->x_m, x);
+  }
+}
+END_TEST
+
+/* From rest with too little torque the object sticks (static friction); with
+ * enough torque it starts. */
+START_TEST(sim_static_friction) {
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.u = (sparky_input){1.0, 0.1, 2.0};
+  c.duration_s = 0.5;
+  c.dt_out_s = 0.1;
+  col.n = 0;
+  sim_result res;
+  char err[512];
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 0);
+  for (size_t i = 0; i < col.n; ++i) {
+    ck_assert(col.s[i].x_m == 0.0 && col.s[i].v_mps == 0.0);
+    ck_assert_int_eq(col.s[i].dir, SPARKY_DIR_REST);
+  }
+  c.u.torque_Nm = 10.0;
+  col.n = 0;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 0);
+  ck_assert(col.s[1].event != NULL && strcmp(col.s[1].event, "start") == 0);
+  ck_assert(col.s[col.n - 1].v_mps > 0.0);
+}
+END_TEST
+
+/* A torque ramp from a profile: the stick margin crosses zero and the object
+ * starts at the time the REST solution's stick margin says. */
+START_TEST(sim_profile_start_event) {
+  cli_profile prof;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,0,1,0.1\n1,10,1,0.1\n", &prof, err, sizeof err), 0);
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.source = SIM_PROFILE;
+  c.profile = &prof;
+  c.duration_s = 1.0;
+  c.dt_out_s = 0.1;
+  col.n = 0;
+  sim_result res;
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  double t_start = -1;
+  for (size_t i = 0; i < col.n; ++i) {
+    if (col.s[i].event != NULL && strcmp(col.s[i].event, "start") == 0) t_start = col.s[i].t_s;
+  }
+  ck_assert(t_start > 0.0 && t_start < 1.0);
+  /* just before: FORWARD gives a <= 0; just after: a > 0 */
+  sparky_state st;
+  sparky_input in = {1.0, 0.1, (sparky_real)(10.0 * (t_start - 1e-6))};
+  sparky_forward(&c.p, &in, SPARKY_DIR_FORWARD, c.mode, &st);
+  ck_assert(st.a_mps2 <= 0.0);
+  in.torque_Nm = (sparky_real)(10.0 * (t_start + 1e-6));
+  sparky_forward(&c.p, &in, SPARKY_DIR_FORWARD, c.mode, &st);
+  ck_assert(st.a_mps2 > 0.0);
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* Violations are found as events; --on-violation stop ends the run there. */
+START_TEST(sim_violation_stop) {
+  cli_profile prof;
+  char err[512];
+  /* torque rising past T_max = 30 at t = 0.75 */
+  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,0,1.4,0.1\n1,40,1.4,0.1\n", &prof, err, sizeof err), 0);
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.source = SIM_PROFILE;
+  c.profile = &prof;
+  c.duration_s = 1.0;
+  c.dt_out_s = 0.1;
+  c.stop_on_violation = 1;
+  col.n = 0;
+  sim_result res;
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  ck_assert(res.stopped);
+  const sim_sample *last = &col.s[col.n - 1];
+  ck_assert_ptr_nonnull(last->event);
+  ck_assert(res.t_end_s < 1.0);
+  ck_assert(last->violated != 0u);
+  cli_profile_free(&prof);
+}
+END_TEST
+
+START_TEST(sim_torque_event_time) {
+  cli_profile prof;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,20,1.4,0.1\n1,40,1.4,0.1\n", &prof, err, sizeof err), 0);
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.source = SIM_PROFILE;
+  c.profile = &prof;
+  c.duration_s = 1.0;
+  c.dt_out_s = 0.25;
+  col.n = 0;
+  sim_result res;
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  double t_torque = -1;
+  for (size_t i = 0; i < col.n; ++i) {
+    if (col.s[i].event != NULL && strcmp(col.s[i].event, "torque") == 0) t_torque = col.s[i].t_s;
+  }
+  ck_assert_msg(fabs(t_torque - 0.5) < 1e-6, "torque event at %.17g", t_torque); /* |T| = 30 at t = 0.5 */
+  cli_profile_free(&prof);
+}
+END_TEST
+
+START_TEST(sim_controller_tracks) {
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.source = SIM_TRACK;
+  c.u = (sparky_input){1.2, 0.3, 0.0};
+  c.v_ref_mps = 0.5;
+  c.gain_per_s = 4.0;
+  c.duration_s = 3.0;
+  c.dt_out_s = 0.1;
+  col.n = 0;
+  sim_result res;
+  char err[512];
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  ck_assert(fabs(res.v_end_mps - 0.5) < 1e-3);
+  for (size_t i = 0; i < col.n; ++i) {
+    ck_assert(fabs(col.s[i].in.torque_Nm) <= c.p.T_max_Nm);
+  }
+}
+END_TEST
+
+START_TEST(sim_bad_config) {
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.u = (sparky_input){1.0, 0.1, 2.0};
+  sim_result res;
+  char err[512];
+  c.duration_s = -1;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  c.duration_s = 1;
+  c.dt_out_s = 0;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  c.dt_out_s = 0.1;
+  c.rtol = 0;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  c.rtol = 1e-8;
+  c.u.theta_rad = 0.0; /* singular */
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  ck_assert(strstr(err, "geometry") != NULL);
+}
+END_TEST
+
+/* ----------------------------------------------------------------- sweep */
+
+typedef struct sweep_count {
+  long n;
+  double first[2], last[2];
+  long feasible;
+} sweep_count;
+
+static int count_cell(const double *v, const sparky_state *st, void *ctx) {
+  sweep_count *c = ctx;
+  if (c->n == 0) memcpy(c->first, v, sizeof c->first);
+  memcpy(c->last, v, sizeof c->last);
+  c->n++;
+  c->feasible += st->flags == 0u;
+  return 0;
+}
+
+START_TEST(sweep_grid) {
+  sweep_spec s;
+  memset(&s, 0, sizeof s);
+  s.p = default_params();
+  s.in = (sparky_input){1.0, 0.1, 10.0};
+  s.dir = SPARKY_DIR_FORWARD;
+  char err[512];
+  ck_assert_int_eq(cli_parse_range("theta=0.2:1.4:60", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("torque=0:40:80", &s.axis[1], err, sizeof err), 0);
+  s.naxes = 2;
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
+  sweep_count c;
+  memset(&c, 0, sizeof c);
+  ck_assert_int_eq(sweep_run(&s, count_cell, &c), 0);
+  ck_assert_int_eq(c.n, 4800);
+  ck_assert(c.first[0] == 0.2 && c.first[1] == 0.0 && c.last[0] == 1.4 && c.last[1] == 40.0);
+  ck_assert(c.feasible > 0 && c.feasible < c.n);
+}
+END_TEST
+
+START_TEST(sweep_params_axis) {
+  sweep_spec s;
+  memset(&s, 0, sizeof s);
+  s.p = default_params();
+  s.in = (sparky_input){1.0, 0.1, 10.0};
+  s.dir = SPARKY_DIR_FORWARD;
+  char err[512];
+  s.naxes = 1;
+  ck_assert_int_eq(cli_parse_range("M=5:60:12", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("M=-5:60:12", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert(strstr(err, "M=-5") != NULL);
+  ck_assert_int_eq(cli_parse_range("bogus=0:1:2", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert(strstr(err, "unknown name 'bogus'") != NULL);
+  ck_assert_int_eq(cli_parse_range("eq6_inertia=-1:1:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+}
+END_TEST
+
+/* ------------------------------------------------------------- push-pull */
+
+START_TEST(push_pull_best_is_grid_max) {
+  sparky_params p = default_params();
+  cli_range th, ph;
+  char err[256];
+  ck_assert_int_eq(cli_parse_range("theta=0.3:1.5:9", &th, err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("phi=-0.4:0.4:7", &ph, err, sizeof err), 0);
+  pp_best b;
+  pp_best_over_grid(&p, &th, &ph, &b);
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    double best = -1e300;
+    int any = 0;
+    for (long i = 0; i < th.n; ++i) {
+      for (long j = 0; j < ph.n; ++j) {
+        sparky_input in = {(sparky_real)cli_range_value(&th, i), (sparky_real)cli_range_value(&ph, j), 0};
+        sparky_strategy_comparison cmp;
+        sparky_push_pull(&p, &in, &cmp);
+        if (cmp.feasible_mask & (1u << m)) {
+          any = 1;
+          if (cmp.gain_mps2[m] > best) best = cmp.gain_mps2[m];
+        }
+      }
+    }
+    ck_assert_int_eq(b.feasible[m], any);
+    if (any) ck_assert(b.gain_mps2[m] == best);
+  }
+  ck_assert(b.winner >= 0);
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    if (b.feasible[m]) ck_assert(b.gain_mps2[b.winner] >= b.gain_mps2[m]);
+  }
+}
+END_TEST
+
+static Suite *suite(void) {
+  Suite *s = suite_create("cli");
+  TCase *t = tcase_create("parse");
+  tcase_add_test(t, num_ok);
+  tcase_add_test(t, num_bad);
+  tcase_add_test(t, count_parse);
+  tcase_add_test(t, range_ok);
+  tcase_add_test(t, range_bad);
+  suite_add_tcase(s, t);
+  t = tcase_create("params");
+  tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
+  tcase_add_test(t, params_default_file);
+  tcase_add_test(t, params_errors);
+  tcase_add_test(t, params_set);
+  tcase_add_test(t, params_default_path_env);
+  suite_add_tcase(s, t);
+  t = tcase_create("profile");
+  tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
+  tcase_add_test(t, profile_ok);
+  tcase_add_test(t, profile_errors);
+  tcase_add_test(t, profile_file);
+  suite_add_tcase(s, t);
+  t = tcase_create("output");
+  tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
+  tcase_add_test(t, output_csv_roundtrip);
+  tcase_add_test(t, output_json);
+  tcase_add_test(t, output_table_units);
+  tcase_add_test(t, atomic_commit_abort);
+  tcase_add_test(t, atomic_cleanup_pending);
+  suite_add_tcase(s, t);
+  t = tcase_create("eval");
+  tcase_add_test(t, eval_core_matches_library);
+  tcase_add_test(t, eval_core_invalid);
+  tcase_add_test(t, flag_names_join);
+  suite_add_tcase(s, t);
+  t = tcase_create("simulate");
+  tcase_set_timeout(t, 60);
+  tcase_add_test(t, sim_analytic_decelerating);
+  tcase_add_test(t, sim_analytic_accelerating);
+  tcase_add_test(t, sim_static_friction);
+  tcase_add_test(t, sim_profile_start_event);
+  tcase_add_test(t, sim_violation_stop);
+  tcase_add_test(t, sim_torque_event_time);
+  tcase_add_test(t, sim_controller_tracks);
+  tcase_add_test(t, sim_bad_config);
+  suite_add_tcase(s, t);
+  t = tcase_create("sweep");
+  tcase_add_test(t, sweep_grid);
+  tcase_add_test(t, sweep_params_axis);
+  tcase_add_test(t, push_pull_best_is_grid_max);
+  suite_add_tcase(s, t);
+  return s;
+}
+
+int main(void) {
+  SRunner *r = srunner_create(suite());
+  srunner_run_all(r, CK_NORMAL);
+  int failed = srunner_ntests_failed(r);
+  srunner_free(r);
+  return failed == 0 ? 0 : 1;
+}

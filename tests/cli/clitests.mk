@@ -1,0 +1,34 @@
+# tests/cli/: Check tests of the sparky-dyn cores and end-to-end runs of the
+# built binary.
+#
+#   make check-cli-unit   Check suite (parsers, output, atomic files, eval,
+#                         simulate vs the analytic answer, sweep, push-pull)
+#   make check-cli-e2e    tests/cli/e2e.py against $(BIN)/sparky-dyn (golden CSVs,
+#                         analytic simulate, every bad-input class, gnuplot PNG)
+#   make golden-cli       regenerate data/golden/*.csv (review the diff!)
+
+CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
+CHECK_LIBS := $(or $(shell pkg-config --libs check 2>/dev/null),-lcheck -lsubunit -lrt -lm -pthread)
+CLI_TEST_BIN := $(BIN)/check_cli
+
+$(OBJ)/tests/cli/check_cli.o: tests/cli/check_cli.c $(CLI_HDR) tests/cli/clitests.mk
+	@mkdir -p $(@D)
+	$(CC) $(CLI_CFLAGS) $(CHECK_CFLAGS) -Wno-conversion -Wno-double-promotion \
+	  -DPARAMS_FILE='"data/sparky.params"' -c $< -o $@
+
+$(CLI_TEST_BIN): $(OBJ)/tests/cli/check_cli.o $(CLI_CORE_A) $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $< $(CLI_CORE_A) $(CLI_LDLIBS) $(CHECK_LIBS)
+
+.PHONY: check-cli-unit check-cli-e2e golden-cli
+check-cli-unit: $(CLI_TEST_BIN)
+	CK_FORK=yes $(CLI_TEST_BIN)
+
+check-cli-e2e: $(BIN)/sparky-dyn
+	python3 tests/cli/e2e.py $(BIN)/sparky-dyn
+
+golden-cli: $(BIN)/sparky-dyn
+	python3 tests/cli/e2e.py --regenerate $(BIN)/sparky-dyn
+
+CHECK_TARGETS += check-cli-unit check-cli-e2e
+DEB_PACKAGES += check python3

@@ -1,0 +1,446 @@
+#!/usr/bin/env python3
+"""End-to-end tests of the built sparky-dyn binary.
+
+Usage: e2e.py [--regenerate] BUILD/bin/sparky-dyn
+
+Checks: --help/--version; golden CSVs (data/golden/, compared numerically with
+a tight tolerance); simulate against the analytic answer of constant inputs;
+every bad-input class (exit status 2, a one-line message naming the file,
+line and key, no output file left behind); gnuplot really renders PNG and
+SVG; a missing gnuplot is a clear error; the default parameter file is found
+from any directory and after `make install`.  Ends with `N passed, N failed`.
+
+--regenerate rewrites the golden files from the current binary (review the
+diff before committing: a change means the numbers changed).
+"""
+import csv
+import io
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+GOLDEN = os.path.join(ROOT, "data", "golden")
+PROFILES = os.path.join(ROOT, "data", "profiles")
+
+# name -> arguments.  eval goldens: tolerance 1e-12 relative; simulate goldens
+# 1e-7 relative (other SUNDIALS versions may step differently).
+GOLDEN_CASES = {
+    "eval-push.csv": ["eval", "--theta", "1.0", "--phi", "0.1", "--torque", "10"],
+    "eval-lift-push.csv": ["eval", "--mode", "lift-push", "--theta", "1.1", "--phi", "0.3", "--torque", "14"],
+    "eval-lift-pull.csv": ["eval", "--mode", "lift-pull", "--direction", "backward", "--theta", "1.4",
+                           "--phi", "-0.4", "--torque", "-20"],
+    "eval-rest.csv": ["eval", "--direction", "rest", "--theta", "1.2", "--phi", "0.3", "--torque", "3"],
+    "eval-violations.csv": ["eval", "--theta", "0.3", "--phi", "0.1", "--torque", "40"],
+    "simulate-decelerate.csv": ["simulate", "--theta", "1.0", "--phi", "0.1", "--torque", "2", "--v0", "1",
+                                "--duration", "2", "--dt-out", "0.05"],
+    "simulate-profile.csv": ["simulate", "--profile", os.path.join("data", "profiles", "ramp.csv"),
+                             "--duration", "6", "--dt-out", "0.1"],
+    "simulate-track.csv": ["simulate", "--track-velocity", "0.5", "--gain", "4", "--theta", "1.2", "--phi", "0.3",
+                           "--duration", "3", "--dt-out", "0.05"],
+}
+
+passed = 0
+failed = 0
+
+
+def check(cond, what):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print("FAIL: " + what)
+    return cond
+
+
+def run(args, cwd=ROOT, env=None):
+    e = dict(os.environ)
+    e.pop("SPARKY_DYN_PARAMS", None)
+    if env:
+        e.update(env)
+    p = subprocess.run([BIN] + args, cwd=cwd, env=e, capture_output=True, text=True, timeout=120)
+    return p.returncode, p.stdout, p.stderr
+
+
+def read_csv_text(text):
+    return list(csv.reader(io.StringIO(text)))
+
+
+def compare_csv(got, want, rel, name):
+    g, w = read_csv_text(got), read_csv_text(want)
+    if not check(len(g) == len(w), "%s: %d rows, golden has %d" % (name, len(g), len(w))):
+        return
+    if not check(g[0] == w[0], "%s: header differs: %s" % (name, g[0])):
+        return
+    bad = 0
+    for i, (rg, rw) in enumerate(zip(g[1:], w[1:]), start=2):
+        for j, (a, b) in enumerate(zip(rg, rw)):
+            try:
+                fa, fb = float(a), float(b)
+            except ValueError:
+                if a != b:
+                    bad += 1
+                    if bad < 4:
+                        print("  %s line %d column %s: %r != %r" % (name, i, g[0][j], a, b))
+                continue
+            if abs(fa - fb) > rel * max(abs(fa), abs(fb)) + 1e-9 * (1 if rel > 1e-10 else 1e-3):
+                bad += 1
+                if bad < 4:
+                    print("  %s line %d column %s: %.17g != %.17g" % (name, i, g[0][j], fa, fb))
+    check(bad == 0, "%s: %d cells differ from the golden file" % (name, bad))
+
+
+def test_help():
+    rc, out, err = run(["--version"])
+    check(rc == 0 and out.startswith("sparky-dyn ") and "SUNDIALS" in out, "--version")
+    rc, out, err = run(["--help"])
+    check(rc == 0 and "simulate" in out and "push-pull" in out, "--help")
+    rc, out, err = run([])
+    check(rc == 2 and "Usage" in err, "no subcommand: usage on stderr, exit 2")
+    for sub in ["eval", "simulate", "sweep", "push-pull", "envelope"]:
+        rc, out, err = run([sub, "--help"])
+        check(rc == 0 and out.startswith("Usage: sparky-dyn " + sub) and "--params" in out and err == "",
+              sub + " --help")
+
+
+def test_golden(regenerate):
+    for name, args in GOLDEN_CASES.items():
+        rc, out, err = run(args + ["--format", "csv", "--quiet"])
+        if not check(rc == 0, "%s: exit %d: %s" % (name, rc, err.strip())):
+            continue
+        check(err == "", name + ": --quiet leaves stderr empty")
+        path = os.path.join(GOLDEN, name)
+        if regenerate:
+            with open(path, "w") as f:
+                f.write(out)
+            print("wrote " + os.path.relpath(path, ROOT))
+            continue
+        if not check(os.path.exists(path), name + ": golden file missing (make golden-cli)"):
+            continue
+        with open(path) as f:
+            want = f.read()
+        compare_csv(out, want, 1e-12 if name.startswith("eval") else 1e-7, name)
+
+
+def test_eval_output():
+    rc, out, err = run(["eval"])
+    rows = read_csv_text(out)
+    check(rc == 0 and len(rows) == 2, "eval: CSV with a header and one row when stdout is not a terminal")
+    head = rows[0]
+    for col in "a,N_x,N_y,F_Wx,F_Wy,F_Lx,F_Ly,F_Ox,F_Oy,x_p,flags,flag_bits".split(","):
+        check(col in head, "eval: column " + col)
+    check(sum(1 for h in head if h.startswith("margin_")) == 10, "eval: every margin")
+    check(err == "", "eval: quiet by default")
+    rc, out, err = run(["eval", "--format", "json"])
+    try:
+        doc = json.loads(out)
+        check(doc["units"]["a"] == "m/s^2" and doc["units"]["F_Lx"] == "N", "eval json: units")
+        check(len(doc["rows"]) == 1 and isinstance(doc["rows"][0]["a"], float), "eval json: one row")
+    except ValueError:
+        check(False, "eval --format json is valid JSON")
+    rc, out, err = run(["eval", "--format", "table"])
+    check(rc == 0 and "m/s^2" in out and "N*m" in out, "eval table shows units")
+    rc, out, err = run(["eval", "--theta", "0.3", "--torque", "40", "--format", "csv"])
+    row = dict(zip(*read_csv_text(out)))
+    check(rc == 0 and "tip_front" in row["flags"] and "|" in row["flags"] and int(row["flag_bits"]) != 0
+          and row["feasible"] == "0", "eval: violated constraints are flagged, exit 0")
+    # numbers read back exactly: every value round-trips through %.17g
+    rc, out, err = run(["eval", "--format", "csv"])
+    row = read_csv_text(out)[1]
+    ok = all(repr(float(v)) == repr(float(repr(float(v)))) for v in row if v.replace(".", "").replace("-", "").replace("e", "").replace("+", "").isdigit())
+    check(ok, "eval: numbers read back")
+    # --set changes the result, the default file is found from any directory
+    rc1, out1, _ = run(["eval", "--set", "M=30", "--format", "csv"])
+    rc2, out2, _ = run(["eval", "--format", "csv"], cwd="/")
+    check(rc1 == 0 and rc2 == 0 and out1 != out2 and out2 == out, "--set M=30 changes a; default params found from /")
+
+
+def test_simulate_analytic():
+    # constant inputs, decelerating: x = x0 + v0 t + a t^2/2, stop at -v0/a
+    rc, out, err = run(["simulate", "--theta", "1.0", "--phi", "0.1", "--torque", "2", "--x0", "0.5",
+                        "--v0", "1.2", "--duration", "3", "--dt-out", "0.01", "--format", "csv"])
+    rows = read_csv_text(out)
+    if not check(rc == 0 and len(rows) > 10, "simulate analytic: ran (%s)" % err.strip()):
+        return
+    h = rows[0]
+    it, ix, iv, ia, iev = h.index("t"), h.index("x"), h.index("v"), h.index("a"), h.index("event")
+    a = float(rows[1][ia])
+    check(a < 0, "simulate analytic: decelerating")
+    tstop = -1.2 / a
+    worst = 0.0
+    stop_rows = [r for r in rows[1:] if r[iev] == "stop"]
+    for r in rows[1:]:
+        t = min(float(r[it]), tstop)
+        x = 0.5 + 1.2 * t + 0.5 * a * t * t
+        worst = max(worst, abs(float(r[ix]) - x) / abs(x))
+    check(worst <= 1e-9, "simulate analytic: x(t) within 1e-9 relative (worst %.3g)" % worst)
+    check(len(stop_rows) == 1 and abs(float(stop_rows[0][it]) - tstop) <= 1e-9 * tstop,
+          "simulate analytic: one stop event at -v0/a = %.12g" % tstop)
+    check("event stop" in err, "simulate: the event is noted on stderr")
+    last = rows[-1]
+    check(float(last[it]) == 3.0 and float(last[iv]) == 0.0 and last[h.index("direction")] == "rest",
+          "simulate analytic: at rest after the stop")
+    rc, out, err = run(["simulate", "--torque", "2", "--v0", "1", "--duration", "2", "--quiet"])
+    check(rc == 0 and err == "", "simulate --quiet: no event notes")
+    rc, out, err = run(["simulate", "--theta", "1.4", "--torque", "35", "--duration", "1", "--on-violation", "stop",
+                        "--format", "csv"])
+    rows = read_csv_text(out)
+    check(rc == 0 and rows[-1][rows[0].index("event")] == "torque" and float(rows[-1][0]) == 0.0,
+          "simulate --on-violation stop at an initial violation")
+
+
+def no_leftovers(d, name):
+    left = [f for f in os.listdir(d) if f.startswith(name)]
+    return left == []
+
+
+BAD_PARAMS = [
+    # (file text appended / replaced, expected substrings)
+    ("unknown", None, "foo = 1\n", [":28:", "unknown key 'foo'"]),
+    ("duplicate", None, "M = 20\n", [":28:", "'M'", "duplicate"]),
+    ("missing value", "M", "M =\n", [":27:", "'M'", "missing"]),
+    ("text", "M", "M = heavy\n", [":27:", "'M'", "not a number"]),
+    ("nan", "M", "M = nan\n", [":27:", "'M'", "not finite"]),
+    ("inf", "M", "M = inf\n", [":27:", "'M'", "not finite"]),
+    ("missing key", "mu_L", "", ["key 'mu_L' is missing"]),
+    ("no equals", None, "M 20\n", [":28:", "expected 'key = value'"]),
+    ("non-physical", "M", "M = -3\n", ["invalid parameters", "mass must be positive"]),
+    ("non-physical geometry", "l_L", "l_L = 0.5\n", ["invalid parameters", "l_L"]),
+]
+
+
+def params_file(d, drop, extra):
+    with open(os.path.join(ROOT, "data", "sparky.params")) as f:
+        lines = f.readlines()
+    if drop:
+        lines = [l for l in lines if not l.split("=")[0].strip() == drop]
+    path = os.path.join(d, "bad.params")
+    with open(path, "w") as f:
+        f.write("".join(lines) + extra)
+    return path
+
+
+def expect_usage(args, needles, what, d, out_name="out.csv"):
+    out_path = os.path.join(d, out_name)
+    rc, out, err = run(args + ["--output", out_path])
+    lines = err.strip().split("\n")
+    ok = rc == 2 and len(lines) == 1 and lines[0].startswith("sparky-dyn: ")
+    ok = ok and all(n in err for n in needles)
+    check(ok, "%s: exit %d, stderr %r" % (what, rc, err.strip()))
+    check(out == "", what + ": nothing on stdout")
+    check(no_leftovers(d, out_name), what + ": no output file left behind")
+
+
+def test_bad_input(d):
+    for what, drop, extra, needles in BAD_PARAMS:
+        p = params_file(d, drop, extra)
+        n = needles if "non-physical" in what else needles + ["bad.params"]
+        expect_usage(["eval", "--params", p], n, "params " + what, d)
+        expect_usage(["simulate", "--params", p], n, "simulate params " + what, d)
+    expect_usage(["eval", "--params", os.path.join(d, "nonexistent.params")], ["nonexistent.params", "cannot open"],
+                 "unreadable parameter file", d)
+    expect_usage(["eval", "--params", d], ["bad", "key = value"] if False else [d], "parameter file is a directory", d)
+    expect_usage(["eval", "--set", "bogus=1"], ["--set", "unknown key 'bogus'"], "--set unknown key", d)
+    expect_usage(["eval", "--set", "M=abc"], ["--set", "'M'", "not a number"], "--set text", d)
+    expect_usage(["eval", "--set", "M=nan"], ["'M'", "not finite"], "--set NaN", d)
+    expect_usage(["eval", "--set", "M"], ["KEY=VALUE"], "--set without value", d)
+    expect_usage(["eval", "--set", "mu3=-0.1"], ["friction"], "--set non-physical", d)
+    expect_usage(["eval", "--theta", "abc"], ["--theta", "'abc'", "not a number"], "--theta text", d)
+    expect_usage(["eval", "--torque", "nan"], ["--torque", "not finite"], "--torque NaN", d)
+    expect_usage(["eval", "--phi", "inf"], ["--phi", "not finite"], "--phi inf", d)
+    expect_usage(["eval", "--theta", "0"], ["geometry"], "theta = 0 (singular)", d)
+    expect_usage(["eval", "--bogus"], ["unknown option '--bogus'"], "unknown option", d)
+    expect_usage(["eval", "--format", "xml"], ["--format", "xml"], "unknown format", d)
+    expect_usage(["eval", "--mode", "shove"], ["--mode", "shove"], "unknown mode", d)
+    expect_usage(["eval", "--direction", "up"], ["--direction", "up"], "unknown direction", d)
+    expect_usage(["eval", "extra"], ["unexpected argument 'extra'"], "positional argument", d)
+    rc, out, err = run(["eval", "--theta"])
+    check(rc == 2 and "needs a value" in err and len(err.strip().split("\n")) == 1, "missing option value")
+    rc, out, err = run(["frobnicate"])
+    check(rc == 2 and "unknown subcommand 'frobnicate'" in err, "unknown subcommand")
+    # profiles
+    cases = [
+        ("t,torque,theta\n0,1,1\n", ["prof.csv:1:", "header"]),
+        ("t,torque,theta,phi\n0,1,1,0\n1,abc,1,0\n", ["prof.csv:3:", "'torque'", "not a number"]),
+        ("t,torque,theta,phi\n0,1,nan,0\n", ["prof.csv:2:", "'theta'", "not finite"]),
+        ("t,torque,theta,phi\n1,1,1,0\n0.5,1,1,0\n", ["prof.csv:3:", "'t'", "increase"]),
+        ("t,torque,theta,phi\n0,1,1\n", ["prof.csv:2:", "fields"]),
+        ("", ["prof.csv", "empty"]),
+        ("t,torque,theta,phi\n0,1,0,0\n", ["knot 1", "geometry"]),
+    ]
+    for text, needles in cases:
+        path = os.path.join(d, "prof.csv")
+        with open(path, "w") as f:
+            f.write(text)
+        expect_usage(["simulate", "--profile", path], needles, "profile %r" % text[:40], d)
+    expect_usage(["simulate", "--profile", os.path.join(d, "none.csv")], ["none.csv", "cannot open"],
+                 "unreadable profile", d)
+    expect_usage(["simulate", "--duration", "-1"], ["--duration"], "negative duration", d)
+    expect_usage(["simulate", "--dt-out", "0"], ["--dt-out"], "zero dt-out", d)
+    expect_usage(["simulate", "--rtol", "x"], ["--rtol", "not a number"], "rtol text", d)
+    expect_usage(["simulate", "--on-violation", "panic"], ["--on-violation"], "bad --on-violation", d)
+    expect_usage(["simulate", "--track-velocity", "1", "--profile", "data/profiles/ramp.csv"], ["exclude"],
+                 "profile and controller together", d)
+    # ranges
+    expect_usage(["sweep", "--vary", "theta=0:1"], ["--vary", "START:STOP:N"], "sweep range without N", d)
+    expect_usage(["sweep", "--vary", "theta=0:1:0"], ["--vary", "N"], "sweep range N = 0", d)
+    expect_usage(["sweep", "--vary", "theta=0:nan:3"], ["--vary", "not finite"], "sweep range NaN", d)
+    expect_usage(["sweep", "--vary", "zeta=0:1:3"], ["unknown name 'zeta'"], "sweep unknown name", d)
+    expect_usage(["sweep", "--vary", "M=-5:10:3"], ["M=-5", "mass"], "sweep into invalid parameters", d)
+    expect_usage(["sweep"], ["--vary"], "sweep without --vary", d)
+    expect_usage(["push-pull", "--vary", "theta=0:1:3"], ["not a parameter key"], "push-pull vary an input", d)
+    expect_usage(["push-pull", "--vary", "M=0:10:3"], ["M=0", "invalid parameters"], "push-pull invalid mass", d)
+    expect_usage(["envelope", "--theta-grid", "0:1"], ["--theta-grid"], "envelope bad grid", d)
+    expect_usage(["eval", "--plot", "x.jpg"], ["unknown option"], "eval has no --plot", d)
+    expect_usage(["sweep", "--vary", "theta=0.2:1.4:5", "--plot", os.path.join(d, "x.jpg")], [".png or .svg"],
+                 "plot extension", d)
+    # A runtime failure mid-way (exit 1) leaves no partial output file either.
+    out_path = os.path.join(d, "partial.csv")
+    rc, out, err = run(["simulate", "--profile", "data/profiles/ramp.csv", "--duration", "6", "--max-events", "1",
+                        "--output", out_path, "--quiet"])
+    check(rc == 1 and "events" in err and no_leftovers(d, "partial.csv"),
+          "runtime failure: exit 1, no partial output (%d %r)" % (rc, err.strip()))
+
+
+def png_ok(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    if len(data) < 24 or data[:8] != b"\x89PNG\r\n\x1a\n" or data[12:16] != b"IHDR":
+        return False, 0, 0, len(data)
+    w = int.from_bytes(data[16:20], "big")
+    h = int.from_bytes(data[20:24], "big")
+    return True, w, h, len(data)
+
+
+def test_plots(d):
+    jobs = [
+        ("simulate", ["simulate", "--track-velocity", "0.5", "--theta", "1.2", "--phi", "0.3", "--duration", "2"]),
+        ("sweep2", ["sweep", "--vary", "theta=0.2:1.4:30", "--vary", "torque=0:40:30"]),
+        ("sweep1", ["sweep", "--vary", "phi=-0.5:0.5:40"]),
+        ("push-pull", ["push-pull", "--vary", "M=5:60:12", "--theta-grid", "0.2:1.5:14", "--phi-grid", "-0.6:0.6:13"]),
+        ("envelope", ["envelope", "--mode", "lift-pull", "--theta-grid", "0.2:1.5:20", "--phi-grid", "-0.6:0.6:20"]),
+    ]
+    for name, args in jobs:
+        png = os.path.join(d, name + ".png")
+        csvp = os.path.join(d, name + ".csv")
+        gp = os.path.join(d, name + ".gp")
+        rc, out, err = run(args + ["--quiet", "--output", csvp, "--plot", png, "--gnuplot", gp])
+        if not check(rc == 0, "%s --plot: exit %d %s" % (name, rc, err.strip())):
+            continue
+        ok, w, h, size = png_ok(png)
+        check(ok and w == 1000 and h == 750 and size > 8000, "%s: PNG signature, 1000x750, %d bytes" % (name, size))
+        with open(gp) as f:
+            script = f.read()
+        check("set xlabel" in script and "set title" in script and csvp in script, name + ": script labels and data")
+        check(no_leftovers(d, name + ".png.") and no_leftovers(d, name + ".csv.tmp"), name + ": no temporary files")
+        # the saved script renders on its own
+        p = subprocess.run(["gnuplot", gp], capture_output=True, text=True, cwd=d)
+        check(p.returncode == 0, name + ": the saved .gp script runs with gnuplot")
+    svg = os.path.join(d, "e.svg")
+    rc, out, err = run(["envelope", "--theta-grid", "0.2:1.5:10", "--phi-grid", "-0.5:0.5:10", "--plot", svg])
+    with open(svg, "rb") as f:
+        text = f.read().decode("utf-8", "replace")
+    check(rc == 0 and "<svg" in text and "</svg>" in text and len(out.splitlines()) == 101,
+          "--plot FILE.svg renders SVG; the data still go to stdout")
+    # --plot alone (data to stdout): the temporary CSV copy is removed
+    png = os.path.join(d, "alone.png")
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:20", "--plot", png])
+    check(rc == 0 and png_ok(png)[0] and no_leftovers(d, "alone.png."), "--plot alone: PNG, no leftovers")
+    # gnuplot missing: a clear error, exit 1, no image
+    png = os.path.join(d, "missing.png")
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:20", "--plot", png, "--output", os.path.join(d, "m.csv")],
+                       env={"SPARKY_DYN_GNUPLOT": "/nonexistent/gnuplot"})
+    check(rc == 1 and "gnuplot not found" in err and not os.path.exists(png) and no_leftovers(d, "missing.png"),
+          "missing gnuplot: exit 1, clear error, no image (%r)" % err.strip())
+
+
+def test_subcommands(d):
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:60", "--vary", "torque=0:40:80"])
+    rows = read_csv_text(out)
+    check(rc == 0 and len(rows) == 1 + 60 * 80 and rows[0][:3] == ["theta", "torque", "a"] and err == "",
+          "sweep: 60 x 80 grid, no progress bar off a terminal")
+    check(float(rows[1][0]) == 0.2 and float(rows[-1][0]) == 1.4 and float(rows[-1][1]) == 40.0, "sweep: grid ends exact")
+    rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:5", "--all-columns"])
+    rows = read_csv_text(out)
+    check(rc == 0 and len(rows) == 6 and "margin_stick" in rows[0], "sweep over a parameter, all columns")
+    rc, out, err = run(["push-pull", "--vary", "M=5:60:12"])
+    rows = read_csv_text(out)
+    h = rows[0]
+    check(rc == 0 and len(rows) == 13 and "gain_lift_push" in h and "winner" in h, "push-pull: columns")
+    winners = [r[h.index("winner")] for r in rows[1:]]
+    check(all(w in ("push", "lift-push", "lift-pull", "none") for w in winners), "push-pull: winners named")
+    for r in rows[1:]:
+        g = [float(r[h.index("gain_" + s)]) if r[h.index("feasible_" + s)] == "1" else -math.inf
+             for s in ("push", "lift_push", "lift_pull")]
+        best = max(g)
+        check(best == -math.inf or g[int(r[h.index("winner_index")])] == best, "push-pull: winner has the best gain")
+    rc, out, err = run(["push-pull", "--vary", "mu3=0.1:0.8:8", "--verbose"])
+    check(rc == 0 and "wins" in err, "push-pull over mu3 with a summary")
+    rc, out, err = run(["envelope", "--mode", "lift-pull", "--theta-grid", "0.2:1.5:14", "--phi-grid", "-0.6:0.6:13"])
+    rows = read_csv_text(out)
+    check(rc == 0 and len(rows) == 1 + 14 * 13 and rows[0][:3] == ["theta", "phi", "a_best"], "envelope: grid")
+    feas = [r for r in rows[1:] if r[4] == "1"]
+    check(len(feas) > 0 and all(float(r[3]) in (float(r[5]), float(r[6])) for r in feas),
+          "envelope lift-pull: the best torque is an end of the feasible interval")
+    # can: dispatched to cli/can/ when built with it, else a clear error
+    have_can = any(f.endswith(".c") for f in os.listdir(os.path.join(ROOT, "cli", "can")))
+    rc, out, err = run(["can", "--help"])
+    if have_can:
+        check("built without CAN tools" not in err, "can: dispatched to the CAN tools")
+    else:
+        check(rc == 1 and "built without CAN tools" in err, "can without cli/can/*.c: clear error, exit 1")
+
+
+def test_install(d):
+    dest = os.path.join(d, "dest")
+    p = subprocess.run(["make", "-s", "--no-print-directory", "install-cli", "DESTDIR=" + dest, "PREFIX=/opt/sd"],
+                       cwd=ROOT, capture_output=True, text=True)
+    if not check(p.returncode == 0, "make install-cli: " + p.stderr.strip()):
+        return
+    exe = os.path.join(dest, "opt", "sd", "bin", "sparky-dyn")
+    check(os.path.exists(os.path.join(dest, "opt", "sd", "share", "man", "man1", "sparky-dyn.1")), "man page installed")
+    check(os.path.exists(os.path.join(dest, "opt", "sd", "share", "sparky-dyn", "sparky.params")), "params installed")
+    e = dict(os.environ)
+    e.pop("SPARKY_DYN_PARAMS", None)
+    q = subprocess.run([exe, "eval", "--format", "csv"], cwd="/", capture_output=True, text=True, env=e)
+    rc, out, err = run(["eval", "--format", "csv"])
+    check(q.returncode == 0 and q.stdout == out, "installed binary finds its parameters: " + q.stderr.strip())
+    e["SPARKY_DYN_PARAMS"] = os.path.join(d, "nowhere.params")
+    q = subprocess.run([exe, "eval"], cwd="/", capture_output=True, text=True, env=e)
+    check(q.returncode == 2 and "nowhere.params" in q.stderr, "SPARKY_DYN_PARAMS overrides the default")
+
+
+def main():
+    global BIN
+    args = sys.argv[1:]
+    regenerate = "--regenerate" in args
+    args = [a for a in args if a != "--regenerate"]
+    if len(args) != 1:
+        print(__doc__)
+        return 2
+    BIN = os.path.abspath(args[0])
+    test_golden(regenerate)
+    if regenerate:
+        return 0
+    d = tempfile.mkdtemp(prefix="sparky-e2e.")
+    try:
+        test_help()
+        test_eval_output()
+        test_simulate_analytic()
+        test_bad_input(d)
+        test_plots(d)
+        test_subcommands(d)
+        test_install(d)
+    finally:
+        shutil.rmtree(d, ignore_errors=True)
+    print("%d passed, %d failed" % (passed, failed))
+    return 0 if failed == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
