@@ -1,0 +1,26 @@
+# tests/stm32/stm32.mk - host unit tests of the STM32F405 bxCAN driver
+# (firmware/port/stm32f405/bxcan.c) against a model of its registers
+# (tests/stm32/bxcan_model.c), with Check.
+#
+#   make stm32-test     (in CHECK_TARGETS)
+
+STM32T_OBJ := $(OBJ)/stm32test
+STM32T_BIN := $(STM32T_OBJ)/test_bxcan
+STM32T_HDR := firmware/port/stm32f405/bxcan.h tests/stm32/bxcan_model.h
+STM32T_CFLAGS = $(CFLAGS_COMMON) -Ifirmware/port/stm32f405 -Itests/stm32 $(shell pkg-config --cflags check)
+STM32T_LIBS = $(shell pkg-config --libs check)
+STM32T_OBJS := $(STM32T_OBJ)/bxcan.o $(STM32T_OBJ)/bxcan_model.o $(STM32T_OBJ)/test_bxcan.o
+
+$(STM32T_OBJ)/bxcan.o: firmware/port/stm32f405/bxcan.c $(STM32T_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(STM32T_CFLAGS) -c $< -o $@
+$(STM32T_OBJ)/%.o: tests/stm32/%.c $(STM32T_HDR)
+	@mkdir -p $(@D)
+	$(CC) $(STM32T_CFLAGS) -c $< -o $@
+$(STM32T_BIN): $(STM32T_OBJS)
+	$(CC) $(LDFLAGS) -o $@ $^ $(STM32T_LIBS)
+
+.PHONY: stm32-test
+stm32-test: $(STM32T_BIN)
+	$(STM32T_BIN)
+CHECK_TARGETS += stm32-test
