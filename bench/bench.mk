@@ -44,21 +44,11 @@ $(BENCH_OBJ)/eval_mujoco.o: bench/eval_mujoco.c $(BENCH_HDR) $(BENCH_STAMP)
 	@mkdir -p $(@D)
 	$(CC) $(BENCH_CFLAGS) -isystem $(BENCH_MJ)/include -c $< -o $@
 
-# libsparky_f32 exports two internal names (sp_evaluate, sp_constraint_bit) that
-# libsparky exports too, so the two cannot be linked into one program as they
-# are; a private copy with those two renamed lets both precisions run side by
-# side (reported to the lead in /tmp/brief/lib-requests.md).
-BENCH_F32_A := $(BENCH_OBJ)/libsparky_f32_renamed.a
-$(BENCH_F32_A): $(SPARKY_F32_A)
-	@mkdir -p $(@D)
-	objcopy --redefine-sym sp_evaluate=sp_f32_evaluate \
-	  --redefine-sym sp_constraint_bit=sp_f32_constraint_bit $< $@
-
 BENCH_EVAL_OBJ := $(addprefix $(BENCH_OBJ)/,bench_eval.o bench_common.o eval_sparky.o eval_sparky_f.o \
                   eval_eigen.o eval_mujoco.o eval_bare.o)
-$(BIN)/bench_eval: $(BENCH_EVAL_OBJ) $(SPARKY_A) $(BENCH_F32_A) $(BENCH_STAMP)
+$(BIN)/bench_eval: $(BENCH_EVAL_OBJ) $(SPARKY_A) $(SPARKY_F32_A) $(BENCH_STAMP)
 	@mkdir -p $(@D)
-	$(CXX) $(LDFLAGS) -o $@ $(BENCH_EVAL_OBJ) $(SPARKY_A) $(BENCH_F32_A) \
+	$(CXX) $(LDFLAGS) -o $@ $(BENCH_EVAL_OBJ) $(SPARKY_A) $(SPARKY_F32_A) \
 	  $(BENCH_MJ)/libmujoco.so -Wl,-rpath,$$(cat $(BENCH_MJ)/dir) -linih -lm
 
 # The fixed-cost programs run under callgrind, and bench/flops.py joins
@@ -75,11 +65,11 @@ BENCH_BINS := $(BIN)/bench_eval $(BIN)/bench_fixedcost $(BIN)/bench_fixedcost_f3
 .PHONY: bench bench-build check-bench-smoke
 bench-build: $(BENCH_BINS)
 
-check-bench-smoke: $(BENCH_BINS)
+check-bench-smoke: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
 	BIN=$(BIN) SANITIZE=$(SANITIZE) ./bench/smoke.sh
 
-bench: $(BENCH_BINS)
-	./bench/run_bench.sh
+bench: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
+	BIN=$(BIN) ./bench/run_bench.sh
 
 CHECK_TARGETS += check-bench-smoke
 DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binutils

@@ -43,7 +43,8 @@ def main():
     m = load(os.path.join(rdir, "machine.kv"))
     e = load(os.path.join(rdir, "eval.kv"))
     fc = load(os.path.join(rdir, "fixedcost.kv"))
-    sim = load(os.path.join(rdir, "sim.kv"))
+    sim_md = os.path.join(rdir, "sim.md")
+    sim = open(sim_md).read() if os.path.exists(sim_md) else None
     L = []
     w = L.append
     w("# sparky-dyn benchmarks")
@@ -198,22 +199,13 @@ def main():
         w("")
         w("Not run: `build/bin/sparky-dyn` was not built when `make bench` ran.")
     else:
-        L.extend(sim_sections(sim))
+        L.append(sim.rstrip("\n"))
     w("")
     text = "\n".join(L) + "\n"
     tmp = out + ".tmp"
     with open(tmp, "w") as f:
         f.write(text)
     os.replace(tmp, out)
-
-
-def sim_sections(s):
-    L = []
-    w = L.append
-    w("## 4. Simulation: `sparky-dyn simulate` against scipy's solve_ivp")
-    w("")
-    w(s.get("sim_md", "").replace("\\n", "\n"))
-    return L
 
 
 if __name__ == "__main__":

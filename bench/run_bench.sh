@@ -26,12 +26,9 @@ echo "== 1. cost of one evaluation (bench_eval)"
 echo "== 2-3. fixed cost and flop count (fixedcost.sh)"
 BIN=$BIN PY=$PY bench/fixedcost.sh --out "$R/fixedcost.kv" | tee "$R/fixedcost.txt"
 
-if [ -x "$BIN/sparky-dyn" ] && [ -f bench/sim_bench.py ]; then
-  echo "== 4-6. simulate, sweep, growth (sim_bench.py)"
-  "$PY" bench/sim_bench.py --out "$R/sim.kv" --plots bench | tee "$R/sim.txt"
-else
-  echo "== 4-6. skipped: $BIN/sparky-dyn is not built" | tee "$R/sim.txt"
-fi
+echo "== 4-6. simulate, sweep, growth (sim_bench.py)"
+SPARKY_DYN="$BIN/sparky-dyn" "$PY" bench/sim_bench.py --out "$R/sim.kv" --md "$R/sim.md" \
+  --eval-kv "$R/eval.kv" --plots bench | tee "$R/sim.txt"
 echo "loadavg_end $(cut -d ' ' -f 1-3 /proc/loadavg)" >> "$R/machine.kv"
 
 "$PY" bench/gen_results.py "$R" bench/RESULTS.md

@@ -23,9 +23,8 @@ if [ "${SANITIZE:-}" = 1 ]; then
 else
   step "fixedcost.sh --smoke (callgrind, min == max)" env BIN="$BIN" PY=python3 bench/fixedcost.sh --smoke
 fi
-if [ -x "$BIN/sparky-dyn" ] && [ -f bench/sim_bench.py ]; then
-  step "sim_bench.py --smoke (sparky-dyn simulate/sweep vs scipy)" "$PY" bench/sim_bench.py --smoke
-fi
+step "sim_bench.py --smoke (sparky-dyn simulate/sweep vs scipy)" \
+  env SPARKY_DYN="$BIN/sparky-dyn" "$PY" bench/sim_bench.py --smoke
 echo "bench smoke: $pass passed, $fail failed"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]

@@ -1,0 +1,429 @@
+#!/usr/bin/env python3
+"""sim_bench.py - benchmarks of `sparky-dyn simulate` and `sparky-dyn sweep`.
+
+4. simulate over 10 simulated seconds with a stop event (constant inputs, the
+   object decelerates to rest and static friction holds it), whole process,
+   against the same model written in Python for scipy's solve_ivp
+   (bench/sim_model.py) at the same tolerances; both compared with the
+   analytic solution x = x0 + v0 t + a t^2/2 up to the stop at -v0/a.
+5. sweep throughput: evaluations per CPU-second of `sparky-dyn sweep` over a
+   large theta x torque grid, CSV to /dev/null.
+6. growth: simulate time against simulated duration and sweep time against
+   grid size, with a least-squares line, plotted with gnuplot (PNG).
+Before timing, the Python model's acceleration is checked against
+`sparky-dyn eval`.  Contenders are interleaved and repeated; medians.
+
+Usage: sim_bench.py [--smoke] [--out KV] [--md FILE] [--plots DIR]
+Writes "key value" lines to --out, a Markdown fragment to --md (sections
+4-6 of bench/RESULTS.md) and bench DIR/growth.png.  Exit 1 on any failed
+check.  Run from the top of the tree with the venv's python.
+"""
+import argparse
+import csv
+import io
+import json
+import math
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import sim_model  # noqa: E402  (the Python model; nothing of the project's)
+
+CLI = os.environ.get("SPARKY_DYN", "build/bin/sparky-dyn")
+PARAMS = "data/sparky.params"
+PY = sys.executable
+# The scenario: pushing forward at 2 m/s with too little torque to keep going.
+SCEN = {"theta": 1.3, "phi": 0.05, "torque": 2.0, "x0": 0.0, "v0": 2.0}
+RTOL, ATOL = 1e-10, 1e-12  # sparky-dyn simulate's defaults, given to both
+
+problems = []
+
+
+def problem(msg):
+    print("sim_bench: " + msg, file=sys.stderr)
+    problems.append(msg)
+
+
+def run_timed(cmd, stdout=subprocess.DEVNULL):
+    """Run cmd; return (wall seconds, cpu seconds of the child, stdout text or None)."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    p = subprocess.run(cmd, stdout=stdout, stderr=subprocess.PIPE, text=True)
+    wall = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} exited {p.returncode}: {p.stderr.strip()[-400:]}")
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    return wall, cpu, p.stdout if stdout == subprocess.PIPE else None
+
+
+def cli_sim_cmd(duration, dt_out, out_path, scen=SCEN):
+    return [CLI, "simulate", "--params", PARAMS, "--theta", repr(scen["theta"]),
+            "--phi", repr(scen["phi"]), "--torque", repr(scen["torque"]),
+            "--x0", repr(scen["x0"]), "--v0", repr(scen["v0"]), "--duration", repr(duration),
+            "--dt-out", repr(dt_out), "--rtol", repr(RTOL), "--atol", repr(ATOL),
+            "--format", "csv", "--quiet", "--output", out_path]
+
+
+def py_sim_cmd(duration, dt_out, out_path, scen=SCEN):
+    return [PY, "bench/sim_model.py", "--params", PARAMS, "--theta", repr(scen["theta"]),
+            "--phi", repr(scen["phi"]), "--torque", repr(scen["torque"]),
+            "--x0", repr(scen["x0"]), "--v0", repr(scen["v0"]), "--duration", repr(duration),
+            "--dt-out", repr(dt_out), "--rtol", repr(RTOL), "--atol", repr(ATOL),
+            "--out", out_path]
+
+
+def analytic(model, t):
+    """x, v of the exact solution (constant a to the stop, then at rest)."""
+    a = model.accel(1.0 if SCEN["v0"] > 0 else -1.0)
+    x0, v0 = SCEN["x0"], SCEN["v0"]
+    ts = -v0 / a if a * v0 < 0 else math.inf
+    if t <= ts:
+        return x0 + v0 * t + 0.5 * a * t * t, v0 + a * t, ts
+    return x0 + v0 * ts + 0.5 * a * ts * ts, 0.0, ts
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def errors(model, rows, event_times):
+    ex = ev = 0.0
+    ts = None
+    for r in rows:
+        t = float(r["t"])
+        x, v, ts = analytic(model, t)
+        ex = max(ex, abs(float(r["x"]) - x))
+        ev = max(ev, abs(float(r["v"]) - v))
+    et = min((abs(te - ts) for te in event_times), default=math.inf)
+    return ex, ev, et
+
+
+def check_eval(model_for, out):
+    """The Python model's a against `sparky-dyn eval` at a few inputs."""
+    worst = 0.0
+    for theta, phi, torque, direction in [(1.3, 0.05, 2.0, "forward"), (1.1, -0.1, 15.0, "forward"),
+                                          (1.4, 0.2, -12.0, "backward"), (0.9, 0.0, 25.0, "forward"),
+                                          (1.2, 0.1, -3.0, "backward")]:
+        _, _, text = run_timed([CLI, "eval", "--params", PARAMS, "--theta", repr(theta), "--phi",
+                                repr(phi), "--torque", repr(torque), "--direction", direction,
+                                "--format", "csv"], stdout=subprocess.PIPE)
+        row = next(csv.DictReader(io.StringIO(text)))
+        a_cli = float(row["a"])
+        s = 1.0 if direction == "forward" else -1.0
+        a_py = model_for(theta, phi, torque).accel(s)
+        worst = max(worst, abs(a_py - a_cli) / max(1.0, abs(a_cli)))
+    print(f"Python model vs sparky-dyn eval: largest relative difference in a {worst:.2e}")
+    out["check_py_vs_eval"] = f"{worst:.3e}"
+    if not worst <= 1e-12:
+        problem(f"the Python model disagrees with sparky-dyn eval ({worst:.2e})")
+
+
+def bench_simulate(tmp, reps, out, md):
+    p = sim_model.load_params(PARAMS)
+    model = sim_model.Model(p, SCEN["theta"], SCEN["phi"], SCEN["torque"])
+    dur, dt = 10.0, 0.01
+    cli_out, py_out = os.path.join(tmp, "cli.csv"), os.path.join(tmp, "py.csv")
+    t_cli, t_py, t_solve, c_cli, c_py = [], [], [], [], []
+    py_info = None
+    for _ in range(reps):  # interleaved
+        w, c, _ = run_timed(cli_sim_cmd(dur, dt, cli_out))
+        t_cli.append(w)
+        c_cli.append(c)
+        w, c, text = run_timed(py_sim_cmd(dur, dt, py_out), stdout=subprocess.PIPE)
+        t_py.append(w)
+        c_py.append(c)
+        py_info = json.loads(text)
+        t_solve.append(py_info["solve_s"])
+    rows_cli = read_csv(cli_out)
+    cli_events = [float(r["t"]) for r in rows_cli if r.get("event") == "stop"]
+    regular = [r for r in rows_cli if r.get("event") in ("", "none")]
+    ex_c, ev_c, et_c = errors(model, rows_cli, cli_events)
+    rows_py = read_csv(py_out)
+    py_events = [e[0] for e in py_info["events"] if e[1] == "stop"]
+    ex_p, ev_p, et_p = errors(model, rows_py, py_events)
+    a = model.accel(1.0)
+    ts = -SCEN["v0"] / a
+    m_cli, m_py, m_solve = (statistics.median(v) for v in (t_cli, t_py, t_solve))
+    mc_cli, mc_py = statistics.median(c_cli), statistics.median(c_py)
+    r_whole, r_solve = m_py / m_cli, m_solve / m_cli
+    r_cpu = mc_py / mc_cli if mc_cli > 0 else math.inf
+    per_round = sorted(p / c for p, c in zip(t_py, t_cli))
+    # "Equal" accuracy allows for rounding: errors within 64 ulp of the largest
+    # |x| (or |v0|, or the stop time) count as equal.
+    ulp = 2.220446049250313e-16
+    xs = max(abs(float(r["x"])) for r in rows_cli)
+    fl_x, fl_v, fl_t = 64 * ulp * xs, 64 * ulp * abs(SCEN["v0"]), 64 * ulp * ts
+    acc_ok = (ex_c <= max(ex_p, fl_x) and ev_c <= max(ev_p, fl_v) and et_c <= max(et_p, fl_t))
+    out.update({"sim_cpu_cli_s": f"{mc_cli:.6f}", "sim_cpu_py_s": f"{mc_py:.6f}",
+                "sim_ratio_cpu": f"{r_cpu:.1f}",
+                "sim_accuracy_equal_or_better": str(int(acc_ok)), "sim_cli_s": f"{m_cli:.6f}", "sim_py_s": f"{m_py:.6f}",
+                "sim_py_solve_s": f"{m_solve:.6f}", "sim_ratio_whole": f"{r_whole:.1f}",
+                "sim_ratio_solve": f"{r_solve:.2f}", "sim_err_x_cli": f"{ex_c:.3e}",
+                "sim_err_x_py": f"{ex_p:.3e}", "sim_err_v_cli": f"{ev_c:.3e}",
+                "sim_err_v_py": f"{ev_p:.3e}", "sim_err_tstop_cli": f"{et_c:.3e}",
+                "sim_err_tstop_py": f"{et_p:.3e}", "sim_rows_cli": str(len(rows_cli)),
+                "sim_rows_py": str(len(rows_py)), "sim_py_nfev": str(py_info["nfev"])})
+    print(f"simulate CPU: sparky-dyn {mc_cli * 1e3:.2f} ms, python {mc_py * 1e3:.1f} ms, ratio {r_cpu:.0f}")
+    print(f"simulate: sparky-dyn {m_cli * 1e3:.2f} ms, python+scipy {m_py * 1e3:.1f} ms whole "
+          f"process ({t_solve and m_solve * 1e3:.2f} ms in solve_ivp); ratio {r_whole:.0f} "
+          f"(whole), {r_solve:.2f} (solve_ivp alone vs sparky-dyn whole)")
+    print(f"  max |x error| cli {ex_c:.2e} py {ex_p:.2e}; |v| {ev_c:.2e} / {ev_p:.2e}; "
+          f"stop time {et_c:.2e} / {et_p:.2e}")
+    if len(cli_events) != 1 or len(py_events) != 1:
+        problem(f"expected one stop event each, got {len(cli_events)} (cli), {len(py_events)} (py)")
+    if len(regular) != round(dur / dt) + 1:
+        problem(f"sparky-dyn wrote {len(regular)} regular rows, expected {round(dur / dt) + 1}")
+    if not (ex_c < 1e-6 and ex_p < 1e-3):
+        problem(f"simulation errors implausible (cli {ex_c:.2e}, py {ex_p:.2e})")
+    w = md.append
+    w("## 4. Simulation: `sparky-dyn simulate` against scipy's `solve_ivp`")
+    w("")
+    w(f"Scenario: constant inputs theta = {SCEN['theta']} rad, phi = {SCEN['phi']} rad, "
+      f"T = {SCEN['torque']} N m, push mode, x0 = 0, v0 = {SCEN['v0']} m/s, {dur:g} simulated "
+      f"seconds, samples every {dt} s. The object decelerates at a = {a:.6f} m/s^2, stops at "
+      f"t = -v0/a = {ts:.6f} s (the stop event: Coulomb friction would reverse) and static "
+      f"friction then holds it. Both sides use rtol = {RTOL:g}, atol = {ATOL:g} (sparky-dyn's "
+      f"defaults). The Python model (bench/sim_model.py) writes Eq. 13 and the rest condition "
+      f"from the equations, calls nothing of this project's, and integrates with "
+      f"`solve_ivp` (RK45) with a terminal event at v = 0, then a second `solve_ivp` at rest. "
+      f"Its acceleration agrees with `sparky-dyn eval` to {out['check_py_vs_eval']} (relative).")
+    w("")
+    w("Commands (each run {0} times, alternating, medians):".format(reps))
+    w("")
+    w("    " + " ".join(cli_sim_cmd(dur, dt, "cli.csv")))
+    w("    " + " ".join(py_sim_cmd(dur, dt, "py.csv")).replace(PY, "build/venv-bench/bin/python"))
+    w("")
+    w("| | sparky-dyn simulate | Python + scipy |")
+    w("|---|---:|---:|")
+    w(f"| whole process, median wall time | {m_cli * 1e3:.2f} ms | {m_py * 1e3:.1f} ms |")
+    w(f"| whole process, median CPU time (user + system) | {mc_cli * 1e3:.2f} ms | "
+      f"{mc_py * 1e3:.1f} ms |")
+    w(f"| time inside `solve_ivp` (measured by the script) | | {m_solve * 1e3:.2f} ms |")
+    w(f"| columns written per row | 32 (every state column) | 4 (t,x,v,a) |")
+    w(f"| rows written | {len(rows_cli)} (incl. event rows) | {len(rows_py)} |")
+    w(f"| max abs error in x vs analytic | {ex_c:.2e} m | {ex_p:.2e} m |")
+    w(f"| max abs error in v vs analytic | {ev_c:.2e} m/s | {ev_p:.2e} m/s |")
+    w(f"| stop event time error | {et_c:.2e} s | {et_p:.2e} s |")
+    w("")
+    w(f"Accuracy: errors up to 64 ulp of the quantity's size ({fl_x:.1e} m in x, {fl_v:.1e} m/s "
+      f"in v, {fl_t:.1e} s in the stop time) count as rounding, i.e. as equal. By that measure "
+      f"sparky-dyn's accuracy is {'equal or better' if acc_ok else 'WORSE'} on all three.")
+    w("")
+    w(f"Whole process: sparky-dyn is **{r_whole:.0f} times** faster in wall time (per-run ratios "
+      f"{per_round[0]:.0f}..{per_round[-1]:.0f}) and **{r_cpu:.0f} times** in CPU time (goal 50 "
+      f"at equal or better accuracy: wall {'**meets**' if r_whole >= 50 and acc_ok else '**misses**'}"
+      f", CPU {'**meets**' if r_cpu >= 50 and acc_ok else '**misses**'}). Most of "
+      f"Python's time is starting the interpreter and importing numpy and scipy; counting only "
+      f"the time inside `solve_ivp` against sparky-dyn's whole process, the ratio is "
+      f"{r_solve:.1f} (this constant-acceleration problem needs only {py_info['nfev']} "
+      f"right-hand-side calls, so there is little integration work to win on).")
+    w("")
+
+
+def linear_fit(xs, ys):
+    n = len(xs)
+    mx, my = sum(xs) / n, sum(ys) / n
+    sxx = sum((x - mx) ** 2 for x in xs)
+    sxy = sum((x - mx) * (y - my) for x, y in zip(xs, ys))
+    c1 = sxy / sxx
+    c0 = my - c1 * mx
+    ss_res = sum((y - (c0 + c1 * x)) ** 2 for x, y in zip(xs, ys))
+    ss_tot = sum((y - my) ** 2 for y in ys)
+    return c0, c1, 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
+
+
+def sweep_cmd(n_theta, n_torque):
+    return [CLI, "sweep", "--params", PARAMS, "--phi", "0.05", "--direction", "forward",
+            "--vary", f"theta=0.9:1.4:{n_theta}", "--vary", f"torque=-20:30:{n_torque}",
+            "--format", "csv"]  # stdout goes to /dev/null (run_timed)
+
+
+def bench_sweep(n, reps, out, md, lib_ns):
+    pts = n * n
+    walls, cpus = [], []
+    for _ in range(reps):
+        w, c, _ = run_timed(sweep_cmd(n, n))
+        walls.append(w)
+        cpus.append(c)
+    mw, mc = statistics.median(walls), statistics.median(cpus)
+    rate = pts / mc if mc > 0 else math.inf
+    out.update({"sweep_points": str(pts), "sweep_wall_s": f"{mw:.4f}", "sweep_cpu_s": f"{mc:.4f}",
+                "sweep_evals_per_cpu_s": f"{rate:.4g}"})
+    print(f"sweep {n}x{n}: {mw:.3f} s wall, {mc:.3f} s CPU, {rate:.3g} evaluations per CPU-second")
+    w = md.append
+    w("## 5. Sweep throughput")
+    w("")
+    w("Command ({0} runs, medians; CPU time is the child's user + system time from "
+      "getrusage):".format(reps))
+    w("")
+    w("    " + " ".join(sweep_cmd(n, n)) + " > /dev/null")
+    w("")
+    w("| | evaluations | time | evaluations per second per core | goal 10 million |")
+    w("|---|---:|---:|---:|---|")
+    w(f"| `sparky-dyn sweep`, CSV to /dev/null (whole process) | {pts} | {mc:.3f} s CPU "
+      f"({mw:.3f} s wall) | {rate:.3g} | {'**meets**' if rate >= 1e7 else '**misses**'} |")
+    if lib_ns:
+        lr = 1e9 / lib_ns
+        w(f"| the library alone, tight loop over a theta x T grid (grid_d of section 1) | | "
+          f"{lib_ns:.1f} ns each | {lr:.3g} | {'**meets**' if lr >= 1e7 else '**misses**'} |")
+    w("")
+    if lib_ns:
+        w(f"Formatting and writing the CSV rows costs about {1e9 / rate - lib_ns:.0f} ns per grid "
+          f"point on top of the library's {lib_ns:.0f} ns: the CLI is "
+          f"{(1e9 / rate) / lib_ns:.1f} times the library alone.")
+        w("")
+
+
+def loglog_slope(xs, ys):
+    lx = [math.log(x) for x in xs]
+    ly = [math.log(y) for y in ys]
+    c0, k, r2 = linear_fit(lx, ly)
+    return math.exp(c0), k, r2
+
+
+def bench_growth(tmp, durations, sizes, reps, out, md, plots, check_linear=True):
+    """CPU time (user + system of the child) against size: less disturbed by
+    the other jobs on the machine than wall time; wall time is listed too."""
+    sim_rows, sweep_rows = [], []
+    for d in durations:
+        r = [run_timed(cli_sim_cmd(d, 0.01, os.path.join(tmp, "g.csv"))) for _ in range(reps)]
+        sim_rows.append((d, statistics.median(x[1] for x in r), statistics.median(x[0] for x in r)))
+    for n in sizes:
+        r = [run_timed(sweep_cmd(n, n)) for _ in range(reps)]
+        sweep_rows.append((n * n, statistics.median(x[1] for x in r),
+                           statistics.median(x[0] for x in r)))
+    c0s, c1s, r2s = linear_fit([r[0] for r in sim_rows], [r[1] for r in sim_rows])
+    c0w, c1w, r2w = linear_fit([r[0] for r in sweep_rows], [r[1] for r in sweep_rows])
+    ps = loglog_slope([r[0] for r in sim_rows], [r[1] for r in sim_rows])
+    pw = loglog_slope([r[0] for r in sweep_rows], [r[1] for r in sweep_rows])
+    out.update({"growth_sim_r2": f"{r2s:.5f}", "growth_sim_s_per_simsec": f"{c1s:.4g}",
+                "growth_sim_exponent": f"{ps[1]:.3f}", "growth_sweep_exponent": f"{pw[1]:.3f}",
+                "growth_sweep_r2": f"{r2w:.5f}", "growth_sweep_s_per_point": f"{c1w:.4g}"})
+    print(f"growth (CPU time): simulate {c0s * 1e3:.1f} ms + {c1s * 1e3:.3f} ms per simulated s "
+          f"(R^2 {r2s:.4f}, exponent {ps[1]:.3f}); sweep {c0w * 1e3:.1f} ms + {c1w * 1e9:.0f} ns "
+          f"per point (R^2 {r2w:.4f}, exponent {pw[1]:.3f})")
+    for k, what in ((ps[1], "simulate"), (pw[1], "sweep")):
+        if check_linear and not 0.8 <= k <= 1.2:
+            problem(f"{what} time does not grow linearly (exponent {k:.2f})")
+    w = md.append
+    w("## 6. How cost grows")
+    w("")
+    w(f"`sparky-dyn simulate` (the scenario of section 4, samples every 0.01 s) over "
+      f"{', '.join('%g' % d for d in durations)} simulated seconds, and `sparky-dyn sweep` "
+      f"(section 5) over square grids of {', '.join(str(n * n) for n in sizes)} points; whole "
+      f"process, median of {reps}. The fits use CPU time (user + system, from getrusage), which "
+      f"the other jobs on this machine disturb less than wall time; wall time is listed too.")
+    w("")
+    w(f"- simulate: CPU time = {c0s * 1e3:.2f} ms + {c1s * 1e3:.4f} ms per simulated second "
+      f"(R^2 = {r2s:.4f}); power-law fit exponent {ps[1]:.3f} (1 = linear)")
+    w(f"- sweep: CPU time = {c0w * 1e3:.2f} ms + {c1w * 1e9:.1f} ns per grid point "
+      f"(R^2 = {r2w:.4f}); power-law fit exponent {pw[1]:.3f}")
+    w("")
+    w("| simulated s | simulate CPU s | wall s | | grid points | sweep CPU s | wall s |")
+    w("|---:|---:|---:|---|---:|---:|---:|")
+    for i in range(max(len(sim_rows), len(sweep_rows))):
+        a = sim_rows[i] if i < len(sim_rows) else None
+        b = sweep_rows[i] if i < len(sweep_rows) else None
+        fa = f"| {a[0]:g} | {a[1]:.4f} | {a[2]:.4f} |" if a else "| | | |"
+        fb = f" {b[0]} | {b[1]:.4f} | {b[2]:.4f} |" if b else " | | |"
+        w(fa + " |" + fb)
+    w("")
+    if plots:
+        png = plot_growth(tmp, sim_rows, sweep_rows, (c0s, c1s), (c0w, c1w), plots)
+        w(f"![cost growth]({os.path.basename(png)})")
+        w("")
+        w(f"Plot: {png} (gnuplot, written by bench/sim_bench.py from the numbers above).")
+        w("")
+
+
+def plot_growth(tmp, sim_rows, sweep_rows, fs, fw, plots):
+    d1, d2 = os.path.join(tmp, "sim.dat"), os.path.join(tmp, "sweep.dat")
+    with open(d1, "w") as f:
+        f.writelines(f"{a} {b} {c}\n" for a, b, c in sim_rows)
+    with open(d2, "w") as f:
+        f.writelines(f"{a} {b} {c}\n" for a, b, c in sweep_rows)
+    png = os.path.join(plots, "growth.png")
+    tmp_png = os.path.join(tmp, "growth.png")
+    gp = f"""set terminal pngcairo size 1100,450 noenhanced
+set output '{tmp_png}'
+set multiplot layout 1,2 title 'sparky-dyn: whole-process time against problem size (log-log)'
+set logscale xy
+set grid
+set key top left
+set title 'simulate (samples every 0.01 s)'
+set xlabel 'simulated duration (s)'
+set ylabel 'time (s)'
+plot '{d1}' using 1:2 with points pt 7 ps 1.5 title 'CPU time (median)', \\
+     '{d1}' using 1:3 with points pt 6 ps 1.5 title 'wall time (median)', \\
+     {fs[0]!r} + {fs[1]!r} * x with lines lw 2 title 'least-squares line (CPU)'
+set title 'sweep (theta x torque grid, CSV to /dev/null)'
+set xlabel 'grid points'
+set ylabel 'time (s)'
+plot '{d2}' using 1:2 with points pt 7 ps 1.5 title 'CPU time (median)', \\
+     '{d2}' using 1:3 with points pt 6 ps 1.5 title 'wall time (median)', \\
+     {fw[0]!r} + {fw[1]!r} * x with lines lw 2 title 'least-squares line (CPU)'
+unset multiplot
+"""
+    gpf = os.path.join(tmp, "growth.gp")
+    with open(gpf, "w") as f:
+        f.write(gp)
+    subprocess.run(["gnuplot", gpf], check=True)
+    with open(tmp_png, "rb") as f:
+        if f.read(8) != b"\x89PNG\r\n\x1a\n":
+            raise RuntimeError("gnuplot did not write a PNG")
+    os.replace(tmp_png, png) if os.stat(tmp).st_dev == os.stat(plots).st_dev else \
+        (subprocess.run(["cp", tmp_png, png + ".tmp"], check=True), os.replace(png + ".tmp", png))
+    return png
+
+
+def main():
+    ap = argparse.ArgumentParser(description="sparky-dyn simulate/sweep benchmarks")
+    ap.add_argument("--smoke", action="store_true")
+    ap.add_argument("--out")
+    ap.add_argument("--md")
+    ap.add_argument("--plots")
+    ap.add_argument("--eval-kv", default="build/bench/results/eval.kv",
+                    help="bench_eval output, for the library-alone grid figure")
+    a = ap.parse_args()
+    out, md = {}, []
+    lib_ns = None
+    if os.path.exists(a.eval_kv) and not a.smoke:
+        with open(a.eval_kv) as f:
+            for line in f:
+                if line.startswith("ns_grid_d "):
+                    lib_ns = float(line.split()[1])
+    p = sim_model.load_params(PARAMS)
+    with tempfile.TemporaryDirectory() as tmp:
+        try:
+            check_eval(lambda th, ph, T: sim_model.Model(p, th, ph, T), out)
+            if a.smoke:
+                bench_simulate(tmp, 1, out, md)
+                bench_sweep(20, 1, out, md, None)
+                bench_growth(tmp, [1, 2, 4], [10, 20, 40], 1, out, md, None, check_linear=False)
+            else:
+                bench_simulate(tmp, 11, out, md)
+                bench_sweep(1000, 3, out, md, lib_ns)
+                bench_growth(tmp, [10, 30, 100, 300, 1000], [100, 200, 400, 700, 1000], 3, out,
+                             md, a.plots)
+        except (RuntimeError, subprocess.CalledProcessError, OSError, KeyError, ValueError,
+                StopIteration) as e:
+            problem(f"{type(e).__name__}: {e}")
+    if a.out:
+        with open(a.out, "w") as f:
+            f.writelines(f"{k} {v}\n" for k, v in out.items())
+    if a.md:
+        with open(a.md, "w") as f:
+            f.write("\n".join(md) + "\n")
+    print(f"sim_bench: {'ok' if not problems else 'FAILED'} ({len(problems)} problem(s))")
+    return 0 if not problems else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
