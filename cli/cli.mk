@@ -9,6 +9,7 @@
 # may add CLI_CAN_CFLAGS and CLI_CAN_LDLIBS.
 
 -include cli/can/can.mk
+comma := ,
 
 SUNDIALS_MAJOR := $(shell sed -n 's/^\#define SUNDIALS_VERSION_MAJOR //p' /usr/include/sundials/sundials_config.h 2>/dev/null)
 SUNDIALS_LIBS := -lsundials_cvode -lsundials_nvecserial -lsundials_sunnonlinsolfixedpoint
@@ -23,7 +24,7 @@ CLI_CAN_SRC := $(wildcard cli/can/*.c)
 CLI_HDR := $(wildcard cli/*.h) $(wildcard cli/can/*.h) lib/include/sparky/sparky.h
 CLI_DATADIR := $(PREFIX)/share/sparky-dyn
 CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) \
-              -DSPARKY_DYN_DATADIR='"$(CLI_DATADIR)"' $(if $(CLI_CAN_SRC),-DCLI_HAVE_CAN=1)
+              -DSPARKY_DYN_DATADIR='"$(CLI_DATADIR)"' -DSPARKY_DYN_SRCDATA='"$(CURDIR)/data"'
 CLI_LDLIBS := $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_CAN_LDLIBS) -lm
 
 CLI_OBJ := $(patsubst cli/%.c,$(OBJ)/cli/%.o,$(CLI_SRC))
@@ -39,13 +40,23 @@ $(OBJ)/cli/can/%.o: cli/can/%.c $(CLI_HDR) cli/cli.mk
 	@mkdir -p $(@D)
 	$(CC) $(CLI_CFLAGS) -Icli/can $(CLI_CAN_CFLAGS) -c $< -o $@
 
-$(CLI_CORE_A): $(CLI_OBJ) $(CLI_CAN_OBJ)
+$(CLI_CORE_A): $(CLI_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
-$(BIN)/sparky-dyn: $(CLI_MAIN_OBJ) $(CLI_CORE_A) $(SPARKY_A)
+# The CAN objects go into their own archive.  When a cli/can/*.c defines the
+# entry point, -u cli_can_main pulls that member (and what it needs); cmd_can.c
+# refers to it weakly, so while cli/can/ has no entry point the command still
+# links and `can` says "built without CAN tools".
+CLI_CAN_A := $(OBJ)/cli/libsparkydyn_can.a
+CLI_CAN_ENTRY := $(if $(CLI_CAN_SRC),$(shell grep -l '^int cli_can_main' $(CLI_CAN_SRC) 2>/dev/null))
+$(CLI_CAN_A): $(CLI_CAN_OBJ)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) -o $@ $(CLI_MAIN_OBJ) $(CLI_CORE_A) $(CLI_LDLIBS)
+	rm -f $@ && ar rcs $@ $^
+
+$(BIN)/sparky-dyn: $(CLI_MAIN_OBJ) $(CLI_CAN_A) $(CLI_CORE_A) $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) $(if $(CLI_CAN_ENTRY),-Wl$(comma)-u$(comma)cli_can_main) -o $@ $(CLI_MAIN_OBJ) $(CLI_CAN_A) $(CLI_CORE_A) $(CLI_LDLIBS)
 
 .PHONY: sparky-dyn install-cli run
 sparky-dyn: $(BIN)/sparky-dyn

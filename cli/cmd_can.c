@@ -1,16 +1,18 @@
 /* cmd_can.c - `sparky-dyn can ...`: the SocketCAN host tools live in
- * cli/can/ (another part of the tree); this file only dispatches to them,
- * or explains that they were not built. */
+ * cli/can/ (another part of the tree); this file only dispatches to them.
+ * cli_can_main is referenced weakly, so the command still links (and says
+ * so clearly) while cli/can/ has no entry point yet. */
+#include <stddef.h>
+
+#include "can/can_cmd.h"
 #include "cli.h"
 
-#if defined(CLI_HAVE_CAN) && CLI_HAVE_CAN
-#include "can/can_cmd.h"
-int cmd_can(int argc, char **argv) { return cli_can_main(argc, argv); }
-#else
+extern int cli_can_main(int argc, char **argv) __attribute__((weak));
+
 int cmd_can(int argc, char **argv) {
-  (void)argc;
-  (void)argv;
-  cli_error("can: built without CAN tools (cli/can/*.c was not present at build time)");
-  return CLI_RUNTIME;
+  if (cli_can_main == NULL) {
+    cli_error("can: built without CAN tools (cli/can/ provided no cli_can_main at build time)");
+    return CLI_RUNTIME;
+  }
+  return cli_can_main(argc, argv);
 }
-#endif

@@ -222,7 +222,17 @@ int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen) 
   if (readable(inst) && (size_t)snprintf(out, outlen, "%s", inst) < outlen) {
     return 0;
   }
-  snprintf(err, errlen, "no default parameter file found (tried %s%s); give --params FILE or set SPARKY_DYN_PARAMS",
-           tried, inst);
+#ifdef SPARKY_DYN_SRCDATA
+  /* Last resort: the source tree the binary was built from (a build
+   * directory outside the tree, BUILD=/elsewhere). */
+  const char *src = SPARKY_DYN_SRCDATA "/sparky.params";
+  if (readable(src) && (size_t)snprintf(out, outlen, "%s", src) < outlen) {
+    return 0;
+  }
+#else
+  const char *src = "(no source tree)";
+#endif
+  snprintf(err, errlen, "no default parameter file found (tried %s%s, %s); give --params FILE or set SPARKY_DYN_PARAMS",
+           tried, inst, src);
   return -1;
 }

@@ -36,7 +36,8 @@ int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t e
  *  else, relative to the running executable, ../../data/sparky.params (the
  *  build tree: build/bin/sparky-dyn) and ../share/sparky-dyn/sparky.params
  *  (an installed tree); else SPARKY_DYN_DATADIR/sparky.params (compiled in:
- *  $(PREFIX)/share/sparky-dyn).  Writes the path into out and returns 0, or
+ *  $(PREFIX)/share/sparky-dyn); else SPARKY_DYN_SRCDATA/sparky.params (the
+ *  source tree it was built from, compiled in).  Writes the path into out and returns 0, or
  *  writes the places tried into err and returns -1. */
 int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen);
 

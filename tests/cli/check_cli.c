@@ -393,7 +393,8 @@ START_TEST(eval_core_matches_library) {
   char err[256];
   ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err), 0);
   sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &ref);
-  ck_assert(memcmp(&st, &ref, sizeof st) == 0);
+  ck_assert(st.a_mps2 == ref.a_mps2 && st.F_Lx_N == ref.F_Lx_N && st.F_Oy_N == ref.F_Oy_N && st.flags == ref.flags);
+  ck_assert(memcmp(&st.margins, &ref.margins, sizeof st.margins) == 0);
   out_col cols[EVAL_NCOLS];
   out_cell cells[EVAL_NCOLS];
   char flags[256];

@@ -388,7 +388,11 @@ def test_subcommands(d):
     check(len(feas) > 0 and all(float(r[3]) in (float(r[5]), float(r[6])) for r in feas),
           "envelope lift-pull: the best torque is an end of the feasible interval")
     # can: dispatched to cli/can/ when built with it, else a clear error
-    have_can = any(f.endswith(".c") for f in os.listdir(os.path.join(ROOT, "cli", "can")))
+    have_can = False
+    for f in os.listdir(os.path.join(ROOT, "cli", "can")):
+        if f.endswith(".c"):
+            with open(os.path.join(ROOT, "cli", "can", f), errors="replace") as src:
+                have_can = have_can or "cli_can_main(" in src.read()
     rc, out, err = run(["can", "--help"])
     if have_can:
         check("built without CAN tools" not in err, "can: dispatched to the CAN tools")
