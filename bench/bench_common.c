@@ -110,7 +110,9 @@ void bench_make_inputs(bench_input *in, size_t n, uint64_t seed) {
 
 double bench_now_ns(void) {
   struct timespec ts;
-  if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
+  /* Thread CPU time: the machine is shared and oversubscribed, and wall time
+   * would count the periods this thread waits for a core. */
+  if (clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts) != 0) {
     perror("clock_gettime");
     exit(2);
   }

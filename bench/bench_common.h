@@ -47,7 +47,8 @@ typedef struct bench_solution {
  *  backward and some at rest), from a fixed-seed generator. */
 void bench_make_inputs(bench_input *in, size_t n, uint64_t seed);
 
-/** Monotonic clock in nanoseconds. */
+/** This thread's CPU time in nanoseconds (CLOCK_THREAD_CPUTIME_ID): time
+ *  spent waiting for a core on a busy machine is left out.  Exits on error. */
 double bench_now_ns(void);
 
 /** Median of n values (sorts v in place); n >= 1. */

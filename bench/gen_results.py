@@ -63,7 +63,9 @@ def main():
     w("- The machine is shared with other jobs (compilers, qemu), so absolute times are noisy. "
       "Each comparison is measured in one process, the contenders interleaved round by round "
       "(the order rotating each round), and reported as the median over rounds; ratios are "
-      "ratios of those medians, with the range of the per-round ratios beside them.")
+      "ratios of those medians, with the range of the per-round ratios beside them. Section 1 "
+      "times each batch in thread CPU time (CLOCK_THREAD_CPUTIME_ID), so periods spent waiting "
+      "for a core are left out (cache and sibling-thread interference are not).")
     w("")
     w("## 1. Cost of one evaluation on the host")
     w("")
