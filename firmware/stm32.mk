@@ -137,11 +137,11 @@ $(STM_GEN)/expected.c: $(STM_HOST_OBJ)/gen_expected data/sparky.params
 	$(STM_HOST_OBJ)/gen_expected data/sparky.params $@
 
 FW_TEST_ELF := $(FWB)/sparky-stm32f405-selftest.elf
-$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(filter-out $(ARM_OBJ)/port/hal.o,$(ARM_PORT_OBJ)) $(ARM_CORE_OBJ) \
+$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
                 $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_LDFLAGS) --specs=rdimon.specs -Wl,-Map=$(FWB)/sparky-stm32f405-selftest.map \
-	  -o $@ $(ARM_TEST_OBJ) $(filter-out $(ARM_OBJ)/port/hal.o,$(ARM_PORT_OBJ)) $(ARM_CORE_OBJ) \
+	  -o $@ $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
 	  $(ARM_LIB_OBJ) -lm
 
 QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \

@@ -78,6 +78,14 @@ libmax=$(cat "$armobj"/lib/*.su | awk -F'\t' '$2 > m { m = $2 } END { print m + 
 echo "core and port, the 8 largest:"
 cat "$armobj"/fw/*/*.su "$armobj"/port/*.su 2>/dev/null | awk -F'\t' '{ split($1, a, ":"); printf "  %-34s %4d B %s\n", a[4], $2, $3 }' | sort -k2 -n -r | head -8
 
+echo "worst call chains (-fcallgraph-info=su; indirect calls through fw_hw assumed to reach any HAL function):"
+python3 "$(dirname "$0")/stackdepth.py" main,fw_core_tick,TIM2_IRQHandler,sparky_f32_forward,sparky_f32_inverse,sparky_f32_torque_range,sparky_f32_envelope,sparky_f32_push_pull \
+  hal_send,hal_receive,hal_now_us,hal_set_torque,hal_cycles,hal_bus_status bxcan \
+  "$armobj"/lib/*.ci "$armobj"/fw/*/*.ci "$armobj"/port/*.ci | sed 's/^/  /' | tee "$tmp/depth"
+main_depth=$(awk '$2 == "main" { print $3 }' "$tmp/depth")
+stack_reserved=$(arm-none-eabi-size -A "$elf" | awk '$1 == ".stack" { print $2 }')
+echo "  main's worst chain + one interrupt with FP context (104 B stacked by the core) vs the $stack_reserved B reserved"
+
 # ---- 4. branch check ----------------------------------------------------------
 echo
 echo "== 4. branch check of the hot path (disassembly of $(basename "$telf"))"
@@ -167,7 +175,10 @@ echo "whole control tick <= 2 % of 168 MHz at 1 kHz = 3360 cycles: fw_core_tick 
 echo "  over the scripted ticks (cycles >= instructions on the Cortex-M4; VDIV/VSQRT take 14 cycles, loads 2)"
 echo "  -> $(verdict $((tick_max <= 3360))) (the quietest tick alone: $(verdict $((tick_min <= 3360))))"
 echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image, $((tt + tr)) B with every HOT function -> flash image $(verdict $((lt + lr <= 4096))), all HOT functions $(verdict $((tt + tr <= 4096)))"
-echo "library stack <= 256 B per call (largest frame): $libmax B -> $(verdict $((libmax <= 256)))"
+libchain=$(awk '$2 ~ /^sparky_f32_/ && $3 > m { m = $3 } END { print m + 0 }' "$tmp/depth")
+echo "library stack <= 256 B per call: largest single frame $libmax B -> $(verdict $((libmax <= 256))); whole call"
+echo "  (the function and everything it calls, worst HOT entry point) $libchain B -> $(verdict $((libchain <= 256)))"
+echo "main stack: worst chain ${main_depth:-?} B + 104 B exception frame <= $stack_reserved B reserved -> $(verdict $(( ${main_depth:-999999} + 104 <= stack_reserved )))"
 echo "no heap in the flash image: $(if arm-none-eabi-nm "$elf" | grep -qw -e malloc -e _sbrk -e _malloc_r; then echo "malloc/_sbrk linked -> NOT MET"; else echo "no malloc/_sbrk linked -> MET"; fi)"
 echo "hot path without branches or loops: $branch_verdict -> $(verdict $([ "$branch_verdict" = PASS ] && echo 1 || echo 0))"
 echo "same instruction count for every input: $(if [ -z "$varies" ]; then echo "all equal -> MET"; else echo "varies for$varies -> NOT MET"; fi)"

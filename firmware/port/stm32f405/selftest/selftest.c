@@ -21,6 +21,7 @@
 #include "../bxcan.h"
 #include "../clock.h"
 #include "../cycles.h"
+#include "../hal.h"
 #include "../motor.h"
 #include "../port.h"
 #include "../regs.h"
@@ -29,6 +30,8 @@
 #include "refvec.h"
 #include "refvec_expected.h"
 #include "semihost.h"
+#include "fw_core.h"
+#include "sparky_params_default.h"
 #include "selftest_core.h"
 
 extern void initialise_monitor_handles(void);
@@ -199,6 +202,59 @@ static void check_can(void) {
   }
 }
 
+/* The flash image's hardware layer on the emulated MCU: with no bxCAN it
+ * must report bus-off, refuse to send, deliver nothing, and the core on top
+ * of it must fault with zero torque. */
+static stm32_hal hal;
+static fw_core hal_core;
+
+static void check_hal(void) {
+  fw_hw hw;
+  char buf[160];
+  bxcan_status st = stm32_hal_init(&hal, 1u, (bxcan_regs *)(uintptr_t)CAN1_BASE, &hw);
+  fw_bus_status bus;
+  hw.bus_status(hw.ctx, &bus);
+  fw_frame f = {0x23u, 8u, 0u, {0}};
+  int sent = hw.send(hw.ctx, &f);
+  int got = hw.receive(hw.ctx, &f);
+  snprintf(buf, sizeof buf, "CAN %s, bus_off %u, send -> %d, receive -> %d", bxcan_status_name(st),
+           (unsigned)bus.bus_off, sent, got);
+  if (st == BXCAN_OK) {
+    check(bus.bus_off == 0u, "HAL on a working bxCAN reports the bus on", buf);
+  } else {
+    check(bus.bus_off == 1u && sent != 0 && got == 0,
+          "HAL without a working bxCAN reports bus-off, refuses to send, receives nothing", buf);
+  }
+  (void)tick_start(TICK_RATE_DEFAULT_HZ);
+  uint64_t t0 = hw.now_us(hw.ctx);
+  hal.time_last_us = 0xFFFFFFFFu; /* as if the 32-bit microsecond count were about to wrap */
+  uint64_t t1 = hw.now_us(hw.ctx);
+  snprintf(buf, sizeof buf, "%llu us, then %llu us after a simulated 32-bit wrap",
+           (unsigned long long)t0, (unsigned long long)t1);
+  check(t1 >= ((uint64_t)1 << 32) && t1 > t0, "HAL clock is 64-bit and monotonic across the wrap", buf);
+  hw.set_torque(hw.ctx, 3.0f);
+  check(motor_output_last() == 3.0f, "HAL set_torque reaches the motor hook", "");
+
+  fw_config cfg = fw_config_default(1u, TICK_RATE_DEFAULT_HZ);
+  const sparky_params params = SPARKY_PARAMS_DEFAULT_INIT;
+  const fw_identity ident = {0u};
+  int rc = fw_core_init(&hal_core, &hw, &cfg, &params, &ident);
+  for (int i = 0; i < 5 && rc == 0; ++i) {
+    fw_core_tick(&hal_core);
+  }
+  tick_stop();
+  snprintf(buf, sizeof buf, "init %d, state %d, faults 0x%02x, torque %g", rc, (int)hal_core.state,
+           (unsigned)hal_core.fault_bits, (double)motor_output_last());
+  if (st == BXCAN_OK) {
+    check(rc == 0 && hal_core.state == FW_STATE_IDLE, "core on the HAL reaches IDLE", buf);
+  } else {
+    check(rc == 0 && hal_core.state == FW_STATE_FAULT &&
+              (hal_core.fault_bits & (1u << (FW_FAULT_BUS_OFF - 1))) != 0u && motor_output_last() == 0.0f,
+          "core on the HAL without CAN faults (bus-off) with zero torque", buf);
+  }
+  motor_output_safe();
+}
+
 static void check_motor(void) {
   uint32_t before = motor_output_rejected();
   motor_output_set(2.5f);
@@ -235,6 +291,7 @@ static int run_checks(void) {
   selftest_core(check);
   check_tick();
   check_can();
+  check_hal();
   check_motor();
   check_cycles();
   printf("%u passed, %u failed\n", checks_passed, checks_failed);
