@@ -147,7 +147,7 @@ $(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
 QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \
             -semihosting-config enable=on,target=native
 firmware-test: firmware-need-arm $(FW_TEST_ELF) firmware
-	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log
+	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
 
 firmware-report: firmware-need-arm $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)

@@ -1,13 +1,18 @@
 #!/bin/bash
-# run-selftest.sh QEMU_COMMAND SELFTEST.elf LOG
+# run-selftest.sh QEMU_COMMAND SELFTEST.elf LOG [FLASH.elf]
 #
 # Runs the self-test image under qemu (semihosting), keeps the full output
 # (every reference vector) in LOG and prints everything else.  Passes only
 # with BOTH qemu's exit status 0 (the image's own status) AND the image's
 # "selftest: PASS" line: a broken start-up can exit 0 with no output.
-# The last line is "N passed, N failed" (the image's checks plus these two).
+# With FLASH.elf, also a smoke run of the flash image (no semihosting: it never
+# exits): 4 s under qemu with -no-reboot, so a fault (whose handler resets the
+# MCU) or a return from main ends qemu early.  It passes when qemu is still
+# running at the end, and qemu's log of accesses to unmodelled devices shows the
+# bounded CAN set-up and the tick loop reading the DWT cycle counter.
+# The last line is "N passed, N failed" (the image's checks plus these).
 set -u
-qemu=$1 elf=$2 log=$3
+qemu=$1 elf=$2 log=$3 flash=${4:-}
 mkdir -p "$(dirname "$log")"
 start=$(date +%s.%N)
 timeout 120 $qemu -kernel "$elf" >"$log.tmp" 2>&1
@@ -24,5 +29,20 @@ if [ "$rc" -eq 0 ]; then echo "check ok: qemu exit status 0"; pass=$((pass+1));
 else echo "check FAILED: qemu exit status $rc (124: timed out)"; fail=$((fail+1)); fi
 if grep -qx 'selftest: PASS' "$log"; then echo "check ok: PASS line present"; pass=$((pass+1));
 else echo "check FAILED: no 'selftest: PASS' line"; fail=$((fail+1)); fi
+if [ -n "$flash" ]; then
+  flog="${log%.log}-flash.log"
+  timeout 4 $qemu -no-reboot -d unimp,guest_errors -kernel "$flash" > /dev/null 2> "$flog"
+  frc=$?
+  can_polls=$(grep -c 'CAN1: unimplemented device read  (size 4, offset 0x004)' "$flog")
+  dwt_reads=$(grep -c 'Read of unassigned area of PPB: offset 0x1004' "$flog")
+  echo "flash image: qemu status $frc after 4 s (124: still running), $can_polls polls of CAN1 MSR, $dwt_reads DWT CYCCNT reads (log $flog)"
+  if [ "$frc" -eq 124 ] && [ "$can_polls" -ge 1 ] && [ "$dwt_reads" -ge 2 ]; then
+    echo "check ok: flash image boots, gives up on the missing bxCAN after its bounded wait, and runs its tick loop without a fault or reset"
+    pass=$((pass+1))
+  else
+    echo "check FAILED: flash image did not keep running its tick loop under qemu"
+    fail=$((fail+1))
+  fi
+fi
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ] && [ "$img_pass" -gt 0 ]

@@ -139,13 +139,17 @@ static void check_tick(void) {
         "tick rejects rates outside 100..10000 Hz or not dividing 1 MHz", "7, 20000, 3000 Hz");
   /* Bounded busy wait (no WFI: if the timer never fired, WFI would hang),
    * timed by SysTick on the processor clock: qemu runs it at 168 MHz of
-   * virtual time whatever the RCC says; give up after 24 wraps (~2.4 s). */
+   * virtual time whatever the RCC says; give up after 100 wraps (~10 s).
+   * qemu 7.2's TIM2 model does not honour the prescaler and period the
+   * way the silicon does (its period here comes out at 0.1-0.6 s of host
+   * time, varying with load), so only the arrival of interrupts is checked;
+   * the period is printed for information. */
   SYST_RVR = SYST_MAX;
   SYST_CVR = 0u;
   SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_CLKSOURCE;
   tick_status st = tick_start(TICK_RATE_DEFAULT_HZ);
   uint32_t wraps = 0u, first = 0u, first_wraps = 0u, first_cvr = 0u;
-  while (tick_count() < 6u && wraps < 24u) {
+  while (tick_count() < 3u && wraps < 100u) {
     if ((SYST_CSR & (1u << 16)) != 0u) { /* COUNTFLAG: wrapped since the last read */
       wraps++;
     }
@@ -163,10 +167,10 @@ static void check_tick(void) {
   double span = (double)(wraps - first_wraps) * 16777216.0 + (double)first_cvr - (double)last_cvr;
   double period_ms = n > 1u ? span / (double)(n - 1u) / 168000.0 : 0.0;
   snprintf(buf, sizeof buf,
-           "status %d, %lu interrupts; period %.3f ms of SysTick time (informational: qemu clocks "
-           "TIM2 at its own rate, the port assumes the HSI fallback)",
+           "status %d, %lu interrupts; period %.3f ms of SysTick time (informational: qemu's "
+           "TIM2 model does not keep the programmed period)",
            (int)st, (unsigned long)n, period_ms);
-  check(st == TICK_OK && n >= 6u, "TIM2 update interrupt at 1 kHz arrives", buf);
+  check(st == TICK_OK && n >= 3u, "TIM2 update interrupts arrive (tick started at 1 kHz)", buf);
   check(tick_start(10000u) == TICK_OK, "tick accepts 10 kHz", "");
   tick_stop();
 }
