@@ -83,11 +83,14 @@ $(FWB)/%.bin: $(FWB)/%.elf
 $(FWB)/%.hex: $(FWB)/%.elf
 	$(ARM_OBJCOPY) -O ihex $< $@
 
-.PHONY: firmware firmware-test firmware-report flash firmware-need-arm
+.PHONY: firmware firmware-test firmware-report flash firmware-need-arm firmware-need-qemu
 firmware-need-arm:
 	@if [ -z "$(HAVE_ARM_CC)" ]; then \
 	  echo "firmware: $(ARM_CC) not found: install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm (make deps)"; \
 	  exit 1; fi
+firmware-need-qemu:
+	@command -v $(QEMU_ARM) >/dev/null || { \
+	  echo "firmware: $(QEMU_ARM) not found: install qemu-system-arm (make deps)"; exit 1; }
 firmware: firmware-need-arm $(FW_ELF) $(FWB)/sparky-stm32f405.bin $(FWB)/sparky-stm32f405.hex
 	@$(ARM_SIZE) $(FW_ELF)
 
@@ -146,10 +149,10 @@ $(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
 
 QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \
             -semihosting-config enable=on,target=native
-firmware-test: firmware-need-arm $(FW_TEST_ELF) firmware
+firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
 
-firmware-report: firmware-need-arm $(FW_TEST_ELF) firmware
+firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
