@@ -3,7 +3,8 @@
 # (generated from data/sparky.params) and the Linux port build/bin/sparky-fw.
 #
 #   make sparky-fw     the Linux port (SocketCAN)
-#   make regen         regenerate firmware/proto/ and firmware/params/
+#   make regen         regenerate firmware/proto/, firmware/params/ and the
+#                      frame printer cli/can/can_print_gen.[ch]
 #   make check-proto   fails if the committed generated files differ from a
 #                      fresh generation (in CHECK_TARGETS)
 #
@@ -93,12 +94,18 @@ $(FW_VENV)/.cantools-ok: $(FW_REQ)
 regen: $(FW_VENV)/.cantools-ok
 	firmware/proto/regen.sh $(FW_PY) data/sparky.dbc firmware/proto
 	python3 firmware/params/gen_params.py data/sparky.params firmware/params/sparky_params_default.h
+	$(FW_PY) cli/can/gen_print.py data/sparky.dbc cli/can
 
 # Regenerate into a temporary folder and compare with the committed files.
 check-proto: $(FW_VENV)/.cantools-ok
 	@tmp=$$(mktemp -d); pass=0; fail=0; \
 	firmware/proto/regen.sh $(FW_PY) data/sparky.dbc $$tmp/proto || fail=$$((fail+1)); \
 	python3 firmware/params/gen_params.py data/sparky.params $$tmp/sparky_params_default.h || fail=$$((fail+1)); \
+	$(FW_PY) cli/can/gen_print.py data/sparky.dbc $$tmp/print || fail=$$((fail+1)); \
+	for f in can_print_gen.c can_print_gen.h; do \
+	  if diff -u cli/can/$$f $$tmp/print/$$f; then echo "ok: cli/can/$$f matches data/sparky.dbc"; pass=$$((pass+1)); \
+	  else echo "FAIL: cli/can/$$f differs from a fresh generation (run make regen)"; fail=$$((fail+1)); fi; \
+	done; \
 	for f in sparky_can.c sparky_can.h; do \
 	  if diff -u firmware/proto/$$f $$tmp/proto/$$f; then echo "ok: firmware/proto/$$f matches data/sparky.dbc"; pass=$$((pass+1)); \
 	  else echo "FAIL: firmware/proto/$$f differs from a fresh generation (run make regen)"; fail=$$((fail+1)); fi; \

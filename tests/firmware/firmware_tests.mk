@@ -4,7 +4,11 @@
 #
 #   make check-firmware   runs them against the double and the float
 #                         (SPARKY_SINGLE) builds of the library and the core,
-#                         and compiles the core for the Cortex-M4F
+#                         compiles the core for the Cortex-M4F, and runs the
+#                         host tools' end-to-end tests that need no bus
+#                         (tests/firmware/test_can_cli.sh) with the driver
+#                         $(BUILD)/tests/firmware/sparky-can (= sparky-dyn can,
+#                         static, libc only: also handy in a minimal VM)
 FWT_BUILD := $(BUILD)/tests/firmware
 FWT_OBJ := $(OBJ)/tests/firmware
 FWT_CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
@@ -46,7 +50,7 @@ $(FWT_BUILD)/arm/.ok: $(FW_CORE_SRC) $(FW_PROTO_SRC) $(FW_HDR)
 firmware-tests: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32
 ALL_TARGETS += firmware-tests
 
-check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32
+check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/sparky-can $(FW_VENV)/.cantools-ok
 	@pass=0; fail=0; \
 	echo "--- double build"; if $(FWT_BUILD)/test_firmware; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "--- float build (SPARKY_SINGLE)"; if $(FWT_BUILD)/test_firmware_f32; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
@@ -54,6 +58,23 @@ check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32
 	if ! command -v $(FWT_ARM_CC) >/dev/null; then echo "FAIL: $(FWT_ARM_CC) not installed"; fail=$$((fail+1)); \
 	elif $(MAKE) --no-print-directory $(FWT_BUILD)/arm/.ok; then echo "ok: compiles with -mcpu=cortex-m4 -mfloat-abi=hard"; pass=$$((pass+1)); \
 	else fail=$$((fail+1)); fi; \
+	echo "--- host tools (cli/can) without a bus"; \
+	if tests/firmware/test_can_cli.sh $(FWT_BUILD)/sparky-can $(FW_PY) data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 CHECK_TARGETS += check-firmware
 DEB_PACKAGES += check gcc-arm-none-eabi libnewlib-arm-none-eabi
+
+# The host tools (cli/can/) with a driver of their own.
+FWT_CAN_SRC := $(wildcard cli/can/*.c)
+FWT_CAN_OBJ := $(patsubst cli/can/%.c,$(FWT_OBJ)/can/%.o,$(FWT_CAN_SRC))
+FWT_CAN_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli/can
+$(FWT_OBJ)/can/%.o: cli/can/%.c $(wildcard cli/can/*.h) $(FW_HDR) firmware/core/fw_params.c firmware/proto/sparky_can.c
+	@mkdir -p $(@D)
+	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
+$(FWT_BUILD)/sparky-can: $(FWT_OBJ)/can_driver.o $(FWT_CAN_OBJ) $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $^ -lm
+$(FWT_OBJ)/can_driver.o: tests/firmware/can_driver.c cli/can/can_cmd.h
+	@mkdir -p $(@D)
+	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
+firmware-tests: $(FWT_BUILD)/sparky-can

@@ -1,0 +1,861 @@
+/*
+ * can_cmd.c - `sparky-dyn can ...`: host tools for the Sparky motor
+ * controller on SocketCAN (protocol: data/sparky.dbc, docs/protocol.md).
+ *
+ *   can send     --iface I --node N --mode torque|accel|idle [--setpoint X] ...
+ *   can param    get|set|list --iface I --node N --name KEY [--value V]
+ *   can monitor  --iface I [--count N] [--duration S]
+ *   can log      --iface I --output FILE [--count N] [--duration S]
+ *   can decode   [--input FILE] [--strict]
+ *   can estop    --iface I (--node N | --all)
+ *   can clear-faults --iface I --node N [--clear-estop]
+ *   can version  --iface I --node N
+ *
+ * Exit status: 0 ok, 1 runtime failure (no CAN, timeout, refused), 2 usage.
+ */
+#include "can_cmd.h"
+
+#include <errno.h>
+#include <math.h>
+#include <signal.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../../firmware/core/fw_core.h"
+#include "../../firmware/core/fw_params.h"
+#include "../../firmware/proto/sparky_can.h"
+#include "can_sock.h"
+
+enum { RC_OK = 0, RC_RUNTIME = 1, RC_USAGE = 2 };
+
+/* ------------------------------------------------------------------------ */
+/* Options                                                                  */
+/* ------------------------------------------------------------------------ */
+
+typedef struct can_opts {
+  const char *iface, *node, *mode, *setpoint, *theta, *phi, *contact, *direction, *seq;
+  const char *name, *id, *value, *timeout, *output, *input, *count, *duration, *repeat, *period_ms;
+  int wait_reply, clear_estop, all, strict, help;
+} can_opts;
+
+typedef struct opt_def {
+  const char *name;
+  size_t str_off; /* offset of a const char * field, or (size_t)-1 */
+  size_t flag_off;
+} opt_def;
+
+#define S(f) {"--" #f, offsetof(can_opts, f), (size_t)-1}
+#define SN(n, f) {n, offsetof(can_opts, f), (size_t)-1}
+#define F(n, f) {n, (size_t)-1, offsetof(can_opts, f)}
+static const opt_def opt_table[] = {
+    S(iface),  S(node),   S(mode),  S(setpoint), S(theta),  S(phi),
+    SN("--contact-mode", contact),  S(direction), S(seq),   S(name),
+    S(id),     S(value),  S(timeout), S(output), S(input),  S(count),
+    S(duration), S(repeat), SN("--period-ms", period_ms),
+    F("--wait-reply", wait_reply), F("--clear-estop", clear_estop), F("--all", all),
+    F("--strict", strict), F("--help", help), F("-h", help),
+};
+
+static int usage_error(const char *fmt, const char *a, const char *b) {
+  fprintf(stderr, "sparky-dyn: can: ");
+  fprintf(stderr, fmt, a, b);
+  fprintf(stderr, " (try sparky-dyn can --help)\n");
+  return RC_USAGE;
+}
+
+static int parse_opts(int argc, char **argv, int first, can_opts *o) {
+  memset(o, 0, sizeof *o);
+  for (int i = first; i < argc; ++i) {
+    const opt_def *d = NULL;
+    for (size_t k = 0; k < sizeof opt_table / sizeof opt_table[0]; ++k) {
+      if (strcmp(argv[i], opt_table[k].name) == 0) {
+        d = &opt_table[k];
+      }
+    }
+    if (d == NULL) {
+      return usage_error("unknown option or argument '%s'%s", argv[i], "");
+    }
+    if (d->flag_off != (size_t)-1) {
+      *(int *)(void *)((char *)o + d->flag_off) = 1;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      return usage_error("%s needs a value%s", argv[i], "");
+    }
+    *(const char **)(void *)((char *)o + d->str_off) = argv[++i];
+  }
+  return RC_OK;
+}
+
+static int num(const char *opt, const char *s, double lo, double hi, double *out) {
+  char *end = NULL;
+  errno = 0;
+  double v = strtod(s, &end);
+  if (s[0] == '\0' || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
+    fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+static int whole(const char *opt, const char *s, double lo, double hi, long *out) {
+  double v;
+  if (num(opt, s, lo, hi, &v) != 0) {
+    return -1;
+  }
+  if (v != floor(v)) {
+    fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a whole number\n", opt, s);
+    return -1;
+  }
+  *out = (long)v;
+  return 0;
+}
+
+static int need(const char *v, const char *opt) {
+  if (v == NULL) {
+    fprintf(stderr, "sparky-dyn: can: %s is required (try sparky-dyn can --help)\n", opt);
+    return -1;
+  }
+  return 0;
+}
+
+/* --iface and --node (1..63) shared by the bus subcommands. */
+static int bus_opts(const can_opts *o, long *node, double *timeout_s) {
+  if (need(o->iface, "--iface") != 0 || need(o->node, "--node") != 0 ||
+      whole("--node", o->node, 1, 63, node) != 0) {
+    return -1;
+  }
+  *timeout_s = 1.0;
+  if (o->timeout != NULL && num("--timeout", o->timeout, 0.001, 3600, timeout_s) != 0) {
+    return -1;
+  }
+  return 0;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Signals (monitor, log)                                                   */
+/* ------------------------------------------------------------------------ */
+
+static volatile sig_atomic_t g_stop;
+static void on_stop(int sig) {
+  (void)sig;
+  g_stop = 1;
+}
+
+static void catch_stop_signals(void) {
+  struct sigaction sa;
+  memset(&sa, 0, sizeof sa);
+  sa.sa_handler = on_stop;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, NULL);
+  sigaction(SIGTERM, &sa, NULL);
+  g_stop = 0;
+}
+
+static double mono_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Frames                                                                   */
+/* ------------------------------------------------------------------------ */
+
+static can_msg frame(long node, uint32_t frame_id_node1, const uint8_t d[8]) {
+  can_msg m;
+  memset(&m, 0, sizeof m);
+  m.id = FW_FRAME_ID((uint32_t)node, frame_id_node1);
+  m.dlc = 8;
+  memcpy(m.data, d, 8);
+  return m;
+}
+
+/* Wait for a frame with id from the node until deadline (monotonic s);
+ * match() may reject it.  1 found, 0 timeout, -1 error. */
+typedef int (*match_fn)(const can_msg *m, void *arg);
+static int wait_for(int fd, uint32_t id, match_fn match, void *arg, double deadline, can_msg *out) {
+  for (;;) {
+    double left = deadline - mono_s();
+    if (left <= 0) {
+      return 0;
+    }
+    int r = can_sock_recv(fd, out, left);
+    if (r == 0) {
+      continue;
+    }
+    if (r < 0) {
+      return r == -2 ? 0 : -1;
+    }
+    if (!out->ext && !out->rtr && !out->err && out->id == id && out->dlc == 8 &&
+        (match == NULL || match(out, arg))) {
+      return 1;
+    }
+  }
+}
+
+static uint8_t token_now(void) { return (uint8_t)((unsigned long)(can_now_s() * 1000.0) & 0xFFu); }
+
+/* ------------------------------------------------------------------------ */
+/* send                                                                     */
+/* ------------------------------------------------------------------------ */
+
+static int pick(const char *opt, const char *v, const char *const *names, int n, int *out) {
+  for (int i = 0; i < n; ++i) {
+    if (strcmp(v, names[i]) == 0) {
+      *out = i;
+      return 0;
+    }
+  }
+  fprintf(stderr, "sparky-dyn: can: %s: '%s' is not one of", opt, v);
+  for (int i = 0; i < n; ++i) {
+    fprintf(stderr, " %s", names[i]);
+  }
+  fprintf(stderr, "\n");
+  return -1;
+}
+
+typedef struct echo_arg {
+  uint8_t seq;
+} echo_arg;
+
+static int echo_match(const can_msg *m, void *arg) {
+  echo_arg *e = arg;
+  struct sparky_can_telemetry_torque_t t;
+  sparky_can_telemetry_torque_unpack(&t, m->data, 8);
+  return t.cmd_seq_echo == e->seq;
+}
+
+/* Next sequence number: one more than the node's CmdSeqEcho (heartbeat). */
+static int next_seq(int fd, long node, double timeout_s, uint8_t *seq) {
+  can_msg m;
+  uint32_t hb = FW_FRAME_ID((uint32_t)node, SPARKY_CAN_HEARTBEAT_FRAME_ID);
+  int r = wait_for(fd, hb, NULL, NULL, mono_s() + timeout_s, &m);
+  if (r <= 0) {
+    if (r == 0) {
+      fprintf(stderr,
+              "sparky-dyn: can: send: no Heartbeat from node %ld within %g s to take the sequence number "
+              "from (give --seq, or is the node running?)\n",
+              node, timeout_s);
+    }
+    return -1;
+  }
+  struct sparky_can_heartbeat_t h;
+  sparky_can_heartbeat_unpack(&h, m.data, 8);
+  *seq = (uint8_t)(h.cmd_seq_echo + 1u);
+  return 0;
+}
+
+static int cmp_double(const void *a, const void *b) {
+  double x = *(const double *)a, y = *(const double *)b;
+  return x < y ? -1 : x > y;
+}
+
+static int cmd_send(const can_opts *o) {
+  long node;
+  double timeout_s;
+  if (bus_opts(o, &node, &timeout_s) != 0 || need(o->mode, "--mode") != 0) {
+    return RC_USAGE;
+  }
+  static const char *const modes[] = {"idle", "torque", "accel"};
+  static const char *const contacts[] = {"push", "lift-push", "lift-pull"};
+  static const char *const dirs[] = {"rest", "forward", "backward"};
+  int mode = 0, contact = 0, dir = 1;
+  double setpoint = 0, theta = 1.5708, phi = 0, period_ms = 10;
+  long seq = -1, repeat = 1;
+  if (pick("--mode", o->mode, modes, 3, &mode) != 0 ||
+      (o->contact != NULL && pick("--contact-mode", o->contact, contacts, 3, &contact) != 0) ||
+      (o->direction != NULL && pick("--direction", o->direction, dirs, 3, &dir) != 0)) {
+    return RC_USAGE;
+  }
+  if (mode != 0 && need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0) {
+    return RC_USAGE;
+  }
+  if ((mode == 1 && num("--setpoint (N*m)", o->setpoint, -300, 300, &setpoint) != 0) ||
+      (mode == 2 && num("--setpoint (m/s^2)", o->setpoint, -30, 30, &setpoint) != 0) ||
+      (o->theta != NULL && num("--theta (rad)", o->theta, 0.002, 3.1396, &theta) != 0) ||
+      (o->phi != NULL && num("--phi (rad)", o->phi, -1.5708, 1.5708, &phi) != 0) ||
+      (o->seq != NULL && whole("--seq", o->seq, 0, 255, &seq) != 0) ||
+      (o->repeat != NULL && whole("--repeat", o->repeat, 1, 100000000, &repeat) != 0) ||
+      (o->period_ms != NULL && num("--period-ms", o->period_ms, 0, 60000, &period_ms) != 0)) {
+    return RC_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 0);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  uint8_t s8;
+  if (seq >= 0) {
+    s8 = (uint8_t)seq;
+  } else if (next_seq(fd, node, timeout_s, &s8) != 0) {
+    close(fd);
+    return RC_RUNTIME;
+  }
+  struct sparky_can_command_t m;
+  sparky_can_command_init(&m);
+  m.mode = (uint8_t)mode;
+  m.contact_mode = (uint8_t)contact;
+  m.direction = (uint8_t)dir;
+  if (mode == 1) {
+    m.torque_setpoint = sparky_can_command_torque_setpoint_encode((float)setpoint);
+  } else if (mode == 2) {
+    m.accel_setpoint = sparky_can_command_accel_setpoint_encode((float)setpoint);
+  }
+  m.theta = sparky_can_command_theta_encode((float)theta);
+  m.phi = sparky_can_command_phi_encode((float)phi);
+  double *lat = o->wait_reply ? calloc((size_t)repeat, sizeof *lat) : NULL;
+  if (o->wait_reply && lat == NULL) {
+    fprintf(stderr, "sparky-dyn: can: send: out of memory\n");
+    close(fd);
+    return RC_RUNTIME;
+  }
+  long sent = 0, replies = 0;
+  int rc = RC_OK;
+  double t_next = mono_s();
+  uint32_t tlm_id = FW_FRAME_ID((uint32_t)node, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID);
+  for (long i = 0; i < repeat && rc == RC_OK; ++i) {
+    m.seq = (uint8_t)(s8 + (uint8_t)i);
+    uint8_t d[8];
+    sparky_can_command_pack(d, &m, 8);
+    can_msg f = frame(node, SPARKY_CAN_COMMAND_FRAME_ID, d);
+    double t0 = mono_s();
+    if (can_sock_send(fd, &f) != 0) {
+      rc = RC_RUNTIME;
+      break;
+    }
+    sent++;
+    if (repeat <= 10) {
+      char desc[600];
+      can_describe(&f, desc, sizeof desc);
+      printf("sent %s\n", desc);
+    }
+    if (o->wait_reply) {
+      can_msg r;
+      echo_arg e = {m.seq};
+      int w = wait_for(fd, tlm_id, echo_match, &e, t0 + timeout_s, &r);
+      if (w < 0) {
+        rc = RC_RUNTIME;
+      } else if (w == 1) {
+        lat[replies++] = (mono_s() - t0) * 1e6;
+        if (repeat <= 10) {
+          char desc[600];
+          can_describe(&r, desc, sizeof desc);
+          printf("reply %s latency_us=%.0f\n", desc, lat[replies - 1]);
+        }
+      }
+    }
+    t_next += period_ms * 1e-3;
+    double wait = t_next - mono_s();
+    if (i + 1 < repeat && wait > 0) {
+      struct timespec ts = {(time_t)wait, (long)((wait - floor(wait)) * 1e9)};
+      nanosleep(&ts, NULL);
+    }
+  }
+  printf("sent %ld command(s) to node %ld, seq %u..%u\n", sent, node, (unsigned)s8,
+         (unsigned)(uint8_t)(s8 + (uint8_t)(sent > 0 ? sent - 1 : 0)));
+  if (o->wait_reply) {
+    if (replies > 0) {
+      qsort(lat, (size_t)replies, sizeof *lat, cmp_double);
+      printf("replies %ld/%ld median_us=%.0f p99_us=%.0f max_us=%.0f\n", replies, sent,
+             lat[(size_t)(replies - 1) / 2], lat[(size_t)((double)(replies - 1) * 0.99)], lat[replies - 1]);
+    } else {
+      printf("replies 0/%ld\n", sent);
+    }
+    if (replies != sent && rc == RC_OK) {
+      fprintf(stderr, "sparky-dyn: can: send: %ld of %ld commands got no TelemetryTorque echoing their seq within %g s\n",
+              sent - replies, sent, timeout_s);
+      rc = RC_RUNTIME;
+    }
+  }
+  free(lat);
+  close(fd);
+  return rc;
+}
+
+/* ------------------------------------------------------------------------ */
+/* param                                                                    */
+/* ------------------------------------------------------------------------ */
+
+static const char *status_name(unsigned s) {
+  static const char *const names[] = {"ok", "unknown parameter id", "value not finite", "out of range",
+                                      "invalid model", "refused in this state (ACTIVE)", "read-only"};
+  return s < sizeof names / sizeof names[0] ? names[s] : "unknown status";
+}
+
+typedef struct reply_arg {
+  uint8_t id, token;
+} reply_arg;
+
+static int reply_match(const can_msg *m, void *arg) {
+  reply_arg *a = arg;
+  struct sparky_can_param_reply_t r;
+  sparky_can_param_reply_unpack(&r, m->data, 8);
+  return r.param_id == a->id && r.token == a->token;
+}
+
+static int param_list(void) {
+  printf("%-4s %-18s %-6s %-12s %-12s %s\n", "id", "name", "unit", "min", "max", "access");
+  for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
+    const fw_param_desc *d = &fw_param_table[i];
+    printf("%-4u %-18s %-6s %-12g %-12g %s\n", (unsigned)d->id, d->name, d->unit[0] ? d->unit : "-", d->min,
+           d->max, d->read_only ? "read-only" : (d->id <= FW_PARAM_EQ6_INERTIA ? "rw (library-validated)" : "rw"));
+  }
+  return RC_OK;
+}
+
+static int cmd_param(int argc, char **argv) {
+  if (argc < 2 || argv[1][0] == '-') {
+    fprintf(stderr, "sparky-dyn: can: param needs get, set or list (try sparky-dyn can --help)\n");
+    return RC_USAGE;
+  }
+  const char *op = argv[1];
+  can_opts o;
+  int r = parse_opts(argc, argv, 2, &o);
+  if (r != RC_OK) {
+    return r;
+  }
+  if (strcmp(op, "list") == 0) {
+    return param_list();
+  }
+  int set = strcmp(op, "set") == 0;
+  if (!set && strcmp(op, "get") != 0) {
+    return usage_error("param: '%s' is not get, set or list%s", op, "");
+  }
+  long node;
+  double timeout_s;
+  if (bus_opts(&o, &node, &timeout_s) != 0) {
+    return RC_USAGE;
+  }
+  const fw_param_desc *d = NULL;
+  if (o.name != NULL) {
+    d = fw_param_by_name(o.name);
+    if (d == NULL) {
+      fprintf(stderr, "sparky-dyn: can: param: unknown name '%s' (sparky-dyn can param list)\n", o.name);
+      return RC_USAGE;
+    }
+  } else if (o.id != NULL) {
+    long id;
+    if (whole("--id", o.id, 0, 255, &id) != 0) {
+      return RC_USAGE;
+    }
+    d = fw_param_by_id((uint32_t)id);
+    if (d == NULL) {
+      fprintf(stderr, "sparky-dyn: can: param: no parameter has id %ld (sending anyway)\n", id);
+    }
+    static fw_param_desc unknown;
+    if (d == NULL) {
+      unknown.id = (uint8_t)id;
+      unknown.name = o.id;
+      unknown.unit = "";
+      d = &unknown;
+    }
+  } else {
+    fprintf(stderr, "sparky-dyn: can: param %s needs --name KEY (or --id N)\n", op);
+    return RC_USAGE;
+  }
+  float value = 0.0f;
+  if (set) {
+    double v;
+    if (need(o.value, "--value") != 0) {
+      return RC_USAGE;
+    }
+    char *end = NULL;
+    errno = 0;
+    v = strtod(o.value, &end);
+    if (o.value[0] == '\0' || *end != '\0') {
+      fprintf(stderr, "sparky-dyn: can: --value: '%s' is not a number\n", o.value);
+      return RC_USAGE;
+    }
+    value = (float)v; /* NaN and out-of-range values are sent: the node judges them */
+  }
+  int fd = can_sock_open(o.iface, 0);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  uint8_t token = token_now();
+  uint8_t data[8];
+  if (set) {
+    struct sparky_can_param_set_t m;
+    sparky_can_param_set_init(&m);
+    m.param_id = d->id;
+    m.token = token;
+    m.value = value;
+    sparky_can_param_set_pack(data, &m, 8);
+  } else {
+    struct sparky_can_param_get_t m;
+    sparky_can_param_get_init(&m);
+    m.param_id = d->id;
+    m.token = token;
+    sparky_can_param_get_pack(data, &m, 8);
+  }
+  can_msg f = frame(node, set ? SPARKY_CAN_PARAM_SET_FRAME_ID : SPARKY_CAN_PARAM_GET_FRAME_ID, data);
+  if (can_sock_send(fd, &f) != 0) {
+    close(fd);
+    return RC_RUNTIME;
+  }
+  can_msg rep;
+  reply_arg ra = {d->id, token};
+  int w = wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_PARAM_REPLY_FRAME_ID), reply_match, &ra,
+                   mono_s() + timeout_s, &rep);
+  close(fd);
+  if (w <= 0) {
+    if (w == 0) {
+      fprintf(stderr, "sparky-dyn: can: param %s %s: no ParamReply from node %ld within %g s\n", op, d->name, node,
+              timeout_s);
+    }
+    return RC_RUNTIME;
+  }
+  struct sparky_can_param_reply_t pr;
+  sparky_can_param_reply_unpack(&pr, rep.data, 8);
+  if (pr.status != FW_PARAM_OK) {
+    if (pr.status == FW_PARAM_INVALID) {
+      fprintf(stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s: %s (value in force: %.9g)\n", op,
+              d->name, node, status_name(pr.status), sparky_error_name((sparky_error)pr.error), (double)pr.value);
+    } else {
+      fprintf(stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s (value in force: %.9g)\n", op, d->name,
+              node, status_name(pr.status), (double)pr.value);
+    }
+    return RC_RUNTIME;
+  }
+  printf("%s = %.9g%s%s\n", d->name, (double)pr.value, d->unit[0] ? " " : "", d->unit);
+  return RC_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* monitor, log, decode                                                     */
+/* ------------------------------------------------------------------------ */
+
+static int limits(const can_opts *o, long *count, double *duration) {
+  *count = -1;
+  *duration = -1;
+  if ((o->count != NULL && whole("--count", o->count, 1, 1e12, count) != 0) ||
+      (o->duration != NULL && num("--duration", o->duration, 0, 1e9, duration) != 0)) {
+    return -1;
+  }
+  return 0;
+}
+
+static int cmd_monitor(const can_opts *o) {
+  long count;
+  double duration;
+  if (need(o->iface, "--iface") != 0 || limits(o, &count, &duration) != 0) {
+    return RC_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 1);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  catch_stop_signals();
+  double end = duration >= 0 ? mono_s() + duration : -1;
+  long n = 0;
+  int rc = RC_OK;
+  while (!g_stop && (count < 0 || n < count)) {
+    double left = end < 0 ? -1 : end - mono_s();
+    if (end >= 0 && left <= 0) {
+      break;
+    }
+    can_msg m;
+    int r = can_sock_recv(fd, &m, left);
+    if (r == -1) {
+      rc = RC_RUNTIME;
+      break;
+    }
+    if (r != 1) {
+      continue;
+    }
+    char log[64], desc[600];
+    can_format_log(&m, o->iface, log, sizeof log);
+    can_describe(&m, desc, sizeof desc);
+    printf("%s %s\n", log, desc);
+    fflush(stdout);
+    n++;
+  }
+  close(fd);
+  return rc;
+}
+
+static int cmd_log(const can_opts *o) {
+  long count;
+  double duration;
+  if (need(o->iface, "--iface") != 0 || need(o->output, "--output") != 0 || limits(o, &count, &duration) != 0) {
+    return RC_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 1);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  size_t len = strlen(o->output);
+  char *tmp = malloc(len + 16);
+  if (tmp == NULL) {
+    close(fd);
+    return RC_RUNTIME;
+  }
+  snprintf(tmp, len + 16, "%s.tmpXXXXXX", o->output);
+  int tfd = mkstemp(tmp);
+  FILE *out = tfd >= 0 ? fdopen(tfd, "w") : NULL;
+  if (out == NULL) {
+    fprintf(stderr, "sparky-dyn: can: log: cannot create %s: %s\n", tmp, strerror(errno));
+    if (tfd >= 0) {
+      close(tfd);
+      unlink(tmp);
+    }
+    free(tmp);
+    close(fd);
+    return RC_RUNTIME;
+  }
+  catch_stop_signals();
+  double end = duration >= 0 ? mono_s() + duration : -1;
+  long n = 0;
+  int rc = RC_OK;
+  while (!g_stop && (count < 0 || n < count)) {
+    double left = end < 0 ? -1 : end - mono_s();
+    if (end >= 0 && left <= 0) {
+      break;
+    }
+    can_msg m;
+    int r = can_sock_recv(fd, &m, left);
+    if (r == -1) {
+      rc = RC_RUNTIME;
+      break;
+    }
+    if (r != 1) {
+      continue;
+    }
+    char line[64];
+    can_format_log(&m, o->iface, line, sizeof line);
+    if (fprintf(out, "%s\n", line) < 0) {
+      rc = RC_RUNTIME;
+      break;
+    }
+    n++;
+  }
+  close(fd);
+  if (fclose(out) != 0 || rc != RC_OK) {
+    fprintf(stderr, "sparky-dyn: can: log: write error on %s; %s not written\n", tmp, o->output);
+    unlink(tmp);
+    free(tmp);
+    return RC_RUNTIME;
+  }
+  if (rename(tmp, o->output) != 0) {
+    fprintf(stderr, "sparky-dyn: can: log: rename %s -> %s: %s\n", tmp, o->output, strerror(errno));
+    unlink(tmp);
+    free(tmp);
+    return RC_RUNTIME;
+  }
+  free(tmp);
+  printf("logged %ld frame(s) to %s\n", n, o->output);
+  return RC_OK;
+}
+
+static int cmd_decode(const can_opts *o) {
+  FILE *in = stdin;
+  if (o->input != NULL && strcmp(o->input, "-") != 0) {
+    in = fopen(o->input, "r");
+    if (in == NULL) {
+      fprintf(stderr, "sparky-dyn: can: decode: %s: %s\n", o->input, strerror(errno));
+      return RC_RUNTIME;
+    }
+  }
+  char line[1024];
+  long lineno = 0, bad_lines = 0, undecoded = 0, frames = 0;
+  while (fgets(line, sizeof line, in) != NULL) {
+    lineno++;
+    line[strcspn(line, "\r\n")] = '\0';
+    const char *p = line + strspn(line, " \t");
+    if (*p == '\0' || *p == '#') {
+      continue;
+    }
+    can_msg m;
+    char iface[64];
+    if (can_parse_line(line, &m, iface, sizeof iface) != 0) {
+      fprintf(stderr, "sparky-dyn: can: decode: line %ld: not a candump line: %s\n", lineno, line);
+      bad_lines++;
+      continue;
+    }
+    frames++;
+    char log[64], desc[600];
+    can_format_log(&m, iface, log, sizeof log);
+    can_describe(&m, desc, sizeof desc);
+    if (strstr(desc, "unknown") != NULL || strstr(desc, "wrong length") != NULL || strstr(desc, "not a Sparky") ||
+        strstr(desc, "remote request") != NULL || strstr(desc, "!") != NULL) {
+      undecoded++;
+    }
+    printf("%s %s\n", log, desc);
+  }
+  int rd_err = ferror(in);
+  if (in != stdin) {
+    fclose(in);
+  }
+  if (rd_err) {
+    fprintf(stderr, "sparky-dyn: can: decode: read error\n");
+    return RC_RUNTIME;
+  }
+  if (o->strict) {
+    fprintf(stderr, "sparky-dyn: can: decode: %ld frame(s), %ld not decoded cleanly, %ld bad line(s)\n", frames,
+            undecoded, bad_lines);
+  }
+  return bad_lines > 0 || (o->strict && undecoded > 0) ? RC_RUNTIME : RC_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* estop, clear-faults, version                                             */
+/* ------------------------------------------------------------------------ */
+
+static int cmd_estop(const can_opts *o) {
+  long node = 0;
+  if (need(o->iface, "--iface") != 0) {
+    return RC_USAGE;
+  }
+  if (!o->all && (need(o->node, "--node (or --all)") != 0 || whole("--node", o->node, 1, 63, &node) != 0)) {
+    return RC_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 0);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  uint8_t d[8] = {0};
+  can_msg f = frame(node, o->all ? SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID : SPARKY_CAN_ESTOP_FRAME_ID, d);
+  if (o->all) {
+    f.id = SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID;
+  }
+  int rc = can_sock_send(fd, &f) == 0 ? RC_OK : RC_RUNTIME;
+  close(fd);
+  if (rc == RC_OK) {
+    printf(o->all ? "sent EstopBroadcast (every node)\n" : "sent Estop to node %ld\n", node);
+  }
+  return rc;
+}
+
+static int cmd_clear_faults(const can_opts *o) {
+  long node;
+  double timeout_s;
+  if (bus_opts(o, &node, &timeout_s) != 0) {
+    return RC_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 0);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  uint8_t d[8] = {(uint8_t)(o->clear_estop ? 1 : 0), 0, 0, 0, 0, 0, 0, 0};
+  can_msg f = frame(node, SPARKY_CAN_CLEAR_FAULTS_FRAME_ID, d);
+  int rc = can_sock_send(fd, &f) == 0 ? RC_OK : RC_RUNTIME;
+  if (rc == RC_OK) {
+    /* Report the state of the next heartbeat sent after the request. */
+    can_msg hb;
+    double t0 = mono_s();
+    int w = wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_HEARTBEAT_FRAME_ID), NULL, NULL, t0 + timeout_s, &hb);
+    if (w == 1) {
+      char desc[600];
+      can_describe(&hb, desc, sizeof desc);
+      printf("sent ClearFaults%s to node %ld; next %s\n", o->clear_estop ? " (ClearEstop)" : "", node, desc);
+    } else {
+      printf("sent ClearFaults%s to node %ld (no heartbeat seen within %g s)\n", o->clear_estop ? " (ClearEstop)" : "",
+             node, timeout_s);
+    }
+  }
+  close(fd);
+  return rc;
+}
+
+static int cmd_version(const can_opts *o) {
+  long node;
+  double timeout_s;
+  if (bus_opts(o, &node, &timeout_s) != 0) {
+    return RC_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 0);
+  if (fd < 0) {
+    return RC_RUNTIME;
+  }
+  uint8_t d[8] = {token_now(), 0, 0, 0, 0, 0, 0, 0};
+  can_msg f = frame(node, SPARKY_CAN_VERSION_GET_FRAME_ID, d);
+  if (can_sock_send(fd, &f) != 0) {
+    close(fd);
+    return RC_RUNTIME;
+  }
+  can_msg v;
+  int w = wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_VERSION_FRAME_ID), NULL, NULL, mono_s() + timeout_s, &v);
+  close(fd);
+  if (w != 1) {
+    if (w == 0) {
+      fprintf(stderr, "sparky-dyn: can: version: no Version frame from node %ld within %g s\n", node, timeout_s);
+    }
+    return RC_RUNTIME;
+  }
+  struct sparky_can_version_t m;
+  sparky_can_version_unpack(&m, v.data, 8);
+  printf("node %ld: protocol %u.%u, firmware %u.%u.%u, build %06x\n", node, (unsigned)m.protocol_major,
+         (unsigned)m.protocol_minor, (unsigned)m.firmware_major, (unsigned)m.firmware_minor,
+         (unsigned)m.firmware_patch, (unsigned)m.build_id);
+  return RC_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+
+static void usage(FILE *f) {
+  fprintf(f,
+          "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
+          "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
+          "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"
+          "       [--direction forward|rest|backward] [--seq S (default: node's echo + 1)]\n"
+          "       [--repeat N] [--period-ms P (10)] [--wait-reply] [--timeout S (1)]\n"
+          "       setpoint in N*m (torque) or m/s^2 (accel); --wait-reply waits for the\n"
+          "       TelemetryTorque echoing each seq and prints the latencies\n"
+          "  param get --iface I --node N --name KEY | --id ID [--timeout S]\n"
+          "  param set --iface I --node N --name KEY --value V [--timeout S]\n"
+          "  param list                      the parameter table (names, ids, units, limits)\n"
+          "  monitor --iface I [--count N] [--duration S]   one decoded line per frame\n"
+          "  log --iface I --output FILE [--count N] [--duration S]\n"
+          "       candump -L log format (canplayer -I FILE replays it); FILE appears when done\n"
+          "  decode [--input FILE|-] [--strict]   decode a candump log (-L or default format)\n"
+          "  estop --iface I (--node N | --all)\n"
+          "  clear-faults --iface I --node N [--clear-estop]\n"
+          "  version --iface I --node N [--timeout S]\n"
+          "exit status: 0 ok, 1 failure (no CAN, no reply, refused), 2 usage\n");
+}
+
+int cli_can_main(int argc, char **argv) {
+  if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
+    usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? RC_USAGE : RC_OK;
+  }
+  const char *sub = argv[1];
+  if (strcmp(sub, "param") == 0) {
+    return cmd_param(argc - 1, argv + 1);
+  }
+  can_opts o;
+  int r = parse_opts(argc, argv, 2, &o);
+  if (r != RC_OK) {
+    return r;
+  }
+  if (o.help) {
+    usage(stdout);
+    return RC_OK;
+  }
+  if (strcmp(sub, "send") == 0) {
+    return cmd_send(&o);
+  }
+  if (strcmp(sub, "monitor") == 0) {
+    return cmd_monitor(&o);
+  }
+  if (strcmp(sub, "log") == 0) {
+    return cmd_log(&o);
+  }
+  if (strcmp(sub, "decode") == 0) {
+    return cmd_decode(&o);
+  }
+  if (strcmp(sub, "estop") == 0) {
+    return cmd_estop(&o);
+  }
+  if (strcmp(sub, "clear-faults") == 0) {
+    return cmd_clear_faults(&o);
+  }
+  if (strcmp(sub, "version") == 0) {
+    return cmd_version(&o);
+  }
+  return usage_error("unknown subcommand '%s'%s", sub, "");
+}

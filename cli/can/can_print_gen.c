@@ -1,0 +1,365 @@
+/* can_print_gen.c - GENERATED from data/sparky.dbc by cli/can/gen_print.py; do not edit
+ * (run `make regen`).  See can_print_gen.h. */
+#include "can_print_gen.h"
+
+#include <stdio.h>
+
+#include "../../firmware/proto/sparky_can.h"
+
+/* Append to buf[0..n), keeping it terminated; k counts what fits. */
+#define ADD(...)                                                          \
+  do {                                                                    \
+    if (k < n) {                                                          \
+      int r_ = snprintf(buf + k, n - k, __VA_ARGS__);                     \
+      k = r_ < 0 ? n : (k + (size_t)r_ >= n ? n - 1 : k + (size_t)r_);   \
+    }                                                                     \
+  } while (0)
+
+static int fmt_estop_broadcast(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_estop_broadcast_t m;
+  size_t k = 0;
+  if (sparky_can_estop_broadcast_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Source=%llu%s", (unsigned long long)m.source, sparky_can_estop_broadcast_source_is_in_range(m.source) ? "" : "!");
+  return 0;
+}
+
+static int fmt_estop(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_estop_t m;
+  size_t k = 0;
+  if (sparky_can_estop_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Source=%llu%s", (unsigned long long)m.source, sparky_can_estop_source_is_in_range(m.source) ? "" : "!");
+  return 0;
+}
+
+static int fmt_fault(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_fault_t m;
+  size_t k = 0;
+  if (sparky_can_fault_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  switch ((long long)m.code) {
+  case 0: ADD(" Code=%s%s", "none", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  case 1: ADD(" Code=%s%s", "watchdog", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  case 2: ADD(" Code=%s%s", "params_invalid", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  case 3: ADD(" Code=%s%s", "bus_off", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  case 4: ADD(" Code=%s%s", "numeric", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  default: ADD(" Code=%lld%s", (long long)m.code, sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  }
+  ADD(" Active=%llu%s", (unsigned long long)m.active, sparky_can_fault_active_is_in_range(m.active) ? "" : "!");
+  ADD(" FaultBits=%llu%s", (unsigned long long)m.fault_bits, sparky_can_fault_fault_bits_is_in_range(m.fault_bits) ? "" : "!");
+  ADD(" FaultSeq=%llu%s", (unsigned long long)m.fault_seq, sparky_can_fault_fault_seq_is_in_range(m.fault_seq) ? "" : "!");
+  ADD(" Detail=%llu%s", (unsigned long long)m.detail, sparky_can_fault_detail_is_in_range(m.detail) ? "" : "!");
+  return 0;
+}
+
+static int fmt_heartbeat(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_heartbeat_t m;
+  size_t k = 0;
+  if (sparky_can_heartbeat_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  switch ((long long)m.state) {
+  case 0: ADD(" State=%s%s", "boot", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  case 1: ADD(" State=%s%s", "idle", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  case 2: ADD(" State=%s%s", "active", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  case 3: ADD(" State=%s%s", "fault", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  case 4: ADD(" State=%s%s", "estop", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  default: ADD(" State=%lld%s", (long long)m.state, sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  }
+  switch ((long long)m.control_mode) {
+  case 0: ADD(" ControlMode=%s%s", "idle", sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
+  case 1: ADD(" ControlMode=%s%s", "torque", sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
+  case 2: ADD(" ControlMode=%s%s", "accel", sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
+  default: ADD(" ControlMode=%lld%s", (long long)m.control_mode, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
+  }
+  ADD(" WatchdogExpired=%llu%s", (unsigned long long)m.watchdog_expired, sparky_can_heartbeat_watchdog_expired_is_in_range(m.watchdog_expired) ? "" : "!");
+  ADD(" HbSeq=%llu%s", (unsigned long long)m.hb_seq, sparky_can_heartbeat_hb_seq_is_in_range(m.hb_seq) ? "" : "!");
+  ADD(" CmdSeqEcho=%llu%s", (unsigned long long)m.cmd_seq_echo, sparky_can_heartbeat_cmd_seq_echo_is_in_range(m.cmd_seq_echo) ? "" : "!");
+  ADD(" FaultBits=%llu%s", (unsigned long long)m.fault_bits, sparky_can_heartbeat_fault_bits_is_in_range(m.fault_bits) ? "" : "!");
+  ADD(" LimiterBits=%llu%s", (unsigned long long)m.limiter_bits, sparky_can_heartbeat_limiter_bits_is_in_range(m.limiter_bits) ? "" : "!");
+  ADD(" Uptime=%.6gs%s", (double)sparky_can_heartbeat_uptime_decode(m.uptime), sparky_can_heartbeat_uptime_is_in_range(m.uptime) ? "" : "!");
+  return 0;
+}
+
+static int fmt_command(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_command_t m;
+  size_t k = 0;
+  if (sparky_can_command_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  switch ((long long)m.mode) {
+  case 0: ADD(" Mode=%s%s", "idle", sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
+  case 1: ADD(" Mode=%s%s", "torque", sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
+  case 2: ADD(" Mode=%s%s", "accel", sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
+  default: ADD(" Mode=%lld%s", (long long)m.mode, sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
+  }
+  switch ((long long)m.contact_mode) {
+  case 0: ADD(" ContactMode=%s%s", "push", sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
+  case 1: ADD(" ContactMode=%s%s", "lift_push", sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
+  case 2: ADD(" ContactMode=%s%s", "lift_pull", sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
+  default: ADD(" ContactMode=%lld%s", (long long)m.contact_mode, sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
+  }
+  switch ((long long)m.direction) {
+  case 0: ADD(" Direction=%s%s", "rest", sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
+  case 1: ADD(" Direction=%s%s", "forward", sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
+  case 2: ADD(" Direction=%s%s", "backward", sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
+  default: ADD(" Direction=%lld%s", (long long)m.direction, sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
+  }
+  ADD(" Seq=%llu%s", (unsigned long long)m.seq, sparky_can_command_seq_is_in_range(m.seq) ? "" : "!");
+  if (m.mode == 1) {
+    ADD(" TorqueSetpoint=%.6gNm%s", (double)sparky_can_command_torque_setpoint_decode(m.torque_setpoint), sparky_can_command_torque_setpoint_is_in_range(m.torque_setpoint) ? "" : "!");
+  }
+  if (m.mode == 2) {
+    ADD(" AccelSetpoint=%.6gm/s^2%s", (double)sparky_can_command_accel_setpoint_decode(m.accel_setpoint), sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint) ? "" : "!");
+  }
+  ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), sparky_can_command_theta_is_in_range(m.theta) ? "" : "!");
+  ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), sparky_can_command_phi_is_in_range(m.phi) ? "" : "!");
+  return 0;
+}
+
+static int fmt_clear_faults(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_clear_faults_t m;
+  size_t k = 0;
+  if (sparky_can_clear_faults_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" ClearEstop=%llu%s", (unsigned long long)m.clear_estop, sparky_can_clear_faults_clear_estop_is_in_range(m.clear_estop) ? "" : "!");
+  return 0;
+}
+
+static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_set_t m;
+  size_t k = 0;
+  if (sparky_can_param_set_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, sparky_can_param_set_param_id_is_in_range(m.param_id) ? "" : "!");
+  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_param_set_token_is_in_range(m.token) ? "" : "!");
+  ADD(" Value=%.9g%s", (double)m.value, sparky_can_param_set_value_is_in_range(m.value) ? "" : "!");
+  return 0;
+}
+
+static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_get_t m;
+  size_t k = 0;
+  if (sparky_can_param_get_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, sparky_can_param_get_param_id_is_in_range(m.param_id) ? "" : "!");
+  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_param_get_token_is_in_range(m.token) ? "" : "!");
+  return 0;
+}
+
+static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_reply_t m;
+  size_t k = 0;
+  if (sparky_can_param_reply_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, sparky_can_param_reply_param_id_is_in_range(m.param_id) ? "" : "!");
+  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_param_reply_token_is_in_range(m.token) ? "" : "!");
+  switch ((long long)m.status) {
+  case 0: ADD(" Status=%s%s", "ok", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 1: ADD(" Status=%s%s", "unknown_id", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 2: ADD(" Status=%s%s", "not_finite", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 3: ADD(" Status=%s%s", "out_of_range", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 4: ADD(" Status=%s%s", "invalid", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 5: ADD(" Status=%s%s", "wrong_state", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 6: ADD(" Status=%s%s", "read_only", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  default: ADD(" Status=%lld%s", (long long)m.status, sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  }
+  ADD(" Error=%llu%s", (unsigned long long)m.error, sparky_can_param_reply_error_is_in_range(m.error) ? "" : "!");
+  ADD(" Value=%.9g%s", (double)m.value, sparky_can_param_reply_value_is_in_range(m.value) ? "" : "!");
+  return 0;
+}
+
+static int fmt_version_get(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_version_get_t m;
+  size_t k = 0;
+  if (sparky_can_version_get_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_version_get_token_is_in_range(m.token) ? "" : "!");
+  return 0;
+}
+
+static int fmt_version(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_version_t m;
+  size_t k = 0;
+  if (sparky_can_version_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" ProtocolMajor=%llu%s", (unsigned long long)m.protocol_major, sparky_can_version_protocol_major_is_in_range(m.protocol_major) ? "" : "!");
+  ADD(" ProtocolMinor=%llu%s", (unsigned long long)m.protocol_minor, sparky_can_version_protocol_minor_is_in_range(m.protocol_minor) ? "" : "!");
+  ADD(" FirmwareMajor=%llu%s", (unsigned long long)m.firmware_major, sparky_can_version_firmware_major_is_in_range(m.firmware_major) ? "" : "!");
+  ADD(" FirmwareMinor=%llu%s", (unsigned long long)m.firmware_minor, sparky_can_version_firmware_minor_is_in_range(m.firmware_minor) ? "" : "!");
+  ADD(" FirmwarePatch=%llu%s", (unsigned long long)m.firmware_patch, sparky_can_version_firmware_patch_is_in_range(m.firmware_patch) ? "" : "!");
+  ADD(" BuildId=%llu%s", (unsigned long long)m.build_id, sparky_can_version_build_id_is_in_range(m.build_id) ? "" : "!");
+  return 0;
+}
+
+static int fmt_telemetry_torque(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_telemetry_torque_t m;
+  size_t k = 0;
+  if (sparky_can_telemetry_torque_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" TorqueApplied=%.6gNm%s", (double)sparky_can_telemetry_torque_torque_applied_decode(m.torque_applied), sparky_can_telemetry_torque_torque_applied_is_in_range(m.torque_applied) ? "" : "!");
+  ADD(" TorqueRequested=%.6gNm%s", (double)sparky_can_telemetry_torque_torque_requested_decode(m.torque_requested), sparky_can_telemetry_torque_torque_requested_is_in_range(m.torque_requested) ? "" : "!");
+  ADD(" AccelPredicted=%.6gm/s^2%s", (double)sparky_can_telemetry_torque_accel_predicted_decode(m.accel_predicted), sparky_can_telemetry_torque_accel_predicted_is_in_range(m.accel_predicted) ? "" : "!");
+  ADD(" CmdSeqEcho=%llu%s", (unsigned long long)m.cmd_seq_echo, sparky_can_telemetry_torque_cmd_seq_echo_is_in_range(m.cmd_seq_echo) ? "" : "!");
+  ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, sparky_can_telemetry_torque_tlm_seq_is_in_range(m.tlm_seq) ? "" : "!");
+  return 0;
+}
+
+static int fmt_telemetry_forces(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_telemetry_forces_t m;
+  size_t k = 0;
+  if (sparky_can_telemetry_forces_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" FLx=%.6gN%s", (double)sparky_can_telemetry_forces_f_lx_decode(m.f_lx), sparky_can_telemetry_forces_f_lx_is_in_range(m.f_lx) ? "" : "!");
+  ADD(" FLy=%.6gN%s", (double)sparky_can_telemetry_forces_f_ly_decode(m.f_ly), sparky_can_telemetry_forces_f_ly_is_in_range(m.f_ly) ? "" : "!");
+  ADD(" FOx=%.6gN%s", (double)sparky_can_telemetry_forces_f_ox_decode(m.f_ox), sparky_can_telemetry_forces_f_ox_is_in_range(m.f_ox) ? "" : "!");
+  ADD(" FOy=%.6gN%s", (double)sparky_can_telemetry_forces_f_oy_decode(m.f_oy), sparky_can_telemetry_forces_f_oy_is_in_range(m.f_oy) ? "" : "!");
+  return 0;
+}
+
+static int fmt_telemetry_margins_a(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_telemetry_margins_a_t m;
+  size_t k = 0;
+  if (sparky_can_telemetry_margins_a_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" MarginFloor=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_floor_decode(m.margin_floor), sparky_can_telemetry_margins_a_margin_floor_is_in_range(m.margin_floor) ? "" : "!");
+  ADD(" MarginContact=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_contact_decode(m.margin_contact), sparky_can_telemetry_margins_a_margin_contact_is_in_range(m.margin_contact) ? "" : "!");
+  ADD(" MarginContactDir=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_contact_dir_decode(m.margin_contact_dir), sparky_can_telemetry_margins_a_margin_contact_dir_is_in_range(m.margin_contact_dir) ? "" : "!");
+  ADD(" MarginSlip=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_slip_decode(m.margin_slip), sparky_can_telemetry_margins_a_margin_slip_is_in_range(m.margin_slip) ? "" : "!");
+  return 0;
+}
+
+static int fmt_telemetry_margins_b(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_telemetry_margins_b_t m;
+  size_t k = 0;
+  if (sparky_can_telemetry_margins_b_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" MarginTipFront=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_tip_front_decode(m.margin_tip_front), sparky_can_telemetry_margins_b_margin_tip_front_is_in_range(m.margin_tip_front) ? "" : "!");
+  ADD(" MarginTipBack=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_tip_back_decode(m.margin_tip_back), sparky_can_telemetry_margins_b_margin_tip_back_is_in_range(m.margin_tip_back) ? "" : "!");
+  ADD(" MarginTorque=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_torque_decode(m.margin_torque), sparky_can_telemetry_margins_b_margin_torque_is_in_range(m.margin_torque) ? "" : "!");
+  ADD(" MarginStick=%.6gN%s", (double)sparky_can_telemetry_margins_b_margin_stick_decode(m.margin_stick), sparky_can_telemetry_margins_b_margin_stick_is_in_range(m.margin_stick) ? "" : "!");
+  return 0;
+}
+
+static int fmt_telemetry_range(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_telemetry_range_t m;
+  size_t k = 0;
+  if (sparky_can_telemetry_range_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" TorqueLo=%.6gNm%s", (double)sparky_can_telemetry_range_torque_lo_decode(m.torque_lo), sparky_can_telemetry_range_torque_lo_is_in_range(m.torque_lo) ? "" : "!");
+  ADD(" TorqueHi=%.6gNm%s", (double)sparky_can_telemetry_range_torque_hi_decode(m.torque_hi), sparky_can_telemetry_range_torque_hi_is_in_range(m.torque_hi) ? "" : "!");
+  ADD(" LoBits=%llu%s", (unsigned long long)m.lo_bits, sparky_can_telemetry_range_lo_bits_is_in_range(m.lo_bits) ? "" : "!");
+  ADD(" HiBits=%llu%s", (unsigned long long)m.hi_bits, sparky_can_telemetry_range_hi_bits_is_in_range(m.hi_bits) ? "" : "!");
+  return 0;
+}
+
+static int fmt_bus_health(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_bus_health_t m;
+  size_t k = 0;
+  if (sparky_can_bus_health_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" TxErrors=%llu%s", (unsigned long long)m.tx_errors, sparky_can_bus_health_tx_errors_is_in_range(m.tx_errors) ? "" : "!");
+  ADD(" RxErrors=%llu%s", (unsigned long long)m.rx_errors, sparky_can_bus_health_rx_errors_is_in_range(m.rx_errors) ? "" : "!");
+  ADD(" BusOffCount=%llu%s", (unsigned long long)m.bus_off_count, sparky_can_bus_health_bus_off_count_is_in_range(m.bus_off_count) ? "" : "!");
+  ADD(" RxOverrun=%llu%s", (unsigned long long)m.rx_overrun, sparky_can_bus_health_rx_overrun_is_in_range(m.rx_overrun) ? "" : "!");
+  ADD(" TxFailures=%llu%s", (unsigned long long)m.tx_failures, sparky_can_bus_health_tx_failures_is_in_range(m.tx_failures) ? "" : "!");
+  return 0;
+}
+
+static int fmt_rejects(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_rejects_t m;
+  size_t k = 0;
+  if (sparky_can_rejects_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" RejDlc=%llu%s", (unsigned long long)m.rej_dlc, sparky_can_rejects_rej_dlc_is_in_range(m.rej_dlc) ? "" : "!");
+  ADD(" RejUnknownId=%llu%s", (unsigned long long)m.rej_unknown_id, sparky_can_rejects_rej_unknown_id_is_in_range(m.rej_unknown_id) ? "" : "!");
+  ADD(" RejFormat=%llu%s", (unsigned long long)m.rej_format, sparky_can_rejects_rej_format_is_in_range(m.rej_format) ? "" : "!");
+  ADD(" RejNotFinite=%llu%s", (unsigned long long)m.rej_not_finite, sparky_can_rejects_rej_not_finite_is_in_range(m.rej_not_finite) ? "" : "!");
+  ADD(" RejRange=%llu%s", (unsigned long long)m.rej_range, sparky_can_rejects_rej_range_is_in_range(m.rej_range) ? "" : "!");
+  ADD(" RejState=%llu%s", (unsigned long long)m.rej_state, sparky_can_rejects_rej_state_is_in_range(m.rej_state) ? "" : "!");
+  ADD(" RejSeq=%llu%s", (unsigned long long)m.rej_seq, sparky_can_rejects_rej_seq_is_in_range(m.rej_seq) ? "" : "!");
+  ADD(" RejOverrun=%llu%s", (unsigned long long)m.rej_overrun, sparky_can_rejects_rej_overrun_is_in_range(m.rej_overrun) ? "" : "!");
+  return 0;
+}
+
+static int fmt_timing(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_timing_t m;
+  size_t k = 0;
+  if (sparky_can_timing_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" UptimeMs=%llums%s", (unsigned long long)m.uptime_ms, sparky_can_timing_uptime_ms_is_in_range(m.uptime_ms) ? "" : "!");
+  ADD(" TickCycles=%llucycles%s", (unsigned long long)m.tick_cycles, sparky_can_timing_tick_cycles_is_in_range(m.tick_cycles) ? "" : "!");
+  ADD(" TickCyclesMax=%llucycles%s", (unsigned long long)m.tick_cycles_max, sparky_can_timing_tick_cycles_max_is_in_range(m.tick_cycles_max) ? "" : "!");
+  return 0;
+}
+
+const char *can_print_name(uint32_t frame_id) {
+  switch (frame_id) {
+  case 0x000u: return "EstopBroadcast";
+  case 0x020u: return "Estop";
+  case 0x021u: return "Fault";
+  case 0x022u: return "Heartbeat";
+  case 0x023u: return "Command";
+  case 0x024u: return "ClearFaults";
+  case 0x025u: return "ParamSet";
+  case 0x026u: return "ParamGet";
+  case 0x027u: return "ParamReply";
+  case 0x028u: return "VersionGet";
+  case 0x029u: return "Version";
+  case 0x02au: return "TelemetryTorque";
+  case 0x02bu: return "TelemetryForces";
+  case 0x02cu: return "TelemetryMarginsA";
+  case 0x02du: return "TelemetryMarginsB";
+  case 0x02eu: return "TelemetryRange";
+  case 0x02fu: return "BusHealth";
+  case 0x030u: return "Rejects";
+  case 0x031u: return "Timing";
+  default: return NULL;
+  }
+}
+
+int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char *buf, size_t n) {
+  if (n > 0) {
+    buf[0] = '\0';
+  }
+  switch (frame_id) {
+  case 0x000u: return dlc == 8 ? fmt_estop_broadcast(data, buf, n) : -2;
+  case 0x020u: return dlc == 8 ? fmt_estop(data, buf, n) : -2;
+  case 0x021u: return dlc == 8 ? fmt_fault(data, buf, n) : -2;
+  case 0x022u: return dlc == 8 ? fmt_heartbeat(data, buf, n) : -2;
+  case 0x023u: return dlc == 8 ? fmt_command(data, buf, n) : -2;
+  case 0x024u: return dlc == 8 ? fmt_clear_faults(data, buf, n) : -2;
+  case 0x025u: return dlc == 8 ? fmt_param_set(data, buf, n) : -2;
+  case 0x026u: return dlc == 8 ? fmt_param_get(data, buf, n) : -2;
+  case 0x027u: return dlc == 8 ? fmt_param_reply(data, buf, n) : -2;
+  case 0x028u: return dlc == 8 ? fmt_version_get(data, buf, n) : -2;
+  case 0x029u: return dlc == 8 ? fmt_version(data, buf, n) : -2;
+  case 0x02au: return dlc == 8 ? fmt_telemetry_torque(data, buf, n) : -2;
+  case 0x02bu: return dlc == 8 ? fmt_telemetry_forces(data, buf, n) : -2;
+  case 0x02cu: return dlc == 8 ? fmt_telemetry_margins_a(data, buf, n) : -2;
+  case 0x02du: return dlc == 8 ? fmt_telemetry_margins_b(data, buf, n) : -2;
+  case 0x02eu: return dlc == 8 ? fmt_telemetry_range(data, buf, n) : -2;
+  case 0x02fu: return dlc == 8 ? fmt_bus_health(data, buf, n) : -2;
+  case 0x030u: return dlc == 8 ? fmt_rejects(data, buf, n) : -2;
+  case 0x031u: return dlc == 8 ? fmt_timing(data, buf, n) : -2;
+  default: return -1;
+  }
+}

@@ -1,0 +1,312 @@
+/* can_sock.c - see can_sock.h. */
+#include "can_sock.h"
+
+#include <ctype.h>
+#include <errno.h>
+#include <linux/can.h>
+#include <linux/can/raw.h>
+#include <net/if.h>
+#include <poll.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/ioctl.h>
+#include <sys/socket.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "../../firmware/core/fw_core.h"
+#include "can_print_gen.h"
+
+double can_now_s(void) {
+  struct timespec ts;
+  clock_gettime(CLOCK_REALTIME, &ts);
+  return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+int can_sock_open(const char *iface, int want_errors) {
+  int fd = socket(PF_CAN, SOCK_RAW | SOCK_CLOEXEC, CAN_RAW);
+  if (fd < 0) {
+    int e = errno;
+    if (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) {
+      fprintf(stderr,
+              "sparky-dyn: can: cannot create a CAN socket: %s (this kernel has no SocketCAN support; "
+              "load the can and can_raw modules, or run inside the vcan test VM)\n",
+              strerror(e));
+    } else {
+      fprintf(stderr, "sparky-dyn: can: socket(PF_CAN): %s\n", strerror(e));
+    }
+    return -1;
+  }
+  struct ifreq ifr;
+  memset(&ifr, 0, sizeof ifr);
+  unsigned idx = if_nametoindex(iface);
+  if (idx == 0 || strlen(iface) >= sizeof ifr.ifr_name) {
+    fprintf(stderr,
+            "sparky-dyn: can: %s: no such interface (for a virtual bus: ip link add dev %s type vcan && "
+            "ip link set %s up)\n",
+            iface, iface, iface);
+    close(fd);
+    return -1;
+  }
+  memcpy(ifr.ifr_name, iface, strlen(iface));
+  if (ioctl(fd, SIOCGIFFLAGS, &ifr) == 0 && !(ifr.ifr_flags & IFF_UP)) {
+    fprintf(stderr, "sparky-dyn: can: %s: interface is down (ip link set %s up)\n", iface, iface);
+    close(fd);
+    return -1;
+  }
+  if (want_errors) {
+    can_err_mask_t em = CAN_ERR_MASK;
+    (void)setsockopt(fd, SOL_CAN_RAW, CAN_RAW_ERR_FILTER, &em, sizeof em);
+  }
+  struct sockaddr_can addr;
+  memset(&addr, 0, sizeof addr);
+  addr.can_family = AF_CAN;
+  addr.can_ifindex = (int)idx;
+  if (bind(fd, (struct sockaddr *)&addr, sizeof addr) != 0) {
+    fprintf(stderr, "sparky-dyn: can: bind %s: %s\n", iface, strerror(errno));
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+int can_sock_send(int fd, const can_msg *m) {
+  struct can_frame cf;
+  memset(&cf, 0, sizeof cf);
+  cf.can_id = m->id | (m->ext ? CAN_EFF_FLAG : 0u) | (m->rtr ? CAN_RTR_FLAG : 0u);
+  cf.can_dlc = m->dlc > 8 ? 8 : m->dlc;
+  memcpy(cf.data, m->data, 8);
+  for (int tries = 0; tries < 100; ++tries) {
+    ssize_t n = write(fd, &cf, sizeof cf);
+    if (n == (ssize_t)sizeof cf) {
+      return 0;
+    }
+    if (n < 0 && errno == ENOBUFS) {
+      struct timespec ts = {0, 1000000}; /* TX queue full: wait 1 ms and retry */
+      nanosleep(&ts, NULL);
+      continue;
+    }
+    fprintf(stderr, "sparky-dyn: can: send: %s\n", n < 0 ? strerror(errno) : "short write");
+    return -1;
+  }
+  fprintf(stderr, "sparky-dyn: can: send: transmit queue full for 100 ms (is anyone acknowledging?)\n");
+  return -1;
+}
+
+int can_sock_recv(int fd, can_msg *m, double timeout_s) {
+  struct pollfd p = {fd, POLLIN, 0};
+  int ms = timeout_s < 0 ? -1 : (int)(timeout_s * 1000.0 + 0.999);
+  int r = poll(&p, 1, ms);
+  if (r < 0) {
+    if (errno == EINTR) {
+      return -2;
+    }
+    fprintf(stderr, "sparky-dyn: can: poll: %s\n", strerror(errno));
+    return -1;
+  }
+  if (r == 0) {
+    return 0;
+  }
+  struct can_frame cf;
+  ssize_t n = read(fd, &cf, sizeof cf);
+  if (n < 0) {
+    if (errno == EINTR) {
+      return -2;
+    }
+    fprintf(stderr, "sparky-dyn: can: read: %s\n", strerror(errno));
+    return -1;
+  }
+  if (n != (ssize_t)sizeof cf) {
+    return 0; /* not a classic frame */
+  }
+  memset(m, 0, sizeof *m);
+  m->ext = (cf.can_id & CAN_EFF_FLAG) != 0;
+  m->rtr = (cf.can_id & CAN_RTR_FLAG) != 0;
+  m->err = (cf.can_id & CAN_ERR_FLAG) != 0;
+  m->id = cf.can_id & (m->ext || m->err ? CAN_EFF_MASK : CAN_SFF_MASK);
+  m->dlc = cf.can_dlc > 8 ? 8 : cf.can_dlc;
+  memcpy(m->data, cf.data, 8);
+  m->t_s = can_now_s();
+  return 1;
+}
+
+void can_format_log(const can_msg *m, const char *iface, char *buf, size_t n) {
+  char id[16];
+  if (m->err) {
+    snprintf(id, sizeof id, "%08X", (unsigned)(m->id | CAN_ERR_FLAG));
+  } else if (m->ext) {
+    snprintf(id, sizeof id, "%08X", (unsigned)m->id);
+  } else {
+    snprintf(id, sizeof id, "%03X", (unsigned)m->id);
+  }
+  char data[24] = "R";
+  if (!m->rtr) {
+    for (unsigned i = 0; i < m->dlc && i < 8; ++i) {
+      snprintf(data + 2 * i, sizeof data - 2 * i, "%02X", m->data[i]);
+    }
+    data[2 * (m->dlc > 8 ? 8 : m->dlc)] = '\0';
+  }
+  double sec = 0.0;
+  double frac = 0.0;
+  long long whole = (long long)m->t_s;
+  sec = (double)whole;
+  frac = m->t_s - sec;
+  long long us = (long long)(frac * 1e6 + 0.5);
+  if (us >= 1000000) {
+    whole++;
+    us -= 1000000;
+  }
+  snprintf(buf, n, "(%lld.%06lld) %s %s#%s", whole, us, iface, id, data);
+}
+
+static int hexval(int c) {
+  if (c >= '0' && c <= '9') {
+    return c - '0';
+  }
+  c = tolower(c);
+  return c >= 'a' && c <= 'f' ? c - 'a' + 10 : -1;
+}
+
+/* "ID#DATA" of the log format. */
+static int parse_frame_token(const char *s, can_msg *m) {
+  const char *hash = strchr(s, '#');
+  if (hash == NULL) {
+    return -1;
+  }
+  size_t idlen = (size_t)(hash - s);
+  if (idlen != 3 && idlen != 8) {
+    return -1;
+  }
+  uint32_t id = 0;
+  for (size_t i = 0; i < idlen; ++i) {
+    int v = hexval((unsigned char)s[i]);
+    if (v < 0) {
+      return -1;
+    }
+    id = id << 4 | (uint32_t)v;
+  }
+  memset(m->data, 0, sizeof m->data);
+  m->err = idlen == 8 && (id & CAN_ERR_FLAG) != 0;
+  m->ext = idlen == 8 && !m->err;
+  m->id = id & (idlen == 8 ? CAN_EFF_MASK : CAN_SFF_MASK);
+  const char *d = hash + 1;
+  if (*d == 'R' || *d == 'r') {
+    m->rtr = 1;
+    m->dlc = (uint8_t)(isdigit((unsigned char)d[1]) ? d[1] - '0' : 0);
+    return 0;
+  }
+  m->rtr = 0;
+  unsigned k = 0;
+  while (d[0] != '\0' && !isspace((unsigned char)d[0])) {
+    if (d[0] == '.') {
+      ++d;
+      continue;
+    }
+    int hi = hexval((unsigned char)d[0]);
+    int lo = d[1] != '\0' ? hexval((unsigned char)d[1]) : -1;
+    if (hi < 0 || lo < 0 || k >= 8) {
+      return -1;
+    }
+    m->data[k++] = (uint8_t)(hi << 4 | lo);
+    d += 2;
+  }
+  m->dlc = (uint8_t)k;
+  return 0;
+}
+
+int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n) {
+  memset(m, 0, sizeof *m);
+  const char *p = line;
+  while (isspace((unsigned char)*p)) {
+    ++p;
+  }
+  char ifbuf[64] = "";
+  if (*p == '(') {
+    char *end = NULL;
+    m->t_s = strtod(p + 1, &end);
+    if (end == NULL || *end != ')') {
+      return -1;
+    }
+    char tok[64];
+    if (sscanf(end + 1, " %63s %63s", ifbuf, tok) != 2 || parse_frame_token(tok, m) != 0) {
+      return -1;
+    }
+  } else if (*p != '\0' && *p != '#') {
+    /* default candump format: IFACE ID [N] DD DD .. */
+    char idtok[16];
+    unsigned dlc = 0;
+    int used = 0;
+    if (sscanf(p, "%63s %15s [%u]%n", ifbuf, idtok, &dlc, &used) != 3 || dlc > 8) {
+      return -1;
+    }
+    size_t idlen = strlen(idtok);
+    if (idlen != 3 && idlen != 8) {
+      return -1;
+    }
+    uint32_t id = 0;
+    for (size_t i = 0; i < idlen; ++i) {
+      int v = hexval((unsigned char)idtok[i]);
+      if (v < 0) {
+        return -1;
+      }
+      id = id << 4 | (uint32_t)v;
+    }
+    m->ext = idlen == 8;
+    m->id = id;
+    m->dlc = (uint8_t)dlc;
+    const char *q = p + used;
+    while (isspace((unsigned char)*q)) {
+      ++q;
+    }
+    if (strncmp(q, "remote request", 14) == 0) {
+      m->rtr = 1;
+    } else {
+      for (unsigned i = 0; i < dlc; ++i) {
+        unsigned b;
+        int nn = 0;
+        if (sscanf(q, " %2x%n", &b, &nn) != 1) {
+          return -1;
+        }
+        m->data[i] = (uint8_t)b;
+        q += nn;
+      }
+    }
+  } else {
+    return -1;
+  }
+  if (iface != NULL && iface_n > 0) {
+    snprintf(iface, iface_n, "%s", ifbuf);
+  }
+  return 0;
+}
+
+void can_describe(const can_msg *m, char *buf, size_t n) {
+  if (m->err) {
+    snprintf(buf, n, "error frame (class 0x%08X)", (unsigned)m->id);
+    return;
+  }
+  if (m->ext) {
+    snprintf(buf, n, "extended id: not a Sparky frame");
+    return;
+  }
+  uint32_t node = m->id >> FW_NODE_SHIFT;
+  uint32_t cmd = m->id & FW_CMD_MASK;
+  uint32_t dbc_id = node == 0 ? m->id : (0x20u | cmd);
+  const char *name = can_print_name(dbc_id);
+  if (name == NULL) {
+    snprintf(buf, n, "node=%u unknown command id 0x%02X", (unsigned)node, (unsigned)cmd);
+    return;
+  }
+  if (m->rtr) {
+    snprintf(buf, n, "node=%u %s: remote request (not used by the protocol)", (unsigned)node, name);
+    return;
+  }
+  char sig[512];
+  int r = can_print_signals(dbc_id, m->data, m->dlc, sig, sizeof sig);
+  if (r == -2) {
+    snprintf(buf, n, "node=%u %s: wrong length %u (expected 8)", (unsigned)node, name, (unsigned)m->dlc);
+  } else {
+    snprintf(buf, n, "node=%u %s%s", (unsigned)node, name, sig);
+  }
+}

@@ -1,0 +1,101 @@
+#!/usr/bin/env bash
+# test_can_cli.sh SPARKY_CAN PYTHON DBC - end-to-end tests of the host tools
+# (`sparky-dyn can ...`, through the driver that links cli/can/ alone) that
+# need no CAN bus: usage errors, the clear error where the kernel has no CAN
+# (or the interface does not exist), the parameter table, and decoding of
+# candump logs checked against cantools decoding the same log with the DBC.
+# Prints one line per test and "N passed, N failed".
+set -u
+T=$1 PY=$2 DBC=$3
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0 fail=0
+ok() { echo "ok: $*"; pass=$((pass + 1)); }
+ko() { echo "FAIL: $*"; fail=$((fail + 1)); }
+
+# expect RC PATTERN NAME -- ARGS: exit status RC and PATTERN (grep -E) in stdout+stderr.
+expect() {
+  local rc=$1 pat=$2 name=$3
+  shift 4
+  local out got
+  out=$("$T" "$@" 2>&1)
+  got=$?
+  if [ "$got" -eq "$rc" ] && echo "$out" | grep -Eq -- "$pat"; then ok "$name"; else ko "$name (rc=$got, want $rc; output: $(echo "$out" | head -c 300))"; fi
+}
+
+expect 2 "usage: sparky-dyn can" "no subcommand is a usage error" --
+expect 0 "param get --iface" "help" -- --help
+expect 2 "unknown subcommand" "unknown subcommand" -- frobnicate
+expect 2 "--iface is required" "send without --iface" -- send --node 1 --mode idle
+expect 2 "not a number in \[1, 63\]" "node out of range" -- send --iface vcan0 --node 64 --mode idle
+expect 2 "not one of idle torque accel" "bad mode" -- send --iface vcan0 --node 1 --mode fast
+expect 2 "setpoint.*required" "torque without setpoint" -- send --iface vcan0 --node 1 --mode torque
+expect 2 "not a number in \[-300, 300\]" "torque setpoint beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 301
+expect 2 "theta.*not a number" "theta beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --theta 0
+expect 2 "unknown name 'nope'" "param get unknown name" -- param get --iface vcan0 --node 1 --name nope
+expect 2 "--value is required" "param set without value" -- param set --iface vcan0 --node 1 --name T_max
+expect 2 "needs get, set or list" "param without operation" -- param
+expect 0 "^13 +T_max +Nm" "param list has T_max" -- param list
+expect 0 "^39 +node_id .*read-only" "param list has read-only node_id" -- param list
+expect 2 "needs a value" "option without value" -- monitor --iface
+expect 2 "--output is required" "log without --output" -- log --iface vcan0
+
+# No CAN in this kernel (or no such interface): a clear error and status 1.
+for sub in "send --iface sparkytest0 --node 1 --mode idle --seq 1" "param get --iface sparkytest0 --node 1 --name T_max" \
+           "monitor --iface sparkytest0 --count 1" "version --iface sparkytest0 --node 1" "estop --iface sparkytest0 --all" \
+           "clear-faults --iface sparkytest0 --node 1"; do
+  # shellcheck disable=SC2086
+  expect 1 "no SocketCAN support|no such interface" "clear error: $sub" -- $sub
+done
+expect 1 "no SocketCAN support|no such interface" "log: clear error, no file left" -- log --iface sparkytest0 --output "$tmp/never.log"
+if ls "$tmp" | grep -q never; then ko "log left a file behind"; else ok "log left no partial file"; fi
+
+# Decoding: frames made by cantools (an independent encoder) from the DBC.
+"$PY" - "$DBC" > "$tmp/in.log" <<'PYEOF' || ko "cantools could not encode the test frames"
+import sys, cantools
+db = cantools.database.load_file(sys.argv[1])
+def line(t, name, sig, node=1):
+    m = db.get_message_by_name(name)
+    data = m.encode(sig)
+    fid = m.frame_id if m.frame_id == 0 else ((node << 5) | (m.frame_id & 0x1F))
+    print(f"({t:.6f}) vcan0 {fid:03X}#{data.hex().upper()}")
+line(1.0, "Command", {"Mode": 1, "ContactMode": 0, "Direction": 1, "Seq": 7, "TorqueSetpoint": 5.25, "Theta": 1.2, "Phi": 0.1})
+line(1.1, "Command", {"Mode": 2, "ContactMode": 2, "Direction": 2, "Seq": 8, "AccelSetpoint": -0.5, "Theta": 1.0, "Phi": -0.2})
+line(1.2, "Heartbeat", {"State": 2, "ControlMode": 1, "WatchdogExpired": 0, "HbSeq": 9, "CmdSeqEcho": 7, "FaultBits": 0, "LimiterBits": 32, "Uptime": 12.3})
+line(1.3, "ParamReply", {"ParamId": 13, "Token": 5, "Status": 4, "Error": 8, "Value": 30.0})
+line(1.4, "TelemetryForces", {"FLx": 120.5, "FLy": -3.2, "FOx": -60.0, "FOy": 147.1}, node=5)
+line(1.5, "Version", {"ProtocolMajor": 1, "ProtocolMinor": 0, "FirmwareMajor": 1, "FirmwareMinor": 0, "FirmwarePatch": 0, "BuildId": 0xABCDEF})
+line(1.6, "EstopBroadcast", {"Source": 3})
+PYEOF
+out=$("$T" decode --strict --input "$tmp/in.log" 2>"$tmp/strict.err"); rc=$?
+[ $rc -eq 0 ] && grep -q "7 frame(s), 0 not decoded cleanly, 0 bad line(s)" "$tmp/strict.err" && ok "decode --strict of cantools-encoded frames" || ko "decode --strict rc=$rc: $(cat "$tmp/strict.err") $out"
+for pat in "node=1 Command Mode=torque ContactMode=push Direction=forward Seq=7 TorqueSetpoint=5.25Nm Theta=1.2rad Phi=0.1rad" \
+           "node=1 Command Mode=accel ContactMode=lift_pull Direction=backward Seq=8 AccelSetpoint=-0.5m/s\^2" \
+           "node=1 Heartbeat State=active ControlMode=torque .*HbSeq=9 CmdSeqEcho=7 .*LimiterBits=32 Uptime=12.3s" \
+           "node=1 ParamReply ParamId=13 Token=5 Status=invalid Error=8 Value=30" \
+           "node=5 TelemetryForces FLx=120.5N FLy=-3.2N FOx=-60N FOy=147.1N" \
+           "BuildId=11259375" "node=0 EstopBroadcast Source=3"; do
+  if echo "$out" | grep -Eq -- "$pat"; then ok "decoded: $pat"; else ko "not decoded: $pat"; fi
+done
+
+# The log lines the tools write are candump -L lines that cantools decodes too.
+echo "$out" | awk '{print $1, $2, $3}' > "$tmp/relog.log"
+if cmp -s "$tmp/in.log" "$tmp/relog.log"; then ok "log format round trip (candump -L)"; else ko "log format differs: $(diff "$tmp/in.log" "$tmp/relog.log" | head -5)"; fi
+cdec=$("$PY" -m cantools decode "$DBC" < "$tmp/relog.log" 2>&1)
+if echo "$cdec" | grep -q "TorqueSetpoint: 5.25 Nm" && echo "$cdec" | grep -q "Status: invalid"; then ok "cantools decodes the tools' log lines"; else ko "cantools decode: $(echo "$cdec" | head -5)"; fi
+
+# Bad frames are reported, and --strict fails on them.
+printf '(2.0) vcan0 023#1901\n(2.1) vcan0 03F#0000000000000000\n(2.2) vcan0 023#0301000000000000\nnot a frame\n' > "$tmp/bad.log"
+out=$("$T" decode --input "$tmp/bad.log" 2>&1); rc=$?
+echo "$out" | grep -q "Command: wrong length 2" && ok "decode: wrong length reported" || ko "decode: wrong length: $out"
+echo "$out" | grep -q "unknown command id 0x1F" && ok "decode: unknown id reported" || ko "decode: unknown id: $out"
+echo "$out" | grep -q "line 4: not a candump line" && ok "decode: bad line reported" || ko "decode: bad line: $out"
+[ $rc -eq 1 ] && ok "decode: bad line gives status 1" || ko "decode: bad line rc=$rc"
+printf '(2.2) vcan0 023#0301000000000000\n' | "$T" decode --strict >/dev/null 2>&1
+[ $? -eq 1 ] && ok "decode --strict fails on a frame that does not decode (mode 3)" || ko "decode --strict accepted mode 3"
+# The default candump format is read too.
+printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | "$T" decode | grep -q "ParamReply ParamId=13 Token=7 Status=ok Error=0 Value=30" \
+  && ok "decode: default candump format" || ko "decode: default candump format"
+
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
