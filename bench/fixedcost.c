@@ -7,7 +7,7 @@
  * Usage (under callgrind, see fixedcost.sh):
  *   valgrind --tool=callgrind --collect-atstart=no --toggle-collect=SYMBOL \
  *     bench_fixedcost[_f32] FUNCTION
- * FUNCTION: forward linearize inverse torque_range envelope push_pull params_check
+ * FUNCTION: forward linearize inverse torque_range envelope push_pull params_check sincos
  * Without valgrind it just runs the calls and checks the flags are as expected,
  * which is what the smoke test does.  Compiled once per precision.
  */
@@ -89,6 +89,11 @@ static int run(const char *fn, const struct fc_case *c, uint32_t *flags) {
     sparky_strategy_comparison cmp;
     *flags = sparky_push_pull(&p, &c->in, &cmp);
     g_sink = cmp.gain_mps2[0];
+  } else if (strcmp(fn, "sincos") == 0) {
+    sparky_real sn, cs;
+    sparky_sincos(c->in.theta_rad, &sn, &cs);
+    g_sink = sn + cs;
+    *flags = 0u;
   } else if (strcmp(fn, "params_check") == 0) {
     *flags = sparky_params_check(&p);
   } else {
@@ -101,7 +106,8 @@ int main(int argc, char **argv) {
   size_t i;
   int bad = 0;
   if (argc != 2) {
-    fprintf(stderr, "usage: %s forward|linearize|inverse|torque_range|envelope|push_pull|params_check\n",
+    fprintf(stderr,
+            "usage: %s forward|linearize|inverse|torque_range|envelope|push_pull|params_check|sincos\n",
             argv[0]);
     return 2;
   }

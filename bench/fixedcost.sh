@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 command -v valgrind >/dev/null || { echo "fixedcost: valgrind not installed (make deps)" >&2; exit 1; }
-if [ $smoke = 1 ]; then fns="forward"; else fns="forward linearize inverse torque_range envelope push_pull params_check"; fi
+if [ $smoke = 1 ]; then fns="forward"; else fns="forward linearize inverse torque_range envelope push_pull params_check sincos"; fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 kv=$tmp/kv

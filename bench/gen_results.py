@@ -152,11 +152,13 @@ def main():
     nar = float(fc["fp_d_arith"]) + float(fc["fp_d_div"])
     pc = float(fc["ir_d_params_check_min"])
     lin = float(fc["ir_d_linearize_min"])
+    sc = float(fc["ir_d_sincos_min"])
     w(f"Reading: of the {nins:g} instructions one double call executes, {nar:g} "
       f"({100 * nar / nins:.0f}%) are floating-point arithmetic. The rest is the branch-free "
       f"machinery the header promises: validating the whole parameter set on every call "
       f"(`sparky_params_check`, {pc:g} instructions, {100 * pc / nins:.0f}% of the call), "
-      f"sanitising inputs with masks instead of branches, the fixed-cost sin/cos, the margins "
+      f"sanitising inputs with masks instead of branches, the fixed-cost sin/cos (two "
+      f"`sparky_sincos` calls, {2 * sc:g} instructions, {100 * 2 * sc / nins:.0f}%), the margins "
       f"and flags of twelve constraints and the finiteness check of every output "
       f"(`sparky_linearize` is {lin:g} of the {nins:g}; evaluating at T is the remaining "
       f"{nins - lin:g}). The measured time is "
@@ -185,7 +187,7 @@ def main():
     w("| function | double min | double max | float min | float max | cases | min = max |")
     w("|---|---:|---:|---:|---:|---:|---|")
     for fn in ("forward", "linearize", "inverse", "torque_range", "envelope", "push_pull",
-               "params_check"):
+               "params_check", "sincos"):
         d0, d1 = fc[f"ir_d_{fn}_min"], fc[f"ir_d_{fn}_max"]
         f0, f1 = fc[f"ir_f_{fn}_min"], fc[f"ir_f_{fn}_max"]
         ok = d0 == d1 and f0 == f1

@@ -130,12 +130,17 @@ def bench_simulate(tmp, reps, out, md):
     model = sim_model.Model(p, SCEN["theta"], SCEN["phi"], SCEN["torque"])
     dur, dt = 10.0, 0.01
     cli_out, py_out = os.path.join(tmp, "cli.csv"), os.path.join(tmp, "py.csv")
-    t_cli, t_py, t_solve, c_cli, c_py = [], [], [], [], []
+    t_cli, t_py, t_solve, c_cli, c_py, t_bare, c_bare = [], [], [], [], [], [], []
     py_info = None
+    bare_out = os.path.join(tmp, "bare.csv")
     for _ in range(reps):  # interleaved
         w, c, _ = run_timed(cli_sim_cmd(dur, dt, cli_out))
         t_cli.append(w)
         c_cli.append(c)
+        # The same run with two samples only: start-up and integration without the CSV.
+        w, c, _ = run_timed(cli_sim_cmd(dur, dur, bare_out))
+        t_bare.append(w)
+        c_bare.append(c)
         w, c, text = run_timed(py_sim_cmd(dur, dt, py_out), stdout=subprocess.PIPE)
         t_py.append(w)
         c_py.append(c)
@@ -152,6 +157,7 @@ def bench_simulate(tmp, reps, out, md):
     ts = -SCEN["v0"] / a
     m_cli, m_py, m_solve = (statistics.median(v) for v in (t_cli, t_py, t_solve))
     mc_cli, mc_py = statistics.median(c_cli), statistics.median(c_py)
+    m_bare, mc_bare = statistics.median(t_bare), statistics.median(c_bare)
     r_whole, r_solve = m_py / m_cli, m_solve / m_cli
     r_cpu = mc_py / mc_cli if mc_cli > 0 else math.inf
     per_round = sorted(p / c for p, c in zip(t_py, t_cli))
@@ -161,7 +167,7 @@ def bench_simulate(tmp, reps, out, md):
     xs = max(abs(float(r["x"])) for r in rows_cli)
     fl_x, fl_v, fl_t = 64 * ulp * xs, 64 * ulp * abs(SCEN["v0"]), 64 * ulp * ts
     acc_ok = (ex_c <= max(ex_p, fl_x) and ev_c <= max(ev_p, fl_v) and et_c <= max(et_p, fl_t))
-    out.update({"sim_cpu_cli_s": f"{mc_cli:.6f}", "sim_cpu_py_s": f"{mc_py:.6f}",
+    out.update({"sim_bare_cli_s": f"{m_bare:.6f}", "sim_cpu_cli_s": f"{mc_cli:.6f}", "sim_cpu_py_s": f"{mc_py:.6f}",
                 "sim_ratio_cpu": f"{r_cpu:.1f}",
                 "sim_accuracy_equal_or_better": str(int(acc_ok)), "sim_cli_s": f"{m_cli:.6f}", "sim_py_s": f"{m_py:.6f}",
                 "sim_py_solve_s": f"{m_solve:.6f}", "sim_ratio_whole": f"{r_whole:.1f}",
@@ -206,6 +212,8 @@ def bench_simulate(tmp, reps, out, md):
     w(f"| whole process, median CPU time (user + system) | {mc_cli * 1e3:.2f} ms | "
       f"{mc_py * 1e3:.1f} ms |")
     w(f"| time inside `solve_ivp` (measured by the script) | | {m_solve * 1e3:.2f} ms |")
+    w(f"| the same simulate with `--dt-out {dur:g}` (2 samples + the event: start-up and "
+      f"integration without the CSV), wall / CPU | {m_bare * 1e3:.2f} / {mc_bare * 1e3:.2f} ms | |")
     w(f"| columns written per row | 32 (every state column) | 4 (t,x,v,a) |")
     w(f"| rows written | {len(rows_cli)} (incl. event rows) | {len(rows_py)} |")
     w(f"| max abs error in x vs analytic | {ex_c:.2e} m | {ex_p:.2e} m |")
@@ -223,7 +231,11 @@ def bench_simulate(tmp, reps, out, md):
       f"Python's time is starting the interpreter and importing numpy and scipy; counting only "
       f"the time inside `solve_ivp` against sparky-dyn's whole process, the ratio is "
       f"{r_solve:.1f} (this constant-acceleration problem needs only {py_info['nfev']} "
-      f"right-hand-side calls, so there is little integration work to win on).")
+      f"right-hand-side calls, so there is little integration work to win on); against "
+      f"sparky-dyn without the CSV rows ({m_bare * 1e3:.2f} ms whole process) it is "
+      f"{m_solve / m_bare:.1f}. sparky-dyn's time goes into formatting {len(rows_cli)} rows of 32 "
+      f"numbers with %.17g, about {(mc_cli - mc_bare) / len(rows_cli) * 1e6:.0f} us of CPU per "
+      f"row.")
     w("")
 
 
@@ -336,7 +348,7 @@ def bench_growth(tmp, durations, sizes, reps, out, md, plots, check_linear=True)
         w(fa + " |" + fb)
     w("")
     if plots:
-        png = plot_growth(tmp, sim_rows, sweep_rows, (c0s, c1s), (c0w, c1w), plots)
+        png = plot_growth(tmp, sim_rows, sweep_rows, ps, pw, plots)
         w(f"![cost growth]({os.path.basename(png)})")
         w("")
         w(f"Plot: {png} (gnuplot, written by bench/sim_bench.py from the numbers above).")
@@ -362,13 +374,15 @@ set xlabel 'simulated duration (s)'
 set ylabel 'time (s)'
 plot '{d1}' using 1:2 with points pt 7 ps 1.5 title 'CPU time (median)', \\
      '{d1}' using 1:3 with points pt 6 ps 1.5 title 'wall time (median)', \\
-     {fs[0]!r} + {fs[1]!r} * x with lines lw 2 title 'least-squares line (CPU)'
+     {fs[0]!r} * x**{fs[1]!r} with lines lw 2 title sprintf('fit c n^k to CPU, k = %.3f', {fs[1]!r}), \\
+     {sim_rows[-1][1]!r} * (x / {sim_rows[-1][0]!r}) with lines dt 2 lc rgb 'gray40' title 'slope 1 (linear)'
 set title 'sweep (theta x torque grid, CSV to /dev/null)'
 set xlabel 'grid points'
 set ylabel 'time (s)'
 plot '{d2}' using 1:2 with points pt 7 ps 1.5 title 'CPU time (median)', \\
      '{d2}' using 1:3 with points pt 6 ps 1.5 title 'wall time (median)', \\
-     {fw[0]!r} + {fw[1]!r} * x with lines lw 2 title 'least-squares line (CPU)'
+     {fw[0]!r} * x**{fw[1]!r} with lines lw 2 title sprintf('fit c n^k to CPU, k = %.3f', {fw[1]!r}), \\
+     {sweep_rows[-1][1]!r} * (x / {sweep_rows[-1][0]!r}) with lines dt 2 lc rgb 'gray40' title 'slope 1 (linear)'
 unset multiplot
 """
     gpf = os.path.join(tmp, "growth.gp")
