@@ -3,8 +3,9 @@
 # (generated from data/sparky.params) and the Linux port build/bin/sparky-fw.
 #
 #   make sparky-fw     the Linux port (SocketCAN)
-#   make regen         regenerate firmware/proto/, firmware/params/ and the
-#                      frame printer cli/can/can_print_gen.[ch]
+#   make regen         regenerate firmware/proto/, firmware/params/, the
+#                      frame printer cli/can/can_print_gen.[ch] and the
+#                      message tables of docs/protocol.md
 #   make check-proto   fails if the committed generated files differ from a
 #                      fresh generation (in CHECK_TARGETS)
 #
@@ -95,6 +96,7 @@ regen: $(FW_VENV)/.cantools-ok
 	firmware/proto/regen.sh $(FW_PY) data/sparky.dbc firmware/proto
 	python3 firmware/params/gen_params.py data/sparky.params firmware/params/sparky_params_default.h
 	$(FW_PY) cli/can/gen_print.py data/sparky.dbc cli/can
+	$(FW_PY) firmware/proto/gen_doc_tables.py data/sparky.dbc docs/protocol.md
 
 # Regenerate into a temporary folder and compare with the committed files.
 check-proto: $(FW_VENV)/.cantools-ok
@@ -113,6 +115,8 @@ check-proto: $(FW_VENV)/.cantools-ok
 	if diff -u firmware/params/sparky_params_default.h $$tmp/sparky_params_default.h; then \
 	  echo "ok: firmware/params/sparky_params_default.h matches data/sparky.params"; pass=$$((pass+1)); \
 	else echo "FAIL: firmware/params/sparky_params_default.h differs (run make regen)"; fail=$$((fail+1)); fi; \
+	if $(FW_PY) firmware/proto/gen_doc_tables.py --check data/sparky.dbc docs/protocol.md; then \
+	  echo "ok: docs/protocol.md message tables match data/sparky.dbc"; pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	if $(FW_PY) -m cantools dump data/sparky.dbc > /dev/null; then echo "ok: cantools parses data/sparky.dbc"; pass=$$((pass+1)); \
 	else echo "FAIL: cantools cannot parse data/sparky.dbc"; fail=$$((fail+1)); fi; \
 	rm -rf $$tmp; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
