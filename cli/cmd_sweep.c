@@ -11,8 +11,9 @@
 #include "statecols.h"
 #include "sweep_core.h"
 
-enum { O_VARY = 1, O_ALL };
-static const cli_extra_opt extras[] = {{"vary", 1, O_VARY}, {"all-columns", 0, O_ALL}, {NULL, 0, 0}};
+enum { O_VARY = 1, O_ALL, O_STATS };
+static const cli_extra_opt extras[] = {
+    {"vary", 1, O_VARY}, {"all-columns", 0, O_ALL}, {"stats", 0, O_STATS}, {NULL, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " sweep --vary NAME=START:STOP:N [--vary NAME=START:STOP:N] [options]\n"
@@ -21,7 +22,10 @@ static void usage(FILE *f) {
         "mu_w mu_L T_max); N points from START to STOP inclusive.  The other inputs come from\n"
         "--theta --phi --torque --direction --mode.  The first axis is the outer loop.\n\n"
         "  --vary NAME=START:STOP:N   an axis (one or two)\n"
-        "  --all-columns              every state column (as eval), not the short set\n\n"
+        "  --all-columns              every state column (as eval), not the short set\n"
+        "  --stats                    one summary row instead of the grid: points, feasible,\n"
+        "                             invalid, a_min, a_max, and the largest feasible a with\n"
+        "                             its axis values (no plot)\n\n"
         "Columns: the axes, then a,F_Lx,F_Ly,F_Ox,F_Oy,x_p,feasible,flag_bits,flags\n"
         "(feasible = 1 when no constraint is violated).  The plot is a heat map of a and of\n"
         "feasibility for two axes, curves for one.  A progress bar is drawn on stderr when it\n"
@@ -34,6 +38,7 @@ typedef struct sweep_opts {
   cli_range axis[2];
   size_t naxes;
   int all;
+  int stats;
   int bad;
 } sweep_opts;
 
@@ -41,6 +46,10 @@ static int on_opt(int code, const char *arg, void *ctx) {
   sweep_opts *o = ctx;
   if (code == O_ALL) {
     o->all = 1;
+    return CLI_OK;
+  }
+  if (code == O_STATS) {
+    o->stats = 1;
     return CLI_OK;
   }
   if (o->naxes >= 2) {
@@ -197,6 +206,72 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   fputs("unset multiplot\n", f);
 }
 
+/* --stats: aggregate over the grid, no per-point output. */
+typedef struct stats_acc {
+  double points, feasible, invalid;
+  double a_min, a_max, best_a;
+  double best[2];
+  int have_best;
+} stats_acc;
+
+static int on_stat(const double *vals, const sparky_state *st, void *ctx) {
+  stats_acc *s = ctx;
+  double a = (double)st->a_mps2;
+  s->points += 1.0;
+  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
+    s->invalid += 1.0;
+    return 0;
+  }
+  if (a < s->a_min) s->a_min = a;
+  if (a > s->a_max) s->a_max = a;
+  if (st->flags == 0u) {
+    s->feasible += 1.0;
+    if (!s->have_best || a > s->best_a) {
+      s->best_a = a;
+      s->best[0] = vals[0];
+      s->best[1] = vals[1];
+      s->have_best = 1;
+    }
+  }
+  return 0;
+}
+
+static int write_stats(FILE *f, cli_format fmt, void *ctx) {
+  sweep_job *j = ctx;
+  stats_acc s;
+  memset(&s, 0, sizeof s);
+  s.a_min = 1e300;
+  s.a_max = -1e300;
+  struct timespec t0, t1;
+  clock_gettime(CLOCK_MONOTONIC, &t0);
+  sweep_run(&j->spec, on_stat, &s);
+  clock_gettime(CLOCK_MONOTONIC, &t1);
+  if (s.points == s.invalid) {
+    s.a_min = s.a_max = 0.0;
+  }
+  char n0[48], n1[48];
+  snprintf(n0, sizeof n0, "best_%s", j->spec.axis[0].name);
+  snprintf(n1, sizeof n1, "best_%s", j->spec.naxes > 1 ? j->spec.axis[1].name : "none");
+  const out_col cols[9] = {{"points", "", 0}, {"feasible", "", 0}, {"invalid", "", 0},
+                           {"a_min", "m/s^2", 0}, {"a_max", "m/s^2", 0}, {"best_feasible", "", 0},
+                           {"best_a", "m/s^2", 0}, {n0, j->cols[0].unit, 0},
+                           {n1, j->spec.naxes > 1 ? j->cols[1].unit : "", 0}};
+  out_cell cells[9] = {{s.points, NULL}, {s.feasible, NULL}, {s.invalid, NULL}, {s.a_min, NULL}, {s.a_max, NULL},
+                       {s.have_best ? 1.0 : 0.0, NULL}, {s.best_a, NULL}, {s.best[0], NULL}, {s.best[1], NULL}};
+  out_writer w;
+  out_begin(&w, f, fmt, cols, 9, 1);
+  if (out_row(&w, cells) != 0 || out_end(&w) != 0) {
+    cli_error("sweep: write error");
+    return -1;
+  }
+  if (j->c->verbose) {
+    double sec = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    fprintf(stderr, CLI_PROG ": sweep --stats: %.0f evaluations in %.3f s (%.3g evaluations/s)\n", s.points, sec,
+            sec > 0 ? s.points / sec : 0.0);
+  }
+  return 0;
+}
+
 int cmd_sweep(int argc, char **argv) {
   sweep_opts o;
   memset(&o, 0, sizeof o);
@@ -232,5 +307,12 @@ int cmd_sweep(int argc, char **argv) {
   build_columns(&j);
   j.total = sweep_points(&j.spec);
   j.progress = !c.quiet && isatty(STDERR_FILENO) && j.total > 1e6;
+  if (o.stats) {
+    if (c.plot != NULL || c.gnuplot != NULL) {
+      cli_error("sweep: --stats makes no plot (drop --plot/--gnuplot)");
+      return CLI_USAGE;
+    }
+    return cli_emit(&c, write_stats, &j, NULL, NULL);
+  }
   return cli_emit(&c, write_sweep, &j, plot_sweep, &j);
 }

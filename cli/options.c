@@ -90,16 +90,16 @@ const char *cli_flag_names(unsigned flags, char *buf, size_t len) {
   size_t used = 0;
   buf[0] = '\0';
   for (unsigned i = 0; i < SPARKY_FLAG_COUNT; ++i) {
-    if ((flags & (1u << i)) != 0u) {
-      int n = snprintf(buf + used, len - used, "%s%s", used > 0 ? "|" : "", sparky_flag_name(1u << i));
-      if (n < 0 || (size_t)n >= len - used) {
-        break;
-      }
-      used += (size_t)n;
-    }
+    if ((flags & (1u << i)) == 0u) continue;
+    const char *name = sparky_flag_name(1u << i);
+    size_t n = strlen(name);
+    if (used + n + 2 > len) break;
+    if (used > 0) buf[used++] = '|';
+    memcpy(buf + used, name, n + 1);
+    used += n;
   }
-  if (used == 0) {
-    snprintf(buf, len, "none");
+  if (used == 0 && len >= 5) {
+    memcpy(buf, "none", 5);
   }
   return buf;
 }

@@ -4,9 +4,50 @@
 #include <math.h>
 #include <string.h>
 
+#include "fmt17.h"
+
 #define TABLE_WIDTH 13
 
-void out_format_double(char *buf, size_t len, double v) { snprintf(buf, len, "%.17g", v); }
+static void csv_text(FILE *f, const char *s);
+
+void out_format_double(char *buf, size_t len, double v) {
+  if (len >= 32) {
+    fmt17(buf, v);
+  } else {
+    snprintf(buf, len, "%.17g", v);
+  }
+}
+
+/* CSV row assembled in memory and written with one call (sweep writes
+ * millions of rows; this and fmt17 are the per-cell cost besides the
+ * library call). */
+static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *cells) {
+  char line[4096];
+  size_t used = 0;
+  for (size_t i = 0; i < ncols; ++i) {
+    if (used + 40 >= sizeof line) {
+      fwrite(line, 1, used, f);
+      used = 0;
+    }
+    if (i > 0) line[used++] = ',';
+    if (!cols[i].is_text) {
+      used += fmt17(line + used, cells[i].num);
+      continue;
+    }
+    const char *t = cells[i].text != NULL ? cells[i].text : "";
+    size_t tl = strlen(t);
+    if (strpbrk(t, ",\"\n\r") == NULL && used + tl + 1 < sizeof line) {
+      memcpy(line + used, t, tl);
+      used += tl;
+      continue;
+    }
+    fwrite(line, 1, used, f);
+    used = 0;
+    csv_text(f, t);
+  }
+  line[used++] = '\n';
+  fwrite(line, 1, used, f);
+}
 
 static size_t col_width(const out_col *c) {
   size_t w = strlen(c->name);
@@ -99,16 +140,7 @@ int out_row(out_writer *w, const out_cell *cells) {
   char buf[64];
   switch (w->fmt) {
   case CLI_FMT_CSV:
-    for (size_t i = 0; i < w->ncols; ++i) {
-      if (i > 0) fputc(',', f);
-      if (w->cols[i].is_text) {
-        csv_text(f, cells[i].text != NULL ? cells[i].text : "");
-      } else {
-        out_format_double(buf, sizeof buf, cells[i].num);
-        fputs(buf, f);
-      }
-    }
-    fputc('\n', f);
+    csv_row(f, w->cols, w->ncols, cells);
     break;
   case CLI_FMT_JSON:
     fputs(w->nrows > 0 ? ",\n  {" : "\n  {", f);

@@ -14,6 +14,7 @@
 #include "atomic.h"
 #include "cli.h"
 #include "eval_core.h"
+#include "fmt17.h"
 #include "output.h"
 #include "paramfile.h"
 #include "parse.h"
@@ -343,6 +344,46 @@ START_TEST(output_table_units) {
   fclose(f);
   ck_assert(strstr(buf, "[m/s^2]") != NULL && strstr(buf, "[N]") != NULL);
   free(buf);
+}
+END_TEST
+
+/* fmt17 writes exactly what printf("%.17g") writes: random bit patterns,
+ * random integers scaled by powers of ten, values of every magnitude the
+ * CLI prints, and edge cases. */
+START_TEST(fmt17_matches_printf) {
+  uint64_t s = 88172645463325252ull;
+  long bad = 0;
+  for (long i = 0; i < 3000000; ++i) {
+    s ^= s << 13;
+    s ^= s >> 7;
+    s ^= s << 17;
+    double v;
+    switch (i % 3) {
+    case 0: memcpy(&v, &s, sizeof v); break;
+    case 1: v = (double)(int64_t)(s >> 20) * pow(10.0, (double)((int)(s % 40u) - 20)); break;
+    default: v = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * pow(10.0, (double)((int)(s % 16u) - 8)); break;
+    }
+    char a[64], b[64];
+    snprintf(a, sizeof a, "%.17g", v);
+    size_t n = fmt17(b, v);
+    if (strcmp(a, b) != 0 || n != strlen(a)) {
+      if (bad < 5) fprintf(stderr, "fmt17: %s vs %s\n", a, b);
+      ++bad;
+    }
+  }
+  const double edge[] = {0.0, -0.0, 0.1, 0.5, 1.0, -1.0, 100.0, 1e-7, 9.9999999999999995e-08, 1e-5, 1e-4, 1e16,
+                         1e17, 1e21, 99999999999999999999.0, 0.30000000000000004, 5e-324, 1.7976931348623157e308,
+                         INFINITY, -INFINITY, NAN, 123456789.123456789, 2.5, 0.125, 1e15 + 0.5};
+  for (size_t i = 0; i < sizeof edge / sizeof edge[0]; ++i) {
+    char a[64], b[64];
+    snprintf(a, sizeof a, "%.17g", edge[i]);
+    fmt17(b, edge[i]);
+    if (strcmp(a, b) != 0) {
+      fprintf(stderr, "fmt17: %s vs %s\n", a, b);
+      ++bad;
+    }
+  }
+  ck_assert_int_eq(bad, 0);
 }
 END_TEST
 
@@ -779,10 +820,12 @@ static Suite *suite(void) {
   tcase_add_test(t, profile_file);
   suite_add_tcase(s, t);
   t = tcase_create("output");
+  tcase_set_timeout(t, 120);
   tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
   tcase_add_test(t, output_csv_roundtrip);
   tcase_add_test(t, output_json);
   tcase_add_test(t, output_table_units);
+  tcase_add_test(t, fmt17_matches_printf);
   tcase_add_test(t, atomic_commit_abort);
   tcase_add_test(t, atomic_cleanup_pending);
   suite_add_tcase(s, t);

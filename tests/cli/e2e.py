@@ -365,6 +365,12 @@ def test_subcommands(d):
     check(rc == 0 and len(rows) == 1 + 60 * 80 and rows[0][:3] == ["theta", "torque", "a"] and err == "",
           "sweep: 60 x 80 grid, no progress bar off a terminal")
     check(float(rows[1][0]) == 0.2 and float(rows[-1][0]) == 1.4 and float(rows[-1][1]) == 40.0, "sweep: grid ends exact")
+    rc, out2, err = run(["sweep", "--vary", "theta=0.2:1.4:60", "--vary", "torque=0:40:80", "--stats"])
+    st = dict(zip(*read_csv_text(out2)))
+    feas = [r for r in rows[1:] if r[rows[0].index("feasible")] == "1"]
+    best = max(feas, key=lambda r: float(r[2]))
+    check(rc == 0 and st["points"] == "4800" and int(st["feasible"]) == len(feas) and st["best_a"] == best[2]
+          and st["best_theta"] == best[0] and st["best_torque"] == best[1], "sweep --stats agrees with the grid")
     rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:5", "--all-columns"])
     rows = read_csv_text(out)
     check(rc == 0 and len(rows) == 6 and "margin_stick" in rows[0], "sweep over a parameter, all columns")
