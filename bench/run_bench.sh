@@ -27,7 +27,9 @@ echo "== 2-3. fixed cost and flop count (fixedcost.sh)"
 BIN=$BIN PY=$PY bench/fixedcost.sh --out "$R/fixedcost.kv" | tee "$R/fixedcost.txt"
 
 echo "== 4-6. simulate, sweep, growth (sim_bench.py)"
-SPARKY_DYN="$BIN/sparky-dyn" "$PY" bench/sim_bench.py --out "$R/sim.kv" --md "$R/sim.md" \
+# A private copy: other work on this tree may relink build/bin/sparky-dyn mid-run.
+cp "$BIN/sparky-dyn" "$R/sparky-dyn"
+SPARKY_DYN="$R/sparky-dyn" "$PY" bench/sim_bench.py --out "$R/sim.kv" --md "$R/sim.md" \
   --eval-kv "$R/eval.kv" --plots bench | tee "$R/sim.txt"
 echo "loadavg_end $(cut -d ' ' -f 1-3 /proc/loadavg)" >> "$R/machine.kv"
 

@@ -201,9 +201,10 @@ def bench_simulate(tmp, reps, out, md):
       f"`solve_ivp` (RK45) with a terminal event at v = 0, then a second `solve_ivp` at rest. "
       f"Its acceleration agrees with `sparky-dyn eval` to {out['check_py_vs_eval']} (relative).")
     w("")
-    w("Commands (each run {0} times, alternating, medians):".format(reps))
+    w("Commands (each run {0} times, alternating, medians; sparky-dyn is run from a copy of "
+      "build/bin/sparky-dyn taken when the benchmark starts):".format(reps))
     w("")
-    w("    " + " ".join(cli_sim_cmd(dur, dt, "cli.csv")))
+    w("    " + " ".join(cli_sim_cmd(dur, dt, "cli.csv")).replace(CLI, "build/bin/sparky-dyn"))
     w("    " + " ".join(py_sim_cmd(dur, dt, "py.csv")).replace(PY, "build/venv-bench/bin/python"))
     w("")
     w("| | sparky-dyn simulate | Python + scipy |")
@@ -275,7 +276,7 @@ def bench_sweep(n, reps, out, md, lib_ns):
     w("Command ({0} runs, medians; CPU time is the child's user + system time from "
       "getrusage):".format(reps))
     w("")
-    w("    " + " ".join(sweep_cmd(n, n)) + " > /dev/null")
+    w("    " + " ".join(sweep_cmd(n, n)).replace(CLI, "build/bin/sparky-dyn") + " > /dev/null")
     w("")
     w("| | evaluations | time | evaluations per second per core | goal 10 million |")
     w("|---|---:|---:|---:|---|")
