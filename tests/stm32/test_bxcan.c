@@ -476,6 +476,143 @@ START_TEST(status_names) {
 }
 END_TEST
 
+/* ---- interrupt-driven rings ------------------------------------------------------ */
+static void bring_up_irq(void) {
+  bring_up(BXCAN_RECOVERY_AUTO, 0u);
+  bxcan_irq_enable(&dev);
+  ck_assert_uint_eq(model.regs.IER, BXCAN_IER_TMEIE | BXCAN_IER_FMPIE0);
+  ck_assert_uint_eq(dev.irq_mode, 1u);
+}
+
+static uint32_t logged_id(unsigned i) { return model.tx_log[i][0] >> BXCAN_IR_STID_SHIFT; }
+
+START_TEST(irq_tx_ring_keeps_order) {
+  bring_up_irq();
+  for (uint32_t i = 0; i < 10u; ++i) {
+    bxcan_frame f = frame(0x100u + i, 8u, (uint8_t)i);
+    ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_OK);
+  }
+  ck_assert_uint_eq(bxcan_tx_pending(&dev), 10u);
+  ck_assert_uint_eq(model.tx_n, 0u); /* nothing starts before the interrupt */
+  bxcan_isr_tx(&dev);
+  ck_assert_uint_eq(model.tx_n, 3u);
+  ck_assert_uint_eq(bxcan_tx_pending(&dev), 7u);
+  unsigned rounds = 0;
+  while (model.tx_n < 10u && rounds++ < 10u) {
+    for (unsigned n = 0; n < 3u; ++n) {
+      bxcan_model_complete(&model, n, 1);
+    }
+    bxcan_isr_tx(&dev); /* the completion interrupt */
+  }
+  ck_assert_uint_eq(model.tx_n, 10u);
+  for (unsigned i = 0; i < 10u; ++i) {
+    ck_assert_uint_eq(logged_id(i), 0x100u + i);
+    ck_assert_uint_eq(model.tx_log[i][2] & 0xFFu, i);
+  }
+  for (unsigned n = 0; n < 3u; ++n) {
+    bxcan_model_complete(&model, n, 1);
+  }
+  bxcan_isr_tx(&dev);
+  ck_assert_uint_eq(dev.stats.tx_ok, 10u);
+  ck_assert_uint_eq(dev.stats.tx_busy, 0u);
+  ck_assert_uint_eq(bxcan_tx_pending(&dev), 0u);
+  ck_assert_uint_eq(model.violations, 0u);
+}
+END_TEST
+
+START_TEST(irq_tx_ring_full_and_bad_frames) {
+  bring_up_irq();
+  bxcan_frame f = frame(0x100u, 8u, 0u);
+  for (uint32_t i = 0; i < BXCAN_RING_LEN; ++i) {
+    ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_OK);
+  }
+  ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_ERR_BUSY);
+  ck_assert_uint_eq(dev.stats.tx_dropped, 1u);
+  f.dlc = 9u;
+  ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_ERR_ARG);
+  ck_assert_int_eq(bxcan_enqueue(&dev, NULL), BXCAN_ERR_ARG);
+  ck_assert_uint_eq(bxcan_tx_pending(&dev), BXCAN_RING_LEN);
+}
+END_TEST
+
+START_TEST(irq_tx_waits_out_bus_off) {
+  bring_up_irq();
+  bxcan_frame f = frame(0x100u, 8u, 0u);
+  ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_OK);
+  bxcan_model_bus_off(&model);
+  ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_ERR_BUS_OFF);
+  bxcan_isr_tx(&dev);
+  ck_assert_uint_eq(model.tx_n, 0u);
+  ck_assert_uint_eq(bxcan_tx_pending(&dev), 1u); /* kept for after the recovery */
+  ck_assert_int_eq(bxcan_poll(&dev), BXCAN_ERR_BUS_OFF);
+  bxcan_model_bus_idle(&model);
+  ck_assert_int_eq(bxcan_poll(&dev), BXCAN_OK);
+  bxcan_isr_tx(&dev); /* the port pends it when frames wait */
+  ck_assert_uint_eq(model.tx_n, 1u);
+  ck_assert_uint_eq(bxcan_tx_pending(&dev), 0u);
+}
+END_TEST
+
+START_TEST(irq_poll_leaves_completions_to_the_isr) {
+  bring_up_irq();
+  bxcan_frame f = frame(0x100u, 8u, 0u);
+  ck_assert_int_eq(bxcan_enqueue(&dev, &f), BXCAN_OK);
+  bxcan_isr_tx(&dev);
+  bxcan_model_complete(&model, 0u, 0);
+  ck_assert_int_eq(bxcan_poll(&dev), BXCAN_OK);
+  ck_assert_uint_eq(dev.stats.tx_failed, 0u);
+  ck_assert(model.regs.TSR & BXCAN_TSR_RQCP(0)); /* still requesting the interrupt */
+  bxcan_isr_tx(&dev);
+  ck_assert_uint_eq(dev.stats.tx_failed, 1u);
+  ck_assert(!(model.regs.TSR & BXCAN_TSR_RQCP(0)));
+}
+END_TEST
+
+START_TEST(irq_rx_ring_order) {
+  bring_up_irq();
+  uint8_t d[8] = {0};
+  for (uint32_t round = 0; round < 2u; ++round) {
+    for (uint32_t i = 0; i < 3u; ++i) {
+      d[0] = (uint8_t)(3u * round + i);
+      ck_assert_int_eq(bxcan_model_deliver(&model, 0x300u + 3u * round + i, 0, 0, 8u, d), 1);
+    }
+    bxcan_isr_rx0(&dev); /* FIFO0 pending interrupt */
+    ck_assert_uint_eq(model.regs.RF0R & BXCAN_RFR_FMP_MASK, 0u);
+  }
+  bxcan_frame f;
+  for (uint32_t i = 0; i < 6u; ++i) {
+    ck_assert_int_eq(bxcan_dequeue(&dev, &f), BXCAN_OK);
+    ck_assert_uint_eq(f.id, 0x300u + i);
+    ck_assert_uint_eq(f.data[0], i);
+  }
+  ck_assert_int_eq(bxcan_dequeue(&dev, &f), BXCAN_ERR_EMPTY);
+  ck_assert_int_eq(bxcan_dequeue(&dev, NULL), BXCAN_ERR_ARG);
+  ck_assert_uint_eq(dev.stats.rx_frames, 6u);
+  ck_assert_uint_eq(dev.stats.rx_overrun, 0u);
+}
+END_TEST
+
+START_TEST(irq_rx_ring_full) {
+  bring_up_irq();
+  uint8_t d[8] = {0};
+  uint32_t id = 0u;
+  for (uint32_t round = 0; round < 11u; ++round) {
+    for (uint32_t i = 0; i < 3u; ++i, ++id) {
+      ck_assert_int_eq(bxcan_model_deliver(&model, id, 0, 0, 8u, d), 1);
+    }
+    bxcan_isr_rx0(&dev);
+  }
+  ck_assert_uint_eq(dev.stats.rx_frames, 33u);
+  ck_assert_uint_eq(dev.stats.rx_dropped, 1u); /* 33 frames, 32 places */
+  bxcan_frame f;
+  for (uint32_t i = 0; i < BXCAN_RING_LEN; ++i) {
+    ck_assert_int_eq(bxcan_dequeue(&dev, &f), BXCAN_OK);
+    ck_assert_uint_eq(f.id, i); /* the oldest kept, the newest dropped */
+  }
+  ck_assert_int_eq(bxcan_dequeue(&dev, &f), BXCAN_ERR_EMPTY);
+}
+END_TEST
+
 static Suite *bxcan_suite(void) {
   Suite *s = suite_create("bxcan");
   TCase *t = tcase_create("timing");
@@ -511,6 +648,15 @@ static Suite *bxcan_suite(void) {
   tcase_add_test(t, rx_fifo_order_and_release);
   tcase_add_test(t, rx_dlc_codes_above_8_read_as_8);
   tcase_add_test(t, rx_overrun_counted_and_cleared);
+  suite_add_tcase(s, t);
+  t = tcase_create("irq");
+  tcase_add_checked_fixture(t, setup, NULL);
+  tcase_add_test(t, irq_tx_ring_keeps_order);
+  tcase_add_test(t, irq_tx_ring_full_and_bad_frames);
+  tcase_add_test(t, irq_tx_waits_out_bus_off);
+  tcase_add_test(t, irq_poll_leaves_completions_to_the_isr);
+  tcase_add_test(t, irq_rx_ring_order);
+  tcase_add_test(t, irq_rx_ring_full);
   suite_add_tcase(s, t);
   t = tcase_create("errors");
   tcase_add_checked_fixture(t, setup, NULL);

@@ -11,6 +11,8 @@
  */
 #include "bxcan.h"
 
+#include <string.h>
+
 _Static_assert(offsetof(bxcan_regs, BTR) == 0x01Cu, "BTR offset");
 _Static_assert(offsetof(bxcan_regs, tx) == 0x180u, "TX mailbox offset");
 _Static_assert(offsetof(bxcan_regs, rx) == 0x1B0u, "RX mailbox offset");
@@ -20,6 +22,10 @@ _Static_assert(offsetof(bxcan_regs, FFA1R) == 0x214u, "FFA1R offset");
 _Static_assert(offsetof(bxcan_regs, FA1R) == 0x21Cu, "FA1R offset");
 _Static_assert(offsetof(bxcan_regs, filter) == 0x240u, "filter bank offset");
 _Static_assert(sizeof(bxcan_regs) == 0x320u, "register block size");
+
+/* Keeps the compiler from moving ring accesses across an index update (the
+ * Cortex-M4 is in order and single core: no hardware barrier is needed). */
+#define RING_BARRIER() __asm__ __volatile__("" ::: "memory")
 
 #define STD_ID_MAX 0x7FFu
 #define EXT_ID_MAX 0x1FFFFFFFu
@@ -123,8 +129,7 @@ uint32_t bxcan_btr(const bxcan_timing *t) {
 }
 
 void bxcan_attach(bxcan *dev, bxcan_regs *regs) {
-  bxcan zero = {0};
-  *dev = zero;
+  memset(dev, 0, sizeof *dev);
   dev->regs = regs;
   dev->wait_limit = 100000u;
   dev->err.lec = LEC_NONE;
@@ -164,7 +169,8 @@ bxcan_status bxcan_init(bxcan *dev, const bxcan_config *cfg) {
   btr |= cfg->loopback ? BXCAN_BTR_LBKM : 0u;
   btr |= cfg->silent ? BXCAN_BTR_SILM : 0u;
   r->BTR = btr;
-  r->IER = 0u; /* polled */
+  r->IER = 0u; /* polled until bxcan_irq_enable() */
+  dev->irq_mode = 0u;
 
   /* Accept nothing until filters are added. */
   r->FMR |= BXCAN_FMR_FINIT;
@@ -249,9 +255,13 @@ static void unpack_bytes(uint32_t w, uint8_t *b) {
   b[3] = (uint8_t)((w >> 24) & 0xFFu);
 }
 
+static int frame_ok(const bxcan_frame *f) {
+  return f != NULL && f->dlc <= 8u && f->extended <= 1u && f->rtr <= 1u &&
+         f->id <= (f->extended ? EXT_ID_MAX : STD_ID_MAX);
+}
+
 bxcan_status bxcan_send(bxcan *dev, const bxcan_frame *f, uint32_t *mailbox) {
-  if (dev == NULL || f == NULL || f->dlc > 8u || f->extended > 1u || f->rtr > 1u ||
-      f->id > (f->extended ? EXT_ID_MAX : STD_ID_MAX)) {
+  if (dev == NULL || !frame_ok(f)) {
     return BXCAN_ERR_ARG;
   }
   bxcan_regs *r = dev->regs;
@@ -361,7 +371,9 @@ bxcan_status bxcan_poll(bxcan *dev) {
   if (dev == NULL || dev->regs == NULL) {
     return BXCAN_ERR_ARG;
   }
-  account_tx(dev);
+  if (!dev->irq_mode) {
+    account_tx(dev);
+  }
   sample_errors(dev);
   if (!dev->err.bus_off) {
     dev->off_polls = 0u;
@@ -388,3 +400,84 @@ uint32_t bxcan_tx_free(const bxcan *dev) {
   uint32_t tsr = dev->regs->TSR;
   return ((tsr >> 26) & 1u) + ((tsr >> 27) & 1u) + ((tsr >> 28) & 1u);
 }
+
+void bxcan_irq_enable(bxcan *dev) {
+  dev->rxq.head = dev->rxq.tail = 0u;
+  dev->txq.head = dev->txq.tail = 0u;
+  dev->irq_mode = 1u;
+  RING_BARRIER();
+  dev->regs->IER = BXCAN_IER_TMEIE | BXCAN_IER_FMPIE0;
+}
+
+bxcan_status bxcan_enqueue(bxcan *dev, const bxcan_frame *f) {
+  if (dev == NULL || !frame_ok(f)) {
+    return BXCAN_ERR_ARG;
+  }
+  if ((dev->regs->ESR & BXCAN_ESR_BOFF) != 0u) {
+    return BXCAN_ERR_BUS_OFF;
+  }
+  uint32_t head = dev->txq.head;
+  if (head - dev->txq.tail >= BXCAN_RING_LEN) {
+    dev->stats.tx_dropped++;
+    return BXCAN_ERR_BUSY;
+  }
+  dev->txq.f[head % BXCAN_RING_LEN] = *f;
+  RING_BARRIER();
+  dev->txq.head = head + 1u;
+  return BXCAN_OK;
+}
+
+bxcan_status bxcan_dequeue(bxcan *dev, bxcan_frame *f) {
+  if (dev == NULL || f == NULL) {
+    return BXCAN_ERR_ARG;
+  }
+  uint32_t tail = dev->rxq.tail;
+  if (dev->rxq.head == tail) {
+    return BXCAN_ERR_EMPTY;
+  }
+  RING_BARRIER();
+  *f = dev->rxq.f[tail % BXCAN_RING_LEN];
+  RING_BARRIER();
+  dev->rxq.tail = tail + 1u;
+  return BXCAN_OK;
+}
+
+void bxcan_isr_tx(bxcan *dev) {
+  account_tx(dev);
+  /* At most three frames fit; the loop ends at the first refusal (all
+   * mailboxes pending, or bus-off: the frames wait in the ring). */
+  for (unsigned i = 0; i < 3u; ++i) {
+    uint32_t tail = dev->txq.tail;
+    if (dev->txq.head == tail) {
+      return;
+    }
+    RING_BARRIER();
+    uint32_t busy = dev->stats.tx_busy;
+    if (bxcan_send(dev, &dev->txq.f[tail % BXCAN_RING_LEN], NULL) != BXCAN_OK) {
+      dev->stats.tx_busy = busy; /* a full mailbox set is normal here, not a refusal */
+      return;
+    }
+    RING_BARRIER();
+    dev->txq.tail = tail + 1u;
+  }
+}
+
+void bxcan_isr_rx0(bxcan *dev) {
+  bxcan_frame f;
+  /* FIFO0 holds three frames; one more may arrive while draining. */
+  for (unsigned i = 0; i < 4u; ++i) {
+    if (bxcan_receive(dev, &f) != BXCAN_OK) {
+      return;
+    }
+    uint32_t head = dev->rxq.head;
+    if (head - dev->rxq.tail >= BXCAN_RING_LEN) {
+      dev->stats.rx_dropped++;
+      continue;
+    }
+    dev->rxq.f[head % BXCAN_RING_LEN] = f;
+    RING_BARRIER();
+    dev->rxq.head = head + 1u;
+  }
+}
+
+uint32_t bxcan_tx_pending(const bxcan *dev) { return dev->txq.head - dev->txq.tail; }

@@ -1,6 +1,7 @@
 /*
  * bxcan.h - driver of the STM32F4 bxCAN controller (RM0090 chapter 32),
- * classic CAN, standard and extended identifiers, polled (no interrupts).
+ * classic CAN, standard and extended identifiers; polled, or with
+ * interrupt-driven software rings (below).
  *
  * Every register access goes through the base pointer in bxcan.regs, so the
  * host tests (tests/stm32/) run this same code against a struct that models
@@ -20,13 +21,22 @@
  *     released with RF0R.RFOM0; overruns (FOVR0) counted and cleared;
  *   - the error status ESR: TEC, REC, last error code, warning, passive and
  *     bus-off, sampled by bxcan_poll();
+ *   - optionally (bxcan_irq_enable) interrupt-driven queues: a receive ring
+ *     filled from FIFO0 by bxcan_isr_rx0() and a transmit ring drained into
+ *     the mailboxes by bxcan_isr_tx(), because the hardware holds only three
+ *     frames each way: at 1 Mbit/s a frame takes about 0.13 ms, so one 1 kHz
+ *     tick can receive more than three, and the core sends up to a dozen
+ *     frames in one tick (heartbeat group plus telemetry);
  *   - bus-off recovery either by the hardware (MCR.ABOM = 1, the default) or
  *     by software: with ABOM = 0, bxcan_poll() leaves bus-off by requesting
  *     and leaving initialisation mode after a hold-off of
  *     bxcan_config.recovery_holdoff polls (RM0090 32.7.6: the controller then
  *     waits for 128 x 11 recessive bits itself).
  *
- * Not reentrant: one caller (the control loop) owns a bxcan.
+ * Contexts: without interrupts, one caller (the control loop) owns a bxcan.
+ * With them, the rings are single-producer single-consumer: the thread calls
+ * bxcan_enqueue / bxcan_dequeue / bxcan_poll, the CAN interrupts call
+ * bxcan_isr_tx / bxcan_isr_rx0, and nothing else.
  */
 #ifndef STM32F405_BXCAN_H
 #define STM32F405_BXCAN_H
@@ -125,6 +135,9 @@ typedef struct bxcan_regs {
 #define BXCAN_IR_IDE (1u << 2)
 #define BXCAN_IR_STID_SHIFT 21u
 #define BXCAN_IR_EXID_SHIFT 3u
+/* IER */
+#define BXCAN_IER_TMEIE (1u << 0)  /* transmit mailbox empty (an RQCP bit set) */
+#define BXCAN_IER_FMPIE0 (1u << 1) /* FIFO0 message pending */
 /* FMR */
 #define BXCAN_FMR_FINIT (1u << 0)
 
@@ -154,6 +167,17 @@ typedef enum bxcan_status {
 
 /** Static English name of a status. */
 const char *bxcan_status_name(bxcan_status s);
+
+/** Depth of each software ring (a power of two). */
+#define BXCAN_RING_LEN 32u
+
+/** A single-producer single-consumer ring of frames: head and tail run
+ *  freely (modulo 2^32); the count is head - tail. */
+typedef struct bxcan_ring {
+  bxcan_frame f[BXCAN_RING_LEN];
+  volatile uint32_t head; /**< written by the producer only */
+  volatile uint32_t tail; /**< written by the consumer only */
+} bxcan_ring;
 
 /** Bus-off recovery policy. */
 typedef enum bxcan_recovery {
@@ -191,6 +215,8 @@ typedef struct bxcan_stats {
   uint32_t bus_off;     /**< entries into bus-off */
   uint32_t recoveries;  /**< software restarts after bus-off */
   uint32_t timeouts;    /**< hardware waits that hit wait_limit */
+  uint32_t tx_dropped;  /**< bxcan_enqueue() refused: transmit ring full */
+  uint32_t rx_dropped;  /**< frames taken from FIFO0 by the interrupt with the receive ring full */
 } bxcan_stats;
 
 /** Error state from ESR as of the last bxcan_poll(). */
@@ -216,6 +242,9 @@ typedef struct bxcan {
   bxcan_error_state err;
   uint32_t off_polls;  /**< consecutive polls seen in bus-off (software recovery) */
   uint8_t running;     /**< 1 after a successful bxcan_init() */
+  uint8_t irq_mode;    /**< 1 after bxcan_irq_enable(): the rings are in use */
+  bxcan_ring rxq;      /**< FIFO0 -> bxcan_dequeue (interrupt mode) */
+  bxcan_ring txq;      /**< bxcan_enqueue -> mailboxes (interrupt mode) */
 } bxcan;
 
 /** Bit timing for a clock and bit rate with the sample point nearest 87.5 %
@@ -260,10 +289,38 @@ bxcan_status bxcan_send(bxcan *dev, const bxcan_frame *f, uint32_t *mailbox);
 bxcan_status bxcan_receive(bxcan *dev, bxcan_frame *f);
 
 /** Once per control tick: account finished transmissions (TXOK or failure,
- *  clearing RQCP), sample ESR into dev->err, count new bus errors and
+ *  clearing RQCP; left to bxcan_isr_tx in interrupt mode), sample ESR into dev->err, count new bus errors and
  *  bus-off entries, and run software bus-off recovery when so configured.
  *  Returns BXCAN_ERR_BUS_OFF while the controller is bus-off. */
 bxcan_status bxcan_poll(bxcan *dev);
+
+/** Switch to interrupt-driven queues: IER = TMEIE | FMPIE0 (the port
+ *  enables the CAN1_TX and CAN1_RX0 lines in the NVIC).  From then on use
+ *  bxcan_enqueue/bxcan_dequeue, not bxcan_send/bxcan_receive. */
+void bxcan_irq_enable(bxcan *dev);
+
+/** Thread side: put a frame in the transmit ring (validated as bxcan_send
+ *  does).  BXCAN_ERR_BUSY (counted in tx_dropped) when the ring is full,
+ *  BXCAN_ERR_BUS_OFF while bus-off.  The caller then triggers the transmit
+ *  interrupt (or calls bxcan_isr_tx) so that an idle mailbox starts. */
+bxcan_status bxcan_enqueue(bxcan *dev, const bxcan_frame *f);
+
+/** Thread side: take the oldest frame from the receive ring, or
+ *  BXCAN_ERR_EMPTY. */
+bxcan_status bxcan_dequeue(bxcan *dev, bxcan_frame *f);
+
+/** Transmit interrupt: account finished transmissions (clearing RQCP, which
+ *  ends the interrupt request), then move frames from the ring into every
+ *  empty mailbox, in order. */
+void bxcan_isr_tx(bxcan *dev);
+
+/** FIFO0 interrupt: move every pending frame into the receive ring
+ *  (releasing the hardware FIFO; with the ring full the frame is counted in
+ *  rx_dropped). */
+void bxcan_isr_rx0(bxcan *dev);
+
+/** Frames waiting in the transmit ring. */
+uint32_t bxcan_tx_pending(const bxcan *dev);
 
 /** Number of transmit mailboxes currently empty (0..3). */
 uint32_t bxcan_tx_free(const bxcan *dev);

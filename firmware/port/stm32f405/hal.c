@@ -10,6 +10,26 @@
 #define CAN_BITRATE 1000000u
 #define NODE_MASK 0x7E0u /* id = node << 5 | command: the node bits */
 
+/* The instance the CAN interrupts serve (set when CAN1 is up). */
+static stm32_hal *volatile active;
+
+void CAN1_TX_IRQHandler(void);
+void CAN1_RX0_IRQHandler(void);
+
+void CAN1_TX_IRQHandler(void) {
+  stm32_hal *h = active;
+  if (h != NULL) {
+    bxcan_isr_tx(&h->can);
+  }
+}
+
+void CAN1_RX0_IRQHandler(void) {
+  stm32_hal *h = active;
+  if (h != NULL) {
+    bxcan_isr_rx0(&h->can);
+  }
+}
+
 static int hal_send(void *ctx, const fw_frame *f) {
   stm32_hal *h = ctx;
   if (h->can_status != BXCAN_OK || f->dlc > 8u) {
@@ -23,7 +43,13 @@ static int hal_send(void *ctx, const fw_frame *f) {
   for (unsigned i = 0; i < 8u; ++i) {
     b.data[i] = f->data[i];
   }
-  return bxcan_send(&h->can, &b, NULL) == BXCAN_OK ? 0 : 1;
+  if (bxcan_enqueue(&h->can, &b) != BXCAN_OK) {
+    return 1;
+  }
+  /* Let the transmit interrupt start an idle mailbox (it also runs on every
+   * completion, draining the ring). */
+  NVIC_ISPR(IRQ_CAN1_TX >> 5) = 1u << (IRQ_CAN1_TX & 31u);
+  return 0;
 }
 
 static int hal_receive(void *ctx, fw_frame *f) {
@@ -32,7 +58,7 @@ static int hal_receive(void *ctx, fw_frame *f) {
     return 0;
   }
   bxcan_frame b;
-  if (bxcan_receive(&h->can, &b) != BXCAN_OK) {
+  if (bxcan_dequeue(&h->can, &b) != BXCAN_OK) {
     return 0;
   }
   f->id = b.id;
@@ -71,7 +97,7 @@ static void hal_bus_status(void *ctx, fw_bus_status *st) {
   st->tx_errors = h->can.err.tec;
   st->rx_errors = h->can.err.rec;
   st->bus_off_count = h->can.stats.bus_off;
-  st->rx_lost = h->can.stats.rx_overrun;
+  st->rx_lost = h->can.stats.rx_overrun + h->can.stats.rx_dropped;
   /* CAN never came up: report it as bus-off so the core faults. */
   st->bus_off = (uint8_t)(h->can.err.bus_off || h->can_status != BXCAN_OK);
 }
@@ -105,6 +131,12 @@ bxcan_status stm32_hal_init(stm32_hal *hal, uint8_t node_id, bxcan_regs *regs, f
     st = bxcan_start(&hal->can);
   }
   hal->can_status = st;
+  if (st == BXCAN_OK) {
+    active = hal;
+    bxcan_irq_enable(&hal->can);
+    nvic_enable(IRQ_CAN1_RX0, 1u); /* above the tick: FIFO0 holds only three frames */
+    nvic_enable(IRQ_CAN1_TX, 1u);
+  }
   hw->ctx = hal;
   hw->send = hal_send;
   hw->receive = hal_receive;
@@ -118,5 +150,9 @@ bxcan_status stm32_hal_init(stm32_hal *hal, uint8_t node_id, bxcan_regs *regs, f
 void stm32_hal_poll(stm32_hal *hal) {
   if (hal->can_status == BXCAN_OK) {
     (void)bxcan_poll(&hal->can);
+    /* After a bus-off no completion interrupt comes: restart the drain. */
+    if (bxcan_tx_pending(&hal->can) != 0u) {
+      NVIC_ISPR(IRQ_CAN1_TX >> 5) = 1u << (IRQ_CAN1_TX & 31u);
+    }
   }
 }

@@ -6,7 +6,10 @@
  * CAN1 on PB8 (RX) / PB9 (TX), alternate function 9, 1 Mbit/s.  Filters:
  * bank 0 accepts this node's 32 command ids (node_id << 5 | 0..31, mask
  * 0x7E0), bank 1 the broadcast EstopBroadcast (id 0); everything else is
- * dropped by the hardware and never reaches the core.
+ * dropped by the hardware and never reaches the core.  Reception and
+ * transmission go through the driver's interrupt-driven rings (CAN1_RX0 and
+ * CAN1_TX interrupts, priority 1, above the tick's 2): send() queues and
+ * pends the transmit interrupt, receive() takes from the receive ring.
  */
 #ifndef STM32F405_HAL_H
 #define STM32F405_HAL_H

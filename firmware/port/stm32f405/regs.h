@@ -37,6 +37,7 @@
 /* NVIC (ARM DUI 0553 4.2). */
 #define NVIC_ISER(n) REG32(0xE000E100u + 4u * (uint32_t)(n))
 #define NVIC_ICER(n) REG32(0xE000E180u + 4u * (uint32_t)(n))
+#define NVIC_ISPR(n) REG32(0xE000E200u + 4u * (uint32_t)(n))
 #define NVIC_IPR_BYTE(irq) (*(volatile uint8_t *)(uintptr_t)(0xE000E400u + (uint32_t)(irq)))
 
 /* Debug: DEMCR.TRCENA gates the DWT; DWT_CYCCNT counts core clock cycles. */

@@ -13,6 +13,8 @@
 extern uint32_t _estack;
 void Reset_Handler(void);
 void TIM2_IRQHandler(void);
+void CAN1_TX_IRQHandler(void);
+void CAN1_RX0_IRQHandler(void);
 
 typedef void (*vector_fn)(void);
 
@@ -57,8 +59,12 @@ __attribute__((section(".isr_vector"), used)) const vector_table vector_table_fl
         0,             /* 13 reserved */
         F,             /* 14 PendSV */
         F,             /* 15 SysTick (used as a counter only, never with TICKINT) */
-        /* IRQ 0-27 */
-        F8, F8, F8, F, F, F, F,
+        /* IRQ 0-18 */
+        F8, F8, F, F, F,
+        CAN1_TX_IRQHandler,  /* IRQ 19 */
+        CAN1_RX0_IRQHandler, /* IRQ 20 */
+        /* IRQ 21-27 */
+        F, F, F, F, F, F, F,
         TIM2_IRQHandler, /* IRQ 28 */
         /* IRQ 29-81 (53 entries) */
         F8, F8, F8, F8, F8, F8, F, F, F, F, F,

@@ -175,10 +175,11 @@ static void check_tick(void) {
   tick_stop();
 }
 
+static bxcan dev; /* with its rings, too large for the stack */
+
 static void check_can(void) {
   /* qemu's netduinoplus2 has no bxCAN model (reads 0, writes ignored):
    * the driver must give up after its bounded wait, not hang. */
-  bxcan dev;
   bxcan_attach(&dev, (bxcan_regs *)(uintptr_t)CAN1_BASE);
   dev.wait_limit = 1000u;
   RCC_APB1ENR |= RCC_APB1ENR_CAN1EN;
