@@ -16,22 +16,22 @@ typedef struct bound_acc {
 } bound_acc;
 
 static sparky_real bound_of(sparky_affine c) {
-  uint32_t zero = (uint32_t)(c.c1 == SP_R(0.0));
+  uint32_t zero = (sp_pos(c.c1) | sp_neg(c.c1)) ^ 1u;
   return -c.c0 / sp_sel(zero, SP_R(1.0), c.c1);
 }
 
 static void add_bound(bound_acc *b, sparky_affine c) {
   sparky_real t = bound_of(c);
-  uint32_t pos = sp_gt(c.c1, SP_R(0.0));
-  uint32_t neg = sp_lt(c.c1, SP_R(0.0));
+  uint32_t pos = sp_pos(c.c1);
+  uint32_t neg = sp_neg(c.c1);
   b->lo = sp_max(b->lo, sp_sel(pos, t, -SP_BIG));
   b->hi = sp_min(b->hi, sp_sel(neg, t, SP_BIG));
-  b->never |= ((pos | neg) ^ 1u) & sp_lt(c.c0, SP_R(0.0));
+  b->never |= ((pos | neg) ^ 1u) & sp_neg(c.c0);
 }
 
 /* Bit of constraint i if it is the one bounding the interval at t. */
 static uint32_t binds(sparky_affine c, uint32_t bit, sparky_real t, uint32_t side_pos) {
-  uint32_t on_side = sp_usel(side_pos, sp_gt(c.c1, SP_R(0.0)), sp_lt(c.c1, SP_R(0.0)));
+  uint32_t on_side = sp_usel(side_pos, sp_pos(c.c1), sp_neg(c.c1));
   sparky_real b = bound_of(c);
   sparky_real tol = SP_R(1024.0) * SP_EPS * (sp_abs(t) + SP_R(1.0));
   return sp_bit_if(on_side & (uint32_t)(sp_abs(b - t) <= tol), bit);

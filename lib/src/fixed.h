@@ -78,6 +78,21 @@ static inline uint32_t sp_bounded(sparky_real x, sparky_real lim) {
   return sp_finite(x) & (uint32_t)(sp_abs(x) <= lim);
 }
 
+#define SP_SIGN_SHIFT ((unsigned)(sizeof(sp_bits) * 8u - 1u))
+
+/** 1 if x < 0 (not -0), decided on the bits: integer tests never feed a
+ *  branch, where a compiler may join floating-point compares with one. */
+static inline uint32_t sp_neg(sparky_real x) {
+  sp_bits b = sp_to_bits(x);
+  return (uint32_t)(b >> SP_SIGN_SHIFT) & (uint32_t)((b & ~SP_SIGN_MASK) != 0u);
+}
+
+/** 1 if x > 0, decided on the bits. */
+static inline uint32_t sp_pos(sparky_real x) {
+  sp_bits b = sp_to_bits(x);
+  return ((uint32_t)(b >> SP_SIGN_SHIFT) ^ 1u) & (uint32_t)((b & ~SP_SIGN_MASK) != 0u);
+}
+
 static inline uint32_t sp_gt(sparky_real a, sparky_real b) { return (uint32_t)(a > b); }
 static inline uint32_t sp_lt(sparky_real a, sparky_real b) { return (uint32_t)(a < b); }
 static inline sparky_real sp_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
