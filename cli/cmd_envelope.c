@@ -102,7 +102,7 @@ static void plot_env(FILE *f, const char *data, void *ctx) {
   const env_job *j = ctx;
   fprintf(f, "set multiplot layout 1,2 title 'sparky-dyn envelope: mode %s, direction %s'\n",
           sparky_mode_name(j->c->mode), cli_direction_name(j->c->dir));
-  fputs("unset key\nset xlabel 'theta [rad]'\nset ylabel 'phi [rad]'\n"
+  fputs("unset key\nset autoscale xfix\nset autoscale yfix\nset xlabel 'theta [rad]'\nset ylabel 'phi [rad]'\n"
         "set title 'best feasible acceleration a [m/s^2] (blank: infeasible)'\nset cblabel 'a [m/s^2]'\n"
         "set palette rgbformulae 33,13,10\nplot ",
         f);

@@ -158,9 +158,16 @@ static void summary(const pp_opts *o, const pp_best *best) {
     fprintf(stderr, CLI_PROG ": push-pull: %s %.6g .. %.6g: %s", o->vary.name, cli_range_value(&o->vary, start),
             cli_range_value(&o->vary, i - 1), w >= 0 ? sparky_mode_name((sparky_mode)w) : "no strategy feasible");
     if (w >= 0) {
-      fprintf(stderr, " wins (best %.4g .. %.4g m/s^2; push %.4g .. %.4g, lift-push %.4g .. %.4g, lift-pull %.4g .. %.4g)",
-              g0, g1, best[start].gain_mps2[0], best[i - 1].gain_mps2[0], best[start].gain_mps2[1],
-              best[i - 1].gain_mps2[1], best[start].gain_mps2[2], best[i - 1].gain_mps2[2]);
+      fprintf(stderr, " wins (best %.4g .. %.4g m/s^2", g0, g1);
+      for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+        if (best[start].feasible[m] && best[i - 1].feasible[m]) {
+          fprintf(stderr, "; %s %.4g .. %.4g", sparky_mode_name((sparky_mode)m), best[start].gain_mps2[m],
+                  best[i - 1].gain_mps2[m]);
+        } else {
+          fprintf(stderr, "; %s infeasible at an end", sparky_mode_name((sparky_mode)m));
+        }
+      }
+      fputc(')', stderr);
     }
     fputc('\n', stderr);
     start = i;

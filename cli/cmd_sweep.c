@@ -192,10 +192,10 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
     fputs("unset multiplot\n", f);
     return;
   }
-  fputs("set multiplot layout 1,2 title 'sparky-dyn sweep'\nset view map\nset size ratio -1\nunset key\n", f);
+  fputs("set multiplot layout 1,2 title 'sparky-dyn sweep'\nunset key\nset autoscale xfix\nset autoscale yfix\n", f);
   axis_label(f, "xlabel", &j->cols[0]);
   axis_label(f, "ylabel", &j->cols[1]);
-  fputs("set size noratio\nset title 'acceleration a [m/s^2]'\nset cblabel 'a [m/s^2]'\nset palette rgbformulae 33,13,10\nplot ", f);
+  fputs("set title 'acceleration a [m/s^2]'\nset cblabel 'a [m/s^2]'\nset palette rgbformulae 33,13,10\nplot ", f);
   gp_quote(f, data);
   fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title 'a'\n", bits, invalid, a);
   fputs("set title 'feasible (green) / violated (red)'\nset cblabel 'feasible'\nset cbrange [0:1]\n"
