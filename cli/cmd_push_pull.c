@@ -76,13 +76,9 @@ typedef struct pp_job {
 } pp_job;
 
 static void build_cols(pp_job *j) {
-  const char *unit = "";
   const char *k = j->o->vary.name;
-  if (strcmp(k, "M") == 0 || strcmp(k, "m1") == 0 || strcmp(k, "m2") == 0) unit = "kg";
-  else if (strncmp(k, "mu", 2) == 0) unit = "";
-  else if (strcmp(k, "g") == 0) unit = "m/s^2";
-  else if (strcmp(k, "T_max") == 0) unit = "N*m";
-  else unit = "m";
+  const char *unit = cli_param_unit(k);
+  if (unit == NULL) unit = "";
   j->cols[0] = (out_col){k, unit, 0};
   static const char *const what[PER] = {"gain", "feasible", "theta", "phi", "torque", "limit"};
   static const char *const units[PER] = {"m/s^2", "", "rad", "rad", "N*m", ""};

@@ -7,6 +7,7 @@
 #include "cli.h"
 #include "gnuplot.h"
 #include "output.h"
+#include "paramfile.h"
 #include "parse.h"
 #include "statecols.h"
 #include "sweep_core.h"
@@ -88,13 +89,10 @@ static void build_columns(sweep_job *j) {
   size_t n = 0;
   for (size_t a = 0; a < j->spec.naxes; ++a) {
     const char *name = j->spec.axis[a].name;
-    const char *unit = "";
+    const char *unit = cli_param_unit(name);
     if (strcmp(name, "theta") == 0 || strcmp(name, "phi") == 0) unit = "rad";
-    else if (strcmp(name, "torque") == 0 || strcmp(name, "T_max") == 0) unit = "N*m";
-    else if (name[0] == 'm' && name[1] != 'u') unit = "kg";
-    else if (strcmp(name, "M") == 0) unit = "kg";
-    else if (strcmp(name, "g") == 0) unit = "m/s^2";
-    else if (strncmp(name, "mu", 2) != 0) unit = "m";
+    if (strcmp(name, "torque") == 0) unit = "N*m";
+    if (unit == NULL) unit = "";
     j->cols[n++] = (out_col){name, unit, 0};
   }
   if (j->all) {

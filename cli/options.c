@@ -171,13 +171,11 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   optind = 1;
   opterr = 0;
   for (;;) {
-    int prev = optind;
     int code = getopt_long(argc, argv, ":hqvo:", longopts, NULL);
     if (code == -1) {
       break;
     }
     const char *arg = optarg;
-    const char *word = argv[optind - 1 >= prev ? optind - 1 : prev];
     switch (code) {
     case '?':
       if (optopt != 0) {
@@ -252,9 +250,10 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
     case OPT_GNUPLOT: c->gnuplot = arg; break;
     case OPT_PLOT: c->plot = arg; break;
     default:
+      /* a subcommand option: its handler prints its own message */
       if (fn == NULL || fn(code, arg, ctx) != CLI_OK) {
         if (fn == NULL) {
-          cli_error("%s: option '%s' is not handled", c->sub, word);
+          cli_error("%s: option '%s' is not handled", c->sub, argv[optind - 1]);
         }
         return CLI_USAGE;
       }

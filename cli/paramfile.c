@@ -17,6 +17,17 @@
 const char *const cli_param_keys[CLI_PARAM_COUNT] = {
     "m1", "m2", "M", "r1", "r2", "l2", "mu3", "g", "e_x", "e_y", "l_L", "mu_w", "mu_L", "T_max", "eq6_inertia"};
 
+const char *cli_param_unit(const char *key) {
+  static const char *const units[CLI_PARAM_COUNT] = {"kg", "kg", "kg", "m", "m", "m", "", "m/s^2",
+                                                     "m",  "m",  "m",  "",  "",  "N*m", ""};
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
+    if (strcmp(key, cli_param_keys[i]) == 0) {
+      return units[i];
+    }
+  }
+  return NULL;
+}
+
 sparky_real *cli_param_field(sparky_params *p, const char *key) {
   sparky_real *const fields[CLI_PARAM_COUNT] = {
       &p->m1_kg, &p->m2_kg, &p->M_kg,   &p->r1_m,  &p->r2_m, &p->l2_m,     &p->mu3,       &p->g_mps2,

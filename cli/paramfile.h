@@ -21,6 +21,10 @@
 /** Key names, in struct order. */
 extern const char *const cli_param_keys[CLI_PARAM_COUNT];
 
+/** SI unit of a parameter key ("kg", "m", "m/s^2", "N*m", "" for
+ *  coefficients and eq6_inertia), or NULL if key is not a parameter. */
+const char *cli_param_unit(const char *key);
+
 /** Pointer to the field named key in p, or NULL if key is not a parameter. */
 sparky_real *cli_param_field(sparky_params *p, const char *key);
 
