@@ -28,6 +28,7 @@ FUZZ_LDFLAGS := $(FUZZ_SAN) -fsanitize=fuzzer
 FUZZ_RUN_FLAGS := -timeout=10 -rss_limit_mb=2048 -print_final_stats=1
 
 FUZZ_NAMES := lib lib_f32
+FUZZ_STRICT_NAMES := lib lib_f32
 FUZZ_MAXLEN_lib := 512
 FUZZ_MAXLEN_lib_f32 := 512
 
@@ -79,8 +80,9 @@ $(FUZZ_DIR)/regress_lib_f32: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_li
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
 
-# Further targets, added by tests/fuzz/targets-*.mk as the code they drive lands.
--include $(sort $(wildcard tests/fuzz/targets-*.mk))
+# Further targets, one fragment each in tests/fuzz/mk/ (not matched by the top-level
+# tests/*/*.mk include), active once the code they drive exists.
+-include $(sort $(wildcard tests/fuzz/mk/*.mk))
 
 FUZZ_BINS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 FUZZ_REGRESS_BINS := $(addprefix $(FUZZ_DIR)/regress_,$(FUZZ_NAMES))
@@ -116,22 +118,30 @@ check-fuzz: fuzz-build
 	    pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	done; echo "fuzz targets: $(FUZZ_NAMES)"; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 
-# Every seed and regression input, one process each, so a failure names its file.
+# Every seed and regression input through the standalone driver: all of a
+# target's files in one process; if that fails, one process per file, so the
+# failure names its input.
 check-fuzz-regress: $(FUZZ_REGRESS_BINS)
 	@pass=0; fail=0; for n in $(FUZZ_NAMES); do \
 	  files=$$(find tests/fuzz/corpus/$$n tests/fuzz/regress/$$n -type f 2>/dev/null | sort); \
-	  if [ -z "$$files" ]; then echo "FAIL $$n: no seed or regression inputs"; fail=$$((fail+1)); continue; fi; \
-	  k=0; bad=0; for f in $$files; do k=$$((k+1)); \
+	  k=$$(echo "$$files" | grep -c .); \
+	  if [ $$k -eq 0 ]; then echo "FAIL $$n: no seed or regression inputs"; fail=$$((fail+1)); continue; fi; \
+	  if echo "$$files" | xargs $(FUZZ_DIR)/regress_$$n > $(FUZZ_DIR)/regress_$$n.log 2>&1; then \
+	    echo "$$n: $$k inputs, 0 failed"; pass=$$((pass+k)); continue; fi; \
+	  bad=0; for f in $$files; do \
 	    if ! $(FUZZ_DIR)/regress_$$n "$$f" >/dev/null 2>$(FUZZ_DIR)/regress_$$n.err; then \
-	      echo "FAIL $$n: $$f"; cat $(FUZZ_DIR)/regress_$$n.err; bad=$$((bad+1)); fi; \
+	      echo "FAIL $$n: $$f"; head -n 5 $(FUZZ_DIR)/regress_$$n.err; bad=$$((bad+1)); fi; \
 	  done; \
+	  if [ $$bad -eq 0 ]; then echo "FAIL $$n: the batch run failed:"; tail -n 5 $(FUZZ_DIR)/regress_$$n.log; bad=1; fi; \
 	  echo "$$n: $$k inputs, $$bad failed"; pass=$$((pass+k-bad)); fail=$$((fail+bad)); \
 	done; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 
-# Strict build (-DFUZZ_STRICT): also demands that an unflagged solve keeps at
-# least 6 correct digits whatever the length ratios (a known, accepted
-# limitation of the library: see fuzz_lib.c).  Informational, not in check:
-# `make fuzz-strict FUZZ_SECONDS=60` runs it.
+# Strict builds (-DFUZZ_STRICT): the invariants that the normal build leaves
+# out for KNOWN, reported issues (each marked KNOWN in the target's source;
+# their reproducers are tests/fuzz/regress/<name>/known-*).  Informational,
+# not in check:
+#   make fuzz-known    which known-* inputs still fail the strict build
+#   make fuzz-strict   run the strict builds for FUZZ_SECONDS each
 $(FUZZ_OBJ)/strict/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
 	@mkdir -p $(@D)
 	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT -c $< -o $@
@@ -142,12 +152,27 @@ $(FUZZ_DIR)/fuzz_strict_lib: $(FUZZ_OBJ)/strict/fuzz_lib.o $(FUZZ_LIB_OBJ_D)
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
 $(FUZZ_DIR)/fuzz_strict_lib_f32: $(FUZZ_OBJ)/strict/fuzz_lib_f32.o $(FUZZ_LIB_OBJ_F)
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
-FUZZ_MAXLEN_strict_lib := 512
-FUZZ_MAXLEN_strict_lib_f32 := 512
-.PHONY: fuzz-strict
-fuzz-strict: $(FUZZ_DIR)/fuzz_strict_lib $(FUZZ_DIR)/fuzz_strict_lib_f32
-	-$(call fuzz_run,strict_lib,$(FUZZ_SECONDS))
-	-$(call fuzz_run,strict_lib_f32,$(FUZZ_SECONDS))
+
+.PHONY: fuzz-known fuzz-strict
+fuzz-known: $(addprefix $(FUZZ_DIR)/fuzz_strict_,$(FUZZ_STRICT_NAMES))
+	@still=0; fixed=0; for n in $(FUZZ_STRICT_NAMES); do \
+	  for f in $$(find tests/fuzz/regress/$$n -name 'known-*' -type f 2>/dev/null | sort); do \
+	    if $(FUZZ_DIR)/fuzz_strict_$$n "$$f" > $(FUZZ_DIR)/known.log 2>&1; then \
+	      echo "fixed: $$f (rename it: drop the known- prefix and the KNOWN guard)"; fixed=$$((fixed+1)); \
+	    else echo "still: $$f: $$(grep -A1 'invariant failed' $(FUZZ_DIR)/known.log | tail -n 1)"; \
+	      still=$$((still+1)); fi; \
+	done; done; echo "known issues: $$still still fail, $$fixed fixed"
+
+fuzz-strict: $(addprefix $(FUZZ_DIR)/fuzz_strict_,$(FUZZ_STRICT_NAMES))
+	@for n in $(FUZZ_STRICT_NAMES); do \
+	  mkdir -p $(FUZZ_DIR)/corpus/strict_$$n $(FUZZ_DIR)/artifacts/strict_$$n; \
+	  echo "fuzz: strict_$$n for $(FUZZ_SECONDS) s"; \
+	  $(FUZZ_DIR)/fuzz_strict_$$n $(FUZZ_RUN_FLAGS) -max_total_time=$(FUZZ_SECONDS) -max_len=4096 \
+	    -artifact_prefix=$(FUZZ_DIR)/artifacts/strict_$$n/ $(FUZZ_DIR)/corpus/strict_$$n \
+	    tests/fuzz/corpus/$$n > $(FUZZ_DIR)/strict_$$n.log 2>&1 \
+	    && echo "strict_$$n: no finding" \
+	    || echo "strict_$$n: finding: $$(grep -A1 'invariant failed' $(FUZZ_DIR)/strict_$$n.log | tail -n 1)"; \
+	done
 
 define fuzz_merge
 	@mkdir -p $(FUZZ_DIR)/merged/$(1) && rm -f $(FUZZ_DIR)/merged/$(1)/*

@@ -69,6 +69,41 @@ def lib_seeds(target, fmt):
     write(target, 'trig-edge', lib_case(fmt, x=(RAW, 4096.0)))
 
 
+def fw_seeds(target):
+    """Event sequences for fuzz_fw.c (layout at the top of that file)."""
+    hdr = bytes([0x00, 0x00, 0x00]) + bytes(4)       # node 1, 1000 Hz, zero-torque timeout
+    ramp_hdr = bytes([0x00, 0x00, 0x01]) + bytes(4)  # ... controlled-stop timeout
+    # Command: torque mode, push, forward; setpoint u16 (0.01 N*m); theta 1.5, phi 0.1
+    def cmd(torque_cNm):
+        return bytes([3, 0x11, 0x01]) + struct.pack('<h', torque_cNm) + bytes([150, 50])
+    ticks = lambda n: bytes([0] * n)
+    write(target, 'empty', b'')
+    write(target, 'boot', hdr + ticks(3))
+    write(target, 'active-watchdog-estop-clear',
+          hdr + ticks(1) + cmd(1000) + ticks(5) + bytes([2, 0xFF, 0xFF]) + ticks(1) +
+          bytes([7]) + ticks(1) + bytes([6]) + ticks(1) + bytes([19]) + ticks(2))
+    write(target, 'estop-broadcast-while-active', hdr + ticks(1) + cmd(1500) + ticks(2) + bytes([18]) + ticks(2))
+    write(target, 'ramp', ramp_hdr + ticks(1) + cmd(2500) + ticks(3) + bytes([2, 0x40, 0x06]) + ticks(40))
+    write(target, 'accel-mode', hdr + ticks(1) + bytes([3, 0x12, 0x01, 0xF4, 0x01, 150, 50]) + ticks(4))
+    write(target, 'seq-back', hdr + ticks(1) + cmd(500) + ticks(1) +
+          bytes([3, 0x51, 0x00, 0x00]) + ticks(2))       # explicit seq 0 after 1: jumps back
+    write(target, 'flood-other-node', hdr + ticks(1) + cmd(500) +
+          bytes([11, 200, 0x45, 0x00]) + bytes(8) + ticks(3))
+    write(target, 'flood-own-commands', hdr + ticks(1) + cmd(500) +
+          bytes([11, 120, 0x23, 0x00]) + bytes(8) + bytes([6]) + ticks(3))
+    write(target, 'raw-bad-frames', hdr + ticks(1) +
+          bytes([5, 0x23, 0x00, 0x14]) + bytes(8) +          # dlc 4
+          bytes([5, 0x1f, 0x00, 0x00]) + bytes(8) +          # unknown command id
+          bytes([5, 0x23, 0x00, 0x60 | 0x20]) + bytes(8) + bytes([1, 0]) +  # 29-bit id
+          ticks(2))
+    write(target, 'param-set-get', hdr + ticks(1) +
+          bytes([8, 13, 0xA0, 0xF4, 0x01]) +                  # T_max = 5
+          bytes([8, 0, 0, 0x00, 0x00, 0xc0, 0x7f]) +          # m1 = NaN (raw bits)
+          bytes([9 + 12 + 4]) + bytes([13]) + bytes([9, 0]) + ticks(3))
+    write(target, 'bus-off-and-tx-fail', hdr + ticks(1) + cmd(800) + ticks(1) +
+          bytes([10, 0x03]) + ticks(2) + bytes([10, 0x01]) + ticks(1) + bytes([7]) + ticks(2))
+
+
 def regress_seeds():
     """Regression inputs of lib issues found by fuzzing (tests/fuzz/regress/)."""
     d = os.path.join('tests', 'fuzz', 'regress', 'lib')
@@ -77,9 +112,20 @@ def regress_seeds():
     f[5] = (RAW, 1e-22)   # l2: the contact lever vanishes against the other lengths
     with open(os.path.join(d, 'l2-tiny-residual'), 'wb') as out:
         out.write(lib_case('<d', fields=f, direction=2, mode=2))
+    # Firmware: ParamSet lowers T_max during the controlled stop (known-*: a
+    # strict build still fails on it, see `make fuzz-known`).
+    for t in ('fw', 'fw_f32'):
+        d = os.path.join('tests', 'fuzz', 'regress', t)
+        os.makedirs(d, exist_ok=True)
+        with open(os.path.join(d, 'known-ramp-tmax'), 'wb') as out:
+            out.write(bytes([0x00, 0x00, 0x01]) + bytes(4) + bytes([0]) +
+                      bytes([3, 0x11, 0x01, 0xC4, 0x09, 150, 50]) + bytes(3) +
+                      bytes([2, 0x40, 0x06, 8, 13, 0xA0, 0xF4, 0x01]) + bytes(5))
 
 
 if __name__ == '__main__':
     regress_seeds()
     lib_seeds('lib', '<d')
     lib_seeds('lib_f32', '<f')
+    fw_seeds('fw')
+    fw_seeds('fw_f32')
