@@ -20,23 +20,10 @@ static const sparky_params safe_params = {
     SP_R(1.0), SP_R(1.0), SP_R(1.0), SP_R(0.1), SP_R(0.5), SP_R(1.0), SP_R(0.0), SP_R(9.81),
     SP_R(1.0), SP_R(1.0), SP_R(0.0), SP_R(0.0), SP_R(0.0), SP_R(1.0), SP_R(-1.0)};
 
-static void sanitize_params(const sparky_params *p, uint32_t bad, sparky_params *q) {
-  const sparky_params *s = &safe_params;
-  q->m1_kg = sp_sel(bad, s->m1_kg, p->m1_kg);
-  q->m2_kg = sp_sel(bad, s->m2_kg, p->m2_kg);
-  q->M_kg = sp_sel(bad, s->M_kg, p->M_kg);
-  q->r1_m = sp_sel(bad, s->r1_m, p->r1_m);
-  q->r2_m = sp_sel(bad, s->r2_m, p->r2_m);
-  q->l2_m = sp_sel(bad, s->l2_m, p->l2_m);
-  q->mu3 = sp_sel(bad, s->mu3, p->mu3);
-  q->g_mps2 = sp_sel(bad, s->g_mps2, p->g_mps2);
-  q->e_x_m = sp_sel(bad, s->e_x_m, p->e_x_m);
-  q->e_y_m = sp_sel(bad, s->e_y_m, p->e_y_m);
-  q->l_L_m = sp_sel(bad, s->l_L_m, p->l_L_m);
-  q->mu_w = sp_sel(bad, s->mu_w, p->mu_w);
-  q->mu_L = sp_sel(bad, s->mu_L, p->mu_L);
-  q->T_max_Nm = sp_sel(bad, s->T_max_Nm, p->T_max_Nm);
-  q->eq6_inertia = sp_sel(bad, s->eq6_inertia, p->eq6_inertia);
+/* c ? a : b for pointers, without a branch. */
+static const sparky_params *params_sel(uint32_t c, const sparky_params *a, const sparky_params *b) {
+  uintptr_t m = (uintptr_t)0 - (uintptr_t)(c & 1u);
+  return (const sparky_params *)(((uintptr_t)a & m) | ((uintptr_t)b & ~m));
 }
 
 static sparky_affine aff(sparky_real c0, sparky_real c1) {
@@ -97,11 +84,10 @@ static uint32_t sanitize_linear(sparky_linear *lin) {
   return bad;
 }
 
-uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                           sparky_mode mode, sparky_linear *lin) {
-  uint32_t params_bad = (uint32_t)(sparky_params_check(p) != 0u);
-  sparky_params q;
-  sanitize_params(p, params_bad, &q);
+  uint32_t params_bad = sp_params_ok(p) ^ 1u;
+  const sparky_params *q = params_sel(params_bad, &safe_params, p);
 
   int32_t d = (int32_t)dir;
   int32_t m = (int32_t)mode;
@@ -123,28 +109,28 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
   sparky_sincos(theta, &st, &ct);
   sparky_sincos(phi, &sphi, &cphi);
 
-  sparky_real K = SP_R(2.0) * q.m1_kg + q.m2_kg; /* mass translating with the robot */
-  sparky_real Mt = q.M_kg + K;                    /* total mass */
-  sparky_real Fg1 = SP_R(2.0) * q.m1_kg * q.g_mps2;
-  sparky_real Fg2 = q.m2_kg * q.g_mps2;
-  sparky_real FG = q.M_kg * q.g_mps2;
-  sparky_real inv_r1 = SP_R(1.0) / q.r1_m;
+  sparky_real K = SP_R(2.0) * q->m1_kg + q->m2_kg; /* mass translating with the robot */
+  sparky_real Mt = q->M_kg + K;                    /* total mass */
+  sparky_real Fg1 = SP_R(2.0) * q->m1_kg * q->g_mps2;
+  sparky_real Fg2 = q->m2_kg * q->g_mps2;
+  sparky_real FG = q->M_kg * q->g_mps2;
+  sparky_real inv_r1 = SP_R(1.0) / q->r1_m;
 
   /* Eq. 12 divides by S = l2 sin(theta); keep S away from 0. */
   sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);
   uint32_t geometry_ok = (uint32_t)(geometry_margin >= SP_R(0.0));
-  sparky_real S = q.l2_m * sp_sel(geometry_ok, st, ((sparky_real)SPARKY_SIN_THETA_MIN));
-  sparky_real C = q.l2_m * ct;
+  sparky_real S = q->l2_m * sp_sel(geometry_ok, st, ((sparky_real)SPARKY_SIN_THETA_MIN));
+  sparky_real C = q->l2_m * ct;
 
   /* Eq. 6 solved for F_Ly with F_Lx = T/r1 - K a (Eq. 11):
    *   S F_Ly = n0 + n1 T - Q a. */
-  sparky_real n0 = -q.r2_m * sphi * Fg2;
+  sparky_real n0 = -q->r2_m * sphi * Fg2;
   sparky_real n1 = SP_R(1.0) + C * inv_r1;
-  sparky_real Q = C * K - q.eq6_inertia * q.r2_m * cphi * q.m2_kg;
+  sparky_real Q = C * K - q->eq6_inertia * q->r2_m * cphi * q->m2_kg;
 
   /* Eq. 7 with Coulomb friction F_Ox = -s mu3 F_Oy and Eq. 8, times S:
    *   D a = (S/r1 + s mu3 n1) T + s mu3 (n0 - S FG). */
-  sparky_real smu = s * q.mu3;
+  sparky_real smu = s * q->mu3;
   sparky_real D = S * Mt + smu * Q;
   sparky_real wellposed_margin = D / (S * Mt) - ((sparky_real)SPARKY_WELLPOSED_MIN);
   uint32_t wellposed_ok = (uint32_t)(wellposed_margin >= SP_R(0.0));
@@ -154,7 +140,7 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
 
   sparky_affine a = aff(smu * (n0 - S * FG) * inv_D, moving * (S * inv_r1 + smu * n1) * inv_D);
   sparky_affine F_Wx = aff(SP_R(0.0), inv_r1);                                  /* Eq. 3 */
-  sparky_affine N_x = aff_add(aff_scale(SP_R(2.0) * q.m1_kg, a), aff_scale(SP_R(-1.0), F_Wx)); /* Eq. 1 */
+  sparky_affine N_x = aff_add(aff_scale(SP_R(2.0) * q->m1_kg, a), aff_scale(SP_R(-1.0), F_Wx)); /* Eq. 1 */
   sparky_affine F_Lx = aff_add(F_Wx, aff_scale(-K, a));                         /* Eq. 11 */
   sparky_affine F_Ly = aff_scale(inv_S, aff_add(aff(n0, n1), aff_scale(-Q, a))); /* Eq. 12 */
   sparky_affine N_y = aff_add(aff(Fg2, SP_R(0.0)), F_Ly);                       /* Eq. 5 */
@@ -162,15 +148,15 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
   sparky_affine F_Oy = aff_add(aff(FG, SP_R(0.0)), aff_scale(SP_R(-1.0), F_Ly)); /* Eq. 8 */
   /* Moving: Coulomb.  At rest: whatever Eq. 7 needs (a = 0). */
   sparky_affine F_Ox = aff_sel((uint32_t)(moving > SP_R(0.5)), aff_scale(-smu, F_Oy),
-                               aff_add(aff_scale(q.M_kg, a), aff_scale(SP_R(-1.0), F_Lx)));
+                               aff_add(aff_scale(q->M_kg, a), aff_scale(SP_R(-1.0), F_Lx)));
 
   uint32_t is_push = (uint32_t)(m == (int32_t)SPARKY_MODE_PUSH);
   uint32_t is_pull = (uint32_t)(m == (int32_t)SPARKY_MODE_LIFT_PULL);
-  sparky_real h = sp_sel(is_push, q.l_L_m, SP_R(0.5) * q.e_y_m);
-  sparky_real half_ex = SP_R(0.5) * q.e_x_m;
+  sparky_real h = sp_sel(is_push, q->l_L_m, SP_R(0.5) * q->e_y_m);
+  sparky_real half_ex = SP_R(0.5) * q->e_x_m;
   /* Moment of the robot's and the friction's forces about G (Eq. 9). */
   sparky_affine tip_moment = aff_add(aff_add(aff_scale(h, F_Lx), aff_scale(half_ex, F_Ly)),
-                                     aff_scale(SP_R(-0.5) * q.e_y_m, F_Ox));
+                                     aff_scale(SP_R(-0.5) * q->e_y_m, F_Ox));
 
   lin->a = a;
   lin->N_x = N_x;
@@ -192,35 +178,43 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
   sparky_affine *c = lin->constraint;
   c[0] = F_Oy;
   c[1] = aff_scale(sp_sel(is_pull, SP_R(-1.0), SP_R(1.0)), F_Lx);
-  contact_dir_constraints(is_push, q.mu_L, F_Lx, F_Ly, &c[2], &c[3]);
+  contact_dir_constraints(is_push, q->mu_L, F_Lx, F_Ly, &c[2], &c[3]);
   c[4] = aff_add(aff_scale(half_ex, F_Oy), aff_scale(SP_R(-1.0), tip_moment));
   c[5] = aff_add(aff_scale(half_ex, F_Oy), tip_moment);
-  c[6] = aff_add(aff_scale(q.mu_w, F_Wy), aff_scale(SP_R(-1.0), F_Wx));
-  c[7] = aff_add(aff_scale(q.mu_w, F_Wy), F_Wx);
-  c[8] = aff(q.T_max_Nm, SP_R(-1.0));
-  c[9] = aff(q.T_max_Nm, SP_R(1.0));
+  c[6] = aff_add(aff_scale(q->mu_w, F_Wy), aff_scale(SP_R(-1.0), F_Wx));
+  c[7] = aff_add(aff_scale(q->mu_w, F_Wy), F_Wx);
+  c[8] = aff(q->T_max_Nm, SP_R(-1.0));
+  c[9] = aff(q->T_max_Nm, SP_R(1.0));
   sparky_real at_rest = SP_R(1.0) - moving;
-  sparky_affine stick = aff_scale(at_rest * q.mu3, F_Oy);
+  sparky_affine stick = aff_scale(at_rest * q->mu3, F_Oy);
   sparky_affine F_Ox_rest = aff_scale(at_rest, F_Ox);
   c[10] = aff_add(stick, aff_scale(SP_R(-1.0), F_Ox_rest));
   c[11] = aff_add(stick, F_Ox_rest);
 
-  uint32_t overflow = sanitize_linear(lin);
-  lin->flags = sp_bit_if(overflow, SPARKY_FLAG_NUMERIC) |
-               sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
+  lin->flags = sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
                sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
                sp_bit_if(input_bad, SPARKY_FLAG_INPUT) | sp_bit_if(params_bad, SPARKY_FLAG_PARAMS);
   return lin->flags;
 }
 
+uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                          sparky_mode mode, sparky_linear *lin) {
+  sp_linearize_raw(p, in, dir, mode, lin);
+  lin->flags |= sp_bit_if(sanitize_linear(lin), SPARKY_FLAG_NUMERIC);
+  return lin->flags;
+}
+
+/* x * 0 is NaN exactly when x is NaN or infinite: summing those products is
+ * a two-instruction finiteness test per output. */
 static uint32_t all_outputs_finite(const sparky_state *o) {
   const sparky_margins *g = &o->margins;
-  return sp_finite(o->a_mps2) & sp_finite(o->N_x_N) & sp_finite(o->N_y_N) & sp_finite(o->F_Wx_N) &
-         sp_finite(o->F_Wy_N) & sp_finite(o->F_Lx_N) & sp_finite(o->F_Ly_N) & sp_finite(o->F_Ox_N) &
-         sp_finite(o->F_Oy_N) & sp_finite(o->x_p_m) & sp_finite(g->floor_N) &
-         sp_finite(g->contact_N) & sp_finite(g->contact_dir_N) & sp_finite(g->tip_front_Nm) &
-         sp_finite(g->tip_back_Nm) & sp_finite(g->slip_N) & sp_finite(g->torque_Nm) &
-         sp_finite(g->stick_N) & sp_finite(g->geometry) & sp_finite(g->wellposed);
+  sparky_real z = SP_R(0.0);
+  z += o->a_mps2 * z + o->N_x_N * z + o->N_y_N * z + o->F_Wx_N * z + o->F_Wy_N * z;
+  z += o->F_Lx_N * z + o->F_Ly_N * z + o->F_Ox_N * z + o->F_Oy_N * z + o->x_p_m * z;
+  z += g->floor_N * z + g->contact_N * z + g->contact_dir_N * z + g->tip_front_Nm * z;
+  z += g->tip_back_Nm * z + g->slip_N * z + g->torque_Nm * z + g->stick_N * z;
+  z += g->geometry * z + g->wellposed * z;
+  return (uint32_t)(z == SP_R(0.0));
 }
 
 /* Overflowed outputs are replaced by zero: a flagged 0 is safer for a caller
@@ -295,7 +289,7 @@ void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sp
 uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                         sparky_mode mode, sparky_state *out) {
   sparky_linear lin;
-  uint32_t flags = sparky_linearize(p, in, dir, mode, &lin);
+  uint32_t flags = sp_linearize_raw(p, in, dir, mode, &lin);
   sparky_real T = sp_sel((flags & SPARKY_FLAG_INPUT) == 0u, in->torque_Nm, SP_R(0.0));
   sp_evaluate(&lin, T, 0u, out);
   return out->flags;
@@ -304,7 +298,7 @@ uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_d
 uint32_t sparky_inverse(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                         sparky_real a_mps2, sparky_real *torque_Nm) {
   sparky_linear lin;
-  uint32_t flags = sparky_linearize(p, in, dir, SPARKY_MODE_PUSH, &lin);
+  uint32_t flags = sp_linearize_raw(p, in, dir, SPARKY_MODE_PUSH, &lin);
   uint32_t a_ok = sp_bounded(a_mps2, (sparky_real)SPARKY_VALUE_MAX);
   /* The torque must move a noticeably, against the frictionless gain. */
   sparky_real gain = lin.a.c1;

@@ -37,6 +37,17 @@ static uint32_t binds(sparky_affine c, uint32_t bit, sparky_real t, uint32_t sid
   return sp_bit_if(on_side & (uint32_t)(sp_abs(b - t) <= tol), bit);
 }
 
+/* 0 if every coefficient is finite, NaN otherwise (x * 0 is NaN exactly for
+ * NaN and infinite x): two instructions a coefficient. */
+static sparky_real constraints_poison(const sparky_affine *c) {
+  sparky_real z = SP_R(0.0);
+#define SP_POISON(i) z += c[i].c0 * SP_R(0.0) + c[i].c1 * SP_R(0.0);
+  SP_POISON(0) SP_POISON(1) SP_POISON(2) SP_POISON(3) SP_POISON(4) SP_POISON(5)
+  SP_POISON(6) SP_POISON(7) SP_POISON(8) SP_POISON(9) SP_POISON(10) SP_POISON(11)
+#undef SP_POISON
+  return z;
+}
+
 #define SP_ADD(i) add_bound(&acc, c[i])
 #define SP_BINDS(i, t, side) binds(c[i], sp_constraint_bit[i], (t), (side))
 #define SP_BINDS_ALL(t, side)                                                                   \
@@ -62,26 +73,30 @@ static uint32_t range_of(const sparky_linear *lin, sparky_torque_interval *r) {
   SP_ADD(9);
   SP_ADD(10);
   SP_ADD(11);
-  uint32_t empty = sp_gt(acc.lo, acc.hi) | acc.never | (uint32_t)((lin->flags & SPARKY_FLAGS_INVALID) != 0u);
+  /* A non-finite coefficient (overflow) poisons the bounds: treat as empty. */
+  uint32_t overflow = sp_finite(constraints_poison(c)) ^ 1u;
+  uint32_t empty = sp_gt(acc.lo, acc.hi) | acc.never | overflow |
+                   (uint32_t)((lin->flags & SPARKY_FLAGS_INVALID) != 0u);
   r->lo_bits = sp_usel(empty, 0u, SP_BINDS_ALL(acc.lo, 1u));
   r->hi_bits = sp_usel(empty, 0u, SP_BINDS_ALL(acc.hi, 0u));
   r->lo_Nm = sp_sel(empty, SP_R(0.0), acc.lo);
   r->hi_Nm = sp_sel(empty, SP_R(0.0), acc.hi);
-  r->flags = lin->flags | sp_bit_if(empty, SPARKY_FLAG_INFEASIBLE);
+  r->flags = lin->flags | sp_bit_if(empty, SPARKY_FLAG_INFEASIBLE) |
+             sp_bit_if(overflow, SPARKY_FLAG_NUMERIC);
   return r->flags;
 }
 
 uint32_t sparky_torque_range(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                              sparky_mode mode, sparky_torque_interval *range) {
   sparky_linear lin;
-  sparky_linearize(p, in, dir, mode, &lin);
+  sp_linearize_raw(p, in, dir, mode, &lin);
   return range_of(&lin, range);
 }
 
 uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                          sparky_mode mode, sparky_envelope_result *env) {
   sparky_linear lin;
-  sparky_linearize(p, in, dir, mode, &lin);
+  sp_linearize_raw(p, in, dir, mode, &lin);
   uint32_t flags = range_of(&lin, &env->range);
   uint32_t feasible = (uint32_t)((flags & SPARKY_FLAG_INFEASIBLE) == 0u);
   sparky_real lo = env->range.lo_Nm;

@@ -98,4 +98,11 @@ static inline uint32_t sp_lt(sparky_real a, sparky_real b) { return (uint32_t)(a
 static inline sparky_real sp_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
 static inline sparky_real sp_min(sparky_real a, sparky_real b) { return sp_sel(sp_lt(a, b), a, b); }
 
+#if SPARKY_REAL_IS_FLOAT
+#define sp_params_ok sp_f32_params_ok
+#endif
+
+/** 1 if sparky_params_check(p) would return 0; cheaper (params.c). */
+uint32_t sp_params_ok(const sparky_params *p);
+
 #endif /* SPARKY_FIXED_H */

@@ -72,3 +72,33 @@ sparky_error sparky_params_validate(const sparky_params *p) {
   }
   return SPARKY_OK;
 }
+
+/* The hot path only needs "valid or not".  On IEEE bits, positive finite
+ * numbers order like unsigned integers, and negative ones, NaN and infinity
+ * fall outside any range of positive patterns, so each range test is one
+ * unsigned compare.  Must agree with sparky_params_check() == 0 (tested). */
+static uint32_t bits_in(sparky_real x, sparky_real lo, sparky_real hi) {
+  sp_bits b = sp_to_bits(x) - sp_to_bits(lo);
+  return (uint32_t)(b <= sp_to_bits(hi) - sp_to_bits(lo));
+}
+
+static uint32_t positive_ok(sparky_real x) {
+  return bits_in(x, (sparky_real)SPARKY_VALUE_MIN, VMAX);
+}
+
+static uint32_t friction_ok(sparky_real x) {
+  sp_bits b = sp_to_bits(x);
+  return (uint32_t)(b <= sp_to_bits(VMAX)) | (uint32_t)(b == SP_SIGN_MASK);
+}
+
+uint32_t sp_params_ok(const sparky_params *p) {
+  uint32_t pos = positive_ok(p->m1_kg) & positive_ok(p->m2_kg) & positive_ok(p->M_kg) &
+                 positive_ok(p->r1_m) & positive_ok(p->r2_m) & positive_ok(p->l2_m) &
+                 positive_ok(p->g_mps2) & positive_ok(p->e_x_m) & positive_ok(p->e_y_m) &
+                 positive_ok(p->T_max_Nm);
+  uint32_t fri = friction_ok(p->mu3) & friction_ok(p->mu_w) & friction_ok(p->mu_L);
+  uint32_t on_face = (uint32_t)(sp_abs(p->l_L_m) <= SP_R(0.5) * p->e_y_m);
+  sp_bits k = sp_to_bits(p->eq6_inertia);
+  uint32_t option = (uint32_t)(k == sp_to_bits(SP_R(1.0))) | (uint32_t)(k == sp_to_bits(SP_R(-1.0)));
+  return pos & fri & on_face & option;
+}

@@ -11,6 +11,15 @@
 #define sp_evaluate sp_f32_evaluate
 #endif
 
+#if SPARKY_REAL_IS_FLOAT
+#define sp_linearize_raw sp_f32_linearize_raw
+#endif
+
+/** sparky_linearize() without the final overflow sweep: for callers that
+ *  check their own outputs (evaluation, range, inverse). */
+uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                          sparky_mode mode, sparky_linear *lin);
+
 /** Flag bit of each entry of sparky_linear.constraint. */
 extern const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT];
 
