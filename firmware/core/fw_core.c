@@ -50,31 +50,47 @@ static void send_frame(fw_core *c, uint32_t frame_id_node1, const uint8_t data[8
   }
 }
 
-static uint32_t period_ticks(uint32_t tick_hz, sparky_real hz) {
+/* Period of a rate in microseconds of the node's clock; 0 for "off". */
+static uint64_t period_us(sparky_real hz) {
   if (!(hz > R(0.0))) {
     return 0u;
   }
-  sparky_real p = (sparky_real)tick_hz / hz + R(0.5);
-  uint32_t n = p >= R(4.0e9) ? 4000000000u : (uint32_t)p;
+  sparky_real p = R(1.0e6) / hz + R(0.5);
+  uint64_t n = p >= R(4.0e9) ? 4000000000u : (uint64_t)p;
   return n < 1u ? 1u : n;
 }
 
 static void update_periods(fw_core *c) {
-  c->hb_period_ticks = period_ticks(c->cfg.tick_hz, c->cfg.heartbeat_hz);
-  if (c->hb_period_ticks == 0u) {
-    c->hb_period_ticks = 1u; /* heartbeat_hz >= 0.1 by fw_config_check */
+  c->hb_period_us = period_us(c->cfg.heartbeat_hz);
+  if (c->hb_period_us == 0u) {
+    c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
   }
-  uint32_t t = period_ticks(c->cfg.tick_hz, c->cfg.telemetry_hz);
-  if (t != 0u && c->tlm_period_ticks == 0u) {
-    c->next_tlm_tick = c->ticks; /* telemetry switched on: start now */
+  uint64_t t = period_us(c->cfg.telemetry_hz);
+  if (t != 0u && c->tlm_period_us == 0u) {
+    c->next_tlm_us = c->now_us; /* telemetry switched on: start now */
   }
-  c->tlm_period_ticks = t;
-  if (c->next_hb_tick > c->ticks + c->hb_period_ticks) {
-    c->next_hb_tick = c->ticks + c->hb_period_ticks;
+  c->tlm_period_us = t;
+  /* A shorter period takes effect at once, not after the old one. */
+  if (c->next_hb_us > c->now_us + c->hb_period_us) {
+    c->next_hb_us = c->now_us + c->hb_period_us;
   }
-  if (t != 0u && c->next_tlm_tick > c->ticks + t) {
-    c->next_tlm_tick = c->ticks + t;
+  if (t != 0u && c->next_tlm_us > c->now_us + t) {
+    c->next_tlm_us = c->now_us + t;
   }
+}
+
+/* Due at now?  Then move the deadline by one period (keeps the average
+ * rate when a tick comes late), or restart from now when more than a
+ * period behind (no burst after a stall). */
+static int due(uint64_t now, uint64_t *next, uint64_t period) {
+  if (now < *next) {
+    return 0;
+  }
+  *next += period;
+  if (*next <= now) {
+    *next = now + period;
+  }
+  return 1;
 }
 
 /* ------------------------------------------------------------------------ */
@@ -556,8 +572,8 @@ static void boot(fw_core *c) {
     c->cfg = d;
   }
   update_periods(c);
-  c->next_hb_tick = 0u;
-  c->next_tlm_tick = 0u;
+  c->next_hb_us = c->now_us;
+  c->next_tlm_us = c->now_us;
   send_version(c);
   if (bits != 0u || cfg_bad) {
     raise_fault(c, FW_FAULT_PARAMS, cfg_bad ? 0x80000000u : bits);
@@ -642,13 +658,11 @@ static void control(fw_core *c) {
 }
 
 static void periodic(fw_core *c) {
-  if (c->ticks >= c->next_hb_tick) {
+  if (due(c->now_us, &c->next_hb_us, c->hb_period_us)) {
     send_heartbeat_group(c);
-    c->next_hb_tick = c->ticks + c->hb_period_ticks;
   }
-  if (c->tlm_period_ticks != 0u && c->ticks >= c->next_tlm_tick) {
+  if (c->tlm_period_us != 0u && due(c->now_us, &c->next_tlm_us, c->tlm_period_us)) {
     send_telemetry(c);
-    c->next_tlm_tick = c->ticks + c->tlm_period_ticks;
     c->reply_due = 0u; /* the periodic TelemetryTorque already carries the echo */
   }
   if (c->reply_due) {

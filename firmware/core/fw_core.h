@@ -46,8 +46,13 @@
  *      dynamics, forward solution at the applied torque) and call
  *      set_torque() once;
  *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing every
- *      round(tick_hz / heartbeat_hz) ticks, the five Telemetry* frames every
- *      round(tick_hz / telemetry_hz) ticks (both from the first tick).
+ *      1/heartbeat_hz, the five Telemetry* frames every 1/telemetry_hz
+ *      (periods rounded to 1 us), on the node's clock: each group goes out
+ *      in the first tick at or after its due time, the next due time is one
+ *      period later (so late ticks keep the average rate), or one period
+ *      from now when the node fell more than a period behind.  Both start
+ *      in the first tick.  With ticks on time and a rate dividing tick_hz
+ *      this is exactly every tick_hz / rate ticks.
  *
  * COMMANDS: the setpoint stays in force until the next accepted Command.
  *   torque mode: the requested torque is clamped into the feasible interval
@@ -210,8 +215,8 @@ typedef struct fw_core {
 
   uint64_t now_us, boot_us;
   uint64_t ticks; /**< ticks run */
-  uint32_t hb_period_ticks, tlm_period_ticks; /**< tlm 0: off */
-  uint64_t next_hb_tick, next_tlm_tick;
+  uint64_t hb_period_us, tlm_period_us; /**< tlm 0: off */
+  uint64_t next_hb_us, next_tlm_us;     /**< due times on the node's clock */
   uint32_t tick_cycles, tick_cycles_max;
   uint32_t tx_this_tick;
 } fw_core;

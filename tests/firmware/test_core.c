@@ -953,6 +953,31 @@ START_TEST(periodic_rates) {
 }
 END_TEST
 
+/* Late ticks (1, 3, 2 ms apart) keep the rates: the schedule is on the
+ * node's clock, not on the tick count. */
+START_TEST(periodic_rates_with_late_ticks) {
+  static const unsigned step_us[3] = {1000, 3000, 2000};
+  unsigned i = 0;
+  while (hw.now_us < 1000000u) {
+    fw_core_tick(&core);
+    hw.now_us += step_us[i++ % 3];
+  }
+  ck_assert_uint_lt(core.ticks, 600); /* about 500 ticks in the second */
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 10);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 100);
+  /* A stall of 350 ms: one heartbeat when it ends, not a burst of three,
+   * and the next one a period later. */
+  fake_clear_tx(&hw);
+  hw.now_us += 350000u;
+  tick();
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 1);
+  ticks(99);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 1);
+  tick();
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 2);
+}
+END_TEST
+
 START_TEST(reply_on_command) {
   tick();
   param_set(FW_PARAM_REPLY_ON_COMMAND, 1.0f, 1);
@@ -1094,6 +1119,7 @@ Suite *core_suite(void) {
   tcase_add_checked_fixture(pe, setup, NULL);
   tcase_add_test(pe, heartbeat_sequence_and_echo);
   tcase_add_test(pe, periodic_rates);
+  tcase_add_test(pe, periodic_rates_with_late_ticks);
   tcase_add_test(pe, reply_on_command);
   tcase_add_test(pe, tx_failures_counted);
   suite_add_tcase(s, pe);
