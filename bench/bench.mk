@@ -66,10 +66,10 @@ BENCH_BINS := $(BIN)/bench_eval $(BIN)/bench_fixedcost $(BIN)/bench_fixedcost_f3
 bench-build: $(BENCH_BINS)
 
 check-bench-smoke: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
-	BIN=$(BIN) SANITIZE=$(SANITIZE) ./bench/smoke.sh
+	BIN=$(BIN) PY=$(BENCH_VENV)/bin/python SANITIZE=$(SANITIZE) ./bench/smoke.sh
 
 bench: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
-	BIN=$(BIN) ./bench/run_bench.sh
+	BIN=$(BIN) BUILD=$(BUILD) PY=$(BENCH_VENV)/bin/python ./bench/run_bench.sh
 
 CHECK_TARGETS += check-bench-smoke
 DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binutils

@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # run_bench.sh - `make bench`: run every benchmark once and write
 # bench/RESULTS.md and the plots in bench/ (each written whole: temporary
-# file, then rename).  Raw outputs go to build/bench/results/.
+# file, then rename).  Raw outputs go to $BUILD/bench/results/ (build/ by default).
 set -euo pipefail
 BIN=${BIN:-build/bin}
-PY=${PY:-build/venv-bench/bin/python}
-R=build/bench/results
+BUILD=${BUILD:-build}
+PY=${PY:-$BUILD/venv-bench/bin/python}
+R=$BUILD/bench/results
 rm -rf "$R"
 mkdir -p "$R"
 {
