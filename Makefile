@@ -49,12 +49,21 @@ include lib/lib.mk
 # Fragments of the other parts, each owned by its folder.
 -include $(sort $(wildcard cli/*.mk firmware/*.mk tests/*/*.mk bench/*.mk docs/*.mk))
 
-.PHONY: all check install clean
+.PHONY: all check install clean run
 all: $(ALL_TARGETS)
+
+# `make run` and `make check` install missing packages first, then build in a
+# fresh make: the fragments read pkg-config and compiler paths when parsed,
+# which must happen after the packages are there.
+run:
+	@$(MAKE) --no-print-directory deps
+	@$(MAKE) --no-print-directory run-main
 
 # Tests run one after another so their summaries stay readable; each runner
 # prints its own summary and the last line says how many suites passed.
-check: deps-check all
+check:
+	@$(MAKE) --no-print-directory deps
+	@$(MAKE) --no-print-directory all
 	@pass=0; fail=0; failed=""; \
 	for t in $(CHECK_TARGETS); do \
 	  echo "=== $$t"; \

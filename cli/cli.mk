@@ -58,7 +58,7 @@ $(BIN)/sparky-dyn: $(CLI_MAIN_OBJ) $(CLI_CAN_A) $(CLI_CORE_A) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(if $(CLI_CAN_ENTRY),-Wl$(comma)-u$(comma)cli_can_main) -o $@ $(CLI_MAIN_OBJ) $(CLI_CAN_A) $(CLI_CORE_A) $(CLI_LDLIBS)
 
-.PHONY: sparky-dyn install-cli run
+.PHONY: sparky-dyn install-cli run-main
 sparky-dyn: $(BIN)/sparky-dyn
 ALL_TARGETS += sparky-dyn
 DEB_PACKAGES += libsundials-dev libinih-dev gnuplot-nox pkg-config
@@ -73,7 +73,7 @@ INSTALL_TARGETS += install-cli
 # The README's main job: a default Sparky simulation and the push-pull
 # comparison, CSV and PNG into $(BUILD)/out/, and a short summary.
 RUN_OUT := $(BUILD)/out
-run: $(BIN)/sparky-dyn
+run-main: $(BIN)/sparky-dyn
 	@mkdir -p $(RUN_OUT)
 	@echo "== simulate: track 0.5 m/s pushing the default box (theta 1.2, phi 0.3) for 3 s"
 	$(BIN)/sparky-dyn simulate --verbose --track-velocity 0.5 --gain 4 --theta 1.2 --phi 0.3 \
