@@ -136,8 +136,7 @@ static uint8_t clear_faults(fw_core *c) {
     if (!(c->fault_bits & bit)) {
       continue;
     }
-    int still = (code == FW_FAULT_PARAMS &&
-                 (sparky_params_validate(&c->params) != SPARKY_OK || fw_config_check(&c->cfg) != 0)) ||
+    int still = (code == FW_FAULT_PARAMS && (fw_model_check(&c->params) != 0u || fw_config_check(&c->cfg) != 0)) ||
                 (code == FW_FAULT_BUS_OFF && c->bus.bus_off);
     if (!still) {
       c->fault_bits = (uint8_t)(c->fault_bits & ~bit);
@@ -562,7 +561,7 @@ int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky
 
 static void boot(fw_core *c) {
   c->boot_us = c->now_us;
-  uint32_t bits = sparky_params_check(&c->params);
+  uint32_t bits = fw_model_check(&c->params);
   int cfg_bad = fw_config_check(&c->cfg) != 0;
   if (cfg_bad) {
     /* Keep running with sane periods so the fault can be reported. */
@@ -643,6 +642,9 @@ static void control(fw_core *c) {
       sparky_real step = c->cfg.stop_ramp_Nmps / (sparky_real)c->cfg.tick_hz;
       sparky_real t = c->torque_Nm;
       t = t > step ? t - step : (t < -step ? t + step : R(0.0));
+      /* T_max may have been lowered by a ParamSet during the stop. */
+      sparky_real lim = c->params.T_max_Nm;
+      t = t > lim ? lim : (t < -lim ? -lim : t);
       c->torque_Nm = t;
       c->ramping = (uint8_t)(t != R(0.0));
     } else {

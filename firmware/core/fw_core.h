@@ -28,7 +28,8 @@
  *   ESTOP  -> IDLE    ClearFaults with ClearEstop = 1 (-> FAULT if a fault
  *                     condition remains)
  *   Torque is 0 in every state but ACTIVE, except during a controlled stop
- *   (FAULT by watchdog with timeout_action = ramp: linear ramp to 0).
+ *   (FAULT by watchdog with timeout_action = ramp: linear ramp to 0, its
+ *   magnitude also capped at the T_max in force).
  *
  * PER TICK (fixed work; the order matters for the timing guarantees):
  *   1. read the clock once (now);
@@ -76,7 +77,7 @@
  *   range      a signal outside its DBC range, an enum out of range, a
  *              Command whose theta/phi/mode make the model invalid
  *              (SPARKY_FLAGS_INVALID), ParamSet out of limits / invalid
- *              model / read-only / unknown parameter id
+ *              model / read-only / unknown parameter id, ParamGet of an unknown id
  *   state      Command with mode torque/accel in FAULT, any Command in
  *              ESTOP, ParamSet in ACTIVE, ClearFaults without ClearEstop
  *              in ESTOP
@@ -139,8 +140,10 @@ typedef enum fw_control_mode { FW_MODE_IDLE = 0, FW_MODE_TORQUE = 1, FW_MODE_ACC
 typedef enum fw_fault {
   FW_FAULT_NONE = 0,
   FW_FAULT_WATCHDOG = 1, /**< no valid Command for watchdog_s while ACTIVE; detail: ms since the last */
-  FW_FAULT_PARAMS = 2,   /**< parameter set invalid at boot; detail: sparky_params_check() bits,
-                              or 0x80000000 when the controller config is invalid */
+  FW_FAULT_PARAMS = 2,   /**< parameter set invalid at boot; detail: fw_model_check() bits
+                              (sparky_params_check() bits, FW_MODEL_TMAX_BIT when T_max
+                              > FW_TORQUE_MAX_NM), or 0x80000000 when the controller config
+                              is invalid */
   FW_FAULT_BUS_OFF = 3,  /**< the CAN controller went bus-off / the link went down; detail: count */
   FW_FAULT_NUMERIC = 4,  /**< the library flagged an invalid evaluation while ACTIVE; detail: flags */
   FW_FAULT_COUNT = 5

@@ -159,3 +159,11 @@ int fw_config_check(const fw_config *cfg) {
            rate_ok((double)cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u;
   return ok ? 0 : -1;
 }
+
+uint32_t fw_model_check(const sparky_params *p) {
+  uint32_t bits = sparky_params_check(p);
+  if (!((double)p->T_max_Nm <= FW_TORQUE_MAX_NM)) {
+    bits |= FW_MODEL_TMAX_BIT;
+  }
+  return bits;
+}

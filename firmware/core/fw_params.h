@@ -123,6 +123,14 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
 fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, float value,
                              sparky_error *sparky_err);
 
+/** Bit of fw_model_check(): T_max above FW_TORQUE_MAX_NM (or not a number). */
+#define FW_MODEL_TMAX_BIT 0x40000000u
+
+/** The firmware's check of a whole model: sparky_params_check() bits, plus
+ *  FW_MODEL_TMAX_BIT when T_max exceeds what a frame can carry; 0 if valid.
+ *  Used at boot and by ClearFaults (ParamSet applies the same limits). */
+uint32_t fw_model_check(const sparky_params *p);
+
 /** Check a whole configuration (used at boot): 0 if valid. */
 int fw_config_check(const fw_config *cfg);
 

@@ -194,6 +194,25 @@ START_TEST(boot_invalid_params_faults) {
 }
 END_TEST
 
+/* T_max beyond what a frame carries is refused at boot as by ParamSet. */
+START_TEST(boot_tmax_beyond_protocol_faults) {
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  p.T_max_Nm = (sparky_real)400.0;
+  setup_with(&cfg, &p);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(last_fault().detail, FW_MODEL_TMAX_BIT);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  param_set(FW_PARAM_T_MAX, 30.0f, 1);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
 START_TEST(boot_invalid_config_faults) {
   fw_config cfg = fw_config_default(NODE, TICK_HZ);
   cfg.watchdog_s = (sparky_real)0.0;
@@ -408,6 +427,27 @@ START_TEST(watchdog_controlled_stop) {
   ticks(2);
   ck_assert(hw.torque_Nm == 0);
   ck_assert_uint_eq(core.ramping, 0);
+}
+END_TEST
+
+/* A T_max lowered during the controlled stop caps the ramp at once. */
+START_TEST(ramp_capped_by_new_tmax) {
+  tick();
+  param_set(FW_PARAM_TIMEOUT_ACTION, 1.0f, 1);
+  param_set(FW_PARAM_STOP_RAMP, 1.0f, 2);
+  tick();
+  torque_cmd(20.0, 1);
+  ticks(101);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert((double)hw.torque_Nm > 19.9);
+  param_set(FW_PARAM_T_MAX, 5.0f, 3);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-6);
+  ck_assert_uint_eq(core.ramping, 1);
+  ticks(10);
+  ck_assert((double)hw.torque_Nm < 5.0);
 }
 END_TEST
 
@@ -1070,6 +1110,7 @@ Suite *core_suite(void) {
   tcase_add_test(st, boot_to_idle);
   tcase_add_test(st, boot_invalid_params_faults);
   tcase_add_test(st, boot_invalid_config_faults);
+  tcase_add_test(st, boot_tmax_beyond_protocol_faults);
   tcase_add_test(st, idle_active_idle);
   tcase_add_test(st, estop_from_active);
   tcase_add_test(st, estop_broadcast);
@@ -1087,6 +1128,7 @@ Suite *core_suite(void) {
   tcase_add_test(wd, watchdog_kept_alive);
   tcase_add_test(wd, watchdog_controlled_stop);
   tcase_add_test(wd, ramp_cut_by_estop);
+  tcase_add_test(wd, ramp_capped_by_new_tmax);
   suite_add_tcase(s, wd);
   TCase *bad = tcase_create("bad-frames");
   tcase_add_checked_fixture(bad, setup, NULL);
