@@ -216,6 +216,7 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
   gp_quote(f, data);
   fprintf(f, " using %d:%d with lines lw 2 title 'a [m/s^2]', '' using %d:%d axes x1y2 with lines lw 2 title 'torque [N m]'\n",
           t, a, t, T);
+  fputs("set offsets 0, 0, graph 0.08, graph 0.08\n", f);
   fputs("unset y2tics\nunset y2label\nset ytics mirror\nset ylabel 'force [N]'\nset title 'contact forces'\nplot ", f);
   gp_quote(f, data);
   fprintf(f, " using %d:%d with lines title 'F_{Lx}', '' using %d:%d with lines title 'F_{Ly}', "
