@@ -211,27 +211,11 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   }
   FUZZ_REQUIRE(k->torque_calls == 1u, "set_torque called %u times", k->torque_calls);
   FUZZ_REQUIRE(isfinite(T), "torque %g", (double)T);
-  /* KNOWN firmware issue (reported; tests/fuzz/regress/fw/known-ramp-tmax):
-   * a ParamSet accepted in FAULT during the controlled stop lowers T_max,
-   * and the ramp goes on from the old torque above the new limit.  Strict
-   * builds (-DFUZZ_STRICT) check the limit during ramps too; otherwise a
-   * ramp is only required never to grow (below). */
   int params_ok = sparky_params_check(&c->params) == 0u;
   FUZZ_REQUIRE(params_ok || T == 0, "invalid parameters (boot fault) and torque %g", (double)T);
-#ifndef FUZZ_STRICT
-  if (!(c->state == FW_STATE_FAULT && c->ramping))
-#endif
   FUZZ_REQUIRE(!params_ok || fabs((double)T) <= (double)c->params.T_max_Nm,
                "|torque| %.9g > T_max %.9g (state %d, ramping %u)", (double)T,
                (double)c->params.T_max_Nm, (int)c->state, (unsigned)c->ramping);
-  /* KNOWN firmware issue (reported; tests/fuzz/regress/fw/known-boot-tmax):
-   * boot validates the compiled-in parameters with the library only, so a
-   * T_max above FW_TORQUE_MAX_NM (which ParamSet refuses) is accepted and
-   * torques beyond what a frame can carry are applied.  Checked only in
-   * strict builds while that T_max is in force. */
-#ifndef FUZZ_STRICT
-  if ((double)c->params.T_max_Nm <= FW_TORQUE_MAX_NM)
-#endif
   FUZZ_REQUIRE(fabs((double)T) <= FW_TORQUE_MAX_NM, "|torque| %g > %g", (double)T,
                FW_TORQUE_MAX_NM);
   FUZZ_REQUIRE(T == c->torque_Nm, "set_torque %g, core says %g", (double)T, (double)c->torque_Nm);

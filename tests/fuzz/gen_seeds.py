@@ -104,6 +104,42 @@ def fw_seeds(target):
           bytes([10, 0x03]) + ticks(2) + bytes([10, 0x01]) + ticks(1) + bytes([7]) + ticks(2))
 
 
+def cli_seeds():
+    """Texts for fuzz_cli.c: cli_params (first byte: 0 file, 1 --set, 2 number,
+    3 --vary) and cli_profile (the CSV itself)."""
+    with open(os.path.join('data', 'sparky.params'), 'rb') as f:
+        params = f.read()
+    write('cli_params', 'file-default', b'\x00' + params)
+    write('cli_params', 'file-duplicate', b'\x00' + params + b'm1 = 2\n')
+    write('cli_params', 'file-unknown-key', b'\x00' + params + b'm9 = 2\n')
+    write('cli_params', 'file-section', b'\x00[robot]\n' + params)
+    write('cli_params', 'file-nan', b'\x00' + params.replace(b'm1 = 1.5', b'm1 = nan'))
+    write('cli_params', 'file-missing', b'\x00m1 = 1.5\n')
+    write('cli_params', 'file-text-value', b'\x00' + params.replace(b'M = 15.0', b'M = heavy'))
+    write('cli_params', 'file-long-line', b'\x00m1 = ' + b'1' * 300 + b'\n')
+    write('cli_params', 'file-crlf', b'\x00' + params.replace(b'\n', b'\r\n'))
+    for name, text in (('set-ok', b'\x01m1=2.5'), ('set-nan', b'\x01T_max=nan'),
+                       ('set-unknown', b'\x01x=1'), ('set-no-eq', b'\x01m1'),
+                       ('set-hex', b'\x01g=0x1.3p3'), ('num-ok', b'\x02 1.5 '),
+                       ('num-overflow', b'\x021e400'), ('num-trailing', b'\x021.5x'),
+                       ('num-inf', b'\x02-inf'), ('num-empty', b'\x02  '),
+                       ('vary-ok', b'\x03theta=0.2:1.4:60'), ('vary-one', b'\x03torque=3:3:1'),
+                       ('vary-zero', b'\x03a=1:2:0'),
+                       ('vary-fields', b'\x03a=1:2')):
+        write('cli_params', name, text)
+    hdr = b't,torque,theta,phi\n'
+    write('cli_profile', 'ok', hdr + b'0,10,0.9,0.1\n1,12,0.9,0.1\n2.5,5,1.2,0\n')
+    write('cli_profile', 'comments-order', b'# profile\n\nphi, theta ,t,torque\n0.1,0.9,0,10\r\n')
+    write('cli_profile', 'not-increasing', hdr + b'0,1,1,0\n0,1,1,0\n')
+    write('cli_profile', 'bad-number', hdr + b'0,x,1,0\n')
+    write('cli_profile', 'missing-field', hdr + b'0,1,1\n')
+    write('cli_profile', 'extra-field', hdr + b'0,1,1,0,5\n')
+    write('cli_profile', 'no-rows', hdr)
+    write('cli_profile', 'bad-header', b't,torque,theta\n')
+    write('cli_profile', 'dup-column', b't,t,theta,phi\n')
+    write('cli_profile', 'empty', b'')
+
+
 def regress_seeds():
     """Regression inputs of lib issues found by fuzzing (tests/fuzz/regress/)."""
     d = os.path.join('tests', 'fuzz', 'regress', 'lib')
@@ -112,12 +148,20 @@ def regress_seeds():
     f[5] = (RAW, 1e-22)   # l2: the contact lever vanishes against the other lengths
     with open(os.path.join(d, 'l2-tiny-residual'), 'wb') as out:
         out.write(lib_case('<d', fields=f, direction=2, mode=2))
-    # Firmware: ParamSet lowers T_max during the controlled stop (known-*: a
-    # strict build still fails on it, see `make fuzz-known`).
+    d = os.path.join('tests', 'fuzz', 'regress', 'cli_params')
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, 'known-vary-overflow'), 'wb') as out:
+        out.write(b'\x03a=-1e308:1e308:5')
+    d = os.path.join('tests', 'fuzz', 'regress', 'cli_profile')
+    os.makedirs(d, exist_ok=True)
+    with open(os.path.join(d, 'known-interp-overflow'), 'wb') as out:
+        out.write(b't,torque,theta,phi\n0,-1e308,0,0\n1,1e308,0,0\n')
+    # Firmware: ParamSet lowers T_max during the controlled stop (fixed in
+    # firmware core 449d770; the ramp must stay within the T_max in force).
     for t in ('fw', 'fw_f32'):
         d = os.path.join('tests', 'fuzz', 'regress', t)
         os.makedirs(d, exist_ok=True)
-        with open(os.path.join(d, 'known-ramp-tmax'), 'wb') as out:
+        with open(os.path.join(d, 'ramp-after-tmax-lowered'), 'wb') as out:
             out.write(bytes([0x00, 0x00, 0x01]) + bytes(4) + bytes([0]) +
                       bytes([3, 0x11, 0x01, 0xC4, 0x09, 150, 50]) + bytes(3) +
                       bytes([2, 0x40, 0x06, 8, 13, 0xA0, 0xF4, 0x01]) + bytes(5))
@@ -129,3 +173,4 @@ if __name__ == '__main__':
     lib_seeds('lib_f32', '<f')
     fw_seeds('fw')
     fw_seeds('fw_f32')
+    cli_seeds()
