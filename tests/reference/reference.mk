@@ -20,5 +20,6 @@ $(REF_BIN): $(REF_OBJ) $(SPARKY_A)
 reference-tests: $(REF_BIN)
 ALL_TARGETS += reference-tests
 check-reference: $(REF_BIN)
-	./$(REF_BIN)
+	$(REF_BIN)
 CHECK_TARGETS += check-reference
+DEB_PACKAGES += libeigen3-dev g++ pkg-config

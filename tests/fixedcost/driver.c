@@ -1,0 +1,236 @@
+/*
+ * driver.c - calls every hot-path function of lib/ once per input, each
+ * through its own non-inlined wrapper fcw_<name>, for `make fixed-cost`.
+ *
+ * Run under valgrind --tool=callgrind --collect-atstart=no
+ * --toggle-collect='fcw_*' --dump-after=fcw_<name> ... --combine-dumps=yes:
+ * instructions are counted only inside a wrapper (the library call plus the
+ * wrapper's constant call overhead), and one profile part is dumped after
+ * every single call, so summarize.sh gets the exact count of each call and
+ * reports min and max per function.  The driver prints how many calls it
+ * made of each, so the summary can check that no call went uncounted.
+ *
+ * Inputs (>= 1,000 per function): random valid cases in every direction and
+ * mode, singular theta, NaN/inf/out-of-domain inputs, invalid parameter sets
+ * (every field NaN, inf, negative, zero, huge, tiny), out-of-range enums,
+ * ill-posed (high friction backward) and extreme valid cases.
+ */
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "sparky/sparky.h"
+
+#define NOINLINE __attribute__((noinline, noclone))
+
+typedef struct fc_case {
+  sparky_params p;
+  sparky_input in;
+  int dir, mode;
+  sparky_real a_target, x, mu3, F_Oy, F_Lx;
+} fc_case;
+
+enum { N_CASES = 1500 };
+static fc_case cases[N_CASES];
+
+/* Results go to a volatile sink so nothing is optimised away. */
+static volatile uint32_t sink_u;
+static volatile sparky_real sink_r;
+
+/* ---- the measured wrappers ---- */
+NOINLINE static void fcw_sincos(sparky_real x, sparky_real *s, sparky_real *c) { sparky_sincos(x, s, c); }
+NOINLINE static uint32_t fcw_params_check(const sparky_params *p) { return sparky_params_check(p); }
+NOINLINE static uint32_t fcw_linearize(const sparky_params *p, const sparky_input *in, int d, int m,
+                                       sparky_linear *lin) {
+  return sparky_linearize(p, in, (sparky_direction)d, (sparky_mode)m, lin);
+}
+NOINLINE static uint32_t fcw_forward(const sparky_params *p, const sparky_input *in, int d, int m,
+                                     sparky_state *st) {
+  return sparky_forward(p, in, (sparky_direction)d, (sparky_mode)m, st);
+}
+NOINLINE static uint32_t fcw_inverse(const sparky_params *p, const sparky_input *in, int d, sparky_real a,
+                                     sparky_real *T) {
+  return sparky_inverse(p, in, (sparky_direction)d, a, T);
+}
+NOINLINE static void fcw_residuals(const sparky_params *p, const sparky_input *in, int d,
+                                   const sparky_state *st, sparky_residual_report *rep) {
+  sparky_residuals(p, in, (sparky_direction)d, st, rep);
+}
+NOINLINE static uint32_t fcw_torque_range(const sparky_params *p, const sparky_input *in, int d, int m,
+                                          sparky_torque_interval *r) {
+  return sparky_torque_range(p, in, (sparky_direction)d, (sparky_mode)m, r);
+}
+NOINLINE static uint32_t fcw_envelope(const sparky_params *p, const sparky_input *in, int d, int m,
+                                      sparky_envelope_result *e) {
+  return sparky_envelope(p, in, (sparky_direction)d, (sparky_mode)m, e);
+}
+NOINLINE static uint32_t fcw_push_pull(const sparky_params *p, const sparky_input *in,
+                                       sparky_strategy_comparison *c) {
+  return sparky_push_pull(p, in, c);
+}
+NOINLINE static sparky_real fcw_corner_tip_lift(sparky_real mu3, sparky_real F_Oy, sparky_real F_Lx, int d) {
+  return sparky_corner_tip_lift(mu3, F_Oy, F_Lx, (sparky_direction)d);
+}
+
+/* A control that is NOT fixed-cost (a data-dependent loop): run.sh requires
+ * its count to vary, which shows the measurement can see variation. */
+NOINLINE static uint32_t fcw_control_loop(uint32_t n) {
+  volatile uint32_t acc = 0u;
+  for (uint32_t k = 0; k < (n & 7u); ++k) {
+    acc = acc + k;
+  }
+  return acc;
+}
+
+/* ---- inputs ---- */
+static uint64_t rng_state = 0x5eedf1c0c0a51ull;
+static uint64_t next_u64(void) {
+  uint64_t z = (rng_state += 0x9e3779b97f4a7c15ull);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+  return z ^ (z >> 31);
+}
+static double uni(double lo, double hi) { return lo + (hi - lo) * (double)(next_u64() >> 11) * 0x1.0p-53; }
+static sparky_real R(double x) { return (sparky_real)x; }
+
+static void default_params(sparky_params *p) {
+  const sparky_params d = {R(1.5),  R(20.0), R(15.0), R(0.1), R(0.35), R(0.6), R(0.4), R(9.81),
+                           R(0.4),  R(0.4),  R(0.1),  R(0.9), R(0.5),  R(30.0), R(-1.0)};
+  *p = d;
+}
+
+static void random_params(sparky_params *p) {
+  p->m1_kg = R(uni(0.2, 5.0));
+  p->m2_kg = R(uni(5.0, 80.0));
+  p->M_kg = R(uni(1.0, 150.0));
+  p->r1_m = R(uni(0.03, 0.3));
+  p->r2_m = R(uni(0.1, 1.0));
+  p->l2_m = R(uni(0.2, 1.5));
+  p->mu3 = R(uni(0.0, 1.2));
+  p->g_mps2 = R(uni(1.6, 25.0));
+  p->e_x_m = R(uni(0.1, 1.0));
+  p->e_y_m = R(uni(0.1, 1.0));
+  p->l_L_m = R(uni(-0.5, 0.5) * (double)p->e_y_m);
+  p->mu_w = R(uni(0.2, 1.5));
+  p->mu_L = R(uni(0.0, 1.5));
+  p->T_max_Nm = R(uni(1.0, 200.0));
+  p->eq6_inertia = R(next_u64() & 1u ? 1.0 : -1.0);
+}
+
+static const double bad_values[] = {NAN, INFINITY, -INFINITY, 0.0, -0.0, -1.0, 2e6, -2e6, 1e-4,
+                                    1e-30, 1e30, 0.5, 3.0};
+#define N_BAD (sizeof bad_values / sizeof bad_values[0])
+
+static void make_cases(void) {
+  for (int i = 0; i < N_CASES; ++i) {
+    fc_case *c = &cases[i];
+    random_params(&c->p);
+    c->in.theta_rad = R(uni(0.05, 3.09));
+    c->in.phi_rad = R(uni(-1.2, 1.2));
+    c->in.torque_Nm = R(uni(-1.5, 1.5) * (double)c->p.T_max_Nm);
+    c->dir = (int)(next_u64() % 3u) - 1;
+    c->mode = (int)(next_u64() % 3u);
+    c->a_target = R(uni(-5.0, 5.0));
+    c->x = R(uni(-4096.0, 4096.0));
+    c->mu3 = R(uni(0.0, 1.5));
+    c->F_Oy = R(uni(-100.0, 1000.0));
+    c->F_Lx = R(uni(-500.0, 500.0));
+    int kind = i % 10;
+    switch (kind) {
+    case 0: /* singular theta */
+    {
+      const double th[] = {0.0, -0.0, 3.141592653589793, 1e-4, 9.99e-4, -0.5, 4.0, 6.283185307179586};
+      c->in.theta_rad = R(th[(unsigned)i / 10u % 8u]);
+      break;
+    }
+    case 1: /* bad inputs */
+    {
+      double v = bad_values[(unsigned)i / 10u % N_BAD];
+      unsigned which = (unsigned)i / 130u % 4u;
+      if (which == 0) c->in.theta_rad = R(v);
+      if (which == 1) c->in.phi_rad = R(v);
+      if (which == 2) c->in.torque_Nm = R(v * 1e7);
+      if (which == 3) c->a_target = R(v * 1e7);
+      c->x = R(v * 1e4);
+      c->mu3 = R(v);
+      c->F_Oy = R(v * 1e3);
+      break;
+    }
+    case 2: /* invalid parameter sets: one field bad */
+    {
+      unsigned f = (unsigned)i / 10u % 15u;
+      ((sparky_real *)(void *)&c->p)[f] = R(bad_values[(unsigned)i / 150u % N_BAD]);
+      break;
+    }
+    case 3: /* out-of-range enums */
+      c->dir = (int)((unsigned)i / 10u % 2u ? 7 : -9);
+      c->mode = (int)((unsigned)i / 20u % 2u ? 3 : -1);
+      break;
+    case 4: /* ill-posed: high friction moving backward */
+      c->p.mu3 = R(uni(2.0, 50.0));
+      c->dir = -1;
+      break;
+    case 5: /* extreme but valid values */
+      c->p.M_kg = R(1e6);
+      c->p.g_mps2 = R(1e6);
+      c->p.mu3 = R(uni(1.0, 1e6));
+      c->p.r2_m = R(uni(1.0, 1e6));
+      c->p.m2_kg = R(1e6);
+      c->p.l2_m = R(1e-3);
+      c->in.theta_rad = R(uni(-4096.0, 4096.0));
+      c->in.phi_rad = R(uni(-4096.0, 4096.0));
+      c->in.torque_Nm = R(uni(-1e6, 1e6));
+      break;
+    case 6: /* the default robot at rest */
+      default_params(&c->p);
+      c->dir = 0;
+      break;
+    default: /* random valid */
+      break;
+    }
+  }
+}
+
+int main(void) {
+  make_cases();
+  long calls = 0;
+  for (int i = 0; i < N_CASES; ++i) {
+    fc_case *c = &cases[i];
+    sparky_real s, co, T;
+    sparky_linear lin;
+    sparky_state st;
+    sparky_residual_report rep;
+    sparky_torque_interval rg;
+    sparky_envelope_result env;
+    sparky_strategy_comparison cmp;
+    fcw_sincos(c->x, &s, &co);
+    sink_r = s + co;
+    sink_u = fcw_params_check(&c->p);
+    sink_u = fcw_linearize(&c->p, &c->in, c->dir, c->mode, &lin);
+    sink_u = fcw_forward(&c->p, &c->in, c->dir, c->mode, &st);
+    sink_u = fcw_inverse(&c->p, &c->in, c->dir, c->a_target, &T);
+    sink_r = T;
+    /* the residuals of the forward state, and of a state with garbage in it */
+    if (i % 2 == 1) {
+      st.a_mps2 = R(c->x);
+      st.F_Oy_N = c->F_Oy;
+      st.x_p_m = c->mu3;
+    }
+    fcw_residuals(&c->p, &c->in, c->dir, &st, &rep);
+    sink_r = rep.eq[0];
+    sink_u = fcw_torque_range(&c->p, &c->in, c->dir, c->mode, &rg);
+    sink_u = fcw_envelope(&c->p, &c->in, c->dir, c->mode, &env);
+    sink_u = fcw_push_pull(&c->p, &c->in, &cmp);
+    sink_r = fcw_corner_tip_lift(c->mu3, c->F_Oy, c->F_Lx, c->dir);
+    sink_u = fcw_control_loop((uint32_t)i);
+    calls++;
+  }
+  static const char *const names[] = {"sincos",   "params_check", "linearize",    "forward",
+                                      "inverse",  "residuals",    "torque_range", "envelope",
+                                      "push_pull", "corner_tip_lift", "control_loop"};
+  for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
+    printf("calls fcw_%s %ld\n", names[k], calls);
+  }
+  return 0;
+}

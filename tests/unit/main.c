@@ -1,0 +1,21 @@
+/* main.c - runs every Check suite of lib/ for one precision (the same
+ * sources are built for double and for float, see unit.mk). */
+#include <stdio.h>
+#include <stdlib.h>
+
+#include "testutil.h"
+
+int main(void) {
+  printf("sparky unit tests, %s build (sparky_real = %s)\n", PRECISION_NAME,
+         SPARKY_REAL_IS_FLOAT ? "float" : "double");
+  SRunner *sr = srunner_create(suite_params());
+  srunner_add_suite(sr, suite_trig());
+  srunner_add_suite(sr, suite_dynamics());
+  srunner_add_suite(sr, suite_robust());
+  srunner_add_suite(sr, suite_constraints());
+  srunner_add_suite(sr, suite_envelope());
+  srunner_run_all(sr, CK_NORMAL);
+  int failed = srunner_ntests_failed(sr);
+  srunner_free(sr);
+  return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
+}
