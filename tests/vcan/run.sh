@@ -96,7 +96,7 @@ fi
 t_start=$SECONDS
 if [ "$MODE" = host ]; then
     echo "INFO: bus: the host's own vcan0"
-    IFACE=vcan0 TOOLS="$TOOLS" SPARKY_FW="$SPARKY_FW" SPARKY_DYN="$SPARKY_DYN" WORK="$VCAN_DIR/work" \
+    IFACE=vcan0 TOOLS="$TOOLS" SPARKY_FW="$SPARKY_FW" SPARKY_DYN="$SPARKY_DYN" DBC_FILE="$DBC" WORK="$VCAN_DIR/work" \
         sh "$HERE/suite.sh" 2>&1 | clean_stream | show_results
     [ "${CREATED_VCAN:-0}" = 1 ] && ip link del dev vcan0
 elif [ "$MODE" = vm ]; then

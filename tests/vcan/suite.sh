@@ -52,6 +52,28 @@ stop_bg() {
 # field NAME LINE: the value of NAME=value in LINE.
 field() { echo "$2" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n 1; }
 
+# The controller and the clients that measure it run SCHED_FIFO, as a 1 kHz
+# control loop on Linux would; load generators run at normal priority.
+# They also share one CPU (the last), and load generators get the others: in
+# an emulator a vCPU can stall for a while, and a stall of the controller's
+# CPU alone would let its client run ahead of it, which says nothing about
+# the controller.
+# The controller (RT_FW) runs above its clients (RT), so its ticks come on
+# time and a client that falls behind is the one that waits.
+RT=""
+RT_FW=""
+if command -v chrt > /dev/null 2>&1 && chrt -f 50 true 2>/dev/null; then
+    RT="chrt -f 40"
+    RT_FW="chrt -f 50"
+fi
+NCPU=$(grep -c ^processor /proc/cpuinfo)
+LOADPIN=""
+if [ "$NCPU" -ge 2 ] && command -v taskset > /dev/null 2>&1 && taskset -c 0 true 2>/dev/null; then
+    RT="taskset -c $((NCPU - 1)) $RT"
+    RT_FW="taskset -c $((NCPU - 1)) $RT_FW"
+    LOADPIN="taskset -c 0-$((NCPU - 2))"
+fi
+
 # --- firmware-independent tests ---------------------------------------------
 
 # The bare raw-socket echo: a second process answers each probe.  Paced at
@@ -60,14 +82,14 @@ ECHO_MEDIAN=""
 test_raw_echo_latency() {
     name=raw-echo-latency
     t0=$(uptime_cs)
-    "$VT" echo --iface "$IFACE" --rx 7E0 --tx 7E1 > "$WORK/echo.out" 2>&1 &
+    $RT_FW "$VT" echo --iface "$IFACE" --rx 7E0 --tx 7E1 > "$WORK/echo.out" 2>&1 &
     epid=$!
     if ! wait_for_line "$WORK/echo.out" '^echo: ready' 50; then
         fail "$name (the echo responder did not start: $(head -c 300 "$WORK/echo.out"))"
         stop_bg "$epid"
         return
     fi
-    out=$("$VT" ping --iface "$IFACE" --tx 7E0 --rx 7E1 --count 2000 --period-us 1000 --timeout-ms 200 2>&1)
+    out=$($RT "$VT" ping --iface "$IFACE" --tx 7E0 --rx 7E1 --count 2000 --period-us 1000 --timeout-ms 200 2>&1)
     rc=$?
     stop_bg "$epid"
     line=$(echo "$out" | grep '^ping:')
@@ -110,7 +132,7 @@ test_cansend_candump() {
 test_raw_100k() {
     name=raw-100k-frames
     t0=$(uptime_cs)
-    out=$("$VT" blast --iface "$IFACE" --id 7E2 --count 100000 2>&1)
+    out=$("$VT" blast --iface "$IFACE" --id 7E2 --count 100000 --sender-cpu $((NCPU - 1)) 2>&1)
     rc=$?
     if [ $rc -eq 0 ]; then
         pass "$name ($(echo "$out" | tr '\n' ' '); $(elapsed "$t0"))"
@@ -120,7 +142,7 @@ test_raw_100k() {
 }
 
 # --- run ----------------------------------------------------------------------
-info "suite on $IFACE ($(uname -r), $(grep -c ^processor /proc/cpuinfo) cpus)"
+info "suite on $IFACE ($(uname -r), $(grep -c ^processor /proc/cpuinfo) cpus, responders: ${RT_FW:-normal priority (no chrt)}; clients: ${RT:-normal priority})"
 test_raw_echo_latency
 test_cansend_candump
 test_raw_100k

@@ -13,7 +13,20 @@
 #include <time.h>
 #include <unistd.h>
 
+static int vt_open_impl(const char *iface, const struct can_filter *flt, size_t n, int set_filter);
+
 int vt_open(const char *iface, canid_t id, canid_t mask)
+{
+    struct can_filter flt = {.can_id = id, .can_mask = mask};
+    return vt_open_impl(iface, &flt, 1, mask != 0);
+}
+
+int vt_open_filters(const char *iface, const struct can_filter *filters, size_t n)
+{
+    return vt_open_impl(iface, filters, n, 1);
+}
+
+static int vt_open_impl(const char *iface, const struct can_filter *flt, size_t n, int set_filter)
 {
     if (strlen(iface) >= IFNAMSIZ) {
         fprintf(stderr, "vcan: interface name too long: %s\n", iface);
@@ -29,9 +42,8 @@ int vt_open(const char *iface, canid_t id, canid_t mask)
         fprintf(stderr, "vcan: socket(PF_CAN): %s\n", strerror(errno));
         return -1;
     }
-    if (mask != 0) {
-        struct can_filter flt = {.can_id = id, .can_mask = mask};
-        if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, &flt, sizeof flt) != 0) {
+    if (set_filter) {
+        if (setsockopt(fd, SOL_CAN_RAW, CAN_RAW_FILTER, n > 0 ? flt : NULL, (socklen_t)(n * sizeof *flt)) != 0) {
             fprintf(stderr, "vcan: CAN_RAW_FILTER: %s\n", strerror(errno));
             close(fd);
             return -1;

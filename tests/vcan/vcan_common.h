@@ -13,6 +13,11 @@
  *  mask 0 receives everything.  Returns the descriptor, or -1. */
 int vt_open(const char *iface, canid_t id, canid_t mask);
 
+/** Open as vt_open(), receiving only the frames that match one of the n
+ *  filters (struct can_filter: (can_id & mask) == (id & mask)).  n = 0
+ *  receives nothing.  Returns the descriptor, or -1. */
+int vt_open_filters(const char *iface, const struct can_filter *filters, size_t n);
+
 /** Write one frame.  ENOBUFS (a full transmit queue) is retried for up to
  *  one second.  Returns 0, or -1 with the reason printed. */
 int vt_send(int fd, const struct can_frame *f);

@@ -15,12 +15,15 @@
  *       1 kHz stream).  Prints one line:
  *         ping: sent=N answered=M lost=K median_us=.. p99_us=.. max_us=..
  *       Exit status 0 only when every frame was answered.
- *   vcan-tool blast --iface IF --id ID --count N
+ *   vcan-tool blast --iface IF --id ID --count N [--sender-cpu C]
  *       Fork a receiver on its own raw socket, send N frames from another,
  *       and check that all N arrive, in order, with their payloads intact;
- *       socket queue overflows are read from SO_RXQ_OVFL.  Prints
+ *       socket queue overflows are read from SO_RXQ_OVFL.  The sender keeps
+ *       at most BLAST_WINDOW frames ahead of the receiver (flow control is
+ *       the application's on CAN).  Prints
  *         blast: sent=N received=M gaps=G corrupt=C overflow_drops=D seconds=S
- *       Exit status 0 only when M == N and G == C == D == 0.
+ *       Exit status 0 only when M == N and G == C == D == 0.  With
+ *       --sender-cpu the sending process is pinned to CPU C.
  *
  * Identifiers are 11-bit, given in hexadecimal (with or without 0x).
  * Exit status: 0 ok, 1 test failure or runtime error, 2 usage error. */
@@ -31,6 +34,7 @@
 #include <linux/can/raw.h>
 #include <net/if.h>
 #include <poll.h>
+#include <sched.h>
 #include <signal.h>
 #include <stdint.h>
 #include <stdio.h>
@@ -38,6 +42,7 @@
 #include <string.h>
 #include <sys/ioctl.h>
 #include <sys/socket.h>
+#include <sys/mman.h>
 #include <sys/wait.h>
 #include <time.h>
 #include <unistd.h>
@@ -70,6 +75,11 @@ static int get_probe(const uint8_t data[8], uint32_t *seq)
 }
 
 static volatile sig_atomic_t g_stop;
+
+/* blast: frames the receiver has taken (shared memory), and how far ahead
+ * of it the sender may be (well inside the receiver's 8 MiB socket queue). */
+#define BLAST_WINDOW 1000
+static volatile long *g_progress;
 static void on_signal(int sig)
 {
     (void)sig;
@@ -82,6 +92,7 @@ struct opts {
     long count;
     long period_us;
     long timeout_ms;
+    long cpu;
 };
 
 static int parse_opts(int argc, char **argv, struct opts *o)
@@ -94,6 +105,7 @@ static int parse_opts(int argc, char **argv, struct opts *o)
         {"count", required_argument, NULL, 'n'},
         {"period-us", required_argument, NULL, 'p'},
         {"timeout-ms", required_argument, NULL, 'T'},
+        {"sender-cpu", required_argument, NULL, 'c'},
         {NULL, 0, NULL, 0},
     };
     o->iface = NULL;
@@ -101,6 +113,7 @@ static int parse_opts(int argc, char **argv, struct opts *o)
     o->count = 0;
     o->period_us = 0;
     o->timeout_ms = 200;
+    o->cpu = -1;
     int c;
     optind = 1;
     while ((c = getopt_long(argc, argv, "", longopts, NULL)) != -1) {
@@ -113,6 +126,7 @@ static int parse_opts(int argc, char **argv, struct opts *o)
         case 'n': ok = vt_parse_long(optarg, 0, 100000000L, &o->count); break;
         case 'p': ok = vt_parse_long(optarg, 0, 10000000L, &o->period_us); break;
         case 'T': ok = vt_parse_long(optarg, 1, 600000L, &o->timeout_ms); break;
+        case 'c': ok = vt_parse_long(optarg, 0, 1023, &o->cpu); break;
         default: return 0;
         }
         if (!ok) {
@@ -297,6 +311,7 @@ static int blast_receiver(const struct opts *o, int ready_fd)
             gaps++;
         expect = seq + 1;
         received++;
+        *g_progress = received;
     }
     close(fd);
     printf("blast: received=%ld gaps=%ld corrupt=%ld overflow_drops=%u\n",
@@ -311,6 +326,18 @@ static int cmd_blast(const struct opts *o)
         fprintf(stderr, "vcan-tool blast: --id and --count > 0 are required\n");
         return 2;
     }
+    /* The receiver's progress, shared with the sender: the sender stays at
+     * most BLAST_WINDOW frames ahead, so a receiver that is not scheduled for
+     * a while (an emulator on a busy machine) does not overflow its socket
+     * queue.  Flow control is the application's on CAN; what is tested is
+     * that every frame the stack accepted arrives, in order, intact. */
+    volatile long *progress = mmap(NULL, sizeof(long), PROT_READ | PROT_WRITE, MAP_SHARED | MAP_ANONYMOUS, -1, 0);
+    if (progress == MAP_FAILED) {
+        fprintf(stderr, "vcan-tool blast: mmap: %s\n", strerror(errno));
+        return 1;
+    }
+    *progress = 0;
+    g_progress = progress;
     int pipefd[2];
     if (pipe(pipefd) != 0) {
         fprintf(stderr, "vcan-tool blast: pipe: %s\n", strerror(errno));
@@ -336,6 +363,18 @@ static int cmd_blast(const struct opts *o)
         (void)waitpid(pid, &status, 0);
         return 1;
     }
+    /* The sender stays on one CPU: vcan hands each frame to the backlog of
+     * the CPU that sends it, so a sender that migrates can have frames
+     * delivered out of order, which is the scheduler's doing, not the bus's. */
+    if (o->cpu >= 0) {
+        cpu_set_t set;
+        CPU_ZERO(&set);
+        CPU_SET((size_t)o->cpu, &set);
+        if (sched_setaffinity(0, sizeof set, &set) != 0) {
+            fprintf(stderr, "vcan-tool blast: sched_setaffinity(%ld): %s\n", o->cpu, strerror(errno));
+            return 1;
+        }
+    }
     /* The sender's socket receives nothing: an empty filter list. */
     int fd = vt_open(o->iface, 0, 0);
     int err = fd < 0;
@@ -345,12 +384,26 @@ static int cmd_blast(const struct opts *o)
     }
     uint64_t t0 = vt_now_ns();
     long sent = 0;
+    long waits = 0;
     for (long i = 0; i < o->count && !err; i++) {
         struct can_frame f;
         memset(&f, 0, sizeof f);
         f.can_id = (canid_t)o->id;
         f.len = 8;
         put_probe(f.data, (uint32_t)i);
+        for (int spins = 0; i - *progress >= BLAST_WINDOW; spins++) {
+            if (spins == 0)
+                waits++;
+            struct timespec ts = {0, 100000};
+            nanosleep(&ts, NULL);
+            if (waitpid(pid, &status, WNOHANG) == pid) {
+                fprintf(stderr, "vcan-tool blast: the receiver stopped after %ld frames\n", *progress);
+                err = 1;
+                break;
+            }
+        }
+        if (err)
+            break;
         if (vt_send(fd, &f) != 0)
             err = 1;
         else
@@ -358,12 +411,12 @@ static int cmd_blast(const struct opts *o)
     }
     if (fd >= 0)
         close(fd);
-    if (waitpid(pid, &status, 0) != pid) {
+    if (!err && waitpid(pid, &status, 0) != pid) {
         fprintf(stderr, "vcan-tool blast: waitpid: %s\n", strerror(errno));
         return 1;
     }
     double secs = (double)(vt_now_ns() - t0) / 1e9;
-    printf("blast: sent=%ld seconds=%.2f\n", sent, secs);
+    printf("blast: sent=%ld seconds=%.2f window=%d sender_waits=%ld\n", sent, secs, BLAST_WINDOW, waits);
     if (err || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
         return 1;
     return 0;
@@ -374,7 +427,7 @@ static void usage(void)
     fprintf(stderr,
             "usage: vcan-tool echo  --iface IF --rx ID --tx ID [--count N]\n"
             "       vcan-tool ping  --iface IF --tx ID --rx ID --count N [--period-us P] [--timeout-ms T]\n"
-            "       vcan-tool blast --iface IF --id ID --count N\n");
+            "       vcan-tool blast --iface IF --id ID --count N [--sender-cpu C]\n");
 }
 
 int main(int argc, char **argv)

@@ -22,7 +22,7 @@ if ! ip link add dev vcan0 type vcan || ! ip link set up vcan0; then
 fi
 if [ "$setup_ok" = 1 ]; then
     . /opt/sparky/tests/env
-    export SPARKY_FW SPARKY_DYN
+    export SPARKY_FW SPARKY_DYN DBC_FILE
     IFACE=vcan0 TOOLS=/opt/sparky/bin WORK=/tmp/vcan-suite sh /opt/sparky/tests/suite.sh
     echo "@@EXIT $?"
 else

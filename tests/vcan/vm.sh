@@ -132,6 +132,12 @@ vm_prepare() {
         p=$(command -v "$tool") || vm_fail "can-utils' $tool is missing (make deps)" || return 1
         vm_add_program "$p" "/usr/bin/$tool" || return 1
     done
+    # util-linux's chrt and coreutils' nice (busybox has neither applet).
+    for tool in chrt nice; do
+        local p
+        p=$(command -v "$tool") || vm_fail "$tool is missing (util-linux / coreutils)" || return 1
+        vm_add_program "$p" "/usr/bin/$tool" || return 1
+    done
     for tool in "$TOOLS"/*; do
         [ -x "$tool" ] && { vm_add_program "$tool" "/opt/sparky/bin/${tool##*/}" || return 1; }
     done
@@ -142,10 +148,14 @@ vm_prepare() {
         vm_add_program "$SPARKY_DYN" /opt/sparky/bin/sparky-dyn || return 1
     fi
     cp "$HERE"/suite*.sh "$VM_ROOT/opt/sparky/tests/" || vm_fail "cannot copy the suite" || return 1
+    if [ -n "$DBC" ]; then
+        cp "$DBC" "$VM_ROOT/opt/sparky/tests/sparky.dbc" || vm_fail "cannot copy $DBC" || return 1
+    fi
     cp "$HERE/vm-init.sh" "$VM_ROOT/init" && chmod 755 "$VM_ROOT/init" || vm_fail "cannot install /init" || return 1
     {
         echo "SPARKY_FW=${SPARKY_FW:+/opt/sparky/bin/sparky-fw}"
         echo "SPARKY_DYN=${SPARKY_DYN:+/opt/sparky/bin/sparky-dyn}"
+        echo "DBC_FILE=${DBC:+/opt/sparky/tests/sparky.dbc}"
     } > "$VM_ROOT/opt/sparky/tests/env" || return 1
     (cd "$VM_ROOT" && find . -print0 | LC_ALL=C sort -z | cpio --null -o -H newc --quiet | gzip -1 > "$VM_INITRD.tmp") ||
         vm_fail "cannot build the initramfs" || return 1

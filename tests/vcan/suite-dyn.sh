@@ -1,0 +1,106 @@
+# suite-dyn.sh - the host tools (sparky-dyn can ...) against the running
+# firmware, sourced by suite-fw.sh (POSIX sh) when SPARKY_DYN is set.
+DYN="$SPARKY_DYN"
+
+# dyn NAME CMD...: run sparky-dyn, keep its output in $OUT and status in $RC.
+dyn() {
+    OUT=$($RT "$DYN" can "$@" 2>&1)
+    RC=$?
+}
+
+oneline() { echo "$1" | tr '\n' ';' | sed 's/;$//'; }
+
+test_dyn_version() {
+    name=dyn-version
+    dyn version --iface "$IFACE" --node "$NODE"
+    proto=$(dbc_protocol)
+    if [ $RC -eq 0 ] && echo "$OUT" | grep -q "protocol $proto,"; then
+        pass "$name (sparky-dyn can version: $(oneline "$OUT"))"
+    else
+        fail "$name (rc=$RC, want protocol $proto: $(oneline "$OUT"))"
+    fi
+}
+
+test_dyn_param() {
+    name=dyn-param-set-get
+    fc idle > /dev/null 2>&1
+    dyn param get --iface "$IFACE" --node "$NODE" --name watchdog_s
+    g0=$OUT
+    r0=$RC
+    dyn param set --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.2
+    s1=$OUT
+    r1=$RC
+    dyn param get --iface "$IFACE" --node "$NODE" --name watchdog_s
+    g1=$OUT
+    r2=$RC
+    dyn param set --iface "$IFACE" --node "$NODE" --name tick_hz --value 5
+    ro=$OUT
+    r3=$RC
+    dyn param set --iface "$IFACE" --node "$NODE" --name watchdog_s --value nan
+    nf=$OUT
+    r4=$RC
+    dyn param set --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.1
+    r5=$RC
+    if [ $r0 -eq 0 ] && [ $r1 -eq 0 ] && [ $r2 -eq 0 ] && [ $r3 -ne 0 ] && [ $r4 -ne 0 ] && [ $r5 -eq 0 ] &&
+        echo "$g1" | grep -q '^watchdog_s = 0.2' && echo "$ro" | grep -qi 'read' ; then
+        pass "$name (get: $g0; set 0.2: $s1; get: $g1; read-only tick_hz refused: $(oneline "$ro"); NaN refused rc=$r4: $(oneline "$nf"))"
+    else
+        fail "$name (get rc=$r0 '$g0'; set rc=$r1 '$(oneline "$s1")'; get rc=$r2 '$g1'; tick_hz rc=$r3 '$(oneline "$ro")'; nan rc=$r4 '$(oneline "$nf")'; restore rc=$r5)"
+    fi
+}
+
+test_dyn_send() {
+    name=dyn-send-roundtrip
+    fc idle > /dev/null 2>&1
+    sleep 0.2
+    dyn send --iface "$IFACE" --node "$NODE" --mode torque --setpoint 10 --theta 1.4 --phi 0 \
+        --contact-mode push --direction forward --repeat 50 --period-ms 10 --wait-reply
+    s=$OUT
+    rs=$RC
+    dyn send --iface "$IFACE" --node "$NODE" --mode idle
+    ri=$RC
+    rep=$(echo "$s" | grep '^replies ')
+    if [ $rs -eq 0 ] && [ $ri -eq 0 ] && echo "$rep" | grep -q '^replies 50/50'; then
+        pass "$name (sparky-dyn can send --mode torque --setpoint 10 --repeat 50 --wait-reply: $(echo "$s" | grep -E '^(sent [0-9]|replies)' | tr '\n' ';'))"
+    else
+        fail "$name (rc=$rs, idle rc=$ri: $(echo "$s" | tail -n 5 | tr '\n' ';'))"
+    fi
+}
+
+test_dyn_monitor() {
+    name=dyn-monitor-heartbeat-seq
+    dyn monitor --iface "$IFACE" --duration 1.5
+    seqs=$(echo "$OUT" | grep -i 'heartbeat' | grep -o 'HbSeq[=: ]*[0-9]*' | grep -o '[0-9]*$')
+    n=$(echo "$seqs" | grep -c .)
+    gaps=$(echo "$seqs" | awk 'NR > 1 && $1 != (prev + 1) % 256 { g++ } { prev = $1 } END { print g + 0 }')
+    # A line not decoded cleanly: can_describe()'s words for it, or the
+    # printer's "!" after an out-of-range value.
+    unknown=$(echo "$OUT" | grep -cE 'unknown command id|wrong length|not a Sparky|remote request|error frame|!')
+    if [ $RC -eq 0 ] && [ "$n" -ge 5 ] && [ "$gaps" -eq 0 ] && [ "$unknown" -eq 0 ]; then
+        pass "$name (sparky-dyn can monitor 1.5 s: $(echo "$OUT" | grep -c .) frames decoded, $n heartbeats, HbSeq $(echo "$seqs" | head -n 1)..$(echo "$seqs" | tail -n 1) without a gap; e.g. $(echo "$OUT" | grep -i -m 1 heartbeat))"
+    else
+        fail "$name (rc=$RC, $n heartbeats, $gaps gaps, $unknown not decoded: $(echo "$OUT" | grep -m 3 -E 'unknown command id|wrong length|not a Sparky|remote request|error frame|!' | tr '\n' ';') first lines: $(echo "$OUT" | head -n 2 | tr '\n' ';'))"
+    fi
+}
+
+test_dyn_log() {
+    name=dyn-log-candump-format
+    rm -f "$WORK/dyn.log"
+    dyn log --iface "$IFACE" --output "$WORK/dyn.log" --duration 1
+    lines=$(grep -c . "$WORK/dyn.log" 2>/dev/null)
+    badfmt=$(grep -cvE '^\([0-9]+\.[0-9]{6}\) [a-z0-9]+ [0-9A-F]{3}#[0-9A-F]*$' "$WORK/dyn.log" 2>/dev/null)
+    dec=$("$DYN" can decode --strict --input "$WORK/dyn.log" 2>&1)
+    rd=$?
+    if [ $RC -eq 0 ] && [ "${lines:-0}" -ge 10 ] && [ "$badfmt" -eq 0 ] && [ $rd -eq 0 ]; then
+        pass "$name (sparky-dyn can log 1 s: $lines lines in candump -L format; sparky-dyn can decode --strict reads them back; sent to the host for cantools)"
+        sed 's/^/@@C dynlog /' "$WORK/dyn.log"
+    else
+        fail "$name (rc=$RC, $lines lines, $badfmt not in candump -L format, decode rc=$rd: $(echo "$dec" | tail -n 2 | tr '\n' ';'); $(head -n 2 "$WORK/dyn.log" 2>/dev/null | tr '\n' ';'))"
+    fi
+}
+
+test_dyn_version
+test_dyn_param
+test_dyn_send
+test_dyn_monitor
+test_dyn_log

@@ -1,0 +1,270 @@
+# suite-fw.sh - the firmware tests of the vcan suite, sourced by suite.sh
+# (POSIX sh) when SPARKY_FW names the firmware's Linux port.  Uses pass/fail/
+# info/field/stop_bg/wait_for_line/elapsed from suite.sh.
+#
+# The firmware runs as node $NODE at $FW_RATE Hz; fw-client (tests/vcan/
+# fw_client.c) drives it through the DBC's generated packing code, and
+# can-utils talk to it as clients this project did not write.
+NODE=1
+FW_RATE=${FW_RATE:-1000}
+FC="$TOOLS/fw-client"
+FW_LOG="$WORK/sparky-fw.log"
+# The stated bound of the flood test: every Command answered within this.
+FLOOD_BOUND_MS=${FLOOD_BOUND_MS:-50}
+FW_PID=""
+
+fc() { $RT "$FC" "$@" --iface "$IFACE" --node "$NODE"; }
+
+# run_fc NAME SCENARIO ARGS...: one fw-client scenario as one named test.
+run_fc() {
+    name=$1
+    shift
+    t0=$(uptime_cs)
+    out=$(fc "$@" 2>&1)
+    rc=$?
+    if [ $rc -eq 0 ]; then
+        pass "$name ($(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';' | sed 's/;$//'); $(elapsed "$t0"))"
+    else
+        fail "$name (rc=$rc: $(echo "$out" | tr '\n' ';'))"
+    fi
+    LAST_OUT=$out
+    return $rc
+}
+
+# run_fc_stream NAME ARGS...: a stream scenario; a run the machine starved
+# (exit 3: the client could not keep the rate, nothing else wrong) is
+# reported and tried again, up to 3 runs in all.
+run_fc_stream() {
+    rname=$1
+    shift
+    try=1
+    while :; do
+        t0=$(uptime_cs)
+        out=$(fc "$@" 2>&1)
+        rc=$?
+        [ $rc -eq 3 ] && [ $try -lt 3 ] || break
+        info "$rname: run $try starved by the machine, trying again: $(echo "$out" | grep -m 1 'stream:' | sed 's/^fw-client [a-z]*: //')"
+        try=$((try + 1))
+    done
+    LAST_OUT=$out
+    if [ $rc -eq 0 ]; then
+        pass "$rname ($(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';' | sed 's/;$//'); run $try; $(elapsed "$t0"))"
+    else
+        fail "$rname (rc=$rc, run $try: $(echo "$out" | tr '\n' ';'))"
+    fi
+    return $rc
+}
+
+fw_alive() { [ -n "$FW_PID" ] && kill -0 "$FW_PID" 2>/dev/null; }
+
+start_fw() {
+    name=fw-start
+    t0=$(uptime_cs)
+    $RT_FW "$SPARKY_FW" --iface "$IFACE" --node "$NODE" --rate "$FW_RATE" > "$FW_LOG" 2>&1 &
+    FW_PID=$!
+    n=0
+    while [ $n -lt 50 ]; do
+        if ! fw_alive; then
+            fail "$name (sparky-fw exited at once: $(tr '\n' ';' < "$FW_LOG" | head -c 400))"
+            FW_PID=""
+            return 1
+        fi
+        if fc version > /dev/null 2>&1; then
+            pass "$name (sparky-fw --iface $IFACE --node $NODE --rate $FW_RATE answers VersionGet; $(elapsed "$t0"))"
+            return 0
+        fi
+        n=$((n + 1))
+        sleep 0.1
+    done
+    fail "$name (sparky-fw does not answer within 5 s: $(tr '\n' ';' < "$FW_LOG" | head -c 400))"
+    return 1
+}
+
+# can-utils as clients: cansend's queries reach the firmware and candump
+# sees the answers.
+test_cansend_answered() {
+    name=cansend-firmware-answers
+    t0=$(uptime_cs)
+    ok=1
+    why=""
+    # VersionGet (id 0x28 for node 1) -> Version (0x29).
+    candump -L -n 1 -T 3000 "$IFACE,029:7FF" > "$WORK/cs-ver.out" 2>&1 &
+    c1=$!
+    sleep 0.3
+    cansend "$IFACE" 028#5A00000000000000 || { ok=0; why="$why cansend VersionGet failed;"; }
+    wait "$c1"
+    ver=$(awk '{print $3}' "$WORK/cs-ver.out")
+    case "$ver" in
+    029#????????????????) ;;
+    *) ok=0; why="$why no Version answer to cansend's VersionGet (got '$ver');" ;;
+    esac
+    # ParamGet telemetry_hz (id 35 = 0x23, token 0x77) -> ParamReply (0x27): id, token, status ok.
+    candump -L -n 1 -T 3000 "$IFACE,027:7FF" > "$WORK/cs-par.out" 2>&1 &
+    c2=$!
+    sleep 0.3
+    cansend "$IFACE" 026#2377000000000000 || { ok=0; why="$why cansend ParamGet failed;"; }
+    wait "$c2"
+    par=$(awk '{print $3}' "$WORK/cs-par.out")
+    case "$par" in
+    027#237700*) ;;
+    *) ok=0; why="$why no ok ParamReply to cansend's ParamGet (got '$par');" ;;
+    esac
+    # An idle Command with Seq 0xA5 (accepted in IDLE): the next Heartbeat (0x22) echoes it.
+    fc idle > /dev/null 2>&1
+    sleep 0.3 # past watchdog_s: a new session, so any Seq is accepted
+    cansend "$IFACE" 023#00A5000000000000 || { ok=0; why="$why cansend Command failed;"; }
+    candump -L -n 2 -T 3000 "$IFACE,022:7FF" > "$WORK/cs-hb.out" 2>&1
+    hb=$(awk 'END {print $3}' "$WORK/cs-hb.out")
+    case "$hb" in
+    022#????A5*) ;;
+    *) ok=0; why="$why Heartbeat does not echo cansend's Command Seq A5 (got '$hb');" ;;
+    esac
+    if [ $ok -eq 1 ]; then
+        pass "$name (VersionGet -> $ver; ParamGet -> $par; Command Seq A5 -> Heartbeat $hb; $(elapsed "$t0"))"
+    else
+        fail "$name ($why)"
+    fi
+}
+
+# The DBC's VERSION line ("sparky-can 1.0") gives the protocol version.
+dbc_protocol() {
+    sed -n 's/^VERSION "[^0-9]*\([0-9][0-9]*\.[0-9][0-9]*\)".*/\1/p' "$DBC_FILE" 2>/dev/null | head -n 1
+}
+
+test_basic_with_capture() {
+    # Everything on the bus during these tests goes to the host, which decodes
+    # it with cantools and the DBC (test candump-cantools-decode in run.sh).
+    candump -L "$IFACE" > "$WORK/capture.log" 2> "$WORK/capture.err" &
+    cap=$!
+    sleep 0.3
+    proto=$(dbc_protocol)
+    if [ -n "$proto" ]; then
+        run_fc fw-version version --expect-protocol "$proto"
+    else
+        fail "fw-version (cannot read the protocol version from sparky.dbc)"
+    fi
+    run_fc fw-heartbeat-seq heartbeat --duration-ms 1500
+    run_fc fw-param-set-get param
+    run_fc fw-command-telemetry-roundtrip roundtrip --count 20
+    test_cansend_answered
+    sleep 0.2
+    stop_bg "$cap"
+    lines=$(grep -c '#' "$WORK/capture.log")
+    info "candump -L captured $lines frames during the basic tests (sent to the host for decoding)"
+    # Every line, in order; busybox sed prefixes them for run.sh.
+    sed 's/^/@@C candump /' "$WORK/capture.log"
+}
+
+test_load() {
+    name=fw-load-1khz-10s
+    if run_fc_stream "$name" stream --rate-hz 1000 --duration-ms 10000 --bound-ms 1000; then
+        line=$(echo "$LAST_OUT" | grep '^fw-client stream:')
+        med=$(field median_us "$line")
+        p99=$(field p99_us "$line")
+        max=$(field max_us "$line")
+        if [ -n "$ECHO_MEDIAN" ]; then
+            ratio=$(awk -v a="$med" -v b="$ECHO_MEDIAN" -v c="$p99" -v d="$ECHO_P99" -v e="$max" -v f="$ECHO_MAX" \
+                'BEGIN { printf "median %.2f, p99 %.2f, max %.2f", a / b, c / d, e / f }')
+            info "latency at 1 kHz, command -> telemetry (firmware) vs bare raw-socket echo, same run: firmware median ${med} us p99 ${p99} us max ${max} us; echo median ${ECHO_MEDIAN} us p99 ${ECHO_P99} us max ${ECHO_MAX} us; ratio $ratio"
+            echo "RATIO: firmware/echo latency $ratio"
+        else
+            fail "fw-latency-ratio (no bare echo latency from raw-echo-latency to compare with)"
+        fi
+    fi
+}
+
+test_flood() {
+    name=fw-cangen-flood-1khz
+    t0=$(uptime_cs)
+    # cangen at full rate (-g 0, no gap; polling on ENOBUFS) on the Command
+    # id of another node (0x143: node 10), random data.  It runs at normal
+    # priority, below the controller and its client, on the CPUs the
+    # controller does not use.
+    $LOADPIN cangen "$IFACE" -g 0 -p 10 -I 143 -L 8 -D r > "$WORK/cangen.err" 2>&1 &
+    g1=$!
+    # The bus's own frame count (every frame on a vcan is one tx packet).
+    tx0=$(cat "/sys/class/net/$IFACE/statistics/tx_packets")
+    sleep 0.3
+    try=1
+    while :; do
+        out=$(fc stream --rate-hz 1000 --duration-ms 3000 --bound-ms "$FLOOD_BOUND_MS" 2>&1)
+        rc=$?
+        [ $rc -eq 3 ] && [ $try -lt 3 ] || break
+        info "$name: run $try starved by the machine, trying again: $(echo "$out" | grep -m 1 'stream:' | sed 's/^fw-client [a-z]*: //')"
+        try=$((try + 1))
+    done
+    kill "$g1" 2>/dev/null
+    wait "$g1" 2>/dev/null
+    tx1=$(cat "/sys/class/net/$IFACE/statistics/tx_packets")
+    # Frames of the stream itself: ~3000 Commands, ~3000 replies, ~1900 periodic.
+    flood=$(( tx1 - tx0 - 8000 ))
+    if [ $rc -eq 0 ] && [ "$flood" -gt 10000 ]; then
+        pass "$name (about ${flood} unrelated frames from cangen at full rate, $((tx1 - tx0)) frames on the bus in all; bound ${FLOOD_BOUND_MS} ms; $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ' '); $(elapsed "$t0"))"
+    elif [ $rc -eq 0 ]; then
+        fail "$name (the flood was only about ${flood} frames: cangen did not run at full rate)"
+    else
+        fail "$name (bound ${FLOOD_BOUND_MS} ms, about ${flood} flood frames; rc=$rc: $(echo "$out" | tr '\n' ';'))"
+    fi
+}
+
+test_iface_down_up() {
+    name=fw-iface-down-up
+    t0=$(uptime_cs)
+    before=$(wc -l < "$FW_LOG")
+    ip link set "$IFACE" down || { fail "$name (cannot take $IFACE down)"; return; }
+    sleep 1
+    alive_down=no
+    fw_alive && alive_down=yes
+    ip link set "$IFACE" up || { fail "$name (cannot bring $IFACE up)"; return; }
+    msg=$(tail -n +$((before + 1)) "$FW_LOG" | head -n 3 | tr '\n' ';')
+    out=$(fc recover --timeout-ms 5000 2>&1)
+    rc=$?
+    if [ "$alive_down" = yes ] && fw_alive && [ $rc -eq 0 ] && [ -n "$msg" ]; then
+        pass "$name (sparky-fw said: '$msg'; $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ' '); $(elapsed "$t0"))"
+    else
+        fail "$name (alive while down: $alive_down; alive after: $(fw_alive && echo yes || echo no); message: '${msg:-none}'; recover rc=$rc: $(echo "$out" | tr '\n' ';'))"
+    fi
+}
+
+stop_fw() {
+    name=fw-clean-exit
+    if ! fw_alive; then
+        fail "$name (sparky-fw died during the tests: $(tail -n 5 "$FW_LOG" | tr '\n' ';'))"
+        return
+    fi
+    kill -TERM "$FW_PID"
+    n=0
+    while fw_alive && [ $n -lt 30 ]; do sleep 0.1; n=$((n + 1)); done
+    if fw_alive; then
+        kill -KILL "$FW_PID" 2>/dev/null
+        wait "$FW_PID" 2>/dev/null
+        fail "$name (sparky-fw ignored SIGTERM for 3 s)"
+        return
+    fi
+    wait "$FW_PID"
+    rc=$?
+    if grep -q -E 'ERROR: (Address|Undefined|Leak)Sanitizer|runtime error:' "$FW_LOG"; then
+        fail "$name (sanitizer report in the firmware's log: $(grep -m 3 -E 'Sanitizer|runtime error' "$FW_LOG" | tr '\n' ';'))"
+    elif [ $rc -eq 0 ] || [ $rc -eq 143 ]; then
+        pass "$name (alive through every test, exit status $rc on SIGTERM, no sanitizer report)"
+    else
+        fail "$name (exit status $rc on SIGTERM: $(tail -n 3 "$FW_LOG" | tr '\n' ';'))"
+    fi
+    FW_PID=""
+}
+
+if [ ! -x "$FC" ]; then
+    fail "fw-tests ($FC is missing: the harness's firmware client was not built)"
+elif start_fw; then
+    test_basic_with_capture
+    test_load
+    test_flood
+    run_fc fw-watchdog watchdog
+    run_fc fw-bad-frames badframes
+    test_iface_down_up
+    if [ -n "$SPARKY_DYN" ]; then
+        . "$(dirname "$0")/suite-dyn.sh"
+    fi
+    stop_fw
+    info "sparky-fw log: $(head -n 5 "$FW_LOG" | tr '\n' ';')"
+fi
