@@ -60,9 +60,9 @@ static const opt_def opt_table[] = {
 };
 
 static int usage_error(const char *fmt, const char *a, const char *b) {
-  fprintf(stderr, "sparky-dyn: can: ");
-  fprintf(stderr, fmt, a, b);
-  fprintf(stderr, " (try sparky-dyn can --help)\n");
+  (void)fprintf(stderr, "sparky-dyn: can: ");
+  (void)fprintf(stderr, fmt, a, b);
+  (void)fprintf(stderr, " (try sparky-dyn can --help)\n");
   return RC_USAGE;
 }
 
@@ -95,7 +95,7 @@ static int num(const char *opt, const char *s, double lo, double hi, double *out
   errno = 0;
   double v = strtod(s, &end);
   if (s[0] == '\0' || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
-    fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    (void)fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
     return -1;
   }
   *out = v;
@@ -108,7 +108,7 @@ static int whole(const char *opt, const char *s, double lo, double hi, long *out
     return -1;
   }
   if (v != floor(v)) {
-    fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a whole number\n", opt, s);
+    (void)fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a whole number\n", opt, s);
     return -1;
   }
   *out = (long)v;
@@ -117,7 +117,7 @@ static int whole(const char *opt, const char *s, double lo, double hi, long *out
 
 static int need(const char *v, const char *opt) {
   if (v == NULL) {
-    fprintf(stderr, "sparky-dyn: can: %s is required (try sparky-dyn can --help)\n", opt);
+    (void)fprintf(stderr, "sparky-dyn: can: %s is required (try sparky-dyn can --help)\n", opt);
     return -1;
   }
   return 0;
@@ -211,11 +211,11 @@ static int pick(const char *opt, const char *v, const char *const *names, int n,
       return 0;
     }
   }
-  fprintf(stderr, "sparky-dyn: can: %s: '%s' is not one of", opt, v);
+  (void)fprintf(stderr, "sparky-dyn: can: %s: '%s' is not one of", opt, v);
   for (int i = 0; i < n; ++i) {
-    fprintf(stderr, " %s", names[i]);
+    (void)fprintf(stderr, " %s", names[i]);
   }
-  fprintf(stderr, "\n");
+  (void)fprintf(stderr, "\n");
   return -1;
 }
 
@@ -237,7 +237,7 @@ static int next_seq(int fd, long node, double timeout_s, uint8_t *seq) {
   int r = wait_for(fd, hb, NULL, NULL, mono_s() + timeout_s, &m);
   if (r <= 0) {
     if (r == 0) {
-      fprintf(stderr,
+      (void)fprintf(stderr,
               "sparky-dyn: can: send: no Heartbeat from node %ld within %g s to take the sequence number "
               "from (give --seq, or is the node running?)\n",
               node, timeout_s);
@@ -309,7 +309,7 @@ static int cmd_send(const can_opts *o) {
   m.phi = sparky_can_command_phi_encode((float)phi);
   double *lat = o->wait_reply ? calloc((size_t)repeat, sizeof *lat) : NULL;
   if (o->wait_reply && lat == NULL) {
-    fprintf(stderr, "sparky-dyn: can: send: out of memory\n");
+    (void)fprintf(stderr, "sparky-dyn: can: send: out of memory\n");
     close(fd);
     return RC_RUNTIME;
   }
@@ -331,7 +331,7 @@ static int cmd_send(const can_opts *o) {
     if (repeat <= 10) {
       char desc[600];
       can_describe(&f, desc, sizeof desc);
-      printf("sent %s\n", desc);
+      (void)printf("sent %s\n", desc);
     }
     if (o->wait_reply) {
       can_msg r;
@@ -344,7 +344,7 @@ static int cmd_send(const can_opts *o) {
         if (repeat <= 10) {
           char desc[600];
           can_describe(&r, desc, sizeof desc);
-          printf("reply %s latency_us=%.0f\n", desc, lat[replies - 1]);
+          (void)printf("reply %s latency_us=%.0f\n", desc, lat[replies - 1]);
         }
       }
     }
@@ -355,18 +355,18 @@ static int cmd_send(const can_opts *o) {
       nanosleep(&ts, NULL);
     }
   }
-  printf("sent %ld command(s) to node %ld, seq %u..%u\n", sent, node, (unsigned)s8,
+  (void)printf("sent %ld command(s) to node %ld, seq %u..%u\n", sent, node, (unsigned)s8,
          (unsigned)(uint8_t)(s8 + (uint8_t)(sent > 0 ? sent - 1 : 0)));
   if (o->wait_reply) {
     if (replies > 0) {
       qsort(lat, (size_t)replies, sizeof *lat, cmp_double);
-      printf("replies %ld/%ld median_us=%.0f p99_us=%.0f max_us=%.0f\n", replies, sent,
+      (void)printf("replies %ld/%ld median_us=%.0f p99_us=%.0f max_us=%.0f\n", replies, sent,
              lat[(size_t)(replies - 1) / 2], lat[(size_t)((double)(replies - 1) * 0.99)], lat[replies - 1]);
     } else {
-      printf("replies 0/%ld\n", sent);
+      (void)printf("replies 0/%ld\n", sent);
     }
     if (replies != sent && rc == RC_OK) {
-      fprintf(stderr, "sparky-dyn: can: send: %ld of %ld commands got no TelemetryTorque echoing their seq within %g s\n",
+      (void)fprintf(stderr, "sparky-dyn: can: send: %ld of %ld commands got no TelemetryTorque echoing their seq within %g s\n",
               sent - replies, sent, timeout_s);
       rc = RC_RUNTIME;
     }
@@ -398,10 +398,10 @@ static int reply_match(const can_msg *m, void *arg) {
 }
 
 static int param_list(void) {
-  printf("%-4s %-18s %-6s %-12s %-12s %s\n", "id", "name", "unit", "min", "max", "access");
+  (void)printf("%-4s %-18s %-6s %-12s %-12s %s\n", "id", "name", "unit", "min", "max", "access");
   for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
     const fw_param_desc *d = &fw_param_table[i];
-    printf("%-4u %-18s %-6s %-12g %-12g %s\n", (unsigned)d->id, d->name, d->unit[0] ? d->unit : "-", d->min,
+    (void)printf("%-4u %-18s %-6s %-12g %-12g %s\n", (unsigned)d->id, d->name, d->unit[0] ? d->unit : "-", d->min,
            d->max, d->read_only ? "read-only" : (d->id <= FW_PARAM_EQ6_INERTIA ? "rw (library-validated)" : "rw"));
   }
   return RC_OK;
@@ -409,7 +409,7 @@ static int param_list(void) {
 
 static int cmd_param(int argc, char **argv) {
   if (argc < 2 || argv[1][0] == '-') {
-    fprintf(stderr, "sparky-dyn: can: param needs get, set or list (try sparky-dyn can --help)\n");
+    (void)fprintf(stderr, "sparky-dyn: can: param needs get, set or list (try sparky-dyn can --help)\n");
     return RC_USAGE;
   }
   const char *op = argv[1];
@@ -434,7 +434,7 @@ static int cmd_param(int argc, char **argv) {
   if (o.name != NULL) {
     d = fw_param_by_name(o.name);
     if (d == NULL) {
-      fprintf(stderr, "sparky-dyn: can: param: unknown name '%s' (sparky-dyn can param list)\n", o.name);
+      (void)fprintf(stderr, "sparky-dyn: can: param: unknown name '%s' (sparky-dyn can param list)\n", o.name);
       return RC_USAGE;
     }
   } else if (o.id != NULL) {
@@ -444,7 +444,7 @@ static int cmd_param(int argc, char **argv) {
     }
     d = fw_param_by_id((uint32_t)id);
     if (d == NULL) {
-      fprintf(stderr, "sparky-dyn: can: param: no parameter has id %ld (sending anyway)\n", id);
+      (void)fprintf(stderr, "sparky-dyn: can: param: no parameter has id %ld (sending anyway)\n", id);
     }
     static fw_param_desc unknown;
     if (d == NULL) {
@@ -454,7 +454,7 @@ static int cmd_param(int argc, char **argv) {
       d = &unknown;
     }
   } else {
-    fprintf(stderr, "sparky-dyn: can: param %s needs --name KEY (or --id N)\n", op);
+    (void)fprintf(stderr, "sparky-dyn: can: param %s needs --name KEY (or --id N)\n", op);
     return RC_USAGE;
   }
   float value = 0.0f;
@@ -467,7 +467,7 @@ static int cmd_param(int argc, char **argv) {
     errno = 0;
     v = strtod(o.value, &end);
     if (o.value[0] == '\0' || *end != '\0') {
-      fprintf(stderr, "sparky-dyn: can: --value: '%s' is not a number\n", o.value);
+      (void)fprintf(stderr, "sparky-dyn: can: --value: '%s' is not a number\n", o.value);
       return RC_USAGE;
     }
     value = (float)v; /* NaN and out-of-range values are sent: the node judges them */
@@ -504,7 +504,7 @@ static int cmd_param(int argc, char **argv) {
   close(fd);
   if (w <= 0) {
     if (w == 0) {
-      fprintf(stderr, "sparky-dyn: can: param %s %s: no ParamReply from node %ld within %g s\n", op, d->name, node,
+      (void)fprintf(stderr, "sparky-dyn: can: param %s %s: no ParamReply from node %ld within %g s\n", op, d->name, node,
               timeout_s);
     }
     return RC_RUNTIME;
@@ -513,15 +513,15 @@ static int cmd_param(int argc, char **argv) {
   sparky_can_param_reply_unpack(&pr, rep.data, 8);
   if (pr.status != FW_PARAM_OK) {
     if (pr.status == FW_PARAM_INVALID) {
-      fprintf(stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s: %s (value in force: %.9g)\n", op,
+      (void)fprintf(stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s: %s (value in force: %.9g)\n", op,
               d->name, node, status_name(pr.status), sparky_error_name((sparky_error)pr.error), (double)pr.value);
     } else {
-      fprintf(stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s (value in force: %.9g)\n", op, d->name,
+      (void)fprintf(stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s (value in force: %.9g)\n", op, d->name,
               node, status_name(pr.status), (double)pr.value);
     }
     return RC_RUNTIME;
   }
-  printf("%s = %.9g%s%s\n", d->name, (double)pr.value, d->unit[0] ? " " : "", d->unit);
+  (void)printf("%s = %.9g%s%s\n", d->name, (double)pr.value, d->unit[0] ? " " : "", d->unit);
   return RC_OK;
 }
 
@@ -570,8 +570,11 @@ static int cmd_monitor(const can_opts *o) {
     char log[64], desc[600];
     can_format_log(&m, o->iface, log, sizeof log);
     can_describe(&m, desc, sizeof desc);
-    printf("%s %s\n", log, desc);
-    fflush(stdout);
+    if (printf("%s %s\n", log, desc) < 0 || fflush(stdout) != 0) {
+      (void)fprintf(stderr, "sparky-dyn: can: monitor: write error on standard output\n");
+      rc = RC_RUNTIME;
+      break;
+    }
     n++;
   }
   close(fd);
@@ -594,11 +597,11 @@ static int cmd_log(const can_opts *o) {
     close(fd);
     return RC_RUNTIME;
   }
-  snprintf(tmp, len + 16, "%s.tmpXXXXXX", o->output);
+  (void)snprintf(tmp, len + 16, "%s.tmpXXXXXX", o->output);
   int tfd = mkstemp(tmp);
   FILE *out = tfd >= 0 ? fdopen(tfd, "w") : NULL;
   if (out == NULL) {
-    fprintf(stderr, "sparky-dyn: can: log: cannot create %s: %s\n", tmp, strerror(errno));
+    (void)fprintf(stderr, "sparky-dyn: can: log: cannot create %s: %s\n", tmp, strerror(errno));
     if (tfd >= 0) {
       close(tfd);
       unlink(tmp);
@@ -635,19 +638,19 @@ static int cmd_log(const can_opts *o) {
   }
   close(fd);
   if (fclose(out) != 0 || rc != RC_OK) {
-    fprintf(stderr, "sparky-dyn: can: log: write error on %s; %s not written\n", tmp, o->output);
+    (void)fprintf(stderr, "sparky-dyn: can: log: write error on %s; %s not written\n", tmp, o->output);
     unlink(tmp);
     free(tmp);
     return RC_RUNTIME;
   }
   if (rename(tmp, o->output) != 0) {
-    fprintf(stderr, "sparky-dyn: can: log: rename %s -> %s: %s\n", tmp, o->output, strerror(errno));
+    (void)fprintf(stderr, "sparky-dyn: can: log: rename %s -> %s: %s\n", tmp, o->output, strerror(errno));
     unlink(tmp);
     free(tmp);
     return RC_RUNTIME;
   }
   free(tmp);
-  printf("logged %ld frame(s) to %s\n", n, o->output);
+  (void)printf("logged %ld frame(s) to %s\n", n, o->output);
   return RC_OK;
 }
 
@@ -656,7 +659,7 @@ static int cmd_decode(const can_opts *o) {
   if (o->input != NULL && strcmp(o->input, "-") != 0) {
     in = fopen(o->input, "r");
     if (in == NULL) {
-      fprintf(stderr, "sparky-dyn: can: decode: %s: %s\n", o->input, strerror(errno));
+      (void)fprintf(stderr, "sparky-dyn: can: decode: %s: %s\n", o->input, strerror(errno));
       return RC_RUNTIME;
     }
   }
@@ -672,7 +675,7 @@ static int cmd_decode(const can_opts *o) {
     can_msg m;
     char iface[64];
     if (can_parse_line(line, &m, iface, sizeof iface) != 0) {
-      fprintf(stderr, "sparky-dyn: can: decode: line %ld: not a candump line: %s\n", lineno, line);
+      (void)fprintf(stderr, "sparky-dyn: can: decode: line %ld: not a candump line: %s\n", lineno, line);
       bad_lines++;
       continue;
     }
@@ -684,18 +687,18 @@ static int cmd_decode(const can_opts *o) {
         strstr(desc, "remote request") != NULL || strstr(desc, "!") != NULL) {
       undecoded++;
     }
-    printf("%s %s\n", log, desc);
+    (void)printf("%s %s\n", log, desc);
   }
   int rd_err = ferror(in);
   if (in != stdin) {
-    fclose(in);
+    (void)fclose(in); /* read-only: nothing to lose */
   }
   if (rd_err) {
-    fprintf(stderr, "sparky-dyn: can: decode: read error\n");
+    (void)fprintf(stderr, "sparky-dyn: can: decode: read error\n");
     return RC_RUNTIME;
   }
   if (o->strict) {
-    fprintf(stderr, "sparky-dyn: can: decode: %ld frame(s), %ld not decoded cleanly, %ld bad line(s)\n", frames,
+    (void)fprintf(stderr, "sparky-dyn: can: decode: %ld frame(s), %ld not decoded cleanly, %ld bad line(s)\n", frames,
             undecoded, bad_lines);
   }
   return bad_lines > 0 || (o->strict && undecoded > 0) ? RC_RUNTIME : RC_OK;
@@ -725,7 +728,7 @@ static int cmd_estop(const can_opts *o) {
   int rc = can_sock_send(fd, &f) == 0 ? RC_OK : RC_RUNTIME;
   close(fd);
   if (rc == RC_OK) {
-    printf(o->all ? "sent EstopBroadcast (every node)\n" : "sent Estop to node %ld\n", node);
+    (void)printf(o->all ? "sent EstopBroadcast (every node)\n" : "sent Estop to node %ld\n", node);
   }
   return rc;
 }
@@ -751,9 +754,9 @@ static int cmd_clear_faults(const can_opts *o) {
     if (w == 1) {
       char desc[600];
       can_describe(&hb, desc, sizeof desc);
-      printf("sent ClearFaults%s to node %ld; next %s\n", o->clear_estop ? " (ClearEstop)" : "", node, desc);
+      (void)printf("sent ClearFaults%s to node %ld; next %s\n", o->clear_estop ? " (ClearEstop)" : "", node, desc);
     } else {
-      printf("sent ClearFaults%s to node %ld (no heartbeat seen within %g s)\n", o->clear_estop ? " (ClearEstop)" : "",
+      (void)printf("sent ClearFaults%s to node %ld (no heartbeat seen within %g s)\n", o->clear_estop ? " (ClearEstop)" : "",
              node, timeout_s);
     }
   }
@@ -782,13 +785,13 @@ static int cmd_version(const can_opts *o) {
   close(fd);
   if (w != 1) {
     if (w == 0) {
-      fprintf(stderr, "sparky-dyn: can: version: no Version frame from node %ld within %g s\n", node, timeout_s);
+      (void)fprintf(stderr, "sparky-dyn: can: version: no Version frame from node %ld within %g s\n", node, timeout_s);
     }
     return RC_RUNTIME;
   }
   struct sparky_can_version_t m;
   sparky_can_version_unpack(&m, v.data, 8);
-  printf("node %ld: protocol %u.%u, firmware %u.%u.%u, build %06x\n", node, (unsigned)m.protocol_major,
+  (void)printf("node %ld: protocol %u.%u, firmware %u.%u.%u, build %06x\n", node, (unsigned)m.protocol_major,
          (unsigned)m.protocol_minor, (unsigned)m.firmware_major, (unsigned)m.firmware_minor,
          (unsigned)m.firmware_patch, (unsigned)m.build_id);
   return RC_OK;
@@ -797,7 +800,7 @@ static int cmd_version(const can_opts *o) {
 /* ------------------------------------------------------------------------ */
 
 static void usage(FILE *f) {
-  fprintf(f,
+  (void)fprintf(f,
           "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
           "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
           "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"

@@ -29,12 +29,12 @@ int can_sock_open(const char *iface, int want_errors) {
   if (fd < 0) {
     int e = errno;
     if (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) {
-      fprintf(stderr,
+      (void)fprintf(stderr,
               "sparky-dyn: can: cannot create a CAN socket: %s (this kernel has no SocketCAN support; "
               "load the can and can_raw modules, or run inside the vcan test VM)\n",
               strerror(e));
     } else {
-      fprintf(stderr, "sparky-dyn: can: socket(PF_CAN): %s\n", strerror(e));
+      (void)fprintf(stderr, "sparky-dyn: can: socket(PF_CAN): %s\n", strerror(e));
     }
     return -1;
   }
@@ -42,7 +42,7 @@ int can_sock_open(const char *iface, int want_errors) {
   memset(&ifr, 0, sizeof ifr);
   unsigned idx = if_nametoindex(iface);
   if (idx == 0 || strlen(iface) >= sizeof ifr.ifr_name) {
-    fprintf(stderr,
+    (void)fprintf(stderr,
             "sparky-dyn: can: %s: no such interface (for a virtual bus: ip link add dev %s type vcan && "
             "ip link set %s up)\n",
             iface, iface, iface);
@@ -51,7 +51,7 @@ int can_sock_open(const char *iface, int want_errors) {
   }
   memcpy(ifr.ifr_name, iface, strlen(iface));
   if (ioctl(fd, SIOCGIFFLAGS, &ifr) == 0 && !(ifr.ifr_flags & IFF_UP)) {
-    fprintf(stderr, "sparky-dyn: can: %s: interface is down (ip link set %s up)\n", iface, iface);
+    (void)fprintf(stderr, "sparky-dyn: can: %s: interface is down (ip link set %s up)\n", iface, iface);
     close(fd);
     return -1;
   }
@@ -64,7 +64,7 @@ int can_sock_open(const char *iface, int want_errors) {
   addr.can_family = AF_CAN;
   addr.can_ifindex = (int)idx;
   if (bind(fd, (struct sockaddr *)&addr, sizeof addr) != 0) {
-    fprintf(stderr, "sparky-dyn: can: bind %s: %s\n", iface, strerror(errno));
+    (void)fprintf(stderr, "sparky-dyn: can: bind %s: %s\n", iface, strerror(errno));
     close(fd);
     return -1;
   }
@@ -87,10 +87,10 @@ int can_sock_send(int fd, const can_msg *m) {
       nanosleep(&ts, NULL);
       continue;
     }
-    fprintf(stderr, "sparky-dyn: can: send: %s\n", n < 0 ? strerror(errno) : "short write");
+    (void)fprintf(stderr, "sparky-dyn: can: send: %s\n", n < 0 ? strerror(errno) : "short write");
     return -1;
   }
-  fprintf(stderr, "sparky-dyn: can: send: transmit queue full for 100 ms (is anyone acknowledging?)\n");
+  (void)fprintf(stderr, "sparky-dyn: can: send: transmit queue full for 100 ms (is anyone acknowledging?)\n");
   return -1;
 }
 
@@ -102,7 +102,7 @@ int can_sock_recv(int fd, can_msg *m, double timeout_s) {
     if (errno == EINTR) {
       return -2;
     }
-    fprintf(stderr, "sparky-dyn: can: poll: %s\n", strerror(errno));
+    (void)fprintf(stderr, "sparky-dyn: can: poll: %s\n", strerror(errno));
     return -1;
   }
   if (r == 0) {
@@ -114,7 +114,7 @@ int can_sock_recv(int fd, can_msg *m, double timeout_s) {
     if (errno == EINTR) {
       return -2;
     }
-    fprintf(stderr, "sparky-dyn: can: read: %s\n", strerror(errno));
+    (void)fprintf(stderr, "sparky-dyn: can: read: %s\n", strerror(errno));
     return -1;
   }
   if (n != (ssize_t)sizeof cf) {
@@ -134,18 +134,21 @@ int can_sock_recv(int fd, can_msg *m, double timeout_s) {
 void can_format_log(const can_msg *m, const char *iface, char *buf, size_t n) {
   char id[16];
   if (m->err) {
-    snprintf(id, sizeof id, "%08X", (unsigned)(m->id | CAN_ERR_FLAG));
+    (void)snprintf(id, sizeof id, "%08X", (unsigned)(m->id | CAN_ERR_FLAG));
   } else if (m->ext) {
-    snprintf(id, sizeof id, "%08X", (unsigned)m->id);
+    (void)snprintf(id, sizeof id, "%08X", (unsigned)m->id);
   } else {
-    snprintf(id, sizeof id, "%03X", (unsigned)m->id);
+    (void)snprintf(id, sizeof id, "%03X", (unsigned)m->id);
   }
   char data[24] = "R";
   if (!m->rtr) {
-    for (unsigned i = 0; i < m->dlc && i < 8; ++i) {
-      snprintf(data + 2 * i, sizeof data - 2 * i, "%02X", m->data[i]);
+    static const char hex[] = "0123456789ABCDEF";
+    size_t n_bytes = m->dlc > 8 ? 8u : (size_t)m->dlc;
+    for (size_t i = 0; i < n_bytes; ++i) {
+      data[2u * i] = hex[m->data[i] >> 4];
+      data[2u * i + 1u] = hex[m->data[i] & 0xFu];
     }
-    data[2 * (m->dlc > 8 ? 8 : m->dlc)] = '\0';
+    data[2u * n_bytes] = '\0';
   }
   double sec = 0.0;
   double frac = 0.0;
@@ -157,7 +160,7 @@ void can_format_log(const can_msg *m, const char *iface, char *buf, size_t n) {
     whole++;
     us -= 1000000;
   }
-  snprintf(buf, n, "(%lld.%06lld) %s %s#%s", whole, us, iface, id, data);
+  (void)snprintf(buf, n, "(%lld.%06lld) %s %s#%s", whole, us, iface, id, data);
 }
 
 static int hexval(int c) {
@@ -234,60 +237,68 @@ int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n) {
     }
   } else if (*p != '\0' && *p != '#') {
     /* default candump format: IFACE ID [N] DD DD .. */
-    char idtok[16];
-    unsigned dlc = 0;
-    int used = 0;
-    if (sscanf(p, "%63s %15s [%u]%n", ifbuf, idtok, &dlc, &used) != 3 || dlc > 8) {
+    const char *q = p;
+    size_t n_if = strcspn(q, " \t");
+    if (n_if == 0 || n_if >= sizeof ifbuf) {
       return -1;
     }
-    size_t idlen = strlen(idtok);
+    memcpy(ifbuf, q, n_if);
+    ifbuf[n_if] = '\0';
+    q += n_if;
+    q += strspn(q, " \t");
+    size_t idlen = strcspn(q, " \t");
     if (idlen != 3 && idlen != 8) {
       return -1;
     }
     uint32_t id = 0;
     for (size_t i = 0; i < idlen; ++i) {
-      int v = hexval((unsigned char)idtok[i]);
+      int v = hexval((unsigned char)q[i]);
       if (v < 0) {
         return -1;
       }
       id = id << 4 | (uint32_t)v;
     }
+    q += idlen;
+    q += strspn(q, " \t");
+    if (q[0] != '[' || q[1] < '0' || q[1] > '8' || q[2] != ']') {
+      return -1;
+    }
+    unsigned dlc = (unsigned)(q[1] - '0');
+    q += 3;
     m->ext = idlen == 8;
     m->id = id;
     m->dlc = (uint8_t)dlc;
-    const char *q = p + used;
-    while (isspace((unsigned char)*q)) {
-      ++q;
-    }
+    q += strspn(q, " \t");
     if (strncmp(q, "remote request", 14) == 0) {
       m->rtr = 1;
     } else {
       for (unsigned i = 0; i < dlc; ++i) {
-        unsigned b;
-        int nn = 0;
-        if (sscanf(q, " %2x%n", &b, &nn) != 1) {
+        q += strspn(q, " \t");
+        int hi = hexval((unsigned char)q[0]);
+        int lo = hi < 0 ? -1 : hexval((unsigned char)q[1]);
+        if (hi < 0 || lo < 0) {
           return -1;
         }
-        m->data[i] = (uint8_t)b;
-        q += nn;
+        m->data[i] = (uint8_t)(hi << 4 | lo);
+        q += 2;
       }
     }
   } else {
     return -1;
   }
   if (iface != NULL && iface_n > 0) {
-    snprintf(iface, iface_n, "%s", ifbuf);
+    (void)snprintf(iface, iface_n, "%s", ifbuf);
   }
   return 0;
 }
 
 void can_describe(const can_msg *m, char *buf, size_t n) {
   if (m->err) {
-    snprintf(buf, n, "error frame (class 0x%08X)", (unsigned)m->id);
+    (void)snprintf(buf, n, "error frame (class 0x%08X)", (unsigned)m->id);
     return;
   }
   if (m->ext) {
-    snprintf(buf, n, "extended id: not a Sparky frame");
+    (void)snprintf(buf, n, "extended id: not a Sparky frame");
     return;
   }
   uint32_t node = m->id >> FW_NODE_SHIFT;
@@ -295,18 +306,18 @@ void can_describe(const can_msg *m, char *buf, size_t n) {
   uint32_t dbc_id = node == 0 ? m->id : (0x20u | cmd);
   const char *name = can_print_name(dbc_id);
   if (name == NULL) {
-    snprintf(buf, n, "node=%u unknown command id 0x%02X", (unsigned)node, (unsigned)cmd);
+    (void)snprintf(buf, n, "node=%u unknown command id 0x%02X", (unsigned)node, (unsigned)cmd);
     return;
   }
   if (m->rtr) {
-    snprintf(buf, n, "node=%u %s: remote request (not used by the protocol)", (unsigned)node, name);
+    (void)snprintf(buf, n, "node=%u %s: remote request (not used by the protocol)", (unsigned)node, name);
     return;
   }
   char sig[512];
   int r = can_print_signals(dbc_id, m->data, m->dlc, sig, sizeof sig);
   if (r == -2) {
-    snprintf(buf, n, "node=%u %s: wrong length %u (expected 8)", (unsigned)node, name, (unsigned)m->dlc);
+    (void)snprintf(buf, n, "node=%u %s: wrong length %u (expected 8)", (unsigned)node, name, (unsigned)m->dlc);
   } else {
-    snprintf(buf, n, "node=%u %s%s", (unsigned)node, name, sig);
+    (void)snprintf(buf, n, "node=%u %s%s", (unsigned)node, name, sig);
   }
 }

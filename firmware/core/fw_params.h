@@ -94,13 +94,13 @@ typedef enum fw_param_status {
 
 /** Description of one parameter. */
 typedef struct fw_param_desc {
-  uint8_t id;
   const char *name;  /**< key (data/sparky.params key for model parameters) */
   const char *unit;  /**< SI unit, "" when dimensionless */
-  uint8_t read_only;
-  uint8_t integer;   /**< 1 when only whole numbers are meaningful */
   double min, max;   /**< the controller's own limits (model parameters:
                           +-SPARKY_VALUE_MAX; the library validates the rest) */
+  uint8_t id;
+  uint8_t read_only;
+  uint8_t integer;   /**< 1 when only whole numbers are meaningful */
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */

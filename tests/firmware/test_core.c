@@ -763,7 +763,7 @@ START_TEST(param_set_validated_by_library) {
     struct sparky_can_param_reply_t r = last_reply();
     ck_assert_uint_eq(r.status, FW_PARAM_INVALID);
     ck_assert_uint_eq(r.error, cases[i].e);
-    ck_assert_int_eq(memcmp(&before, &core.params, sizeof before), 0);
+    ck_assert_int_eq(memcmp(&before, &core.params, sizeof before), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
   }
   /* eq6_inertia is an integer option: 0.5 out of range, 1 valid. */
   sparky_error e;
@@ -1078,17 +1078,26 @@ START_TEST(init_rejects_null) {
 END_TEST
 
 /* Every tick calls set_torque exactly once, with a finite torque within T_max. */
+/* Deterministic pseudo-random bytes (xorshift32): reproducible runs. */
+static uint32_t rng_state = 7u;
+static uint32_t rnd(void) {
+  rng_state ^= rng_state << 13;
+  rng_state ^= rng_state >> 17;
+  rng_state ^= rng_state << 5;
+  return rng_state;
+}
+
 START_TEST(torque_always_finite_and_bounded) {
-  srand(7);
+  rng_state = 7u;
   tick();
   for (unsigned i = 0; i < 3000; ++i) {
-    if (rand() % 3 == 0) {
+    if (rnd() % 3u == 0u) {
       uint8_t d[8];
       for (int k = 0; k < 8; ++k) {
-        d[k] = (uint8_t)rand();
+        d[k] = (uint8_t)rnd();
       }
       uint32_t cmds[] = {SPARKY_CAN_COMMAND_FRAME_ID, SPARKY_CAN_PARAM_SET_FRAME_ID, 0x3F};
-      fake_push(&hw, id_of(cmds[rand() % 3]), d, (uint8_t)(rand() % 9), 0);
+      fake_push(&hw, id_of(cmds[rnd() % 3u]), d, (uint8_t)(rnd() % 9u), 0);
     }
     unsigned before = hw.torque_calls;
     tick();

@@ -58,7 +58,7 @@ static int log_count;
 
 static void test_log(void *arg, const char *msg) {
   (void)arg;
-  snprintf(last_log, sizeof last_log, "%s", msg);
+  (void)snprintf(last_log, sizeof last_log, "%s", msg);
   log_count++;
 }
 

@@ -24,7 +24,8 @@
       fill;                                                                    \
       ck_assert_int_eq(sparky_can_##name##_pack(buf, &a, sizeof buf), 8);      \
       ck_assert_int_eq(sparky_can_##name##_unpack(&b, buf, sizeof buf), 0);    \
-      ck_assert_int_eq(memcmp(&a, &b, sizeof a), 0);                           \
+      /* bit-exact round trip; both zero-filled first, so padding agrees */   \
+      ck_assert_int_eq(memcmp(&a, &b, sizeof a), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c) */ \
       ck_assert_int_eq(sparky_can_##name##_pack(buf, &a, 7), -EINVAL);         \
       ck_assert_int_eq(sparky_can_##name##_unpack(&b, buf, 7), -EINVAL);       \
     }                                                                          \

@@ -42,9 +42,9 @@ static void say(lx_link *l, const char *fmt, int err) {
   }
   char msg[512];
   if (err != 0) {
-    snprintf(msg, sizeof msg, fmt, l->iface, lx_error_hint(err));
+    (void)snprintf(msg, sizeof msg, fmt, l->iface, lx_error_hint(err));
   } else {
-    snprintf(msg, sizeof msg, fmt, l->iface, "");
+    (void)snprintf(msg, sizeof msg, fmt, l->iface, "");
   }
   l->log(l->log_arg, msg);
 }

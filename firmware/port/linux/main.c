@@ -37,12 +37,12 @@ static int g_quiet;
 static void log_line(void *arg, const char *msg) {
   (void)arg;
   if (!g_quiet) {
-    fprintf(stderr, "sparky-fw: %s\n", msg);
+    (void)fprintf(stderr, "sparky-fw: %s\n", msg);
   }
 }
 
 static void usage(FILE *f) {
-  fprintf(f,
+  (void)fprintf(f,
           "usage: sparky-fw --iface IFACE --node N [options]\n"
           "  --iface IFACE          SocketCAN interface (vcan0, can0)\n"
           "  --node N               node id 1..63 (frame id = N << 5 | command)\n"
@@ -64,7 +64,7 @@ static int parse_num(const char *opt, const char *s, double lo, double hi, doubl
   errno = 0;
   double v = strtod(s, &end);
   if (s[0] == '\0' || end == NULL || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
-    fprintf(stderr, "sparky-fw: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    (void)fprintf(stderr, "sparky-fw: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
     return -1;
   }
   *out = v;
@@ -92,7 +92,7 @@ static int parse_args(int argc, char **argv, fw_args *a) {
       usage(stdout);
       exit(0);
     } else if (strcmp(o, "--version") == 0) {
-      printf("sparky-fw %d.%d.%d (protocol %d.%d, build %06x)\n", FW_VERSION_MAJOR, FW_VERSION_MINOR,
+      (void)printf("sparky-fw %d.%d.%d (protocol %d.%d, build %06x)\n", FW_VERSION_MAJOR, FW_VERSION_MINOR,
              FW_VERSION_PATCH, FW_PROTOCOL_MAJOR, FW_PROTOCOL_MINOR, (unsigned)(FW_BUILD_ID & 0xFFFFFF));
       exit(0);
     } else if (strcmp(o, "--reply-on-command") == 0) {
@@ -102,7 +102,7 @@ static int parse_args(int argc, char **argv, fw_args *a) {
       g_quiet = 1;
       used = 0;
     } else if (v == NULL) {
-      fprintf(stderr, "sparky-fw: %s: %s\n", o,
+      (void)fprintf(stderr, "sparky-fw: %s: %s\n", o,
               strncmp(o, "--", 2) == 0 ? "missing value (or unknown option)" : "unexpected argument");
       return -1;
     } else if (strcmp(o, "--iface") == 0) {
@@ -110,13 +110,13 @@ static int parse_args(int argc, char **argv, fw_args *a) {
     } else if (strcmp(o, "--node") == 0) {
       r = parse_num(o, v, 1, 63, &a->node);
       if (r == 0 && a->node != (double)(int)a->node) {
-        fprintf(stderr, "sparky-fw: --node: '%s' is not a whole number\n", v);
+        (void)fprintf(stderr, "sparky-fw: --node: '%s' is not a whole number\n", v);
         r = -1;
       }
     } else if (strcmp(o, "--rate") == 0) {
       r = parse_num(o, v, 1, 10000, &a->rate);
       if (r == 0 && a->rate != (double)(int)a->rate) {
-        fprintf(stderr, "sparky-fw: --rate: '%s' is not a whole number\n", v);
+        (void)fprintf(stderr, "sparky-fw: --rate: '%s' is not a whole number\n", v);
         r = -1;
       }
     } else if (strcmp(o, "--telemetry-hz") == 0) {
@@ -137,11 +137,11 @@ static int parse_args(int argc, char **argv, fw_args *a) {
       } else if (strcmp(v, "ramp") == 0) {
         a->ramp = 1;
       } else {
-        fprintf(stderr, "sparky-fw: --timeout-action: '%s' is neither zero nor ramp\n", v);
+        (void)fprintf(stderr, "sparky-fw: --timeout-action: '%s' is neither zero nor ramp\n", v);
         r = -1;
       }
     } else {
-      fprintf(stderr, "sparky-fw: unknown option '%s'\n", o);
+      (void)fprintf(stderr, "sparky-fw: unknown option '%s'\n", o);
       return -1;
     }
     if (r != 0) {
@@ -150,7 +150,7 @@ static int parse_args(int argc, char **argv, fw_args *a) {
     i += used;
   }
   if (a->iface == NULL || a->node < 0) {
-    fprintf(stderr, "sparky-fw: --iface and --node are required\n");
+    (void)fprintf(stderr, "sparky-fw: --iface and --node are required\n");
     return -1;
   }
   return 0;
@@ -186,7 +186,7 @@ int main(int argc, char **argv) {
     cfg.heartbeat_hz = (sparky_real)a.heartbeat_hz;
   }
   if (fw_config_check(&cfg) != 0) {
-    fprintf(stderr, "sparky-fw: rates must not exceed --rate (telemetry %g Hz, heartbeat %g Hz, rate %g Hz)\n",
+    (void)fprintf(stderr, "sparky-fw: rates must not exceed --rate (telemetry %g Hz, heartbeat %g Hz, rate %g Hz)\n",
             (double)cfg.telemetry_hz, (double)cfg.heartbeat_hz, a.rate);
     return 2;
   }
@@ -196,7 +196,7 @@ int main(int argc, char **argv) {
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   if (sigaction(SIGINT, &sa, NULL) != 0 || sigaction(SIGTERM, &sa, NULL) != 0) {
-    perror("sparky-fw: sigaction");
+    (void)perror("sparky-fw: sigaction");
     return 1;
   }
 
@@ -204,18 +204,18 @@ int main(int argc, char **argv) {
   lx_link_init(&link, a.iface, (uint8_t)a.node, &lx_socketcan_ops);
   lx_link_service(&link, lx_now_us()); /* first attempt, silent: reported below */
   if (link.fd < 0 && (link.last_err == EAFNOSUPPORT || link.last_err == EPROTONOSUPPORT)) {
-    fprintf(stderr, "sparky-fw: %s: cannot create a CAN socket: %s\n", a.iface, lx_error_hint(link.last_err));
+    (void)fprintf(stderr, "sparky-fw: %s: cannot create a CAN socket: %s\n", a.iface, lx_error_hint(link.last_err));
     return 1;
   }
   link.log = log_line;
   if (link.fd < 0) {
     char msg[512];
-    snprintf(msg, sizeof msg, "%s: cannot open: %s; retrying with back-off (ticking meanwhile)", a.iface,
+    (void)snprintf(msg, sizeof msg, "%s: cannot open: %s; retrying with back-off (ticking meanwhile)", a.iface,
              lx_error_hint(link.last_err));
     log_line(NULL, msg);
   } else {
     char msg[256];
-    snprintf(msg, sizeof msg, "%s: up", a.iface);
+    (void)snprintf(msg, sizeof msg, "%s: up", a.iface);
     log_line(NULL, msg);
   }
 
@@ -224,11 +224,11 @@ int main(int argc, char **argv) {
   sparky_params params = SPARKY_PARAMS_DEFAULT_INIT;
   fw_identity ident = {(uint32_t)(FW_BUILD_ID & 0xFFFFFF)};
   if (fw_core_init(&core, &hw, &cfg, &params, &ident) != 0) {
-    fprintf(stderr, "sparky-fw: internal error: core init failed\n");
+    (void)fprintf(stderr, "sparky-fw: internal error: core init failed\n");
     return 1;
   }
   if (!g_quiet) {
-    fprintf(stderr,
+    (void)fprintf(stderr,
             "sparky-fw: node %u on %s at %u Hz (ids 0x%03x-0x%03x; telemetry %g Hz, heartbeat %g Hz, "
             "watchdog %g s, timeout action %s)\n",
             (unsigned)cfg.node_id, a.iface, (unsigned)cfg.tick_hz, (unsigned)cfg.node_id << 5,
@@ -266,7 +266,7 @@ int main(int argc, char **argv) {
   hw.set_torque(hw.ctx, (sparky_real)0.0);
   lx_link_close(&link);
   if (!g_quiet) {
-    fprintf(stderr, "sparky-fw: stopped after %llu ticks (%llu late, %llu frames in, %llu out, %u rejected, %llu reopen(s))\n",
+    (void)fprintf(stderr, "sparky-fw: stopped after %llu ticks (%llu late, %llu frames in, %llu out, %u rejected, %llu reopen(s))\n",
             (unsigned long long)core.ticks, (unsigned long long)late_ticks, (unsigned long long)link.rx_frames,
             (unsigned long long)link.tx_frames,
             (unsigned)(core.rejects[FW_REJ_DLC] + core.rejects[FW_REJ_UNKNOWN_ID] + core.rejects[FW_REJ_FORMAT] +
