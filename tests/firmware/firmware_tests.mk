@@ -50,7 +50,8 @@ $(FWT_BUILD)/arm/.ok: $(FW_CORE_SRC) $(FW_PROTO_SRC) $(FW_HDR)
 firmware-tests: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32
 ALL_TARGETS += firmware-tests
 
-check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/sparky-can $(FW_VENV)/.cantools-ok
+check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/sparky-can $(FW_VENV)/.cantools-ok \
+                $(if $(FWT_HAVE_PORT),$(BIN)/sparky-fw,)
 	@pass=0; fail=0; \
 	echo "--- double build"; if $(FWT_BUILD)/test_firmware; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "--- float build (SPARKY_SINGLE)"; if $(FWT_BUILD)/test_firmware_f32; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
@@ -58,6 +59,8 @@ check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_
 	if ! command -v $(FWT_ARM_CC) >/dev/null; then echo "FAIL: $(FWT_ARM_CC) not installed"; fail=$$((fail+1)); \
 	elif $(MAKE) --no-print-directory $(FWT_BUILD)/arm/.ok; then echo "ok: compiles with -mcpu=cortex-m4 -mfloat-abi=hard"; pass=$$((pass+1)); \
 	else fail=$$((fail+1)); fi; \
+	$(if $(FWT_HAVE_PORT),echo "--- sparky-fw command line and error paths"; \
+	if tests/firmware/test_fw_cli.sh $(BIN)/sparky-fw; then pass=$$((pass+1)); else fail=$$((fail+1)); fi;) \
 	echo "--- host tools (cli/can) without a bus"; \
 	if tests/firmware/test_can_cli.sh $(FWT_BUILD)/sparky-can $(FW_PY) data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0

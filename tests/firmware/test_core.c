@@ -337,6 +337,24 @@ START_TEST(torque_mode_in_fault_rejected) {
 }
 END_TEST
 
+/* The defensive path: an evaluation the library flags as invalid while
+ * ACTIVE (commands are validated first, so this is forced white-box by
+ * corrupting the setpoint in force) faults with torque 0. */
+START_TEST(active_invalid_evaluation_faults) {
+  boot_active(5.0);
+  core.cmd.theta_rad = (sparky_real)0.0; /* sin(theta) = 0: GEOMETRY */
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert(hw.torque_Nm == 0);
+  struct sparky_can_fault_t f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_NUMERIC);
+  ck_assert_uint_ne(f.detail & SPARKY_FLAG_GEOMETRY, 0);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
 START_TEST(clear_faults_when_none) {
   tick();
   clear_faults(0);
@@ -1127,6 +1145,7 @@ Suite *core_suite(void) {
   tcase_add_test(st, bus_off_fault);
   tcase_add_test(st, torque_mode_in_fault_rejected);
   tcase_add_test(st, clear_faults_when_none);
+  tcase_add_test(st, active_invalid_evaluation_faults);
   tcase_add_test(st, node_id_in_frame_ids);
   tcase_add_test(st, init_rejects_null);
   suite_add_tcase(s, st);

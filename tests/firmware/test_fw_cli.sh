@@ -1,0 +1,41 @@
+#!/usr/bin/env bash
+# test_fw_cli.sh SPARKY_FW - the Linux port's command line and its error
+# paths that need no CAN bus.  Prints one line per test and
+# "N passed, N failed".
+set -u
+FW=$1
+pass=0 fail=0
+ok() { echo "ok: $*"; pass=$((pass + 1)); }
+ko() { echo "FAIL: $*"; fail=$((fail + 1)); }
+expect() {
+  local rc=$1 pat=$2 name=$3
+  shift 4
+  local out got
+  out=$(timeout 10 "$FW" "$@" 2>&1)
+  got=$?
+  if [ "$got" -eq "$rc" ] && echo "$out" | grep -Eq -- "$pat"; then ok "$name"; else ko "$name (rc=$got, want $rc; output: $(echo "$out" | head -c 300))"; fi
+}
+expect 0 "usage: sparky-fw --iface IFACE --node N" "--help" -- --help
+expect 0 "^sparky-fw 1\.0\.0 \(protocol 1\.0, build [0-9a-f]{6}\)" "--version" -- --version
+expect 2 "--iface and --node are required" "no arguments" --
+expect 2 "--node: '0' is not a number in \[1, 63\]" "node 0" -- --iface vcan0 --node 0
+expect 2 "--node: '1.5' is not a whole number" "fractional node" -- --iface vcan0 --node 1.5
+expect 2 "--rate: '20000' is not a number" "rate too high" -- --iface vcan0 --node 1 --rate 20000
+expect 2 "rates must not exceed --rate" "telemetry faster than the tick" -- --iface vcan0 --node 1 --rate 100 --telemetry-hz 200
+expect 2 "neither zero nor ramp" "bad timeout action" -- --iface vcan0 --node 1 --timeout-action coast
+expect 2 "unknown option '--frob'" "unknown option" -- --iface vcan0 --node 1 --frob x
+expect 2 "--watchdog-s: 'abc' is not a number" "watchdog not a number" -- --iface vcan0 --node 1 --watchdog-s abc
+# Where the kernel has no CAN: a clear error and status 1 at once.  Where it
+# has CAN but not this interface: a clear message, retries, and a clean stop
+# at --duration (status 0).
+out=$(timeout 10 "$FW" --iface sparkytest0 --node 1 --duration 0.3 2>&1)
+rc=$?
+if [ $rc -eq 1 ] && echo "$out" | grep -q "no SocketCAN support"; then
+  ok "no SocketCAN in this kernel: clear error, status 1"
+elif [ $rc -eq 0 ] && echo "$out" | grep -q "no such interface" && echo "$out" | grep -q "stopped after"; then
+  ok "missing interface: clear error, retried, clean stop"
+else
+  ko "missing CAN / interface (rc=$rc: $(echo "$out" | head -c 300))"
+fi
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
