@@ -5,7 +5,7 @@
 #include <math.h>
 #include <stdlib.h>
 
-static uint64_t base_seed(void) {
+uint64_t test_seed(void) {
   const char *env = getenv("SPARKY_TEST_SEED");
   if (env != NULL && env[0] != '\0') {
     return (uint64_t)strtoull(env, NULL, 0);
@@ -13,7 +13,7 @@ static uint64_t base_seed(void) {
   return 0x5eed5ba4c0ffee01ull;
 }
 
-void rng_init(rng *r, uint64_t salt) { r->s = base_seed() ^ (salt * 0x9e3779b97f4a7c15ull); }
+void rng_init(rng *r, uint64_t salt) { r->s = test_seed() ^ (salt * 0x9e3779b97f4a7c15ull); }
 
 /* splitmix64 (Steele, Lea, Flood 2014): small, fast, good enough for test
  * case generation. */

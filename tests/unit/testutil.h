@@ -51,6 +51,8 @@ typedef struct rng {
 /** Seeded generator; the seed is SPARKY_TEST_SEED from the environment or a
  *  fixed default, mixed with a per-test salt so tests are independent. */
 void rng_init(rng *r, uint64_t salt);
+/** The base seed (SPARKY_TEST_SEED or the default). */
+uint64_t test_seed(void);
 uint64_t rng_next(rng *r);
 /** Uniform in [lo, hi). */
 double rng_uniform(rng *r, double lo, double hi);
