@@ -336,7 +336,10 @@ typedef struct sparky_residual_report {
   sparky_real force_scale_N; /**< largest force magnitude involved, for relative tests */
 } sparky_residual_report;
 
-/** Evaluate the residuals.  HOT. */
+/** Evaluate the residuals.  HOT (fixed cost), but unlike the solvers it does
+ *  not sanitise: it is a checker, so NaN or infinite inputs give NaN or
+ *  infinite residuals rather than hiding them, and dir must be one of the
+ *  three sparky_direction values (precondition). */
 void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                       const sparky_state *st, sparky_residual_report *res);
 
