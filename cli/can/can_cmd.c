@@ -401,8 +401,8 @@ static int param_list(void) {
   (void)printf("%-4s %-18s %-6s %-12s %-12s %s\n", "id", "name", "unit", "min", "max", "access");
   for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
     const fw_param_desc *d = &fw_param_table[i];
-    (void)printf("%-4u %-18s %-6s %-12g %-12g %s\n", (unsigned)d->id, d->name, d->unit[0] ? d->unit : "-", d->min,
-           d->max, d->read_only ? "read-only" : (d->id <= FW_PARAM_EQ6_INERTIA ? "rw (library-validated)" : "rw"));
+    (void)printf("%-4u %-18s %-6s %-12g %-12g %s\n", (unsigned)d->id, d->name, d->unit[0] ? d->unit : "-",
+           (double)d->min, (double)d->max, d->read_only ? "read-only" : (d->id <= FW_PARAM_EQ6_INERTIA ? "rw (library-validated)" : "rw"));
   }
   return RC_OK;
 }

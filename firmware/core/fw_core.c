@@ -50,13 +50,14 @@ static void send_frame(fw_core *c, uint32_t frame_id_node1, const uint8_t data[8
   }
 }
 
-/* Period of a rate in microseconds of the node's clock; 0 for "off". */
-static uint64_t period_us(sparky_real hz) {
+/* Period of a rate in microseconds of the node's clock; 0 for "off".
+ * 32-bit (rates >= 0.1 Hz: at most 1e7 us): a single VCVT on the MCU. */
+static uint32_t period_us(sparky_real hz) {
   if (!(hz > R(0.0))) {
     return 0u;
   }
   sparky_real p = R(1.0e6) / hz + R(0.5);
-  uint64_t n = p >= R(4.0e9) ? 4000000000u : (uint64_t)p;
+  uint32_t n = p >= R(4.0e9) ? 4000000000u : (uint32_t)p;
   return n < 1u ? 1u : n;
 }
 
@@ -65,7 +66,9 @@ static void update_periods(fw_core *c) {
   if (c->hb_period_us == 0u) {
     c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
   }
-  uint64_t t = period_us(c->cfg.telemetry_hz);
+  /* watchdog_s <= 60 s: the limit fits 32 bits. */
+  c->wd_limit_us = (uint32_t)(c->cfg.watchdog_s * R(1.0e6) + R(0.5));
+  uint32_t t = period_us(c->cfg.telemetry_hz);
   if (t != 0u && c->tlm_period_us == 0u) {
     c->next_tlm_us = c->now_us; /* telemetry switched on: start now */
   }
@@ -82,7 +85,7 @@ static void update_periods(fw_core *c) {
 /* Due at now?  Then move the deadline by one period (keeps the average
  * rate when a tick comes late), or restart from now when more than a
  * period behind (no burst after a stall). */
-static int due(uint64_t now, uint64_t *next, uint64_t period) {
+static int due(uint64_t now, uint64_t *next, uint32_t period) {
   if (now < *next) {
     return 0;
   }
@@ -412,7 +415,6 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
 
 static void send_heartbeat_group(fw_core *c) {
   uint8_t d[8];
-  uint64_t up_us = c->now_us - c->boot_us;
 
   struct sparky_can_heartbeat_t hb;
   sparky_can_heartbeat_init(&hb);
@@ -423,7 +425,7 @@ static void send_heartbeat_group(fw_core *c) {
   hb.cmd_seq_echo = c->cmd.seq;
   hb.fault_bits = c->fault_bits;
   hb.limiter_bits = (uint16_t)(c->out.limiter_bits & 0x3FFFu);
-  hb.uptime = (uint16_t)((up_us / 100000u) & 0xFFFFu);
+  hb.uptime = (uint16_t)((c->uptime_ms / 100u) & 0xFFFFu);
   sparky_can_heartbeat_pack(d, &hb, sizeof d);
   send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, d);
 
@@ -452,7 +454,7 @@ static void send_heartbeat_group(fw_core *c) {
 
   struct sparky_can_timing_t tm;
   sparky_can_timing_init(&tm);
-  tm.uptime_ms = (uint32_t)((up_us / 1000u) & 0xFFFFFFFFu);
+  tm.uptime_ms = c->uptime_ms;
   tm.tick_cycles = sat_u16(c->tick_cycles);
   tm.tick_cycles_max = sat_u16(c->tick_cycles_max);
   sparky_can_timing_pack(d, &tm, sizeof d);
@@ -561,6 +563,7 @@ int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky
 
 static void boot(fw_core *c) {
   c->boot_us = c->now_us;
+  c->last_now_us = c->now_us;
   uint32_t bits = fw_model_check(&c->params);
   int cfg_bad = fw_config_check(&c->cfg) != 0;
   if (cfg_bad) {
@@ -579,6 +582,16 @@ static void boot(fw_core *c) {
   } else {
     c->state = FW_STATE_IDLE;
   }
+}
+
+/* Uptime in ms, counted per tick in 32 bits (no 64-bit division). */
+static void count_uptime(fw_core *c) {
+  uint64_t d = c->now_us - c->last_now_us;
+  uint32_t d32 = d > 0x7FFFFFFFu ? 0x7FFFFFFFu : (uint32_t)d;
+  uint32_t tot = c->uptime_rem_us + d32;
+  c->uptime_ms += tot / 1000u;
+  c->uptime_rem_us = tot % 1000u;
+  c->last_now_us = c->now_us;
 }
 
 static void read_frames(fw_core *c) {
@@ -615,15 +628,14 @@ static void watchdog(fw_core *c) {
     return;
   }
   uint64_t age_us = c->now_us - c->last_cmd_us;
-  uint64_t limit_us = (uint64_t)(c->cfg.watchdog_s * R(1.0e6) + R(0.5));
-  if (age_us < limit_us) {
+  if (age_us < c->wd_limit_us) {
     return;
   }
   c->have_seq = 0u; /* session over: the next Command may use any Seq */
   if (c->state == FW_STATE_ACTIVE) {
     c->wd_expired = 1u;
-    uint64_t ms = age_us / 1000u;
-    raise_fault(c, FW_FAULT_WATCHDOG, ms > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)ms);
+    uint32_t age32 = age_us > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)age_us;
+    raise_fault(c, FW_FAULT_WATCHDOG, age32 / 1000u); /* 32-bit division: hardware on the MCU */
     c->cmd.mode = FW_MODE_IDLE;
   }
 }
@@ -680,6 +692,7 @@ void fw_core_tick(fw_core *c) {
   if (c->state == FW_STATE_BOOT) {
     boot(c);
   }
+  count_uptime(c);
   update_bus(c);
   read_frames(c);
   update_bus(c); /* a link lost while receiving counts in this tick */

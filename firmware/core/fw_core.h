@@ -218,7 +218,10 @@ typedef struct fw_core {
 
   uint64_t now_us, boot_us;
   uint64_t ticks; /**< ticks run */
-  uint64_t hb_period_us, tlm_period_us; /**< tlm 0: off */
+  uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
+  uint32_t wd_limit_us;                 /**< watchdog_s in us */
+  uint32_t uptime_ms, uptime_rem_us;    /**< uptime since boot (ms wraps after 49 days) */
+  uint64_t last_now_us;                 /**< clock at the previous tick */
   uint64_t next_hb_us, next_tlm_us;     /**< due times on the node's clock */
   uint32_t tick_cycles, tick_cycles_max;
   uint32_t tx_this_tick;

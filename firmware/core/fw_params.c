@@ -6,7 +6,7 @@
 #include <stddef.h>
 #include <string.h>
 
-#define VMAX SPARKY_VALUE_MAX
+#define VMAX 1e6f /* SPARKY_VALUE_MAX as a float constant */
 
 const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     {"m1", "kg", -VMAX, VMAX, FW_PARAM_M1, 0, 0},
@@ -22,16 +22,16 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     {"l_L", "m", -VMAX, VMAX, FW_PARAM_L_L, 0, 0},
     {"mu_w", "", -VMAX, VMAX, FW_PARAM_MU_W, 0, 0},
     {"mu_L", "", -VMAX, VMAX, FW_PARAM_MU_L, 0, 0},
-    {"T_max", "Nm", -VMAX, FW_TORQUE_MAX_NM, FW_PARAM_T_MAX, 0, 0},
+    {"T_max", "Nm", -VMAX, FW_TORQUE_MAX_NM_F, FW_PARAM_T_MAX, 0, 0},
     {"eq6_inertia", "", -VMAX, VMAX, FW_PARAM_EQ6_INERTIA, 0, 1},
-    {"watchdog_s", "s", 0.001, 60.0, FW_PARAM_WATCHDOG_S, 0, 0},
-    {"timeout_action", "", 0.0, 1.0, FW_PARAM_TIMEOUT_ACTION, 0, 1},
-    {"stop_ramp_Nmps", "Nm/s", 0.001, 1e5, FW_PARAM_STOP_RAMP, 0, 0},
-    {"telemetry_hz", "Hz", 0.0, 10000.0, FW_PARAM_TELEMETRY_HZ, 0, 0},
-    {"heartbeat_hz", "Hz", 0.1, 10000.0, FW_PARAM_HEARTBEAT_HZ, 0, 0},
-    {"reply_on_command", "", 0.0, 1.0, FW_PARAM_REPLY_ON_COMMAND, 0, 1},
-    {"tick_hz", "Hz", 1.0, 10000.0, FW_PARAM_TICK_HZ, 1, 1},
-    {"node_id", "", 1.0, 63.0, FW_PARAM_NODE_ID, 1, 1},
+    {"watchdog_s", "s", 0.001f, 60.0f, FW_PARAM_WATCHDOG_S, 0, 0},
+    {"timeout_action", "", 0.0f, 1.0f, FW_PARAM_TIMEOUT_ACTION, 0, 1},
+    {"stop_ramp_Nmps", "Nm/s", 0.001f, 1e5f, FW_PARAM_STOP_RAMP, 0, 0},
+    {"telemetry_hz", "Hz", 0.0f, 10000.0f, FW_PARAM_TELEMETRY_HZ, 0, 0},
+    {"heartbeat_hz", "Hz", 0.1f, 10000.0f, FW_PARAM_HEARTBEAT_HZ, 0, 0},
+    {"reply_on_command", "", 0.0f, 1.0f, FW_PARAM_REPLY_ON_COMMAND, 0, 1},
+    {"tick_hz", "Hz", 1.0f, 10000.0f, FW_PARAM_TICK_HZ, 1, 1},
+    {"node_id", "", 1.0f, 63.0f, FW_PARAM_NODE_ID, 1, 1},
 };
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
@@ -99,11 +99,11 @@ static int is_finite_f(float v) { return v == v && v - v == 0.0f; }
 
 /* Rate limits that depend on the tick rate: 0 (telemetry only) or >= 0.1 Hz
  * and no faster than the tick. */
-static int rate_ok(double hz, uint32_t tick_hz, int allow_zero) {
-  if (allow_zero && hz == 0.0) {
+static int rate_ok(sparky_real hz, uint32_t tick_hz, int allow_zero) {
+  if (allow_zero && hz == (sparky_real)0.0) {
     return 1;
   }
-  return hz >= 0.1 && hz <= (double)tick_hz;
+  return hz >= (sparky_real)0.1 && hz <= (sparky_real)tick_hz;
 }
 
 fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, float value,
@@ -119,8 +119,7 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
   if (!is_finite_f(value)) {
     return FW_PARAM_NOT_FINITE;
   }
-  double v = (double)value;
-  if (v < d->min || v > d->max || (d->integer && v != (double)(int32_t)value)) {
+  if (value < d->min || value > d->max || (d->integer && value != (float)(int32_t)value)) {
     return FW_PARAM_OUT_OF_RANGE;
   }
   if (id <= FW_PARAM_EQ6_INERTIA) {
@@ -152,17 +151,16 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
 
 int fw_config_check(const fw_config *cfg) {
   int ok = cfg->node_id >= 1u && cfg->node_id <= 63u && cfg->tick_hz >= 1u && cfg->tick_hz <= 10000u &&
-           (double)cfg->watchdog_s >= 0.001 && (double)cfg->watchdog_s <= 60.0 &&
-           cfg->timeout_action <= 1u && (double)cfg->stop_ramp_Nmps >= 0.001 &&
-           (double)cfg->stop_ramp_Nmps <= 1e5 &&
-           rate_ok((double)cfg->telemetry_hz, cfg->tick_hz, 1) &&
-           rate_ok((double)cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u;
+           cfg->watchdog_s >= (sparky_real)0.001 && cfg->watchdog_s <= (sparky_real)60.0 &&
+           cfg->timeout_action <= 1u && cfg->stop_ramp_Nmps >= (sparky_real)0.001 &&
+           cfg->stop_ramp_Nmps <= (sparky_real)1e5 && rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
+           rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u;
   return ok ? 0 : -1;
 }
 
 uint32_t fw_model_check(const sparky_params *p) {
   uint32_t bits = sparky_params_check(p);
-  if (!((double)p->T_max_Nm <= FW_TORQUE_MAX_NM)) {
+  if (!(p->T_max_Nm <= (sparky_real)FW_TORQUE_MAX_NM_F)) {
     bits |= FW_MODEL_TMAX_BIT;
   }
   return bits;

@@ -31,6 +31,8 @@ extern "C" {
 /** Largest |torque| a frame carries (TorqueSetpoint, TelemetryTorque): T_max
  *  may not exceed it. */
 #define FW_TORQUE_MAX_NM 300.0
+/** The same as a float constant (the core computes in float on the MCU). */
+#define FW_TORQUE_MAX_NM_F 300.0f
 
 /** What the controller does when the watchdog expires in ACTIVE. */
 typedef enum fw_timeout_action {
@@ -96,8 +98,9 @@ typedef enum fw_param_status {
 typedef struct fw_param_desc {
   const char *name;  /**< key (data/sparky.params key for model parameters) */
   const char *unit;  /**< SI unit, "" when dimensionless */
-  double min, max;   /**< the controller's own limits (model parameters:
-                          +-SPARKY_VALUE_MAX; the library validates the rest) */
+  float min, max;    /**< the controller's own limits (model parameters:
+                          +-SPARKY_VALUE_MAX; the library validates the rest);
+                          float so that the MCU needs no double arithmetic */
   uint8_t id;
   uint8_t read_only;
   uint8_t integer;   /**< 1 when only whole numbers are meaningful */
