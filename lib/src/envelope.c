@@ -10,31 +10,48 @@
 
 #define SP_BIG ((sparky_real)(4.0 * SPARKY_VALUE_MAX))
 
-typedef struct bound_acc {
-  sparky_real lo, hi;
-  uint32_t never; /* some torque-independent constraint fails */
-} bound_acc;
+/* Each constraint's bound on T, computed once: t[i] = -c0/c1, and bit i of
+ * below (above) set when it bounds T from below (above); a constraint with
+ * c1 = 0 bounds nothing but may fail outright. */
+typedef struct bounds {
+  sparky_real t[SPARKY_CONSTRAINT_COUNT];
+  uint32_t below, above, never;
+} bounds;
 
-static sparky_real bound_of(sparky_affine c) {
-  uint32_t zero = (sp_pos(c.c1) | sp_neg(c.c1)) ^ 1u;
-  return -c.c0 / sp_sel(zero, SP_R(1.0), c.c1);
+static void bound_one(bounds *b, const sparky_affine *c, unsigned i) {
+  uint32_t pos = sp_pos(c[i].c1);
+  uint32_t neg = sp_neg(c[i].c1);
+  uint32_t zero = (pos | neg) ^ 1u;
+  b->t[i] = -c[i].c0 / sp_sel(zero, SP_R(1.0), c[i].c1);
+  b->below |= pos << i;
+  b->above |= neg << i;
+  b->never |= zero & sp_neg(c[i].c0);
 }
 
-static void add_bound(bound_acc *b, sparky_affine c) {
-  sparky_real t = bound_of(c);
-  uint32_t pos = sp_pos(c.c1);
-  uint32_t neg = sp_neg(c.c1);
-  b->lo = sp_max(b->lo, sp_sel(pos, t, -SP_BIG));
-  b->hi = sp_min(b->hi, sp_sel(neg, t, SP_BIG));
-  b->never |= ((pos | neg) ^ 1u) & sp_neg(c.c0);
+/* The largest lower bound and the smallest upper bound. */
+static void tightest(const bounds *b, sparky_real *lo_out, sparky_real *hi_out) {
+  sparky_real lo = -SP_BIG, hi = SP_BIG;
+#define SP_TIGHTEN(i)                                                                             \
+  lo = sp_max(lo, sp_sel((b->below >> (i)) & 1u, b->t[i], -SP_BIG));                             \
+  hi = sp_min(hi, sp_sel((b->above >> (i)) & 1u, b->t[i], SP_BIG));
+  SP_TIGHTEN(0) SP_TIGHTEN(1) SP_TIGHTEN(2) SP_TIGHTEN(3) SP_TIGHTEN(4) SP_TIGHTEN(5)
+  SP_TIGHTEN(6) SP_TIGHTEN(7) SP_TIGHTEN(8) SP_TIGHTEN(9) SP_TIGHTEN(10) SP_TIGHTEN(11)
+#undef SP_TIGHTEN
+  *lo_out = lo;
+  *hi_out = hi;
 }
 
-/* Bit of constraint i if it is the one bounding the interval at t. */
-static uint32_t binds(sparky_affine c, uint32_t bit, sparky_real t, uint32_t side_pos) {
-  uint32_t on_side = sp_usel(side_pos, sp_pos(c.c1), sp_neg(c.c1));
-  sparky_real b = bound_of(c);
+/* Flag bits of the constraints on one side whose bound is (within rounding) t. */
+static uint32_t binding_bits(const bounds *b, sparky_real t, uint32_t side_mask) {
   sparky_real tol = SP_R(1024.0) * SP_EPS * (sp_abs(t) + SP_R(1.0));
-  return sp_bit_if(on_side & (uint32_t)(sp_abs(b - t) <= tol), bit);
+  uint32_t bits = 0u;
+#define SP_BINDS(i)                                                                               \
+  bits |= sp_bit_if(((side_mask >> (i)) & 1u) & (uint32_t)(sp_abs(b->t[i] - t) <= tol),           \
+                    sp_constraint_bit[i]);
+  SP_BINDS(0) SP_BINDS(1) SP_BINDS(2) SP_BINDS(3) SP_BINDS(4) SP_BINDS(5)
+  SP_BINDS(6) SP_BINDS(7) SP_BINDS(8) SP_BINDS(9) SP_BINDS(10) SP_BINDS(11)
+#undef SP_BINDS
+  return bits;
 }
 
 /* 0 if every coefficient is finite, NaN otherwise (x * 0 is NaN exactly for
@@ -48,39 +65,29 @@ static sparky_real constraints_poison(const sparky_affine *c) {
   return z;
 }
 
-#define SP_ADD(i) add_bound(&acc, c[i])
-#define SP_BINDS(i, t, side) binds(c[i], sp_constraint_bit[i], (t), (side))
-#define SP_BINDS_ALL(t, side)                                                                   \
-  (SP_BINDS(0, t, side) | SP_BINDS(1, t, side) | SP_BINDS(2, t, side) | SP_BINDS(3, t, side) |   \
-   SP_BINDS(4, t, side) | SP_BINDS(5, t, side) | SP_BINDS(6, t, side) | SP_BINDS(7, t, side) |   \
-   SP_BINDS(8, t, side) | SP_BINDS(9, t, side) | SP_BINDS(10, t, side) | SP_BINDS(11, t, side))
-
-static uint32_t range_of(const sparky_linear *lin, sparky_torque_interval *r) {
+/* Kept out of line: its bound table would otherwise sit in the caller's
+ * frame, over the microcontroller's 256-byte stack budget per function. */
+__attribute__((noinline)) static uint32_t range_of(const sparky_linear *lin,
+                                                   sparky_torque_interval *r) {
   const sparky_affine *c = lin->constraint;
-  bound_acc acc;
-  acc.lo = -SP_BIG;
-  acc.hi = SP_BIG;
-  acc.never = 0u;
-  SP_ADD(0);
-  SP_ADD(1);
-  SP_ADD(2);
-  SP_ADD(3);
-  SP_ADD(4);
-  SP_ADD(5);
-  SP_ADD(6);
-  SP_ADD(7);
-  SP_ADD(8);
-  SP_ADD(9);
-  SP_ADD(10);
-  SP_ADD(11);
+  bounds b;
+  b.below = 0u;
+  b.above = 0u;
+  b.never = 0u;
+#define SP_BOUND(i) bound_one(&b, c, i);
+  SP_BOUND(0) SP_BOUND(1) SP_BOUND(2) SP_BOUND(3) SP_BOUND(4) SP_BOUND(5)
+  SP_BOUND(6) SP_BOUND(7) SP_BOUND(8) SP_BOUND(9) SP_BOUND(10) SP_BOUND(11)
+#undef SP_BOUND
+  sparky_real lo, hi;
+  tightest(&b, &lo, &hi);
   /* A non-finite coefficient (overflow) poisons the bounds: treat as empty. */
   uint32_t overflow = sp_finite(constraints_poison(c)) ^ 1u;
-  uint32_t empty = sp_gt(acc.lo, acc.hi) | acc.never | overflow |
+  uint32_t empty = sp_gt(lo, hi) | b.never | overflow |
                    (uint32_t)((lin->flags & SPARKY_FLAGS_INVALID) != 0u);
-  r->lo_bits = sp_usel(empty, 0u, SP_BINDS_ALL(acc.lo, 1u));
-  r->hi_bits = sp_usel(empty, 0u, SP_BINDS_ALL(acc.hi, 0u));
-  r->lo_Nm = sp_sel(empty, SP_R(0.0), acc.lo);
-  r->hi_Nm = sp_sel(empty, SP_R(0.0), acc.hi);
+  r->lo_bits = sp_usel(empty, 0u, binding_bits(&b, lo, b.below));
+  r->hi_bits = sp_usel(empty, 0u, binding_bits(&b, hi, b.above));
+  r->lo_Nm = sp_sel(empty, SP_R(0.0), lo);
+  r->hi_Nm = sp_sel(empty, SP_R(0.0), hi);
   r->flags = lin->flags | sp_bit_if(empty, SPARKY_FLAG_INFEASIBLE) |
              sp_bit_if(overflow, SPARKY_FLAG_NUMERIC);
   return r->flags;
