@@ -55,7 +55,8 @@ static void check_params_file(const uint8_t *data, size_t size) {
   static char path[64];
   if (path[0] == '\0') {
     const char *dir = getenv("TMPDIR");
-    snprintf(path, sizeof path, "%s/fuzz-params-XXXXXX", dir != NULL && strlen(dir) < 32 ? dir : "/tmp");
+    snprintf(path, sizeof path, "%s/fuzz-params-XXXXXX",
+             dir != NULL && strlen(dir) < 32 ? dir : "/tmp");
     int fd = mkstemp(path);
     FUZZ_REQUIRE(fd >= 0, "mkstemp %s", path);
     close(fd);
@@ -94,7 +95,8 @@ static void check_set(const char *text) {
     FUZZ_REQUIRE(eq != NULL, "--set '%s' accepted without '='", text);
     char key[64];
     size_t klen = (size_t)(eq - text);
-    FUZZ_REQUIRE(klen > 0 && klen < sizeof key, "--set '%s' accepted with key length %zu", text, klen);
+    FUZZ_REQUIRE(klen > 0 && klen < sizeof key, "--set '%s' accepted with key length %zu", text,
+                 klen);
     memcpy(key, text, klen);
     key[klen] = '\0';
     sparky_real *field = cli_param_field(&p, key);
@@ -105,7 +107,8 @@ static void check_set(const char *text) {
     FUZZ_REQUIRE(memcmp(&p, &q, sizeof p) == 0, "--set '%s' changed other fields", text);
   } else {
     FUZZ_REQUIRE(rc == -1, "cli_params_set returned %d", rc);
-    FUZZ_REQUIRE(memcmp(&p, &q, sizeof p) == 0, "--set '%s' failed but changed the parameters", text);
+    FUZZ_REQUIRE(memcmp(&p, &q, sizeof p) == 0, "--set '%s' failed but changed the parameters",
+                 text);
     if (strchr(text, '\n') == NULL) {
       check_message(err, NULL, "--set");
     }
@@ -213,14 +216,15 @@ static void check_at(const cli_profile *p, double t, size_t k_expect, int at_kno
     FUZZ_REQUIRE(isfinite(got[c]), "profile_at(%.17g) column %d is %g (knots %zu)", t, c,
                  (double)got[c], p->n);
     if (at_knot) {
-      FUZZ_REQUIRE(got[c] == (sparky_real)col[c][knot], "profile_at(knot %zu) column %d: %.17g, knot %.17g",
-                   knot, c, (double)got[c], col[c][knot]);
+      FUZZ_REQUIRE(got[c] == (sparky_real)col[c][knot],
+                   "profile_at(knot %zu) column %d: %.17g, knot %.17g", knot, c, (double)got[c],
+                   col[c][knot]);
     } else if (k > 0 && k < p->n) {
       double a = col[c][k - 1], b = col[c][k];
       double lo = fmin(a, b), hi = fmax(a, b), tol = 1e-12 * (fabs(a) + fabs(b));
       FUZZ_REQUIRE((double)got[c] >= lo - tol && (double)got[c] <= hi + tol,
-                   "profile_at(%.17g) column %d: %.17g outside [%.17g, %.17g]", t, c, (double)got[c],
-                   lo, hi);
+                   "profile_at(%.17g) column %d: %.17g outside [%.17g, %.17g]", t, c,
+                   (double)got[c], lo, hi);
     }
   }
 }

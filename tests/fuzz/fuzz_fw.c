@@ -114,8 +114,9 @@ static uint32_t node_id_of(const fake *k, uint32_t frame_id_node1) {
 
 /* A float worth sending as a parameter value. */
 static float take_value(fuzz_reader *r) {
-  static const float special[] = {0.0f, -0.0f, 1.0f, -1.0f, 0.5f, 1e-3f, 9.99e-4f, 1e6f, 1.1e6f,
-                                  300.0f, 301.0f, 30.0f, 5.0f, 1e-9f, 60.0f, 0.1f, 10000.0f};
+  static const float special[] = {0.0f,     -0.0f, 1.0f,   -1.0f,  0.5f,    1e-3f,
+                                  9.99e-4f, 1e6f,  1.1e6f, 300.0f, 301.0f,  30.0f,
+                                  5.0f,     1e-9f, 60.0f,  0.1f,   10000.0f};
   uint8_t kind = fuzz_u8(r);
   if (kind < 64u) {
     float v;
@@ -199,11 +200,12 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   fw_core_tick(c);
   sparky_real T = k->torque;
   if (getenv("FUZZ_DUMP") != NULL) { /* to read a reproducer: FUZZ_DUMP=1 fuzz_fw FILE */
-    fprintf(stderr, "tick %llu t %llu us: state %d torque %.9g T_max %.9g ramping %u rx %u tx %u "
-            "cmd mode %u seq %u rejects", (unsigned long long)c->ticks,
-            (unsigned long long)c->now_us, (int)c->state, (double)T, (double)c->params.T_max_Nm,
-            (unsigned)c->ramping, k->rx_taken, k->tx_calls, (unsigned)c->cmd.mode,
-            (unsigned)c->cmd.seq);
+    fprintf(stderr,
+            "tick %llu t %llu us: state %d torque %.9g T_max %.9g ramping %u rx %u tx %u "
+            "cmd mode %u seq %u rejects",
+            (unsigned long long)c->ticks, (unsigned long long)c->now_us, (int)c->state, (double)T,
+            (double)c->params.T_max_Nm, (unsigned)c->ramping, k->rx_taken, k->tx_calls,
+            (unsigned)c->cmd.mode, (unsigned)c->cmd.seq);
     for (int i = 0; i < FW_REJ_COUNT; ++i) {
       fprintf(stderr, " %u", (unsigned)c->rejects[i]);
     }
@@ -264,7 +266,8 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
                    (double)c->out.range.hi_Nm);
     }
     uint64_t limit = (uint64_t)(c->cfg.watchdog_s * (sparky_real)1.0e6 + (sparky_real)0.5);
-    FUZZ_REQUIRE(c->now_us - c->last_cmd_us < limit, "ACTIVE %llu us after the last Command (watchdog %llu us)",
+    FUZZ_REQUIRE(c->now_us - c->last_cmd_us < limit,
+                 "ACTIVE %llu us after the last Command (watchdog %llu us)",
                  (unsigned long long)(c->now_us - c->last_cmd_us), (unsigned long long)limit);
   } else if (c->state == FW_STATE_FAULT && c->ramping) {
     FUZZ_REQUIRE(fabs((double)T) <= fabs((double)before->torque), "ramp grew from %g to %g",
@@ -275,8 +278,9 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   }
 
   /* Estop obeyed in the tick it was received. */
-  unsigned n = k->rx_taken < sizeof k->taken / sizeof k->taken[0] ? k->rx_taken
-                                                                   : (unsigned)(sizeof k->taken / sizeof k->taken[0]);
+  unsigned n = k->rx_taken < sizeof k->taken / sizeof k->taken[0]
+                   ? k->rx_taken
+                   : (unsigned)(sizeof k->taken / sizeof k->taken[0]);
   int estop = 0;
   for (unsigned i = 0; i < n; ++i) {
     if (is_estop_frame(k, &k->taken[i])) {
@@ -320,7 +324,12 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     sparky_real *f = &params.m1_kg + (fuzz_u8(&r) % 15u);
     *f = (sparky_real)take_value(&r);
   }
-  fw_hw hw = {&k, hw_send, hw_receive, hw_now, hw_torque, (opt & 16u) ? hw_cycles : NULL,
+  fw_hw hw = {&k,
+              hw_send,
+              hw_receive,
+              hw_now,
+              hw_torque,
+              (opt & 16u) ? hw_cycles : NULL,
               (opt & 32u) ? hw_bus : NULL};
   fw_identity ident = {0x123456u};
   static fw_core c;
@@ -361,12 +370,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
       if ((dl & 0x60u) == 0x60u) {
         fid |= (uint32_t)fuzz_u16(&r) << 11; /* a 29-bit id */
       }
-      push(&k, fid, (uint8_t)((dl & 0x10u) ? dl % 16u : 8u), (uint8_t)((dl >> 5) & 7u) & (uint8_t)~4u,
-           d);
+      push(&k, fid, (uint8_t)((dl & 0x10u) ? dl % 16u : 8u),
+           (uint8_t)((dl >> 5) & 7u) & (uint8_t)~4u, d);
       break;
     }
     case 6: /* Estop, ours or broadcast */
-      push(&k, (op & 0x10u) ? SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID : node_id_of(&k, SPARKY_CAN_ESTOP_FRAME_ID),
+      push(&k,
+           (op & 0x10u) ? SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID
+                        : node_id_of(&k, SPARKY_CAN_ESTOP_FRAME_ID),
            8u, 0u, zero);
       break;
     case 7: { /* ClearFaults */
@@ -393,7 +404,9 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
     case 9: /* ParamGet or VersionGet */
       memset(d, 0, sizeof d);
       d[0] = fuzz_u8(&r);
-      push(&k, node_id_of(&k, (op & 0x10u) ? SPARKY_CAN_PARAM_GET_FRAME_ID : SPARKY_CAN_VERSION_GET_FRAME_ID),
+      push(&k,
+           node_id_of(&k, (op & 0x10u) ? SPARKY_CAN_PARAM_GET_FRAME_ID
+                                       : SPARKY_CAN_VERSION_GET_FRAME_ID),
            8u, 0u, d);
       break;
     case 10: { /* bus events */

@@ -67,8 +67,8 @@ static sparky_real special_value(uint8_t i) {
                                  4096.000001,
                                  3.141592653589793,
                                  1.5707963267948966,
-                                 0.0010000001666667,   /* asin(1e-3) */
-                                 3.1405926535231266,   /* pi - asin(1e-3) */
+                                 0.0010000001666667, /* asin(1e-3) */
+                                 3.1405926535231266, /* pi - asin(1e-3) */
                                  1e-30,
                                  1e-300,
                                  4.9406564584124654e-324,
@@ -109,8 +109,7 @@ static sparky_real take_real(fuzz_reader *r, double nominal, double span) {
     double e = (double)(int8_t)fuzz_u8(r) / 8.0;
     return (sparky_real)(nominal * exp2(e));
   }
-  default: /* negated or zeroed nominal */
-    return (sparky_real)((kind & 8u) ? -nominal : 0.0);
+  default: /* negated or zeroed nominal */ return (sparky_real)((kind & 8u) ? -nominal : 0.0);
   }
 }
 
@@ -131,10 +130,9 @@ static int is_finite_r(sparky_real x) { return isfinite(x) != 0; }
 /* ------------------------------------------------------------------------ */
 
 static const sparky_real *param_field(const sparky_params *p, unsigned i) {
-  const sparky_real *f[] = {&p->m1_kg, &p->m2_kg,  &p->M_kg,   &p->r1_m, &p->r2_m,
-                            &p->l2_m,  &p->mu3,    &p->g_mps2, &p->e_x_m, &p->e_y_m,
-                            &p->l_L_m, &p->mu_w,   &p->mu_L,   &p->T_max_Nm,
-                            &p->eq6_inertia};
+  const sparky_real *f[] = {&p->m1_kg, &p->m2_kg, &p->M_kg,   &p->r1_m,     &p->r2_m,
+                            &p->l2_m,  &p->mu3,   &p->g_mps2, &p->e_x_m,    &p->e_y_m,
+                            &p->l_L_m, &p->mu_w,  &p->mu_L,   &p->T_max_Nm, &p->eq6_inertia};
   return f[i];
 }
 #define PARAM_FIELDS 15u
@@ -148,8 +146,8 @@ static uint32_t ref_check_finite(const sparky_params *p) {
       b |= 1u << SPARKY_ERR_RANGE;
     }
   }
-  const sparky_real positive[] = {p->m1_kg,  p->m2_kg,  p->M_kg,  p->r1_m,  p->r2_m,
-                                  p->l2_m,   p->g_mps2, p->e_x_m, p->e_y_m, p->T_max_Nm};
+  const sparky_real positive[] = {p->m1_kg, p->m2_kg,  p->M_kg,  p->r1_m,  p->r2_m,
+                                  p->l2_m,  p->g_mps2, p->e_x_m, p->e_y_m, p->T_max_Nm};
   for (unsigned i = 0; i < sizeof positive / sizeof positive[0]; ++i) {
     if (positive[i] > 0 && (double)positive[i] < SPARKY_VALUE_MIN) {
       b |= 1u << SPARKY_ERR_RANGE;
@@ -229,12 +227,11 @@ static int input_valid(const sparky_input *in, int32_t dir, int32_t mode) {
 
 static void check_state_finite(const sparky_state *s, const char *who) {
   const sparky_margins *g = &s->margins;
-  const sparky_real v[] = {s->a_mps2,      s->N_x_N,        s->N_y_N,         s->F_Wx_N,
-                           s->F_Wy_N,      s->F_Lx_N,       s->F_Ly_N,        s->F_Ox_N,
-                           s->F_Oy_N,      s->x_p_m,        s->h_L_m,         g->floor_N,
-                           g->contact_N,   g->contact_dir_N, g->tip_front_Nm, g->tip_back_Nm,
-                           g->slip_N,      g->torque_Nm,    g->stick_N,       g->geometry,
-                           g->wellposed};
+  const sparky_real v[] = {
+      s->a_mps2,    s->N_x_N,         s->N_y_N,        s->F_Wx_N,      s->F_Wy_N, s->F_Lx_N,
+      s->F_Ly_N,    s->F_Ox_N,        s->F_Oy_N,       s->x_p_m,       s->h_L_m,  g->floor_N,
+      g->contact_N, g->contact_dir_N, g->tip_front_Nm, g->tip_back_Nm, g->slip_N, g->torque_Nm,
+      g->stick_N,   g->geometry,      g->wellposed};
   for (unsigned i = 0; i < sizeof v / sizeof v[0]; ++i) {
     FUZZ_REQUIRE(is_finite_r(v[i]), "%s: output %u is %g (flags 0x%x)", who, i, (double)v[i],
                  (unsigned)s->flags);
@@ -314,9 +311,10 @@ static void check_residuals(const sparky_params *p, const sparky_input *in, spar
    * to 1e9 are valid); the residuals then lose digits as the conditioning
    * says, and the tolerance above grows with the ratio.  -DFUZZ_STRICT
    * demands a ratio that leaves at least 6 correct digits. */
-  FUZZ_REQUIRE(lever * R_EPS < 1e-6, "%s: unflagged ill-conditioned geometry: l2 sin(theta) %g "
-               "against lengths up to %g (flags 0x%x)", who, (double)p->l2_m * st, L,
-               (unsigned)s->flags);
+  FUZZ_REQUIRE(lever * R_EPS < 1e-6,
+               "%s: unflagged ill-conditioned geometry: l2 sin(theta) %g "
+               "against lengths up to %g (flags 0x%x)",
+               who, (double)p->l2_m * st, L, (unsigned)s->flags);
 #endif
   double tol = 256.0 * R_EPS * cond;
   static const int moment_eq[9] = {0, 0, 1, 0, 0, 1, 0, 0, 1};
@@ -348,7 +346,8 @@ static void check_forward(const sparky_params *p, const sparky_input *in, int32_
                (unsigned)s->flags);
   check_state_finite(s, "forward");
   int ok_in = input_valid(in, dir, mode);
-  FUZZ_REQUIRE(((flags & SPARKY_FLAG_INPUT) != 0u) == !ok_in, "forward: INPUT flag %u, input valid %d",
+  FUZZ_REQUIRE(((flags & SPARKY_FLAG_INPUT) != 0u) == !ok_in,
+               "forward: INPUT flag %u, input valid %d",
                (unsigned)((flags & SPARKY_FLAG_INPUT) != 0u), ok_in);
   int ok_p = sparky_params_check(p) == 0u;
   FUZZ_REQUIRE(((flags & SPARKY_FLAG_PARAMS) != 0u) == !ok_p, "forward: PARAMS flag, params ok %d",
@@ -421,10 +420,10 @@ static void check_forward(const sparky_params *p, const sparky_input *in, int32_
 /* Torque range, envelope, inverse, push-pull                               */
 /* ------------------------------------------------------------------------ */
 
-#define TORQUE_BITS                                                                        \
-  ((uint32_t)(SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR | \
-               SPARKY_FLAG_TIP_FRONT | \
-               SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_SLIP | SPARKY_FLAG_TORQUE | SPARKY_FLAG_STICK))
+#define TORQUE_BITS                                                                                \
+  ((uint32_t)(SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR |                  \
+              SPARKY_FLAG_TIP_FRONT | SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_SLIP |                    \
+              SPARKY_FLAG_TORQUE | SPARKY_FLAG_STICK))
 
 static void check_range(const sparky_params *p, const sparky_input *in, int32_t dir, int32_t mode,
                         sparky_torque_interval *r) {
@@ -450,8 +449,9 @@ static void check_range(const sparky_params *p, const sparky_input *in, int32_t 
                "range: [%.17g, %.17g] outside +-T_max %.17g", (double)r->lo_Nm, (double)r->hi_Nm,
                (double)p->T_max_Nm);
   /* The torque limit is one of the constraints: each end is bounded by something. */
-  FUZZ_REQUIRE(r->lo_bits != 0u && r->hi_bits != 0u, "range: unnamed bound (0x%x, 0x%x) [%.17g, %.17g]",
-               (unsigned)r->lo_bits, (unsigned)r->hi_bits, (double)r->lo_Nm, (double)r->hi_Nm);
+  FUZZ_REQUIRE(r->lo_bits != 0u && r->hi_bits != 0u,
+               "range: unnamed bound (0x%x, 0x%x) [%.17g, %.17g]", (unsigned)r->lo_bits,
+               (unsigned)r->hi_bits, (double)r->lo_Nm, (double)r->hi_Nm);
 }
 
 static void check_envelope(const sparky_params *p, const sparky_input *in, int32_t dir,
@@ -554,7 +554,8 @@ static void check_push_pull(const sparky_params *p, const sparky_input *in) {
                (unsigned)flags);
   FUZZ_REQUIRE(cmp.winner >= -1 && cmp.winner < SPARKY_MODE_COUNT, "push_pull: winner %d",
                (int)cmp.winner);
-  FUZZ_REQUIRE((cmp.feasible_mask & ~7u) == 0u, "push_pull: mask 0x%x", (unsigned)cmp.feasible_mask);
+  FUZZ_REQUIRE((cmp.feasible_mask & ~7u) == 0u, "push_pull: mask 0x%x",
+               (unsigned)cmp.feasible_mask);
   double best = -HUGE_VAL;
   int want = -1;
   for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
@@ -563,7 +564,8 @@ static void check_push_pull(const sparky_params *p, const sparky_input *in) {
                  m);
     FUZZ_REQUIRE(is_finite_r(cmp.gain_mps2[m]), "push_pull: gain %d is %g", m,
                  (double)cmp.gain_mps2[m]);
-    double gain = m == SPARKY_MODE_LIFT_PULL ? -(double)cmp.env[m].a_mps2 : (double)cmp.env[m].a_mps2;
+    double gain =
+        m == SPARKY_MODE_LIFT_PULL ? -(double)cmp.env[m].a_mps2 : (double)cmp.env[m].a_mps2;
     FUZZ_REQUIRE(feasible ? (double)cmp.gain_mps2[m] == gain : cmp.gain_mps2[m] == 0,
                  "push_pull: gain %d %g vs envelope %g", m, (double)cmp.gain_mps2[m], gain);
     if (feasible && (double)cmp.gain_mps2[m] > best) {
@@ -606,9 +608,9 @@ static void check_corner(fuzz_reader *r) {
     FUZZ_REQUIRE(is_finite_r(lift), "corner lift %g for bounded inputs", (double)lift);
     double s = (dir >= -1 && dir <= 1) ? (double)dir : 0.0;
     double want = (double)F_Oy * (1.0 - s * (double)mu3) - (double)F_Lx;
-    double tol = 64.0 * R_EPS * (fabs((double)F_Oy) * (1.0 + fabs((double)mu3)) +
-                                 fabs((double)F_Lx)) +
-                 64.0 * R_MIN; /* subnormal results */
+    double tol =
+        64.0 * R_EPS * (fabs((double)F_Oy) * (1.0 + fabs((double)mu3)) + fabs((double)F_Lx)) +
+        64.0 * R_MIN; /* subnormal results */
     FUZZ_REQUIRE(fabs((double)lift - want) <= tol, "corner lift %.17g, expected %.17g",
                  (double)lift, want);
   }
@@ -629,13 +631,12 @@ static void check_names(uint32_t word) {
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   fuzz_reader r = fuzz_reader_init(data, size);
   /* The default Sparky (data/sparky.params) is the nominal point. */
-  static const double nominal[PARAM_FIELDS] = {1.5, 20.0, 15.0, 0.1, 0.35, 0.6, 0.4, 9.81,
+  static const double nominal[PARAM_FIELDS] = {1.5, 20.0, 15.0, 0.1, 0.35, 0.6,  0.4, 9.81,
                                                0.4, 0.4,  0.1,  0.9, 0.5,  30.0, -1.0};
   sparky_params p;
-  sparky_real *field[PARAM_FIELDS] = {&p.m1_kg, &p.m2_kg,  &p.M_kg,   &p.r1_m,  &p.r2_m,
-                                      &p.l2_m,  &p.mu3,    &p.g_mps2, &p.e_x_m, &p.e_y_m,
-                                      &p.l_L_m, &p.mu_w,   &p.mu_L,   &p.T_max_Nm,
-                                      &p.eq6_inertia};
+  sparky_real *field[PARAM_FIELDS] = {&p.m1_kg, &p.m2_kg, &p.M_kg,   &p.r1_m,     &p.r2_m,
+                                      &p.l2_m,  &p.mu3,   &p.g_mps2, &p.e_x_m,    &p.e_y_m,
+                                      &p.l_L_m, &p.mu_w,  &p.mu_L,   &p.T_max_Nm, &p.eq6_inertia};
   for (unsigned i = 0; i < PARAM_FIELDS; ++i) {
     *field[i] = take_real(&r, nominal[i], nominal[i]);
   }
