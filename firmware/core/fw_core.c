@@ -247,12 +247,6 @@ static void handle_command(fw_core *c, const uint8_t *data) {
     cmd.dir = (int8_t)(m.direction == 1u ? 1 : (m.direction == 2u ? -1 : 0));
     cmd.theta_rad = (sparky_real)sparky_can_command_theta_decode(m.theta);
     cmd.phi_rad = (sparky_real)sparky_can_command_phi_decode(m.phi);
-    fw_eval ev;
-    fw_core_evaluate(&c->params, &cmd, &ev);
-    if (ev.flags != 0u) {
-      reject(c, FW_REJ_RANGE);
-      return;
-    }
   } else {
     cmd.setpoint = R(0.0);
   }
@@ -261,22 +255,56 @@ static void handle_command(fw_core *c, const uint8_t *data) {
     reject(c, FW_REJ_STATE);
     return;
   }
-  if (c->have_seq) {
-    uint8_t d = (uint8_t)(m.seq - c->cmd.seq);
+  /* Against the Command pending in this tick, else the one in force. */
+  if (c->have_pending || c->have_seq) {
+    uint8_t ref = c->have_pending ? c->pending.seq : c->cmd.seq;
+    uint8_t d = (uint8_t)(m.seq - ref);
     if (d == 0u || d >= 128u) {
       reject(c, FW_REJ_SEQ);
       return;
     }
   }
-  /* Accepted. */
-  c->cmd = cmd;
+  /* Passed the frame checks: pending until the end of the frame phase, where
+   * the last one of the tick is evaluated once (commit_command). */
+  if (c->have_pending) {
+    c->commands_superseded++;
+  }
+  c->pending = cmd;
+  c->have_pending = 1u;
+}
+
+/* The last Command of the tick that passed the frame checks takes effect
+ * here, after every frame of the tick: the state may have changed since it
+ * arrived (Estop, bus-off: rejected, state), and the library must find the
+ * model valid for it (else rejected, range).  Its evaluation is the tick's
+ * (control() does not evaluate again), so the library runs once per tick,
+ * twice when a Command is rejected here. */
+static void commit_command(fw_core *c) {
+  c->out_valid = 0u;
+  if (!c->have_pending) {
+    return;
+  }
+  c->have_pending = 0u;
+  const fw_command *cmd = &c->pending;
+  if (c->state == FW_STATE_ESTOP || c->state == FW_STATE_BOOT ||
+      (c->state == FW_STATE_FAULT && cmd->mode != FW_MODE_IDLE)) {
+    reject(c, FW_REJ_STATE);
+    return;
+  }
+  fw_core_evaluate(&c->params, cmd, &c->out);
+  if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
+    reject(c, FW_REJ_RANGE);
+    return;
+  }
+  c->out_valid = 1u;
+  c->cmd = *cmd;
   c->have_seq = 1u;
   c->last_cmd_us = c->now_us;
   c->wd_expired = 0u;
   c->reply_due = c->cfg.reply_on_command;
-  if (c->state == FW_STATE_IDLE && cmd.mode != FW_MODE_IDLE) {
+  if (c->state == FW_STATE_IDLE && cmd->mode != FW_MODE_IDLE) {
     c->state = FW_STATE_ACTIVE;
-  } else if (c->state == FW_STATE_ACTIVE && cmd.mode == FW_MODE_IDLE) {
+  } else if (c->state == FW_STATE_ACTIVE && cmd->mode == FW_MODE_IDLE) {
     c->state = FW_STATE_IDLE;
   }
 }
@@ -641,7 +669,9 @@ static void watchdog(fw_core *c) {
 }
 
 static void control(fw_core *c) {
-  fw_core_evaluate(&c->params, &c->cmd, &c->out);
+  if (!c->out_valid) {
+    fw_core_evaluate(&c->params, &c->cmd, &c->out);
+  }
   if (c->state == FW_STATE_ACTIVE) {
     if (c->out.flags != 0u) {
       raise_fault(c, FW_FAULT_NUMERIC, c->out.flags);
@@ -696,6 +726,7 @@ void fw_core_tick(fw_core *c) {
   update_bus(c);
   read_frames(c);
   update_bus(c); /* a link lost while receiving counts in this tick */
+  commit_command(c);
   watchdog(c);
   control(c);
   periodic(c);

@@ -39,13 +39,19 @@
  *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
  *      except that an Estop among them is still obeyed; bus status again
  *      (a link lost while receiving faults in this same tick);
+ *   4b. the last Command of the tick that passed the frame checks (ranges,
+ *      state, sequence) takes effect: it is evaluated with the library once,
+ *      and rejected if the state changed since it arrived (state) or the
+ *      model is invalid for it (range); earlier ones of the same tick are
+ *      superseded (counted in commands_superseded, neither accepted nor
+ *      rejected: the last one wins);
  *   5. watchdog: in ACTIVE, if now - (time of the last accepted Command)
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the
  *      deadline;
  *   6. evaluate the setpoint with the library (torque range, inverse
- *      dynamics, forward solution at the applied torque) and call
- *      set_torque() once;
+ *      dynamics; reused from 4b when a Command took effect), the forward
+ *      solution at the applied torque, and call set_torque() once;
  *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing every
  *      1/heartbeat_hz, the five Telemetry* frames every 1/telemetry_hz
  *      (periods rounded to 1 us), on the node's clock: each group goes out
@@ -190,41 +196,54 @@ typedef struct fw_identity {
   uint32_t build_id; /**< 24 bits of the source revision, 0 if unknown */
 } fw_identity;
 
+/** The controller's whole state (owned by the port; no other state exists).
+ *  Fields are grouped by size (64-bit, structs, 32-bit, 8-bit) to keep the
+ *  padding small. */
 typedef struct fw_core {
+  /* time */
+  uint64_t now_us;                      /**< clock at this tick */
+  uint64_t boot_us;                     /**< clock at the first tick */
+  uint64_t last_now_us;                 /**< clock at the previous tick */
+  uint64_t last_cmd_us;                 /**< time of the last accepted Command */
+  uint64_t next_hb_us, next_tlm_us;     /**< due times on the node's clock */
+  uint64_t ticks;                       /**< ticks run */
+
+  /* configuration and model */
   fw_hw hw;
   fw_config cfg;
   sparky_params params;
   fw_identity ident;
 
-  fw_state state;
-  uint8_t fault_bits; /**< latched faults */
-  fw_command cmd;
-  uint8_t have_seq;      /**< a Command was accepted in the current session */
-  uint64_t last_cmd_us;  /**< time of the last accepted Command */
-  uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
-  uint8_t ramping;       /**< controlled stop in progress */
-  uint8_t reply_due;     /**< send TelemetryTorque at the end of this tick */
-
+  /* setpoint and output */
+  fw_command cmd;        /**< the setpoint in force */
+  fw_command pending;    /**< the last Command of this tick that passed the frame checks */
   fw_eval out;           /**< evaluation of this tick */
   sparky_state st;       /**< forward solution at the applied torque */
   sparky_real torque_Nm; /**< torque given to set_torque() this tick */
+  fw_state state;
+  fw_bus_status bus;
 
+  /* counters and periods */
   uint32_t rejects[FW_REJ_COUNT];
   uint32_t tx_failures;
   uint32_t frames_handled;
-  uint8_t hb_seq, tlm_seq, fault_seq;
-  uint8_t bus_off_prev;
-  fw_bus_status bus;
-
-  uint64_t now_us, boot_us;
-  uint64_t ticks; /**< ticks run */
+  uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick */
   uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
   uint32_t wd_limit_us;                 /**< watchdog_s in us */
   uint32_t uptime_ms, uptime_rem_us;    /**< uptime since boot (ms wraps after 49 days) */
-  uint64_t last_now_us;                 /**< clock at the previous tick */
-  uint64_t next_hb_us, next_tlm_us;     /**< due times on the node's clock */
   uint32_t tick_cycles, tick_cycles_max;
   uint32_t tx_this_tick;
+
+  /* flags and 8-bit counters */
+  uint8_t fault_bits;    /**< latched faults */
+  uint8_t have_pending;
+  uint8_t out_valid;     /**< out already evaluated for cmd in this tick */
+  uint8_t have_seq;      /**< a Command was accepted in the current session */
+  uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
+  uint8_t ramping;       /**< controlled stop in progress */
+  uint8_t reply_due;     /**< send TelemetryTorque at the end of this tick */
+  uint8_t hb_seq, tlm_seq, fault_seq;
+  uint8_t bus_off_prev;
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,

@@ -633,6 +633,56 @@ START_TEST(reject_range) {
 }
 END_TEST
 
+/* Frame-valid, but the library finds the model invalid for it (friction
+ * jamming at theta = 0.002, phi = -pi/2, pushing backward): rejected when
+ * it would take effect; nothing changes. */
+START_TEST(reject_range_by_library) {
+  boot_active(5.0);
+  fw_command bad = {FW_MODE_TORQUE, SPARKY_MODE_PUSH, -1, 0, (sparky_real)1.0,
+                    (sparky_real)sparky_can_command_theta_decode(20), (sparky_real)sparky_can_command_phi_decode(-15708)};
+  fw_eval ev;
+  fw_core_evaluate(&core.params, &bad, &ev);
+  ck_assert_msg(ev.flags != 0, "the test's configuration is valid for the model: pick another");
+  uint32_t n = core.rejects[FW_REJ_RANGE];
+  uint64_t fed = core.last_cmd_us;
+  raw_cmd(1 | (0 << 2) | (2 << 4), 2, 100, 20, -15708);
+  tick();
+  expect_rejected(FW_REJ_RANGE, n);
+  ck_assert_uint_eq(core.last_cmd_us, fed); /* the watchdog was not fed */
+  /* The next Command may use Seq 2: the rejected one did not count. */
+  torque_cmd(6.0, 2);
+  tick();
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 6.0, 1e-4);
+}
+END_TEST
+
+/* Several Commands in one tick: each is checked, the last one wins; the
+ * sequence is checked against the earlier ones of the same tick. */
+START_TEST(last_command_of_tick_wins) {
+  boot_active(5.0);
+  torque_cmd(6.0, 2);
+  torque_cmd(7.0, 3);
+  torque_cmd(8.0, 2); /* back relative to 3: rejected */
+  tick();
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 7.0, 1e-4);
+  ck_assert_uint_eq(core.cmd.seq, 3);
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 1);
+  ck_assert_uint_eq(core.commands_superseded, 1);
+}
+END_TEST
+
+/* An Estop after a Command in the same tick: the Command does not act. */
+START_TEST(estop_after_command_same_tick) {
+  tick();
+  torque_cmd(5.0, 1);
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+}
+END_TEST
+
 START_TEST(reject_state_param_set_active) {
   boot_active(5.0);
   uint32_t before = core.rejects[FW_REJ_STATE];
@@ -834,7 +884,7 @@ END_TEST
 static sparky_torque_interval range_at(double theta, double phi, sparky_direction dir, sparky_mode mode) {
   sparky_input in = {(sparky_real)theta, (sparky_real)phi, 0};
   sparky_torque_interval r;
-  sparky_torque_range(&core.params, &in, dir, mode, &r);
+  (void)sparky_torque_range(&core.params, &in, dir, mode, &r);
   return r;
 }
 
@@ -885,7 +935,7 @@ START_TEST(accel_mode_inverse_then_clamp) {
   ck_assert_uint_eq(ev.flags, 0);
   sparky_input in = {cmd.theta_rad, cmd.phi_rad, 0};
   sparky_real T;
-  sparky_inverse(&core.params, &in, SPARKY_DIR_FORWARD, cmd.setpoint, &T);
+  ck_assert_uint_eq(sparky_inverse(&core.params, &in, SPARKY_DIR_FORWARD, cmd.setpoint, &T), 0);
   ck_assert_double_eq_tol((double)ev.torque_req_Nm, (double)T, TOL);
   ck_assert_double_eq_tol((double)ev.torque_Nm, (double)T, TOL);
   ck_assert_uint_eq(ev.limiter_bits, 0);
@@ -1167,6 +1217,9 @@ Suite *core_suite(void) {
   tcase_add_test(bad, reject_not_finite);
   tcase_add_test(bad, reject_range);
   tcase_add_test(bad, reject_state_param_set_active);
+  tcase_add_test(bad, reject_range_by_library);
+  tcase_add_test(bad, last_command_of_tick_wins);
+  tcase_add_test(bad, estop_after_command_same_tick);
   tcase_add_test(bad, reject_seq);
   tcase_add_test(bad, seq_restarts_after_silence);
   tcase_add_test(bad, overrun_counted_estop_obeyed);
