@@ -202,3 +202,9 @@ format-check:
 
 DEB_PACKAGES += cppcheck clang clang-tidy clang-format valgrind
 CHECK_TARGETS += check-lint check-clang check-memcheck
+
+# --- soak (outside CI) -----------------------------------------------------------
+SOAK_SECONDS ?= 600
+.PHONY: soak
+soak: $(if $(wildcard firmware/port/linux/main.c),$(BIN)/sparky-fw) $(if $(VCAN_FC),$(VCAN_FC))
+	@BUILD=$(BUILD) tests/lint/soak.sh $(SOAK_SECONDS) $(BIN) $(VCAN_BIN)

@@ -1,0 +1,111 @@
+#!/bin/sh
+# soak-suite.sh - the soak test body: runs ON the vcan bus (in the vcan
+# harness's VM, or on a host whose kernel has vcan), POSIX sh / busybox.
+#
+#   IFACE=vcan0 TOOLS=DIR SPARKY_FW=PATH SOAK_SECONDS=600 WORK=DIR sh soak-suite.sh
+#
+# sparky-fw runs as node 1 at 1 kHz; fw-client (tests/vcan) streams torque
+# Commands at 1 kHz for SOAK_SECONDS with reply-on-command, while cangen
+# loads the bus with another node's Commands (background traffic, ~2 kHz,
+# random payloads) and a sampler reads sparky-fw's resident memory every 10 s.
+# Results, as PASS:/FAIL:/INFO: lines, then "N passed, N failed":
+#   soak-stream    every Command answered within the bound (zero lost), no
+#                  telemetry or heartbeat gap, no fault, latency median/p99/max
+#                  (fw-client's own checks and figures);
+#   soak-memory    VmRSS flat after the first minute (growth <= SOAK_RSS_SLACK_KB,
+#                  default 64 kB), first/last/max samples reported;
+#   soak-alive     sparky-fw still running at the end and exits on SIGTERM.
+set -u
+IFACE=${IFACE:-vcan0}
+TOOLS=${TOOLS:?TOOLS (the harness programs) is required}
+SPARKY_FW=${SPARKY_FW:?SPARKY_FW (the firmware port) is required}
+SOAK_SECONDS=${SOAK_SECONDS:-600}
+SLACK_KB=${SOAK_RSS_SLACK_KB:-64}
+WORK=${WORK:-/tmp/soak}
+NODE=1
+mkdir -p "$WORK"
+pass=0 fail=0
+ok() { echo "PASS: $*"; pass=$((pass + 1)); }
+bad() { echo "FAIL: $*"; fail=$((fail + 1)); }
+fc() { "$TOOLS/fw-client" "$@" --iface "$IFACE" --node "$NODE"; }
+
+"$SPARKY_FW" --iface "$IFACE" --node "$NODE" --rate 1000 > "$WORK/fw.log" 2>&1 &
+fw=$!
+n=0
+until fc version > /dev/null 2>&1; do
+    n=$((n + 1))
+    if [ $n -gt 50 ] || ! kill -0 $fw 2> /dev/null; then
+        bad "soak-start (sparky-fw does not answer: $(head -c 300 "$WORK/fw.log"))"
+        echo "$pass passed, $fail failed"
+        exit 1
+    fi
+    sleep 0.1
+done
+echo "INFO: soak: sparky-fw pid $fw on $IFACE, $SOAK_SECONDS s"
+
+# Background traffic: node 10's Command id (0x143) and node 20's ParamGet
+# (0x286), random data, 1 ms gaps each.
+cangen "$IFACE" -g 1 -I 143 -L 8 -D r > /dev/null 2>&1 &
+g1=$!
+cangen "$IFACE" -g 1 -I 286 -L 8 -D r > /dev/null 2>&1 &
+g2=$!
+
+# Memory sampler.
+: > "$WORK/rss.txt"
+(
+    t=0
+    while kill -0 $fw 2> /dev/null; do
+        rss=$(awk '/^VmRSS:/ { print $2 }' /proc/$fw/status 2> /dev/null)
+        [ -n "$rss" ] && echo "$t $rss" >> "$WORK/rss.txt"
+        sleep 10
+        t=$((t + 10))
+    done
+) &
+sampler=$!
+
+out=$(fc stream --rate-hz 1000 --duration-ms $((SOAK_SECONDS * 1000)) --bound-ms 50 2>&1)
+rc=$?
+kill $g1 $g2 2> /dev/null
+line=$(echo "$out" | grep '^fw-client stream:' | sed 's/^fw-client stream: //')
+if [ $rc -eq 0 ]; then
+    ok "soak-stream ($line)"
+else
+    bad "soak-stream (rc=$rc: $(echo "$out" | tr '\n' ';'))"
+fi
+
+# Memory: compare every sample after the first minute with the one at 60 s.
+kill $sampler 2> /dev/null
+mem=$(awk -v slack="$SLACK_KB" '
+    NR == 1 { first = $2 }
+    { last = $2; if ($2 > max) max = $2; n++ }
+    $1 >= 60 && base == "" { base = $2 }
+    END {
+        if (n < 2 || base == "") { print "few"; exit }
+        grow = max - base
+        printf "%s first %d kB, at 60 s %d kB, last %d kB, max %d kB, %d samples\n",
+            (grow <= slack ? "flat" : "grows"), first, base, last, max, n
+    }' "$WORK/rss.txt")
+case "$mem" in
+flat*) ok "soak-memory (VmRSS ${mem#flat })" ;;
+grows*) bad "soak-memory (VmRSS ${mem#grows }: more than $SLACK_KB kB growth after the first minute)" ;;
+*) bad "soak-memory (too few samples: run longer than 70 s)" ;;
+esac
+
+if kill -0 $fw 2> /dev/null; then
+    kill -TERM $fw
+    n=0
+    while kill -0 $fw 2> /dev/null && [ $n -lt 30 ]; do
+        sleep 0.1
+        n=$((n + 1))
+    done
+    if kill -0 $fw 2> /dev/null; then
+        bad "soak-alive (sparky-fw ignored SIGTERM)"
+        kill -KILL $fw 2> /dev/null
+    else
+        ok "soak-alive (sparky-fw ran the whole soak and exited on SIGTERM)"
+    fi
+else
+    bad "soak-alive (sparky-fw died: $(tail -n 5 "$WORK/fw.log" | tr '\n' ';'))"
+fi
+echo "$pass passed, $fail failed"
+[ $fail -eq 0 ]
