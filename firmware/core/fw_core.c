@@ -620,6 +620,7 @@ static void count_uptime(fw_core *c) {
   c->uptime_ms += tot / 1000u;
   c->uptime_rem_us = tot % 1000u;
   c->last_now_us = c->now_us;
+  c->dt_us = d32;
 }
 
 static void read_frames(fw_core *c) {
@@ -681,7 +682,8 @@ static void control(fw_core *c) {
   }
   if (c->state != FW_STATE_ACTIVE) {
     if (c->ramping) {
-      sparky_real step = c->cfg.stop_ramp_Nmps / (sparky_real)c->cfg.tick_hz;
+      /* By the time since the previous tick: late ticks do not slow the stop. */
+      sparky_real step = c->cfg.stop_ramp_Nmps * (sparky_real)c->dt_us * R(1.0e-6);
       sparky_real t = c->torque_Nm;
       t = t > step ? t - step : (t < -step ? t + step : R(0.0));
       /* T_max may have been lowered by a ParamSet during the stop. */

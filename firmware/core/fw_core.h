@@ -28,8 +28,9 @@
  *   ESTOP  -> IDLE    ClearFaults with ClearEstop = 1 (-> FAULT if a fault
  *                     condition remains)
  *   Torque is 0 in every state but ACTIVE, except during a controlled stop
- *   (FAULT by watchdog with timeout_action = ramp: linear ramp to 0, its
- *   magnitude also capped at the T_max in force).
+ *   (FAULT by watchdog with timeout_action = ramp: linear ramp to 0 at
+ *   stop_ramp_Nmps over the node's clock, its magnitude also capped at the
+ *   T_max in force).
  *
  * PER TICK (fixed work; the order matters for the timing guarantees):
  *   1. read the clock once (now);
@@ -231,6 +232,7 @@ typedef struct fw_core {
   uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
   uint32_t wd_limit_us;                 /**< watchdog_s in us */
   uint32_t uptime_ms, uptime_rem_us;    /**< uptime since boot (ms wraps after 49 days) */
+  uint32_t dt_us;                       /**< time since the previous tick (saturated) */
   uint32_t tick_cycles, tick_cycles_max;
   uint32_t tx_this_tick;
 
