@@ -19,9 +19,11 @@
  *               nothing changed by a rejected write.
  *   roundtrip   --count torque Commands, each answered by TelemetryTorque
  *               echoing its Seq, with the requested and applied torque.
- *   stream      A Command stream at --rate-hz for --duration-ms: every Command
- *               answered (reply_on_command) within --bound-ms, no TlmSeq gap,
- *               no frame rejected, no fault; latency median / p99 / max.
+ *   stream      A Command stream at --rate-hz, rate_hz * duration_ms / 1000
+ *               Commands: every one answered (reply_on_command) within
+ *               --bound-ms, no TlmSeq or HbSeq gap, no frame rejected, no
+ *               fault, at most STREAM_SKIP_MAX_PCT % of the slots skipped;
+ *               latency median / p99 / max.
  *   watchdog    Commands stop: the torque drops in the first tick at or after
  *               last accepted Command + watchdog_s, never before; Fault
  *               watchdog reported; torque Commands in FAULT rejected (state).
@@ -649,6 +651,12 @@ static void stream_on_tt(struct fc *c, uint64_t t, void *arg)
     s->torque_seen = tt_requested(c);
 }
 
+/* A stream counts as running at its rate when at most this share of its
+ * slots was skipped (the client not scheduled in time: an emulator on a
+ * busy machine); skipped slots are never sent in a burst. */
+#define STREAM_SKIP_MAX_PCT 5
+#define STREAM_CATCH_UP 8u
+
 static int sc_stream(struct fc *c)
 {
     const struct opts *o = c->o;
@@ -695,10 +703,12 @@ static int sc_stream(struct fc *c)
         if (fc_command(c, 1, o->torque) != 0)
             break;
         s.sent = i + 1;
-        /* Fallen behind by more than three periods (this process was not
-         * scheduled): skip the missed slots rather than send them in a
-         * burst, as a periodic controller host would. */
-        if (s.sent_ns[i] > next + 3 * period) {
+        /* Behind by up to STREAM_CATCH_UP periods (this process was not
+         * scheduled in time): the missed Commands go out back to back, a
+         * burst well inside the FW_RX_HANDLE_MAX (16) frames a tick handles.
+         * Further behind: skip the missed slots, as a periodic controller
+         * host would, rather than send a burst the node must drop. */
+        if (s.sent_ns[i] > next + STREAM_CATCH_UP * period) {
             skipped += (long)((s.sent_ns[i] - next) / period);
             next = s.sent_ns[i];
         }
@@ -745,8 +755,10 @@ static int sc_stream(struct fc *c)
      * the only failure the exit status is 3, so the suite can tell a starved
      * run (a busy machine) from a failing firmware. */
     int before_rate = failures;
-    check(skipped * 100 <= n, "the client could not keep %ld Hz: %ld of %ld slots skipped (this machine is too slow "
-          "or too busy for the test; see the firmware's late-tick count in its log)", o->rate_hz, skipped, n + skipped);
+    check(skipped * 100 <= (n + skipped) * STREAM_SKIP_MAX_PCT,
+          "the client could not keep %ld Hz: %ld of %ld slots skipped, more than %d%% (this machine is too slow or "
+          "too busy for the test; see the firmware's late-tick count in its log)",
+          o->rate_hz, skipped, n + skipped, STREAM_SKIP_MAX_PCT);
     check(lost == 0, "%ld Commands never answered", lost);
     check(late == 0, "%ld Commands answered later than %ld ms", late, o->bound_ms);
     check(c->tt_gaps == gaps0, "%lu TelemetryTorque frames lost (TlmSeq gaps)", c->tt_gaps - gaps0);

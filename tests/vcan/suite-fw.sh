@@ -165,45 +165,55 @@ test_load() {
         if [ -n "$ECHO_MEDIAN" ]; then
             ratio=$(awk -v a="$med" -v b="$ECHO_MEDIAN" -v c="$p99" -v d="$ECHO_P99" -v e="$max" -v f="$ECHO_MAX" \
                 'BEGIN { printf "median %.2f, p99 %.2f, max %.2f", a / b, c / d, e / f }')
-            info "latency at 1 kHz, command -> telemetry (firmware) vs bare raw-socket echo, same run: firmware median ${med} us p99 ${p99} us max ${max} us; echo median ${ECHO_MEDIAN} us p99 ${ECHO_P99} us max ${ECHO_MAX} us; ratio $ratio"
-            echo "RATIO: firmware/echo latency $ratio"
+            info "latency at 1 kHz, Command -> TelemetryTorque through sparky-fw (which answers at the end of its next 1 ms tick) vs a bare raw-socket echo, both measured in this run: firmware median ${med} us, p99 ${p99} us, max ${max} us; echo median ${ECHO_MEDIAN} us, p99 ${ECHO_P99} us, max ${ECHO_MAX} us; firmware/echo ratio: $ratio"
         else
             fail "fw-latency-ratio (no bare echo latency from raw-echo-latency to compare with)"
         fi
     fi
 }
 
+# The flood must be at least what a saturated 1 Mbit/s bus carries: a
+# classic frame with 8 data bytes is 111 to ~135 bits, so 7400 to 9000
+# frames/s.  (vcan has no bit rate: cangen -g 0 goes as fast as the CPU.)
+FLOOD_MIN_FPS=${FLOOD_MIN_FPS:-7000}
 test_flood() {
     name=fw-cangen-flood-1khz
     t0=$(uptime_cs)
     # cangen at full rate (-g 0, no gap; polling on ENOBUFS) on the Command
     # id of another node (0x143: node 10), random data.  It runs at normal
-    # priority, below the controller and its client, on the CPUs the
-    # controller does not use.
+    # priority on the controller's CPU, below the controller and its client
+    # (see LOADPIN in suite.sh).
     $LOADPIN cangen "$IFACE" -g 0 -p 10 -I 143 -L 8 -D r > "$WORK/cangen.err" 2>&1 &
     g1=$!
-    # The bus's own frame count (every frame on a vcan is one tx packet).
-    tx0=$(cat "/sys/class/net/$IFACE/statistics/tx_packets")
     sleep 0.3
     try=1
     while :; do
+        # The bus's own frame count (every frame on a vcan is one tx packet),
+        # less the stream's own frames (~3000 Commands, ~3000 replies, ~1700
+        # periodic, ~300 of set-up), over the stream's time.
+        tx0=$(cat "/sys/class/net/$IFACE/statistics/tx_packets")
+        ta=$(uptime_cs)
         out=$(fc stream --rate-hz 1000 --duration-ms 3000 --bound-ms "$FLOOD_BOUND_MS" 2>&1)
         rc=$?
-        [ $rc -eq 3 ] && [ $try -lt 3 ] || break
-        info "$name: run $try starved by the machine, trying again: $(echo "$out" | grep -m 1 'stream:' | sed 's/^fw-client [a-z]*: //')"
+        tb=$(uptime_cs)
+        tx1=$(cat "/sys/class/net/$IFACE/statistics/tx_packets")
+        flood=$(( tx1 - tx0 - 8000 ))
+        fps=$(( flood * 100 / (tb - ta + 1) ))
+        starved=0
+        [ $rc -eq 3 ] && starved=1
+        [ $rc -eq 0 ] && [ "$fps" -lt "$FLOOD_MIN_FPS" ] && starved=1
+        [ $starved -eq 1 ] && [ $try -lt 3 ] || break
+        info "$name: run $try starved by the machine (flood ${fps} frames/s), trying again: $(echo "$out" | grep -m 1 'stream:' | sed 's/^fw-client [a-z]*: //')"
         try=$((try + 1))
     done
     kill "$g1" 2>/dev/null
     wait "$g1" 2>/dev/null
-    tx1=$(cat "/sys/class/net/$IFACE/statistics/tx_packets")
-    # Frames of the stream itself: ~3000 Commands, ~3000 replies, ~1900 periodic.
-    flood=$(( tx1 - tx0 - 8000 ))
-    if [ $rc -eq 0 ] && [ "$flood" -gt 10000 ]; then
-        pass "$name (about ${flood} unrelated frames from cangen at full rate, $((tx1 - tx0)) frames on the bus in all; bound ${FLOOD_BOUND_MS} ms; $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ' '); $(elapsed "$t0"))"
+    if [ $rc -eq 0 ] && [ "$fps" -ge "$FLOOD_MIN_FPS" ]; then
+        pass "$name (cangen at full rate: about ${flood} unrelated frames, ${fps} frames/s (at least ${FLOOD_MIN_FPS}, a saturated 1 Mbit/s bus); $((tx1 - tx0)) frames on the bus in all; no Command lost, each answered within the stated bound of ${FLOOD_BOUND_MS} ms: $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ' '); run $try; $(elapsed "$t0"))"
     elif [ $rc -eq 0 ]; then
-        fail "$name (the flood was only about ${flood} frames: cangen did not run at full rate)"
+        fail "$name (the flood was only ${fps} frames/s, less than ${FLOOD_MIN_FPS}: cangen did not get the CPU for a full-rate flood; run $try)"
     else
-        fail "$name (bound ${FLOOD_BOUND_MS} ms, about ${flood} flood frames; rc=$rc: $(echo "$out" | tr '\n' ';'))"
+        fail "$name (bound ${FLOOD_BOUND_MS} ms, flood ${fps} frames/s; rc=$rc, run $try: $(echo "$out" | tr '\n' ';'))"
     fi
 }
 

@@ -54,10 +54,12 @@ field() { echo "$2" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n 1; }
 
 # The controller and the clients that measure it run SCHED_FIFO, as a 1 kHz
 # control loop on Linux would; load generators run at normal priority.
-# They also share one CPU (the last), and load generators get the others: in
-# an emulator a vCPU can stall for a while, and a stall of the controller's
-# CPU alone would let its client run ahead of it, which says nothing about
-# the controller.
+# They also share one CPU (the last): in an emulator a vCPU can stall for a
+# while, and a stall of the controller's CPU alone would let its client run
+# ahead of it, which says nothing about the controller.  Load generators run
+# on that same CPU at normal priority (LOADPIN): they take every cycle the
+# controller and its client leave, and a busy vCPU of their own would only
+# compete with the controller's vCPU for the host's cores.
 # The controller (RT_FW) runs above its clients (RT), so its ticks come on
 # time and a client that falls behind is the one that waits.
 RT=""
@@ -71,7 +73,7 @@ LOADPIN=""
 if [ "$NCPU" -ge 2 ] && command -v taskset > /dev/null 2>&1 && taskset -c 0 true 2>/dev/null; then
     RT="taskset -c $((NCPU - 1)) $RT"
     RT_FW="taskset -c $((NCPU - 1)) $RT_FW"
-    LOADPIN="taskset -c 0-$((NCPU - 2))"
+    LOADPIN="taskset -c $((NCPU - 1))"
 fi
 
 # --- firmware-independent tests ---------------------------------------------
