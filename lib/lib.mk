@@ -34,9 +34,14 @@ $(SPARKY_F32_SO): $(LIB_OBJ_F)
 	$(CC) -shared -Wl,-soname,$(notdir $@) $(LDFLAGS) -o $@ $^
 	ln -sf $(notdir $@) $(LIBDIR)/libsparky_f32.so
 
+SPARKY_VERSION := $(shell sed -n 's/^\#define SPARKY_VERSION_STRING "\(.*\)"/\1/p' lib/include/sparky/sparky.h)
+
+# The build tree's copy points at the build tree; `make install` writes one
+# for the install-time PREFIX.
 $(LIBDIR)/pkgconfig/sparky.pc: lib/sparky.pc.in lib/include/sparky/sparky.h
 	@mkdir -p $(@D)
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(shell sed -n 's/^#define SPARKY_VERSION_STRING "\(.*\)"/\1/p' lib/include/sparky/sparky.h)|g' $< > $@
+	sed -e 's|^prefix=.*|prefix=$(abspath $(BUILD))|' -e 's|^includedir=.*|includedir=$(abspath lib/include)|' \
+	    -e 's|@VERSION@|$(SPARKY_VERSION)|g' $< > $@
 
 .PHONY: lib
 lib: $(SPARKY_A) $(SPARKY_F32_A) $(SPARKY_SO) $(SPARKY_F32_SO) $(LIBDIR)/pkgconfig/sparky.pc
@@ -50,5 +55,5 @@ install-lib: lib
 	install -m 755 $(SPARKY_SO) $(SPARKY_F32_SO) $(DESTDIR)$(PREFIX)/lib/
 	ln -sf $(notdir $(SPARKY_SO)) $(DESTDIR)$(PREFIX)/lib/libsparky.so
 	ln -sf $(notdir $(SPARKY_F32_SO)) $(DESTDIR)$(PREFIX)/lib/libsparky_f32.so
-	install -m 644 $(LIBDIR)/pkgconfig/sparky.pc $(DESTDIR)$(PREFIX)/lib/pkgconfig/
+	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(SPARKY_VERSION)|g' lib/sparky.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/sparky.pc
 INSTALL_TARGETS += install-lib

@@ -102,7 +102,15 @@ static inline sparky_real sp_min(sparky_real a, sparky_real b) { return sp_sel(s
 #define sp_params_ok sp_f32_params_ok
 #endif
 
+/** Internal functions shared between the library's files: not exported from
+ *  the shared library. */
+#if defined(__GNUC__)
+#define SP_INTERNAL __attribute__((visibility("hidden")))
+#else
+#define SP_INTERNAL
+#endif
+
 /** 1 if sparky_params_check(p) would return 0; cheaper (params.c). */
-uint32_t sp_params_ok(const sparky_params *p);
+SP_INTERNAL uint32_t sp_params_ok(const sparky_params *p);
 
 #endif /* SPARKY_FIXED_H */

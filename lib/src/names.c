@@ -6,7 +6,7 @@ const char *sparky_error_name(sparky_error e) {
   case SPARKY_OK: return "ok";
   case SPARKY_ERR_NULL: return "null pointer";
   case SPARKY_ERR_NOT_FINITE: return "parameter is NaN or infinite";
-  case SPARKY_ERR_RANGE: return "parameter magnitude exceeds 1e6";
+  case SPARKY_ERR_RANGE: return "parameter out of range (magnitude above 1e6, or a positive parameter below 1e-3)";
   case SPARKY_ERR_MASS: return "mass must be positive";
   case SPARKY_ERR_LENGTH: return "length must be positive";
   case SPARKY_ERR_GRAVITY: return "gravity must be positive";

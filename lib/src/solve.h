@@ -17,14 +17,14 @@
 
 /** sparky_linearize() without the final overflow sweep: for callers that
  *  check their own outputs (evaluation, range, inverse). */
-uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+SP_INTERNAL uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                           sparky_mode mode, sparky_linear *lin);
 
 /** Flag bit of each entry of sparky_linear.constraint. */
-extern const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT];
+SP_INTERNAL extern const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT];
 
 /** Evaluate a linearisation at torque T (already sanitised) into out. */
-void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out);
+SP_INTERNAL void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out);
 
 /** Margins within this of zero are never called violated (rounding of
  *  subnormal-sized terms). */

@@ -166,7 +166,8 @@ uint32_t sparky_params_check(const sparky_params *p);
  *  Not HOT (it may branch). */
 sparky_error sparky_params_validate(const sparky_params *p);
 
-/** Static English name of an error code, e.g. "mass must be positive". */
+/** Static English name of an error code, e.g. "mass must be positive";
+ *  "unknown error" for a value that is not a sparky_error. */
 const char *sparky_error_name(sparky_error e);
 
 /* ------------------------------------------------------------------------ */
@@ -277,6 +278,12 @@ typedef struct sparky_state {
   uint32_t flags;     /**< SPARKY_FLAG_* bits */
 } sparky_state;
 
+/* INPUT CHECKING: every function taking a sparky_input checks all of it,
+ * including a torque it does not use: a NaN, infinite or out-of-range field
+ * (|angle| > SPARKY_TRIG_MAX_RAD, |torque| > SPARKY_VALUE_MAX), or a direction
+ * or mode outside its enum, sets SPARKY_FLAG_INPUT, and harmless values are
+ * used instead (theta pi/2, phi 0, torque 0, direction REST, mode PUSH). */
+
 /** Every output of the solve as an affine function of the torque:
  *  value(T) = c0 + c1 * T for fixed theta, phi, direction and mode.  Used by
  *  the envelope and by controllers; sparky_forward() evaluates it. */
@@ -307,7 +314,7 @@ typedef struct sparky_linear {
 
 /** Solve Eqs. 1-8 with Coulomb friction for fixed theta, phi, direction and
  *  mode, as affine functions of T.  theta and phi come from in; in->torque_Nm
- *  is ignored except for input checking.  Returns lin->flags.  HOT. */
+ *  is not used but is checked (see INPUT CHECKING).  Returns lin->flags.  HOT. */
 uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                           sparky_mode mode, sparky_linear *lin);
 
@@ -317,7 +324,8 @@ uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_d
                         sparky_mode mode, sparky_state *out);
 
 /** Inverse dynamics: the torque that gives acceleration a_mps2 at in->theta,
- *  in->phi (in->torque is ignored), in closed form.  *torque_Nm is 0 when the
+ *  in->phi (in->torque_Nm is not used but is checked), in closed form.  A NaN,
+ *  infinite or out-of-range a_mps2 sets SPARKY_FLAG_INPUT.  *torque_Nm is 0 when the
  *  torque has no effect on a (direction REST, or a singular combination;
  *  then SPARKY_FLAG_ILL_POSED is set) or when other invalid flags are set.
  *  Constraints are NOT applied: call sparky_forward() on the result, or use
@@ -357,7 +365,8 @@ typedef struct sparky_torque_interval {
   uint32_t flags; /**< torque-independent flags, plus SPARKY_FLAG_INFEASIBLE when empty */
 } sparky_torque_interval;
 
-/** Feasible torque interval, closed form.  On INFEASIBLE, lo = hi = 0.  HOT. */
+/** Feasible torque interval, closed form (in->torque_Nm not used, but checked).  On
+ *  INFEASIBLE, lo = hi = 0.  HOT. */
 uint32_t sparky_torque_range(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                              sparky_mode mode, sparky_torque_interval *range);
 
@@ -373,7 +382,7 @@ typedef struct sparky_envelope_result {
   sparky_state state;         /**< forward solution at torque_Nm */
 } sparky_envelope_result;
 
-/** Compute the envelope.  HOT. */
+/** Compute the envelope (in->torque_Nm not used, but checked).  HOT. */
 uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                          sparky_mode mode, sparky_envelope_result *env);
 
@@ -384,8 +393,10 @@ uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_
 /** Lift force at the tipping threshold of a square box with L at the rear top
  *  corner and the floor reaction at the front corner: Eq. 14 (pushing, moving
  *  forward, dF = 0): F_Oy (1 - mu3) - F_Lx; Eq. 15 (pulling, moving backward):
- *  F_Oy (1 + mu3) - F_Lx.  dir must be FORWARD or BACKWARD (REST uses the
- *  moment balance with F_Ox = 0).  HOT. */
+ *  F_Oy (1 + mu3) - F_Lx.  dir must be FORWARD or BACKWARD (REST, and any
+ *  other value, use the moment balance with F_Ox = 0).  Fixed cost, but a
+ *  bare formula: no flags, and NaN or infinite arguments give a NaN or
+ *  infinite result. */
 sparky_real sparky_corner_tip_lift(sparky_real mu3, sparky_real F_Oy_N, sparky_real F_Lx_N,
                                    sparky_direction dir);
 
@@ -401,8 +412,8 @@ typedef struct sparky_strategy_comparison {
   int32_t winner;         /**< feasible mode with the largest gain (ties: lower index); -1 if none */
 } sparky_strategy_comparison;
 
-/** Compare strategies.  Returns the OR of the invalid flags of the three
- *  envelopes.  HOT. */
+/** Compare strategies (in->torque_Nm not used, but checked).  Returns the OR of the
+ *  invalid flags of the three envelopes.  HOT. */
 uint32_t sparky_push_pull(const sparky_params *p, const sparky_input *in, sparky_strategy_comparison *cmp);
 
 /* ------------------------------------------------------------------------ */
