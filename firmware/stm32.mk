@@ -8,6 +8,12 @@
 #   make firmware-report  flash/RAM use, library code size, worst stack per function,
 #                         branch check of the hot path from the disassembly, instruction
 #                         counts per call under qemu -icount, against the budgets
+#   make check-mcu-fixed-cost  (in make check) fails when a HOT function of sparky.h
+#                         or anything it calls has a conditional/indirect/backward
+#                         branch in its Cortex-M4F disassembly, or executes a
+#                         different instruction count for any input under qemu -icount
+#                         (every trig quadrant, NaN/inf, singular, invalid params, bad
+#                         enums); a few seconds.  firmware-report exits 1 on the same.
 #   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
 #                         OpenOCD); needs an ST-LINK and the board (not tried here)
 #
@@ -83,7 +89,7 @@ $(FWB)/%.bin: $(FWB)/%.elf
 $(FWB)/%.hex: $(FWB)/%.elf
 	$(ARM_OBJCOPY) -O ihex $< $@
 
-.PHONY: firmware firmware-test firmware-report flash firmware-need-arm firmware-need-qemu
+.PHONY: firmware firmware-test firmware-report check-mcu-fixed-cost flash firmware-need-arm firmware-need-qemu
 firmware-need-arm:
 	@if [ -z "$(HAVE_ARM_CC)" ]; then \
 	  echo "firmware: $(ARM_CC) not found: install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm (make deps)"; \
@@ -96,7 +102,7 @@ firmware: firmware-need-arm $(FW_ELF) $(FWB)/sparky-stm32f405.bin $(FWB)/sparky-
 
 ifneq ($(HAVE_ARM_CC),)
 ALL_TARGETS += firmware
-CHECK_TARGETS += firmware-test
+CHECK_TARGETS += firmware-test check-mcu-fixed-cost
 else
 ALL_TARGETS += firmware-skipped
 .PHONY: firmware-skipped
@@ -154,6 +160,9 @@ firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
+
+check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
+	@$(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
 # flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.

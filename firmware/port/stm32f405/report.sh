@@ -16,8 +16,12 @@
 #   5. instructions per call of each hot function and of the core's tick,
 #      measured on the emulated core (qemu -icount shift=10, SysTick);
 #   6. the budgets of issue 6, each MET or NOT MET.
-# Exit status 0 when the report could be produced (whatever the verdicts),
-# 1 when a tool or the measurement failed.
+# The budgets (300 instructions, 2 % tick, 4 KiB, 256 B stack) are goals:
+# reported MET or NOT MET, they do not change the exit status.  The
+# fixed-cost properties do (the same ones make check-mcu-fixed-cost checks,
+# see check-fixed-cost.sh): exit status 1 when a hot-path function branches,
+# when a HOT function's instruction count varies between inputs or is not
+# measured, or when a tool or the measurement failed; 0 otherwise.
 set -u
 qemu=$1 fwb=$2 armobj=$3 lib_stack=$4
 elf=$fwb/sparky-stm32f405.elf
@@ -28,7 +32,9 @@ out=$fwb/report.txt
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-HOT="sincos params_check linearize forward inverse residuals torque_range envelope push_pull corner_tip_lift"
+# The HOT functions as sparky.h marks them, as the float build's symbols.
+hot=$(python3 "$(dirname "$0")/hot_functions.py" lib/include/sparky/sparky.h) || { echo "report: cannot list the HOT functions of sparky.h"; exit 1; }
+hot_syms=$(echo "$hot" | sed 's/^sparky_/sparky_f32_/' | tr '\n' ' ')
 
 {
 echo "== firmware report: STM32F405 (Cortex-M4F), sparky $(sed -n 's/^#define SPARKY_VERSION_STRING "\(.*\)"/\1/p' lib/include/sparky/sparky.h)"
@@ -89,67 +95,17 @@ echo "  main's worst chain + one interrupt with FP context (104 B stacked by the
 # ---- 4. branch check ----------------------------------------------------------
 echo
 echo "== 4. branch check of the hot path (disassembly of $(basename "$telf"))"
-arm-none-eabi-objdump -d --no-show-raw-insn "$telf" > "$tmp/dis"
-roots=""
-for h in $HOT; do roots="$roots sparky_f32_$h"; done
-awk -v roots="$roots" '
-  function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v }
-  # Collect each function body by address, then follow bl from the roots.
-  /^[0-9a-f]+ <[^>]+>:$/ { cur = $2; gsub(/[<>:]/, "", cur); addr[cur] = $1; next }
-  /^ +[0-9a-f]+:\t/ && cur != "" { n[cur]++; line[cur, n[cur]] = $0 }
-  END {
-    split(roots, r, " ")
-    for (i in r) { todo[r[i]] = 1; isroot[r[i]] = 1 }
-    changed = 1
-    while (changed) {
-      changed = 0
-      for (f in todo) {
-        if (f in seen) continue
-        seen[f] = 1; changed = 1
-        for (k = 1; k <= n[f]; k++) {
-          if (match(line[f, k], /\tbl\t[0-9a-f]+ <[^>+]+>/)) {
-            t = substr(line[f, k], RSTART, RLENGTH); sub(/.*</, "", t); sub(/>.*/, "", t)
-            if (!(t in seen)) todo[t] = 1
-            if (index(calls[f] " ", " " t " ") == 0) calls[f] = calls[f] " " t
-          }
-        }
-      }
-    }
-    bad = 0; jumps = 0
-    for (f in seen) {
-      if (!(f in n)) { printf "  %-34s NOT FOUND in the image\n", f; bad++; continue }
-      nb = 0; nj = 0; detail = ""
-      for (k = 1; k <= n[f]; k++) {
-        l = line[f, k]
-        split(l, p, "\t"); a = p[1]; gsub(/[ :]/, "", a); op = p[2]; arg = p[3]
-        if (op ~ /^(cbz|cbnz|tbb|tbh)/) { nb++; detail = detail "@      " l; continue }
-        if (op ~ /^b(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?$/) { nb++; detail = detail "@      " l; continue }
-        if (op ~ /^bx$/ && arg !~ /^lr/) { nb++; detail = detail "@      " l; continue }
-        if (op ~ /^blx$/) { nb++; detail = detail "@      " l; continue }
-        if (op ~ /^b(\.[nw])?$/) {
-          tgt = arg; sub(/ .*/, "", tgt)
-          if (hex(tgt) <= hex(a)) { nb++; detail = detail "@      (loop) " l }
-          else { nj++; jdetail[f] = jdetail[f] "@      " l }
-          continue
-        }
-      }
-      kind = (f in isroot) ? "HOT" : "helper"
-      printf "  %-34s %-6s %4d instructions, %d branch(es), %d unconditional forward jump(s)%s", f, kind, n[f], nb, nj, (calls[f] != "" ? ", calls:" calls[f] : "")
-      if (nb > 0) { printf "@    BRANCHES:%s", detail; bad += nb }
-      if (nj > 0) printf "@    forward jumps (not data-dependent):%s", jdetail[f]
-      printf "\n"
-      jumps += nj
-    }
-    printf "branch-check: %d function(s) checked, %d branch(es), %d unconditional forward jump(s): %s\n", length(seen), bad, jumps, bad == 0 ? "PASS" : "FAIL"
-  }' "$tmp/dis" | sort -s -k1,1 | awk '/^branch-check/ { last = $0; next } { print } END { print last }' | tr '@' '\n' > "$tmp/branches"
+"$(dirname "$0")/branchcheck.sh" "$telf" $hot_syms > "$tmp/branches"
 cat "$tmp/branches"
 branch_verdict=$(sed -n 's/^branch-check: .*: \(PASS\|FAIL\)$/\1/p' "$tmp/branches")
 
 # ---- 5. instruction counts ------------------------------------------------------
 echo
-echo "== 5. instructions per call on the emulated Cortex-M4F (qemu -icount shift=10, SysTick; 12 inputs per function:"
+echo "== 5. instructions per call on the emulated Cortex-M4F (qemu -icount shift=10, SysTick; 16 inputs per function:"
 echo "   normal push / lift-push / lift-pull, rest, NaN theta, theta 0 (singular), theta beyond the trig domain,"
-echo "   infinite torque, NaN parameter, negative friction, enums out of range, over-torque with tipping)"
+echo "   infinite torque, NaN parameter, negative friction, enums out of range, over-torque with tipping,"
+echo "   theta in trig quadrants 1, 2, 3 and negative; sin/cos/sincos also 26 more x: every quadrant of both"
+echo "   signs and its edges, the domain limit and beyond, NaN, +-inf, -0, subnormal, 3e38)"
 timeout 300 $qemu -icount shift=10 -semihosting-config enable=on,target=native,arg=count -kernel "$telf" > "$tmp/icount.log" 2>&1
 irc=$?
 cp "$tmp/icount.log" "$fwb/icount.log"
@@ -185,4 +141,6 @@ echo "same instruction count for every input: $(if [ -z "$varies" ]; then echo "
 } 2>&1 | tee "$out.tmp"
 mv "$out.tmp" "$out"
 echo "(report written to $out)"
-grep -q '^icount-summary sparky_forward' "$fwb/icount.log"
+echo
+echo "== fixed-cost properties (must hold; the same checks as make check-mcu-fixed-cost)"
+"$(dirname "$0")/check-fixed-cost.sh" "$qemu" "$telf" "$fwb/fixed-cost" "$fwb/icount.log"

@@ -58,6 +58,8 @@ static NOINLINE void run_sincos(const bench_case *c) {
   out_f[0] = s;
   out_f[1] = k;
 }
+static NOINLINE void run_sin(const bench_case *c) { out_f[0] = sparky_sin(c->x); }
+static NOINLINE void run_cos(const bench_case *c) { out_f[0] = sparky_cos(c->x); }
 static NOINLINE void run_params_check(const bench_case *c) { out_u = sparky_params_check(&c->p); }
 static NOINLINE void run_linearize(const bench_case *c) {
   out_u = sparky_linearize(&c->p, &c->in, c->dir, c->mode, &out_lin);
@@ -100,7 +102,7 @@ static float nanf_bits(void) {
   return f;
 }
 
-#define NCASES 12u
+#define NCASES 16u
 
 static void make_cases(const sparky_params *p, bench_case *c) {
   const float nan = nanf_bits();
@@ -139,6 +141,52 @@ static void make_cases(const sparky_params *p, bench_case *c) {
   c[10].dir = (sparky_direction)5, c[10].mode = (sparky_mode)9, c[10].x = -0.0f;
   c[11].name = "over-torque-tipping";
   c[11].in.torque_Nm = 60.0f, c[11].in.phi_rad = -0.8f, c[11].x = 3.1415927f;
+  /* theta (and phi) in every quadrant of the trigonometric range reduction
+   * (q = round(2x/pi) mod 4), so the library's internal sincos calls see
+   * quadrants 1, 2 and 3 too. */
+  c[12].name = "theta-quadrant-1";
+  c[12].in.theta_rad = 1.5f, c[12].in.phi_rad = 1.6f, c[12].x = 1.5707964f;
+  c[13].name = "theta-quadrant-2";
+  c[13].in.theta_rad = 2.9f, c[13].in.phi_rad = -3.0f, c[13].x = 2.9f;
+  c[14].name = "theta-quadrant-3";
+  c[14].in.theta_rad = 4.6f, c[14].in.phi_rad = -1.5f, c[14].x = 4.712389f;
+  c[15].name = "theta-negative-quadrant-1";
+  c[15].in.theta_rad = -4.7f, c[15].in.phi_rad = 7.8f, c[15].x = -4.712389f;
+}
+
+/* Extra inputs for sparky_sincos alone: every quadrant of the reduction
+ * (q = round(2x/pi) mod 4, both signs, near and at the quadrant boundaries),
+ * the domain limit and just beyond it, NaN, +-inf, subnormals, -0. */
+#define NSINCOS 26u
+static struct {
+  const char *name;
+  float x;
+} sincos_cases[NSINCOS];
+
+static void make_sincos_cases(void) {
+  static const struct {
+    const char *name;
+    float x;
+  } finite[] = {
+      {"q0-zero", 0.0f},          {"q0-small", 0.3f},        {"q0-edge", 0.785f},
+      {"q1-edge", 0.786f},        {"q1-pi/2", 1.5707964f},   {"q1-mid", 1.9f},
+      {"q2-edge", 2.357f},        {"q2-pi", 3.1415927f},     {"q2-mid", 3.6f},
+      {"q3-3pi/2", 4.712389f},    {"q3-mid", 5.2f},          {"q0-2pi", 6.2831855f},
+      {"neg-q3", -1.5707964f},    {"neg-q2", -3.1415927f},   {"neg-q1", -4.712389f},
+      {"neg-q0", -6.2831855f},    {"large-q1", 1000.0f},     {"large-neg", -2047.3f},
+      {"domain-limit", 4096.0f},  {"beyond-domain", 4096.5f}, {"subnormal", 1e-40f},
+  };
+  unsigned n = 0u;
+  for (; n < sizeof finite / sizeof finite[0]; ++n) {
+    sincos_cases[n].name = finite[n].name;
+    sincos_cases[n].x = finite[n].x;
+  }
+  const char *special_name[] = {"nan", "+inf", "-inf", "-0", "huge"};
+  const float special_x[] = {nanf_bits(), HUGE_VALF, -HUGE_VALF, -0.0f, 3.0e38f};
+  for (unsigned i = 0; i < 5u && n < NSINCOS; ++i, ++n) {
+    sincos_cases[n].name = special_name[i];
+    sincos_cases[n].x = special_x[i];
+  }
 }
 
 typedef struct bench {
@@ -148,6 +196,8 @@ typedef struct bench {
 
 static const bench benches[] = {
     {"sparky_sincos", run_sincos},
+    {"sparky_sin", run_sin},
+    {"sparky_cos", run_cos},
     {"sparky_params_check", run_params_check},
     {"sparky_linearize", run_linearize},
     {"sparky_forward", run_forward},
@@ -189,6 +239,7 @@ int icount_run(const sparky_params *p) {
   SYST_CVR = 0u;
   SYST_CSR = SYST_CSR_ENABLE | SYST_CSR_CLKSOURCE;
   make_cases(p, cases);
+  make_sincos_cases();
   (void)measure(run_empty, &cases[0]); /* warm-up: first read after enable */
   uint32_t base = measure(run_empty, &cases[0]);
   uint32_t base2 = measure(run_empty, &cases[0]);
@@ -211,8 +262,21 @@ int icount_run(const sparky_params *p) {
       lo = n < lo ? n : lo;
       hi = n > hi ? n : hi;
     }
+    unsigned ncases = NCASES;
+    if (benches[b].fn == run_sincos || benches[b].fn == run_sin || benches[b].fn == run_cos) {
+      bench_case extra = cases[0];
+      for (unsigned i = 0; i < NSINCOS; ++i) {
+        extra.x = sincos_cases[i].x;
+        (void)measure(benches[b].fn, &extra);
+        uint32_t n = to_instructions(measure(benches[b].fn, &extra), base, per200);
+        printf("icount %s x-%s %lu\n", benches[b].name, sincos_cases[i].name, (unsigned long)n);
+        lo = n < lo ? n : lo;
+        hi = n > hi ? n : hi;
+      }
+      ncases += NSINCOS;
+    }
     printf("icount-summary %s %lu %s %lu %lu %u\n", benches[b].name, (unsigned long)hi,
-           lo == hi ? "same" : "VARIES", (unsigned long)lo, (unsigned long)hi, NCASES);
+           lo == hi ? "same" : "VARIES", (unsigned long)lo, (unsigned long)hi, ncases);
     if (lo != hi) {
       rc = 1;
     }

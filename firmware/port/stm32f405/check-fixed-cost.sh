@@ -1,0 +1,77 @@
+#!/bin/bash
+# check-fixed-cost.sh QEMU_COMMAND SELFTEST.elf OUT_DIR [ICOUNT_LOG]
+#
+# make check-mcu-fixed-cost: the fixed-cost properties of the library's hot
+# path on the Cortex-M4F, which must hold (unlike the budgets of
+# firmware-report, which are goals):
+#   1. branch check: no HOT function of sparky.h (hot_functions.py) and
+#      nothing it calls has a conditional, table, indirect or backward branch
+#      in the disassembly of SELFTEST.elf (branchcheck.sh);
+#   2. the self-test image's count mode runs under qemu -icount shift=10
+#      with exit status 0 and a usable calibration;
+#   3. each HOT function has been measured (an icount-summary line) and
+#      executed the same number of instructions for every input (16 cases:
+#      every direction and mode, rest, NaN/inf inputs, singular theta, theta
+#      in every trig quadrant, invalid parameters, out-of-range enums;
+#      sin/cos/sincos 26 more x values covering every quadrant).
+# With ICOUNT_LOG, that log of a count run is checked instead of running
+# qemu again (firmware-report passes its own).  Logs go to OUT_DIR.
+# Ends with "N passed, N failed"; exit status 0 only when nothing failed.
+set -u
+[ $# -ge 3 ] || { echo "usage: check-fixed-cost.sh QEMU_COMMAND SELFTEST.elf OUT_DIR [ICOUNT_LOG]" >&2; exit 2; }
+qemu=$1 telf=$2 out=$3 ilog=${4:-}
+here=$(dirname "$0")
+pass=0 fail=0
+ok() { echo "check ok: $*"; pass=$((pass + 1)); }
+bad() { echo "check FAILED: $*"; fail=$((fail + 1)); }
+mkdir -p "$out"
+
+if ! hot=$(python3 "$here/hot_functions.py" lib/include/sparky/sparky.h); then
+  bad "cannot list the HOT functions of lib/include/sparky/sparky.h"
+  echo "$pass passed, $fail failed"
+  exit 1
+fi
+hot_syms=$(echo "$hot" | sed 's/^sparky_/sparky_f32_/' | tr '\n' ' ')
+echo "HOT functions (sparky.h): $(echo "$hot" | tr '\n' ' ')"
+
+# 1. branches
+"$here/branchcheck.sh" "$telf" $hot_syms > "$out/branchcheck.txt" 2>&1
+brc=$?
+if [ "$brc" -eq 0 ]; then
+  ok "$(tail -1 "$out/branchcheck.txt")"
+else
+  grep -E 'BRANCHES|^ +[0-9a-f]+:|NOT FOUND|^branch-check' "$out/branchcheck.txt" | grep -v 'forward jumps' | head -40
+  bad "hot path has data-dependent branches (full listing: $out/branchcheck.txt)"
+fi
+
+# 2. the count run
+if [ -z "$ilog" ]; then
+  ilog=$out/icount.log
+  timeout 300 $qemu -icount shift=10 -semihosting-config enable=on,target=native,arg=count \
+    -kernel "$telf" > "$ilog.tmp" 2>&1
+  irc=$?
+  mv "$ilog.tmp" "$ilog"
+  if [ "$irc" -eq 0 ]; then ok "count run under qemu -icount: exit status 0"
+  else bad "count run under qemu -icount: exit status $irc (124: timed out; 1: a count varied; 2: no usable counter)"; fi
+fi
+cal=$(grep '^icount-calibration' "$ilog")
+if [ -n "$cal" ] && ! grep -q 'does not advance' "$ilog"; then ok "calibration: ${cal#icount-calibration: }"
+else bad "no usable icount calibration in $ilog"; fi
+
+# 3. every HOT function measured, same count for every input
+for f in $hot; do
+  line=$(awk -v f="$f" '$1 == "icount-summary" && $2 == f' "$ilog")
+  if [ -z "$line" ]; then
+    bad "$f: not measured (no icount-summary line; add it to selftest/icount.c)"
+    continue
+  fi
+  read -r _ _ n verdict lo hi ncases <<< "$line"
+  if [ "$verdict" = same ] && [ "$lo" = "$hi" ]; then
+    ok "$f: $n instructions for each of $ncases inputs"
+  else
+    awk -v f="$f" '$1 == "icount" && $2 == f { printf "    %s %s\n", $3, $4 }' "$ilog"
+    bad "$f: instruction count varies between inputs (min $lo, max $hi over $ncases inputs)"
+  fi
+done
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]
