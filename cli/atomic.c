@@ -2,6 +2,7 @@
 #include "atomic.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
@@ -32,14 +33,145 @@ static void drop_pending(int slot) {
   }
 }
 
-int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
-  af->f = NULL;
-  af->slot = -1;
-  if (snprintf(af->target, sizeof af->target, "%s", target) >= (int)sizeof af->target) {
+/* Follow symbolic links (also a dangling one: its target is the name to
+ * create).  Returns 0, or -1 with a message. */
+static int resolve_links(const char *target, char *out, size_t outlen, char *err, size_t errlen) {
+  char cur[4096];
+  if (snprintf(cur, sizeof cur, "%s", target) >= (int)sizeof cur) {
     snprintf(err, errlen, "%s: path too long", target);
     return -1;
   }
-  snprintf(af->tmp, sizeof af->tmp, "%s.tmpXXXXXX", target);
+  for (int hops = 0;; ++hops) {
+    struct stat st;
+    if (lstat(cur, &st) != 0 || !S_ISLNK(st.st_mode)) {
+      break;
+    }
+    if (hops >= 40) {
+      snprintf(err, errlen, "%s: too many levels of symbolic links", target);
+      return -1;
+    }
+    char link[4096];
+    ssize_t n = readlink(cur, link, sizeof link - 1);
+    if (n < 0) {
+      snprintf(err, errlen, "%s: cannot read symbolic link: %s", target, strerror(errno));
+      return -1;
+    }
+    link[n] = '\0';
+    char next[4096];
+    const char *slash = strrchr(cur, '/');
+    int len;
+    if (link[0] == '/' || slash == NULL) {
+      len = snprintf(next, sizeof next, "%s", link);
+    } else {
+      len = snprintf(next, sizeof next, "%.*s/%s", (int)(slash - cur), cur, link);
+    }
+    if (len < 0 || (size_t)len >= sizeof next) {
+      snprintf(err, errlen, "%s: path too long", target);
+      return -1;
+    }
+    memcpy(cur, next, (size_t)len + 1);
+  }
+  if (snprintf(out, outlen, "%s", cur) >= (int)outlen) {
+    snprintf(err, errlen, "%s: path too long", target);
+    return -1;
+  }
+  return 0;
+}
+
+atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, char *err, size_t errlen) {
+  if (target == NULL || target[0] == '\0') {
+    snprintf(err, errlen, "empty file name");
+    return ATOMIC_REFUSED;
+  }
+  struct stat st;
+  if (stat(target, &st) == 0 && !S_ISREG(st.st_mode)) {
+    /* Not a regular file: decided by what the name finally points to (also
+     * through /proc's "magic" links such as /dev/stdout -> pipe:[...]). */
+    if (snprintf(resolved, rlen, "%s", target) >= (int)rlen) {
+      snprintf(err, errlen, "%s: path too long", target);
+      return ATOMIC_REFUSED;
+    }
+    if (S_ISDIR(st.st_mode)) {
+      snprintf(err, errlen, "%s: is a directory", target);
+      return ATOMIC_REFUSED;
+    }
+    if (S_ISCHR(st.st_mode) || S_ISFIFO(st.st_mode)) {
+      return ATOMIC_DIRECT;
+    }
+    snprintf(err, errlen, "%s: not a regular file, character device or FIFO", target);
+    return ATOMIC_REFUSED;
+  }
+  if (resolve_links(target, resolved, rlen, err, errlen) != 0) {
+    return ATOMIC_REFUSED;
+  }
+  if (stat(resolved, &st) == 0) {
+    if (!S_ISREG(st.st_mode)) {
+      snprintf(err, errlen, "%s: not a regular file", target);
+      return ATOMIC_REFUSED;
+    }
+  } else if (errno != ENOENT) {
+    snprintf(err, errlen, "%s: %s", target, strerror(errno));
+    return ATOMIC_REFUSED;
+  }
+  size_t len = strlen(resolved);
+  if (len > 0 && resolved[len - 1] == '/') {
+    snprintf(err, errlen, "%s: is a directory name", target);
+    return ATOMIC_REFUSED;
+  }
+  char dir[4096];
+  const char *slash = strrchr(resolved, '/');
+  if (slash == NULL) {
+    snprintf(dir, sizeof dir, ".");
+  } else if (slash == resolved) {
+    snprintf(dir, sizeof dir, "/");
+  } else {
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash - resolved), resolved);
+  }
+  struct stat ds;
+  if (stat(dir, &ds) != 0) {
+    snprintf(err, errlen, "%s: directory %s: %s", target, dir, strerror(errno));
+    return ATOMIC_REFUSED;
+  }
+  if (!S_ISDIR(ds.st_mode)) {
+    snprintf(err, errlen, "%s: %s is not a directory", target, dir);
+    return ATOMIC_REFUSED;
+  }
+  if (access(dir, W_OK | X_OK) != 0) {
+    snprintf(err, errlen, "%s: directory %s is not writable: %s", target, dir, strerror(errno));
+    return ATOMIC_REFUSED;
+  }
+  return ATOMIC_REPLACE;
+}
+
+int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
+  af->f = NULL;
+  af->slot = -1;
+  af->direct = 0;
+  af->tmp[0] = '\0';
+  atomic_kind kind = atomic_classify(target, af->target, sizeof af->target, err, errlen);
+  if (kind == ATOMIC_REFUSED) {
+    return -1;
+  }
+  if (kind == ATOMIC_DIRECT) {
+    /* A device or FIFO: write into it; never create, truncate or replace. */
+    int fd = open(af->target, O_WRONLY | O_NOCTTY | O_CLOEXEC);
+    if (fd < 0) {
+      snprintf(err, errlen, "%s: cannot open: %s", target, strerror(errno));
+      return -1;
+    }
+    af->f = fdopen(fd, "w");
+    if (af->f == NULL) {
+      snprintf(err, errlen, "%s: cannot open: %s", target, strerror(errno));
+      close(fd);
+      return -1;
+    }
+    af->direct = 1;
+    return 0;
+  }
+  if (snprintf(af->tmp, sizeof af->tmp, "%s.tmpXXXXXX", af->target) >= (int)sizeof af->tmp) {
+    snprintf(err, errlen, "%s: path too long", target);
+    return -1;
+  }
   int fd = mkstemp(af->tmp);
   if (fd < 0) {
     snprintf(err, errlen, "%s: cannot create: %s", target, strerror(errno));
@@ -70,39 +202,65 @@ int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
   return 0;
 }
 
-int atomic_commit(atomic_file *af, char *err, size_t errlen) {
+static void drop_tmp(atomic_file *af) {
+  if (af->slot >= 0) {
+    unlink(af->tmp);
+    drop_pending(af->slot);
+    af->slot = -1;
+  }
+}
+
+int atomic_finish(atomic_file *af, char *err, size_t errlen) {
   if (af->f == NULL) {
     snprintf(err, errlen, "%s: not open", af->target);
     return -1;
   }
+  errno = 0;
   int bad = ferror(af->f);
+  int saved = bad ? EIO : 0;
   if (fflush(af->f) != 0) {
     bad = 1;
+    saved = errno;
   }
-  int saved = errno;
-  if (fclose(af->f) != 0) {
+  /* Data on disk before the rename makes them visible (a crash then leaves
+   * the old file or the new one, never an empty one). */
+  if (!bad && !af->direct && fsync(fileno(af->f)) != 0) {
+    bad = 1;
+    saved = errno;
+  }
+  if (fclose(af->f) != 0 && !bad) {
     bad = 1;
     saved = errno;
   }
   af->f = NULL;
   if (bad) {
-    unlink(af->tmp);
-    drop_pending(af->slot);
-    af->slot = -1;
-    snprintf(err, errlen, "%s: write error: %s", af->target, strerror(saved));
+    drop_tmp(af);
+    snprintf(err, errlen, "%s: write error: %s", af->target, strerror(saved != 0 ? saved : EIO));
     return -1;
   }
+  return 0;
+}
+
+int atomic_install(atomic_file *af, char *err, size_t errlen) {
+  if (af->direct || af->slot < 0) {
+    return 0;
+  }
   if (rename(af->tmp, af->target) != 0) {
-    saved = errno;
-    unlink(af->tmp);
-    drop_pending(af->slot);
-    af->slot = -1;
+    int saved = errno;
+    drop_tmp(af);
     snprintf(err, errlen, "%s: cannot rename into place: %s", af->target, strerror(saved));
     return -1;
   }
   drop_pending(af->slot);
   af->slot = -1;
   return 0;
+}
+
+int atomic_commit(atomic_file *af, char *err, size_t errlen) {
+  if (atomic_finish(af, err, errlen) != 0) {
+    return -1;
+  }
+  return atomic_install(af, err, errlen);
 }
 
 void atomic_abort(atomic_file *af) {

@@ -39,6 +39,7 @@ typedef struct cli_common {
   sparky_params params;     /**< loaded, --set applied, validated */
   char params_used[4096];   /**< the file actually read */
   sparky_input in;          /**< --theta (rad), --phi (rad), --torque (N*m) */
+  int theta_given, phi_given, torque_given; /**< the option was on the command line */
   sparky_direction dir;     /**< --direction */
   int dir_given;
   sparky_mode mode;         /**< --mode */
@@ -73,11 +74,25 @@ typedef struct cli_extra_opt {
 typedef int (*cli_extra_fn)(int code, const char *arg, void *ctx);
 
 /** Parse argv (argv[0] is the subcommand name): shared options and the
- *  subcommand's extras.  Then, unless --help was given, load the parameters
- *  (file + --set + validation).  Positional arguments are rejected.
+ *  subcommand's extras.  Then, unless --help was given: check the output
+ *  paths before anything is computed (writable directory, not a directory,
+ *  --plot extension, -o/--plot/--gnuplot and the files derived from them all
+ *  different, none the parameter file; -q with -v is an error), and load the
+ *  parameters (file + --set + validation; an invalid value is reported as
+ *  FILE:LINE: key 'K': reason, or --set K=V: reason; a key given twice with
+ *  --set is an error).  Positional arguments are rejected.
  *  Returns CLI_OK or CLI_USAGE (message printed). */
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras,
                      cli_extra_fn fn, void *ctx, cli_common *c);
+
+/** Nonzero when paths a and b name the same file (symbolic links
+ *  resolved; a path that does not exist yet compares by its directory's real
+ *  path and its name). */
+int cli_same_file(const char *a, const char *b);
+
+/** Usage error (message printed, CLI_USAGE returned) when the input file
+ *  given by option opt is also one of c's output files; else CLI_OK. */
+int cli_check_input(const cli_common *c, const char *opt, const char *path);
 
 /** Resolve CLI_FMT_AUTO: table when the data go to a terminal, else CSV. */
 cli_format cli_resolve_format(cli_format f, FILE *dest);

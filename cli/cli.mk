@@ -24,7 +24,7 @@ CLI_CAN_SRC := $(wildcard cli/can/*.c)
 CLI_HDR := $(wildcard cli/*.h) $(wildcard cli/can/*.h) lib/include/sparky/sparky.h
 CLI_DATADIR := $(PREFIX)/share/sparky-dyn
 CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) \
-              -DSPARKY_DYN_DATADIR='"$(CLI_DATADIR)"' -DSPARKY_DYN_SRCDATA='"$(CURDIR)/data"'
+              -DSPARKY_DYN_DATADIR='"$(CLI_DATADIR)"' -DSPARKY_DYN_SRCDATA='"$(CURDIR)/data"' -DSPARKY_DYN_BUILDBIN='"$(abspath $(BIN))"'
 CLI_LDLIBS := $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_CAN_LDLIBS) -lm
 
 CLI_OBJ := $(patsubst cli/%.c,$(OBJ)/cli/%.o,$(CLI_SRC))

@@ -92,8 +92,7 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
     }
   }
   if (out_end(&w) != 0) {
-    cli_error("envelope: write error");
-    return -1;
+    return CLI_DATA_WRITE_ERROR;
   }
   return 0;
 }

@@ -39,8 +39,7 @@ static int write_eval(FILE *f, cli_format fmt, void *ctx) {
     return -1;
   }
   if (out_end(&w) != 0) {
-    cli_error("eval: write error");
-    return -1;
+    return CLI_DATA_WRITE_ERROR;
   }
   return 0;
 }

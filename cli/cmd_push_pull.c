@@ -119,8 +119,7 @@ static int write_pp(FILE *f, cli_format fmt, void *ctx) {
     }
   }
   if (out_end(&w) != 0) {
-    cli_error("push-pull: write error");
-    return -1;
+    return CLI_DATA_WRITE_ERROR;
   }
   return 0;
 }

@@ -44,10 +44,12 @@ static void usage(FILE *f) {
         "  --track-velocity V   velocity controller: torque from the inverse dynamics,\n"
         "                       clamped into the feasible torque range\n"
         "  --gain K             controller gain, a_cmd = K (V - v) (1/s, default 5)\n"
-        "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12)\n"
+        "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12; rtol in [1e-14, 1),\n"
+        "                       atol >= 1e-30)\n"
         "  --on-violation W     stop|continue at a constraint violation (default continue)\n"
         "  --max-events N       give up after N events (default 10000)\n\n"
-        "Inputs are constant (--theta --phi --torque) unless --profile or --track-velocity.\n"
+        "Inputs are constant (--theta --phi --torque) unless --profile (which excludes\n"
+        "--theta --phi --torque) or --track-velocity (which excludes --torque).\n"
         "Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,phi,direction,\n"
         "event.  Event rows repeat the state at the event time with `event` set to its kind\n"
         "(start stop reverse floor contact contact_dir tip_front tip_back slip torque\n"
@@ -194,8 +196,7 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
     }
   }
   if (out_end(&w) != 0) {
-    cli_error("simulate: write error");
-    return -1;
+    return CLI_DATA_WRITE_ERROR;
   }
   return 0;
 }
@@ -241,6 +242,18 @@ int cmd_simulate(int argc, char **argv) {
   }
   if (o.track && o.profile_path != NULL) {
     cli_error("simulate: --profile and --track-velocity exclude each other");
+    return CLI_USAGE;
+  }
+  if (o.track && c.torque_given) {
+    cli_error("simulate: --torque and --track-velocity exclude each other (the controller sets the torque)");
+    return CLI_USAGE;
+  }
+  if (o.profile_path != NULL && (c.theta_given || c.phi_given || c.torque_given)) {
+    cli_error("simulate: --%s and --profile exclude each other (the profile gives torque, theta and phi)",
+              c.theta_given ? "theta" : c.phi_given ? "phi" : "torque");
+    return CLI_USAGE;
+  }
+  if (o.profile_path != NULL && cli_check_input(&c, "--profile", o.profile_path) != CLI_OK) {
     return CLI_USAGE;
   }
   cli_profile prof;

@@ -28,7 +28,11 @@ static void usage(FILE *f) {
         "                             invalid, a_min, a_max, and the largest feasible a with\n"
         "                             its axis values (no plot)\n\n"
         "Columns: the axes, then a,F_Lx,F_Ly,F_Ox,F_Oy,x_p,feasible,flag_bits,flags\n"
-        "(feasible = 1 when no constraint is violated).  The plot is a heat map of a and of\n"
+        "(feasible = 1 when no constraint is violated).  At points with no physical solution\n"
+        "(flags geometry, ill_posed, input, params or numeric) the result fields are empty\n"
+        "in CSV and null in JSON; the axes, flags, flag_bits and feasible (0) are kept.\n"
+        "At most 1e8 grid points; |theta|, |phi| <= 4096 rad and |torque| <= 1e6 N*m\n"
+        "(beyond: exit 2).  The plot is a heat map of a and of\n"
         "feasibility for two axes, curves for one.  A progress bar is drawn on stderr when it\n"
         "is a terminal and the grid has more than a million points.\n\n",
         f);
@@ -123,6 +127,12 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
   cli_state_cells(st, state, flagbuf, sizeof flagbuf);
   size_t n = 0;
   for (size_t a = 0; a < j->spec.naxes; ++a) cells[n++] = (out_cell){vals[a], NULL};
+  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
+    /* no physical solution here: blank numbers, keep flags/flag_bits/feasible */
+    for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) {
+      if (i != 11 && i != 12 && i != 13) state[i].text = OUT_BLANK;
+    }
+  }
   if (j->all) {
     for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) cells[n++] = state[i];
   } else {
@@ -150,8 +160,7 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
     return -1;
   }
   if (out_end(&j->w) != 0) {
-    cli_error("sweep: write error");
-    return -1;
+    return CLI_DATA_WRITE_ERROR;
   }
   clock_gettime(CLOCK_MONOTONIC, &t1);
   if (j->c->verbose) {
@@ -259,8 +268,7 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   out_writer w;
   out_begin(&w, f, fmt, cols, 9, 1);
   if (out_row(&w, cells) != 0 || out_end(&w) != 0) {
-    cli_error("sweep: write error");
-    return -1;
+    return CLI_DATA_WRITE_ERROR;
   }
   if (j->c->verbose) {
     double sec = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);

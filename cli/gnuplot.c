@@ -2,6 +2,7 @@
 #include "gnuplot.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <spawn.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,15 +23,46 @@ void gp_quote(FILE *f, const char *s) {
   fputc('\'', f);
 }
 
-int gp_run(const char *script, char *err, size_t errlen) {
+/* Copy what gnuplot printed (captured in f) to stderr. */
+static void show_captured(FILE *f, const char *prog) {
+  if (f == NULL || fseek(f, 0L, SEEK_SET) != 0) {
+    return;
+  }
+  char line[1024];
+  while (fgets(line, sizeof line, f) != NULL) {
+    fprintf(stderr, CLI_PROG ": %s: %s", prog, line);
+    size_t n = strlen(line);
+    if (n > 0 && line[n - 1] != '\n') fputc('\n', stderr);
+  }
+}
+
+int gp_run(const char *script, int verbose, char *err, size_t errlen) {
   const char *prog = getenv("SPARKY_DYN_GNUPLOT");
   if (prog == NULL || prog[0] == '\0') {
     prog = "gnuplot";
   }
   char *argv[3] = {(char *)prog, (char *)script, NULL};
+  /* gnuplot's stdout and stderr go to an anonymous temporary file: its
+   * warnings are noise unless it fails (or --verbose), and stdout carries
+   * our data only. */
+  FILE *cap = tmpfile();
+  if (cap == NULL) {
+    snprintf(err, errlen, "cannot create a temporary file for gnuplot's messages: %s", strerror(errno));
+    return -1;
+  }
+  posix_spawn_file_actions_t fa;
+  if (posix_spawn_file_actions_init(&fa) != 0 ||
+      posix_spawn_file_actions_adddup2(&fa, fileno(cap), STDOUT_FILENO) != 0 ||
+      posix_spawn_file_actions_adddup2(&fa, fileno(cap), STDERR_FILENO) != 0) {
+    snprintf(err, errlen, "cannot set up gnuplot's output");
+    fclose(cap);
+    return -1;
+  }
   pid_t pid;
-  int rc = posix_spawnp(&pid, prog, NULL, NULL, argv, environ);
+  int rc = posix_spawnp(&pid, prog, &fa, NULL, argv, environ);
+  posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) {
+    fclose(cap);
     if (rc == ENOENT) {
       snprintf(err, errlen, "gnuplot not found ('%s' is not on PATH); install gnuplot (Debian: apt-get install gnuplot-nox) or drop --plot", prog);
     } else {
@@ -42,14 +74,20 @@ int gp_run(const char *script, char *err, size_t errlen) {
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) {
       snprintf(err, errlen, "waiting for %s: %s", prog, strerror(errno));
+      fclose(cap);
       return -1;
     }
   }
+  int failed = !WIFEXITED(status) || WEXITSTATUS(status) != 0;
+  if (failed || verbose) {
+    show_captured(cap, prog);
+  }
+  fclose(cap); /* read only: nothing to lose */
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
     snprintf(err, errlen, "gnuplot not found ('%s' could not be run); install gnuplot (Debian: gnuplot-nox)", prog);
     return -1;
   }
-  if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) {
+  if (failed) {
     snprintf(err, errlen, "%s failed on %s (status %d)", prog, script, WIFEXITED(status) ? WEXITSTATUS(status) : -1);
     return -1;
   }
@@ -74,155 +112,214 @@ static void script_header(FILE *f, const char *image, const char *kind) {
   fputs("\nset datafile separator ','\nset key outside right top\nset grid\n", f);
 }
 
-static int write_script(const char *path, const char *image, const char *data, cli_plot_fn plot, void *ctx) {
+/* Render into a pending temporary image (img): temporary script,
+ * gnuplot, checks.  The image is renamed by the caller. */
+static int render(const char *image, const char *data, cli_plot_fn plot, void *ctx, int verbose, atomic_file *img) {
   char err[8192];
-  atomic_file af;
-  if (atomic_open(&af, path, err, sizeof err) != 0) {
-    cli_error("%s", err);
+  if (atomic_open(img, image, err, sizeof err) != 0) {
+    cli_error("--plot %s", err);
     return CLI_RUNTIME;
   }
-  script_header(af.f, image, image);
-  plot(af.f, data, ctx);
-  fputs("unset output\n", af.f);
-  if (atomic_commit(&af, err, sizeof err) != 0) {
-    cli_error("%s", err);
+  if (img->direct) {
+    atomic_abort(img);
+    cli_error("--plot %s: not a regular file", image);
     return CLI_RUNTIME;
   }
-  return CLI_OK;
-}
-
-static int write_data(const char *path, cli_format fmt, cli_data_fn data, void *ctx) {
-  char err[8192];
-  atomic_file af;
-  if (atomic_open(&af, path, err, sizeof err) != 0) {
-    cli_error("%s", err);
+  if (fclose(img->f) != 0) { /* gnuplot writes the temporary image itself */
+    img->f = NULL;
+    cli_error("--plot %s: %s", image, strerror(errno));
+    atomic_abort(img);
     return CLI_RUNTIME;
   }
-  if (data(af.f, fmt, ctx) != 0) {
-    atomic_abort(&af);
-    return CLI_RUNTIME;
-  }
-  if (atomic_commit(&af, err, sizeof err) != 0) {
-    cli_error("%s", err);
-    return CLI_RUNTIME;
-  }
-  return CLI_OK;
-}
-
-/* Render: temporary script and image, gnuplot, then rename the image. */
-static int render(const char *image, const char *data, cli_plot_fn plot, void *ctx) {
-  char err[8192];
-  atomic_file img, gp;
-  if (atomic_open(&img, image, err, sizeof err) != 0) {
-    cli_error("%s", err);
-    return CLI_RUNTIME;
-  }
-  fclose(img.f); /* gnuplot writes the temporary image itself */
-  img.f = NULL;
+  img->f = NULL;
   char script[4200];
-  snprintf(script, sizeof script, "%s.gp", image);
+  snprintf(script, sizeof script, "%s.gp", img->target);
+  atomic_file gp;
   if (atomic_open(&gp, script, err, sizeof err) != 0) {
     cli_error("%s", err);
-    atomic_abort(&img);
+    atomic_abort(img);
     return CLI_RUNTIME;
   }
-  script_header(gp.f, img.tmp, image);
+  script_header(gp.f, img->tmp, image);
   plot(gp.f, data, ctx);
   fputs("unset output\n", gp.f);
-  int bad = fflush(gp.f) != 0 || ferror(gp.f);
-  fclose(gp.f);
-  gp.f = NULL;
-  if (bad) {
-    cli_error("%s: write error", gp.tmp);
-    atomic_abort(&gp);
-    atomic_abort(&img);
+  if (atomic_finish(&gp, err, sizeof err) != 0) {
+    cli_error("%s", err);
+    atomic_abort(img);
     return CLI_RUNTIME;
   }
-  int rc = gp_run(gp.tmp, err, sizeof err);
+  int rc = gp_run(gp.tmp, verbose, err, sizeof err);
   atomic_abort(&gp); /* removes the temporary script */
   if (rc != 0) {
     cli_error("--plot %s: %s", image, err);
-    atomic_abort(&img);
+    atomic_abort(img);
     return CLI_RUNTIME;
   }
   struct stat st;
-  if (stat(img.tmp, &st) != 0 || st.st_size == 0) {
+  if (stat(img->tmp, &st) != 0 || st.st_size == 0) {
     cli_error("--plot %s: gnuplot wrote no image", image);
-    atomic_abort(&img);
+    atomic_abort(img);
     return CLI_RUNTIME;
   }
-  if (rename(img.tmp, image) != 0) {
-    cli_error("--plot %s: cannot rename into place: %s", image, strerror(errno));
-    atomic_abort(&img);
+  int fd = open(img->tmp, O_RDONLY | O_CLOEXEC);
+  int synced = fd >= 0 && fsync(fd) == 0;
+  int saved = errno;
+  if (fd >= 0 && close(fd) != 0 && synced) {
+    synced = 0;
+    saved = errno;
+  }
+  if (!synced) {
+    cli_error("--plot %s: cannot sync the image: %s", image, strerror(saved));
+    atomic_abort(img);
     return CLI_RUNTIME;
   }
-  atomic_release(&img); /* renamed: forget the temporary name */
   return CLI_OK;
 }
 
+/* Name derived from a script name: FILE.gp -> FILE.suffix. */
+static void derived(char *out, size_t len, const char *gp, const char *suffix) {
+  snprintf(out, len, "%s", gp);
+  size_t n = strlen(out);
+  if (n > 3 && strcmp(out + n - 3, ".gp") == 0) {
+    out[n - 3] = '\0';
+  }
+  strncat(out, suffix, len - strlen(out) - 1);
+}
+
+/* Write data into a pending atomic file (finished, not yet renamed). */
+static int data_file(atomic_file *af, const char *path, cli_format fmt, cli_data_fn data, void *ctx) {
+  char err[8192];
+  if (atomic_open(af, path, err, sizeof err) != 0) {
+    cli_error("%s", err);
+    return CLI_RUNTIME;
+  }
+  errno = 0;
+  int rc = data(af->f, fmt, ctx);
+  if (rc != 0) {
+    int saved = errno != 0 ? errno : EIO;
+    if (rc == CLI_DATA_WRITE_ERROR) {
+      cli_error("%s: write error: %s", path, strerror(saved));
+    }
+    atomic_abort(af);
+    return CLI_RUNTIME;
+  }
+  if (atomic_finish(af, err, sizeof err) != 0) {
+    cli_error("%s", err);
+    return CLI_RUNTIME;
+  }
+  return CLI_OK;
+}
+
+enum { F_OUT, F_DATA, F_SCRIPT, F_IMAGE, F_COUNT };
+
 int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot, void *plot_ctx) {
-  FILE *dest = stdout;
+  atomic_file af[F_COUNT];
+  int used[F_COUNT] = {0, 0, 0, 0};
+  int keep_data = 1; /* 0: the CSV copy is a temporary file for --plot alone */
   cli_format fmt = c->format;
   int rc = CLI_OK;
+  char err[8192];
+  int want_plot = plot != NULL && (c->gnuplot != NULL || c->plot != NULL);
+
   if (c->output != NULL) {
     if (fmt == CLI_FMT_AUTO) {
       fmt = CLI_FMT_CSV;
     }
-    rc = write_data(c->output, fmt, data, data_ctx);
+    rc = data_file(&af[F_OUT], c->output, fmt, data, data_ctx);
+    if (rc != CLI_OK) goto fail;
+    used[F_OUT] = 1;
   } else {
-    fmt = cli_resolve_format(fmt, dest);
-    if (data(dest, fmt, data_ctx) != 0) {
-      return CLI_RUNTIME;
-    }
-    if (fflush(dest) != 0 || ferror(dest)) {
-      cli_error("write error on standard output");
-      return CLI_RUNTIME;
-    }
+    fmt = cli_resolve_format(fmt, stdout);
   }
-  if (rc != CLI_OK || plot == NULL || (c->gnuplot == NULL && c->plot == NULL)) {
-    return rc;
-  }
-  /* The CSV file the plot reads. */
-  char data_path[4200];
-  int temp_data = 0;
-  if (c->output != NULL && fmt == CLI_FMT_CSV) {
-    snprintf(data_path, sizeof data_path, "%s", c->output);
-  } else if (c->gnuplot != NULL) {
-    snprintf(data_path, sizeof data_path, "%s", c->gnuplot);
-    size_t len = strlen(data_path);
-    if (len > 3 && strcmp(data_path + len - 3, ".gp") == 0) {
-      data_path[len - 3] = '\0';
-    }
-    strncat(data_path, ".csv", sizeof data_path - strlen(data_path) - 1);
-  } else {
-    snprintf(data_path, sizeof data_path, "%s.data.csv", c->plot);
-    temp_data = 1;
-  }
-  if (!(c->output != NULL && fmt == CLI_FMT_CSV)) {
-    rc = write_data(data_path, CLI_FMT_CSV, data, data_ctx);
-    if (rc != CLI_OK) {
-      return rc;
-    }
-  }
-  if (c->gnuplot != NULL) {
-    char image[4200];
-    if (c->plot != NULL) {
-      snprintf(image, sizeof image, "%s", c->plot);
+  if (want_plot) {
+    /* The CSV file the plot reads: now (read_path) and in the saved script
+     * (final_path). */
+    char final_path[4200];
+    const char *read_path;
+    if (c->output != NULL && fmt == CLI_FMT_CSV && !af[F_OUT].direct) {
+      snprintf(final_path, sizeof final_path, "%s", c->output);
+      read_path = af[F_OUT].tmp;
     } else {
-      snprintf(image, sizeof image, "%s", c->gnuplot);
-      size_t len = strlen(image);
-      if (len > 3 && strcmp(image + len - 3, ".gp") == 0) {
-        image[len - 3] = '\0';
+      if (c->gnuplot != NULL) {
+        derived(final_path, sizeof final_path, c->gnuplot, ".csv");
+      } else {
+        snprintf(final_path, sizeof final_path, "%s.data.csv", c->plot);
+        keep_data = 0;
       }
-      strncat(image, ".png", sizeof image - strlen(image) - 1);
+      rc = data_file(&af[F_DATA], final_path, CLI_FMT_CSV, data, data_ctx);
+      if (rc != CLI_OK) goto fail;
+      used[F_DATA] = 1;
+      if (af[F_DATA].direct) {
+        cli_error("%s: the plot's data file must be a regular file", final_path);
+        rc = CLI_RUNTIME;
+        goto fail;
+      }
+      read_path = af[F_DATA].tmp;
     }
-    rc = write_script(c->gnuplot, image, data_path, plot, plot_ctx);
+    if (c->gnuplot != NULL) {
+      char image[4200];
+      if (c->plot != NULL) {
+        snprintf(image, sizeof image, "%s", c->plot);
+      } else {
+        derived(image, sizeof image, c->gnuplot, ".png");
+      }
+      if (atomic_open(&af[F_SCRIPT], c->gnuplot, err, sizeof err) != 0) {
+        cli_error("--gnuplot %s", err);
+        rc = CLI_RUNTIME;
+        goto fail;
+      }
+      used[F_SCRIPT] = 1;
+      script_header(af[F_SCRIPT].f, image, image);
+      plot(af[F_SCRIPT].f, final_path, plot_ctx);
+      fputs("unset output\n", af[F_SCRIPT].f);
+      if (atomic_finish(&af[F_SCRIPT], err, sizeof err) != 0) {
+        cli_error("%s", err);
+        rc = CLI_RUNTIME;
+        goto fail;
+      }
+    }
+    if (c->plot != NULL) {
+      rc = render(c->plot, read_path, plot, plot_ctx, c->verbose, &af[F_IMAGE]);
+      if (rc != CLI_OK) goto fail;
+      used[F_IMAGE] = 1;
+    }
   }
-  if (rc == CLI_OK && c->plot != NULL) {
-    rc = render(c->plot, data_path, plot, plot_ctx);
+  if (c->output == NULL) {
+    /* Last: once on stdout the data cannot be taken back. */
+    errno = 0;
+    int drc = data(stdout, fmt, data_ctx);
+    int saved = errno != 0 ? errno : EIO;
+    if (drc == 0 && (fflush(stdout) != 0 || ferror(stdout))) {
+      drc = CLI_DATA_WRITE_ERROR;
+      saved = errno != 0 ? errno : EIO;
+    }
+    if (drc != 0) {
+      if (drc == CLI_DATA_WRITE_ERROR) {
+        cli_error("standard output: write error: %s", strerror(saved));
+      }
+      rc = CLI_RUNTIME;
+      goto fail;
+    }
   }
-  if (temp_data) {
-    unlink(data_path);
+  for (int i = 0; i < F_COUNT; ++i) {
+    if (!used[i]) continue;
+    if (i == F_DATA && !keep_data) {
+      atomic_abort(&af[i]);
+      used[i] = 0;
+      continue;
+    }
+    if (atomic_install(&af[i], err, sizeof err) != 0) {
+      cli_error("%s", err);
+      used[i] = 0;
+      rc = CLI_RUNTIME;
+      goto fail;
+    }
+    used[i] = 0;
   }
-  return rc;
+  return CLI_OK;
+fail:
+  for (int i = 0; i < F_COUNT; ++i) {
+    if (used[i]) atomic_abort(&af[i]);
+  }
+  return rc == CLI_OK ? CLI_RUNTIME : rc;
 }

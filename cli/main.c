@@ -1,4 +1,5 @@
 /* main.c - sparky-dyn: dispatch to the subcommands. */
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -37,32 +38,44 @@ static void usage(FILE *f) {
         f);
 }
 
+/* Every exit path goes through here: data lost on stdout (a full disk, a
+ * closed pipe) is a failure, also for --help and --version. */
+static int finish(int rc) {
+  errno = 0;
+  int bad = fflush(stdout) != 0 || ferror(stdout);
+  int saved = errno != 0 ? errno : EIO;
+  if (fclose(stdout) != 0 && !bad) {
+    bad = 1;
+    saved = errno != 0 ? errno : EIO;
+  }
+  if (bad && rc == CLI_OK) {
+    cli_error("standard output: write error: %s", strerror(saved));
+    rc = CLI_RUNTIME;
+  }
+  atomic_cleanup_all();
+  return rc;
+}
+
 int main(int argc, char **argv) {
   atomic_install_signal_cleanup();
   if (argc < 2) {
     usage(stderr);
-    return CLI_USAGE;
+    return finish(CLI_USAGE);
   }
   const char *cmd = argv[1];
   if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
     usage(stdout);
-    return CLI_OK;
+    return finish(CLI_OK);
   }
   if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) {
     printf(CLI_PROG " %s (libsparky %s, %s)\n", SPARKY_VERSION_STRING, SPARKY_VERSION_STRING, ode_version());
-    return CLI_OK;
+    return finish(CLI_OK);
   }
   for (size_t i = 0; i < sizeof subs / sizeof subs[0]; ++i) {
     if (strcmp(cmd, subs[i].name) == 0) {
-      int rc = subs[i].run(argc - 1, argv + 1);
-      if (fflush(stdout) != 0 && rc == CLI_OK) {
-        cli_error("write error on standard output");
-        rc = CLI_RUNTIME;
-      }
-      atomic_cleanup_all();
-      return rc;
+      return finish(subs[i].run(argc - 1, argv + 1));
     }
   }
   cli_error("unknown subcommand '%s' (try " CLI_PROG " --help)", cmd);
-  return CLI_USAGE;
+  return finish(CLI_USAGE);
 }

@@ -1,10 +1,13 @@
 /* options.c - the options every subcommand shares (see cli.h). */
 #include <getopt.h>
+#include <limits.h>
+#include <sys/stat.h>
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
+#include "atomic.h"
 #include "cli.h"
 #include "paramfile.h"
 #include "parse.h"
@@ -120,15 +123,68 @@ static int number_opt(const cli_common *c, const char *opt, const char *arg, dou
   return CLI_OK;
 }
 
+/* The last --set of key idx, or -1. */
+static long set_of_key(const cli_common *c, size_t idx) {
+  long found = -1;
+  size_t klen = strlen(cli_param_keys[idx]);
+  for (size_t i = 0; i < c->nsets; ++i) {
+    if (strncmp(c->sets[i], cli_param_keys[idx], klen) == 0 && c->sets[i][klen] == '=') found = (long)i;
+  }
+  return found;
+}
+
+static size_t key_index(const char *k) {
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
+    if (strcmp(cli_param_keys[i], k) == 0) return i;
+  }
+  return CLI_PARAM_COUNT;
+}
+
+/* An invalid parameter set: name the key and where it was given. */
+static void explain_invalid(const cli_common *c, const int lines[CLI_PARAM_COUNT], sparky_error e) {
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
+    char reason[512];
+    if (cli_param_key_check(&c->params, i, reason, sizeof reason) == 0) continue;
+    long s = set_of_key(c, i);
+    size_t l_L = key_index("l_L"), e_y = key_index("e_y");
+    if (s < 0 && i == l_L && set_of_key(c, e_y) >= 0) {
+      s = set_of_key(c, e_y); /* l_L from the file, made invalid by --set e_y */
+    }
+    if (s >= 0) {
+      cli_error("%s: --set %s: %s", c->sub, c->sets[s], reason);
+    } else {
+      cli_error("%s: %s:%d: key '%s': %s", c->sub, c->params_used, lines[i], cli_param_keys[i], reason);
+    }
+    return;
+  }
+  cli_error("%s: %s%s: invalid parameters: %s", c->sub, c->params_used, c->nsets > 0 ? " with --set" : "",
+            sparky_error_name(e));
+}
+
 static int load_params(cli_common *c) {
   char err[8192];
+  for (size_t i = 0; i < c->nsets; ++i) {
+    const char *eq = strchr(c->sets[i], '=');
+    size_t klen = eq != NULL ? (size_t)(eq - c->sets[i]) : strlen(c->sets[i]);
+    for (size_t k = 0; k < i; ++k) {
+      if (strncmp(c->sets[k], c->sets[i], klen) == 0 && c->sets[k][klen] == '=' && eq != NULL) {
+        cli_error("%s: --set %s: key '%.*s' already set by --set %s", c->sub, c->sets[i], (int)klen, c->sets[i],
+                  c->sets[k]);
+        return CLI_USAGE;
+      }
+    }
+  }
   if (c->params_path != NULL) {
     snprintf(c->params_used, sizeof c->params_used, "%s", c->params_path);
   } else if (cli_params_default_path(c->params_used, sizeof c->params_used, err, sizeof err) != 0) {
     cli_error("%s: %s", c->sub, err);
     return CLI_USAGE;
   }
-  if (cli_params_load(c->params_used, &c->params, err, sizeof err) != 0) {
+  if (c->verbose) {
+    fprintf(stderr, CLI_PROG ": %s: parameters from %s\n", c->sub, c->params_used);
+  }
+  int lines[CLI_PARAM_COUNT];
+  if (cli_params_load_lines(c->params_used, &c->params, lines, err, sizeof err) != 0) {
     cli_error("%s: %s", c->sub, err);
     return CLI_USAGE;
   }
@@ -140,9 +196,127 @@ static int load_params(cli_common *c) {
   }
   sparky_error e = sparky_params_validate(&c->params);
   if (e != SPARKY_OK) {
-    cli_error("%s: %s%s: invalid parameters: %s", c->sub, c->params_used, c->nsets > 0 ? " with --set" : "",
-              sparky_error_name(e));
+    explain_invalid(c, lines, e);
     return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+/* Canonical name of a path that may not exist yet. */
+static int canonical(const char *path, char *out, size_t len) {
+  char *r = realpath(path, NULL);
+  if (r != NULL) {
+    int ok = (size_t)snprintf(out, len, "%s", r) < len;
+    free(r);
+    return ok ? 0 : -1;
+  }
+  char dir[4096];
+  const char *slash = strrchr(path, '/');
+  const char *base = slash != NULL ? slash + 1 : path;
+  if (slash == NULL) {
+    snprintf(dir, sizeof dir, ".");
+  } else if (slash == path) {
+    snprintf(dir, sizeof dir, "/");
+  } else {
+    snprintf(dir, sizeof dir, "%.*s", (int)(slash - path), path);
+  }
+  r = realpath(dir, NULL);
+  if (r == NULL) {
+    return -1;
+  }
+  int ok = (size_t)snprintf(out, len, "%s/%s", strcmp(r, "/") == 0 ? "" : r, base) < len;
+  free(r);
+  return ok ? 0 : -1;
+}
+
+int cli_same_file(const char *a, const char *b) {
+  struct stat sa, sb;
+  if (stat(a, &sa) == 0 && stat(b, &sb) == 0) {
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  }
+  char ca[4200], cb[4200];
+  if (canonical(a, ca, sizeof ca) != 0 || canonical(b, cb, sizeof cb) != 0) {
+    return strcmp(a, b) == 0;
+  }
+  return strcmp(ca, cb) == 0;
+}
+
+/* The output files of c (option name and path), derived ones included. */
+typedef struct out_name {
+  const char *opt;
+  char path[4200];
+} out_name;
+
+static size_t output_names(const cli_common *c, out_name *o) {
+  size_t n = 0;
+  if (c->output != NULL) {
+    o[n].opt = "--output";
+    snprintf(o[n++].path, sizeof o[0].path, "%s", c->output);
+  }
+  if (c->gnuplot != NULL) {
+    o[n].opt = "--gnuplot";
+    snprintf(o[n++].path, sizeof o[0].path, "%s", c->gnuplot);
+  }
+  if (c->plot != NULL) {
+    o[n].opt = "--plot";
+    snprintf(o[n++].path, sizeof o[0].path, "%s", c->plot);
+  }
+  int data_in_output = c->output != NULL && (c->format == CLI_FMT_AUTO || c->format == CLI_FMT_CSV);
+  if (c->gnuplot != NULL) {
+    char base[4200];
+    snprintf(base, sizeof base, "%s", c->gnuplot);
+    size_t len = strlen(base);
+    if (len > 3 && strcmp(base + len - 3, ".gp") == 0) base[len - 3] = '\0';
+    if (!data_in_output) {
+      o[n].opt = "--gnuplot's data file";
+      snprintf(o[n++].path, sizeof o[0].path, "%s.csv", base);
+    }
+    if (c->plot == NULL) {
+      o[n].opt = "--gnuplot's image";
+      snprintf(o[n++].path, sizeof o[0].path, "%s.png", base);
+    }
+  } else if (c->plot != NULL && !data_in_output) {
+    o[n].opt = "--plot's data file";
+    snprintf(o[n++].path, sizeof o[0].path, "%s.data.csv", c->plot);
+  }
+  return n;
+}
+
+int cli_check_input(const cli_common *c, const char *opt, const char *path) {
+  out_name o[6];
+  size_t n = output_names(c, o);
+  for (size_t i = 0; i < n; ++i) {
+    if (cli_same_file(path, o[i].path)) {
+      cli_error("%s: %s %s is also %s: it would be overwritten", c->sub, opt, path, o[i].opt);
+      return CLI_USAGE;
+    }
+  }
+  return CLI_OK;
+}
+
+/* Before anything is computed: every output can be written, and they are
+ * different files. */
+static int check_outputs(const cli_common *c) {
+  out_name o[6];
+  size_t n = output_names(c, o);
+  for (size_t i = 0; i < n; ++i) {
+    char resolved[4096], err[8192];
+    atomic_kind k = atomic_classify(o[i].path, resolved, sizeof resolved, err, sizeof err);
+    if (k == ATOMIC_REFUSED) {
+      cli_error("%s: %s %s", c->sub, o[i].opt, err);
+      return CLI_USAGE;
+    }
+    if (k == ATOMIC_DIRECT && strcmp(o[i].opt, "--output") != 0) {
+      cli_error("%s: %s %s: must be a regular file (only --output may be a device or FIFO)", c->sub, o[i].opt,
+                o[i].path);
+      return CLI_USAGE;
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (cli_same_file(o[i].path, o[j].path)) {
+        cli_error("%s: %s %s and %s %s are the same file", c->sub, o[j].opt, o[j].path, o[i].opt, o[i].path);
+        return CLI_USAGE;
+      }
+    }
   }
   return CLI_OK;
 }
@@ -207,18 +381,21 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
       double v = 0.0;
       if (number_opt(c, "theta", arg, &v) != CLI_OK) return CLI_USAGE;
       c->in.theta_rad = v;
+      c->theta_given = 1;
       break;
     }
     case OPT_PHI: {
       double v = 0.0;
       if (number_opt(c, "phi", arg, &v) != CLI_OK) return CLI_USAGE;
       c->in.phi_rad = v;
+      c->phi_given = 1;
       break;
     }
     case OPT_TORQUE: {
       double v = 0.0;
       if (number_opt(c, "torque", arg, &v) != CLI_OK) return CLI_USAGE;
       c->in.torque_Nm = v;
+      c->torque_given = 1;
       break;
     }
     case OPT_DIRECTION:
@@ -267,6 +444,18 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   if (c->help) {
     return CLI_OK;
   }
+  if (c->quiet && c->verbose) {
+    cli_error("%s: -q/--quiet and -v/--verbose exclude each other", c->sub);
+    return CLI_USAGE;
+  }
+  if (c->output != NULL && c->output[0] == '\0') {
+    cli_error("%s: -o/--output: empty file name", c->sub);
+    return CLI_USAGE;
+  }
+  if (c->gnuplot != NULL && c->gnuplot[0] == '\0') {
+    cli_error("%s: --gnuplot: empty file name", c->sub);
+    return CLI_USAGE;
+  }
   if (c->plot != NULL) {
     size_t len = strlen(c->plot);
     if (!(len > 4 && (strcmp(c->plot + len - 4, ".png") == 0 || strcmp(c->plot + len - 4, ".svg") == 0))) {
@@ -274,7 +463,14 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
       return CLI_USAGE;
     }
   }
-  return load_params(c);
+  if (check_outputs(c) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  int rc = load_params(c);
+  if (rc != CLI_OK) {
+    return rc;
+  }
+  return cli_check_input(c, "--params", c->params_used);
 }
 
 void cli_print_common_help(FILE *f, unsigned accept) {

@@ -31,7 +31,7 @@ static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *
     }
     if (i > 0) line[used++] = ',';
     if (!cols[i].is_text) {
-      used += fmt17(line + used, cells[i].num);
+      if (cells[i].text == NULL) used += fmt17(line + used, cells[i].num);
       continue;
     }
     const char *t = cells[i].text != NULL ? cells[i].text : "";
@@ -132,7 +132,7 @@ void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size
 
 int out_row(out_writer *w, const out_cell *cells) {
   for (size_t i = 0; i < w->ncols; ++i) {
-    if (!w->cols[i].is_text && !isfinite(cells[i].num)) {
+    if (!w->cols[i].is_text && cells[i].text == NULL && !isfinite(cells[i].num)) {
       return -1;
     }
   }
@@ -150,6 +150,8 @@ int out_row(out_writer *w, const out_cell *cells) {
       fputs(": ", f);
       if (w->cols[i].is_text) {
         json_text(f, cells[i].text != NULL ? cells[i].text : "");
+      } else if (cells[i].text != NULL) {
+        fputs("null", f);
       } else {
         out_format_double(buf, sizeof buf, cells[i].num);
         fputs(buf, f);
@@ -162,7 +164,7 @@ int out_row(out_writer *w, const out_cell *cells) {
     if (w->vertical) {
       if (w->nrows > 0) fputc('\n', f);
       for (size_t i = 0; i < w->ncols; ++i) {
-        if (w->cols[i].is_text) {
+        if (w->cols[i].is_text || cells[i].text != NULL) {
           fprintf(f, "%-20s %-24s %s\n", w->cols[i].name, cells[i].text != NULL ? cells[i].text : "",
                   w->cols[i].unit);
         } else {
@@ -173,7 +175,7 @@ int out_row(out_writer *w, const out_cell *cells) {
     }
     for (size_t i = 0; i < w->ncols; ++i) {
       int wd = (int)col_width(&w->cols[i]);
-      if (w->cols[i].is_text) {
+      if (w->cols[i].is_text || cells[i].text != NULL) {
         fprintf(f, "%s%*s", i > 0 ? " " : "", wd, cells[i].text != NULL ? cells[i].text : "");
       } else {
         fprintf(f, "%s%*.6g", i > 0 ? " " : "", wd, cells[i].num);

@@ -10,7 +10,9 @@
  * digits (for reading, not for reading back); a single record (eval) is
  * shown vertically as name / value / unit.
  * A non-finite number is never written as a result: it is an internal error
- * (out_row returns -1 and writes nothing).
+ * (out_row returns -1 and writes nothing).  A number cell may instead be
+ * blank (no meaningful value, e.g. a singular grid point): empty in CSV,
+ * null in JSON, blank in the table.
  */
 #ifndef SPARKY_CLI_OUTPUT_H
 #define SPARKY_CLI_OUTPUT_H
@@ -26,10 +28,15 @@ typedef struct out_col {
   int is_text;      /**< 1: the cell's text is used; 0: its number */
 } out_col;
 
+/** One cell.  Text columns use text (NULL = empty).  Number columns use num,
+ *  unless text is not NULL: then the cell is blank (OUT_BLANK). */
 typedef struct out_cell {
   double num;
   const char *text;
 } out_cell;
+
+/** Text of a blank number cell. */
+#define OUT_BLANK ""
 
 typedef struct out_writer {
   FILE *f;

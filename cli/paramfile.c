@@ -2,6 +2,7 @@
 #include "paramfile.h"
 
 #include <errno.h>
+#include <math.h>
 #include <ini.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -51,27 +52,65 @@ typedef struct load_ctx {
   int line;
   int seen_line[CLI_PARAM_COUNT];
   int failed;
-  int too_long;
   char *err;
   size_t errlen;
 } load_ctx;
 
+/* The key at the start of a raw line, for messages ("?" if none). */
+static void raw_key(const char *line, char *key, size_t len) {
+  while (*line == ' ' || *line == '\t') ++line;
+  size_t n = strcspn(line, " \t=:;#");
+  if (n == 0) {
+    snprintf(key, len, "?");
+    return;
+  }
+  snprintf(key, len, "%.*s", (int)n, line);
+}
+
+/* Lines are read whole here, checked against the documented format and
+ * handed to inih without their comment: inih as packaged also accepts ':' as
+ * the delimiter and ';' comments, and has a fixed line buffer (num). */
 static char *reader(char *str, int num, void *stream) {
   load_ctx *c = stream;
   if (c->failed) {
     return NULL;
   }
-  if (fgets(str, num, c->f) == NULL) {
+  char *line = NULL;
+  size_t cap = 0;
+  ssize_t got = getline(&line, &cap, c->f);
+  if (got < 0) {
+    free(line);
     return NULL;
   }
   ++c->line;
-  size_t len = strlen(str);
-  if (len + 1 == (size_t)num && str[len - 1] != '\n' && !feof(c->f)) {
-    c->too_long = 1;
+  line[strcspn(line, "\r\n")] = '\0';
+  line[strcspn(line, "#")] = '\0'; /* '#' starts a comment anywhere */
+  size_t len = strlen(line);
+  while (len > 0 && (line[len - 1] == ' ' || line[len - 1] == '\t')) line[--len] = '\0';
+  char key[64];
+  raw_key(line, key, sizeof key);
+  const char *bad = NULL;
+  if (strchr(line, ';') != NULL) {
+    bad = "';' is not a comment character (comments start with '#')";
+  } else if (strchr(line, ':') != NULL) {
+    bad = "expected 'key = value' (':' is not a delimiter)";
+  } else if (len > CLI_PARAM_MAX_LINE || len + 2 > (size_t)num) {
     c->failed = 1;
-    snprintf(c->err, c->errlen, "%s:%d: line too long (at most %d characters)", c->path, c->line, num - 3);
+    snprintf(c->err, c->errlen, "%s:%d: line too long (at most %d characters before a '#' comment)", c->path,
+             c->line, CLI_PARAM_MAX_LINE);
+    free(line);
     return NULL;
   }
+  if (bad != NULL) {
+    c->failed = 1;
+    snprintf(c->err, c->errlen, "%s:%d: key '%s': %s", c->path, c->line, key, bad);
+    free(line);
+    return NULL;
+  }
+  memcpy(str, line, len);
+  str[len] = '\n';
+  str[len + 1] = '\0';
+  free(line);
   return str;
 }
 
@@ -115,9 +154,15 @@ static int handler(void *user, const char *section, const char *name, const char
 }
 
 int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen) {
-  /* '#' starts a comment anywhere (after blanks), as in data/sparky.params. */
-  static char inline_prefixes[] = "#;";
-  static char start_prefixes[] = "#;";
+  int lines[CLI_PARAM_COUNT];
+  return cli_params_load_lines(path, p, lines, err, errlen);
+}
+
+int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARAM_COUNT], char *err,
+                          size_t errlen) {
+  /* Comments are removed by the reader; '#' only, in case. */
+  static char inline_prefixes[] = "#";
+  static char start_prefixes[] = "#";
   ini_inline_comment_prefixes = inline_prefixes;
   ini_start_comment_prefixes = start_prefixes;
   ini_allow_inline_comments = true;
@@ -156,10 +201,10 @@ int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen
   }
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     if (c.seen_line[i] == 0) {
-      snprintf(err, errlen, "%s:%d: key '%s' is missing (every key must be given)", path, c.line,
-               cli_param_keys[i]);
+      snprintf(err, errlen, "%s: key '%s' is missing (every key must be given)", path, cli_param_keys[i]);
       return -1;
     }
+    lines[i] = c.seen_line[i];
   }
   return 0;
 }
@@ -195,6 +240,31 @@ int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t e
 
 static int readable(const char *path) { return access(path, R_OK) == 0; }
 
+/* Is the running executable in the build tree's bin directory? */
+static int in_build_tree(const char *exe_dir) {
+#ifdef SPARKY_DYN_BUILDBIN
+  char *a = realpath(exe_dir, NULL);
+  char *b = realpath(SPARKY_DYN_BUILDBIN, NULL);
+  int same = a != NULL && b != NULL && strcmp(a, b) == 0;
+  free(a);
+  free(b);
+  return same;
+#else
+  (void)exe_dir;
+  return 0;
+#endif
+}
+
+static int take(const char *cand, char *out, size_t outlen) {
+  if (!readable(cand)) {
+    return 0;
+  }
+  char *real = realpath(cand, NULL);
+  int ok = real != NULL && (size_t)snprintf(out, outlen, "%s", real) < outlen;
+  free(real);
+  return ok;
+}
+
 int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen) {
   const char *env = getenv("SPARKY_DYN_PARAMS");
   if (env != NULL && env[0] != '\0') {
@@ -206,23 +276,20 @@ int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen) 
   }
   char exe[4096];
   ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
-  char tried[2 * 4096 + 256];
+  char tried[3 * 4200 + 256];
   tried[0] = '\0';
+  int build_tree = 0;
   if (n > 0) {
     exe[n] = '\0';
     char *slash = strrchr(exe, '/');
     if (slash != NULL) {
       *slash = '\0';
+      build_tree = in_build_tree(exe);
       const char *rel[2] = {"/../../data/sparky.params", "/../share/sparky-dyn/sparky.params"};
       for (int i = 0; i < 2; ++i) {
         char cand[4200];
-        if ((size_t)snprintf(cand, sizeof cand, "%s%s", exe, rel[i]) < sizeof cand && readable(cand)) {
-          char *real = realpath(cand, NULL);
-          int ok = real != NULL && (size_t)snprintf(out, outlen, "%s", real) < outlen;
-          free(real);
-          if (ok) {
-            return 0;
-          }
+        if ((size_t)snprintf(cand, sizeof cand, "%s%s", exe, rel[i]) < sizeof cand && take(cand, out, outlen)) {
+          return 0;
         }
         size_t used = strlen(tried);
         snprintf(tried + used, sizeof tried - used, "%s%s, ", exe, rel[i]);
@@ -230,20 +297,82 @@ int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen) 
     }
   }
   const char *inst = SPARKY_DYN_DATADIR "/sparky.params";
-  if (readable(inst) && (size_t)snprintf(out, outlen, "%s", inst) < outlen) {
+  if (take(inst, out, outlen)) {
     return 0;
   }
+  size_t used = strlen(tried);
+  snprintf(tried + used, sizeof tried - used, "%s", inst);
 #ifdef SPARKY_DYN_SRCDATA
-  /* Last resort: the source tree the binary was built from (a build
-   * directory outside the tree, BUILD=/elsewhere). */
-  const char *src = SPARKY_DYN_SRCDATA "/sparky.params";
-  if (readable(src) && (size_t)snprintf(out, outlen, "%s", src) < outlen) {
-    return 0;
+  /* Only a binary still in the build tree's bin directory (a build
+   * directory outside the source tree, BUILD=/elsewhere) may use the source
+   * tree's file: a copy elsewhere must find its own. */
+  if (build_tree) {
+    const char *src = SPARKY_DYN_SRCDATA "/sparky.params";
+    if (take(src, out, outlen)) {
+      return 0;
+    }
+    used = strlen(tried);
+    snprintf(tried + used, sizeof tried - used, ", %s", src);
   }
 #else
-  const char *src = "(no source tree)";
+  (void)build_tree;
 #endif
-  snprintf(err, errlen, "no default parameter file found (tried %s%s, %s); give --params FILE or set SPARKY_DYN_PARAMS",
-           tried, inst, src);
+  snprintf(err, errlen, "no default parameter file found (tried %s); give --params FILE or set SPARKY_DYN_PARAMS",
+           tried);
   return -1;
+}
+
+/* Each key's own range (sparky.h: SPARKY_VALUE_MIN / SPARKY_VALUE_MAX), and
+ * |l_L| <= e_y/2, eq6_inertia = +-1. */
+int cli_param_key_check(const sparky_params *pc, size_t idx, char *reason, size_t len) {
+  if (idx >= CLI_PARAM_COUNT) {
+    snprintf(reason, len, "no such parameter");
+    return -1;
+  }
+  sparky_params p = *pc;
+  double v = (double)*cli_param_field(&p, cli_param_keys[idx]);
+  const char *k = cli_param_keys[idx];
+  if (!isfinite(v)) {
+    snprintf(reason, len, "%.9g is not finite", v);
+    return -1;
+  }
+  if (strcmp(k, "eq6_inertia") == 0) {
+    if (v != -1.0 && v != 1.0) {
+      snprintf(reason, len, "%.9g is neither -1 nor +1", v);
+      return -1;
+    }
+    return 0;
+  }
+  if (fabs(v) > SPARKY_VALUE_MAX) {
+    snprintf(reason, len, "%.9g exceeds 1e6 in magnitude (SPARKY_VALUE_MAX)", v);
+    return -1;
+  }
+  int friction = strcmp(k, "mu3") == 0 || strcmp(k, "mu_w") == 0 || strcmp(k, "mu_L") == 0;
+  if (friction) {
+    if (v < 0.0) {
+      snprintf(reason, len, "%.9g: a friction coefficient must not be negative", v);
+      return -1;
+    }
+    return 0;
+  }
+  if (strcmp(k, "l_L") == 0) {
+    double half = 0.5 * (double)p.e_y_m;
+    if (isfinite(half) && half > 0.0 && fabs(v) > half) {
+      snprintf(reason, len, "|l_L| = %.9g exceeds e_y/2 = %.9g (the contact point is off the object)", fabs(v),
+               half);
+      return -1;
+    }
+    return 0;
+  }
+  /* the rest must be positive: masses, lengths, g, T_max */
+  if (v <= 0.0) {
+    const char *what = idx <= 2 ? "a mass" : strcmp(k, "g") == 0 ? "g" : strcmp(k, "T_max") == 0 ? "T_max" : "a length";
+    snprintf(reason, len, "%.9g: %s must be positive", v, what);
+    return -1;
+  }
+  if (v < SPARKY_VALUE_MIN) {
+    snprintf(reason, len, "%.9g is below 1e-3 (SPARKY_VALUE_MIN)", v);
+    return -1;
+  }
+  return 0;
 }

@@ -5,8 +5,12 @@
  * as in data/sparky.params: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L
  * T_max eq6_inertia), each with one finite number.  Sections, unknown keys,
  * duplicates, missing values, text where a number belongs, NaN and infinity
- * are errors; the message names the file, the line and the key.  Parsing is
- * done by libinih (Debian's libinih-dev), with '#' and ';' comments.
+ * are errors; the message names the file, the line and the key.  Exactly
+ * the documented format is accepted: `key = value`, '#' starts a comment
+ * anywhere on a line; ':' as a delimiter and ';' comments (which inih itself
+ * would accept) are errors.  A line may hold at most CLI_PARAM_MAX_LINE
+ * characters before its comment (comments may be longer).  Parsing is done
+ * by libinih (Debian's libinih-dev).
  */
 #ifndef SPARKY_CLI_PARAMFILE_H
 #define SPARKY_CLI_PARAMFILE_H
@@ -17,6 +21,11 @@
 
 /** Number of parameter keys. */
 #define CLI_PARAM_COUNT 15
+
+/** Longest line (without its '#' comment) in a parameter file: inih's
+ *  fixed buffer (INI_MAX_LINE = 200 in Debian's build) less the newline and
+ *  terminator, and one spare. */
+#define CLI_PARAM_MAX_LINE 197
 
 /** Key names, in struct order. */
 extern const char *const cli_param_keys[CLI_PARAM_COUNT];
@@ -32,6 +41,16 @@ sparky_real *cli_param_field(sparky_params *p, const char *key);
  *  key) into err and returns -1; *p may be partly written then. */
 int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen);
 
+/** As cli_params_load, and lines[i] = the line on which key i was given. */
+int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARAM_COUNT], char *err,
+                          size_t errlen);
+
+/** Check key idx's own range in p: masses, lengths, g, T_max in
+ *  [SPARKY_VALUE_MIN, SPARKY_VALUE_MAX]; frictions in [0, SPARKY_VALUE_MAX];
+ *  |l_L| <= e_y/2 (and <= 1e6); eq6_inertia -1 or +1.  Returns 0, or -1 with
+ *  the reason (value and rule, e.g. "0.0001 is below 1e-3 ...") in reason. */
+int cli_param_key_check(const sparky_params *p, size_t idx, char *reason, size_t len);
+
 /** Apply one "KEY=VALUE" override.  On failure writes a message into err
  *  and returns -1. */
 int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t errlen);
@@ -40,8 +59,9 @@ int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t e
  *  else, relative to the running executable, ../../data/sparky.params (the
  *  build tree: build/bin/sparky-dyn) and ../share/sparky-dyn/sparky.params
  *  (an installed tree); else SPARKY_DYN_DATADIR/sparky.params (compiled in:
- *  $(PREFIX)/share/sparky-dyn); else SPARKY_DYN_SRCDATA/sparky.params (the
- *  source tree it was built from, compiled in).  Writes the path into out and returns 0, or
+ *  $(PREFIX)/share/sparky-dyn); else, only for a binary still in the build
+ *  tree's bin directory (SPARKY_DYN_BUILDBIN), SPARKY_DYN_SRCDATA/sparky.params
+ *  (the source tree it was built from; a copy elsewhere never uses it).  Writes the path into out and returns 0, or
  *  writes the places tried into err and returns -1. */
 int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen);
 

@@ -210,9 +210,11 @@ static int check_violations(emitter *e, double t, const double *y, int *entered)
 
 static int check_config(const sim_config *c, char *err, size_t errlen) {
   const double vals[] = {c->x0_m, c->v0_mps, c->duration_s, c->dt_out_s, c->rtol, c->atol, c->v_ref_mps, c->gain_per_s};
+  static const char *const names[] = {"--x0", "--v0", "--duration", "--dt-out", "--rtol", "--atol", "--track-velocity",
+                                      "--gain"};
   for (size_t i = 0; i < sizeof vals / sizeof vals[0]; ++i) {
     if (!isfinite(vals[i]) || fabs(vals[i]) > SPARKY_VALUE_MAX) {
-      snprintf(err, errlen, "simulation settings must be finite and at most 1e6 in magnitude");
+      snprintf(err, errlen, "%s %.17g: must be finite and at most 1e6 in magnitude", names[i], vals[i]);
       return -1;
     }
   }
@@ -222,8 +224,12 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
     snprintf(err, errlen, "--duration / --dt-out gives more than %.0f samples", MAX_SAMPLES);
     return -1;
   }
-  if (!(c->rtol > 0.0) || !(c->atol > 0.0) || c->rtol >= 1.0) {
-    snprintf(err, errlen, "--rtol must be in (0, 1) and --atol positive");
+  if (!(c->rtol >= SIM_RTOL_MIN) || c->rtol >= 1.0) {
+    snprintf(err, errlen, "--rtol %.17g: must be in [1e-14, 1) (tighter is beyond double precision)", c->rtol);
+    return -1;
+  }
+  if (!(c->atol >= SIM_ATOL_MIN)) {
+    snprintf(err, errlen, "--atol %.17g: must be at least 1e-30", c->atol);
     return -1;
   }
   if (c->source == SIM_TRACK && !(c->gain_per_s > 0.0)) {

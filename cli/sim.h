@@ -39,6 +39,12 @@
 #include "profile.h"
 #include "sparky/sparky.h"
 
+/** Tightest tolerances accepted (a bad configuration below): a relative
+ *  tolerance under ~100 units of roundoff makes CVODE fail with "too much
+ *  accuracy requested"; the absolute one only matters near x = v = 0. */
+#define SIM_RTOL_MIN 1e-14
+#define SIM_ATOL_MIN 1e-30
+
 typedef enum sim_source { SIM_CONST = 0, SIM_PROFILE, SIM_TRACK } sim_source;
 
 typedef struct sim_config {
@@ -52,7 +58,7 @@ typedef struct sim_config {
   double x0_m, v0_mps;
   double duration_s;           /**< > 0 */
   double dt_out_s;             /**< > 0: sample spacing */
-  double rtol, atol;           /**< CVODE tolerances, > 0 */
+  double rtol, atol;           /**< CVODE tolerances: rtol in [SIM_RTOL_MIN, 1), atol >= SIM_ATOL_MIN */
   int stop_on_violation;       /**< stop at the first constraint violation */
   long max_events;             /**< guard against chattering */
 } sim_config;

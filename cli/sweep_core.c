@@ -1,6 +1,7 @@
 /* sweep_core.c - grid evaluation (sweep_core.h). */
 #include "sweep_core.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -33,6 +34,33 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
     if (target(&p, &in, s->axis[a].name) == NULL) {
       snprintf(err, errlen, "--vary: unknown name '%s' (theta, phi, torque or a parameter key: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
                s->axis[a].name);
+      return -1;
+    }
+  }
+  double total = sweep_points(s);
+  if (total > SWEEP_MAX_POINTS) {
+    snprintf(err, errlen, "--vary: the grid has %.0f points, more than 1e8", total);
+    return -1;
+  }
+  /* Inputs in the documented domain: outside it the library flags INPUT and
+   * the numbers mean nothing. */
+  static const char *const inputs[3] = {"theta", "phi", "torque"};
+  const double fixed[3] = {(double)s->in.theta_rad, (double)s->in.phi_rad, (double)s->in.torque_Nm};
+  for (int k = 0; k < 3; ++k) {
+    double lim = k < 2 ? SPARKY_TRIG_MAX_RAD : SPARKY_VALUE_MAX;
+    const char *unit = k < 2 ? " rad (SPARKY_TRIG_MAX_RAD)" : " N*m (SPARKY_VALUE_MAX)";
+    int varied = 0;
+    for (size_t a = 0; a < s->naxes; ++a) {
+      if (strcmp(s->axis[a].name, inputs[k]) != 0) continue;
+      varied = 1;
+      if (fabs(s->axis[a].start) > lim || fabs(s->axis[a].stop) > lim) {
+        snprintf(err, errlen, "--vary %s=%.17g:%.17g: |%s| must be at most %g%s", inputs[k], s->axis[a].start,
+                 s->axis[a].stop, inputs[k], lim, unit);
+        return -1;
+      }
+    }
+    if (!varied && fabs(fixed[k]) > lim) {
+      snprintf(err, errlen, "--%s %.17g: |%s| must be at most %g%s", inputs[k], fixed[k], inputs[k], lim, unit);
       return -1;
     }
   }

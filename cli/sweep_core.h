@@ -20,9 +20,15 @@ typedef struct sweep_spec {
   size_t naxes; /**< 1 or 2 */
 } sweep_spec;
 
-/** Check the axis names and that every corner of the grid is a valid
- *  parameter set (validity is convex in every key, so the corners suffice).
- *  Returns 0 or -1 with a one-line message. */
+/** Largest grid (points over both axes), as `envelope`. */
+#define SWEEP_MAX_POINTS 1e8
+
+/** Check the axis names, the grid size (at most SWEEP_MAX_POINTS), that the
+ *  inputs stay in the library's domain over the whole grid (|theta|, |phi|
+ *  <= SPARKY_TRIG_MAX_RAD, |torque| <= SPARKY_VALUE_MAX; the fixed inputs
+ *  too) and that every corner of the grid is a valid parameter set (validity
+ *  is convex in every key, so the corners suffice).  Returns 0 or -1 with a
+ *  one-line message. */
 int sweep_check(const sweep_spec *s, char *err, size_t errlen);
 
 /** Called for every grid point in order (axis 0 outer, axis 1 inner) with

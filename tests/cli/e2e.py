@@ -207,10 +207,20 @@ BAD_PARAMS = [
     ("text", "M", "M = heavy\n", [":27:", "'M'", "not a number"]),
     ("nan", "M", "M = nan\n", [":27:", "'M'", "not finite"]),
     ("inf", "M", "M = inf\n", [":27:", "'M'", "not finite"]),
-    ("missing key", "mu_L", "", ["key 'mu_L' is missing"]),
+    ("missing key", "mu_L", "", ["bad.params: key 'mu_L' is missing"]),
     ("no equals", None, "M 20\n", [":28:", "expected 'key = value'"]),
-    ("non-physical", "M", "M = -3\n", ["invalid parameters", "mass must be positive"]),
-    ("non-physical geometry", "l_L", "l_L = 0.5\n", ["invalid parameters", "l_L"]),
+    # invalid values: FILE:LINE: key 'K': reason (defect 3)
+    ("non-physical", "m2", "m2 = -3\n", [":27: key 'm2': ", "must be positive"]),
+    ("too small", "m2", "m2 = 1e-4\n", [":27: key 'm2': ", "below 1e-3"]),
+    ("too large", "M", "M = 2e6\n", [":27: key 'M': ", "exceeds 1e6"]),
+    ("negative friction", "mu_w", "mu_w = -0.5\n", [":27: key 'mu_w': ", "negative"]),
+    ("non-physical geometry", "l_L", "l_L = 0.5\n", [":27: key 'l_L': ", "e_y/2"]),
+    ("eq6_inertia", "eq6_inertia", "eq6_inertia = 0\n", [":27: key 'eq6_inertia': ", "-1 nor +1"]),
+    # only the documented format: key = value, '#' comments (defect 12)
+    ("colon delimiter", "M", "M: 30\n", [":27: key 'M': ", "':'"]),
+    ("semicolon comment", "M", "M = 15 ; c\n", [":27: key 'M': ", "';'"]),
+    ("semicolon line", None, "; a comment\n", [":28:", "';'"]),
+    ("long line", "mu3", "mu3 = 0." + "0" * 250 + "\n", [":27:", "line too long", "197"]),
 ]
 
 
@@ -239,7 +249,7 @@ def expect_usage(args, needles, what, d, out_name="out.csv"):
 def test_bad_input(d):
     for what, drop, extra, needles in BAD_PARAMS:
         p = params_file(d, drop, extra)
-        n = needles if "non-physical" in what else needles + ["bad.params"]
+        n = needles + ["bad.params"]
         expect_usage(["eval", "--params", p], n, "params " + what, d)
         expect_usage(["simulate", "--params", p], n, "simulate params " + what, d)
     expect_usage(["eval", "--params", os.path.join(d, "nonexistent.params")], ["nonexistent.params", "cannot open"],
@@ -249,7 +259,19 @@ def test_bad_input(d):
     expect_usage(["eval", "--set", "M=abc"], ["--set", "'M'", "not a number"], "--set text", d)
     expect_usage(["eval", "--set", "M=nan"], ["'M'", "not finite"], "--set NaN", d)
     expect_usage(["eval", "--set", "M"], ["KEY=VALUE"], "--set without value", d)
-    expect_usage(["eval", "--set", "mu3=-0.1"], ["friction"], "--set non-physical", d)
+    expect_usage(["eval", "--set", "mu3=-0.1"], ["--set mu3=-0.1: ", "friction"], "--set non-physical", d)
+    expect_usage(["eval", "--set", "m2=-3"], ["--set m2=-3: ", "must be positive"], "--set negative mass", d)
+    expect_usage(["eval", "--set", "m2=1e-4"], ["--set m2=1e-4: ", "below 1e-3"], "--set too small", d)
+    rc, out, err = run(["eval", "--set", "m2=1e-4"])
+    check("exceeds" not in err, "--set too small does not say 'exceeds' (%r)" % err.strip())
+    expect_usage(["eval", "--set", "e_y=0.1"], ["--set e_y=0.1: ", "l_L", "e_y/2"], "--set e_y below 2 |l_L|", d)
+    rc, out, err = run(["eval", "--params", params_file(d, "mu_L", "")])
+    check(rc == 2 and not any(":%d:" % i in err for i in range(1, 40)),
+          "missing key: no misleading line number (%r)" % err.strip())
+    # a long comment is fine: the limit is on key = value
+    p = params_file(d, None, "# " + "x" * 400 + "\n")
+    rc, out, err = run(["eval", "--params", p])
+    check(rc == 0 and err == "", "a 400-character comment line is accepted (%r)" % err.strip())
     expect_usage(["eval", "--theta", "abc"], ["--theta", "'abc'", "not a number"], "--theta text", d)
     expect_usage(["eval", "--torque", "nan"], ["--torque", "not finite"], "--torque NaN", d)
     expect_usage(["eval", "--phi", "inf"], ["--phi", "not finite"], "--phi inf", d)
