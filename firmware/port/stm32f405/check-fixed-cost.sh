@@ -40,7 +40,11 @@ brc=$?
 if [ "$brc" -eq 0 ]; then
   ok "$(tail -1 "$out/branchcheck.txt")"
 else
-  grep -E 'BRANCHES|^ +[0-9a-f]+:|NOT FOUND|^branch-check' "$out/branchcheck.txt" | grep -v 'forward jumps' | head -40
+  # The offending functions and their branch instructions only.
+  awk '/^  [^ ]/ { fn = $0; on = 0; if ($0 ~ /NOT FOUND/) print; next }
+       /^    BRANCHES:/ { print fn; on = 1; next }
+       /^    forward jumps/ { on = 0; next }
+       on { print } /^branch-check/ { print }' "$out/branchcheck.txt" | head -40
   bad "hot path has data-dependent branches (full listing: $out/branchcheck.txt)"
 fi
 

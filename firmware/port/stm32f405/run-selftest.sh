@@ -10,6 +10,8 @@
 # MCU) or a return from main ends qemu early.  It passes when qemu is still
 # running at the end, and qemu's log of accesses to unmodelled devices shows the
 # bounded CAN set-up and the tick loop reading the DWT cycle counter.
+# What qemu cannot show is printed by the image as "check NOT TESTED" and
+# counted apart, never as a pass.
 # The last line is "N passed, N failed" (the image's checks plus these).
 set -u
 qemu=$1 elf=$2 log=$3 flash=${4:-}
@@ -44,5 +46,7 @@ if [ -n "$flash" ]; then
     fail=$((fail+1))
   fi
 fi
+untested=$(sed -n 's/^\([0-9]*\) not tested under this emulator.*/\1/p' "$log" | tail -1)
+echo "not tested under qemu (not counted as passes): ${untested:-?} (the PLL path, TIM2's period, the DWT counter: see README.md)"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ] && [ "$img_pass" -gt 0 ]

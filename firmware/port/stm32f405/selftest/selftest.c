@@ -6,6 +6,8 @@
  *                 fallback), the library's reference vectors against the
  *                 host's single-precision results (refvec_expected.c), the
  *                 TIM2 tick, the bounded bxCAN waits, the motor hook, the DWT;
+ *                 what qemu cannot show (the PLL path, TIM2's period, the DWT
+ *                 counter) is printed as "check NOT TESTED" and counted apart;
  *                 prints "vec ..." lines, one "check ..." line per check and
  *                 "selftest: PASS" or "selftest: FAIL"; exit status 0 only on
  *                 PASS.
@@ -38,6 +40,15 @@ extern void initialise_monitor_handles(void);
 
 static unsigned checks_passed;
 static unsigned checks_failed;
+static unsigned checks_untested;
+
+/* A property this emulator cannot show (qemu 7.2's netduinoplus2 has no RCC
+ * PLL, no DWT, no faithful TIM2 period): printed, counted apart, never a pass.
+ * On silicon the same code path runs the real check instead. */
+static void untested(const char *what, const char *why) {
+  printf("check NOT TESTED: %s: %s\n", what, why);
+  checks_untested++;
+}
 
 static void check(int ok, const char *what, const char *detail) {
   printf("check %s: %s%s%s\n", ok ? "ok" : "FAILED", what, detail[0] ? ": " : "", detail);
@@ -72,9 +83,17 @@ static void check_startup(void) {
   snprintf(buf, sizeof buf, "SYSCLK %lu Hz from %s (fault: %s), APB1 %lu Hz",
            (unsigned long)ci->sysclk_hz, ci->source == CLOCK_PLL_HSE ? "PLL/HSE" : "HSI",
            clock_fault_name(ci->fault), (unsigned long)ci->pclk1_hz);
-  /* qemu models no RCC: the bounded waits must have fallen back to HSI. */
-  check(ci->source == CLOCK_PLL_HSE || (ci->fault != CLOCK_FAULT_NONE && ci->sysclk_hz == 16000000u),
-        "clock set-up returned (PLL locked, or bounded fallback to HSI)", buf);
+  /* qemu models no RCC: the bounded waits must have fallen back to HSI.
+   * That fallback is what is checked here; the PLL path is not. */
+  if (ci->source == CLOCK_PLL_HSE) {
+    check(ci->fault == CLOCK_FAULT_NONE && ci->sysclk_hz == 168000000u,
+          "clock set-up: PLL/HSE locked at 168 MHz", buf);
+  } else {
+    check(ci->fault != CLOCK_FAULT_NONE && ci->sysclk_hz == 16000000u,
+          "clock set-up returned after its bounded waits, fallback to HSI 16 MHz with a fault code", buf);
+    untested("clock set-up: HSE start, PLL lock and switch to 168 MHz",
+             "qemu's netduinoplus2 models no RCC oscillators or PLL (needs the board)");
+  }
 }
 
 /* ---- reference vectors --------------------------------------------------- */
@@ -171,6 +190,8 @@ static void check_tick(void) {
            "TIM2 model does not keep the programmed period)",
            (int)st, (unsigned long)n, period_ms);
   check(st == TICK_OK && n >= 3u, "TIM2 update interrupts arrive (tick started at 1 kHz)", buf);
+  untested("TIM2 period of 1 ms (prescaler and auto-reload as programmed)",
+           "qemu 7.2's TIM2 model does not keep the programmed period (needs the board)");
   check(tick_start(10000u) == TICK_OK, "tick accepts 10 kHz", "");
   tick_stop();
 }
@@ -274,18 +295,29 @@ static void check_motor(void) {
 
 static void check_cycles(void) {
   cycles_init();
+  /* DWT_CTRL.NUMCOMP (bits 31:28) is 4 on a Cortex-M4 with a DWT; qemu's
+   * unassigned PPB reads give 0 for the whole register. */
+  uint32_t ctrl = DWT_CTRL;
   uint32_t a = cycles_now();
   volatile uint32_t sink = 0u;
   for (uint32_t i = 0; i < 100u; ++i) {
     sink = sink + i;
   }
   cycles_tick_done(a);
-  char buf[96];
-  snprintf(buf, sizeof buf, "CYCCNT delta %lu (qemu does not model the DWT: 0 expected there)",
-           (unsigned long)cycles_get()->last);
-  /* Informational on qemu; the check is that reading it neither faults nor
-   * hangs and that the statistics are kept. */
-  check(cycles_get()->ticks == 1u, "DWT cycle counter read per tick", buf);
+  char buf[128];
+  snprintf(buf, sizeof buf, "DWT_CTRL 0x%08lx, CYCCNT delta %lu over a 100-iteration loop, %lu tick(s) recorded",
+           (unsigned long)ctrl, (unsigned long)cycles_get()->last, (unsigned long)cycles_get()->ticks);
+  if ((ctrl >> 28) != 0u) {
+    /* A DWT is present: the loop takes at least 100 cycles, and the
+     * statistics must hold that delta. */
+    check(cycles_get()->ticks == 1u && cycles_get()->last >= 100u &&
+              cycles_get()->worst == cycles_get()->last,
+          "DWT cycle counter measures a tick", buf);
+  } else {
+    printf("info: %s\n", buf);
+    untested("DWT cycle counter measures a tick",
+             "qemu models no DWT (DWT_CTRL and CYCCNT read 0); the flash image's smoke run only shows the reads do not fault");
+  }
 }
 
 /* ---- entry --------------------------------------------------------------- */
@@ -299,6 +331,8 @@ static int run_checks(void) {
   check_hal();
   check_motor();
   check_cycles();
+  printf("%u not tested under this emulator (listed as NOT TESTED above; not counted as passes)\n",
+         checks_untested);
   printf("%u passed, %u failed\n", checks_passed, checks_failed);
   printf("selftest: %s\n", checks_failed == 0u && checks_passed > 0u ? "PASS" : "FAIL");
   return checks_failed == 0u && checks_passed > 0u ? 0 : 1;
