@@ -187,6 +187,84 @@ START_TEST(params_errors) {
 }
 END_TEST
 
+/* Defect 12: exactly `key = value` with '#' comments. */
+START_TEST(params_format_strict) {
+  expect_load_error(params_variant("M", "M: 30\n"), ":27: key 'M':", "':' is not a delimiter");
+  expect_load_error(params_variant("M", "M = 15 ; c\n"), ":27: key 'M':", "';'");
+  expect_load_error(params_variant(NULL, "; note\n"), ":28:", "';'");
+  /* Missing key: the file, no line number. */
+  sparky_params p;
+  char err[1024];
+  ck_assert_int_eq(cli_params_load(params_variant("T_max", NULL), &p, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "p.params: key 'T_max' is missing") != NULL, "%s", err);
+  /* Comments of any length; '#' right after the value. */
+  char comment[600];
+  memset(comment, 'c', sizeof comment);
+  comment[0] = '#';
+  comment[sizeof comment - 2] = '\n';
+  comment[sizeof comment - 1] = '\0';
+  ck_assert_msg(cli_params_load(params_variant(NULL, comment), &p, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(cli_params_load(params_variant("M", "M = 31#kg\n"), &p, err, sizeof err) == 0, "%s", err);
+  ck_assert(p.M_kg == 31.0);
+  /* Lines: where each key was given. */
+  int lines[CLI_PARAM_COUNT];
+  ck_assert_msg(cli_params_load_lines(params_variant("M", "M = 32\n"), &p, lines, err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(lines[2], 27);
+  ck_assert_int_eq(lines[1], 14);
+  /* The limit is CLI_PARAM_MAX_LINE characters of key = value. */
+  char at[CLI_PARAM_MAX_LINE + 8], over[CLI_PARAM_MAX_LINE + 8];
+  snprintf(at, sizeof at, "M = 3%0*d\n", CLI_PARAM_MAX_LINE - 5, 0);
+  snprintf(over, sizeof over, "M = 3%0*d\n", CLI_PARAM_MAX_LINE - 4, 0);
+  ck_assert_int_eq((int)strlen(at), CLI_PARAM_MAX_LINE + 1);
+  ck_assert_msg(cli_params_load(params_variant("M", at), &p, err, sizeof err) == 0, "%s", err);
+  expect_load_error(params_variant("M", over), ":27:", "too long");
+}
+END_TEST
+
+/* Defect 3: each key's own range, with the reason. */
+static void expect_key_error(const char *key, double v, const char *needle) {
+  sparky_params p = default_params();
+  *cli_param_field(&p, key) = v;
+  size_t idx = 0;
+  while (strcmp(cli_param_keys[idx], key) != 0) ++idx;
+  char reason[512];
+  ck_assert_int_eq(cli_param_key_check(&p, idx, reason, sizeof reason), -1);
+  ck_assert_msg(strstr(reason, needle) != NULL, "%s=%g: '%s' lacks '%s'", key, v, reason, needle);
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
+    if (i != idx && strcmp(key, "e_y") != 0) {
+      ck_assert_msg(cli_param_key_check(&p, i, reason, sizeof reason) == 0, "%s blamed for %s", cli_param_keys[i], key);
+    }
+  }
+  ck_assert_int_ne(sparky_params_validate(&p), SPARKY_OK); /* the library agrees */
+}
+
+START_TEST(params_key_check) {
+  sparky_params p = default_params();
+  char reason[512];
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) ck_assert_int_eq(cli_param_key_check(&p, i, reason, sizeof reason), 0);
+  expect_key_error("m2", -3, "must be positive");
+  expect_key_error("m2", 0, "must be positive");
+  expect_key_error("m2", 1e-4, "below 1e-3");
+  expect_key_error("r1", 5e-4, "below 1e-3");
+  expect_key_error("g", 2e6, "exceeds 1e6");
+  expect_key_error("T_max", -1, "positive");
+  expect_key_error("mu3", -0.1, "negative");
+  expect_key_error("mu_L", 2e6, "exceeds 1e6");
+  expect_key_error("l_L", 0.5, "e_y/2");
+  expect_key_error("eq6_inertia", 0, "-1 nor +1");
+  *cli_param_field(&p, "m2") = 1e-4;
+  ck_assert_int_eq(cli_param_key_check(&p, 1, reason, sizeof reason), -1);
+  ck_assert(strstr(reason, "exceeds") == NULL);
+  /* at the limits: accepted */
+  p = default_params();
+  p.m2_kg = 1e-3;
+  p.mu3 = 0.0;
+  p.M_kg = 1e6;
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) ck_assert_int_eq(cli_param_key_check(&p, i, reason, sizeof reason), 0);
+  ck_assert_int_eq(sparky_params_validate(&p), SPARKY_OK);
+}
+END_TEST
+
 START_TEST(params_set) {
   sparky_params p = default_params();
   char err[512];
@@ -387,6 +465,47 @@ START_TEST(fmt17_matches_printf) {
 }
 END_TEST
 
+/* Defect 4: blank number cells: empty in CSV, null in JSON. */
+START_TEST(output_blank_cells) {
+  const out_col cols[3] = {{"x", "m", 0}, {"a", "m/s^2", 0}, {"flags", "", 1}};
+  out_cell c[3] = {{1.0, NULL}, {NAN, OUT_BLANK}, {0, "geometry"}};
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  out_writer w;
+  out_begin(&w, f, CLI_FMT_CSV, cols, 3, 0);
+  ck_assert_int_eq(out_row(&w, c), 0); /* blank: its number is not looked at */
+  ck_assert_int_eq(out_end(&w), 0);
+  fclose(f);
+  ck_assert_str_eq(buf, "x,a,flags\n1,,geometry\n");
+  free(buf);
+  buf = NULL;
+  f = open_memstream(&buf, &len);
+  out_begin(&w, f, CLI_FMT_JSON, cols, 3, 0);
+  ck_assert_int_eq(out_row(&w, c), 0);
+  ck_assert_int_eq(out_end(&w), 0);
+  fclose(f);
+  ck_assert_msg(strstr(buf, "\"a\": null") != NULL, "%s", buf);
+  ck_assert(strstr(buf, "nan") == NULL);
+  free(buf);
+}
+END_TEST
+
+/* Defect 6: same-file detection (links, new names). */
+START_TEST(same_file) {
+  char a[400], b[400], l[400];
+  snprintf(a, sizeof a, "%s/a.csv", tmpdir);
+  snprintf(b, sizeof b, "%s/./a.csv", tmpdir);
+  ck_assert(cli_same_file(a, b)); /* neither exists */
+  write_tmp("a.csv", "x\n");
+  snprintf(l, sizeof l, "%s/l.csv", tmpdir);
+  ck_assert_int_eq(symlink("a.csv", l), 0);
+  ck_assert(cli_same_file(a, l));
+  snprintf(b, sizeof b, "%s/b.csv", tmpdir);
+  ck_assert(!cli_same_file(a, b));
+}
+END_TEST
+
 /* ---------------------------------------------------------------- atomic */
 
 START_TEST(atomic_commit_abort) {
@@ -409,6 +528,71 @@ START_TEST(atomic_commit_abort) {
   fclose(f);
   ck_assert_int_eq(atomic_open(&af, "/nonexistent/dir/x.csv", err, sizeof err), -1);
   ck_assert(strstr(err, "/nonexistent/dir/x.csv") != NULL);
+}
+END_TEST
+
+/* Defect 1: FIFO written directly, symlinks resolved, directories refused. */
+START_TEST(atomic_targets) {
+  char path[400], link[400], res[4096], err[1024];
+  snprintf(path, sizeof path, "%s/ff.csv", tmpdir);
+  ck_assert_int_eq(mkfifo(path, 0600), 0);
+  ck_assert_int_eq(atomic_classify(path, res, sizeof res, err, sizeof err), ATOMIC_DIRECT);
+  snprintf(link, sizeof link, "%s/lf.csv", tmpdir);
+  ck_assert_int_eq(symlink("ff.csv", link), 0);
+  ck_assert_int_eq(atomic_classify(link, res, sizeof res, err, sizeof err), ATOMIC_DIRECT);
+  ck_assert_int_eq(atomic_classify(tmpdir, res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
+  ck_assert(strstr(err, "is a directory") != NULL);
+  ck_assert_int_eq(atomic_classify("", res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
+  ck_assert_int_eq(atomic_classify("/nonexistent/d/x.csv", res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
+  ck_assert(strstr(err, "/nonexistent/d/x.csv") != NULL);
+  /* symlink to a regular file: the target is replaced, the link kept */
+  write_tmp("target.csv", "old\n");
+  snprintf(link, sizeof link, "%s/link.csv", tmpdir);
+  ck_assert_int_eq(symlink("target.csv", link), 0);
+  ck_assert_int_eq(atomic_classify(link, res, sizeof res, err, sizeof err), ATOMIC_REPLACE);
+  snprintf(path, sizeof path, "%s/target.csv", tmpdir);
+  ck_assert_str_eq(res, path);
+  atomic_file af;
+  ck_assert_int_eq(atomic_open(&af, link, err, sizeof err), 0);
+  ck_assert(strncmp(af.tmp, path, strlen(path)) == 0);
+  fputs("new\n", af.f);
+  ck_assert_int_eq(atomic_commit(&af, err, sizeof err), 0);
+  struct stat st;
+  ck_assert_int_eq(lstat(link, &st), 0);
+  ck_assert(S_ISLNK(st.st_mode));
+  FILE *f = fopen(path, "r");
+  char line[32];
+  ck_assert_ptr_nonnull(fgets(line, sizeof line, f));
+  ck_assert_str_eq(line, "new\n");
+  fclose(f);
+  /* a loop of links is refused */
+  snprintf(link, sizeof link, "%s/loop.csv", tmpdir);
+  ck_assert_int_eq(symlink("loop.csv", link), 0);
+  ck_assert_int_eq(atomic_classify(link, res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
+}
+END_TEST
+
+/* Defects 10, 11, 14: finish and install apart; a write error names the file
+ * and the reason. */
+START_TEST(atomic_finish_install) {
+  char target[400], err[512];
+  snprintf(target, sizeof target, "%s/two.csv", tmpdir);
+  atomic_file af;
+  ck_assert_int_eq(atomic_open(&af, target, err, sizeof err), 0);
+  fputs("data\n", af.f);
+  ck_assert_int_eq(atomic_finish(&af, err, sizeof err), 0);
+  ck_assert_int_eq(access(target, F_OK), -1); /* not yet */
+  ck_assert_int_eq(access(af.tmp, F_OK), 0);
+  ck_assert_int_eq(atomic_install(&af, err, sizeof err), 0);
+  ck_assert_int_eq(access(target, F_OK), 0);
+  ck_assert_int_eq(access(af.tmp, F_OK), -1);
+  /* the stream fails: message with the target and strerror, temp removed */
+  ck_assert_int_eq(atomic_open(&af, target, err, sizeof err), 0);
+  fputs("more\n", af.f);
+  close(fileno(af.f));
+  ck_assert_int_eq(atomic_finish(&af, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, target) != NULL && strstr(err, "write error: Bad file descriptor") != NULL, "%s", err);
+  ck_assert_int_eq(access(af.tmp, F_OK), -1);
 }
 END_TEST
 
@@ -698,7 +882,18 @@ START_TEST(sim_bad_config) {
   c.dt_out_s = 0.1;
   c.rtol = 0;
   ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  c.rtol = 1e-15; /* defect 13: below the floor is bad input, not a run-time failure */
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  ck_assert(strstr(err, "--rtol") != NULL);
   c.rtol = 1e-8;
+  c.atol = 1e-300;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  ck_assert(strstr(err, "--atol") != NULL);
+  c.atol = 1e-12;
+  c.duration_s = 1e9;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  ck_assert(strstr(err, "--duration") != NULL);
+  c.duration_s = 1;
   c.u.theta_rad = 0.0; /* singular */
   ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
   ck_assert(strstr(err, "geometry") != NULL);
@@ -763,6 +958,36 @@ START_TEST(sweep_params_axis) {
 }
 END_TEST
 
+/* Defects 2 and 4: grid cap and input domain, checked before running. */
+START_TEST(sweep_limits) {
+  sweep_spec s;
+  memset(&s, 0, sizeof s);
+  s.p = default_params();
+  s.in = (sparky_input){1.0, 0.1, 10.0};
+  s.dir = SPARKY_DIR_FORWARD;
+  char err[512];
+  s.naxes = 2;
+  ck_assert_int_eq(cli_parse_range("theta=0.2:1.4:10000", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("torque=0:40:10000", &s.axis[1], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0); /* exactly 1e8 */
+  ck_assert_int_eq(cli_parse_range("torque=0:40:10001", &s.axis[1], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "1e8") != NULL, "%s", err);
+  s.naxes = 1;
+  ck_assert_int_eq(cli_parse_range("phi=-1e7:1:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "phi") != NULL && strstr(err, "4096") != NULL, "%s", err);
+  ck_assert_int_eq(cli_parse_range("theta=-4096:4096:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("torque=0:2e6:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_int_eq(cli_parse_range("M=5:10:3", &s.axis[0], err, sizeof err), 0);
+  s.in.phi_rad = 5000.0; /* a fixed input out of the domain */
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "--phi") != NULL, "%s", err);
+}
+END_TEST
+
 /* ------------------------------------------------------------- push-pull */
 
 START_TEST(push_pull_best_is_grid_max) {
@@ -811,6 +1036,8 @@ static Suite *suite(void) {
   tcase_add_test(t, params_default_file);
   tcase_add_test(t, params_errors);
   tcase_add_test(t, params_set);
+  tcase_add_test(t, params_format_strict);
+  tcase_add_test(t, params_key_check);
   tcase_add_test(t, params_default_path_env);
   suite_add_tcase(s, t);
   t = tcase_create("profile");
@@ -828,6 +1055,10 @@ static Suite *suite(void) {
   tcase_add_test(t, fmt17_matches_printf);
   tcase_add_test(t, atomic_commit_abort);
   tcase_add_test(t, atomic_cleanup_pending);
+  tcase_add_test(t, atomic_targets);
+  tcase_add_test(t, atomic_finish_install);
+  tcase_add_test(t, output_blank_cells);
+  tcase_add_test(t, same_file);
   suite_add_tcase(s, t);
   t = tcase_create("eval");
   tcase_add_test(t, eval_core_matches_library);
@@ -848,6 +1079,7 @@ static Suite *suite(void) {
   t = tcase_create("sweep");
   tcase_add_test(t, sweep_grid);
   tcase_add_test(t, sweep_params_axis);
+  tcase_add_test(t, sweep_limits);
   tcase_add_test(t, push_pull_best_is_grid_max);
   suite_add_tcase(s, t);
   return s;

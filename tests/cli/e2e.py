@@ -19,9 +19,11 @@ import json
 import math
 import os
 import shutil
+import stat
 import subprocess
 import sys
 import tempfile
+import threading
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 GOLDEN = os.path.join(ROOT, "data", "golden")
@@ -58,12 +60,15 @@ def check(cond, what):
     return cond
 
 
-def run(args, cwd=ROOT, env=None):
+def run(args, cwd=ROOT, env=None, timeout=120):
     e = dict(os.environ)
     e.pop("SPARKY_DYN_PARAMS", None)
     if env:
         e.update(env)
-    p = subprocess.run([BIN] + args, cwd=cwd, env=e, capture_output=True, text=True, timeout=120)
+    try:
+        p = subprocess.run([BIN] + args, cwd=cwd, env=e, capture_output=True, text=True, timeout=timeout)
+    except subprocess.TimeoutExpired:
+        return -1, "", "(timed out after %g s)" % timeout
     return p.returncode, p.stdout, p.stderr
 
 
@@ -428,6 +433,193 @@ def test_subcommands(d):
         check(rc == 1 and "built without CAN tools" in err, "can without cli/can/*.c: clear error, exit 1")
 
 
+def usage_case(args, needles, what, cwd=ROOT, env=None):
+    """A usage error: exit 2, one line on stderr naming the needles, no stdout."""
+    rc, out, err = run(args, cwd=cwd, env=env, timeout=20)
+    lines = err.strip().split("\n")
+    check(rc == 2 and len(lines) == 1 and lines[0].startswith("sparky-dyn: ") and all(n in err for n in needles),
+          "%s: exit %d, stderr %r" % (what, rc, err.strip()))
+    check(out == "", what + ": nothing on stdout")
+
+
+def read(path):
+    with open(path) as f:
+        return f.read()
+
+
+def test_output_targets(d):
+    """Defect 1: -o onto a FIFO, a symlink, a directory (never /dev)."""
+    t = os.path.join(d, "targets")
+    os.mkdir(t)
+    fifo = os.path.join(t, "ff.csv")
+    os.mkfifo(fifo)
+    got = []
+
+    def reader():
+        with open(fifo) as f:
+            got.append(f.read())
+
+    th = threading.Thread(target=reader)
+    th.start()
+    rc, out, err = run(["eval", "-o", fifo])
+    th.join(timeout=30)
+    check(rc == 0 and len(got) == 1 and len(read_csv_text(got[0])) == 2 and stat.S_ISFIFO(os.lstat(fifo).st_mode),
+          "-o FIFO: written through the FIFO, which stays a FIFO (%d %r)" % (rc, err.strip()))
+    check(sorted(os.listdir(t)) == ["ff.csv"], "-o FIFO: no temporary file beside it")
+    # a symlink to a FIFO: written through as well
+    lf = os.path.join(t, "lf.csv")
+    os.symlink("ff.csv", lf)
+    got.clear()
+    th = threading.Thread(target=reader)
+    th.start()
+    rc, out, err = run(["eval", "-o", lf])
+    th.join(timeout=30)
+    check(rc == 0 and len(got) == 1 and os.path.islink(lf) and stat.S_ISFIFO(os.stat(lf).st_mode),
+          "-o symlink to a FIFO: written through, link kept")
+    # a symlink to a regular file: the target is replaced, the link stays
+    target = os.path.join(t, "target.csv")
+    with open(target, "w") as f:
+        f.write("old\n")
+    link = os.path.join(t, "link.csv")
+    os.symlink("target.csv", link)
+    rc, out, err = run(["eval", "-o", link])
+    check(rc == 0 and os.path.islink(link) and os.readlink(link) == "target.csv"
+          and read(target).startswith("theta,"), "-o symlink: target replaced, link kept (%r)" % err.strip())
+    # a dangling symlink into another directory: the file is created there
+    sub = os.path.join(t, "sub")
+    os.mkdir(sub)
+    dang = os.path.join(t, "dang.csv")
+    os.symlink("sub/new.csv", dang)
+    rc, out, err = run(["eval", "-o", dang])
+    check(rc == 0 and os.path.islink(dang) and read(os.path.join(sub, "new.csv")).startswith("theta,")
+          and os.listdir(sub) == ["new.csv"], "-o dangling symlink: its target created, temp in its directory")
+    # a directory is refused, a missing directory too, and '' is a usage error (defect 7)
+    usage_case(["eval", "-o", sub], ["is a directory"], "-o DIRECTORY")
+    check(os.path.isdir(sub), "-o DIRECTORY: still a directory")
+    usage_case(["eval", "-o", os.path.join(t, "nodir", "x.csv")], ["nodir"], "-o into a missing directory")
+    usage_case(["eval", "-o", ""], ["empty file name"], "-o ''")
+    usage_case(["eval", "--output="], ["empty file name"], "--output=''")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--gnuplot", ""], ["empty file name"], "--gnuplot ''")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--plot", sub], [".png or .svg"], "--plot DIRECTORY")
+    pdir = os.path.join(t, "dir.png")
+    os.mkdir(pdir)
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--plot", pdir], ["is a directory"], "--plot onto a directory")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--plot", os.path.join(t, "ff.png"), "--gnuplot", fifo],
+               ["--gnuplot", "regular file"], "--gnuplot onto a FIFO")
+
+
+def test_review_fixes(d):
+    r = os.path.join(d, "review")
+    os.mkdir(r)
+    # defect 2: the total grid is capped (1e8 points, as envelope)
+    o = os.path.join(r, "o.csv")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:100000000", "--vary", "torque=0:40:100000000", "-o", o],
+               ["1e8"], "sweep 1e16 points")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:10001", "--vary", "torque=0:40:10000", "-o", o],
+               ["100010000 points", "1e8"], "sweep just above the cap")
+    check(not os.path.exists(o), "sweep above the cap: no output file")
+    rc, out, err = run(["sweep", "--help"])
+    check("1e8" in out, "sweep --help states the cap")
+    # defect 4: out-of-domain inputs refused, invalid points blank
+    usage_case(["sweep", "--vary", "phi=-1e7:1:3"], ["phi", "4096"], "sweep phi beyond the trig domain")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--torque", "2e6"], ["--torque", "1e+06"],
+               "sweep fixed torque beyond 1e6")
+    rc, out, err = run(["sweep", "--vary", "theta=0:1.4:3"])
+    rows = read_csv_text(out)
+    h = rows[0]
+    row0 = dict(zip(h, rows[1]))
+    check(rc == 0 and "geometry" in row0["flags"] and row0["a"] == "" and row0["F_Lx"] == "" and row0["x_p"] == ""
+          and row0["theta"] == "0" and int(row0["flag_bits"]) & 256 and row0["feasible"] == "0",
+          "sweep theta=0: result fields blank, flags kept (%r)" % rows[1])
+    check(rows[3][h.index("a")] != "" and "nan" not in out.lower(), "sweep: valid points keep their numbers, no NaN")
+    rc, out, err = run(["sweep", "--vary", "theta=0:1.4:3", "--format", "json", "--all-columns"])
+    doc = json.loads(out)
+    check(rc == 0 and doc["rows"][0]["a"] is None and doc["rows"][0]["margin_slip"] is None
+          and isinstance(doc["rows"][0]["flag_bits"], float) is False and doc["rows"][2]["a"] is not None,
+          "sweep json: invalid point's results are null")
+    # defect 6: conflicting options
+    same = os.path.join(r, "same.png")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "-o", same, "--plot", same], ["same file"],
+               "sweep -o X --plot X")
+    check(not os.path.exists(same), "-o X --plot X: nothing written")
+    gp = os.path.join(r, "g.gp")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--format", "json", "-o", os.path.join(r, "g.csv"),
+                "--gnuplot", gp], ["same file"], "--gnuplot's CSV copy onto -o")
+    prof = os.path.join(r, "rc.csv")
+    shutil.copy(os.path.join(PROFILES, "ramp.csv"), prof)
+    before = read(prof)
+    usage_case(["simulate", "--profile", prof, "-o", prof], ["--profile", "overwritten"], "simulate --profile X -o X")
+    check(read(prof) == before, "simulate --profile X -o X: the profile is untouched")
+    pcopy = os.path.join(r, "copy.params")
+    shutil.copy(os.path.join(ROOT, "data", "sparky.params"), pcopy)
+    before = read(pcopy)
+    usage_case(["eval", "--params", pcopy, "-o", pcopy], ["--params", "overwritten"], "eval --params X -o X")
+    check(read(pcopy) == before, "eval --params X -o X: the parameter file is untouched")
+    usage_case(["simulate", "--track-velocity", "0.5", "--torque", "5"], ["--torque", "--track-velocity"],
+               "--track-velocity with --torque")
+    for opt in ("--theta", "--phi", "--torque"):
+        usage_case(["simulate", "--profile", "data/profiles/ramp.csv", opt, "0.5"], [opt, "--profile"],
+                   "--profile with " + opt)
+    usage_case(["eval", "-q", "-v"], ["--quiet", "--verbose"], "-q -v")
+    usage_case(["eval", "--set", "M=5", "--set", "M=20"], ["--set M=20", "already set", "M=5"], "--set M twice")
+    # defect 8: output errors on stdout at exit (stdout on /dev/full; only read/written, never replaced)
+    for args in (["--help"], ["--version"], ["eval", "--help"], ["eval"]):
+        with open("/dev/full", "w") as full:
+            p = subprocess.run([BIN] + args, cwd=ROOT, stdout=full, stderr=subprocess.PIPE, text=True)
+        check(p.returncode == 1 and "write error" in p.stderr, "%s >/dev/full: exit 1 (%d %r)"
+              % (" ".join(args), p.returncode, p.stderr.strip()))
+    # defect 11: the write error names the file and the reason
+    with open("/dev/full", "w") as full:
+        p = subprocess.run([BIN, "sweep", "--vary", "theta=0.2:1.4:2000"], cwd=ROOT, stdout=full,
+                           stderr=subprocess.PIPE, text=True)
+    check(p.returncode == 1 and "standard output: write error: No space left on device" in p.stderr,
+          "sweep >/dev/full names stdout and strerror (%r)" % p.stderr.strip())
+    # defect 9: gnuplot's warnings hidden by default and with -q, shown with -v and on failure
+    w_png, w_csv = os.path.join(r, "w.png"), os.path.join(r, "w.csv")
+    rc, out, err = run(["sweep", "--vary", "theta=1:1:1", "-q", "-o", w_csv, "--plot", w_png])
+    check(rc == 0 and err == "" and png_ok(w_png)[0], "-q --plot: gnuplot's warnings hidden (%r)" % err.strip())
+    rc, out, err = run(["sweep", "--vary", "theta=1:1:1", "-o", w_csv, "--plot", w_png])
+    check(rc == 0 and err == "", "--plot: gnuplot's warnings hidden by default")
+    rc, out, err = run(["sweep", "--vary", "theta=1:1:1", "-v", "-o", w_csv, "--plot", w_png])
+    check(rc == 0 and "gnuplot: Warning: empty" in err, "-v --plot: gnuplot's warnings shown")
+    fake = os.path.join(r, "fakegnuplot")
+    with open(fake, "w") as f:
+        f.write("#!/bin/sh\necho 'fake gnuplot: boom' >&2\necho 'on stdout'\nexit 3\n")
+    os.chmod(fake, 0o755)
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "-q", "--plot", w_png + ".x.png"],
+                       env={"SPARKY_DYN_GNUPLOT": fake})
+    check(rc == 1 and "boom" in err and "on stdout" in err and out == "",
+          "gnuplot failing: its messages shown, nothing on stdout (%d %r %r)" % (rc, err.strip(), out[:40]))
+    # defect 10: nothing written when an output path is bad or gnuplot fails
+    rc, out, err = run(["simulate", "-q", "--plot", "/nonexistent/p.png"])
+    check(rc == 2 and out == "" and "/nonexistent" in err, "--plot into a missing directory: exit 2, no data (%d)" % rc)
+    s_csv, s_png, s_gp = (os.path.join(r, "s." + e) for e in ("csv", "png", "gp"))
+    with open(s_csv, "w") as f:
+        f.write("old\n")
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "-o", s_csv, "--plot", s_png, "--gnuplot", s_gp],
+                       env={"SPARKY_DYN_GNUPLOT": "/bin/false"})
+    check(rc == 1 and read(s_csv) == "old\n" and not os.path.exists(s_png) and not os.path.exists(s_gp)
+          and sorted(f for f in os.listdir(r) if f.startswith("s.")) == ["s.csv"],
+          "gnuplot fails: -o, --gnuplot and --plot all left as they were (%r)" % sorted(os.listdir(r)))
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "--plot", s_png, "--gnuplot", s_gp],
+                       env={"SPARKY_DYN_GNUPLOT": "/bin/false"})
+    check(rc == 1 and out == "" and not os.path.exists(os.path.join(r, "s.csv.tmp")) and not os.path.exists(s_gp),
+          "gnuplot fails, data to stdout: nothing printed, no script")
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "-o", s_csv, "--plot", s_png, "--gnuplot", s_gp])
+    check(rc == 0 and read(s_csv).startswith("theta,") and png_ok(s_png)[0] and os.path.exists(s_gp),
+          "gnuplot succeeds: all three written")
+    # defect 13: simulate settings name the option; tolerances too tight are bad input
+    usage_case(["simulate", "--duration", "1e9"], ["--duration"], "simulate --duration 1e9")
+    usage_case(["simulate", "--rtol", "1e-30", "--atol", "1e-300"], ["--rtol", "1e-14"], "simulate --rtol 1e-30")
+    usage_case(["simulate", "--atol", "1e-300"], ["--atol", "1e-30"], "simulate --atol 1e-300")
+    rc, out, err = run(["simulate", "--rtol", "1e-14", "--atol", "1e-30", "--v0", "1", "--duration", "0.5", "-q"])
+    check(rc == 0, "simulate at the tolerance floors runs (%r)" % err.strip())
+    # defect 5: --verbose names the parameter file
+    rc, out, err = run(["eval", "-v"])
+    check(rc == 0 and "parameters from " + os.path.join(ROOT, "data", "sparky.params") in err,
+          "--verbose names the parameter file (%r)" % err.strip())
+
+
 def test_install(d):
     dest = os.path.join(d, "dest")
     p = subprocess.run(["make", "-s", "--no-print-directory", "install-cli", "DESTDIR=" + dest, "PREFIX=/opt/sd"],
@@ -442,6 +634,30 @@ def test_install(d):
     q = subprocess.run([exe, "eval", "--format", "csv"], cwd="/", capture_output=True, text=True, env=e)
     rc, out, err = run(["eval", "--format", "csv"])
     check(q.returncode == 0 and q.stdout == out, "installed binary finds its parameters: " + q.stderr.strip())
+    # The installed binary must read the installed file, not the source tree's:
+    # change the installed copy and compare with --set on the build binary.
+    inst = os.path.join(dest, "opt", "sd", "share", "sparky-dyn", "sparky.params")
+    with open(inst) as f:
+        text = f.read()
+    with open(inst, "w") as f:
+        f.write("".join("M = 33.5\n" if l.split("=")[0].strip() == "M" else l for l in text.splitlines(True)))
+    q = subprocess.run([exe, "eval", "--format", "csv", "-v"], cwd="/", capture_output=True, text=True, env=e)
+    rc, out, err = run(["eval", "--format", "csv", "--set", "M=33.5"])
+    check(q.returncode == 0 and q.stdout == out and "parameters from " + os.path.realpath(inst) in q.stderr,
+          "installed binary uses the installed parameter file: " + q.stderr.strip())
+    # A copy with no parameter file beside it must not fall back to the source tree.
+    lone = os.path.join(d, "lone", "bin")
+    os.makedirs(lone)
+    shutil.copy(exe, lone)
+    q = subprocess.run([os.path.join(lone, "sparky-dyn"), "eval", "-v"], cwd="/", capture_output=True, text=True,
+                       env=e)
+    datadir = "/usr/local/share/sparky-dyn/sparky.params"  # the compiled-in default datadir
+    if os.path.exists(datadir):
+        check(q.returncode == 0 and "parameters from " + datadir in q.stderr and ROOT not in q.stderr,
+              "lone copy: uses the compiled-in datadir, not the source tree: " + q.stderr.strip())
+    else:
+        check(q.returncode == 2 and "no default parameter file" in q.stderr and ROOT + "/data" not in q.stderr,
+              "lone copy: no parameter file found, no source-tree fallback: " + q.stderr.strip())
     e["SPARKY_DYN_PARAMS"] = os.path.join(d, "nowhere.params")
     q = subprocess.run([exe, "eval"], cwd="/", capture_output=True, text=True, env=e)
     check(q.returncode == 2 and "nowhere.params" in q.stderr, "SPARKY_DYN_PARAMS overrides the default")
@@ -467,6 +683,8 @@ def main():
         test_bad_input(d)
         test_plots(d)
         test_subcommands(d)
+        test_output_targets(d)
+        test_review_fixes(d)
         test_install(d)
     finally:
         shutil.rmtree(d, ignore_errors=True)
