@@ -17,6 +17,8 @@
 
 LINT_DIR := $(BUILD)/lint
 CLANG_TIDY ?= clang-tidy
+# clang-tidy processes in parallel (one file each).
+LINT_JOBS ?= 2
 CPPCHECK ?= cppcheck
 CLANG ?= clang
 VALGRIND ?= valgrind
@@ -80,11 +82,12 @@ lint-cppcheck-$(1):
 	test $$$$rc -eq 0 && test $$$$n -eq 0
 lint-tidy-$(1):
 	@mkdir -p $(LINT_DIR)
-	@rc=0; : > $(LINT_DIR)/tidy-$(1).txt; \
+	@rc=0; rm -rf $(LINT_DIR)/tidy-$(1).d; mkdir -p $(LINT_DIR)/tidy-$(1).d; \
 	for cfg in $(or $(LINT_CONFIGS_$(1)),-DSPARKY_LINT_DEFAULT); do \
-	  $(CLANG_TIDY) --quiet $(LINT_SRC_$(1)) -- -std=c11 $$$$cfg $(LINT_TIDY_EXTRA_$(1)) $(LINT_DEFS_$(1)) \
-	    >> $(LINT_DIR)/tidy-$(1).txt 2>&1 || rc=1; \
-	done; \
+	  printf '%s\n' $(LINT_SRC_$(1)) | xargs -P $(LINT_JOBS) -I{} sh -c \
+	    '$(CLANG_TIDY) --quiet {} -- -std=c11 '"$$$$cfg"' $(LINT_TIDY_EXTRA_$(1)) $(subst ','"'"',$(LINT_DEFS_$(1))) \
+	      > $(LINT_DIR)/tidy-$(1).d/$$$$(echo {} | tr / _)'"$$$$cfg"'.txt 2>&1' || rc=1; \
+	done; cat $(LINT_DIR)/tidy-$(1).d/*.txt > $(LINT_DIR)/tidy-$(1).txt; \
 	grep -E '^[^ ]+:[0-9]+:[0-9]+: (error|warning):' $(LINT_DIR)/tidy-$(1).txt | sed 's|^$(CURDIR)/||' \
 	  | sort -u > $(LINT_DIR)/tidy-$(1).findings; \
 	n=$$$$(grep -c . $(LINT_DIR)/tidy-$(1).findings); \

@@ -10,7 +10,8 @@
 #     when run.sh mentions SPARKY_VCAN_SOAK (the interface asked of the
 #     harness: SPARKY_VCAN_SOAK=SCRIPT runs SCRIPT instead of suite.sh in the
 #     VM with SOAK_SECONDS passed through, and SPARKY_VCAN_TIMEOUT covers it);
-#   - else it says what is missing and fails (never a silent pass).
+#   - else in a VM built with the harness's own functions (tests/vcan/vm.sh)
+#     and an /init of ours (tests/lint/soak-vm.sh).
 #   soak.sh SOAK_SECONDS BIN VCAN_BIN
 set -u
 secs=$1 bin=$2 tools=$3
@@ -38,9 +39,6 @@ if grep -q SPARKY_VCAN_SOAK "$here/../vcan/run.sh" 2>/dev/null; then
   exit $?
 fi
 
-echo "soak: NOT RUN: this kernel has no vcan, and tests/vcan/run.sh has no soak hook yet."
-echo "soak: needed from the vcan harness: SPARKY_VCAN_SOAK=SCRIPT to copy SCRIPT into the VM and"
-echo "soak: run it instead of suite.sh (with IFACE, TOOLS, SPARKY_FW, WORK and SOAK_SECONDS set),"
-echo "soak: and the VM timeout from SPARKY_VCAN_TIMEOUT (it exists)."
-echo "0 passed, 1 failed"
-exit 1
+# The harness's VM, with our own /init (tests/lint/soak-vm.sh).
+echo "soak: this kernel has no vcan: in a VM (tests/vcan/vm.sh) for $secs s"
+exec "$here/soak-vm.sh" "$secs" "${BUILD:-build}" "$fw" "$tools"
