@@ -7,7 +7,8 @@
 #                      frame printer cli/can/can_print_gen.[ch] and the
 #                      message tables of docs/protocol.md
 #   make check-proto   fails if the committed generated files differ from a
-#                      fresh generation (in CHECK_TARGETS)
+#                      fresh generation, or if a DBC signal lacks a unit /
+#                      comment (firmware/proto/check_dbc_doc.py) (in CHECK_TARGETS)
 #
 # The core is built twice: against libsparky (double) for the host and
 # against libsparky_f32 (float, SPARKY_SINGLE) as the MCU uses it.
@@ -119,6 +120,8 @@ check-proto: $(FW_VENV)/.cantools-ok
 	  echo "ok: docs/protocol.md message tables match data/sparky.dbc"; pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	if $(FW_PY) -m cantools dump data/sparky.dbc > /dev/null; then echo "ok: cantools parses data/sparky.dbc"; pass=$$((pass+1)); \
 	else echo "FAIL: cantools cannot parse data/sparky.dbc"; fail=$$((fail+1)); fi; \
+	if $(FW_PY) firmware/proto/check_dbc_doc.py data/sparky.dbc; then echo "ok: every DBC signal has a unit or a comment, enums explained"; pass=$$((pass+1)); \
+	else fail=$$((fail+1)); fi; \
 	rm -rf $$tmp; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 CHECK_TARGETS += check-proto
 

@@ -307,7 +307,41 @@ static int fmt_timing(const uint8_t *d, char *buf, size_t n) {
   }
   ADD(" UptimeMs=%llums%s", (unsigned long long)m.uptime_ms, sparky_can_timing_uptime_ms_is_in_range(m.uptime_ms) ? "" : "!");
   ADD(" TickCycles=%llucycles%s", (unsigned long long)m.tick_cycles, sparky_can_timing_tick_cycles_is_in_range(m.tick_cycles) ? "" : "!");
-  ADD(" TickCyclesMax=%llucycles%s", (unsigned long long)m.tick_cycles_max, sparky_can_timing_tick_cycles_max_is_in_range(m.tick_cycles_max) ? "" : "!");
+  return 0;
+}
+
+static int fmt_tick_stats(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_tick_stats_t m;
+  size_t k = 0;
+  if (sparky_can_tick_stats_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" TickCyclesMax=%llucycles%s", (unsigned long long)m.tick_cycles_max, sparky_can_tick_stats_tick_cycles_max_is_in_range(m.tick_cycles_max) ? "" : "!");
+  ADD(" PortTickCyclesMax=%llucycles%s", (unsigned long long)m.port_tick_cycles_max, sparky_can_tick_stats_port_tick_cycles_max_is_in_range(m.port_tick_cycles_max) ? "" : "!");
+  return 0;
+}
+
+static int fmt_counters(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_counters_t m;
+  size_t k = 0;
+  if (sparky_can_counters_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" MissedTicks=%llu%s", (unsigned long long)m.missed_ticks, sparky_can_counters_missed_ticks_is_in_range(m.missed_ticks) ? "" : "!");
+  ADD(" CommandsSuperseded=%llu%s", (unsigned long long)m.commands_superseded, sparky_can_counters_commands_superseded_is_in_range(m.commands_superseded) ? "" : "!");
+  ADD(" InternalErrors=%llu%s", (unsigned long long)m.internal_errors, sparky_can_counters_internal_errors_is_in_range(m.internal_errors) ? "" : "!");
+  return 0;
+}
+
+static int fmt_telemetry_status(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_telemetry_status_t m;
+  size_t k = 0;
+  if (sparky_can_telemetry_status_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" ForwardFlags=%llu%s", (unsigned long long)m.forward_flags, sparky_can_telemetry_status_forward_flags_is_in_range(m.forward_flags) ? "" : "!");
+  ADD(" EvalFlags=%llu%s", (unsigned long long)m.eval_flags, sparky_can_telemetry_status_eval_flags_is_in_range(m.eval_flags) ? "" : "!");
+  ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, sparky_can_telemetry_status_tlm_seq_is_in_range(m.tlm_seq) ? "" : "!");
   return 0;
 }
 
@@ -332,6 +366,9 @@ const char *can_print_name(uint32_t frame_id) {
   case 0x02fu: return "BusHealth";
   case 0x030u: return "Rejects";
   case 0x031u: return "Timing";
+  case 0x032u: return "TickStats";
+  case 0x033u: return "Counters";
+  case 0x034u: return "TelemetryStatus";
   default: return NULL;
   }
 }
@@ -360,6 +397,9 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
   case 0x02fu: return dlc == 8 ? fmt_bus_health(data, buf, n) : -2;
   case 0x030u: return dlc == 8 ? fmt_rejects(data, buf, n) : -2;
   case 0x031u: return dlc == 8 ? fmt_timing(data, buf, n) : -2;
+  case 0x032u: return dlc == 8 ? fmt_tick_stats(data, buf, n) : -2;
+  case 0x033u: return dlc == 8 ? fmt_counters(data, buf, n) : -2;
+  case 0x034u: return dlc == 8 ? fmt_telemetry_status(data, buf, n) : -2;
   default: return -1;
   }
 }

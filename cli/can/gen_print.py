@@ -4,7 +4,7 @@
 Writes OUTDIR/can_print_gen.c and can_print_gen.h: one function per message
 of the DBC that unpacks a frame with the cantools-generated code
 (firmware/proto/sparky_can.[ch]) and prints every signal as `Name=value`,
-with its unit, the value-table name for enumerations, only the signals of
+with its unit (except counting units: frames, events, ticks, count), the value-table name for enumerations, only the signals of
 the selected multiplexer value, and a trailing `!` for a value outside the
 signal's DBC range.  Run by `make regen` (cantools' Python API, the version
 pinned in firmware/proto/requirements.txt); checked by `make check-proto`.
@@ -17,6 +17,7 @@ import cantools
 from cantools.database.can.c_source import camel_to_snake_case
 
 DB = "sparky_can"
+COUNT_UNITS = {"frames", "events", "ticks", "count"}
 
 
 def cstr(s):
@@ -29,7 +30,9 @@ def signal_code(msg, sig):
     fn = f"{DB}_{m}_{s}"
     out = []
     chk = f"{fn}_is_in_range(m.{s}) ? \"\" : \"!\""
-    unit = sig.unit or ""
+    # Counting units (frames, events, ...) are left out of the compact
+    # Name=value form: "RejDlc=3", but "TorqueSetpoint=5.25Nm".
+    unit = "" if (sig.unit or "") in COUNT_UNITS else (sig.unit or "")
     if sig.choices:
         out.append(f"  switch ((long long)m.{s}) {{")
         for value, name in sorted(sig.choices.items()):

@@ -19,6 +19,9 @@
 #define FORCE_LIM 3000.0f
 #define MOMENT_LIM 300.0f
 
+/* Messages are zeroed with memset rather than the generated *_init(), whose
+ * only failure (a NULL pointer) cannot happen here: no unchecked call. */
+
 /* ------------------------------------------------------------------------ */
 /* Small helpers                                                            */
 /* ------------------------------------------------------------------------ */
@@ -33,8 +36,27 @@ static float sat(sparky_real x, float lim) {
 }
 
 static uint16_t sat_u16(uint32_t x) { return x > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)x; }
+static uint8_t sat_u8(uint32_t x) { return x > FW_REJECTS_FRAME_MAX ? (uint8_t)FW_REJECTS_FRAME_MAX : (uint8_t)x; }
 
-static void send_frame(fw_core *c, uint32_t frame_id_node1, const uint8_t data[8]) {
+/* +1, saturating: a counter never wraps back to a small number. */
+static void count(uint32_t *n) {
+  if (*n != 0xFFFFFFFFu) {
+    ++*n;
+  }
+}
+
+/* Raw value sent instead of a number that the library flagged invalid: the
+ * minimum of every signed 16-bit telemetry signal, below each DBC range. */
+#define RAW_INVALID ((int16_t)-32768)
+static int16_t or_invalid(int valid, int16_t raw) { return valid ? raw : RAW_INVALID; }
+
+/* packed: the generated pack function's result (8 on success).  A failed
+ * pack is an internal error: counted, nothing sent. */
+static void send_frame(fw_core *c, uint32_t frame_id_node1, int packed, const uint8_t data[8]) {
+  if (packed != 8) {
+    count(&c->internal_errors);
+    return;
+  }
   fw_frame f;
   f.id = FW_FRAME_ID(c->cfg.node_id, frame_id_node1);
   f.dlc = 8;
@@ -105,14 +127,13 @@ static uint8_t fault_bit(fw_fault code) { return (uint8_t)(1u << ((unsigned)code
 static void send_fault(fw_core *c, fw_fault code, uint8_t active, uint32_t detail) {
   struct sparky_can_fault_t m;
   uint8_t d[8];
-  sparky_can_fault_init(&m);
+  memset(&m, 0, sizeof m);
   m.code = (uint8_t)code;
   m.active = active;
   m.fault_bits = c->fault_bits;
   m.fault_seq = c->fault_seq++;
   m.detail = detail;
-  sparky_can_fault_pack(d, &m, sizeof d);
-  send_frame(c, SPARKY_CAN_FAULT_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_FAULT_FRAME_ID, sparky_can_fault_pack(d, &m, sizeof d), d);
 }
 
 static void raise_fault(fw_core *c, fw_fault code, uint32_t detail) {
@@ -201,7 +222,17 @@ void fw_core_evaluate(const sparky_params *p, const fw_command *cmd, fw_eval *ou
 /* Received frames                                                          */
 /* ------------------------------------------------------------------------ */
 
-static void reject(fw_core *c, fw_reject r) { c->rejects[r]++; }
+static void reject(fw_core *c, fw_reject r) { count(&c->rejects[r]); }
+
+/* A generated unpack that fails (never expected: the buffer is 8 bytes) is an
+ * internal error; the frame is then not obeyed. */
+static int unpacked(fw_core *c, int rc) {
+  if (rc != 0) {
+    count(&c->internal_errors);
+    return 0;
+  }
+  return 1;
+}
 
 static void go_estop(fw_core *c) {
   c->state = FW_STATE_ESTOP;
@@ -219,9 +250,20 @@ static void to_idle(fw_core *c) {
   c->have_seq = 0u;
 }
 
+/* Byte 0 of Command: Mode bits 0-1, ContactMode 2-3, Direction 4-5; bits 6-7
+ * are reserved and must be 0 (a sender that sets them speaks another
+ * protocol). */
+#define CMD_BYTE0_RESERVED 0xC0u
+
 static void handle_command(fw_core *c, const uint8_t *data) {
+  if (data[0] & CMD_BYTE0_RESERVED) {
+    reject(c, FW_REJ_FORMAT);
+    return;
+  }
   struct sparky_can_command_t m;
-  sparky_can_command_unpack(&m, data, 8);
+  if (!unpacked(c, sparky_can_command_unpack(&m, data, 8))) {
+    return;
+  }
   fw_command cmd = c->cmd;
   if (m.mode > FW_MODE_ACCEL || !sparky_can_command_contact_mode_is_in_range(m.contact_mode) ||
       !sparky_can_command_direction_is_in_range(m.direction)) {
@@ -255,47 +297,29 @@ static void handle_command(fw_core *c, const uint8_t *data) {
     reject(c, FW_REJ_STATE);
     return;
   }
-  /* Against the Command pending in this tick, else the one in force. */
-  if (c->have_pending || c->have_seq) {
-    uint8_t ref = c->have_pending ? c->pending.seq : c->cmd.seq;
-    uint8_t d = (uint8_t)(m.seq - ref);
+  /* Against the last ACCEPTED Command only: a candidate of this tick that
+   * may still be rejected by the library must not move the reference. */
+  if (c->have_seq) {
+    uint8_t d = (uint8_t)(m.seq - c->cmd.seq);
     if (d == 0u || d >= 128u) {
       reject(c, FW_REJ_SEQ);
       return;
     }
   }
-  /* Passed the frame checks: pending until the end of the frame phase, where
-   * the last one of the tick is evaluated once (commit_command). */
-  if (c->have_pending) {
-    c->commands_superseded++;
+  /* Passed the frame checks: a candidate until the end of the frame phase
+   * (commit_command).  Only the newest FW_CMD_CANDIDATES are kept (fixed
+   * work); an older one pushed out is superseded. */
+  if (c->n_cand == FW_CMD_CANDIDATES) {
+    count(&c->commands_superseded);
+    for (unsigned k = 1; k < FW_CMD_CANDIDATES; ++k) {
+      c->cand[k - 1u] = c->cand[k];
+    }
+    c->n_cand--;
   }
-  c->pending = cmd;
-  c->have_pending = 1u;
+  c->cand[c->n_cand++] = cmd;
 }
 
-/* The last Command of the tick that passed the frame checks takes effect
- * here, after every frame of the tick: the state may have changed since it
- * arrived (Estop, bus-off: rejected, state), and the library must find the
- * model valid for it (else rejected, range).  Its evaluation is the tick's
- * (control() does not evaluate again), so the library runs once per tick,
- * twice when a Command is rejected here. */
-static void commit_command(fw_core *c) {
-  c->out_valid = 0u;
-  if (!c->have_pending) {
-    return;
-  }
-  c->have_pending = 0u;
-  const fw_command *cmd = &c->pending;
-  if (c->state == FW_STATE_ESTOP || c->state == FW_STATE_BOOT ||
-      (c->state == FW_STATE_FAULT && cmd->mode != FW_MODE_IDLE)) {
-    reject(c, FW_REJ_STATE);
-    return;
-  }
-  fw_core_evaluate(&c->params, cmd, &c->out);
-  if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
-    reject(c, FW_REJ_RANGE);
-    return;
-  }
+static void accept_command(fw_core *c, const fw_command *cmd) {
   c->out_valid = 1u;
   c->cmd = *cmd;
   c->have_seq = 1u;
@@ -309,25 +333,57 @@ static void commit_command(fw_core *c) {
   }
 }
 
+/* After every frame of the tick: the newest candidate that passes every
+ * check takes effect.  The state may have changed since a candidate arrived
+ * (Estop, bus-off: rejected, state), and the library must find the model
+ * valid for it (else rejected, range).  Newest first, at most
+ * FW_CMD_CANDIDATES evaluations; older candidates left unevaluated because a
+ * newer one took effect are superseded.  The evaluation that succeeds is the
+ * tick's (control() does not evaluate again). */
+static void commit_command(fw_core *c) {
+  c->out_valid = 0u;
+  unsigned n = c->n_cand;
+  c->n_cand = 0u;
+  for (unsigned k = n; k-- > 0u;) {
+    const fw_command *cmd = &c->cand[k];
+    if (c->state == FW_STATE_ESTOP || c->state == FW_STATE_BOOT ||
+        (c->state == FW_STATE_FAULT && cmd->mode != FW_MODE_IDLE)) {
+      reject(c, FW_REJ_STATE);
+      continue;
+    }
+    fw_core_evaluate(&c->params, cmd, &c->out);
+    if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
+      reject(c, FW_REJ_RANGE);
+      continue;
+    }
+    accept_command(c, cmd);
+    for (unsigned i = 0; i < k; ++i) {
+      count(&c->commands_superseded);
+    }
+    return;
+  }
+}
+
 static void send_param_reply(fw_core *c, uint8_t id, uint8_t token, fw_param_status st,
                              sparky_error err) {
   struct sparky_can_param_reply_t r;
   uint8_t d[8];
   float v = 0.0f;
-  sparky_can_param_reply_init(&r);
+  memset(&r, 0, sizeof r);
   (void)fw_param_get(&c->params, &c->cfg, id, &v);
   r.param_id = id;
   r.token = token;
   r.status = (uint8_t)st;
   r.error = (uint8_t)err;
   r.value = v;
-  sparky_can_param_reply_pack(d, &r, sizeof d);
-  send_frame(c, SPARKY_CAN_PARAM_REPLY_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_PARAM_REPLY_FRAME_ID, sparky_can_param_reply_pack(d, &r, sizeof d), d);
 }
 
 static void handle_param_set(fw_core *c, const uint8_t *data) {
   struct sparky_can_param_set_t m;
-  sparky_can_param_set_unpack(&m, data, 8);
+  if (!unpacked(c, sparky_can_param_set_unpack(&m, data, 8))) {
+    return;
+  }
   fw_param_status st;
   sparky_error err = SPARKY_OK;
   if (!(m.value == m.value) || m.value - m.value != 0.0f) {
@@ -348,7 +404,9 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
 
 static void handle_param_get(fw_core *c, const uint8_t *data) {
   struct sparky_can_param_get_t m;
-  sparky_can_param_get_unpack(&m, data, 8);
+  if (!unpacked(c, sparky_can_param_get_unpack(&m, data, 8))) {
+    return;
+  }
   float v;
   fw_param_status st = fw_param_get(&c->params, &c->cfg, m.param_id, &v);
   if (st != FW_PARAM_OK) {
@@ -360,20 +418,21 @@ static void handle_param_get(fw_core *c, const uint8_t *data) {
 static void send_version(fw_core *c) {
   struct sparky_can_version_t m;
   uint8_t d[8];
-  sparky_can_version_init(&m);
+  memset(&m, 0, sizeof m);
   m.protocol_major = FW_PROTOCOL_MAJOR;
   m.protocol_minor = FW_PROTOCOL_MINOR;
   m.firmware_major = FW_VERSION_MAJOR;
   m.firmware_minor = FW_VERSION_MINOR;
   m.firmware_patch = FW_VERSION_PATCH;
   m.build_id = c->ident.build_id & 0xFFFFFFu;
-  sparky_can_version_pack(d, &m, sizeof d);
-  send_frame(c, SPARKY_CAN_VERSION_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_VERSION_FRAME_ID, sparky_can_version_pack(d, &m, sizeof d), d);
 }
 
 static void handle_clear_faults(fw_core *c, const uint8_t *data) {
   struct sparky_can_clear_faults_t m;
-  sparky_can_clear_faults_unpack(&m, data, 8);
+  if (!unpacked(c, sparky_can_clear_faults_unpack(&m, data, 8))) {
+    return;
+  }
   if (c->state == FW_STATE_ESTOP && !m.clear_estop) {
     reject(c, FW_REJ_STATE);
     return;
@@ -392,29 +451,48 @@ static void handle_clear_faults(fw_core *c, const uint8_t *data) {
   }
 }
 
+/* A standard data frame with this node's Estop id or the broadcast Estop
+ * id, of any length: a malformed Estop is still an Estop.  (A remote frame
+ * is a request, not a command: rejected, format.) */
 static int is_estop(const fw_core *c, const fw_frame *f) {
-  return !(f->flags & (FW_FRAME_EXT | FW_FRAME_RTR | FW_FRAME_ERR)) && f->dlc == 8u &&
+  return !(f->flags & (FW_FRAME_EXT | FW_FRAME_RTR | FW_FRAME_ERR)) &&
          (f->id == SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID ||
           f->id == FW_FRAME_ID(c->cfg.node_id, SPARKY_CAN_ESTOP_FRAME_ID));
+}
+
+/* Obey an Estop; count what is wrong with its form (it still stops). */
+static void handle_estop(fw_core *c, const fw_frame *f) {
+  if (f->dlc != 8u) {
+    reject(c, FW_REJ_DLC);
+  }
+  go_estop(c);
 }
 
 static void handle_frame(fw_core *c, const fw_frame *f) {
   if (f->flags & FW_FRAME_ERR) {
     return;
   }
-  if (f->flags & (FW_FRAME_EXT | FW_FRAME_RTR)) {
+  if ((f->flags & FW_FRAME_EXT) || f->id > 0x7FFu) {
+    reject(c, FW_REJ_FORMAT); /* no 29-bit ids; a standard id has 11 bits */
+    return;
+  }
+  if (is_estop(c, f)) {
+    c->frames_handled++;
+    handle_estop(c, f);
+    return;
+  }
+  if (f->flags & FW_FRAME_RTR) {
     reject(c, FW_REJ_FORMAT);
     return;
   }
   uint32_t node = (f->id >> FW_NODE_SHIFT) & FW_NODE_MAX;
   uint32_t cmd = f->id & FW_CMD_MASK;
-  if (f->id > 0x7FFu || (node != c->cfg.node_id && node != 0u)) {
+  if (node != c->cfg.node_id && node != 0u) {
     return; /* another node's traffic */
   }
   c->frames_handled++;
-  int known = node == 0u ? cmd == (SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID & FW_CMD_MASK)
-                         : (cmd == (SPARKY_CAN_ESTOP_FRAME_ID & FW_CMD_MASK) ||
-                            cmd == (SPARKY_CAN_COMMAND_FRAME_ID & FW_CMD_MASK) ||
+  int known = node == 0u ? 0 /* EstopBroadcast, the only broadcast, is handled above */
+                         : (cmd == (SPARKY_CAN_COMMAND_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK) ||
@@ -428,7 +506,6 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
     return;
   }
   switch (cmd) {
-  case SPARKY_CAN_ESTOP_FRAME_ID & FW_CMD_MASK: go_estop(c); break; /* also broadcast (cmd 0) */
   case SPARKY_CAN_COMMAND_FRAME_ID & FW_CMD_MASK: handle_command(c, f->data); break;
   case SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK: handle_clear_faults(c, f->data); break;
   case SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK: handle_param_set(c, f->data); break;
@@ -445,7 +522,7 @@ static void send_heartbeat_group(fw_core *c) {
   uint8_t d[8];
 
   struct sparky_can_heartbeat_t hb;
-  sparky_can_heartbeat_init(&hb);
+  memset(&hb, 0, sizeof hb);
   hb.state = (uint8_t)c->state;
   hb.control_mode = c->cmd.mode;
   hb.watchdog_expired = c->wd_expired;
@@ -454,53 +531,65 @@ static void send_heartbeat_group(fw_core *c) {
   hb.fault_bits = c->fault_bits;
   hb.limiter_bits = (uint16_t)(c->out.limiter_bits & 0x3FFFu);
   hb.uptime = (uint16_t)((c->uptime_ms / 100u) & 0xFFFFu);
-  sparky_can_heartbeat_pack(d, &hb, sizeof d);
-  send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, sparky_can_heartbeat_pack(d, &hb, sizeof d), d);
 
   struct sparky_can_bus_health_t bh;
-  sparky_can_bus_health_init(&bh);
+  memset(&bh, 0, sizeof bh);
   bh.tx_errors = c->bus.tx_errors;
   bh.rx_errors = c->bus.rx_errors;
   bh.bus_off_count = sat_u16(c->bus.bus_off_count);
   bh.rx_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost);
   bh.tx_failures = sat_u16(c->tx_failures);
-  sparky_can_bus_health_pack(d, &bh, sizeof d);
-  send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, sparky_can_bus_health_pack(d, &bh, sizeof d), d);
 
   struct sparky_can_rejects_t rj;
-  sparky_can_rejects_init(&rj);
-  rj.rej_dlc = (uint8_t)c->rejects[FW_REJ_DLC];
-  rj.rej_unknown_id = (uint8_t)c->rejects[FW_REJ_UNKNOWN_ID];
-  rj.rej_format = (uint8_t)c->rejects[FW_REJ_FORMAT];
-  rj.rej_not_finite = (uint8_t)c->rejects[FW_REJ_NOT_FINITE];
-  rj.rej_range = (uint8_t)c->rejects[FW_REJ_RANGE];
-  rj.rej_state = (uint8_t)c->rejects[FW_REJ_STATE];
-  rj.rej_seq = (uint8_t)c->rejects[FW_REJ_SEQ];
-  rj.rej_overrun = (uint8_t)c->rejects[FW_REJ_OVERRUN];
-  sparky_can_rejects_pack(d, &rj, sizeof d);
-  send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, d);
+  memset(&rj, 0, sizeof rj);
+  rj.rej_dlc = sat_u8(c->rejects[FW_REJ_DLC]);
+  rj.rej_unknown_id = sat_u8(c->rejects[FW_REJ_UNKNOWN_ID]);
+  rj.rej_format = sat_u8(c->rejects[FW_REJ_FORMAT]);
+  rj.rej_not_finite = sat_u8(c->rejects[FW_REJ_NOT_FINITE]);
+  rj.rej_range = sat_u8(c->rejects[FW_REJ_RANGE]);
+  rj.rej_state = sat_u8(c->rejects[FW_REJ_STATE]);
+  rj.rej_seq = sat_u8(c->rejects[FW_REJ_SEQ]);
+  rj.rej_overrun = sat_u8(c->rejects[FW_REJ_OVERRUN]);
+  send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, sparky_can_rejects_pack(d, &rj, sizeof d), d);
 
   struct sparky_can_timing_t tm;
-  sparky_can_timing_init(&tm);
+  memset(&tm, 0, sizeof tm);
   tm.uptime_ms = c->uptime_ms;
-  tm.tick_cycles = sat_u16(c->tick_cycles);
-  tm.tick_cycles_max = sat_u16(c->tick_cycles_max);
-  sparky_can_timing_pack(d, &tm, sizeof d);
-  send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, d);
+  tm.tick_cycles = c->tick_cycles;
+  send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, sparky_can_timing_pack(d, &tm, sizeof d), d);
+
+  struct sparky_can_tick_stats_t ts;
+  memset(&ts, 0, sizeof ts);
+  ts.tick_cycles_max = c->tick_cycles_max;
+  ts.port_tick_cycles_max = c->port.tick_cycles_max;
+  send_frame(c, SPARKY_CAN_TICK_STATS_FRAME_ID, sparky_can_tick_stats_pack(d, &ts, sizeof d), d);
+
+  struct sparky_can_counters_t ct;
+  memset(&ct, 0, sizeof ct);
+  ct.missed_ticks = c->port.missed_ticks;
+  ct.commands_superseded = sat_u16(c->commands_superseded);
+  ct.internal_errors = sat_u16(c->internal_errors);
+  send_frame(c, SPARKY_CAN_COUNTERS_FRAME_ID, sparky_can_counters_pack(d, &ct, sizeof d), d);
 }
+
+/* Are the numbers of the forward solution / the setpoint's evaluation usable? */
+static int fwd_valid(const fw_core *c) { return (c->fwd_flags & SPARKY_FLAGS_INVALID) == 0u; }
+static int eval_valid(const fw_core *c) { return c->out.flags == 0u; }
 
 static void send_telemetry_torque(fw_core *c) {
   uint8_t d[8];
   struct sparky_can_telemetry_torque_t t;
-  sparky_can_telemetry_torque_init(&t);
+  memset(&t, 0, sizeof t);
   t.torque_applied = sparky_can_telemetry_torque_torque_applied_encode(sat(c->torque_Nm, TORQUE_LIM));
-  t.torque_requested =
-      sparky_can_telemetry_torque_torque_requested_encode(sat(c->out.torque_req_Nm, TORQUE_LIM));
-  t.accel_predicted = sparky_can_telemetry_torque_accel_predicted_encode(sat(c->st.a_mps2, ACCEL_LIM));
+  t.torque_requested = or_invalid(
+      eval_valid(c), sparky_can_telemetry_torque_torque_requested_encode(sat(c->out.torque_req_Nm, TORQUE_LIM)));
+  t.accel_predicted = or_invalid(
+      fwd_valid(c), sparky_can_telemetry_torque_accel_predicted_encode(sat(c->st.a_mps2, ACCEL_LIM)));
   t.cmd_seq_echo = c->cmd.seq;
   t.tlm_seq = c->tlm_seq++;
-  sparky_can_telemetry_torque_pack(d, &t, sizeof d);
-  send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
 }
 
 static void send_telemetry(fw_core *c) {
@@ -508,46 +597,46 @@ static void send_telemetry(fw_core *c) {
   const sparky_state *s = &c->st;
   send_telemetry_torque(c);
 
+  int v = fwd_valid(c);
   struct sparky_can_telemetry_forces_t f;
-  sparky_can_telemetry_forces_init(&f);
-  f.f_lx = sparky_can_telemetry_forces_f_lx_encode(sat(s->F_Lx_N, FORCE_LIM));
-  f.f_ly = sparky_can_telemetry_forces_f_ly_encode(sat(s->F_Ly_N, FORCE_LIM));
-  f.f_ox = sparky_can_telemetry_forces_f_ox_encode(sat(s->F_Ox_N, FORCE_LIM));
-  f.f_oy = sparky_can_telemetry_forces_f_oy_encode(sat(s->F_Oy_N, FORCE_LIM));
-  sparky_can_telemetry_forces_pack(d, &f, sizeof d);
-  send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, d);
+  memset(&f, 0, sizeof f);
+  f.f_lx = or_invalid(v, sparky_can_telemetry_forces_f_lx_encode(sat(s->F_Lx_N, FORCE_LIM)));
+  f.f_ly = or_invalid(v, sparky_can_telemetry_forces_f_ly_encode(sat(s->F_Ly_N, FORCE_LIM)));
+  f.f_ox = or_invalid(v, sparky_can_telemetry_forces_f_ox_encode(sat(s->F_Ox_N, FORCE_LIM)));
+  f.f_oy = or_invalid(v, sparky_can_telemetry_forces_f_oy_encode(sat(s->F_Oy_N, FORCE_LIM)));
+  send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, sparky_can_telemetry_forces_pack(d, &f, sizeof d), d);
 
   struct sparky_can_telemetry_margins_a_t a;
-  sparky_can_telemetry_margins_a_init(&a);
-  a.margin_floor = sparky_can_telemetry_margins_a_margin_floor_encode(sat(s->margins.floor_N, FORCE_LIM));
-  a.margin_contact =
-      sparky_can_telemetry_margins_a_margin_contact_encode(sat(s->margins.contact_N, FORCE_LIM));
-  a.margin_contact_dir =
-      sparky_can_telemetry_margins_a_margin_contact_dir_encode(sat(s->margins.contact_dir_N, FORCE_LIM));
-  a.margin_slip = sparky_can_telemetry_margins_a_margin_slip_encode(sat(s->margins.slip_N, FORCE_LIM));
-  sparky_can_telemetry_margins_a_pack(d, &a, sizeof d);
-  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, d);
+  memset(&a, 0, sizeof a);
+  a.margin_floor = or_invalid(v, sparky_can_telemetry_margins_a_margin_floor_encode(sat(s->margins.floor_N, FORCE_LIM)));
+  a.margin_contact = or_invalid(v, sparky_can_telemetry_margins_a_margin_contact_encode(sat(s->margins.contact_N, FORCE_LIM)));
+  a.margin_contact_dir = or_invalid(v, sparky_can_telemetry_margins_a_margin_contact_dir_encode(sat(s->margins.contact_dir_N, FORCE_LIM)));
+  a.margin_slip = or_invalid(v, sparky_can_telemetry_margins_a_margin_slip_encode(sat(s->margins.slip_N, FORCE_LIM)));
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, sparky_can_telemetry_margins_a_pack(d, &a, sizeof d), d);
 
   struct sparky_can_telemetry_margins_b_t b;
-  sparky_can_telemetry_margins_b_init(&b);
-  b.margin_tip_front =
-      sparky_can_telemetry_margins_b_margin_tip_front_encode(sat(s->margins.tip_front_Nm, MOMENT_LIM));
-  b.margin_tip_back =
-      sparky_can_telemetry_margins_b_margin_tip_back_encode(sat(s->margins.tip_back_Nm, MOMENT_LIM));
-  b.margin_torque =
-      sparky_can_telemetry_margins_b_margin_torque_encode(sat(s->margins.torque_Nm, TORQUE_LIM));
-  b.margin_stick = sparky_can_telemetry_margins_b_margin_stick_encode(sat(s->margins.stick_N, FORCE_LIM));
-  sparky_can_telemetry_margins_b_pack(d, &b, sizeof d);
-  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, d);
+  memset(&b, 0, sizeof b);
+  b.margin_tip_front = or_invalid(v, sparky_can_telemetry_margins_b_margin_tip_front_encode(sat(s->margins.tip_front_Nm, MOMENT_LIM)));
+  b.margin_tip_back = or_invalid(v, sparky_can_telemetry_margins_b_margin_tip_back_encode(sat(s->margins.tip_back_Nm, MOMENT_LIM)));
+  b.margin_torque = or_invalid(v, sparky_can_telemetry_margins_b_margin_torque_encode(sat(s->margins.torque_Nm, TORQUE_LIM)));
+  b.margin_stick = or_invalid(v, sparky_can_telemetry_margins_b_margin_stick_encode(sat(s->margins.stick_N, FORCE_LIM)));
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, sparky_can_telemetry_margins_b_pack(d, &b, sizeof d), d);
 
   struct sparky_can_telemetry_range_t r;
-  sparky_can_telemetry_range_init(&r);
-  r.torque_lo = sparky_can_telemetry_range_torque_lo_encode(sat(c->out.range.lo_Nm, TORQUE_LIM));
-  r.torque_hi = sparky_can_telemetry_range_torque_hi_encode(sat(c->out.range.hi_Nm, TORQUE_LIM));
+  memset(&r, 0, sizeof r);
+  int ev = eval_valid(c);
+  r.torque_lo = or_invalid(ev, sparky_can_telemetry_range_torque_lo_encode(sat(c->out.range.lo_Nm, TORQUE_LIM)));
+  r.torque_hi = or_invalid(ev, sparky_can_telemetry_range_torque_hi_encode(sat(c->out.range.hi_Nm, TORQUE_LIM)));
   r.lo_bits = (uint16_t)(c->out.range.lo_bits & 0x3FFFu);
   r.hi_bits = (uint16_t)(c->out.range.hi_bits & 0x3FFFu);
-  sparky_can_telemetry_range_pack(d, &r, sizeof d);
-  send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, sparky_can_telemetry_range_pack(d, &r, sizeof d), d);
+
+  struct sparky_can_telemetry_status_t ts;
+  memset(&ts, 0, sizeof ts);
+  ts.forward_flags = (uint16_t)(c->fwd_flags & 0x3FFFu);
+  ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
+  ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the TelemetryTorque sent above */
+  send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -635,7 +724,7 @@ static void read_frames(fw_core *c) {
   }
   for (unsigned i = 0; i < FW_RX_DRAIN_MAX && c->hw.receive(c->hw.ctx, &f) == 1; ++i) {
     if (is_estop(c, &f)) {
-      go_estop(c);
+      handle_estop(c, &f);
     } else {
       reject(c, FW_REJ_OVERRUN);
     }
@@ -699,7 +788,9 @@ static void control(fw_core *c) {
   in.theta_rad = c->cmd.theta_rad;
   in.phi_rad = c->cmd.phi_rad;
   in.torque_Nm = c->torque_Nm;
-  (void)sparky_forward(&c->params, &in, c->out.dir, (sparky_mode)c->cmd.contact_mode, &c->st);
+  /* Its flags travel in TelemetryStatus; numbers it flags invalid are not
+   * sent as values (or_invalid). */
+  c->fwd_flags = sparky_forward(&c->params, &in, c->out.dir, (sparky_mode)c->cmd.contact_mode, &c->st);
   c->hw.set_torque(c->hw.ctx, c->torque_Nm);
 }
 
@@ -714,6 +805,12 @@ static void periodic(fw_core *c) {
   if (c->reply_due) {
     send_telemetry_torque(c);
     c->reply_due = 0u;
+  }
+}
+
+void fw_core_port_report(fw_core *c, const fw_tick_report *r) {
+  if (c != NULL && r != NULL) {
+    c->port = *r;
   }
 }
 

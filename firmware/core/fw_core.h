@@ -40,21 +40,30 @@
  *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
  *      except that an Estop among them is still obeyed; bus status again
  *      (a link lost while receiving faults in this same tick);
- *   4b. the last Command of the tick that passed the frame checks (ranges,
- *      state, sequence) takes effect: it is evaluated with the library once,
- *      and rejected if the state changed since it arrived (state) or the
- *      model is invalid for it (range); earlier ones of the same tick are
- *      superseded (counted in commands_superseded, neither accepted nor
- *      rejected: the last one wins);
+ *   4b. of the Commands of the tick that passed the frame checks (ranges,
+ *      state, sequence), the LAST one that also passes the library's
+ *      evaluation takes effect.  The work is bounded: the core keeps the
+ *      newest two candidates and evaluates the newest; only if it fails
+ *      (state changed since it arrived: state; model invalid for it: range)
+ *      is the one before it evaluated.  Candidates not evaluated because a
+ *      newer one took effect, or pushed out of the two slots, are
+ *      superseded (commands_superseded, Counters.CommandsSuperseded:
+ *      neither accepted nor rejected).  So a valid Command followed by an
+ *      invalid one in the same tick still takes effect and feeds the
+ *      watchdog;
  *   5. watchdog: in ACTIVE, if now - (time of the last accepted Command)
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the
  *      deadline;
  *   6. evaluate the setpoint with the library (torque range, inverse
  *      dynamics; reused from 4b when a Command took effect), the forward
- *      solution at the applied torque, and call set_torque() once;
- *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing every
- *      1/heartbeat_hz, the five Telemetry* frames every 1/telemetry_hz
+ *      solution at the applied torque (its flags kept in fwd_flags and sent
+ *      in TelemetryStatus; numbers it flags invalid are sent as the raw
+ *      minimum -32768, below every DBC range, never as values), and call
+ *      set_torque() once;
+ *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing +
+ *      TickStats + Counters every 1/heartbeat_hz, the six Telemetry* frames
+ *      (TelemetryStatus last) every 1/telemetry_hz
  *      (periods rounded to 1 us), on the node's clock: each group goes out
  *      in the first tick at or after its due time, the next due time is one
  *      period later (so late ticks keep the average rate), or one period
@@ -74,9 +83,12 @@
  *     torque 0 clamped into the rest interval.
  *   idle mode: torque 0; Theta, Phi and the setpoint are not checked.
  *
- * REJECTED FRAMES (counted per class, reported in Rejects; a rejected
- * frame never changes the torque, the state, the watchdog or the sequence):
- *   format     extended (29-bit) id or remote frame
+ * REJECTED FRAMES (counted per class, reported in Rejects, where each
+ * counter saturates at 255; a rejected frame never changes the torque, the
+ * state, the watchdog or the sequence):
+ *   format     malformed frame: extended (29-bit) id, remote frame, a
+ *              standard id > 0x7FF, or a Command with reserved bits (6-7 of
+ *              byte 0) set
  *   unknown_id command id not in the protocol for this direction, or a
  *              broadcast id other than EstopBroadcast
  *   dlc        length != 8
@@ -88,13 +100,25 @@
  *   state      Command with mode torque/accel in FAULT, any Command in
  *              ESTOP, ParamSet in ACTIVE, ClearFaults without ClearEstop
  *              in ESTOP
- *   seq        Command whose Seq does not advance: (seq - last) mod 256
- *              is 0 or >= 128.  The check restarts (any Seq accepted) at
+ *   seq        Command whose Seq does not advance from the last ACCEPTED
+ *              Command's (Heartbeat.CmdSeqEcho): (seq - last) mod 256 is 0
+ *              or >= 128.  Commands that were rejected or superseded do not
+ *              move the reference.  The check restarts (any Seq accepted) at
  *              boot, after ClearFaults, and when no Command was accepted
  *              for watchdog_s (a new session)
  *   overrun    frames beyond FW_RX_HANDLE_MAX in one tick
+ * ESTOP is obeyed whatever its length: an Estop data frame (this node's id
+ * or the broadcast id) of any DLC 0..8 (or a bogus DLC > 8) stops the motor
+ * in that tick; a wrong length is also counted (dlc).  A malformed Estop is
+ * still an Estop.  A remote frame with an Estop id is a request, not a
+ * command: rejected (format), not obeyed.
  * Frames for other node ids are ignored and not counted; error frames are
  * the port's (fw_bus_status).
+ *
+ * INTERNAL ERRORS: every generated pack/unpack call is checked; one that
+ * fails (never expected: fixed 8-byte buffers) is counted in
+ * internal_errors (Counters.InternalErrors) and its frame is not sent / not
+ * obeyed.
  */
 #ifndef SPARKY_FW_CORE_H
 #define SPARKY_FW_CORE_H
@@ -121,9 +145,13 @@ extern "C" {
 /** Frames discarded (counted as overrun) per tick after the handled ones. */
 #define FW_RX_DRAIN_MAX 64
 /** Upper bound of send() calls per tick: one reply per handled frame, four
- *  fault events, Version, four heartbeat-group and five telemetry frames,
+ *  fault events, Version, six heartbeat-group and six telemetry frames,
  *  one reply-on-command TelemetryTorque. */
-#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 1 + 4 + 5 + 1)
+#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 1 + 6 + 6 + 1)
+/** Command candidates kept per tick (see 4b): evaluated newest first. */
+#define FW_CMD_CANDIDATES 2
+/** Largest value of a Rejects counter (8 bits: saturates there). */
+#define FW_REJECTS_FRAME_MAX 255u
 
 /** Command id = low 5 bits of the frame id. */
 #define FW_NODE_SHIFT 5u
@@ -217,9 +245,11 @@ typedef struct fw_core {
 
   /* setpoint and output */
   fw_command cmd;        /**< the setpoint in force */
-  fw_command pending;    /**< the last Command of this tick that passed the frame checks */
+  fw_command cand[FW_CMD_CANDIDATES]; /**< this tick's newest Commands that passed the frame
+                                            checks, oldest first (n_cand of them) */
   fw_eval out;           /**< evaluation of this tick */
   sparky_state st;       /**< forward solution at the applied torque */
+  uint32_t fwd_flags;    /**< sparky_forward()'s flags for st (SPARKY_FLAG_*) */
   sparky_real torque_Nm; /**< torque given to set_torque() this tick */
   fw_state state;
   fw_bus_status bus;
@@ -228,17 +258,20 @@ typedef struct fw_core {
   uint32_t rejects[FW_REJ_COUNT];
   uint32_t tx_failures;
   uint32_t frames_handled;
-  uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick */
+  uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick
+                                             (saturates at 2^32 - 1, as every counter here) */
+  uint32_t internal_errors;             /**< failed generated pack/unpack calls */
+  fw_tick_report port;                  /**< the port's last fw_core_port_report() (0s if none) */
   uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
   uint32_t wd_limit_us;                 /**< watchdog_s in us */
   uint32_t uptime_ms, uptime_rem_us;    /**< uptime since boot (ms wraps after 49 days) */
   uint32_t dt_us;                       /**< time since the previous tick (saturated) */
-  uint32_t tick_cycles, tick_cycles_max;
+  uint32_t tick_cycles, tick_cycles_max; /**< fw_core_tick() duration, hw.cycles units */
   uint32_t tx_this_tick;
 
   /* flags and 8-bit counters */
   uint8_t fault_bits;    /**< latched faults */
-  uint8_t have_pending;
+  uint8_t n_cand;        /**< candidates in cand[] */
   uint8_t out_valid;     /**< out already evaluated for cmd in this tick */
   uint8_t have_seq;      /**< a Command was accepted in the current session */
   uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
@@ -263,6 +296,11 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz);
 
 /** One control tick (see the file comment). */
 void fw_core_tick(fw_core *c);
+
+/** The port's tick statistics (fw_hw.h, fw_tick_report): copied, sent in the
+ *  next heartbeat group (TickStats.PortTickCyclesMax, Counters.MissedTicks).
+ *  Optional; call between ticks from the tick's context.  NULL r: ignored. */
+void fw_core_port_report(fw_core *c, const fw_tick_report *r);
 
 /** Evaluate a setpoint with the core's parameters (pure; used by the tick
  *  and by tests). */

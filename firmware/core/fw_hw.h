@@ -79,6 +79,25 @@ typedef struct fw_hw {
   void (*bus_status)(void *ctx, fw_bus_status *st);
 } fw_hw;
 
+/** Tick statistics only the port can see (optional).
+ *
+ * The core measures its own fw_core_tick() (hw.cycles); what happens around
+ * it (the port's own work per tick, a timer that fired late, ticks that did
+ * not run at all) only the port knows.  A port that wants these in the
+ * TickStats and Counters frames calls fw_core_port_report() (fw_core.h)
+ * between ticks, as often as it likes (e.g. after every tick), with its
+ * running totals; the next heartbeat group carries the last report.  A port
+ * that never calls it (an older port: nothing in fw_hw changed) reports 0 for
+ * both.  Not part of the fw_hw table on purpose: a port that fills the table
+ * field by field, without zeroing it first, cannot leave a new function
+ * pointer uninitialised. */
+typedef struct fw_tick_report {
+  uint32_t missed_ticks;   /**< ticks that did not run on time since boot (timer overruns,
+                                a schedule restarted after a stall); a running total */
+  uint32_t tick_cycles_max; /**< longest whole tick since boot (port work and fw_core_tick),
+                                 in the unit of hw.cycles (DWT cycles on the MCU, ns on Linux) */
+} fw_tick_report;
+
 #ifdef __cplusplus
 }
 #endif

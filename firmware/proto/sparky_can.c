@@ -2740,10 +2740,10 @@ int sparky_can_timing_pack(
     dst_p[1] |= pack_right_shift_u32(src_p->uptime_ms, 8u, 0xffu);
     dst_p[2] |= pack_right_shift_u32(src_p->uptime_ms, 16u, 0xffu);
     dst_p[3] |= pack_right_shift_u32(src_p->uptime_ms, 24u, 0xffu);
-    dst_p[4] |= pack_left_shift_u16(src_p->tick_cycles, 0u, 0xffu);
-    dst_p[5] |= pack_right_shift_u16(src_p->tick_cycles, 8u, 0xffu);
-    dst_p[6] |= pack_left_shift_u16(src_p->tick_cycles_max, 0u, 0xffu);
-    dst_p[7] |= pack_right_shift_u16(src_p->tick_cycles_max, 8u, 0xffu);
+    dst_p[4] |= pack_left_shift_u32(src_p->tick_cycles, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(src_p->tick_cycles, 8u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->tick_cycles, 16u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(src_p->tick_cycles, 24u, 0xffu);
 
     return (8);
 }
@@ -2761,10 +2761,10 @@ int sparky_can_timing_unpack(
     dst_p->uptime_ms |= unpack_left_shift_u32(src_p[1], 8u, 0xffu);
     dst_p->uptime_ms |= unpack_left_shift_u32(src_p[2], 16u, 0xffu);
     dst_p->uptime_ms |= unpack_left_shift_u32(src_p[3], 24u, 0xffu);
-    dst_p->tick_cycles = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
-    dst_p->tick_cycles |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
-    dst_p->tick_cycles_max = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
-    dst_p->tick_cycles_max |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+    dst_p->tick_cycles = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    dst_p->tick_cycles |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    dst_p->tick_cycles |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+    dst_p->tick_cycles |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
 
     return (0);
 }
@@ -2800,17 +2800,17 @@ bool sparky_can_timing_uptime_ms_is_in_phys_range(float value)
     return ((value >= 0.0f) && (value <= 4294967295.0f));
 }
 
-uint16_t sparky_can_timing_tick_cycles_encode(float value)
+uint32_t sparky_can_timing_tick_cycles_encode(float value)
 {
-    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
 }
 
-float sparky_can_timing_tick_cycles_decode(uint16_t value)
+float sparky_can_timing_tick_cycles_decode(uint32_t value)
 {
     return ((float)value);
 }
 
-bool sparky_can_timing_tick_cycles_is_in_range(uint16_t value)
+bool sparky_can_timing_tick_cycles_is_in_range(uint32_t value)
 {
     (void)value;
 
@@ -2819,27 +2819,330 @@ bool sparky_can_timing_tick_cycles_is_in_range(uint16_t value)
 
 bool sparky_can_timing_tick_cycles_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 65535.0f));
+    return ((value >= 0.0f) && (value <= 4294967295.0f));
 }
 
-uint16_t sparky_can_timing_tick_cycles_max_encode(float value)
+int sparky_can_tick_stats_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_tick_stats_t *src_p,
+    size_t size)
 {
-    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u32(src_p->tick_cycles_max, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u32(src_p->tick_cycles_max, 8u, 0xffu);
+    dst_p[2] |= pack_right_shift_u32(src_p->tick_cycles_max, 16u, 0xffu);
+    dst_p[3] |= pack_right_shift_u32(src_p->tick_cycles_max, 24u, 0xffu);
+    dst_p[4] |= pack_left_shift_u32(src_p->port_tick_cycles_max, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(src_p->port_tick_cycles_max, 8u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->port_tick_cycles_max, 16u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(src_p->port_tick_cycles_max, 24u, 0xffu);
+
+    return (8);
 }
 
-float sparky_can_timing_tick_cycles_max_decode(uint16_t value)
+int sparky_can_tick_stats_unpack(
+    struct sparky_can_tick_stats_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->tick_cycles_max = unpack_right_shift_u32(src_p[0], 0u, 0xffu);
+    dst_p->tick_cycles_max |= unpack_left_shift_u32(src_p[1], 8u, 0xffu);
+    dst_p->tick_cycles_max |= unpack_left_shift_u32(src_p[2], 16u, 0xffu);
+    dst_p->tick_cycles_max |= unpack_left_shift_u32(src_p[3], 24u, 0xffu);
+    dst_p->port_tick_cycles_max = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    dst_p->port_tick_cycles_max |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    dst_p->port_tick_cycles_max |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+    dst_p->port_tick_cycles_max |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_tick_stats_init(struct sparky_can_tick_stats_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_tick_stats_t));
+
+    return 0;
+}
+
+uint32_t sparky_can_tick_stats_tick_cycles_max_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_tick_stats_tick_cycles_max_decode(uint32_t value)
 {
     return ((float)value);
 }
 
-bool sparky_can_timing_tick_cycles_max_is_in_range(uint16_t value)
+bool sparky_can_tick_stats_tick_cycles_max_is_in_range(uint32_t value)
 {
     (void)value;
 
     return (true);
 }
 
-bool sparky_can_timing_tick_cycles_max_is_in_phys_range(float value)
+bool sparky_can_tick_stats_tick_cycles_max_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4294967295.0f));
+}
+
+uint32_t sparky_can_tick_stats_port_tick_cycles_max_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_tick_stats_port_tick_cycles_max_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_tick_stats_port_tick_cycles_max_is_in_range(uint32_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_tick_stats_port_tick_cycles_max_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4294967295.0f));
+}
+
+int sparky_can_counters_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_counters_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u32(src_p->missed_ticks, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u32(src_p->missed_ticks, 8u, 0xffu);
+    dst_p[2] |= pack_right_shift_u32(src_p->missed_ticks, 16u, 0xffu);
+    dst_p[3] |= pack_right_shift_u32(src_p->missed_ticks, 24u, 0xffu);
+    dst_p[4] |= pack_left_shift_u16(src_p->commands_superseded, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u16(src_p->commands_superseded, 8u, 0xffu);
+    dst_p[6] |= pack_left_shift_u16(src_p->internal_errors, 0u, 0xffu);
+    dst_p[7] |= pack_right_shift_u16(src_p->internal_errors, 8u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_counters_unpack(
+    struct sparky_can_counters_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->missed_ticks = unpack_right_shift_u32(src_p[0], 0u, 0xffu);
+    dst_p->missed_ticks |= unpack_left_shift_u32(src_p[1], 8u, 0xffu);
+    dst_p->missed_ticks |= unpack_left_shift_u32(src_p[2], 16u, 0xffu);
+    dst_p->missed_ticks |= unpack_left_shift_u32(src_p[3], 24u, 0xffu);
+    dst_p->commands_superseded = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+    dst_p->commands_superseded |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+    dst_p->internal_errors = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+    dst_p->internal_errors |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_counters_init(struct sparky_can_counters_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_counters_t));
+
+    return 0;
+}
+
+uint32_t sparky_can_counters_missed_ticks_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_counters_missed_ticks_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_counters_missed_ticks_is_in_range(uint32_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_counters_missed_ticks_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4294967295.0f));
+}
+
+uint16_t sparky_can_counters_commands_superseded_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_counters_commands_superseded_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_counters_commands_superseded_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_counters_commands_superseded_is_in_phys_range(float value)
 {
     return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_counters_internal_errors_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_counters_internal_errors_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_counters_internal_errors_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_counters_internal_errors_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+int sparky_can_telemetry_status_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_telemetry_status_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u16(src_p->forward_flags, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u16(src_p->forward_flags, 8u, 0x3fu);
+    dst_p[2] |= pack_left_shift_u16(src_p->eval_flags, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->eval_flags, 8u, 0x3fu);
+    dst_p[4] |= pack_left_shift_u8(src_p->tlm_seq, 0u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_telemetry_status_unpack(
+    struct sparky_can_telemetry_status_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->forward_flags = unpack_right_shift_u16(src_p[0], 0u, 0xffu);
+    dst_p->forward_flags |= unpack_left_shift_u16(src_p[1], 8u, 0x3fu);
+    dst_p->eval_flags = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->eval_flags |= unpack_left_shift_u16(src_p[3], 8u, 0x3fu);
+    dst_p->tlm_seq = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_telemetry_status_init(struct sparky_can_telemetry_status_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_telemetry_status_t));
+
+    return 0;
+}
+
+uint16_t sparky_can_telemetry_status_forward_flags_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_telemetry_status_forward_flags_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_telemetry_status_forward_flags_is_in_range(uint16_t value)
+{
+    return (value <= 16383u);
+}
+
+bool sparky_can_telemetry_status_forward_flags_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 16383.0f));
+}
+
+uint16_t sparky_can_telemetry_status_eval_flags_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_telemetry_status_eval_flags_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_telemetry_status_eval_flags_is_in_range(uint16_t value)
+{
+    return (value <= 16383u);
+}
+
+bool sparky_can_telemetry_status_eval_flags_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 16383.0f));
+}
+
+uint8_t sparky_can_telemetry_status_tlm_seq_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_telemetry_status_tlm_seq_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_telemetry_status_tlm_seq_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_telemetry_status_tlm_seq_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
 }

@@ -64,6 +64,9 @@ extern "C" {
 #define SPARKY_CAN_BUS_HEALTH_FRAME_ID (0x2fu)
 #define SPARKY_CAN_REJECTS_FRAME_ID (0x30u)
 #define SPARKY_CAN_TIMING_FRAME_ID (0x31u)
+#define SPARKY_CAN_TICK_STATS_FRAME_ID (0x32u)
+#define SPARKY_CAN_COUNTERS_FRAME_ID (0x33u)
+#define SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID (0x34u)
 
 /* Frame lengths in bytes. */
 #define SPARKY_CAN_ESTOP_BROADCAST_LENGTH (8u)
@@ -85,6 +88,9 @@ extern "C" {
 #define SPARKY_CAN_BUS_HEALTH_LENGTH (8u)
 #define SPARKY_CAN_REJECTS_LENGTH (8u)
 #define SPARKY_CAN_TIMING_LENGTH (8u)
+#define SPARKY_CAN_TICK_STATS_LENGTH (8u)
+#define SPARKY_CAN_COUNTERS_LENGTH (8u)
+#define SPARKY_CAN_TELEMETRY_STATUS_LENGTH (8u)
 
 /* Extended or standard frame types. */
 #define SPARKY_CAN_ESTOP_BROADCAST_IS_EXTENDED (0)
@@ -106,6 +112,9 @@ extern "C" {
 #define SPARKY_CAN_BUS_HEALTH_IS_EXTENDED (0)
 #define SPARKY_CAN_REJECTS_IS_EXTENDED (0)
 #define SPARKY_CAN_TIMING_IS_EXTENDED (0)
+#define SPARKY_CAN_TICK_STATS_IS_EXTENDED (0)
+#define SPARKY_CAN_COUNTERS_IS_EXTENDED (0)
+#define SPARKY_CAN_TELEMETRY_STATUS_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define SPARKY_CAN_HEARTBEAT_CYCLE_TIME_MS (100u)
@@ -175,6 +184,9 @@ extern "C" {
 #define SPARKY_CAN_BUS_HEALTH_NAME "BusHealth"
 #define SPARKY_CAN_REJECTS_NAME "Rejects"
 #define SPARKY_CAN_TIMING_NAME "Timing"
+#define SPARKY_CAN_TICK_STATS_NAME "TickStats"
+#define SPARKY_CAN_COUNTERS_NAME "Counters"
+#define SPARKY_CAN_TELEMETRY_STATUS_NAME "TelemetryStatus"
 
 /* Signal Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_SOURCE_NAME "Source"
@@ -254,7 +266,14 @@ extern "C" {
 #define SPARKY_CAN_REJECTS_REJ_OVERRUN_NAME "RejOverrun"
 #define SPARKY_CAN_TIMING_UPTIME_MS_NAME "UptimeMs"
 #define SPARKY_CAN_TIMING_TICK_CYCLES_NAME "TickCycles"
-#define SPARKY_CAN_TIMING_TICK_CYCLES_MAX_NAME "TickCyclesMax"
+#define SPARKY_CAN_TICK_STATS_TICK_CYCLES_MAX_NAME "TickCyclesMax"
+#define SPARKY_CAN_TICK_STATS_PORT_TICK_CYCLES_MAX_NAME "PortTickCyclesMax"
+#define SPARKY_CAN_COUNTERS_MISSED_TICKS_NAME "MissedTicks"
+#define SPARKY_CAN_COUNTERS_COMMANDS_SUPERSEDED_NAME "CommandsSuperseded"
+#define SPARKY_CAN_COUNTERS_INTERNAL_ERRORS_NAME "InternalErrors"
+#define SPARKY_CAN_TELEMETRY_STATUS_FORWARD_FLAGS_NAME "ForwardFlags"
+#define SPARKY_CAN_TELEMETRY_STATUS_EVAL_FLAGS_NAME "EvalFlags"
+#define SPARKY_CAN_TELEMETRY_STATUS_TLM_SEQ_NAME "TlmSeq"
 
 /**
  * Signals in message EstopBroadcast.
@@ -265,6 +284,8 @@ extern "C" {
  */
 struct sparky_can_estop_broadcast_t {
     /**
+     * Free for the host (e.g. which station stopped); not checked.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -281,6 +302,8 @@ struct sparky_can_estop_broadcast_t {
  */
 struct sparky_can_estop_t {
     /**
+     * Free for the host; not checked. An Estop of any length is obeyed (a wrong length is also counted in RejDlc).
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -297,6 +320,8 @@ struct sparky_can_estop_t {
  */
 struct sparky_can_fault_t {
     /**
+     * Fault code: 0 none, 1 watchdog, 2 params_invalid, 3 bus_off, 4 numeric.
+     *
      * Range: 0..4 (0..4 -)
      * Scale: 1
      * Offset: 0
@@ -304,6 +329,8 @@ struct sparky_can_fault_t {
     uint8_t code;
 
     /**
+     * 1 when the fault is raised, 0 when it clears.
+     *
      * Range: 0..1 (0..1 -)
      * Scale: 1
      * Offset: 0
@@ -311,6 +338,8 @@ struct sparky_can_fault_t {
     uint8_t active;
 
     /**
+     * Latched faults after this event: bit (code - 1).
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -318,13 +347,17 @@ struct sparky_can_fault_t {
     uint8_t fault_bits;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Own counter, +1 per Fault frame (modulo 256).
+     *
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t fault_seq;
 
     /**
+     * Meaning depends on Code (docs/protocol.md): watchdog ms since the last Command, params check bits, bus-off count, library flags.
+     *
      * Range: 0..4294967295 (0..4294967295 -)
      * Scale: 1
      * Offset: 0
@@ -341,7 +374,7 @@ struct sparky_can_fault_t {
  */
 struct sparky_can_heartbeat_t {
     /**
-     * Controller state.
+     * Controller state: 0 boot, 1 idle, 2 active, 3 fault, 4 estop.
      *
      * Range: 0..4 (0..4 -)
      * Scale: 1
@@ -350,7 +383,7 @@ struct sparky_can_heartbeat_t {
     uint8_t state;
 
     /**
-     * Mode of the last accepted command.
+     * Mode of the setpoint in force: 0 idle, 1 torque, 2 acceleration.
      *
      * Range: 0..2 (0..2 -)
      * Scale: 1
@@ -359,6 +392,8 @@ struct sparky_can_heartbeat_t {
     uint8_t control_mode;
 
     /**
+     * 1 when the watchdog expired since the last accepted Command.
+     *
      * Range: 0..1 (0..1 -)
      * Scale: 1
      * Offset: 0
@@ -368,7 +403,7 @@ struct sparky_can_heartbeat_t {
     /**
      * Own counter, +1 per Heartbeat (modulo 256).
      *
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
@@ -445,7 +480,7 @@ struct sparky_can_command_t {
     uint8_t direction;
 
     /**
-     * Sequence number; must advance (modulo 256, by 1..127) within a session.
+     * Sequence number; must advance (modulo 256, by 1..127) from the Seq of the last ACCEPTED Command within a session.
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -495,6 +530,8 @@ struct sparky_can_command_t {
  */
 struct sparky_can_clear_faults_t {
     /**
+     * 1: also leave ESTOP.
+     *
      * Range: 0..1 (0..1 -)
      * Scale: 1
      * Offset: 0
@@ -529,7 +566,7 @@ struct sparky_can_param_set_t {
     uint8_t token;
 
     /**
-     * IEEE float32; unit of the parameter.
+     * IEEE float32; its unit depends on ParamId (the parameter table of docs/protocol.md).
      *
      * Range: -1000000.0..1000000.0 (-1000000..1000000 -)
      * Scale: 1
@@ -547,6 +584,8 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
+     * Parameter id (docs/protocol.md table).
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -554,6 +593,8 @@ struct sparky_can_param_get_t {
     uint8_t param_id;
 
     /**
+     * Echoed in ParamReply to match requests.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -570,6 +611,8 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
+     * Parameter id of the request.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -577,6 +620,8 @@ struct sparky_can_param_reply_t {
     uint8_t param_id;
 
     /**
+     * Token of the request.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -593,7 +638,7 @@ struct sparky_can_param_reply_t {
     uint8_t status;
 
     /**
-     * sparky_error code when Status = 4, else 0.
+     * sparky_error code (sparky.h: 0 ok ... 10) when Status = 4, else 0.
      *
      * Range: 0..10 (0..10 -)
      * Scale: 1
@@ -602,6 +647,8 @@ struct sparky_can_param_reply_t {
     uint8_t error;
 
     /**
+     * IEEE float32, the value now in force; its unit depends on ParamId (the parameter table of docs/protocol.md).
+     *
      * Range: -1000000.0..1000000.0 (-1000000..1000000 -)
      * Scale: 1
      * Offset: 0
@@ -618,6 +665,8 @@ struct sparky_can_param_reply_t {
  */
 struct sparky_can_version_get_t {
     /**
+     * Free for the host; not echoed (Version has no room).
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -634,6 +683,8 @@ struct sparky_can_version_get_t {
  */
 struct sparky_can_version_t {
     /**
+     * Protocol version, major (incompatible layout changes).
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -641,6 +692,8 @@ struct sparky_can_version_t {
     uint8_t protocol_major;
 
     /**
+     * Protocol version, minor (compatible additions).
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -648,6 +701,8 @@ struct sparky_can_version_t {
     uint8_t protocol_minor;
 
     /**
+     * Firmware version, major.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -655,6 +710,8 @@ struct sparky_can_version_t {
     uint8_t firmware_major;
 
     /**
+     * Firmware version, minor.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -662,6 +719,8 @@ struct sparky_can_version_t {
     uint8_t firmware_minor;
 
     /**
+     * Firmware version, patch.
+     *
      * Range: 0..255 (0..255 -)
      * Scale: 1
      * Offset: 0
@@ -719,7 +778,7 @@ struct sparky_can_telemetry_torque_t {
     /**
      * Own counter, +1 per TelemetryTorque (modulo 256).
      *
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
@@ -860,6 +919,8 @@ struct sparky_can_telemetry_range_t {
     int16_t torque_hi;
 
     /**
+     * SPARKY_FLAG_* bits of the constraints bounding the interval from below.
+     *
      * Range: 0..16383 (0..16383 -)
      * Scale: 1
      * Offset: 0
@@ -867,6 +928,8 @@ struct sparky_can_telemetry_range_t {
     uint16_t lo_bits;
 
     /**
+     * SPARKY_FLAG_* bits of the constraints bounding the interval from above.
+     *
      * Range: 0..16383 (0..16383 -)
      * Scale: 1
      * Offset: 0
@@ -883,35 +946,45 @@ struct sparky_can_telemetry_range_t {
  */
 struct sparky_can_bus_health_t {
     /**
-     * Range: 0..255 (0..255 -)
+     * Transmit error counter of the controller (0 if unknown).
+     *
+     * Range: 0..255 (0..255 count)
      * Scale: 1
      * Offset: 0
      */
     uint8_t tx_errors;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Receive error counter of the controller (0 if unknown).
+     *
+     * Range: 0..255 (0..255 count)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rx_errors;
 
     /**
-     * Range: 0..65535 (0..65535 -)
+     * Bus-off events since boot; saturates.
+     *
+     * Range: 0..65535 (0..65535 events)
      * Scale: 1
      * Offset: 0
      */
     uint16_t bus_off_count;
 
     /**
-     * Range: 0..65535 (0..65535 -)
+     * Frames dropped for lack of time or queue space (Rejects.RejOverrun plus the port's losses); saturates.
+     *
+     * Range: 0..65535 (0..65535 frames)
      * Scale: 1
      * Offset: 0
      */
     uint16_t rx_overrun;
 
     /**
-     * Range: 0..65535 (0..65535 -)
+     * Frames the core could not queue; saturates.
+     *
+     * Range: 0..65535 (0..65535 frames)
      * Scale: 1
      * Offset: 0
      */
@@ -921,62 +994,62 @@ struct sparky_can_bus_health_t {
 /**
  * Signals in message Rejects.
  *
- * Rejected-frame counters (modulo 256), sent with every heartbeat.
+ * Rejected-frame counters since boot, one per class; each saturates at 255 (never wraps), sent with every heartbeat.
  *
  * All signal values are as on the CAN bus.
  */
 struct sparky_can_rejects_t {
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_dlc;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_unknown_id;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_format;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_not_finite;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_range;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_state;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
     uint8_t rej_seq;
 
     /**
-     * Range: 0..255 (0..255 -)
+     * Range: 0..255 (0..255 frames)
      * Scale: 1
      * Offset: 0
      */
@@ -992,6 +1065,8 @@ struct sparky_can_rejects_t {
  */
 struct sparky_can_timing_t {
     /**
+     * Node clock since the first tick (wraps after 49 days).
+     *
      * Range: 0..4294967295 (0..4294967295 ms)
      * Scale: 1
      * Offset: 0
@@ -999,22 +1074,112 @@ struct sparky_can_timing_t {
     uint32_t uptime_ms;
 
     /**
-     * Duration of the last control tick in port-defined cycles (DWT cycles on the MCU, ns on Linux); saturates.
+     * Duration of the last control tick (fw_core_tick) in port-defined cycles (DWT cycles on the MCU, ns on Linux); modulo 2^32 (a wrap needs a tick of 25 s at 168 MHz).
      *
-     * Range: 0..65535 (0..65535 cycles)
+     * Range: 0..4294967295 (0..4294967295 cycles)
      * Scale: 1
      * Offset: 0
      */
-    uint16_t tick_cycles;
+    uint32_t tick_cycles;
+};
+
+/**
+ * Signals in message TickStats.
+ *
+ * Longest control tick since boot, as the core measures it and as the port measures the whole tick (port work included); sent with every heartbeat.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_tick_stats_t {
+    /**
+     * Longest fw_core_tick since boot, unit of TickCycles.
+     *
+     * Range: 0..4294967295 (0..4294967295 cycles)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t tick_cycles_max;
 
     /**
-     * Longest control tick since boot, same unit; saturates.
+     * Longest whole tick (port work included) the port reported with fw_core_port_report, port-defined cycles; 0 if the port reports none.
      *
-     * Range: 0..65535 (0..65535 cycles)
+     * Range: 0..4294967295 (0..4294967295 cycles)
      * Scale: 1
      * Offset: 0
      */
-    uint16_t tick_cycles_max;
+    uint32_t port_tick_cycles_max;
+};
+
+/**
+ * Signals in message Counters.
+ *
+ * Missed ticks reported by the port, Commands superseded by a later one of the same tick, internal errors (a frame that failed to pack or unpack: never expected); sent with every heartbeat.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_counters_t {
+    /**
+     * Ticks the port could not run on time (timer overruns), as last reported by the port; 0 if the port reports none.
+     *
+     * Range: 0..4294967295 (0..4294967295 ticks)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t missed_ticks;
+
+    /**
+     * Commands that passed the frame checks but were replaced by a later one of the same tick (neither accepted nor rejected); saturates at 65535.
+     *
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t commands_superseded;
+
+    /**
+     * Generated pack/unpack calls that failed (the frame is not sent / not obeyed); saturates at 65535. Non-zero is a firmware bug.
+     *
+     * Range: 0..65535 (0..65535 events)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t internal_errors;
+};
+
+/**
+ * Signals in message TelemetryStatus.
+ *
+ * Periodic telemetry (telemetry_hz): validity of the numbers in this telemetry group.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_telemetry_status_t {
+    /**
+     * SPARKY_FLAG_* bits of the forward solution at the applied torque (TelemetryForces, TelemetryMarginsA/B, AccelPredicted). When any invalid bit (8 geometry, 9 ill-posed, 10 input, 11 params, 12 numeric) is set those signals carry their raw minimum (-32768: below the DBC range) instead of a number.
+     *
+     * Range: 0..16383 (0..16383 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t forward_flags;
+
+    /**
+     * Invalid SPARKY_FLAG_* bits of the setpoint evaluation (TorqueRequested, TelemetryRange); when non-zero those signals carry the raw minimum -32768 instead of a number.
+     *
+     * Range: 0..16383 (0..16383 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t eval_flags;
+
+    /**
+     * TlmSeq of the TelemetryTorque of the same group.
+     *
+     * Range: 0..255 (0..255 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t tlm_seq;
 };
 
 /**
@@ -4767,7 +4932,7 @@ bool sparky_can_timing_uptime_ms_is_in_phys_range(float value);
  *
  * @return Encoded signal.
  */
-uint16_t sparky_can_timing_tick_cycles_encode(float value);
+uint32_t sparky_can_timing_tick_cycles_encode(float value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -4776,7 +4941,7 @@ uint16_t sparky_can_timing_tick_cycles_encode(float value);
  *
  * @return Decoded signal.
  */
-float sparky_can_timing_tick_cycles_decode(uint16_t value);
+float sparky_can_timing_tick_cycles_decode(uint32_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -4785,7 +4950,7 @@ float sparky_can_timing_tick_cycles_decode(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool sparky_can_timing_tick_cycles_is_in_range(uint16_t value);
+bool sparky_can_timing_tick_cycles_is_in_range(uint32_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.
@@ -4801,13 +4966,50 @@ bool sparky_can_timing_tick_cycles_is_in_range(uint16_t value);
 bool sparky_can_timing_tick_cycles_is_in_phys_range(float value);
 
 /**
+ * Pack message TickStats.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_tick_stats_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_tick_stats_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TickStats.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_tick_stats_unpack(
+    struct sparky_can_tick_stats_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TickStats.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_tick_stats_init(struct sparky_can_tick_stats_t *msg_p);
+
+/**
  * Encode given signal by applying scaling and offset.
  *
  * @param[in] value Signal to encode.
  *
  * @return Encoded signal.
  */
-uint16_t sparky_can_timing_tick_cycles_max_encode(float value);
+uint32_t sparky_can_tick_stats_tick_cycles_max_encode(float value);
 
 /**
  * Decode given signal by applying scaling and offset.
@@ -4816,7 +5018,7 @@ uint16_t sparky_can_timing_tick_cycles_max_encode(float value);
  *
  * @return Decoded signal.
  */
-float sparky_can_timing_tick_cycles_max_decode(uint16_t value);
+float sparky_can_tick_stats_tick_cycles_max_decode(uint32_t value);
 
 /**
  * Check that given signal is in allowed range.
@@ -4825,7 +5027,7 @@ float sparky_can_timing_tick_cycles_max_decode(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool sparky_can_timing_tick_cycles_max_is_in_range(uint16_t value);
+bool sparky_can_tick_stats_tick_cycles_max_is_in_range(uint32_t value);
 
 /**
  * Check that given physical value is in allowed range before encoding.
@@ -4838,7 +5040,361 @@ bool sparky_can_timing_tick_cycles_max_is_in_range(uint16_t value);
  *
  * @return true if in range, false otherwise.
  */
-bool sparky_can_timing_tick_cycles_max_is_in_phys_range(float value);
+bool sparky_can_tick_stats_tick_cycles_max_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_tick_stats_port_tick_cycles_max_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_tick_stats_port_tick_cycles_max_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_tick_stats_port_tick_cycles_max_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_tick_stats_port_tick_cycles_max_is_in_phys_range(float value);
+
+/**
+ * Pack message Counters.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_counters_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_counters_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message Counters.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_counters_unpack(
+    struct sparky_can_counters_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from Counters.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_counters_init(struct sparky_can_counters_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_counters_missed_ticks_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_counters_missed_ticks_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_counters_missed_ticks_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_counters_missed_ticks_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_counters_commands_superseded_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_counters_commands_superseded_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_counters_commands_superseded_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_counters_commands_superseded_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_counters_internal_errors_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_counters_internal_errors_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_counters_internal_errors_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_counters_internal_errors_is_in_phys_range(float value);
+
+/**
+ * Pack message TelemetryStatus.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_telemetry_status_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_telemetry_status_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message TelemetryStatus.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_telemetry_status_unpack(
+    struct sparky_can_telemetry_status_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from TelemetryStatus.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_telemetry_status_init(struct sparky_can_telemetry_status_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_telemetry_status_forward_flags_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_telemetry_status_forward_flags_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_forward_flags_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_forward_flags_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_telemetry_status_eval_flags_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_telemetry_status_eval_flags_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_eval_flags_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_eval_flags_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_telemetry_status_tlm_seq_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_telemetry_status_tlm_seq_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_tlm_seq_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_tlm_seq_is_in_phys_range(float value);
 
 
 #ifdef __cplusplus

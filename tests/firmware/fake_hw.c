@@ -33,7 +33,8 @@ static void f_torque(void *ctx, sparky_real t) {
 
 static uint32_t f_cycles(void *ctx) {
   fake_hw *f = ctx;
-  f->cycles += 1000u; /* each read 1000 cycles later: a tick "takes" 1000 */
+  /* each read cycles_step (default 1000) later: a tick "takes" that many */
+  f->cycles += f->cycles_step != 0u ? f->cycles_step : 1000u;
   return f->cycles;
 }
 

@@ -20,6 +20,7 @@ typedef struct fake_hw {
   sparky_real torque_Nm;
   unsigned torque_calls;
   uint32_t cycles;
+  uint32_t cycles_step; /* cycles between two reads (0: 1000) */
   fw_bus_status bus;
 } fake_hw;
 

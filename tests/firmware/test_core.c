@@ -656,18 +656,19 @@ START_TEST(reject_range_by_library) {
 }
 END_TEST
 
-/* Several Commands in one tick: each is checked, the last one wins; the
- * sequence is checked against the earlier ones of the same tick. */
+/* Several Commands in one tick: each is checked against the last ACCEPTED
+ * Seq (1 here), the last valid one wins, the others are superseded. */
 START_TEST(last_command_of_tick_wins) {
   boot_active(5.0);
   torque_cmd(6.0, 2);
   torque_cmd(7.0, 3);
-  torque_cmd(8.0, 2); /* back relative to 3: rejected */
+  torque_cmd(8.0, 1); /* repeats the accepted Seq 1: rejected */
+  torque_cmd(9.0, 2); /* advances from 1: a candidate, the newest */
   tick();
-  ck_assert_double_eq_tol((double)hw.torque_Nm, 7.0, 1e-4);
-  ck_assert_uint_eq(core.cmd.seq, 3);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 9.0, 1e-4);
+  ck_assert_uint_eq(core.cmd.seq, 2);
   ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 1);
-  ck_assert_uint_eq(core.commands_superseded, 1);
+  ck_assert_uint_eq(core.commands_superseded, 2);
 }
 END_TEST
 
@@ -1179,6 +1180,266 @@ START_TEST(torque_always_finite_and_bounded) {
 }
 END_TEST
 
+/* ------------------------------------------------------------------------ */
+/* Review findings (each test names the defect it guards against)           */
+/* ------------------------------------------------------------------------ */
+
+/* A Command the library rejects (theta 0.002 rad, phi -pi/2: model invalid
+ * for it, as in reject_range_by_library). */
+static void invalid_model_cmd(uint8_t seq) { raw_cmd(1 | (0 << 2) | (2 << 4), seq, 100, 20, -15708); }
+
+static const fw_frame *last_of(uint32_t frame_id_node1) {
+  const fw_frame *f = fake_last(&hw, id_of(frame_id_node1));
+  ck_assert_ptr_nonnull(f);
+  return f;
+}
+
+static struct sparky_can_counters_t last_counters(void) {
+  struct sparky_can_counters_t m;
+  ck_assert_int_eq(sparky_can_counters_unpack(&m, last_of(SPARKY_CAN_COUNTERS_FRAME_ID)->data, 8), 0);
+  return m;
+}
+
+/* Finding 1 (the reviewer's scenario): every 1 ms tick brings a valid
+ * Command and then one the library rejects.  For 1 s the valid one takes
+ * effect in its own tick (torque follows it, the watchdog stays fed), only
+ * the invalid ones are rejected, and their Seq never becomes the reference
+ * (no sequence rejects after 64 ticks, nor ever). */
+START_TEST(valid_then_invalid_every_tick) {
+  boot_active(5.0);
+  uint32_t range0 = core.rejects[FW_REJ_RANGE];
+  uint8_t seq = 1;
+  for (unsigned i = 0; i < 1000; ++i) {
+    double T = 2.0 + (double)(i % 7);
+    uint8_t good = ++seq;
+    torque_cmd(T, good);
+    invalid_model_cmd(++seq);
+    tick();
+    ck_assert_msg(core.state == FW_STATE_ACTIVE, "tick %u: state %d (faults 0x%x)", i, (int)core.state,
+                  (unsigned)core.fault_bits);
+    FEQ(hw.torque_Nm, T, 1e-4);
+    ck_assert_uint_eq(core.cmd.seq, good);
+  }
+  ck_assert_uint_eq(core.fault_bits, 0);
+  ck_assert_uint_eq(core.wd_expired, 0);
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], range0 + 1000);
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 0);
+  ck_assert_uint_eq(core.commands_superseded, 0); /* the valid one was not superseded */
+  ck_assert_uint_eq(last_hb().cmd_seq_echo % 2u, 0u); /* a valid one's Seq (even) */
+}
+END_TEST
+
+/* Finding 1: the newest valid one of three wins; one pushed out of the two
+ * candidate slots and one left unevaluated are superseded, and the count
+ * reaches the bus (Counters.CommandsSuperseded). */
+START_TEST(superseded_counted_and_reported) {
+  boot_active(5.0);
+  torque_cmd(6.0, 2); /* pushed out by the third: superseded */
+  torque_cmd(7.0, 3); /* the newest valid one: wins */
+  invalid_model_cmd(4); /* newest: evaluated first, rejected */
+  tick();
+  FEQ(hw.torque_Nm, 7.0, 1e-4);
+  ck_assert_uint_eq(core.cmd.seq, 3);
+  ck_assert_uint_eq(core.commands_superseded, 1);
+  torque_cmd(8.0, 4); /* superseded: the next one is valid */
+  torque_cmd(9.0, 5);
+  tick();
+  FEQ(hw.torque_Nm, 9.0, 1e-4);
+  ck_assert_uint_eq(core.commands_superseded, 2);
+  /* Both invalid: neither acts, both counted, the torque stays. */
+  uint32_t r0 = core.rejects[FW_REJ_RANGE];
+  invalid_model_cmd(6);
+  invalid_model_cmd(7);
+  tick();
+  FEQ(hw.torque_Nm, 9.0, 1e-4);
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], r0 + 2);
+  ck_assert_uint_eq(core.cmd.seq, 5);
+  /* Reported with the next heartbeat group. */
+  for (unsigned i = 0; i < 100; ++i) {
+    torque_cmd(9.0, (uint8_t)(8 + i));
+    tick();
+  }
+  ck_assert_uint_eq(last_counters().commands_superseded, 2);
+  ck_assert_uint_eq(last_counters().internal_errors, 0);
+}
+END_TEST
+
+/* Finding 2: the forward solution's flags reach TelemetryStatus, and
+ * numbers it flags invalid are sent as the raw minimum, not as values
+ * (forced white-box as in active_invalid_evaluation_faults). */
+START_TEST(invalid_telemetry_not_sent_as_values) {
+  boot_active(5.0);
+  ticks(10);
+  struct sparky_can_telemetry_status_t st;
+  ck_assert_int_eq(sparky_can_telemetry_status_unpack(&st, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(st.forward_flags & SPARKY_FLAGS_INVALID, 0);
+  ck_assert_uint_eq(st.eval_flags, 0);
+  struct sparky_can_telemetry_forces_t fo;
+  ck_assert_int_eq(sparky_can_telemetry_forces_unpack(&fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8), 0);
+  ck_assert_int_ne(fo.f_oy, -32768);
+  core.cmd.theta_rad = (sparky_real)0.0; /* sin(theta) = 0: GEOMETRY */
+  ticks(10);
+  ck_assert_int_eq(sparky_can_telemetry_status_unpack(&st, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_ne(st.forward_flags & SPARKY_FLAG_GEOMETRY, 0);
+  ck_assert_uint_ne(st.eval_flags & SPARKY_FLAG_GEOMETRY, 0);
+  struct sparky_can_telemetry_torque_t tt;
+  ck_assert_int_eq(sparky_can_telemetry_torque_unpack(&tt, last_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(st.tlm_seq, tt.tlm_seq);
+  ck_assert_int_eq(tt.torque_applied, 0); /* what set_torque() got: always valid */
+  ck_assert_int_eq(tt.accel_predicted, -32768);
+  ck_assert_int_eq(tt.torque_requested, -32768);
+  ck_assert_int_eq(sparky_can_telemetry_forces_unpack(&fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(fo.f_lx, -32768);
+  ck_assert_int_eq(fo.f_ly, -32768);
+  ck_assert_int_eq(fo.f_ox, -32768);
+  ck_assert_int_eq(fo.f_oy, -32768);
+  ck_assert(!sparky_can_telemetry_forces_f_oy_is_in_range(fo.f_oy)); /* outside the DBC range */
+  struct sparky_can_telemetry_margins_a_t ma;
+  ck_assert_int_eq(sparky_can_telemetry_margins_a_unpack(&ma, last_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(ma.margin_floor, -32768);
+  ck_assert_int_eq(ma.margin_slip, -32768);
+  struct sparky_can_telemetry_margins_b_t mb;
+  ck_assert_int_eq(sparky_can_telemetry_margins_b_unpack(&mb, last_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(mb.margin_tip_front, -32768);
+  ck_assert_int_eq(mb.margin_stick, -32768);
+  struct sparky_can_telemetry_range_t rg;
+  ck_assert_int_eq(sparky_can_telemetry_range_unpack(&rg, last_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(rg.torque_lo, -32768);
+  ck_assert_int_eq(rg.torque_hi, -32768);
+  ck_assert_uint_eq(core.internal_errors, 0);
+}
+END_TEST
+
+/* Finding 3: tick durations beyond 16 bits are reported whole, and the
+ * port's statistics (fw_core_port_report) reach TickStats / Counters. */
+START_TEST(tick_cycles_wide_and_port_stats) {
+  hw.cycles_step = 200000u; /* 1.19 ms at 168 MHz: more than 65535 */
+  tick();
+  struct sparky_can_timing_t tm;
+  ck_assert_int_eq(sparky_can_timing_unpack(&tm, last_of(SPARKY_CAN_TIMING_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(tm.tick_cycles, 0); /* the first group goes out before the first measurement */
+  hw.cycles_step = 150000u;
+  ticks(99);
+  fw_tick_report rep = {7u, 333333u};
+  fw_core_port_report(&core, &rep);
+  fw_core_port_report(&core, NULL); /* ignored */
+  tick();
+  ck_assert_int_eq(sparky_can_timing_unpack(&tm, last_of(SPARKY_CAN_TIMING_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(tm.tick_cycles, 150000u);
+  struct sparky_can_tick_stats_t ts;
+  ck_assert_int_eq(sparky_can_tick_stats_unpack(&ts, last_of(SPARKY_CAN_TICK_STATS_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(ts.tick_cycles_max, 200000u);
+  ck_assert_uint_eq(ts.port_tick_cycles_max, 333333u);
+  ck_assert_uint_eq(last_counters().missed_ticks, 7u);
+}
+END_TEST
+
+/* Finding 3: a port that never reports (the STM32 port today) sends 0s. */
+START_TEST(port_stats_default_zero) {
+  ticks(101);
+  struct sparky_can_tick_stats_t ts;
+  ck_assert_int_eq(sparky_can_tick_stats_unpack(&ts, last_of(SPARKY_CAN_TICK_STATS_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(ts.port_tick_cycles_max, 0u);
+  ck_assert_uint_eq(ts.tick_cycles_max, 1000u);
+  ck_assert_uint_eq(last_counters().missed_ticks, 0u);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_COUNTERS_FRAME_ID)), 2);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TICK_STATS_FRAME_ID)), 2);
+}
+END_TEST
+
+/* Finding 4: the Rejects counters saturate at 255 instead of wrapping. */
+START_TEST(rejects_saturate_at_255) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  for (unsigned t = 0; t < 30; ++t) {
+    for (unsigned i = 0; i < 10; ++i) {
+      fake_push(&hw, FW_FRAME_ID(NODE, 0x1F), d, 8, 0);
+    }
+    torque_cmd(5.0, (uint8_t)(2 + t));
+    tick();
+  }
+  ck_assert_uint_eq(core.rejects[FW_REJ_UNKNOWN_ID], 300);
+  for (unsigned i = 0; i < 100; ++i) {
+    torque_cmd(5.0, (uint8_t)(32 + i));
+    tick();
+  }
+  struct sparky_can_rejects_t rj;
+  ck_assert_int_eq(sparky_can_rejects_unpack(&rj, last_of(SPARKY_CAN_REJECTS_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(rj.rej_unknown_id, 255); /* (uint8_t)300 would be 44 */
+  ck_assert_uint_eq(rj.rej_dlc, 0);
+}
+END_TEST
+
+/* Finding 5: reserved bits 6-7 of Command byte 0 make it malformed. */
+START_TEST(reject_command_reserved_bits) {
+  boot_active(5.0);
+  uint32_t n = core.rejects[FW_REJ_FORMAT];
+  raw_cmd(0x40 | 0x11, 2, 700, 12000, 1000); /* torque 7 N*m, push, forward */
+  tick();
+  expect_rejected(FW_REJ_FORMAT, n++);
+  raw_cmd(0x80 | 0x11, 2, 700, 12000, 1000);
+  tick();
+  expect_rejected(FW_REJ_FORMAT, n++);
+  raw_cmd(0x11, 2, 700, 12000, 1000); /* the same without them: accepted */
+  tick();
+  FEQ(hw.torque_Nm, 7.0, 1e-4);
+}
+END_TEST
+
+/* Finding 5: a standard frame with an id beyond 11 bits is counted. */
+START_TEST(reject_standard_id_beyond_11_bits) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  uint32_t n = core.rejects[FW_REJ_FORMAT];
+  fake_push(&hw, 0x800u | id_of(SPARKY_CAN_ESTOP_FRAME_ID), d, 8, 0);
+  tick();
+  expect_rejected(FW_REJ_FORMAT, n++);
+  fake_push(&hw, 0xFFFFFFFFu, d, 8, 0);
+  tick();
+  expect_rejected(FW_REJ_FORMAT, n);
+}
+END_TEST
+
+/* Finding 5: an Estop of any length stops the motor and is counted (dlc);
+ * so does a short broadcast Estop, and one beyond the handled frames. */
+START_TEST(estop_of_any_length_obeyed) {
+  uint8_t d[8] = {0};
+  uint8_t seq = 1;
+  for (uint8_t dlc = 0; dlc <= 9; ++dlc) {
+    if (dlc == 8) {
+      continue;
+    }
+    tick();
+    clear_faults(1);
+    tick();
+    torque_cmd(5.0, seq++);
+    tick();
+    ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+    uint32_t n = core.rejects[FW_REJ_DLC];
+    fake_push(&hw, dlc % 2 ? id_of(SPARKY_CAN_ESTOP_FRAME_ID) : SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID, d, dlc, 0);
+    tick();
+    ck_assert_msg(core.state == FW_STATE_ESTOP, "Estop of %u bytes not obeyed", (unsigned)dlc);
+    ck_assert(hw.torque_Nm == 0);
+    ck_assert_uint_eq(core.rejects[FW_REJ_DLC], n + 1);
+  }
+  /* In the drain phase (after FW_RX_HANDLE_MAX frames). */
+  clear_faults(1);
+  tick();
+  torque_cmd(5.0, seq++);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  for (unsigned i = 0; i < FW_RX_HANDLE_MAX; ++i) {
+    param_get(FW_PARAM_T_MAX, 1);
+  }
+  uint32_t n = core.rejects[FW_REJ_DLC];
+  fake_push(&hw, id_of(SPARKY_CAN_ESTOP_FRAME_ID), d, 7, 0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(core.rejects[FW_REJ_DLC], n + 1);
+}
+END_TEST
+
 Suite *core_suite(void);
 Suite *core_suite(void) {
   Suite *s = suite_create(SPARKY_REAL_IS_FLOAT ? "firmware-core-f32" : "firmware-core");
@@ -1224,6 +1485,15 @@ Suite *core_suite(void) {
   tcase_add_test(bad, seq_restarts_after_silence);
   tcase_add_test(bad, overrun_counted_estop_obeyed);
   tcase_add_test(bad, torque_always_finite_and_bounded);
+  tcase_add_test(bad, valid_then_invalid_every_tick);
+  tcase_add_test(bad, superseded_counted_and_reported);
+  tcase_add_test(bad, invalid_telemetry_not_sent_as_values);
+  tcase_add_test(bad, tick_cycles_wide_and_port_stats);
+  tcase_add_test(bad, port_stats_default_zero);
+  tcase_add_test(bad, rejects_saturate_at_255);
+  tcase_add_test(bad, reject_command_reserved_bits);
+  tcase_add_test(bad, reject_standard_id_beyond_11_bits);
+  tcase_add_test(bad, estop_of_any_length_obeyed);
   suite_add_tcase(s, bad);
   TCase *pa = tcase_create("params");
   tcase_add_checked_fixture(pa, setup, NULL);

@@ -163,8 +163,21 @@ START_TEST(rt_node_to_host) {
   });
   ROUND_TRIP(timing, {
     a.uptime_ms = U(32, 1);
-    a.tick_cycles = (uint16_t)U(16, 2);
-    a.tick_cycles_max = (uint16_t)U(16, 3);
+    a.tick_cycles = U(32, 2);
+  });
+  ROUND_TRIP(tick_stats, {
+    a.tick_cycles_max = U(32, 1);
+    a.port_tick_cycles_max = U(32, 2);
+  });
+  ROUND_TRIP(counters, {
+    a.missed_ticks = U(32, 1);
+    a.commands_superseded = (uint16_t)U(16, 2);
+    a.internal_errors = (uint16_t)U(16, 3);
+  });
+  ROUND_TRIP(telemetry_status, {
+    a.forward_flags = (uint16_t)U(14, 1);
+    a.eval_flags = (uint16_t)U(14, 2);
+    a.tlm_seq = (uint8_t)U(8, 3);
   });
 }
 END_TEST
@@ -230,10 +243,11 @@ START_TEST(id_scheme) {
       SPARKY_CAN_VERSION_FRAME_ID,         SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID,
       SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID,
       SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, SPARKY_CAN_BUS_HEALTH_FRAME_ID,      SPARKY_CAN_REJECTS_FRAME_ID,
-      SPARKY_CAN_TIMING_FRAME_ID};
+      SPARKY_CAN_TIMING_FRAME_ID,          SPARKY_CAN_TICK_STATS_FRAME_ID,      SPARKY_CAN_COUNTERS_FRAME_ID,
+      SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID};
   for (unsigned i = 0; i < sizeof ids / sizeof ids[0]; ++i) {
     ck_assert_uint_eq(ids[i] >> FW_NODE_SHIFT, 1u); /* the DBC describes node 1 */
-    ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..17 in order */
+    ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..20 in order */
     ck_assert_uint_eq(FW_FRAME_ID(63, ids[i]), (63u << 5) | i);
     ck_assert_uint_le(FW_FRAME_ID(63, ids[i]), 0x7FFu);
   }

@@ -241,13 +241,19 @@ int main(int argc, char **argv) {
   clock_gettime(CLOCK_MONOTONIC, &next);
   uint64_t start_us = lx_now_us();
   uint64_t late_ticks = 0;
+  /* The whole tick (link service + core) and the periods skipped after a
+   * stall reach the bus in TickStats / Counters (fw_core_port_report). */
+  fw_tick_report rep = {0u, 0u};
   while (!g_stop) {
+    uint32_t c0 = hw.cycles(hw.ctx);
     uint64_t now = lx_now_us();
     if (a.duration_s >= 0 && (double)(now - start_us) >= a.duration_s * 1e6) {
       break;
     }
     lx_link_service(&link, now);
     fw_core_tick(&core);
+    uint32_t whole = hw.cycles(hw.ctx) - c0;
+    rep.tick_cycles_max = whole > rep.tick_cycles_max ? whole : rep.tick_cycles_max;
     add_ns(&next, period_ns);
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
@@ -255,9 +261,17 @@ int main(int argc, char **argv) {
     add_ns(&late, period_ns);
     if (ts_before(&late, &t)) {
       late_ticks++;
+      /* Periods that passed without a tick (at least one). */
+      double behind_ns = (double)(t.tv_sec - next.tv_sec) * 1e9 + (double)(t.tv_nsec - next.tv_nsec);
+      double skipped = behind_ns / (double)period_ns;
+      uint64_t add = skipped >= 4e9 ? 4000000000u : (uint64_t)skipped;
+      uint64_t total = (uint64_t)rep.missed_ticks + (add < 1u ? 1u : add);
+      rep.missed_ticks = total > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)total;
+      fw_core_port_report(&core, &rep);
       next = t; /* more than a period behind: restart the schedule */
       continue;
     }
+    fw_core_port_report(&core, &rep);
     int r;
     do {
       r = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);

@@ -1,0 +1,52 @@
+#!/usr/bin/env python3
+"""check_dbc_doc.py DBC - every signal of the DBC says what its numbers mean.
+
+Fails (exit 1, one line per problem) unless:
+  - every signal has a unit, or a comment (CM_ SG_) when it has none
+    (enumerations, bit fields, ids, tokens, sequence numbers);
+  - every enumeration (VAL_) has a comment that names each of its values
+    ("0 idle, 1 torque, ...");
+  - every counter (a name ending in Count, Seq, Errors, Failures, Overrun,
+    Ticks, Superseded or starting with Rej) has a unit or, for the
+    modulo-256 sequence counters, a comment;
+  - a float signal whose unit depends on another signal (ParamSet.Value,
+    ParamReply.Value) says so in its comment.
+"""
+import re
+import sys
+
+import cantools
+
+COUNTER = re.compile(r"(^Rej|Count$|Errors$|Failures$|Overrun$|Ticks$|Superseded$)")
+
+
+def main(argv):
+    if len(argv) != 2:
+        print("usage: check_dbc_doc.py DBC", file=sys.stderr)
+        return 2
+    db = cantools.database.load_file(argv[1])
+    bad = []
+    total = 0
+    for m in db.messages:
+        for s in m.signals:
+            total += 1
+            where = f"{m.name}.{s.name}"
+            if not s.unit and not s.comment:
+                bad.append(f"{where}: no unit and no comment")
+            if s.choices:
+                c = s.comment or ""
+                for v in s.choices:
+                    if not re.search(rf"\b{int(v)}\b", c):
+                        bad.append(f"{where}: the comment does not say what value {int(v)} means")
+            if COUNTER.search(s.name) and not s.unit:
+                bad.append(f"{where}: a counter without a unit")
+            if s.is_float and not s.unit and "ParamId" not in (s.comment or ""):
+                bad.append(f"{where}: float without a unit, and the comment does not say where its unit comes from")
+    for b in bad:
+        print("FAIL: " + b)
+    print(f"{total} signals checked, {len(bad)} problems")
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
