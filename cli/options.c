@@ -475,9 +475,11 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
 
 void cli_print_common_help(FILE *f, unsigned accept) {
   fputs("Parameters:\n"
-        "  --params FILE        parameter file (default: the Sparky set, data/sparky.params)\n"
-        "  --set KEY=VALUE      override one parameter (repeatable); keys: m1 m2 M r1 r2 l2\n"
-        "                       mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia (SI units)\n",
+        "  --params FILE        parameter file, `key = value` lines, # comments (default:\n"
+        "                       $SPARKY_DYN_PARAMS, else the Sparky set beside the program;\n"
+        "                       -v names the file used)\n"
+        "  --set KEY=VALUE      override one parameter (repeatable, each key once); keys:\n"
+        "                       m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia\n",
         f);
   if (accept & CLI_OPT_INPUT) {
     fputs("Inputs:\n"
@@ -494,15 +496,17 @@ void cli_print_common_help(FILE *f, unsigned accept) {
   }
   fputs("Output:\n"
         "  --format F           table|csv|json (default: table on a terminal, else csv)\n"
-        "  -o, --output FILE    write the data to FILE (whole or not at all)\n",
+        "  -o, --output FILE    write the data to FILE (whole or not at all; a device or\n"
+        "                       FIFO is written directly; a symlink's target is replaced)\n",
         f);
   if (accept & CLI_OPT_PLOT) {
     fputs("  --gnuplot FILE.gp    also write a gnuplot script (data beside it if no --output)\n"
-          "  --plot FILE.png|svg  render the plot with gnuplot\n",
+          "  --plot FILE.png|svg  render the plot with gnuplot (its messages only on failure\n"
+          "                       or with -v); all outputs are written only if all succeed\n",
           f);
   }
   fputs("  -q, --quiet          no notes on stderr (errors only)\n"
-        "  -v, --verbose        extra notes on stderr\n"
+        "  -v, --verbose        extra notes on stderr (not with -q)\n"
         "  -h, --help           this help\n",
         f);
 }
