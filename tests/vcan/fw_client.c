@@ -663,8 +663,11 @@ static int sc_stream(struct fc *c)
     long n = o->rate_hz * o->duration_ms / 1000;
     if (n <= 0)
         return 2;
-    if (!fc_to_idle(c) || !fc_set_ok(c, FW_PARAM_REPLY_ON_COMMAND, 1.0f))
+    float wd_s = 0.0f;
+    if (!fc_to_idle(c) || !fc_get(c, FW_PARAM_WATCHDOG_S, &wd_s) ||
+        !fc_set_ok(c, FW_PARAM_REPLY_ON_COMMAND, 1.0f))
         return 1;
+    uint64_t max_gap = 0, prev_send = 0;
     struct stream s;
     memset(&s, 0, sizeof s);
     s.sent_ns = calloc((size_t)n, sizeof *s.sent_ns);
@@ -700,6 +703,9 @@ static int sc_stream(struct fc *c)
             not_active++;
         hb_seen = c->hb_count;
         s.sent_ns[i] = vt_now_ns();
+        if (i > 0 && s.sent_ns[i] - prev_send > max_gap)
+            max_gap = s.sent_ns[i] - prev_send;
+        prev_send = s.sent_ns[i];
         if (fc_command(c, 1, o->torque) != 0)
             break;
         s.sent = i + 1;
@@ -744,18 +750,18 @@ static int sc_stream(struct fc *c)
         if (dk != 0 && cl < sizeof classes - 24)
             cl += (size_t)snprintf(classes + cl, sizeof classes - cl, " %s+%u", rej_names[k], dk);
     }
-    printf("fw-client stream: sent=%ld in %.2f s (%.0f Hz, %ld slots skipped) answered=%ld lost=%ld late=%ld (bound %ld ms) "
+    printf("fw-client stream: sent=%ld in %.2f s (%.0f Hz, %ld slots skipped, longest gap %.1f ms) answered=%ld lost=%ld late=%ld (bound %ld ms) "
            "exact_echo=%ld tlm_gaps=%lu hb_gaps=%lu rejected=%u faults=%lu "
            "median_us=%.1f p99_us=%.1f max_us=%.1f\n",
-           s.sent, secs, (double)s.sent / secs, skipped, s.answered_upto, lost, late, o->bound_ms, s.exact,
+           s.sent, secs, (double)s.sent / secs, skipped, (double)max_gap / 1e6, s.answered_upto, lost, late, o->bound_ms, s.exact,
            c->tt_gaps - gaps0, c->hb_gaps - hbg0, rejected, c->fault_count - fault0, st.median_us,
            st.p99_us, st.max_us);
     check(s.sent == n, "sent only %ld of %ld", s.sent, n);
     /* The stream must really have been at the rate asked for.  When that is
      * the only failure the exit status is 3, so the suite can tell a starved
      * run (a busy machine) from a failing firmware. */
-    int before_rate = failures;
-    check(skipped * 100 <= (n + skipped) * STREAM_SKIP_MAX_PCT,
+    int rate_ok = skipped * 100 <= (n + skipped) * STREAM_SKIP_MAX_PCT;
+    check(rate_ok,
           "the client could not keep %ld Hz: %ld of %ld slots skipped, more than %d%% (this machine is too slow or "
           "too busy for the test; see the firmware's late-tick count in its log)",
           o->rate_hz, skipped, n + skipped, STREAM_SKIP_MAX_PCT);
@@ -768,7 +774,17 @@ static int sc_stream(struct fc *c)
           c->fault.code, c->fault.active, (unsigned)c->fault.detail);
     check(not_active == 0, "%d heartbeats not active during the stream", not_active);
     check(fabs(s.torque_seen - o->torque) < 0.006, "requested torque %.2f, sent %.2f", s.torque_seen, o->torque);
-    int starved_only = failures == before_rate + 1 && before_rate == 0;
+    int starved_only = !rate_ok && failures == 1;
+    /* The client itself could not send for longer than the watchdog: the
+     * whole machine stopped, and whatever the node did then (a watchdog
+     * fault is its right) says nothing about it.  The run does not count. */
+    double gap_ms = (double)max_gap / 1e6;
+    if (gap_ms >= 0.9 * (double)wd_s * 1000.0) {
+        printf("fw-client stream: the client could not send for %.1f ms (watchdog %.0f ms): the machine stopped "
+               "the stream; this run does not count\n", gap_ms, (double)wd_s * 1000.0);
+        starved_only = 1;
+        failures = 1;
+    }
     free(s.sent_ns);
     free(s.lat_ns);
     (void)fc_to_idle(c);

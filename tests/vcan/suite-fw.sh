@@ -43,7 +43,7 @@ run_fc_stream() {
         out=$(fc "$@" 2>&1)
         rc=$?
         [ $rc -eq 3 ] && [ $try -lt 3 ] || break
-        info "$rname: run $try starved by the machine, trying again: $(echo "$out" | grep -m 1 'stream:' | sed 's/^fw-client [a-z]*: //')"
+        info "$rname: run $try starved by the machine, trying again: $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';')"
         try=$((try + 1))
     done
     LAST_OUT=$out
@@ -203,7 +203,7 @@ test_flood() {
         [ $rc -eq 3 ] && starved=1
         [ $rc -eq 0 ] && [ "$fps" -lt "$FLOOD_MIN_FPS" ] && starved=1
         [ $starved -eq 1 ] && [ $try -lt 3 ] || break
-        info "$name: run $try starved by the machine (flood ${fps} frames/s), trying again: $(echo "$out" | grep -m 1 'stream:' | sed 's/^fw-client [a-z]*: //')"
+        info "$name: run $try starved by the machine (flood ${fps} frames/s), trying again: $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';')"
         try=$((try + 1))
     done
     kill "$g1" 2>/dev/null

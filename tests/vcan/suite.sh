@@ -61,7 +61,9 @@ field() { echo "$2" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n 1; }
 # controller and its client leave, and a busy vCPU of their own would only
 # compete with the controller's vCPU for the host's cores.
 # The controller (RT_FW) runs above its clients (RT), so its ticks come on
-# time and a client that falls behind is the one that waits.
+# time and a client that falls behind is the one that waits.  (With the
+# clients above it, this VM showed ParamGet frames counted as overrun by
+# the firmware's frame limit: kept the other way round.)
 RT=""
 RT_FW=""
 if command -v chrt > /dev/null 2>&1 && chrt -f 50 true 2>/dev/null; then
