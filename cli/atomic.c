@@ -265,7 +265,7 @@ int atomic_commit(atomic_file *af, char *err, size_t errlen) {
 
 void atomic_abort(atomic_file *af) {
   if (af->f != NULL) {
-    fclose(af->f);
+    (void)fclose(af->f); /* discarded anyway: its errors do not matter */
     af->f = NULL;
   }
   if (af->slot >= 0) {
@@ -273,15 +273,6 @@ void atomic_abort(atomic_file *af) {
     drop_pending(af->slot);
     af->slot = -1;
   }
-}
-
-void atomic_release(atomic_file *af) {
-  if (af->f != NULL) {
-    fclose(af->f);
-    af->f = NULL;
-  }
-  drop_pending(af->slot);
-  af->slot = -1;
 }
 
 void atomic_cleanup_all(void) {

@@ -62,10 +62,6 @@ int atomic_commit(atomic_file *af, char *err, size_t errlen);
 /** Close and remove the temporary file (no-op if not open). */
 void atomic_abort(atomic_file *af);
 
-/** Forget the temporary file without removing it (after the caller renamed
- *  it into place itself). */
-void atomic_release(atomic_file *af);
-
 /** Remove every temporary file still pending. */
 void atomic_cleanup_all(void);
 

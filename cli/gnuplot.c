@@ -55,14 +55,14 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
       posix_spawn_file_actions_adddup2(&fa, fileno(cap), STDOUT_FILENO) != 0 ||
       posix_spawn_file_actions_adddup2(&fa, fileno(cap), STDERR_FILENO) != 0) {
     snprintf(err, errlen, "cannot set up gnuplot's output");
-    fclose(cap);
+    (void)fclose(cap); /* read only */
     return -1;
   }
   pid_t pid;
   int rc = posix_spawnp(&pid, prog, &fa, NULL, argv, environ);
   posix_spawn_file_actions_destroy(&fa);
   if (rc != 0) {
-    fclose(cap);
+    (void)fclose(cap); /* read only */
     if (rc == ENOENT) {
       snprintf(err, errlen, "gnuplot not found ('%s' is not on PATH); install gnuplot (Debian: apt-get install gnuplot-nox) or drop --plot", prog);
     } else {
@@ -74,7 +74,7 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) {
       snprintf(err, errlen, "waiting for %s: %s", prog, strerror(errno));
-      fclose(cap);
+      (void)fclose(cap); /* read only */
       return -1;
     }
   }
@@ -82,7 +82,7 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
   if (failed || verbose) {
     show_captured(cap, prog);
   }
-  fclose(cap); /* read only: nothing to lose */
+  (void)fclose(cap); /* read only: nothing to lose */
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
     snprintf(err, errlen, "gnuplot not found ('%s' could not be run); install gnuplot (Debian: gnuplot-nox)", prog);
     return -1;

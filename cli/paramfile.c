@@ -183,7 +183,7 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
   }
   int rc = ini_parse_stream(reader, &c, handler, &c);
   int read_error = ferror(c.f);
-  fclose(c.f);
+  (void)fclose(c.f); /* read only; read errors checked with ferror above */
   if (c.failed) {
     return -1; /* message already written */
   }

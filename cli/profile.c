@@ -162,7 +162,7 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
   size_t cap = 4096, len = 0;
   char *text = malloc(cap);
   if (text == NULL) {
-    fclose(f);
+    (void)fclose(f); /* read only */
     snprintf(err, errlen, "%s: out of memory", path);
     return -1;
   }
@@ -173,7 +173,7 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
       char *q = realloc(text, cap * 2);
       if (q == NULL) {
         free(text);
-        fclose(f);
+        (void)fclose(f); /* read only */
         snprintf(err, errlen, "%s: out of memory", path);
         return -1;
       }
@@ -182,7 +182,7 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
     }
   }
   int bad = ferror(f);
-  fclose(f);
+  (void)fclose(f); /* read only */
   if (bad) {
     free(text);
     snprintf(err, errlen, "%s: read error", path);

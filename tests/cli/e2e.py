@@ -622,7 +622,9 @@ def test_review_fixes(d):
 
 def test_install(d):
     dest = os.path.join(d, "dest")
-    p = subprocess.run(["make", "-s", "--no-print-directory", "install-cli", "DESTDIR=" + dest, "PREFIX=/opt/sd"],
+    build = os.path.dirname(os.path.dirname(BIN))  # BIN is BUILD/bin/sparky-dyn: install that one
+    p = subprocess.run(["make", "-s", "--no-print-directory", "install-cli", "DESTDIR=" + dest, "PREFIX=/opt/sd",
+                        "BUILD=" + os.path.relpath(build, ROOT)],
                        cwd=ROOT, capture_output=True, text=True)
     if not check(p.returncode == 0, "make install-cli: " + p.stderr.strip()):
         return
