@@ -370,7 +370,10 @@ static void send_param_reply(fw_core *c, uint8_t id, uint8_t token, fw_param_sta
   uint8_t d[8];
   float v = 0.0f;
   memset(&r, 0, sizeof r);
-  (void)fw_param_get(&c->params, &c->cfg, id, &v);
+  /* The value now in force; an unknown id has none: 0 (Status says why). */
+  if (fw_param_get(&c->params, &c->cfg, id, &v) != FW_PARAM_OK) {
+    v = 0.0f;
+  }
   r.param_id = id;
   r.token = token;
   r.status = (uint8_t)st;

@@ -793,6 +793,7 @@ START_TEST(param_get_every_id) {
   param_get(200, 3);
   tick();
   ck_assert_uint_eq(last_reply().status, FW_PARAM_UNKNOWN_ID);
+  ck_assert(last_reply().value == 0.0f); /* no value for an unknown id: 0, not the previous reply's */
   ck_assert_ptr_null(fw_param_by_name("nope"));
   ck_assert_ptr_null(fw_param_by_name(NULL));
 }
