@@ -535,7 +535,8 @@ def test_review_fixes(d):
     rc, out, err = run(["sweep", "--vary", "theta=0:1.4:3", "--format", "json", "--all-columns"])
     doc = json.loads(out)
     check(rc == 0 and doc["rows"][0]["a"] is None and doc["rows"][0]["margin_slip"] is None
-          and isinstance(doc["rows"][0]["flag_bits"], float) is False and doc["rows"][2]["a"] is not None,
+          and doc["rows"][0]["flag_bits"] & 256 and "geometry" in doc["rows"][0]["flags"]
+          and isinstance(doc["rows"][2]["a"], float),
           "sweep json: invalid point's results are null")
     # defect 6: conflicting options
     same = os.path.join(r, "same.png")
@@ -572,7 +573,7 @@ def test_review_fixes(d):
     with open("/dev/full", "w") as full:
         p = subprocess.run([BIN, "sweep", "--vary", "theta=0.2:1.4:2000"], cwd=ROOT, stdout=full,
                            stderr=subprocess.PIPE, text=True)
-    check(p.returncode == 1 and "standard output: write error: No space left on device" in p.stderr,
+    check(p.returncode == 1 and p.stderr == "sparky-dyn: standard output: write error: No space left on device\n",
           "sweep >/dev/full names stdout and strerror (%r)" % p.stderr.strip())
     # defect 9: gnuplot's warnings hidden by default and with -q, shown with -v and on failure
     w_png, w_csv = os.path.join(r, "w.png"), os.path.join(r, "w.csv")
