@@ -87,23 +87,25 @@ test_cansend_answered() {
     t0=$(uptime_cs)
     ok=1
     why=""
-    # VersionGet (id 0x28 for node 1) -> Version (0x29).
-    candump -L -n 1 -T 3000 "$IFACE,029:7FF" > "$WORK/cs-ver.out" 2>&1 &
+    # VersionGet (id 0x28 for node 1) -> Version (0x29).  cansend repeats the
+    # query until the candump started for the answer has printed one (it may
+    # not be listening yet when the first answer goes by).
+    : > "$WORK/cs-ver.out"
+    candump -L -n 1 -T 6000 "$IFACE,029:7FF" > "$WORK/cs-ver.out" 2>&1 &
     c1=$!
-    sleep 0.3
-    cansend "$IFACE" 028#5A00000000000000 || { ok=0; why="$why cansend VersionGet failed;"; }
-    wait "$c1"
+    candump_ready "$WORK/cs-ver.out" 028#5A00000000000000 || { ok=0; why="$why cansend VersionGet got no answer in 5 s;"; }
+    stop_bg "$c1"
     ver=$(awk '{print $3}' "$WORK/cs-ver.out")
     case "$ver" in
     029#????????????????) ;;
     *) ok=0; why="$why no Version answer to cansend's VersionGet (got '$ver');" ;;
     esac
     # ParamGet telemetry_hz (id 35 = 0x23, token 0x77) -> ParamReply (0x27): id, token, status ok.
-    candump -L -n 1 -T 3000 "$IFACE,027:7FF" > "$WORK/cs-par.out" 2>&1 &
+    : > "$WORK/cs-par.out"
+    candump -L -n 1 -T 6000 "$IFACE,027:7FF" > "$WORK/cs-par.out" 2>&1 &
     c2=$!
-    sleep 0.3
-    cansend "$IFACE" 026#2377000000000000 || { ok=0; why="$why cansend ParamGet failed;"; }
-    wait "$c2"
+    candump_ready "$WORK/cs-par.out" 026#2377000000000000 || { ok=0; why="$why cansend ParamGet got no answer in 5 s;"; }
+    stop_bg "$c2"
     par=$(awk '{print $3}' "$WORK/cs-par.out")
     case "$par" in
     027#237700*) ;;

@@ -108,22 +108,42 @@ test_raw_echo_latency() {
     fi
 }
 
+# candump_ready FILE CANSEND_FRAME: send a marker frame every 0.2 s until the
+# candump writing FILE has printed it (candump is listening), up to 5 s.
+candump_ready() {
+    n=0
+    while [ $n -lt 25 ]; do
+        cansend "$IFACE" "$2" || return 1
+        sleep 0.2
+        [ -s "$1" ] && return 0
+        n=$((n + 1))
+    done
+    return 1
+}
+
 # can-utils as independent clients: candump sees exactly what cansend sent,
 # and nothing that its filter excludes.
 test_cansend_candump() {
     name=cansend-candump
     t0=$(uptime_cs)
-    candump -L -n 3 -T 5000 "$IFACE,123:7FF" > "$WORK/candump.out" 2> "$WORK/candump.err" &
+    : > "$WORK/candump.out"
+    candump -L -T 2000 "$IFACE,123:7FF" > "$WORK/candump.out" 2> "$WORK/candump.err" &
     cpid=$!
-    sleep 0.5
+    if ! candump_ready "$WORK/candump.out" 123#FF; then
+        stop_bg "$cpid"
+        fail "$name (candump printed nothing of the marker frames in 5 s: $(head -c 200 "$WORK/candump.err"))"
+        return
+    fi
     ok=1
     for fr in 123#DEADBEEF 124#0102 123#R 123#0011223344556677; do
         cansend "$IFACE" "$fr" || { ok=0; fail "$name (cansend $fr failed)"; }
     done
+    # candump ends 2 s after the last frame it received (-T 2000).
     wait "$cpid"
     crc=$?
     [ $ok -eq 1 ] || return
-    got=$(awk '{print $3}' "$WORK/candump.out" | tr '\n' ' ')
+    # What came after the markers (123#FF, sent until candump showed one).
+    got=$(awk '{print $3}' "$WORK/candump.out" | grep -v '^123#FF$' | tr '\n' ' ')
     want="123#DEADBEEF 123#R 123#0011223344556677 "
     if [ $crc -eq 0 ] && [ "$got" = "$want" ]; then
         pass "$name (3 frames through the filter, 1 filtered out; $(elapsed "$t0"))"
