@@ -68,8 +68,13 @@ bench-build: $(BENCH_BINS)
 check-bench-smoke: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
 	BIN=$(BIN) PY=$(BENCH_VENV)/bin/python SANITIZE=$(SANITIZE) ./bench/smoke.sh
 
-bench: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
-	BIN=$(BIN) BUILD=$(BUILD) PY=$(BENCH_VENV)/bin/python ./bench/run_bench.sh
+# With the ARM toolchain, section 3b runs the firmware report (instruction
+# counts per call on the emulated Cortex-M4F) in the same run.
+BENCH_MCU_DEPS := $(if $(HAVE_ARM_CC),$(FW_TEST_ELF) $(FW_ELF))
+bench: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP) $(BENCH_MCU_DEPS)
+	BIN=$(BIN) BUILD=$(BUILD) PY=$(BENCH_VENV)/bin/python \
+	  QEMU_STM="$(if $(HAVE_ARM_CC),$(QEMU_STM))" FWB=$(FWB) ARM_OBJ=$(ARM_OBJ) \
+	  FW_LIB_STACK_MAX=$(FW_LIB_STACK_MAX) ./bench/run_bench.sh
 
 CHECK_TARGETS += check-bench-smoke
 DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binutils

@@ -7,8 +7,12 @@
 //   mujoco                mj_forward() on bench/sparky_mujoco.xml (double)
 //   grid_d / grid_f       sparky_forward() over a theta x T grid, inputs made in the loop
 //   bare_d                Eq. 13 alone with libm sin/cos (a floor, not the library)
+//   bare9_d               the closed form's bare solve: Eq. 13 + the eight forces,
+//                         libm sin/cos, no checks (like for like with eigen_d)
 // Before timing, the answers are cross-checked (closed form against the dense
-// solve) and the program fails if they disagree.  Prints a table and, with
+// solve) and the program fails if they disagree.  MuJoCo's model is not
+// equivalent: its acceleration is compared with the closed form's and the
+// difference printed (and written to --out), not checked.  Prints a table and, with
 // --out, "key value" lines for bench/RESULTS.md.
 //
 // Usage: bench_eval [--params FILE] [--mujoco XML] [--rounds N] [--batch-ms MS]
@@ -44,9 +48,9 @@ bench_params g_p;
 double g_sink = 0.0;
 Options g_opt;
 
-enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, BARE_D, NCONT };
-const char *kName[NCONT] = {"sparky_d", "sparky_f", "eigen_d", "eigen_f",
-                            "mujoco",   "grid_d",   "grid_f",  "bare_d"};
+enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, BARE_D, BARE9_D, NCONT };
+const char *kName[NCONT] = {"sparky_d", "sparky_f", "eigen_d", "eigen_f", "mujoco",
+                            "grid_d",   "grid_f",   "bare_d",  "bare9_d"};
 const char *kWhat[NCONT] = {
     "sparky_forward, double (closed form)",
     "sparky_forward, float (closed form)",
@@ -55,7 +59,8 @@ const char *kWhat[NCONT] = {
     "MuJoCo mj_forward (double)",
     "sparky_forward over a theta x T grid, double",
     "sparky_forward over a theta x T grid, float",
-    "Eq. 13 alone, a only, libm sin/cos (floor; not the library)"};
+    "Eq. 13 alone, a only, libm sin/cos (floor; not the library)",
+    "closed form bare: Eq. 13 + 8 forces, libm sin/cos, no checks (like Eigen)"};
 
 // One timed batch of contender c with the given repetition count; ns/call.
 double run_batch(int c, size_t reps) {
@@ -68,6 +73,7 @@ double run_batch(int c, size_t reps) {
     case EIGEN_F: return beigen_time_ns_f(&g_p, in, n, reps, &g_sink);
     case MUJOCO: return bmj_time_ns(in, n, reps, &g_sink);
     case BARE_D: return bbare_time_ns(&g_p, in, n, reps, &g_sink);
+    case BARE9_D: return bbare_solve_time_ns(&g_p, in, n, reps, &g_sink);
     case GRID_D: {
       double t = 0.0;
       for (size_t r = 0; r < reps; r++)
@@ -143,7 +149,7 @@ double rel_diff(const bench_solution &x, const bench_solution &ref) {
 // number of failures.
 int cross_check(FILE *out) {
   int fails = 0;
-  double e_d = 0.0, e_f = 0.0, e_ef = 0.0, e_bare = 0.0;
+  double e_d = 0.0, e_f = 0.0, e_ef = 0.0, e_bare = 0.0, e_b9 = 0.0;
   for (size_t i = 0; i < g_in.size(); i++) {
     bench_solution sd, sf, ed, ef;
     bsp_solve_d(&g_p, &g_in[i], &sd);
@@ -157,6 +163,9 @@ int cross_check(FILE *out) {
     e_d = std::fmax(e_d, rel_diff(sd, ed));
     e_f = std::fmax(e_f, rel_diff(sf, ed));
     e_ef = std::fmax(e_ef, rel_diff(ef, ed));
+    bench_solution b9;
+    bbare_solve(&g_p, &g_in[i], &b9);
+    e_b9 = std::fmax(e_b9, rel_diff(b9, ed));
     e_bare = std::fmax(e_bare, std::fabs(bbare_accel(&g_p, &g_in[i]) - sd.x[BX_A]) /
                                    std::fmax(1.0, std::fabs(sd.x[BX_A])));
   }
@@ -165,11 +174,22 @@ int cross_check(FILE *out) {
   std::printf("  sparky_f vs eigen_d %.2e (limit 1e-4)\n", e_f);
   std::printf("  eigen_f  vs eigen_d %.2e (limit 1e-4)\n", e_ef);
   std::printf("  bare_d a vs sparky_d a %.2e (relative, limit 1e-12)\n", e_bare);
+  std::printf("  bare9_d  vs eigen_d %.2e (limit 1e-9)\n", e_b9);
+  if (!(e_b9 <= 1e-9)) fails++;
   if (!(e_bare <= 1e-12)) fails++;
   if (!(e_d <= 1e-9)) fails++;
   if (!(e_f <= 1e-4)) fails++;
   if (!(e_ef <= 1e-4)) fails++;
-  int cmin = 1 << 30, cmax = 0;
+  // MuJoCo's answer against the closed form's.  The engine model is NOT
+  // equivalent (bench/RESULTS.md says how and by how much): its contacts are
+  // soft, its wheel rolls on a contact with its own inertia, its torso and arm
+  // are servo-held, and the box may pitch.  So this measures the difference
+  // and reports it; it does not fail on it (the timing is reported as the
+  // cost of one engine call on a comparable-size model, not of the same
+  // answer).  It fails only when MuJoCo's answer is not finite or the contacts
+  // are missing.
+  int cmin = 1 << 30, cmax = 0, sign_diff = 0, n_moving = 0, n_rest = 0;
+  double d_sum = 0.0, d_max = 0.0, rest_sum = 0.0, rest_max = 0.0;
   for (size_t i = 0; i < g_in.size(); i++) {
     int ncon = 0;
     double ax = 0.0;
@@ -179,13 +199,38 @@ int cross_check(FILE *out) {
     }
     cmin = ncon < cmin ? ncon : cmin;
     cmax = ncon > cmax ? ncon : cmax;
+    bench_solution sd;
+    bsp_solve_d(&g_p, &g_in[i], &sd);
+    double a = sd.x[BX_A], d = std::fabs(ax - a);
+    d_sum += d;
+    d_max = std::fmax(d_max, d);
+    if (g_in[i].dir == 0) {
+      n_rest++;
+      rest_sum += ax;
+      rest_max = std::fmax(rest_max, std::fabs(ax));
+    } else {
+      n_moving++;
+      if ((ax > 0.0) != (a > 0.0)) sign_diff++;
+    }
   }
+  double d_mean = d_sum / double(g_in.size());
   std::printf("  mujoco: contacts per call %d..%d (need >= 3: wheel, box on floor, hand)\n", cmin,
               cmax);
+  std::printf("  mujoco vs closed form, acceleration (NOT an equivalent model; reported, not a"
+              " pass/fail check): mean |diff| %.3f m/s^2, max %.3f m/s^2, sign differs in %d of %d"
+              " moving inputs; at rest (closed form a = 0) MuJoCo mean %.3f, max |a| %.3f m/s^2"
+              " over %d inputs\n",
+              d_mean, d_max, sign_diff, n_moving, n_rest ? rest_sum / n_rest : 0.0, rest_max, n_rest);
+  if (out) {
+    std::fprintf(out, "mujoco_a_diff_mean %.4f\nmujoco_a_diff_max %.4f\nmujoco_sign_diff %d\n"
+                      "mujoco_moving %d\nmujoco_rest_mean %.4f\nmujoco_rest_max %.4f\nmujoco_rest_n %d\n",
+                 d_mean, d_max, sign_diff, n_moving, n_rest ? rest_sum / n_rest : 0.0, rest_max, n_rest);
+  }
   if (cmin < 3) fails++;
   if (out) {
     std::fprintf(out, "check_sparky_d_vs_eigen %.3e\ncheck_sparky_f_vs_eigen %.3e\n", e_d, e_f);
     std::fprintf(out, "check_eigen_f_vs_eigen %.3e\nmujoco_contacts %d..%d\n", e_ef, cmin, cmax);
+    std::fprintf(out, "check_bare9_vs_eigen %.3e\n", e_b9);
   }
   return fails;
 }
@@ -261,7 +306,9 @@ int main(int argc, char **argv) {
   } ratios[] = {{"eigen_d_over_sparky_d", EIGEN_D, SPARKY_D},
                 {"eigen_f_over_sparky_f", EIGEN_F, SPARKY_F},
                 {"mujoco_over_sparky_d", MUJOCO, SPARKY_D},
-                {"mujoco_over_sparky_f", MUJOCO, SPARKY_F}};
+                {"mujoco_over_sparky_f", MUJOCO, SPARKY_F},
+                {"eigen_d_over_bare9_d", EIGEN_D, BARE9_D},
+                {"mujoco_over_bare9_d", MUJOCO, BARE9_D}};
   std::printf("\nratios of medians (goal >= 100)%s:\n", g_opt.smoke ? " [smoke run: timings not meaningful]" : "");
   for (const Ratio &r : ratios) {
     double q = med[r.num] / med[r.den];
@@ -277,6 +324,7 @@ int main(int argc, char **argv) {
       for (double x : q) lo = std::fmin(lo, x), hi = std::fmax(hi, x);
       std::fprintf(out, "ratio_range_%s %.1f..%.1f\n", r.key, lo, hi);
     }
+    std::fprintf(out, "eq6_inertia %g\n", g_p.eq6_inertia);
     std::fprintf(out, "rounds %d\nbatch_ms %.1f\ngrid %zux%zu\nmujoco_version %s\n", g_opt.rounds,
                  g_opt.batch_ms, g_opt.grid_theta, g_opt.grid_torque, bmj_version());
     if (std::fclose(out) != 0) {

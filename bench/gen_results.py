@@ -38,6 +38,115 @@ def verdict(ok):
     return "**meets**" if ok else "**misses**"
 
 
+def mcu_section(w, rdir, m):
+    """3b: instruction counts per call on the emulated Cortex-M4F (firmware report)."""
+    w("### 3b. The same on the emulated Cortex-M4F (STM32F405)")
+    w("")
+    log = os.path.join(rdir, "mcu_icount.log")
+    rep = os.path.join(rdir, "mcu_report.txt")
+    rc = m.get("mcu_report_rc", "skipped")
+    if rc == "skipped" or not os.path.exists(log):
+        w("Not run: no ARM toolchain or qemu-system-arm when `make bench` ran (`make deps`).")
+        w("")
+        return
+    w("Command: `firmware/port/stm32f405/report.sh` (what `make firmware-report` runs; output "
+      "in build/bench/results/mcu_report.txt): the self-test image's count mode on "
+      "`qemu-system-arm -M netduinoplus2 -icount shift=10`, SysTick calibrated against 200 "
+      "NOPs, interrupts masked; 16 inputs per function (push, lift-push, lift-pull, rest, NaN "
+      "theta, singular theta 0, theta beyond the trig domain, infinite torque, NaN parameter, "
+      "negative friction, out-of-range enums, over-torque with tipping, theta in every "
+      "trigonometric quadrant) and 26 more x for sin/cos/sincos (every quadrant of both signs "
+      "and its edges, the domain limit and beyond, NaN, +-inf, -0, subnormal). Counts include "
+      "the wrapper's argument set-up (a few instructions). `make check-mcu-fixed-cost` (in "
+      "`make check`) fails when any count varies or a hot-path function branches.")
+    w("")
+    w("| function (float build, Cortex-M4F) | instructions min | max | inputs | min = max |")
+    w("|---|---:|---:|---:|---|")
+    core = None
+    with open(log) as f:
+        for line in f:
+            p = line.split()
+            if len(p) >= 7 and p[0] == "icount-summary":
+                if p[1] == "fw_core_tick":
+                    core = p
+                    continue
+                ok = p[3] == "same" and p[4] == p[5]
+                w(f"| `{p[1]}` | {p[4]} | {p[5]} | {p[6]} | {'yes' if ok else '**NO**'} |")
+    w("")
+    if core is not None:
+        w(f"The firmware core's whole tick (`fw_core_tick`, not a library function: it varies "
+          f"with the frames received) executes {core[4]}..{core[5]} instructions over "
+          f"{core[6]} scripted ticks.")
+        w("")
+    if os.path.exists(rep):
+        with open(rep) as f:
+            text = f.read().splitlines()
+        try:
+            i = next(k for k, t in enumerate(text) if t.startswith("== 6. budgets"))
+        except StopIteration:
+            i = None
+        if i is not None:
+            w("Budgets of issue 6 (goals; reported, not enforced), as the report prints them:")
+            w("")
+            for t in text[i + 1:]:
+                if t.startswith("(report written") or t.startswith("=="):
+                    break
+                w("    " + t)
+            w("")
+        fixed = [t for t in text if t.startswith("check FAILED") or t.startswith("check ok: branch-check")]
+        summ = [t for t in text if t.endswith(" failed") and t.split()[0].isdigit()]
+        if summ:
+            w(f"Fixed-cost checks in the same report: {summ[-1]}"
+              f"{' (' + fixed[0] + ')' if fixed else ''}; report exit status {rc}.")
+            w("")
+
+
+def latency_section(w, rdir, m):
+    """7: firmware command-to-telemetry latency from the last make check-vcan log."""
+    import re
+    w("## 7. Firmware command-to-telemetry latency against a bare raw-socket echo")
+    w("")
+    log = os.path.join(rdir, "vcan_suite.log")
+    if m.get("vcan_log_mtime", "none") == "none" or not os.path.exists(log):
+        w("Not measured in this run: no build/vcan/suite.log (run `make check-vcan`, which boots "
+          "a qemu VM with vcan, then `make bench`).")
+        w("")
+        return
+    with open(log) as f:
+        text = f.read()
+    lat = re.search(r"firmware median ([\d.]+) us, p99 ([\d.]+) us, max ([\d.]+) us; echo median "
+                    r"([\d.]+) us, p99 ([\d.]+) us, max ([\d.]+) us; firmware/echo ratio: median "
+                    r"([\d.]+), p99 ([\d.]+), max ([\d.]+)", text)
+    head = re.search(r"^INFO: suite on (\S+) \(([^,]+), (\d+) cpus", text, re.M)
+    done = re.search(r"^@@DONE passed=(\d+) failed=(\d+)", text, re.M)
+    w(f"Source: the last `make check-vcan` log (build/vcan/suite.log, written "
+      f"{m['vcan_log_mtime']} UTC, before this benchmark run; tests/vcan/ is another part and "
+      f"records no source revision in its log; suite result "
+      f"{'passed=' + done.group(1) + ' failed=' + done.group(2) if done else 'unknown'}). "
+      f"Measured inside a qemu-system-x86_64 VM "
+      f"({head.group(2) if head else '?'} kernel, {head.group(3) if head else '?'} vCPUs, "
+      f"under TCG emulation, not KVM: see tests/vcan/vm.sh) on {head.group(1) if head else 'vcan0'}: tests/vcan/suite.sh "
+      f"`raw-echo-latency` (a bare raw-socket echo, 1 kHz x 2000 frames) and "
+      f"`fw-load-1khz-10s` (fw-client stream: Command frames to sparky-fw at 1 kHz for 10 s, "
+      f"the TelemetryTorque answer timed), in the same suite run.")
+    w("")
+    if not lat:
+        w("The log has no latency line (the load test did not complete): not reported.")
+        w("")
+        return
+    g = [float(x) for x in lat.groups()]
+    w("| | median us | p99 us | max us |")
+    w("|---|---:|---:|---:|")
+    w(f"| bare raw-socket echo | {g[3]:.1f} | {g[4]:.1f} | {g[5]:.1f} |")
+    w(f"| sparky-fw: Command -> TelemetryTorque | {g[0]:.1f} | {g[1]:.1f} | {g[2]:.1f} |")
+    w(f"| ratio firmware / echo | {g[6]:.2f} | {g[7]:.2f} | {g[8]:.2f} |")
+    w("")
+    w("sparky-fw answers at the end of its next 1 ms tick, so about one tick period of its "
+      "latency is by design; the tail (p99, max) is the VM's scheduling on this shared 2-core "
+      "machine as much as the firmware's.")
+    w("")
+
+
 def main():
     rdir, out = sys.argv[1], sys.argv[2]
     m = load(os.path.join(rdir, "machine.kv"))
@@ -83,38 +192,70 @@ def main():
              ("mujoco", f"MuJoCo {e['mujoco_version']} `mj_forward` (C API, double)"),
              ("grid_d", f"`sparky_forward` over a {e['grid']} theta x T grid, double"),
              ("grid_f", f"`sparky_forward` over a {e['grid']} theta x T grid, float"),
-             ("bare_d", "Eq. 13 alone (a only, libm sin/cos), double: a floor, not the library")]
+             ("bare_d", "Eq. 13 alone (a only, libm sin/cos), double: a floor, not the library"),
+             ("bare9_d", "closed form, bare: Eq. 13 + the eight forces, libm sin/cos, no checks, "
+                         "double (the nine unknowns Eigen returns)")]
     for k, label in names:
         w(f"| {label} | {num(e, 'ns_' + k):.1f} | {num(e, 'ns_min_' + k):.1f} | "
           f"{num(e, 'ns_max_' + k):.1f} | {1e9 / num(e, 'ns_' + k):.3g} |")
     w("")
-    w("Ratios (goal: the closed form at least 100 times faster than each):")
+    w("Ratios (goal: the closed form at least 100 times faster than each). Read the third "
+      "column before the figure: only the bare-solve rows compare the same work and the same "
+      "answer.")
     w("")
-    w("| ratio | median | per-round range | goal 100x |")
-    w("|---|---:|---:|---|")
-    for k, label in [("eigen_d_over_sparky_d", "Eigen LU / closed form, double"),
-                     ("eigen_f_over_sparky_f", "Eigen LU / closed form, float"),
-                     ("mujoco_over_sparky_d", "MuJoCo / closed form, double"),
-                     ("mujoco_over_sparky_f", "MuJoCo / closed form, float")]:
+    w("| ratio | median | per-round range | like for like? | goal 100x |")
+    w("|---|---:|---:|---|---|")
+    lfl_eigen = ("no: Eigen does less work (nine unknowns only: no parameter or input checks, "
+                 "no constraints, margins or flags, libm sin/cos instead of the fixed-cost "
+                 "polynomials); same answer")
+    lfl_mj = ("no: a different answer (MuJoCo's model is not equivalent, see below); the cost "
+              "of one engine call on a comparable-size model")
+    for k, label, lfl in [
+            ("eigen_d_over_sparky_d", "Eigen LU / `sparky_forward`, double", lfl_eigen),
+            ("eigen_f_over_sparky_f", "Eigen LU / `sparky_forward`, float", lfl_eigen),
+            ("eigen_d_over_bare9_d", "Eigen LU / closed form's bare solve, double",
+             "**yes**: the same nine unknowns, the same libm sin/cos, no checks on either side"),
+            ("mujoco_over_sparky_d", "MuJoCo / `sparky_forward`, double", lfl_mj),
+            ("mujoco_over_sparky_f", "MuJoCo / `sparky_forward`, float", lfl_mj),
+            ("mujoco_over_bare9_d", "MuJoCo / closed form's bare solve, double", lfl_mj)]:
+        if "ratio_" + k not in e:
+            continue
         q = num(e, "ratio_" + k)
-        w(f"| {label} | {q:.1f} | {e['ratio_range_' + k]} | {verdict(q >= 100.0)} |")
+        w(f"| {label} | {q:.1f} | {e['ratio_range_' + k]} | {lfl} | {verdict(q >= 100.0)} |")
     w("")
     w("Correctness before timing (the program fails otherwise): largest difference over the 64 "
       "inputs, relative to the largest force: closed form vs dense solve "
       f"{e['check_sparky_d_vs_eigen']} (double), {e['check_sparky_f_vs_eigen']} (float build vs "
-      f"double solve); Eq. 13 alone agrees with the library's a. MuJoCo finds {e['mujoco_contacts']} "
-      "contacts per call (wheel on floor, box on floor at its corners, hand on box).")
+      f"double solve), bare solve vs dense solve {e.get('check_bare9_vs_eigen', '?')}; Eq. 13 "
+      f"alone agrees with the library's a.")
     w("")
-    w("What each contender computes: `sparky_forward` returns a, the eight internal forces, the "
-      "centre of pressure, ten margins and fourteen flags, validates the parameters and inputs and "
-      "computes sin/cos by its own fixed-cost polynomials, on every call. The Eigen solve returns "
-      "the nine unknowns only (std::sin/cos, fixed-size 9x9 matrix, -O2 -DNDEBUG, the same "
-      "compiler flags as the library). MuJoCo's model (bench/sparky_mujoco.xml) is the planar "
-      "robot a user would write for a general engine: base sliding in x and z, wheel hinge driven "
-      "by the torque, torso and arm hinges held at phi and theta by position servos, box sliding "
-      "and pitching on the floor with Coulomb friction; one `mj_forward` call "
-      "(kinematics, collision, constraint solve) per evaluation, the state set in the timed loop.")
-    w("")
+    if "mujoco_a_diff_mean" in e:
+        w(f"**MuJoCo gives different answers.** Its acceleration (the robot base's `qacc`) "
+          f"against the closed form's a over the same 64 inputs: mean |difference| "
+          f"{num(e, 'mujoco_a_diff_mean'):.2f} m/s^2, largest {num(e, 'mujoco_a_diff_max'):.2f} "
+          f"m/s^2; the sign differs in {e['mujoco_sign_diff']} of {e['mujoco_moving']} moving "
+          f"inputs; at rest, where the closed form gives a = 0, MuJoCo's mean is "
+          f"{num(e, 'mujoco_rest_mean'):.2f} m/s^2 (largest magnitude "
+          f"{num(e, 'mujoco_rest_max'):.2f}) over {e['mujoco_rest_n']} inputs. MuJoCo finds "
+          f"{e['mujoco_contacts']} contacts per call. bench_eval prints these figures and does "
+          f"not fail on them, so the MuJoCo ratio is the cost of one `mj_forward` on a model of "
+          f"comparable size (base, wheel, torso, arm and box: 8 degrees of freedom, the contacts above), **not** the cost of the "
+          f"same answer, and is not a like-for-like result. Why the models differ: the "
+          f"benchmark's model (bench/sparky_mujoco.xml) holds the torso and arm by stiff position "
+          f"servos instead of leaving the torso to balance the motor's reaction (Eq. 6), lets the "
+          f"box pitch, rolls a wheel with inertia on a soft contact, sets the state 1 mm into the "
+          f"floor and the box, and MuJoCo's contacts are soft (regularised); the closed form "
+          f"is also evaluated with eq6_inertia = {int(float(e.get('eq6_inertia', '-1')))} "
+          f"(the source's printed sign), which no Newton-Euler engine reproduces. An equivalent "
+          f"model was tried (massless-wheel rolling as a tendon equality, the hand welded to the "
+          f"box with a connect equality, the torso free on its hinge, eq6_inertia = +1) and did "
+          f"not agree either: in MuJoCo's convex contact model a sliding contact's friction "
+          f"constraint also produces a normal separation acceleration of about mu times the "
+          f"friction's reference acceleration (in that trial the box lifted off at about 39 m/s^2 "
+          f"at a 1 m/s slide), and lowering the slide speed until that vanishes turns kinetic friction into "
+          f"static friction for decelerating inputs. Equivalence within a stated tolerance was "
+          f"not reached in the time available.")
+        w("")
     w("## 2. The limit: floating-point operations and this core's peak")
     w("")
     w("Command: `bench/fixedcost.sh` (callgrind `--dump-instr=yes` on one `sparky_forward` call, "
@@ -194,10 +335,11 @@ def main():
         w(f"| `sparky_{fn}` | {d0} | {d1} | {f0} | {f1} | {fc[f'ir_d_{fn}_cases']} | "
           f"{'yes' if ok else '**NO**'} |")
     w("")
-    w("The same is measured on the emulated Cortex-M4F by the [mcu] part once it lands (not in "
-      "this file). `make fixed-cost` (tests/fixedcost/, another part) measures the host counts "
+    w("`make fixed-cost` (tests/fixedcost/, another part) measures the host counts "
       "independently, when present.")
     w("")
+    mcu_section(w, rdir, m)
+
     if sim is None:
         w("## 4-6. Simulation, sweep, growth")
         w("")
@@ -205,6 +347,7 @@ def main():
     else:
         L.append(sim.rstrip("\n"))
     w("")
+    latency_section(w, rdir, m)
     text = "\n".join(L) + "\n"
     tmp = out + ".tmp"
     with open(tmp, "w") as f:

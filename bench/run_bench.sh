@@ -2,6 +2,9 @@
 # run_bench.sh - `make bench`: run every benchmark once and write
 # bench/RESULTS.md and the plots in bench/ (each written whole: temporary
 # file, then rename).  Raw outputs go to $BUILD/bench/results/ (build/ by default).
+# Section 3b runs the firmware report when QEMU_STM is set (bench.mk sets it
+# when the ARM toolchain is there); section 7 reads the last make check-vcan
+# log ($BUILD/vcan/suite.log, or VCAN_LOG) and records its date.
 set -euo pipefail
 BIN=${BIN:-build/bin}
 BUILD=${BUILD:-build}
@@ -26,6 +29,31 @@ echo "== 1. cost of one evaluation (bench_eval)"
 
 echo "== 2-3. fixed cost and flop count (fixedcost.sh)"
 BIN=$BIN PY=$PY bench/fixedcost.sh --out "$R/fixedcost.kv" | tee "$R/fixedcost.txt"
+
+echo "== 3b. instructions per call on the emulated Cortex-M4F (firmware report)"
+if [ -n "${QEMU_STM:-}" ] && command -v qemu-system-arm >/dev/null; then
+  set +e
+  firmware/port/stm32f405/report.sh "$QEMU_STM" "$FWB" "$ARM_OBJ" "${FW_LIB_STACK_MAX:-256}" \
+    > "$R/mcu_report.txt" 2>&1
+  echo "mcu_report_rc $?" >> "$R/machine.kv"
+  set -e
+  cp "$FWB/icount.log" "$R/mcu_icount.log" 2>/dev/null || true
+  grep -E '^== 5|^  sparky_|^  fw_core_tick|^icount-core|^forward dynamics|^whole control|^library|^  ->|fixed-cost|^[0-9]+ passed' "$R/mcu_report.txt" || true
+else
+  echo "mcu_report_rc skipped" >> "$R/machine.kv"
+  echo "skipped: no ARM toolchain or qemu-system-arm"
+fi
+
+echo "== 7. firmware command-to-telemetry latency (from the last make check-vcan log)"
+VCAN_LOG=${VCAN_LOG:-$BUILD/vcan/suite.log}
+if [ -f "$VCAN_LOG" ]; then
+  cp "$VCAN_LOG" "$R/vcan_suite.log"
+  echo "vcan_log_mtime $(date -u -r "$VCAN_LOG" '+%Y-%m-%d %H:%M:%S')" >> "$R/machine.kv"
+  grep -E '^PASS: raw-echo-latency|latency at 1 kHz|^@@DONE' "$R/vcan_suite.log" | cut -c1-400 || true
+else
+  echo "vcan_log_mtime none" >> "$R/machine.kv"
+  echo "no $VCAN_LOG: run make check-vcan first (section 7 will say so)"
+fi
 
 echo "== 4-6. simulate, sweep, growth (sim_bench.py)"
 # A private copy: other work on this tree may relink build/bin/sparky-dyn mid-run.

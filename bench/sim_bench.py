@@ -6,6 +6,14 @@
    against the same model written in Python for scipy's solve_ivp
    (bench/sim_model.py) at the same tolerances; both compared with the
    analytic solution x = x0 + v0 t + a t^2/2 up to the stop at -v0/a.
+4b. the same comparison with real integration work: 10 s of a time-varying
+   torque profile (bench writes it: a sine through the start threshold,
+   201 knots), the object starting and stopping four times each (8 events),
+   thousands of right-hand-side calls; whole process and in process (time
+   inside solve_ivp against sparky-dyn's CPU time less its start-up, per
+   right-hand-side call and per library evaluation, sparky-dyn's calls counted
+   by callgrind), both answers against a tight-tolerance reference (DOP853,
+   rtol 1e-13).
 5. sweep throughput: evaluations per CPU-second of `sparky-dyn sweep` over a
    large theta x torque grid, CSV to /dev/null.
 6. growth: simulate time against simulated duration and sweep time against
@@ -240,6 +248,203 @@ def bench_simulate(tmp, reps, out, md):
     w("")
 
 
+# 4b: the work scenario.  Knots are offset from the 0.01 s sample grid by
+# 2.5 ms: a knot on a sample time makes sparky-dyn stop with CVODE's "tout
+# too close to t0" (reported to the lead; see RESULTS.md).
+WORK = {"period_s": 2.5, "mean_Nm": 4.9, "amp_Nm": 2.6, "theta": 1.3, "phi": 0.05,
+        "knots": 201, "dt_knot_s": 0.05, "offset_s": 0.0025, "duration": 10.0, "dt_out": 0.01}
+
+
+def write_work_profile(path):
+    w = WORK
+    with open(path, "w") as f:
+        f.write("t,torque,theta,phi\n")
+        for i in range(w["knots"]):
+            t = 0.0 if i == 0 else w["offset_s"] + i * w["dt_knot_s"]
+            T = w["mean_Nm"] + w["amp_Nm"] * math.sin(2.0 * math.pi * t / w["period_s"])
+            f.write(f"{t:.4f},{T:.9f},{w['theta']},{w['phi']}\n")
+
+
+def cli_prof_cmd(prof, duration, dt_out, out_path):
+    return [CLI, "simulate", "--params", PARAMS, "--profile", prof, "--x0", "0", "--v0", "0",
+            "--duration", repr(duration), "--dt-out", repr(dt_out), "--rtol", repr(RTOL),
+            "--atol", repr(ATOL), "--format", "csv", "--quiet", "--output", out_path]
+
+
+def py_prof_cmd(prof, duration, dt_out, out_path):
+    return [PY, "bench/sim_model.py", "--params", PARAMS, "--profile", prof, "--x0", "0",
+            "--v0", "0", "--duration", repr(duration), "--dt-out", repr(dt_out), "--rtol",
+            repr(RTOL), "--atol", repr(ATOL), "--out", out_path]
+
+
+def callgrind_calls(cmd, tmp, names):
+    """Calls of each function in names during cmd, counted by callgrind (None if
+    valgrind is missing or fails)."""
+    cg = os.path.join(tmp, "cg.out")
+    try:
+        p = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + cg] + cmd,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    except OSError:
+        return None
+    if p.returncode != 0 or not os.path.exists(cg):
+        return None
+    ids, counts, pending = {}, {n: 0 for n in names}, None
+    with open(cg) as f:
+        for line in f:
+            if line.startswith(("fn=", "cfn=")):
+                head, _, rest = line.rstrip("\n").partition(" ")
+                cid = head.split("=", 1)[1]
+                if rest:
+                    ids[cid] = rest
+                pending = ids.get(cid) if line.startswith("cfn=") else None
+            elif line.startswith("calls=") and pending in counts:
+                counts[pending] += int(line.split("=", 1)[1].split()[0])
+                pending = None
+    return counts
+
+
+def bench_work(tmp, reps, out, md, smoke):
+    p = sim_model.load_params(PARAMS)
+    w = WORK
+    prof_path = os.path.join(tmp, "work_profile.csv")
+    write_work_profile(prof_path)
+    dur, dt = w["duration"], w["dt_out"]
+    cli_out, py_out = os.path.join(tmp, "wcli.csv"), os.path.join(tmp, "wpy.csv")
+    quiet_out = os.path.join(tmp, "wq.csv")
+    t_cli, c_cli, t_py, c_py, t_solve, c_int, c_base = [], [], [], [], [], [], []
+    info = None
+    for _ in range(reps):  # interleaved
+        wl, c, _ = run_timed(cli_prof_cmd(prof_path, dur, dt, cli_out))
+        t_cli.append(wl)
+        c_cli.append(c)
+        # In process: the integration without the CSV rows (2 samples) less
+        # start-up (the same command over 10 ms: load, one sample, exit).
+        _, c, _ = run_timed(cli_prof_cmd(prof_path, dur, dur, quiet_out))
+        c_int.append(c)
+        _, c, _ = run_timed(cli_prof_cmd(prof_path, 0.01, 0.01, quiet_out))
+        c_base.append(c)
+        wl, c, text = run_timed(py_prof_cmd(prof_path, dur, dt, py_out), stdout=subprocess.PIPE)
+        t_py.append(wl)
+        c_py.append(c)
+        info = json.loads(text)
+        t_solve.append(info["solve_s"])
+    # Reference: the Python model with DOP853 at rtol 1e-13, in this process.
+    ref = sim_model.simulate_profile(p, sim_model.load_profile(prof_path), 0.0, 0.0, dur, dt,
+                                     1e-13, 1e-15, "DOP853")
+    t_ref, x_ref, v_ref, _, ev_ref = ref[0], ref[1], ref[2], ref[3], ref[4]
+
+    def compare(rows, events):
+        ex = ev = 0.0
+        for r in rows:
+            i = int(round(float(r["t"]) / dt))
+            if abs(float(r["t"]) - t_ref[i]) > 1e-9:
+                raise RuntimeError(f"sample time {r['t']} not on the reference grid")
+            ex = max(ex, abs(float(r["x"]) - x_ref[i]))
+            ev = max(ev, abs(float(r["v"]) - v_ref[i]))
+        if len(events) != len(ev_ref):
+            return ex, ev, math.inf
+        et = max((abs(a[0] - b[0]) for a, b in zip(events, ev_ref)), default=0.0)
+        return ex, ev, et
+
+    rows_cli = read_csv(cli_out)
+    reg_cli = [r for r in rows_cli if r.get("event") in ("", "none")]
+    cli_events = [(float(r["t"]), r["event"]) for r in rows_cli
+                  if r.get("event") not in ("", "none")]
+    ex_c, ev_c, et_c = compare(reg_cli, cli_events)
+    ex_p, ev_p, et_p = compare(read_csv(py_out), [tuple(e) for e in info["events"]])
+    kinds_ok = [k for _, k in cli_events] == [e[1] for e in ev_ref] == [e[1] for e in info["events"]]
+    m_cli, m_py, m_solve = (statistics.median(v) for v in (t_cli, t_py, t_solve))
+    mc_cli, mc_py = statistics.median(c_cli), statistics.median(c_py)
+    mc_int, mc_base = statistics.median(c_int), statistics.median(c_base)
+    cli_inproc = max(mc_int - mc_base, 1e-6)
+    calls = None if smoke else callgrind_calls(cli_prof_cmd(prof_path, dur, dur, quiet_out), tmp,
+                                               ["rhs", "roots", "sparky_forward"])
+    out.update({"work_cli_s": f"{m_cli:.6f}", "work_py_s": f"{m_py:.6f}",
+                "work_cpu_cli_s": f"{mc_cli:.6f}", "work_cpu_py_s": f"{mc_py:.6f}",
+                "work_py_solve_s": f"{m_solve:.6f}", "work_cli_inproc_s": f"{cli_inproc:.6f}",
+                "work_py_nfev": str(info["nfev"]), "work_py_steps": str(info["steps"]),
+                "work_events": str(len(cli_events)), "work_err_x_cli": f"{ex_c:.3e}",
+                "work_err_x_py": f"{ex_p:.3e}", "work_err_v_cli": f"{ev_c:.3e}",
+                "work_err_v_py": f"{ev_p:.3e}", "work_err_tev_cli": f"{et_c:.3e}",
+                "work_err_tev_py": f"{et_p:.3e}"})
+    if calls:
+        out.update({f"work_cli_calls_{k}": str(v) for k, v in calls.items()})
+    print(f"work scenario: {len(cli_events)} events; whole process sparky-dyn {m_cli * 1e3:.2f} ms, "
+          f"python {m_py * 1e3:.1f} ms; in process sparky-dyn ~{cli_inproc * 1e3:.2f} ms CPU, "
+          f"solve_ivp {m_solve * 1e3:.1f} ms ({info['nfev']} RHS calls, {info['steps']} steps); "
+          f"sparky-dyn calls {calls}")
+    print(f"  vs reference: x {ex_c:.2e} / {ex_p:.2e} m, v {ev_c:.2e} / {ev_p:.2e} m/s, "
+          f"event times {et_c:.2e} / {et_p:.2e} s")
+    if len(cli_events) < 4 or not kinds_ok:
+        problem(f"work scenario: events differ: cli {cli_events}, py {info['events']}, "
+                f"reference {ev_ref}")
+    if not (ex_c < 1e-5 and ex_p < 1e-5 and et_c < 1e-5 and et_p < 1e-5):
+        problem(f"work scenario: answers far from the reference (x {ex_c:.2e} / {ex_p:.2e}, "
+                f"event times {et_c:.2e} / {et_p:.2e})")
+    if len(reg_cli) != round(dur / dt) + 1:
+        problem(f"work scenario: sparky-dyn wrote {len(reg_cli)} regular rows")
+    r_whole, r_cpu = m_py / m_cli, mc_py / mc_cli
+    r_inproc = m_solve / cli_inproc
+    wr = md.append
+    wr("### 4b. The same with real integration work: a time-varying torque profile")
+    wr("")
+    wr(f"Section 4's problem is too easy to measure integration (constant acceleration, "
+       f"{out.get('sim_py_nfev', '?')} right-hand-side calls): there the comparison is mostly "
+       f"Python's start-up. Here the torque follows a profile, T(t) = {w['mean_Nm']} + "
+       f"{w['amp_Nm']} sin(2 pi t / {w['period_s']} s) N m at {w['knots']} knots "
+       f"({w['dt_knot_s']} s apart, linear interpolation), theta = {w['theta']} rad, "
+       f"phi = {w['phi']} rad, from rest, {dur:g} s, samples every {dt} s. The torque crosses the "
+       f"start threshold (about 5.2 N m) every period: the object starts, accelerates, "
+       f"decelerates, stops and waits, {len(cli_events)} events in all "
+       f"({', '.join(k for _, k in cli_events)}). The Python side (bench/sim_model.py "
+       f"`--profile`) interpolates the inputs with `np.interp` and evaluates Eq. 13 on every "
+       f"call, with terminal events for stop and start, as a user would write it.")
+    wr("")
+    wr("Commands (each run {0} times, interleaved, medians; the profile is written by "
+       "bench/sim_bench.py):".format(reps))
+    wr("")
+    wr("    " + " ".join(cli_prof_cmd("profile.csv", dur, dt, "cli.csv")).replace(CLI, "build/bin/sparky-dyn"))
+    wr("    " + " ".join(py_prof_cmd("profile.csv", dur, dt, "py.csv")).replace(PY, "build/venv-bench/bin/python"))
+    wr("")
+    wr("| | sparky-dyn simulate | Python + scipy (RK45) |")
+    wr("|---|---:|---:|")
+    wr(f"| whole process, median wall time | {m_cli * 1e3:.2f} ms | {m_py * 1e3:.1f} ms |")
+    wr(f"| whole process, median CPU time | {mc_cli * 1e3:.2f} ms | {mc_py * 1e3:.1f} ms |")
+    wr(f"| in process: integration and events (sparky-dyn: CPU of the run with 2 samples less "
+       f"CPU of the same command over 10 ms; Python: time inside `solve_ivp`) | "
+       f"{cli_inproc * 1e3:.2f} ms | {m_solve * 1e3:.1f} ms |")
+    if calls:
+        wr(f"| right-hand-side calls | {calls['rhs']} (CVODE Adams; callgrind) | {info['nfev']} |")
+        wr(f"| root-function calls (events) | {calls['roots']} | (not counted by scipy) |")
+        wr(f"| library evaluations (`sparky_forward`, RHS + roots + samples) | "
+           f"{calls['sparky_forward']} | |")
+    wr(f"| integrator steps | (not reported: sparky-dyn -v counts the last segment only) | "
+       f"{info['steps']} |")
+    wr(f"| max abs error in x vs the reference (DOP853, rtol 1e-13) | {ex_c:.2e} m | {ex_p:.2e} m |")
+    wr(f"| max abs error in v vs the reference | {ev_c:.2e} m/s | {ev_p:.2e} m/s |")
+    wr(f"| largest event time error vs the reference | {et_c:.2e} s | {et_p:.2e} s |")
+    wr("")
+    line = (f"Whole process: sparky-dyn is **{r_whole:.0f} times** faster in wall time and "
+            f"**{r_cpu:.0f} times** in CPU time. In process (integration only): **{r_inproc:.0f} "
+            f"times**")
+    if calls:
+        per_py = m_solve / info["nfev"] * 1e6
+        per_cli = cli_inproc / calls["rhs"] * 1e6
+        per_ev = cli_inproc / calls["sparky_forward"] * 1e6
+        out.update({"work_us_per_rhs_cli": f"{per_cli:.3f}", "work_us_per_rhs_py": f"{per_py:.3f}"})
+        line += (f"; per right-hand-side call {per_py:.1f} us in Python (everything inside "
+                 f"`solve_ivp` divided by its {info['nfev']} calls) against {per_cli:.2f} us in "
+                 f"sparky-dyn (its in-process CPU divided by its {calls['rhs']} calls; "
+                 f"{per_ev:.2f} us per library evaluation), a ratio of **{per_py / per_cli:.0f}**. "
+                 f"The integrators differ (RK45 needs {info['nfev'] / calls['rhs']:.1f} times as many "
+                 f"right-hand-side calls as CVODE's Adams method here), so the per-call ratio is the "
+                 f"cost of one Python call against one C call, and the in-process ratio is the one a "
+                 f"user sees")
+    wr(line + ". The in-process figure for sparky-dyn is a difference of two CPU times of a few "
+       "milliseconds each, so it is rough (getrusage resolution and noise).")
+    wr("")
+
+
 def linear_fit(xs, ys):
     n = len(xs)
     mx, my = sum(xs) / n, sum(ys) / n
@@ -420,10 +625,12 @@ def main():
             check_eval(lambda th, ph, T: sim_model.Model(p, th, ph, T), out)
             if a.smoke:
                 bench_simulate(tmp, 1, out, md)
+                bench_work(tmp, 1, out, md, True)
                 bench_sweep(20, 1, out, md, None)
                 bench_growth(tmp, [1, 2, 4], [10, 20, 40], 1, out, md, None, check_linear=False)
             else:
                 bench_simulate(tmp, 11, out, md)
+                bench_work(tmp, 7, out, md, False)
                 bench_sweep(1000, 3, out, md, lib_ns)
                 bench_growth(tmp, [10, 30, 100, 300, 1000], [100, 200, 400, 700, 1000], 3, out,
                              md, a.plots)
