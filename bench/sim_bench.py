@@ -418,7 +418,7 @@ def bench_work(tmp, reps, out, md, smoke):
         wr(f"| root-function calls (events) | {calls['roots']} | (not counted by scipy) |")
         wr(f"| library evaluations (`sparky_forward`, RHS + roots + samples) | "
            f"{calls['sparky_forward']} | |")
-    wr(f"| integrator steps | (not reported: sparky-dyn -v counts the last segment only) | "
+    wr(f"| integrator steps | (not available: `sparky-dyn -v` reports 3 for this run, apparently the last segment only) | "
        f"{info['steps']} |")
     wr(f"| max abs error in x vs the reference (DOP853, rtol 1e-13) | {ex_c:.2e} m | {ex_p:.2e} m |")
     wr(f"| max abs error in v vs the reference | {ev_c:.2e} m/s | {ev_p:.2e} m/s |")
