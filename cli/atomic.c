@@ -162,7 +162,7 @@ int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
     af->f = fdopen(fd, "w");
     if (af->f == NULL) {
       snprintf(err, errlen, "%s: cannot open: %s", target, strerror(errno));
-      close(fd);
+      (void)close(fd); /* error path: the open failure is reported */
       return -1;
     }
     af->direct = 1;
@@ -179,7 +179,7 @@ int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
   }
   af->slot = add_pending(af->tmp);
   if (af->slot < 0) {
-    close(fd);
+    (void)close(fd); /* error path: the open failure is reported */
     unlink(af->tmp);
     snprintf(err, errlen, "%s: too many output files", target);
     return -1;
@@ -193,7 +193,7 @@ int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
   af->f = fdopen(fd, "w");
   if (af->f == NULL) {
     snprintf(err, errlen, "%s: cannot open: %s", target, strerror(errno));
-    close(fd);
+    (void)close(fd); /* error path: the open failure is reported */
     unlink(af->tmp);
     drop_pending(af->slot);
     af->slot = -1;

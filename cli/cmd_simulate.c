@@ -63,7 +63,6 @@ typedef struct sim_opts {
   sim_config cfg;
   const char *profile_path;
   int track;
-  int torque_given;
 } sim_opts;
 
 static int num(const char *opt, const char *arg, double *out) {

@@ -32,9 +32,9 @@ static void usage(FILE *f) {
         "(flags geometry, ill_posed, input, params or numeric) the result fields are empty\n"
         "in CSV and null in JSON; the axes, flags, flag_bits and feasible (0) are kept.\n"
         "At most 1e8 grid points; |theta|, |phi| <= 4096 rad and |torque| <= 1e6 N*m\n"
-        "(beyond: exit 2).  The plot is a heat map of a and of\n"
-        "feasibility for two axes, curves for one.  A progress bar is drawn on stderr when it\n"
-        "is a terminal and the grid has more than a million points.\n\n",
+        "(beyond: exit 2).  The plot is a heat map of a and of feasibility for two axes,\n"
+        "curves for one.  A progress bar is drawn on stderr when it is a terminal and the\n"
+        "grid has more than a million points.\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_ALL);
 }
@@ -44,7 +44,6 @@ typedef struct sweep_opts {
   size_t naxes;
   int all;
   int stats;
-  int bad;
 } sweep_opts;
 
 static int on_opt(int code, const char *arg, void *ctx) {
@@ -86,7 +85,6 @@ typedef struct sweep_job {
   int progress;
   double total, done;
   int last_pct;
-  int failed;
 } sweep_job;
 
 static void build_columns(sweep_job *j) {
@@ -251,7 +249,10 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   s.a_max = -1e300;
   struct timespec t0, t1;
   clock_gettime(CLOCK_MONOTONIC, &t0);
-  sweep_run(&j->spec, on_stat, &s);
+  if (sweep_run(&j->spec, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
+    cli_error("sweep: --stats: internal error");
+    return -1;
+  }
   clock_gettime(CLOCK_MONOTONIC, &t1);
   if (s.points == s.invalid) {
     s.a_min = s.a_max = 0.0;
