@@ -727,7 +727,7 @@ static void read_frames(fw_core *c) {
   }
   for (unsigned i = 0; i < FW_RX_DRAIN_MAX && c->hw.receive(c->hw.ctx, &f) == 1; ++i) {
     if (is_estop(c, &f)) {
-      handle_estop(c, &f);
+      handle_estop(c, &f); /* obeyed (not an overrun), not decoded (not handled) */
     } else {
       reject(c, FW_REJ_OVERRUN);
     }

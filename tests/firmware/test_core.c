@@ -1432,12 +1432,16 @@ START_TEST(estop_of_any_length_obeyed) {
   for (unsigned i = 0; i < FW_RX_HANDLE_MAX; ++i) {
     param_get(FW_PARAM_T_MAX, 1);
   }
-  uint32_t n = core.rejects[FW_REJ_DLC];
+  uint32_t n = core.rejects[FW_REJ_DLC], h = core.frames_handled, o = core.rejects[FW_REJ_OVERRUN];
   fake_push(&hw, id_of(SPARKY_CAN_ESTOP_FRAME_ID), d, 7, 0);
   tick();
   ck_assert_int_eq(core.state, FW_STATE_ESTOP);
   ck_assert(hw.torque_Nm == 0);
   ck_assert_uint_eq(core.rejects[FW_REJ_DLC], n + 1);
+  /* Each frame counted once: 16 handled, the Estop obeyed beyond them (not
+   * an overrun: it was acted on). */
+  ck_assert_uint_eq(core.frames_handled, h + FW_RX_HANDLE_MAX);
+  ck_assert_uint_eq(core.rejects[FW_REJ_OVERRUN], o);
 }
 END_TEST
 
