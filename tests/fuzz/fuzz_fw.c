@@ -242,15 +242,15 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   FUZZ_REQUIRE(c->frames_handled >= before->frames_handled, "frames_handled went down");
   FUZZ_REQUIRE(c->tx_failures >= before->tx_failures, "tx_failures went down");
   uint32_t handled = c->frames_handled - before->frames_handled;
-  /* Format rejects (29-bit, remote) come before a frame counts as handled;
-   * overrun rejects are the frames drained undecoded. */
+  /* Each frame received is handled or drained at most once, and rejected at
+   * most once (a malformed frame is rejected before or after it counts as
+   * handled, depending on what is wrong with it). */
   uint32_t overrun = c->rejects[FW_REJ_OVERRUN] - before->rejects[FW_REJ_OVERRUN];
-  uint32_t format = c->rejects[FW_REJ_FORMAT] - before->rejects[FW_REJ_FORMAT];
-  FUZZ_REQUIRE(handled + overrun + format <= k->rx_taken,
-               "handled %u + overrun %u + format %u > received %u", (unsigned)handled,
-               (unsigned)overrun, (unsigned)format, k->rx_taken);
-  FUZZ_REQUIRE(grew - overrun - format <= handled, "rejects grew by %u for %u handled frames",
-               (unsigned)(grew - overrun - format), (unsigned)handled);
+  FUZZ_REQUIRE(handled + overrun <= k->rx_taken, "handled %u + overrun %u > received %u",
+               (unsigned)handled, (unsigned)overrun, k->rx_taken);
+  FUZZ_REQUIRE(overrun <= FW_RX_DRAIN_MAX, "overrun %u in one tick", (unsigned)overrun);
+  FUZZ_REQUIRE(grew <= k->rx_taken, "rejects grew by %u for %u frames received", (unsigned)grew,
+               k->rx_taken);
   FUZZ_REQUIRE(k->tx_fail || c->tx_failures == before->tx_failures,
                "tx_failures grew while send() succeeded");
 
