@@ -344,12 +344,34 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
 
   optind = 1;
   opterr = 0;
+  unsigned given = 0; /* bits (code - OPT_PARAMS) of the value options seen */
   for (;;) {
     int code = getopt_long(argc, argv, ":hqvo:", longopts, NULL);
     if (code == -1) {
       break;
     }
     const char *arg = optarg;
+    /* A shared option with a value given twice: the first would be silently
+     * ignored (--set is repeatable; each key once, checked later). */
+    if (code >= OPT_PARAMS && code <= OPT_PLOT && code != OPT_SET) {
+      unsigned bit = 1u << (code - OPT_PARAMS);
+      if ((given & bit) != 0u) {
+        const char *name = "?";
+        for (size_t i = 0; i < N_COMMON; ++i) {
+          if (common_opts[i].code == code) name = common_opts[i].name;
+        }
+        cli_error("%s: option '--%s' given twice", c->sub, name);
+        return CLI_USAGE;
+      }
+      given |= bit;
+    } else if (code == 'o') {
+      unsigned bit = 1u << (OPT_OUTPUT - OPT_PARAMS);
+      if ((given & bit) != 0u) {
+        cli_error("%s: option '-o/--output' given twice", c->sub);
+        return CLI_USAGE;
+      }
+      given |= bit;
+    }
     switch (code) {
     case '?':
       if (optopt != 0) {

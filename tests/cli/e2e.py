@@ -562,6 +562,11 @@ def test_review_fixes(d):
         usage_case(["simulate", "--profile", "data/profiles/ramp.csv", opt, "0.5"], [opt, "--profile"],
                    "--profile with " + opt)
     usage_case(["eval", "-q", "-v"], ["--quiet", "--verbose"], "-q -v")
+    usage_case(["eval", "-o", os.path.join(r, "a.csv"), "--output", os.path.join(r, "b.csv")], ["--output", "twice"],
+               "-o given twice")
+    usage_case(["eval", "--theta", "1", "--theta", "2"], ["'--theta' given twice"], "--theta given twice")
+    usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--plot", os.path.join(r, "a.png"), "--plot",
+                os.path.join(r, "b.png")], ["'--plot' given twice"], "--plot given twice")
     usage_case(["eval", "--set", "M=5", "--set", "M=20"], ["--set M=20", "already set", "M=5"], "--set M twice")
     # defect 8: output errors on stdout at exit (stdout on /dev/full; only read/written, never replaced)
     for args in (["--help"], ["--version"], ["eval", "--help"], ["eval"]):
