@@ -70,10 +70,14 @@ check-bench-smoke: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP)
 
 # With the ARM toolchain, section 3b runs the firmware report (instruction
 # counts per call on the emulated Cortex-M4F) in the same run.
-BENCH_MCU_DEPS := $(if $(HAVE_ARM_CC),$(FW_TEST_ELF) $(FW_ELF))
+# (This file is included before firmware/stm32.mk, so the images are named
+# here rather than through its variables, which are not yet defined.)
+BENCH_HAVE_ARM := $(shell command -v arm-none-eabi-gcc 2>/dev/null)
+BENCH_MCU_DEPS := $(if $(BENCH_HAVE_ARM),$(BUILD)/firmware/sparky-stm32f405-selftest.elf \
+                    $(BUILD)/firmware/sparky-stm32f405.elf)
 bench: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP) $(BENCH_MCU_DEPS)
 	BIN=$(BIN) BUILD=$(BUILD) PY=$(BENCH_VENV)/bin/python \
-	  QEMU_STM="$(if $(HAVE_ARM_CC),$(QEMU_STM))" FWB=$(FWB) ARM_OBJ=$(ARM_OBJ) \
+	  QEMU_STM="$(if $(BENCH_HAVE_ARM),$(QEMU_STM))" FWB=$(FWB) ARM_OBJ=$(ARM_OBJ) \
 	  FW_LIB_STACK_MAX=$(FW_LIB_STACK_MAX) ./bench/run_bench.sh
 
 CHECK_TARGETS += check-bench-smoke

@@ -25,6 +25,11 @@ pass=0 fail=0
 ok() { echo "check ok: $*"; pass=$((pass + 1)); }
 bad() { echo "check FAILED: $*"; fail=$((fail + 1)); }
 mkdir -p "$out"
+if [ ! -f "$telf" ]; then
+  bad "$telf missing (build the self-test image: make check-mcu-fixed-cost)"
+  echo "$pass passed, $fail failed"
+  exit 1
+fi
 
 if ! hot=$(python3 "$here/hot_functions.py" lib/include/sparky/sparky.h); then
   bad "cannot list the HOT functions of lib/include/sparky/sparky.h"
@@ -57,6 +62,11 @@ if [ -z "$ilog" ]; then
   mv "$ilog.tmp" "$ilog"
   if [ "$irc" -eq 0 ]; then ok "count run under qemu -icount: exit status 0"
   else bad "count run under qemu -icount: exit status $irc (124: timed out; 1: a count varied; 2: no usable counter)"; fi
+fi
+if [ ! -f "$ilog" ]; then
+  bad "no count log $ilog"
+  echo "$pass passed, $fail failed"
+  exit 1
 fi
 cal=$(grep '^icount-calibration' "$ilog")
 if [ -n "$cal" ] && ! grep -q 'does not advance' "$ilog"; then ok "calibration: ${cal#icount-calibration: }"

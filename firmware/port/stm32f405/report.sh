@@ -29,6 +29,9 @@ map=$fwb/sparky-stm32f405.map
 telf=$fwb/sparky-stm32f405-selftest.elf
 tmap=$fwb/sparky-stm32f405-selftest.map
 out=$fwb/report.txt
+for f in "$elf" "$map" "$telf" "$tmap"; do
+  [ -f "$f" ] || { echo "report: $f missing (make firmware and the self-test image first: make firmware-report)"; exit 1; }
+done
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
