@@ -438,8 +438,8 @@ def bench_work(tmp, reps, out, md, smoke):
                  f"{per_ev:.2f} us per library evaluation), a ratio of **{per_py / per_cli:.0f}**. "
                  f"The integrators differ (RK45 needs {info['nfev'] / calls['rhs']:.1f} times as many "
                  f"right-hand-side calls as CVODE's Adams method here), so the per-call ratio is the "
-                 f"cost of one Python call against one C call, and the in-process ratio is the one a "
-                 f"user sees")
+                 f"cost of one Python call against one C call, while the in-process ratio compares "
+                 f"the integration work of each tool as it is used, method included")
     wr(line + ". The in-process figure for sparky-dyn is a difference of two CPU times of a few "
        "milliseconds each, so it is rough (getrusage resolution and noise).")
     wr("")
