@@ -345,6 +345,32 @@ static int fmt_telemetry_status(const uint8_t *d, char *buf, size_t n) {
   return 0;
 }
 
+static int fmt_reject_totals_a(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_reject_totals_a_t m;
+  size_t k = 0;
+  if (sparky_can_reject_totals_a_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" RejDlc=%llu%s", (unsigned long long)m.rej_dlc, sparky_can_reject_totals_a_rej_dlc_is_in_range(m.rej_dlc) ? "" : "!");
+  ADD(" RejUnknownId=%llu%s", (unsigned long long)m.rej_unknown_id, sparky_can_reject_totals_a_rej_unknown_id_is_in_range(m.rej_unknown_id) ? "" : "!");
+  ADD(" RejFormat=%llu%s", (unsigned long long)m.rej_format, sparky_can_reject_totals_a_rej_format_is_in_range(m.rej_format) ? "" : "!");
+  ADD(" RejNotFinite=%llu%s", (unsigned long long)m.rej_not_finite, sparky_can_reject_totals_a_rej_not_finite_is_in_range(m.rej_not_finite) ? "" : "!");
+  return 0;
+}
+
+static int fmt_reject_totals_b(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_reject_totals_b_t m;
+  size_t k = 0;
+  if (sparky_can_reject_totals_b_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" RejRange=%llu%s", (unsigned long long)m.rej_range, sparky_can_reject_totals_b_rej_range_is_in_range(m.rej_range) ? "" : "!");
+  ADD(" RejState=%llu%s", (unsigned long long)m.rej_state, sparky_can_reject_totals_b_rej_state_is_in_range(m.rej_state) ? "" : "!");
+  ADD(" RejSeq=%llu%s", (unsigned long long)m.rej_seq, sparky_can_reject_totals_b_rej_seq_is_in_range(m.rej_seq) ? "" : "!");
+  ADD(" RejOverrun=%llu%s", (unsigned long long)m.rej_overrun, sparky_can_reject_totals_b_rej_overrun_is_in_range(m.rej_overrun) ? "" : "!");
+  return 0;
+}
+
 const char *can_print_name(uint32_t frame_id) {
   switch (frame_id) {
   case 0x000u: return "EstopBroadcast";
@@ -369,6 +395,8 @@ const char *can_print_name(uint32_t frame_id) {
   case 0x032u: return "TickStats";
   case 0x033u: return "Counters";
   case 0x034u: return "TelemetryStatus";
+  case 0x035u: return "RejectTotalsA";
+  case 0x036u: return "RejectTotalsB";
   default: return NULL;
   }
 }
@@ -400,6 +428,8 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
   case 0x032u: return dlc == 8 ? fmt_tick_stats(data, buf, n) : -2;
   case 0x033u: return dlc == 8 ? fmt_counters(data, buf, n) : -2;
   case 0x034u: return dlc == 8 ? fmt_telemetry_status(data, buf, n) : -2;
+  case 0x035u: return dlc == 8 ? fmt_reject_totals_a(data, buf, n) : -2;
+  case 0x036u: return dlc == 8 ? fmt_reject_totals_b(data, buf, n) : -2;
   default: return -1;
   }
 }

@@ -36,7 +36,9 @@ static float sat(sparky_real x, float lim) {
 }
 
 static uint16_t sat_u16(uint32_t x) { return x > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)x; }
-static uint8_t sat_u8(uint32_t x) { return x > FW_REJECTS_FRAME_MAX ? (uint8_t)FW_REJECTS_FRAME_MAX : (uint8_t)x; }
+/* The low 8 bits, on purpose: the Rejects frame's modulo-256 counters (for
+ * deltas); the whole counts travel saturated in RejectTotalsA/B. */
+static uint8_t low8(uint32_t x) { return (uint8_t)(x & 0xFFu); }
 
 /* +1, saturating: a counter never wraps back to a small number. */
 static void count(uint32_t *n) {
@@ -547,15 +549,31 @@ static void send_heartbeat_group(fw_core *c) {
 
   struct sparky_can_rejects_t rj;
   memset(&rj, 0, sizeof rj);
-  rj.rej_dlc = sat_u8(c->rejects[FW_REJ_DLC]);
-  rj.rej_unknown_id = sat_u8(c->rejects[FW_REJ_UNKNOWN_ID]);
-  rj.rej_format = sat_u8(c->rejects[FW_REJ_FORMAT]);
-  rj.rej_not_finite = sat_u8(c->rejects[FW_REJ_NOT_FINITE]);
-  rj.rej_range = sat_u8(c->rejects[FW_REJ_RANGE]);
-  rj.rej_state = sat_u8(c->rejects[FW_REJ_STATE]);
-  rj.rej_seq = sat_u8(c->rejects[FW_REJ_SEQ]);
-  rj.rej_overrun = sat_u8(c->rejects[FW_REJ_OVERRUN]);
+  rj.rej_dlc = low8(c->rejects[FW_REJ_DLC]);
+  rj.rej_unknown_id = low8(c->rejects[FW_REJ_UNKNOWN_ID]);
+  rj.rej_format = low8(c->rejects[FW_REJ_FORMAT]);
+  rj.rej_not_finite = low8(c->rejects[FW_REJ_NOT_FINITE]);
+  rj.rej_range = low8(c->rejects[FW_REJ_RANGE]);
+  rj.rej_state = low8(c->rejects[FW_REJ_STATE]);
+  rj.rej_seq = low8(c->rejects[FW_REJ_SEQ]);
+  rj.rej_overrun = low8(c->rejects[FW_REJ_OVERRUN]);
   send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, sparky_can_rejects_pack(d, &rj, sizeof d), d);
+
+  struct sparky_can_reject_totals_a_t ra;
+  memset(&ra, 0, sizeof ra);
+  ra.rej_dlc = sat_u16(c->rejects[FW_REJ_DLC]);
+  ra.rej_unknown_id = sat_u16(c->rejects[FW_REJ_UNKNOWN_ID]);
+  ra.rej_format = sat_u16(c->rejects[FW_REJ_FORMAT]);
+  ra.rej_not_finite = sat_u16(c->rejects[FW_REJ_NOT_FINITE]);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
+
+  struct sparky_can_reject_totals_b_t rb;
+  memset(&rb, 0, sizeof rb);
+  rb.rej_range = sat_u16(c->rejects[FW_REJ_RANGE]);
+  rb.rej_state = sat_u16(c->rejects[FW_REJ_STATE]);
+  rb.rej_seq = sat_u16(c->rejects[FW_REJ_SEQ]);
+  rb.rej_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN]);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
 
   struct sparky_can_timing_t tm;
   memset(&tm, 0, sizeof tm);

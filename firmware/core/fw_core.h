@@ -62,7 +62,7 @@
  *      minimum -32768, below every DBC range, never as values), and call
  *      set_torque() once;
  *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing +
- *      TickStats + Counters every 1/heartbeat_hz, the six Telemetry* frames
+ *      TickStats + Counters + RejectTotalsA/B every 1/heartbeat_hz, the six Telemetry* frames
  *      (TelemetryStatus last) every 1/telemetry_hz
  *      (periods rounded to 1 us), on the node's clock: each group goes out
  *      in the first tick at or after its due time, the next due time is one
@@ -83,8 +83,9 @@
  *     torque 0 clamped into the rest interval.
  *   idle mode: torque 0; Theta, Phi and the setpoint are not checked.
  *
- * REJECTED FRAMES (counted per class, reported in Rejects, where each
- * counter saturates at 255; a rejected frame never changes the torque, the
+ * REJECTED FRAMES (counted per class in 32 bits, saturating; reported whole
+ * in RejectTotalsA/B, 16 bits saturating at 65535, and as their low 8 bits,
+ * modulo 256, in Rejects; a rejected frame never changes the torque, the
  * state, the watchdog or the sequence):
  *   format     malformed frame: extended (29-bit) id, remote frame, a
  *              standard id > 0x7FF, or a Command with reserved bits (6-7 of
@@ -145,13 +146,11 @@ extern "C" {
 /** Frames discarded (counted as overrun) per tick after the handled ones. */
 #define FW_RX_DRAIN_MAX 64
 /** Upper bound of send() calls per tick: one reply per handled frame, four
- *  fault events, Version, six heartbeat-group and six telemetry frames,
+ *  fault events, Version, eight heartbeat-group and six telemetry frames,
  *  one reply-on-command TelemetryTorque. */
-#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 1 + 6 + 6 + 1)
+#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 1 + 8 + 6 + 1)
 /** Command candidates kept per tick (see 4b): evaluated newest first. */
 #define FW_CMD_CANDIDATES 2
-/** Largest value of a Rejects counter (8 bits: saturates there). */
-#define FW_REJECTS_FRAME_MAX 255u
 
 /** Command id = low 5 bits of the frame id. */
 #define FW_NODE_SHIFT 5u

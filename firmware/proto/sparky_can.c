@@ -3146,3 +3146,285 @@ bool sparky_can_telemetry_status_tlm_seq_is_in_phys_range(float value)
 {
     return ((value >= 0.0f) && (value <= 255.0f));
 }
+
+int sparky_can_reject_totals_a_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_reject_totals_a_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u16(src_p->rej_dlc, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u16(src_p->rej_dlc, 8u, 0xffu);
+    dst_p[2] |= pack_left_shift_u16(src_p->rej_unknown_id, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->rej_unknown_id, 8u, 0xffu);
+    dst_p[4] |= pack_left_shift_u16(src_p->rej_format, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u16(src_p->rej_format, 8u, 0xffu);
+    dst_p[6] |= pack_left_shift_u16(src_p->rej_not_finite, 0u, 0xffu);
+    dst_p[7] |= pack_right_shift_u16(src_p->rej_not_finite, 8u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_reject_totals_a_unpack(
+    struct sparky_can_reject_totals_a_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->rej_dlc = unpack_right_shift_u16(src_p[0], 0u, 0xffu);
+    dst_p->rej_dlc |= unpack_left_shift_u16(src_p[1], 8u, 0xffu);
+    dst_p->rej_unknown_id = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->rej_unknown_id |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    dst_p->rej_format = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+    dst_p->rej_format |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+    dst_p->rej_not_finite = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+    dst_p->rej_not_finite |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_reject_totals_a_init(struct sparky_can_reject_totals_a_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_reject_totals_a_t));
+
+    return 0;
+}
+
+uint16_t sparky_can_reject_totals_a_rej_dlc_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_a_rej_dlc_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_a_rej_dlc_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_a_rej_dlc_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_reject_totals_a_rej_unknown_id_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_a_rej_unknown_id_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_a_rej_unknown_id_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_a_rej_unknown_id_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_reject_totals_a_rej_format_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_a_rej_format_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_a_rej_format_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_a_rej_format_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_reject_totals_a_rej_not_finite_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_a_rej_not_finite_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_a_rej_not_finite_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_a_rej_not_finite_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+int sparky_can_reject_totals_b_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_reject_totals_b_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u16(src_p->rej_range, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u16(src_p->rej_range, 8u, 0xffu);
+    dst_p[2] |= pack_left_shift_u16(src_p->rej_state, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(src_p->rej_state, 8u, 0xffu);
+    dst_p[4] |= pack_left_shift_u16(src_p->rej_seq, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u16(src_p->rej_seq, 8u, 0xffu);
+    dst_p[6] |= pack_left_shift_u16(src_p->rej_overrun, 0u, 0xffu);
+    dst_p[7] |= pack_right_shift_u16(src_p->rej_overrun, 8u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_reject_totals_b_unpack(
+    struct sparky_can_reject_totals_b_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->rej_range = unpack_right_shift_u16(src_p[0], 0u, 0xffu);
+    dst_p->rej_range |= unpack_left_shift_u16(src_p[1], 8u, 0xffu);
+    dst_p->rej_state = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    dst_p->rej_state |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    dst_p->rej_seq = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+    dst_p->rej_seq |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+    dst_p->rej_overrun = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+    dst_p->rej_overrun |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_reject_totals_b_init(struct sparky_can_reject_totals_b_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_reject_totals_b_t));
+
+    return 0;
+}
+
+uint16_t sparky_can_reject_totals_b_rej_range_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_b_rej_range_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_b_rej_range_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_b_rej_range_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_reject_totals_b_rej_state_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_b_rej_state_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_b_rej_state_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_b_rej_state_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_reject_totals_b_rej_seq_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_b_rej_seq_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_b_rej_seq_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_b_rej_seq_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}
+
+uint16_t sparky_can_reject_totals_b_rej_overrun_encode(float value)
+{
+    return (uint16_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_reject_totals_b_rej_overrun_decode(uint16_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_reject_totals_b_rej_overrun_is_in_range(uint16_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_reject_totals_b_rej_overrun_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 65535.0f));
+}

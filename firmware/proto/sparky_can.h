@@ -67,6 +67,8 @@ extern "C" {
 #define SPARKY_CAN_TICK_STATS_FRAME_ID (0x32u)
 #define SPARKY_CAN_COUNTERS_FRAME_ID (0x33u)
 #define SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID (0x34u)
+#define SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID (0x35u)
+#define SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID (0x36u)
 
 /* Frame lengths in bytes. */
 #define SPARKY_CAN_ESTOP_BROADCAST_LENGTH (8u)
@@ -91,6 +93,8 @@ extern "C" {
 #define SPARKY_CAN_TICK_STATS_LENGTH (8u)
 #define SPARKY_CAN_COUNTERS_LENGTH (8u)
 #define SPARKY_CAN_TELEMETRY_STATUS_LENGTH (8u)
+#define SPARKY_CAN_REJECT_TOTALS_A_LENGTH (8u)
+#define SPARKY_CAN_REJECT_TOTALS_B_LENGTH (8u)
 
 /* Extended or standard frame types. */
 #define SPARKY_CAN_ESTOP_BROADCAST_IS_EXTENDED (0)
@@ -115,6 +119,8 @@ extern "C" {
 #define SPARKY_CAN_TICK_STATS_IS_EXTENDED (0)
 #define SPARKY_CAN_COUNTERS_IS_EXTENDED (0)
 #define SPARKY_CAN_TELEMETRY_STATUS_IS_EXTENDED (0)
+#define SPARKY_CAN_REJECT_TOTALS_A_IS_EXTENDED (0)
+#define SPARKY_CAN_REJECT_TOTALS_B_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define SPARKY_CAN_HEARTBEAT_CYCLE_TIME_MS (100u)
@@ -187,6 +193,8 @@ extern "C" {
 #define SPARKY_CAN_TICK_STATS_NAME "TickStats"
 #define SPARKY_CAN_COUNTERS_NAME "Counters"
 #define SPARKY_CAN_TELEMETRY_STATUS_NAME "TelemetryStatus"
+#define SPARKY_CAN_REJECT_TOTALS_A_NAME "RejectTotalsA"
+#define SPARKY_CAN_REJECT_TOTALS_B_NAME "RejectTotalsB"
 
 /* Signal Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_SOURCE_NAME "Source"
@@ -274,6 +282,14 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_FORWARD_FLAGS_NAME "ForwardFlags"
 #define SPARKY_CAN_TELEMETRY_STATUS_EVAL_FLAGS_NAME "EvalFlags"
 #define SPARKY_CAN_TELEMETRY_STATUS_TLM_SEQ_NAME "TlmSeq"
+#define SPARKY_CAN_REJECT_TOTALS_A_REJ_DLC_NAME "RejDlc"
+#define SPARKY_CAN_REJECT_TOTALS_A_REJ_UNKNOWN_ID_NAME "RejUnknownId"
+#define SPARKY_CAN_REJECT_TOTALS_A_REJ_FORMAT_NAME "RejFormat"
+#define SPARKY_CAN_REJECT_TOTALS_A_REJ_NOT_FINITE_NAME "RejNotFinite"
+#define SPARKY_CAN_REJECT_TOTALS_B_REJ_RANGE_NAME "RejRange"
+#define SPARKY_CAN_REJECT_TOTALS_B_REJ_STATE_NAME "RejState"
+#define SPARKY_CAN_REJECT_TOTALS_B_REJ_SEQ_NAME "RejSeq"
+#define SPARKY_CAN_REJECT_TOTALS_B_REJ_OVERRUN_NAME "RejOverrun"
 
 /**
  * Signals in message EstopBroadcast.
@@ -994,7 +1010,7 @@ struct sparky_can_bus_health_t {
 /**
  * Signals in message Rejects.
  *
- * Rejected-frame counters since boot, one per class; each saturates at 255 (never wraps), sent with every heartbeat.
+ * Rejected-frame counters, one per class: the low 8 bits of each count (modulo 256, for deltas between two frames less than 256 rejections apart); the whole counts are in RejectTotalsA/B. Sent with every heartbeat.
  *
  * All signal values are as on the CAN bus.
  */
@@ -1180,6 +1196,80 @@ struct sparky_can_telemetry_status_t {
      * Offset: 0
      */
     uint8_t tlm_seq;
+};
+
+/**
+ * Signals in message RejectTotalsA.
+ *
+ * Rejected-frame counts since boot (dlc, unknown id, format, not finite), 16 bits each, saturating at 65535 (never wrap). Sent with every heartbeat.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_reject_totals_a_t {
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_dlc;
+
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_unknown_id;
+
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_format;
+
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_not_finite;
+};
+
+/**
+ * Signals in message RejectTotalsB.
+ *
+ * Rejected-frame counts since boot (range, state, seq, overrun), 16 bits each, saturating at 65535 (never wrap). Sent with every heartbeat.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_reject_totals_b_t {
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_range;
+
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_state;
+
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_seq;
+
+    /**
+     * Range: 0..65535 (0..65535 frames)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint16_t rej_overrun;
 };
 
 /**
@@ -5395,6 +5485,400 @@ bool sparky_can_telemetry_status_tlm_seq_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool sparky_can_telemetry_status_tlm_seq_is_in_phys_range(float value);
+
+/**
+ * Pack message RejectTotalsA.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_reject_totals_a_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_reject_totals_a_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message RejectTotalsA.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_reject_totals_a_unpack(
+    struct sparky_can_reject_totals_a_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from RejectTotalsA.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_reject_totals_a_init(struct sparky_can_reject_totals_a_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_a_rej_dlc_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_a_rej_dlc_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_dlc_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_dlc_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_a_rej_unknown_id_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_a_rej_unknown_id_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_unknown_id_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_unknown_id_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_a_rej_format_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_a_rej_format_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_format_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_format_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_a_rej_not_finite_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_a_rej_not_finite_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_not_finite_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_a_rej_not_finite_is_in_phys_range(float value);
+
+/**
+ * Pack message RejectTotalsB.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_reject_totals_b_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_reject_totals_b_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message RejectTotalsB.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_reject_totals_b_unpack(
+    struct sparky_can_reject_totals_b_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from RejectTotalsB.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_reject_totals_b_init(struct sparky_can_reject_totals_b_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_b_rej_range_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_b_rej_range_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_range_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_range_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_b_rej_state_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_b_rej_state_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_state_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_state_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_b_rej_seq_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_b_rej_seq_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_seq_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_seq_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint16_t sparky_can_reject_totals_b_rej_overrun_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_reject_totals_b_rej_overrun_decode(uint16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_overrun_is_in_range(uint16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_reject_totals_b_rej_overrun_is_in_phys_range(float value);
 
 
 #ifdef __cplusplus

@@ -1348,8 +1348,10 @@ START_TEST(port_stats_default_zero) {
 }
 END_TEST
 
-/* Finding 4: the Rejects counters saturate at 255 instead of wrapping. */
-START_TEST(rejects_saturate_at_255) {
+/* Finding 4: past 255 rejections the whole count is still on the bus
+ * (RejectTotalsA/B, 16 bits); Rejects keeps the low 8 bits (modulo 256, as
+ * documented, for deltas); 16-bit totals saturate instead of wrapping. */
+START_TEST(reject_totals_wide_and_saturating) {
   boot_active(5.0);
   uint8_t d[8] = {0};
   for (unsigned t = 0; t < 30; ++t) {
@@ -1364,10 +1366,41 @@ START_TEST(rejects_saturate_at_255) {
     torque_cmd(5.0, (uint8_t)(32 + i));
     tick();
   }
+  struct sparky_can_reject_totals_a_t ra;
+  ck_assert_int_eq(sparky_can_reject_totals_a_unpack(&ra, last_of(SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(ra.rej_unknown_id, 300);
+  ck_assert_uint_eq(ra.rej_dlc, 0);
   struct sparky_can_rejects_t rj;
   ck_assert_int_eq(sparky_can_rejects_unpack(&rj, last_of(SPARKY_CAN_REJECTS_FRAME_ID)->data, 8), 0);
-  ck_assert_uint_eq(rj.rej_unknown_id, 255); /* (uint8_t)300 would be 44 */
-  ck_assert_uint_eq(rj.rej_dlc, 0);
+  ck_assert_uint_eq(rj.rej_unknown_id, 300 % 256);
+  /* Every class reaches its total (B: range, state, seq, overrun). */
+  invalid_model_cmd(200);
+  torque_cmd(5.0, 131); /* repeats the accepted Seq: seq */
+  for (unsigned i = 0; i < 100; ++i) {
+    tick();
+  }
+  struct sparky_can_reject_totals_b_t rb;
+  ck_assert_int_eq(sparky_can_reject_totals_b_unpack(&rb, last_of(SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(rb.rej_range, core.rejects[FW_REJ_RANGE]);
+  ck_assert_uint_eq(rb.rej_seq, core.rejects[FW_REJ_SEQ]);
+  ck_assert_uint_ge(rb.rej_seq, 1);
+  /* Beyond 16 bits: 65535, never a small number (white-box: 2^16 + 5). */
+  core.rejects[FW_REJ_STATE] = 65541u;
+  core.rejects[FW_REJ_OVERRUN] = 0xFFFFFFFFu;
+  ticks(100);
+  ck_assert_int_eq(sparky_can_reject_totals_b_unpack(&rb, last_of(SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID)->data, 8), 0);
+  ck_assert_uint_eq(rb.rej_state, 65535);
+  ck_assert_uint_eq(rb.rej_overrun, 65535);
+  /* The 32-bit count itself saturates too. */
+  uint8_t bad[8] = {0};
+  for (unsigned i = 0; i < 20; ++i) {
+    fake_push(&hw, FW_FRAME_ID(NODE, 0x1F), bad, 8, 0);
+  }
+  for (unsigned i = 0; i < FW_RX_DRAIN_MAX + 10; ++i) {
+    param_get(FW_PARAM_T_MAX, 1);
+  }
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_OVERRUN], 0xFFFFFFFFu);
 }
 END_TEST
 
@@ -1495,7 +1528,7 @@ Suite *core_suite(void) {
   tcase_add_test(bad, invalid_telemetry_not_sent_as_values);
   tcase_add_test(bad, tick_cycles_wide_and_port_stats);
   tcase_add_test(bad, port_stats_default_zero);
-  tcase_add_test(bad, rejects_saturate_at_255);
+  tcase_add_test(bad, reject_totals_wide_and_saturating);
   tcase_add_test(bad, reject_command_reserved_bits);
   tcase_add_test(bad, reject_standard_id_beyond_11_bits);
   tcase_add_test(bad, estop_of_any_length_obeyed);

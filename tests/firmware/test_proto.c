@@ -174,6 +174,18 @@ START_TEST(rt_node_to_host) {
     a.commands_superseded = (uint16_t)U(16, 2);
     a.internal_errors = (uint16_t)U(16, 3);
   });
+  ROUND_TRIP(reject_totals_a, {
+    a.rej_dlc = (uint16_t)U(16, 1);
+    a.rej_unknown_id = (uint16_t)U(16, 2);
+    a.rej_format = (uint16_t)U(16, 3);
+    a.rej_not_finite = (uint16_t)U(16, 4);
+  });
+  ROUND_TRIP(reject_totals_b, {
+    a.rej_range = (uint16_t)U(16, 1);
+    a.rej_state = (uint16_t)U(16, 2);
+    a.rej_seq = (uint16_t)U(16, 3);
+    a.rej_overrun = (uint16_t)U(16, 4);
+  });
   ROUND_TRIP(telemetry_status, {
     a.forward_flags = (uint16_t)U(14, 1);
     a.eval_flags = (uint16_t)U(14, 2);
@@ -244,10 +256,10 @@ START_TEST(id_scheme) {
       SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID,
       SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, SPARKY_CAN_BUS_HEALTH_FRAME_ID,      SPARKY_CAN_REJECTS_FRAME_ID,
       SPARKY_CAN_TIMING_FRAME_ID,          SPARKY_CAN_TICK_STATS_FRAME_ID,      SPARKY_CAN_COUNTERS_FRAME_ID,
-      SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID};
+      SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID};
   for (unsigned i = 0; i < sizeof ids / sizeof ids[0]; ++i) {
     ck_assert_uint_eq(ids[i] >> FW_NODE_SHIFT, 1u); /* the DBC describes node 1 */
-    ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..20 in order */
+    ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..22 in order */
     ck_assert_uint_eq(FW_FRAME_ID(63, ids[i]), (63u << 5) | i);
     ck_assert_uint_le(FW_FRAME_ID(63, ids[i]), 0x7FFu);
   }
