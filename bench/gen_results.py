@@ -130,6 +130,12 @@ def latency_section(w, rdir, m):
       f"`fw-load-1khz-10s` (fw-client stream: Command frames to sparky-fw at 1 kHz for 10 s, "
       f"the TelemetryTorque answer timed), in the same suite run.")
     w("")
+    if not done:
+        w("The log is incomplete (no end-of-suite line: a `make check-vcan` run was in progress "
+          "or was cut short when `make bench` copied it): not reported. Rerun `make bench` after "
+          "`make check-vcan` has finished.")
+        w("")
+        return
     if not lat:
         w("The log has no latency line (the load test did not complete): not reported.")
         w("")
