@@ -7,7 +7,10 @@
  *
  * Scenarios (each prints "fw-client SCENARIO: ..." lines and exits 0 only
  * when every check held; 1 on a failed check, 2 on a usage error; stream
- * exits 3 when its only failure is that it could not keep its rate):
+ * exits 3 when its only failures are the machine's: the client could not
+ * keep its rate, or answers came late while the client itself had been
+ * stopped for half the bound, or the client was stopped for longer than the
+ * watchdog):
  *   version     VersionGet -> Version; protocol version equals --expect-protocol.
  *   heartbeat   Heartbeats for --duration-ms: HbSeq advances by exactly 1, the
  *               rate is the firmware's heartbeat_hz, each heartbeat comes with
@@ -71,6 +74,26 @@ static const char *state_name(unsigned s)
 #define REJ_CLASSES 8
 static const char *const rej_names[REJ_CLASSES] = {"dlc", "unknown_id", "format", "not_finite",
                                                    "range", "state", "seq", "overrun"};
+
+/* Rejects counters count since boot and saturate at 255 (they never wrap),
+ * so a count can be measured only while the counter has room for it. */
+static int rej_delta(uint8_t now, uint8_t was)
+{
+    return (int)now - (int)was;
+}
+
+/* 1 when every counter in v has room for `need` more; otherwise 0, with the
+ * first full one named in *full. */
+static int rej_room(const uint8_t v[REJ_CLASSES], unsigned need, const char **full)
+{
+    for (unsigned k = 0; k < REJ_CLASSES; k++) {
+        if ((unsigned)v[k] + need > 255u) {
+            *full = rej_names[k];
+            return 0;
+        }
+    }
+    return 1;
+}
 
 struct opts {
     const char *iface;
@@ -558,9 +581,11 @@ static int sc_param(struct fc *c)
                                 c->rej.rej_seq, c->rej.rej_overrun};
     uint8_t was[REJ_CLASSES] = {rj0.rej_dlc, rj0.rej_unknown_id, rj0.rej_format, rj0.rej_not_finite,
                                 rj0.rej_range, rj0.rej_state, rj0.rej_seq, rj0.rej_overrun};
+    const char *full = "";
+    check(rej_room(was, 8, &full), "Rejects.%s is saturated (255): the counts cannot be checked", full);
     for (unsigned k = 0; k < REJ_CLASSES; k++)
-        check((uint8_t)(now[k] - was[k]) == expect_rej[k], "Rejects.%s moved by %u, want %u",
-              rej_names[k], (unsigned)(uint8_t)(now[k] - was[k]), expect_rej[k]);
+        check(rej_delta(now[k], was[k]) == (int)expect_rej[k], "Rejects.%s moved by %d, want %u", rej_names[k],
+              rej_delta(now[k], was[k]), expect_rej[k]);
     printf("fw-client param: %u of %d ids read; watchdog_s %g -> %g -> %g; 6 bad writes and 1 bad read "
            "rejected with their status (not_finite +%u, range +%u)\n",
            readable, FW_PARAM_COUNT, (double)wd0, (double)want, (double)wd0, expect_rej[3], expect_rej[4]);
@@ -744,8 +769,12 @@ static int sc_stream(struct fc *c)
     unsigned rejected = 0;
     char classes[160] = "";
     size_t cl = 0;
+    const char *full = "";
+    check(rej_room(was, 1, &full), "Rejects.%s was saturated (255) before the stream: rejections cannot be seen",
+          full);
     for (unsigned k = 0; k < REJ_CLASSES; k++) {
-        unsigned dk = (uint8_t)(now[k] - was[k]);
+        int dk0 = rej_delta(now[k], was[k]);
+        unsigned dk = dk0 < 0 ? 1000u : (unsigned)dk0; /* a counter going back: the node restarted */
         rejected += dk;
         if (dk != 0 && cl < sizeof classes - 24)
             cl += (size_t)snprintf(classes + cl, sizeof classes - cl, " %s+%u", rej_names[k], dk);
@@ -756,17 +785,10 @@ static int sc_stream(struct fc *c)
            s.sent, secs, (double)s.sent / secs, skipped, (double)max_gap / 1e6, s.answered_upto, lost, late, o->bound_ms, s.exact,
            c->tt_gaps - gaps0, c->hb_gaps - hbg0, rejected, c->fault_count - fault0, st.median_us,
            st.p99_us, st.max_us);
+    /* Failures that are the node's whatever the machine did. */
+    int f0 = failures;
     check(s.sent == n, "sent only %ld of %ld", s.sent, n);
-    /* The stream must really have been at the rate asked for.  When that is
-     * the only failure the exit status is 3, so the suite can tell a starved
-     * run (a busy machine) from a failing firmware. */
-    int rate_ok = skipped * 100 <= (n + skipped) * STREAM_SKIP_MAX_PCT;
-    check(rate_ok,
-          "the client could not keep %ld Hz: %ld of %ld slots skipped, more than %d%% (this machine is too slow or "
-          "too busy for the test; see the firmware's late-tick count in its log)",
-          o->rate_hz, skipped, n + skipped, STREAM_SKIP_MAX_PCT);
     check(lost == 0, "%ld Commands never answered", lost);
-    check(late == 0, "%ld Commands answered later than %ld ms", late, o->bound_ms);
     check(c->tt_gaps == gaps0, "%lu TelemetryTorque frames lost (TlmSeq gaps)", c->tt_gaps - gaps0);
     check(c->hb_gaps == hbg0, "%lu Heartbeats lost (HbSeq gaps)", c->hb_gaps - hbg0);
     check(rejected == 0, "%u frames rejected:%s", rejected, classes);
@@ -774,22 +796,39 @@ static int sc_stream(struct fc *c)
           c->fault.code, c->fault.active, (unsigned)c->fault.detail);
     check(not_active == 0, "%d heartbeats not active during the stream", not_active);
     check(fabs(s.torque_seen - o->torque) < 0.006, "requested torque %.2f, sent %.2f", s.torque_seen, o->torque);
-    int starved_only = !rate_ok && failures == 1;
+    int hard = failures - f0;
+    /* Failures the machine can cause: the stream must really have been at
+     * the rate asked for, and every answer within the bound.  A late answer
+     * counts against the node unless the client itself could not run for
+     * half the bound in that run (the whole VM stopped). */
+    double gap_ms = (double)max_gap / 1e6;
+    int rate_ok = skipped * 100 <= (n + skipped) * STREAM_SKIP_MAX_PCT;
+    check(rate_ok,
+          "the client could not keep %ld Hz: %ld of %ld slots skipped, more than %d%% (this machine is too slow or "
+          "too busy for the test; see the firmware's late-tick count in its log)",
+          o->rate_hz, skipped, n + skipped, STREAM_SKIP_MAX_PCT);
+    check(late == 0, "%ld Commands answered later than %ld ms%s", late, o->bound_ms,
+          gap_ms >= 0.5 * (double)o->bound_ms ? " (the client itself was stopped for as long)" : "");
+    int late_by_stall = late == 0 || gap_ms >= 0.5 * (double)o->bound_ms;
+    /* Exit status 3 (a starved run, tried again by the suite) when only the
+     * machine's failures occurred. */
+    int starved_only = f0 == 0 && hard == 0 && failures > 0 && late_by_stall;
     /* The client itself could not send for longer than the watchdog: the
      * whole machine stopped, and whatever the node did then (a watchdog
      * fault is its right) says nothing about it.  The run does not count. */
-    double gap_ms = (double)max_gap / 1e6;
     if (gap_ms >= 0.9 * (double)wd_s * 1000.0) {
         printf("fw-client stream: the client could not send for %.1f ms (watchdog %.0f ms): the machine stopped "
                "the stream; this run does not count\n", gap_ms, (double)wd_s * 1000.0);
         starved_only = 1;
-        failures = 1;
+        if (failures == 0)
+            failures = 1;
     }
+    int before_idle = failures;
     free(s.sent_ns);
     free(s.lat_ns);
     (void)fc_to_idle(c);
     (void)fc_set_ok(c, FW_PARAM_REPLY_ON_COMMAND, 0.0f);
-    return starved_only && failures == 1 ? 3 : 0;
+    return starved_only && failures == before_idle ? 3 : 0;
 }
 
 /* --- watchdog ---------------------------------------------------------------- */
@@ -900,8 +939,9 @@ static int sc_watchdog(struct fc *c)
     st0 = c->rej.rej_state;
     (void)fc_command(c, 1, c->o->torque);
     (void)fc_sync(c, 2);
-    check((uint8_t)(c->rej.rej_state - st0) == 1, "torque Command in FAULT: Rejects.state moved by %u, want 1",
-          (unsigned)(uint8_t)(c->rej.rej_state - st0));
+    check(st0 < 255, "Rejects.state is saturated (255): the rejection cannot be counted");
+    check(rej_delta(c->rej.rej_state, st0) == 1, "torque Command in FAULT: Rejects.state moved by %d, want 1",
+          rej_delta(c->rej.rej_state, st0));
     check(tt_applied(c) == 0.0 && c->hb.state == ST_FAULT, "torque Command in FAULT changed torque/state (%.2f, %s)",
           tt_applied(c), state_name(c->hb.state));
     (void)fc_to_idle(c);
@@ -987,14 +1027,18 @@ static void bf_case(struct fc *c, const char *name, int cls, int expect, const s
     char moved[160] = "";
     size_t len = 0;
     int others = 0;
+    const char *full = "";
+    check(rej_room(v0, expect < 0 ? 1u : (unsigned)expect, &full),
+          "%s: Rejects.%s is saturated (255): the rejection cannot be counted", name, full);
     for (int k = 0; k < REJ_CLASSES; k++) {
-        unsigned d = (uint8_t)(v1[k] - v0[k]);
-        if (d != 0 && len < sizeof moved - 20)
-            len += (size_t)snprintf(moved + len, sizeof moved - len, "%s%s+%u", len ? "," : "", rej_names[k], d);
-        if (k != cls && d != 0)
+        int dk = rej_delta(v1[k], v0[k]);
+        if (dk != 0 && len < sizeof moved - 20)
+            len += (size_t)snprintf(moved + len, sizeof moved - len, "%s%s%+d", len ? "," : "", rej_names[k], dk);
+        if (k != cls && dk != 0)
             others++;
     }
-    unsigned d = (uint8_t)(v1[cls] - v0[cls]);
+    int dd = rej_delta(v1[cls], v0[cls]);
+    unsigned d = dd < 0 ? 0u : (unsigned)dd;
     int ok = (expect < 0 ? d >= 1 : d == (unsigned)expect) && others == 0;
     printf("fw-client badframes: %-28s -> %s (%s)\n", name, ok ? "rejected" : "WRONG", len ? moved : "no counter moved");
     check(expect < 0 ? d >= 1 : d == (unsigned)expect, "%s: Rejects.%s moved by %u, want %d", name, rej_names[cls],

@@ -58,7 +58,7 @@ run_fc_stream() {
 fw_alive() { [ -n "$FW_PID" ] && kill -0 "$FW_PID" 2>/dev/null; }
 
 start_fw() {
-    name=fw-start
+    name=${1:-fw-start}
     t0=$(uptime_cs)
     $RT_FW "$SPARKY_FW" --iface "$IFACE" --node "$NODE" --rate "$FW_RATE" > "$FW_LOG" 2>&1 &
     FW_PID=$!
@@ -238,6 +238,29 @@ test_iface_down_up() {
     fi
 }
 
+# restart_fw: a fresh node (its Rejects counters saturate at 255 and count
+# since boot) for the fault tests; the old one must exit cleanly.
+restart_fw() {
+    name=fw-restart
+    if ! fw_alive; then
+        fail "$name (sparky-fw died before the fault tests: $(tail -n 5 "$FW_LOG" | tr '\n' ';'))"
+        cat "$FW_LOG" >> "$WORK/sparky-fw.log.1"
+        start_fw fw-start-again
+        return
+    fi
+    kill -TERM "$FW_PID"
+    wait "$FW_PID"
+    rc=$?
+    FW_PID=""
+    cat "$FW_LOG" >> "$WORK/sparky-fw.log.1"
+    if [ $rc -ne 0 ]; then
+        fail "$name (sparky-fw exit status $rc on SIGTERM: $(tail -n 3 "$FW_LOG" | tr '\n' ';'))"
+    else
+        pass "$name (exit status 0 on SIGTERM; started again for the fault tests, counters from zero)"
+    fi
+    start_fw fw-start-again
+}
+
 stop_fw() {
     name=fw-clean-exit
     if ! fw_alive; then
@@ -255,8 +278,9 @@ stop_fw() {
     fi
     wait "$FW_PID"
     rc=$?
-    if grep -q -E 'ERROR: (Address|Undefined|Leak)Sanitizer|runtime error:' "$FW_LOG"; then
-        fail "$name (sanitizer report in the firmware's log: $(grep -m 3 -E 'Sanitizer|runtime error' "$FW_LOG" | tr '\n' ';'))"
+    touch "$WORK/sparky-fw.log.1"
+    if grep -q -E 'ERROR: (Address|Undefined|Leak)Sanitizer|runtime error:' "$FW_LOG" "$WORK/sparky-fw.log.1"; then
+        fail "$name (sanitizer report in the firmware's log: $(grep -h -m 3 -E 'Sanitizer|runtime error' "$FW_LOG" "$WORK/sparky-fw.log.1" | tr '\n' ';'))"
     elif [ $rc -eq 0 ] || [ $rc -eq 143 ]; then
         pass "$name (alive through every test, exit status $rc on SIGTERM, no sanitizer report)"
     else
@@ -271,6 +295,7 @@ elif start_fw; then
     test_basic_with_capture
     test_load
     test_flood
+    restart_fw
     run_fc fw-watchdog watchdog
     run_fc fw-bad-frames badframes
     test_iface_down_up
