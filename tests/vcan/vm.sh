@@ -33,6 +33,9 @@ vm_fetch_kernel() {
     command -v apt-get > /dev/null || vm_fail "no kernel in $CACHE and no apt-get to fetch one" || return 1
     command -v dpkg > /dev/null || vm_fail "no dpkg to unpack the kernel package" || return 1
     mkdir -p "$CACHE" || vm_fail "cannot create $CACHE" || return 1
+    # Absolute: the download below runs in a subshell that cds into it.
+    CACHE=$(cd "$CACHE" && pwd) || vm_fail "cannot enter $CACHE" || return 1
+    KDIR="$CACHE/kernel"
     local pkg deb
     pkg=$(vm_kernel_package)
     if [ -z "$pkg" ]; then
