@@ -4,15 +4,15 @@
 // machine is shared and noisy, so only ratios measured together mean much):
 //   sparky_d / sparky_f   sparky_forward(), libsparky (double) / libsparky_f32
 //   eigen_d / eigen_f     assemble the 9x9 Newton-Euler system, Eigen PartialPivLU
-//   mujoco                mj_forward() on bench/sparky_mujoco.xml (double)
+//   mujoco                MuJoCo on bench/sparky_mujoco.xml (double): BMJ_ITERATIONS
+//                         mj_forward() calls per evaluation (friction fixed point)
 //   grid_d / grid_f       sparky_forward() over a theta x T grid, inputs made in the loop
 //   bare_d                Eq. 13 alone with libm sin/cos (a floor, not the library)
 //   bare9_d               the closed form's bare solve: Eq. 13 + the eight forces,
 //                         libm sin/cos, no checks (like for like with eigen_d)
 // Before timing, the answers are cross-checked (closed form against the dense
-// solve) and the program fails if they disagree.  MuJoCo's model is not
-// equivalent: its acceleration is compared with the closed form's and the
-// difference printed (and written to --out), not checked.  Prints a table and, with
+// solve, and MuJoCo's equivalent model against the closed form at
+// eq6_inertia = +1) and the program fails if they disagree.  Prints a table and, with
 // --out, "key value" lines for bench/RESULTS.md.
 //
 // Usage: bench_eval [--params FILE] [--mujoco XML] [--rounds N] [--batch-ms MS]
@@ -56,7 +56,7 @@ const char *kWhat[NCONT] = {
     "sparky_forward, float (closed form)",
     "Eigen 9x9 assemble + PartialPivLU, double",
     "Eigen 9x9 assemble + PartialPivLU, float",
-    "MuJoCo mj_forward (double)",
+    "MuJoCo, 4 x mj_forward per evaluation (double)",
     "sparky_forward over a theta x T grid, double",
     "sparky_forward over a theta x T grid, float",
     "Eq. 13 alone, a only, libm sin/cos (floor; not the library)",
@@ -180,56 +180,60 @@ int cross_check(FILE *out) {
   if (!(e_d <= 1e-9)) fails++;
   if (!(e_f <= 1e-4)) fails++;
   if (!(e_ef <= 1e-4)) fails++;
-  // MuJoCo's answer against the closed form's.  The engine model is NOT
-  // equivalent (bench/RESULTS.md says how and by how much): its contacts are
-  // soft, its wheel rolls on a contact with its own inertia, its torso and arm
-  // are servo-held, and the box may pitch.  So this measures the difference
-  // and reports it; it does not fail on it (the timing is reported as the
-  // cost of one engine call on a comparable-size model, not of the same
-  // answer).  It fails only when MuJoCo's answer is not finite or the contacts
-  // are missing.
-  int cmin = 1 << 30, cmax = 0, sign_diff = 0, n_moving = 0, n_rest = 0;
-  double d_sum = 0.0, d_max = 0.0, rest_sum = 0.0, rest_max = 0.0;
+  // MuJoCo's answer against the closed form's, at eq6_inertia = +1 (a
+  // Newton-Euler engine cannot give the source's printed sign): the axle's
+  // and the box's acceleration and the floor's normal force, within
+  // kMjTolA m/s^2 and kMjTolF N (the soft-constraint residual of MuJoCo at
+  // solimp 0.9999 is about 1e-3 m/s^2).  Inputs at rest that the closed form
+  // flags as sliding (|F_Ox| > mu3 F_Oy: static friction cannot hold; the
+  // closed form still reports a = 0 there) are left out and counted.
+  const double kMjTolA = 5e-3, kMjTolF = 0.05;
+  bench_params pn = g_p;
+  pn.eq6_inertia = 1.0;
+  double d_max = 0.0, d_sum = 0.0, f_max = 0.0;
+  int n_cmp = 0, n_skip = 0, n_bad = 0;
   for (size_t i = 0; i < g_in.size(); i++) {
-    int ncon = 0;
-    double ax = 0.0;
-    if (bmj_eval(&g_in[i], &ncon, &ax) != 0) {
+    double ax = 0.0, abox = 0.0, foy = 0.0;
+    if (bmj_eval(&g_in[i], &ax, &abox, &foy) != 0) {
       std::fprintf(stderr, "bench: MuJoCo qacc not finite at input %zu\n", i);
       fails++;
+      continue;
     }
-    cmin = ncon < cmin ? ncon : cmin;
-    cmax = ncon > cmax ? ncon : cmax;
-    bench_solution sd;
-    bsp_solve_d(&g_p, &g_in[i], &sd);
-    double a = sd.x[BX_A], d = std::fabs(ax - a);
+    bench_solution sn;
+    bsp_solve_d(&pn, &g_in[i], &sn);
+    if (g_in[i].dir == 0 && std::fabs(sn.x[BX_FOX]) > g_p.mu3 * sn.x[BX_FOY]) {
+      n_skip++;
+      continue;
+    }
+    double a = sn.x[BX_A];
+    double d = std::fmax(std::fabs(ax - a), std::fabs(abox - a));
+    double df = std::fabs(foy - sn.x[BX_FOY]);
+    n_cmp++;
     d_sum += d;
     d_max = std::fmax(d_max, d);
-    if (g_in[i].dir == 0) {
-      n_rest++;
-      rest_sum += ax;
-      rest_max = std::fmax(rest_max, std::fabs(ax));
-    } else {
-      n_moving++;
-      if ((ax > 0.0) != (a > 0.0)) sign_diff++;
+    f_max = std::fmax(f_max, df);
+    if (!(d <= kMjTolA && df <= kMjTolF)) {
+      std::fprintf(stderr,
+                   "bench: MuJoCo disagrees at input %zu (theta %.3f phi %.3f T %.2f dir %d): a %.6f"
+                   " (box %.6f) vs %.6f m/s^2, F_Oy %.4f vs %.4f N\n",
+                   i, g_in[i].theta_rad, g_in[i].phi_rad, g_in[i].torque_Nm, g_in[i].dir, ax, abox,
+                   a, foy, sn.x[BX_FOY]);
+      n_bad++;
     }
   }
-  double d_mean = d_sum / double(g_in.size());
-  std::printf("  mujoco: contacts per call %d..%d (need >= 3: wheel, box on floor, hand)\n", cmin,
-              cmax);
-  std::printf("  mujoco vs closed form, acceleration (NOT an equivalent model; reported, not a"
-              " pass/fail check): mean |diff| %.3f m/s^2, max %.3f m/s^2, sign differs in %d of %d"
-              " moving inputs; at rest (closed form a = 0) MuJoCo mean %.3f, max |a| %.3f m/s^2"
-              " over %d inputs\n",
-              d_mean, d_max, sign_diff, n_moving, n_rest ? rest_sum / n_rest : 0.0, rest_max, n_rest);
-  if (out) {
-    std::fprintf(out, "mujoco_a_diff_mean %.4f\nmujoco_a_diff_max %.4f\nmujoco_sign_diff %d\n"
-                      "mujoco_moving %d\nmujoco_rest_mean %.4f\nmujoco_rest_max %.4f\nmujoco_rest_n %d\n",
-                 d_mean, d_max, sign_diff, n_moving, n_rest ? rest_sum / n_rest : 0.0, rest_max, n_rest);
-  }
-  if (cmin < 3) fails++;
+  std::printf("  mujoco vs closed form (eq6_inertia = +1), %d inputs compared (%d at rest left out:"
+              " static friction cannot hold them): max |a diff| %.2e m/s^2 (mean %.2e; limit %.0e),"
+              " max |F_Oy diff| %.2e N (limit %.0e), %d outside\n",
+              n_cmp, n_skip, d_max, n_cmp ? d_sum / n_cmp : 0.0, kMjTolA, f_max, kMjTolF, n_bad);
+  if (n_bad > 0 || n_cmp < int(g_in.size()) / 2) fails++;
   if (out) {
     std::fprintf(out, "check_sparky_d_vs_eigen %.3e\ncheck_sparky_f_vs_eigen %.3e\n", e_d, e_f);
-    std::fprintf(out, "check_eigen_f_vs_eigen %.3e\nmujoco_contacts %d..%d\n", e_ef, cmin, cmax);
+    std::fprintf(out, "check_eigen_f_vs_eigen %.3e\n", e_ef);
+    std::fprintf(out, "mujoco_a_diff_max %.3e\nmujoco_a_diff_mean %.3e\nmujoco_F_Oy_diff_max %.3e\n"
+                      "mujoco_tol_a %g\nmujoco_tol_F %g\nmujoco_compared %d\nmujoco_skipped_rest %d\n"
+                      "mujoco_iterations %d\n",
+                 d_max, n_cmp ? d_sum / n_cmp : 0.0, f_max, kMjTolA, kMjTolF, n_cmp, n_skip,
+                 BMJ_ITERATIONS);
     std::fprintf(out, "check_bare9_vs_eigen %.3e\n", e_b9);
   }
   return fails;

@@ -7,26 +7,23 @@
 
 static mjModel *model;
 static mjData *data;
-/* qpos / qvel addresses and actuator indices, looked up once by name. */
-static int q_x, q_z, q_phi, q_theta, q_bx, q_bz, v_x, v_bx;
-static int a_T, a_phi, a_theta;
-static double l2_m, hand_r_m, box_half_m;
+static int v_x, v_phi, v_bx, b_torso, s_hand, s_anchor, e_hold;
+static bench_params P;
 
-static int joint_adr(const char *name, int *qadr, int *vadr) {
+static int dof(const char *name, int *vadr) {
   int id = mj_name2id(model, mjOBJ_JOINT, name);
   if (id < 0) {
     fprintf(stderr, "bench: MuJoCo model has no joint '%s'\n", name);
     return -1;
   }
-  *qadr = model->jnt_qposadr[id];
-  if (vadr != NULL) *vadr = model->jnt_dofadr[id];
+  *vadr = model->jnt_dofadr[id];
   return 0;
 }
 
-static int actuator(const char *name, int *id) {
-  *id = mj_name2id(model, mjOBJ_ACTUATOR, name);
+static int named(mjtObj type, const char *name, int *id) {
+  *id = mj_name2id(model, type, name);
   if (*id < 0) {
-    fprintf(stderr, "bench: MuJoCo model has no actuator '%s'\n", name);
+    fprintf(stderr, "bench: MuJoCo model has no '%s'\n", name);
     return -1;
   }
   return 0;
@@ -54,51 +51,67 @@ int bmj_open(const char *xml_path, const bench_params *b) {
     fprintf(stderr, "bench: mj_makeData failed\n");
     return -1;
   }
-  int dummy;
-  if (joint_adr("x", &q_x, &v_x) || joint_adr("z", &q_z, NULL) || joint_adr("phi", &q_phi, NULL) ||
-      joint_adr("theta", &q_theta, NULL) || joint_adr("bx", &q_bx, &v_bx) ||
-      joint_adr("bz", &q_bz, &dummy) || actuator("T", &a_T) || actuator("hold_phi", &a_phi) ||
-      actuator("hold_theta", &a_theta))
+  if (dof("x", &v_x) || dof("phi", &v_phi) || dof("bx", &v_bx) ||
+      named(mjOBJ_BODY, "torso", &b_torso) || named(mjOBJ_SITE, "hand", &s_hand) ||
+      named(mjOBJ_SITE, "anchor", &s_anchor) || named(mjOBJ_EQUALITY, "hold", &e_hold))
     return -1;
-  if (check_mass("wheel", 2.0 * b->m1) || check_mass("torso", b->m2) || check_mass("box", b->M))
+  if (check_mass("base", 2.0 * b->m1) || check_mass("torso", b->m2) || check_mass("box", b->M))
     return -1;
-  int hand = mj_name2id(model, mjOBJ_GEOM, "hand");
-  int box = mj_name2id(model, mjOBJ_GEOM, "box");
-  if (hand < 0 || box < 0) {
-    fprintf(stderr, "bench: MuJoCo model lacks the hand or box geom\n");
-    return -1;
-  }
-  l2_m = model->geom_pos[3 * hand + 2];
-  hand_r_m = model->geom_size[3 * hand];
-  box_half_m = model->geom_size[3 * box];
+  P = *b;
   return 0;
 }
 
-/* The state for one input: the hand 1 mm into the box's rear face, wheel and
- * box 1 mm into the floor, both moving at 0.1 m/s in the input's direction. */
+/* The geometry, state and motor forces for one input.  The box body sits at
+ * x = 1 m, its centre 0.2 m up; the axle at 0.1 m; the anchor is put where
+ * the hand is, so the connect equality starts satisfied. */
 static void set_state(const bench_input *in) {
-  mjtNum *q = data->qpos, *v = data->qvel;
-  mju_zero(q, (int)model->nq);
-  mju_zero(v, (int)model->nv);
-  q[q_z] = -0.001;
-  q[q_bz] = -0.001;
-  q[q_phi] = in->phi_rad;
-  q[q_theta] = in->theta_rad;
-  q[q_bx] = l2_m * sin(in->theta_rad) + hand_r_m + box_half_m - 0.001;
-  v[v_x] = 0.1 * in->dir;
-  v[v_bx] = 0.1 * in->dir;
-  data->ctrl[a_T] = in->torque_Nm;
-  data->ctrl[a_phi] = in->phi_rad;
-  data->ctrl[a_theta] = in->theta_rad;
+  double st = sin(in->theta_rad), ct = cos(in->theta_rad);
+  double hx = P.l2 * st, hz = 0.1 + P.l2 * ct;
+  model->body_ipos[3 * b_torso + 0] = P.r2 * sin(in->phi_rad);
+  model->body_ipos[3 * b_torso + 2] = P.r2 * cos(in->phi_rad);
+  model->site_pos[3 * s_hand + 0] = hx;
+  model->site_pos[3 * s_hand + 2] = P.l2 * ct;
+  model->site_pos[3 * s_anchor + 0] = hx - 1.0;
+  model->site_pos[3 * s_anchor + 2] = hz - 0.2;
+  mju_zero(data->qpos, (int)model->nq);
+  mju_zero(data->qvel, (int)model->nv);
+  mju_zero(data->qfrc_applied, (int)model->nv);
+  data->qvel[v_x] = (double)in->dir;
+  data->qvel[v_bx] = (double)in->dir;
+  /* Massless wheels rolling without slip (Eq. 3): the floor pushes the axle
+   * with T/r1; the motor's reaction acts on the torso. */
+  data->qfrc_applied[v_x] = in->torque_Nm / P.r1;
+  data->qfrc_applied[v_phi] = -in->torque_Nm;
 }
 
-int bmj_eval(const bench_input *in, int *ncon, double *qacc_x) {
-  long i;
+/* BMJ_ITERATIONS mj_forward calls: friction mu3 F_Oy with F_Oy from the
+ * hand's vertical force on the box in the previous call.  Returns F_Oy. */
+static double solve(void) {
+  double F_Oy = P.M * P.g;
+  for (int k = 0; k < BMJ_ITERATIONS; k++) {
+    model->dof_frictionloss[v_bx] = P.mu3 * (F_Oy > 0.0 ? F_Oy : 0.0);
+    mj_forward(model, data);
+    /* The connect's rows: the world-frame force on the hand (body 1) is
+     * +f, on the box -f; its z component is the third row. */
+    int seen = 0;
+    double fz = 0.0;
+    for (int i = 0; i < data->nefc; i++) {
+      if (data->efc_type[i] == mjCNSTR_EQUALITY && data->efc_id[i] == e_hold) {
+        if (seen == 2) fz = data->efc_force[i];
+        seen++;
+      }
+    }
+    F_Oy = P.M * P.g + fz;
+  }
+  return F_Oy;
+}
+
+int bmj_eval(const bench_input *in, double *a_mps2, double *box_mps2, double *F_Oy_N) {
   set_state(in);
-  mj_forward(model, data);
-  *ncon = (int)data->ncon;
-  *qacc_x = data->qacc[v_x];
-  for (i = 0; i < model->nv; i++)
+  *F_Oy_N = solve();
+  *a_mps2 = data->qacc[v_x];
+  *box_mps2 = data->qacc[v_bx];
+  for (long i = 0; i < model->nv; i++)
     if (!isfinite(data->qacc[i])) return -1;
   return 0;
 }
@@ -110,7 +123,7 @@ double bmj_time_ns(const bench_input *in, size_t n, size_t reps, double *sink) {
   for (r = 0; r < reps; r++) {
     for (i = 0; i < n; i++) {
       set_state(&in[i]);
-      mj_forward(model, data);
+      acc += solve();
       acc += data->qacc[v_x];
     }
   }

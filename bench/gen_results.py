@@ -195,7 +195,8 @@ def main():
              ("sparky_f", "`sparky_forward`, float (libsparky_f32)"),
              ("eigen_d", "Eigen 3: assemble 9x9 Eqs. 1-8 + friction, `PartialPivLU`, double"),
              ("eigen_f", "Eigen 3: the same in float"),
-             ("mujoco", f"MuJoCo {e['mujoco_version']} `mj_forward` (C API, double)"),
+             ("mujoco", f"MuJoCo {e['mujoco_version']}, equivalent model, "
+                        f"{e.get('mujoco_iterations', '?')} x `mj_forward` per evaluation (C API, double)"),
              ("grid_d", f"`sparky_forward` over a {e['grid']} theta x T grid, double"),
              ("grid_f", f"`sparky_forward` over a {e['grid']} theta x T grid, float"),
              ("bare_d", "Eq. 13 alone (a only, libm sin/cos), double: a floor, not the library"),
@@ -214,8 +215,9 @@ def main():
     lfl_eigen = ("no: Eigen does less work (nine unknowns only: no parameter or input checks, "
                  "no constraints, margins or flags, libm sin/cos instead of the fixed-cost "
                  "polynomials); same answer")
-    lfl_mj = ("no: a different answer (MuJoCo's model is not equivalent, see below); the cost "
-              "of one engine call on a comparable-size model")
+    lfl_mj = (f"same answer (within {e.get('mujoco_tol_a', '?')} m/s^2, checked); MuJoCo does "
+              f"a general engine's work ({e.get('mujoco_iterations', '?')} constraint solves "
+              f"for the friction's fixed point) and no constraint flags")
     for k, label, lfl in [
             ("eigen_d_over_sparky_d", "Eigen LU / `sparky_forward`, double", lfl_eigen),
             ("eigen_f_over_sparky_f", "Eigen LU / `sparky_forward`, float", lfl_eigen),
@@ -235,33 +237,43 @@ def main():
       f"double solve), bare solve vs dense solve {e.get('check_bare9_vs_eigen', '?')}; Eq. 13 "
       f"alone agrees with the library's a.")
     w("")
-    if "mujoco_a_diff_mean" in e:
-        w(f"**MuJoCo gives different answers.** Its acceleration (the robot base's `qacc`) "
-          f"against the closed form's a over the same 64 inputs: mean |difference| "
-          f"{num(e, 'mujoco_a_diff_mean'):.2f} m/s^2, largest {num(e, 'mujoco_a_diff_max'):.2f} "
-          f"m/s^2; the sign differs in {e['mujoco_sign_diff']} of {e['mujoco_moving']} moving "
-          f"inputs; at rest, where the closed form gives a = 0, MuJoCo's mean is "
-          f"{num(e, 'mujoco_rest_mean'):.2f} m/s^2 (largest magnitude "
-          f"{num(e, 'mujoco_rest_max'):.2f}) over {e['mujoco_rest_n']} inputs. MuJoCo finds "
-          f"{e['mujoco_contacts']} contacts per call. bench_eval prints these figures and does "
-          f"not fail on them, so the MuJoCo ratio is the cost of one `mj_forward` on a model of "
-          f"comparable size (base, wheel, torso, arm and box: 8 degrees of freedom, the contacts above), **not** the cost of the "
-          f"same answer, and is not a like-for-like result. Why the models differ: the "
-          f"benchmark's model (bench/sparky_mujoco.xml) holds the torso and arm by stiff position "
-          f"servos instead of leaving the torso to balance the motor's reaction (Eq. 6), lets the "
-          f"box pitch, rolls a wheel with inertia on a soft contact, sets the state 1 mm into the "
-          f"floor and the box, and MuJoCo's contacts are soft (regularised); the closed form "
-          f"is also evaluated with eq6_inertia = {int(float(e.get('eq6_inertia', '-1')))} "
-          f"(the source's printed sign), which no Newton-Euler engine reproduces. An equivalent "
-          f"model was tried (massless-wheel rolling as a tendon equality, the hand welded to the "
-          f"box with a connect equality, the torso free on its hinge, eq6_inertia = +1) and did "
-          f"not agree either: in MuJoCo's convex contact model a sliding contact's friction "
-          f"constraint also produces a normal separation acceleration of about mu times the "
-          f"friction's reference acceleration (in that trial the box lifted off at about 39 m/s^2 "
-          f"at a 1 m/s slide), and lowering the slide speed until that vanishes turns kinetic friction into "
-          f"static friction for decelerating inputs. Equivalence within a stated tolerance was "
-          f"not reached in the time available.")
+    if "mujoco_compared" in e:
+        w(f"MuJoCo gives the closed form's answer: bench_eval compares MuJoCo's axle and box "
+          f"accelerations and the floor's normal force with the closed form's (at "
+          f"eq6_inertia = +1, the Newton-Euler sign an engine reproduces; the timed "
+          f"`sparky_forward` uses the parameter file's {int(float(e.get('eq6_inertia', '-1')))}, "
+          f"which costs the same) over the 64 inputs before timing and fails beyond "
+          f"{e['mujoco_tol_a']} m/s^2 or {e['mujoco_tol_F']} N: largest difference "
+          f"{num(e, 'mujoco_a_diff_max'):.1e} m/s^2 in a (mean {num(e, 'mujoco_a_diff_mean'):.1e}), "
+          f"{num(e, 'mujoco_F_Oy_diff_max'):.1e} N in F_Oy, over {e['mujoco_compared']} inputs; "
+          f"{e['mujoco_skipped_rest']} inputs at rest are left out because static friction "
+          f"cannot hold them (the closed form flags them and still reports a = 0; MuJoCo "
+          f"slides). The residual is MuJoCo's soft-constraint regularisation (solimp 0.9999, "
+          f"the stiffest it allows) and the fixed point's truncation. An earlier model in this "
+          f"file (servo-held torso and arm, a wheel on a soft contact, the box pitching on "
+          f"contacts) differed by 6.9 m/s^2 on average and gave -16.8 m/s^2 at rest; MuJoCo's "
+          f"convex contact model makes a sliding contact's friction push the box off the floor "
+          f"(a normal acceleration of about mu times the friction's reference acceleration), so "
+          f"the equivalent model puts the friction on the box's slide joint instead.")
         w("")
+    w("What each contender computes: `sparky_forward` returns a, the eight internal forces, the "
+      "centre of pressure, ten margins and fourteen flags, validates the parameters and inputs and "
+      "computes sin/cos by its own fixed-cost polynomials, on every call. The Eigen solve returns "
+      "the nine unknowns only (std::sin/cos, fixed-size 9x9 matrix, -O2 -DNDEBUG, the same "
+      "compiler flags as the library): less work than `sparky_forward`, so the "
+      "`sparky_forward` ratios understate the closed form against a dense solve of the same "
+      "problem. The bare solve (bench/eval_bare.c `bbare_solve`) is the closed form doing "
+      "exactly Eigen's work: Eq. 13 and the eight forces by back-substitution, libm sin/cos, no "
+      "checks. MuJoCo's model (bench/sparky_mujoco.xml) is the same planar problem: the axle "
+      "sliding in x with both wheels' mass, the wheels massless and rolling (the motor torque as "
+      "T/r1 on the axle and -T on the torso, Eq. 3), the torso free on its hinge and held by the "
+      "loop through the box (Eq. 6), the hand holding the box by a connect equality, the box "
+      "sliding with Coulomb friction as a joint frictionloss of mu3 F_Oy, F_Oy taken from the "
+      "previous `mj_forward` (a fixed-point iteration); one evaluation is that many "
+      "`mj_forward` calls (kinematics, constraint assembly and solve), the geometry and state "
+      "set in the timed loop. It returns accelerations and constraint forces, not the closed "
+      "form's margins and flags.")
+    w("")
     w("## 2. The limit: floating-point operations and this core's peak")
     w("")
     w("Command: `bench/fixedcost.sh` (callgrind `--dump-instr=yes` on one `sparky_forward` call, "

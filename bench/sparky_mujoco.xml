@@ -1,56 +1,51 @@
 <!--
-  sparky_mujoco.xml - Sparky, its box and the floor for MuJoCo: the model a
-  user would write for a general rigid-body engine, as the benchmark's
-  comparison (bench/eval_mujoco.c).  Planar motion in x-z (MuJoCo's z is the
-  library's y).  Masses and lengths are those of data/sparky.params
-  (eval_mujoco.c refuses to run when the masses differ from the file's).
+  sparky_mujoco.xml - Sparky pushing its box, for MuJoCo: the benchmark's
+  general-engine contender (bench/eval_mujoco.c), built to give the closed
+  form's answer.  Planar motion in x-z (MuJoCo's z is the library's y).
+  Masses are those of data/sparky.params (eval_mujoco.c refuses to run when
+  they differ); the lengths r2, l2 and the angles phi, theta are set per
+  evaluation by eval_mujoco.c (torso centre of mass and hand site).
 
-  base:  the axle, sliding in x and z.  wheel: both wheels as one cylinder
-  (mass 2 m1, radius r1) on a hinge, driven by the motor.  torso: a capsule
-  from the axle, centre of mass at r2, on a hinge held at phi by a stiff
-  position servo.  arm: the link to the hand at l2, on a hinge held at theta.
-  box: the object, sliding in x and z and pitching, Coulomb friction mu3 on
-  the floor.  Collision bits: the floor and box collide with everything
-  (contype 1, conaffinity 1); the wheel and the hand (contype 2) only with
-  those; the torso with nothing.
+  base:  the axle, sliding in x, carrying both wheels' mass 2 m1.  The wheels
+         roll without slipping and their rotational inertia is neglected, as
+         in the closed form (Eq. 3): eval_mujoco.c applies the motor torque T
+         as the force T/r1 on the axle and the reaction -T on the torso.
+  torso: on a free hinge at the axle (no servo): its angle is held by the
+         closed loop through the box, as Eq. 6 balances it; mass m2 at r2
+         along phi.  hand: a site at l2 along theta.
+  box:   mass M, sliding in x on the floor (its height fixed: the floor's
+         normal force F_Oy is the box's vertical balance, Eq. 8), Coulomb
+         friction as the slide joint's frictionloss = mu3 F_Oy, which
+         eval_mujoco.c sets from the hand's vertical force of the previous
+         mj_forward (a fixed-point iteration).
+  The hand holds the box through a connect equality (both force
+  components free, as F_Lx and F_Ly in the push mode).  Constraints are
+  made as stiff as MuJoCo allows (solimp 0.9999): the soft-constraint
+  residual is then about 1e-3 m/s^2.
 -->
-<mujoco model="sparky-planar">
-  <option timestep="0.001" gravity="0 0 -9.81" cone="pyramidal"/>
+<mujoco model="sparky-planar-equivalent">
+  <option timestep="0.001" gravity="0 0 -9.81" tolerance="1e-14" iterations="100"/>
+  <default>
+    <equality solref="0.02 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
+    <joint solreffriction="0.02 1" solimpfriction="0.9999 0.9999 0.001 0.5 2"/>
+  </default>
   <worldbody>
-    <geom name="floor" type="plane" size="10 1 0.1" friction="0.9 0.005 0.0001"
-          contype="1" conaffinity="1"/>
     <body name="base" pos="0 0 0.1">
       <joint name="x" type="slide" axis="1 0 0"/>
-      <joint name="z" type="slide" axis="0 0 1"/>
-      <!-- MuJoCo needs mass on a body with joints; 1 g stands for the axle. -->
-      <inertial pos="0 0 0" mass="0.001" diaginertia="1e-6 1e-6 1e-6"/>
-      <body name="wheel">
-        <joint name="wheel" type="hinge" axis="0 1 0"/>
-        <geom name="wheel" type="cylinder" size="0.1 0.05" euler="90 0 0" mass="3"
-              contype="2" conaffinity="1" friction="0.9 0.005 0.0001"/>
-      </body>
+      <inertial pos="0 0 0" mass="3" diaginertia="1e-4 1e-4 1e-4"/>
       <body name="torso">
         <joint name="phi" type="hinge" axis="0 1 0"/>
-        <geom name="torso" type="capsule" fromto="0 0 0 0 0 0.7" size="0.03" mass="20"
-              contype="0" conaffinity="0"/>
-      </body>
-      <body name="arm">
-        <joint name="theta" type="hinge" axis="0 1 0"/>
-        <geom name="hand" type="sphere" pos="0 0 0.6" size="0.02" mass="0.1"
-              contype="2" conaffinity="1" friction="0.5 0.005 0.0001"/>
+        <inertial pos="0 0 0.35" mass="20" diaginertia="1e-2 1e-2 1e-2"/>
+        <site name="hand" pos="0 0 0.6"/>
       </body>
     </body>
-    <body name="box" pos="0 0 0.2">
-      <joint name="bx" type="slide" axis="1 0 0"/>
-      <joint name="bz" type="slide" axis="0 0 1"/>
-      <joint name="bpitch" type="hinge" axis="0 1 0"/>
-      <geom name="box" type="box" size="0.2 0.2 0.2" mass="15" friction="0.4 0.005 0.0001"
-            contype="1" conaffinity="1"/>
+    <body name="box" pos="1 0 0.2">
+      <joint name="bx" type="slide" axis="1 0 0" frictionloss="1"/>
+      <inertial pos="0 0 0" mass="15" diaginertia="0.4 0.4 0.4"/>
+      <site name="anchor" pos="-0.2 0 0.1"/>
     </body>
   </worldbody>
-  <actuator>
-    <motor name="T" joint="wheel" gear="1"/>
-    <position name="hold_phi" joint="phi" kp="5000"/>
-    <position name="hold_theta" joint="theta" kp="5000"/>
-  </actuator>
+  <equality>
+    <connect name="hold" site1="hand" site2="anchor"/>
+  </equality>
 </mujoco>
