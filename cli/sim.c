@@ -303,6 +303,7 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
   emitter e = {&s, sink, ctx, res, 0u};
   int rc = 0;
   int entered = 0;
+  long steps_before = 0; /* CVODE's step count restarts at every reinitialisation */
   if (emit(&e, t, y, NULL) != 0 || (first_event != NULL && emit(&e, t, y, first_event) != 0) ||
       check_violations(&e, t, y, &entered) != 0) {
     snprintf(err, errlen, "output failed");
@@ -320,6 +321,21 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
   }
   for (long k = 1;;) {
     double tout = fmin((double)k * c->dt_out_s, c->duration_s);
+    /* A sample within rounding of the current time (a profile knot or an
+     * event landing on the output grid): CVODE refuses an output time that
+     * close to a fresh start, so emit the sample here. */
+    if (tout - t <= 1e-10 * fmax(1.0, fabs(tout))) {
+      if (emit(&e, t, y, NULL) != 0) {
+        snprintf(err, errlen, "output failed");
+        rc = 1;
+        break;
+      }
+      if (tout >= c->duration_s) {
+        break;
+      }
+      ++k;
+      continue;
+    }
     if (c->source == SIM_PROFILE) {
       size_t kn = cli_profile_next_knot(c->profile, t);
       double stop = kn < c->profile->n ? fmin(c->profile->t_s[kn], c->duration_s) : c->duration_s;
@@ -376,6 +392,9 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
     if (r == ODE_TSTOP) {
       restart = 1; /* a profile knot: the inputs have a kink here */
     }
+    if (restart) {
+      steps_before += ode_steps(o);
+    }
     if (restart && ode_reinit(o, t, y) != 0) {
       snprintf(err, errlen, "%s", ode_message(o));
       rc = 1;
@@ -406,7 +425,7 @@ done:
   res->t_end_s = t;
   res->x_end_m = y[0];
   res->v_end_mps = y[1];
-  res->steps = ode_steps(o);
+  res->steps = steps_before + ode_steps(o);
   ode_free(o);
   return rc;
 }

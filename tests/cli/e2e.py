@@ -18,6 +18,7 @@ import io
 import json
 import math
 import os
+import re
 import shutil
 import stat
 import subprocess
@@ -508,6 +509,25 @@ def test_output_targets(d):
                ["--gnuplot", "regular file"], "--gnuplot onto a FIFO")
 
 
+def test_profile_knots_on_samples(d):
+    # Profile knots that fall on the output grid (0.35 vs 35 * 0.01 = 0.35000000000000003):
+    # CVODE refuses an output time that close to its restart at the knot.
+    prof = os.path.join(d, "knots.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n")
+        for i in range(21):
+            f.write("%g,%g,1.3,0.05\n" % (i * 0.05, 5 + i * 0.5))
+    rc, out, err = run(["simulate", "--profile", prof, "--duration", "1", "--dt-out", "0.01", "-v"])
+    rows = read_csv_text(out)
+    times = [float(r[0]) for r in rows[1:] if r[rows[0].index("event")] == "none"]
+    check(rc == 0 and len(times) == 101 and abs(times[35] - 0.35) < 1e-9 and abs(times[-1] - 1.0) < 1e-12,
+          "simulate: profile knots on the sample grid give every sample (rc %d, %d samples, %s)"
+          % (rc, len(times), err.strip().splitlines()[-1:] if err else ""))
+    m = re.search(r"(\d+) CVODE steps", err)
+    check(m is not None and int(m.group(1)) > 20, "simulate -v counts the CVODE steps of every segment (%s)"
+          % (m.group(0) if m else err.strip()))
+
+
 def test_review_fixes(d):
     r = os.path.join(d, "review")
     os.mkdir(r)
@@ -693,6 +713,7 @@ def main():
         test_subcommands(d)
         test_output_targets(d)
         test_review_fixes(d)
+        test_profile_knots_on_samples(d)
         test_install(d)
     finally:
         shutil.rmtree(d, ignore_errors=True)
