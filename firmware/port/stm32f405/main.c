@@ -35,6 +35,9 @@ static stm32_hal hal;
 int main(void) {
   cycles_init();
   fw_hw hw;
+  /* A CAN set-up failure is not fatal here on purpose: it is kept in
+   * hal.can_status, bus_status() then reports bus-off and the core enters
+   * FAULT with zero torque, which is what a node without a bus must do. */
   (void)stm32_hal_init(&hal, (uint8_t)FW_NODE_ID, (bxcan_regs *)(uintptr_t)CAN1_BASE, &hw);
   fw_config cfg = fw_config_default((uint8_t)FW_NODE_ID, (uint32_t)FW_TICK_HZ);
   const sparky_params params = SPARKY_PARAMS_DEFAULT_INIT;
@@ -50,6 +53,10 @@ int main(void) {
     stm32_hal_poll(&hal);
     fw_core_tick(&core);
     cycles_tick_done(start);
+    /* Missed ticks and the longest whole tick (port work included) reach the
+     * TickStats and Counters frames. */
+    const fw_tick_report rep = {tick_missed(), cycles_get()->worst};
+    fw_core_port_report(&core, &rep);
   }
 }
 
