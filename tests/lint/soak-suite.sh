@@ -83,10 +83,14 @@ field() { echo "$line" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n 1; }
 lost=$(field lost) gaps=$(field tlm_gaps) hbg=$(field hb_gaps) faults=$(field faults)
 if [ -n "$line" ] && [ "$lost" = 0 ] && [ "$gaps" = 0 ] && [ "$hbg" = 0 ] && [ "$faults" = 0 ]; then
     ok "soak-stream (zero lost Commands; $line)"
+elif [ $rc -eq 3 ]; then
+    # fw-client's exit 3: the machine stopped the client itself (for longer
+    # than the watchdog, typically); the firmware then faults as it must.
+    bad "soak-stream (INCONCLUSIVE: the machine stalled the client; rerun on an idle machine; $line)"
 else
-    bad "soak-stream (rc=$rc: $(echo "$out" | tr '\n' ';'))"
+    bad "soak-stream ($line)"
 fi
-echo "$out" | grep 'FAIL' | sed 's/^fw-client stream: FAIL /INFO: soak: fw-client (not a soak criterion): /'
+echo "$out" | grep -e FAIL -e 'does not count' | sed 's/^fw-client stream: \(FAIL \)\{0,1\}/INFO: soak: fw-client says: /'
 
 # Memory: compare every sample after the first minute with the one at 60 s.
 kill $sampler 2> /dev/null
