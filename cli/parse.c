@@ -121,5 +121,7 @@ double cli_range_value(const cli_range *r, long i) {
     return r->stop;
   }
   double f = (double)i / (double)(r->n - 1);
-  return r->start + (r->stop - r->start) * f;
+  /* Convex combination: stop - start overflows for huge ends of opposite
+   * signs (found by fuzzing). */
+  return r->start * (1.0 - f) + r->stop * f;
 }

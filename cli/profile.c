@@ -223,7 +223,9 @@ void cli_profile_at(const cli_profile *p, double t, sparky_input *in) {
   }
   double t0 = p->t_s[k - 1], t1 = p->t_s[k];
   double f = (t - t0) / (t1 - t0);
-  in->torque_Nm = p->torque_Nm[k - 1] + f * (p->torque_Nm[k] - p->torque_Nm[k - 1]);
-  in->theta_rad = p->theta_rad[k - 1] + f * (p->theta_rad[k] - p->theta_rad[k - 1]);
-  in->phi_rad = p->phi_rad[k - 1] + f * (p->phi_rad[k] - p->phi_rad[k - 1]);
+  /* A convex combination, not a + f (b - a): b - a overflows for large
+   * values of opposite signs (found by fuzzing). */
+  in->torque_Nm = p->torque_Nm[k - 1] * (1.0 - f) + p->torque_Nm[k] * f;
+  in->theta_rad = p->theta_rad[k - 1] * (1.0 - f) + p->theta_rad[k] * f;
+  in->phi_rad = p->phi_rad[k - 1] * (1.0 - f) + p->phi_rad[k] * f;
 }

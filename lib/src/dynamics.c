@@ -312,32 +312,32 @@ uint32_t sparky_inverse(const sparky_params *p, const sparky_input *in, sparky_d
 }
 
 void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_direction dir,
-                      const sparky_state *x, sparky_residual_report *res) {
+                      const sparky_state *state, sparky_residual_report *res) {
   sparky_real st, ct, sphi, cphi;
   sparky_sincos(in->theta_rad, &st, &ct);
   sparky_sincos(in->phi_rad, &sphi, &cphi);
   sparky_real T = in->torque_Nm;
-  sparky_real a = x->a_mps2;
+  sparky_real a = state->a_mps2;
   sparky_real s = (sparky_real)(int32_t)dir;
   sparky_real Fg1 = SP_R(2.0) * p->m1_kg * p->g_mps2;
   sparky_real Fg2 = p->m2_kg * p->g_mps2;
   sparky_real FG = p->M_kg * p->g_mps2;
-  res->eq[0] = SP_R(2.0) * p->m1_kg * a - x->N_x_N - x->F_Wx_N;
-  res->eq[1] = -x->N_y_N - Fg1 + x->F_Wy_N;
-  res->eq[2] = -T + p->r1_m * x->F_Wx_N;
-  res->eq[3] = p->m2_kg * a + x->N_x_N + x->F_Lx_N;
-  res->eq[4] = x->N_y_N - Fg2 - x->F_Ly_N;
+  res->eq[0] = SP_R(2.0) * p->m1_kg * a - state->N_x_N - state->F_Wx_N;
+  res->eq[1] = -state->N_y_N - Fg1 + state->F_Wy_N;
+  res->eq[2] = -T + p->r1_m * state->F_Wx_N;
+  res->eq[3] = p->m2_kg * a + state->N_x_N + state->F_Lx_N;
+  res->eq[4] = state->N_y_N - Fg2 - state->F_Ly_N;
   res->eq[5] = T - p->r2_m * (sphi * Fg2 - p->eq6_inertia * cphi * p->m2_kg * a) +
-               p->l2_m * (ct * x->F_Lx_N - st * x->F_Ly_N);
-  res->eq[6] = p->M_kg * a - x->F_Lx_N - x->F_Ox_N;
-  res->eq[7] = x->F_Ly_N - FG + x->F_Oy_N;
-  res->eq[8] = -x->F_Lx_N * x->h_L_m - x->F_Ly_N * SP_R(0.5) * p->e_x_m + x->F_Oy_N * x->x_p_m +
-               x->F_Ox_N * SP_R(0.5) * p->e_y_m;
-  res->friction = sp_sel(sp_gt(s * s, SP_R(0.5)), x->F_Ox_N + s * p->mu3 * x->F_Oy_N, a);
+               p->l2_m * (ct * state->F_Lx_N - st * state->F_Ly_N);
+  res->eq[6] = p->M_kg * a - state->F_Lx_N - state->F_Ox_N;
+  res->eq[7] = state->F_Ly_N - FG + state->F_Oy_N;
+  res->eq[8] = -state->F_Lx_N * state->h_L_m - state->F_Ly_N * SP_R(0.5) * p->e_x_m + state->F_Oy_N * state->x_p_m +
+               state->F_Ox_N * SP_R(0.5) * p->e_y_m;
+  res->friction = sp_sel(sp_gt(s * s, SP_R(0.5)), state->F_Ox_N + s * p->mu3 * state->F_Oy_N, a);
   sparky_real scale = sp_max(sp_abs(T / p->r1_m), sp_max(FG, Fg1 + Fg2));
-  scale = sp_max(scale, sp_max(sp_abs(x->N_x_N), sp_abs(x->N_y_N)));
-  scale = sp_max(scale, sp_max(sp_abs(x->F_Wx_N), sp_abs(x->F_Wy_N)));
-  scale = sp_max(scale, sp_max(sp_abs(x->F_Lx_N), sp_abs(x->F_Ly_N)));
-  scale = sp_max(scale, sp_max(sp_abs(x->F_Ox_N), sp_abs(x->F_Oy_N)));
+  scale = sp_max(scale, sp_max(sp_abs(state->N_x_N), sp_abs(state->N_y_N)));
+  scale = sp_max(scale, sp_max(sp_abs(state->F_Wx_N), sp_abs(state->F_Wy_N)));
+  scale = sp_max(scale, sp_max(sp_abs(state->F_Lx_N), sp_abs(state->F_Ly_N)));
+  scale = sp_max(scale, sp_max(sp_abs(state->F_Ox_N), sp_abs(state->F_Oy_N)));
   res->force_scale_N = scale;
 }

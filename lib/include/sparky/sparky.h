@@ -349,7 +349,7 @@ typedef struct sparky_residual_report {
  *  infinite residuals rather than hiding them, and dir must be one of the
  *  three sparky_direction values (precondition). */
 void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_direction dir,
-                      const sparky_state *st, sparky_residual_report *res);
+                      const sparky_state *state, sparky_residual_report *res);
 
 /* ------------------------------------------------------------------------ */
 /* Feasible torques and the envelope                                        */
