@@ -791,7 +791,12 @@ static int sc_stream(struct fc *c)
     check(lost == 0, "%ld Commands never answered", lost);
     check(c->tt_gaps == gaps0, "%lu TelemetryTorque frames lost (TlmSeq gaps)", c->tt_gaps - gaps0);
     check(c->hb_gaps == hbg0, "%lu Heartbeats lost (HbSeq gaps)", c->hb_gaps - hbg0);
-    check(rejected == 0, "%u frames rejected:%s", rejected, classes);
+    /* Overrun (more frames for the node in one tick than it handles) is
+     * judged below with the machine's failures: it follows from a stall of the
+     * client or the node (a backlog of queued Commands arriving at once). */
+    int od = rej_delta(now[REJ_CLASSES - 1], was[REJ_CLASSES - 1]);
+    unsigned overrun = od < 0 ? 1000u : (unsigned)od; /* as in the sum above */
+    check(rejected - overrun == 0, "%u frames rejected:%s", rejected - overrun, classes);
     check(c->fault_count == fault0, "%lu Fault frames (last: code %u active %u detail %u)", c->fault_count - fault0,
           c->fault.code, c->fault.active, (unsigned)c->fault.detail);
     check(not_active == 0, "%d heartbeats not active during the stream", not_active);
@@ -810,6 +815,15 @@ static int sc_stream(struct fc *c)
     check(late == 0, "%ld Commands answered later than %ld ms%s", late, o->bound_ms,
           gap_ms >= 0.5 * (double)o->bound_ms ? " (the client itself was stopped for as long)" : "");
     int late_by_stall = late == 0 || gap_ms >= 0.5 * (double)o->bound_ms;
+    /* A stall long enough to queue more Commands than one tick handles
+     * (FW_RX_HANDLE_MAX = 16 at 1 kHz), or a run the machine starved, explains
+     * an overrun; otherwise it is the node's. */
+    int overrun_by_stall = !rate_ok || gap_ms >= 16.0 * 1000.0 / (double)o->rate_hz;
+    if (overrun != 0 && !overrun_by_stall)
+        hard++;
+    check(overrun == 0, "%u frames rejected as overrun%s", overrun,
+          overrun_by_stall ? " (after a stall of the client or a starved run)" : "");
+    late_by_stall = late_by_stall && (overrun == 0 || overrun_by_stall);
     /* Exit status 3 (a starved run, tried again by the suite) when only the
      * machine's failures occurred. */
     int starved_only = f0 == 0 && hard == 0 && failures > 0 && late_by_stall;
