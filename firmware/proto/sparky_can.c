@@ -29,6 +29,11 @@
  * SOFTWARE.
  */
 
+#if defined(__clang__)
+#pragma clang diagnostic push
+#pragma clang diagnostic ignored "-Wdouble-promotion"
+#endif
+
 #include <math.h>
 #include <string.h>
 
@@ -3428,3 +3433,7 @@ bool sparky_can_reject_totals_b_rej_overrun_is_in_phys_range(float value)
 {
     return ((value >= 0.0f) && (value <= 65535.0f));
 }
+
+#if defined(__clang__)
+#pragma clang diagnostic pop
+#endif

@@ -27,7 +27,7 @@ VALGRIND ?= valgrind
 # joins once it runs clean; `make lint` always checks every pair.
 LINT_GATE ?= lib:cppcheck lib:tidy firmware:cppcheck
 # Parts whose clang -Werror build fails check-clang (lib always does).
-CLANG_GATE ?= firmware-linux firmware-stm32
+CLANG_GATE ?= cli firmware-core firmware-linux firmware-stm32
 
 # --- the parts: sources and the flags their own fragments compile them with ---
 LINT_PARTS := lib
