@@ -7,7 +7,9 @@
 #include "can/can_cmd.h"
 #include "cli.h"
 
-extern int cli_can_main(int argc, char **argv) __attribute__((weak));
+/* Redeclared on purpose: the weak attribute is what lets the command link
+ * without cli/can/'s entry point. */
+extern int cli_can_main(int argc, char **argv) __attribute__((weak)); /* NOLINT(readability-redundant-declaration) */
 
 int cmd_can(int argc, char **argv) {
   if (cli_can_main == NULL) {

@@ -177,7 +177,7 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
   for (size_t i = 0; i < j->n; ++i) {
     const row *r = &j->rows[i];
     sparky_state st;
-    sparky_forward(&j->cfg->p, &r->in, (sparky_direction)r->dir, j->cfg->mode, &st);
+    (void)sparky_forward(&j->cfg->p, &r->in, (sparky_direction)r->dir, j->cfg->mode, &st); /* flags: st.flags */
     out_cell cells[NCOLS];
     char flagbuf[512];
     cells[0] = (out_cell){r->t, NULL};

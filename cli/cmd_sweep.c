@@ -87,6 +87,15 @@ typedef struct sweep_job {
   int last_pct;
 } sweep_job;
 
+/* The monotonic clock, for the -v timing report only: should it fail (it
+ * cannot on Linux), the time reads as zero and the report shows 0 s. */
+static void mono_now(struct timespec *t) {
+  if (clock_gettime(CLOCK_MONOTONIC, t) != 0) {
+    t->tv_sec = 0;
+    t->tv_nsec = 0;
+  }
+}
+
 static void build_columns(sweep_job *j) {
   size_t n = 0;
   for (size_t a = 0; a < j->spec.naxes; ++a) {
@@ -153,14 +162,14 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
   j->last_pct = -1;
   out_begin(&j->w, f, fmt, j->cols, j->ncols, 0);
   struct timespec t0, t1;
-  clock_gettime(CLOCK_MONOTONIC, &t0);
+  mono_now(&t0);
   if (sweep_run(&j->spec, on_cell, j) != 0) {
     return -1;
   }
   if (out_end(&j->w) != 0) {
     return CLI_DATA_WRITE_ERROR;
   }
-  clock_gettime(CLOCK_MONOTONIC, &t1);
+  mono_now(&t1);
   if (j->c->verbose) {
     double s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
     fprintf(stderr, CLI_PROG ": sweep: %.0f points in %.3f s (%.3g points/s, evaluation and formatting)\n",
@@ -248,12 +257,12 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   s.a_min = 1e300;
   s.a_max = -1e300;
   struct timespec t0, t1;
-  clock_gettime(CLOCK_MONOTONIC, &t0);
+  mono_now(&t0);
   if (sweep_run(&j->spec, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
     cli_error("sweep: --stats: internal error");
     return -1;
   }
-  clock_gettime(CLOCK_MONOTONIC, &t1);
+  mono_now(&t1);
   if (s.points == s.invalid) {
     s.a_min = s.a_max = 0.0;
   }
@@ -309,6 +318,7 @@ int cmd_sweep(int argc, char **argv) {
   char err[512];
   if (sweep_check(&j.spec, err, sizeof err) != 0) {
     cli_error("sweep: %s", err);
+    j.c = NULL;
     return CLI_USAGE;
   }
   build_columns(&j);
@@ -317,9 +327,13 @@ int cmd_sweep(int argc, char **argv) {
   if (o.stats) {
     if (c.plot != NULL || c.gnuplot != NULL) {
       cli_error("sweep: --stats makes no plot (drop --plot/--gnuplot)");
+      j.c = NULL;
       return CLI_USAGE;
     }
-    return cli_emit(&c, write_stats, &j, NULL, NULL);
+    rc = cli_emit(&c, write_stats, &j, NULL, NULL);
+  } else {
+    rc = cli_emit(&c, write_sweep, &j, plot_sweep, &j);
   }
-  return cli_emit(&c, write_sweep, &j, plot_sweep, &j);
+  j.c = NULL; /* c lives in this frame; the static j outlives it */
+  return rc;
 }

@@ -12,7 +12,7 @@
 
 #include "atomic.h"
 
-extern char **environ;
+/* environ: declared by <unistd.h> under _GNU_SOURCE (cli/cli.mk defines it). */
 
 void gp_quote(FILE *f, const char *s) {
   fputc('\'', f);

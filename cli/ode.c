@@ -115,8 +115,9 @@ void ode_free(ode *o) {
     }                                                                                               \
   } while (0)
 
-ode *ode_create(size_t n, size_t nroots, ode_rhs_fn rhs, ode_root_fn roots, void *user, double t0,
-                const double *y0, double rtol, double atol, char *err, size_t errlen) {
+ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol, double atol, char *err,
+                size_t errlen) {
+  const size_t n = pb->n, nroots = pb->nroots;
   if (n == 0 || n > ODE_MAX_N || nroots > ODE_MAX_ROOTS) {
     snprintf(err, errlen, "ode: bad dimensions");
     return NULL;
@@ -128,9 +129,9 @@ ode *ode_create(size_t n, size_t nroots, ode_rhs_fn rhs, ode_root_fn roots, void
   }
   o->n = n;
   o->nroots = nroots;
-  o->rhs = rhs;
-  o->roots = roots;
-  o->user = user;
+  o->rhs = pb->rhs;
+  o->roots = pb->roots;
+  o->user = pb->user;
 #if SUNDIALS_VERSION_MAJOR >= 7
   if (SUNContext_Create(SUN_COMM_NULL, &o->ctx) != 0) {
 #else

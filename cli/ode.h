@@ -25,9 +25,21 @@ typedef struct ode ode;
 /** Outcomes of ode_advance (>= 0) */
 enum { ODE_REACHED = 0, ODE_ROOT = 1, ODE_TSTOP = 2 };
 
-/** Create an integrator at (t0, y0).  Returns NULL with a message in err. */
-ode *ode_create(size_t n, size_t nroots, ode_rhs_fn rhs, ode_root_fn roots, void *user, double t0,
-                const double *y0, double rtol, double atol, char *err, size_t errlen);
+/** The system to integrate: y' = rhs(t, y), dimension n (1..ODE_MAX_N),
+ *  with nroots (0..ODE_MAX_ROOTS) root functions (roots may be NULL when
+ *  nroots is 0); user is passed to both. */
+typedef struct ode_problem {
+  size_t n;
+  size_t nroots;
+  ode_rhs_fn rhs;
+  ode_root_fn roots;
+  void *user;
+} ode_problem;
+
+/** Create an integrator of *pb (copied) at (t0, y0) with relative and
+ *  absolute tolerances rtol, atol.  Returns NULL with a message in err. */
+ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol, double atol, char *err,
+                size_t errlen);
 
 /** Restart at (t0, y0) (after a discontinuity).  0 or -1 (message). */
 int ode_reinit(ode *o, double t0, const double *y0);

@@ -20,13 +20,14 @@ void out_format_double(char *buf, size_t len, double v) {
 
 /* CSV row assembled in memory and written with one call (sweep writes
  * millions of rows; this and fmt17 are the per-cell cost besides the
- * library call). */
+ * library call).  A short fwrite sets the stream's error flag, which
+ * out_end checks once per output (ferror), so the counts are not kept. */
 static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *cells) {
   char line[4096];
   size_t used = 0;
   for (size_t i = 0; i < ncols; ++i) {
     if (used + 40 >= sizeof line) {
-      fwrite(line, 1, used, f);
+      (void)fwrite(line, 1, used, f);
       used = 0;
     }
     if (i > 0) line[used++] = ',';
@@ -37,16 +38,17 @@ static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *
     const char *t = cells[i].text != NULL ? cells[i].text : "";
     size_t tl = strlen(t);
     if (strpbrk(t, ",\"\n\r") == NULL && used + tl + 1 < sizeof line) {
-      memcpy(line + used, t, tl);
+      /* line is a byte buffer written with fwrite, never a C string. */
+      memcpy(line + used, t, tl); /* NOLINT(bugprone-not-null-terminated-result) */
       used += tl;
       continue;
     }
-    fwrite(line, 1, used, f);
+    (void)fwrite(line, 1, used, f);
     used = 0;
     csv_text(f, t);
   }
   line[used++] = '\n';
-  fwrite(line, 1, used, f);
+  (void)fwrite(line, 1, used, f);
 }
 
 static size_t col_width(const out_col *c) {

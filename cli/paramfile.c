@@ -30,6 +30,9 @@ const char *cli_param_unit(const char *key) {
 }
 
 sparky_real *cli_param_field(sparky_params *p, const char *key) {
+  /* The array is const already; cppcheck asks for const elements, which the
+   * non-const result (the caller writes through it) rules out. */
+  /* cppcheck-suppress constVariable */
   sparky_real *const fields[CLI_PARAM_COUNT] = {
       &p->m1_kg, &p->m2_kg, &p->M_kg,   &p->r1_m,  &p->r2_m, &p->l2_m,     &p->mu3,       &p->g_mps2,
       &p->e_x_m, &p->e_y_m, &p->l_L_m, &p->mu_w, &p->mu_L, &p->T_max_Nm, &p->eq6_inertia};

@@ -76,13 +76,14 @@ int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
   }
   char buf[256];
   const char *rest = eq + 1;
-  if (strlen(rest) >= sizeof buf) {
+  const size_t rest_len = strlen(rest);
+  if (rest_len >= sizeof buf) {
     snprintf(err, errlen, "'%s': range too long", text);
     return -1;
   }
   memcpy(r->name, text, nlen);
   r->name[nlen] = '\0';
-  strcpy(buf, rest);
+  memcpy(buf, rest, rest_len + 1);
   char *c1 = strchr(buf, ':');
   char *c2 = c1 != NULL ? strchr(c1 + 1, ':') : NULL;
   if (c1 == NULL || c2 == NULL || strchr(c2 + 1, ':') != NULL) {

@@ -58,9 +58,12 @@ static void evaluate(const sim *s, double t, double v, sparky_direction dir, spa
     double T = 0.0;
     if (dc != SPARKY_DIR_REST) {
       sparky_real tq = 0;
-      sparky_inverse(&c->p, in, dc, (sparky_real)(c->gain_per_s * (c->v_ref_mps - v)), &tq);
+      /* Invalid inputs leave tq at 0 and reappear in the flags of the
+       * sparky_forward call below, which the caller checks; the range's
+       * own flags are in r.flags. */
+      (void)sparky_inverse(&c->p, in, dc, (sparky_real)(c->gain_per_s * (c->v_ref_mps - v)), &tq);
       sparky_torque_interval r;
-      sparky_torque_range(&c->p, in, dc, c->mode, &r);
+      (void)sparky_torque_range(&c->p, in, dc, c->mode, &r);
       double lo = (double)r.lo_Nm, hi = (double)r.hi_Nm;
       if ((r.flags & SPARKY_FLAG_INFEASIBLE) != 0u) {
         lo = -(double)c->p.T_max_Nm;
@@ -74,7 +77,7 @@ static void evaluate(const sim *s, double t, double v, sparky_direction dir, spa
     break;
   }
   }
-  sparky_forward(&c->p, in, dir, c->mode, st);
+  (void)sparky_forward(&c->p, in, dir, c->mode, st); /* the flags are in st->flags */
 }
 
 /* A constraint counts as violated when its margin is below -tol, not below
@@ -93,7 +96,10 @@ static unsigned violated_mask(const sparky_state *st, double sat, double tol) {
                                  (double)m->torque_Nm,   sat};
   unsigned mask = 0;
   for (int i = 0; i < SIM_V_COUNT; ++i) {
-    if (g[i] < -tol) mask |= 1u << i;
+    /* False positive: both callers pass a state that evaluate() has just
+     * filled (sparky_forward writes every margin, *sat is set first); the
+     * analyzer loses that through the inlined evaluate(). */
+    if (g[i] < -tol) mask |= 1u << i; /* NOLINT(clang-analyzer-core.UndefinedBinaryOperatorResult) */
   }
   return mask;
 }
@@ -296,7 +302,8 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
     }
     if (s.dir != SPARKY_DIR_REST) first_event = "start";
   }
-  ode *o = ode_create(2, NROOTS, rhs, roots, &s, 0.0, y, c->rtol, c->atol, err, errlen);
+  const ode_problem pb = {2, NROOTS, rhs, roots, &s};
+  ode *o = ode_create(&pb, 0.0, y, c->rtol, c->atol, err, errlen);
   if (o == NULL) {
     return 1;
   }

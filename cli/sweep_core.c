@@ -108,7 +108,7 @@ int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx) {
         vals[1] = cli_range_value(&s->axis[1], j);
         *f1 = (sparky_real)vals[1];
       }
-      sparky_forward(&p, &in, s->dir, s->mode, &st);
+      (void)sparky_forward(&p, &in, s->dir, s->mode, &st); /* the flags are in st.flags, for fn */
       int rc = fn(vals, &st, ctx);
       if (rc != 0) return rc;
     }

@@ -158,7 +158,10 @@ static void catch_stop_signals(void) {
 
 static double mono_s(void) {
   struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
+    /* CLOCK_MONOTONIC always exists on Linux; fall back to the wall clock. */
+    return can_now_s();
+  }
   return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
 }
 
@@ -292,7 +295,7 @@ static int cmd_send(const can_opts *o) {
   if (seq >= 0) {
     s8 = (uint8_t)seq;
   } else if (next_seq(fd, node, timeout_s, &s8) != 0) {
-    close(fd);
+    can_sock_close(fd);
     return RC_RUNTIME;
   }
   struct sparky_can_command_t m;
@@ -310,7 +313,7 @@ static int cmd_send(const can_opts *o) {
   double *lat = o->wait_reply ? calloc((size_t)repeat, sizeof *lat) : NULL;
   if (o->wait_reply && lat == NULL) {
     (void)fprintf(stderr, "sparky-dyn: can: send: out of memory\n");
-    close(fd);
+    can_sock_close(fd);
     return RC_RUNTIME;
   }
   long sent = 0, replies = 0;
@@ -372,7 +375,7 @@ static int cmd_send(const can_opts *o) {
     }
   }
   free(lat);
-  close(fd);
+  can_sock_close(fd);
   return rc;
 }
 
@@ -494,14 +497,14 @@ static int cmd_param(int argc, char **argv) {
   }
   can_msg f = frame(node, set ? SPARKY_CAN_PARAM_SET_FRAME_ID : SPARKY_CAN_PARAM_GET_FRAME_ID, data);
   if (can_sock_send(fd, &f) != 0) {
-    close(fd);
+    can_sock_close(fd);
     return RC_RUNTIME;
   }
   can_msg rep;
   reply_arg ra = {d->id, token};
   int w = wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_PARAM_REPLY_FRAME_ID), reply_match, &ra,
                    mono_s() + timeout_s, &rep);
-  close(fd);
+  can_sock_close(fd);
   if (w <= 0) {
     if (w == 0) {
       (void)fprintf(stderr, "sparky-dyn: can: param %s %s: no ParamReply from node %ld within %g s\n", op, d->name, node,
@@ -577,7 +580,7 @@ static int cmd_monitor(const can_opts *o) {
     }
     n++;
   }
-  close(fd);
+  can_sock_close(fd);
   return rc;
 }
 
@@ -594,7 +597,7 @@ static int cmd_log(const can_opts *o) {
   size_t len = strlen(o->output);
   char *tmp = malloc(len + 16);
   if (tmp == NULL) {
-    close(fd);
+    can_sock_close(fd);
     return RC_RUNTIME;
   }
   (void)snprintf(tmp, len + 16, "%s.tmpXXXXXX", o->output);
@@ -603,11 +606,12 @@ static int cmd_log(const can_opts *o) {
   if (out == NULL) {
     (void)fprintf(stderr, "sparky-dyn: can: log: cannot create %s: %s\n", tmp, strerror(errno));
     if (tfd >= 0) {
-      close(tfd);
+      /* Nothing was written to it: a failing close loses nothing. */
+      (void)close(tfd);
       unlink(tmp);
     }
     free(tmp);
-    close(fd);
+    can_sock_close(fd);
     return RC_RUNTIME;
   }
   catch_stop_signals();
@@ -636,7 +640,7 @@ static int cmd_log(const can_opts *o) {
     }
     n++;
   }
-  close(fd);
+  can_sock_close(fd);
   if (fclose(out) != 0 || rc != RC_OK) {
     (void)fprintf(stderr, "sparky-dyn: can: log: write error on %s; %s not written\n", tmp, o->output);
     unlink(tmp);
@@ -726,7 +730,7 @@ static int cmd_estop(const can_opts *o) {
     f.id = SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID;
   }
   int rc = can_sock_send(fd, &f) == 0 ? RC_OK : RC_RUNTIME;
-  close(fd);
+  can_sock_close(fd);
   if (rc == RC_OK) {
     (void)printf(o->all ? "sent EstopBroadcast (every node)\n" : "sent Estop to node %ld\n", node);
   }
@@ -760,7 +764,7 @@ static int cmd_clear_faults(const can_opts *o) {
              node, timeout_s);
     }
   }
-  close(fd);
+  can_sock_close(fd);
   return rc;
 }
 
@@ -777,12 +781,12 @@ static int cmd_version(const can_opts *o) {
   uint8_t d[8] = {token_now(), 0, 0, 0, 0, 0, 0, 0};
   can_msg f = frame(node, SPARKY_CAN_VERSION_GET_FRAME_ID, d);
   if (can_sock_send(fd, &f) != 0) {
-    close(fd);
+    can_sock_close(fd);
     return RC_RUNTIME;
   }
   can_msg v;
   int w = wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_VERSION_FRAME_ID), NULL, NULL, mono_s() + timeout_s, &v);
-  close(fd);
+  can_sock_close(fd);
   if (w != 1) {
     if (w == 0) {
       (void)fprintf(stderr, "sparky-dyn: can: version: no Version frame from node %ld within %g s\n", node, timeout_s);

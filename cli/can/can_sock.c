@@ -20,8 +20,17 @@
 
 double can_now_s(void) {
   struct timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
+  if (clock_gettime(CLOCK_REALTIME, &ts) != 0) {
+    /* CLOCK_REALTIME always exists on Linux; keep a usable time anyway. */
+    return (double)time(NULL);
+  }
   return (double)ts.tv_sec + (double)ts.tv_nsec * 1e-9;
+}
+
+void can_sock_close(int fd) {
+  if (close(fd) != 0) {
+    (void)fprintf(stderr, "sparky-dyn: can: warning: close: %s\n", strerror(errno));
+  }
 }
 
 int can_sock_open(const char *iface, int want_errors) {
@@ -46,13 +55,13 @@ int can_sock_open(const char *iface, int want_errors) {
             "sparky-dyn: can: %s: no such interface (for a virtual bus: ip link add dev %s type vcan && "
             "ip link set %s up)\n",
             iface, iface, iface);
-    close(fd);
+    can_sock_close(fd);
     return -1;
   }
   memcpy(ifr.ifr_name, iface, strlen(iface));
   if (ioctl(fd, SIOCGIFFLAGS, &ifr) == 0 && !(ifr.ifr_flags & IFF_UP)) {
     (void)fprintf(stderr, "sparky-dyn: can: %s: interface is down (ip link set %s up)\n", iface, iface);
-    close(fd);
+    can_sock_close(fd);
     return -1;
   }
   if (want_errors) {
@@ -65,7 +74,7 @@ int can_sock_open(const char *iface, int want_errors) {
   addr.can_ifindex = (int)idx;
   if (bind(fd, (struct sockaddr *)&addr, sizeof addr) != 0) {
     (void)fprintf(stderr, "sparky-dyn: can: bind %s: %s\n", iface, strerror(errno));
-    close(fd);
+    can_sock_close(fd);
     return -1;
   }
   return fd;

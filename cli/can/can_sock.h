@@ -20,6 +20,12 @@ typedef struct can_msg {
  *  message (no CAN in the kernel, no such interface, interface down). */
 int can_sock_open(const char *iface, int want_errors);
 
+/** Close a descriptor from can_sock_open (or any descriptor only read from
+ *  or written with whole frames, so a failing close loses no data): a
+ *  failure is printed as a warning and otherwise ignored, since the
+ *  descriptor is released either way (Linux close(2)). */
+void can_sock_close(int fd);
+
 /** Send one frame.  0 on success, -1 after printing the error. */
 int can_sock_send(int fd, const can_msg *m);
 
@@ -41,7 +47,8 @@ int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n);
  *  or why it does not decode. */
 void can_describe(const can_msg *m, char *buf, size_t n);
 
-/** Seconds since the epoch. */
+/** Seconds since the epoch (CLOCK_REALTIME; whole seconds from time() in
+ *  the unexpected case that clock_gettime fails). */
 double can_now_s(void);
 
 #endif
