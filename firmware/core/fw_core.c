@@ -50,7 +50,12 @@ static void count(uint32_t *n) {
 /* Raw value sent instead of a number that the library flagged invalid: the
  * minimum of every signed 16-bit telemetry signal, below each DBC range. */
 #define RAW_INVALID ((int16_t)-32768)
-static int16_t or_invalid(int valid, int16_t raw) { return valid ? raw : RAW_INVALID; }
+static int16_t or_invalid(int valid, int16_t raw) {
+  if (valid) {
+    return raw;
+  }
+  return RAW_INVALID; /* an if, not ?: (which would promote both to int) */
+}
 
 /* packed: the generated pack function's result (8 on success).  A failed
  * pack is an internal error: counted, nothing sent. */

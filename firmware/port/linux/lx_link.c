@@ -17,7 +17,9 @@
 
 uint64_t lx_now_us(void) {
   struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
+    return 0u; /* cannot happen on Linux; main() checks the clock at start-up */
+  }
   return (uint64_t)ts.tv_sec * 1000000u + (uint64_t)ts.tv_nsec / 1000u;
 }
 
@@ -61,7 +63,9 @@ void lx_link_init(lx_link *l, const char *iface, uint8_t node, const lx_ops *ops
 
 static void link_down(lx_link *l, int err, uint64_t now_us) {
   if (l->fd >= 0) {
-    close(l->fd);
+    /* The descriptor is released even when close fails (Linux), and a raw
+     * CAN socket holds no unwritten data: nothing to handle. */
+    (void)close(l->fd);
     l->fd = -1;
     l->bus.bus_off = 1;
     l->bus.bus_off_count++;
@@ -74,7 +78,7 @@ static void link_down(lx_link *l, int err, uint64_t now_us) {
 
 void lx_link_close(lx_link *l) {
   if (l->fd >= 0) {
-    close(l->fd);
+    (void)close(l->fd); /* released either way; see link_down */
     l->fd = -1;
   }
   l->bus.bus_off = 1;
@@ -229,7 +233,9 @@ static void l_torque(void *ctx, sparky_real t) { ((lx_link *)ctx)->torque_Nm = t
 static uint32_t l_cycles(void *ctx) {
   (void)ctx;
   struct timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
+  if (clock_gettime(CLOCK_MONOTONIC, &ts) != 0) {
+    return 0u; /* cannot happen on Linux; main() checks the clock at start-up */
+  }
   return (uint32_t)((uint64_t)ts.tv_sec * 1000000000u + (uint64_t)ts.tv_nsec);
 }
 
@@ -304,7 +310,7 @@ static int sc_open(void *arg, const char *iface, uint8_t node, int *ifindex) {
     }
   }
   if (err != 0) {
-    close(fd);
+    (void)close(fd); /* set-up failed: err is the error reported */
     return -err;
   }
   *ifindex = (int)idx;

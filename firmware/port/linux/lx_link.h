@@ -71,7 +71,8 @@ fw_hw lx_link_hw(lx_link *l);
 /** Close the descriptor (the link is then down). */
 void lx_link_close(lx_link *l);
 
-/** CLOCK_MONOTONIC in microseconds. */
+/** CLOCK_MONOTONIC in microseconds; 0 should clock_gettime fail (it cannot
+ *  on Linux: the program checks the clock once at start-up, main.c). */
 uint64_t lx_now_us(void);
 
 /** The real thing: a CAN_RAW socket bound to iface, filtered to node's ids

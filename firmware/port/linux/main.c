@@ -238,7 +238,10 @@ int main(int argc, char **argv) {
 
   long period_ns = (long)(1e9 / a.rate + 0.5);
   struct timespec next;
-  clock_gettime(CLOCK_MONOTONIC, &next);
+  if (clock_gettime(CLOCK_MONOTONIC, &next) != 0) {
+    (void)fprintf(stderr, "sparky-fw: clock_gettime(CLOCK_MONOTONIC): %s\n", strerror(errno));
+    return 1;
+  }
   uint64_t start_us = lx_now_us();
   uint64_t late_ticks = 0;
   /* The whole tick (link service + core) and the periods skipped after a
@@ -256,7 +259,9 @@ int main(int argc, char **argv) {
     rep.tick_cycles_max = whole > rep.tick_cycles_max ? whole : rep.tick_cycles_max;
     add_ns(&next, period_ns);
     struct timespec t;
-    clock_gettime(CLOCK_MONOTONIC, &t);
+    if (clock_gettime(CLOCK_MONOTONIC, &t) != 0) {
+      t = next; /* cannot fail once it worked above (EINVAL/EFAULT only): count as on time */
+    }
     struct timespec late = next;
     add_ns(&late, period_ns);
     if (ts_before(&late, &t)) {

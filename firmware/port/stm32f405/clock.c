@@ -13,7 +13,7 @@
 
 static clock_info info = {HSI_HZ, HSI_HZ, HSI_HZ, HSI_HZ, HSI_HZ, CLOCK_HSI, CLOCK_FAULT_NONE};
 
-static int wait_set(volatile uint32_t *reg, uint32_t mask, uint32_t want) {
+static int wait_set(const volatile uint32_t *reg, uint32_t mask, uint32_t want) {
   for (uint32_t i = 0; i < CLOCK_WAIT_LIMIT; ++i) {
     if ((*reg & mask) == want) {
       return 1;
@@ -52,6 +52,9 @@ const clock_info *clock_setup(void) {
     return &info;
   }
   RCC_CR &= ~RCC_CR_PLLON;
+  /* Every field is written, zero ones too (PLLP = 0 is /2), so the word
+   * reads as the configuration: */
+  /* cppcheck-suppress badBitmaskCheck */
   RCC_PLLCFGR = (PLL_M << RCC_PLLCFGR_PLLM_SHIFT) | (PLL_N << RCC_PLLCFGR_PLLN_SHIFT) |
                 (((PLL_P / 2u) - 1u) << RCC_PLLCFGR_PLLP_SHIFT) | RCC_PLLCFGR_PLLSRC_HSE |
                 (PLL_Q << RCC_PLLCFGR_PLLQ_SHIFT);
@@ -62,7 +65,9 @@ const clock_info *clock_setup(void) {
   }
   /* Wait states before raising the clock (RM0090 3.5.1). */
   FLASH_ACR = FLASH_ACR_PRFTEN | FLASH_ACR_ICEN | FLASH_ACR_DCEN | 5u;
+  /* HPRE /1 is the field value 0, written all the same (see PLLCFGR): */
   RCC_CFGR = (RCC_CFGR & ~((0xFu << RCC_CFGR_HPRE_SHIFT) | (7u << RCC_CFGR_PPRE1_SHIFT) |
+                           /* cppcheck-suppress badBitmaskCheck */
                            (7u << RCC_CFGR_PPRE2_SHIFT))) |
              (0u << RCC_CFGR_HPRE_SHIFT) | (5u << RCC_CFGR_PPRE1_SHIFT) |
              (4u << RCC_CFGR_PPRE2_SHIFT);

@@ -10,7 +10,9 @@
 #include "port.h"
 #include "regs.h"
 
-extern uint32_t _estack;
+/* The top of RAM, defined by stm32f405.ld and used by startup.S under the
+ * GNU toolchain's conventional name. */
+extern uint32_t _estack; /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
 void Reset_Handler(void);
 void TIM2_IRQHandler(void);
 void CAN1_TX_IRQHandler(void);
@@ -33,8 +35,6 @@ void port_reset(void) {
   for (;;) {
   }
 }
-
-void port_system_init(void);
 
 #define F Fault_Handler
 #define F8 F, F, F, F, F, F, F, F
