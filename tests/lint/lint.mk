@@ -25,7 +25,7 @@ VALGRIND ?= valgrind
 
 # (part, tool) pairs that fail check-lint (tool: cppcheck or tidy).  A pair
 # joins once it runs clean; `make lint` always checks every pair.
-LINT_GATE ?= lib:cppcheck lib:tidy firmware:cppcheck
+LINT_GATE ?= lib:cppcheck lib:tidy cli:cppcheck cli:tidy firmware:cppcheck firmware:tidy firmware-stm32:cppcheck firmware-stm32:tidy
 # Parts whose clang -Werror build fails check-clang (lib always does).
 CLANG_GATE ?= cli firmware-core firmware-linux firmware-stm32
 
