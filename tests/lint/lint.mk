@@ -209,5 +209,5 @@ CHECK_TARGETS += check-lint check-clang check-memcheck
 # --- soak (outside CI) -----------------------------------------------------------
 SOAK_SECONDS ?= 600
 .PHONY: soak
-soak: $(if $(wildcard firmware/port/linux/main.c),$(BIN)/sparky-fw) $(if $(VCAN_FC),$(VCAN_FC))
+soak: $(if $(wildcard firmware/port/linux/main.c),$(BIN)/sparky-fw) $(if $(wildcard tests/vcan/vcan.mk),vcan-tools)
 	@BUILD=$(BUILD) tests/lint/soak.sh $(SOAK_SECONDS) $(BIN) $(VCAN_BIN)
