@@ -73,6 +73,18 @@ check:
 	echo "$$pass passed, $$fail failed"; \
 	test $$fail -eq 0
 
+# The whole suite once more under AddressSanitizer + UndefinedBehaviorSanitizer,
+# in its own build tree, as part of `make check` (so CI runs it too).
+# SKIP_SANITIZE=1 leaves it out.
+ifneq ($(SANITIZE),1)
+ifneq ($(SKIP_SANITIZE),1)
+CHECK_TARGETS += check-sanitize
+endif
+endif
+.PHONY: check-sanitize
+check-sanitize:
+	@$(MAKE) --no-print-directory SANITIZE=1 BUILD=$(BUILD)-san check
+
 install: all $(INSTALL_TARGETS)
 
 clean:
