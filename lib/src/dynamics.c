@@ -13,19 +13,6 @@ const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT] = {
     SPARKY_FLAG_TIP_FRONT, SPARKY_FLAG_TIP_BACK, SPARKY_FLAG_SLIP,        SPARKY_FLAG_SLIP,
     SPARKY_FLAG_TORQUE,    SPARKY_FLAG_TORQUE,   SPARKY_FLAG_STICK,       SPARKY_FLAG_STICK};
 
-/* A harmless, valid parameter set substituted when the caller's is invalid,
- * so that invalid input still runs the same instructions and yields finite
- * numbers (flagged SPARKY_FLAG_PARAMS). */
-static const sparky_params safe_params = {
-    SP_R(1.0), SP_R(1.0), SP_R(1.0), SP_R(0.1), SP_R(0.5), SP_R(1.0), SP_R(0.0), SP_R(9.81),
-    SP_R(1.0), SP_R(1.0), SP_R(0.0), SP_R(0.0), SP_R(0.0), SP_R(1.0), SP_R(-1.0)};
-
-/* c ? a : b for pointers, without a branch. */
-static const sparky_params *params_sel(uint32_t c, const sparky_params *a, const sparky_params *b) {
-  uintptr_t m = (uintptr_t)0 - (uintptr_t)(c & 1u);
-  return (const sparky_params *)(((uintptr_t)a & m) | ((uintptr_t)b & ~m));
-}
-
 static sparky_affine aff(sparky_real c0, sparky_real c1) {
   sparky_affine r;
   r.c0 = c0;
@@ -84,37 +71,22 @@ static uint32_t sanitize_linear(sparky_linear *lin) {
   return bad;
 }
 
-uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
-                          sparky_mode mode, sparky_linear *lin) {
-  uint32_t params_bad = sp_params_ok(p) ^ 1u;
-  const sparky_params *q = params_sel(params_bad, &safe_params, p);
-
-  int32_t d = (int32_t)dir;
-  int32_t m = (int32_t)mode;
-  uint32_t dir_ok = (uint32_t)(d >= -1) & (uint32_t)(d <= 1);
-  uint32_t mode_ok = (uint32_t)(m >= 0) & (uint32_t)(m < (int32_t)SPARKY_MODE_COUNT);
-  uint32_t angles_ok = sp_bounded(in->theta_rad, (sparky_real)SPARKY_TRIG_MAX_RAD) &
-                       sp_bounded(in->phi_rad, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  uint32_t torque_ok = sp_bounded(in->torque_Nm, (sparky_real)SPARKY_VALUE_MAX);
-  uint32_t input_bad = (dir_ok & mode_ok & angles_ok & torque_ok) ^ 1u;
-
-  d = (int32_t)sp_usel(dir_ok, (uint32_t)d, 0u);
-  m = (int32_t)sp_usel(mode_ok, (uint32_t)m, 0u);
-  sparky_real theta = sp_sel(angles_ok, in->theta_rad, SP_R(1.5707963267948966));
-  sparky_real phi = sp_sel(angles_ok, in->phi_rad, SP_R(0.0));
-  sparky_real s = (sparky_real)d;
+uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x, sparky_linear *lin) {
+  const sparky_params *q = &m->p;
+  sparky_real s = x->s;
   sparky_real moving = s * s;
+  int32_t md = x->mode;
 
   sparky_real st, ct, sphi, cphi;
-  sparky_sincos(theta, &st, &ct);
-  sparky_sincos(phi, &sphi, &cphi);
+  sparky_sincos(x->theta, &st, &ct);
+  sparky_sincos(x->phi, &sphi, &cphi);
 
-  sparky_real K = SP_R(2.0) * q->m1_kg + q->m2_kg; /* mass translating with the robot */
-  sparky_real Mt = q->M_kg + K;                    /* total mass */
-  sparky_real Fg1 = SP_R(2.0) * q->m1_kg * q->g_mps2;
-  sparky_real Fg2 = q->m2_kg * q->g_mps2;
-  sparky_real FG = q->M_kg * q->g_mps2;
-  sparky_real inv_r1 = SP_R(1.0) / q->r1_m;
+  sparky_real K = m->K_kg;
+  sparky_real Mt = m->Mt_kg;
+  sparky_real Fg1 = m->Fg1_N;
+  sparky_real Fg2 = m->Fg2_N;
+  sparky_real FG = m->FG_N;
+  sparky_real inv_r1 = m->inv_r1_pm;
 
   /* Eq. 12 divides by S = l2 sin(theta); keep S away from 0. */
   sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);
@@ -124,9 +96,9 @@ uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky
 
   /* Eq. 6 solved for F_Ly with F_Lx = T/r1 - K a (Eq. 11):
    *   S F_Ly = n0 + n1 T - Q a. */
-  sparky_real n0 = -q->r2_m * sphi * Fg2;
+  sparky_real n0 = -m->r2_Fg2_Nm * sphi;
   sparky_real n1 = SP_R(1.0) + C * inv_r1;
-  sparky_real Q = C * K - q->eq6_inertia * q->r2_m * cphi * q->m2_kg;
+  sparky_real Q = C * K - m->r2_m2_eq6 * cphi;
 
   /* Eq. 7 with Coulomb friction F_Ox = -s mu3 F_Oy and Eq. 8, times S:
    *   D a = (S/r1 + s mu3 n1) T + s mu3 (n0 - S FG). */
@@ -140,7 +112,7 @@ uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky
 
   sparky_affine a = aff(smu * (n0 - S * FG) * inv_D, moving * (S * inv_r1 + smu * n1) * inv_D);
   sparky_affine F_Wx = aff(SP_R(0.0), inv_r1);                                  /* Eq. 3 */
-  sparky_affine N_x = aff_add(aff_scale(SP_R(2.0) * q->m1_kg, a), aff_scale(SP_R(-1.0), F_Wx)); /* Eq. 1 */
+  sparky_affine N_x = aff_add(aff_scale(m->two_m1_kg, a), aff_scale(SP_R(-1.0), F_Wx)); /* Eq. 1 */
   sparky_affine F_Lx = aff_add(F_Wx, aff_scale(-K, a));                         /* Eq. 11 */
   sparky_affine F_Ly = aff_scale(inv_S, aff_add(aff(n0, n1), aff_scale(-Q, a))); /* Eq. 12 */
   sparky_affine N_y = aff_add(aff(Fg2, SP_R(0.0)), F_Ly);                       /* Eq. 5 */
@@ -150,13 +122,13 @@ uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky
   sparky_affine F_Ox = aff_sel((uint32_t)(moving > SP_R(0.5)), aff_scale(-smu, F_Oy),
                                aff_add(aff_scale(q->M_kg, a), aff_scale(SP_R(-1.0), F_Lx)));
 
-  uint32_t is_push = (uint32_t)(m == (int32_t)SPARKY_MODE_PUSH);
-  uint32_t is_pull = (uint32_t)(m == (int32_t)SPARKY_MODE_LIFT_PULL);
-  sparky_real h = sp_sel(is_push, q->l_L_m, SP_R(0.5) * q->e_y_m);
-  sparky_real half_ex = SP_R(0.5) * q->e_x_m;
+  uint32_t is_push = (uint32_t)(md == (int32_t)SPARKY_MODE_PUSH);
+  uint32_t is_pull = (uint32_t)(md == (int32_t)SPARKY_MODE_LIFT_PULL);
+  sparky_real h = sp_sel(is_push, q->l_L_m, m->half_ey_m);
+  sparky_real half_ex = m->half_ex_m;
   /* Moment of the robot's and the friction's forces about G (Eq. 9). */
   sparky_affine tip_moment = aff_add(aff_add(aff_scale(h, F_Lx), aff_scale(half_ex, F_Ly)),
-                                     aff_scale(SP_R(-0.5) * q->e_y_m, F_Ox));
+                                     aff_scale(-m->half_ey_m, F_Ox));
 
   lin->a = a;
   lin->N_x = N_x;
@@ -171,9 +143,9 @@ uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky
   lin->h_L_m = h;
   lin->geometry_margin = geometry_margin;
   lin->wellposed_margin = wellposed_margin;
-  lin->gain_ref = inv_r1 / Mt;
+  lin->gain_ref = m->gain_ref;
   lin->s = s;
-  lin->mode = m;
+  lin->mode = md;
 
   sparky_affine *c = lin->constraint;
   c[0] = F_Oy;
@@ -193,20 +165,33 @@ uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky
 
   lin->flags = sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
                sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
-               sp_bit_if(input_bad, SPARKY_FLAG_INPUT) | sp_bit_if(params_bad, SPARKY_FLAG_PARAMS);
+               sp_bit_if(x->bad, SPARKY_FLAG_INPUT) | m->flags;
+  return lin->flags;
+}
+
+uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                          sparky_mode mode, sparky_linear *lin) {
+  sparky_model m;
+  sp_model_fill(&m, p, sp_params_ok(p), 0u);
+  sp_inputs x;
+  sp_sanitize_inputs(in, dir, mode, &x);
+  return sp_model_linearize_raw(&m, &x, lin);
+}
+
+uint32_t sp_linearize_finish(sparky_linear *lin) {
+  lin->flags |= sp_bit_if(sanitize_linear(lin), SPARKY_FLAG_NUMERIC);
   return lin->flags;
 }
 
 uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                           sparky_mode mode, sparky_linear *lin) {
   sp_linearize_raw(p, in, dir, mode, lin);
-  lin->flags |= sp_bit_if(sanitize_linear(lin), SPARKY_FLAG_NUMERIC);
-  return lin->flags;
+  return sp_linearize_finish(lin);
 }
 
 /* x * 0 is NaN exactly when x is NaN or infinite: summing those products is
  * a two-instruction finiteness test per output. */
-static uint32_t all_outputs_finite(const sparky_state *o) {
+uint32_t sp_outputs_finite(const sparky_state *o) {
   const sparky_margins *g = &o->margins;
   sparky_real z = SP_R(0.0);
   z += o->a_mps2 * z + o->N_x_N * z + o->N_y_N * z + o->F_Wx_N * z + o->F_Wy_N * z;
@@ -219,7 +204,7 @@ static uint32_t all_outputs_finite(const sparky_state *o) {
 
 /* Overflowed outputs are replaced by zero: a flagged 0 is safer for a caller
  * that ignores flags than an infinity. */
-static void zero_outputs(uint32_t c, sparky_state *o) {
+void sp_zero_outputs(uint32_t c, sparky_state *o) {
   sparky_margins *g = &o->margins;
   sparky_real z = SP_R(0.0);
   o->a_mps2 = sp_sel(c, z, o->a_mps2);
@@ -281,13 +266,15 @@ void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sp
                    SP_VIOLATED_BIT(4) | SP_VIOLATED_BIT(5) | SP_VIOLATED_BIT(6) |
                    SP_VIOLATED_BIT(7) | SP_VIOLATED_BIT(8) | SP_VIOLATED_BIT(9) |
                    SP_VIOLATED_BIT(10) | SP_VIOLATED_BIT(11);
-  uint32_t overflow = all_outputs_finite(out) ^ 1u;
-  zero_outputs(overflow, out);
+  uint32_t overflow = sp_outputs_finite(out) ^ 1u;
+  sp_zero_outputs(overflow, out);
   out->flags = flags | sp_bit_if(overflow, SPARKY_FLAG_NUMERIC);
 }
 
 uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                         sparky_mode mode, sparky_state *out) {
+  /* Through the linearisation, not sparky_model_forward(): so that the
+   * result is exactly the envelope's at the ends of the torque range. */
   sparky_linear lin;
   uint32_t flags = sp_linearize_raw(p, in, dir, mode, &lin);
   sparky_real T = sp_sel((flags & SPARKY_FLAG_INPUT) == 0u, in->torque_Nm, SP_R(0.0));
@@ -298,17 +285,8 @@ uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_d
 uint32_t sparky_inverse(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                         sparky_real a_mps2, sparky_real *torque_Nm) {
   sparky_linear lin;
-  uint32_t flags = sp_linearize_raw(p, in, dir, SPARKY_MODE_PUSH, &lin);
-  uint32_t a_ok = sp_bounded(a_mps2, (sparky_real)SPARKY_VALUE_MAX);
-  /* The torque must move a noticeably, against the frictionless gain. */
-  sparky_real gain = lin.a.c1;
-  uint32_t gain_ok = sp_gt(sp_abs(gain), SP_R(1e-6) * lin.gain_ref);
-  sparky_real T = (sp_sel(a_ok, a_mps2, SP_R(0.0)) - lin.a.c0) / sp_sel(gain_ok, gain, SP_R(1.0));
-  uint32_t T_ok = sp_finite(T);
-  flags |= sp_bit_if(a_ok ^ 1u, SPARKY_FLAG_INPUT) | sp_bit_if(gain_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
-           sp_bit_if(T_ok ^ 1u, SPARKY_FLAG_NUMERIC);
-  *torque_Nm = sp_sel((uint32_t)((flags & SPARKY_FLAGS_INVALID) == 0u), T, SP_R(0.0));
-  return flags;
+  sp_linearize_raw(p, in, dir, SPARKY_MODE_PUSH, &lin);
+  return sparky_linear_inverse(&lin, a_mps2, torque_Nm);
 }
 
 void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_direction dir,

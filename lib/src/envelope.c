@@ -93,6 +93,10 @@ __attribute__((noinline)) static uint32_t range_of(const sparky_linear *lin,
   return r->flags;
 }
 
+uint32_t sparky_linear_torque_range(const sparky_linear *lin, sparky_torque_interval *range) {
+  return range_of(lin, range);
+}
+
 uint32_t sparky_torque_range(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                              sparky_mode mode, sparky_torque_interval *range) {
   sparky_linear lin;
@@ -100,20 +104,17 @@ uint32_t sparky_torque_range(const sparky_params *p, const sparky_input *in, spa
   return range_of(&lin, range);
 }
 
-uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_direction dir,
-                         sparky_mode mode, sparky_envelope_result *env) {
-  sparky_linear lin;
-  sp_linearize_raw(p, in, dir, mode, &lin);
-  uint32_t flags = range_of(&lin, &env->range);
+uint32_t sparky_linear_envelope(const sparky_linear *lin, sparky_envelope_result *env) {
+  uint32_t flags = range_of(lin, &env->range);
   uint32_t feasible = (uint32_t)((flags & SPARKY_FLAG_INFEASIBLE) == 0u);
   sparky_real lo = env->range.lo_Nm;
   sparky_real hi = env->range.hi_Nm;
   /* Maximise s * a = s (a0 + a1 T): the upper end if s a1 > 0, the lower if
    * s a1 < 0; with no gain (at rest) hold the torque nearest zero. */
-  sparky_real gain = lin.s * lin.a.c1;
+  sparky_real gain = lin->s * lin->a.c1;
   sparky_real hold = sp_min(sp_max(SP_R(0.0), lo), hi);
   sparky_real T = sp_sel(sp_gt(gain, SP_R(0.0)), hi, sp_sel(sp_lt(gain, SP_R(0.0)), lo, hold));
-  sp_evaluate(&lin, T, 0u, &env->state);
+  sp_evaluate(lin, T, 0u, &env->state);
   env->torque_Nm = sp_sel(feasible, T, SP_R(0.0));
   env->a_mps2 = sp_sel(feasible, env->state.a_mps2, SP_R(0.0));
   env->limit_bits = sp_usel(feasible,
@@ -122,6 +123,13 @@ uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_
                             0u);
   env->flags = flags;
   return flags;
+}
+
+uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                         sparky_mode mode, sparky_envelope_result *env) {
+  sparky_linear lin;
+  sp_linearize_raw(p, in, dir, mode, &lin);
+  return sparky_linear_envelope(&lin, env);
 }
 
 sparky_real sparky_corner_tip_lift(sparky_real mu3, sparky_real F_Oy_N, sparky_real F_Lx_N,

@@ -13,12 +13,48 @@
 
 #if SPARKY_REAL_IS_FLOAT
 #define sp_linearize_raw sp_f32_linearize_raw
+#define sp_model_linearize_raw sp_f32_model_linearize_raw
+#define sp_model_fill sp_f32_model_fill
+#define sp_sanitize_inputs sp_f32_sanitize_inputs
+#define sp_outputs_finite sp_f32_outputs_finite
+#define sp_zero_outputs sp_f32_zero_outputs
+#define sp_linearize_finish sp_f32_linearize_finish
 #endif
 
-/** sparky_linearize() without the final overflow sweep: for callers that
- *  check their own outputs (evaluation, range, inverse). */
+/** Fill m from p: p itself when valid is 1, else the harmless parameter set
+ *  (flagged SPARKY_FLAG_PARAMS).  check_bits is stored as given. */
+SP_INTERNAL void sp_model_fill(sparky_model *m, const sparky_params *p, uint32_t valid, uint32_t check_bits);
+
+/** The inputs after checking: harmless values where they were bad. */
+typedef struct sp_inputs {
+  sparky_real theta, phi, T;
+  sparky_real s;      /**< direction as -1, 0, +1 */
+  int32_t mode;
+  uint32_t bad;       /**< 1 if anything was replaced (SPARKY_FLAG_INPUT) */
+} sp_inputs;
+
+/** Check an input and its enums (see INPUT CHECKING in sparky.h). */
+SP_INTERNAL void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir, sparky_mode mode,
+                                    sp_inputs *x);
+
+/** sparky_model_linearize() without the final overflow sweep: for callers
+ *  that check their own outputs (evaluation, range, inverse). */
+SP_INTERNAL uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x, sparky_linear *lin);
+
+/** The same from a parameter set checked on the spot. */
 SP_INTERNAL uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                           sparky_mode mode, sparky_linear *lin);
+
+/** The overflow sweep of sparky_linearize(): zero every coefficient and set
+ *  SPARKY_FLAG_NUMERIC if any is not finite.  Returns lin->flags. */
+SP_INTERNAL uint32_t sp_linearize_finish(sparky_linear *lin);
+
+/** 1 if every numeric output of a state is finite. */
+SP_INTERNAL uint32_t sp_outputs_finite(const sparky_state *o);
+
+/** Replace every numeric output by 0 if c is 1 (an overflow: a flagged 0 is
+ *  safer for a caller that ignores flags than an infinity). */
+SP_INTERNAL void sp_zero_outputs(uint32_t c, sparky_state *o);
 
 /** Flag bit of each entry of sparky_linear.constraint. */
 SP_INTERNAL extern const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT];

@@ -14,6 +14,7 @@ int main(void) {
   srunner_add_suite(sr, suite_robust());
   srunner_add_suite(sr, suite_constraints());
   srunner_add_suite(sr, suite_envelope());
+  srunner_add_suite(sr, suite_model());
   srunner_run_all(sr, CK_NORMAL);
   int failed = srunner_ntests_failed(sr);
   srunner_free(sr);

@@ -126,5 +126,6 @@ Suite *suite_dynamics(void);
 Suite *suite_robust(void);
 Suite *suite_constraints(void);
 Suite *suite_envelope(void);
+Suite *suite_model(void);
 
 #endif

@@ -76,6 +76,13 @@ typedef float sparky_real;
 #define sparky_flag_name sparky_f32_flag_name
 #define sparky_mode_name sparky_f32_mode_name
 #define sparky_precision sparky_f32_precision
+#define sparky_model_init sparky_f32_model_init
+#define sparky_model_forward sparky_f32_model_forward
+#define sparky_model_linearize sparky_f32_model_linearize
+#define sparky_linear_evaluate sparky_f32_linear_evaluate
+#define sparky_linear_torque_range sparky_f32_linear_torque_range
+#define sparky_linear_inverse sparky_f32_linear_inverse
+#define sparky_linear_envelope sparky_f32_linear_envelope
 #else
 typedef double sparky_real;
 #define SPARKY_REAL_IS_FLOAT 0
@@ -385,6 +392,83 @@ typedef struct sparky_envelope_result {
 /** Compute the envelope (in->torque_Nm not used, but checked).  HOT. */
 uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                          sparky_mode mode, sparky_envelope_result *env);
+
+/* ------------------------------------------------------------------------ */
+/* Pre-validated model: the fast path                                       */
+/* ------------------------------------------------------------------------ */
+
+/* The functions above take a sparky_params and check it on every call (a
+ * third of their cost).  A controller or a sweep whose parameters change
+ * rarely checks them once into a sparky_model, then calls the sparky_model_*
+ * and sparky_linear_* functions below, which skip the check and reuse the
+ * products of parameters that do not depend on the input.  A controller that
+ * needs the feasible torque range, the inverse and the forward dynamics at one
+ * theta, phi in one tick linearises once and reads all three off the same
+ * sparky_linear (the range and the evaluation then agree exactly at the
+ * range's ends).  Results are those of the sparky_params functions up to
+ * rounding (a few ulps; the reference tests hold both to the same bounds). */
+
+/** A parameter set checked once, with the input-independent products the
+ *  solve needs.  Fill it only with sparky_model_init(); the fields are
+ *  documented for debugging, not for writing.  Invariant: the parameters in
+ *  p are valid (sparky_params_check(&p) == 0) — when the caller's were not,
+ *  p holds a harmless valid set and flags holds SPARKY_FLAG_PARAMS, which
+ *  every result computed from the model then carries. */
+typedef struct sparky_model {
+  sparky_params p;      /**< the parameters used (the caller's, or the harmless set) */
+  uint32_t flags;       /**< 0, or SPARKY_FLAG_PARAMS when the caller's set was invalid */
+  uint32_t check_bits;  /**< sparky_params_check() of the caller's set (0 when valid) */
+  sparky_real K_kg;     /**< 2 m1 + m2: the mass translating with the robot */
+  sparky_real Mt_kg;    /**< M + 2 m1 + m2: the total mass */
+  sparky_real two_m1_kg;
+  sparky_real Fg1_N, Fg2_N, FG_N;  /**< weights: both wheels, torso, object */
+  sparky_real inv_r1_pm;           /**< 1 / r1 */
+  sparky_real gain_ref;            /**< 1 / (r1 Mt): da/dT without friction */
+  sparky_real r2_Fg2_Nm;           /**< r2 m2 g: the torso's gravity moment at phi = pi/2 */
+  sparky_real r2_m2_eq6;           /**< eq6_inertia r2 m2: Eq. 6's inertial coefficient */
+  sparky_real half_ex_m, half_ey_m;
+} sparky_model;
+
+/** Check p and fill m.  Returns sparky_params_check(p): 0 when valid; else
+ *  m holds the harmless set and every result from m is flagged
+ *  SPARKY_FLAG_PARAMS (so a model is always safe to use).  Fixed cost, but
+ *  not meant for the hot path: call it when the parameters change. */
+uint32_t sparky_model_init(sparky_model *m, const sparky_params *p);
+
+/** sparky_forward() on a model, computed directly at in->torque_Nm (one
+ *  value per unknown instead of an affine pair): about half the work.  The
+ *  outputs are sparky_forward()'s up to rounding (tests hold the difference
+ *  to 1e-9 (double) and 2e-4 (float) of the evaluation's largest force), and
+ *  so are the flags, except for a margin within rounding of zero: each
+ *  margin counts as violated below minus 64 machine epsilons times the
+ *  largest of the forces (moments) it sums, where sparky_forward() takes the
+ *  two terms of its affine form.  For results exactly consistent with the torque range and
+ *  the envelope, evaluate their sparky_linear with sparky_linear_evaluate().
+ *  Returns out->flags.  HOT. */
+uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, sparky_direction dir,
+                              sparky_mode mode, sparky_state *out);
+
+/** sparky_linearize() on a model.  Returns lin->flags.  HOT. */
+uint32_t sparky_model_linearize(const sparky_model *m, const sparky_input *in, sparky_direction dir,
+                                sparky_mode mode, sparky_linear *lin);
+
+/** The forward solution of a linearisation at torque_Nm: outputs, margins
+ *  and flags as sparky_forward() (violation tests on each constraint's affine
+ *  form, so exact at the ends of sparky_linear_torque_range()).  A NaN,
+ *  infinite or out-of-range torque sets SPARKY_FLAG_INPUT and 0 is used
+ *  (0 too when lin already carries SPARKY_FLAG_INPUT, as sparky_forward()).
+ *  Returns out->flags.  HOT. */
+uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm, sparky_state *out);
+
+/** sparky_torque_range() of a linearisation.  Returns range->flags.  HOT. */
+uint32_t sparky_linear_torque_range(const sparky_linear *lin, sparky_torque_interval *range);
+
+/** sparky_inverse() of a linearisation (its mode does not matter: a does not
+ *  depend on it).  Returns the flags as sparky_inverse().  HOT. */
+uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2, sparky_real *torque_Nm);
+
+/** sparky_envelope() of a linearisation.  Returns env->flags.  HOT. */
+uint32_t sparky_linear_envelope(const sparky_linear *lin, sparky_envelope_result *env);
 
 /* ------------------------------------------------------------------------ */
 /* Push-pull comparison (source Section 4)                                  */
