@@ -51,10 +51,26 @@ static inline sparky_real sp_from_bits(sp_bits b) {
 /** All ones if c (0 or 1) is 1, else zero. */
 static inline sp_bits sp_mask(uint32_t c) { return (sp_bits)0 - (sp_bits)(c & 1u); }
 
-/** c ? a : b, without a branch. */
+/* On Thumb-2 with an FPU (the Cortex-M4F) a choice is an IT block with a
+ * conditional VMOV: one predicated instruction, where the mask form costs
+ * two moves between register files and three logic operations.  Written in
+ * assembly because a compiler may turn a C conditional into a branch (gcc
+ * does).  Elsewhere the mask form is kept. */
+#if defined(__thumb2__) && defined(__ARM_FP) && SPARKY_REAL_IS_FLOAT
+#define SP_NATIVE_SELECT 1
+#else
+#define SP_NATIVE_SELECT 0
+#endif
+
+/** c ? a : b, without a branch (c is 0 or 1). */
 static inline sparky_real sp_sel(uint32_t c, sparky_real a, sparky_real b) {
+#if SP_NATIVE_SELECT
+  __asm__("cmp %[c], #0\n\tit ne\n\tvmovne.f32 %[b], %[a]" : [b] "+t"(b) : [c] "r"(c), [a] "t"(a) : "cc");
+  return b;
+#else
   sp_bits m = sp_mask(c);
   return sp_from_bits((sp_to_bits(a) & m) | (sp_to_bits(b) & ~m));
+#endif
 }
 
 /** c ? a : b for integers. */
@@ -95,8 +111,27 @@ static inline uint32_t sp_pos(sparky_real x) {
 
 static inline uint32_t sp_gt(sparky_real a, sparky_real b) { return (uint32_t)(a > b); }
 static inline uint32_t sp_lt(sparky_real a, sparky_real b) { return (uint32_t)(a < b); }
+#if SP_NATIVE_SELECT
+/* a > b ? a : b and a < b ? a : b; GT and MI are false for unordered
+ * operands, so a NaN gives b, as in the mask form. */
+static inline sparky_real sp_max(sparky_real a, sparky_real b) {
+  __asm__("vcmp.f32 %[a], %[b]\n\tvmrs APSR_nzcv, fpscr\n\tit gt\n\tvmovgt.f32 %[b], %[a]"
+          : [b] "+t"(b)
+          : [a] "t"(a)
+          : "cc");
+  return b;
+}
+static inline sparky_real sp_min(sparky_real a, sparky_real b) {
+  __asm__("vcmp.f32 %[a], %[b]\n\tvmrs APSR_nzcv, fpscr\n\tit mi\n\tvmovmi.f32 %[b], %[a]"
+          : [b] "+t"(b)
+          : [a] "t"(a)
+          : "cc");
+  return b;
+}
+#else
 static inline sparky_real sp_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
 static inline sparky_real sp_min(sparky_real a, sparky_real b) { return sp_sel(sp_lt(a, b), a, b); }
+#endif
 
 #if SPARKY_REAL_IS_FLOAT
 #define sp_params_ok sp_f32_params_ok
