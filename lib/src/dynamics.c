@@ -7,6 +7,7 @@
  * See docs/model.md for the derivation of each line.
  */
 #include "solve.h"
+#include "trig.h"
 
 const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT] = {
     SPARKY_FLAG_FLOOR,     SPARKY_FLAG_CONTACT,  SPARKY_FLAG_CONTACT_DIR, SPARKY_FLAG_CONTACT_DIR,
@@ -78,8 +79,8 @@ uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x, spark
   int32_t md = x->mode;
 
   sparky_real st, ct, sphi, cphi;
-  sparky_sincos(x->theta, &st, &ct);
-  sparky_sincos(x->phi, &sphi, &cphi);
+  sp_sincos(x->theta, &st, &ct);
+  sp_sincos(x->phi, &sphi, &cphi);
 
   sparky_real K = m->K_kg;
   sparky_real Mt = m->Mt_kg;

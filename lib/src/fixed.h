@@ -82,16 +82,23 @@ static inline uint32_t sp_usel(uint32_t c, uint32_t a, uint32_t b) {
 /** bit if c else 0. */
 static inline uint32_t sp_bit_if(uint32_t c, uint32_t bit) { return (0u - (c & 1u)) & bit; }
 
-static inline sparky_real sp_abs(sparky_real x) { return sp_from_bits(sp_to_bits(x) & ~SP_SIGN_MASK); }
+static inline sparky_real sp_abs(sparky_real x) {
+#if defined(__thumb2__) && defined(__ARM_FP) && SPARKY_REAL_IS_FLOAT
+  return __builtin_fabsf(x); /* VABS: one instruction, no move to the integer registers */
+#else
+  return sp_from_bits(sp_to_bits(x) & ~SP_SIGN_MASK);
+#endif
+}
 
 /** 1 if x is neither NaN nor infinite. */
 static inline uint32_t sp_finite(sparky_real x) {
   return (uint32_t)((sp_to_bits(x) & SP_EXP_MASK) != SP_EXP_MASK);
 }
 
-/** 1 if x is finite and |x| <= lim. */
+/** 1 if x is finite and |x| <= lim (lim finite): one compare, as it is false
+ *  for NaN and for infinities. */
 static inline uint32_t sp_bounded(sparky_real x, sparky_real lim) {
-  return sp_finite(x) & (uint32_t)(sp_abs(x) <= lim);
+  return (uint32_t)(sp_abs(x) <= lim);
 }
 
 #define SP_SIGN_SHIFT ((unsigned)(sizeof(sp_bits) * 8u - 1u))
@@ -132,6 +139,30 @@ static inline sparky_real sp_min(sparky_real a, sparky_real b) {
 static inline sparky_real sp_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
 static inline sparky_real sp_min(sparky_real a, sparky_real b) { return sp_sel(sp_lt(a, b), a, b); }
 #endif
+
+/** bit << k if m + tol < 0, read off the sign bit (tol > 0, so the sum is
+ *  never -0): three integer instructions where a compare costs five. */
+static inline uint32_t sp_below_bit(sparky_real m, sparky_real tol, unsigned k) {
+  return (uint32_t)(sp_to_bits(m + tol) >> SP_SIGN_SHIFT) << k;
+}
+
+/** Replace a, b, x, y by 0 if c is 1.  On the Cortex-M4F one IT block of
+ *  four predicated moves. */
+static inline void sp_zero4_if(uint32_t c, sparky_real *a, sparky_real *b, sparky_real *x, sparky_real *y) {
+#if SP_NATIVE_SELECT
+  sparky_real z = 0.0f;
+  __asm__("cmp %[c], #0\n\titttt ne\n\tvmovne.f32 %[a], %[z]\n\tvmovne.f32 %[b], %[z]\n\t"
+          "vmovne.f32 %[x], %[z]\n\tvmovne.f32 %[y], %[z]"
+          : [a] "+t"(*a), [b] "+t"(*b), [x] "+t"(*x), [y] "+t"(*y)
+          : [c] "r"(c), [z] "t"(z)
+          : "cc");
+#else
+  *a = sp_sel(c, SP_R(0.0), *a);
+  *b = sp_sel(c, SP_R(0.0), *b);
+  *x = sp_sel(c, SP_R(0.0), *x);
+  *y = sp_sel(c, SP_R(0.0), *y);
+#endif
+}
 
 #if SPARKY_REAL_IS_FLOAT
 #define sp_params_ok sp_f32_params_ok

@@ -9,6 +9,7 @@
  * margins with one rounding tolerance.  See docs/model.md for each line.
  */
 #include "solve.h"
+#include "trig.h"
 
 /* A harmless, valid parameter set substituted when the caller's is invalid,
  * so that invalid input still runs the same instructions and yields finite
@@ -48,24 +49,6 @@ uint32_t sparky_model_init(sparky_model *m, const sparky_params *p) {
   return bits;
 }
 
-void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir, sparky_mode mode, sp_inputs *x) {
-  int32_t d = (int32_t)dir;
-  int32_t md = (int32_t)mode;
-  uint32_t dir_ok = (uint32_t)(d >= -1) & (uint32_t)(d <= 1);
-  uint32_t mode_ok = (uint32_t)(md >= 0) & (uint32_t)(md < (int32_t)SPARKY_MODE_COUNT);
-  uint32_t angles_ok = sp_bounded(in->theta_rad, (sparky_real)SPARKY_TRIG_MAX_RAD) &
-                       sp_bounded(in->phi_rad, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  uint32_t torque_ok = sp_bounded(in->torque_Nm, (sparky_real)SPARKY_VALUE_MAX);
-  uint32_t bad = (dir_ok & mode_ok & angles_ok & torque_ok) ^ 1u;
-  x->s = (sparky_real)(int32_t)sp_usel(dir_ok, (uint32_t)d, 0u);
-  x->mode = (int32_t)sp_usel(mode_ok, (uint32_t)md, 0u);
-  x->theta = sp_sel(angles_ok, in->theta_rad, SP_R(1.5707963267948966));
-  x->phi = sp_sel(angles_ok, in->phi_rad, SP_R(0.0));
-  /* Any bad input zeroes the torque too, as sparky_forward() documents. */
-  x->T = sp_sel(bad ^ 1u, in->torque_Nm, SP_R(0.0));
-  x->bad = bad;
-}
-
 uint32_t sparky_model_linearize(const sparky_model *m, const sparky_input *in, sparky_direction dir,
                                 sparky_mode mode, sparky_linear *lin) {
   sp_inputs x;
@@ -84,8 +67,8 @@ uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, spa
   sparky_real T = x.T;
 
   sparky_real st, ct, sphi, cphi;
-  sparky_sincos(x.theta, &st, &ct);
-  sparky_sincos(x.phi, &sphi, &cphi);
+  sp_sincos(x.theta, &st, &ct);
+  sp_sincos(x.phi, &sphi, &cphi);
 
   /* The same solve as sp_model_linearize_raw(), evaluated at T. */
   sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);
@@ -117,63 +100,80 @@ uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, spa
   sparky_real h = sp_sel(is_push, q->l_L_m, m->half_ey_m);
   sparky_real m_L = h * F_Lx + m->half_ex_m * F_Ly - m->half_ey_m * F_Ox;     /* Eq. 9 about G */
 
+  sparky_real N_x = m->two_m1_kg * a - F_Wx;                                 /* Eq. 1 */
+  sparky_real N_y = m->Fg2_N + F_Ly;                                          /* Eq. 5 */
+  uint32_t has_floor = sp_gt(sp_abs(F_Oy), SP_R(1e-30));
+  sparky_real x_p = sp_sel(has_floor, m_L / sp_sel(has_floor, F_Oy, SP_R(1.0)), SP_R(0.0));
+
+  sparky_real at_rest = SP_R(1.0) - moving;
+  sparky_real tip_base = m->half_ex_m * F_Oy;
+  sparky_real F_Ox_rest = at_rest * F_Ox;
+  sparky_real g_floor = F_Oy;
+  sparky_real g_contact = sp_sel(is_pull, -F_Lx, F_Lx);
+  sparky_real g_dir = sp_sel(is_push, q->mu_L * F_Lx - sp_abs(F_Ly), F_Ly);
+  sparky_real g_front = tip_base - m_L;
+  sparky_real g_back = tip_base + m_L;
+  sparky_real g_slip = q->mu_w * F_Wy - sp_abs(F_Wx);
+  sparky_real g_torque = q->T_max_Nm - sp_abs(T);
+  sparky_real g_stick = at_rest * q->mu3 * F_Oy - sp_abs(F_Ox_rest);
+
+  /* Rounding tolerance of each margin: 64 epsilons of the sum of the
+   * magnitudes of the forces (moments) it adds up, which bounds the
+   * rounding error of that sum. */
+  sparky_real aLx = sp_abs(F_Wx) + sp_abs(Ka);
+  sparky_real aLy = sp_abs(F_Ly);
+  sparky_real aOy = m->FG_N + aLy;
+  sparky_real aOx = sp_abs(F_Ox);
+  sparky_real tip_sc = sp_abs(h) * aLx + m->half_ex_m * (aOy + aLy) + m->half_ey_m * aOx;
+  sparky_real tiny = SP_TINY;
+  uint32_t flags = m->flags | sp_bit_if(x.bad, SPARKY_FLAG_INPUT) |
+                   sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
+                   sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
+                   sp_below_bit(g_floor, SP_TOL * aOy + tiny, 0u) |
+                   sp_below_bit(g_contact, SP_TOL * aLx + tiny, 1u) |
+                   sp_below_bit(g_dir, SP_TOL * (q->mu_L * aLx + aLy) + tiny, 2u) |
+                   sp_below_bit(g_front, SP_TOL * tip_sc + tiny, 3u) |
+                   sp_below_bit(g_back, SP_TOL * tip_sc + tiny, 4u) |
+                   sp_below_bit(g_slip, SP_TOL * (q->mu_w * (m->Fg1_N + m->Fg2_N + aLy) + sp_abs(F_Wx)) + tiny, 5u) |
+                   sp_below_bit(g_torque, SP_TOL * q->T_max_Nm + tiny, 6u) |
+                   sp_below_bit(g_stick, SP_TOL * at_rest * (q->mu3 * aOy + aOx) + tiny, 7u);
+
+  /* An overflow anywhere makes the plain sum of the outputs infinite or NaN
+   * (or they are within a factor 20 of overflow, where they mean nothing
+   * either); then every output is zeroed and only the invalid flags kept. */
+  sparky_real sum = a + N_x + N_y + F_Wx + F_Wy + F_Lx + F_Ly + F_Ox + F_Oy + x_p + g_floor + g_contact + g_dir +
+                    g_front + g_back + g_slip + g_torque + g_stick + geometry_margin + wellposed_margin;
+  uint32_t overflow = sp_finite(sum) ^ 1u;
+  sp_zero4_if(overflow, &a, &N_x, &N_y, &F_Wx);
+  sp_zero4_if(overflow, &F_Wy, &F_Lx, &F_Ly, &F_Ox);
+  sp_zero4_if(overflow, &F_Oy, &x_p, &g_floor, &g_contact);
+  sp_zero4_if(overflow, &g_dir, &g_front, &g_back, &g_slip);
+  sp_zero4_if(overflow, &g_torque, &g_stick, &geometry_margin, &wellposed_margin);
+  flags = sp_usel(overflow, (flags & SPARKY_FLAGS_INVALID) | SPARKY_FLAG_NUMERIC, flags);
+
   out->a_mps2 = a;
-  out->N_x_N = m->two_m1_kg * a - F_Wx;                                       /* Eq. 1 */
-  out->N_y_N = m->Fg2_N + F_Ly;                                               /* Eq. 5 */
+  out->N_x_N = N_x;
+  out->N_y_N = N_y;
   out->F_Wx_N = F_Wx;
   out->F_Wy_N = F_Wy;
   out->F_Lx_N = F_Lx;
   out->F_Ly_N = F_Ly;
   out->F_Ox_N = F_Ox;
   out->F_Oy_N = F_Oy;
+  out->x_p_m = x_p;
   out->h_L_m = h;
-  uint32_t has_floor = sp_gt(sp_abs(F_Oy), SP_R(1e-30));
-  out->x_p_m = sp_sel(has_floor, m_L / sp_sel(has_floor, F_Oy, SP_R(1.0)), SP_R(0.0));
-
   sparky_margins *g = &out->margins;
-  sparky_real at_rest = SP_R(1.0) - moving;
-  sparky_real cone = q->mu_L * F_Lx;
-  sparky_real tip_base = m->half_ex_m * F_Oy;
-  sparky_real F_Ox_rest = at_rest * F_Ox;
-  g->floor_N = F_Oy;
-  g->contact_N = sp_sel(is_pull, -F_Lx, F_Lx);
-  g->contact_dir_N = sp_sel(is_push, cone - sp_abs(F_Ly), F_Ly);
-  g->tip_front_Nm = tip_base - m_L;
-  g->tip_back_Nm = tip_base + m_L;
-  g->slip_N = q->mu_w * F_Wy - sp_abs(F_Wx);
-  g->torque_Nm = q->T_max_Nm - sp_abs(T);
-  g->stick_N = at_rest * q->mu3 * F_Oy - sp_abs(F_Ox_rest);
+  g->floor_N = g_floor;
+  g->contact_N = g_contact;
+  g->contact_dir_N = g_dir;
+  g->tip_front_Nm = g_front;
+  g->tip_back_Nm = g_back;
+  g->slip_N = g_slip;
+  g->torque_Nm = g_torque;
+  g->stick_N = g_stick;
   g->geometry = geometry_margin;
   g->wellposed = wellposed_margin;
-
-  /* Rounding scale of each margin: the largest of the forces it is the sum
-   * of, as sparky_forward() takes the largest term of its affine form. */
-  sparky_real Lx_sc = sp_max(sp_abs(F_Wx), sp_abs(Ka));
-  sparky_real Ly_sc = sp_abs(F_Ly);
-  sparky_real Oy_sc = sp_max(m->FG_N, Ly_sc);
-  sparky_real Ox_sc = sp_max(sp_abs(F_Ox), sp_sel((uint32_t)(moving > SP_R(0.5)), sp_abs(smu) * Oy_sc,
-                                                  sp_max(sp_abs(q->M_kg * a), Lx_sc)));
-  sparky_real dir_sc = sp_sel(is_push, sp_max(q->mu_L * Lx_sc, Ly_sc), Ly_sc);
-  sparky_real tip_sc = sp_max(sp_max(sp_abs(h) * Lx_sc, m->half_ex_m * Oy_sc), m->half_ey_m * Ox_sc);
-  sparky_real slip_sc = sp_max(q->mu_w * sp_max(m->Fg1_N + m->Fg2_N, Ly_sc), sp_abs(F_Wx));
-  sparky_real torque_sc = sp_max(q->T_max_Nm, sp_abs(T));
-  sparky_real stick_sc = at_rest * sp_max(q->mu3 * Oy_sc, Ox_sc);
-#define SP_BELOW(margin, scale, bit) sp_bit_if(sp_lt(margin, -(SP_TOL * (scale) + SP_TINY)), bit)
-  uint32_t flags = m->flags | sp_bit_if(x.bad, SPARKY_FLAG_INPUT) |
-                   sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
-                   sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
-                   SP_BELOW(g->floor_N, Oy_sc, SPARKY_FLAG_FLOOR) |
-                   SP_BELOW(g->contact_N, Lx_sc, SPARKY_FLAG_CONTACT) |
-                   SP_BELOW(g->contact_dir_N, dir_sc, SPARKY_FLAG_CONTACT_DIR) |
-                   SP_BELOW(g->tip_front_Nm, tip_sc, SPARKY_FLAG_TIP_FRONT) |
-                   SP_BELOW(g->tip_back_Nm, tip_sc, SPARKY_FLAG_TIP_BACK) |
-                   SP_BELOW(g->slip_N, slip_sc, SPARKY_FLAG_SLIP) |
-                   SP_BELOW(g->torque_Nm, torque_sc, SPARKY_FLAG_TORQUE) |
-                   SP_BELOW(g->stick_N, stick_sc, SPARKY_FLAG_STICK);
-#undef SP_BELOW
-  uint32_t overflow = sp_outputs_finite(out) ^ 1u;
-  sp_zero_outputs(overflow, out);
-  out->flags = flags | sp_bit_if(overflow, SPARKY_FLAG_NUMERIC);
+  out->flags = flags;
   return out->flags;
 }
 

@@ -15,7 +15,6 @@
 #define sp_linearize_raw sp_f32_linearize_raw
 #define sp_model_linearize_raw sp_f32_model_linearize_raw
 #define sp_model_fill sp_f32_model_fill
-#define sp_sanitize_inputs sp_f32_sanitize_inputs
 #define sp_outputs_finite sp_f32_outputs_finite
 #define sp_zero_outputs sp_f32_zero_outputs
 #define sp_linearize_finish sp_f32_linearize_finish
@@ -33,9 +32,26 @@ typedef struct sp_inputs {
   uint32_t bad;       /**< 1 if anything was replaced (SPARKY_FLAG_INPUT) */
 } sp_inputs;
 
-/** Check an input and its enums (see INPUT CHECKING in sparky.h). */
-SP_INTERNAL void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir, sparky_mode mode,
-                                    sp_inputs *x);
+/** Check an input and its enums (see INPUT CHECKING in sparky.h).  Inline:
+ *  every solver starts with it. */
+static inline void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir, sparky_mode mode,
+                                      sp_inputs *x) {
+  int32_t d = (int32_t)dir;
+  int32_t md = (int32_t)mode;
+  uint32_t dir_ok = (uint32_t)(d >= -1) & (uint32_t)(d <= 1);
+  uint32_t mode_ok = (uint32_t)(md >= 0) & (uint32_t)(md < (int32_t)SPARKY_MODE_COUNT);
+  uint32_t angles_ok = sp_bounded(in->theta_rad, (sparky_real)SPARKY_TRIG_MAX_RAD) &
+                       sp_bounded(in->phi_rad, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  uint32_t torque_ok = sp_bounded(in->torque_Nm, (sparky_real)SPARKY_VALUE_MAX);
+  uint32_t bad = (dir_ok & mode_ok & angles_ok & torque_ok) ^ 1u;
+  x->s = (sparky_real)(int32_t)sp_usel(dir_ok, (uint32_t)d, 0u);
+  x->mode = (int32_t)sp_usel(mode_ok, (uint32_t)md, 0u);
+  x->theta = sp_sel(angles_ok, in->theta_rad, SP_R(1.5707963267948966));
+  x->phi = sp_sel(angles_ok, in->phi_rad, SP_R(0.0));
+  /* Any bad input zeroes the torque too, as sparky_forward() documents. */
+  x->T = sp_sel(bad ^ 1u, in->torque_Nm, SP_R(0.0));
+  x->bad = bad;
+}
 
 /** sparky_model_linearize() without the final overflow sweep: for callers
  *  that check their own outputs (evaluation, range, inverse). */

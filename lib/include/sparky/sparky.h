@@ -444,7 +444,10 @@ uint32_t sparky_model_init(sparky_model *m, const sparky_params *p);
  *  largest of the forces (moments) it sums, where sparky_forward() takes the
  *  two terms of its affine form.  For results exactly consistent with the torque range and
  *  the envelope, evaluate their sparky_linear with sparky_linear_evaluate().
- *  Returns out->flags.  HOT. */
+ *  SPARKY_FLAG_NUMERIC is raised when the sum of the outputs is not finite
+ *  (an output overflowed, or they are within a factor of about 20 of the
+ *  format's largest number); every output is then 0 and only the invalid
+ *  flags are kept.  Returns out->flags.  HOT. */
 uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, sparky_direction dir,
                               sparky_mode mode, sparky_state *out);
 
