@@ -185,7 +185,7 @@ static sparky_direction dir_of(int8_t d) {
   return d > 0 ? SPARKY_DIR_FORWARD : (d < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
 }
 
-void fw_core_evaluate(const sparky_params *p, const fw_command *cmd, fw_eval *out) {
+void fw_core_evaluate(const sparky_model *m, const fw_command *cmd, fw_eval *out) {
   sparky_input in;
   in.theta_rad = cmd->theta_rad;
   in.phi_rad = cmd->phi_rad;
@@ -196,12 +196,15 @@ void fw_core_evaluate(const sparky_params *p, const fw_command *cmd, fw_eval *ou
     dir = cmd->setpoint > R(0.0) ? SPARKY_DIR_FORWARD : SPARKY_DIR_BACKWARD;
   }
   out->dir = dir;
-  uint32_t flags = sparky_torque_range(p, &in, dir, mode, &out->range);
+  /* One linearisation; the range, the inverse and (in control()) the forward
+   * solution are read off it. */
+  uint32_t flags = sparky_model_linearize(m, &in, dir, mode, &out->lin);
+  flags |= sparky_linear_torque_range(&out->lin, &out->range);
   sparky_real req = R(0.0);
   if (cmd->mode == FW_MODE_TORQUE) {
     req = cmd->setpoint;
   } else if (cmd->mode == FW_MODE_ACCEL && dir != SPARKY_DIR_REST) {
-    flags |= sparky_inverse(p, &in, dir, cmd->setpoint, &req);
+    flags |= sparky_linear_inverse(&out->lin, cmd->setpoint, &req);
   }
   out->flags = flags & SPARKY_FLAGS_INVALID;
   out->torque_req_Nm = req;
@@ -358,7 +361,7 @@ static void commit_command(fw_core *c) {
       reject(c, FW_REJ_STATE);
       continue;
     }
-    fw_core_evaluate(&c->params, cmd, &c->out);
+    fw_core_evaluate(&c->model, cmd, &c->out);
     if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
       reject(c, FW_REJ_RANGE);
       continue;
@@ -404,7 +407,10 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
     st = fw_param_set(&c->params, &c->cfg, m.param_id, m.value, &err);
   }
   switch (st) {
-  case FW_PARAM_OK: update_periods(c); break;
+  case FW_PARAM_OK:
+    update_periods(c);
+    fw_core_params_changed(c); /* a model parameter may have changed: check it once, here */
+    break;
   case FW_PARAM_NOT_FINITE: reject(c, FW_REJ_NOT_FINITE); break;
   case FW_PARAM_WRONG_STATE: reject(c, FW_REJ_STATE); break;
   default: reject(c, FW_REJ_RANGE); break;
@@ -692,6 +698,7 @@ int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky
   c->hw = *hw;
   c->cfg = *cfg;
   c->params = *params;
+  fw_core_params_changed(c);
   if (ident != NULL) {
     c->ident = *ident;
   }
@@ -704,9 +711,16 @@ int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky
   return 0;
 }
 
+void fw_core_params_changed(fw_core *c) {
+  /* Invalid parameters leave a harmless model that flags every result
+   * SPARKY_FLAG_PARAMS; the fault itself comes from fw_model_check(). */
+  (void)sparky_model_init(&c->model, &c->params);
+}
+
 static void boot(fw_core *c) {
   c->boot_us = c->now_us;
   c->last_now_us = c->now_us;
+  fw_core_params_changed(c); /* params may have been written since fw_core_init() */
   uint32_t bits = fw_model_check(&c->params);
   int cfg_bad = fw_config_check(&c->cfg) != 0;
   if (cfg_bad) {
@@ -786,7 +800,7 @@ static void watchdog(fw_core *c) {
 
 static void control(fw_core *c) {
   if (!c->out_valid) {
-    fw_core_evaluate(&c->params, &c->cmd, &c->out);
+    fw_core_evaluate(&c->model, &c->cmd, &c->out);
   }
   if (c->state == FW_STATE_ACTIVE) {
     if (c->out.flags != 0u) {
@@ -810,13 +824,12 @@ static void control(fw_core *c) {
       c->torque_Nm = R(0.0);
     }
   }
-  sparky_input in;
-  in.theta_rad = c->cmd.theta_rad;
-  in.phi_rad = c->cmd.phi_rad;
-  in.torque_Nm = c->torque_Nm;
-  /* Its flags travel in TelemetryStatus; numbers it flags invalid are not
-   * sent as values (or_invalid). */
-  c->fwd_flags = sparky_forward(&c->params, &in, c->out.dir, (sparky_mode)c->cmd.contact_mode, &c->st);
+  /* The forward solution at the applied torque, on the linearisation the
+   * range came from (c->out is always the evaluation of c->cmd here): a
+   * torque clamped to an end of the range is exactly feasible.  Its flags
+   * travel in TelemetryStatus; numbers it flags invalid are not sent as
+   * values (or_invalid). */
+  c->fwd_flags = sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st);
   c->hw.set_torque(c->hw.ctx, c->torque_Nm);
 }
 

@@ -55,9 +55,12 @@
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the
  *      deadline;
- *   6. evaluate the setpoint with the library (torque range, inverse
- *      dynamics; reused from 4b when a Command took effect), the forward
- *      solution at the applied torque (its flags kept in fwd_flags and sent
+ *   6. evaluate the setpoint with the library (reused from 4b when a
+ *      Command took effect): ONE linearisation of the pre-validated model
+ *      (sparky_model_linearize: parameters are checked when they change,
+ *      not per tick), then the torque range, the inverse dynamics and the
+ *      forward solution at the applied torque all from that linearisation
+ *      (sparky_linear_*), so they agree exactly (its flags kept in fwd_flags and sent
  *      in TelemetryStatus; numbers it flags invalid are sent as the raw
  *      minimum -32768, below every DBC range, never as values), and call
  *      set_torque() once;
@@ -217,6 +220,12 @@ typedef struct fw_eval {
   uint32_t flags;            /**< invalid flags of the evaluation (0 if usable) */
   sparky_direction dir;      /**< direction used */
   sparky_torque_interval range;
+  /** The one linearisation of the tick (sparky_model_linearize() at the
+   *  setpoint's theta, phi, direction dir and contact mode): range, the
+   *  inverse and the forward solution are all read off it, so the forward
+   *  solution at a clamped torque is exactly on the range's end (never
+   *  flagged by rounding). */
+  sparky_linear lin;
 } fw_eval;
 
 /** Firmware identity for the Version frame. */
@@ -239,7 +248,12 @@ typedef struct fw_core {
   /* configuration and model */
   fw_hw hw;
   fw_config cfg;
-  sparky_params params;
+  sparky_params params;  /**< the parameters in force (ParamGet reads them) */
+  /** params checked once (sparky_model_init()): what every evaluation
+   *  uses.  Re-initialised whenever params change (fw_core_init, the first
+   *  tick, every accepted ParamSet); code that writes params directly must
+   *  call fw_core_params_changed(). */
+  sparky_model model;
   fw_identity ident;
 
   /* setpoint and output */
@@ -247,8 +261,9 @@ typedef struct fw_core {
   fw_command cand[FW_CMD_CANDIDATES]; /**< this tick's newest Commands that passed the frame
                                             checks, oldest first (n_cand of them) */
   fw_eval out;           /**< evaluation of this tick */
-  sparky_state st;       /**< forward solution at the applied torque */
-  uint32_t fwd_flags;    /**< sparky_forward()'s flags for st (SPARKY_FLAG_*) */
+  sparky_state st;       /**< forward solution at the applied torque (sparky_linear_evaluate()
+                              on out.lin) */
+  uint32_t fwd_flags;    /**< the forward solution's flags for st (SPARKY_FLAG_*) */
   sparky_real torque_Nm; /**< torque given to set_torque() this tick */
   fw_state state;
   fw_bus_status bus;
@@ -301,9 +316,17 @@ void fw_core_tick(fw_core *c);
  *  Optional; call between ticks from the tick's context.  NULL r: ignored. */
 void fw_core_port_report(fw_core *c, const fw_tick_report *r);
 
-/** Evaluate a setpoint with the core's parameters (pure; used by the tick
- *  and by tests). */
-void fw_core_evaluate(const sparky_params *p, const fw_command *cmd, fw_eval *out);
+/** Evaluate a setpoint on a checked model (usually &c->model; pure, used by
+ *  the tick and by tests): one sparky_model_linearize() into out->lin, then
+ *  sparky_linear_torque_range() and, in accel mode, sparky_linear_inverse()
+ *  on it, and the clamp. */
+void fw_core_evaluate(const sparky_model *m, const fw_command *cmd, fw_eval *out);
+
+/** Re-check c->params into c->model (sparky_model_init()).  The core does it
+ *  itself whenever it changes the parameters; call it after writing
+ *  c->params directly (tests).  Not for the hot path (a few hundred
+ *  instructions). */
+void fw_core_params_changed(fw_core *c);
 
 #ifdef __cplusplus
 }

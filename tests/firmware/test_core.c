@@ -177,6 +177,9 @@ START_TEST(boot_invalid_params_faults) {
   ck_assert_uint_eq(f.code, FW_FAULT_PARAMS);
   ck_assert_uint_eq(f.active, 1);
   ck_assert_uint_eq(f.detail, 1u << SPARKY_ERR_MASS);
+  /* The core's model is the harmless set, flagging every result. */
+  ck_assert_uint_eq(core.model.flags, SPARKY_FLAG_PARAMS);
+  ck_assert_uint_eq(core.out.flags & SPARKY_FLAG_PARAMS, SPARKY_FLAG_PARAMS);
   /* ClearFaults cannot clear it while the parameters stay invalid. */
   clear_faults(0);
   tick();
@@ -185,6 +188,8 @@ START_TEST(boot_invalid_params_faults) {
   param_set(FW_PARAM_M1, 1.5f, 9);
   tick();
   ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+  ck_assert_uint_eq(core.model.flags, 0); /* re-checked by the ParamSet */
+  ck_assert_uint_eq(core.out.flags, 0);
   clear_faults(0);
   tick();
   ck_assert_int_eq(core.state, FW_STATE_IDLE);
@@ -641,7 +646,7 @@ START_TEST(reject_range_by_library) {
   fw_command bad = {FW_MODE_TORQUE, SPARKY_MODE_PUSH, -1, 0, (sparky_real)1.0,
                     (sparky_real)sparky_can_command_theta_decode(20), (sparky_real)sparky_can_command_phi_decode(-15708)};
   fw_eval ev;
-  fw_core_evaluate(&core.params, &bad, &ev);
+  fw_core_evaluate(&core.model, &bad, &ev);
   ck_assert_msg(ev.flags != 0, "the test's configuration is valid for the model: pick another");
   uint32_t n = core.rejects[FW_REJ_RANGE];
   uint64_t fed = core.last_cmd_us;
@@ -933,7 +938,7 @@ START_TEST(accel_mode_inverse_then_clamp) {
   tick();
   fw_command cmd = {FW_MODE_ACCEL, SPARKY_MODE_PUSH, 1, 0, (sparky_real)0.2, (sparky_real)1.2, (sparky_real)0.1};
   fw_eval ev;
-  fw_core_evaluate(&core.params, &cmd, &ev);
+  fw_core_evaluate(&core.model, &cmd, &ev);
   ck_assert_uint_eq(ev.flags, 0);
   sparky_input in = {cmd.theta_rad, cmd.phi_rad, 0};
   sparky_real T;
@@ -956,12 +961,12 @@ START_TEST(accel_mode_inverse_then_clamp) {
   /* REST with a = 0: torque 0 clamped into the rest interval. */
   cmd.dir = 0;
   cmd.setpoint = 0;
-  fw_core_evaluate(&core.params, &cmd, &ev);
+  fw_core_evaluate(&core.model, &cmd, &ev);
   ck_assert_int_eq(ev.dir, SPARKY_DIR_REST);
   ck_assert(ev.torque_req_Nm == 0);
   /* REST with a < 0: the direction follows the sign. */
   cmd.setpoint = (sparky_real)-0.1;
-  fw_core_evaluate(&core.params, &cmd, &ev);
+  fw_core_evaluate(&core.model, &cmd, &ev);
   ck_assert_int_eq(ev.dir, SPARKY_DIR_BACKWARD);
 }
 END_TEST
@@ -977,7 +982,7 @@ START_TEST(infeasible_gives_zero_torque) {
       cmd.theta_rad = (sparky_real)(0.01 * i);
       cmd.phi_rad = (sparky_real)(0.01 * j);
       fw_eval ev;
-      fw_core_evaluate(&core.params, &cmd, &ev);
+      fw_core_evaluate(&core.model, &cmd, &ev);
       if (ev.flags == 0 && (ev.range.flags & SPARKY_FLAG_INFEASIBLE)) {
         found = 1;
         ck_assert(ev.torque_Nm == 0);
@@ -986,6 +991,81 @@ START_TEST(infeasible_gives_zero_torque) {
     }
   }
   ck_assert_msg(found, "no infeasible configuration found to test");
+}
+END_TEST
+
+/* The tick's range, inverse and forward solution come from one
+ * linearisation: a torque clamped to an end of the range is exactly
+ * feasible there (no constraint flag from rounding), over a sweep that
+ * clamps often, in every mode and direction; and the range agrees with the
+ * raw-parameter sparky_torque_range(). */
+START_TEST(clamped_torque_exactly_feasible) {
+  tick();
+  const uint32_t constraint_bits = SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR |
+                                   SPARKY_FLAG_TIP_FRONT | SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_SLIP |
+                                   SPARKY_FLAG_TORQUE | SPARKY_FLAG_STICK;
+  unsigned clamped = 0, evaluated = 0;
+  for (int i = 1; i < 60; ++i) {
+    for (int j = -12; j <= 12; j += 3) {
+      for (unsigned k = 0; k < 18u; ++k) {
+        fw_command cmd = {(uint8_t)(k % 2u ? FW_MODE_ACCEL : FW_MODE_TORQUE), (uint8_t)(k / 2u % 3u),
+                          (int8_t)((int)(k / 6u % 3u) - 1), 0, 0, (sparky_real)(0.05 * i), (sparky_real)(0.1 * j)};
+        cmd.setpoint = (sparky_real)(cmd.mode == FW_MODE_TORQUE ? 300.0 * ((i + j) % 2 ? 1 : -1)
+                                                                 : 29.0 * ((i + j) % 2 ? 1 : -1));
+        fw_eval ev;
+        fw_core_evaluate(&core.model, &cmd, &ev);
+        if (ev.flags != 0u || (ev.range.flags & SPARKY_FLAG_INFEASIBLE)) {
+          continue;
+        }
+        evaluated++;
+        clamped += ev.limiter_bits != 0u;
+        sparky_state st;
+        uint32_t fl = sparky_linear_evaluate(&ev.lin, ev.torque_Nm, &st);
+        ck_assert_msg((fl & constraint_bits) == 0u, "theta %g phi %g mode %u dir %d: torque %.9g in [%.9g, %.9g] flagged 0x%x",
+                      (double)cmd.theta_rad, (double)cmd.phi_rad, (unsigned)cmd.contact_mode, (int)cmd.dir,
+                      (double)ev.torque_Nm, (double)ev.range.lo_Nm, (double)ev.range.hi_Nm, (unsigned)fl);
+        sparky_input in = {cmd.theta_rad, cmd.phi_rad, 0};
+        sparky_torque_interval r;
+        ck_assert_uint_eq(sparky_torque_range(&core.params, &in, ev.dir, (sparky_mode)cmd.contact_mode, &r) &
+                              SPARKY_FLAGS_INVALID, 0);
+        FEQ(ev.range.lo_Nm, r.lo_Nm, TOL * (1.0 + fabs((double)r.lo_Nm)));
+        FEQ(ev.range.hi_Nm, r.hi_Nm, TOL * (1.0 + fabs((double)r.hi_Nm)));
+      }
+    }
+  }
+  ck_assert_uint_gt(evaluated, 500);
+  ck_assert_uint_gt(clamped, 200); /* the sweep must clamp often, or it tests nothing */
+  /* Through the tick: clamped to hi, the telemetry's forward flags carry no constraint bit. */
+  torque_cmd(250.0, 1);
+  tick();
+  ck_assert_uint_ne(core.out.limiter_bits, 0);
+  ck_assert(hw.torque_Nm == core.out.range.hi_Nm);
+  ck_assert_uint_eq(core.fwd_flags & constraint_bits, 0);
+}
+END_TEST
+
+/* The core's model follows its parameters: accepted ParamSets re-check it,
+ * rejected ones leave it; fw_core_params_changed() after a direct write. */
+START_TEST(model_follows_params) {
+  tick();
+  ck_assert_int_eq(memcmp(&core.model.p, &core.params, sizeof core.params), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
+  ck_assert_uint_eq(core.model.flags, 0);
+  param_set(FW_PARAM_MU3, 0.25f, 1);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+  FEQ(core.model.p.mu3, 0.25, 1e-7);
+  sparky_model before = core.model;
+  param_set(FW_PARAM_M, -3.0f, 2); /* invalid: rejected, nothing changes */
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_INVALID);
+  ck_assert_int_eq(memcmp(&before, &core.model, sizeof before), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact copy */
+  core.params.T_max_Nm = (sparky_real)2.0;
+  fw_core_params_changed(&core);
+  FEQ(core.model.p.T_max_Nm, 2.0, 1e-7);
+  torque_cmd(20.0, 1);
+  tick();
+  FEQ(hw.torque_Nm, 2.0, 1e-5);
+  ck_assert_uint_ne(core.out.limiter_bits & SPARKY_FLAG_TORQUE, 0);
 }
 END_TEST
 
@@ -1545,6 +1625,8 @@ Suite *core_suite(void) {
   tcase_add_test(cl, torque_clamped_and_reported);
   tcase_add_test(cl, accel_mode_inverse_then_clamp);
   tcase_add_test(cl, infeasible_gives_zero_torque);
+  tcase_add_test(cl, clamped_torque_exactly_feasible);
+  tcase_add_test(pa, model_follows_params);
   suite_add_tcase(s, cl);
   TCase *pe = tcase_create("periodic");
   tcase_add_checked_fixture(pe, setup, NULL);

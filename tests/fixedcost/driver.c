@@ -10,6 +10,10 @@
  * reports min and max per function.  The driver prints how many calls it
  * made of each, so the summary can check that no call went uncounted.
  *
+ * The sparky_model_* and sparky_linear_* functions run on each case's own
+ * model and linearisation (made by the measured sparky_model_init() and
+ * sparky_model_linearize() calls), so they see every kind of bad input too.
+ *
  * Inputs (>= 1,000 per function): random valid cases in every direction and
  * mode, singular theta, NaN/inf/out-of-domain inputs, invalid parameter sets
  * (every field NaN, inf, negative, zero, huge, tiny), out-of-range enums,
@@ -71,6 +75,29 @@ NOINLINE static uint32_t fcw_push_pull(const sparky_params *p, const sparky_inpu
 }
 NOINLINE static sparky_real fcw_corner_tip_lift(sparky_real mu3, sparky_real F_Oy, sparky_real F_Lx, int d) {
   return sparky_corner_tip_lift(mu3, F_Oy, F_Lx, (sparky_direction)d);
+}
+
+/* The pre-validated model and the functions on a linearisation. */
+NOINLINE static uint32_t fcw_model_init(sparky_model *m, const sparky_params *p) { return sparky_model_init(m, p); }
+NOINLINE static uint32_t fcw_model_forward(const sparky_model *m, const sparky_input *in, int d, int mo,
+                                           sparky_state *st) {
+  return sparky_model_forward(m, in, (sparky_direction)d, (sparky_mode)mo, st);
+}
+NOINLINE static uint32_t fcw_model_linearize(const sparky_model *m, const sparky_input *in, int d, int mo,
+                                             sparky_linear *lin) {
+  return sparky_model_linearize(m, in, (sparky_direction)d, (sparky_mode)mo, lin);
+}
+NOINLINE static uint32_t fcw_linear_evaluate(const sparky_linear *lin, sparky_real T, sparky_state *st) {
+  return sparky_linear_evaluate(lin, T, st);
+}
+NOINLINE static uint32_t fcw_linear_torque_range(const sparky_linear *lin, sparky_torque_interval *r) {
+  return sparky_linear_torque_range(lin, r);
+}
+NOINLINE static uint32_t fcw_linear_inverse(const sparky_linear *lin, sparky_real a, sparky_real *T) {
+  return sparky_linear_inverse(lin, a, T);
+}
+NOINLINE static uint32_t fcw_linear_envelope(const sparky_linear *lin, sparky_envelope_result *e) {
+  return sparky_linear_envelope(lin, e);
 }
 
 /* A control that is NOT fixed-cost (a data-dependent loop): run.sh requires
@@ -223,12 +250,27 @@ int main(void) {
     sink_u = fcw_envelope(&c->p, &c->in, c->dir, c->mode, &env);
     sink_u = fcw_push_pull(&c->p, &c->in, &cmp);
     sink_r = fcw_corner_tip_lift(c->mu3, c->F_Oy, c->F_Lx, c->dir);
+    /* The model of this case's parameters (invalid ones: the harmless set,
+     * flagged), and everything on its linearisation with the case's torque
+     * and target (NaN, inf and huge ones among them). */
+    sparky_model m;
+    sink_u = fcw_model_init(&m, &c->p);
+    sink_u = fcw_model_forward(&m, &c->in, c->dir, c->mode, &st);
+    sink_u = fcw_model_linearize(&m, &c->in, c->dir, c->mode, &lin);
+    sink_u = fcw_linear_evaluate(&lin, c->in.torque_Nm, &st);
+    sink_u = fcw_linear_torque_range(&lin, &rg);
+    sink_u = fcw_linear_inverse(&lin, c->a_target, &T);
+    sink_r = T;
+    sink_u = fcw_linear_envelope(&lin, &env);
     sink_u = fcw_control_loop((uint32_t)i);
     calls++;
   }
   static const char *const names[] = {"sincos",   "params_check", "linearize",    "forward",
                                       "inverse",  "residuals",    "torque_range", "envelope",
-                                      "push_pull", "corner_tip_lift", "control_loop"};
+                                      "push_pull", "corner_tip_lift", "model_init",
+                                      "model_forward", "model_linearize", "linear_evaluate",
+                                      "linear_torque_range", "linear_inverse", "linear_envelope",
+                                      "control_loop"};
   for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
     printf("calls fcw_%s %ld\n", names[k], calls);
   }

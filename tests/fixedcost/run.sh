@@ -22,7 +22,8 @@ set -euo pipefail
 out=$1
 shift
 funcs=(sincos params_check linearize forward inverse residuals torque_range envelope push_pull
-       corner_tip_lift control_loop)
+       corner_tip_lift model_init model_forward model_linearize linear_evaluate linear_torque_range
+       linear_inverse linear_envelope control_loop)
 mkdir -p "$out"
 dump_opts=()
 for f in "${funcs[@]}"; do dump_opts+=("--dump-after=fcw_$f"); done

@@ -214,6 +214,13 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   FUZZ_REQUIRE(k->torque_calls == 1u, "set_torque called %u times", k->torque_calls);
   FUZZ_REQUIRE(isfinite(T), "torque %g", (double)T);
   int params_ok = sparky_params_check(&c->params) == 0u;
+  /* The core's checked model follows its parameters (re-initialised on every
+   * change): the same set when valid, the flagged harmless set when not. */
+  FUZZ_REQUIRE(params_ok ? (c->model.flags == 0u &&
+                            memcmp(&c->model.p, &c->params, sizeof c->params) == 0)
+                         : c->model.flags == SPARKY_FLAG_PARAMS,
+               "model out of step with the parameters (model flags 0x%x, params %s)",
+               (unsigned)c->model.flags, params_ok ? "valid" : "invalid");
   FUZZ_REQUIRE(params_ok || T == 0, "invalid parameters (boot fault) and torque %g", (double)T);
   FUZZ_REQUIRE(!params_ok || fabs((double)T) <= (double)c->params.T_max_Nm,
                "|torque| %.9g > T_max %.9g (state %d, ramping %u)", (double)T,

@@ -7,6 +7,8 @@
 # no conditional branch (b<cond>), no cbz/cbnz, no table branch, no backward
 # branch (loop), no indirect branch other than a return, no blx; IT blocks
 # are allowed (predicated instructions execute or not at a fixed count);
+# an unconditional b to the first instruction of another function is a tail
+# call (followed and checked like bl, not counted as a branch);
 # unconditional forward branches (jumps over literal pools, the same for
 # every input) are listed separately.  A FUNCTION missing from ELF counts as
 # a failure.  Prints one line per function and ends with
@@ -35,7 +37,9 @@ awk -v roots="$roots" '
         if (f in seen) continue
         seen[f] = 1; changed = 1
         for (k = 1; k <= n[f]; k++) {
-          if (match(line[f, k], /\tbl\t[0-9a-f]+ <[^>+]+>/)) {
+          # bl, and an unconditional b to the start of another function: a
+          # tail call (the callee returns for us), followed like a call.
+          if (match(line[f, k], /\tbl\t[0-9a-f]+ <[^>+]+>/) || match(line[f, k], /\tb(\.[nw])?\t[0-9a-f]+ <[^>+]+>$/)) {
             t = substr(line[f, k], RSTART, RLENGTH); sub(/.*</, "", t); sub(/>.*/, "", t)
             if (!(t in seen)) todo[t] = 1
             if (index(calls[f] " ", " " t " ") == 0) calls[f] = calls[f] " " t
@@ -46,7 +50,7 @@ awk -v roots="$roots" '
     bad = 0; jumps = 0
     for (f in seen) {
       if (!(f in n)) { printf "  %-34s NOT FOUND in the image\n", f; bad++; continue }
-      nb = 0; nj = 0; detail = ""
+      nb = 0; nj = 0; ntail = 0; detail = ""
       for (k = 1; k <= n[f]; k++) {
         l = line[f, k]
         split(l, p, "\t"); a = p[1]; gsub(/[ :]/, "", a); op = p[2]; arg = p[3]
@@ -54,6 +58,11 @@ awk -v roots="$roots" '
         if (op ~ /^b(eq|ne|cs|hs|cc|lo|mi|pl|vs|vc|hi|ls|ge|lt|gt|le)(\.[nw])?$/) { nb++; detail = detail "@      " l; continue }
         if (op ~ /^bx$/ && arg !~ /^lr/) { nb++; detail = detail "@      " l; continue }
         if (op ~ /^blx$/) { nb++; detail = detail "@      " l; continue }
+        if (op ~ /^b(\.[nw])?$/ && arg ~ /^[0-9a-f]+ <[^>+]+>$/) {
+          # a tail call: to the first instruction of another function (checked itself)
+          t = arg; sub(/.*</, "", t); sub(/>.*/, "", t)
+          if (t != f) { ntail++; continue }
+        }
         if (op ~ /^b(\.[nw])?$/) {
           tgt = arg; sub(/ .*/, "", tgt)
           if (hex(tgt) <= hex(a)) { nb++; detail = detail "@      (loop) " l }
@@ -62,7 +71,7 @@ awk -v roots="$roots" '
         }
       }
       kind = (f in isroot) ? "HOT" : "helper"
-      printf "  %-34s %-6s %4d instructions, %d branch(es), %d unconditional forward jump(s)%s", f, kind, n[f], nb, nj, (calls[f] != "" ? ", calls:" calls[f] : "")
+      printf "  %-34s %-6s %4d instructions, %d branch(es), %d unconditional forward jump(s)%s%s", f, kind, n[f], nb, nj, (ntail > 0 ? " (" ntail " tail call(s))" : ""), (calls[f] != "" ? ", calls:" calls[f] : "")
       if (nb > 0) { printf "@    BRANCHES:%s", detail; bad += nb }
       if (nj > 0) printf "@    forward jumps (not data-dependent):%s", jdetail[f]
       printf "\n"

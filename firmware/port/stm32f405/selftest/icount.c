@@ -32,6 +32,10 @@ typedef struct bench_case {
   sparky_mode mode;
   float a_mps2; /* inverse */
   float x;      /* sincos */
+  /* Prepared outside the measurement (make_cases): the case's model and its
+   * linearisation, for the sparky_model_* and sparky_linear_* functions. */
+  sparky_model model;
+  sparky_linear lin;
 } bench_case;
 
 typedef void (*bench_fn)(const bench_case *c);
@@ -43,6 +47,7 @@ static sparky_residual_report out_res;
 static sparky_torque_interval out_range;
 static sparky_envelope_result out_env;
 static sparky_strategy_comparison out_cmp;
+static sparky_model out_model;
 static volatile float out_f[2];
 static volatile uint32_t out_u;
 
@@ -82,6 +87,25 @@ static NOINLINE void run_envelope(const bench_case *c) {
   out_u = sparky_envelope(&c->p, &c->in, c->dir, c->mode, &out_env);
 }
 static NOINLINE void run_push_pull(const bench_case *c) { out_u = sparky_push_pull(&c->p, &c->in, &out_cmp); }
+static NOINLINE void run_model_init(const bench_case *c) { out_u = sparky_model_init(&out_model, &c->p); }
+static NOINLINE void run_model_forward(const bench_case *c) {
+  out_u = sparky_model_forward(&c->model, &c->in, c->dir, c->mode, &out_state);
+}
+static NOINLINE void run_model_linearize(const bench_case *c) {
+  out_u = sparky_model_linearize(&c->model, &c->in, c->dir, c->mode, &out_lin);
+}
+static NOINLINE void run_linear_evaluate(const bench_case *c) {
+  out_u = sparky_linear_evaluate(&c->lin, c->in.torque_Nm, &out_state);
+}
+static NOINLINE void run_linear_torque_range(const bench_case *c) {
+  out_u = sparky_linear_torque_range(&c->lin, &out_range);
+}
+static NOINLINE void run_linear_inverse(const bench_case *c) {
+  float T;
+  out_u = sparky_linear_inverse(&c->lin, c->a_mps2, &T);
+  out_f[0] = T;
+}
+static NOINLINE void run_linear_envelope(const bench_case *c) { out_u = sparky_linear_envelope(&c->lin, &out_env); }
 static NOINLINE void run_corner(const bench_case *c) {
   out_f[0] = sparky_corner_tip_lift(c->p.mu3, c->in.torque_Nm, c->a_mps2, c->dir);
 }
@@ -152,6 +176,12 @@ static void make_cases(const sparky_params *p, bench_case *c) {
   c[14].in.theta_rad = 4.6f, c[14].in.phi_rad = -1.5f, c[14].x = 4.712389f;
   c[15].name = "theta-negative-quadrant-1";
   c[15].in.theta_rad = -4.7f, c[15].in.phi_rad = 7.8f, c[15].x = -4.712389f;
+  /* Each case's own model (invalid parameters: the harmless set, flagged)
+   * and linearisation (bad inputs: flagged, coefficients harmless). */
+  for (unsigned i = 0; i < NCASES; ++i) {
+    (void)sparky_model_init(&c[i].model, &c[i].p);
+    (void)sparky_model_linearize(&c[i].model, &c[i].in, c[i].dir, c[i].mode, &c[i].lin);
+  }
 }
 
 /* Extra inputs for sparky_sincos alone: every quadrant of the reduction
@@ -207,6 +237,13 @@ static const bench benches[] = {
     {"sparky_envelope", run_envelope},
     {"sparky_push_pull", run_push_pull},
     {"sparky_corner_tip_lift", run_corner},
+    {"sparky_model_init", run_model_init},
+    {"sparky_model_forward", run_model_forward},
+    {"sparky_model_linearize", run_model_linearize},
+    {"sparky_linear_evaluate", run_linear_evaluate},
+    {"sparky_linear_torque_range", run_linear_torque_range},
+    {"sparky_linear_inverse", run_linear_inverse},
+    {"sparky_linear_envelope", run_linear_envelope},
 };
 
 static uint32_t to_instructions(uint32_t ticks, uint32_t base, uint32_t per200) {

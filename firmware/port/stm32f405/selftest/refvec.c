@@ -67,6 +67,66 @@ static void put_range(sink *s, const sparky_torque_interval *r) {
   putu(s, "range_flags", r->flags);
 }
 
+static void put_affine(sink *s, const char *c0, const char *c1, const sparky_affine *a) {
+  putf(s, c0, a->c0);
+  putf(s, c1, a->c1);
+}
+
+/* Every field of a linearisation, the constraints by index. */
+static void put_linear(sink *s, const sparky_linear *lin) {
+  put_affine(s, "a.c0", "a.c1", &lin->a);
+  put_affine(s, "N_x.c0", "N_x.c1", &lin->N_x);
+  put_affine(s, "N_y.c0", "N_y.c1", &lin->N_y);
+  put_affine(s, "F_Wx.c0", "F_Wx.c1", &lin->F_Wx);
+  put_affine(s, "F_Wy.c0", "F_Wy.c1", &lin->F_Wy);
+  put_affine(s, "F_Lx.c0", "F_Lx.c1", &lin->F_Lx);
+  put_affine(s, "F_Ly.c0", "F_Ly.c1", &lin->F_Ly);
+  put_affine(s, "F_Ox.c0", "F_Ox.c1", &lin->F_Ox);
+  put_affine(s, "F_Oy.c0", "F_Oy.c1", &lin->F_Oy);
+  put_affine(s, "tip.c0", "tip.c1", &lin->tip_moment);
+  putf(s, "h_L", lin->h_L_m);
+  putu(s, "flags", lin->flags);
+  putf(s, "geometry", lin->geometry_margin);
+  putf(s, "wellposed", lin->wellposed_margin);
+  for (unsigned k = 0; k < (unsigned)SPARKY_CONSTRAINT_COUNT; ++k) {
+    static const char *const c0_name[SPARKY_CONSTRAINT_COUNT] = {
+        "con0.c0", "con1.c0", "con2.c0", "con3.c0", "con4.c0",  "con5.c0",
+        "con6.c0", "con7.c0", "con8.c0", "con9.c0", "con10.c0", "con11.c0"};
+    static const char *const c1_name[SPARKY_CONSTRAINT_COUNT] = {
+        "con0.c1", "con1.c1", "con2.c1", "con3.c1", "con4.c1",  "con5.c1",
+        "con6.c1", "con7.c1", "con8.c1", "con9.c1", "con10.c1", "con11.c1"};
+    put_affine(s, c0_name[k], c1_name[k], &lin->constraint[k]);
+  }
+  putf(s, "gain_ref", lin->gain_ref);
+  putf(s, "s", lin->s);
+  putu(s, "mode", (uint32_t)lin->mode);
+}
+
+/* The model's derived fields (its parameters are the caller's or the
+ * harmless set: p is emitted whole too). */
+static void put_model(sink *s, const sparky_model *m) {
+  const sparky_real *p = &m->p.m1_kg;
+  static const char *const pname[15] = {"p.m1", "p.m2", "p.M",   "p.r1",  "p.r2",  "p.l2",  "p.mu3", "p.g",
+                                        "p.e_x", "p.e_y", "p.l_L", "p.mu_w", "p.mu_L", "p.T_max", "p.eq6"};
+  for (unsigned k = 0; k < 15u; ++k) {
+    putf(s, pname[k], p[k]);
+  }
+  putu(s, "flags", m->flags);
+  putu(s, "check_bits", m->check_bits);
+  putf(s, "K", m->K_kg);
+  putf(s, "Mt", m->Mt_kg);
+  putf(s, "two_m1", m->two_m1_kg);
+  putf(s, "Fg1", m->Fg1_N);
+  putf(s, "Fg2", m->Fg2_N);
+  putf(s, "FG", m->FG_N);
+  putf(s, "inv_r1", m->inv_r1_pm);
+  putf(s, "gain_ref", m->gain_ref);
+  putf(s, "r2_Fg2", m->r2_Fg2_Nm);
+  putf(s, "r2_m2_eq6", m->r2_m2_eq6);
+  putf(s, "half_ex", m->half_ex_m);
+  putf(s, "half_ey", m->half_ey_m);
+}
+
 /* Inputs: ordinary values, the edges of each domain, and every class of
  * bad input (NaN, infinities, singular geometry, beyond the trig domain). */
 static const uint32_t trig_x_bits[] = {
@@ -137,6 +197,8 @@ static const special specials[] = {
     {0.9f, 0.0f, 5.0f, 1, 7, 0},   /* mode out of range */
     {0.9f, 0.0f, 2e6f, 1, 0, 0},   /* torque beyond SPARKY_VALUE_MAX */
     {-0.4f, 0.3f, 10.0f, 1, 1, 0}, /* contact behind the axle */
+    {1.1f, 0.05f, 0.0f, 1, 0, 0},  /* torque +inf, acceleration NaN (special_input) */
+    {1.1f, 0.05f, 0.0f, -1, 2, 0}, /* torque NaN, acceleration -inf (special_input) */
 };
 
 static sparky_params bad_params(const sparky_params *p, int kind) {
@@ -152,7 +214,7 @@ static sparky_params bad_params(const sparky_params *p, int kind) {
 }
 
 static void special_input(unsigned k, const sparky_params *p, sparky_params *q, sparky_input *in,
-                          sparky_direction *dir, sparky_mode *mode) {
+                          sparky_direction *dir, sparky_mode *mode, float *accel) {
   const special *sp = &specials[k];
   in->theta_rad = sp->theta;
   in->phi_rad = sp->phi;
@@ -162,6 +224,12 @@ static void special_input(unsigned k, const sparky_params *p, sparky_params *q, 
   *q = bad_params(p, sp->bad_params);
   if (k == 0u) {
     in->theta_rad = from_bits(0x7FC00000u); /* NaN angle */
+  } else if (k == 8u) {
+    in->torque_Nm = from_bits(0x7F800000u); /* +inf */
+    *accel = from_bits(0x7FC00000u);        /* NaN */
+  } else if (k == 9u) {
+    in->torque_Nm = from_bits(0xFFC00001u); /* negative NaN */
+    *accel = from_bits(0xFF800000u);        /* -inf */
   }
 }
 
@@ -190,10 +258,11 @@ unsigned refvec_run(const sparky_params *p, refvec_emit_fn emit, void *ctx) {
     sparky_direction dir;
     sparky_mode mode;
     sparky_params q = *p;
+    float accel = accel_list[i % N(accel_list)];
     if (i < SWEEP) {
       sweep_input(i, &in, &dir, &mode);
     } else {
-      special_input(i - SWEEP, p, &q, &in, &dir, &mode);
+      special_input(i - SWEEP, p, &q, &in, &dir, &mode, &accel);
     }
 
     sparky_state st;
@@ -215,7 +284,7 @@ unsigned refvec_run(const sparky_params *p, refvec_emit_fn emit, void *ctx) {
 
     float T = 0.0f;
     s.group = "inverse";
-    putu(&s, "ret", sparky_inverse(&q, &in, dir, accel_list[i % N(accel_list)], &T));
+    putu(&s, "ret", sparky_inverse(&q, &in, dir, accel, &T));
     putf(&s, "torque", T);
 
     sparky_torque_interval r;
@@ -235,6 +304,43 @@ unsigned refvec_run(const sparky_params *p, refvec_emit_fn emit, void *ctx) {
 
     s.group = "corner_tip_lift";
     putf(&s, "lift", sparky_corner_tip_lift(q.mu3, st.F_Oy_N, st.F_Lx_N, dir));
+
+    /* The pre-validated model and the functions on one linearisation (the
+     * firmware's tick): the same case, the same torque and acceleration. */
+    sparky_model m;
+    s.group = "model_init";
+    putu(&s, "ret", sparky_model_init(&m, &q));
+    put_model(&s, &m);
+
+    s.group = "model_forward";
+    putu(&s, "ret", sparky_model_forward(&m, &in, dir, mode, &st));
+    put_state(&s, &st);
+
+    sparky_linear lin;
+    s.group = "model_linearize";
+    putu(&s, "ret", sparky_model_linearize(&m, &in, dir, mode, &lin));
+    put_linear(&s, &lin);
+
+    s.group = "linear_evaluate";
+    putu(&s, "ret", sparky_linear_evaluate(&lin, in.torque_Nm, &st));
+    put_state(&s, &st);
+
+    s.group = "linear_torque_range";
+    putu(&s, "ret", sparky_linear_torque_range(&lin, &r));
+    put_range(&s, &r);
+
+    s.group = "linear_inverse";
+    putu(&s, "ret", sparky_linear_inverse(&lin, accel, &T));
+    putf(&s, "torque", T);
+
+    s.group = "linear_envelope";
+    putu(&s, "ret", sparky_linear_envelope(&lin, &env));
+    putf(&s, "a", env.a_mps2);
+    putf(&s, "torque", env.torque_Nm);
+    putu(&s, "limit_bits", env.limit_bits);
+    putu(&s, "flags", env.flags);
+    put_range(&s, &env.range);
+    put_state(&s, &env.state);
   }
 
   s.group = "push_pull";
