@@ -3,6 +3,7 @@
 // Contenders, all in this one process and interleaved round by round (the
 // machine is shared and noisy, so only ratios measured together mean much):
 //   sparky_d / sparky_f   sparky_forward(), libsparky (double) / libsparky_f32
+//   model_d / model_f     sparky_model_forward() on a sparky_model made once
 //   eigen_d / eigen_f     assemble the 9x9 Newton-Euler system, Eigen PartialPivLU
 //   mujoco                MuJoCo on bench/sparky_mujoco.xml (double): BMJ_ITERATIONS
 //                         mj_forward() calls per evaluation (friction fixed point)
@@ -48,9 +49,9 @@ bench_params g_p;
 double g_sink = 0.0;
 Options g_opt;
 
-enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, BARE_D, BARE9_D, NCONT };
+enum Contender { SPARKY_D, SPARKY_F, EIGEN_D, EIGEN_F, MUJOCO, GRID_D, GRID_F, BARE_D, BARE9_D, MODEL_D, MODEL_F, NCONT };
 const char *kName[NCONT] = {"sparky_d", "sparky_f", "eigen_d", "eigen_f", "mujoco",
-                            "grid_d",   "grid_f",   "bare_d",  "bare9_d"};
+                            "grid_d",   "grid_f",   "bare_d",  "bare9_d", "model_d", "model_f"};
 const char *kWhat[NCONT] = {
     "sparky_forward, double (closed form)",
     "sparky_forward, float (closed form)",
@@ -60,7 +61,9 @@ const char *kWhat[NCONT] = {
     "sparky_forward over a theta x T grid, double",
     "sparky_forward over a theta x T grid, float",
     "Eq. 13 alone, a only, libm sin/cos (floor; not the library)",
-    "closed form bare: Eq. 13 + 8 forces, libm sin/cos, no checks (like Eigen)"};
+    "closed form bare: Eq. 13 + 8 forces, libm sin/cos, no checks (like Eigen)",
+    "sparky_model_forward, double (parameters checked once)",
+    "sparky_model_forward, float (parameters checked once)"};
 
 // One timed batch of contender c with the given repetition count; ns/call.
 double run_batch(int c, size_t reps) {
@@ -74,6 +77,8 @@ double run_batch(int c, size_t reps) {
     case MUJOCO: return bmj_time_ns(in, n, reps, &g_sink);
     case BARE_D: return bbare_time_ns(&g_p, in, n, reps, &g_sink);
     case BARE9_D: return bbare_solve_time_ns(&g_p, in, n, reps, &g_sink);
+    case MODEL_D: return bsp_model_time_ns_d(&g_p, in, n, reps, &g_sink);
+    case MODEL_F: return bsp_model_time_ns_f(&g_p, in, n, reps, &g_sink);
     case GRID_D: {
       double t = 0.0;
       for (size_t r = 0; r < reps; r++)
@@ -149,7 +154,7 @@ double rel_diff(const bench_solution &x, const bench_solution &ref) {
 // number of failures.
 int cross_check(FILE *out) {
   int fails = 0;
-  double e_d = 0.0, e_f = 0.0, e_ef = 0.0, e_bare = 0.0, e_b9 = 0.0;
+  double e_d = 0.0, e_f = 0.0, e_ef = 0.0, e_bare = 0.0, e_b9 = 0.0, e_md = 0.0, e_mf = 0.0;
   for (size_t i = 0; i < g_in.size(); i++) {
     bench_solution sd, sf, ed, ef;
     bsp_solve_d(&g_p, &g_in[i], &sd);
@@ -163,6 +168,16 @@ int cross_check(FILE *out) {
     e_d = std::fmax(e_d, rel_diff(sd, ed));
     e_f = std::fmax(e_f, rel_diff(sf, ed));
     e_ef = std::fmax(e_ef, rel_diff(ef, ed));
+    bench_solution md, mf;
+    bsp_model_solve_d(&g_p, &g_in[i], &md);
+    bsp_model_solve_f(&g_p, &g_in[i], &mf);
+    if ((md.flags ^ sd.flags) & 0x1fffu) {
+      std::fprintf(stderr, "bench: input %zu: sparky_model_forward flags 0x%x, sparky_forward 0x%x\n", i,
+                   md.flags, sd.flags);
+      fails++;
+    }
+    e_md = std::fmax(e_md, rel_diff(md, ed));
+    e_mf = std::fmax(e_mf, rel_diff(mf, ed));
     bench_solution b9;
     bbare_solve(&g_p, &g_in[i], &b9);
     e_b9 = std::fmax(e_b9, rel_diff(b9, ed));
@@ -173,6 +188,10 @@ int cross_check(FILE *out) {
   std::printf("  sparky_d vs eigen_d %.2e (limit 1e-9)\n", e_d);
   std::printf("  sparky_f vs eigen_d %.2e (limit 1e-4)\n", e_f);
   std::printf("  eigen_f  vs eigen_d %.2e (limit 1e-4)\n", e_ef);
+  std::printf("  model_d  vs eigen_d %.2e (limit 1e-9)\n", e_md);
+  std::printf("  model_f  vs eigen_d %.2e (limit 1e-4)\n", e_mf);
+  if (!(e_md <= 1e-9)) fails++;
+  if (!(e_mf <= 1e-4)) fails++;
   std::printf("  bare_d a vs sparky_d a %.2e (relative, limit 1e-12)\n", e_bare);
   std::printf("  bare9_d  vs eigen_d %.2e (limit 1e-9)\n", e_b9);
   if (!(e_b9 <= 1e-9)) fails++;
@@ -235,6 +254,7 @@ int cross_check(FILE *out) {
                  d_max, n_cmp ? d_sum / n_cmp : 0.0, f_max, kMjTolA, kMjTolF, n_cmp, n_skip,
                  BMJ_ITERATIONS);
     std::fprintf(out, "check_bare9_vs_eigen %.3e\n", e_b9);
+    std::fprintf(out, "check_model_d_vs_eigen %.3e\ncheck_model_f_vs_eigen %.3e\n", e_md, e_mf);
   }
   return fails;
 }
@@ -311,6 +331,11 @@ int main(int argc, char **argv) {
                 {"eigen_f_over_sparky_f", EIGEN_F, SPARKY_F},
                 {"mujoco_over_sparky_d", MUJOCO, SPARKY_D},
                 {"mujoco_over_sparky_f", MUJOCO, SPARKY_F},
+                {"eigen_d_over_model_d", EIGEN_D, MODEL_D},
+                {"eigen_f_over_model_f", EIGEN_F, MODEL_F},
+                {"mujoco_over_model_d", MUJOCO, MODEL_D},
+                {"mujoco_over_model_f", MUJOCO, MODEL_F},
+                {"sparky_d_over_model_d", SPARKY_D, MODEL_D},
                 {"eigen_d_over_bare9_d", EIGEN_D, BARE9_D},
                 {"mujoco_over_bare9_d", MUJOCO, BARE9_D}};
   std::printf("\nratios of medians (goal >= 100)%s:\n", g_opt.smoke ? " [smoke run: timings not meaningful]" : "");

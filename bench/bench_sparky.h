@@ -27,6 +27,14 @@ double bsp_time_ns_d(const bench_params *b, const bench_input *in, size_t n, siz
 double bsp_time_ns_f(const bench_params *b, const bench_input *in, size_t n, size_t reps,
                      double *sink);
 
+/** The same through a sparky_model made once: sparky_model_forward(). */
+void bsp_model_solve_d(const bench_params *b, const bench_input *in, bench_solution *sol);
+void bsp_model_solve_f(const bench_params *b, const bench_input *in, bench_solution *sol);
+double bsp_model_time_ns_d(const bench_params *b, const bench_input *in, size_t n, size_t reps,
+                           double *sink);
+double bsp_model_time_ns_f(const bench_params *b, const bench_input *in, size_t n, size_t reps,
+                           double *sink);
+
 /** A theta x T grid (moving forward, push mode, phi fixed) evaluated in a
  *  tight loop, inputs computed in the loop; returns ns per evaluation. */
 double bsp_grid_ns_d(const bench_params *b, size_t n_theta, size_t n_torque, double *sink);

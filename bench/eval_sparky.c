@@ -65,6 +65,24 @@ void BENCH_FN(bsp_solve)(const bench_params *b, const bench_input *bi, bench_sol
   sol->x[BX_FOY] = (double)st.F_Oy_N;
 }
 
+void BENCH_FN(bsp_model_solve)(const bench_params *b, const bench_input *bi, bench_solution *sol) {
+  sparky_params p = to_params(b);
+  sparky_model m;
+  sparky_input in = to_input(bi);
+  sparky_state st;
+  sol->flags = sparky_model_init(&m, &p) != 0u ? 0xffffffffu : 0u;
+  sol->flags |= sparky_model_forward(&m, &in, (sparky_direction)bi->dir, (sparky_mode)bi->mode, &st);
+  sol->x[BX_A] = (double)st.a_mps2;
+  sol->x[BX_NX] = (double)st.N_x_N;
+  sol->x[BX_NY] = (double)st.N_y_N;
+  sol->x[BX_FWX] = (double)st.F_Wx_N;
+  sol->x[BX_FWY] = (double)st.F_Wy_N;
+  sol->x[BX_FLX] = (double)st.F_Lx_N;
+  sol->x[BX_FLY] = (double)st.F_Ly_N;
+  sol->x[BX_FOX] = (double)st.F_Ox_N;
+  sol->x[BX_FOY] = (double)st.F_Oy_N;
+}
+
 struct bsp_item {
   sparky_input in;
   sparky_direction dir;
@@ -88,6 +106,37 @@ double BENCH_FN(bsp_time_ns)(const bench_params *b, const bench_input *bi, size_
     for (i = 0; i < n; i++) {
       sparky_state st;
       sparky_forward(&p, &items[i].in, items[i].dir, items[i].mode, &st);
+      acc += st.a_mps2;
+    }
+  }
+  double t1 = bench_now_ns();
+  free(items);
+  *sink += (double)acc;
+  return (t1 - t0) / ((double)reps * (double)n);
+}
+
+double BENCH_FN(bsp_model_time_ns)(const bench_params *b, const bench_input *bi, size_t n, size_t reps,
+                                   double *sink) {
+  sparky_params p = to_params(b);
+  sparky_model m;
+  struct bsp_item *items = malloc(n * sizeof *items);
+  size_t i, r;
+  sparky_real acc = 0;
+  if (items == NULL || sparky_model_init(&m, &p) != 0u) {
+    free(items);
+    return -1.0;
+  }
+  for (i = 0; i < n; i++) {
+    items[i].in = to_input(&bi[i]);
+    items[i].dir = (sparky_direction)bi[i].dir;
+    items[i].mode = (sparky_mode)bi[i].mode;
+  }
+  /* The model is made once, as a controller or a sweep does. */
+  double t0 = bench_now_ns();
+  for (r = 0; r < reps; r++) {
+    for (i = 0; i < n; i++) {
+      sparky_state st;
+      sparky_model_forward(&m, &items[i].in, items[i].dir, items[i].mode, &st);
       acc += st.a_mps2;
     }
   }
