@@ -201,8 +201,13 @@ def main():
              ("grid_f", f"`sparky_forward` over a {e['grid']} theta x T grid, float"),
              ("bare_d", "Eq. 13 alone (a only, libm sin/cos), double: a floor, not the library"),
              ("bare9_d", "closed form, bare: Eq. 13 + the eight forces, libm sin/cos, no checks, "
-                         "double (the nine unknowns Eigen returns)")]
+                         "double (the nine unknowns Eigen returns)"),
+             ("model_d", "`sparky_model_forward`, double: the same outputs, margins and flags, "
+                         "parameters checked once into a `sparky_model`"),
+             ("model_f", "`sparky_model_forward`, float")]
     for k, label in names:
+        if "ns_" + k not in e:
+            continue
         w(f"| {label} | {num(e, 'ns_' + k):.1f} | {num(e, 'ns_min_' + k):.1f} | "
           f"{num(e, 'ns_max_' + k):.1f} | {1e9 / num(e, 'ns_' + k):.3g} |")
     w("")
@@ -225,16 +230,26 @@ def main():
              "**yes**: the same nine unknowns, the same libm sin/cos, no checks on either side"),
             ("mujoco_over_sparky_d", "MuJoCo / `sparky_forward`, double", lfl_mj),
             ("mujoco_over_sparky_f", "MuJoCo / `sparky_forward`, float", lfl_mj),
-            ("mujoco_over_bare9_d", "MuJoCo / closed form's bare solve, double", lfl_mj)]:
+            ("mujoco_over_bare9_d", "MuJoCo / closed form's bare solve, double", lfl_mj),
+            ("eigen_d_over_model_d", "Eigen LU / `sparky_model_forward`, double", lfl_eigen),
+            ("eigen_f_over_model_f", "Eigen LU / `sparky_model_forward`, float", lfl_eigen),
+            ("mujoco_over_model_d", "MuJoCo / `sparky_model_forward`, double", lfl_mj),
+            ("mujoco_over_model_f", "MuJoCo / `sparky_model_forward`, float", lfl_mj),
+            ("sparky_d_over_model_d", "`sparky_forward` / `sparky_model_forward`, double",
+             "**yes**: the same outputs; the model skips the per-call parameter check and the "
+             "affine pairs")]:
         if "ratio_" + k not in e:
             continue
         q = num(e, "ratio_" + k)
-        w(f"| {label} | {q:.1f} | {e['ratio_range_' + k]} | {lfl} | {verdict(q >= 100.0)} |")
+        goal = "(not a goal)" if k.startswith("sparky_d_over") else verdict(q >= 100.0)
+        w(f"| {label} | {q:.1f} | {e['ratio_range_' + k]} | {lfl} | {goal} |")
     w("")
     w("Correctness before timing (the program fails otherwise): largest difference over the 64 "
       "inputs, relative to the largest force: closed form vs dense solve "
       f"{e['check_sparky_d_vs_eigen']} (double), {e['check_sparky_f_vs_eigen']} (float build vs "
-      f"double solve), bare solve vs dense solve {e.get('check_bare9_vs_eigen', '?')}; Eq. 13 "
+      f"double solve), bare solve vs dense solve {e.get('check_bare9_vs_eigen', '?')}, "
+      f"`sparky_model_forward` vs dense solve {e.get('check_model_d_vs_eigen', '?')} (double), "
+      f"{e.get('check_model_f_vs_eigen', '?')} (float); Eq. 13 "
       f"alone agrees with the library's a.")
     w("")
     if "mujoco_compared" in e:
