@@ -7,7 +7,8 @@
  * Usage (under callgrind, see fixedcost.sh):
  *   valgrind --tool=callgrind --collect-atstart=no --toggle-collect=SYMBOL \
  *     bench_fixedcost[_f32] FUNCTION
- * FUNCTION: forward linearize inverse torque_range envelope push_pull params_check sincos
+ * FUNCTION: forward model_forward linearize inverse torque_range envelope push_pull params_check
+ * sincos (model_forward: the sparky_model is made before the measured call)
  * Without valgrind it just runs the calls and checks the flags are as expected,
  * which is what the smoke test does.  Compiled once per precision.
  */
@@ -69,6 +70,12 @@ static int run(const char *fn, const struct fc_case *c, uint32_t *flags) {
     sparky_state st;
     *flags = sparky_forward(&p, &c->in, d, m, &st);
     g_sink = st.a_mps2;
+  } else if (strcmp(fn, "model_forward") == 0) {
+    sparky_model model;
+    sparky_state st;
+    sparky_model_init(&model, &p);
+    *flags = sparky_model_forward(&model, &c->in, d, m, &st);
+    g_sink = st.a_mps2;
   } else if (strcmp(fn, "linearize") == 0) {
     sparky_linear lin;
     *flags = sparky_linearize(&p, &c->in, d, m, &lin);
@@ -107,7 +114,8 @@ int main(int argc, char **argv) {
   int bad = 0;
   if (argc != 2) {
     fprintf(stderr,
-            "usage: %s forward|linearize|inverse|torque_range|envelope|push_pull|params_check|sincos\n",
+            "usage: %s forward|model_forward|linearize|inverse|torque_range|envelope|push_pull|params_check|"
+            "sincos\n",
             argv[0]);
     return 2;
   }
@@ -119,12 +127,13 @@ int main(int argc, char **argv) {
     }
     CALLGRIND_DUMP_STATS_AT(cases[i].name);
     /* The flags check only applies to forward (other functions report other sets). */
-    if (strcmp(argv[1], "forward") == 0 && (flags & cases[i].expect) != cases[i].expect) {
+    int is_forward = strcmp(argv[1], "forward") == 0 || strcmp(argv[1], "model_forward") == 0;
+    if (is_forward && (flags & cases[i].expect) != cases[i].expect) {
       fprintf(stderr, "%s: case %s: flags 0x%x lack 0x%x\n", argv[0], cases[i].name,
               (unsigned)flags, (unsigned)cases[i].expect);
       bad++;
     }
-    if (strcmp(argv[1], "forward") == 0 && cases[i].expect == 0u &&
+    if (is_forward && cases[i].expect == 0u &&
         (flags & SPARKY_FLAGS_INVALID) != 0u) {
       fprintf(stderr, "%s: case %s: valid input flagged invalid (0x%x)\n", argv[0], cases[i].name,
               (unsigned)flags);

@@ -23,7 +23,7 @@ while [ $# -gt 0 ]; do
   shift
 done
 command -v valgrind >/dev/null || { echo "fixedcost: valgrind not installed (make deps)" >&2; exit 1; }
-if [ $smoke = 1 ]; then fns="forward"; else fns="forward linearize inverse torque_range envelope push_pull params_check sincos"; fi
+if [ $smoke = 1 ]; then fns="forward model_forward"; else fns="forward model_forward linearize inverse torque_range envelope push_pull params_check sincos"; fi
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 kv=$tmp/kv
@@ -36,7 +36,7 @@ for prec in d f; do
     dir=$tmp/$prec-$fn
     mkdir -p "$dir"
     extra=()
-    if [ "$fn" = forward ]; then
+    if [ "$fn" = forward ] || [ "$fn" = model_forward ]; then
       extra=(--dump-instr=yes --dump-line=no --compress-pos=no --compress-strings=no)
     fi
     if ! valgrind --tool=callgrind --collect-atstart=no --toggle-collect="$pre$fn" "${extra[@]}" \
@@ -61,12 +61,13 @@ for prec in d f; do
     echo "ir_${prec}_${fn}_min $min" >> "$kv"
     echo "ir_${prec}_${fn}_max $max" >> "$kv"
     echo "ir_${prec}_${fn}_cases $ncase" >> "$kv"
-    if [ "$fn" = forward ]; then
+    if [ "$fn" = forward ] || [ "$fn" = model_forward ]; then
       # cg.out.1 is the first case (normal-forward): one call.
       if ! $PY bench/flops.py "$exe" "$dir/cg.out.1" 1 > "$dir/flops"; then
         fail=$((fail + 1))
       else
-        sed "s/^/fp_${prec}_/" "$dir/flops" >> "$kv"
+        if [ "$fn" = forward ]; then fpre=fp_${prec}_; else fpre=fp_model_${prec}_; fi
+        sed "s/^/$fpre/" "$dir/flops" >> "$kv"
         f=$(sed -n 's/^flops //p' "$dir/flops")
         echo "        flops per call ($prec): $f  ($(tr '\n' ' ' < "$dir/flops"))"
         if ! [ "${f%.*}" -gt 50 ] 2>/dev/null; then echo "fixedcost: implausible flop count '$f'" >&2; fail=$((fail + 1)); fi

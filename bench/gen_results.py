@@ -298,7 +298,11 @@ def main():
     mhz = float(m["cpu_mhz"])
     w("| build | instructions | add/sub/mul | div | flops | compares/min/max | FP logic (selects) |")
     w("|---|---:|---:|---:|---:|---:|---:|")
-    for p, label in (("d", "double"), ("f", "float")):
+    rows = [("d", "double, `sparky_forward`", "sparky_"), ("f", "float, `sparky_forward`", "sparky_")]
+    if "fp_model_d_instructions" in fc:
+        rows += [("model_d", "double, `sparky_model_forward`", "model_"),
+                 ("model_f", "float, `sparky_model_forward`", "model_")]
+    for p, label, _ in rows:
         w(f"| {label} | {fc['fp_' + p + '_instructions']} | {fc['fp_' + p + '_arith']} | "
           f"{fc['fp_' + p + '_div']} | {fc['fp_' + p + '_flops']} | {fc['fp_' + p + '_cmp']} | "
           f"{fc['fp_' + p + '_logic']} |")
@@ -311,14 +315,16 @@ def main():
     w("")
     w("| build | flop-bound ns | division-bound ns | issue-bound ns | measured ns | measured / flop bound | measured / issue bound |")
     w("|---|---:|---:|---:|---:|---:|---:|")
-    for p, label in (("d", "double"), ("f", "float")):
+    for p, label, contender in rows:
         flops = float(fc["fp_" + p + "_flops"])
         ndiv = float(fc["fp_" + p + "_div"])
         nins = float(fc["fp_" + p + "_instructions"])
         t_flop = flops / FLOPS_PER_CYCLE / (mhz * 1e-3)
         t_div = ndiv * DIV_CYCLES / (mhz * 1e-3)
         t_issue = nins / ISSUE_WIDTH / (mhz * 1e-3)
-        meas = num(e, "ns_sparky_" + p)
+        if "ns_" + contender + p[-1] not in e:
+            continue
+        meas = num(e, "ns_" + contender + p[-1])
         w(f"| {label} | {t_flop:.1f} | {t_div:.1f} | {t_issue:.1f} | {meas:.1f} | "
           f"{meas / t_flop:.1f} | {meas / t_issue:.1f} |")
     w("")
@@ -360,8 +366,10 @@ def main():
     w("")
     w("| function | double min | double max | float min | float max | cases | min = max |")
     w("|---|---:|---:|---:|---:|---:|---|")
-    for fn in ("forward", "linearize", "inverse", "torque_range", "envelope", "push_pull",
-               "params_check", "sincos"):
+    for fn in ("forward", "model_forward", "linearize", "inverse", "torque_range", "envelope",
+               "push_pull", "params_check", "sincos"):
+        if f"ir_d_{fn}_min" not in fc:
+            continue
         d0, d1 = fc[f"ir_d_{fn}_min"], fc[f"ir_d_{fn}_max"]
         f0, f1 = fc[f"ir_f_{fn}_min"], fc[f"ir_f_{fn}_max"]
         ok = d0 == d1 and f0 == f1
