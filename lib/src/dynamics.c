@@ -79,8 +79,8 @@ uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x, spark
   int32_t md = x->mode;
 
   sparky_real st, ct, sphi, cphi;
-  sp_sincos(x->theta, &st, &ct);
-  sp_sincos(x->phi, &sphi, &cphi);
+  sp_sincos_in_domain(x->theta, &st, &ct); /* checked by sp_sanitize_inputs */
+  sp_sincos_in_domain(x->phi, &sphi, &cphi);
 
   sparky_real K = m->K_kg;
   sparky_real Mt = m->Mt_kg;

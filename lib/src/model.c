@@ -67,8 +67,8 @@ uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, spa
   sparky_real T = x.T;
 
   sparky_real st, ct, sphi, cphi;
-  sp_sincos(x.theta, &st, &ct);
-  sp_sincos(x.phi, &sphi, &cphi);
+  sp_sincos_in_domain(x.theta, &st, &ct); /* checked by sp_sanitize_inputs */
+  sp_sincos_in_domain(x.phi, &sphi, &cphi);
 
   /* The same solve as sp_model_linearize_raw(), evaluated at T. */
   sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);

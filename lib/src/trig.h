@@ -29,6 +29,12 @@
 #define PIO2_1 1.5707963267341256
 #define PIO2_2 6.077100506303966e-11
 #define PIO2_3 2.0222662487959506e-21
+/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
+static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
+  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
+}
+
 #endif
 
 /* Odd and even Taylor coefficients, (-1)^n / n!. */
@@ -54,6 +60,12 @@ static sparky_real sin_kernel(sparky_real r, sparky_real r2) {
 #else
   sparky_real p =
       S3 + r2 * (S5 + r2 * (S7 + r2 * (S9 + r2 * (S11 + r2 * (S13 + r2 * (S15 + r2 * S17))))));
+/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
+static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
+  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
+}
+
 #endif
   return r + r * r2 * p;
 }
@@ -63,6 +75,12 @@ static sparky_real cos_kernel(sparky_real r2) {
   sparky_real p = C4 + r2 * (C6 + r2 * (C8 + r2 * C10));
 #else
   sparky_real p = C4 + r2 * (C6 + r2 * (C8 + r2 * (C10 + r2 * (C12 + r2 * (C14 + r2 * C16)))));
+/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
+static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
+  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
+}
+
 #endif
   return (SP_R(1.0) - SP_R(0.5) * r2) + r2 * r2 * p;
 }
@@ -71,9 +89,10 @@ static sparky_real negate_if(uint32_t c, sparky_real x) {
   return sp_from_bits(sp_to_bits(x) ^ (sp_mask(c) & SP_SIGN_MASK));
 }
 
-static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
-  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  sparky_real xs = sp_sel(ok, x, SP_R(0.0));
+/** sin and cos of xs, which the caller guarantees is in the domain
+ *  (|xs| <= SPARKY_TRIG_MAX_RAD, not NaN): the solvers' inputs are checked
+ *  once, so the kernel does not check again. */
+static inline void sp_sincos_in_domain(sparky_real xs, sparky_real *s, sparky_real *c) {
   sparky_real t = xs * TWO_OVER_PI + ROUND_MAGIC;
   uint32_t q = (uint32_t)sp_to_bits(t) & 3u;
   sparky_real k = t - ROUND_MAGIC;
@@ -81,6 +100,12 @@ static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
   sparky_real r = (((xs - k * PIO2_1) - k * PIO2_2) - k * PIO2_3) - k * PIO2_4;
 #else
   sparky_real r = ((xs - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
+/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
+static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
+  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
+}
+
 #endif
   sparky_real r2 = r * r;
   sparky_real sr = sin_kernel(r, r2);
@@ -90,6 +115,12 @@ static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
   uint32_t neg_c = ((q + 1u) >> 1) & 1u;
   *s = negate_if(neg_s, sp_sel(swap, cr, sr));
   *c = negate_if(neg_c, sp_sel(swap, sr, cr));
+}
+
+/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
+static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
+  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
 }
 
 #endif
