@@ -29,12 +29,6 @@
 #define PIO2_1 1.5707963267341256
 #define PIO2_2 6.077100506303966e-11
 #define PIO2_3 2.0222662487959506e-21
-/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
-static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
-  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
-}
-
 #endif
 
 /* Odd and even Taylor coefficients, (-1)^n / n!. */
@@ -60,12 +54,6 @@ static sparky_real sin_kernel(sparky_real r, sparky_real r2) {
 #else
   sparky_real p =
       S3 + r2 * (S5 + r2 * (S7 + r2 * (S9 + r2 * (S11 + r2 * (S13 + r2 * (S15 + r2 * S17))))));
-/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
-static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
-  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
-}
-
 #endif
   return r + r * r2 * p;
 }
@@ -75,12 +63,6 @@ static sparky_real cos_kernel(sparky_real r2) {
   sparky_real p = C4 + r2 * (C6 + r2 * (C8 + r2 * C10));
 #else
   sparky_real p = C4 + r2 * (C6 + r2 * (C8 + r2 * (C10 + r2 * (C12 + r2 * (C14 + r2 * C16)))));
-/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
-static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
-  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
-}
-
 #endif
   return (SP_R(1.0) - SP_R(0.5) * r2) + r2 * r2 * p;
 }
@@ -100,12 +82,6 @@ static inline void sp_sincos_in_domain(sparky_real xs, sparky_real *s, sparky_re
   sparky_real r = (((xs - k * PIO2_1) - k * PIO2_2) - k * PIO2_3) - k * PIO2_4;
 #else
   sparky_real r = ((xs - k * PIO2_1) - k * PIO2_2) - k * PIO2_3;
-/** sin and cos of any x: outside the domain (and for NaN) those of 0. */
-static inline void sp_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
-  uint32_t ok = sp_bounded(x, (sparky_real)SPARKY_TRIG_MAX_RAD);
-  sp_sincos_in_domain(sp_sel(ok, x, SP_R(0.0)), s, c);
-}
-
 #endif
   sparky_real r2 = r * r;
   sparky_real sr = sin_kernel(r, r2);
