@@ -14,6 +14,8 @@
 #                         different instruction count for any input under qemu -icount
 #                         (every trig quadrant, NaN/inf, singular, invalid params, bad
 #                         enums); a few seconds.  firmware-report exits 1 on the same.
+#   make firmware-opt-compare  library flash vs instruction counts for the library
+#                         objects at -O2, -Os and the mixed default (ARM_LIB_OPT below)
 #   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
 #                         OpenOCD); needs an ST-LINK and the board (not tried here)
 #
@@ -49,10 +51,23 @@ ARM_CFLAGS := -std=c11 $(WARN) $(ARM_ARCH) -DSPARKY_SINGLE -fno-math-errno -ffp-
 ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles -T $(STM_DIR)/stm32f405.ld -Wl,--gc-sections
 
 # --- the library, compiled for the MCU -----------------------------------------
+# ARM_LIB_OPT: the library objects' optimisation, after ARM_CFLAGS' -O2 (the
+# last -O wins); ARM_LIB_OPT_<file> (e.g. ARM_LIB_OPT_model) overrides it for
+# one source.  Use a separate BUILD= tree per setting (objects do not depend
+# on these variables).  firmware-report prints what was used.
+# The default, mixed: -Os, but -O2 for dynamics.c and model.c (the tick's
+# linearisation and forward solution, and sparky_model_forward).  Measured by
+# make firmware-opt-compare: smaller than all -O2 and no slower on the tick
+# (range_of is faster at -Os); all -Os is about 1.8 KB smaller still but
+# costs about 300 instructions per tick (see the README).
+ARM_LIB_OPT ?= -Os
+ARM_LIB_OPT_dynamics ?= -O2
+ARM_LIB_OPT_model ?= -O2
 ARM_LIB_OBJ := $(patsubst lib/src/%.c,$(ARM_OBJ)/lib/%.o,$(LIB_SRC))
 $(ARM_OBJ)/lib/%.o: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_LIB_STACK_MAX) -Ilib/include -c $< -o $@
+	$(ARM_CC) $(ARM_CFLAGS) $(or $(ARM_LIB_OPT_$*),$(ARM_LIB_OPT)) -Werror=stack-usage=$(FW_LIB_STACK_MAX) \
+	  -Ilib/include -c $< -o $@
 
 # --- the core and the generated packing code (firmware/core, firmware/proto) ---
 STM_CORE_SRC := $(wildcard firmware/core/*.c) $(wildcard firmware/proto/*.c)
@@ -89,7 +104,7 @@ $(FWB)/%.bin: $(FWB)/%.elf
 $(FWB)/%.hex: $(FWB)/%.elf
 	$(ARM_OBJCOPY) -O ihex $< $@
 
-.PHONY: firmware firmware-test firmware-report check-mcu-fixed-cost flash firmware-need-arm firmware-need-qemu
+.PHONY: firmware firmware-test firmware-report firmware-opt-compare check-mcu-fixed-cost flash firmware-need-arm firmware-need-qemu
 firmware-need-arm:
 	@if [ -z "$(HAVE_ARM_CC)" ]; then \
 	  echo "firmware: $(ARM_CC) not found: install gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm (make deps)"; \
@@ -159,7 +174,13 @@ firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
 
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
-	@$(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
+	@ARM_LIB_OPT_USED="$(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))" \
+	  $(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
+
+# Flash against instruction counts for -O2, -Os and the mixed default (three
+# firmware-report runs in $(BUILD)-opt-*; a few minutes; not part of check).
+firmware-opt-compare: firmware-need-arm firmware-need-qemu
+	@$(STM_DIR)/opt-compare.sh "$(MAKE)" $(BUILD)
 
 check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
 	@$(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost

@@ -4,8 +4,12 @@
 # The firmware report (make firmware-report), also written to
 # BUILD_FIRMWARE_DIR/report.txt:
 #   1. flash and RAM use of the flash image and of the self-test image;
-#   2. the library's code size as linked (from the map files);
-#   3. the worst stack use per function (.su files of the MCU build);
+#   2. the library's code size as linked (from the map files): the flash
+#      image's (what the firmware links, the budget's figure), per function,
+#      and the self-test image's (every HOT function) for information;
+#   3. the worst stack use per function (.su files of the MCU build) and the
+#      worst call chain from each entry point (stackdepth.py): the
+#      firmware's, each library function the core calls, every HOT function;
 #   4. the branch check of the library's hot path from the disassembly of the
 #      linked self-test image: every HOT function of sparky.h and every
 #      function they call (followed through bl), no conditional branch
@@ -13,11 +17,16 @@
 #      indirect branch other than a return; IT blocks are allowed;
 #      unconditional forward branches (jumps over literal pools, fixed for
 #      every input) are listed separately;
-#   5. instructions per call of each hot function and of the core's tick,
-#      measured on the emulated core (qemu -icount shift=10, SysTick);
-#   6. the budgets of issue 6, each MET or NOT MET.
+#   5. instructions per call of each hot function and of the core's tick
+#      (by kind of tick), measured on the emulated core (qemu -icount
+#      shift=10, SysTick);
+#   6. the budgets of issue 6, each MET or NOT MET; forward dynamics +
+#      constraints is sparky_model_forward (parameters checked once, at a
+#      change, by sparky_model_init); the tick's budget is in cycles, of which
+#      instructions are only a lower bound under qemu, so a tick below it is
+#      "not shown" rather than MET.
 # The budgets (300 instructions, 2 % tick, 4 KiB, 256 B stack) are goals:
-# reported MET or NOT MET, they do not change the exit status.  The
+# reported, they do not change the exit status.  The
 # fixed-cost properties do (the same ones make check-mcu-fixed-cost checks,
 # see check-fixed-cost.sh): exit status 1 when a hot-path function branches,
 # when a HOT function's instruction count varies between inputs or is not
@@ -42,6 +51,8 @@ hot_syms=$(echo "$hot" | sed 's/^sparky_/sparky_f32_/' | tr '\n' ' ')
 {
 echo "== firmware report: STM32F405 (Cortex-M4F), sparky $(sed -n 's/^#define SPARKY_VERSION_STRING "\(.*\)"/\1/p' lib/include/sparky/sparky.h)"
 echo "toolchain: $(arm-none-eabi-gcc --version | head -1); $($qemu -version 2>/dev/null | head -1 || true)"
+echo "library objects built with: ${ARM_LIB_OPT_USED:-(not given)} (firmware/stm32.mk ARM_LIB_OPT, ARM_LIB_OPT_<file>;"
+echo "  make firmware-opt-compare measures the alternatives)"
 
 # ---- 1. memory --------------------------------------------------------------
 echo
@@ -71,12 +82,18 @@ libsize() { # map -> "text rodata"
 }
 read -r lt lr < <(libsize "$map")
 read -r tt tr < <(libsize "$tmap")
-echo "flash image (what the core calls):      code $lt B + read-only data $lr B = $((lt + lr)) B"
-echo "self-test image (every HOT function):   code $tt B + read-only data $tr B = $((tt + tr)) B"
-echo "per function (self-test image):"
-arm-none-eabi-nm -S --size-sort "$telf" | awk '$3 ~ /^[tT]$/' > "$tmp/syms"
+echo "flash image (what the core links):      code $lt B + read-only data $lr B = $((lt + lr)) B   <- the budget's figure"
+echo "self-test image (every HOT function):   code $tt B + read-only data $tr B = $((tt + tr)) B   (information)"
 for o in "$armobj"/lib/*.o; do arm-none-eabi-nm --defined-only "$o" | awk '$2 ~ /^[tT]$/ {print $3}'; done | sort -u > "$tmp/libsyms"
-awk 'function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v } NR==FNR { lib[$1] = 1; next } ($4 in lib) { printf "  %-34s %5d B\n", $4, hex($2) }' "$tmp/libsyms" "$tmp/syms" | sort -k2 -n -r
+libfuncs() { # elf -> "  name size" of the library's functions linked into it, largest first
+  arm-none-eabi-nm -S --size-sort "$1" | awk '$3 ~ /^[tT]$/' > "$tmp/syms"
+  awk 'function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v } NR==FNR { lib[$1] = 1; next } ($4 in lib) { printf "  %-34s %5d B\n", $4, hex($2) }' "$tmp/libsyms" "$tmp/syms" | sort -k2 -n -r
+}
+echo "per function, flash image (the core's calls: model init at a parameter change; per tick linearize,"
+echo "torque range, inverse, evaluate; params_validate for ParamSet):"
+libfuncs "$elf"
+echo "per function, self-test image (every HOT function):"
+libfuncs "$telf"
 
 # ---- 3. stack ------------------------------------------------------------------
 echo
@@ -88,9 +105,29 @@ echo "core and port, the 8 largest:"
 cat "$armobj"/fw/*/*.su "$armobj"/port/*.su 2>/dev/null | awk -F'\t' '{ split($1, a, ":"); printf "  %-34s %4d B %s\n", a[4], $2, $3 }' | sort -k2 -n -r | head -8
 
 echo "worst call chains (-fcallgraph-info=su; indirect calls through fw_hw assumed to reach any HAL function):"
-python3 "$(dirname "$0")/stackdepth.py" main,fw_core_tick,TIM2_IRQHandler,sparky_f32_forward,sparky_f32_inverse,sparky_f32_torque_range,sparky_f32_envelope,sparky_f32_push_pull \
+# The firmware's own entry points, then the library functions the core calls
+# (fw_core_evaluate and control(): the tick's library calls), then every HOT
+# function of sparky.h as an entry point of its own.
+fw_lib="sparky_f32_model_init sparky_f32_model_linearize sparky_f32_linear_torque_range sparky_f32_linear_inverse sparky_f32_linear_evaluate"
+roots="main fw_core_tick fw_core_evaluate TIM2_IRQHandler $fw_lib"
+for f in $hot_syms; do case " $roots " in *" $f "*) ;; *) roots="$roots $f" ;; esac; done
+python3 "$(dirname "$0")/stackdepth.py" "$(echo $roots | tr ' ' ',')" \
   hal_send,hal_receive,hal_now_us,hal_set_torque,hal_cycles,hal_bus_status bxcan \
-  "$armobj"/lib/*.ci "$armobj"/fw/*/*.ci "$armobj"/port/*.ci | sed 's/^/  /' | tee "$tmp/depth"
+  "$armobj"/lib/*.ci "$armobj"/fw/*/*.ci "$armobj"/port/*.ci > "$tmp/depth"
+awk -v fwlib=" $fw_lib " '
+  $1 != "stack-depth" || $3 !~ /^[0-9]+$/ { other[++no] = $0; next }
+  $2 ~ /^sparky_f32_/ && index(fwlib, " " $2 " ") { lib[++nl] = $0; next }
+  $2 ~ /^sparky_f32_/ { hot[++nh] = $0; next }
+  { fw[++nf] = $0 }
+  END {
+    print "  the firmware (main: the flash image; fw_core_tick: one tick; fw_core_evaluate: the setpoint):"
+    for (i = 1; i <= nf; i++) print "    " fw[i]
+    print "  the library functions the core calls (whole call, each):"
+    for (i = 1; i <= nl; i++) print "    " lib[i]
+    print "  every other HOT function of sparky.h as an entry point:"
+    for (i = 1; i <= nh; i++) print "    " hot[i]
+    for (i = 1; i <= no; i++) print "  " other[i]
+  }' "$tmp/depth"
 main_depth=$(awk '$2 == "main" { print $3 }' "$tmp/depth")
 stack_reserved=$(arm-none-eabi-size -A "$elf" | awk '$1 == ".stack" { print $2 }')
 echo "  main's worst chain + one interrupt with FP context (104 B stacked by the core) vs the $stack_reserved B reserved"
@@ -114,10 +151,16 @@ irc=$?
 cp "$tmp/icount.log" "$fwb/icount.log"
 grep '^icount-calibration' "$tmp/icount.log"
 awk '/^icount-summary / { printf "  %-24s %6d instructions  %s%s\n", $2, $3, $4, ($4 == "same" ? " for every input" : " (min " $5 ", max " $6 ")") }' "$tmp/icount.log"
-grep '^icount-core' "$tmp/icount.log"
+grep '^icount-core:' "$tmp/icount.log"
+sed -n 's/^icount-core-class \(.*\)/  fw_core_tick, \1/p' "$tmp/icount.log"
 echo "(counts include the wrapper's argument set-up, a few instructions; icount exit status $irc:"
 echo " 0 = every library function had the same count for every input)"
-fwd=$(awk '$1 == "icount-summary" && $2 == "sparky_forward" { print $3 }' "$tmp/icount.log")
+cnt() { awk -v f="$1" '$1 == "icount-summary" && $2 == f { print $3 }' "$tmp/icount.log"; }
+fwd=$(cnt sparky_model_forward)
+fwd_raw=$(cnt sparky_forward)
+c_lin=$(cnt sparky_model_linearize) c_rng=$(cnt sparky_linear_torque_range)
+c_inv=$(cnt sparky_linear_inverse) c_ev=$(cnt sparky_linear_evaluate) c_init=$(cnt sparky_model_init)
+tick_mean=$(sed -n 's/^icount-core: min [0-9]*, mean \([0-9]*\),.*/\1/p' "$tmp/icount.log")
 tick_max=$(awk '$1 == "icount-summary" && $2 == "fw_core_tick" { print $6 }' "$tmp/icount.log")
 tick_min=$(awk '$1 == "icount-summary" && $2 == "fw_core_tick" { print $5 }' "$tmp/icount.log")
 varies=$(awk '$1 == "icount-summary" && $2 != "fw_core_tick" && $4 != "same" { printf " %s", $2 }' "$tmp/icount.log")
@@ -126,17 +169,45 @@ varies=$(awk '$1 == "icount-summary" && $2 != "fw_core_tick" && $4 != "same" { p
 echo
 echo "== 6. budgets (issue 6)"
 verdict() { if [ "$1" = 1 ]; then echo "MET"; else echo "NOT MET"; fi; }
-[ -n "$fwd" ] || fwd=999999
-[ -n "$tick_max" ] || tick_max=999999
-[ -n "$tick_min" ] || tick_min=999999
-echo "forward dynamics + constraints (sparky_forward) <= 300 instructions per call: $fwd -> $(verdict $((fwd <= 300)))"
-echo "whole control tick <= 2 % of 168 MHz at 1 kHz = 3360 cycles: fw_core_tick executes $tick_min..$tick_max instructions"
-echo "  over the scripted ticks (cycles >= instructions on the Cortex-M4; VDIV/VSQRT take 14 cycles, loads 2)"
-echo "  -> $(verdict $((tick_max <= 3360))) (the quietest tick alone: $(verdict $((tick_min <= 3360))))"
-echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image, $((tt + tr)) B with every HOT function -> flash image $(verdict $((lt + lr <= 4096))), all HOT functions $(verdict $((tt + tr <= 4096)))"
-libchain=$(awk '$2 ~ /^sparky_f32_/ && $3 > m { m = $3 } END { print m + 0 }' "$tmp/depth")
-echo "library stack <= 256 B per call: largest single frame $libmax B -> $(verdict $((libmax <= 256))); whole call"
-echo "  (the function and everything it calls, worst HOT entry point) $libchain B -> $(verdict $((libchain <= 256)))"
+for v in fwd fwd_raw c_lin c_rng c_inv c_ev c_init tick_max tick_min tick_mean; do
+  [ -n "${!v}" ] || printf -v "$v" '%s' 999999
+done
+echo "forward dynamics + constraints <= 300 instructions per call: sparky_model_forward $fwd -> $(verdict $((fwd <= 300)))"
+echo "  (on a model whose parameters sparky_model_init checked once, $c_init instructions at a parameter change,"
+echo "  not per call; with the check on every call, sparky_forward: $fwd_raw; on a linearisation, sparky_linear_evaluate: $c_ev)"
+echo "whole control tick <= 2 % of 168 MHz at 1 kHz = 3360 cycles: fw_core_tick executes $tick_min..$tick_max instructions,"
+echo "  mean $tick_mean, over the scripted ticks (cycles >= instructions on the Cortex-M4; VDIV/VSQRT take 14 cycles, loads 2)"
+# Instructions are a lower bound of cycles (qemu has no cycle model and no
+# DWT): a count above the budget shows it is not met; one below does not show
+# it is.  The divisions and square roots the tick's library calls execute
+# (static counts along the calls, exact for branch-free code) add 13 cycles each.
+ndiv=$(arm-none-eabi-objdump -d --no-show-raw-insn "$elf" | awk -v roots="$fw_lib" '
+  /^[0-9a-f]+ <[^>]+>:$/ { f = $2; gsub(/[<>:]/, "", f); next }
+  f != "" && /\tv(div|sqrt)/ { d[f]++ }
+  f != "" && match($0, /\tbl?(\.[nw])?\t[0-9a-f]+ <[^>+]+>$/) { t = substr($0, RSTART, RLENGTH); sub(/.*</, "", t); sub(/>.*/, "", t); if (t != f) { nc[f]++; callee[f, nc[f]] = t } }
+  function dyn(g,   k, v) { if (g in memo) return memo[g]; v = d[g] + 0; for (k = 1; k <= nc[g]; k++) v += dyn(callee[g, k]); memo[g] = v; return v }
+  END { n = split(roots, r, " "); tot = 0; for (i = 1; i <= n; i++) if (r[i] != "sparky_f32_model_init" && r[i] != "sparky_f32_linear_inverse") tot += dyn(r[i]); print tot }')
+tick_verdict() { if [ "$1" -gt 3360 ]; then echo "NOT MET"; else echo "not shown (instructions are a lower bound of cycles)"; fi; }
+echo "  -> $(tick_verdict "$tick_max"); the quietest tick: $(tick_verdict "$tick_min")"
+awk '$1 == "icount-core-class" { printf "  %-12s %3d ticks %s instructions\n", $2, $3, $5 }' "$tmp/icount.log" > "$tmp/classes"
+while read -r name n _ range _; do
+  printf "  %-12s %3d ticks %13s instructions -> %s\n" "$name" "$n" "$range" "$(tick_verdict "${range#*..}")"
+done < "$tmp/classes"
+echo "  (quiet: no frame in or out; sending-only: periodic frames out; receiving: 1..16 frames in; burst: beyond 16)"
+echo "  cycles >= instructions + 13 per VDIV/VSQRT: the tick's library calls execute $ndiv of them (+$((13 * ndiv)) cycles),"
+echo "  so the quietest tick takes at least $((tick_min + 13 * ndiv)) cycles (load-use and branch stalls not counted);"
+echo "  on the board, Timing.TickCycles (the DWT counter) gives the cycles"
+echo "  the tick's library work: sparky_model_linearize $c_lin + sparky_linear_torque_range $c_rng + sparky_linear_evaluate $c_ev"
+echo "  = $((c_lin + c_rng + c_ev)) (+ sparky_linear_inverse $c_inv in accel mode; a second evaluation only when the"
+echo "  newest Command of a tick fails it); the rest is frames: with the defaults 6 Telemetry frames every 10th tick,"
+echo "  8 heartbeat-group frames every 100th, and the decoding of what arrived"
+echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image -> $(verdict $((lt + lr <= 4096)))"
+echo "  (every HOT function, as the self-test image links them: $((tt + tr)) B)"
+fwchain=$(awk -v fwlib=" $fw_lib " '$1 == "stack-depth" && index(fwlib, " " $2 " ") && $3 > m { m = $3; w = $2 } END { print m + 0, w }' "$tmp/depth")
+libchain=$(awk '$1 == "stack-depth" && $2 ~ /^sparky_f32_/ && $3 > m { m = $3; w = $2 } END { print m + 0, w }' "$tmp/depth")
+echo "library stack <= 256 B per call: largest single frame $libmax B -> $(verdict $((libmax <= 256))); whole call (the function"
+echo "  and everything it calls): as the firmware calls the library, worst ${fwchain#* } ${fwchain%% *} B -> $(verdict $((${fwchain%% *} <= 256)));"
+echo "  worst HOT entry point of sparky.h, ${libchain#* } ${libchain%% *} B -> $(verdict $((${libchain%% *} <= 256)))"
 echo "main stack: worst chain ${main_depth:-?} B + 104 B exception frame <= $stack_reserved B reserved -> $(verdict $(( ${main_depth:-999999} + 104 <= stack_reserved )))"
 echo "no heap in the flash image: $(if arm-none-eabi-nm "$elf" | grep -qw -e malloc -e _sbrk -e _malloc_r; then echo "malloc/_sbrk linked -> NOT MET"; else echo "no malloc/_sbrk linked -> MET"; fi)"
 echo "hot path without branches or loops: $branch_verdict -> $(verdict $([ "$branch_verdict" = PASS ] && echo 1 || echo 0))"

@@ -284,7 +284,11 @@ int icount_run(const sparky_params *p) {
   uint32_t per200 = nops > base ? nops - base : 0u;
   printf("icount-calibration: empty call %lu ticks (again %lu), +200 nop %lu ticks: %.3f ticks per instruction\n",
          (unsigned long)base, (unsigned long)base2, (unsigned long)per200, (double)per200 / 200.0);
-  if (per200 < 200u || base != base2) {
+  /* The two empty calls may differ by a tick or so (the virtual clock's
+   * rounding, which moves with the code's placement); more than half an
+   * instruction's worth means the counter does not follow instructions. */
+  uint32_t jitter = base > base2 ? base - base2 : base2 - base;
+  if (per200 < 200u || jitter * 400u >= per200) {
     printf("icount: SysTick does not advance per instruction (run under qemu -icount shift=10)\n");
     return 2;
   }

@@ -50,14 +50,42 @@ void selftest_core(selftest_check_fn check) {
 typedef struct tick_meas {
   fw_core *core;
   uint32_t count[COREVEC_TICKS];
+  uint32_t rx[COREVEC_TICKS]; /* frames taken in the tick (handled + drained as overrun) */
+  uint32_t tx[COREVEC_TICKS]; /* frames sent in the tick */
 } tick_meas;
 
 static void tick_body(void *ctx) { fw_core_tick(((tick_meas *)ctx)->core); }
 
+static uint32_t taken(const fw_core *core) { return core->frames_handled + core->rejects[FW_REJ_OVERRUN]; }
+
 static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
   tick_meas *m = ctx;
   m->core = core;
+  uint32_t before = taken(core);
   m->count[tick] = icount_instructions(tick_body, m);
+  m->rx[tick] = taken(core) - before;
+  m->tx[tick] = core->tx_this_tick;
+}
+
+/* Ticks by what they had to do: nothing but the control work; periodic
+ * frames out (telemetry, heartbeat group, fault events) and nothing in;
+ * frames received (up to FW_RX_HANDLE_MAX); a burst beyond it. */
+static void print_classes(const tick_meas *m) {
+  static const char *const name[4] = {"quiet", "sending-only", "receiving", "burst"};
+  uint32_t lo[4] = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX}, hi[4] = {0u, 0u, 0u, 0u};
+  unsigned n[4] = {0u, 0u, 0u, 0u};
+  for (unsigned t = 0; t < COREVEC_TICKS; ++t) {
+    unsigned k = m->rx[t] > FW_RX_HANDLE_MAX ? 3u : m->rx[t] > 0u ? 2u : m->tx[t] > 0u ? 1u : 0u;
+    n[k]++;
+    lo[k] = m->count[t] < lo[k] ? m->count[t] : lo[k];
+    hi[k] = m->count[t] > hi[k] ? m->count[t] : hi[k];
+  }
+  for (unsigned k = 0; k < 4u; ++k) {
+    if (n[k] > 0u) {
+      printf("icount-core-class %s %u ticks %lu..%lu instructions\n", name[k], n[k], (unsigned long)lo[k],
+             (unsigned long)hi[k]);
+    }
+  }
 }
 
 static void null_emit(void *ctx, const char *group, unsigned index, const char *field,
@@ -88,5 +116,6 @@ int selftest_core_icount(void) {
          lo == hi ? "same" : "varies-with-frames", (unsigned long)lo, (unsigned long)hi, COREVEC_TICKS);
   printf("icount-core: min %lu, mean %lu, max %lu instructions (max at scripted tick %u)\n",
          (unsigned long)lo, (unsigned long)(sum / COREVEC_TICKS), (unsigned long)hi, hi_tick);
+  print_classes(&meas);
   return 0; /* the core's work depends on the frames received; the budget is judged by the report */
 }
