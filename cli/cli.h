@@ -24,8 +24,9 @@ enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2 };
 /** Print "sparky-dyn: MESSAGE\n" on stderr (one line). */
 void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
-/** Output format of tabular data. */
-typedef enum cli_format { CLI_FMT_AUTO = 0, CLI_FMT_TABLE, CLI_FMT_CSV, CLI_FMT_JSON } cli_format;
+/** Output format of tabular data.  CLI_FMT_NPY (NumPy .npy, binary) only
+ *  for subcommands that accept CLI_OPT_NPY (sweep). */
+typedef enum cli_format { CLI_FMT_AUTO = 0, CLI_FMT_TABLE, CLI_FMT_CSV, CLI_FMT_JSON, CLI_FMT_NPY } cli_format;
 
 /** Upper bound on --set options on one command line. */
 #define CLI_MAX_SETS 64
@@ -58,7 +59,8 @@ enum {
   CLI_OPT_DIR = 1 << 1,       /* --direction */
   CLI_OPT_MODE = 1 << 2,      /* --mode */
   CLI_OPT_PLOT = 1 << 3,      /* --gnuplot --plot */
-  CLI_OPT_ALL = 0xf
+  CLI_OPT_ALL = 0xf,
+  CLI_OPT_NPY = 1 << 4        /* --format npy (not in CLI_OPT_ALL) */
 };
 
 /** A subcommand-specific long option: name, whether it takes an argument

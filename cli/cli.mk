@@ -23,11 +23,15 @@ CLI_SRC := $(filter-out cli/main.c,$(wildcard cli/*.c))
 CLI_CAN_SRC := $(wildcard cli/can/*.c)
 CLI_HDR := $(wildcard cli/*.h) $(wildcard cli/can/*.h) lib/include/sparky/sparky.h
 CLI_DATADIR := $(PREFIX)/share/sparky-dyn
+CLI_CXX_SRC := $(wildcard cli/*.cc)
 CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) \
               -DSPARKY_DYN_DATADIR='"$(CLI_DATADIR)"' -DSPARKY_DYN_SRCDATA='"$(CURDIR)/data"' -DSPARKY_DYN_BUILDBIN='"$(abspath $(BIN))"'
-CLI_LDLIBS := $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_CAN_LDLIBS) -lm
+# C++ only where the standard library has what C lacks: cli/fmt_shortest.cc
+# (std::to_chars, shortest round-trip digits); no exceptions, no RTTI.
+CLI_CXXFLAGS := $(filter-out -std=c11,$(CFLAGS_COMMON)) -std=c++17 -fno-exceptions -fno-rtti -Icli
+CLI_LDLIBS := $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_CAN_LDLIBS) -lstdc++ -lm
 
-CLI_OBJ := $(patsubst cli/%.c,$(OBJ)/cli/%.o,$(CLI_SRC))
+CLI_OBJ := $(patsubst cli/%.c,$(OBJ)/cli/%.o,$(CLI_SRC)) $(patsubst cli/%.cc,$(OBJ)/cli/%.o,$(CLI_CXX_SRC))
 CLI_CAN_OBJ := $(patsubst cli/can/%.c,$(OBJ)/cli/can/%.o,$(CLI_CAN_SRC))
 CLI_MAIN_OBJ := $(OBJ)/cli/main.o
 # Everything but main(): the Check tests link against this.
@@ -36,6 +40,9 @@ CLI_CORE_A := $(OBJ)/cli/libsparkydyn.a
 $(OBJ)/cli/%.o: cli/%.c $(CLI_HDR) cli/cli.mk
 	@mkdir -p $(@D)
 	$(CC) $(CLI_CFLAGS) -c $< -o $@
+$(OBJ)/cli/%.o: cli/%.cc $(CLI_HDR) cli/cli.mk
+	@mkdir -p $(@D)
+	$(CXX) $(CLI_CXXFLAGS) -c $< -o $@
 $(OBJ)/cli/can/%.o: cli/can/%.c $(CLI_HDR) cli/cli.mk
 	@mkdir -p $(@D)
 	$(CC) $(CLI_CFLAGS) -Icli/can $(CLI_CAN_CFLAGS) -c $< -o $@

@@ -1,6 +1,9 @@
 /* cmd_sweep.c - `sparky-dyn sweep`: a grid of forward evaluations. */
+#include <errno.h>
+#include <fcntl.h>
 #include <stdio.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
 
@@ -28,15 +31,24 @@ static void usage(FILE *f) {
         "                             invalid, a_min, a_max, and the largest feasible a with\n"
         "                             its axis values (no plot)\n\n"
         "Columns: the axes, then a,F_Lx,F_Ly,F_Ox,F_Oy,x_p,feasible,flag_bits,flags\n"
-        "(feasible = 1 when no constraint is violated).  At points with no physical solution\n"
-        "(flags geometry, ill_posed, input, params or numeric) the result fields are empty\n"
-        "in CSV and null in JSON; the axes, flags, flag_bits and feasible (0) are kept.\n"
+        "(--all-columns: the axes, then eval's state columns); feasible = 1 when no flag\n"
+        "is set.  At points with no physical solution (flags geometry, ill_posed, input,\n"
+        "params or numeric) the result fields are empty in CSV, null in JSON and NaN in\n"
+        "npy; the axes, flags, flag_bits and feasible (0) are kept.  CSV numbers are the\n"
+        "shortest decimals that read back exactly.\n\n"        "--format npy writes a NumPy .npy file (format 1.0) for large grids:\n"
+        "numpy.load(FILE) gives a record array of shape (N,) (N = all grid points, axis 0\n"
+        "outer) with the CSV's columns as fields except the text column flags: the axes\n"
+        "and results as float64, flag_bits as uint32, feasible as uint8.  NaN in a result\n"
+        "field means no physical solution at that point (flag_bits & 0x1f00 != 0: geometry,\n"
+        "ill_posed, input, params, numeric); NaN appears nowhere else.  Binary: never\n"
+        "written to a terminal (exit 2); not with --stats.  --plot/--gnuplot still read a\n"
+        "CSV copy.\n\n"
         "At most 1e8 grid points; |theta|, |phi| <= 4096 rad and |torque| <= 1e6 N*m\n"
         "(beyond: exit 2).  The plot is a heat map of a and of feasibility for two axes,\n"
         "curves for one.  A progress bar is drawn on stderr when it is a terminal and the\n"
         "grid has more than a million points.\n\n",
         f);
-  cli_print_common_help(f, CLI_OPT_ALL);
+  cli_print_common_help(f, CLI_OPT_ALL | CLI_OPT_NPY);
 }
 
 typedef struct sweep_opts {
@@ -69,18 +81,20 @@ static int on_opt(int code, const char *arg, void *ctx) {
   return CLI_OK;
 }
 
-/* Short column set: indices into cli_state_cols. */
-static const int short_cols[] = {0, 5, 6, 7, 8, 9, 13, 12, 11};
-#define N_SHORT (sizeof short_cols / sizeof short_cols[0])
-#define MAX_COLS (2 + CLI_STATE_NCOLS)
+#define MAX_COLS SWEEP_MAX_COLS
 
 typedef struct sweep_job {
   const cli_common *c;
   sweep_spec spec;
   int all;
-  out_col cols[MAX_COLS];
+  sweep_col scols[MAX_COLS];     /* CSV (and plot data) columns */
+  size_t nscols;
+  sweep_col ncols_npy[MAX_COLS]; /* npy columns: no text column */
+  size_t nnpy;
+  out_col cols[MAX_COLS]; /* the same CSV columns for table/JSON and the plot */
   size_t ncols;
   out_writer w;
+  sweep_writer sw; /* the fast writer (CSV, npy) */
   /* progress */
   int progress;
   double total, done;
@@ -97,21 +111,12 @@ static void mono_now(struct timespec *t) {
 }
 
 static void build_columns(sweep_job *j) {
-  size_t n = 0;
-  for (size_t a = 0; a < j->spec.naxes; ++a) {
-    const char *name = j->spec.axis[a].name;
-    const char *unit = cli_param_unit(name);
-    if (strcmp(name, "theta") == 0 || strcmp(name, "phi") == 0) unit = "rad";
-    if (strcmp(name, "torque") == 0) unit = "N*m";
-    if (unit == NULL) unit = "";
-    j->cols[n++] = (out_col){name, unit, 0};
+  j->nscols = sweep_columns(&j->spec, j->all, 0, j->scols);
+  j->nnpy = sweep_columns(&j->spec, j->all, 1, j->ncols_npy);
+  for (size_t i = 0; i < j->nscols; ++i) {
+    j->cols[i] = (out_col){j->scols[i].name, j->scols[i].unit, j->scols[i].kind == SWEEP_COL_FLAGS};
   }
-  if (j->all) {
-    for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) j->cols[n++] = cli_state_cols[i];
-  } else {
-    for (size_t i = 0; i < N_SHORT; ++i) j->cols[n++] = cli_state_cols[short_cols[i]];
-  }
-  j->ncols = n;
+  j->ncols = j->nscols;
 }
 
 static void progress(sweep_job *j) {
@@ -126,33 +131,47 @@ static void progress(sweep_job *j) {
   if (pct >= 100) fputc('\n', stderr);
 }
 
+static void tick(sweep_job *j) {
+  j->done += 1.0;
+  if (((long)j->done & 0xffff) == 0 || j->done >= j->total) progress(j);
+}
+
+/* Table and JSON (small grids): the generic writer, cell by cell. */
 static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
   sweep_job *j = ctx;
   out_cell state[CLI_STATE_NCOLS];
   out_cell cells[MAX_COLS];
   char flagbuf[512];
   cli_state_cells(st, state, flagbuf, sizeof flagbuf);
-  size_t n = 0;
-  for (size_t a = 0; a < j->spec.naxes; ++a) cells[n++] = (out_cell){vals[a], NULL};
-  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
-    /* no physical solution here: blank numbers, keep flags/flag_bits/feasible */
-    for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) {
-      if (i != 11 && i != 12 && i != 13) state[i].text = OUT_BLANK;
+  int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
+  for (size_t i = 0; i < j->nscols; ++i) {
+    const sweep_col *c = &j->scols[i];
+    if (c->kind == SWEEP_COL_AXIS) {
+      cells[i] = (out_cell){vals[c->arg], NULL};
+      continue;
     }
-  }
-  if (j->all) {
-    for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) cells[n++] = state[i];
-  } else {
-    for (size_t i = 0; i < N_SHORT; ++i) cells[n++] = state[short_cols[i]];
+    cells[i] = state[c->state];
+    if (invalid && c->kind == SWEEP_COL_REAL) {
+      cells[i].text = OUT_BLANK; /* no physical solution: blank, keep the flags */
+    }
   }
   if (out_row(&j->w, cells) != 0) {
     cli_error("sweep: internal error: a non-finite number");
     return -1;
   }
-  if (j->progress) {
-    j->done += 1.0;
-    if (((long)j->done & 0xffff) == 0 || j->done >= j->total) progress(j);
+  if (j->progress) tick(j);
+  return 0;
+}
+
+/* CSV and npy: the fast writer. */
+static int on_point(const double *vals, const sparky_state *st, void *ctx) {
+  sweep_job *j = ctx;
+  int rc = sweep_writer_point(&j->sw, vals, st);
+  if (rc != 0) {
+    if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
+    return rc;
   }
+  if (j->progress) tick(j);
   return 0;
 }
 
@@ -160,14 +179,28 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
   sweep_job *j = ctx;
   j->done = 0.0;
   j->last_pct = -1;
-  out_begin(&j->w, f, fmt, j->cols, j->ncols, 0);
   struct timespec t0, t1;
   mono_now(&t0);
-  if (sweep_run(&j->spec, on_cell, j) != 0) {
-    return -1;
-  }
-  if (out_end(&j->w) != 0) {
-    return CLI_DATA_WRITE_ERROR;
+  if (fmt == CLI_FMT_CSV || fmt == CLI_FMT_NPY) {
+    int npy = fmt == CLI_FMT_NPY;
+    char err[512];
+    if (sweep_writer_begin(&j->sw, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, npy ? j->ncols_npy : j->scols,
+                           npy ? j->nnpy : j->nscols, (unsigned long long)j->total, err, sizeof err) != 0) {
+      cli_error("%s", err);
+      return -1;
+    }
+    int rc = sweep_run(&j->spec, on_point, j);
+    if (rc == SWEEP_WRITE_ERROR) return CLI_DATA_WRITE_ERROR;
+    if (rc != 0) return -1;
+    if (sweep_writer_end(&j->sw) != 0) return CLI_DATA_WRITE_ERROR;
+  } else {
+    out_begin(&j->w, f, fmt, j->cols, j->ncols, 0);
+    if (sweep_run(&j->spec, on_cell, j) != 0) {
+      return -1;
+    }
+    if (out_end(&j->w) != 0) {
+      return CLI_DATA_WRITE_ERROR;
+    }
   }
   mono_now(&t1);
   if (j->c->verbose) {
@@ -288,12 +321,38 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   return 0;
 }
 
+/* --format npy is binary: never onto a terminal, whether stdout or a
+ * terminal device named by -o (checked before anything is computed). */
+static int npy_target_ok(const cli_common *c) {
+  int tty = 0;
+  const char *where = "standard output";
+  if (c->output == NULL) {
+    tty = isatty(STDOUT_FILENO);
+  } else {
+    struct stat sb;
+    if (stat(c->output, &sb) == 0 && S_ISCHR(sb.st_mode)) {
+      /* only opened to ask; O_NONBLOCK: a serial line must not wait for carrier */
+      int fd = open(c->output, O_WRONLY | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+      if (fd >= 0) {
+        tty = isatty(fd);
+        (void)close(fd); /* nothing was written: nothing to lose */
+      }
+      where = c->output;
+    }
+  }
+  if (tty) {
+    cli_error("sweep: --format npy is binary and %s is a terminal: give -o FILE or redirect the output", where);
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
 int cmd_sweep(int argc, char **argv) {
   sweep_opts o;
   memset(&o, 0, sizeof o);
   cli_common c;
   memset(&c, 0, sizeof c);
-  int rc = cli_common_parse(argc, argv, CLI_OPT_ALL, extras, on_opt, &o, &c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_ALL | CLI_OPT_NPY, extras, on_opt, &o, &c);
   if (rc != CLI_OK) {
     return rc;
   }
@@ -304,6 +363,13 @@ int cmd_sweep(int argc, char **argv) {
   if (o.naxes == 0) {
     cli_error("sweep: give at least one --vary NAME=START:STOP:N");
     return CLI_USAGE;
+  }
+  if (c.format == CLI_FMT_NPY) {
+    if (o.stats) {
+      cli_error("sweep: --stats writes one summary row: --format table, csv or json, not npy");
+      return CLI_USAGE;
+    }
+    if (npy_target_ok(&c) != CLI_OK) return CLI_USAGE;
   }
   static sweep_job j; /* large; one per process */
   memset(&j, 0, sizeof j);

@@ -441,8 +441,11 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
         c->format = CLI_FMT_CSV;
       } else if (strcmp(arg, "json") == 0) {
         c->format = CLI_FMT_JSON;
+      } else if (strcmp(arg, "npy") == 0 && (accept & CLI_OPT_NPY) != 0u) {
+        c->format = CLI_FMT_NPY;
       } else {
-        cli_error("%s: --format: '%s' is not table, csv or json", c->sub, arg);
+        cli_error("%s: --format: '%s' is not table, csv%s or json", c->sub, arg,
+                  (accept & CLI_OPT_NPY) != 0u ? ", npy" : "");
         return CLI_USAGE;
       }
       break;
@@ -516,9 +519,11 @@ void cli_print_common_help(FILE *f, unsigned accept) {
   if (accept & CLI_OPT_MODE) {
     fputs("  --mode M             push|lift-push|lift-pull contact strategy (default push)\n", f);
   }
-  fputs("Output:\n"
-        "  --format F           table|csv|json (default: table on a terminal, else csv)\n"
-        "  -o, --output FILE    write the data to FILE (whole or not at all; a device or\n"
+  fputs((accept & CLI_OPT_NPY) != 0u
+            ? "Output:\n  --format F           table|csv|json|npy (default: table on a terminal, else csv)\n"
+            : "Output:\n  --format F           table|csv|json (default: table on a terminal, else csv)\n",
+        f);
+  fputs("  -o, --output FILE    write the data to FILE (whole or not at all; a device or\n"
         "                       FIFO is written directly; a symlink's target is replaced)\n",
         f);
   if (accept & CLI_OPT_PLOT) {

@@ -4,7 +4,9 @@
  * files, eval, simulate (against the analytic answer), sweep, push-pull.
  */
 #include <check.h>
+#include <float.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -14,7 +16,7 @@
 #include "atomic.h"
 #include "cli.h"
 #include "eval_core.h"
-#include "fmt17.h"
+#include "fmt_shortest.h"
 #include "output.h"
 #include "paramfile.h"
 #include "parse.h"
@@ -425,43 +427,138 @@ START_TEST(output_table_units) {
 }
 END_TEST
 
-/* fmt17 writes exactly what printf("%.17g") writes: random bit patterns,
- * random integers scaled by powers of ten, values of every magnitude the
- * CLI prints, and edge cases. */
-START_TEST(fmt17_matches_printf) {
+/* Significant digits of a fmt_shortest text (sign, point, exponent,
+ * leading zeros and the zeros that only pad an integer left out). */
+static int sig_digits(const char *t) {
+  char d[64];
+  int n = 0;
+  for (const char *p = t; *p != '\0' && *p != 'e'; ++p) {
+    if (*p >= '0' && *p <= '9') d[n++] = *p;
+  }
+  int lo = 0;
+  while (lo < n - 1 && d[lo] == '0') ++lo;
+  while (n - 1 > lo && d[n - 1] == '0') --n;
+  return n - lo;
+}
+
+/* Fewest digits p for which printf's correctly rounded %.{p}g reads back. */
+static int min_printf_digits(double v) {
+  for (int p = 1; p <= 17; ++p) {
+    char b[64];
+    snprintf(b, sizeof b, "%.*g", p, v);
+    if (strtod(b, NULL) == v) return p;
+  }
+  return 17;
+}
+
+/* One value: reads back bit for bit, at most 24 characters, never more
+ * digits than the shortest %.{p}g that reads back.  Returns 1 when good. */
+static int shortest_ok(double v) {
+  char b[FMT_SHORTEST_BUF + 8];
+  memset(b, 'x', sizeof b);
+  size_t n = fmt_shortest(b, v);
+  if (n != strlen(b) || n > 24) {
+    fprintf(stderr, "fmt_shortest(%.17g): length %zu of '%s'\n", v, n, b);
+    return 0;
+  }
+  char *end = NULL;
+  double back = strtod(b, &end);
+  uint64_t x, y;
+  memcpy(&x, &v, sizeof x);
+  memcpy(&y, &back, sizeof y);
+  if (*end != '\0' || x != y) {
+    fprintf(stderr, "fmt_shortest(%.17g) = '%s' reads back as %.17g\n", v, b, back);
+    return 0;
+  }
+  if (v != 0.0 && sig_digits(b) > min_printf_digits(v)) {
+    fprintf(stderr, "fmt_shortest(%.17g) = '%s': %d digits, %%.%dg reads back\n", v, b, sig_digits(b),
+            min_printf_digits(v));
+    return 0;
+  }
+  return 1;
+}
+
+/* Every printed double parses back bit-identically: random bit patterns
+ * (every exponent, subnormals included), random integers scaled by powers
+ * of ten, values of the magnitudes the CLI prints, and the edge cases. */
+START_TEST(shortest_round_trip) {
   uint64_t s = 88172645463325252ull;
   long bad = 0;
-  for (long i = 0; i < 3000000; ++i) {
+  for (long i = 0; i < 600000; ++i) {
     s ^= s << 13;
     s ^= s >> 7;
     s ^= s << 17;
     double v;
-    switch (i % 3) {
+    switch (i % 4) {
     case 0: memcpy(&v, &s, sizeof v); break;
     case 1: v = (double)(int64_t)(s >> 20) * pow(10.0, (double)((int)(s % 40u) - 20)); break;
+    case 2: { /* subnormals */
+      uint64_t b = s & 0x800fffffffffffffull;
+      memcpy(&v, &b, sizeof v);
+      break;
+    }
     default: v = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * pow(10.0, (double)((int)(s % 16u) - 8)); break;
     }
-    char a[64], b[64];
-    snprintf(a, sizeof a, "%.17g", v);
-    size_t n = fmt17(b, v);
-    if (strcmp(a, b) != 0 || n != strlen(a)) {
-      if (bad < 5) fprintf(stderr, "fmt17: %s vs %s\n", a, b);
-      ++bad;
-    }
+    if (!isfinite(v)) continue;
+    if (!shortest_ok(v)) ++bad;
+    if (bad > 5) break;
   }
-  const double edge[] = {0.0, -0.0, 0.1, 0.5, 1.0, -1.0, 100.0, 1e-7, 9.9999999999999995e-08, 1e-5, 1e-4, 1e16,
-                         1e17, 1e21, 99999999999999999999.0, 0.30000000000000004, 5e-324, 1.7976931348623157e308,
-                         INFINITY, -INFINITY, NAN, 123456789.123456789, 2.5, 0.125, 1e15 + 0.5};
+  const double edge[] = {0.0, -0.0, 5e-324, -5e-324, 2.2250738585072009e-308, DBL_MIN, DBL_MAX, -DBL_MAX,
+                         1e-5, 1e-4, 9.9999999999999995e-08, 0.1, 0.3, 1.0 / 3.0, 2.0 / 3.0, 1e15, 1e16, 1e17,
+                         9007199254740993.0, 123456789012345678.0, 1e21, 1e22, 1e23, 1.7976931348623157e308,
+                         4.9406564584124654e-324, 1.5, -2.25e-310, 0.30000000000000004, 100.0, 1e300, 1e-300};
   for (size_t i = 0; i < sizeof edge / sizeof edge[0]; ++i) {
-    char a[64], b[64];
-    snprintf(a, sizeof a, "%.17g", edge[i]);
-    fmt17(b, edge[i]);
-    if (strcmp(a, b) != 0) {
-      fprintf(stderr, "fmt17: %s vs %s\n", a, b);
-      ++bad;
-    }
+    if (!shortest_ok(edge[i])) ++bad;
+  }
+  /* powers of two: the rounding interval is lopsided there */
+  for (int e = -1074; e <= 1023; ++e) {
+    if (!shortest_ok(ldexp(1.0, e))) ++bad;
   }
   ck_assert_int_eq(bad, 0);
+}
+END_TEST
+
+/* The layout: %g with precision 17, shortest digits. */
+START_TEST(shortest_layout) {
+  static const struct {
+    double v;
+    const char *text;
+  } cases[] = {{0.0, "0"},
+               {-0.0, "-0"},
+               {0.1, "0.1"},
+               {-0.9, "-0.9"},
+               {1.0, "1"},
+               {100000.0, "100000"},
+               {123456789012345.0, "123456789012345"},
+               {1e16, "10000000000000000"},
+               {1e17, "1e+17"},
+               {1.5e17, "1.5e+17"},
+               {0.0001, "0.0001"},
+               {0.00012345, "0.00012345"},
+               {1e-5, "1e-05"},
+               {1.2345e-5, "1.2345e-05"},
+               {5e-324, "5e-324"},
+               {1.7976931348623157e308, "1.7976931348623157e+308"},
+               {1.0 / 3.0, "0.3333333333333333"},
+               {268.0, "268"},
+               {-1.1750227764098182, "-1.1750227764098182"},
+               {INFINITY, "inf"},
+               {-INFINITY, "-inf"}};
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+    char b[FMT_SHORTEST_BUF];
+    size_t n = fmt_shortest(b, cases[i].v);
+    ck_assert_msg(strcmp(b, cases[i].text) == 0 && n == strlen(cases[i].text), "%.17g: '%s', want '%s'",
+                  cases[i].v, b, cases[i].text);
+  }
+  char b[FMT_SHORTEST_BUF];
+  fmt_shortest(b, NAN);
+  ck_assert(strstr(b, "nan") != NULL);
+  /* out_format_double: the same, and a short buffer is cut, not overrun */
+  char small[4];
+  out_format_double(small, sizeof small, 0.125);
+  ck_assert_str_eq(small, "0.1");
+  out_format_double(b, sizeof b, 0.125);
+  ck_assert_str_eq(b, "0.125");
 }
 END_TEST
 
@@ -988,6 +1085,402 @@ START_TEST(sweep_limits) {
 }
 END_TEST
 
+/* ------------------------------------------------------ sweep writers */
+
+static void grid_spec(sweep_spec *s, const char *a0, const char *a1) {
+  memset(s, 0, sizeof *s);
+  s->p = default_params();
+  s->in = (sparky_input){1.0, 0.1, 10.0};
+  s->dir = SPARKY_DIR_FORWARD;
+  char err[512];
+  ck_assert_int_eq(cli_parse_range(a0, &s->axis[0], err, sizeof err), 0);
+  s->naxes = 1;
+  if (a1 != NULL) {
+    ck_assert_int_eq(cli_parse_range(a1, &s->axis[1], err, sizeof err), 0);
+    s->naxes = 2;
+  }
+  ck_assert_msg(sweep_check(s, err, sizeof err) == 0, "%s", err);
+}
+
+/* The generic writer's rows of the same grid, cell by cell from
+ * cli_state_cells (the path eval uses), as the reference. */
+typedef struct generic_ref {
+  out_writer w;
+  const sweep_col *cols;
+  size_t ncols;
+} generic_ref;
+
+static int generic_cell(const double *vals, const sparky_state *st, void *ctx) {
+  generic_ref *g = ctx;
+  out_cell state[CLI_STATE_NCOLS], cells[SWEEP_MAX_COLS];
+  char flagbuf[512];
+  cli_state_cells(st, state, flagbuf, sizeof flagbuf);
+  for (size_t i = 0; i < g->ncols; ++i) {
+    if (g->cols[i].kind == SWEEP_COL_AXIS) {
+      cells[i] = (out_cell){vals[g->cols[i].arg], NULL};
+      continue;
+    }
+    size_t k = 0; /* by name: independent of sweep_col.state */
+    while (strcmp(cli_state_cols[k].name, g->cols[i].name) != 0) ++k;
+    ck_assert_uint_eq(g->cols[i].state, k);
+    cells[i] = state[k];
+    if ((st->flags & SPARKY_FLAGS_INVALID) != 0u && g->cols[i].kind == SWEEP_COL_REAL) cells[i].text = OUT_BLANK;
+  }
+  return out_row(&g->w, cells);
+}
+
+static int writer_cell(const double *vals, const sparky_state *st, void *ctx) {
+  return sweep_writer_point(ctx, vals, st);
+}
+
+static sweep_writer the_writer; /* 256 KiB buffer: not on the stack */
+
+/* The fast CSV writer gives byte for byte the generic writer's text, for
+ * the short and the full column sets, valid and invalid points (theta
+ * from 0: singular), one and two axes, an axis over a parameter; the
+ * output is larger than the buffer, so flushing in blocks is covered. */
+START_TEST(sweep_csv_matches_generic) {
+  static const char *const axes[][2] = {{"theta=0:1.4:40", "torque=-30:40:50"},
+                                        {"torque=-30:40:33", "theta=0:1.4:25"},
+                                        {"phi=-0.6:0.6:301", NULL},
+                                        {"mu3=0:0.8:17", "theta=0.05:1.5:19"}};
+  for (size_t g = 0; g < sizeof axes / sizeof axes[0]; ++g) {
+    for (int all = 0; all <= 1; ++all) {
+      sweep_spec s;
+      grid_spec(&s, axes[g][0], axes[g][1]);
+      sweep_col cols[SWEEP_MAX_COLS];
+      size_t n = sweep_columns(&s, all, 0, cols);
+      ck_assert_uint_eq(n, s.naxes + (all ? CLI_STATE_NCOLS : 9u));
+      out_col ocols[SWEEP_MAX_COLS];
+      for (size_t i = 0; i < n; ++i) ocols[i] = (out_col){cols[i].name, cols[i].unit, cols[i].kind == SWEEP_COL_FLAGS};
+      char *gbuf = NULL, *fbuf = NULL;
+      size_t glen = 0, flen = 0;
+      FILE *gf = open_memstream(&gbuf, &glen);
+      FILE *ff = open_memstream(&fbuf, &flen);
+      generic_ref ref = {.cols = cols, .ncols = n};
+      out_begin(&ref.w, gf, CLI_FMT_CSV, ocols, n, 0);
+      ck_assert_int_eq(sweep_run(&s, generic_cell, &ref), 0);
+      ck_assert_int_eq(out_end(&ref.w), 0);
+      char err[256];
+      ck_assert_int_eq(sweep_writer_begin(&the_writer, ff, SWEEP_ENC_CSV, cols, n,
+                                          (unsigned long long)sweep_points(&s), err, sizeof err),
+                       0);
+      ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
+      ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
+      fclose(gf);
+      fclose(ff);
+      ck_assert_msg(glen == flen && memcmp(gbuf, fbuf, glen) == 0, "grid %zu all=%d: %zu vs %zu bytes", g, all,
+                    glen, flen);
+      if (g == 0) {
+        ck_assert(strstr(fbuf, "geometry") != NULL); /* invalid points present */
+        ck_assert(strstr(fbuf, ",,") != NULL);        /* and blank */
+        ck_assert(strstr(fbuf, "nan") == NULL);
+      }
+      if (g == 0 && all) ck_assert(flen > SWEEP_BUF_BYTES); /* several blocks */
+      free(gbuf);
+      free(fbuf);
+    }
+  }
+}
+END_TEST
+
+/* Columns: the short set's order and names, npy without the text column. */
+START_TEST(sweep_column_sets) {
+  sweep_spec s;
+  grid_spec(&s, "theta=0.2:1.4:3", "torque=0:40:3");
+  sweep_col cols[SWEEP_MAX_COLS];
+  size_t n = sweep_columns(&s, 0, 0, cols);
+  const char *want[] = {"theta", "torque", "a", "F_Lx", "F_Ly", "F_Ox", "F_Oy", "x_p", "feasible", "flag_bits",
+                        "flags"};
+  ck_assert_uint_eq(n, 11);
+  for (size_t i = 0; i < n; ++i) ck_assert_str_eq(cols[i].name, want[i]);
+  ck_assert_str_eq(cols[0].unit, "rad");
+  ck_assert_str_eq(cols[1].unit, "N*m");
+  n = sweep_columns(&s, 0, 1, cols);
+  ck_assert_uint_eq(n, 10);
+  ck_assert_str_eq(cols[9].name, "flag_bits");
+  n = sweep_columns(&s, 1, 1, cols);
+  ck_assert_uint_eq(n, 2 + CLI_STATE_NCOLS - 1);
+  for (size_t i = 0; i < n; ++i) ck_assert_int_ne(cols[i].kind, SWEEP_COL_FLAGS);
+}
+END_TEST
+
+/* The npy header: magic, version 1.0, little-endian length, the dict,
+ * spaces, '\n', data aligned to 64 bytes; bad names and overflows refused. */
+START_TEST(npy_header_layout) {
+  const out_npy_field f[3] = {{"theta", OUT_NPY_F8}, {"flag_bits", OUT_NPY_U4}, {"feasible", OUT_NPY_U1}};
+  char buf[1024], err[256];
+  size_t h = out_npy_header(buf, sizeof buf, f, 3, 1234567ull, err, sizeof err);
+  ck_assert_uint_eq(h % 64, 0);
+  ck_assert_uint_gt(h, 10);
+  ck_assert(memcmp(buf, "\x93NUMPY\x01\x00", 8) == 0);
+  size_t hlen = (size_t)(unsigned char)buf[8] | (size_t)(unsigned char)buf[9] << 8;
+  ck_assert_uint_eq(hlen + 10, h);
+  ck_assert_int_eq(buf[h - 1], '\n');
+  const char *dict = "{'descr': [('theta', '<f8'), ('flag_bits', '<u4'), ('feasible', '|u1')], "
+                     "'fortran_order': False, 'shape': (1234567,), }";
+  ck_assert(memcmp(buf + 10, dict, strlen(dict)) == 0);
+  for (size_t i = 10 + strlen(dict); i < h - 1; ++i) ck_assert_int_eq(buf[i], ' ');
+  ck_assert_uint_eq(out_npy_size(OUT_NPY_F8) + out_npy_size(OUT_NPY_U4) + out_npy_size(OUT_NPY_U1), 13);
+  /* names numpy could not take as written */
+  const out_npy_field bad[1] = {{"it's", OUT_NPY_F8}};
+  ck_assert_uint_eq(out_npy_header(buf, sizeof buf, bad, 1, 1, err, sizeof err), 0);
+  ck_assert(strstr(err, "it's") != NULL);
+  const out_npy_field empty[1] = {{"", OUT_NPY_F8}};
+  ck_assert_uint_eq(out_npy_header(buf, sizeof buf, empty, 1, 1, err, sizeof err), 0);
+  /* too small a buffer, and a header beyond version 1.0's 65535 bytes */
+  ck_assert_uint_eq(out_npy_header(buf, 64, f, 3, 1, err, sizeof err), 0);
+  static out_npy_field many[3000];
+  static char big[200000];
+  for (size_t i = 0; i < 3000; ++i) many[i] = (out_npy_field){"a_rather_long_field_name", OUT_NPY_F8};
+  ck_assert_uint_eq(out_npy_header(big, sizeof big, many, 3000, 1, err, sizeof err), 0);
+  ck_assert(strstr(err, "does not fit") != NULL);
+}
+END_TEST
+
+static uint32_t get_u32(const unsigned char *p) {
+  uint32_t v;
+  memcpy(&v, p, sizeof v);
+  return v;
+}
+
+/* Where the test puts an axis value (independent of sweep_core's own). */
+static void set_axis(sparky_params *p, sparky_input *in, const char *name, double v) {
+  if (strcmp(name, "theta") == 0) {
+    in->theta_rad = v;
+  } else if (strcmp(name, "phi") == 0) {
+    in->phi_rad = v;
+  } else if (strcmp(name, "torque") == 0) {
+    in->torque_Nm = v;
+  } else {
+    sparky_real *f = cli_param_field(p, name);
+    ck_assert_ptr_nonnull(f);
+    *f = v;
+  }
+}
+
+/* The npy records: for every point, the axes, each result field (NaN at
+ * points with no physical solution), flag_bits and feasible, at the
+ * offsets the header's descr says (packed), in grid order, equal bit for
+ * bit to the library's at that point, for every way sweep_run walks a
+ * grid: torque inner (one linearisation per row: sparky_forward exactly),
+ * torque alone (one for the grid), torque outer, inputs only, a parameter
+ * outer or inner (sparky_model_forward at each point). */
+START_TEST(npy_records_match_library) {
+  static const char *const axes[][2] = {{"theta=0:1.4:37", "torque=-30:40:41"}, {"torque=-30:40:9", "theta=0:1.4:11"},
+                                        {"torque=-300:400:57", NULL},           {"phi=-0.6:0.6:13", "theta=0:1.5:7"},
+                                        {"mu3=0:0.8:9", "torque=-30:40:8"},     {"theta=0.1:1.5:6", "M=5:60:7"}};
+  for (size_t g = 0; g < sizeof axes / sizeof axes[0]; ++g) {
+    for (int all = 0; all <= 1; ++all) {
+      sweep_spec s;
+      grid_spec(&s, axes[g][0], axes[g][1]);
+      sweep_col cols[SWEEP_MAX_COLS];
+      size_t n = sweep_columns(&s, all, 1, cols);
+      char *buf = NULL;
+      size_t len = 0;
+      FILE *f = open_memstream(&buf, &len);
+      char err[256];
+      unsigned long long pts = (unsigned long long)sweep_points(&s);
+      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, SWEEP_ENC_NPY, cols, n, pts, err, sizeof err), 0);
+      ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
+      ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
+      fclose(f);
+      size_t h = (size_t)(unsigned char)buf[8] + ((size_t)(unsigned char)buf[9] << 8) + 10;
+      size_t rec = 0;
+      for (size_t i = 0; i < n; ++i) {
+        rec += cols[i].kind == SWEEP_COL_FLAG_BITS ? 4 : cols[i].kind == SWEEP_COL_FEASIBLE ? 1 : 8;
+      }
+      ck_assert_uint_eq(rec, s.naxes * 8 + (all ? 21 * 8 + 4 + 1 : 6 * 8 + 4 + 1));
+      ck_assert_uint_eq(len, h + pts * rec);
+      long invalid = 0, k = 0;
+      long n1 = s.naxes > 1 ? s.axis[1].n : 1;
+      for (long i = 0; i < s.axis[0].n; ++i) {
+        for (long j = 0; j < n1; ++j, ++k) {
+          sparky_params p = s.p;
+          sparky_input in = s.in;
+          double v0 = cli_range_value(&s.axis[0], i), v1 = s.naxes > 1 ? cli_range_value(&s.axis[1], j) : 0.0;
+          set_axis(&p, &in, s.axis[0].name, v0);
+          if (s.naxes > 1) set_axis(&p, &in, s.axis[1].name, v1);
+          sparky_state st;
+          /* torque innermost: sparky_forward() exactly; else the model's
+           * direct evaluation, itself within rounding of sparky_forward() */
+          uint32_t flags;
+          const char *inner = s.axis[s.naxes - 1].name;
+          if (strcmp(inner, "torque") == 0) {
+            flags = sparky_forward(&p, &in, s.dir, s.mode, &st);
+          } else {
+            sparky_model mdl;
+            ck_assert_uint_eq(sparky_model_init(&mdl, &p), 0);
+            flags = sparky_model_forward(&mdl, &in, s.dir, s.mode, &st);
+            sparky_state ref;
+            uint32_t rf = sparky_forward(&p, &in, s.dir, s.mode, &ref);
+            ck_assert_uint_eq(rf & SPARKY_FLAGS_INVALID, flags & SPARKY_FLAGS_INVALID);
+            double scale = fabs(ref.F_Wy_N) + fabs(ref.F_Oy_N) + fabs(ref.N_y_N) + 1.0;
+            ck_assert_msg((rf & SPARKY_FLAGS_INVALID) != 0u || fabs(st.a_mps2 - ref.a_mps2) <= 1e-9 * scale,
+                          "model_forward a %.17g vs sparky_forward %.17g", st.a_mps2, ref.a_mps2);
+          }
+          int bad = (flags & SPARKY_FLAGS_INVALID) != 0u;
+          invalid += bad;
+          const unsigned char *r = (const unsigned char *)buf + h + (size_t)k * rec;
+          out_cell cells[CLI_STATE_NCOLS];
+          char fb[256];
+          cli_state_cells(&st, cells, fb, sizeof fb);
+          for (size_t c = 0; c < n; ++c) {
+            if (cols[c].kind == SWEEP_COL_FLAG_BITS) {
+              ck_assert_msg(get_u32(r) == flags, "grid %zu point %ld: flags %u vs %u", g, k, get_u32(r), flags);
+              r += 4;
+              continue;
+            }
+            if (cols[c].kind == SWEEP_COL_FEASIBLE) {
+              ck_assert_uint_eq(*r, flags == 0u ? 1u : 0u);
+              r += 1;
+              continue;
+            }
+            double v;
+            memcpy(&v, r, 8);
+            r += 8;
+            if (cols[c].kind == SWEEP_COL_AXIS) {
+              ck_assert(v == (c == 0 ? v0 : v1));
+              continue;
+            }
+            size_t q = 0;
+            while (strcmp(cli_state_cols[q].name, cols[c].name) != 0) ++q;
+            if (bad) {
+              ck_assert_msg(isnan(v), "%s at an invalid point: %g", cols[c].name, v);
+            } else {
+              ck_assert_msg(memcmp(&v, &cells[q].num, 8) == 0, "grid %zu point %ld %s: %.17g vs %.17g", g, k,
+                            cols[c].name, v, cells[q].num);
+            }
+          }
+        }
+      }
+      if (g == 0) {
+        ck_assert_int_gt(invalid, 0);
+        ck_assert_int_lt(invalid, k);
+      }
+      free(buf);
+    }
+  }
+}
+END_TEST
+
+/* A column list of another order (the column-by-column npy writer): the
+ * same bytes as the fixed ones would put there. */
+START_TEST(npy_other_column_order) {
+  sweep_spec s;
+  grid_spec(&s, "theta=0:1.4:15", "torque=-30:40:4");
+  sweep_col all[SWEEP_MAX_COLS];
+  size_t na = sweep_columns(&s, 1, 1, all);
+  /* torque, x_p, flag_bits, theta, a, feasible, margin_slip */
+  const char *want[] = {"torque", "x_p", "flag_bits", "theta", "a", "feasible", "margin_slip"};
+  sweep_col cols[7];
+  for (size_t i = 0; i < 7; ++i) {
+    size_t k = 0;
+    while (k < na && strcmp(all[k].name, want[i]) != 0) ++k;
+    ck_assert_uint_lt(k, na);
+    cols[i] = all[k];
+  }
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  char err[256];
+  ck_assert_int_eq(sweep_writer_begin(&the_writer, f, SWEEP_ENC_NPY, cols, 7, 60, err, sizeof err), 0);
+  ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
+  ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
+  fclose(f);
+  size_t h = (size_t)(unsigned char)buf[8] + ((size_t)(unsigned char)buf[9] << 8) + 10;
+  const size_t rec = 8 + 8 + 4 + 8 + 8 + 1 + 8;
+  ck_assert_uint_eq(len, h + 60 * rec);
+  long k = 0, invalid = 0;
+  for (long i = 0; i < 15; ++i) {
+    for (long j = 0; j < 4; ++j, ++k) {
+      sparky_input in = s.in;
+      in.theta_rad = cli_range_value(&s.axis[0], i);
+      in.torque_Nm = cli_range_value(&s.axis[1], j);
+      sparky_state st;
+      uint32_t fl = sparky_forward(&s.p, &in, s.dir, s.mode, &st);
+      int bad = (fl & SPARKY_FLAGS_INVALID) != 0u;
+      invalid += bad;
+      const unsigned char *r = (const unsigned char *)buf + h + (size_t)k * rec;
+      double d[5];
+      memcpy(&d[0], r, 8);
+      memcpy(&d[1], r + 8, 8);
+      memcpy(&d[2], r + 20, 8);
+      memcpy(&d[3], r + 28, 8);
+      memcpy(&d[4], r + 37, 8);
+      ck_assert(d[0] == in.torque_Nm && d[2] == in.theta_rad);
+      ck_assert_uint_eq(get_u32(r + 16), fl);
+      ck_assert_uint_eq(r[36], fl == 0u);
+      if (bad) {
+        ck_assert(isnan(d[1]) && isnan(d[3]) && isnan(d[4]));
+      } else {
+        ck_assert(d[1] == st.x_p_m && d[3] == st.a_mps2 && d[4] == st.margins.slip_N);
+      }
+    }
+  }
+  ck_assert_int_gt(invalid, 0);
+  free(buf);
+}
+END_TEST
+
+/* A non-finite result at a valid point is an internal error and writes
+ * nothing; fewer points than announced fail the npy file; a failing stream
+ * is reported. */
+START_TEST(sweep_writer_errors) {
+  sweep_spec s;
+  grid_spec(&s, "theta=0.2:1.4:3", NULL);
+  sweep_col cols[SWEEP_MAX_COLS];
+  char err[256];
+  const double vals[2] = {1.0, 0.0};
+  sparky_state st;
+  sparky_forward(&s.p, &s.in, s.dir, s.mode, &st);
+  for (int npy = 0; npy <= 1; ++npy) {
+    size_t n = sweep_columns(&s, 1, npy, cols);
+    char *buf = NULL;
+    size_t len = 0;
+    FILE *f = open_memstream(&buf, &len);
+    ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols, n, 2, err,
+                                        sizeof err),
+                     0);
+    size_t before = the_writer.used;
+    sparky_state bad = st;
+    bad.flags = 0u;
+    bad.margins.slip_N = (sparky_real)INFINITY;
+    ck_assert_int_eq(sweep_writer_point(&the_writer, vals, &bad), -1);
+    ck_assert_uint_eq(the_writer.used, before);
+    bad.margins.slip_N = st.margins.slip_N;
+    bad.F_Ox_N = (sparky_real)NAN;
+    ck_assert_int_eq(sweep_writer_point(&the_writer, vals, &bad), -1);
+    bad.flags = SPARKY_FLAG_GEOMETRY; /* no physical solution: NaN is not looked at */
+    ck_assert_int_eq(sweep_writer_point(&the_writer, vals, &bad), 0);
+    int rc = sweep_writer_end(&the_writer); /* 1 of 2 announced points */
+    fclose(f);
+    if (npy) {
+      ck_assert_int_eq(rc, -1);
+    } else {
+      ck_assert_int_eq(rc, 0);
+      ck_assert(strstr(buf, "nan") == NULL && strstr(buf, "inf") == NULL);
+    }
+    free(buf);
+  }
+  /* the text column has no place in npy */
+  size_t n = sweep_columns(&s, 0, 0, cols);
+  ck_assert_int_eq(sweep_writer_begin(&the_writer, stdout, SWEEP_ENC_NPY, cols, n, 3, err, sizeof err), -1);
+  ck_assert(strstr(err, "flags") != NULL);
+  /* a full device: the failing block write is reported */
+  FILE *full = fopen("/dev/full", "w");
+  if (full != NULL) {
+    grid_spec(&s, "theta=0.2:1.4:20000", NULL);
+    n = sweep_columns(&s, 1, 1, cols);
+    ck_assert_int_eq(sweep_writer_begin(&the_writer, full, SWEEP_ENC_NPY, cols, n, 20000, err, sizeof err), 0);
+    int rc = sweep_run(&s, writer_cell, &the_writer);
+    if (rc == 0) rc = sweep_writer_end(&the_writer);
+    ck_assert_int_ne(rc, 0);
+    fclose(full);
+  }
+}
+END_TEST
+
 /* ------------------------------------------------------------- push-pull */
 
 START_TEST(push_pull_best_is_grid_max) {
@@ -1052,7 +1545,8 @@ static Suite *suite(void) {
   tcase_add_test(t, output_csv_roundtrip);
   tcase_add_test(t, output_json);
   tcase_add_test(t, output_table_units);
-  tcase_add_test(t, fmt17_matches_printf);
+  tcase_add_test(t, shortest_round_trip);
+  tcase_add_test(t, shortest_layout);
   tcase_add_test(t, atomic_commit_abort);
   tcase_add_test(t, atomic_cleanup_pending);
   tcase_add_test(t, atomic_targets);
@@ -1080,6 +1574,12 @@ static Suite *suite(void) {
   tcase_add_test(t, sweep_grid);
   tcase_add_test(t, sweep_params_axis);
   tcase_add_test(t, sweep_limits);
+  tcase_add_test(t, sweep_csv_matches_generic);
+  tcase_add_test(t, sweep_column_sets);
+  tcase_add_test(t, npy_header_layout);
+  tcase_add_test(t, npy_records_match_library);
+  tcase_add_test(t, sweep_writer_errors);
+  tcase_add_test(t, npy_other_column_order);
   tcase_add_test(t, push_pull_best_is_grid_max);
   suite_add_tcase(s, t);
   return s;

@@ -4,7 +4,8 @@
 #   make check-cli-unit   Check suite (parsers, output, atomic files, eval,
 #                         simulate vs the analytic answer, sweep, push-pull)
 #   make check-cli-e2e    tests/cli/e2e.py against $(BIN)/sparky-dyn (golden CSVs,
-#                         analytic simulate, every bad-input class, gnuplot PNG)
+#                         analytic simulate, every bad-input class, gnuplot PNG,
+#                         sweep --format npy read back by numpy: python3-numpy)
 #   make golden-cli       regenerate data/golden/*.csv (review the diff!)
 
 CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
@@ -31,4 +32,4 @@ golden-cli: $(BIN)/sparky-dyn
 	python3 tests/cli/e2e.py --regenerate $(BIN)/sparky-dyn
 
 CHECK_TARGETS += check-cli-unit check-cli-e2e
-DEB_PACKAGES += check python3
+DEB_PACKAGES += check python3 python3-numpy

@@ -13,14 +13,19 @@ from any directory and after `make install`.  Ends with `N passed, N failed`.
 --regenerate rewrites the golden files from the current binary (review the
 diff before committing: a change means the numbers changed).
 """
+import ast
 import csv
 import io
 import json
 import math
 import os
+import pty
 import re
+import resource
 import shutil
+import signal
 import stat
+import struct
 import subprocess
 import sys
 import tempfile
@@ -155,11 +160,18 @@ def test_eval_output():
     row = dict(zip(*read_csv_text(out)))
     check(rc == 0 and "tip_front" in row["flags"] and "|" in row["flags"] and int(row["flag_bits"]) != 0
           and row["feasible"] == "0", "eval: violated constraints are flagged, exit 0")
-    # numbers read back exactly: every value round-trips through %.17g
+    # numbers are the shortest that read back: as many significant digits as
+    # Python's repr (itself the shortest round trip), for every number cell
     rc, out, err = run(["eval", "--format", "csv"])
     row = read_csv_text(out)[1]
-    ok = all(repr(float(v)) == repr(float(repr(float(v)))) for v in row if v.replace(".", "").replace("-", "").replace("e", "").replace("+", "").isdigit())
-    check(ok, "eval: numbers read back")
+
+    def sig(t):
+        m = t.lstrip("-").split("e")[0].replace(".", "").lstrip("0")
+        return len(m.rstrip("0")) if m else 0
+    nums = [v for v in row if re.fullmatch(r"-?[0-9.]+(e[-+][0-9]+)?", v)]
+    ok = len(nums) > 20 and all(sig(v) == sig(repr(float(v))) for v in nums)
+    check(ok, "eval: numbers are the shortest that read back (%s)"
+          % [(v, repr(float(v))) for v in nums if sig(v) != sig(repr(float(v)))][:3])
     # --set changes the result, the default file is found from any directory
     rc1, out1, _ = run(["eval", "--set", "M=30", "--format", "csv"])
     rc2, out2, _ = run(["eval", "--format", "csv"], cwd="/")
@@ -646,6 +658,218 @@ def test_review_fixes(d):
           "--verbose names the parameter file (%r)" % err.strip())
 
 
+def run_bytes(args, cwd=ROOT, timeout=120, **kw):
+    """run() with stdout as bytes (binary output)."""
+    e = dict(os.environ)
+    e.pop("SPARKY_DYN_PARAMS", None)
+    p = subprocess.run([BIN] + args, cwd=cwd, env=e, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                       timeout=timeout, **kw)
+    return p.returncode, p.stdout, p.stderr.decode("utf-8", "replace")
+
+
+NPY_TYPES = {"<f8": ("<d", 8), "<u4": ("<I", 4), "|u1": ("<B", 1)}
+
+
+def parse_npy(data):
+    """The .npy file by the format's own rules (no numpy): version 1.0, the
+    header dict, 64-byte alignment, packed little-endian records.  Returns
+    (names, types, rows) or raises ValueError."""
+    if data[:8] != b"\x93NUMPY\x01\x00":
+        raise ValueError("magic/version %r" % data[:8])
+    hlen = struct.unpack("<H", data[8:10])[0]
+    start = 10 + hlen
+    if start % 64 != 0:
+        raise ValueError("data start %d not 64-byte aligned" % start)
+    header = data[10:start].decode("latin1")
+    if not header.endswith("\n"):
+        raise ValueError("header not newline-terminated")
+    d = ast.literal_eval(header)
+    if d["fortran_order"] is not False or len(d["shape"]) != 1:
+        raise ValueError("header %r" % d)
+    names = [n for n, _ in d["descr"]]
+    types = [t for _, t in d["descr"]]
+    fmt = "<" + "".join(NPY_TYPES[t][0][1:] for t in types)
+    rec = struct.calcsize(fmt)
+    if rec != sum(NPY_TYPES[t][1] for t in types):
+        raise ValueError("record size")
+    n = d["shape"][0]
+    if len(data) != start + n * rec:
+        raise ValueError("%d bytes, want %d + %d x %d" % (len(data), start, n, rec))
+    rows = [struct.unpack_from(fmt, data, start + i * rec) for i in range(n)]
+    return names, types, rows
+
+
+def numpy_python():
+    """An interpreter with numpy: this one, else Debian's (make deps installs
+    python3-numpy), else None."""
+    for exe in (sys.executable, "/usr/bin/python3"):
+        if os.path.exists(exe) and subprocess.run([exe, "-c", "import numpy"], capture_output=True).returncode == 0:
+            return exe
+    return None
+
+
+NUMPY_CHECK = r"""
+import csv, math, sys
+import numpy as np
+a = np.load(sys.argv[1])
+rows = list(csv.reader(open(sys.argv[2])))
+head, body = rows[0], rows[1:]
+assert a.shape == (len(body),), a.shape
+names = [h for h in head if h != "flags"]
+assert list(a.dtype.names) == names, (a.dtype.names, names)
+assert a.dtype["flag_bits"] == np.dtype("<u4") and a.dtype["feasible"] == np.dtype("u1")
+assert a.dtype["a"] == np.dtype("<f8")
+bad = 0
+for i, r in enumerate(body):
+    for n in names:
+        t = r[head.index(n)]
+        v = a[n][i]
+        if t == "":
+            ok = math.isnan(v)
+        else:
+            ok = float(t) == float(v)
+        bad += not ok
+invalid = (a["flag_bits"] & 0x1f00) != 0
+assert np.isnan(a["a"][invalid]).all() and not np.isnan(a["a"][~invalid]).any()
+assert (a["feasible"] == (a["flag_bits"] == 0)).all()
+print("numpy ok", a.shape[0], int(invalid.sum()), bad)
+"""
+
+
+def test_npy(d):
+    """sweep --format npy: the file by the format's rules, the same numbers
+    as the CSV (bit for bit), numpy.load, and every error case."""
+    t = os.path.join(d, "npy")
+    os.mkdir(t)
+    grid = ["sweep", "--vary", "theta=0:1.4:23", "--vary", "torque=-30:40:17"]
+    for cols in ([], ["--all-columns"]):
+        tag = "npy" + (" --all-columns" if cols else "")
+        npy, csvp = os.path.join(t, "g.npy"), os.path.join(t, "g.csv")
+        rc, out, err = run(grid + cols + ["--format", "npy", "-o", npy])
+        check(rc == 0 and out == "" and err == "", "%s -o FILE: exit %d %r" % (tag, rc, err.strip()))
+        rc2, _, err2 = run(grid + cols + ["--format", "csv", "-o", csvp])
+        check(rc2 == 0, "%s: the CSV of the same grid" % tag)
+        if rc != 0 or rc2 != 0:
+            continue
+        with open(npy, "rb") as f:
+            data = f.read()
+        try:
+            names, types, rows = parse_npy(data)
+        except (ValueError, KeyError, SyntaxError) as e:
+            check(False, "%s: not a valid .npy file: %s" % (tag, e))
+            continue
+        table = read_csv_text(read(csvp))
+        head, body = table[0], table[1:]
+        check(names == [h for h in head if h != "flags"], "%s: fields are the CSV columns less flags: %s"
+              % (tag, names))
+        want_t = ["<u4" if n == "flag_bits" else "|u1" if n == "feasible" else "<f8" for n in names]
+        check(types == want_t, "%s: f8 fields, flag_bits <u4, feasible |u1" % tag)
+        check(len(rows) == len(body) == 23 * 17, "%s: shape (N,) = every grid point (%d)" % (tag, len(rows)))
+        bad, nan_seen, invalid = 0, 0, 0
+        for r, c in zip(rows, body):
+            bits = r[names.index("flag_bits")]
+            is_invalid = (bits & 0x1f00) != 0
+            invalid += is_invalid
+            for k, n in enumerate(names):
+                txt = c[head.index(n)]
+                v = r[k]
+                if txt == "":
+                    ok = is_invalid and isinstance(v, float) and math.isnan(v)
+                    nan_seen += 1
+                else:
+                    ok = not (isinstance(v, float) and math.isnan(v)) and float(txt) == v
+                    ok = ok and struct.pack("<d", float(txt)) == struct.pack("<d", float(v))
+                bad += not ok
+        check(bad == 0 and nan_seen > 0 and 0 < invalid < len(rows),
+              "%s: every field equals the CSV's bit for bit, NaN exactly where CSV is blank (%d bad, %d invalid)"
+              % (tag, bad, invalid))
+        # the same bytes on stdout as in the file
+        rc, outb, err = run_bytes(grid + cols + ["--format", "npy"])
+        check(rc == 0 and outb == data, "%s to stdout (a pipe): the same bytes as -o" % tag)
+        py = numpy_python()
+        if check(py is not None, "numpy available (make deps installs python3-numpy)"):
+            p = subprocess.run([py, "-c", NUMPY_CHECK, npy, csvp], capture_output=True, text=True)
+            check(p.returncode == 0 and p.stdout.startswith("numpy ok") and p.stdout.split()[-1] == "0",
+                  "%s: numpy.load gives the record array of the CSV (%s%s)"
+                  % (tag, p.stdout.strip(), p.stderr.strip()[-300:]))
+    # one axis, a parameter axis; with --plot (the plot reads a CSV copy)
+    npy1, png = os.path.join(t, "m.npy"), os.path.join(t, "m.png")
+    rc, out, err = run(["sweep", "--vary", "M=5:60:12", "--format", "npy", "-o", npy1, "--plot", png])
+    ok = rc == 0 and png_ok(png)[0]
+    if ok:
+        names, types, rows = parse_npy(open(npy1, "rb").read())
+        ok = names[0] == "M" and len(rows) == 12 and rows[0][0] == 5.0 and rows[-1][0] == 60.0
+    check(ok and no_leftovers(t, "m.png.") and not os.path.exists(png + ".data.csv"),
+          "npy over a parameter with --plot: file, PNG, no leftovers (%d %r)" % (rc, err.strip()))
+    # errors: a terminal on stdout or as -o (exit 2, nothing computed)
+    master, slave = pty.openpty()
+    try:
+        p = subprocess.run([BIN] + grid + ["--format", "npy"], cwd=ROOT, stdout=slave, stderr=subprocess.PIPE,
+                           text=True, timeout=20)
+        check(p.returncode == 2 and "npy" in p.stderr and "terminal" in p.stderr and "-o FILE" in p.stderr
+              and len(p.stderr.strip().split("\n")) == 1,
+              "npy to a terminal on stdout: exit 2, one clear line (%d %r)" % (p.returncode, p.stderr.strip()))
+        os.set_blocking(master, False)
+        try:
+            leaked = os.read(master, 4096)
+        except (BlockingIOError, OSError):
+            leaked = b""
+        check(leaked == b"", "npy to a terminal: no bytes reached it")
+        tty = os.ttyname(slave)
+        usage_case(grid + ["--format", "npy", "-o", tty], ["terminal", tty], "npy -o a terminal device")
+    finally:
+        os.close(master)
+        os.close(slave)
+    # not for --stats, not for other subcommands; csv/json untouched
+    usage_case(grid + ["--stats", "--format", "npy", "-o", os.path.join(t, "s.npy")], ["--stats", "npy"],
+               "--stats --format npy")
+    check(not os.path.exists(os.path.join(t, "s.npy")), "--stats --format npy: no file")
+    usage_case(["eval", "--format", "npy"], ["'npy' is not table, csv or json"], "eval --format npy")
+    rc, out, err = run(["sweep", "--help"])
+    check("npy" in out and "NaN" in out and "no physical solution" in out and "terminal" in out,
+          "sweep --help documents npy, NaN = no physical solution, the terminal rule")
+    # unwritable outputs leave nothing: a missing directory, a read-only one (exit 2 up front),
+    # and a write failing midway (file size limit: exit 1, the temporary file removed)
+    usage_case(grid + ["--format", "npy", "-o", os.path.join(t, "nodir", "x.npy")], ["nodir"],
+               "npy -o into a missing directory")
+    ro = os.path.join(t, "ro")
+    os.mkdir(ro)
+    os.chmod(ro, 0o555)
+    if os.geteuid() != 0:
+        usage_case(grid + ["--format", "npy", "-o", os.path.join(ro, "x.npy")], ["ro"], "npy -o a read-only directory")
+        check(os.listdir(ro) == [], "read-only directory: nothing left")
+    os.chmod(ro, 0o755)
+    big = os.path.join(t, "big.npy")
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
+
+    rc, outb, err = run_bytes(["sweep", "--vary", "theta=0.2:1.4:400", "--vary", "torque=0:40:400", "--format", "npy",
+                               "-o", big], preexec_fn=limit)
+    check(rc == 1 and "big.npy" in err and "write error" in err and not os.path.exists(big) and no_leftovers(t, "big"),
+          "npy write failing midway (EFBIG): exit 1, names the file, nothing left (%d %r %s)"
+          % (rc, err.strip(), os.listdir(t)))
+    with open("/dev/full", "w") as full:
+        p = subprocess.run([BIN] + grid + ["--format", "npy"], cwd=ROOT, stdout=full, stderr=subprocess.PIPE,
+                           text=True)
+    check(p.returncode == 1 and "standard output: write error" in p.stderr,
+          "npy >/dev/full: exit 1, write error (%r)" % p.stderr.strip())
+    # -o /dev/null (a device: written directly) works
+    rc, out, err = run(grid + ["--format", "npy", "-o", "/dev/null"])
+    check(rc == 0 and err == "", "npy -o /dev/null")
+
+
+def test_csv_shortest(d):
+    """CSV numbers: the shortest decimal that reads back (0.9, not 0.90000000000000002)."""
+    rc, out, err = run(["sweep", "--vary", "theta=0.9:1.4:6", "--format", "csv"])
+    rows = read_csv_text(out)
+    check(rc == 0 and [r[0] for r in rows[1:]] == ["0.9", "1", "1.1", "1.2", "1.2999999999999998", "1.4"],
+          "sweep axis values printed shortest (%r)" % [r[0] for r in rows[1:]])
+    rc, out, err = run(["eval", "--format", "csv", "--theta", "0.1"])
+    check(rc == 0 and ",0.1," in out.split("\n")[1] + ",", "eval prints theta 0.1 as 0.1")
+
+
 def test_install(d):
     dest = os.path.join(d, "dest")
     build = os.path.dirname(os.path.dirname(BIN))  # BIN is BUILD/bin/sparky-dyn: install that one
@@ -713,6 +937,8 @@ def main():
         test_subcommands(d)
         test_output_targets(d)
         test_review_fixes(d)
+        test_npy(d)
+        test_csv_shortest(d)
         test_profile_knots_on_samples(d)
         test_install(d)
     finally:
