@@ -76,11 +76,13 @@
  *
  * COMMANDS: the setpoint stays in force until the next accepted Command.
  *   torque mode: the requested torque is clamped into the feasible interval
- *     of sparky_torque_range() (torque limit, traction, tipping, contact,
+ *     (sparky_linear_torque_range() of the tick's linearisation: the
+ *     interval of sparky_torque_range()) (torque limit, traction, tipping, contact,
  *     floor, stick); LimiterBits = lo_bits or hi_bits of the side that
  *     clamps (0 when nothing clamps); INFEASIBLE (bit 13) when no torque is
  *     feasible: the torque is then 0.  Clamping is not a fault.
- *   accel mode: torque = sparky_inverse(setpoint), then clamped the same
+ *   accel mode: torque = sparky_linear_inverse(setpoint) (sparky_inverse()
+ *     on the same linearisation), then clamped the same
  *     way.  Direction REST with a non-zero acceleration uses the sign of the
  *     acceleration (the object starts to slide that way); REST with 0 holds
  *     torque 0 clamped into the rest interval.
