@@ -15,7 +15,9 @@
    by callgrind), both answers against a tight-tolerance reference (DOP853,
    rtol 1e-13).
 5. sweep throughput: evaluations per CPU-second of `sparky-dyn sweep` over a
-   large theta x torque grid, CSV to /dev/null.
+   large theta x torque grid, as CSV and npy to /dev/null, npy to a file,
+   and --stats (no per-point output), interleaved, as ratios to --stats;
+   the answers checked against each other first (numpy).
 6. growth: simulate time against simulated duration and sweep time against
    grid size, with a least-squares line, plotted with gnuplot (PNG).
 Before timing, the Python model's acceleration is checked against
@@ -32,6 +34,7 @@ import io
 import json
 import math
 import os
+import re
 import resource
 import statistics
 import subprocess
@@ -243,7 +246,7 @@ def bench_simulate(tmp, reps, out, md):
       f"right-hand-side calls, so there is little integration work to win on); against "
       f"sparky-dyn without the CSV rows ({m_bare * 1e3:.2f} ms whole process) it is "
       f"{m_solve / m_bare:.1f}. sparky-dyn's time goes into formatting {len(rows_cli)} rows of 32 "
-      f"numbers with %.17g, about {(mc_cli - mc_bare) / len(rows_cli) * 1e6:.0f} us of CPU per "
+      f"numbers (shortest round-trip digits), about {(mc_cli - mc_bare) / len(rows_cli) * 1e6:.0f} us of CPU per "
       f"row.")
     w("")
 
@@ -457,46 +460,197 @@ def linear_fit(xs, ys):
     return c0, c1, 1.0 - ss_res / ss_tot if ss_tot > 0 else 1.0
 
 
-def sweep_cmd(n_theta, n_torque):
+def sweep_cmd(n_theta, n_torque, fmt=("--format", "csv")):
+    """The sweep of sections 5 and 6; fmt: the output options (stdout goes
+    to /dev/null in run_timed unless -o is among them)."""
     return [CLI, "sweep", "--params", PARAMS, "--phi", "0.05", "--direction", "forward",
-            "--vary", f"theta=0.9:1.4:{n_theta}", "--vary", f"torque=-20:30:{n_torque}",
-            "--format", "csv"]  # stdout goes to /dev/null (run_timed)
+            "--vary", f"theta=0.9:1.4:{n_theta}", "--vary", f"torque=-20:30:{n_torque}", *fmt]
 
 
-def bench_sweep(n, reps, out, md, lib_ns):
+def check_sweep_answers(tmp, n):
+    """The contenders give the same answer: the npy file (loaded with numpy)
+    has every grid point, the CSV's numbers bit for bit on a small grid, and
+    the --stats row's counts and best point on the benchmark grid."""
+    import numpy as np  # the venv's (bench/requirements.txt)
+    small = os.path.join(tmp, "small.npy")
+    subprocess.run(sweep_cmd(7, 9, ("--format", "npy", "-o", small)), check=True)
+    txt = subprocess.run(sweep_cmd(7, 9), check=True, capture_output=True, text=True).stdout
+    rows = list(csv.reader(io.StringIO(txt)))
+    g = np.load(small)
+    head = rows[0]
+    for i, r in enumerate(rows[1:]):
+        for name in g.dtype.names:
+            t = r[head.index(name)]
+            v = g[name][i]
+            if (t == "" and not math.isnan(v)) or (t != "" and float(t) != float(v)):
+                raise RuntimeError(f"sweep npy and CSV differ at row {i} {name}: {v!r} vs {t!r}")
+    big = os.path.join(tmp, "grid.npy")
+    subprocess.run(sweep_cmd(n, n, ("--format", "npy", "-o", big)), check=True)
+    st = subprocess.run(sweep_cmd(n, n, ("--stats", "--format", "csv")), check=True, capture_output=True,
+                        text=True).stdout
+    sr = dict(zip(*list(csv.reader(io.StringIO(st)))))
+    g = np.load(big)
+    feas = g["feasible"] == 1
+    invalid = (g["flag_bits"] & 0x1f00) != 0
+    best = int(np.argmax(np.where(feas, g["a"], -np.inf)))
+    if (g.shape != (n * n,) or int(feas.sum()) != int(float(sr["feasible"]))
+            or int(invalid.sum()) != int(float(sr["invalid"])) or float(sr["best_a"]) != float(g["a"][best])
+            or float(sr["best_theta"]) != float(g["theta"][best])):
+        raise RuntimeError(f"sweep --stats {sr} disagrees with the npy grid")
+    rec = g.dtype.itemsize
+    os.unlink(big)
+    return int(feas.sum()), rec
+
+
+def callgrind_split(cmd, tmp):
+    """Instructions of cmd (callgrind, deterministic) split by where they
+    run: lib/ (the library), cli/ (sparky-dyn's own code), libstdc++ (the
+    CSV number formatting, std::to_chars), the rest (libc, start-up).
+    None if valgrind or callgrind_annotate is missing or fails."""
+    cg = os.path.join(tmp, "cg.split")
+    try:
+        p = subprocess.run(["valgrind", "--tool=callgrind", "--callgrind-out-file=" + cg] + cmd,
+                           stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        if p.returncode != 0:
+            return None
+        a = subprocess.run(["callgrind_annotate", "--threshold=100", "--auto=no", cg], capture_output=True,
+                           text=True)
+    except OSError:
+        return None
+    if a.returncode != 0:
+        return None
+    split = {"total": 0, "lib": 0, "cli": 0, "fmt": 0, "other": 0}
+    for line in a.stdout.splitlines():
+        m = re.match(r"^\s*([\d,]+)\s+\(\s*[\d.]+%\)\s+(.*)$", line)  # "1,234 ( 5.67%)  file:function [obj]"
+        if not m:
+            continue
+        ir = int(m.group(1).replace(",", ""))
+        where = m.group(2)
+        if where.startswith("PROGRAM TOTALS"):
+            split["total"] = ir
+            continue
+        src = where.split(":", 1)[0]  # the source file, relative or absolute
+        key = ("lib" if src.startswith("lib/src/") or "/lib/src/" in src
+               else "cli" if src.startswith("cli/") or "/cli/" in src
+               else "fmt" if "libstdc++" in where else "other")
+        split[key] += ir
+    if os.path.exists(cg):
+        os.unlink(cg)
+    return split if split["total"] > 0 else None
+
+
+def bench_sweep(tmp, n, reps, out, md, lib_ns):
+    """Section 5: the same grid written as CSV and as npy (to /dev/null and
+    to a file), and summarised by --stats (no per-point output: the loop
+    around the library alone); interleaved, order rotating, medians of CPU
+    time, ratios against --stats."""
     pts = n * n
-    walls, cpus = [], []
-    for _ in range(reps):
-        w, c, _ = run_timed(sweep_cmd(n, n))
-        walls.append(w)
-        cpus.append(c)
-    mw, mc = statistics.median(walls), statistics.median(cpus)
-    rate = pts / mc if mc > 0 else math.inf
-    out.update({"sweep_points": str(pts), "sweep_wall_s": f"{mw:.4f}", "sweep_cpu_s": f"{mc:.4f}",
-                "sweep_evals_per_cpu_s": f"{rate:.4g}"})
-    print(f"sweep {n}x{n}: {mw:.3f} s wall, {mc:.3f} s CPU, {rate:.3g} evaluations per CPU-second")
+    npy_file = os.path.join(tmp, "sweep.npy")
+    contenders = [
+        ("csv", "CSV to /dev/null", ("--format", "csv")),
+        ("npy", "npy to /dev/null", ("--format", "npy")),
+        ("npy_file", "npy to a file (-o, written whole: temporary file, fsync, rename)",
+         ("--format", "npy", "-o", npy_file)),
+        ("stats", "`--stats` (one summary row: evaluation and the loop only)", ("--stats", "--format", "csv")),
+    ]
+    feasible, rec = check_sweep_answers(tmp, n)
+    times = {k: ([], []) for k, _, _ in contenders}
+    for r in range(reps):
+        order = contenders[r % len(contenders):] + contenders[:r % len(contenders)]
+        for key, _, fmt in order:
+            wl, c, _ = run_timed(sweep_cmd(n, n, fmt))
+            times[key][0].append(wl)
+            times[key][1].append(c)
+    if os.path.exists(npy_file):
+        os.unlink(npy_file)
+    med = {k: (statistics.median(v[0]), statistics.median(v[1])) for k, v in times.items()}
+    # Where the instructions go (deterministic, unlike the times): a 200 x 200 grid under callgrind.
+    cgn = min(n, 200)
+    split = {} if n < 100 else {  # not in the smoke run (seconds under callgrind)
+        k: callgrind_split(sweep_cmd(cgn, cgn, fmt), tmp) for k, _, fmt in contenders if k != "npy_file"}
+    rate = {k: pts / med[k][1] if med[k][1] > 0 else math.inf for k in med}
+    for k, _, _ in contenders:
+        out.update({f"sweep_{k}_wall_s": f"{med[k][0]:.4f}", f"sweep_{k}_cpu_s": f"{med[k][1]:.4f}",
+                    f"sweep_{k}_evals_per_cpu_s": f"{rate[k]:.4g}"})
+        print(f"sweep {n}x{n} {k}: {med[k][0]:.3f} s wall, {med[k][1]:.3f} s CPU, "
+              f"{rate[k]:.3g} evaluations per CPU-second")
+    out.update({"sweep_points": str(pts), "sweep_evals_per_cpu_s": f"{rate['npy']:.4g}"})
+
+    def ratio_range(k):
+        rs = [a / b for a, b in zip(times[k][1], times["stats"][1]) if b > 0]
+        return f"{min(rs):.2f}..{max(rs):.2f}" if rs else "?"
+
+    def verdict(x):
+        return "**meets**" if x >= 1e7 else "**misses**"
     w = md.append
     w("## 5. Sweep throughput")
     w("")
-    w("Command ({0} runs, medians; CPU time is the child's user + system time from "
-      "getrusage):".format(reps))
+    w(f"One grid of {pts} points written four ways; {reps} rounds, the four interleaved in each "
+      f"(order rotating), medians; CPU time is the child's user + system time from getrusage, whole "
+      f"process (start-up, parameter file, the grid, the output). The command, with the output "
+      f"options of each row:")
     w("")
-    w("    " + " ".join(sweep_cmd(n, n)).replace(CLI, "build/bin/sparky-dyn") + " > /dev/null")
+    w("    " + " ".join(sweep_cmd(n, n, ())).replace(CLI, "build/bin/sparky-dyn") + " OUTPUT")
     w("")
-    w("| | evaluations | time | evaluations per second per core | goal 10 million |")
-    w("|---|---:|---:|---:|---|")
-    w(f"| `sparky-dyn sweep`, CSV to /dev/null (whole process) | {pts} | {mc:.3f} s CPU "
-      f"({mw:.3f} s wall) | {rate:.3g} | {'**meets**' if rate >= 1e7 else '**misses**'} |")
+    w("| OUTPUT | CPU time | wall | evaluations per second per core | CPU / `--stats` (range) | goal 10 million |")
+    w("|---|---:|---:|---:|---:|---|")
+    for k, label, fmt in contenders:
+        shown = " ".join(fmt).replace(npy_file, "FILE.npy")
+        if k in ("csv", "npy"):
+            shown += " > /dev/null"
+        w(f"| `{shown}`: {label} | {med[k][1]:.3f} s | {med[k][0]:.3f} s | {rate[k]:.3g} | "
+          f"{med[k][1] / med['stats'][1]:.2f} ({ratio_range(k)}) | {verdict(rate[k])} |")
     if lib_ns:
         lr = 1e9 / lib_ns
-        w(f"| the library alone, tight loop over a theta x T grid (grid_d of section 1) | | "
-          f"{lib_ns:.1f} ns each | {lr:.3g} | {'**meets**' if lr >= 1e7 else '**misses**'} |")
+        w(f"| for reference: `sparky_forward` alone in a tight loop over a theta x T grid (grid_d of "
+          f"section 1, thread CPU time), what each sweep point cost before the pre-validated model | "
+          f"{lib_ns:.1f} ns each | | {lr:.3g} | | {verdict(lr)} |")
     w("")
-    if lib_ns:
-        w(f"Formatting and writing the CSV rows costs about {1e9 / rate - lib_ns:.0f} ns per grid "
-          f"point on top of the library's {lib_ns:.0f} ns: the CLI is "
-          f"{(1e9 / rate) / lib_ns:.1f} times the library alone.")
+    meets = [f"`{' '.join(fmt).replace(npy_file, 'FILE.npy')}`" for k, _, fmt in contenders if rate[k] >= 1e7]
+    per = {k: 1e9 / rate[k] for k in rate}
+    w(f"All four give the same answer (checked before timing: the npy file loaded with numpy equals "
+      f"the CSV bit for bit on a small grid, and its feasible count ({feasible}), invalid count and "
+      f"best feasible point equal the `--stats` row on this grid). CPU per grid point: CSV "
+      f"{per['csv']:.0f} ns, npy {per['npy']:.0f} ns, npy to a file {per['npy_file']:.0f} ns, "
+      f"`--stats` {per['stats']:.0f} ns. Writing npy ({rec}-byte records) costs "
+      f"{per['npy'] - per['stats']:.0f} ns per point over `--stats`; CSV costs "
+      f"{per['csv'] - per['stats']:.0f} ns (the shortest round-trip digits of 8 numbers per row, "
+      f"std::to_chars, and the text). The grid has torque as its inner axis, so sweep linearises "
+      f"once per theta (`sparky_model_linearize`) and evaluates each torque on it "
+      f"(`sparky_linear_evaluate`): sparky_forward's results, without its per-call parameter check "
+      f"and solve.")
+    w("")
+    if all(split.get(k) for k in ("csv", "npy", "stats")):
+        g = cgn * cgn
+        w(f"Where the instructions go (callgrind, deterministic; the same command on a {cgn} x {cgn} "
+          f"grid, whole process, per grid point):")
         w("")
+        w("| OUTPUT | instructions per point | in the library (lib/) | sparky-dyn (cli/) | "
+          "std::to_chars | libc, start-up |")
+        w("|---|---:|---:|---:|---:|---:|")
+        for k, label, fmt in contenders:
+            sp = split.get(k)
+            if not sp:
+                continue
+            t = sp["total"]
+            w(f"| {label.split(' (')[0]} | {t / g:.0f} | {sp['lib'] / g:.0f} ({100 * sp['lib'] / t:.0f}%) | "
+              f"{sp['cli'] / g:.0f} | {sp['fmt'] / g:.0f} | {sp['other'] / g:.0f} |")
+            out[f"sweep_{k}_ir_per_point"] = f"{t / g:.1f}"
+            out[f"sweep_{k}_lib_share"] = f"{sp['lib'] / t:.4f}"
+        w("")
+        st = split["stats"]
+        share = st["lib"] / st["total"]
+        w(f"`--stats`: {100 * share:.0f}% of its instructions are the library's "
+          f"({'library-bound' if share >= 0.8 else 'start-up dominates a grid this small' if g < 10000 else 'not library-bound'}); "
+          f"npy adds {(split['npy']['total'] - st['total']) / g:.0f} instructions per point (the record "
+          f"copy), CSV {(split['csv']['total'] - st['total']) / g:.0f} (the digits and the text).")
+        w("")
+    elif split:  # e.g. an AddressSanitizer build, which valgrind cannot run
+        w("(Instruction split not available: valgrind's callgrind could not run this sparky-dyn.)")
+        w("")
+    w(f"Meeting the 10 million evaluations per second per core (whole process, CPU time): "
+      f"{', '.join(meets) if meets else 'none of the four in this run'}.")
+    w("")
 
 
 def loglog_slope(xs, ys):
@@ -609,6 +763,7 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--md")
     ap.add_argument("--plots")
+    ap.add_argument("--only", choices=["sweep"], help="run section 5 alone (its fragment to --md)")
     ap.add_argument("--eval-kv", default="build/bench/results/eval.kv",
                     help="bench_eval output, for the library-alone grid figure")
     a = ap.parse_args()
@@ -623,15 +778,17 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         try:
             check_eval(lambda th, ph, T: sim_model.Model(p, th, ph, T), out)
-            if a.smoke:
+            if a.only == "sweep":
+                bench_sweep(tmp, 20 if a.smoke else 1000, 1 if a.smoke else 5, out, md, lib_ns)
+            elif a.smoke:
                 bench_simulate(tmp, 1, out, md)
                 bench_work(tmp, 1, out, md, True)
-                bench_sweep(20, 1, out, md, None)
+                bench_sweep(tmp, 20, 1, out, md, None)
                 bench_growth(tmp, [1, 2, 4], [10, 20, 40], 1, out, md, None, check_linear=False)
             else:
                 bench_simulate(tmp, 11, out, md)
                 bench_work(tmp, 7, out, md, False)
-                bench_sweep(1000, 3, out, md, lib_ns)
+                bench_sweep(tmp, 1000, 5, out, md, lib_ns)
                 bench_growth(tmp, [10, 30, 100, 300, 1000], [100, 200, 400, 700, 1000], 3, out,
                              md, a.plots)
         except (RuntimeError, subprocess.CalledProcessError, OSError, KeyError, ValueError,

@@ -461,26 +461,32 @@ _Static_assert(sizeof(sparky_margins) == 10 * sizeof(sparky_real), "ten margins,
 #define NAN_BITS 0x7ff8000000000000ull
 
 /* Copy n reals from src (NaN instead when invalid); returns non-zero when
- * one is not finite (checked on the copied bits: integer operations). */
-static uint64_t put_reals(unsigned char *p, const void *src, size_t n, int invalid) {
+ * one is not finite.  Checked on the bits: an exponent of all ones plus one
+ * carries into bit 63, so one OR per value and one test per run. */
+static inline uint64_t put_reals(unsigned char *p, const void *src, size_t n, int invalid) {
   uint64_t b[CLI_STATE_NCOLS];
   memcpy(b, src, n * sizeof b[0]);
-  uint64_t bad = 0;
-  for (size_t k = 0; k < n; ++k) bad |= (uint64_t)((b[k] & EXP_BITS) == EXP_BITS);
+  uint64_t carry = 0;
+  for (size_t k = 0; k < n; ++k) carry |= (b[k] & EXP_BITS) + (1ull << 52);
   if (invalid) {
     for (size_t k = 0; k < n; ++k) b[k] = NAN_BITS; /* documented: no physical solution */
-    bad = 0;
+    carry = 0;
   }
   memcpy(p, b, n * sizeof b[0]);
-  return bad;
+  return carry >> 63;
+}
+
+/* The axis values (one or two). */
+static inline unsigned char *put_axes(unsigned char *p, const double *vals, size_t na) {
+  memcpy(p, &vals[0], sizeof vals[0]);
+  if (na > 1) memcpy(p + sizeof vals[0], &vals[1], sizeof vals[1]);
+  return p + na * sizeof vals[0];
 }
 
 /* The two column sets of sweep_columns, written with fixed copies. */
 static int npy_short(sweep_writer *w, const double *vals, const sparky_state *st, int invalid) {
   unsigned char *p = w->buf + w->used;
-  const size_t na = w->layout_axes;
-  memcpy(p, vals, na * sizeof(double));
-  p += na * sizeof(double);
+  p = put_axes(p, vals, w->layout_axes);
   uint64_t bad = put_reals(p, &st->a_mps2, 1, invalid);
   bad |= put_reals(p + sizeof(double), &st->F_Lx_N, 5, invalid);
   p += 6 * sizeof(double);
@@ -493,9 +499,7 @@ static int npy_short(sweep_writer *w, const double *vals, const sparky_state *st
 
 static int npy_all(sweep_writer *w, const double *vals, const sparky_state *st, int invalid) {
   unsigned char *p = w->buf + w->used;
-  const size_t na = w->layout_axes;
-  memcpy(p, vals, na * sizeof(double));
-  p += na * sizeof(double);
+  p = put_axes(p, vals, w->layout_axes);
   uint64_t bad = put_reals(p, &st->a_mps2, 11, invalid);
   p += 11 * sizeof(double);
   memcpy(p, &st->flags, sizeof st->flags);
