@@ -333,7 +333,7 @@ static int cmd_send(const can_opts *o) {
     sent++;
     if (repeat <= 10) {
       char desc[600];
-      can_describe(&f, desc, sizeof desc);
+      (void)can_describe(&f, desc, sizeof desc); /* the text says what is wrong */
       (void)printf("sent %s\n", desc);
     }
     if (o->wait_reply) {
@@ -346,7 +346,7 @@ static int cmd_send(const can_opts *o) {
         lat[replies++] = (mono_s() - t0) * 1e6;
         if (repeat <= 10) {
           char desc[600];
-          can_describe(&r, desc, sizeof desc);
+          (void)can_describe(&r, desc, sizeof desc);
           (void)printf("reply %s latency_us=%.0f\n", desc, lat[replies - 1]);
         }
       }
@@ -572,7 +572,7 @@ static int cmd_monitor(const can_opts *o) {
     }
     char log[64], desc[600];
     can_format_log(&m, o->iface, log, sizeof log);
-    can_describe(&m, desc, sizeof desc);
+    (void)can_describe(&m, desc, sizeof desc);
     if (printf("%s %s\n", log, desc) < 0 || fflush(stdout) != 0) {
       (void)fprintf(stderr, "sparky-dyn: can: monitor: write error on standard output\n");
       rc = RC_RUNTIME;
@@ -686,9 +686,7 @@ static int cmd_decode(const can_opts *o) {
     frames++;
     char log[64], desc[600];
     can_format_log(&m, iface, log, sizeof log);
-    can_describe(&m, desc, sizeof desc);
-    if (strstr(desc, "unknown") != NULL || strstr(desc, "wrong length") != NULL || strstr(desc, "not a Sparky") ||
-        strstr(desc, "remote request") != NULL || strstr(desc, "!") != NULL) {
+    if (can_describe(&m, desc, sizeof desc) != 0) {
       undecoded++;
     }
     (void)printf("%s %s\n", log, desc);
@@ -757,7 +755,7 @@ static int cmd_clear_faults(const can_opts *o) {
     int w = wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_HEARTBEAT_FRAME_ID), NULL, NULL, t0 + timeout_s, &hb);
     if (w == 1) {
       char desc[600];
-      can_describe(&hb, desc, sizeof desc);
+      (void)can_describe(&hb, desc, sizeof desc);
       (void)printf("sent ClearFaults%s to node %ld; next %s\n", o->clear_estop ? " (ClearEstop)" : "", node, desc);
     } else {
       (void)printf("sent ClearFaults%s to node %ld (no heartbeat seen within %g s)\n", o->clear_estop ? " (ClearEstop)" : "",

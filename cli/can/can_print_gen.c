@@ -15,360 +15,393 @@
     }                                                                     \
   } while (0)
 
+/* The mark after a value: "!" outside its DBC range, counted in *bad. */
+static const char *range_mark(int *bad, int in_range) {
+  if (!in_range) {
+    ++*bad;
+    return "!";
+  }
+  return "";
+}
+
 static int fmt_estop_broadcast(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_estop_broadcast_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_estop_broadcast_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" Source=%llu%s", (unsigned long long)m.source, sparky_can_estop_broadcast_source_is_in_range(m.source) ? "" : "!");
-  return 0;
+  ADD(" Source=%llu%s", (unsigned long long)m.source, range_mark(&bad, sparky_can_estop_broadcast_source_is_in_range(m.source)));
+  return bad;
 }
 
 static int fmt_estop(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_estop_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_estop_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" Source=%llu%s", (unsigned long long)m.source, sparky_can_estop_source_is_in_range(m.source) ? "" : "!");
-  return 0;
+  ADD(" Source=%llu%s", (unsigned long long)m.source, range_mark(&bad, sparky_can_estop_source_is_in_range(m.source)));
+  return bad;
 }
 
 static int fmt_fault(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_fault_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_fault_unpack(&m, d, 8) != 0) {
     return -2;
   }
   switch ((long long)m.code) {
-  case 0: ADD(" Code=%s%s", "none", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
-  case 1: ADD(" Code=%s%s", "watchdog", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
-  case 2: ADD(" Code=%s%s", "params_invalid", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
-  case 3: ADD(" Code=%s%s", "bus_off", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
-  case 4: ADD(" Code=%s%s", "numeric", sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
-  default: ADD(" Code=%lld%s", (long long)m.code, sparky_can_fault_code_is_in_range(m.code) ? "" : "!"); break;
+  case 0: ADD(" Code=%s%s", "none", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
+  case 1: ADD(" Code=%s%s", "watchdog", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
+  case 2: ADD(" Code=%s%s", "params_invalid", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
+  case 3: ADD(" Code=%s%s", "bus_off", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
+  case 4: ADD(" Code=%s%s", "numeric", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
+  default: ADD(" Code=%lld%s", (long long)m.code, range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
   }
-  ADD(" Active=%llu%s", (unsigned long long)m.active, sparky_can_fault_active_is_in_range(m.active) ? "" : "!");
-  ADD(" FaultBits=%llu%s", (unsigned long long)m.fault_bits, sparky_can_fault_fault_bits_is_in_range(m.fault_bits) ? "" : "!");
-  ADD(" FaultSeq=%llu%s", (unsigned long long)m.fault_seq, sparky_can_fault_fault_seq_is_in_range(m.fault_seq) ? "" : "!");
-  ADD(" Detail=%llu%s", (unsigned long long)m.detail, sparky_can_fault_detail_is_in_range(m.detail) ? "" : "!");
-  return 0;
+  ADD(" Active=%llu%s", (unsigned long long)m.active, range_mark(&bad, sparky_can_fault_active_is_in_range(m.active)));
+  ADD(" FaultBits=%llu%s", (unsigned long long)m.fault_bits, range_mark(&bad, sparky_can_fault_fault_bits_is_in_range(m.fault_bits)));
+  ADD(" FaultSeq=%llu%s", (unsigned long long)m.fault_seq, range_mark(&bad, sparky_can_fault_fault_seq_is_in_range(m.fault_seq)));
+  ADD(" Detail=%llu%s", (unsigned long long)m.detail, range_mark(&bad, sparky_can_fault_detail_is_in_range(m.detail)));
+  return bad;
 }
 
 static int fmt_heartbeat(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_heartbeat_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_heartbeat_unpack(&m, d, 8) != 0) {
     return -2;
   }
   switch ((long long)m.state) {
-  case 0: ADD(" State=%s%s", "boot", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
-  case 1: ADD(" State=%s%s", "idle", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
-  case 2: ADD(" State=%s%s", "active", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
-  case 3: ADD(" State=%s%s", "fault", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
-  case 4: ADD(" State=%s%s", "estop", sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
-  default: ADD(" State=%lld%s", (long long)m.state, sparky_can_heartbeat_state_is_in_range(m.state) ? "" : "!"); break;
+  case 0: ADD(" State=%s%s", "boot", range_mark(&bad, sparky_can_heartbeat_state_is_in_range(m.state))); break;
+  case 1: ADD(" State=%s%s", "idle", range_mark(&bad, sparky_can_heartbeat_state_is_in_range(m.state))); break;
+  case 2: ADD(" State=%s%s", "active", range_mark(&bad, sparky_can_heartbeat_state_is_in_range(m.state))); break;
+  case 3: ADD(" State=%s%s", "fault", range_mark(&bad, sparky_can_heartbeat_state_is_in_range(m.state))); break;
+  case 4: ADD(" State=%s%s", "estop", range_mark(&bad, sparky_can_heartbeat_state_is_in_range(m.state))); break;
+  default: ADD(" State=%lld%s", (long long)m.state, range_mark(&bad, sparky_can_heartbeat_state_is_in_range(m.state))); break;
   }
   switch ((long long)m.control_mode) {
-  case 0: ADD(" ControlMode=%s%s", "idle", sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
-  case 1: ADD(" ControlMode=%s%s", "torque", sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
-  case 2: ADD(" ControlMode=%s%s", "accel", sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
-  default: ADD(" ControlMode=%lld%s", (long long)m.control_mode, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode) ? "" : "!"); break;
+  case 0: ADD(" ControlMode=%s%s", "idle", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
+  case 1: ADD(" ControlMode=%s%s", "torque", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
+  case 2: ADD(" ControlMode=%s%s", "accel", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
+  default: ADD(" ControlMode=%lld%s", (long long)m.control_mode, range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
   }
-  ADD(" WatchdogExpired=%llu%s", (unsigned long long)m.watchdog_expired, sparky_can_heartbeat_watchdog_expired_is_in_range(m.watchdog_expired) ? "" : "!");
-  ADD(" HbSeq=%llu%s", (unsigned long long)m.hb_seq, sparky_can_heartbeat_hb_seq_is_in_range(m.hb_seq) ? "" : "!");
-  ADD(" CmdSeqEcho=%llu%s", (unsigned long long)m.cmd_seq_echo, sparky_can_heartbeat_cmd_seq_echo_is_in_range(m.cmd_seq_echo) ? "" : "!");
-  ADD(" FaultBits=%llu%s", (unsigned long long)m.fault_bits, sparky_can_heartbeat_fault_bits_is_in_range(m.fault_bits) ? "" : "!");
-  ADD(" LimiterBits=%llu%s", (unsigned long long)m.limiter_bits, sparky_can_heartbeat_limiter_bits_is_in_range(m.limiter_bits) ? "" : "!");
-  ADD(" Uptime=%.6gs%s", (double)sparky_can_heartbeat_uptime_decode(m.uptime), sparky_can_heartbeat_uptime_is_in_range(m.uptime) ? "" : "!");
-  return 0;
+  ADD(" WatchdogExpired=%llu%s", (unsigned long long)m.watchdog_expired, range_mark(&bad, sparky_can_heartbeat_watchdog_expired_is_in_range(m.watchdog_expired)));
+  ADD(" HbSeq=%llu%s", (unsigned long long)m.hb_seq, range_mark(&bad, sparky_can_heartbeat_hb_seq_is_in_range(m.hb_seq)));
+  ADD(" CmdSeqEcho=%llu%s", (unsigned long long)m.cmd_seq_echo, range_mark(&bad, sparky_can_heartbeat_cmd_seq_echo_is_in_range(m.cmd_seq_echo)));
+  ADD(" FaultBits=%llu%s", (unsigned long long)m.fault_bits, range_mark(&bad, sparky_can_heartbeat_fault_bits_is_in_range(m.fault_bits)));
+  ADD(" LimiterBits=%llu%s", (unsigned long long)m.limiter_bits, range_mark(&bad, sparky_can_heartbeat_limiter_bits_is_in_range(m.limiter_bits)));
+  ADD(" Uptime=%.6gs%s", (double)sparky_can_heartbeat_uptime_decode(m.uptime), range_mark(&bad, sparky_can_heartbeat_uptime_is_in_range(m.uptime)));
+  return bad;
 }
 
 static int fmt_command(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_command_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_command_unpack(&m, d, 8) != 0) {
     return -2;
   }
   switch ((long long)m.mode) {
-  case 0: ADD(" Mode=%s%s", "idle", sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
-  case 1: ADD(" Mode=%s%s", "torque", sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
-  case 2: ADD(" Mode=%s%s", "accel", sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
-  default: ADD(" Mode=%lld%s", (long long)m.mode, sparky_can_command_mode_is_in_range(m.mode) ? "" : "!"); break;
+  case 0: ADD(" Mode=%s%s", "idle", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
+  case 1: ADD(" Mode=%s%s", "torque", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
+  case 2: ADD(" Mode=%s%s", "accel", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
+  default: ADD(" Mode=%lld%s", (long long)m.mode, range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
   }
   switch ((long long)m.contact_mode) {
-  case 0: ADD(" ContactMode=%s%s", "push", sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
-  case 1: ADD(" ContactMode=%s%s", "lift_push", sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
-  case 2: ADD(" ContactMode=%s%s", "lift_pull", sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
-  default: ADD(" ContactMode=%lld%s", (long long)m.contact_mode, sparky_can_command_contact_mode_is_in_range(m.contact_mode) ? "" : "!"); break;
+  case 0: ADD(" ContactMode=%s%s", "push", range_mark(&bad, sparky_can_command_contact_mode_is_in_range(m.contact_mode))); break;
+  case 1: ADD(" ContactMode=%s%s", "lift_push", range_mark(&bad, sparky_can_command_contact_mode_is_in_range(m.contact_mode))); break;
+  case 2: ADD(" ContactMode=%s%s", "lift_pull", range_mark(&bad, sparky_can_command_contact_mode_is_in_range(m.contact_mode))); break;
+  default: ADD(" ContactMode=%lld%s", (long long)m.contact_mode, range_mark(&bad, sparky_can_command_contact_mode_is_in_range(m.contact_mode))); break;
   }
   switch ((long long)m.direction) {
-  case 0: ADD(" Direction=%s%s", "rest", sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
-  case 1: ADD(" Direction=%s%s", "forward", sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
-  case 2: ADD(" Direction=%s%s", "backward", sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
-  default: ADD(" Direction=%lld%s", (long long)m.direction, sparky_can_command_direction_is_in_range(m.direction) ? "" : "!"); break;
+  case 0: ADD(" Direction=%s%s", "rest", range_mark(&bad, sparky_can_command_direction_is_in_range(m.direction))); break;
+  case 1: ADD(" Direction=%s%s", "forward", range_mark(&bad, sparky_can_command_direction_is_in_range(m.direction))); break;
+  case 2: ADD(" Direction=%s%s", "backward", range_mark(&bad, sparky_can_command_direction_is_in_range(m.direction))); break;
+  default: ADD(" Direction=%lld%s", (long long)m.direction, range_mark(&bad, sparky_can_command_direction_is_in_range(m.direction))); break;
   }
-  ADD(" Seq=%llu%s", (unsigned long long)m.seq, sparky_can_command_seq_is_in_range(m.seq) ? "" : "!");
+  ADD(" Seq=%llu%s", (unsigned long long)m.seq, range_mark(&bad, sparky_can_command_seq_is_in_range(m.seq)));
   if (m.mode == 1) {
-    ADD(" TorqueSetpoint=%.6gNm%s", (double)sparky_can_command_torque_setpoint_decode(m.torque_setpoint), sparky_can_command_torque_setpoint_is_in_range(m.torque_setpoint) ? "" : "!");
+    ADD(" TorqueSetpoint=%.6gNm%s", (double)sparky_can_command_torque_setpoint_decode(m.torque_setpoint), range_mark(&bad, sparky_can_command_torque_setpoint_is_in_range(m.torque_setpoint)));
   }
   if (m.mode == 2) {
-    ADD(" AccelSetpoint=%.6gm/s^2%s", (double)sparky_can_command_accel_setpoint_decode(m.accel_setpoint), sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint) ? "" : "!");
+    ADD(" AccelSetpoint=%.6gm/s^2%s", (double)sparky_can_command_accel_setpoint_decode(m.accel_setpoint), range_mark(&bad, sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint)));
   }
-  ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), sparky_can_command_theta_is_in_range(m.theta) ? "" : "!");
-  ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), sparky_can_command_phi_is_in_range(m.phi) ? "" : "!");
-  return 0;
+  ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
+  ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), range_mark(&bad, sparky_can_command_phi_is_in_range(m.phi)));
+  return bad;
 }
 
 static int fmt_clear_faults(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_clear_faults_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_clear_faults_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ClearEstop=%llu%s", (unsigned long long)m.clear_estop, sparky_can_clear_faults_clear_estop_is_in_range(m.clear_estop) ? "" : "!");
-  return 0;
+  ADD(" ClearEstop=%llu%s", (unsigned long long)m.clear_estop, range_mark(&bad, sparky_can_clear_faults_clear_estop_is_in_range(m.clear_estop)));
+  return bad;
 }
 
 static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_param_set_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_param_set_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, sparky_can_param_set_param_id_is_in_range(m.param_id) ? "" : "!");
-  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_param_set_token_is_in_range(m.token) ? "" : "!");
-  ADD(" Value=%.9g%s", (double)m.value, sparky_can_param_set_value_is_in_range(m.value) ? "" : "!");
-  return 0;
+  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id)));
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
+  ADD(" Value=%.9g%s", (double)m.value, range_mark(&bad, sparky_can_param_set_value_is_in_range(m.value)));
+  return bad;
 }
 
 static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_param_get_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_param_get_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, sparky_can_param_get_param_id_is_in_range(m.param_id) ? "" : "!");
-  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_param_get_token_is_in_range(m.token) ? "" : "!");
-  return 0;
+  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id)));
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
+  return bad;
 }
 
 static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_param_reply_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_param_reply_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, sparky_can_param_reply_param_id_is_in_range(m.param_id) ? "" : "!");
-  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_param_reply_token_is_in_range(m.token) ? "" : "!");
+  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id)));
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));
   switch ((long long)m.status) {
-  case 0: ADD(" Status=%s%s", "ok", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  case 1: ADD(" Status=%s%s", "unknown_id", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  case 2: ADD(" Status=%s%s", "not_finite", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  case 3: ADD(" Status=%s%s", "out_of_range", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  case 4: ADD(" Status=%s%s", "invalid", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  case 5: ADD(" Status=%s%s", "wrong_state", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  case 6: ADD(" Status=%s%s", "read_only", sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
-  default: ADD(" Status=%lld%s", (long long)m.status, sparky_can_param_reply_status_is_in_range(m.status) ? "" : "!"); break;
+  case 0: ADD(" Status=%s%s", "ok", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  case 1: ADD(" Status=%s%s", "unknown_id", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  case 2: ADD(" Status=%s%s", "not_finite", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  case 3: ADD(" Status=%s%s", "out_of_range", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  case 4: ADD(" Status=%s%s", "invalid", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  case 5: ADD(" Status=%s%s", "wrong_state", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  case 6: ADD(" Status=%s%s", "read_only", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
+  default: ADD(" Status=%lld%s", (long long)m.status, range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
   }
-  ADD(" Error=%llu%s", (unsigned long long)m.error, sparky_can_param_reply_error_is_in_range(m.error) ? "" : "!");
-  ADD(" Value=%.9g%s", (double)m.value, sparky_can_param_reply_value_is_in_range(m.value) ? "" : "!");
-  return 0;
+  ADD(" Error=%llu%s", (unsigned long long)m.error, range_mark(&bad, sparky_can_param_reply_error_is_in_range(m.error)));
+  ADD(" Value=%.9g%s", (double)m.value, range_mark(&bad, sparky_can_param_reply_value_is_in_range(m.value)));
+  return bad;
 }
 
 static int fmt_version_get(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_version_get_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_version_get_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" Token=%llu%s", (unsigned long long)m.token, sparky_can_version_get_token_is_in_range(m.token) ? "" : "!");
-  return 0;
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_version_get_token_is_in_range(m.token)));
+  return bad;
 }
 
 static int fmt_version(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_version_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_version_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ProtocolMajor=%llu%s", (unsigned long long)m.protocol_major, sparky_can_version_protocol_major_is_in_range(m.protocol_major) ? "" : "!");
-  ADD(" ProtocolMinor=%llu%s", (unsigned long long)m.protocol_minor, sparky_can_version_protocol_minor_is_in_range(m.protocol_minor) ? "" : "!");
-  ADD(" FirmwareMajor=%llu%s", (unsigned long long)m.firmware_major, sparky_can_version_firmware_major_is_in_range(m.firmware_major) ? "" : "!");
-  ADD(" FirmwareMinor=%llu%s", (unsigned long long)m.firmware_minor, sparky_can_version_firmware_minor_is_in_range(m.firmware_minor) ? "" : "!");
-  ADD(" FirmwarePatch=%llu%s", (unsigned long long)m.firmware_patch, sparky_can_version_firmware_patch_is_in_range(m.firmware_patch) ? "" : "!");
-  ADD(" BuildId=%llu%s", (unsigned long long)m.build_id, sparky_can_version_build_id_is_in_range(m.build_id) ? "" : "!");
-  return 0;
+  ADD(" ProtocolMajor=%llu%s", (unsigned long long)m.protocol_major, range_mark(&bad, sparky_can_version_protocol_major_is_in_range(m.protocol_major)));
+  ADD(" ProtocolMinor=%llu%s", (unsigned long long)m.protocol_minor, range_mark(&bad, sparky_can_version_protocol_minor_is_in_range(m.protocol_minor)));
+  ADD(" FirmwareMajor=%llu%s", (unsigned long long)m.firmware_major, range_mark(&bad, sparky_can_version_firmware_major_is_in_range(m.firmware_major)));
+  ADD(" FirmwareMinor=%llu%s", (unsigned long long)m.firmware_minor, range_mark(&bad, sparky_can_version_firmware_minor_is_in_range(m.firmware_minor)));
+  ADD(" FirmwarePatch=%llu%s", (unsigned long long)m.firmware_patch, range_mark(&bad, sparky_can_version_firmware_patch_is_in_range(m.firmware_patch)));
+  ADD(" BuildId=%llu%s", (unsigned long long)m.build_id, range_mark(&bad, sparky_can_version_build_id_is_in_range(m.build_id)));
+  return bad;
 }
 
 static int fmt_telemetry_torque(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_telemetry_torque_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_telemetry_torque_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" TorqueApplied=%.6gNm%s", (double)sparky_can_telemetry_torque_torque_applied_decode(m.torque_applied), sparky_can_telemetry_torque_torque_applied_is_in_range(m.torque_applied) ? "" : "!");
-  ADD(" TorqueRequested=%.6gNm%s", (double)sparky_can_telemetry_torque_torque_requested_decode(m.torque_requested), sparky_can_telemetry_torque_torque_requested_is_in_range(m.torque_requested) ? "" : "!");
-  ADD(" AccelPredicted=%.6gm/s^2%s", (double)sparky_can_telemetry_torque_accel_predicted_decode(m.accel_predicted), sparky_can_telemetry_torque_accel_predicted_is_in_range(m.accel_predicted) ? "" : "!");
-  ADD(" CmdSeqEcho=%llu%s", (unsigned long long)m.cmd_seq_echo, sparky_can_telemetry_torque_cmd_seq_echo_is_in_range(m.cmd_seq_echo) ? "" : "!");
-  ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, sparky_can_telemetry_torque_tlm_seq_is_in_range(m.tlm_seq) ? "" : "!");
-  return 0;
+  ADD(" TorqueApplied=%.6gNm%s", (double)sparky_can_telemetry_torque_torque_applied_decode(m.torque_applied), range_mark(&bad, sparky_can_telemetry_torque_torque_applied_is_in_range(m.torque_applied)));
+  ADD(" TorqueRequested=%.6gNm%s", (double)sparky_can_telemetry_torque_torque_requested_decode(m.torque_requested), range_mark(&bad, sparky_can_telemetry_torque_torque_requested_is_in_range(m.torque_requested)));
+  ADD(" AccelPredicted=%.6gm/s^2%s", (double)sparky_can_telemetry_torque_accel_predicted_decode(m.accel_predicted), range_mark(&bad, sparky_can_telemetry_torque_accel_predicted_is_in_range(m.accel_predicted)));
+  ADD(" CmdSeqEcho=%llu%s", (unsigned long long)m.cmd_seq_echo, range_mark(&bad, sparky_can_telemetry_torque_cmd_seq_echo_is_in_range(m.cmd_seq_echo)));
+  ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, range_mark(&bad, sparky_can_telemetry_torque_tlm_seq_is_in_range(m.tlm_seq)));
+  return bad;
 }
 
 static int fmt_telemetry_forces(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_telemetry_forces_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_telemetry_forces_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" FLx=%.6gN%s", (double)sparky_can_telemetry_forces_f_lx_decode(m.f_lx), sparky_can_telemetry_forces_f_lx_is_in_range(m.f_lx) ? "" : "!");
-  ADD(" FLy=%.6gN%s", (double)sparky_can_telemetry_forces_f_ly_decode(m.f_ly), sparky_can_telemetry_forces_f_ly_is_in_range(m.f_ly) ? "" : "!");
-  ADD(" FOx=%.6gN%s", (double)sparky_can_telemetry_forces_f_ox_decode(m.f_ox), sparky_can_telemetry_forces_f_ox_is_in_range(m.f_ox) ? "" : "!");
-  ADD(" FOy=%.6gN%s", (double)sparky_can_telemetry_forces_f_oy_decode(m.f_oy), sparky_can_telemetry_forces_f_oy_is_in_range(m.f_oy) ? "" : "!");
-  return 0;
+  ADD(" FLx=%.6gN%s", (double)sparky_can_telemetry_forces_f_lx_decode(m.f_lx), range_mark(&bad, sparky_can_telemetry_forces_f_lx_is_in_range(m.f_lx)));
+  ADD(" FLy=%.6gN%s", (double)sparky_can_telemetry_forces_f_ly_decode(m.f_ly), range_mark(&bad, sparky_can_telemetry_forces_f_ly_is_in_range(m.f_ly)));
+  ADD(" FOx=%.6gN%s", (double)sparky_can_telemetry_forces_f_ox_decode(m.f_ox), range_mark(&bad, sparky_can_telemetry_forces_f_ox_is_in_range(m.f_ox)));
+  ADD(" FOy=%.6gN%s", (double)sparky_can_telemetry_forces_f_oy_decode(m.f_oy), range_mark(&bad, sparky_can_telemetry_forces_f_oy_is_in_range(m.f_oy)));
+  return bad;
 }
 
 static int fmt_telemetry_margins_a(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_telemetry_margins_a_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_telemetry_margins_a_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" MarginFloor=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_floor_decode(m.margin_floor), sparky_can_telemetry_margins_a_margin_floor_is_in_range(m.margin_floor) ? "" : "!");
-  ADD(" MarginContact=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_contact_decode(m.margin_contact), sparky_can_telemetry_margins_a_margin_contact_is_in_range(m.margin_contact) ? "" : "!");
-  ADD(" MarginContactDir=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_contact_dir_decode(m.margin_contact_dir), sparky_can_telemetry_margins_a_margin_contact_dir_is_in_range(m.margin_contact_dir) ? "" : "!");
-  ADD(" MarginSlip=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_slip_decode(m.margin_slip), sparky_can_telemetry_margins_a_margin_slip_is_in_range(m.margin_slip) ? "" : "!");
-  return 0;
+  ADD(" MarginFloor=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_floor_decode(m.margin_floor), range_mark(&bad, sparky_can_telemetry_margins_a_margin_floor_is_in_range(m.margin_floor)));
+  ADD(" MarginContact=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_contact_decode(m.margin_contact), range_mark(&bad, sparky_can_telemetry_margins_a_margin_contact_is_in_range(m.margin_contact)));
+  ADD(" MarginContactDir=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_contact_dir_decode(m.margin_contact_dir), range_mark(&bad, sparky_can_telemetry_margins_a_margin_contact_dir_is_in_range(m.margin_contact_dir)));
+  ADD(" MarginSlip=%.6gN%s", (double)sparky_can_telemetry_margins_a_margin_slip_decode(m.margin_slip), range_mark(&bad, sparky_can_telemetry_margins_a_margin_slip_is_in_range(m.margin_slip)));
+  return bad;
 }
 
 static int fmt_telemetry_margins_b(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_telemetry_margins_b_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_telemetry_margins_b_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" MarginTipFront=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_tip_front_decode(m.margin_tip_front), sparky_can_telemetry_margins_b_margin_tip_front_is_in_range(m.margin_tip_front) ? "" : "!");
-  ADD(" MarginTipBack=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_tip_back_decode(m.margin_tip_back), sparky_can_telemetry_margins_b_margin_tip_back_is_in_range(m.margin_tip_back) ? "" : "!");
-  ADD(" MarginTorque=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_torque_decode(m.margin_torque), sparky_can_telemetry_margins_b_margin_torque_is_in_range(m.margin_torque) ? "" : "!");
-  ADD(" MarginStick=%.6gN%s", (double)sparky_can_telemetry_margins_b_margin_stick_decode(m.margin_stick), sparky_can_telemetry_margins_b_margin_stick_is_in_range(m.margin_stick) ? "" : "!");
-  return 0;
+  ADD(" MarginTipFront=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_tip_front_decode(m.margin_tip_front), range_mark(&bad, sparky_can_telemetry_margins_b_margin_tip_front_is_in_range(m.margin_tip_front)));
+  ADD(" MarginTipBack=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_tip_back_decode(m.margin_tip_back), range_mark(&bad, sparky_can_telemetry_margins_b_margin_tip_back_is_in_range(m.margin_tip_back)));
+  ADD(" MarginTorque=%.6gNm%s", (double)sparky_can_telemetry_margins_b_margin_torque_decode(m.margin_torque), range_mark(&bad, sparky_can_telemetry_margins_b_margin_torque_is_in_range(m.margin_torque)));
+  ADD(" MarginStick=%.6gN%s", (double)sparky_can_telemetry_margins_b_margin_stick_decode(m.margin_stick), range_mark(&bad, sparky_can_telemetry_margins_b_margin_stick_is_in_range(m.margin_stick)));
+  return bad;
 }
 
 static int fmt_telemetry_range(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_telemetry_range_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_telemetry_range_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" TorqueLo=%.6gNm%s", (double)sparky_can_telemetry_range_torque_lo_decode(m.torque_lo), sparky_can_telemetry_range_torque_lo_is_in_range(m.torque_lo) ? "" : "!");
-  ADD(" TorqueHi=%.6gNm%s", (double)sparky_can_telemetry_range_torque_hi_decode(m.torque_hi), sparky_can_telemetry_range_torque_hi_is_in_range(m.torque_hi) ? "" : "!");
-  ADD(" LoBits=%llu%s", (unsigned long long)m.lo_bits, sparky_can_telemetry_range_lo_bits_is_in_range(m.lo_bits) ? "" : "!");
-  ADD(" HiBits=%llu%s", (unsigned long long)m.hi_bits, sparky_can_telemetry_range_hi_bits_is_in_range(m.hi_bits) ? "" : "!");
-  return 0;
+  ADD(" TorqueLo=%.6gNm%s", (double)sparky_can_telemetry_range_torque_lo_decode(m.torque_lo), range_mark(&bad, sparky_can_telemetry_range_torque_lo_is_in_range(m.torque_lo)));
+  ADD(" TorqueHi=%.6gNm%s", (double)sparky_can_telemetry_range_torque_hi_decode(m.torque_hi), range_mark(&bad, sparky_can_telemetry_range_torque_hi_is_in_range(m.torque_hi)));
+  ADD(" LoBits=%llu%s", (unsigned long long)m.lo_bits, range_mark(&bad, sparky_can_telemetry_range_lo_bits_is_in_range(m.lo_bits)));
+  ADD(" HiBits=%llu%s", (unsigned long long)m.hi_bits, range_mark(&bad, sparky_can_telemetry_range_hi_bits_is_in_range(m.hi_bits)));
+  return bad;
 }
 
 static int fmt_bus_health(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_bus_health_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_bus_health_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" TxErrors=%llu%s", (unsigned long long)m.tx_errors, sparky_can_bus_health_tx_errors_is_in_range(m.tx_errors) ? "" : "!");
-  ADD(" RxErrors=%llu%s", (unsigned long long)m.rx_errors, sparky_can_bus_health_rx_errors_is_in_range(m.rx_errors) ? "" : "!");
-  ADD(" BusOffCount=%llu%s", (unsigned long long)m.bus_off_count, sparky_can_bus_health_bus_off_count_is_in_range(m.bus_off_count) ? "" : "!");
-  ADD(" RxOverrun=%llu%s", (unsigned long long)m.rx_overrun, sparky_can_bus_health_rx_overrun_is_in_range(m.rx_overrun) ? "" : "!");
-  ADD(" TxFailures=%llu%s", (unsigned long long)m.tx_failures, sparky_can_bus_health_tx_failures_is_in_range(m.tx_failures) ? "" : "!");
-  return 0;
+  ADD(" TxErrors=%llu%s", (unsigned long long)m.tx_errors, range_mark(&bad, sparky_can_bus_health_tx_errors_is_in_range(m.tx_errors)));
+  ADD(" RxErrors=%llu%s", (unsigned long long)m.rx_errors, range_mark(&bad, sparky_can_bus_health_rx_errors_is_in_range(m.rx_errors)));
+  ADD(" BusOffCount=%llu%s", (unsigned long long)m.bus_off_count, range_mark(&bad, sparky_can_bus_health_bus_off_count_is_in_range(m.bus_off_count)));
+  ADD(" RxOverrun=%llu%s", (unsigned long long)m.rx_overrun, range_mark(&bad, sparky_can_bus_health_rx_overrun_is_in_range(m.rx_overrun)));
+  ADD(" TxFailures=%llu%s", (unsigned long long)m.tx_failures, range_mark(&bad, sparky_can_bus_health_tx_failures_is_in_range(m.tx_failures)));
+  return bad;
 }
 
 static int fmt_rejects(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_rejects_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_rejects_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" RejDlc=%llu%s", (unsigned long long)m.rej_dlc, sparky_can_rejects_rej_dlc_is_in_range(m.rej_dlc) ? "" : "!");
-  ADD(" RejUnknownId=%llu%s", (unsigned long long)m.rej_unknown_id, sparky_can_rejects_rej_unknown_id_is_in_range(m.rej_unknown_id) ? "" : "!");
-  ADD(" RejFormat=%llu%s", (unsigned long long)m.rej_format, sparky_can_rejects_rej_format_is_in_range(m.rej_format) ? "" : "!");
-  ADD(" RejNotFinite=%llu%s", (unsigned long long)m.rej_not_finite, sparky_can_rejects_rej_not_finite_is_in_range(m.rej_not_finite) ? "" : "!");
-  ADD(" RejRange=%llu%s", (unsigned long long)m.rej_range, sparky_can_rejects_rej_range_is_in_range(m.rej_range) ? "" : "!");
-  ADD(" RejState=%llu%s", (unsigned long long)m.rej_state, sparky_can_rejects_rej_state_is_in_range(m.rej_state) ? "" : "!");
-  ADD(" RejSeq=%llu%s", (unsigned long long)m.rej_seq, sparky_can_rejects_rej_seq_is_in_range(m.rej_seq) ? "" : "!");
-  ADD(" RejOverrun=%llu%s", (unsigned long long)m.rej_overrun, sparky_can_rejects_rej_overrun_is_in_range(m.rej_overrun) ? "" : "!");
-  return 0;
+  ADD(" RejDlc=%llu%s", (unsigned long long)m.rej_dlc, range_mark(&bad, sparky_can_rejects_rej_dlc_is_in_range(m.rej_dlc)));
+  ADD(" RejUnknownId=%llu%s", (unsigned long long)m.rej_unknown_id, range_mark(&bad, sparky_can_rejects_rej_unknown_id_is_in_range(m.rej_unknown_id)));
+  ADD(" RejFormat=%llu%s", (unsigned long long)m.rej_format, range_mark(&bad, sparky_can_rejects_rej_format_is_in_range(m.rej_format)));
+  ADD(" RejNotFinite=%llu%s", (unsigned long long)m.rej_not_finite, range_mark(&bad, sparky_can_rejects_rej_not_finite_is_in_range(m.rej_not_finite)));
+  ADD(" RejRange=%llu%s", (unsigned long long)m.rej_range, range_mark(&bad, sparky_can_rejects_rej_range_is_in_range(m.rej_range)));
+  ADD(" RejState=%llu%s", (unsigned long long)m.rej_state, range_mark(&bad, sparky_can_rejects_rej_state_is_in_range(m.rej_state)));
+  ADD(" RejSeq=%llu%s", (unsigned long long)m.rej_seq, range_mark(&bad, sparky_can_rejects_rej_seq_is_in_range(m.rej_seq)));
+  ADD(" RejOverrun=%llu%s", (unsigned long long)m.rej_overrun, range_mark(&bad, sparky_can_rejects_rej_overrun_is_in_range(m.rej_overrun)));
+  return bad;
 }
 
 static int fmt_timing(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_timing_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_timing_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" UptimeMs=%llums%s", (unsigned long long)m.uptime_ms, sparky_can_timing_uptime_ms_is_in_range(m.uptime_ms) ? "" : "!");
-  ADD(" TickCycles=%llucycles%s", (unsigned long long)m.tick_cycles, sparky_can_timing_tick_cycles_is_in_range(m.tick_cycles) ? "" : "!");
-  return 0;
+  ADD(" UptimeMs=%llums%s", (unsigned long long)m.uptime_ms, range_mark(&bad, sparky_can_timing_uptime_ms_is_in_range(m.uptime_ms)));
+  ADD(" TickCycles=%llucycles%s", (unsigned long long)m.tick_cycles, range_mark(&bad, sparky_can_timing_tick_cycles_is_in_range(m.tick_cycles)));
+  return bad;
 }
 
 static int fmt_tick_stats(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_tick_stats_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_tick_stats_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" TickCyclesMax=%llucycles%s", (unsigned long long)m.tick_cycles_max, sparky_can_tick_stats_tick_cycles_max_is_in_range(m.tick_cycles_max) ? "" : "!");
-  ADD(" PortTickCyclesMax=%llucycles%s", (unsigned long long)m.port_tick_cycles_max, sparky_can_tick_stats_port_tick_cycles_max_is_in_range(m.port_tick_cycles_max) ? "" : "!");
-  return 0;
+  ADD(" TickCyclesMax=%llucycles%s", (unsigned long long)m.tick_cycles_max, range_mark(&bad, sparky_can_tick_stats_tick_cycles_max_is_in_range(m.tick_cycles_max)));
+  ADD(" PortTickCyclesMax=%llucycles%s", (unsigned long long)m.port_tick_cycles_max, range_mark(&bad, sparky_can_tick_stats_port_tick_cycles_max_is_in_range(m.port_tick_cycles_max)));
+  return bad;
 }
 
 static int fmt_counters(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_counters_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_counters_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" MissedTicks=%llu%s", (unsigned long long)m.missed_ticks, sparky_can_counters_missed_ticks_is_in_range(m.missed_ticks) ? "" : "!");
-  ADD(" CommandsSuperseded=%llu%s", (unsigned long long)m.commands_superseded, sparky_can_counters_commands_superseded_is_in_range(m.commands_superseded) ? "" : "!");
-  ADD(" InternalErrors=%llu%s", (unsigned long long)m.internal_errors, sparky_can_counters_internal_errors_is_in_range(m.internal_errors) ? "" : "!");
-  return 0;
+  ADD(" MissedTicks=%llu%s", (unsigned long long)m.missed_ticks, range_mark(&bad, sparky_can_counters_missed_ticks_is_in_range(m.missed_ticks)));
+  ADD(" CommandsSuperseded=%llu%s", (unsigned long long)m.commands_superseded, range_mark(&bad, sparky_can_counters_commands_superseded_is_in_range(m.commands_superseded)));
+  ADD(" InternalErrors=%llu%s", (unsigned long long)m.internal_errors, range_mark(&bad, sparky_can_counters_internal_errors_is_in_range(m.internal_errors)));
+  return bad;
 }
 
 static int fmt_telemetry_status(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_telemetry_status_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_telemetry_status_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ForwardFlags=%llu%s", (unsigned long long)m.forward_flags, sparky_can_telemetry_status_forward_flags_is_in_range(m.forward_flags) ? "" : "!");
-  ADD(" EvalFlags=%llu%s", (unsigned long long)m.eval_flags, sparky_can_telemetry_status_eval_flags_is_in_range(m.eval_flags) ? "" : "!");
-  ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, sparky_can_telemetry_status_tlm_seq_is_in_range(m.tlm_seq) ? "" : "!");
-  return 0;
+  ADD(" ForwardFlags=%llu%s", (unsigned long long)m.forward_flags, range_mark(&bad, sparky_can_telemetry_status_forward_flags_is_in_range(m.forward_flags)));
+  ADD(" EvalFlags=%llu%s", (unsigned long long)m.eval_flags, range_mark(&bad, sparky_can_telemetry_status_eval_flags_is_in_range(m.eval_flags)));
+  ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, range_mark(&bad, sparky_can_telemetry_status_tlm_seq_is_in_range(m.tlm_seq)));
+  return bad;
 }
 
 static int fmt_reject_totals_a(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_reject_totals_a_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_reject_totals_a_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" RejDlc=%llu%s", (unsigned long long)m.rej_dlc, sparky_can_reject_totals_a_rej_dlc_is_in_range(m.rej_dlc) ? "" : "!");
-  ADD(" RejUnknownId=%llu%s", (unsigned long long)m.rej_unknown_id, sparky_can_reject_totals_a_rej_unknown_id_is_in_range(m.rej_unknown_id) ? "" : "!");
-  ADD(" RejFormat=%llu%s", (unsigned long long)m.rej_format, sparky_can_reject_totals_a_rej_format_is_in_range(m.rej_format) ? "" : "!");
-  ADD(" RejNotFinite=%llu%s", (unsigned long long)m.rej_not_finite, sparky_can_reject_totals_a_rej_not_finite_is_in_range(m.rej_not_finite) ? "" : "!");
-  return 0;
+  ADD(" RejDlc=%llu%s", (unsigned long long)m.rej_dlc, range_mark(&bad, sparky_can_reject_totals_a_rej_dlc_is_in_range(m.rej_dlc)));
+  ADD(" RejUnknownId=%llu%s", (unsigned long long)m.rej_unknown_id, range_mark(&bad, sparky_can_reject_totals_a_rej_unknown_id_is_in_range(m.rej_unknown_id)));
+  ADD(" RejFormat=%llu%s", (unsigned long long)m.rej_format, range_mark(&bad, sparky_can_reject_totals_a_rej_format_is_in_range(m.rej_format)));
+  ADD(" RejNotFinite=%llu%s", (unsigned long long)m.rej_not_finite, range_mark(&bad, sparky_can_reject_totals_a_rej_not_finite_is_in_range(m.rej_not_finite)));
+  return bad;
 }
 
 static int fmt_reject_totals_b(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_reject_totals_b_t m;
   size_t k = 0;
+  int bad = 0;
   if (sparky_can_reject_totals_b_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" RejRange=%llu%s", (unsigned long long)m.rej_range, sparky_can_reject_totals_b_rej_range_is_in_range(m.rej_range) ? "" : "!");
-  ADD(" RejState=%llu%s", (unsigned long long)m.rej_state, sparky_can_reject_totals_b_rej_state_is_in_range(m.rej_state) ? "" : "!");
-  ADD(" RejSeq=%llu%s", (unsigned long long)m.rej_seq, sparky_can_reject_totals_b_rej_seq_is_in_range(m.rej_seq) ? "" : "!");
-  ADD(" RejOverrun=%llu%s", (unsigned long long)m.rej_overrun, sparky_can_reject_totals_b_rej_overrun_is_in_range(m.rej_overrun) ? "" : "!");
-  return 0;
+  ADD(" RejRange=%llu%s", (unsigned long long)m.rej_range, range_mark(&bad, sparky_can_reject_totals_b_rej_range_is_in_range(m.rej_range)));
+  ADD(" RejState=%llu%s", (unsigned long long)m.rej_state, range_mark(&bad, sparky_can_reject_totals_b_rej_state_is_in_range(m.rej_state)));
+  ADD(" RejSeq=%llu%s", (unsigned long long)m.rej_seq, range_mark(&bad, sparky_can_reject_totals_b_rej_seq_is_in_range(m.rej_seq)));
+  ADD(" RejOverrun=%llu%s", (unsigned long long)m.rej_overrun, range_mark(&bad, sparky_can_reject_totals_b_rej_overrun_is_in_range(m.rej_overrun)));
+  return bad;
 }
 
 const char *can_print_name(uint32_t frame_id) {

@@ -14,8 +14,9 @@
 const char *can_print_name(uint32_t frame_id);
 
 /** Write " Name=value ..." for every signal into buf (always terminated,
- *  truncated to n).  Returns 0, -1 for an id the DBC does not define, -2
- *  for a length other than the message's. */
+ *  truncated to n), a value outside its DBC range marked "!".  Returns
+ *  the number of such values (0: decoded cleanly), -1 for an id the DBC
+ *  does not define, -2 for a length other than the message's. */
 int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char *buf, size_t n);
 
 #endif

@@ -301,14 +301,14 @@ int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n) {
   return 0;
 }
 
-void can_describe(const can_msg *m, char *buf, size_t n) {
+int can_describe(const can_msg *m, char *buf, size_t n) {
   if (m->err) {
     (void)snprintf(buf, n, "error frame (class 0x%08X)", (unsigned)m->id);
-    return;
+    return 0; /* a bus event, reported as such */
   }
   if (m->ext) {
     (void)snprintf(buf, n, "extended id: not a Sparky frame");
-    return;
+    return 1;
   }
   uint32_t node = m->id >> FW_NODE_SHIFT;
   uint32_t cmd = m->id & FW_CMD_MASK;
@@ -316,17 +316,18 @@ void can_describe(const can_msg *m, char *buf, size_t n) {
   const char *name = can_print_name(dbc_id);
   if (name == NULL) {
     (void)snprintf(buf, n, "node=%u unknown command id 0x%02X", (unsigned)node, (unsigned)cmd);
-    return;
+    return 1;
   }
   if (m->rtr) {
     (void)snprintf(buf, n, "node=%u %s: remote request (not used by the protocol)", (unsigned)node, name);
-    return;
+    return 1;
   }
   char sig[512];
   int r = can_print_signals(dbc_id, m->data, m->dlc, sig, sizeof sig);
-  if (r == -2) {
+  if (r < 0) {
     (void)snprintf(buf, n, "node=%u %s: wrong length %u (expected 8)", (unsigned)node, name, (unsigned)m->dlc);
-  } else {
-    (void)snprintf(buf, n, "node=%u %s%s", (unsigned)node, name, sig);
+    return 1;
   }
+  (void)snprintf(buf, n, "node=%u %s%s", (unsigned)node, name, sig);
+  return r > 0;
 }

@@ -44,8 +44,11 @@ void can_format_log(const can_msg *m, const char *iface, char *buf, size_t n);
 int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n);
 
 /** Decoded one-line description of a Sparky frame: "node=N Name Sig=..",
- *  or why it does not decode. */
-void can_describe(const can_msg *m, char *buf, size_t n);
+ *  or why it does not decode.  Returns 0 when the frame decoded cleanly (or
+ *  is an error frame, described as such); 1 when it is not a Sparky frame
+ *  (extended id, unknown command, remote request, wrong length) or a signal
+ *  is outside its DBC range (marked "!" in the text). */
+int can_describe(const can_msg *m, char *buf, size_t n);
 
 /** Seconds since the epoch (CLOCK_REALTIME; whole seconds from time() in
  *  the unexpected case that clock_gettime fails). */

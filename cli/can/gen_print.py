@@ -6,7 +6,8 @@ of the DBC that unpacks a frame with the cantools-generated code
 (firmware/proto/sparky_can.[ch]) and prints every signal as `Name=value`,
 with its unit (except counting units: frames, events, ticks, count), the value-table name for enumerations, only the signals of
 the selected multiplexer value, and a trailing `!` for a value outside the
-signal's DBC range.  Run by `make regen` (cantools' Python API, the version
+signal's DBC range (counted in the return value, so callers need not parse
+the text).  Run by `make regen` (cantools' Python API, the version
 pinned in firmware/proto/requirements.txt); checked by `make check-proto`.
 """
 import os
@@ -29,7 +30,7 @@ def signal_code(msg, sig):
     s = camel_to_snake_case(sig.name)
     fn = f"{DB}_{m}_{s}"
     out = []
-    chk = f"{fn}_is_in_range(m.{s}) ? \"\" : \"!\""
+    chk = f"range_mark(&bad, {fn}_is_in_range(m.{s}))"
     # Counting units (frames, events, ...) are left out of the compact
     # Name=value form: "RejDlc=3", but "TorqueSetpoint=5.25Nm".
     unit = "" if (sig.unit or "") in COUNT_UNITS else (sig.unit or "")
@@ -56,6 +57,7 @@ def message_code(msg):
     lines = [f"static int fmt_{m}(const uint8_t *d, char *buf, size_t n) {{",
              f"  struct {DB}_{m}_t m;",
              "  size_t k = 0;",
+             "  int bad = 0;",
              f"  if ({DB}_{m}_unpack(&m, d, 8) != 0) {{",
              "    return -2;",
              "  }"]
@@ -69,7 +71,7 @@ def message_code(msg):
             lines.append("  }")
         else:
             lines += signal_code(msg, sig)
-    lines += ["  return 0;", "}", ""]
+    lines += ["  return bad;", "}", ""]
     return lines
 
 
@@ -91,6 +93,15 @@ def render(db, dbc):
          "      k = r_ < 0 ? n : (k + (size_t)r_ >= n ? n - 1 : k + (size_t)r_);   \\",
          "    }                                                                     \\",
          "  } while (0)",
+         "",
+         "/* The mark after a value: \"!\" outside its DBC range, counted in *bad. */",
+         "static const char *range_mark(int *bad, int in_range) {",
+         "  if (!in_range) {",
+         "    ++*bad;",
+         "    return \"!\";",
+         "  }",
+         "  return \"\";",
+         "}",
          ""]
     for msg in msgs:
         c += message_code(msg)
@@ -121,8 +132,9 @@ def render(db, dbc):
          "const char *can_print_name(uint32_t frame_id);",
          "",
          "/** Write \" Name=value ...\" for every signal into buf (always terminated,",
-         " *  truncated to n).  Returns 0, -1 for an id the DBC does not define, -2",
-         " *  for a length other than the message's. */",
+         " *  truncated to n), a value outside its DBC range marked \"!\".  Returns",
+         " *  the number of such values (0: decoded cleanly), -1 for an id the DBC",
+         " *  does not define, -2 for a length other than the message's. */",
          "int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char *buf, size_t n);",
          "",
          "#endif",

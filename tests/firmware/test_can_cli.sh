@@ -96,6 +96,14 @@ printf '(2.2) vcan0 023#0301000000000000\n' | "$T" decode --strict >/dev/null 2>
 # The default candump format is read too.
 printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | "$T" decode | grep -q "ParamReply ParamId=13 Token=7 Status=ok Error=0 Value=30" \
   && ok "decode: default candump format" || ko "decode: default candump format"
+# A value-table name that happens to contain "unknown" is a clean decode;
+# an out-of-range value is not.
+out=$(printf '(2.3) vcan0 027#0D07010000000000\n' | "$T" decode --strict 2>&1); rc=$?
+[ $rc -eq 0 ] && echo "$out" | grep -q "Status=unknown_id" && ok "decode --strict accepts ParamReply Status=unknown_id" \
+  || ko "decode --strict on Status=unknown_id: rc=$rc $out"
+out=$(printf '(2.4) vcan0 027#0D07090000000000\n' | "$T" decode --strict 2>&1); rc=$?
+[ $rc -eq 1 ] && echo "$out" | grep -q "Status=9!" && ok "decode --strict fails on an out-of-range status" \
+  || ko "decode --strict on Status=9: rc=$rc $out"
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
