@@ -74,10 +74,11 @@ check:
 	test $$fail -eq 0
 
 # The whole suite once more under AddressSanitizer + UndefinedBehaviorSanitizer,
-# in its own build tree.  Not yet part of `make check`: its vcan watchdog test
-# failed once under ASan in the TCG VM (timing); WITH_SANITIZE=1 adds it.
+# in its own build tree ($(BUILD)-san), as the last suite of `make check` (so
+# CI runs it); WITH_SANITIZE=0 leaves it out.
+WITH_SANITIZE ?= 1
 ifneq ($(SANITIZE),1)
-ifeq ($(WITH_SANITIZE),1)
+ifneq ($(WITH_SANITIZE),0)
 CHECK_TARGETS += check-sanitize
 endif
 endif

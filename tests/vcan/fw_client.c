@@ -10,7 +10,7 @@
  * exits 3 when its only failures are the machine's: the client could not
  * keep its rate, or answers came late while the client itself had been
  * stopped for half the bound, or the client was stopped for longer than the
- * watchdog):
+ * watchdog; watchdog exits 3 in that last case too):
  *   version     VersionGet -> Version; protocol version equals --expect-protocol.
  *   heartbeat   Heartbeats for --duration-ms: HbSeq advances by exactly 1, the
  *               rate is the firmware's heartbeat_hz, each heartbeat comes with
@@ -28,8 +28,13 @@
  *               fault, at most STREAM_SKIP_MAX_PCT % of the slots skipped;
  *               latency median / p99 / max.
  *   watchdog    Commands stop: the torque drops in the first tick at or after
- *               last accepted Command + watchdog_s, never before; Fault
- *               watchdog reported; torque Commands in FAULT rejected (state).
+ *               last accepted Command + watchdog_s, never before (no
+ *               TelemetryTorque lost in between, each with its tick's Timing);
+ *               Fault watchdog reported; torque Commands in FAULT rejected
+ *               (state).  Reads after the stop until the firmware's clock
+ *               shows the frames the checks need have come (an emulated
+ *               client may read slower than the node reports); exits 3 when
+ *               the client could not send for 90 % of the watchdog.
  *   badframes   Every rejected-frame class, in IDLE and in ACTIVE with a
  *               torque applied: its Rejects counter moves by exactly the frames
  *               sent, no other counter moves, and the applied torque and the
@@ -849,7 +854,6 @@ static int sc_stream(struct fc *c)
 struct wd {
     uint8_t last_seq;
     int armed;            /* last_seq is the last Command's */
-    int stopped;          /* Commands have stopped */
     int have_accept;      /* tick that first echoed the last Seq seen */
     uint32_t accept_ms;
     int have_drop;
@@ -858,19 +862,52 @@ struct wd {
     uint32_t prev_ms;
     double applied_before;
     long nonzero_after_drop;
+    /* From the accept to the drop: TelemetryTorque frames lost (TlmSeq gaps)
+     * or without their tick's Timing; either hides which tick came before
+     * the drop. */
+    unsigned long gaps_at_accept, gaps_at_drop, untimed, timing_seen;
+    /* For the diagnosis of a failed run: the firmware's time between
+     * consecutive ticks (consecutive TlmSeq), and while the Commands are fed
+     * (before the last one) between the ticks that first echoed successive
+     * Commands, and how many ticks reported. */
+    uint32_t tick_gap_max_ms;
+    int have_echo;
+    uint8_t echo_seq;
+    uint32_t echo_ms, echo_gap_max_ms, feed_first_ms, feed_last_ms;
+    unsigned long feed_ticks, tt_seen;
 };
 
 static void wd_on_tt(struct fc *c, uint64_t t, void *arg)
 {
     struct wd *w = arg;
     /* heartbeat_hz = telemetry_hz = tick_hz: each tick sends Timing, then
-     * TelemetryTorque, so c->uptime_ms is this tick's time. */
+     * TelemetryTorque, so c->uptime_ms is this tick's time when a Timing
+     * came since the previous TelemetryTorque. */
+    int timed = c->timing_count != w->timing_seen;
+    w->timing_seen = c->timing_count;
+    if (w->tt_seen++ > 0 && c->tt_gaps == w->gaps_at_drop && c->uptime_ms - w->prev_ms > w->tick_gap_max_ms)
+        w->tick_gap_max_ms = c->uptime_ms - w->prev_ms;
     if (w->armed && !w->have_accept && c->tt.cmd_seq_echo == w->last_seq) {
         w->have_accept = 1;
         w->accept_ms = c->uptime_ms;
+        w->gaps_at_accept = c->tt_gaps;
+        w->untimed = 0;
+    }
+    if (!w->armed) {
+        if (w->feed_ticks++ == 0)
+            w->feed_first_ms = c->uptime_ms;
+        w->feed_last_ms = c->uptime_ms;
+        if (!w->have_echo || c->tt.cmd_seq_echo != w->echo_seq) {
+            if (w->have_echo && c->uptime_ms - w->echo_ms > w->echo_gap_max_ms)
+                w->echo_gap_max_ms = c->uptime_ms - w->echo_ms;
+            w->have_echo = 1;
+            w->echo_seq = c->tt.cmd_seq_echo;
+            w->echo_ms = c->uptime_ms;
+        }
     }
     double a = tt_applied(c);
     if (w->have_accept && !w->have_drop) {
+        w->untimed += !timed;
         if (a == 0.0) {
             w->have_drop = 1;
             w->drop_ms = c->uptime_ms;
@@ -882,7 +919,34 @@ static void wd_on_tt(struct fc *c, uint64_t t, void *arg)
     } else if (w->have_drop && a != 0.0) {
         w->nonzero_after_drop++;
     }
+    if (!w->have_drop)
+        w->gaps_at_drop = c->tt_gaps;
     w->prev_ms = c->uptime_ms;
+}
+
+/* After the last Command: read until the firmware's own clock shows that
+ * every frame the checks need has been read (the drop, 200 ms of ticks after
+ * it, and the Fault frame), or, when no drop comes, until 300 ms of the
+ * firmware's time past its deadline.  Never shorter than watchdog + 300 ms
+ * of the client's time; at most WD_READ_MAX_MS, for a client that reads
+ * slower than the node reports (an emulator). */
+#define WD_READ_MAX_MS 10000
+static void wd_read_after(struct fc *c, struct wd *w, unsigned long faults0, uint32_t up_at_send, double wd_ms)
+{
+    uint64_t t0 = vt_now_ns(), min_ns = (uint64_t)(wd_ms + 300.0) * 1000000u;
+    uint64_t max_ns = (uint64_t)WD_READ_MAX_MS * 1000000u;
+    uint32_t wd32 = (uint32_t)wd_ms;
+    for (uint64_t now; (now = vt_now_ns()) - t0 < max_ns;) {
+        if (fc_poll(c, 10) == -1)
+            return;
+        if (now - t0 < min_ns)
+            continue;
+        uint32_t from = w->have_accept ? w->accept_ms : up_at_send;
+        int done = w->have_drop ? c->fault_count > faults0 && c->uptime_ms - w->drop_ms >= 200u
+                                : c->uptime_ms - from >= wd32 + 300u;
+        if (done)
+            return;
+    }
 }
 
 static int sc_watchdog(struct fc *c)
@@ -902,11 +966,18 @@ static int sc_watchdog(struct fc *c)
         return 1;
     struct wd w;
     memset(&w, 0, sizeof w);
+    w.timing_seen = c->timing_count;
     c->on_tt = wd_on_tt;
     c->arg = &w;
     /* 300 ms of torque Commands every 10 ms, well inside the watchdog. */
-    uint64_t next = vt_now_ns();
+    unsigned long feed_faults0 = c->fault_count;
+    uint8_t feed_rej_state0 = c->rej.rej_state;
+    uint64_t next = vt_now_ns(), prev_send = 0, send_gap_max = 0;
     for (int i = 0; i < 29; i++) {
+        uint64_t ts = vt_now_ns();
+        if (i > 0 && ts - prev_send > send_gap_max)
+            send_gap_max = ts - prev_send;
+        prev_send = ts;
         (void)fc_command(c, 1, c->o->torque);
         next += 10000000u;
         for (uint64_t now; (now = vt_now_ns()) < next;)
@@ -915,16 +986,33 @@ static int sc_watchdog(struct fc *c)
     check(c->hb.state == ST_ACTIVE && tt_applied(c) != 0.0, "not active with a torque before the stop (state %s, %.2f N*m)",
           state_name(c->hb.state), tt_applied(c));
     unsigned long faults0 = c->fault_count;
+    unsigned state_at_last = c->hb.state;
+    uint32_t up_at_send = c->uptime_ms;
     w.last_seq = (uint8_t)(c->seq + 1u);
     w.armed = 1;
     (void)fc_command(c, 1, c->o->torque); /* the last one */
     uint64_t t_last = vt_now_ns();
-    w.stopped = 1;
-    (void)fc_drain(c, (long)(wd_s * 1000.0f) + 300);
-    c->on_tt = NULL;
+    if (t_last - prev_send > send_gap_max)
+        send_gap_max = t_last - prev_send;
     double tick_ms = 1000.0 / (double)tick_hz, wd_ms = (double)wd_s * 1000.0;
+    wd_read_after(c, &w, faults0, up_at_send, wd_ms);
+    c->on_tt = NULL;
     check(w.have_accept, "no telemetry echoed the last Command");
     check(w.have_drop, "the torque did not drop after the Commands stopped");
+    /* The feed is the test's precondition: Commands every 10 ms, each well
+     * inside the watchdog.  A client that could not send for most of the
+     * watchdog (the machine stopped it) leaves the node's fault its right. */
+    double gap_ms = (double)send_gap_max / 1e6;
+    int starved = gap_ms >= 0.9 * wd_ms;
+    if (!w.have_accept || !w.have_drop || starved)
+        printf("fw-client watchdog: feeding: longest gap between sends %.1f ms (client clock); %lu ticks reported "
+               "over %u ms of firmware time, ticks at most %u ms apart; longest firmware time between ticks echoing "
+               "successive Commands %u ms; Fault frames while feeding %lu, after %lu (last: code %u detail %u ms); "
+               "Rejects.state %u -> %u; heartbeat state at the last send %s, now %s; last Seq sent %u, echo seen %u\n",
+               gap_ms, w.feed_ticks, w.feed_last_ms - w.feed_first_ms, w.tick_gap_max_ms, w.echo_gap_max_ms,
+               faults0 - feed_faults0, c->fault_count - faults0, c->fault.code, (unsigned)c->fault.detail,
+               feed_rej_state0, c->rej.rej_state, state_name(state_at_last), state_name(c->hb.state), w.last_seq,
+               c->tt.cmd_seq_echo);
     if (w.have_accept && w.have_drop) {
         double d = (double)(w.drop_ms - w.accept_ms), before = (double)(w.before_drop_ms - w.accept_ms);
         double wall = (double)(w.drop_t_ns - t_last) / 1e6;
@@ -933,6 +1021,11 @@ static int sc_watchdog(struct fc *c)
                "seen %.1f ms after the last send; fault frames %lu (code %u detail %u ms)\n",
                wd_ms, tick_ms, w.accept_ms, w.applied_before, w.drop_ms, d, before, wd_ms, tick_ms, wall,
                c->fault_count - faults0, c->fault.code, (unsigned)c->fault.detail);
+        /* The tick before the drop is known only when no TelemetryTorque was
+         * lost in between and each came with its tick's Timing. */
+        check(w.gaps_at_drop == w.gaps_at_accept && w.untimed == 0,
+              "cannot tell the tick before the drop: %lu TelemetryTorque frames lost, %lu without their Timing, "
+              "between the accept and the drop", w.gaps_at_drop - w.gaps_at_accept, w.untimed);
         /* UptimeMs is whole milliseconds: 1 ms of slack each way. */
         check(d >= wd_ms - 1.0, "torque dropped %.0f ms after the last Command, before the %.0f ms timeout", d, wd_ms);
         check(before < wd_ms + 1.0, "the tick before the drop (+%.0f ms) was already past the timeout: late", before);
@@ -962,6 +1055,12 @@ static int sc_watchdog(struct fc *c)
     (void)fc_set_ok(c, FW_PARAM_HEARTBEAT_HZ, hb_hz);
     (void)fc_set_ok(c, FW_PARAM_TELEMETRY_HZ, tl_hz);
     (void)fc_set_ok(c, FW_PARAM_TIMEOUT_ACTION, action);
+    if (starved) {
+        /* Exit 3: tried again by the suite (as a starved stream is). */
+        printf("fw-client watchdog: the client could not send for %.1f ms (watchdog %.0f ms): the machine stopped "
+               "the feed; this run does not count\n", gap_ms, wd_ms);
+        return 3;
+    }
     return 0;
 }
 

@@ -3,10 +3,17 @@
 DYN="$SPARKY_DYN"
 
 # dyn NAME CMD...: run sparky-dyn, keep its output in $OUT and status in $RC.
+# At the clients' priority and CPU (DYN_RT; RT unless a test says).
+DYN_RT=$RT
 dyn() {
-    OUT=$($RT "$DYN" can "$@" 2>&1)
+    OUT=$($DYN_RT "$DYN" can "$@" 2>&1)
     RC=$?
 }
+# How long `param get|set` wait for the ParamReply (--timeout; the tool's
+# default is 1 s).  What these tests check is the answer, not its latency
+# (the load tests bound that); a sanitized build in the emulator on a busy
+# machine once took longer than 1 s to start, send and read.
+PARAM_WAIT=5
 
 oneline() { echo "$1" | tr '\n' ';' | sed 's/;$//'; }
 
@@ -24,22 +31,22 @@ test_dyn_version() {
 test_dyn_param() {
     name=dyn-param-set-get
     fc idle > /dev/null 2>&1
-    dyn param get --iface "$IFACE" --node "$NODE" --name watchdog_s
+    dyn param get --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s
     g0=$OUT
     r0=$RC
-    dyn param set --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.2
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.2
     s1=$OUT
     r1=$RC
-    dyn param get --iface "$IFACE" --node "$NODE" --name watchdog_s
+    dyn param get --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s
     g1=$OUT
     r2=$RC
-    dyn param set --iface "$IFACE" --node "$NODE" --name tick_hz --value 5
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name tick_hz --value 5
     ro=$OUT
     r3=$RC
-    dyn param set --iface "$IFACE" --node "$NODE" --name watchdog_s --value nan
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s --value nan
     nf=$OUT
     r4=$RC
-    dyn param set --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.1
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.1
     r5=$RC
     if [ $r0 -eq 0 ] && [ $r1 -eq 0 ] && [ $r2 -eq 0 ] && [ $r3 -ne 0 ] && [ $r4 -ne 0 ] && [ $r5 -eq 0 ] &&
         echo "$g1" | grep -q '^watchdog_s = 0.2' && echo "$ro" | grep -qi 'read' ; then
@@ -69,7 +76,13 @@ test_dyn_send() {
 
 test_dyn_monitor() {
     name=dyn-monitor-heartbeat-seq
+    # A listener that decodes and prints every frame on the bus (about 700 a
+    # second from the node): on the controller's CPU a sanitized build in the
+    # emulator read only a few hundred of them in 1.5 s (2 to 4 heartbeats),
+    # so it runs on the other CPU (RT_APART, as the watchdog test's client).
+    DYN_RT=$RT_APART
     dyn monitor --iface "$IFACE" --duration 1.5
+    DYN_RT=$RT
     seqs=$(echo "$OUT" | grep -i 'heartbeat' | grep -o 'HbSeq[=: ]*[0-9]*' | grep -o '[0-9]*$')
     n=$(echo "$seqs" | grep -c .)
     gaps=$(echo "$seqs" | awk 'NR > 1 && $1 != (prev + 1) % 256 { g++ } { prev = $1 } END { print g + 0 }')
@@ -79,7 +92,7 @@ test_dyn_monitor() {
     if [ $RC -eq 0 ] && [ "$n" -ge 5 ] && [ "$gaps" -eq 0 ] && [ "$unknown" -eq 0 ]; then
         pass "$name (sparky-dyn can monitor 1.5 s: $(echo "$OUT" | grep -c .) frames decoded, $n heartbeats, HbSeq $(echo "$seqs" | head -n 1)..$(echo "$seqs" | tail -n 1) without a gap; e.g. $(echo "$OUT" | grep -i -m 1 heartbeat))"
     else
-        fail "$name (rc=$RC, $n heartbeats, $gaps gaps, $unknown not decoded: $(echo "$OUT" | grep -m 3 -E 'unknown command id|wrong length|not a Sparky|remote request|error frame|!' | tr '\n' ';') first lines: $(echo "$OUT" | head -n 2 | tr '\n' ';'))"
+        fail "$name (rc=$RC, $(echo "$OUT" | grep -c .) lines, $n heartbeats, $gaps gaps, $unknown not decoded: $(echo "$OUT" | grep -m 3 -E 'unknown command id|wrong length|not a Sparky|remote request|error frame|!' | tr '\n' ';') first lines: $(echo "$OUT" | head -n 2 | tr '\n' ';'))"
     fi
 }
 

@@ -13,7 +13,9 @@ FW_LOG="$WORK/sparky-fw.log"
 FLOOD_BOUND_MS=${FLOOD_BOUND_MS:-50}
 FW_PID=""
 
-fc() { $RT "$FC" "$@" --iface "$IFACE" --node "$NODE"; }
+# fw-client at the clients' priority and CPU (FC_RT; RT unless a test says).
+FC_RT=$RT
+fc() { $FC_RT "$FC" "$@" --iface "$IFACE" --node "$NODE"; }
 
 # run_fc NAME SCENARIO ARGS...: one fw-client scenario as one named test.
 run_fc() {
@@ -31,9 +33,11 @@ run_fc() {
     return $rc
 }
 
-# run_fc_stream NAME ARGS...: a stream scenario; a run the machine starved
-# (exit 3: the client could not keep the rate, nothing else wrong) is
-# reported and tried again, up to 3 runs in all.
+# run_fc_stream NAME ARGS...: a scenario that can tell a run the machine
+# starved (exit 3: stream, when the client could not keep the rate and
+# nothing else went wrong; stream and watchdog, when the client could not
+# send for most of the watchdog); such a run is reported and tried again, up
+# to 3 runs in all.
 run_fc_stream() {
     rname=$1
     shift
@@ -296,7 +300,9 @@ elif start_fw; then
     test_load
     test_flood
     restart_fw
-    run_fc fw-watchdog watchdog
+    FC_RT=$RT_APART
+    run_fc_stream fw-watchdog watchdog
+    FC_RT=$RT
     run_fc fw-bad-frames badframes
     test_iface_down_up
     if [ -n "$SPARKY_DYN" ]; then

@@ -64,17 +64,25 @@ field() { echo "$2" | tr ' ' '\n' | sed -n "s/^$1=//p" | head -n 1; }
 # time and a client that falls behind is the one that waits.  (With the
 # clients above it, this VM showed ParamGet frames counted as overrun by
 # the firmware's frame limit: kept the other way round.)
+# One test is the exception (RT_APART, the clients' priority on the first
+# CPU): fw-watchdog has the node report every tick, 14 frames a 1 ms tick,
+# which in the VM takes 70 % of a vCPU (87 % with ASan); on a shared vCPU its
+# client then starved, and so did the kernel's delivery of its Commands
+# (they reached the node more than the watchdog late; see README.md).
 RT=""
 RT_FW=""
+RT_APART=""
 if command -v chrt > /dev/null 2>&1 && chrt -f 50 true 2>/dev/null; then
     RT="chrt -f 40"
     RT_FW="chrt -f 50"
+    RT_APART="chrt -f 40"
 fi
 NCPU=$(grep -c ^processor /proc/cpuinfo)
 LOADPIN=""
 if [ "$NCPU" -ge 2 ] && command -v taskset > /dev/null 2>&1 && taskset -c 0 true 2>/dev/null; then
     RT="taskset -c $((NCPU - 1)) $RT"
     RT_FW="taskset -c $((NCPU - 1)) $RT_FW"
+    RT_APART="taskset -c 0 $RT_APART"
     LOADPIN="taskset -c $((NCPU - 1))"
 fi
 
@@ -166,7 +174,7 @@ test_raw_100k() {
 }
 
 # --- run ----------------------------------------------------------------------
-info "suite on $IFACE ($(uname -r), $(grep -c ^processor /proc/cpuinfo) cpus, responders: ${RT_FW:-normal priority (no chrt)}; clients: ${RT:-normal priority})"
+info "suite on $IFACE ($(uname -r), $(grep -c ^processor /proc/cpuinfo) cpus, responders: ${RT_FW:-normal priority (no chrt)}; clients: ${RT:-normal priority}; the watchdog test's client: ${RT_APART:-normal priority})"
 test_raw_echo_latency
 test_cansend_candump
 test_raw_100k
