@@ -24,7 +24,9 @@ static void usage(FILE *f) {
         "Evaluate the forward dynamics on a grid of one or two inputs or parameters.\n"
         "NAME is theta, phi, torque or a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L\n"
         "mu_w mu_L T_max); N points from START to STOP inclusive.  The other inputs come from\n"
-        "--theta --phi --torque --direction --mode.  The first axis is the outer loop.\n\n"
+        "--theta --phi --torque --direction --mode.  The first axis is the outer loop.\n"
+        "With torque as the last (inner) axis each row shares one linearisation: the\n"
+        "fastest grid, and eval's numbers exactly (else equal up to rounding).\n\n"
         "  --vary NAME=START:STOP:N   an axis (one or two)\n"
         "  --all-columns              every state column (as eval), not the short set\n"
         "  --stats                    one summary row instead of the grid: points, feasible,\n"
@@ -94,7 +96,8 @@ typedef struct sweep_job {
   out_col cols[MAX_COLS]; /* the same CSV columns for table/JSON and the plot */
   size_t ncols;
   out_writer w;
-  sweep_writer sw; /* the fast writer (CSV, npy) */
+  sweep_writer sw;   /* the fast writer (CSV, npy) */
+  sweep_block block; /* the points between sweep_run_blocks and the writer */
   /* progress */
   int progress;
   double total, done;
@@ -163,15 +166,18 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
   return 0;
 }
 
-/* CSV and npy: the fast writer. */
-static int on_point(const double *vals, const sparky_state *st, void *ctx) {
+/* CSV and npy: the fast writer, a block at a time. */
+static int on_block(const sweep_block *b, void *ctx) {
   sweep_job *j = ctx;
-  int rc = sweep_writer_point(&j->sw, vals, st);
+  int rc = sweep_writer_block(&j->sw, b);
   if (rc != 0) {
     if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
     return rc;
   }
-  if (j->progress) tick(j);
+  if (j->progress) {
+    j->done += (double)b->n;
+    progress(j);
+  }
   return 0;
 }
 
@@ -189,7 +195,7 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
       cli_error("%s", err);
       return -1;
     }
-    int rc = sweep_run(&j->spec, on_point, j);
+    int rc = sweep_run_blocks(&j->spec, &j->block, on_block, j);
     if (rc == SWEEP_WRITE_ERROR) return CLI_DATA_WRITE_ERROR;
     if (rc != 0) return -1;
     if (sweep_writer_end(&j->sw) != 0) return CLI_DATA_WRITE_ERROR;
@@ -261,23 +267,26 @@ typedef struct stats_acc {
   int have_best;
 } stats_acc;
 
-static int on_stat(const double *vals, const sparky_state *st, void *ctx) {
+static int on_stat(const sweep_block *b, void *ctx) {
   stats_acc *s = ctx;
-  double a = (double)st->a_mps2;
-  s->points += 1.0;
-  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
-    s->invalid += 1.0;
-    return 0;
-  }
-  if (a < s->a_min) s->a_min = a;
-  if (a > s->a_max) s->a_max = a;
-  if (st->flags == 0u) {
-    s->feasible += 1.0;
-    if (!s->have_best || a > s->best_a) {
-      s->best_a = a;
-      s->best[0] = vals[0];
-      s->best[1] = vals[1];
-      s->have_best = 1;
+  for (size_t k = 0; k < b->n; ++k) {
+    const sparky_state *st = &b->st[k];
+    double a = (double)st->a_mps2;
+    s->points += 1.0;
+    if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
+      s->invalid += 1.0;
+      continue;
+    }
+    if (a < s->a_min) s->a_min = a;
+    if (a > s->a_max) s->a_max = a;
+    if (st->flags == 0u) {
+      s->feasible += 1.0;
+      if (!s->have_best || a > s->best_a) {
+        s->best_a = a;
+        s->best[0] = b->vals[k][0];
+        s->best[1] = b->vals[k][1];
+        s->have_best = 1;
+      }
     }
   }
   return 0;
@@ -291,7 +300,7 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   s.a_max = -1e300;
   struct timespec t0, t1;
   mono_now(&t0);
-  if (sweep_run(&j->spec, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
+  if (sweep_run_blocks(&j->spec, &j->block, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
     cli_error("sweep: --stats: internal error");
     return -1;
   }

@@ -5,6 +5,7 @@
 #include <math.h>
 #include <stddef.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -108,7 +109,11 @@ double sweep_points(const sweep_spec *s) {
  *  - otherwise every point is new: sparky_model_forward(), the library's
  *    cheapest full evaluation (about half of sparky_forward()), equal to it
  *    up to rounding (sparky.h says how close, flags included). */
-int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx) {
+/* Inner axes up to this many points get their values computed once per
+ * grid (a table of 8 MiB at most); longer ones point by point. */
+#define INNER_TABLE_MAX (1L << 20)
+
+int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
   sparky_params p = s->p;
   sparky_input in = s->in;
   sparky_real *f0 = target(&p, &in, s->axis[0].name);
@@ -116,42 +121,79 @@ int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx) {
   const int param0 = f0 != &in.torque_Nm && f0 != &in.theta_rad && f0 != &in.phi_rad;
   const int param1 = f1 != NULL && f1 != &in.torque_Nm && f1 != &in.theta_rad && f1 != &in.phi_rad;
   const int rows = (f1 != NULL ? f1 : f0) == &in.torque_Nm; /* torque innermost */
-  long n1 = s->naxes > 1 ? s->axis[1].n : 1;
-  double vals[2] = {0.0, 0.0};
+  const long n1 = s->naxes > 1 ? s->axis[1].n : 1;
+  /* The inner axis' values, computed once (a failed allocation only means
+   * computing them at each point). */
+  double *tab = NULL;
+  if (f1 != NULL && n1 <= INNER_TABLE_MAX) {
+    tab = malloc((size_t)n1 * sizeof *tab);
+    for (long j = 0; tab != NULL && j < n1; ++j) tab[j] = cli_range_value(&s->axis[1], j);
+  }
   sparky_model m;
   sparky_linear lin;
-  sparky_state st;
   /* sweep_check proved every grid corner valid (validity is convex), so no
    * model is the harmless substitute; were one, its points would carry
    * SPARKY_FLAG_PARAMS and be written as invalid. */
   (void)sparky_model_init(&m, &p);
   int stale = 1; /* rows: lin does not match the current theta, phi, parameters */
-  for (long i = 0; i < s->axis[0].n; ++i) {
-    vals[0] = cli_range_value(&s->axis[0], i);
-    *f0 = (sparky_real)vals[0];
+  int rc = 0;
+  b->n = 0;
+  for (long i = 0; i < s->axis[0].n && rc == 0; ++i) {
+    const double v0 = cli_range_value(&s->axis[0], i);
+    *f0 = (sparky_real)v0;
     if (param0) (void)sparky_model_init(&m, &p);
     stale |= f0 != &in.torque_Nm;
     for (long j = 0; j < n1; ++j) {
+      double v1 = 0.0;
       if (f1 != NULL) {
-        vals[1] = cli_range_value(&s->axis[1], j);
-        *f1 = (sparky_real)vals[1];
+        v1 = tab != NULL ? tab[j] : cli_range_value(&s->axis[1], j);
+        *f1 = (sparky_real)v1;
         if (param1) (void)sparky_model_init(&m, &p);
       }
+      const size_t k = b->n;
+      b->vals[k][0] = v0;
+      b->vals[k][1] = v1;
       /* the flags are in st.flags, for fn */
       if (!rows) {
-        (void)sparky_model_forward(&m, &in, s->dir, s->mode, &st);
+        (void)sparky_model_forward(&m, &in, s->dir, s->mode, &b->st[k]);
       } else {
         if (stale) {
           (void)sparky_model_linearize(&m, &in, s->dir, s->mode, &lin); /* its flags go into st.flags */
           stale = 0;
         }
-        (void)sparky_linear_evaluate(&lin, in.torque_Nm, &st);
+        (void)sparky_linear_evaluate(&lin, in.torque_Nm, &b->st[k]);
       }
-      int rc = fn(vals, &st, ctx);
-      if (rc != 0) return rc;
+      if (++b->n == SWEEP_BLOCK) {
+        rc = fn(b, ctx);
+        b->n = 0;
+        if (rc != 0) break;
+      }
     }
   }
+  if (rc == 0 && b->n > 0) rc = fn(b, ctx);
+  free(tab);
+  return rc;
+}
+
+/* sweep_run's callback, point by point. */
+typedef struct each_point {
+  sweep_fn fn;
+  void *ctx;
+} each_point;
+
+static int each_point_of(const sweep_block *b, void *ctx) {
+  const each_point *e = ctx;
+  for (size_t k = 0; k < b->n; ++k) {
+    int rc = e->fn(b->vals[k], &b->st[k], e->ctx);
+    if (rc != 0) return rc;
+  }
   return 0;
+}
+
+int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx) {
+  sweep_block b;
+  each_point e = {fn, ctx};
+  return sweep_run_blocks(s, &b, each_point_of, &e);
 }
 
 /* ------------------------------------------------------------- columns */
@@ -541,12 +583,24 @@ static int npy_point(sweep_writer *w, const double *vals, const sparky_state *st
   return 0;
 }
 
-int sweep_writer_point(sweep_writer *w, const double *vals, const sparky_state *st) {
+static inline int writer_point(sweep_writer *w, const double *vals, const sparky_state *st) {
   if (w->used + w->row_max > sizeof w->buf && flush_buf(w) != 0) return SWEEP_WRITE_ERROR;
   int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
   int rc = w->enc == SWEEP_ENC_NPY ? npy_point(w, vals, st, invalid) : csv_point(w, vals, st, invalid);
   if (rc != 0) return rc;
   w->written++;
+  return 0;
+}
+
+int sweep_writer_point(sweep_writer *w, const double *vals, const sparky_state *st) {
+  return writer_point(w, vals, st);
+}
+
+int sweep_writer_block(sweep_writer *w, const sweep_block *b) {
+  for (size_t k = 0; k < b->n; ++k) {
+    int rc = writer_point(w, b->vals[k], &b->st[k]);
+    if (rc != 0) return rc;
+  }
   return 0;
 }
 

@@ -47,6 +47,19 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen);
  *  the axis values and the solved state; return 0 to go on. */
 typedef int (*sweep_fn)(const double *vals, const sparky_state *st, void *ctx);
 
+/** Points per block of sweep_run_blocks (a block stays in the L1 cache). */
+#define SWEEP_BLOCK 64
+
+/** Consecutive grid points, solved: what sweep_run_blocks hands over. */
+typedef struct sweep_block {
+  size_t n;                    /**< points in the block, 1 .. SWEEP_BLOCK */
+  double vals[SWEEP_BLOCK][2]; /**< axis values ([1] is 0 with one axis) */
+  sparky_state st[SWEEP_BLOCK];
+} sweep_block;
+
+/** Called for every block in grid order; return 0 to go on. */
+typedef int (*sweep_block_fn)(const sweep_block *b, void *ctx);
+
 /** Evaluate the grid (s must have passed sweep_check) with the library's
  *  pre-validated model: with torque the inner (or only) axis, one
  *  linearisation per row evaluated at each torque, exactly sparky_forward()'s
@@ -54,6 +67,11 @@ typedef int (*sweep_fn)(const double *vals, const sparky_state *st, void *ctx);
  *  up to rounding (see sparky.h).  Returns 0, or the first non-zero callback
  *  value. */
 int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx);
+
+/** sweep_run by blocks of up to SWEEP_BLOCK points in b (the grid's hot
+ *  loop: one call per block, not per point).  Returns 0, or the first
+ *  non-zero callback value. */
+int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx);
 
 /** Total number of grid points. */
 double sweep_points(const sweep_spec *s);
@@ -154,6 +172,11 @@ int sweep_writer_begin(sweep_writer *w, FILE *f, sweep_enc enc, const sweep_col 
  *  when writing the buffer to the stream failed (errno set; nothing more
  *  is written). */
 int sweep_writer_point(sweep_writer *w, const double *vals, const sparky_state *st);
+
+/** sweep_writer_point for every point of a block, in order; returns as
+ *  sweep_writer_point at the first failure (the points before it are
+ *  written). */
+int sweep_writer_block(sweep_writer *w, const sweep_block *b);
 
 /** Write what is buffered and flush f.  Returns 0, or -1 when the stream
  *  failed (errno from the failing call), or when fewer points than

@@ -1364,6 +1364,47 @@ START_TEST(npy_records_match_library) {
 }
 END_TEST
 
+static int block_to_writer(const sweep_block *b, void *ctx) {
+  ck_assert(b->n >= 1 && b->n <= SWEEP_BLOCK);
+  return sweep_writer_block(ctx, b);
+}
+
+/* The block path (sweep_run_blocks + sweep_writer_block, what sweep runs)
+ * writes the same bytes as point by point, for a grid that is not a whole
+ * number of blocks, both encodings, both column sets. */
+START_TEST(sweep_blocks_match_points) {
+  sweep_spec s;
+  grid_spec(&s, "theta=0:1.4:13", "torque=-30:40:11"); /* 143 points: 2 blocks and 15 */
+  static sweep_block blk;
+  for (int npy = 0; npy <= 1; ++npy) {
+    for (int all = 0; all <= 1; ++all) {
+      sweep_col cols[SWEEP_MAX_COLS];
+      size_t n = sweep_columns(&s, all, npy, cols);
+      char *b1 = NULL, *b2 = NULL;
+      size_t l1 = 0, l2 = 0;
+      char err[256];
+      FILE *f = open_memstream(&b1, &l1);
+      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols, n, 143, err,
+                                          sizeof err),
+                       0);
+      ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
+      ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
+      fclose(f);
+      f = open_memstream(&b2, &l2);
+      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols, n, 143, err,
+                                          sizeof err),
+                       0);
+      ck_assert_int_eq(sweep_run_blocks(&s, &blk, block_to_writer, &the_writer), 0);
+      ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
+      fclose(f);
+      ck_assert_msg(l1 == l2 && memcmp(b1, b2, l1) == 0, "npy=%d all=%d: %zu vs %zu bytes", npy, all, l1, l2);
+      free(b1);
+      free(b2);
+    }
+  }
+}
+END_TEST
+
 /* A column list of another order (the column-by-column npy writer): the
  * same bytes as the fixed ones would put there. */
 START_TEST(npy_other_column_order) {
@@ -1580,6 +1621,7 @@ static Suite *suite(void) {
   tcase_add_test(t, npy_records_match_library);
   tcase_add_test(t, sweep_writer_errors);
   tcase_add_test(t, npy_other_column_order);
+  tcase_add_test(t, sweep_blocks_match_points);
   tcase_add_test(t, push_pull_best_is_grid_max);
   suite_add_tcase(s, t);
   return s;
