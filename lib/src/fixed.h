@@ -82,9 +82,14 @@ static inline uint32_t sp_usel(uint32_t c, uint32_t a, uint32_t b) {
 /** bit if c else 0. */
 static inline uint32_t sp_bit_if(uint32_t c, uint32_t bit) { return (0u - (c & 1u)) & bit; }
 
+/* |x|: GCC and Clang turn the builtin into one instruction that clears the
+ * sign bit (VABS on the Cortex-M4F, ANDPD with a constant on x86-64), where
+ * the bit form moves the value to the integer registers and back. */
 static inline sparky_real sp_abs(sparky_real x) {
-#if defined(__thumb2__) && defined(__ARM_FP) && SPARKY_REAL_IS_FLOAT
-  return __builtin_fabsf(x); /* VABS: one instruction, no move to the integer registers */
+#if defined(__GNUC__) && SPARKY_REAL_IS_FLOAT
+  return __builtin_fabsf(x);
+#elif defined(__GNUC__)
+  return __builtin_fabs(x);
 #else
   return sp_from_bits(sp_to_bits(x) & ~SP_SIGN_MASK);
 #endif
@@ -157,10 +162,12 @@ static inline void sp_zero4_if(uint32_t c, sparky_real *a, sparky_real *b, spark
           : [c] "r"(c), [z] "t"(z)
           : "cc");
 #else
-  *a = sp_sel(c, SP_R(0.0), *a);
-  *b = sp_sel(c, SP_R(0.0), *b);
-  *x = sp_sel(c, SP_R(0.0), *x);
-  *y = sp_sel(c, SP_R(0.0), *y);
+  /* +0 is all zero bits: clearing is one AND with the inverted mask. */
+  sp_bits keep = ~sp_mask(c);
+  *a = sp_from_bits(sp_to_bits(*a) & keep);
+  *b = sp_from_bits(sp_to_bits(*b) & keep);
+  *x = sp_from_bits(sp_to_bits(*x) & keep);
+  *y = sp_from_bits(sp_to_bits(*y) & keep);
 #endif
 }
 
