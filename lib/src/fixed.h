@@ -125,19 +125,23 @@ static inline uint32_t sp_gt(sparky_real a, sparky_real b) { return (uint32_t)(a
 static inline uint32_t sp_lt(sparky_real a, sparky_real b) { return (uint32_t)(a < b); }
 #if SP_NATIVE_SELECT
 /* a > b ? a : b and a < b ? a : b; GT and MI are false for unordered
- * operands, so a NaN gives b, as in the mask form. */
+ * operands, so a NaN gives b, as in the mask form.  "vfpcc" (the FPSCR flags
+ * VCMP sets) must be declared clobbered: without it gcc scheduled this
+ * between one of its own VCMPs and the VMRS that reads it, and
+ * sparky_push_pull computed the wrong envelope on the MCU (caught by
+ * make firmware-test). */
 static inline sparky_real sp_max(sparky_real a, sparky_real b) {
   __asm__("vcmp.f32 %[a], %[b]\n\tvmrs APSR_nzcv, fpscr\n\tit gt\n\tvmovgt.f32 %[b], %[a]"
           : [b] "+t"(b)
           : [a] "t"(a)
-          : "cc");
+          : "cc", "vfpcc");
   return b;
 }
 static inline sparky_real sp_min(sparky_real a, sparky_real b) {
   __asm__("vcmp.f32 %[a], %[b]\n\tvmrs APSR_nzcv, fpscr\n\tit mi\n\tvmovmi.f32 %[b], %[a]"
           : [b] "+t"(b)
           : [a] "t"(a)
-          : "cc");
+          : "cc", "vfpcc");
   return b;
 }
 #else
