@@ -29,7 +29,7 @@
  *               latency median / p99 / max.
  *   watchdog    Commands stop: the torque drops in the first tick at or after
  *               last accepted Command + watchdog_s, never before (no
- *               TelemetryTorque lost in between, each with its tick's Timing);
+ *               TelemetryTorque lost in between; Fault.Detail >= the timeout);
  *               Fault watchdog reported; torque Commands in FAULT rejected
  *               (state).  Reads after the stop until the firmware's clock
  *               shows the frames the checks need have come (an emulated
@@ -862,9 +862,11 @@ struct wd {
     uint32_t prev_ms;
     double applied_before;
     long nonzero_after_drop;
-    /* From the accept to the drop: TelemetryTorque frames lost (TlmSeq gaps)
-     * or without their tick's Timing; either hides which tick came before
-     * the drop. */
+    /* From the accept to the drop: TelemetryTorque frames lost (TlmSeq gaps:
+     * they would hide which tick came before the drop), and frames that came
+     * without a Timing since the previous one (their tick's time is then the
+     * previous Timing's; reported, since the node's two schedules, at the
+     * same rate, need not fall in the same ticks). */
     unsigned long gaps_at_accept, gaps_at_drop, untimed, timing_seen;
     /* For the diagnosis of a failed run: the firmware's time between
      * consecutive ticks (consecutive TlmSeq), and while the Commands are fed
@@ -953,16 +955,22 @@ static int sc_watchdog(struct fc *c)
 {
     if (!fc_to_idle(c))
         return 1;
-    float tick_hz = 0.0f, wd_s = 0.0f, hb_hz = 0.0f, tl_hz = 0.0f, action = 0.0f;
+    float tick_hz = 0.0f, wd_s = 0.0f, hb_hz = 0.0f, tl_hz = 0.0f, action = 0.0f, reply = 0.0f;
     int ok = fc_get(c, FW_PARAM_TICK_HZ, &tick_hz) && fc_get(c, FW_PARAM_WATCHDOG_S, &wd_s) &&
              fc_get(c, FW_PARAM_HEARTBEAT_HZ, &hb_hz) && fc_get(c, FW_PARAM_TELEMETRY_HZ, &tl_hz) &&
-             fc_get(c, FW_PARAM_TIMEOUT_ACTION, &action);
+             fc_get(c, FW_PARAM_TIMEOUT_ACTION, &action) && fc_get(c, FW_PARAM_REPLY_ON_COMMAND, &reply);
     check(ok && tick_hz > 0.0f, "cannot read tick_hz / watchdog_s");
     if (!ok)
         return 1;
-    /* Every tick reports (Timing + TelemetryTorque), zero torque on timeout. */
+    /* Every tick reports (Timing + TelemetryTorque), zero torque on timeout.
+     * A group at tick_hz still skips a tick whose wake-up came earlier after
+     * its deadline than the one its schedule started from (docs/protocol.md:
+     * the first tick at or after its due time); reply_on_command puts a
+     * TelemetryTorque into the very tick that accepted the last Command, so
+     * the accept is not seen a tick late (seen once: "dropped 99 ms after"
+     * with the node's own age 100 ms). */
     if (!fc_set_ok(c, FW_PARAM_HEARTBEAT_HZ, tick_hz) || !fc_set_ok(c, FW_PARAM_TELEMETRY_HZ, tick_hz) ||
-        !fc_set_ok(c, FW_PARAM_TIMEOUT_ACTION, 0.0f))
+        !fc_set_ok(c, FW_PARAM_TIMEOUT_ACTION, 0.0f) || !fc_set_ok(c, FW_PARAM_REPLY_ON_COMMAND, 1.0f))
         return 1;
     struct wd w;
     memset(&w, 0, sizeof w);
@@ -1022,10 +1030,13 @@ static int sc_watchdog(struct fc *c)
                wd_ms, tick_ms, w.accept_ms, w.applied_before, w.drop_ms, d, before, wd_ms, tick_ms, wall,
                c->fault_count - faults0, c->fault.code, (unsigned)c->fault.detail);
         /* The tick before the drop is known only when no TelemetryTorque was
-         * lost in between and each came with its tick's Timing. */
-        check(w.gaps_at_drop == w.gaps_at_accept && w.untimed == 0,
-              "cannot tell the tick before the drop: %lu TelemetryTorque frames lost, %lu without their Timing, "
-              "between the accept and the drop", w.gaps_at_drop - w.gaps_at_accept, w.untimed);
+         * lost in between. */
+        check(w.gaps_at_drop == w.gaps_at_accept,
+              "cannot tell the tick before the drop: %lu TelemetryTorque frames lost between the accept and the drop",
+              w.gaps_at_drop - w.gaps_at_accept);
+        if (w.untimed != 0)
+            printf("fw-client watchdog: note: %lu TelemetryTorque frames between the accept and the drop came in ticks "
+                   "without a Timing frame (timed by the previous one)\n", w.untimed);
         /* UptimeMs is whole milliseconds: 1 ms of slack each way. */
         check(d >= wd_ms - 1.0, "torque dropped %.0f ms after the last Command, before the %.0f ms timeout", d, wd_ms);
         check(before < wd_ms + 1.0, "the tick before the drop (+%.0f ms) was already past the timeout: late", before);
@@ -1037,6 +1048,11 @@ static int sc_watchdog(struct fc *c)
     check(w.nonzero_after_drop == 0, "%ld telemetry frames with torque after the drop", w.nonzero_after_drop);
     check(c->fault_count > faults0 && c->fault.code == 1 && c->fault.active == 1, "no Fault watchdog frame (code %u)",
           c->fault.code);
+    /* The node's own age of the last Command at the expiry, whole ms of its
+     * microsecond clock: never before the timeout either. */
+    check(c->fault_count == faults0 || c->fault.code != 1 || (double)c->fault.detail >= floor(wd_ms),
+          "the Fault frame says the watchdog expired at %u ms, before the %.0f ms timeout", (unsigned)c->fault.detail,
+          wd_ms);
     (void)fc_sync(c, 2);
     check(c->hb.state == ST_FAULT && c->hb.watchdog_expired == 1, "state %s watchdog_expired %u, want fault 1",
           state_name(c->hb.state), c->hb.watchdog_expired);
@@ -1055,6 +1071,7 @@ static int sc_watchdog(struct fc *c)
     (void)fc_set_ok(c, FW_PARAM_HEARTBEAT_HZ, hb_hz);
     (void)fc_set_ok(c, FW_PARAM_TELEMETRY_HZ, tl_hz);
     (void)fc_set_ok(c, FW_PARAM_TIMEOUT_ACTION, action);
+    (void)fc_set_ok(c, FW_PARAM_REPLY_ON_COMMAND, reply);
     if (starved) {
         /* Exit 3: tried again by the suite (as a starved stream is). */
         printf("fw-client watchdog: the client could not send for %.1f ms (watchdog %.0f ms): the machine stopped "
