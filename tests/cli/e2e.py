@@ -838,6 +838,8 @@ def test_npy(d):
     if os.geteuid() != 0:
         usage_case(grid + ["--format", "npy", "-o", os.path.join(ro, "x.npy")], ["ro"], "npy -o a read-only directory")
         check(os.listdir(ro) == [], "read-only directory: nothing left")
+    else:
+        print("SKIPPED: npy -o into a read-only directory (root may write there; EFBIG below covers the failure)")
     os.chmod(ro, 0o755)
     big = os.path.join(t, "big.npy")
 
