@@ -40,13 +40,6 @@ static void contact_dir_constraints(uint32_t is_push, sparky_real mu_L, sparky_a
   *c_b = aff_sel(is_push, aff_add(cone, F_Ly), F_Ly);
 }
 
-static uint32_t aff_finite(sparky_affine x) { return sp_finite(x.c0) & sp_finite(x.c1); }
-
-static void aff_zero_if(uint32_t c, sparky_affine *x) {
-  x->c0 = sp_sel(c, SP_R(0.0), x->c0);
-  x->c1 = sp_sel(c, SP_R(0.0), x->c1);
-}
-
 /* Applies X to every affine member of a linearisation. */
 #define SP_FOR_EACH_AFFINE(X, lin)                                                               \
   X((lin)->a) X((lin)->N_x) X((lin)->N_y) X((lin)->F_Wx) X((lin)->F_Wy) X((lin)->F_Lx)            \
@@ -55,20 +48,27 @@ static void aff_zero_if(uint32_t c, sparky_affine *x) {
   X((lin)->constraint[5]) X((lin)->constraint[6]) X((lin)->constraint[7]) X((lin)->constraint[8])   \
   X((lin)->constraint[9]) X((lin)->constraint[10]) X((lin)->constraint[11])
 
+/* Clears x (sets +0, all zero bits) when keep is all zeros. */
+static sparky_real clear_unless(sp_bits keep, sparky_real x) { return sp_from_bits(sp_to_bits(x) & keep); }
+
 /* If any coefficient overflowed, zero them all (a flagged zero map is safer
- * for a caller that ignores flags than infinities).  Returns 1 then. */
+ * for a caller that ignores flags than infinities).  Returns 1 then.  x * 0
+ * is NaN exactly for a NaN or infinite x, so one sum tests them all; the
+ * clearing is one AND a value, done on the words in memory. */
 static uint32_t sanitize_linear(sparky_linear *lin) {
-  uint32_t ok = 1u;
-#define SP_AND_FINITE(x) ok &= aff_finite(x);
-  SP_FOR_EACH_AFFINE(SP_AND_FINITE, lin)
-#undef SP_AND_FINITE
-  ok &= sp_finite(lin->geometry_margin) & sp_finite(lin->wellposed_margin);
-  uint32_t bad = ok ^ 1u;
-#define SP_ZERO(x) aff_zero_if(bad, &(x));
-  SP_FOR_EACH_AFFINE(SP_ZERO, lin)
-#undef SP_ZERO
-  lin->geometry_margin = sp_sel(bad, SP_R(0.0), lin->geometry_margin);
-  lin->wellposed_margin = sp_sel(bad, SP_R(0.0), lin->wellposed_margin);
+  sparky_real z = lin->geometry_margin * SP_R(0.0) + lin->wellposed_margin * SP_R(0.0);
+#define SP_POISON(x) z += (x).c0 * SP_R(0.0) + (x).c1 * SP_R(0.0);
+  SP_FOR_EACH_AFFINE(SP_POISON, lin)
+#undef SP_POISON
+  uint32_t bad = sp_finite(z) ^ 1u;
+  sp_bits keep = ~sp_mask(bad);
+#define SP_CLEAR(x)                        \
+  (x).c0 = clear_unless(keep, (x).c0);     \
+  (x).c1 = clear_unless(keep, (x).c1);
+  SP_FOR_EACH_AFFINE(SP_CLEAR, lin)
+#undef SP_CLEAR
+  lin->geometry_margin = clear_unless(keep, lin->geometry_margin);
+  lin->wellposed_margin = clear_unless(keep, lin->wellposed_margin);
   return bad;
 }
 
@@ -207,27 +207,27 @@ uint32_t sp_outputs_finite(const sparky_state *o) {
  * that ignores flags than an infinity. */
 void sp_zero_outputs(uint32_t c, sparky_state *o) {
   sparky_margins *g = &o->margins;
-  sparky_real z = SP_R(0.0);
-  o->a_mps2 = sp_sel(c, z, o->a_mps2);
-  o->N_x_N = sp_sel(c, z, o->N_x_N);
-  o->N_y_N = sp_sel(c, z, o->N_y_N);
-  o->F_Wx_N = sp_sel(c, z, o->F_Wx_N);
-  o->F_Wy_N = sp_sel(c, z, o->F_Wy_N);
-  o->F_Lx_N = sp_sel(c, z, o->F_Lx_N);
-  o->F_Ly_N = sp_sel(c, z, o->F_Ly_N);
-  o->F_Ox_N = sp_sel(c, z, o->F_Ox_N);
-  o->F_Oy_N = sp_sel(c, z, o->F_Oy_N);
-  o->x_p_m = sp_sel(c, z, o->x_p_m);
-  g->floor_N = sp_sel(c, z, g->floor_N);
-  g->contact_N = sp_sel(c, z, g->contact_N);
-  g->contact_dir_N = sp_sel(c, z, g->contact_dir_N);
-  g->tip_front_Nm = sp_sel(c, z, g->tip_front_Nm);
-  g->tip_back_Nm = sp_sel(c, z, g->tip_back_Nm);
-  g->slip_N = sp_sel(c, z, g->slip_N);
-  g->torque_Nm = sp_sel(c, z, g->torque_Nm);
-  g->stick_N = sp_sel(c, z, g->stick_N);
-  g->geometry = sp_sel(c, z, g->geometry);
-  g->wellposed = sp_sel(c, z, g->wellposed);
+  sp_bits keep = ~sp_mask(c);
+  o->a_mps2 = clear_unless(keep, o->a_mps2);
+  o->N_x_N = clear_unless(keep, o->N_x_N);
+  o->N_y_N = clear_unless(keep, o->N_y_N);
+  o->F_Wx_N = clear_unless(keep, o->F_Wx_N);
+  o->F_Wy_N = clear_unless(keep, o->F_Wy_N);
+  o->F_Lx_N = clear_unless(keep, o->F_Lx_N);
+  o->F_Ly_N = clear_unless(keep, o->F_Ly_N);
+  o->F_Ox_N = clear_unless(keep, o->F_Ox_N);
+  o->F_Oy_N = clear_unless(keep, o->F_Oy_N);
+  o->x_p_m = clear_unless(keep, o->x_p_m);
+  g->floor_N = clear_unless(keep, g->floor_N);
+  g->contact_N = clear_unless(keep, g->contact_N);
+  g->contact_dir_N = clear_unless(keep, g->contact_dir_N);
+  g->tip_front_Nm = clear_unless(keep, g->tip_front_Nm);
+  g->tip_back_Nm = clear_unless(keep, g->tip_back_Nm);
+  g->slip_N = clear_unless(keep, g->slip_N);
+  g->torque_Nm = clear_unless(keep, g->torque_Nm);
+  g->stick_N = clear_unless(keep, g->stick_N);
+  g->geometry = clear_unless(keep, g->geometry);
+  g->wellposed = clear_unless(keep, g->wellposed);
 }
 
 #define SP_VIOLATED_BIT(i) sp_bit_if(sp_violated(lin->constraint[i], T), sp_constraint_bit[i])
