@@ -29,7 +29,11 @@ CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) 
 # C++ only where the standard library has what C lacks: cli/fmt_shortest.cc
 # (std::to_chars, shortest round-trip digits); no exceptions, no RTTI.
 CLI_CXXFLAGS := $(filter-out -std=c11,$(CFLAGS_COMMON)) -std=c++17 -fno-exceptions -fno-rtti -Icli
-CLI_LDLIBS := $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_CAN_LDLIBS) -lstdc++ -lm
+# libstdc++ from its static archive: the shared library's loading and start-up
+# cost every sparky-dyn run about 1 ms (callgrind, `eval`: 0.59 -> 2.33 million
+# instructions); the archive links in only what fmt_shortest uses (~180 kB).
+CLI_LIBSTDCXX := $(shell p=$$($(CXX) -print-file-name=libstdc++.a 2>/dev/null); test -f "$$p" && echo "$$p" || echo -lstdc++)
+CLI_LDLIBS := $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_CAN_LDLIBS) $(CLI_LIBSTDCXX) -lm
 
 CLI_OBJ := $(patsubst cli/%.c,$(OBJ)/cli/%.o,$(CLI_SRC)) $(patsubst cli/%.cc,$(OBJ)/cli/%.o,$(CLI_CXX_SRC))
 CLI_CAN_OBJ := $(patsubst cli/can/%.c,$(OBJ)/cli/can/%.o,$(CLI_CAN_SRC))
