@@ -504,8 +504,9 @@ def check_sweep_answers(tmp, n):
 
 def callgrind_split(cmd, tmp):
     """Instructions of cmd (callgrind, deterministic) split by where they
-    run: lib/ (the library), cli/ (sparky-dyn's own code), libstdc++ (the
-    CSV number formatting, std::to_chars), the rest (libc, start-up).
+    run: lib/ (the library), cli/ (sparky-dyn's own code), std::to_chars
+    (libstdc++, linked statically: the CSV number digits), the rest (libc,
+    start-up).
     None if valgrind or callgrind_annotate is missing or fails."""
     cg = os.path.join(tmp, "cg.split")
     try:
@@ -532,7 +533,7 @@ def callgrind_split(cmd, tmp):
         src = where.split(":", 1)[0]  # the source file, relative or absolute
         key = ("lib" if src.startswith("lib/src/") or "/lib/src/" in src
                else "cli" if src.startswith("cli/") or "/cli/" in src
-               else "fmt" if "libstdc++" in where else "other")
+               else "fmt" if "libstdc++" in where or "to_chars" in where else "other")
         split[key] += ir
     if os.path.exists(cg):
         os.unlink(cg)
