@@ -10,48 +10,48 @@
 
 #define SP_BIG ((sparky_real)(4.0 * SPARKY_VALUE_MAX))
 
-/* Each constraint's bound on T, computed once: t[i] = -c0/c1, and bit i of
- * below (above) set when it bounds T from below (above); a constraint with
- * c1 = 0 bounds nothing but may fail outright. */
+/* Each constraint's bound on T: t[i] = -c0/c1, and bit i of below (above)
+ * set when it bounds T from below (above); a constraint with c1 = 0 bounds
+ * nothing but may fail outright (bit i of never).  lo, hi: the tightest. */
 typedef struct bounds {
   sparky_real t[SPARKY_CONSTRAINT_COUNT];
   uint32_t below, above, never;
+  sparky_real lo, hi;
 } bounds;
 
-static void bound_one(bounds *b, const sparky_affine *c, unsigned i) {
-  uint32_t pos = sp_pos(c[i].c1);
-  uint32_t neg = sp_neg(c[i].c1);
-  uint32_t zero = (pos | neg) ^ 1u;
-  b->t[i] = -c[i].c0 / sp_sel(zero, SP_R(1.0), c[i].c1);
+/* Folds constraint i into b: its bound and the running interval.  A
+ * function, not inlined: twelve copies inline spill past the stack budget. */
+__attribute__((noinline)) static void fold(bounds *b, const sparky_affine *c, unsigned i) {
+  sparky_real c0 = c[i].c0, c1 = c[i].c1;
+  /* Sign tests on the bits: gcc joined two float compares into a branch. */
+  uint32_t pos = sp_pos(c1), neg = sp_neg(c1);
+  sparky_real t = -c0 / sp_sel(pos | neg, c1, SP_R(1.0));
+  b->t[i] = t;
   b->below |= pos << i;
   b->above |= neg << i;
-  b->never |= zero & sp_neg(c[i].c0);
+  b->never |= ((pos | neg) ^ 1u) & sp_neg(c0);
+  b->lo = sp_max(b->lo, sp_sel(pos, t, -SP_BIG));
+  b->hi = sp_min(b->hi, sp_sel(neg, t, SP_BIG));
 }
 
-/* The largest lower bound and the smallest upper bound. */
-static void tightest(const bounds *b, sparky_real *lo_out, sparky_real *hi_out) {
-  sparky_real lo = -SP_BIG, hi = SP_BIG;
-#define SP_TIGHTEN(i)                                                                             \
-  lo = sp_max(lo, sp_sel((b->below >> (i)) & 1u, b->t[i], -SP_BIG));                             \
-  hi = sp_min(hi, sp_sel((b->above >> (i)) & 1u, b->t[i], SP_BIG));
-  SP_TIGHTEN(0) SP_TIGHTEN(1) SP_TIGHTEN(2) SP_TIGHTEN(3) SP_TIGHTEN(4) SP_TIGHTEN(5)
-  SP_TIGHTEN(6) SP_TIGHTEN(7) SP_TIGHTEN(8) SP_TIGHTEN(9) SP_TIGHTEN(10) SP_TIGHTEN(11)
-#undef SP_TIGHTEN
-  *lo_out = lo;
-  *hi_out = hi;
+/* Constraint index bits (bit i for constraint[i]) to their flag bits: the
+ * twelve constraints map onto eight flags (sp_constraint_bit), pairs of
+ * sides sharing one. */
+static uint32_t flags_of_constraints(uint32_t m) {
+  return (m & 0x3u) | (((m >> 2) | (m >> 3)) & 1u) << 2 | ((m >> 4) & 0x3u) << 3 |
+         (((m >> 6) | (m >> 7)) & 1u) << 5 | (((m >> 8) | (m >> 9)) & 1u) << 6 |
+         (((m >> 10) | (m >> 11)) & 1u) << 7;
 }
 
-/* Flag bits of the constraints on one side whose bound is (within rounding) t. */
-static uint32_t binding_bits(const bounds *b, sparky_real t, uint32_t side_mask) {
+/* Index bits of the constraints whose bound is (within rounding) t. */
+static uint32_t near_bits(const bounds *b, sparky_real t) {
   sparky_real tol = SP_R(1024.0) * SP_EPS * (sp_abs(t) + SP_R(1.0));
-  uint32_t bits = 0u;
-#define SP_BINDS(i)                                                                               \
-  bits |= sp_bit_if(((side_mask >> (i)) & 1u) & (uint32_t)(sp_abs(b->t[i] - t) <= tol),           \
-                    sp_constraint_bit[i]);
-  SP_BINDS(0) SP_BINDS(1) SP_BINDS(2) SP_BINDS(3) SP_BINDS(4) SP_BINDS(5)
-  SP_BINDS(6) SP_BINDS(7) SP_BINDS(8) SP_BINDS(9) SP_BINDS(10) SP_BINDS(11)
-#undef SP_BINDS
-  return bits;
+  uint32_t m = 0u;
+#define SP_NEAR(i) m |= (uint32_t)(sp_abs(b->t[i] - t) <= tol) << (i);
+  SP_NEAR(0) SP_NEAR(1) SP_NEAR(2) SP_NEAR(3) SP_NEAR(4) SP_NEAR(5)
+  SP_NEAR(6) SP_NEAR(7) SP_NEAR(8) SP_NEAR(9) SP_NEAR(10) SP_NEAR(11)
+#undef SP_NEAR
+  return m;
 }
 
 /* 0 if every coefficient is finite, NaN otherwise (x * 0 is NaN exactly for
@@ -74,18 +74,19 @@ __attribute__((noinline)) static uint32_t range_of(const sparky_linear *lin,
   b.below = 0u;
   b.above = 0u;
   b.never = 0u;
-#define SP_BOUND(i) bound_one(&b, c, i);
-  SP_BOUND(0) SP_BOUND(1) SP_BOUND(2) SP_BOUND(3) SP_BOUND(4) SP_BOUND(5)
-  SP_BOUND(6) SP_BOUND(7) SP_BOUND(8) SP_BOUND(9) SP_BOUND(10) SP_BOUND(11)
-#undef SP_BOUND
-  sparky_real lo, hi;
-  tightest(&b, &lo, &hi);
+  b.lo = -SP_BIG;
+  b.hi = SP_BIG;
+  fold(&b, c, 0); fold(&b, c, 1); fold(&b, c, 2); fold(&b, c, 3);
+  fold(&b, c, 4); fold(&b, c, 5); fold(&b, c, 6); fold(&b, c, 7);
+  fold(&b, c, 8); fold(&b, c, 9); fold(&b, c, 10); fold(&b, c, 11);
+  sparky_real lo = b.lo, hi = b.hi;
   /* A non-finite coefficient (overflow) poisons the bounds: treat as empty. */
   uint32_t overflow = sp_finite(constraints_poison(c)) ^ 1u;
   uint32_t empty = sp_gt(lo, hi) | b.never | overflow |
                    (uint32_t)((lin->flags & SPARKY_FLAGS_INVALID) != 0u);
-  r->lo_bits = sp_usel(empty, 0u, binding_bits(&b, lo, b.below));
-  r->hi_bits = sp_usel(empty, 0u, binding_bits(&b, hi, b.above));
+  uint32_t keep = 0u - (empty ^ 1u);
+  r->lo_bits = flags_of_constraints(near_bits(&b, lo) & b.below) & keep;
+  r->hi_bits = flags_of_constraints(near_bits(&b, hi) & b.above) & keep;
   r->lo_Nm = sp_sel(empty, SP_R(0.0), lo);
   r->hi_Nm = sp_sel(empty, SP_R(0.0), hi);
   r->flags = lin->flags | sp_bit_if(empty, SPARKY_FLAG_INFEASIBLE) |
