@@ -15,7 +15,7 @@
 #                         (every trig quadrant, NaN/inf, singular, invalid params, bad
 #                         enums); a few seconds.  firmware-report exits 1 on the same.
 #   make firmware-opt-compare  library flash vs instruction counts for the library
-#                         objects at -O2, -Os and the mixed default (ARM_LIB_OPT below)
+#                         objects at -O2 (the default), -Os and mixed (ARM_LIB_OPT below)
 #   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
 #                         OpenOCD); needs an ST-LINK and the board (not tried here)
 #
@@ -55,14 +55,11 @@ ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles -T $(STM_DIR)/stm32f405.ld -Wl,--gc-sec
 # last -O wins); ARM_LIB_OPT_<file> (e.g. ARM_LIB_OPT_model) overrides it for
 # one source.  Use a separate BUILD= tree per setting (objects do not depend
 # on these variables).  firmware-report prints what was used.
-# The default, mixed: -Os, but -O2 for dynamics.c and model.c (the tick's
-# linearisation and forward solution, and sparky_model_forward).  Measured by
-# make firmware-opt-compare: smaller than all -O2 and no slower on the tick
-# (range_of is faster at -Os); all -Os is about 1.8 KB smaller still but
-# costs about 300 instructions per tick (see the README).
-ARM_LIB_OPT ?= -Os
-ARM_LIB_OPT_dynamics ?= -O2
-ARM_LIB_OPT_model ?= -O2
+# The default is -O2: make firmware-opt-compare measures -O2, -Os and -Os
+# with dynamics.c and model.c at -O2; -O2 gives the fewest instructions per
+# tick and per sparky_model_forward (the control budgets), -Os about 0.9 KB
+# less flash, still well above the 4 KiB goal (figures in the README).
+ARM_LIB_OPT ?= -O2
 ARM_LIB_OBJ := $(patsubst lib/src/%.c,$(ARM_OBJ)/lib/%.o,$(LIB_SRC))
 $(ARM_OBJ)/lib/%.o: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $(@D)
@@ -177,7 +174,7 @@ firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@ARM_LIB_OPT_USED="$(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))" \
 	  $(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
 
-# Flash against instruction counts for -O2, -Os and the mixed default (three
+# Flash against instruction counts for -O2, -Os and mixed (three
 # firmware-report runs in $(BUILD)-opt-*; a few minutes; not part of check).
 firmware-opt-compare: firmware-need-arm firmware-need-qemu
 	@$(STM_DIR)/opt-compare.sh "$(MAKE)" $(BUILD)

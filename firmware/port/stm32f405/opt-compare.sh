@@ -4,10 +4,10 @@
 # make firmware-opt-compare: the library's flash size against its instruction
 # counts on the emulated Cortex-M4F for three ways of compiling lib/src for
 # the MCU (firmware/stm32.mk ARM_LIB_OPT and ARM_LIB_OPT_<file>):
-#   O2     every library object -O2
+#   O2     every library object -O2 (the default)
 #   Os     every library object -Os
 #   mixed  -Os, but dynamics.c and model.c (the linearisation, the forward
-#          solution, sparky_model_forward: the tick's work) -O2 (the default)
+#          solution, sparky_model_forward: the tick's work) -O2
 # Each is built and measured by `make firmware-report` in its own tree
 # BUILD-opt-NAME (a minute or so each, one after the other).  Prints one
 # table; exit status 1 when a build or a report failed (its log is named).
