@@ -144,6 +144,12 @@ static inline sparky_real sp_min(sparky_real a, sparky_real b) {
           : "cc", "vfpcc");
   return b;
 }
+#elif defined(__SSE2__) && defined(__GNUC__)
+/* x86-64: MAXSD/MINSD (MAXSS/MINSS) compute exactly a > b ? a : b and
+ * a < b ? a : b, the second operand for unordered ones, and GCC emits them
+ * for these expressions; make fixed-cost checks that no branch came out. */
+static inline sparky_real sp_max(sparky_real a, sparky_real b) { return a > b ? a : b; }
+static inline sparky_real sp_min(sparky_real a, sparky_real b) { return a < b ? a : b; }
 #else
 static inline sparky_real sp_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
 static inline sparky_real sp_min(sparky_real a, sparky_real b) { return sp_sel(sp_lt(a, b), a, b); }
