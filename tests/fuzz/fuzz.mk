@@ -183,5 +183,7 @@ endef
 $(foreach n,$(FUZZ_NAMES),$(eval fuzz-merge-$(n): $(FUZZ_DIR)/fuzz_$(n) ; $$(call fuzz_merge,$(n))))
 fuzz-merge: $(addprefix fuzz-merge-,$(FUZZ_NAMES))
 
-DEB_PACKAGES += clang
+# libclang-rt-dev: the libFuzzer and sanitizer runtimes clang links (not
+# pulled in by clang when recommends are not installed, as make deps does).
+DEB_PACKAGES += clang libclang-rt-dev
 CHECK_TARGETS += check-fuzz-regress check-fuzz
