@@ -62,7 +62,7 @@ show_results() {
     while IFS= read -r line; do
         printf '%s\n' "$line" >> "$LOG"
         case "$line" in
-        PASS:* | FAIL:* | INFO:*) printf '%s\n' "$line" ;;
+        PASS:* | FAIL:* | INFO:* | "NOT RUN:"*) printf '%s\n' "$line" ;;
         esac
     done
 }
@@ -137,5 +137,7 @@ if [ "$passed" -eq 0 ] && [ "$failed" -eq 0 ]; then
     failed=1
 fi
 echo "INFO: vcan harness took $((SECONDS - t_start)) s ($MODE)"
+notrun=$(grep -c '^NOT RUN:' "$LOG" || true)
+[ "$notrun" -eq 0 ] || echo "INFO: $notrun case(s) not run, the machine could not set them up (NOT RUN lines above; not counted as passes)"
 echo "$passed passed, $failed failed"
 [ "$failed" -eq 0 ]

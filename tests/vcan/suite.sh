@@ -25,6 +25,9 @@ passed=0
 failed=0
 pass() { passed=$((passed + 1)); echo "PASS: $*"; }
 fail() { failed=$((failed + 1)); echo "FAIL: $*"; }
+# A case this machine cannot set up (not the node's doing): reported, and
+# counted neither as a pass nor as a failure (run.sh prints how many).
+notrun() { echo "NOT RUN: $*"; }
 info() { echo "INFO: $*"; }
 
 # Seconds since boot with hundredths, for the durations printed.
