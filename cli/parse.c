@@ -123,6 +123,10 @@ double cli_range_value(const cli_range *r, long i) {
   }
   double f = (double)i / (double)(r->n - 1);
   /* Convex combination: stop - start overflows for huge ends of opposite
-   * signs (found by fuzzing). */
-  return r->start * (1.0 - f) + r->stop * f;
+   * signs (found by fuzzing).  Its rounding can still step outside the ends
+   * (3 (1 - f) + 3 f = 2.9999999999999996, found by fuzzing): clamp. */
+  double v = r->start * (1.0 - f) + r->stop * f;
+  double lo = r->start < r->stop ? r->start : r->stop;
+  double hi = r->start < r->stop ? r->stop : r->start;
+  return v < lo ? lo : (v > hi ? hi : v);
 }
