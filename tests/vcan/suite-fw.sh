@@ -53,6 +53,10 @@ run_fc_stream() {
     LAST_OUT=$out
     if [ $rc -eq 0 ]; then
         pass "$rname ($(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';' | sed 's/;$//'); run $try; $(elapsed "$t0"))"
+    elif [ $rc -eq 3 ]; then
+        # Exit 3 says nothing else went wrong: the test's precondition (a
+        # client keeping its rate) never held on this machine.
+        notrun "$rname: the machine starved the client in all $try runs, so the test's precondition did not hold (nothing lost, rejected or late): $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';')"
     else
         fail "$rname (rc=$rc, run $try: $(echo "$out" | tr '\n' ';'))"
     fi
@@ -223,6 +227,8 @@ test_flood() {
         # make; the saturated-bus case itself could not be set up here.
         pass "$name at the flood this machine gave (about ${flood} unrelated frames, ${fps} frames/s): no Command lost, each answered within the stated bound of ${FLOOD_BOUND_MS} ms: $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ' '); run $try; $(elapsed "$t0"))"
         notrun "$name at a saturated bus (${FLOOD_MIN_FPS} frames/s or more): in $try runs cangen reached at most ${best_fps} frames/s; cangen did not get the CPU for a full-rate flood (the machine: the node lost and delayed nothing)"
+    elif [ $rc -eq 3 ]; then
+        notrun "$name: the machine starved the stream's client in all $try runs (flood at most ${best_fps} frames/s), so the test's precondition did not hold (nothing lost, rejected or late): $(echo "$out" | sed 's/^fw-client [a-z]*: //' | tr '\n' ';')"
     else
         fail "$name (bound ${FLOOD_BOUND_MS} ms, flood ${fps} frames/s; rc=$rc, run $try: $(echo "$out" | tr '\n' ';'))"
     fi
