@@ -44,6 +44,19 @@ static sparky_input to_input(const bench_input *b) {
   return in;
 }
 
+/* The nine unknowns of a state, in double. */
+static void to_solution(const sparky_state *st, bench_solution *sol) {
+  sol->x[BX_A] = (double)st->a_mps2;
+  sol->x[BX_NX] = (double)st->N_x_N;
+  sol->x[BX_NY] = (double)st->N_y_N;
+  sol->x[BX_FWX] = (double)st->F_Wx_N;
+  sol->x[BX_FWY] = (double)st->F_Wy_N;
+  sol->x[BX_FLX] = (double)st->F_Lx_N;
+  sol->x[BX_FLY] = (double)st->F_Ly_N;
+  sol->x[BX_FOX] = (double)st->F_Ox_N;
+  sol->x[BX_FOY] = (double)st->F_Oy_N;
+}
+
 int BENCH_FN(bsp_params_ok)(const bench_params *b) {
   sparky_params p = to_params(b);
   return sparky_params_validate(&p) == SPARKY_OK;
@@ -54,15 +67,7 @@ void BENCH_FN(bsp_solve)(const bench_params *b, const bench_input *bi, bench_sol
   sparky_input in = to_input(bi);
   sparky_state st;
   sol->flags = sparky_forward(&p, &in, (sparky_direction)bi->dir, (sparky_mode)bi->mode, &st);
-  sol->x[BX_A] = (double)st.a_mps2;
-  sol->x[BX_NX] = (double)st.N_x_N;
-  sol->x[BX_NY] = (double)st.N_y_N;
-  sol->x[BX_FWX] = (double)st.F_Wx_N;
-  sol->x[BX_FWY] = (double)st.F_Wy_N;
-  sol->x[BX_FLX] = (double)st.F_Lx_N;
-  sol->x[BX_FLY] = (double)st.F_Ly_N;
-  sol->x[BX_FOX] = (double)st.F_Ox_N;
-  sol->x[BX_FOY] = (double)st.F_Oy_N;
+  to_solution(&st, sol);
 }
 
 void BENCH_FN(bsp_model_solve)(const bench_params *b, const bench_input *bi, bench_solution *sol) {
@@ -72,15 +77,7 @@ void BENCH_FN(bsp_model_solve)(const bench_params *b, const bench_input *bi, ben
   sparky_state st;
   sol->flags = sparky_model_init(&m, &p) != 0u ? 0xffffffffu : 0u;
   sol->flags |= sparky_model_forward(&m, &in, (sparky_direction)bi->dir, (sparky_mode)bi->mode, &st);
-  sol->x[BX_A] = (double)st.a_mps2;
-  sol->x[BX_NX] = (double)st.N_x_N;
-  sol->x[BX_NY] = (double)st.N_y_N;
-  sol->x[BX_FWX] = (double)st.F_Wx_N;
-  sol->x[BX_FWY] = (double)st.F_Wy_N;
-  sol->x[BX_FLX] = (double)st.F_Lx_N;
-  sol->x[BX_FLY] = (double)st.F_Ly_N;
-  sol->x[BX_FOX] = (double)st.F_Ox_N;
-  sol->x[BX_FOY] = (double)st.F_Oy_N;
+  to_solution(&st, sol);
 }
 
 struct bsp_item {
@@ -89,18 +86,24 @@ struct bsp_item {
   sparky_mode mode;
 };
 
-double BENCH_FN(bsp_time_ns)(const bench_params *b, const bench_input *bi, size_t n, size_t reps,
-                             double *sink) {
-  sparky_params p = to_params(b);
+/* The inputs in the library's types, made before timing; NULL if out of memory. */
+static struct bsp_item *make_items(const bench_input *bi, size_t n) {
   struct bsp_item *items = malloc(n * sizeof *items);
-  size_t i, r;
-  sparky_real acc = 0;
-  if (items == NULL) return -1.0;
-  for (i = 0; i < n; i++) {
+  for (size_t i = 0; items != NULL && i < n; i++) {
     items[i].in = to_input(&bi[i]);
     items[i].dir = (sparky_direction)bi[i].dir;
     items[i].mode = (sparky_mode)bi[i].mode;
   }
+  return items;
+}
+
+double BENCH_FN(bsp_time_ns)(const bench_params *b, const bench_input *bi, size_t n, size_t reps,
+                             double *sink) {
+  sparky_params p = to_params(b);
+  struct bsp_item *items = make_items(bi, n);
+  size_t i, r;
+  sparky_real acc = 0;
+  if (items == NULL) return -1.0;
   double t0 = bench_now_ns();
   for (r = 0; r < reps; r++) {
     for (i = 0; i < n; i++) {
@@ -119,17 +122,12 @@ double BENCH_FN(bsp_model_time_ns)(const bench_params *b, const bench_input *bi,
                                    double *sink) {
   sparky_params p = to_params(b);
   sparky_model m;
-  struct bsp_item *items = malloc(n * sizeof *items);
+  struct bsp_item *items = make_items(bi, n);
   size_t i, r;
   sparky_real acc = 0;
   if (items == NULL || sparky_model_init(&m, &p) != 0u) {
     free(items);
     return -1.0;
-  }
-  for (i = 0; i < n; i++) {
-    items[i].in = to_input(&bi[i]);
-    items[i].dir = (sparky_direction)bi[i].dir;
-    items[i].mode = (sparky_mode)bi[i].mode;
   }
   /* The model is made once, as a controller or a sweep does. */
   double t0 = bench_now_ns();
