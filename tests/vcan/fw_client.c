@@ -38,7 +38,9 @@
  *   badframes   Every rejected-frame class, in IDLE and in ACTIVE with a
  *               torque applied: its Rejects counter moves by exactly the frames
  *               sent, no other counter moves, and the applied torque and the
- *               state never change.
+ *               state never change.  --hold-pid PID (the node's process):
+ *               the burst that must overrun is queued while PID is stopped,
+ *               so that it lands before the node's next tick.
  *   recover     After the interface came back: ClearFaults until the firmware
  *               answers (within --timeout-ms), then a torque round trip.
  *   idle        Send an idle Command and ClearFaults: leave the node in IDLE.
@@ -54,8 +56,10 @@
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <signal.h>
 #include <string.h>
 #include <sys/socket.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "fw_params.h"
@@ -80,24 +84,12 @@ static const char *state_name(unsigned s)
 static const char *const rej_names[REJ_CLASSES] = {"dlc", "unknown_id", "format", "not_finite",
                                                    "range", "state", "seq", "overrun"};
 
-/* Rejects counters count since boot and saturate at 255 (they never wrap),
- * so a count can be measured only while the counter has room for it. */
+/* Rejects carries the low 8 bits of each count (data/sparky.dbc: modulo 256,
+ * for deltas between two frames fewer than 256 rejections apart; every
+ * scenario here sends fewer between its two reads). */
 static int rej_delta(uint8_t now, uint8_t was)
 {
-    return (int)now - (int)was;
-}
-
-/* 1 when every counter in v has room for `need` more; otherwise 0, with the
- * first full one named in *full. */
-static int rej_room(const uint8_t v[REJ_CLASSES], unsigned need, const char **full)
-{
-    for (unsigned k = 0; k < REJ_CLASSES; k++) {
-        if ((unsigned)v[k] + need > 255u) {
-            *full = rej_names[k];
-            return 0;
-        }
-    }
-    return 1;
+    return (int)(uint8_t)(now - was);
 }
 
 struct opts {
@@ -107,6 +99,7 @@ struct opts {
     double theta, phi, torque;
     unsigned contact, dir;
     const char *expect_protocol;
+    long hold_pid; /* 0, or the node's process: stopped while a burst is sent */
 };
 
 /* What the client has seen of the firmware; updated by every frame read. */
@@ -586,8 +579,6 @@ static int sc_param(struct fc *c)
                                 c->rej.rej_seq, c->rej.rej_overrun};
     uint8_t was[REJ_CLASSES] = {rj0.rej_dlc, rj0.rej_unknown_id, rj0.rej_format, rj0.rej_not_finite,
                                 rj0.rej_range, rj0.rej_state, rj0.rej_seq, rj0.rej_overrun};
-    const char *full = "";
-    check(rej_room(was, 8, &full), "Rejects.%s is saturated (255): the counts cannot be checked", full);
     for (unsigned k = 0; k < REJ_CLASSES; k++)
         check(rej_delta(now[k], was[k]) == (int)expect_rej[k], "Rejects.%s moved by %d, want %u", rej_names[k],
               rej_delta(now[k], was[k]), expect_rej[k]);
@@ -774,12 +765,8 @@ static int sc_stream(struct fc *c)
     unsigned rejected = 0;
     char classes[160] = "";
     size_t cl = 0;
-    const char *full = "";
-    check(rej_room(was, 1, &full), "Rejects.%s was saturated (255) before the stream: rejections cannot be seen",
-          full);
     for (unsigned k = 0; k < REJ_CLASSES; k++) {
-        int dk0 = rej_delta(now[k], was[k]);
-        unsigned dk = dk0 < 0 ? 1000u : (unsigned)dk0; /* a counter going back: the node restarted */
+        unsigned dk = (unsigned)rej_delta(now[k], was[k]);
         rejected += dk;
         if (dk != 0 && cl < sizeof classes - 24)
             cl += (size_t)snprintf(classes + cl, sizeof classes - cl, " %s+%u", rej_names[k], dk);
@@ -1062,7 +1049,6 @@ static int sc_watchdog(struct fc *c)
     st0 = c->rej.rej_state;
     (void)fc_command(c, 1, c->o->torque);
     (void)fc_sync(c, 2);
-    check(st0 < 255, "Rejects.state is saturated (255): the rejection cannot be counted");
     check(rej_delta(c->rej.rej_state, st0) == 1, "torque Command in FAULT: Rejects.state moved by %d, want 1",
           rej_delta(c->rej.rej_state, st0));
     check(tt_applied(c) == 0.0 && c->hb.state == ST_FAULT, "torque Command in FAULT changed torque/state (%.2f, %s)",
@@ -1111,6 +1097,73 @@ static void rej_vector(const struct sparky_can_rejects_t *r, uint8_t v[REJ_CLASS
     v[7] = r->rej_overrun;
 }
 
+/* The state letter of process pid from /proc (after the last ')' of the
+ * command name); '?' when it cannot be read. */
+static char proc_state(long pid)
+{
+    char path[64], buf[512];
+    snprintf(path, sizeof path, "/proc/%ld/stat", pid);
+    FILE *f = fopen(path, "r");
+    if (f == NULL)
+        return '?';
+    size_t n = fread(buf, 1, sizeof buf - 1, f);
+    fclose(f);
+    buf[n] = '\0';
+    const char *paren = strrchr(buf, ')');
+    return paren != NULL && paren[1] == ' ' && paren[2] != '\0' ? paren[2] : '?';
+}
+
+/* Stop the node's process and wait (at most 1 s) until the kernel shows it
+ * stopped, so that nothing it does can overlap what is sent next. */
+static int hold_node(long pid)
+{
+    if (kill((pid_t)pid, SIGSTOP) != 0)
+        return 0;
+    for (int i = 0; i < 5000; i++) {
+        if (proc_state(pid) == 'T')
+            return 1;
+        struct timespec ts = {0, 200000};
+        nanosleep(&ts, NULL);
+    }
+    (void)kill((pid_t)pid, SIGCONT);
+    return 0;
+}
+
+/* Send nframes frames in as few sendmmsg calls as the socket allows (retrying
+ * on a full send queue for at most 2 s).  Returns the frames sent. */
+static unsigned send_burst(struct fc *c, const char *name, const struct can_frame *frames, unsigned nframes)
+{
+    struct mmsghdr *mm = calloc(nframes, sizeof *mm);
+    struct iovec *iov = calloc(nframes, sizeof *iov);
+    unsigned done = 0;
+    if (mm == NULL || iov == NULL) {
+        check(0, "%s: out of memory", name);
+        free(mm);
+        free(iov);
+        return 0;
+    }
+    for (unsigned i = 0; i < nframes; i++) {
+        iov[i].iov_base = (void *)&frames[i];
+        iov[i].iov_len = sizeof frames[i];
+        mm[i].msg_hdr.msg_iov = &iov[i];
+        mm[i].msg_hdr.msg_iovlen = 1;
+    }
+    uint64_t give_up = vt_now_ns() + 2000000000u;
+    while (done < nframes) {
+        int r = sendmmsg(c->fd, mm + done, nframes - done, 0);
+        if (r < 0 && errno == ENOBUFS && vt_now_ns() < give_up)
+            continue;
+        if (r < 0) {
+            check(0, "%s: sendmmsg after %u of %u frames: %s", name, done, nframes, strerror(errno));
+            break;
+        }
+        done += (unsigned)r;
+    }
+    free(mm);
+    free(iov);
+    return done;
+}
+
 /* Send the bad frames of one class (already in frames[]), then check that
  * Rejects.cls moved by exactly expect (or at least 1 with expect < 0) and
  * nothing else did, and that the state is still want_state. */
@@ -1121,34 +1174,20 @@ static void bf_case(struct fc *c, const char *name, int cls, int expect, const s
     (void)fc_sync(c, 1);
     rej_vector(&c->rej, v0);
     if (nframes > 1) {
-        /* One sendmmsg: the burst lands in one tick's worth of queue. */
-        struct mmsghdr *mm = calloc(nframes, sizeof *mm);
-        struct iovec *iov = calloc(nframes, sizeof *iov);
-        if (mm == NULL || iov == NULL) {
-            check(0, "out of memory");
-            free(mm);
-            free(iov);
+        /* A burst must be queued before the node's next tick takes frames.
+         * Sent as it is, that holds only when the whole sendmmsg fits in a
+         * tick (1 ms): on an emulated machine it took several ticks, each of
+         * which found fewer frames than it handles.  With --hold-pid the
+         * node's process is stopped while the burst is queued, as a node
+         * held up by a long interrupt would find one on a real bus. */
+        long pid = c->o->hold_pid;
+        if (pid != 0 && !hold_node(pid)) {
+            check(0, "%s: could not stop the node's process %ld (%s)", name, pid, strerror(errno));
             return;
         }
-        for (unsigned i = 0; i < nframes; i++) {
-            iov[i].iov_base = (void *)&frames[i];
-            iov[i].iov_len = sizeof frames[i];
-            mm[i].msg_hdr.msg_iov = &iov[i];
-            mm[i].msg_hdr.msg_iovlen = 1;
-        }
-        unsigned done = 0;
-        while (done < nframes) {
-            int r = sendmmsg(c->fd, mm + done, nframes - done, 0);
-            if (r < 0 && errno == ENOBUFS)
-                continue;
-            if (r < 0) {
-                check(0, "%s: sendmmsg: %s", name, strerror(errno));
-                break;
-            }
-            done += (unsigned)r;
-        }
-        free(mm);
-        free(iov);
+        (void)send_burst(c, name, frames, nframes);
+        if (pid != 0 && kill((pid_t)pid, SIGCONT) != 0)
+            check(0, "%s: could not resume the node's process %ld: %s", name, pid, strerror(errno));
     } else {
         (void)vt_send(c->fd, &frames[0]);
     }
@@ -1157,9 +1196,6 @@ static void bf_case(struct fc *c, const char *name, int cls, int expect, const s
     char moved[160] = "";
     size_t len = 0;
     int others = 0;
-    const char *full = "";
-    check(rej_room(v0, expect < 0 ? 1u : (unsigned)expect, &full),
-          "%s: Rejects.%s is saturated (255): the rejection cannot be counted", name, full);
     for (int k = 0; k < REJ_CLASSES; k++) {
         int dk = rej_delta(v1[k], v0[k]);
         if (dk != 0 && len < sizeof moved - 20)
@@ -1167,8 +1203,7 @@ static void bf_case(struct fc *c, const char *name, int cls, int expect, const s
         if (k != cls && dk != 0)
             others++;
     }
-    int dd = rej_delta(v1[cls], v0[cls]);
-    unsigned d = dd < 0 ? 0u : (unsigned)dd;
+    unsigned d = (unsigned)rej_delta(v1[cls], v0[cls]);
     int ok = (expect < 0 ? d >= 1 : d == (unsigned)expect) && others == 0;
     printf("fw-client badframes: %-28s -> %s (%s)\n", name, ok ? "rejected" : "WRONG", len ? moved : "no counter moved");
     check(expect < 0 ? d >= 1 : d == (unsigned)expect, "%s: Rejects.%s moved by %u, want %d", name, rej_names[cls],
@@ -1297,7 +1332,12 @@ static int sc_badframes(struct fc *c)
         sparky_can_version_get_pack(d, &vg, 8);
         for (int i = 0; i < 200; i++)
             f[i] = mkframe(node_id_of(c->node, SPARKY_CAN_VERSION_GET_FRAME_ID), d, 8);
-        bf_case(c, "burst of 200 VersionGet", 7, -1, f, 200, ST_ACTIVE);
+        /* Held (--hold-pid), all 200 are queued at the node's next tick:
+         * each tick handles 16 (FW_RX_HANDLE_MAX) and drops up to 64 more
+         * (FW_RX_DRAIN_MAX), so ticks take 16+64, 16+64, 16+24: exactly 152
+         * overruns, unless the kernel dropped some of the burst.  Not held,
+         * how many land in one tick depends on the machine: at least one. */
+        bf_case(c, "burst of 200 VersionGet", 7, c->o->hold_pid != 0 ? 200 - 3 * 16 : -1, f, 200, ST_ACTIVE);
     }
     (void)fc_drain(c, 50);
     c->on_tt = NULL;
@@ -1357,7 +1397,7 @@ static void usage(void)
     fprintf(stderr, "usage: fw-client version|heartbeat|param|roundtrip|stream|watchdog|badframes|recover|idle\n"
                     "         --iface IF [--node N] [--count N] [--duration-ms MS] [--rate-hz HZ] [--bound-ms MS]\n"
                     "         [--timeout-ms MS] [--theta RAD] [--phi RAD] [--contact 0..2] [--dir 0..2]\n"
-                    "         [--torque NM] [--expect-protocol MAJOR.MINOR]\n");
+                    "         [--torque NM] [--expect-protocol MAJOR.MINOR] [--hold-pid PID]\n");
 }
 
 static int parse_double(const char *s, double *out)
@@ -1384,9 +1424,10 @@ int main(int argc, char **argv)
         {"timeout-ms", required_argument, NULL, 'T'}, {"theta", required_argument, NULL, 't'},
         {"phi", required_argument, NULL, 'p'},       {"contact", required_argument, NULL, 'm'},
         {"dir", required_argument, NULL, 'D'},       {"torque", required_argument, NULL, 'q'},
-        {"expect-protocol", required_argument, NULL, 'P'}, {NULL, 0, NULL, 0},
+        {"expect-protocol", required_argument, NULL, 'P'}, {"hold-pid", required_argument, NULL, 'H'},
+        {NULL, 0, NULL, 0},
     };
-    struct opts o = {NULL, 1, 10, 1000, 1000, 20, 3000, 1.4, 0.0, 10.0, 0, 1, NULL};
+    struct opts o = {NULL, 1, 10, 1000, 1000, 20, 3000, 1.4, 0.0, 10.0, 0, 1, NULL, 0};
     int ch;
     long v;
     while ((ch = getopt_long(argc - 1, argv + 1, "", lo, NULL)) != -1) {
@@ -1405,6 +1446,7 @@ int main(int argc, char **argv)
         case 'D': ok = vt_parse_long(optarg, 0, 2, &v); o.dir = (unsigned)v; break;
         case 'q': ok = parse_double(optarg, &o.torque); break;
         case 'P': o.expect_protocol = optarg; break;
+        case 'H': ok = vt_parse_long(optarg, 2, 4194304, &o.hold_pid); break;
         default: usage(); return 2;
         }
         if (!ok) {

@@ -59,6 +59,12 @@ test_dyn_param() {
 test_dyn_send() {
     name=dyn-send-roundtrip
     fc idle > /dev/null 2>&1
+    # What this checks is the tool's send and reply matching, not the
+    # watchdog (fw-watchdog does): with the default 0.1 s, one stall of the
+    # tool for 0.1 s on a busy emulated machine (114 ms seen) let the node's
+    # watchdog stop the session, and every later Command was refused.
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s --value 5
+    rw=$RC
     sleep 0.2
     dyn send --iface "$IFACE" --node "$NODE" --mode torque --setpoint 10 --theta 1.4 --phi 0 \
         --contact-mode push --direction forward --repeat 50 --period-ms 10 --wait-reply
@@ -66,8 +72,10 @@ test_dyn_send() {
     rs=$RC
     dyn send --iface "$IFACE" --node "$NODE" --mode idle
     ri=$RC
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.1
+    [ $rw -eq 0 ] && [ $RC -eq 0 ] || ri="$ri (watchdog_s 5 set rc=$rw, restore rc=$RC)"
     rep=$(echo "$s" | grep '^replies ')
-    if [ $rs -eq 0 ] && [ $ri -eq 0 ] && echo "$rep" | grep -q '^replies 50/50'; then
+    if [ $rs -eq 0 ] && [ "$ri" = 0 ] && echo "$rep" | grep -q '^replies 50/50'; then
         pass "$name (sparky-dyn can send --mode torque --setpoint 10 --repeat 50 --wait-reply: $(echo "$s" | grep -E '^(sent [0-9]|replies)' | tr '\n' ';'))"
     else
         fail "$name (rc=$rs, idle rc=$ri: $(echo "$s" | tail -n 5 | tr '\n' ';'))"

@@ -314,7 +314,7 @@ elif start_fw; then
     FC_RT=$RT_APART
     run_fc_stream fw-watchdog watchdog
     FC_RT=$RT
-    run_fc fw-bad-frames badframes
+    run_fc fw-bad-frames badframes --hold-pid "$FW_PID"
     test_iface_down_up
     if [ -n "$SPARKY_DYN" ]; then
         . "$(dirname "$0")/suite-dyn.sh"
