@@ -329,8 +329,34 @@ static void handle_command(fw_core *c, const uint8_t *data) {
   c->cand[c->n_cand++] = cmd;
 }
 
+/* Bit for bit: -0 and +0 (or two NaNs) are different values here. */
+static int same_real(sparky_real x, sparky_real y) {
+#ifdef SPARKY_SINGLE
+  uint32_t bx, by;
+#else
+  uint64_t bx, by;
+#endif
+  _Static_assert(sizeof bx == sizeof x, "sparky_real is 4 or 8 bytes");
+  memcpy(&bx, &x, sizeof bx);
+  memcpy(&by, &y, sizeof by);
+  return bx == by;
+}
+
+/* The fields of a setpoint its evaluation depends on (not seq). */
+static int same_setpoint(const fw_command *a, const fw_command *b) {
+  return a->mode == b->mode && a->contact_mode == b->contact_mode && a->dir == b->dir &&
+         same_real(a->setpoint, b->setpoint) && same_real(a->theta_rad, b->theta_rad) &&
+         same_real(a->phi_rad, b->phi_rad);
+}
+
+static void evaluate_setpoint(fw_core *c, const fw_command *cmd) {
+  fw_core_evaluate(&c->model, cmd, &c->out);
+  c->out_cmd = *cmd;
+  c->out_cached = 1u;
+  c->st_cached = 0u;
+}
+
 static void accept_command(fw_core *c, const fw_command *cmd) {
-  c->out_valid = 1u;
   c->cmd = *cmd;
   c->have_seq = 1u;
   c->last_cmd_us = c->now_us;
@@ -349,9 +375,8 @@ static void accept_command(fw_core *c, const fw_command *cmd) {
  * valid for it (else rejected, range).  Newest first, at most
  * FW_CMD_CANDIDATES evaluations; older candidates left unevaluated because a
  * newer one took effect are superseded.  The evaluation that succeeds is the
- * tick's (control() does not evaluate again). */
+ * tick's (control() finds it cached and does not evaluate again). */
 static void commit_command(fw_core *c) {
-  c->out_valid = 0u;
   unsigned n = c->n_cand;
   c->n_cand = 0u;
   for (unsigned k = n; k-- > 0u;) {
@@ -361,7 +386,7 @@ static void commit_command(fw_core *c) {
       reject(c, FW_REJ_STATE);
       continue;
     }
-    fw_core_evaluate(&c->model, cmd, &c->out);
+    evaluate_setpoint(c, cmd);
     if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
       reject(c, FW_REJ_RANGE);
       continue;
@@ -715,6 +740,8 @@ void fw_core_params_changed(fw_core *c) {
   /* Invalid parameters leave a harmless model that flags every result
    * SPARKY_FLAG_PARAMS; the fault itself comes from fw_model_check(). */
   (void)sparky_model_init(&c->model, &c->params);
+  c->out_cached = 0u; /* every evaluation was on the old model */
+  c->st_cached = 0u;
 }
 
 static void boot(fw_core *c) {
@@ -799,8 +826,8 @@ static void watchdog(fw_core *c) {
 }
 
 static void control(fw_core *c) {
-  if (!c->out_valid) {
-    fw_core_evaluate(&c->model, &c->cmd, &c->out);
+  if (!c->out_cached || !same_setpoint(&c->out_cmd, &c->cmd)) {
+    evaluate_setpoint(c, &c->cmd);
   }
   if (c->state == FW_STATE_ACTIVE) {
     if (c->out.flags != 0u) {
@@ -829,7 +856,11 @@ static void control(fw_core *c) {
    * torque clamped to an end of the range is exactly feasible.  Its flags
    * travel in TelemetryStatus; numbers it flags invalid are not sent as
    * values (or_invalid). */
-  c->fwd_flags = sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st);
+  if (!c->st_cached || !same_real(c->st_torque_Nm, c->torque_Nm)) {
+    c->fwd_flags = sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st);
+    c->st_torque_Nm = c->torque_Nm;
+    c->st_cached = 1u;
+  }
   c->hw.set_torque(c->hw.ctx, c->torque_Nm);
 }
 

@@ -56,10 +56,13 @@
  *      same tick, so the drop comes at most one tick period after the
  *      deadline;
  *   6. evaluate the setpoint with the library (reused from 4b when a
- *      Command took effect): ONE linearisation of the pre-validated model
- *      (sparky_model_linearize: parameters are checked when they change,
+ *      Command took effect, and from an earlier tick while the setpoint
+ *      and the parameters are unchanged: an evaluation is a pure function
+ *      of them, so a tick without news runs no library code): ONE
+ *      linearisation of the pre-validated model (sparky_model_linearize: parameters are checked when they change,
  *      not per tick), then the torque range, the inverse dynamics and the
- *      forward solution at the applied torque all from that linearisation
+ *      forward solution at the applied torque (again only when the torque
+ *      changed, as in a ramp) all from that linearisation
  *      (sparky_linear_*), so they agree exactly (its flags kept in fwd_flags and sent
  *      in TelemetryStatus; numbers it flags invalid are sent as the raw
  *      minimum -32768, below every DBC range, never as values), and call
@@ -262,9 +265,12 @@ typedef struct fw_core {
   fw_command cmd;        /**< the setpoint in force */
   fw_command cand[FW_CMD_CANDIDATES]; /**< this tick's newest Commands that passed the frame
                                             checks, oldest first (n_cand of them) */
-  fw_eval out;           /**< evaluation of this tick */
+  fw_eval out;           /**< the last evaluation (fw_core_evaluate() of out_cmd on model);
+                              after control() always that of cmd */
+  fw_command out_cmd;    /**< the setpoint out was evaluated for (valid while out_cached) */
   sparky_state st;       /**< forward solution at the applied torque (sparky_linear_evaluate()
-                              on out.lin) */
+                              on out.lin at st_torque_Nm; valid while st_cached) */
+  sparky_real st_torque_Nm; /**< the torque st was evaluated at */
   uint32_t fwd_flags;    /**< the forward solution's flags for st (SPARKY_FLAG_*) */
   sparky_real torque_Nm; /**< torque given to set_torque() this tick */
   fw_state state;
@@ -288,7 +294,12 @@ typedef struct fw_core {
   /* flags and 8-bit counters */
   uint8_t fault_bits;    /**< latched faults */
   uint8_t n_cand;        /**< candidates in cand[] */
-  uint8_t out_valid;     /**< out already evaluated for cmd in this tick */
+  /** An evaluation is a pure function of (model, setpoint) and the forward
+   *  solution of (out.lin, torque), so control() reuses them while neither
+   *  changed: a tick without a new Command, parameter or torque runs no
+   *  library code.  out_cached is cleared by fw_core_params_changed(). */
+  uint8_t out_cached;    /**< out is the evaluation of out_cmd on the current model */
+  uint8_t st_cached;     /**< st, fwd_flags are the forward solution on out.lin at st_torque_Nm */
   uint8_t have_seq;      /**< a Command was accepted in the current session */
   uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
   uint8_t ramping;       /**< controlled stop in progress */

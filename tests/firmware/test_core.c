@@ -1069,6 +1069,42 @@ START_TEST(model_follows_params) {
 }
 END_TEST
 
+/* An evaluation is reused while the setpoint and the parameters stay: the
+ * ticks between Commands give the same torque and telemetry as evaluating
+ * afresh; a parameter change or a new setpoint evaluates again. */
+START_TEST(evaluation_reused_until_a_change) {
+  tick();
+  torque_cmd(20.0, 1);
+  tick();
+  FEQ(hw.torque_Nm, 20.0, 1e-5);
+  fw_command evaluated = core.out_cmd;
+  fw_eval first = core.out;
+  ticks(50); /* no frame in (watchdog 0.1 s): the cached evaluation, unchanged */
+  ck_assert_uint_eq(core.out_cached, 1);
+  ck_assert(core.out.torque_Nm == first.torque_Nm && core.out.range.hi_Nm == first.range.hi_Nm);
+  ck_assert_int_eq(memcmp(&core.out_cmd, &evaluated, sizeof evaluated), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): the same copy */
+  FEQ(hw.torque_Nm, 20.0, 1e-5);
+  /* A direct write (port code may do it) with fw_core_params_changed(): the
+   * next tick, without a Command, is evaluated on the new model. */
+  core.params.T_max_Nm = (sparky_real)2.0;
+  fw_core_params_changed(&core);
+  ck_assert_uint_eq(core.out_cached, 0);
+  tick();
+  FEQ(hw.torque_Nm, 2.0, 1e-5);
+  ck_assert_uint_ne(core.out.limiter_bits & SPARKY_FLAG_TORQUE, 0);
+  ck_assert_uint_eq(core.fwd_flags & SPARKY_FLAG_TORQUE, 0); /* on the range's end: feasible */
+  /* The same Command with only another Seq: the evaluation is kept (its
+   * result cannot differ); another setpoint is evaluated. */
+  torque_cmd(20.0, 2);
+  tick();
+  FEQ(hw.torque_Nm, 2.0, 1e-5);
+  torque_cmd(1.0, 3);
+  tick();
+  FEQ(hw.torque_Nm, 1.0, 1e-5);
+  ck_assert(core.out_cmd.setpoint == (sparky_real)1.0);
+}
+END_TEST
+
 /* ------------------------------------------------------------------------ */
 /* Sequence counters and periodic frames                                    */
 /* ------------------------------------------------------------------------ */
@@ -1627,6 +1663,7 @@ Suite *core_suite(void) {
   tcase_add_test(cl, infeasible_gives_zero_torque);
   tcase_add_test(cl, clamped_torque_exactly_feasible);
   tcase_add_test(pa, model_follows_params);
+  tcase_add_test(pa, evaluation_reused_until_a_change);
   suite_add_tcase(s, cl);
   TCase *pe = tcase_create("periodic");
   tcase_add_checked_fixture(pe, setup, NULL);

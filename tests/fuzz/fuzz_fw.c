@@ -195,6 +195,27 @@ static int is_clear_frame(const fake *k, const fw_frame *f) {
   return f->id == node_id_of(k, SPARKY_CAN_CLEAR_FAULTS_FRAME_ID);
 }
 
+
+/* Equal bit for bit (as reals compare; no NaN reaches these). */
+static int same_eval(const fw_eval *a, const fw_eval *b) {
+  return a->torque_req_Nm == b->torque_req_Nm && a->torque_Nm == b->torque_Nm &&
+         a->limiter_bits == b->limiter_bits && a->flags == b->flags && a->dir == b->dir &&
+         a->range.lo_Nm == b->range.lo_Nm && a->range.hi_Nm == b->range.hi_Nm &&
+         a->range.flags == b->range.flags && a->range.lo_bits == b->range.lo_bits &&
+         a->range.hi_bits == b->range.hi_bits;
+}
+
+static int same_state(const sparky_state *a, const sparky_state *b) {
+  const sparky_margins *g = &a->margins, *h = &b->margins;
+  return a->flags == b->flags && a->a_mps2 == b->a_mps2 && a->N_x_N == b->N_x_N && a->N_y_N == b->N_y_N &&
+         a->F_Wx_N == b->F_Wx_N && a->F_Wy_N == b->F_Wy_N && a->F_Lx_N == b->F_Lx_N &&
+         a->F_Ly_N == b->F_Ly_N && a->F_Ox_N == b->F_Ox_N && a->F_Oy_N == b->F_Oy_N &&
+         a->x_p_m == b->x_p_m && a->h_L_m == b->h_L_m && g->floor_N == h->floor_N &&
+         g->contact_N == h->contact_N && g->contact_dir_N == h->contact_dir_N &&
+         g->tip_front_Nm == h->tip_front_Nm && g->tip_back_Nm == h->tip_back_Nm && g->slip_N == h->slip_N &&
+         g->torque_Nm == h->torque_Nm && g->stick_N == h->stick_N;
+}
+
 static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int first) {
   k->rx_calls = k->rx_taken = k->tx_calls = k->torque_calls = 0u;
   fw_core_tick(c);
@@ -282,6 +303,18 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   } else {
     FUZZ_REQUIRE(T == 0, "state %d (ramping %u) with torque %g", (int)c->state,
                  (unsigned)c->ramping, (double)T);
+  }
+
+  /* The evaluation and forward solution control() reused are what it would
+   * have computed afresh (they are cached across ticks). */
+  {
+    fw_eval fresh;
+    fw_core_evaluate(&c->model, &c->cmd, &fresh);
+    FUZZ_REQUIRE(same_eval(&fresh, &c->out), "cached evaluation differs from a fresh one of the setpoint");
+    sparky_state st;
+    uint32_t ff = sparky_linear_evaluate(&fresh.lin, c->torque_Nm, &st);
+    FUZZ_REQUIRE(ff == c->fwd_flags && same_state(&st, &c->st),
+                 "cached forward solution differs from a fresh one at torque %g", (double)c->torque_Nm);
   }
 
   /* Estop obeyed in the tick it was received. */
