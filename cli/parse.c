@@ -121,12 +121,15 @@ double cli_range_value(const cli_range *r, long i) {
   if (i >= r->n - 1) {
     return r->stop;
   }
-  double f = (double)i / (double)(r->n - 1);
-  /* Convex combination: stop - start overflows for huge ends of opposite
-   * signs (found by fuzzing).  Its rounding can still step outside the ends
-   * (3 (1 - f) + 3 f = 2.9999999999999996, found by fuzzing): clamp. */
-  double v = r->start * (1.0 - f) + r->stop * f;
-  double lo = r->start < r->stop ? r->start : r->stop;
-  double hi = r->start < r->stop ? r->stop : r->start;
+  return cli_lerp(r->start, r->stop, (double)i / (double)(r->n - 1));
+}
+
+double cli_lerp(double a, double b, double f) {
+  /* Convex combination: b - a overflows for huge ends of opposite signs
+   * (found by fuzzing).  Its rounding can still step outside the ends
+   * (found by fuzzing --vary 3:3:61): clamp. */
+  double v = a * (1.0 - f) + b * f;
+  double lo = a < b ? a : b;
+  double hi = a < b ? b : a;
   return v < lo ? lo : (v > hi ? hi : v);
 }

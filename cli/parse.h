@@ -47,4 +47,10 @@ int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen);
 /** Value i (0 .. n-1) of a range; exact at both ends. */
 double cli_range_value(const cli_range *r, long i);
 
+/** a (1 - f) + b f for f in [0, 1], a and b finite, never outside [a, b]
+ *  (or [b, a]): exact a at f = 0 and b at f = 1, no overflow of b - a for
+ *  huge ends of opposite signs, and equal ends give that value exactly
+ *  (3 (1 - f) + 3 f rounds to 2.9999999999999996 for some f). */
+double cli_lerp(double a, double b, double f);
+
 #endif

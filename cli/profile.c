@@ -223,9 +223,9 @@ void cli_profile_at(const cli_profile *p, double t, sparky_input *in) {
   }
   double t0 = p->t_s[k - 1], t1 = p->t_s[k];
   double f = (t - t0) / (t1 - t0);
-  /* A convex combination, not a + f (b - a): b - a overflows for large
-   * values of opposite signs (found by fuzzing). */
-  in->torque_Nm = p->torque_Nm[k - 1] * (1.0 - f) + p->torque_Nm[k] * f;
-  in->theta_rad = p->theta_rad[k - 1] * (1.0 - f) + p->theta_rad[k] * f;
-  in->phi_rad = p->phi_rad[k - 1] * (1.0 - f) + p->phi_rad[k] * f;
+  /* Never outside the two knots' values: a profile holding T_max must not
+   * ask for T_max + 1 ulp between knots. */
+  in->torque_Nm = cli_lerp(p->torque_Nm[k - 1], p->torque_Nm[k], f);
+  in->theta_rad = cli_lerp(p->theta_rad[k - 1], p->theta_rad[k], f);
+  in->phi_rad = cli_lerp(p->phi_rad[k - 1], p->phi_rad[k], f);
 }

@@ -323,6 +323,31 @@ START_TEST(profile_ok) {
 }
 END_TEST
 
+/* A segment holding a value gives exactly that value between its knots (the
+ * plain convex combination gave 30.000000000000004 for 61 of 1000 times
+ * here: above a T_max of 30, a torque violation the profile never asked
+ * for), and a moving one never leaves its ends. */
+START_TEST(profile_between_knots_exact) {
+  cli_profile p;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("p.csv", "t,torque,theta,phi\n0,30,1.2,0.1\n2,30,1.2,-0.3\n", &p, err, sizeof err), 0);
+  for (int i = 0; i <= 1000; ++i) {
+    sparky_input in;
+    cli_profile_at(&p, (double)i * 0.002, &in);
+    ck_assert_msg(in.torque_Nm == 30.0 && in.theta_rad == 1.2, "t=%g: torque %.17g theta %.17g",
+                  (double)i * 0.002, in.torque_Nm, in.theta_rad);
+    ck_assert(in.phi_rad <= 0.1 && in.phi_rad >= -0.3);
+  }
+  cli_profile_free(&p);
+  for (int i = 0; i <= 1000; ++i) {
+    double v = cli_lerp(5.0, 3.0, (double)i / 1000.0);
+    ck_assert(v >= 3.0 && v <= 5.0);
+  }
+  ck_assert(cli_lerp(5.0, 3.0, 0.0) == 5.0 && cli_lerp(5.0, 3.0, 1.0) == 3.0);
+  ck_assert(cli_lerp(-1e308, 1e308, 0.5) == 0.0); /* b - a would overflow */
+}
+END_TEST
+
 static void expect_profile_error(const char *text, const char *needle) {
   cli_profile p;
   char err[512];
@@ -1577,6 +1602,7 @@ static Suite *suite(void) {
   t = tcase_create("profile");
   tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
   tcase_add_test(t, profile_ok);
+  tcase_add_test(t, profile_between_knots_exact);
   tcase_add_test(t, profile_errors);
   tcase_add_test(t, profile_file);
   suite_add_tcase(s, t);
