@@ -103,9 +103,10 @@ double sweep_points(const sweep_spec *s) {
  * parameter axis moves).  Two ways through the grid:
  *  - torque the inner (or only) axis: each row shares one linearisation
  *    (sparky_model_linearize once per theta, phi, parameters), evaluated at
- *    each torque (sparky_linear_evaluate).  That is sparky_forward()'s own
- *    computation without its parameter check, so the results equal eval's
- *    bit for bit, at the least cost per point;
+ *    each torque (sparky_linear_evaluate_n, a block's worth of torques per
+ *    call).  That is sparky_forward()'s own computation without its
+ *    parameter check, so the results equal eval's bit for bit, at the least
+ *    cost per point;
  *  - otherwise every point is new: sparky_model_forward(), the library's
  *    cheapest full evaluation (about half of sparky_forward()), equal to it
  *    up to rounding (sparky.h says how close, flags included). */
@@ -135,14 +136,56 @@ int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
    * model is the harmless substitute; were one, its points would carry
    * SPARKY_FLAG_PARAMS and be written as invalid. */
   (void)sparky_model_init(&m, &p);
-  int stale = 1; /* rows: lin does not match the current theta, phi, parameters */
   int rc = 0;
   b->n = 0;
-  for (long i = 0; i < s->axis[0].n && rc == 0; ++i) {
+  if (rows) {
+    /* One linearisation per row, its torques evaluated by chunks that fill
+     * the block (sparky_linear_evaluate_n: several torques per SIMD
+     * register, each state bit for bit sparky_linear_evaluate's). */
+    const long nrows = s->naxes > 1 ? s->axis[0].n : 1;
+    const cli_range *inner = s->naxes > 1 ? &s->axis[1] : &s->axis[0];
+    const long ncols = s->naxes > 1 ? n1 : s->axis[0].n; /* tab holds n1 values */
+    sparky_real torques[SWEEP_BLOCK];
+    for (long i = 0; i < nrows && rc == 0; ++i) {
+      double v0 = 0.0;
+      if (s->naxes > 1) {
+        v0 = cli_range_value(&s->axis[0], i);
+        *f0 = (sparky_real)v0;
+        if (param0) (void)sparky_model_init(&m, &p);
+      }
+      for (long j = 0; j < ncols && rc == 0;) {
+        const size_t room = SWEEP_BLOCK - b->n;
+        const size_t cnt = (size_t)(ncols - j) < room ? (size_t)(ncols - j) : room;
+        for (size_t t = 0; t < cnt; ++t) {
+          const long jt = j + (long)t;
+          const double v = tab != NULL ? tab[jt] : cli_range_value(inner, jt);
+          double *vals = b->vals[b->n + t];
+          vals[0] = s->naxes > 1 ? v0 : v;
+          vals[1] = s->naxes > 1 ? v : 0.0;
+          torques[t] = (sparky_real)v;
+        }
+        if (j == 0) {
+          /* at the row's first torque, as a point-by-point evaluation would
+           * (its flags go into st.flags) */
+          in.torque_Nm = torques[0];
+          (void)sparky_model_linearize(&m, &in, s->dir, s->mode, &lin);
+        }
+        /* the flags are in st.flags, for fn */
+        (void)sparky_linear_evaluate_n(&lin, torques, cnt, &b->st[b->n]);
+        b->n += cnt;
+        j += (long)cnt;
+        if (b->n == SWEEP_BLOCK) {
+          rc = fn(b, ctx);
+          b->n = 0;
+        }
+      }
+    }
+  }
+  /* otherwise every point on its own (sparky_model_forward) */
+  for (long i = 0; !rows && i < s->axis[0].n && rc == 0; ++i) {
     const double v0 = cli_range_value(&s->axis[0], i);
     *f0 = (sparky_real)v0;
     if (param0) (void)sparky_model_init(&m, &p);
-    stale |= f0 != &in.torque_Nm;
     for (long j = 0; j < n1; ++j) {
       double v1 = 0.0;
       if (f1 != NULL) {
@@ -154,15 +197,7 @@ int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
       b->vals[k][0] = v0;
       b->vals[k][1] = v1;
       /* the flags are in st.flags, for fn */
-      if (!rows) {
-        (void)sparky_model_forward(&m, &in, s->dir, s->mode, &b->st[k]);
-      } else {
-        if (stale) {
-          (void)sparky_model_linearize(&m, &in, s->dir, s->mode, &lin); /* its flags go into st.flags */
-          stale = 0;
-        }
-        (void)sparky_linear_evaluate(&lin, in.torque_Nm, &b->st[k]);
-      }
+      (void)sparky_model_forward(&m, &in, s->dir, s->mode, &b->st[k]);
       if (++b->n == SWEEP_BLOCK) {
         rc = fn(b, ctx);
         b->n = 0;

@@ -355,6 +355,227 @@ START_TEST(test_model_forward_robust) {
 }
 END_TEST
 
+/* ---- sparky_linear_evaluate_n: bit for bit sparky_linear_evaluate ---- */
+
+#if SPARKY_REAL_IS_FLOAT
+#define REAL_MAX_T 3.4028234663852886e38
+#define REAL_TRUE_MIN 1.4e-45
+#define REAL_MIN_NORMAL 1.1754943508222875e-38
+#else
+#define REAL_MAX_T 1.7976931348623157e308
+#define REAL_TRUE_MIN 4.9406564584124654e-324
+#define REAL_MIN_NORMAL 2.2250738585072014e-308
+#endif
+
+/* Torques that take every path of the evaluation: zeros of both signs, the
+ * SPARKY_VALUE_MAX edges, beyond them, infinities, NaNs of both signs,
+ * subnormals, the format's extremes, the torque limit's edges. */
+static size_t special_torques(const sparky_params *p, sparky_real *t) {
+  const sparky_real vmax = R(SPARKY_VALUE_MAX), tmax = p->T_max_Nm;
+  const sparky_real list[] = {R(0.0),
+                              R(-0.0),
+                              R(1.0),
+                              R(-1.0),
+                              R(0.5),
+                              vmax,
+                              -vmax,
+                              next_toward(vmax, R(0.0)),
+                              next_toward(-vmax, R(0.0)),
+                              next_toward(vmax, R(INFINITY)),
+                              next_toward(-vmax, R(-INFINITY)),
+                              R(2e6),
+                              R(-2e6),
+                              R(INFINITY),
+                              R(-INFINITY),
+                              R(NAN),
+                              R(-NAN),
+                              R(REAL_TRUE_MIN),
+                              R(-REAL_TRUE_MIN),
+                              R(REAL_MIN_NORMAL),
+                              next_toward(R(REAL_MIN_NORMAL), R(0.0)),
+                              R(REAL_MAX_T),
+                              R(-REAL_MAX_T),
+                              tmax,
+                              -tmax,
+                              next_toward(tmax, R(INFINITY)),
+                              next_toward(-tmax, R(-INFINITY)),
+                              R(1e5),
+                              R(-3e5),
+                              R(1e-30),
+                              R(-1e-30)};
+  memcpy(t, list, sizeof list);
+  return sizeof list / sizeof list[0];
+}
+
+/* Every out[k] of one call against sparky_linear_evaluate at torque t[k]; the
+ * return value against the OR of the flags; out[n] (a sentinel) untouched. */
+static long evaluate_n_flagged[SPARKY_FLAG_COUNT]; /* states with each flag bit, over all checks */
+
+static void check_evaluate_n(const sparky_linear *lin, const sparky_real *t, size_t n,
+                             const char *what, long *count) {
+  enum { MAXN = 1100 };
+  static sparky_state got[MAXN + 1], want;
+  ck_assert(n <= MAXN);
+  memset(got, 0xa5, (n + 1) * sizeof got[0]);
+  sparky_state sentinel = got[n];
+  uint32_t all = sparky_linear_evaluate_n(lin, t, n, got);
+  uint32_t expect = 0u;
+  for (size_t k = 0; k < n; ++k) {
+    memset(&want, 0xa5, sizeof want);
+    uint32_t f = sparky_linear_evaluate(lin, t[k], &want);
+    expect |= f;
+    for (int b = 0; b < SPARKY_FLAG_COUNT; ++b)
+      evaluate_n_flagged[b] += (f >> b) & 1u;
+    ck_assert_msg(same_state(&got[k], &want),
+                  "%s: n %zu, k %zu, torque %.9g: evaluate_n differs (flags 0x%x, 0x%x)", what, n,
+                  k, D(t[k]), got[k].flags, want.flags);
+  }
+  ck_assert_msg(all == expect, "%s: n %zu: returned 0x%x, the OR of the flags is 0x%x", what, n,
+                all, expect);
+  ck_assert_msg(memcmp(&got[n], &sentinel, sizeof sentinel) == 0,
+                "%s: n %zu: wrote past out[n - 1]", what, n);
+  *count += (long)n;
+}
+
+/* The torque list at every start offset and for the lengths around every
+ * lane count (1, 2 and 4 lanes), so each special value meets every lane. */
+static void check_evaluate_n_all(const sparky_linear *lin, const sparky_real *t, size_t nt,
+                                 const char *what, long *count) {
+  static const size_t lens[] = {1, 2, 3, 4, 5, 7, 8, 9};
+  for (size_t off = 0; off < 4 && off < nt; ++off) {
+    check_evaluate_n(lin, t + off, nt - off, what, count);
+    for (size_t i = 0; i < sizeof lens / sizeof lens[0]; ++i) {
+      if (off + lens[i] <= nt)
+        check_evaluate_n(lin, t + off, lens[i], what, count);
+    }
+  }
+}
+
+START_TEST(test_linear_evaluate_n_identical) {
+  rng r;
+  rng_init(&r, 96);
+  enum { NT = 96 };
+  sparky_real t[NT];
+  long count = 0;
+  const long *flagged = evaluate_n_flagged;
+  for (int i = 0; i < 3000; ++i) {
+    sparky_params p;
+    sparky_input in;
+    random_params(&r, &p);
+    random_input(&r, &p, &in);
+    if (i % 5 == 1)
+      extreme_case(&r, &p, &in);
+    if (i % 11 == 2)
+      in.theta_rad = R(rng_uniform(&r, -1e-3, 2e-3)); /* singular geometry */
+    if (i % 13 == 3)
+      in.theta_rad = R(3.14159265358979 - rng_uniform(&r, 0.0, 2e-3));
+    if (i % 17 == 4)
+      p.mu3 = R(rng_log_uniform(&r, 1.0, 1e3)); /* jamming: ill-posed */
+    if (i % 19 == 5)
+      *(&p.m1_kg + rng_below(&r, 15)) = R(NAN); /* invalid parameters */
+    if (i % 23 == 6)
+      in.phi_rad = R(INFINITY); /* invalid input: torque 0 */
+    if (i % 29 == 7)
+      in.torque_Nm = R(NAN);
+    sparky_direction dir = DIRS[i % 3];
+    sparky_mode mode = (sparky_mode)((i / 3) % SPARKY_MODE_COUNT);
+    sparky_model m;
+    sparky_model_init(&m, &p);
+    sparky_linear lin;
+    sparky_model_linearize(&m, &in, dir, mode, &lin);
+
+    size_t nt = special_torques(&p, t);
+    while (nt < NT) {
+      double u = rng_uniform(&r, 0.0, 1.0);
+      double T =
+          u < 0.5 ? rng_uniform(&r, -1.5, 1.5) * D(p.T_max_Nm) : rng_log_uniform(&r, 1e-40, 1e6);
+      t[nt++] = R(rng_below(&r, 2) ? T : -T);
+    }
+    check_evaluate_n_all(&lin, t, nt, "random linearisation", &count);
+
+    /* Outputs that overflow at some torques and not at others (NUMERIC in
+     * some lanes of a group only): the coefficients made huge. */
+    if (i % 4 == 0) {
+      sparky_linear big = lin;
+      sparky_affine *aff[] = {&big.a,    &big.N_x,  &big.N_y,  &big.F_Wx, &big.F_Wy,
+                              &big.F_Lx, &big.F_Ly, &big.F_Ox, &big.F_Oy, &big.tip_moment};
+      const sparky_real huge = R(REAL_MAX_T * 1e-5);
+      for (size_t a = 0; a < sizeof aff / sizeof aff[0]; ++a) {
+        if (rng_below(&r, 3) == 0)
+          aff[a]->c1 = rng_below(&r, 2) ? huge : -huge;
+      }
+      for (int c = 0; c < SPARKY_CONSTRAINT_COUNT; ++c) {
+        if (rng_below(&r, 4) == 0)
+          big.constraint[c].c1 = rng_below(&r, 2) ? huge : -huge;
+      }
+      check_evaluate_n_all(&big, t, nt, "huge coefficients", &count);
+    }
+    /* F_Oy around the centre of pressure's 1e-30 threshold, and a NaN
+     * coefficient (not from sparky_linearize, but any struct is accepted). */
+    if (i % 50 == 0) {
+      sparky_linear tiny = lin;
+      tiny.F_Oy.c0 = R(1e-30);
+      tiny.F_Oy.c1 = R(1e-36);
+      sparky_real tt[8] = {R(0.0), R(1.0), R(-1.0), R(1e6), R(-1e6), R(0.5), R(-0.5), R(2.0)};
+      check_evaluate_n_all(&tiny, tt, 8, "F_Oy near 1e-30", &count);
+      sparky_linear nan = lin;
+      nan.constraint[rng_below(&r, SPARKY_CONSTRAINT_COUNT)].c0 = R(NAN);
+      nan.F_Lx.c1 = R(-NAN);
+      check_evaluate_n_all(&nan, t, nt, "NaN coefficient", &count);
+    }
+    /* Margins that are zeros of either sign (the stick constraints are, when
+     * moving): min(-0, +0) is +0 and min(+0, -0) is -0, so the operand order
+     * of each minimum shows. */
+    if (i % 10 == 0) {
+      sparky_linear zeros = lin;
+      for (int c = 0; c < SPARKY_CONSTRAINT_COUNT; ++c) {
+        zeros.constraint[c].c0 = rng_below(&r, 2) ? R(0.0) : R(-0.0);
+        zeros.constraint[c].c1 = rng_below(&r, 2) ? R(0.0) : R(-0.0);
+      }
+      sparky_real tz[8] = {R(0.0), R(-0.0), R(1.0), R(-1.0), R(0.0), R(-1.0), R(-0.0), R(1.0)};
+      check_evaluate_n_all(&zeros, tz, 8, "signed zero margins", &count);
+    }
+  }
+  /* the cases reach every flag (INFEASIBLE is the range's, not a state's) */
+  for (int b = 0; b < SPARKY_FLAG_COUNT; ++b) {
+    if ((1u << b) == SPARKY_FLAG_INFEASIBLE)
+      continue;
+    ck_assert_msg(flagged[b] > 0, "no case raised flag bit %d", b);
+  }
+  printf("linear evaluate_n (%s): %ld states bit-identical to sparky_linear_evaluate (flags, "
+         "return value; "
+         "GEOMETRY %ld ILL_POSED %ld INPUT %ld PARAMS %ld NUMERIC %ld)\n",
+         PRECISION_NAME, count, flagged[8], flagged[9], flagged[10], flagged[11], flagged[12]);
+}
+END_TEST
+
+START_TEST(test_linear_evaluate_n_lengths) {
+  sparky_params p;
+  default_params(&p);
+  sparky_model m;
+  sparky_model_init(&m, &p);
+  sparky_input in = {R(1.2), R(0.05), R(0.0)};
+  sparky_linear lin;
+  ck_assert_uint_eq(sparky_model_linearize(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin),
+                    0u);
+  /* n == 0: nothing read or written, NULL allowed, 0 returned */
+  ck_assert_uint_eq(sparky_linear_evaluate_n(&lin, NULL, 0, NULL), 0u);
+  static sparky_real t[1000];
+  for (size_t k = 0; k < 1000; ++k)
+    t[k] = R(-40.0 + 0.08 * (double)k);
+  t[500] = R(NAN); /* one bad torque flags its own state only */
+  long count = 0;
+  static const size_t lens[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 63, 64, 65, 999, 1000};
+  for (size_t i = 0; i < sizeof lens / sizeof lens[0]; ++i)
+    check_evaluate_n(&lin, t, lens[i], "lengths", &count);
+  static sparky_state st[1000];
+  uint32_t all = sparky_linear_evaluate_n(&lin, t, 1000, st);
+  ck_assert(all & SPARKY_FLAG_INPUT);
+  ck_assert(st[500].flags & SPARKY_FLAG_INPUT);
+  ck_assert(!(st[499].flags & SPARKY_FLAG_INPUT) && !(st[501].flags & SPARKY_FLAG_INPUT));
+}
+END_TEST
+
 Suite *suite_model(void) {
   Suite *s = suite_create("model");
   TCase *tc = tcase_create("model");
@@ -362,6 +583,8 @@ Suite *suite_model(void) {
   tcase_add_test(tc, test_model_init);
   tcase_add_test(tc, test_linear_same_as_params);
   tcase_add_test(tc, test_linear_bad_torque);
+  tcase_add_test(tc, test_linear_evaluate_n_identical);
+  tcase_add_test(tc, test_linear_evaluate_n_lengths);
   tcase_add_test(tc, test_model_forward_agrees);
   tcase_add_test(tc, test_model_forward_range);
   tcase_add_test(tc, test_model_forward_robust);

@@ -80,6 +80,7 @@ typedef float sparky_real;
 #define sparky_model_forward sparky_f32_model_forward
 #define sparky_model_linearize sparky_f32_model_linearize
 #define sparky_linear_evaluate sparky_f32_linear_evaluate
+#define sparky_linear_evaluate_n sparky_f32_linear_evaluate_n
 #define sparky_linear_torque_range sparky_f32_linear_torque_range
 #define sparky_linear_inverse sparky_f32_linear_inverse
 #define sparky_linear_envelope sparky_f32_linear_envelope
@@ -462,6 +463,24 @@ uint32_t sparky_model_linearize(const sparky_model *m, const sparky_input *in, s
  *  (0 too when lin already carries SPARKY_FLAG_INPUT, as sparky_forward()).
  *  Returns out->flags.  HOT. */
 uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm, sparky_state *out);
+
+/** sparky_linear_evaluate() of one linearisation at n torques (N*m, any
+ *  values): for every k in [0, n), out[k] is bit for bit, flags included,
+ *  what sparky_linear_evaluate(lin, torque_Nm[k], &out[k]) gives (a NaN,
+ *  infinite or out-of-range torque flags SPARKY_FLAG_INPUT in its own out[k]
+ *  only).  For a sweep along the torque: on x86-64 (SSE2) the torques are
+ *  evaluated several at once in vector lanes, two in the double build and
+ *  four in float, in about 0.5 (double) and 0.4 (float) of the instructions
+ *  of n separate calls; elsewhere (the Cortex-M4F) it is the loop of those
+ *  calls.  The work grows with n and does not depend on the values (no
+ *  branch on them; n % lanes torques at the end go through
+ *  sparky_linear_evaluate()).  n may be 0: nothing is read from torque_Nm
+ *  nor written to out, which may then be NULL, and 0 is returned.  Otherwise
+ *  lin, torque_Nm (n values) and out (n states) must be valid, and out must
+ *  not overlap the others.  Returns the OR of out[k].flags over all k (0
+ *  when n is 0). */
+uint32_t sparky_linear_evaluate_n(const sparky_linear *lin, const sparky_real *torque_Nm, size_t n,
+                                  sparky_state *out);
 
 /** sparky_torque_range() of a linearisation.  Returns range->flags.  HOT. */
 uint32_t sparky_linear_torque_range(const sparky_linear *lin, sparky_torque_interval *range);
