@@ -9,6 +9,7 @@
 #if SPARKY_REAL_IS_FLOAT
 #define sp_constraint_bit sp_f32_constraint_bit
 #define sp_evaluate sp_f32_evaluate
+#define sp_evaluate_n_path sp_f32_evaluate_n_path
 #endif
 
 #if SPARKY_REAL_IS_FLOAT
@@ -77,6 +78,15 @@ SP_INTERNAL extern const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT];
 
 /** Evaluate a linearisation at torque T (already sanitised) into out. */
 SP_INTERNAL void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out);
+
+/** sparky_linear_evaluate_n() by one path (batch.c): 0 the loop of single
+ *  calls, 1 SSE2 lanes, 2 AVX2 lanes (as much of the array as fills them,
+ *  then SSE2 lanes, then single calls).  A path the build or the CPU lacks
+ *  falls back to the next lower one; *used says which ran (the highest used).
+ *  For the unit tests, which check every path bit for bit against the single
+ *  call. */
+SP_INTERNAL uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_real *torque_Nm, size_t n,
+                                        sparky_state *out, int path, int *used);
 
 /** Margins within this of zero are never called violated (rounding of
  *  subnormal-sized terms). */

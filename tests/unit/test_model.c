@@ -411,29 +411,56 @@ static size_t special_torques(const sparky_params *p, sparky_real *t) {
  * return value against the OR of the flags; out[n] (a sentinel) untouched. */
 static long evaluate_n_flagged[SPARKY_FLAG_COUNT]; /* states with each flag bit, over all checks */
 
+/* Internal (lib/src/solve.h, linked from the static library): the function
+ * by one path, 0 the single calls, 1 SSE2 lanes, 2 AVX2 lanes (a path the
+ * build or the CPU lacks falls back; *used says which ran).  So that each
+ * path is checked on a machine where the public function takes another. */
+#if SPARKY_REAL_IS_FLOAT
+#define sp_evaluate_n_path sp_f32_evaluate_n_path
+#endif
+uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_real *torque_Nm, size_t n,
+                            sparky_state *out, int path, int *used);
+static long evaluate_n_path_runs[3]; /* calls in which each path ran */
+
+/* Every out[k] of one call, the public function's and each path's, against
+ * sparky_linear_evaluate at torque t[k]; the return value against the OR of
+ * the flags; out[n] (a sentinel) untouched. */
 static void check_evaluate_n(const sparky_linear *lin, const sparky_real *t, size_t n,
                              const char *what, long *count) {
   enum { MAXN = 1100 };
-  static sparky_state got[MAXN + 1], want;
-  ck_assert(n <= MAXN);
-  memset(got, 0xa5, (n + 1) * sizeof got[0]);
-  sparky_state sentinel = got[n];
-  uint32_t all = sparky_linear_evaluate_n(lin, t, n, got);
+  static sparky_state got[MAXN + 1], want[MAXN];
+  if (n > MAXN) ck_abort_msg("%s: n %zu > %d", what, n, (int)MAXN);
   uint32_t expect = 0u;
   for (size_t k = 0; k < n; ++k) {
-    memset(&want, 0xa5, sizeof want);
-    uint32_t f = sparky_linear_evaluate(lin, t[k], &want);
+    memset(&want[k], 0xa5, sizeof want[k]);
+    uint32_t f = sparky_linear_evaluate(lin, t[k], &want[k]);
     expect |= f;
     for (int b = 0; b < SPARKY_FLAG_COUNT; ++b)
       evaluate_n_flagged[b] += (f >> b) & 1u;
-    ck_assert_msg(same_state(&got[k], &want),
-                  "%s: n %zu, k %zu, torque %.9g: evaluate_n differs (flags 0x%x, 0x%x)", what, n,
-                  k, D(t[k]), got[k].flags, want.flags);
   }
-  ck_assert_msg(all == expect, "%s: n %zu: returned 0x%x, the OR of the flags is 0x%x", what, n,
-                all, expect);
-  ck_assert_msg(memcmp(&got[n], &sentinel, sizeof sentinel) == 0,
-                "%s: n %zu: wrote past out[n - 1]", what, n);
+  for (int path = -1; path <= 2; ++path) { /* -1: sparky_linear_evaluate_n itself */
+    memset(got, 0xa5, (n + 1) * sizeof got[0]);
+    sparky_state sentinel = got[n];
+    int used = -1;
+    uint32_t all = path < 0 ? sparky_linear_evaluate_n(lin, t, n, got)
+                            : sp_evaluate_n_path(lin, t, n, got, path, &used);
+    /* ck_abort_msg only on a failure: each ck_assert costs Check a write to
+     * its pipe, and these are millions of comparisons. */
+    if (path >= 0) {
+      if (used < 0 || used > path) ck_abort_msg("%s: path %d ran as %d", what, path, used);
+      evaluate_n_path_runs[used]++;
+    }
+    for (size_t k = 0; k < n; ++k) {
+      if (!same_state(&got[k], &want[k]))
+        ck_abort_msg("%s: path %d, n %zu, k %zu, torque %.9g: evaluate_n differs (flags 0x%x, 0x%x)",
+                     what, path, n, k, D(t[k]), got[k].flags, want[k].flags);
+    }
+    if (all != expect)
+      ck_abort_msg("%s: path %d, n %zu: returned 0x%x, the OR of the flags is 0x%x", what, path, n,
+                   all, expect);
+    if (memcmp(&got[n], &sentinel, sizeof sentinel) != 0)
+      ck_abort_msg("%s: path %d, n %zu: wrote past out[n - 1]", what, path, n);
+  }
   *count += (long)n;
 }
 
@@ -441,7 +468,7 @@ static void check_evaluate_n(const sparky_linear *lin, const sparky_real *t, siz
  * lane count (1, 2 and 4 lanes), so each special value meets every lane. */
 static void check_evaluate_n_all(const sparky_linear *lin, const sparky_real *t, size_t nt,
                                  const char *what, long *count) {
-  static const size_t lens[] = {1, 2, 3, 4, 5, 7, 8, 9};
+  static const size_t lens[] = {1, 2, 3, 4, 5, 6, 7, 8, 9, 11, 12, 13, 15, 16, 17};
   for (size_t off = 0; off < 4 && off < nt; ++off) {
     check_evaluate_n(lin, t + off, nt - off, what, count);
     for (size_t i = 0; i < sizeof lens / sizeof lens[0]; ++i) {
@@ -458,7 +485,7 @@ START_TEST(test_linear_evaluate_n_identical) {
   sparky_real t[NT];
   long count = 0;
   const long *flagged = evaluate_n_flagged;
-  for (int i = 0; i < 3000; ++i) {
+  for (int i = 0; i < 2000; ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -542,10 +569,15 @@ START_TEST(test_linear_evaluate_n_identical) {
       continue;
     ck_assert_msg(flagged[b] > 0, "no case raised flag bit %d", b);
   }
+#if defined(__SSE2__)
+  ck_assert_msg(evaluate_n_path_runs[1] > 0, "the SSE2 path never ran");
+#endif
   printf("linear evaluate_n (%s): %ld states bit-identical to sparky_linear_evaluate (flags, "
-         "return value; "
-         "GEOMETRY %ld ILL_POSED %ld INPUT %ld PARAMS %ld NUMERIC %ld)\n",
-         PRECISION_NAME, count, flagged[8], flagged[9], flagged[10], flagged[11], flagged[12]);
+         "return value) by the public function and each path (calls by single calls %ld, SSE2 %ld, "
+         "AVX2 %ld; AVX2 only where the CPU has it); GEOMETRY %ld ILL_POSED %ld INPUT %ld "
+         "PARAMS %ld NUMERIC %ld\n",
+         PRECISION_NAME, count, evaluate_n_path_runs[0], evaluate_n_path_runs[1],
+         evaluate_n_path_runs[2], flagged[8], flagged[9], flagged[10], flagged[11], flagged[12]);
 }
 END_TEST
 
@@ -565,7 +597,8 @@ START_TEST(test_linear_evaluate_n_lengths) {
     t[k] = R(-40.0 + 0.08 * (double)k);
   t[500] = R(NAN); /* one bad torque flags its own state only */
   long count = 0;
-  static const size_t lens[] = {0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 15, 16, 17, 63, 64, 65, 999, 1000};
+  static const size_t lens[] = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,   15,
+                                16, 17, 23, 24, 25, 31, 32, 33, 63, 64, 65, 999, 1000};
   for (size_t i = 0; i < sizeof lens / sizeof lens[0]; ++i)
     check_evaluate_n(&lin, t, lens[i], "lengths", &count);
   static sparky_state st[1000];

@@ -468,12 +468,13 @@ uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm,
  *  values): for every k in [0, n), out[k] is bit for bit, flags included,
  *  what sparky_linear_evaluate(lin, torque_Nm[k], &out[k]) gives (a NaN,
  *  infinite or out-of-range torque flags SPARKY_FLAG_INPUT in its own out[k]
- *  only).  For a sweep along the torque: on x86-64 (SSE2) the torques are
- *  evaluated several at once in vector lanes, two in the double build and
- *  four in float, in about 0.5 (double) and 0.4 (float) of the instructions
- *  of n separate calls; elsewhere (the Cortex-M4F) it is the loop of those
+ *  only).  For a sweep along the torque: on x86 the torques are evaluated
+ *  several at once in vector lanes, four doubles or eight floats where the
+ *  CPU has AVX2 (asked at each call), else two or four (SSE2), in about 0.25
+ *  (AVX2) or 0.5 (SSE2) of the instructions of n separate calls in double,
+ *  0.23 or 0.4 in float; elsewhere (the Cortex-M4F) it is the loop of those
  *  calls.  The work grows with n and does not depend on the values (no
- *  branch on them; n % lanes torques at the end go through
+ *  branch on them; torques left over from whole registers go through
  *  sparky_linear_evaluate()).  n may be 0: nothing is read from torque_Nm
  *  nor written to out, which may then be NULL, and 0 is returned.  Otherwise
  *  lin, torque_Nm (n values) and out (n states) must be valid, and out must
