@@ -617,9 +617,10 @@ def bench_sweep(tmp, n, reps, out, md, lib_ns):
       f"{per['npy'] - per['stats']:.0f} ns per point over `--stats`; CSV costs "
       f"{per['csv'] - per['stats']:.0f} ns (the shortest round-trip digits of 8 numbers per row, "
       f"std::to_chars, and the text). The grid has torque as its inner axis, so sweep linearises "
-      f"once per theta (`sparky_model_linearize`) and evaluates each torque on it "
-      f"(`sparky_linear_evaluate`): sparky_forward's results, without its per-call parameter check "
-      f"and solve.")
+      f"once per theta (`sparky_model_linearize`) and evaluates the row's torques on it 64 at a "
+      f"time (`sparky_linear_evaluate_n`: SIMD lanes, AVX2 where the CPU has it, else SSE2, each "
+      f"state bit for bit `sparky_linear_evaluate`'s): sparky_forward's results, without its "
+      f"per-call parameter check and solve.")
     w("")
     if all(split.get(k) for k in ("csv", "npy", "stats")):
         g = cgn * cgn
