@@ -61,15 +61,6 @@
 #define SP_VMAX(a, b) _mm_max_pd((__m128d)(a), (__m128d)(b))
 #endif
 #include "batch_lanes.h"
-enum { SP_LANES_SSE2 = SP_VLANES };
-#undef SP_VBYTES
-#undef SP_VN
-#undef SP_VLANES
-#undef SP_VLOAD
-#undef SP_VSET1
-#undef SP_VSET1I
-#undef SP_VMIN
-#undef SP_VMAX
 #endif /* SP_BATCH_SSE2 */
 
 #if SP_BATCH_AVX2
@@ -99,14 +90,13 @@ enum { SP_LANES_SSE2 = SP_VLANES };
 #define SP_VMAX(a, b) _mm256_max_pd((__m256d)(a), (__m256d)(b))
 #endif
 #include "batch_lanes.h"
-enum { SP_LANES_AVX2 = SP_VLANES };
 
 /* As many torques as fill whole AVX2 registers; *done says how many. */
 static uint32_t evaluate_n_avx2(const sparky_linear *lin, const sparky_real *torque_Nm, size_t n,
                                 sparky_state *out, size_t *done) {
   uint32_t all = 0u;
   size_t k = 0;
-  for (; n - k >= SP_LANES_AVX2; k += SP_LANES_AVX2)
+  for (; n - k >= sp_lanes_avx2; k += sp_lanes_avx2)
     all |= evaluate_lanes_avx2(lin, &torque_Nm[k], &out[k]);
   *done = k;
   return all;
@@ -116,14 +106,6 @@ static uint32_t evaluate_n_avx2(const sparky_linear *lin, const sparky_real *tor
 #else
 #pragma GCC pop_options
 #endif
-#undef SP_VBYTES
-#undef SP_VN
-#undef SP_VLANES
-#undef SP_VLOAD
-#undef SP_VSET1
-#undef SP_VSET1I
-#undef SP_VMIN
-#undef SP_VMAX
 #endif /* SP_BATCH_AVX2 */
 
 uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_real *torque_Nm, size_t n,
@@ -143,7 +125,7 @@ uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_real *torque_
 #endif
 #if SP_BATCH_SSE2
   if (path >= 1) {
-    for (; n - k >= SP_LANES_SSE2; k += SP_LANES_SSE2)
+    for (; n - k >= sp_lanes_sse2; k += sp_lanes_sse2)
       all |= evaluate_lanes_sse2(lin, &torque_Nm[k], &out[k]);
     took = took > 0 ? took : 1;
   }

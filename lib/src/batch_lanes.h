@@ -12,8 +12,10 @@
  *   SP_VMIN(a, b), SP_VMAX(a, b)   MINPD/MAXPD (MINPS/MAXPS) of the width:
  *                      exactly a < b ? a : b and a > b ? a : b, the second
  *                      operand when either is NaN, as sp_min/sp_max on x86
- * and defines SP_VLANES, the lanes per register.  See batch.c for why the
- * arithmetic is sp_evaluate()'s bit for bit.
+ * and SP_VLANES, the lanes per register.  It defines the enum constant
+ * SP_VN(sp_lanes) = SP_VLANES and undefines all of these parameters at its
+ * end, ready for the next width.  See batch.c for why the arithmetic is
+ * sp_evaluate()'s bit for bit.
  */
 
 #define vreal SP_VN(vreal)
@@ -188,3 +190,13 @@ static inline uint32_t evaluate_lanes(const sparky_linear *restrict lin,
 #undef vat
 #undef vmargin
 #undef evaluate_lanes
+
+enum { SP_VN(sp_lanes) = SP_VLANES };
+#undef SP_VBYTES
+#undef SP_VN
+#undef SP_VLANES
+#undef SP_VLOAD
+#undef SP_VSET1
+#undef SP_VSET1I
+#undef SP_VMIN
+#undef SP_VMAX

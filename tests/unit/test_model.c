@@ -159,14 +159,19 @@ START_TEST(test_linear_same_as_params) {
 }
 END_TEST
 
-START_TEST(test_linear_bad_torque) {
+/* The default Sparky's linearisation at a plain forward push (valid). */
+static void default_push_linear(sparky_linear *lin) {
   sparky_params p;
   default_params(&p);
   sparky_model m;
   sparky_model_init(&m, &p);
   sparky_input in = {R(1.2), R(0.05), R(0.0)};
+  ck_assert_uint_eq(sparky_model_linearize(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, lin), 0u);
+}
+
+START_TEST(test_linear_bad_torque) {
   sparky_linear lin;
-  ck_assert_uint_eq(sparky_model_linearize(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin), 0u);
+  default_push_linear(&lin);
   const double bad[] = {NAN, INFINITY, -INFINITY, 2e6, -2e6};
   for (unsigned i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
     sparky_state st, zero;
@@ -582,14 +587,8 @@ START_TEST(test_linear_evaluate_n_identical) {
 END_TEST
 
 START_TEST(test_linear_evaluate_n_lengths) {
-  sparky_params p;
-  default_params(&p);
-  sparky_model m;
-  sparky_model_init(&m, &p);
-  sparky_input in = {R(1.2), R(0.05), R(0.0)};
   sparky_linear lin;
-  ck_assert_uint_eq(sparky_model_linearize(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin),
-                    0u);
+  default_push_linear(&lin);
   /* n == 0: nothing read or written, NULL allowed, 0 returned */
   ck_assert_uint_eq(sparky_linear_evaluate_n(&lin, NULL, 0, NULL), 0u);
   static sparky_real t[1000];
