@@ -1165,7 +1165,7 @@ static unsigned send_burst(struct fc *c, const char *name, const struct can_fram
 }
 
 /* Send the bad frames of one class (already in frames[]), then check that
- * Rejects.cls moved by exactly expect (or at least 1 with expect < 0) and
+ * Rejects.cls moved by exactly expect (or at least -expect with expect < 0) and
  * nothing else did, and that the state is still want_state. */
 static void bf_case(struct fc *c, const char *name, int cls, int expect, const struct can_frame *frames,
                     unsigned nframes, unsigned want_state)
@@ -1204,10 +1204,11 @@ static void bf_case(struct fc *c, const char *name, int cls, int expect, const s
             others++;
     }
     unsigned d = (unsigned)rej_delta(v1[cls], v0[cls]);
-    int ok = (expect < 0 ? d >= 1 : d == (unsigned)expect) && others == 0;
+    const int moved_ok = expect < 0 ? d >= (unsigned)-expect : d == (unsigned)expect;
+    int ok = moved_ok && others == 0;
     printf("fw-client badframes: %-28s -> %s (%s)\n", name, ok ? "rejected" : "WRONG", len ? moved : "no counter moved");
-    check(expect < 0 ? d >= 1 : d == (unsigned)expect, "%s: Rejects.%s moved by %u, want %d", name, rej_names[cls],
-          d, expect);
+    check(moved_ok, "%s: Rejects.%s moved by %u, want %s%d", name, rej_names[cls], d,
+          expect < 0 ? "at least " : "", expect < 0 ? -expect : expect);
     check(others == 0, "%s: other counters moved (%s)", name, moved);
     check(c->hb.state == want_state, "%s: state %s, want %s", name, state_name(c->hb.state), state_name(want_state));
 }
@@ -1334,10 +1335,11 @@ static int sc_badframes(struct fc *c)
             f[i] = mkframe(node_id_of(c->node, SPARKY_CAN_VERSION_GET_FRAME_ID), d, 8);
         /* Held (--hold-pid), all 200 are queued at the node's next tick:
          * each tick handles 16 (FW_RX_HANDLE_MAX) and drops up to 64 more
-         * (FW_RX_DRAIN_MAX), so ticks take 16+64, 16+64, 16+24: exactly 152
-         * overruns, unless the kernel dropped some of the burst.  Not held,
+         * (FW_RX_DRAIN_MAX), so ticks take 16+64, 16+64, 16+24: at least
+         * 152 overruns, more when the client's next query joins the
+         * backlog before it is drained (153 seen under ASan).  Not held,
          * how many land in one tick depends on the machine: at least one. */
-        bf_case(c, "burst of 200 VersionGet", 7, c->o->hold_pid != 0 ? 200 - 3 * 16 : -1, f, 200, ST_ACTIVE);
+        bf_case(c, "burst of 200 VersionGet", 7, c->o->hold_pid != 0 ? -(200 - 3 * 16) : -1, f, 200, ST_ACTIVE);
     }
     (void)fc_drain(c, 50);
     c->on_tt = NULL;
