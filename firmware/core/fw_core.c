@@ -357,6 +357,12 @@ static int same_setpoint(const fw_command *a, const fw_command *b) {
          same_real(a->phi_rad, b->phi_rad);
 }
 
+/* c->model was replaced: every kept evaluation was on the old one. */
+static void model_replaced(fw_core *c) {
+  c->out_cached = 0u;
+  c->st_cached = 0u;
+}
+
 static void evaluate_setpoint(fw_core *c, const fw_command *cmd) {
   fw_core_evaluate(&c->model, cmd, &c->out);
   c->out_cmd = *cmd;
@@ -437,12 +443,15 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
   } else if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
     st = FW_PARAM_WRONG_STATE;
   } else {
-    st = fw_param_set(&c->params, &c->cfg, m.param_id, m.value, &err);
+    /* a model parameter's new set is checked once, into c->model */
+    st = fw_param_set_checked(&c->params, &c->cfg, &c->model, m.param_id, m.value, &err);
   }
   switch (st) {
   case FW_PARAM_OK:
     update_periods(c);
-    fw_core_params_changed(c); /* a model parameter may have changed: check it once, here */
+    if (fw_param_is_model(m.param_id)) {
+      model_replaced(c);
+    }
     break;
   case FW_PARAM_NOT_FINITE: reject(c, FW_REJ_NOT_FINITE); break;
   case FW_PARAM_WRONG_STATE: reject(c, FW_REJ_STATE); break;
@@ -746,17 +755,16 @@ int fw_core_init(fw_core *c, const fw_hw *hw, const fw_config *cfg, const sparky
 
 void fw_core_params_changed(fw_core *c) {
   /* Invalid parameters leave a harmless model that flags every result
-   * SPARKY_FLAG_PARAMS; the fault itself comes from fw_model_check(). */
+   * SPARKY_FLAG_PARAMS; the fault itself comes from fw_model_check_bits(). */
   (void)sparky_model_init(&c->model, &c->params);
-  c->out_cached = 0u; /* every evaluation was on the old model */
-  c->st_cached = 0u;
+  model_replaced(c);
 }
 
 static void boot(fw_core *c) {
   c->boot_us = c->now_us;
   c->last_now_us = c->now_us;
   fw_core_params_changed(c); /* params may have been written since fw_core_init() */
-  uint32_t bits = fw_model_check(&c->params);
+  uint32_t bits = fw_model_check_bits(&c->params, c->model.check_bits); /* checked once, just now */
   int cfg_bad = fw_config_check(&c->cfg) != 0;
   if (cfg_bad) {
     /* Keep running with sane periods so the fault can be reported. */

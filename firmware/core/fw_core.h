@@ -297,7 +297,8 @@ typedef struct fw_core {
   /** An evaluation is a pure function of (model, setpoint) and the forward
    *  solution of (out.lin, torque), so control() reuses them while neither
    *  changed: a tick without a new Command, parameter or torque runs no
-   *  library code.  out_cached is cleared by fw_core_params_changed(). */
+   *  library code.  out_cached is cleared whenever model is replaced
+   *  (fw_core_params_changed(), an accepted ParamSet of a model parameter). */
   uint8_t out_cached;    /**< out is the evaluation of out_cmd on the current model */
   uint8_t st_cached;     /**< st, fwd_flags are the forward solution on out.lin at st_torque_Nm */
   uint8_t have_seq;      /**< a Command was accepted in the current session */

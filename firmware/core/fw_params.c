@@ -118,8 +118,41 @@ static int rate_ok(sparky_real hz, uint32_t tick_hz, int allow_zero) {
   return hz >= (sparky_real)0.1 && hz <= (sparky_real)tick_hz;
 }
 
+int fw_param_is_model(uint32_t id) { return id <= FW_PARAM_EQ6_INERTIA; }
+
+/* The candidate set with one model parameter changed, checked once: into
+ * *model when the caller keeps one, else by sparky_params_check().  An
+ * invalid candidate's model is replaced by *p's again (a model is a function
+ * of its parameters: the same bits), so that the valid case, the one that
+ * counts in a tick, copies no model (116 bytes: a memcpy call). */
+static fw_param_status set_model_param(sparky_params *p, sparky_model *model, uint32_t id, float value,
+                                       sparky_error *sparky_err) {
+  sparky_params cand = *p;
+  *model_field(&cand, id) = (sparky_real)value;
+  sparky_error e;
+  if (model != NULL) {
+    e = sparky_params_first_error(sparky_model_init(model, &cand));
+    if (e != SPARKY_OK) {
+      (void)sparky_model_init(model, p);
+    }
+  } else {
+    e = sparky_params_first_error(sparky_params_check(&cand)); /* = sparky_params_validate(&cand) */
+  }
+  if (e != SPARKY_OK) {
+    *sparky_err = e;
+    return FW_PARAM_INVALID;
+  }
+  *p = cand;
+  return FW_PARAM_OK;
+}
+
 fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, float value,
                              sparky_error *sparky_err) {
+  return fw_param_set_checked(p, cfg, NULL, id, value, sparky_err);
+}
+
+fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model, uint32_t id,
+                                     float value, sparky_error *sparky_err) {
   *sparky_err = SPARKY_OK;
   const fw_param_desc *d = fw_param_by_id(id);
   if (d == NULL) {
@@ -134,16 +167,8 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
   if (value < d->min || value > d->max || (d->integer && value != (float)(int32_t)value)) {
     return FW_PARAM_OUT_OF_RANGE;
   }
-  if (id <= FW_PARAM_EQ6_INERTIA) {
-    sparky_params cand = *p;
-    *model_field(&cand, id) = (sparky_real)value;
-    sparky_error e = sparky_params_validate(&cand);
-    if (e != SPARKY_OK) {
-      *sparky_err = e;
-      return FW_PARAM_INVALID;
-    }
-    *p = cand;
-    return FW_PARAM_OK;
+  if (fw_param_is_model(id)) {
+    return set_model_param(p, model, id, value, sparky_err);
   }
   fw_config cand = *cfg;
   switch (id) {
@@ -170,8 +195,10 @@ int fw_config_check(const fw_config *cfg) {
   return ok ? 0 : -1;
 }
 
-uint32_t fw_model_check(const sparky_params *p) {
-  uint32_t bits = sparky_params_check(p);
+uint32_t fw_model_check(const sparky_params *p) { return fw_model_check_bits(p, sparky_params_check(p)); }
+
+uint32_t fw_model_check_bits(const sparky_params *p, uint32_t check_bits) {
+  uint32_t bits = check_bits;
   if (!(p->T_max_Nm <= (sparky_real)FW_TORQUE_MAX_NM_F)) {
     bits |= FW_MODEL_TMAX_BIT;
   }

@@ -126,6 +126,20 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
 fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, float value,
                              sparky_error *sparky_err);
 
+/** fw_param_set() for a caller that keeps a sparky_model of *p (the core):
+ *  a model parameter's candidate set is checked once, by sparky_model_init()
+ *  into *model, where fw_param_set() followed by sparky_model_init() checks
+ *  it twice (about 250 instructions on the Cortex-M4F).  *model must be the
+ *  model of *p on entry; it is the model of the new *p on FW_PARAM_OK, and
+ *  the same as on entry (bit for bit) after any failure or for a controller
+ *  parameter, which it does not depend on.  Returns the same statuses and
+ *  *sparky_err as fw_param_set(). */
+fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model, uint32_t id,
+                                     float value, sparky_error *sparky_err);
+
+/** 1 if id names a model parameter (one of sparky_params), 0 otherwise. */
+int fw_param_is_model(uint32_t id);
+
 /** Bit of fw_model_check(): T_max above FW_TORQUE_MAX_NM (or not a number). */
 #define FW_MODEL_TMAX_BIT 0x40000000u
 
@@ -133,6 +147,11 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
  *  FW_MODEL_TMAX_BIT when T_max exceeds what a frame can carry; 0 if valid.
  *  Used at boot and by ClearFaults (ParamSet applies the same limits). */
 uint32_t fw_model_check(const sparky_params *p);
+
+/** fw_model_check() from the bits sparky_params_check() (or
+ *  sparky_model_init()) already returned for p: for a caller that must not
+ *  check the set twice. */
+uint32_t fw_model_check_bits(const sparky_params *p, uint32_t check_bits);
 
 /** Check a whole configuration (used at boot): 0 if valid. */
 int fw_config_check(const fw_config *cfg);

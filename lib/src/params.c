@@ -73,20 +73,23 @@ uint32_t sparky_params_check(const sparky_params *p) {
          err_bit(on_face ^ 1u, SPARKY_ERR_GEOMETRY) | err_bit(option ^ 1u, SPARKY_ERR_OPTION);
 }
 
-sparky_error sparky_params_validate(const sparky_params *p) {
+sparky_error sparky_params_first_error(uint32_t bits) {
   static const sparky_error order[] = {SPARKY_ERR_NOT_FINITE, SPARKY_ERR_RANGE,    SPARKY_ERR_MASS,
                                        SPARKY_ERR_LENGTH,     SPARKY_ERR_GRAVITY,  SPARKY_ERR_FRICTION,
                                        SPARKY_ERR_LIMIT,      SPARKY_ERR_GEOMETRY, SPARKY_ERR_OPTION};
-  if (p == NULL) {
-    return SPARKY_ERR_NULL;
-  }
-  uint32_t bits = sparky_params_check(p);
   for (unsigned i = 0; i < sizeof order / sizeof order[0]; ++i) {
     if (bits & (1u << (uint32_t)order[i])) {
       return order[i];
     }
   }
   return SPARKY_OK;
+}
+
+sparky_error sparky_params_validate(const sparky_params *p) {
+  if (p == NULL) {
+    return SPARKY_ERR_NULL;
+  }
+  return sparky_params_first_error(sparky_params_check(p));
 }
 
 /* The hot path only needs "valid or not".  On IEEE bits, positive finite

@@ -894,6 +894,46 @@ START_TEST(param_controller_limits) {
 }
 END_TEST
 
+/* fw_param_set_checked() against fw_param_set(): the same status, error and
+ * parameters for every case; the kept model replaced, bit for bit by a fresh
+ * sparky_model_init() of the new set, only when a model parameter is set. */
+START_TEST(param_set_checked_matches_param_set) {
+  static const struct {
+    uint32_t id;
+    float v;
+  } cases[] = {
+      {FW_PARAM_MU3, 0.25f},        {FW_PARAM_M, -3.0f},     {FW_PARAM_L_L, 0.3f},
+      {FW_PARAM_EQ6_INERTIA, 1.0f}, {FW_PARAM_EQ6_INERTIA, 2.0f}, {FW_PARAM_T_MAX, 1e9f},
+      {FW_PARAM_WATCHDOG_S, 0.5f},  {FW_PARAM_WATCHDOG_S, 99.0f}, {FW_PARAM_NODE_ID, 5.0f},
+      {15u, 1.0f},                  {FW_PARAM_G, NAN},
+  };
+  tick();
+  for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+    sparky_params p1 = core.params, p2 = core.params;
+    fw_config c1 = core.cfg, c2 = core.cfg;
+    sparky_model m;
+    (void)sparky_model_init(&m, &p2);
+    sparky_model kept = m;
+    sparky_error e1 = SPARKY_ERR_NULL, e2 = SPARKY_ERR_NULL;
+    fw_param_status s1 = fw_param_set(&p1, &c1, cases[i].id, cases[i].v, &e1);
+    fw_param_status s2 = fw_param_set_checked(&p2, &c2, &m, cases[i].id, cases[i].v, &e2);
+    ck_assert_int_eq(s1, s2);
+    ck_assert_int_eq(e1, e2);
+    ck_assert_int_eq(memcmp(&p1, &p2, sizeof p1), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
+    ck_assert_int_eq(memcmp(&c1, &c2, sizeof c1), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): both copies of one struct */
+    if (s2 == FW_PARAM_OK && fw_param_is_model(cases[i].id)) {
+      sparky_model fresh;
+      ck_assert_uint_eq(sparky_model_init(&fresh, &p2), 0u);
+      ck_assert_int_eq(memcmp(&fresh, &m, sizeof m), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact */
+      ck_assert_int_ne(memcmp(&kept, &m, sizeof m), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): it did change */
+    } else {
+      ck_assert_int_eq(memcmp(&kept, &m, sizeof m), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): untouched */
+    }
+  }
+  ck_assert(fw_param_is_model(FW_PARAM_EQ6_INERTIA) && !fw_param_is_model(FW_PARAM_WATCHDOG_S));
+}
+END_TEST
+
 /* ------------------------------------------------------------------------ */
 /* Clamp and limiter reports                                                */
 /* ------------------------------------------------------------------------ */
@@ -1742,6 +1782,7 @@ Suite *core_suite(void) {
   tcase_add_test(pa, param_set_valid_and_used);
   tcase_add_test(pa, param_set_validated_by_library);
   tcase_add_test(pa, param_controller_limits);
+  tcase_add_test(pa, param_set_checked_matches_param_set);
   suite_add_tcase(s, pa);
   TCase *cl = tcase_create("clamp");
   tcase_add_checked_fixture(cl, setup, NULL);

@@ -236,6 +236,34 @@ START_TEST(test_bitset_and_order) {
 }
 END_TEST
 
+/* The first error of every combination of the nine codes' bits: the lowest
+ * code wins (the enum lists them in validate's order), bits that are no
+ * code (0, NULL, 11..31) are ignored, and validate agrees with it. */
+START_TEST(test_first_error) {
+  ck_assert_int_eq(sparky_params_first_error(0u), SPARKY_OK);
+  ck_assert_int_eq(sparky_params_first_error(BIT(SPARKY_OK) | BIT(SPARKY_ERR_NULL) | 0xFFFFF800u), SPARKY_OK);
+  for (uint32_t set = 1u; set < 512u; ++set) {
+    uint32_t bits = set << (uint32_t)SPARKY_ERR_NOT_FINITE;
+    sparky_error want = SPARKY_OK;
+    for (int e = (int)SPARKY_ERR_OPTION; e >= (int)SPARKY_ERR_NOT_FINITE; --e) {
+      if (bits & BIT(e)) {
+        want = (sparky_error)e;
+      }
+    }
+    ck_assert_msg(sparky_params_first_error(bits | BIT(SPARKY_ERR_NULL)) == want, "bits 0x%x", bits);
+  }
+  rng r;
+  rng_init(&r, 12);
+  for (int i = 0; i < 2000; ++i) {
+    sparky_params p;
+    random_params(&r, &p);
+    sparky_real *f = (sparky_real *)(void *)&p;
+    f[rng_next(&r) % (sizeof p / sizeof *f)] = R(-1.0); /* make some invalid */
+    ck_assert_int_eq(sparky_params_validate(&p), sparky_params_first_error(sparky_params_check(&p)));
+  }
+}
+END_TEST
+
 START_TEST(test_names) {
   /* every error code has its own non-empty name */
   const char *seen[SPARKY_ERR_OPTION + 1];
@@ -376,6 +404,7 @@ Suite *suite_params(void) {
   tcase_add_test(tc, test_geometry);
   tcase_add_test(tc, test_option);
   tcase_add_test(tc, test_bitset_and_order);
+  tcase_add_test(tc, test_first_error);
   tcase_add_test(tc, test_check_matches_reference);
   tcase_add_test(tc, test_names);
   suite_add_tcase(s, tc);

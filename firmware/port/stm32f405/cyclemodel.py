@@ -828,6 +828,11 @@ def main(argv):
                 cls, len(ms), rng(min(m.n for m in ms), max(m.n for m in ms)),
                 rng(min(m.lo for m in ms), lo_max), rng(min(m.hi for m in ms), hi_max), max(m.art for m in ms)))
             print("cycles-verdict %s %d %d" % (cls, lo_max, hi_max))
+        # Each tick that is not quiet, by its scripted index (the report keeps
+        # these lines in cycles-per-tick.txt, beside the report).
+        for t, (m, (_, c)) in enumerate(zip(tms, ticks)):
+            if c != "quiet":
+                print("cycles-each tick-%d %s instr %d lower %d upper %d art %d" % (t, c, m.n, m.lo, m.hi, m.art))
     nseg = sum(len(ms) for name, ms in by.items() if name not in ("empty", "nops"))
     unknown = sum(m.unknown_reads for name, ms in by.items() for m in ms)
     print("data reads without a known address (charged as flash reads in upper and art): %d" % unknown)

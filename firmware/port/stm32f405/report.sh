@@ -276,7 +276,9 @@ echo "same instruction count for every input: $(if [ -z "$varies" ]; then echo "
 echo
 echo "== 7. cycle bracket from the executed instruction stream (cyclemodel.py; qemu -singlestep -d exec,nochain"
 echo "   of the count run, load addresses from -d cpu; qemu has no cycle model: this is a model, not a measurement)"
-grep -v '^cycles-verdict ' "$tmp/cycles"
+grep -v '^cycles-verdict \|^cycles-each ' "$tmp/cycles"
+grep '^cycles-each ' "$tmp/cycles" > "$fwb/cycles-per-tick.txt" || true
+echo "(each tick that is not quiet: $fwb/cycles-per-tick.txt)"
 } 2>&1 | tee "$out.tmp"
 mv "$out.tmp" "$out"
 echo "(report written to $out)"

@@ -64,6 +64,7 @@ typedef float sparky_real;
 #define sparky_sincos sparky_f32_sincos
 #define sparky_params_check sparky_f32_params_check
 #define sparky_params_validate sparky_f32_params_validate
+#define sparky_params_first_error sparky_f32_params_first_error
 #define sparky_linearize sparky_f32_linearize
 #define sparky_forward sparky_f32_forward
 #define sparky_inverse sparky_f32_inverse
@@ -173,6 +174,12 @@ uint32_t sparky_params_check(const sparky_params *p);
 /** First parameter error, or SPARKY_OK.  NULL gives SPARKY_ERR_NULL.
  *  Not HOT (it may branch). */
 sparky_error sparky_params_validate(const sparky_params *p);
+
+/** The first error (in sparky_params_validate()'s order) of a bit set from
+ *  sparky_params_check() or sparky_model_init(), or SPARKY_OK for 0: for a
+ *  caller that has the bits already and must not check the set twice.  Bits
+ *  that are no sparky_error code are ignored.  Not HOT (it may branch). */
+sparky_error sparky_params_first_error(uint32_t bits);
 
 /** Static English name of an error code, e.g. "mass must be positive";
  *  "unknown error" for a value that is not a sparky_error. */
