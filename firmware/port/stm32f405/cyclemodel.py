@@ -60,12 +60,13 @@ its return (the instructions the section-5 count comprises, plus the
 empty wrapper's bx lr, which the count subtracts).  The segment's entry names
 it: run_X -> the HOT function run_X calls, tick_body -> fw_core_tick (tick
 number in order), run_empty/ctx_empty -> the empty wrapper, run_nops -> 200
-nops.  Ticks take their class from the "icount fw_core_tick tick-N COUNT
-CLASS" lines of the count log.
+nops.  Ticks take their class and their frames in and out from the "icount
+fw_core_tick tick-N COUNT CLASS rx=N tx=N" lines of the count log.
 
-Prints the model, the calibration, "cycles-call" and "cycles-tick" lines and
+Prints the model, the calibration, "cycles-call" and "cycles-tick" lines,
 one "cycles-verdict CLASS LOWER UPPER" line per tick class (worst of each)
-for report.sh; exit status 1 when a traced instruction is not in the
+for report.sh, "cycles-share" lines (the sustained load: see
+sustained_share) and one "cycles-each" line per tick that is not quiet; exit status 1 when a traced instruction is not in the
 disassembly or has no cycle class, a segment's instruction count disagrees
 with the count log by more than one (SysTick's own jitter at an icount
 slice end), or a calibration stream is off the TRM's figure; 0 otherwise.
@@ -600,15 +601,51 @@ def run(elf, trace, ilog, regs_path=None):
     return segs, bad
 
 
-def tick_classes(ilog):
-    """Per scripted tick (in order): (count, class) from the count log."""
+def tick_classes(ilog, frames=False):
+    """Per scripted tick (in order): (count, class) from the count log; with
+    frames, (count, class, frames taken, frames sent) (-1 when not logged)."""
     ticks = []
     with open(ilog) as f:
         for line in f:
             w = line.split()
             if len(w) >= 4 and w[0] == "icount" and w[1] == "fw_core_tick" and w[2].startswith("tick-"):
-                ticks.append((int(w[3]), w[4] if len(w) > 4 else "?"))
+                t = (int(w[3]), w[4] if len(w) > 4 else "?")
+                if frames:
+                    kv = dict(x.split("=", 1) for x in w[5:] if "=" in x)
+                    t += (int(kv.get("rx", -1)), int(kv.get("tx", -1)))
+                ticks.append(t)
     return ticks
+
+
+# The sustained load at the default rates (1 kHz tick, Telemetry at 100 Hz:
+# 6 frames, the heartbeat group at 10 Hz: 8 more), built from scripted ticks
+# of each kind: the most expensive quiet tick (Q), tick taking exactly one
+# frame and sending none (C: a Command; the dearest one evaluated a new
+# setpoint), sending 6 frames and taking none (T), and sending 14 and taking
+# none (H: both groups).  A second = 1000 Q + R (C - Q) + 100 (T - Q) +
+# 10 (H - T) for R Commands a second that each change the setpoint: the
+# stages of a tick (frames in, evaluation, frames out) add up.
+SHARE_HZ = 168e6
+SHARE_RATES = (10, 100, 1000)
+
+
+def sustained_share(tms, ticks_f):
+    def worst(pred):
+        ms = [m for m, t in zip(tms, ticks_f) if pred(t)]
+        if not ms:
+            return None
+        return max(m.lo for m in ms), max(m.hi for m in ms), max(m.art for m in ms)
+    q = worst(lambda t: t[1] == "quiet")
+    c = worst(lambda t: t[2] == 1 and t[3] == 0)
+    tl = worst(lambda t: t[2] == 0 and t[3] == 6)
+    h = worst(lambda t: t[2] == 0 and t[3] == 14)
+    if None in (q, c, tl, h):
+        return None
+    out = []
+    for r in SHARE_RATES:
+        per_s = [1000 * q[k] + r * (c[k] - q[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k]) for k in range(3)]
+        out.append((r, per_s))
+    return (q, c, tl, h), out
 
 
 def summaries(ilog):
@@ -828,11 +865,26 @@ def main(argv):
                 cls, len(ms), rng(min(m.n for m in ms), max(m.n for m in ms)),
                 rng(min(m.lo for m in ms), lo_max), rng(min(m.hi for m in ms), hi_max), max(m.art for m in ms)))
             print("cycles-verdict %s %d %d" % (cls, lo_max, hi_max))
+        share = sustained_share(tms, tick_classes(ilog, frames=True))
+        if share is None:
+            print("sustained load: not built (the count log lacks a quiet tick, a one-frame-in tick, or one")
+            print("  sending 6 or 14 frames with nothing in)")
+        else:
+            (q, c, tl, h), rows = share
+            print("sustained load at 1 kHz (Telemetry 100 Hz, heartbeat group 10 Hz), from the dearest scripted tick")
+            print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, one Command in %d/%d/%d, Telemetry out" % (q + c))
+            print("%d/%d/%d, Telemetry and heartbeat group out %d/%d/%d; a second = 1000 quiet + R (Command - quiet)" % (tl + h))
+            print("+ 100 (Telemetry - quiet) + 10 (both - Telemetry), R Commands/s each with a new setpoint:")
+            for r, per_s in rows:
+                print("  cycles-share commands %4d/s   lower %5.2f %%   upper %5.2f %%   art %5.2f %%   of %d MHz" % (
+                    r, 100 * per_s[0] / SHARE_HZ, 100 * per_s[1] / SHARE_HZ, 100 * per_s[2] / SHARE_HZ,
+                    SHARE_HZ / 1e6))
         # Each tick that is not quiet, by its scripted index (the report keeps
         # these lines in cycles-per-tick.txt, beside the report).
-        for t, (m, (_, c)) in enumerate(zip(tms, ticks)):
+        for t, (m, (_, c, rx, tx)) in enumerate(zip(tms, tick_classes(ilog, frames=True))):
             if c != "quiet":
-                print("cycles-each tick-%d %s instr %d lower %d upper %d art %d" % (t, c, m.n, m.lo, m.hi, m.art))
+                print("cycles-each tick-%d %s rx %d tx %d instr %d lower %d upper %d art %d" % (
+                    t, c, rx, tx, m.n, m.lo, m.hi, m.art))
     nseg = sum(len(ms) for name, ms in by.items() if name not in ("empty", "nops"))
     unknown = sum(m.unknown_reads for name, ms in by.items() for m in ms)
     print("data reads without a known address (charged as flash reads in upper and art): %d" % unknown)

@@ -260,6 +260,14 @@ echo "  = $((c_lin + c_rng + c_ev)) instructions (+ sparky_linear_inverse $c_inv
 echo "  newest Command of a tick fails it), with $ndiv VDIV/VSQRT (+$((13 * ndiv)) cycles beyond one per instruction);"
 echo "  the rest is frames: with the defaults 6 Telemetry frames every 10th tick, 8 heartbeat-group frames"
 echo "  every 100th, and the decoding of what arrived; on the board, Timing.TickCycles (the DWT counter) gives the cycles"
+# The budget names a share of the core as well: the sustained load of the
+# tick at the default rates, for three Command rates (section 7 builds it
+# from the scripted ticks).  Information beside the verdict, which stays on
+# the worst single tick.
+if [ "$cyc_ok" = 1 ] && grep -q '^  cycles-share ' "$tmp/cycles"; then
+  echo "  sustained share of the core (information; the verdict above is on the worst single tick), section 7:"
+  awk '$1 == "cycles-share" { printf "    %4d new setpoints/s: %s..%s %% of the core (lower..upper; budget 2 %%)\n", $3, $5, $8 }' "$tmp/cycles"
+fi
 echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image -> $(verdict $((lt + lr <= 4096)))"
 echo "  (every HOT function, as the self-test image links them: $((tt + tr)) B)"
 fwchain=$(awk -v fwlib=" $fw_lib " '$1 == "stack-depth" && index(fwlib, " " $2 " ") && $3 > m { m = $3; w = $2 } END { print m + 0, w }' "$tmp/depth")

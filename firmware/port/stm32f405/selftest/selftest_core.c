@@ -107,10 +107,11 @@ int selftest_core_icount(void) {
   uint64_t sum = 0u;
   for (unsigned t = 0; t < COREVEC_TICKS; ++t) {
     uint32_t n = meas.count[t];
-    /* the class too: the report's cycle model (cyclemodel.py) brackets each
-     * tick from the instruction trace and groups them by it */
-    printf("icount fw_core_tick tick-%u %lu %s\n", t, (unsigned long)n,
-           class_name[tick_class(&meas, t)]);
+    /* the class and the frames taken and sent too: the report's cycle model
+     * (cyclemodel.py) brackets each tick from the instruction trace, groups
+     * them by class and builds the sustained load from them */
+    printf("icount fw_core_tick tick-%u %lu %s rx=%lu tx=%lu\n", t, (unsigned long)n,
+           class_name[tick_class(&meas, t)], (unsigned long)meas.rx[t], (unsigned long)meas.tx[t]);
     sum += n;
     if (n < lo) {
       lo = n;
