@@ -645,7 +645,14 @@ def sustained_share(tms, ticks_f):
     for r in SHARE_RATES:
         per_s = [1000 * q[k] + r * (c[k] - q[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k]) for k in range(3)]
         out.append((r, per_s))
-    return (q, c, tl, h), out
+    # The most new setpoints a second within 2 % of the core (at most one a
+    # tick), by each estimate.
+    budget = 0.02 * SHARE_HZ
+    rmax = []
+    for k in range(3):
+        base = 1000 * q[k] + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
+        rmax.append(max(0, min(1000, int((budget - base) // (c[k] - q[k])))) if c[k] > q[k] else 1000)
+    return (q, c, tl, h), out, rmax
 
 
 def summaries(ilog):
@@ -870,7 +877,7 @@ def main(argv):
             print("sustained load: not built (the count log lacks a quiet tick, a one-frame-in tick, or one")
             print("  sending 6 or 14 frames with nothing in)")
         else:
-            (q, c, tl, h), rows = share
+            (q, c, tl, h), rows, rmax = share
             print("sustained load at 1 kHz (Telemetry 100 Hz, heartbeat group 10 Hz), from the dearest scripted tick")
             print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, one Command in %d/%d/%d, Telemetry out" % (q + c))
             print("%d/%d/%d, Telemetry and heartbeat group out %d/%d/%d; a second = 1000 quiet + R (Command - quiet)" % (tl + h))
@@ -879,6 +886,8 @@ def main(argv):
                 print("  cycles-share commands %4d/s   lower %5.2f %%   upper %5.2f %%   art %5.2f %%   of %d MHz" % (
                     r, 100 * per_s[0] / SHARE_HZ, 100 * per_s[1] / SHARE_HZ, 100 * per_s[2] / SHARE_HZ,
                     SHARE_HZ / 1e6))
+            print("  the most new setpoints/s within 2 % of the core (lower, upper, art):")
+            print("  cycles-share-max lower %d upper %d art %d" % tuple(rmax))
         # Each tick that is not quiet, by its scripted index (the report keeps
         # these lines in cycles-per-tick.txt, beside the report).
         for t, (m, (_, c, rx, tx)) in enumerate(zip(tms, tick_classes(ilog, frames=True))):

@@ -267,6 +267,7 @@ echo "  every 100th, and the decoding of what arrived; on the board, Timing.Tick
 if [ "$cyc_ok" = 1 ] && grep -q '^  cycles-share ' "$tmp/cycles"; then
   echo "  sustained share of the core (information; the verdict above is on the worst single tick), section 7:"
   awk '$1 == "cycles-share" { printf "    %4d new setpoints/s: %s..%s %% of the core (lower..upper; budget 2 %%)\n", $3, $5, $8 }' "$tmp/cycles"
+  awk '$1 == "cycles-share-max" { printf "    within 2 %%: up to %s new setpoints/s on the upper estimate, %s on the lower\n", $5, $3 }' "$tmp/cycles"
 fi
 echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image -> $(verdict $((lt + lr <= 4096)))"
 echo "  (every HOT function, as the self-test image links them: $((tt + tr)) B)"
