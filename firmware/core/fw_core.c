@@ -364,6 +364,7 @@ static void model_replaced(fw_core *c) {
 }
 
 static void evaluate_setpoint(fw_core *c, const fw_command *cmd) {
+  count(&c->evaluations);
   fw_core_evaluate(&c->model, cmd, &c->out);
   c->out_cmd = *cmd;
   c->out_cached = 1u;
@@ -389,7 +390,11 @@ static void accept_command(fw_core *c, const fw_command *cmd) {
  * valid for it (else rejected, range).  Newest first, at most
  * FW_CMD_CANDIDATES evaluations; older candidates left unevaluated because a
  * newer one took effect are superseded.  The evaluation that succeeds is the
- * tick's (control() finds it cached and does not evaluate again). */
+ * tick's (control() finds it cached and does not evaluate again).  A
+ * candidate with the setpoint of the kept evaluation (a host repeating its
+ * setpoint with a new Seq) is judged on that evaluation: it is a pure
+ * function of the model and the setpoint, so evaluating again would give it
+ * bit for bit. */
 static void commit_command(fw_core *c) {
   unsigned n = c->n_cand;
   c->n_cand = 0u;
@@ -400,7 +405,9 @@ static void commit_command(fw_core *c) {
       reject(c, FW_REJ_STATE);
       continue;
     }
-    evaluate_setpoint(c, cmd);
+    if (!c->out_cached || !same_setpoint(&c->out_cmd, cmd)) {
+      evaluate_setpoint(c, cmd);
+    }
     if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
       reject(c, FW_REJ_RANGE);
       continue;

@@ -283,6 +283,9 @@ typedef struct fw_core {
   uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick
                                              (saturates at 2^32 - 1, as every counter here) */
   uint32_t internal_errors;             /**< failed generated pack/unpack calls */
+  uint32_t evaluations;                 /**< setpoint evaluations (fw_core_evaluate() calls) since
+                                             fw_core_init(): the expensive part of a tick, for
+                                             diagnostics and the cycle report */
   fw_tick_report port;                  /**< the port's last fw_core_port_report() (0s if none) */
   uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
   uint32_t wd_limit_us;                 /**< watchdog_s in us */

@@ -1145,9 +1145,13 @@ START_TEST(evaluation_reused_until_a_change) {
   ck_assert_uint_eq(core.fwd_flags & SPARKY_FLAG_TORQUE, 0); /* on the range's end: feasible */
   /* The same Command with only another Seq: the evaluation is kept (its
    * result cannot differ); another setpoint is evaluated. */
+  ck_assert_uint_eq(core.out_cmd.seq, 1);
   torque_cmd(20.0, 2);
   tick();
   FEQ(hw.torque_Nm, 2.0, 1e-5);
+  ck_assert_uint_eq(core.cmd.seq, 2);     /* accepted */
+  ck_assert_uint_eq(core.out_cmd.seq, 1); /* judged on the kept evaluation: not evaluated again */
+  ck_assert_uint_eq(core.st_cached, 1);
   torque_cmd(1.0, 3);
   tick();
   FEQ(hw.torque_Nm, 1.0, 1e-5);

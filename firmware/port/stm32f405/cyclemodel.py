@@ -603,7 +603,8 @@ def run(elf, trace, ilog, regs_path=None):
 
 def tick_classes(ilog, frames=False):
     """Per scripted tick (in order): (count, class) from the count log; with
-    frames, (count, class, frames taken, frames sent) (-1 when not logged)."""
+    frames, (count, class, frames taken, frames sent, evaluations) (-1 when
+    not logged)."""
     ticks = []
     with open(ilog) as f:
         for line in f:
@@ -612,19 +613,21 @@ def tick_classes(ilog, frames=False):
                 t = (int(w[3]), w[4] if len(w) > 4 else "?")
                 if frames:
                     kv = dict(x.split("=", 1) for x in w[5:] if "=" in x)
-                    t += (int(kv.get("rx", -1)), int(kv.get("tx", -1)))
+                    t += (int(kv.get("rx", -1)), int(kv.get("tx", -1)), int(kv.get("ev", -1)))
                 ticks.append(t)
     return ticks
 
 
 # The sustained load at the default rates (1 kHz tick, Telemetry at 100 Hz:
-# 6 frames, the heartbeat group at 10 Hz: 8 more), built from scripted ticks
-# of each kind: the most expensive quiet tick (Q), tick taking exactly one
-# frame and sending none (C: a Command; the dearest one evaluated a new
-# setpoint), sending 6 frames and taking none (T), and sending 14 and taking
-# none (H: both groups).  A second = 1000 Q + R (C - Q) + 100 (T - Q) +
-# 10 (H - T) for R Commands a second that each change the setpoint: the
-# stages of a tick (frames in, evaluation, frames out) add up.
+# 6 frames, the heartbeat group at 10 Hz: 8 more), built from the dearest
+# scripted tick of each kind: quiet (Q); one frame in, none out, one
+# evaluation (C: a Command with a new setpoint); one frame in, none out, no
+# evaluation (P: a Command repeating the setpoint, judged on the kept
+# evaluation); 6 frames out and none in (T); 14 out and none in (H: both
+# groups).  The stages of a tick (frames in, evaluation, frames out) add
+# up, so a second with R new setpoints is
+#   without a Command stream:  1000 Q + R (C - Q) + 100 (T - Q) + 10 (H - T)
+#   with a Command every tick: 1000 P + R (C - P) + 100 (T - Q) + 10 (H - T)
 SHARE_HZ = 168e6
 SHARE_RATES = (10, 100, 1000)
 
@@ -636,23 +639,27 @@ def sustained_share(tms, ticks_f):
             return None
         return max(m.lo for m in ms), max(m.hi for m in ms), max(m.art for m in ms)
     q = worst(lambda t: t[1] == "quiet")
-    c = worst(lambda t: t[2] == 1 and t[3] == 0)
+    c = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 1)
+    p = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 0)
     tl = worst(lambda t: t[2] == 0 and t[3] == 6)
     h = worst(lambda t: t[2] == 0 and t[3] == 14)
-    if None in (q, c, tl, h):
+    if None in (q, c, p, tl, h):
         return None
-    out = []
-    for r in SHARE_RATES:
-        per_s = [1000 * q[k] + r * (c[k] - q[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k]) for k in range(3)]
-        out.append((r, per_s))
-    # The most new setpoints a second within 2 % of the core (at most one a
-    # tick), by each estimate.
     budget = 0.02 * SHARE_HZ
-    rmax = []
-    for k in range(3):
-        base = 1000 * q[k] + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
-        rmax.append(max(0, min(1000, int((budget - base) // (c[k] - q[k])))) if c[k] > q[k] else 1000)
-    return (q, c, tl, h), out, rmax
+    cases = []
+    for name, base_tick in (("no Command stream", q), ("a Command every tick", p)):
+        rows = []
+        rmax = []
+        for k in range(3):
+            fixed = 1000 * base_tick[k] + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
+            step = c[k] - base_tick[k]
+            # the most new setpoints a second within 2 % (at most one a tick)
+            rmax.append(max(0, min(1000, int((budget - fixed) // step))) if step > 0 else 1000)
+        for r in SHARE_RATES:
+            rows.append((r, [1000 * base_tick[k] + r * (c[k] - base_tick[k]) + 100 * (tl[k] - q[k]) +
+                             10 * (h[k] - tl[k]) for k in range(3)]))
+        cases.append((name, rows, rmax))
+    return (q, c, p, tl, h), cases
 
 
 def summaries(ilog):
@@ -874,26 +881,29 @@ def main(argv):
             print("cycles-verdict %s %d %d" % (cls, lo_max, hi_max))
         share = sustained_share(tms, tick_classes(ilog, frames=True))
         if share is None:
-            print("sustained load: not built (the count log lacks a quiet tick, a one-frame-in tick, or one")
-            print("  sending 6 or 14 frames with nothing in)")
+            print("sustained load: not built (the count log lacks a tick of one of the kinds it needs: quiet;")
+            print("  one frame in and none out, with and without an evaluation; 6 or 14 frames out, none in)")
         else:
-            (q, c, tl, h), rows, rmax = share
+            (q, c, p, tl, h), cases = share
             print("sustained load at 1 kHz (Telemetry 100 Hz, heartbeat group 10 Hz), from the dearest scripted tick")
-            print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, one Command in %d/%d/%d, Telemetry out" % (q + c))
-            print("%d/%d/%d, Telemetry and heartbeat group out %d/%d/%d; a second = 1000 quiet + R (Command - quiet)" % (tl + h))
-            print("+ 100 (Telemetry - quiet) + 10 (both - Telemetry), R Commands/s each with a new setpoint:")
-            for r, per_s in rows:
-                print("  cycles-share commands %4d/s   lower %5.2f %%   upper %5.2f %%   art %5.2f %%   of %d MHz" % (
-                    r, 100 * per_s[0] / SHARE_HZ, 100 * per_s[1] / SHARE_HZ, 100 * per_s[2] / SHARE_HZ,
-                    SHARE_HZ / 1e6))
-            print("  the most new setpoints/s within 2 % of the core (lower, upper, art):")
-            print("  cycles-share-max lower %d upper %d art %d" % tuple(rmax))
+            print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, a Command with a new setpoint %d/%d/%d," % (q + c))
+            print("a Command repeating it %d/%d/%d, Telemetry out %d/%d/%d, Telemetry and heartbeat group out" % (p + tl))
+            print("%d/%d/%d; a second with R new setpoints = 1000 base + R (new - base) + 100 (Telemetry - quiet)" % h)
+            print("+ 10 (both - Telemetry), base the quiet tick or, with a Command every tick, the repeating one:")
+            for name, rows, rmax in cases:
+                tag = "stream" if name.startswith("a Command") else "none"
+                for r, per_s in rows:
+                    print("  cycles-share %-6s new %4d/s   lower %5.2f %%   upper %5.2f %%   art %5.2f %%   (%s)" % (
+                        tag, r, 100 * per_s[0] / SHARE_HZ, 100 * per_s[1] / SHARE_HZ, 100 * per_s[2] / SHARE_HZ,
+                        name))
+                print("  cycles-share-max %-6s lower %d upper %d art %d   (new setpoints/s within 2 %% of %d MHz, %s)" % (
+                    tag, rmax[0], rmax[1], rmax[2], SHARE_HZ / 1e6, name))
         # Each tick that is not quiet, by its scripted index (the report keeps
         # these lines in cycles-per-tick.txt, beside the report).
-        for t, (m, (_, c, rx, tx)) in enumerate(zip(tms, tick_classes(ilog, frames=True))):
+        for t, (m, (_, c, rx, tx, ev)) in enumerate(zip(tms, tick_classes(ilog, frames=True))):
             if c != "quiet":
-                print("cycles-each tick-%d %s rx %d tx %d instr %d lower %d upper %d art %d" % (
-                    t, c, rx, tx, m.n, m.lo, m.hi, m.art))
+                print("cycles-each tick-%d %s rx %d tx %d ev %d instr %d lower %d upper %d art %d" % (
+                    t, c, rx, tx, ev, m.n, m.lo, m.hi, m.art))
     nseg = sum(len(ms) for name, ms in by.items() if name not in ("empty", "nops"))
     unknown = sum(m.unknown_reads for name, ms in by.items() for m in ms)
     print("data reads without a known address (charged as flash reads in upper and art): %d" % unknown)

@@ -266,8 +266,9 @@ echo "  every 100th, and the decoding of what arrived; on the board, Timing.Tick
 # the worst single tick.
 if [ "$cyc_ok" = 1 ] && grep -q '^  cycles-share ' "$tmp/cycles"; then
   echo "  sustained share of the core (information; the verdict above is on the worst single tick), section 7:"
-  awk '$1 == "cycles-share" { printf "    %4d new setpoints/s: %s..%s %% of the core (lower..upper; budget 2 %%)\n", $3, $5, $8 }' "$tmp/cycles"
-  awk '$1 == "cycles-share-max" { printf "    within 2 %%: up to %s new setpoints/s on the upper estimate, %s on the lower\n", $5, $3 }' "$tmp/cycles"
+  awk '$1 == "cycles-share" { r = $4; sub(/\/s$/, "", r); printf "    %-6s %4s new setpoints/s: %s..%s %% of the core (lower..upper; budget 2 %%)\n", $2, r, $6, $9 }' "$tmp/cycles"
+  awk '$1 == "cycles-share-max" { printf "    %-6s within 2 %%: up to %s new setpoints/s on the upper estimate, %s on the lower\n", $2, $6, $4 }' "$tmp/cycles"
+  echo "    (none: no Command between the new setpoints; stream: a Command every tick, repeating the setpoint between them)"
 fi
 echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image -> $(verdict $((lt + lr <= 4096)))"
 echo "  (every HOT function, as the self-test image links them: $((tt + tr)) B)"

@@ -183,6 +183,7 @@ static void script(fake *f, unsigned t) {
     }
     break;
   case 230: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 40u); break;          /* envelope clamp */
+  case 232: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 41u); break;          /* the same setpoint again */
   default: break;
   }
 }

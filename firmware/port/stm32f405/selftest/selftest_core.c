@@ -52,6 +52,7 @@ typedef struct tick_meas {
   uint32_t count[COREVEC_TICKS];
   uint32_t rx[COREVEC_TICKS]; /* frames taken in the tick (handled + drained as overrun) */
   uint32_t tx[COREVEC_TICKS]; /* frames sent in the tick */
+  uint32_t ev[COREVEC_TICKS]; /* setpoint evaluations in the tick */
 } tick_meas;
 
 static void tick_body(void *ctx) { fw_core_tick(((tick_meas *)ctx)->core); }
@@ -62,7 +63,9 @@ static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
   tick_meas *m = ctx;
   m->core = core;
   uint32_t before = taken(core);
+  uint32_t ev = core->evaluations;
   m->count[tick] = icount_instructions(tick_body, m);
+  m->ev[tick] = core->evaluations - ev;
   m->rx[tick] = taken(core) - before;
   m->tx[tick] = core->tx_this_tick;
 }
@@ -110,8 +113,9 @@ int selftest_core_icount(void) {
     /* the class and the frames taken and sent too: the report's cycle model
      * (cyclemodel.py) brackets each tick from the instruction trace, groups
      * them by class and builds the sustained load from them */
-    printf("icount fw_core_tick tick-%u %lu %s rx=%lu tx=%lu\n", t, (unsigned long)n,
-           class_name[tick_class(&meas, t)], (unsigned long)meas.rx[t], (unsigned long)meas.tx[t]);
+    printf("icount fw_core_tick tick-%u %lu %s rx=%lu tx=%lu ev=%lu\n", t, (unsigned long)n,
+           class_name[tick_class(&meas, t)], (unsigned long)meas.rx[t], (unsigned long)meas.tx[t],
+           (unsigned long)meas.ev[t]);
     sum += n;
     if (n < lo) {
       lo = n;
