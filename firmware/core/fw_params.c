@@ -125,8 +125,8 @@ int fw_param_is_model(uint32_t id) { return id <= FW_PARAM_EQ6_INERTIA; }
  * invalid candidate's model is replaced by *p's again (a model is a function
  * of its parameters: the same bits), so that the valid case, the one that
  * counts in a tick, copies no model (116 bytes: a memcpy call). */
-static fw_param_status set_model_param(sparky_params *p, sparky_model *model, uint32_t id, float value,
-                                       sparky_error *sparky_err) {
+static fw_param_status set_model_param(sparky_params *p, sparky_model *model, uint32_t id,
+                                       float value, sparky_error *sparky_err) {
   sparky_params cand = *p;
   *model_field(&cand, id) = (sparky_real)value;
   sparky_error e;
@@ -151,8 +151,8 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
   return fw_param_set_checked(p, cfg, NULL, id, value, sparky_err);
 }
 
-fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model, uint32_t id,
-                                     float value, sparky_error *sparky_err) {
+fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model,
+                                     uint32_t id, float value, sparky_error *sparky_err) {
   *sparky_err = SPARKY_OK;
   const fw_param_desc *d = fw_param_by_id(id);
   if (d == NULL) {
@@ -195,7 +195,9 @@ int fw_config_check(const fw_config *cfg) {
   return ok ? 0 : -1;
 }
 
-uint32_t fw_model_check(const sparky_params *p) { return fw_model_check_bits(p, sparky_params_check(p)); }
+uint32_t fw_model_check(const sparky_params *p) {
+  return fw_model_check_bits(p, sparky_params_check(p));
+}
 
 uint32_t fw_model_check_bits(const sparky_params *p, uint32_t check_bits) {
   uint32_t bits = check_bits;

@@ -134,8 +134,8 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
  *  the same as on entry (bit for bit) after any failure or for a controller
  *  parameter, which it does not depend on.  Returns the same statuses and
  *  *sparky_err as fw_param_set(). */
-fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model, uint32_t id,
-                                     float value, sparky_error *sparky_err);
+fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model,
+                                     uint32_t id, float value, sparky_error *sparky_err);
 
 /** 1 if id names a model parameter (one of sparky_params), 0 otherwise. */
 int fw_param_is_model(uint32_t id);

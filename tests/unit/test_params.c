@@ -241,7 +241,8 @@ END_TEST
  * code (0, NULL, 11..31) are ignored, and validate agrees with it. */
 START_TEST(test_first_error) {
   ck_assert_int_eq(sparky_params_first_error(0u), SPARKY_OK);
-  ck_assert_int_eq(sparky_params_first_error(BIT(SPARKY_OK) | BIT(SPARKY_ERR_NULL) | 0xFFFFF800u), SPARKY_OK);
+  ck_assert_int_eq(sparky_params_first_error(BIT(SPARKY_OK) | BIT(SPARKY_ERR_NULL) | 0xFFFFF800u),
+                   SPARKY_OK);
   for (uint32_t set = 1u; set < 512u; ++set) {
     uint32_t bits = set << (uint32_t)SPARKY_ERR_NOT_FINITE;
     sparky_error want = SPARKY_OK;
@@ -250,7 +251,8 @@ START_TEST(test_first_error) {
         want = (sparky_error)e;
       }
     }
-    ck_assert_msg(sparky_params_first_error(bits | BIT(SPARKY_ERR_NULL)) == want, "bits 0x%x", bits);
+    ck_assert_msg(sparky_params_first_error(bits | BIT(SPARKY_ERR_NULL)) == want, "bits 0x%x",
+                  bits);
   }
   rng r;
   rng_init(&r, 12);
@@ -259,7 +261,8 @@ START_TEST(test_first_error) {
     random_params(&r, &p);
     sparky_real *f = (sparky_real *)(void *)&p;
     f[rng_next(&r) % (sizeof p / sizeof *f)] = R(-1.0); /* make some invalid */
-    ck_assert_int_eq(sparky_params_validate(&p), sparky_params_first_error(sparky_params_check(&p)));
+    ck_assert_int_eq(sparky_params_validate(&p),
+                     sparky_params_first_error(sparky_params_check(&p)));
   }
 }
 END_TEST
