@@ -60,13 +60,15 @@ its return (the instructions the section-5 count comprises, plus the
 empty wrapper's bx lr, which the count subtracts).  The segment's entry names
 it: run_X -> the HOT function run_X calls, tick_body -> fw_core_tick (tick
 number in order), run_empty/ctx_empty -> the empty wrapper, run_nops -> 200
-nops.  Ticks take their class and their frames in and out from the "icount
-fw_core_tick tick-N COUNT CLASS rx=N tx=N" lines of the count log.
+nops.  Ticks take their class, their frames in and out and their
+evaluations from the "icount fw_core_tick tick-N COUNT CLASS rx=N tx=N ev=N"
+lines of the count log.
 
 Prints the model, the calibration, "cycles-call" and "cycles-tick" lines,
 one "cycles-verdict CLASS LOWER UPPER" line per tick class (worst of each)
 for report.sh, "cycles-share" lines (the sustained load: see
-sustained_share) and one "cycles-each" line per tick that is not quiet; exit status 1 when a traced instruction is not in the
+sustained_share) and one "cycles-each" line per tick that is not quiet;
+exit status 1 when a traced instruction is not in the
 disassembly or has no cycle class, a segment's instruction count disagrees
 with the count log by more than one (SysTick's own jitter at an icount
 slice end), or a calibration stream is off the TRM's figure; 0 otherwise.
@@ -647,18 +649,14 @@ def sustained_share(tms, ticks_f):
         return None
     budget = 0.02 * SHARE_HZ
     cases = []
-    for name, base_tick in (("no Command stream", q), ("a Command every tick", p)):
-        rows = []
-        rmax = []
-        for k in range(3):
-            fixed = 1000 * base_tick[k] + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
-            step = c[k] - base_tick[k]
-            # the most new setpoints a second within 2 % (at most one a tick)
-            rmax.append(max(0, min(1000, int((budget - fixed) // step))) if step > 0 else 1000)
-        for r in SHARE_RATES:
-            rows.append((r, [1000 * base_tick[k] + r * (c[k] - base_tick[k]) + 100 * (tl[k] - q[k]) +
-                             10 * (h[k] - tl[k]) for k in range(3)]))
-        cases.append((name, rows, rmax))
+    for tag, name, base in (("none", "no Command stream", q), ("stream", "a Command every tick", p)):
+        def per_second(r, k):
+            return 1000 * base[k] + r * (c[k] - base[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
+        rows = [(r, [per_second(r, k) for k in range(3)]) for r in SHARE_RATES]
+        # the most new setpoints a second within 2 % (at most one a tick)
+        rmax = [max(0, min(1000, int((budget - per_second(0, k)) // (c[k] - base[k])))) if c[k] > base[k] else 1000
+                for k in range(3)]
+        cases.append((tag, name, rows, rmax))
     return (q, c, p, tl, h), cases
 
 
@@ -879,7 +877,8 @@ def main(argv):
                 cls, len(ms), rng(min(m.n for m in ms), max(m.n for m in ms)),
                 rng(min(m.lo for m in ms), lo_max), rng(min(m.hi for m in ms), hi_max), max(m.art for m in ms)))
             print("cycles-verdict %s %d %d" % (cls, lo_max, hi_max))
-        share = sustained_share(tms, tick_classes(ilog, frames=True))
+        ticks_f = tick_classes(ilog, frames=True)
+        share = sustained_share(tms, ticks_f)
         if share is None:
             print("sustained load: not built (the count log lacks a tick of one of the kinds it needs: quiet;")
             print("  one frame in and none out, with and without an evaluation; 6 or 14 frames out, none in)")
@@ -890,8 +889,7 @@ def main(argv):
             print("a Command repeating it %d/%d/%d, Telemetry out %d/%d/%d, Telemetry and heartbeat group out" % (p + tl))
             print("%d/%d/%d; a second with R new setpoints = 1000 base + R (new - base) + 100 (Telemetry - quiet)" % h)
             print("+ 10 (both - Telemetry), base the quiet tick or, with a Command every tick, the repeating one:")
-            for name, rows, rmax in cases:
-                tag = "stream" if name.startswith("a Command") else "none"
+            for tag, name, rows, rmax in cases:
                 for r, per_s in rows:
                     print("  cycles-share %-6s new %4d/s   lower %5.2f %%   upper %5.2f %%   art %5.2f %%   (%s)" % (
                         tag, r, 100 * per_s[0] / SHARE_HZ, 100 * per_s[1] / SHARE_HZ, 100 * per_s[2] / SHARE_HZ,
@@ -900,10 +898,10 @@ def main(argv):
                     tag, rmax[0], rmax[1], rmax[2], SHARE_HZ / 1e6, name))
         # Each tick that is not quiet, by its scripted index (the report keeps
         # these lines in cycles-per-tick.txt, beside the report).
-        for t, (m, (_, c, rx, tx, ev)) in enumerate(zip(tms, tick_classes(ilog, frames=True))):
-            if c != "quiet":
+        for t, (m, (_, cls, rx, tx, ev)) in enumerate(zip(tms, ticks_f)):
+            if cls != "quiet":
                 print("cycles-each tick-%d %s rx %d tx %d ev %d instr %d lower %d upper %d art %d" % (
-                    t, c, rx, tx, ev, m.n, m.lo, m.hi, m.art))
+                    t, cls, rx, tx, ev, m.n, m.lo, m.hi, m.art))
     nseg = sum(len(ms) for name, ms in by.items() if name not in ("empty", "nops"))
     unknown = sum(m.unknown_reads for name, ms in by.items() for m in ms)
     print("data reads without a known address (charged as flash reads in upper and art): %d" % unknown)
