@@ -274,6 +274,17 @@ def cli_prof_cmd(prof, duration, dt_out, out_path):
             "--atol", repr(ATOL), "--format", "csv", "--quiet", "--output", out_path]
 
 
+def cli_steps(cmd):
+    """CVODE's step count over the whole run, from the summary `-v` prints
+    ("N samples, N events, N CVODE steps, ..."), for cmd with --quiet."""
+    loud = [("-v" if a == "--quiet" else a) for a in cmd]
+    p = subprocess.run(loud, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    m = re.search(r"(\d+) CVODE steps", p.stderr)
+    if p.returncode != 0 or not m:
+        raise RuntimeError(f"{' '.join(loud)}: no step count (exit {p.returncode}): {p.stderr.strip()[-400:]}")
+    return int(m.group(1))
+
+
 def py_prof_cmd(prof, duration, dt_out, out_path):
     return [PY, "bench/sim_model.py", "--params", PARAMS, "--profile", prof, "--x0", "0",
             "--v0", "0", "--duration", repr(duration), "--dt-out", repr(dt_out), "--rtol",
@@ -360,12 +371,14 @@ def bench_work(tmp, reps, out, md, smoke):
     mc_cli, mc_py = statistics.median(c_cli), statistics.median(c_py)
     mc_int, mc_base = statistics.median(c_int), statistics.median(c_base)
     cli_inproc = max(mc_int - mc_base, 1e-6)
+    steps_cli = cli_steps(cli_prof_cmd(prof_path, dur, dt, quiet_out))
     calls = None if smoke else callgrind_calls(cli_prof_cmd(prof_path, dur, dur, quiet_out), tmp,
                                                ["rhs", "roots", "sparky_forward"])
     out.update({"work_cli_s": f"{m_cli:.6f}", "work_py_s": f"{m_py:.6f}",
                 "work_cpu_cli_s": f"{mc_cli:.6f}", "work_cpu_py_s": f"{mc_py:.6f}",
                 "work_py_solve_s": f"{m_solve:.6f}", "work_cli_inproc_s": f"{cli_inproc:.6f}",
                 "work_py_nfev": str(info["nfev"]), "work_py_steps": str(info["steps"]),
+                "work_cli_steps": str(steps_cli),
                 "work_events": str(len(cli_events)), "work_err_x_cli": f"{ex_c:.3e}",
                 "work_err_x_py": f"{ex_p:.3e}", "work_err_v_cli": f"{ev_c:.3e}",
                 "work_err_v_py": f"{ev_p:.3e}", "work_err_tev_cli": f"{et_c:.3e}",
@@ -421,7 +434,7 @@ def bench_work(tmp, reps, out, md, smoke):
         wr(f"| root-function calls (events) | {calls['roots']} | (not counted by scipy) |")
         wr(f"| library evaluations (`sparky_forward`, RHS + roots + samples) | "
            f"{calls['sparky_forward']} | |")
-    wr(f"| integrator steps | (not available: `sparky-dyn -v` reports 3 for this run, apparently the last segment only) | "
+    wr(f"| integrator steps (every segment between events) | {steps_cli} (`-v` summary) | "
        f"{info['steps']} |")
     wr(f"| max abs error in x vs the reference (DOP853, rtol 1e-13) | {ex_c:.2e} m | {ex_p:.2e} m |")
     wr(f"| max abs error in v vs the reference | {ev_c:.2e} m/s | {ev_p:.2e} m/s |")

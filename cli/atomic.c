@@ -3,10 +3,12 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <limits.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
 #define MAX_PENDING 16
@@ -168,7 +170,17 @@ int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
     af->direct = 1;
     return 0;
   }
-  if (snprintf(af->tmp, sizeof af->tmp, "%s.tmpXXXXXX", af->target) >= (int)sizeof af->tmp) {
+  /* TARGET.tmpXXXXXX, the name shortened so that a target whose name is
+   * near the length limit still gets a temporary file beside it. */
+  const char *slash = strrchr(af->target, '/');
+  size_t dirlen = slash != NULL ? (size_t)(slash - af->target) + 1 : 0;
+  size_t baselen = strlen(af->target + dirlen);
+  const size_t suffix = sizeof ".tmpXXXXXX" - 1;
+  if (baselen + suffix > NAME_MAX) {
+    baselen = NAME_MAX - suffix;
+  }
+  if (snprintf(af->tmp, sizeof af->tmp, "%.*s.tmpXXXXXX", (int)(dirlen + baselen), af->target) >=
+      (int)sizeof af->tmp) {
     snprintf(err, errlen, "%s: path too long", target);
     return -1;
   }
@@ -184,10 +196,17 @@ int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {
     snprintf(err, errlen, "%s: too many output files", target);
     return -1;
   }
-  /* mkstemp makes the file 0600; output files get the usual 0666 & ~umask. */
+  /* mkstemp makes the file 0600; a new output file gets the usual
+   * 0666 & ~umask, a replaced one keeps its mode (a private 0600 file must
+   * not turn world-readable). */
   mode_t mask = umask(0);
   umask(mask);
-  if (fchmod(fd, (mode_t)(0666 & ~mask)) != 0) {
+  mode_t mode = (mode_t)(0666 & ~mask);
+  struct stat old;
+  if (stat(af->target, &old) == 0 && S_ISREG(old.st_mode)) {
+    mode = old.st_mode & 0777;
+  }
+  if (fchmod(fd, mode) != 0) {
     /* not fatal: the file is still written */
   }
   af->f = fdopen(fd, "w");
@@ -284,7 +303,32 @@ void atomic_cleanup_all(void) {
   }
 }
 
+/* pid_t fits in an int on Linux, as sig_atomic_t. */
+static volatile sig_atomic_t child_pid;
+
+void atomic_set_child(long pid) { child_pid = (sig_atomic_t)pid; }
+
+static const int caught[] = {SIGINT, SIGTERM, SIGHUP, SIGPIPE};
+#define N_CAUGHT (sizeof caught / sizeof caught[0])
+
+int atomic_block_signals(sigset_t *saved) {
+  sigset_t set;
+  sigemptyset(&set);
+  for (size_t i = 0; i < N_CAUGHT; ++i) {
+    sigaddset(&set, caught[i]);
+  }
+  return sigprocmask(SIG_BLOCK, &set, saved);
+}
+
+int atomic_unblock_signals(const sigset_t *saved) { return sigprocmask(SIG_SETMASK, saved, NULL); }
+
 static void on_signal(int sig) {
+  pid_t child = (pid_t)child_pid;
+  if (child > 0) {
+    /* gnuplot would go on and create its (pending) image after we are gone */
+    kill(child, SIGKILL);    /* async-signal-safe */
+    waitpid(child, NULL, 0); /* async-signal-safe */
+  }
   for (int i = 0; i < MAX_PENDING; ++i) {
     if (pending_used[i]) {
       unlink(pending[i]); /* async-signal-safe */
@@ -295,8 +339,14 @@ static void on_signal(int sig) {
 }
 
 void atomic_install_signal_cleanup(void) {
-  const int sigs[] = {SIGINT, SIGTERM, SIGHUP, SIGPIPE};
-  for (size_t i = 0; i < sizeof sigs / sizeof sigs[0]; ++i) {
+  const int *sigs = caught;
+  for (size_t i = 0; i < N_CAUGHT; ++i) {
+    /* A signal ignored by whoever started us stays ignored: nohup's SIGHUP,
+     * a background job's SIGINT (else they would end the run). */
+    struct sigaction old;
+    if (sigaction(sigs[i], NULL, &old) == 0 && old.sa_handler == SIG_IGN) {
+      continue;
+    }
     struct sigaction sa;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_signal;

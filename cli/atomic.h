@@ -19,6 +19,7 @@
 #ifndef SPARKY_CLI_ATOMIC_H
 #define SPARKY_CLI_ATOMIC_H
 
+#include <signal.h>
 #include <stddef.h>
 #include <stdio.h>
 
@@ -65,7 +66,18 @@ void atomic_abort(atomic_file *af);
 /** Remove every temporary file still pending. */
 void atomic_cleanup_all(void);
 
-/** Install the signal handler that removes pending files. */
+/** The child process (gnuplot) that writes a pending file, or 0 for none.
+ *  The signal handler kills (SIGKILL) and reaps it before it removes the
+ *  pending files, so that it cannot create one again after them. */
+void atomic_set_child(long pid);
+
+/** Block the signals the handler catches, the previous mask kept in *saved;
+ *  atomic_unblock_signals restores it.  Both return 0 or -1 (errno set). */
+int atomic_block_signals(sigset_t *saved);
+int atomic_unblock_signals(const sigset_t *saved);
+
+/** Install the signal handler that removes pending files (for SIGINT,
+ *  SIGTERM, SIGHUP and SIGPIPE; one that is ignored stays ignored). */
 void atomic_install_signal_cleanup(void);
 
 #endif

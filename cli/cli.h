@@ -6,8 +6,9 @@
  * the library (sparky.h).  Exit status: CLI_OK (0) success, CLI_RUNTIME (1) a
  * failure while running (integrator, gnuplot, I/O), CLI_USAGE (2) bad command
  * line or bad input file.  Data go to stdout (or --output), diagnostics to
- * stderr; nothing is printed on stderr unless something goes wrong, except
- * simulate's event notes (see sparky-dyn(1)) and --verbose.
+ * stderr; nothing is printed on stderr unless something goes wrong or
+ * --verbose asks for notes (simulate's events among them), except sweep's
+ * progress bar on a terminal (see sparky-dyn(1)).
  */
 #ifndef SPARKY_CLI_CLI_H
 #define SPARKY_CLI_CLI_H
@@ -21,7 +22,8 @@ enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2 };
 
 #define CLI_PROG "sparky-dyn"
 
-/** Print "sparky-dyn: MESSAGE\n" on stderr (one line). */
+/** Print "sparky-dyn: MESSAGE\n" on stderr (one line): control bytes in the
+ *  message (from a file or an argument it quotes) are shown as \xNN. */
 void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
 
 /** Output format of tabular data.  CLI_FMT_NPY (NumPy .npy, binary) only
@@ -64,11 +66,15 @@ enum {
 };
 
 /** A subcommand-specific long option: name, whether it takes an argument
- *  (0/1), and the code handed back to the subcommand's handler. */
+ *  (0/1), the code handed back to the subcommand's handler, and whether an
+ *  option with a value may be given more than once (0: a second one is a
+ *  usage error, as for the shared options; 1: the handler decides, e.g.
+ *  sweep's two --vary axes). */
 typedef struct cli_extra_opt {
   const char *name;
   int has_arg;
   int code;
+  int repeatable;
 } cli_extra_opt;
 
 /** Handler for subcommand options; returns CLI_OK or CLI_USAGE (after

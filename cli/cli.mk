@@ -11,8 +11,16 @@
 -include cli/can/can.mk
 comma := ,
 
-SUNDIALS_MAJOR := $(shell sed -n 's/^\#define SUNDIALS_VERSION_MAJOR //p' /usr/include/sundials/sundials_config.h 2>/dev/null)
-SUNDIALS_LIBS := -lsundials_cvode -lsundials_nvecserial -lsundials_sunnonlinsolfixedpoint
+# SUNDIALS_PREFIX=DIR builds against a SUNDIALS installed under DIR (DIR/include,
+# SUNDIALS_LIBDIR = DIR/lib), e.g. a newer release built from source, instead
+# of Debian's; the program finds those libraries through its rpath.
+SUNDIALS_PREFIX ?=
+SUNDIALS_LIBDIR ?= $(SUNDIALS_PREFIX)/lib
+SUNDIALS_CFLAGS := $(if $(SUNDIALS_PREFIX),-isystem $(SUNDIALS_PREFIX)/include)
+SUNDIALS_CONFIG_H := $(if $(SUNDIALS_PREFIX),$(SUNDIALS_PREFIX)/include,/usr/include)/sundials/sundials_config.h
+SUNDIALS_MAJOR := $(shell sed -n 's/^\#define SUNDIALS_VERSION_MAJOR //p' $(SUNDIALS_CONFIG_H) 2>/dev/null)
+SUNDIALS_LIBS := $(if $(SUNDIALS_PREFIX),-L$(SUNDIALS_LIBDIR) -Wl$(comma)-rpath$(comma)$(SUNDIALS_LIBDIR)) \
+                 -lsundials_cvode -lsundials_nvecserial -lsundials_sunnonlinsolfixedpoint
 ifneq ($(filter-out 0 1 2 3 4 5 6,$(SUNDIALS_MAJOR)),)
 SUNDIALS_LIBS += -lsundials_core
 endif
@@ -24,7 +32,7 @@ CLI_CAN_SRC := $(wildcard cli/can/*.c)
 CLI_HDR := $(wildcard cli/*.h) $(wildcard cli/can/*.h) lib/include/sparky/sparky.h
 CLI_DATADIR := $(PREFIX)/share/sparky-dyn
 CLI_CXX_SRC := $(wildcard cli/*.cc)
-CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) \
+CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) $(SUNDIALS_CFLAGS) \
               -DSPARKY_DYN_DATADIR='"$(CLI_DATADIR)"' -DSPARKY_DYN_SRCDATA='"$(CURDIR)/data"' -DSPARKY_DYN_BUILDBIN='"$(abspath $(BIN))"'
 # C++ only where the standard library has what C lacks: cli/fmt_shortest.cc
 # (std::to_chars, shortest round-trip digits); no exceptions, no RTTI.

@@ -9,7 +9,8 @@
 #include "strategy_core.h"
 
 enum { O_THETA_GRID = 1, O_PHI_GRID };
-static const cli_extra_opt extras[] = {{"theta-grid", 1, O_THETA_GRID}, {"phi-grid", 1, O_PHI_GRID}, {NULL, 0, 0}};
+static const cli_extra_opt extras[] = {
+    {"theta-grid", 1, O_THETA_GRID, 0}, {"phi-grid", 1, O_PHI_GRID, 0}, {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " envelope [--mode M] [--direction D] [options]\n"

@@ -11,8 +11,10 @@
 #include "strategy_core.h"
 
 enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID };
-static const cli_extra_opt extras[] = {
-    {"vary", 1, O_VARY}, {"theta-grid", 1, O_THETA_GRID}, {"phi-grid", 1, O_PHI_GRID}, {NULL, 0, 0}};
+static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 0},
+                                       {"theta-grid", 1, O_THETA_GRID, 0},
+                                       {"phi-grid", 1, O_PHI_GRID, 0},
+                                       {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " push-pull [--vary KEY=START:STOP:N] [options]\n"
@@ -23,7 +25,8 @@ static void usage(FILE *f) {
         "a grid of theta and phi.\n\n"
         "  --vary KEY=START:STOP:N    parameter to vary (M, mu3 or any key but eq6_inertia)\n"
         "  --theta-grid START:STOP:N  theta grid of the optimisation (default 0.1:1.5:57)\n"
-        "  --phi-grid START:STOP:N    phi grid of the optimisation (default -0.6:0.6:49)\n\n"
+        "  --phi-grid START:STOP:N    phi grid of the optimisation (default -0.6:0.6:49)\n"
+        "At most 1e8 points in all (values x theta x phi; beyond: exit 2).\n\n"
         "Columns: KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
         "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
         "constraints); then winner (name or none) and winner_index (0 1 2, -1 none).\n\n",
@@ -40,7 +43,7 @@ static int grid(const char *name, const char *arg, cli_range *r) {
   char buf[300], err[512];
   snprintf(buf, sizeof buf, "%s=%s", name, arg);
   if (cli_parse_range(buf, r, err, sizeof err) != 0) {
-    cli_error("--%s-grid %s", name, err);
+    cli_error("push-pull: --%s-grid %s", name, err);
     return CLI_USAGE;
   }
   return CLI_OK;
@@ -196,6 +199,13 @@ int cmd_push_pull(int argc, char **argv) {
   }
   if (o.vary.n > 100000) {
     cli_error("push-pull: --vary: at most 100000 values");
+    return CLI_USAGE;
+  }
+  /* As sweep and envelope: a typo in N must not start a run of days. */
+  double evals = (double)o.vary.n * (double)o.theta.n * (double)o.phi.n;
+  if (evals > 1e8) {
+    cli_error("push-pull: --vary x --theta-grid x --phi-grid is %.0f grid points, more than 1e8",
+              evals);
     return CLI_USAGE;
   }
   static pp_best best[100000];

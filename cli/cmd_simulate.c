@@ -25,11 +25,18 @@ enum {
   O_MAX_EVENTS
 };
 
-static const cli_extra_opt extras[] = {
-    {"x0", 1, O_X0},         {"v0", 1, O_V0},     {"duration", 1, O_DURATION},
-    {"dt-out", 1, O_DT_OUT}, {"profile", 1, O_PROFILE}, {"track-velocity", 1, O_TRACK},
-    {"gain", 1, O_GAIN},     {"rtol", 1, O_RTOL}, {"atol", 1, O_ATOL},
-    {"on-violation", 1, O_ON_VIOLATION}, {"max-events", 1, O_MAX_EVENTS}, {NULL, 0, 0}};
+static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
+                                       {"v0", 1, O_V0, 0},
+                                       {"duration", 1, O_DURATION, 0},
+                                       {"dt-out", 1, O_DT_OUT, 0},
+                                       {"profile", 1, O_PROFILE, 0},
+                                       {"track-velocity", 1, O_TRACK, 0},
+                                       {"gain", 1, O_GAIN, 0},
+                                       {"rtol", 1, O_RTOL, 0},
+                                       {"atol", 1, O_ATOL, 0},
+                                       {"on-violation", 1, O_ON_VIOLATION, 0},
+                                       {"max-events", 1, O_MAX_EVENTS, 0},
+                                       {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " simulate [options]\n"
@@ -43,7 +50,8 @@ static void usage(FILE *f) {
         "  --profile FILE       inputs from a CSV t,torque,theta,phi (linear interpolation)\n"
         "  --track-velocity V   velocity controller: torque from the inverse dynamics,\n"
         "                       clamped into the feasible torque range\n"
-        "  --gain K             controller gain, a_cmd = K (V - v) (1/s, default 5)\n"
+        "  --gain K             controller gain, a_cmd = K (V - v) (1/s, default 5;\n"
+        "                       only with --track-velocity)\n"
         "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12; rtol in [1e-14, 1),\n"
         "                       atol >= 1e-30)\n"
         "  --on-violation W     stop|continue at a constraint violation (default continue)\n"
@@ -54,7 +62,7 @@ static void usage(FILE *f) {
         "event.  Event rows repeat the state at the event time with `event` set to its kind\n"
         "(start stop reverse floor contact contact_dir tip_front tip_back slip torque\n"
         "saturation, and NAME_cleared when a violation ends); regular rows have event\n"
-        "none.  Each event is also noted on stderr unless --quiet.\n\n",
+        "none.  With -v each event is also noted on stderr.\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT);
 }
@@ -63,6 +71,7 @@ typedef struct sim_opts {
   sim_config cfg;
   const char *profile_path;
   int track;
+  int gain_given;
 } sim_opts;
 
 static int num(const char *opt, const char *arg, double *out) {
@@ -84,7 +93,7 @@ static int on_opt(int code, const char *arg, void *ctx) {
   case O_DT_OUT: return num("dt-out", arg, &c->dt_out_s);
   case O_PROFILE: o->profile_path = arg; return CLI_OK;
   case O_TRACK: o->track = 1; return num("track-velocity", arg, &c->v_ref_mps);
-  case O_GAIN: return num("gain", arg, &c->gain_per_s);
+  case O_GAIN: o->gain_given = 1; return num("gain", arg, &c->gain_per_s);
   case O_RTOL: return num("rtol", arg, &c->rtol);
   case O_ATOL: return num("atol", arg, &c->atol);
   case O_ON_VIOLATION:
@@ -127,7 +136,7 @@ typedef struct sim_job {
 
 static int sink(const sim_sample *s, void *ctx) {
   sim_job *j = ctx;
-  if (s->event != NULL && !j->c->quiet) {
+  if (s->event != NULL && j->c->verbose) {
     fprintf(stderr, CLI_PROG ": simulate: t=%.9g s: event %s (x=%.6g m, v=%.6g m/s, direction %s)\n", s->t_s,
             s->event, s->x_m, s->v_mps, cli_direction_name(s->dir));
   }
@@ -241,6 +250,12 @@ int cmd_simulate(int argc, char **argv) {
   }
   if (o.track && o.profile_path != NULL) {
     cli_error("simulate: --profile and --track-velocity exclude each other");
+    return CLI_USAGE;
+  }
+  if (o.gain_given && !o.track) {
+    /* the gain belongs to the velocity controller: without it, it would be
+     * silently ignored */
+    cli_error("simulate: --gain needs --track-velocity (it is the velocity controller's gain)");
     return CLI_USAGE;
   }
   if (o.track && c.torque_given) {

@@ -16,8 +16,10 @@
 #include "sweep_core.h"
 
 enum { O_VARY = 1, O_ALL, O_STATS };
-static const cli_extra_opt extras[] = {
-    {"vary", 1, O_VARY}, {"all-columns", 0, O_ALL}, {"stats", 0, O_STATS}, {NULL, 0, 0}};
+static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 1},
+                                       {"all-columns", 0, O_ALL, 0},
+                                       {"stats", 0, O_STATS, 0},
+                                       {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " sweep --vary NAME=START:STOP:N [--vary NAME=START:STOP:N] [options]\n"
@@ -310,15 +312,17 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   }
   char n0[48], n1[48];
   snprintf(n0, sizeof n0, "best_%s", j->spec.axis[0].name);
-  snprintf(n1, sizeof n1, "best_%s", j->spec.naxes > 1 ? j->spec.axis[1].name : "none");
+  snprintf(n1, sizeof n1, "best_%s", j->spec.naxes > 1 ? j->spec.axis[1].name : "");
   const out_col cols[9] = {{"points", "", 0}, {"feasible", "", 0}, {"invalid", "", 0},
                            {"a_min", "m/s^2", 0}, {"a_max", "m/s^2", 0}, {"best_feasible", "", 0},
                            {"best_a", "m/s^2", 0}, {n0, j->cols[0].unit, 0},
                            {n1, j->spec.naxes > 1 ? j->cols[1].unit : "", 0}};
   out_cell cells[9] = {{s.points, NULL}, {s.feasible, NULL}, {s.invalid, NULL}, {s.a_min, NULL}, {s.a_max, NULL},
                        {s.have_best ? 1.0 : 0.0, NULL}, {s.best_a, NULL}, {s.best[0], NULL}, {s.best[1], NULL}};
+  /* one best_ column per axis: a one-axis grid has no second one */
+  size_t ncols = j->spec.naxes > 1 ? 9u : 8u;
   out_writer w;
-  out_begin(&w, f, fmt, cols, 9, 1);
+  out_begin(&w, f, fmt, cols, ncols, 1);
   if (out_row(&w, cells) != 0 || out_end(&w) != 0) {
     return CLI_DATA_WRITE_ERROR;
   }

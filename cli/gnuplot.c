@@ -58,9 +58,39 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
     (void)fclose(cap); /* read only */
     return -1;
   }
+  /* gnuplot writes a pending image: a signal that ends us must end it too
+   * (atomic_set_child).  Signals are held from the spawn until it is
+   * recorded; gnuplot starts with our usual mask. */
+  sigset_t saved;
+  posix_spawnattr_t attr;
+  if (atomic_block_signals(&saved) != 0) {
+    snprintf(err, errlen, "cannot block signals: %s", strerror(errno));
+    posix_spawn_file_actions_destroy(&fa);
+    (void)fclose(cap); /* read only */
+    return -1;
+  }
+  int attr_rc = posix_spawnattr_init(&attr);
+  if (attr_rc != 0 || posix_spawnattr_setsigmask(&attr, &saved) != 0 ||
+      posix_spawnattr_setflags(&attr, POSIX_SPAWN_SETSIGMASK) != 0) {
+    if (attr_rc == 0) {
+      posix_spawnattr_destroy(&attr);
+    }
+    (void)atomic_unblock_signals(&saved); /* error path: the setup failure is reported */
+    snprintf(err, errlen, "cannot set up gnuplot's signal mask");
+    posix_spawn_file_actions_destroy(&fa);
+    (void)fclose(cap); /* read only */
+    return -1;
+  }
   pid_t pid;
-  int rc = posix_spawnp(&pid, prog, &fa, NULL, argv, environ);
+  int rc = posix_spawnp(&pid, prog, &fa, &attr, argv, environ);
+  posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&fa);
+  if (rc == 0) {
+    atomic_set_child((long)pid);
+  }
+  if (atomic_unblock_signals(&saved) != 0) {
+    /* cannot happen (a valid mask); signals then stay held until exit */
+  }
   if (rc != 0) {
     (void)fclose(cap); /* read only */
     if (rc == ENOENT) {
@@ -73,11 +103,13 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
   int status = 0;
   while (waitpid(pid, &status, 0) < 0) {
     if (errno != EINTR) {
+      atomic_set_child(0);
       snprintf(err, errlen, "waiting for %s: %s", prog, strerror(errno));
       (void)fclose(cap); /* read only */
       return -1;
     }
   }
+  atomic_set_child(0);
   int failed = !WIFEXITED(status) || WEXITSTATUS(status) != 0;
   if (failed || verbose) {
     show_captured(cap, prog);

@@ -12,13 +12,43 @@
 #include "paramfile.h"
 #include "parse.h"
 
+/* Writes msg with every control byte as \xNN: file contents and
+ * arguments quoted in a message could otherwise move the cursor, recolour
+ * or clear the user's terminal, or split the one-line message. */
+static void put_escaped(const char *msg, FILE *f) {
+  for (const unsigned char *p = (const unsigned char *)msg; *p != '\0'; ++p) {
+    if (*p < 0x20u || *p == 0x7fu) {
+      fprintf(f, "\\x%02x", (unsigned)*p);
+    } else {
+      fputc(*p, f);
+    }
+  }
+}
+
 void cli_error(const char *fmt, ...) {
+  char small[1024];
   va_list ap;
   va_start(ap, fmt);
-  fputs(CLI_PROG ": ", stderr);
-  vfprintf(stderr, fmt, ap);
-  fputc('\n', stderr);
+  va_list again;
+  va_copy(again, ap);
+  int n = vsnprintf(small, sizeof small, fmt, ap);
   va_end(ap);
+  char *msg = small;
+  if (n >= (int)sizeof small) {
+    char *big = malloc((size_t)n + 1u);
+    if (big != NULL && vsnprintf(big, (size_t)n + 1u, fmt, again) == n) {
+      msg = big;
+    } else {
+      free(big); /* the first 1023 bytes are shown */
+    }
+  }
+  va_end(again);
+  fputs(CLI_PROG ": ", stderr);
+  put_escaped(n < 0 ? "(message could not be formatted)" : msg, stderr);
+  fputc('\n', stderr);
+  if (msg != small) {
+    free(msg);
+  }
 }
 
 enum {
@@ -294,6 +324,14 @@ int cli_check_input(const cli_common *c, const char *opt, const char *path) {
   return CLI_OK;
 }
 
+static int has_control_char(const char *s) {
+  for (; *s != '\0'; ++s) {
+    if ((unsigned char)*s < 0x20 || *s == 0x7f)
+      return 1;
+  }
+  return 0;
+}
+
 /* Before anything is computed: every output can be written, and they are
  * different files. */
 static int check_outputs(const cli_common *c) {
@@ -304,6 +342,16 @@ static int check_outputs(const cli_common *c) {
     atomic_kind k = atomic_classify(o[i].path, resolved, sizeof resolved, err, sizeof err);
     if (k == ATOMIC_REFUSED) {
       cli_error("%s: %s %s", c->sub, o[i].opt, err);
+      return CLI_USAGE;
+    }
+    /* These names are written into a gnuplot script, where a quoted string
+     * cannot hold a line break: the rest of the name would run as gnuplot
+     * commands (system("...") included). */
+    if ((c->plot != NULL || c->gnuplot != NULL) &&
+        (has_control_char(o[i].path) || has_control_char(resolved))) {
+      cli_error("%s: %s: the file name has a control character (a line break?); with --plot or "
+                "--gnuplot it goes into a gnuplot script, which cannot quote it",
+                c->sub, o[i].opt);
       return CLI_USAGE;
     }
     if (k == ATOMIC_DIRECT && strcmp(o[i].opt, "--output") != 0) {
@@ -345,6 +393,7 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   optind = 1;
   opterr = 0;
   unsigned given = 0; /* bits (code - OPT_PARAMS) of the value options seen */
+  unsigned char extra_seen[MAX_OPTS] = {0}; /* by index in extras */
   for (;;) {
     int code = getopt_long(argc, argv, ":hqvo:", longopts, NULL);
     if (code == -1) {
@@ -374,8 +423,18 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
     }
     switch (code) {
     case '?':
-      if (optopt != 0) {
+      /* getopt_long sets optopt to the option's code also for a long option
+       * given a value it does not take (--quiet=1): a code is not a letter. */
+      if (optopt > ' ' && optopt < 127) {
         cli_error("%s: unknown option '-%c' (see %s %s --help)", c->sub, optopt, CLI_PROG, c->sub);
+      } else if (optopt != 0) {
+        const char *name = "?";
+        for (size_t i = 0; i < n; ++i) {
+          if (longopts[i].val == optopt)
+            name = longopts[i].name;
+        }
+        cli_error("%s: option '--%s' takes no value (see %s %s --help)", c->sub, name, CLI_PROG,
+                  c->sub);
       } else {
         cli_error("%s: unknown option '%s' (see %s %s --help)", c->sub, argv[optind - 1], CLI_PROG, c->sub);
       }
@@ -452,6 +511,17 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
     case OPT_GNUPLOT: c->gnuplot = arg; break;
     case OPT_PLOT: c->plot = arg; break;
     default:
+      /* A subcommand option with a value given twice: the first would be
+       * silently overridden (unless the subcommand accepts repeats). */
+      for (size_t i = 0; extras != NULL && extras[i].name != NULL && i < MAX_OPTS; ++i) {
+        if (extras[i].code != code || !extras[i].has_arg || extras[i].repeatable)
+          continue;
+        if (extra_seen[i]) {
+          cli_error("%s: option '--%s' given twice", c->sub, extras[i].name);
+          return CLI_USAGE;
+        }
+        extra_seen[i] = 1;
+      }
       /* a subcommand option: its handler prints its own message */
       if (fn == NULL || fn(code, arg, ctx) != CLI_OK) {
         if (fn == NULL) {
@@ -514,7 +584,9 @@ void cli_print_common_help(FILE *f, unsigned accept) {
           f);
   }
   if (accept & CLI_OPT_DIR) {
-    fputs("  --direction D        forward|backward|rest: sign of Coulomb friction (default forward)\n", f);
+    fputs("  --direction D        forward|backward|rest: sign of Coulomb friction (default forward;\n"
+          "                       envelope: backward with --mode lift-pull)\n",
+          f);
   }
   if (accept & CLI_OPT_MODE) {
     fputs("  --mode M             push|lift-push|lift-pull contact strategy (default push)\n", f);

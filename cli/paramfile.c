@@ -1,6 +1,7 @@
 /* paramfile.c - parameter files through libinih, --set, default location. */
 #include "paramfile.h"
 
+#include <ctype.h>
 #include <errno.h>
 #include <math.h>
 #include <ini.h>
@@ -55,6 +56,7 @@ typedef struct load_ctx {
   int line;
   int seen_line[CLI_PARAM_COUNT];
   int failed;
+  int read_errno; /* errno of a failed read, for the message */
   char *err;
   size_t errlen;
 } load_ctx;
@@ -80,16 +82,39 @@ static char *reader(char *str, int num, void *stream) {
   }
   char *line = NULL;
   size_t cap = 0;
+  errno = 0;
   ssize_t got = getline(&line, &cap, c->f);
   if (got < 0) {
+    c->read_errno = errno;
     free(line);
     return NULL;
   }
   ++c->line;
+  /* A NUL would end the line early, silently: "M = 1<NUL>5" read as M = 1. */
+  if (memchr(line, '\0', (size_t)got) != NULL) {
+    c->failed = 1;
+    snprintf(c->err, c->errlen, "%s:%d: not a text file (NUL byte)", c->path, c->line);
+    free(line);
+    return NULL;
+  }
   line[strcspn(line, "\r\n")] = '\0';
   line[strcspn(line, "#")] = '\0'; /* '#' starts a comment anywhere */
   size_t len = strlen(line);
   while (len > 0 && (line[len - 1] == ' ' || line[len - 1] == '\t')) line[--len] = '\0';
+  /* A section header is refused where it stands, with its own line number:
+   * inih would otherwise take it silently when no key follows ("[sec]" at
+   * the end, "[]").  The handler's section test is only a guard now, kept
+   * in case this reader and inih ever disagree on what a header is. */
+  const char *first = line;
+  while (isspace((unsigned char)*first)) { /* as inih skips before its '[' test */
+    ++first;
+  }
+  if (*first == '[') {
+    c->failed = 1;
+    snprintf(c->err, c->errlen, "%s:%d: sections ('%s') are not allowed", c->path, c->line, first);
+    free(line);
+    return NULL;
+  }
   char key[64];
   raw_key(line, key, sizeof key);
   const char *bad = NULL;
@@ -191,7 +216,8 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
     return -1; /* message already written */
   }
   if (read_error) {
-    snprintf(err, errlen, "%s: read error", path);
+    snprintf(err, errlen, "%s: read error: %s", path,
+             strerror(c.read_errno != 0 ? c.read_errno : EIO));
     return -1;
   }
   if (rc > 0) {

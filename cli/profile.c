@@ -51,6 +51,11 @@ int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *
   int line = 0;
   int rc = 0;
   char *cur = buf;
+  /* A UTF-8 byte order mark (spreadsheets' "CSV UTF-8"), as in parameter
+   * files: invisible, it made the header's 't' an "unknown column 't'". */
+  if (strncmp(cur, "\xEF\xBB\xBF", 3) == 0) {
+    cur += 3;
+  }
   while (cur != NULL && rc == 0) {
     char *nl = strchr(cur, '\n');
     if (nl != NULL) *nl = '\0';
@@ -167,6 +172,7 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
     return -1;
   }
   size_t got;
+  errno = 0;
   while ((got = fread(text + len, 1, cap - len - 1, f)) > 0) {
     len += got;
     if (len + 1 == cap) {
@@ -182,10 +188,11 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
     }
   }
   int bad = ferror(f);
+  int saved = errno != 0 ? errno : EIO;
   (void)fclose(f); /* read only */
   if (bad) {
     free(text);
-    snprintf(err, errlen, "%s: read error", path);
+    snprintf(err, errlen, "%s: read error: %s", path, strerror(saved));
     return -1;
   }
   text[len] = '\0';

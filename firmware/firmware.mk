@@ -39,6 +39,15 @@ $(FW_CORE_F32_A): $(FW_OBJ_F)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
+# $(call fw_stamp,FILE,TEXT): FILE holds the build variables some objects are
+# compiled with; rewritten only when they changed (its recipe runs on every
+# make: FORCE), so those objects are rebuilt exactly when a variable changed,
+# e.g. `make firmware FW_TICK_HZ=2000` after a default build, or a new commit
+# (the build id).
+fw_stamp = @mkdir -p $(dir $1); printf '%s\n' '$2' | cmp -s - $1 || printf '%s\n' '$2' > $1
+.PHONY: FORCE
+FORCE:
+
 # --- the Linux port ----------------------------------------------------------
 ifneq ($(wildcard firmware/port/linux/main.c),)
 FW_LINUX_SRC := $(wildcard firmware/port/linux/*.c)
@@ -56,6 +65,10 @@ FW_STATIC := $(if $(filter 1,$(SANITIZE)),,-static)
 $(OBJ)/firmware/d/port/linux/%.o: firmware/port/linux/%.c $(FW_HDR) $(FW_LINUX_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(FW_CFLAGS) -D_GNU_SOURCE -DFW_BUILD_ID=$(FW_BUILD_ID) -c $< -o $@
+FW_LINUX_STAMP := $(OBJ)/firmware/d/port/linux/build-id.stamp
+$(FW_LINUX_STAMP): FORCE
+	$(call fw_stamp,$@,FW_BUILD_ID=$(FW_BUILD_ID))
+$(FW_LINUX_MAIN_OBJ): $(FW_LINUX_STAMP)
 
 $(FW_LINUX_A): $(FW_LINUX_OBJ)
 	@mkdir -p $(@D)

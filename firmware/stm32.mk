@@ -80,7 +80,18 @@ STM_HDR := $(wildcard $(STM_DIR)/*.h)
 STM_PORT_SRC := bxcan.c clock.c tick.c cycles.c motor.c vectors.c system.c hal.c
 ARM_PORT_OBJ := $(patsubst %.c,$(ARM_OBJ)/port/%.o,$(STM_PORT_SRC)) $(ARM_OBJ)/port/startup.o
 ARM_MAIN_OBJ := $(ARM_OBJ)/port/main.o
-$(ARM_OBJ)/port/%.o: $(STM_DIR)/%.c $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR)
+# The port is compiled with the node id, the tick rate and the build id:
+# checked here (the image would otherwise build and then reset at every boot
+# on a rate its timer cannot make) and kept in a stamp (fw_stamp, firmware.mk).
+FW_STM_STAMP := $(ARM_OBJ)/port/config.stamp
+$(FW_STM_STAMP): FORCE
+	@case '$(FW_NODE_ID)' in ''|*[!0-9]*) bad=1;; *) bad=$$(( $(FW_NODE_ID) < 1 || $(FW_NODE_ID) > 63 ));; esac; \
+	if [ "$$bad" != 0 ]; then echo "firmware: FW_NODE_ID=$(FW_NODE_ID): expected 1..63" >&2; exit 1; fi
+	@case '$(FW_TICK_HZ)' in ''|*[!0-9]*) bad=1;; \
+	  *) bad=$$(( $(FW_TICK_HZ) < 100 || $(FW_TICK_HZ) > 10000 || 1000000 % $(FW_TICK_HZ) != 0 ));; esac; \
+	if [ "$$bad" != 0 ]; then echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): expected 100..10000 Hz dividing 1 MHz" >&2; exit 1; fi
+	$(call fw_stamp,$@,FW_NODE_ID=$(FW_NODE_ID) FW_TICK_HZ=$(FW_TICK_HZ) FW_BUILD_ID=$(or $(FW_BUILD_ID),0))
+$(ARM_OBJ)/port/%.o: $(STM_DIR)/%.c $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR) $(FW_STM_STAMP)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) \
 	  -DFW_NODE_ID=$(FW_NODE_ID) -DFW_TICK_HZ=$(FW_TICK_HZ) -DFW_BUILD_ID=$(or $(FW_BUILD_ID),0) \
@@ -112,9 +123,11 @@ firmware-need-qemu:
 firmware: firmware-need-arm $(FW_ELF) $(FWB)/sparky-stm32f405.bin $(FWB)/sparky-stm32f405.hex
 	@$(ARM_SIZE) $(FW_ELF)
 
+# In make check whether or not the compiler is there: without it these
+# suites fail and say what to install, rather than drop out of the count.
+CHECK_TARGETS += firmware-test check-mcu-fixed-cost
 ifneq ($(HAVE_ARM_CC),)
 ALL_TARGETS += firmware
-CHECK_TARGETS += firmware-test check-mcu-fixed-cost
 else
 ALL_TARGETS += firmware-skipped
 .PHONY: firmware-skipped

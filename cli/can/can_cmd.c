@@ -18,6 +18,7 @@
 #include <errno.h>
 #include <math.h>
 #include <signal.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -59,11 +60,57 @@ static const opt_def opt_table[] = {
     F("--strict", strict), F("--help", help), F("-h", help),
 };
 
-static int usage_error(const char *fmt, const char *a, const char *b) {
-  (void)fprintf(stderr, "sparky-dyn: can: ");
-  (void)fprintf(stderr, fmt, a, b);
-  (void)fprintf(stderr, " (try sparky-dyn can --help)\n");
+/* "sparky-dyn: can: MESSAGE SUFFIX\n" on stderr, every control byte of
+ * MESSAGE as \xNN: option values, file names and log lines quoted in it
+ * could otherwise move the cursor, recolour or clear the user's terminal,
+ * or split the one-line message.  A message over 1023 bytes is cut there. */
+__attribute__((format(printf, 2, 0))) static void can_verror(const char *suffix, const char *fmt,
+                                                             va_list ap) {
+  char msg[1024];
+  int n = vsnprintf(msg, sizeof msg, fmt, ap);
+  (void)fputs("sparky-dyn: can: ", stderr);
+  for (const unsigned char *p =
+           (const unsigned char *)(n < 0 ? "(message could not be formatted)" : msg);
+       *p != '\0'; ++p) {
+    if (*p < 0x20u || *p == 0x7fu) {
+      (void)fprintf(stderr, "\\x%02x", (unsigned)*p);
+    } else {
+      (void)fputc(*p, stderr);
+    }
+  }
+  (void)fputs(suffix, stderr);
+  (void)fputc('\n', stderr);
+}
+
+__attribute__((format(printf, 1, 2))) static void can_error(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  can_verror("", fmt, ap);
+  va_end(ap);
+}
+
+__attribute__((format(printf, 1, 2))) static int usage_error(const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  can_verror(" (try sparky-dyn can --help)", fmt, ap);
+  va_end(ap);
   return RC_USAGE;
+}
+
+/* A name Linux could give an interface (dev_valid_name): 1..15 bytes, not
+ * "." or "..", no '/', ':' or white space.  Refused up front, so that a typo
+ * is a usage error rather than "no such interface". */
+static int iface_name_ok(const char *s) {
+  size_t n = strlen(s);
+  if (n == 0 || n > 15 || strcmp(s, ".") == 0 || strcmp(s, "..") == 0) {
+    return 0;
+  }
+  for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
+    if (*p == '/' || *p == ':' || *p <= ' ' || *p == 0x7fu) {
+      return 0;
+    }
+  }
+  return 1;
 }
 
 static int parse_opts(int argc, char **argv, int first, can_opts *o) {
@@ -78,6 +125,12 @@ static int parse_opts(int argc, char **argv, int first, can_opts *o) {
     if (d == NULL) {
       return usage_error("unknown option or argument '%s'%s", argv[i], "");
     }
+    for (int k = first; k < i; ++k) {
+      /* the last of two values silently winning hides a typo in a script */
+      if (strcmp(argv[k], d->name) == 0) {
+        return usage_error("option '%s' given twice%s", d->name, "");
+      }
+    }
     if (d->flag_off != (size_t)-1) {
       *(int *)(void *)((char *)o + d->flag_off) = 1;
       continue;
@@ -87,6 +140,17 @@ static int parse_opts(int argc, char **argv, int first, can_opts *o) {
     }
     *(const char **)(void *)((char *)o + d->str_off) = argv[++i];
   }
+  if (o->iface != NULL && !iface_name_ok(o->iface)) {
+    int printable = 1;
+    for (const unsigned char *p = (const unsigned char *)o->iface; *p != '\0'; ++p) {
+      printable = printable && *p >= ' ' && *p != 0x7fu;
+    }
+    /* a name with control bytes is not echoed: they would reach the terminal */
+    return usage_error(
+        "--iface: '%s'%s is not a network interface name (1 to 15 characters, no '/', ':' or "
+        "spaces)",
+        printable ? o->iface : "", printable ? "" : " (with control characters)");
+  }
   return RC_OK;
 }
 
@@ -95,7 +159,7 @@ static int num(const char *opt, const char *s, double lo, double hi, double *out
   errno = 0;
   double v = strtod(s, &end);
   if (s[0] == '\0' || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
-    (void)fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    can_error("%s: '%s' is not a number in [%g, %g]", opt, s, lo, hi);
     return -1;
   }
   *out = v;
@@ -108,7 +172,7 @@ static int whole(const char *opt, const char *s, double lo, double hi, long *out
     return -1;
   }
   if (v != floor(v)) {
-    (void)fprintf(stderr, "sparky-dyn: can: %s: '%s' is not a whole number\n", opt, s);
+    can_error("%s: '%s' is not a whole number", opt, s);
     return -1;
   }
   *out = (long)v;
@@ -214,11 +278,13 @@ static int pick(const char *opt, const char *v, const char *const *names, int n,
       return 0;
     }
   }
-  (void)fprintf(stderr, "sparky-dyn: can: %s: '%s' is not one of", opt, v);
-  for (int i = 0; i < n; ++i) {
-    (void)fprintf(stderr, " %s", names[i]);
+  char list[256] = "";
+  size_t used = 0;
+  for (int i = 0; i < n && used < sizeof list; ++i) {
+    int w = snprintf(list + used, sizeof list - used, " %s", names[i]);
+    used += w > 0 ? (size_t)w : 0u;
   }
-  (void)fprintf(stderr, "\n");
+  can_error("%s: '%s' is not one of%s", opt, v, list);
   return -1;
 }
 
@@ -410,7 +476,13 @@ static int param_list(void) {
   return RC_OK;
 }
 
+static void usage(FILE *f);
+
 static int cmd_param(int argc, char **argv) {
+  if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+    usage(stdout);
+    return RC_OK;
+  }
   if (argc < 2 || argv[1][0] == '-') {
     (void)fprintf(stderr, "sparky-dyn: can: param needs get, set or list (try sparky-dyn can --help)\n");
     return RC_USAGE;
@@ -420,6 +492,11 @@ static int cmd_param(int argc, char **argv) {
   int r = parse_opts(argc, argv, 2, &o);
   if (r != RC_OK) {
     return r;
+  }
+  /* --help wins over what is missing, as in the other subcommands */
+  if (o.help) {
+    usage(stdout);
+    return RC_OK;
   }
   if (strcmp(op, "list") == 0) {
     return param_list();
@@ -437,7 +514,7 @@ static int cmd_param(int argc, char **argv) {
   if (o.name != NULL) {
     d = fw_param_by_name(o.name);
     if (d == NULL) {
-      (void)fprintf(stderr, "sparky-dyn: can: param: unknown name '%s' (sparky-dyn can param list)\n", o.name);
+      can_error("param: unknown name '%s' (sparky-dyn can param list)", o.name);
       return RC_USAGE;
     }
   } else if (o.id != NULL) {
@@ -470,7 +547,7 @@ static int cmd_param(int argc, char **argv) {
     errno = 0;
     v = strtod(o.value, &end);
     if (o.value[0] == '\0' || *end != '\0') {
-      (void)fprintf(stderr, "sparky-dyn: can: --value: '%s' is not a number\n", o.value);
+      can_error("--value: '%s' is not a number", o.value);
       return RC_USAGE;
     }
     value = (float)v; /* NaN and out-of-range values are sent: the node judges them */
@@ -604,7 +681,7 @@ static int cmd_log(const can_opts *o) {
   int tfd = mkstemp(tmp);
   FILE *out = tfd >= 0 ? fdopen(tfd, "w") : NULL;
   if (out == NULL) {
-    (void)fprintf(stderr, "sparky-dyn: can: log: cannot create %s: %s\n", tmp, strerror(errno));
+    can_error("log: cannot create %s: %s", tmp, strerror(errno));
     if (tfd >= 0) {
       /* Nothing was written to it: a failing close loses nothing. */
       (void)close(tfd);
@@ -617,7 +694,8 @@ static int cmd_log(const can_opts *o) {
   catch_stop_signals();
   double end = duration >= 0 ? mono_s() + duration : -1;
   long n = 0;
-  int rc = RC_OK;
+  int write_failed = 0;
+  int receive_failed = 0;
   while (!g_stop && (count < 0 || n < count)) {
     double left = end < 0 ? -1 : end - mono_s();
     if (end >= 0 && left <= 0) {
@@ -626,7 +704,7 @@ static int cmd_log(const can_opts *o) {
     can_msg m;
     int r = can_sock_recv(fd, &m, left);
     if (r == -1) {
-      rc = RC_RUNTIME;
+      receive_failed = 1;
       break;
     }
     if (r != 1) {
@@ -635,27 +713,55 @@ static int cmd_log(const can_opts *o) {
     char line[64];
     can_format_log(&m, o->iface, line, sizeof line);
     if (fprintf(out, "%s\n", line) < 0) {
-      rc = RC_RUNTIME;
+      write_failed = 1;
       break;
     }
     n++;
   }
   can_sock_close(fd);
-  if (fclose(out) != 0 || rc != RC_OK) {
-    (void)fprintf(stderr, "sparky-dyn: can: log: write error on %s; %s not written\n", tmp, o->output);
+  if (fclose(out) != 0 || write_failed) {
+    can_error("log: write error on %s; %s not written", tmp, o->output);
     unlink(tmp);
     free(tmp);
     return RC_RUNTIME;
   }
   if (rename(tmp, o->output) != 0) {
-    (void)fprintf(stderr, "sparky-dyn: can: log: rename %s -> %s: %s\n", tmp, o->output, strerror(errno));
+    can_error("log: rename %s -> %s: %s", tmp, o->output, strerror(errno));
     unlink(tmp);
     free(tmp);
     return RC_RUNTIME;
   }
   free(tmp);
+  if (receive_failed) {
+    /* The frames read before the interface failed (taken down, say) are a
+       true record of the bus up to then: keep them, and say the capture
+       is short, with status 1. */
+    can_error(
+        "log: capture on %s stopped early by a receive error; the %ld frame(s) read before it "
+        "are in %s",
+        o->iface, n, o->output);
+    return RC_RUNTIME;
+  }
   (void)printf("logged %ld frame(s) to %s\n", n, o->output);
   return RC_OK;
+}
+
+/* After fgets() into buf: 1 if buf holds a whole line (or the last one,
+ * without its newline); 0 if the line was longer, and then the rest of it
+ * has been read and dropped, so that the next fgets() starts the next line. */
+static int line_complete(FILE *in, const char *buf, size_t size) {
+  size_t len = strlen(buf);
+  if (len + 1 < size || buf[len - 1] == '\n') {
+    return 1;
+  }
+  int ch = fgetc(in);
+  if (ch == EOF || ch == '\n') {
+    return 1; /* exactly size - 1 characters */
+  }
+  while (ch != EOF && ch != '\n') {
+    ch = fgetc(in);
+  }
+  return 0;
 }
 
 static int cmd_decode(const can_opts *o) {
@@ -663,7 +769,7 @@ static int cmd_decode(const can_opts *o) {
   if (o->input != NULL && strcmp(o->input, "-") != 0) {
     in = fopen(o->input, "r");
     if (in == NULL) {
-      (void)fprintf(stderr, "sparky-dyn: can: decode: %s: %s\n", o->input, strerror(errno));
+      can_error("decode: %s: %s", o->input, strerror(errno));
       return RC_RUNTIME;
     }
   }
@@ -671,6 +777,12 @@ static int cmd_decode(const can_opts *o) {
   long lineno = 0, bad_lines = 0, undecoded = 0, frames = 0;
   while (fgets(line, sizeof line, in) != NULL) {
     lineno++;
+    if (!line_complete(in, line, sizeof line)) {
+      can_error("decode: line %ld: longer than %zu characters, not a candump line", lineno,
+                sizeof line - 1);
+      bad_lines++;
+      continue;
+    }
     line[strcspn(line, "\r\n")] = '\0';
     const char *p = line + strspn(line, " \t");
     if (*p == '\0' || *p == '#') {
@@ -679,7 +791,9 @@ static int cmd_decode(const can_opts *o) {
     can_msg m;
     char iface[64];
     if (can_parse_line(line, &m, iface, sizeof iface) != 0) {
-      (void)fprintf(stderr, "sparky-dyn: can: decode: line %ld: not a candump line: %s\n", lineno, line);
+      /* quoted up to 120 characters: enough to recognise it */
+      can_error("decode: line %ld: not a candump line: %.120s%s", lineno, line,
+                strlen(line) > 120 ? "..." : "");
       bad_lines++;
       continue;
     }
@@ -802,25 +916,27 @@ static int cmd_version(const can_opts *o) {
 /* ------------------------------------------------------------------------ */
 
 static void usage(FILE *f) {
-  (void)fprintf(f,
-          "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
-          "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
-          "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"
-          "       [--direction forward|rest|backward] [--seq S (default: node's echo + 1)]\n"
-          "       [--repeat N] [--period-ms P (10)] [--wait-reply] [--timeout S (1)]\n"
-          "       setpoint in N*m (torque) or m/s^2 (accel); --wait-reply waits for the\n"
-          "       TelemetryTorque echoing each seq and prints the latencies\n"
-          "  param get --iface I --node N --name KEY | --id ID [--timeout S]\n"
-          "  param set --iface I --node N --name KEY --value V [--timeout S]\n"
-          "  param list                      the parameter table (names, ids, units, limits)\n"
-          "  monitor --iface I [--count N] [--duration S]   one decoded line per frame\n"
-          "  log --iface I --output FILE [--count N] [--duration S]\n"
-          "       candump -L log format (canplayer -I FILE replays it); FILE appears when done\n"
-          "  decode [--input FILE|-] [--strict]   decode a candump log (-L or default format)\n"
-          "  estop --iface I (--node N | --all)\n"
-          "  clear-faults --iface I --node N [--clear-estop]\n"
-          "  version --iface I --node N [--timeout S]\n"
-          "exit status: 0 ok, 1 failure (no CAN, no reply, refused), 2 usage\n");
+  (void)fprintf(
+      f,
+      "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
+      "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
+      "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"
+      "       [--direction forward|rest|backward] [--seq S (default: node's echo + 1)]\n"
+      "       [--repeat N] [--period-ms P (10)] [--wait-reply] [--timeout S (1)]\n"
+      "       setpoint in N*m (torque) or m/s^2 (accel); --wait-reply waits for the\n"
+      "       TelemetryTorque echoing each seq and prints the latencies\n"
+      "  param get --iface I --node N --name KEY | --id ID [--timeout S]\n"
+      "  param set --iface I --node N --name KEY --value V [--timeout S]\n"
+      "  param list                      the parameter table (names, ids, units, limits)\n"
+      "  monitor --iface I [--count N] [--duration S]   one decoded line per frame\n"
+      "  log --iface I --output FILE [--count N] [--duration S]\n"
+      "       candump -L log format (canplayer -I FILE replays it); FILE appears when done;\n"
+      "       if receiving fails part-way, FILE keeps the frames read and the status is 1\n"
+      "  decode [--input FILE|-] [--strict]   decode a candump log (-L or default format)\n"
+      "  estop --iface I (--node N | --all)\n"
+      "  clear-faults --iface I --node N [--clear-estop]\n"
+      "  version --iface I --node N [--timeout S]\n"
+      "exit status: 0 ok, 1 failure (no CAN, no reply, refused), 2 usage\n");
 }
 
 int cli_can_main(int argc, char **argv) {

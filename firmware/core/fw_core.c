@@ -78,12 +78,12 @@ static void send_frame(fw_core *c, uint32_t frame_id_node1, int packed, const ui
   f.flags = 0;
   memcpy(f.data, data, 8);
   if (c->tx_this_tick >= FW_TX_MAX_PER_TICK) {
-    c->tx_failures++;
+    count(&c->tx_failures);
     return;
   }
   c->tx_this_tick++;
   if (c->hw.send(c->hw.ctx, &f) != 0) {
-    c->tx_failures++;
+    count(&c->tx_failures);
   }
 }
 
@@ -193,25 +193,40 @@ static sparky_direction dir_of(int8_t d) {
   return d > 0 ? SPARKY_DIR_FORWARD : (d < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
 }
 
-void fw_core_evaluate(const sparky_model *m, const fw_command *cmd, fw_eval *out) {
+/* The direction an evaluation uses: as sent, except that an acceleration
+ * setpoint at rest moves in the setpoint's direction. */
+static sparky_direction direction_used(const fw_command *cmd) {
+  sparky_direction dir = dir_of(cmd->dir);
+  if (cmd->mode == FW_MODE_ACCEL && dir == SPARKY_DIR_REST && cmd->setpoint != R(0.0)) {
+    dir = cmd->setpoint > R(0.0) ? SPARKY_DIR_FORWARD : SPARKY_DIR_BACKWARD;
+  }
+  return dir;
+}
+
+/* The part of an evaluation that depends on the configuration only (theta,
+ * phi, the direction used and the contact mode): one linearisation, and the
+ * range read off it.  Their flags stay in out->lin and out->range. */
+static void linearize_configuration(const sparky_model *m, const fw_command *cmd,
+                                    sparky_direction dir, fw_eval *out) {
   sparky_input in;
   in.theta_rad = cmd->theta_rad;
   in.phi_rad = cmd->phi_rad;
   in.torque_Nm = R(0.0);
-  sparky_direction dir = dir_of(cmd->dir);
-  sparky_mode mode = (sparky_mode)cmd->contact_mode;
-  if (cmd->mode == FW_MODE_ACCEL && dir == SPARKY_DIR_REST && cmd->setpoint != R(0.0)) {
-    dir = cmd->setpoint > R(0.0) ? SPARKY_DIR_FORWARD : SPARKY_DIR_BACKWARD;
-  }
   out->dir = dir;
-  /* One linearisation; the range, the inverse and (in control()) the forward
-   * solution are read off it. */
-  uint32_t flags = sparky_model_linearize(m, &in, dir, mode, &out->lin);
-  flags |= sparky_linear_torque_range(&out->lin, &out->range);
+  /* The range's flags include the linearisation's: apply_setpoint() reads
+   * them from out->range. */
+  (void)sparky_model_linearize(m, &in, dir, (sparky_mode)cmd->contact_mode, &out->lin);
+  (void)sparky_linear_torque_range(&out->lin, &out->range);
+}
+
+/* The part that depends on the setpoint: the inverse (acceleration mode) and
+ * the clamp, on out's linearisation and range. */
+static void apply_setpoint(const fw_command *cmd, fw_eval *out) {
+  uint32_t flags = out->range.flags;
   sparky_real req = R(0.0);
   if (cmd->mode == FW_MODE_TORQUE) {
     req = cmd->setpoint;
-  } else if (cmd->mode == FW_MODE_ACCEL && dir != SPARKY_DIR_REST) {
+  } else if (cmd->mode == FW_MODE_ACCEL && out->dir != SPARKY_DIR_REST) {
     flags |= sparky_linear_inverse(&out->lin, cmd->setpoint, &req);
   }
   out->flags = flags & SPARKY_FLAGS_INVALID;
@@ -234,6 +249,11 @@ void fw_core_evaluate(const sparky_model *m, const fw_command *cmd, fw_eval *out
     out->torque_Nm = req;
     out->limiter_bits = 0u;
   }
+}
+
+void fw_core_evaluate(const sparky_model *m, const fw_command *cmd, fw_eval *out) {
+  linearize_configuration(m, cmd, direction_used(cmd), out);
+  apply_setpoint(cmd, out);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -363,12 +383,33 @@ static void model_replaced(fw_core *c) {
   c->st_cached = 0u;
 }
 
+/* The fields of a setpoint its linearisation and range depend on: theta,
+ * phi, the contact mode and the direction used (not the mode, the value or
+ * seq).  kept is the kept evaluation, of kept_cmd. */
+static int same_configuration(const fw_eval *kept, const fw_command *kept_cmd,
+                              const fw_command *cmd) {
+  return kept_cmd->contact_mode == cmd->contact_mode && kept->dir == direction_used(cmd) &&
+         same_real(kept_cmd->theta_rad, cmd->theta_rad) &&
+         same_real(kept_cmd->phi_rad, cmd->phi_rad);
+}
+
+/* A new setpoint at the kept configuration (a host streaming torques or
+ * accelerations at one theta, phi) keeps the linearisation and the range,
+ * which are pure functions of the model and the configuration: only the
+ * inverse and the clamp run, with the result of a full evaluation bit for
+ * bit.  The forward solution kept in st stays valid too (same
+ * linearisation; fw_core_forward() re-evaluates it when the torque changed). */
 static void evaluate_setpoint(fw_core *c, const fw_command *cmd) {
   count(&c->evaluations);
-  fw_core_evaluate(&c->model, cmd, &c->out);
+  if (c->out_cached && same_configuration(&c->out, &c->out_cmd, cmd)) {
+    apply_setpoint(cmd, &c->out);
+  } else {
+    count(&c->linearizations);
+    fw_core_evaluate(&c->model, cmd, &c->out);
+    c->st_cached = 0u;
+  }
   c->out_cmd = *cmd;
   c->out_cached = 1u;
-  c->st_cached = 0u;
 }
 
 static void accept_command(fw_core *c, const fw_command *cmd) {
@@ -603,7 +644,9 @@ static void send_heartbeat_group(fw_core *c) {
   bh.tx_errors = c->bus.tx_errors;
   bh.rx_errors = c->bus.rx_errors;
   bh.bus_off_count = sat_u16(c->bus.bus_off_count);
-  bh.rx_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost);
+  /* Each term alone may be near 2^32: a 32-bit sum could wrap to a small number. */
+  uint64_t overrun = (uint64_t)c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost;
+  bh.rx_overrun = overrun > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)overrun;
   bh.tx_failures = sat_u16(c->tx_failures);
   send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, sparky_can_bus_health_pack(d, &bh, sizeof d), d);
 
@@ -656,18 +699,18 @@ static void send_heartbeat_group(fw_core *c) {
 }
 
 /* Are the numbers of the forward solution / the setpoint's evaluation usable? */
-static int fwd_valid(const fw_core *c) { return (c->fwd_flags & SPARKY_FLAGS_INVALID) == 0u; }
+static int fwd_valid(const sparky_state *s) { return (s->flags & SPARKY_FLAGS_INVALID) == 0u; }
 static int eval_valid(const fw_core *c) { return c->out.flags == 0u; }
 
 static void send_telemetry_torque(fw_core *c) {
   uint8_t d[8];
+  const sparky_state *s = fw_core_forward(c);
   struct sparky_can_telemetry_torque_t t;
   memset(&t, 0, sizeof t);
   t.torque_applied = FW_ENC_TORQUE_APPLIED(sat(c->torque_Nm, TORQUE_LIM));
   t.torque_requested = or_invalid(
       eval_valid(c), FW_ENC_TORQUE_REQUESTED(sat(c->out.torque_req_Nm, TORQUE_LIM)));
-  t.accel_predicted = or_invalid(
-      fwd_valid(c), FW_ENC_ACCEL_PREDICTED(sat(c->st.a_mps2, ACCEL_LIM)));
+  t.accel_predicted = or_invalid(fwd_valid(s), FW_ENC_ACCEL_PREDICTED(sat(s->a_mps2, ACCEL_LIM)));
   t.cmd_seq_echo = c->cmd.seq;
   t.tlm_seq = c->tlm_seq++;
   send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
@@ -675,10 +718,10 @@ static void send_telemetry_torque(fw_core *c) {
 
 static void send_telemetry(fw_core *c) {
   uint8_t d[8];
-  const sparky_state *s = &c->st;
+  const sparky_state *s = fw_core_forward(c);
   send_telemetry_torque(c);
 
-  int v = fwd_valid(c);
+  int v = fwd_valid(s);
   struct sparky_can_telemetry_forces_t f;
   memset(&f, 0, sizeof f);
   f.f_lx = or_invalid(v, FW_ENC_F_LX(sat(s->F_Lx_N, FORCE_LIM)));
@@ -714,7 +757,7 @@ static void send_telemetry(fw_core *c) {
 
   struct sparky_can_telemetry_status_t ts;
   memset(&ts, 0, sizeof ts);
-  ts.forward_flags = (uint16_t)(c->fwd_flags & 0x3FFFu);
+  ts.forward_flags = (uint16_t)(s->flags & 0x3FFFu);
   ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
   ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the TelemetryTorque sent above */
   send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
@@ -848,10 +891,33 @@ static void watchdog(fw_core *c) {
   }
 }
 
-static void control(fw_core *c) {
+/* c->out becomes the evaluation of c->cmd (kept while neither changed). */
+static void evaluate_command(fw_core *c) {
   if (!c->out_cached || !same_setpoint(&c->out_cmd, &c->cmd)) {
     evaluate_setpoint(c, &c->cmd);
   }
+}
+
+/* The forward solution at the applied torque, on the linearisation the
+ * range came from: a torque clamped to an end of the range is exactly
+ * feasible.  Only telemetry (and a port, through this call) reads it, so it
+ * is computed when a frame needs it, not in every tick whose torque changed,
+ * and kept while the linearisation and the torque are: a pure function of
+ * them, the same numbers as an evaluation in control() would give.  Its
+ * flags travel in TelemetryStatus; numbers it flags invalid are not sent as
+ * values (or_invalid). */
+const sparky_state *fw_core_forward(fw_core *c) {
+  evaluate_command(c);
+  if (!c->st_cached || !same_real(c->st_torque_Nm, c->torque_Nm)) {
+    c->fwd_flags = sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st);
+    c->st_torque_Nm = c->torque_Nm;
+    c->st_cached = 1u;
+  }
+  return &c->st;
+}
+
+static void control(fw_core *c) {
+  evaluate_command(c);
   if (c->state == FW_STATE_ACTIVE) {
     if (c->out.flags != 0u) {
       raise_fault(c, FW_FAULT_NUMERIC, c->out.flags);
@@ -873,16 +939,6 @@ static void control(fw_core *c) {
     } else {
       c->torque_Nm = R(0.0);
     }
-  }
-  /* The forward solution at the applied torque, on the linearisation the
-   * range came from (c->out is always the evaluation of c->cmd here): a
-   * torque clamped to an end of the range is exactly feasible.  Its flags
-   * travel in TelemetryStatus; numbers it flags invalid are not sent as
-   * values (or_invalid). */
-  if (!c->st_cached || !same_real(c->st_torque_Nm, c->torque_Nm)) {
-    c->fwd_flags = sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st);
-    c->st_torque_Nm = c->torque_Nm;
-    c->st_cached = 1u;
   }
   c->hw.set_torque(c->hw.ctx, c->torque_Nm);
 }

@@ -60,13 +60,14 @@
  *      and the parameters are unchanged: an evaluation is a pure function
  *      of them, so a tick without news runs no library code): ONE
  *      linearisation of the pre-validated model (sparky_model_linearize: parameters are checked when they change,
- *      not per tick), then the torque range, the inverse dynamics and the
- *      forward solution at the applied torque (again only when the torque
- *      changed, as in a ramp) all from that linearisation
- *      (sparky_linear_*), so they agree exactly (its flags kept in fwd_flags and sent
- *      in TelemetryStatus; numbers it flags invalid are sent as the raw
- *      minimum -32768, below every DBC range, never as values), and call
- *      set_torque() once;
+ *      not per tick), then the torque range and the inverse dynamics from
+ *      that linearisation (sparky_linear_*), and call set_torque() once.
+ *      The forward solution at the applied torque is read off the same
+ *      linearisation, so the two agree exactly, but only when a Telemetry
+ *      frame needs it (fw_core_forward(), step 7) and the torque changed
+ *      since it was last computed (its flags kept in fwd_flags and sent in
+ *      TelemetryStatus; numbers it flags invalid are sent as the raw
+ *      minimum -32768, below every DBC range, never as values);
  *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing +
  *      TickStats + Counters + RejectTotalsA/B every 1/heartbeat_hz, the six Telemetry* frames
  *      (TelemetryStatus last) every 1/telemetry_hz
@@ -113,9 +114,12 @@
  *              Command's (Heartbeat.CmdSeqEcho): (seq - last) mod 256 is 0
  *              or >= 128.  Commands that were rejected or superseded do not
  *              move the reference.  The check restarts (any Seq accepted) at
- *              boot, after ClearFaults, and when no Command was accepted
+ *              boot, after a ClearFaults in FAULT or ESTOP (in IDLE or
+ *              ACTIVE it changes nothing), and when no Command was accepted
  *              for watchdog_s (a new session)
- *   overrun    frames beyond FW_RX_HANDLE_MAX in one tick
+ *   overrun    frames taken undecoded after FW_RX_HANDLE_MAX in one tick (at
+ *              most FW_RX_DRAIN_MAX; an Estop among them is obeyed, not
+ *              counted; the rest stay queued)
  * ESTOP is obeyed whatever its length: an Estop data frame (this node's id
  * or the broadcast id) of any DLC 0..8 (or a bogus DLC > 8) stops the motor
  * in that tick; a wrong length is also counted (dlc).  A malformed Estop is
@@ -265,27 +269,36 @@ typedef struct fw_core {
   fw_command cmd;        /**< the setpoint in force */
   fw_command cand[FW_CMD_CANDIDATES]; /**< this tick's newest Commands that passed the frame
                                             checks, oldest first (n_cand of them) */
-  fw_eval out;           /**< the last evaluation (fw_core_evaluate() of out_cmd on model);
-                              after control() always that of cmd */
+  fw_eval out;           /**< the last evaluation (fw_core_evaluate() of out_cmd on model,
+                              bit for bit); after control() always that of cmd */
   fw_command out_cmd;    /**< the setpoint out was evaluated for (valid while out_cached) */
-  sparky_state st;       /**< forward solution at the applied torque (sparky_linear_evaluate()
-                              on out.lin at st_torque_Nm; valid while st_cached) */
+  sparky_state st;       /**< forward solution (sparky_linear_evaluate() on out.lin at
+                              st_torque_Nm; valid while st_cached): read it through
+                              fw_core_forward(), which computes it when needed */
   sparky_real st_torque_Nm; /**< the torque st was evaluated at */
   uint32_t fwd_flags;    /**< the forward solution's flags for st (SPARKY_FLAG_*) */
   sparky_real torque_Nm; /**< torque given to set_torque() this tick */
   fw_state state;
   fw_bus_status bus;
 
-  /* counters and periods */
-  uint32_t rejects[FW_REJ_COUNT];
-  uint32_t tx_failures;
-  uint32_t frames_handled;
-  uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick
-                                             (saturates at 2^32 - 1, as every counter here) */
+  /* counters and periods (every counter but frames_handled saturates at 2^32 - 1) */
+  uint32_t rejects[FW_REJ_COUNT];       /**< frames rejected, by fw_reject reason */
+  uint32_t tx_failures;                 /**< frames not sent: over FW_TX_MAX_PER_TICK in a tick,
+                                             or refused by hw.send (BusHealth.TxFailures) */
+  uint32_t frames_handled;              /**< received standard data frames addressed to this
+                                             node or broadcast (Estops included), rejected
+                                             later or not; not other nodes' traffic, extended
+                                             or remote frames, or the drained ones; modulo
+                                             2^32, for deltas (not sent on the bus) */
+  uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick */
   uint32_t internal_errors;             /**< failed generated pack/unpack calls */
-  uint32_t evaluations;                 /**< setpoint evaluations (fw_core_evaluate() calls) since
-                                             fw_core_init(): the expensive part of a tick, for
-                                             diagnostics and the cycle report */
+  uint32_t evaluations;                 /**< setpoint evaluations since fw_core_init() (a new
+                                             setpoint or model), for diagnostics and the cycle
+                                             report */
+  uint32_t linearizations;              /**< those that linearised (a new model, theta, phi,
+                                             contact mode or direction used: the expensive part
+                                             of a tick); the others only ran the inverse and the
+                                             clamp on the kept linearisation and range */
   fw_tick_report port;                  /**< the port's last fw_core_port_report() (0s if none) */
   uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
   uint32_t wd_limit_us;                 /**< watchdog_s in us */
@@ -298,9 +311,12 @@ typedef struct fw_core {
   uint8_t fault_bits;    /**< latched faults */
   uint8_t n_cand;        /**< candidates in cand[] */
   /** An evaluation is a pure function of (model, setpoint) and the forward
-   *  solution of (out.lin, torque), so control() reuses them while neither
-   *  changed: a tick without a new Command, parameter or torque runs no
-   *  library code.  out_cached is cleared whenever model is replaced
+   *  solution of (out.lin, torque), so they are reused while neither
+   *  changed: a tick without a new Command or parameter runs no library
+   *  code (the forward solution is computed only when Telemetry needs it);
+   *  and a new setpoint at out's configuration (theta, phi, contact mode,
+   *  direction used) keeps out.lin and out.range, functions of the model and
+   *  the configuration only.  out_cached is cleared whenever model is replaced
    *  (fw_core_params_changed(), an accepted ParamSet of a model parameter). */
   uint8_t out_cached;    /**< out is the evaluation of out_cmd on the current model */
   uint8_t st_cached;     /**< st, fwd_flags are the forward solution on out.lin at st_torque_Nm */
@@ -328,6 +344,15 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz);
 /** One control tick (see the file comment). */
 void fw_core_tick(fw_core *c);
 
+/** The forward solution at the torque applied in the last tick (c->torque_Nm),
+ *  on the linearisation of the setpoint in force: what Telemetry reports
+ *  (predicted acceleration, forces, margins, flags in ->flags).  Computed on
+ *  the first call after the torque or the setpoint changed, then kept: the
+ *  tick itself does not compute it.  Call between ticks from the tick's
+ *  context (before the first tick: the boot setpoint at torque 0).  Never
+ *  NULL for a non-NULL c. */
+const sparky_state *fw_core_forward(fw_core *c);
+
 /** The port's tick statistics (fw_hw.h, fw_tick_report): copied, sent in the
  *  next heartbeat group (TickStats.PortTickCyclesMax, Counters.MissedTicks).
  *  Optional; call between ticks from the tick's context.  NULL r: ignored. */
@@ -336,7 +361,8 @@ void fw_core_port_report(fw_core *c, const fw_tick_report *r);
 /** Evaluate a setpoint on a checked model (usually &c->model; pure, used by
  *  the tick and by tests): one sparky_model_linearize() into out->lin, then
  *  sparky_linear_torque_range() and, in accel mode, sparky_linear_inverse()
- *  on it, and the clamp. */
+ *  on it, and the clamp.  The tick gives the same result more cheaply for a
+ *  setpoint at the configuration of the kept evaluation (fw_core.linearizations). */
 void fw_core_evaluate(const sparky_model *m, const fw_command *cmd, fw_eval *out);
 
 /** Re-check c->params into c->model (sparky_model_init()).  The core does it

@@ -10,12 +10,19 @@ Fails (exit 1, one line per problem) unless:
     Ticks, Superseded or starting with Rej) has a unit or, for the
     modulo-256 sequence counters, a comment;
   - a float signal whose unit depends on another signal (ParamSet.Value,
-    ParamReply.Value) says so in its comment.
+    ParamReply.Value) says so in its comment;
+  - every message the node sends periodically has its period at the
+    default rates (GenMsgCycleTime), and the node's event messages
+    (EVENT_MESSAGES) none.
 """
 import re
 import sys
 
 import cantools
+
+# Sent by the node on an event, not on a period: a fault raised or
+# cleared, an answer to ParamGet/ParamSet, an answer to VersionGet (and at boot).
+EVENT_MESSAGES = {"Fault", "ParamReply", "Version"}
 
 COUNTER = re.compile(r"(^Rej|Count$|Errors$|Failures$|Overrun$|Ticks$|Superseded$)")
 
@@ -42,6 +49,13 @@ def main(argv):
                 bad.append(f"{where}: a counter without a unit")
             if s.is_float and not s.unit and "ParamId" not in (s.comment or ""):
                 bad.append(f"{where}: float without a unit, and the comment does not say where its unit comes from")
+    for m in db.messages:
+        if "Motor" not in m.senders:
+            continue
+        if m.name in EVENT_MESSAGES and m.cycle_time:
+            bad.append(f"{m.name}: an event message with a GenMsgCycleTime ({m.cycle_time} ms)")
+        if m.name not in EVENT_MESSAGES and not m.cycle_time:
+            bad.append(f"{m.name}: a periodic message of the node without a GenMsgCycleTime")
     for b in bad:
         print("FAIL: " + b)
     print(f"{total} signals checked, {len(bad)} problems")

@@ -132,6 +132,11 @@ extern "C" {
 #define SPARKY_CAN_BUS_HEALTH_CYCLE_TIME_MS (100u)
 #define SPARKY_CAN_REJECTS_CYCLE_TIME_MS (100u)
 #define SPARKY_CAN_TIMING_CYCLE_TIME_MS (100u)
+#define SPARKY_CAN_TICK_STATS_CYCLE_TIME_MS (100u)
+#define SPARKY_CAN_COUNTERS_CYCLE_TIME_MS (100u)
+#define SPARKY_CAN_TELEMETRY_STATUS_CYCLE_TIME_MS (10u)
+#define SPARKY_CAN_REJECT_TOTALS_A_CYCLE_TIME_MS (100u)
+#define SPARKY_CAN_REJECT_TOTALS_B_CYCLE_TIME_MS (100u)
 
 /* Signal choices. */
 #define SPARKY_CAN_FAULT_CODE_NONE_CHOICE (0u)
@@ -453,6 +458,8 @@ struct sparky_can_heartbeat_t {
     uint16_t limiter_bits;
 
     /**
+     * Node clock since the first tick in 0.1 s, modulo 6553.6 s (wraps after about 1 h 49 min); Timing.UptimeMs has the whole count.
+     *
      * Range: 0..65535 (0..6553.5 s)
      * Scale: 0.1
      * Offset: 0

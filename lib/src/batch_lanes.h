@@ -115,7 +115,9 @@ static inline uint32_t evaluate_lanes(const sparky_linear *restrict lin,
   z += tip_back_Nm * z + slip_N * z + torque_Nm * z + stick_N * z;
   z += geometry * z + wellposed * z;
   vint keep = (vint)(z == (vreal)SP_VSET1(SP_R(0.0))); /* sp_evaluate()'s zeros where not */
-  flags |= ~keep & (vint)SP_VSET1I(SPARKY_FLAG_NUMERIC);
+  /* sp_evaluate()'s flags: where not, only the invalid bits and NUMERIC. */
+  flags = (flags & (keep | (vint)SP_VSET1I(SPARKY_FLAGS_INVALID))) |
+          (~keep & (vint)SP_VSET1I(SPARKY_FLAG_NUMERIC));
 
   a = vand(a, keep);
   N_x = vand(N_x, keep);

@@ -6,6 +6,8 @@
  * the forward dynamics, the envelope and the inverse all read off them.
  * See docs/model.md for the derivation of each line.
  */
+#include <math.h> /* NAN only: the library calls nothing of libm */
+
 #include "solve.h"
 #include "trig.h"
 
@@ -196,7 +198,7 @@ static sparky_real poison(sparky_real a, sparky_real b, sparky_real c, sparky_re
 /* The outputs stay in registers until the overflow test: an overflowed set
  * is replaced by zeros (a flagged 0 is safer for a caller that ignores flags
  * than an infinity) with predicated moves before the one store of each, not
- * by rewriting the stored state. */
+ * by rewriting the stored state; its constraint bits are dropped. */
 void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out) {
   const sparky_affine *c = lin->constraint;
   sparky_real a = sp_affine_at(lin->a, T);
@@ -261,7 +263,9 @@ void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sp
   g->stick_N = g_stick;
   g->geometry = g_geometry;
   g->wellposed = g_wellposed;
-  out->flags = flags | sp_bit_if(overflow, SPARKY_FLAG_NUMERIC);
+  /* As sparky_model_forward(): bits tested on overflowed numbers mean
+   * nothing, so an overflow keeps only the invalid flags. */
+  out->flags = sp_usel(overflow, (flags & SPARKY_FLAGS_INVALID) | SPARKY_FLAG_NUMERIC, flags);
 }
 
 uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_direction dir,
@@ -298,8 +302,12 @@ void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_dir
   res->eq[2] = -T + p->r1_m * state->F_Wx_N;
   res->eq[3] = p->m2_kg * a + state->N_x_N + state->F_Lx_N;
   res->eq[4] = state->N_y_N - Fg2 - state->F_Ly_N;
+  /* A checker hides nothing: an angle outside the sin/cos domain (NaN
+   * included) makes the one balance that uses the angles NaN, where
+   * sparky_sincos() alone would check it at the angle 0. */
+  sparky_real angle_poison = sp_sel(sp_angles_ok(in), SP_R(0.0), (sparky_real)NAN);
   res->eq[5] = T - p->r2_m * (sphi * Fg2 - p->eq6_inertia * cphi * p->m2_kg * a) +
-               p->l2_m * (ct * state->F_Lx_N - st * state->F_Ly_N);
+               p->l2_m * (ct * state->F_Lx_N - st * state->F_Ly_N) + angle_poison;
   res->eq[6] = p->M_kg * a - state->F_Lx_N - state->F_Ox_N;
   res->eq[7] = state->F_Ly_N - FG + state->F_Oy_N;
   res->eq[8] = -state->F_Lx_N * state->h_L_m - state->F_Ly_N * SP_R(0.5) * p->e_x_m + state->F_Oy_N * state->x_p_m +

@@ -32,6 +32,12 @@ typedef struct sp_inputs {
   uint32_t bad;       /**< 1 if anything was replaced (SPARKY_FLAG_INPUT) */
 } sp_inputs;
 
+/** 1 if both angles of in are inside the sin/cos domain (not NaN). */
+static inline uint32_t sp_angles_ok(const sparky_input *in) {
+  return sp_bounded(in->theta_rad, (sparky_real)SPARKY_TRIG_MAX_RAD) &
+         sp_bounded(in->phi_rad, (sparky_real)SPARKY_TRIG_MAX_RAD);
+}
+
 /** Check an input and its enums (see INPUT CHECKING in sparky.h).  Inline:
  *  every solver starts with it. */
 static inline void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir, sparky_mode mode,
@@ -40,8 +46,7 @@ static inline void sp_sanitize_inputs(const sparky_input *in, sparky_direction d
   int32_t md = (int32_t)mode;
   uint32_t dir_ok = (uint32_t)(d >= -1) & (uint32_t)(d <= 1);
   uint32_t mode_ok = (uint32_t)(md >= 0) & (uint32_t)(md < (int32_t)SPARKY_MODE_COUNT);
-  uint32_t angles_ok = sp_bounded(in->theta_rad, (sparky_real)SPARKY_TRIG_MAX_RAD) &
-                       sp_bounded(in->phi_rad, (sparky_real)SPARKY_TRIG_MAX_RAD);
+  uint32_t angles_ok = sp_angles_ok(in);
   uint32_t torque_ok = sp_bounded(in->torque_Nm, (sparky_real)SPARKY_VALUE_MAX);
   uint32_t bad = (dir_ok & mode_ok & angles_ok & torque_ok) ^ 1u;
   uint32_t dir_used = sp_usel(dir_ok, (uint32_t)d, 0u);

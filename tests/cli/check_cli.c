@@ -178,7 +178,11 @@ START_TEST(params_errors) {
   expect_load_error(params_variant("g", "g = inf\n"), "'g'", "not finite");
   expect_load_error(params_variant("g", "g = 9.81 m/s\n"), "'g'", "not a number");
   expect_load_error(params_variant("T_max", NULL), "key 'T_max' is missing", NULL);
-  expect_load_error(params_variant(NULL, "[robot]\nm1 = 2\n"), ":29:", "sections");
+  expect_load_error(params_variant(NULL, "[robot]\nm1 = 2\n"), ":28:", "sections ('[robot]')");
+  /* a header with no key after it, and an empty one */
+  expect_load_error(params_variant(NULL, "[robot]\n"), ":28:", "sections");
+  expect_load_error(params_variant(NULL, "  [] # none\n"), ":28:", "sections ('[]')");
+  expect_load_error(params_variant(NULL, "\f[robot]\n"), ":28:", "sections ('[robot]')");
   expect_load_error(params_variant(NULL, "just words\n"), ":28:", "expected 'key = value'");
   char longline[400];
   memset(longline, 'x', sizeof longline);

@@ -54,6 +54,7 @@ GOLDEN_CASES = {
 
 passed = 0
 failed = 0
+skipped = 0
 
 
 def check(cond, what):
@@ -82,12 +83,30 @@ def read_csv_text(text):
     return list(csv.reader(io.StringIO(text)))
 
 
-def compare_csv(got, want, rel, name):
+def column_scales(rows):
+    """The largest magnitude of each numeric column (0 for text)."""
+    scale = [0.0] * len(rows[0])
+    for r in rows[1:]:
+        for j, v in enumerate(r):
+            try:
+                scale[j] = max(scale[j], abs(float(v)))
+            except ValueError:
+                pass
+    return scale
+
+
+def compare_csv(got, want, rel, name, col_rel=0.0):
+    """Cells within rel of themselves (plus a tiny floor), and, with col_rel,
+    within col_rel of their column's largest magnitude: an integrated value
+    passing near zero carries the global error of the whole trajectory, which
+    differs between SUNDIALS releases (6.4 and 7.1 differ by 6e-9 m/s in a v
+    of 0.024 here, both within 1e-8 of a DOP853 reference at rtol 1e-13)."""
     g, w = read_csv_text(got), read_csv_text(want)
     if not check(len(g) == len(w), "%s: %d rows, golden has %d" % (name, len(g), len(w))):
         return
     if not check(g[0] == w[0], "%s: header differs: %s" % (name, g[0])):
         return
+    scale = column_scales(w)
     bad = 0
     for i, (rg, rw) in enumerate(zip(g[1:], w[1:]), start=2):
         for j, (a, b) in enumerate(zip(rg, rw)):
@@ -99,7 +118,7 @@ def compare_csv(got, want, rel, name):
                     if bad < 4:
                         print("  %s line %d column %s: %r != %r" % (name, i, g[0][j], a, b))
                 continue
-            if abs(fa - fb) > rel * max(abs(fa), abs(fb)) + 1e-9 * (1 if rel > 1e-10 else 1e-3):
+            if abs(fa - fb) > rel * max(abs(fa), abs(fb)) + col_rel * scale[j] + 1e-9 * (1 if rel > 1e-10 else 1e-3):
                 bad += 1
                 if bad < 4:
                     print("  %s line %d column %s: %.17g != %.17g" % (name, i, g[0][j], fa, fb))
@@ -135,7 +154,10 @@ def test_golden(regenerate):
             continue
         with open(path) as f:
             want = f.read()
-        compare_csv(out, want, 1e-12 if name.startswith("eval") else 1e-7, name)
+        if name.startswith("eval"):
+            compare_csv(out, want, 1e-12, name)
+        else:
+            compare_csv(out, want, 1e-7, name, col_rel=1e-7)
 
 
 def test_eval_output():
@@ -199,7 +221,10 @@ def test_simulate_analytic():
     check(worst <= 1e-9, "simulate analytic: x(t) within 1e-9 relative (worst %.3g)" % worst)
     check(len(stop_rows) == 1 and abs(float(stop_rows[0][it]) - tstop) <= 1e-9 * tstop,
           "simulate analytic: one stop event at -v0/a = %.12g" % tstop)
-    check("event stop" in err, "simulate: the event is noted on stderr")
+    check(err == "", "simulate: quiet by default, nothing on stderr (%r)" % err[:200])
+    rc, _, err = run(["simulate", "--theta", "1.0", "--phi", "0.1", "--torque", "2", "--x0", "0.5",
+                      "--v0", "1.2", "--duration", "3", "--dt-out", "0.01", "-v"])
+    check(rc == 0 and "event stop" in err, "simulate -v: the event is noted on stderr")
     last = rows[-1]
     check(float(last[it]) == 3.0 and float(last[iv]) == 0.0 and last[h.index("direction")] == "rest",
           "simulate analytic: at rest after the stop")
@@ -239,6 +264,9 @@ BAD_PARAMS = [
     ("semicolon comment", "M", "M = 15 ; c\n", [":27: key 'M': ", "';'"]),
     ("semicolon line", None, "; a comment\n", [":28:", "';'"]),
     ("long line", "mu3", "mu3 = 0." + "0" * 250 + "\n", [":27:", "line too long", "197"]),
+    # a NUL byte ended the line: "M = 1<NUL>5" was read as M = 1, exit 0
+    ("NUL byte", "M", "M = 1\x005\n", [":27:", "NUL byte"]),
+    ("NUL byte after the value", "M", "M = 15\x00 junk\n", [":27:", "NUL byte"]),
 ]
 
 
@@ -411,6 +439,9 @@ def test_subcommands(d):
     best = max(feas, key=lambda r: float(r[2]))
     check(rc == 0 and st["points"] == "4800" and int(st["feasible"]) == len(feas) and st["best_a"] == best[2]
           and st["best_theta"] == best[0] and st["best_torque"] == best[1], "sweep --stats agrees with the grid")
+    rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:5", "--stats"])
+    hdr = read_csv_text(out)[0]
+    check(rc == 0 and hdr[-2:] == ["best_a", "best_mu3"], "sweep --stats, one axis: one best_ column (%r)" % hdr)
     rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:5", "--all-columns"])
     rows = read_csv_text(out)
     check(rc == 0 and len(rows) == 6 and "margin_stick" in rows[0], "sweep over a parameter, all columns")
@@ -590,6 +621,8 @@ def test_review_fixes(d):
     check(read(pcopy) == before, "eval --params X -o X: the parameter file is untouched")
     usage_case(["simulate", "--track-velocity", "0.5", "--torque", "5"], ["--torque", "--track-velocity"],
                "--track-velocity with --torque")
+    usage_case(["simulate", "--gain", "4", "--torque", "5"], ["--gain", "--track-velocity"],
+               "--gain without --track-velocity (it would be ignored)")
     for opt in ("--theta", "--phi", "--torque"):
         usage_case(["simulate", "--profile", "data/profiles/ramp.csv", opt, "0.5"], [opt, "--profile"],
                    "--profile with " + opt)
@@ -736,6 +769,30 @@ print("numpy ok", a.shape[0], int(invalid.sum()), bad)
 """
 
 
+def drop_to_nobody():
+    """In the child before exec: become the unprivileged user nobody."""
+    os.setgroups([])
+    os.setgid(65534)
+    os.setuid(65534)
+
+
+def read_only_as_nobody(d, grid, ro):
+    """npy -o into a read-only directory, for a root test run: root writes
+    there anyway, so the CLI runs as nobody, where the tree lets that user
+    reach the binary; otherwise the case is counted as skipped."""
+    global skipped
+    os.chmod(d, 0o711)
+    rc, _, _ = run_bytes(["--version"], preexec_fn=drop_to_nobody)
+    if rc != 0:
+        skipped += 1
+        print("SKIPPED: npy -o into a read-only directory (root writes anywhere, and user nobody cannot run %s)" % BIN)
+        return
+    rc, out, err = run_bytes(grid + ["--format", "npy", "-o", os.path.join(ro, "x.npy")], preexec_fn=drop_to_nobody)
+    check(rc == 2 and out == b"" and "ro" in err and "sparky-dyn: " in err,
+          "npy -o a read-only directory (as nobody): exit %d, stderr %r" % (rc, err.strip()))
+    check(os.listdir(ro) == [], "read-only directory (as nobody): nothing left")
+
+
 def test_npy(d):
     """sweep --format npy: the file by the format's rules, the same numbers
     as the CSV (bit for bit), numpy.load, and every error case."""
@@ -839,7 +896,7 @@ def test_npy(d):
         usage_case(grid + ["--format", "npy", "-o", os.path.join(ro, "x.npy")], ["ro"], "npy -o a read-only directory")
         check(os.listdir(ro) == [], "read-only directory: nothing left")
     else:
-        print("SKIPPED: npy -o into a read-only directory (root may write there; EFBIG below covers the failure)")
+        read_only_as_nobody(d, grid, ro)
     os.chmod(ro, 0o755)
     big = os.path.join(t, "big.npy")
 
@@ -917,6 +974,140 @@ def test_install(d):
     check(q.returncode == 2 and "nowhere.params" in q.stderr, "SPARKY_DYN_PARAMS overrides the default")
 
 
+def test_hostile(d):
+    """Found by a hostile-user audit: each case failed before its fix."""
+    # Control bytes quoted from an argument or a file reach the terminal as
+    # \xNN, not as escape sequences (they could clear or recolour it).
+    esc = os.path.join(d, "esc.params")
+    with open(esc, "w") as f:
+        f.write(read(os.path.join(ROOT, "data", "sparky.params")).replace("M = ", "M = 20\x1b[31m\x07#", 1))
+    for args, shown in [(["eval", "--theta", "1\x1b[2J"], "'1\\x1b[2J'"),
+                        (["eval", "--params", esc], "'20\\x1b[31m\\x07'")]:
+        rc, out, err = run(args)
+        check(rc == 2 and shown in err and not any(ord(ch) < 32 and ch != "\n" for ch in err)
+              and err.count("\n") == 1,
+              "control bytes in a message are shown as \\xNN (%s): exit %d, %r" % (args[1], rc, err))
+    # A subcommand's own value options, given twice, are an error like the
+    # shared ones (the first was silently overridden); sweep's --vary is the
+    # one option meant to repeat.
+    prof = os.path.join(PROFILES, "ramp.csv")
+    for args, opt in [(["simulate", "--duration", "1", "--duration", "5"], "--duration"),
+                      (["simulate", "--x0", "0", "--x0", "1"], "--x0"),
+                      (["simulate", "--profile", prof, "--profile", prof], "--profile"),
+                      (["push-pull", "--vary", "M=5:6:2", "--vary", "mu3=0.1:0.2:2"], "--vary"),
+                      (["push-pull", "--phi-grid", "0:0:1", "--phi-grid", "0:0:1"], "--phi-grid"),
+                      (["envelope", "--theta-grid", "1:2:2", "--theta-grid", "0.5:0.6:2"], "--theta-grid")]:
+        expect_usage(args, ["option '%s' given twice" % opt], " ".join(args[:2]) + " twice", d)
+    rc, out, err = run(["sweep", "--vary", "theta=1:2:2", "--vary", "phi=0:1:2", "-q"])
+    check(rc == 0 and len(read_csv_text(out)) == 5, "sweep: two --vary axes still work (%r)" % err.strip())
+    # A long option that takes no value, given one: the message named the
+    # option's internal code as a character ("unknown option '-\\xf4'").
+    for args, opt in [(["eval", "--quiet=1"], "--quiet"), (["eval", "--help=1"], "--help"),
+                      (["sweep", "--vary", "theta=1:2:2", "--stats=yes"], "--stats"),
+                      (["sweep", "--vary", "theta=1:2:2", "--all-columns=1"], "--all-columns")]:
+        rc, out, err = run_bytes(args, timeout=20)
+        check(rc == 2 and out == b"" and err == "sparky-dyn: %s: option '%s' takes no value (see sparky-dyn %s --help)\n"
+              % (args[0], opt, args[0]), "%s: exit %d, stderr %r" % (" ".join(args), rc, err))
+    usage_case(["eval", "-x"], ["unknown option '-x'"], "unknown short option")
+    # A line break in an output name went into the gnuplot script unquoted:
+    # the rest of the name ran as gnuplot commands (here: system()).
+    t = os.path.join(d, "inject")
+    os.mkdir(t)
+    evil = 'a\nsystem("touch pwned")\n#'
+    for args in [["--plot", evil + ".png"], ["--gnuplot", evil + ".gp"], ["-o", evil + ".csv", "--gnuplot", "s.gp"],
+                 ["-o", evil + ".csv", "--plot", "s.png"]]:
+        rc, out, err = run(["sweep", "--vary", "theta=0.2:1:3"] + args, cwd=t, timeout=60)
+        check(rc == 2 and "control character" in err and os.listdir(t) == [],
+              "sweep %s NAME-WITH-A-LINE-BREAK: exit 2, nothing run or written (%d %r %s)"
+              % (" ".join(a for a in args if a.startswith("-")), rc, err.strip(), os.listdir(t)))
+        for f in os.listdir(t):
+            os.remove(os.path.join(t, f))
+    # An output name near the length limit (255 bytes): TARGET.tmpXXXXXX
+    # was too long to create, a failure (exit 1) after all the work.
+    t = os.path.join(d, "longname")
+    os.mkdir(t)
+    for name, extra in [("a" * 251 + ".csv", []), ("b" * 240 + ".csv", ["--plot", "p" * 245 + ".png"])]:
+        path = os.path.join(t, name)
+        with open(path, "w") as f:
+            f.write("old\n")
+        rc, out, err = run(["sweep", "--vary", "theta=0.2:1:3", "-o", name] + extra, cwd=t, timeout=60)
+        check(rc == 0 and read(path).startswith("theta,") and sorted(os.listdir(t)) == sorted([name] + extra[1:]),
+              "-o a %d-byte name%s: written, nothing else left (%d %r %s)"
+              % (len(name), " with --plot" if extra else "", rc, err.strip(), [n[:8] for n in os.listdir(t)]))
+        for f in os.listdir(t):
+            os.remove(os.path.join(t, f))
+    # A profile saved with a UTF-8 byte order mark (spreadsheets): rejected
+    # as "column 't': unknown column", the mark being invisible.
+    with open(prof, "rb") as f:
+        text = f.read()
+    bom = os.path.join(d, "bom.csv")
+    with open(bom, "wb") as f:
+        f.write(b"\xef\xbb\xbf" + text)
+    rc, out, err = run(["simulate", "--profile", bom, "--duration", "1", "-q"])
+    rc2, out2, err2 = run(["simulate", "--profile", prof, "--duration", "1", "-q"])
+    check(rc == 0 and rc2 == 0 and out == out2, "profile with a UTF-8 BOM: read as without it (%d %r)" % (rc, err.strip()))
+    # push-pull had no cap on its grid (sweep and envelope: 1e8 points): a
+    # typo in N started a run of days.
+    rc, out, err = run(["push-pull", "--theta-grid", "0.1:1.5:100000", "--phi-grid", "-0.6:0.6:100000",
+                        "-o", os.path.join(d, "pp.csv")], timeout=20)
+    check(rc == 2 and "more than 1e8" in err and not os.path.exists(os.path.join(d, "pp.csv")),
+          "push-pull over 1e8 grid points: exit 2 at once (%d %r)" % (rc, err.strip()))
+    # every message names the subcommand (push-pull's grid errors did not)
+    usage_case(["push-pull", "--theta-grid", "0:1"], ["sparky-dyn: push-pull: --theta-grid"], "push-pull bad grid")
+    # Signals while gnuplot renders (a wrapper holds it 2 s, the script
+    # already open, as a slow plot would): SIGTERM left gnuplot running, and
+    # it created the temporary image after we had removed our files; an
+    # ignored SIGHUP (nohup) was caught anyway and ended the run.
+    slow = os.path.join(d, "slow-gnuplot")
+    with open(slow, "w") as f:
+        f.write('#!/bin/sh\nexec 3<"$1"\nsleep 2\nexec gnuplot /dev/fd/3\n')
+    os.chmod(slow, 0o755)
+    t = os.path.join(d, "signals")
+    os.mkdir(t)
+    env = dict(os.environ, SPARKY_DYN_GNUPLOT=slow)
+    env.pop("SPARKY_DYN_PARAMS", None)
+    for sig, ignored in [(signal.SIGTERM, False), (signal.SIGHUP, True)]:
+        with open(os.path.join(t, "s.csv"), "w") as f:
+            f.write("old\n")
+        pre = (lambda: signal.signal(signal.SIGHUP, signal.SIG_IGN)) if ignored else None
+        p = subprocess.Popen([BIN, "sweep", "--vary", "theta=0.2:1:30", "-o", "s.csv", "--plot", "s.png"], cwd=t,
+                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, preexec_fn=pre)
+        for _ in range(200):  # until gnuplot runs: its script is pending
+            if any(".gp.tmp" in n for n in os.listdir(t)):
+                break
+            threading.Event().wait(0.02)
+        p.send_signal(sig)
+        p.wait(timeout=60)
+        threading.Event().wait(2.5)  # the wrapper's sleep is over
+        names = sorted(os.listdir(t))
+        if ignored:
+            check(p.returncode == 0 and names == ["s.csv", "s.png"] and read(os.path.join(t, "s.csv")).startswith("theta,"),
+                  "SIGHUP ignored by the parent (nohup) stays ignored: the run completes (%d %s)" % (p.returncode, names))
+        else:
+            check(p.returncode == -sig and names == ["s.csv"] and read(os.path.join(t, "s.csv")) == "old\n",
+                  "SIGTERM while gnuplot renders: no file left, s.csv unchanged (%d %s)" % (p.returncode, names))
+        p.stderr.close()
+        for n in os.listdir(t):
+            os.remove(os.path.join(t, n))
+    # A replaced output kept none of its permission bits (0600 became 0644).
+    priv = os.path.join(d, "private.csv")
+    for mode in (0o600, 0o750):
+        with open(priv, "w") as f:
+            f.write("old\n")
+        os.chmod(priv, mode)
+        rc, out, err = run(["eval", "-o", priv])
+        got = stat.S_IMODE(os.stat(priv).st_mode)
+        check(rc == 0 and read(priv).startswith("theta,") and got == mode,
+              "-o replaces a %o file and keeps its mode (%d, %o)" % (mode, rc, got))
+    os.remove(priv)
+    # A directory as an input: "read error" without the reason.
+    usage_case(["eval", "--params", d], [d + ": read error: Is a directory"], "--params DIRECTORY names the reason")
+    usage_case(["simulate", "--profile", d], [d + ": read error: Is a directory"], "--profile DIRECTORY names the reason")
+    t = os.path.join(d, "inject")
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1:3", "-o", "x\ny.csv"], cwd=t)
+    check(rc == 0 and os.path.exists(os.path.join(t, "x\ny.csv")), "-o NAME-WITH-A-LINE-BREAK without a plot is fine")
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -942,10 +1133,11 @@ def main():
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
+        test_hostile(d)
         test_install(d)
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    print("%d passed, %d failed" % (passed, failed))
+    print("%d passed, %d failed" % (passed, failed) + (", %d skipped" % skipped if skipped else ""))
     return 0 if failed == 0 else 1
 
 

@@ -14,6 +14,7 @@ static int f_send(void *ctx, const fw_frame *fr) {
 
 static int f_receive(void *ctx, fw_frame *fr) {
   fake_hw *f = ctx;
+  f->rx_calls++;
   if (f->rx_count == 0) {
     return 0;
   }

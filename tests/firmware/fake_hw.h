@@ -13,6 +13,7 @@
 typedef struct fake_hw {
   fw_frame rx[FAKE_RX_CAP];
   unsigned rx_head, rx_count;
+  unsigned rx_calls; /* receive() calls, for the per-tick bound */
   fw_frame tx[FAKE_TX_CAP];
   unsigned tx_count;
   int tx_fail;          /* send() fails while non-zero */

@@ -25,6 +25,11 @@ expect() {
 
 expect 2 "usage: sparky-dyn can" "no subcommand is a usage error" --
 expect 0 "param get --iface" "help" -- --help
+for sub in "param" "param get" "param set" "param list" "send" "monitor" "log" "decode" "estop" "clear-faults" \
+  "version"; do
+  # shellcheck disable=SC2086 # the subcommand's words are meant to split
+  expect 0 "^usage: sparky-dyn can" "$sub --help: the usage, status 0" -- $sub --help
+done
 expect 2 "unknown subcommand" "unknown subcommand" -- frobnicate
 expect 2 "--iface is required" "send without --iface" -- send --node 1 --mode idle
 expect 2 "not a number in \[1, 63\]" "node out of range" -- send --iface vcan0 --node 64 --mode idle
@@ -38,6 +43,11 @@ expect 2 "needs get, set or list" "param without operation" -- param
 expect 0 "^13 +T_max +Nm" "param list has T_max" -- param list
 expect 0 "^39 +node_id .*read-only" "param list has read-only node_id" -- param list
 expect 2 "needs a value" "option without value" -- monitor --iface
+expect 2 "--iface: 'waytoolonganame0' is not a network interface name" "an interface name over 15 characters" -- monitor --iface waytoolonganame0
+expect 2 "--iface: '' is not a network interface name" "an empty interface name" -- monitor --iface ""
+expect 2 "--iface: '' \(with control characters\) is not" "a control byte in the interface name, not echoed" -- monitor --iface "$(printf 'can\0330')"
+expect 2 "option '--node' given twice" "an option given twice" -- send --iface vcan0 --node 1 --node 2 --mode idle
+expect 2 "option '--strict' given twice" "a flag given twice" -- decode --strict --strict --input /dev/null
 expect 2 "--output is required" "log without --output" -- log --iface vcan0
 
 # No CAN in this kernel (or no such interface): a clear error and status 1.
@@ -104,6 +114,48 @@ out=$(printf '(2.3) vcan0 027#0D07010000000000\n' | "$T" decode --strict 2>&1); 
 out=$(printf '(2.4) vcan0 027#0D07090000000000\n' | "$T" decode --strict 2>&1); rc=$?
 [ $rc -eq 1 ] && echo "$out" | grep -q "Status=9!" && ok "decode --strict fails on an out-of-range status" \
   || ko "decode --strict on Status=9: rc=$rc $out"
+
+# Control bytes from a log line, an option value or a file name reach the
+# terminal as \xNN in the one-line message, never raw.
+# expect_escaped RC SHOWN NAME -- ARGS: status RC, SHOWN (fixed text) on
+# stderr, and no byte below 0x20 but the newlines there.
+expect_escaped() {
+  local rc=$1 shown=$2 name=$3
+  shift 4
+  local got
+  "$T" "$@" > /dev/null 2> "$tmp/esc.err"
+  got=$?
+  local raw
+  raw=$(tr -d '\n' < "$tmp/esc.err" | tr -d '\040-\377' | wc -c)
+  if [ "$got" -eq "$rc" ] && grep -qF -- "$shown" "$tmp/esc.err" && [ "$raw" -eq 0 ]; then ok "$name"
+  else ko "$name (rc=$got, want $rc; $raw raw control byte(s); stderr: $(od -c "$tmp/esc.err" | head -n 4))"; fi
+}
+printf '(1.0) vcan0 023#00\nnot\033[2J a line\r\n' > "$tmp/ctl.log"
+expect_escaped 1 'line 2: not a candump line: not\x1b[2J a line' "decode: a bad line's control bytes escaped" -- decode --input "$tmp/ctl.log"
+expect_escaped 2 "--count: '1\x1b[31m' is not a number" "a number option's control bytes escaped" -- monitor --iface vcan0 --count "$(printf '1\033[31m')"
+expect_escaped 2 "--mode: '\x07idle' is not one of idle torque accel" "an enumeration option's control bytes escaped" -- send --iface vcan0 --node 1 --mode "$(printf '\007idle')"
+expect_escaped 2 "unknown name 'T\x09max'" "a parameter name's control bytes escaped" -- param get --iface vcan0 --node 1 --name "$(printf 'T\tmax')"
+expect_escaped 2 "unknown option or argument '--x\x1b'" "an unknown option's control bytes escaped" -- decode "$(printf -- '--x\033')"
+expect_escaped 1 "decode: $tmp/no\x0adir/f:" "a file name's control bytes escaped" -- decode --input "$(printf '%s/no\ndir/f' "$tmp")"
+
+# A line longer than decode's 1023-character buffer is one bad line (not
+# split into several with wrong numbers, not echoed whole); the next line is
+# read as line 2; a 1023-character last line without a newline is whole.
+{
+  printf '(1.0) vcan0 023#%02000d\n' 0
+  printf '(1.5) vcan0 027#0D07000000000000\n'
+  printf 'y%.0s' $(seq 300); printf '\n'
+  printf '(2.0) vcan0 027#0D07000000000000%991s' '' # 1023 characters
+} > "$tmp/long.log"
+out=$("$T" decode --strict --input "$tmp/long.log" 2> "$tmp/long.err"); rc=$?
+if [ $rc -eq 1 ] && grep -q "line 1: longer than 1023 characters" "$tmp/long.err" &&
+  grep -q "line 3: not a candump line: y\{120\}\.\.\.$" "$tmp/long.err" &&
+  grep -q "2 frame(s), 0 not decoded cleanly, 2 bad line(s)" "$tmp/long.err" &&
+  [ "$(echo "$out" | grep -c 'ParamReply ParamId=13')" -eq 2 ] && [ "$(wc -c < "$tmp/long.err")" -lt 600 ]; then
+  ok "decode: an overlong line is one bad line, quoted lines cut at 120 characters"
+else
+  ko "decode of overlong lines: rc=$rc; stderr: $(head -c 400 "$tmp/long.err"); stdout: $out"
+fi
 
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

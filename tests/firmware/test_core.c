@@ -369,6 +369,89 @@ START_TEST(clear_faults_when_none) {
 }
 END_TEST
 
+/* docs/protocol.md: a session (any Seq accepted next) starts after a
+ * ClearFaults in FAULT or ESTOP, even one that leaves the node in FAULT; in
+ * IDLE or ACTIVE a ClearFaults changes nothing, so it cannot be used to
+ * replay an old Seq. */
+START_TEST(clear_faults_restarts_session_only_in_fault_or_estop) {
+  tick();
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 10);
+  tick();
+  clear_faults(0);
+  tick();
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 10); /* duplicate of the last accepted */
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 1);
+  torque_cmd(5.0, 11);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
+  torque_cmd(6.0, 200); /* 189 ahead: behind, still in the same session */
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 2);
+  ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
+  /* A ClearFaults in FAULT that cannot clear (bus still off) still starts a
+   * new session. */
+  hw.bus.bus_off = 1;
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 200);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 2);
+  ck_assert_uint_eq(core.cmd.seq, 200);
+}
+END_TEST
+
+/* docs/protocol.md: ParamGet, VersionGet and Estop are accepted in every
+ * state; ParamSet in IDLE, FAULT and ESTOP. */
+START_TEST(queries_answered_in_every_state) {
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  static const fw_state states[4] = {FW_STATE_IDLE, FW_STATE_ACTIVE, FW_STATE_FAULT,
+                                     FW_STATE_ESTOP};
+  for (unsigned step = 0; step < 4; ++step) {
+    fw_state want = states[step];
+    if (step == 1) {
+      torque_cmd(5.0, 1);
+      tick();
+    } else if (step == 2) {
+      ticks(100); /* watchdog */
+    } else if (step == 3) {
+      estop();
+      tick();
+    }
+    ck_assert_int_eq(core.state, want);
+    unsigned versions = fake_count(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID));
+    uint8_t d[8] = {0};
+    push8(SPARKY_CAN_VERSION_GET_FRAME_ID, d);
+    param_get(FW_PARAM_WATCHDOG_S, (uint8_t)(10 + step));
+    tick();
+    ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID)), versions + 1);
+    struct sparky_can_param_reply_t r = last_reply();
+    ck_assert_uint_eq(r.token, 10 + step);
+    ck_assert_uint_eq(r.status, FW_PARAM_OK);
+    FEQ(r.value, 0.1f, 1e-6);
+    if (want != FW_STATE_ACTIVE) {
+      param_set(FW_PARAM_STOP_RAMP, (float)(50 + step), (uint8_t)(20 + step));
+      tick();
+      ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+      FEQ(core.cfg.stop_ramp_Nmps, 50.0 + step, 1e-6);
+    }
+    ck_assert_uint_eq(rejects_total(), 0);
+    ck_assert_int_eq(core.state, want);
+  }
+}
+END_TEST
+
 /* ------------------------------------------------------------------------ */
 /* Watchdog                                                                 */
 /* ------------------------------------------------------------------------ */
@@ -814,6 +897,37 @@ START_TEST(param_get_every_id) {
 }
 END_TEST
 
+/* docs/protocol.md, Rejected frames: a ParamSet of a read-only or unknown id
+ * and a ParamGet of an unknown id count in RejRange (their Status says
+ * which); a ParamSet in ACTIVE in RejState, also when its value would be
+ * out of limits; a non-finite value in RejNotFinite before anything else. */
+START_TEST(param_refusals_counted_by_class) {
+  tick();
+  param_set(FW_PARAM_TICK_HZ, 500.0f, 1);
+  param_set(40, 1.0f, 2);
+  param_get(40, 3);
+  param_set(FW_PARAM_WATCHDOG_S, 100.0f, 4);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 4);
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OUT_OF_RANGE);
+  torque_cmd(5.0, 1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  param_set(FW_PARAM_WATCHDOG_S, 100.0f, 5);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_WRONG_STATE);
+  param_set(FW_PARAM_TICK_HZ, NAN, 6);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_NOT_FINITE);
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 4);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert_uint_eq(core.rejects[FW_REJ_NOT_FINITE], 1);
+  ck_assert_uint_eq(rejects_total(), 6);
+  FEQ(core.cfg.watchdog_s, 0.1, 1e-6);
+  ck_assert_uint_eq(core.cfg.tick_hz, TICK_HZ);
+}
+END_TEST
+
 START_TEST(param_set_valid_and_used) {
   tick();
   param_set(FW_PARAM_T_MAX, 4.0f, 1);
@@ -1000,7 +1114,7 @@ START_TEST(accel_mode_inverse_then_clamp) {
   send_cmd(FW_MODE_ACCEL, 0.2, 1.2, 0.1, 0, 1, 1);
   tick();
   ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
-  ck_assert_double_eq_tol((double)core.st.a_mps2, 0.2, 1e-3);
+  ck_assert_double_eq_tol((double)fw_core_forward(&core)->a_mps2, 0.2, 1e-3);
   /* Far beyond the envelope: clamped to the end of the interval. */
   send_cmd(FW_MODE_ACCEL, 29.0, 1.2, 0.1, 0, 1, 2);
   tick();
@@ -1090,7 +1204,7 @@ START_TEST(clamped_torque_exactly_feasible) {
   tick();
   ck_assert_uint_ne(core.out.limiter_bits, 0);
   ck_assert(hw.torque_Nm == core.out.range.hi_Nm);
-  ck_assert_uint_eq(core.fwd_flags & constraint_bits, 0);
+  ck_assert_uint_eq(fw_core_forward(&core)->flags & constraint_bits, 0);
 }
 END_TEST
 
@@ -1142,7 +1256,8 @@ START_TEST(evaluation_reused_until_a_change) {
   tick();
   FEQ(hw.torque_Nm, 2.0, 1e-5);
   ck_assert_uint_ne(core.out.limiter_bits & SPARKY_FLAG_TORQUE, 0);
-  ck_assert_uint_eq(core.fwd_flags & SPARKY_FLAG_TORQUE, 0); /* on the range's end: feasible */
+  ck_assert_uint_eq(fw_core_forward(&core)->flags & SPARKY_FLAG_TORQUE,
+                    0); /* on the range's end: feasible */
   /* The same Command with only another Seq: the evaluation is kept (its
    * result cannot differ); another setpoint is evaluated. */
   ck_assert_uint_eq(core.out_cmd.seq, 1);
@@ -1151,11 +1266,128 @@ START_TEST(evaluation_reused_until_a_change) {
   FEQ(hw.torque_Nm, 2.0, 1e-5);
   ck_assert_uint_eq(core.cmd.seq, 2);     /* accepted */
   ck_assert_uint_eq(core.out_cmd.seq, 1); /* judged on the kept evaluation: not evaluated again */
-  ck_assert_uint_eq(core.st_cached, 1);
+  ck_assert_uint_eq(core.st_cached, 1);   /* the forward solution computed above is kept too */
   torque_cmd(1.0, 3);
   tick();
   FEQ(hw.torque_Nm, 1.0, 1e-5);
   ck_assert(core.out_cmd.setpoint == (sparky_real)1.0);
+}
+END_TEST
+
+/* The kept evaluation equals a fresh one of the setpoint in force, and the
+ * forward solution equals a fresh one at the applied torque. */
+static void expect_as_fresh(void) {
+  fw_eval fresh;
+  fw_core_evaluate(&core.model, &core.cmd, &fresh);
+  ck_assert(fresh.torque_Nm == core.out.torque_Nm && fresh.torque_req_Nm == core.out.torque_req_Nm);
+  ck_assert_uint_eq(fresh.limiter_bits, core.out.limiter_bits);
+  ck_assert_uint_eq(fresh.flags, core.out.flags);
+  ck_assert_int_eq(fresh.dir, core.out.dir);
+  ck_assert(fresh.range.lo_Nm == core.out.range.lo_Nm && fresh.range.hi_Nm == core.out.range.hi_Nm);
+  ck_assert_uint_eq(fresh.range.flags, core.out.range.flags);
+  ck_assert_uint_eq(fresh.range.lo_bits, core.out.range.lo_bits);
+  ck_assert_uint_eq(fresh.range.hi_bits, core.out.range.hi_bits);
+  sparky_state st;
+  const sparky_state *kept = fw_core_forward(&core);
+  ck_assert_uint_eq(sparky_linear_evaluate(&fresh.lin, hw.torque_Nm, &st), kept->flags);
+  ck_assert_uint_eq(core.fwd_flags, kept->flags);
+  ck_assert(st.a_mps2 == kept->a_mps2 && st.F_Lx_N == kept->F_Lx_N && st.F_Ly_N == kept->F_Ly_N);
+  ck_assert(st.margins.slip_N == kept->margins.slip_N &&
+            st.margins.tip_front_Nm == kept->margins.tip_front_Nm);
+}
+
+/* A new setpoint at the kept configuration (theta, phi, contact mode,
+ * direction used) is evaluated on the kept linearisation and range; any of
+ * them changing, or the model, linearises again. */
+START_TEST(linearisation_kept_for_the_configuration) {
+  boot_active(20.0);
+  uint32_t lin = core.linearizations, ev = core.evaluations;
+  expect_as_fresh();
+  torque_cmd(5.0, 2); /* a new torque: kept */
+  tick();
+  ck_assert_uint_eq(core.evaluations, ev + 1u);
+  ck_assert_uint_eq(core.linearizations, lin);
+  FEQ(hw.torque_Nm, 5.0, 1e-5);
+  expect_as_fresh();
+  torque_cmd(500.0, 3); /* clamped on the kept range */
+  tick();
+  ck_assert_uint_eq(core.linearizations, lin);
+  ck_assert_uint_ne(core.out.limiter_bits, 0);
+  expect_as_fresh();
+  /* Acceleration at rest with a positive setpoint moves forward, as the
+   * torque Commands did (direction 1): kept.  A negative one moves
+   * backward: another direction, linearised again. */
+  send_cmd(FW_MODE_ACCEL, 0.2, 1.2, 0.1, 0, 0, 4);
+  tick();
+  ck_assert_uint_eq(core.linearizations, lin);
+  ck_assert_int_eq(core.out.dir, SPARKY_DIR_FORWARD);
+  expect_as_fresh();
+  send_cmd(FW_MODE_ACCEL, -0.2, 1.2, 0.1, 0, 0, 5);
+  tick();
+  ck_assert_uint_eq(core.linearizations, ++lin);
+  ck_assert_int_eq(core.out.dir, SPARKY_DIR_BACKWARD);
+  expect_as_fresh();
+  /* theta, phi or the contact mode changing: linearised again. */
+  send_cmd(FW_MODE_TORQUE, 5.0, 1.2, 0.1, 0, 1, 6); /* direction back to forward */
+  tick();
+  ck_assert_uint_eq(core.linearizations, ++lin);
+  send_cmd(FW_MODE_TORQUE, 5.0, 1.1, 0.1, 0, 1, 7);
+  tick();
+  ck_assert_uint_eq(core.linearizations, ++lin);
+  expect_as_fresh();
+  send_cmd(FW_MODE_TORQUE, 5.0, 1.1, 0.0, 0, 1, 8);
+  tick();
+  ck_assert_uint_eq(core.linearizations, ++lin);
+  expect_as_fresh();
+  send_cmd(FW_MODE_TORQUE, 5.0, 1.1, 0.0, 1, 1, 9);
+  tick();
+  ck_assert_uint_eq(core.linearizations, ++lin);
+  expect_as_fresh();
+  /* A new model: linearised again at the same configuration. */
+  core.params.T_max_Nm = (sparky_real)3.0;
+  fw_core_params_changed(&core);
+  tick();
+  ck_assert_uint_eq(core.linearizations, ++lin);
+  ck_assert(hw.torque_Nm <= (sparky_real)3.0);
+  expect_as_fresh();
+}
+END_TEST
+
+/* The forward solution is computed when Telemetry (or a port) needs it, not
+ * in the tick whose torque changed, and Telemetry carries the fresh one. */
+START_TEST(forward_solution_when_needed) {
+  boot_active(20.0);
+  ticks(9); /* past the tick's Telemetry (every 10th) */
+  torque_cmd(12.0, 2);
+  hw.tx_count = 0;
+  tick(); /* a new torque, no Telemetry due in this tick */
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)), 0);
+  FEQ(hw.torque_Nm, 12.0, 1e-5);
+  ck_assert(core.st_cached == 0u || !(core.st_torque_Nm == core.torque_Nm));
+  unsigned waited = 0;
+  do {
+    hw.tx_count = 0;
+    tick();
+  } while (fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)) == 0u && ++waited < 20u);
+  ck_assert_uint_lt(waited, 10);
+  ck_assert_uint_eq(core.st_cached, 1); /* computed for the Telemetry just sent */
+  ck_assert(core.st_torque_Nm == core.torque_Nm);
+  fw_eval fresh;
+  fw_core_evaluate(&core.model, &core.cmd, &fresh);
+  sparky_state st;
+  uint32_t ff = sparky_linear_evaluate(&fresh.lin, core.torque_Nm, &st);
+  struct sparky_can_telemetry_torque_t tt;
+  struct sparky_can_telemetry_status_t ts;
+  const fw_frame *ft = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+  const fw_frame *fs = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID));
+  ck_assert_ptr_nonnull(ft);
+  ck_assert_ptr_nonnull(fs);
+  ck_assert_int_eq(sparky_can_telemetry_torque_unpack(&tt, ft->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_status_unpack(&ts, fs->data, 8), 0);
+  ck_assert_int_eq(tt.accel_predicted,
+                   sparky_can_telemetry_torque_accel_predicted_encode((float)st.a_mps2));
+  ck_assert_uint_eq(ts.forward_flags, ff & 0x3FFFu);
+  ck_assert(st.a_mps2 != (sparky_real)0.0); /* a real prediction, not a default */
 }
 END_TEST
 
@@ -1279,6 +1511,43 @@ START_TEST(reply_on_command) {
 }
 END_TEST
 
+/* docs/protocol.md: with reply_on_command the Command is answered in its own
+ * tick; when the periodic group goes out in that tick its TelemetryTorque is
+ * the answer, so the tick carries one TelemetryTorque, never two. */
+START_TEST(reply_on_command_with_periodic_telemetry) {
+  tick();
+  param_set(FW_PARAM_REPLY_ON_COMMAND, 1.0f, 1);
+  tick();
+  unsigned groups = 0;
+  for (unsigned i = 1; i <= 30; ++i) {
+    fake_clear_tx(&hw);
+    torque_cmd(1.0, (uint8_t)i);
+    tick();
+    ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 1);
+    const fw_frame *t = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+    struct sparky_can_telemetry_torque_t m;
+    ck_assert_int_eq(sparky_can_telemetry_torque_unpack(&m, t->data, t->dlc), 0);
+    ck_assert_uint_eq(m.cmd_seq_echo, i);
+    groups += fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID));
+  }
+  ck_assert_uint_eq(groups, 3); /* 100 Hz over 30 ticks of 1 ms */
+}
+END_TEST
+
+static const fw_frame *last_of(uint32_t frame_id_node1) {
+  const fw_frame *f = fake_last(&hw, id_of(frame_id_node1));
+  ck_assert_ptr_nonnull(f);
+  return f;
+}
+
+/* The last BusHealth frame sent, unpacked. */
+static struct sparky_can_bus_health_t last_bus_health(void) {
+  struct sparky_can_bus_health_t m;
+  ck_assert_int_eq(
+      sparky_can_bus_health_unpack(&m, last_of(SPARKY_CAN_BUS_HEALTH_FRAME_ID)->data, 8), 0);
+  return m;
+}
+
 START_TEST(tx_failures_counted) {
   tick();
   hw.tx_fail = 1;
@@ -1290,6 +1559,83 @@ START_TEST(tx_failures_counted) {
   struct sparky_can_bus_health_t m;
   sparky_can_bus_health_unpack(&m, b->data, 8);
   ck_assert_uint_eq(m.tx_failures, core.tx_failures);
+}
+END_TEST
+
+/* The 32-bit count saturates (white-box: one below the top), and BusHealth
+ * carries 65535, never a wrapped small number. */
+START_TEST(tx_failures_saturate) {
+  tick();
+  core.tx_failures = 0xFFFFFFFEu;
+  hw.tx_fail = 1;
+  ticks(100);
+  hw.tx_fail = 0;
+  ck_assert_uint_eq(core.tx_failures, 0xFFFFFFFFu);
+  ticks(100);
+  ck_assert_uint_eq(last_bus_health().tx_failures, 65535);
+}
+END_TEST
+
+/* The DBC's GenMsgCycleTime of each periodic message (generated into
+ * sparky_can.h) is what the node does at its default rates: over 2 s of
+ * 1 ms ticks, 2000 / period frames of each, in idle and in torque mode
+ * (a Command every 50 ms, inside the watchdog; reply_on_command is off by
+ * default, so no TelemetryTorque answers them). */
+START_TEST(dbc_cycle_times_are_the_default_rates) {
+  static const struct {
+    uint32_t id;
+    unsigned period_ms;
+  } periodic[] = {
+      {SPARKY_CAN_HEARTBEAT_FRAME_ID, SPARKY_CAN_HEARTBEAT_CYCLE_TIME_MS},
+      {SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, SPARKY_CAN_TELEMETRY_TORQUE_CYCLE_TIME_MS},
+      {SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, SPARKY_CAN_TELEMETRY_FORCES_CYCLE_TIME_MS},
+      {SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, SPARKY_CAN_TELEMETRY_MARGINS_A_CYCLE_TIME_MS},
+      {SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, SPARKY_CAN_TELEMETRY_MARGINS_B_CYCLE_TIME_MS},
+      {SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, SPARKY_CAN_TELEMETRY_RANGE_CYCLE_TIME_MS},
+      {SPARKY_CAN_BUS_HEALTH_FRAME_ID, SPARKY_CAN_BUS_HEALTH_CYCLE_TIME_MS},
+      {SPARKY_CAN_REJECTS_FRAME_ID, SPARKY_CAN_REJECTS_CYCLE_TIME_MS},
+      {SPARKY_CAN_TIMING_FRAME_ID, SPARKY_CAN_TIMING_CYCLE_TIME_MS},
+      {SPARKY_CAN_TICK_STATS_FRAME_ID, SPARKY_CAN_TICK_STATS_CYCLE_TIME_MS},
+      {SPARKY_CAN_COUNTERS_FRAME_ID, SPARKY_CAN_COUNTERS_CYCLE_TIME_MS},
+      {SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, SPARKY_CAN_TELEMETRY_STATUS_CYCLE_TIME_MS},
+      {SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_A_CYCLE_TIME_MS},
+      {SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_B_CYCLE_TIME_MS},
+  };
+  tick();
+  fake_clear_tx(&hw);
+  for (int active = 0; active < 2; ++active) {
+    for (unsigned ms = 0; ms < 2000; ++ms) {
+      if (active && ms % 50u == 25u) {
+        torque_cmd(2.0, (uint8_t)(ms / 50u + 1u));
+      }
+      tick();
+    }
+    if (active) {
+      ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+    }
+    for (size_t k = 0; k < sizeof periodic / sizeof periodic[0]; ++k) {
+      unsigned n = fake_count(&hw, id_of(periodic[k].id));
+      unsigned want = 2000u / periodic[k].period_ms;
+      ck_assert_msg(n + 1u >= want && n <= want + 1u,
+                    "%s: id 0x%03x: %u frames in 2 s, the DBC's %u ms says %u",
+                    active ? "torque mode" : "idle", (unsigned)periodic[k].id, n,
+                    periodic[k].period_ms, want);
+    }
+    fake_clear_tx(&hw);
+  }
+}
+END_TEST
+
+/* RxOverrun is the core's overrun rejections plus the port's drops, each
+ * possibly near 2^32 (both saturate there): their sum must not wrap. */
+START_TEST(rx_overrun_sum_saturates) {
+  tick();
+  hw.bus.rx_lost = 7u;
+  ticks(100);
+  ck_assert_uint_eq(last_bus_health().rx_overrun, 7u + core.rejects[FW_REJ_OVERRUN]);
+  core.rejects[FW_REJ_OVERRUN] = 0xFFFFFFFFu; /* white-box: saturated; + 7 wraps to 6 */
+  ticks(100);
+  ck_assert_uint_eq(last_bus_health().rx_overrun, 65535);
 }
 END_TEST
 
@@ -1358,12 +1704,6 @@ END_TEST
 /* A Command the library rejects (theta 0.002 rad, phi -pi/2: model invalid
  * for it, as in reject_range_by_library). */
 static void invalid_model_cmd(uint8_t seq) { raw_cmd(1 | (0 << 2) | (2 << 4), seq, 100, 20, -15708); }
-
-static const fw_frame *last_of(uint32_t frame_id_node1) {
-  const fw_frame *f = fake_last(&hw, id_of(frame_id_node1));
-  ck_assert_ptr_nonnull(f);
-  return f;
-}
 
 static struct sparky_can_counters_t last_counters(void) {
   struct sparky_can_counters_t m;
@@ -1724,6 +2064,51 @@ START_TEST(estop_of_any_length_obeyed) {
 }
 END_TEST
 
+/* Heartbeat.Uptime (0.1 s in 16 bits) wraps modulo 6553.6 s like the other
+ * counters, where the node saturates the physical values it sends; the whole
+ * uptime is in Timing.UptimeMs. */
+START_TEST(heartbeat_uptime_wraps) {
+  tick();
+  for (uint64_t k = 1; k <= 4; ++k) {
+    hw.now_us = k * 2000000000u; /* 2000 s per tick: below the 2147 s a tick counts */
+    fw_core_tick(&core);
+  }
+  ck_assert_uint_eq(core.uptime_ms, 8000000u);
+  struct sparky_can_heartbeat_t h = last_hb();
+  ck_assert_uint_eq(h.uptime, 80000u % 65536u);
+  const fw_frame *f = fake_last(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID));
+  ck_assert_ptr_nonnull(f);
+  struct sparky_can_timing_t tm;
+  ck_assert_int_eq(sparky_can_timing_unpack(&tm, f->data, f->dlc), 0);
+  ck_assert_uint_eq(tm.uptime_ms, 8000000u);
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
+/* The per-tick receive bound of docs/safety.md: at most FW_RX_HANDLE_MAX +
+ * FW_RX_DRAIN_MAX = 80 receive() calls, and one more only when the queue
+ * runs dry before that.  200 queued frames: 80, 80 and 16 + 24 frames (152
+ * overruns), as tests/vcan fw-bad-frames expects on a real bus. */
+START_TEST(receive_calls_bounded_per_tick) {
+  tick();
+  for (unsigned i = 0; i < 200; ++i) {
+    param_get(FW_PARAM_T_MAX, (uint8_t)i);
+  }
+  const unsigned want_calls[3] = {80, 80, 41};
+  const unsigned want_left[3] = {120, 40, 0};
+  for (unsigned t = 0; t < 3; ++t) {
+    hw.rx_calls = 0;
+    tick();
+    ck_assert_uint_eq(hw.rx_calls, want_calls[t]);
+    ck_assert_uint_eq(hw.rx_count, want_left[t]);
+  }
+  ck_assert_uint_eq(core.rejects[FW_REJ_OVERRUN], 152);
+  hw.rx_calls = 0;
+  tick();
+  ck_assert_uint_eq(hw.rx_calls, 1);
+}
+END_TEST
+
 Suite *core_suite(void);
 Suite *core_suite(void) {
   Suite *s = suite_create(SPARKY_REAL_IS_FLOAT ? "firmware-core-f32" : "firmware-core");
@@ -1740,6 +2125,8 @@ Suite *core_suite(void) {
   tcase_add_test(st, bus_off_fault);
   tcase_add_test(st, torque_mode_in_fault_rejected);
   tcase_add_test(st, clear_faults_when_none);
+  tcase_add_test(st, clear_faults_restarts_session_only_in_fault_or_estop);
+  tcase_add_test(st, queries_answered_in_every_state);
   tcase_add_test(st, active_invalid_evaluation_faults);
   tcase_add_test(st, node_id_in_frame_ids);
   tcase_add_test(st, init_rejects_null);
@@ -1768,6 +2155,7 @@ Suite *core_suite(void) {
   tcase_add_test(bad, reject_seq);
   tcase_add_test(bad, seq_restarts_after_silence);
   tcase_add_test(bad, overrun_counted_estop_obeyed);
+  tcase_add_test(bad, receive_calls_bounded_per_tick);
   tcase_add_test(bad, torque_always_finite_and_bounded);
   tcase_add_test(bad, valid_then_invalid_every_tick);
   tcase_add_test(bad, superseded_counted_and_reported);
@@ -1783,6 +2171,7 @@ Suite *core_suite(void) {
   TCase *pa = tcase_create("params");
   tcase_add_checked_fixture(pa, setup, NULL);
   tcase_add_test(pa, param_get_every_id);
+  tcase_add_test(pa, param_refusals_counted_by_class);
   tcase_add_test(pa, param_set_valid_and_used);
   tcase_add_test(pa, param_set_validated_by_library);
   tcase_add_test(pa, param_controller_limits);
@@ -1796,6 +2185,8 @@ Suite *core_suite(void) {
   tcase_add_test(cl, clamped_torque_exactly_feasible);
   tcase_add_test(pa, model_follows_params);
   tcase_add_test(pa, evaluation_reused_until_a_change);
+  tcase_add_test(pa, linearisation_kept_for_the_configuration);
+  tcase_add_test(pa, forward_solution_when_needed);
   suite_add_tcase(s, cl);
   TCase *pe = tcase_create("periodic");
   tcase_add_checked_fixture(pe, setup, NULL);
@@ -1803,7 +2194,12 @@ Suite *core_suite(void) {
   tcase_add_test(pe, periodic_rates);
   tcase_add_test(pe, periodic_rates_with_late_ticks);
   tcase_add_test(pe, reply_on_command);
+  tcase_add_test(pe, reply_on_command_with_periodic_telemetry);
   tcase_add_test(pe, tx_failures_counted);
+  tcase_add_test(pe, tx_failures_saturate);
+  tcase_add_test(pe, rx_overrun_sum_saturates);
+  tcase_add_test(pe, dbc_cycle_times_are_the_default_rates);
+  tcase_add_test(pe, heartbeat_uptime_wraps);
   suite_add_tcase(s, pe);
   return s;
 }

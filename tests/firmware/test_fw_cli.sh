@@ -22,9 +22,22 @@ expect 2 "--node: '0' is not a number in \[1, 63\]" "node 0" -- --iface vcan0 --
 expect 2 "--node: '1.5' is not a whole number" "fractional node" -- --iface vcan0 --node 1.5
 expect 2 "--rate: '20000' is not a number" "rate too high" -- --iface vcan0 --node 1 --rate 20000
 expect 2 "rates must not exceed --rate" "telemetry faster than the tick" -- --iface vcan0 --node 1 --rate 100 --telemetry-hz 200
+expect 2 "--telemetry-hz: '0.05' is neither 0 \(off\) nor in \[0.1, 10000\]" "telemetry between off and 0.1 Hz" -- --iface vcan0 --node 1 --telemetry-hz 0.05
 expect 2 "neither zero nor ramp" "bad timeout action" -- --iface vcan0 --node 1 --timeout-action coast
 expect 2 "unknown option '--frob'" "unknown option" -- --iface vcan0 --node 1 --frob x
 expect 2 "--watchdog-s: 'abc' is not a number" "watchdog not a number" -- --iface vcan0 --node 1 --watchdog-s abc
+expect 2 "--iface: 'waytoolonganame0' is not a network interface name" "an interface name over 15 characters" -- --iface waytoolonganame0 --node 1
+expect 2 "--iface: '' is not a network interface name" "an empty interface name" -- --iface "" --node 1
+expect 2 "--iface: 'can/0' is not a network interface name" "a '/' in the interface name" -- --iface can/0 --node 1
+expect 2 "option '--rate' given twice" "an option given twice" -- --iface vcan0 --node 1 --rate 1000 --rate 500
+expect 2 "option '--reply-on-command' given twice" "a flag given twice" -- --iface vcan0 --node 1 --reply-on-command --reply-on-command
+# An error is one line and a hint, not the whole usage text.
+out=$(timeout 10 "$FW" --iface vcan0 --node 0 2>&1)
+if [ "$(echo "$out" | wc -l)" -eq 2 ] && echo "$out" | tail -n 1 | grep -q "try 'sparky-fw --help'"; then
+  ok "a usage error: the message and a hint (2 lines)"
+else
+  ko "a usage error should be the message and a hint: $(echo "$out" | head -c 300)"
+fi
 # Where the kernel has no CAN: a clear error and status 1 at once.  Where it
 # has CAN but not this interface: a clear message, retries, and a clean stop
 # at --duration (status 0).

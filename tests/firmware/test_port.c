@@ -2,10 +2,12 @@
  * machine's kernel has no CAN): frames both ways through the fw_hw table,
  * link loss, back-off, recovery, the bus_off fault and its clearing, and
  * the clear error when SocketCAN is missing. */
+#include <arpa/inet.h>
 #include <check.h>
 #include <errno.h>
 #include <linux/can.h>
 #include <linux/can/error.h>
+#include <netinet/in.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/socket.h>
@@ -264,6 +266,133 @@ START_TEST(socketcan_error_is_clear) {
 }
 END_TEST
 
+/* The receive-queue drop count across a reopen.  A UDP socket on the
+ * loopback stands in for the CAN socket: the kernel counts its queue drops
+ * for SO_RXQ_OVFL as it does for CAN_RAW (per socket, from 0), and a
+ * 16-byte datagram is a can_frame record. */
+typedef struct udp_net {
+  int tx; /* the test's sender, connected to the open socket's port */
+  int opens;
+  int check_err;
+} udp_net;
+
+static int udp_open(void *arg, const char *iface, uint8_t node, int *ifindex) {
+  (void)iface;
+  (void)node;
+  udp_net *u = arg;
+  int fd = socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
+  if (fd < 0) {
+    return -errno;
+  }
+  int one = 1;
+  int small = 1; /* the kernel's minimum: a few datagrams fit, the rest drop */
+  struct sockaddr_in a;
+  memset(&a, 0, sizeof a);
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t al = sizeof a;
+  if (setsockopt(fd, SOL_SOCKET, SO_RXQ_OVFL, &one, sizeof one) != 0 ||
+      setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &small, sizeof small) != 0 ||
+      bind(fd, (struct sockaddr *)&a, sizeof a) != 0 ||
+      getsockname(fd, (struct sockaddr *)&a, &al) != 0 ||
+      connect(u->tx, (struct sockaddr *)&a, sizeof a) != 0) {
+    int e = errno;
+    (void)close(fd);
+    return -e;
+  }
+  u->opens++;
+  *ifindex = 9;
+  return fd;
+}
+
+static int udp_check(void *arg, int fd, const char *iface, int ifindex) {
+  (void)fd;
+  (void)iface;
+  (void)ifindex;
+  udp_net *u = arg;
+  return u->check_err ? -u->check_err : 0;
+}
+
+/* Send n frames at once (most overflow the queue), take every frame the
+ * link delivers, then one more frame and it: the kernel stamps a frame with
+ * the drop count when it queues it, so the count of this flood arrives with
+ * that last frame (n + 1 sent).  Returns how many the link delivered. */
+static unsigned flood_and_drain(udp_net *u, fw_hw *hw, unsigned n) {
+  struct can_frame cf;
+  memset(&cf, 0, sizeof cf);
+  cf.can_id = 0x23;
+  cf.can_dlc = 8;
+  for (unsigned i = 0; i < n; ++i) {
+    ck_assert_int_eq((int)send(u->tx, &cf, sizeof cf, 0), (int)sizeof cf);
+  }
+  unsigned got = 0;
+  fw_frame f;
+  while (hw->receive(hw->ctx, &f) == 1) {
+    got++;
+  }
+  ck_assert_int_eq((int)send(u->tx, &cf, sizeof cf, 0), (int)sizeof cf);
+  while (hw->receive(hw->ctx, &f) == 1) {
+    got++;
+  }
+  return got;
+}
+
+/* A link on a loopback UDP socket, open; its fw_hw table. */
+static fw_hw udp_link_up(udp_net *u, lx_link *l) {
+  u->tx = socket(AF_INET, SOCK_DGRAM, 0);
+  ck_assert_int_ge(u->tx, 0);
+  u->opens = 0;
+  u->check_err = 0;
+  lx_ops ops = {udp_open, udp_check, u};
+  lx_link_init(l, "udp0", 1, &ops);
+  lx_link_service(l, 0);
+  ck_assert_int_eq(u->opens, 1);
+  return lx_link_hw(l);
+}
+
+START_TEST(rx_lost_summed_over_reopens) {
+  udp_net u;
+  lx_link l;
+  fw_hw hw = udp_link_up(&u, &l);
+  unsigned got = flood_and_drain(&u, &hw, 2000);
+  uint32_t lost1 = l.bus.rx_lost;
+  ck_assert_uint_gt(lost1, 1000);
+  ck_assert_uint_eq(got + lost1, 2001); /* every frame delivered or counted */
+
+  u.check_err = ENODEV; /* the next check finds it gone: down, then reopened */
+  lx_link_service(&l, LX_CHECK_US);
+  ck_assert_int_lt(l.fd, 0);
+  ck_assert_uint_eq(l.bus.rx_lost, lost1);
+  u.check_err = 0;
+  lx_link_service(&l, LX_CHECK_US + LX_BACKOFF_MIN_US);
+  ck_assert_int_eq(u.opens, 2);
+  ck_assert_int_ge(l.fd, 0);
+  got += flood_and_drain(&u, &hw, 300); /* fewer drops than the first socket's */
+  ck_assert_uint_gt(l.bus.rx_lost, lost1);
+  ck_assert_uint_eq(got + l.bus.rx_lost, 2302);
+
+  uint32_t lost2 = l.bus.rx_lost;
+  lx_link_close(&l);
+  ck_assert_uint_eq(l.bus.rx_lost, lost2); /* kept while down */
+  (void)close(u.tx);
+}
+END_TEST
+
+/* The sum saturates at 2^32 - 1 instead of wrapping (white-box: the closed
+ * sockets' total set near the top). */
+START_TEST(rx_lost_saturates) {
+  udp_net u;
+  lx_link l;
+  fw_hw hw = udp_link_up(&u, &l);
+  l.rx_lost_closed = 0xFFFFFFFFu - 10u;
+  (void)flood_and_drain(&u, &hw, 2000);
+  ck_assert_uint_eq(l.bus.rx_lost, 0xFFFFFFFFu);
+  lx_link_close(&l);
+  ck_assert_uint_eq(l.bus.rx_lost, 0xFFFFFFFFu);
+  (void)close(u.tx);
+}
+END_TEST
+
 Suite *port_suite(void);
 Suite *port_suite(void) {
   Suite *s = suite_create("firmware-port-linux");
@@ -275,5 +404,9 @@ Suite *port_suite(void) {
   tcase_add_test(tc, send_while_down_fails_counted);
   tcase_add_test(tc, socketcan_error_is_clear);
   suite_add_tcase(s, tc);
+  TCase *drops = tcase_create("receive drops");
+  tcase_add_test(drops, rx_lost_summed_over_reopens);
+  tcase_add_test(drops, rx_lost_saturates);
+  suite_add_tcase(s, drops);
   return s;
 }

@@ -44,6 +44,14 @@ static volatile sparky_real sink_r;
 
 /* ---- the measured wrappers ---- */
 NOINLINE static void fcw_sincos(sparky_real x, sparky_real *s, sparky_real *c) { sparky_sincos(x, s, c); }
+/* sparky_sin and sparky_cos are HOT in their own right (they are not
+ * sparky_sincos as far as the header is concerned).  The wrapper of sin is
+ * fcw_sine, not fcw_sin: with --dump-after=fcw_sin beside
+ * --dump-after=fcw_sincos, callgrind stopped dumping after fcw_sincos (run.sh
+ * then fails it as uncounted), one name being a prefix of the other.  run.sh
+ * reports fcw_sine as sparky_sin. */
+NOINLINE static sparky_real fcw_sine(sparky_real x) { return sparky_sin(x); }
+NOINLINE static sparky_real fcw_cos(sparky_real x) { return sparky_cos(x); }
 NOINLINE static uint32_t fcw_params_check(const sparky_params *p) { return sparky_params_check(p); }
 NOINLINE static uint32_t fcw_linearize(const sparky_params *p, const sparky_input *in, int d, int m,
                                        sparky_linear *lin) {
@@ -233,6 +241,8 @@ int main(void) {
     sparky_strategy_comparison cmp;
     fcw_sincos(c->x, &s, &co);
     sink_r = s + co;
+    sink_r = fcw_sine(c->x);
+    sink_r = fcw_cos(c->x);
     sink_u = fcw_params_check(&c->p);
     sink_u = fcw_linearize(&c->p, &c->in, c->dir, c->mode, &lin);
     sink_u = fcw_forward(&c->p, &c->in, c->dir, c->mode, &st);
@@ -274,5 +284,6 @@ int main(void) {
   for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
     printf("calls fcw_%s %ld\n", names[k], calls);
   }
+  printf("calls fcw_sine %ld\ncalls fcw_cos %ld\n", calls, calls);
   return 0;
 }

@@ -2,8 +2,9 @@
 # under valgrind's callgrind, double and float builds (see run.sh, driver.c).
 #
 #   make fixed-cost     prints "FUNCTION: instructions per call: min N max N"
-#                       per function, last line the widest spread; fails if
-#                       any function's count varies between inputs
+#                       per function, then the widest spread, last the
+#                       runner's summary; fails if any function's count
+#                       varies between inputs
 #
 # The driver links the library archives themselves.  Under SANITIZE=1 those
 # are instrumented (ASan cannot run under valgrind, and its checks would

@@ -5,7 +5,8 @@
 #   tests/fixedcost/run.sh OUTDIR DRIVER_DOUBLE DRIVER_FLOAT
 #
 # Each driver calls every function once per input through a wrapper fcw_<f>
-# (driver.c).  Callgrind collects only inside the wrappers
+# (driver.c; fcw_sine for sparky_sin: no wrapper's name may begin with
+# another's, or callgrind's --dump-after options interfere).  Callgrind collects only inside the wrappers
 # (--toggle-collect='fcw_*', --collect-atstart=no) and dumps one profile
 # part after every wrapper call (--dump-after=fcw_<f>, --combine-dumps=yes),
 # so each part's "summary:" is the exact instruction count of one call
@@ -13,15 +14,15 @@
 #
 # Prints "FUNCTION: instructions per call: min N max N" per function and
 # precision (FUNCTION is the library's symbol: sparky_* double,
-# sparky_f32_* float), then "N passed, N failed" (functions with min == max),
-# then, last, "instructions per call: min N max N" for the function with the
-# widest spread (min == max there means every function is fixed-cost).
+# sparky_f32_* float), then "instructions per call: min N max N" for the
+# function with the widest spread (min == max there means every function is
+# fixed-cost), then, last, "N passed, N failed" (functions with min == max).
 # Exits non-zero if any function's count varies or a call went uncounted.
 set -euo pipefail
 
 out=$1
 shift
-funcs=(sincos params_check linearize forward inverse residuals torque_range envelope push_pull
+funcs=(sincos sine cos params_check linearize forward inverse residuals torque_range envelope push_pull
        corner_tip_lift model_init model_forward model_linearize linear_evaluate linear_torque_range
        linear_inverse linear_envelope control_loop)
 mkdir -p "$out"
@@ -69,6 +70,7 @@ for driver in "$@"; do
     END {
       for (i = 1; i <= n; ++i) {
         f = order[i]; name = f; sub(/^fcw_/, prefix, name);
+        sub(/_sine$/, "_sin", name); # fcw_sine: see driver.c
         printf "%s %d %d %d %d\n", name, made[f], cnt[f] + 0, mn[f] + 0, mx[f] + 0;
       }
       printf "outside-wrappers %d 0 %d %d\n", outside + 0, outside + 0, outside + 0;
@@ -120,7 +122,7 @@ while read -r name made counted min max; do
 done < "$results"
 calls=$(awk '$1 != "outside-wrappers" { print $2; exit }' "$results")
 echo "($calls varied inputs per function and precision: valid, singular, NaN/inf, invalid parameters, bad enums, ill-posed, extreme)"
-echo "$pass passed, $fail failed"
 echo "overall, the widest spread of any function ($worst_name):"
 echo "instructions per call: min $worst_min max $worst_max"
+echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

@@ -251,7 +251,9 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   FUZZ_REQUIRE(T == c->torque_Nm, "set_torque %g, core says %g", (double)T, (double)c->torque_Nm);
   FUZZ_REQUIRE(c->state >= FW_STATE_BOOT && c->state <= FW_STATE_ESTOP, "state %d", (int)c->state);
   FUZZ_REQUIRE(c->state != FW_STATE_BOOT, "still BOOT after a tick");
-  FUZZ_REQUIRE(k->rx_calls <= FW_RX_HANDLE_MAX + FW_RX_DRAIN_MAX + 1u, "receive() called %u times",
+  /* fw_core.h's bound: the handling loop stops at its 16th frame and the
+   * drain at its 64th without asking again; an empty answer ends either. */
+  FUZZ_REQUIRE(k->rx_calls <= FW_RX_HANDLE_MAX + FW_RX_DRAIN_MAX, "receive() called %u times",
                k->rx_calls);
   FUZZ_REQUIRE(k->tx_calls <= FW_TX_MAX_PER_TICK, "send() called %u times", k->tx_calls);
   FUZZ_REQUIRE(c->ticks == before->ticks + 1u, "ticks %llu after %llu",
@@ -305,16 +307,29 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
                  (unsigned)c->ramping, (double)T);
   }
 
-  /* The evaluation and forward solution control() reused are what it would
-   * have computed afresh (they are cached across ticks). */
+  /* The evaluation control() reused is what it would have computed afresh
+   * (it is cached across ticks, and its linearisation across setpoints at one
+   * configuration); the kept forward solution is the fresh one at the torque
+   * it was computed for, and what Telemetry or a port reads (fw_core_forward,
+   * on a copy: the core's own laziness stays under test) is the fresh one at
+   * the applied torque. */
   {
     fw_eval fresh;
     fw_core_evaluate(&c->model, &c->cmd, &fresh);
     FUZZ_REQUIRE(same_eval(&fresh, &c->out), "cached evaluation differs from a fresh one of the setpoint");
     sparky_state st;
+    if (c->st_cached) {
+      uint32_t fk = sparky_linear_evaluate(&fresh.lin, c->st_torque_Nm, &st);
+      FUZZ_REQUIRE(fk == c->fwd_flags && same_state(&st, &c->st),
+                   "kept forward solution differs from a fresh one at its torque %g",
+                   (double)c->st_torque_Nm);
+    }
     uint32_t ff = sparky_linear_evaluate(&fresh.lin, c->torque_Nm, &st);
-    FUZZ_REQUIRE(ff == c->fwd_flags && same_state(&st, &c->st),
-                 "cached forward solution differs from a fresh one at torque %g", (double)c->torque_Nm);
+    static fw_core copy;
+    copy = *c;
+    const sparky_state *got = fw_core_forward(&copy);
+    FUZZ_REQUIRE(ff == got->flags && same_state(&st, got),
+                 "forward solution differs from a fresh one at torque %g", (double)c->torque_Nm);
   }
 
   /* Estop obeyed in the tick it was received. */

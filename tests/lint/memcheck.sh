@@ -10,9 +10,10 @@
 #                    other): the same commands run directly, and ASan/UBSan
 #                    (built in) do the memory checking.
 #
-# Every command is printed with its result; what does not exist yet (a binary
-# not built) is listed as NOT RUN and counted as a failure only if nothing at
-# all could run.  Prints "N passed, N failed" last.
+# Every command is printed with its result; a command whose binary does not
+# exist is listed as NOT RUN and counted as failed (make builds every binary
+# named here first, so a missing one means a check was silently lost).
+# Prints "N passed, N failed" last.
 set -u
 bin=$1 fuzz=$2 out=$3 mode=$4
 mkdir -p "$out"
@@ -103,7 +104,8 @@ if ! ls "$fuzz"/regress_* >/dev/null 2>&1; then
   notrun=$((notrun + 1))
 fi
 
-echo "memcheck ($mode): $pass passed, $fail failed, $notrun not run (binary missing)"
+echo "memcheck ($mode): $pass passed, $fail failed, $notrun not run (binary missing; counted as failed)"
+fail=$((fail + notrun))
 if [ $((pass + fail)) -eq 0 ]; then
   echo "memcheck: nothing could run"
   fail=1

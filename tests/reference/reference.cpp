@@ -4,8 +4,10 @@
 // Coulomb law (or, at rest, a = 0) are assembled as a dense 9x9 linear system
 // in x = (a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy), written here from
 // the source's equations (not from lib/'s code), solved with Eigen's
-// FullPivLU, and compared with sparky_forward (double build).  Eq. 9 then
-// gives the centre of pressure x_p from the moment balance about G.
+// FullPivLU, and compared with sparky_forward and with the fast path's
+// sparky_model_forward (double build; a separate solve, on a model checked
+// once).  Eq. 9 then gives the centre of pressure x_p from the moment
+// balance about G.
 //
 // The coefficient of a after eliminating the other unknowns is the Schur
 // complement det(A) / det(A without Eq. 7's row and a's column); the library
@@ -13,7 +15,9 @@
 // below SPARKY_WELLPOSED_MIN, and SPARKY_FLAG_GEOMETRY when sin(theta) is
 // below SPARKY_SIN_THETA_MIN.  Those cases are counted, never dropped.
 //
-// Prints the counts and "N passed, N failed"; exits non-zero on any failure.
+// Prints the counts and "N passed, N failed" (a case within rounding of a
+// threshold, where nothing is compared, is neither); exits non-zero on any
+// failure.
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -143,10 +147,14 @@ double length_scale(const sparky_params &p) {
   return std::max({p.r1_m, p.r2_m, p.l2_m, p.e_x_m, p.e_y_m});
 }
 
+struct Worst {
+  double unknowns = 0.0, x_p = 0.0;
+};
+
 struct Counts {
   long compared = 0, ill_posed = 0, geometry = 0, at_threshold = 0, mismatched_flag = 0;
   long passed = 0, failed = 0;
-  double worst = 0.0, worst_xp = 0.0;
+  Worst forward, model; // sparky_forward, sparky_model_forward
 };
 
 const char *kNames[9] = {"a", "N_x", "N_y", "F_Wx", "F_Wy", "F_Lx", "F_Ly", "F_Ox", "F_Oy"};
@@ -159,7 +167,49 @@ void fail(Counts &n, const Case &c, int s, int mode, const char *what) {
   }
 }
 
-void check_one(const Case &c, int s, Counts &n) {
+// The nine unknowns of one solution (mode 0) and each mode's x_p against
+// Eigen's x; false after reporting the first difference beyond kTolRel.
+bool compare_solution(const Case &c, int s, const sparky_state st[SPARKY_MODE_COUNT], const Vec9 &x,
+                      const char *who, Worst &w, Counts &n) {
+  const double Mt = c.p.M_kg + 2.0 * c.p.m1_kg + c.p.m2_kg;
+  const double Fs = force_scale(c, x);
+  const double lib[9] = {st[0].a_mps2, st[0].N_x_N,  st[0].N_y_N,  st[0].F_Wx_N, st[0].F_Wy_N,
+                         st[0].F_Lx_N, st[0].F_Ly_N, st[0].F_Ox_N, st[0].F_Oy_N};
+  for (int k = 0; k < 9; ++k) {
+    // a is compared as the force Mt a, the rest directly
+    const double err = std::fabs(lib[k] - x(k)) * (k == A ? Mt : 1.0) / Fs;
+    w.unknowns = std::max(w.unknowns, err);
+    if (!(err <= kTolRel)) {
+      char what[128];
+      std::snprintf(what, sizeof what,
+                    "%s %s: library %.17g, Eigen %.17g (%.3g of the force scale)", who, kNames[k],
+                    lib[k], x(k), err);
+      fail(n, c, s, 0, what);
+      return false;
+    }
+  }
+  // Eq. 9 about G: 0 = -h F_Lx - (e_x/2) F_Ly + x_p F_Oy + (e_y/2) F_Ox, for each mode's h.
+  const double Ls = length_scale(c.p);
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    const double h = m == SPARKY_MODE_PUSH ? c.p.l_L_m : 0.5 * c.p.e_y_m;
+    const double mL = h * x(FLX) + 0.5 * c.p.e_x_m * x(FLY) - 0.5 * c.p.e_y_m * x(FOX);
+    if (std::fabs(x(FOY)) < 1e-6 * Fs)
+      continue; // x_p undefined without floor load
+    const double xp = mL / x(FOY);
+    const double err =
+        std::fabs(st[m].x_p_m - xp) * std::fabs(x(FOY)) / (Fs * (Ls + std::fabs(xp)));
+    w.x_p = std::max(w.x_p, err);
+    if (!(err <= kTolRel)) {
+      char what[128];
+      std::snprintf(what, sizeof what, "%s x_p: library %.17g, Eigen %.17g", who, st[m].x_p_m, xp);
+      fail(n, c, s, m, what);
+      return false;
+    }
+  }
+  return true;
+}
+
+void check_one(const Case &c, const sparky_model &model, int s, Counts &n) {
   const sparky_direction dir = static_cast<sparky_direction>(s);
   Mat9 Am;
   Vec9 b;
@@ -177,6 +227,16 @@ void check_one(const Case &c, int s, Counts &n) {
       return;
     }
   }
+  // The fast path: its own solve, on the model; the same invalid flags.
+  sparky_state sm[SPARKY_MODE_COUNT];
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    const std::uint32_t fm =
+        sparky_model_forward(&model, &c.in, dir, static_cast<sparky_mode>(m), &sm[m]);
+    if ((fm & SPARKY_FLAGS_INVALID) != (f[m] & SPARKY_FLAGS_INVALID)) {
+      fail(n, c, s, m, "sparky_model_forward's invalid flags differ from sparky_forward's");
+      return;
+    }
+  }
   const std::uint32_t flags = f[0];
   if (flags & (SPARKY_FLAG_INPUT | SPARKY_FLAG_PARAMS | SPARKY_FLAG_NUMERIC)) {
     fail(n, c, s, 0, "valid case flagged input/params/numeric");
@@ -187,8 +247,7 @@ void check_one(const Case &c, int s, Counts &n) {
   const bool geom_flag = (flags & SPARKY_FLAG_GEOMETRY) != 0u;
   const double gmargin = sin_theta - SPARKY_SIN_THETA_MIN;
   if (std::fabs(gmargin) <= kBand) {
-    n.at_threshold++;
-    n.passed++;
+    n.at_threshold++; // either flag is right, and nothing else is compared: not a pass
     return;
   }
   if (geom_flag != (gmargin < 0.0)) {
@@ -211,8 +270,7 @@ void check_one(const Case &c, int s, Counts &n) {
     const bool ill_flag = (flags & SPARKY_FLAG_ILL_POSED) != 0u;
     const double wmargin = c_norm - SPARKY_WELLPOSED_MIN;
     if (std::fabs(wmargin) <= kBand * (1.0 + std::fabs(c_norm))) {
-      n.at_threshold++;
-      n.passed++;
+      n.at_threshold++; // as above: skipped, not passed
       return;
     }
     if (ill_flag != (wmargin < 0.0)) {
@@ -220,7 +278,8 @@ void check_one(const Case &c, int s, Counts &n) {
       fail(n, c, s, 0, "ill-posed flag disagrees with the matrix's coefficient of a");
       return;
     }
-    if (std::fabs(st[0].margins.wellposed - wmargin) > 1e-9 * (1.0 + std::fabs(c_norm))) {
+    if (std::fabs(st[0].margins.wellposed - wmargin) > 1e-9 * (1.0 + std::fabs(c_norm)) ||
+        std::fabs(sm[0].margins.wellposed - wmargin) > 1e-9 * (1.0 + std::fabs(c_norm))) {
       fail(n, c, s, 0, "well-posedness margin differs from the matrix's coefficient of a");
       return;
     }
@@ -234,43 +293,13 @@ void check_one(const Case &c, int s, Counts &n) {
     return;
   }
 
-  // Compare every unknown.
+  // Compare every unknown, from both solvers.
   const Vec9 x = lu.solve(b);
-  const double Fs = force_scale(c, x);
-  const double lib[9] = {st[0].a_mps2, st[0].N_x_N,  st[0].N_y_N,  st[0].F_Wx_N, st[0].F_Wy_N,
-                         st[0].F_Lx_N, st[0].F_Ly_N, st[0].F_Ox_N, st[0].F_Oy_N};
   n.compared++;
-  bool ok = true;
-  for (int k = 0; k < 9; ++k) {
-    // a is compared as the force Mt a, the rest directly
-    const double err = std::fabs(lib[k] - x(k)) * (k == A ? Mt : 1.0) / Fs;
-    n.worst = std::max(n.worst, err);
-    if (!(err <= kTolRel)) {
-      char what[96];
-      std::snprintf(what, sizeof what, "%s: library %.17g, Eigen %.17g (%.3g of the force scale)",
-                    kNames[k], lib[k], x(k), err);
-      fail(n, c, s, 0, what);
-      ok = false;
-      break;
-    }
+  if (compare_solution(c, s, st, x, "sparky_forward", n.forward, n) &&
+      compare_solution(c, s, sm, x, "sparky_model_forward", n.model, n)) {
+    n.passed++;
   }
-  // Eq. 9 about G: 0 = -h F_Lx - (e_x/2) F_Ly + x_p F_Oy + (e_y/2) F_Ox, for each mode's h.
-  const double Ls = length_scale(c.p);
-  for (int m = 0; ok && m < SPARKY_MODE_COUNT; ++m) {
-    const double h = m == SPARKY_MODE_PUSH ? c.p.l_L_m : 0.5 * c.p.e_y_m;
-    const double mL = h * x(FLX) + 0.5 * c.p.e_x_m * x(FLY) - 0.5 * c.p.e_y_m * x(FOX);
-    if (std::fabs(x(FOY)) < 1e-6 * Fs) continue;  // x_p undefined without floor load
-    const double xp = mL / x(FOY);
-    const double err = std::fabs(st[m].x_p_m - xp) * std::fabs(x(FOY)) / (Fs * (Ls + std::fabs(xp)));
-    n.worst_xp = std::max(n.worst_xp, err);
-    if (!(err <= kTolRel)) {
-      char what[96];
-      std::snprintf(what, sizeof what, "x_p: library %.17g, Eigen %.17g", st[m].x_p_m, xp);
-      fail(n, c, s, m, what);
-      ok = false;
-    }
-  }
-  if (ok) n.passed++;
 }
 
 }  // namespace
@@ -287,18 +316,28 @@ int main() {
       continue;
     }
     e6[c.p.eq6_inertia > 0.0]++;
-    for (int s = -1; s <= 1; ++s) check_one(c, s, n);
+    sparky_model model;
+    if (sparky_model_init(&model, &c.p) != 0u) {
+      std::printf("FAIL sparky_model_init flagged a valid parameter set\n");
+      n.failed++;
+      continue;
+    }
+    for (int s = -1; s <= 1; ++s)
+      check_one(c, model, s, n);
   }
   std::printf("reference (Eigen %d.%d.%d FullPivLU, 9x9): %d random parameter sets x 3 directions "
               "(eq6_inertia -1: %ld, +1: %ld)\n",
               EIGEN_WORLD_VERSION, EIGEN_MAJOR_VERSION, EIGEN_MINOR_VERSION, kCases, e6[0], e6[1]);
-  std::printf("  compared with sparky_forward: %ld, worst error %.3g of the force scale (limit %.0e); "
-              "worst x_p error %.3g\n",
-              n.compared, n.worst, kTolRel, n.worst_xp);
+  std::printf("  compared: %ld; worst error of the force scale (limit %.0e): sparky_forward %.3g "
+              "(x_p %.3g), sparky_model_forward %.3g (x_p %.3g)\n",
+              n.compared, kTolRel, n.forward.unknowns, n.forward.x_p, n.model.unknowns,
+              n.model.x_p);
   std::printf("  flagged ILL_POSED, matrix coefficient of a below %.0e: %ld\n", SPARKY_WELLPOSED_MIN,
               n.ill_posed);
   std::printf("  flagged GEOMETRY, sin(theta) below %.0e: %ld\n", SPARKY_SIN_THETA_MIN, n.geometry);
-  std::printf("  within %.0e of a threshold (either answer accepted): %ld\n", kBand, n.at_threshold);
+  std::printf("  within %.0e of a threshold (either answer accepted, nothing compared; counted in "
+              "neither passed nor failed): %ld\n",
+              kBand, n.at_threshold);
   std::printf("  flag disagreeing with the matrix: %ld\n", n.mismatched_flag);
   std::printf("%ld passed, %ld failed\n", n.passed, n.failed);
   return n.failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;

@@ -17,6 +17,13 @@ int main(void) {
   srunner_add_suite(sr, suite_model());
   srunner_run_all(sr, CK_NORMAL);
   int failed = srunner_ntests_failed(sr);
+  int ran = srunner_ntests_run(sr);
   srunner_free(sr);
+  /* CK_RUN_SUITE / CK_RUN_CASE naming nothing runs no test, and Check
+   * reports that as "100%: Checks: 0": a run that checked nothing fails. */
+  if (ran == 0) {
+    fprintf(stderr, "no test ran (CK_RUN_SUITE or CK_RUN_CASE names no suite or case)\n");
+    return EXIT_FAILURE;
+  }
   return failed == 0 ? EXIT_SUCCESS : EXIT_FAILURE;
 }

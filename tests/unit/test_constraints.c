@@ -155,12 +155,114 @@ START_TEST(test_every_flag) {
 }
 END_TEST
 
+/* sparky.h, sparky_linear.constraint: the flag bit of each index (the table
+ * below is the header's), the margin of sparky_margins it feeds (the smaller
+ * of a pair), and the bit it gives to lo_bits / hi_bits of the torque range.
+ * Each constraint in turn becomes the only bound, T >= 1 or T <= -1, of a
+ * linearisation whose others always hold (any sparky_linear is accepted). */
+static const uint32_t HEADER_CONSTRAINT_BIT[SPARKY_CONSTRAINT_COUNT] = {
+    SPARKY_FLAG_FLOOR,     SPARKY_FLAG_CONTACT,  SPARKY_FLAG_CONTACT_DIR, SPARKY_FLAG_CONTACT_DIR,
+    SPARKY_FLAG_TIP_FRONT, SPARKY_FLAG_TIP_BACK, SPARKY_FLAG_SLIP,        SPARKY_FLAG_SLIP,
+    SPARKY_FLAG_TORQUE,    SPARKY_FLAG_TORQUE,   SPARKY_FLAG_STICK,       SPARKY_FLAG_STICK};
+
+static sparky_real margin_of_flag(const sparky_margins *g, uint32_t bit) {
+  switch (bit) {
+  case SPARKY_FLAG_FLOOR: return g->floor_N;
+  case SPARKY_FLAG_CONTACT: return g->contact_N;
+  case SPARKY_FLAG_CONTACT_DIR: return g->contact_dir_N;
+  case SPARKY_FLAG_TIP_FRONT: return g->tip_front_Nm;
+  case SPARKY_FLAG_TIP_BACK: return g->tip_back_Nm;
+  case SPARKY_FLAG_SLIP: return g->slip_N;
+  case SPARKY_FLAG_TORQUE: return g->torque_Nm;
+  default: return g->stick_N;
+  }
+}
+
+START_TEST(test_constraint_index_to_flag) {
+  sparky_params p;
+  default_params(&p);
+  sparky_input in = {R(1.2), R(0.05), R(0.0)};
+  sparky_linear base;
+  ck_assert_uint_eq(sparky_linearize(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &base), 0u);
+  for (int k = 0; k < SPARKY_CONSTRAINT_COUNT; ++k) {
+    uint32_t bit = HEADER_CONSTRAINT_BIT[k];
+    for (int side = 0; side < 2; ++side) {
+      sparky_linear lin = base;
+      for (int j = 0; j < SPARKY_CONSTRAINT_COUNT; ++j) {
+        lin.constraint[j].c0 = R(100.0);
+        lin.constraint[j].c1 = R(0.0);
+      }
+      /* side 0: -1 + T >= 0 (T >= 1); side 1: -1 - T >= 0 (T <= -1) */
+      lin.constraint[k].c0 = R(-1.0);
+      lin.constraint[k].c1 = side == 0 ? R(1.0) : R(-1.0);
+      sparky_torque_interval rg;
+      uint32_t f = sparky_linear_torque_range(&lin, &rg);
+      ck_assert_msg(!(f & SPARKY_FLAG_INFEASIBLE), "constraint %d side %d: infeasible", k, side);
+      if (side == 0) {
+        ck_assert_msg(rg.lo_Nm == R(1.0) && rg.lo_bits == bit,
+                      "constraint %d: lo %g lo_bits 0x%x, want 1 and 0x%x", k, D(rg.lo_Nm),
+                      rg.lo_bits, bit);
+        ck_assert_uint_eq(rg.hi_bits, 0u); /* nothing bounds it from above */
+      } else {
+        ck_assert_msg(rg.hi_Nm == R(-1.0) && rg.hi_bits == bit,
+                      "constraint %d: hi %g hi_bits 0x%x, want -1 and 0x%x", k, D(rg.hi_Nm),
+                      rg.hi_bits, bit);
+        ck_assert_uint_eq(rg.lo_bits, 0u);
+      }
+      /* violated by 1 at T = 0: its flag only, its margin -1, the others 100 */
+      sparky_state st;
+      uint32_t fs = sparky_linear_evaluate(&lin, R(0.0), &st);
+      ck_assert_msg((fs & TORQUE_FLAGS) == bit, "constraint %d side %d: flags 0x%x, want 0x%x", k,
+                    side, fs, bit);
+      for (unsigned b = 0; b < 8; ++b) {
+        sparky_real want = (1u << b) == bit ? R(-1.0) : R(100.0);
+        ck_assert_msg(margin_of_flag(&st.margins, 1u << b) == want,
+                      "constraint %d: margin %s %g, want %g", k, sparky_flag_name(1u << b),
+                      D(margin_of_flag(&st.margins, 1u << b)), D(want));
+      }
+      /* and satisfied at the end of the range: no flag */
+      fs = sparky_linear_evaluate(&lin, side == 0 ? rg.lo_Nm : rg.hi_Nm, &st);
+      ck_assert_uint_eq(fs & TORQUE_FLAGS, 0u);
+    }
+  }
+}
+END_TEST
+
+/* sparky_state.x_p_m: m_L / F_Oy, and 0 when |F_Oy| <= 1e-30 N (sparky.h).
+ * F_Oy and m_L set by hand on a valid linearisation, evaluated at T = 0. */
+START_TEST(test_centre_of_pressure_zero_floor) {
+  sparky_params p;
+  default_params(&p);
+  sparky_input in = {R(1.2), R(0.05), R(0.0)};
+  sparky_linear base;
+  ck_assert_uint_eq(sparky_linearize(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &base), 0u);
+  const struct {
+    double F_Oy, m_L, x_p;
+  } cases[] = {{0.0, 3.0, 0.0},     {-0.0, 3.0, 0.0},      {1e-30, 3.0, 0.0}, {-1e-30, 3.0, 0.0},
+               {4e-30, 2e-30, 0.5}, {-4e-30, 2e-30, -0.5}, {8.0, 2.0, 0.25},  {-8.0, 2.0, -0.25}};
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+    sparky_linear lin = base;
+    lin.F_Oy.c0 = R(cases[i].F_Oy);
+    lin.F_Oy.c1 = R(0.0);
+    lin.tip_moment.c0 = R(cases[i].m_L);
+    lin.tip_moment.c1 = R(0.0);
+    sparky_state st;
+    sparky_linear_evaluate(&lin, R(0.0), &st);
+    ck_assert_msg(fabsl(L(st.x_p_m) - (ld)cases[i].x_p) <= 4.0L * TOL_REL * fabsl((ld)cases[i].x_p),
+                  "F_Oy %g, m_L %g: x_p %g, want %g", cases[i].F_Oy, cases[i].m_L, D(st.x_p_m),
+                  cases[i].x_p);
+  }
+}
+END_TEST
+
 Suite *suite_constraints(void) {
   Suite *s = suite_create("constraints");
   TCase *tc = tcase_create("flags and margins");
   tcase_set_timeout(tc, 600);
   tcase_add_test(tc, test_margins);
   tcase_add_test(tc, test_every_flag);
+  tcase_add_test(tc, test_constraint_index_to_flag);
+  tcase_add_test(tc, test_centre_of_pressure_zero_floor);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -123,6 +123,47 @@ START_TEST(test_residuals_detect) {
   x.x_p_m += d; /* Eq. 9 only */
   sparky_residuals(&p, &in, SPARKY_DIR_FORWARD, &x, &rep);
   ck_assert(fabsl(L(rep.eq[8] - base.eq[8]) - L(st.F_Oy_N)) < 1e-3L * L(st.F_Oy_N));
+  /* A checker does not hide bad numbers: NaN or infinity in the state, the
+   * torque or a parameter reaches the residuals (sparky.h)... */
+  x = st;
+  x.F_Ly_N = R(NAN);
+  sparky_residuals(&p, &in, SPARKY_DIR_FORWARD, &x, &rep);
+  ck_assert(isnan(D(rep.eq[4])) && isnan(D(rep.eq[5])) && isnan(D(rep.eq[7])));
+  sparky_input bad_T = in;
+  bad_T.torque_Nm = R(INFINITY);
+  sparky_residuals(&p, &bad_T, SPARKY_DIR_FORWARD, &st, &rep);
+  ck_assert(!is_finite_real(rep.eq[2]) && !is_finite_real(rep.eq[5]));
+  sparky_params bad_p = p;
+  bad_p.M_kg = R(NAN);
+  sparky_residuals(&bad_p, &in, SPARKY_DIR_FORWARD, &st, &rep);
+  ck_assert(isnan(D(rep.eq[6])) && isnan(D(rep.eq[7])));
+  /* ... and so does an angle outside the sin/cos domain, NaN included: Eq. 6,
+   * the one balance with the angles, is NaN, the others are as at angle 0 */
+  const double bad_angles[] = {NAN, INFINITY, -1e5, -INFINITY, 1e5};
+  for (size_t k = 0; k < sizeof bad_angles / sizeof bad_angles[0]; ++k) {
+    for (int which = 0; which < 2; ++which) {
+      sparky_input bad = in, zero = in;
+      if (which == 0) {
+        bad.theta_rad = R(bad_angles[k]);
+        zero.theta_rad = R(0.0);
+      } else {
+        bad.phi_rad = R(bad_angles[k]);
+        zero.phi_rad = R(0.0);
+      }
+      sparky_residual_report z;
+      sparky_residuals(&p, &bad, SPARKY_DIR_FORWARD, &st, &rep);
+      sparky_residuals(&p, &zero, SPARKY_DIR_FORWARD, &st, &z);
+      for (int i = 0; i < 9; ++i) {
+        if (i == 5) {
+          ck_assert_msg(isnan(D(rep.eq[i])), "angle %d = %g: eq 6 %g, not NaN", which,
+                        bad_angles[k], D(rep.eq[i]));
+          continue;
+        }
+        ck_assert_msg(rep.eq[i] == z.eq[i], "angle %d = %g: eq %d %g, at 0 %g", which,
+                      bad_angles[k], i + 1, D(rep.eq[i]), D(z.eq[i]));
+      }
+    }
+  }
   /* at rest the friction residual is a itself */
   x = st;
   x.a_mps2 = R(0.25);

@@ -102,6 +102,14 @@ START_TEST(test_torque_range) {
       ck_assert_msg((ff & TORQUE_FLAGS) == 0u, "T = %g inside [%Lg, %Lg] flagged 0x%x", D(T), lo, hi,
                     ff);
     }
+    /* the ends themselves are feasible (sparky.h: ends included) */
+    {
+      sparky_state end;
+      uint32_t fl = forward_at(&p, &in, dir, mode, rg.lo_Nm, &end);
+      ck_assert_msg((fl & TORQUE_FLAGS) == 0u, "T = lo = %Lg flagged 0x%x", lo, fl);
+      fl = forward_at(&p, &in, dir, mode, rg.hi_Nm, &end);
+      ck_assert_msg((fl & TORQUE_FLAGS) == 0u, "T = hi = %Lg flagged 0x%x", hi, fl);
+    }
     /* just outside is not, and the named bounding constraint is the one violated */
     sparky_state st;
     ld dlo = STEP_REL * (fabsl(lo) + 1e-3L * L(Tm)), dhi = STEP_REL * (fabsl(hi) + 1e-3L * L(Tm));
@@ -120,10 +128,48 @@ START_TEST(test_torque_range) {
 }
 END_TEST
 
+/* A constraint c0 + c1 T >= 0 with c1 = 0 holds for every torque or for
+ * none: with c0 < 0 the feasible set is empty (INFEASIBLE, lo = hi = 0, no
+ * bounding bits), with c0 >= 0 the range is what the other constraints
+ * give.  The linearisation is the default Sparky's plain forward push with
+ * one constraint replaced (any sparky_linear is accepted). */
+START_TEST(test_torque_range_constant_constraint) {
+  sparky_params p;
+  default_params(&p);
+  sparky_input in = {R(1.2), R(0.05), R(0.0)};
+  sparky_linear lin;
+  ck_assert_uint_eq(sparky_linearize(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin), 0u);
+  sparky_torque_interval base;
+  ck_assert_uint_eq(sparky_linear_torque_range(&lin, &base), 0u);
+  ck_assert(base.lo_Nm < base.hi_Nm);
+  for (int k = 0; k < SPARKY_CONSTRAINT_COUNT; ++k) {
+    sparky_linear x = lin;
+    x.constraint[k].c0 = R(-1.0);
+    x.constraint[k].c1 = R(0.0);
+    sparky_torque_interval rg;
+    uint32_t f = sparky_linear_torque_range(&x, &rg);
+    ck_assert_msg(f & SPARKY_FLAG_INFEASIBLE,
+                  "constraint %d never satisfied but range [%g, %g] flags 0x%x", k, D(rg.lo_Nm),
+                  D(rg.hi_Nm), f);
+    ck_assert(rg.lo_Nm == R(0.0) && rg.hi_Nm == R(0.0));
+    ck_assert_uint_eq(rg.lo_bits | rg.hi_bits, 0u);
+    sparky_envelope_result env;
+    ck_assert(sparky_linear_envelope(&x, &env) & SPARKY_FLAG_INFEASIBLE);
+    ck_assert(env.a_mps2 == R(0.0) && env.torque_Nm == R(0.0) && env.limit_bits == 0u);
+    /* always satisfied: the interval of the others, which the replaced one
+     * may have bounded (so it can only widen) */
+    x.constraint[k].c0 = R(1.0);
+    f = sparky_linear_torque_range(&x, &rg);
+    ck_assert_uint_eq(f & SPARKY_FLAG_INFEASIBLE, 0u);
+    ck_assert(rg.lo_Nm <= base.lo_Nm && rg.hi_Nm >= base.hi_Nm);
+  }
+}
+END_TEST
+
 START_TEST(test_envelope_best) {
   rng r;
   rng_init(&r, 62);
-  long feasible = 0, scanned = 0;
+  long feasible = 0, scanned = 0, bound = 0;
   for (int i = 0; i < 4000; ++i) {
     sparky_params p;
     sparky_input in;
@@ -159,6 +205,32 @@ START_TEST(test_envelope_best) {
       continue;
     }
     ck_assert_uint_ne(env.limit_bits, 0u);
+    /* each constraint named in limit_bits binds: its margin at the optimum is
+     * zero within rounding (a bit that does not bind would be a wrong name) */
+    {
+      const sparky_margins *g = &env.state.margins;
+      ld Fs = force_scale(&p, &in, &env.state), Ls = length_scale(&p);
+      const sparky_real mg[8] = {g->floor_N,     g->contact_N, g->contact_dir_N, g->tip_front_Nm,
+                                 g->tip_back_Nm, g->slip_N,    g->torque_Nm,     g->stick_N};
+      const ld sc[8] = {Fs,
+                        Fs,
+                        Fs * (1.0L + L(p.mu_L)),
+                        Fs * Ls,
+                        Fs * Ls,
+                        Fs * (1.0L + L(p.mu_w)),
+                        L(p.T_max_Nm),
+                        Fs * (1.0L + L(p.mu3))};
+      for (unsigned k = 0; k < 8; ++k) {
+        if (!(env.limit_bits & (1u << k)))
+          continue;
+        ck_assert_msg(fabsl(L(mg[k])) <= 1e3L * TOL_REL * sc[k],
+                      "limit bit %s named but its margin at T = %g is %g (range [%g, %g], lo_bits "
+                      "0x%x, hi_bits 0x%x)",
+                      sparky_flag_name(1u << k), D(env.torque_Nm), D(mg[k]), D(rg.lo_Nm),
+                      D(rg.hi_Nm), rg.lo_bits, rg.hi_bits);
+        bound++;
+      }
+    }
     /* no feasible torque of a dense scan over the limits does better */
     ld s = (ld)(int)dir;
     ld best = s * L(env.a_mps2);
@@ -175,15 +247,17 @@ START_TEST(test_envelope_best) {
     }
   }
   printf("envelope (%s): %ld feasible cases, %ld feasible scan points none better than the "
-         "envelope\n", PRECISION_NAME, feasible, scanned);
+         "envelope; %ld named limits binding at the optimum\n",
+         PRECISION_NAME, feasible, scanned, bound);
   ck_assert_int_gt(feasible, 300);
+  ck_assert_int_gt(bound, 200);
 }
 END_TEST
 
 START_TEST(test_push_pull) {
   rng r;
   rng_init(&r, 63);
-  long winners[4] = {0, 0, 0, 0};
+  long winners[4] = {0, 0, 0, 0}, ties = 0;
   for (int i = 0; i < 4000; ++i) {
     sparky_params p;
     sparky_input in;
@@ -194,7 +268,7 @@ START_TEST(test_push_pull) {
     uint32_t f = sparky_push_pull(&p, &in, &cmp);
     const sparky_direction dir[3] = {SPARKY_DIR_FORWARD, SPARKY_DIR_FORWARD, SPARKY_DIR_BACKWARD};
     uint32_t invalid = 0u, mask = 0u;
-    int win = -1;
+    int win = -1, tie = 0;
     ld best = 0.0L;
     for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
       sparky_envelope_result env;
@@ -210,6 +284,8 @@ START_TEST(test_push_pull) {
         if (win < 0 || gain > best) {
           win = m;
           best = gain;
+        } else if (gain == best) {
+          tie = 1; /* ties go to the lower index (sparky.h) */
         }
       }
     }
@@ -217,9 +293,14 @@ START_TEST(test_push_pull) {
     ck_assert_uint_eq(cmp.feasible_mask, mask);
     ck_assert_int_eq(cmp.winner, win);
     winners[win + 1]++;
+    ties += tie;
   }
-  printf("push-pull (%s): winners none %ld, push %ld, lift-push %ld, lift-pull %ld\n", PRECISION_NAME,
-         winners[0], winners[1], winners[2], winners[3]);
+  printf(
+      "push-pull (%s): winners none %ld, push %ld, lift-push %ld, lift-pull %ld; %ld ties for the "
+      "best gain\n",
+      PRECISION_NAME, winners[0], winners[1], winners[2], winners[3], ties);
+  /* push and lift-push share a(T), so equal gains are common: the tie rule is exercised */
+  ck_assert_int_gt(ties, 10);
 }
 END_TEST
 
@@ -239,7 +320,27 @@ START_TEST(test_corner_tip_lift_formula) {
                     (L(FOy) * (1.0L + L(mu)) - L(FLx))) <= tol);
     /* at rest no friction moment */
     ck_assert(fabsl(L(sparky_corner_tip_lift(mu, FOy, FLx, SPARKY_DIR_REST)) - (L(FOy) - L(FLx))) <= tol);
+    /* any other direction value: the moment balance with F_Ox = 0, as at rest */
+    static const int other[] = {-2, 2, 3, 100, -100, 2147483647, -2147483647 - 1};
+    for (size_t k = 0; k < sizeof other / sizeof other[0]; ++k) {
+      sparky_real got = sparky_corner_tip_lift(mu, FOy, FLx, (sparky_direction)other[k]);
+      ck_assert_msg(fabsl(L(got) - (L(FOy) - L(FLx))) <= tol, "dir %d: %g, want F_Oy - F_Lx = %Lg",
+                    other[k], D(got), L(FOy) - L(FLx));
+    }
   }
+}
+END_TEST
+
+/* A bare formula (sparky.h): a NaN or infinite argument is not hidden. */
+START_TEST(test_corner_tip_lift_not_finite) {
+  const sparky_direction d[3] = {SPARKY_DIR_FORWARD, SPARKY_DIR_BACKWARD, SPARKY_DIR_REST};
+  for (int k = 0; k < 3; ++k) {
+    ck_assert(isnan(D(sparky_corner_tip_lift(R(0.4), R(100.0), R(NAN), d[k]))));
+    ck_assert(isnan(D(sparky_corner_tip_lift(R(0.4), R(NAN), R(30.0), d[k]))));
+    ck_assert(!is_finite_real(sparky_corner_tip_lift(R(0.4), R(INFINITY), R(30.0), d[k])));
+    ck_assert(!is_finite_real(sparky_corner_tip_lift(R(0.4), R(100.0), R(-INFINITY), d[k])));
+  }
+  ck_assert(isnan(D(sparky_corner_tip_lift(R(NAN), R(100.0), R(30.0), SPARKY_DIR_FORWARD))));
 }
 END_TEST
 
@@ -294,9 +395,11 @@ Suite *suite_envelope(void) {
   TCase *tc = tcase_create("range, envelope, push-pull");
   tcase_set_timeout(tc, 600);
   tcase_add_test(tc, test_torque_range);
+  tcase_add_test(tc, test_torque_range_constant_constraint);
   tcase_add_test(tc, test_envelope_best);
   tcase_add_test(tc, test_push_pull);
   tcase_add_test(tc, test_corner_tip_lift_formula);
+  tcase_add_test(tc, test_corner_tip_lift_not_finite);
   tcase_add_test(tc, test_eq14_15_at_threshold);
   suite_add_tcase(s, tc);
   return s;

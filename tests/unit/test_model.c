@@ -2,6 +2,7 @@
  * on a linearisation (sparky_linear_*): the same answers as the parameter
  * functions (bit for bit where the arithmetic is shared, within rounding for
  * sparky_model_forward), invalid sets and inputs flagged, outputs finite. */
+#include <float.h>
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
@@ -52,6 +53,32 @@ static int same_linear(const sparky_linear *a, const sparky_linear *b) {
          same_real(a->s, b->s) && a->mode == b->mode;
 }
 
+/* sparky_model's derived fields against their definitions in sparky.h. */
+static void check_model_fields(const sparky_model *mp, const sparky_params *pp) {
+  const sparky_model m = *mp;
+  const sparky_params p = *pp;
+  ld m1 = L(p.m1_kg), m2 = L(p.m2_kg), M = L(p.M_kg), g = L(p.g_mps2), r1 = L(p.r1_m);
+  const struct {
+    sparky_real got;
+    ld want;
+    const char *name;
+  } f[] = {{m.K_kg, 2.0L * m1 + m2, "K"},
+           {m.Mt_kg, M + 2.0L * m1 + m2, "Mt"},
+           {m.two_m1_kg, 2.0L * m1, "two_m1"},
+           {m.Fg1_N, 2.0L * m1 * g, "Fg1"},
+           {m.Fg2_N, m2 * g, "Fg2"},
+           {m.FG_N, M * g, "FG"},
+           {m.inv_r1_pm, 1.0L / r1, "inv_r1"},
+           {m.gain_ref, 1.0L / (r1 * (M + 2.0L * m1 + m2)), "gain_ref"},
+           {m.r2_Fg2_Nm, L(p.r2_m) * m2 * g, "r2_Fg2"},
+           {m.r2_m2_eq6, L(p.eq6_inertia) * L(p.r2_m) * m2, "r2_m2_eq6"},
+           {m.half_ex_m, L(p.e_x_m) / 2.0L, "half_ex"},
+           {m.half_ey_m, L(p.e_y_m) / 2.0L, "half_ey"}};
+  for (size_t k = 0; k < sizeof f / sizeof f[0]; ++k)
+    ck_assert_msg(fabsl(L(f[k].got) - f[k].want) <= 8.0L * TOL_REL * fabsl(f[k].want),
+                  "%s = %g, want %Lg", f[k].name, D(f[k].got), f[k].want);
+}
+
 START_TEST(test_model_init) {
   rng r;
   rng_init(&r, 91);
@@ -61,6 +88,16 @@ START_TEST(test_model_init) {
   ck_assert_uint_eq(sparky_model_init(&m, &p), 0u);
   ck_assert_uint_eq(m.flags, 0u);
   ck_assert(memcmp(&m.p, &p, sizeof p) == 0);
+  /* the derived fields are what sparky.h says they are (a few roundings),
+   * on sets where e_x != e_y and the eq6 sign varies */
+  for (int i = 0; i < 200; ++i) {
+    sparky_params q;
+    random_params(&r, &q);
+    ck_assert_uint_eq(sparky_model_init(&m, &q), 0u);
+    check_model_fields(&m, &q);
+  }
+  ck_assert_uint_eq(sparky_model_init(&m, &p), 0u);
+  check_model_fields(&m, &p);
   /* invalid sets: the bits of sparky_params_check, a valid stand-in, PARAMS on every result */
   long invalid = 0;
   for (int i = 0; i < 2000; ++i) {
@@ -183,6 +220,96 @@ START_TEST(test_linear_bad_torque) {
     sparky_real T = R(1.0);
     ck_assert(sparky_linear_inverse(&lin, R(bad[i]), &T) & SPARKY_FLAG_INPUT);
     ck_assert(T == R(0.0));
+  }
+}
+END_TEST
+
+/* The inverse of a linearisation whose torque has (practically) no effect
+ * on a, moving: flagged ILL_POSED and 0, not a torque beyond any valid
+ * value; and one whose torque overflows: flagged NUMERIC and 0 (an
+ * overflowed output is zeroed).  The coefficients are set by hand (any
+ * sparky_linear is accepted). */
+START_TEST(test_linear_inverse_singular) {
+  sparky_linear lin;
+  default_push_linear(&lin);
+  ck_assert(lin.s == R(1.0));
+  sparky_real T = R(1.0);
+  ck_assert_uint_eq(sparky_linear_inverse(&lin, R(0.5), &T), 0u);
+  ck_assert(T != R(0.0));
+  const sparky_real gains[] = {R(0.0), R(-0.0), R(1e-30) * lin.gain_ref, R(-1e-30) * lin.gain_ref,
+                               R(1e-20) * lin.gain_ref};
+  for (size_t k = 0; k < sizeof gains / sizeof gains[0]; ++k) {
+    sparky_linear x = lin;
+    x.a.c1 = gains[k];
+    T = R(1.0);
+    uint32_t f = sparky_linear_inverse(&x, R(0.5), &T);
+    ck_assert_msg(f & SPARKY_FLAG_ILL_POSED, "gain %g of the frictionless %g: flags 0x%x, T %g",
+                  D(gains[k]), D(lin.gain_ref), f, D(T));
+    ck_assert(T == R(0.0));
+  }
+  /* the threshold of sparky.h: |da/dT| <= 1e-6 of the frictionless gain */
+  const struct {
+    double k;
+    int ill;
+  } edge[] = {{0.5e-6, 1}, {-0.5e-6, 1}, {2e-6, 0}, {-2e-6, 0}};
+  for (size_t k = 0; k < sizeof edge / sizeof edge[0]; ++k) {
+    sparky_linear x = lin;
+    x.a.c1 = R(edge[k].k) * lin.gain_ref;
+    T = R(1.0);
+    uint32_t f = sparky_linear_inverse(&x, R(0.5), &T);
+    ck_assert_msg(((f & SPARKY_FLAG_ILL_POSED) != 0u) == edge[k].ill,
+                  "gain %g of the frictionless: flags 0x%x", edge[k].k, f);
+    ck_assert(edge[k].ill ? T == R(0.0) : T != R(0.0));
+  }
+  /* a finite gain, but (a - a0) / a1 beyond the format */
+  sparky_linear x = lin;
+#if SPARKY_REAL_IS_FLOAT
+  x.a.c0 = R(-0.25) * FLT_MAX;
+#else
+  x.a.c0 = R(-0.25) * DBL_MAX;
+#endif
+  x.a.c1 = R(1e-3) * lin.gain_ref;
+  T = R(1.0);
+  uint32_t f = sparky_linear_inverse(&x, R(0.5), &T);
+  ck_assert_msg(f & SPARKY_FLAG_NUMERIC, "overflowing torque: flags 0x%x, T %g", f, D(T));
+  ck_assert(T == R(0.0));
+}
+END_TEST
+
+/* The rounding tolerance of a margin, on the torque limit (margin T_max - |T|,
+ * whose largest term is T_max or |T|): sparky_model_forward counts a margin
+ * as violated below minus 64 machine epsilons of that term (sparky.h), and
+ * sparky_forward does the same on the two terms of its affine form.  A
+ * torque 256 epsilons beyond the limit is flagged TORQUE, one 16 epsilons
+ * beyond is not (rounding). */
+START_TEST(test_margin_tolerance_64_eps) {
+#if SPARKY_REAL_IS_FLOAT
+  const sparky_real eps = FLT_EPSILON;
+#else
+  const sparky_real eps = DBL_EPSILON;
+#endif
+  sparky_params p;
+  default_params(&p);
+  sparky_model m;
+  ck_assert_uint_eq(sparky_model_init(&m, &p), 0u);
+  const struct {
+    sparky_real k;
+    int flagged;
+  } cases[] = {{R(256.0), 1}, {R(16.0), 0}, {R(1024.0), 1}, {R(4.0), 0}};
+  for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+    for (int sign = -1; sign <= 1; sign += 2) {
+      sparky_input in = {R(1.2), R(0.05),
+                         R((double)sign) * p.T_max_Nm * (R(1.0) + cases[i].k * eps)};
+      ck_assert(fabsl(L(in.torque_Nm)) > L(p.T_max_Nm));
+      sparky_state st;
+      uint32_t fm = sparky_model_forward(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+      uint32_t ff = sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+      ck_assert_msg(((fm & SPARKY_FLAG_TORQUE) != 0u) == cases[i].flagged,
+                    "model_forward, T = %d (1 + %g eps) T_max: flags 0x%x", sign, D(cases[i].k),
+                    fm);
+      ck_assert_msg(((ff & SPARKY_FLAG_TORQUE) != 0u) == cases[i].flagged,
+                    "forward, T = %d (1 + %g eps) T_max: flags 0x%x", sign, D(cases[i].k), ff);
+    }
   }
 }
 END_TEST
@@ -350,6 +477,9 @@ START_TEST(test_model_forward_robust) {
     if (fb & SPARKY_FLAG_NUMERIC) {
       numeric++;
       ck_assert(b.a_mps2 == R(0.0) && b.F_Ly_N == R(0.0) && b.margins.floor_N == R(0.0));
+      /* "only the invalid flags are kept": no constraint bit of the overflowed numbers */
+      ck_assert_msg((fb & ~(uint32_t)SPARKY_FLAGS_INVALID) == 0u,
+                    "case %d: NUMERIC with flags 0x%x", i, fb);
     }
     int bad_in = (int)dir < -1 || (int)dir > 1 || (int)mode < 0 || (int)mode >= SPARKY_MODE_COUNT ||
                  isnan(D(in.theta_rad)) || isinf(D(in.torque_Nm)) || fabs(D(in.phi_rad)) > 4096.0;
@@ -440,6 +570,9 @@ static void check_evaluate_n(const sparky_linear *lin, const sparky_real *t, siz
     memset(&want[k], 0xa5, sizeof want[k]);
     uint32_t f = sparky_linear_evaluate(lin, t[k], &want[k]);
     expect |= f;
+    /* sparky.h: an overflow keeps only the invalid bits */
+    if ((f & SPARKY_FLAG_NUMERIC) && (f & ~(uint32_t)SPARKY_FLAGS_INVALID) != 0u)
+      ck_abort_msg("%s: torque %.9g: NUMERIC with constraint bits, flags 0x%x", what, D(t[k]), f);
     for (int b = 0; b < SPARKY_FLAG_COUNT; ++b)
       evaluate_n_flagged[b] += (f >> b) & 1u;
   }
@@ -586,6 +719,34 @@ START_TEST(test_linear_evaluate_n_identical) {
 }
 END_TEST
 
+/* An evaluation that overflows where a constraint is violated (hand-set
+ * coefficients: the floor margin -inf and the torque margin negative at a
+ * torque beyond T_max): NUMERIC and zeros, without the constraint bits
+ * tested on the overflowed numbers; the same from each path of _n. */
+START_TEST(test_numeric_drops_constraint_bits) {
+  sparky_linear lin;
+  default_push_linear(&lin);
+  const sparky_real big = R(REAL_MAX_T * 0.75);
+  lin.constraint[0].c0 = -big;
+  lin.constraint[0].c1 = -big;
+  sparky_state st;
+  uint32_t f = sparky_linear_evaluate(&lin, R(1e3), &st);
+  ck_assert_msg(f == SPARKY_FLAG_NUMERIC, "flags 0x%x", f);
+  ck_assert(st.flags == f && st.margins.floor_N == R(0.0) && st.margins.torque_Nm == R(0.0));
+  sparky_linear ok = lin;
+  ok.constraint[0].c1 = R(0.0);
+  const uint32_t both = SPARKY_FLAG_FLOOR | SPARKY_FLAG_TORQUE; /* without the overflow */
+  ck_assert_uint_eq(sparky_linear_evaluate(&ok, R(1e3), &st) & (both | SPARKY_FLAG_NUMERIC), both);
+  sparky_real t[9] = {R(1e3), R(-1e3), R(1.0), R(2.0), R(3.0), R(4.0), R(5.0), R(6.0), R(7.0)};
+  sparky_state many[9];
+  for (int path = 0; path <= 2; ++path) {
+    int used;
+    uint32_t all = sp_evaluate_n_path(&lin, t, 9, many, path, &used);
+    ck_assert_msg(all == SPARKY_FLAG_NUMERIC, "path %d (ran %d): flags 0x%x", path, used, all);
+  }
+}
+END_TEST
+
 START_TEST(test_linear_evaluate_n_lengths) {
   sparky_linear lin;
   default_push_linear(&lin);
@@ -615,6 +776,9 @@ Suite *suite_model(void) {
   tcase_add_test(tc, test_model_init);
   tcase_add_test(tc, test_linear_same_as_params);
   tcase_add_test(tc, test_linear_bad_torque);
+  tcase_add_test(tc, test_linear_inverse_singular);
+  tcase_add_test(tc, test_numeric_drops_constraint_bits);
+  tcase_add_test(tc, test_margin_tolerance_64_eps);
   tcase_add_test(tc, test_linear_evaluate_n_identical);
   tcase_add_test(tc, test_linear_evaluate_n_lengths);
   tcase_add_test(tc, test_model_forward_agrees);

@@ -389,6 +389,47 @@ START_TEST(test_check_matches_reference) {
 }
 END_TEST
 
+/* The parameter functions (sparky_forward and the others taking a
+ * sparky_params) flag SPARKY_FLAG_PARAMS exactly when sparky_params_check()
+ * finds a problem: the same edge values, one field at a time and several at
+ * once.  (They use their own faster validity test, lib/src/params.c
+ * sp_params_ok, which must agree.) */
+START_TEST(test_params_flag_matches_check) {
+  sparky_real v[128];
+  size_t nv = edge_values(v);
+  sparky_input in = {R(1.0), R(0.2), R(5.0)};
+  long invalid = 0, valid_sets = 0;
+  rng r;
+  rng_init(&r, 13);
+  for (int i = 0; i < 15 * 128 + 20000; ++i) {
+    sparky_params p = valid();
+    if (i < 15 * 128) {
+      if ((size_t)(i % 128) >= nv)
+        continue;
+      ((sparky_real *)(void *)&p)[i / 128] = v[i % 128];
+    } else {
+      unsigned n = 1u + rng_below(&r, 3u);
+      for (unsigned j = 0; j < n; ++j) {
+        ((sparky_real *)(void *)&p)[rng_below(&r, 15u)] = v[rng_below(&r, (unsigned)nv)];
+      }
+    }
+    uint32_t bits = sparky_params_check(&p);
+    ck_assert_uint_eq(bits, reference_check(&p));
+    sparky_state st;
+    uint32_t f = sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+    ck_assert_msg(((f & SPARKY_FLAG_PARAMS) != 0u) == (bits != 0u),
+                  "set %d: sparky_params_check 0x%x but sparky_forward flags 0x%x", i, bits, f);
+    if (bits != 0u) {
+      invalid++;
+    } else {
+      valid_sets++;
+    }
+  }
+  ck_assert_int_gt(invalid, 1000);
+  ck_assert_int_gt(valid_sets, 100);
+}
+END_TEST
+
 Suite *suite_params(void) {
   Suite *s = suite_create("params");
   TCase *tc = tcase_create("validate");
@@ -409,6 +450,7 @@ Suite *suite_params(void) {
   tcase_add_test(tc, test_bitset_and_order);
   tcase_add_test(tc, test_first_error);
   tcase_add_test(tc, test_check_matches_reference);
+  tcase_add_test(tc, test_params_flag_matches_check);
   tcase_add_test(tc, test_names);
   suite_add_tcase(s, tc);
   return s;

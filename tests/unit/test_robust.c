@@ -83,7 +83,10 @@ static uint32_t run_all(const sparky_params *p, const sparky_input *in, sparky_d
 }
 
 START_TEST(test_bad_params) {
-  const double vals[] = {NAN, INFINITY, -INFINITY, 0.0, -0.0, -1.0, 2e6, -2e6, 1e30, REAL_MAX, 0.5};
+  /* 5e-4 and REAL_TINY: positive but below SPARKY_VALUE_MIN (a range error
+   * for the ten positive parameters, valid for friction and l_L) */
+  const double vals[] = {NAN,  INFINITY, -INFINITY, 0.0, -0.0, -1.0,     2e6,
+                         -2e6, 1e30,     REAL_MAX,  0.5, 5e-4, REAL_TINY};
   sparky_input in = {R(1.0), R(0.2), R(5.0)};
   long n = 0;
   for (size_t f = 0; f < sizeof(sparky_params) / sizeof(sparky_real); ++f) {
@@ -163,6 +166,113 @@ START_TEST(test_bad_enums) {
 }
 END_TEST
 
+/* Every numeric output and the flags of two states, bit for bit but for
+ * the flags in `ignore`. */
+static int same_state_except(const sparky_state *a, const sparky_state *b, uint32_t ignore) {
+  sparky_state x = *a, y = *b;
+  x.flags &= ~ignore;
+  y.flags &= ~ignore;
+  const sparky_margins *g = &x.margins, *h = &y.margins;
+  const sparky_real u[] = {
+      x.a_mps2,     x.N_x_N,          x.N_y_N,         x.F_Wx_N,       x.F_Wy_N,  x.F_Lx_N,
+      x.F_Ly_N,     x.F_Ox_N,         x.F_Oy_N,        x.x_p_m,        x.h_L_m,   g->floor_N,
+      g->contact_N, g->contact_dir_N, g->tip_front_Nm, g->tip_back_Nm, g->slip_N, g->torque_Nm,
+      g->stick_N,   g->geometry,      g->wellposed};
+  const sparky_real v[] = {
+      y.a_mps2,     y.N_x_N,          y.N_y_N,         y.F_Wx_N,       y.F_Wy_N,  y.F_Lx_N,
+      y.F_Ly_N,     y.F_Ox_N,         y.F_Oy_N,        y.x_p_m,        y.h_L_m,   h->floor_N,
+      h->contact_N, h->contact_dir_N, h->tip_front_Nm, h->tip_back_Nm, h->slip_N, h->torque_Nm,
+      h->stick_N,   h->geometry,      h->wellposed};
+  for (size_t i = 0; i < sizeof u / sizeof u[0]; ++i) {
+    if (!(u[i] == v[i]))
+      return 0;
+  }
+  return x.flags == y.flags;
+}
+
+/* sparky_forward and sparky_model_forward of a bad input against the same
+ * functions at the harmless values: equal but for the INPUT flag. */
+static int same_as_harmless(const sparky_params *p, const sparky_input *bad,
+                            sparky_direction bad_dir, sparky_mode bad_mode,
+                            const sparky_input *harmless, sparky_direction dir, sparky_mode mode) {
+  sparky_model m;
+  sparky_model_init(&m, p);
+  sparky_state a, b;
+  if (!(sparky_forward(p, bad, bad_dir, bad_mode, &a) & SPARKY_FLAG_INPUT))
+    return 0;
+  if (sparky_forward(p, harmless, dir, mode, &b) & SPARKY_FLAG_INPUT)
+    return 0;
+  if (!same_state_except(&a, &b, SPARKY_FLAG_INPUT))
+    return 0;
+  if (!(sparky_model_forward(&m, bad, bad_dir, bad_mode, &a) & SPARKY_FLAG_INPUT))
+    return 0;
+  sparky_model_forward(&m, harmless, dir, mode, &b);
+  return same_state_except(&a, &b, SPARKY_FLAG_INPUT);
+}
+
+/* INPUT CHECKING in sparky.h: a bad field is replaced by its harmless value
+ * (theta pi/2, phi 0, torque 0, direction REST, mode PUSH), and with any bad
+ * input the torque is 0 (sparky_forward, sparky_linear_evaluate).  So the
+ * state of a bad input is, flag INPUT apart, the state of those values. */
+START_TEST(test_bad_input_harmless_values) {
+  sparky_params p;
+  default_params(&p);
+  const sparky_real half_pi = R(1.5707963267948966);
+  const sparky_real theta = R(1.1), phi = R(0.15), T = R(7.0);
+  sparky_state bad;
+  long n = 0;
+  for (int d = -1; d <= 1; ++d) {
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+      sparky_direction dir = (sparky_direction)d;
+      sparky_mode mode = (sparky_mode)m;
+      /* both angles bad (the torque valid): pi/2, 0 and torque 0 */
+      sparky_input in = {R(NAN), R(INFINITY), T};
+      sparky_input ok = {half_pi, R(0.0), R(0.0)};
+      ck_assert_msg(same_as_harmless(&p, &in, dir, mode, &ok, dir, mode),
+                    "bad angles, dir %d mode %d: not the state at theta pi/2, phi 0, T 0", d, m);
+      /* one bad angle replaces both (and zeroes the torque): pi/2, 0 */
+      sparky_input bth = {R(NAN), phi, T};
+      sparky_input bph = {theta, R(-5000.0), T};
+      ck_assert_msg(same_as_harmless(&p, &bth, dir, mode, &ok, dir, mode),
+                    "bad theta only, dir %d mode %d: not the state at theta pi/2, phi 0, T 0", d,
+                    m);
+      ck_assert_msg(same_as_harmless(&p, &bph, dir, mode, &ok, dir, mode),
+                    "bad phi only, dir %d mode %d: not the state at theta pi/2, phi 0, T 0", d, m);
+      /* a bad torque only: torque 0, the angles kept */
+      sparky_input bt = {theta, phi, R(NAN)};
+      sparky_input zt = {theta, phi, R(0.0)};
+      ck_assert_msg(same_as_harmless(&p, &bt, dir, mode, &zt, dir, mode),
+                    "bad torque, dir %d mode %d", d, m);
+      /* a bad direction: REST, torque 0, the rest kept */
+      sparky_input good = {theta, phi, T};
+      ck_assert_msg(
+          same_as_harmless(&p, &good, (sparky_direction)7, mode, &zt, SPARKY_DIR_REST, mode),
+          "bad direction, mode %d", m);
+      /* a bad mode: PUSH, torque 0, the rest kept */
+      ck_assert_msg(same_as_harmless(&p, &good, dir, (sparky_mode)-3, &zt, dir, SPARKY_MODE_PUSH),
+                    "bad mode, dir %d", d);
+      /* everything bad at once */
+      sparky_input all = {R(-INFINITY), R(NAN), R(1e30)};
+      ck_assert(same_as_harmless(&p, &all, (sparky_direction)-5, (sparky_mode)99, &ok,
+                                 SPARKY_DIR_REST, SPARKY_MODE_PUSH));
+      /* a linearisation that carries INPUT is evaluated at torque 0 whatever
+       * torque it is given */
+      sparky_linear lin;
+      ck_assert(sparky_linearize(&p, &in, dir, mode, &lin) & SPARKY_FLAG_INPUT);
+      sparky_state at7, at0;
+      sparky_linear_evaluate(&lin, T, &at7);
+      sparky_linear_evaluate(&lin, R(0.0), &at0);
+      ck_assert_msg(same_state_except(&at7, &at0, 0u),
+                    "INPUT linearisation evaluated at T = 7, dir %d mode %d", d, m);
+      sparky_forward(&p, &in, dir, mode, &bad);
+      ck_assert(same_state_except(&at7, &bad, 0u));
+      n++;
+    }
+  }
+  ck_assert_int_eq(n, 3 * SPARKY_MODE_COUNT);
+}
+END_TEST
+
 START_TEST(test_singular_theta) {
   sparky_params p;
   default_params(&p);
@@ -231,7 +341,7 @@ START_TEST(test_numeric_flag) {
 #if SPARKY_REAL_IS_FLOAT
   rng r;
   rng_init(&r, 42);
-  long found = 0;
+  long found = 0, range_numeric = 0;
   for (int i = 0; i < 200000 && found < 20; ++i) {
     sparky_params p;
     sparky_input in;
@@ -242,8 +352,16 @@ START_TEST(test_numeric_flag) {
     uint32_t f = sparky_forward(&p, &in, dir, mode, &st);
     if (!(f & SPARKY_FLAG_NUMERIC)) continue;
     found++;
+    ck_assert_msg((f & ~(uint32_t)SPARKY_FLAGS_INVALID) == 0u, "NUMERIC with flags 0x%x", f);
     ck_assert(state_all_finite(&st));
     ck_assert(st.a_mps2 == R(0.0) && st.F_Lx_N == R(0.0) && st.F_Ly_N == R(0.0));
+    /* "outputs were zeroed (but h_L_m)": the contact height is a parameter */
+    ck_assert(L(st.h_L_m) == mode_height(&p, mode));
+    sparky_model mdl;
+    sparky_model_init(&mdl, &p);
+    sparky_state ms;
+    if (sparky_model_forward(&mdl, &in, dir, mode, &ms) & SPARKY_FLAG_NUMERIC)
+      ck_assert(L(ms.h_L_m) == mode_height(&p, mode) && ms.x_p_m == R(0.0));
     sparky_linear lin;
     uint32_t fl = sparky_linearize(&p, &in, dir, mode, &lin);
     ck_assert(linear_all_finite(&lin));
@@ -251,9 +369,14 @@ START_TEST(test_numeric_flag) {
     uint32_t fr = sparky_torque_range(&p, &in, dir, mode, &rg);
     if (fl & SPARKY_FLAG_NUMERIC) {
       ck_assert_uint_ne(fr & SPARKY_FLAG_INFEASIBLE, 0u);
+      /* the range's torque-independent flags are the linearisation's */
+      ck_assert_msg(fr & SPARKY_FLAG_NUMERIC,
+                    "torque range of an overflowed linearisation: flags 0x%x", fr);
+      range_numeric++;
     }
   }
   ck_assert_int_gt(found, 0);
+  ck_assert_int_gt(range_numeric, 0);
 #endif
   /* below SPARKY_VALUE_MIN the parameter set is rejected instead (the way
    * an overflowing 1/r1 used to reach the solver) */
@@ -276,6 +399,7 @@ Suite *suite_robust(void) {
   tcase_add_test(tc, test_bad_params);
   tcase_add_test(tc, test_bad_inputs);
   tcase_add_test(tc, test_bad_enums);
+  tcase_add_test(tc, test_bad_input_harmless_values);
   tcase_add_test(tc, test_singular_theta);
   tcase_add_test(tc, test_extreme_values);
   tcase_add_test(tc, test_numeric_flag);

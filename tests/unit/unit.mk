@@ -2,6 +2,8 @@
 # against libsparky (double) and, with -DSPARKY_SINGLE, libsparky_f32 (float).
 #
 #   make check-unit     run both (Check prints a summary per precision)
+#   make check-lib-symbols  the archives' and shared libraries' symbols
+#                       (tests/unit/lib_symbols.sh) (CHECK_TARGETS)
 #
 # Deterministic: the random cases come from a seeded generator; set
 # SPARKY_TEST_SEED=<n> to explore other cases.
@@ -49,4 +51,10 @@ check-unit: $(UNIT_BIN_D) $(UNIT_BIN_F)
 	$(UNIT_BIN_F) || rc=1; \
 	exit $$rc
 CHECK_TARGETS += check-unit
+
+# Both precisions link into one program; each exports exactly sparky.h's API.
+.PHONY: check-lib-symbols
+check-lib-symbols: $(SPARKY_A) $(SPARKY_F32_A) $(SPARKY_SO) $(SPARKY_F32_SO)
+	@tests/unit/lib_symbols.sh lib/include/sparky/sparky.h $(LIBDIR)
+CHECK_TARGETS += check-lib-symbols
 DEB_PACKAGES += check pkg-config

@@ -42,6 +42,8 @@ die() {
 if [ "${SPARKY_SKIP_VCAN:-}" = 1 ]; then
     echo "vcan harness: SKIPPED (SPARKY_SKIP_VCAN=1 was set; no CAN test ran)"
     echo "0 passed, 0 failed, 1 skipped"
+    # make check counts the suite as skipped, not passed
+    if [ -n "${SPARKY_CHECK_SKIP_FILE:-}" ]; then : > "$SPARKY_CHECK_SKIP_FILE"; fi
     exit 0
 fi
 

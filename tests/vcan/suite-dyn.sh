@@ -120,8 +120,54 @@ test_dyn_log() {
     fi
 }
 
+# A receive error part-way through a capture (its interface taken down):
+# the frames read until then are kept in FILE, no temporary file is left,
+# and the status is 1 with a message saying so.  On its own vcan, so the
+# node on $IFACE is not disturbed.
+test_dyn_log_receive_error() {
+    name=dyn-log-keeps-frames-on-receive-error
+    dev=sdlog0
+    if ! ip link add dev "$dev" type vcan 2>/dev/null || ! ip link set up "$dev"; then
+        notrun "$name (cannot create a second vcan, $dev)"
+        ip link del "$dev" 2>/dev/null
+        return
+    fi
+    log="$WORK/dyn-rxerr.log"
+    rm -f "$log" "$log".tmp*
+    "$DYN" can log --iface "$dev" --output "$log" --duration 30 > "$WORK/dyn-rxerr.out" 2>&1 &
+    pid=$!
+    # The temporary file is made after the socket is bound: frames sent
+    # from then on reach the capture.
+    n=0
+    while [ "$n" -lt 100 ] && ! ls "$log".tmp* > /dev/null 2>&1; do
+        sleep 0.1
+        n=$((n + 1))
+    done
+    sent=0
+    for f in 123#01 124#0203 125#040506; do
+        cansend "$dev" "$f" && sent=$((sent + 1))
+    done
+    sleep 0.5
+    ip link set down "$dev"
+    t0=$(uptime_cs)
+    wait "$pid"
+    rc=$?
+    took=$(elapsed "$t0")
+    ip link del "$dev" 2>/dev/null
+    err=$(cat "$WORK/dyn-rxerr.out")
+    ids=$(sed -n 's/^([0-9.]*) sdlog0 \([0-9A-F#]*\)$/\1/p' "$log" 2>/dev/null | tr '\n' ' ')
+    left=$(ls "$log".tmp* 2>/dev/null | wc -l)
+    if [ "$sent" -eq 3 ] && [ "$rc" -eq 1 ] && [ "$ids" = "123#01 124#0203 125#040506 " ] && [ "$left" -eq 0 ] &&
+        echo "$err" | grep -q 'stopped early by a receive error; the 3 frame(s) read before it are in'; then
+        pass "$name (interface down after 3 frames: status 1 in $took, the 3 frames kept in FILE, no temporary file left: $(oneline "$err"))"
+    else
+        fail "$name (sent $sent, rc=$rc after $took, frames kept: '$ids', $left temporary file(s) left: $(oneline "$err"))"
+    fi
+}
+
 test_dyn_version
 test_dyn_param
 test_dyn_send
 test_dyn_monitor
 test_dyn_log
+test_dyn_log_receive_error

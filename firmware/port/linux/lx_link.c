@@ -61,12 +61,23 @@ void lx_link_init(lx_link *l, const char *iface, uint8_t node, const lx_ops *ops
   l->backoff_us = LX_BACKOFF_MIN_US;
 }
 
+static uint32_t add_sat_u32(uint32_t a, uint32_t b) {
+  return a > 0xFFFFFFFFu - b ? 0xFFFFFFFFu : a + b;
+}
+
+/* The closing socket's drops join the closed sockets' total: bus.rx_lost
+ * already is that total plus them. */
+static void close_socket(lx_link *l) {
+  /* The descriptor is released even when close fails (Linux), and a raw
+   * CAN socket holds no unwritten data: nothing to handle. */
+  (void)close(l->fd);
+  l->fd = -1;
+  l->rx_lost_closed = l->bus.rx_lost;
+}
+
 static void link_down(lx_link *l, int err, uint64_t now_us) {
   if (l->fd >= 0) {
-    /* The descriptor is released even when close fails (Linux), and a raw
-     * CAN socket holds no unwritten data: nothing to handle. */
-    (void)close(l->fd);
-    l->fd = -1;
+    close_socket(l);
     l->bus.bus_off = 1;
     l->bus.bus_off_count++;
     l->last_err = err;
@@ -78,8 +89,7 @@ static void link_down(lx_link *l, int err, uint64_t now_us) {
 
 void lx_link_close(lx_link *l) {
   if (l->fd >= 0) {
-    (void)close(l->fd); /* released either way; see link_down */
-    l->fd = -1;
+    close_socket(l);
   }
   l->bus.bus_off = 1;
 }
@@ -200,9 +210,9 @@ static int l_receive(void *ctx, fw_frame *f) {
     }
     for (struct cmsghdr *c = CMSG_FIRSTHDR(&mh); c != NULL; c = CMSG_NXTHDR(&mh, c)) {
       if (c->cmsg_level == SOL_SOCKET && c->cmsg_type == SO_RXQ_OVFL) {
-        uint32_t drops;
+        uint32_t drops; /* this socket's, since it was opened */
         memcpy(&drops, CMSG_DATA(c), sizeof drops);
-        l->bus.rx_lost = drops;
+        l->bus.rx_lost = add_sat_u32(l->rx_lost_closed, drops);
       }
     }
     if (n != (ssize_t)sizeof cf) {

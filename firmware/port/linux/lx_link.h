@@ -5,10 +5,12 @@
  * The link owns one file descriptor carrying struct can_frame records (a
  * CAN_RAW socket in sparky-fw; one end of a socketpair in the tests).  It
  * implements fw_hw (fw_hw.h) for the core:
- *   send     write() one frame, non-blocking; EAGAIN/ENOBUFS count as a
- *            failed send; ENETDOWN, ENODEV, ENXIO, EBADF mean the link is down
+ *   send     send() one frame, non-blocking; EAGAIN/ENOBUFS count as a
+ *            failed send; ENETDOWN, ENODEV, ENXIO, EBADF, ENOTCONN, EPIPE,
+ *            ECONNRESET mean the link is down
  *   receive  recvmsg() one frame, non-blocking; the kernel's drop counter
- *            (SO_RXQ_OVFL) goes into fw_bus_status.rx_lost; end of file or
+ *            (SO_RXQ_OVFL) goes into fw_bus_status.rx_lost, summed over
+ *            the sockets of a reopened link (saturating); end of file or
  *            a link error mean the link is down; error frames update
  *            bus_off (CAN_ERR_BUSOFF / CAN_ERR_RESTARTED) and the TEC/REC
  *   now_us   CLOCK_MONOTONIC;  cycles: CLOCK_MONOTONIC in ns (mod 2^32)
@@ -55,7 +57,10 @@ typedef struct lx_link {
   uint64_t now_us; /**< time of the last lx_link_service(): the clock of the
                         back-off, also for losses seen in send/receive */
   uint64_t next_try_us, backoff_us, next_check_us;
-  fw_bus_status bus;
+  fw_bus_status bus; /**< bus.rx_lost: rx_lost_closed + the open socket's drops (saturating) */
+  /** SO_RXQ_OVFL counts per socket from 0: the drops of the sockets closed
+   *  so far are kept apart, so that rx_lost never goes down at a reopen. */
+  uint32_t rx_lost_closed;
   uint64_t rx_frames, tx_frames, reopen_count;
   sparky_real torque_Nm;
   /** Message sink for state changes (may be NULL). */

@@ -77,6 +77,43 @@ typedef struct fw_args {
   int ramp, reply, have_tlm, have_hb;
 } fw_args;
 
+/* 1 if s has no control bytes (it may be echoed to the terminal). */
+static int printable(const char *s) {
+  for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
+    if (*p < ' ' || *p == 0x7fu) {
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* A name Linux could give an interface (dev_valid_name): 1..15 bytes, not
+ * "." or "..", no '/', ':' or white space. */
+static int iface_name_ok(const char *s) {
+  size_t n = strlen(s);
+  if (n == 0 || n > 15 || strcmp(s, ".") == 0 || strcmp(s, "..") == 0) {
+    return 0;
+  }
+  for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
+    if (*p == '/' || *p == ':' || *p <= ' ' || *p == 0x7fu) {
+      return 0;
+    }
+  }
+  return 1;
+}
+
+/* 1 if option o already appeared before argv[i]: a node started with two
+ * different rates or ids is an operator's mistake, not "the last wins". */
+static int given_before(char **argv, int i, const char *o) {
+  for (int k = 1; k < i; ++k) {
+    if (strcmp(argv[k], o) == 0) {
+      (void)fprintf(stderr, "sparky-fw: option '%s' given twice\n", o);
+      return 1;
+    }
+  }
+  return 0;
+}
+
 static int parse_args(int argc, char **argv, fw_args *a) {
   memset(a, 0, sizeof *a);
   a->node = -1;
@@ -88,6 +125,9 @@ static int parse_args(int argc, char **argv, fw_args *a) {
     const char *o = argv[i];
     const char *v = i + 1 < argc ? argv[i + 1] : NULL;
     int r = 0, used = 1;
+    if (strncmp(o, "--", 2) == 0 && given_before(argv, i, o)) {
+      return -1;
+    }
     if (strcmp(o, "--help") == 0 || strcmp(o, "-h") == 0) {
       usage(stdout);
       exit(0);
@@ -107,6 +147,16 @@ static int parse_args(int argc, char **argv, fw_args *a) {
       return -1;
     } else if (strcmp(o, "--iface") == 0) {
       a->iface = v;
+      if (!iface_name_ok(v)) {
+        /* the port retries a missing interface for ever: a name Linux cannot
+         * give one must fail here */
+        (void)fprintf(
+            stderr,
+            "sparky-fw: --iface: '%s' is not a network interface name (1 to 15 characters, "
+            "no '/', ':' or spaces)\n",
+            printable(v) ? v : "(with control characters)");
+        r = -1;
+      }
     } else if (strcmp(o, "--node") == 0) {
       r = parse_num(o, v, 1, 63, &a->node);
       if (r == 0 && a->node != (double)(int)a->node) {
@@ -121,6 +171,12 @@ static int parse_args(int argc, char **argv, fw_args *a) {
       }
     } else if (strcmp(o, "--telemetry-hz") == 0) {
       r = parse_num(o, v, 0, 10000, &a->telemetry_hz);
+      /* The core takes 0 (off) or 0.1 Hz and up: name that rule here, not
+       * the "rates must not exceed --rate" of the check below. */
+      if (r == 0 && a->telemetry_hz > 0 && a->telemetry_hz < 0.1) {
+        (void)fprintf(stderr, "sparky-fw: %s: '%s' is neither 0 (off) nor in [0.1, 10000]\n", o, v);
+        r = -1;
+      }
       a->have_tlm = 1;
     } else if (strcmp(o, "--heartbeat-hz") == 0) {
       r = parse_num(o, v, 0.1, 10000, &a->heartbeat_hz);
@@ -171,7 +227,7 @@ static int ts_before(const struct timespec *a, const struct timespec *b) {
 int main(int argc, char **argv) {
   fw_args a;
   if (parse_args(argc, argv, &a) != 0) {
-    usage(stderr);
+    (void)fprintf(stderr, "sparky-fw: try 'sparky-fw --help'\n");
     return 2;
   }
   fw_config cfg = fw_config_default((uint8_t)a.node, (uint32_t)a.rate);
@@ -285,13 +341,17 @@ int main(int argc, char **argv) {
   hw.set_torque(hw.ctx, (sparky_real)0.0);
   lx_link_close(&link);
   if (!g_quiet) {
-    (void)fprintf(stderr, "sparky-fw: stopped after %llu ticks (%llu late, %llu frames in, %llu out, %u rejected, %llu reopen(s))\n",
-            (unsigned long long)core.ticks, (unsigned long long)late_ticks, (unsigned long long)link.rx_frames,
-            (unsigned long long)link.tx_frames,
-            (unsigned)(core.rejects[FW_REJ_DLC] + core.rejects[FW_REJ_UNKNOWN_ID] + core.rejects[FW_REJ_FORMAT] +
-                       core.rejects[FW_REJ_NOT_FINITE] + core.rejects[FW_REJ_RANGE] + core.rejects[FW_REJ_STATE] +
-                       core.rejects[FW_REJ_SEQ] + core.rejects[FW_REJ_OVERRUN]),
-            (unsigned long long)link.reopen_count);
+    /* Summed wide: each count may be near 2^32 (they saturate there). */
+    unsigned long long rejected = 0;
+    for (int r = 0; r < FW_REJ_COUNT; ++r) {
+      rejected += core.rejects[r];
+    }
+    (void)fprintf(stderr,
+                  "sparky-fw: stopped after %llu ticks (%llu late, %llu frames in, %llu out, %llu "
+                  "rejected, %llu reopen(s))\n",
+                  (unsigned long long)core.ticks, (unsigned long long)late_ticks,
+                  (unsigned long long)link.rx_frames, (unsigned long long)link.tx_frames, rejected,
+                  (unsigned long long)link.reopen_count);
   }
   return 0;
 }

@@ -61,8 +61,8 @@ empty wrapper's bx lr, which the count subtracts).  The segment's entry names
 it: run_X -> the HOT function run_X calls, tick_body -> fw_core_tick (tick
 number in order), run_empty/ctx_empty -> the empty wrapper, run_nops -> 200
 nops.  Ticks take their class, their frames in and out and their
-evaluations from the "icount fw_core_tick tick-N COUNT CLASS rx=N tx=N ev=N"
-lines of the count log.
+evaluations and linearisations from the "icount fw_core_tick tick-N COUNT
+CLASS rx=N tx=N ev=N lin=N" lines of the count log.
 
 Prints the model, the calibration, "cycles-call" and "cycles-tick" lines,
 one "cycles-verdict CLASS LOWER UPPER" line per tick class (worst of each)
@@ -605,8 +605,8 @@ def run(elf, trace, ilog, regs_path=None):
 
 def tick_classes(ilog, frames=False):
     """Per scripted tick (in order): (count, class) from the count log; with
-    frames, (count, class, frames taken, frames sent, evaluations) (-1 when
-    not logged)."""
+    frames, (count, class, frames taken, frames sent, evaluations,
+    linearisations) (-1 when not logged)."""
     ticks = []
     with open(ilog) as f:
         for line in f:
@@ -615,7 +615,7 @@ def tick_classes(ilog, frames=False):
                 t = (int(w[3]), w[4] if len(w) > 4 else "?")
                 if frames:
                     kv = dict(x.split("=", 1) for x in w[5:] if "=" in x)
-                    t += (int(kv.get("rx", -1)), int(kv.get("tx", -1)), int(kv.get("ev", -1)))
+                    t += tuple(int(kv.get(k, -1)) for k in ("rx", "tx", "ev", "lin"))
                 ticks.append(t)
     return ticks
 
@@ -623,13 +623,18 @@ def tick_classes(ilog, frames=False):
 # The sustained load at the default rates (1 kHz tick, Telemetry at 100 Hz:
 # 6 frames, the heartbeat group at 10 Hz: 8 more), built from the dearest
 # scripted tick of each kind: quiet (Q); one frame in, none out, one
-# evaluation (C: a Command with a new setpoint); one frame in, none out, no
+# evaluation that linearised (C: a Command with a new setpoint at a new
+# configuration); the same without linearising (K: a new setpoint at the kept
+# configuration, inverse and clamp only); one frame in, none out, no
 # evaluation (P: a Command repeating the setpoint, judged on the kept
 # evaluation); 6 frames out and none in (T); 14 out and none in (H: both
 # groups).  The stages of a tick (frames in, evaluation, frames out) add
-# up, so a second with R new setpoints is
+# up, so a second with R new setpoints at a new configuration is
 #   without a Command stream:  1000 Q + R (C - Q) + 100 (T - Q) + 10 (H - T)
-#   with a Command every tick: 1000 P + R (C - P) + 100 (T - Q) + 10 (H - T)
+#   with a Command every tick, the others repeating the setpoint:
+#                              1000 P + R (C - P) + 100 (T - Q) + 10 (H - T)
+#   a new setpoint every tick, the others at the kept configuration:
+#                              1000 K + R (C - K) + 100 (T - Q) + 10 (H - T)
 SHARE_HZ = 168e6
 SHARE_RATES = (10, 100, 1000)
 
@@ -641,23 +646,28 @@ def sustained_share(tms, ticks_f):
             return None
         return max(m.lo for m in ms), max(m.hi for m in ms), max(m.art for m in ms)
     q = worst(lambda t: t[1] == "quiet")
-    c = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 1)
+    c = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 1 and t[5] == 1)
+    kc = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 1 and t[5] == 0)
     p = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 0)
     tl = worst(lambda t: t[2] == 0 and t[3] == 6)
     h = worst(lambda t: t[2] == 0 and t[3] == 14)
-    if None in (q, c, p, tl, h):
+    if None in (q, c, kc, p, tl, h):
         return None
     budget = 0.02 * SHARE_HZ
     cases = []
-    for tag, name, base in (("none", "no Command stream", q), ("stream", "a Command every tick", p)):
+    for tag, name, base in (("none", "no Command stream", q),
+                            ("stream", "a Command every tick, the others repeating the setpoint", p),
+                            ("every", "a new setpoint every tick, the others at the kept configuration", kc)):
         def per_second(r, k):
             return 1000 * base[k] + r * (c[k] - base[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
         rows = [(r, [per_second(r, k) for k in range(3)]) for r in SHARE_RATES]
-        # the most new setpoints a second within 2 % (at most one a tick)
-        rmax = [max(0, min(1000, int((budget - per_second(0, k)) // (c[k] - base[k])))) if c[k] > base[k] else 1000
+        # the most new configurations a second within 2 % (at most one a
+        # tick); -1 when even none is within it
+        rmax = [-1 if per_second(0, k) > budget else
+                max(0, min(1000, int((budget - per_second(0, k)) // (c[k] - base[k])))) if c[k] > base[k] else 1000
                 for k in range(3)]
         cases.append((tag, name, rows, rmax))
-    return (q, c, p, tl, h), cases
+    return (q, c, kc, p, tl, h), cases
 
 
 def summaries(ilog):
@@ -883,25 +893,27 @@ def main(argv):
             print("sustained load: not built (the count log lacks a tick of one of the kinds it needs: quiet;")
             print("  one frame in and none out, with and without an evaluation; 6 or 14 frames out, none in)")
         else:
-            (q, c, p, tl, h), cases = share
+            (q, c, kc, p, tl, h), cases = share
             print("sustained load at 1 kHz (Telemetry 100 Hz, heartbeat group 10 Hz), from the dearest scripted tick")
-            print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, a Command with a new setpoint %d/%d/%d," % (q + c))
-            print("a Command repeating it %d/%d/%d, Telemetry out %d/%d/%d, Telemetry and heartbeat group out" % (p + tl))
-            print("%d/%d/%d; a second with R new setpoints = 1000 base + R (new - base) + 100 (Telemetry - quiet)" % h)
-            print("+ 10 (both - Telemetry), base the quiet tick or, with a Command every tick, the repeating one:")
+            print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, a Command with a new setpoint at a new" % q)
+            print("configuration %d/%d/%d, a new setpoint at the kept configuration %d/%d/%d, a Command repeating" % (c + kc))
+            print("the setpoint %d/%d/%d, Telemetry out %d/%d/%d, Telemetry and heartbeat group out %d/%d/%d;" % (p + tl + h))
+            print("a second with R new setpoints at a new configuration = 1000 base + R (new - base) + 100 (Telemetry")
+            print("- quiet) + 10 (both - Telemetry), base the quiet tick, the repeating one (a Command every tick) or")
+            print("the kept-configuration one (a new setpoint every tick):")
             for tag, name, rows, rmax in cases:
                 for r, per_s in rows:
                     print("  cycles-share %-6s new %4d/s   lower %5.2f %%   upper %5.2f %%   art %5.2f %%   (%s)" % (
                         tag, r, 100 * per_s[0] / SHARE_HZ, 100 * per_s[1] / SHARE_HZ, 100 * per_s[2] / SHARE_HZ,
                         name))
-                print("  cycles-share-max %-6s lower %d upper %d art %d   (new setpoints/s within 2 %% of %d MHz, %s)" % (
+                print("  cycles-share-max %-6s lower %d upper %d art %d   (new configurations/s within 2 %% of %d MHz, -1: not even 0; %s)" % (
                     tag, rmax[0], rmax[1], rmax[2], SHARE_HZ / 1e6, name))
         # Each tick that is not quiet, by its scripted index (the report keeps
         # these lines in cycles-per-tick.txt, beside the report).
-        for t, (m, (_, cls, rx, tx, ev)) in enumerate(zip(tms, ticks_f)):
+        for t, (m, (_, cls, rx, tx, ev, lin)) in enumerate(zip(tms, ticks_f)):
             if cls != "quiet":
-                print("cycles-each tick-%d %s rx %d tx %d ev %d instr %d lower %d upper %d art %d" % (
-                    t, cls, rx, tx, ev, m.n, m.lo, m.hi, m.art))
+                print("cycles-each tick-%d %s rx %d tx %d ev %d lin %d instr %d lower %d upper %d art %d" % (
+                    t, cls, rx, tx, ev, lin, m.n, m.lo, m.hi, m.art))
     nseg = sum(len(ms) for name, ms in by.items() if name not in ("empty", "nops"))
     unknown = sum(m.unknown_reads for name, ms in by.items() for m in ms)
     print("data reads without a known address (charged as flash reads in upper and art): %d" % unknown)

@@ -253,22 +253,27 @@ else
 fi
 echo "  (quiet: no frame in or out; sending-only: periodic frames out; receiving: 1..16 frames in; burst: beyond 16)"
 echo "  a tick evaluates only when the setpoint or the parameters changed (a Command, a ParamSet, the watchdog);"
-echo "  otherwise it reuses the last evaluation, and the forward solution too while the torque is unchanged"
-echo "  (a ramp re-runs sparky_linear_evaluate each tick): the quiet ticks run no library code."
-echo "  An evaluation: sparky_model_linearize $c_lin + sparky_linear_torque_range $c_rng + sparky_linear_evaluate $c_ev"
-echo "  = $((c_lin + c_rng + c_ev)) instructions (+ sparky_linear_inverse $c_inv in accel mode; a second one only when the"
-echo "  newest Command of a tick fails it), with $ndiv VDIV/VSQRT (+$((13 * ndiv)) cycles beyond one per instruction);"
+echo "  otherwise it reuses the last evaluation: the quiet ticks run no library code.  A new setpoint at the kept"
+echo "  configuration (theta, phi, contact mode, direction) keeps the linearisation and the range; the forward"
+echo "  solution (sparky_linear_evaluate $c_ev) is computed when Telemetry needs it, after the torque changed."
+echo "  A new configuration: sparky_model_linearize $c_lin + sparky_linear_torque_range $c_rng"
+echo "  = $((c_lin + c_rng)) instructions (+ sparky_linear_inverse $c_inv in accel mode; a second one only when the"
+echo "  newest Command of a tick fails it); with the forward solution $((c_lin + c_rng + c_ev)) and $ndiv VDIV/VSQRT"
+echo "  (+$((13 * ndiv)) cycles beyond one per instruction);"
 echo "  the rest is frames: with the defaults 6 Telemetry frames every 10th tick, 8 heartbeat-group frames"
 echo "  every 100th, and the decoding of what arrived; on the board, Timing.TickCycles (the DWT counter) gives the cycles"
 # The budget names a share of the core as well: the sustained load of the
-# tick at the default rates, for three Command rates (section 7 builds it
+# tick at the default rates, for three Command patterns (section 7 builds it
 # from the scripted ticks).  Information beside the verdict, which stays on
 # the worst single tick.
 if [ "$cyc_ok" = 1 ] && grep -q '^  cycles-share ' "$tmp/cycles"; then
   echo "  sustained share of the core (information; the verdict above is on the worst single tick), section 7:"
-  awk '$1 == "cycles-share" { r = $4; sub(/\/s$/, "", r); printf "    %-6s %4s new setpoints/s: %s..%s %% of the core (lower..upper; budget 2 %%)\n", $2, r, $6, $9 }' "$tmp/cycles"
-  awk '$1 == "cycles-share-max" { printf "    %-6s within 2 %%: up to %s new setpoints/s on the upper estimate, %s on the lower\n", $2, $6, $4 }' "$tmp/cycles"
-  echo "    (none: no Command between the new setpoints; stream: a Command every tick, repeating the setpoint between them)"
+  awk '$1 == "cycles-share" { r = $4; sub(/\/s$/, "", r); printf "    %-6s %4s new configurations/s: %s..%s %% of the core (lower..upper; budget 2 %%)\n", $2, r, $6, $9 }' "$tmp/cycles"
+  awk 'function n(x) { return x < 0 ? "over 2 % even with no new configuration" : "up to " x " new configurations/s" }
+       $1 == "cycles-share-max" { printf "    %-6s within 2 %%: %s on the upper estimate, %s on the lower\n", $2, n($6), n($4) }' "$tmp/cycles"
+  echo "    (a new configuration: a Command with a new setpoint at a new theta, phi, contact mode or direction;"
+  echo "    none: no Command between them; stream: a Command every tick, repeating the setpoint between them;"
+  echo "    every: a new setpoint every tick, a new torque or acceleration at the kept configuration between them)"
 fi
 echo "library code <= 4 KiB of flash: $((lt + lr)) B linked in the flash image -> $(verdict $((lt + lr <= 4096)))"
 echo "  (every HOT function, as the self-test image links them: $((tt + tr)) B)"

@@ -26,6 +26,13 @@
  *   symbols differ (sparky_* and sparky_f32_*), so a program compiled for one
  *   cannot link against the other by mistake.  Define SPARKY_SINGLE before
  *   including this header (or with -DSPARKY_SINGLE) to use the float build.
+ *   The thresholds below are the same numbers in both builds, compared in
+ *   the build's precision (1e-3 is rounded to float in the float build).
+ *   Where the builds differ in behaviour, beyond rounding: the accuracy of
+ *   sin/cos (sparky_precision()); the agreement of sparky_model_forward()
+ *   with sparky_forward(); and SPARKY_FLAG_NUMERIC, which in double never
+ *   arises from valid parameters and inputs, while in float it can inside
+ *   the valid ranges (e.g. mu3 and r2 near 1e5 on a short lever arm).
  *
  * FIXED COST
  *   Every function marked HOT executes the same instruction sequence for every
@@ -95,8 +102,9 @@ typedef double sparky_real;
 /* ------------------------------------------------------------------------ */
 
 /** Domain of sparky_sin/sparky_cos: |x| <= SPARKY_TRIG_MAX_RAD.  Outside it
- *  the argument is replaced by 0 and SPARKY_FLAG_INPUT is raised by the
- *  dynamics functions. */
+ *  (and for NaN) they compute sin(0) and cos(0); the dynamics functions
+ *  instead raise SPARKY_FLAG_INPUT for such an angle and use the harmless
+ *  values of INPUT CHECKING below. */
 #define SPARKY_TRIG_MAX_RAD 4096.0
 
 /** Geometry is singular when sin(theta) < SPARKY_SIN_THETA_MIN: Eq. 12
@@ -126,7 +134,11 @@ typedef double sparky_real;
 /** Physical parameters of robot, object and contacts.  Keys in parameter
  *  files (data/sparky.params) are the names before the unit suffix:
  *  m1, m2, M, r1, r2, l2, mu3, g, e_x, e_y, l_L, mu_w, mu_L, T_max,
- *  eq6_inertia.  Valid ranges are enforced by sparky_params_validate(). */
+ *  eq6_inertia.  Valid ranges, checked by sparky_params_check() and
+ *  sparky_params_validate(): every field finite with |value| <=
+ *  SPARKY_VALUE_MAX; the ten marked "> 0" also >= SPARKY_VALUE_MIN; the
+ *  three friction coefficients >= 0 (-0 included, no minimum);
+ *  |l_L| <= e_y/2; eq6_inertia exactly -1 or +1. */
 typedef struct sparky_params {
   sparky_real m1_kg;    /**< mass of EACH of the two wheels, > 0 */
   sparky_real m2_kg;    /**< mass of the torso link, > 0 */
@@ -156,8 +168,9 @@ typedef enum sparky_error {
   SPARKY_OK = 0,
   SPARKY_ERR_NULL = 1,       /**< a required pointer was NULL */
   SPARKY_ERR_NOT_FINITE = 2, /**< some parameter is NaN or infinite */
-  SPARKY_ERR_RANGE = 3,      /**< some |parameter| > SPARKY_VALUE_MAX, or a positive
-                                  parameter (mass, length, g, T_max) in (0, SPARKY_VALUE_MIN) */
+  SPARKY_ERR_RANGE = 3,      /**< some |parameter| > SPARKY_VALUE_MAX (NaN included), or a
+                                  positive parameter (mass, length, g, T_max) in
+                                  (0, SPARKY_VALUE_MIN) */
   SPARKY_ERR_MASS = 4,       /**< m1, m2 or M is <= 0 */
   SPARKY_ERR_LENGTH = 5,     /**< r1, r2, l2, e_x or e_y is <= 0 */
   SPARKY_ERR_GRAVITY = 6,    /**< g <= 0 */
@@ -168,7 +181,9 @@ typedef enum sparky_error {
 } sparky_error;
 
 /** Bit set of every parameter problem (bit (1u << code) for each
- *  sparky_error code that applies; 0 when valid).  HOT. */
+ *  sparky_error code that applies; 0 when valid).  A field fails every rule
+ *  it breaks: a NaN mass sets NOT_FINITE, RANGE and MASS.  Never sets the
+ *  bits of SPARKY_OK or SPARKY_ERR_NULL.  HOT. */
 uint32_t sparky_params_check(const sparky_params *p);
 
 /** First parameter error, or SPARKY_OK.  NULL gives SPARKY_ERR_NULL.
@@ -178,7 +193,9 @@ sparky_error sparky_params_validate(const sparky_params *p);
 /** The first error (in sparky_params_validate()'s order) of a bit set from
  *  sparky_params_check() or sparky_model_init(), or SPARKY_OK for 0: for a
  *  caller that has the bits already and must not check the set twice.  Bits
- *  that are no sparky_error code are ignored.  Not HOT (it may branch). */
+ *  that are no sparky_error code, and those of SPARKY_OK and SPARKY_ERR_NULL
+ *  (which sparky_params_check() never sets), are ignored.  Not HOT (it may
+ *  branch). */
 sparky_error sparky_params_first_error(uint32_t bits);
 
 /** Static English name of an error code, e.g. "mass must be positive";
@@ -230,7 +247,11 @@ typedef struct sparky_input {
 
 /** Flag bits.  A bit is set when its constraint is violated (its margin is
  *  negative beyond rounding).  The first bits are constraints that are
- *  affine in the torque; the rest concern the evaluation itself. */
+ *  affine in the torque; the rest concern the evaluation itself.  With any
+ *  bit of SPARKY_FLAGS_INVALID set the torque-dependent bits mean nothing
+ *  either; on SPARKY_FLAG_NUMERIC every evaluation (sparky_model_forward(),
+ *  sparky_forward(), sparky_linear_evaluate() and _n, the envelope's
+ *  states) clears them, keeping only the SPARKY_FLAGS_INVALID bits. */
 enum {
   SPARKY_FLAG_FLOOR = 1u << 0,       /**< F_Oy < 0: the object leaves the floor */
   SPARKY_FLAG_CONTACT = 1u << 1,     /**< contact lost: F_Lx has the wrong sign for the mode */
@@ -245,8 +266,9 @@ enum {
   SPARKY_FLAG_INPUT = 1u << 10,      /**< an input is NaN, infinite, beyond the trig domain or
                                           SPARKY_VALUE_MAX, or an enum is out of range */
   SPARKY_FLAG_PARAMS = 1u << 11,     /**< the parameter set is invalid (see sparky_params_check) */
-  SPARKY_FLAG_NUMERIC = 1u << 12,    /**< an output overflowed; outputs were zeroed */
-  SPARKY_FLAG_INFEASIBLE = 1u << 13  /**< (envelope, torque range) no torque satisfies every constraint */
+  SPARKY_FLAG_NUMERIC = 1u << 12,    /**< an output overflowed; outputs were zeroed (but h_L_m) */
+  SPARKY_FLAG_INFEASIBLE = 1u << 13  /**< (envelope, torque range) no torque satisfies every
+                                          constraint, or the evaluation is invalid */
 };
 /** Number of flag bits defined above. */
 #define SPARKY_FLAG_COUNT 14
@@ -287,7 +309,8 @@ typedef struct sparky_state {
   sparky_real F_Lx_N, F_Ly_N; /**< robot on object at L */
   sparky_real F_Ox_N, F_Oy_N; /**< floor on object (resultant) */
   sparky_real x_p_m;  /**< centre of pressure of F_Oy, x from G (Eq. 9 in general
-                           form); 0 when F_Oy is 0.  No tipping iff |x_p| <= e_x/2. */
+                           form); 0 when |F_Oy| <= 1e-30 N.  With F_Oy > 0: no
+                           tipping iff |x_p| <= e_x/2 (the margins decide). */
   sparky_real h_L_m;  /**< height of L above G used (l_L, or e_y/2 for corner modes) */
   sparky_margins margins;
   uint32_t flags;     /**< SPARKY_FLAG_* bits */
@@ -297,7 +320,9 @@ typedef struct sparky_state {
  * including a torque it does not use: a NaN, infinite or out-of-range field
  * (|angle| > SPARKY_TRIG_MAX_RAD, |torque| > SPARKY_VALUE_MAX), or a direction
  * or mode outside its enum, sets SPARKY_FLAG_INPUT, and harmless values are
- * used instead (theta pi/2, phi 0, torque 0, direction REST, mode PUSH). */
+ * used instead: one bad angle replaces both (theta pi/2, phi 0); any bad
+ * field, the torque included, makes the torque 0; a bad direction is REST, a
+ * bad mode PUSH.  The other fields are kept. */
 
 /** Every output of the solve as an affine function of the torque:
  *  value(T) = c0 + c1 * T for fixed theta, phi, direction and mode.  Used by
@@ -310,17 +335,18 @@ typedef struct sparky_affine {
 #define SPARKY_CONSTRAINT_COUNT 12
 
 typedef struct sparky_linear {
-  sparky_affine a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy;
+  sparky_affine a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy; /**< sparky_state's fields */
   sparky_affine tip_moment; /**< m_L of sparky_margins.tip_front_Nm */
   sparky_real h_L_m;        /**< contact height above G used */
   uint32_t flags;           /**< torque-independent flags: GEOMETRY, ILL_POSED, INPUT, PARAMS,
                                  NUMERIC (a coefficient overflowed: all coefficients zeroed) */
-  sparky_real geometry_margin, wellposed_margin;
+  sparky_real geometry_margin, wellposed_margin; /**< sparky_margins.geometry, .wellposed */
   /** Torque-dependent constraints, each satisfied iff c0 + c1 T >= 0, in
    *  this order: floor; contact; contact direction (two sides); tip front;
    *  tip back; slip (two sides); torque (two sides); stick (two sides, both
    *  identically 0 when moving).  Their flag bits are FLOOR, CONTACT,
-   *  CONTACT_DIR x2, TIP_FRONT, TIP_BACK, SLIP x2, TORQUE x2, STICK x2. */
+   *  CONTACT_DIR x2, TIP_FRONT, TIP_BACK, SLIP x2, TORQUE x2, STICK x2, and
+   *  each margin of sparky_margins is the smaller of its constraints. */
   sparky_affine constraint[SPARKY_CONSTRAINT_COUNT];
   sparky_real gain_ref;     /**< 1 / (r1 (M + 2 m1 + m2)): da/dT without friction */
   sparky_real s;            /**< direction as -1, 0, +1 */
@@ -341,8 +367,10 @@ uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_d
 /** Inverse dynamics: the torque that gives acceleration a_mps2 at in->theta,
  *  in->phi (in->torque_Nm is not used but is checked), in closed form.  A NaN,
  *  infinite or out-of-range a_mps2 sets SPARKY_FLAG_INPUT.  *torque_Nm is 0 when the
- *  torque has no effect on a (direction REST, or a singular combination;
- *  then SPARKY_FLAG_ILL_POSED is set) or when other invalid flags are set.
+ *  torque has no effect on a (direction REST, or a singular combination:
+ *  |da/dT| <= 1e-6 of the frictionless 1 / (r1 (M + 2 m1 + m2)); then
+ *  SPARKY_FLAG_ILL_POSED is set), when the torque would overflow
+ *  (SPARKY_FLAG_NUMERIC) or when other invalid flags are set.
  *  Constraints are NOT applied: call sparky_forward() on the result, or use
  *  sparky_torque_range() to clamp.  Returns flags.  HOT. */
 uint32_t sparky_inverse(const sparky_params *p, const sparky_input *in, sparky_direction dir,
@@ -360,9 +388,13 @@ typedef struct sparky_residual_report {
 } sparky_residual_report;
 
 /** Evaluate the residuals.  HOT (fixed cost), but unlike the solvers it does
- *  not sanitise: it is a checker, so NaN or infinite inputs give NaN or
- *  infinite residuals rather than hiding them, and dir must be one of the
- *  three sparky_direction values (precondition). */
+ *  not sanitise: it is a checker, so NaN or infinite parameters, torque or
+ *  state give NaN or infinite residuals rather than hiding them, and dir must
+ *  be one of the three sparky_direction values (precondition).  An angle
+ *  outside the sin/cos domain (|x| > SPARKY_TRIG_MAX_RAD, NaN included)
+ *  makes eq[5], the one balance (Eq. 6) that uses the angles, NaN; the
+ *  others do not use them.  force_scale_N is the largest of |T|/r1,
+ *  M g, (2 m1 + m2) g and the eight forces of the state. */
 void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                       const sparky_state *state, sparky_residual_report *res);
 
@@ -372,32 +404,45 @@ void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_dir
 
 /** The interval of torques that satisfy every torque-dependent constraint
  *  (floor, contact, contact direction, tipping both ways, slip, torque limit,
- *  stick at rest).  lo_bits / hi_bits name the constraint(s) that bound the
- *  interval from below / above (SPARKY_FLAG_* bits). */
+ *  stick at rest), ends included: sparky_forward() at lo_Nm or hi_Nm raises
+ *  none of their flags.  lo_bits / hi_bits name the constraint(s) that bound
+ *  the interval from below / above (the SPARKY_FLAG_* bits of every
+ *  constraint whose bound lies within 1024 eps (|end| + 1 N*m) of the end,
+ *  eps the build's machine epsilon).  When feasible, -T_max <= lo <= hi <=
+ *  T_max and neither bit set is 0 (the torque limit bounds both sides).
+ *  Empty (SPARKY_FLAG_INFEASIBLE) when the bounds cross, when a constraint
+ *  that does not depend on T fails, or when any SPARKY_FLAGS_INVALID bit is
+ *  set; then lo = hi = 0 and lo_bits = hi_bits = 0. */
 typedef struct sparky_torque_interval {
   sparky_real lo_Nm, hi_Nm;
   uint32_t lo_bits, hi_bits;
-  uint32_t flags; /**< torque-independent flags, plus SPARKY_FLAG_INFEASIBLE when empty */
+  uint32_t flags; /**< torque-independent flags, plus SPARKY_FLAG_INFEASIBLE when empty and
+                       SPARKY_FLAG_NUMERIC when a constraint coefficient is not finite */
 } sparky_torque_interval;
 
 /** Feasible torque interval, closed form (in->torque_Nm not used, but checked).  On
- *  INFEASIBLE, lo = hi = 0.  HOT. */
+ *  INFEASIBLE, lo = hi = 0.  Returns range->flags.  HOT. */
 uint32_t sparky_torque_range(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                              sparky_mode mode, sparky_torque_interval *range);
 
 /** Envelope: the largest feasible acceleration in the direction of motion
  *  (largest a for FORWARD, most negative a for BACKWARD; for REST, a = 0 and
- *  the torque is 0 clamped into the range) and the torque that achieves it. */
+ *  the torque is 0 clamped into the range) and the torque that achieves it:
+ *  an end of the range when moving (a is affine in T; unless da/dT is
+ *  exactly 0, then as at rest).  When infeasible, a, torque and limit_bits
+ *  are 0 and state is the forward solution at torque 0. */
 typedef struct sparky_envelope_result {
   sparky_real a_mps2;         /**< best acceleration (0 when infeasible) */
   sparky_real torque_Nm;      /**< torque achieving it (0 when infeasible) */
-  uint32_t limit_bits;        /**< constraint(s) that bind at the optimum */
+  uint32_t limit_bits;        /**< constraint(s) that bind at the optimum: range.lo_bits
+                                   and/or hi_bits of the end taken; 0 at rest with 0 inside */
   uint32_t flags;             /**< as sparky_torque_range.flags */
   sparky_torque_interval range;
   sparky_state state;         /**< forward solution at torque_Nm */
 } sparky_envelope_result;
 
-/** Compute the envelope (in->torque_Nm not used, but checked).  HOT. */
+/** Compute the envelope (in->torque_Nm not used, but checked).  Returns
+ *  env->flags.  HOT. */
 uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                          sparky_mode mode, sparky_envelope_result *env);
 
@@ -413,8 +458,15 @@ uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_
  * needs the feasible torque range, the inverse and the forward dynamics at one
  * theta, phi in one tick linearises once and reads all three off the same
  * sparky_linear (the range and the evaluation then agree exactly at the
- * range's ends).  Results are those of the sparky_params functions up to
- * rounding (a few ulps; the reference tests hold both to the same bounds). */
+ * range's ends).  sparky_model_linearize() and the sparky_linear_* functions
+ * give the sparky_params functions' results bit for bit (where nothing
+ * overflowed: both flag SPARKY_FLAG_NUMERIC then); sparky_model_forward()
+ * solves directly and agrees with sparky_forward() up to rounding: measured
+ * within 5e-14 (double) and 2e-5 (float) of the force scale (the largest of
+ * the weights, |T|/r1 and the forces), some hundred machine epsilons; a
+ * constraint flag may differ only where its margin is within rounding of 0
+ * (tests/unit/test_model.c holds it to 1e-9 and 2e-4; the Eigen reference
+ * test holds both to 1e-10 of the force scale in double). */
 
 /** A parameter set checked once, with the input-independent products the
  *  solve needs.  Fill it only with sparky_model_init(); the fields are
@@ -428,13 +480,13 @@ typedef struct sparky_model {
   uint32_t check_bits;  /**< sparky_params_check() of the caller's set (0 when valid) */
   sparky_real K_kg;     /**< 2 m1 + m2: the mass translating with the robot */
   sparky_real Mt_kg;    /**< M + 2 m1 + m2: the total mass */
-  sparky_real two_m1_kg;
+  sparky_real two_m1_kg;           /**< 2 m1: both wheels */
   sparky_real Fg1_N, Fg2_N, FG_N;  /**< weights: both wheels, torso, object */
   sparky_real inv_r1_pm;           /**< 1 / r1 */
   sparky_real gain_ref;            /**< 1 / (r1 Mt): da/dT without friction */
   sparky_real r2_Fg2_Nm;           /**< r2 m2 g: the torso's gravity moment at phi = pi/2 */
   sparky_real r2_m2_eq6;           /**< eq6_inertia r2 m2: Eq. 6's inertial coefficient */
-  sparky_real half_ex_m, half_ey_m;
+  sparky_real half_ex_m, half_ey_m; /**< e_x / 2, e_y / 2 */
 } sparky_model;
 
 /** Check p and fill m.  Returns sparky_params_check(p): 0 when valid; else
@@ -449,13 +501,14 @@ uint32_t sparky_model_init(sparky_model *m, const sparky_params *p);
  *  to 1e-9 (double) and 2e-4 (float) of the evaluation's largest force), and
  *  so are the flags, except for a margin within rounding of zero: each
  *  margin counts as violated below minus 64 machine epsilons times the
- *  largest of the forces (moments) it sums, where sparky_forward() takes the
- *  two terms of its affine form.  For results exactly consistent with the torque range and
+ *  sum of the magnitudes of the forces (moments) it adds up (T_max alone for
+ *  the torque margin), where sparky_forward() takes the larger of the two
+ *  terms of its affine form.  For results exactly consistent with the torque range and
  *  the envelope, evaluate their sparky_linear with sparky_linear_evaluate().
  *  SPARKY_FLAG_NUMERIC is raised when the sum of the outputs is not finite
  *  (an output overflowed, or they are within a factor of about 20 of the
- *  format's largest number); every output is then 0 and only the invalid
- *  flags are kept.  Returns out->flags.  HOT. */
+ *  format's largest number); every output but h_L_m is then 0 and only the
+ *  invalid flags are kept.  Returns out->flags.  HOT. */
 uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, sparky_direction dir,
                               sparky_mode mode, sparky_state *out);
 

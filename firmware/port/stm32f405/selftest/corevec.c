@@ -184,6 +184,8 @@ static void script(fake *f, unsigned t) {
     break;
   case 230: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 40u); break;          /* envelope clamp */
   case 232: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 41u); break;          /* the same setpoint again */
+  case 234: command(f, 1u, 20.0f, 1.2f, 0.1f, 1u, 0u, 42u); break;          /* feasible, new config */
+  case 236: command(f, 1u, 10.0f, 1.2f, 0.1f, 1u, 0u, 43u); break;          /* new torque, kept config */
   default: break;
   }
 }

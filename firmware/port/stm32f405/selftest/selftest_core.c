@@ -53,6 +53,7 @@ typedef struct tick_meas {
   uint32_t rx[COREVEC_TICKS]; /* frames taken in the tick (handled + drained as overrun) */
   uint32_t tx[COREVEC_TICKS]; /* frames sent in the tick */
   uint32_t ev[COREVEC_TICKS]; /* setpoint evaluations in the tick */
+  uint32_t lin[COREVEC_TICKS]; /* those that linearised (a new configuration or model) */
 } tick_meas;
 
 static void tick_body(void *ctx) { fw_core_tick(((tick_meas *)ctx)->core); }
@@ -63,9 +64,10 @@ static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
   tick_meas *m = ctx;
   m->core = core;
   uint32_t before = taken(core);
-  uint32_t ev = core->evaluations;
+  uint32_t ev = core->evaluations, lin = core->linearizations;
   m->count[tick] = icount_instructions(tick_body, m);
   m->ev[tick] = core->evaluations - ev;
+  m->lin[tick] = core->linearizations - lin;
   m->rx[tick] = taken(core) - before;
   m->tx[tick] = core->tx_this_tick;
 }
@@ -113,9 +115,9 @@ int selftest_core_icount(void) {
     /* the class and the frames taken and sent too: the report's cycle model
      * (cyclemodel.py) brackets each tick from the instruction trace, groups
      * them by class and builds the sustained load from them */
-    printf("icount fw_core_tick tick-%u %lu %s rx=%lu tx=%lu ev=%lu\n", t, (unsigned long)n,
+    printf("icount fw_core_tick tick-%u %lu %s rx=%lu tx=%lu ev=%lu lin=%lu\n", t, (unsigned long)n,
            class_name[tick_class(&meas, t)], (unsigned long)meas.rx[t], (unsigned long)meas.tx[t],
-           (unsigned long)meas.ev[t]);
+           (unsigned long)meas.ev[t], (unsigned long)meas.lin[t]);
     sum += n;
     if (n < lo) {
       lo = n;

@@ -1,0 +1,60 @@
+#!/bin/sh
+# tests/stm32/build_vars.sh MAKE BUILD - the STM32F405 image follows its build
+# variables (FW_NODE_ID, FW_TICK_HZ): a changed value rebuilds the port, the
+# defaults again give the same image bit for bit, nothing is rebuilt when
+# nothing changed, and a value the port cannot run is refused before anything
+# is compiled, with the image left as it was.  Ends with the restored default
+# image in BUILD (the suites after this one use it).
+set -u
+MAKE=$1
+BUILD=$2
+ELF=$BUILD/firmware/sparky-stm32f405.elf
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+pass=0
+fail=0
+ok() { echo "ok: $1"; pass=$((pass + 1)); }
+bad() { echo "FAIL: $1"; fail=$((fail + 1)); }
+fw() { $MAKE --no-print-directory BUILD="$BUILD" firmware "$@" >"$tmp/out" 2>"$tmp/err"; }
+
+if fw && cp "$ELF" "$tmp/default.elf"; then
+  ok "default image built"
+else
+  bad "default image: $(tail -3 "$tmp/err")"
+  echo "$pass passed, $fail failed"
+  exit 1
+fi
+if fw FW_TICK_HZ=2000 && ! cmp -s "$ELF" "$tmp/default.elf"; then
+  ok "FW_TICK_HZ=2000 after a default build gives another image"
+else
+  bad "FW_TICK_HZ=2000 after a default build left the image as it was"
+fi
+cp "$ELF" "$tmp/tick.elf"
+if fw FW_TICK_HZ=2000 FW_NODE_ID=5 && ! cmp -s "$ELF" "$tmp/tick.elf" && ! cmp -s "$ELF" "$tmp/default.elf"; then
+  ok "FW_NODE_ID=5 gives a third image"
+else
+  bad "FW_NODE_ID=5 did not change the image"
+fi
+if fw && cmp -s "$ELF" "$tmp/default.elf"; then
+  ok "the defaults again give the default image bit for bit"
+else
+  bad "the defaults again did not give the default image"
+fi
+if fw && ! grep -q 'arm-none-eabi-gcc' "$tmp/out"; then
+  ok "nothing compiled when nothing changed"
+else
+  bad "objects compiled again with nothing changed: $(grep -c 'arm-none-eabi-gcc' "$tmp/out")"
+fi
+for v in FW_TICK_HZ=3001 FW_TICK_HZ=50 FW_TICK_HZ=20000 FW_TICK_HZ=1e3 FW_TICK_HZ= FW_NODE_ID=0 FW_NODE_ID=64 \
+  FW_NODE_ID=0x3; do
+  if fw "$v"; then
+    bad "$v accepted"
+  elif grep -q "^firmware: ${v%%=*}=" "$tmp/err" && ! grep -q 'arm-none-eabi-gcc' "$tmp/out" &&
+    cmp -s "$ELF" "$tmp/default.elf"; then
+    ok "$v refused before compiling: $(grep '^firmware:' "$tmp/err")"
+  else
+    bad "$v: refused without the message, or after compiling, or the image changed"
+  fi
+done
+echo "$pass passed, $fail failed"
+[ "$fail" -eq 0 ]
