@@ -379,6 +379,33 @@ START_TEST(rx_overrun_counted_and_cleared) {
   ck_assert_int_eq(bxcan_receive(&dev, &f), BXCAN_ERR_EMPTY);
   ck_assert_uint_eq(dev.stats.rx_overrun, 1u);
   ck_assert_uint_eq(dev.stats.rx_frames, 3u);
+  ck_assert_uint_eq(bxcan_rx_lost(&dev), 1u);
+}
+END_TEST
+
+/* Overruns at the top of the counter: it stays there, as does the total of
+ * lost frames, so the core's RxOverrun never goes down. */
+START_TEST(rx_loss_counters_saturate) {
+  bring_up(BXCAN_RECOVERY_AUTO, 0u);
+  dev.stats.rx_overrun = 0xFFFFFFFEu;
+  uint8_t a[8] = {0};
+  bxcan_frame f;
+  for (uint32_t round = 0; round < 2u; ++round) {
+    for (uint32_t i = 0; i < 4u; ++i) {
+      (void)bxcan_model_deliver(&model, 0x200u + i, 0, 0, 8u, a);
+    }
+    while (bxcan_receive(&dev, &f) == BXCAN_OK) {
+    }
+  }
+  ck_assert_uint_eq(dev.stats.rx_overrun, 0xFFFFFFFFu);
+  ck_assert_uint_eq(bxcan_rx_lost(&dev), 0xFFFFFFFFu);
+  /* the sum saturates where each term alone would not */
+  dev.stats.rx_overrun = 0x80000000u;
+  dev.stats.rx_dropped = 0x80000000u;
+  ck_assert_uint_eq(bxcan_rx_lost(&dev), 0xFFFFFFFFu);
+  dev.stats.rx_dropped = 0x7FFFFFFEu;
+  ck_assert_uint_eq(bxcan_rx_lost(&dev), 0xFFFFFFFEu);
+  ck_assert_uint_eq(bxcan_rx_lost(NULL), 0u);
 }
 END_TEST
 
@@ -604,6 +631,14 @@ START_TEST(irq_rx_ring_full) {
   }
   ck_assert_uint_eq(dev.stats.rx_frames, 33u);
   ck_assert_uint_eq(dev.stats.rx_dropped, 1u); /* 33 frames, 32 places */
+  ck_assert_uint_eq(bxcan_rx_lost(&dev), 1u);
+  /* at the top the drop counter stays there (the ring is still full) */
+  dev.stats.rx_dropped = 0xFFFFFFFFu;
+  ck_assert_int_eq(bxcan_model_deliver(&model, 0x7FFu, 0, 0, 8u, d), 1);
+  bxcan_isr_rx0(&dev);
+  ck_assert_uint_eq(dev.stats.rx_frames, 34u);
+  ck_assert_uint_eq(dev.stats.rx_dropped, 0xFFFFFFFFu);
+  ck_assert_uint_eq(bxcan_rx_lost(&dev), 0xFFFFFFFFu);
   bxcan_frame f;
   for (uint32_t i = 0; i < BXCAN_RING_LEN; ++i) {
     ck_assert_int_eq(bxcan_dequeue(&dev, &f), BXCAN_OK);
@@ -648,6 +683,7 @@ static Suite *bxcan_suite(void) {
   tcase_add_test(t, rx_fifo_order_and_release);
   tcase_add_test(t, rx_dlc_codes_above_8_read_as_8);
   tcase_add_test(t, rx_overrun_counted_and_cleared);
+  tcase_add_test(t, rx_loss_counters_saturate);
   suite_add_tcase(s, t);
   t = tcase_create("irq");
   tcase_add_checked_fixture(t, setup, NULL);

@@ -44,6 +44,14 @@ const char *bxcan_status_name(bxcan_status s) {
   return "unknown status";
 }
 
+/* The loss counters stop at the top: a total derived from them must never
+ * go down (bxcan_rx_lost). */
+static void count_saturating(uint32_t *n) {
+  if (*n != 0xFFFFFFFFu) {
+    ++*n;
+  }
+}
+
 static void sync(bxcan *dev) {
   if (dev->sync != NULL) {
     dev->sync(dev->sync_ctx);
@@ -303,7 +311,7 @@ bxcan_status bxcan_receive(bxcan *dev, bxcan_frame *f) {
   bxcan_regs *r = dev->regs;
   uint32_t rf = r->RF0R;
   if ((rf & BXCAN_RFR_FOVR) != 0u) {
-    dev->stats.rx_overrun++;
+    count_saturating(&dev->stats.rx_overrun);
     r->RF0R = BXCAN_RFR_FOVR;
     sync(dev);
   }
@@ -471,7 +479,7 @@ void bxcan_isr_rx0(bxcan *dev) {
     }
     uint32_t head = dev->rxq.head;
     if (head - dev->rxq.tail >= BXCAN_RING_LEN) {
-      dev->stats.rx_dropped++;
+      count_saturating(&dev->stats.rx_dropped);
       continue;
     }
     dev->rxq.f[head % BXCAN_RING_LEN] = f;
@@ -481,3 +489,11 @@ void bxcan_isr_rx0(bxcan *dev) {
 }
 
 uint32_t bxcan_tx_pending(const bxcan *dev) { return dev->txq.head - dev->txq.tail; }
+
+uint32_t bxcan_rx_lost(const bxcan *dev) {
+  if (dev == NULL) {
+    return 0u;
+  }
+  uint64_t sum = (uint64_t)dev->stats.rx_overrun + dev->stats.rx_dropped;
+  return sum > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)sum;
+}

@@ -203,20 +203,23 @@ typedef struct bxcan_timing {
   uint32_t sjw;       /**< 1..4, at most ts2 */
 } bxcan_timing;
 
-/** Counters kept by the driver (monotonic, wrap at 2^32). */
+/** Counters kept by the driver: monotonic, wrapping at 2^32 (take deltas),
+ *  except rx_overrun and rx_dropped, which saturate at 2^32 - 1 so that
+ *  bxcan_rx_lost(), a total of lost frames, never goes down. */
 typedef struct bxcan_stats {
   uint32_t tx_queued;   /**< frames placed in a mailbox */
   uint32_t tx_ok;       /**< transmissions completed (TSR.TXOK) */
   uint32_t tx_failed;   /**< completed without success (arbitration lost with NART, error, abort) */
   uint32_t tx_busy;     /**< bxcan_send() refused: all mailboxes pending */
   uint32_t rx_frames;   /**< frames taken from FIFO0 */
-  uint32_t rx_overrun;  /**< FIFO0 overruns (a frame was lost) */
+  uint32_t rx_overrun;  /**< FIFO0 overruns (a frame was lost); saturates */
   uint32_t bus_errors;  /**< new last-error codes seen (stuff, form, ack, bit, CRC) */
   uint32_t bus_off;     /**< entries into bus-off */
   uint32_t recoveries;  /**< software restarts after bus-off */
   uint32_t timeouts;    /**< hardware waits that hit wait_limit */
   uint32_t tx_dropped;  /**< bxcan_enqueue() refused: transmit ring full */
-  uint32_t rx_dropped;  /**< frames taken from FIFO0 by the interrupt with the receive ring full */
+  uint32_t rx_dropped;  /**< frames taken from FIFO0 by the interrupt with the receive ring full;
+                             saturates */
 } bxcan_stats;
 
 /** Error state from ESR as of the last bxcan_poll(). */
@@ -318,6 +321,12 @@ void bxcan_isr_tx(bxcan *dev);
  *  (releasing the hardware FIFO; with the ring full the frame is counted in
  *  rx_dropped). */
 void bxcan_isr_rx0(bxcan *dev);
+
+/** Received frames lost before the thread saw them: FIFO0 overruns plus
+ *  receive-ring drops, saturating at 2^32 - 1 (each term may be near it).
+ *  Never goes down: the port's fw_bus_status.rx_lost, whose increments the
+ *  core reports as overruns.  0 for a NULL dev. */
+uint32_t bxcan_rx_lost(const bxcan *dev);
 
 /** Frames waiting in the transmit ring. */
 uint32_t bxcan_tx_pending(const bxcan *dev);

@@ -97,7 +97,7 @@ static void hal_bus_status(void *ctx, fw_bus_status *st) {
   st->tx_errors = h->can.err.tec;
   st->rx_errors = h->can.err.rec;
   st->bus_off_count = h->can.stats.bus_off;
-  st->rx_lost = h->can.stats.rx_overrun + h->can.stats.rx_dropped;
+  st->rx_lost = bxcan_rx_lost(&h->can);
   /* CAN never came up: report it as bus-off so the core faults. */
   st->bus_off = (uint8_t)(h->can.err.bus_off || h->can_status != BXCAN_OK);
 }
