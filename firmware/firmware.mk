@@ -7,8 +7,10 @@
 #                      frame printer cli/can/can_print_gen.[ch] and the
 #                      message tables of docs/protocol.md
 #   make check-proto   fails if the committed generated files differ from a
-#                      fresh generation, or if a DBC signal lacks a unit /
-#                      comment (firmware/proto/check_dbc_doc.py) (in CHECK_TARGETS)
+#                      fresh generation, if a DBC signal lacks a unit /
+#                      comment (firmware/proto/check_dbc_doc.py), or if the
+#                      DBC's VERSION is not FW_PROTOCOL_MAJOR.MINOR of
+#                      firmware/core/fw_core.h (in CHECK_TARGETS)
 #
 # The core is built twice: against libsparky (double) for the host and
 # against libsparky_f32 (float, SPARKY_SINGLE) as the MCU uses it.
@@ -135,6 +137,10 @@ check-proto: $(FW_VENV)/.cantools-ok
 	else echo "FAIL: cantools cannot parse data/sparky.dbc"; fail=$$((fail+1)); fi; \
 	if $(FW_PY) firmware/proto/check_dbc_doc.py data/sparky.dbc; then echo "ok: every DBC signal has a unit or a comment, enums explained"; pass=$$((pass+1)); \
 	else fail=$$((fail+1)); fi; \
+	dbcv=$$(sed -n 's/^VERSION "sparky-can \([0-9]*\.[0-9]*\)"$$/\1/p' data/sparky.dbc); \
+	fwv=$$(sed -n 's/^#define FW_PROTOCOL_MAJOR \([0-9]*\)$$/\1/p' firmware/core/fw_core.h).$$(sed -n 's/^#define FW_PROTOCOL_MINOR \([0-9]*\)$$/\1/p' firmware/core/fw_core.h); \
+	if [ -n "$$dbcv" ] && [ "$$dbcv" = "$$fwv" ]; then echo "ok: data/sparky.dbc VERSION $$dbcv is the firmware's protocol (fw_core.h)"; pass=$$((pass+1)); \
+	else echo "FAIL: data/sparky.dbc VERSION '$$dbcv' is not the firmware's protocol '$$fwv' (FW_PROTOCOL_MAJOR/MINOR in firmware/core/fw_core.h)"; fail=$$((fail+1)); fi; \
 	rm -rf $$tmp; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 CHECK_TARGETS += check-proto
 

@@ -373,6 +373,7 @@ static int fmt_telemetry_status(const uint8_t *d, char *buf, size_t n) {
   ADD(" ForwardFlags=%llu%s", (unsigned long long)m.forward_flags, range_mark(&bad, sparky_can_telemetry_status_forward_flags_is_in_range(m.forward_flags)));
   ADD(" EvalFlags=%llu%s", (unsigned long long)m.eval_flags, range_mark(&bad, sparky_can_telemetry_status_eval_flags_is_in_range(m.eval_flags)));
   ADD(" TlmSeq=%llu%s", (unsigned long long)m.tlm_seq, range_mark(&bad, sparky_can_telemetry_status_tlm_seq_is_in_range(m.tlm_seq)));
+  ADD(" UptimeMs=%llums%s", (unsigned long long)m.uptime_ms, range_mark(&bad, sparky_can_telemetry_status_uptime_ms_is_in_range(m.uptime_ms)));
   return bad;
 }
 

@@ -760,6 +760,7 @@ static void send_telemetry(fw_core *c) {
   ts.forward_flags = (uint16_t)(s->flags & 0x3FFFu);
   ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
   ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the TelemetryTorque sent above */
+  ts.uptime_ms = c->uptime_ms & 0xFFFFFFu; /* modulo 2^24, as the DBC says */
   send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
 }
 

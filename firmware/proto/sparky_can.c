@@ -3059,6 +3059,9 @@ int sparky_can_telemetry_status_pack(
     dst_p[2] |= pack_left_shift_u16(src_p->eval_flags, 0u, 0xffu);
     dst_p[3] |= pack_right_shift_u16(src_p->eval_flags, 8u, 0x3fu);
     dst_p[4] |= pack_left_shift_u8(src_p->tlm_seq, 0u, 0xffu);
+    dst_p[5] |= pack_left_shift_u32(src_p->uptime_ms, 0u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->uptime_ms, 8u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(src_p->uptime_ms, 16u, 0xffu);
 
     return (8);
 }
@@ -3077,6 +3080,9 @@ int sparky_can_telemetry_status_unpack(
     dst_p->eval_flags = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
     dst_p->eval_flags |= unpack_left_shift_u16(src_p[3], 8u, 0x3fu);
     dst_p->tlm_seq = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+    dst_p->uptime_ms = unpack_right_shift_u32(src_p[5], 0u, 0xffu);
+    dst_p->uptime_ms |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
+    dst_p->uptime_ms |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
 
     return (0);
 }
@@ -3150,6 +3156,26 @@ bool sparky_can_telemetry_status_tlm_seq_is_in_range(uint8_t value)
 bool sparky_can_telemetry_status_tlm_seq_is_in_phys_range(float value)
 {
     return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint32_t sparky_can_telemetry_status_uptime_ms_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_telemetry_status_uptime_ms_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_telemetry_status_uptime_ms_is_in_range(uint32_t value)
+{
+    return (value <= 16777215u);
+}
+
+bool sparky_can_telemetry_status_uptime_ms_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 16777215.0f));
 }
 
 int sparky_can_reject_totals_a_pack(

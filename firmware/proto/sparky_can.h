@@ -287,6 +287,7 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_FORWARD_FLAGS_NAME "ForwardFlags"
 #define SPARKY_CAN_TELEMETRY_STATUS_EVAL_FLAGS_NAME "EvalFlags"
 #define SPARKY_CAN_TELEMETRY_STATUS_TLM_SEQ_NAME "TlmSeq"
+#define SPARKY_CAN_TELEMETRY_STATUS_UPTIME_MS_NAME "UptimeMs"
 #define SPARKY_CAN_REJECT_TOTALS_A_REJ_DLC_NAME "RejDlc"
 #define SPARKY_CAN_REJECT_TOTALS_A_REJ_UNKNOWN_ID_NAME "RejUnknownId"
 #define SPARKY_CAN_REJECT_TOTALS_A_REJ_FORMAT_NAME "RejFormat"
@@ -1203,6 +1204,15 @@ struct sparky_can_telemetry_status_t {
      * Offset: 0
      */
     uint8_t tlm_seq;
+
+    /**
+     * Node clock (Timing.UptimeMs) in the tick that sent this group, modulo 2^24 ms (wraps after about 4 h 40 min): when the group's numbers were taken, free of the bus and host receive delays.
+     *
+     * Range: 0..16777215 (0..16777215 ms)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t uptime_ms;
 };
 
 /**
@@ -5492,6 +5502,46 @@ bool sparky_can_telemetry_status_tlm_seq_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool sparky_can_telemetry_status_tlm_seq_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_telemetry_status_uptime_ms_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_telemetry_status_uptime_ms_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_uptime_ms_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_telemetry_status_uptime_ms_is_in_phys_range(float value);
 
 /**
  * Pack message RejectTotalsA.

@@ -2085,6 +2085,31 @@ START_TEST(heartbeat_uptime_wraps) {
 }
 END_TEST
 
+/* Each telemetry group carries the node's clock of the tick that sent it
+ * (TelemetryStatus.UptimeMs), modulo 2^24 ms. */
+static uint32_t last_status_uptime_ms(void) {
+  struct sparky_can_telemetry_status_t m;
+  ck_assert_int_eq(sparky_can_telemetry_status_unpack(
+                       &m, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8),
+                   0);
+  return m.uptime_ms;
+}
+
+START_TEST(telemetry_status_uptime) {
+  tick(); /* the first tick sends a group, at uptime 0 */
+  ck_assert_uint_eq(last_status_uptime_ms(), 0u);
+  ticks(25); /* groups at 10 and 20 ms */
+  ck_assert_uint_eq(core.uptime_ms, 25u);
+  ck_assert_uint_eq(last_status_uptime_ms(), 20u);
+  for (uint64_t k = 1; k <= 9; ++k) {
+    hw.now_us = k * 2000000000u; /* 2000 s per tick, a group in each */
+    fw_core_tick(&core);
+  }
+  ck_assert_uint_eq(core.uptime_ms, 18000000u);
+  ck_assert_uint_eq(last_status_uptime_ms(), 18000000u - 16777216u);
+}
+END_TEST
+
 /* The per-tick receive bound of docs/safety.md: at most FW_RX_HANDLE_MAX +
  * FW_RX_DRAIN_MAX = 80 receive() calls, and one more only when the queue
  * runs dry before that.  200 queued frames: 80, 80 and 16 + 24 frames (152
@@ -2200,6 +2225,7 @@ Suite *core_suite(void) {
   tcase_add_test(pe, rx_overrun_sum_saturates);
   tcase_add_test(pe, dbc_cycle_times_are_the_default_rates);
   tcase_add_test(pe, heartbeat_uptime_wraps);
+  tcase_add_test(pe, telemetry_status_uptime);
   suite_add_tcase(s, pe);
   return s;
 }

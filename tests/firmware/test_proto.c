@@ -190,6 +190,7 @@ START_TEST(rt_node_to_host) {
     a.forward_flags = (uint16_t)U(14, 1);
     a.eval_flags = (uint16_t)U(14, 2);
     a.tlm_seq = (uint8_t)U(8, 3);
+    a.uptime_ms = U(24, 4);
   });
 }
 END_TEST

@@ -39,9 +39,36 @@ host_check_decode() {
     fi
 }
 
+# The node's clock in each telemetry group (TelemetryStatus.UptimeMs), as
+# cantools decodes it from the capture of one sparky-fw run: never goes
+# back (two groups may share a millisecond at high rates), and advances.
+# host_check_telemetry_uptime CAPTURE TEST (after host_check_decode CAPTURE).
+host_check_telemetry_uptime() {
+    local dec="$VCAN_DIR/$1.decoded" name=$2 res
+    if [ ! -s "$dec" ]; then
+        echo "FAIL: $name (no decoded capture)"
+        failed=$((failed + 1))
+        return
+    fi
+    res=$(sed -n 's/.* :: TelemetryStatus(.*UptimeMs: \([0-9][0-9]*\) ms).*/\1/p' "$dec" | awk '
+        NR == 1 { first = $1 }
+        NR > 1 && $1 < prev { back++ }
+        { prev = $1 }
+        END { printf "%d %d %d %d\n", NR, back + 0, first + 0, prev + 0 }')
+    set -- $res
+    if [ "$1" -ge 2 ] && [ "$2" -eq 0 ] && [ "$4" -gt "$3" ]; then
+        echo "PASS: $name ($1 TelemetryStatus frames, UptimeMs from $3 to $4 ms, never going back)"
+        passed=$((passed + 1))
+    else
+        echo "FAIL: $name ($1 TelemetryStatus frames, $2 steps back, UptimeMs from $3 to $4 ms)"
+        failed=$((failed + 1))
+    fi
+}
+
 host_checks() {
     # candump's capture of the basic firmware tests.
     host_check_decode candump candump-cantools-decode
+    host_check_telemetry_uptime candump telemetry-uptime-on-the-bus
     # sparky-dyn can log's file: candump's format, so cantools reads it too.
     if grep -q '^PASS: dyn-log-candump-format' "$LOG"; then
         host_check_decode dynlog dyn-log-cantools-decode
