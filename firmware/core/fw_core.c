@@ -826,7 +826,7 @@ static void boot(fw_core *c) {
   }
   update_periods(c);
   c->next_hb_us = c->now_us;
-  c->next_tlm_us = c->now_us;
+  c->next_tlm_us = c->now_us + c->tlm_period_us / 2u; /* apart: periodic() */
   send_version(c);
   if (bits != 0u || cfg_bad) {
     raise_fault(c, FW_FAULT_PARAMS, cfg_bad ? 0x80000000u : bits);
@@ -944,11 +944,26 @@ static void control(fw_core *c) {
   c->hw.set_torque(c->hw.ctx, c->torque_Nm);
 }
 
+/* Both groups in one tick would be 14 frames: 1.8 ms of a 1 Mbit/s bus from
+ * one node, and the dearest tick that only sends.  boot() starts telemetry
+ * half a period after the heartbeat, which keeps them apart with the
+ * defaults; for rates set later, a telemetry group due in a heartbeat tick
+ * waits for the next tick (it carries its own UptimeMs), unless it waited in
+ * the previous one or its period is under two ticks (waiting would cost it a
+ * period: due() restarts a schedule that fell a period behind). */
+static int telemetry_waits(const fw_core *c, int heartbeat_now) {
+  return heartbeat_now && c->tlm_period_us != 0u && !c->tlm_waited && c->now_us >= c->next_tlm_us &&
+         c->cfg.tick_hz != 0u && c->tlm_period_us >= 2000000u / c->cfg.tick_hz;
+}
+
 static void periodic(fw_core *c) {
-  if (due(c->now_us, &c->next_hb_us, c->hb_period_us)) {
+  int hb = due(c->now_us, &c->next_hb_us, c->hb_period_us);
+  if (hb) {
     send_heartbeat_group(c);
   }
-  if (c->tlm_period_us != 0u && due(c->now_us, &c->next_tlm_us, c->tlm_period_us)) {
+  int tlm_waits = telemetry_waits(c, hb);
+  c->tlm_waited = (uint8_t)tlm_waits;
+  if (!tlm_waits && c->tlm_period_us != 0u && due(c->now_us, &c->next_tlm_us, c->tlm_period_us)) {
     send_telemetry(c);
     c->reply_due = 0u; /* the periodic TelemetryTorque already carries the echo */
   }

@@ -74,9 +74,14 @@
  *      (periods rounded to 1 us), on the node's clock: each group goes out
  *      in the first tick at or after its due time, the next due time is one
  *      period later (so late ticks keep the average rate), or one period
- *      from now when the node fell more than a period behind.  Both start
- *      in the first tick.  With ticks on time and a rate dividing tick_hz
- *      this is exactly every tick_hz / rate ticks.
+ *      from now when the node fell more than a period behind.  The
+ *      heartbeat group starts in the first tick, telemetry half its period
+ *      later, so that the two groups (14 frames) do not share a tick; with
+ *      rates changed later, a telemetry group due in a tick that sends the
+ *      heartbeat group goes out in the next tick (due times unchanged),
+ *      unless it waited in the previous tick or its period is under two
+ *      ticks.  With ticks on time and a rate dividing tick_hz this is
+ *      exactly every tick_hz / rate ticks.
  *
  * COMMANDS: the setpoint stays in force until the next accepted Command.
  *   torque mode: the requested torque is clamped into the feasible interval
@@ -151,7 +156,7 @@ extern "C" {
 #define FW_PROTOCOL_MINOR 1
 #define FW_VERSION_MAJOR 1
 #define FW_VERSION_MINOR 1
-#define FW_VERSION_PATCH 0
+#define FW_VERSION_PATCH 1
 
 /** Frames fully handled per tick. */
 #define FW_RX_HANDLE_MAX 16
@@ -324,6 +329,7 @@ typedef struct fw_core {
   uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
   uint8_t ramping;       /**< controlled stop in progress */
   uint8_t reply_due;     /**< send TelemetryTorque at the end of this tick */
+  uint8_t tlm_waited;    /**< telemetry waited in the previous tick (periodic) */
   uint8_t hb_seq, tlm_seq, fault_seq;
   uint8_t bus_off_prev;
 } fw_core;

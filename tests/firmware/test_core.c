@@ -1075,11 +1075,12 @@ START_TEST(torque_clamped_and_reported) {
   ck_assert_uint_eq(core.fault_bits, 0);
   ticks(100 - 2);
   torque_cmd(-250.0, 2);
-  tick(); /* tick 100: a heartbeat and a telemetry tick */
+  tick(); /* tick 100: a heartbeat tick */
   ck_assert_double_eq_tol((double)hw.torque_Nm, (double)r.lo_Nm, TOL);
   ck_assert_uint_eq(core.out.limiter_bits, r.lo_bits);
-  /* Heartbeat carries the limiter bits; telemetry the requested torque. */
+  /* Heartbeat carries the limiter bits; telemetry (tick 105) the requested torque. */
   ck_assert_uint_eq(last_hb().limiter_bits, r.lo_bits & 0x3FFF);
+  ticks(5);
   const fw_frame *t = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
   struct sparky_can_telemetry_torque_t m;
   sparky_can_telemetry_torque_unpack(&m, t->data, 8);
@@ -1447,7 +1448,10 @@ START_TEST(periodic_rates) {
   tick();
   fake_clear_tx(&hw);
   ticks(1000);
-  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 250);
+  /* Every fifth group is due in a heartbeat tick and goes out one tick
+   * later (periodic_groups_apart): the window's last may fall outside it. */
+  ck_assert_uint_ge(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 249);
+  ck_assert_uint_le(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 250);
   ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 50);
   /* Telemetry off. */
   param_set(FW_PARAM_TELEMETRY_HZ, 0.0f, 3);
@@ -1487,6 +1491,61 @@ START_TEST(periodic_rates_with_late_ticks) {
   ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 1);
   tick();
   ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 2);
+}
+END_TEST
+
+/* Ticks n times; returns how many of them sent both a Heartbeat and a
+ * TelemetryTorque, and adds up the TelemetryTorque frames in *tlm, the
+ * Heartbeats in *hb and, if off is not NULL, in *off the telemetry ticks off
+ * the phase of the defaults (ticks 5, 15, ...). */
+static unsigned ticks_counting_both(unsigned n, unsigned *tlm, unsigned *hb, unsigned *off) {
+  unsigned both = 0;
+  for (unsigned i = 0; i < n; ++i) {
+    fake_clear_tx(&hw);
+    uint64_t t = core.ticks;
+    tick();
+    unsigned nt = fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+    unsigned nh = fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID));
+    both += (nt > 0u && nh > 0u) ? 1u : 0u;
+    *tlm += nt;
+    *hb += nh;
+    if (off != NULL && nt > 0u && t % 10u != 5u) {
+      ++*off;
+    }
+  }
+  return both;
+}
+
+/* The two periodic groups do not share a tick (14 frames at once): with the
+ * defaults telemetry runs half a period after the heartbeat (ticks 5, 15,
+ * ...); with rates set later a telemetry group due in a heartbeat tick goes
+ * out in the next one.  The rates are kept, and a telemetry group at the
+ * tick rate (a period under two ticks) never waits. */
+START_TEST(periodic_groups_apart) {
+  unsigned tlm = 0, hb = 0, off = 0;
+  ck_assert_uint_eq(ticks_counting_both(1000, &tlm, &hb, &off), 0);
+  ck_assert_uint_eq(tlm, 100);
+  ck_assert_uint_eq(hb, 10);
+  ck_assert_uint_eq(off, 0);
+  /* Rates from a ParamSet, over 2 s each: 250 Hz with a 50 Hz heartbeat
+   * (both schedules restart in the same tick, so every fifth telemetry group
+   * falls on a heartbeat tick), 500 Hz (a period of two ticks), still apart;
+   * 1 kHz, every tick: waiting would lose a group, so the heartbeat ticks
+   * carry both. */
+  static const struct {
+    float tlm_hz;
+    unsigned both, tlm_min, tlm_max;
+  } rates[] = {{250.0f, 0, 499, 500}, {500.0f, 0, 999, 1000}, {1000.0f, 100, 2000, 2000}};
+  param_set(FW_PARAM_HEARTBEAT_HZ, 50.0f, 1);
+  for (unsigned k = 0; k < sizeof rates / sizeof rates[0]; ++k) {
+    param_set(FW_PARAM_TELEMETRY_HZ, rates[k].tlm_hz, (uint8_t)(2u + k));
+    tick();
+    tlm = hb = 0;
+    ck_assert_uint_eq(ticks_counting_both(2000, &tlm, &hb, NULL), rates[k].both);
+    ck_assert_uint_ge(tlm, rates[k].tlm_min);
+    ck_assert_uint_le(tlm, rates[k].tlm_max);
+    ck_assert_uint_eq(hb, 100);
+  }
 }
 END_TEST
 
@@ -2096,17 +2155,22 @@ static uint32_t last_status_uptime_ms(void) {
 }
 
 START_TEST(telemetry_status_uptime) {
-  tick(); /* the first tick sends a group, at uptime 0 */
-  ck_assert_uint_eq(last_status_uptime_ms(), 0u);
-  ticks(25); /* groups at 10 and 20 ms */
-  ck_assert_uint_eq(core.uptime_ms, 25u);
-  ck_assert_uint_eq(last_status_uptime_ms(), 20u);
+  tick(); /* the first tick sends the heartbeat group; telemetry starts 5 ms later */
+  ck_assert_ptr_null(fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)));
+  ticks(20); /* groups at 5 and 15 ms */
+  ck_assert_uint_eq(core.uptime_ms, 20u);
+  ck_assert_uint_eq(last_status_uptime_ms(), 15u);
   for (uint64_t k = 1; k <= 9; ++k) {
-    hw.now_us = k * 2000000000u; /* 2000 s per tick, a group in each */
+    hw.now_us = k * 2000000000u; /* 2000 s per tick: both groups due in each */
     fw_core_tick(&core);
   }
   ck_assert_uint_eq(core.uptime_ms, 18000000u);
-  ck_assert_uint_eq(last_status_uptime_ms(), 18000000u - 16777216u);
+  /* The telemetry group waited for the heartbeat's (every other tick): it
+   * goes out in the next tick, with that tick's clock. */
+  ck_assert_uint_eq(last_status_uptime_ms(), 16000000u);
+  hw.now_us += 1000u;
+  fw_core_tick(&core);
+  ck_assert_uint_eq(last_status_uptime_ms(), 18000001u - 16777216u);
 }
 END_TEST
 
@@ -2218,6 +2282,7 @@ Suite *core_suite(void) {
   tcase_add_test(pe, heartbeat_sequence_and_echo);
   tcase_add_test(pe, periodic_rates);
   tcase_add_test(pe, periodic_rates_with_late_ticks);
+  tcase_add_test(pe, periodic_groups_apart);
   tcase_add_test(pe, reply_on_command);
   tcase_add_test(pe, reply_on_command_with_periodic_telemetry);
   tcase_add_test(pe, tx_failures_counted);

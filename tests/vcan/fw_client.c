@@ -121,6 +121,9 @@ struct fc {
     /* TelemetryTorque */
     struct sparky_can_telemetry_torque_t tt;
     unsigned long tt_count, tt_gaps;
+    /* TelemetryStatus; those with the UptimeMs of the last Timing (modulo
+     * 2^24): sent in the tick of a heartbeat group */
+    unsigned long ts_count, ts_with_hb;
     uint64_t tt_t_ns;
     /* Version, ParamReply, Fault */
     struct sparky_can_version_t ver;
@@ -194,6 +197,14 @@ static int fc_poll(struct fc *c, int timeout_ms)
     case SPARKY_CAN_BUS_HEALTH_FRAME_ID & CMD_MASK:
         c->bus_health_count++;
         break;
+    case SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID & CMD_MASK: {
+        struct sparky_can_telemetry_status_t ts;
+        sparky_can_telemetry_status_unpack(&ts, f.data, 8);
+        if (c->timing_count > 0 && ts.uptime_ms == (c->uptime_ms & 0xFFFFFFu))
+            c->ts_with_hb++;
+        c->ts_count++;
+        break;
+    }
     case SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID & CMD_MASK: {
         uint8_t prev = c->tt.tlm_seq;
         sparky_can_telemetry_torque_unpack(&c->tt, f.data, 8);
@@ -393,11 +404,13 @@ static int fc_open(struct fc *c, const struct opts *o, int need_heartbeat)
     c->node = o->node;
     /* The node's answers that the scenarios read, and nothing else: the
      * kernel filters the rest (other nodes' traffic, e.g. a flood, and the
-     * telemetry frames no scenario checks), so this process keeps up. */
+     * telemetry frames no scenario checks: TelemetryStatus is read for its
+     * UptimeMs), so this process keeps up. */
     static const uint32_t wanted[] = {SPARKY_CAN_FAULT_FRAME_ID, SPARKY_CAN_HEARTBEAT_FRAME_ID,
                                       SPARKY_CAN_PARAM_REPLY_FRAME_ID, SPARKY_CAN_VERSION_FRAME_ID,
                                       SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, SPARKY_CAN_BUS_HEALTH_FRAME_ID,
-                                      SPARKY_CAN_REJECTS_FRAME_ID, SPARKY_CAN_TIMING_FRAME_ID};
+                                      SPARKY_CAN_REJECTS_FRAME_ID, SPARKY_CAN_TIMING_FRAME_ID,
+                                      SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID};
     struct can_filter flt[sizeof wanted / sizeof wanted[0]];
     for (size_t i = 0; i < sizeof wanted / sizeof wanted[0]; i++) {
         flt[i].can_id = node_id_of(o->node, wanted[i]);
@@ -482,8 +495,10 @@ static int sc_heartbeat(struct fc *c)
     check(c->hb.cmd_seq_echo == sent, "CmdSeqEcho %u after Command Seq %u", c->hb.cmd_seq_echo, sent);
     float tl_hz = 0.0f;
     check(fc_get(c, FW_PARAM_TELEMETRY_HZ, &tl_hz), "cannot read telemetry_hz");
+    float tick_hz = 0.0f;
+    check(fc_get(c, FW_PARAM_TICK_HZ, &tick_hz) && tick_hz > 0.0f, "cannot read tick_hz");
     unsigned long hb0 = c->hb_count, gaps0 = c->hb_gaps, rj0 = c->rej_count, tm0 = c->timing_count,
-                  bh0 = c->bus_health_count, tt0 = c->tt_count;
+                  bh0 = c->bus_health_count, tt0 = c->tt_count, ts0 = c->ts_count, tw0 = c->ts_with_hb;
     uint8_t first = c->hb.hb_seq;
     uint32_t up0 = c->uptime_ms;
     uint64_t t0 = vt_now_ns();
@@ -508,6 +523,22 @@ static int sc_heartbeat(struct fc *c)
     double want_ratio = (double)tl_hz / (double)hz;
     printf("fw-client heartbeat: %.2f TelemetryTorque per heartbeat (telemetry_hz / heartbeat_hz = %.2f)\n",
            tl_per_hb, want_ratio);
+    /* The node sends the two groups in different ticks (docs/protocol.md,
+     * periodic frames) unless telemetry runs above half the tick rate: a
+     * TelemetryStatus with the UptimeMs of the heartbeat group's Timing came
+     * from the same tick, or from the next one run at once after a late
+     * tick (sparky-fw catches up after a stall, and a stall of 5 ms makes
+     * both groups due together).  So the check is that this is rare, where
+     * schedules started together meet at every heartbeat. */
+    unsigned long ts_n = c->ts_count - ts0, ts_hb = c->ts_with_hb - tw0;
+    printf("fw-client heartbeat: %lu of %lu TelemetryStatus with the UptimeMs of a heartbeat group's Timing "
+           "(%lu heartbeats, tick_hz %.0f)\n",
+           ts_hb, ts_n, n, (double)tick_hz);
+    if (tl_hz > 0.0f && 2.0f * tl_hz <= tick_hz) {
+        check(ts_n > 0, "no TelemetryStatus in %.1f s", secs);
+        check(2 * ts_hb < n, "%lu of %lu TelemetryStatus in the tick of a heartbeat group (%lu heartbeats)", ts_hb,
+              ts_n, n);
+    }
     check(fabs(tl_per_hb - want_ratio) <= 0.1 * want_ratio + 1.0 / (double)(n > 0 ? n : 1) * want_ratio,
           "%.2f TelemetryTorque per heartbeat, want %.2f", tl_per_hb, want_ratio);
     check(rate >= 0.2 * (double)hz && rate <= 1.25 * (double)hz + 1.0, "heartbeat rate %.1f Hz, configured %.1f Hz",

@@ -627,14 +627,16 @@ def tick_classes(ilog, frames=False):
 # configuration); the same without linearising (K: a new setpoint at the kept
 # configuration, inverse and clamp only); one frame in, none out, no
 # evaluation (P: a Command repeating the setpoint, judged on the kept
-# evaluation); 6 frames out and none in (T); 14 out and none in (H: both
-# groups).  The stages of a tick (frames in, evaluation, frames out) add
-# up, so a second with R new setpoints at a new configuration is
-#   without a Command stream:  1000 Q + R (C - Q) + 100 (T - Q) + 10 (H - T)
+# evaluation); 6 frames out and none in (T: Telemetry); 8 out and none in
+# (H: the heartbeat group, which never shares a tick with Telemetry at these
+# rates: fw_core.c periodic()).  The stages of a tick (frames in,
+# evaluation, frames out) add up, so a second with R new setpoints at a new
+# configuration is
+#   without a Command stream:  1000 Q + R (C - Q) + 100 (T - Q) + 10 (H - Q)
 #   with a Command every tick, the others repeating the setpoint:
-#                              1000 P + R (C - P) + 100 (T - Q) + 10 (H - T)
+#                              1000 P + R (C - P) + 100 (T - Q) + 10 (H - Q)
 #   a new setpoint every tick, the others at the kept configuration:
-#                              1000 K + R (C - K) + 100 (T - Q) + 10 (H - T)
+#                              1000 K + R (C - K) + 100 (T - Q) + 10 (H - Q)
 SHARE_HZ = 168e6
 SHARE_RATES = (10, 100, 1000)
 
@@ -650,7 +652,7 @@ def sustained_share(tms, ticks_f):
     kc = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 1 and t[5] == 0)
     p = worst(lambda t: t[2] == 1 and t[3] == 0 and t[4] == 0)
     tl = worst(lambda t: t[2] == 0 and t[3] == 6)
-    h = worst(lambda t: t[2] == 0 and t[3] == 14)
+    h = worst(lambda t: t[2] == 0 and t[3] == 8)
     if None in (q, c, kc, p, tl, h):
         return None
     budget = 0.02 * SHARE_HZ
@@ -659,7 +661,7 @@ def sustained_share(tms, ticks_f):
                             ("stream", "a Command every tick, the others repeating the setpoint", p),
                             ("every", "a new setpoint every tick, the others at the kept configuration", kc)):
         def per_second(r, k):
-            return 1000 * base[k] + r * (c[k] - base[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - tl[k])
+            return 1000 * base[k] + r * (c[k] - base[k]) + 100 * (tl[k] - q[k]) + 10 * (h[k] - q[k])
         rows = [(r, [per_second(r, k) for k in range(3)]) for r in SHARE_RATES]
         # the most new configurations a second within 2 % (at most one a
         # tick); -1 when even none is within it
@@ -891,15 +893,15 @@ def main(argv):
         share = sustained_share(tms, ticks_f)
         if share is None:
             print("sustained load: not built (the count log lacks a tick of one of the kinds it needs: quiet;")
-            print("  one frame in and none out, with and without an evaluation; 6 or 14 frames out, none in)")
+            print("  one frame in and none out, with and without an evaluation; 6 or 8 frames out, none in)")
         else:
             (q, c, kc, p, tl, h), cases = share
             print("sustained load at 1 kHz (Telemetry 100 Hz, heartbeat group 10 Hz), from the dearest scripted tick")
             print("of each kind (cycles lower/upper/art): quiet %d/%d/%d, a Command with a new setpoint at a new" % q)
             print("configuration %d/%d/%d, a new setpoint at the kept configuration %d/%d/%d, a Command repeating" % (c + kc))
-            print("the setpoint %d/%d/%d, Telemetry out %d/%d/%d, Telemetry and heartbeat group out %d/%d/%d;" % (p + tl + h))
+            print("the setpoint %d/%d/%d, Telemetry out %d/%d/%d, the heartbeat group out %d/%d/%d;" % (p + tl + h))
             print("a second with R new setpoints at a new configuration = 1000 base + R (new - base) + 100 (Telemetry")
-            print("- quiet) + 10 (both - Telemetry), base the quiet tick, the repeating one (a Command every tick) or")
+            print("- quiet) + 10 (heartbeat group - quiet), base the quiet tick, the repeating one (a Command every tick) or")
             print("the kept-configuration one (a new setpoint every tick):")
             for tag, name, rows, rmax in cases:
                 for r, per_s in rows:

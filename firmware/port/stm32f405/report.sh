@@ -261,7 +261,7 @@ echo "  = $((c_lin + c_rng)) instructions (+ sparky_linear_inverse $c_inv in acc
 echo "  newest Command of a tick fails it); with the forward solution $((c_lin + c_rng + c_ev)) and $ndiv VDIV/VSQRT"
 echo "  (+$((13 * ndiv)) cycles beyond one per instruction);"
 echo "  the rest is frames: with the defaults 6 Telemetry frames every 10th tick, 8 heartbeat-group frames"
-echo "  every 100th, and the decoding of what arrived; on the board, Timing.TickCycles (the DWT counter) gives the cycles"
+echo "  every 100th (never in the same tick), and the decoding of what arrived; on the board, Timing.TickCycles (the DWT counter) gives the cycles"
 # The budget names a share of the core as well: the sustained load of the
 # tick at the default rates, for three Command patterns (section 7 builds it
 # from the scripted ticks).  Information beside the verdict, which stays on

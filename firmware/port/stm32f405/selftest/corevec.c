@@ -169,7 +169,7 @@ static void script(fake *f, unsigned t) {
   case 12: param_get(f, 13u, 7u); param_set(f, 6u, 0.3f, 8u); break;      /* set in ACTIVE: state */
   case 15: command(f, 0u, 0.0f, 1.0f, 0.0f, 1u, 0u, 5u); break;            /* -> IDLE */
   case 16: param_set(f, 6u, 0.3f, 9u); param_get(f, 6u, 10u); break;      /* mu3 = 0.3 */
-  case 20: command(f, 2u, -1.0f, 0.9f, -0.1f, 2u, 2u, 6u); break;          /* lift-pull backward */
+  case 25: command(f, 2u, -1.0f, 0.9f, -0.1f, 2u, 2u, 6u); break;          /* lift-pull back, Telemetry */
   case 40: command(f, 2u, -0.5f, 0.9f, -0.1f, 2u, 2u, 7u); break;
   /* no Command from tick 41: the watchdog (0.1 s) expires near tick 140 */
   case 170: clear_faults(f, 0u); break;                                    /* FAULT -> IDLE */
@@ -177,8 +177,8 @@ static void script(fake *f, unsigned t) {
   case 190: estop(f); break;                                               /* -> ESTOP */
   case 195: command(f, 1u, 4.0f, 1.2f, 0.0f, 1u, 0u, 9u); break;           /* refused in ESTOP */
   case 200: clear_faults(f, 0u); clear_faults(f, 1u); break;               /* state, then IDLE */
-  case 210:
-    for (uint8_t i = 0; i < 20u; ++i) {                                    /* beyond the handled max */
+  case 215:
+    for (uint8_t i = 0; i < 20u; ++i) {                                    /* over the max, Telemetry */
       command(f, 1u, (float)i, 1.0f, 0.0f, 1u, 0u, (uint8_t)(10u + i));
     }
     break;
