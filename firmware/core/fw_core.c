@@ -835,15 +835,23 @@ static void boot(fw_core *c) {
   }
 }
 
-/* Uptime in ms, counted per tick in 32 bits (no 64-bit division). */
+/* Uptime in ms (modulo 2^32), counted per tick in 32 bits: no 64-bit
+ * division unless the node stood still for more than 35 min (a stopped
+ * sparky-fw, a halted core), which still counts exactly. */
 static void count_uptime(fw_core *c) {
   uint64_t d = c->now_us - c->last_now_us;
   uint32_t d32 = d > 0x7FFFFFFFu ? 0x7FFFFFFFu : (uint32_t)d;
-  uint32_t tot = c->uptime_rem_us + d32;
-  c->uptime_ms += tot / 1000u;
-  c->uptime_rem_us = tot % 1000u;
+  if (d == d32) {
+    uint32_t tot = c->uptime_rem_us + d32;
+    c->uptime_ms += tot / 1000u;
+    c->uptime_rem_us = tot % 1000u;
+  } else {
+    uint64_t tot = c->uptime_rem_us + d;
+    c->uptime_ms += (uint32_t)(tot / 1000u); /* the low 32 bits: the count wraps */
+    c->uptime_rem_us = (uint32_t)(tot % 1000u);
+  }
   c->last_now_us = c->now_us;
-  c->dt_us = d32;
+  c->dt_us = d32; /* saturated: the stop ramp only needs "long enough" */
 }
 
 static void read_frames(fw_core *c) {
@@ -910,7 +918,7 @@ static void evaluate_command(fw_core *c) {
 const sparky_state *fw_core_forward(fw_core *c) {
   evaluate_command(c);
   if (!c->st_cached || !same_real(c->st_torque_Nm, c->torque_Nm)) {
-    c->fwd_flags = sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st);
+    (void)sparky_linear_evaluate(&c->out.lin, c->torque_Nm, &c->st); /* its flags are st.flags */
     c->st_torque_Nm = c->torque_Nm;
     c->st_cached = 1u;
   }

@@ -65,7 +65,7 @@
  *      The forward solution at the applied torque is read off the same
  *      linearisation, so the two agree exactly, but only when a Telemetry
  *      frame needs it (fw_core_forward(), step 7) and the torque changed
- *      since it was last computed (its flags kept in fwd_flags and sent in
+ *      since it was last computed (its flags kept in st.flags and sent in
  *      TelemetryStatus; numbers it flags invalid are sent as the raw
  *      minimum -32768, below every DBC range, never as values);
  *   7. periodic frames: Heartbeat + BusHealth + Rejects + Timing +
@@ -281,7 +281,6 @@ typedef struct fw_core {
                               st_torque_Nm; valid while st_cached): read it through
                               fw_core_forward(), which computes it when needed */
   sparky_real st_torque_Nm; /**< the torque st was evaluated at */
-  uint32_t fwd_flags;    /**< the forward solution's flags for st (SPARKY_FLAG_*) */
   sparky_real torque_Nm; /**< torque given to set_torque() this tick */
   fw_state state;
   fw_bus_status bus;
@@ -324,7 +323,7 @@ typedef struct fw_core {
    *  the configuration only.  out_cached is cleared whenever model is replaced
    *  (fw_core_params_changed(), an accepted ParamSet of a model parameter). */
   uint8_t out_cached;    /**< out is the evaluation of out_cmd on the current model */
-  uint8_t st_cached;     /**< st, fwd_flags are the forward solution on out.lin at st_torque_Nm */
+  uint8_t st_cached;     /**< st is the forward solution on out.lin at st_torque_Nm */
   uint8_t have_seq;      /**< a Command was accepted in the current session */
   uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
   uint8_t ramping;       /**< controlled stop in progress */

@@ -1291,7 +1291,7 @@ static void expect_as_fresh(void) {
   sparky_state st;
   const sparky_state *kept = fw_core_forward(&core);
   ck_assert_uint_eq(sparky_linear_evaluate(&fresh.lin, hw.torque_Nm, &st), kept->flags);
-  ck_assert_uint_eq(core.fwd_flags, kept->flags);
+  ck_assert_uint_eq(core.st.flags, kept->flags);
   ck_assert(st.a_mps2 == kept->a_mps2 && st.F_Lx_N == kept->F_Lx_N && st.F_Ly_N == kept->F_Ly_N);
   ck_assert(st.margins.slip_N == kept->margins.slip_N &&
             st.margins.tip_front_Nm == kept->margins.tip_front_Nm);
@@ -1929,7 +1929,7 @@ START_TEST(telemetry_encoding_matches_generated) {
     ck_assert_int_eq(sparky_can_telemetry_margins_a_unpack(&ma, last_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)->data, 8), 0);
     ck_assert_int_eq(sparky_can_telemetry_margins_b_unpack(&mb, last_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)->data, 8), 0);
     ck_assert_int_eq(sparky_can_telemetry_range_unpack(&rg, last_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)->data, 8), 0);
-    ck_assert_uint_eq(core.fwd_flags & SPARKY_FLAGS_INVALID, 0); /* sent as values, not -32768 */
+    ck_assert_uint_eq(core.st.flags & SPARKY_FLAGS_INVALID, 0); /* sent as values, not -32768 */
     ck_assert_uint_eq(core.out.flags, 0);
     ck_assert_int_eq(tt.torque_applied, sparky_can_telemetry_torque_torque_applied_encode(sat_ref(core.torque_Nm, 300.0f)));
     ck_assert_int_eq(tt.torque_requested, sparky_can_telemetry_torque_torque_requested_encode(sat_ref(-w, 300.0f)));
@@ -2126,6 +2126,15 @@ END_TEST
 /* Heartbeat.Uptime (0.1 s in 16 bits) wraps modulo 6553.6 s like the other
  * counters, where the node saturates the physical values it sends; the whole
  * uptime is in Timing.UptimeMs. */
+/* Timing.UptimeMs of the last heartbeat group sent. */
+static uint32_t last_timing_uptime_ms(void) {
+  const fw_frame *f = fake_last(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID));
+  ck_assert_ptr_nonnull(f);
+  struct sparky_can_timing_t tm;
+  ck_assert_int_eq(sparky_can_timing_unpack(&tm, f->data, f->dlc), 0);
+  return tm.uptime_ms;
+}
+
 START_TEST(heartbeat_uptime_wraps) {
   tick();
   for (uint64_t k = 1; k <= 4; ++k) {
@@ -2135,12 +2144,30 @@ START_TEST(heartbeat_uptime_wraps) {
   ck_assert_uint_eq(core.uptime_ms, 8000000u);
   struct sparky_can_heartbeat_t h = last_hb();
   ck_assert_uint_eq(h.uptime, 80000u % 65536u);
-  const fw_frame *f = fake_last(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID));
-  ck_assert_ptr_nonnull(f);
-  struct sparky_can_timing_t tm;
-  ck_assert_int_eq(sparky_can_timing_unpack(&tm, f->data, f->dlc), 0);
-  ck_assert_uint_eq(tm.uptime_ms, 8000000u);
+  ck_assert_uint_eq(last_timing_uptime_ms(), 8000000u);
   ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
+/* A node that stood still for hours (a stopped sparky-fw, a halted core)
+ * counts the whole gap, not the 2147 s a 32-bit count of microseconds
+ * holds, and the count wraps modulo 2^32 ms past 49.7 days. */
+START_TEST(uptime_exact_after_long_stall) {
+  tick();                    /* uptime 0; the clock is 1 ms on */
+  hw.now_us += 10800000500u; /* 3 h and 0.5 ms more */
+  fw_core_tick(&core);
+  ck_assert_uint_eq(core.uptime_ms, 10800001u);
+  ck_assert_uint_eq(core.uptime_rem_us, 500u);
+  ck_assert_uint_eq(core.dt_us, 0x7FFFFFFFu); /* the ramp's step saturates */
+  hw.now_us += 500u;
+  fw_core_tick(&core);
+  ck_assert_uint_eq(core.uptime_ms, 10800002u);
+  ck_assert_uint_eq(core.uptime_rem_us, 0u);
+  ck_assert_uint_eq(core.dt_us, 500u);
+  hw.now_us += 5000000000000u; /* 5e9 ms */
+  fw_core_tick(&core);
+  ck_assert_uint_eq(core.uptime_ms, (uint32_t)((10800002u + 5000000000u) % 4294967296u));
+  ck_assert_uint_eq(last_timing_uptime_ms(), core.uptime_ms);
 }
 END_TEST
 
@@ -2291,6 +2318,7 @@ Suite *core_suite(void) {
   tcase_add_test(pe, dbc_cycle_times_are_the_default_rates);
   tcase_add_test(pe, heartbeat_uptime_wraps);
   tcase_add_test(pe, telemetry_status_uptime);
+  tcase_add_test(pe, uptime_exact_after_long_stall);
   suite_add_tcase(s, pe);
   return s;
 }

@@ -320,7 +320,7 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
     sparky_state st;
     if (c->st_cached) {
       uint32_t fk = sparky_linear_evaluate(&fresh.lin, c->st_torque_Nm, &st);
-      FUZZ_REQUIRE(fk == c->fwd_flags && same_state(&st, &c->st),
+      FUZZ_REQUIRE(fk == c->st.flags && same_state(&st, &c->st),
                    "kept forward solution differs from a fresh one at its torque %g",
                    (double)c->st_torque_Nm);
     }

@@ -251,7 +251,8 @@ else
     printf "  %-12s %3d ticks %13s instructions -> %s\n" "$name" "$n" "$range" "$(tick_verdict "${range#*..}")"
   done < "$tmp/classes"
 fi
-echo "  (quiet: no frame in or out; sending-only: periodic frames out; receiving: 1..16 frames in; burst: beyond 16)"
+echo "  (quiet: no frame in or out; sending-only: periodic frames out; receiving: 1..16 frames in; burst: beyond 16;"
+echo "  boot: the first tick, once after reset: parameter check, first evaluation, Version and the heartbeat group)"
 echo "  a tick evaluates only when the setpoint or the parameters changed (a Command, a ParamSet, the watchdog);"
 echo "  otherwise it reuses the last evaluation: the quiet ticks run no library code.  A new setpoint at the kept"
 echo "  configuration (theta, phi, contact mode, direction) keeps the linearisation and the range; the forward"

@@ -74,23 +74,35 @@ static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
 
 /* Ticks by what they had to do: nothing but the control work; periodic
  * frames out (telemetry, heartbeat group, fault events) and nothing in;
- * frames received (up to FW_RX_HANDLE_MAX); a burst beyond it. */
-static const char *const class_name[4] = {"quiet", "sending-only", "receiving", "burst"};
+ * frames received (up to FW_RX_HANDLE_MAX); a burst beyond it; and the
+ * first tick, once after reset (parameter check, first evaluation, Version
+ * and the first heartbeat group), apart from the periodic sending. */
+#define CLASS_COUNT 5u
+static const char *const class_name[CLASS_COUNT] = {"quiet", "sending-only", "receiving", "burst",
+                                                    "boot"};
 
 static unsigned tick_class(const tick_meas *m, unsigned t) {
+  if (t == 0u) {
+    return 4u;
+  }
   return m->rx[t] > FW_RX_HANDLE_MAX ? 3u : m->rx[t] > 0u ? 2u : m->tx[t] > 0u ? 1u : 0u;
 }
 
 static void print_classes(const tick_meas *m) {
-  uint32_t lo[4] = {UINT32_MAX, UINT32_MAX, UINT32_MAX, UINT32_MAX}, hi[4] = {0u, 0u, 0u, 0u};
-  unsigned n[4] = {0u, 0u, 0u, 0u};
+  uint32_t lo[CLASS_COUNT], hi[CLASS_COUNT];
+  unsigned n[CLASS_COUNT];
+  for (unsigned k = 0; k < CLASS_COUNT; ++k) {
+    lo[k] = UINT32_MAX;
+    hi[k] = 0u;
+    n[k] = 0u;
+  }
   for (unsigned t = 0; t < COREVEC_TICKS; ++t) {
     unsigned k = tick_class(m, t);
     n[k]++;
     lo[k] = m->count[t] < lo[k] ? m->count[t] : lo[k];
     hi[k] = m->count[t] > hi[k] ? m->count[t] : hi[k];
   }
-  for (unsigned k = 0; k < 4u; ++k) {
+  for (unsigned k = 0; k < CLASS_COUNT; ++k) {
     if (n[k] > 0u) {
       printf("icount-core-class %s %u ticks %lu..%lu instructions\n", class_name[k], n[k],
              (unsigned long)lo[k], (unsigned long)hi[k]);
