@@ -13,7 +13,10 @@ Fails (exit 1, one line per problem) unless:
     ParamReply.Value) says so in its comment;
   - every message the node sends periodically has its period at the
     default rates (GenMsgCycleTime), and the node's event messages
-    (EVENT_MESSAGES) none.
+    (EVENT_MESSAGES) none;
+  - the telemetry group's messages (Telemetry*) start half a period after
+    the heartbeat group's (GenMsgStartDelayTime = GenMsgCycleTime / 2, as
+    fw_core.c boot() schedules them), the other messages with no delay.
 """
 import re
 import sys
@@ -25,6 +28,13 @@ import cantools
 EVENT_MESSAGES = {"Fault", "ParamReply", "Version"}
 
 COUNTER = re.compile(r"(^Rej|Count$|Errors$|Failures$|Overrun$|Ticks$|Superseded$)")
+
+
+def start_delay_ms(m):
+    """The message's GenMsgStartDelayTime in ms (0 when not set)."""
+    attrs = m.dbc.attributes if m.dbc is not None else {}
+    a = attrs.get("GenMsgStartDelayTime")
+    return int(a.value) if a is not None else 0
 
 
 def main(argv):
@@ -56,6 +66,10 @@ def main(argv):
             bad.append(f"{m.name}: an event message with a GenMsgCycleTime ({m.cycle_time} ms)")
         if m.name not in EVENT_MESSAGES and not m.cycle_time:
             bad.append(f"{m.name}: a periodic message of the node without a GenMsgCycleTime")
+        delay = start_delay_ms(m)
+        want = (m.cycle_time or 0) // 2 if m.name.startswith("Telemetry") else 0
+        if delay != want:
+            bad.append(f"{m.name}: GenMsgStartDelayTime {delay} ms, the firmware starts it after {want} ms")
     for b in bad:
         print("FAIL: " + b)
     print(f"{total} signals checked, {len(bad)} problems")
