@@ -17,6 +17,7 @@
 #include "cli.h"
 #include "eval_core.h"
 #include "fmt_shortest.h"
+#include "ode.h"
 #include "output.h"
 #include "paramfile.h"
 #include "parse.h"
@@ -1585,6 +1586,83 @@ START_TEST(push_pull_best_is_grid_max) {
 }
 END_TEST
 
+/* --- ode.c: the CVODE wrapper, run against each SUNDIALS it is built with
+ * (Debian's 6.4 in check-cli-unit, 7.1.1 in check-cli-sundials7) --- */
+
+static int decay_rhs(double t, const double *y, double *ydot, void *user) {
+  (void)t;
+  (void)user;
+  ydot[0] = -y[0];
+  return 0;
+}
+
+static int half_root(double t, const double *y, double *g, void *user) {
+  (void)t;
+  (void)user;
+  g[0] = y[0] - 0.5;
+  return 0;
+}
+
+static int failing_rhs(double t, const double *y, double *ydot, void *user) {
+  (void)t;
+  (void)y;
+  (void)user;
+  ydot[0] = 0.0;
+  return -1;
+}
+
+START_TEST(ode_root_and_reach) {
+  ode_problem pb = {1, 1, decay_rhs, half_root, NULL};
+  double y0 = 1.0, y = 0.0, t = 0.0;
+  int roots[1] = {0};
+  char err[256] = "";
+  ode *o = ode_create(&pb, 0.0, &y0, 1e-10, 1e-12, err, sizeof err);
+  ck_assert_msg(o != NULL, "ode_create: %s", err);
+  ck_assert_int_eq(ode_advance(o, 2.0, &t, &y, roots), ODE_ROOT);
+  ck_assert_int_eq(roots[0], -1); /* y - 0.5 falling */
+  ck_assert_double_eq_tol(t, log(2.0), 1e-8);
+  ck_assert_double_eq_tol(y, 0.5, 1e-8);
+  ck_assert_int_eq(ode_advance(o, 2.0, &t, &y, roots), ODE_REACHED);
+  ck_assert_double_eq(t, 2.0);
+  ck_assert_double_eq_tol(y, exp(-2.0), 1e-8);
+  ck_assert_int_gt(ode_steps(o), 10);
+  ode_free(o);
+}
+END_TEST
+
+/* A failure comes back as a message with CVODE's own text, and CVODE prints
+ * nothing itself (SUNDIALS 7's default handler would write to stderr). */
+START_TEST(ode_failure_message) {
+  ode_problem pb = {1, 0, failing_rhs, NULL, NULL};
+  double y0 = 1.0, y = 0.0, t = 0.0;
+  char err[256] = "";
+  ode *o = ode_create(&pb, 0.0, &y0, 1e-8, 1e-10, err, sizeof err);
+  ck_assert_msg(o != NULL, "ode_create: %s", err);
+  char path[] = "/tmp/check_cli_ode_XXXXXX";
+  int fd = mkstemp(path);
+  ck_assert_int_ge(fd, 0);
+  (void)unlink(path);
+  (void)fflush(stderr);
+  int saved = dup(2);
+  ck_assert_int_ge(saved, 0);
+  ck_assert_int_eq(dup2(fd, 2), 2);
+  int r = ode_advance(o, 1.0, &t, &y, NULL);
+  (void)fflush(stderr);
+  ck_assert_int_eq(dup2(saved, 2), 2);
+  (void)close(saved);
+  off_t printed = lseek(fd, 0, SEEK_END);
+  (void)close(fd);
+  const char *msg = ode_message(o);
+  ck_assert_int_eq(r, -1);
+  ck_assert_msg(strncmp(msg, "CVODE at t = 0 s: ", 18) == 0, "%s", msg);
+  ck_assert_msg(strstr(msg, "(flag -8)") != NULL, "%s", msg); /* CV_RHSFUNC_FAIL */
+  ck_assert_msg(strstr(msg, "CVode: ") != NULL && strstr(msg, "right-hand side") != NULL,
+                "CVODE's text missing: %s", msg);
+  ck_assert_msg(printed == 0, "CVODE printed %ld bytes to stderr", (long)printed);
+  ode_free(o);
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("cli");
   TCase *t = tcase_create("parse");
@@ -1640,6 +1718,10 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_torque_event_time);
   tcase_add_test(t, sim_controller_tracks);
   tcase_add_test(t, sim_bad_config);
+  suite_add_tcase(s, t);
+  t = tcase_create("ode");
+  tcase_add_test(t, ode_root_and_reach);
+  tcase_add_test(t, ode_failure_message);
   suite_add_tcase(s, t);
   t = tcase_create("sweep");
   tcase_add_test(t, sweep_grid);
