@@ -18,6 +18,7 @@ import shutil
 import sys
 import tarfile
 import time
+import urllib.error
 import urllib.request
 
 ATTEMPTS = 3
@@ -30,6 +31,12 @@ def fetch(url):
         try:
             with urllib.request.urlopen(url, timeout=TIMEOUT_S) as r:
                 return r.read()
+        except urllib.error.HTTPError as e:
+            if 400 <= e.code < 500:  # the server's answer, not a glitch: no retry
+                raise OSError("cannot download %s: %s" % (url, e))
+            last = e
+            print("fetch_sdist: attempt %d of %d: %s" % (attempt, ATTEMPTS, e), file=sys.stderr)
+            time.sleep(2 * attempt)
         except OSError as e:  # URLError, timeouts and resets are OSErrors
             last = e
             print("fetch_sdist: attempt %d of %d: %s" % (attempt, ATTEMPTS, e), file=sys.stderr)
