@@ -39,4 +39,4 @@ golden-cli: $(BIN)/sparky-dyn
 	python3 tests/cli/e2e.py --regenerate $(BIN)/sparky-dyn
 
 CHECK_TARGETS += check-cli-unit check-cli-e2e check-cli-sundials7
-DEB_PACKAGES += check python3 python3-numpy cmake
+DEB_PACKAGES += check python3 python3-numpy cmake clang-tidy

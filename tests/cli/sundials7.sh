@@ -18,7 +18,8 @@
 # BUILD_DIR/sundials7/prefix (cached by the SHA-256), build the CLI and its
 # Check tests in BUILD_DIR/sundials7/tree with -Werror against it (make
 # SUNDIALS_PREFIX=...), check that the binary names 7.1.1 and loads the 7.x
-# libraries from the prefix, then run check-cli-unit and check-cli-e2e there
+# libraries from the prefix, run clang-tidy over cli/ode.c with the 7.x
+# headers, then run check-cli-unit and check-cli-e2e there
 # (the e2e goldens were written with 6.4: simulate cells are compared within
 # the tolerance stated in tests/cli/e2e.py).  Ends with "N passed, N failed".
 set -uo pipefail
@@ -127,7 +128,25 @@ else
   fail "sparky-dyn does not load SUNDIALS 7 from $PREFIX/lib only"
 fi
 
-# 4. The CLI's own suites in that tree.
+# 4. clang-tidy (.clang-tidy at the top) over the SUNDIALS-facing file with
+#    the 7.x headers: check-lint's clang-tidy reads the installed 6.4 ones.
+CLANG_TIDY=${CLANG_TIDY:-clang-tidy}
+if ! command -v "$CLANG_TIDY" >/dev/null 2>&1; then
+  fail "$CLANG_TIDY not found (Debian package clang-tidy, make deps)"
+else
+  "$CLANG_TIDY" --quiet "$ROOT/cli/ode.c" -- -std=c11 -D_GNU_SOURCE -I"$ROOT/lib/include" -I"$ROOT/cli" \
+    -isystem "$PREFIX/include" >"$WORK/tidy.txt" 2>&1
+  rc=$?
+  findings=$(grep -cE '^[^ ]+:[0-9]+:[0-9]+: (warning|error):' "$WORK/tidy.txt")
+  if [ "$rc" -eq 0 ] && [ "$findings" -eq 0 ]; then
+    ok "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers: no finding"
+  else
+    grep -E '^[^ ]+:[0-9]+:[0-9]+: (warning|error):' "$WORK/tidy.txt" | head -20
+    fail "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers: $findings finding(s), exit $rc"
+  fi
+fi
+
+# 5. The CLI's own suites in that tree.
 for t in check-cli-unit check-cli-e2e; do
   echo "--- $t against SUNDIALS $WANT_VERSION"
   if sub_make "$t"; then

@@ -41,8 +41,10 @@ LINT_PARTS += cli
 LINT_SRC_cli := $(wildcard cli/*.c cli/can/*.c)
 LINT_DEFS_cli := -D_GNU_SOURCE -Ilib/include -Icli -Icli/can $(if $(wildcard cli/can/*.c),-DCLI_HAVE_CAN=1) \
                  -DSPARKY_DYN_DATADIR='"/usr/local/share/sparky-dyn"'
-# cppcheck does not read system headers: tell it the SUNDIALS major version.
-LINT_CPPCHECK_DEFS_cli := -DSUNDIALS_VERSION_MAJOR=$(or $(SUNDIALS_MAJOR),6)
+# cppcheck does not read system headers: it is told the SUNDIALS major
+# version, and checks cli/ode.c's paths for 6.x and for 7.x (clang-tidy reads
+# the installed headers, so it sees the installed release's path only).
+LINT_CPPCHECK_CONFIGS_cli := -DSUNDIALS_VERSION_MAJOR=6 -DSUNDIALS_VERSION_MAJOR=7
 endif
 ifneq ($(wildcard firmware/core/*.c),)
 LINT_PARTS += firmware
@@ -72,8 +74,8 @@ define lint_part_rules
 lint-cppcheck-$(1):
 	@mkdir -p $(LINT_DIR)
 	@rc=0; : > $(LINT_DIR)/cppcheck-$(1).txt; \
-	for cfg in $(or $(LINT_CONFIGS_$(1)),-DSPARKY_LINT_DEFAULT); do \
-	  $(CPPCHECK) $(LINT_CPPCHECK_FLAGS) $$$$cfg $(LINT_DEFS_$(1)) $(LINT_CPPCHECK_DEFS_$(1)) \
+	for cfg in $(or $(LINT_CPPCHECK_CONFIGS_$(1)),$(LINT_CONFIGS_$(1)),-DSPARKY_LINT_DEFAULT); do \
+	  $(CPPCHECK) $(LINT_CPPCHECK_FLAGS) $$$$cfg $(LINT_DEFS_$(1)) \
 	    $(LINT_SRC_$(1)) >> $(LINT_DIR)/cppcheck-$(1).txt 2>&1 || rc=1; \
 	done; sort -u -o $(LINT_DIR)/cppcheck-$(1).txt $(LINT_DIR)/cppcheck-$(1).txt; \
 	n=$$$$(grep -cE '^[^ ]+:[0-9]+:' $(LINT_DIR)/cppcheck-$(1).txt); \
