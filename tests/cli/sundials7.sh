@@ -69,8 +69,9 @@ if [ "$(cat "$PREFIX/.sparky-sdist-sha256" 2>/dev/null)" != "$SDIST_SHA256" ]; t
     fail "the sdist's SUNDIALS is '$got', expected $WANT_VERSION"
     finish
   fi
-  # Only what cli/ode.c uses (CVODES, the serial N_Vector, the fixed-point
-  # solver, which CVODES's library links itself); no examples, no tests.
+  # CVODES and the modules built with it (the serial N_Vector and the
+  # fixed-point solver are what cli/ode.c calls); IDAS, the many-vector
+  # N_Vector (its source is not in the sdist) and the examples left out.
   if ! cmake -S "$WORK/src" -B "$WORK/cmake" -DCMAKE_BUILD_TYPE=Release \
       -DCMAKE_INSTALL_PREFIX="$PREFIX.tmp" -DCMAKE_INSTALL_LIBDIR=lib \
       -DBUILD_CVODES=ON -DBUILD_IDAS=OFF -DBUILD_NVECTOR_MANYVECTOR=OFF \
