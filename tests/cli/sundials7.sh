@@ -129,22 +129,12 @@ else
   fail "sparky-dyn does not load SUNDIALS 7 from $PREFIX/lib only"
 fi
 
-# 4. clang-tidy (.clang-tidy at the top) over the SUNDIALS-facing file with
-#    the 7.x headers: check-lint's clang-tidy reads the installed 6.4 ones.
-CLANG_TIDY=${CLANG_TIDY:-clang-tidy}
-if ! command -v "$CLANG_TIDY" >/dev/null 2>&1; then
-  fail "$CLANG_TIDY not found (Debian package clang-tidy, make deps)"
+# 4. check-lint's clang-tidy rule over the SUNDIALS-facing file, with the
+#    7.x headers (SUNDIALS_PREFIX; check-lint itself reads the installed 6.4).
+if sub_make lint-tidy-cli LINT_SRC_cli=cli/ode.c; then
+  ok "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers: no finding"
 else
-  "$CLANG_TIDY" --quiet "$ROOT/cli/ode.c" -- -std=c11 -D_GNU_SOURCE -I"$ROOT/lib/include" -I"$ROOT/cli" \
-    -isystem "$PREFIX/include" >"$WORK/tidy.txt" 2>&1
-  rc=$?
-  findings=$(grep -cE '^[^ ]+:[0-9]+:[0-9]+: (warning|error):' "$WORK/tidy.txt")
-  if [ "$rc" -eq 0 ] && [ "$findings" -eq 0 ]; then
-    ok "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers: no finding"
-  else
-    grep -E '^[^ ]+:[0-9]+:[0-9]+: (warning|error):' "$WORK/tidy.txt" | head -20
-    fail "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers: $findings finding(s), exit $rc"
-  fi
+  fail "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers (findings above)"
 fi
 
 # 5. The CLI's own suites in that tree.

@@ -42,9 +42,11 @@ LINT_SRC_cli := $(wildcard cli/*.c cli/can/*.c)
 LINT_DEFS_cli := -D_GNU_SOURCE -Ilib/include -Icli -Icli/can $(if $(wildcard cli/can/*.c),-DCLI_HAVE_CAN=1) \
                  -DSPARKY_DYN_DATADIR='"/usr/local/share/sparky-dyn"'
 # cppcheck does not read system headers: it is told the SUNDIALS major
-# version, and checks cli/ode.c's paths for 6.x and for 7.x (clang-tidy reads
-# the installed headers, so it sees the installed release's path only).
+# version, and checks cli/ode.c's paths for 6.x and for 7.x.
 LINT_CPPCHECK_CONFIGS_cli := -DSUNDIALS_VERSION_MAJOR=6 -DSUNDIALS_VERSION_MAJOR=7
+# clang-tidy reads the headers of the SUNDIALS the CLI is built with
+# (SUNDIALS_PREFIX, cli/cli.mk; check-cli-sundials7 lints cli/ode.c so).
+LINT_TIDY_EXTRA_cli := $(SUNDIALS_CFLAGS)
 endif
 ifneq ($(wildcard firmware/core/*.c),)
 LINT_PARTS += firmware
