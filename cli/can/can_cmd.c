@@ -27,6 +27,7 @@
 
 #include "../../firmware/core/fw_core.h"
 #include "../../firmware/core/fw_params.h"
+#include "../../firmware/port/linux/lx_ifname.h"
 #include "../../firmware/proto/sparky_can.h"
 #include "can_sock.h"
 
@@ -97,22 +98,6 @@ __attribute__((format(printf, 1, 2))) static int usage_error(const char *fmt, ..
   return RC_USAGE;
 }
 
-/* A name Linux could give an interface (dev_valid_name): 1..15 bytes, not
- * "." or "..", no '/', ':' or white space.  Refused up front, so that a typo
- * is a usage error rather than "no such interface". */
-static int iface_name_ok(const char *s) {
-  size_t n = strlen(s);
-  if (n == 0 || n > 15 || strcmp(s, ".") == 0 || strcmp(s, "..") == 0) {
-    return 0;
-  }
-  for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
-    if (*p == '/' || *p == ':' || *p <= ' ' || *p == 0x7fu) {
-      return 0;
-    }
-  }
-  return 1;
-}
-
 static int parse_opts(int argc, char **argv, int first, can_opts *o) {
   memset(o, 0, sizeof *o);
   for (int i = first; i < argc; ++i) {
@@ -140,7 +125,7 @@ static int parse_opts(int argc, char **argv, int first, can_opts *o) {
     }
     *(const char **)(void *)((char *)o + d->str_off) = argv[++i];
   }
-  if (o->iface != NULL && !iface_name_ok(o->iface)) {
+  if (o->iface != NULL && !lx_iface_name_ok(o->iface)) {
     int printable = 1;
     for (const unsigned char *p = (const unsigned char *)o->iface; *p != '\0'; ++p) {
       printable = printable && *p >= ' ' && *p != 0x7fu;

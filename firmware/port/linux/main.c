@@ -20,6 +20,7 @@
 #include <time.h>
 
 #include "fw_core.h"
+#include "lx_ifname.h"
 #include "lx_link.h"
 #include "sparky_params_default.h"
 
@@ -87,21 +88,6 @@ static int printable(const char *s) {
   return 1;
 }
 
-/* A name Linux could give an interface (dev_valid_name): 1..15 bytes, not
- * "." or "..", no '/', ':' or white space. */
-static int iface_name_ok(const char *s) {
-  size_t n = strlen(s);
-  if (n == 0 || n > 15 || strcmp(s, ".") == 0 || strcmp(s, "..") == 0) {
-    return 0;
-  }
-  for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
-    if (*p == '/' || *p == ':' || *p <= ' ' || *p == 0x7fu) {
-      return 0;
-    }
-  }
-  return 1;
-}
-
 /* 1 if option o already appeared before argv[i]: a node started with two
  * different rates or ids is an operator's mistake, not "the last wins". */
 static int given_before(char **argv, int i, const char *o) {
@@ -147,7 +133,7 @@ static int parse_args(int argc, char **argv, fw_args *a) {
       return -1;
     } else if (strcmp(o, "--iface") == 0) {
       a->iface = v;
-      if (!iface_name_ok(v)) {
+      if (!lx_iface_name_ok(v)) {
         /* the port retries a missing interface for ever: a name Linux cannot
          * give one must fail here */
         (void)fprintf(
