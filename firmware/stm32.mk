@@ -183,8 +183,11 @@ QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor non
 firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
 
+# Each library source's optimisation ("dynamics.c:-O2 ..."): printed by the
+# report; sparky.h's cost table is compared only when all are -O2.
+ARM_LIB_OPT_USED = $(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
-	@ARM_LIB_OPT_USED="$(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))" \
+	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
 	  $(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
 
 # Flash against instruction counts for -O2, -Os and mixed (three
@@ -193,7 +196,8 @@ firmware-opt-compare: firmware-need-arm firmware-need-qemu
 	@$(STM_DIR)/opt-compare.sh "$(MAKE)" $(BUILD)
 
 check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
-	@$(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost
+	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
+	  $(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
 # flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.

@@ -302,7 +302,7 @@ cyc_status=$(sed -n 's/^cycles-check: //p' "$out")
 echo "cycle model (section 7): ${cyc_status:-FAIL}"
 echo
 echo "== fixed-cost properties (must hold; the same checks as make check-mcu-fixed-cost)"
-"$(dirname "$0")/check-fixed-cost.sh" "$qemu" "$telf" "$fwb/fixed-cost" "$fwb/icount.log"
+"$(dirname "$0")/check-fixed-cost.sh" "$qemu" "$telf" "$fwb/fixed-cost" "$armobj/lib" "$fwb/icount.log"
 frc=$?
 [ "${cyc_status:-FAIL}" = PASS ] || exit 1
 exit "$frc"
