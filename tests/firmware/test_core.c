@@ -2292,6 +2292,10 @@ Suite *core_suite(void) {
   tcase_add_test(pa, param_set_validated_by_library);
   tcase_add_test(pa, param_controller_limits);
   tcase_add_test(pa, param_set_checked_matches_param_set);
+  tcase_add_test(pa, model_follows_params);
+  tcase_add_test(pa, evaluation_reused_until_a_change);
+  tcase_add_test(pa, linearisation_kept_for_the_configuration);
+  tcase_add_test(pa, forward_solution_when_needed);
   suite_add_tcase(s, pa);
   TCase *cl = tcase_create("clamp");
   tcase_add_checked_fixture(cl, setup, NULL);
@@ -2299,10 +2303,6 @@ Suite *core_suite(void) {
   tcase_add_test(cl, accel_mode_inverse_then_clamp);
   tcase_add_test(cl, infeasible_gives_zero_torque);
   tcase_add_test(cl, clamped_torque_exactly_feasible);
-  tcase_add_test(pa, model_follows_params);
-  tcase_add_test(pa, evaluation_reused_until_a_change);
-  tcase_add_test(pa, linearisation_kept_for_the_configuration);
-  tcase_add_test(pa, forward_solution_when_needed);
   suite_add_tcase(s, cl);
   TCase *pe = tcase_create("periodic");
   tcase_add_checked_fixture(pe, setup, NULL);
