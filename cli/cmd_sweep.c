@@ -33,13 +33,16 @@ static void usage(FILE *f) {
         "  --all-columns              every state column (as eval), not the short set\n"
         "  --stats                    one summary row instead of the grid: points, feasible,\n"
         "                             invalid, a_min, a_max, and the largest feasible a with\n"
-        "                             its axis values (no plot)\n\n"
+        "                             its axis values (no plot); a_min, a_max empty (null)\n"
+        "                             when no point has a solution, best_* when none is\n"
+        "                             feasible (best_feasible 0)\n\n"
         "Columns: the axes, then a,F_Lx,F_Ly,F_Ox,F_Oy,x_p,feasible,flag_bits,flags\n"
         "(--all-columns: the axes, then eval's state columns); feasible = 1 when no flag\n"
         "is set.  At points with no physical solution (flags geometry, ill_posed, input,\n"
         "params or numeric) the result fields are empty in CSV, null in JSON and NaN in\n"
         "npy; the axes, flags, flag_bits and feasible (0) are kept.  CSV numbers are the\n"
-        "shortest decimals that read back exactly.\n\n"        "--format npy writes a NumPy .npy file (format 1.0) for large grids:\n"
+        "shortest decimals that read back exactly.\n\n"
+        "--format npy writes a NumPy .npy file (format 1.0) for large grids:\n"
         "numpy.load(FILE) gives a record array of shape (N,) (N = all grid points, axis 0\n"
         "outer) with the CSV's columns as fields except the text column flags: the axes\n"
         "and results as float64, flag_bits as uint32, feasible as uint8.  NaN in a result\n"
@@ -307,9 +310,10 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
     return -1;
   }
   mono_now(&t1);
-  if (s.points == s.invalid) {
-    s.a_min = s.a_max = 0.0;
-  }
+  /* No valid point: no a_min / a_max; no feasible one: no best.  Blank
+   * (empty in CSV, null in JSON), never a made-up 0 that reads as a result. */
+  const char *no_range = s.points == s.invalid ? OUT_BLANK : NULL;
+  const char *no_best = s.have_best ? NULL : OUT_BLANK;
   char n0[48], n1[48];
   snprintf(n0, sizeof n0, "best_%s", j->spec.axis[0].name);
   snprintf(n1, sizeof n1, "best_%s", j->spec.naxes > 1 ? j->spec.axis[1].name : "");
@@ -317,8 +321,9 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
                            {"a_min", "m/s^2", 0}, {"a_max", "m/s^2", 0}, {"best_feasible", "", 0},
                            {"best_a", "m/s^2", 0}, {n0, j->cols[0].unit, 0},
                            {n1, j->spec.naxes > 1 ? j->cols[1].unit : "", 0}};
-  out_cell cells[9] = {{s.points, NULL}, {s.feasible, NULL}, {s.invalid, NULL}, {s.a_min, NULL}, {s.a_max, NULL},
-                       {s.have_best ? 1.0 : 0.0, NULL}, {s.best_a, NULL}, {s.best[0], NULL}, {s.best[1], NULL}};
+  out_cell cells[9] = {{s.points, NULL},    {s.feasible, NULL},   {s.invalid, NULL},
+                       {s.a_min, no_range}, {s.a_max, no_range},  {s.have_best ? 1.0 : 0.0, NULL},
+                       {s.best_a, no_best}, {s.best[0], no_best}, {s.best[1], no_best}};
   /* one best_ column per axis: a one-axis grid has no second one */
   size_t ncols = j->spec.naxes > 1 ? 9u : 8u;
   out_writer w;

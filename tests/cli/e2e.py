@@ -439,6 +439,19 @@ def test_subcommands(d):
     best = max(feas, key=lambda r: float(r[2]))
     check(rc == 0 and st["points"] == "4800" and int(st["feasible"]) == len(feas) and st["best_a"] == best[2]
           and st["best_theta"] == best[0] and st["best_torque"] == best[1], "sweep --stats agrees with the grid")
+    # no valid point (theta <= 0 is singular) / valid but none feasible (torque far over T_max):
+    # blanks, not a made-up 0 at an angle or torque that is not on the grid
+    rc, out, err = run(["sweep", "--vary", "theta=-1:-0.5:3", "--stats"])
+    st = dict(zip(*read_csv_text(out)))
+    check(rc == 0 and st["points"] == "3" and st["invalid"] == "3" and st["best_feasible"] == "0"
+          and all(st[k] == "" for k in ("a_min", "a_max", "best_a", "best_theta")),
+          "sweep --stats, no valid point: a_min, a_max, best_ empty (%r)" % st)
+    rc, out, err = run(["sweep", "--vary", "torque=100:200:3", "--stats", "--format", "json"])
+    st = json.loads(out)["rows"][0] if rc == 0 else {}
+    check(rc == 0 and st.get("feasible") == 0 and st.get("invalid") == 0 and st.get("best_feasible") == 0
+          and st.get("best_a", 0) is None and st.get("best_torque", 0) is None
+          and isinstance(st.get("a_min"), float) and st["a_min"] <= st["a_max"],
+          "sweep --stats, none feasible: best_ null in JSON, a range kept (%r)" % st)
     rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:5", "--stats"])
     hdr = read_csv_text(out)[0]
     check(rc == 0 and hdr[-2:] == ["best_a", "best_mu3"], "sweep --stats, one axis: one best_ column (%r)" % hdr)
