@@ -111,7 +111,41 @@ int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
     snprintf(err, errlen, "'%s': N = 1 needs START = STOP", text);
     return -1;
   }
+  cli_range_prepare(r);
   return 0;
+}
+
+void cli_range_prepare(cli_range *r) {
+  r->lattice = 0;
+  r->k0 = r->kstep = 0;
+  r->scale = 1.0;
+  if (r->n < 2) {
+    return;
+  }
+  double scale = 1.0;
+  for (int digits = 0; digits <= 9; ++digits) {
+    if (digits > 0) {
+      scale *= 10.0; /* 10^digits, exact */
+    }
+    double a = r->start * scale, b = r->stop * scale;
+    /* Below 2^52 every k0 + i kstep between them is an exact integer. */
+    if (!(fabs(a) < 0x1p52 && fabs(b) < 0x1p52)) {
+      return;
+    }
+    double ka = nearbyint(a), kb = nearbyint(b);
+    if (ka / scale != r->start || kb / scale != r->stop) {
+      continue; /* START or STOP has more digits than this */
+    }
+    long long diff = (long long)kb - (long long)ka;
+    if (diff % (r->n - 1) != 0) {
+      continue; /* the step has more digits */
+    }
+    r->lattice = 1;
+    r->k0 = (long long)ka;
+    r->kstep = diff / (r->n - 1);
+    r->scale = scale;
+    return;
+  }
 }
 
 double cli_range_value(const cli_range *r, long i) {
@@ -121,7 +155,21 @@ double cli_range_value(const cli_range *r, long i) {
   if (i >= r->n - 1) {
     return r->stop;
   }
-  return cli_lerp(r->start, r->stop, (double)i / (double)(r->n - 1));
+  if (r->lattice) {
+    /* one rounding, of the exact decimal: -0.5:1:4 gives 0 and 0.5 exactly,
+     * where interpolating gave -5.6e-17 and 0.49999999999999994 */
+    return (double)(r->k0 + (long long)i * r->kstep) / r->scale;
+  }
+  /* Integer weights and one division: fewer roundings than a convex
+   * combination; it overflows only for ends near the double range. */
+  double m = (double)(r->n - 1);
+  double v = (r->start * (m - (double)i) + r->stop * (double)i) / m;
+  if (!isfinite(v)) {
+    return cli_lerp(r->start, r->stop, (double)i / m);
+  }
+  double lo = r->start < r->stop ? r->start : r->stop;
+  double hi = r->start < r->stop ? r->stop : r->start;
+  return v < lo ? lo : (v > hi ? hi : v);
 }
 
 double cli_lerp(double a, double b, double f) {

@@ -32,19 +32,35 @@ int cli_parse_count(const char *text, long max, long *out);
 #define CLI_VARY_MAX_POINTS 100000000L
 
 /** One --vary NAME=START:STOP:N axis: N equally spaced values from START to
- *  STOP inclusive (N = 1 gives START alone; then STOP must equal START). */
+ *  STOP inclusive (N = 1 gives START alone; then STOP must equal START).
+ *  Set start, stop and n, then call cli_range_prepare() (cli_parse_range()
+ *  does). */
 typedef struct cli_range {
   char name[32];
   double start, stop;
   long n;
+  /** Filled by cli_range_prepare(): 1 when START, STOP and the step are
+   *  decimals with at most 9 digits after the point (START = k0 / scale,
+   *  step = kstep / scale, scale = 10^digits, |k| < 2^52); point i is then
+   *  (k0 + i kstep) / scale, the double nearest the decimal grid point.
+   *  0: the points are interpolated (cli_range_value()). */
+  int lattice;
+  long long k0, kstep;
+  double scale;
 } cli_range;
+
+/** Find whether r's points are a decimal lattice (see cli_range.lattice). */
+void cli_range_prepare(cli_range *r);
 
 /** Parse "NAME=START:STOP:N".  On failure write a one-line reason into err
  *  and return -1.  The name is not checked here (the caller knows which
  *  names exist). */
 int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen);
 
-/** Value i (0 .. n-1) of a range; exact at both ends. */
+/** Value i (0 .. n-1) of a range; exact at both ends, never outside them.
+ *  On a decimal lattice (0.1:1.5:57, -0.5:1:4) each point is the double
+ *  nearest its decimal value (0 is 0, 0.95 is 0.95); otherwise
+ *  (START (N-1-i) + STOP i) / (N-1), or cli_lerp() where that overflows. */
 double cli_range_value(const cli_range *r, long i);
 
 /** a (1 - f) + b f for f in [0, 1], a and b finite, never outside [a, b]

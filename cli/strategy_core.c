@@ -14,6 +14,8 @@ void pp_default_grids(cli_range *theta, cli_range *phi) {
   phi->start = -0.6;
   phi->stop = 0.6;
   phi->n = 49;
+  cli_range_prepare(theta);
+  cli_range_prepare(phi);
 }
 
 unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out) {

@@ -116,6 +116,54 @@ START_TEST(range_ok) {
 }
 END_TEST
 
+/* A decimal grid's points are the doubles nearest their decimals (0 exact),
+ * whatever the rounding of the step; other grids stay inside their ends. */
+START_TEST(range_decimal_points) {
+  cli_range r;
+  char err[256];
+  ck_assert_int_eq(cli_parse_range("theta=-0.5:1:4", &r, err, sizeof err), 0);
+  ck_assert(r.lattice == 1);
+  const double quarter[] = {-0.5, 0.0, 0.5, 1.0};
+  for (long i = 0; i < 4; ++i) {
+    ck_assert_msg(cli_range_value(&r, i) == quarter[i], "point %ld: %.17g", i,
+                  cli_range_value(&r, i));
+  }
+  ck_assert(!signbit(cli_range_value(&r, 1)));
+  /* the default theta grid of push-pull and envelope: 0.1 + 0.025 i */
+  ck_assert_int_eq(cli_parse_range("theta=0.1:1.5:57", &r, err, sizeof err), 0);
+  for (long i = 0; i < 57; ++i) {
+    char dec[32];
+    snprintf(dec, sizeof dec, "%ld.%03ld", (100 + 25 * i) / 1000, (100 + 25 * i) % 1000);
+    ck_assert_msg(cli_range_value(&r, i) == strtod(dec, NULL),
+                  "0.1:1.5:57 point %ld: %.17g, want %s", i, cli_range_value(&r, i), dec);
+  }
+  ck_assert_int_eq(cli_parse_range("mu3=0:1:5", &r, err, sizeof err),
+                   0); /* step 0.25: two digits */
+  ck_assert(r.lattice == 1 && cli_range_value(&r, 3) == 0.75);
+  ck_assert_int_eq(cli_parse_range("phi=-0.6:0.6:49", &r, err, sizeof err), 0);
+  ck_assert(cli_range_value(&r, 24) == 0.0 && cli_range_value(&r, 7) == -0.425);
+  /* no decimal lattice: a third, too many digits, ends near the double range */
+  const char *other[] = {"x=0:1:4", "x=0:1e-12:7", "x=1.23456789012:2:3", "x=-1.7e308:1.7e308:4",
+                         "x=1.7e308:-1.7e308:1000"};
+  for (size_t k = 0; k < sizeof other / sizeof other[0]; ++k) {
+    ck_assert_int_eq(cli_parse_range(other[k], &r, err, sizeof err), 0);
+    ck_assert_msg(r.lattice == 0, "%s taken as a decimal lattice", other[k]);
+    double lo = fmin(r.start, r.stop), hi = fmax(r.start, r.stop);
+    for (long i = 0; i < r.n; ++i) {
+      double v = cli_range_value(&r, i);
+      ck_assert_msg(isfinite(v) && v >= lo && v <= hi, "%s point %ld: %.17g", other[k], i, v);
+    }
+    ck_assert(cli_range_value(&r, 0) == r.start && cli_range_value(&r, r.n - 1) == r.stop);
+  }
+  ck_assert_int_eq(cli_parse_range("x=0:1:4", &r, err, sizeof err), 0);
+  ck_assert(cli_range_value(&r, 1) == 1.0 / 3.0 && cli_range_value(&r, 2) == 2.0 / 3.0);
+  /* thirds of -1:1: one rounding each, where a convex combination gives
+   * -0.3333333333333334 and 0.33333333333333326 */
+  ck_assert_int_eq(cli_parse_range("x=-1:1:4", &r, err, sizeof err), 0);
+  ck_assert(cli_range_value(&r, 1) == -1.0 / 3.0 && cli_range_value(&r, 2) == 1.0 / 3.0);
+}
+END_TEST
+
 START_TEST(range_bad) {
   cli_range r;
   char err[256];
@@ -1670,6 +1718,7 @@ static Suite *suite(void) {
   tcase_add_test(t, num_bad);
   tcase_add_test(t, count_parse);
   tcase_add_test(t, range_ok);
+  tcase_add_test(t, range_decimal_points);
   tcase_add_test(t, range_bad);
   suite_add_tcase(s, t);
   t = tcase_create("params");

@@ -936,7 +936,8 @@ def test_csv_shortest(d):
     """CSV numbers: the shortest decimal that reads back (0.9, not 0.90000000000000002)."""
     rc, out, err = run(["sweep", "--vary", "theta=0.9:1.4:6", "--format", "csv"])
     rows = read_csv_text(out)
-    check(rc == 0 and [r[0] for r in rows[1:]] == ["0.9", "1", "1.1", "1.2", "1.2999999999999998", "1.4"],
+    # a decimal grid gives its decimals: 1.3, not the 1.2999999999999998 of interpolating
+    check(rc == 0 and [r[0] for r in rows[1:]] == ["0.9", "1", "1.1", "1.2", "1.3", "1.4"],
           "sweep axis values printed shortest (%r)" % [r[0] for r in rows[1:]])
     rc, out, err = run(["eval", "--format", "csv", "--theta", "0.1"])
     check(rc == 0 and ",0.1," in out.split("\n")[1] + ",", "eval prints theta 0.1 as 0.1")
