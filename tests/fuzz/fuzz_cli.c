@@ -146,15 +146,6 @@ static void check_range(const char *text) {
                "--vary '%s': ends %.17g %.17g", text, cli_range_value(&r, 0),
                cli_range_value(&r, r.n - 1));
   double lo = fmin(r.start, r.stop), hi = fmax(r.start, r.stop);
-#ifndef FUZZ_STRICT
-  /* KNOWN cli issue (reported; regress/cli_params/known-vary-overflow):
-   * STOP - START overflows for ends beyond +-DBL_MAX/2, so the inner values
-   * are infinite; sweep then stops with "internal error" (exit 1) after
-   * printing part of the CSV on stdout. */
-  if (!isfinite(r.stop - r.start)) {
-    return;
-  }
-#endif
   long probe[] = {1, r.n / 2, r.n - 2};
   for (size_t i = 0; i < sizeof probe / sizeof probe[0]; ++i) {
     if (probe[i] <= 0 || probe[i] >= r.n - 1) {
@@ -203,16 +194,6 @@ static void check_at(const cli_profile *p, double t, size_t k_expect, int at_kno
   size_t k = cli_profile_next_knot(p, t);
   FUZZ_REQUIRE(k == k_expect, "next_knot(%.17g) = %zu, expected %zu", t, k, k_expect);
   for (int c = 0; c < 3; ++c) {
-#ifndef FUZZ_STRICT
-    /* KNOWN cli issue (reported; regress/cli_profile/known-interp-overflow):
-     * cli_profile_at computes a + f (b - a), which overflows when b - a
-     * exceeds DBL_MAX (and gives 0 * inf = NaN exactly at a knot).  Such
-     * values are beyond SPARKY_VALUE_MAX, so simulate rejects the knot with
-     * a clear message (exit 2); the interpolation itself is still wrong. */
-    if (k > 0 && k < p->n && !isfinite(col[c][k] - col[c][k - 1])) {
-      continue;
-    }
-#endif
     FUZZ_REQUIRE(isfinite(got[c]), "profile_at(%.17g) column %d is %g (knots %zu)", t, c,
                  (double)got[c], p->n);
     if (at_knot) {

@@ -150,11 +150,11 @@ def regress_seeds():
         out.write(lib_case('<d', fields=f, direction=2, mode=2))
     d = os.path.join('tests', 'fuzz', 'regress', 'cli_params')
     os.makedirs(d, exist_ok=True)
-    with open(os.path.join(d, 'known-vary-overflow'), 'wb') as out:
+    with open(os.path.join(d, 'vary-overflow'), 'wb') as out:
         out.write(b'\x03a=-1e308:1e308:5')
     d = os.path.join('tests', 'fuzz', 'regress', 'cli_profile')
     os.makedirs(d, exist_ok=True)
-    with open(os.path.join(d, 'known-interp-overflow'), 'wb') as out:
+    with open(os.path.join(d, 'interp-overflow'), 'wb') as out:
         out.write(b't,torque,theta,phi\n0,-1e308,0,0\n1,1e308,0,0\n')
     # Firmware: ParamSet lowers T_max during the controlled stop (fixed in
     # firmware core 449d770; the ramp must stay within the T_max in force).
