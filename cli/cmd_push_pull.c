@@ -127,19 +127,39 @@ static int write_pp(FILE *f, cli_format fmt, void *ctx) {
   return 0;
 }
 
+static int any_feasible(const pp_job *j) {
+  for (long i = 0; i < j->o->vary.n; ++i) {
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+      if (j->best[i].feasible[m])
+        return 1;
+    }
+  }
+  return 0;
+}
+
 static void plot_pp(FILE *f, const char *data, void *ctx) {
   const pp_job *j = ctx;
   fprintf(f, "set multiplot layout 2,1 title 'sparky-dyn push-pull: best feasible acceleration per strategy'\n");
   fprintf(f, "set xlabel '%s%s%s%s'\n", j->cols[0].name, j->cols[0].unit[0] ? " [" : "", j->cols[0].unit,
           j->cols[0].unit[0] ? "]" : "");
-  fputs("set ylabel 'best gain in the direction of travel [m/s^2]'\nset title 'best feasible acceleration (gaps: infeasible)'\nplot ", f);
-  gp_quote(f, data);
-  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
-    int g = 2 + m * PER, fe = 3 + m * PER;
-    fprintf(f, "%s using 1:($%d > 0 ? $%d : 1/0) with linespoints lw 2 pt %d title '%s'", m > 0 ? ", ''" : "", fe, g,
-            5 + 2 * m, sparky_mode_name((sparky_mode)m));
+  fputs("set ylabel 'best gain in the direction of travel [m/s^2]'\nset title 'best feasible "
+        "acceleration (gaps: infeasible)'\n",
+        f);
+  if (!any_feasible(j)) {
+    /* gnuplot cannot autoscale a panel with no valid point */
+    gp_empty_panel(f, "no strategy is feasible at any grid value", j->o->vary.start,
+                   j->o->vary.stop, 0, 0.0, 0.0);
+  } else {
+    fputs("plot ", f);
+    gp_quote(f, data);
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+      int g = 2 + m * PER, fe = 3 + m * PER;
+      fprintf(f, "%s using 1:($%d > 0 ? $%d : 1/0) with linespoints lw 2 pt %d title '%s'",
+              m > 0 ? ", ''" : "", fe, g, 5 + 2 * m, sparky_mode_name((sparky_mode)m));
+    }
+    fputs("\n", f);
   }
-  fputs("\nset title 'winning strategy'\nset ylabel 'winner'\nset yrange [-1.5:2.5]\n"
+  fputs("set title 'winning strategy'\nset ylabel 'winner'\nset yrange [-1.5:2.5]\n"
         "set ytics ('none' -1, 'push' 0, 'lift-push' 1, 'lift-pull' 2)\nplot ",
         f);
   gp_quote(f, data);

@@ -107,6 +107,7 @@ typedef struct sweep_job {
   int progress;
   double total, done;
   int last_pct;
+  double solved; /* points with a physical solution in the last data written (the plot's) */
 } sweep_job;
 
 /* The monotonic clock, for the -v timing report only: should it fail (it
@@ -152,6 +153,7 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
   char flagbuf[512];
   cli_state_cells(st, state, flagbuf, sizeof flagbuf);
   int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
+  j->solved += invalid ? 0.0 : 1.0;
   for (size_t i = 0; i < j->nscols; ++i) {
     const sweep_col *c = &j->scols[i];
     if (c->kind == SWEEP_COL_AXIS) {
@@ -174,6 +176,9 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
 /* CSV and npy: the fast writer, a block at a time. */
 static int on_block(const sweep_block *b, void *ctx) {
   sweep_job *j = ctx;
+  for (size_t k = 0; k < b->n; ++k) {
+    j->solved += (b->st[k].flags & SPARKY_FLAGS_INVALID) != 0u ? 0.0 : 1.0;
+  }
   int rc = sweep_writer_block(&j->sw, b);
   if (rc != 0) {
     if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
@@ -190,6 +195,7 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
   sweep_job *j = ctx;
   j->done = 0.0;
   j->last_pct = -1;
+  j->solved = 0.0;
   struct timespec t0, t1;
   mono_now(&t0);
   if (fmt == CLI_FMT_CSV || fmt == CLI_FMT_NPY) {
@@ -233,6 +239,10 @@ static void axis_label(FILE *f, const char *which, const out_col *c) {
   fprintf(f, "set %s '%s%s%s%s'\n", which, c->name, c->unit[0] ? " [" : "", c->unit, c->unit[0] ? "]" : "");
 }
 
+/* The acceleration panel when no point has a physical solution: gnuplot
+ * cannot autoscale data with no valid point. */
+#define NO_SOLUTION "no grid point has a physical solution (see the flags column)"
+
 static void plot_sweep(FILE *f, const char *data, void *ctx) {
   const sweep_job *j = ctx;
   int a = col_of(j, "a"), feas = col_of(j, "feasible"), bits = col_of(j, "flag_bits");
@@ -240,10 +250,18 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   if (j->spec.naxes == 1) {
     fputs("set multiplot layout 2,1 title 'sparky-dyn sweep'\n", f);
     axis_label(f, "xlabel", &j->cols[0]);
-    fputs("set ylabel 'a [m/s^2]'\nset title 'acceleration (points: all constraints satisfied)'\nplot ", f);
-    gp_quote(f, data);
-    fprintf(f, " using 1:((int($%d) & %u) ? 1/0 : $%d) with lines lw 2 title 'a [m/s^2]', '' using 1:($%d > 0 ? $%d : 1/0) with points pt 7 ps 0.6 title 'feasible'\n",
-            bits, invalid, a, feas, a);
+    fputs("set ylabel 'a [m/s^2]'\nset title 'acceleration (points: all constraints satisfied)'\n",
+          f);
+    if (j->solved == 0.0) {
+      gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 0, 0.0, 0.0);
+    } else {
+      fputs("plot ", f);
+      gp_quote(f, data);
+      fprintf(f,
+              " using 1:((int($%d) & %u) ? 1/0 : $%d) with lines lw 2 title 'a [m/s^2]', '' using "
+              "1:($%d > 0 ? $%d : 1/0) with points pt 7 ps 0.6 title 'feasible'\n",
+              bits, invalid, a, feas, a);
+    }
     fputs("set ylabel 'feasible (1 = yes)'\nset yrange [-0.1:1.1]\nset title 'feasibility'\nplot ", f);
     gp_quote(f, data);
     fprintf(f, " using 1:%d with steps lw 2 title 'feasible'\n", feas);
@@ -253,9 +271,18 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   fputs("set multiplot layout 1,2 title 'sparky-dyn sweep'\nunset key\nset autoscale xfix\nset autoscale yfix\n", f);
   axis_label(f, "xlabel", &j->cols[0]);
   axis_label(f, "ylabel", &j->cols[1]);
-  fputs("set title 'acceleration a [m/s^2]'\nset cblabel 'a [m/s^2]'\nset palette rgbformulae 33,13,10\nplot ", f);
-  gp_quote(f, data);
-  fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title 'a'\n", bits, invalid, a);
+  fputs("set title 'acceleration a [m/s^2]'\nset cblabel 'a [m/s^2]'\nset palette rgbformulae "
+        "33,13,10\n",
+        f);
+  if (j->solved == 0.0) {
+    gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 1,
+                   j->spec.axis[1].start, j->spec.axis[1].stop);
+    fputs("set autoscale xfix\nset autoscale yfix\n", f);
+  } else {
+    fputs("plot ", f);
+    gp_quote(f, data);
+    fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title 'a'\n", bits, invalid, a);
+  }
   fputs("set title 'feasible (green) / violated (red)'\nset cblabel 'feasible'\nset cbrange [0:1]\n"
         "set palette defined (0 'red', 1 'green')\nplot ",
         f);

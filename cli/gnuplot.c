@@ -3,6 +3,7 @@
 
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <spawn.h>
 #include <stdlib.h>
 #include <string.h>
@@ -21,6 +22,33 @@ void gp_quote(FILE *f, const char *s) {
     fputc(*p, f);
   }
   fputc('\'', f);
+}
+
+/* [lo, hi] in increasing order and of nonzero width (gnuplot refuses an
+ * empty range). */
+static void panel_range(FILE *f, const char *axis, double lo, double hi) {
+  double a = lo < hi ? lo : hi, b = lo < hi ? hi : lo;
+  if (!(b > a)) {
+    double pad = a != 0.0 ? 0.5 * fabs(a) : 1.0;
+    a -= pad;
+    b += pad;
+  }
+  fprintf(f, "set %srange [%.17g:%.17g]\n", axis, a, b);
+}
+
+void gp_empty_panel(FILE *f, const char *message, double x_lo, double x_hi, int y_is_axis,
+                    double y_lo, double y_hi) {
+  panel_range(f, "x", x_lo, x_hi);
+  if (y_is_axis) {
+    panel_range(f, "y", y_lo, y_hi);
+  } else {
+    fputs("set yrange [-1:1]\nunset ytics\n", f);
+  }
+  fputs("set label 1 ", f);
+  gp_quote(f, message);
+  fputs(" at graph 0.5, graph 0.5 center front\nplot NaN notitle\nunset label 1\n"
+        "set autoscale x\nset autoscale y\nset ytics\n",
+        f);
 }
 
 /* Copy what gnuplot printed (captured in f) to stderr. */

@@ -40,6 +40,15 @@ typedef void (*cli_plot_fn)(FILE *f, const char *data_path, void *ctx);
 /** Write a gnuplot string literal (single quotes, '' for a quote). */
 void gp_quote(FILE *f, const char *s);
 
+/** One panel with nothing to draw: the frame over [x_lo, x_hi] (widened
+ *  when it is one point) and message in its middle.  For data in which no
+ *  point is valid, where gnuplot's autoscaling would fail ("x range is
+ *  invalid").  With y_is_axis the frame spans [y_lo, y_hi] with tics (a
+ *  second grid axis); otherwise y has no tics.  Autoscaling and y tics are
+ *  set back afterwards; the label is removed. */
+void gp_empty_panel(FILE *f, const char *message, double x_lo, double x_hi, int y_is_axis,
+                    double y_lo, double y_hi);
+
 /** Run gnuplot on a script, its stdout and stderr captured: copied to our
  *  stderr when it fails or when verbose.  Returns 0, or -1 with a message in
  *  err ("gnuplot not found ..." when it is not installed). */

@@ -409,6 +409,23 @@ def test_plots(d):
         # the saved script renders on its own
         p = subprocess.run(["gnuplot", gp], capture_output=True, text=True, cwd=d)
         check(p.returncode == 0, name + ": the saved .gp script runs with gnuplot")
+    # nothing to plot (theta <= 0: no physical solution; no strategy feasible): an empty panel
+    # saying so, where gnuplot failed on "x range is invalid" and the valid run gave exit 1
+    empty = [
+        ("none1", ["sweep", "--vary", "theta=-1:-0.5:5"], "no grid point has a physical solution"),
+        ("none2", ["sweep", "--vary", "theta=-1:-0.5:3", "--vary", "phi=0:0.1:2"],
+         "no grid point has a physical solution"),
+        ("none1pt", ["sweep", "--vary", "theta=-1:-1:1"], "no grid point has a physical solution"),
+        ("nonepp", ["push-pull", "--vary", "M=5:6:2", "--theta-grid", "-1:-0.5:3"],
+         "no strategy is feasible at any grid value"),
+    ]
+    for name, args, msg in empty:
+        png, csvp, gp = (os.path.join(d, name + x) for x in (".png", ".csv", ".gp"))
+        rc, out, err = run(args + ["--output", csvp, "--plot", png, "--gnuplot", gp])
+        with open(gp) if os.path.exists(gp) else io.StringIO("") as f:
+            script = f.read()
+        check(rc == 0 and err == "" and png_ok(png)[0] and os.path.exists(csvp) and msg in script,
+              "%s: nothing to plot: exit 0, PNG with %r, CSV kept (%d %r)" % (name, msg, rc, err.strip()[:200]))
     svg = os.path.join(d, "e.svg")
     rc, out, err = run(["envelope", "--theta-grid", "0.2:1.5:10", "--phi-grid", "-0.5:0.5:10", "--plot", svg])
     with open(svg, "rb") as f:
