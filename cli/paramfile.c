@@ -2,15 +2,15 @@
 #include "paramfile.h"
 
 #include <ctype.h>
-#include <errno.h>
-#include <math.h>
 #include <ini.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
 
 #include "parse.h"
+#include "textfile.h"
 
 #ifndef SPARKY_DYN_DATADIR
 #define SPARKY_DYN_DATADIR "/usr/local/share/sparky-dyn"
@@ -50,13 +50,12 @@ sparky_real *cli_param_field(sparky_params *p, const char *key) {
  * the lines it hands over: when the handler runs, `line` is the line being
  * parsed (multi-line values are switched off). */
 typedef struct load_ctx {
-  FILE *f;
+  char *next; /* the rest of the file's text (read whole, NUL-free) */
   const char *path;
   sparky_params *p;
   int line;
   int seen_line[CLI_PARAM_COUNT];
   int failed;
-  int read_errno; /* errno of a failed read, for the message */
   char *err;
   size_t errlen;
 } load_ctx;
@@ -80,23 +79,21 @@ static char *reader(char *str, int num, void *stream) {
   if (c->failed) {
     return NULL;
   }
-  char *line = NULL;
-  size_t cap = 0;
-  errno = 0;
-  ssize_t got = getline(&line, &cap, c->f);
-  if (got < 0) {
-    c->read_errno = errno;
-    free(line);
-    return NULL;
+  if (c->next == NULL || *c->next == '\0') {
+    return NULL; /* end of the file */
+  }
+  /* The line is cut out of the file's text in place.  The text has no NUL
+   * byte (cli_read_text_file refuses one, which would end a line early:
+   * "M = 1<NUL>5" read as M = 1). */
+  char *line = c->next;
+  char *nl = strchr(line, '\n');
+  if (nl != NULL) {
+    *nl = '\0';
+    c->next = nl + 1;
+  } else {
+    c->next = NULL;
   }
   ++c->line;
-  /* A NUL would end the line early, silently: "M = 1<NUL>5" read as M = 1. */
-  if (memchr(line, '\0', (size_t)got) != NULL) {
-    c->failed = 1;
-    snprintf(c->err, c->errlen, "%s:%d: not a text file (NUL byte)", c->path, c->line);
-    free(line);
-    return NULL;
-  }
   line[strcspn(line, "\r\n")] = '\0';
   line[strcspn(line, "#")] = '\0'; /* '#' starts a comment anywhere */
   size_t len = strlen(line);
@@ -112,7 +109,6 @@ static char *reader(char *str, int num, void *stream) {
   if (*first == '[') {
     c->failed = 1;
     snprintf(c->err, c->errlen, "%s:%d: sections ('%s') are not allowed", c->path, c->line, first);
-    free(line);
     return NULL;
   }
   char key[64];
@@ -124,21 +120,18 @@ static char *reader(char *str, int num, void *stream) {
     bad = "expected 'key = value' (':' is not a delimiter)";
   } else if (len > CLI_PARAM_MAX_LINE || len + 2 > (size_t)num) {
     c->failed = 1;
-    snprintf(c->err, c->errlen, "%s:%d: line too long (at most %d characters before a '#' comment)", c->path,
-             c->line, CLI_PARAM_MAX_LINE);
-    free(line);
+    snprintf(c->err, c->errlen, "%s:%d: line too long (at most %d characters before a '#' comment)",
+             c->path, c->line, CLI_PARAM_MAX_LINE);
     return NULL;
   }
   if (bad != NULL) {
     c->failed = 1;
     snprintf(c->err, c->errlen, "%s:%d: key '%s': %s", c->path, c->line, key, bad);
-    free(line);
     return NULL;
   }
   memcpy(str, line, len);
   str[len] = '\n';
   str[len + 1] = '\0';
-  free(line);
   return str;
 }
 
@@ -204,21 +197,20 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
   c.p = p;
   c.err = err;
   c.errlen = errlen;
-  c.f = fopen(path, "r");
-  if (c.f == NULL) {
-    snprintf(err, errlen, "%s: cannot open parameter file: %s", path, strerror(errno));
+  /* Read whole first, within CLI_PARAM_MAX_BYTES: the name may be a device
+   * or a pipe that never ends (/dev/zero grew the line buffer to gigabytes,
+   * then was reported as "key 'm1' is missing"). */
+  char *text = NULL;
+  size_t len = 0;
+  if (cli_read_text_file(path, CLI_PARAM_MAX_BYTES, "parameter file", &text, &len, err, errlen) !=
+      0) {
     return -1;
   }
+  c.next = text;
   int rc = ini_parse_stream(reader, &c, handler, &c);
-  int read_error = ferror(c.f);
-  (void)fclose(c.f); /* read only; read errors checked with ferror above */
+  free(text);
   if (c.failed) {
     return -1; /* message already written */
-  }
-  if (read_error) {
-    snprintf(err, errlen, "%s: read error: %s", path,
-             strerror(c.read_errno != 0 ? c.read_errno : EIO));
-    return -1;
   }
   if (rc > 0) {
     snprintf(err, errlen, "%s:%d: expected 'key = value'", path, rc);

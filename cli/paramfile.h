@@ -9,7 +9,8 @@
  * the documented format is accepted: `key = value`, '#' starts a comment
  * anywhere on a line; ':' as a delimiter and ';' comments (which inih itself
  * would accept) are errors.  A line may hold at most CLI_PARAM_MAX_LINE
- * characters before its comment (comments may be longer).  Parsing is done
+ * characters before its comment (comments may be longer), and the file at
+ * most CLI_PARAM_MAX_BYTES; a NUL byte is an error.  Parsing is done
  * by libinih (Debian's libinih-dev).
  */
 #ifndef SPARKY_CLI_PARAMFILE_H
@@ -26,6 +27,13 @@
  *  fixed buffer (INI_MAX_LINE = 200 in Debian's build) less the newline and
  *  terminator, and one spare. */
 #define CLI_PARAM_MAX_LINE 197
+
+/** Largest parameter file, in bytes: 1 MiB.  A real one is about 1.4 kB
+ *  (data/sparky.params: 15 keys and their comments), and even 15 keys at
+ *  the longest line plus long comments stay far below; the limit is there
+ *  because a name such as /dev/zero, a FIFO or /dev/stdin may never end.
+ *  At most CLI_PARAM_MAX_BYTES + 1 bytes are read before refusing. */
+#define CLI_PARAM_MAX_BYTES ((size_t)1 << 20)
 
 /** Key names, in struct order. */
 extern const char *const cli_param_keys[CLI_PARAM_COUNT];

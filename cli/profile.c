@@ -1,12 +1,12 @@
 /* profile.c - input profiles (profile.h). */
 #include "profile.h"
 
-#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include "parse.h"
+#include "textfile.h"
 
 enum { COL_T, COL_TORQUE, COL_THETA, COL_PHI, NCOL };
 static const char *const col_names[NCOL] = {"t", "torque", "theta", "phi"};
@@ -38,13 +38,10 @@ static void trim(char **s) {
   *e = '\0';
 }
 
-int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err, size_t errlen) {
+/* Parses buf in place (it is cut into lines and fields): the file's own
+ * buffer, so that a large profile is not held twice. */
+static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err, size_t errlen) {
   memset(p, 0, sizeof *p);
-  char *buf = strdup(text);
-  if (buf == NULL) {
-    snprintf(err, errlen, "%s: out of memory", name);
-    return -1;
-  }
   int order[NCOL]; /* order[field index] = column id */
   int have_header = 0;
   size_t cap = 0;
@@ -151,57 +148,36 @@ int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *
     snprintf(err, errlen, "%s:%d: no data rows after the header", name, line);
     rc = -1;
   }
-  free(buf);
   if (rc != 0) {
     cli_profile_free(p);
   }
   return rc;
 }
 
+int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err,
+                      size_t errlen) {
+  memset(p, 0, sizeof *p);
+  char *buf = strdup(text);
+  if (buf == NULL) {
+    snprintf(err, errlen, "%s: out of memory", name);
+    return -1;
+  }
+  int rc = parse_in_place(name, buf, p, err, errlen);
+  free(buf);
+  return rc;
+}
+
 int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen) {
-  FILE *f = fopen(path, "rb");
-  if (f == NULL) {
-    snprintf(err, errlen, "%s: cannot open profile: %s", path, strerror(errno));
+  memset(p, 0, sizeof *p);
+  /* Within CLI_PROFILE_MAX_BYTES, NUL bytes refused with their line, as the
+   * file is read: the name may be a device or a pipe that never ends
+   * (/dev/zero filled the memory). */
+  char *text = NULL;
+  size_t len = 0;
+  if (cli_read_text_file(path, CLI_PROFILE_MAX_BYTES, "profile", &text, &len, err, errlen) != 0) {
     return -1;
   }
-  size_t cap = 4096, len = 0;
-  char *text = malloc(cap);
-  if (text == NULL) {
-    (void)fclose(f); /* read only */
-    snprintf(err, errlen, "%s: out of memory", path);
-    return -1;
-  }
-  size_t got;
-  errno = 0;
-  while ((got = fread(text + len, 1, cap - len - 1, f)) > 0) {
-    len += got;
-    if (len + 1 == cap) {
-      char *q = realloc(text, cap * 2);
-      if (q == NULL) {
-        free(text);
-        (void)fclose(f); /* read only */
-        snprintf(err, errlen, "%s: out of memory", path);
-        return -1;
-      }
-      text = q;
-      cap *= 2;
-    }
-  }
-  int bad = ferror(f);
-  int saved = errno != 0 ? errno : EIO;
-  (void)fclose(f); /* read only */
-  if (bad) {
-    free(text);
-    snprintf(err, errlen, "%s: read error: %s", path, strerror(saved));
-    return -1;
-  }
-  text[len] = '\0';
-  if (memchr(text, '\0', len) != NULL) {
-    free(text);
-    snprintf(err, errlen, "%s:1: not a text file (NUL byte)", path);
-    return -1;
-  }
-  int rc = cli_profile_parse(path, text, p, err, errlen);
+  int rc = parse_in_place(path, text, p, err, errlen);
   free(text);
   return rc;
 }

@@ -6,8 +6,9 @@
  * starting with '#' are ignored.  Every field is a finite number; t is in
  * seconds and strictly increasing; at least one knot.  Between knots the
  * inputs are interpolated linearly; before the first and after the last knot
- * they are held at the end values.  Errors name the file, the line and the
- * column.
+ * they are held at the end values.  A file holds at most
+ * CLI_PROFILE_MAX_BYTES and no NUL byte.  Errors name the file, the line and
+ * the column.
  */
 #ifndef SPARKY_CLI_PROFILE_H
 #define SPARKY_CLI_PROFILE_H
@@ -26,6 +27,16 @@ typedef struct cli_profile {
 
 /** Largest number of knots accepted. */
 #define CLI_PROFILE_MAX 10000000u
+
+/** Largest profile file, in bytes: 512 MiB.  A recorded trajectory written
+ *  with full double precision takes about 67 bytes a row (t,torque,theta,phi
+ *  as the shortest round-trip decimals; data/profiles/ramp.csv, a hand-made
+ *  one, about 40), so 1 kHz for an hour is about 240 MB and the limit holds
+ *  about two hours at 1 kHz, or CLI_PROFILE_MAX knots of up to 53 bytes.
+ *  The limit is there because a name such as /dev/zero, a FIFO or
+ *  /dev/stdin may never end; at most CLI_PROFILE_MAX_BYTES + 1 bytes are
+ *  read before refusing. */
+#define CLI_PROFILE_MAX_BYTES ((size_t)512 << 20)
 
 /** Read a profile.  Returns 0, or -1 with a one-line message in err. */
 int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen);

@@ -731,22 +731,41 @@ static int cmd_log(const can_opts *o) {
   return RC_OK;
 }
 
-/* After fgets() into buf: 1 if buf holds a whole line (or the last one,
- * without its newline); 0 if the line was longer, and then the rest of it
- * has been read and dropped, so that the next fgets() starts the next line. */
-static int line_complete(FILE *in, const char *buf, size_t size) {
-  size_t len = strlen(buf);
-  if (len + 1 < size || buf[len - 1] == '\n') {
-    return 1;
+/* One input line, read byte by byte: fgets() cannot tell a NUL byte from
+ * the end of its buffer, so "023#00<NUL>junk" was decoded as "023#00", and a
+ * run of NULs with no line break (/dev/zero) was skipped chunk after chunk,
+ * endlessly and without a word, as empty lines. */
+typedef enum { LINE_EOF, LINE_WHOLE, LINE_LONG } line_status;
+
+/* Reads up to the next '\n' (not stored) into buf, which gets at most
+ * size - 1 bytes and a terminator; *len is the number stored and *nul says
+ * whether one of them was a NUL byte.  LINE_LONG when the line has more than
+ * size - 1 bytes: the rest is not read yet (drop_rest_of_line), so that the
+ * bad line can be reported before an endless one is skipped.  A last line
+ * without a newline is whole; LINE_EOF only when nothing was read. */
+static line_status read_line(FILE *in, char *buf, size_t size, size_t *len, int *nul) {
+  size_t n = 0;
+  *nul = 0;
+  int ch;
+  while ((ch = getc(in)) != EOF && ch != '\n') {
+    if (n + 1 == size) {
+      buf[n] = '\0';
+      *len = n;
+      return LINE_LONG;
+    }
+    *nul |= ch == '\0';
+    buf[n++] = (char)ch;
   }
-  int ch = fgetc(in);
-  if (ch == EOF || ch == '\n') {
-    return 1; /* exactly size - 1 characters */
-  }
-  while (ch != EOF && ch != '\n') {
-    ch = fgetc(in);
-  }
-  return 0;
+  buf[n] = '\0';
+  *len = n;
+  return ch == EOF && n == 0 ? LINE_EOF : LINE_WHOLE;
+}
+
+static void drop_rest_of_line(FILE *in) {
+  int ch;
+  do {
+    ch = getc(in);
+  } while (ch != EOF && ch != '\n');
 }
 
 static int cmd_decode(const can_opts *o) {
@@ -760,15 +779,30 @@ static int cmd_decode(const can_opts *o) {
   }
   char line[1024];
   long lineno = 0, bad_lines = 0, undecoded = 0, frames = 0;
-  while (fgets(line, sizeof line, in) != NULL) {
+  for (;;) {
+    size_t len = 0;
+    int nul = 0;
+    line_status ls = read_line(in, line, sizeof line, &len, &nul);
+    if (ls == LINE_EOF) {
+      break;
+    }
     lineno++;
-    if (!line_complete(in, line, sizeof line)) {
-      can_error("decode: line %ld: longer than %zu characters, not a candump line", lineno,
-                sizeof line - 1);
+    if (nul || ls == LINE_LONG) {
+      /* Reported at once, before the rest of a long line is skipped: that
+       * rest may never end (/dev/zero), and the message is then already out. */
+      if (nul) {
+        can_error("decode: line %ld: NUL byte, not a candump line (binary data?)", lineno);
+      } else {
+        can_error("decode: line %ld: longer than %zu characters, not a candump line", lineno,
+                  sizeof line - 1);
+      }
       bad_lines++;
+      if (ls == LINE_LONG) {
+        drop_rest_of_line(in);
+      }
       continue;
     }
-    line[strcspn(line, "\r\n")] = '\0';
+    line[strcspn(line, "\r")] = '\0';
     const char *p = line + strspn(line, " \t");
     if (*p == '\0' || *p == '#') {
       continue;

@@ -25,6 +25,7 @@
 #include "sim.h"
 #include "strategy_core.h"
 #include "sweep_core.h"
+#include "textfile.h"
 
 #ifndef PARAMS_FILE
 #define PARAMS_FILE "data/sparky.params"
@@ -435,6 +436,50 @@ START_TEST(profile_file) {
   ck_assert_int_eq(cli_profile_load(path, &p, err, sizeof err), 0);
   ck_assert_uint_eq(p.n, 2);
   cli_profile_free(&p);
+}
+END_TEST
+
+/* An input that never ends (a pipe here, /dev/zero or a FIFO in e2e.py):
+ * refused after limit + 1 bytes, and no byte more is taken from it; the
+ * line of a NUL byte; a file of exactly limit bytes is accepted. */
+START_TEST(text_file_limits) {
+  int fds[2];
+  ck_assert_int_eq(pipe(fds), 0);
+  char fill[110];
+  memset(fill, 'a', sizeof fill);
+  ck_assert_int_eq((int)write(fds[1], fill, sizeof fill), (int)sizeof fill);
+  char dev[64], err[512];
+  snprintf(dev, sizeof dev, "/dev/fd/%d", fds[0]);
+  char *text = NULL;
+  size_t len = 0;
+  /* the write end stays open: reading to the end would block */
+  ck_assert_int_eq(cli_read_text_file(dev, 100, "thing", &text, &len, err, sizeof err), -1);
+  ck_assert_ptr_null(text);
+  ck_assert_msg(strstr(err, ": larger than 100 bytes (not a thing?)") != NULL, "%s", err);
+  ck_assert_int_eq(close(fds[1]), 0);
+  char rest[sizeof fill];
+  ck_assert_int_eq((int)read(fds[0], rest, sizeof rest), (int)(sizeof fill - 101));
+  ck_assert_int_eq(close(fds[0]), 0);
+
+  const char *path = write_tmp("nul.txt", "a\nb\n");
+  FILE *f = fopen(path, "a");
+  ck_assert_ptr_nonnull(f);
+  ck_assert_int_eq(fputs("c", f), 1);
+  ck_assert_int_eq(fputc('\0', f), 0);
+  ck_assert_int_eq(fclose(f), 0);
+  ck_assert_int_eq(cli_read_text_file(path, 100, "thing", &text, &len, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "nul.txt:3: not a text file (NUL byte)") != NULL, "%s", err);
+
+  memset(fill, 'b', 100);
+  fill[100] = '\0';
+  path = write_tmp("exact.txt", fill);
+  ck_assert_msg(cli_read_text_file(path, 100, "thing", &text, &len, err, sizeof err) == 0, "%s",
+                err);
+  ck_assert_uint_eq(len, 100);
+  ck_assert(text[100] == '\0' && strspn(text, "b") == 100);
+  free(text);
+  ck_assert_int_eq(cli_read_text_file(path, 99, "thing", &text, &len, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "exact.txt: larger than 99 bytes (not a thing?)") != NULL, "%s", err);
 }
 END_TEST
 
@@ -1736,6 +1781,7 @@ static Suite *suite(void) {
   tcase_add_test(t, profile_between_knots_exact);
   tcase_add_test(t, profile_errors);
   tcase_add_test(t, profile_file);
+  tcase_add_test(t, text_file_limits);
   suite_add_tcase(s, t);
   t = tcase_create("output");
   tcase_set_timeout(t, 120);

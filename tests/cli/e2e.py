@@ -16,6 +16,7 @@ diff before committing: a change means the numbers changed).
 import ast
 import csv
 import io
+import itertools
 import json
 import math
 import os
@@ -1139,6 +1140,126 @@ def test_hostile(d):
     check(rc == 0 and os.path.exists(os.path.join(t, "x\ny.csv")), "-o NAME-WITH-A-LINE-BREAK without a plot is fine")
 
 
+def run_fed(args, feed, timeout=2):
+    """run() with stdin fed from feed (bytes, or a generator of bytes) by a
+    thread, until the program closes it or the feed ends."""
+    e = dict(os.environ)
+    e.pop("SPARKY_DYN_PARAMS", None)
+    p = subprocess.Popen([BIN] + args, cwd=ROOT, env=e, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE)
+
+    w, p.stdin = p.stdin, None  # the thread's alone: communicate() would close it
+
+    def writer():
+        try:
+            for chunk in ([feed] if isinstance(feed, bytes) else feed):
+                w.write(chunk)
+            w.close()
+        except (BrokenPipeError, ValueError, OSError):
+            pass
+    th = threading.Thread(target=writer, daemon=True)
+    th.start()
+    try:
+        out, err = p.communicate(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        p.communicate()
+        return -1, "", "(timed out after %g s)" % timeout
+    return p.returncode, out.decode("utf-8", "replace"), err.decode("utf-8", "replace")
+
+
+def endless(chunk, total=None):
+    """chunk, again and again (total bytes in all, or forever)."""
+    sent = 0
+    while total is None or sent < total:
+        yield chunk
+        sent += len(chunk)
+
+
+def test_input_limits(d):
+    """Inputs that never end or are huge: /dev/zero grew eval to gigabytes
+    (then "key 'm1' is missing") and simulate --profile to 11 GB; a NUL on a
+    profile's line 3 was reported as line 1.  Every case must end within its
+    2 s timeout (a regression fails as a timeout instead of hanging)."""
+    lim_p, lim_prof = 1048576, 536870912
+    out_path = os.path.join(d, "lim.csv")
+
+    def refused(args, needles, what, rc_out=None):
+        rc, out, err = rc_out if rc_out is not None else run(args + ["-o", out_path], timeout=2)
+        lines = err.strip().split("\n")
+        check(rc == 2 and len(lines) == 1 and lines[0].startswith("sparky-dyn: ") and all(n in err for n in needles),
+              "%s: exit %d, stderr %r" % (what, rc, err.strip()[:300]))
+        check(out == "" and no_leftovers(d, "lim.csv"), what + ": nothing on stdout, no output file")
+
+    # devices that never end: the first NUL is found as the file is read
+    refused(["eval", "--params", "/dev/zero"], ["/dev/zero:1: not a text file (NUL byte)"], "eval --params /dev/zero")
+    refused(["simulate", "--profile", "/dev/zero"], ["/dev/zero:1: not a text file (NUL byte)"],
+            "simulate --profile /dev/zero")
+    refused(["eval", "--params", "/dev/urandom"], ["/dev/urandom:", ": not a text file (NUL byte)"],
+            "eval --params /dev/urandom")
+    # endless text on a pipe (`yes | sparky-dyn eval --params /dev/stdin`): the size limit
+    refused(None, ["/dev/stdin: larger than %d bytes (not a parameter file?)" % lim_p], "yes | eval --params /dev/stdin",
+            run_fed(["eval", "--params", "/dev/stdin", "-o", out_path], endless(b"y\n" * 4096)))
+    # a profile streamed with a NUL on line 3 and no end: found without waiting for the end
+    refused(None, ["/dev/stdin:3: not a text file (NUL byte)"], "simulate --profile /dev/stdin, NUL on line 3, endless",
+            run_fed(["simulate", "--profile", "/dev/stdin", "-o", out_path],
+                    itertools.chain([b"t,torque,theta,phi\n0,1,1,0\n1,\x002,1,0\n"], endless(b"2,1,1,0\n" * 1000))))
+    # a FIFO fed with text comments for ever, an existing output left as it was
+    fifo = os.path.join(d, "lim.fifo")
+    os.mkfifo(fifo)
+
+    def feed_fifo():
+        try:
+            with open(fifo, "wb") as f:
+                for chunk in endless(b"# not a parameter file\n" * 1000):
+                    f.write(chunk)
+        except OSError:
+            pass
+    th = threading.Thread(target=feed_fifo, daemon=True)
+    th.start()
+    old = os.path.join(d, "old.csv")
+    with open(old, "w") as f:
+        f.write("old\n")
+    rc, out, err = run(["eval", "--params", fifo, "-o", old], timeout=2)
+    check(rc == 2 and "lim.fifo: larger than %d bytes (not a parameter file?)" % lim_p in err and out == ""
+          and read(old) == "old\n", "eval --params FIFO of endless text: exit 2, -o file unchanged (%d %r)"
+          % (rc, err.strip()[:300]))
+    th.join(timeout=2)
+    os.remove(fifo)
+    # regular files: exactly the limit is accepted, one byte more is not
+    params = read(os.path.join(ROOT, "data", "sparky.params"))
+    pad = "#" * 99 + "\n"
+    big = params + pad * ((lim_p - len(params)) // len(pad))
+    big += "#" * (lim_p - len(big) - 1) + "\n"
+    path = os.path.join(d, "big.params")
+    with open(path, "w") as f:
+        f.write(big)
+    rc, out, err = run(["eval", "--params", path], timeout=2)
+    check(os.path.getsize(path) == lim_p and rc == 0 and err == "",
+          "a %d-byte parameter file (the limit) is accepted (%d %r)" % (lim_p, rc, err.strip()[:300]))
+    with open(path, "a") as f:
+        f.write("\n")
+    refused(["eval", "--params", path], ["big.params: larger than %d bytes (not a parameter file?)" % lim_p],
+            "a parameter file one byte over the limit")
+    # a profile over its limit (sparse: no time spent writing it)
+    path = os.path.join(d, "big.csv")
+    with open(path, "w") as f:
+        f.write("t,torque,theta,phi\n0,1,1,0\n")
+        f.truncate(lim_prof + 1)
+    refused(["simulate", "--profile", path], ["big.csv: larger than %d bytes (not a profile?)" % lim_prof],
+            "a profile over its limit")
+    os.remove(path)
+    # NUL on line 3 of a profile file: its line, not line 1
+    path = os.path.join(d, "nul3.csv")
+    with open(path, "wb") as f:
+        f.write(b"t,torque,theta,phi\n0,1,1,0\n1,\x002,1,0\n2,1,1,0\n")
+    refused(["simulate", "--profile", path], ["nul3.csv:3: not a text file (NUL byte)"], "profile with a NUL on line 3")
+    # still read from a pipe (a guard, not a defect: this worked before)
+    rc, out, err = run_fed(["eval", "--params", "/dev/stdin"], params.encode())
+    rc2, out2, _ = run(["eval"])
+    check(rc == 0 and err == "" and out == out2, "eval --params /dev/stdin from a pipe (%d %r)" % (rc, err.strip()))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -1165,6 +1286,7 @@ def main():
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
         test_hostile(d)
+        test_input_limits(d)
         test_install(d)
     finally:
         shutil.rmtree(d, ignore_errors=True)

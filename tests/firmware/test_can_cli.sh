@@ -157,5 +157,48 @@ else
   ko "decode of overlong lines: rc=$rc; stderr: $(head -c 400 "$tmp/long.err"); stdout: $out"
 fi
 
+# NUL bytes: fgets() took "023#00<NUL>junk" for "023#00" (decoded, status
+# 0), a NUL-filled file for empty lines (status 0, nothing said), and
+# /dev/zero spun for ever without a word.  A line with a NUL is a bad line,
+# reported at once and counted; the lines after it are still decoded.
+{
+  printf '(1.0) vcan0 023#00\000junk\n'
+  printf '(1.5) vcan0 027#0D07000000000000\n'
+  head -c 1000 /dev/zero
+} > "$tmp/nul.log"
+out=$("$T" decode --strict --input "$tmp/nul.log" 2> "$tmp/nul.err"); rc=$?
+if [ $rc -eq 1 ] && grep -q "line 1: NUL byte, not a candump line" "$tmp/nul.err" &&
+  grep -q "line 3: NUL byte, not a candump line" "$tmp/nul.err" &&
+  grep -q "1 frame(s), 0 not decoded cleanly, 2 bad line(s)" "$tmp/nul.err" &&
+  [ "$(echo "$out" | grep -c .)" -eq 1 ] && echo "$out" | grep -q "ParamReply ParamId=13"; then
+  ok "decode: a line with a NUL byte is one bad line, status 1"
+else
+  ko "decode of NUL bytes: rc=$rc; stderr: $(head -c 400 "$tmp/nul.err" | od -c | head -5); stdout: $out"
+fi
+head -c 1000 /dev/zero > "$tmp/zero.log"
+"$T" decode --input "$tmp/zero.log" > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
+if [ $rc -eq 1 ] && grep -q "line 1: NUL byte" "$tmp/zero.err" && [ ! -s "$tmp/zero.out" ]; then
+  ok "decode: a file of NUL bytes is reported, status 1"
+else
+  ko "decode of a file of NUL bytes: rc=$rc; stderr: $(head -c 300 "$tmp/zero.err")"
+fi
+# /dev/zero is one line that never ends: it is reported within a second (then
+# skipped up to a line break that never comes, so timeout ends the run), once.
+timeout 1 "$T" decode --input /dev/zero > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
+if grep -q "line 1: NUL byte, not a candump line" "$tmp/zero.err" && [ "$(wc -l < "$tmp/zero.err")" -eq 1 ] &&
+  [ ! -s "$tmp/zero.out" ]; then
+  ok "decode --input /dev/zero: the bad line is reported at once (rc=$rc)"
+else
+  ko "decode --input /dev/zero: rc=$rc; stderr: $(head -c 300 "$tmp/zero.err")"
+fi
+# A stream: a bad line is reported while the pipe is still open (decode
+# makes progress line by line, with no limit on the total).
+( printf 'x\000y\n'; sleep 1.5 ) | timeout 1 "$T" decode > /dev/null 2> "$tmp/pipe.err"
+if grep -q "line 1: NUL byte" "$tmp/pipe.err"; then
+  ok "decode from a pipe still open: the NUL line is reported at once"
+else
+  ko "decode from an open pipe: stderr: $(head -c 300 "$tmp/pipe.err")"
+fi
+
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]

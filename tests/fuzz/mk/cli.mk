@@ -1,14 +1,14 @@
 # Fuzz targets of the CLI's parsers (tests/fuzz/fuzz_cli.c): cli_params
 # (parameter file, --set, numbers, --vary) and cli_profile (profile CSV).
 # Included by tests/fuzz/fuzz.mk; active once the parser sources exist.
-FUZZ_CLI_SRC := $(wildcard cli/paramfile.c cli/parse.c cli/profile.c)
-ifeq ($(words $(FUZZ_CLI_SRC)),3)
+FUZZ_CLI_SRC := $(wildcard cli/paramfile.c cli/parse.c cli/profile.c cli/textfile.c)
+ifeq ($(words $(FUZZ_CLI_SRC)),4)
 FUZZ_NAMES += cli_params cli_profile
 FUZZ_MAXLEN_cli_params := 4096
 FUZZ_MAXLEN_cli_profile := 8192
 FUZZ_CLI_INC := -D_GNU_SOURCE -Icli $(shell pkg-config --cflags inih 2>/dev/null)
 FUZZ_CLI_LIBS := $(or $(shell pkg-config --libs inih 2>/dev/null),-linih)
-FUZZ_CLI_HDR := $(wildcard cli/paramfile.h cli/parse.h cli/profile.h) $(FUZZ_COMMON_HDR)
+FUZZ_CLI_HDR := $(wildcard cli/paramfile.h cli/parse.h cli/profile.h cli/textfile.h) $(FUZZ_COMMON_HDR)
 FUZZ_CLI_OBJ := $(patsubst cli/%.c,$(FUZZ_OBJ)/cli/%.o,$(FUZZ_CLI_SRC))
 
 $(FUZZ_OBJ)/cli/%.o: cli/%.c $(FUZZ_CLI_HDR)
@@ -44,7 +44,7 @@ $(FUZZ_DIR)/regress_cli_profile: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuz
 endif
 
 # Strict builds (see fuzz-known in tests/fuzz/fuzz.mk).
-ifeq ($(words $(FUZZ_CLI_SRC)),3)
+ifeq ($(words $(FUZZ_CLI_SRC)),4)
 FUZZ_STRICT_NAMES += cli_params cli_profile
 $(FUZZ_OBJ)/strict/fuzz_cli_params.o: tests/fuzz/fuzz_cli.c $(FUZZ_CLI_HDR)
 	@mkdir -p $(@D)
