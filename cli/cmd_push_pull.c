@@ -166,6 +166,11 @@ static void plot_pp(FILE *f, const char *data, void *ctx) {
   fprintf(f, " using 1:%d with steps lw 3 title 'winner'\nunset multiplot\n", NCOLS);
 }
 
+/* 1 if some strategy is feasible but none gains speed in its direction. */
+static int slows_only(const pp_best *b) {
+  return b->winner >= 0 && !(b->gain_mps2[b->winner] > 0.0);
+}
+
 /* One line per run of equal winners, on stderr (--verbose). */
 static void summary(const pp_opts *o, const pp_best *best) {
   long start = 0;
@@ -189,6 +194,22 @@ static void summary(const pp_opts *o, const pp_best *best) {
     }
     fputc('\n', stderr);
     start = i;
+  }
+  /* A winner with a gain <= 0 can only slow the object down: say where, so
+   * that "wins" is not read as "moves the box". */
+  for (long i = 0; i < o->vary.n; ++i) {
+    if (!slows_only(&best[i]))
+      continue;
+    long end = i;
+    while (end + 1 < o->vary.n && slows_only(&best[end + 1]))
+      ++end;
+    fprintf(
+        stderr,
+        CLI_PROG
+        ": push-pull: %s %.6g .. %.6g: no strategy accelerates the object (the best gain is <= 0: "
+        "it can only slow a moving object down)\n",
+        o->vary.name, cli_range_value(&o->vary, i), cli_range_value(&o->vary, end));
+    i = end;
   }
 }
 

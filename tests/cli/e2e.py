@@ -489,6 +489,14 @@ def test_subcommands(d):
         check(best == -math.inf or g[int(r[h.index("winner_index")])] == best, "push-pull: winner has the best gain")
     rc, out, err = run(["push-pull", "--vary", "mu3=0.1:0.8:8", "--verbose"])
     check(rc == 0 and "wins" in err, "push-pull over mu3 with a summary")
+    # a winner whose best gain is negative only slows the object down: the summary says where
+    rc, out, err = run(["push-pull", "--vary", "M=5:60:4", "--set", "T_max=0.001", "--verbose"])
+    check(rc == 0 and "wins" in err and "M 5 .. 60: no strategy accelerates the object" in err,
+          "push-pull: a winner that only slows the object down is said so (%r)" % err[-300:])
+    rc, out, err = run(["push-pull", "--vary", "M=80:100:3", "--set", "mu_L=0.1", "--verbose"])
+    slow = [line for line in err.splitlines() if "no strategy accelerates" in line]
+    check(rc == 0 and len(slow) == 1 and "M 100 .. 100:" in slow[0],
+          "push-pull: said only where the best gain is <= 0 (M 80 and 90 accelerate) (%r)" % slow)
     rc, out, err = run(["envelope", "--mode", "lift-pull", "--theta-grid", "0.2:1.5:14", "--phi-grid", "-0.6:0.6:13"])
     rows = read_csv_text(out)
     check(rc == 0 and len(rows) == 1 + 14 * 13 and rows[0][:3] == ["theta", "phi", "a_best"], "envelope: grid")
