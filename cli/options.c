@@ -369,6 +369,25 @@ static int check_outputs(const cli_common *c) {
   return CLI_OK;
 }
 
+/* 1 when the command-line element elt, which getopt_long took as a long
+ * option, spells one of longopts[0..n) in full (before any "=VALUE").
+ * getopt_long also takes any unique prefix (--tor for --torque); the man
+ * page promises that an option not listed is a usage error, and a prefix
+ * silently becomes another option (--theta as --theta-grid). */
+static int long_name_exact(const struct option *longopts, size_t n, const char *elt) {
+  if (strncmp(elt, "--", 2) != 0) {
+    return 1; /* a short option: no prefixes there */
+  }
+  const char *name = elt + 2;
+  size_t len = strcspn(name, "=");
+  for (size_t i = 0; i < n; ++i) {
+    if (strlen(longopts[i].name) == len && strncmp(longopts[i].name, name, len) == 0) {
+      return 1;
+    }
+  }
+  return 0;
+}
+
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras, cli_extra_fn fn,
                      void *ctx, cli_common *c) {
   struct option longopts[MAX_OPTS];
@@ -395,11 +414,25 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   unsigned given = 0; /* bits (code - OPT_PARAMS) of the value options seen */
   unsigned char extra_seen[MAX_OPTS] = {0}; /* by index in extras */
   for (;;) {
-    int code = getopt_long(argc, argv, ":hqvo:", longopts, NULL);
+    int longindex = -1;
+    int code = getopt_long(argc, argv, ":hqvo:", longopts, &longindex);
     if (code == -1) {
       break;
     }
     const char *arg = optarg;
+    /* The element getopt_long just read: a value given as the next element
+     * is argv[optind - 1] itself (the same pointer), the option before it. */
+    const char *elt = optind >= 2 && optarg != NULL && optarg == argv[optind - 1]
+                          ? argv[optind - 2]
+                          : argv[optind - 1];
+    /* optopt is the letter for a short option's error, a long option's code
+     * (or 0, unknown) for a long one's */
+    int is_long =
+        longindex >= 0 || ((code == '?' || code == ':') && !(optopt > ' ' && optopt < 127));
+    if (is_long && !long_name_exact(longopts, n, elt)) {
+      cli_error("%s: unknown option '%s' (see %s %s --help)", c->sub, elt, CLI_PROG, c->sub);
+      return CLI_USAGE;
+    }
     /* A shared option with a value given twice: the first would be silently
      * ignored (--set is repeatable; each key once, checked later). */
     if (code >= OPT_PARAMS && code <= OPT_PLOT && code != OPT_SET) {

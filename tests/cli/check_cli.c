@@ -178,6 +178,39 @@ START_TEST(range_bad) {
 }
 END_TEST
 
+/* cli_common_parse on a copy of args (getopt_long permutes argv). */
+static int parse_args(const char *const *args, int argc, cli_common *c) {
+  static char buf[16][64];
+  static char *argv[17];
+  ck_assert_int_le(argc, 16);
+  for (int i = 0; i < argc; ++i) {
+    snprintf(buf[i], sizeof buf[i], "%s", args[i]);
+    argv[i] = buf[i];
+  }
+  argv[argc] = NULL;
+  memset(c, 0, sizeof *c);
+  return cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_DIR | CLI_OPT_MODE, NULL, NULL, NULL,
+                          c);
+}
+
+START_TEST(common_parse_exact_names) {
+  cli_common c;
+  const char *whole[] = {"eval", "--params",    PARAMS_FILE, "--torque",
+                         "5",    "--theta=1.2", "--set=M=7"};
+  ck_assert_int_eq(parse_args(whole, 7, &c), CLI_OK);
+  ck_assert(c.in.torque_Nm == 5.0 && c.in.theta_rad == 1.2 && c.nsets == 1);
+  /* unique prefixes, which getopt_long would take for --torque, --theta,
+   * --verbose, --quiet */
+  const char *prefixes[][2] = {{"--tor", "5"},   {"--tor=5", NULL}, {"--thet", "1"},
+                               {"--verb", NULL}, {"--qui=1", NULL}, {"--dir", "forward"}};
+  for (size_t i = 0; i < sizeof prefixes / sizeof prefixes[0]; ++i) {
+    const char *args[] = {"eval", "--params", PARAMS_FILE, prefixes[i][0], prefixes[i][1]};
+    ck_assert_msg(parse_args(args, prefixes[i][1] != NULL ? 5 : 4, &c) == CLI_USAGE, "accepted %s",
+                  prefixes[i][0]);
+  }
+}
+END_TEST
+
 /* ---------------------------------------------------------------- params */
 
 START_TEST(params_default_file) {
@@ -1765,6 +1798,7 @@ static Suite *suite(void) {
   tcase_add_test(t, range_ok);
   tcase_add_test(t, range_decimal_points);
   tcase_add_test(t, range_bad);
+  tcase_add_test(t, common_parse_exact_names);
   suite_add_tcase(s, t);
   t = tcase_create("params");
   tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);

@@ -1266,6 +1266,29 @@ def test_input_limits(d):
     rc, out, err = run_fed(["eval", "--params", "/dev/stdin"], params.encode())
     rc2, out2, _ = run(["eval"])
     check(rc == 0 and err == "" and out == out2, "eval --params /dev/stdin from a pipe (%d %r)" % (rc, err.strip()))
+def test_option_names(d):
+    """Long options match in full only: getopt_long's unique prefixes must not
+    stand for an option (--theta taken as --theta-grid), nor --tor for --torque."""
+    o = os.path.join(d, "names.csv")
+    for args, typed in [
+            (["push-pull", "--vary", "M=5:6:2", "--theta", "0.1:1.5:5"], "--theta"),
+            (["envelope", "--theta", "0.2:1:3", "--phi", "0:0:1"], "--theta"),
+            (["push-pull", "--theta", "1"], "--theta"),
+            (["eval", "--tor", "5"], "--tor"),
+            (["eval", "--tor=5"], "--tor=5"),
+            (["eval", "--tor"], "--tor"),
+            (["eval", "--verb"], "--verb"),
+            (["eval", "--qui=1"], "--qui=1"),
+            (["simulate", "--dur", "0.02"], "--dur"),
+            (["sweep", "--vary", "theta=0.2:1:3", "--all-col"], "--all-col"),
+            (["sweep", "--var", "theta=0.2:1:3"], "--var")]:
+        usage_case(args + ["-o", o], ["unknown option '%s'" % typed, "--help"], "abbreviation %s" % " ".join(args))
+        check(not os.path.exists(o), "abbreviation %s: no output file" % " ".join(args))
+    # both spellings of a value keep working
+    for args in (["eval", "--torque", "5"], ["eval", "--torque=5"], ["simulate", "--duration=0.02"],
+                 ["sweep", "--vary=theta=0.2:1:3", "--all-columns"], ["eval", "--set=M=7", "--output=" + o]):
+        rc, out, err = run(args)
+        check(rc == 0 and err == "", "%s: accepted (exit %d, %r)" % (" ".join(args), rc, err))
 
 
 def main():
@@ -1290,6 +1313,7 @@ def main():
         test_subcommands(d)
         test_output_targets(d)
         test_review_fixes(d)
+        test_option_names(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
