@@ -93,6 +93,12 @@ typedef int (*cli_extra_fn)(int code, const char *arg, void *ctx);
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras,
                      cli_extra_fn fn, void *ctx, cli_common *c);
 
+/** Usage error (message printed, CLI_USAGE returned) when the quantity
+ *  name, varied by a --vary axis, is also fixed on the command line: by
+ *  --theta, --phi or --torque, or by a --set of that key; else CLI_OK.
+ *  axis names the axis in the message (e.g. "--vary M"). */
+int cli_check_varied(const cli_common *c, const char *name, const char *axis);
+
 /** Nonzero when paths a and b name the same file (symbolic links
  *  resolved; a path that does not exist yet compares by its directory's real
  *  path and its name). */

@@ -23,7 +23,8 @@ static void usage(FILE *f) {
         "(default M=5:60:56, the object mass) each strategy's best feasible acceleration\n"
         "(no tipping, slipping, loss of contact, lift-off, torque limit) is maximised over\n"
         "a grid of theta and phi.\n\n"
-        "  --vary KEY=START:STOP:N    parameter to vary (M, mu3 or any key but eq6_inertia)\n"
+        "  --vary KEY=START:STOP:N    parameter to vary (M, mu3 or any key but eq6_inertia;\n"
+        "                             not also given by --set)\n"
         "  --theta-grid START:STOP:N  theta grid of the optimisation (default 0.1:1.5:57)\n"
         "  --phi-grid START:STOP:N    phi grid of the optimisation (default -0.6:0.6:49)\n"
         "At most 1e8 points in all (values x theta x phi; beyond: exit 2).\n\n"
@@ -230,6 +231,12 @@ int cmd_push_pull(int argc, char **argv) {
   if (!o.have_vary) {
     char err[256];
     cli_parse_range("M=5:60:56", &o.vary, err, sizeof err);
+  }
+  char axis[64];
+  snprintf(axis, sizeof axis, o.have_vary ? "--vary %s" : "the default --vary %s=5:60:56",
+           o.vary.name);
+  if (cli_check_varied(&c, o.vary.name, axis) != CLI_OK) {
+    return CLI_USAGE;
   }
   sparky_params p = c.params;
   sparky_real *field = cli_param_field(&p, o.vary.name);

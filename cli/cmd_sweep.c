@@ -26,7 +26,9 @@ static void usage(FILE *f) {
         "Evaluate the forward dynamics on a grid of one or two inputs or parameters.\n"
         "NAME is theta, phi, torque or a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L\n"
         "mu_w mu_L T_max); N points from START to STOP inclusive.  The other inputs come from\n"
-        "--theta --phi --torque --direction --mode.  The first axis is the outer loop.\n"
+        "--theta --phi --torque --direction --mode (not for a varied one: a varied input\n"
+        "or parameter given --theta/--phi/--torque or --set too is a usage error).\n"
+        "The first axis is the outer loop.\n"
         "With torque as the last (inner) axis each row shares one linearisation: the\n"
         "fastest grid, and eval's numbers exactly (else equal up to rounding).\n\n"
         "  --vary NAME=START:STOP:N   an axis (one or two)\n"
@@ -408,6 +410,12 @@ int cmd_sweep(int argc, char **argv) {
   if (o.naxes == 0) {
     cli_error("sweep: give at least one --vary NAME=START:STOP:N");
     return CLI_USAGE;
+  }
+  for (size_t a = 0; a < o.naxes; ++a) {
+    char axis[64];
+    snprintf(axis, sizeof axis, "--vary %s", o.axis[a].name);
+    if (cli_check_varied(&c, o.axis[a].name, axis) != CLI_OK)
+      return CLI_USAGE;
   }
   if (c.format == CLI_FMT_NPY) {
     if (o.stats) {

@@ -163,6 +163,34 @@ static long set_of_key(const cli_common *c, size_t idx) {
   return found;
 }
 
+int cli_check_varied(const cli_common *c, const char *name, const char *axis) {
+  /* A varied quantity given a fixed value too: one of the two would be
+   * silently ignored (the --vary axis wins), so the run would not be the
+   * one asked for. */
+  const char *input = NULL;
+  if (strcmp(name, "theta") == 0 && c->theta_given) {
+    input = "--theta";
+  } else if (strcmp(name, "phi") == 0 && c->phi_given) {
+    input = "--phi";
+  } else if (strcmp(name, "torque") == 0 && c->torque_given) {
+    input = "--torque";
+  }
+  if (input != NULL) {
+    cli_error("%s: %s and %s exclude each other (%s is either varied or fixed)", c->sub, axis,
+              input, name);
+    return CLI_USAGE;
+  }
+  size_t klen = strlen(name);
+  for (size_t i = 0; i < c->nsets; ++i) {
+    if (strncmp(c->sets[i], name, klen) == 0 && c->sets[i][klen] == '=') {
+      cli_error("%s: %s and --set %s exclude each other (%s is either varied or fixed)", c->sub,
+                axis, c->sets[i], name);
+      return CLI_USAGE;
+    }
+  }
+  return CLI_OK;
+}
+
 static size_t key_index(const char *k) {
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     if (strcmp(cli_param_keys[i], k) == 0) return i;

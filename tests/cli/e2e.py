@@ -1291,6 +1291,27 @@ def test_option_names(d):
         check(rc == 0 and err == "", "%s: accepted (exit %d, %r)" % (" ".join(args), rc, err))
 
 
+def test_varied_and_fixed(d):
+    """A quantity both varied and fixed: the fixed value would be silently
+    ignored, so it is a usage error before anything is computed."""
+    o = os.path.join(d, "vf.csv")
+    for args, needles in [
+            (["sweep", "--vary", "theta=0.2:1:3", "--theta", "1"], ["--vary theta", "--theta", "exclude"]),
+            (["sweep", "--vary", "torque=0:5:3", "--vary", "phi=0:0.2:3", "--phi", "0.1"], ["--vary phi", "--phi"]),
+            (["sweep", "--vary", "M=5:10:3", "--set", "M=7"], ["--vary M", "--set M=7", "exclude"]),
+            (["sweep", "--vary", "theta=0.2:1:3", "--vary", "mu3=0:0.5:2", "--set", "mu3=0.3"], ["--set mu3=0.3"]),
+            (["push-pull", "--vary", "M=5:10:3", "--set", "M=7"], ["--vary M", "--set M=7", "exclude"]),
+            (["push-pull", "--set", "M=7"], ["default --vary M=5:60:56", "--set M=7"])]:
+        usage_case(args + ["-o", o], needles, "varied and fixed: " + " ".join(args))
+        check(not os.path.exists(o), "varied and fixed: %s: no output file" % " ".join(args))
+    # fixing another quantity than the varied one is fine
+    rc, out, err = run(["sweep", "--vary", "M=5:10:3", "--set", "m1=7", "--theta", "1.1"])
+    check(rc == 0 and len(read_csv_text(out)) == 4, "sweep --vary M with --set m1 and --theta: fine (%r)" % err)
+    rc, out, err = run(["push-pull", "--vary", "mu3=0.1:0.2:2", "--set", "M=7", "--theta-grid", "0.5:1:3",
+                        "--phi-grid", "0:0.2:2"])
+    check(rc == 0 and len(read_csv_text(out)) == 3, "push-pull --vary mu3 with --set M: fine (%r)" % err)
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -1314,6 +1335,7 @@ def main():
         test_output_targets(d)
         test_review_fixes(d)
         test_option_names(d)
+        test_varied_and_fixed(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
