@@ -16,6 +16,7 @@
 #include "can_cmd.h"
 
 #include <errno.h>
+#include <float.h>
 #include <math.h>
 #include <signal.h>
 #include <stdarg.h>
@@ -329,6 +330,10 @@ static int cmd_send(const can_opts *o) {
   if (mode != 0 && need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0) {
     return RC_USAGE;
   }
+  if (mode == 0 && o->setpoint != NULL) {
+    /* an idle Command carries no setpoint: the value would be silently dropped */
+    return usage_error("send: --setpoint: --mode idle takes none (only torque and accel do)%s", "");
+  }
   if ((mode == 1 && num("--setpoint (N*m)", o->setpoint, -300, 300, &setpoint) != 0) ||
       (mode == 2 && num("--setpoint (m/s^2)", o->setpoint, -30, 30, &setpoint) != 0) ||
       (o->theta != NULL && num("--theta (rad)", o->theta, 0.002, 3.1396, &theta) != 0) ||
@@ -490,6 +495,10 @@ static int cmd_param(int argc, char **argv) {
   if (!set && strcmp(op, "get") != 0) {
     return usage_error("param: '%s' is not get, set or list%s", op, "");
   }
+  if (o.name != NULL && o.id != NULL) {
+    /* one parameter per request: which of the two was meant is a guess */
+    return usage_error("param %s: --name and --id exclude each other (give one)%s", op, "");
+  }
   long node;
   double timeout_s;
   if (bus_opts(&o, &node, &timeout_s) != 0) {
@@ -535,7 +544,15 @@ static int cmd_param(int argc, char **argv) {
       can_error("--value: '%s' is not a number", o.value);
       return RC_USAGE;
     }
-    value = (float)v; /* NaN and out-of-range values are sent: the node judges them */
+    /* The value travels as a 32-bit float: NaN, infinity and anything that
+     * rounds to infinity can only be refused by the node, so they are a
+     * usage error here, before a socket is opened.  A finite value beyond a
+     * parameter's limits is still sent: the node judges it (and says why). */
+    if (!isfinite(v) || fabs(v) > (double)FLT_MAX) {
+      return usage_error("--value: '%s' is not a finite number (a 32-bit float, |V| <= %.17g)%s",
+                         o.value, (double)FLT_MAX, "");
+    }
+    value = (float)v;
   }
   int fd = can_sock_open(o.iface, 0);
   if (fd < 0) {
@@ -848,6 +865,10 @@ static int cmd_estop(const can_opts *o) {
   if (need(o->iface, "--iface") != 0) {
     return RC_USAGE;
   }
+  if (o->all && o->node != NULL) {
+    /* EstopBroadcast stops every node: a --node beside it would be ignored */
+    return usage_error("estop: --node and --all exclude each other%s", "");
+  }
   if (!o->all && (need(o->node, "--node (or --all)") != 0 || whole("--node", o->node, 1, 63, &node) != 0)) {
     return RC_USAGE;
   }
@@ -938,7 +959,7 @@ static void usage(FILE *f) {
   (void)fprintf(
       f,
       "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
-      "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
+      "  send --iface I --node N --mode idle|torque|accel [--setpoint X (torque, accel only)]\n"
       "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"
       "       [--direction forward|rest|backward] [--seq S (default: node's echo + 1)]\n"
       "       [--repeat N] [--period-ms P (10)] [--wait-reply] [--timeout S (1)]\n"

@@ -49,6 +49,15 @@ expect 2 "--iface: '' \(with control characters\) is not" "a control byte in the
 expect 2 "option '--node' given twice" "an option given twice" -- send --iface vcan0 --node 1 --node 2 --mode idle
 expect 2 "option '--strict' given twice" "a flag given twice" -- decode --strict --strict --input /dev/null
 expect 2 "--output is required" "log without --output" -- log --iface vcan0
+# Conflicting or meaningless options: usage errors found before any socket
+# is opened (so status 2 also where the kernel has no CAN, not 1).
+expect 2 "param get: --name and --id exclude each other" "param get with --name and --id" -- param get --iface vcan0 --node 1 --name T_max --id 3
+expect 2 "param set: --name and --id exclude each other" "param set with --name and --id" -- param set --iface vcan0 --node 1 --name T_max --id 13 --value 20
+expect 2 "estop: --node and --all exclude each other" "estop with --all and --node" -- estop --iface vcan0 --all --node 1
+expect 2 "send: --setpoint: --mode idle takes none" "send idle with a setpoint" -- send --iface vcan0 --node 1 --mode idle --setpoint 5
+for v in nan NaN inf -inf 1e999 1e39; do
+  expect 2 "--value: '$v' is not a finite number" "param set --value $v refused before the socket" -- param set --iface vcan0 --node 1 --name T_max --value "$v"
+done
 
 # No CAN in this kernel (or no such interface): a clear error and status 1.
 for sub in "send --iface sparkytest0 --node 1 --mode idle --seq 1" "param get --iface sparkytest0 --node 1 --name T_max" \
