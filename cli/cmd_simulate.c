@@ -25,6 +25,9 @@ enum {
   O_MAX_EVENTS
 };
 
+/* Largest --max-events. */
+#define SIM_MAX_EVENTS_LIMIT 100000000L
+
 static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"v0", 1, O_V0, 0},
                                        {"duration", 1, O_DURATION, 0},
@@ -56,7 +59,8 @@ static void usage(FILE *f) {
         "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12; rtol in [1e-14, 1),\n"
         "                       atol >= 1e-30)\n"
         "  --on-violation W     stop|continue at a constraint violation (default continue)\n"
-        "  --max-events N       give up after N events (default 10000)\n\n"
+        "  --max-events N       give up after N events (1 to 100000000, in digits;\n"
+        "                       default 10000)\n\n"
         "Inputs are constant (--theta --phi --torque) unless --profile (which excludes\n"
         "--theta --phi --torque) or --track-velocity (which excludes --torque).\n"
         "Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,phi,direction,\n"
@@ -108,8 +112,10 @@ static int on_opt(int code, const char *arg, void *ctx) {
     }
     return CLI_OK;
   case O_MAX_EVENTS:
-    if (cli_parse_count(arg, 100000000L, &c->max_events) != 0) {
-      cli_error("simulate: --max-events: '%s' is not a whole number from 1 to 1e8", arg);
+    if (cli_parse_count(arg, SIM_MAX_EVENTS_LIMIT, &c->max_events) != 0) {
+      /* the bound as the parser takes it: digits, not 1e8 */
+      cli_error("simulate: --max-events: '%s' is not a whole number from 1 to %ld (in digits)", arg,
+                SIM_MAX_EVENTS_LIMIT);
       return CLI_USAGE;
     }
     return CLI_OK;

@@ -103,8 +103,9 @@ int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
     return -1;
   }
   if (cli_parse_count(c2 + 1, CLI_VARY_MAX_POINTS, &r->n) != 0) {
-    snprintf(err, errlen, "'%s': N '%s' must be a whole number from 1 to %ld", text, c2 + 1,
-             CLI_VARY_MAX_POINTS);
+    /* the bound as the parser takes it: digits only, so 1e2 is refused */
+    snprintf(err, errlen, "'%s': N '%s' must be a whole number from 1 to %ld (in digits)", text,
+             c2 + 1, CLI_VARY_MAX_POINTS);
     return -1;
   }
   if (r->n == 1 && r->start != r->stop) {

@@ -25,7 +25,9 @@ cli_num_status cli_parse_double(const char *text, double *out);
 /** A short English description of a failure, e.g. "is not a number". */
 const char *cli_num_status_text(cli_num_status s);
 
-/** Parse a positive count (1 .. max) into *out; return 0 or -1. */
+/** Parse a positive count (1 .. max) into *out; return 0 or -1.  Decimal
+ *  digits only: "1e2", "+5", "0x10" and "12.0" are refused (the messages
+ *  say "in digits"). */
 int cli_parse_count(const char *text, long max, long *out);
 
 /** Largest number of points on one --vary axis. */

@@ -98,6 +98,11 @@ START_TEST(count_parse) {
   ck_assert_int_eq(cli_parse_count("101", 100, &n), -1);
   ck_assert_int_eq(cli_parse_count("1.5", 100, &n), -1);
   ck_assert_int_eq(cli_parse_count("", 100, &n), -1);
+  ck_assert_int_eq(cli_parse_count("1e2", 1000, &n), -1); /* digits only, as the messages say */
+  cli_range r;
+  char err[256];
+  ck_assert_int_eq(cli_parse_range("theta=0:1:1e2", &r, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "from 1 to 100000000 (in digits)") != NULL, "%s", err);
 }
 END_TEST
 

@@ -1312,6 +1312,23 @@ def test_varied_and_fixed(d):
     check(rc == 0 and len(read_csv_text(out)) == 3, "push-pull --vary mu3 with --set M: fine (%r)" % err)
 
 
+def test_whole_numbers(d):
+    """Whole numbers are digits: a message's bound must be one the parser
+    takes (1e8 was refused by a message saying '1 to 1e8')."""
+    usage_case(["simulate", "--max-events", "1e8"], ["'1e8'", "1 to 100000000", "in digits"],
+               "--max-events 1e8: the bound in digits")
+    rc, out, err = run(["simulate", "--max-events", "1e8"])
+    check("1e8" not in err.replace("'1e8'", ""), "--max-events message names no 1e8 bound: %r" % err)
+    rc, out, err = run(["simulate", "--max-events", "100000000", "--duration", "0.02"])
+    check(rc == 0, "--max-events 100000000 (the bound the message names) accepted: %r" % err)
+    usage_case(["simulate", "--max-events", "100000001"], ["1 to 100000000"], "--max-events above the bound")
+    for args in (["sweep", "--vary", "theta=0.2:1:1e2"], ["push-pull", "--vary", "M=5:6:1e1"],
+                 ["envelope", "--theta-grid", "0.2:1:3e0"]):
+        usage_case(args, ["1 to 100000000 (in digits)"], "%s: N in digits" % " ".join(args))
+    rc, out, err = run(["simulate", "--help"])
+    check("1 to 100000000, in digits" in out, "simulate --help gives --max-events' bound in digits")
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -1336,6 +1353,7 @@ def main():
         test_review_fixes(d)
         test_option_names(d)
         test_varied_and_fixed(d)
+        test_whole_numbers(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
