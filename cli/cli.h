@@ -57,12 +57,14 @@ typedef struct cli_common {
 
 /** Which shared options a subcommand accepts (bit set). */
 enum {
-  CLI_OPT_INPUT = 1 << 0,     /* --theta --phi --torque */
-  CLI_OPT_DIR = 1 << 1,       /* --direction */
-  CLI_OPT_MODE = 1 << 2,      /* --mode */
-  CLI_OPT_PLOT = 1 << 3,      /* --gnuplot --plot */
+  CLI_OPT_INPUT = 1 << 0, /* --theta --phi --torque */
+  CLI_OPT_DIR = 1 << 1,   /* --direction */
+  CLI_OPT_MODE = 1 << 2,  /* --mode */
+  CLI_OPT_PLOT = 1 << 3,  /* --gnuplot --plot */
   CLI_OPT_ALL = 0xf,
-  CLI_OPT_NPY = 1 << 4        /* --format npy (not in CLI_OPT_ALL) */
+  CLI_OPT_NPY = 1 << 4, /* --format npy (not in CLI_OPT_ALL) */
+  CLI_HELP_DIR_BY_MODE =
+      1 << 5 /* help text only: --direction's default follows --mode (envelope) */
 };
 
 /** A subcommand-specific long option: name, whether it takes an argument

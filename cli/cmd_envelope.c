@@ -23,7 +23,7 @@ static void usage(FILE *f) {
         "torque_lo,torque_hi (the feasible torque interval),limit_bits,limit (binding\n"
         "constraints),flags.\n\n",
         f);
-  cli_print_common_help(f, CLI_OPT_DIR | CLI_OPT_MODE | CLI_OPT_PLOT);
+  cli_print_common_help(f, CLI_OPT_DIR | CLI_OPT_MODE | CLI_OPT_PLOT | CLI_HELP_DIR_BY_MODE);
 }
 
 typedef struct env_opts {

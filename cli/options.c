@@ -644,9 +644,16 @@ void cli_print_common_help(FILE *f, unsigned accept) {
           "  --torque NM          motor torque, both wheels (default 10)\n",
           f);
   }
-  if (accept & CLI_OPT_DIR) {
-    fputs("  --direction D        forward|backward|rest: sign of Coulomb friction (default forward;\n"
-          "                       envelope: backward with --mode lift-pull)\n",
+  /* Only envelope's direction follows the mode: another command's help
+   * must not describe it. */
+  if ((accept & CLI_OPT_DIR) && (accept & CLI_HELP_DIR_BY_MODE)) {
+    fputs(
+        "  --direction D        forward|backward|rest: sign of Coulomb friction (default forward;\n"
+        "                       backward with --mode lift-pull)\n",
+        f);
+  } else if (accept & CLI_OPT_DIR) {
+    fputs("  --direction D        forward|backward|rest: sign of Coulomb friction (default "
+          "forward)\n",
           f);
   }
   if (accept & CLI_OPT_MODE) {

@@ -1329,6 +1329,21 @@ def test_whole_numbers(d):
     check("1 to 100000000, in digits" in out, "simulate --help gives --max-events' bound in digits")
 
 
+def test_help_own_options():
+    """Each command's --help describes its own options only: eval's and
+    sweep's --direction default is forward, envelope's follows --mode."""
+    for sub in ("eval", "sweep", "simulate", "push-pull"):
+        rc, out, err = run([sub, "--help"])
+        check(rc == 0 and "envelope" not in out and "lift-pull)" not in out.split("--direction", 1)[-1][:160],
+              "%s --help: no other command's text (%r)" % (sub, [l for l in out.split("\n") if "envelope" in l]))
+    for sub in ("eval", "sweep"):
+        rc, out, err = run([sub, "--help"])
+        check(re.search(r"--direction D +forward\|backward\|rest: sign of Coulomb friction \(default forward\)\n", out)
+              is not None, "%s --help: --direction defaults to forward" % sub)
+    rc, out, err = run(["envelope", "--help"])
+    check(rc == 0 and "backward with --mode lift-pull" in out, "envelope --help: its direction follows --mode")
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -1354,6 +1369,7 @@ def main():
         test_option_names(d)
         test_varied_and_fixed(d)
         test_whole_numbers(d)
+        test_help_own_options()
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
