@@ -18,7 +18,8 @@ static void usage(FILE *f) {
         "at every point of a theta x phi grid, for one contact mode.  The direction\n"
         "defaults to forward for push and lift-push and backward for lift-pull.\n\n"
         "  --theta-grid START:STOP:N  (default 0.1:1.5:57)\n"
-        "  --phi-grid START:STOP:N    (default -0.6:0.6:49)\n\n"
+        "  --phi-grid START:STOP:N    (default -0.6:0.6:49)\n"
+        "At most 1e8 points; |theta|, |phi| <= 4096 rad (beyond: exit 2).\n\n"
         "Columns: theta,phi,a_best (m/s^2, 0 when infeasible),torque (N*m),feasible,\n"
         "torque_lo,torque_hi (the feasible torque interval),limit_bits,limit (binding\n"
         "constraints),flags.\n\n",
@@ -127,6 +128,12 @@ int cmd_envelope(int argc, char **argv) {
   if (c.help) {
     usage(stdout);
     return CLI_OK;
+  }
+  char err[512];
+  if (pp_check_angle_grid(&o.theta, "--theta-grid", err, sizeof err) != 0 ||
+      pp_check_angle_grid(&o.phi, "--phi-grid", err, sizeof err) != 0) {
+    cli_error("envelope: %s", err);
+    return CLI_USAGE;
   }
   if (!c.dir_given) {
     c.dir = c.mode == SPARKY_MODE_LIFT_PULL ? SPARKY_DIR_BACKWARD : SPARKY_DIR_FORWARD;

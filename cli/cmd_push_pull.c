@@ -27,7 +27,8 @@ static void usage(FILE *f) {
         "                             not also given by --set)\n"
         "  --theta-grid START:STOP:N  theta grid of the optimisation (default 0.1:1.5:57)\n"
         "  --phi-grid START:STOP:N    phi grid of the optimisation (default -0.6:0.6:49)\n"
-        "At most 1e8 points in all (values x theta x phi; beyond: exit 2).\n\n"
+        "At most 1e8 points in all (values x theta x phi; beyond: exit 2); |theta|, |phi|\n"
+        "<= 4096 rad (beyond: exit 2).\n\n"
         "Columns: KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
         "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
         "constraints); then winner (name or none) and winner_index (0 1 2, -1 none).\n\n",
@@ -243,6 +244,12 @@ int cmd_push_pull(int argc, char **argv) {
   if (field == NULL || strcmp(o.vary.name, "eq6_inertia") == 0) {
     cli_error("push-pull: --vary: '%s' is not a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
               o.vary.name);
+    return CLI_USAGE;
+  }
+  char err[512];
+  if (pp_check_angle_grid(&o.theta, "--theta-grid", err, sizeof err) != 0 ||
+      pp_check_angle_grid(&o.phi, "--phi-grid", err, sizeof err) != 0) {
+    cli_error("push-pull: %s", err);
     return CLI_USAGE;
   }
   if (o.vary.n > 100000) {

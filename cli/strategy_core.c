@@ -1,7 +1,20 @@
 /* strategy_core.c - best strategy over a theta x phi grid (strategy_core.h). */
 #include "strategy_core.h"
 
+#include <math.h>
+#include <stdio.h>
 #include <string.h>
+
+int pp_check_angle_grid(const cli_range *r, const char *opt, char *err, size_t errlen) {
+  /* Beyond the sin/cos domain every point is flagged input and means
+   * nothing: refused, as sweep refuses such an axis (same wording). */
+  if (fabs(r->start) > SPARKY_TRIG_MAX_RAD || fabs(r->stop) > SPARKY_TRIG_MAX_RAD) {
+    snprintf(err, errlen, "%s %.17g:%.17g: |%s| must be at most %g rad (SPARKY_TRIG_MAX_RAD)", opt,
+             r->start, r->stop, r->name, SPARKY_TRIG_MAX_RAD);
+    return -1;
+  }
+  return 0;
+}
 
 void pp_default_grids(cli_range *theta, cli_range *phi) {
   memset(theta, 0, sizeof *theta);

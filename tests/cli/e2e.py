@@ -1344,6 +1344,25 @@ def test_help_own_options():
     check(rc == 0 and "backward with --mode lift-pull" in out, "envelope --help: its direction follows --mode")
 
 
+def test_angle_grids(d):
+    """envelope and push-pull refuse angle grids beyond the sin/cos domain as
+    sweep refuses such an axis (exit 2, the same wording), instead of a grid
+    of points all flagged input."""
+    o = os.path.join(d, "ang.csv")
+    tail = "must be at most 4096 rad (SPARKY_TRIG_MAX_RAD)"
+    rc, out, err = run(["sweep", "--vary", "theta=0.1:5000:2"])
+    check(rc == 2 and "|theta| " + tail in err, "sweep refuses theta 5000: %r" % err)
+    for args, needles in [
+            (["envelope", "--theta-grid", "0.1:5000:2"], ["--theta-grid 0.10000000000000001:5000:", "|theta| " + tail]),
+            (["envelope", "--phi-grid", "-4097:0:2"], ["--phi-grid -4097:0:", "|phi| " + tail]),
+            (["push-pull", "--vary", "M=5:5:1", "--theta-grid", "0.1:5000:2"], ["--theta-grid", "|theta| " + tail]),
+            (["push-pull", "--vary", "M=5:5:1", "--phi-grid", "0:1e4:2"], ["--phi-grid", "|phi| " + tail])]:
+        usage_case(args + ["-o", o], needles, "angle grid: " + " ".join(args))
+        check(not os.path.exists(o), "angle grid: %s: no output file" % " ".join(args))
+    rc, out, err = run(["envelope", "--theta-grid", "-4096:4096:3", "--phi-grid", "4096:4096:1"])
+    check(rc == 0 and len(read_csv_text(out)) == 4, "envelope: the domain's ends are accepted (%r)" % err)
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -1370,6 +1389,7 @@ def main():
         test_varied_and_fixed(d)
         test_whole_numbers(d)
         test_help_own_options()
+        test_angle_grids(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
