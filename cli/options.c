@@ -65,7 +65,8 @@ enum {
   OPT_PLOT,
   OPT_VERBOSE,
   OPT_QUIET,
-  OPT_HELP
+  OPT_HELP,
+  OPT_REFUSED /* next_option: a long option given by a prefix */
 };
 
 typedef struct common_opt {
@@ -416,6 +417,30 @@ static int long_name_exact(const struct option *longopts, size_t n, const char *
   return 0;
 }
 
+/* getopt_long's next option code, -1 at the end, or OPT_REFUSED (usage
+ * error printed) for a long option given by a mere prefix of its name
+ * (see long_name_exact). */
+static int next_option(const cli_common *c, int argc, char **argv, const struct option *longopts,
+                       size_t n) {
+  int longindex = -1;
+  int code = getopt_long(argc, argv, ":hqvo:", longopts, &longindex);
+  if (code == -1) {
+    return -1;
+  }
+  /* The element getopt_long just read: a value given as the next element
+   * is argv[optind - 1] itself (the same pointer), the option before it. */
+  const char *elt = optind >= 2 && optarg != NULL && optarg == argv[optind - 1] ? argv[optind - 2]
+                                                                                : argv[optind - 1];
+  /* optopt is the letter for a short option's error, a long option's code
+   * (or 0, unknown) for a long one's */
+  int is_long = longindex >= 0 || ((code == '?' || code == ':') && !(optopt > ' ' && optopt < 127));
+  if (is_long && !long_name_exact(longopts, n, elt)) {
+    cli_error("%s: unknown option '%s' (see %s %s --help)", c->sub, elt, CLI_PROG, c->sub);
+    return OPT_REFUSED;
+  }
+  return code;
+}
+
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras, cli_extra_fn fn,
                      void *ctx, cli_common *c) {
   struct option longopts[MAX_OPTS];
@@ -441,26 +466,11 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   opterr = 0;
   unsigned given = 0; /* bits (code - OPT_PARAMS) of the value options seen */
   unsigned char extra_seen[MAX_OPTS] = {0}; /* by index in extras */
-  for (;;) {
-    int longindex = -1;
-    int code = getopt_long(argc, argv, ":hqvo:", longopts, &longindex);
-    if (code == -1) {
-      break;
-    }
-    const char *arg = optarg;
-    /* The element getopt_long just read: a value given as the next element
-     * is argv[optind - 1] itself (the same pointer), the option before it. */
-    const char *elt = optind >= 2 && optarg != NULL && optarg == argv[optind - 1]
-                          ? argv[optind - 2]
-                          : argv[optind - 1];
-    /* optopt is the letter for a short option's error, a long option's code
-     * (or 0, unknown) for a long one's */
-    int is_long =
-        longindex >= 0 || ((code == '?' || code == ':') && !(optopt > ' ' && optopt < 127));
-    if (is_long && !long_name_exact(longopts, n, elt)) {
-      cli_error("%s: unknown option '%s' (see %s %s --help)", c->sub, elt, CLI_PROG, c->sub);
+  int code;
+  while ((code = next_option(c, argc, argv, longopts, n)) != -1) {
+    if (code == OPT_REFUSED)
       return CLI_USAGE;
-    }
+    const char *arg = optarg;
     /* A shared option with a value given twice: the first would be silently
      * ignored (--set is repeatable; each key once, checked later). */
     if (code >= OPT_PARAMS && code <= OPT_PLOT && code != OPT_SET) {
