@@ -641,9 +641,9 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
 
 void cli_print_common_help(FILE *f, unsigned accept) {
   fputs("Parameters:\n"
-        "  --params FILE        parameter file, `key = value` lines, # comments (default:\n"
-        "                       $SPARKY_DYN_PARAMS, else the Sparky set beside the program;\n"
-        "                       -v names the file used)\n"
+        "  --params FILE        parameter file, `key = value` lines, # comments, at most\n"
+        "                       1 MiB of text (default: $SPARKY_DYN_PARAMS, else the Sparky\n"
+        "                       set beside the program; -v names the file used)\n"
         "  --set KEY=VALUE      override one parameter (repeatable, each key once); keys:\n"
         "                       m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia\n",
         f);
