@@ -48,9 +48,12 @@ test_dyn_param() {
     r4=$RC
     dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name watchdog_s --value 0.1
     r5=$RC
-    if [ $r0 -eq 0 ] && [ $r1 -eq 0 ] && [ $r2 -eq 0 ] && [ $r3 -ne 0 ] && [ $r4 -ne 0 ] && [ $r5 -eq 0 ] &&
-        echo "$g1" | grep -q '^watchdog_s = 0.2' && echo "$ro" | grep -qi 'read' ; then
-        pass "$name (get: $g0; set 0.2: $s1; get: $g1; read-only tick_hz refused: $(oneline "$ro"); NaN refused rc=$r4: $(oneline "$nf"))"
+    # NaN is refused by the tool as a usage error, before any frame (the
+    # node's own refusal of a NaN ParamSet is fw_client's param test).
+    if [ $r0 -eq 0 ] && [ $r1 -eq 0 ] && [ $r2 -eq 0 ] && [ $r3 -ne 0 ] && [ $r4 -eq 2 ] && [ $r5 -eq 0 ] &&
+        echo "$g1" | grep -q '^watchdog_s = 0.2' && echo "$ro" | grep -qi 'read' &&
+        echo "$nf" | grep -q 'not a finite number' ; then
+        pass "$name (get: $g0; set 0.2: $s1; get: $g1; read-only tick_hz refused: $(oneline "$ro"); NaN refused by the tool rc=$r4: $(oneline "$nf"))"
     else
         fail "$name (get rc=$r0 '$g0'; set rc=$r1 '$(oneline "$s1")'; get rc=$r2 '$g1'; tick_hz rc=$r3 '$(oneline "$ro")'; nan rc=$r4 '$(oneline "$nf")'; restore rc=$r5)"
     fi
