@@ -99,7 +99,43 @@ __attribute__((format(printf, 1, 2))) static int usage_error(const char *fmt, ..
   return RC_USAGE;
 }
 
-static int parse_opts(int argc, char **argv, int first, can_opts *o) {
+/* The options each subcommand takes (as its usage line lists them; --help
+ * and -h always): any other is a usage error, not silently ignored. */
+static const struct {
+  const char *sub;
+  const char *opts;
+} sub_opts[] = {
+    {"send",
+     " --iface --node --mode --setpoint --theta --phi --contact-mode --direction --seq --repeat "
+     "--period-ms --wait-reply --timeout "},
+    {"param get", " --iface --node --name --id --timeout "},
+    {"param set", " --iface --node --name --id --value --timeout "},
+    {"param list", " "},
+    {"monitor", " --iface --count --duration "},
+    {"log", " --iface --output --count --duration "},
+    {"decode", " --input --strict "},
+    {"estop", " --iface --node --all "},
+    {"clear-faults", " --iface --node --clear-estop --timeout "},
+    {"version", " --iface --node --timeout "},
+};
+
+/* 1 if subcommand sub takes option name; an unknown sub takes all (it is
+ * refused afterwards as a subcommand). */
+static int sub_takes(const char *sub, const char *name) {
+  if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0) {
+    return 1;
+  }
+  char word[40];
+  (void)snprintf(word, sizeof word, " %s ", name);
+  for (size_t k = 0; k < sizeof sub_opts / sizeof sub_opts[0]; ++k) {
+    if (strcmp(sub_opts[k].sub, sub) == 0) {
+      return strstr(sub_opts[k].opts, word) != NULL;
+    }
+  }
+  return 1;
+}
+
+static int parse_opts(int argc, char **argv, int first, const char *sub, can_opts *o) {
   memset(o, 0, sizeof *o);
   for (int i = first; i < argc; ++i) {
     const opt_def *d = NULL;
@@ -110,6 +146,9 @@ static int parse_opts(int argc, char **argv, int first, can_opts *o) {
     }
     if (d == NULL) {
       return usage_error("unknown option or argument '%s'%s", argv[i], "");
+    }
+    if (!sub_takes(sub, d->name)) {
+      return usage_error("%s does not take %s%s", sub, d->name, "");
     }
     for (int k = first; k < i; ++k) {
       /* the last of two values silently winning hides a typo in a script */
@@ -478,8 +517,10 @@ static int cmd_param(int argc, char **argv) {
     return RC_USAGE;
   }
   const char *op = argv[1];
+  char sub[32];
+  (void)snprintf(sub, sizeof sub, "param %s", op);
   can_opts o;
-  int r = parse_opts(argc, argv, 2, &o);
+  int r = parse_opts(argc, argv, 2, sub, &o);
   if (r != RC_OK) {
     return r;
   }
@@ -966,7 +1007,7 @@ static void usage(FILE *f) {
       "       setpoint in N*m (torque) or m/s^2 (accel); --wait-reply waits for the\n"
       "       TelemetryTorque echoing each seq and prints the latencies\n"
       "  param get --iface I --node N --name KEY | --id ID [--timeout S]\n"
-      "  param set --iface I --node N --name KEY --value V [--timeout S]\n"
+      "  param set --iface I --node N --name KEY | --id ID --value V [--timeout S]\n"
       "  param list                      the parameter table (names, ids, units, limits)\n"
       "  monitor --iface I [--count N] [--duration S]   one decoded line per frame\n"
       "  log --iface I --output FILE [--count N] [--duration S]\n"
@@ -974,7 +1015,7 @@ static void usage(FILE *f) {
       "       if receiving fails part-way, FILE keeps the frames read and the status is 1\n"
       "  decode [--input FILE|-] [--strict]   decode a candump log (-L or default format)\n"
       "  estop --iface I (--node N | --all)\n"
-      "  clear-faults --iface I --node N [--clear-estop]\n"
+      "  clear-faults --iface I --node N [--clear-estop] [--timeout S (1)]\n"
       "  version --iface I --node N [--timeout S]\n"
       "exit status: 0 ok, 1 failure (no CAN, no reply, refused), 2 usage\n");
 }
@@ -989,7 +1030,7 @@ int cli_can_main(int argc, char **argv) {
     return cmd_param(argc - 1, argv + 1);
   }
   can_opts o;
-  int r = parse_opts(argc, argv, 2, &o);
+  int r = parse_opts(argc, argv, 2, sub, &o);
   if (r != RC_OK) {
     return r;
   }

@@ -55,6 +55,15 @@ expect 2 "param get: --name and --id exclude each other" "param get with --name 
 expect 2 "param set: --name and --id exclude each other" "param set with --name and --id" -- param set --iface vcan0 --node 1 --name T_max --id 13 --value 20
 expect 2 "estop: --node and --all exclude each other" "estop with --all and --node" -- estop --iface vcan0 --all --node 1
 expect 2 "send: --setpoint: --mode idle takes none" "send idle with a setpoint" -- send --iface vcan0 --node 1 --mode idle --setpoint 5
+# An option the subcommand does not take (each known to another one) is a
+# usage error, not ignored.
+expect 2 "estop does not take --setpoint" "estop with a setpoint" -- estop --iface vcan0 --node 1 --setpoint 5
+expect 2 "param get does not take --value" "param get with a value" -- param get --iface vcan0 --node 1 --name T_max --value 3
+expect 2 "param list does not take --node" "param list with a node" -- param list --node 3
+expect 2 "decode does not take --iface" "decode with an interface" -- decode --input /dev/null --iface vcan0
+expect 2 "monitor does not take --timeout" "monitor with a timeout" -- monitor --iface vcan0 --timeout 1
+expect 2 "version does not take --clear-estop" "version with a flag of clear-faults" -- version --iface vcan0 --node 1 --clear-estop
+expect 2 "send does not take --output" "send with an output file" -- send --iface vcan0 --node 1 --mode idle --output x
 for v in nan NaN inf -inf 1e999 1e39; do
   expect 2 "--value: '$v' is not a finite number" "param set --value $v refused before the socket" -- param set --iface vcan0 --node 1 --name T_max --value "$v"
 done
