@@ -835,8 +835,12 @@ static int cmd_decode(const can_opts *o) {
       return RC_RUNTIME;
     }
   }
+  /* A stream filter (candump | decode | grep): each line out as it is
+   * decoded, not in 4 KiB blocks when stdout is a pipe. */
+  (void)setvbuf(stdout, NULL, _IOLBF, 0);
   char line[1024];
   long lineno = 0, bad_lines = 0, undecoded = 0, frames = 0;
+  int wr_err = 0;
   for (;;) {
     size_t len = 0;
     int nul = 0;
@@ -880,11 +884,21 @@ static int cmd_decode(const can_opts *o) {
     if (can_describe(&m, desc, sizeof desc) != 0) {
       undecoded++;
     }
-    (void)printf("%s %s\n", log, desc);
+    if (printf("%s %s\n", log, desc) < 0) {
+      wr_err = errno != 0 ? errno : EIO;
+      break; /* what follows would be lost too */
+    }
+  }
+  if (!wr_err && fflush(stdout) != 0) {
+    wr_err = errno != 0 ? errno : EIO;
   }
   int rd_err = ferror(in);
   if (in != stdin) {
     (void)fclose(in); /* read-only: nothing to lose */
+  }
+  if (wr_err) {
+    can_error("decode: standard output: write error: %s", strerror(wr_err));
+    return RC_RUNTIME;
   }
   if (rd_err) {
     (void)fprintf(stderr, "sparky-dyn: can: decode: read error\n");

@@ -193,6 +193,24 @@ if [ $rc -eq 1 ] && grep -q "line 1: NUL byte, not a candump line" "$tmp/nul.err
 else
   ko "decode of NUL bytes: rc=$rc; stderr: $(head -c 400 "$tmp/nul.err" | od -c | head -5); stdout: $out"
 fi
+# Standard output that fails (a full disk): said, status 1, not a silent 0.
+printf '(1.0) vcan0 027#0D07000000000000\n' > "$tmp/one.log"
+"$T" decode --input "$tmp/one.log" > /dev/full 2> "$tmp/full.err"; rc=$?
+if [ $rc -eq 1 ] && grep -q "decode: standard output: write error: No space left on device" "$tmp/full.err"; then
+  ok "decode to /dev/full: write error said, status 1"
+else
+  ko "decode to /dev/full: rc=$rc; stderr: $(head -c 300 "$tmp/full.err")"
+fi
+# Line by line into a pipe: the first line arrives while the input is still open.
+{ printf '(1.0) vcan0 027#0D07000000000000\n'; sleep 3; } | "$T" decode > "$tmp/live.out" 2>&1 &
+live=$!
+sleep 1
+if grep -q "ParamReply ParamId=13" "$tmp/live.out"; then
+  ok "decode: each line written as it is decoded (input a pipe still open, output a file)"
+else
+  ko "decode: nothing written after 1 s (output held back in a buffer?): $(head -c 200 "$tmp/live.out")"
+fi
+wait $live
 head -c 1000 /dev/zero > "$tmp/zero.log"
 "$T" decode --input "$tmp/zero.log" > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
 if [ $rc -eq 1 ] && grep -q "line 1: NUL byte" "$tmp/zero.err" && [ ! -s "$tmp/zero.out" ]; then
