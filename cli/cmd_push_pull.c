@@ -42,9 +42,8 @@ typedef struct pp_opts {
 } pp_opts;
 
 static int grid(const char *name, const char *arg, cli_range *r) {
-  char buf[300], err[512];
-  snprintf(buf, sizeof buf, "%s=%s", name, arg);
-  if (cli_parse_range(buf, r, err, sizeof err) != 0) {
+  char err[512];
+  if (cli_parse_grid(name, arg, r, err, sizeof err) != 0) {
     cli_error("push-pull: --%s-grid %s", name, err);
     return CLI_USAGE;
   }

@@ -63,31 +63,21 @@ int cli_parse_count(const char *text, long max, long *out) {
   return 0;
 }
 
-int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
-  const char *eq = strchr(text, '=');
-  if (eq == NULL || eq == text) {
-    snprintf(err, errlen, "'%s': expected NAME=START:STOP:N", text);
-    return -1;
-  }
-  size_t nlen = (size_t)(eq - text);
-  if (nlen >= sizeof r->name) {
-    snprintf(err, errlen, "'%s': name too long", text);
-    return -1;
-  }
+/* START:STOP:N of span into r (name already set); messages quote text,
+ * what the user typed, and name the expected form. */
+static int parse_span(const char *text, const char *span, const char *form, cli_range *r, char *err,
+                      size_t errlen) {
   char buf[256];
-  const char *rest = eq + 1;
-  const size_t rest_len = strlen(rest);
-  if (rest_len >= sizeof buf) {
+  const size_t span_len = strlen(span);
+  if (span_len >= sizeof buf) {
     snprintf(err, errlen, "'%s': range too long", text);
     return -1;
   }
-  memcpy(r->name, text, nlen);
-  r->name[nlen] = '\0';
-  memcpy(buf, rest, rest_len + 1);
+  memcpy(buf, span, span_len + 1);
   char *c1 = strchr(buf, ':');
   char *c2 = c1 != NULL ? strchr(c1 + 1, ':') : NULL;
   if (c1 == NULL || c2 == NULL || strchr(c2 + 1, ':') != NULL) {
-    snprintf(err, errlen, "'%s': expected NAME=START:STOP:N (three fields separated by ':')", text);
+    snprintf(err, errlen, "'%s': expected %s (three fields separated by ':')", text, form);
     return -1;
   }
   *c1 = '\0';
@@ -114,6 +104,31 @@ int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
   }
   cli_range_prepare(r);
   return 0;
+}
+
+int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
+  const char *eq = strchr(text, '=');
+  if (eq == NULL || eq == text) {
+    snprintf(err, errlen, "'%s': expected NAME=START:STOP:N", text);
+    return -1;
+  }
+  size_t nlen = (size_t)(eq - text);
+  if (nlen >= sizeof r->name) {
+    snprintf(err, errlen, "'%s': name too long", text);
+    return -1;
+  }
+  memcpy(r->name, text, nlen);
+  r->name[nlen] = '\0';
+  return parse_span(text, eq + 1, "NAME=START:STOP:N", r, err, errlen);
+}
+
+int cli_parse_grid(const char *name, const char *text, cli_range *r, char *err, size_t errlen) {
+  if (strlen(name) >= sizeof r->name) {
+    snprintf(err, errlen, "'%s': name too long", name);
+    return -1;
+  }
+  strcpy(r->name, name);
+  return parse_span(text, text, "START:STOP:N", r, err, errlen);
 }
 
 void cli_range_prepare(cli_range *r) {

@@ -59,6 +59,10 @@ void cli_range_prepare(cli_range *r);
  *  names exist). */
 int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen);
 
+/** Parse "START:STOP:N" (--theta-grid, --phi-grid) into r named name; as
+ *  cli_parse_range, the message quoting text as given. */
+int cli_parse_grid(const char *name, const char *text, cli_range *r, char *err, size_t errlen);
+
 /** Value i (0 .. n-1) of a range; exact at both ends, never outside them.
  *  On a decimal lattice (0.1:1.5:57, -0.5:1:4) each point is the double
  *  nearest its decimal value (0 is 0, 0.95 is 0.95); otherwise

@@ -364,6 +364,11 @@ def test_bad_input(d):
     expect_usage(["sweep"], ["--vary"], "sweep without --vary", d)
     expect_usage(["push-pull", "--vary", "theta=0:1:3"], ["not a parameter key"], "push-pull vary an input", d)
     expect_usage(["push-pull", "--vary", "M=0:10:3"], ["M=0", "invalid parameters"], "push-pull invalid mass", d)
+    # a grid's message quotes what was typed, not an internal NAME=... form
+    expect_usage(["push-pull", "--theta-grid", "1"], ["--theta-grid '1': expected START:STOP:N"],
+                 "push-pull --theta-grid without colons", d)
+    expect_usage(["envelope", "--phi-grid", "1:x:3"], ["--phi-grid '1:x:3': STOP 'x' is not a number"],
+                 "envelope --phi-grid with a bad STOP", d)
     expect_usage(["envelope", "--theta-grid", "0:1"], ["--theta-grid"], "envelope bad grid", d)
     expect_usage(["eval", "--plot", "x.jpg"], ["unknown option"], "eval has no --plot", d)
     expect_usage(["sweep", "--vary", "theta=0.2:1.4:5", "--plot", os.path.join(d, "x.jpg")], [".png or .svg"],
