@@ -4,6 +4,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "fmt_shortest.h"
 #include "gnuplot.h"
 #include "output.h"
 #include "paramfile.h"
@@ -267,7 +268,9 @@ int cmd_push_pull(int argc, char **argv) {
     *field = (sparky_real)(end ? o.vary.stop : o.vary.start);
     sparky_error e = sparky_params_validate(&p);
     if (e != SPARKY_OK) {
-      cli_error("push-pull: --vary %s=%.17g: invalid parameters: %s", o.vary.name, (double)*field, sparky_error_name(e));
+      char b[FMT_SHORTEST_BUF];
+      cli_error("push-pull: --vary %s=%s: invalid parameters: %s", o.vary.name,
+                fmt_num(b, (double)*field), sparky_error_name(e));
       return CLI_USAGE;
     }
   }

@@ -5,14 +5,17 @@
 #include <string.h>
 
 #include "cli.h"
+#include "fmt_shortest.h"
 
 int eval_run(const sparky_params *p, const sparky_input *in, sparky_direction dir, sparky_mode mode,
              sparky_state *st, char *err, size_t errlen) {
   uint32_t flags = sparky_forward(p, in, dir, mode, st);
   if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
     char names[256];
-    snprintf(err, errlen, "theta=%.17g phi=%.17g torque=%.17g: no physical solution (%s)", (double)in->theta_rad,
-             (double)in->phi_rad, (double)in->torque_Nm,
+    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF], b2[FMT_SHORTEST_BUF];
+    snprintf(err, errlen, "theta=%s phi=%s torque=%s: no physical solution (%s)",
+             fmt_num(b0, (double)in->theta_rad), fmt_num(b1, (double)in->phi_rad),
+             fmt_num(b2, (double)in->torque_Nm),
              cli_flag_names(flags & SPARKY_FLAGS_INVALID, names, sizeof names));
     return -1;
   }

@@ -31,6 +31,13 @@ extern "C" {
  *  returns the length without the NUL. */
 size_t fmt_shortest(char *buf, double v);
 
+/** fmt_shortest(buf, v), returning buf: a number in a message, as the user
+ *  would type it ("theta=0.1", not %.17g's "theta=0.10000000000000001"). */
+static inline const char *fmt_num(char *buf, double v) {
+  (void)fmt_shortest(buf, v);
+  return buf;
+}
+
 #ifdef __cplusplus
 }
 #endif

@@ -123,11 +123,12 @@ int cli_parse_range(const char *text, cli_range *r, char *err, size_t errlen) {
 }
 
 int cli_parse_grid(const char *name, const char *text, cli_range *r, char *err, size_t errlen) {
-  if (strlen(name) >= sizeof r->name) {
+  size_t nlen = strlen(name);
+  if (nlen >= sizeof r->name) {
     snprintf(err, errlen, "'%s': name too long", name);
     return -1;
   }
-  strcpy(r->name, name);
+  memcpy(r->name, name, nlen + 1);
   return parse_span(text, text, "START:STOP:N", r, err, errlen);
 }
 

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "fmt_shortest.h"
 #include "ode.h"
 
 #define NROOTS (1 + SIM_V_COUNT)
@@ -220,7 +221,9 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
                                       "--gain"};
   for (size_t i = 0; i < sizeof vals / sizeof vals[0]; ++i) {
     if (!isfinite(vals[i]) || fabs(vals[i]) > SPARKY_VALUE_MAX) {
-      snprintf(err, errlen, "%s %.17g: must be finite and at most 1e6 in magnitude", names[i], vals[i]);
+      char b[FMT_SHORTEST_BUF];
+      snprintf(err, errlen, "%s %s: must be finite and at most 1e6 in magnitude", names[i],
+               fmt_num(b, vals[i]));
       return -1;
     }
   }
@@ -231,11 +234,14 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
     return -1;
   }
   if (!(c->rtol >= SIM_RTOL_MIN) || c->rtol >= 1.0) {
-    snprintf(err, errlen, "--rtol %.17g: must be in [1e-14, 1) (tighter is beyond double precision)", c->rtol);
+    char b[FMT_SHORTEST_BUF];
+    snprintf(err, errlen, "--rtol %s: must be in [1e-14, 1) (tighter is beyond double precision)",
+             fmt_num(b, c->rtol));
     return -1;
   }
   if (!(c->atol >= SIM_ATOL_MIN)) {
-    snprintf(err, errlen, "--atol %.17g: must be at least 1e-30", c->atol);
+    char b[FMT_SHORTEST_BUF];
+    snprintf(err, errlen, "--atol %s: must be at least 1e-30", fmt_num(b, c->atol));
     return -1;
   }
   if (c->source == SIM_TRACK && !(c->gain_per_s > 0.0)) {
@@ -264,12 +270,16 @@ static int check_inputs(const sim *s, char *err, size_t errlen) {
       if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
         char names[256];
         cli_flag_names(st.flags & SPARKY_FLAGS_INVALID, names, sizeof names);
+        char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
         if (c->source == SIM_PROFILE) {
-          snprintf(err, errlen, "profile knot %zu (t=%.17g s, theta=%.17g, phi=%.17g): no physical solution (%s)",
-                   k + 1, t, (double)in.theta_rad, (double)in.phi_rad, names);
+          char bt[FMT_SHORTEST_BUF];
+          snprintf(err, errlen,
+                   "profile knot %zu (t=%s s, theta=%s, phi=%s): no physical solution (%s)", k + 1,
+                   fmt_num(bt, t), fmt_num(b0, (double)in.theta_rad),
+                   fmt_num(b1, (double)in.phi_rad), names);
         } else {
-          snprintf(err, errlen, "theta=%.17g phi=%.17g: no physical solution (%s)", (double)in.theta_rad,
-                   (double)in.phi_rad, names);
+          snprintf(err, errlen, "theta=%s phi=%s: no physical solution (%s)",
+                   fmt_num(b0, (double)in.theta_rad), fmt_num(b1, (double)in.phi_rad), names);
         }
         return -1;
       }

@@ -1,5 +1,6 @@
 /* strategy_core.c - best strategy over a theta x phi grid (strategy_core.h). */
 #include "strategy_core.h"
+#include "fmt_shortest.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -9,8 +10,9 @@ int pp_check_angle_grid(const cli_range *r, const char *opt, char *err, size_t e
   /* Beyond the sin/cos domain every point is flagged input and means
    * nothing: refused, as sweep refuses such an axis (same wording). */
   if (fabs(r->start) > SPARKY_TRIG_MAX_RAD || fabs(r->stop) > SPARKY_TRIG_MAX_RAD) {
-    snprintf(err, errlen, "%s %.17g:%.17g: |%s| must be at most %g rad (SPARKY_TRIG_MAX_RAD)", opt,
-             r->start, r->stop, r->name, SPARKY_TRIG_MAX_RAD);
+    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+    snprintf(err, errlen, "%s %s:%s: |%s| must be at most %g rad (SPARKY_TRIG_MAX_RAD)", opt,
+             fmt_num(b0, r->start), fmt_num(b1, r->stop), r->name, SPARKY_TRIG_MAX_RAD);
     return -1;
   }
   return 0;

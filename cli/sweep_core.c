@@ -60,13 +60,16 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
       if (strcmp(s->axis[a].name, inputs[k]) != 0) continue;
       varied = 1;
       if (fabs(s->axis[a].start) > lim || fabs(s->axis[a].stop) > lim) {
-        snprintf(err, errlen, "--vary %s=%.17g:%.17g: |%s| must be at most %g%s", inputs[k], s->axis[a].start,
-                 s->axis[a].stop, inputs[k], lim, unit);
+        char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+        snprintf(err, errlen, "--vary %s=%s:%s: |%s| must be at most %g%s", inputs[k],
+                 fmt_num(b0, s->axis[a].start), fmt_num(b1, s->axis[a].stop), inputs[k], lim, unit);
         return -1;
       }
     }
     if (!varied && fabs(fixed[k]) > lim) {
-      snprintf(err, errlen, "--%s %.17g: |%s| must be at most %g%s", inputs[k], fixed[k], inputs[k], lim, unit);
+      char b[FMT_SHORTEST_BUF];
+      snprintf(err, errlen, "--%s %s: |%s| must be at most %g%s", inputs[k], fmt_num(b, fixed[k]),
+               inputs[k], lim, unit);
       return -1;
     }
   }
@@ -82,8 +85,10 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
       char where[256];
       int used = 0;
       for (size_t a = 0; a < s->naxes && used >= 0 && (size_t)used < sizeof where; ++a) {
-        used += snprintf(where + used, sizeof where - (size_t)used, "%s%s=%.17g", a > 0 ? " " : "", s->axis[a].name,
-                         (corner >> a) & 1 ? s->axis[a].stop : s->axis[a].start);
+        char b[FMT_SHORTEST_BUF];
+        used += snprintf(where + used, sizeof where - (size_t)used, "%s%s=%s", a > 0 ? " " : "",
+                         s->axis[a].name,
+                         fmt_num(b, (corner >> a) & 1 ? s->axis[a].stop : s->axis[a].start));
       }
       snprintf(err, errlen, "--vary: the grid reaches invalid parameters at %s: %s", where, sparky_error_name(e));
       return -1;

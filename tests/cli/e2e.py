@@ -364,6 +364,12 @@ def test_bad_input(d):
     expect_usage(["sweep"], ["--vary"], "sweep without --vary", d)
     expect_usage(["push-pull", "--vary", "theta=0:1:3"], ["not a parameter key"], "push-pull vary an input", d)
     expect_usage(["push-pull", "--vary", "M=0:10:3"], ["M=0", "invalid parameters"], "push-pull invalid mass", d)
+    # numbers in messages as typed: 0.1, not %.17g's 0.10000000000000001
+    rc, out, err = run(["eval", "--theta", "0", "--phi", "0.1", "--torque", "0.3"])
+    check(rc == 2 and "theta=0 phi=0.1 torque=0.3: no physical solution (geometry)" in err,
+          "eval: the inputs of a singular point in the message, shortest (%r)" % err.strip())
+    expect_usage(["sweep", "--vary", "theta=0.1:4096.1:3"], ["--vary theta=0.1:4096.1: |theta| must be at most"],
+                 "sweep: an axis beyond the trig domain, its ends shortest", d)
     # a grid's message quotes what was typed, not an internal NAME=... form
     expect_usage(["push-pull", "--theta-grid", "1"], ["--theta-grid '1': expected START:STOP:N"],
                  "push-pull --theta-grid without colons", d)
@@ -1358,7 +1364,7 @@ def test_angle_grids(d):
     rc, out, err = run(["sweep", "--vary", "theta=0.1:5000:2"])
     check(rc == 2 and "|theta| " + tail in err, "sweep refuses theta 5000: %r" % err)
     for args, needles in [
-            (["envelope", "--theta-grid", "0.1:5000:2"], ["--theta-grid 0.10000000000000001:5000:", "|theta| " + tail]),
+            (["envelope", "--theta-grid", "0.1:5000:2"], ["--theta-grid 0.1:5000:", "|theta| " + tail]),
             (["envelope", "--phi-grid", "-4097:0:2"], ["--phi-grid -4097:0:", "|phi| " + tail]),
             (["push-pull", "--vary", "M=5:5:1", "--theta-grid", "0.1:5000:2"], ["--theta-grid", "|theta| " + tail]),
             (["push-pull", "--vary", "M=5:5:1", "--phi-grid", "0:1e4:2"], ["--phi-grid", "|phi| " + tail])]:
