@@ -16,6 +16,12 @@ cli_num_status cli_parse_double(const char *text, double *out) {
   if (*s == '\0') {
     return CLI_NUM_EMPTY;
   }
+  /* strtod also takes C's hexadecimal floats (0x1p-3): decimal only here, as
+   * sparky-dyn(1) says, so that a stray "0x" is a mistake, not a number. */
+  const char *digits = *s == '+' || *s == '-' ? s + 1 : s;
+  if (digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X')) {
+    return CLI_NUM_SYNTAX;
+  }
   /* strtod also accepts "nan" and "inf" spelled out: those are "not finite",
    * which is the clearer message for them. */
   char *end = NULL;

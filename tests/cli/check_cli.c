@@ -81,6 +81,9 @@ START_TEST(num_bad) {
   ck_assert_int_eq(cli_parse_double("abc", &v), CLI_NUM_SYNTAX);
   ck_assert_int_eq(cli_parse_double("1.5kg", &v), CLI_NUM_SYNTAX);
   ck_assert_int_eq(cli_parse_double("1 2", &v), CLI_NUM_SYNTAX);
+  ck_assert_int_eq(cli_parse_double("0x1p0", &v), CLI_NUM_SYNTAX); /* decimal only */
+  ck_assert_int_eq(cli_parse_double(" -0X.8p1", &v), CLI_NUM_SYNTAX);
+  ck_assert_int_eq(cli_parse_double("+0x10", &v), CLI_NUM_SYNTAX);
   ck_assert_int_eq(cli_parse_double("nan", &v), CLI_NUM_NOT_FINITE);
   ck_assert_int_eq(cli_parse_double("-inf", &v), CLI_NUM_NOT_FINITE);
   ck_assert_int_eq(cli_parse_double("infinity", &v), CLI_NUM_NOT_FINITE);
