@@ -31,18 +31,10 @@ typedef struct env_opts {
   cli_range theta, phi;
 } env_opts;
 
-static int grid(const char *name, const char *arg, cli_range *r) {
-  char err[512];
-  if (cli_parse_grid(name, arg, r, err, sizeof err) != 0) {
-    cli_error("envelope: --%s-grid %s", name, err);
-    return CLI_USAGE;
-  }
-  return CLI_OK;
-}
-
 static int on_opt(int code, const char *arg, void *ctx) {
   env_opts *o = ctx;
-  return code == O_THETA_GRID ? grid("theta", arg, &o->theta) : grid("phi", arg, &o->phi);
+  return code == O_THETA_GRID ? pp_grid_option("envelope", "theta", arg, &o->theta)
+                              : pp_grid_option("envelope", "phi", arg, &o->phi);
 }
 
 #define NCOLS 10
@@ -128,10 +120,7 @@ int cmd_envelope(int argc, char **argv) {
     usage(stdout);
     return CLI_OK;
   }
-  char err[512];
-  if (pp_check_angle_grid(&o.theta, "--theta-grid", err, sizeof err) != 0 ||
-      pp_check_angle_grid(&o.phi, "--phi-grid", err, sizeof err) != 0) {
-    cli_error("envelope: %s", err);
+  if (pp_check_angle_grids("envelope", &o.theta, &o.phi) != CLI_OK) {
     return CLI_USAGE;
   }
   if (!c.dir_given) {

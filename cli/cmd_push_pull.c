@@ -42,15 +42,6 @@ typedef struct pp_opts {
   int have_vary;
 } pp_opts;
 
-static int grid(const char *name, const char *arg, cli_range *r) {
-  char err[512];
-  if (cli_parse_grid(name, arg, r, err, sizeof err) != 0) {
-    cli_error("push-pull: --%s-grid %s", name, err);
-    return CLI_USAGE;
-  }
-  return CLI_OK;
-}
-
 static int on_opt(int code, const char *arg, void *ctx) {
   pp_opts *o = ctx;
   char err[512];
@@ -62,8 +53,8 @@ static int on_opt(int code, const char *arg, void *ctx) {
     }
     o->have_vary = 1;
     return CLI_OK;
-  case O_THETA_GRID: return grid("theta", arg, &o->theta);
-  case O_PHI_GRID: return grid("phi", arg, &o->phi);
+  case O_THETA_GRID: return pp_grid_option("push-pull", "theta", arg, &o->theta);
+  case O_PHI_GRID: return pp_grid_option("push-pull", "phi", arg, &o->phi);
   default: return CLI_USAGE;
   }
 }
@@ -246,10 +237,7 @@ int cmd_push_pull(int argc, char **argv) {
               o.vary.name);
     return CLI_USAGE;
   }
-  char err[512];
-  if (pp_check_angle_grid(&o.theta, "--theta-grid", err, sizeof err) != 0 ||
-      pp_check_angle_grid(&o.phi, "--phi-grid", err, sizeof err) != 0) {
-    cli_error("push-pull: %s", err);
+  if (pp_check_angle_grids("push-pull", &o.theta, &o.phi) != CLI_OK) {
     return CLI_USAGE;
   }
   if (o.vary.n > 100000) {

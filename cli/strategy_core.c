@@ -1,12 +1,22 @@
 /* strategy_core.c - best strategy over a theta x phi grid (strategy_core.h). */
 #include "strategy_core.h"
+#include "cli.h"
 #include "fmt_shortest.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
 
-int pp_check_angle_grid(const cli_range *r, const char *opt, char *err, size_t errlen) {
+int pp_grid_option(const char *sub, const char *name, const char *arg, cli_range *r) {
+  char err[512];
+  if (cli_parse_grid(name, arg, r, err, sizeof err) != 0) {
+    cli_error("%s: --%s-grid %s", sub, name, err);
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+static int check_angle_grid(const cli_range *r, const char *opt, char *err, size_t errlen) {
   /* Beyond the sin/cos domain every point is flagged input and means
    * nothing: refused, as sweep refuses such an axis (same wording). */
   if (fabs(r->start) > SPARKY_TRIG_MAX_RAD || fabs(r->stop) > SPARKY_TRIG_MAX_RAD) {
@@ -16,6 +26,16 @@ int pp_check_angle_grid(const cli_range *r, const char *opt, char *err, size_t e
     return -1;
   }
   return 0;
+}
+
+int pp_check_angle_grids(const char *sub, const cli_range *theta, const cli_range *phi) {
+  char err[512];
+  if (check_angle_grid(theta, "--theta-grid", err, sizeof err) != 0 ||
+      check_angle_grid(phi, "--phi-grid", err, sizeof err) != 0) {
+    cli_error("%s: %s", sub, err);
+    return CLI_USAGE;
+  }
+  return CLI_OK;
 }
 
 void pp_default_grids(cli_range *theta, cli_range *phi) {

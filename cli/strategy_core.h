@@ -35,10 +35,14 @@ typedef struct pp_best {
  *  every point was a valid evaluation). */
 unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out);
 
-/** 0 when both ends of the angle grid r, given by option opt (e.g.
- *  "--theta-grid"), are within SPARKY_TRIG_MAX_RAD; else -1 and a one-line
- *  reason in err, worded as sweep's for --vary. */
-int pp_check_angle_grid(const cli_range *r, const char *opt, char *err, size_t errlen);
+/** --NAME-grid ARG (name "theta" or "phi") of subcommand sub (push-pull,
+ *  envelope) into r.  Returns CLI_OK, or CLI_USAGE with the message printed. */
+int pp_grid_option(const char *sub, const char *name, const char *arg, cli_range *r);
+
+/** CLI_OK when both ends of both grids are within SPARKY_TRIG_MAX_RAD; else
+ *  CLI_USAGE with the message printed ("SUB: --theta-grid A:B: |theta| must
+ *  be at most ...", worded as sweep's for --vary). */
+int pp_check_angle_grids(const char *sub, const cli_range *theta, const cli_range *phi);
 
 /** Default optimisation grids (documented in sparky-dyn(1)). */
 void pp_default_grids(cli_range *theta, cli_range *phi);
