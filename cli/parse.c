@@ -54,19 +54,23 @@ const char *cli_num_status_text(cli_num_status s) {
   return "is invalid";
 }
 
-int cli_parse_count(const char *text, long max, long *out) {
-  const char *s = text;
-  if (*s == '\0' || !isdigit((unsigned char)*s)) {
+int cli_parse_whole(const char *text, long min, long max, long *out) {
+  /* strtol alone would take blanks, a sign and, with base 0, hex */
+  if (!isdigit((unsigned char)text[0])) {
     return -1;
   }
   char *end = NULL;
   errno = 0;
-  long v = strtol(s, &end, 10);
-  if (errno != 0 || *end != '\0' || v < 1 || v > max) {
+  long v = strtol(text, &end, 10);
+  if (errno != 0 || *end != '\0' || v < min || v > max) {
     return -1;
   }
   *out = v;
   return 0;
+}
+
+int cli_parse_count(const char *text, long max, long *out) {
+  return cli_parse_whole(text, 1, max, out);
 }
 
 /* START:STOP:N of span into r (name already set); messages quote text,

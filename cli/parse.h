@@ -2,9 +2,11 @@
  * parse.h - strict text-to-number conversion and --vary ranges.
  *
  * Every number the CLI reads (command line, parameter file, profile) goes
- * through cli_parse_double: the whole text must be one decimal or hex
- * floating-point number, optionally surrounded by blanks, finite (NaN and
- * infinity are rejected, and so is overflow).
+ * through cli_parse_double: the whole text must be one decimal
+ * floating-point number (C's hexadecimal floats such as 0x1p-3 are refused),
+ * optionally surrounded by blanks, finite (NaN and infinity are rejected, and
+ * so is overflow).  Whole numbers (counts, ids) are decimal digits only
+ * (cli_parse_whole).
  */
 #ifndef SPARKY_CLI_PARSE_H
 #define SPARKY_CLI_PARSE_H
@@ -25,9 +27,12 @@ cli_num_status cli_parse_double(const char *text, double *out);
 /** A short English description of a failure, e.g. "is not a number". */
 const char *cli_num_status_text(cli_num_status s);
 
-/** Parse a positive count (1 .. max) into *out; return 0 or -1.  Decimal
- *  digits only: "1e2", "+5", "0x10" and "12.0" are refused (the messages
- *  say "in digits"). */
+/** Parse a whole number in [min, max] (min >= 0) into *out (untouched on
+ *  failure); return 0 or -1.  Decimal digits only: "1e2", "+5", "-0",
+ *  "0x10", "12.0" and blanks are refused (the messages say "in digits"). */
+int cli_parse_whole(const char *text, long min, long max, long *out);
+
+/** cli_parse_whole(text, 1, max, out): a positive count. */
 int cli_parse_count(const char *text, long max, long *out);
 
 /** Largest number of points on one --vary axis. */

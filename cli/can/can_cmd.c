@@ -30,6 +30,7 @@
 #include "../../firmware/core/fw_params.h"
 #include "../../firmware/port/linux/lx_ifname.h"
 #include "../../firmware/proto/sparky_can.h"
+#include "../parse.h"
 #include "can_sock.h"
 
 enum { RC_OK = 0, RC_RUNTIME = 1, RC_USAGE = 2 };
@@ -135,35 +136,46 @@ static int sub_takes(const char *sub, const char *name) {
   return 1;
 }
 
+/* The option of opt_table that command-line element elt names, in full:
+ * "--name" or "--name=VALUE" (as getopt_long takes them in the rest of
+ * sparky-dyn); NULL if none. */
+static const opt_def *opt_named(const char *elt) {
+  size_t len = strncmp(elt, "--", 2) == 0 ? strcspn(elt, "=") : strlen(elt);
+  for (size_t k = 0; k < sizeof opt_table / sizeof opt_table[0]; ++k) {
+    if (strlen(opt_table[k].name) == len && strncmp(elt, opt_table[k].name, len) == 0) {
+      return &opt_table[k];
+    }
+  }
+  return NULL;
+}
+
 static int parse_opts(int argc, char **argv, int first, const char *sub, can_opts *o) {
   memset(o, 0, sizeof *o);
+  unsigned char seen[sizeof opt_table / sizeof opt_table[0]] = {0};
   for (int i = first; i < argc; ++i) {
-    const opt_def *d = NULL;
-    for (size_t k = 0; k < sizeof opt_table / sizeof opt_table[0]; ++k) {
-      if (strcmp(argv[i], opt_table[k].name) == 0) {
-        d = &opt_table[k];
-      }
-    }
+    const opt_def *d = opt_named(argv[i]);
     if (d == NULL) {
       return usage_error("unknown option or argument '%s'%s", argv[i], "");
     }
     if (!sub_takes(sub, d->name)) {
       return usage_error("%s does not take %s%s", sub, d->name, "");
     }
-    for (int k = first; k < i; ++k) {
-      /* the last of two values silently winning hides a typo in a script */
-      if (strcmp(argv[k], d->name) == 0) {
-        return usage_error("option '%s' given twice%s", d->name, "");
-      }
+    /* the last of two values silently winning hides a typo in a script */
+    if (seen[d - opt_table]++ != 0) {
+      return usage_error("option '%s' given twice%s", d->name, "");
     }
+    const char *eq = strchr(argv[i], '=');
     if (d->flag_off != (size_t)-1) {
+      if (eq != NULL) {
+        return usage_error("%s takes no value%s", d->name, "");
+      }
       *(int *)(void *)((char *)o + d->flag_off) = 1;
       continue;
     }
-    if (i + 1 >= argc) {
+    if (eq == NULL && i + 1 >= argc) {
       return usage_error("%s needs a value%s", argv[i], "");
     }
-    *(const char **)(void *)((char *)o + d->str_off) = argv[++i];
+    *(const char **)(void *)((char *)o + d->str_off) = eq != NULL ? eq + 1 : argv[++i];
   }
   if (o->iface != NULL && !lx_iface_name_ok(o->iface)) {
     int printable = 1;
@@ -179,11 +191,10 @@ static int parse_opts(int argc, char **argv, int first, const char *sub, can_opt
   return RC_OK;
 }
 
+/* A decimal number in [lo, hi], as everywhere in sparky-dyn (parse.h). */
 static int num(const char *opt, const char *s, double lo, double hi, double *out) {
-  char *end = NULL;
-  errno = 0;
-  double v = strtod(s, &end);
-  if (s[0] == '\0' || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
+  double v = 0.0;
+  if (cli_parse_double(s, &v) != CLI_NUM_OK || !(v >= lo && v <= hi)) {
     can_error("%s: '%s' is not a number in [%g, %g]", opt, s, lo, hi);
     return -1;
   }
@@ -191,16 +202,12 @@ static int num(const char *opt, const char *s, double lo, double hi, double *out
   return 0;
 }
 
-static int whole(const char *opt, const char *s, double lo, double hi, long *out) {
-  double v;
-  if (num(opt, s, lo, hi, &v) != 0) {
+/* A whole number in [lo, hi], in decimal digits. */
+static int whole(const char *opt, const char *s, long lo, long hi, long *out) {
+  if (cli_parse_whole(s, lo, hi, out) != 0) {
+    can_error("%s: '%s' is not a whole number in [%ld, %ld] (in digits)", opt, s, lo, hi);
     return -1;
   }
-  if (v != floor(v)) {
-    can_error("%s: '%s' is not a whole number", opt, s);
-    return -1;
-  }
-  *out = (long)v;
   return 0;
 }
 
@@ -369,9 +376,21 @@ static int cmd_send(const can_opts *o) {
   if (mode != 0 && need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0) {
     return RC_USAGE;
   }
-  if (mode == 0 && o->setpoint != NULL) {
-    /* an idle Command carries no setpoint: the value would be silently dropped */
-    return usage_error("send: --setpoint: --mode idle takes none (only torque and accel do)%s", "");
+  /* The node takes none of these from an idle Command (docs/protocol.md):
+   * a value given would be silently dropped. */
+  static const struct {
+    const char *name;
+    size_t off;
+  } setpoint_only[] = {{"--setpoint", offsetof(can_opts, setpoint)},
+                       {"--theta", offsetof(can_opts, theta)},
+                       {"--phi", offsetof(can_opts, phi)},
+                       {"--contact-mode", offsetof(can_opts, contact)},
+                       {"--direction", offsetof(can_opts, direction)}};
+  for (size_t k = 0; mode == 0 && k < sizeof setpoint_only / sizeof setpoint_only[0]; ++k) {
+    if (*(const char *const *)(const void *)((const char *)o + setpoint_only[k].off) != NULL) {
+      return usage_error("send: %s: --mode idle takes none (only torque and accel do)",
+                         setpoint_only[k].name);
+    }
   }
   if ((mode == 1 && num("--setpoint (N*m)", o->setpoint, -300, 300, &setpoint) != 0) ||
       (mode == 2 && num("--setpoint (m/s^2)", o->setpoint, -30, 30, &setpoint) != 0) ||
@@ -574,14 +593,12 @@ static int cmd_param(int argc, char **argv) {
   }
   float value = 0.0f;
   if (set) {
-    double v;
+    double v = 0.0;
     if (need(o.value, "--value") != 0) {
       return RC_USAGE;
     }
-    char *end = NULL;
-    errno = 0;
-    v = strtod(o.value, &end);
-    if (o.value[0] == '\0' || *end != '\0') {
+    cli_num_status st = cli_parse_double(o.value, &v);
+    if (st == CLI_NUM_EMPTY || st == CLI_NUM_SYNTAX) {
       can_error("--value: '%s' is not a number", o.value);
       return RC_USAGE;
     }
@@ -589,7 +606,7 @@ static int cmd_param(int argc, char **argv) {
      * rounds to infinity can only be refused by the node, so they are a
      * usage error here, before a socket is opened.  A finite value beyond a
      * parameter's limits is still sent: the node judges it (and says why). */
-    if (!isfinite(v) || fabs(v) > (double)FLT_MAX) {
+    if (st != CLI_NUM_OK || fabs(v) > (double)FLT_MAX) {
       return usage_error("--value: '%s' is not a finite number (a 32-bit float, |V| <= %.17g)%s",
                          o.value, (double)FLT_MAX, "");
     }
@@ -655,7 +672,7 @@ static int cmd_param(int argc, char **argv) {
 static int limits(const can_opts *o, long *count, double *duration) {
   *count = -1;
   *duration = -1;
-  if ((o->count != NULL && whole("--count", o->count, 1, 1e12, count) != 0) ||
+  if ((o->count != NULL && whole("--count", o->count, 1, 1000000000000L, count) != 0) ||
       (o->duration != NULL && num("--duration", o->duration, 0, 1e9, duration) != 0)) {
     return -1;
   }
@@ -1014,11 +1031,12 @@ static void usage(FILE *f) {
   (void)fprintf(
       f,
       "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
-      "  send --iface I --node N --mode idle|torque|accel [--setpoint X (torque, accel only)]\n"
+      "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
       "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"
       "       [--direction forward|rest|backward] [--seq S (default: node's echo + 1)]\n"
       "       [--repeat N] [--period-ms P (10)] [--wait-reply] [--timeout S (1)]\n"
-      "       setpoint in N*m (torque) or m/s^2 (accel); --wait-reply waits for the\n"
+      "       setpoint in N*m (torque) or m/s^2 (accel); --mode idle takes no setpoint,\n"
+      "       angle, contact mode or direction; --wait-reply waits for the\n"
       "       TelemetryTorque echoing each seq and prints the latencies\n"
       "  param get --iface I --node N --name KEY | --id ID [--timeout S]\n"
       "  param set --iface I --node N --name KEY | --id ID --value V [--timeout S]\n"
@@ -1031,6 +1049,8 @@ static void usage(FILE *f) {
       "  estop --iface I (--node N | --all)\n"
       "  clear-faults --iface I --node N [--clear-estop] [--timeout S (1)]\n"
       "  version --iface I --node N [--timeout S]\n"
+      "options take their value as the next argument or as --option=VALUE; numbers are\n"
+      "decimal, whole numbers (node, id, seq, count, repeat) digits only\n"
       "exit status: 0 ok, 1 failure (no CAN, no reply, refused), 2 usage\n");
 }
 

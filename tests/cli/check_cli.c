@@ -109,6 +109,24 @@ START_TEST(count_parse) {
 }
 END_TEST
 
+/* Whole numbers of the can tools (ids, seq from 0). */
+START_TEST(whole_parse) {
+  long n = 7;
+  ck_assert_int_eq(cli_parse_whole("0", 0, 255, &n), 0);
+  ck_assert_int_eq(n, 0);
+  ck_assert_int_eq(cli_parse_whole("255", 0, 255, &n), 0);
+  ck_assert_int_eq(n, 255);
+  n = 7;
+  static const char *const bad[] = {"256", "-0",  "+1",  " 1", "1 ",
+                                    "0x1", "1e0", "1.0", "",   "99999999999999999999"};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
+    ck_assert_msg(cli_parse_whole(bad[i], 0, 255, &n) == -1, "'%s' taken", bad[i]);
+    ck_assert_int_eq(n, 7); /* untouched */
+  }
+  ck_assert_int_eq(cli_parse_whole("3", 4, 9, &n), -1); /* below min */
+}
+END_TEST
+
 START_TEST(range_ok) {
   cli_range r;
   char err[256];
@@ -1803,6 +1821,7 @@ static Suite *suite(void) {
   tcase_add_test(t, num_ok);
   tcase_add_test(t, num_bad);
   tcase_add_test(t, count_parse);
+  tcase_add_test(t, whole_parse);
   tcase_add_test(t, range_ok);
   tcase_add_test(t, range_decimal_points);
   tcase_add_test(t, range_bad);

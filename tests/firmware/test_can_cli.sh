@@ -32,7 +32,21 @@ for sub in "param" "param get" "param set" "param list" "send" "monitor" "log" "
 done
 expect 2 "unknown subcommand" "unknown subcommand" -- frobnicate
 expect 2 "--iface is required" "send without --iface" -- send --node 1 --mode idle
-expect 2 "not a number in \[1, 63\]" "node out of range" -- send --iface vcan0 --node 64 --mode idle
+expect 2 "not a whole number in \[1, 63\] \(in digits\)" "node out of range" -- send --iface vcan0 --node 64 --mode idle
+# Whole numbers are digits, numbers decimal, as in the rest of sparky-dyn.
+for v in 1e0 0x3 +3 " 3" 3.0; do
+  expect 2 "--node: '.{1,3}' is not a whole number in \[1, 63\]" "node '$v' refused (digits only)" -- send --iface vcan0 --node "$v" --mode idle
+done
+expect 2 "--count: '1e3' is not a whole number in \[1, 1000000000000\]" "count 1e3 refused" -- monitor --iface vcan0 --count 1e3
+expect 2 "--seq: '-0' is not a whole number in \[0, 255\]" "seq -0 refused" -- send --iface vcan0 --node 1 --mode idle --seq -0
+expect 2 "--setpoint \(N\*m\): '0x1p0' is not a number" "a hexadecimal float setpoint refused" -- send --iface vcan0 --node 1 --mode torque --setpoint 0x1p0
+expect 2 "--value: '0x10' is not a number" "a hexadecimal param value refused" -- param set --iface vcan0 --node 1 --name T_max --value 0x10
+# --option=VALUE, as getopt_long takes it elsewhere in sparky-dyn.
+expect 1 "no SocketCAN support|no such interface" "--option=VALUE forms accepted" -- send --iface=sparkytest0 --node=1 --mode=idle --seq=1
+expect 2 "option '--node' given twice" "--node and --node=V given twice" -- send --iface vcan0 --node 1 --node=2 --mode idle
+expect 2 "--strict takes no value" "a flag with =VALUE" -- decode --strict=1 --input /dev/null
+expect 2 "--iface: '' is not a network interface name" "--iface= (empty)" -- monitor --iface=
+expect 2 "unknown option or argument '--nod=1'" "a prefix with =VALUE is unknown" -- send --iface vcan0 --nod=1 --mode idle
 expect 2 "not one of idle torque accel" "bad mode" -- send --iface vcan0 --node 1 --mode fast
 expect 2 "setpoint.*required" "torque without setpoint" -- send --iface vcan0 --node 1 --mode torque
 expect 2 "not a number in \[-300, 300\]" "torque setpoint beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 301
@@ -55,6 +69,11 @@ expect 2 "param get: --name and --id exclude each other" "param get with --name 
 expect 2 "param set: --name and --id exclude each other" "param set with --name and --id" -- param set --iface vcan0 --node 1 --name T_max --id 13 --value 20
 expect 2 "estop: --node and --all exclude each other" "estop with --all and --node" -- estop --iface vcan0 --all --node 1
 expect 2 "send: --setpoint: --mode idle takes none" "send idle with a setpoint" -- send --iface vcan0 --node 1 --mode idle --setpoint 5
+# The node takes none of these from an idle Command (docs/protocol.md).
+for o in "--theta 1" "--phi 0.1" "--contact-mode lift-push" "--direction rest"; do
+  # shellcheck disable=SC2086 # the option and its value are meant to split
+  expect 2 "send: ${o%% *}: --mode idle takes none" "send idle with ${o%% *}" -- send --iface vcan0 --node 1 --mode idle $o
+done
 # An option the subcommand does not take (each known to another one) is a
 # usage error, not ignored.
 expect 2 "estop does not take --setpoint" "estop with a setpoint" -- estop --iface vcan0 --node 1 --setpoint 5
@@ -97,6 +116,8 @@ line(1.6, "EstopBroadcast", {"Source": 3})
 PYEOF
 out=$("$T" decode --strict --input "$tmp/in.log" 2>"$tmp/strict.err"); rc=$?
 [ $rc -eq 0 ] && grep -q "7 frame(s), 0 not decoded cleanly, 0 bad line(s)" "$tmp/strict.err" && ok "decode --strict of cantools-encoded frames" || ko "decode --strict rc=$rc: $(cat "$tmp/strict.err") $out"
+out2=$("$T" decode --strict "--input=$tmp/in.log" 2>/dev/null); rc=$?
+[ $rc -eq 0 ] && [ "$out2" = "$out" ] && ok "decode --input=FILE: the same as --input FILE" || ko "decode --input=FILE rc=$rc"
 for pat in "node=1 Command Mode=torque ContactMode=push Direction=forward Seq=7 TorqueSetpoint=5.25Nm Theta=1.2rad Phi=0.1rad" \
            "node=1 Command Mode=accel ContactMode=lift_pull Direction=backward Seq=8 AccelSetpoint=-0.5m/s\^2" \
            "node=1 Heartbeat State=active ControlMode=torque .*HbSeq=9 CmdSeqEcho=7 .*LimiterBits=32 Uptime=12.3s" \
@@ -150,7 +171,8 @@ expect_escaped() {
 }
 printf '(1.0) vcan0 023#00\nnot\033[2J a line\r\n' > "$tmp/ctl.log"
 expect_escaped 1 'line 2: not a candump line: not\x1b[2J a line' "decode: a bad line's control bytes escaped" -- decode --input "$tmp/ctl.log"
-expect_escaped 2 "--count: '1\x1b[31m' is not a number" "a number option's control bytes escaped" -- monitor --iface vcan0 --count "$(printf '1\033[31m')"
+expect_escaped 2 "--count: '1\x1b[31m' is not a whole number" "a whole-number option's control bytes escaped" -- monitor --iface vcan0 --count "$(printf '1\033[31m')"
+expect_escaped 2 "--duration: '1\x1b[31m' is not a number" "a number option's control bytes escaped" -- monitor --iface vcan0 --duration "$(printf '1\033[31m')"
 expect_escaped 2 "--mode: '\x07idle' is not one of idle torque accel" "an enumeration option's control bytes escaped" -- send --iface vcan0 --node 1 --mode "$(printf '\007idle')"
 expect_escaped 2 "unknown name 'T\x09max'" "a parameter name's control bytes escaped" -- param get --iface vcan0 --node 1 --name "$(printf 'T\tmax')"
 expect_escaped 2 "unknown option or argument '--x\x1b'" "an unknown option's control bytes escaped" -- decode "$(printf -- '--x\033')"

@@ -18,9 +18,20 @@ expect() {
 expect 0 "usage: sparky-fw --iface IFACE --node N" "--help" -- --help
 expect 0 "^sparky-fw 1\.1\.1 \(protocol 1\.1, build [0-9a-f]{6}\)" "--version" -- --version
 expect 2 "--iface and --node are required" "no arguments" --
-expect 2 "--node: '0' is not a number in \[1, 63\]" "node 0" -- --iface vcan0 --node 0
+expect 2 "--node: '0' is not a whole number in \[1, 63\]" "node 0" -- --iface vcan0 --node 0
 expect 2 "--node: '1.5' is not a whole number" "fractional node" -- --iface vcan0 --node 1.5
-expect 2 "--rate: '20000' is not a number" "rate too high" -- --iface vcan0 --node 1 --rate 20000
+# Whole numbers in digits, numbers decimal, as in sparky-dyn.
+expect 2 "--node: '1e0' is not a whole number in \[1, 63\] \(in digits\)" "node 1e0 (digits only)" -- --iface vcan0 --node 1e0
+expect 2 "--rate: '0x10' is not a whole number in \[1, 10000\]" "rate 0x10 (digits only)" -- --iface vcan0 --node 1 --rate 0x10
+expect 2 "--watchdog-s: '0x1p-3' is not a number in \[0.001, 60\]" "a hexadecimal float refused" -- --iface vcan0 --node 1 --watchdog-s 0x1p-3
+# --option=VALUE, as sparky-dyn takes it.
+expect 2 "--node: '0' is not a whole number" "--node=VALUE is read" -- --iface=vcan0 --node=0
+expect 2 "option '--node' given twice" "--node and --node=V given twice" -- --iface vcan0 --node 1 --node=2
+expect 2 "--quiet takes no value" "a flag with =VALUE" -- --quiet=1
+expect 2 "unknown option '--nod=1'" "a prefix with =VALUE is unknown" -- --iface vcan0 --nod=1
+expect 2 "unexpected argument 'extra'" "a stray argument" -- --iface vcan0 --node 1 extra
+expect 2 "--rate: missing value" "an option without its value" -- --iface vcan0 --node 1 --rate
+expect 2 "--rate: '20000' is not a whole number in \[1, 10000\]" "rate too high" -- --iface vcan0 --node 1 --rate 20000
 expect 2 "rates must not exceed --rate" "telemetry faster than the tick" -- --iface vcan0 --node 1 --rate 100 --telemetry-hz 200
 expect 2 "--telemetry-hz: '0.05' is neither 0 \(off\) nor in \[0.1, 10000\]" "telemetry between off and 0.1 Hz" -- --iface vcan0 --node 1 --telemetry-hz 0.05
 expect 2 "neither zero nor ramp" "bad timeout action" -- --iface vcan0 --node 1 --timeout-action coast
@@ -41,7 +52,7 @@ fi
 # Where the kernel has no CAN: a clear error and status 1 at once.  Where it
 # has CAN but not this interface: a clear message, retries, and a clean stop
 # at --duration (status 0).
-out=$(timeout 10 "$FW" --iface sparkytest0 --node 1 --duration 0.3 2>&1)
+out=$(timeout 10 "$FW" --iface=sparkytest0 --node=1 --duration=0.3 2>&1)
 rc=$?
 if [ $rc -eq 1 ] && echo "$out" | grep -q "no SocketCAN support"; then
   ok "no SocketCAN in this kernel: clear error, status 1"

@@ -43,29 +43,50 @@ static void log_line(void *arg, const char *msg) {
 }
 
 static void usage(FILE *f) {
-  (void)fprintf(f,
-          "usage: sparky-fw --iface IFACE --node N [options]\n"
-          "  --iface IFACE          SocketCAN interface (vcan0, can0)\n"
-          "  --node N               node id 1..63 (frame id = N << 5 | command)\n"
-          "  --rate HZ              control rate, 1..10000 (default 1000)\n"
-          "  --telemetry-hz HZ      telemetry rate, 0 (off) or 0.1..rate (default 100)\n"
-          "  --heartbeat-hz HZ      heartbeat rate, 0.1..rate (default 10)\n"
-          "  --watchdog-s S         command timeout, 0.001..60 (default 0.1)\n"
-          "  --timeout-action A     zero (torque 0 at once) or ramp (controlled stop)\n"
-          "  --stop-ramp NMPS       ramp rate of the controlled stop, N*m/s (default 100)\n"
-          "  --reply-on-command     send TelemetryTorque in the tick of each accepted Command\n"
-          "  --duration S           stop after S seconds (default: run until SIGINT/SIGTERM)\n"
-          "  --quiet                no messages on stderr\n"
-          "  --version              print the version and exit\n"
-          "Protocol: data/sparky.dbc, docs/protocol.md.\n");
+  (void)fprintf(
+      f, "usage: sparky-fw --iface IFACE --node N [options]\n"
+         "  --iface IFACE          SocketCAN interface (vcan0, can0)\n"
+         "  --node N               node id 1..63 (frame id = N << 5 | command)\n"
+         "  --rate HZ              control rate, 1..10000 (default 1000)\n"
+         "  --telemetry-hz HZ      telemetry rate, 0 (off) or 0.1..rate (default 100)\n"
+         "  --heartbeat-hz HZ      heartbeat rate, 0.1..rate (default 10)\n"
+         "  --watchdog-s S         command timeout, 0.001..60 (default 0.1)\n"
+         "  --timeout-action A     zero (torque 0 at once) or ramp (controlled stop)\n"
+         "  --stop-ramp NMPS       ramp rate of the controlled stop, N*m/s (default 100)\n"
+         "  --reply-on-command     send TelemetryTorque in the tick of each accepted Command\n"
+         "  --duration S           stop after S seconds (default: run until SIGINT/SIGTERM)\n"
+         "  --quiet                no messages on stderr\n"
+         "  --version              print the version and exit\n"
+         "A value follows its option or is joined to it (--node=3); numbers are decimal,\n"
+         "N and HZ of --node and --rate digits only.\n"
+         "Protocol: data/sparky.dbc, docs/protocol.md.\n");
 }
 
+/* A decimal number in [lo, hi].  strtod alone would also take C's
+ * hexadecimal floats (0x1p0), which sparky-dyn refuses as well. */
 static int parse_num(const char *opt, const char *s, double lo, double hi, double *out) {
+  const char *digits = s[0] == '+' || s[0] == '-' ? s + 1 : s;
+  int hex = digits[0] == '0' && (digits[1] == 'x' || digits[1] == 'X');
   char *end = NULL;
   errno = 0;
   double v = strtod(s, &end);
-  if (s[0] == '\0' || end == NULL || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
+  if (hex || s[0] == '\0' || end == NULL || *end != '\0' || errno != 0 || !(v >= lo && v <= hi)) {
     (void)fprintf(stderr, "sparky-fw: %s: '%s' is not a number in [%g, %g]\n", opt, s, lo, hi);
+    return -1;
+  }
+  *out = v;
+  return 0;
+}
+
+/* A whole number in [lo, hi], in decimal digits (no sign, exponent or
+ * fraction: "1e0" or "3.0" for a node id is a typo, not 1 or 3). */
+static int parse_whole(const char *opt, const char *s, long lo, long hi, long *out) {
+  char *end = NULL;
+  errno = 0;
+  long v = s[0] >= '0' && s[0] <= '9' ? strtol(s, &end, 10) : -1;
+  if (end == NULL || *end != '\0' || errno != 0 || v < lo || v > hi) {
+    (void)fprintf(stderr, "sparky-fw: %s: '%s' is not a whole number in [%ld, %ld] (in digits)\n",
+                  opt, s, lo, hi);
     return -1;
   }
   *out = v;
@@ -74,7 +95,8 @@ static int parse_num(const char *opt, const char *s, double lo, double hi, doubl
 
 typedef struct fw_args {
   const char *iface;
-  double node, rate, telemetry_hz, heartbeat_hz, watchdog_s, stop_ramp, duration_s;
+  long node, rate;
+  double telemetry_hz, heartbeat_hz, watchdog_s, stop_ramp, duration_s;
   int ramp, reply, have_tlm, have_hb;
 } fw_args;
 
@@ -88,18 +110,88 @@ static int printable(const char *s) {
   return 1;
 }
 
-/* 1 if option o already appeared before argv[i]: a node started with two
- * different rates or ids is an operator's mistake, not "the last wins". */
-static int given_before(char **argv, int i, const char *o) {
-  for (int k = 1; k < i; ++k) {
-    if (strcmp(argv[k], o) == 0) {
-      (void)fprintf(stderr, "sparky-fw: option '%s' given twice\n", o);
-      return 1;
+enum {
+  OPT_HELP,
+  OPT_H,
+  OPT_VERSION,
+  OPT_REPLY,
+  OPT_QUIET, /* flags: no value */
+  OPT_IFACE,
+  OPT_NODE,
+  OPT_RATE,
+  OPT_TELEMETRY,
+  OPT_HEARTBEAT,
+  OPT_WATCHDOG,
+  OPT_STOP_RAMP,
+  OPT_DURATION,
+  OPT_TIMEOUT_ACTION,
+  OPT_COUNT
+};
+static const char *const opt_names[OPT_COUNT] = {
+    "--help",       "-h",          "--version",  "--reply-on-command", "--quiet",
+    "--iface",      "--node",      "--rate",     "--telemetry-hz",     "--heartbeat-hz",
+    "--watchdog-s", "--stop-ramp", "--duration", "--timeout-action"};
+
+/* The option command-line element elt names in full ("--name" or
+ * "--name=VALUE"), or -1. */
+static int opt_index(const char *elt) {
+  size_t len = strncmp(elt, "--", 2) == 0 ? strcspn(elt, "=") : strlen(elt);
+  for (int k = 0; k < OPT_COUNT; ++k) {
+    if (strlen(opt_names[k]) == len && strncmp(elt, opt_names[k], len) == 0) {
+      return k;
     }
   }
-  return 0;
+  return -1;
 }
 
+/* The value of option k (not a flag) into a; 0 or -1 (said on stderr). */
+static int take_value(int k, const char *o, const char *v, fw_args *a) {
+  switch (k) {
+  case OPT_IFACE:
+    a->iface = v;
+    if (!lx_iface_name_ok(v)) {
+      /* the port retries a missing interface for ever: a name Linux cannot
+       * give one must fail here */
+      (void)fprintf(stderr,
+                    "sparky-fw: --iface: '%s' is not a network interface name (1 to 15 characters, "
+                    "no '/', ':' or spaces)\n",
+                    printable(v) ? v : "(with control characters)");
+      return -1;
+    }
+    return 0;
+  case OPT_NODE: return parse_whole(o, v, 1, 63, &a->node);
+  case OPT_RATE: return parse_whole(o, v, 1, 10000, &a->rate);
+  case OPT_TELEMETRY:
+    a->have_tlm = 1;
+    if (parse_num(o, v, 0, 10000, &a->telemetry_hz) != 0) {
+      return -1;
+    }
+    /* The core takes 0 (off) or 0.1 Hz and up: name that rule here, not
+     * the "rates must not exceed --rate" of the check in main. */
+    if (a->telemetry_hz > 0 && a->telemetry_hz < 0.1) {
+      (void)fprintf(stderr, "sparky-fw: %s: '%s' is neither 0 (off) nor in [0.1, 10000]\n", o, v);
+      return -1;
+    }
+    return 0;
+  case OPT_HEARTBEAT: a->have_hb = 1; return parse_num(o, v, 0.1, 10000, &a->heartbeat_hz);
+  case OPT_WATCHDOG: return parse_num(o, v, 0.001, 60, &a->watchdog_s);
+  case OPT_STOP_RAMP: return parse_num(o, v, 0.001, 1e5, &a->stop_ramp);
+  case OPT_DURATION: return parse_num(o, v, 0, 1e9, &a->duration_s);
+  case OPT_TIMEOUT_ACTION:
+    if (strcmp(v, "zero") == 0 || strcmp(v, "ramp") == 0) {
+      a->ramp = strcmp(v, "ramp") == 0;
+      return 0;
+    }
+    (void)fprintf(stderr, "sparky-fw: --timeout-action: '%s' is neither zero nor ramp\n",
+                  printable(v) ? v : "(with control characters)");
+    return -1;
+  default: return -1;
+  }
+}
+
+/* Options as sparky-dyn takes them: "--name VALUE" or "--name=VALUE", names
+ * in full, each at most once (a node started with two different rates or
+ * ids is an operator's mistake, not "the last wins"). */
 static int parse_args(int argc, char **argv, fw_args *a) {
   memset(a, 0, sizeof *a);
   a->node = -1;
@@ -107,89 +199,44 @@ static int parse_args(int argc, char **argv, fw_args *a) {
   a->watchdog_s = 0.1;
   a->stop_ramp = 100;
   a->duration_s = -1;
+  unsigned char seen[OPT_COUNT] = {0};
   for (int i = 1; i < argc; ++i) {
-    const char *o = argv[i];
-    const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-    int r = 0, used = 1;
-    if (strncmp(o, "--", 2) == 0 && given_before(argv, i, o)) {
+    const char *elt = argv[i];
+    int k = opt_index(elt);
+    if (k < 0) {
+      (void)fprintf(stderr, "sparky-fw: %s '%s'\n",
+                    elt[0] == '-' ? "unknown option" : "unexpected argument",
+                    printable(elt) ? elt : "(with control characters)");
       return -1;
     }
-    if (strcmp(o, "--help") == 0 || strcmp(o, "-h") == 0) {
+    const char *o = opt_names[k];
+    if (seen[k]++ != 0) {
+      (void)fprintf(stderr, "sparky-fw: option '%s' given twice\n", o);
+      return -1;
+    }
+    const char *eq = strncmp(elt, "--", 2) == 0 ? strchr(elt, '=') : NULL;
+    if (k <= OPT_QUIET && eq != NULL) {
+      (void)fprintf(stderr, "sparky-fw: %s takes no value\n", o);
+      return -1;
+    }
+    if (k == OPT_HELP || k == OPT_H) {
       usage(stdout);
       exit(0);
-    } else if (strcmp(o, "--version") == 0) {
-      (void)printf("sparky-fw %d.%d.%d (protocol %d.%d, build %06x)\n", FW_VERSION_MAJOR, FW_VERSION_MINOR,
-             FW_VERSION_PATCH, FW_PROTOCOL_MAJOR, FW_PROTOCOL_MINOR, (unsigned)(FW_BUILD_ID & 0xFFFFFF));
+    } else if (k == OPT_VERSION) {
+      (void)printf("sparky-fw %d.%d.%d (protocol %d.%d, build %06x)\n", FW_VERSION_MAJOR,
+                   FW_VERSION_MINOR, FW_VERSION_PATCH, FW_PROTOCOL_MAJOR, FW_PROTOCOL_MINOR,
+                   (unsigned)(FW_BUILD_ID & 0xFFFFFF));
       exit(0);
-    } else if (strcmp(o, "--reply-on-command") == 0) {
+    } else if (k == OPT_REPLY) {
       a->reply = 1;
-      used = 0;
-    } else if (strcmp(o, "--quiet") == 0) {
+    } else if (k == OPT_QUIET) {
       g_quiet = 1;
-      used = 0;
-    } else if (v == NULL) {
-      (void)fprintf(stderr, "sparky-fw: %s: %s\n", o,
-              strncmp(o, "--", 2) == 0 ? "missing value (or unknown option)" : "unexpected argument");
+    } else if (eq == NULL && i + 1 >= argc) {
+      (void)fprintf(stderr, "sparky-fw: %s: missing value\n", o);
       return -1;
-    } else if (strcmp(o, "--iface") == 0) {
-      a->iface = v;
-      if (!lx_iface_name_ok(v)) {
-        /* the port retries a missing interface for ever: a name Linux cannot
-         * give one must fail here */
-        (void)fprintf(
-            stderr,
-            "sparky-fw: --iface: '%s' is not a network interface name (1 to 15 characters, "
-            "no '/', ':' or spaces)\n",
-            printable(v) ? v : "(with control characters)");
-        r = -1;
-      }
-    } else if (strcmp(o, "--node") == 0) {
-      r = parse_num(o, v, 1, 63, &a->node);
-      if (r == 0 && a->node != (double)(int)a->node) {
-        (void)fprintf(stderr, "sparky-fw: --node: '%s' is not a whole number\n", v);
-        r = -1;
-      }
-    } else if (strcmp(o, "--rate") == 0) {
-      r = parse_num(o, v, 1, 10000, &a->rate);
-      if (r == 0 && a->rate != (double)(int)a->rate) {
-        (void)fprintf(stderr, "sparky-fw: --rate: '%s' is not a whole number\n", v);
-        r = -1;
-      }
-    } else if (strcmp(o, "--telemetry-hz") == 0) {
-      r = parse_num(o, v, 0, 10000, &a->telemetry_hz);
-      /* The core takes 0 (off) or 0.1 Hz and up: name that rule here, not
-       * the "rates must not exceed --rate" of the check below. */
-      if (r == 0 && a->telemetry_hz > 0 && a->telemetry_hz < 0.1) {
-        (void)fprintf(stderr, "sparky-fw: %s: '%s' is neither 0 (off) nor in [0.1, 10000]\n", o, v);
-        r = -1;
-      }
-      a->have_tlm = 1;
-    } else if (strcmp(o, "--heartbeat-hz") == 0) {
-      r = parse_num(o, v, 0.1, 10000, &a->heartbeat_hz);
-      a->have_hb = 1;
-    } else if (strcmp(o, "--watchdog-s") == 0) {
-      r = parse_num(o, v, 0.001, 60, &a->watchdog_s);
-    } else if (strcmp(o, "--stop-ramp") == 0) {
-      r = parse_num(o, v, 0.001, 1e5, &a->stop_ramp);
-    } else if (strcmp(o, "--duration") == 0) {
-      r = parse_num(o, v, 0, 1e9, &a->duration_s);
-    } else if (strcmp(o, "--timeout-action") == 0) {
-      if (strcmp(v, "zero") == 0) {
-        a->ramp = 0;
-      } else if (strcmp(v, "ramp") == 0) {
-        a->ramp = 1;
-      } else {
-        (void)fprintf(stderr, "sparky-fw: --timeout-action: '%s' is neither zero nor ramp\n", v);
-        r = -1;
-      }
-    } else {
-      (void)fprintf(stderr, "sparky-fw: unknown option '%s'\n", o);
+    } else if (take_value(k, o, eq != NULL ? eq + 1 : argv[++i], a) != 0) {
       return -1;
     }
-    if (r != 0) {
-      return -1;
-    }
-    i += used;
   }
   if (a->iface == NULL || a->node < 0) {
     (void)fprintf(stderr, "sparky-fw: --iface and --node are required\n");
@@ -228,8 +275,10 @@ int main(int argc, char **argv) {
     cfg.heartbeat_hz = (sparky_real)a.heartbeat_hz;
   }
   if (fw_config_check(&cfg) != 0) {
-    (void)fprintf(stderr, "sparky-fw: rates must not exceed --rate (telemetry %g Hz, heartbeat %g Hz, rate %g Hz)\n",
-            (double)cfg.telemetry_hz, (double)cfg.heartbeat_hz, a.rate);
+    (void)fprintf(
+        stderr,
+        "sparky-fw: rates must not exceed --rate (telemetry %g Hz, heartbeat %g Hz, rate %g Hz)\n",
+        (double)cfg.telemetry_hz, (double)cfg.heartbeat_hz, (double)a.rate);
     return 2;
   }
 
@@ -278,7 +327,7 @@ int main(int argc, char **argv) {
             (double)cfg.watchdog_s, a.ramp ? "ramp" : "zero");
   }
 
-  long period_ns = (long)(1e9 / a.rate + 0.5);
+  long period_ns = (long)(1e9 / (double)a.rate + 0.5);
   struct timespec next;
   if (clock_gettime(CLOCK_MONOTONIC, &next) != 0) {
     (void)fprintf(stderr, "sparky-fw: clock_gettime(CLOCK_MONOTONIC): %s\n", strerror(errno));
