@@ -72,16 +72,19 @@ DEB_PACKAGES += check gcc-arm-none-eabi libnewlib-arm-none-eabi
 FWT_CAN_SRC := $(wildcard cli/can/*.c)
 FWT_CAN_OBJ := $(patsubst cli/can/%.c,$(FWT_OBJ)/can/%.o,$(FWT_CAN_SRC))
 FWT_CAN_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli/can
-$(FWT_OBJ)/can/%.o: cli/can/%.c $(wildcard cli/can/*.h) cli/parse.h $(FW_HDR) firmware/core/fw_params.c firmware/proto/sparky_can.c
+$(FWT_OBJ)/can/%.o: cli/can/%.c $(wildcard cli/can/*.h) $(wildcard cli/*.h) $(FW_HDR) firmware/core/fw_params.c firmware/proto/sparky_can.c
 	@mkdir -p $(@D)
 	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
-# cli/can/ reads numbers with the CLI's parser (cli/parse.h), as sparky-dyn does.
-$(FWT_OBJ)/cli_parse.o: cli/parse.c cli/parse.h
+# cli/can/ reads numbers and parameter files, and writes files, with the
+# CLI's own modules, as in sparky-dyn.
+FWT_CLI_USED := parse atomic paramfile textfile
+FWT_CLI_OBJ := $(patsubst %,$(FWT_OBJ)/cli/%.o,$(FWT_CLI_USED))
+$(FWT_OBJ)/cli/%.o: cli/%.c $(wildcard cli/*.h)
 	@mkdir -p $(@D)
-	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
-$(FWT_BUILD)/sparky-can: $(FWT_OBJ)/can_driver.o $(FWT_CAN_OBJ) $(FWT_OBJ)/cli_parse.o $(SPARKY_A)
+	$(CC) $(FWT_CAN_CFLAGS) $(INIH_CFLAGS) -c $< -o $@
+$(FWT_BUILD)/sparky-can: $(FWT_OBJ)/can_driver.o $(FWT_CAN_OBJ) $(FWT_CLI_OBJ) $(SPARKY_A)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $^ -lm
+	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $^ $(INIH_LIBS) -lm
 $(FWT_OBJ)/can_driver.o: tests/firmware/can_driver.c cli/can/can_cmd.h
 	@mkdir -p $(@D)
 	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@

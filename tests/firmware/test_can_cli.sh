@@ -53,7 +53,7 @@ expect 2 "not a number in \[-300, 300\]" "torque setpoint beyond the DBC range" 
 expect 2 "theta.*not a number" "theta beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --theta 0
 expect 2 "unknown name 'nope'" "param get unknown name" -- param get --iface vcan0 --node 1 --name nope
 expect 2 "--value is required" "param set without value" -- param set --iface vcan0 --node 1 --name T_max
-expect 2 "needs get, set or list" "param without operation" -- param
+expect 2 "needs get, set, list, dump or load" "param without operation" -- param
 expect 0 "^13 +T_max +Nm" "param list has T_max" -- param list
 expect 0 "^39 +node_id .*read-only" "param list has read-only node_id" -- param list
 expect 2 "needs a value" "option without value" -- monitor --iface
@@ -86,6 +86,22 @@ expect 2 "send does not take --output" "send with an output file" -- send --ifac
 for v in nan NaN inf -inf 1e999 1e39; do
   expect 2 "--value: '$v' is not a finite number" "param set --value $v refused before the socket" -- param set --iface vcan0 --node 1 --name T_max --value "$v"
 done
+
+# param dump / load: the file is checked, and the output place, before the bus.
+sed 's/^l_L *=.*/l_L = 0.3/' data/sparky.params > "$tmp/offface.params"
+sed 's/^T_max *=.*/T_max = 400/' data/sparky.params > "$tmp/tmax.params"
+sed 's/^T_max *=.*/T_max = lots/' data/sparky.params > "$tmp/syntax.params"
+expect 2 "--input is required" "param load without --input" -- param load --iface vcan0 --node 1
+expect 2 "param load: .*offface.params: the node would refuse this set: contact height l_L" "param load of an invalid set, before the bus" -- param load --iface vcan0 --node 1 --input "$tmp/offface.params"
+expect 2 "param load: .*tmax.params: T_max = 400 is beyond the node's limits \[-1e\+06, 300\]" "param load beyond the node's limits, before the bus" -- param load --iface vcan0 --node 1 --input "$tmp/tmax.params"
+expect 2 "param load: .*syntax.params.*T_max" "param load of a malformed file" -- param load --iface vcan0 --node 1 --input "$tmp/syntax.params"
+expect 2 "param dump: $tmp: is a directory" "param dump to a directory, before the bus" -- param dump --iface vcan0 --node 1 --output "$tmp"
+expect 2 "param dump does not take --input" "param dump with --input" -- param dump --iface vcan0 --node 1 --input x
+expect 2 "param load does not take --output" "param load with --output" -- param load --iface vcan0 --node 1 --input x --output y
+expect 0 "param dump --iface I --node N \[--output FILE\]" "help lists param dump" -- param --help
+expect 2 "'frob' is not get, set, list, dump or load" "param with an unknown operation" -- param frob
+expect 1 "no SocketCAN support|no such interface" "param dump: clear error, no file left" -- param dump --iface sparkytest0 --node 1 --output "$tmp/never.params"
+expect 1 "no SocketCAN support|no such interface" "param load of a valid file: clear error" -- param load --iface sparkytest0 --node 1 --input data/sparky.params
 
 # No CAN in this kernel (or no such interface): a clear error and status 1.
 for sub in "send --iface sparkytest0 --node 1 --mode idle --seq 1" "param get --iface sparkytest0 --node 1 --name T_max" \

@@ -168,8 +168,62 @@ test_dyn_log_receive_error() {
     fi
 }
 
+# keyvals FILE: "key=value" of a parameter file's lines, space-separated (comments dropped).
+keyvals() { sed -n 's/^\([A-Za-z_0-9]*\) = \([^ #]*\).*/\1=\2/p' "$1" | tr '\n' ' ' | sed 's/ $//'; }
+# pload FILE: param load of FILE; its status in $RC, its output on one line in $LINE.
+pload() {
+    dyn param load --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --input "$1"
+    LINE=$(oneline "$OUT")
+}
+# pdump: param dump to standard output; its status in $RC, its key=value list in $KV.
+pdump() {
+    dyn param dump --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE"
+    echo "$OUT" > "$WORK/dump.params"
+    KV=$(keyvals "$WORK/dump.params")
+}
+
+# param dump, then load of a changed set that the node accepts only in one
+# order (a smaller box: l_L must shrink before e_y), dump again, an invalid
+# file refused before any frame, and the first dump loaded back (the other
+# order): the node's model is back where it was at the end.
+test_dyn_param_dump_load() {
+    name=dyn-param-dump-load
+    fc idle > /dev/null 2>&1
+    p0="$WORK/node0.params"
+    rm -f "$p0" "$WORK/dump.params" "$WORK/small.params" "$WORK/bad.params"
+    dyn param dump --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --output "$p0"
+    r0=$RC
+    kv0=$(keyvals "$p0" 2>/dev/null)
+    n0=$(echo "$kv0" | wc -w)
+    "$DYN" eval --params "$p0" > /dev/null 2>&1
+    re=$?
+    sed -e 's/^e_y = .*/e_y = 0.1/' -e 's/^l_L = .*/l_L = 0.04/' "$p0" > "$WORK/small.params"
+    pload "$WORK/small.params"
+    r1=$RC l1=$LINE
+    pdump
+    r2=$RC kv1=$KV
+    kvs=$(keyvals "$WORK/small.params")
+    sed -e 's/^l_L = .*/l_L = 0.3/' "$p0" > "$WORK/bad.params"
+    pload "$WORK/bad.params"
+    r3=$RC l3=$LINE
+    pload "$p0"
+    r4=$RC l4=$LINE
+    pdump
+    r5=$RC kv2=$KV
+    l1want="l_L: [0-9.]* -> 0.04;e_y: [0-9.]* -> 0.1;node $NODE: 2 parameter(s) written, 13 already as in"
+    l4want="e_y: 0.1 -> [0-9.]*;l_L: 0.04 -> [0-9.]*;node $NODE: 2 parameter(s) written, 13 already as in"
+    if [ $r0 -eq 0 ] && [ "$n0" -eq 15 ] && [ $re -eq 0 ] && [ $r1 -eq 0 ] && echo "$l1" | grep -q "^$l1want" &&
+        [ $r2 -eq 0 ] && [ "$kv1" = "$kvs" ] && [ $r3 -eq 2 ] && echo "$l3" | grep -q 'the node would refuse this set' &&
+        [ $r4 -eq 0 ] && echo "$l4" | grep -q "^$l4want" && [ $r5 -eq 0 ] && [ "$kv2" = "$kv0" ]; then
+        pass "$name (dump: $kv0; sparky-dyn eval --params takes it; load of a smaller box: $l1; dumped back as written; l_L = 0.3 refused before the bus (rc 2); the first dump loaded back: $l4)"
+    else
+        fail "$name (dump rc=$r0, $n0 keys: '$kv0'; eval --params rc=$re; load rc=$r1: '$l1'; dump rc=$r2: '$kv1' want '$kvs'; bad rc=$r3: '$l3'; restore rc=$r4: '$l4'; dump rc=$r5: '$kv2')"
+    fi
+}
+
 test_dyn_version
 test_dyn_param
+test_dyn_param_dump_load
 test_dyn_send
 test_dyn_monitor
 test_dyn_log
