@@ -6,6 +6,11 @@
 #   make check-cli-e2e    tests/cli/e2e.py against $(BIN)/sparky-dyn (golden CSVs,
 #                         analytic simulate, every bad-input class, gnuplot PNG,
 #                         sweep --format npy read back by numpy: python3-numpy)
+#   make check-cli-docs   tests/cli/doc_examples.py: the example commands of
+#                         README.md (the tour and inline ones), the man page's
+#                         EXAMPLES and docs/protocol.md's host-only can commands
+#                         run (exit 0, files written), and the numbers the
+#                         README quotes still come out
 #   make check-cli-sundials7
 #                         the CLI built with -Werror against SUNDIALS 7.1.1 and
 #                         check-cli-unit + check-cli-e2e run on it (source from
@@ -25,12 +30,15 @@ $(CLI_TEST_BIN): $(OBJ)/tests/cli/check_cli.o $(CLI_CORE_A) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $< $(CLI_CORE_A) $(CLI_LDLIBS) $(CHECK_LIBS)
 
-.PHONY: check-cli-unit check-cli-e2e check-cli-sundials7 golden-cli
+.PHONY: check-cli-unit check-cli-e2e check-cli-docs check-cli-sundials7 golden-cli
 check-cli-unit: $(CLI_TEST_BIN)
 	CK_FORK=yes $(CLI_TEST_BIN)
 
 check-cli-e2e: $(BIN)/sparky-dyn
 	python3 tests/cli/e2e.py $(BIN)/sparky-dyn
+
+check-cli-docs: $(BIN)/sparky-dyn
+	python3 tests/cli/doc_examples.py $(BIN)/sparky-dyn
 
 check-cli-sundials7:
 	tests/cli/sundials7.sh $(BUILD)
@@ -38,5 +46,5 @@ check-cli-sundials7:
 golden-cli: $(BIN)/sparky-dyn
 	python3 tests/cli/e2e.py --regenerate $(BIN)/sparky-dyn
 
-CHECK_TARGETS += check-cli-unit check-cli-e2e check-cli-sundials7
+CHECK_TARGETS += check-cli-unit check-cli-e2e check-cli-docs check-cli-sundials7
 DEB_PACKAGES += check python3 python3-numpy cmake clang-tidy

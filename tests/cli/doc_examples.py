@@ -1,0 +1,470 @@
+#!/usr/bin/env python3
+"""The documented sparky-dyn examples still run, and the README's numbers hold.
+
+Usage: doc_examples.py [--readme FILE] [--man FILE] [--protocol FILE] BUILD/bin/sparky-dyn
+
+Runs every `sparky-dyn ...` line of README.md's "sparky-dyn tour" block, the
+README's inline `sparky-dyn ...` commands (SUBCOMMAND expanded to each
+subcommand of `sparky-dyn --help`), the man page's EXAMPLES (its python3
+line with an interpreter that has numpy, else skipped) and the host-only
+`sparky-dyn can` commands of docs/protocol.md (decode on a log made of the
+document's cansend frames).  Each runs from the source tree with its -o,
+--output, --plot and --gnuplot files moved into a temporary folder; each must
+exit 0 and write the files it names.  Then the numbers the README's prose and
+comments quote are checked against those runs, to the precision they are
+printed with (the ramp profile's start, stop and distance, the decelerating
+run's stop at -v0/a, who wins push-pull from which mass, ...).  The claims
+are read from the documents, so editing a number there without the program
+agreeing fails here.  Ends with `N passed, N failed`.
+"""
+import csv
+import io
+import os
+import re
+import shlex
+import subprocess
+import sys
+import tempfile
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+OUT_OPTS = ("-o", "--output", "--plot", "--gnuplot")
+
+passed = 0
+failed = 0
+skipped = 0
+
+
+def check(cond, what):
+    global passed, failed
+    if cond:
+        passed += 1
+    else:
+        failed += 1
+        print("FAIL: " + what)
+    return cond
+
+
+def skip(what):
+    global skipped
+    skipped += 1
+    print("SKIP: " + what)
+
+
+def numpy_python():
+    """An interpreter with numpy: this one, else Debian's (make deps installs
+    python3-numpy), else None."""
+    for exe in (sys.executable, "/usr/bin/python3"):
+        if os.path.exists(exe) and subprocess.run([exe, "-c", "import numpy"], capture_output=True).returncode == 0:
+            return exe
+    return None
+
+
+def rounds_to(value, text):
+    """value, printed with as many decimals as text, reads as text."""
+    decimals = len(text.split(".")[1]) if "." in text else 0
+    return abs(value - float(text)) <= 0.5 * 10.0**-decimals * (1 + 1e-9)
+
+
+# ---------------------------------------------------------------------------
+# Extraction
+
+
+def readme_tour(text):
+    """(command, comment) of each `sparky-dyn` line of the tour's code block;
+    a comment-only continuation line is added to the comment before it."""
+    m = re.search(r"^## sparky-dyn tour\n(.*?)^## ", text, re.S | re.M)
+    out = []
+    for line in (m.group(1) if m else "").splitlines():
+        if not line.startswith("    "):
+            continue
+        body = line.strip()
+        if body.startswith("sparky-dyn "):
+            cmd, _, comment = body.partition("#")
+            out.append([cmd.strip(), comment.strip()])
+        elif body.startswith("#") and out:
+            out[-1][1] += " " + body.lstrip("# ")
+    return [tuple(x) for x in out]
+
+
+def readme_inline(text):
+    """Inline `sparky-dyn ...` or `build/bin/sparky-dyn ...` commands."""
+    return re.findall(r"`((?:build/bin/)?sparky-dyn [^`]+)`", text)
+
+
+def man_examples(text):
+    m = re.search(r"^\.SH EXAMPLES\n(.*?)^\.SH ", text, re.S | re.M)
+    lines = []
+    for line in (m.group(1) if m else "").splitlines():
+        if line.startswith("."):
+            continue
+        lines.append(line.replace("\\-", "-").replace("\\(aq", "'").replace("\\e", "\\"))
+    return [ln for ln in lines if ln.strip()]
+
+
+# ---------------------------------------------------------------------------
+# Running
+
+
+class Run:
+    def __init__(self, rc, out, err, files, data=None):
+        self.rc, self.out, self.err, self.files, self.data = rc, out, err, files, data
+
+    def rows(self):
+        """The CSV rows, from the -o file if there is one, else stdout."""
+        if self.data:
+            with open(self.data) as f:
+                return list(csv.DictReader(f))
+        return list(csv.DictReader(io.StringIO(self.out)))
+
+
+def run_cmd(binary, cmdline, tmp, cwd=ROOT):
+    """Run a documented command line: its first word (sparky-dyn or
+    build/bin/sparky-dyn) becomes binary, output files go into tmp.  Returns a
+    Run with the output files it should have written."""
+    argv = shlex.split(cmdline)
+    argv[0] = binary
+    files = []
+    data = None
+    i = 1
+    while i < len(argv):
+        a = argv[i]
+        name = None
+        if a in OUT_OPTS and i + 1 < len(argv):
+            name = argv[i + 1] = os.path.join(tmp, os.path.basename(argv[i + 1]))
+            opt = a
+            i += 1
+        elif a.startswith("--") and a.split("=", 1)[0] in OUT_OPTS and "=" in a:
+            opt, val = a.split("=", 1)
+            name = os.path.join(tmp, os.path.basename(val))
+            argv[i] = opt + "=" + name
+        if name is not None:
+            files.append(name)
+            if opt in ("-o", "--output"):
+                data = name
+            if opt == "--gnuplot" and not any(x in ("-o", "--output") or x.startswith("--output=") for x in argv):
+                files.append(os.path.splitext(name)[0] + ".csv")  # the data beside the script
+        i += 1
+    env = dict(os.environ)
+    env.pop("SPARKY_DYN_PARAMS", None)
+    for f in files:
+        if os.path.exists(f):
+            os.unlink(f)
+    try:
+        p = subprocess.run(argv, cwd=cwd, env=env, capture_output=True, text=True, timeout=60)
+    except subprocess.TimeoutExpired:
+        return Run(-1, "", "(timed out)", files)
+    return Run(p.returncode, p.stdout, p.stderr, files, data if p.returncode == 0 else None)
+
+
+def run_documented(binary, cmdline, tmp, where, cwd=ROOT):
+    r = run_cmd(binary, cmdline, tmp, cwd)
+    ok = check(r.rc == 0, "%s: `%s` exits %d, not 0: %s" % (where, cmdline, r.rc, r.err.strip()[-300:]))
+    if ok:
+        for f in r.files:
+            check(os.path.exists(f) and os.path.getsize(f) > 0,
+                  "%s: `%s` did not write %s" % (where, cmdline, os.path.basename(f)))
+    return r
+
+
+def events(rows, kind):
+    return [float(r["t"]) for r in rows if r["event"] == kind]
+
+
+# ---------------------------------------------------------------------------
+# Claims of the README
+
+
+def check_ramp(r, comment, binary, cmdline, tmp):
+    """starts at S s, stops at E s, x X m; (--on-violation stop would end it
+    at t = T0: NAME is violated at rest until C s)."""
+    m = re.search(r"starts at (\S+) s, stops at (\S+) s, x (\S+) m", comment)
+    if not check(m is not None, "README: the ramp profile's comment has no 'starts at .. s, stops at .. s, x .. m'"):
+        return
+    rows = r.rows()
+    start, stop = events(rows, "start"), events(rows, "stop")
+    check(len(start) == 1 and rounds_to(start[0], m.group(1)),
+          "README: ramp profile starts at %s s; the run's start events: %s" % (m.group(1), start))
+    check(len(stop) == 1 and rounds_to(stop[0], m.group(2)),
+          "README: ramp profile stops at %s s; the run's stop events: %s" % (m.group(2), stop))
+    x_end = float(rows[-1]["x"]) if rows else float("nan")
+    check(rounds_to(x_end, m.group(3)), "README: ramp profile ends at x %s m; the run: %r" % (m.group(3), x_end))
+    m = re.search(r"--on-violation stop would end it at t = (\S+): (\w+) is violated at rest until (\S+) s", comment)
+    if not check(m is not None, "README: the ramp's note on --on-violation stop is not in the expected words"):
+        return
+    t0, name, until = m.groups()
+    first = [x for x in rows if x["event"] not in ("none",)][:1]
+    check(bool(first) and first[0]["event"] == name and rounds_to(float(first[0]["t"]), t0),
+          "README: the ramp's first event is %s at t = %s; the run: %s" %
+          (name, t0, [(x["event"], x["t"]) for x in first]))
+    cleared = events(rows, name + "_cleared")
+    check(bool(cleared) and rounds_to(cleared[0], until),
+          "README: %s is violated at rest until %s s; the run's %s_cleared: %s" % (name, until, name, cleared))
+    s = run_cmd(binary, cmdline + " --on-violation stop", tmp)
+    srows = s.rows() if s.rc == 0 else []
+    check(s.rc == 0 and bool(srows) and all(rounds_to(float(x["t"]), t0) for x in srows),
+          "README: with --on-violation stop the ramp run ends at t = %s (exit %d, times %s)" %
+          (t0, s.rc, sorted({x["t"] for x in srows})))
+
+
+def check_decelerate(r, comment):
+    """stop event at -v0/a."""
+    if "-v0/a" not in comment:
+        return
+    rows = r.rows()
+    v0, a = float(rows[0]["v"]), float(rows[0]["a"])
+    stop = events(rows, "stop")
+    check(len(stop) == 1 and abs(stop[0] - (-v0 / a)) <= 1e-6 * abs(v0 / a),
+          "README: the decelerating run stops at -v0/a = %.9g s; its stop events: %s" % (-v0 / a, stop))
+
+
+def check_eval_table(r, comment):
+    """# a, N_x..F_Oy, x_p, flags, margins: those rows are in the table."""
+    names = [ln.split()[0] for ln in r.out.splitlines()[1:] if ln.split()]
+    want = [w.strip() for w in re.split(r",|\.\.", comment) if w.strip()]
+    for w in want:
+        present = any(n.startswith("margin_") for n in names) if w == "margins" else w in names
+        check(present, "README: eval's table has %s (its rows: %s)" % (w, " ".join(names)))
+
+
+def check_stats(r, comment):
+    """# summary row, evaluations/s"""
+    lines = r.out.splitlines()
+    check(len(lines) == 2, "README: sweep --stats writes one summary row (got %d lines)" % len(lines))
+    if "evaluations/s" in comment:
+        check("evaluations/s" in r.err, "README: sweep --stats --verbose notes evaluations/s on stderr")
+
+
+def check_npy(r, comment, grid_csv):
+    """numpy.load gives a record array (fields = the CSV columns but flags;
+    NaN in a result = no physical solution, flag_bits says why)."""
+    py = numpy_python()
+    if py is None:
+        skip("README: the npy record array (no numpy: make deps installs python3-numpy)")
+        return
+    npy = [f for f in r.files if f.endswith(".npy")][0]
+    with open(grid_csv) as f:
+        header = f.readline().strip().split(",")
+    want = [c for c in header if c != "flags"] if "but flags" in comment else header
+    prog = ("import numpy, sys; g = numpy.load(sys.argv[1]); print(','.join(g.dtype.names)); "
+            "res = [n for n in g.dtype.names if n not in ('theta', 'torque', 'flag_bits', 'feasible')]; "
+            "nan = numpy.zeros(g.shape, bool)\n"
+            "for n in res: nan |= numpy.isnan(g[n])\n"
+            "print(int(nan.sum()), int((nan != ((g['flag_bits'] & 0x1f00) != 0)).sum()))")
+    p = subprocess.run([py, "-c", prog, npy], capture_output=True, text=True)
+    if not check(p.returncode == 0, "README: numpy.load of the npy grid: " + p.stderr.strip()[-300:]):
+        return
+    names, counts = p.stdout.split("\n")[:2]
+    check(names.split(",") == want, "README: npy fields %s, the CSV columns%s %s" %
+          (names, " but flags" if "but flags" in comment else "", ",".join(want)))
+    nan, mismatched = map(int, counts.split())
+    check(mismatched == 0, "README: NaN results (%d points) exactly where flag_bits & 0x1f00 says there is no "
+          "physical solution (%d points disagree)" % (nan, mismatched))
+
+
+def pp_rows(r):
+    return [(float(x[list(x)[0]]), x) for x in r.rows()]
+
+
+def check_push_pull_default(r, text):
+    """with the default parameters the corner grasp's lift-push does not beat
+    the plain side push (mu_L = 0.5, the parameter file's value)."""
+    if "lift-push does **not** beat the plain side push" not in text:
+        return
+    rows = pp_rows(r)
+    worse = [m for m, x in rows if float(x["gain_lift_push"]) >= float(x["gain_push"])]
+    check(bool(rows) and not worse, "README: with the default parameters lift-push does not beat push "
+          "(it does at M = %s)" % worse)
+    m = re.search(r"\(`mu_L = (\S+)`\) already", text)
+    if check(m is not None, "README: the default mu_L is quoted"):
+        with open(os.path.join(ROOT, "data", "sparky.params")) as f:
+            vals = dict(re.match(r"\s*(\S+)\s*=\s*(\S+)", ln).groups() for ln in f
+                        if re.match(r"\s*[^#\s]\S*\s*=", ln))
+        check(float(vals.get("mu_L", "nan")) == float(m.group(1)),
+              "README: default mu_L = %s; data/sparky.params: %s" % (m.group(1), vals.get("mu_L")))
+
+
+def check_push_pull_slippery(r, text, cmdline):
+    """lift-push wins from N kg up ..., and at K kg it is the only strategy
+    that still accelerates the box."""
+    m = re.search(r"lift-push wins from (\d+) kg up", text)
+    if not check(m is not None, "README: 'lift-push wins from N kg up' not found"):
+        return
+    n = float(m.group(1))
+    rows = pp_rows(r)
+    below = [x["winner"] for mass, x in rows if mass < n]
+    above = [(mass, x["winner"]) for mass, x in rows if mass >= n and x["winner"] != "lift-push"]
+    check(bool(below) and below[-1] != "lift-push" and not above,
+          "README: `%s`: lift-push wins from %g kg up (winner just below: %s; not lift-push at and above: %s)" %
+          (cmdline, n, below[-1:] or None, above[:5]))
+    m = re.search(r"at (\d+) kg it is the only\s+strategy that still accelerates the box", text)
+    if not check(m is not None, "README: 'at N kg it is the only strategy that still accelerates' not found"):
+        return
+    k = float(m.group(1))
+    at = [x for mass, x in rows if mass == k]
+    ok = bool(at) and float(at[0]["gain_lift_push"]) > 0 and \
+        float(at[0]["gain_push"]) <= 0 and float(at[0]["gain_lift_pull"]) <= 0
+    check(ok, "README: at %g kg only lift-push accelerates the box (gains: %s)" %
+          (k, {s: at[0]["gain_" + s] for s in ("push", "lift_push", "lift_pull")} if at else None))
+
+
+def check_keys(text):
+    """Keys: m1 m2 ... in the README = the keys of data/sparky.params."""
+    m = re.search(r"Keys: `([^`]+)`", text)
+    if not check(m is not None, "README: the parameter keys are listed"):
+        return
+    with open(os.path.join(ROOT, "data", "sparky.params")) as f:
+        keys = [re.match(r"\s*(\S+)\s*=", ln).group(1) for ln in f if re.match(r"\s*[^#\s]\S*\s*=", ln)]
+    check(m.group(1).split() == keys, "README: keys %s; data/sparky.params: %s" % (m.group(1), " ".join(keys)))
+
+
+def check_make_run(text):
+    """`make run` leaves build/out/simulate.csv, push-pull.csv, envelope.csv
+    and their PNG plots: the names of cli/cli.mk's run-main recipe."""
+    m = re.search(r"`make run` leaves `build/out/([^`]+)`((?:, `[^`]+`)*) and\s+their PNG plots", text)
+    if not check(m is not None, "README: the files `make run` leaves are listed"):
+        return
+    csvs = [m.group(1)] + re.findall(r"`([^`]+)`", m.group(2))
+    with open(os.path.join(ROOT, "cli", "cli.mk")) as f:
+        mk = f.read()
+    recipe = re.search(r"^run-main:.*?\n((?:\t.*\n|[ ].*\n)+)", mk, re.M)
+    body = recipe.group(1) if recipe else ""
+    made = re.findall(r"--(?:output|plot) \$\(RUN_OUT\)/(\S+)", body)
+    want = csvs + [os.path.splitext(c)[0] + ".png" for c in csvs]
+    check(sorted(made) == sorted(want), "README: make run leaves %s; run-main writes %s" % (want, made))
+    check(re.search(r"^RUN_OUT\s*:?=\s*\$\(BUILD\)/out\s*$", mk, re.M) is not None,
+          "README: make run writes into build/out (RUN_OUT in cli/cli.mk)")
+
+
+def check_exit_statuses(binary, tmp):
+    """Exit status 0 ok, 1 runtime failure, 2 usage error or bad input."""
+    r = run_cmd(binary, "sparky-dyn eval --no-such-option", tmp)
+    check(r.rc == 2, "README: a usage error exits 2 (got %d)" % r.rc)
+    r = run_cmd(binary, "sparky-dyn eval --theta nan", tmp)
+    check(r.rc == 2, "README: bad input exits 2 (got %d)" % r.rc)
+    r = run_cmd(binary, "sparky-dyn simulate --profile data/profiles/ramp.csv --duration 6 --max-events 2", tmp)
+    check(r.rc == 1 and r.out == "", "README: a runtime failure (too many events) exits 1 (got %d)" % r.rc)
+
+
+# ---------------------------------------------------------------------------
+# docs/protocol.md: the host-only can commands
+
+
+def check_protocol(binary, text, tmp):
+    frames = re.findall(r"^    cansend vcan0 ([0-9A-F]{3})#([0-9A-F]*)\s+# (.*)$", text, re.M)
+    if not check(len(frames) >= 2, "protocol.md: the cansend examples are found"):
+        return
+    log = os.path.join(tmp, "bus.log")
+    good = [(i, d, c) for i, d, c in frames if "bad frame" not in c]
+    with open(log, "w") as f:
+        for k, (i, d, _) in enumerate(good):
+            f.write("(1700000000.%06d) vcan0 %s#%s\n" % (k, i, d))
+    for m in re.finditer(r"^    (sparky-dyn can decode [^#\n]*)", text, re.M):
+        cmd = m.group(1).strip()
+        r = run_documented(binary, cmd, tmp, "protocol.md", cwd=tmp)
+        lines = r.out.splitlines()
+        for (i, d, comment), line in zip(good, lines):
+            msg = re.match(r"(\w+)", comment).group(1)
+            check(" %s " % msg in line + " " or line.endswith(" " + msg),
+                  "protocol.md: %s#%s is a %s; decoded: %s" % (i, d, msg, line))
+            for pat, sig in ((r"\(id (\d+)\)", "ParamId"), (r"token (\d+)", "Token"), (r"seq (\d+)", "Seq")):
+                v = re.search(pat, comment)
+                if v:
+                    check("%s=%s" % (sig, v.group(1)) in line.split(),
+                          "protocol.md: %s#%s has %s=%s; decoded: %s" % (i, d, sig, v.group(1), line))
+        check(len(lines) == len(good), "protocol.md: `%s` decodes %d frames (got %d lines)" %
+              (cmd, len(good), len(lines)))
+    bad = [(i, d, c) for i, d, c in frames if "bad frame" in c]
+    for i, d, comment in bad:
+        with open(log, "w") as f:
+            f.write("(1700000000.000000) vcan0 %s#%s\n" % (i, d))
+        r = run_cmd(binary, "sparky-dyn can decode --input bus.log --strict", tmp, cwd=tmp)
+        check(r.rc == 1 and "wrong length" in r.out, "protocol.md: %s#%s (%s) does not decode cleanly: %s %s" %
+              (i, d, comment, r.rc, r.out.strip()))
+    for cmd in readme_inline(text):
+        if cmd.split()[1:] in (["can", "--help"], ["can", "param", "list"]):
+            run_documented(binary, cmd, tmp, "protocol.md")
+
+
+# ---------------------------------------------------------------------------
+
+
+def main():
+    args = sys.argv[1:]
+    paths = {"--readme": "README.md", "--man": os.path.join("cli", "sparky-dyn.1"),
+             "--protocol": os.path.join("docs", "protocol.md")}
+    while len(args) > 1 and args[0] in paths:
+        paths[args[0]] = args[1]
+        args = args[2:]
+    if len(args) != 1:
+        print(__doc__.strip().splitlines()[2], file=sys.stderr)
+        return 2
+    binary = os.path.abspath(args[0])
+    docs = {}
+    for k, p in paths.items():
+        with open(p if os.path.isabs(p) else os.path.join(ROOT, p), encoding="utf-8") as f:
+            docs[k] = f.read()
+    readme = docs["--readme"]
+
+    with tempfile.TemporaryDirectory(prefix="sparky-doc-") as tmp:
+        tour = readme_tour(readme)
+        check(len(tour) >= 10, "README: the tour block has its examples (found %d)" % len(tour))
+        grid_csv = None
+        for cmd, comment in tour:
+            r = run_documented(binary, cmd, tmp, "README tour")
+            if r.rc != 0:
+                continue
+            if "--profile data/profiles/ramp.csv" in cmd:
+                check_ramp(r, comment, binary, cmd, tmp)
+            elif cmd.startswith("sparky-dyn simulate --torque"):
+                check_decelerate(r, comment)
+            elif cmd.startswith("sparky-dyn eval") and "--format table" in cmd:
+                check_eval_table(r, comment)
+            elif "--stats" in cmd:
+                check_stats(r, comment)
+            elif "--format npy" in cmd and grid_csv:
+                check_npy(r, comment, grid_csv)
+            elif cmd.startswith("sparky-dyn push-pull") and "--set" not in cmd:
+                check_push_pull_default(r, readme)
+            if cmd.startswith("sparky-dyn sweep") and "-o grid.csv" in cmd:
+                grid_csv = os.path.join(tmp, "grid.csv")
+
+        subs = []
+        h = run_cmd(binary, "sparky-dyn --help", tmp)
+        m = re.search(r"^Subcommands:\n((?:  \S.*\n)+)", h.out, re.M)
+        if check(h.rc == 0 and m is not None, "sparky-dyn --help lists the subcommands"):
+            subs = [ln.split()[0] for ln in m.group(1).splitlines()]
+        for cmd in readme_inline(readme):
+            cmds = [cmd.replace("SUBCOMMAND", s) for s in subs] if "SUBCOMMAND" in cmd else [cmd]
+            for c in cmds:
+                r = run_documented(binary, c, tmp, "README")
+                if r.rc == 0 and "--help" in c:
+                    check(r.out.lower().startswith("usage: "), "README: `%s` prints a usage" % c)
+                if r.rc == 0 and "push-pull" in c and "--set" in c:
+                    check_push_pull_slippery(r, readme, c)
+
+        py = numpy_python()
+        for line in man_examples(docs["--man"]):
+            if line.startswith("sparky-dyn "):
+                run_documented(binary, line, tmp, "man page EXAMPLES")
+            elif line.startswith("python3 "):
+                if py is None:
+                    skip("man page EXAMPLES: `%s` (no numpy)" % line)
+                    continue
+                argv = shlex.split(line)
+                p = subprocess.run([py] + argv[1:], cwd=tmp, capture_output=True, text=True)
+                ok = p.returncode == 0 and re.fullmatch(r"[-+0-9.e]+", p.stdout.strip()) is not None
+                check(ok, "man page EXAMPLES: `%s` exits %d: %s" % (line, p.returncode, p.stderr.strip()[-300:]))
+            else:
+                check(False, "man page EXAMPLES: a line neither sparky-dyn nor python3: " + line)
+
+        check_keys(readme)
+        check_make_run(readme)
+        check_exit_statuses(binary, tmp)
+        check_protocol(binary, docs["--protocol"], tmp)
+
+    print("%d passed, %d failed" % (passed, failed) + (", %d skipped" % skipped if skipped else ""))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
