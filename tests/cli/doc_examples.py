@@ -462,7 +462,9 @@ def main():
         check_exit_statuses(binary, tmp)
         check_protocol(binary, docs["--protocol"], tmp)
 
-    print("%d passed, %d failed" % (passed, failed) + (", %d skipped" % skipped if skipped else ""))
+    if skipped:
+        print("%d skipped (not counted as passed)" % skipped)
+    print("%d passed, %d failed" % (passed, failed))
     return 1 if failed else 0
 
 
