@@ -20,7 +20,7 @@ static const subcommand subs[] = {
     {"sweep", cmd_sweep, "vary one or two inputs or parameters over a grid"},
     {"push-pull", cmd_push_pull, "compare push, lift-push and lift-pull over masses or frictions"},
     {"envelope", cmd_envelope, "largest feasible acceleration over a theta x phi grid"},
-    {"can", cmd_can, "SocketCAN tools for the motor controller (send, param, monitor, log)"},
+    {"can", cmd_can, "motor-controller tools on SocketCAN: send, param, monitor, log, decode, ..."},
 };
 
 static void usage(FILE *f) {

@@ -1348,7 +1348,8 @@ static void usage(FILE *f) {
       "  version --iface I --node N [--timeout S]\n"
       "options take their value as the next argument or as --option=VALUE; numbers are\n"
       "decimal, whole numbers (node, id, seq, count, repeat) digits only\n"
-      "exit status: 0 ok, 1 failure (no CAN, no reply, refused), 2 usage\n");
+      "exit status: 0 ok, 1 failure (no CAN, no reply, refused; decode: a line that is no\n"
+      "candump line, and with --strict a frame not decoded cleanly), 2 usage\n");
 }
 
 int cli_can_main(int argc, char **argv) {

@@ -1,4 +1,5 @@
-/* can_cmd.h - `sparky-dyn can ...`: host tools on SocketCAN (send, param, monitor, log). */
+/* can_cmd.h - `sparky-dyn can ...`: host tools on SocketCAN (send, param,
+ * monitor, log, decode, estop, clear-faults, version). */
 #ifndef SPARKY_CLI_CAN_CMD_H
 #define SPARKY_CLI_CAN_CMD_H
 
