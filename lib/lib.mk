@@ -36,24 +36,30 @@ $(SPARKY_F32_SO): $(LIB_OBJ_F)
 
 SPARKY_VERSION := $(shell sed -n 's/^\#define SPARKY_VERSION_STRING "\(.*\)"/\1/p' lib/include/sparky/sparky.h)
 
-# The build tree's copy points at the build tree; `make install` writes one
+# pkg-config: sparky (double) and sparky_f32 (float, -DSPARKY_SINGLE).  The
+# build tree's copies point at the build tree; `make install` writes them
 # for the install-time PREFIX.
-$(LIBDIR)/pkgconfig/sparky.pc: lib/sparky.pc.in lib/include/sparky/sparky.h
+SPARKY_PC := $(LIBDIR)/pkgconfig/sparky.pc $(LIBDIR)/pkgconfig/sparky_f32.pc
+$(LIBDIR)/pkgconfig/%.pc: lib/%.pc.in lib/include/sparky/sparky.h
 	@mkdir -p $(@D)
 	sed -e 's|^prefix=.*|prefix=$(abspath $(BUILD))|' -e 's|^includedir=.*|includedir=$(abspath lib/include)|' \
 	    -e 's|@VERSION@|$(SPARKY_VERSION)|g' $< > $@
 
 .PHONY: lib
-lib: $(SPARKY_A) $(SPARKY_F32_A) $(SPARKY_SO) $(SPARKY_F32_SO) $(LIBDIR)/pkgconfig/sparky.pc
+lib: $(SPARKY_A) $(SPARKY_F32_A) $(SPARKY_SO) $(SPARKY_F32_SO) $(SPARKY_PC)
 ALL_TARGETS += lib
 
 .PHONY: install-lib
 install-lib: lib
 	install -d $(DESTDIR)$(PREFIX)/include/sparky $(DESTDIR)$(PREFIX)/lib/pkgconfig
 	install -m 644 lib/include/sparky/*.h $(DESTDIR)$(PREFIX)/include/sparky/
+	@# the default Sparky as C (generated from data/sparky.params, the one source)
+	install -m 644 firmware/params/sparky_params_default.h $(DESTDIR)$(PREFIX)/include/sparky/
 	install -m 644 $(SPARKY_A) $(SPARKY_F32_A) $(DESTDIR)$(PREFIX)/lib/
 	install -m 755 $(SPARKY_SO) $(SPARKY_F32_SO) $(DESTDIR)$(PREFIX)/lib/
 	ln -sf $(notdir $(SPARKY_SO)) $(DESTDIR)$(PREFIX)/lib/libsparky.so
 	ln -sf $(notdir $(SPARKY_F32_SO)) $(DESTDIR)$(PREFIX)/lib/libsparky_f32.so
-	sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(SPARKY_VERSION)|g' lib/sparky.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/sparky.pc
+	for pc in sparky sparky_f32; do \
+	  sed -e 's|@PREFIX@|$(PREFIX)|g' -e 's|@VERSION@|$(SPARKY_VERSION)|g' lib/$$pc.pc.in > $(DESTDIR)$(PREFIX)/lib/pkgconfig/$$pc.pc; \
+	done
 INSTALL_TARGETS += install-lib

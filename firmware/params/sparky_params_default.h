@@ -1,10 +1,13 @@
 /* sparky_params_default.h - GENERATED from data/sparky.params by
  * firmware/params/gen_params.py; do not edit (run `make regen`).
  *
- * The firmware's compiled-in model parameters.  Include <sparky/sparky.h>
- * first (sparky_real is float or double by SPARKY_SINGLE).  Validated at
- * boot with sparky_params_validate(); an invalid set puts the controller
- * in FAULT (params_invalid). */
+ * The default Sparky: SPARKY_PARAMS_DEFAULT_INIT initialises a
+ * sparky_params (C99 designated initializers; C++20).  Include
+ * <sparky/sparky.h> first (sparky_real is float or double by
+ * SPARKY_SINGLE).  `make install` puts it beside sparky.h, as
+ * <sparky/sparky_params_default.h>.  The firmware compiles it in and
+ * validates it at boot with sparky_params_validate(); an invalid set puts
+ * the controller in FAULT (params_invalid). */
 #ifndef SPARKY_PARAMS_DEFAULT_H
 #define SPARKY_PARAMS_DEFAULT_H
 
