@@ -4,9 +4,14 @@
 
 #include "cli.h"
 #include "eval_core.h"
+#include "fmt_shortest.h"
 #include "gnuplot.h"
 #include "output.h"
+#include "parse.h"
 #include "statecols.h"
+
+enum { O_ACCEL = 1 };
+static const cli_extra_opt extras[] = {{"accel", 1, O_ACCEL, 0}, {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " eval [options]\n"
@@ -15,9 +20,60 @@ static void usage(FILE *f) {
         "CSV columns: theta,phi,torque,direction,mode, then a,N_x,N_y,F_Wx,F_Wy,F_Lx,F_Ly,\n"
         "F_Ox,F_Oy,x_p,h_L,flags,flag_bits,feasible,margin_* (see sparky-dyn(1)).\n"
         "Exit 0 also when a constraint is violated (see flags); 2 when the input makes the\n"
-        "model singular (e.g. theta = 0).\n\n",
+        "model singular (e.g. theta = 0).\n\n"
+        "  --accel A            inverse dynamics: the torque that gives acceleration A\n"
+        "                       (m/s^2, instead of --torque; not with --direction rest,\n"
+        "                       where the torque does not move the box), then the\n"
+        "                       evaluation at it; constraints are not applied (see flags)\n",
         f);
   cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_DIR | CLI_OPT_MODE);
+}
+
+typedef struct accel_opt {
+  int given;
+  double a_mps2;
+} accel_opt;
+
+static int on_opt(int code, const char *arg, void *ctx) {
+  accel_opt *o = ctx;
+  (void)code; /* O_ACCEL, the only one */
+  cli_num_status st = cli_parse_double(arg, &o->a_mps2);
+  if (st != CLI_NUM_OK) {
+    cli_error("eval: --accel: '%s' %s", arg, cli_num_status_text(st));
+    return CLI_USAGE;
+  }
+  o->given = 1;
+  return CLI_OK;
+}
+
+/* The torque for acceleration a at c's configuration into c->in.torque_Nm
+ * (sparky_inverse).  CLI_OK, or CLI_USAGE with the reason said. */
+static int torque_for(cli_common *c, double a_mps2) {
+  char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+  if (c->torque_given) {
+    cli_error("eval: --accel and --torque exclude each other (give one)");
+    return CLI_USAGE;
+  }
+  if (c->dir == SPARKY_DIR_REST) {
+    cli_error("eval: --accel with --direction rest: the box does not move, so no torque sets its "
+              "acceleration (give forward or backward)");
+    return CLI_USAGE;
+  }
+  sparky_real T = 0.0;
+  uint32_t flags = sparky_inverse(&c->params, &c->in, c->dir, (sparky_real)a_mps2, &T);
+  if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
+    char b2[FMT_SHORTEST_BUF], why[512];
+    cli_error("eval: theta=%s phi=%s accel=%s: no torque gives this acceleration (%s)",
+              fmt_num(b0, (double)c->in.theta_rad), fmt_num(b1, (double)c->in.phi_rad),
+              fmt_num(b2, a_mps2), eval_invalid_text(flags, why, sizeof why));
+    return CLI_USAGE;
+  }
+  c->in.torque_Nm = T;
+  if (c->verbose) {
+    (void)fprintf(stderr, "sparky-dyn: eval: torque %s N*m gives a = %s m/s^2 (inverse dynamics)\n",
+                  fmt_num(b0, (double)T), fmt_num(b1, a_mps2));
+  }
+  return CLI_OK;
 }
 
 typedef struct eval_job {
@@ -47,13 +103,18 @@ static int write_eval(FILE *f, cli_format fmt, void *ctx) {
 int cmd_eval(int argc, char **argv) {
   cli_common c;
   memset(&c, 0, sizeof c);
-  int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_DIR | CLI_OPT_MODE, NULL, NULL, NULL, &c);
+  accel_opt acc = {0, 0.0};
+  int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_DIR | CLI_OPT_MODE, extras, on_opt,
+                            &acc, &c);
   if (rc != CLI_OK) {
     return rc;
   }
   if (c.help) {
     usage(stdout);
     return CLI_OK;
+  }
+  if (acc.given && torque_for(&c, acc.a_mps2) != CLI_OK) {
+    return CLI_USAGE;
   }
   eval_job j;
   memset(&j, 0, sizeof j);

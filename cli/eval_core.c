@@ -7,16 +7,34 @@
 #include "cli.h"
 #include "fmt_shortest.h"
 
+/* The limits as sparky.h spells them (1e6, 4096.0). */
+#define EVAL_STR2(x) #x
+#define EVAL_STR(x) EVAL_STR2(x)
+
+const char *eval_invalid_text(uint32_t flags, char *buf, size_t len) {
+  char names[256];
+  (void)cli_flag_names(flags & SPARKY_FLAGS_INVALID, names, sizeof names);
+  if ((flags & SPARKY_FLAG_INPUT) != 0u) {
+    /* "input" alone does not say which limit was passed */
+    snprintf(buf, len,
+             "%s: an input beyond the model's domain, |torque| and |accel| <= " EVAL_STR(
+                 SPARKY_VALUE_MAX) ", |theta| and |phi| <= " EVAL_STR(SPARKY_TRIG_MAX_RAD) " rad",
+             names);
+  } else {
+    snprintf(buf, len, "%s", names);
+  }
+  return buf;
+}
+
 int eval_run(const sparky_params *p, const sparky_input *in, sparky_direction dir, sparky_mode mode,
              sparky_state *st, char *err, size_t errlen) {
   uint32_t flags = sparky_forward(p, in, dir, mode, st);
   if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
-    char names[256];
+    char why[512];
     char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF], b2[FMT_SHORTEST_BUF];
     snprintf(err, errlen, "theta=%s phi=%s torque=%s: no physical solution (%s)",
              fmt_num(b0, (double)in->theta_rad), fmt_num(b1, (double)in->phi_rad),
-             fmt_num(b2, (double)in->torque_Nm),
-             cli_flag_names(flags & SPARKY_FLAGS_INVALID, names, sizeof names));
+             fmt_num(b2, (double)in->torque_Nm), eval_invalid_text(flags, why, sizeof why));
     return -1;
   }
   return 0;

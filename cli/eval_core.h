@@ -17,6 +17,10 @@
 int eval_run(const sparky_params *p, const sparky_input *in, sparky_direction dir, sparky_mode mode,
              sparky_state *st, char *err, size_t errlen);
 
+/** The invalid flags of flags by name ("geometry|ill_posed"), the input
+ *  flag with the limits it stands for, into buf. */
+const char *eval_invalid_text(uint32_t flags, char *buf, size_t len);
+
 /** The column descriptors and the cells of one evaluation. */
 void eval_columns(out_col *cols);
 void eval_cells(const sparky_input *in, sparky_direction dir, sparky_mode mode, const sparky_state *st,

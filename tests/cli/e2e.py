@@ -1340,6 +1340,58 @@ def test_whole_numbers(d):
     check("1 to 100000000, in digits" in out, "simulate --help gives --max-events' bound in digits")
 
 
+def test_eval_accel(d):
+    """eval --accel is the inverse of eval --torque: at each configuration the
+    torque it finds gives back the acceleration asked for, and evaluating
+    that torque gives the same row; its refusals are usage errors with the
+    reason, and leave no output file."""
+    def row(text):
+        return next(csv.DictReader(io.StringIO(text)))
+
+    cases = [["--theta", "1.0", "--phi", "0.1"],
+             ["--mode", "lift-push", "--theta", "1.1", "--phi", "0.3"],
+             ["--mode", "lift-pull", "--direction", "backward", "--theta", "1.4", "--phi", "-0.4"],
+             ["--direction", "backward", "--theta", "0.6", "--phi", "-0.2", "--set", "M=40"]]
+    for conf in cases:
+        for torque in ("-12.5", "3", "25"):
+            rc, out, err = run(["eval", "--format", "csv", "--torque", torque] + conf)
+            fwd = row(out) if rc == 0 else None
+            if not check(fwd is not None, "eval --torque %s %s: %r" % (torque, conf, err)):
+                continue
+            a = fwd["a"]
+            rc, out, err = run(["eval", "--format", "csv", "--accel", a] + conf)
+            inv = row(out) if rc == 0 else None
+            if not check(inv is not None, "eval --accel %s %s: %r" % (a, conf, err)):
+                continue
+            T, a2 = float(inv["torque"]), float(inv["a"])
+            check(abs(T - float(torque)) <= 1e-9 * max(1.0, abs(float(torque))),
+                  "eval --accel %s %s: torque %r, want %s" % (a, conf, inv["torque"], torque))
+            check(abs(a2 - float(a)) <= 1e-12 * max(1.0, abs(float(a))),
+                  "eval --accel %s %s: a %r comes back" % (a, conf, inv["a"]))
+            rc, out, err = run(["eval", "--format", "csv", "--torque", inv["torque"]] + conf)
+            check(rc == 0 and row(out) == inv,
+                  "eval --torque %s gives the --accel row %s" % (inv["torque"], conf))
+    rc, out, err = run(["eval", "--accel", "0.5", "-v"])
+    check(rc == 0 and re.search(r"eval: torque [-0-9.e]+ N\*m gives a = 0\.5 m/s\^2 \(inverse dynamics\)", err),
+          "eval --accel -v says the torque found: %r" % err)
+    rc, out, err = run(["eval", "--accel", "0.5"])
+    check(rc == 0 and err == "", "eval --accel is quiet by default: %r" % err)
+    usage_case(["eval", "--accel", "1", "--torque", "3"], ["--accel and --torque exclude each other"],
+               "eval --accel with --torque")
+    usage_case(["eval", "--accel", "1", "--direction", "rest"], ["--direction rest", "give forward or backward"],
+               "eval --accel at rest")
+    usage_case(["eval", "--accel", "1", "--theta", "0"], ["no torque gives this acceleration", "geometry"],
+               "eval --accel at a singular theta")
+    usage_case(["eval", "--accel", "1e300"], ["no torque gives this acceleration", "|accel| <= 1e6"],
+               "eval --accel beyond the model's domain")
+    usage_case(["eval", "--torque", "2e6"], ["no physical solution", "|torque| and |accel| <= 1e6"],
+               "eval --torque beyond the model's domain: the limit named")
+    for bad in ("abc", "nan", "inf", "0x1p0", ""):
+        usage_case(["eval", "--accel", bad], ["--accel"], "eval --accel %r" % bad)
+    expect_usage(["eval", "--accel", "1", "--direction", "rest"], ["--direction rest"],
+                 "eval --accel at rest with -o", d)
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -1399,6 +1451,7 @@ def main():
         test_option_names(d)
         test_varied_and_fixed(d)
         test_whole_numbers(d)
+        test_eval_accel(d)
         test_help_own_options()
         test_angle_grids(d)
         test_npy(d)
@@ -1409,7 +1462,9 @@ def main():
         test_install(d)
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    print("%d passed, %d failed" % (passed, failed) + (", %d skipped" % skipped if skipped else ""))
+    if skipped:
+        print("%d skipped (not counted as passed)" % skipped)
+    print("%d passed, %d failed" % (passed, failed))
     return 0 if failed == 0 else 1
 
 
