@@ -260,10 +260,27 @@ static int limits(const can_opts *o, long *count, double *duration) {
   return 0;
 }
 
+/* --node of monitor and decode: 1..63 into *node, or -1 (every node). */
+static int node_filter(const can_opts *o, long *node) {
+  *node = -1;
+  return o->node != NULL ? can_whole("--node", o->node, 1, 63, node) : 0;
+}
+
+/* 1 if m is to be shown under node_filter()'s node: a frame of that node
+ * (standard identifier node << 5 | command), or the EstopBroadcast, which
+ * every node obeys.  Frames of no Sparky node (extended identifiers) are
+ * left out. */
+static int of_node(const can_msg *m, long node) {
+  return node < 0 ||
+         (!m->ext && ((long)(m->id >> 5) == node || m->id == SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID));
+}
+
 static int cmd_monitor(const can_opts *o) {
   long count;
   double duration;
-  if (can_need(o->iface, "--iface") != 0 || limits(o, &count, &duration) != 0) {
+  long node;
+  if (can_need(o->iface, "--iface") != 0 || limits(o, &count, &duration) != 0 ||
+      node_filter(o, &node) != 0) {
     return RC_USAGE;
   }
   int fd = can_sock_open(o->iface, 1);
@@ -285,7 +302,7 @@ static int cmd_monitor(const can_opts *o) {
       rc = RC_RUNTIME;
       break;
     }
-    if (r != 1) {
+    if (r != 1 || !of_node(&m, node)) {
       continue;
     }
     char log[64], desc[600];
@@ -426,6 +443,10 @@ static void drop_rest_of_line(FILE *in) {
 }
 
 static int cmd_decode(const can_opts *o) {
+  long node;
+  if (node_filter(o, &node) != 0) {
+    return RC_USAGE;
+  }
   FILE *in = stdin;
   if (o->input != NULL && strcmp(o->input, "-") != 0) {
     in = fopen(o->input, "r");
@@ -475,6 +496,9 @@ static int cmd_decode(const can_opts *o) {
       can_error("decode: line %ld: not a candump line: %.120s%s", lineno, line,
                 strlen(line) > 120 ? "..." : "");
       bad_lines++;
+      continue;
+    }
+    if (!of_node(&m, node)) {
       continue;
     }
     frames++;

@@ -105,9 +105,9 @@ static const struct {
     {"param list", " "},
     {"param dump", " --iface --node --output --timeout "},
     {"param load", " --iface --node --input --timeout "},
-    {"monitor", " --iface --count --duration "},
+    {"monitor", " --iface --node --count --duration "},
     {"log", " --iface --output --count --duration "},
-    {"decode", " --input --strict "},
+    {"decode", " --input --node --strict "},
     {"estop", " --iface --node --all "},
     {"clear-faults", " --iface --node --clear-estop --timeout "},
     {"version", " --iface --node --timeout "},
@@ -298,11 +298,13 @@ void can_usage(FILE *f) {
       "  param load --iface I --node N --input FILE [--timeout S]\n"
       "       write a parameter file's model to the node: the changed keys only, in an\n"
       "       order the node accepts; the file is checked first (invalid: status 2, nothing sent)\n"
-      "  monitor --iface I [--count N] [--duration S]   one decoded line per frame\n"
+      "  monitor --iface I [--node N] [--count N] [--duration S]   one decoded line per frame\n"
       "  log --iface I --output FILE [--count N] [--duration S]\n"
       "       candump -L log format (canplayer -I FILE replays it); FILE appears when done;\n"
       "       if receiving fails part-way, FILE keeps the frames read and the status is 1\n"
-      "  decode [--input FILE|-] [--strict]   decode a candump log (-L or default format)\n"
+      "  decode [--input FILE|-] [--node N] [--strict]   decode a candump log (-L or default "
+      "format)\n"
+      "       --node (monitor, decode): only node N's frames and the EstopBroadcast\n"
       "  estop --iface I (--node N | --all)\n"
       "  clear-faults --iface I --node N [--clear-estop] [--timeout S (1)]\n"
       "  version --iface I --node N [--timeout S]\n"

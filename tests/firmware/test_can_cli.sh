@@ -63,6 +63,9 @@ expect 2 "--iface: '' \(with control characters\) is not" "a control byte in the
 expect 2 "option '--node' given twice" "an option given twice" -- send --iface vcan0 --node 1 --node 2 --mode idle
 expect 2 "option '--strict' given twice" "a flag given twice" -- decode --strict --strict --input /dev/null
 expect 2 "--output is required" "log without --output" -- log --iface vcan0
+expect 2 "--node: '64' is not a whole number in \[1, 63\]" "decode --node 64" -- decode --node 64 --input /dev/null
+expect 2 "--node: '0' is not a whole number in \[1, 63\]" "monitor --node 0" -- monitor --iface vcan0 --node 0
+expect 2 "log does not take --node" "log --node (candump filters do that)" -- log --iface vcan0 --node 1 --output x
 # Conflicting or meaningless options: usage errors found before any socket
 # is opened (so status 2 also where the kernel has no CAN, not 1).
 expect 2 "param get: --name and --id exclude each other" "param get with --name and --id" -- param get --iface vcan0 --node 1 --name T_max --id 3
@@ -132,6 +135,14 @@ line(1.6, "EstopBroadcast", {"Source": 3})
 PYEOF
 out=$("$T" decode --strict --input "$tmp/in.log" 2>"$tmp/strict.err"); rc=$?
 [ $rc -eq 0 ] && grep -q "7 frame(s), 0 not decoded cleanly, 0 bad line(s)" "$tmp/strict.err" && ok "decode --strict of cantools-encoded frames" || ko "decode --strict rc=$rc: $(cat "$tmp/strict.err") $out"
+# --node: that node's frames and the EstopBroadcast, nothing else.
+n5=$("$T" decode --strict --node 5 --input "$tmp/in.log" 2>"$tmp/n5.err"); rc=$?
+[ $rc -eq 0 ] && [ "$(echo "$n5" | grep -c .)" -eq 2 ] && echo "$n5" | grep -q "node=5 TelemetryForces" &&
+  echo "$n5" | grep -q "EstopBroadcast" && grep -q "^sparky-dyn: can: decode: 2 frame(s)" "$tmp/n5.err" &&
+  ok "decode --node 5: its frame and the EstopBroadcast" || ko "decode --node 5 rc=$rc: $n5 $(cat "$tmp/n5.err")"
+n1=$("$T" decode --node 1 --input "$tmp/in.log" 2>&1); rc=$?
+[ $rc -eq 0 ] && [ "$(echo "$n1" | grep -c .)" -eq 6 ] && ! echo "$n1" | grep -q "node=5" &&
+  ok "decode --node 1: its 5 frames and the EstopBroadcast" || ko "decode --node 1 rc=$rc: $n1"
 out2=$("$T" decode --strict "--input=$tmp/in.log" 2>/dev/null); rc=$?
 [ $rc -eq 0 ] && [ "$out2" = "$out" ] && ok "decode --input=FILE: the same as --input FILE" || ko "decode --input=FILE rc=$rc"
 for pat in "node=1 Command Mode=torque ContactMode=push Direction=forward Seq=7 TorqueSetpoint=5.25Nm Theta=1.2rad Phi=0.1rad" \

@@ -107,6 +107,25 @@ test_dyn_monitor() {
     fi
 }
 
+# monitor --node: the running node's frames under its id, nothing under
+# another (no other node is on this bus).
+test_dyn_monitor_node() {
+    name=dyn-monitor-node-filter
+    other=$((NODE % 63 + 1))
+    DYN_RT=$RT_APART
+    dyn monitor --iface "$IFACE" --node "$NODE" --duration 1
+    r1=$RC mine=$(echo "$OUT" | grep -c .) hb=$(echo "$OUT" | grep -c "node=$NODE Heartbeat")
+    strangers=$(echo "$OUT" | grep -v "node=$NODE \|node=0 EstopBroadcast" | grep -c .)
+    dyn monitor --iface "$IFACE" --node "$other" --duration 1
+    r2=$RC theirs=$(echo "$OUT" | grep -c .)
+    DYN_RT=$RT
+    if [ $r1 -eq 0 ] && [ "$hb" -ge 3 ] && [ "$strangers" -eq 0 ] && [ $r2 -eq 0 ] && [ "$theirs" -eq 0 ]; then
+        pass "$name (monitor --node $NODE 1 s: $mine frames, $hb heartbeats, none of another node; --node $other: $theirs frames)"
+    else
+        fail "$name (--node $NODE rc=$r1: $mine frames, $hb heartbeats, $strangers of another node; --node $other rc=$r2: $theirs frames: $(echo "$OUT" | head -n 2 | tr '\n' ';'))"
+    fi
+}
+
 test_dyn_log() {
     name=dyn-log-candump-format
     rm -f "$WORK/dyn.log"
@@ -226,5 +245,6 @@ test_dyn_param
 test_dyn_param_dump_load
 test_dyn_send
 test_dyn_monitor
+test_dyn_monitor_node
 test_dyn_log
 test_dyn_log_receive_error
