@@ -331,6 +331,13 @@ static int param_load(const can_opts *o, long node, double timeout_s) {
     }
     if (w == 1 && pr.status != FW_PARAM_OK) {
       say_refused("load", d->name, node, &pr);
+    } else if (w == 1 && !same_float(pr.value, want[i])) {
+      /* ParamReply carries the value in force after the write */
+      char held[32], asked[32];
+      float_text(held, sizeof held, pr.value);
+      float_text(asked, sizeof asked, want[i]);
+      can_error("param load: node %ld answered ok for %s but holds %s, not %s", node, d->name, held,
+                asked);
     }
     if (w != 1 || pr.status != FW_PARAM_OK || !same_float(pr.value, want[i])) {
       rc = RC_RUNTIME;
