@@ -5,6 +5,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "fmt_shortest.h"
 #include "parse.h"
 #include "textfile.h"
 
@@ -129,8 +130,9 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
     }
     if (rc != 0) break;
     if (p->n > 0 && !(v[COL_T] > p->t_s[p->n - 1])) {
-      snprintf(err, errlen, "%s:%d: column 't': %.17g is not after the previous time %.17g (t must increase)",
-               name, line, v[COL_T], p->t_s[p->n - 1]);
+      char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+      snprintf(err, errlen, "%s:%d: column 't': %s is not after the previous time %s (t must increase)",
+               name, line, fmt_num(b0, v[COL_T]), fmt_num(b1, p->t_s[p->n - 1]));
       rc = -1;
       break;
     }

@@ -480,6 +480,9 @@ START_TEST(profile_errors) {
   expect_profile_error("t,torque,theta,phi\n0,1,1,inf\n", "not finite");
   expect_profile_error("t,torque,theta,phi\n0,1,1,0\n0,1,1,0\n", "p.csv:3: column 't'");
   expect_profile_error("t,torque,theta,phi\n1,1,1,0\n0.5,1,1,0\n", "t must increase");
+  /* the times as typed, not 0.10000000000000001 */
+  expect_profile_error("t,torque,theta,phi\n0.2,1,1,0\n0.1,1,1,0\n",
+                       "p.csv:3: column 't': 0.1 is not after the previous time 0.2 (t must increase)");
   expect_profile_error("t,torque,theta,phi\n0,1,1\n", "p.csv:2: expected 4 fields");
   expect_profile_error("t,torque,theta,phi\n0,1,1,0,\n", "expected 4 fields");
   expect_profile_error("t,torque,theta,phi\n0,,1,0\n", "column 'torque'");
