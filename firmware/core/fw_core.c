@@ -277,6 +277,12 @@ static void go_estop(fw_core *c) {
   c->ramping = 0u;
   c->torque_Nm = R(0.0);
   c->cmd.mode = FW_MODE_IDLE;
+  /* This tick's Commands came before the stop: rejected (state) now, so that
+   * a ClearFaults later in the tick cannot let one take effect. */
+  for (unsigned k = 0; k < c->n_cand; ++k) {
+    reject(c, FW_REJ_STATE);
+  }
+  c->n_cand = 0u;
 }
 
 /* New session: any Seq accepted next; setpoint back to idle. */

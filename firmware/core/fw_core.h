@@ -50,7 +50,8 @@
  *      superseded (commands_superseded, Counters.CommandsSuperseded:
  *      neither accepted nor rejected).  So a valid Command followed by an
  *      invalid one in the same tick still takes effect and feeds the
- *      watchdog;
+ *      watchdog; one followed by an Estop never does (state), also when a
+ *      ClearFaults later in the tick leaves ESTOP;
  *   5. watchdog: in ACTIVE, if now - (time of the last accepted Command)
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the

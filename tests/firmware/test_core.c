@@ -772,6 +772,41 @@ START_TEST(estop_after_command_same_tick) {
 }
 END_TEST
 
+/* docs/protocol.md, Timing step 5: a Command followed in its tick by an
+ * Estop is rejected (state), also when a ClearFaults with ClearEstop = 1
+ * later in the same tick has left ESTOP again: a setpoint sent before the
+ * stop never moves the motor after it. */
+START_TEST(estop_then_clear_same_tick_drops_earlier_command) {
+  tick();
+  torque_cmd(5.0, 1);
+  estop();
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert_uint_eq(core.commands_superseded, 0);
+  /* From ACTIVE, with two candidates before the Estop. */
+  torque_cmd(3.0, 7);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  torque_cmd(8.0, 8);
+  torque_cmd(9.0, 9);
+  estop();
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 3);
+  ck_assert_uint_eq(core.cmd.seq, 7);
+  /* The clear started a session: a Command after it may use any Seq. */
+  torque_cmd(4.0, 9);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  FEQ(hw.torque_Nm, 4.0, 1e-4);
+}
+END_TEST
+
 START_TEST(reject_state_param_set_active) {
   boot_active(5.0);
   uint32_t before = core.rejects[FW_REJ_STATE];
@@ -2268,6 +2303,7 @@ Suite *core_suite(void) {
   tcase_add_test(bad, reject_range_by_library);
   tcase_add_test(bad, last_command_of_tick_wins);
   tcase_add_test(bad, estop_after_command_same_tick);
+  tcase_add_test(bad, estop_then_clear_same_tick_drops_earlier_command);
   tcase_add_test(bad, reject_seq);
   tcase_add_test(bad, seq_restarts_after_silence);
   tcase_add_test(bad, overrun_counted_estop_obeyed);
