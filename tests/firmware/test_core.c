@@ -130,6 +130,13 @@ static struct sparky_can_fault_t last_fault(void) {
   return m;
 }
 
+/* The last frame sent with this command id (node NODE); it must exist. */
+static const fw_frame *last_of(uint32_t frame_id_node1) {
+  const fw_frame *f = fake_last(&hw, id_of(frame_id_node1));
+  ck_assert_ptr_nonnull(f);
+  return f;
+}
+
 /* Boot and go ACTIVE with a torque command of T (seq 1). */
 static void boot_active(double T) {
   tick();
@@ -163,6 +170,46 @@ START_TEST(boot_to_idle) {
   ck_assert_uint_eq(last_hb().state, FW_STATE_IDLE);
   ck_assert(hw.torque_Nm == 0);
   ck_assert_uint_eq(hw.torque_calls, 1);
+}
+END_TEST
+
+/* docs/protocol.md: Version goes out at boot (also when the boot faults)
+ * and on VersionGet, whose Token is not echoed; it carries protocol 1.1
+ * (the document's and the DBC's VERSION: bump them together), the firmware
+ * version and the low 24 bits of the build id. */
+START_TEST(version_frame_contents) {
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  fake_init(&hw);
+  fw_hw t = fake_table(&hw);
+  fw_identity ident = {0xAB123456u};
+  ck_assert_int_eq(fw_core_init(&core, &t, &cfg, &p, &ident), 0);
+  tick();
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID)), 1);
+  const fw_frame *v = last_of(SPARKY_CAN_VERSION_FRAME_ID);
+  uint8_t boot_data[8];
+  memcpy(boot_data, v->data, 8);
+  ck_assert_uint_eq(v->dlc, 8);
+  struct sparky_can_version_t m;
+  ck_assert_int_eq(sparky_can_version_unpack(&m, v->data, 8), 0);
+  ck_assert_uint_eq(m.protocol_major, 1);
+  ck_assert_uint_eq(m.protocol_minor, 1);
+  ck_assert_uint_eq(m.firmware_major, FW_VERSION_MAJOR);
+  ck_assert_uint_eq(m.firmware_minor, FW_VERSION_MINOR);
+  ck_assert_uint_eq(m.firmware_patch, FW_VERSION_PATCH);
+  ck_assert_uint_eq(m.build_id, 0x123456u);
+  uint8_t d[8] = {0x5A, 0, 0, 0, 0, 0, 0, 0};
+  push8(SPARKY_CAN_VERSION_GET_FRAME_ID, d);
+  tick();
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID)), 2);
+  ck_assert_int_eq(memcmp(last_of(SPARKY_CAN_VERSION_FRAME_ID)->data, boot_data, 8), 0);
+  ck_assert_uint_eq(rejects_total(), 0);
+  /* A boot that faults still says its version. */
+  p.m1_kg = (sparky_real)-1.0;
+  setup_with(&cfg, &p);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_VERSION_FRAME_ID)), 1);
 }
 END_TEST
 
@@ -1628,12 +1675,6 @@ START_TEST(reply_on_command_with_periodic_telemetry) {
 }
 END_TEST
 
-static const fw_frame *last_of(uint32_t frame_id_node1) {
-  const fw_frame *f = fake_last(&hw, id_of(frame_id_node1));
-  ck_assert_ptr_nonnull(f);
-  return f;
-}
-
 /* The last BusHealth frame sent, unpacked. */
 static struct sparky_can_bus_health_t last_bus_health(void) {
   struct sparky_can_bus_health_t m;
@@ -2266,6 +2307,7 @@ Suite *core_suite(void) {
   TCase *st = tcase_create("states");
   tcase_add_checked_fixture(st, setup, NULL);
   tcase_add_test(st, boot_to_idle);
+  tcase_add_test(st, version_frame_contents);
   tcase_add_test(st, boot_invalid_params_faults);
   tcase_add_test(st, boot_invalid_config_faults);
   tcase_add_test(st, boot_tmax_beyond_protocol_faults);
