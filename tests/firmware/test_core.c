@@ -499,6 +499,145 @@ START_TEST(queries_answered_in_every_state) {
 }
 END_TEST
 
+/* docs/protocol.md, States: FAULT takes Commands with Mode = idle only and
+ * ESTOP none, so an acceleration Command is refused (state) in both, as a
+ * torque one is, and the torque stays 0. */
+START_TEST(accel_command_refused_in_fault_and_estop) {
+  boot_active(5.0);
+  ticks(100); /* watchdog */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  uint32_t n = rejects_total();
+  send_cmd(FW_MODE_ACCEL, 0.2, 1.2, 0.1, 0, 1, 2);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert(hw.torque_Nm == 0);
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  send_cmd(FW_MODE_ACCEL, 0.2, 1.2, 0.1, 0, 1, 3);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 2);
+  ck_assert_uint_eq(rejects_total(), n + 2);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+/* The Fault frames sent since the test's last fake_clear_tx(), unpacked into
+ * out (at most max); returns how many. */
+static unsigned fault_frames(struct sparky_can_fault_t *out, unsigned max) {
+  unsigned n = 0;
+  for (unsigned i = 0; i < hw.tx_count && n < max; ++i) {
+    if (hw.tx[i].id == id_of(SPARKY_CAN_FAULT_FRAME_ID)) {
+      ck_assert_int_eq(sparky_can_fault_unpack(&out[n], hw.tx[i].data, hw.tx[i].dlc), 0);
+      ++n;
+    }
+  }
+  return n;
+}
+
+/* docs/protocol.md: faults are latched; each sends a Fault frame when raised
+ * and another when cleared, FaultBits the latched faults after the event,
+ * FaultSeq +1 per Fault frame; a ClearFaults clears only the faults whose
+ * condition is gone (and sends nothing for the others); Heartbeat.FaultBits
+ * has bit (code - 1) of each latched fault. */
+START_TEST(fault_frames_raised_and_cleared) {
+  boot_active(5.0);
+  fake_clear_tx(&hw);
+  ticks(100); /* watchdog */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  hw.bus.bus_off = 1;
+  hw.bus.bus_off_count = 2;
+  tick();
+  ticks(100);
+  ck_assert_uint_eq(last_hb().fault_bits, 0x05u);
+  ck_assert_uint_eq(last_hb().state, FW_STATE_FAULT);
+  clear_faults(0); /* the watchdog's clears, bus_off stays */
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  clear_faults(0); /* nothing more can clear: no frame */
+  tick();
+  hw.bus.bus_off = 0;
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT); /* latched */
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ticks(100);
+  ck_assert_uint_eq(last_hb().fault_bits, 0u);
+  struct sparky_can_fault_t f[8];
+  ck_assert_uint_eq(fault_frames(f, 8), 4);
+  static const struct {
+    uint8_t code, active, bits;
+    uint32_t detail;
+  } want[4] = {{FW_FAULT_WATCHDOG, 1, 0x01, 100},
+               {FW_FAULT_BUS_OFF, 1, 0x05, 2},
+               {FW_FAULT_WATCHDOG, 0, 0x04, 0},
+               {FW_FAULT_BUS_OFF, 0, 0x00, 0}};
+  for (unsigned i = 0; i < 4; ++i) {
+    ck_assert_uint_eq(f[i].code, want[i].code);
+    ck_assert_uint_eq(f[i].active, want[i].active);
+    ck_assert_uint_eq(f[i].fault_bits, want[i].bits);
+    ck_assert_uint_eq(f[i].fault_seq, i);
+    ck_assert_uint_eq(f[i].detail, want[i].detail);
+  }
+}
+END_TEST
+
+/* docs/protocol.md: leaving ESTOP (ClearEstop = 1) clears the latched
+ * faults whose condition is gone, a watchdog fault among them: IDLE. */
+START_TEST(estop_clear_also_clears_watchdog_fault) {
+  boot_active(5.0);
+  ticks(100); /* watchdog */
+  ck_assert_uint_eq(core.fault_bits, 1u << (FW_FAULT_WATCHDOG - 1));
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  clear_faults(1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert_uint_eq(core.fault_bits, 0u);
+  struct sparky_can_fault_t f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_WATCHDOG);
+  ck_assert_uint_eq(f.active, 0);
+}
+END_TEST
+
+/* A receive() that reports the bus off once it has delivered bus_off_after
+ * frames: the link lost while the tick reads its frames. */
+static int (*real_receive)(void *ctx, fw_frame *f);
+static unsigned bus_off_after;
+static int receive_then_bus_off(void *ctx, fw_frame *f) {
+  int r = real_receive(ctx, f);
+  if (r == 1 && bus_off_after > 0u && --bus_off_after == 0u) {
+    hw.bus.bus_off = 1;
+    hw.bus.bus_off_count++;
+  }
+  return r;
+}
+
+/* docs/protocol.md, Timing steps 4-5: the bus status is read again after the
+ * frames, so a bus-off that comes while the tick receives faults in this
+ * same tick, and a Command received before it does not take effect
+ * (rejected, state): the torque never leaves 0. */
+START_TEST(bus_off_while_receiving_refuses_command) {
+  tick();
+  real_receive = core.hw.receive;
+  core.hw.receive = receive_then_bus_off;
+  bus_off_after = 1;
+  torque_cmd(5.0, 1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert(hw.torque_Nm == 0);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert_uint_eq(core.last_cmd_us, 0u); /* not accepted: the watchdog was not fed */
+  struct sparky_can_fault_t f = last_fault();
+  ck_assert_uint_eq(f.code, FW_FAULT_BUS_OFF);
+  ck_assert_uint_eq(f.detail, 1u);
+}
+END_TEST
+
 /* ------------------------------------------------------------------------ */
 /* Watchdog                                                                 */
 /* ------------------------------------------------------------------------ */
@@ -2320,6 +2459,10 @@ Suite *core_suite(void) {
   tcase_add_test(st, clear_faults_when_none);
   tcase_add_test(st, clear_faults_restarts_session_only_in_fault_or_estop);
   tcase_add_test(st, queries_answered_in_every_state);
+  tcase_add_test(st, accel_command_refused_in_fault_and_estop);
+  tcase_add_test(st, fault_frames_raised_and_cleared);
+  tcase_add_test(st, estop_clear_also_clears_watchdog_fault);
+  tcase_add_test(st, bus_off_while_receiving_refuses_command);
   tcase_add_test(st, active_invalid_evaluation_faults);
   tcase_add_test(st, node_id_in_frame_ids);
   tcase_add_test(st, init_rejects_null);
