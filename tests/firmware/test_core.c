@@ -1149,6 +1149,105 @@ START_TEST(param_refusals_counted_by_class) {
 }
 END_TEST
 
+/* docs/protocol.md, Parameters: the order of the ParamSet checks as a host
+ * sees it.  A NaN or infinite value is Status 2 in every state and for every
+ * id; then ACTIVE refuses every write (5), whatever the id or value; then an
+ * unknown id (1), a read-only one (6, also with a value beyond its limits),
+ * the firmware's limits (3: beyond +-1e6, T_max above 300, a fractional
+ * eq6_inertia) before the library's validation (4, Error its sparky_error).
+ * Error is 0 unless Status is 4; Value is the value in force (0 for an
+ * unknown id); each refusal is counted in its class and changes nothing. */
+START_TEST(param_set_status_order) {
+  static const struct {
+    uint8_t active, id;
+    float v;
+    uint8_t status, error;
+    fw_reject cls;
+  } cases[] = {
+      {0, 40, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {0, FW_PARAM_NODE_ID, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {0, FW_PARAM_M1, -INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {0, 40, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
+      {0, 15, 2e6f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_TICK_HZ, 20000.0f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_NODE_ID, 0.5f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_M1, 2e6f, FW_PARAM_OUT_OF_RANGE, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_M1, -2e6f, FW_PARAM_OUT_OF_RANGE, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_T_MAX, 300.5f, FW_PARAM_OUT_OF_RANGE, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_EQ6_INERTIA, 0.5f, FW_PARAM_OUT_OF_RANGE, 0, FW_REJ_RANGE},
+      {0, FW_PARAM_EQ6_INERTIA, 2.0f, FW_PARAM_INVALID, SPARKY_ERR_OPTION, FW_REJ_RANGE},
+      {0, FW_PARAM_M1, -1.0f, FW_PARAM_INVALID, SPARKY_ERR_MASS, FW_REJ_RANGE},
+      {1, FW_PARAM_WATCHDOG_S, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {1, 40, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {1, 40, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+      {1, FW_PARAM_TICK_HZ, 500.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+      {1, FW_PARAM_M1, 2e6f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+      {1, FW_PARAM_M1, -1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+  };
+  tick();
+  uint8_t seq = 1;
+  for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
+    if (cases[i].active && core.state != FW_STATE_ACTIVE) {
+      torque_cmd(5.0, seq++);
+      tick();
+      ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+    }
+    sparky_params params = core.params;
+    fw_config cfg = core.cfg;
+    uint32_t rej[FW_REJ_COUNT];
+    memcpy(rej, core.rejects, sizeof rej);
+    param_set(cases[i].id, cases[i].v, (uint8_t)i);
+    if (cases[i].active) {
+      torque_cmd(5.0, seq++); /* the watchdog fed: ACTIVE throughout */
+    }
+    tick();
+    struct sparky_can_param_reply_t r = last_reply();
+    ck_assert_msg(r.status == cases[i].status, "case %u: status %u, want %u", i, (unsigned)r.status,
+                  (unsigned)cases[i].status);
+    ck_assert_uint_eq(r.error, cases[i].error);
+    ck_assert_uint_eq(r.token, i);
+    ck_assert_uint_eq(r.param_id, cases[i].id);
+    float v = 0.0f;
+    (void)fw_param_get(&core.params, &core.cfg, cases[i].id, &v);
+    ck_assert(r.value == v);
+    for (int k = 0; k < FW_REJ_COUNT; ++k) {
+      ck_assert_uint_eq(core.rejects[k], rej[k] + (k == (int)cases[i].cls ? 1u : 0u));
+    }
+    for (unsigned k = 0; k < FW_PARAM_COUNT; ++k) { /* nothing changed */
+      float before = 0.0f, after = 0.0f;
+      (void)fw_param_get(&params, &cfg, fw_param_table[k].id, &before);
+      (void)fw_param_get(&core.params, &core.cfg, fw_param_table[k].id, &after);
+      ck_assert(before == after);
+    }
+  }
+}
+END_TEST
+
+/* docs/protocol.md, parameter table: the controller settings' defaults
+ * (watchdog 0.1 s, zero torque on timeout, ramp 100 N*m/s, telemetry 100 Hz,
+ * heartbeat 10 Hz, no reply on command) and the start-up tick_hz and
+ * node_id, read over the bus. */
+START_TEST(param_defaults_as_documented) {
+  static const struct {
+    uint8_t id;
+    float v;
+  } want[] = {{FW_PARAM_WATCHDOG_S, 0.1f},        {FW_PARAM_TIMEOUT_ACTION, 0.0f},
+              {FW_PARAM_STOP_RAMP, 100.0f},       {FW_PARAM_TELEMETRY_HZ, 100.0f},
+              {FW_PARAM_HEARTBEAT_HZ, 10.0f},     {FW_PARAM_REPLY_ON_COMMAND, 0.0f},
+              {FW_PARAM_TICK_HZ, (float)TICK_HZ}, {FW_PARAM_NODE_ID, (float)NODE}};
+  tick();
+  for (unsigned i = 0; i < sizeof want / sizeof want[0]; ++i) {
+    param_get(want[i].id, (uint8_t)i);
+    tick();
+    struct sparky_can_param_reply_t r = last_reply();
+    ck_assert_uint_eq(r.status, FW_PARAM_OK);
+    ck_assert_uint_eq(r.error, 0);
+    ck_assert_msg(r.value == want[i].v, "id %u: %g, want %g", (unsigned)want[i].id, (double)r.value,
+                  (double)want[i].v);
+  }
+}
+END_TEST
+
 START_TEST(param_set_valid_and_used) {
   tick();
   param_set(FW_PARAM_T_MAX, 4.0f, 1);
@@ -2509,6 +2608,8 @@ Suite *core_suite(void) {
   tcase_add_checked_fixture(pa, setup, NULL);
   tcase_add_test(pa, param_get_every_id);
   tcase_add_test(pa, param_refusals_counted_by_class);
+  tcase_add_test(pa, param_set_status_order);
+  tcase_add_test(pa, param_defaults_as_documented);
   tcase_add_test(pa, param_set_valid_and_used);
   tcase_add_test(pa, param_set_validated_by_library);
   tcase_add_test(pa, param_controller_limits);
