@@ -1949,6 +1949,169 @@ START_TEST(tx_failures_saturate) {
 }
 END_TEST
 
+/* docs/protocol.md, Timing step 8: the heartbeat group is Heartbeat,
+ * BusHealth, Rejects, Timing, TickStats, Counters, RejectTotalsA and
+ * RejectTotalsB, one of each in one tick; the telemetry group the six
+ * Telemetry* frames in one tick, TelemetryStatus last. */
+START_TEST(periodic_groups_contents) {
+  static const uint32_t hb_group[8] = {
+      SPARKY_CAN_HEARTBEAT_FRAME_ID,       SPARKY_CAN_BUS_HEALTH_FRAME_ID,
+      SPARKY_CAN_REJECTS_FRAME_ID,         SPARKY_CAN_TIMING_FRAME_ID,
+      SPARKY_CAN_TICK_STATS_FRAME_ID,      SPARKY_CAN_COUNTERS_FRAME_ID,
+      SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID};
+  static const uint32_t tlm_group[6] = {
+      SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID,    SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID,
+      SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID,
+      SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID,     SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID};
+  unsigned hb_ticks = 0, tlm_ticks = 0;
+  for (unsigned i = 0; i < 200; ++i) {
+    fake_clear_tx(&hw);
+    tick();
+    unsigned nh = fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID));
+    unsigned nt = fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+    for (unsigned k = 0; k < 8; ++k) {
+      ck_assert_uint_eq(fake_count(&hw, id_of(hb_group[k])), nh);
+    }
+    for (unsigned k = 0; k < 6; ++k) {
+      ck_assert_uint_eq(fake_count(&hw, id_of(tlm_group[k])), nt);
+    }
+    ck_assert_uint_le(nh, 1);
+    ck_assert_uint_le(nt, 1);
+    if (nt == 1u) {
+      unsigned last_tlm = 0;
+      for (unsigned k = 0; k < hw.tx_count; ++k) {
+        uint32_t cmd = hw.tx[k].id & FW_CMD_MASK;
+        if (cmd >= (SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID & FW_CMD_MASK) &&
+            cmd <= (SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID & FW_CMD_MASK)) {
+          last_tlm = k;
+        }
+      }
+      ck_assert_uint_eq(hw.tx[hw.tx_count - 1u].id, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID));
+      ck_assert_uint_lt(last_tlm, hw.tx_count - 1u);
+    }
+    hb_ticks += nh;
+    tlm_ticks += nt;
+  }
+  ck_assert_uint_eq(hb_ticks, 2);
+  ck_assert_uint_eq(tlm_ticks, 20);
+}
+END_TEST
+
+/* docs/protocol.md, Heartbeat: ControlMode is the mode of the setpoint in
+ * force (0 idle, 1 torque, 2 accel; idle again after a watchdog timeout),
+ * WatchdogExpired is 1 from the timeout until the next accepted Command
+ * (also across the ClearFaults), CmdSeqEcho the last accepted Seq. */
+START_TEST(heartbeat_mode_and_watchdog_flag) {
+  tick();
+  torque_cmd(5.0, 1);
+  ticks(100); /* the heartbeat at 100 ms; the watchdog expires at 101 ms */
+  struct sparky_can_heartbeat_t h = last_hb();
+  ck_assert_uint_eq(h.state, FW_STATE_ACTIVE);
+  ck_assert_uint_eq(h.control_mode, FW_MODE_TORQUE);
+  ck_assert_uint_eq(h.watchdog_expired, 0);
+  ck_assert_uint_eq(h.cmd_seq_echo, 1);
+  ticks(100);
+  h = last_hb();
+  ck_assert_uint_eq(h.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(h.control_mode, FW_MODE_IDLE);
+  ck_assert_uint_eq(h.watchdog_expired, 1);
+  clear_faults(0);
+  ticks(100);
+  h = last_hb();
+  ck_assert_uint_eq(h.state, FW_STATE_IDLE);
+  ck_assert_uint_eq(h.watchdog_expired, 1);
+  send_cmd(FW_MODE_ACCEL, 0.2, 1.2, 0.1, 0, 1, 9);
+  ticks(100); /* accepted at 301 ms, the heartbeat at 400 ms */
+  h = last_hb();
+  ck_assert_uint_eq(h.state, FW_STATE_ACTIVE);
+  ck_assert_uint_eq(h.control_mode, FW_MODE_ACCEL);
+  ck_assert_uint_eq(h.watchdog_expired, 0);
+  ck_assert_uint_eq(h.cmd_seq_echo, 9);
+  ck_assert_uint_eq(h.limiter_bits, core.out.limiter_bits);
+}
+END_TEST
+
+/* docs/protocol.md: HbSeq, TlmSeq and FaultSeq wrap modulo 256 (each +1 per
+ * frame of its kind), and TelemetryTorque.CmdSeqEcho is the last accepted
+ * Seq like Heartbeat's. */
+START_TEST(own_counters_wrap) {
+  tick();
+  param_set(FW_PARAM_HEARTBEAT_HZ, 1000.0f, 1);
+  param_set(FW_PARAM_TELEMETRY_HZ, 1000.0f, 2);
+  send_cmd(FW_MODE_IDLE, 0, 0, 0, 0, 0, 77);
+  tick();
+  fake_clear_tx(&hw);
+  ticks(270); /* 14 frames a tick: within the fake's FAKE_TX_CAP */
+  unsigned nh = 0, nt = 0;
+  uint8_t want_hb = 0, want_tlm = 0;
+  for (unsigned i = 0; i < hw.tx_count; ++i) {
+    if (hw.tx[i].id == id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)) {
+      struct sparky_can_heartbeat_t h;
+      ck_assert_int_eq(sparky_can_heartbeat_unpack(&h, hw.tx[i].data, 8), 0);
+      if (nh == 0u) {
+        want_hb = h.hb_seq;
+      }
+      ck_assert_uint_eq(h.hb_seq, want_hb);
+      want_hb = (uint8_t)(want_hb + 1u);
+      ++nh;
+    } else if (hw.tx[i].id == id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)) {
+      struct sparky_can_telemetry_torque_t t;
+      ck_assert_int_eq(sparky_can_telemetry_torque_unpack(&t, hw.tx[i].data, 8), 0);
+      if (nt == 0u) {
+        want_tlm = t.tlm_seq;
+      }
+      ck_assert_uint_eq(t.tlm_seq, want_tlm);
+      ck_assert_uint_eq(t.cmd_seq_echo, 77);
+      want_tlm = (uint8_t)(want_tlm + 1u);
+      ++nt;
+    }
+  }
+  ck_assert_uint_eq(nh, 270);
+  ck_assert_uint_eq(nt, 270);
+  /* 130 bus-off events, each raised and cleared: 260 Fault frames. */
+  fake_clear_tx(&hw);
+  for (unsigned i = 0; i < 130; ++i) {
+    hw.bus.bus_off = 1;
+    tick();
+    hw.bus.bus_off = 0;
+    clear_faults(0);
+    tick();
+    ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  }
+  unsigned nf = 0;
+  for (unsigned i = 0; i < hw.tx_count; ++i) {
+    if (hw.tx[i].id == id_of(SPARKY_CAN_FAULT_FRAME_ID)) {
+      struct sparky_can_fault_t f;
+      ck_assert_int_eq(sparky_can_fault_unpack(&f, hw.tx[i].data, 8), 0);
+      ck_assert_uint_eq(f.fault_seq, nf & 0xFFu);
+      ck_assert_uint_eq(f.active, (nf + 1u) % 2u);
+      ++nf;
+    }
+  }
+  ck_assert_uint_eq(nf, 260);
+}
+END_TEST
+
+/* docs/protocol.md, BusHealth: the controller's TxErrors and RxErrors as the
+ * port reports them, BusOffCount saturating at 65535, RxOverrun =
+ * RejOverrun + the port's losses, TxFailures. */
+START_TEST(bus_health_contents) {
+  tick();
+  hw.bus.tx_errors = 130;
+  hw.bus.rx_errors = 7;
+  hw.bus.bus_off_count = 70000u;
+  hw.bus.rx_lost = 3;
+  ticks(100);
+  struct sparky_can_bus_health_t b = last_bus_health();
+  ck_assert_uint_eq(b.tx_errors, 130);
+  ck_assert_uint_eq(b.rx_errors, 7);
+  ck_assert_uint_eq(b.bus_off_count, 65535);
+  ck_assert_uint_eq(b.rx_overrun, 3);
+  ck_assert_uint_eq(b.tx_failures, 0);
+  ck_assert_int_eq(core.state, FW_STATE_IDLE); /* a count alone is no bus-off */
+}
+END_TEST
+
 /* The DBC's GenMsgCycleTime of each periodic message (generated into
  * sparky_can.h) is what the node does at its default rates: over 2 s of
  * 1 ms ticks, 2000 / period frames of each, in idle and in torque mode
@@ -2632,6 +2795,10 @@ Suite *core_suite(void) {
   tcase_add_test(pe, periodic_rates);
   tcase_add_test(pe, periodic_rates_with_late_ticks);
   tcase_add_test(pe, periodic_groups_apart);
+  tcase_add_test(pe, periodic_groups_contents);
+  tcase_add_test(pe, heartbeat_mode_and_watchdog_flag);
+  tcase_add_test(pe, own_counters_wrap);
+  tcase_add_test(pe, bus_health_contents);
   tcase_add_test(pe, reply_on_command);
   tcase_add_test(pe, reply_on_command_with_periodic_telemetry);
   tcase_add_test(pe, tx_failures_counted);
