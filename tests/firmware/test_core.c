@@ -805,6 +805,36 @@ START_TEST(reject_unknown_id) {
 }
 END_TEST
 
+/* docs/protocol.md, Identifiers and RejUnknownId: of this node's command ids
+ * only Estop, Command, ClearFaults, ParamSet, ParamGet and VersionGet are
+ * received; every node-to-host id and the reserved 0x17..0x1F are rejected
+ * (unknown id), as is every broadcast id but 0; nothing else moves. */
+START_TEST(reject_unknown_id_every_other_id) {
+  boot_active(5.0);
+  uint8_t d[8] = {0};
+  uint32_t n = 0;
+  for (uint32_t cmd = 0; cmd <= FW_CMD_MASK; ++cmd) {
+    int received = cmd == 0x00u || cmd == 0x03u || cmd == 0x04u || cmd == 0x05u || cmd == 0x06u ||
+                   cmd == 0x08u;
+    if (!received) {
+      fake_push(&hw, FW_FRAME_ID(NODE, cmd), d, 8, 0);
+      ++n;
+    }
+    if (cmd != 0u) {
+      fake_push(&hw, cmd, d, 8, 0); /* broadcast (node 0) */
+      ++n;
+    }
+    tick();
+    ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+    FEQ(hw.torque_Nm, 5.0, 1e-4);
+    ck_assert_uint_eq(core.cmd.seq, 1);
+    ck_assert_uint_eq(core.rejects[FW_REJ_UNKNOWN_ID], n);
+    ck_assert_uint_eq(rejects_total(), n);
+  }
+  ck_assert_uint_eq(n, 26u + 31u);
+}
+END_TEST
+
 START_TEST(other_nodes_ignored) {
   boot_active(5.0);
   uint8_t d[8] = {0};
@@ -2742,6 +2772,7 @@ Suite *core_suite(void) {
   tcase_add_checked_fixture(bad, setup, NULL);
   tcase_add_test(bad, reject_dlc);
   tcase_add_test(bad, reject_unknown_id);
+  tcase_add_test(bad, reject_unknown_id_every_other_id);
   tcase_add_test(bad, other_nodes_ignored);
   tcase_add_test(bad, reject_format);
   tcase_add_test(bad, reject_not_finite);
