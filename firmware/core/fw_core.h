@@ -157,7 +157,7 @@ extern "C" {
 #define FW_PROTOCOL_MINOR 1
 #define FW_VERSION_MAJOR 1
 #define FW_VERSION_MINOR 1
-#define FW_VERSION_PATCH 1
+#define FW_VERSION_PATCH 2 /* 1.1.2: a Command before an Estop of its tick never acts */
 
 /** Frames fully handled per tick. */
 #define FW_RX_HANDLE_MAX 16
