@@ -273,6 +273,15 @@ START_TEST(boot_invalid_config_faults) {
   tick();
   ck_assert_int_eq(core.state, FW_STATE_FAULT);
   ck_assert_uint_eq(last_fault().detail, 0x80000000u);
+  /* As protocol.md says: the settings in force are the defaults, so a
+   * ClearFaults clears the fault and the node runs on them. */
+  param_get(FW_PARAM_WATCHDOG_S, 3);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OK);
+  ck_assert_double_eq_tol((double)last_reply().value, 0.1, 1e-7);
+  clear_faults(0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
 }
 END_TEST
 
