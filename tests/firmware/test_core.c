@@ -337,6 +337,26 @@ START_TEST(estop_broadcast) {
 }
 END_TEST
 
+/* A frame failing several checks is counted once, in the first class
+ * (protocol.md, Rejected frames): range before state before Seq. */
+START_TEST(reject_class_order) {
+  tick();
+  estop();
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  send_cmd(FW_MODE_TORQUE, 5.0, 1.2, 0.1, 3, 1, 1); /* ContactMode 3: range, and refused in ESTOP */
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 1);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 0);
+  torque_cmd(5.0, 1); /* in range: state */
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 1);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert_uint_eq(rejects_total(), 2);
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+}
+END_TEST
+
 START_TEST(estop_from_idle_and_fault) {
   tick();
   estop();
@@ -2755,6 +2775,7 @@ Suite *core_suite(void) {
   tcase_add_test(st, estop_from_active);
   tcase_add_test(st, estop_broadcast);
   tcase_add_test(st, estop_from_idle_and_fault);
+  tcase_add_test(st, reject_class_order);
   tcase_add_test(st, bus_off_fault);
   tcase_add_test(st, torque_mode_in_fault_rejected);
   tcase_add_test(st, clear_faults_when_none);
