@@ -29,34 +29,9 @@ import tempfile
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 OUT_OPTS = ("-o", "--output", "--plot", "--gnuplot")
 
-passed = 0
-failed = 0
-skipped = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL: " + what)
-    return cond
-
-
-def skip(what):
-    global skipped
-    skipped += 1
-    print("SKIP: " + what)
-
-
-def numpy_python():
-    """An interpreter with numpy: this one, else Debian's (make deps installs
-    python3-numpy), else None."""
-    for exe in (sys.executable, "/usr/bin/python3"):
-        if os.path.exists(exe) and subprocess.run([exe, "-c", "import numpy"], capture_output=True).returncode == 0:
-            return exe
-    return None
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tally import check, numpy_python, skip, summary  # noqa: E402
 
 
 def rounds_to(value, text):
@@ -462,10 +437,7 @@ def main():
         check_exit_statuses(binary, tmp)
         check_protocol(binary, docs["--protocol"], tmp)
 
-    if skipped:
-        print("%d skipped (not counted as passed)" % skipped)
-    print("%d passed, %d failed" % (passed, failed))
-    return 1 if failed else 0
+    return summary()
 
 
 if __name__ == "__main__":

@@ -53,19 +53,9 @@ GOLDEN_CASES = {
                            "--duration", "3", "--dt-out", "0.05"],
 }
 
-passed = 0
-failed = 0
-skipped = 0
-
-
-def check(cond, what):
-    global passed, failed
-    if cond:
-        passed += 1
-    else:
-        failed += 1
-        print("FAIL: " + what)
-    return cond
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from tally import check, numpy_python, skip, summary  # noqa: E402
 
 
 def run(args, cwd=ROOT, env=None, timeout=120):
@@ -782,15 +772,6 @@ def parse_npy(data):
     return names, types, rows
 
 
-def numpy_python():
-    """An interpreter with numpy: this one, else Debian's (make deps installs
-    python3-numpy), else None."""
-    for exe in (sys.executable, "/usr/bin/python3"):
-        if os.path.exists(exe) and subprocess.run([exe, "-c", "import numpy"], capture_output=True).returncode == 0:
-            return exe
-    return None
-
-
 NUMPY_CHECK = r"""
 import csv, math, sys
 import numpy as np
@@ -830,12 +811,10 @@ def read_only_as_nobody(d, grid, ro):
     """npy -o into a read-only directory, for a root test run: root writes
     there anyway, so the CLI runs as nobody, where the tree lets that user
     reach the binary; otherwise the case is counted as skipped."""
-    global skipped
     os.chmod(d, 0o711)
     rc, _, _ = run_bytes(["--version"], preexec_fn=drop_to_nobody)
     if rc != 0:
-        skipped += 1
-        print("SKIPPED: npy -o into a read-only directory (root writes anywhere, and user nobody cannot run %s)" % BIN)
+        skip("npy -o into a read-only directory (root writes anywhere, and user nobody cannot run %s)" % BIN)
         return
     rc, out, err = run_bytes(grid + ["--format", "npy", "-o", os.path.join(ro, "x.npy")], preexec_fn=drop_to_nobody)
     check(rc == 2 and out == b"" and "ro" in err and "sparky-dyn: " in err,
@@ -1462,10 +1441,7 @@ def main():
         test_install(d)
     finally:
         shutil.rmtree(d, ignore_errors=True)
-    if skipped:
-        print("%d skipped (not counted as passed)" % skipped)
-    print("%d passed, %d failed" % (passed, failed))
-    return 0 if failed == 0 else 1
+    return summary()
 
 
 if __name__ == "__main__":
