@@ -76,12 +76,9 @@ $(FWT_OBJ)/can/%.o: cli/can/%.c $(wildcard cli/can/*.h) $(wildcard cli/*.h) $(FW
 	@mkdir -p $(@D)
 	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
 # cli/can/ reads numbers and parameter files, and writes files, with the
-# CLI's own modules, as in sparky-dyn.
+# CLI's own modules: their objects as cli/cli.mk builds them for sparky-dyn.
 FWT_CLI_USED := parse atomic paramfile textfile
-FWT_CLI_OBJ := $(patsubst %,$(FWT_OBJ)/cli/%.o,$(FWT_CLI_USED))
-$(FWT_OBJ)/cli/%.o: cli/%.c $(wildcard cli/*.h)
-	@mkdir -p $(@D)
-	$(CC) $(FWT_CAN_CFLAGS) $(INIH_CFLAGS) -c $< -o $@
+FWT_CLI_OBJ := $(patsubst %,$(OBJ)/cli/%.o,$(FWT_CLI_USED))
 $(FWT_BUILD)/sparky-can: $(FWT_OBJ)/can_driver.o $(FWT_CAN_OBJ) $(FWT_CLI_OBJ) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $^ $(INIH_LIBS) -lm

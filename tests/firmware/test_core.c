@@ -1021,15 +1021,21 @@ END_TEST
  * Estop is rejected (state), also when a ClearFaults with ClearEstop = 1
  * later in the same tick has left ESTOP again: a setpoint sent before the
  * stop never moves the motor after it. */
-START_TEST(estop_then_clear_same_tick_drops_earlier_command) {
-  tick();
-  torque_cmd(5.0, 1);
+/* An Estop and a ClearFaults (ClearEstop = 1) in one tick, after the
+ * Commands queued by the caller: IDLE, no torque, state_rejects in all. */
+static void estop_and_clear_in_one_tick(uint32_t state_rejects) {
   estop();
   clear_faults(1);
   tick();
   ck_assert_int_eq(core.state, FW_STATE_IDLE);
   ck_assert(hw.torque_Nm == 0);
-  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 1);
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], state_rejects);
+}
+
+START_TEST(estop_then_clear_same_tick_drops_earlier_command) {
+  tick();
+  torque_cmd(5.0, 1);
+  estop_and_clear_in_one_tick(1);
   ck_assert_uint_eq(core.commands_superseded, 0);
   /* From ACTIVE, with two candidates before the Estop. */
   torque_cmd(3.0, 7);
@@ -1037,12 +1043,7 @@ START_TEST(estop_then_clear_same_tick_drops_earlier_command) {
   ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
   torque_cmd(8.0, 8);
   torque_cmd(9.0, 9);
-  estop();
-  clear_faults(1);
-  tick();
-  ck_assert_int_eq(core.state, FW_STATE_IDLE);
-  ck_assert(hw.torque_Nm == 0);
-  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], 3);
+  estop_and_clear_in_one_tick(3);
   ck_assert_uint_eq(core.cmd.seq, 7);
   /* The clear started a session: a Command after it may use any Seq. */
   torque_cmd(4.0, 9);
