@@ -1,6 +1,7 @@
 /* cmd_sweep.c - `sparky-dyn sweep`: a grid of forward evaluations. */
 #include <errno.h>
 #include <fcntl.h>
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 #include <sys/stat.h>
@@ -15,35 +16,47 @@
 #include "statecols.h"
 #include "sweep_core.h"
 
-enum { O_VARY = 1, O_ALL, O_STATS };
+enum { O_VARY = 1, O_ALL, O_STATS, O_ACCEL };
 static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 1},
                                        {"all-columns", 0, O_ALL, 0},
                                        {"stats", 0, O_STATS, 0},
+                                       {"accel", 1, O_ACCEL, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " sweep --vary NAME=START:STOP:N [--vary NAME=START:STOP:N] [options]\n"
-        "Evaluate the forward dynamics on a grid of one or two inputs or parameters.\n"
-        "NAME is theta, phi, torque or a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L\n"
-        "mu_w mu_L T_max); N points from START to STOP inclusive.  The other inputs come from\n"
-        "--theta --phi --torque --direction --mode (not for a varied one: a varied input\n"
-        "or parameter given --theta/--phi/--torque or --set too is a usage error).\n"
-        "The first axis is the outer loop.\n"
+        "Evaluate the forward (or inverse) dynamics on a grid of one or two inputs or\n"
+        "parameters.\n"
+        "NAME is theta, phi, torque, accel or a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x\n"
+        "e_y l_L mu_w mu_L T_max); N points from START to STOP inclusive.  The other inputs\n"
+        "come from --theta --phi --torque --accel --direction --mode (not for a varied one:\n"
+        "a varied input or parameter given --theta/--phi/--torque/--accel or --set too is a\n"
+        "usage error).  The first axis is the outer loop.\n"
         "With torque as the last (inner) axis each row shares one linearisation: the\n"
         "fastest grid, and eval's numbers exactly (else equal up to rounding).\n\n"
+        "Inverse dynamics: with --accel A or --vary accel=..., every point solves the\n"
+        "torque that gives that acceleration (m/s^2, |A| <= 1e6) and is evaluated at it,\n"
+        "exactly eval --accel's numbers; a column torque follows the axes, constraints are\n"
+        "not applied (see flags and feasible).  Not with --torque, --vary torque or\n"
+        "--direction rest.  Where no torque gives A (ill_posed: the torque hardly moves\n"
+        "the box) or it lies beyond |torque| <= 1e6 (input), only those invalid flags are\n"
+        "kept.\n\n"
         "  --vary NAME=START:STOP:N   an axis (one or two)\n"
+        "  --accel A                  the target acceleration of the inverse dynamics\n"
         "  --all-columns              every state column (as eval), not the short set\n"
         "  --stats                    one summary row instead of the grid: points, feasible,\n"
         "                             invalid, a_min, a_max, and the largest feasible a with\n"
         "                             its axis values (no plot); a_min, a_max empty (null)\n"
         "                             when no point has a solution, best_* when none is\n"
-        "                             feasible (best_feasible 0)\n\n"
+        "                             feasible (best_feasible 0).  Inverse: torque_min,\n"
+        "                             torque_max, and the feasible point of least |torque|\n"
+        "                             (best_torque and its axis values)\n\n"
         "Columns: the axes, then a,F_Lx,F_Ly,F_Ox,F_Oy,x_p,feasible,flag_bits,flags\n"
-        "(--all-columns: the axes, then eval's state columns); feasible = 1 when no flag\n"
-        "is set.  At points with no physical solution (flags geometry, ill_posed, input,\n"
-        "params or numeric) the result fields are empty in CSV, null in JSON and NaN in\n"
-        "npy; the axes, flags, flag_bits and feasible (0) are kept.  CSV numbers are the\n"
-        "shortest decimals that read back exactly.\n\n"
+        "(--all-columns: the axes, then eval's state columns; inverse: torque after the\n"
+        "axes); feasible = 1 when no flag is set.  At points with no physical solution\n"
+        "(flags geometry, ill_posed, input, params or numeric) the result fields are\n"
+        "empty in CSV, null in JSON and NaN in npy; the axes, flags, flag_bits and feasible\n"
+        "(0) are kept.  CSV numbers are the shortest decimals that read back exactly.\n\n"
         "--format npy writes a NumPy .npy file (format 1.0) for large grids:\n"
         "numpy.load(FILE) gives a record array of shape (N,) (N = all grid points, axis 0\n"
         "outer) with the CSV's columns as fields except the text column flags: the axes\n"
@@ -52,10 +65,10 @@ static void usage(FILE *f) {
         "ill_posed, input, params, numeric); NaN appears nowhere else.  Binary: never\n"
         "written to a terminal (exit 2); not with --stats.  --plot/--gnuplot still read a\n"
         "CSV copy.\n\n"
-        "At most 1e8 grid points; |theta|, |phi| <= 4096 rad and |torque| <= 1e6 N*m\n"
-        "(beyond: exit 2).  The plot is a heat map of a and of feasibility for two axes,\n"
-        "curves for one.  A progress bar is drawn on stderr when it is a terminal and the\n"
-        "grid has more than a million points.\n\n",
+        "At most 1e8 grid points; |theta|, |phi| <= 4096 rad, |torque| <= 1e6 N*m and\n"
+        "|accel| <= 1e6 m/s^2 (beyond: exit 2).  The plot is a heat map of a (inverse: of\n"
+        "the torque) and of feasibility for two axes, curves for one.  A progress bar is\n"
+        "drawn on stderr when it is a terminal and the grid has more than a million points.\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_ALL | CLI_OPT_NPY);
 }
@@ -65,10 +78,21 @@ typedef struct sweep_opts {
   size_t naxes;
   int all;
   int stats;
+  int accel_given;
+  double accel_mps2;
 } sweep_opts;
 
 static int on_opt(int code, const char *arg, void *ctx) {
   sweep_opts *o = ctx;
+  if (code == O_ACCEL) {
+    cli_num_status st = cli_parse_double(arg, &o->accel_mps2);
+    if (st != CLI_NUM_OK) {
+      cli_error("sweep: --accel: '%s' %s", arg, cli_num_status_text(st));
+      return CLI_USAGE;
+    }
+    o->accel_given = 1;
+    return CLI_OK;
+  }
   if (code == O_ALL) {
     o->all = 1;
     return CLI_OK;
@@ -162,6 +186,10 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
       cells[i] = (out_cell){vals[c->arg], NULL};
       continue;
     }
+    if (c->kind == SWEEP_COL_SOLVED) {
+      cells[i] = (out_cell){vals[2], invalid ? OUT_BLANK : NULL};
+      continue;
+    }
     cells[i] = state[c->state];
     if (invalid && c->kind == SWEEP_COL_REAL) {
       cells[i].text = OUT_BLANK; /* no physical solution: blank, keep the flags */
@@ -245,24 +273,35 @@ static void axis_label(FILE *f, const char *which, const out_col *c) {
  * cannot autoscale data with no valid point. */
 #define NO_SOLUTION "no grid point has a physical solution (see the flags column)"
 
+/* What the first panel shows: the acceleration, or in the inverse mode the
+ * torque that gives the target one. */
+typedef struct plot_value {
+  const char *col, *label, *what;
+} plot_value;
+
+static plot_value plotted(const sweep_job *j) {
+  if (j->spec.accel_mode) return (plot_value){"torque", "torque [N*m]", "torque for the acceleration"};
+  return (plot_value){"a", "a [m/s^2]", "acceleration"};
+}
+
 static void plot_sweep(FILE *f, const char *data, void *ctx) {
   const sweep_job *j = ctx;
-  int a = col_of(j, "a"), feas = col_of(j, "feasible"), bits = col_of(j, "flag_bits");
+  const plot_value pv = plotted(j);
+  int a = col_of(j, pv.col), feas = col_of(j, "feasible"), bits = col_of(j, "flag_bits");
   const unsigned invalid = SPARKY_FLAGS_INVALID;
   if (j->spec.naxes == 1) {
     fputs("set multiplot layout 2,1 title 'sparky-dyn sweep'\n", f);
     axis_label(f, "xlabel", &j->cols[0]);
-    fputs("set ylabel 'a [m/s^2]'\nset title 'acceleration (points: all constraints satisfied)'\n",
-          f);
+    fprintf(f, "set ylabel '%s'\nset title '%s (points: all constraints satisfied)'\n", pv.label, pv.what);
     if (j->solved == 0.0) {
       gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 0, 0.0, 0.0);
     } else {
       fputs("plot ", f);
       gp_quote(f, data);
       fprintf(f,
-              " using 1:((int($%d) & %u) ? 1/0 : $%d) with lines lw 2 title 'a [m/s^2]', '' using "
+              " using 1:((int($%d) & %u) ? 1/0 : $%d) with lines lw 2 title '%s', '' using "
               "1:($%d > 0 ? $%d : 1/0) with points pt 7 ps 0.6 title 'feasible'\n",
-              bits, invalid, a, feas, a);
+              bits, invalid, a, pv.label, feas, a);
     }
     fputs("set ylabel 'feasible (1 = yes)'\nset yrange [-0.1:1.1]\nset title 'feasibility'\nplot ", f);
     gp_quote(f, data);
@@ -273,9 +312,8 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   fputs("set multiplot layout 1,2 title 'sparky-dyn sweep'\nunset key\nset autoscale xfix\nset autoscale yfix\n", f);
   axis_label(f, "xlabel", &j->cols[0]);
   axis_label(f, "ylabel", &j->cols[1]);
-  fputs("set title 'acceleration a [m/s^2]'\nset cblabel 'a [m/s^2]'\nset palette rgbformulae "
-        "33,13,10\n",
-        f);
+  fprintf(f, "set title '%s %s'\nset cblabel '%s'\nset palette rgbformulae 33,13,10\n", pv.what,
+          j->spec.accel_mode ? "[N*m]" : "a [m/s^2]", pv.label);
   if (j->solved == 0.0) {
     gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 1,
                    j->spec.axis[1].start, j->spec.axis[1].stop);
@@ -283,7 +321,7 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   } else {
     fputs("plot ", f);
     gp_quote(f, data);
-    fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title 'a'\n", bits, invalid, a);
+    fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title '%s'\n", bits, invalid, a, pv.col);
   }
   fputs("set title 'feasible (green) / violated (red)'\nset cblabel 'feasible'\nset cbrange [0:1]\n"
         "set palette defined (0 'red', 1 'green')\nplot ",
@@ -293,30 +331,39 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   fputs("unset multiplot\n", f);
 }
 
-/* --stats: aggregate over the grid, no per-point output. */
+/* --stats: aggregate over the grid, no per-point output.  The value
+ * summarised is a (the best: the largest feasible), or in the inverse mode
+ * the torque (the best: the feasible one of least magnitude, the cheapest
+ * way to reach the acceleration; the first in grid order among equals). */
 typedef struct stats_acc {
+  int inverse;
   double points, feasible, invalid;
-  double a_min, a_max, best_a;
+  double v_min, v_max, best_v;
   double best[2];
   int have_best;
 } stats_acc;
+
+static int better(const stats_acc *s, double v) {
+  if (!s->have_best) return 1;
+  return s->inverse ? fabs(v) < fabs(s->best_v) : v > s->best_v;
+}
 
 static int on_stat(const sweep_block *b, void *ctx) {
   stats_acc *s = ctx;
   for (size_t k = 0; k < b->n; ++k) {
     const sparky_state *st = &b->st[k];
-    double a = (double)st->a_mps2;
+    double v = s->inverse ? b->vals[k][2] : (double)st->a_mps2;
     s->points += 1.0;
     if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
       s->invalid += 1.0;
       continue;
     }
-    if (a < s->a_min) s->a_min = a;
-    if (a > s->a_max) s->a_max = a;
+    if (v < s->v_min) s->v_min = v;
+    if (v > s->v_max) s->v_max = v;
     if (st->flags == 0u) {
       s->feasible += 1.0;
-      if (!s->have_best || a > s->best_a) {
-        s->best_a = a;
+      if (better(s, v)) {
+        s->best_v = v;
         s->best[0] = b->vals[k][0];
         s->best[1] = b->vals[k][1];
         s->have_best = 1;
@@ -330,8 +377,9 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   sweep_job *j = ctx;
   stats_acc s;
   memset(&s, 0, sizeof s);
-  s.a_min = 1e300;
-  s.a_max = -1e300;
+  s.inverse = j->spec.accel_mode;
+  s.v_min = 1e300;
+  s.v_max = -1e300;
   struct timespec t0, t1;
   mono_now(&t0);
   if (sweep_run_blocks(&j->spec, &j->block, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
@@ -346,13 +394,19 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   char n0[48], n1[48];
   snprintf(n0, sizeof n0, "best_%s", j->spec.axis[0].name);
   snprintf(n1, sizeof n1, "best_%s", j->spec.naxes > 1 ? j->spec.axis[1].name : "");
-  const out_col cols[9] = {{"points", "", 0}, {"feasible", "", 0}, {"invalid", "", 0},
-                           {"a_min", "m/s^2", 0}, {"a_max", "m/s^2", 0}, {"best_feasible", "", 0},
-                           {"best_a", "m/s^2", 0}, {n0, j->cols[0].unit, 0},
+  const char *vunit = s.inverse ? "N*m" : "m/s^2";
+  const out_col cols[9] = {{"points", "", 0},
+                           {"feasible", "", 0},
+                           {"invalid", "", 0},
+                           {s.inverse ? "torque_min" : "a_min", vunit, 0},
+                           {s.inverse ? "torque_max" : "a_max", vunit, 0},
+                           {"best_feasible", "", 0},
+                           {s.inverse ? "best_torque" : "best_a", vunit, 0},
+                           {n0, j->cols[0].unit, 0},
                            {n1, j->spec.naxes > 1 ? j->cols[1].unit : "", 0}};
   out_cell cells[9] = {{s.points, NULL},    {s.feasible, NULL},   {s.invalid, NULL},
-                       {s.a_min, no_range}, {s.a_max, no_range},  {s.have_best ? 1.0 : 0.0, NULL},
-                       {s.best_a, no_best}, {s.best[0], no_best}, {s.best[1], no_best}};
+                       {s.v_min, no_range}, {s.v_max, no_range},  {s.have_best ? 1.0 : 0.0, NULL},
+                       {s.best_v, no_best}, {s.best[0], no_best}, {s.best[1], no_best}};
   /* one best_ column per axis: a one-axis grid has no second one */
   size_t ncols = j->spec.naxes > 1 ? 9u : 8u;
   out_writer w;
@@ -411,11 +465,22 @@ int cmd_sweep(int argc, char **argv) {
     cli_error("sweep: give at least one --vary NAME=START:STOP:N");
     return CLI_USAGE;
   }
+  int accel_axis = 0;
   for (size_t a = 0; a < o.naxes; ++a) {
     char axis[64];
     snprintf(axis, sizeof axis, "--vary %s", o.axis[a].name);
     if (cli_check_varied(&c, o.axis[a].name, axis) != CLI_OK)
       return CLI_USAGE;
+    accel_axis |= strcmp(o.axis[a].name, "accel") == 0;
+  }
+  if (o.accel_given && accel_axis) {
+    cli_error("sweep: --vary accel and --accel exclude each other (accel is either varied or fixed)");
+    return CLI_USAGE;
+  }
+  if ((o.accel_given || accel_axis) && c.torque_given) {
+    cli_error("sweep: %s and --torque exclude each other (the torque is the result)",
+              o.accel_given ? "--accel" : "--vary accel");
+    return CLI_USAGE;
   }
   if (c.format == CLI_FMT_NPY) {
     if (o.stats) {
@@ -434,6 +499,8 @@ int cmd_sweep(int argc, char **argv) {
   j.spec.mode = c.mode;
   j.spec.naxes = o.naxes;
   memcpy(j.spec.axis, o.axis, sizeof o.axis);
+  j.spec.accel_mode = o.accel_given || accel_axis;
+  j.spec.accel_mps2 = o.accel_mps2;
   char err[512];
   if (sweep_check(&j.spec, err, sizeof err) != 0) {
     cli_error("sweep: %s", err);

@@ -13,12 +13,43 @@
 #include "output.h"
 #include "paramfile.h"
 
-/* Where an axis writes its value: an input or a parameter field. */
-static sparky_real *target(sparky_params *p, sparky_input *in, const char *name) {
+/* Where an axis writes its value: an input, the target acceleration or a
+ * parameter field. */
+static sparky_real *target(sparky_params *p, sparky_input *in, sparky_real *accel, const char *name) {
   if (strcmp(name, "theta") == 0) return &in->theta_rad;
   if (strcmp(name, "phi") == 0) return &in->phi_rad;
   if (strcmp(name, "torque") == 0) return &in->torque_Nm;
+  if (strcmp(name, "accel") == 0) return accel;
   return cli_param_field(p, name);
+}
+
+static int is_axis(const sweep_spec *s, const char *name) {
+  for (size_t a = 0; a < s->naxes; ++a) {
+    if (strcmp(s->axis[a].name, name) == 0) return 1;
+  }
+  return 0;
+}
+
+/* What accel_mode asks of the axes and the direction. */
+static int check_accel_mode(const sweep_spec *s, char *err, size_t errlen) {
+  if (!s->accel_mode) {
+    if (is_axis(s, "accel")) {
+      snprintf(err, errlen, "--vary accel: an acceleration axis needs the inverse mode (accel_mode)");
+      return -1;
+    }
+    return 0;
+  }
+  if (is_axis(s, "torque")) {
+    snprintf(err, errlen, "--vary torque: with a target acceleration the torque is the result "
+                          "(vary accel, or drop --accel)");
+    return -1;
+  }
+  if (s->dir == SPARKY_DIR_REST) {
+    snprintf(err, errlen, "a target acceleration with --direction rest: the box does not move, so no "
+                          "torque sets its acceleration (give forward or backward)");
+    return -1;
+  }
+  return 0;
 }
 
 int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
@@ -32,29 +63,36 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
   }
   sparky_params p = s->p;
   sparky_input in = s->in;
+  sparky_real accel = (sparky_real)s->accel_mps2;
   for (size_t a = 0; a < s->naxes; ++a) {
     if (strcmp(s->axis[a].name, "eq6_inertia") == 0) {
       snprintf(err, errlen, "--vary eq6_inertia: it is a switch (-1 or +1), not a range; use --set");
       return -1;
     }
-    if (target(&p, &in, s->axis[a].name) == NULL) {
-      snprintf(err, errlen, "--vary: unknown name '%s' (theta, phi, torque or a parameter key: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
+    if (target(&p, &in, &accel, s->axis[a].name) == NULL) {
+      snprintf(err, errlen, "--vary: unknown name '%s' (theta, phi, torque, accel or a parameter key: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
                s->axis[a].name);
       return -1;
     }
   }
+  if (check_accel_mode(s, err, errlen) != 0) return -1;
   double total = sweep_points(s);
   if (total > SWEEP_MAX_POINTS) {
     snprintf(err, errlen, "--vary: the grid has %.0f points, more than 1e8", total);
     return -1;
   }
   /* Inputs in the documented domain: outside it the library flags INPUT and
-   * the numbers mean nothing. */
-  static const char *const inputs[3] = {"theta", "phi", "torque"};
-  const double fixed[3] = {(double)s->in.theta_rad, (double)s->in.phi_rad, (double)s->in.torque_Nm};
-  for (int k = 0; k < 3; ++k) {
+   * the numbers mean nothing.  The torque is an input only in the forward
+   * mode, the acceleration only in accel_mode. */
+  static const char *const inputs[4] = {"theta", "phi", "torque", "accel"};
+  static const char *const units[4] = {" rad (SPARKY_TRIG_MAX_RAD)", " rad (SPARKY_TRIG_MAX_RAD)",
+                                       " N*m (SPARKY_VALUE_MAX)", " m/s^2 (SPARKY_VALUE_MAX)"};
+  const double fixed[4] = {(double)s->in.theta_rad, (double)s->in.phi_rad, (double)s->in.torque_Nm,
+                           s->accel_mps2};
+  for (int k = 0; k < 4; ++k) {
+    if ((k == 2 && s->accel_mode) || (k == 3 && !s->accel_mode)) continue;
     double lim = k < 2 ? SPARKY_TRIG_MAX_RAD : SPARKY_VALUE_MAX;
-    const char *unit = k < 2 ? " rad (SPARKY_TRIG_MAX_RAD)" : " N*m (SPARKY_VALUE_MAX)";
+    const char *unit = units[k];
     int varied = 0;
     for (size_t a = 0; a < s->naxes; ++a) {
       if (strcmp(s->axis[a].name, inputs[k]) != 0) continue;
@@ -66,7 +104,7 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
         return -1;
       }
     }
-    if (!varied && fabs(fixed[k]) > lim) {
+    if (!varied && !(fabs(fixed[k]) <= lim)) { /* NaN too (a caller's spec) */
       char b[FMT_SHORTEST_BUF];
       snprintf(err, errlen, "--%s %s: |%s| must be at most %g%s", inputs[k], fmt_num(b, fixed[k]),
                inputs[k], lim, unit);
@@ -76,7 +114,7 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
   for (int corner = 0; corner < (1 << s->naxes); ++corner) {
     p = s->p;
     for (size_t a = 0; a < s->naxes; ++a) {
-      sparky_real *f = target(&p, &in, s->axis[a].name);
+      sparky_real *f = target(&p, &in, &accel, s->axis[a].name);
       double v = (corner >> a) & 1 ? s->axis[a].stop : s->axis[a].start;
       *f = (sparky_real)v;
     }
@@ -119,22 +157,99 @@ double sweep_points(const sweep_spec *s) {
  * grid (a table of 8 MiB at most); longer ones point by point. */
 #define INNER_TABLE_MAX (1L << 20)
 
-int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
+/* The inner axis' values, computed once; NULL (a failed allocation, or an
+ * axis too long or absent) only means computing them at each point. */
+static double *inner_table(const sweep_spec *s) {
+  const long n1 = s->axis[1].n;
+  if (s->naxes < 2 || n1 > INNER_TABLE_MAX) return NULL;
+  double *tab = malloc((size_t)n1 * sizeof *tab);
+  for (long j = 0; tab != NULL && j < n1; ++j) tab[j] = cli_range_value(&s->axis[1], j);
+  return tab;
+}
+
+/* Hand a full block to fn and start the next. */
+static int block_done(sweep_block *b, sweep_block_fn fn, void *ctx) {
+  if (++b->n < SWEEP_BLOCK) return 0;
+  int rc = fn(b, ctx);
+  b->n = 0;
+  return rc;
+}
+
+/* The state at the torque that gives acceleration a on lin, into st; the
+ * torque (0 where there is none) into *T.  Where the inverse or the
+ * evaluation is invalid (no torque gives a, or one beyond the model's
+ * domain) only the invalid flags are kept: constraint bits of a torque that
+ * is not the answer would mislead (as the library does on overflow). */
+static void solve_accel(const sparky_linear *lin, sparky_real a, sparky_state *st, double *T) {
+  sparky_real torque = 0.0;
+  uint32_t inv = sparky_linear_inverse(lin, a, &torque);
+  (void)sparky_linear_evaluate(lin, torque, st); /* the flags are in st->flags */
+  uint32_t all = inv | st->flags;
+  int invalid = (all & SPARKY_FLAGS_INVALID) != 0u;
+  st->flags = invalid ? all & SPARKY_FLAGS_INVALID : st->flags;
+  *T = invalid ? 0.0 : (double)torque;
+}
+
+/* accel_mode: a linearisation when the configuration or the parameters
+ * moved (so once per row with accel the inner axis, once per grid with
+ * accel the only one), then the inverse and the evaluation at each point. */
+static int run_accel(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
   sparky_params p = s->p;
   sparky_input in = s->in;
-  sparky_real *f0 = target(&p, &in, s->axis[0].name);
-  sparky_real *f1 = s->naxes > 1 ? target(&p, &in, s->axis[1].name) : NULL;
+  in.torque_Nm = 0.0; /* not read: the torque is the answer */
+  sparky_real accel = (sparky_real)s->accel_mps2;
+  sparky_real *f0 = target(&p, &in, &accel, s->axis[0].name);
+  sparky_real *f1 = s->naxes > 1 ? target(&p, &in, &accel, s->axis[1].name) : NULL;
+  const int param0 = f0 != &accel && f0 != &in.theta_rad && f0 != &in.phi_rad;
+  const int param1 = f1 != NULL && f1 != &accel && f1 != &in.theta_rad && f1 != &in.phi_rad;
+  const long n1 = s->naxes > 1 ? s->axis[1].n : 1;
+  double *tab = inner_table(s);
+  sparky_model m;
+  sparky_linear lin;
+  (void)sparky_model_init(&m, &p); /* valid: sweep_check proved the corners */
+  int rc = 0;
+  b->n = 0;
+  for (long i = 0; i < s->axis[0].n && rc == 0; ++i) {
+    const double v0 = cli_range_value(&s->axis[0], i);
+    *f0 = (sparky_real)v0;
+    if (param0) (void)sparky_model_init(&m, &p);
+    int stale = i == 0 || f0 != &accel;
+    for (long j = 0; j < n1 && rc == 0; ++j) {
+      double v1 = 0.0;
+      if (f1 != NULL) {
+        v1 = tab != NULL ? tab[j] : cli_range_value(&s->axis[1], j);
+        *f1 = (sparky_real)v1;
+        if (param1) (void)sparky_model_init(&m, &p);
+        stale |= f1 != &accel;
+      }
+      if (stale) {
+        (void)sparky_model_linearize(&m, &in, s->dir, s->mode, &lin); /* flags in lin.flags */
+        stale = 0;
+      }
+      double *vals = b->vals[b->n];
+      vals[0] = v0;
+      vals[1] = v1;
+      solve_accel(&lin, accel, &b->st[b->n], &vals[2]);
+      rc = block_done(b, fn, ctx);
+    }
+  }
+  if (rc == 0 && b->n > 0) rc = fn(b, ctx);
+  free(tab);
+  return rc;
+}
+
+int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
+  if (s->accel_mode) return run_accel(s, b, fn, ctx);
+  sparky_params p = s->p;
+  sparky_input in = s->in;
+  sparky_real accel = 0.0; /* no axis writes it: sweep_check */
+  sparky_real *f0 = target(&p, &in, &accel, s->axis[0].name);
+  sparky_real *f1 = s->naxes > 1 ? target(&p, &in, &accel, s->axis[1].name) : NULL;
   const int param0 = f0 != &in.torque_Nm && f0 != &in.theta_rad && f0 != &in.phi_rad;
   const int param1 = f1 != NULL && f1 != &in.torque_Nm && f1 != &in.theta_rad && f1 != &in.phi_rad;
   const int rows = (f1 != NULL ? f1 : f0) == &in.torque_Nm; /* torque innermost */
   const long n1 = s->naxes > 1 ? s->axis[1].n : 1;
-  /* The inner axis' values, computed once (a failed allocation only means
-   * computing them at each point). */
-  double *tab = NULL;
-  if (f1 != NULL && n1 <= INNER_TABLE_MAX) {
-    tab = malloc((size_t)n1 * sizeof *tab);
-    for (long j = 0; tab != NULL && j < n1; ++j) tab[j] = cli_range_value(&s->axis[1], j);
-  }
+  double *tab = inner_table(s);
   sparky_model m;
   sparky_linear lin;
   /* sweep_check proved every grid corner valid (validity is convex), so no
@@ -167,6 +282,7 @@ int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
           double *vals = b->vals[b->n + t];
           vals[0] = s->naxes > 1 ? v0 : v;
           vals[1] = s->naxes > 1 ? v : 0.0;
+          vals[2] = 0.0;
           torques[t] = (sparky_real)v;
         }
         if (j == 0) {
@@ -201,6 +317,7 @@ int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
       const size_t k = b->n;
       b->vals[k][0] = v0;
       b->vals[k][1] = v1;
+      b->vals[k][2] = 0.0;
       /* the flags are in st.flags, for fn */
       (void)sparky_model_forward(&m, &in, s->dir, s->mode, &b->st[k]);
       if (++b->n == SWEEP_BLOCK) {
@@ -282,6 +399,7 @@ static const size_t short_cols[] = {0, 5, 6, 7, 8, 9, 13, 12, 11};
 static const char *axis_unit(const char *name) {
   if (strcmp(name, "theta") == 0 || strcmp(name, "phi") == 0) return "rad";
   if (strcmp(name, "torque") == 0) return "N*m";
+  if (strcmp(name, "accel") == 0) return "m/s^2";
   const char *u = cli_param_unit(name);
   return u != NULL ? u : "";
 }
@@ -291,6 +409,7 @@ size_t sweep_columns(const sweep_spec *s, int all, int npy, sweep_col *cols) {
   for (size_t a = 0; a < s->naxes && a < 2; ++a) {
     cols[n++] = (sweep_col){s->axis[a].name, axis_unit(s->axis[a].name), SWEEP_COL_AXIS, a, 0};
   }
+  if (s->accel_mode) cols[n++] = (sweep_col){"torque", "N*m", SWEEP_COL_SOLVED, 2, 0};
   size_t count = all ? CLI_STATE_NCOLS : N_SHORT;
   for (size_t k = 0; k < count; ++k) {
     size_t i = all ? k : short_cols[k];
@@ -346,13 +465,13 @@ static sweep_layout npy_layout(const sweep_col *cols, size_t ncols, size_t *naxe
   int is_short = 1, is_all = 1;
   for (size_t k = 0; k < N_SHORT; ++k) {
     if (state_srcs[short_cols[k]].kind == SWEEP_COL_FLAGS) continue;
-    is_short &= na + short_n < ncols && cols[na + short_n].kind != SWEEP_COL_AXIS &&
+    is_short &= na + short_n < ncols && cols[na + short_n].kind == state_srcs[short_cols[k]].kind &&
                 cols[na + short_n].state == short_cols[k] && cols[na + short_n].arg == state_srcs[short_cols[k]].off;
     ++short_n;
   }
   for (size_t k = 0; k < CLI_STATE_NCOLS; ++k) {
     if (state_srcs[k].kind == SWEEP_COL_FLAGS) continue;
-    is_all &= na + all_n < ncols && cols[na + all_n].kind != SWEEP_COL_AXIS && cols[na + all_n].state == k &&
+    is_all &= na + all_n < ncols && cols[na + all_n].kind == state_srcs[k].kind && cols[na + all_n].state == k &&
               cols[na + all_n].arg == state_srcs[k].off;
     ++all_n;
   }
@@ -383,6 +502,7 @@ int sweep_writer_begin(sweep_writer *w, FILE *f, sweep_enc enc, const sweep_col 
   }
   for (size_t i = 0; i < ncols; ++i) {
     if ((cols[i].kind == SWEEP_COL_AXIS && cols[i].arg > 1) ||
+        (cols[i].kind == SWEEP_COL_SOLVED && cols[i].arg != 2) ||
         (cols[i].kind == SWEEP_COL_REAL && cols[i].arg + sizeof(sparky_real) > sizeof(sparky_state))) {
       snprintf(err, errlen, "sweep: column '%s' reads outside the point", cols[i].name);
       return -1;
@@ -493,6 +613,13 @@ static int csv_point(sweep_writer *w, const double *vals, const sparky_state *st
         }
         *p++ = ',';
       }
+      break;
+    case SWEEP_COL_SOLVED:
+      if (!invalid) {
+        if (!isfinite(vals[2])) return -1; /* as a real column: used not advanced */
+        p += fmt_shortest(p, vals[2]);
+      }
+      *p++ = ',';
       break;
     case SWEEP_COL_REAL:
       if (invalid) { /* no physical solution: empty fields */
@@ -608,6 +735,10 @@ static int npy_point(sweep_writer *w, const double *vals, const sparky_state *st
       break;
     case SWEEP_COL_REAL:
       bad |= put_reals(p, (const unsigned char *)st + c->arg, 1, invalid);
+      p += sizeof(double);
+      break;
+    case SWEEP_COL_SOLVED:
+      bad |= put_reals(p, &vals[2], 1, invalid);
       p += sizeof(double);
       break;
     case SWEEP_COL_FLAG_BITS:

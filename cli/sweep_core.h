@@ -1,8 +1,10 @@
 /*
  * sweep_core.h - the testable core of `sparky-dyn sweep`: one or two axes
- * (an input theta/phi/torque, or any parameter key except eq6_inertia),
- * the forward dynamics at every grid point, and the grid's fast writers
- * (CSV and NumPy .npy) that sweep's hot loop feeds.
+ * (an input theta/phi/torque/accel, or any parameter key except
+ * eq6_inertia), the forward dynamics at every grid point (or, for a target
+ * acceleration, the inverse dynamics and the evaluation at the torque
+ * found), and the grid's fast writers (CSV and NumPy .npy) that sweep's hot
+ * loop feeds.
  *
  * Why a writer of its own: a grid has up to 1e8 points, and the library
  * solves one in about 100 ns; the generic out_writer (output.h) costs more
@@ -30,6 +32,12 @@ typedef struct sweep_spec {
   sparky_mode mode;
   cli_range axis[2];
   size_t naxes; /**< 1 or 2 */
+  /** 1: inverse dynamics.  At every point the torque that gives the target
+   *  acceleration (accel_mps2, or the axis named "accel") is solved
+   *  (sparky_linear_inverse) and the state evaluated at it; in.torque_Nm is
+   *  not used.  0: forward dynamics at in.torque_Nm (or the torque axis). */
+  int accel_mode;
+  double accel_mps2; /**< the target acceleration (m/s^2) when no axis is "accel" */
 } sweep_spec;
 
 /** Largest grid (points over both axes), as `envelope`. */
@@ -37,14 +45,21 @@ typedef struct sweep_spec {
 
 /** Check the axis names, the grid size (at most SWEEP_MAX_POINTS), that the
  *  inputs stay in the library's domain over the whole grid (|theta|, |phi|
- *  <= SPARKY_TRIG_MAX_RAD, |torque| <= SPARKY_VALUE_MAX; the fixed inputs
- *  too) and that every corner of the grid is a valid parameter set (validity
- *  is convex in every key, so the corners suffice).  Returns 0 or -1 with a
- *  one-line message. */
+ *  <= SPARKY_TRIG_MAX_RAD, |torque| and |accel| <= SPARKY_VALUE_MAX; the
+ *  fixed inputs too) and that every corner of the grid is a valid parameter
+ *  set (validity is convex in every key, so the corners suffice).  An axis
+ *  "accel" needs accel_mode; in accel_mode no axis is "torque" (it is the
+ *  result) and the direction is not rest (no torque moves a box at rest).
+ *  Returns 0 or -1 with a one-line message. */
 int sweep_check(const sweep_spec *s, char *err, size_t errlen);
 
+/** Values kept per point: the two axes, then the torque used. */
+#define SWEEP_VALS 3
+
 /** Called for every grid point in order (axis 0 outer, axis 1 inner) with
- *  the axis values and the solved state; return 0 to go on. */
+ *  its SWEEP_VALS values (vals[0], vals[1]: the axis values, vals[1] 0 with
+ *  one axis; vals[2]: in accel_mode the torque solved for the point, 0 where
+ *  the state is invalid, else 0) and the solved state; return 0 to go on. */
 typedef int (*sweep_fn)(const double *vals, const sparky_state *st, void *ctx);
 
 /** Points per block of sweep_run_blocks (a block stays in the L1 cache). */
@@ -53,7 +68,7 @@ typedef int (*sweep_fn)(const double *vals, const sparky_state *st, void *ctx);
 /** Consecutive grid points, solved: what sweep_run_blocks hands over. */
 typedef struct sweep_block {
   size_t n;                    /**< points in the block, 1 .. SWEEP_BLOCK */
-  double vals[SWEEP_BLOCK][2]; /**< axis values ([1] is 0 with one axis) */
+  double vals[SWEEP_BLOCK][SWEEP_VALS]; /**< as sweep_fn's vals */
   sparky_state st[SWEEP_BLOCK];
 } sweep_block;
 
@@ -64,8 +79,13 @@ typedef int (*sweep_block_fn)(const sweep_block *b, void *ctx);
  *  pre-validated model: with torque the inner (or only) axis, one
  *  linearisation per row evaluated at each torque, exactly sparky_forward()'s
  *  results; otherwise sparky_model_forward() at each point, sparky_forward()'s
- *  up to rounding (see sparky.h).  Returns 0, or the first non-zero callback
- *  value. */
+ *  up to rounding (see sparky.h).  In accel_mode: sparky_model_linearize()
+ *  (once per row when accel is the inner axis, else at each point),
+ *  sparky_linear_inverse() for the torque and sparky_linear_evaluate() at
+ *  it, exactly sparky_inverse() and then sparky_forward() (what `eval
+ *  --accel` computes); the inverse's invalid flags (ill_posed: the torque
+ *  hardly moves the box) are added to the state's.  Returns 0, or the first
+ *  non-zero callback value. */
 int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx);
 
 /** sweep_run by blocks of up to SWEEP_BLOCK points in b (the grid's hot
@@ -81,6 +101,8 @@ double sweep_points(const sweep_spec *s);
 /** What one output column reads. */
 typedef enum sweep_col_kind {
   SWEEP_COL_AXIS,      /**< the value of axis `arg` */
+  SWEEP_COL_SOLVED,    /**< accel_mode's torque (vals[2]); like a real column:
+                            empty (NaN in npy) where the state is invalid */
   SWEEP_COL_REAL,      /**< the sparky_real at byte offset `arg` in sparky_state */
   SWEEP_COL_FLAGS,     /**< flag names joined by '|' (text; not in npy) */
   SWEEP_COL_FLAG_BITS, /**< sparky_state.flags as an integer (npy: uint32) */
@@ -96,9 +118,10 @@ typedef struct sweep_col {
 } sweep_col;
 
 /** Upper bound on the number of columns. */
-#define SWEEP_MAX_COLS (2 + CLI_STATE_NCOLS)
+#define SWEEP_MAX_COLS (3 + CLI_STATE_NCOLS)
 
-/** The grid's columns, in output order: the axes, then either the short set
+/** The grid's columns, in output order: the axes, in accel_mode the torque
+ *  solved (SWEEP_COL_SOLVED, named "torque"), then either the short set
  *  a F_Lx F_Ly F_Ox F_Oy x_p feasible flag_bits flags, or (all != 0) every
  *  state column of eval (statecols.h) in its order.  npy != 0 leaves out the
  *  text column flags (flag_bits carries the same).  Returns the count. */
@@ -164,9 +187,11 @@ int sweep_writer_begin(sweep_writer *w, FILE *f, sweep_enc enc, const sweep_col 
 /** Returned by sweep_writer_point when the stream failed. */
 #define SWEEP_WRITE_ERROR (-2)
 
-/** One grid point.  At a point with no physical solution (st->flags has a
- *  bit of SPARKY_FLAGS_INVALID) the real columns are empty in CSV and NaN
- *  in npy; the axes, flags, flag_bits and feasible (0) are kept.  Returns 0;
+/** One grid point (vals as sweep_fn's: SWEEP_VALS values when a column is
+ *  SWEEP_COL_SOLVED, else the axes).  At a point with no physical solution
+ *  (st->flags has a bit of SPARKY_FLAGS_INVALID) the real and solved columns
+ *  are empty in CSV and NaN in npy; the axes, flags, flag_bits and feasible
+ *  (0) are kept.  Returns 0;
  *  -1 (nothing written) when a real column of a valid point is not finite
  *  (an internal error: the library never gives one); or SWEEP_WRITE_ERROR
  *  when writing the buffer to the stream failed (errno set; nothing more

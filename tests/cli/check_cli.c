@@ -1199,12 +1199,17 @@ static int count_cell(const double *v, const sparky_state *st, void *ctx) {
   return 0;
 }
 
+/* The default Sparky at theta 1, phi 0.1, torque 10, forward, push; no axis. */
+static void base_spec(sweep_spec *s) {
+  memset(s, 0, sizeof *s);
+  s->p = default_params();
+  s->in = (sparky_input){1.0, 0.1, 10.0};
+  s->dir = SPARKY_DIR_FORWARD;
+}
+
 START_TEST(sweep_grid) {
   sweep_spec s;
-  memset(&s, 0, sizeof s);
-  s.p = default_params();
-  s.in = (sparky_input){1.0, 0.1, 10.0};
-  s.dir = SPARKY_DIR_FORWARD;
+  base_spec(&s);
   char err[512];
   ck_assert_int_eq(cli_parse_range("theta=0.2:1.4:60", &s.axis[0], err, sizeof err), 0);
   ck_assert_int_eq(cli_parse_range("torque=0:40:80", &s.axis[1], err, sizeof err), 0);
@@ -1221,10 +1226,7 @@ END_TEST
 
 START_TEST(sweep_params_axis) {
   sweep_spec s;
-  memset(&s, 0, sizeof s);
-  s.p = default_params();
-  s.in = (sparky_input){1.0, 0.1, 10.0};
-  s.dir = SPARKY_DIR_FORWARD;
+  base_spec(&s);
   char err[512];
   s.naxes = 1;
   ck_assert_int_eq(cli_parse_range("M=5:60:12", &s.axis[0], err, sizeof err), 0);
@@ -1243,10 +1245,7 @@ END_TEST
 /* Defects 2 and 4: grid cap and input domain, checked before running. */
 START_TEST(sweep_limits) {
   sweep_spec s;
-  memset(&s, 0, sizeof s);
-  s.p = default_params();
-  s.in = (sparky_input){1.0, 0.1, 10.0};
-  s.dir = SPARKY_DIR_FORWARD;
+  base_spec(&s);
   char err[512];
   s.naxes = 2;
   ck_assert_int_eq(cli_parse_range("theta=0.2:1.4:10000", &s.axis[0], err, sizeof err), 0);
@@ -1273,10 +1272,7 @@ END_TEST
 /* ------------------------------------------------------ sweep writers */
 
 static void grid_spec(sweep_spec *s, const char *a0, const char *a1) {
-  memset(s, 0, sizeof *s);
-  s->p = default_params();
-  s->in = (sparky_input){1.0, 0.1, 10.0};
-  s->dir = SPARKY_DIR_FORWARD;
+  base_spec(s);
   char err[512];
   ck_assert_int_eq(cli_parse_range(a0, &s->axis[0], err, sizeof err), 0);
   s->naxes = 1;
@@ -1284,6 +1280,8 @@ static void grid_spec(sweep_spec *s, const char *a0, const char *a1) {
     ck_assert_int_eq(cli_parse_range(a1, &s->axis[1], err, sizeof err), 0);
     s->naxes = 2;
   }
+  /* an acceleration axis: the inverse mode, as sweep sets it */
+  s->accel_mode = strcmp(s->axis[0].name, "accel") == 0 || (a1 != NULL && strcmp(s->axis[1].name, "accel") == 0);
   ck_assert_msg(sweep_check(s, err, sizeof err) == 0, "%s", err);
 }
 
@@ -1303,6 +1301,11 @@ static int generic_cell(const double *vals, const sparky_state *st, void *ctx) {
   for (size_t i = 0; i < g->ncols; ++i) {
     if (g->cols[i].kind == SWEEP_COL_AXIS) {
       cells[i] = (out_cell){vals[g->cols[i].arg], NULL};
+      continue;
+    }
+    if (g->cols[i].kind == SWEEP_COL_SOLVED) {
+      ck_assert_str_eq(g->cols[i].name, "torque");
+      cells[i] = (out_cell){vals[2], (st->flags & SPARKY_FLAGS_INVALID) != 0u ? OUT_BLANK : NULL};
       continue;
     }
     size_t k = 0; /* by name: independent of sweep_col.state */
@@ -1328,14 +1331,15 @@ START_TEST(sweep_csv_matches_generic) {
   static const char *const axes[][2] = {{"theta=0:1.4:40", "torque=-30:40:50"},
                                         {"torque=-30:40:33", "theta=0:1.4:25"},
                                         {"phi=-0.6:0.6:301", NULL},
-                                        {"mu3=0:0.8:17", "theta=0.05:1.5:19"}};
+                                        {"mu3=0:0.8:17", "theta=0.05:1.5:19"},
+                                        {"accel=-1:1:21", "theta=0:1.4:15"}};
   for (size_t g = 0; g < sizeof axes / sizeof axes[0]; ++g) {
     for (int all = 0; all <= 1; ++all) {
       sweep_spec s;
       grid_spec(&s, axes[g][0], axes[g][1]);
       sweep_col cols[SWEEP_MAX_COLS];
       size_t n = sweep_columns(&s, all, 0, cols);
-      ck_assert_uint_eq(n, s.naxes + (all ? CLI_STATE_NCOLS : 9u));
+      ck_assert_uint_eq(n, s.naxes + (size_t)s.accel_mode + (all ? CLI_STATE_NCOLS : 9u));
       out_col ocols[SWEEP_MAX_COLS];
       for (size_t i = 0; i < n; ++i) ocols[i] = (out_col){cols[i].name, cols[i].unit, cols[i].kind == SWEEP_COL_FLAGS};
       char *gbuf = NULL, *fbuf = NULL;
@@ -1362,6 +1366,10 @@ START_TEST(sweep_csv_matches_generic) {
         ck_assert(strstr(fbuf, "nan") == NULL);
       }
       if (g == 0 && all) ck_assert(flen > SWEEP_BUF_BYTES); /* several blocks */
+      if (s.accel_mode) { /* the torque column; theta 0 (geometry): blank */
+        ck_assert(strncmp(fbuf, "accel,theta,torque,a,", 21) == 0);
+        ck_assert(strstr(fbuf, "\n-1,0,,,") != NULL);
+      }
       free(gbuf);
       free(fbuf);
     }
@@ -1549,6 +1557,136 @@ START_TEST(npy_records_match_library) {
 }
 END_TEST
 
+/* sweep_check in the inverse mode: what it refuses, and that the torque is
+ * no longer an input (a fixed torque out of the domain is not read). */
+START_TEST(sweep_accel_check) {
+  sweep_spec s;
+  base_spec(&s);
+  char err[512];
+  s.naxes = 1;
+  ck_assert_int_eq(cli_parse_range("accel=-1:1:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1); /* an accel axis needs the mode */
+  ck_assert_msg(strstr(err, "accel_mode") != NULL, "%s", err);
+  s.accel_mode = 1;
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
+  s.in.torque_Nm = 5e6; /* not an input here */
+  ck_assert_msg(sweep_check(&s, err, sizeof err) == 0, "%s", err);
+  s.dir = SPARKY_DIR_REST;
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "--direction rest") != NULL, "%s", err);
+  s.dir = SPARKY_DIR_BACKWARD;
+  ck_assert_int_eq(cli_parse_range("torque=0:1:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "the torque is the result") != NULL, "%s", err);
+  ck_assert_int_eq(cli_parse_range("accel=0:2e6:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "|accel| must be at most") != NULL, "%s", err);
+  ck_assert_int_eq(cli_parse_range("theta=0.2:1.4:3", &s.axis[0], err, sizeof err), 0);
+  s.accel_mps2 = -2e6; /* a fixed target out of the domain */
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "--accel") != NULL, "%s", err);
+  s.accel_mps2 = NAN;
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  s.accel_mps2 = 1e6; /* the edge is in */
+  ck_assert_msg(sweep_check(&s, err, sizeof err) == 0, "%s", err);
+}
+END_TEST
+
+/* Checks each point of an inverse-mode grid against the library called
+ * directly: sparky_inverse() for the torque, then sparky_forward() at it
+ * (what eval --accel does), bit for bit; where either is invalid, a zero
+ * torque and only the invalid flags. */
+typedef struct accel_ref {
+  const sweep_spec *s;
+  long k, invalid, feasible;
+} accel_ref;
+
+static int accel_point(const double *vals, const sparky_state *st, void *ctx) {
+  accel_ref *r = ctx;
+  const sweep_spec *s = r->s;
+  sparky_params p = s->p;
+  sparky_input in = s->in;
+  double a = s->accel_mps2;
+  for (size_t ax = 0; ax < s->naxes; ++ax) {
+    if (strcmp(s->axis[ax].name, "accel") == 0) {
+      a = vals[ax];
+    } else {
+      set_axis(&p, &in, s->axis[ax].name, vals[ax]);
+    }
+  }
+  sparky_real T = 0.0;
+  uint32_t fi = sparky_inverse(&p, &in, s->dir, a, &T);
+  sparky_state ref;
+  memset(&ref, 0, sizeof ref);
+  in.torque_Nm = T;
+  uint32_t ff = sparky_forward(&p, &in, s->dir, s->mode, &ref);
+  if (((fi | ff) & SPARKY_FLAGS_INVALID) != 0u) {
+    ck_assert_msg(st->flags == ((fi | ff) & SPARKY_FLAGS_INVALID), "point %ld: flags %#x, want %#x", r->k,
+                  st->flags, (fi | ff) & SPARKY_FLAGS_INVALID);
+    ck_assert(vals[2] == 0.0);
+    r->invalid++;
+  } else {
+    ck_assert_msg(memcmp(&vals[2], &T, sizeof T) == 0, "point %ld: torque %.17g vs %.17g", r->k, vals[2], T);
+    /* field by field: the padding after flags is not part of the state */
+    out_cell got[CLI_STATE_NCOLS], want[CLI_STATE_NCOLS];
+    char fg[256], fw[256];
+    cli_state_cells(st, got, fg, sizeof fg);
+    cli_state_cells(&ref, want, fw, sizeof fw);
+    ck_assert_uint_eq(st->flags, ref.flags);
+    for (size_t q = 0; q < CLI_STATE_NCOLS; ++q) {
+      ck_assert_msg(memcmp(&got[q].num, &want[q].num, sizeof got[q].num) == 0, "point %ld %s: %.17g vs %.17g", r->k,
+                    cli_state_cols[q].name, got[q].num, want[q].num);
+    }
+    r->feasible += st->flags == 0u;
+  }
+  r->k++;
+  return 0;
+}
+
+START_TEST(sweep_accel_matches_library) {
+  static const struct {
+    const char *a0, *a1;
+    double accel;
+    sparky_direction dir;
+    sparky_mode mode;
+  } grids[] = {
+      {"theta=0:1.4:15", NULL, 0.4, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},       /* one linearisation a point */
+      {"accel=-1:1:9", NULL, 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},         /* one for the grid */
+      {"accel=-2:2:7", "theta=0:1.4:8", 0.0, SPARKY_DIR_BACKWARD, SPARKY_MODE_LIFT_PULL}, /* accel outer */
+      {"theta=0:1.4:8", "accel=-2:2:7", 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_LIFT_PUSH},  /* one a row */
+      {"M=5:80:6", "accel=0:1:5", 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},   /* a parameter outer */
+      {"accel=0:1:5", "mu3=0:0.9:6", 0.0, SPARKY_DIR_BACKWARD, SPARKY_MODE_PUSH}, /* a parameter inner */
+      {"phi=-0.6:0.6:9", NULL, 1e6, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},      /* torques beyond 1e6 */
+  };
+  for (size_t g = 0; g < sizeof grids / sizeof grids[0]; ++g) {
+    sweep_spec s;
+    base_spec(&s);
+    s.in.theta_rad = 1.2;
+    s.dir = grids[g].dir;
+    s.mode = grids[g].mode;
+    s.accel_mode = 1;
+    s.accel_mps2 = grids[g].accel;
+    char err[512];
+    ck_assert_int_eq(cli_parse_range(grids[g].a0, &s.axis[0], err, sizeof err), 0);
+    s.naxes = 1;
+    if (grids[g].a1 != NULL) {
+      ck_assert_int_eq(cli_parse_range(grids[g].a1, &s.axis[1], err, sizeof err), 0);
+      s.naxes = 2;
+    }
+    ck_assert_msg(sweep_check(&s, err, sizeof err) == 0, "grid %zu: %s", g, err);
+    accel_ref r = {&s, 0, 0, 0};
+    ck_assert_int_eq(sweep_run(&s, accel_point, &r), 0);
+    ck_assert_int_eq(r.k, (long)sweep_points(&s));
+    if (strstr(grids[g].a0, "theta=0:") != NULL || (grids[g].a1 && strstr(grids[g].a1, "theta=0:") != NULL)) {
+      ck_assert_int_gt(r.invalid, 0); /* theta 0: geometry */
+      ck_assert_int_lt(r.invalid, r.k);
+    }
+    if (grids[g].accel == 1e6) ck_assert_int_eq(r.invalid, r.k); /* every torque beyond the domain */
+    if (g == 1) ck_assert_int_gt(r.feasible, 0);
+  }
+}
+END_TEST
+
 static int block_to_writer(const sweep_block *b, void *ctx) {
   ck_assert(b->n >= 1 && b->n <= SWEEP_BLOCK);
   return sweep_writer_block(ctx, b);
@@ -1559,7 +1697,8 @@ static int block_to_writer(const sweep_block *b, void *ctx) {
  * number of blocks, both encodings, both column sets. */
 START_TEST(sweep_blocks_match_points) {
   sweep_spec s;
-  grid_spec(&s, "theta=0:1.4:13", "torque=-30:40:11"); /* 143 points: 2 blocks and 15 */
+  /* 143 points: 2 blocks and 15; the second grid the inverse mode */
+  grid_spec(&s, _i == 0 ? "theta=0:1.4:13" : "accel=-1:1:13", _i == 0 ? "torque=-30:40:11" : "theta=0:1.4:11");
   static sweep_block blk;
   for (int npy = 0; npy <= 1; ++npy) {
     for (int all = 0; all <= 1; ++all) {
@@ -1892,7 +2031,9 @@ static Suite *suite(void) {
   tcase_add_test(t, npy_records_match_library);
   tcase_add_test(t, sweep_writer_errors);
   tcase_add_test(t, npy_other_column_order);
-  tcase_add_test(t, sweep_blocks_match_points);
+  tcase_add_loop_test(t, sweep_blocks_match_points, 0, 2);
+  tcase_add_test(t, sweep_accel_check);
+  tcase_add_test(t, sweep_accel_matches_library);
   tcase_add_test(t, push_pull_best_is_grid_max);
   suite_add_tcase(s, t);
   return s;

@@ -1371,6 +1371,129 @@ def test_eval_accel(d):
                  "eval --accel at rest with -o", d)
 
 
+def test_sweep_accel(d):
+    """sweep's inverse mode (--accel A, --vary accel=...): at every point the
+    torque and the state are eval --accel's, field for field as text, for
+    each way the grid is walked (accel fixed, inner, outer, beside a
+    parameter axis); a point with no torque is blank with only its invalid
+    flags; --stats finds the feasible point of least |torque|; npy carries
+    the torque; plots render; every conflict is a usage error."""
+    t = os.path.join(d, "accel")
+    os.mkdir(t)
+
+    def table(args):
+        rc, out, err = run(["sweep", "--format", "csv"] + args)
+        if not check(rc == 0 and err == "", "sweep %s: exit %d %r" % (" ".join(args), rc, err.strip())):
+            return None
+        return list(csv.DictReader(io.StringIO(out)))
+
+    def eval_row(args):
+        rc, out, err = run(["eval", "--format", "csv"] + args)
+        return next(csv.DictReader(io.StringIO(out))) if rc == 0 else None
+
+    def same_as_eval(row, eval_args, what):
+        e = eval_row(eval_args)
+        if not check(e is not None, "%s: eval %s runs" % (what, " ".join(eval_args))):
+            return
+        common = [k for k in row if k in e and k not in ("theta", "phi")]
+        diff = [k for k in common if row[k] != e[k]]
+        check(len(common) >= 20 and not diff and row["torque"] == e["torque"],
+              "%s: the row is eval --accel's (%d fields; differ: %s)" % (what, len(common),
+                                                                       [(k, row[k], e[k]) for k in diff]))
+
+    confs = [[], ["--mode", "lift-push", "--phi", "0.3"],
+             ["--mode", "lift-pull", "--direction", "backward", "--phi", "-0.4", "--set", "M=40"]]
+    for conf in confs:
+        rows = table(["--accel", "0.4", "--vary", "theta=0.6:1.4:5", "--all-columns"] + conf)
+        if rows is None:
+            continue
+        check(list(rows[0])[:2] == ["theta", "torque"], "sweep --accel: torque right after the axis %s" % conf)
+        for r in rows:
+            same_as_eval(r, ["--accel", "0.4", "--theta", r["theta"]] + conf, "sweep --accel %s theta %s" %
+                         (conf, r["theta"]))
+    # accel outer, inner, and beside a parameter: the same numbers as eval
+    outer = table(["--vary", "accel=-1:1:3", "--vary", "theta=0.8:1.4:3", "--all-columns"])
+    inner = table(["--vary", "theta=0.8:1.4:3", "--vary", "accel=-1:1:3", "--all-columns"])
+    if outer is not None and inner is not None:
+        key = lambda r: (r["theta"], r["accel"])
+        check(sorted(outer, key=key) == sorted(inner, key=key) and len(outer) == 9,
+              "sweep: accel outer and inner give the same points (one linearisation per row inner)")
+        for r in outer:
+            same_as_eval(r, ["--accel", r["accel"], "--theta", r["theta"]], "sweep --vary accel %s theta %s" %
+                         (r["accel"], r["theta"]))
+    rows = table(["--vary", "M=10:70:3", "--vary", "accel=0:0.6:2", "--all-columns", "--theta", "1.2"])
+    for r in rows or []:
+        same_as_eval(r, ["--accel", r["accel"], "--theta", "1.2", "--set", "M=" + r["M"]],
+                     "sweep M %s accel %s" % (r["M"], r["accel"]))
+    # no torque: a singular theta (geometry), a torque beyond the domain (input)
+    rows = table(["--accel", "0.5", "--vary", "theta=0:1.2:3"])
+    if rows is not None:
+        r0 = rows[0]
+        check(r0["torque"] == "" and r0["a"] == "" and r0["flags"] == "geometry" and r0["feasible"] == "0"
+              and rows[2]["torque"] != "", "sweep --accel at theta 0: blank, only 'geometry' (%r)" % r0)
+    rows = table(["--accel", "1e6", "--vary", "theta=1:1.2:2"])
+    if rows is not None:
+        check(all(r["torque"] == "" and r["flags"] == "input" for r in rows),
+              "sweep --accel 1e6: the torque is beyond 1e6 N*m: blank, flag input only (%r)" % rows[0])
+    # --stats: least |torque| among the feasible points, torque range over the valid ones
+    grid = ["--vary", "theta=0.5:1.4:10", "--vary", "accel=-1:1:9"]
+    rows = table(grid)
+    st = table(grid + ["--stats"])
+    if rows is not None and st is not None:
+        s = st[0]
+        feas = [r for r in rows if r["feasible"] == "1"]
+        best = min(feas, key=lambda r: abs(float(r["torque"]))) if feas else {}
+        valid = [float(r["torque"]) for r in rows if r["torque"] != ""]
+        check(list(s) == ["points", "feasible", "invalid", "torque_min", "torque_max", "best_feasible",
+                          "best_torque", "best_theta", "best_accel"], "sweep --stats inverse: columns %r" % list(s))
+        check(len(feas) > 0 and s["points"] == "90" and s["feasible"] == str(len(feas))
+              and s["best_torque"] == best.get("torque")
+              and s["best_theta"] == best.get("theta") and s["best_accel"] == best.get("accel")
+              and float(s["torque_min"]) == min(valid) and float(s["torque_max"]) == max(valid),
+              "sweep --stats inverse agrees with the grid (%r, best %r)" % (s, best))
+    # npy: the torque field, NaN where the CSV is blank
+    npy, csvp = os.path.join(t, "a.npy"), os.path.join(t, "a.csv")
+    args = ["sweep", "--vary", "theta=0:1.4:8", "--vary", "accel=-1:1:4"]
+    rc, out, err = run(args + ["--format", "npy", "-o", npy])
+    rc2, _, _ = run(args + ["--format", "csv", "-o", csvp])
+    if check(rc == 0 and rc2 == 0, "sweep inverse --format npy: exit %d %r" % (rc, err)):
+        with open(npy, "rb") as f:
+            names, types, recs = parse_npy(f.read())
+        body = list(csv.DictReader(io.StringIO(read(csvp))))
+        check(names[:3] == ["theta", "accel", "torque"] and types[2] == "<f8", "npy inverse: fields %r" % names)
+        i = names.index("torque")
+        bad = sum(1 for r, c in zip(recs, body)
+                  if not ((c["torque"] == "" and math.isnan(r[i])) or
+                          (c["torque"] != "" and struct.pack("<d", r[i]) == struct.pack("<d", float(c["torque"])))))
+        check(len(recs) == 32 and bad == 0 and any(c["torque"] == "" for c in body),
+              "npy inverse: torque bit for bit as the CSV, NaN where blank (%d bad)" % bad)
+    for name, args in (("a1", ["sweep", "--accel", "0.3", "--vary", "theta=0.4:1.4:20"]),
+                       ("a2", ["sweep", "--vary", "theta=0.4:1.4:20", "--vary", "accel=-1:1:20"])):
+        png, gp = os.path.join(t, name + ".png"), os.path.join(t, name + ".gp")
+        rc, out, err = run(args + ["-q", "-o", os.path.join(t, name + ".csv"), "--plot", png, "--gnuplot", gp])
+        ok, w, h, size = png_ok(png) if rc == 0 else (False, 0, 0, 0)
+        check(ok and size > 8000 and "torque [N*m]" in read(gp), "sweep inverse %s: plots the torque (%r)"
+              % (name, err.strip()))
+    # conflicts and bad values: usage errors, no output file
+    th = ["--vary", "theta=0.5:1:3"]
+    for args, needles, what in [
+            (th + ["--accel", "1", "--torque", "3"], ["--accel and --torque exclude each other"], "--accel --torque"),
+            (["--vary", "accel=0:1:3", "--torque", "3"], ["--vary accel and --torque"], "--vary accel --torque"),
+            (["--accel", "1", "--vary", "accel=0:1:3"], ["--vary accel and --accel exclude each other"],
+             "--accel twice"),
+            (["--accel", "1", "--vary", "torque=0:1:3"], ["--vary torque", "the torque is the result"],
+             "--accel --vary torque"),
+            (th + ["--accel", "1", "--direction", "rest"], ["--direction rest", "forward or backward"], "at rest"),
+            (th + ["--accel", "2e6"], ["--accel 2000000", "at most 1e+06 m/s^2"], "--accel beyond 1e6"),
+            (["--vary", "accel=0:2e6:3"], ["--vary accel=0:2000000", "at most 1e+06"], "accel axis beyond 1e6"),
+            (th + ["--accel", "nan"], ["--accel", "'nan'"], "--accel nan"),
+            (th + ["--accel", "abc"], ["--accel", "'abc'"], "--accel abc"),
+            (th + ["--accel", ""], ["--accel"], "--accel ''")]:
+        expect_usage(["sweep"] + args, needles, "sweep inverse: " + what, t)
+    rc, out, err = run(["sweep", "--help"])
+    check("--accel A" in out and "eval --accel" in out, "sweep --help describes --accel")
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -1431,6 +1554,7 @@ def main():
         test_varied_and_fixed(d)
         test_whole_numbers(d)
         test_eval_accel(d)
+        test_sweep_accel(d)
         test_help_own_options()
         test_angle_grids(d)
         test_npy(d)
