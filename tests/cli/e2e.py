@@ -1431,6 +1431,17 @@ def test_sweep_accel(d):
         r0 = rows[0]
         check(r0["torque"] == "" and r0["a"] == "" and r0["flags"] == "geometry" and r0["feasible"] == "0"
               and rows[2]["torque"] != "", "sweep --accel at theta 0: blank, only 'geometry' (%r)" % r0)
+    # backward at mu3 = l2 sin(theta) / (r1 + l2 cos(theta)) the torque does not move the box (gain 0)
+    kv = dict((k.strip(), float(v.split("#")[0])) for k, v in
+              (l.split("=", 1) for l in read(os.path.join(ROOT, "data", "sparky.params")).split("\n")
+               if "=" in l and not l.lstrip().startswith("#")))
+    mu3 = repr(kv["l2"] * math.sin(1.2) / (kv["r1"] + kv["l2"] * math.cos(1.2)))
+    rows = table(["--accel", "0.5", "--vary", "theta=1.2:1.2:1", "--direction", "backward", "--set", "mu3=" + mu3])
+    if rows is not None:
+        check(rows[0]["torque"] == "" and rows[0]["flags"] == "ill_posed",
+              "sweep --accel where the torque has no effect: blank, ill_posed only (%r)" % rows[0])
+        usage_case(["eval", "--accel", "0.5", "--theta", "1.2", "--direction", "backward", "--set", "mu3=" + mu3],
+                   ["no torque gives this acceleration (ill_posed)"], "eval --accel there refuses alike")
     rows = table(["--accel", "1e6", "--vary", "theta=1:1.2:2"])
     if rows is not None:
         check(all(r["torque"] == "" and r["flags"] == "input" for r in rows),
