@@ -353,9 +353,11 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
       ++k;
       continue;
     }
+    double knot = HUGE_VAL; /* the next knot, where the inputs have a kink */
     if (c->source == SIM_PROFILE) {
       size_t kn = cli_profile_next_knot(c->profile, t);
-      double stop = kn < c->profile->n ? fmin(c->profile->t_s[kn], c->duration_s) : c->duration_s;
+      if (kn < c->profile->n) knot = c->profile->t_s[kn];
+      double stop = fmin(knot, c->duration_s);
       if (ode_set_stop(o, stop) != 0) {
         snprintf(err, errlen, "%s", ode_message(o));
         rc = 1;
@@ -406,8 +408,11 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
       }
       s.dir = nd;
     }
-    if (r == ODE_TSTOP) {
-      restart = 1; /* a profile knot: the inputs have a kink here */
+    if (r == ODE_TSTOP || (r == ODE_REACHED && t >= knot)) {
+      /* a profile knot (CVODE says "reached" when it is also the output
+       * time): the inputs have a kink here, which the history of the
+       * segment before it must not carry across */
+      restart = 1;
     }
     if (restart) {
       steps_before += ode_steps(o);

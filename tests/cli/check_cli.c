@@ -1128,6 +1128,45 @@ START_TEST(sim_torque_event_time) {
 }
 END_TEST
 
+/* A kink in the inputs at a profile knot that is also an output time (the
+ * torque held, then ramped down): the integration restarts there, so the
+ * state matches the closed form (a is affine in the torque, so v and x are
+ * polynomials in t on each segment): x within 4.4e-13 m here.  Without the
+ * restart (CVODE reports the knot as the output time reached, not as the
+ * stop time) the history of the first segment crossed the kink and x was
+ * off by 1.0e-9 m, the tolerance's size (rtol 1e-10 of x = 11.5 m). */
+START_TEST(sim_profile_knot_on_output_grid) {
+  cli_profile prof;
+  char err[512];
+  ck_assert_int_eq(
+      cli_profile_parse("kink", "t,torque,theta,phi\n0,20,1,0.1\n1,20,1,0.1\n2,5,1,0.1\n", &prof, err, sizeof err), 0);
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.source = SIM_PROFILE;
+  c.profile = &prof;
+  c.v0_mps = 2.0;
+  c.duration_s = 2.0;
+  c.dt_out_s = 0.25; /* the knots at 1 and 2 are output times */
+  col.n = 0;
+  sim_result res;
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  sparky_state st;
+  sparky_input in = {1.0, 0.1, 20.0};
+  sparky_forward(&c.p, &in, SPARKY_DIR_FORWARD, c.mode, &st);
+  const double a20 = st.a_mps2;
+  in.torque_Nm = 5.0;
+  sparky_forward(&c.p, &in, SPARKY_DIR_FORWARD, c.mode, &st);
+  const double a5 = st.a_mps2;
+  const double v1 = 2.0 + a20, x1 = 2.0 + a20 / 2.0;
+  const double v2 = v1 + a20 + (a5 - a20) / 2.0, x2 = x1 + v1 + a20 / 2.0 + (a5 - a20) / 6.0;
+  ck_assert(v2 > 0.0 && res.t_end_s == 2.0); /* moving forward throughout: no event */
+  ck_assert_msg(fabs(res.x_end_m - x2) < 1e-11 && fabs(res.v_end_mps - v2) < 1e-9, "x %.17g vs %.17g, v %.17g vs %.17g",
+                res.x_end_m, x2, res.v_end_mps, v2);
+  cli_profile_free(&prof);
+}
+END_TEST
+
 START_TEST(sim_controller_tracks) {
   sim_config c;
   sim_config_defaults(&c);
@@ -2014,6 +2053,7 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_profile_start_event);
   tcase_add_test(t, sim_violation_stop);
   tcase_add_test(t, sim_torque_event_time);
+  tcase_add_test(t, sim_profile_knot_on_output_grid);
   tcase_add_test(t, sim_controller_tracks);
   tcase_add_test(t, sim_bad_config);
   suite_add_tcase(s, t);

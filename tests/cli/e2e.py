@@ -609,6 +609,17 @@ def test_profile_knots_on_samples(d):
     m = re.search(r"(\d+) CVODE steps", err)
     check(m is not None and int(m.group(1)) > 20, "simulate -v counts the CVODE steps of every segment (%s)"
           % (m.group(0) if m else err.strip()))
+    # The same motion whether or not the knots are output times: the integration restarts at every knot
+    # (it crossed the kinks of ramp.csv, whose knots 1, 2, 2.5 and 6 lie on the 0.1 grid, and ended 1.8e-8 m
+    # away from the run sampled every 0.3 s, 27 times rtol 1e-10 of x)
+    ends = []
+    for dt in ("0.1", "0.3"):
+        rc, out, err = run(["simulate", "--profile", os.path.join("data", "profiles", "ramp.csv"), "--duration", "6",
+                            "--dt-out", dt, "--format", "csv"])
+        last = list(csv.DictReader(io.StringIO(out)))[-1] if rc == 0 else {}
+        ends.append((float(last.get("x", "nan")), last.get("t")))
+    check(ends[0][1] == ends[1][1] == "6" and abs(ends[0][0] - ends[1][0]) <= 1e-10 * abs(ends[0][0]),
+          "simulate --profile: the end state does not depend on whether the knots are samples (%r)" % ends)
 
 
 def test_review_fixes(d):
