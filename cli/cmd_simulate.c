@@ -18,6 +18,7 @@ enum {
   O_DT_OUT,
   O_PROFILE,
   O_TRACK,
+  O_TRACK_PROFILE,
   O_GAIN,
   O_RTOL,
   O_ATOL,
@@ -34,6 +35,7 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"dt-out", 1, O_DT_OUT, 0},
                                        {"profile", 1, O_PROFILE, 0},
                                        {"track-velocity", 1, O_TRACK, 0},
+                                       {"track-profile", 1, O_TRACK_PROFILE, 0},
                                        {"gain", 1, O_GAIN, 0},
                                        {"rtol", 1, O_RTOL, 0},
                                        {"atol", 1, O_ATOL, 0},
@@ -54,17 +56,23 @@ static void usage(FILE *f) {
         "                       at most 512 MiB, 1e7 knots)\n"
         "  --track-velocity V   velocity controller: torque from the inverse dynamics,\n"
         "                       clamped into the feasible torque range\n"
+        "  --track-profile FILE the same controller on a planned motion, a CSV\n"
+        "                       t,v,theta,phi (v in m/s, |v| <= 1e6): the reference v\n"
+        "                       and the angles interpolated linearly, the segment's slope\n"
+        "                       fed forward, a_cmd = dv/dt + K (v_ref - v); limits as\n"
+        "                       --profile; start at --v0 = the first v to follow it exactly\n"
         "  --gain K             controller gain, a_cmd = K (V - v) (1/s, default 5;\n"
-        "                       only with --track-velocity)\n"
+        "                       only with --track-velocity or --track-profile)\n"
         "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12; rtol in [1e-14, 1),\n"
         "                       atol >= 1e-30)\n"
         "  --on-violation W     stop|continue at a constraint violation (default continue)\n"
         "  --max-events N       give up after N events (1 to 100000000, in digits;\n"
         "                       default 10000)\n\n"
-        "Inputs are constant (--theta --phi --torque) unless --profile (which excludes\n"
-        "--theta --phi --torque) or --track-velocity (which excludes --torque).\n"
-        "Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,phi,direction,\n"
-        "event.  Event rows repeat the state at the event time with `event` set to its kind\n"
+        "Inputs are constant (--theta --phi --torque) unless --profile or --track-profile\n"
+        "(which exclude --theta --phi --torque) or --track-velocity (which excludes\n"
+        "--torque).  Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,\n"
+        "phi, v_ref (with a controller: the reference velocity), direction, event.\n"
+        "Event rows repeat the state at the event time with `event` set to its kind\n"
         "(start stop reverse floor contact contact_dir tip_front tip_back slip torque\n"
         "saturation, and NAME_cleared when a violation ends); regular rows have event\n"
         "none.  With -v each event is also noted on stderr.\n\n",
@@ -75,6 +83,7 @@ static void usage(FILE *f) {
 typedef struct sim_opts {
   sim_config cfg;
   const char *profile_path;
+  const char *track_profile_path;
   int track;
   int gain_given;
 } sim_opts;
@@ -98,6 +107,7 @@ static int on_opt(int code, const char *arg, void *ctx) {
   case O_DT_OUT: return num("dt-out", arg, &c->dt_out_s);
   case O_PROFILE: o->profile_path = arg; return CLI_OK;
   case O_TRACK: o->track = 1; return num("track-velocity", arg, &c->v_ref_mps);
+  case O_TRACK_PROFILE: o->track_profile_path = arg; return CLI_OK;
   case O_GAIN: o->gain_given = 1; return num("gain", arg, &c->gain_per_s);
   case O_RTOL: return num("rtol", arg, &c->rtol);
   case O_ATOL: return num("atol", arg, &c->atol);
@@ -126,6 +136,7 @@ static int on_opt(int code, const char *arg, void *ctx) {
 /* Compact record of one row; the state is recomputed when writing. */
 typedef struct row {
   double t, x, v;
+  double v_ref;
   sparky_input in;
   int dir;
   const char *event;
@@ -134,6 +145,7 @@ typedef struct row {
 typedef struct sim_job {
   const cli_common *c;
   const sim_config *cfg;
+  int tracking; /* a controller: the v_ref column */
   row *rows;
   size_t n, cap;
   int too_many;
@@ -157,39 +169,47 @@ static int sink(const sim_sample *s, void *ctx) {
     j->rows = q;
     j->cap = ncap;
   }
-  j->rows[j->n++] = (row){s->t_s, s->x_m, s->v_mps, s->in, (int)s->dir, s->event};
+  j->rows[j->n++] = (row){s->t_s, s->x_m, s->v_mps, s->v_ref_mps, s->in, (int)s->dir, s->event};
   return 0;
 }
 
-#define NCOLS (3 + CLI_STATE_NCOLS + 5)
+/* Most columns: t, x, v, the state, torque, theta, phi, v_ref, direction, event. */
+#define NCOLS (3 + CLI_STATE_NCOLS + 6)
+#define C_INPUTS (3 + CLI_STATE_NCOLS) /* torque, theta, phi */
 
-static void columns(out_col *cols) {
-  cols[0] = (out_col){"t", "s", 0};
-  cols[1] = (out_col){"x", "m", 0};
-  cols[2] = (out_col){"v", "m/s", 0};
-  memcpy(cols + 3, cli_state_cols, sizeof cli_state_cols);
-  cols[3 + CLI_STATE_NCOLS + 0] = (out_col){"torque", "N*m", 0};
-  cols[3 + CLI_STATE_NCOLS + 1] = (out_col){"theta", "rad", 0};
-  cols[3 + CLI_STATE_NCOLS + 2] = (out_col){"phi", "rad", 0};
-  cols[3 + CLI_STATE_NCOLS + 3] = (out_col){"direction", "", 1};
-  cols[3 + CLI_STATE_NCOLS + 4] = (out_col){"event", "", 1};
+/* The columns in order (v_ref only with a controller); returns the count. */
+static int columns(int tracking, out_col *cols) {
+  int n = 0;
+  cols[n++] = (out_col){"t", "s", 0};
+  cols[n++] = (out_col){"x", "m", 0};
+  cols[n++] = (out_col){"v", "m/s", 0};
+  memcpy(cols + n, cli_state_cols, sizeof cli_state_cols);
+  n += CLI_STATE_NCOLS;
+  cols[n++] = (out_col){"torque", "N*m", 0};
+  cols[n++] = (out_col){"theta", "rad", 0};
+  cols[n++] = (out_col){"phi", "rad", 0};
+  if (tracking) cols[n++] = (out_col){"v_ref", "m/s", 0};
+  cols[n++] = (out_col){"direction", "", 1};
+  cols[n++] = (out_col){"event", "", 1};
+  return n;
 }
 
-static int col_index(const char *name) {
+/* Column of name as gnuplot counts (from 1), 0 when there is none. */
+static int col_index(int tracking, const char *name) {
   out_col cols[NCOLS];
-  columns(cols);
-  for (int i = 0; i < NCOLS; ++i) {
-    if (strcmp(cols[i].name, name) == 0) return i + 1; /* gnuplot counts from 1 */
+  int n = columns(tracking, cols);
+  for (int i = 0; i < n; ++i) {
+    if (strcmp(cols[i].name, name) == 0) return i + 1;
   }
-  return 1;
+  return 0;
 }
 
 static int write_sim(FILE *f, cli_format fmt, void *ctx) {
   sim_job *j = ctx;
   out_col cols[NCOLS];
-  columns(cols);
+  int ncols = columns(j->tracking, cols);
   out_writer w;
-  out_begin(&w, f, fmt, cols, NCOLS, 0);
+  out_begin(&w, f, fmt, cols, (size_t)ncols, 0);
   for (size_t i = 0; i < j->n; ++i) {
     const row *r = &j->rows[i];
     sparky_state st;
@@ -200,11 +220,13 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
     cells[1] = (out_cell){r->x, NULL};
     cells[2] = (out_cell){r->v, NULL};
     cli_state_cells(&st, cells + 3, flagbuf, sizeof flagbuf);
-    cells[3 + CLI_STATE_NCOLS + 0] = (out_cell){(double)r->in.torque_Nm, NULL};
-    cells[3 + CLI_STATE_NCOLS + 1] = (out_cell){(double)r->in.theta_rad, NULL};
-    cells[3 + CLI_STATE_NCOLS + 2] = (out_cell){(double)r->in.phi_rad, NULL};
-    cells[3 + CLI_STATE_NCOLS + 3] = (out_cell){0.0, cli_direction_name((sparky_direction)r->dir)};
-    cells[3 + CLI_STATE_NCOLS + 4] = (out_cell){0.0, r->event != NULL ? r->event : "none"};
+    int k = C_INPUTS;
+    cells[k++] = (out_cell){(double)r->in.torque_Nm, NULL};
+    cells[k++] = (out_cell){(double)r->in.theta_rad, NULL};
+    cells[k++] = (out_cell){(double)r->in.phi_rad, NULL};
+    if (j->tracking) cells[k++] = (out_cell){r->v_ref, NULL};
+    cells[k++] = (out_cell){0.0, cli_direction_name((sparky_direction)r->dir)};
+    cells[k] = (out_cell){0.0, r->event != NULL ? r->event : "none"};
     if (out_row(&w, cells) != 0) {
       cli_error("simulate: internal error: a non-finite number at t = %.9g s", r->t);
       return -1;
@@ -217,17 +239,23 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
 }
 
 static void plot_sim(FILE *f, const char *data, void *ctx) {
-  (void)ctx;
-  int t = col_index("t"), x = col_index("x"), v = col_index("v"), a = col_index("a");
-  int T = col_index("torque"), ev = col_index("event");
-  int flx = col_index("F_Lx"), fly = col_index("F_Ly"), fox = col_index("F_Ox"), foy = col_index("F_Oy");
+  const sim_job *j = ctx;
+  const int tr = j->tracking;
+  int t = col_index(tr, "t"), x = col_index(tr, "x"), v = col_index(tr, "v"), a = col_index(tr, "a");
+  int T = col_index(tr, "torque"), ev = col_index(tr, "event"), vref = col_index(tr, "v_ref");
+  int flx = col_index(tr, "F_Lx"), fly = col_index(tr, "F_Ly"), fox = col_index(tr, "F_Ox"),
+      foy = col_index(tr, "F_Oy");
   fputs("set multiplot layout 3,1 title 'sparky-dyn simulate'\n", f);
   fputs("set xlabel 't [s]'\nset ylabel 'x [m]'\nset y2label 'v [m/s]'\nset y2tics\nset ytics nomirror\n", f);
   fputs("set title 'position and velocity (points: events)'\nplot ", f);
   gp_quote(f, data);
   fprintf(f, " using %d:%d every ::1 with lines lw 2 title 'x [m]', '' using %d:%d axes x1y2 with lines lw 2 title 'v [m/s]', "
-             "'' using %d:(strcol(%d) ne 'none' ? $%d : 1/0) with points pt 7 ps 1 title 'event'\n",
+             "'' using %d:(strcol(%d) ne 'none' ? $%d : 1/0) with points pt 7 ps 1 title 'event'",
           t, x, t, v, t, ev, x);
+  if (vref > 0) {
+    fprintf(f, ", '' using %d:%d axes x1y2 with lines lw 1 dt 2 title 'v_{ref} [m/s]'", t, vref);
+  }
+  fputc('\n', f);
   fputs("set ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title 'acceleration and motor torque'\nplot ", f);
   gp_quote(f, data);
   fprintf(f, " using %d:%d with lines lw 2 title 'a [m/s^2]', '' using %d:%d axes x1y2 with lines lw 2 title 'torque [N m]'\n",
@@ -259,10 +287,16 @@ int cmd_simulate(int argc, char **argv) {
     cli_error("simulate: --profile and --track-velocity exclude each other");
     return CLI_USAGE;
   }
-  if (o.gain_given && !o.track) {
+  if (o.track_profile_path != NULL && (o.track || o.profile_path != NULL)) {
+    cli_error("simulate: --track-profile and %s exclude each other (one source of inputs)",
+              o.track ? "--track-velocity" : "--profile");
+    return CLI_USAGE;
+  }
+  const int tracking = o.track || o.track_profile_path != NULL;
+  if (o.gain_given && !tracking) {
     /* the gain belongs to the velocity controller: without it, it would be
      * silently ignored */
-    cli_error("simulate: --gain needs --track-velocity (it is the velocity controller's gain)");
+    cli_error("simulate: --gain needs --track-velocity or --track-profile (it is the velocity controller's gain)");
     return CLI_USAGE;
   }
   if (o.track && c.torque_given) {
@@ -274,18 +308,29 @@ int cmd_simulate(int argc, char **argv) {
               c.theta_given ? "theta" : c.phi_given ? "phi" : "torque");
     return CLI_USAGE;
   }
+  if (o.track_profile_path != NULL && (c.theta_given || c.phi_given || c.torque_given)) {
+    cli_error("simulate: --%s and --track-profile exclude each other (the profile gives theta and phi, the "
+              "controller the torque)",
+              c.theta_given ? "theta" : c.phi_given ? "phi" : "torque");
+    return CLI_USAGE;
+  }
   if (o.profile_path != NULL && cli_check_input(&c, "--profile", o.profile_path) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  if (o.track_profile_path != NULL && cli_check_input(&c, "--track-profile", o.track_profile_path) != CLI_OK) {
     return CLI_USAGE;
   }
   cli_profile prof;
   memset(&prof, 0, sizeof prof);
   char err[8192];
-  if (o.profile_path != NULL) {
-    if (cli_profile_load(o.profile_path, &prof, err, sizeof err) != 0) {
+  const char *prof_path = o.profile_path != NULL ? o.profile_path : o.track_profile_path;
+  if (prof_path != NULL) {
+    cli_profile_kind kind = o.profile_path != NULL ? CLI_PROFILE_TORQUE : CLI_PROFILE_VELOCITY;
+    if (cli_profile_load_kind(prof_path, kind, &prof, err, sizeof err) != 0) {
       cli_error("simulate: %s", err);
       return CLI_USAGE;
     }
-    o.cfg.source = SIM_PROFILE;
+    o.cfg.source = kind == CLI_PROFILE_TORQUE ? SIM_PROFILE : SIM_TRACK_PROFILE;
     o.cfg.profile = &prof;
   } else if (o.track) {
     o.cfg.source = SIM_TRACK;
@@ -297,6 +342,7 @@ int cmd_simulate(int argc, char **argv) {
   memset(&j, 0, sizeof j);
   j.c = &c;
   j.cfg = &o.cfg;
+  j.tracking = tracking;
   sim_result res;
   int src = sim_run(&o.cfg, sink, &j, &res, err, sizeof err);
   if (src != 0) {
@@ -314,7 +360,7 @@ int cmd_simulate(int argc, char **argv) {
             res.samples, res.events, res.steps, res.t_end_s, res.x_end_m, res.v_end_mps,
             res.stopped ? " (stopped at a violation)" : "");
   }
-  rc = cli_emit(&c, write_sim, &j, plot_sim, NULL);
+  rc = cli_emit(&c, write_sim, &j, plot_sim, &j);
   free(j.rows);
   cli_profile_free(&prof);
   return rc;

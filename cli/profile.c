@@ -9,19 +9,26 @@
 #include "parse.h"
 #include "textfile.h"
 
-enum { COL_T, COL_TORQUE, COL_THETA, COL_PHI, NCOL };
-static const char *const col_names[NCOL] = {"t", "torque", "theta", "phi"};
+enum { COL_T, COL_VALUE, COL_THETA, COL_PHI, NCOL };
+/* The columns of each kind, and the header as messages show it. */
+static const char *const col_names[2][NCOL] = {{"t", "torque", "theta", "phi"}, {"t", "v", "theta", "phi"}};
+static const char *const header_text[2] = {"t,torque,theta,phi", "t,v,theta,phi"};
+/* Said when a header names the other kind's second column. */
+static const char *const other_hint[2] = {"; t,v,theta,phi is a velocity profile, for --track-profile",
+                                          "; t,torque,theta,phi is a torque profile, for --profile"};
 
 void cli_profile_free(cli_profile *p) {
   free(p->t_s);
   free(p->torque_Nm);
+  free(p->v_mps);
   free(p->theta_rad);
   free(p->phi_rad);
   memset(p, 0, sizeof *p);
 }
 
 static int grow(cli_profile *p, size_t cap) {
-  double **arr[NCOL] = {&p->t_s, &p->torque_Nm, &p->theta_rad, &p->phi_rad};
+  double **value = p->kind == CLI_PROFILE_VELOCITY ? &p->v_mps : &p->torque_Nm;
+  double **arr[NCOL] = {&p->t_s, value, &p->theta_rad, &p->phi_rad};
   for (int i = 0; i < NCOL; ++i) {
     double *q = realloc(*arr[i], cap * sizeof(double));
     if (q == NULL) {
@@ -41,8 +48,12 @@ static void trim(char **s) {
 
 /* Parses buf in place (it is cut into lines and fields): the file's own
  * buffer, so that a large profile is not held twice. */
-static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err, size_t errlen) {
+static int parse_in_place(const char *name, char *buf, cli_profile_kind kind, cli_profile *p, char *err,
+                          size_t errlen) {
   memset(p, 0, sizeof *p);
+  p->kind = kind;
+  const char *const *names = col_names[kind];
+  const char *hdr = header_text[kind];
   int order[NCOL]; /* order[field index] = column id */
   int have_header = 0;
   size_t cap = 0;
@@ -77,7 +88,7 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
     }
     if (!have_header) {
       if (nf != NCOL) {
-        snprintf(err, errlen, "%s:%d: header must name exactly the columns t,torque,theta,phi", name, line);
+        snprintf(err, errlen, "%s:%d: header must name exactly the columns %s", name, line, hdr);
         rc = -1;
         break;
       }
@@ -86,11 +97,12 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
         trim(&fields[i]);
         int id = -1;
         for (int k = 0; k < NCOL; ++k) {
-          if (strcmp(fields[i], col_names[k]) == 0) id = k;
+          if (strcmp(fields[i], names[k]) == 0) id = k;
         }
         if (id < 0 || seen[id]) {
-          snprintf(err, errlen, "%s:%d: column '%s': %s (header must be t,torque,theta,phi)", name, line,
-                   fields[i], id < 0 ? "unknown column" : "duplicate column");
+          int other = id < 0 && strcmp(fields[i], col_names[1 - kind][COL_VALUE]) == 0;
+          snprintf(err, errlen, "%s:%d: column '%s': %s (header must be %s%s)", name, line, fields[i],
+                   id < 0 ? "unknown column" : "duplicate column", hdr, other ? other_hint[kind] : "");
           rc = -1;
           break;
         }
@@ -101,8 +113,7 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
       continue;
     }
     if (nf != NCOL) {
-      snprintf(err, errlen, "%s:%d: expected %d fields (t,torque,theta,phi), found %d", name, line, NCOL,
-               nf);
+      snprintf(err, errlen, "%s:%d: expected %d fields (%s), found %d", name, line, NCOL, hdr, nf);
       rc = -1;
       break;
     }
@@ -121,7 +132,7 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
       cli_num_status st = cli_parse_double(fields[i], &x);
       if (st != CLI_NUM_OK) {
         trim(&fields[i]);
-        snprintf(err, errlen, "%s:%d: column '%s': value '%s' %s", name, line, col_names[order[i]], fields[i],
+        snprintf(err, errlen, "%s:%d: column '%s': value '%s' %s", name, line, names[order[i]], fields[i],
                  cli_num_status_text(st));
         rc = -1;
         break;
@@ -137,13 +148,13 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
       break;
     }
     p->t_s[p->n] = v[COL_T];
-    p->torque_Nm[p->n] = v[COL_TORQUE];
+    (kind == CLI_PROFILE_VELOCITY ? p->v_mps : p->torque_Nm)[p->n] = v[COL_VALUE];
     p->theta_rad[p->n] = v[COL_THETA];
     p->phi_rad[p->n] = v[COL_PHI];
     p->n++;
   }
   if (rc == 0 && !have_header) {
-    snprintf(err, errlen, "%s:%d: empty profile (expected a header t,torque,theta,phi)", name, line);
+    snprintf(err, errlen, "%s:%d: empty profile (expected a header %s)", name, line, hdr);
     rc = -1;
   }
   if (rc == 0 && p->n == 0) {
@@ -156,20 +167,28 @@ static int parse_in_place(const char *name, char *buf, cli_profile *p, char *err
   return rc;
 }
 
-int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err,
-                      size_t errlen) {
+int cli_profile_parse_kind(const char *name, const char *text, cli_profile_kind kind, cli_profile *p, char *err,
+                           size_t errlen) {
   memset(p, 0, sizeof *p);
   char *buf = strdup(text);
   if (buf == NULL) {
     snprintf(err, errlen, "%s: out of memory", name);
     return -1;
   }
-  int rc = parse_in_place(name, buf, p, err, errlen);
+  int rc = parse_in_place(name, buf, kind, p, err, errlen);
   free(buf);
   return rc;
 }
 
+int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err, size_t errlen) {
+  return cli_profile_parse_kind(name, text, CLI_PROFILE_TORQUE, p, err, errlen);
+}
+
 int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen) {
+  return cli_profile_load_kind(path, CLI_PROFILE_TORQUE, p, err, errlen);
+}
+
+int cli_profile_load_kind(const char *path, cli_profile_kind kind, cli_profile *p, char *err, size_t errlen) {
   memset(p, 0, sizeof *p);
   /* Within CLI_PROFILE_MAX_BYTES, NUL bytes refused with their line, as the
    * file is read: the name may be a device or a pipe that never ends
@@ -179,7 +198,7 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
   if (cli_read_text_file(path, CLI_PROFILE_MAX_BYTES, "profile", &text, &len, err, errlen) != 0) {
     return -1;
   }
-  int rc = parse_in_place(path, text, p, err, errlen);
+  int rc = parse_in_place(path, text, kind, p, err, errlen);
   free(text);
   return rc;
 }
@@ -197,20 +216,24 @@ size_t cli_profile_next_knot(const cli_profile *p, double t) {
   return lo;
 }
 
-void cli_profile_at(const cli_profile *p, double t, sparky_input *in) {
-  size_t k = cli_profile_next_knot(p, t);
-  if (k == 0 || k == p->n) {
-    size_t i = k == 0 ? 0 : p->n - 1;
-    in->torque_Nm = p->torque_Nm[i];
-    in->theta_rad = p->theta_rad[i];
-    in->phi_rad = p->phi_rad[i];
-    return;
-  }
+/* Column a at time t, with the knot index k = cli_profile_next_knot(p, t). */
+static double value_at(const cli_profile *p, const double *a, size_t k, double t) {
+  if (k == 0 || k == p->n) return a[k == 0 ? 0 : p->n - 1];
   double t0 = p->t_s[k - 1], t1 = p->t_s[k];
-  double f = (t - t0) / (t1 - t0);
   /* Never outside the two knots' values: a profile holding T_max must not
    * ask for T_max + 1 ulp between knots. */
-  in->torque_Nm = cli_lerp(p->torque_Nm[k - 1], p->torque_Nm[k], f);
-  in->theta_rad = cli_lerp(p->theta_rad[k - 1], p->theta_rad[k], f);
-  in->phi_rad = cli_lerp(p->phi_rad[k - 1], p->phi_rad[k], f);
+  return cli_lerp(a[k - 1], a[k], (t - t0) / (t1 - t0));
+}
+
+void cli_profile_at(const cli_profile *p, double t, sparky_input *in) {
+  size_t k = cli_profile_next_knot(p, t);
+  in->torque_Nm = p->kind == CLI_PROFILE_TORQUE ? value_at(p, p->torque_Nm, k, t) : 0.0;
+  in->theta_rad = value_at(p, p->theta_rad, k, t);
+  in->phi_rad = value_at(p, p->phi_rad, k, t);
+}
+
+void cli_profile_ref_at(const cli_profile *p, double t, double *v_mps, double *a_mps2) {
+  size_t k = cli_profile_next_knot(p, t);
+  *v_mps = value_at(p, p->v_mps, k, t);
+  *a_mps2 = k == 0 || k == p->n ? 0.0 : (p->v_mps[k] - p->v_mps[k - 1]) / (p->t_s[k] - p->t_s[k - 1]);
 }

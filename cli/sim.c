@@ -41,6 +41,20 @@ typedef struct sim {
   uint32_t invalid_flags;
 } sim;
 
+/* The controller's reference at time t: velocity and its slope. */
+static void reference(const sim_config *c, double t, double *v_ref, double *a_ref) {
+  if (c->source == SIM_TRACK_PROFILE) {
+    cli_profile_ref_at(c->profile, t, v_ref, a_ref);
+    return;
+  }
+  *v_ref = c->source == SIM_TRACK ? c->v_ref_mps : 0.0;
+  *a_ref = 0.0;
+}
+
+static sparky_direction sign_dir(double x) {
+  return x > 0.0 ? SPARKY_DIR_FORWARD : (x < 0.0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
+}
+
 /* Inputs and solution at (t, v) for direction dir; *sat is the controller's
  * saturation margin (1 when there is no controller). */
 static void evaluate(const sim *s, double t, double v, sparky_direction dir, sparky_input *in,
@@ -50,19 +64,26 @@ static void evaluate(const sim *s, double t, double v, sparky_direction dir, spa
   switch (c->source) {
   case SIM_CONST: *in = c->u; break;
   case SIM_PROFILE: cli_profile_at(c->profile, t, in); break;
-  case SIM_TRACK: {
+  case SIM_TRACK:
+  case SIM_TRACK_PROFILE: {
     *in = c->u;
+    if (c->source == SIM_TRACK_PROFILE) cli_profile_at(c->profile, t, in);
+    double v_ref, a_ref;
+    reference(c, t, &v_ref, &a_ref);
     sparky_direction dc = dir;
     if (dc == SPARKY_DIR_REST) {
-      dc = c->v_ref_mps > 0.0 ? SPARKY_DIR_FORWARD : (c->v_ref_mps < 0.0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
+      dc = sign_dir(v_ref != 0.0 ? v_ref : a_ref);
     }
     double T = 0.0;
     if (dc != SPARKY_DIR_REST) {
       sparky_real tq = 0;
+      /* Within the inverse's domain: beyond it the torque would be 0 (and
+       * flagged), where a huge command means the largest torque there is. */
+      double a_cmd = fmin(fmax(a_ref + c->gain_per_s * (v_ref - v), -SPARKY_VALUE_MAX), SPARKY_VALUE_MAX);
       /* Invalid inputs leave tq at 0 and reappear in the flags of the
        * sparky_forward call below, which the caller checks; the range's
        * own flags are in r.flags. */
-      (void)sparky_inverse(&c->p, in, dc, (sparky_real)(c->gain_per_s * (c->v_ref_mps - v)), &tq);
+      (void)sparky_inverse(&c->p, in, dc, (sparky_real)a_cmd, &tq);
       sparky_torque_interval r;
       (void)sparky_torque_range(&c->p, in, dc, c->mode, &r);
       double lo = (double)r.lo_Nm, hi = (double)r.hi_Nm;
@@ -147,26 +168,39 @@ static int roots(double t, const double *y, double *g, void *user) {
   return 0;
 }
 
-/* Direction taken from rest at time t (see sim.h).  -1 if invalid. */
+/* Direction taken from rest at time t (see sim.h).  -1 if invalid.  With a
+ * controller only the reference's direction is tried: a box that reaches
+ * v = 0 a rounding error before its reference does (the end of a braking
+ * ramp) must stop there, not be driven backwards by the braking command. */
 static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) {
+  const sim_config *c = s->c;
+  int any = c->source != SIM_TRACK && c->source != SIM_TRACK_PROFILE;
+  double v_ref, a_ref;
+  reference(c, t, &v_ref, &a_ref);
+  sparky_direction only = sign_dir(v_ref != 0.0 ? v_ref : a_ref);
   sparky_input in;
   sparky_state st;
   double sat;
-  evaluate(s, t, 0.0, SPARKY_DIR_FORWARD, &in, &st, &sat);
-  if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
-    *bad = st.flags;
-    return -1;
+  if (any || only == SPARKY_DIR_FORWARD) {
+    evaluate(s, t, 0.0, SPARKY_DIR_FORWARD, &in, &st, &sat);
+    if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+      *bad = st.flags;
+      return -1;
+    }
+    if (st.a_mps2 > 0) {
+      *out = SPARKY_DIR_FORWARD;
+      return 0;
+    }
   }
-  if (st.a_mps2 > 0) {
-    *out = SPARKY_DIR_FORWARD;
-    return 0;
+  *out = SPARKY_DIR_REST;
+  if (any || only == SPARKY_DIR_BACKWARD) {
+    evaluate(s, t, 0.0, SPARKY_DIR_BACKWARD, &in, &st, &sat);
+    if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+      *bad = st.flags;
+      return -1;
+    }
+    if (st.a_mps2 < 0) *out = SPARKY_DIR_BACKWARD;
   }
-  evaluate(s, t, 0.0, SPARKY_DIR_BACKWARD, &in, &st, &sat);
-  if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
-    *bad = st.flags;
-    return -1;
-  }
-  *out = st.a_mps2 < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST;
   return 0;
 }
 
@@ -185,6 +219,8 @@ static int emit(emitter *e, double t, const double *y, const char *event) {
   smp.x_m = y[0];
   smp.v_mps = y[1];
   smp.dir = e->s->dir;
+  double a_ref;
+  reference(e->s->c, t, &smp.v_ref_mps, &a_ref);
   evaluate(e->s, t, y[1], e->s->dir, &smp.in, &smp.st, &sat);
   smp.violated = violated_mask(&smp.st, sat, e->s->tol);
   smp.event = event;
@@ -244,23 +280,39 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
     snprintf(err, errlen, "--atol %s: must be at least 1e-30", fmt_num(b, c->atol));
     return -1;
   }
-  if (c->source == SIM_TRACK && !(c->gain_per_s > 0.0)) {
+  if ((c->source == SIM_TRACK || c->source == SIM_TRACK_PROFILE) && !(c->gain_per_s > 0.0)) {
     snprintf(err, errlen, "--gain must be positive");
     return -1;
   }
-  if (c->source == SIM_PROFILE && (c->profile == NULL || c->profile->n == 0)) {
-    snprintf(err, errlen, "empty profile");
-    return -1;
+  if (c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE) {
+    cli_profile_kind want = c->source == SIM_PROFILE ? CLI_PROFILE_TORQUE : CLI_PROFILE_VELOCITY;
+    if (c->profile == NULL || c->profile->n == 0 || c->profile->kind != want) {
+      snprintf(err, errlen, "empty profile, or not a %s profile", want == CLI_PROFILE_TORQUE ? "torque" : "velocity");
+      return -1;
+    }
+  }
+  if (c->source == SIM_TRACK_PROFILE) {
+    for (size_t k = 0; k < c->profile->n; ++k) {
+      if (!(fabs(c->profile->v_mps[k]) <= SPARKY_VALUE_MAX)) {
+        char b[FMT_SHORTEST_BUF], bt[FMT_SHORTEST_BUF];
+        snprintf(err, errlen, "profile knot %zu (t=%s s): v %s: must be at most 1e6 m/s in magnitude", k + 1,
+                 fmt_num(bt, c->profile->t_s[k]), fmt_num(b, c->profile->v_mps[k]));
+        return -1;
+      }
+    }
   }
   return 0;
 }
 
+/* Profiles restart the integration at their knots. */
+static int has_knots(const sim_config *c) { return c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE; }
+
 /* The inputs must give a valid model at every knot (profiles) or at all. */
 static int check_inputs(const sim *s, char *err, size_t errlen) {
   const sim_config *c = s->c;
-  size_t n = c->source == SIM_PROFILE ? c->profile->n : 1;
+  size_t n = has_knots(c) ? c->profile->n : 1;
   for (size_t k = 0; k < n; ++k) {
-    double t = c->source == SIM_PROFILE ? c->profile->t_s[k] : 0.0;
+    double t = has_knots(c) ? c->profile->t_s[k] : 0.0;
     const sparky_direction dirs[3] = {SPARKY_DIR_FORWARD, SPARKY_DIR_BACKWARD, SPARKY_DIR_REST};
     for (int d = 0; d < 3; ++d) {
       sparky_input in;
@@ -271,7 +323,7 @@ static int check_inputs(const sim *s, char *err, size_t errlen) {
         char names[256];
         cli_flag_names(st.flags & SPARKY_FLAGS_INVALID, names, sizeof names);
         char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
-        if (c->source == SIM_PROFILE) {
+        if (has_knots(c)) {
           char bt[FMT_SHORTEST_BUF];
           snprintf(err, errlen,
                    "profile knot %zu (t=%s s, theta=%s, phi=%s): no physical solution (%s)", k + 1,
@@ -331,7 +383,7 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
     res->stopped = 1;
     goto done;
   }
-  if (c->source != SIM_PROFILE && ode_set_stop(o, c->duration_s) != 0) {
+  if (!has_knots(c) && ode_set_stop(o, c->duration_s) != 0) {
     snprintf(err, errlen, "%s", ode_message(o));
     rc = 1;
     goto done;
@@ -354,7 +406,7 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
       continue;
     }
     double knot = HUGE_VAL; /* the next knot, where the inputs have a kink */
-    if (c->source == SIM_PROFILE) {
+    if (has_knots(c)) {
       size_t kn = cli_profile_next_knot(c->profile, t);
       if (kn < c->profile->n) knot = c->profile->t_s[kn];
       double stop = fmin(knot, c->duration_s);

@@ -26,10 +26,16 @@
  *
  * INPUTS: constant; from a profile (profile.h; CVODE is stopped and
  * restarted at every knot, where the inputs have kinks); or a velocity
- * controller: a_cmd = gain (v_ref - v), torque = sparky_inverse(a_cmd)
- * clamped into sparky_torque_range (into [-T_max, T_max] when that interval
- * is empty); at rest the controller's torque is computed for the direction
- * of v_ref.
+ * controller: a_cmd = a_ref + gain (v_ref - v), torque =
+ * sparky_inverse(a_cmd) clamped into sparky_torque_range (into [-T_max,
+ * T_max] when that interval is empty); at rest the controller's torque is
+ * computed for the direction of v_ref (of a_ref where v_ref is 0).  The
+ * reference is a constant v_ref (a_ref 0), or a velocity profile (v_ref
+ * interpolated between its knots, a_ref the slope of the segment: the feed
+ * forward, so that a feasible profile is followed exactly from v0 =
+ * v_ref(0); theta and phi from the profile; CVODE restarted at every knot).
+ * a_cmd is limited to |a_cmd| <= SPARKY_VALUE_MAX (the inverse's domain), so
+ * a huge command saturates the torque instead of being refused.
  */
 #ifndef SPARKY_CLI_SIM_H
 #define SPARKY_CLI_SIM_H
@@ -45,16 +51,21 @@
 #define SIM_RTOL_MIN 1e-14
 #define SIM_ATOL_MIN 1e-30
 
-typedef enum sim_source { SIM_CONST = 0, SIM_PROFILE, SIM_TRACK } sim_source;
+typedef enum sim_source {
+  SIM_CONST = 0,    /**< constant inputs u */
+  SIM_PROFILE,      /**< a torque profile (CLI_PROFILE_TORQUE) */
+  SIM_TRACK,        /**< the controller on the constant v_ref_mps, theta and phi from u */
+  SIM_TRACK_PROFILE /**< the controller on a velocity profile (CLI_PROFILE_VELOCITY) */
+} sim_source;
 
 typedef struct sim_config {
   sparky_params p;
   sparky_mode mode;
   sim_source source;
   sparky_input u;              /**< SIM_CONST inputs; SIM_TRACK: theta, phi */
-  const cli_profile *profile;  /**< SIM_PROFILE */
+  const cli_profile *profile;  /**< SIM_PROFILE, SIM_TRACK_PROFILE (of the matching kind) */
   double v_ref_mps;            /**< SIM_TRACK target velocity */
-  double gain_per_s;           /**< SIM_TRACK gain K > 0: a_cmd = K (v_ref - v) */
+  double gain_per_s;           /**< SIM_TRACK*: gain K > 0, a_cmd = a_ref + K (v_ref - v) */
   double x0_m, v0_mps;
   double duration_s;           /**< > 0 */
   double dt_out_s;             /**< > 0: sample spacing */
@@ -83,6 +94,7 @@ typedef struct sim_sample {
   double t_s, x_m, v_mps;
   sparky_direction dir;
   sparky_input in;         /**< inputs applied */
+  double v_ref_mps;        /**< the controller's reference velocity (0 without one) */
   sparky_state st;         /**< solution at (t, x, v, dir) */
   unsigned violated;       /**< bits SIM_V_* currently violated */
   const char *event;       /**< NULL for a regular sample, else the event kind */

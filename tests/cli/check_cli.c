@@ -489,6 +489,51 @@ START_TEST(profile_errors) {
 }
 END_TEST
 
+/* Velocity profiles: t,v,theta,phi in any order into v_mps (no torque
+ * array); the reference and its slope per segment; each kind's header
+ * refused for the other with a hint to the right option. */
+START_TEST(profile_velocity_kind) {
+  cli_profile p;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse_kind("plan", "v,t,phi,theta\n0,0,0.3,1.2\n0.5,1,0.3,1.2\n0.5,3,0.4,1.3\n0,4,0.4,1.3\n",
+                                          CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+                   0);
+  ck_assert_int_eq(p.kind, CLI_PROFILE_VELOCITY);
+  ck_assert_ptr_null(p.torque_Nm);
+  ck_assert_uint_eq(p.n, 4);
+  ck_assert(p.v_mps[1] == 0.5 && p.t_s[3] == 4.0 && p.theta_rad[2] == 1.3);
+  double v, a;
+  const double t_a[] = {-1.0, 0.0, 0.5, 1.0, 2.0, 3.0, 3.5, 4.0, 9.0};
+  const double v_want[] = {0.0, 0.0, 0.25, 0.5, 0.5, 0.5, 0.25, 0.0, 0.0};
+  const double a_want[] = {0.0, 0.5, 0.5, 0.0, 0.0, -0.5, -0.5, 0.0, 0.0}; /* at a knot: the segment after it */
+  for (size_t i = 0; i < sizeof t_a / sizeof t_a[0]; ++i) {
+    cli_profile_ref_at(&p, t_a[i], &v, &a);
+    ck_assert_msg(v == v_want[i] && a == a_want[i], "t %g: v %g a %g", t_a[i], v, a);
+  }
+  sparky_input in = {9.0, 9.0, 9.0};
+  cli_profile_at(&p, 2.0, &in);
+  ck_assert(in.torque_Nm == 0.0 && in.theta_rad == 1.25 && fabs(in.phi_rad - 0.35) < 1e-15);
+  cli_profile_free(&p);
+  ck_assert_int_eq(cli_profile_parse_kind("one", "t,v,theta,phi\n2,0.3,1,0\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+                   0);
+  cli_profile_ref_at(&p, 2.0, &v, &a);
+  ck_assert(v == 0.3 && a == 0.0); /* a single knot: held */
+  cli_profile_free(&p);
+  ck_assert_int_eq(cli_profile_parse_kind("x", "t,torque,theta,phi\n0,1,1,0\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+                   -1);
+  ck_assert_msg(strstr(err, "column 'torque': unknown column (header must be t,v,theta,phi; t,torque,theta,phi is "
+                            "a torque profile, for --profile)") != NULL,
+                "%s", err);
+  ck_assert_int_eq(cli_profile_parse("x", "t,v,theta,phi\n0,1,1,0\n", &p, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "t,v,theta,phi is a velocity profile, for --track-profile") != NULL, "%s", err);
+  ck_assert_int_eq(cli_profile_parse_kind("x", "t,v,theta\n0,1,1\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "exactly the columns t,v,theta,phi") != NULL, "%s", err);
+  ck_assert_int_eq(cli_profile_parse_kind("x", "t,v,theta,phi\n0,nan,1,0\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+                   -1);
+  ck_assert_msg(strstr(err, "column 'v'") != NULL, "%s", err);
+}
+END_TEST
+
 START_TEST(profile_file) {
   cli_profile p;
   char err[512];
@@ -1167,24 +1212,108 @@ START_TEST(sim_profile_knot_on_output_grid) {
 }
 END_TEST
 
+/* The velocity controller on a constant reference at theta 1.2, phi 0.3,
+ * run into col. */
+static void run_tracking(sim_config *c, double v_ref, double gain, double duration_s, double dt_s, sim_result *res) {
+  sim_config_defaults(c);
+  c->p = default_params();
+  c->source = SIM_TRACK;
+  c->u = (sparky_input){1.2, 0.3, 0.0};
+  c->v_ref_mps = v_ref;
+  c->gain_per_s = gain;
+  c->duration_s = duration_s;
+  c->dt_out_s = dt_s;
+  c->max_events = 100000;
+  col.n = 0;
+  char err[512];
+  ck_assert_msg(sim_run(c, collect_sink, &col, res, err, sizeof err) == 0, "%s", err);
+}
+
 START_TEST(sim_controller_tracks) {
   sim_config c;
-  sim_config_defaults(&c);
-  c.p = default_params();
-  c.source = SIM_TRACK;
-  c.u = (sparky_input){1.2, 0.3, 0.0};
-  c.v_ref_mps = 0.5;
-  c.gain_per_s = 4.0;
-  c.duration_s = 3.0;
-  c.dt_out_s = 0.1;
-  col.n = 0;
   sim_result res;
-  char err[512];
-  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  run_tracking(&c, 0.5, 4.0, 3.0, 0.1, &res);
   ck_assert(fabs(res.v_end_mps - 0.5) < 1e-3);
   for (size_t i = 0; i < col.n; ++i) {
     ck_assert(fabs(col.s[i].in.torque_Nm) <= c.p.T_max_Nm);
   }
+}
+END_TEST
+
+/* Tracking a planned motion (accelerate, cruise while the arm straightens,
+ * brake to rest): from v0 = v_ref(0) the feed forward follows the plan
+ * exactly (every sample within 1e-8 m/s, the distance the plan's area); at
+ * the end of the braking ramp the box stops, it is not driven backwards
+ * (no reverse event: only the plan's direction is tried at v = 0). */
+/* The controller following the velocity profile text (parsed into prof),
+ * from rest, run into col. */
+static void run_plan(const char *text, double duration_s, double dt_s, cli_profile *prof, sim_result *res) {
+  char err[512];
+  ck_assert_msg(cli_profile_parse_kind("plan", text, CLI_PROFILE_VELOCITY, prof, err, sizeof err) == 0, "%s", err);
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.source = SIM_TRACK_PROFILE;
+  c.profile = prof;
+  c.duration_s = duration_s;
+  c.dt_out_s = dt_s;
+  col.n = 0;
+  ck_assert_msg(sim_run(&c, collect_sink, &col, res, err, sizeof err) == 0, "%s", err);
+}
+
+START_TEST(sim_track_profile_follows_plan) {
+  cli_profile prof;
+  sim_result res;
+  /* dt 0.25: the knots are output times */
+  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.5,1.2,0.3\n3,0.5,1.3,0.35\n4,0,1.3,0.35\n", 5.0, 0.25, &prof, &res);
+  int stops = 0, starts = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    double v_ref, a_ref;
+    cli_profile_ref_at(&prof, q->t_s, &v_ref, &a_ref);
+    ck_assert(q->v_ref_mps == v_ref);
+    ck_assert_msg(fabs(q->v_mps - v_ref) < 1e-8, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps, v_ref);
+    ck_assert_msg(q->event == NULL || strcmp(q->event, "reverse") != 0, "reverse at t %.17g", q->t_s);
+    stops += q->event != NULL && strcmp(q->event, "stop") == 0;
+    starts += q->event != NULL && strcmp(q->event, "start") == 0;
+  }
+  ck_assert_int_eq(starts, 1);
+  ck_assert_int_eq(stops, 1);
+  ck_assert_msg(fabs(res.x_end_m - 1.5) < 1e-8 && res.v_end_mps == 0.0, "x %.17g", res.x_end_m); /* 0.25 + 1 + 0.25 */
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* At rest, a braking command (a_cmd < 0 while the plan still moves forward,
+ * v_ref > 0) leaves the box at rest: only the plan's direction is tried, so
+ * it is not started backwards, which no plan here asks for. */
+START_TEST(sim_track_profile_not_against_plan) {
+  cli_profile prof;
+  sim_result res;
+  /* v_ref 0.01 m/s braking at 1 m/s^2: a_cmd = -1 + 5 (0.01 - 0) < 0 at rest */
+  run_plan("t,v,theta,phi\n0,0.01,1.2,0.3\n0.01,0,1.2,0.3\n", 0.5, 0.1, &prof, &res);
+  for (size_t i = 0; i < col.n; ++i) {
+    ck_assert_msg(col.s[i].v_mps >= 0.0 && col.s[i].dir != SPARKY_DIR_BACKWARD, "t %.17g: v %.17g, direction %d",
+                  col.s[i].t_s, col.s[i].v_mps, (int)col.s[i].dir);
+  }
+  ck_assert(res.x_end_m == 0.0);
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* A command beyond the inverse's domain (|a_cmd| > 1e6) saturates the
+ * torque at the top of the feasible range; it used to give the torque 0, and
+ * the box did not move. */
+START_TEST(sim_track_huge_command_saturates) {
+  sim_config c;
+  sim_result res;
+  run_tracking(&c, 1e6, 1e6, 0.1, 0.05, &res);
+  sparky_torque_interval r;
+  (void)sparky_torque_range(&c.p, &c.u, SPARKY_DIR_FORWARD, c.mode, &r);
+  ck_assert_msg(col.s[0].in.torque_Nm > 0.0 && fabs(col.s[0].in.torque_Nm - r.hi_Nm) < 1e-9, "torque %.17g, hi %.17g",
+                col.s[0].in.torque_Nm, r.hi_Nm);
+  ck_assert((col.s[0].violated & (1u << SIM_V_SATURATION)) != 0u);
+  ck_assert(res.v_end_mps > 0.0);
 }
 END_TEST
 
@@ -2022,6 +2151,7 @@ static Suite *suite(void) {
   tcase_add_test(t, profile_ok);
   tcase_add_test(t, profile_between_knots_exact);
   tcase_add_test(t, profile_errors);
+  tcase_add_test(t, profile_velocity_kind);
   tcase_add_test(t, profile_file);
   tcase_add_test(t, text_file_limits);
   suite_add_tcase(s, t);
@@ -2055,6 +2185,9 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_torque_event_time);
   tcase_add_test(t, sim_profile_knot_on_output_grid);
   tcase_add_test(t, sim_controller_tracks);
+  tcase_add_test(t, sim_track_profile_follows_plan);
+  tcase_add_test(t, sim_track_huge_command_saturates);
+  tcase_add_test(t, sim_track_profile_not_against_plan);
   tcase_add_test(t, sim_bad_config);
   suite_add_tcase(s, t);
   t = tcase_create("ode");

@@ -209,6 +209,37 @@ def check_stats(r, comment):
         check("evaluations/s" in r.err, "README: sweep --stats --verbose notes evaluations/s on stderr")
 
 
+def check_inverse_stats(r, comment, binary, cmdline, tmp):
+    """# inverse: the feasible theta needing least torque -- the summary's best
+    is the feasible point of least |torque| of the same grid written out."""
+    if "least torque" not in comment:
+        return
+    st = r.rows()
+    g = run_cmd(binary, cmdline.replace(" --stats", "") + " --format csv", tmp)
+    rows = g.rows() if g.rc == 0 else []
+    feas = [x for x in rows if x["feasible"] == "1"]
+    best = min(feas, key=lambda x: abs(float(x["torque"]))) if feas else {}
+    check(len(st) == 1 and bool(feas) and st[0].get("best_torque") == best.get("torque")
+          and st[0].get("best_theta") == best.get("theta"),
+          "README: sweep --accel --stats names the feasible theta of least torque (%r, grid %r)"
+          % (st[:1], best))
+
+
+def check_track_plan(r, comment):
+    """# follows the planned v ... within E m/s; stops at S s, x X m."""
+    m = re.search(r"within (\S+) m/s; stops at (\S+) s, x (\S+) m", comment)
+    if not check(m is not None, "README: the planned motion's comment has no 'within .. m/s; stops at .. s, x .. m'"):
+        return
+    rows = r.rows()
+    err = max((abs(float(x["v"]) - float(x["v_ref"])) for x in rows), default=float("inf"))
+    check(err <= float(m.group(1)), "README: the plan is followed within %s m/s; the run: %.3g" % (m.group(1), err))
+    stop = events(rows, "stop")
+    check(len(stop) == 1 and rounds_to(stop[0], m.group(2)),
+          "README: the planned motion stops at %s s; the run's stop events: %s" % (m.group(2), stop))
+    x_end = float(rows[-1]["x"]) if rows else float("nan")
+    check(rounds_to(x_end, m.group(3)), "README: the planned motion ends at x %s m; the run: %r" % (m.group(3), x_end))
+
+
 def check_npy(r, comment, grid_csv):
     """numpy.load gives a record array (fields = the CSV columns but flags;
     NaN in a result = no physical solution, flag_bits says why)."""
@@ -394,8 +425,11 @@ def main():
                 check_decelerate(r, comment)
             elif cmd.startswith("sparky-dyn eval") and "--format table" in cmd:
                 check_eval_table(r, comment)
+            elif "--track-profile" in cmd:
+                check_track_plan(r, comment)
             elif "--stats" in cmd:
                 check_stats(r, comment)
+                check_inverse_stats(r, comment, binary, cmd, tmp)
             elif "--format npy" in cmd and grid_csv:
                 check_npy(r, comment, grid_csv)
             elif cmd.startswith("sparky-dyn push-pull") and "--set" not in cmd:

@@ -1516,6 +1516,65 @@ def test_sweep_accel(d):
     check("--accel A" in out and "eval --accel" in out, "sweep --help describes --accel")
 
 
+def test_track_profile(d):
+    """simulate --track-profile: a planned motion t,v,theta,phi followed by the
+    velocity controller with the plan's slope fed forward; the v_ref column;
+    the plot shows it; every conflict and bad file is a usage error, each
+    profile option pointing at the other for the other kind's header."""
+    t = os.path.join(d, "plan")
+    os.mkdir(t)
+    plan = os.path.join(ROOT, "data", "profiles", "push-plan.csv")
+    rc, out, err = run(["simulate", "--track-profile", plan, "--duration", "5", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out))) if rc == 0 else []
+    if check(rc == 0 and err == "" and rows, "simulate --track-profile push-plan.csv: exit %d %r" % (rc, err.strip())):
+        cols = list(rows[0])
+        check(cols[cols.index("phi") + 1] == "v_ref" and cols[-2:] == ["direction", "event"],
+              "simulate --track-profile: v_ref after phi (%r)" % cols[-5:])
+        worst = max(abs(float(r["v"]) - float(r["v_ref"])) for r in rows)
+        evs = [(r["event"], r["t"]) for r in rows if r["event"] != "none"]
+        check(worst < 1e-9 and [e for e, _ in evs][:2] == ["start", "stop"] and "reverse" not in [e for e, _ in evs],
+              "simulate --track-profile follows the plan (|v - v_ref| <= %.3g), starts, stops, never reverses: %r"
+              % (worst, evs))
+        check(abs(float(rows[-1]["x"]) - 1.2) < 1e-9, "simulate --track-profile: x = the plan's area, 1.2 m (%s)"
+              % rows[-1]["x"])
+    # the constant controller has the column too; the open-loop modes do not
+    rc, out, err = run(["simulate", "--track-velocity", "0.5", "--duration", "0.1", "--format", "csv"])
+    check(rc == 0 and "v_ref" in out.split("\n", 1)[0] and ",0.5," in out.split("\n")[1],
+          "simulate --track-velocity: v_ref column = 0.5")
+    rc, out, err = run(["simulate", "--duration", "0.1", "--format", "csv"])
+    check(rc == 0 and "v_ref" not in out.split("\n", 1)[0], "simulate, constant torque: no v_ref column")
+    png, gp = os.path.join(t, "p.png"), os.path.join(t, "p.gp")
+    rc, out, err = run(["simulate", "--track-profile", plan, "--duration", "5", "-q", "-o", os.path.join(t, "p.csv"),
+                        "--plot", png, "--gnuplot", gp])
+    ok, w, h, size = png_ok(png) if rc == 0 else (False, 0, 0, 0)
+    check(ok and size > 8000 and "v_{ref}" in read(gp), "simulate --track-profile --plot draws v_ref (%r)" % err.strip())
+    # a gain with the plan; JSON carries v_ref
+    rc, out, err = run(["simulate", "--track-profile", plan, "--gain", "2", "--v0", "0.1", "--duration", "1",
+                        "--format", "json"])
+    check(rc == 0 and '"v_ref"' in out, "simulate --track-profile --gain 2 --v0 0.1: runs, JSON has v_ref")
+    vbig = os.path.join(t, "vbig.csv")
+    with open(vbig, "w") as f:
+        f.write("t,v,theta,phi\n0,0,1.2,0.3\n1,2e6,1.2,0.3\n")
+    for args, needles, what in [
+            (["--track-profile", plan, "--profile", os.path.join(ROOT, "data", "profiles", "ramp.csv")],
+             ["--track-profile and --profile exclude each other"], "with --profile"),
+            (["--track-profile", plan, "--track-velocity", "0.5"], ["--track-profile and --track-velocity"],
+             "with --track-velocity"),
+            (["--track-profile", plan, "--theta", "1"], ["--theta and --track-profile exclude each other"],
+             "with --theta"),
+            (["--track-profile", plan, "--torque", "1"], ["--torque and --track-profile"], "with --torque"),
+            (["--track-profile", os.path.join(ROOT, "data", "profiles", "ramp.csv")],
+             ["column 'torque': unknown column", "a torque profile, for --profile"], "a torque profile"),
+            (["--profile", plan], ["column 'v': unknown column", "a velocity profile, for --track-profile"],
+             "--profile with a plan"),
+            (["--track-profile", os.path.join(t, "missing.csv")], ["missing.csv"], "a missing file"),
+            (["--track-profile", vbig], ["profile knot 2", "at most 1e6 m/s"], "|v| above 1e6"),
+            (["--gain", "3"], ["--gain needs --track-velocity or --track-profile"], "--gain alone")]:
+        expect_usage(["simulate"] + args, needles, "simulate --track-profile: " + what, t)
+    rc, out, err = run(["simulate", "--help"])
+    check("--track-profile FILE" in out and "t,v,theta,phi" in out, "simulate --help describes --track-profile")
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -1577,6 +1636,7 @@ def main():
         test_whole_numbers(d)
         test_eval_accel(d)
         test_sweep_accel(d)
+        test_track_profile(d)
         test_help_own_options()
         test_angle_grids(d)
         test_npy(d)

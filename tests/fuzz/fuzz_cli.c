@@ -186,11 +186,23 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
 
 #ifdef FUZZ_CLI_PROFILE
 
+/* The second column: the torque, or a velocity profile's reference. */
+static const double *value_col(const cli_profile *p) {
+  return p->kind == CLI_PROFILE_VELOCITY ? p->v_mps : p->torque_Nm;
+}
+
 static void check_at(const cli_profile *p, double t, size_t k_expect, int at_knot, size_t knot) {
   sparky_input in;
   cli_profile_at(p, t, &in);
-  const double *col[3] = {p->torque_Nm, p->theta_rad, p->phi_rad};
-  const sparky_real got[3] = {in.torque_Nm, in.theta_rad, in.phi_rad};
+  double v_ref = 0.0, a_ref = 0.0;
+  if (p->kind == CLI_PROFILE_VELOCITY) {
+    FUZZ_REQUIRE(in.torque_Nm == 0.0, "velocity profile_at(%.17g): torque %g", t, (double)in.torque_Nm);
+    cli_profile_ref_at(p, t, &v_ref, &a_ref);
+    /* the slope may overflow to an infinity between knots a subnormal apart, never to NaN */
+    FUZZ_REQUIRE(!isnan(a_ref), "profile_ref_at(%.17g): slope NaN", t);
+  }
+  const double *col[3] = {value_col(p), p->theta_rad, p->phi_rad};
+  const sparky_real got[3] = {p->kind == CLI_PROFILE_VELOCITY ? v_ref : in.torque_Nm, in.theta_rad, in.phi_rad};
   size_t k = cli_profile_next_knot(p, t);
   FUZZ_REQUIRE(k == k_expect, "next_knot(%.17g) = %zu, expected %zu", t, k, k_expect);
   for (int c = 0; c < 3; ++c) {
@@ -210,25 +222,25 @@ static void check_at(const cli_profile *p, double t, size_t k_expect, int at_kno
   }
 }
 
-int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
-  char *text = as_text(data, size);
+/* One parse of text as a profile of this kind, and its invariants. */
+static void fuzz_profile(const char *text, cli_profile_kind kind) {
   cli_profile p;
   memset(&p, 0x5a, sizeof p);
   char err[512];
   err[0] = '\0';
-  int rc = cli_profile_parse("fuzz.csv", text, &p, err, sizeof err);
-  free(text);
+  int rc = cli_profile_parse_kind("fuzz.csv", text, kind, &p, err, sizeof err);
   if (rc != 0) {
     FUZZ_REQUIRE(rc == -1, "cli_profile_parse returned %d", rc);
-    FUZZ_REQUIRE(p.n == 0 && p.t_s == NULL && p.torque_Nm == NULL && p.theta_rad == NULL &&
+    FUZZ_REQUIRE(p.n == 0 && p.t_s == NULL && p.torque_Nm == NULL && p.v_mps == NULL && p.theta_rad == NULL &&
                      p.phi_rad == NULL,
                  "failed parse left n = %zu and arrays", p.n);
     check_message(err, "fuzz.csv", "profile");
-    return 0;
+    return;
   }
-  FUZZ_REQUIRE(p.n >= 1 && p.n <= CLI_PROFILE_MAX, "profile with %zu knots", p.n);
+  FUZZ_REQUIRE(p.kind == kind && p.n >= 1 && p.n <= CLI_PROFILE_MAX, "profile with %zu knots", p.n);
+  FUZZ_REQUIRE((kind == CLI_PROFILE_VELOCITY ? p.torque_Nm : p.v_mps) == NULL, "the other kind's column allocated");
   for (size_t i = 0; i < p.n; ++i) {
-    FUZZ_REQUIRE(isfinite(p.t_s[i]) && isfinite(p.torque_Nm[i]) && isfinite(p.theta_rad[i]) &&
+    FUZZ_REQUIRE(isfinite(p.t_s[i]) && isfinite(value_col(&p)[i]) && isfinite(p.theta_rad[i]) &&
                      isfinite(p.phi_rad[i]),
                  "knot %zu not finite", i);
     FUZZ_REQUIRE(i == 0 || p.t_s[i] > p.t_s[i - 1], "times not increasing at knot %zu", i);
@@ -246,6 +258,15 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
   }
   cli_profile_free(&p);
   FUZZ_REQUIRE(p.n == 0 && p.t_s == NULL, "cli_profile_free left n = %zu", p.n);
+}
+
+/* Every input as both kinds: the corpus's torque headers fail the velocity
+ * parse (and its message is checked), mutated ones reach either. */
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size) {
+  char *text = as_text(data, size);
+  fuzz_profile(text, CLI_PROFILE_TORQUE);
+  fuzz_profile(text, CLI_PROFILE_VELOCITY);
+  free(text);
   return 0;
 }
 

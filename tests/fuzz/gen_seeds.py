@@ -138,6 +138,10 @@ def cli_seeds():
     write('cli_profile', 'bad-header', b't,torque,theta\n')
     write('cli_profile', 'dup-column', b't,t,theta,phi\n')
     write('cli_profile', 'empty', b'')
+    vhdr = b't,v,theta,phi\n'  # velocity profiles (--track-profile): the same parser, the other kind
+    write('cli_profile', 'velocity-ok', vhdr + b'0,0,1.2,0.3\n1,0.4,1.2,0.3\n3,0.4,1.35,0.4\n4,0,1.35,0.4\n')
+    write('cli_profile', 'velocity-tiny-step', vhdr + b'0,0,1,0\n5e-324,1e6,1,0\n')
+    write('cli_profile', 'velocity-one-knot', b'v,phi,theta,t\n0.3,0,1,2\n')
 
 
 def regress_seeds():
