@@ -40,8 +40,16 @@ static int check_accel_mode(const sweep_spec *s, char *err, size_t errlen) {
     return 0;
   }
   if (is_axis(s, "torque")) {
-    snprintf(err, errlen, "--vary torque: with a target acceleration the torque is the result "
-                          "(vary accel, or drop --accel)");
+    /* The advice fits what was given: with both axes there is no --accel
+     * to drop, and accel is already varied. */
+    if (is_axis(s, "accel")) {
+      snprintf(err, errlen,
+               "--vary torque and --vary accel exclude each other (the torque is the result)");
+    } else {
+      snprintf(err, errlen,
+               "--vary torque: with a target acceleration the torque is the result "
+               "(vary accel, or drop --accel)");
+    }
     return -1;
   }
   if (s->dir == SPARKY_DIR_REST) {

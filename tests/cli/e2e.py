@@ -1505,6 +1505,13 @@ def test_sweep_accel(d):
              "--accel twice"),
             (["--accel", "1", "--vary", "torque=0:1:3"], ["--vary torque", "the torque is the result"],
              "--accel --vary torque"),
+            # both axes: the advice names the two axes, not an --accel that was not given
+            (["--vary", "accel=0:1:3", "--vary", "torque=0:1:3"],
+             ["--vary torque and --vary accel exclude each other (the torque is the result)"],
+             "--vary accel --vary torque"),
+            (["--vary", "torque=0:1:3", "--vary", "accel=0:1:3"],
+             ["--vary torque and --vary accel exclude each other (the torque is the result)"],
+             "--vary torque --vary accel"),
             (th + ["--accel", "1", "--direction", "rest"], ["--direction rest", "forward or backward"], "at rest"),
             (th + ["--accel", "2e6"], ["--accel 2000000", "at most 1e+06 m/s^2"], "--accel beyond 1e6"),
             (["--vary", "accel=0:2e6:3"], ["--vary accel=0:2000000", "at most 1e+06"], "accel axis beyond 1e6"),
