@@ -1,4 +1,4 @@
-/* cmd_sweep.c - `sparky-dyn sweep`: a grid of forward evaluations. */
+/* cmd_sweep.c - `sparky-dyn sweep`: a grid of forward (or inverse) evaluations. */
 #include <errno.h>
 #include <fcntl.h>
 #include <math.h>

@@ -1502,7 +1502,8 @@ def test_sweep_accel(d):
             (th + ["--accel", "1", "--torque", "3"], ["--accel and --torque exclude each other"], "--accel --torque"),
             (["--vary", "accel=0:1:3", "--torque", "3"], ["--vary accel and --torque"], "--vary accel --torque"),
             (["--accel", "1", "--vary", "accel=0:1:3"], ["--vary accel and --accel exclude each other"],
-             "--accel twice"),
+             "--accel with --vary accel"),
+            (th + ["--accel", "1", "--accel", "2"], ["--accel"], "--accel given twice"),
             (["--accel", "1", "--vary", "torque=0:1:3"], ["--vary torque", "the torque is the result"],
              "--accel --vary torque"),
             # both axes: the advice names the two axes, not an --accel that was not given
