@@ -175,70 +175,85 @@ static double *inner_table(const sweep_spec *s) {
   return tab;
 }
 
-/* Hand a full block to fn and start the next. */
-static int block_done(sweep_block *b, sweep_block_fn fn, void *ctx) {
-  if (++b->n < SWEEP_BLOCK) return 0;
-  int rc = fn(b, ctx);
-  b->n = 0;
-  return rc;
+/* The states at the torques that give accelerations a[0..n-1] on lin (n <=
+ * SWEEP_BLOCK), into st, and the torques (0 where there is none) into
+ * vals[k][2].  The inverse is cheap; the evaluations go through
+ * sparky_linear_evaluate_n (several per SIMD register, each bit for bit
+ * sparky_linear_evaluate's).  Where the inverse or the evaluation is
+ * invalid (no torque gives a, or one beyond the model's domain) only the
+ * invalid flags are kept: constraint bits of a torque that is not the answer
+ * would mislead (as the library does on overflow). */
+static void solve_accel_n(const sparky_linear *lin, const sparky_real *a, size_t n, sparky_state *st,
+                          double (*vals)[SWEEP_VALS]) {
+  sparky_real torque[SWEEP_BLOCK];
+  uint32_t inv[SWEEP_BLOCK];
+  for (size_t k = 0; k < n; ++k) {
+    torque[k] = 0.0;
+    inv[k] = sparky_linear_inverse(lin, a[k], &torque[k]);
+  }
+  (void)sparky_linear_evaluate_n(lin, torque, n, st); /* the flags are in st[k].flags */
+  for (size_t k = 0; k < n; ++k) {
+    uint32_t all = inv[k] | st[k].flags;
+    int invalid = (all & SPARKY_FLAGS_INVALID) != 0u;
+    st[k].flags = invalid ? all & SPARKY_FLAGS_INVALID : st[k].flags;
+    vals[k][2] = invalid ? 0.0 : (double)torque[k];
+  }
 }
 
-/* The state at the torque that gives acceleration a on lin, into st; the
- * torque (0 where there is none) into *T.  Where the inverse or the
- * evaluation is invalid (no torque gives a, or one beyond the model's
- * domain) only the invalid flags are kept: constraint bits of a torque that
- * is not the answer would mislead (as the library does on overflow). */
-static void solve_accel(const sparky_linear *lin, sparky_real a, sparky_state *st, double *T) {
-  sparky_real torque = 0.0;
-  uint32_t inv = sparky_linear_inverse(lin, a, &torque);
-  (void)sparky_linear_evaluate(lin, torque, st); /* the flags are in st->flags */
-  uint32_t all = inv | st->flags;
-  int invalid = (all & SPARKY_FLAGS_INVALID) != 0u;
-  st->flags = invalid ? all & SPARKY_FLAGS_INVALID : st->flags;
-  *T = invalid ? 0.0 : (double)torque;
-}
-
-/* accel_mode: a linearisation when the configuration or the parameters
- * moved (so once per row with accel the inner axis, once per grid with
- * accel the only one), then the inverse and the evaluation at each point. */
+/* accel_mode.  With accel the inner (or only) axis a row shares one
+ * linearisation, solved a block's worth of accelerations at a time; with
+ * another inner axis every point has its own linearisation. */
 static int run_accel(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
   sparky_params p = s->p;
   sparky_input in = s->in;
   in.torque_Nm = 0.0; /* not read: the torque is the answer */
   sparky_real accel = (sparky_real)s->accel_mps2;
+  const int two = s->naxes > 1;
   sparky_real *f0 = target(&p, &in, &accel, s->axis[0].name);
-  sparky_real *f1 = s->naxes > 1 ? target(&p, &in, &accel, s->axis[1].name) : NULL;
+  sparky_real *fin = two ? target(&p, &in, &accel, s->axis[1].name) : f0; /* the inner axis */
   const int param0 = f0 != &accel && f0 != &in.theta_rad && f0 != &in.phi_rad;
-  const int param1 = f1 != NULL && f1 != &accel && f1 != &in.theta_rad && f1 != &in.phi_rad;
-  const long n1 = s->naxes > 1 ? s->axis[1].n : 1;
-  double *tab = inner_table(s);
+  const int param_in = fin != &accel && fin != &in.theta_rad && fin != &in.phi_rad;
+  const int rows = fin == &accel;
+  const cli_range *inner = two ? &s->axis[1] : &s->axis[0];
+  const long nrows = two ? s->axis[0].n : 1;
+  double *tab = inner_table(s); /* axis 1's values, or NULL */
   sparky_model m;
   sparky_linear lin;
   (void)sparky_model_init(&m, &p); /* valid: sweep_check proved the corners */
+  sparky_real a[SWEEP_BLOCK];
   int rc = 0;
   b->n = 0;
-  for (long i = 0; i < s->axis[0].n && rc == 0; ++i) {
-    const double v0 = cli_range_value(&s->axis[0], i);
-    *f0 = (sparky_real)v0;
-    if (param0) (void)sparky_model_init(&m, &p);
-    int stale = i == 0 || f0 != &accel;
-    for (long j = 0; j < n1 && rc == 0; ++j) {
-      double v1 = 0.0;
-      if (f1 != NULL) {
-        v1 = tab != NULL ? tab[j] : cli_range_value(&s->axis[1], j);
-        *f1 = (sparky_real)v1;
-        if (param1) (void)sparky_model_init(&m, &p);
-        stale |= f1 != &accel;
+  for (long i = 0; i < nrows && rc == 0; ++i) {
+    const double v0 = two ? cli_range_value(&s->axis[0], i) : 0.0;
+    if (two) {
+      *f0 = (sparky_real)v0;
+      if (param0) (void)sparky_model_init(&m, &p);
+    }
+    for (long j = 0; j < inner->n && rc == 0;) {
+      const size_t room = SWEEP_BLOCK - b->n;
+      const size_t cnt = !rows ? 1u : (size_t)(inner->n - j) < room ? (size_t)(inner->n - j) : room;
+      for (size_t t = 0; t < cnt; ++t) {
+        const long jt = j + (long)t;
+        const double v = tab != NULL ? tab[jt] : cli_range_value(inner, jt);
+        double *vals = b->vals[b->n + t];
+        vals[0] = two ? v0 : v;
+        vals[1] = two ? v : 0.0;
+        if (!rows) {
+          *fin = (sparky_real)v;
+          if (param_in) (void)sparky_model_init(&m, &p);
+        }
+        a[t] = rows ? (sparky_real)v : accel;
       }
-      if (stale) {
+      if (!rows || j == 0) {
         (void)sparky_model_linearize(&m, &in, s->dir, s->mode, &lin); /* flags in lin.flags */
-        stale = 0;
       }
-      double *vals = b->vals[b->n];
-      vals[0] = v0;
-      vals[1] = v1;
-      solve_accel(&lin, accel, &b->st[b->n], &vals[2]);
-      rc = block_done(b, fn, ctx);
+      solve_accel_n(&lin, a, cnt, &b->st[b->n], &b->vals[b->n]);
+      b->n += cnt;
+      j += (long)cnt;
+      if (b->n == SWEEP_BLOCK) {
+        rc = fn(b, ctx);
+        b->n = 0;
+      }
     }
   }
   if (rc == 0 && b->n > 0) rc = fn(b, ctx);

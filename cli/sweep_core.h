@@ -82,7 +82,7 @@ typedef int (*sweep_block_fn)(const sweep_block *b, void *ctx);
  *  up to rounding (see sparky.h).  In accel_mode: sparky_model_linearize()
  *  (once per row when accel is the inner axis, else at each point),
  *  sparky_linear_inverse() for the torque and sparky_linear_evaluate() at
- *  it, exactly sparky_inverse() and then sparky_forward() (what `eval
+ *  it (sparky_linear_evaluate_n for a row's block of accelerations), exactly sparky_inverse() and then sparky_forward() (what `eval
  *  --accel` computes); the inverse's invalid flags (ill_posed: the torque
  *  hardly moves the box) are added to the state's.  Returns 0, or the first
  *  non-zero callback value. */
