@@ -39,12 +39,18 @@ typedef struct sim {
   int invalid;          /* the model became invalid inside the RHS */
   double invalid_t;
   uint32_t invalid_flags;
+  double t_seg; /* where the current integration started (0 or the last restart) */
+  double v_rest; /* below this |v| a box is at rest where its plan is (see sim_run) */
 } sim;
 
-/* The controller's reference at time t: velocity and its slope. */
-static void reference(const sim_config *c, double t, double *v_ref, double *a_ref) {
+/* The controller's reference at time t: velocity and its slope.  The slope
+ * is that of the segment which integration from t_seg goes through (t_seg
+ * = t, except inside CVODE, see evaluate). */
+static void reference(const sim_config *c, double t, double t_seg, double *v_ref, double *a_ref) {
   if (c->source == SIM_TRACK_PROFILE) {
+    double v_seg;
     cli_profile_ref_at(c->profile, t, v_ref, a_ref);
+    if (t_seg != t) cli_profile_ref_at(c->profile, t_seg, &v_seg, a_ref);
     return;
   }
   *v_ref = c->source == SIM_TRACK ? c->v_ref_mps : 0.0;
@@ -56,8 +62,15 @@ static sparky_direction sign_dir(double x) {
 }
 
 /* Inputs and solution at (t, v) for direction dir; *sat is the controller's
- * saturation margin (1 when there is no controller). */
-static void evaluate(const sim *s, double t, double v, sparky_direction dir, sparky_input *in,
+ * saturation margin (1 when there is no controller).  in_cvode: called by
+ * CVODE (rhs, roots) within the current integration, whose segment of a
+ * velocity profile feeds its slope forward up to and including the segment's
+ * end: CVODE also evaluates at the stop time, the next knot, where the slope
+ * of the next segment would put a wrong acceleration into the segment's last
+ * step (1.4e-8 m/s off at a knot, 300 times rtol) and a jump into the margins
+ * (a root at the knot).  Otherwise the time from which the motion goes on
+ * (a sample, an event, a restart) is in the segment that starts there. */
+static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_direction dir, sparky_input *in,
                      sparky_state *st, double *sat) {
   const sim_config *c = s->c;
   *sat = 1.0;
@@ -69,7 +82,7 @@ static void evaluate(const sim *s, double t, double v, sparky_direction dir, spa
     *in = c->u;
     if (c->source == SIM_TRACK_PROFILE) cli_profile_at(c->profile, t, in);
     double v_ref, a_ref;
-    reference(c, t, &v_ref, &a_ref);
+    reference(c, t, in_cvode ? s->t_seg : t, &v_ref, &a_ref);
     sparky_direction dc = dir;
     if (dc == SPARKY_DIR_REST) {
       dc = sign_dir(v_ref != 0.0 ? v_ref : a_ref);
@@ -136,7 +149,7 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
   sparky_input in;
   sparky_state st;
   double sat;
-  evaluate(s, t, y[1], s->dir, &in, &st, &sat);
+  evaluate(s, t, 1, y[1], s->dir, &in, &st, &sat);
   if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
     s->invalid = 1;
     s->invalid_t = t;
@@ -153,7 +166,7 @@ static int roots(double t, const double *y, double *g, void *user) {
   sparky_input in;
   sparky_state st;
   double sat;
-  evaluate(s, t, y[1], s->dir, &in, &st, &sat);
+  evaluate(s, t, 1, y[1], s->dir, &in, &st, &sat);
   const sparky_margins *m = &st.margins;
   const double tol = s->tol;
   g[0] = s->dir == SPARKY_DIR_REST ? (double)m->stick_N + tol : y[1] * (double)s->dir;
@@ -176,13 +189,13 @@ static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) 
   const sim_config *c = s->c;
   int any = c->source != SIM_TRACK && c->source != SIM_TRACK_PROFILE;
   double v_ref, a_ref;
-  reference(c, t, &v_ref, &a_ref);
+  reference(c, t, t, &v_ref, &a_ref);
   sparky_direction only = sign_dir(v_ref != 0.0 ? v_ref : a_ref);
   sparky_input in;
   sparky_state st;
   double sat;
   if (any || only == SPARKY_DIR_FORWARD) {
-    evaluate(s, t, 0.0, SPARKY_DIR_FORWARD, &in, &st, &sat);
+    evaluate(s, t, 0, 0.0, SPARKY_DIR_FORWARD, &in, &st, &sat);
     if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
       *bad = st.flags;
       return -1;
@@ -194,7 +207,7 @@ static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) 
   }
   *out = SPARKY_DIR_REST;
   if (any || only == SPARKY_DIR_BACKWARD) {
-    evaluate(s, t, 0.0, SPARKY_DIR_BACKWARD, &in, &st, &sat);
+    evaluate(s, t, 0, 0.0, SPARKY_DIR_BACKWARD, &in, &st, &sat);
     if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
       *bad = st.flags;
       return -1;
@@ -220,8 +233,8 @@ static int emit(emitter *e, double t, const double *y, const char *event) {
   smp.v_mps = y[1];
   smp.dir = e->s->dir;
   double a_ref;
-  reference(e->s->c, t, &smp.v_ref_mps, &a_ref);
-  evaluate(e->s, t, y[1], e->s->dir, &smp.in, &smp.st, &sat);
+  reference(e->s->c, t, t, &smp.v_ref_mps, &a_ref);
+  evaluate(e->s, t, 0, y[1], e->s->dir, &smp.in, &smp.st, &sat);
   smp.violated = violated_mask(&smp.st, sat, e->s->tol);
   smp.event = event;
   if (event != NULL) {
@@ -237,7 +250,7 @@ static int check_violations(emitter *e, double t, const double *y, int *entered)
   sparky_input in;
   sparky_state st;
   double sat;
-  evaluate(e->s, t, y[1], e->s->dir, &in, &st, &sat);
+  evaluate(e->s, t, 0, y[1], e->s->dir, &in, &st, &sat);
   unsigned now = violated_mask(&st, sat, e->s->tol);
   unsigned diff = now ^ e->violated;
   e->violated = now;
@@ -318,7 +331,7 @@ static int check_inputs(const sim *s, char *err, size_t errlen) {
       sparky_input in;
       sparky_state st;
       double sat;
-      evaluate(s, t, c->v0_mps, dirs[d], &in, &st, &sat);
+      evaluate(s, t, 0, c->v0_mps, dirs[d], &in, &st, &sat);
       if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
         char names[256];
         cli_flag_names(st.flags & SPARKY_FLAGS_INVALID, names, sizeof names);
@@ -345,7 +358,15 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
   if (check_config(c, err, errlen) != 0) {
     return 2;
   }
-  sim s = {c, margin_tol(&c->p), SPARKY_DIR_REST, 0, 0.0, 0u};
+  sim s = {c, margin_tol(&c->p), SPARKY_DIR_REST, 0, 0.0, 0u, 0.0, c->atol};
+  if (c->source == SIM_TRACK_PROFILE) {
+    /* The integration's rounding in v: rtol of the plan's top speed, plus
+     * atol.  A plan followed exactly reaches its rest at a knot only to
+     * within that, from either side (4e-13 m/s from above is seen). */
+    double top = 0.0;
+    for (size_t k = 0; k < c->profile->n; ++k) top = fmax(top, fabs(c->profile->v_mps[k]));
+    s.v_rest = c->rtol * top + c->atol;
+  }
   if (check_inputs(&s, err, errlen) != 0) {
     return 2;
   }
@@ -460,11 +481,39 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
       }
       s.dir = nd;
     }
-    if (r == ODE_TSTOP || (r == ODE_REACHED && t >= knot)) {
+    if (r == ODE_TSTOP || t >= knot) {
       /* a profile knot (CVODE says "reached" when it is also the output
-       * time): the inputs have a kink here, which the history of the
-       * segment before it must not carry across */
+       * time, and "root" when it found one there): the inputs have a kink
+       * here, which the history of the segment before it must not carry
+       * across, and the segment that the integration goes through from
+       * here is the next one (t_seg) */
       restart = 1;
+      double v_ref = 0.0, a_ref = 0.0;
+      const int plan_knot = c->source == SIM_TRACK_PROFILE && t >= knot && ev == NULL;
+      if (plan_knot) reference(c, t, t, &v_ref, &a_ref);
+      /* The plan is at rest at this knot and the box within rounding of it:
+       * it has stopped (a box reaching v = 0 just after its plan would else
+       * creep on at 1e-13 m/s, pushed against friction, with no root to stop
+       * it: the plan holds v_ref = 0, so v never changes sign). */
+      const int plan_stop = plan_knot && s.dir != SPARKY_DIR_REST && v_ref == 0.0 && fabs(y[1]) <= s.v_rest;
+      if (plan_stop) y[1] = 0.0;
+      if (plan_knot && (s.dir == SPARKY_DIR_REST || plan_stop)) {
+        /* the slope fed forward, and with it the torque, jumps here: a box
+         * at rest may start (a root finding cannot see a jump at the start
+         * of an integration) */
+        sparky_direction nd = s.dir;
+        if (decide(&s, t, &nd, &bad) != 0) {
+          snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
+          rc = 1;
+          break;
+        }
+        if (plan_stop) {
+          ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s.dir ? "reverse" : NULL);
+        } else if (nd != SPARKY_DIR_REST) {
+          ev = "start";
+        }
+        s.dir = nd;
+      }
     }
     if (restart) {
       steps_before += ode_steps(o);
@@ -474,6 +523,7 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
       rc = 1;
       break;
     }
+    if (restart) s.t_seg = t;
     if ((ev != NULL && emit(&e, t, y, ev) != 0) || check_violations(&e, t, y, &entered) != 0) {
       snprintf(err, errlen, "output failed");
       rc = 1;

@@ -31,9 +31,15 @@
  * T_max] when that interval is empty); at rest the controller's torque is
  * computed for the direction of v_ref (of a_ref where v_ref is 0).  The
  * reference is a constant v_ref (a_ref 0), or a velocity profile (v_ref
- * interpolated between its knots, a_ref the slope of the segment: the feed
- * forward, so that a feasible profile is followed exactly from v0 =
- * v_ref(0); theta and phi from the profile; CVODE restarted at every knot).
+ * interpolated between its knots, a_ref the slope of the segment being
+ * integrated, up to and including its end knot: the feed forward, so that a
+ * feasible profile is followed exactly from v0 = v_ref(0); theta and phi
+ * from the profile; CVODE restarted at every knot, however it reports
+ * reaching it).  At a knot the torque jumps with a_ref: a box at rest there
+ * may start (decided as at a stop), and where the plan is at rest at a knot
+ * (v_ref = 0) a moving box with |v| <= rtol * (the plan's top speed) + atol
+ * has stopped with it (v set to 0, then decided as at a stop): it reaches
+ * the plan's rest only to within rounding, and from above it would creep on.
  * a_cmd is limited to |a_cmd| <= SPARKY_VALUE_MAX (the inverse's domain), so
  * a huge command saturates the torque instead of being refused.
  */

@@ -1246,8 +1246,9 @@ END_TEST
  * the end of the braking ramp the box stops, it is not driven backwards
  * (no reverse event: only the plan's direction is tried at v = 0). */
 /* The controller following the velocity profile text (parsed into prof),
- * from rest, run into col. */
-static void run_plan(const char *text, double duration_s, double dt_s, cli_profile *prof, sim_result *res) {
+ * from v0, run into col. */
+static void run_plan_from(const char *text, double v0, double duration_s, double dt_s, cli_profile *prof,
+                          sim_result *res) {
   char err[512];
   ck_assert_msg(cli_profile_parse_kind("plan", text, CLI_PROFILE_VELOCITY, prof, err, sizeof err) == 0, "%s", err);
   sim_config c;
@@ -1255,10 +1256,16 @@ static void run_plan(const char *text, double duration_s, double dt_s, cli_profi
   c.p = default_params();
   c.source = SIM_TRACK_PROFILE;
   c.profile = prof;
+  c.v0_mps = v0;
   c.duration_s = duration_s;
   c.dt_out_s = dt_s;
   col.n = 0;
   ck_assert_msg(sim_run(&c, collect_sink, &col, res, err, sizeof err) == 0, "%s", err);
+}
+
+/* The same from rest. */
+static void run_plan(const char *text, double duration_s, double dt_s, cli_profile *prof, sim_result *res) {
+  run_plan_from(text, 0.0, duration_s, dt_s, prof, res);
 }
 
 START_TEST(sim_track_profile_follows_plan) {
@@ -1280,6 +1287,110 @@ START_TEST(sim_track_profile_follows_plan) {
   ck_assert_int_eq(starts, 1);
   ck_assert_int_eq(stops, 1);
   ck_assert_msg(fabs(res.x_end_m - 1.5) < 1e-8 && res.v_end_mps == 0.0, "x %.17g", res.x_end_m); /* 0.25 + 1 + 0.25 */
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* Away from the plan by e0 = v0 - v_ref(0) with no saturation or event, the
+ * error obeys e' = -K e whatever the plan's slope (the feed forward cancels
+ * it): e = e0 exp(-K t) at every sample, within 5.6e-11 m/s here (rtol 1e-10
+ * of v).  The slope fed forward is the one of the segment being integrated
+ * up to its end: CVODE evaluates the RHS at the stop time, the next knot,
+ * where the next segment's slope jumped the error at every knot (by 1.4e-8
+ * m/s at t = 1, 300 times rtol). */
+START_TEST(sim_track_profile_error_decays) {
+  cli_profile prof;
+  sim_result res;
+  run_plan_from("t,v,theta,phi\n0,0.3,1.2,0.3\n1,0.3,1.2,0.3\n2,0.5,1.2,0.3\n3,0.5,1.25,0.32\n4,0.2,1.25,0.32\n", 0.35,
+                5.0, 0.01, &prof, &res);
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    ck_assert_msg(q->event == NULL, "event %s at t %.17g", q->event, q->t_s);
+    const double e = 0.05 * exp(-5.0 * q->t_s);
+    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps - e) < 5e-10, "t %.17g: v - v_ref %.17g, closed form %.17g", q->t_s,
+                  q->v_mps - q->v_ref_mps, e);
+  }
+  ck_assert(res.t_end_s == 5.0);
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* A plan that reverses (0.3 m/s to -0.3 m/s in 1 s, from v0 = 0.3): the box
+ * reverses with it and follows it within 1e-10 m/s at every sample (1.4e-13
+ * here).  A root at a knot (the slope fed forward used to jump there, and a
+ * margin with it) skipped the restart, and the next segment began with the
+ * history of the one before: 8.4e-7 m/s off after t = 2. */
+START_TEST(sim_track_profile_reverses) {
+  cli_profile prof;
+  sim_result res;
+  run_plan_from("t,v,theta,phi\n0,0.3,1.2,0.3\n1,0.3,1.2,0.3\n2,-0.3,1.2,0.3\n3,-0.3,1.2,0.3\n", 0.3, 3.0, 0.3,
+                &prof, &res);
+  int reverses = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps,
+                  q->v_ref_mps);
+    reverses += q->event != NULL && strcmp(q->event, "reverse") == 0;
+  }
+  ck_assert_int_eq(reverses, 1);
+  ck_assert_msg(fabs(res.x_end_m) < 1e-9 && res.t_end_s == 3.0, "x %.17g", res.x_end_m); /* 0.3 + 0 - 0.3 */
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* At rest while the plan still moves backward (v_ref < 0 rising steeply, so
+ * a_cmd > 0 and the box is not started backwards), then the plan sets off
+ * forward at the knot t = 0.001: the box starts there and follows it, x =
+ * 0.15 (0.999) + 0.3 m at t = 2.  The torque jumps at the knot (the slope fed
+ * forward does), where no root finding sees it; the box used to stay at rest
+ * for the whole run. */
+START_TEST(sim_track_profile_starts_at_knot) {
+  cli_profile prof;
+  sim_result res;
+  run_plan("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.001,0,1.2,0.3\n1,0.3,1.2,0.3\n2,0.3,1.2,0.3\n", 2.0, 0.25, &prof,
+           &res);
+  int starts = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    if (q->event != NULL && strcmp(q->event, "start") == 0) {
+      ck_assert_msg(q->t_s == 0.001 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g", q->t_s);
+      ++starts;
+    }
+    ck_assert_msg(q->t_s < 0.001 || fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s,
+                  q->v_mps, q->v_ref_mps);
+  }
+  ck_assert_int_eq(starts, 1);
+  ck_assert_msg(fabs(res.x_end_m - (0.15 * 0.999 + 0.3)) < 1e-9, "x %.17g", res.x_end_m);
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* The plan brakes to rest at t = 4 and holds it (data/profiles/push-plan.csv):
+ * followed exactly, the box reaches v = 0 at the knot to within rounding,
+ * on either side of it.  Reached from above (v ~ 4e-13 m/s at the knot with
+ * dt 0.25 or 1) it used to creep on, pushed with 6.7 N*m against friction,
+ * until a stop at 4.4 to 5.9 s or none at all, depending on --dt-out alone;
+ * now it stops at 4 s (within 1e-9 s) for every dt, and from then on it is
+ * at rest with no torque. */
+static const double plan_dts[] = {0.01, 0.25, 0.3, 0.5, 1.0};
+
+START_TEST(sim_track_profile_stops_at_plan_end) {
+  cli_profile prof;
+  sim_result res;
+  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.4,1.2,0.3\n3,0.4,1.35,0.4\n4,0,1.35,0.4\n", 6.0, plan_dts[_i], &prof, &res);
+  int stops = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    if (q->event != NULL && strcmp(q->event, "stop") == 0) {
+      ck_assert_msg(fabs(q->t_s - 4.0) <= 1e-9, "dt %g: stop at t %.17g", plan_dts[_i], q->t_s);
+      ++stops;
+    }
+    ck_assert_msg(q->t_s < 4.0 || (q->dir == SPARKY_DIR_REST && q->v_mps == 0.0 && q->in.torque_Nm == 0.0),
+                  "dt %g, t %.17g: v %.17g, torque %.17g, direction %d", plan_dts[_i], q->t_s, q->v_mps,
+                  (double)q->in.torque_Nm, (int)q->dir);
+  }
+  ck_assert_int_eq(stops, 1);
+  ck_assert_msg(fabs(res.x_end_m - 1.2) < 1e-9, "x %.17g", res.x_end_m);
   cli_profile_free(&prof);
 }
 END_TEST
@@ -2188,6 +2299,10 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_track_profile_follows_plan);
   tcase_add_test(t, sim_track_huge_command_saturates);
   tcase_add_test(t, sim_track_profile_not_against_plan);
+  tcase_add_test(t, sim_track_profile_error_decays);
+  tcase_add_test(t, sim_track_profile_reverses);
+  tcase_add_test(t, sim_track_profile_starts_at_knot);
+  tcase_add_loop_test(t, sim_track_profile_stops_at_plan_end, 0, (int)(sizeof plan_dts / sizeof plan_dts[0]));
   tcase_add_test(t, sim_bad_config);
   suite_add_tcase(s, t);
   t = tcase_create("ode");

@@ -1545,6 +1545,30 @@ def test_track_profile(d):
               % (worst, evs))
         check(abs(float(rows[-1]["x"]) - 1.2) < 1e-9, "simulate --track-profile: x = the plan's area, 1.2 m (%s)"
               % rows[-1]["x"])
+    # The stop at the plan's end does not depend on the sampling: v reaches 0 at the knot t = 4 only to within
+    # rounding, and from above (dt 0.25, 0.3, 1) the box crept on, pushed with 6.7 N*m, until 4.5 to 5.9 s or
+    # beyond --duration
+    stops = []
+    for dt in ("0.25", "0.3", "1"):
+        rc, out, err = run(["simulate", "--track-profile", plan, "--duration", "6", "--dt-out", dt, "--format", "csv"])
+        rows = list(csv.DictReader(io.StringIO(out))) if rc == 0 else []
+        late = [r for r in rows if float(r["t"]) >= 4 and (r["direction"] != "rest" or float(r["torque"]) != 0)]
+        stops.append(([r["t"] for r in rows if r["event"] == "stop"], len(late)))
+    check(all(len(s) == 1 and abs(float(s[0]) - 4) <= 1e-9 and n == 0 for s, n in stops),
+          "simulate --track-profile: the box stops at the plan's end, 4 s, for every --dt-out, at rest with no "
+          "torque after it (%r)" % stops)
+    # At rest while the plan still moves backward but brakes hard (a_cmd > 0: not started backwards), then
+    # setting off forward at the knot 0.001: the box starts there (it used to stay at rest all along, x 0)
+    late_start = os.path.join(t, "late-start.csv")
+    with open(late_start, "w") as f:
+        f.write("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.001,0,1.2,0.3\n1,0.3,1.2,0.3\n2,0.3,1.2,0.3\n")
+    rc, out, err = run(["simulate", "--track-profile", late_start, "--duration", "2", "--dt-out", "0.25", "--format",
+                        "csv"])
+    rows = list(csv.DictReader(io.StringIO(out))) if rc == 0 else []
+    check(rows and [r["t"] for r in rows if r["event"] == "start"] == ["0.001"]
+          and abs(float(rows[-1]["x"]) - 0.44985) < 1e-9,
+          "simulate --track-profile: a box at rest starts at the knot where the plan sets off (%r)"
+          % (([(r["t"], r["event"]) for r in rows if r["event"] != "none"], rows[-1]["x"] if rows else err.strip()),))
     # the constant controller has the column too; the open-loop modes do not
     rc, out, err = run(["simulate", "--track-velocity", "0.5", "--duration", "0.1", "--format", "csv"])
     check(rc == 0 and "v_ref" in out.split("\n", 1)[0] and ",0.5," in out.split("\n")[1],
