@@ -181,39 +181,50 @@ static int roots(double t, const double *y, double *g, void *user) {
   return 0;
 }
 
+/* The solution for direction dir from rest at time t into st; 0, or -1
+ * with the flags in *bad when it is invalid.  With a controller the torque
+ * is in (its torque at rest), without one the inputs at t. */
+static int from_rest(const sim *s, double t, int ctl, sparky_input *in, sparky_direction dir, sparky_state *st,
+                     uint32_t *bad) {
+  double sat;
+  if (ctl) {
+    (void)sparky_forward(&s->c->p, in, dir, s->c->mode, st); /* the flags are in st->flags */
+  } else {
+    evaluate(s, t, 0, 0.0, dir, in, st, &sat);
+  }
+  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
+    *bad = st->flags;
+    return -1;
+  }
+  return 0;
+}
+
 /* Direction taken from rest at time t (see sim.h).  -1 if invalid.  With a
- * controller only the reference's direction is tried: a box that reaches
- * v = 0 a rounding error before its reference does (the end of a braking
- * ramp) must stop there, not be driven backwards by the braking command. */
+ * controller the torque is the one it applies at rest (aimed by the
+ * reference's direction, as the rest solution's stick margin sees it), and
+ * the box goes where that torque drives it: one braked to rest a rounding
+ * error before its plan is not driven backwards by a braking command
+ * re-aimed at backward motion, and one whose torque beats static friction
+ * moves even against the way the plan points. */
 static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) {
-  const sim_config *c = s->c;
-  int any = c->source != SIM_TRACK && c->source != SIM_TRACK_PROFILE;
-  double v_ref, a_ref;
-  reference(c, t, t, &v_ref, &a_ref);
-  sparky_direction only = sign_dir(v_ref != 0.0 ? v_ref : a_ref);
+  const int ctl = s->c->source == SIM_TRACK || s->c->source == SIM_TRACK_PROFILE;
   sparky_input in;
   sparky_state st;
-  double sat;
-  if (any || only == SPARKY_DIR_FORWARD) {
-    evaluate(s, t, 0, 0.0, SPARKY_DIR_FORWARD, &in, &st, &sat);
+  if (ctl) {
+    double sat;
+    evaluate(s, t, 0, 0.0, SPARKY_DIR_REST, &in, &st, &sat);
     if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
       *bad = st.flags;
       return -1;
     }
-    if (st.a_mps2 > 0) {
-      *out = SPARKY_DIR_FORWARD;
-      return 0;
-    }
   }
-  *out = SPARKY_DIR_REST;
-  if (any || only == SPARKY_DIR_BACKWARD) {
-    evaluate(s, t, 0, 0.0, SPARKY_DIR_BACKWARD, &in, &st, &sat);
-    if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
-      *bad = st.flags;
-      return -1;
-    }
-    if (st.a_mps2 < 0) *out = SPARKY_DIR_BACKWARD;
+  if (from_rest(s, t, ctl, &in, SPARKY_DIR_FORWARD, &st, bad) != 0) return -1;
+  if (st.a_mps2 > 0) {
+    *out = SPARKY_DIR_FORWARD;
+    return 0;
   }
+  if (from_rest(s, t, ctl, &in, SPARKY_DIR_BACKWARD, &st, bad) != 0) return -1;
+  *out = st.a_mps2 < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST;
   return 0;
 }
 

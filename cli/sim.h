@@ -29,7 +29,9 @@
  * controller: a_cmd = a_ref + gain (v_ref - v), torque =
  * sparky_inverse(a_cmd) clamped into sparky_torque_range (into [-T_max,
  * T_max] when that interval is empty); at rest the controller's torque is
- * computed for the direction of v_ref (of a_ref where v_ref is 0).  The
+ * computed for the direction of v_ref (of a_ref where v_ref is 0), and from
+ * rest the box goes where that torque drives it (both directions are tried
+ * with it, as with constant inputs).  The
  * reference is a constant v_ref (a_ref 0), or a velocity profile (v_ref
  * interpolated between its knots, a_ref the slope of the segment being
  * integrated, up to and including its end knot: the feed forward, so that a

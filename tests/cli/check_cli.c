@@ -1338,29 +1338,55 @@ START_TEST(sim_track_profile_reverses) {
 }
 END_TEST
 
-/* At rest while the plan still moves backward (v_ref < 0 rising steeply, so
- * a_cmd > 0 and the box is not started backwards), then the plan sets off
- * forward at the knot t = 0.001: the box starts there and follows it, x =
- * 0.15 (0.999) + 0.3 m at t = 2.  The torque jumps at the knot (the slope fed
- * forward does), where no root finding sees it; the box used to stay at rest
- * for the whole run. */
+/* At rest until the knot 0.5, where the plan sets off: the slope fed
+ * forward, and with it the torque, jumps there, which no root finding sees
+ * (the stick margin is already negative when the next integration starts);
+ * the box is started at the knot and then follows the plan. */
 START_TEST(sim_track_profile_starts_at_knot) {
   cli_profile prof;
   sim_result res;
-  run_plan("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.001,0,1.2,0.3\n1,0.3,1.2,0.3\n2,0.3,1.2,0.3\n", 2.0, 0.25, &prof,
-           &res);
+  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n0.5,0,1.2,0.3\n1.5,0.3,1.2,0.3\n2.5,0.3,1.2,0.3\n", 2.5, 0.25, &prof, &res);
   int starts = 0;
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
     if (q->event != NULL && strcmp(q->event, "start") == 0) {
-      ck_assert_msg(q->t_s == 0.001 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g", q->t_s);
+      ck_assert_msg(q->t_s == 0.5 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g", q->t_s);
       ++starts;
     }
-    ck_assert_msg(q->t_s < 0.001 || fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s,
-                  q->v_mps, q->v_ref_mps);
+    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps,
+                  q->v_ref_mps);
   }
   ck_assert_int_eq(starts, 1);
-  ck_assert_msg(fabs(res.x_end_m - (0.15 * 0.999 + 0.3)) < 1e-9, "x %.17g", res.x_end_m);
+  ck_assert_msg(fabs(res.x_end_m - 0.45) < 1e-9, "x %.17g", res.x_end_m); /* 0.15 + 0.3 */
+  cli_profile_free(&prof);
+}
+END_TEST
+
+/* The motion from rest is what the controller's torque does, whatever the
+ * plan's direction: at t = 0 the plan moves backward (v_ref -0.01 m/s) but
+ * turns forward at 10 m/s^2, so the controller pushes forward with the top
+ * of its range, beyond static friction, and the box starts forward at once.
+ * It was held at rest (only the plan's direction was tried) with the stick
+ * margin negative, static friction exceeded, until the next knot.  At rest
+ * the stick margin is never below its tolerance. */
+START_TEST(sim_track_profile_rest_obeys_friction) {
+  cli_profile prof;
+  sim_result res;
+  run_plan("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.002,0.01,1.2,0.3\n1,0.3,1.2,0.3\n", 1.0, 0.1, &prof, &res);
+  const double tol = 1e-9 * (double)((default_params().M_kg + 2 * default_params().m1_kg + default_params().m2_kg) *
+                                     default_params().g_mps2);
+  int started = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    ck_assert_msg(q->dir != SPARKY_DIR_REST || (double)q->st.margins.stick_N >= -tol,
+                  "t %.17g: at rest with the stick margin %.17g", q->t_s, (double)q->st.margins.stick_N);
+    if (q->event != NULL && strcmp(q->event, "start") == 0) {
+      ck_assert_msg(q->t_s == 0.0 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g, direction %d", q->t_s,
+                    (int)q->dir);
+      started = 1;
+    }
+  }
+  ck_assert(started && res.x_end_m > 0.0);
   cli_profile_free(&prof);
 }
 END_TEST
@@ -2302,6 +2328,7 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_track_profile_error_decays);
   tcase_add_test(t, sim_track_profile_reverses);
   tcase_add_test(t, sim_track_profile_starts_at_knot);
+  tcase_add_test(t, sim_track_profile_rest_obeys_friction);
   tcase_add_loop_test(t, sim_track_profile_stops_at_plan_end, 0, (int)(sizeof plan_dts / sizeof plan_dts[0]));
   tcase_add_test(t, sim_bad_config);
   suite_add_tcase(s, t);

@@ -1557,16 +1557,16 @@ def test_track_profile(d):
     check(all(len(s) == 1 and abs(float(s[0]) - 4) <= 1e-9 and n == 0 for s, n in stops),
           "simulate --track-profile: the box stops at the plan's end, 4 s, for every --dt-out, at rest with no "
           "torque after it (%r)" % stops)
-    # At rest while the plan still moves backward but brakes hard (a_cmd > 0: not started backwards), then
-    # setting off forward at the knot 0.001: the box starts there (it used to stay at rest all along, x 0)
+    # At rest until the knot 0.5, where the plan sets off (a jump in the slope fed forward, and in the torque,
+    # that no root finding sees): the box starts there (it used to stay at rest all along, x 0)
     late_start = os.path.join(t, "late-start.csv")
     with open(late_start, "w") as f:
-        f.write("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.001,0,1.2,0.3\n1,0.3,1.2,0.3\n2,0.3,1.2,0.3\n")
-    rc, out, err = run(["simulate", "--track-profile", late_start, "--duration", "2", "--dt-out", "0.25", "--format",
+        f.write("t,v,theta,phi\n0,0,1.2,0.3\n0.5,0,1.2,0.3\n1.5,0.3,1.2,0.3\n2.5,0.3,1.2,0.3\n")
+    rc, out, err = run(["simulate", "--track-profile", late_start, "--duration", "2.5", "--dt-out", "0.25", "--format",
                         "csv"])
     rows = list(csv.DictReader(io.StringIO(out))) if rc == 0 else []
-    check(rows and [r["t"] for r in rows if r["event"] == "start"] == ["0.001"]
-          and abs(float(rows[-1]["x"]) - 0.44985) < 1e-9,
+    check(rows and [r["t"] for r in rows if r["event"] == "start"] == ["0.5"]
+          and abs(float(rows[-1]["x"]) - 0.45) < 1e-9,
           "simulate --track-profile: a box at rest starts at the knot where the plan sets off (%r)"
           % (([(r["t"], r["event"]) for r in rows if r["event"] != "none"], rows[-1]["x"] if rows else err.strip()),))
     # the constant controller has the column too; the open-loop modes do not
