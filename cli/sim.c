@@ -43,14 +43,32 @@ typedef struct sim {
   double v_rest; /* below this |v| a box is at rest where its plan is (see sim_run) */
 } sim;
 
+/* Whether knot time k is within rounding of t, as far as CVODE is
+ * concerned: it refuses an output or stop time that close to its start. */
+static int within_rounding(double t, double k) { return k - t <= 1e-10 * fmax(1.0, fabs(t)); }
+
+/* The first knot after t that is not within rounding of it (p->n if none):
+ * the knots in between (1 and 1.0000000000000002) bound a sliver that
+ * integration steps over; the motion from t goes on in the segment ending
+ * at this knot. */
+static size_t next_real_knot(const cli_profile *p, double t) {
+  size_t k = cli_profile_next_knot(p, t);
+  while (k < p->n && within_rounding(t, p->t_s[k])) ++k;
+  return k;
+}
+
 /* The controller's reference at time t: velocity and its slope.  The slope
  * is that of the segment which integration from t_seg goes through (t_seg
- * = t, except inside CVODE, see evaluate). */
+ * = t, except inside CVODE, see evaluate), past a sliver there. */
 static void reference(const sim_config *c, double t, double t_seg, double *v_ref, double *a_ref) {
   if (c->source == SIM_TRACK_PROFILE) {
+    const cli_profile *p = c->profile;
     double v_seg;
-    cli_profile_ref_at(c->profile, t, v_ref, a_ref);
-    if (t_seg != t) cli_profile_ref_at(c->profile, t_seg, &v_seg, a_ref);
+    cli_profile_ref_at(p, t, v_ref, a_ref);
+    size_t k = next_real_knot(p, t_seg);
+    /* the start of that segment: t_seg, or the sliver's last knot */
+    double from = k > 0 && p->t_s[k - 1] > t_seg ? p->t_s[k - 1] : t_seg;
+    if (from != t) cli_profile_ref_at(p, from, &v_seg, a_ref);
     return;
   }
   *v_ref = c->source == SIM_TRACK ? c->v_ref_mps : 0.0;
@@ -364,20 +382,80 @@ static int check_inputs(const sim *s, char *err, size_t errlen) {
   return 0;
 }
 
+/* The integration's rounding in v for a velocity plan: rtol of the plan's
+ * top speed, plus atol.  A plan followed exactly reaches its rest at a knot
+ * only to within that, from either side (4e-13 m/s from above is seen). */
+static double plan_rest_speed(const sim_config *c) {
+  double top = 0.0;
+  for (size_t k = 0; k < c->profile->n; ++k) top = fmax(top, fabs(c->profile->v_mps[k]));
+  return c->rtol * top + c->atol;
+}
+
+/* The next knot after t where the integration must stop, HUGE_VAL if none.
+ * Knots within rounding of t are stepped over (CVODE refuses a stop time
+ * that close to its start); reference() takes the slope of the segment
+ * after them, not the sliver's (a step in v over two ulps has a slope of
+ * 1e15). */
+static double knot_after(const sim_config *c, double t) {
+  if (!has_knots(c)) return HUGE_VAL;
+  size_t kn = next_real_knot(c->profile, t);
+  return kn < c->profile->n ? c->profile->t_s[kn] : HUGE_VAL;
+}
+
+/* A root of g[0] at t: v reached 0 (a stop, or a reverse), or the stick
+ * margin fell through zero at rest (a start).  Sets *ev, *restart and the
+ * direction; -1 when the model is invalid there. */
+static int on_motion_root(sim *s, double t, double *y, int rising_or_falling, const char **ev, int *restart) {
+  sparky_direction nd = s->dir;
+  uint32_t bad = 0;
+  if (s->dir != SPARKY_DIR_REST) {
+    y[1] = 0.0;
+    *restart = 1;
+    if (decide(s, t, &nd, &bad) != 0) return -1;
+    *ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s->dir ? "reverse" : NULL);
+  } else if (rising_or_falling < 0) {
+    if (decide(s, t, &nd, &bad) != 0) return -1;
+    if (nd != SPARKY_DIR_REST) {
+      *ev = "start";
+      *restart = 1;
+    }
+  }
+  s->dir = nd;
+  return 0;
+}
+
+/* At a knot of a velocity plan the slope fed forward, and with it the
+ * torque, jumps.  A box at rest there may start (a root finding cannot see
+ * a jump at the start of an integration), and where the plan is at rest (v
+ * 0) a box within rounding of rest has stopped (reaching v = 0 just after its
+ * plan, it would else creep on at 1e-13 m/s, pushed against friction, with
+ * no root to stop it: the plan holds v_ref = 0, so v never changes sign).
+ * Sets *ev and the direction; -1 when the model is invalid there. */
+static int at_plan_knot(sim *s, double t, double *y, const char **ev) {
+  double v_ref = 0.0, a_ref = 0.0;
+  reference(s->c, t, t, &v_ref, &a_ref);
+  const int plan_stop = s->dir != SPARKY_DIR_REST && v_ref == 0.0 && fabs(y[1]) <= s->v_rest;
+  if (plan_stop) y[1] = 0.0;
+  if (s->dir != SPARKY_DIR_REST && !plan_stop) return 0;
+  sparky_direction nd = s->dir;
+  uint32_t bad = 0;
+  if (decide(s, t, &nd, &bad) != 0) return -1;
+  if (plan_stop) {
+    *ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s->dir ? "reverse" : NULL);
+  } else if (nd != SPARKY_DIR_REST) {
+    *ev = "start";
+  }
+  s->dir = nd;
+  return 0;
+}
+
 int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen) {
   memset(res, 0, sizeof *res);
   if (check_config(c, err, errlen) != 0) {
     return 2;
   }
   sim s = {c, margin_tol(&c->p), SPARKY_DIR_REST, 0, 0.0, 0u, 0.0, c->atol};
-  if (c->source == SIM_TRACK_PROFILE) {
-    /* The integration's rounding in v: rtol of the plan's top speed, plus
-     * atol.  A plan followed exactly reaches its rest at a knot only to
-     * within that, from either side (4e-13 m/s from above is seen). */
-    double top = 0.0;
-    for (size_t k = 0; k < c->profile->n; ++k) top = fmax(top, fabs(c->profile->v_mps[k]));
-    s.v_rest = c->rtol * top + c->atol;
-  }
+  if (c->source == SIM_TRACK_PROFILE) s.v_rest = plan_rest_speed(c);
   if (check_inputs(&s, err, errlen) != 0) {
     return 2;
   }
@@ -437,16 +515,11 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
       ++k;
       continue;
     }
-    double knot = HUGE_VAL; /* the next knot, where the inputs have a kink */
-    if (has_knots(c)) {
-      size_t kn = cli_profile_next_knot(c->profile, t);
-      if (kn < c->profile->n) knot = c->profile->t_s[kn];
-      double stop = fmin(knot, c->duration_s);
-      if (ode_set_stop(o, stop) != 0) {
-        snprintf(err, errlen, "%s", ode_message(o));
-        rc = 1;
-        break;
-      }
+    const double knot = knot_after(c, t); /* where the inputs have a kink */
+    if (has_knots(c) && ode_set_stop(o, fmin(knot, c->duration_s)) != 0) {
+      snprintf(err, errlen, "%s", ode_message(o));
+      rc = 1;
+      break;
     }
     int rr[ODE_MAX_ROOTS];
     int r = ode_advance(o, tout, &t, y, rr);
@@ -468,63 +541,21 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
     }
     const char *ev = NULL;
     int restart = 0;
-    if (r == ODE_ROOT && rr[0] != 0) {
-      sparky_direction nd = s.dir;
-      if (s.dir != SPARKY_DIR_REST) {
-        y[1] = 0.0;
-        restart = 1;
-        if (decide(&s, t, &nd, &bad) != 0) {
-          snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
-          rc = 1;
-          break;
-        }
-        ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s.dir ? "reverse" : NULL);
-      } else if (rr[0] < 0) {
-        if (decide(&s, t, &nd, &bad) != 0) {
-          snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
-          rc = 1;
-          break;
-        }
-        if (nd != SPARKY_DIR_REST) {
-          ev = "start";
-          restart = 1;
-        }
-      }
-      s.dir = nd;
+    if (r == ODE_ROOT && rr[0] != 0 && on_motion_root(&s, t, y, rr[0], &ev, &restart) != 0) {
+      snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
+      rc = 1;
+      break;
     }
-    if (r == ODE_TSTOP || t >= knot) {
-      /* a profile knot (CVODE says "reached" when it is also the output
-       * time, and "root" when it found one there): the inputs have a kink
-       * here, which the history of the segment before it must not carry
-       * across, and the segment that the integration goes through from
-       * here is the next one (t_seg) */
-      restart = 1;
-      double v_ref = 0.0, a_ref = 0.0;
-      const int plan_knot = c->source == SIM_TRACK_PROFILE && t >= knot && ev == NULL;
-      if (plan_knot) reference(c, t, t, &v_ref, &a_ref);
-      /* The plan is at rest at this knot and the box within rounding of it:
-       * it has stopped (a box reaching v = 0 just after its plan would else
-       * creep on at 1e-13 m/s, pushed against friction, with no root to stop
-       * it: the plan holds v_ref = 0, so v never changes sign). */
-      const int plan_stop = plan_knot && s.dir != SPARKY_DIR_REST && v_ref == 0.0 && fabs(y[1]) <= s.v_rest;
-      if (plan_stop) y[1] = 0.0;
-      if (plan_knot && (s.dir == SPARKY_DIR_REST || plan_stop)) {
-        /* the slope fed forward, and with it the torque, jumps here: a box
-         * at rest may start (a root finding cannot see a jump at the start
-         * of an integration) */
-        sparky_direction nd = s.dir;
-        if (decide(&s, t, &nd, &bad) != 0) {
-          snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
-          rc = 1;
-          break;
-        }
-        if (plan_stop) {
-          ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s.dir ? "reverse" : NULL);
-        } else if (nd != SPARKY_DIR_REST) {
-          ev = "start";
-        }
-        s.dir = nd;
-      }
+    /* A profile knot (CVODE says "reached" when it is also the output time,
+     * and "root" when it found one there): the inputs have a kink here,
+     * which the history of the segment before it must not carry across, and
+     * the segment that the integration goes through from here is the next
+     * one (t_seg). */
+    if (r == ODE_TSTOP || t >= knot) restart = 1;
+    if (c->source == SIM_TRACK_PROFILE && t >= knot && ev == NULL && at_plan_knot(&s, t, y, &ev) != 0) {
+      snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
+      rc = 1;
+      break;
     }
     if (restart) {
       steps_before += ode_steps(o);

@@ -1362,6 +1362,49 @@ START_TEST(sim_track_profile_starts_at_knot) {
 }
 END_TEST
 
+/* Knots two ulps apart (1 and 1.0000000000000002: a step) are stepped
+ * over: the run does not fail with CVODE's "tout too close to t0", whether
+ * the first knot is an output time or not, and the slope fed forward after
+ * a step in v is the next segment's, not the sliver's 1e15 m/s^2: past the
+ * step the error decays as 0.2 exp(-5 (t - 1)). */
+START_TEST(sim_profile_knots_ulps_apart) {
+  cli_profile prof;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("ulps", "t,torque,theta,phi\n0,10,1.2,0.3\n1,12,1.2,0.3\n1.0000000000000002,14,1.2,"
+                                             "0.3\n2,14,1.2,0.3\n",
+                                     &prof, err, sizeof err),
+                   0);
+  double x_end[2];
+  const double dts[2] = {0.5, 0.3};
+  for (int k = 0; k < 2; ++k) {
+    sim_config c;
+    sim_config_defaults(&c);
+    c.p = default_params();
+    c.source = SIM_PROFILE;
+    c.profile = &prof;
+    c.dt_out_s = dts[k];
+    col.n = 0;
+    sim_result res;
+    ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "dt %g: %s", dts[k], err);
+    x_end[k] = res.x_end_m;
+  }
+  ck_assert_msg(fabs(x_end[0] - x_end[1]) < 1e-9, "x %.17g vs %.17g", x_end[0], x_end[1]);
+  cli_profile_free(&prof);
+  for (int k = 0; k < 2; ++k) {
+    sim_result res;
+    run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.3,1.2,0.3\n1.0000000000000002,0.5,1.2,0.3\n2,0.5,1.2,0.3\n", 2.0, dts[k],
+             &prof, &res);
+    for (size_t i = 0; i < col.n; ++i) {
+      const sim_sample *q = &col.s[i];
+      if (q->t_s <= 1.0) continue;
+      double want = 0.5 - 0.2 * exp(-5.0 * (q->t_s - 1.0));
+      ck_assert_msg(fabs(q->v_mps - want) < 1e-9, "dt %g t %.17g: v %.17g, want %.17g", dts[k], q->t_s, q->v_mps, want);
+    }
+    cli_profile_free(&prof);
+  }
+}
+END_TEST
+
 /* The motion from rest is what the controller's torque does, whatever the
  * plan's direction: at t = 0 the plan moves backward (v_ref -0.01 m/s) but
  * turns forward at 10 m/s^2, so the controller pushes forward with the top
@@ -2329,6 +2372,7 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_track_profile_reverses);
   tcase_add_test(t, sim_track_profile_starts_at_knot);
   tcase_add_test(t, sim_track_profile_rest_obeys_friction);
+  tcase_add_test(t, sim_profile_knots_ulps_apart);
   tcase_add_loop_test(t, sim_track_profile_stops_at_plan_end, 0, (int)(sizeof plan_dts / sizeof plan_dts[0]));
   tcase_add_test(t, sim_bad_config);
   suite_add_tcase(s, t);
