@@ -59,7 +59,7 @@ static void usage(FILE *f) {
         "  --track-profile FILE the same controller on a planned motion, a CSV\n"
         "                       t,v,theta,phi (v in m/s, |v| <= 1e6): the reference v\n"
         "                       and the angles interpolated linearly, the segment's slope\n"
-        "                       fed forward, a_cmd = dv/dt + K (v_ref - v); limits as\n"
+        "                       fed forward, a_cmd = dv_ref/dt + K (v_ref - v); limits as\n"
         "                       --profile; start at --v0 = the first v to follow it exactly;\n"
         "                       a box within rtol x the plan's top speed + atol of rest\n"
         "                       stops where the plan rests at a knot (v 0)\n"
