@@ -101,6 +101,11 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
  *  axis names the axis in the message (e.g. "--vary M"). */
 int cli_check_varied(const cli_common *c, const char *name, const char *axis);
 
+/** Parse the number of option --opt of subcommand sub (cli_parse_double's
+ *  rules) into *out.  CLI_OK, or CLI_USAGE after the one-line message
+ *  "sub: --opt: 'arg' why". */
+int cli_number_option(const char *sub, const char *opt, const char *arg, double *out);
+
 /** Nonzero when paths a and b name the same file (symbolic links
  *  resolved; a path that does not exist yet compares by its directory's real
  *  path and its name). */

@@ -37,13 +37,8 @@ typedef struct accel_opt {
 static int on_opt(int code, const char *arg, void *ctx) {
   accel_opt *o = ctx;
   (void)code; /* O_ACCEL, the only one */
-  cli_num_status st = cli_parse_double(arg, &o->a_mps2);
-  if (st != CLI_NUM_OK) {
-    cli_error("eval: --accel: '%s' %s", arg, cli_num_status_text(st));
-    return CLI_USAGE;
-  }
   o->given = 1;
-  return CLI_OK;
+  return cli_number_option("eval", "accel", arg, &o->a_mps2);
 }
 
 /* The torque for acceleration a at c's configuration into c->in.torque_Nm

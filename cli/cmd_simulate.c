@@ -91,14 +91,7 @@ typedef struct sim_opts {
   int gain_given;
 } sim_opts;
 
-static int num(const char *opt, const char *arg, double *out) {
-  cli_num_status st = cli_parse_double(arg, out);
-  if (st != CLI_NUM_OK) {
-    cli_error("simulate: --%s: '%s' %s", opt, arg, cli_num_status_text(st));
-    return CLI_USAGE;
-  }
-  return CLI_OK;
-}
+static int num(const char *opt, const char *arg, double *out) { return cli_number_option("simulate", opt, arg, out); }
 
 static int on_opt(int code, const char *arg, void *ctx) {
   sim_opts *o = ctx;

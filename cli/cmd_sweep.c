@@ -85,13 +85,8 @@ typedef struct sweep_opts {
 static int on_opt(int code, const char *arg, void *ctx) {
   sweep_opts *o = ctx;
   if (code == O_ACCEL) {
-    cli_num_status st = cli_parse_double(arg, &o->accel_mps2);
-    if (st != CLI_NUM_OK) {
-      cli_error("sweep: --accel: '%s' %s", arg, cli_num_status_text(st));
-      return CLI_USAGE;
-    }
     o->accel_given = 1;
-    return CLI_OK;
+    return cli_number_option("sweep", "accel", arg, &o->accel_mps2);
   }
   if (code == O_ALL) {
     o->all = 1;

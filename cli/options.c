@@ -145,13 +145,17 @@ cli_format cli_resolve_format(cli_format f, FILE *dest) {
   return isatty(fileno(dest)) ? CLI_FMT_TABLE : CLI_FMT_CSV;
 }
 
-static int number_opt(const cli_common *c, const char *opt, const char *arg, double *out) {
+int cli_number_option(const char *sub, const char *opt, const char *arg, double *out) {
   cli_num_status st = cli_parse_double(arg, out);
   if (st != CLI_NUM_OK) {
-    cli_error("%s: --%s: '%s' %s", c->sub, opt, arg, cli_num_status_text(st));
+    cli_error("%s: --%s: '%s' %s", sub, opt, arg, cli_num_status_text(st));
     return CLI_USAGE;
   }
   return CLI_OK;
+}
+
+static int number_opt(const cli_common *c, const char *opt, const char *arg, double *out) {
+  return cli_number_option(c->sub, opt, arg, out);
 }
 
 /* The last --set of key idx, or -1. */

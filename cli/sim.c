@@ -503,7 +503,7 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
     /* A sample within rounding of the current time (a profile knot or an
      * event landing on the output grid): CVODE refuses an output time that
      * close to a fresh start, so emit the sample here. */
-    if (tout - t <= 1e-10 * fmax(1.0, fabs(tout))) {
+    if (within_rounding(t, tout)) {
       if (emit(&e, t, y, NULL) != 0) {
         snprintf(err, errlen, "output failed");
         rc = 1;
