@@ -15,6 +15,7 @@
 
 #include "atomic.h"
 #include "cli.h"
+#include "constraint.h"
 #include "eval_core.h"
 #include "fmt_shortest.h"
 #include "ode.h"
@@ -2305,6 +2306,55 @@ START_TEST(ode_failure_message) {
 }
 END_TEST
 
+/* ------------------------------------------------------------ constraints */
+START_TEST(constraint_table) {
+  sparky_margins m;
+  memset(&m, 0, sizeof m);
+  m.floor_N = 1;
+  m.contact_N = 2;
+  m.contact_dir_N = 3;
+  m.tip_front_Nm = 4;
+  m.tip_back_Nm = 5;
+  m.slip_N = 6;
+  m.torque_Nm = 7;
+  m.stick_N = 8;
+  static const char *const units[CLI_CONSTRAINT_COUNT] = {"N", "N", "N", "N*m", "N*m", "N", "N*m", "N"};
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    /* the flag bits' order, and the library's names */
+    ck_assert_uint_eq(cli_constraint_flag(i), 1u << i);
+    ck_assert_str_eq(cli_constraint_name(i), sparky_flag_name(1u << i));
+    ck_assert_str_eq(cli_constraint_unit(i), units[i]);
+    ck_assert_double_eq(cli_constraint_margin(&m, i), (double)(i + 1));
+    for (int mode = 0; mode < SPARKY_MODE_COUNT; ++mode) {
+      ck_assert_uint_gt(strlen(cli_constraint_meaning(i, (sparky_mode)mode)), 10);
+    }
+    char buf[256];
+    char want[256];
+    snprintf(want, sizeof want, "%s (%s)", cli_constraint_name(i), cli_constraint_meaning(i, SPARKY_MODE_PUSH));
+    ck_assert_str_eq(cli_constraint_describe(i, SPARKY_MODE_PUSH, buf, sizeof buf), want);
+  }
+  /* the grasp decides what contact and contact_dir mean */
+  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(2, SPARKY_MODE_PUSH), "friction cone"));
+  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(2, SPARKY_MODE_LIFT_PUSH), "presses down"));
+  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(2, SPARKY_MODE_LIFT_PULL), "presses down"));
+  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(1, SPARKY_MODE_PUSH), "pull (F_Lx < 0)"));
+  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(1, SPARKY_MODE_LIFT_PULL), "push (F_Lx > 0)"));
+  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(3, SPARKY_MODE_PUSH), "not the robot"));
+  /* out of range */
+  for (int i = -1; i <= CLI_CONSTRAINT_COUNT; i += CLI_CONSTRAINT_COUNT + 1) {
+    ck_assert_ptr_null(cli_constraint_name(i));
+    ck_assert_uint_eq(cli_constraint_flag(i), 0u);
+    ck_assert_str_eq(cli_constraint_unit(i), "");
+    ck_assert_str_eq(cli_constraint_meaning(i, SPARKY_MODE_PUSH), "");
+    ck_assert_double_eq(cli_constraint_margin(&m, i), 0.0);
+    char buf[8] = "x";
+    ck_assert_str_eq(cli_constraint_describe(i, SPARKY_MODE_PUSH, buf, sizeof buf), "");
+  }
+  char small[8];
+  ck_assert_str_eq(cli_constraint_describe(0, SPARKY_MODE_PUSH, small, sizeof small), "floor (");
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("cli");
   TCase *t = tcase_create("parse");
@@ -2316,6 +2366,7 @@ static Suite *suite(void) {
   tcase_add_test(t, range_decimal_points);
   tcase_add_test(t, range_bad);
   tcase_add_test(t, common_parse_exact_names);
+  tcase_add_test(t, constraint_table);
   suite_add_tcase(s, t);
   t = tcase_create("params");
   tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
