@@ -6,9 +6,10 @@
  * the library (sparky.h).  Exit status: CLI_OK (0) success, CLI_RUNTIME (1) a
  * failure while running (integrator, gnuplot, I/O), CLI_USAGE (2) bad command
  * line or bad input file.  Data go to stdout (or --output), diagnostics to
- * stderr; nothing is printed on stderr unless something goes wrong or
- * --verbose asks for notes (simulate's events among them), except sweep's
- * progress bar on a terminal (see sparky-dyn(1)).
+ * stderr; nothing is printed on stderr unless something goes wrong, the
+ * user must know it (a violated constraint, a saturated controller: not with
+ * --quiet), or --verbose asks for notes (simulate's events among them),
+ * except sweep's progress bar on a terminal (see sparky-dyn(1)).
  */
 #ifndef SPARKY_CLI_CLI_H
 #define SPARKY_CLI_CLI_H
@@ -18,7 +19,9 @@
 
 #include "sparky/sparky.h"
 
-enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2 };
+/** CLI_VIOLATION (3): simulate --on-violation fail ended the run at a
+ *  constraint violation (the rows up to it are written). */
+enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2, CLI_VIOLATION = 3 };
 
 #define CLI_PROG "sparky-dyn"
 

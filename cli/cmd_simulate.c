@@ -9,6 +9,7 @@
 #include "parse.h"
 #include "profile.h"
 #include "sim.h"
+#include "sim_report.h"
 #include "statecols.h"
 
 enum {
@@ -68,7 +69,9 @@ static void usage(FILE *f) {
         "                       only with --track-velocity or --track-profile)\n"
         "  --rtol R, --atol A   CVODE tolerances (default 1e-10, 1e-12; rtol in [1e-14, 1),\n"
         "                       atol >= 1e-30)\n"
-        "  --on-violation W     stop|continue at a constraint violation (default continue)\n"
+        "  --on-violation W     at a constraint violation: continue (the default), stop\n"
+        "                       (end the run there, exit 0) or fail (end it there, exit 3);\n"
+        "                       the rows up to the violation are written either way\n"
         "  --max-events N       give up after N events (1 to 100000000, in digits;\n"
         "                       default 10000)\n\n"
         "Inputs are constant (--theta --phi --torque) unless --profile or --track-profile\n"
@@ -78,7 +81,15 @@ static void usage(FILE *f) {
         "Event rows repeat the state at the event time with `event` set to its kind\n"
         "(start stop reverse floor contact contact_dir tip_front tip_back slip torque\n"
         "saturation, and NAME_cleared when a violation ends); regular rows have event\n"
-        "none.  With -v each event is also noted on stderr.\n\n",
+        "none.  With -v each event is also noted on stderr.\n\n"
+        "Unless -q, stderr says what the user must know of the run: one line per\n"
+        "violated constraint (from when to when, the worst margin with its unit, what it\n"
+        "means physically), and with a controller when it saturated or found no feasible\n"
+        "torque, with its final and largest tracking error.  The plot's last panel shows\n"
+        "the violated constraints over time.\n"
+        "Exit status: 0 (also when a constraint is violated: see stderr and the flags),\n"
+        "1 runtime failure, 2 usage error or bad input, 3 --on-violation fail ended the\n"
+        "run at a violation.\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT);
 }
@@ -89,9 +100,12 @@ typedef struct sim_opts {
   const char *track_profile_path;
   int track;
   int gain_given;
+  int fail_on_violation; /**< --on-violation fail: exit CLI_VIOLATION at a violation */
 } sim_opts;
 
-static int num(const char *opt, const char *arg, double *out) { return cli_number_option("simulate", opt, arg, out); }
+static int num(const char *opt, const char *arg, double *out) {
+  return cli_number_option("simulate", opt, arg, out);
+}
 
 static int on_opt(int code, const char *arg, void *ctx) {
   sim_opts *o = ctx;
@@ -108,12 +122,13 @@ static int on_opt(int code, const char *arg, void *ctx) {
   case O_RTOL: return num("rtol", arg, &c->rtol);
   case O_ATOL: return num("atol", arg, &c->atol);
   case O_ON_VIOLATION:
-    if (strcmp(arg, "stop") == 0) {
+    o->fail_on_violation = strcmp(arg, "fail") == 0;
+    if (strcmp(arg, "stop") == 0 || o->fail_on_violation) {
       c->stop_on_violation = 1;
     } else if (strcmp(arg, "continue") == 0) {
       c->stop_on_violation = 0;
     } else {
-      cli_error("simulate: --on-violation: '%s' is not stop or continue", arg);
+      cli_error("simulate: --on-violation: '%s' is not continue, stop or fail", arg);
       return CLI_USAGE;
     }
     return CLI_OK;
@@ -145,15 +160,18 @@ typedef struct sim_job {
   row *rows;
   size_t n, cap;
   int too_many;
+  sim_report report;
 } sim_job;
 
 #define MAX_ROWS 20000000u
 
 static int sink(const sim_sample *s, void *ctx) {
   sim_job *j = ctx;
+  sim_report_add(&j->report, s);
   if (s->event != NULL && j->c->verbose) {
-    fprintf(stderr, CLI_PROG ": simulate: t=%.9g s: event %s (x=%.6g m, v=%.6g m/s, direction %s)\n", s->t_s,
-            s->event, s->x_m, s->v_mps, cli_direction_name(s->dir));
+    fprintf(stderr,
+            CLI_PROG ": simulate: t=%.9g s: event %s (x=%.6g m, v=%.6g m/s, direction %s)\n",
+            s->t_s, s->event, s->x_m, s->v_mps, cli_direction_name(s->dir));
   }
   if (j->n == j->cap) {
     size_t ncap = j->cap == 0 ? 1024 : 2 * j->cap;
@@ -184,7 +202,8 @@ static int columns(int tracking, out_col *cols) {
   cols[n++] = (out_col){"torque", "N*m", 0};
   cols[n++] = (out_col){"theta", "rad", 0};
   cols[n++] = (out_col){"phi", "rad", 0};
-  if (tracking) cols[n++] = (out_col){"v_ref", "m/s", 0};
+  if (tracking)
+    cols[n++] = (out_col){"v_ref", "m/s", 0};
   cols[n++] = (out_col){"direction", "", 1};
   cols[n++] = (out_col){"event", "", 1};
   return n;
@@ -195,7 +214,8 @@ static int col_index(int tracking, const char *name) {
   out_col cols[NCOLS];
   int n = columns(tracking, cols);
   for (int i = 0; i < n; ++i) {
-    if (strcmp(cols[i].name, name) == 0) return i + 1;
+    if (strcmp(cols[i].name, name) == 0)
+      return i + 1;
   }
   return 0;
 }
@@ -209,7 +229,8 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
   for (size_t i = 0; i < j->n; ++i) {
     const row *r = &j->rows[i];
     sparky_state st;
-    (void)sparky_forward(&j->cfg->p, &r->in, (sparky_direction)r->dir, j->cfg->mode, &st); /* flags: st.flags */
+    (void)sparky_forward(&j->cfg->p, &r->in, (sparky_direction)r->dir, j->cfg->mode,
+                         &st); /* flags: st.flags */
     out_cell cells[NCOLS];
     char flagbuf[512];
     cells[0] = (out_cell){r->t, NULL};
@@ -220,7 +241,8 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
     cells[k++] = (out_cell){(double)r->in.torque_Nm, NULL};
     cells[k++] = (out_cell){(double)r->in.theta_rad, NULL};
     cells[k++] = (out_cell){(double)r->in.phi_rad, NULL};
-    if (j->tracking) cells[k++] = (out_cell){r->v_ref, NULL};
+    if (j->tracking)
+      cells[k++] = (out_cell){r->v_ref, NULL};
     cells[k++] = (out_cell){0.0, cli_direction_name((sparky_direction)r->dir)};
     cells[k] = (out_cell){0.0, r->event != NULL ? r->event : "none"};
     if (out_row(&w, cells) != 0) {
@@ -234,34 +256,87 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
   return 0;
 }
 
+/* The last panel: a bar for each constraint over the times its flag is set
+ * (flag_bits), one row per constraint the run violated; a frame saying so
+ * when it violated none. */
+static void plot_violations(FILE *f, const char *data, const sim_job *j) {
+  const int tr = j->tracking;
+  const int t = col_index(tr, "t"), fb = col_index(tr, "flag_bits");
+  const unsigned seen = sim_report_violated(&j->report) & ~(1u << SIM_V_SATURATION);
+  fputs("set offsets 0, 0, 0, 0\nset title 'violated constraints (bars: while violated)'\nunset "
+        "ylabel\n",
+        f);
+  if (seen == 0u) {
+    gp_empty_panel(f, "no constraint violated", j->report.t0_s, j->report.t_last_s, 0, 0.0, 0.0);
+    return;
+  }
+  int rows = 0;
+  fputs("set ytics (", f);
+  for (int i = 0; i < SIM_V_COUNT; ++i) {
+    if ((seen & (1u << i)) == 0u)
+      continue;
+    fprintf(f, "%s'%s' %d", rows == 0 ? "" : ", ", cli_constraint_name(i), rows + 1);
+    ++rows;
+  }
+  fprintf(f, ") noenhanced\nset yrange [0.5:%d.5]\nplot ", rows);
+  rows = 0;
+  for (int i = 0; i < SIM_V_COUNT; ++i) {
+    if ((seen & (1u << i)) == 0u)
+      continue;
+    if (rows == 0) {
+      gp_quote(f, data);
+    } else {
+      fputs(", ''", f);
+    }
+    ++rows;
+    fprintf(f,
+            " using %d:((int(column(%d)) & %u) != 0 ? %d : 1/0) every ::1 with lines lw 8 notitle",
+            t, fb, cli_constraint_flag(i), rows);
+  }
+  fputc('\n', f);
+}
+
 static void plot_sim(FILE *f, const char *data, void *ctx) {
   const sim_job *j = ctx;
   const int tr = j->tracking;
-  int t = col_index(tr, "t"), x = col_index(tr, "x"), v = col_index(tr, "v"), a = col_index(tr, "a");
+  int t = col_index(tr, "t"), x = col_index(tr, "x"), v = col_index(tr, "v"),
+      a = col_index(tr, "a");
   int T = col_index(tr, "torque"), ev = col_index(tr, "event"), vref = col_index(tr, "v_ref");
   int flx = col_index(tr, "F_Lx"), fly = col_index(tr, "F_Ly"), fox = col_index(tr, "F_Ox"),
       foy = col_index(tr, "F_Oy");
-  fputs("set multiplot layout 3,1 title 'sparky-dyn simulate'\n", f);
-  fputs("set xlabel 't [s]'\nset ylabel 'x [m]'\nset y2label 'v [m/s]'\nset y2tics\nset ytics nomirror\n", f);
+  fputs("set multiplot layout 4,1 title 'sparky-dyn simulate'\n", f);
+  fputs("set xlabel 't [s]'\nset ylabel 'x [m]'\nset y2label 'v [m/s]'\nset y2tics\nset ytics "
+        "nomirror\n",
+        f);
   fputs("set title 'position and velocity (points: events)'\nplot ", f);
   gp_quote(f, data);
-  fprintf(f, " using %d:%d every ::1 with lines lw 2 title 'x [m]', '' using %d:%d axes x1y2 with lines lw 2 title 'v [m/s]', "
-             "'' using %d:(strcol(%d) ne 'none' ? $%d : 1/0) with points pt 7 ps 1 title 'event'",
+  fprintf(f,
+          " using %d:%d every ::1 with lines lw 2 title 'x [m]', '' using %d:%d axes x1y2 with "
+          "lines lw 2 title 'v [m/s]', "
+          "'' using %d:(strcol(%d) ne 'none' ? $%d : 1/0) with points pt 7 ps 1 title 'event'",
           t, x, t, v, t, ev, x);
   if (vref > 0) {
     fprintf(f, ", '' using %d:%d axes x1y2 with lines lw 1 dt 2 title 'v_{ref} [m/s]'", t, vref);
   }
   fputc('\n', f);
-  fputs("set ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title 'acceleration and motor torque'\nplot ", f);
+  fputs("set ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title 'acceleration and motor "
+        "torque'\nplot ",
+        f);
   gp_quote(f, data);
-  fprintf(f, " using %d:%d with lines lw 2 title 'a [m/s^2]', '' using %d:%d axes x1y2 with lines lw 2 title 'torque [N m]'\n",
+  fprintf(f,
+          " using %d:%d with lines lw 2 title 'a [m/s^2]', '' using %d:%d axes x1y2 with lines lw "
+          "2 title 'torque [N m]'\n",
           t, a, t, T);
   fputs("set offsets 0, 0, graph 0.08, graph 0.08\n", f);
-  fputs("unset y2tics\nunset y2label\nset ytics mirror\nset ylabel 'force [N]'\nset title 'contact forces'\nplot ", f);
+  fputs("unset y2tics\nunset y2label\nset ytics mirror\nset ylabel 'force [N]'\nset title 'contact "
+        "forces'\nplot ",
+        f);
   gp_quote(f, data);
-  fprintf(f, " using %d:%d with lines title 'F_{Lx}', '' using %d:%d with lines title 'F_{Ly}', "
-             "'' using %d:%d with lines title 'F_{Ox}', '' using %d:%d with lines title 'F_{Oy}'\n",
+  fprintf(f,
+          " using %d:%d with lines title 'F_{Lx}', '' using %d:%d with lines title 'F_{Ly}', "
+          "'' using %d:%d with lines title 'F_{Ox}', '' using %d:%d with lines title 'F_{Oy}'\n",
           t, flx, t, fly, t, fox, t, foy);
+  plot_violations(f, data, j);
   fputs("unset multiplot\n", f);
 }
 
@@ -271,7 +346,8 @@ int cmd_simulate(int argc, char **argv) {
   sim_config_defaults(&o.cfg);
   cli_common c;
   memset(&c, 0, sizeof c);
-  int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT, extras, on_opt, &o, &c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT, extras, on_opt,
+                            &o, &c);
   if (rc != CLI_OK) {
     return rc;
   }
@@ -292,28 +368,37 @@ int cmd_simulate(int argc, char **argv) {
   if (o.gain_given && !tracking) {
     /* the gain belongs to the velocity controller: without it, it would be
      * silently ignored */
-    cli_error("simulate: --gain needs --track-velocity or --track-profile (it is the velocity controller's gain)");
+    cli_error("simulate: --gain needs --track-velocity or --track-profile (it is the velocity "
+              "controller's gain)");
     return CLI_USAGE;
   }
   if (o.track && c.torque_given) {
-    cli_error("simulate: --torque and --track-velocity exclude each other (the controller sets the torque)");
+    cli_error("simulate: --torque and --track-velocity exclude each other (the controller sets the "
+              "torque)");
     return CLI_USAGE;
   }
   if (o.profile_path != NULL && (c.theta_given || c.phi_given || c.torque_given)) {
-    cli_error("simulate: --%s and --profile exclude each other (the profile gives torque, theta and phi)",
-              c.theta_given ? "theta" : c.phi_given ? "phi" : "torque");
+    cli_error(
+        "simulate: --%s and --profile exclude each other (the profile gives torque, theta and phi)",
+        c.theta_given ? "theta"
+        : c.phi_given ? "phi"
+                      : "torque");
     return CLI_USAGE;
   }
   if (o.track_profile_path != NULL && (c.theta_given || c.phi_given || c.torque_given)) {
-    cli_error("simulate: --%s and --track-profile exclude each other (the profile gives theta and phi, the "
+    cli_error("simulate: --%s and --track-profile exclude each other (the profile gives theta and "
+              "phi, the "
               "controller the torque)",
-              c.theta_given ? "theta" : c.phi_given ? "phi" : "torque");
+              c.theta_given ? "theta"
+              : c.phi_given ? "phi"
+                            : "torque");
     return CLI_USAGE;
   }
   if (o.profile_path != NULL && cli_check_input(&c, "--profile", o.profile_path) != CLI_OK) {
     return CLI_USAGE;
   }
-  if (o.track_profile_path != NULL && cli_check_input(&c, "--track-profile", o.track_profile_path) != CLI_OK) {
+  if (o.track_profile_path != NULL &&
+      cli_check_input(&c, "--track-profile", o.track_profile_path) != CLI_OK) {
     return CLI_USAGE;
   }
   cli_profile prof;
@@ -339,6 +424,7 @@ int cmd_simulate(int argc, char **argv) {
   j.c = &c;
   j.cfg = &o.cfg;
   j.tracking = tracking;
+  sim_report_init(&j.report, &o.cfg);
   sim_result res;
   int src = sim_run(&o.cfg, sink, &j, &res, err, sizeof err);
   if (src != 0) {
@@ -351,12 +437,26 @@ int cmd_simulate(int argc, char **argv) {
     cli_profile_free(&prof);
     return src == 2 ? CLI_USAGE : CLI_RUNTIME;
   }
+  if (!c.quiet) {
+    (void)sim_report_print(&j.report, stderr);
+    if (res.stopped) {
+      fprintf(
+          stderr,
+          CLI_PROG
+          ": simulate: the run ends at t = %.6g s, at the first violation (--on-violation %s)\n",
+          res.t_end_s, o.fail_on_violation ? "fail" : "stop");
+    }
+  }
   if (c.verbose) {
-    fprintf(stderr, CLI_PROG ": simulate: %ld samples, %ld events, %ld CVODE steps, end t=%.9g s x=%.9g m v=%.9g m/s%s\n",
+    fprintf(stderr,
+            CLI_PROG ": simulate: %ld samples, %ld events, %ld CVODE steps, end t=%.9g s x=%.9g m "
+                     "v=%.9g m/s%s\n",
             res.samples, res.events, res.steps, res.t_end_s, res.x_end_m, res.v_end_mps,
             res.stopped ? " (stopped at a violation)" : "");
   }
   rc = cli_emit(&c, write_sim, &j, plot_sim, &j);
+  if (rc == CLI_OK && res.stopped && o.fail_on_violation)
+    rc = CLI_VIOLATION;
   free(j.rows);
   cli_profile_free(&prof);
   return rc;

@@ -79,6 +79,13 @@ static sparky_direction sign_dir(double x) {
   return x > 0.0 ? SPARKY_DIR_FORWARD : (x < 0.0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
 }
 
+/* The direction the controller computes its torque for: the motion's, and
+ * at rest the reference's (its slope's where v_ref is 0), the way the rest
+ * solution's stick margin sees the torque. */
+static sparky_direction controller_dir(sparky_direction dir, double v_ref, double a_ref) {
+  return dir != SPARKY_DIR_REST ? dir : sign_dir(v_ref != 0.0 ? v_ref : a_ref);
+}
+
 /* Inputs and solution at (t, v) for direction dir; *sat is the controller's
  * saturation margin (1 when there is no controller).  in_cvode: called by
  * CVODE (rhs, roots) within the current integration, whose segment of a
@@ -101,10 +108,7 @@ static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_dire
     if (c->source == SIM_TRACK_PROFILE) cli_profile_at(c->profile, t, in);
     double v_ref, a_ref;
     reference(c, t, in_cvode ? s->t_seg : t, &v_ref, &a_ref);
-    sparky_direction dc = dir;
-    if (dc == SPARKY_DIR_REST) {
-      dc = sign_dir(v_ref != 0.0 ? v_ref : a_ref);
-    }
+    const sparky_direction dc = controller_dir(dir, v_ref, a_ref);
     double T = 0.0;
     if (dc != SPARKY_DIR_REST) {
       sparky_real tq = 0;
@@ -246,6 +250,16 @@ static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) 
   return 0;
 }
 
+/* Whether the controller had no feasible torque to choose from at in (the
+ * inputs it applied) in direction dc; 0 without a controller. */
+static int no_feasible_torque(const sim *s, const sparky_input *in, sparky_direction dc) {
+  const sim_source src = s->c->source;
+  if ((src != SIM_TRACK && src != SIM_TRACK_PROFILE) || dc == SPARKY_DIR_REST) return 0;
+  sparky_torque_interval r;
+  (void)sparky_torque_range(&s->c->p, in, dc, s->c->mode, &r); /* the flags are in r.flags */
+  return (r.flags & SPARKY_FLAG_INFEASIBLE) != 0u;
+}
+
 typedef struct emitter {
   sim *s;
   sim_sink sink;
@@ -265,6 +279,7 @@ static int emit(emitter *e, double t, const double *y, const char *event) {
   reference(e->s->c, t, t, &smp.v_ref_mps, &a_ref);
   evaluate(e->s, t, 0, y[1], e->s->dir, &smp.in, &smp.st, &sat);
   smp.violated = violated_mask(&smp.st, sat, e->s->tol);
+  smp.no_feasible_torque = no_feasible_torque(e->s, &smp.in, controller_dir(e->s->dir, smp.v_ref_mps, a_ref));
   smp.event = event;
   if (event != NULL) {
     e->res->events++;

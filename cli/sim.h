@@ -105,6 +105,8 @@ typedef struct sim_sample {
   double v_ref_mps;        /**< the controller's reference velocity (0 without one) */
   sparky_state st;         /**< solution at (t, x, v, dir) */
   unsigned violated;       /**< bits SIM_V_* currently violated */
+  int no_feasible_torque;  /**< the controller found every torque infeasible here (it then
+                                clamps into [-T_max, T_max]); 0 without a controller */
   const char *event;       /**< NULL for a regular sample, else the event kind */
 } sim_sample;
 

@@ -24,6 +24,7 @@
 #include "parse.h"
 #include "profile.h"
 #include "sim.h"
+#include "sim_report.h"
 #include "strategy_core.h"
 #include "sweep_core.h"
 #include "textfile.h"
@@ -2355,6 +2356,99 @@ START_TEST(constraint_table) {
 }
 END_TEST
 
+/* ------------------------------------------------------------ sim report */
+static sim_sample report_sample(double t, unsigned violated, double margin, double v, double v_ref, int no_torque) {
+  sim_sample s;
+  memset(&s, 0, sizeof s);
+  s.t_s = t;
+  s.v_mps = v;
+  s.v_ref_mps = v_ref;
+  s.violated = violated;
+  s.st.margins.contact_dir_N = (sparky_real)margin;
+  s.st.margins.floor_N = (sparky_real)margin;
+  s.no_feasible_torque = no_torque;
+  return s;
+}
+
+static char *report_text(const sim_report *r, int *lines) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  ck_assert_ptr_nonnull(f);
+  *lines = sim_report_print(r, f);
+  ck_assert_int_eq(fclose(f), 0);
+  return buf;
+}
+
+START_TEST(sim_report_spans) {
+  sim_config c;
+  sim_config_defaults(&c);
+  sim_report r;
+  sim_report_init(&r, &c);
+  const unsigned cd = 1u << SIM_V_CONTACT_DIR, fl = 1u << SIM_V_FLOOR;
+  /* contact_dir in four intervals, the last open at the end; floor for an
+   * instant (a violation at t = 1 cleared at once) */
+  const double times[] = {0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 1.0, 1.0, 1.5};
+  const unsigned masks[] = {0, cd, 0, cd, 0, cd, 0, cd, cd | fl, cd, cd};
+  const double margins[] = {1, -2, 1, -7.5, 1, -3, 1, -1, -4, -1, -1};
+  for (size_t k = 0; k < sizeof times / sizeof times[0]; ++k) {
+    sim_sample smp = report_sample(times[k], masks[k], margins[k], 0, 0, 0);
+    sim_report_add(&r, &smp);
+  }
+  ck_assert_uint_eq(sim_report_violated(&r), cd | fl);
+  int lines = 0;
+  char *text = report_text(&r, &lines);
+  ck_assert_int_eq(lines, 2);
+  char want[1024];
+  snprintf(want, sizeof want,
+           "sparky-dyn: simulate: floor violated at t = 1 s (0 s in all), worst margin -4 N at t = 1 s: %s\n"
+           "sparky-dyn: simulate: contact_dir violated in 4 intervals: 0.1..0.2, 0.3..0.4, 0.5..0.6, ..., last "
+           "0.7..1.5 s (1.1 s in all), worst margin -7.5 N at t = 0.3 s: %s\n",
+           cli_constraint_meaning(0, SPARKY_MODE_PUSH), cli_constraint_meaning(2, SPARKY_MODE_PUSH));
+  ck_assert_str_eq(text, want);
+  free(text);
+}
+END_TEST
+
+START_TEST(sim_report_controller) {
+  sim_config c;
+  sim_config_defaults(&c);
+  c.source = SIM_TRACK;
+  sim_report r;
+  sim_report_init(&r, &c);
+  /* a clean start, then saturated from 1 s to the end, no torque at all from 2 s */
+  const unsigned sat = 1u << SIM_V_SATURATION;
+  const double times[] = {0, 1, 2, 3};
+  const double v[] = {0.4, 0.5, 1.5, 2.5};
+  const unsigned masks[] = {0, sat, sat, sat};
+  const int none[] = {0, 0, 1, 1};
+  int lines = 0;
+  for (size_t k = 0; k < 4; ++k) {
+    sim_sample smp = report_sample(times[k], masks[k], 1, v[k], 0.5, none[k]);
+    sim_report_add(&r, &smp);
+    if (k == 0) {
+      /* tracking well so far: nothing to say */
+      char *text = report_text(&r, &lines);
+      ck_assert_int_eq(lines, 0);
+      ck_assert_str_eq(text, "");
+      free(text);
+    }
+  }
+  ck_assert_uint_eq(sim_report_violated(&r), sat);
+  char *text = report_text(&r, &lines);
+  ck_assert_int_eq(lines, 3);
+  ck_assert_str_eq(text,
+                   "sparky-dyn: simulate: no feasible torque from t = 2 to 3 s (1 of 3 s): every torque violates a "
+                   "constraint there: the motion shown is not physically achievable (the controller clamped into "
+                   "[-T_max, T_max])\n"
+                   "sparky-dyn: simulate: the controller saturated (its torque clamped to the feasible range) from t "
+                   "= 1 to 3 s (2 of 3 s)\n"
+                   "sparky-dyn: simulate: the controller's tracking error v_ref - v: final -2 m/s, largest -2 m/s at "
+                   "t = 3 s\n");
+  free(text);
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("cli");
   TCase *t = tcase_create("parse");
@@ -2408,6 +2502,8 @@ static Suite *suite(void) {
   suite_add_tcase(s, t);
   t = tcase_create("simulate");
   tcase_set_timeout(t, 60);
+  tcase_add_test(t, sim_report_spans);
+  tcase_add_test(t, sim_report_controller);
   tcase_add_test(t, sim_analytic_decelerating);
   tcase_add_test(t, sim_analytic_accelerating);
   tcase_add_test(t, sim_static_friction);

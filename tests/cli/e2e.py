@@ -212,7 +212,8 @@ def test_simulate_analytic():
     check(worst <= 1e-9, "simulate analytic: x(t) within 1e-9 relative (worst %.3g)" % worst)
     check(len(stop_rows) == 1 and abs(float(stop_rows[0][it]) - tstop) <= 1e-9 * tstop,
           "simulate analytic: one stop event at -v0/a = %.12g" % tstop)
-    check(err == "", "simulate: quiet by default, nothing on stderr (%r)" % err[:200])
+    check(report_matches(rows, err, "simulate analytic"),
+          "simulate: quiet by default but for the violation report the rows imply (%r)" % err[:300])
     rc, _, err = run(["simulate", "--theta", "1.0", "--phi", "0.1", "--torque", "2", "--x0", "0.5",
                       "--v0", "1.2", "--duration", "3", "--dt-out", "0.01", "-v"])
     check(rc == 0 and "event stop" in err, "simulate -v: the event is noted on stderr")
@@ -1524,6 +1525,147 @@ def test_sweep_accel(d):
     check("--accel A" in out and "eval --accel" in out, "sweep --help describes --accel")
 
 
+CONSTRAINT_UNITS = {"floor": "N", "contact": "N", "contact_dir": "N", "tip_front": "N*m", "tip_back": "N*m",
+                    "slip": "N", "torque": "N*m"}
+REPORT_RE = re.compile(r"^sparky-dyn: simulate: (\w+) violated (from t = (\S+) to (\S+) s|at t = (\S+) s|in (\d+) "
+                       r"intervals: (.*) s) \((\S+) s in all\), worst margin (\S+) (N|N\*m) at t = (\S+) s: (.+)$")
+
+
+def violation_spans(rows):
+    """Each constraint's violation intervals as simulate's event rows give
+    them (NAME starts one, NAME_cleared ends it; one still open ends at the
+    last row), and the worst margin over the rows inside them."""
+    h = rows[0]
+    it, iev = h.index("t"), h.index("event")
+    spans, open_at, worst = {}, {}, {}
+    for r in rows[1:]:
+        t, ev = float(r[it]), r[iev]
+        if ev in CONSTRAINT_UNITS:
+            open_at[ev] = t
+        elif ev.endswith("_cleared") and ev[:-8] in open_at:
+            name = ev[:-8]
+            spans.setdefault(name, []).append((open_at.pop(name), t))
+        for name in open_at:
+            m = float(r[h.index("margin_" + name)])
+            worst[name] = min(worst.get(name, m), m)
+    for name, t0 in open_at.items():
+        spans.setdefault(name, []).append((t0, float(rows[-1][it])))
+    return spans, worst
+
+
+def close6(a, b):
+    return abs(a - b) <= 1e-5 * max(abs(a), abs(b)) + 1e-12
+
+
+def report_matches(rows, err, what):
+    """simulate's stderr report against the rows: one line per constraint
+    violated, with its intervals, total time, unit and worst margin (to the
+    six digits printed); the other lines are notes it may print (the
+    controller's, eq6_inertia's), no other constraint line."""
+    spans, worst = violation_spans(rows)
+    seen = {}
+    for line in err.splitlines():
+        m = REPORT_RE.match(line)
+        if m:
+            seen[m.group(1)] = m
+        elif " violated " in line:
+            check(False, "%s: a violation line that does not parse: %r" % (what, line))
+            return False
+    ok = set(seen) == set(spans)
+    for name, iv in spans.items():
+        m = seen.get(name)
+        if m is None:
+            continue
+        total = sum(b - a for a, b in iv)
+        ok = ok and m.group(10) == CONSTRAINT_UNITS[name] and close6(float(m.group(8)), total)
+        ok = ok and close6(float(m.group(9)), worst[name]) and float(m.group(9)) < 0
+        if len(iv) == 1 and iv[0][0] != iv[0][1]:
+            ok = ok and close6(float(m.group(3)), iv[0][0]) and close6(float(m.group(4)), iv[0][1])
+        elif len(iv) == 1:
+            ok = ok and close6(float(m.group(5)), iv[0][0])
+        else:
+            ok = ok and int(m.group(6)) == len(iv)
+    return ok
+
+
+def test_violation_report(d):
+    """No silent violations: simulate says on stderr (not with --quiet) which
+    constraint was violated when and how badly, when its controller saturated
+    or had no feasible torque and its tracking error; --on-violation fail ends
+    the run at the first violation with exit 3 and the rows up to it written;
+    the plot has a panel of the violated constraints."""
+    t = os.path.join(d, "report")
+    os.mkdir(t)
+    readme = ["simulate", "--torque", "2", "--v0", "1", "--duration", "2"]
+    for sign in ("-1", "1"):
+        args = readme + ["--set", "eq6_inertia=" + sign, "--format", "csv"]
+        rc, out, err = run(args)
+        rows = read_csv_text(out) if rc == 0 else []
+        spans, _ = violation_spans(rows) if rows else ({}, {})
+        check(rc == 0 and report_matches(rows, err, "README simulate"),
+              "simulate report, the README's example, eq6_inertia %s: the lines match the rows' events %r %r"
+              % (sign, sorted(spans), err.strip()[:300]))
+        if sign == "-1":
+            check("contact_dir" in spans and "friction cone" in err,
+                  "simulate report: the README example's coast violates contact_dir and says so (%r)" % err[:200])
+        rc, out, err2 = run(args + ["--quiet"])
+        check(rc == 0 and err2 == "", "simulate --quiet: no report (%r)" % err2[:200])
+    # the controller that cannot hold its reference (eq6_inertia -1: the friction cone caps the torque)
+    rc, out, err = run(["simulate", "--track-velocity", "0.5", "--duration", "5", "--set", "eq6_inertia=-1",
+                        "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out))) if rc == 0 else []
+    m = re.search(r"tracking error v_ref - v: final (\S+) m/s, largest (\S+) m/s at t = (\S+) s", err)
+    if check(rc == 0 and rows and m is not None and "controller saturated" in err,
+             "simulate --track-velocity 0.5 (runaway): saturation and tracking error said (%r)" % err[-400:]):
+        final = float(rows[-1]["v_ref"]) - float(rows[-1]["v"])
+        errs = [float(r["v_ref"]) - float(r["v"]) for r in rows]
+        big = max(errs, key=abs)
+        check(close6(float(m.group(1)), final) and close6(float(m.group(2)), big) and abs(final) > 1,
+              "simulate runaway: final %.6g and largest %.6g tracking error as the rows say (%s, %s)"
+              % (final, big, m.group(1), m.group(2)))
+    # no torque is feasible at all: said, not reported as perfect tracking
+    rc, out, err = run(["simulate", "--mode", "lift-pull", "--track-velocity", "-0.5", "--theta", "1.2", "--phi",
+                        "-0.2", "--set", "eq6_inertia=-1", "--format", "csv"])
+    check(rc == 0 and "no feasible torque from t = 0 to 2 s" in err and "not physically achievable" in err
+          and report_matches(read_csv_text(out), err, "lift-pull"),
+          "simulate lift-pull tracking: no feasible torque said (%r)" % err[-400:])
+    # a clean run says nothing
+    rc, out, err = run(["simulate", "--track-velocity", "0.5", "--gain", "2", "--theta", "1.2", "--phi", "0.3",
+                        "--set", "eq6_inertia=1"])
+    check(rc == 0 and err == "", "simulate: a run within every constraint is silent (%r)" % err[:300])
+    # --on-violation fail: exit 3, the rows up to the violation written, the plot too
+    out_csv, png, gp = (os.path.join(t, n) for n in ("fail.csv", "fail.png", "fail.gp"))
+    rc, _, err = run(["simulate", "--theta", "1.4", "--torque", "35", "--duration", "1", "--on-violation", "fail",
+                      "-o", out_csv, "--plot", png])
+    rows = read_csv_text(read(out_csv)) if os.path.exists(out_csv) else []
+    check(rc == 3 and rows and rows[-1][rows[0].index("event")] == "torque" and png_ok(png)
+          and "the run ends at t = 0 s, at the first violation (--on-violation fail)" in err,
+          "simulate --on-violation fail: exit 3, rows to the violation and the plot written (rc %d, %r)" % (rc, err))
+    rc, out, err = run(["simulate", "--theta", "1.4", "--torque", "35", "--duration", "1", "--on-violation", "fail",
+                        "-q"])
+    rows = read_csv_text(out)
+    check(rc == 3 and err == "" and rows[-1][rows[0].index("event")] == "torque",
+          "simulate --on-violation fail -q: exit 3, silent, the rows to the violation")
+    rc, out, err = run(["simulate", "--track-velocity", "0.5", "--gain", "2", "--theta", "1.2", "--phi", "0.3",
+                        "--set", "eq6_inertia=1", "--on-violation", "fail"])
+    check(rc == 0 and err == "", "simulate --on-violation fail: a clean run exits 0 (%d %r)" % (rc, err[:200]))
+    rc, _, err = run(["simulate", "--theta", "1.4", "--torque", "35", "--duration", "1", "--on-violation", "stop"])
+    check(rc == 0 and "(--on-violation stop)" in err, "simulate --on-violation stop: exit 0, the end said")
+    usage_case(["simulate", "--on-violation", "abort"], ["--on-violation", "'abort'", "continue, stop or fail"],
+               "simulate --on-violation abort")
+    # the plot's panel of violated constraints
+    rc, _, _ = run(readme + ["--set", "eq6_inertia=-1", "--gnuplot", gp, "-o", os.path.join(t, "r.csv")])
+    script = read(gp) if rc == 0 else ""
+    check("violated constraints" in script and "'contact_dir' 1" in script and "& 4)" in script,
+          "simulate plot: a bar for contact_dir in the violations panel")
+    rc, _, _ = run(["simulate", "--track-velocity", "0.5", "--gain", "2", "--theta", "1.2", "--phi", "0.3",
+                    "--set", "eq6_inertia=1", "--gnuplot", gp, "-o", os.path.join(t, "c.csv")])
+    script = read(gp) if rc == 0 else ""
+    check("no constraint violated" in script, "simulate plot: the violations panel of a clean run says so")
+    for name in ("r", "c"):
+        os.remove(os.path.join(t, name + ".csv"))
+
+
 def test_track_profile(d):
     """simulate --track-profile: a planned motion t,v,theta,phi followed by the
     velocity controller with the plan's slope fed forward; the v_ref column;
@@ -1534,7 +1676,8 @@ def test_track_profile(d):
     plan = os.path.join(ROOT, "data", "profiles", "push-plan.csv")
     rc, out, err = run(["simulate", "--track-profile", plan, "--duration", "5", "--format", "csv"])
     rows = list(csv.DictReader(io.StringIO(out))) if rc == 0 else []
-    if check(rc == 0 and err == "" and rows, "simulate --track-profile push-plan.csv: exit %d %r" % (rc, err.strip())):
+    if check(rc == 0 and rows and report_matches(read_csv_text(out), err, "push-plan"),
+             "simulate --track-profile push-plan.csv: exit %d, only the report on stderr %r" % (rc, err.strip())):
         cols = list(rows[0])
         check(cols[cols.index("phi") + 1] == "v_ref" and cols[-2:] == ["direction", "event"],
               "simulate --track-profile: v_ref after phi (%r)" % cols[-5:])
@@ -1669,6 +1812,7 @@ def main():
         test_eval_accel(d)
         test_sweep_accel(d)
         test_track_profile(d)
+        test_violation_report(d)
         test_help_own_options()
         test_angle_grids(d)
         test_npy(d)
