@@ -85,7 +85,7 @@ check:
 	else echo "$$pass passed, $$fail failed"; fi; \
 	test $$fail -eq 0
 
-# The whole suite once more under AddressSanitizer + UndefinedBehaviorSanitizer,
+# The suites of host code once more under AddressSanitizer + UndefinedBehaviorSanitizer,
 # in its own build tree ($(BUILD)-san), as the last suite of `make check` (so
 # CI runs it); WITH_SANITIZE=0 leaves it out.
 WITH_SANITIZE ?= 1
@@ -94,9 +94,19 @@ ifneq ($(WITH_SANITIZE),0)
 CHECK_TARGETS += check-sanitize
 endif
 endif
+# The sanitized pass runs the suites whose code under test is host C built
+# with the sanitizers.  The others would repeat the plain pass's verdict:
+# lint and clang builds, generated code, the Cortex-M4F image under qemu and
+# its counts, instruction counts under callgrind, the SUNDIALS 7 rebuild,
+# install, benchmarks, the fuzzers (which choose their own sanitizers).
+SANITIZED_SUITES := check-unit check-reference check-cli-unit check-cli-e2e check-cli-docs check-firmware \
+                    stm32-test check-vcan check-fuzz-regress check-memcheck
+ifeq ($(SANITIZED_ONLY),1)
+CHECK_TARGETS := $(filter $(SANITIZED_SUITES),$(CHECK_TARGETS))
+endif
 .PHONY: check-sanitize
 check-sanitize:
-	@$(MAKE) --no-print-directory SANITIZE=1 BUILD=$(BUILD)-san check
+	@$(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san check
 
 install: all $(INSTALL_TARGETS)
 
