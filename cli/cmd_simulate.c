@@ -1,4 +1,5 @@
 /* cmd_simulate.c - `sparky-dyn simulate`: forward motion with CVODE. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -296,6 +297,21 @@ static void plot_violations(FILE *f, const char *data, const sim_job *j) {
   fputc('\n', f);
 }
 
+/* The velocity axis over v and v_ref with 8 % to spare each side, so that a
+ * reference held at the extreme is not drawn on the border (gnuplot's
+ * offsets do not apply to the second axis). */
+static void velocity_range(FILE *f, const sim_job *j) {
+  double lo = HUGE_VAL, hi = -HUGE_VAL;
+  for (size_t i = 0; i < j->n; ++i) {
+    const double v[2] = {j->rows[i].v, j->tracking ? j->rows[i].v_ref : j->rows[i].v};
+    lo = fmin(lo, fmin(v[0], v[1]));
+    hi = fmax(hi, fmax(v[0], v[1]));
+  }
+  const double pad = hi > lo ? 0.08 * (hi - lo) : fmax(0.05 * fabs(hi), 0.05);
+  if (j->n > 0)
+    fprintf(f, "set y2range [%.17g:%.17g]\n", lo - pad, hi + pad);
+}
+
 static void plot_sim(FILE *f, const char *data, void *ctx) {
   const sim_job *j = ctx;
   const int tr = j->tracking;
@@ -304,10 +320,17 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
   int T = col_index(tr, "torque"), ev = col_index(tr, "event"), vref = col_index(tr, "v_ref");
   int flx = col_index(tr, "F_Lx"), fly = col_index(tr, "F_Ly"), fox = col_index(tr, "F_Ox"),
       foy = col_index(tr, "F_Oy");
-  fputs("set multiplot layout 4,1 title 'sparky-dyn simulate'\n", f);
+  /* Fixed margins: the panels' time axes line up whatever their tic labels
+   * and keys; the offsets keep a line at an axis' extreme (v_ref held)
+   * off the border. */
+  fputs("set multiplot layout 4,1 title 'sparky-dyn simulate'\n"
+        "set lmargin at screen 0.09\nset rmargin at screen 0.78\n"
+        "set offsets 0, 0, graph 0.08, graph 0.08\n",
+        f);
   fputs("set xlabel 't [s]'\nset ylabel 'x [m]'\nset y2label 'v [m/s]'\nset y2tics\nset ytics "
         "nomirror\n",
         f);
+  velocity_range(f, j);
   fputs("set title 'position and velocity (points: events)'\nplot ", f);
   gp_quote(f, data);
   fprintf(f,
@@ -319,7 +342,8 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
     fprintf(f, ", '' using %d:%d axes x1y2 with lines lw 1 dt 2 title 'v_{ref} [m/s]'", t, vref);
   }
   fputc('\n', f);
-  fputs("set ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title 'acceleration and motor "
+  fputs("set autoscale y2\nset ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title "
+        "'acceleration and motor "
         "torque'\nplot ",
         f);
   gp_quote(f, data);
@@ -327,7 +351,6 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
           " using %d:%d with lines lw 2 title 'a [m/s^2]', '' using %d:%d axes x1y2 with lines lw "
           "2 title 'torque [N m]'\n",
           t, a, t, T);
-  fputs("set offsets 0, 0, graph 0.08, graph 0.08\n", f);
   fputs("unset y2tics\nunset y2label\nset ytics mirror\nset ylabel 'force [N]'\nset title 'contact "
         "forces'\nplot ",
         f);

@@ -1662,6 +1662,11 @@ def test_violation_report(d):
                     "--set", "eq6_inertia=1", "--gnuplot", gp, "-o", os.path.join(t, "c.csv")])
     script = read(gp) if rc == 0 else ""
     check("no constraint violated" in script, "simulate plot: the violations panel of a clean run says so")
+    m = re.search(r"set y2range \[(\S+):(\S+)\]", script)
+    check(script.count("set lmargin at screen") == 1 and script.count("set rmargin at screen") == 1 and m
+          and float(m.group(1)) < 0 and float(m.group(2)) > 0.5,
+          "simulate plot: fixed margins align the panels; the velocity axis leaves room above v_ref = 0.5 (%s)"
+          % (m.group(0) if m else None))
     for name in ("r", "c"):
         os.remove(os.path.join(t, name + ".csv"))
 
