@@ -56,6 +56,19 @@ static int finish(int rc) {
   return rc;
 }
 
+/* `sparky-dyn help SUBCOMMAND`: the subcommand's own --help. */
+static int help_for(const char *name) {
+  for (size_t i = 0; i < sizeof subs / sizeof subs[0]; ++i) {
+    if (strcmp(name, subs[i].name) == 0) {
+      char prog[] = CLI_PROG, help[] = "--help";
+      char *args[] = {prog, help, NULL};
+      return subs[i].run(2, args);
+    }
+  }
+  cli_error("help: unknown subcommand '%s' (try " CLI_PROG " --help)", name);
+  return CLI_USAGE;
+}
+
 int main(int argc, char **argv) {
   atomic_install_signal_cleanup();
   if (argc < 2) {
@@ -63,6 +76,9 @@ int main(int argc, char **argv) {
     return finish(CLI_USAGE);
   }
   const char *cmd = argv[1];
+  if (strcmp(cmd, "help") == 0 && argc > 2) {
+    return finish(help_for(argv[2]));
+  }
   if (strcmp(cmd, "--help") == 0 || strcmp(cmd, "-h") == 0 || strcmp(cmd, "help") == 0) {
     usage(stdout);
     return finish(CLI_OK);

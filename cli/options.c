@@ -622,6 +622,9 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
     cli_error("%s: -o/--output: empty file name", c->sub);
     return CLI_USAGE;
   }
+  if (c->output != NULL && strcmp(c->output, "-") == 0) {
+    c->output = NULL; /* the Unix habit: "-" is standard output */
+  }
   if (c->gnuplot != NULL && c->gnuplot[0] == '\0') {
     cli_error("%s: --gnuplot: empty file name", c->sub);
     return CLI_USAGE;
@@ -678,7 +681,8 @@ void cli_print_common_help(FILE *f, unsigned accept) {
             : "Output:\n  --format F           table|csv|json (default: table on a terminal, else csv)\n",
         f);
   fputs("  -o, --output FILE    write the data to FILE (whole or not at all; a device or\n"
-        "                       FIFO is written directly; a symlink's target is replaced)\n",
+        "                       FIFO is written directly; a symlink's target is replaced;\n"
+        "                       - is standard output)\n",
         f);
   if (accept & CLI_OPT_PLOT) {
     fputs("  --gnuplot FILE.gp    also write a gnuplot script (data beside it if no --output)\n"

@@ -1755,6 +1755,23 @@ def test_track_profile(d):
     check("--track-profile FILE" in out and "t,v,theta,phi" in out, "simulate --help describes --track-profile")
 
 
+def test_unix_habits(d):
+    """`-o -` is standard output (no file named '-'); `help SUBCOMMAND` is the
+    subcommand's --help."""
+    rc, out, err = run(["eval", "-o", "-", "--format", "csv"], cwd=d)
+    rc2, out2, _ = run(["eval", "--format", "csv"], cwd=d)
+    check(rc == 0 and out == out2 and out and not os.path.exists(os.path.join(d, "-")),
+          "-o - writes the data to stdout, no file named '-' (%d %r)" % (rc, err))
+    rc, out, err = run(["simulate", "-o", "-", "--duration", "0.1", "-q"], cwd=d)
+    check(rc == 0 and out.startswith("t,x,v") and not os.path.exists(os.path.join(d, "-")),
+          "simulate -o -: CSV on stdout")
+    for sub in ("eval", "simulate", "sweep", "push-pull", "envelope", "can"):
+        rc, out, _ = run(["help", sub])
+        rc2, out2, _ = run([sub, "--help"])
+        check(rc == 0 and out == out2 and out, "help %s prints %s --help" % (sub, sub))
+    usage_case(["help", "nope"], ["help: unknown subcommand 'nope'"], "help with an unknown subcommand")
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -1819,6 +1836,7 @@ def main():
         test_track_profile(d)
         test_violation_report(d)
         test_help_own_options()
+        test_unix_habits(d)
         test_angle_grids(d)
         test_npy(d)
         test_csv_shortest(d)
