@@ -80,7 +80,8 @@ static int resolve_links(const char *target, char *out, size_t outlen, char *err
   return 0;
 }
 
-atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, char *err, size_t errlen) {
+atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, char *err,
+                            size_t errlen) {
   if (target == NULL || target[0] == '\0') {
     snprintf(err, errlen, "empty file name");
     return ATOMIC_REFUSED;
@@ -143,6 +144,28 @@ atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, cha
     return ATOMIC_REFUSED;
   }
   return ATOMIC_REPLACE;
+}
+
+int atomic_probe_create(const char *target, const char *resolved, char *err, size_t errlen) {
+  char probe[4096 + 32];
+  const char *slash = strrchr(resolved, '/');
+  int dlen = slash == NULL ? 0 : (int)(slash - resolved) + 1;
+  if (snprintf(probe, sizeof probe, "%.*s.sparky-probe.XXXXXX", dlen, resolved) >=
+      (int)sizeof probe) {
+    snprintf(err, errlen, "%s: path too long", target);
+    return -1;
+  }
+  int fd = mkostemp(probe, O_CLOEXEC);
+  if (fd < 0) {
+    /* the directory as a user names it: "/" for the root, else no final slash */
+    const int shown = dlen > 1 ? dlen - 1 : dlen;
+    snprintf(err, errlen, "%s: no file can be created in %.*s: %s", target, shown > 0 ? shown : 1,
+             shown > 0 ? resolved : ".", strerror(errno));
+    return -1;
+  }
+  (void)close(fd);     /* nothing was written: a failed close loses nothing */
+  (void)unlink(probe); /* a probe left behind is harmless; it has no data */
+  return 0;
 }
 
 int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen) {

@@ -44,6 +44,13 @@ typedef enum atomic_kind {
  *  message naming target in err. */
 atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, char *err, size_t errlen);
 
+/** Whether a file can really be created beside resolved (a path that
+ *  atomic_classify gave ATOMIC_REPLACE): a probe is created in its directory
+ *  and removed at once.  Permission bits do not tell (root passes them all)
+ *  and some file systems refuse new files whatever they say (/proc).
+ *  Returns 0, or -1 with a one-line message naming target in err. */
+int atomic_probe_create(const char *target, const char *resolved, char *err, size_t errlen);
+
 /** Open target for writing (see the file comment).  Returns 0, or -1 with a
  *  message in err (the target's name and the reason). */
 int atomic_open(atomic_file *af, const char *target, char *err, size_t errlen);

@@ -272,6 +272,25 @@ static int data_file(atomic_file *af, const char *path, cli_format fmt, cli_data
 
 enum { F_OUT, F_DATA, F_SCRIPT, F_IMAGE, F_COUNT };
 
+/* Which files --gnuplot wrote beside the ones named, and what its script
+ * will draw into: a name the user did not give must not go unsaid. */
+static void note_script(const cli_common *c, int derived_data) {
+  char data[4200], image[4200];
+  derived(data, sizeof data, c->gnuplot, ".csv");
+  if (c->plot != NULL) {
+    snprintf(image, sizeof image, "%s", c->plot);
+  } else {
+    derived(image, sizeof image, c->gnuplot, ".png");
+  }
+  if (derived_data) {
+    fprintf(stderr, CLI_PROG ": %s: wrote %s (gnuplot script) and %s (its data); gnuplot %s draws %s\n",
+            c->sub, c->gnuplot, data, c->gnuplot, image);
+  } else {
+    fprintf(stderr, CLI_PROG ": %s: wrote %s (gnuplot script, reading %s); gnuplot %s draws %s\n", c->sub,
+            c->gnuplot, c->output, c->gnuplot, image);
+  }
+}
+
 int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot, void *plot_ctx) {
   atomic_file af[F_COUNT];
   int used[F_COUNT] = {0, 0, 0, 0};
@@ -361,6 +380,7 @@ int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn 
       goto fail;
     }
   }
+  const int derived_data = used[F_DATA] && keep_data;
   for (int i = 0; i < F_COUNT; ++i) {
     if (!used[i]) continue;
     if (i == F_DATA && !keep_data) {
@@ -375,6 +395,9 @@ int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn 
       goto fail;
     }
     used[i] = 0;
+  }
+  if (!c->quiet && c->gnuplot != NULL && (derived_data || c->plot == NULL)) {
+    note_script(c, derived_data);
   }
   return CLI_OK;
 fail:

@@ -365,6 +365,21 @@ static int has_control_char(const char *s) {
   return 0;
 }
 
+/* A file named after --gnuplot's (its data, the image its script draws)
+ * must not replace one that exists: the user did not name it.  The
+ * message says how to name it. */
+static int derived_exists(const cli_common *c, const out_name *o) {
+  const int data = strcmp(o->opt, "--gnuplot's data file") == 0;
+  if (!data && strcmp(o->opt, "--gnuplot's image") != 0) return CLI_OK;
+  struct stat st;
+  if (lstat(o->path, &st) != 0) return CLI_OK;
+  cli_error("%s: --gnuplot %s would %s %s, which exists and was not named: %s", c->sub, c->gnuplot,
+            data ? "write its data to" : "have gnuplot draw into", o->path,
+            data ? "name it with -o (CSV) to replace it, or choose another --gnuplot name"
+                 : "name it with --plot to replace it, or choose another --gnuplot name");
+  return CLI_USAGE;
+}
+
 /* Before anything is computed: every output can be written, and they are
  * different files. */
 static int check_outputs(const cli_common *c) {
@@ -374,6 +389,10 @@ static int check_outputs(const cli_common *c) {
     char resolved[4096], err[8192];
     atomic_kind k = atomic_classify(o[i].path, resolved, sizeof resolved, err, sizeof err);
     if (k == ATOMIC_REFUSED) {
+      cli_error("%s: %s %s", c->sub, o[i].opt, err);
+      return CLI_USAGE;
+    }
+    if (k == ATOMIC_REPLACE && atomic_probe_create(o[i].path, resolved, err, sizeof err) != 0) {
       cli_error("%s: %s %s", c->sub, o[i].opt, err);
       return CLI_USAGE;
     }
@@ -398,6 +417,7 @@ static int check_outputs(const cli_common *c) {
         return CLI_USAGE;
       }
     }
+    if (derived_exists(c, &o[i]) != CLI_OK) return CLI_USAGE;
   }
   return CLI_OK;
 }
@@ -685,7 +705,9 @@ void cli_print_common_help(FILE *f, unsigned accept) {
         "                       - is standard output)\n",
         f);
   if (accept & CLI_OPT_PLOT) {
-    fputs("  --gnuplot FILE.gp    also write a gnuplot script (data beside it if no --output)\n"
+    fputs("  --gnuplot FILE.gp    also write a gnuplot script (data beside it, FILE.csv, if no\n"
+          "                       --output; it draws FILE.png if no --plot; neither may\n"
+          "                       replace an existing file)\n"
           "  --plot FILE.png|svg  render the plot with gnuplot (its messages only on failure\n"
           "                       or with -v); all outputs are written only if all succeed\n",
           f);

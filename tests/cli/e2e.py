@@ -724,9 +724,11 @@ def test_review_fixes(d):
     check(rc == 1 and read(s_csv) == "old\n" and not os.path.exists(s_png) and not os.path.exists(s_gp)
           and sorted(f for f in os.listdir(r) if f.startswith("s.")) == ["s.csv"],
           "gnuplot fails: -o, --gnuplot and --plot all left as they were (%r)" % sorted(os.listdir(r)))
-    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "--plot", s_png, "--gnuplot", s_gp],
+    s2_gp = os.path.join(r, "s2.gp")  # its data file s2.csv: s.csv, which exists, would be refused
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "--plot", s_png, "--gnuplot", s2_gp],
                        env={"SPARKY_DYN_GNUPLOT": "/bin/false"})
-    check(rc == 1 and out == "" and not os.path.exists(os.path.join(r, "s.csv.tmp")) and not os.path.exists(s_gp),
+    check(rc == 1 and out == "" and not os.path.exists(os.path.join(r, "s2.csv"))
+          and not os.path.exists(os.path.join(r, "s2.csv.tmp")) and not os.path.exists(s2_gp),
           "gnuplot fails, data to stdout: nothing printed, no script")
     rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:5", "-o", s_csv, "--plot", s_png, "--gnuplot", s_gp])
     check(rc == 0 and read(s_csv).startswith("theta,") and png_ok(s_png)[0] and os.path.exists(s_gp),
@@ -1654,10 +1656,12 @@ def test_violation_report(d):
     usage_case(["simulate", "--on-violation", "abort"], ["--on-violation", "'abort'", "continue, stop or fail"],
                "simulate --on-violation abort")
     # the plot's panel of violated constraints
+    gp = os.path.join(t, "panel.gp")
     rc, _, _ = run(readme + ["--set", "eq6_inertia=-1", "--gnuplot", gp, "-o", os.path.join(t, "r.csv")])
     script = read(gp) if rc == 0 else ""
     check("violated constraints" in script and "'contact_dir' 1" in script and "& 4)" in script,
           "simulate plot: a bar for contact_dir in the violations panel")
+    gp = os.path.join(t, "clean.gp")
     rc, _, _ = run(["simulate", "--track-velocity", "0.5", "--gain", "2", "--theta", "1.2", "--phi", "0.3",
                     "--set", "eq6_inertia=1", "--gnuplot", gp, "-o", os.path.join(t, "c.csv")])
     script = read(gp) if rc == 0 else ""
@@ -1772,6 +1776,47 @@ def test_unix_habits(d):
     usage_case(["help", "nope"], ["help: unknown subcommand 'nope'"], "help with an unknown subcommand")
 
 
+def test_no_clobber(d):
+    """--gnuplot never replaces a file the user did not name (its data file
+    FILE.csv, the image FILE.png its script draws), and says which files it
+    wrote beside the named ones; an output location where no file can be
+    created (/proc) is a usage error before anything is computed."""
+    t = os.path.join(d, "clobber")
+    os.mkdir(t)
+    clean = ["simulate", "--track-velocity", "0.5", "--gain", "2", "--theta", "1.2", "--phi", "0.3", "--set",
+             "eq6_inertia=1", "--duration", "0.2"]  # a run with nothing to report
+    rc, _, err = run(clean + ["--gnuplot", "e.gp"], cwd=t)
+    check(rc == 0 and sorted(os.listdir(t)) == ["e.csv", "e.gp"]
+          and "wrote e.gp (gnuplot script) and e.csv (its data); gnuplot e.gp draws e.png" in err,
+          "--gnuplot alone: script and data written, and said (%r)" % err)
+    with open(os.path.join(t, "e.csv"), "w") as f:
+        f.write("mine\n")
+    rc, out, err = run(clean + ["--gnuplot", "e.gp"], cwd=t)
+    check(rc == 2 and out == "" and read(os.path.join(t, "e.csv")) == "mine\n"
+          and "would write its data to e.csv, which exists and was not named" in err and "-o" in err,
+          "--gnuplot: an existing FILE.csv it was not given is refused, untouched (%d %r)" % (rc, err))
+    rc, _, err = run(clean + ["--gnuplot", "e.gp", "-o", "e.csv"], cwd=t)
+    check(rc == 0 and read(os.path.join(t, "e.csv")) != "mine\n"
+          and "wrote e.gp (gnuplot script, reading e.csv); gnuplot e.gp draws e.png" in err,
+          "--gnuplot with -o naming FILE.csv: replaced, and the image said (%r)" % err)
+    with open(os.path.join(t, "e.png"), "w") as f:
+        f.write("my picture\n")
+    rc, _, err = run(clean + ["--gnuplot", "e.gp", "-o", "e.csv"], cwd=t)
+    check(rc == 2 and read(os.path.join(t, "e.png")) == "my picture\n"
+          and "would have gnuplot draw into e.png, which exists and was not named" in err and "--plot" in err,
+          "--gnuplot: its script would draw over an existing FILE.png: refused (%d %r)" % (rc, err))
+    rc, _, err = run(clean + ["--gnuplot", "e.gp", "-o", "e.csv", "--plot", "e.png"], cwd=t)
+    check(rc == 0 and png_ok(os.path.join(t, "e.png")) and err == "",
+          "--gnuplot with every file named: written, nothing to say (%r)" % err)
+    rc, _, err = run(clean + ["--gnuplot", "q.gp", "-q"], cwd=t)
+    check(rc == 0 and err == "" and os.path.exists(os.path.join(t, "q.csv")), "--gnuplot -q: no note")
+    for target in ("/proc/version", "/proc/sparky-new.csv"):
+        usage_case(["eval", "-o", target], ["--output " + target, "no file can be created in /proc"],
+                   "eval -o " + target)
+    check(not any(f.startswith(".sparky-probe") for f in os.listdir(t)) and not any(
+          f.startswith(".sparky-probe") for f in os.listdir(ROOT)), "the creation probe leaves nothing behind")
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -1837,6 +1882,7 @@ def main():
         test_violation_report(d)
         test_help_own_options()
         test_unix_habits(d)
+        test_no_clobber(d)
         test_angle_grids(d)
         test_npy(d)
         test_csv_shortest(d)
