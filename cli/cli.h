@@ -5,7 +5,7 @@
  * The CLI owns user interaction and files; every number it prints comes from
  * the library (sparky.h).  Exit status: CLI_OK (0) success, CLI_RUNTIME (1) a
  * failure while running (integrator, gnuplot, I/O), CLI_USAGE (2) bad command
- * line or bad input file.  Data go to stdout (or --output), diagnostics to
+ * line or bad input file; simulate's 3 and 4 below.  Data go to stdout (or --output), diagnostics to
  * stderr; nothing is printed on stderr unless something goes wrong, the
  * user must know it (a violated constraint, a saturated controller: not with
  * --quiet), or --verbose asks for notes (simulate's events among them),
@@ -19,9 +19,10 @@
 
 #include "sparky/sparky.h"
 
-/** CLI_VIOLATION (3): simulate --on-violation fail ended the run at a
- *  constraint violation (the rows up to it are written). */
-enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2, CLI_VIOLATION = 3 };
+/** simulate only: CLI_VIOLATION (3) --on-violation fail ended the run at
+ *  a constraint violation; CLI_JAM (4) the motion jammed (no physical
+ *  solution to continue).  In both the rows up to there are written. */
+enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2, CLI_VIOLATION = 3, CLI_JAM = 4 };
 
 #define CLI_PROG "sparky-dyn"
 

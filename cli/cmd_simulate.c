@@ -80,17 +80,23 @@ static void usage(FILE *f) {
         "--torque).  Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,\n"
         "phi, v_ref (with a controller: the reference velocity), direction, event.\n"
         "Event rows repeat the state at the event time with `event` set to its kind\n"
-        "(start stop reverse floor contact contact_dir tip_front tip_back slip torque\n"
-        "saturation, and NAME_cleared when a violation ends); regular rows have event\n"
-        "none.  With -v each event is also noted on stderr.\n\n"
+        "(start stop reverse jam floor contact contact_dir tip_front tip_back slip\n"
+        "torque saturation, and NAME_cleared when a violation ends); regular rows have\n"
+        "event none.  With -v each event is also noted on stderr.\n\n"
         "Unless -q, stderr says what the user must know of the run: one line per\n"
         "violated constraint (from when to when, the worst margin with its unit, what it\n"
         "means physically), and with a controller when it saturated or found no feasible\n"
         "torque, with its final and largest tracking error.  The plot's last panel shows\n"
-        "the violated constraints over time.\n"
-        "Exit status: 0 (also when a constraint is violated: see stderr and the flags),\n"
-        "1 runtime failure, 2 usage error or bad input, 3 --on-violation fail ended the\n"
-        "run at a violation.\n\n",
+        "the violated constraints over time.\n\n"
+        "A direction with no physical solution (ill_posed: friction jamming) is refused\n"
+        "at t = 0 only if the run starts in it (exit 2).  When the motion reaches one\n"
+        "(it must slide in a jammed direction), the run ends there with the event jam\n"
+        "and a line on stderr (also with -q); the rows up to it are written.\n"
+        "Exit status: 0 ok (also when a constraint is violated: see stderr and the\n"
+        "flags), 1 runtime failure, 2 usage error or bad input, 3 --on-violation fail\n"
+        "ended the run at a violation (the rows up to it are written),\n"
+        "4 the motion jammed (no physical solution to continue; the rows up to the jam\n"
+        "are written).\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT);
 }
@@ -475,12 +481,18 @@ int cmd_simulate(int argc, char **argv) {
             CLI_PROG ": simulate: %ld samples, %ld events, %ld CVODE steps, end t=%.9g s x=%.9g m "
                      "v=%.9g m/s%s\n",
             res.samples, res.events, res.steps, res.t_end_s, res.x_end_m, res.v_end_mps,
-            res.stopped ? " (stopped at a violation)" : "");
+            res.stopped ? " (stopped at a violation)" : (res.jammed ? " (ended at a jam)" : ""));
+  }
+  if (res.jammed) {
+    cli_error(
+        "simulate: jam at t = %.9g s (x = %.9g m, v = %.9g m/s, direction %s): ill_posed (friction "
+        "jamming: no unique sliding solution); the run ends there",
+        res.jam_t_s, res.x_end_m, res.v_end_mps, cli_direction_name(res.jam_dir));
   }
   rc = cli_emit(&c, write_sim, &j, plot_sim, &j);
   if (rc == CLI_OK && res.stopped && o.fail_on_violation)
     rc = CLI_VIOLATION;
   free(j.rows);
   cli_profile_free(&prof);
-  return rc;
+  return rc == CLI_OK && res.jammed ? CLI_JAM : rc;
 }

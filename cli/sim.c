@@ -9,7 +9,10 @@
 #include "fmt_shortest.h"
 #include "ode.h"
 
-#define NROOTS (1 + SIM_V_COUNT)
+/* Roots: g[0] (v reaches 0, or the stick margin at rest), the violations,
+ * then the well-posedness margin (a jam). */
+#define R_JAM (1 + SIM_V_COUNT)
+#define NROOTS (2 + SIM_V_COUNT)
 #define MAX_SAMPLES 50000000.0
 
 static const char *const vnames[SIM_V_COUNT] = {"floor", "contact", "contact_dir", "tip_front",
@@ -172,7 +175,10 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
   sparky_state st;
   double sat;
   evaluate(s, t, 1, y[1], s->dir, &in, &st, &sat);
-  if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
+  /* Ill-posed alone, the library's solution stays finite and continuous
+   * where the well-posedness margin crosses zero: CVODE has to step past
+   * that point for its root finding to locate the jam there. */
+  if ((st.flags & SPARKY_FLAGS_INVALID & ~(uint32_t)SPARKY_FLAG_ILL_POSED) != 0u) {
     s->invalid = 1;
     s->invalid_t = t;
     s->invalid_flags = st.flags;
@@ -200,54 +206,67 @@ static int roots(double t, const double *y, double *g, void *user) {
   g[6] = (double)m->slip_N + tol;
   g[7] = (double)m->torque_Nm + tol;
   g[8] = sat + tol;
+  /* Dimensionless, flagged below 0 itself: no tolerance in N here. */
+  g[R_JAM] = (double)m->wellposed;
   return 0;
 }
 
-/* The solution for direction dir from rest at time t into st; 0, or -1
- * with the flags in *bad when it is invalid.  With a controller the torque
- * is in (its torque at rest), without one the inputs at t. */
-static int from_rest(const sim *s, double t, int ctl, sparky_input *in, sparky_direction dir, sparky_state *st,
-                     uint32_t *bad) {
-  double sat;
-  if (ctl) {
-    (void)sparky_forward(&s->c->p, in, dir, s->c->mode, st); /* the flags are in st->flags */
-  } else {
-    evaluate(s, t, 0, 0.0, dir, in, st, &sat);
-  }
-  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
-    *bad = st->flags;
+/* Whether the box slides from rest in direction dir with the inputs in: 1
+ * it does, 0 it does not, 2 that way is jammed (ill-posed alone: it cannot
+ * slide that way), -1 invalid otherwise (the flags in *bad). */
+static int slides(const sim *s, const sparky_input *in, sparky_direction dir, uint32_t *bad) {
+  sparky_state st;
+  (void)sparky_forward(&s->c->p, in, dir, s->c->mode, &st); /* the flags are in st.flags */
+  const uint32_t inv = st.flags & SPARKY_FLAGS_INVALID;
+  if (inv == (uint32_t)SPARKY_FLAG_ILL_POSED)
+    return 2;
+  if (inv != 0u) {
+    *bad = st.flags;
     return -1;
   }
-  return 0;
+  return (double)st.a_mps2 * (double)dir > 0.0 ? 1 : 0;
 }
 
-/* Direction taken from rest at time t (see sim.h).  -1 if invalid.  With a
- * controller the torque is the one it applies at rest (aimed by the
- * reference's direction, as the rest solution's stick margin sees it), and
- * the box goes where that torque drives it: one braked to rest a rounding
- * error before its plan is not driven backwards by a braking command
- * re-aimed at backward motion, and one whose torque beats static friction
- * moves even against the way the plan points. */
+/* Direction taken from rest at time t (see sim.h): 0; 1 at a jam (static
+ * friction cannot hold the box and the way it would slide is jammed: *out
+ * is that way); -1 if invalid.  With a controller the torque is the one it
+ * applies at rest (aimed by the reference's direction, as the rest
+ * solution's stick margin sees it), and the box goes where that torque
+ * drives it: one braked to rest a rounding error before its plan is not
+ * driven backwards by a braking command re-aimed at backward motion, and
+ * one whose torque beats static friction moves even against the way the
+ * plan points. */
 static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) {
-  const int ctl = s->c->source == SIM_TRACK || s->c->source == SIM_TRACK_PROFILE;
   sparky_input in;
-  sparky_state st;
-  if (ctl) {
-    double sat;
-    evaluate(s, t, 0, 0.0, SPARKY_DIR_REST, &in, &st, &sat);
-    if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
-      *bad = st.flags;
-      return -1;
-    }
+  sparky_state rest;
+  double sat;
+  evaluate(s, t, 0, 0.0, SPARKY_DIR_REST, &in, &rest, &sat);
+  if ((rest.flags & SPARKY_FLAGS_INVALID) != 0u) {
+    *bad = rest.flags;
+    return -1;
   }
-  if (from_rest(s, t, ctl, &in, SPARKY_DIR_FORWARD, &st, bad) != 0) return -1;
-  if (st.a_mps2 > 0) {
-    *out = SPARKY_DIR_FORWARD;
+  const int fwd = slides(s, &in, SPARKY_DIR_FORWARD, bad);
+  if (fwd < 0)
+    return -1;
+  *out = SPARKY_DIR_FORWARD;
+  if (fwd == 1)
     return 0;
-  }
-  if (from_rest(s, t, ctl, &in, SPARKY_DIR_BACKWARD, &st, bad) != 0) return -1;
-  *out = st.a_mps2 < 0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST;
-  return 0;
+  const int back = slides(s, &in, SPARKY_DIR_BACKWARD, bad);
+  if (back < 0)
+    return -1;
+  *out = back == 1 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST;
+  if (back == 1)
+    return 0;
+  /* A well-posed way the box is pushed beyond static friction has a of its
+   * sign (the stick margin and a's numerator change sign together), so
+   * what is left is a box that sticks, or one pushed towards a jammed way:
+   * against F_Ox, which holds it at rest. */
+  const sparky_direction way = rest.F_Ox_N < 0 ? SPARKY_DIR_FORWARD : SPARKY_DIR_BACKWARD;
+  const int jammed = way == SPARKY_DIR_FORWARD ? fwd == 2 : back == 2;
+  if (!jammed || rest.F_Ox_N == 0 || (double)rest.margins.stick_N >= -s->tol)
+    return 0;
+  *out = way;
+  return 1;
 }
 
 /* Whether the controller had no feasible torque to choose from at in (the
@@ -364,37 +383,75 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
 /* Profiles restart the integration at their knots. */
 static int has_knots(const sim_config *c) { return c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE; }
 
-/* The inputs must give a valid model at every knot (profiles) or at all. */
+/* The invalid flags that direction dir has at time t (at v0). */
+static uint32_t invalid_at(const sim *s, double t, sparky_direction dir, sparky_input *in) {
+  sparky_state st;
+  double sat;
+  evaluate(s, t, 0, s->c->v0_mps, dir, in, &st, &sat);
+  return st.flags & SPARKY_FLAGS_INVALID;
+}
+
+/* The inputs must give a valid model at every knot (profiles) or at all, in
+ * some direction: a direction the motion does not take may be jammed
+ * (ill-posed), and the way the run starts is checked by start_direction(). */
 static int check_inputs(const sim *s, char *err, size_t errlen) {
   const sim_config *c = s->c;
   size_t n = has_knots(c) ? c->profile->n : 1;
   for (size_t k = 0; k < n; ++k) {
     double t = has_knots(c) ? c->profile->t_s[k] : 0.0;
-    const sparky_direction dirs[3] = {SPARKY_DIR_FORWARD, SPARKY_DIR_BACKWARD, SPARKY_DIR_REST};
-    for (int d = 0; d < 3; ++d) {
-      sparky_input in;
-      sparky_state st;
-      double sat;
-      evaluate(s, t, 0, c->v0_mps, dirs[d], &in, &st, &sat);
-      if ((st.flags & SPARKY_FLAGS_INVALID) != 0u) {
-        char names[256];
-        cli_flag_names(st.flags & SPARKY_FLAGS_INVALID, names, sizeof names);
-        char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
-        if (has_knots(c)) {
-          char bt[FMT_SHORTEST_BUF];
-          snprintf(err, errlen,
-                   "profile knot %zu (t=%s s, theta=%s, phi=%s): no physical solution (%s)", k + 1,
-                   fmt_num(bt, t), fmt_num(b0, (double)in.theta_rad),
-                   fmt_num(b1, (double)in.phi_rad), names);
-        } else {
-          snprintf(err, errlen, "theta=%s phi=%s: no physical solution (%s)",
-                   fmt_num(b0, (double)in.theta_rad), fmt_num(b1, (double)in.phi_rad), names);
-        }
-        return -1;
-      }
+    sparky_input in;
+    const uint32_t bad = invalid_at(s, t, SPARKY_DIR_FORWARD, &in) &
+                         invalid_at(s, t, SPARKY_DIR_BACKWARD, &in) &
+                         invalid_at(s, t, SPARKY_DIR_REST, &in);
+    if (bad == 0u)
+      continue;
+    char names[256];
+    cli_flag_names(bad, names, sizeof names);
+    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+    if (has_knots(c)) {
+      char bt[FMT_SHORTEST_BUF];
+      snprintf(err, errlen,
+               "profile knot %zu (t=%s s, theta=%s, phi=%s): no physical solution (%s)", k + 1,
+               fmt_num(bt, t), fmt_num(b0, (double)in.theta_rad), fmt_num(b1, (double)in.phi_rad),
+               names);
+    } else {
+      snprintf(err, errlen, "theta=%s phi=%s: no physical solution (%s)",
+               fmt_num(b0, (double)in.theta_rad), fmt_num(b1, (double)in.phi_rad), names);
     }
+    return -1;
   }
   return 0;
+}
+
+/* The direction the run starts in, into s->dir (*first_event "start" when
+ * it leaves rest): v0's sign, or decided from rest.  -1 (message) when that
+ * direction has no physical solution at t = 0. */
+static int start_direction(sim *s, const char **first_event, char *err, size_t errlen) {
+  const sim_config *c = s->c;
+  uint32_t bad = 0;
+  const char *why = "the direction of --v0";
+  if (c->v0_mps != 0.0) {
+    s->dir = sign_dir(c->v0_mps);
+  } else {
+    int d = decide(s, 0.0, &s->dir, &bad);
+    if (d < 0) {
+      snprintf(err, errlen, "the model is invalid at t = 0");
+      return -1;
+    }
+    if (s->dir != SPARKY_DIR_REST)
+      *first_event = "start";
+    why = "static friction cannot hold the box at rest";
+  }
+  sparky_input in;
+  bad = invalid_at(s, 0.0, s->dir, &in);
+  if (bad == 0u)
+    return 0;
+  char names[256], b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+  cli_flag_names(bad, names, sizeof names);
+  snprintf(err, errlen, "theta=%s phi=%s: no physical solution (%s) moving %s at t = 0 (%s)",
+           fmt_num(b0, (double)in.theta_rad), fmt_num(b1, (double)in.phi_rad), names,
+           cli_direction_name(s->dir), why);
+  return -1;
 }
 
 /* The integration's rounding in v for a velocity plan: rtol of the plan's
@@ -419,24 +476,30 @@ static double knot_after(const sim_config *c, double t) {
 
 /* A root of g[0] at t: v reached 0 (a stop, or a reverse), or the stick
  * margin fell through zero at rest (a start).  Sets *ev, *restart and the
- * direction; -1 when the model is invalid there. */
+ * direction; 1 at a jam (the direction is the jammed way), -1 when the
+ * model is invalid there. */
 static int on_motion_root(sim *s, double t, double *y, int rising_or_falling, const char **ev, int *restart) {
   sparky_direction nd = s->dir;
   uint32_t bad = 0;
+  int d = 0;
   if (s->dir != SPARKY_DIR_REST) {
     y[1] = 0.0;
     *restart = 1;
-    if (decide(s, t, &nd, &bad) != 0) return -1;
+    d = decide(s, t, &nd, &bad);
+    if (d < 0)
+      return -1;
     *ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s->dir ? "reverse" : NULL);
   } else if (rising_or_falling < 0) {
-    if (decide(s, t, &nd, &bad) != 0) return -1;
+    d = decide(s, t, &nd, &bad);
+    if (d < 0)
+      return -1;
     if (nd != SPARKY_DIR_REST) {
       *ev = "start";
       *restart = 1;
     }
   }
   s->dir = nd;
-  return 0;
+  return d;
 }
 
 /* At a knot of a velocity plan the slope fed forward, and with it the
@@ -445,7 +508,8 @@ static int on_motion_root(sim *s, double t, double *y, int rising_or_falling, co
  * 0) a box within rounding of rest has stopped (reaching v = 0 just after its
  * plan, it would else creep on at 1e-13 m/s, pushed against friction, with
  * no root to stop it: the plan holds v_ref = 0, so v never changes sign).
- * Sets *ev and the direction; -1 when the model is invalid there. */
+ * Sets *ev and the direction; 1 at a jam, -1 when the model is invalid
+ * there (as decide). */
 static int at_plan_knot(sim *s, double t, double *y, const char **ev) {
   double v_ref = 0.0, a_ref = 0.0;
   reference(s->c, t, t, &v_ref, &a_ref);
@@ -454,14 +518,39 @@ static int at_plan_knot(sim *s, double t, double *y, const char **ev) {
   if (s->dir != SPARKY_DIR_REST && !plan_stop) return 0;
   sparky_direction nd = s->dir;
   uint32_t bad = 0;
-  if (decide(s, t, &nd, &bad) != 0) return -1;
+  const int d = decide(s, t, &nd, &bad);
+  if (d < 0)
+    return -1;
   if (plan_stop) {
     *ev = nd == SPARKY_DIR_REST ? "stop" : (nd != s->dir ? "reverse" : NULL);
   } else if (nd != SPARKY_DIR_REST) {
     *ev = "start";
   }
   s->dir = nd;
-  return 0;
+  return d;
+}
+
+/* Whether the moving box jams at t: the well-posedness margin fell through
+ * zero (root < 0), or the solution is ill-posed there all the same (a root
+ * on a profile knot, which CVODE may report as its stop time instead). */
+static int moving_jam(const sim *s, double t, const double *y, int root) {
+  if (s->dir == SPARKY_DIR_REST)
+    return 0;
+  if (root < 0)
+    return 1;
+  sparky_input in;
+  sparky_state st;
+  double sat;
+  evaluate(s, t, 0, y[1], s->dir, &in, &st, &sat);
+  return (st.flags & SPARKY_FLAGS_INVALID) == (uint32_t)SPARKY_FLAG_ILL_POSED;
+}
+
+/* The run ends at a jam at t, in the direction the box had to move in. */
+static int end_at_jam(emitter *e, double t, const double *y) {
+  e->res->jammed = 1;
+  e->res->jam_t_s = t;
+  e->res->jam_dir = e->s->dir;
+  return emit(e, t, y, "jam");
 }
 
 int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen) {
@@ -471,24 +560,12 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
   }
   sim s = {c, margin_tol(&c->p), SPARKY_DIR_REST, 0, 0.0, 0u, 0.0, c->atol};
   if (c->source == SIM_TRACK_PROFILE) s.v_rest = plan_rest_speed(c);
-  if (check_inputs(&s, err, errlen) != 0) {
+  const char *first_event = NULL;
+  if (check_inputs(&s, err, errlen) != 0 || start_direction(&s, &first_event, err, errlen) != 0) {
     return 2;
   }
   double y[2] = {c->x0_m, c->v0_mps};
   double t = 0.0;
-  uint32_t bad = 0;
-  const char *first_event = NULL;
-  if (c->v0_mps > 0.0) {
-    s.dir = SPARKY_DIR_FORWARD;
-  } else if (c->v0_mps < 0.0) {
-    s.dir = SPARKY_DIR_BACKWARD;
-  } else {
-    if (decide(&s, 0.0, &s.dir, &bad) != 0) {
-      snprintf(err, errlen, "the model is invalid at t = 0");
-      return 2;
-    }
-    if (s.dir != SPARKY_DIR_REST) first_event = "start";
-  }
   const ode_problem pb = {2, NROOTS, rhs, roots, &s};
   ode *o = ode_create(&pb, 0.0, y, c->rtol, c->atol, err, errlen);
   if (o == NULL) {
@@ -556,7 +633,10 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
     }
     const char *ev = NULL;
     int restart = 0;
-    if (r == ODE_ROOT && rr[0] != 0 && on_motion_root(&s, t, y, rr[0], &ev, &restart) != 0) {
+    int jam = moving_jam(&s, t, y, r == ODE_ROOT ? rr[R_JAM] : 0);
+    if (!jam && r == ODE_ROOT && rr[0] != 0)
+      jam = on_motion_root(&s, t, y, rr[0], &ev, &restart);
+    if (jam < 0) {
       snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
       rc = 1;
       break;
@@ -567,9 +647,18 @@ int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char
      * the segment that the integration goes through from here is the next
      * one (t_seg). */
     if (r == ODE_TSTOP || t >= knot) restart = 1;
-    if (c->source == SIM_TRACK_PROFILE && t >= knot && ev == NULL && at_plan_knot(&s, t, y, &ev) != 0) {
+    if (!jam && c->source == SIM_TRACK_PROFILE && t >= knot && ev == NULL)
+      jam = at_plan_knot(&s, t, y, &ev);
+    if (jam < 0) {
       snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
       rc = 1;
+      break;
+    }
+    if (jam) {
+      if (end_at_jam(&e, t, y) != 0) {
+        snprintf(err, errlen, "output failed");
+        rc = 1;
+      }
       break;
     }
     if (restart) {

@@ -15,9 +15,24 @@
  * is a root function: when it falls through zero (inputs changed enough to
  * overcome static friction) the direction is decided again.
  *
+ * JAMMING.  A direction whose solution is ill-posed (SPARKY_FLAG_ILL_POSED:
+ * friction jamming, no unique sliding solution) is one the box cannot slide
+ * in.  From rest it is not tried: the box sticks where the rest solution's
+ * stick margin holds (>= -tol), and where static friction cannot hold and
+ * the way it would slide (against the rest solution's F_Ox) is jammed, the
+ * motion jams.  Moving, the well-posedness margin (sparky_margins.wellposed)
+ * is a root function: where it falls through zero the motion jams.  A jam
+ * ends the run there with the event "jam" (its row has the direction the
+ * box had to move in, whose flags say ill_posed), sim_result.jammed set
+ * and the rows before it kept.  Only the direction the run starts in (v0's
+ * sign, or decided from rest) must be well-posed at t = 0: sim_run refuses
+ * that up front (2), and the inputs (every profile knot) only where every
+ * direction is invalid (geometry, input, params).
+ *
  * EVENTS (root functions, located by CVODE): "stop" (v reached 0 and the
  * object sticks), "reverse" (v reached 0 and it moves back), "start"
- * (leaves rest), and for each constraint its violation starting / ending:
+ * (leaves rest), "jam" (see JAMMING), and for each constraint its violation
+ * starting / ending:
  * floor, contact, contact_dir, tip_front, tip_back, slip, torque (margins
  * of sparky_margins crossing zero) and, with the velocity controller,
  * saturation (the commanded torque left the feasible interval and is
@@ -116,6 +131,10 @@ typedef int (*sim_sink)(const sim_sample *s, void *ctx);
 typedef struct sim_result {
   long samples, events, steps;
   int stopped;             /**< ended early by stop_on_violation */
+  int jammed;              /**< ended at a jam (see JAMMING): the motion has no physical solution
+                                to go on with; the state at the end is the jam's */
+  double jam_t_s;          /**< the jam's time (when jammed) */
+  sparky_direction jam_dir; /**< the direction the box had to move in there (when jammed) */
   double t_end_s;
   double x_end_m, v_end_mps;
 } sim_result;
@@ -123,8 +142,11 @@ typedef struct sim_result {
 /** Defaults: tolerances, event guard. */
 void sim_config_defaults(sim_config *c);
 
-/** Run.  Returns 0; 1 on a runtime failure (CVODE, sink); 2 on a bad
- *  configuration or inputs that make the model invalid (message in err). */
+/** Run.  Returns 0 (also when the run ended at a jam: res->jammed); 1 on a
+ *  runtime failure (CVODE, sink, the model invalid mid-run other than by a
+ *  located jam); 2 on a bad configuration, inputs that make every direction
+ *  invalid, or a start in a direction with no physical solution (message in
+ *  err). */
 int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen);
 
 #endif

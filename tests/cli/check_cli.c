@@ -1499,6 +1499,260 @@ START_TEST(sim_track_huge_command_saturates) {
 }
 END_TEST
 
+/* --------------------------------------------------------------- jamming */
+
+/* The parameters of a run whose backward direction is jammed (ill-posed)
+ * at its constant theta 0.347, phi 0.225 while forward is well-posed. */
+static void jam_example(sim_config *c) {
+  sim_config_defaults(c);
+  c->p = default_params();
+  c->p.m1_kg = 0.970644525926069;
+  c->p.m2_kg = 57.53482139703773;
+  c->p.M_kg = 43.42049815155451;
+  c->p.r1_m = 0.21959587646736062;
+  c->p.r2_m = 0.2220618760839718;
+  c->p.l2_m = 0.5729809388420977;
+  c->p.mu3 = 0.6163406861754592;
+  c->u = (sparky_input){0.34704597550108895, 0.22504416045367565, 4.947153563179023};
+  c->v0_mps = 0.5;
+  c->duration_s = 2.0;
+}
+
+static int has_event(const sim_sample *q, const char *name) {
+  return q->event != NULL && strcmp(q->event, name) == 0;
+}
+
+/* A jammed direction the motion never takes does not refuse the run: the
+ * box decelerates forward at -1.13 m/s^2, stops at -v0/a = 0.44 s and is
+ * held at rest by static friction (stick margin 274 N) until 2 s.  It was
+ * refused up front, "no physical solution (ill_posed)", exit 2. */
+START_TEST(sim_jam_direction_not_taken) {
+  sim_config c;
+  jam_example(&c);
+  sparky_state fwd, back;
+  (void)sparky_forward(&c.p, &c.u, SPARKY_DIR_FORWARD, c.mode, &fwd);
+  (void)sparky_forward(&c.p, &c.u, SPARKY_DIR_BACKWARD, c.mode, &back);
+  ck_assert((fwd.flags & SPARKY_FLAGS_INVALID) == 0u && (back.flags & SPARKY_FLAG_ILL_POSED) != 0u);
+  const double tstop = -c.v0_mps / (double)fwd.a_mps2;
+  col.n = 0;
+  sim_result res;
+  char err[512];
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  ck_assert(!res.jammed && res.t_end_s == 2.0 && res.v_end_mps == 0.0);
+  int stops = 0;
+  for (size_t i = 0; i < col.n; ++i) {
+    const sim_sample *q = &col.s[i];
+    ck_assert_msg(!has_event(q, "jam"), "jam at t %.17g", q->t_s);
+    if (has_event(q, "stop")) {
+      ck_assert_msg(fabs(q->t_s - tstop) <= 1e-9 * tstop, "stop at %.17g, want %.17g", q->t_s,
+                    tstop);
+      ++stops;
+    }
+    if (q->t_s > tstop) {
+      ck_assert_int_eq(q->dir, SPARKY_DIR_REST);
+      ck_assert_msg(fabs((double)q->st.margins.stick_N - 274.4) < 0.1, "stick %.17g",
+                    (double)q->st.margins.stick_N);
+    }
+  }
+  ck_assert_int_eq(stops, 1);
+  ck_assert(fabs(tstop - 0.4439) < 1e-4);
+}
+END_TEST
+
+/* Starting in the jammed direction is refused at t = 0 (2), with v0 < 0 or
+ * from rest where static friction cannot hold the box and it would slide
+ * the jammed way (the parameters of sim_jam_at_stop, found by a search over
+ * random sets). */
+static void jam_at_stop_example(sim_config *c) {
+  sim_config_defaults(c);
+  c->p = default_params();
+  c->p.m1_kg = 1.5;
+  c->p.m2_kg = 41.0;
+  c->p.M_kg = 10.0;
+  c->p.r1_m = 0.1;
+  c->p.r2_m = 0.48;
+  c->p.l2_m = 0.37;
+  c->p.mu3 = 0.88;
+  c->u = (sparky_input){0.59, -0.28, -9.0};
+  c->v0_mps = 0.5;
+  c->duration_s = 2.0;
+  c->dt_out_s = 0.05;
+}
+
+START_TEST(sim_jam_refused_at_start) {
+  sim_config c;
+  jam_example(&c);
+  c.v0_mps = -0.5;
+  sim_result res;
+  char err[512];
+  col.n = 0;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  ck_assert_msg(strstr(err, "no physical solution (ill_posed) moving backward at t = 0") != NULL,
+                "%s", err);
+  ck_assert_int_eq(col.n, 0);
+  jam_at_stop_example(&c);
+  c.v0_mps = 0.0;
+  ck_assert_int_eq(sim_run(&c, collect_sink, &col, &res, err, sizeof err), 2);
+  ck_assert_msg(strstr(err, "ill_posed") != NULL &&
+                    strstr(err, "static friction cannot hold") != NULL,
+                "%s", err);
+  ck_assert_int_eq(col.n, 0);
+}
+END_TEST
+
+/* Decelerating forward, the box stops at -v0/a = 0.917 s where static
+ * friction cannot hold it (stick margin -72 N at rest) and the way it would
+ * slide, backward, is jammed: the run ends there with the event jam, its
+ * row in the backward direction (flags ill_posed) at v = 0, after every
+ * sample before it.  Found by a search over random parameter sets for a
+ * forward-decelerating, well-posed run whose rest solution cannot stick
+ * and whose backward direction is ill-posed. */
+START_TEST(sim_jam_at_stop) {
+  sim_config c;
+  jam_at_stop_example(&c);
+  sparky_state fwd, rest;
+  (void)sparky_forward(&c.p, &c.u, SPARKY_DIR_FORWARD, c.mode, &fwd);
+  (void)sparky_forward(&c.p, &c.u, SPARKY_DIR_REST, c.mode, &rest);
+  ck_assert(fwd.a_mps2 < 0 && rest.margins.stick_N < -70.0);
+  const double tjam = -c.v0_mps / (double)fwd.a_mps2;
+  col.n = 0;
+  sim_result res;
+  char err[512];
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  ck_assert(res.jammed && res.jam_dir == SPARKY_DIR_BACKWARD);
+  ck_assert_msg(fabs(res.jam_t_s - tjam) <= 1e-9 * tjam, "jam at %.17g, want %.17g", res.jam_t_s,
+                tjam);
+  ck_assert(res.t_end_s == res.jam_t_s && res.v_end_mps == 0.0);
+  const sim_sample *last = &col.s[col.n - 1];
+  ck_assert(has_event(last, "jam") && last->t_s == res.jam_t_s && last->dir == SPARKY_DIR_BACKWARD);
+  ck_assert((last->st.flags & SPARKY_FLAG_ILL_POSED) != 0u);
+  ck_assert_int_eq(res.samples, (long)floor(tjam / c.dt_out_s) + 1);
+  for (size_t i = 0; i + 1 < col.n; ++i) {
+    ck_assert(col.s[i].t_s < tjam && col.s[i].dir == SPARKY_DIR_FORWARD &&
+              !has_event(&col.s[i], "jam"));
+  }
+}
+END_TEST
+
+/* Moving backward while the link is lowered (theta 0.75 to 0.13 in 1 s),
+ * the backward direction becomes ill-posed: the jam is located where the
+ * well-posedness margin of theta(t) crosses zero (bisected here, 0.9288 s),
+ * the box still moving at -2.08 m/s.  Found by a search over random
+ * parameter sets and theta ramps (rounded). */
+START_TEST(sim_jam_while_moving) {
+  cli_profile prof;
+  char err[512];
+  ck_assert_int_eq(cli_profile_parse("lower",
+                                     "t,torque,theta,phi\n0,-8.57,0.75,0\n1,-8.57,0.13,0\n", &prof,
+                                     err, sizeof err),
+                   0);
+  sim_config c;
+  sim_config_defaults(&c);
+  c.p = default_params();
+  c.p.m1_kg = 1.78;
+  c.p.m2_kg = 54.25;
+  c.p.M_kg = 12.26;
+  c.p.r1_m = 0.107;
+  c.p.r2_m = 0.361;
+  c.p.l2_m = 0.316;
+  c.p.mu3 = 0.102;
+  c.source = SIM_PROFILE;
+  c.profile = &prof;
+  c.v0_mps = -1.0;
+  c.duration_s = 1.0;
+  c.dt_out_s = 0.01;
+  double lo = 0.0, hi = 1.0;
+  for (int k = 0; k < 200; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    sparky_input in = {(sparky_real)(0.75 - 0.62 * mid), 0.0, -8.57};
+    sparky_state st;
+    (void)sparky_forward(&c.p, &in, SPARKY_DIR_BACKWARD, c.mode, &st);
+    if (st.margins.wellposed >= 0)
+      lo = mid;
+    else
+      hi = mid;
+  }
+  col.n = 0;
+  sim_result res;
+  ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
+  ck_assert(res.jammed && res.jam_dir == SPARKY_DIR_BACKWARD);
+  ck_assert_msg(fabs(res.jam_t_s - hi) <= 1e-9 && fabs(hi - 0.9288) < 1e-4,
+                "jam at %.17g, want %.17g", res.jam_t_s, hi);
+  ck_assert_msg(res.v_end_mps < -2.0, "v %.17g", res.v_end_mps);
+  const sim_sample *last = &col.s[col.n - 1];
+  ck_assert(has_event(last, "jam") && last->v_mps == res.v_end_mps &&
+            last->dir == SPARKY_DIR_BACKWARD);
+  ck_assert_int_eq(res.samples, 93); /* t = 0 .. 0.92 */
+  for (size_t i = 0; i + 1 < col.n; ++i) {
+    ck_assert(col.s[i].t_s < res.jam_t_s && (col.s[i].st.flags & SPARKY_FLAGS_INVALID) == 0u);
+  }
+  cli_profile_free(&prof);
+}
+END_TEST
+
+static uint64_t jam_rng = 0x5eed1234abcdULL;
+
+/* splitmix64: a fixed sequence of uniform numbers in [lo, hi). */
+static double jam_uniform(double lo, double hi) {
+  uint64_t z = (jam_rng += 0x9e3779b97f4a7c15ULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return lo + (hi - lo) * (double)(z >> 11) * 0x1.0p-53;
+}
+
+/* Over random parameter sets (fixed seed) like the issue's: every run that
+ * starts in a well-posed direction runs (0), to its end or to a jam whose
+ * row is ill-posed; one that starts in an ill-posed direction is refused
+ * (2).  Before, one run in seven was refused for a direction it never
+ * took. */
+START_TEST(sim_jam_random_runs) {
+  int untaken_jammed = 0, jams = 0, refused = 0;
+  for (int i = 0; i < 3000; ++i) { /* 0.3 s */
+    sim_config c;
+    sim_config_defaults(&c);
+    c.p = default_params();
+    c.p.m1_kg = jam_uniform(0.5, 3.0);
+    c.p.m2_kg = jam_uniform(5.0, 60.0);
+    c.p.M_kg = jam_uniform(5.0, 60.0);
+    c.p.r1_m = jam_uniform(0.05, 0.3);
+    c.p.r2_m = jam_uniform(0.1, 0.5);
+    c.p.l2_m = jam_uniform(0.3, 1.0);
+    c.p.mu3 = jam_uniform(0.1, 0.9);
+    c.u = (sparky_input){jam_uniform(0.2, 1.4), jam_uniform(-0.5, 0.5), jam_uniform(-30.0, 30.0)};
+    c.v0_mps = jam_uniform(0.0, 1.0) < 0.5 ? -0.5 : 0.5;
+    c.dt_out_s = 0.05;
+    const sparky_direction d = c.v0_mps > 0 ? SPARKY_DIR_FORWARD : SPARKY_DIR_BACKWARD;
+    sparky_state st, other;
+    (void)sparky_forward(&c.p, &c.u, d, c.mode, &st);
+    (void)sparky_forward(&c.p, &c.u,
+                         d == SPARKY_DIR_FORWARD ? SPARKY_DIR_BACKWARD : SPARKY_DIR_FORWARD, c.mode,
+                         &other);
+    const int starts_ok = (st.flags & SPARKY_FLAGS_INVALID) == 0u;
+    untaken_jammed += starts_ok && (other.flags & SPARKY_FLAG_ILL_POSED) != 0u;
+    col.n = 0;
+    sim_result res;
+    char err[512];
+    const int rc = sim_run(&c, collect_sink, &col, &res, err, sizeof err);
+    ck_assert_msg(rc == (starts_ok ? 0 : 2), "set %d: rc %d (%s), start direction %s", i, rc, err,
+                  starts_ok ? "well-posed" : "invalid");
+    refused += rc == 2;
+    if (rc != 0)
+      continue;
+    const sim_sample *last = &col.s[col.n - 1];
+    if (res.jammed) {
+      ++jams;
+      ck_assert(has_event(last, "jam") && (last->st.flags & SPARKY_FLAG_ILL_POSED) != 0u);
+    } else {
+      ck_assert_msg(res.t_end_s == c.duration_s, "set %d: ended at %.17g", i, res.t_end_s);
+    }
+  }
+  /* the sets do reach the cases in question */
+  ck_assert_msg(untaken_jammed >= 100 && refused >= 100 && jams >= 3,
+                "untaken jammed %d, refused %d, jams %d", untaken_jammed, refused, jams);
+}
+END_TEST
+
 START_TEST(sim_bad_config) {
   sim_config c;
   sim_config_defaults(&c);
@@ -2522,6 +2776,11 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_profile_knots_ulps_apart);
   tcase_add_loop_test(t, sim_track_profile_stops_at_plan_end, 0, (int)(sizeof plan_dts / sizeof plan_dts[0]));
   tcase_add_test(t, sim_bad_config);
+  tcase_add_test(t, sim_jam_direction_not_taken);
+  tcase_add_test(t, sim_jam_refused_at_start);
+  tcase_add_test(t, sim_jam_at_stop);
+  tcase_add_test(t, sim_jam_while_moving);
+  tcase_add_test(t, sim_jam_random_runs);
   suite_add_tcase(s, t);
   t = tcase_create("ode");
   tcase_add_test(t, ode_root_and_reach);

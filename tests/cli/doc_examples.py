@@ -342,13 +342,21 @@ def check_make_run(text):
 
 
 def check_exit_statuses(binary, tmp):
-    """Exit status 0 ok, 1 runtime failure, 2 usage error or bad input."""
+    """Exit status 0 ok, 1 runtime failure, 2 usage error or bad input, 4
+    (simulate) the motion jammed, the rows up to the jam written."""
     r = run_cmd(binary, "sparky-dyn eval --no-such-option", tmp)
     check(r.rc == 2, "README: a usage error exits 2 (got %d)" % r.rc)
     r = run_cmd(binary, "sparky-dyn eval --theta nan", tmp)
     check(r.rc == 2, "README: bad input exits 2 (got %d)" % r.rc)
     r = run_cmd(binary, "sparky-dyn simulate --profile data/profiles/ramp.csv --duration 6 --max-events 2", tmp)
     check(r.rc == 1 and r.out == "", "README: a runtime failure (too many events) exits 1 (got %d)" % r.rc)
+    # decelerating forward, the box stops where it would slide backward, a
+    # jammed direction (tests/cli/check_cli.c sim_jam_at_stop)
+    r = run_cmd(binary, "sparky-dyn simulate --set m1=1.5 --set m2=41 --set M=10 --set r1=0.1 --set r2=0.48 "
+                "--set l2=0.37 --set mu3=0.88 --theta 0.59 --phi -0.28 --torque -9 --v0 0.5 --format csv", tmp)
+    rows = r.out.strip().split("\n")
+    check(r.rc == 4 and len(rows) > 90 and rows[-1].endswith(",backward,jam") and "jam at t = " in r.err,
+          "README: a jammed motion exits 4 with the rows up to the jam (got %d, %d rows)" % (r.rc, len(rows)))
 
 
 # ---------------------------------------------------------------------------

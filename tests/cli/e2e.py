@@ -1817,6 +1817,89 @@ def test_no_clobber(d):
           f.startswith(".sparky-probe") for f in os.listdir(ROOT)), "the creation probe leaves nothing behind")
 
 
+JAM_EXAMPLE = ["--set", "m1=0.970644525926069", "--set", "m2=57.53482139703773", "--set", "M=43.42049815155451",
+               "--set", "r1=0.21959587646736062", "--set", "r2=0.2220618760839718",
+               "--set", "l2=0.5729809388420977", "--set", "mu3=0.6163406861754592",
+               "--theta", "0.34704597550108895", "--phi", "0.22504416045367565", "--torque", "4.947153563179023"]
+# decelerating forward, the box stops at 0.917 s where static friction cannot
+# hold it and the way it would slide, backward, is jammed (found by a search
+# over random parameter sets; tests/cli/check_cli.c sim_jam_at_stop)
+JAM_AT_STOP = ["--set", "m1=1.5", "--set", "m2=41", "--set", "M=10", "--set", "r1=0.1", "--set", "r2=0.48",
+               "--set", "l2=0.37", "--set", "mu3=0.88", "--theta", "0.59", "--phi", "-0.28", "--torque", "-9"]
+JAM_LINE = re.compile(r"^sparky-dyn: simulate: jam at t = (\S+) s \(x = (\S+) m, v = (\S+) m/s, direction (\w+)\): "
+                      r"ill_posed \(friction jamming: no unique sliding solution\); the run ends there$")
+
+
+def test_jam(d):
+    """simulate and friction jamming: a jammed direction the motion never
+    takes refuses nothing; a run starting in one is refused (exit 2); a
+    motion reaching one ends there with the event jam, a line on stderr and
+    exit 4, its rows up to the jam written (file, plot)."""
+    t = os.path.join(d, "jam")
+    os.mkdir(t)
+    rc, out, err = run(["simulate"] + JAM_EXAMPLE + ["--v0", "0.5", "--duration", "2", "--on-violation", "continue",
+                                                      "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    stops = [r for r in rows if r["event"] == "stop"]
+    check(rc == 0 and report_matches(read_csv_text(out), err, "jam example") and "jam" not in err
+          and float(rows[-1]["t"]) == 2.0 and rows[-1]["direction"] == "rest"
+          and len(stops) == 1 and abs(float(stops[0]["t"]) - 0.4439) < 1e-4 and "jam" not in out,
+          "simulate: backward jammed, never taken: forward to the stop at 0.44 s, at rest to 2 s, exit 0 (%d %r)"
+          % (rc, err.strip()))
+    o = os.path.join(t, "refused.csv")
+    rc, out, err = run(["simulate"] + JAM_EXAMPLE + ["--v0", "-0.5", "-o", o])
+    check(rc == 2 and out == "" and not os.path.exists(o) and len(err.strip().split("\n")) == 1
+          and "no physical solution (ill_posed) moving backward at t = 0" in err,
+          "simulate: a start in the jammed direction is refused at t = 0, exit 2, no file (%d %r)" % (rc, err.strip()))
+    rc, out, err = run(["simulate"] + JAM_AT_STOP + ["--duration", "2"])
+    check(rc == 2 and "ill_posed" in err and "static friction cannot hold" in err,
+          "simulate: from rest, sliding only the jammed way: refused at t = 0, exit 2 (%d %r)" % (rc, err.strip()))
+    o, png = os.path.join(t, "jam.csv"), os.path.join(t, "jam.png")
+    rc, out, err = run(["simulate"] + JAM_AT_STOP + ["--v0", "0.5", "--duration", "2", "--dt-out", "0.05", "-o", o,
+                                                     "--plot", png])
+    lines = err.strip().split("\n")
+    m = JAM_LINE.match(lines[-1])
+    rows = list(csv.DictReader(io.StringIO(read(o)))) if os.path.exists(o) else []
+    check(rc == 4 and out == "" and m is not None and m.group(3) == "0" and m.group(4) == "backward"
+          and abs(float(m.group(1)) - 0.917452637) < 1e-8 and sum(bool(JAM_LINE.match(x)) for x in lines) == 1
+          and report_matches(read_csv_text(read(o)) if rows else [], "\n".join(lines[:-1]), "jam at stop"),
+          "simulate: stopping where the box would slide the jammed way: exit 4, the jam the last line on stderr "
+          "after the violation report (%d %r)" % (rc, err.strip()))
+    samples = [float(r["t"]) for r in rows if r["event"] == "none"]
+    check(len(samples) == 19 and all(abs(ts - 0.05 * k) < 1e-12 for k, ts in enumerate(samples)) and m is not None
+          and rows[-1]["event"] == "jam" and rows[-1]["direction"] == "backward" and "ill_posed" in rows[-1]["flags"]
+          and abs(float(rows[-1]["t"]) - float(m.group(1))) < 1e-8 and all(r["event"] != "jam" for r in rows[:-1]),
+          "simulate -o: the rows up to the jam are written (samples 0 .. 0.9 s), its event row last (%d rows)"
+          % len(rows))
+    check(os.path.exists(png) and png_ok(png)[0] and no_leftovers(t, "jam.csv.") and no_leftovers(t, "jam.png."),
+          "simulate --plot: the plot of a jammed run is written")
+    rc, out, err = run(["simulate"] + JAM_AT_STOP + ["--v0", "0.5", "--duration", "2", "-q", "--format", "json"])
+    doc = json.loads(out) if rc == 4 else {}
+    check(rc == 4 and JAM_LINE.match(err.strip()) is not None and doc.get("rows", [{}])[-1].get("event") == "jam",
+          "simulate -q: a jam is still one line on stderr, exit 4, the JSON ends with the jam (%d %r)"
+          % (rc, err.strip()))
+    rc, out, err = run(["simulate"] + JAM_AT_STOP + ["--v0", "0.5", "--duration", "2", "-v", "-o", os.devnull])
+    check(rc == 4 and "event jam (x=0.229363 m, v=0 m/s, direction backward)" in err
+          and "end t=0.917452637 s x=0.229363159 m v=0 m/s (ended at a jam)" in err,
+          "simulate -v: the jam noted as an event and in the summary (%d %r)" % (rc, err.strip()[-300:]))
+    prof = os.path.join(t, "lower.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,-8.57,0.75,0\n1,-8.57,0.13,0\n")
+    rc, out, err = run(["simulate", "--profile", prof, "--set", "m1=1.78", "--set", "m2=54.25", "--set", "M=12.26",
+                        "--set", "r1=0.107", "--set", "r2=0.361", "--set", "l2=0.316", "--set", "mu3=0.102",
+                        "--v0", "-1", "--duration", "1", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    m = JAM_LINE.match(err.strip().split("\n")[-1])
+    check(rc == 4 and m is not None and abs(float(m.group(1)) - 0.9288) < 1e-4 and float(m.group(3)) < -2.0
+          and rows and rows[-1]["event"] == "jam" and float(rows[-1]["v"]) < -2.0
+          and len([r for r in rows if r["event"] == "none"]) == 93,
+          "simulate --profile: lowering the link while moving backward jams at 0.9288 s, still moving (%d %r)"
+          % (rc, err.strip()))
+    rc, out, err = run(["simulate", "--help"])
+    check(rc == 0 and " jam " in out and "4 the motion" in out and "jammed (no physical solution to continue" in out,
+          "simulate --help: the event jam and exit status 4")
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -1880,6 +1963,7 @@ def main():
         test_sweep_accel(d)
         test_track_profile(d)
         test_violation_report(d)
+        test_jam(d)
         test_help_own_options()
         test_unix_habits(d)
         test_no_clobber(d)
