@@ -5,11 +5,13 @@
  * The CLI owns user interaction and files; every number it prints comes from
  * the library (sparky.h).  Exit status: CLI_OK (0) success, CLI_RUNTIME (1) a
  * failure while running (integrator, gnuplot, I/O), CLI_USAGE (2) bad command
- * line or bad input file; simulate's 3 and 4 below.  Data go to stdout (or --output), diagnostics to
- * stderr; nothing is printed on stderr unless something goes wrong, the
- * user must know it (a violated constraint, a saturated controller: not with
- * --quiet), or --verbose asks for notes (simulate's events among them),
- * except sweep's progress bar on a terminal (see sparky-dyn(1)).
+ * line or bad input file; simulate's 3 and 4 below.  Data go to stdout (or
+ * --output), diagnostics to stderr; nothing is printed on stderr unless
+ * something goes wrong, --verbose asks for notes (simulate's events among
+ * them), or the user must know it: a result breaks a physical constraint or
+ * has no physical solution, a controller saturated (the violation reports
+ * of constraint.h and sim_report.h, silenced by --quiet), except sweep's
+ * progress bar on a terminal (see sparky-dyn(1)).
  */
 #ifndef SPARKY_CLI_CLI_H
 #define SPARKY_CLI_CLI_H

@@ -22,7 +22,12 @@ static void usage(FILE *f) {
         "At most 1e8 points; |theta|, |phi| <= 4096 rad (beyond: exit 2).\n\n"
         "Columns: theta,phi,a_best (m/s^2, 0 when infeasible),torque (N*m),feasible,\n"
         "torque_lo,torque_hi (the feasible torque interval),limit_bits,limit (binding\n"
-        "constraints),flags.\n\n",
+        "constraints),flags.\n\n"
+        "Unless --quiet, stderr says where no torque is feasible: \"no feasible torque at N\n"
+        "of M grid points (theta A..B, phi C..D)\", then one line per constraint that\n"
+        "excludes every torque the others allow at some of them (how many, and what it\n"
+        "means physically), and \"no physical solution at N of M grid points (FLAG N)\"\n"
+        "where the model has none (exit status 0 all the same).\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_DIR | CLI_OPT_MODE | CLI_OPT_PLOT | CLI_HELP_DIR_BY_MODE);
 }
@@ -49,6 +54,7 @@ typedef struct env_job {
   double best;
   double best_theta, best_phi;
   long feasible;
+  env_tally tally; /* of the last data written */
 } env_job;
 
 static int write_env(FILE *f, cli_format fmt, void *ctx) {
@@ -58,6 +64,7 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
   sparky_input in;
   in.torque_Nm = 0;
   j->feasible = 0;
+  env_tally_init(&j->tally); /* the plot's copy and stdout's each count anew */
   for (long i = 0; i < j->o->theta.n; ++i) {
     in.theta_rad = (sparky_real)cli_range_value(&j->o->theta, i);
     for (long k = 0; k < j->o->phi.n; ++k) {
@@ -65,6 +72,7 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
       sparky_envelope_result env;
       uint32_t fl = sparky_envelope(&j->c->params, &in, j->c->dir, j->c->mode, &env);
       int ok = (fl & SPARKY_FLAG_INFEASIBLE) == 0u;
+      env_tally_add(&j->tally, &j->c->params, &in, j->c->dir, j->c->mode, fl);
       double gain = (double)env.a_mps2 * (j->c->dir == SPARKY_DIR_BACKWARD ? -1.0 : 1.0);
       if (ok && (j->feasible == 0 || gain > j->best)) {
         j->best = gain;
@@ -135,6 +143,11 @@ int cmd_envelope(int argc, char **argv) {
   j.c = &c;
   j.o = &o;
   rc = cli_emit(&c, write_env, &j, plot_env, &j);
+  if (rc == CLI_OK && !c.quiet) {
+    /* a cell with a_best 0 reads as a result: where no torque is feasible,
+     * and why, is said */
+    (void)env_tally_report(stderr, &j.tally, c.mode); /* stderr failing: nowhere to say it */
+  }
   if (rc == CLI_OK && c.verbose) {
     if (j.feasible > 0) {
       fprintf(stderr, CLI_PROG ": envelope: %ld feasible points; best %.6g m/s^2 at theta=%.6g phi=%.6g\n", j.feasible,

@@ -3,6 +3,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "constraint.h"
 #include "eval_core.h"
 #include "fmt_shortest.h"
 #include "gnuplot.h"
@@ -20,7 +21,11 @@ static void usage(FILE *f) {
         "CSV columns: theta,phi,torque,direction,mode, then a,N_x,N_y,F_Wx,F_Wy,F_Lx,F_Ly,\n"
         "F_Ox,F_Oy,x_p,h_L,flags,flag_bits,feasible,margin_* (see sparky-dyn(1)).\n"
         "Exit 0 also when a constraint is violated (see flags); 2 when the input makes the\n"
-        "model singular (e.g. theta = 0).\n\n"
+        "model singular (e.g. theta = 0).  Each violated constraint is also said on stderr\n"
+        "(not with --quiet), one line each: its name, its margin with the unit, and what\n"
+        "it means for the robot and the box, e.g.\n"
+        "  sparky-dyn: eval: slip violated, margin -8.46823 N: the wheels slip on the floor: ...\n"
+        "(with --accel: \"violated by the torque found, T N*m for a = A m/s^2\").\n\n"
         "  --accel A            inverse dynamics: the torque that gives acceleration A\n"
         "                       (m/s^2, instead of --torque; not with --direction rest,\n"
         "                       where the torque does not move the box), then the\n"
@@ -119,5 +124,17 @@ int cmd_eval(int argc, char **argv) {
     cli_error("eval: %s", err);
     return CLI_USAGE;
   }
-  return cli_emit(&c, write_eval, &j, NULL, NULL);
+  rc = cli_emit(&c, write_eval, &j, NULL, NULL);
+  if (rc == CLI_OK && !c.quiet) {
+    /* A violated constraint is a result (exit 0), so it is said here, not
+     * left to a flags column the user may not read. */
+    char by[160];
+    if (acc.given) {
+      (void)snprintf(by, sizeof by, "by the torque found, %.6g N*m for a = %.6g m/s^2",
+                     (double)c.in.torque_Nm, acc.a_mps2);
+    }
+    /* a failed write to stderr has nowhere to be reported */
+    (void)cli_report_state(stderr, "eval", acc.given ? by : NULL, c.mode, &j.st);
+  }
+  return rc;
 }

@@ -32,7 +32,12 @@ static void usage(FILE *f) {
         "<= 4096 rad (beyond: exit 2).\n\n"
         "Columns: KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
         "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
-        "constraints); then winner (name or none) and winner_index (0 1 2, -1 none).\n\n",
+        "constraints); then winner (name or none) and winner_index (0 1 2, -1 none).\n\n"
+        "Unless --quiet, stderr says for each strategy at which values it has no\n"
+        "feasible torque anywhere on the grid (\"lift-pull: no feasible torque on the\n"
+        "theta x phi grid at 12 of 56 values (M 49..60)\"), and how many grid evaluations\n"
+        "had no physical solution (ill_posed: friction jamming), which count as\n"
+        "infeasible (exit status 0 all the same).\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_PLOT);
 }
@@ -272,7 +277,8 @@ int cmd_push_pull(int argc, char **argv) {
       bad_points += best[i].invalid_points;
     }
   }
-  if (c.verbose && bad_all != 0u) {
+  /* a jammed solution counts as infeasible: said by default, not only with -v */
+  if (!c.quiet && bad_all != 0u) {
     char names[256];
     fprintf(stderr, CLI_PROG ": push-pull: %ld of %.0f theta x phi evaluations had no physical solution for some strategy (%s); they count as infeasible\n",
             bad_points, (double)o.vary.n * (double)o.theta.n * (double)o.phi.n, cli_flag_names(bad_all, names, sizeof names));
@@ -286,5 +292,10 @@ int cmd_push_pull(int argc, char **argv) {
   j.o = &o;
   j.best = best;
   build_cols(&j);
-  return cli_emit(&c, write_pp, &j, plot_pp, &j);
+  rc = cli_emit(&c, write_pp, &j, plot_pp, &j);
+  if (rc == CLI_OK && !c.quiet) {
+    /* gain 0 with feasible 0 is easily read as a result */
+    (void)pp_report_infeasible(stderr, best, &o.vary); /* stderr failing: nowhere to say it */
+  }
+  return rc;
 }

@@ -68,7 +68,14 @@ static void usage(FILE *f) {
         "At most 1e8 grid points; |theta|, |phi| <= 4096 rad, |torque| <= 1e6 N*m and\n"
         "|accel| <= 1e6 m/s^2 (beyond: exit 2).  The plot is a heat map of a (inverse: of\n"
         "the torque) and of feasibility for two axes, curves for one.  A progress bar is\n"
-        "drawn on stderr when it is a terminal and the grid has more than a million points.\n\n",
+        "drawn on stderr when it is a terminal and the grid has more than a million points.\n\n"
+        "Unless --quiet, stderr then says every constraint violated anywhere on the grid,\n"
+        "one line each (also with --stats and --format npy; the data are unchanged):\n"
+        "  sparky-dyn: sweep: slip violated at 340 of 4800 points; worst margin -12.3 N at\n"
+        "  theta=0.9, torque=40: the wheels slip on the floor: |F_Wx| > mu_w F_Wy\n"
+        "(how many points, the most negative margin with its unit, the point where it is\n"
+        "worst, what it means), and where no physical solution exists: \"no physical\n"
+        "solution at 15 of 4800 points (geometry 3, ill_posed 12)\".  Exit status 0.\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_ALL | CLI_OPT_NPY);
 }
@@ -128,8 +135,11 @@ typedef struct sweep_job {
   int progress;
   double total, done;
   int last_pct;
-  double solved; /* points with a physical solution in the last data written (the plot's) */
+  cli_tally tally; /* of the last data written (the plot's): violations, points solved */
 } sweep_job;
+
+/* Points with a physical solution in the last data written. */
+static double solved(const sweep_job *j) { return (double)(j->tally.points - j->tally.invalid); }
 
 /* The monotonic clock, for the -v timing report only: should it fail (it
  * cannot on Linux), the time reads as zero and the report shows 0 s. */
@@ -174,7 +184,7 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
   char flagbuf[512];
   cli_state_cells(st, state, flagbuf, sizeof flagbuf);
   int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
-  j->solved += invalid ? 0.0 : 1.0;
+  cli_tally_add(&j->tally, st->flags, &st->margins, vals);
   for (size_t i = 0; i < j->nscols; ++i) {
     const sweep_col *c = &j->scols[i];
     if (c->kind == SWEEP_COL_AXIS) {
@@ -201,9 +211,7 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
 /* CSV and npy: the fast writer, a block at a time. */
 static int on_block(const sweep_block *b, void *ctx) {
   sweep_job *j = ctx;
-  for (size_t k = 0; k < b->n; ++k) {
-    j->solved += (b->st[k].flags & SPARKY_FLAGS_INVALID) != 0u ? 0.0 : 1.0;
-  }
+  sweep_tally_block(&j->tally, b);
   int rc = sweep_writer_block(&j->sw, b);
   if (rc != 0) {
     if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
@@ -220,7 +228,7 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
   sweep_job *j = ctx;
   j->done = 0.0;
   j->last_pct = -1;
-  j->solved = 0.0;
+  cli_tally_init(&j->tally); /* the plot's copy and stdout's each count anew */
   struct timespec t0, t1;
   mono_now(&t0);
   if (fmt == CLI_FMT_CSV || fmt == CLI_FMT_NPY) {
@@ -288,7 +296,7 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
     fputs("set multiplot layout 2,1 title 'sparky-dyn sweep'\n", f);
     axis_label(f, "xlabel", &j->cols[0]);
     fprintf(f, "set ylabel '%s'\nset title '%s (points: all constraints satisfied)'\n", pv.label, pv.what);
-    if (j->solved == 0.0) {
+    if (solved(j) == 0.0) {
       gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 0, 0.0, 0.0);
     } else {
       fputs("plot ", f);
@@ -309,7 +317,7 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   axis_label(f, "ylabel", &j->cols[1]);
   fprintf(f, "set title '%s %s'\nset cblabel '%s'\nset palette rgbformulae 33,13,10\n", pv.what,
           j->spec.accel_mode ? "[N*m]" : "a [m/s^2]", pv.label);
-  if (j->solved == 0.0) {
+  if (solved(j) == 0.0) {
     gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 1,
                    j->spec.axis[1].start, j->spec.axis[1].stop);
     fputs("set autoscale xfix\nset autoscale yfix\n", f);
@@ -331,6 +339,7 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
  * the torque (the best: the feasible one of least magnitude, the cheapest
  * way to reach the acceleration; the first in grid order among equals). */
 typedef struct stats_acc {
+  cli_tally *tally;
   int inverse;
   double points, feasible, invalid;
   double v_min, v_max, best_v;
@@ -345,6 +354,7 @@ static int better(const stats_acc *s, double v) {
 
 static int on_stat(const sweep_block *b, void *ctx) {
   stats_acc *s = ctx;
+  sweep_tally_block(s->tally, b);
   for (size_t k = 0; k < b->n; ++k) {
     const sparky_state *st = &b->st[k];
     double v = s->inverse ? b->vals[k][2] : (double)st->a_mps2;
@@ -372,6 +382,8 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   sweep_job *j = ctx;
   stats_acc s;
   memset(&s, 0, sizeof s);
+  s.tally = &j->tally;
+  cli_tally_init(&j->tally);
   s.inverse = j->spec.accel_mode;
   s.v_min = 1e300;
   s.v_max = -1e300;
@@ -514,6 +526,13 @@ int cmd_sweep(int argc, char **argv) {
     rc = cli_emit(&c, write_stats, &j, NULL, NULL);
   } else {
     rc = cli_emit(&c, write_sweep, &j, plot_sweep, &j);
+  }
+  if (rc == CLI_OK && !c.quiet) {
+    /* every violation on the grid is said: a CSV of thousands of rows hides
+     * its flags column */
+    const char *names[2] = {j.spec.axis[0].name, j.spec.axis[1].name};
+    /* a failed write to stderr has nowhere to be reported */
+    (void)cli_tally_report(stderr, &j.tally, "sweep", j.spec.mode, names, j.spec.naxes);
   }
   j.c = NULL; /* c lives in this frame; the static j outlives it */
   return rc;

@@ -1,7 +1,11 @@
 /* constraint.c - the physical constraints, for messages (constraint.h). */
 #include "constraint.h"
 
+#include <stddef.h>
 #include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
 
 typedef struct constraint_row {
   uint32_t flag;
@@ -69,4 +73,103 @@ char *cli_constraint_describe(int i, sparky_mode mode, char *buf, size_t n) {
   }
   (void)snprintf(buf, n, "%s (%s)", cli_constraint_name(i), cli_constraint_meaning(i, mode));
   return buf;
+}
+
+int cli_constraint_of_affine(int k) {
+  /* sparky_linear.constraint's order: the two-sided constraints have two
+   * affine rows (one per side) and one flag */
+  static const signed char of[SPARKY_CONSTRAINT_COUNT] = {0, 1, 2, 2, 3, 4, 5, 5, 6, 6, 7, 7};
+  return k >= 0 && k < SPARKY_CONSTRAINT_COUNT ? of[k] : -1;
+}
+
+/* ------------------------------------------------------------ reports */
+
+/* The invalid flags, SPARKY_FLAGS_INVALID in bit order. */
+static const uint32_t invalid_flags[CLI_INVALID_COUNT] = {SPARKY_FLAG_GEOMETRY,
+                                                          SPARKY_FLAG_ILL_POSED, SPARKY_FLAG_INPUT,
+                                                          SPARKY_FLAG_PARAMS, SPARKY_FLAG_NUMERIC};
+
+void cli_tally_init(cli_tally *t) { memset(t, 0, sizeof *t); }
+
+/* Where each constraint's margin lies in sparky_margins, for the tally's
+ * hot path (cli_constraint_margin builds the whole list per call). */
+static const size_t margin_off[CLI_CONSTRAINT_COUNT] = {
+    offsetof(sparky_margins, floor_N),       offsetof(sparky_margins, contact_N),
+    offsetof(sparky_margins, contact_dir_N), offsetof(sparky_margins, tip_front_Nm),
+    offsetof(sparky_margins, tip_back_Nm),   offsetof(sparky_margins, slip_N),
+    offsetof(sparky_margins, torque_Nm),     offsetof(sparky_margins, stick_N)};
+
+void cli_tally_flagged(cli_tally *t, uint32_t flags, const sparky_margins *m, const double *at) {
+  if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
+    t->invalid++;
+    for (int k = 0; k < CLI_INVALID_COUNT; ++k) {
+      t->invalid_by[k] += (flags & invalid_flags[k]) != 0u;
+    }
+    return;
+  }
+  /* a sweep calls this at every violating point: only the bits set are
+   * visited (constraint i is flag bit i, see rows) */
+  for (uint32_t left = flags & ((1u << CLI_CONSTRAINT_COUNT) - 1u); left != 0u; left &= left - 1u) {
+    const int i = __builtin_ctz(left);
+    sparky_real r;
+    memcpy(&r, (const unsigned char *)m + margin_off[i], sizeof r);
+    const double g = (double)r;
+    /* strictly lower: the first point in order keeps a tie */
+    if (t->violated[i] == 0u || g < t->worst[i]) {
+      t->worst[i] = g;
+      t->at[i][0] = at[0];
+      t->at[i][1] = at[1];
+    }
+    t->violated[i]++;
+  }
+}
+
+int cli_tally_report_invalid(FILE *f, const cli_tally *t, const char *sub, const char *noun) {
+  if (t->invalid == 0u)
+    return 0;
+  int bad = fprintf(f, CLI_PROG ": %s: no physical solution at %llu of %llu %s (", sub, t->invalid,
+                    t->points, noun) < 0;
+  const char *sep = "";
+  for (int k = 0; k < CLI_INVALID_COUNT; ++k) {
+    if (t->invalid_by[k] == 0u)
+      continue;
+    bad |= fprintf(f, "%s%s %llu", sep, sparky_flag_name(invalid_flags[k]), t->invalid_by[k]) < 0;
+    sep = ", ";
+  }
+  bad |= fputs(")\n", f) < 0;
+  return bad ? -1 : 0;
+}
+
+int cli_tally_report(FILE *f, const cli_tally *t, const char *sub, sparky_mode mode,
+                     const char *const *axis, size_t naxes) {
+  int bad = 0;
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    if (t->violated[i] == 0u)
+      continue;
+    bad |= fprintf(f, CLI_PROG ": %s: %s violated at %llu of %llu points; worst margin %.6g %s at ",
+                   sub, cli_constraint_name(i), t->violated[i], t->points, t->worst[i],
+                   rows[i].unit) < 0;
+    for (size_t a = 0; a < naxes && a < 2; ++a) {
+      bad |= fprintf(f, "%s%s=%.6g", a > 0 ? ", " : "", axis[a], t->at[i][a]) < 0;
+    }
+    bad |= fprintf(f, ": %s\n", cli_constraint_meaning(i, mode)) < 0;
+  }
+  bad |= cli_tally_report_invalid(f, t, sub, "points") != 0;
+  return bad ? -1 : 0;
+}
+
+int cli_report_state(FILE *f, const char *sub, const char *by, sparky_mode mode,
+                     const sparky_state *st) {
+  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u)
+    return 0;
+  int bad = 0;
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    if ((st->flags & rows[i].flag) == 0u)
+      continue;
+    bad |= fprintf(f, CLI_PROG ": %s: %s violated%s%s, margin %.6g %s: %s\n", sub,
+                   cli_constraint_name(i), by != NULL ? " " : "", by != NULL ? by : "",
+                   cli_constraint_margin(&st->margins, i), rows[i].unit,
+                   cli_constraint_meaning(i, mode)) < 0;
+  }
+  return bad ? -1 : 0;
 }

@@ -712,7 +712,8 @@ void cli_print_common_help(FILE *f, unsigned accept) {
           "                       or with -v); all outputs are written only if all succeed\n",
           f);
   }
-  fputs("  -q, --quiet          no notes on stderr (errors only)\n"
+  fputs("  -q, --quiet          no notes on stderr (errors only; not even the lines that\n"
+        "                       name violated constraints)\n"
         "  -v, --verbose        extra notes on stderr (not with -q)\n"
         "  -h, --help           this help\n",
         f);

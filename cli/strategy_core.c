@@ -89,3 +89,127 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
   }
   return bad;
 }
+
+/* ------------------------------------------------ the infeasible report */
+
+unsigned pp_conflict(const sparky_linear *lin) {
+  if ((lin->flags & SPARKY_FLAGS_INVALID) != 0u)
+    return 0u;
+  /* each constraint holds iff c0 + c1 T >= 0: the library's interval
+   * (sparky_torque_range), here to name its ends when it is empty */
+  double lo = -HUGE_VAL, hi = HUGE_VAL;
+  int lo_k = -1, hi_k = -1;
+  unsigned never = 0u;
+  for (int k = 0; k < SPARKY_CONSTRAINT_COUNT; ++k) {
+    const double c0 = (double)lin->constraint[k].c0, c1 = (double)lin->constraint[k].c1;
+    if (c1 > 0.0 && -c0 / c1 > lo) {
+      lo = -c0 / c1;
+      lo_k = k;
+    } else if (c1 < 0.0 && -c0 / c1 < hi) {
+      hi = -c0 / c1;
+      hi_k = k;
+    } else if (c1 == 0.0 && c0 < 0.0) {
+      never |= 1u << cli_constraint_of_affine(k);
+    }
+  }
+  if (lo_k >= 0 && hi_k >= 0 && lo > hi) {
+    never |= 1u << cli_constraint_of_affine(lo_k) | 1u << cli_constraint_of_affine(hi_k);
+  }
+  return never;
+}
+
+void env_tally_init(env_tally *e) {
+  memset(e, 0, sizeof *e);
+  cli_tally_init(&e->t);
+}
+
+void env_tally_add(env_tally *e, const sparky_params *p, const sparky_input *in,
+                   sparky_direction dir, sparky_mode mode, uint32_t flags) {
+  const double at[2] = {(double)in->theta_rad, (double)in->phi_rad};
+  /* only the invalid bits: the envelope's constraint bits are not a
+   * violation of a chosen torque */
+  cli_tally_add(&e->t, flags & SPARKY_FLAGS_INVALID, NULL, at);
+  if ((flags & SPARKY_FLAG_INFEASIBLE) == 0u)
+    return;
+  if (e->infeasible == 0u || at[0] < e->theta_lo)
+    e->theta_lo = at[0];
+  if (e->infeasible == 0u || at[0] > e->theta_hi)
+    e->theta_hi = at[0];
+  if (e->infeasible == 0u || at[1] < e->phi_lo)
+    e->phi_lo = at[1];
+  if (e->infeasible == 0u || at[1] > e->phi_hi)
+    e->phi_hi = at[1];
+  e->infeasible++;
+  if ((flags & SPARKY_FLAGS_INVALID) != 0u)
+    return;
+  sparky_linear lin;
+  (void)sparky_linearize(p, in, dir, mode, &lin); /* its flags are in lin.flags */
+  const unsigned c = pp_conflict(&lin);
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    e->conflict[i] += (c >> i) & 1u;
+  }
+}
+
+int env_tally_report(FILE *f, const env_tally *e, sparky_mode mode) {
+  if (e->infeasible == 0u)
+    return 0;
+  int bad = fprintf(f,
+                    CLI_PROG ": envelope: no feasible torque at %llu of %llu grid points "
+                             "(theta %.6g..%.6g, phi %.6g..%.6g)\n",
+                    e->infeasible, e->t.points, e->theta_lo, e->theta_hi, e->phi_lo, e->phi_hi) < 0;
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    if (e->conflict[i] == 0u)
+      continue;
+    bad |= fprintf(f,
+                   CLI_PROG ": envelope: %s excludes every torque the other constraints allow "
+                            "at %llu of them: %s\n",
+                   cli_constraint_name(i), e->conflict[i], cli_constraint_meaning(i, mode)) < 0;
+  }
+  bad |= cli_tally_report_invalid(f, &e->t, "envelope", "grid points") != 0;
+  return bad ? -1 : 0;
+}
+
+/* Runs of values listed in a push-pull line; more are shown as "...". */
+#define PP_RUNS_SHOWN 4
+
+/* The runs of consecutive values of vary where strategy m is infeasible,
+ * as ", A..B" / ", A" (the first PP_RUNS_SHOWN). */
+static int put_runs(FILE *f, const pp_best *best, const cli_range *vary, int m) {
+  int bad = 0, runs = 0;
+  for (long i = 0; i < vary->n; ++i) {
+    if (best[i].feasible[m])
+      continue;
+    long end = i;
+    while (end + 1 < vary->n && !best[end + 1].feasible[m])
+      ++end;
+    if (runs == PP_RUNS_SHOWN) {
+      bad |= fputs(", ...", f) < 0;
+      break;
+    }
+    bad |= fprintf(f, "%s%.6g", runs > 0 ? ", " : " ", cli_range_value(vary, i)) < 0;
+    if (end > i)
+      bad |= fprintf(f, "..%.6g", cli_range_value(vary, end)) < 0;
+    ++runs;
+    i = end;
+  }
+  return bad;
+}
+
+int pp_report_infeasible(FILE *f, const pp_best *best, const cli_range *vary) {
+  int bad = 0;
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    long none = 0;
+    for (long i = 0; i < vary->n; ++i) {
+      none += !best[i].feasible[m];
+    }
+    if (none == 0)
+      continue;
+    bad |= fprintf(f,
+                   CLI_PROG ": push-pull: %s: no feasible torque on the theta x phi grid at "
+                            "%ld of %ld values (%s",
+                   sparky_mode_name((sparky_mode)m), none, vary->n, vary->name) < 0;
+    bad |= put_runs(f, best, vary, m);
+    bad |= fputs(")\n", f) < 0;
+  }
+  return bad ? -1 : 0;
+}

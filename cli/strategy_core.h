@@ -15,6 +15,9 @@
 #ifndef SPARKY_CLI_STRATEGY_CORE_H
 #define SPARKY_CLI_STRATEGY_CORE_H
 
+#include <stdio.h>
+
+#include "constraint.h"
 #include "parse.h"
 #include "sparky/sparky.h"
 
@@ -46,5 +49,51 @@ int pp_check_angle_grids(const char *sub, const cli_range *theta, const cli_rang
 
 /** Default optimisation grids (documented in sparky-dyn(1)). */
 void pp_default_grids(cli_range *theta, cli_range *phi);
+
+/* ------------------------------------------------ the infeasible report */
+
+/** The constraints that exclude every torque at a point whose feasible
+ *  torque interval is empty, from its linearisation (sparky_linearize): the
+ *  one with the tightest lower bound on the torque and the one with the
+ *  tightest upper bound when the lower lies above the upper, and any that
+ *  fails at every torque.  Bit i is constraint i of constraint.h.  0 when
+ *  the bounds do not cross (a feasible point) or lin is invalid. */
+unsigned pp_conflict(const sparky_linear *lin);
+
+/** What envelope says about its infeasible grid points (stderr, unless
+ *  --quiet): how many, where, and which constraints exclude the torques
+ *  there. */
+typedef struct env_tally {
+  cli_tally t;                   /**< points, and those with no physical solution */
+  unsigned long long infeasible; /**< points with no feasible torque (invalid ones too) */
+  unsigned long long conflict[CLI_CONSTRAINT_COUNT]; /**< valid infeasible points where
+                                                          constraint i is in pp_conflict */
+  double theta_lo, theta_hi, phi_lo, phi_hi;         /**< the infeasible points' extent */
+} env_tally;
+
+/** Empty the tally. */
+void env_tally_init(env_tally *e);
+
+/** Add the grid point in (theta, phi) whose sparky_envelope returned flags:
+ *  for a valid infeasible point, pp_conflict of its linearisation with p,
+ *  dir and mode. */
+void env_tally_add(env_tally *e, const sparky_params *p, const sparky_input *in,
+                   sparky_direction dir, sparky_mode mode, uint32_t flags);
+
+/** Write e's lines to f: "sparky-dyn: envelope: no feasible torque at N of
+ *  M grid points (theta A..B, phi C..D)", then per constraint (in order)
+ *  "sparky-dyn: envelope: NAME excludes every torque the other constraints
+ *  allow at C of them: MEANING", then cli_tally_report_invalid's line.
+ *  Nothing when every point is feasible.  Returns 0, or -1 when writing to
+ *  f failed. */
+int env_tally_report(FILE *f, const env_tally *e, sparky_mode mode);
+
+/** For push-pull: one line per strategy with no feasible torque anywhere on
+ *  the theta x phi grid at some of the n values of vary (best[i] at value
+ *  i): "sparky-dyn: push-pull: STRATEGY: no feasible torque on the theta x
+ *  phi grid at C of N values (KEY A..B, D, ...)", the values as runs of
+ *  consecutive ones (the first few; "..." when there are more).  Returns 0,
+ *  or -1 when writing to f failed. */
+int pp_report_infeasible(FILE *f, const pp_best *best, const cli_range *vary);
 
 #endif

@@ -355,6 +355,24 @@ int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
   return rc;
 }
 
+void sweep_tally_block(cli_tally *t, const sweep_block *b) {
+  /* A feasible block (the common case on a useful grid) costs one pass of
+   * ORs and no branch per point. */
+  uint32_t any = 0u;
+  for (size_t k = 0; k < b->n; ++k) {
+    any |= b->st[k].flags;
+  }
+  t->points += b->n;
+  if (any == 0u) {
+    return;
+  }
+  for (size_t k = 0; k < b->n; ++k) {
+    if (b->st[k].flags != 0u) {
+      cli_tally_flagged(t, b->st[k].flags, &b->st[k].margins, b->vals[k]);
+    }
+  }
+}
+
 /* sweep_run's callback, point by point. */
 typedef struct each_point {
   sweep_fn fn;

@@ -21,6 +21,7 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "constraint.h"
 #include "parse.h"
 #include "sparky/sparky.h"
 #include "statecols.h"
@@ -92,6 +93,11 @@ int sweep_run(const sweep_spec *s, sweep_fn fn, void *ctx);
  *  loop: one call per block, not per point).  Returns 0, or the first
  *  non-zero callback value. */
 int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx);
+
+/** Add every point of b to the violation tally t (cli_tally_add with the
+ *  point's flags, margins and axis values vals[k][0], vals[k][1]): what
+ *  sweep reports on stderr, gathered in its hot loop. */
+void sweep_tally_block(cli_tally *t, const sweep_block *b);
 
 /** Total number of grid points. */
 double sweep_points(const sweep_spec *s);

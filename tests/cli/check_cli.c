@@ -2703,6 +2703,291 @@ START_TEST(sim_report_controller) {
 }
 END_TEST
 
+/* --- the violation report: constraint.c's tally, sweep's and envelope's
+ * use of it, push-pull's infeasible lines --- */
+
+/* What f (an open_memstream) holds, closed; the caller frees it. */
+static char *mem_text(FILE *f, char **buf) {
+  ck_assert_int_eq(fclose(f), 0);
+  return *buf;
+}
+
+START_TEST(violation_tally) {
+  cli_tally t;
+  cli_tally_init(&t);
+  sparky_margins m;
+  memset(&m, 0, sizeof m);
+  const double a0[2] = {0.5, 10}, a1[2] = {0.7, 20}, a2[2] = {0.9, 30}, a3[2] = {1.1, 40};
+  cli_tally_add(&t, 0u, &m, a0); /* feasible */
+  m.slip_N = -2.5;
+  m.torque_Nm = -1;
+  cli_tally_add(&t, SPARKY_FLAG_SLIP | SPARKY_FLAG_TORQUE, &m, a1);
+  m.slip_N = -2.5; /* a tie: the first point is kept */
+  m.torque_Nm = -3;
+  cli_tally_add(&t, SPARKY_FLAG_SLIP | SPARKY_FLAG_TORQUE, &m, a2);
+  m.slip_N = -100; /* an invalid point's margins mean nothing */
+  cli_tally_add(&t, SPARKY_FLAG_SLIP | SPARKY_FLAG_GEOMETRY | SPARKY_FLAG_ILL_POSED, &m, a3);
+  cli_tally_add(&t, SPARKY_FLAG_ILL_POSED, NULL, a3);
+  ck_assert_uint_eq(t.points, 5);
+  ck_assert_uint_eq(t.invalid, 2);
+  ck_assert_uint_eq(t.invalid_by[0], 1); /* geometry */
+  ck_assert_uint_eq(t.invalid_by[1], 2); /* ill_posed */
+  ck_assert_uint_eq(t.violated[5], 2);   /* slip */
+  ck_assert_uint_eq(t.violated[6], 2);   /* torque */
+  ck_assert_double_eq(t.worst[5], -2.5);
+  ck_assert(t.at[5][0] == 0.7 && t.at[5][1] == 20);
+  ck_assert_double_eq(t.worst[6], -3);
+  ck_assert(t.at[6][0] == 0.9 && t.at[6][1] == 30);
+  for (int i = 0; i < 5; ++i)
+    ck_assert_uint_eq(t.violated[i], 0);
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  ck_assert_ptr_nonnull(f);
+  const char *axes[2] = {"theta", "torque"};
+  ck_assert_int_eq(cli_tally_report(f, &t, "sweep", SPARKY_MODE_PUSH, axes, 2), 0);
+  ck_assert_str_eq(mem_text(f, &buf),
+                   "sparky-dyn: sweep: slip violated at 2 of 5 points; worst margin -2.5 N at "
+                   "theta=0.7, torque=20: the wheels slip on the floor: |F_Wx| > mu_w F_Wy\n"
+                   "sparky-dyn: sweep: torque violated at 2 of 5 points; worst margin -3 N*m at "
+                   "theta=0.9, torque=30: the motor torque exceeds T_max\n"
+                   "sparky-dyn: sweep: no physical solution at 2 of 5 points (geometry 1, "
+                   "ill_posed 2)\n");
+  free(buf);
+  /* one axis; nothing at all when every point is feasible */
+  f = open_memstream(&buf, &len);
+  ck_assert_int_eq(cli_tally_report(f, &t, "sweep", SPARKY_MODE_PUSH, axes, 1), 0);
+  ck_assert_ptr_nonnull(strstr(mem_text(f, &buf), "worst margin -3 N*m at theta=0.9: the motor"));
+  free(buf);
+  cli_tally_init(&t);
+  cli_tally_add(&t, 0u, &m, a0);
+  f = open_memstream(&buf, &len);
+  ck_assert_int_eq(cli_tally_report(f, &t, "sweep", SPARKY_MODE_PUSH, axes, 2), 0);
+  ck_assert_str_eq(mem_text(f, &buf), "");
+  free(buf);
+}
+END_TEST
+
+START_TEST(violation_state_lines) {
+  sparky_state st;
+  memset(&st, 0, sizeof st);
+  st.flags = SPARKY_FLAG_CONTACT_DIR | SPARKY_FLAG_TIP_BACK;
+  st.margins.contact_dir_N = -3.21;
+  st.margins.tip_back_Nm = -0.5;
+  st.margins.slip_N = -7; /* not flagged: not said */
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  ck_assert_int_eq(cli_report_state(f, "eval", NULL, SPARKY_MODE_LIFT_PUSH, &st), 0);
+  ck_assert_str_eq(mem_text(f, &buf),
+                   "sparky-dyn: eval: contact_dir violated, margin -3.21 N: the hand presses down "
+                   "on the box's corner (F_Ly < 0), which a corner grasp cannot\n"
+                   "sparky-dyn: eval: tip_back violated, margin -0.5 N*m: the box tips backward "
+                   "over its rear edge (not the robot)\n");
+  free(buf);
+  f = open_memstream(&buf, &len);
+  st.flags = SPARKY_FLAG_TIP_BACK;
+  ck_assert_int_eq(cli_report_state(f, "eval", "by X", SPARKY_MODE_PUSH, &st), 0);
+  ck_assert_str_eq(mem_text(f, &buf), "sparky-dyn: eval: tip_back violated by X, margin -0.5 "
+                                      "N*m: the box tips backward over its rear edge (not the "
+                                      "robot)\n");
+  free(buf);
+  /* feasible, or no solution at all (eval refuses that): nothing */
+  for (int k = 0; k < 2; ++k) {
+    st.flags = k == 0 ? 0u : SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_NUMERIC;
+    f = open_memstream(&buf, &len);
+    ck_assert_int_eq(cli_report_state(f, "eval", NULL, SPARKY_MODE_PUSH, &st), 0);
+    ck_assert_str_eq(mem_text(f, &buf), "");
+    free(buf);
+  }
+}
+END_TEST
+
+/* sweep_tally_block over a grid: the counts and worst margins of the
+ * points one by one (sparky_forward). */
+typedef struct tally_check {
+  cli_tally t;
+} tally_check;
+
+static int tally_blocks(const sweep_block *b, void *ctx) {
+  sweep_tally_block(&((tally_check *)ctx)->t, b);
+  return 0;
+}
+
+START_TEST(sweep_tally_matches_points) {
+  sweep_spec s;
+  base_spec(&s);
+  char err[512];
+  ck_assert_int_eq(cli_parse_range("theta=-0.1:1.4:31", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("torque=0:40:37", &s.axis[1], err, sizeof err), 0);
+  s.naxes = 2;
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
+  static sweep_block b;
+  tally_check c;
+  cli_tally_init(&c.t);
+  ck_assert_int_eq(sweep_run_blocks(&s, &b, tally_blocks, &c), 0);
+  unsigned long long n = 0, invalid = 0, violated[CLI_CONSTRAINT_COUNT] = {0};
+  double worst[CLI_CONSTRAINT_COUNT] = {0};
+  for (long i = 0; i < s.axis[0].n; ++i) {
+    for (long j = 0; j < s.axis[1].n; ++j) {
+      sparky_input in = s.in;
+      in.theta_rad = cli_range_value(&s.axis[0], i);
+      in.torque_Nm = cli_range_value(&s.axis[1], j);
+      sparky_state st;
+      uint32_t fl = sparky_forward(&s.p, &in, s.dir, s.mode, &st);
+      ++n;
+      if (fl & SPARKY_FLAGS_INVALID) {
+        ++invalid;
+        continue;
+      }
+      for (int k = 0; k < CLI_CONSTRAINT_COUNT; ++k) {
+        if (!(fl & cli_constraint_flag(k)))
+          continue;
+        double g = cli_constraint_margin(&st.margins, k);
+        if (violated[k]++ == 0 || g < worst[k])
+          worst[k] = g;
+      }
+    }
+  }
+  ck_assert_uint_eq(c.t.points, n);
+  ck_assert_uint_eq(c.t.invalid, invalid);
+  ck_assert_uint_gt(invalid, 0); /* theta -0.1 .. 0: geometry */
+  int some = 0;
+  for (int k = 0; k < CLI_CONSTRAINT_COUNT; ++k) {
+    ck_assert_uint_eq(c.t.violated[k], violated[k]);
+    ck_assert(c.t.worst[k] == worst[k]); /* torque inner: eval's numbers exactly */
+    some |= violated[k] > 0;
+  }
+  ck_assert(some);
+}
+END_TEST
+
+START_TEST(envelope_conflict) {
+  /* the library's affine constraints map onto the flags as its evaluation
+   * sets them: a row clearly negative sets its flag, all clearly positive
+   * clear it */
+  sparky_params p = default_params();
+  int infeasible = 0;
+  for (int mode = 0; mode < SPARKY_MODE_COUNT; ++mode) {
+    for (int i = 0; i < 15; ++i) {
+      for (int k = 0; k < 13; ++k) {
+        sparky_input in = {0.1 + 0.1 * i, -0.6 + 0.1 * k, 0};
+        sparky_direction dir =
+            mode == SPARKY_MODE_LIFT_PULL ? SPARKY_DIR_BACKWARD : SPARKY_DIR_FORWARD;
+        sparky_linear lin;
+        if (sparky_linearize(&p, &in, dir, (sparky_mode)mode, &lin) & SPARKY_FLAGS_INVALID)
+          continue;
+        for (double T = -30; T <= 30; T += 7.5) {
+          sparky_state st;
+          in.torque_Nm = T;
+          uint32_t fl = sparky_forward(&p, &in, dir, (sparky_mode)mode, &st);
+          for (int c = 0; c < SPARKY_CONSTRAINT_COUNT; ++c) {
+            double v = lin.constraint[c].c0 + lin.constraint[c].c1 * T;
+            if (v < -1e-6)
+              ck_assert(fl & cli_constraint_flag(cli_constraint_of_affine(c)));
+          }
+        }
+        sparky_envelope_result env;
+        uint32_t fl = sparky_envelope(&p, &in, dir, (sparky_mode)mode, &env);
+        unsigned c = pp_conflict(&lin);
+        if (fl & SPARKY_FLAG_INFEASIBLE) {
+          ck_assert_uint_ne(c, 0u);
+          ++infeasible;
+        } else {
+          ck_assert_uint_eq(c, 0u);
+        }
+      }
+    }
+  }
+  ck_assert_int_gt(infeasible, 0);
+  ck_assert_int_eq(cli_constraint_of_affine(-1), -1);
+  ck_assert_int_eq(cli_constraint_of_affine(SPARKY_CONSTRAINT_COUNT), -1);
+  ck_assert_int_eq(cli_constraint_of_affine(11), 7);
+  /* the torque limit against a bound above it: exactly those two */
+  sparky_linear lin;
+  memset(&lin, 0, sizeof lin);
+  for (int c = 0; c < SPARKY_CONSTRAINT_COUNT; ++c)
+    lin.constraint[c].c0 = 1;                  /* always holds */
+  lin.constraint[4] = (sparky_affine){-50, 1}; /* tip front: T >= 50 */
+  lin.constraint[8] = (sparky_affine){20, -1}; /* torque: T <= 20 */
+  lin.constraint[9] = (sparky_affine){20, 1};  /* torque: T >= -20 */
+  ck_assert_uint_eq(pp_conflict(&lin), (1u << 3) | (1u << 6));
+  lin.constraint[0] = (sparky_affine){-1, 0}; /* floor fails at every torque */
+  ck_assert_uint_eq(pp_conflict(&lin), 1u | (1u << 3) | (1u << 6));
+  lin.flags = SPARKY_FLAG_GEOMETRY;
+  ck_assert_uint_eq(pp_conflict(&lin), 0u);
+}
+END_TEST
+
+START_TEST(envelope_report_lines) {
+  sparky_params p = default_params();
+  env_tally e;
+  env_tally_init(&e);
+  unsigned long long infeasible = 0;
+  for (int i = 0; i < 17; ++i) {
+    for (int k = 0; k < 5; ++k) {
+      sparky_input in = {-0.1 + 0.1 * i, -0.4 + 0.2 * k, 0};
+      sparky_envelope_result env;
+      uint32_t fl = sparky_envelope(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &env);
+      infeasible += (fl & SPARKY_FLAG_INFEASIBLE) != 0u;
+      env_tally_add(&e, &p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, fl);
+    }
+  }
+  ck_assert_uint_eq(e.t.points, 85);
+  ck_assert_uint_eq(e.infeasible, infeasible);
+  ck_assert_uint_gt(e.t.invalid, 0); /* theta <= 0 */
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  ck_assert_int_eq(env_tally_report(f, &e, SPARKY_MODE_PUSH), 0);
+  char want[256];
+  snprintf(want, sizeof want,
+           "sparky-dyn: envelope: no feasible torque at %llu of 85 grid points (theta -0.1..",
+           infeasible);
+  const char *text = mem_text(f, &buf);
+  ck_assert_msg(strncmp(text, want, strlen(want)) == 0, "%s", text);
+  ck_assert_ptr_nonnull(strstr(text, " excludes every torque the other constraints allow at "));
+  ck_assert_ptr_nonnull(strstr(text, "sparky-dyn: envelope: no physical solution at "));
+  ck_assert_ptr_nonnull(strstr(text, " of 85 grid points (geometry "));
+  free(buf);
+  env_tally_init(&e);
+  f = open_memstream(&buf, &len);
+  ck_assert_int_eq(env_tally_report(f, &e, SPARKY_MODE_PUSH), 0);
+  ck_assert_str_eq(mem_text(f, &buf), "");
+  free(buf);
+}
+END_TEST
+
+START_TEST(push_pull_infeasible_lines) {
+  cli_range v;
+  char err[256];
+  ck_assert_int_eq(cli_parse_range("M=10:100:10", &v, err, sizeof err), 0);
+  static pp_best best[10];
+  memset(best, 0, sizeof best);
+  for (int i = 0; i < 10; ++i) {
+    best[i].feasible[0] = 1;
+    best[i].feasible[1] = i < 7;                /* lift-push: M 80..100 */
+    best[i].feasible[2] = i % 2 == 1 && i != 9; /* lift-pull: every other, and the last */
+  }
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  ck_assert_int_eq(pp_report_infeasible(f, best, &v), 0);
+  ck_assert_str_eq(mem_text(f, &buf),
+                   "sparky-dyn: push-pull: lift-push: no feasible torque on the theta x phi grid "
+                   "at 3 of 10 values (M 80..100)\n"
+                   "sparky-dyn: push-pull: lift-pull: no feasible torque on the theta x phi grid "
+                   "at 6 of 10 values (M 10, 30, 50, 70, ...)\n");
+  free(buf);
+  for (int i = 0; i < 10; ++i)
+    best[i].feasible[1] = best[i].feasible[2] = 1;
+  f = open_memstream(&buf, &len);
+  ck_assert_int_eq(pp_report_infeasible(f, best, &v), 0);
+  ck_assert_str_eq(mem_text(f, &buf), "");
+  free(buf);
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("cli");
   TCase *t = tcase_create("parse");
@@ -2715,6 +3000,8 @@ static Suite *suite(void) {
   tcase_add_test(t, range_bad);
   tcase_add_test(t, common_parse_exact_names);
   tcase_add_test(t, constraint_table);
+  tcase_add_test(t, violation_tally);
+  tcase_add_test(t, violation_state_lines);
   suite_add_tcase(s, t);
   t = tcase_create("params");
   tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);
@@ -2800,6 +3087,10 @@ static Suite *suite(void) {
   tcase_add_test(t, sweep_accel_check);
   tcase_add_test(t, sweep_accel_matches_library);
   tcase_add_test(t, push_pull_best_is_grid_max);
+  tcase_add_test(t, sweep_tally_matches_points);
+  tcase_add_test(t, envelope_conflict);
+  tcase_add_test(t, envelope_report_lines);
+  tcase_add_test(t, push_pull_infeasible_lines);
   suite_add_tcase(s, t);
   return s;
 }

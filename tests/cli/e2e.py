@@ -159,7 +159,10 @@ def test_eval_output():
     for col in "a,N_x,N_y,F_Wx,F_Wy,F_Lx,F_Ly,F_Ox,F_Oy,x_p,flags,flag_bits".split(","):
         check(col in head, "eval: column " + col)
     check(sum(1 for h in head if h.startswith("margin_")) == 10, "eval: every margin")
-    check(err == "", "eval: quiet by default")
+    rc, rows, err = report_json(["eval"])
+    check(rc == 0 and rows and len(err.splitlines()) == len(eval_expected(rows[0]))
+          and all(x.startswith(w) for x, w in zip(err.splitlines(), eval_expected(rows[0]))),
+          "eval: nothing on stderr but the violation report (%r)" % err)
     rc, out, err = run(["eval", "--format", "json"])
     try:
         doc = json.loads(out)
@@ -424,7 +427,7 @@ def test_plots(d):
     ]
     for name, args, msg in empty:
         png, csvp, gp = (os.path.join(d, name + x) for x in (".png", ".csv", ".gp"))
-        rc, out, err = run(args + ["--output", csvp, "--plot", png, "--gnuplot", gp])
+        rc, out, err = run(args + ["--output", csvp, "--plot", png, "--gnuplot", gp, "--quiet"])
         with open(gp) if os.path.exists(gp) else io.StringIO("") as f:
             script = f.read()
         check(rc == 0 and err == "" and png_ok(png)[0] and os.path.exists(csvp) and msg in script,
@@ -450,8 +453,9 @@ def test_plots(d):
 def test_subcommands(d):
     rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:60", "--vary", "torque=0:40:80"])
     rows = read_csv_text(out)
-    check(rc == 0 and len(rows) == 1 + 60 * 80 and rows[0][:3] == ["theta", "torque", "a"] and err == "",
-          "sweep: 60 x 80 grid, no progress bar off a terminal")
+    check(rc == 0 and len(rows) == 1 + 60 * 80 and rows[0][:3] == ["theta", "torque", "a"]
+          and all(re.match(r"sparky-dyn: sweep: \w+ violated at ", x) for x in err.splitlines()),
+          "sweep: 60 x 80 grid, no progress bar off a terminal (the violation report only)")
     check(float(rows[1][0]) == 0.2 and float(rows[-1][0]) == 1.4 and float(rows[-1][1]) == 40.0, "sweep: grid ends exact")
     rc, out2, err = run(["sweep", "--vary", "theta=0.2:1.4:60", "--vary", "torque=0:40:80", "--stats"])
     st = dict(zip(*read_csv_text(out2)))
@@ -845,7 +849,7 @@ def test_npy(d):
     for cols in ([], ["--all-columns"]):
         tag = "npy" + (" --all-columns" if cols else "")
         npy, csvp = os.path.join(t, "g.npy"), os.path.join(t, "g.csv")
-        rc, out, err = run(grid + cols + ["--format", "npy", "-o", npy])
+        rc, out, err = run(grid + cols + ["--format", "npy", "-o", npy, "-q"])
         check(rc == 0 and out == "" and err == "", "%s -o FILE: exit %d %r" % (tag, rc, err.strip()))
         rc2, _, err2 = run(grid + cols + ["--format", "csv", "-o", csvp])
         check(rc2 == 0, "%s: the CSV of the same grid" % tag)
@@ -958,7 +962,7 @@ def test_npy(d):
     check(p.returncode == 1 and "standard output: write error" in p.stderr,
           "npy >/dev/full: exit 1, write error (%r)" % p.stderr.strip())
     # -o /dev/null (a device: written directly) works
-    rc, out, err = run(grid + ["--format", "npy", "-o", "/dev/null"])
+    rc, out, err = run(grid + ["--format", "npy", "-o", "/dev/null", "-q"])
     check(rc == 0 and err == "", "npy -o /dev/null")
 
 
@@ -1291,7 +1295,7 @@ def test_option_names(d):
     # both spellings of a value keep working
     for args in (["eval", "--torque", "5"], ["eval", "--torque=5"], ["simulate", "--duration=0.02"],
                  ["sweep", "--vary=theta=0.2:1:3", "--all-columns"], ["eval", "--set=M=7", "--output=" + o]):
-        rc, out, err = run(args)
+        rc, out, err = run(args + ["--quiet"])
         check(rc == 0 and err == "", "%s: accepted (exit %d, %r)" % (" ".join(args), rc, err))
 
 
@@ -1367,8 +1371,10 @@ def test_eval_accel(d):
     rc, out, err = run(["eval", "--accel", "0.5", "-v"])
     check(rc == 0 and re.search(r"eval: torque [-0-9.e]+ N\*m gives a = 0\.5 m/s\^2 \(inverse dynamics\)", err),
           "eval --accel -v says the torque found: %r" % err)
-    rc, out, err = run(["eval", "--accel", "0.5"])
-    check(rc == 0 and err == "", "eval --accel is quiet by default: %r" % err)
+    rc, rows, err = report_json(["eval", "--accel", "0.5"])
+    check(rc == 0 and rows and err.splitlines() == [x for x in err.splitlines() if " violated by the torque found, " in x]
+          and len(err.splitlines()) == len(eval_expected(rows[0])),
+          "eval --accel: nothing on stderr but the violation report: %r" % err)
     usage_case(["eval", "--accel", "1", "--torque", "3"], ["--accel and --torque exclude each other"],
                "eval --accel with --torque")
     usage_case(["eval", "--accel", "1", "--direction", "rest"], ["--direction rest", "give forward or backward"],
@@ -1396,7 +1402,7 @@ def test_sweep_accel(d):
     os.mkdir(t)
 
     def table(args):
-        rc, out, err = run(["sweep", "--format", "csv"] + args)
+        rc, out, err = run(["sweep", "--format", "csv", "-q"] + args)
         if not check(rc == 0 and err == "", "sweep %s: exit %d %r" % (" ".join(args), rc, err.strip())):
             return None
         return list(csv.DictReader(io.StringIO(out)))
@@ -1934,6 +1940,166 @@ def test_angle_grids(d):
     check(rc == 0 and len(read_csv_text(out)) == 4, "envelope: the domain's ends are accepted (%r)" % err)
 
 
+# The violation report (stderr, unless --quiet).  The expected lines are
+# computed here from the same run's JSON (flags, margins, axis values), so
+# they hold whatever the default parameters are; eq6_inertia is set both ways.
+CONSTRAINTS = [("floor", "N"), ("contact", "N"), ("contact_dir", "N"), ("tip_front", "N*m"),
+               ("tip_back", "N*m"), ("slip", "N"), ("torque", "N*m"), ("stick", "N")]
+INVALID = ["geometry", "ill_posed", "input", "params", "numeric"]
+# a fragment of each physical meaning (cli/constraint.c words them)
+MEANING = {"floor": "lifts off the floor", "contact": "loses contact", "tip_front": "tips forward",
+           "tip_back": "tips backward", "slip": "wheels slip", "torque": "exceeds T_max",
+           "stick": "static friction"}
+
+
+def meaning_ok(line, name, mode):
+    want = MEANING.get(name) or ("friction cone" if mode == "push" else "presses down")
+    return line.endswith(": " + line.split(": ", 3)[-1]) and want in line.split(": ", 3)[-1]
+
+
+def report_json(args):
+    rc, out, err = run(args + ["--format", "json"])
+    doc = json.loads(out) if rc == 0 else {"rows": []}
+    return rc, doc["rows"], err
+
+
+def eval_expected(row, by=""):
+    names = row["flags"].split("|")
+    return ["sparky-dyn: eval: %s violated%s, margin %.6g %s" % (n, by, row["margin_" + n], u)
+            for n, u in CONSTRAINTS if n in names]
+
+
+def sweep_expected(rows, axes):
+    lines = []
+    for n, u in CONSTRAINTS:
+        hit = [r for r in rows if n in r["flags"].split("|") and r["a"] is not None]
+        if hit:
+            w = min(hit, key=lambda r: r["margin_" + n])  # min keeps the first of equals
+            at = ", ".join("%s=%.6g" % (a, w[a]) for a in axes)
+            lines.append("sparky-dyn: sweep: %s violated at %d of %d points; worst margin %.6g %s at %s"
+                         % (n, len(hit), len(rows), w["margin_" + n], u, at))
+    bad = [r for r in rows if r["a"] is None]
+    if bad:
+        per = ", ".join("%s %d" % (f, sum(f in r["flags"].split("|") for r in bad))
+                        for f in INVALID if any(f in r["flags"].split("|") for r in bad))
+        lines.append("sparky-dyn: sweep: no physical solution at %d of %d points (%s)" % (len(bad), len(rows), per))
+    return lines
+
+
+def same_lines(err, want, mode, what):
+    got = err.splitlines()
+    ok = len(got) == len(want) and all(g.startswith(w + ": ") or (g == w and "no physical" in w)
+                                       for g, w in zip(got, want))
+    ok = ok and all(meaning_ok(g, w.split(": ")[2].split()[0], mode) for g, w in zip(got, want)
+                    if "no physical" not in w)
+    return check(ok, "%s: the report is %r (got %r)" % (what, want, got))
+
+
+def test_grid_violation_report(d):
+    said = 0
+    cases = [[], ["--theta", "0.3", "--phi", "0.1", "--torque", "40"],
+             ["--mode", "lift-push", "--theta", "1.1", "--phi", "0.3", "--torque", "14"],
+             ["--mode", "lift-pull", "--direction", "backward", "--theta", "1.4", "--phi", "-0.4", "--torque", "-20"]]
+    for eq6 in ("-1", "1"):
+        for args in cases:
+            a = ["eval", "--set", "eq6_inertia=" + eq6] + args
+            mode = args[1] if args[:1] == ["--mode"] else "push"
+            rc, rows, err = report_json(a)
+            if not check(rc == 0 and len(rows) == 1, "%s: ran" % a):
+                continue
+            want = eval_expected(rows[0])
+            said += len(want)
+            same_lines(err, want, mode, " ".join(a))
+            rc1, out1, err1 = run(a + ["--format", "csv"])
+            rc2, out2, err2 = run(a + ["--format", "csv", "--quiet"])
+            check(rc1 == rc2 == 0 and out1 == out2 and err2 == "" and (err1 == "") == (not want),
+                  "%s: --quiet silences the report, stdout unchanged" % " ".join(a))
+    check(said >= 5, "eval: violating inputs were among the cases (%d lines)" % said)
+    rc, rows, err = report_json(["eval", "--set", "eq6_inertia=-1"])
+    check(rc == 0 and rows and rows[0]["flags"] == "none" and err == "", "eval: feasible, nothing said (%r)" % err)
+    # --accel: the torque found violates
+    a = ["eval", "--set", "eq6_inertia=-1", "--accel", "0.5"]
+    rc, rows, err = report_json(a)
+    if check(rc == 0 and rows, "eval --accel: ran"):
+        want = eval_expected(rows[0], " by the torque found, %.6g N*m for a = 0.5 m/s^2" % rows[0]["torque"])
+        check(len(want) > 0, "eval --accel 0.5 (eq6_inertia -1) violates a constraint")
+        same_lines(err, want, "push", " ".join(a))
+    # sweep: counts, worst margins and where, invalid points; every output form
+    grids = [(["--vary", "theta=-0.2:1.4:17", "--vary", "torque=0:40:9"], ["theta", "torque"], "push"),
+             (["--vary", "theta=0.4:1.4:11", "--accel", "0.5"], ["theta"], "push"),
+             (["--vary", "M=10:70:4", "--vary", "phi=-0.3:0.3:3", "--mode", "lift-push", "--theta", "1.1"],
+              ["M", "phi"], "lift-push")]
+    for eq6 in ("-1", "1"):
+        for g, axes, mode in grids:
+            a = ["sweep", "--set", "eq6_inertia=" + eq6] + g
+            rc, rows, err = report_json(a + ["--all-columns"])
+            if not check(rc == 0 and rows, "%s: ran" % a):
+                continue
+            want = sweep_expected(rows, axes)
+            same_lines(err, want, mode, " ".join(a))
+            npy = os.path.join(d, "report.npy")
+            for extra in (["--format", "csv"], ["--stats"], ["--format", "npy", "-o", npy]):
+                rc1, out1, err1 = run(a + extra)
+                rc2, out2, err2 = run(a + extra + ["-q"])
+                check(rc1 == rc2 == 0 and out1 == out2 and err2 == "" and err1 == err,
+                      "%s %s: the same report, on stderr only; none with -q" % (" ".join(a), " ".join(extra)))
+    rc, rows, err = report_json(["sweep", "--set", "eq6_inertia=-1", "--vary", "theta=1:1.1:2"])
+    check(rc == 0 and all(r["feasible"] == 1 for r in rows) and err == "", "sweep: feasible grid, nothing said")
+    # envelope: how many infeasible, where, which constraints exclude the torques
+    for eq6 in ("-1", "1"):
+        a = ["envelope", "--set", "eq6_inertia=" + eq6, "--theta-grid", "-0.1:1.5:17", "--phi-grid", "-0.6:0.6:5"]
+        rc, rows, err = report_json(a)
+        if not check(rc == 0 and rows, "%s: ran" % a):
+            continue
+        inf = [r for r in rows if r["feasible"] == 0]
+        lines = err.splitlines()
+        head = ("sparky-dyn: envelope: no feasible torque at %d of %d grid points (theta %.6g..%.6g, phi %.6g..%.6g)"
+                % (len(inf), len(rows), min(r["theta"] for r in inf), max(r["theta"] for r in inf),
+                   min(r["phi"] for r in inf), max(r["phi"] for r in inf)))
+        bad = [r for r in rows if set(r["flags"].split("|")) & set(INVALID)]
+        mid = [x for x in lines[1:] if " excludes every torque the other constraints allow at " in x]
+        check(lines[:1] == [head] and len(mid) >= 1 and len(lines) == 2 + len(mid)
+              and all(x.split(": ")[2].split()[0] in MEANING or x.split(": ")[2].startswith("contact_dir ")
+                      for x in mid)
+              and lines[-1].startswith("sparky-dyn: envelope: no physical solution at %d of %d grid points (geometry "
+                                       % (len(bad), len(rows))),
+              "%s: the infeasible points said (%r)" % (" ".join(a), lines))
+        rc2, out2, err2 = run(a + ["--format", "json", "-q"])
+        check(rc2 == 0 and err2 == "" and json.loads(out2)["rows"] == rows, "envelope -q: nothing said, same data")
+    rc, rows, err = report_json(["envelope", "--set", "eq6_inertia=-1", "--theta-grid", "0.8:0.8:1",
+                                 "--phi-grid", "0.575:0.575:1"])
+    check(rc == 0 and rows and rows[0]["feasible"] == 1 and err == "", "envelope: feasible, nothing said (%r)" % err)
+    # push-pull: per strategy, the values with no feasible torque anywhere on the grid
+    for eq6 in ("-1", "1"):
+        a = ["push-pull", "--set", "eq6_inertia=" + eq6, "--vary", "mu3=0.1:2:8", "--theta-grid", "0.2:1.4:13",
+             "--phi-grid", "-0.5:0.5:11"]
+        rc, rows, err = report_json(a)
+        if not check(rc == 0 and rows, "%s: ran" % a):
+            continue
+        want = []
+        for s, name in (("push", "push"), ("lift_push", "lift-push"), ("lift_pull", "lift-pull")):
+            vals = [r["mu3"] for r in rows if r["feasible_" + s] == 0]
+            runs, i = [], 0
+            while i < len(rows):
+                if rows[i]["feasible_" + s] == 0:
+                    j = i
+                    while j + 1 < len(rows) and rows[j + 1]["feasible_" + s] == 0:
+                        j += 1
+                    runs.append("%.6g" % rows[i]["mu3"] + ("..%.6g" % rows[j]["mu3"] if j > i else ""))
+                    i = j
+                i += 1
+            if vals:
+                more = ", ..." if len(runs) > 4 else ""
+                want.append("sparky-dyn: push-pull: %s: no feasible torque on the theta x phi grid at %d of %d values "
+                            "(mu3 %s%s)" % (name, len(vals), len(rows), ", ".join(runs[:4]), more))
+        got = [x for x in err.splitlines() if "no feasible torque" in x]
+        check(want and got == want, "%s: infeasible strategies said: %r (got %r)" % (" ".join(a), want, got))
+        check(all("no feasible torque" in x or "had no physical solution for some strategy" in x
+                  for x in err.splitlines()), "push-pull: no other lines without -v")
+        rc2, out2, err2 = run(a + ["--format", "json", "-q"])
+        check(rc2 == 0 and err2 == "" and json.loads(out2)["rows"] == rows, "push-pull -q: nothing said, same data")
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -1968,6 +2134,7 @@ def main():
         test_unix_habits(d)
         test_no_clobber(d)
         test_angle_grids(d)
+        test_grid_violation_report(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
