@@ -4,6 +4,7 @@
 #include <stddef.h>
 #include <stdio.h>
 #include <string.h>
+#include <string.h>
 
 #include "cli.h"
 
@@ -172,4 +173,67 @@ int cli_report_state(FILE *f, const char *sub, const char *by, sparky_mode mode,
                    cli_constraint_meaning(i, mode)) < 0;
   }
   return bad ? -1 : 0;
+}
+
+const char *cli_invalid_meaning(uint32_t flag) {
+  switch (flag) {
+  case SPARKY_FLAG_GEOMETRY:
+    return "sin(theta) < 0.001: the link points (nearly) straight up or down, the contact has no "
+           "horizontal lever arm and Eq. 12 is singular";
+  case SPARKY_FLAG_ILL_POSED:
+    return "friction jamming: sliding that way has no unique solution (Coulomb friction locks it)";
+  case SPARKY_FLAG_INPUT: return "an input is NaN, infinite or out of range";
+  case SPARKY_FLAG_PARAMS: return "the parameter set is invalid";
+  case SPARKY_FLAG_NUMERIC: return "an output overflowed (outputs zeroed)";
+  case SPARKY_FLAG_INFEASIBLE: return "no torque satisfies every constraint at once";
+  default: return "";
+  }
+}
+
+/* "  NAME         TEXT", TEXT wrapped at word boundaries to 80 columns
+ * under a 16-column indent. */
+static void help_entry(FILE *f, const char *name, const char *text) {
+  enum { INDENT = 16, WIDTH = 80 };
+  int col = fprintf(f, "  %-13s ", name);
+  const char *p = text;
+  while (*p != '\0') {
+    size_t word = strcspn(p, " ");
+    if (col > INDENT && col + 1 + (int)word > WIDTH) {
+      col = fprintf(f, "\n%*s", INDENT, "") - 1;
+    } else if (col > INDENT) {
+      col += fprintf(f, " ");
+    }
+    col += fprintf(f, "%.*s", (int)word, p);
+    p += word;
+    while (*p == ' ') ++p;
+  }
+  fputc('\n', f);
+}
+
+void cli_constraint_print_help(FILE *f) {
+  fputs("\nFlags (the flags and flag_bits columns; a constraint is violated when its\n"
+        "margin_* column is negative, and feasible is 1 when none is):\n",
+        f);
+  char text[512];
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    const char *push = cli_constraint_meaning(i, SPARKY_MODE_PUSH);
+    const char *lift = cli_constraint_meaning(i, SPARKY_MODE_LIFT_PUSH);
+    const char *pull = cli_constraint_meaning(i, SPARKY_MODE_LIFT_PULL);
+    if (strcmp(push, lift) != 0) {
+      (void)snprintf(text, sizeof text, "push: %s; %s: %s; margin in %s", push,
+                     strcmp(lift, pull) == 0 ? "lift-push, lift-pull" : "lift-push", lift,
+                     cli_constraint_unit(i));
+    } else if (strcmp(push, pull) != 0) {
+      (void)snprintf(text, sizeof text, "push, lift-push: %s; lift-pull: %s; margin in %s", push, pull,
+                     cli_constraint_unit(i));
+    } else {
+      (void)snprintf(text, sizeof text, "%s; margin in %s", push, cli_constraint_unit(i));
+    }
+    help_entry(f, cli_constraint_name(i), text);
+  }
+  fputs("No physical solution (the numbers beside these flags are not to be used):\n", f);
+  for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b) {
+    const char *m = cli_invalid_meaning(1u << b);
+    if (m[0] != '\0') help_entry(f, sparky_flag_name(1u << b), m);
+  }
 }

@@ -17,6 +17,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <stdio.h>
 
 #include "sparky/sparky.h"
 
@@ -129,5 +130,15 @@ int cli_tally_report_invalid(FILE *f, const cli_tally *t, const char *sub, const
  *  or has an invalid one.  Returns 0, or -1 when writing to f failed. */
 int cli_report_state(FILE *f, const char *sub, const char *by, sparky_mode mode,
                      const sparky_state *st);
+
+/** What an invalid flag means (geometry, ill_posed, input, params, numeric,
+ *  infeasible: the results beside it are not to be used), "" for any other
+ *  bit. */
+const char *cli_invalid_meaning(uint32_t flag);
+
+/** The --help section that says what each flag means physically: the
+ *  constraints (every grasp's wording where it differs) and the invalid
+ *  flags, each named as in the flags column, wrapped to 80 columns. */
+void cli_constraint_print_help(FILE *f);
 
 #endif

@@ -9,6 +9,7 @@
 
 #include "atomic.h"
 #include "cli.h"
+#include "constraint.h"
 #include "paramfile.h"
 #include "parse.h"
 
@@ -717,4 +718,5 @@ void cli_print_common_help(FILE *f, unsigned accept) {
         "  -v, --verbose        extra notes on stderr (not with -q)\n"
         "  -h, --help           this help\n",
         f);
+  cli_constraint_print_help(f);
 }

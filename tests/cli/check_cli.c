@@ -2988,6 +2988,32 @@ START_TEST(push_pull_infeasible_lines) {
 }
 END_TEST
 
+START_TEST(constraint_help_names_every_flag) {
+  char *buf = NULL;
+  size_t len = 0;
+  FILE *f = open_memstream(&buf, &len);
+  ck_assert_ptr_nonnull(f);
+  cli_constraint_print_help(f);
+  ck_assert_int_eq(fclose(f), 0);
+  for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b) {
+    char entry[64];
+    snprintf(entry, sizeof entry, "\n  %-13s ", sparky_flag_name(1u << b));
+    ck_assert_msg(strstr(buf, entry) != NULL, "no entry for %s", sparky_flag_name(1u << b));
+  }
+  /* wrapped to 80 columns */
+  for (const char *line = buf; *line != '\0';) {
+    size_t n = strcspn(line, "\n");
+    ck_assert_uint_le(n, 80);
+    line += n + (line[n] == '\n');
+  }
+  ck_assert_ptr_nonnull(strstr(buf, "not the robot"));
+  ck_assert_ptr_nonnull(strstr(buf, "friction cone"));
+  ck_assert_ptr_nonnull(strstr(buf, "presses"));
+  free(buf);
+  ck_assert_str_eq(cli_invalid_meaning(SPARKY_FLAG_SLIP), "");
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("cli");
   TCase *t = tcase_create("parse");
@@ -3000,6 +3026,7 @@ static Suite *suite(void) {
   tcase_add_test(t, range_bad);
   tcase_add_test(t, common_parse_exact_names);
   tcase_add_test(t, constraint_table);
+  tcase_add_test(t, constraint_help_names_every_flag);
   tcase_add_test(t, violation_tally);
   tcase_add_test(t, violation_state_lines);
   suite_add_tcase(s, t);

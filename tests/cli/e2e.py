@@ -1780,6 +1780,18 @@ def test_unix_habits(d):
         rc2, out2, _ = run([sub, "--help"])
         check(rc == 0 and out == out2 and out, "help %s prints %s --help" % (sub, sub))
     usage_case(["help", "nope"], ["help: unknown subcommand 'nope'"], "help with an unknown subcommand")
+    # what each flag means, in every model subcommand's --help and the man page
+    names = ["floor", "contact", "contact_dir", "tip_front", "tip_back", "slip", "torque", "stick", "geometry",
+             "ill_posed", "input", "params", "numeric", "infeasible"]
+    for sub in ("eval", "simulate", "sweep", "push-pull", "envelope"):
+        rc, out, _ = run([sub, "--help"])
+        flags = out[out.find("\nFlags ("):] if "\nFlags (" in out else ""
+        check(rc == 0 and all(re.search(r"^  %s +\S" % n, flags, re.M) for n in names) and "not the robot" in flags,
+              "%s --help says what every flag means" % sub)
+    man = read(os.path.join(ROOT, "cli", "sparky-dyn.1"))
+    sec = man[man.find(".SH CONSTRAINT FLAGS"):man.find(".SH COMMON OPTIONS")]
+    check(all(re.search(r"^\.BR? .*\b%s\b" % n, sec, re.M) for n in names) and "not the robot" in sec,
+          "the man page's CONSTRAINT FLAGS names every flag")
 
 
 def test_no_clobber(d):
