@@ -25,7 +25,7 @@
 #define SPARKY_DEFAULT_MU_W (0.9) /* mu_w = 0.9 */
 #define SPARKY_DEFAULT_MU_L (0.5) /* mu_L = 0.5 */
 #define SPARKY_DEFAULT_T_MAX_NM (30.0) /* T_max = 30.0 */
-#define SPARKY_DEFAULT_EQ6_INERTIA (-1.0) /* eq6_inertia = -1 */
+#define SPARKY_DEFAULT_EQ6_INERTIA (1.0) /* eq6_inertia = 1 */
 
 /** Initializer for a struct sparky_params holding the defaults. */
 #define SPARKY_PARAMS_DEFAULT_INIT \

@@ -246,7 +246,8 @@ START_TEST(params_default_file) {
   ck_assert(p.m1_kg == 1.5);
   ck_assert(p.M_kg == 15.0);
   ck_assert(p.T_max_Nm == 30.0);
-  ck_assert(p.eq6_inertia == -1.0);
+  /* Newton-Euler: the printed sign makes a forward lean brake the robot. */
+  ck_assert(p.eq6_inertia == 1.0);
   ck_assert_int_eq(sparky_params_validate(&p), SPARKY_OK);
 }
 END_TEST
@@ -1045,7 +1046,8 @@ START_TEST(sim_analytic_accelerating) {
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
-  c.u = (sparky_input){1.0, 0.1, 10.0};
+  /* A posture where the default push violates no constraint: no events. */
+  c.u = (sparky_input){1.2, 0.3, 10.0};
   c.x0_m = 0.5;
   c.v0_mps = 0.3;
   c.duration_s = 1.5;

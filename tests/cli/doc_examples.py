@@ -274,7 +274,8 @@ def pp_rows(r):
 def check_push_pull_default(r, text):
     """with the default parameters the corner grasp's lift-push does not beat
     the plain side push (mu_L = 0.5, the parameter file's value)."""
-    if "lift-push does **not** beat the plain side push" not in text:
+    if not check(re.search(r"lift-push does \*\*not\*\* beat the\s+plain side push", text) is not None,
+                 "README: 'lift-push does **not** beat the plain side push' not found"):
         return
     rows = pp_rows(r)
     worse = [m for m, x in rows if float(x["gain_lift_push"]) >= float(x["gain_push"])]
@@ -289,28 +290,95 @@ def check_push_pull_default(r, text):
               "README: default mu_L = %s; data/sparky.params: %s" % (m.group(1), vals.get("mu_L")))
 
 
-def check_push_pull_slippery(r, text, cmdline):
-    """lift-push wins from N kg up ..., and at K kg it is the only strategy
-    that still accelerates the box."""
+def gains(x):
+    return {s: float(x["gain_" + s]) for s in ("push", "lift_push", "lift_pull")}
+
+
+def check_winner_span(rows, lo, hi, winner, what, positive=True):
+    """winner wins at every value in [lo, hi] (with a positive gain unless
+    positive is false: the least bad of strategies that all brake), and
+    [lo, hi] is the whole span: the run starts at lo or another strategy
+    wins just below, and another wins (or none accelerates) just above."""
+    inside = [(v, x) for v, x in rows if lo <= v <= hi]
+    def ends(x):
+        return x["winner"] != winner or (positive and gains(x)[winner.replace("-", "_")] <= 0)
+    wrong = [(v, x["winner"]) for v, x in inside if ends(x)]
+    below = [x for v, x in rows if v < lo]
+    above = [x for v, x in rows if v > hi]
+    check(bool(inside) and not wrong and (not below or ends(below[-1])) and (not above or ends(above[0])),
+          "README: %s: %s wins from %g to %g (not there: %s; just below: %s; just above: %s)" %
+          (what, winner, lo, hi, wrong[:5], below[-1:] and below[-1]["winner"], above[:1] and above[0]["winner"]))
+
+
+def check_none_accelerates_from(rows, n, what):
+    """From n up no strategy's best gain is positive; just below one is."""
+    bad = [v for v, x in rows if v >= n and max(gains(x).values()) > 0]
+    below = [x for v, x in rows if v < n]
+    check(any(v >= n for v, _ in rows) and not bad and (not below or max(gains(below[-1]).values()) > 0),
+          "README: %s: from %g no strategy accelerates the box (some does at %s; just below: %s)" %
+          (what, n, bad[:5], below[-1:] and gains(below[-1])))
+
+
+def check_study(text, runs):
+    """The README's account of the study, each number against the run of the
+    command it quotes."""
+    def run_of(pred, name):
+        got = [(c, r) for c, r in runs.items() if pred(c)]
+        if not check(len(got) == 1, "README: one inline push-pull command %s (found %d)" % (name, len(got))):
+            return None, []
+        return got[0][0], pp_rows(got[0][1])
+
+    plain, rows = run_of(lambda c: "--vary M=" in c and "--set" not in c, "over M with the defaults")
+    m = re.search(r"the plain side push wins at every mass\s+from (\d+) to (\d+) kg", text)
+    if check(m is not None, "README: 'the plain side push wins at every mass from A to B kg' not found") and rows:
+        check_winner_span(rows, float(m.group(1)), float(m.group(2)), "push", plain)
+    m = re.search(r"and from (\d+) kg no strategy accelerates the box", text)
+    if check(m is not None, "README: 'and from N kg no strategy accelerates the box' not found") and rows:
+        check_none_accelerates_from(rows, float(m.group(1)), plain)
+    default_rows = rows
+
+    slippery, rows = run_of(lambda c: "--vary M=" in c and "--set mu_L=0.1" in c, "with --set mu_L=0.1")
     m = re.search(r"lift-push wins from (\d+) kg up", text)
-    if not check(m is not None, "README: 'lift-push wins from N kg up' not found"):
-        return
-    n = float(m.group(1))
-    rows = pp_rows(r)
-    below = [x["winner"] for mass, x in rows if mass < n]
-    above = [(mass, x["winner"]) for mass, x in rows if mass >= n and x["winner"] != "lift-push"]
-    check(bool(below) and below[-1] != "lift-push" and not above,
-          "README: `%s`: lift-push wins from %g kg up (winner just below: %s; not lift-push at and above: %s)" %
-          (cmdline, n, below[-1:] or None, above[:5]))
-    m = re.search(r"at (\d+) kg it is the only\s+strategy that still accelerates the box", text)
-    if not check(m is not None, "README: 'at N kg it is the only strategy that still accelerates' not found"):
-        return
-    k = float(m.group(1))
-    at = [x for mass, x in rows if mass == k]
-    ok = bool(at) and float(at[0]["gain_lift_push"]) > 0 and \
-        float(at[0]["gain_push"]) <= 0 and float(at[0]["gain_lift_pull"]) <= 0
-    check(ok, "README: at %g kg only lift-push accelerates the box (gains: %s)" %
-          (k, {s: at[0]["gain_" + s] for s in ("push", "lift_push", "lift_pull")} if at else None))
+    if check(m is not None, "README: 'lift-push wins from N kg up' not found") and rows:
+        check_winner_span(rows, float(m.group(1)), rows[-1][0], "lift-push", slippery, positive=False)
+    m = re.search(r"from (\d+) to (\d+) kg it is the only\s+strategy that still accelerates the box", text)
+    if check(m is not None, "README: 'from A to B kg it is the only strategy that still accelerates' not found") and rows:
+        lo, hi = float(m.group(1)), float(m.group(2))
+        def only(x):
+            g = gains(x)
+            return g["lift_push"] > 0 and g["push"] <= 0 and g["lift_pull"] <= 0
+        inside = [v for v, x in rows if lo <= v <= hi and not only(x)]
+        below = [x for v, x in rows if v < lo]
+        above = [x for v, x in rows if v > hi]
+        check(any(lo <= v <= hi for v, _ in rows) and not inside and (not below or not only(below[-1]))
+              and (not above or not only(above[0])),
+              "README: `%s`: only lift-push accelerates the box from %g to %g kg (not at %s; just below %s, "
+              "just above %s)" % (slippery, lo, hi, inside[:5], below[-1:] and gains(below[-1]),
+                                  above[:1] and gains(above[0])))
+    m = re.search(r"accelerates the box, and from (\d+) kg none does", text)
+    if check(m is not None, "README: 'and from N kg none does' not found") and rows:
+        check_none_accelerates_from(rows, float(m.group(1)), slippery)
+    if "Lift-pull wins at no mass in either" in text:
+        for cmd, rr in ((plain, default_rows), (slippery, rows)):
+            won = [v for v, x in rr if x["winner"] == "lift-pull"]
+            check(bool(rr) and not won, "README: `%s`: lift-pull wins at no mass (it does at %s)" % (cmd, won[:5]))
+    else:
+        check(False, "README: 'Lift-pull wins at no mass in either' not found")
+
+    friction, rows = run_of(lambda c: "--vary mu3=" in c, "over mu3")
+    m = re.search(r"the side push\s+wins from mu3 = (\S+) to (\S+), and at (\S+) no strategy accelerates the box", text)
+    if check(m is not None, "README: 'the side push wins from mu3 = A to B, and at C no strategy accelerates' "
+             "not found") and rows:
+        check_winner_span(rows, float(m.group(1)), float(m.group(2)), "push", friction)
+        at = [x for v, x in rows if v == float(m.group(3))]
+        check(bool(at) and max(gains(at[0]).values()) <= 0,
+              "README: `%s`: no strategy accelerates the box at mu3 = %s (%s)" %
+              (friction, m.group(3), at and gains(at[0])))
+
+    printed, rows = run_of(lambda c: "--vary M=" in c and "--set eq6_inertia=-1" in c, "with the printed sign")
+    m = re.search(r"there lift-pull wins from (\d+) to (\d+) kg", text)
+    if check(m is not None, "README: 'there lift-pull wins from A to B kg' not found") and rows:
+        check_winner_span(rows, float(m.group(1)), float(m.group(2)), "lift-pull", printed)
 
 
 def check_keys(text):
@@ -450,14 +518,15 @@ def main():
         m = re.search(r"^Subcommands:\n((?:  \S.*\n)+)", h.out, re.M)
         if check(h.rc == 0 and m is not None, "sparky-dyn --help lists the subcommands"):
             subs = [ln.split()[0] for ln in m.group(1).splitlines()]
+        study_runs = {}
         for cmd in readme_inline(readme):
             cmds = [cmd.replace("SUBCOMMAND", s) for s in subs] if "SUBCOMMAND" in cmd else [cmd]
             for c in cmds:
                 r = run_documented(binary, c, tmp, "README")
                 if r.rc == 0 and "--help" in c:
                     check(r.out.lower().startswith("usage: "), "README: `%s` prints a usage" % c)
-                if r.rc == 0 and "push-pull" in c and "--set" in c:
-                    check_push_pull_slippery(r, readme, c)
+                if r.rc == 0 and "push-pull" in c:
+                    study_runs[c] = r
 
         py = numpy_python()
         for line in man_examples(docs["--man"]):
@@ -474,6 +543,7 @@ def main():
             else:
                 check(False, "man page EXAMPLES: a line neither sparky-dyn nor python3: " + line)
 
+        check_study(readme, study_runs)
         check_keys(readme)
         check_make_run(readme)
         check_exit_statuses(binary, tmp)

@@ -39,7 +39,7 @@ PROFILES = os.path.join(ROOT, "data", "profiles")
 # name -> arguments.  eval goldens: tolerance 1e-12 relative; simulate goldens
 # 1e-7 relative (other SUNDIALS versions may step differently).
 GOLDEN_CASES = {
-    "eval-push.csv": ["eval", "--theta", "1.0", "--phi", "0.1", "--torque", "10"],
+    "eval-push.csv": ["eval", "--theta", "1.2", "--phi", "0.3", "--torque", "10"],
     "eval-lift-push.csv": ["eval", "--mode", "lift-push", "--theta", "1.1", "--phi", "0.3", "--torque", "14"],
     "eval-lift-pull.csv": ["eval", "--mode", "lift-pull", "--direction", "backward", "--theta", "1.4",
                            "--phi", "-0.4", "--torque", "-20"],
@@ -51,6 +51,10 @@ GOLDEN_CASES = {
                              "--duration", "6", "--dt-out", "0.1"],
     "simulate-track.csv": ["simulate", "--track-velocity", "0.5", "--gain", "4", "--theta", "1.2", "--phi", "0.3",
                            "--duration", "3", "--dt-out", "0.05"],
+    # Eq. 6 as printed in the source (not the default): its numbers stay reproducible.
+    "eval-push-printed.csv": ["eval", "--theta", "1.0", "--phi", "0.1", "--torque", "10", "--set", "eq6_inertia=-1"],
+    "simulate-profile-printed.csv": ["simulate", "--profile", os.path.join("data", "profiles", "ramp.csv"),
+                                     "--duration", "6", "--dt-out", "0.1", "--set", "eq6_inertia=-1"],
 }
 
 sys.dont_write_bytecode = True  # no __pycache__ in the source tree
@@ -2112,6 +2116,33 @@ def test_grid_violation_report(d):
         check(rc2 == 0 and err2 == "" and json.loads(out2)["rows"] == rows, "push-pull -q: nothing said, same data")
 
 
+def test_eq6_sign(d):
+    """The default parameters are Newton-Euler's (eq6_inertia = +1); the
+    source's printed sign stays available with --set eq6_inertia=-1."""
+    case = ["eval", "--theta", "1.2", "--phi", "0.1", "--accel", "0.5", "--set", "M=20", "--format", "csv"]
+    rc, out, err = run(case)
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and len(rows) == 1 and rows[0]["feasible"] == "0" and "contact_dir" in rows[0]["flags"].split("|"),
+          "eq6 default: 0.5 m/s^2 pushing 20 kg at theta 1.2, phi 0.1 needs a lift beyond the hand's friction "
+          "(%r)" % rows[:1])
+    rc1, out1, _ = run(case + ["--set", "eq6_inertia=1"])
+    check(rc1 == 0 and out1 == out, "eq6 default: the same answer as --set eq6_inertia=1")
+    rc, out, err = run(case + ["--set", "eq6_inertia=-1"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and len(rows) == 1 and rows[0]["feasible"] == "1" and rows[0]["flags"] == "none",
+          "eq6 printed: the same motion is feasible with the printed sign (%r)" % rows[:1])
+    pp = ["push-pull", "--vary", "M=10:10:1", "--format", "csv"]
+    rc, out, err = run(pp)
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and len(rows) == 1 and rows[0]["winner"] == "push",
+          "eq6 default: push wins at 10 kg (%r)" % [(r["winner"], r["gain_push"], r["gain_lift_pull"]) for r in rows])
+    rc, out, err = run(pp + ["--set", "eq6_inertia=-1"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and len(rows) == 1 and rows[0]["winner"] == "lift-pull",
+          "eq6 printed: lift-pull wins at 10 kg (%r)" % [(r["winner"], r["gain_push"], r["gain_lift_pull"])
+                                                          for r in rows])
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -2138,6 +2169,7 @@ def main():
         test_varied_and_fixed(d)
         test_whole_numbers(d)
         test_eval_accel(d)
+        test_eq6_sign(d)
         test_sweep_accel(d)
         test_track_profile(d)
         test_violation_report(d)

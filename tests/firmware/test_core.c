@@ -145,6 +145,24 @@ static void boot_active(double T) {
   ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
 }
 
+/* For the tests of command handling that apply torques up to 20 N*m at
+ * torque_cmd's posture: there the default push is feasible only up to
+ * 6.7 N*m (beyond, the hand slides up the box and it tips), and a clamped
+ * torque would hide what they check.  A heavier box held more firmly takes
+ * up to 26.9 N*m at the same posture. */
+static void setup_wide_range(void) {
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  p.M_kg = (sparky_real)60.0;
+  p.mu_L = (sparky_real)0.8;
+  setup_with(&cfg, &p);
+  sparky_input in = {(sparky_real)1.2, (sparky_real)0.1, 0};
+  sparky_torque_interval r;
+  ck_assert_uint_eq(
+      sparky_torque_range(&core.params, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &r), 0u);
+  ck_assert((double)r.lo_Nm < 1.0 && (double)r.hi_Nm > 20.5);
+}
+
 static uint32_t rejects_total(void) {
   uint32_t n = 0;
   for (int i = 0; i < FW_REJ_COUNT; ++i) {
@@ -753,6 +771,7 @@ END_TEST
 
 /* A T_max lowered during the controlled stop caps the ramp at once. */
 START_TEST(ramp_capped_by_new_tmax) {
+  setup_wide_range();
   tick();
   param_set(FW_PARAM_TIMEOUT_ACTION, 1.0f, 1);
   param_set(FW_PARAM_STOP_RAMP, 1.0f, 2);
@@ -992,6 +1011,7 @@ END_TEST
 /* Several Commands in one tick: each is checked against the last ACCEPTED
  * Seq (1 here), the last valid one wins, the others are superseded. */
 START_TEST(last_command_of_tick_wins) {
+  setup_wide_range();
   boot_active(5.0);
   torque_cmd(6.0, 2);
   torque_cmd(7.0, 3);
@@ -1067,6 +1087,7 @@ START_TEST(reject_state_param_set_active) {
 END_TEST
 
 START_TEST(reject_seq) {
+  setup_wide_range();
   boot_active(5.0);
   uint32_t n = core.rejects[FW_REJ_SEQ];
   torque_cmd(7.0, 1); /* duplicate */
@@ -1396,10 +1417,17 @@ START_TEST(param_set_checked_matches_param_set) {
     uint32_t id;
     float v;
   } cases[] = {
-      {FW_PARAM_MU3, 0.25f},        {FW_PARAM_M, -3.0f},     {FW_PARAM_L_L, 0.3f},
-      {FW_PARAM_EQ6_INERTIA, 1.0f}, {FW_PARAM_EQ6_INERTIA, 2.0f}, {FW_PARAM_T_MAX, 1e9f},
-      {FW_PARAM_WATCHDOG_S, 0.5f},  {FW_PARAM_WATCHDOG_S, 99.0f}, {FW_PARAM_NODE_ID, 5.0f},
-      {15u, 1.0f},                  {FW_PARAM_G, NAN},
+      {FW_PARAM_MU3, 0.25f},
+      {FW_PARAM_M, -3.0f},
+      {FW_PARAM_L_L, 0.3f},
+      {FW_PARAM_EQ6_INERTIA, -1.0f},
+      {FW_PARAM_EQ6_INERTIA, 2.0f},
+      {FW_PARAM_T_MAX, 1e9f},
+      {FW_PARAM_WATCHDOG_S, 0.5f},
+      {FW_PARAM_WATCHDOG_S, 99.0f},
+      {FW_PARAM_NODE_ID, 5.0f},
+      {15u, 1.0f},
+      {FW_PARAM_G, NAN},
   };
   tick();
   for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
@@ -1618,6 +1646,7 @@ END_TEST
  * ticks between Commands give the same torque and telemetry as evaluating
  * afresh; a parameter change or a new setpoint evaluates again. */
 START_TEST(evaluation_reused_until_a_change) {
+  setup_wide_range();
   tick();
   torque_cmd(20.0, 1);
   tick();
@@ -1737,6 +1766,7 @@ END_TEST
 /* The forward solution is computed when Telemetry (or a port) needs it, not
  * in the tick whose torque changed, and Telemetry carries the fresh one. */
 START_TEST(forward_solution_when_needed) {
+  setup_wide_range();
   boot_active(20.0);
   ticks(9); /* past the tick's Telemetry (every 10th) */
   torque_cmd(12.0, 2);
@@ -2313,6 +2343,7 @@ static struct sparky_can_counters_t last_counters(void) {
  * the invalid ones are rejected, and their Seq never becomes the reference
  * (no sequence rejects after 64 ticks, nor ever). */
 START_TEST(valid_then_invalid_every_tick) {
+  setup_wide_range();
   boot_active(5.0);
   uint32_t range0 = core.rejects[FW_REJ_RANGE];
   uint8_t seq = 1;
@@ -2340,6 +2371,7 @@ END_TEST
  * candidate slots and one left unevaluated are superseded, and the count
  * reaches the bus (Counters.CommandsSuperseded). */
 START_TEST(superseded_counted_and_reported) {
+  setup_wide_range();
   boot_active(5.0);
   torque_cmd(6.0, 2); /* pushed out by the third: superseded */
   torque_cmd(7.0, 3); /* the newest valid one: wins */
@@ -2588,6 +2620,7 @@ END_TEST
 
 /* Finding 5: reserved bits 6-7 of Command byte 0 make it malformed. */
 START_TEST(reject_command_reserved_bits) {
+  setup_wide_range();
   boot_active(5.0);
   uint32_t n = core.rejects[FW_REJ_FORMAT];
   raw_cmd(0x40 | 0x11, 2, 700, 12000, 1000); /* torque 7 N*m, push, forward */

@@ -107,7 +107,7 @@ void default_params(sparky_params *p) {
   p->mu_w = R(0.9);
   p->mu_L = R(0.5);
   p->T_max_Nm = R(30.0);
-  p->eq6_inertia = R(-1.0);
+  p->eq6_inertia = R(1.0);
 }
 
 ld mode_height(const sparky_params *p, sparky_mode mode) {

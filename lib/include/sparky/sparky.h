@@ -190,9 +190,10 @@ typedef struct sparky_params {
   sparky_real mu_L;     /**< robot-object friction coefficient at L, >= 0 */
   sparky_real T_max_Nm; /**< motor torque limit (both wheels together), > 0 */
   /** Sign of the torso's inertial moment r2*cos(phi)*m2*a in Eq. 6:
-   *  -1 reproduces the source's Eq. 6 as printed (default in data/);
-   *  +1 is Newton-Euler about the accelerating axle (see docs/model.md,
-   *  erratum E5).  Any other value is invalid. */
+   *  +1 is Newton-Euler about the accelerating axle (the default, in
+   *  data/sparky.params and SPARKY_PARAMS_DEFAULT_INIT); -1 is the source's
+   *  printed form, to reproduce its numbers (see docs/model.md, erratum E5).
+   *  Any other value is invalid. */
   sparky_real eq6_inertia;
 } sparky_params;
 
