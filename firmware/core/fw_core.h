@@ -157,7 +157,7 @@ extern "C" {
 #define FW_PROTOCOL_MINOR 1
 #define FW_VERSION_MAJOR 1
 #define FW_VERSION_MINOR 1
-#define FW_VERSION_PATCH 2 /* 1.1.2: a Command before an Estop of its tick never acts */
+#define FW_VERSION_PATCH 3 /* 1.1.3: compiled-in eq6_inertia is +1 (Newton-Euler) */
 
 /** Frames fully handled per tick. */
 #define FW_RX_HANDLE_MAX 16
