@@ -10,8 +10,9 @@
  * something goes wrong, --verbose asks for notes (simulate's events among
  * them), or the user must know it: a result breaks a physical constraint or
  * has no physical solution, a controller saturated (the violation reports
- * of constraint.h and sim_report.h, silenced by --quiet), except sweep's
- * progress bar on a terminal (see sparky-dyn(1)).
+ * of constraint.h and sim_report.h), eq6_inertia = -1 (the source's printed
+ * Eq. 6) is in force (a one-line note); all of these silenced by --quiet;
+ * and sweep's progress bar on a terminal (see sparky-dyn(1)).
  */
 #ifndef SPARKY_CLI_CLI_H
 #define SPARKY_CLI_CLI_H
@@ -96,7 +97,8 @@ typedef int (*cli_extra_fn)(int code, const char *arg, void *ctx);
  *  different, none the parameter file; -q with -v is an error), and load the
  *  parameters (file + --set + validation; an invalid value is reported as
  *  FILE:LINE: key 'K': reason, or --set K=V: reason; a key given twice with
- *  --set is an error).  Positional arguments are rejected.
+ *  --set is an error).  Positional arguments are rejected.  With
+ *  eq6_inertia = -1 in force and no -q, a one-line note on stderr says so.
  *  Returns CLI_OK or CLI_USAGE (message printed). */
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras,
                      cli_extra_fn fn, void *ctx, cli_common *c);

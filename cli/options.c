@@ -466,6 +466,21 @@ static int next_option(const cli_common *c, int argc, char **argv, const struct 
   return code;
 }
 
+/* The parameter file's last check; then, said without --verbose since the
+ * printed sign is the wrong physics and a parameter file can bring it in
+ * unseen, a note when eq6_inertia = -1 is in force. */
+static int params_accepted(const cli_common *c) {
+  int rc = cli_check_input(c, "--params", c->params_used);
+  if (rc == CLI_OK && !c->quiet && c->params.eq6_inertia < 0.0) {
+    fprintf(stderr,
+            CLI_PROG
+            ": %s: note: eq6_inertia = -1: Eq. 6 as printed in the source (not Newton-Euler; "
+            "docs/model.md E5), to reproduce its numbers\n",
+            c->sub);
+  }
+  return rc;
+}
+
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras, cli_extra_fn fn,
                      void *ctx, cli_common *c) {
   struct option longopts[MAX_OPTS];
@@ -664,7 +679,7 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   if (rc != CLI_OK) {
     return rc;
   }
-  return cli_check_input(c, "--params", c->params_used);
+  return params_accepted(c);
 }
 
 void cli_print_common_help(FILE *f, unsigned accept) {

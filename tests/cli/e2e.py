@@ -2143,6 +2143,43 @@ def test_eq6_sign(d):
                                                           for r in rows])
 
 
+EQ6_NOTE = ("note: eq6_inertia = -1: Eq. 6 as printed in the source (not Newton-Euler; docs/model.md E5), "
+            "to reproduce its numbers")
+
+
+def test_eq6_note(d):
+    """One line on stderr whenever the printed sign is in force, whichever
+    way it came in, on every subcommand that evaluates the model; none with
+    +1 or --quiet."""
+    small = {"eval": [], "simulate": ["--duration", "0.1"], "sweep": ["--vary", "theta=1:1.2:3"],
+             "envelope": ["--theta-grid", "1:1.2:2", "--phi-grid", "0:0.1:2"],
+             "push-pull": ["--vary", "M=10:10:1", "--theta-grid", "1:1.2:2", "--phi-grid", "0:0.1:2"]}
+    printed = params_file(d, "eq6_inertia", "eq6_inertia = -1\n")
+    for sub, args in small.items():
+        base = [sub] + args + ["--format", "csv"]
+        for how, extra, env in (("--set", ["--set", "eq6_inertia=-1"], None),
+                                ("--params", ["--params", printed], None),
+                                ("SPARKY_DYN_PARAMS", [], {"SPARKY_DYN_PARAMS": printed})):
+            rc, out, err = run(base + extra, env=env)
+            lines = err.splitlines()
+            check(rc == 0 and lines == ["sparky-dyn: %s: %s" % (sub, EQ6_NOTE)],
+                  "eq6 note: %s with -1 from %s: the note, one line (rc %d, stderr %r)" % (sub, how, rc, err))
+            rc, out, err = run(base + extra + ["--quiet"], env=env)
+            check(rc == 0 and err == "", "eq6 note: %s with -1 from %s --quiet: none (%r)" % (sub, how, err))
+        rc, out, err = run(base)
+        check(rc == 0 and err == "", "eq6 note: %s with the default +1: none (%r)" % (sub, err))
+        rc, out, err = run(base + ["--set", "eq6_inertia=1"])
+        check(rc == 0 and err == "", "eq6 note: %s with --set eq6_inertia=1: none (%r)" % (sub, err))
+        rc, out, err = run(base + ["--set", "eq6_inertia=-1", "--verbose"])
+        check(rc == 0 and err.count(EQ6_NOTE) == 1, "eq6 note: %s --verbose: once among the notes (%r)" % (sub, err))
+        rc, out, err = run([sub, "--help", "--set", "eq6_inertia=-1"])
+        check(rc == 0 and EQ6_NOTE not in err, "eq6 note: %s --help: none (%r)" % (sub, err))
+    # Refused parameters evaluate nothing: the error alone.
+    rc, out, err = run(["eval", "--set", "eq6_inertia=-1", "--set", "M=-1"])
+    check(rc == 2 and EQ6_NOTE not in err and len(err.splitlines()) == 1,
+          "eq6 note: not with an invalid set (%r)" % err)
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -2170,6 +2207,7 @@ def main():
         test_whole_numbers(d)
         test_eval_accel(d)
         test_eq6_sign(d)
+        test_eq6_note(d)
         test_sweep_accel(d)
         test_track_profile(d)
         test_violation_report(d)
