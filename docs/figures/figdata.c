@@ -1,6 +1,7 @@
 /*
  * figdata.c - prints the data behind the figures of docs/model.md, using
- * only the library's public API and data/sparky.params' values.
+ * only the library's public API and data/sparky.params' values (through the
+ * header generated from it, so that the figures follow the file).
  *   figdata accel-vs-torque THETA PHI   a(T) of each mode, feasible or not
  *   figdata wellposed                   backward well-posedness over (theta, mu3)
  */
@@ -9,9 +10,9 @@
 #include <string.h>
 
 #include "sparky/sparky.h"
+#include "sparky_params_default.h"
 
-static const sparky_params defaults = {1.5, 20.0, 15.0, 0.1, 0.35, 0.6, 0.4, 9.81,
-                                       0.4, 0.4,  0.1,  0.9, 0.5,  30.0, -1.0};
+static const sparky_params defaults = SPARKY_PARAMS_DEFAULT_INIT;
 
 static int accel_vs_torque(double theta, double phi) {
   printf("# T_Nm a_push a_push_ok a_liftpush a_liftpush_ok a_liftpull a_liftpull_ok\n");

@@ -5,13 +5,13 @@ top=$(cd "$(dirname "$0")/../.." && pwd)
 out="$top/docs/figures"
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-cc -std=c11 -O2 -I"$top/lib/include" "$out/figdata.c" "$top/build/lib/libsparky.a" -o "$tmp/figdata"
-"$tmp/figdata" accel-vs-torque 2.2 0.15 > "$tmp/avt.dat"
+cc -std=c11 -O2 -I"$top/lib/include" -I"$top/firmware/params" "$out/figdata.c" "$top/build/lib/libsparky.a" -o "$tmp/figdata"
+"$tmp/figdata" accel-vs-torque 2.2 -0.4 > "$tmp/avt.dat"
 "$tmp/figdata" wellposed > "$tmp/wp.dat"
 gnuplot <<GP
 set terminal pngcairo size 900,560 font ",11"
 set output "$tmp/accel-vs-torque.png"
-set title "Default Sparky, theta = 2.2 rad, phi = 0.15 rad: acceleration against motor torque"
+set title "Default Sparky, theta = 2.2 rad, phi = -0.4 rad: acceleration against motor torque"
 set xlabel "motor torque T (N m)"
 set ylabel "acceleration a (m/s^2)"
 set grid
