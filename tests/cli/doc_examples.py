@@ -319,7 +319,7 @@ def check_none_accelerates_from(rows, n, what):
           (what, n, bad[:5], below[-1:] and gains(below[-1])))
 
 
-def check_study(text, runs):
+def check_study(text, runs, binary):
     """The README's account of the study, each number against the run of the
     command it quotes."""
     def run_of(pred, name):
@@ -355,10 +355,20 @@ def check_study(text, runs):
               "README: `%s`: only lift-push accelerates the box from %g to %g kg (not at %s; just below %s, "
               "just above %s)" % (slippery, lo, hi, inside[:5], below[-1:] and gains(below[-1]),
                                   above[:1] and gains(above[0])))
+    by_friction = re.findall(r"from\s+(\d+)\s+kg\s+at\s+mu_L\s+=\s+([0-9.]+)", text)
+    if check(len(by_friction) >= 3 and slippery is not None,
+             "README: the masses from which lift-push wins at other mu_L are quoted (found %d)" % len(by_friction)):
+        for n, mu in by_friction:
+            cmd = slippery.replace("--set mu_L=0.1", "--set mu_L=" + mu).replace(" --verbose", "") + " --format csv"
+            with tempfile.TemporaryDirectory(prefix="sparky-doc-") as tmp:
+                r = run_cmd(binary, cmd, tmp)
+            rr = pp_rows(r) if r.rc == 0 else []
+            if check(bool(rr), "README: `%s` runs (exit %d)" % (cmd, r.rc)):
+                check_winner_span(rr, float(n), rr[-1][0], "lift-push", cmd, positive=False)
     m = re.search(r"accelerates the box, and from (\d+) kg none does", text)
     if check(m is not None, "README: 'and from N kg none does' not found") and rows:
         check_none_accelerates_from(rows, float(m.group(1)), slippery)
-    if "Lift-pull wins at no mass in either" in text:
+    if re.search(r"Lift-pull wins at\s+no mass in either", text):
         for cmd, rr in ((plain, default_rows), (slippery, rows)):
             won = [v for v, x in rr if x["winner"] == "lift-pull"]
             check(bool(rr) and not won, "README: `%s`: lift-pull wins at no mass (it does at %s)" % (cmd, won[:5]))
@@ -543,7 +553,7 @@ def main():
             else:
                 check(False, "man page EXAMPLES: a line neither sparky-dyn nor python3: " + line)
 
-        check_study(readme, study_runs)
+        check_study(readme, study_runs, binary)
         check_keys(readme)
         check_make_run(readme)
         check_exit_statuses(binary, tmp)
