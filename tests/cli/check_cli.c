@@ -1508,6 +1508,8 @@ END_TEST
 static void jam_example(sim_config *c) {
   sim_config_defaults(c);
   c->p = default_params();
+  /* found with the source's printed Eq. 6, where such jams are common */
+  c->p.eq6_inertia = -1;
   c->p.m1_kg = 0.970644525926069;
   c->p.m2_kg = 57.53482139703773;
   c->p.M_kg = 43.42049815155451;
@@ -1568,6 +1570,8 @@ END_TEST
 static void jam_at_stop_example(sim_config *c) {
   sim_config_defaults(c);
   c->p = default_params();
+  /* found with the source's printed Eq. 6, where such jams are common */
+  c->p.eq6_inertia = -1;
   c->p.m1_kg = 1.5;
   c->p.m2_kg = 41.0;
   c->p.M_kg = 10.0;
@@ -1651,6 +1655,8 @@ START_TEST(sim_jam_while_moving) {
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
+  /* found with the source's printed Eq. 6, where such jams are common */
+  c.p.eq6_inertia = -1;
   c.p.m1_kg = 1.78;
   c.p.m2_kg = 54.25;
   c.p.M_kg = 12.26;
@@ -1714,6 +1720,8 @@ START_TEST(sim_jam_random_runs) {
     sim_config c;
     sim_config_defaults(&c);
     c.p = default_params();
+    /* both signs of Eq. 6's inertial term; the printed one jams more often */
+    c.p.eq6_inertia = (i % 2 == 0) ? 1 : -1;
     c.p.m1_kg = jam_uniform(0.5, 3.0);
     c.p.m2_kg = jam_uniform(5.0, 60.0);
     c.p.M_kg = jam_uniform(5.0, 60.0);
@@ -2923,6 +2931,7 @@ END_TEST
 
 START_TEST(envelope_report_lines) {
   sparky_params p = default_params();
+  p.eq6_inertia = -1; /* the report below was read with the printed sign */
   env_tally e;
   env_tally_init(&e);
   unsigned long long infeasible = 0;

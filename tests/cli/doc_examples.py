@@ -420,8 +420,9 @@ def check_make_run(text):
 
 
 def check_exit_statuses(binary, tmp):
-    """Exit status 0 ok, 1 runtime failure, 2 usage error or bad input, 4
-    (simulate) the motion jammed, the rows up to the jam written."""
+    """Exit status 0 ok, 1 runtime failure, 2 usage error or bad input, 3
+    (simulate --on-violation fail) a violation ended the run, 4 (simulate)
+    the motion jammed, the rows up to there written."""
     r = run_cmd(binary, "sparky-dyn eval --no-such-option", tmp)
     check(r.rc == 2, "README: a usage error exits 2 (got %d)" % r.rc)
     r = run_cmd(binary, "sparky-dyn eval --theta nan", tmp)
@@ -429,12 +430,19 @@ def check_exit_statuses(binary, tmp):
     r = run_cmd(binary, "sparky-dyn simulate --profile data/profiles/ramp.csv --duration 6 --max-events 2", tmp)
     check(r.rc == 1 and r.out == "", "README: a runtime failure (too many events) exits 1 (got %d)" % r.rc)
     # decelerating forward, the box stops where it would slide backward, a
-    # jammed direction (tests/cli/check_cli.c sim_jam_at_stop)
+    # jammed direction (tests/cli/check_cli.c sim_jam_at_stop; found with the
+    # source's printed Eq. 6)
     r = run_cmd(binary, "sparky-dyn simulate --set m1=1.5 --set m2=41 --set M=10 --set r1=0.1 --set r2=0.48 "
-                "--set l2=0.37 --set mu3=0.88 --theta 0.59 --phi -0.28 --torque -9 --v0 0.5 --format csv", tmp)
+                "--set l2=0.37 --set mu3=0.88 --set eq6_inertia=-1 --theta 0.59 --phi -0.28 --torque -9 --v0 0.5 "
+                "--format csv", tmp)
     rows = r.out.strip().split("\n")
     check(r.rc == 4 and len(rows) > 90 and rows[-1].endswith(",backward,jam") and "jam at t = " in r.err,
           "README: a jammed motion exits 4 with the rows up to the jam (got %d, %d rows)" % (r.rc, len(rows)))
+    r = run_cmd(binary, "sparky-dyn simulate --theta 1.4 --torque 35 --duration 1 --on-violation fail --format csv",
+                tmp)
+    rows = r.out.strip().split("\n")
+    check(r.rc == 3 and rows[-1].endswith(",torque") and "--on-violation fail" in r.err,
+          "README: --on-violation fail exits 3 with the rows up to the violation (got %d, %r)" % (r.rc, rows[-1:]))
 
 
 # ---------------------------------------------------------------------------

@@ -315,7 +315,7 @@ def test_bad_input(d):
           "missing key: no misleading line number (%r)" % err.strip())
     # a long comment is fine: the limit is on key = value
     p = params_file(d, None, "# " + "x" * 400 + "\n")
-    rc, out, err = run(["eval", "--params", p])
+    rc, out, err = run(["eval", "--params", p, "--theta", "1.2", "--phi", "0.3"])  # a feasible posture: nothing to report
     check(rc == 0 and err == "", "a 400-character comment line is accepted (%r)" % err.strip())
     expect_usage(["eval", "--theta", "abc"], ["--theta", "'abc'", "not a number"], "--theta text", d)
     expect_usage(["eval", "--torque", "nan"], ["--torque", "not finite"], "--torque NaN", d)
@@ -709,8 +709,8 @@ def test_review_fixes(d):
     w_png, w_csv = os.path.join(r, "w.png"), os.path.join(r, "w.csv")
     rc, out, err = run(["sweep", "--vary", "theta=1:1:1", "-q", "-o", w_csv, "--plot", w_png])
     check(rc == 0 and err == "" and png_ok(w_png)[0], "-q --plot: gnuplot's warnings hidden (%r)" % err.strip())
-    rc, out, err = run(["sweep", "--vary", "theta=1:1:1", "-o", w_csv, "--plot", w_png])
-    check(rc == 0 and err == "", "--plot: gnuplot's warnings hidden by default")
+    rc, out, err = run(["sweep", "--vary", "theta=1.2:1.2:1", "--phi", "0.3", "-o", w_csv, "--plot", w_png])
+    check(rc == 0 and err == "", "--plot: gnuplot's warnings hidden by default (%r)" % err.strip())
     rc, out, err = run(["sweep", "--vary", "theta=1:1:1", "-v", "-o", w_csv, "--plot", w_png])
     check(rc == 0 and "gnuplot: Warning: empty" in err, "-v --plot: gnuplot's warnings shown")
     fake = os.path.join(r, "fakegnuplot")
@@ -1254,7 +1254,7 @@ def test_input_limits(d):
     path = os.path.join(d, "big.params")
     with open(path, "w") as f:
         f.write(big)
-    rc, out, err = run(["eval", "--params", path], timeout=2)
+    rc, out, err = run(["eval", "--params", path, "--theta", "1.2", "--phi", "0.3"], timeout=2)
     check(os.path.getsize(path) == lim_p and rc == 0 and err == "",
           "a %d-byte parameter file (the limit) is accepted (%d %r)" % (lim_p, rc, err.strip()[:300]))
     with open(path, "a") as f:
@@ -1275,8 +1275,8 @@ def test_input_limits(d):
         f.write(b"t,torque,theta,phi\n0,1,1,0\n1,\x002,1,0\n2,1,1,0\n")
     refused(["simulate", "--profile", path], ["nul3.csv:3: not a text file (NUL byte)"], "profile with a NUL on line 3")
     # still read from a pipe (a guard, not a defect: this worked before)
-    rc, out, err = run_fed(["eval", "--params", "/dev/stdin"], params.encode())
-    rc2, out2, _ = run(["eval"])
+    rc, out, err = run_fed(["eval", "--params", "/dev/stdin", "--theta", "1.2", "--phi", "0.3"], params.encode())
+    rc2, out2, _ = run(["eval", "--theta", "1.2", "--phi", "0.3"])
     check(rc == 0 and err == "" and out == out2, "eval --params /dev/stdin from a pipe (%d %r)" % (rc, err.strip()))
 def test_option_names(d):
     """Long options match in full only: getopt_long's unique prefixes must not
@@ -1842,14 +1842,28 @@ def test_no_clobber(d):
 JAM_EXAMPLE = ["--set", "m1=0.970644525926069", "--set", "m2=57.53482139703773", "--set", "M=43.42049815155451",
                "--set", "r1=0.21959587646736062", "--set", "r2=0.2220618760839718",
                "--set", "l2=0.5729809388420977", "--set", "mu3=0.6163406861754592",
-               "--theta", "0.34704597550108895", "--phi", "0.22504416045367565", "--torque", "4.947153563179023"]
+               "--theta", "0.34704597550108895", "--phi", "0.22504416045367565", "--torque", "4.947153563179023",
+               "--set", "eq6_inertia=-1"]
 # decelerating forward, the box stops at 0.917 s where static friction cannot
 # hold it and the way it would slide, backward, is jammed (found by a search
-# over random parameter sets; tests/cli/check_cli.c sim_jam_at_stop)
+# over random parameter sets with the source's printed Eq. 6, where such jams
+# are common; tests/cli/check_cli.c sim_jam_at_stop)
 JAM_AT_STOP = ["--set", "m1=1.5", "--set", "m2=41", "--set", "M=10", "--set", "r1=0.1", "--set", "r2=0.48",
-               "--set", "l2=0.37", "--set", "mu3=0.88", "--theta", "0.59", "--phi", "-0.28", "--torque", "-9"]
+               "--set", "l2=0.37", "--set", "mu3=0.88", "--theta", "0.59", "--phi", "-0.28", "--torque", "-9",
+               "--set", "eq6_inertia=-1"]
 JAM_LINE = re.compile(r"^sparky-dyn: simulate: jam at t = (\S+) s \(x = (\S+) m, v = (\S+) m/s, direction (\w+)\): "
                       r"ill_posed \(friction jamming: no unique sliding solution\); the run ends there$")
+
+
+def run_quiet_notes(args, **kw):
+    """run(), its stderr without the eq6_inertia note."""
+    rc, out, err = run(args, **kw)
+    return rc, out, drop_notes(err)
+
+
+def drop_notes(err):
+    """stderr without the eq6_inertia = -1 note (tested by test_eq6_note)."""
+    return "".join(x for x in err.splitlines(True) if ": note: eq6_inertia = -1" not in x)
 
 
 def test_jam(d):
@@ -1869,7 +1883,7 @@ def test_jam(d):
           "simulate: backward jammed, never taken: forward to the stop at 0.44 s, at rest to 2 s, exit 0 (%d %r)"
           % (rc, err.strip()))
     o = os.path.join(t, "refused.csv")
-    rc, out, err = run(["simulate"] + JAM_EXAMPLE + ["--v0", "-0.5", "-o", o])
+    rc, out, err = run_quiet_notes(["simulate"] + JAM_EXAMPLE + ["--v0", "-0.5", "-o", o])
     check(rc == 2 and out == "" and not os.path.exists(o) and len(err.strip().split("\n")) == 1
           and "no physical solution (ill_posed) moving backward at t = 0" in err,
           "simulate: a start in the jammed direction is refused at t = 0, exit 2, no file (%d %r)" % (rc, err.strip()))
@@ -1908,7 +1922,7 @@ def test_jam(d):
     with open(prof, "w") as f:
         f.write("t,torque,theta,phi\n0,-8.57,0.75,0\n1,-8.57,0.13,0\n")
     rc, out, err = run(["simulate", "--profile", prof, "--set", "m1=1.78", "--set", "m2=54.25", "--set", "M=12.26",
-                        "--set", "r1=0.107", "--set", "r2=0.361", "--set", "l2=0.316", "--set", "mu3=0.102",
+                        "--set", "r1=0.107", "--set", "r2=0.361", "--set", "l2=0.316", "--set", "mu3=0.102", "--set", "eq6_inertia=-1",
                         "--v0", "-1", "--duration", "1", "--format", "csv"])
     rows = list(csv.DictReader(io.StringIO(out)))
     m = JAM_LINE.match(err.strip().split("\n")[-1])
@@ -1976,7 +1990,7 @@ def meaning_ok(line, name, mode):
 def report_json(args):
     rc, out, err = run(args + ["--format", "json"])
     doc = json.loads(out) if rc == 0 else {"rows": []}
-    return rc, doc["rows"], err
+    return rc, doc["rows"], drop_notes(err)
 
 
 def eval_expected(row, by=""):
@@ -2026,8 +2040,8 @@ def test_grid_violation_report(d):
             want = eval_expected(rows[0])
             said += len(want)
             same_lines(err, want, mode, " ".join(a))
-            rc1, out1, err1 = run(a + ["--format", "csv"])
-            rc2, out2, err2 = run(a + ["--format", "csv", "--quiet"])
+            rc1, out1, err1 = run_quiet_notes(a + ["--format", "csv"])
+            rc2, out2, err2 = run_quiet_notes(a + ["--format", "csv", "--quiet"])
             check(rc1 == rc2 == 0 and out1 == out2 and err2 == "" and (err1 == "") == (not want),
                   "%s: --quiet silences the report, stdout unchanged" % " ".join(a))
     check(said >= 5, "eval: violating inputs were among the cases (%d lines)" % said)
@@ -2055,8 +2069,8 @@ def test_grid_violation_report(d):
             same_lines(err, want, mode, " ".join(a))
             npy = os.path.join(d, "report.npy")
             for extra in (["--format", "csv"], ["--stats"], ["--format", "npy", "-o", npy]):
-                rc1, out1, err1 = run(a + extra)
-                rc2, out2, err2 = run(a + extra + ["-q"])
+                rc1, out1, err1 = run_quiet_notes(a + extra)
+                rc2, out2, err2 = run_quiet_notes(a + extra + ["-q"])
                 check(rc1 == rc2 == 0 and out1 == out2 and err2 == "" and err1 == err,
                       "%s %s: the same report, on stderr only; none with -q" % (" ".join(a), " ".join(extra)))
     rc, rows, err = report_json(["sweep", "--set", "eq6_inertia=-1", "--vary", "theta=1:1.1:2"])
@@ -2080,7 +2094,7 @@ def test_grid_violation_report(d):
               and lines[-1].startswith("sparky-dyn: envelope: no physical solution at %d of %d grid points (geometry "
                                        % (len(bad), len(rows))),
               "%s: the infeasible points said (%r)" % (" ".join(a), lines))
-        rc2, out2, err2 = run(a + ["--format", "json", "-q"])
+        rc2, out2, err2 = run_quiet_notes(a + ["--format", "json", "-q"])
         check(rc2 == 0 and err2 == "" and json.loads(out2)["rows"] == rows, "envelope -q: nothing said, same data")
     rc, rows, err = report_json(["envelope", "--set", "eq6_inertia=-1", "--theta-grid", "0.8:0.8:1",
                                  "--phi-grid", "0.575:0.575:1"])
@@ -2112,7 +2126,7 @@ def test_grid_violation_report(d):
         check(want and got == want, "%s: infeasible strategies said: %r (got %r)" % (" ".join(a), want, got))
         check(all("no feasible torque" in x or "had no physical solution for some strategy" in x
                   for x in err.splitlines()), "push-pull: no other lines without -v")
-        rc2, out2, err2 = run(a + ["--format", "json", "-q"])
+        rc2, out2, err2 = run_quiet_notes(a + ["--format", "json", "-q"])
         check(rc2 == 0 and err2 == "" and json.loads(out2)["rows"] == rows, "push-pull -q: nothing said, same data")
 
 
@@ -2162,14 +2176,17 @@ def test_eq6_note(d):
                                 ("SPARKY_DYN_PARAMS", [], {"SPARKY_DYN_PARAMS": printed})):
             rc, out, err = run(base + extra, env=env)
             lines = err.splitlines()
-            check(rc == 0 and lines == ["sparky-dyn: %s: %s" % (sub, EQ6_NOTE)],
-                  "eq6 note: %s with -1 from %s: the note, one line (rc %d, stderr %r)" % (sub, how, rc, err))
+            check(rc == 0 and lines[:1] == ["sparky-dyn: %s: %s" % (sub, EQ6_NOTE)] and err.count(EQ6_NOTE) == 1
+                  and all(" violated " in x or "no feasible" in x or "excludes every" in x or "no physical" in x
+                          for x in lines[1:]),
+                  "eq6 note: %s with -1 from %s: the note, one line, first (the violation report after it) "
+                  "(rc %d, stderr %r)" % (sub, how, rc, err))
             rc, out, err = run(base + extra + ["--quiet"], env=env)
             check(rc == 0 and err == "", "eq6 note: %s with -1 from %s --quiet: none (%r)" % (sub, how, err))
         rc, out, err = run(base)
-        check(rc == 0 and err == "", "eq6 note: %s with the default +1: none (%r)" % (sub, err))
+        check(rc == 0 and "note:" not in err, "eq6 note: %s with the default +1: none (%r)" % (sub, err))
         rc, out, err = run(base + ["--set", "eq6_inertia=1"])
-        check(rc == 0 and err == "", "eq6 note: %s with --set eq6_inertia=1: none (%r)" % (sub, err))
+        check(rc == 0 and "note:" not in err, "eq6 note: %s with --set eq6_inertia=1: none (%r)" % (sub, err))
         rc, out, err = run(base + ["--set", "eq6_inertia=-1", "--verbose"])
         check(rc == 0 and err.count(EQ6_NOTE) == 1, "eq6 note: %s --verbose: once among the notes (%r)" % (sub, err))
         rc, out, err = run([sub, "--help", "--set", "eq6_inertia=-1"])
