@@ -11,8 +11,9 @@
 #include "parse.h"
 #include "strategy_core.h"
 
-enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID };
+enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID, O_HEAVIEST };
 static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 0},
+                                       {"heaviest", 0, O_HEAVIEST, 0},
                                        {"theta-grid", 1, O_THETA_GRID, 0},
                                        {"phi-grid", 1, O_PHI_GRID, 0},
                                        {NULL, 0, 0, 0}};
@@ -28,11 +29,18 @@ static void usage(FILE *f) {
         "                             not also given by --set)\n"
         "  --theta-grid START:STOP:N  theta grid of the optimisation (default 0.1:1.5:57)\n"
         "  --phi-grid START:STOP:N    phi grid of the optimisation (default -0.6:0.6:49)\n"
+        "  --heaviest                 instead of --vary: the heaviest box (M, kg) each\n"
+        "                             strategy can still accelerate, by bisection on M to\n"
+        "                             0.001 kg (columns strategy, M_max, theta, phi,\n"
+        "                             torque, limit at M_max; none when it cannot move\n"
+        "                             even 1 kg); not with --vary, --set M or a plot\n"
         "At most 1e8 points in all (values x theta x phi; beyond: exit 2); |theta|, |phi|\n"
         "<= 4096 rad (beyond: exit 2).\n\n"
         "Columns: KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
         "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
-        "constraints); then winner (name or none) and winner_index (0 1 2, -1 none).\n\n"
+        "constraints); then winner (name or none) and winner_index (0 1 2, -1 none):\n"
+        "the feasible strategy of largest gain, none where no strategy is feasible or\n"
+        "every feasible one can only brake the box (its best gain <= 0).\n\n"
         "Unless --quiet, stderr says for each strategy at which values it has no\n"
         "feasible torque anywhere on the grid (\"lift-pull: no feasible torque on the\n"
         "theta x phi grid at 12 of 56 values (M 49..60)\"), and how many grid evaluations\n"
@@ -45,6 +53,7 @@ static void usage(FILE *f) {
 typedef struct pp_opts {
   cli_range vary, theta, phi;
   int have_vary;
+  int heaviest;
 } pp_opts;
 
 static int on_opt(int code, const char *arg, void *ctx) {
@@ -58,6 +67,7 @@ static int on_opt(int code, const char *arg, void *ctx) {
     }
     o->have_vary = 1;
     return CLI_OK;
+  case O_HEAVIEST: o->heaviest = 1; return CLI_OK;
   case O_THETA_GRID: return pp_grid_option("push-pull", "theta", arg, &o->theta);
   case O_PHI_GRID: return pp_grid_option("push-pull", "phi", arg, &o->phi);
   default: return CLI_USAGE;
@@ -165,9 +175,7 @@ static void plot_pp(FILE *f, const char *data, void *ctx) {
 }
 
 /* 1 if some strategy is feasible but none gains speed in its direction. */
-static int slows_only(const pp_best *b) {
-  return b->winner >= 0 && !(b->gain_mps2[b->winner] > 0.0);
-}
+static int slows_only(const pp_best *b) { return b->winner < 0 && b->least_bad >= 0; }
 
 /* One line per run of equal winners, on stderr (--verbose). */
 static void summary(const pp_opts *o, const pp_best *best) {
@@ -175,9 +183,14 @@ static void summary(const pp_opts *o, const pp_best *best) {
   for (long i = 1; i <= o->vary.n; ++i) {
     if (i < o->vary.n && best[i].winner == best[start].winner) continue;
     int w = best[start].winner;
+    if (w < 0 && slows_only(&best[start])) { /* said below, with the least bad */
+      start = i;
+      continue;
+    }
     double g0 = w >= 0 ? best[start].gain_mps2[w] : 0.0, g1 = w >= 0 ? best[i - 1].gain_mps2[w] : 0.0;
     fprintf(stderr, CLI_PROG ": push-pull: %s %.6g .. %.6g: %s", o->vary.name, cli_range_value(&o->vary, start),
-            cli_range_value(&o->vary, i - 1), w >= 0 ? sparky_mode_name((sparky_mode)w) : "no strategy feasible");
+            cli_range_value(&o->vary, i - 1),
+            w >= 0 ? sparky_mode_name((sparky_mode)w) : "no strategy feasible");
     if (w >= 0) {
       fprintf(stderr, " wins (best %.4g .. %.4g m/s^2", g0, g1);
       for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
@@ -201,14 +214,98 @@ static void summary(const pp_opts *o, const pp_best *best) {
     long end = i;
     while (end + 1 < o->vary.n && slows_only(&best[end + 1]))
       ++end;
-    fprintf(
-        stderr,
-        CLI_PROG
-        ": push-pull: %s %.6g .. %.6g: no strategy accelerates the object (the best gain is <= 0: "
-        "it can only slow a moving object down)\n",
-        o->vary.name, cli_range_value(&o->vary, i), cli_range_value(&o->vary, end));
+    const int lb = best[i].least_bad;
+    fprintf(stderr,
+            CLI_PROG ": push-pull: %s %.6g .. %.6g: no strategy accelerates the object (the least bad, %s, "
+                     "only brakes it: best gain %.4g .. %.4g m/s^2)\n",
+            o->vary.name, cli_range_value(&o->vary, i), cli_range_value(&o->vary, end),
+            sparky_mode_name((sparky_mode)lb), best[i].gain_mps2[lb], best[end].gain_mps2[best[end].least_bad]);
     i = end;
   }
+}
+
+/* ------------------------------------------------------------ --heaviest */
+
+typedef struct heavy_job {
+  pp_heavy h[SPARKY_MODE_COUNT];
+  int found[SPARKY_MODE_COUNT];
+} heavy_job;
+
+static int write_heavy(FILE *f, cli_format fmt, void *ctx) {
+  const heavy_job *j = ctx;
+  static const out_col cols[] = {{"strategy", "", 1}, {"M_max", "kg", 0}, {"theta", "rad", 0},
+                                 {"phi", "rad", 0},   {"torque", "N*m", 0}, {"limit", "", 1}};
+  out_writer w;
+  out_begin(&w, f, fmt, cols, sizeof cols / sizeof cols[0], 0);
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    const pp_heavy *h = &j->h[m];
+    char limits[256];
+    const char *none = j->found[m] ? NULL : ""; /* blank: it cannot move even the lightest box */
+    out_cell cells[6] = {{0.0, sparky_mode_name((sparky_mode)m)},
+                         {h->M_kg, none},
+                         {h->at.theta_rad[m], none},
+                         {h->at.phi_rad[m], none},
+                         {h->at.torque_Nm[m], none},
+                         {0.0, j->found[m] ? cli_flag_names(h->at.limit_bits[m], limits, sizeof limits) : "none"}};
+    if (out_row(&w, cells) != 0) {
+      cli_error("push-pull: internal error: a non-finite number");
+      return -1;
+    }
+  }
+  return out_end(&w) != 0 ? CLI_DATA_WRITE_ERROR : 0;
+}
+
+/* Whether mode's best gain is positive at a few masses below M_kg, as the
+ * bisection assumes; else the first mass where it is not, in *at_kg. */
+static int gain_falls_with_mass(const sparky_params *p, const pp_opts *o, int mode, double M_kg, double *at_kg) {
+  for (int k = 1; k < 8; ++k) {
+    sparky_params q = *p;
+    q.M_kg = (sparky_real)(PP_HEAVY_M_MIN + (M_kg - PP_HEAVY_M_MIN) * k / 8.0);
+    pp_best b;
+    (void)pp_best_over_grid(&q, &o->theta, &o->phi, &b); /* invalid points: infeasible */
+    if (!b.feasible[mode] || !(b.gain_mps2[mode] > 0.0)) {
+      *at_kg = (double)q.M_kg;
+      return 0;
+    }
+  }
+  return 1;
+}
+
+static void say_heaviest(const heavy_job *j, int m, const sparky_params *p, const pp_opts *o) {
+  const char *name = sparky_mode_name((sparky_mode)m);
+  const pp_heavy *h = &j->h[m];
+  double bad_kg = 0.0;
+  if (!j->found[m]) {
+    fprintf(stderr, CLI_PROG ": push-pull: %s cannot accelerate even a %g kg box\n", name, PP_HEAVY_M_MIN);
+  } else if (!h->bounded) {
+    fprintf(stderr, CLI_PROG ": push-pull: %s still accelerates a %g kg box (the search's limit)\n", name,
+            h->M_kg);
+  } else if (!gain_falls_with_mass(p, o, m, h->M_kg, &bad_kg)) {
+    fprintf(stderr,
+            CLI_PROG ": push-pull: %s: its best gain is not positive at %.6g kg, below the %.6g kg found: it does "
+                     "not fall steadily with M, so the bisection's answer is one boundary of several\n",
+            name, bad_kg, h->M_kg);
+  }
+}
+
+static int run_heaviest(const cli_common *c, const pp_opts *o) {
+  if (o->have_vary || c->plot != NULL || c->gnuplot != NULL) {
+    cli_error("push-pull: --heaviest and %s exclude each other (it searches M itself and has no plot)",
+              o->have_vary ? "--vary" : (c->plot != NULL ? "--plot" : "--gnuplot"));
+    return CLI_USAGE;
+  }
+  if (cli_check_varied(c, "M", "--heaviest (which searches M)") != CLI_OK) return CLI_USAGE;
+  if (pp_check_angle_grids("push-pull", &o->theta, &o->phi) != CLI_OK) return CLI_USAGE;
+  heavy_job j;
+  memset(&j, 0, sizeof j);
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    j.found[m] = pp_heaviest(&c->params, &o->theta, &o->phi, m, &j.h[m]) == 0;
+  }
+  int rc = cli_emit(c, write_heavy, &j, NULL, NULL);
+  if (rc == CLI_OK && !c->quiet) {
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) say_heaviest(&j, m, &c->params, o);
+  }
+  return rc;
 }
 
 int cmd_push_pull(int argc, char **argv) {
@@ -224,6 +321,9 @@ int cmd_push_pull(int argc, char **argv) {
   if (c.help) {
     usage(stdout);
     return CLI_OK;
+  }
+  if (o.heaviest) {
+    return run_heaviest(&c, &o);
   }
   if (!o.have_vary) {
     char err[256];

@@ -56,6 +56,7 @@ void pp_default_grids(cli_range *theta, cli_range *phi) {
 unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out) {
   memset(out, 0, sizeof *out);
   out->winner = -1;
+  out->least_bad = -1;
   unsigned bad = 0;
   sparky_input in;
   in.torque_Nm = 0;
@@ -83,11 +84,58 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
     }
   }
   for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
-    if (out->feasible[m] && (out->winner < 0 || out->gain_mps2[m] > out->gain_mps2[out->winner])) {
-      out->winner = m;
+    if (out->feasible[m] && (out->least_bad < 0 || out->gain_mps2[m] > out->gain_mps2[out->least_bad])) {
+      out->least_bad = m;
     }
   }
+  /* A strategy that can only brake the box does not win anything. */
+  out->winner = out->least_bad >= 0 && out->gain_mps2[out->least_bad] > 0.0 ? out->least_bad : -1;
   return bad;
+}
+
+/* The best gain of mode over the grid at object mass M, or -HUGE_VAL when
+ * it is infeasible there (*at filled in both cases). */
+static double gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode,
+                           double M, pp_best *at) {
+  sparky_params q = *p;
+  q.M_kg = (sparky_real)M;
+  (void)pp_best_over_grid(&q, theta, phi, at); /* invalid points count as infeasible */
+  return at->feasible[mode] ? at->gain_mps2[mode] : -HUGE_VAL;
+}
+
+int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, pp_heavy *out) {
+  memset(out, 0, sizeof *out);
+  double lo = PP_HEAVY_M_MIN, hi;
+  if (!(gain_at_mass(p, theta, phi, mode, lo, &out->at) > 0.0)) return -1;
+  out->evaluations = 1;
+  /* bracket: double until the mode no longer accelerates the box */
+  pp_best probe;
+  for (;;) {
+    hi = 2.0 * lo;
+    if (hi > PP_HEAVY_M_MAX) {
+      out->M_kg = lo;
+      out->bounded = 0;
+      return 0;
+    }
+    out->evaluations++;
+    if (!(gain_at_mass(p, theta, phi, mode, hi, &probe) > 0.0)) break;
+    lo = hi;
+    out->at = probe;
+  }
+  while (hi - lo > PP_HEAVY_TOL_KG) {
+    const double mid = 0.5 * (lo + hi);
+    out->evaluations++;
+    if (gain_at_mass(p, theta, phi, mode, mid, &probe) > 0.0) {
+      lo = mid;
+      out->at = probe;
+    } else {
+      hi = mid;
+    }
+  }
+  out->M_kg = lo;
+  out->M_fail_kg = hi;
+  out->bounded = 1;
+  return 0;
 }
 
 /* ------------------------------------------------ the infeasible report */

@@ -8,7 +8,8 @@
  * envelope's torque: no tipping, slipping, loss of contact, floor lift-off
  * or torque beyond T_max.  A strategy is feasible when some grid point has
  * a feasible torque; the winner is the feasible strategy with the largest
- * gain (ties: push, then lift-push).
+ * gain (ties: push, then lift-push), provided that gain is positive: where
+ * every feasible strategy can only brake the box, none wins.
  *
  * envelope: sparky_envelope at every point of a theta x phi grid.
  */
@@ -31,12 +32,35 @@ typedef struct pp_best {
   long feasible_points[SPARKY_MODE_COUNT]; /**< grid points with a feasible torque */
   long invalid_points;                   /**< grid points where some strategy's evaluation was invalid
                                               (e.g. ill_posed: friction jamming); they count as infeasible */
-  int winner;                            /**< sparky_mode, or -1 when none is feasible */
+  int least_bad;                         /**< the feasible strategy of largest gain, -1 when none is
+                                              feasible */
+  int winner;                            /**< least_bad when its gain is > 0, else -1: a strategy that
+                                              can only brake the box wins nothing */
 } pp_best;
 
 /** Maximise over the grid.  Returns the OR of the invalid flags met (0 when
  *  every point was a valid evaluation). */
 unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out);
+
+/** The heaviest box a strategy can still accelerate (push-pull --heaviest):
+ *  the largest object mass M at which its best gain over the theta x phi
+ *  grid is positive, by bisection between a mass where it is and one where
+ *  it is not (found by doubling from PP_HEAVY_M_MIN).  Bisection assumes
+ *  the best gain falls with M (checked by the caller on a few masses). */
+#define PP_HEAVY_M_MIN 1.0   /**< kg: the search starts here */
+#define PP_HEAVY_M_MAX 1e6   /**< kg: the parameters' range (sparky_params_validate) */
+#define PP_HEAVY_TOL_KG 1e-3 /**< kg: the bracket's width at the end */
+typedef struct pp_heavy {
+  double M_kg;      /**< heaviest mass found with a positive gain */
+  double M_fail_kg; /**< a mass within PP_HEAVY_TOL_KG above it where the gain is <= 0 */
+  int bounded;      /**< 0: the gain stays positive up to PP_HEAVY_M_MAX (M_kg is then its last bracket) */
+  pp_best at;       /**< the grid's best at M_kg (the posture, torque and binding constraints) */
+  long evaluations; /**< grid optimisations run */
+} pp_heavy;
+
+/** Search mode's heaviest mass for the other parameters p.  Returns 0, or
+ *  -1 when the mode does not accelerate even a PP_HEAVY_M_MIN kg box. */
+int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, pp_heavy *out);
 
 /** --NAME-grid ARG (name "theta" or "phi") of subcommand sub (push-pull,
  *  envelope) into r.  Returns CLI_OK, or CLI_USAGE with the message printed. */

@@ -338,9 +338,9 @@ def check_study(text, runs, binary):
     default_rows = rows
 
     slippery, rows = run_of(lambda c: "--vary M=" in c and "--set mu_L=0.1" in c, "with --set mu_L=0.1")
-    m = re.search(r"lift-push wins from (\d+) kg up", text)
-    if check(m is not None, "README: 'lift-push wins from N kg up' not found") and rows:
-        check_winner_span(rows, float(m.group(1)), rows[-1][0], "lift-push", slippery, positive=False)
+    m = re.search(r"lift-push wins from (\d+) to (\d+) kg", text)
+    if check(m is not None, "README: 'lift-push wins from A to B kg' not found") and rows:
+        check_winner_span(rows, float(m.group(1)), float(m.group(2)), "lift-push", slippery)
     m = re.search(r"from (\d+) to (\d+) kg it is the only\s+strategy that still accelerates the box", text)
     if check(m is not None, "README: 'from A to B kg it is the only strategy that still accelerates' not found") and rows:
         lo, hi = float(m.group(1)), float(m.group(2))
@@ -363,8 +363,10 @@ def check_study(text, runs, binary):
             with tempfile.TemporaryDirectory(prefix="sparky-doc-") as tmp:
                 r = run_cmd(binary, cmd, tmp)
             rr = pp_rows(r) if r.rc == 0 else []
-            if check(bool(rr), "README: `%s` runs (exit %d)" % (cmd, r.rc)):
-                check_winner_span(rr, float(n), rr[-1][0], "lift-push", cmd, positive=False)
+            up_to = re.search(r"each up to (\d+) kg, where\s+no strategy can accelerate the box", text)
+            if check(bool(rr) and up_to is not None, "README: `%s` runs (exit %d), 'each up to N kg' quoted"
+                     % (cmd, r.rc)):
+                check_winner_span(rr, float(n), float(up_to.group(1)), "lift-push", cmd)
     m = re.search(r"accelerates the box, and from (\d+) kg none does", text)
     if check(m is not None, "README: 'and from N kg none does' not found") and rows:
         check_none_accelerates_from(rows, float(m.group(1)), slippery)
@@ -389,6 +391,24 @@ def check_study(text, runs, binary):
     m = re.search(r"there lift-pull wins from (\d+) to (\d+) kg", text)
     if check(m is not None, "README: 'there lift-pull wins from A to B kg' not found") and rows:
         check_winner_span(rows, float(m.group(1)), float(m.group(2)), "lift-pull", printed)
+
+
+def check_heaviest(text, binary):
+    """The heaviest boxes the README quotes are push-pull --heaviest's, to
+    the two decimals quoted."""
+    m = re.search(r"push and lift-push ([0-9.]+) kg, lift-pull ([0-9.]+) kg\s+\(`build/bin/sparky-dyn push-pull "
+                  r"--heaviest`; with `--set mu_L=0.1` push only\s+([0-9.]+) kg\)", text)
+    if not check(m is not None, "README: the heaviest boxes of push-pull --heaviest are quoted"):
+        return
+    def heaviest(extra):
+        with tempfile.TemporaryDirectory(prefix="sparky-doc-") as tmp:
+            r = run_cmd(binary, "sparky-dyn push-pull --heaviest --format csv" + extra, tmp)
+        return {row["strategy"]: float(row["M_max"]) for row in csv.DictReader(io.StringIO(r.out))} if r.rc == 0 else {}
+    got, slippery = heaviest(""), heaviest(" --set mu_L=0.1")
+    want = [("push", got, m.group(1)), ("lift-push", got, m.group(1)), ("lift-pull", got, m.group(2)),
+            ("push", slippery, m.group(3))]
+    check(all(name in g and "%.2f" % g[name] == q for name, g, q in want),
+          "README: push-pull --heaviest gives %r (README %r)" % ((got, slippery), m.groups()))
 
 
 def check_keys(text):
@@ -562,6 +582,7 @@ def main():
                 check(False, "man page EXAMPLES: a line neither sparky-dyn nor python3: " + line)
 
         check_study(readme, study_runs, binary)
+        check_heaviest(readme, binary)
         check_keys(readme)
         check_make_run(readme)
         check_exit_statuses(binary, tmp)

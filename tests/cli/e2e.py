@@ -495,14 +495,18 @@ def test_subcommands(d):
     for r in rows[1:]:
         g = [float(r[h.index("gain_" + s)]) if r[h.index("feasible_" + s)] == "1" else -math.inf
              for s in ("push", "lift_push", "lift_pull")]
-        best = max(g)
-        check(best == -math.inf or g[int(r[h.index("winner_index")])] == best, "push-pull: winner has the best gain")
+        best, wi = max(g), int(r[h.index("winner_index")])
+        check((wi == -1 and r[h.index("winner")] == "none") if not best > 0 else g[wi] == best,
+              "push-pull: the winner has the best gain, and is none where no strategy accelerates the box")
     rc, out, err = run(["push-pull", "--vary", "mu3=0.1:0.8:8", "--verbose"])
     check(rc == 0 and "wins" in err, "push-pull over mu3 with a summary")
-    # a winner whose best gain is negative only slows the object down: the summary says where
-    rc, out, err = run(["push-pull", "--vary", "M=5:60:4", "--set", "T_max=0.001", "--verbose"])
-    check(rc == 0 and "wins" in err and "M 5 .. 60: no strategy accelerates the object" in err,
-          "push-pull: a winner that only slows the object down is said so (%r)" % err[-300:])
+    # where every feasible strategy only slows the object down none wins, and the summary says so
+    rc, out, err = run(["push-pull", "--vary", "M=5:60:4", "--set", "T_max=0.001", "--verbose", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and " wins" not in err and "M 5 .. 60: no strategy accelerates the object (the least bad, " in err
+          and rows and all(r["winner"] == "none" and r["winner_index"] == "-1" for r in rows)
+          and any(r["feasible_push"] == "1" for r in rows),
+          "push-pull: a strategy that only slows the object down wins nothing, said so (%r)" % err[-300:])
     rc, out, err = run(["push-pull", "--vary", "M=80:100:3", "--set", "mu_L=0.1", "--verbose"])
     slow = [line for line in err.splitlines() if "no strategy accelerates" in line]
     check(rc == 0 and len(slow) == 1 and "M 100 .. 100:" in slow[0],
@@ -1936,6 +1940,36 @@ def test_jam(d):
           "simulate --help: the event jam and exit status 4")
 
 
+def test_heaviest(d):
+    """push-pull --heaviest: per strategy the heaviest box it can still
+    accelerate, by bisection on M; at M_max its best gain is positive, 1 g
+    above it is not (push-pull --vary agrees); usage errors."""
+    rc, out, err = run(["push-pull", "--heaviest", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and err == "" and [r["strategy"] for r in rows] == ["push", "lift-push", "lift-pull"],
+          "push-pull --heaviest: one row per strategy, nothing on stderr (%r)" % err)
+    for r in rows:
+        col = r["strategy"].replace("-", "_")
+        m = float(r["M_max"])
+        rc1, out1, _ = run(["push-pull", "--vary", "M=%r:%r:2" % (m, m + 0.0011), "--format", "csv", "-q"])
+        pp = list(csv.DictReader(io.StringIO(out1)))
+        ok = rc1 == 0 and len(pp) == 2 and pp[0]["feasible_" + col] == "1" and float(pp[0]["gain_" + col]) > 0
+        ok = ok and not (pp[1]["feasible_" + col] == "1" and float(pp[1]["gain_" + col]) > 0)
+        check(ok and abs(float(pp[0]["theta_" + col]) - float(r["theta"])) < 1e-12,
+              "push-pull --heaviest: %s accelerates %.6g kg and not %.6g kg (push-pull --vary: %r)"
+              % (r["strategy"], m, m + 0.0011, [(x["gain_" + col], x["feasible_" + col]) for x in pp]))
+    rc, out, err = run(["push-pull", "--heaviest", "--set", "T_max=0.001", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and all(r["M_max"] == "" and r["limit"] == "none" for r in rows)
+          and err.count("cannot accelerate even a 1 kg box") == 3,
+          "push-pull --heaviest: a robot that moves no box: blank M_max, said (%r)" % err)
+    rc, out, err = run(["push-pull", "--heaviest", "--set", "T_max=0.001", "-q"])
+    check(rc == 0 and err == "", "push-pull --heaviest -q: silent")
+    for extra, needle in ((["--vary", "M=5:10:2"], "--vary"), (["--set", "M=20"], "M"),
+                          (["--plot", os.path.join(d, "h.png")], "--plot")):
+        usage_case(["push-pull", "--heaviest"] + extra, ["--heaviest", needle], "push-pull --heaviest " + extra[0])
+
+
 def test_help_own_options():
     """Each command's --help describes its own options only: eval's and
     sweep's --direction default is forward, envelope's follows --mode."""
@@ -2232,6 +2266,7 @@ def main():
         test_help_own_options()
         test_unix_habits(d)
         test_no_clobber(d)
+        test_heaviest(d)
         test_angle_grids(d)
         test_grid_violation_report(d)
         test_npy(d)
