@@ -362,8 +362,10 @@ def bench_work(tmp, reps, out, md, smoke):
 
     rows_cli = read_csv(cli_out)
     reg_cli = [r for r in rows_cli if r.get("event") in ("", "none")]
+    # the motion's events: the Python model has no constraint events
+    # (contact_dir and its clearing, which sparky-dyn also reports)
     cli_events = [(float(r["t"]), r["event"]) for r in rows_cli
-                  if r.get("event") not in ("", "none")]
+                  if r.get("event") in ("start", "stop", "reverse")]
     ex_c, ev_c, et_c = compare(reg_cli, cli_events)
     ex_p, ev_p, et_p = compare(read_csv(py_out), [tuple(e) for e in info["events"]])
     kinds_ok = [k for _, k in cli_events] == [e[1] for e in ev_ref] == [e[1] for e in info["events"]]
