@@ -19,7 +19,7 @@ static void usage(FILE *f) {
         "defaults to forward for push and lift-push and backward for lift-pull.\n\n"
         "  --theta-grid START:STOP:N  (default 0.1:1.5:57)\n"
         "  --phi-grid START:STOP:N    (default -0.6:0.6:49)\n"
-        "At most 1e8 points; |theta|, |phi| <= 4096 rad (beyond: exit 2).\n\n"
+        "At most 1e8 points; theta in (0, pi), phi in (-pi/2, pi/2) (beyond: exit 2).\n\n"
         "Columns: theta,phi,a_best (m/s^2, 0 when infeasible),torque (N*m),feasible,\n"
         "torque_lo,torque_hi (the feasible torque interval),limit_bits,limit (binding\n"
         "constraints),flags.\n\n"

@@ -159,6 +159,25 @@ static int number_opt(const cli_common *c, const char *opt, const char *arg, dou
   return cli_number_option(c->sub, opt, arg, out);
 }
 
+/* --theta or --phi: a number in the angle's range, where the model is
+ * regular.  An angle in degrees by mistake would otherwise be taken as
+ * radians and give numbers for a pose never meant. */
+static int angle_opt(const cli_common *c, cli_angle a, const char *arg, double *out) {
+  const char *opt = a == CLI_ANGLE_THETA ? "theta" : "phi";
+  double v = 0.0;
+  if (number_opt(c, opt, arg, &v) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  char why[256];
+  if (cli_angle_check(a, v, why, sizeof why) != 0 ||
+      (a == CLI_ANGLE_THETA && cli_theta_usable(v, why, sizeof why) != 0)) {
+    cli_error("%s: --%s %s: %s", c->sub, opt, arg, why);
+    return CLI_USAGE;
+  }
+  *out = v;
+  return CLI_OK;
+}
+
 /* The last --set of key idx, or -1. */
 static long set_of_key(const cli_common *c, size_t idx) {
   long found = -1;
@@ -571,14 +590,16 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
       break;
     case OPT_THETA: {
       double v = 0.0;
-      if (number_opt(c, "theta", arg, &v) != CLI_OK) return CLI_USAGE;
+      if (angle_opt(c, CLI_ANGLE_THETA, arg, &v) != CLI_OK)
+        return CLI_USAGE;
       c->in.theta_rad = v;
       c->theta_given = 1;
       break;
     }
     case OPT_PHI: {
       double v = 0.0;
-      if (number_opt(c, "phi", arg, &v) != CLI_OK) return CLI_USAGE;
+      if (angle_opt(c, CLI_ANGLE_PHI, arg, &v) != CLI_OK)
+        return CLI_USAGE;
       c->in.phi_rad = v;
       c->phi_given = 1;
       break;
@@ -692,8 +713,9 @@ void cli_print_common_help(FILE *f, unsigned accept) {
         f);
   if (accept & CLI_OPT_INPUT) {
     fputs("Inputs:\n"
-          "  --theta RAD          link angle at the contact, from vertical (default 1.0)\n"
-          "  --phi RAD            torso lean, from vertical (default 0.1)\n"
+          "  --theta RAD          link angle at the contact, from vertical, in (0, pi) with\n"
+          "                       sin(theta) >= 1e-3 (default 1.0)\n"
+          "  --phi RAD            torso lean, from vertical, in (-pi/2, pi/2) (default 0.1)\n"
           "  --torque NM          motor torque, both wheels (default 10)\n",
           f);
   }

@@ -8,6 +8,8 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "sparky/sparky.h"
+
 cli_num_status cli_parse_double(const char *text, double *out) {
   const char *s = text;
   while (*s != '\0' && isspace((unsigned char)*s)) {
@@ -207,4 +209,56 @@ double cli_lerp(double a, double b, double f) {
   double lo = a < b ? a : b;
   double hi = a < b ? b : a;
   return v < lo ? lo : (v > hi ? hi : v);
+}
+
+/* The limits of each angle, and how messages name them. */
+static const struct {
+  const char *name, *range;
+  double lo, hi;
+} angle_info[2] = {{"theta", "(0, pi)", 0.0, M_PI}, {"phi", "(-pi/2, pi/2)", -M_PI_2, M_PI_2}};
+
+int cli_angle_check(cli_angle a, double v, char *why, size_t len) {
+  const double lo = angle_info[a].lo, hi = angle_info[a].hi;
+  if (v > lo && v < hi) {
+    return 0;
+  }
+  int n = snprintf(why, len, "must be in %s rad (%.6g < %s < %.6g)", angle_info[a].range, lo,
+                   angle_info[a].name, hi);
+  /* Beyond a full turn no radian value of either angle makes sense, while
+   * such a number is typical of degrees (70, -10); nearer the range a
+   * degree reading would be a guess. */
+  const double rad = v * (M_PI / 180.0);
+  if (n > 0 && (size_t)n < len && fabs(v) > 2.0 * M_PI && rad > lo && rad < hi) {
+    (void)snprintf(why + n, len - (size_t)n, "; %.6g looks like degrees: %.6g deg = %.6g rad", v, v,
+                   rad);
+  }
+  return -1;
+}
+
+/* v rounded to 8 significant digits towards the inside of the usable range
+ * (up for its lower end): the range a message prints is then usable at
+ * both ends. */
+static double round_inward(double v, int up) {
+  char b[40];
+  (void)snprintf(b, sizeof b, "%.7e", v);
+  double x = strtod(b, NULL);
+  if (up ? x < v : x > v) {
+    const double step = pow(10.0, floor(log10(fabs(v))) - 7.0);
+    (void)snprintf(b, sizeof b, "%.7e", up ? x + step : x - step);
+    x = strtod(b, NULL);
+  }
+  return x;
+}
+
+int cli_theta_usable(double theta, char *why, size_t len) {
+  const double s = (double)sparky_sin((sparky_real)theta);
+  if (s >= SPARKY_SIN_THETA_MIN) {
+    return 0;
+  }
+  const double edge = asin(SPARKY_SIN_THETA_MIN);
+  (void)snprintf(why, len,
+                 "sin(theta) = %.9g is below %g (SPARKY_SIN_THETA_MIN): the model is singular "
+                 "there; it needs %.8g <= theta <= %.8g rad",
+                 s, SPARKY_SIN_THETA_MIN, round_inward(edge, 1), round_inward(M_PI - edge, 0));
+  return -1;
 }

@@ -1,5 +1,6 @@
 /*
- * parse.h - strict text-to-number conversion and --vary ranges.
+ * parse.h - strict text-to-number conversion, --vary ranges and the ranges
+ * of the angles.
  *
  * Every number the CLI reads (command line, parameter file, profile) goes
  * through cli_parse_double: the whole text must be one decimal
@@ -79,5 +80,25 @@ double cli_range_value(const cli_range *r, long i);
  *  huge ends of opposite signs, and equal ends give that value exactly
  *  (3 (1 - f) + 3 f rounds to 2.9999999999999996 for some f). */
 double cli_lerp(double a, double b, double f);
+
+/** The two angles the CLI takes from the user. */
+typedef enum cli_angle {
+  CLI_ANGLE_THETA = 0, /**< link angle at the contact, from vertical: (0, pi) */
+  CLI_ANGLE_PHI        /**< torso lean, from vertical: (-pi/2, pi/2) */
+} cli_angle;
+
+/** 0 when v is inside the open range of angle a (theta in (0, pi), phi in
+ *  (-pi/2, pi/2), in radians).  Else -1 and the reason in why, e.g. "must
+ *  be in (0, pi) rad (0 < theta < 3.14159)", followed by "; 70 looks like
+ *  degrees: 70 deg = 1.22173 rad" when |v| is beyond a full turn and v
+ *  read as degrees would be in the range. */
+int cli_angle_check(cli_angle a, double v, char *why, size_t len);
+
+/** 0 when theta (already inside (0, pi)) also keeps the model regular,
+ *  sin(theta) >= SPARKY_SIN_THETA_MIN as the library computes it; else -1
+ *  and the reason with the range that keeps it regular, its ends rounded
+ *  inwards to 8 digits (both accepted), in why.  Other limits (ill_posed,
+ *  which depends on phi and the parameters) are not checked here. */
+int cli_theta_usable(double theta, char *why, size_t len);
 
 #endif

@@ -46,6 +46,30 @@ static void trim(char **s) {
   *e = '\0';
 }
 
+/* A knot's theta and phi in their ranges, and theta where the model is
+ * regular (parse.h): an angle in degrees by mistake would otherwise run as
+ * radians.  Between knots the angles are interpolated, so the knots
+ * suffice (sin is concave on (0, pi): no dip below the knots' values). */
+static int check_knot_angles(const char *name, int line, const double v[NCOL], char *err,
+                             size_t errlen) {
+  char why[256], b[FMT_SHORTEST_BUF];
+  const char *col = NULL;
+  double x = 0.0;
+  if (cli_angle_check(CLI_ANGLE_THETA, v[COL_THETA], why, sizeof why) != 0 ||
+      cli_theta_usable(v[COL_THETA], why, sizeof why) != 0) {
+    col = "theta";
+    x = v[COL_THETA];
+  } else if (cli_angle_check(CLI_ANGLE_PHI, v[COL_PHI], why, sizeof why) != 0) {
+    col = "phi";
+    x = v[COL_PHI];
+  }
+  if (col == NULL) {
+    return 0;
+  }
+  snprintf(err, errlen, "%s:%d: column '%s': %s: %s", name, line, col, fmt_num(b, x), why);
+  return -1;
+}
+
 /* Parses buf in place (it is cut into lines and fields): the file's own
  * buffer, so that a large profile is not held twice. */
 static int parse_in_place(const char *name, char *buf, cli_profile_kind kind, cli_profile *p, char *err,
@@ -139,7 +163,8 @@ static int parse_in_place(const char *name, char *buf, cli_profile_kind kind, cl
       }
       v[order[i]] = x;
     }
-    if (rc != 0) break;
+    if (rc != 0 || (rc = check_knot_angles(name, line, v, err, errlen)) != 0)
+      break;
     if (p->n > 0 && !(v[COL_T] > p->t_s[p->n - 1])) {
       char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
       snprintf(err, errlen, "%s:%d: column 't': %s is not after the previous time %s (t must increase)",

@@ -6,7 +6,9 @@
  * Format: a header row naming the four columns t, torque (or v), theta, phi
  * (any order, no other columns), then one row per knot; blank lines and lines
  * starting with '#' are ignored.  Every field is a finite number; t is in
- * seconds and strictly increasing; at least one knot.  Between knots the
+ * seconds and strictly increasing; theta in (0, pi) with sin(theta) >=
+ * SPARKY_SIN_THETA_MIN and phi in (-pi/2, pi/2), in radians (parse.h:
+ * cli_angle_check, cli_theta_usable); at least one knot.  Between knots the
  * inputs are interpolated linearly; before the first and after the last knot
  * they are held at the end values.  A file holds at most
  * CLI_PROFILE_MAX_BYTES and no NUL byte.  Errors name the file, the line and

@@ -16,22 +16,28 @@ int pp_grid_option(const char *sub, const char *name, const char *arg, cli_range
   return CLI_OK;
 }
 
-static int check_angle_grid(const cli_range *r, const char *opt, char *err, size_t errlen) {
-  /* Beyond the sin/cos domain every point is flagged input and means
-   * nothing: refused, as sweep refuses such an axis (same wording). */
-  if (fabs(r->start) > SPARKY_TRIG_MAX_RAD || fabs(r->stop) > SPARKY_TRIG_MAX_RAD) {
-    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
-    snprintf(err, errlen, "%s %s:%s: |%s| must be at most %g rad (SPARKY_TRIG_MAX_RAD)", opt,
-             fmt_num(b0, r->start), fmt_num(b1, r->stop), r->name, SPARKY_TRIG_MAX_RAD);
-    return -1;
+static int check_angle_grid(const cli_range *r, cli_angle a, const char *opt, char *err,
+                            size_t errlen) {
+  /* Outside the angle's range a grid point means nothing (degrees by
+   * mistake, a pose the robot cannot take): refused, as sweep refuses such
+   * an axis (same wording). */
+  const double end[2] = {r->start, r->stop};
+  for (int e = 0; e < 2; ++e) {
+    char why[256];
+    if (cli_angle_check(a, end[e], why, sizeof why) != 0) {
+      char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+      snprintf(err, errlen, "%s %s:%s: %s %s: %s", opt, fmt_num(b0, r->start), fmt_num(b1, r->stop),
+               e == 0 ? "START" : "STOP", e == 0 ? b0 : b1, why);
+      return -1;
+    }
   }
   return 0;
 }
 
 int pp_check_angle_grids(const char *sub, const cli_range *theta, const cli_range *phi) {
   char err[512];
-  if (check_angle_grid(theta, "--theta-grid", err, sizeof err) != 0 ||
-      check_angle_grid(phi, "--phi-grid", err, sizeof err) != 0) {
+  if (check_angle_grid(theta, CLI_ANGLE_THETA, "--theta-grid", err, sizeof err) != 0 ||
+      check_angle_grid(phi, CLI_ANGLE_PHI, "--phi-grid", err, sizeof err) != 0) {
     cli_error("%s: %s", sub, err);
     return CLI_USAGE;
   }

@@ -66,9 +66,10 @@ int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range 
  *  envelope) into r.  Returns CLI_OK, or CLI_USAGE with the message printed. */
 int pp_grid_option(const char *sub, const char *name, const char *arg, cli_range *r);
 
-/** CLI_OK when both ends of both grids are within SPARKY_TRIG_MAX_RAD; else
- *  CLI_USAGE with the message printed ("SUB: --theta-grid A:B: |theta| must
- *  be at most ...", worded as sweep's for --vary). */
+/** CLI_OK when both ends of both grids are in their angle's range
+ *  (cli_angle_check: theta in (0, pi), phi in (-pi/2, pi/2)); else
+ *  CLI_USAGE with the message printed ("SUB: --theta-grid A:B: START A:
+ *  must be in (0, pi) rad ...", worded as sweep's for --vary). */
 int pp_check_angle_grids(const char *sub, const cli_range *theta, const cli_range *phi);
 
 /** Default optimisation grids (documented in sparky-dyn(1)). */

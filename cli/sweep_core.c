@@ -60,6 +60,36 @@ static int check_accel_mode(const sweep_spec *s, char *err, size_t errlen) {
   return 0;
 }
 
+/* theta and phi in their ranges (parse.h), varied (both ends) or fixed:
+ * an angle in degrees by mistake is otherwise a grid of meaningless
+ * numbers. */
+static int check_angles(const sweep_spec *s, char *err, size_t errlen) {
+  static const char *const names[2] = {"theta", "phi"};
+  const double fixed[2] = {(double)s->in.theta_rad, (double)s->in.phi_rad};
+  for (int k = 0; k < 2; ++k) {
+    char why[256], b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+    int varied = 0;
+    for (size_t a = 0; a < s->naxes; ++a) {
+      if (strcmp(s->axis[a].name, names[k]) != 0)
+        continue;
+      varied = 1;
+      const double end[2] = {s->axis[a].start, s->axis[a].stop};
+      for (int e = 0; e < 2; ++e) {
+        if (cli_angle_check((cli_angle)k, end[e], why, sizeof why) != 0) {
+          snprintf(err, errlen, "--vary %s=%s:%s: %s %s: %s", names[k], fmt_num(b0, end[0]),
+                   fmt_num(b1, end[1]), e == 0 ? "START" : "STOP", e == 0 ? b0 : b1, why);
+          return -1;
+        }
+      }
+    }
+    if (!varied && cli_angle_check((cli_angle)k, fixed[k], why, sizeof why) != 0) {
+      snprintf(err, errlen, "--%s %s: %s", names[k], fmt_num(b0, fixed[k]), why);
+      return -1;
+    }
+  }
+  return 0;
+}
+
 int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
   if (s->naxes < 1 || s->naxes > 2) {
     snprintf(err, errlen, "give one or two --vary axes");
@@ -92,14 +122,15 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
   /* Inputs in the documented domain: outside it the library flags INPUT and
    * the numbers mean nothing.  The torque is an input only in the forward
    * mode, the acceleration only in accel_mode. */
-  static const char *const inputs[4] = {"theta", "phi", "torque", "accel"};
-  static const char *const units[4] = {" rad (SPARKY_TRIG_MAX_RAD)", " rad (SPARKY_TRIG_MAX_RAD)",
-                                       " N*m (SPARKY_VALUE_MAX)", " m/s^2 (SPARKY_VALUE_MAX)"};
-  const double fixed[4] = {(double)s->in.theta_rad, (double)s->in.phi_rad, (double)s->in.torque_Nm,
-                           s->accel_mps2};
-  for (int k = 0; k < 4; ++k) {
-    if ((k == 2 && s->accel_mode) || (k == 3 && !s->accel_mode)) continue;
-    double lim = k < 2 ? SPARKY_TRIG_MAX_RAD : SPARKY_VALUE_MAX;
+  if (check_angles(s, err, errlen) != 0)
+    return -1;
+  static const char *const inputs[2] = {"torque", "accel"};
+  static const char *const units[2] = {" N*m (SPARKY_VALUE_MAX)", " m/s^2 (SPARKY_VALUE_MAX)"};
+  const double fixed[2] = {(double)s->in.torque_Nm, s->accel_mps2};
+  for (int k = 0; k < 2; ++k) {
+    if ((k == 0 && s->accel_mode) || (k == 1 && !s->accel_mode))
+      continue;
+    double lim = SPARKY_VALUE_MAX;
     const char *unit = units[k];
     int varied = 0;
     for (size_t a = 0; a < s->naxes; ++a) {

@@ -45,9 +45,9 @@ typedef struct sweep_spec {
 #define SWEEP_MAX_POINTS 1e8
 
 /** Check the axis names, the grid size (at most SWEEP_MAX_POINTS), that the
- *  inputs stay in the library's domain over the whole grid (|theta|, |phi|
- *  <= SPARKY_TRIG_MAX_RAD, |torque| and |accel| <= SPARKY_VALUE_MAX; the
- *  fixed inputs too) and that every corner of the grid is a valid parameter
+ *  inputs stay in their ranges over the whole grid (theta in (0, pi) and
+ *  phi in (-pi/2, pi/2) as cli_angle_check, |torque| and |accel| <=
+ *  SPARKY_VALUE_MAX; the fixed inputs too) and that every corner of the grid is a valid parameter
  *  set (validity is convex in every key, so the corners suffice).  An axis
  *  "accel" needs accel_mode; in accel_mode no axis is "torque" (it is the
  *  result) and the direction is not rest (no torque moves a box at rest).

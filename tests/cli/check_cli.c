@@ -221,6 +221,58 @@ static int parse_args(const char *const *args, int argc, cli_common *c) {
                           c);
 }
 
+/* The angles' open ranges, the degrees hint only beyond a full turn, and
+ * the regular range of theta whose printed ends are themselves accepted. */
+START_TEST(angle_ranges) {
+  char why[256];
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, 1.0, why, sizeof why), 0);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, nextafter(M_PI, 0.0), why, sizeof why), 0);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, 0x1p-1074, why, sizeof why), 0);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, 0.0, why, sizeof why), -1);
+  ck_assert_str_eq(why, "must be in (0, pi) rad (0 < theta < 3.14159)");
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, M_PI, why, sizeof why), -1);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, NAN, why, sizeof why), -1);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, 70.0, why, sizeof why), -1);
+  ck_assert_str_eq(why,
+                   "must be in (0, pi) rad (0 < theta < 3.14159); 70 looks like degrees: 70 deg = "
+                   "1.22173 rad");
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, 3.2, why, sizeof why), -1);
+  ck_assert_ptr_null(strstr(why, "degrees")); /* within a turn: no guess */
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, 180.0, why, sizeof why), -1);
+  ck_assert_ptr_null(strstr(why, "degrees")); /* 180 deg is pi: out of range as degrees too */
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_THETA, -10.0, why, sizeof why), -1);
+  ck_assert_ptr_null(strstr(why, "degrees"));
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_PHI, -1.5707, why, sizeof why), 0);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_PHI, 0.0, why, sizeof why), 0);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_PHI, M_PI_2, why, sizeof why), -1);
+  ck_assert_str_eq(why, "must be in (-pi/2, pi/2) rad (-1.5708 < phi < 1.5708)");
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_PHI, -10.0, why, sizeof why), -1);
+  ck_assert_msg(strstr(why, "; -10 looks like degrees: -10 deg = -0.174533 rad") != NULL, "%s",
+                why);
+  ck_assert_int_eq(cli_angle_check(CLI_ANGLE_PHI, 95.0, why, sizeof why), -1);
+  ck_assert_ptr_null(strstr(why, "degrees")); /* 95 deg is beyond pi/2 as well */
+  ck_assert_int_eq(cli_theta_usable(1.0, why, sizeof why), 0);
+  ck_assert_int_eq(cli_theta_usable(0.0005, why, sizeof why), -1);
+  ck_assert_str_eq(
+      why, "sin(theta) = 0.000499999979 is below 0.001 (SPARKY_SIN_THETA_MIN): the model is "
+           "singular there; it needs 0.0010000002 <= theta <= 3.1405926 rad");
+  ck_assert_int_eq(cli_theta_usable(0.0010000002, why, sizeof why), 0);
+  ck_assert_int_eq(cli_theta_usable(3.1405926, why, sizeof why), 0);
+  ck_assert_int_eq(cli_theta_usable(0.0010000001, why, sizeof why), -1);
+  ck_assert_int_eq(cli_theta_usable(3.1405927, why, sizeof why), -1);
+  /* the library agrees: geometry flagged exactly where refused */
+  sparky_params p = default_params();
+  const double at[4] = {0.0010000001, 0.0010000002, 3.1405926, 3.1405927};
+  for (int i = 0; i < 4; ++i) {
+    sparky_input in = {(sparky_real)at[i], 0.1, 1.0};
+    sparky_state st;
+    (void)sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+    ck_assert_int_eq((st.flags & SPARKY_FLAG_GEOMETRY) != 0u,
+                     cli_theta_usable(at[i], why, sizeof why) != 0);
+  }
+}
+END_TEST
+
 START_TEST(common_parse_exact_names) {
   cli_common c;
   const char *whole[] = {"eval", "--params",    PARAMS_FILE, "--torque",
@@ -489,6 +541,19 @@ START_TEST(profile_errors) {
   expect_profile_error("t,torque,theta,phi\n0,1,1\n", "p.csv:2: expected 4 fields");
   expect_profile_error("t,torque,theta,phi\n0,1,1,0,\n", "expected 4 fields");
   expect_profile_error("t,torque,theta,phi\n0,,1,0\n", "column 'torque'");
+  /* angles outside their ranges, with the line (degrees by mistake) */
+  expect_profile_error(
+      "t,torque,theta,phi\n0,1,1,0\n1,1,70,0\n",
+      "p.csv:3: column 'theta': 70: must be in (0, pi) rad (0 < theta < 3.14159); 70 looks "
+      "like degrees: 70 deg = 1.22173 rad");
+  expect_profile_error("theta,phi,t,torque\n1,-20,0,1\n",
+                       "p.csv:2: column 'phi': -20: must be in (-pi/2, pi/2) rad");
+  expect_profile_error("t,torque,theta,phi\n0,1,0,0\n",
+                       "p.csv:2: column 'theta': 0: must be in (0, pi)");
+  expect_profile_error("t,torque,theta,phi\n0,1,3.1415,0\n",
+                       "p.csv:2: column 'theta': 3.1415: sin(theta) = ");
+  expect_profile_error("t,torque,theta,phi\n0,1,1,1.5708\n",
+                       "p.csv:2: column 'phi': 1.5708: must be");
 }
 END_TEST
 
@@ -1871,15 +1936,33 @@ START_TEST(sweep_limits) {
   s.naxes = 1;
   ck_assert_int_eq(cli_parse_range("phi=-1e7:1:3", &s.axis[0], err, sizeof err), 0);
   ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
-  ck_assert_msg(strstr(err, "phi") != NULL && strstr(err, "4096") != NULL, "%s", err);
+  ck_assert_msg(
+      strstr(err, "--vary phi=-10000000:1: START -10000000: must be in (-pi/2, pi/2) rad") != NULL,
+      "%s", err);
   ck_assert_int_eq(cli_parse_range("theta=-4096:4096:3", &s.axis[0], err, sizeof err), 0);
-  ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "START -4096: must be in (0, pi) rad") != NULL, "%s", err);
+  ck_assert_int_eq(cli_parse_range("theta=0.5:70:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(
+      strstr(err, "STOP 70: must be in (0, pi) rad (0 < theta < 3.14159); 70 looks like degrees") !=
+          NULL,
+      "%s", err);
+  /* inside the open ranges, singular points included (they are flagged) */
+  ck_assert_int_eq(cli_parse_range("theta=0.0001:3.1415:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_msg(sweep_check(&s, err, sizeof err) == 0, "%s", err);
+  ck_assert_int_eq(cli_parse_range("phi=-1.5707:1.5707:3", &s.axis[0], err, sizeof err), 0);
+  ck_assert_msg(sweep_check(&s, err, sizeof err) == 0, "%s", err);
   ck_assert_int_eq(cli_parse_range("torque=0:2e6:3", &s.axis[0], err, sizeof err), 0);
   ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
   ck_assert_int_eq(cli_parse_range("M=5:10:3", &s.axis[0], err, sizeof err), 0);
   s.in.phi_rad = 5000.0; /* a fixed input out of the domain */
   ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
-  ck_assert_msg(strstr(err, "--phi") != NULL, "%s", err);
+  ck_assert_msg(strstr(err, "--phi 5000: must be in (-pi/2, pi/2)") != NULL, "%s", err);
+  s.in.phi_rad = 0.1;
+  s.in.theta_rad = (sparky_real)NAN; /* a caller's spec */
+  ck_assert_int_eq(sweep_check(&s, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "--theta") != NULL, "%s", err);
 }
 END_TEST
 
@@ -1939,14 +2022,14 @@ static sweep_writer the_writer; /* 256 KiB buffer: not on the stack */
 
 /* The fast CSV writer gives byte for byte the generic writer's text, for
  * the short and the full column sets, valid and invalid points (theta
- * from 0: singular), one and two axes, an axis over a parameter; the
+ * from 0.0005: singular), one and two axes, an axis over a parameter; the
  * output is larger than the buffer, so flushing in blocks is covered. */
 START_TEST(sweep_csv_matches_generic) {
-  static const char *const axes[][2] = {{"theta=0:1.4:40", "torque=-30:40:50"},
-                                        {"torque=-30:40:33", "theta=0:1.4:25"},
+  static const char *const axes[][2] = {{"theta=0.0005:1.4:40", "torque=-30:40:50"},
+                                        {"torque=-30:40:33", "theta=0.0005:1.4:25"},
                                         {"phi=-0.6:0.6:301", NULL},
                                         {"mu3=0:0.8:17", "theta=0.05:1.5:19"},
-                                        {"accel=-1:1:21", "theta=0:1.4:15"}};
+                                        {"accel=-1:1:21", "theta=0.0005:1.4:15"}};
   for (size_t g = 0; g < sizeof axes / sizeof axes[0]; ++g) {
     for (int all = 0; all <= 1; ++all) {
       sweep_spec s;
@@ -1980,9 +2063,9 @@ START_TEST(sweep_csv_matches_generic) {
         ck_assert(strstr(fbuf, "nan") == NULL);
       }
       if (g == 0 && all) ck_assert(flen > SWEEP_BUF_BYTES); /* several blocks */
-      if (s.accel_mode) { /* the torque column; theta 0 (geometry): blank */
+      if (s.accel_mode) { /* the torque column; theta 0.0005 (geometry): blank */
         ck_assert(strncmp(fbuf, "accel,theta,torque,a,", 21) == 0);
-        ck_assert(strstr(fbuf, "\n-1,0,,,") != NULL);
+        ck_assert(strstr(fbuf, "\n-1,0.0005,,,") != NULL);
       }
       free(gbuf);
       free(fbuf);
@@ -2074,9 +2157,12 @@ static void set_axis(sparky_params *p, sparky_input *in, const char *name, doubl
  * torque alone (one for the grid), torque outer, inputs only, a parameter
  * outer or inner (sparky_model_forward at each point). */
 START_TEST(npy_records_match_library) {
-  static const char *const axes[][2] = {{"theta=0:1.4:37", "torque=-30:40:41"}, {"torque=-30:40:9", "theta=0:1.4:11"},
-                                        {"torque=-300:400:57", NULL},           {"phi=-0.6:0.6:13", "theta=0:1.5:7"},
-                                        {"mu3=0:0.8:9", "torque=-30:40:8"},     {"theta=0.1:1.5:6", "M=5:60:7"}};
+  static const char *const axes[][2] = {{"theta=0.0005:1.4:37", "torque=-30:40:41"},
+                                        {"torque=-30:40:9", "theta=0.0005:1.4:11"},
+                                        {"torque=-300:400:57", NULL},
+                                        {"phi=-0.6:0.6:13", "theta=0.0005:1.5:7"},
+                                        {"mu3=0:0.8:9", "torque=-30:40:8"},
+                                        {"theta=0.1:1.5:6", "M=5:60:7"}};
   for (size_t g = 0; g < sizeof axes / sizeof axes[0]; ++g) {
     for (int all = 0; all <= 1; ++all) {
       sweep_spec s;
@@ -2264,13 +2350,18 @@ START_TEST(sweep_accel_matches_library) {
     sparky_direction dir;
     sparky_mode mode;
   } grids[] = {
-      {"theta=0:1.4:15", NULL, 0.4, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},       /* one linearisation a point */
-      {"accel=-1:1:9", NULL, 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},         /* one for the grid */
-      {"accel=-2:2:7", "theta=0:1.4:8", 0.0, SPARKY_DIR_BACKWARD, SPARKY_MODE_LIFT_PULL}, /* accel outer */
-      {"theta=0:1.4:8", "accel=-2:2:7", 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_LIFT_PUSH},  /* one a row */
-      {"M=5:80:6", "accel=0:1:5", 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},   /* a parameter outer */
-      {"accel=0:1:5", "mu3=0:0.9:6", 0.0, SPARKY_DIR_BACKWARD, SPARKY_MODE_PUSH}, /* a parameter inner */
-      {"phi=-0.6:0.6:9", NULL, 1e6, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH},      /* torques beyond 1e6 */
+      {"theta=0.0005:1.4:15", NULL, 0.4, SPARKY_DIR_FORWARD,
+       SPARKY_MODE_PUSH}, /* one linearisation a point */
+      {"accel=-1:1:9", NULL, 0.0, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH}, /* one for the grid */
+      {"accel=-2:2:7", "theta=0.0005:1.4:8", 0.0, SPARKY_DIR_BACKWARD,
+       SPARKY_MODE_LIFT_PULL}, /* accel outer */
+      {"theta=0.0005:1.4:8", "accel=-2:2:7", 0.0, SPARKY_DIR_FORWARD,
+       SPARKY_MODE_LIFT_PUSH}, /* one a row */
+      {"M=5:80:6", "accel=0:1:5", 0.0, SPARKY_DIR_FORWARD,
+       SPARKY_MODE_PUSH}, /* a parameter outer */
+      {"accel=0:1:5", "mu3=0:0.9:6", 0.0, SPARKY_DIR_BACKWARD,
+       SPARKY_MODE_PUSH},                                                  /* a parameter inner */
+      {"phi=-0.6:0.6:9", NULL, 1e6, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH}, /* torques beyond 1e6 */
   };
   for (size_t g = 0; g < sizeof grids / sizeof grids[0]; ++g) {
     sweep_spec s;
@@ -2291,8 +2382,9 @@ START_TEST(sweep_accel_matches_library) {
     accel_ref r = {&s, 0, 0, 0};
     ck_assert_int_eq(sweep_run(&s, accel_point, &r), 0);
     ck_assert_int_eq(r.k, (long)sweep_points(&s));
-    if (strstr(grids[g].a0, "theta=0:") != NULL || (grids[g].a1 && strstr(grids[g].a1, "theta=0:") != NULL)) {
-      ck_assert_int_gt(r.invalid, 0); /* theta 0: geometry */
+    if (strstr(grids[g].a0, "theta=0.0005:") != NULL ||
+        (grids[g].a1 && strstr(grids[g].a1, "theta=0.0005:") != NULL)) {
+      ck_assert_int_gt(r.invalid, 0); /* sin(theta) < 1e-3: geometry */
       ck_assert_int_lt(r.invalid, r.k);
     }
     if (grids[g].accel == 1e6) ck_assert_int_eq(r.invalid, r.k); /* every torque beyond the domain */
@@ -2312,7 +2404,8 @@ static int block_to_writer(const sweep_block *b, void *ctx) {
 START_TEST(sweep_blocks_match_points) {
   sweep_spec s;
   /* 143 points: 2 blocks and 15; the second grid the inverse mode */
-  grid_spec(&s, _i == 0 ? "theta=0:1.4:13" : "accel=-1:1:13", _i == 0 ? "torque=-30:40:11" : "theta=0:1.4:11");
+  grid_spec(&s, _i == 0 ? "theta=0.0005:1.4:13" : "accel=-1:1:13",
+            _i == 0 ? "torque=-30:40:11" : "theta=0.0005:1.4:11");
   static sweep_block blk;
   for (int npy = 0; npy <= 1; ++npy) {
     for (int all = 0; all <= 1; ++all) {
@@ -2347,7 +2440,7 @@ END_TEST
  * same bytes as the fixed ones would put there. */
 START_TEST(npy_other_column_order) {
   sweep_spec s;
-  grid_spec(&s, "theta=0:1.4:15", "torque=-30:40:4");
+  grid_spec(&s, "theta=0.0005:1.4:15", "torque=-30:40:4");
   sweep_col all[SWEEP_MAX_COLS];
   size_t na = sweep_columns(&s, 1, 1, all);
   /* torque, x_p, flag_bits, theta, a, feasible, margin_slip */
@@ -2461,6 +2554,22 @@ START_TEST(sweep_writer_errors) {
 END_TEST
 
 /* ------------------------------------------------------------- push-pull */
+
+/* envelope's and push-pull's grids: both ends of each in the angle's range. */
+START_TEST(angle_grids_checked) {
+  cli_range th, ph;
+  pp_default_grids(&th, &ph);
+  ck_assert_int_eq(pp_check_angle_grids("envelope", &th, &ph), CLI_OK);
+  ck_assert_int_eq(pp_grid_option("envelope", "theta", "0:1.5:3", &th), CLI_OK);
+  ck_assert_int_eq(pp_check_angle_grids("envelope", &th, &ph), CLI_USAGE);
+  ck_assert_int_eq(pp_grid_option("envelope", "theta", "0.0001:3.1415:3", &th), CLI_OK);
+  ck_assert_int_eq(pp_check_angle_grids("envelope", &th, &ph), CLI_OK);
+  ck_assert_int_eq(pp_grid_option("envelope", "phi", "-0.6:1.6:3", &ph), CLI_OK);
+  ck_assert_int_eq(pp_check_angle_grids("envelope", &th, &ph), CLI_USAGE);
+  ck_assert_int_eq(pp_grid_option("envelope", "phi", "-1.5707:1.5707:3", &ph), CLI_OK);
+  ck_assert_int_eq(pp_check_angle_grids("envelope", &th, &ph), CLI_OK);
+}
+END_TEST
 
 START_TEST(push_pull_best_is_grid_max) {
   sparky_params p = default_params();
@@ -2828,7 +2937,7 @@ START_TEST(sweep_tally_matches_points) {
   sweep_spec s;
   base_spec(&s);
   char err[512];
-  ck_assert_int_eq(cli_parse_range("theta=-0.1:1.4:31", &s.axis[0], err, sizeof err), 0);
+  ck_assert_int_eq(cli_parse_range("theta=0.0005:1.5005:31", &s.axis[0], err, sizeof err), 0);
   ck_assert_int_eq(cli_parse_range("torque=0:40:37", &s.axis[1], err, sizeof err), 0);
   s.naxes = 2;
   ck_assert_int_eq(sweep_check(&s, err, sizeof err), 0);
@@ -3036,6 +3145,7 @@ static Suite *suite(void) {
   tcase_add_test(t, range_decimal_points);
   tcase_add_test(t, range_bad);
   tcase_add_test(t, common_parse_exact_names);
+  tcase_add_test(t, angle_ranges);
   tcase_add_test(t, constraint_table);
   tcase_add_test(t, constraint_help_names_every_flag);
   tcase_add_test(t, violation_tally);
@@ -3129,6 +3239,7 @@ static Suite *suite(void) {
   tcase_add_test(t, envelope_conflict);
   tcase_add_test(t, envelope_report_lines);
   tcase_add_test(t, push_pull_infeasible_lines);
+  tcase_add_test(t, angle_grids_checked);
   suite_add_tcase(s, t);
   return s;
 }

@@ -320,7 +320,7 @@ def test_bad_input(d):
     expect_usage(["eval", "--theta", "abc"], ["--theta", "'abc'", "not a number"], "--theta text", d)
     expect_usage(["eval", "--torque", "nan"], ["--torque", "not finite"], "--torque NaN", d)
     expect_usage(["eval", "--phi", "inf"], ["--phi", "not finite"], "--phi inf", d)
-    expect_usage(["eval", "--theta", "0"], ["geometry"], "theta = 0 (singular)", d)
+    expect_usage(["eval", "--theta", "0"], ["--theta 0: must be in (0, pi) rad"], "theta = 0 (outside its range)", d)
     expect_usage(["eval", "--bogus"], ["unknown option '--bogus'"], "unknown option", d)
     expect_usage(["eval", "--format", "xml"], ["--format", "xml"], "unknown format", d)
     expect_usage(["eval", "--mode", "shove"], ["--mode", "shove"], "unknown mode", d)
@@ -338,7 +338,7 @@ def test_bad_input(d):
         ("t,torque,theta,phi\n1,1,1,0\n0.5,1,1,0\n", ["prof.csv:3:", "'t'", "increase"]),
         ("t,torque,theta,phi\n0,1,1\n", ["prof.csv:2:", "fields"]),
         ("", ["prof.csv", "empty"]),
-        ("t,torque,theta,phi\n0,1,0,0\n", ["knot 1", "geometry"]),
+        ("t,torque,theta,phi\n0,1,0,0\n", ["prof.csv:2:", "column 'theta'", "must be in (0, pi) rad"]),
     ]
     for text, needles in cases:
         path = os.path.join(d, "prof.csv")
@@ -363,11 +363,11 @@ def test_bad_input(d):
     expect_usage(["push-pull", "--vary", "theta=0:1:3"], ["not a parameter key"], "push-pull vary an input", d)
     expect_usage(["push-pull", "--vary", "M=0:10:3"], ["M=0", "invalid parameters"], "push-pull invalid mass", d)
     # numbers in messages as typed: 0.1, not %.17g's 0.10000000000000001
-    rc, out, err = run(["eval", "--theta", "0", "--phi", "0.1", "--torque", "0.3"])
-    check(rc == 2 and "theta=0 phi=0.1 torque=0.3: no physical solution (geometry)" in err,
+    rc, out, err = run(["eval", "--theta", "0.1", "--phi", "0.1", "--torque", "2e6"])
+    check(rc == 2 and "theta=0.1 phi=0.1 torque=2000000: no physical solution (input" in err,
           "eval: the inputs of a singular point in the message, shortest (%r)" % err.strip())
-    expect_usage(["sweep", "--vary", "theta=0.1:4096.1:3"], ["--vary theta=0.1:4096.1: |theta| must be at most"],
-                 "sweep: an axis beyond the trig domain, its ends shortest", d)
+    expect_usage(["sweep", "--vary", "theta=0.1:3.2:3"], ["--vary theta=0.1:3.2: STOP 3.2: must be in (0, pi)"],
+                 "sweep: an axis beyond theta's range, its ends shortest", d)
     # a grid's message quotes what was typed, not an internal NAME=... form
     expect_usage(["push-pull", "--theta-grid", "1"], ["--theta-grid '1': expected START:STOP:N"],
                  "push-pull --theta-grid without colons", d)
@@ -419,14 +419,14 @@ def test_plots(d):
         # the saved script renders on its own
         p = subprocess.run(["gnuplot", gp], capture_output=True, text=True, cwd=d)
         check(p.returncode == 0, name + ": the saved .gp script runs with gnuplot")
-    # nothing to plot (theta <= 0: no physical solution; no strategy feasible): an empty panel
+    # nothing to plot (sin(theta) < 1e-3: no physical solution; no strategy feasible): an empty panel
     # saying so, where gnuplot failed on "x range is invalid" and the valid run gave exit 1
     empty = [
-        ("none1", ["sweep", "--vary", "theta=-1:-0.5:5"], "no grid point has a physical solution"),
-        ("none2", ["sweep", "--vary", "theta=-1:-0.5:3", "--vary", "phi=0:0.1:2"],
+        ("none1", ["sweep", "--vary", "theta=0.0001:0.0009:5"], "no grid point has a physical solution"),
+        ("none2", ["sweep", "--vary", "theta=0.0001:0.0009:3", "--vary", "phi=0:0.1:2"],
          "no grid point has a physical solution"),
-        ("none1pt", ["sweep", "--vary", "theta=-1:-1:1"], "no grid point has a physical solution"),
-        ("nonepp", ["push-pull", "--vary", "M=5:6:2", "--theta-grid", "-1:-0.5:3"],
+        ("none1pt", ["sweep", "--vary", "theta=0.0005:0.0005:1"], "no grid point has a physical solution"),
+        ("nonepp", ["push-pull", "--vary", "M=5:6:2", "--theta-grid", "0.0001:0.0009:3"],
          "no strategy is feasible at any grid value"),
     ]
     for name, args, msg in empty:
@@ -467,9 +467,9 @@ def test_subcommands(d):
     best = max(feas, key=lambda r: float(r[2]))
     check(rc == 0 and st["points"] == "4800" and int(st["feasible"]) == len(feas) and st["best_a"] == best[2]
           and st["best_theta"] == best[0] and st["best_torque"] == best[1], "sweep --stats agrees with the grid")
-    # no valid point (theta <= 0 is singular) / valid but none feasible (torque far over T_max):
-    # blanks, not a made-up 0 at an angle or torque that is not on the grid
-    rc, out, err = run(["sweep", "--vary", "theta=-1:-0.5:3", "--stats"])
+    # no valid point (sin(theta) < 1e-3 is singular) / valid but none feasible (torque far over
+    # T_max): blanks, not a made-up 0 at an angle or torque that is not on the grid
+    rc, out, err = run(["sweep", "--vary", "theta=0.0001:0.0009:3", "--stats"])
     st = dict(zip(*read_csv_text(out)))
     check(rc == 0 and st["points"] == "3" and st["invalid"] == "3" and st["best_feasible"] == "0"
           and all(st[k] == "" for k in ("a_min", "a_max", "best_a", "best_theta")),
@@ -648,18 +648,18 @@ def test_review_fixes(d):
     rc, out, err = run(["sweep", "--help"])
     check("1e8" in out, "sweep --help states the cap")
     # defect 4: out-of-domain inputs refused, invalid points blank
-    usage_case(["sweep", "--vary", "phi=-1e7:1:3"], ["phi", "4096"], "sweep phi beyond the trig domain")
+    usage_case(["sweep", "--vary", "phi=-1e7:1:3"], ["phi", "(-pi/2, pi/2)"], "sweep phi beyond its range")
     usage_case(["sweep", "--vary", "theta=0.2:1.4:3", "--torque", "2e6"], ["--torque", "1e+06"],
                "sweep fixed torque beyond 1e6")
-    rc, out, err = run(["sweep", "--vary", "theta=0:1.4:3"])
+    rc, out, err = run(["sweep", "--vary", "theta=0.0005:1.4:3"])
     rows = read_csv_text(out)
     h = rows[0]
     row0 = dict(zip(h, rows[1]))
     check(rc == 0 and "geometry" in row0["flags"] and row0["a"] == "" and row0["F_Lx"] == "" and row0["x_p"] == ""
-          and row0["theta"] == "0" and int(row0["flag_bits"]) & 256 and row0["feasible"] == "0",
-          "sweep theta=0: result fields blank, flags kept (%r)" % rows[1])
+          and row0["theta"] == "0.0005" and int(row0["flag_bits"]) & 256 and row0["feasible"] == "0",
+          "sweep theta=0.0005 (singular): result fields blank, flags kept (%r)" % rows[1])
     check(rows[3][h.index("a")] != "" and "nan" not in out.lower(), "sweep: valid points keep their numbers, no NaN")
-    rc, out, err = run(["sweep", "--vary", "theta=0:1.4:3", "--format", "json", "--all-columns"])
+    rc, out, err = run(["sweep", "--vary", "theta=0.0005:1.4:3", "--format", "json", "--all-columns"])
     doc = json.loads(out)
     check(rc == 0 and doc["rows"][0]["a"] is None and doc["rows"][0]["margin_slip"] is None
           and doc["rows"][0]["flag_bits"] & 256 and "geometry" in doc["rows"][0]["flags"]
@@ -853,7 +853,7 @@ def test_npy(d):
     as the CSV (bit for bit), numpy.load, and every error case."""
     t = os.path.join(d, "npy")
     os.mkdir(t)
-    grid = ["sweep", "--vary", "theta=0:1.4:23", "--vary", "torque=-30:40:17"]
+    grid = ["sweep", "--vary", "theta=0.0005:1.4:23", "--vary", "torque=-30:40:17"]
     for cols in ([], ["--all-columns"]):
         tag = "npy" + (" --all-columns" if cols else "")
         npy, csvp = os.path.join(t, "g.npy"), os.path.join(t, "g.csv")
@@ -1387,7 +1387,7 @@ def test_eval_accel(d):
                "eval --accel with --torque")
     usage_case(["eval", "--accel", "1", "--direction", "rest"], ["--direction rest", "give forward or backward"],
                "eval --accel at rest")
-    usage_case(["eval", "--accel", "1", "--theta", "0"], ["no torque gives this acceleration", "geometry"],
+    usage_case(["eval", "--accel", "1", "--theta", "0.0005"], ["--theta 0.0005: sin(theta)", "singular"],
                "eval --accel at a singular theta")
     usage_case(["eval", "--accel", "1e300"], ["no torque gives this acceleration", "|accel| <= 1e6"],
                "eval --accel beyond the model's domain")
@@ -1454,11 +1454,11 @@ def test_sweep_accel(d):
         same_as_eval(r, ["--accel", r["accel"], "--theta", "1.2", "--set", "M=" + r["M"]],
                      "sweep M %s accel %s" % (r["M"], r["accel"]))
     # no torque: a singular theta (geometry), a torque beyond the domain (input)
-    rows = table(["--accel", "0.5", "--vary", "theta=0:1.2:3"])
+    rows = table(["--accel", "0.5", "--vary", "theta=0.0005:1.2:3"])
     if rows is not None:
         r0 = rows[0]
         check(r0["torque"] == "" and r0["a"] == "" and r0["flags"] == "geometry" and r0["feasible"] == "0"
-              and rows[2]["torque"] != "", "sweep --accel at theta 0: blank, only 'geometry' (%r)" % r0)
+              and rows[2]["torque"] != "", "sweep --accel at theta 0.0005: blank, only 'geometry' (%r)" % r0)
     # backward at mu3 = l2 sin(theta) / (r1 + l2 cos(theta)) the torque does not move the box (gain 0)
     kv = dict((k.strip(), float(v.split("#")[0])) for k, v in
               (l.split("=", 1) for l in read(os.path.join(ROOT, "data", "sparky.params")).split("\n")
@@ -1492,7 +1492,7 @@ def test_sweep_accel(d):
               "sweep --stats inverse agrees with the grid (%r, best %r)" % (s, best))
     # npy: the torque field, NaN where the CSV is blank
     npy, csvp = os.path.join(t, "a.npy"), os.path.join(t, "a.csv")
-    args = ["sweep", "--vary", "theta=0:1.4:8", "--vary", "accel=-1:1:4"]
+    args = ["sweep", "--vary", "theta=0.0005:1.4:8", "--vary", "accel=-1:1:4"]
     rc, out, err = run(args + ["--format", "npy", "-o", npy])
     rc2, _, _ = run(args + ["--format", "csv", "-o", csvp])
     if check(rc == 0 and rc2 == 0, "sweep inverse --format npy: exit %d %r" % (rc, err)):
@@ -1985,23 +1985,64 @@ def test_help_own_options():
     check(rc == 0 and "backward with --mode lift-pull" in out, "envelope --help: its direction follows --mode")
 
 
-def test_angle_grids(d):
-    """envelope and push-pull refuse angle grids beyond the sin/cos domain as
-    sweep refuses such an axis (exit 2, the same wording), instead of a grid
-    of points all flagged input."""
+def test_angles(d):
+    """theta outside (0, pi) and phi outside (-pi/2, pi/2) are refused
+    wherever the CLI takes them (--theta/--phi, sweep axes, envelope and
+    push-pull grids, profile columns): exit 2, one line with the range, a
+    hint when the number looks like degrees; a theta the model cannot take
+    (sin(theta) < 1e-3) says the range it can.  Degrees by mistake were
+    evaluated as radians (exit 0)."""
     o = os.path.join(d, "ang.csv")
-    tail = "must be at most 4096 rad (SPARKY_TRIG_MAX_RAD)"
-    rc, out, err = run(["sweep", "--vary", "theta=0.1:5000:2"])
-    check(rc == 2 and "|theta| " + tail in err, "sweep refuses theta 5000: %r" % err)
-    for args, needles in [
-            (["envelope", "--theta-grid", "0.1:5000:2"], ["--theta-grid 0.1:5000:", "|theta| " + tail]),
-            (["envelope", "--phi-grid", "-4097:0:2"], ["--phi-grid -4097:0:", "|phi| " + tail]),
-            (["push-pull", "--vary", "M=5:5:1", "--theta-grid", "0.1:5000:2"], ["--theta-grid", "|theta| " + tail]),
-            (["push-pull", "--vary", "M=5:5:1", "--phi-grid", "0:1e4:2"], ["--phi-grid", "|phi| " + tail])]:
-        usage_case(args + ["-o", o], needles, "angle grid: " + " ".join(args))
-        check(not os.path.exists(o), "angle grid: %s: no output file" % " ".join(args))
-    rc, out, err = run(["envelope", "--theta-grid", "-4096:4096:3", "--phi-grid", "4096:4096:1"])
-    check(rc == 0 and len(read_csv_text(out)) == 4, "envelope: the domain's ends are accepted (%r)" % err)
+    theta_rng = "must be in (0, pi) rad (0 < theta < 3.14159)"
+    phi_rng = "must be in (-pi/2, pi/2) rad (-1.5708 < phi < 1.5708)"
+    regular = "it needs 0.0010000002 <= theta <= 3.1405926 rad"
+    cases = [
+        (["eval", "--theta", "70", "--phi", "10"],
+         ["eval: --theta 70: " + theta_rng + "; 70 looks like degrees: 70 deg = 1.22173 rad"]),
+        (["eval", "--phi", "7"], ["eval: --phi 7: " + phi_rng + "; 7 looks like degrees: 7 deg = 0.122173 rad"]),
+        (["eval", "--theta", "7"], ["--theta 7: " + theta_rng + "; 7 looks like degrees: 7 deg = 0.122173 rad"]),
+        (["eval", "--phi", "-10"], ["--phi -10: " + phi_rng + "; -10 looks like degrees: -10 deg = -0.174533 rad"]),
+        (["eval", "--theta", "-0.5"], ["eval: --theta -0.5: " + theta_rng]),
+        (["eval", "--theta", "0.0005"],
+         ["eval: --theta 0.0005: sin(theta) = 0.000499999979 is below 0.001 (SPARKY_SIN_THETA_MIN)", regular]),
+        (["eval", "--theta", "3.1415"], ["--theta 3.1415: sin(theta)", regular]),
+        (["eval", "--theta", "0.0010000001"], ["--theta 0.0010000001: sin(theta)", regular]),
+        (["simulate", "--theta", "70"], ["simulate: --theta 70: " + theta_rng, "looks like degrees"]),
+        (["simulate", "--track-velocity", "0.5", "--phi", "10"], ["simulate: --phi 10: " + phi_rng]),
+        (["sweep", "--vary", "torque=0:5:3", "--theta", "70"], ["sweep: --theta 70: " + theta_rng]),
+        (["sweep", "--vary", "theta=10:80:8"],
+         ["sweep: --vary theta=10:80: START 10: " + theta_rng + "; 10 looks like degrees: 10 deg = 0.174533 rad"]),
+        (["sweep", "--vary", "theta=0:1.4:3"], ["sweep: --vary theta=0:1.4: START 0: " + theta_rng]),
+        (["sweep", "--vary", "torque=0:5:3", "--vary", "phi=-0.5:30:3"],
+         ["sweep: --vary phi=-0.5:30: STOP 30: " + phi_rng + "; 30 looks like degrees: 30 deg = 0.523599 rad"]),
+        (["envelope", "--theta-grid", "0:1.5:3"], ["envelope: --theta-grid 0:1.5: START 0: " + theta_rng]),
+        (["envelope", "--phi-grid", "-0.6:1.6:3"], ["envelope: --phi-grid -0.6:1.6: STOP 1.6: " + phi_rng]),
+        (["push-pull", "--vary", "M=5:6:2", "--theta-grid", "10:80:3"],
+         ["push-pull: --theta-grid 10:80: START 10: " + theta_rng, "10 deg = 0.174533 rad"]),
+        (["push-pull", "--vary", "M=5:6:2", "--phi-grid", "-100:0:3"], ["push-pull: --phi-grid -100:0: START -100"]),
+    ]
+    for args, needles in cases:
+        usage_case(args + ["-o", o], needles, "angle: " + " ".join(args))
+        check(not os.path.exists(o), "angle: %s: no output file" % " ".join(args))
+    for args, hint in ((["eval", "--theta", "3.2"], "3.2 deg"), (["eval", "--phi", "1.6"], "1.6 deg")):
+        rc, out, err = run(args)
+        check(rc == 2 and "must be in" in err and "degrees" not in err,
+              "%s: near the range no degrees hint (%r)" % (" ".join(args), err.strip()))
+    for args in (["eval", "--theta", "0.0010000002"], ["eval", "--theta", "1.5", "--phi", "-1.5"],
+                 ["sweep", "--vary", "theta=0.0010000002:3.1:3", "--vary", "phi=-1.57:1.57:3"],
+                 ["envelope", "--theta-grid", "0.0001:3.1415:3", "--phi-grid", "-1.57:1.57:2"]):
+        rc, out, err = run(args)
+        check(rc == 0, "angle inside the range accepted: %s (%r)" % (" ".join(args), err.strip()))
+    for kind, opt, extra in (("torque", "--profile", []), ("v", "--track-profile", [])):
+        for rows, needles in (("0,1,1,0\n1,1,70,0\n", [":3: column 'theta': 70: " + theta_rng, "70 deg"]),
+                              ("0,1,1,-20\n", [":2: column 'phi': -20: " + phi_rng, "-20 deg = -0.349066 rad"]),
+                              ("0,1,1,0\n2,1,0.0005,0\n", [":3: column 'theta': 0.0005: sin(theta)", regular])):
+            path = os.path.join(d, "ang-prof.csv")
+            with open(path, "w") as f:
+                f.write("t,%s,theta,phi\n" % kind + rows)
+            usage_case(["simulate", opt, path] + extra + ["-o", o], ["ang-prof.csv"] + needles,
+                       "angle: %s %r" % (opt, rows))
+            check(not os.path.exists(o), "angle: %s: no output file" % opt)
 
 
 # The violation report (stderr, unless --quiet).  The expected lines are
@@ -2089,7 +2130,7 @@ def test_grid_violation_report(d):
         check(len(want) > 0, "eval --accel 0.5 (eq6_inertia -1) violates a constraint")
         same_lines(err, want, "push", " ".join(a))
     # sweep: counts, worst margins and where, invalid points; every output form
-    grids = [(["--vary", "theta=-0.2:1.4:17", "--vary", "torque=0:40:9"], ["theta", "torque"], "push"),
+    grids = [(["--vary", "theta=0.0005:1.6005:17", "--vary", "torque=0:40:9"], ["theta", "torque"], "push"),
              (["--vary", "theta=0.4:1.4:11", "--accel", "0.5"], ["theta"], "push"),
              (["--vary", "M=10:70:4", "--vary", "phi=-0.3:0.3:3", "--mode", "lift-push", "--theta", "1.1"],
               ["M", "phi"], "lift-push")]
@@ -2111,7 +2152,7 @@ def test_grid_violation_report(d):
     check(rc == 0 and all(r["feasible"] == 1 for r in rows) and err == "", "sweep: feasible grid, nothing said")
     # envelope: how many infeasible, where, which constraints exclude the torques
     for eq6 in ("-1", "1"):
-        a = ["envelope", "--set", "eq6_inertia=" + eq6, "--theta-grid", "-0.1:1.5:17", "--phi-grid", "-0.6:0.6:5"]
+        a = ["envelope", "--set", "eq6_inertia=" + eq6, "--theta-grid", "0.0005:1.6005:17", "--phi-grid", "-0.6:0.6:5"]
         rc, rows, err = report_json(a)
         if not check(rc == 0 and rows, "%s: ran" % a):
             continue
@@ -2267,8 +2308,8 @@ def main():
         test_unix_habits(d)
         test_no_clobber(d)
         test_heaviest(d)
-        test_angle_grids(d)
         test_grid_violation_report(d)
+        test_angles(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)

@@ -15,7 +15,8 @@
  *   - success: every value is finite; a parameter file set every field;
  *     --set changed only its field; a range has 1 <= n <= max points, ends
  *     exactly at START and STOP and finite values between; a profile has
- *     n >= 1 knots, finite columns, strictly increasing times, and the
+ *     n >= 1 knots, finite columns, strictly increasing times, theta in
+ *     (0, pi) with sin(theta) >= 1e-3 and phi in (-pi/2, pi/2), and the
  *     interpolated inputs are finite, exact at the knots and between the
  *     neighbouring knot values;
  *   - failure: a non-empty one-line message naming the file (parameter
@@ -244,6 +245,12 @@ static void fuzz_profile(const char *text, cli_profile_kind kind) {
                      isfinite(p.phi_rad[i]),
                  "knot %zu not finite", i);
     FUZZ_REQUIRE(i == 0 || p.t_s[i] > p.t_s[i - 1], "times not increasing at knot %zu", i);
+    char why[256];
+    FUZZ_REQUIRE(cli_angle_check(CLI_ANGLE_THETA, p.theta_rad[i], why, sizeof why) == 0 &&
+                     cli_theta_usable(p.theta_rad[i], why, sizeof why) == 0 &&
+                     cli_angle_check(CLI_ANGLE_PHI, p.phi_rad[i], why, sizeof why) == 0,
+                 "knot %zu: theta %.17g, phi %.17g accepted out of range", i, p.theta_rad[i],
+                 p.phi_rad[i]);
   }
   check_at(&p, nextafter(p.t_s[0], -HUGE_VAL), 0, 0, 0);
   check_at(&p, nextafter(p.t_s[p.n - 1], HUGE_VAL), p.n, 0, 0);

@@ -142,6 +142,18 @@ def cli_seeds():
     write('cli_profile', 'velocity-ok', vhdr + b'0,0,1.2,0.3\n1,0.4,1.2,0.3\n3,0.4,1.35,0.4\n4,0,1.35,0.4\n')
     write('cli_profile', 'velocity-tiny-step', vhdr + b'0,0,1,0\n5e-324,1e6,1,0\n')
     write('cli_profile', 'velocity-one-knot', b'v,phi,theta,t\n0.3,0,1,2\n')
+    # Angles: theta in (0, pi) with sin(theta) >= 1e-3, phi in (-pi/2, pi/2).
+    # Refused: degrees by mistake, an end of the range, a singular theta.
+    write('cli_profile', 'theta-degrees', hdr + b'0,1,1,0\n1,1,70,0\n')
+    write('cli_profile', 'phi-degrees', hdr + b'0,1,1,-20\n')
+    write('cli_profile', 'theta-zero', hdr + b'0,1,0,0\n')
+    write('cli_profile', 'theta-singular', vhdr + b'0,0,1,0\n1,0,3.1415,0\n')
+    write('cli_profile', 'phi-half-pi', hdr + b'0,1,1,1.5708\n')
+    # Accepted near the ends, and multi-knot profiles in range (fuzzer-found
+    # seeds of this shape had theta 9 or 0, which is now refused at once).
+    write('cli_profile', 'angles-near-ends', hdr + b'0,0,0.0010000002,-1.5707\n1,1,3.1405926,1.5707\n')
+    write('cli_profile', 'knots-in-range', hdr + b'0,0,1,1\n1,1,0.5,1\n2,1,2,0.5\n8,0,3,0\n')
+    write('cli_profile', 'order-tabs-in-range', b'phi,theta,t,torque\n0,1,0,\t\t\t\t0\n')
 
 
 def regress_seeds():
@@ -159,7 +171,7 @@ def regress_seeds():
     d = os.path.join('tests', 'fuzz', 'regress', 'cli_profile')
     os.makedirs(d, exist_ok=True)
     with open(os.path.join(d, 'interp-overflow'), 'wb') as out:
-        out.write(b't,torque,theta,phi\n0,-1e308,0,0\n1,1e308,0,0\n')
+        out.write(b't,torque,theta,phi\n0,-1e308,1,0\n1,1e308,1,0\n')
     # Firmware: ParamSet lowers T_max during the controlled stop (fixed in
     # firmware core 449d770; the ramp must stay within the T_max in force).
     for t in ('fw', 'fw_f32'):
