@@ -5,6 +5,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "fmt_shortest.h"
 #include "gnuplot.h"
 #include "output.h"
 #include "parse.h"
@@ -55,7 +56,9 @@ static void usage(FILE *f) {
         "  --duration S         simulated time (default 2)\n"
         "  --dt-out S           sample spacing (default 0.01)\n"
         "  --profile FILE       inputs from a CSV t,torque,theta,phi (linear interpolation;\n"
-        "                       at most 512 MiB, 1e7 knots)\n"
+        "                       at most 512 MiB, 1e7 knots; held from t = 0 to the first\n"
+        "                       knot and from the last to --duration, said on stderr; a\n"
+        "                       first knot at or after --duration is an error)\n"
         "  --track-velocity V   velocity controller: torque from the inverse dynamics,\n"
         "                       clamped into the feasible torque range\n"
         "  --track-profile FILE the same controller on a planned motion, a CSV\n"
@@ -369,6 +372,55 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
   fputs("unset multiplot\n", f);
 }
 
+/* The profile's span against --duration.  The run starts at t = 0 and ends
+ * at --duration; before the first knot and after the last the inputs (a
+ * velocity profile's v, theta and phi) are held at that knot's values.  A
+ * profile that starts at or after the end is never reached: refused. */
+static int check_profile_span(const char *opt, const char *path, const cli_profile *p,
+                              double duration_s) {
+  /* a duration that is not positive is refused by sim_run itself */
+  if (duration_s > 0.0 && p->t_s[0] >= duration_s) {
+    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+    cli_error("simulate: %s %s: its first knot is at t = %s s, at or after --duration %s s: the "
+              "run would end before the profile starts",
+              opt, path, fmt_num(b0, p->t_s[0]), fmt_num(b1, duration_s));
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+/* After a run (not with -q): a note when it started before the profile,
+ * ended before its last knot or went on past it, as check_profile_span
+ * describes: a user reading the file would expect the run to follow it
+ * from start to end.  A run stopped at a violation is said to end there
+ * instead (the notes on its end would not hold). */
+static void note_profile_span(const char *opt, const cli_profile *p, double duration_s,
+                              int stopped) {
+  char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+  const double first = p->t_s[0], last = p->t_s[p->n - 1];
+  const char *what = p->kind == CLI_PROFILE_VELOCITY ? "v, theta and phi" : "torque, theta and phi";
+  if (first > 0.0) {
+    fprintf(stderr,
+            CLI_PROG ": simulate: the %s starts at t = %s s (its first knot): until then its first "
+                     "knot's %s are held from t = 0\n",
+            opt, fmt_num(b0, first), what);
+  }
+  if (stopped) {
+    return;
+  }
+  if (last > duration_s) {
+    fprintf(stderr,
+            CLI_PROG ": simulate: --duration %s s ends the run before the %s's last knot (t = %s "
+                     "s): the knots after %s s are not used\n",
+            fmt_num(b0, duration_s), opt, fmt_num(b1, last), b0);
+  } else if (last < duration_s) {
+    fprintf(stderr,
+            CLI_PROG ": simulate: the %s ends at t = %s s (its last knot): from there to "
+                     "--duration %s s its last knot's %s are held\n",
+            opt, fmt_num(b0, last), fmt_num(b1, duration_s), what);
+  }
+}
+
 int cmd_simulate(int argc, char **argv) {
   sim_opts o;
   memset(&o, 0, sizeof o);
@@ -434,10 +486,15 @@ int cmd_simulate(int argc, char **argv) {
   memset(&prof, 0, sizeof prof);
   char err[8192];
   const char *prof_path = o.profile_path != NULL ? o.profile_path : o.track_profile_path;
+  const char *prof_opt = o.profile_path != NULL ? "--profile" : "--track-profile";
   if (prof_path != NULL) {
     cli_profile_kind kind = o.profile_path != NULL ? CLI_PROFILE_TORQUE : CLI_PROFILE_VELOCITY;
     if (cli_profile_load_kind(prof_path, kind, &prof, err, sizeof err) != 0) {
       cli_error("simulate: %s", err);
+      return CLI_USAGE;
+    }
+    if (check_profile_span(prof_opt, prof_path, &prof, o.cfg.duration_s) != CLI_OK) {
+      cli_profile_free(&prof);
       return CLI_USAGE;
     }
     o.cfg.source = kind == CLI_PROFILE_TORQUE ? SIM_PROFILE : SIM_TRACK_PROFILE;
@@ -467,6 +524,9 @@ int cmd_simulate(int argc, char **argv) {
     return src == 2 ? CLI_USAGE : CLI_RUNTIME;
   }
   if (!c.quiet) {
+    if (prof_path != NULL) {
+      note_profile_span(prof_opt, &prof, o.cfg.duration_s, res.stopped);
+    }
     (void)sim_report_print(&j.report, stderr);
     if (res.stopped) {
       fprintf(

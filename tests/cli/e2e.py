@@ -2272,6 +2272,59 @@ def test_eq6_note(d):
           "eq6 note: not with an invalid set (%r)" % err)
 
 
+def test_profile_span(d):
+    """A profile against --duration: one that starts at or after it is never
+    reached (exit 2, both times said); unless -q a note when the run starts
+    before the first knot, ends before the last or goes on past it, and the
+    rows show the inputs held as the notes say."""
+    o = os.path.join(d, "span.csv")
+    late = os.path.join(d, "late.csv")
+    with open(late, "w") as f:
+        f.write("t,torque,theta,phi\n3,1,1.2,0.3\n4,2,1.2,0.3\n")
+    vlate = os.path.join(d, "vlate.csv")
+    with open(vlate, "w") as f:
+        f.write("t,v,theta,phi\n2,0,1.2,0.3\n3,0.2,1.2,0.3\n")
+    for args, needles in (
+            (["--profile", late], ["--profile " + late + ": its first knot is at t = 3 s, at or after "
+                                   "--duration 2 s: the run would end before the profile starts"]),
+            (["--profile", late, "--duration", "3"], ["first knot is at t = 3 s", "--duration 3 s"]),
+            (["--track-profile", vlate, "--duration", "1.5"], ["--track-profile " + vlate, "t = 2 s",
+                                                               "--duration 1.5 s"])):
+        usage_case(["simulate"] + args + ["-o", o], needles, "profile span: " + " ".join(args[2:] or args))
+        check(not os.path.exists(o), "profile span %s: no output file" % " ".join(args))
+    mid = os.path.join(d, "mid.csv")
+    with open(mid, "w") as f:
+        f.write("t,torque,theta,phi\n0.5,1,1.2,0.3\n1,2,1.1,0.2\n")
+    start = "the --profile starts at t = 0.5 s (its first knot): until then its first knot's torque, " \
+            "theta and phi are held from t = 0"
+    held = "the --profile ends at t = 1 s (its last knot): from there to --duration 2 s its last " \
+           "knot's torque, theta and phi are held"
+    rc, out, err = run(["simulate", "--profile", mid, "--dt-out", "0.25", "-o", o])
+    check(rc == 0 and start in err and held in err, "profile span: start and end notes (%r)" % err.strip())
+    rows = list(csv.DictReader(io.StringIO(read(o)))) if rc == 0 else []
+    before = [r for r in rows if float(r["t"]) < 0.5]
+    after = [r for r in rows if float(r["t"]) > 1]
+    check(before and after and all((r["torque"], r["theta"], r["phi"]) == ("1", "1.2", "0.3") for r in before)
+          and all((r["torque"], r["theta"], r["phi"]) == ("2", "1.1", "0.2") for r in after)
+          and float(rows[-1]["t"]) == 2.0,
+          "profile span: the rows hold the first knot before it and the last after it, to --duration")
+    rc, out, err = run(["simulate", "--profile", mid, "-q", "-o", o])
+    check(rc == 0 and err == "", "profile span: no note with -q (%r)" % err.strip())
+    ramp = os.path.join(PROFILES, "ramp.csv")
+    rc, out, err = run(["simulate", "--profile", ramp, "--duration", "2", "-o", o])
+    check(rc == 0 and "--duration 2 s ends the run before the --profile's last knot (t = 6 s): the knots after "
+          "2 s are not used" in err and "held" not in err, "profile span: run ended early (%r)" % err.strip())
+    rc, out, err = run(["simulate", "--profile", ramp, "--duration", "6", "-o", o])
+    check(rc == 0 and "knot" not in err, "profile span: --duration at the last knot: no note (%r)" % err.strip())
+    plan = os.path.join(PROFILES, "push-plan.csv")
+    rc, out, err = run(["simulate", "--track-profile", plan, "--duration", "5", "-o", o])
+    check(rc == 0 and "the --track-profile ends at t = 4 s (its last knot): from there to --duration 5 s its "
+          "last knot's v, theta and phi are held" in err, "profile span: velocity profile held (%r)" % err.strip())
+    rc, out, err = run(["simulate", "--profile", mid, "--set", "T_max=1.5", "--on-violation", "stop", "-o", o])
+    check(rc == 0 and "at the first violation" in err and start in err and held not in err,
+          "profile span: a run stopped at a violation gets no note on its end (%r)" % err.strip())
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -2310,6 +2363,7 @@ def main():
         test_heaviest(d)
         test_grid_violation_report(d)
         test_angles(d)
+        test_profile_span(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)
