@@ -223,8 +223,9 @@ static size_t key_index(const char *k) {
   return CLI_PARAM_COUNT;
 }
 
-/* An invalid parameter set: name the key and where it was given. */
-static void explain_invalid(const cli_common *c, const int lines[CLI_PARAM_COUNT], sparky_error e) {
+/* An invalid parameter set: name the key and where it was given (the
+ * file of the chain of bases that gave it). */
+static void explain_invalid(const cli_common *c, const cli_param_origin *o, sparky_error e) {
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     char reason[512];
     if (cli_param_key_check(&c->params, i, reason, sizeof reason) == 0) continue;
@@ -233,10 +234,13 @@ static void explain_invalid(const cli_common *c, const int lines[CLI_PARAM_COUNT
     if (s < 0 && i == l_L && set_of_key(c, e_y) >= 0) {
       s = set_of_key(c, e_y); /* l_L from the file, made invalid by --set e_y */
     }
+    /* l_L from a base, made invalid by an e_y of a file over it */
+    size_t k = s < 0 && i == l_L && o->file_of[e_y] < o->file_of[l_L] ? e_y : i;
     if (s >= 0) {
       cli_error("%s: --set %s: %s", c->sub, c->sets[s], reason);
     } else {
-      cli_error("%s: %s:%d: key '%s': %s", c->sub, c->params_used, lines[i], cli_param_keys[i], reason);
+      cli_error("%s: %s:%d: key '%s': %s", c->sub, o->files[o->file_of[k]], o->line_of[k],
+                cli_param_keys[k], reason);
     }
     return;
   }
@@ -266,10 +270,19 @@ static int load_params(cli_common *c) {
   if (c->verbose) {
     fprintf(stderr, CLI_PROG ": %s: parameters from %s\n", c->sub, c->params_used);
   }
-  int lines[CLI_PARAM_COUNT];
-  if (cli_params_load_lines(c->params_used, &c->params, lines, err, sizeof err) != 0) {
+  static cli_param_origin origin; /* 33 kB: not on the stack */
+  if (cli_params_load_origin(c->params_used, &c->params, &origin, err, sizeof err) != 0) {
     cli_error("%s: %s", c->sub, err);
     return CLI_USAGE;
+  }
+  for (size_t i = 1; i < origin.nfiles; ++i) {
+    if (c->verbose) {
+      fprintf(stderr, CLI_PROG ": %s: over the base %s\n", c->sub, origin.files[i]);
+    }
+    /* a base is an input too: an output must not overwrite it */
+    if (cli_check_input(c, "--params' base", origin.files[i]) != CLI_OK) {
+      return CLI_USAGE;
+    }
   }
   for (size_t i = 0; i < c->nsets; ++i) {
     if (cli_params_set(&c->params, c->sets[i], err, sizeof err) != 0) {
@@ -279,7 +292,7 @@ static int load_params(cli_common *c) {
   }
   sparky_error e = sparky_params_validate(&c->params);
   if (e != SPARKY_OK) {
-    explain_invalid(c, lines, e);
+    explain_invalid(c, &origin, e);
     return CLI_USAGE;
   }
   return CLI_OK;
@@ -707,7 +720,9 @@ void cli_print_common_help(FILE *f, unsigned accept) {
   fputs("Parameters:\n"
         "  --params FILE        parameter file, `key = value` lines, # comments, at most\n"
         "                       1 MiB of text (default: $SPARKY_DYN_PARAMS, else the Sparky\n"
-        "                       set beside the program; -v names the file used)\n"
+        "                       set beside the program; -v names the file used); a first\n"
+        "                       line `base = default` or `base = FILE` (relative to the\n"
+        "                       file) lets it give only the keys it overrides\n"
         "  --set KEY=VALUE      override one parameter (repeatable, each key once); keys:\n"
         "                       m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia\n",
         f);

@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "parse.h"
@@ -55,6 +56,9 @@ typedef struct load_ctx {
   sparky_params *p;
   int line;
   int seen_line[CLI_PARAM_COUNT];
+  int nkeys;       /* keys given so far */
+  char base[4096]; /* the 'base = ...' directive's value, "" if none */
+  int base_line;
   int failed;
   char *err;
   size_t errlen;
@@ -135,6 +139,31 @@ static char *reader(char *str, int num, void *stream) {
   return str;
 }
 
+/* 'base = default' or 'base = FILE': which set the file's keys override.
+ * It must come first, so that the file reads as "this set, but ...". */
+static int base_directive(load_ctx *c, const char *value) {
+  if (c->base_line != 0) {
+    snprintf(c->err, c->errlen, "%s:%d: 'base' given twice (first on line %d)", c->path, c->line,
+             c->base_line);
+    return 0;
+  }
+  if (c->nkeys > 0) {
+    snprintf(c->err, c->errlen,
+             "%s:%d: 'base' must come before the keys (they override the set it names)", c->path,
+             c->line);
+    return 0;
+  }
+  if (value[0] == '\0' || strlen(value) >= sizeof c->base) {
+    snprintf(c->err, c->errlen, "%s:%d: 'base' needs 'default' or a parameter file's name", c->path,
+             c->line);
+    return 0;
+  }
+  snprintf(c->base, sizeof c->base, "%s", value);
+  c->base_line = c->line;
+  c->failed = 0;
+  return 1;
+}
+
 static int handler(void *user, const char *section, const char *name, const char *value) {
   load_ctx *c = user;
   if (c->failed) {
@@ -145,6 +174,9 @@ static int handler(void *user, const char *section, const char *name, const char
     snprintf(c->err, c->errlen, "%s:%d: key '%s': sections ([%s]) are not allowed", c->path, c->line, name,
              section);
     return 0;
+  }
+  if (strcmp(name, "base") == 0) {
+    return base_directive(c, value);
   }
   sparky_real *field = cli_param_field(c->p, name);
   if (field == NULL) {
@@ -169,18 +201,17 @@ static int handler(void *user, const char *section, const char *name, const char
     return 0;
   }
   c->seen_line[idx] = c->line;
+  c->nkeys++;
   *field = (sparky_real)v;
   c->failed = 0;
   return 1;
 }
 
-int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen) {
-  int lines[CLI_PARAM_COUNT];
-  return cli_params_load_lines(path, p, lines, err, errlen);
-}
-
-int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARAM_COUNT], char *err,
-                          size_t errlen) {
+/* One file's own keys into *own (seen_line[i]: the line of key i, 0 when
+ * not given) and its base directive into c->base.  Returns 0, -1 (message
+ * in err), or -2 when the file cannot be read (message in err, without
+ * the file that named it). */
+static int load_one(load_ctx *c, const char *path, sparky_params *own, char *err, size_t errlen) {
   /* Comments are removed by the reader; '#' only, in case. */
   static char inline_prefixes[] = "#";
   static char start_prefixes[] = "#";
@@ -191,12 +222,11 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
   ini_allow_no_value = false;
   ini_stop_on_first_error = true;
 
-  load_ctx c;
-  memset(&c, 0, sizeof c);
-  c.path = path;
-  c.p = p;
-  c.err = err;
-  c.errlen = errlen;
+  memset(c, 0, sizeof *c);
+  c->path = path;
+  c->p = own;
+  c->err = err;
+  c->errlen = errlen;
   /* Read whole first, within CLI_PARAM_MAX_BYTES: the name may be a device
    * or a pipe that never ends (/dev/zero grew the line buffer to gigabytes,
    * then was reported as "key 'm1' is missing"). */
@@ -204,12 +234,12 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
   size_t len = 0;
   if (cli_read_text_file(path, CLI_PARAM_MAX_BYTES, "parameter file", &text, &len, err, errlen) !=
       0) {
-    return -1;
+    return -2;
   }
-  c.next = text;
-  int rc = ini_parse_stream(reader, &c, handler, &c);
+  c->next = text;
+  int rc = ini_parse_stream(reader, c, handler, c);
   free(text);
-  if (c.failed) {
+  if (c->failed) {
     return -1; /* message already written */
   }
   if (rc > 0) {
@@ -220,14 +250,153 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
     snprintf(err, errlen, "%s: cannot parse (libinih error %d)", path, rc);
     return -1;
   }
-  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
-    if (c.seen_line[i] == 0) {
-      snprintf(err, errlen, "%s: key '%s' is missing (every key must be given)", path, cli_param_keys[i]);
-      return -1;
-    }
-    lines[i] = c.seen_line[i];
+  return 0;
+}
+
+/* The file a base directive names: the default set, or a path relative
+ * to the directory of the file that names it. */
+static int base_path(const char *from, const char *base, char *out, size_t outlen, char *err,
+                     size_t errlen) {
+  if (strcmp(base, "default") == 0) {
+    return cli_params_installed_path(out, outlen, err, errlen);
+  }
+  const char *slash = strrchr(from, '/');
+  int n = base[0] == '/' || slash == NULL
+              ? snprintf(out, outlen, "%s", base)
+              : snprintf(out, outlen, "%.*s/%s", (int)(slash - from), from, base);
+  if (n < 0 || (size_t)n >= outlen) {
+    snprintf(err, errlen, "the name is too long");
+    return -1;
   }
   return 0;
+}
+
+/* Index of the file in o->files that is the same file as path (stat), or
+ * -1; the identity of path into *id. */
+static int seen_file(const cli_param_origin *o, const char *path, struct stat *id) {
+  if (stat(path, id) != 0) {
+    return -1; /* reading it will say why */
+  }
+  for (size_t i = 0; i < o->nfiles; ++i) {
+    if (o->dev[i] == id->st_dev && o->ino[i] == id->st_ino) {
+      return (int)i;
+    }
+  }
+  return -1;
+}
+
+/* Read the chain of files from path through its bases into o (names,
+ * identities) with each file's own keys in own[i] (seen[i][k]: the line of
+ * key k in file i, 0 when not given).  0, or -1 with the message in err. */
+static int read_chain(const char *path, cli_param_origin *o, sparky_params own[CLI_PARAM_MAX_FILES],
+                      int seen[CLI_PARAM_MAX_FILES][CLI_PARAM_COUNT], char *err, size_t errlen) {
+  load_ctx c;
+  char asked[sizeof c.base]; /* the value of the directive that named file i */
+  asked[0] = '\0';
+  int asked_line = 0;
+  snprintf(o->files[0], sizeof o->files[0], "%s", path);
+  for (size_t i = 0;; ++i) {
+    struct stat id;
+    memset(&id, 0, sizeof id);
+    (void)seen_file(o, o->files[i], &id);
+    o->dev[i] = id.st_dev;
+    o->ino[i] = id.st_ino;
+    o->nfiles = i + 1;
+    char why[8192];
+    memset(&own[i], 0, sizeof own[i]);
+    int rc = load_one(&c, o->files[i], &own[i], why, sizeof why);
+    if (rc == -2 && i > 0) {
+      /* a file that cannot be read is named with the line that asked for it */
+      snprintf(err, errlen, "%s:%d: base = %s: %s", o->files[i - 1], asked_line, asked, why);
+      return -1;
+    }
+    if (rc != 0) {
+      snprintf(err, errlen, "%s", why);
+      return -1;
+    }
+    memcpy(seen[i], c.seen_line, sizeof c.seen_line);
+    if (c.base_line == 0) {
+      return 0;
+    }
+    const char *from = o->files[i];
+    char next[sizeof o->files[0]];
+    if (base_path(from, c.base, next, sizeof next, why, sizeof why) != 0) {
+      snprintf(err, errlen, "%s:%d: base = %s: %s", from, c.base_line, c.base, why);
+      return -1;
+    }
+    int again = seen_file(o, next, &id);
+    if (again >= 0) {
+      snprintf(err, errlen, "%s:%d: base = %s: %s is in the chain already: the bases form a cycle",
+               from, c.base_line, c.base, o->files[again]);
+      return -1;
+    }
+    if (i + 1 >= CLI_PARAM_MAX_FILES) {
+      snprintf(err, errlen, "%s:%d: base = %s: too deep (at most %d files in a chain of bases)",
+               from, c.base_line, c.base, CLI_PARAM_MAX_FILES);
+      return -1;
+    }
+    snprintf(o->files[i + 1], sizeof o->files[0], "%s", next);
+    snprintf(asked, sizeof asked, "%s", c.base);
+    asked_line = c.base_line;
+  }
+}
+
+/* Load path and its bases into *p: the last file of the chain gives every
+ * key, each file above it overrides its own. */
+static int load_chain(const char *path, sparky_params *p, cli_param_origin *o, char *err,
+                      size_t errlen) {
+  sparky_params own[CLI_PARAM_MAX_FILES];
+  int seen[CLI_PARAM_MAX_FILES][CLI_PARAM_COUNT];
+  if (read_chain(path, o, own, seen, err, errlen) != 0) {
+    return -1;
+  }
+  const size_t last = o->nfiles - 1;
+  for (size_t k = 0; k < CLI_PARAM_COUNT; ++k) {
+    if (seen[last][k] == 0) {
+      snprintf(err, errlen,
+               "%s: key '%s' is missing (every key must be given, or a first line 'base = "
+               "default' overlays the default set)",
+               o->files[last], cli_param_keys[k]);
+      return -1;
+    }
+  }
+  for (size_t i = o->nfiles; i-- > 0;) {
+    for (size_t k = 0; k < CLI_PARAM_COUNT; ++k) {
+      if (seen[i][k] == 0) {
+        continue;
+      }
+      *cli_param_field(p, cli_param_keys[k]) = *cli_param_field(&own[i], cli_param_keys[k]);
+      o->file_of[k] = (int)i;
+      o->line_of[k] = seen[i][k];
+    }
+  }
+  return 0;
+}
+
+int cli_params_load_origin(const char *path, sparky_params *p, cli_param_origin *o, char *err,
+                           size_t errlen) {
+  memset(o, 0, sizeof *o);
+  return load_chain(path, p, o, err, errlen);
+}
+
+int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen) {
+  int lines[CLI_PARAM_COUNT];
+  return cli_params_load_lines(path, p, lines, err, errlen);
+}
+
+int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARAM_COUNT], char *err,
+                          size_t errlen) {
+  cli_param_origin *o = malloc(sizeof *o);
+  if (o == NULL) {
+    snprintf(err, errlen, "%s: out of memory", path);
+    return -1;
+  }
+  int rc = cli_params_load_origin(path, p, o, err, errlen);
+  if (rc == 0) {
+    memcpy(lines, o->line_of, sizeof o->line_of);
+  }
+  free(o);
+  return rc;
 }
 
 int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t errlen) {
@@ -295,6 +464,10 @@ int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen) 
     }
     return 0;
   }
+  return cli_params_installed_path(out, outlen, err, errlen);
+}
+
+int cli_params_installed_path(char *out, size_t outlen, char *err, size_t errlen) {
   char exe[4096];
   ssize_t n = readlink("/proc/self/exe", exe, sizeof exe - 1);
   char tried[3 * 4200 + 256];

@@ -3,7 +3,15 @@
  *
  * A parameter file must give every key of sparky_params exactly once (keys
  * as in data/sparky.params: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L
- * T_max eq6_inertia), each with one finite number.  Sections, unknown keys,
+ * T_max eq6_inertia), each with one finite number, unless its first
+ * key = value line is the directive `base = default` (the default set,
+ * cli_params_installed_path: never $SPARKY_DYN_PARAMS, which may name such
+ * a file itself) or `base = FILE` (relative to the directory of the file
+ * that says it): then the file gives only the keys it overrides, each at
+ * most once, over that set.  A base may have its own base, up to
+ * CLI_PARAM_MAX_FILES files in a chain; a file met twice is a cycle
+ * (error).  Every file is checked as strictly as a whole one, and a
+ * message names the file that has the error.  Sections, unknown keys,
  * duplicates, missing values, text where a number belongs, NaN and infinity
  * are errors; the message names the file, the line and the key.  Exactly
  * the documented format is accepted: `key = value`, '#' starts a comment
@@ -35,6 +43,19 @@
  *  At most CLI_PARAM_MAX_BYTES + 1 bytes are read before refusing. */
 #define CLI_PARAM_MAX_BYTES ((size_t)1 << 20)
 
+/** Most files in one chain of bases (the file given and its bases). */
+#define CLI_PARAM_MAX_FILES 8
+
+/** Where each key of a loaded set came from. */
+typedef struct cli_param_origin {
+  size_t nfiles;                               /**< files read: [0] the one given, then its bases */
+  char files[CLI_PARAM_MAX_FILES][4096];       /**< their names (bases as resolved) */
+  unsigned long long dev[CLI_PARAM_MAX_FILES]; /**< their identities (stat), for cycles */
+  unsigned long long ino[CLI_PARAM_MAX_FILES];
+  int file_of[CLI_PARAM_COUNT]; /**< index in files of the file that gave key i */
+  int line_of[CLI_PARAM_COUNT]; /**< the line there */
+} cli_param_origin;
+
 /** Key names, in struct order. */
 extern const char *const cli_param_keys[CLI_PARAM_COUNT];
 
@@ -49,9 +70,14 @@ sparky_real *cli_param_field(sparky_params *p, const char *key);
  *  key) into err and returns -1; *p may be partly written then. */
 int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen);
 
-/** As cli_params_load, and lines[i] = the line on which key i was given. */
+/** As cli_params_load, and lines[i] = the line on which key i was given
+ *  (in the file that gave it: see cli_params_load_origin). */
 int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARAM_COUNT], char *err,
                           size_t errlen);
+
+/** As cli_params_load, and *o says which file and line gave each key. */
+int cli_params_load_origin(const char *path, sparky_params *p, cli_param_origin *o, char *err,
+                           size_t errlen);
 
 /** Check key idx's own range in p: masses, lengths, g, T_max in
  *  [SPARKY_VALUE_MIN, SPARKY_VALUE_MAX]; frictions in [0, SPARKY_VALUE_MAX];
@@ -72,5 +98,9 @@ int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t e
  *  (the source tree it was built from; a copy elsewhere never uses it).  Writes the path into out and returns 0, or
  *  writes the places tried into err and returns -1. */
 int cli_params_default_path(char *out, size_t outlen, char *err, size_t errlen);
+
+/** cli_params_default_path without $SPARKY_DYN_PARAMS: the default set
+ *  installed with the program (what `base = default` names). */
+int cli_params_installed_path(char *out, size_t outlen, char *err, size_t errlen);
 
 #endif

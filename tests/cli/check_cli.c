@@ -304,6 +304,106 @@ START_TEST(params_default_file) {
 }
 END_TEST
 
+/* cli_params_load_origin on path: 0 and the set in *p, or -1 with err
+ * containing needle. */
+static int load_overlay(const char *path, sparky_params *p, cli_param_origin *o,
+                        const char *needle) {
+  char err[8192];
+  err[0] = '\0';
+  int rc = cli_params_load_origin(path, p, o, err, sizeof err);
+  if (needle == NULL) {
+    ck_assert_msg(rc == 0, "%s", err);
+  } else {
+    ck_assert_int_eq(rc, -1);
+    ck_assert_msg(strstr(err, needle) != NULL, "'%s' lacks '%s'", err, needle);
+    ck_assert(strchr(err, '\n') == NULL);
+  }
+  return rc;
+}
+
+/* A file that says 'base = default' or 'base = FILE' gives only the keys
+ * it overrides; bases nest (relative to the file naming them), every file
+ * is as strict as a whole one, and errors name the file that has them. */
+START_TEST(params_overlay) {
+  static cli_param_origin o; /* 33 kB */
+  sparky_params p, want = default_params();
+  char path[600], base[600];
+  const char *top = write_tmp("top.params", "# small override\nbase = default\n\nM = 20 # kg\n");
+  snprintf(path, sizeof path, "%s", top);
+  load_overlay(path, &p, &o, NULL);
+  want.M_kg = 20.0;
+  ck_assert(memcmp(&p, &want, sizeof p) == 0);
+  ck_assert_uint_eq(o.nfiles, 2);
+  ck_assert_str_eq(o.files[0], path);
+  ck_assert_msg(strstr(o.files[1], "data/sparky.params") != NULL, "%s", o.files[1]);
+  ck_assert(o.file_of[2] == 0 && o.line_of[2] == 4); /* M here */
+  ck_assert(o.file_of[0] == 1 && o.line_of[0] > 0);  /* m1 from the default set */
+  /* not $SPARKY_DYN_PARAMS, which may name the overlay itself */
+  ck_assert_int_eq(setenv("SPARKY_DYN_PARAMS", path, 1), 0);
+  load_overlay(path, &p, &o, NULL);
+  ck_assert_int_eq(unsetenv("SPARKY_DYN_PARAMS"), 0);
+  /* a chain: relative to the file that names the base */
+  snprintf(base, sizeof base, "%s/sub", tmpdir);
+  ck_assert_int_eq(mkdir(base, 0700), 0);
+  const char *mid = write_tmp("sub/mid.params", "base = ../top.params\nmu3 = 0.25\nM = 30\n");
+  snprintf(path, sizeof path, "%s", mid);
+  load_overlay(path, &p, &o, NULL);
+  ck_assert(p.M_kg == 30.0 && p.mu3 == 0.25 && p.m2_kg == want.m2_kg);
+  ck_assert_uint_eq(o.nfiles, 3);
+  ck_assert(o.file_of[2] == 0 && o.line_of[2] == 3);
+  int lines[CLI_PARAM_COUNT];
+  char err[8192];
+  ck_assert_msg(cli_params_load_lines(path, &p, lines, err, sizeof err) == 0, "%s", err);
+  ck_assert(lines[2] == 3 && lines[6] == 2);
+  /* errors, each named by its own file and line */
+  write_tmp("bad.params", "base = default\nM = nan\n");
+  snprintf(path, sizeof path, "%s", write_tmp("over-bad.params", "base = bad.params\nmu3 = 0.1\n"));
+  snprintf(base, sizeof base, "%s/bad.params:2: key 'M': value 'nan' is not finite", tmpdir);
+  load_overlay(path, &p, &o, base);
+  snprintf(path, sizeof path, "%s", write_tmp("nofile.params", "base = none.params\n"));
+  snprintf(base, sizeof base, "nofile.params:1: base = none.params: %s/none.params: cannot open",
+           tmpdir);
+  load_overlay(path, &p, &o, base);
+  snprintf(path, sizeof path, "%s", write_tmp("self.params", "base = self.params\nM = 2\n"));
+  load_overlay(path, &p, &o, "self.params:1: base = self.params: ");
+  load_overlay(path, &p, &o, "is in the chain already: the bases form a cycle");
+  write_tmp("ping.params", "base = pong.params\n");
+  snprintf(path, sizeof path, "%s", write_tmp("pong.params", "base = ping.params\n"));
+  load_overlay(path, &p, &o, "ping.params:1: base = pong.params: ");
+  load_overlay(path, &p, &o, "the bases form a cycle");
+  load_overlay(write_tmp("after.params", "M = 20\nbase = default\n"), &p, &o,
+               "after.params:2: 'base' must come before the keys");
+  load_overlay(write_tmp("twice.params", "base = default\nbase = default\n"), &p, &o,
+               "twice.params:2: 'base' given twice (first on line 1)");
+  load_overlay(write_tmp("empty.params", "base =\n"), &p, &o,
+               "empty.params:1: 'base' needs 'default' or a parameter file's name");
+  load_overlay(write_tmp("dup.params", "base = default\nM = 1\nM = 2\n"), &p, &o,
+               "dup.params:3: key 'M': duplicate (first given on line 2)");
+  load_overlay(write_tmp("unk.params", "base = default\nm9 = 2\n"), &p, &o,
+               "unk.params:2: unknown key 'm9'");
+  load_overlay(write_tmp("colon.params", "base: default\n"), &p, &o, "colon.params:1:");
+  load_overlay(write_tmp("sec.params", "[robot]\nbase = default\n"), &p, &o,
+               "sec.params:1: sections");
+  load_overlay(
+      write_tmp("small.params", "M = 20\n"), &p, &o,
+      "small.params: key 'm1' is missing (every key must be given, or a first line 'base = "
+      "default' overlays the default set)");
+  /* a chain of CLI_PARAM_MAX_FILES files: f1 .. f7 and the default set */
+  for (int i = 1; i <= 8; ++i) {
+    char name[32], text[64];
+    snprintf(name, sizeof name, "f%d.params", i);
+    snprintf(text, sizeof text, i == 7 ? "base = default\nm1 = %d\n" : "base = f%d.params\n",
+             i + 1);
+    write_tmp(name, i == 8 ? "base = f1.params\n" : text);
+  }
+  snprintf(path, sizeof path, "%s/f1.params", tmpdir);
+  load_overlay(path, &p, &o, NULL);
+  ck_assert(o.nfiles == CLI_PARAM_MAX_FILES && p.m1_kg == 8.0 && o.file_of[0] == 6);
+  snprintf(path, sizeof path, "%s/f8.params", tmpdir);
+  load_overlay(path, &p, &o, "f7.params:1: base = default: too deep (at most 8 files");
+}
+END_TEST
+
 /* Copy of the default file with one line replaced / appended. */
 static const char *params_variant(const char *drop_key, const char *extra) {
   FILE *f = fopen(PARAMS_FILE, "r");
@@ -3159,6 +3259,7 @@ static Suite *suite(void) {
   tcase_add_test(t, params_format_strict);
   tcase_add_test(t, params_key_check);
   tcase_add_test(t, params_default_path_env);
+  tcase_add_test(t, params_overlay);
   suite_add_tcase(s, t);
   t = tcase_create("profile");
   tcase_add_checked_fixture(t, setup_tmp, teardown_tmp);

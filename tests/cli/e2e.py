@@ -2325,6 +2325,66 @@ def test_profile_span(d):
           "profile span: a run stopped at a violation gets no note on its end (%r)" % err.strip())
 
 
+def test_params_overlay(d):
+    """A parameter file that starts with 'base = default' or 'base = FILE'
+    gives only the keys it overrides (a file with M = 20 alone was refused
+    for "key 'm1' is missing"): --params, SPARKY_DYN_PARAMS and can param
+    load take it; errors name the file of the chain and its line."""
+    t = os.path.join(d, "overlay")
+    os.makedirs(os.path.join(t, "sub"))
+
+    def put(name, text):
+        path = os.path.join(t, name)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+    top = put("m20.params", "# heavier box\nbase = default\nM = 20\n")
+    rc, ref, _ = run(["eval", "--set", "M=20", "--theta", "1.2", "--phi", "0.3", "--format", "csv"])
+    rc1, out, err = run(["eval", "--params", top, "--theta", "1.2", "--phi", "0.3", "--format", "csv"])
+    check(rc == 0 and rc1 == 0 and out == ref and err == "",
+          "overlay: --params with base = default and M = 20 is --set M=20 (%r)" % err.strip())
+    rc, out, err = run(["eval", "--theta", "1.2", "--phi", "0.3", "--format", "csv", "-v"], env={"SPARKY_DYN_PARAMS": top})
+    check(rc == 0 and out == ref and "parameters from " + top in err
+          and "over the base " + os.path.join(ROOT, "data", "sparky.params") in err,
+          "overlay: SPARKY_DYN_PARAMS names an overlay; -v names both files (%r)" % err.strip())
+    mid = put("sub/mu.params", "base = ../m20.params\nmu3 = 0.25\n")
+    rc, ref2, _ = run(["eval", "--set", "M=20", "--set", "mu3=0.25", "--format", "csv"])
+    rc1, out, err = run(["eval", "--params", mid, "--format", "csv"], cwd=d)
+    check(rc == 0 and rc1 == 0 and out == ref2, "overlay: nested, relative to the file (%r)" % err.strip())
+    put("bad.params", "base = default\nM = -1\n")
+    cases = [
+        (put("nan.params", "base = default\nM = nan\n"), ["nan.params:2: key 'M': value 'nan' is not finite"]),
+        (put("o-bad.params", "base = bad.params\nmu3 = 0.2\n"),
+         [os.path.join(t, "bad.params") + ":2: key 'M': -1: a mass must be positive"]),
+        (put("ey.params", "base = default\ne_y = 0.1\n"), ["ey.params:2: key 'e_y': |l_L| = 0.1 exceeds e_y/2"]),
+        (put("unk.params", "base = default\nmass = 2\n"), ["unk.params:2: unknown key 'mass'"]),
+        (put("dup.params", "base = default\nM = 1\nM = 2\n"), ["dup.params:3: key 'M': duplicate"]),
+        (put("late.params", "M = 20\nbase = default\n"), ["late.params:2: 'base' must come before the keys"]),
+        (put("twice.params", "base = default\nbase = m20.params\n"), ["twice.params:2: 'base' given twice"]),
+        (put("none.params", "base = nowhere.params\n"),
+         ["none.params:1: base = nowhere.params: " + os.path.join(t, "nowhere.params") + ": cannot open"]),
+        (put("loop.params", "base = loop.params\n"), ["loop.params:1: base = loop.params:", "a cycle"]),
+        (put("small.params", "M = 20\n"), ["small.params: key 'm1' is missing",
+                                           "a first line 'base = default' overlays the default set"]),
+    ]
+    for path, needles in cases:
+        expect_usage(["eval", "--params", path], needles, "overlay: " + os.path.basename(path), d)
+        usage_case(["simulate"], needles, "overlay via SPARKY_DYN_PARAMS: " + os.path.basename(path),
+                   env={"SPARKY_DYN_PARAMS": path})
+    # the base is an input: no output may replace it
+    base = put("keep.params", read(os.path.join(ROOT, "data", "sparky.params")))
+    over = put("over-keep.params", "base = keep.params\nM = 20\n")
+    usage_case(["eval", "--params", over, "-o", base], ["--params' base", "overwritten"], "overlay: -o onto its base")
+    check(read(base) == read(os.path.join(ROOT, "data", "sparky.params")), "overlay: the base is untouched")
+    # can param load reads the same files (checked before any bus is opened)
+    rc, out, err = run(["can", "param", "load", "--iface", "vcan9", "--node", "1", "--input",
+                        os.path.join(t, "nan.params")])
+    check(rc == 2 and "param load: " + os.path.join(t, "nan.params") + ":2: key 'M'" in err,
+          "overlay: can param load names the file and line (%r)" % err.strip())
+    rc, out, err = run(["can", "param", "load", "--iface", "vcan9", "--node", "1", "--input", top])
+    check(rc != 2 and "param load" not in err, "overlay: can param load accepts an overlay (%r)" % err.strip())
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -2364,6 +2424,7 @@ def main():
         test_grid_violation_report(d)
         test_angles(d)
         test_profile_span(d)
+        test_params_overlay(d)
         test_npy(d)
         test_csv_shortest(d)
         test_profile_knots_on_samples(d)

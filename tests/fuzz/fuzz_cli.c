@@ -3,7 +3,8 @@
  *
  * Built as two targets from this file:
  *   fuzz_cli_params  (FUZZ_CLI_PARAMS)  the parameter-file parser
- *     cli_params_load() (through libinih, from a temporary file), --set
+ *     cli_params_load() (through libinih, from a temporary file; a
+ *     'base = ...' line reads the default set or a file beside it), --set
  *     (cli_params_set), numbers (cli_parse_double) and --vary ranges
  *     (cli_parse_range, cli_range_value); the first input byte picks one,
  *     the rest is the text;
@@ -20,7 +21,8 @@
  *     interpolated inputs are finite, exact at the knots and between the
  *     neighbouring knot values;
  *   - failure: a non-empty one-line message naming the file (parameter
- *     file, profile); the output untouched (numbers, --set) or released
+ *     file, or with a base directive the file of the chain that has the
+ *     error; profile); the output untouched (numbers, --set) or released
  *     (profile: n = 0, no arrays).
  */
 #include <math.h>
@@ -55,6 +57,8 @@ static void check_message(const char *err, const char *prefix, const char *who) 
 static void check_params_file(const uint8_t *data, size_t size) {
   static char path[64];
   if (path[0] == '\0') {
+    /* 'base = /dev/stdin' must not wait for a terminal */
+    FUZZ_REQUIRE(freopen("/dev/null", "r", stdin) != NULL, "cannot reopen stdin");
     const char *dir = getenv("TMPDIR");
     snprintf(path, sizeof path, "%s/fuzz-params-XXXXXX",
              dir != NULL && strlen(dir) < 32 ? dir : "/tmp");
@@ -79,7 +83,12 @@ static void check_params_file(const uint8_t *data, size_t size) {
     }
   } else {
     FUZZ_REQUIRE(rc == -1, "cli_params_load returned %d", rc);
-    check_message(err, path, "params file");
+    /* an error in a base is named by that file, the one that has it */
+    int has_base = memmem(data, size, "base", 4) != NULL;
+    check_message(err, has_base ? NULL : path, "params file");
+    if (has_base) {
+      FUZZ_REQUIRE(strstr(err, ": ") != NULL, "params file: message names no file: %s", err);
+    }
   }
 }
 

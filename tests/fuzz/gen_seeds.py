@@ -118,6 +118,16 @@ def cli_seeds():
     write('cli_params', 'file-text-value', b'\x00' + params.replace(b'M = 15.0', b'M = heavy'))
     write('cli_params', 'file-long-line', b'\x00m1 = ' + b'1' * 300 + b'\n')
     write('cli_params', 'file-crlf', b'\x00' + params.replace(b'\n', b'\r\n'))
+    # Overlays: 'base = default' (the shipped set) or a file, then only keys.
+    write('cli_params', 'base-default', b'\x00# small override\nbase = default\nM = 20\n')
+    write('cli_params', 'base-default-only', b'\x00base = default\n')
+    write('cli_params', 'base-after-key', b'\x00M = 20\nbase = default\n')
+    write('cli_params', 'base-twice', b'\x00base = default\nbase = default\n')
+    write('cli_params', 'base-empty', b'\x00base =\nM = 20\n')
+    write('cli_params', 'base-missing-file', b'\x00base = no-such.params\nM = 20\n')
+    write('cli_params', 'base-nan', b'\x00base = default\nM = nan\n')
+    write('cli_params', 'base-duplicate-key', b'\x00base = default\nM = 20\nM = 21\n')
+    write('cli_params', 'base-unknown-key', b'\x00base = default\nm9 = 1\n')
     for name, text in (('set-ok', b'\x01m1=2.5'), ('set-nan', b'\x01T_max=nan'),
                        ('set-unknown', b'\x01x=1'), ('set-no-eq', b'\x01m1'),
                        ('set-hex', b'\x01g=0x1.3p3'), ('num-ok', b'\x02 1.5 '),
