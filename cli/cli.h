@@ -12,7 +12,7 @@
  * has no physical solution, a controller saturated (the violation reports
  * of constraint.h and sim_report.h), eq6_inertia = -1 (the source's printed
  * Eq. 6) is in force (a one-line note); all of these silenced by --quiet;
- * and sweep's progress bar on a terminal (see sparky-dyn(1)).
+ * and the progress bars of sweep and simulate on a terminal (progress.h).
  */
 #ifndef SPARKY_CLI_CLI_H
 #define SPARKY_CLI_CLI_H

@@ -10,6 +10,7 @@
 #include "output.h"
 #include "parse.h"
 #include "profile.h"
+#include "progress.h"
 #include "sim.h"
 #include "sim_report.h"
 #include "statecols.h"
@@ -85,7 +86,10 @@ static void usage(FILE *f) {
         "Event rows repeat the state at the event time with `event` set to its kind\n"
         "(start stop reverse jam floor contact contact_dir tip_front tip_back slip\n"
         "torque saturation, and NAME_cleared when a violation ends); regular rows have\n"
-        "event none.  With -v each event is also noted on stderr.\n\n"
+        "event none.  With -v each event is also noted on stderr.\n"
+        "A progress bar (simulated time, then rows written) is drawn on stderr when it is\n"
+        "a terminal and the run has more than 100000 rows (--duration / --dt-out); not\n"
+        "with -q, nor while the rows go to that terminal; it is erased when done.\n\n"
         "Unless -q, stderr says what the user must know of the run: one line per\n"
         "violated constraint (from when to when, the worst margin with its unit, what it\n"
         "means physically), and with a controller when it saturated or found no feasible\n"
@@ -171,14 +175,21 @@ typedef struct sim_job {
   size_t n, cap;
   int too_many;
   sim_report report;
+  int progress;     /* a bar wanted: not --quiet, a long run */
+  cli_progress bar; /* simulated time, then rows written */
 } sim_job;
 
 #define MAX_ROWS 20000000u
+
+/* Runs of more rows than this draw a progress bar on a terminal: shorter
+ * ones take well under a second. */
+#define PROGRESS_MIN_ROWS 1e5
 
 static int sink(const sim_sample *s, void *ctx) {
   sim_job *j = ctx;
   sim_report_add(&j->report, s);
   if (s->event != NULL && j->c->verbose) {
+    cli_progress_clear(&j->bar); /* the note on a line of its own */
     fprintf(stderr,
             CLI_PROG ": simulate: t=%.9g s: event %s (x=%.6g m, v=%.6g m/s, direction %s)\n",
             s->t_s, s->event, s->x_m, s->v_mps, cli_direction_name(s->dir));
@@ -194,6 +205,7 @@ static int sink(const sim_sample *s, void *ctx) {
     j->cap = ncap;
   }
   j->rows[j->n++] = (row){s->t_s, s->x_m, s->v_mps, s->v_ref_mps, s->in, (int)s->dir, s->event};
+  cli_progress_update(&j->bar, s->t_s);
   return 0;
 }
 
@@ -230,8 +242,7 @@ static int col_index(int tracking, const char *name) {
   return 0;
 }
 
-static int write_sim(FILE *f, cli_format fmt, void *ctx) {
-  sim_job *j = ctx;
+static int write_rows(sim_job *j, FILE *f, cli_format fmt) {
   out_col cols[NCOLS];
   int ncols = columns(j->tracking, cols);
   out_writer w;
@@ -256,14 +267,26 @@ static int write_sim(FILE *f, cli_format fmt, void *ctx) {
     cells[k++] = (out_cell){0.0, cli_direction_name((sparky_direction)r->dir)};
     cells[k] = (out_cell){0.0, r->event != NULL ? r->event : "none"};
     if (out_row(&w, cells) != 0) {
+      cli_progress_end(&j->bar);
       cli_error("simulate: internal error: a non-finite number at t = %.9g s", r->t);
       return -1;
     }
+    cli_progress_update(&j->bar, (double)i);
   }
   if (out_end(&w) != 0) {
     return CLI_DATA_WRITE_ERROR;
   }
   return 0;
+}
+
+/* Writing the rows of a long run can take longer than computing them: its
+ * own bar. */
+static int write_sim(FILE *f, cli_format fmt, void *ctx) {
+  sim_job *j = ctx;
+  cli_progress_begin(&j->bar, "simulate (writing)", (double)j->n, j->progress, f);
+  int rc = write_rows(j, f, fmt);
+  cli_progress_end(&j->bar);
+  return rc;
 }
 
 /* The last panel: a bar for each constraint over the times its flag is set
@@ -511,8 +534,11 @@ int cmd_simulate(int argc, char **argv) {
   j.cfg = &o.cfg;
   j.tracking = tracking;
   sim_report_init(&j.report, &o.cfg);
+  j.progress = !c.quiet && o.cfg.duration_s / o.cfg.dt_out_s > PROGRESS_MIN_ROWS;
+  cli_progress_begin(&j.bar, "simulate", o.cfg.duration_s, j.progress, NULL);
   sim_result res;
   int src = sim_run(&o.cfg, sink, &j, &res, err, sizeof err);
+  cli_progress_end(&j.bar);
   if (src != 0) {
     if (j.too_many) {
       cli_error("simulate: too many rows (at most %u); use a larger --dt-out", MAX_ROWS);

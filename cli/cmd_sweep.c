@@ -13,6 +13,7 @@
 #include "output.h"
 #include "paramfile.h"
 #include "parse.h"
+#include "progress.h"
 #include "statecols.h"
 #include "sweep_core.h"
 
@@ -69,7 +70,8 @@ static void usage(FILE *f) {
         "1e6 N*m and |accel| <= 1e6 m/s^2 (beyond: exit 2).  The plot is a heat map of a\n"
         "(inverse: of the torque) and of feasibility for two axes, curves for one.  A\n"
         "progress bar is drawn on stderr when it is a terminal and the grid has more than\n"
-        "a million points.\n\n"
+        "a million points (not with -q, nor while the data go to that terminal); it is\n"
+        "erased when done.\n\n"
         "Unless --quiet, stderr then says every constraint violated anywhere on the grid,\n"
         "one line each (also with --stats and --format npy; the data are unchanged):\n"
         "  sparky-dyn: sweep: slip violated at 340 of 4800 points; worst margin -12.3 N at\n"
@@ -133,23 +135,14 @@ typedef struct sweep_job {
   sweep_writer sw;   /* the fast writer (CSV, npy) */
   sweep_block block; /* the points between sweep_run_blocks and the writer */
   /* progress */
-  int progress;
+  int progress; /* wanted: not --quiet, a large grid */
+  cli_progress bar;
   double total, done;
-  int last_pct;
   cli_tally tally; /* of the last data written (the plot's): violations, points solved */
 } sweep_job;
 
 /* Points with a physical solution in the last data written. */
 static double solved(const sweep_job *j) { return (double)(j->tally.points - j->tally.invalid); }
-
-/* The monotonic clock, for the -v timing report only: should it fail (it
- * cannot on Linux), the time reads as zero and the report shows 0 s. */
-static void mono_now(struct timespec *t) {
-  if (clock_gettime(CLOCK_MONOTONIC, t) != 0) {
-    t->tv_sec = 0;
-    t->tv_nsec = 0;
-  }
-}
 
 static void build_columns(sweep_job *j) {
   j->nscols = sweep_columns(&j->spec, j->all, 0, j->scols);
@@ -160,21 +153,10 @@ static void build_columns(sweep_job *j) {
   j->ncols = j->nscols;
 }
 
-static void progress(sweep_job *j) {
-  int pct = (int)(100.0 * j->done / j->total);
-  if (pct == j->last_pct) return;
-  j->last_pct = pct;
-  char bar[41];
-  int fill = pct * 40 / 100;
-  for (int i = 0; i < 40; ++i) bar[i] = i < fill ? '#' : '.';
-  bar[40] = '\0';
-  fprintf(stderr, "\r" CLI_PROG " sweep: [%s] %3d%%", bar, pct);
-  if (pct >= 100) fputc('\n', stderr);
-}
-
 static void tick(sweep_job *j) {
   j->done += 1.0;
-  if (((long)j->done & 0xffff) == 0 || j->done >= j->total) progress(j);
+  if (((long)j->done & 0xffff) == 0)
+    cli_progress_update(&j->bar, j->done);
 }
 
 /* Table and JSON (small grids): the generic writer, cell by cell. */
@@ -205,7 +187,7 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
     cli_error("sweep: internal error: a non-finite number");
     return -1;
   }
-  if (j->progress) tick(j);
+  tick(j);
   return 0;
 }
 
@@ -218,20 +200,13 @@ static int on_block(const sweep_block *b, void *ctx) {
     if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
     return rc;
   }
-  if (j->progress) {
-    j->done += (double)b->n;
-    progress(j);
-  }
+  j->done += (double)b->n;
+  cli_progress_update(&j->bar, j->done);
   return 0;
 }
 
-static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
-  sweep_job *j = ctx;
-  j->done = 0.0;
-  j->last_pct = -1;
-  cli_tally_init(&j->tally); /* the plot's copy and stdout's each count anew */
-  struct timespec t0, t1;
-  mono_now(&t0);
+/* The grid into f in format fmt: 0, -1 or CLI_DATA_WRITE_ERROR. */
+static int sweep_grid(sweep_job *j, FILE *f, cli_format fmt) {
   if (fmt == CLI_FMT_CSV || fmt == CLI_FMT_NPY) {
     int npy = fmt == CLI_FMT_NPY;
     char err[512];
@@ -253,13 +228,25 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
       return CLI_DATA_WRITE_ERROR;
     }
   }
-  mono_now(&t1);
-  if (j->c->verbose) {
-    double s = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+  return 0;
+}
+
+static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
+  sweep_job *j = ctx;
+  j->done = 0.0;
+  cli_tally_init(&j->tally); /* the plot's copy and stdout's each count anew */
+  struct timespec t0, t1;
+  cli_clock(&t0);
+  cli_progress_begin(&j->bar, "sweep", j->total, j->progress, f);
+  int rc = sweep_grid(j, f, fmt);
+  cli_progress_end(&j->bar);
+  cli_clock(&t1);
+  if (rc == 0 && j->c->verbose) {
+    double s = cli_seconds(&t0, &t1);
     fprintf(stderr, CLI_PROG ": sweep: %.0f points in %.3f s (%.3g points/s, evaluation and formatting)\n",
             j->total, s, s > 0 ? j->total / s : 0.0);
   }
-  return 0;
+  return rc;
 }
 
 static int col_of(const sweep_job *j, const char *name) {
@@ -389,12 +376,12 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   s.v_min = 1e300;
   s.v_max = -1e300;
   struct timespec t0, t1;
-  mono_now(&t0);
+  cli_clock(&t0);
   if (sweep_run_blocks(&j->spec, &j->block, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
     cli_error("sweep: --stats: internal error");
     return -1;
   }
-  mono_now(&t1);
+  cli_clock(&t1);
   /* No valid point: no a_min / a_max; no feasible one: no best.  Blank
    * (empty in CSV, null in JSON), never a made-up 0 that reads as a result. */
   const char *no_range = s.points == s.invalid ? OUT_BLANK : NULL;
@@ -423,7 +410,7 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
     return CLI_DATA_WRITE_ERROR;
   }
   if (j->c->verbose) {
-    double sec = (double)(t1.tv_sec - t0.tv_sec) + 1e-9 * (double)(t1.tv_nsec - t0.tv_nsec);
+    double sec = cli_seconds(&t0, &t1);
     fprintf(stderr, CLI_PROG ": sweep --stats: %.0f evaluations in %.3f s (%.3g evaluations/s)\n", s.points, sec,
             sec > 0 ? s.points / sec : 0.0);
   }

@@ -1773,6 +1773,96 @@ def test_track_profile(d):
     check("--track-profile FILE" in out and "t,v,theta,phi" in out, "simulate --help describes --track-profile")
 
 
+def run_pty(args, timeout=120):
+    """(exit status, what stderr wrote) with stderr a terminal (a pty),
+    stdout and stdin /dev/null."""
+    master, slave = pty.openpty()
+    e = dict(os.environ)
+    e.pop("SPARKY_DYN_PARAMS", None)
+    try:
+        p = subprocess.Popen([BIN] + args, cwd=ROOT, env=e, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                             stderr=slave)
+    finally:
+        os.close(slave)
+    got = b""
+    try:
+        while True:
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:  # EIO: the program closed the terminal
+                break
+            if not chunk:
+                break
+            got += chunk
+    finally:
+        os.close(master)
+    try:
+        rc = p.wait(timeout=timeout)
+    except subprocess.TimeoutExpired:
+        p.kill()
+        rc = p.wait()
+    return rc, got.decode(errors="replace")
+
+
+def screen(text):
+    """The lines a terminal shows after text: a carriage return goes back to
+    the start of the line, where later characters overwrite earlier ones."""
+    lines, line, col = [], [], 0
+    for ch in text:
+        if ch == "\r":
+            col = 0
+        elif ch == "\n":
+            lines.append("".join(line).rstrip())
+            line, col = [], 0
+        else:
+            if col < len(line):
+                line[col] = ch
+            else:
+                line.append(ch)
+            col += 1
+    if "".join(line).strip():
+        lines.append("".join(line).rstrip())
+    return lines
+
+
+def test_progress(d):
+    """simulate and sweep draw a progress bar on stderr when it is a terminal
+    and the run is long (simulate: more than 1e5 rows; sweep: more than 1e6
+    points), never with -q or off a terminal; it is erased when done, so the
+    terminal keeps only the lines said without a terminal (the violation
+    report, -v's notes) and each starts on a line of its own."""
+    out = os.path.join(d, "progress.csv")
+    long_sim = ["simulate", "--duration", "2000", "--dt-out", "0.01", "--theta", "0.9", "--torque", "30", "-o", out]
+    rc, tty = run_pty(long_sim)
+    rc2, _, err = run(long_sim)
+    check(rc == 0 and rc2 == 0 and "sparky-dyn simulate: [" in tty and "sparky-dyn simulate (writing): [" in tty
+          and "%" in tty, "simulate, long, stderr a terminal: a bar while integrating and while writing (%r)" % tty[:200])
+    check(err.count("violated") >= 1 and screen(tty) == err.splitlines(),
+          "simulate: the bar erased, the report lines on lines of their own (%r, want %r)" % (screen(tty), err))
+    check("[" not in err and "%" not in err, "simulate: no bar when stderr is not a terminal (%r)" % err[:200])
+    rc, tty = run_pty(long_sim + ["-v"])
+    rc2, _, err = run(long_sim + ["-v"])
+    check(rc == 0 and "sparky-dyn simulate: [" in tty and "event start" in err
+          and screen(tty) == err.splitlines(),
+          "simulate -v: the notes said during the run on lines of their own, the bar erased (%r)" % screen(tty))
+    rc, tty = run_pty(long_sim + ["-q"])
+    check(rc == 0 and tty == "", "simulate -q: no bar (%r)" % tty[:200])
+    rc, tty = run_pty(["simulate", "--theta", "0.9", "--torque", "30", "-o", out])
+    _, _, short_err = run(["simulate", "--theta", "0.9", "--torque", "30", "-o", out])
+    check(rc == 0 and "[" not in tty and screen(tty) == short_err.splitlines(),
+          "simulate, 201 rows: no bar, the report alone (%r)" % tty[:200])
+    grid = ["sweep", "--vary", "theta=0.2:1.4:1001", "--vary", "torque=0:40:1000", "-o", out]
+    rc, tty = run_pty(grid)
+    rc2, _, err = run(grid)
+    check(rc == 0 and "sparky-dyn sweep: [" in tty and err.count("violated") >= 1 and screen(tty) == err.splitlines(),
+          "sweep, 1001000 points, stderr a terminal: the bar drawn, then erased before the report (%r, want %r)"
+          % (screen(tty), err))
+    rc, tty = run_pty(grid[:2] + ["theta=0.2:1.4:1000"] + grid[3:])
+    check(rc == 0 and "[" not in tty, "sweep, 1e6 points: no bar (%r)" % tty[:200])
+    rc, tty = run_pty(grid + ["-q"])
+    check(rc == 0 and tty == "", "sweep -q: no bar (%r)" % tty[:200])
+
+
 def test_unix_habits(d):
     """`-o -` is standard output (no file named '-'); `help SUBCOMMAND` is the
     subcommand's --help."""
@@ -2419,6 +2509,7 @@ def main():
         test_jam(d)
         test_help_own_options()
         test_unix_habits(d)
+        test_progress(d)
         test_no_clobber(d)
         test_heaviest(d)
         test_grid_violation_report(d)
