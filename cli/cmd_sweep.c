@@ -242,9 +242,10 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
   cli_progress_end(&j->bar);
   cli_clock(&t1);
   if (rc == 0 && j->c->verbose) {
-    double s = cli_seconds(&t0, &t1);
-    fprintf(stderr, CLI_PROG ": sweep: %.0f points in %.3f s (%.3g points/s, evaluation and formatting)\n",
-            j->total, s, s > 0 ? j->total / s : 0.0);
+    char note[256];
+    fprintf(stderr, CLI_PROG ": sweep: %s\n",
+            cli_rate_text(note, sizeof note, j->total, "points", cli_seconds(&t0, &t1),
+                          ", evaluation and formatting"));
   }
   return rc;
 }
@@ -410,9 +411,9 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
     return CLI_DATA_WRITE_ERROR;
   }
   if (j->c->verbose) {
-    double sec = cli_seconds(&t0, &t1);
-    fprintf(stderr, CLI_PROG ": sweep --stats: %.0f evaluations in %.3f s (%.3g evaluations/s)\n", s.points, sec,
-            sec > 0 ? s.points / sec : 0.0);
+    char note[256];
+    fprintf(stderr, CLI_PROG ": sweep --stats: %s\n",
+            cli_rate_text(note, sizeof note, s.points, "evaluations", cli_seconds(&t0, &t1), ""));
   }
   return 0;
 }

@@ -79,3 +79,22 @@ void cli_progress_end(cli_progress *p) {
   cli_progress_clear(p);
   p->on = 0;
 }
+
+const char *cli_rate_text(char *buf, size_t len, double count, const char *units, double seconds,
+                          const char *rate_note) {
+  char t[32];
+  if (seconds < 1e-3) {
+    snprintf(t, sizeof t, "%.0f us", seconds * 1e6);
+  } else if (seconds < 1.0) {
+    snprintf(t, sizeof t, "%.1f ms", seconds * 1e3);
+  } else {
+    snprintf(t, sizeof t, "%.3f s", seconds);
+  }
+  if (seconds >= CLI_RATE_MIN_S) {
+    snprintf(buf, len, "%.0f %s in %s (%.3g %s/s%s)", count, units, t, count / seconds, units,
+             rate_note);
+  } else {
+    snprintf(buf, len, "%.0f %s in %s (too short to give a rate)", count, units, t);
+  }
+  return buf;
+}

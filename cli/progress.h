@@ -19,6 +19,11 @@
 /** Shortest time between two drawings of a bar: a few a second. */
 #define CLI_PROGRESS_PERIOD_S 0.2
 
+/** Shortest run for which -v gives a rate (units per second): below it the
+ *  time is mostly start-up and one preemption by the scheduler (a few ms)
+ *  changes it severalfold. */
+#define CLI_RATE_MIN_S 0.01
+
 typedef struct cli_progress {
   int on;               /**< drawing */
   int drawn;            /**< a bar is on the line */
@@ -50,5 +55,12 @@ void cli_clock(struct timespec *t);
 
 /** Seconds from t0 to t1. */
 double cli_seconds(const struct timespec *t0, const struct timespec *t1);
+
+/** "N UNITS in TIME (R UNITS/s...)" for -v: the time in us, ms or s, and the
+ *  rate only when the run took at least CLI_RATE_MIN_S (else "too short to
+ *  give a rate"); rate_note is added inside the parentheses after the rate
+ *  ("" for none).  Written into buf. */
+const char *cli_rate_text(char *buf, size_t len, double count, const char *units, double seconds,
+                          const char *rate_note);
 
 #endif

@@ -1863,6 +1863,22 @@ def test_progress(d):
     check(rc == 0 and tty == "", "sweep -q: no bar (%r)" % tty[:200])
 
 
+def test_run_times(d):
+    """sweep -v says how long the grid took, in a unit that shows it, and a
+    rate only when the run was long enough (10 ms) to give one."""
+    small = re.compile(r"^sparky-dyn: sweep( --stats)?: 81 (evaluations|points) in [0-9.]+ (us|ms) "
+                       r"\(too short to give a rate\)$", re.M)
+    rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:81", "--stats", "-v"])
+    check(rc == 0 and small.search(err) and "evaluations/s" not in err,
+          "sweep --stats -v, 81 points: the time, no rate (%r)" % err)
+    rc, out, err = run(["sweep", "--vary", "mu3=0:0.8:81", "-v"])
+    check(rc == 0 and small.search(err) and "points/s" not in err, "sweep -v, 81 points: the time, no rate (%r)" % err)
+    rate = re.compile(r"^sparky-dyn: sweep --stats: 1000000 evaluations in [0-9.]+ (ms|s) \([0-9.e+]+ evaluations/s\)$",
+                      re.M)
+    rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:1000", "--vary", "torque=0:40:1000", "--stats", "-v"])
+    check(rc == 0 and rate.search(err), "sweep --stats -v, 1e6 points: the time and the rate (%r)" % err[:300])
+
+
 def test_unix_habits(d):
     """`-o -` is standard output (no file named '-'); `help SUBCOMMAND` is the
     subcommand's --help."""
@@ -2510,6 +2526,7 @@ def main():
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
+        test_run_times(d)
         test_no_clobber(d)
         test_heaviest(d)
         test_grid_violation_report(d)
