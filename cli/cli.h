@@ -103,6 +103,18 @@ typedef int (*cli_extra_fn)(int code, const char *arg, void *ctx);
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras,
                      cli_extra_fn fn, void *ctx, cli_common *c);
 
+/** Receives the long options a subcommand accepts (shared and its own, n
+ *  of them; code and repeatable as given to getopt_long) and its accept
+ *  bits; see cli_set_describer. */
+typedef void (*cli_describe_fn)(const char *sub, unsigned accept, const cli_extra_opt *opts,
+                                size_t n, void *ctx);
+
+/** While fn is not NULL, cli_common_parse parses nothing: it hands fn the
+ *  options it would accept and returns CLI_USAGE, so that a subcommand run
+ *  then stops there.  `sparky-dyn completion` reads every subcommand's
+ *  options so, from the tables the parser itself uses. */
+void cli_set_describer(cli_describe_fn fn, void *ctx);
+
 /** Usage error (message printed, CLI_USAGE returned) when the quantity
  *  name, varied by a --vary axis, is also fixed on the command line: by
  *  --theta, --phi or --torque, or by a --set of that key; else CLI_OK.
@@ -144,5 +156,14 @@ int cmd_sweep(int argc, char **argv);
 int cmd_push_pull(int argc, char **argv);
 int cmd_envelope(int argc, char **argv);
 int cmd_can(int argc, char **argv);
+
+/** For the shell completion: the i-th subcommand of `can` ("send", "param
+ *  get", ...) with its options in *opts (" --iface --node ... "), NULL past
+ *  the last or when built without the CAN tools. */
+const char *cmd_can_subcommand(size_t i, const char **opts);
+
+/** 1 when the `can` option opt ("--iface") takes a value, 0 when it is a
+ *  flag, -1 when there is no such option. */
+int cmd_can_option_takes_value(const char *opt);
 
 #endif

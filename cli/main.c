@@ -6,22 +6,42 @@
 
 #include "atomic.h"
 #include "cli.h"
+#include "completion.h"
 #include "ode.h"
 
-typedef struct subcommand {
-  const char *name;
-  int (*run)(int argc, char **argv);
-  const char *summary;
-} subcommand;
+static int cmd_completion(int argc, char **argv);
 
-static const subcommand subs[] = {
+static const cli_subcommand subs[] = {
     {"eval", cmd_eval, "one evaluation: acceleration, internal forces, flags and margins"},
     {"simulate", cmd_simulate, "integrate the motion with SUNDIALS CVODE, with events"},
     {"sweep", cmd_sweep, "vary one or two inputs or parameters over a grid"},
     {"push-pull", cmd_push_pull, "compare push, lift-push and lift-pull over masses or frictions"},
     {"envelope", cmd_envelope, "largest feasible acceleration over a theta x phi grid"},
     {"can", cmd_can, "motor-controller tools on SocketCAN: send, param, monitor, log, decode, ..."},
+    {"completion", cmd_completion, "print the bash completion script (make install installs it)"},
 };
+
+/* `sparky-dyn completion bash`: generated from the tables above and the
+ * parsers', so it cannot drift from the options. */
+static int cmd_completion(int argc, char **argv) {
+  if (argc == 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+    fputs("Usage: " CLI_PROG " completion bash\n"
+          "Print the bash completion script of " CLI_PROG ": subcommands, their options, the\n"
+          "values of --mode, --direction, --format and --on-violation, the keys of --set\n"
+          "and --vary, file names.  make install puts it in\n"
+          "PREFIX/share/bash-completion/completions/" CLI_PROG "; to try it:\n"
+          "  source <(" CLI_PROG " completion bash)\n",
+          stdout);
+    return CLI_OK;
+  }
+  if (argc != 2 || strcmp(argv[1], "bash") != 0) {
+    cli_error("completion: give the shell: bash (the only one; see " CLI_PROG
+              " completion --help)");
+    return CLI_USAGE;
+  }
+  return cli_completion_bash(stdout, subs, sizeof subs / sizeof subs[0]) == 0 ? CLI_OK
+                                                                              : CLI_RUNTIME;
+}
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " SUBCOMMAND [options]\n"

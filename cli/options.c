@@ -513,9 +513,26 @@ static int params_accepted(const cli_common *c) {
   return rc;
 }
 
-int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras, cli_extra_fn fn,
-                     void *ctx, cli_common *c) {
-  struct option longopts[MAX_OPTS];
+static cli_describe_fn describer;
+static void *describer_ctx;
+
+void cli_set_describer(cli_describe_fn fn, void *ctx) {
+  describer = fn;
+  describer_ctx = ctx;
+}
+
+static void describe(const char *sub, unsigned accept, const struct option *longopts, size_t n) {
+  cli_extra_opt opts[MAX_OPTS];
+  for (size_t i = 0; i < n; ++i) {
+    opts[i] = (cli_extra_opt){longopts[i].name, longopts[i].has_arg, longopts[i].val, 0};
+  }
+  describer(sub, accept, opts, n, describer_ctx);
+}
+
+/* getopt_long's table of the options a subcommand accepts, terminated;
+ * returns how many. */
+static size_t build_longopts(unsigned accept, const cli_extra_opt *extras,
+                             struct option *longopts) {
   size_t n = 0;
   for (size_t i = 0; i < N_COMMON; ++i) {
     if (common_opts[i].need == 0 || (accept & common_opts[i].need) != 0) {
@@ -526,6 +543,17 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
     longopts[n++] = (struct option){extras[i].name, extras[i].has_arg, NULL, extras[i].code};
   }
   longopts[n] = (struct option){NULL, 0, NULL, 0};
+  return n;
+}
+
+int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras, cli_extra_fn fn,
+                     void *ctx, cli_common *c) {
+  struct option longopts[MAX_OPTS];
+  size_t n = build_longopts(accept, extras, longopts);
+  if (describer != NULL) {
+    describe(argv[0], accept, longopts, n);
+    return CLI_USAGE;
+  }
 
   c->sub = argv[0];
   c->in.theta_rad = 1.0;

@@ -9,6 +9,7 @@
 #include "../../firmware/core/fw_core.h"
 #include "../../firmware/port/linux/lx_ifname.h"
 #include "../parse.h"
+#include "can_cmd.h"
 
 /* ------------------------------------------------------------------------ */
 /* Options                                                                  */
@@ -140,6 +141,22 @@ static const opt_def *opt_named(const char *elt) {
     }
   }
   return NULL;
+}
+
+const char *cli_can_subcommand(size_t i, const char **opts) {
+  if (i >= sizeof sub_opts / sizeof sub_opts[0]) {
+    return NULL;
+  }
+  *opts = sub_opts[i].opts;
+  return sub_opts[i].sub;
+}
+
+int cli_can_option_takes_value(const char *opt) {
+  const opt_def *d = opt_named(opt);
+  if (d == NULL || strchr(opt, '=') != NULL) {
+    return -1;
+  }
+  return d->flag_off == (size_t)-1;
 }
 
 int can_parse_opts(int argc, char **argv, int first, const char *sub, can_opts *o) {

@@ -996,6 +996,10 @@ def test_install(d):
     exe = os.path.join(dest, "opt", "sd", "bin", "sparky-dyn")
     check(os.path.exists(os.path.join(dest, "opt", "sd", "share", "man", "man1", "sparky-dyn.1")), "man page installed")
     check(os.path.exists(os.path.join(dest, "opt", "sd", "share", "sparky-dyn", "sparky.params")), "params installed")
+    comp = os.path.join(dest, "opt", "sd", "share", "bash-completion", "completions", "sparky-dyn")
+    rc, script, _ = run(["completion", "bash"])
+    check(os.path.exists(comp) and rc == 0 and read(comp) == script,
+          "bash completion installed: the program's completion bash")
     e = dict(os.environ)
     e.pop("SPARKY_DYN_PARAMS", None)
     q = subprocess.run([exe, "eval", "--format", "csv"], cwd="/", capture_output=True, text=True, env=e)
@@ -1879,6 +1883,136 @@ def test_run_times(d):
     check(rc == 0 and rate.search(err), "sweep --stats -v, 1e6 points: the time and the rate (%r)" % err[:300])
 
 
+def complete(script, words, cword=None):
+    """What the completion function _sparky_dyn of script offers for the
+    command-line words (split as bash splits them, '=' a word of its own),
+    the cursor in the last one (or in words[cword])."""
+    cword = len(words) - 1 if cword is None else cword
+    prog = 'source "$1"; shift; COMP_WORDS=("$@"); COMP_CWORD=%d; _sparky_dyn; printf "%%s\\n" "${COMPREPLY[@]}"' % cword
+    p = subprocess.run(["bash", "--norc", "-c", prog, "bash", script] + words, cwd=ROOT, capture_output=True,
+                       text=True, timeout=20)
+    if p.returncode != 0 or p.stderr:
+        return ["(bash: %d %s)" % (p.returncode, p.stderr.strip())]
+    return [x for x in p.stdout.split("\n") if x]
+
+
+def help_options(text):
+    """The options an --help lists: the words before the description of each
+    line that starts, indented, with an option."""
+    opts = set()
+    for line in text.split("\n"):
+        if re.match(r"^ {2,}-", line):
+            opts.update(re.findall(r"--[a-z][a-z0-9-]*", re.split(r"\s{2,}", line.strip())[0]))
+    return opts
+
+
+def can_help_options(text):
+    """can --help: the options of each subcommand ("send", "param get", ...),
+    from its usage line and the lines indented under it."""
+    subs, cur = {}, None
+    for line in text.split("\n"):
+        m = re.match(r"^  ([a-z-]+(?: (?:get|set|list|dump|load))?)(?: |$)", line)
+        if m:
+            cur = m.group(1)
+            subs[cur] = set()
+        elif not line.startswith("       "):
+            cur = None
+        if cur is not None:
+            subs[cur].update(re.findall(r"--[a-z][a-z0-9-]*", line))
+    return subs
+
+
+def test_completion(d):
+    """`sparky-dyn completion bash` prints a bash completion script made from
+    the program's tables: subcommands, each one's options (those of its
+    --help), the values of --mode, --direction, --format, --on-violation,
+    the keys of --set and --vary, file names for the options that take a
+    file; can's subcommands and options."""
+    rc, script_text, err = run(["completion", "bash"])
+    script = os.path.join(d, "sparky-dyn.bash")
+    with open(script, "w") as f:
+        f.write(script_text)
+    if not check(rc == 0 and err == "" and "complete -F _sparky_dyn sparky-dyn" in script_text,
+                 "completion bash: a script on stdout (%d %r)" % (rc, err)):
+        return
+    p = subprocess.run(["bash", "-n", script], capture_output=True, text=True)
+    check(p.returncode == 0, "completion script: bash -n accepts it (%r)" % p.stderr)
+    rc, out, err = run(["completion", "--help"])
+    check(rc == 0 and "completion bash" in out and "bash-completion/completions" in out, "completion --help")
+    usage_case(["completion"], ["completion: give the shell: bash"], "completion without a shell")
+    usage_case(["completion", "zsh"], ["completion: give the shell: bash"], "completion zsh")
+    rc, out, err = run(["--help"])
+    subs = re.findall(r"^  ([a-z-]+) ", out, re.M)
+    check(complete(script, ["sparky-dyn", ""]) == sorted(["help"] + subs + ["--help", "--version"],
+                                                          key=(["help"] + subs + ["--help", "--version"]).index)
+          and "completion" in subs, "completes the subcommands of --help (%r)" % subs)
+    check(complete(script, ["sparky-dyn", "s"]) == ["simulate", "sweep"], "sparky-dyn s<TAB>: simulate sweep")
+    check(complete(script, ["sparky-dyn", "help", "pu"]) == ["push-pull"], "help pu<TAB>")
+    # every subcommand's options are those of its --help
+    for sub in subs:
+        if sub in ("can", "completion"):
+            continue
+        rc, out, err = run([sub, "--help"])
+        got = complete(script, ["sparky-dyn", sub, "--"])
+        check(rc == 0 and set(got) == help_options(out) and len(got) == len(set(got)),
+              "%s --<TAB>: the options of %s --help (extra %s, missing %s)"
+              % (sub, sub, sorted(set(got) - help_options(out)), sorted(help_options(out) - set(got))))
+        # every option documented with a FILE completes file names
+        for opt in set(re.findall(r"(--[a-z][a-z0-9-]*) FILE", out)) | ({"-o"} if "--output" in out else set()):
+            check(complete(script, ["sparky-dyn", sub, opt, "data/sparky.p"]) == ["data/sparky.params"],
+                  "%s %s <TAB>: file names" % (sub, opt))
+    # the parameter keys: those of the parameter file itself
+    with open(os.path.join(ROOT, "data", "sparky.params")) as f:
+        keys = [l.split("=")[0].strip() for l in f if "=" in l.split("#")[0]]
+    check(complete(script, ["sparky-dyn", "eval", "--set", ""]) == [k + "=" for k in keys] and len(keys) == 15,
+          "--set <TAB>: every key of data/sparky.params with its '=' (%r)" % keys)
+    check(complete(script, ["sparky-dyn", "simulate", "--set", "mu"]) == ["mu3=", "mu_w=", "mu_L="],
+          "--set mu<TAB>")
+    check(complete(script, ["sparky-dyn", "simulate", "--set", "M", "="], 4) == [], "--set M=<TAB>: no key again")
+    check(complete(script, ["sparky-dyn", "sweep", "--vary", ""]) ==
+          [x + "=" for x in ["theta", "phi", "torque", "accel"] + keys if x != "eq6_inertia"],
+          "sweep --vary <TAB>: the inputs, accel and the keys but eq6_inertia")
+    check(complete(script, ["sparky-dyn", "push-pull", "--vary", ""]) == [k + "=" for k in keys if k != "eq6_inertia"],
+          "push-pull --vary <TAB>: the keys but eq6_inertia")
+    # the values of the options that take a word, as the parsers take them
+    for sub, opt, want in [("eval", "--mode", ["push", "lift-push", "lift-pull"]),
+                           ("envelope", "--direction", ["forward", "backward", "rest"]),
+                           ("eval", "--format", ["table", "csv", "json"]),
+                           ("sweep", "--format", ["table", "csv", "json", "npy"]),
+                           ("simulate", "--on-violation", ["continue", "stop", "fail"])]:
+        got = complete(script, ["sparky-dyn", sub, opt, ""])
+        ok = got == want
+        for v in got:
+            rc, _, err = run([sub, opt, v, "-q", "-o", os.path.join(d, "value.out")]
+                             + (["--duration", "0.01"] if sub == "simulate" else [])
+                             + (["--vary", "theta=1:1.1:2"] if sub == "sweep" else []))
+            ok = ok and rc in (0, 3)
+        check(ok, "%s %s <TAB>: %r, each accepted by %s" % (sub, opt, got, sub))
+    check(complete(script, ["sparky-dyn", "eval", "--mode", "=", "lift"], 4) == ["lift-push", "lift-pull"]
+          and complete(script, ["sparky-dyn", "eval", "--mode", "="], 3) == ["push", "lift-push", "lift-pull"],
+          "--mode=<TAB>, --mode=lift<TAB> (bash splits at '=')")
+    check(complete(script, ["sparky-dyn", "eval", "--theta", ""]) == [], "--theta <TAB>: a number, nothing offered")
+    check(complete(script, ["sparky-dyn", "eval", "--theta", "1", "--ph"]) == ["--phi"], "after a value: options")
+    check(complete(script, ["sparky-dyn", "completion", ""]) == ["bash", "--help"], "completion <TAB>: bash")
+    # can: its subcommands and each one's options, as can --help lists them
+    rc, out, err = run(["can", "--help"])
+    if "built without CAN tools" in err:
+        check(complete(script, ["sparky-dyn", "can", ""]) == ["--help"], "can without the CAN tools: --help only")
+        return
+    helps = can_help_options(out)
+    firsts = list(dict.fromkeys(s.split()[0] for s in helps))
+    check(complete(script, ["sparky-dyn", "can", ""]) == firsts + ["--help"],
+          "can <TAB>: the subcommands of can --help (%r)" % firsts)
+    check(complete(script, ["sparky-dyn", "can", "param", ""]) ==
+          [s.split()[1] for s in helps if s.startswith("param ")] + ["--help"], "can param <TAB>")
+    for sub, opts in helps.items():
+        got = complete(script, ["sparky-dyn", "can"] + sub.split() + ["--"])
+        check(set(got) == opts | {"--help"}, "can %s --<TAB>: the options of its usage line (%r, want %r)"
+              % (sub, sorted(got), sorted(opts)))
+    check(complete(script, ["sparky-dyn", "can", "param", "load", "--input", "data/sparky.p"]) == ["data/sparky.params"],
+          "can param load --input <TAB>: file names")
+
+
 def test_unix_habits(d):
     """`-o -` is standard output (no file named '-'); `help SUBCOMMAND` is the
     subcommand's --help."""
@@ -1889,7 +2023,7 @@ def test_unix_habits(d):
     rc, out, err = run(["simulate", "-o", "-", "--duration", "0.1", "-q"], cwd=d)
     check(rc == 0 and out.startswith("t,x,v") and not os.path.exists(os.path.join(d, "-")),
           "simulate -o -: CSV on stdout")
-    for sub in ("eval", "simulate", "sweep", "push-pull", "envelope", "can"):
+    for sub in ("eval", "simulate", "sweep", "push-pull", "envelope", "can", "completion"):
         rc, out, _ = run(["help", sub])
         rc2, out2, _ = run([sub, "--help"])
         check(rc == 0 and out == out2 and out, "help %s prints %s --help" % (sub, sub))
@@ -2527,6 +2661,7 @@ def main():
         test_unix_habits(d)
         test_progress(d)
         test_run_times(d)
+        test_completion(d)
         test_no_clobber(d)
         test_heaviest(d)
         test_grid_violation_report(d)

@@ -26,7 +26,7 @@ fi
 for f in include/sparky/sparky.h include/sparky/sparky_params_default.h lib/libsparky.a lib/libsparky_f32.a \
   lib/libsparky.so.1 lib/libsparky_f32.so.1 lib/libsparky.so lib/libsparky_f32.so lib/pkgconfig/sparky.pc \
   lib/pkgconfig/sparky_f32.pc bin/sparky-dyn bin/sparky-fw share/man/man1/sparky-dyn.1 \
-  share/sparky-dyn/sparky.params share/sparky/sparky.dbc; do
+  share/sparky-dyn/sparky.params share/sparky/sparky.dbc share/bash-completion/completions/sparky-dyn; do
   if [ -e "$prefix/$f" ]; then ok "installed: $f"; else ko "not installed: $f"; fi
 done
 # Nothing of the build tree may leak into what is installed.
@@ -129,6 +129,17 @@ elif ! command -v man > /dev/null; then
   ko "man is not installed (apt-get install man-db)"
 else
   ko "the installed man page does not render"
+fi
+# The installed completion is the installed program's own, and bash loads it:
+# sparky-dyn's subcommands complete, and simulate's --on-violation values.
+comp="$prefix/share/bash-completion/completions/sparky-dyn"
+got=$(bash --norc -c 'source "$1" && COMP_WORDS=(sparky-dyn s) COMP_CWORD=1 && _sparky_dyn &&
+  a="${COMPREPLY[*]}" && COMP_WORDS=(sparky-dyn simulate --on-violation "") COMP_CWORD=3 && _sparky_dyn &&
+  echo "$a / ${COMPREPLY[*]}"' bash "$comp" 2>&1)
+if [ "$got" = "simulate sweep / continue stop fail" ] && "$prefix/bin/sparky-dyn" completion bash | cmp -s - "$comp"; then
+  ok "the installed bash completion loads and completes: $got"
+else
+  ko "installed bash completion: '$got' (or not the installed sparky-dyn's completion bash)"
 fi
 v=$("$prefix/bin/sparky-fw" --version 2>&1)
 if echo "$v" | grep -Eq '^sparky-fw [0-9]+\.[0-9]+\.[0-9]+ \(protocol'; then ok "installed sparky-fw: $v"; else ko "installed sparky-fw --version: $v"; fi
