@@ -1,5 +1,7 @@
 /* cmd_envelope.c - `sparky-dyn envelope`: sparky_envelope on a theta x phi grid. */
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
@@ -21,8 +23,9 @@ static void usage(FILE *f) {
         "  --phi-grid START:STOP:N    (default -0.6:0.6:49)\n"
         "At most 1e8 points; theta in (0, pi), phi in (-pi/2, pi/2) (beyond: exit 2).\n\n"
         "Columns: theta,phi,a_best (m/s^2, 0 when infeasible),torque (N*m),feasible,\n"
-        "torque_lo,torque_hi (the feasible torque interval),limit_bits,limit (binding\n"
-        "constraints),flags.\n\n"
+        "torque_lo,torque_hi (the feasible torque interval),limit_bits,limit (feasible:\n"
+        "the constraints binding at the best torque; infeasible: those that exclude every\n"
+        "torque, as the report below; none where there is no physical solution),flags.\n\n"
         "Unless --quiet, stderr says where no torque is feasible: \"no feasible torque at N\n"
         "of M grid points (theta A..B, phi C..D)\", then one line per constraint that\n"
         "excludes every torque the others allow at some of them (how many, and what it\n"
@@ -48,6 +51,10 @@ static const out_col cols[NCOLS] = {{"theta", "rad", 0},     {"phi", "rad", 0}, 
                                     {"torque_hi", "N*m", 0}, {"limit_bits", "", 0},   {"limit", "", 1},
                                     {"flags", "", 1}};
 
+/* The sets of constraints excluding every torque that the feasibility map
+ * tells apart (one colour each; those beyond share one). */
+#define ENV_SETS GP_REASON_COLOURS
+
 typedef struct env_job {
   const cli_common *c;
   env_opts *o;
@@ -55,7 +62,24 @@ typedef struct env_job {
   double best_theta, best_phi;
   long feasible;
   env_tally tally; /* of the last data written */
+  /* also of the last data written: for the feasibility map */
+  unsigned sets[ENV_SETS]; /* the distinct conflict sets met, in order met */
+  size_t nsets;
+  int more_sets; /* a set beyond ENV_SETS was met */
+  int any_invalid;
 } env_job;
+
+static void note_set(env_job *j, unsigned set) {
+  for (size_t k = 0; k < j->nsets; ++k) {
+    if (j->sets[k] == set)
+      return;
+  }
+  if (j->nsets < ENV_SETS) {
+    j->sets[j->nsets++] = set;
+  } else {
+    j->more_sets = 1;
+  }
+}
 
 static int write_env(FILE *f, cli_format fmt, void *ctx) {
   env_job *j = ctx;
@@ -65,6 +89,9 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
   in.torque_Nm = 0;
   j->feasible = 0;
   env_tally_init(&j->tally); /* the plot's copy and stdout's each count anew */
+  j->nsets = 0;
+  j->more_sets = 0;
+  j->any_invalid = 0;
   for (long i = 0; i < j->o->theta.n; ++i) {
     in.theta_rad = (sparky_real)cli_range_value(&j->o->theta, i);
     for (long k = 0; k < j->o->phi.n; ++k) {
@@ -72,7 +99,16 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
       sparky_envelope_result env;
       uint32_t fl = sparky_envelope(&j->c->params, &in, j->c->dir, j->c->mode, &env);
       int ok = (fl & SPARKY_FLAG_INFEASIBLE) == 0u;
-      env_tally_add(&j->tally, &j->c->params, &in, j->c->dir, j->c->mode, fl);
+      const unsigned conflict = env_conflict(&j->c->params, &in, j->c->dir, j->c->mode, fl);
+      env_tally_add_conflict(&j->tally, &in, fl, conflict);
+      /* "limit none" at an infeasible point would say nothing: there the
+       * limit is what excludes every torque */
+      const unsigned limit = ok ? env.limit_bits : conflict;
+      if ((fl & SPARKY_FLAGS_INVALID) != 0u) {
+        j->any_invalid = 1;
+      } else if (!ok) {
+        note_set(j, conflict);
+      }
       double gain = (double)env.a_mps2 * (j->c->dir == SPARKY_DIR_BACKWARD ? -1.0 : 1.0);
       if (ok && (j->feasible == 0 || gain > j->best)) {
         j->best = gain;
@@ -81,11 +117,16 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
       }
       j->feasible += ok;
       char lim[256], fls[256];
-      out_cell cells[NCOLS] = {
-          {(double)in.theta_rad, NULL}, {(double)in.phi_rad, NULL},       {(double)env.a_mps2, NULL},
-          {(double)env.torque_Nm, NULL}, {ok ? 1.0 : 0.0, NULL},          {(double)env.range.lo_Nm, NULL},
-          {(double)env.range.hi_Nm, NULL}, {(double)env.limit_bits, NULL},
-          {0.0, cli_flag_names(env.limit_bits, lim, sizeof lim)}, {0.0, cli_flag_names(fl, fls, sizeof fls)}};
+      out_cell cells[NCOLS] = {{(double)in.theta_rad, NULL},
+                               {(double)in.phi_rad, NULL},
+                               {(double)env.a_mps2, NULL},
+                               {(double)env.torque_Nm, NULL},
+                               {ok ? 1.0 : 0.0, NULL},
+                               {(double)env.range.lo_Nm, NULL},
+                               {(double)env.range.hi_Nm, NULL},
+                               {(double)limit, NULL},
+                               {0.0, cli_flag_names(limit, lim, sizeof lim)},
+                               {0.0, cli_flag_names(fl, fls, sizeof fls)}};
       if (out_row(&w, cells) != 0) {
         cli_error("envelope: internal error: a non-finite number");
         return -1;
@@ -98,21 +139,79 @@ static int write_env(FILE *f, cli_format fmt, void *ctx) {
   return 0;
 }
 
+static int cmp_unsigned(const void *a, const void *b) {
+  const unsigned x = *(const unsigned *)a, y = *(const unsigned *)b;
+  return (x > y) - (x < y);
+}
+
+/* The feasibility panel: feasible, each set of constraints that excludes
+ * every torque (in one colour, named in the key), no physical solution. */
+static void plot_reasons(const env_job *j, FILE *f, const char *data) {
+  enum { MAXC = ENV_SETS + 3 };
+  gp_class cls[MAXC];
+  char labels[ENV_SETS][160];
+  unsigned sets[ENV_SETS];
+  memcpy(sets, j->sets, sizeof sets);
+  qsort(sets, j->nsets, sizeof sets[0], cmp_unsigned); /* the key in the table's order */
+  size_t n = 0;
+  if (j->feasible > 0)
+    cls[n++] = (gp_class){"feasible", GP_RGB_FEASIBLE};
+  char expr[4096];
+  int len = snprintf(expr, sizeof expr, "($5 > 0) ? 1 : ");
+  if (j->any_invalid) {
+    /* no flag_bits column here: the invalid flags by name */
+    len += snprintf(expr + len, sizeof expr - (size_t)len, "(0");
+    for (uint32_t b = 1u; b != 0u; b <<= 1) {
+      if ((b & SPARKY_FLAGS_INVALID) == 0u)
+        continue;
+      len += snprintf(expr + len, sizeof expr - (size_t)len, " + strstrt(strcol(10), '%s')",
+                      sparky_flag_name(b));
+    }
+    len += snprintf(expr + len, sizeof expr - (size_t)len, " > 0) ? %zu : ", n + j->nsets + 1);
+  }
+  for (size_t k = 0; k < j->nsets; ++k) {
+    size_t used = 0;
+    labels[k][0] = '\0';
+    for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+      if ((sets[k] >> i & 1u) == 0u)
+        continue;
+      used += (size_t)snprintf(labels[k] + used, sizeof labels[k] - used, "%s%s",
+                               used > 0 ? " + " : "", cli_constraint_name(i));
+      if (used >= sizeof labels[k])
+        break;
+    }
+    cls[n] = (gp_class){labels[k][0] != '\0' ? labels[k] : "infeasible", gp_reason_rgb((int)k)};
+    ++n;
+    len += snprintf(expr + len, sizeof expr - (size_t)len, "(int($8) == %u) ? %zu : ", sets[k], n);
+  }
+  if (j->any_invalid)
+    cls[n++] = (gp_class){"no physical solution", GP_RGB_INVALID};
+  if (j->more_sets)
+    cls[n++] = (gp_class){"other sets", 0x000000u};
+  /* the rest: the sets beyond those named, else nothing reaches it */
+  snprintf(expr + len, sizeof expr - (size_t)len, "%zu", n);
+  gp_class_map(f, data, expr, cls, n);
+}
+
 static void plot_env(FILE *f, const char *data, void *ctx) {
   const env_job *j = ctx;
-  fprintf(f, "set multiplot layout 1,2 title 'sparky-dyn envelope: mode %s, direction %s'\n",
+  fprintf(f, "set multiplot title 'sparky-dyn envelope: mode %s, direction %s'\n",
           sparky_mode_name(j->c->mode), cli_direction_name(j->c->dir));
-  fputs("unset key\nset autoscale xfix\nset autoscale yfix\nset xlabel 'theta [rad]'\nset ylabel 'phi [rad]'\n"
-        "set title 'best feasible acceleration a [m/s^2] (blank: infeasible)'\nset cblabel 'a [m/s^2]'\n"
-        "set palette rgbformulae 33,13,10\nplot ",
+  fputs("unset key\nset xlabel 'theta [rad]'\nset ylabel 'phi [rad]'\n", f);
+  const cli_range *th = &j->o->theta, *ph = &j->o->phi;
+  gp_map_ranges(f, th->start, th->stop, th->n, ph->start, ph->stop, ph->n);
+  gp_panel_margins(f, 0, 2, 1);
+  /* the label clear of the tick labels: gnuplot places it by its estimate
+   * of their width, which a minus sign beats */
+  fputs("set title \"best feasible acceleration\\na [m/s^2] (blank: infeasible)\"\n"
+        "set cblabel 'a [m/s^2]' offset char 1.5,0\nset palette rgbformulae 33,13,10\nplot ",
         f);
   gp_quote(f, data);
   fputs(" using 1:2:($5 > 0 ? $3 : 1/0) with image title 'a_best'\n", f);
-  fputs("set title 'feasible (green) / infeasible (red)'\nset cblabel 'feasible'\nset cbrange [0:1]\n"
-        "set palette defined (0 'red', 1 'green')\nplot ",
-        f);
-  gp_quote(f, data);
-  fputs(" using 1:2:5 with image title 'feasible'\nunset multiplot\n", f);
+  gp_panel_margins(f, 1, 2, 1);
+  fputs("set title \"feasible, or the constraints\\nthat exclude every torque\"\n", f);
+  plot_reasons(j, f, data);
+  fputs("unset multiplot\n", f);
 }
 
 int cmd_envelope(int argc, char **argv) {

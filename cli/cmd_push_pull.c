@@ -1,5 +1,6 @@
 /* cmd_push_pull.c - `sparky-dyn push-pull`: the strategies compared over a
  * range of one parameter (object mass M, friction mu3, ...). */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -147,16 +148,27 @@ static int any_feasible(const pp_job *j) {
 
 static void plot_pp(FILE *f, const char *data, void *ctx) {
   const pp_job *j = ctx;
-  fprintf(f, "set multiplot layout 2,1 title 'sparky-dyn push-pull: best feasible acceleration per strategy'\n");
+  fprintf(f,
+          "set multiplot title 'sparky-dyn push-pull: best feasible acceleration per strategy'\n");
   fprintf(f, "set xlabel '%s%s%s%s'\n", j->cols[0].name, j->cols[0].unit[0] ? " [" : "", j->cols[0].unit,
           j->cols[0].unit[0] ? "]" : "");
-  fputs("set ylabel 'best gain in the direction of travel [m/s^2]'\nset title 'best feasible "
-        "acceleration (gaps: infeasible)'\n",
+  /* one x range for both panels, whatever each draws (autoscaling skips
+   * the infeasible values), the end points clear of the frame */
+  const double lo = j->o->vary.start < j->o->vary.stop ? j->o->vary.start : j->o->vary.stop;
+  const double hi = j->o->vary.start < j->o->vary.stop ? j->o->vary.stop : j->o->vary.start;
+  const double pad = hi > lo ? 0.02 * (hi - lo) : (lo != 0.0 ? 0.5 * fabs(lo) : 1.0);
+  char xrange[128];
+  snprintf(xrange, sizeof xrange, "set xrange [%.17g:%.17g]\n", lo - pad, hi + pad);
+  fputs(xrange, f);
+  gp_panel_margins(f, 0, 2, 0);
+  /* the data's "gain": the acceleration in the strategy's direction of
+   * travel (-a for lift-pull), named for what it is */
+  fputs("set ylabel 'best feasible acceleration [m/s^2]'\nset title 'best feasible "
+        "acceleration in each strategy''s direction of travel (gaps: infeasible)'\n",
         f);
   if (!any_feasible(j)) {
     /* gnuplot cannot autoscale a panel with no valid point */
-    gp_empty_panel(f, "no strategy is feasible at any grid value", j->o->vary.start,
-                   j->o->vary.stop, 0, 0.0, 0.0);
+    gp_empty_panel(f, "no strategy is feasible at any grid value", lo - pad, hi + pad, 0, 0.0, 0.0);
   } else {
     fputs("plot ", f);
     gp_quote(f, data);
@@ -167,6 +179,8 @@ static void plot_pp(FILE *f, const char *data, void *ctx) {
     }
     fputs("\n", f);
   }
+  fputs(xrange, f); /* gp_empty_panel autoscales after it */
+  gp_panel_margins(f, 1, 2, 0);
   fputs("set title 'winning strategy'\nset ylabel 'winner'\nset yrange [-1.5:2.5]\n"
         "set ytics ('none' -1, 'push' 0, 'lift-push' 1, 'lift-pull' 2)\nplot ",
         f);

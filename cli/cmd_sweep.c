@@ -65,7 +65,11 @@ static void usage(FILE *f) {
         "field means no physical solution at that point (flag_bits & 0x1f00 != 0: geometry,\n"
         "ill_posed, input, params, numeric); NaN appears nowhere else.  Binary: never\n"
         "written to a terminal (exit 2); not with --stats.  --plot/--gnuplot still read a\n"
-        "CSV copy.\n\n"
+        "CSV copy.\n\n",
+        f);
+  fputs("In the two-axis plot's feasibility map each point has the colour of the first\n"
+        "constraint it violates, in the order of the flags (green: feasible, grey: no\n"
+        "physical solution); the key names each colour present.\n"
         "At most 1e8 grid points; theta in (0, pi), phi in (-pi/2, pi/2), |torque| <=\n"
         "1e6 N*m and |accel| <= 1e6 m/s^2 (beyond: exit 2).  The plot is a heat map of a\n"
         "(inverse: of the torque) and of feasibility for two axes, curves for one.  A\n"
@@ -139,7 +143,22 @@ typedef struct sweep_job {
   cli_progress bar;
   double total, done;
   cli_tally tally; /* of the last data written (the plot's): violations, points solved */
+  /* of the last data written: the points of each point_class */
+  unsigned long long classes[1 + CLI_CONSTRAINT_COUNT + 1];
 } sweep_job;
+
+/* A point's class in the feasibility map: feasible, the first constraint it
+ * violates in the table's order (constraint i is flag bit i), or no
+ * physical solution.  One colour per class tells why a region is
+ * infeasible. */
+enum { CLASS_FEASIBLE = 0, CLASS_INVALID = 1 + CLI_CONSTRAINT_COUNT, NCLASSES };
+
+static int point_class(uint32_t flags) {
+  if ((flags & SPARKY_FLAGS_INVALID) != 0u)
+    return CLASS_INVALID;
+  const uint32_t c = flags & ((1u << CLI_CONSTRAINT_COUNT) - 1u);
+  return c == 0u ? CLASS_FEASIBLE : 1 + __builtin_ctz(c);
+}
 
 /* Points with a physical solution in the last data written. */
 static double solved(const sweep_job *j) { return (double)(j->tally.points - j->tally.invalid); }
@@ -168,6 +187,7 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
   cli_state_cells(st, state, flagbuf, sizeof flagbuf);
   int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
   cli_tally_add(&j->tally, st->flags, &st->margins, vals);
+  j->classes[point_class(st->flags)]++;
   for (size_t i = 0; i < j->nscols; ++i) {
     const sweep_col *c = &j->scols[i];
     if (c->kind == SWEEP_COL_AXIS) {
@@ -195,6 +215,9 @@ static int on_cell(const double *vals, const sparky_state *st, void *ctx) {
 static int on_block(const sweep_block *b, void *ctx) {
   sweep_job *j = ctx;
   sweep_tally_block(&j->tally, b);
+  for (size_t k = 0; k < b->n; ++k) {
+    j->classes[point_class(b->st[k].flags)]++;
+  }
   int rc = sweep_writer_block(&j->sw, b);
   if (rc != 0) {
     if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
@@ -235,6 +258,7 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
   sweep_job *j = ctx;
   j->done = 0.0;
   cli_tally_init(&j->tally); /* the plot's copy and stdout's each count anew */
+  memset(j->classes, 0, sizeof j->classes);
   struct timespec t0, t1;
   cli_clock(&t0);
   cli_progress_begin(&j->bar, "sweep", j->total, j->progress, f);
@@ -264,6 +288,7 @@ static void axis_label(FILE *f, const char *which, const out_col *c) {
 /* The acceleration panel when no point has a physical solution: gnuplot
  * cannot autoscale data with no valid point. */
 #define NO_SOLUTION "no grid point has a physical solution (see the flags column)"
+#define NO_SOLUTION_MAP "no grid point has a physical solution"
 
 /* What the first panel shows: the acceleration, or in the inverse mode the
  * torque that gives the target one. */
@@ -276,13 +301,53 @@ static plot_value plotted(const sweep_job *j) {
   return (plot_value){"a", "a [m/s^2]", "acceleration"};
 }
 
+/* The feasibility panel of a two-axis grid: one colour per point_class
+ * present in the data, each named in the key. */
+static void plot_classes(const sweep_job *j, FILE *f, const char *data, int bits) {
+  gp_class cls[NCLASSES];
+  int index[NCLASSES]; /* 1-based index in cls, 0 when absent */
+  size_t n = 0;
+  for (int k = 0; k < NCLASSES; ++k) {
+    index[k] = 0;
+    if (j->classes[k] == 0u)
+      continue;
+    if (k == CLASS_FEASIBLE) {
+      cls[n] = (gp_class){"feasible", GP_RGB_FEASIBLE};
+    } else if (k == CLASS_INVALID) {
+      cls[n] = (gp_class){"no physical solution", GP_RGB_INVALID};
+    } else {
+      /* a colour per constraint, not per rank: the same in every plot */
+      cls[n] = (gp_class){cli_constraint_name(k - 1), gp_reason_rgb(k - 1)};
+    }
+    index[k] = (int)++n;
+  }
+  /* point_class in gnuplot; a constraint absent here is never the first
+   * violated, so the tests of the present ones in order suffice */
+  char expr[1024];
+  int len = snprintf(expr, sizeof expr, "(");
+  if (index[CLASS_INVALID] != 0) {
+    len += snprintf(expr + len, sizeof expr - (size_t)len, "(int($%d) & %u) ? %d : ", bits,
+                    (unsigned)SPARKY_FLAGS_INVALID, index[CLASS_INVALID]);
+  }
+  for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
+    if (index[1 + i] == 0)
+      continue;
+    len += snprintf(expr + len, sizeof expr - (size_t)len, "(int($%d) & %u) ? %d : ", bits,
+                    (unsigned)cli_constraint_flag(i), index[1 + i]);
+  }
+  snprintf(expr + len, sizeof expr - (size_t)len, "%d)",
+           index[CLASS_FEASIBLE] != 0 ? index[CLASS_FEASIBLE] : (int)n);
+  gp_class_map(f, data, expr, cls, n);
+}
+
 static void plot_sweep(FILE *f, const char *data, void *ctx) {
   const sweep_job *j = ctx;
   const plot_value pv = plotted(j);
   int a = col_of(j, pv.col), feas = col_of(j, "feasible"), bits = col_of(j, "flag_bits");
   const unsigned invalid = SPARKY_FLAGS_INVALID;
   if (j->spec.naxes == 1) {
-    fputs("set multiplot layout 2,1 title 'sparky-dyn sweep'\n", f);
+    fputs("set multiplot title 'sparky-dyn sweep'\n", f);
+    gp_panel_margins(f, 0, 2, 0);
     axis_label(f, "xlabel", &j->cols[0]);
     fprintf(f, "set ylabel '%s'\nset title '%s (points: all constraints satisfied)'\n", pv.label, pv.what);
     if (solved(j) == 0.0) {
@@ -295,31 +360,43 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
               "1:($%d > 0 ? $%d : 1/0) with points pt 7 ps 0.6 title 'feasible'\n",
               bits, invalid, a, pv.label, feas, a);
     }
+    gp_panel_margins(f, 1, 2, 0);
     fputs("set ylabel 'feasible (1 = yes)'\nset yrange [-0.1:1.1]\nset title 'feasibility'\nplot ", f);
     gp_quote(f, data);
     fprintf(f, " using 1:%d with steps lw 2 title 'feasible'\n", feas);
     fputs("unset multiplot\n", f);
     return;
   }
-  fputs("set multiplot layout 1,2 title 'sparky-dyn sweep'\nunset key\nset autoscale xfix\nset autoscale yfix\n", f);
+  fputs("set multiplot title 'sparky-dyn sweep'\nunset key\n", f);
+  const cli_range *ax = j->spec.axis;
+  gp_map_ranges(f, ax[0].start, ax[0].stop, ax[0].n, ax[1].start, ax[1].stop, ax[1].n);
   axis_label(f, "xlabel", &j->cols[0]);
   axis_label(f, "ylabel", &j->cols[1]);
-  fprintf(f, "set title '%s %s'\nset cblabel '%s'\nset palette rgbformulae 33,13,10\n", pv.what,
-          j->spec.accel_mode ? "[N*m]" : "a [m/s^2]", pv.label);
+  gp_panel_margins(f, 0, 2, 1);
+  /* the label clear of the tick labels: gnuplot places it by its estimate
+   * of their width, which a minus sign beats */
+  fprintf(
+      f,
+      "set title '%s %s'\nset cblabel '%s' offset char 1.5,0\nset palette rgbformulae 33,13,10\n",
+      pv.what, j->spec.accel_mode ? "[N*m]" : "a [m/s^2]", pv.label);
   if (solved(j) == 0.0) {
-    gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 1,
-                   j->spec.axis[1].start, j->spec.axis[1].stop);
-    fputs("set autoscale xfix\nset autoscale yfix\n", f);
+    /* the frame of the map beside it; the message short enough for it
+     * (that map's key says why) */
+    const double p0 = gp_map_pad(ax[0].start, ax[0].stop, ax[0].n);
+    const double p1 = gp_map_pad(ax[1].start, ax[1].stop, ax[1].n);
+    gp_empty_panel(f, NO_SOLUTION_MAP, fmin(ax[0].start, ax[0].stop) - p0,
+                   fmax(ax[0].start, ax[0].stop) + p0, 1, fmin(ax[1].start, ax[1].stop) - p1,
+                   fmax(ax[1].start, ax[1].stop) + p1);
+    gp_map_ranges(f, ax[0].start, ax[0].stop, ax[0].n, ax[1].start, ax[1].stop, ax[1].n);
   } else {
     fputs("plot ", f);
     gp_quote(f, data);
     fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title '%s'\n", bits, invalid, a, pv.col);
   }
-  fputs("set title 'feasible (green) / violated (red)'\nset cblabel 'feasible'\nset cbrange [0:1]\n"
-        "set palette defined (0 'red', 1 'green')\nplot ",
+  gp_panel_margins(f, 1, 2, 1);
+  fputs("set title \"feasible, or the first constraint\\nviolated (in the order of the flags)\"\n",
         f);
-  gp_quote(f, data);
-  fprintf(f, " using 1:2:%d with image title 'feasible'\n", feas);
+  plot_classes(j, f, data, bits);
   fputs("unset multiplot\n", f);
 }
 

@@ -51,6 +51,80 @@ void gp_empty_panel(FILE *f, const char *message, double x_lo, double x_hi, int 
         f);
 }
 
+/* The page, in screen coordinates: the title above, the x labels below,
+ * each panel's y labels at its left and its colour bar or key at its right. */
+#define PAGE_LEFT 0.08 /* the y tick labels and label of each panel */
+#define PAGE_TOP 0.90
+#define PAGE_BOTTOM 0.08
+#define COLOURBAR_ROOM 0.10 /* a colour bar, its tick labels and label */
+#define KEY_ROOM 0.22       /* a key of names such as "contact_dir + tip_front" */
+#define PANEL_GAP 0.12      /* between panels one above another: x label and the next title */
+
+void gp_panel_margins(FILE *f, int panel, int n, int across) {
+  double l = PAGE_LEFT, r = 1.0 - KEY_ROOM, t = PAGE_TOP, b = PAGE_BOTTOM;
+  if (n > 1 && across) {
+    const double w = (1.0 - PAGE_LEFT - (n - 1) * (COLOURBAR_ROOM + PAGE_LEFT) - KEY_ROOM) / n;
+    l = PAGE_LEFT + panel * (w + COLOURBAR_ROOM + PAGE_LEFT);
+    r = l + w;
+  } else if (n > 1) {
+    const double h = (PAGE_TOP - PAGE_BOTTOM - (n - 1) * PANEL_GAP) / n;
+    t = PAGE_TOP - panel * (h + PANEL_GAP);
+    b = t - h;
+  }
+  fprintf(f,
+          "set lmargin at screen %.4f\nset rmargin at screen %.4f\nset tmargin at screen %.4f\n"
+          "set bmargin at screen %.4f\n",
+          l, r, t, b);
+}
+
+/* One axis of a grid of n points from lo to hi drawn as an image: its
+ * pixels reach half a step beyond the end points. */
+double gp_map_pad(double lo, double hi, long n) {
+  return n > 1 ? 0.5 * fabs(hi - lo) / (double)(n - 1) : 0.0;
+}
+
+static void map_range(FILE *f, const char *axis, double lo, double hi, long n) {
+  const double half = gp_map_pad(lo, hi, n);
+  panel_range(f, axis, (lo < hi ? lo : hi) - half, (lo < hi ? hi : lo) + half);
+}
+
+void gp_map_ranges(FILE *f, double x_lo, double x_hi, long nx, double y_lo, double y_hi, long ny) {
+  map_range(f, "x", x_lo, x_hi, nx);
+  map_range(f, "y", y_lo, y_hi, ny);
+}
+
+unsigned gp_reason_rgb(int k) {
+  /* no green (feasible) and no grey (no solution) */
+  static const unsigned rgb[GP_REASON_COLOURS] = {0xd62728u, 0x1f77b4u, 0xff7f0eu, 0x9467bdu,
+                                                  0x8c564bu, 0xe377c2u, 0xbcbd22u, 0x17becfu,
+                                                  0x393b79u, 0xffd92fu};
+  return rgb[(k % GP_REASON_COLOURS + GP_REASON_COLOURS) % GP_REASON_COLOURS];
+}
+
+void gp_class_map(FILE *f, const char *data, const char *class_expr, const gp_class *cls,
+                  size_t n) {
+  fprintf(f, "array class_rgb[%zu] = [", n);
+  for (size_t i = 0; i < n; ++i) {
+    fprintf(f, "%s0x%06x", i > 0 ? ", " : "", cls[i].rgb);
+  }
+  /* the argument is a dummy: the expression reads the row being plotted */
+  fprintf(f,
+          "]\npoint_class(row) = %s\nrgb_of(row) = int(class_rgb[int(point_class(row))])\n"
+          "set key outside right top Left reverse samplen 1.5 noenhanced\nplot ",
+          class_expr);
+  gp_quote(f, data);
+  /* rgbimage with the colours given: a palette would blend them */
+  fputs(" using 1:2:(rgb_of(0) >> 16 & 255):(rgb_of(0) >> 8 & 255):(rgb_of(0) & 255) "
+        "with rgbimage notitle",
+        f);
+  for (size_t i = 0; i < n; ++i) {
+    fprintf(f, ", keyentry with boxes fill solid 1.0 border lc rgb 'black' fc rgb '#%06x' title ",
+            cls[i].rgb);
+    gp_quote(f, cls[i].label);
+  }
+  fputs("\n", f);
+}
+
 /* Copy what gnuplot printed (captured in f) to stderr. */
 static void show_captured(FILE *f, const char *prog) {
   if (f == NULL || fseek(f, 0L, SEEK_SET) != 0) {

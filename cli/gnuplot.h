@@ -49,6 +49,49 @@ void gp_quote(FILE *f, const char *s);
 void gp_empty_panel(FILE *f, const char *message, double x_lo, double x_hi, int y_is_axis,
                     double y_lo, double y_hi);
 
+/** Fixed margins for panel `panel` (0-based) of a multiplot of `n` panels,
+ *  side by side (across != 0) or one above another: multiplot's layout
+ *  sizes each panel by its own tick labels, colour bar and key, so that
+ *  panels with different decorations do not line up; with these every
+ *  frame has one size and the frames align.  Side by side, the last panel
+ *  keeps room at its right for a key and the others for a colour bar; one
+ *  above another, each keeps room for a key. */
+void gp_panel_margins(FILE *f, int panel, int n, int across);
+
+/** The x and y ranges of a heat map of an nx x ny grid over [x_lo, x_hi] x
+ *  [y_lo, y_hi], to its pixels' edges.  Set for every panel of the grid:
+ *  autoscaling would fit each to the points it draws, and a panel that
+ *  leaves out the points with no physical solution would then span less
+ *  than its neighbour. */
+void gp_map_ranges(FILE *f, double x_lo, double x_hi, long nx, double y_lo, double y_hi, long ny);
+
+/** Half a step of an n-point grid axis from lo to hi (0 for one point):
+ *  how far gp_map_ranges reaches beyond its end points. */
+double gp_map_pad(double lo, double hi, long n);
+
+/** One class of a discrete map: its key entry and its colour (0xRRGGBB). */
+typedef struct gp_class {
+  const char *label;
+  unsigned rgb;
+} gp_class;
+
+/** The colours of the feasibility maps (a discrete palette, no colour
+ *  scale: a yes/no answer has no values in between). */
+#define GP_RGB_FEASIBLE 0x2ca02cu
+#define GP_RGB_INVALID 0xa0a0a0u
+
+/** Colour k of the palette for the reasons a point is infeasible (distinct
+ *  from each other and from feasible and invalid; k wraps around after
+ *  GP_REASON_COLOURS). */
+#define GP_REASON_COLOURS 10
+unsigned gp_reason_rgb(int k);
+
+/** Plot a discrete map of the CSV data (x column 1, y column 2): each point
+ *  drawn in the colour of its class, class_expr (a gnuplot expression of the
+ *  point's columns, 1..n) indexing cls, and one key entry per class, in
+ *  order, labelled as given (not as enhanced text: names have '_'). */
+void gp_class_map(FILE *f, const char *data, const char *class_expr, const gp_class *cls, size_t n);
+
 /** Run gnuplot on a script, its stdout and stderr captured: copied to our
  *  stderr when it fails or when verbose.  Returns 0, or -1 with a message in
  *  err ("gnuplot not found ..." when it is not installed). */

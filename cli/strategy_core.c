@@ -177,8 +177,22 @@ void env_tally_init(env_tally *e) {
   cli_tally_init(&e->t);
 }
 
+unsigned env_conflict(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                      sparky_mode mode, uint32_t flags) {
+  if ((flags & SPARKY_FLAG_INFEASIBLE) == 0u || (flags & SPARKY_FLAGS_INVALID) != 0u)
+    return 0u;
+  sparky_linear lin;
+  (void)sparky_linearize(p, in, dir, mode, &lin); /* its flags are in lin.flags */
+  return pp_conflict(&lin);
+}
+
 void env_tally_add(env_tally *e, const sparky_params *p, const sparky_input *in,
                    sparky_direction dir, sparky_mode mode, uint32_t flags) {
+  env_tally_add_conflict(e, in, flags, env_conflict(p, in, dir, mode, flags));
+}
+
+void env_tally_add_conflict(env_tally *e, const sparky_input *in, uint32_t flags,
+                            unsigned conflict) {
   const double at[2] = {(double)in->theta_rad, (double)in->phi_rad};
   /* only the invalid bits: the envelope's constraint bits are not a
    * violation of a chosen torque */
@@ -196,11 +210,8 @@ void env_tally_add(env_tally *e, const sparky_params *p, const sparky_input *in,
   e->infeasible++;
   if ((flags & SPARKY_FLAGS_INVALID) != 0u)
     return;
-  sparky_linear lin;
-  (void)sparky_linearize(p, in, dir, mode, &lin); /* its flags are in lin.flags */
-  const unsigned c = pp_conflict(&lin);
   for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
-    e->conflict[i] += (c >> i) & 1u;
+    e->conflict[i] += (conflict >> i) & 1u;
   }
 }
 

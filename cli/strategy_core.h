@@ -99,11 +99,22 @@ typedef struct env_tally {
 /** Empty the tally. */
 void env_tally_init(env_tally *e);
 
+/** The constraints that exclude every torque at the grid point in (theta,
+ *  phi) where sparky_envelope with p, dir and mode returned flags:
+ *  pp_conflict of its linearisation (bit i: constraint i of constraint.h).
+ *  0 at a feasible point and at one with no physical solution. */
+unsigned env_conflict(const sparky_params *p, const sparky_input *in, sparky_direction dir,
+                      sparky_mode mode, uint32_t flags);
+
 /** Add the grid point in (theta, phi) whose sparky_envelope returned flags:
- *  for a valid infeasible point, pp_conflict of its linearisation with p,
- *  dir and mode. */
+ *  for a valid infeasible point, env_conflict with p, dir and mode. */
 void env_tally_add(env_tally *e, const sparky_params *p, const sparky_input *in,
                    sparky_direction dir, sparky_mode mode, uint32_t flags);
+
+/** env_tally_add with the point's env_conflict given (found once for the
+ *  data and the tally). */
+void env_tally_add_conflict(env_tally *e, const sparky_input *in, uint32_t flags,
+                            unsigned conflict);
 
 /** Write e's lines to f: "sparky-dyn: envelope: no feasible torque at N of
  *  M grid points (theta A..B, phi C..D)", then per constraint (in order)

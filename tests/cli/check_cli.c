@@ -3141,8 +3141,9 @@ END_TEST
 START_TEST(envelope_report_lines) {
   sparky_params p = default_params();
   p.eq6_inertia = -1; /* the report below was read with the printed sign */
-  env_tally e;
+  env_tally e, e2;
   env_tally_init(&e);
+  env_tally_init(&e2);
   unsigned long long infeasible = 0;
   for (int i = 0; i < 17; ++i) {
     for (int k = 0; k < 5; ++k) {
@@ -3151,8 +3152,20 @@ START_TEST(envelope_report_lines) {
       uint32_t fl = sparky_envelope(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &env);
       infeasible += (fl & SPARKY_FLAG_INFEASIBLE) != 0u;
       env_tally_add(&e, &p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, fl);
+      /* the conflict found once (envelope's data) tallies the same */
+      const unsigned c = env_conflict(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, fl);
+      env_tally_add_conflict(&e2, &in, fl, c);
+      sparky_linear lin;
+      (void)sparky_linearize(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin);
+      if ((fl & SPARKY_FLAG_INFEASIBLE) && !(fl & SPARKY_FLAGS_INVALID)) {
+        ck_assert_uint_eq(c, pp_conflict(&lin));
+        ck_assert_uint_ne(c, 0u);
+      } else {
+        ck_assert_uint_eq(c, 0u);
+      }
     }
   }
+  ck_assert_mem_eq(&e, &e2, sizeof e);
   ck_assert_uint_eq(e.t.points, 85);
   ck_assert_uint_eq(e.infeasible, infeasible);
   ck_assert_uint_gt(e.t.invalid, 0); /* theta <= 0 */

@@ -454,6 +454,184 @@ def test_plots(d):
           "missing gnuplot: exit 1, clear error, no image (%r)" % err.strip())
 
 
+def png_colours(path):
+    """Pixel count of each colour (0xRRGGBB) of an 8-bit RGB or RGBA PNG, as
+    pngcairo writes it."""
+    import zlib
+    with open(path, "rb") as f:
+        data = f.read()
+    pos, idat, w, h, ctype = 8, b"", 0, 0, 0
+    while pos < len(data):
+        n = int.from_bytes(data[pos:pos + 4], "big")
+        kind, body = data[pos + 4:pos + 8], data[pos + 8:pos + 8 + n]
+        if kind == b"IHDR":
+            w, h = int.from_bytes(body[0:4], "big"), int.from_bytes(body[4:8], "big")
+            if body[8] != 8 or body[9] not in (2, 6) or body[12] != 0:
+                return {}
+            ctype = body[9]
+        elif kind == b"IDAT":
+            idat += body
+        pos += 12 + n
+    bpp = 3 if ctype == 2 else 4
+    raw, stride = zlib.decompress(idat), w * bpp
+    prev, counts = bytearray(stride), {}
+    for y in range(h):
+        ft, line = raw[y * (stride + 1)], bytearray(raw[y * (stride + 1) + 1:(y + 1) * (stride + 1)])
+        if ft == 1:
+            for i in range(bpp, stride):
+                line[i] = (line[i] + line[i - bpp]) & 255
+        elif ft == 2:
+            line = bytearray((a + b) & 255 for a, b in zip(line, prev))
+        elif ft == 3:
+            for i in range(stride):
+                line[i] = (line[i] + ((line[i - bpp] if i >= bpp else 0) + prev[i]) // 2) & 255
+        elif ft == 4:
+            for i in range(stride):
+                a, b, c = (line[i - bpp] if i >= bpp else 0), prev[i], (prev[i - bpp] if i >= bpp else 0)
+                pa, pb, pc = abs(b - c), abs(a - c), abs(a + b - 2 * c)
+                line[i] = (line[i] + (a if pa <= pb and pa <= pc else b if pb <= pc else c)) & 255
+        for x in range(0, stride, bpp):
+            c = line[x] << 16 | line[x + 1] << 8 | line[x + 2]
+            counts[c] = counts.get(c, 0) + 1
+        prev = line
+    return counts
+
+
+def key_entries(script):
+    """The discrete map's key: (title, colour) of each keyentry, in order."""
+    return [(t.replace("''", "'"), int(c, 16))
+            for c, t in re.findall(r"keyentry with boxes [^,]*?fc rgb '#([0-9a-f]{6})' title '((?:[^']|'')*)'",
+                                   script)]
+
+
+def panel_margins(script):
+    """Each panel's (l, r, t, b) screen margins, in order."""
+    m = re.findall(r"set lmargin at screen ([\d.]+)\nset rmargin at screen ([\d.]+)\n"
+                   r"set tmargin at screen ([\d.]+)\nset bmargin at screen ([\d.]+)\n", script)
+    return [tuple(float(v) for v in p) for p in m]
+
+
+def cblabel_clear(svg):
+    """The colour bar's label (rotated) stands clear of its tick labels:
+    the label's left reach (an em: ascent and a superscript) against the
+    tick labels' right ends (0.6 em per character, generous for digits)."""
+    texts = re.findall(r'<g transform="translate\(([\d.]+),([\d.]+)\)( rotate\(270\))?"[^>]*font-size="([\d.]+)"'
+                       r'[^>]*text-anchor="(\w+)">\s*<text>(.*?)</text>', svg, re.S)
+    labels = [(float(x), float(fs)) for x, y, rot, fs, anc, body in texts if rot and "m/s" in body]
+    if len(labels) != 1:
+        return False, "no single rotated m/s label (%d)" % len(labels)
+    lx, fs = labels[0]
+    ticks = [float(x) + 0.6 * fs * len(re.sub(r"<[^>]*>", "", body).strip())
+             for x, y, rot, f, anc, body in texts if not rot and anc == "start" and float(x) < lx]
+    return bool(ticks) and lx - fs > max(ticks), "label at %.1f, font %.1f, tick labels end at %.1f" % (
+        lx, fs, max(ticks) if ticks else 0)
+
+
+def test_feasibility_maps(d):
+    # sweep: every point coloured by the first constraint it violates (the
+    # order of the flags), feasible and no physical solution each in one
+    # colour; the key names exactly the classes present
+    png, csvp, gp = (os.path.join(d, "fm-sweep" + x) for x in (".png", ".csv", ".gp"))
+    args = ["sweep", "--set", "eq6_inertia=-1", "--vary", "theta=0.0005:1.6005:17", "--vary", "torque=0:40:9"]
+    rc, out, err = run(args + ["-q", "-o", csvp, "--plot", png, "--gnuplot", gp])
+    if check(rc == 0, "feasibility map (sweep): ran (%d %r)" % (rc, err.strip())):
+        rows = read_csv_text(read(csvp))
+        bits = [int(r[rows[0].index("flag_bits")]) for r in rows[1:]]
+        names = [n for n, u in CONSTRAINTS]
+        first = set()
+        for b in bits:
+            if b & 0x1f00 == 0 and b & 0xff:
+                first.add(names[(b & -b).bit_length() - 1])
+        want = (["feasible"] if 0 in bits else []) + [n for n in names if n in first] + (
+            ["no physical solution"] if any(b & 0x1f00 for b in bits) else [])
+        script = read(gp)
+        keys = key_entries(script)
+        check([t for t, c in keys] == want and len(want) >= 4,
+              "sweep map: the key names the classes present %r (got %r)" % (want, [t for t, c in keys]))
+        check("cbrange [0:1]" not in script and "'red', 1 'green'" not in script and "rgbimage" in script,
+              "sweep map: discrete colours, no 0..1 colour scale")
+        ok, w, h, size = png_ok(png)
+        colours = png_colours(png) if ok else {}
+        check(ok and w == 1000 and h == 750 and len(set(c for t, c in keys)) == len(keys)
+              and all(colours.get(c, 0) > 2000 for t, c in keys),
+              "sweep map: the PNG shows every class of the key in its own colour (%r)"
+              % [(t, colours.get(c, 0)) for t, c in keys])
+        m = panel_margins(script)
+        check(len(m) == 2 and abs((m[0][1] - m[0][0]) - (m[1][1] - m[1][0])) < 1e-9 and m[0][2:] == m[1][2:],
+              "sweep map: panels of one size, aligned (fixed margins %r)" % m)
+    # envelope: the data name what excludes every torque at an infeasible
+    # point, the library agrees, and the map colours each set of them
+    png, csvp, gp = (os.path.join(d, "fm-env" + x) for x in (".png", ".csv", ".gp"))
+    env = ["--set", "eq6_inertia=-1", "--set", "T_max=30", "--mode", "lift-pull"]
+    args = ["envelope"] + env + ["--theta-grid", "0.2:1.5:14", "--phi-grid", "-0.6:0.6:13"]
+    rc, out, err = run(args + ["-o", csvp, "--plot", png, "--gnuplot", gp])
+    if check(rc == 0, "feasibility map (envelope): ran (%d %r)" % (rc, err.strip())):
+        rows = [dict(zip(read_csv_text(read(csvp))[0], r)) for r in read_csv_text(read(csvp))[1:]]
+        invalid = [r for r in rows if set(r["flags"].split("|")) & set(INVALID)]
+        inf = [r for r in rows if r["feasible"] == "0" and r not in invalid]
+        names = [n for n, u in CONSTRAINTS]
+        check(inf and invalid and all(r["limit"] != "none" and set(r["limit"].split("|")) <= set(names)
+                                      and int(r["limit_bits"]) == sum(1 << names.index(n)
+                                                                      for n in r["limit"].split("|"))
+                                      for r in inf)
+              and all(r["limit"] == "none" for r in invalid),
+              "envelope: limit names the constraints excluding every torque at each infeasible point "
+              "(none where there is no physical solution)")
+        # the report's counts are the data's
+        for n in names:
+            k = sum(n in r["limit"].split("|") for r in inf)
+            said = [x for x in err.splitlines() if x.startswith("sparky-dyn: envelope: %s excludes " % n)]
+            check((k == 0 and not said) or (len(said) == 1 and " at %d of them: " % k in said[0]),
+                  "envelope: %s named at %d points, as the report says (%r)" % (n, k, said))
+        # the library: every torque violates one of the constraints named there
+        tmax = 30.0
+        sample = inf[::max(1, len(inf) // 5)]
+        for r in sample:
+            named = set(r["limit"].split("|"))
+            bad = []
+            for t in [-2 * tmax + k * tmax / 4 for k in range(17)]:
+                rc2, out2, err2 = run(["eval"] + env + ["--direction", "backward", "--theta", r["theta"],
+                                                        "--phi", r["phi"], "--torque", repr(t), "-q"])
+                got = dict(zip(*read_csv_text(out2)[:2])) if rc2 == 0 else {}
+                if not set(got.get("flags", "").split("|")) & named:
+                    bad.append((t, got.get("flags")))
+            check(not bad, "envelope theta=%s phi=%s: eval violates %s at every torque sampled (not at %r)"
+                  % (r["theta"], r["phi"], "|".join(sorted(named)), bad))
+        sets = sorted({int(r["limit_bits"]) for r in inf})
+        want = ["feasible"] + [" + ".join(n for i, n in enumerate(names) if s >> i & 1) for s in sets] + [
+            "no physical solution"]
+        script = read(gp)
+        keys = key_entries(script)
+        check([t for t, c in keys] == want and len(sets) >= 2,
+              "envelope map: the key names each set present %r (got %r)" % (want, [t for t, c in keys]))
+        check("cbrange [0:1]" not in script and "'red', 1 'green'" not in script, "envelope map: no 0..1 colour scale")
+        ok, w, h, size = png_ok(png)
+        colours = png_colours(png) if ok else {}
+        check(ok and len(set(c for t, c in keys)) == len(keys) and all(colours.get(c, 0) > 800 for t, c in keys),
+              "envelope map: the PNG shows every class of the key in its own colour (%r)"
+              % [(t, colours.get(c, 0)) for t, c in keys])
+        m = panel_margins(script)
+        check(len(m) == 2 and abs((m[0][1] - m[0][0]) - (m[1][1] - m[1][0])) < 1e-9 and m[0][2:] == m[1][2:],
+              "envelope map: panels of one size, aligned (fixed margins %r)" % m)
+    # the colour bar's label clear of its tick labels ("-1" overlapped it)
+    for name, args in (("envelope", ["envelope", "--mode", "lift-push", "--set", "eq6_inertia=-1"]),
+                       ("sweep", ["sweep", "--set", "eq6_inertia=-1", "--vary", "theta=0.2:1.4:20",
+                                  "--vary", "torque=-40:0:20"])):
+        svg = os.path.join(d, "fm-%s.svg" % name)
+        rc, out, err = run(args + ["-q", "-o", os.path.join(d, "fm-%s-svg.csv" % name), "--plot", svg])
+        ok, why = cblabel_clear(read(svg)) if rc == 0 else (False, err.strip())
+        check(ok, "%s: the colour bar's label clear of its tick labels (%s)" % (name, why))
+    # push-pull: the axis says what it shows, panels aligned
+    png, csvp, gp = (os.path.join(d, "fm-pp" + x) for x in (".png", ".csv", ".gp"))
+    rc, out, err = run(["push-pull", "--set", "eq6_inertia=-1", "--vary", "M=5:60:6", "--theta-grid", "0.2:1.5:8",
+                        "--phi-grid", "-0.6:0.6:7", "-q", "-o", csvp, "--plot", png, "--gnuplot", gp])
+    script = read(gp) if rc == 0 else ""
+    m = panel_margins(script)
+    check(rc == 0 and png_ok(png)[0] and "set ylabel 'best feasible acceleration [m/s^2]'" in script
+          and "gain" not in script.lower() and len(m) == 2 and m[0][:2] == m[1][:2],
+          "push-pull plot: 'best feasible acceleration [m/s^2]', not 'gain'; panels aligned (%r)" % m)
+
+
 def test_subcommands(d):
     rc, out, err = run(["sweep", "--vary", "theta=0.2:1.4:60", "--vary", "torque=0:40:80"])
     rows = read_csv_text(out)
@@ -2644,6 +2822,7 @@ def main():
         test_simulate_analytic()
         test_bad_input(d)
         test_plots(d)
+        test_feasibility_maps(d)
         test_subcommands(d)
         test_output_targets(d)
         test_review_fixes(d)
