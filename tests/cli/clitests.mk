@@ -8,7 +8,7 @@
 #                         sweep --format npy read back by numpy: python3-numpy)
 #   make check-cli-docs   tests/cli/doc_examples.py: the example commands of
 #                         README.md (the tour and inline ones), the man page's
-#                         EXAMPLES and docs/protocol.md's host-only can commands
+#                         sections' Examples and docs/protocol.md's host-only can commands
 #                         run (exit 0, files written), and the numbers the
 #                         README quotes still come out
 #   make check-cli-sundials7

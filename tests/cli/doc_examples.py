@@ -5,12 +5,15 @@ Usage: doc_examples.py [--readme FILE] [--man FILE] [--protocol FILE] BUILD/bin/
 
 Runs every `sparky-dyn ...` line of README.md's "sparky-dyn tour" block, the
 README's inline `sparky-dyn ...` commands (SUBCOMMAND expanded to each
-subcommand of `sparky-dyn --help`), the man page's EXAMPLES (its python3
-line with an interpreter that has numpy, else skipped) and the host-only
+subcommand of `sparky-dyn --help`), the man page's examples (the .nf blocks of
+every section named Examples; its python3 line with an interpreter that has
+numpy, else skipped) and the host-only
 `sparky-dyn can` commands of docs/protocol.md (decode on a log made of the
 document's cansend frames).  Each runs from the source tree with its -o,
 --output, --plot and --gnuplot files moved into a temporary folder; each must
-exit 0 and write the files it names.  Then the numbers the README's prose and
+exit 0 and write the files it names, and one whose comment (the man page:
+the prose after it) does not say it shows violations must be a feasible case,
+with nothing on stderr but expected notes; one that says so must report them.  Then the numbers the README's prose and
 comments quote are checked against those runs, to the precision they are
 printed with (the ramp profile's start, stop and distance, the decelerating
 run's stop at -v0/a, who wins push-pull from which mass, ...).  The claims
@@ -46,7 +49,8 @@ def rounds_to(value, text):
 
 def readme_tour(text):
     """(command, comment) of each `sparky-dyn` line of the tour's code block;
-    a comment-only continuation line is added to the comment before it."""
+    a comment-only continuation line is added to the comment before it,
+    after a "; " (so that the first line's comment is comment.split(";")[0])."""
     m = re.search(r"^## sparky-dyn tour\n(.*?)^## ", text, re.S | re.M)
     out = []
     for line in (m.group(1) if m else "").splitlines():
@@ -57,7 +61,7 @@ def readme_tour(text):
             cmd, _, comment = body.partition("#")
             out.append([cmd.strip(), comment.strip()])
         elif body.startswith("#") and out:
-            out[-1][1] += " " + body.lstrip("# ")
+            out[-1][1] += "; " + body.lstrip("# ")
     return [tuple(x) for x in out]
 
 
@@ -66,14 +70,70 @@ def readme_inline(text):
     return re.findall(r"`((?:build/bin/)?sparky-dyn [^`]+)`", text)
 
 
+def man_text(line):
+    """A man page line as it reads: escapes undone, font changes dropped."""
+    line = re.sub(r"\\f[BIRP]", "", line)
+    return line.replace("\\-", "-").replace("\\(aq", "'").replace("\\e", "\\").replace("\\&", "")
+
+
 def man_examples(text):
-    m = re.search(r"^\.SH EXAMPLES\n(.*?)^\.SH ", text, re.S | re.M)
-    lines = []
-    for line in (m.group(1) if m else "").splitlines():
-        if line.startswith("."):
+    """(command, description) of every example of the man page: each line of
+    a .nf/.fi block in a section named Examples (`.SS Examples` of each
+    subcommand's section, or `.SH EXAMPLES`), with the prose that follows the
+    block up to the next block or section, as it reads."""
+    out = []
+    section = None
+    block = None
+    for line in text.splitlines():
+        m = re.match(r"^\.(SH|SS)\s+\"?(.*?)\"?\s*$", line)
+        if m:
+            section = m.group(2).lower()
+            block = None
             continue
-        lines.append(line.replace("\\-", "-").replace("\\(aq", "'").replace("\\e", "\\"))
-    return [ln for ln in lines if ln.strip()]
+        if section != "examples":
+            continue
+        if line.startswith(".nf"):
+            block = []
+        elif line.startswith(".fi"):
+            out.extend([ln, ""] for ln in block if ln.strip())
+            block = None
+        elif block is not None:
+            block.append(man_text(line))
+        elif out and not line.startswith("."):
+            out[-1][1] = (out[-1][1] + " " + man_text(line)).strip()
+        elif out and re.match(r"^\.(B|I|BR|BI|IR|RB|IB|RI)\s", line):
+            words = shlex.split(line.split(None, 1)[1]) if len(line.split(None, 1)) > 1 else []
+            out[-1][1] = (out[-1][1] + " " + man_text("".join(words))).strip()
+    # the prose after a block describes each of its lines
+    for i in range(len(out) - 2, -1, -1):
+        if not out[i][1]:
+            out[i][1] = out[i + 1][1]
+    return [tuple(x) for x in out]
+
+
+# What an example says of itself: it shows violations (a grid that maps the
+# constraints, a profile that breaks them) or, when it does not say so, it is
+# a feasible case, which prints nothing on stderr but these notes.
+SHOWS_VIOLATIONS = re.compile(r"violat|\binfeasible\b")
+EXPECTED_NOTES = [re.compile(p) for p in (
+    r"^sparky-dyn: \S+: parameters from ",
+    r"^sparky-dyn: \S+: note: eq6_inertia = -1",
+    r"^sparky-dyn: sweep( --stats)?: \d+ evaluations in ",
+    r"^sparky-dyn: simulate: t=\S+ s: event (start|stop|reverse) ",
+    r"^sparky-dyn: simulate: \d+ samples, \d+ events, ",
+    r"^sparky-dyn: simulate: wrote \S+ \(gnuplot script",
+    r"^sparky-dyn: \S+: wrote \S+ \(gnuplot script",
+    r"^sparky-dyn: simulate: the --(track-)?profile (starts|ends) ",
+    r"^sparky-dyn: simulate: --duration \S+ s ends the run before the --(track-)?profile",
+    r"^sparky-dyn: push-pull: .*: (push|lift-push|lift-pull) wins \(",
+    # the optimisation grid crosses friction jams (no unique solution) at
+    # some theta, phi: counted as infeasible grid points, not a result
+    r"^sparky-dyn: push-pull: \d+ of \d+ theta x phi evaluations had no physical solution for some strategy "
+    r"\(ill_posed\); they count as infeasible$",
+)]
+# Constraint names a comment may say are violated (not `torque`, also an
+# ordinary word in these comments).
+CONSTRAINT_NAMES = ("floor", "contact", "contact_dir", "tip_front", "tip_back", "slip", "stick")
 
 
 # ---------------------------------------------------------------------------
@@ -192,10 +252,65 @@ def check_decelerate(r, comment):
           "README: the decelerating run stops at -v0/a = %.9g s; its stop events: %s" % (-v0 / a, stop))
 
 
+def check_feasibility(r, cmdline, comment, where):
+    """An example that does not say it shows violations is feasible: it
+    prints nothing on stderr but the expected notes (no violated constraint,
+    no point without a feasible torque or a physical solution, no
+    saturation).  One that says so does report a violation, and each
+    constraint its comment names (and each `NAME from A to B s`) is on
+    stderr as that."""
+    lines = [ln for ln in r.err.splitlines() if ln.strip()]
+    if not SHOWS_VIOLATIONS.search(comment):
+        odd = [ln for ln in lines if not any(p.search(ln) for p in EXPECTED_NOTES)]
+        check(not odd, "%s: `%s` is a feasible example (its comment says no violation), but stderr says: %s"
+              % (where, cmdline, " | ".join(odd)[:600]))
+        return
+    reported = [ln for ln in lines if re.search(r": \w+ (violated|excludes every torque)|no feasible torque", ln)]
+    check(bool(reported), "%s: `%s`: its comment says it shows violations, but stderr reports none (%r)"
+          % (where, cmdline, r.err.strip()[-300:]))
+    for name in CONSTRAINT_NAMES:
+        if re.search(r"(?<![\w-])%s(?![\w-])" % name, comment):
+            check(any(re.search(r": %s (violated|excludes every torque)" % name, ln) for ln in lines),
+                  "%s: `%s`: its comment names %s, which stderr does not report violated (%r)"
+                  % (where, cmdline, name, r.err.strip()[-300:]))
+    for name, lo, hi in re.findall(r"(\w+) from (\S+) to (\S+) s\b", comment):
+        if name not in CONSTRAINT_NAMES:
+            continue
+        m = [re.search(r": %s violated from t = (\S+) to (\S+) s " % name, ln) for ln in lines]
+        m = [x for x in m if x]
+        check(bool(m) and rounds_to(float(m[0].group(1)), lo) and rounds_to(float(m[0].group(2)), hi),
+              "%s: `%s`: %s violated from %s to %s s; stderr: %r" % (where, cmdline, name, lo, hi,
+                                                                       [x.groups() for x in m]))
+
+
+def first_value(r, name):
+    """The value of column name in the run's output (table, CSV or JSON)."""
+    text = r.out.lstrip()
+    try:
+        if text.startswith("{"):
+            import json
+            return float(json.loads(text)["rows"][0][name])
+        if text.startswith("quantity "):
+            for ln in text.splitlines():
+                if ln.split()[:1] == [name]:
+                    return float(ln.split()[1])
+            return None
+        return float(r.rows()[0][name])
+    except (KeyError, ValueError, IndexError, TypeError):
+        return None
+
+
+def check_eval_a(r, cmdline, comment, where="README"):
+    """# ... a = A m/s^2: eval's a, to the digits quoted."""
+    for q in re.findall(r"\ba = (-?[0-9.]*[0-9]) m/s\^2", comment):
+        a = first_value(r, "a")
+        check(a is not None and rounds_to(a, q), "%s: `%s` gives a = %s m/s^2 (the run: %r)" % (where, cmdline, q, a))
+
+
 def check_eval_table(r, comment):
     """# a, N_x..F_Oy, x_p, flags, margins: those rows are in the table."""
     names = [ln.split()[0] for ln in r.out.splitlines()[1:] if ln.split()]
-    want = [w.strip() for w in re.split(r",|\.\.", comment) if w.strip()]
+    want = [w.strip() for w in re.split(r",|\.\.", comment.split(";")[0]) if w.strip()]
     for w in want:
         present = any(n.startswith("margin_") for n in names) if w == "margins" else w in names
         check(present, "README: eval's table has %s (its rows: %s)" % (w, " ".join(names)))
@@ -567,9 +682,15 @@ def main():
                     study_runs[c] = r
 
         py = numpy_python()
-        for line in man_examples(docs["--man"]):
+        examples = man_examples(docs["--man"])
+        check(len(examples) >= 10, "man page: the Examples of its sections are found (found %d)" % len(examples))
+        for line, text in examples:
             if line.startswith("sparky-dyn "):
-                run_documented(binary, line, tmp, "man page EXAMPLES")
+                r = run_documented(binary, line, tmp, "man page EXAMPLES")
+                if r.rc == 0:
+                    check_feasibility(r, line, text, "man page EXAMPLES")
+                    if line.startswith("sparky-dyn eval"):
+                        check_eval_a(r, line, text, "man page EXAMPLES")
             elif line.startswith("python3 "):
                 if py is None:
                     skip("man page EXAMPLES: `%s` (no numpy)" % line)

@@ -2215,9 +2215,26 @@ def test_unix_habits(d):
         check(rc == 0 and all(re.search(r"^  %s +\S" % n, flags, re.M) for n in names) and "not the robot" in flags,
               "%s --help says what every flag means" % sub)
     man = read(os.path.join(ROOT, "cli", "sparky-dyn.1"))
-    sec = man[man.find(".SH CONSTRAINT FLAGS"):man.find(".SH COMMON OPTIONS")]
-    check(all(re.search(r"^\.BR? .*\b%s\b" % n, sec, re.M) for n in names) and "not the robot" in sec,
-          "the man page's CONSTRAINT FLAGS names every flag")
+    m = re.search(r"^\.SH CONSTRAINT FLAGS\n(.*?)(?=^\.SH )", man, re.S | re.M)
+    sec = m.group(1) if m else ""
+    check(m is not None and all(re.search(r"^\.BR? .*\b%s\b" % n, sec, re.M) for n in names)
+          and "not the robot" in sec, "the man page's CONSTRAINT FLAGS names every flag")
+    # each subcommand has its own section, with the same subsections
+    for sub in ("eval", "simulate", "sweep", "push-pull", "envelope", "can", "completion"):
+        m = re.search(r"^\.SH %s\n(.*?)(?=^\.SH )" % re.escape(sub.upper()), man, re.S | re.M)
+        subs = re.findall(r"^\.SS (.*)$", m.group(1), re.M) if m else []
+        check(m is not None and all(x in subs for x in ("Synopsis", "Options", "Output", "Examples", "Exit status"))
+              and (sub in ("completion",) or "Diagnostics" in subs),
+              "the man page has a section %s with Synopsis, Options, Output, Diagnostics, Examples, Exit status (%r)"
+              % (sub.upper(), subs))
+        rc, out, _ = run([sub, "--help"])
+        opts = set(re.findall(r"(?<![\w-])(--[a-z][a-z0-9-]*)", out)) - {"--help", "--option"}  # can: --option=VALUE
+        body = m.group(1).replace("\\-", "-") if m else ""
+        short = {"--output": "-o", "--quiet": "-q", "--verbose": "-v"}  # the sections use these spellings
+        missing = sorted(o for o in opts if not any(re.search(r"(?<![\w-])%s(?![\w-])" % re.escape(x), body)
+                                                    for x in (o, short.get(o, o))))
+        check(rc == 0 and not missing, "the man page's %s section names every option of %s --help (not: %s)"
+              % (sub.upper(), sub, " ".join(missing)))
 
 
 def test_no_clobber(d):
