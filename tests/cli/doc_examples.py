@@ -648,6 +648,9 @@ def main():
             r = run_documented(binary, cmd, tmp, "README tour")
             if r.rc != 0:
                 continue
+            check_feasibility(r, cmd, comment, "README tour")
+            if cmd.startswith("sparky-dyn eval"):
+                check_eval_a(r, cmd, comment)
             if "--profile data/profiles/ramp.csv" in cmd:
                 check_ramp(r, comment, binary, cmd, tmp)
             elif cmd.startswith("sparky-dyn simulate --torque"):
