@@ -12,9 +12,10 @@
 #include "parse.h"
 #include "strategy_core.h"
 
-enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID, O_HEAVIEST };
+enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID, O_HEAVIEST, O_WIDE };
 static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 0},
                                        {"heaviest", 0, O_HEAVIEST, 0},
+                                       {"wide", 0, O_WIDE, 0},
                                        {"theta-grid", 1, O_THETA_GRID, 0},
                                        {"phi-grid", 1, O_PHI_GRID, 0},
                                        {NULL, 0, 0, 0}};
@@ -35,9 +36,14 @@ static void usage(FILE *f) {
         "                             0.001 kg (columns strategy, M_max, theta, phi,\n"
         "                             torque, limit at M_max; none when it cannot move\n"
         "                             even 1 kg); not with --vary, --set M or a plot\n"
+        "  --wide                     the table (--format table, the default on a\n"
+        "                             terminal) with every column, as CSV and JSON have\n"
+        "                             them; without it the table is KEY, push,\n"
+        "                             lift-push, lift-pull (each one's best gain, m/s^2;\n"
+        "                             - where it is infeasible) and winner\n"
         "At most 1e8 points in all (values x theta x phi; beyond: exit 2); theta in\n"
         "(0, pi), phi in (-pi/2, pi/2) (beyond: exit 2).\n\n"
-        "Columns: KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
+        "Columns (CSV, JSON, --wide): KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
         "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
         "constraints); then winner (name or none) and winner_index (0 1 2, -1 none):\n"
         "the feasible strategy of largest gain, none where no strategy is feasible or\n"
@@ -55,6 +61,7 @@ typedef struct pp_opts {
   cli_range vary, theta, phi;
   int have_vary;
   int heaviest;
+  int wide; /**< --wide: the table with every column */
 } pp_opts;
 
 static int on_opt(int code, const char *arg, void *ctx) {
@@ -69,6 +76,7 @@ static int on_opt(int code, const char *arg, void *ctx) {
     o->have_vary = 1;
     return CLI_OK;
   case O_HEAVIEST: o->heaviest = 1; return CLI_OK;
+  case O_WIDE: o->wide = 1; return CLI_OK;
   case O_THETA_GRID: return pp_grid_option("push-pull", "theta", arg, &o->theta);
   case O_PHI_GRID: return pp_grid_option("push-pull", "phi", arg, &o->phi);
   default: return CLI_USAGE;
@@ -105,8 +113,41 @@ static void build_cols(pp_job *j) {
   j->cols[NCOLS - 1] = (out_col){"winner_index", "", 0};
 }
 
+/* The table a terminal shows by default: every column is about 300
+ * characters wide, so only what answers "which strategy, how well". */
+static int write_narrow(FILE *f, const pp_job *j) {
+  enum { NARROW = 2 + SPARKY_MODE_COUNT };
+  out_col cols[NARROW];
+  cols[0] = j->cols[0];
+  for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+    cols[1 + m] = (out_col){sparky_mode_name((sparky_mode)m), "m/s^2", 0};
+  }
+  cols[NARROW - 1] = (out_col){"winner", "", 1};
+  out_writer w;
+  out_begin(&w, f, CLI_FMT_TABLE, cols, NARROW, 0);
+  for (long i = 0; i < j->o->vary.n; ++i) {
+    const pp_best *b = &j->best[i];
+    out_cell cells[NARROW];
+    cells[0] = (out_cell){cli_range_value(&j->o->vary, i), NULL};
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
+      /* a gain of 0 where infeasible would read as a result */
+      cells[1 + m] = (out_cell){b->gain_mps2[m], b->feasible[m] ? NULL : "-"};
+    }
+    cells[NARROW - 1] =
+        (out_cell){0.0, b->winner >= 0 ? sparky_mode_name((sparky_mode)b->winner) : "none"};
+    if (out_row(&w, cells) != 0) {
+      cli_error("push-pull: internal error: a non-finite number");
+      return -1;
+    }
+  }
+  return out_end(&w) != 0 ? CLI_DATA_WRITE_ERROR : 0;
+}
+
 static int write_pp(FILE *f, cli_format fmt, void *ctx) {
   pp_job *j = ctx;
+  if (fmt == CLI_FMT_TABLE && !j->o->wide) {
+    return write_narrow(f, j);
+  }
   out_writer w;
   out_begin(&w, f, fmt, j->cols, NCOLS, 0);
   for (long i = 0; i < j->o->vary.n; ++i) {

@@ -31,7 +31,9 @@ typedef struct out_col {
 } out_col;
 
 /** One cell.  Text columns use text (NULL = empty).  Number columns use num,
- *  unless text is not NULL: then the cell is blank (OUT_BLANK). */
+ *  unless text is not NULL: then the cell has no number, empty in CSV and
+ *  null in JSON, and the table shows text (OUT_BLANK: blank; "-" says more
+ *  plainly "none here" in a table meant only for reading). */
 typedef struct out_cell {
   double num;
   const char *text;

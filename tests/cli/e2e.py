@@ -51,6 +51,12 @@ GOLDEN_CASES = {
                              "--duration", "6", "--dt-out", "0.1"],
     "simulate-track.csv": ["simulate", "--track-velocity", "0.5", "--gain", "4", "--theta", "1.2", "--phi", "0.3",
                            "--duration", "3", "--dt-out", "0.05"],
+    # push-pull evaluates no integrator: its CSV and JSON must stay the same to the byte
+    "push-pull-mass.csv": ["push-pull", "--vary", "M=5:100:20"],
+    "push-pull-mu3.csv": ["push-pull", "--vary", "mu3=0.1:2:8", "--set", "mu_L=0.1", "--theta-grid", "0.2:1.4:13",
+                          "--phi-grid", "-0.5:0.5:11"],
+    "push-pull-mu3.json": ["push-pull", "--vary", "mu3=0.1:2:8", "--set", "mu_L=0.1", "--theta-grid", "0.2:1.4:13",
+                           "--phi-grid", "-0.5:0.5:11"],
     # Eq. 6 as printed in the source (not the default): its numbers stay reproducible.
     "eval-push-printed.csv": ["eval", "--theta", "1.0", "--phi", "0.1", "--torque", "10", "--set", "eq6_inertia=-1"],
     "simulate-profile-printed.csv": ["simulate", "--profile", os.path.join("data", "profiles", "ramp.csv"),
@@ -135,7 +141,7 @@ def test_help():
 
 def test_golden(regenerate):
     for name, args in GOLDEN_CASES.items():
-        rc, out, err = run(args + ["--format", "csv", "--quiet"])
+        rc, out, err = run(args + ["--format", "json" if name.endswith(".json") else "csv", "--quiet"])
         if not check(rc == 0, "%s: exit %d: %s" % (name, rc, err.strip())):
             continue
         check(err == "", name + ": --quiet leaves stderr empty")
@@ -149,7 +155,9 @@ def test_golden(regenerate):
             continue
         with open(path) as f:
             want = f.read()
-        if name.startswith("eval"):
+        if name.startswith("push-pull"):
+            check(out == want, name + ": the same bytes as the golden file")
+        elif name.startswith("eval"):
             compare_csv(out, want, 1e-12, name)
         else:
             compare_csv(out, want, 1e-7, name, col_rel=1e-7)
@@ -1955,15 +1963,17 @@ def test_track_profile(d):
     check("--track-profile FILE" in out and "t,v,theta,phi" in out, "simulate --help describes --track-profile")
 
 
-def run_pty(args, timeout=120):
+def run_pty(args, timeout=120, stdout_tty=False):
     """(exit status, what stderr wrote) with stderr a terminal (a pty),
-    stdout and stdin /dev/null."""
+    stdout and stdin /dev/null; with stdout_tty, what stdout wrote to the
+    terminal, stderr /dev/null."""
     master, slave = pty.openpty()
     e = dict(os.environ)
     e.pop("SPARKY_DYN_PARAMS", None)
     try:
-        p = subprocess.Popen([BIN] + args, cwd=ROOT, env=e, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                             stderr=slave)
+        p = subprocess.Popen([BIN] + args, cwd=ROOT, env=e, stdin=subprocess.DEVNULL,
+                             stdout=slave if stdout_tty else subprocess.DEVNULL,
+                             stderr=subprocess.DEVNULL if stdout_tty else slave)
     finally:
         os.close(slave)
     got = b""
@@ -2373,6 +2383,75 @@ def test_jam(d):
     rc, out, err = run(["simulate", "--help"])
     check(rc == 0 and " jam " in out and "4 the motion" in out and "jammed (no physical solution to continue" in out,
           "simulate --help: the event jam and exit status 4")
+
+
+def full_table(csv_text, units):
+    """The table out_writer draws of every column (output.h): each column as
+    wide as its name, its [unit] and 13, right-aligned, numbers as %.6g."""
+    rows = read_csv_text(csv_text)
+    head = rows[0]
+    wd = [max(len(n), len(units[n] or "-") + 2, 13) for n in head]
+    lines = [" ".join("%*s" % (w, n) for w, n in zip(wd, head)),
+             " ".join("%*s" % (w, "[%s]" % (units[n] or "-")) for w, n in zip(wd, head))]
+    for r in rows[1:]:
+        cells = []
+        for w, n, v in zip(wd, head, r):
+            is_text = n.startswith("limit_") or n == "winner"
+            cells.append("%*s" % (w, v) if is_text else "%*.6g" % (w, float(v)))
+        lines.append(" ".join(cells))
+    return "\n".join(lines) + "\n"
+
+
+def test_push_pull_table(d):
+    """push-pull's table: narrow by default (the key, each strategy's best
+    gain, - where infeasible, the winner), every column with --wide; CSV and
+    JSON keep every column whatever --wide says (the goldens hold their bytes)."""
+    args = ["push-pull", "--vary", "mu3=0.1:2:8", "--set", "mu_L=0.1", "--theta-grid", "0.2:1.4:13",
+            "--phi-grid", "-0.5:0.5:11", "--quiet"]
+    rc, csv_out, _ = run(args + ["--format", "csv"])
+    rc2, js, _ = run(args + ["--format", "json"])
+    rc3, table, err = run(args + ["--format", "table"])
+    check(rc == 0 and rc2 == 0 and rc3 == 0 and err == "", "push-pull table: runs (%d %d %d %r)" % (rc, rc2, rc3, err))
+    lines = table.splitlines()
+    check(lines and max(len(x) for x in lines) <= 100,
+          "push-pull table: at most 100 columns wide (%d)" % max([len(x) for x in lines] or [0]))
+    check(len(lines) == 10 and lines[0].split() == ["mu3", "push", "lift-push", "lift-pull", "winner"]
+          and lines[1].split() == ["[-]", "[m/s^2]", "[m/s^2]", "[m/s^2]", "[-]"],
+          "push-pull table: header mu3, push, lift-push, lift-pull, winner with units (%r)" % lines[:2])
+    rows = list(csv.DictReader(io.StringIO(csv_out)))
+    want = []
+    for r in rows:
+        cells = ["%.6g" % float(r["mu3"])]
+        for s in ("push", "lift_push", "lift_pull"):
+            cells.append("%.6g" % float(r["gain_" + s]) if r["feasible_" + s] == "1" else "-")
+        want.append(cells + [r["winner"]])
+    got = [x.split() for x in lines[2:]]
+    check(got == want, "push-pull table: the CSV's numbers, - where infeasible (%r, want %r)" % (got[:3], want[:3]))
+    check(any("-" in r for r in want) and any(r[3] != "-" for r in want),
+          "push-pull table case has infeasible and feasible cells")
+    units = json.loads(js)["units"] if rc2 == 0 else {}
+    rc, wide, _ = run(args + ["--format", "table", "--wide"])
+    check(rc == 0 and units and wide == full_table(csv_out, units),
+          "push-pull --wide: the table of every column, as before the narrow table")
+    check(max([len(x) for x in wide.splitlines()] or [0]) > 200, "push-pull --wide is the wide one")
+    # --wide asks for every column, which CSV and JSON always have: harmless there
+    rc, c2, err = run(args + ["--format", "csv", "--wide"])
+    rc2, j2, err2 = run(args + ["--format", "json", "--wide"])
+    check(rc == 0 and rc2 == 0 and c2 == csv_out and j2 == js and err == err2 == "",
+          "push-pull --wide with --format csv / json: the same bytes as without")
+    out_path = os.path.join(d, "pp-wide.csv")
+    rc, _, _ = run(args + ["--wide", "-o", out_path])
+    check(rc == 0 and read(out_path) == csv_out, "push-pull --wide -o FILE.csv: the CSV")
+    # the default on a terminal is the table, so the narrow one
+    rc, shown = run_pty(args, stdout_tty=True)
+    shown = shown.replace("\r\n", "\n")
+    check(rc == 0 and shown == table, "push-pull on a terminal: the narrow table (%r)" % shown[:200])
+    # --heaviest has six columns already: --wide changes nothing
+    rc, h1, _ = run(["push-pull", "--heaviest", "--format", "table", "-q", "--theta-grid", "0.2:1.4:7",
+                     "--phi-grid", "-0.5:0.5:5"])
+    rc2, h2, _ = run(["push-pull", "--heaviest", "--format", "table", "-q", "--wide", "--theta-grid", "0.2:1.4:7",
+                      "--phi-grid", "-0.5:0.5:5"])
+    check(rc == 0 and rc2 == 0 and h1 == h2 and len(h1.splitlines()) == 5, "push-pull --heaviest --wide: the same table")
 
 
 def test_heaviest(d):
@@ -2860,6 +2939,7 @@ def main():
         test_completion(d)
         test_no_clobber(d)
         test_heaviest(d)
+        test_push_pull_table(d)
         test_grid_violation_report(d)
         test_angles(d)
         test_profile_span(d)
