@@ -93,8 +93,10 @@ static void usage(FILE *f) {
         "Unless -q, stderr says what the user must know of the run: one line per\n"
         "violated constraint (from when to when, the worst margin with its unit, what it\n"
         "means physically), and with a controller when it saturated or found no feasible\n"
-        "torque, with its final and largest tracking error.  The plot's last panel shows\n"
-        "the violated constraints over time.\n\n"
+        "torque, with its final and largest tracking error.  The plot's first panel\n"
+        "labels each event dot with its kind (at most 24, in three rows; the title says\n"
+        "how many of how many when some are left out), its last panel shows the\n"
+        "violated constraints over time.\n\n"
         "A direction with no physical solution (ill_posed: friction jamming) is refused\n"
         "at t = 0 only if the run starts in it (exit 2).  When the motion reaches one\n"
         "(it must slide in a jammed direction), the run ends there with the event jam\n"
@@ -329,19 +331,132 @@ static void plot_violations(FILE *f, const char *data, const sim_job *j) {
   fputc('\n', f);
 }
 
+/* The event labels of the first panel: in EV_LANES rows of text above the
+ * curves, each label in the lowest row where it does not run into the one
+ * before it.  A label that finds no free row, and every one past
+ * EV_MAX_LABELS, is left out (counted in the title): hundreds of events
+ * (chattering) would otherwise be a black smear. */
+#define EV_LANES 3
+#define EV_MAX_LABELS 24
+/* Share of the panel's height kept for the labels' rows. */
+#define EV_BAND 0.42
+/* A label's width as a share of the panel's width: per character, and the
+ * gap to the next label (sans 8 on the 690-pixel-wide frame). */
+#define EV_CHAR_W (5.5 / 690.0)
+#define EV_GAP_W (14.0 / 690.0)
+
+typedef struct ev_layout {
+  int *lane;     /* per event, in order: its row, 1..EV_LANES (negative: the
+                    label ends at the event), or 0: none */
+  long n;        /* events up to the last labelled one */
+  long events;   /* events in all */
+  long labelled; /* labels drawn */
+} ev_layout;
+
+static void ev_place(const sim_job *j, ev_layout *L) {
+  memset(L, 0, sizeof *L);
+  for (size_t i = 0; i < j->n; ++i)
+    L->events += j->rows[i].event != NULL;
+  if (L->events == 0)
+    return;
+  L->lane = calloc((size_t)L->events, sizeof *L->lane);
+  if (L->lane == NULL)
+    return; /* no labels: the dots are drawn all the same */
+  const double span =
+      j->report.t_last_s > j->report.t0_s ? j->report.t_last_s - j->report.t0_s : 1.0;
+  double free_from[EV_LANES];
+  for (int k = 0; k < EV_LANES; ++k)
+    free_from[k] = -HUGE_VAL;
+  long e = 0;
+  for (size_t i = 0; i < j->n; ++i) {
+    const row *r = &j->rows[i];
+    if (r->event == NULL)
+      continue;
+    ++e;
+    const double w = span * ((double)strlen(r->event) * EV_CHAR_W + EV_GAP_W);
+    const int right = r->t + w > j->report.t_last_s; /* drawn ending at r->t */
+    for (int k = 0; k < EV_LANES && L->labelled < EV_MAX_LABELS; ++k) {
+      if ((right ? r->t - w : r->t) < free_from[k])
+        continue;
+      free_from[k] = right ? r->t + span * EV_GAP_W : r->t + w;
+      L->lane[e - 1] = right ? -(k + 1) : k + 1;
+      L->labelled++;
+      L->n = e;
+      break;
+    }
+  }
+}
+
+/* A range [*lo, *hi] over the values with 8 % to spare each side and, with
+ * band, EV_BAND of the height above them for the event labels. */
+static void pad_range(double *lo, double *hi, int band) {
+  const double pad = *hi > *lo ? 0.08 * (*hi - *lo) : fmax(0.05 * fabs(*hi), 0.05);
+  *lo -= pad;
+  *hi += pad;
+  if (band)
+    *hi += (*hi - *lo) * EV_BAND / (1.0 - EV_BAND);
+}
+
 /* The velocity axis over v and v_ref with 8 % to spare each side, so that a
  * reference held at the extreme is not drawn on the border (gnuplot's
- * offsets do not apply to the second axis). */
-static void velocity_range(FILE *f, const sim_job *j) {
-  double lo = HUGE_VAL, hi = -HUGE_VAL;
+ * offsets do not apply to the second axis); the position axis likewise when
+ * the event labels need room above the curves. */
+static void velocity_range(FILE *f, const sim_job *j, int band) {
+  double lo = HUGE_VAL, hi = -HUGE_VAL, xlo = HUGE_VAL, xhi = -HUGE_VAL;
   for (size_t i = 0; i < j->n; ++i) {
     const double v[2] = {j->rows[i].v, j->tracking ? j->rows[i].v_ref : j->rows[i].v};
     lo = fmin(lo, fmin(v[0], v[1]));
     hi = fmax(hi, fmax(v[0], v[1]));
+    xlo = fmin(xlo, j->rows[i].x);
+    xhi = fmax(xhi, j->rows[i].x);
   }
-  const double pad = hi > lo ? 0.08 * (hi - lo) : fmax(0.05 * fabs(hi), 0.05);
-  if (j->n > 0)
-    fprintf(f, "set y2range [%.17g:%.17g]\n", lo - pad, hi + pad);
+  if (j->n == 0)
+    return;
+  pad_range(&lo, &hi, band);
+  fprintf(f, "set y2range [%.17g:%.17g]\n", lo, hi);
+  if (band) {
+    pad_range(&xlo, &xhi, band);
+    fprintf(f, "set yrange [%.17g:%.17g]\n", xlo, xhi);
+    /* the rows' centres, from the top, in the position axis */
+    fprintf(f, "evy(k) = %.17g - (k - 0.5) * %.17g\n", xhi, (xhi - xlo) * EV_BAND / EV_LANES);
+  }
+}
+
+/* The labels from the event column: gnuplot counts the event rows as it
+ * reads them and looks up each one's row in evlane (0: not labelled), with a
+ * dotted line from the event's dot up to its label. */
+static void declare_event_lanes(FILE *f, const ev_layout *L) {
+  fprintf(f, "array evlane[%ld] = [", L->n);
+  for (long i = 0; i < L->n; ++i)
+    fprintf(f, "%s%d", i > 0 ? ", " : "", L->lane[i]);
+  fputs("]\nevk = 0\nevj = 0\nevr = 0\n", f);
+}
+
+/* "the next event row, if it is labelled and test holds: ": counter
+ * counts the event rows as gnuplot reads them (one per plot element). */
+static void ev_when(FILE *f, int ev, const char *counter, long n, const char *test) {
+  fprintf(f, "strcol(%d) ne 'none' ? (%s = %s + 1, %s <= %ld && evlane[%s] %s ? ", ev, counter,
+          counter, counter, n, counter, test);
+}
+
+static void plot_event_labels(FILE *f, const ev_layout *L, int t, int x, int ev) {
+  fprintf(f, ", '' every ::1 using %d:%d:(0):(", t, x);
+  ev_when(f, ev, "evj", L->n, "!= 0");
+  fprintf(
+      f,
+      "evy(abs(evlane[evj])) - $%d : 1/0) : 1/0) with vectors nohead dt 3 lc rgb '#a0a0a0' notitle",
+      x);
+  /* a label that would run past the end of the time axis ends at its event */
+  static const char *const side[2][3] = {{"evk", "> 0", "left offset char 0.3,0"},
+                                         {"evr", "< 0", "right offset char -0.3,0"}};
+  for (int s = 0; s < 2; ++s) {
+    fprintf(f, ", '' every ::1 using %d:(", t);
+    ev_when(f, ev, side[s][0], L->n, side[s][1]);
+    fprintf(f,
+            "evy(abs(evlane[%s])) : 1/0) : 1/0):(strcol(%d)) with labels %s font ',8' noenhanced "
+            "notitle",
+            side[s][0], ev, side[s][2]);
+  }
 }
 
 static void plot_sim(FILE *f, const char *data, void *ctx) {
@@ -362,8 +477,16 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
   fputs("set xlabel 't [s]'\nset ylabel 'x [m]'\nset y2label 'v [m/s]'\nset y2tics\nset ytics "
         "nomirror\n",
         f);
-  velocity_range(f, j);
-  fputs("set title 'position and velocity (points: events)'\nplot ", f);
+  ev_layout L;
+  ev_place(j, &L);
+  velocity_range(f, j, L.labelled > 0);
+  fputs("set title 'position and velocity (points: events", f);
+  if (L.labelled < L.events)
+    fprintf(f, "; %ld of %ld labelled, the rest in the event column", L.labelled, L.events);
+  fputs(")' noenhanced\n", f);
+  if (L.labelled > 0)
+    declare_event_lanes(f, &L);
+  fputs("plot ", f);
   gp_quote(f, data);
   fprintf(f,
           " using %d:%d every ::1 with lines lw 2 title 'x [m]', '' using %d:%d axes x1y2 with "
@@ -373,7 +496,11 @@ static void plot_sim(FILE *f, const char *data, void *ctx) {
   if (vref > 0) {
     fprintf(f, ", '' using %d:%d axes x1y2 with lines lw 1 dt 2 title 'v_{ref} [m/s]'", t, vref);
   }
+  if (L.labelled > 0)
+    plot_event_labels(f, &L, t, x, ev);
+  free(L.lane);
   fputc('\n', f);
+  fputs("set autoscale y\n", f); /* the labels' room is the first panel's only */
   fputs("set autoscale y2\nset ylabel 'a [m/s^2]'\nset y2label 'torque [N m]'\nset title "
         "'acceleration and motor "
         "torque'\nplot ",

@@ -2454,6 +2454,59 @@ def test_push_pull_table(d):
     check(rc == 0 and rc2 == 0 and h1 == h2 and len(h1.splitlines()) == 5, "push-pull --heaviest --wide: the same table")
 
 
+def svg_event_labels(path):
+    """The texts of the event labels in simulate's SVG plot (font size 8:
+    nothing else is drawn so small)."""
+    with open(path) as f:
+        return re.findall(r'font-size="8\.00"[^>]*>\s*<text>([^<]*)</text>', f.read())
+
+
+def test_event_labels(d):
+    """simulate's first panel labels its event dots with their kind, from the
+    event column (gnuplot's labels style), in rows that keep close labels
+    apart; with many events at most 24 labels, and the title says how many
+    of how many."""
+    csvp, gp, svg, png = (os.path.join(d, "ev" + x) for x in (".csv", ".gp", ".svg", ".png"))
+    ramp = ["simulate", "--profile", "data/profiles/ramp.csv", "--duration", "6", "-q"]
+    rc_svg = run(ramp + ["--plot", svg])[0]
+    rc, out, err = run(ramp + ["-o", csvp, "--gnuplot", gp, "--plot", png])
+    rows = list(csv.DictReader(open(csvp))) if rc == 0 else []
+    events = [r["event"] for r in rows if r["event"] != "none"]
+    script = read(gp) if rc == 0 else ""
+    evcol = list(rows[0].keys()).index("event") + 1 if rows else 0
+    check(rc == 0 and len(events) == 9 and ":(strcol(%d)) with labels" % evcol in script
+          and "array evlane[9]" in script and "labelled" not in script,
+          "simulate plot: labels from the event column, every one of 9 events (%r)" % script[-600:])
+    got = svg_event_labels(svg) if rc_svg == 0 else []
+    check(sorted(got) == sorted(events), "simulate plot: the SVG shows each event's kind once (%r)" % got)
+    os.remove(png)
+    p = subprocess.run(["gnuplot", gp], capture_output=True, text=True, cwd=d)
+    check(p.returncode == 0 and png_ok(png)[0] and png_ok(png)[1:3] == (1000, 750),
+          "simulate plot with event labels: the saved script renders a PNG (%r)" % p.stderr[-300:])
+    # chattering: hundreds of events, a few labels
+    prof = os.path.join(d, "chatter.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n")
+        for i in range(2001):
+            f.write("%g,%g,1.2,0.3\n" % (i * 0.01, 6 + 5 * math.sin(2 * math.pi * i * 0.01 * 8)))
+    chatter = ["simulate", "--profile", prof, "--duration", "20", "-q"]
+    rc_svg = run(chatter + ["--plot", svg])[0]
+    rc, out, err = run(chatter + ["-o", csvp, "--plot", png, "--gnuplot", gp])
+    rows = list(csv.DictReader(open(csvp))) if rc == 0 else []
+    n = sum(r["event"] != "none" for r in rows)
+    got = svg_event_labels(svg) if rc_svg == 0 else []
+    script = read(gp) if rc == 0 else ""
+    check(rc == 0 and n > 200 and 3 <= len(got) <= 24 and ("%d of %d labelled" % (len(got), n)) in script,
+          "simulate plot, %d events: %d labels, the title says how many of how many" % (n, len(got)))
+    check(rc == 0 and png_ok(png)[0], "simulate plot, many events: the PNG renders")
+    # no event: no labels, no room kept for them
+    rc, out, err = run(["simulate", "--theta", "1.0", "--phi", "0.1", "--torque", "2", "--v0", "1", "--duration", "0.5",
+                        "-q", "-o", os.path.join(d, "noev.csv"), "--gnuplot", os.path.join(d, "noev.gp")])
+    script = read(os.path.join(d, "noev.gp")) if rc == 0 else ""
+    check(rc == 0 and "with points" in script and "with labels" not in script and "evlane" not in script,
+          "simulate plot without events: no labels (%d %r)" % (rc, err))
+
+
 def test_heaviest(d):
     """push-pull --heaviest: per strategy the heaviest box it can still
     accelerate, by bisection on M; at M_max its best gain is positive, 1 g
@@ -2940,6 +2993,7 @@ def main():
         test_no_clobber(d)
         test_heaviest(d)
         test_push_pull_table(d)
+        test_event_labels(d)
         test_grid_violation_report(d)
         test_angles(d)
         test_profile_span(d)
