@@ -104,7 +104,7 @@ RUN_OUT := $(BUILD)/out
 run-main: $(BIN)/sparky-dyn
 	@mkdir -p $(RUN_OUT)
 	@echo "== simulate: track 0.5 m/s pushing the default box (theta 1.2, phi 0.3) for 3 s"
-	$(BIN)/sparky-dyn simulate --verbose --track-velocity 0.5 --gain 4 --theta 1.2 --phi 0.3 \
+	$(BIN)/sparky-dyn simulate --verbose --track-velocity 0.5 --gain 3 --theta 1.2 --phi 0.3 \
 	  --duration 3 --dt-out 0.01 --output $(RUN_OUT)/simulate.csv --plot $(RUN_OUT)/simulate.png
 	@echo "== push-pull: best feasible acceleration of each strategy, object mass 5..60 kg"
 	$(BIN)/sparky-dyn push-pull --verbose --vary M=5:60:56 \
