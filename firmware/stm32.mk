@@ -13,7 +13,11 @@
 #                         branch in its Cortex-M4F disassembly, or executes a
 #                         different instruction count for any input under qemu -icount
 #                         (every trig quadrant, NaN/inf, singular, invalid params, bad
-#                         enums); a few seconds.  firmware-report exits 1 on the same.
+#                         enums), or when docs/mcu-costs.md is not the measured
+#                         instructions and stack per call; a few seconds.
+#                         firmware-report exits 1 on the same.
+#   make mcu-costs        rewrites docs/mcu-costs.md from those measurements (after a
+#                         library change moves a figure; say why in the commit)
 #   make firmware-opt-compare  library flash vs instruction counts for the library
 #                         objects at -O2 (the default), -Os and mixed (ARM_LIB_OPT below)
 #   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
@@ -184,7 +188,7 @@ firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
 
 # Each library source's optimisation ("dynamics.c:-O2 ..."): printed by the
-# report; sparky.h's cost table is compared only when all are -O2.
+# report; docs/mcu-costs.md is compared only when all are -O2.
 ARM_LIB_OPT_USED = $(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
@@ -198,6 +202,13 @@ firmware-opt-compare: firmware-need-arm firmware-need-qemu
 check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
 	  $(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+
+# The same measurements, written to docs/mcu-costs.md (which the check above
+# compares); not in make all or check, as the file is committed.
+.PHONY: mcu-costs
+mcu-costs: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
+	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
+	  $(STM_DIR)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
 # flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.

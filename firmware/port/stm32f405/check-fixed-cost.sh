@@ -1,5 +1,5 @@
 #!/bin/bash
-# check-fixed-cost.sh QEMU_COMMAND SELFTEST.elf OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG]
+# check-fixed-cost.sh [--write] QEMU_COMMAND SELFTEST.elf OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG]
 #
 # make check-mcu-fixed-cost: the fixed-cost properties of the library's hot
 # path on the Cortex-M4F, which must hold (unlike the budgets of
@@ -14,20 +14,25 @@
 #      every direction and mode, rest, NaN/inf inputs, singular theta, theta
 #      in every trig quadrant, invalid parameters, out-of-range enums;
 #      sin/cos/sincos 26 more x values covering every quadrant);
-#   4. the table of sparky.h's COST ON THE MICROCONTROLLER section gives, for
-#      exactly the HOT functions, the instructions measured in 3 and the
-#      deepest stack of the whole call (stackdepth.py over LIB_OBJ_DIR's
-#      -fcallgraph-info files) (header_costs.py).  The table is for the
-#      library at -O2: with other settings (ARM_LIB_OPT_USED, as
-#      firmware/stm32.mk passes it) it is said not to be compared, and that
-#      counts neither as a pass nor as a failure.
+#   4. docs/mcu-costs.md is, byte for byte, what mcu_costs.py renders from
+#      the instructions measured in 3 and the deepest stack of each whole
+#      call (stackdepth.py over LIB_OBJ_DIR's -fcallgraph-info files).  The
+#      file is for the library at -O2: with other settings (ARM_LIB_OPT_USED,
+#      as firmware/stm32.mk passes it) it is said not to be compared, and
+#      that counts neither as a pass nor as a failure.
+# --write (make mcu-costs): 4 writes docs/mcu-costs.md instead, and only when
+# 1-3 passed, so the file never records a count that varies or a hot path
+# that branches; at other settings than -O2 it fails rather than write.
 # With ICOUNT_LOG, that log of a count run is checked instead of running
 # qemu again (firmware-report passes its own).  Logs go to OUT_DIR.
 # Ends with "N passed, N failed"; exit status 0 only when nothing failed.
 set -u
-[ $# -ge 4 ] || { echo "usage: check-fixed-cost.sh QEMU_COMMAND SELFTEST.elf OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG]" >&2; exit 2; }
+write=0
+[ "${1:-}" = --write ] && { write=1; shift; }
+[ $# -ge 4 ] || { echo "usage: check-fixed-cost.sh [--write] QEMU_COMMAND SELFTEST.elf OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG]" >&2; exit 2; }
 qemu=$1 telf=$2 out=$3 libobj=$4 ilog=${5:-}
 here=$(dirname "$0")
+costs=docs/mcu-costs.md
 pass=0 fail=0
 ok() { echo "check ok: $*"; pass=$((pass + 1)); }
 bad() { echo "check FAILED: $*"; fail=$((fail + 1)); }
@@ -95,22 +100,31 @@ for f in $hot; do
   fi
 done
 
-# 4. the header's cost table
+# 4. docs/mcu-costs.md
 opts=$(echo "${ARM_LIB_OPT_USED:-}" | tr ' ' '\n' | sed -n 's/^[^:]*://p' | sort -u | tr '\n' ' ')
-if [ "$opts" = "-O2 " ]; then
-  python3 "$here/stackdepth.py" "$(echo $hot_syms | tr ' ' ',')" "" "" "$libobj"/*.ci > "$out/stackdepth.txt" 2>&1
-  python3 "$here/header_costs.py" lib/include/sparky/sparky.h "$ilog" "$out/stackdepth.txt" $hot \
-    > "$out/header_costs.txt" 2>&1
-  hrc=$?
-  if [ "$hrc" -eq 0 ]; then
-    ok "sparky.h's cost table gives the measured instructions and stack of all $(echo $hot | wc -w) HOT functions"
+shown=${opts% }
+if [ "$opts" != "-O2 " ]; then
+  if [ "$write" = 1 ]; then
+    bad "$costs not written: it is for the library at -O2; this build: ${shown:-not given, ARM_LIB_OPT_USED unset}"
   else
-    grep -v '^ok: ' "$out/header_costs.txt" | head -40
-    bad "sparky.h's COST ON THE MICROCONTROLLER table is not what was measured (full listing: $out/header_costs.txt)"
+    echo "not compared: $costs (it is for the library at -O2; this build: ${shown:-not given, ARM_LIB_OPT_USED unset})"
   fi
+elif [ "$write" = 1 ] && [ "$fail" -gt 0 ]; then
+  bad "$costs not written: the checks above failed"
 else
-  shown=${opts% }
-  echo "not compared: sparky.h's cost table (it is for the library at -O2; this build: ${shown:-not given, ARM_LIB_OPT_USED unset})"
+  python3 "$here/stackdepth.py" "$(echo $hot_syms | tr ' ' ',')" "" "" "$libobj"/*.ci > "$out/stackdepth.txt" 2>&1
+  mode=check; [ "$write" = 1 ] && mode=write
+  python3 "$here/mcu_costs.py" $mode "$costs" "$ilog" "$out/stackdepth.txt" $hot > "$out/mcu_costs.txt" 2>&1
+  mrc=$?
+  if [ "$mrc" -eq 0 ]; then
+    ok "$(sed -n 's/^ok: //p' "$out/mcu_costs.txt" | tail -1)"
+  elif [ "$write" = 1 ]; then
+    cat "$out/mcu_costs.txt"
+    bad "$costs not written (full listing: $out/mcu_costs.txt)"
+  else
+    grep -v '^ok: ' "$out/mcu_costs.txt" | head -60
+    bad "$costs is not what was measured: run make mcu-costs and say in the commit message why each figure changed (full listing: $out/mcu_costs.txt)"
+  fi
 fi
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ] && [ "$pass" -gt 0 ]

@@ -46,38 +46,8 @@
  * precondition, not checked in HOT functions.
  *
  * COST ON THE MICROCONTROLLER
- *   The float build on the STM32F405's Cortex-M4F, compiled by Debian 12's
- *   arm-none-eabi-gcc at -O2: the instructions of one call (the same for
- *   every input, see FIXED COST; counted under qemu -icount) and the
- *   deepest stack of the whole call (the function and all it calls, from
- *   gcc's -fcallgraph-info).  Cycles are more than instructions (flash wait
- *   states, divisions): make firmware-report brackets them and gives the
- *   code size.  make check-mcu-fixed-cost fails when a figure below is not
- *   the measured one, so the table is kept true.  A firmware holds a
- *   sparky_model, checked once by sparky_model_init, and calls the model_
- *   and linear_ functions; the entry points that take a sparky_params check
- *   it on every call and hold a model and a linearisation on the stack.
- *
- *     function                     instructions   stack
- *     sparky_params_check                   246      88 B
- *     sparky_linearize                      832     236 B
- *     sparky_forward                       1047     452 B
- *     sparky_inverse                        668     460 B
- *     sparky_residuals                      346      52 B
- *     sparky_torque_range                  1641     444 B
- *     sparky_envelope                      2149     444 B
- *     sparky_model_init                     322     104 B
- *     sparky_model_forward                  478      88 B
- *     sparky_model_linearize                660     100 B
- *     sparky_linear_evaluate                459     128 B
- *     sparky_linear_torque_range           1041     124 B
- *     sparky_linear_inverse                  65       4 B
- *     sparky_linear_envelope               1548     156 B
- *     sparky_corner_tip_lift                 27       0 B
- *     sparky_push_pull                     6486     468 B
- *     sparky_sin                             66       0 B
- *     sparky_cos                             68       0 B
- *     sparky_sincos                          87       4 B
+ *   docs/mcu-costs.md in the source tree gives the instructions and stack
+ *   per call of each HOT function on the STM32F405, as measured.
  */
 #ifndef SPARKY_SPARKY_H
 #define SPARKY_SPARKY_H
