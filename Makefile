@@ -60,30 +60,14 @@ run:
 	@$(MAKE) --no-print-directory run-main
 
 # Tests run one after another so their summaries stay readable; each runner
-# prints its own summary and the last line says how many suites passed.
-# A suite that is skipped on request (SPARKY_SKIP_VCAN=1) creates the file
-# named by SPARKY_CHECK_SKIP_FILE and is counted as skipped, not passed; a
-# skip inside the sanitized inner run marks check-sanitize skipped as well.
+# prints its own summary and the last line says how many suites passed
+# (mk/run-suites.sh, which also counts suites skipped on request: its
+# SPARKY_CHECK_SKIP_FILE is $(CHECK_SKIP_FILE)).
 CHECK_SKIP_FILE = $(abspath $(BUILD))/check-skipped
 check:
 	@$(MAKE) --no-print-directory deps
 	@$(MAKE) --no-print-directory all
-	@outer_mark="$${SPARKY_CHECK_SKIP_FILE:-}"; mark="$(CHECK_SKIP_FILE)"; \
-	export SPARKY_CHECK_SKIP_FILE="$$mark"; mkdir -p "$$(dirname "$$mark")"; \
-	pass=0; fail=0; skip=0; failed=""; skipped=""; \
-	for t in $(CHECK_TARGETS); do \
-	  echo "=== $$t"; rm -f "$$mark"; \
-	  if ! $(MAKE) --no-print-directory $$t; then fail=$$((fail+1)); failed="$$failed $$t"; \
-	  elif [ -e "$$mark" ]; then skip=$$((skip+1)); skipped="$$skipped $$t"; \
-	  else pass=$$((pass+1)); fi; \
-	done; \
-	rm -f "$$mark"; \
-	echo "=== check summary: suites$${failed:+ failed:$$failed}$${skipped:+ skipped:$$skipped}"; \
-	if [ $$skip -gt 0 ]; then \
-	  echo "$$pass passed, $$fail failed, $$skip skipped"; \
-	  if [ -n "$$outer_mark" ]; then : > "$$outer_mark"; fi; \
-	else echo "$$pass passed, $$fail failed"; fi; \
-	test $$fail -eq 0
+	@mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_TARGETS)
 
 # The suites of host code once more under AddressSanitizer + UndefinedBehaviorSanitizer,
 # in its own build tree ($(BUILD)-san), as the last suite of `make check` (so
