@@ -44,10 +44,25 @@ ALL_TARGETS :=
 CHECK_TARGETS :=
 INSTALL_TARGETS :=
 
+# The fragments, each owned by its folder, in this order (a fragment's
+# immediate assignments see only the variables of those before it).
 include mk/deps.mk
 include lib/lib.mk
-# Fragments of the other parts, each owned by its folder.
--include $(sort $(wildcard cli/*.mk firmware/*.mk tests/*/*.mk bench/*.mk docs/*.mk))
+include bench/bench.mk
+include cli/cli.mk
+include docs/docs.mk
+include firmware/firmware.mk
+include firmware/stm32.mk
+include tests/cli/clitests.mk
+include tests/firmware/firmware_tests.mk
+include tests/fixedcost/fixedcost.mk
+include tests/fuzz/fuzz.mk
+include tests/install/install.mk
+include tests/lint/lint.mk
+include tests/reference/reference.mk
+include tests/stm32/stm32.mk
+include tests/unit/unit.mk
+include tests/vcan/vcan.mk
 
 .PHONY: all check install clean run
 all: $(ALL_TARGETS)

@@ -51,7 +51,6 @@ fw_stamp = @mkdir -p $(dir $1); printf '%s\n' '$2' | cmp -s - $1 || printf '%s\n
 FORCE:
 
 # --- the Linux port ----------------------------------------------------------
-ifneq ($(wildcard firmware/port/linux/main.c),)
 FW_LINUX_SRC := $(wildcard firmware/port/linux/*.c)
 FW_LINUX_LIBSRC := $(filter-out firmware/port/linux/main.c,$(FW_LINUX_SRC))
 FW_LINUX_HDR := $(wildcard firmware/port/linux/*.h)
@@ -90,7 +89,6 @@ install-sparky-fw: $(BIN)/sparky-fw
 	install -m 755 $(BIN)/sparky-fw $(DESTDIR)$(PREFIX)/bin/
 	install -m 644 data/sparky.dbc $(DESTDIR)$(PREFIX)/share/sparky/
 INSTALL_TARGETS += install-sparky-fw
-endif
 
 ALL_TARGETS += firmware-core
 .PHONY: firmware-core

@@ -15,21 +15,20 @@ FWT_CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
 FWT_CHECK_LIBS := $(or $(shell pkg-config --libs check 2>/dev/null),-lcheck -lsubunit -lrt -lm -pthread)
 FWT_CFLAGS := $(FW_CFLAGS) -Itests/firmware -Ifirmware/port/linux $(FWT_CHECK_CFLAGS)
 FWT_HDR := $(FW_HDR) $(wildcard tests/firmware/*.h) $(wildcard firmware/port/linux/*.h)
-FWT_HAVE_PORT := $(if $(wildcard firmware/port/linux/main.c),1,)
 FWT_SRC_COMMON := tests/firmware/main.c tests/firmware/fake_hw.c tests/firmware/test_core.c tests/firmware/test_proto.c \
                   tests/firmware/test_encode.c
-FWT_SRC_D := $(FWT_SRC_COMMON) $(if $(FWT_HAVE_PORT),tests/firmware/test_port.c,)
+FWT_SRC_D := $(FWT_SRC_COMMON) tests/firmware/test_port.c
 FWT_OBJ_D := $(patsubst tests/firmware/%.c,$(FWT_OBJ)/d/%.o,$(FWT_SRC_D))
 FWT_OBJ_F := $(patsubst tests/firmware/%.c,$(FWT_OBJ)/f/%.o,$(FWT_SRC_COMMON))
 
 $(FWT_OBJ)/d/%.o: tests/firmware/%.c $(FWT_HDR)
 	@mkdir -p $(@D)
-	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE $(if $(FWT_HAVE_PORT),-DFW_TEST_PORT,) -c $< -o $@
+	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DFW_TEST_PORT -c $< -o $@
 $(FWT_OBJ)/f/%.o: tests/firmware/%.c $(FWT_HDR)
 	@mkdir -p $(@D)
 	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DSPARKY_SINGLE -c $< -o $@
 
-$(FWT_BUILD)/test_firmware: $(FWT_OBJ_D) $(if $(FWT_HAVE_PORT),$(FW_LINUX_A),) $(FW_CORE_A) $(SPARKY_A)
+$(FWT_BUILD)/test_firmware: $(FWT_OBJ_D) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(FWT_CHECK_LIBS) -lm
 $(FWT_BUILD)/test_firmware_f32: $(FWT_OBJ_F) $(FW_CORE_F32_A) $(SPARKY_F32_A)
@@ -52,7 +51,7 @@ firmware-tests: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32
 ALL_TARGETS += firmware-tests
 
 check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/sparky-can $(FW_VENV)/.cantools-ok \
-                $(if $(FWT_HAVE_PORT),$(BIN)/sparky-fw,)
+                $(BIN)/sparky-fw
 	@pass=0; fail=0; \
 	echo "--- double build"; if $(FWT_BUILD)/test_firmware; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "--- float build (SPARKY_SINGLE)"; if $(FWT_BUILD)/test_firmware_f32; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
@@ -60,8 +59,8 @@ check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_
 	if ! command -v $(FWT_ARM_CC) >/dev/null; then echo "FAIL: $(FWT_ARM_CC) not installed"; fail=$$((fail+1)); \
 	elif $(MAKE) --no-print-directory $(FWT_BUILD)/arm/.ok; then echo "ok: compiles with -mcpu=cortex-m4 -mfloat-abi=hard"; pass=$$((pass+1)); \
 	else fail=$$((fail+1)); fi; \
-	$(if $(FWT_HAVE_PORT),echo "--- sparky-fw command line and error paths"; \
-	if tests/firmware/test_fw_cli.sh $(BIN)/sparky-fw; then pass=$$((pass+1)); else fail=$$((fail+1)); fi;) \
+	echo "--- sparky-fw command line and error paths"; \
+	if tests/firmware/test_fw_cli.sh $(BIN)/sparky-fw; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "--- host tools (cli/can) without a bus"; \
 	if tests/firmware/test_can_cli.sh $(FWT_BUILD)/sparky-can $(FW_PY) data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0

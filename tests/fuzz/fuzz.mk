@@ -10,8 +10,8 @@
 # A crash is written to $(BUILD)/fuzz/artifacts/<name>/; copy it to
 # tests/fuzz/regress/<name>/ once fixed and check-fuzz-regress replays it for ever.
 #
-# Targets appear as their code lands: lib and lib_f32 always; the others when
-# the sources they drive exist (see FUZZ_HAVE_* below).
+# Targets: lib and lib_f32 here; cli_params, cli_profile (tests/fuzz/mk/cli.mk)
+# and fw, fw_f32 (tests/fuzz/mk/fw.mk).
 
 FUZZ_CC ?= clang
 FUZZ_SECONDS ?= 60
@@ -80,9 +80,9 @@ $(FUZZ_DIR)/regress_lib_f32: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_li
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
 
-# Further targets, one fragment each in tests/fuzz/mk/ (not matched by the top-level
-# tests/*/*.mk include), active once the code they drive exists.
--include $(sort $(wildcard tests/fuzz/mk/*.mk))
+# Further targets, one fragment each in tests/fuzz/mk/.
+include tests/fuzz/mk/cli.mk
+include tests/fuzz/mk/fw.mk
 
 FUZZ_BINS := $(addprefix $(FUZZ_DIR)/fuzz_,$(FUZZ_NAMES))
 FUZZ_REGRESS_BINS := $(addprefix $(FUZZ_DIR)/regress_,$(FUZZ_NAMES))

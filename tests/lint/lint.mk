@@ -36,10 +36,9 @@ LINT_DEFS_lib := -Ilib/include -Ilib/src
 # Both precisions: the float build takes other paths through the same code.
 LINT_CONFIGS_lib := -DSPARKY_LINT_DOUBLE -DSPARKY_SINGLE
 
-ifneq ($(wildcard cli/*.c),)
 LINT_PARTS += cli
 LINT_SRC_cli := $(wildcard cli/*.c cli/can/*.c)
-LINT_DEFS_cli := -D_GNU_SOURCE -Ilib/include -Icli -Icli/can $(if $(wildcard cli/can/*.c),-DCLI_HAVE_CAN=1) \
+LINT_DEFS_cli := -D_GNU_SOURCE -Ilib/include -Icli -Icli/can -DCLI_HAVE_CAN=1 \
                  -DSPARKY_DYN_DATADIR='"/usr/local/share/sparky-dyn"'
 # cppcheck does not read system headers: it is told the SUNDIALS major
 # version, and checks cli/ode.c's paths for 6.x and for 7.x.
@@ -47,15 +46,11 @@ LINT_CPPCHECK_CONFIGS_cli := -DSUNDIALS_VERSION_MAJOR=6 -DSUNDIALS_VERSION_MAJOR
 # clang-tidy reads the headers of the SUNDIALS the CLI is built with
 # (SUNDIALS_PREFIX, cli/cli.mk; check-cli-sundials7 lints cli/ode.c so).
 LINT_TIDY_EXTRA_cli := $(SUNDIALS_CFLAGS)
-endif
-ifneq ($(wildcard firmware/core/*.c),)
 LINT_PARTS += firmware
 LINT_SRC_firmware := $(wildcard firmware/core/*.c firmware/proto/*.c firmware/port/linux/*.c)
 LINT_DEFS_firmware := -D_GNU_SOURCE -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params \
                       -Ifirmware/port/linux
 LINT_CONFIGS_firmware := -DSPARKY_LINT_DOUBLE -DSPARKY_SINGLE
-endif
-ifneq ($(wildcard firmware/port/stm32f405/*.c),)
 LINT_PARTS += firmware-stm32
 LINT_SRC_firmware-stm32 := $(wildcard firmware/port/stm32f405/*.c)
 LINT_ARM := --target=arm-none-eabi -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 \
@@ -63,7 +58,6 @@ LINT_ARM := --target=arm-none-eabi -mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfp
 LINT_DEFS_firmware-stm32 := -DSPARKY_SINGLE -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params \
                             -Ifirmware/port/stm32f405
 LINT_TIDY_EXTRA_firmware-stm32 := $(LINT_ARM)
-endif
 
 LINT_CPPCHECK_FLAGS := --enable=warning,style,performance,portability,information --std=c11 \
   --inline-suppr --suppress-xml=tests/lint/cppcheck-suppressions.xml --error-exitcode=1 -q \
@@ -134,25 +128,16 @@ $(OBJ)/clang/lib/f/%.o: lib/src/%.c $(wildcard lib/include/sparky/*.h lib/src/*.
 	@mkdir -p $(@D)
 	$(CLANG) $(CLANG_CFLAGS) -Ilib/include -fPIC -DSPARKY_SINGLE -c $< -o $@
 
-CLANG_PARTS :=
-ifneq ($(wildcard cli/*.c),)
-CLANG_PARTS += cli
+CLANG_PARTS := cli firmware-core firmware-linux firmware-stm32
 CLANG_SRC_cli := $(LINT_SRC_cli)
 CLANG_FLAGS_cli := $(CLANG_CFLAGS) $(LINT_DEFS_cli) $(shell pkg-config --cflags inih 2>/dev/null)
-endif
-ifneq ($(wildcard firmware/core/*.c),)
-CLANG_PARTS += firmware-core firmware-linux
 CLANG_SRC_firmware-core := $(wildcard firmware/core/*.c firmware/proto/*.c)
 CLANG_FLAGS_firmware-core := $(CLANG_CFLAGS) $(LINT_DEFS_firmware)
 CLANG_SRC_firmware-linux := $(wildcard firmware/port/linux/*.c)
 CLANG_FLAGS_firmware-linux := $(CLANG_CFLAGS) $(LINT_DEFS_firmware) -DFW_BUILD_ID=0
-endif
-ifneq ($(wildcard firmware/port/stm32f405/*.c),)
-CLANG_PARTS += firmware-stm32
 CLANG_SRC_firmware-stm32 := $(LINT_SRC_firmware-stm32)
 CLANG_FLAGS_firmware-stm32 := -std=c11 -O2 $(WARN) -ffp-contract=off -fno-math-errno $(LINT_ARM) \
                               $(LINT_DEFS_firmware-stm32)
-endif
 
 define clang_part_rule
 .PHONY: clang-$(1)
@@ -188,7 +173,7 @@ check-clang:
 # Under SANITIZE=1 the binaries carry ASan, which valgrind cannot run: the
 # same commands then run directly and ASan/UBSan check them (the script says so).
 MEMCHECK_MODE := $(if $(filter 1,$(SANITIZE)),asan,valgrind)
-MEMCHECK_DEPS := $(FUZZ_REGRESS_BINS) $(if $(wildcard cli/main.c),$(BIN)/sparky-dyn)
+MEMCHECK_DEPS := $(FUZZ_REGRESS_BINS) $(BIN)/sparky-dyn
 .PHONY: check-memcheck
 check-memcheck: $(MEMCHECK_DEPS)
 	@tests/lint/memcheck.sh $(BIN) $(FUZZ_DIR) $(LINT_DIR)/memcheck $(MEMCHECK_MODE)
@@ -213,5 +198,5 @@ CHECK_TARGETS += check-lint check-clang check-memcheck
 # --- soak (outside CI) -----------------------------------------------------------
 SOAK_SECONDS ?= 600
 .PHONY: soak
-soak: $(if $(wildcard firmware/port/linux/main.c),$(BIN)/sparky-fw) $(if $(wildcard tests/vcan/vcan.mk),vcan-tools)
+soak: $(BIN)/sparky-fw vcan-tools
 	@BUILD=$(BUILD) tests/lint/soak.sh $(SOAK_SECONDS) $(BIN) $(VCAN_BIN)

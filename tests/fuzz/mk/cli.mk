@@ -1,14 +1,13 @@
 # Fuzz targets of the CLI's parsers (tests/fuzz/fuzz_cli.c): cli_params
 # (parameter file, --set, numbers, --vary) and cli_profile (profile CSV).
-# Included by tests/fuzz/fuzz.mk; active once the parser sources exist.
-FUZZ_CLI_SRC := $(wildcard cli/paramfile.c cli/parse.c cli/profile.c cli/textfile.c)
-ifeq ($(words $(FUZZ_CLI_SRC)),4)
+# Included by tests/fuzz/fuzz.mk.
+FUZZ_CLI_SRC := cli/paramfile.c cli/parse.c cli/profile.c cli/textfile.c
 FUZZ_NAMES += cli_params cli_profile
 FUZZ_MAXLEN_cli_params := 4096
 FUZZ_MAXLEN_cli_profile := 8192
 FUZZ_CLI_INC := -D_GNU_SOURCE -Icli $(shell pkg-config --cflags inih 2>/dev/null)
 FUZZ_CLI_LIBS := $(or $(shell pkg-config --libs inih 2>/dev/null),-linih)
-FUZZ_CLI_HDR := $(wildcard cli/paramfile.h cli/parse.h cli/profile.h cli/textfile.h) $(FUZZ_COMMON_HDR)
+FUZZ_CLI_HDR := cli/paramfile.h cli/parse.h cli/profile.h cli/textfile.h $(FUZZ_COMMON_HDR)
 FUZZ_CLI_OBJ := $(patsubst cli/%.c,$(FUZZ_OBJ)/cli/%.o,$(FUZZ_CLI_SRC)) $(FUZZ_OBJ)/cli/fmt_shortest.o
 # Messages print numbers with fmt_num (cli/fmt_shortest.cc: std::to_chars),
 # so the targets link that one C++ file and libstdc++.
@@ -49,10 +48,8 @@ $(FUZZ_DIR)/regress_cli_params: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz
 $(FUZZ_DIR)/regress_cli_profile: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_cli_profile.o $(FUZZ_CLI_REAL_OBJ) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(FUZZ_CLI_LIBS) -lm
-endif
 
 # Strict builds (see fuzz-known in tests/fuzz/fuzz.mk).
-ifeq ($(words $(FUZZ_CLI_SRC)),4)
 FUZZ_STRICT_NAMES += cli_params cli_profile
 $(FUZZ_OBJ)/strict/fuzz_cli_params.o: tests/fuzz/fuzz_cli.c $(FUZZ_CLI_HDR)
 	@mkdir -p $(@D)
@@ -64,4 +61,3 @@ $(FUZZ_DIR)/fuzz_strict_cli_params: $(FUZZ_OBJ)/strict/fuzz_cli_params.o $(FUZZ_
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ $(FUZZ_CLI_LIBS) -lm
 $(FUZZ_DIR)/fuzz_strict_cli_profile: $(FUZZ_OBJ)/strict/fuzz_cli_profile.o $(FUZZ_CLI_OBJ) $(FUZZ_LIB_OBJ_D)
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ $(FUZZ_CLI_LIBS) -lm
-endif

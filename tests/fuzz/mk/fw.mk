@@ -1,6 +1,5 @@
 # Fuzz target of the firmware core (tests/fuzz/fuzz_fw.c), double and float.
-# Included by tests/fuzz/fuzz.mk (tests/fuzz/mk/*.mk); active once firmware/core/fw_core.h exists.
-ifneq ($(wildcard firmware/core/fw_core.h),)
+# Included by tests/fuzz/fuzz.mk.
 FUZZ_NAMES += fw fw_f32
 FUZZ_MAXLEN_fw := 4096
 FUZZ_MAXLEN_fw_f32 := 4096
@@ -46,10 +45,8 @@ $(FUZZ_DIR)/regress_fw: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_fw.o $(
 $(FUZZ_DIR)/regress_fw_f32: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_fw_f32.o $(FW_CORE_F32_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
-endif
 
 # Strict builds (see fuzz-known in tests/fuzz/fuzz.mk).
-ifneq ($(wildcard firmware/core/fw_core.h),)
 FUZZ_STRICT_NAMES += fw fw_f32
 $(FUZZ_OBJ)/strict/fuzz_fw.o: tests/fuzz/fuzz_fw.c $(FUZZ_FW_HDR)
 	@mkdir -p $(@D)
@@ -61,4 +58,3 @@ $(FUZZ_DIR)/fuzz_strict_fw: $(FUZZ_OBJ)/strict/fuzz_fw.o $(FUZZ_FW_OBJ_D) $(FUZZ
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
 $(FUZZ_DIR)/fuzz_strict_fw_f32: $(FUZZ_OBJ)/strict/fuzz_fw_f32.o $(FUZZ_FW_OBJ_F) $(FUZZ_LIB_OBJ_F)
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
-endif
