@@ -32,6 +32,12 @@ OPT ?= -O2 -g
 WARN := -Wall -Wextra -Wpedantic -Wconversion -Wdouble-promotion -Wshadow -Werror
 # -ffp-contract=off: the same results on the host and on the Cortex-M4F (no fused multiply-add).
 CFLAGS_COMMON := -std=c11 $(OPT) $(WARN) -ffp-contract=off -fno-math-errno
+# Header dependencies: every host compile rule adds $(DEPFLAGS), which
+# writes the object's prerequisites (source and the headers it includes)
+# into a .d file beside it; the .d files are read at the end of this file.
+# A rule lists its fragment as a prerequisite where a change of the flags
+# set there must rebuild its objects.
+DEPFLAGS := -MMD -MP
 
 # SANITIZE=1: AddressSanitizer + UndefinedBehaviorSanitizer on every host build.
 ifeq ($(SANITIZE),1)
@@ -111,3 +117,5 @@ install: all $(INSTALL_TARGETS)
 
 clean:
 	rm -rf $(BUILD)
+
+-include $(shell find $(OBJ) -name '*.d' 2>/dev/null)

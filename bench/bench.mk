@@ -18,7 +18,6 @@ BENCH_CXXFLAGS := -std=c++17 $(OPT) -Wall -Wextra -Wpedantic -Wshadow -Wconversi
                   -ffp-contract=off -fno-math-errno -DNDEBUG $(SAN_FLAGS) \
                   -isystem /usr/include/eigen3 -Ibench -Ilib/include
 BENCH_CFLAGS := $(CFLAGS_COMMON) -Ibench -Ilib/include
-BENCH_HDR := $(wildcard bench/*.h) lib/include/sparky/sparky.h
 
 $(BENCH_STAMP): bench/requirements.txt
 	rm -rf $(BENCH_VENV) $(BENCH_MJ)
@@ -31,18 +30,18 @@ $(BENCH_STAMP): bench/requirements.txt
 	  echo "$$d" > $(BENCH_MJ)/dir
 	touch $@
 
-$(BENCH_OBJ)/%.o: bench/%.c $(BENCH_HDR)
+$(BENCH_OBJ)/%.o: bench/%.c
 	@mkdir -p $(@D)
-	$(CC) $(BENCH_CFLAGS) -c $< -o $@
-$(BENCH_OBJ)/%_f.o: bench/%.c $(BENCH_HDR)
+	$(CC) $(BENCH_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(BENCH_OBJ)/%_f.o: bench/%.c
 	@mkdir -p $(@D)
-	$(CC) $(BENCH_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
-$(BENCH_OBJ)/%.o: bench/%.cpp $(BENCH_HDR)
+	$(CC) $(BENCH_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
+$(BENCH_OBJ)/%.o: bench/%.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(BENCH_CXXFLAGS) -c $< -o $@
-$(BENCH_OBJ)/eval_mujoco.o: bench/eval_mujoco.c $(BENCH_HDR) $(BENCH_STAMP)
+	$(CXX) $(BENCH_CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+$(BENCH_OBJ)/eval_mujoco.o: bench/eval_mujoco.c $(BENCH_STAMP)
 	@mkdir -p $(@D)
-	$(CC) $(BENCH_CFLAGS) -isystem $(BENCH_MJ)/include -c $< -o $@
+	$(CC) $(BENCH_CFLAGS) -isystem $(BENCH_MJ)/include $(DEPFLAGS) -c $< -o $@
 
 BENCH_EVAL_OBJ := $(addprefix $(BENCH_OBJ)/,bench_eval.o bench_common.o eval_sparky.o eval_sparky_f.o \
                   eval_eigen.o eval_mujoco.o eval_bare.o)

@@ -28,7 +28,6 @@ INIH_LIBS := $(or $(shell pkg-config --libs inih 2>/dev/null),-linih)
 
 CLI_SRC := $(filter-out cli/main.c,$(wildcard cli/*.c))
 CLI_CAN_SRC := $(wildcard cli/can/*.c)
-CLI_HDR := $(wildcard cli/*.h) $(wildcard cli/can/*.h) lib/include/sparky/sparky.h
 CLI_DATADIR := $(PREFIX)/share/sparky-dyn
 CLI_CXX_SRC := $(wildcard cli/*.cc)
 CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) $(SUNDIALS_CFLAGS) \
@@ -48,15 +47,15 @@ CLI_MAIN_OBJ := $(OBJ)/cli/main.o
 # Everything but main(): the Check tests link against this.
 CLI_CORE_A := $(OBJ)/cli/libsparkydyn.a
 
-$(OBJ)/cli/%.o: cli/%.c $(CLI_HDR) cli/cli.mk
+$(OBJ)/cli/%.o: cli/%.c cli/cli.mk
 	@mkdir -p $(@D)
-	$(CC) $(CLI_CFLAGS) -c $< -o $@
-$(OBJ)/cli/%.o: cli/%.cc $(CLI_HDR) cli/cli.mk
+	$(CC) $(CLI_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/cli/%.o: cli/%.cc cli/cli.mk
 	@mkdir -p $(@D)
-	$(CXX) $(CLI_CXXFLAGS) -c $< -o $@
-$(OBJ)/cli/can/%.o: cli/can/%.c $(CLI_HDR) cli/cli.mk
+	$(CXX) $(CLI_CXXFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/cli/can/%.o: cli/can/%.c cli/cli.mk cli/can/can.mk
 	@mkdir -p $(@D)
-	$(CC) $(CLI_CFLAGS) -Icli/can $(CLI_CAN_CFLAGS) -c $< -o $@
+	$(CC) $(CLI_CFLAGS) -Icli/can $(CLI_CAN_CFLAGS) $(DEPFLAGS) -c $< -o $@
 
 $(CLI_CORE_A): $(CLI_OBJ)
 	@mkdir -p $(@D)

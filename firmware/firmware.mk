@@ -17,6 +17,8 @@
 
 FW_CORE_SRC := $(wildcard firmware/core/*.c)
 FW_PROTO_SRC := firmware/proto/sparky_can.c
+# The headers, for the Cortex-M4F compile check of tests/firmware (the
+# objects' header dependencies are generated: DEPFLAGS, in the Makefile).
 FW_HDR := $(wildcard firmware/core/*.h) firmware/proto/sparky_can.h \
           firmware/params/sparky_params_default.h $(wildcard lib/include/sparky/*.h)
 FW_INC := -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params
@@ -27,12 +29,12 @@ FW_OBJ_F := $(patsubst firmware/%.c,$(OBJ)/firmware/f/%.o,$(FW_CORE_SRC) $(FW_PR
 FW_CORE_A := $(LIBDIR)/libsparky_fw.a
 FW_CORE_F32_A := $(LIBDIR)/libsparky_fw_f32.a
 
-$(OBJ)/firmware/d/%.o: firmware/%.c $(FW_HDR)
+$(OBJ)/firmware/d/%.o: firmware/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FW_CFLAGS) -c $< -o $@
-$(OBJ)/firmware/f/%.o: firmware/%.c $(FW_HDR)
+	$(CC) $(FW_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/firmware/f/%.o: firmware/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FW_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(FW_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
 $(FW_CORE_A): $(FW_OBJ_D)
 	@mkdir -p $(@D)
@@ -53,7 +55,6 @@ FORCE:
 # --- the Linux port ----------------------------------------------------------
 FW_LINUX_SRC := $(wildcard firmware/port/linux/*.c)
 FW_LINUX_LIBSRC := $(filter-out firmware/port/linux/main.c,$(FW_LINUX_SRC))
-FW_LINUX_HDR := $(wildcard firmware/port/linux/*.h)
 FW_LINUX_OBJ := $(patsubst firmware/%.c,$(OBJ)/firmware/d/%.o,$(FW_LINUX_LIBSRC))
 FW_LINUX_MAIN_OBJ := $(OBJ)/firmware/d/port/linux/main.o
 FW_LINUX_A := $(LIBDIR)/libsparky_fw_linux.a
@@ -63,9 +64,9 @@ FW_BUILD_ID := 0x$(or $(shell git rev-parse --short=6 HEAD 2>/dev/null),0)
 # the sanitizers cannot link statically.
 FW_STATIC := $(if $(filter 1,$(SANITIZE)),,-static)
 
-$(OBJ)/firmware/d/port/linux/%.o: firmware/port/linux/%.c $(FW_HDR) $(FW_LINUX_HDR)
+$(OBJ)/firmware/d/port/linux/%.o: firmware/port/linux/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FW_CFLAGS) -D_GNU_SOURCE -DFW_BUILD_ID=$(FW_BUILD_ID) -c $< -o $@
+	$(CC) $(FW_CFLAGS) -D_GNU_SOURCE -DFW_BUILD_ID=$(FW_BUILD_ID) $(DEPFLAGS) -c $< -o $@
 FW_LINUX_STAMP := $(OBJ)/firmware/d/port/linux/build-id.stamp
 $(FW_LINUX_STAMP): FORCE
 	$(call fw_stamp,$@,FW_BUILD_ID=$(FW_BUILD_ID))

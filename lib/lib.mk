@@ -1,6 +1,8 @@
 # lib/: the dynamics library, built twice: double (libsparky) and float
 # (libsparky_f32).  Static and shared.
 LIB_SRC := $(wildcard lib/src/*.c)
+# The headers, for firmware/stm32.mk's Cortex-M4F objects (the host
+# objects' header dependencies are generated: DEPFLAGS, in the Makefile).
 LIB_HDR := $(wildcard lib/include/sparky/*.h) $(wildcard lib/src/*.h)
 LIB_CFLAGS := $(CFLAGS_COMMON) -Ilib/include -fPIC
 
@@ -12,12 +14,12 @@ SPARKY_F32_A := $(LIBDIR)/libsparky_f32.a
 SPARKY_SO := $(LIBDIR)/libsparky.so.$(shell sed -n 's/^#define SPARKY_VERSION_MAJOR //p' lib/include/sparky/sparky.h)
 SPARKY_F32_SO := $(LIBDIR)/libsparky_f32.so.$(shell sed -n 's/^#define SPARKY_VERSION_MAJOR //p' lib/include/sparky/sparky.h)
 
-$(OBJ)/lib/d/%.o: lib/src/%.c $(LIB_HDR)
+$(OBJ)/lib/d/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(LIB_CFLAGS) -c $< -o $@
-$(OBJ)/lib/f/%.o: lib/src/%.c $(LIB_HDR)
+	$(CC) $(LIB_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/lib/f/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(LIB_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(LIB_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
 $(SPARKY_A): $(LIB_OBJ_D)
 	@mkdir -p $(@D)

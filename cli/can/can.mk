@@ -1,7 +1,6 @@
-# cli/can/: `sparky-dyn can ...` (read by cli/cli.mk, which compiles every
-# cli/can/*.c into sparky-dyn).  The sources include the firmware's generated
-# packing code and parameter table by relative path (can_proto.c), so the
-# objects also depend on those files.
-CLI_CAN_FW_DEPS := $(wildcard firmware/core/*.h) firmware/core/fw_params.c firmware/proto/sparky_can.c \
-                   firmware/proto/sparky_can.h cli/can/can.mk
-$(patsubst cli/can/%.c,$(OBJ)/cli/can/%.o,$(wildcard cli/can/*.c)): $(CLI_CAN_FW_DEPS)
+# cli/can/: `sparky-dyn can ...`, every cli/can/*.c compiled into sparky-dyn
+# by cli/cli.mk (its objects depend on this file).  can_proto.c includes the
+# firmware's generated packing code and parameter table by relative path;
+# the generated header dependencies (DEPFLAGS) name those files too.
+# CLI_CAN_CFLAGS and CLI_CAN_LDLIBS, set here, would add to its compile and
+# link lines.

@@ -21,10 +21,10 @@ CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
 CHECK_LIBS := $(or $(shell pkg-config --libs check 2>/dev/null),-lcheck -lsubunit -lrt -lm -pthread)
 CLI_TEST_BIN := $(BIN)/check_cli
 
-$(OBJ)/tests/cli/check_cli.o: tests/cli/check_cli.c $(CLI_HDR) tests/cli/clitests.mk
+$(OBJ)/tests/cli/check_cli.o: tests/cli/check_cli.c tests/cli/clitests.mk
 	@mkdir -p $(@D)
 	$(CC) $(CLI_CFLAGS) $(CHECK_CFLAGS) -Wno-conversion -Wno-double-promotion \
-	  -DPARAMS_FILE='"data/sparky.params"' -c $< -o $@
+	  -DPARAMS_FILE='"data/sparky.params"' $(DEPFLAGS) -c $< -o $@
 
 $(CLI_TEST_BIN): $(OBJ)/tests/cli/check_cli.o $(CLI_CORE_A) $(SPARKY_A)
 	@mkdir -p $(@D)

@@ -14,19 +14,18 @@ FWT_OBJ := $(OBJ)/tests/firmware
 FWT_CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
 FWT_CHECK_LIBS := $(or $(shell pkg-config --libs check 2>/dev/null),-lcheck -lsubunit -lrt -lm -pthread)
 FWT_CFLAGS := $(FW_CFLAGS) -Itests/firmware -Ifirmware/port/linux $(FWT_CHECK_CFLAGS)
-FWT_HDR := $(FW_HDR) $(wildcard tests/firmware/*.h) $(wildcard firmware/port/linux/*.h)
 FWT_SRC_COMMON := tests/firmware/main.c tests/firmware/fake_hw.c tests/firmware/test_core.c tests/firmware/test_proto.c \
                   tests/firmware/test_encode.c
 FWT_SRC_D := $(FWT_SRC_COMMON) tests/firmware/test_port.c
 FWT_OBJ_D := $(patsubst tests/firmware/%.c,$(FWT_OBJ)/d/%.o,$(FWT_SRC_D))
 FWT_OBJ_F := $(patsubst tests/firmware/%.c,$(FWT_OBJ)/f/%.o,$(FWT_SRC_COMMON))
 
-$(FWT_OBJ)/d/%.o: tests/firmware/%.c $(FWT_HDR)
+$(FWT_OBJ)/d/%.o: tests/firmware/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DFW_TEST_PORT -c $< -o $@
-$(FWT_OBJ)/f/%.o: tests/firmware/%.c $(FWT_HDR)
+	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DFW_TEST_PORT $(DEPFLAGS) -c $< -o $@
+$(FWT_OBJ)/f/%.o: tests/firmware/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
 $(FWT_BUILD)/test_firmware: $(FWT_OBJ_D) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A)
 	@mkdir -p $(@D)
@@ -71,9 +70,9 @@ DEB_PACKAGES += check gcc-arm-none-eabi libnewlib-arm-none-eabi
 FWT_CAN_SRC := $(wildcard cli/can/*.c)
 FWT_CAN_OBJ := $(patsubst cli/can/%.c,$(FWT_OBJ)/can/%.o,$(FWT_CAN_SRC))
 FWT_CAN_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli/can
-$(FWT_OBJ)/can/%.o: cli/can/%.c $(wildcard cli/can/*.h) $(wildcard cli/*.h) $(FW_HDR) firmware/core/fw_params.c firmware/proto/sparky_can.c
+$(FWT_OBJ)/can/%.o: cli/can/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
+	$(CC) $(FWT_CAN_CFLAGS) $(DEPFLAGS) -c $< -o $@
 # cli/can/ reads numbers and parameter files, and writes files, with the
 # CLI's own modules: their objects as cli/cli.mk builds them for sparky-dyn.
 FWT_CLI_USED := parse atomic paramfile textfile
@@ -81,7 +80,7 @@ FWT_CLI_OBJ := $(patsubst %,$(OBJ)/cli/%.o,$(FWT_CLI_USED))
 $(FWT_BUILD)/sparky-can: $(FWT_OBJ)/can_driver.o $(FWT_CAN_OBJ) $(FWT_CLI_OBJ) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $^ $(INIH_LIBS) -lm
-$(FWT_OBJ)/can_driver.o: tests/firmware/can_driver.c cli/can/can_cmd.h
+$(FWT_OBJ)/can_driver.o: tests/firmware/can_driver.c
 	@mkdir -p $(@D)
-	$(CC) $(FWT_CAN_CFLAGS) -c $< -o $@
+	$(CC) $(FWT_CAN_CFLAGS) $(DEPFLAGS) -c $< -o $@
 firmware-tests: $(FWT_BUILD)/sparky-can

@@ -19,12 +19,12 @@ FC_DRIVER_F := $(BUILD)/tests/fixedcost-driver-f32
 ifeq ($(SANITIZE),1)
 FC_LIB_D := $(patsubst lib/src/%.c,$(OBJ)/fixedcost/lib/d/%.o,$(wildcard lib/src/*.c))
 FC_LIB_F := $(patsubst lib/src/%.c,$(OBJ)/fixedcost/lib/f/%.o,$(wildcard lib/src/*.c))
-$(OBJ)/fixedcost/lib/d/%.o: lib/src/%.c $(wildcard lib/include/sparky/*.h lib/src/*.h)
+$(OBJ)/fixedcost/lib/d/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FC_CFLAGS) -c $< -o $@
-$(OBJ)/fixedcost/lib/f/%.o: lib/src/%.c $(wildcard lib/include/sparky/*.h lib/src/*.h)
+	$(CC) $(FC_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/fixedcost/lib/f/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(CC) $(FC_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(FC_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 else
 FC_LIB_D := $(SPARKY_A)
 FC_LIB_F := $(SPARKY_F32_A)
@@ -32,12 +32,12 @@ endif
 
 # -fno-optimize-sibling-calls: each wrapper really calls and returns, so
 # callgrind sees it enter and leave.
-$(OBJ)/fixedcost/driver-d.o: tests/fixedcost/driver.c lib/include/sparky/sparky.h
+$(OBJ)/fixedcost/driver-d.o: tests/fixedcost/driver.c
 	@mkdir -p $(@D)
-	$(CC) $(FC_CFLAGS) -fno-optimize-sibling-calls -c $< -o $@
-$(OBJ)/fixedcost/driver-f.o: tests/fixedcost/driver.c lib/include/sparky/sparky.h
+	$(CC) $(FC_CFLAGS) -fno-optimize-sibling-calls $(DEPFLAGS) -c $< -o $@
+$(OBJ)/fixedcost/driver-f.o: tests/fixedcost/driver.c
 	@mkdir -p $(@D)
-	$(CC) $(FC_CFLAGS) -fno-optimize-sibling-calls -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(FC_CFLAGS) -fno-optimize-sibling-calls -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 # The debug information is stripped from the linked driver (the code is
 # untouched): callgrind then dumps function-level costs only, which makes the
 # 15,000 dumps per precision about five times cheaper.

@@ -34,25 +34,22 @@ FUZZ_MAXLEN_lib_f32 := 512
 
 # The library, instrumented, in both precisions.
 FUZZ_LIB_SRC := $(wildcard lib/src/*.c)
-FUZZ_LIB_HDR := $(wildcard lib/include/sparky/*.h lib/src/*.h)
 FUZZ_LIB_OBJ_D := $(patsubst lib/src/%.c,$(FUZZ_OBJ)/lib/d/%.o,$(FUZZ_LIB_SRC))
 FUZZ_LIB_OBJ_F := $(patsubst lib/src/%.c,$(FUZZ_OBJ)/lib/f/%.o,$(FUZZ_LIB_SRC))
 
-$(FUZZ_OBJ)/lib/d/%.o: lib/src/%.c $(FUZZ_LIB_HDR)
+$(FUZZ_OBJ)/lib/d/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS_LIB) -c $< -o $@
-$(FUZZ_OBJ)/lib/f/%.o: lib/src/%.c $(FUZZ_LIB_HDR)
+	$(FUZZ_CC) $(FUZZ_CFLAGS_LIB) $(DEPFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/lib/f/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS_LIB) -DSPARKY_SINGLE -c $< -o $@
+	$(FUZZ_CC) $(FUZZ_CFLAGS_LIB) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
-FUZZ_COMMON_HDR := tests/fuzz/fuzz_common.h $(FUZZ_LIB_HDR)
-
-$(FUZZ_OBJ)/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+$(FUZZ_OBJ)/fuzz_lib.o: tests/fuzz/fuzz_lib.c
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -c $< -o $@
-$(FUZZ_OBJ)/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
 $(FUZZ_DIR)/fuzz_lib: $(FUZZ_OBJ)/fuzz_lib.o $(FUZZ_LIB_OBJ_D)
 	@mkdir -p $(@D)
@@ -64,15 +61,15 @@ $(FUZZ_DIR)/fuzz_lib_f32: $(FUZZ_OBJ)/fuzz_lib_f32.o $(FUZZ_LIB_OBJ_F)
 # Standalone regression drivers: the same target code, built with the
 # project's compiler and flags (SANITIZE=1 applies), against the real libraries.
 FUZZ_REG_CFLAGS := $(CFLAGS_COMMON) -Ilib/include -Itests/fuzz
-$(FUZZ_OBJ)/reg/fuzz_main.o: tests/fuzz/fuzz_main.c tests/fuzz/fuzz_common.h
+$(FUZZ_OBJ)/reg/fuzz_main.o: tests/fuzz/fuzz_main.c
 	@mkdir -p $(@D)
-	$(CC) $(FUZZ_REG_CFLAGS) -c $< -o $@
-$(FUZZ_OBJ)/reg/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	$(CC) $(FUZZ_REG_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/reg/fuzz_lib.o: tests/fuzz/fuzz_lib.c
 	@mkdir -p $(@D)
-	$(CC) $(FUZZ_REG_CFLAGS) -c $< -o $@
-$(FUZZ_OBJ)/reg/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	$(CC) $(FUZZ_REG_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/reg/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c
 	@mkdir -p $(@D)
-	$(CC) $(FUZZ_REG_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(FUZZ_REG_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 $(FUZZ_DIR)/regress_lib: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_lib.o $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
@@ -142,12 +139,12 @@ check-fuzz-regress: $(FUZZ_REGRESS_BINS)
 # not in check:
 #   make fuzz-known    which known-* inputs still fail the strict build
 #   make fuzz-strict   run the strict builds for FUZZ_SECONDS each
-$(FUZZ_OBJ)/strict/fuzz_lib.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+$(FUZZ_OBJ)/strict/fuzz_lib.o: tests/fuzz/fuzz_lib.c
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT -c $< -o $@
-$(FUZZ_OBJ)/strict/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c $(FUZZ_COMMON_HDR)
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT $(DEPFLAGS) -c $< -o $@
+$(FUZZ_OBJ)/strict/fuzz_lib_f32.o: tests/fuzz/fuzz_lib.c
 	@mkdir -p $(@D)
-	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT -DSPARKY_SINGLE -c $< -o $@
+	$(FUZZ_CC) $(FUZZ_CFLAGS) -DFUZZ_STRICT -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 $(FUZZ_DIR)/fuzz_strict_lib: $(FUZZ_OBJ)/strict/fuzz_lib.o $(FUZZ_LIB_OBJ_D)
 	$(FUZZ_CC) $(FUZZ_LDFLAGS) -o $@ $^ -lm
 $(FUZZ_DIR)/fuzz_strict_lib_f32: $(FUZZ_OBJ)/strict/fuzz_lib_f32.o $(FUZZ_LIB_OBJ_F)

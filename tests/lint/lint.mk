@@ -121,12 +121,12 @@ check-lint:
 CLANG_CFLAGS := $(filter-out -fsanitize=% -fno-sanitize-recover=%,$(CFLAGS_COMMON))
 CLANG_LIB_OBJ := $(patsubst lib/src/%.c,$(OBJ)/clang/lib/d/%.o,$(LINT_SRC_lib)) \
                  $(patsubst lib/src/%.c,$(OBJ)/clang/lib/f/%.o,$(LINT_SRC_lib))
-$(OBJ)/clang/lib/d/%.o: lib/src/%.c $(wildcard lib/include/sparky/*.h lib/src/*.h)
+$(OBJ)/clang/lib/d/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(CLANG) $(CLANG_CFLAGS) -Ilib/include -fPIC -c $< -o $@
-$(OBJ)/clang/lib/f/%.o: lib/src/%.c $(wildcard lib/include/sparky/*.h lib/src/*.h)
+	$(CLANG) $(CLANG_CFLAGS) -Ilib/include -fPIC $(DEPFLAGS) -c $< -o $@
+$(OBJ)/clang/lib/f/%.o: lib/src/%.c
 	@mkdir -p $(@D)
-	$(CLANG) $(CLANG_CFLAGS) -Ilib/include -fPIC -DSPARKY_SINGLE -c $< -o $@
+	$(CLANG) $(CLANG_CFLAGS) -Ilib/include -fPIC -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
 CLANG_PARTS := cli firmware-core firmware-linux firmware-stm32
 CLANG_SRC_cli := $(LINT_SRC_cli)

@@ -9,9 +9,9 @@ REF_CXXFLAGS := -std=c++17 $(OPT) -Wall -Wextra -Wpedantic -Wconversion -Wdouble
 REF_OBJ := $(OBJ)/tests/reference/reference.o
 REF_BIN := $(BUILD)/tests/reference-eigen
 
-$(REF_OBJ): tests/reference/reference.cpp lib/include/sparky/sparky.h
+$(REF_OBJ): tests/reference/reference.cpp
 	@mkdir -p $(@D)
-	$(CXX) $(REF_CXXFLAGS) -c $< -o $@
+	$(CXX) $(REF_CXXFLAGS) $(DEPFLAGS) -c $< -o $@
 $(REF_BIN): $(REF_OBJ) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CXX) $(LDFLAGS) -o $@ $(REF_OBJ) $(SPARKY_A) -lm

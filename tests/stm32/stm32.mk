@@ -6,17 +6,16 @@
 
 STM32T_OBJ := $(OBJ)/stm32test
 STM32T_BIN := $(STM32T_OBJ)/test_bxcan
-STM32T_HDR := firmware/port/stm32f405/bxcan.h tests/stm32/bxcan_model.h
 STM32T_CFLAGS = $(CFLAGS_COMMON) -Ifirmware/port/stm32f405 -Itests/stm32 $(shell pkg-config --cflags check)
 STM32T_LIBS = $(shell pkg-config --libs check)
 STM32T_OBJS := $(STM32T_OBJ)/bxcan.o $(STM32T_OBJ)/bxcan_model.o $(STM32T_OBJ)/test_bxcan.o
 
-$(STM32T_OBJ)/bxcan.o: firmware/port/stm32f405/bxcan.c $(STM32T_HDR)
+$(STM32T_OBJ)/bxcan.o: firmware/port/stm32f405/bxcan.c
 	@mkdir -p $(@D)
-	$(CC) $(STM32T_CFLAGS) -c $< -o $@
-$(STM32T_OBJ)/%.o: tests/stm32/%.c $(STM32T_HDR)
+	$(CC) $(STM32T_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(STM32T_OBJ)/%.o: tests/stm32/%.c
 	@mkdir -p $(@D)
-	$(CC) $(STM32T_CFLAGS) -c $< -o $@
+	$(CC) $(STM32T_CFLAGS) $(DEPFLAGS) -c $< -o $@
 $(STM32T_BIN): $(STM32T_OBJS)
 	$(CC) $(LDFLAGS) -o $@ $^ $(STM32T_LIBS)
 

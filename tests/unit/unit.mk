@@ -16,7 +16,6 @@
 # the achievable accuracy when |T| is smaller than it.
 
 UNIT_SRC := $(wildcard tests/unit/*.c)
-UNIT_HDR := $(wildcard tests/unit/*.h) $(wildcard lib/include/sparky/*.h)
 UNIT_CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
 UNIT_CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 UNIT_CFLAGS := $(CFLAGS_COMMON) -Ilib/include -Itests/unit $(UNIT_CHECK_CFLAGS)
@@ -26,12 +25,12 @@ UNIT_OBJ_F := $(patsubst tests/unit/%.c,$(OBJ)/tests/unit/f/%.o,$(UNIT_SRC))
 UNIT_BIN_D := $(BUILD)/tests/unit-tests
 UNIT_BIN_F := $(BUILD)/tests/unit-tests-f32
 
-$(OBJ)/tests/unit/d/%.o: tests/unit/%.c $(UNIT_HDR)
+$(OBJ)/tests/unit/d/%.o: tests/unit/%.c
 	@mkdir -p $(@D)
-	$(CC) $(UNIT_CFLAGS) -c $< -o $@
-$(OBJ)/tests/unit/f/%.o: tests/unit/%.c $(UNIT_HDR)
+	$(CC) $(UNIT_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/tests/unit/f/%.o: tests/unit/%.c
 	@mkdir -p $(@D)
-	$(CC) $(UNIT_CFLAGS) -DSPARKY_SINGLE -c $< -o $@
+	$(CC) $(UNIT_CFLAGS) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
 $(UNIT_BIN_D): $(UNIT_OBJ_D) $(SPARKY_A)
 	@mkdir -p $(@D)

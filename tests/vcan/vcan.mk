@@ -16,22 +16,20 @@ VCAN_PROGS := $(VCAN_TOOL) $(VCAN_FC)
 # DBC (firmware/proto/) and the parameter table (firmware/core/fw_params.c),
 # compiled here into our own objects.
 VCAN_FC_INC := -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params -Itests/vcan
-VCAN_FC_HDR := firmware/proto/sparky_can.h firmware/core/fw_params.h tests/vcan/vcan_common.h \
-               $(wildcard lib/include/sparky/*.h)
-$(VCAN_OBJ)/fw_client.o: tests/vcan/fw_client.c $(VCAN_FC_HDR)
+$(VCAN_OBJ)/fw_client.o: tests/vcan/fw_client.c
 	@mkdir -p $(@D)
-	$(CC) $(VCAN_CFLAGS) $(VCAN_FC_INC) -c $< -o $@
-$(VCAN_OBJ)/fw/%.o: firmware/%.c $(VCAN_FC_HDR)
+	$(CC) $(VCAN_CFLAGS) $(VCAN_FC_INC) $(DEPFLAGS) -c $< -o $@
+$(VCAN_OBJ)/fw/%.o: firmware/%.c
 	@mkdir -p $(@D)
-	$(CC) $(VCAN_CFLAGS) $(VCAN_FC_INC) -c $< -o $@
+	$(CC) $(VCAN_CFLAGS) $(VCAN_FC_INC) $(DEPFLAGS) -c $< -o $@
 $(VCAN_FC): $(VCAN_OBJ)/fw_client.o $(VCAN_OBJ)/vcan_common.o $(VCAN_OBJ)/fw/proto/sparky_can.o \
             $(VCAN_OBJ)/fw/core/fw_params.o $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
 
-$(VCAN_OBJ)/%.o: tests/vcan/%.c tests/vcan/vcan_common.h
+$(VCAN_OBJ)/%.o: tests/vcan/%.c
 	@mkdir -p $(@D)
-	$(CC) $(VCAN_CFLAGS) -c $< -o $@
+	$(CC) $(VCAN_CFLAGS) $(DEPFLAGS) -c $< -o $@
 
 $(VCAN_TOOL): $(VCAN_OBJ)/vcan_tool.o $(VCAN_OBJ)/vcan_common.o
 	@mkdir -p $(@D)
