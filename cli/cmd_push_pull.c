@@ -314,12 +314,10 @@ static int write_heavy(FILE *f, cli_format fmt, void *ctx) {
  * bisection assumes; else the first mass where it is not, in *at_kg. */
 static int gain_falls_with_mass(const sparky_params *p, const pp_opts *o, int mode, double M_kg, double *at_kg) {
   for (int k = 1; k < 8; ++k) {
-    sparky_params q = *p;
-    q.M_kg = (sparky_real)(PP_HEAVY_M_MIN + (M_kg - PP_HEAVY_M_MIN) * k / 8.0);
+    const double M = PP_HEAVY_M_MIN + (M_kg - PP_HEAVY_M_MIN) * k / 8.0;
     pp_best b;
-    (void)pp_best_over_grid(&q, &o->theta, &o->phi, &b); /* invalid points: infeasible */
-    if (!b.feasible[mode] || !(b.gain_mps2[mode] > 0.0)) {
-      *at_kg = (double)q.M_kg;
+    if (!(pp_gain_at_mass(p, &o->theta, &o->phi, mode, M, &b) > 0.0)) {
+      *at_kg = (double)(sparky_real)M;
       return 0;
     }
   }

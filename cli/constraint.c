@@ -57,12 +57,22 @@ const char *cli_constraint_meaning(int i, sparky_mode mode) {
   return rows[i].meaning != NULL ? rows[i].meaning : mode_meaning(rows[i].flag, mode);
 }
 
-double cli_constraint_margin(const sparky_margins *m, int i) {
-  const sparky_real g[CLI_CONSTRAINT_COUNT] = {m->floor_N,      m->contact_N,   m->contact_dir_N,
-                                               m->tip_front_Nm, m->tip_back_Nm, m->slip_N,
-                                               m->torque_Nm,    m->stick_N};
-  return in_range(i) ? (double)g[i] : 0.0;
+/* Where each constraint's margin lies in sparky_margins: one lookup, also
+ * on the sweep tally's path. */
+static const size_t margin_off[CLI_CONSTRAINT_COUNT] = {
+    offsetof(sparky_margins, floor_N),       offsetof(sparky_margins, contact_N),
+    offsetof(sparky_margins, contact_dir_N), offsetof(sparky_margins, tip_front_Nm),
+    offsetof(sparky_margins, tip_back_Nm),   offsetof(sparky_margins, slip_N),
+    offsetof(sparky_margins, torque_Nm),     offsetof(sparky_margins, stick_N)};
+
+/* Margin i, in range. */
+static double margin_at(const sparky_margins *m, int i) {
+  sparky_real r;
+  memcpy(&r, (const unsigned char *)m + margin_off[i], sizeof r);
+  return (double)r;
 }
+
+double cli_constraint_margin(const sparky_margins *m, int i) { return in_range(i) ? margin_at(m, i) : 0.0; }
 
 char *cli_constraint_describe(int i, sparky_mode mode, char *buf, size_t n) {
   if (n == 0)
@@ -91,13 +101,6 @@ static const uint32_t invalid_flags[CLI_INVALID_COUNT] = {SPARKY_FLAG_GEOMETRY,
 
 void cli_tally_init(cli_tally *t) { memset(t, 0, sizeof *t); }
 
-/* Where each constraint's margin lies in sparky_margins, for the tally's
- * hot path (cli_constraint_margin builds the whole list per call). */
-static const size_t margin_off[CLI_CONSTRAINT_COUNT] = {
-    offsetof(sparky_margins, floor_N),       offsetof(sparky_margins, contact_N),
-    offsetof(sparky_margins, contact_dir_N), offsetof(sparky_margins, tip_front_Nm),
-    offsetof(sparky_margins, tip_back_Nm),   offsetof(sparky_margins, slip_N),
-    offsetof(sparky_margins, torque_Nm),     offsetof(sparky_margins, stick_N)};
 
 void cli_tally_flagged(cli_tally *t, uint32_t flags, const sparky_margins *m, const double *at) {
   if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
@@ -111,9 +114,7 @@ void cli_tally_flagged(cli_tally *t, uint32_t flags, const sparky_margins *m, co
    * visited (constraint i is flag bit i, see rows) */
   for (uint32_t left = flags & ((1u << CLI_CONSTRAINT_COUNT) - 1u); left != 0u; left &= left - 1u) {
     const int i = __builtin_ctz(left);
-    sparky_real r;
-    memcpy(&r, (const unsigned char *)m + margin_off[i], sizeof r);
-    const double g = (double)r;
+    const double g = margin_at(m, i);
     /* strictly lower: the first point in order keeps a tie */
     if (t->violated[i] == 0u || g < t->worst[i]) {
       t->worst[i] = g;

@@ -6,6 +6,7 @@
 #include <string.h>
 
 #include "cli.h"
+#include "constraint.h"
 #include "fmt_shortest.h"
 #include "ode.h"
 
@@ -149,17 +150,19 @@ static double margin_tol(const sparky_params *p) {
   return 1e-9 * (double)((p->M_kg + 2 * p->m1_kg + p->m2_kg) * p->g_mps2);
 }
 
+/* Margin of violation i: constraint i of constraint.h (the SIM_V_* order
+ * up to torque), or the controller's saturation margin. */
+static double violation_margin(const sparky_state *st, double sat, int i) {
+  return i == SIM_V_SATURATION ? sat : cli_constraint_margin(&st->margins, i);
+}
+
 static unsigned violated_mask(const sparky_state *st, double sat, double tol) {
-  const sparky_margins *m = &st->margins;
-  const double g[SIM_V_COUNT] = {(double)m->floor_N,     (double)m->contact_N, (double)m->contact_dir_N,
-                                 (double)m->tip_front_Nm, (double)m->tip_back_Nm, (double)m->slip_N,
-                                 (double)m->torque_Nm,   sat};
   unsigned mask = 0;
   for (int i = 0; i < SIM_V_COUNT; ++i) {
     /* False positive: both callers pass a state that evaluate() has just
      * filled (sparky_forward writes every margin, *sat is set first); the
      * analyzer loses that through the inlined evaluate(). */
-    if (g[i] < -tol) mask |= 1u << i; /* NOLINT(clang-analyzer-core.UndefinedBinaryOperatorResult) */
+    if (violation_margin(st, sat, i) < -tol) mask |= 1u << i; /* NOLINT(clang-analyzer-core.UndefinedBinaryOperatorResult) */
   }
   return mask;
 }
@@ -198,14 +201,7 @@ static int roots(double t, const double *y, double *g, void *user) {
   const sparky_margins *m = &st.margins;
   const double tol = s->tol;
   g[0] = s->dir == SPARKY_DIR_REST ? (double)m->stick_N + tol : y[1] * (double)s->dir;
-  g[1] = (double)m->floor_N + tol;
-  g[2] = (double)m->contact_N + tol;
-  g[3] = (double)m->contact_dir_N + tol;
-  g[4] = (double)m->tip_front_Nm + tol;
-  g[5] = (double)m->tip_back_Nm + tol;
-  g[6] = (double)m->slip_N + tol;
-  g[7] = (double)m->torque_Nm + tol;
-  g[8] = sat + tol;
+  for (int i = 0; i < SIM_V_COUNT; ++i) g[1 + i] = violation_margin(&st, sat, i) + tol;
   /* Dimensionless, flagged below 0 itself: no tolerance in N here. */
   g[R_JAM] = (double)m->wellposed;
   return 0;

@@ -110,6 +110,10 @@ enum {
   SIM_V_COUNT
 };
 
+/* Violations 0 .. SIM_V_TORQUE are constraints 0 .. 6 of constraint.h, in order. */
+_Static_assert(SIM_V_FLOOR == 0 && SIM_V_CONTACT_DIR == 2 && SIM_V_SLIP == 5 && SIM_V_TORQUE == 6,
+               "SIM_V_* index the constraints of constraint.h");
+
 /** Name of violation i ("floor" ... "saturation"). */
 const char *sim_violation_name(int i);
 

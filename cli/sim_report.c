@@ -6,10 +6,6 @@
 
 #include "cli.h"
 
-/* The violations share the constraints' order (constraint.h) up to torque. */
-_Static_assert(SIM_V_FLOOR == 0 && SIM_V_CONTACT_DIR == 2 && SIM_V_SLIP == 5 && SIM_V_TORQUE == 6,
-               "SIM_V_* index the constraints of constraint.h");
-
 /* Six significant digits: a report is read, the CSV has every digit. */
 #define G6_BUF 32
 static const char *g6(char *buf, double v) {

@@ -99,9 +99,7 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
   return bad;
 }
 
-/* The best gain of mode over the grid at object mass M, or -HUGE_VAL when
- * it is infeasible there (*at filled in both cases). */
-static double gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode,
+double pp_gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode,
                            double M, pp_best *at) {
   sparky_params q = *p;
   q.M_kg = (sparky_real)M;
@@ -112,7 +110,7 @@ static double gain_at_mass(const sparky_params *p, const cli_range *theta, const
 int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, pp_heavy *out) {
   memset(out, 0, sizeof *out);
   double lo = PP_HEAVY_M_MIN, hi;
-  if (!(gain_at_mass(p, theta, phi, mode, lo, &out->at) > 0.0)) return -1;
+  if (!(pp_gain_at_mass(p, theta, phi, mode, lo, &out->at) > 0.0)) return -1;
   out->evaluations = 1;
   /* bracket: double until the mode no longer accelerates the box */
   pp_best probe;
@@ -124,14 +122,14 @@ int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range 
       return 0;
     }
     out->evaluations++;
-    if (!(gain_at_mass(p, theta, phi, mode, hi, &probe) > 0.0)) break;
+    if (!(pp_gain_at_mass(p, theta, phi, mode, hi, &probe) > 0.0)) break;
     lo = hi;
     out->at = probe;
   }
   while (hi - lo > PP_HEAVY_TOL_KG) {
     const double mid = 0.5 * (lo + hi);
     out->evaluations++;
-    if (gain_at_mass(p, theta, phi, mode, mid, &probe) > 0.0) {
+    if (pp_gain_at_mass(p, theta, phi, mode, mid, &probe) > 0.0) {
       lo = mid;
       out->at = probe;
     } else {

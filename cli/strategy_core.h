@@ -58,6 +58,12 @@ typedef struct pp_heavy {
   long evaluations; /**< grid optimisations run */
 } pp_heavy;
 
+/** The best gain of mode over the grid at object mass M (the other
+ *  parameters p), or -HUGE_VAL when it is infeasible there; *at holds the
+ *  grid's best in both cases (invalid points count as infeasible). */
+double pp_gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, double M,
+                       pp_best *at);
+
 /** Search mode's heaviest mass for the other parameters p.  Returns 0, or
  *  -1 when the mode does not accelerate even a PP_HEAVY_M_MIN kg box. */
 int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, pp_heavy *out);

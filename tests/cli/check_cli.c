@@ -1668,20 +1668,32 @@ END_TEST
 
 /* --------------------------------------------------------------- jamming */
 
+/* The masses, lengths and floor friction of a parameter set that jams, the
+ * rest the default set's; with the source's printed Eq. 6, where the
+ * searches over random sets found such jams (with Newton-Euler these do not
+ * jam). */
+typedef struct jam_set {
+  double m1_kg, m2_kg, M_kg, r1_m, r2_m, l2_m, mu3;
+} jam_set;
+
+static sparky_params jam_params(jam_set j) {
+  sparky_params p = default_params();
+  p.eq6_inertia = -1;
+  p.m1_kg = (sparky_real)j.m1_kg;
+  p.m2_kg = (sparky_real)j.m2_kg;
+  p.M_kg = (sparky_real)j.M_kg;
+  p.r1_m = (sparky_real)j.r1_m;
+  p.r2_m = (sparky_real)j.r2_m;
+  p.l2_m = (sparky_real)j.l2_m;
+  p.mu3 = (sparky_real)j.mu3;
+  return p;
+}
+
 /* The parameters of a run whose backward direction is jammed (ill-posed)
  * at its constant theta 0.347, phi 0.225 while forward is well-posed. */
 static void jam_example(sim_config *c) {
   sim_config_defaults(c);
-  c->p = default_params();
-  /* found with the source's printed Eq. 6, where such jams are common */
-  c->p.eq6_inertia = -1;
-  c->p.m1_kg = 0.970644525926069;
-  c->p.m2_kg = 57.53482139703773;
-  c->p.M_kg = 43.42049815155451;
-  c->p.r1_m = 0.21959587646736062;
-  c->p.r2_m = 0.2220618760839718;
-  c->p.l2_m = 0.5729809388420977;
-  c->p.mu3 = 0.6163406861754592;
+  c->p = jam_params((jam_set){0.970644525926069, 57.53482139703773, 43.42049815155451, 0.21959587646736062, 0.2220618760839718, 0.5729809388420977, 0.6163406861754592});
   c->u = (sparky_input){0.34704597550108895, 0.22504416045367565, 4.947153563179023};
   c->v0_mps = 0.5;
   c->duration_s = 2.0;
@@ -1734,16 +1746,7 @@ END_TEST
  * random sets). */
 static void jam_at_stop_example(sim_config *c) {
   sim_config_defaults(c);
-  c->p = default_params();
-  /* found with the source's printed Eq. 6, where such jams are common */
-  c->p.eq6_inertia = -1;
-  c->p.m1_kg = 1.5;
-  c->p.m2_kg = 41.0;
-  c->p.M_kg = 10.0;
-  c->p.r1_m = 0.1;
-  c->p.r2_m = 0.48;
-  c->p.l2_m = 0.37;
-  c->p.mu3 = 0.88;
+  c->p = jam_params((jam_set){1.5, 41.0, 10.0, 0.1, 0.48, 0.37, 0.88});
   c->u = (sparky_input){0.59, -0.28, -9.0};
   c->v0_mps = 0.5;
   c->duration_s = 2.0;
@@ -1819,16 +1822,7 @@ START_TEST(sim_jam_while_moving) {
                    0);
   sim_config c;
   sim_config_defaults(&c);
-  c.p = default_params();
-  /* found with the source's printed Eq. 6, where such jams are common */
-  c.p.eq6_inertia = -1;
-  c.p.m1_kg = 1.78;
-  c.p.m2_kg = 54.25;
-  c.p.M_kg = 12.26;
-  c.p.r1_m = 0.107;
-  c.p.r2_m = 0.361;
-  c.p.l2_m = 0.316;
-  c.p.mu3 = 0.102;
+  c.p = jam_params((jam_set){1.78, 54.25, 12.26, 0.107, 0.361, 0.316, 0.102});
   c.source = SIM_PROFILE;
   c.profile = &prof;
   c.v0_mps = -1.0;
