@@ -49,7 +49,7 @@ def mcu_section(w, rdir, m):
         w("Not run: no ARM toolchain or qemu-system-arm when `make bench` ran (`make deps`).")
         w("")
         return
-    w("Command: `firmware/port/stm32f405/report.sh` (what `make firmware-report` runs; output "
+    w("Command: `tools/mcu/report.sh` (what `make firmware-report` runs; output "
       "in build/bench/results/mcu_report.txt): the self-test image's count mode on "
       "`qemu-system-arm -M netduinoplus2 -icount shift=10`, SysTick calibrated against 200 "
       "NOPs, interrupts masked; 16 inputs per function (push, lift-push, lift-pull, rest, NaN "

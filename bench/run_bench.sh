@@ -33,7 +33,7 @@ BIN=$BIN PY=$PY bench/fixedcost.sh --out "$R/fixedcost.kv" | tee "$R/fixedcost.t
 echo "== 3b. instructions per call on the emulated Cortex-M4F (firmware report)"
 if [ -n "${QEMU_STM:-}" ] && command -v qemu-system-arm >/dev/null; then
   set +e
-  firmware/port/stm32f405/report.sh "$QEMU_STM" "$FWB" "$ARM_OBJ" "${FW_LIB_STACK_MAX:-256}" \
+  tools/mcu/report.sh "$QEMU_STM" "$FWB" "$ARM_OBJ" "${FW_LIB_STACK_MAX:-256}" \
     > "$R/mcu_report.txt" 2>&1
   echo "mcu_report_rc $?" >> "$R/machine.kv"
   set -e

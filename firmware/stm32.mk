@@ -1,4 +1,6 @@
 # firmware/stm32.mk - the STM32F405 (Cortex-M4F, 168 MHz, bxCAN) images.
+# The port is firmware/port/stm32f405/, the self-test image tests/stm32/selftest/,
+# the measuring tools tools/mcu/.
 #
 #   make firmware         flash image build/firmware/sparky-stm32f405.{elf,bin,hex,map}
 #   make firmware-test    self-test image on qemu-system-arm -M netduinoplus2 (semihosting):
@@ -46,6 +48,10 @@ FW_PORT_STACK_MAX ?= 512
 FW_TEST_STACK_MAX ?= 1024
 
 STM_DIR := firmware/port/stm32f405
+# The tools that measure the images (tools/mcu/) and the self-test image's
+# sources (tests/stm32/selftest/), apart from the port.
+MCU_TOOLS := tools/mcu
+STM_TEST_DIR := tests/stm32/selftest
 FWB := $(BUILD)/firmware
 ARM_OBJ := $(OBJ)/arm
 
@@ -140,7 +146,6 @@ firmware-skipped:
 endif
 
 # --- the self-test image --------------------------------------------------------------
-STM_TEST_DIR := $(STM_DIR)/selftest
 STM_GEN := $(FWB)/gen
 STM_HOST_OBJ := $(OBJ)/stm32host
 STM_TEST_HDR := $(wildcard $(STM_TEST_DIR)/*.h)
@@ -185,30 +190,30 @@ $(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
 QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \
             -semihosting-config enable=on,target=native
 firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
-	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
+	@$(STM_TEST_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
 
 # Each library source's optimisation ("dynamics.c:-O2 ..."): printed by the
 # report; docs/mcu-costs.md is compared only when all are -O2.
 ARM_LIB_OPT_USED = $(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
+	  $(MCU_TOOLS)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
 
 # Flash against instruction counts for -O2, -Os and mixed (three
 # firmware-report runs in $(BUILD)-opt-*; a few minutes; not part of check).
 firmware-opt-compare: firmware-need-arm firmware-need-qemu
-	@$(STM_DIR)/opt-compare.sh "$(MAKE)" $(BUILD)
+	@$(MCU_TOOLS)/opt-compare.sh "$(MAKE)" $(BUILD)
 
 check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+	  $(MCU_TOOLS)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # The same measurements, written to docs/mcu-costs.md (which the check above
 # compares); not in make all or check, as the file is committed.
 .PHONY: mcu-costs
 mcu-costs: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(STM_DIR)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+	  $(MCU_TOOLS)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
 # flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.

@@ -1,6 +1,6 @@
 /*
  * port.h - what each STM32F405 image (flash image main.c, self-test
- * selftest/selftest.c) provides to the shared start-up code, and what the
+ * tests/stm32/selftest/selftest.c) provides to the shared start-up code, and what the
  * start-up code provides to them.
  */
 #ifndef STM32F405_PORT_H

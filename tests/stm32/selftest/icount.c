@@ -21,7 +21,7 @@
 #include <stdio.h>
 #include <string.h>
 
-#include "../regs.h"
+#include "regs.h"
 #include "selftest_core.h"
 
 typedef struct bench_case {

@@ -20,14 +20,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "../bxcan.h"
-#include "../clock.h"
-#include "../cycles.h"
-#include "../hal.h"
-#include "../motor.h"
-#include "../port.h"
-#include "../regs.h"
-#include "../tick.h"
+#include "bxcan.h"
+#include "clock.h"
+#include "cycles.h"
+#include "hal.h"
+#include "motor.h"
+#include "port.h"
+#include "regs.h"
+#include "tick.h"
 #include "icount.h"
 #include "refvec.h"
 #include "refvec_expected.h"

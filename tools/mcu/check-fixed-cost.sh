@@ -88,7 +88,7 @@ else bad "no usable icount calibration in $ilog"; fi
 for f in $hot; do
   line=$(awk -v f="$f" '$1 == "icount-summary" && $2 == f' "$ilog")
   if [ -z "$line" ]; then
-    bad "$f: not measured (no icount-summary line; add it to selftest/icount.c)"
+    bad "$f: not measured (no icount-summary line; add it to tests/stm32/selftest/icount.c)"
     continue
   fi
   read -r _ _ n verdict lo hi ncases <<< "$line"
