@@ -46,7 +46,7 @@ $(FW_CORE_F32_A): $(FW_OBJ_F)
 # $(call fw_stamp,FILE,TEXT): FILE holds the build variables some objects are
 # compiled with; rewritten only when they changed (its recipe runs on every
 # make: FORCE), so those objects are rebuilt exactly when a variable changed,
-# e.g. `make firmware FW_TICK_HZ=2000` after a default build, or a new commit
+# e.g. `make firmware FW_TICK_HZ=500` after a default build, or a new commit
 # (the build id).
 fw_stamp = @mkdir -p $(dir $1); printf '%s\n' '$2' | cmp -s - $1 || printf '%s\n' '$2' > $1
 .PHONY: FORCE

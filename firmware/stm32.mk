@@ -25,7 +25,8 @@
 #   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
 #                         OpenOCD); needs an ST-LINK and the board (not tried here)
 #
-# Build variables: FW_NODE_ID (1), FW_TICK_HZ (1000; 100..10000 dividing 1 MHz).
+# Build variables: FW_NODE_ID (1), FW_TICK_HZ (1000; 100..10000 dividing 1 MHz, and
+# at most the highest rate of the tick budget in docs/mcu-costs.md).
 # The toolchain is Debian's gcc-arm-none-eabi + libnewlib-arm-none-eabi; without
 # it `make` skips the images (and says so) and these targets fail with a message.
 
@@ -40,6 +41,10 @@ HAVE_ARM_CC := $(shell command -v $(ARM_CC) 2>/dev/null)
 
 FW_NODE_ID ?= 1
 FW_TICK_HZ ?= 1000
+# The tick budget: the highest FW_TICK_HZ at which every tick class's upper
+# cycle estimate is at most 25 % of the period, as make mcu-costs measured
+# and wrote it into docs/mcu-costs.md (check-mcu-fixed-cost keeps it true).
+FW_TICK_HZ_MAX := $(shell sed -n 's/^Highest tick rate at which every class fits: \([0-9]*\) Hz .*/\1/p' docs/mcu-costs.md)
 # Stack limits that fail the build (bytes per function, -Werror=stack-usage):
 # the library's budget (issue 6), the port and the core, the self-test code
 # (semihosting printf buffers).
@@ -100,6 +105,10 @@ $(FW_STM_STAMP): FORCE
 	@case '$(FW_TICK_HZ)' in ''|*[!0-9]*) bad=1;; \
 	  *) bad=$$(( $(FW_TICK_HZ) < 100 || $(FW_TICK_HZ) > 10000 || 1000000 % $(FW_TICK_HZ) != 0 ));; esac; \
 	if [ "$$bad" != 0 ]; then echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): expected 100..10000 Hz dividing 1 MHz" >&2; exit 1; fi
+	@case '$(FW_TICK_HZ_MAX)' in ''|*[!0-9]*) \
+	  echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): docs/mcu-costs.md gives no highest tick rate (make mcu-costs writes it)" >&2; exit 1;; esac; \
+	if [ $(FW_TICK_HZ) -gt $(FW_TICK_HZ_MAX) ]; then \
+	  echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): above $(FW_TICK_HZ_MAX) Hz, the highest rate at which every tick class's upper cycle estimate fits in 25 % of the period (docs/mcu-costs.md)" >&2; exit 1; fi
 	$(call fw_stamp,$@,FW_NODE_ID=$(FW_NODE_ID) FW_TICK_HZ=$(FW_TICK_HZ) FW_BUILD_ID=$(or $(FW_BUILD_ID),0))
 $(ARM_OBJ)/port/%.o: $(STM_DIR)/%.c $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR) $(FW_STM_STAMP)
 	@mkdir -p $(@D)
@@ -204,16 +213,18 @@ firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 firmware-opt-compare: firmware-need-arm firmware-need-qemu
 	@$(MCU_TOOLS)/opt-compare.sh "$(MAKE)" $(BUILD)
 
-check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
+check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) $(FW_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(MCU_TOOLS)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+	  $(MCU_TOOLS)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/sparky-stm32f405.map \
+	    $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # The same measurements, written to docs/mcu-costs.md (which the check above
 # compares); not in make all or check, as the file is committed.
 .PHONY: mcu-costs
-mcu-costs: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
+mcu-costs: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) $(FW_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(MCU_TOOLS)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+	  $(MCU_TOOLS)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/sparky-stm32f405.map \
+	    $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
 # flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.

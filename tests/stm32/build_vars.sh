@@ -3,8 +3,10 @@
 # variables (FW_NODE_ID, FW_TICK_HZ): a changed value rebuilds the port, the
 # defaults again give the same image bit for bit, nothing is rebuilt when
 # nothing changed, and a value the port cannot run is refused before anything
-# is compiled, with the image left as it was.  Ends with the restored default
-# image in BUILD (the suites after this one use it).
+# is compiled, with the image left as it was: a node id or rate out of range,
+# and a rate above the tick budget's highest (docs/mcu-costs.md), which is
+# itself accepted.  Ends with the restored default image in BUILD (the
+# suites after this one use it).
 set -u
 MAKE=$1
 BUILD=$2
@@ -15,6 +17,14 @@ pass=0
 fail=0
 ok() { echo "ok: $1"; pass=$((pass + 1)); }
 bad() { echo "FAIL: $1"; fail=$((fail + 1)); }
+# The tick budget's highest rate, the next rate the port could run above it.
+max=$(sed -n 's/^Highest tick rate at which every class fits: \([0-9]*\) Hz .*/\1/p' docs/mcu-costs.md)
+over=
+r=$((${max:-10000} + 1))
+while [ "$r" -le 10000 ] && [ -z "$over" ]; do
+  [ $((1000000 % r)) -eq 0 ] && over=$r
+  r=$((r + 1))
+done
 fw() { $MAKE --no-print-directory BUILD="$BUILD" firmware "$@" >"$tmp/out" 2>"$tmp/err"; }
 
 if fw && cp "$ELF" "$tmp/default.elf"; then
@@ -24,13 +34,17 @@ else
   echo "$pass passed, $fail failed"
   exit 1
 fi
-if fw FW_TICK_HZ=2000 && ! cmp -s "$ELF" "$tmp/default.elf"; then
-  ok "FW_TICK_HZ=2000 after a default build gives another image"
+if [ -z "$max" ] || [ "$max" -eq 1000 ]; then
+  bad "docs/mcu-costs.md gives the highest tick rate '$max': this test needs one other than the default 1000"
+  max=500
+fi
+if fw FW_TICK_HZ="$max" && ! cmp -s "$ELF" "$tmp/default.elf"; then
+  ok "FW_TICK_HZ=$max (the tick budget's highest) after a default build gives another image"
 else
-  bad "FW_TICK_HZ=2000 after a default build left the image as it was"
+  bad "FW_TICK_HZ=$max after a default build was refused or left the image as it was: $(tail -1 "$tmp/err")"
 fi
 cp "$ELF" "$tmp/tick.elf"
-if fw FW_TICK_HZ=2000 FW_NODE_ID=5 && ! cmp -s "$ELF" "$tmp/tick.elf" && ! cmp -s "$ELF" "$tmp/default.elf"; then
+if fw FW_TICK_HZ="$max" FW_NODE_ID=5 && ! cmp -s "$ELF" "$tmp/tick.elf" && ! cmp -s "$ELF" "$tmp/default.elf"; then
   ok "FW_NODE_ID=5 gives a third image"
 else
   bad "FW_NODE_ID=5 did not change the image"
@@ -45,7 +59,10 @@ if fw && ! grep -q 'arm-none-eabi-gcc' "$tmp/out"; then
 else
   bad "objects compiled again with nothing changed: $(grep -c 'arm-none-eabi-gcc' "$tmp/out")"
 fi
-for v in FW_TICK_HZ=3001 FW_TICK_HZ=50 FW_TICK_HZ=20000 FW_TICK_HZ=1e3 FW_TICK_HZ= FW_NODE_ID=0 FW_NODE_ID=64 \
+if [ -z "$over" ]; then
+  echo "not tested: a rate above the tick budget's highest ($max Hz: no higher rate divides 1 MHz)"
+fi
+for v in ${over:+FW_TICK_HZ=$over} FW_TICK_HZ=3001 FW_TICK_HZ=50 FW_TICK_HZ=20000 FW_TICK_HZ=1e3 FW_TICK_HZ= FW_NODE_ID=0 FW_NODE_ID=64 \
   FW_NODE_ID=0x3; do
   if fw "$v"; then
     bad "$v accepted"

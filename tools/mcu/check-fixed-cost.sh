@@ -1,9 +1,8 @@
 #!/bin/bash
-# check-fixed-cost.sh [--write] QEMU_COMMAND SELFTEST.elf OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG]
+# check-fixed-cost.sh [--write] QEMU_COMMAND SELFTEST.elf FLASH.map OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG [CYCLES]]
 #
 # make check-mcu-fixed-cost: the fixed-cost properties of the library's hot
-# path on the Cortex-M4F, which must hold (unlike the budgets of
-# firmware-report, which are goals):
+# path on the Cortex-M4F, which must hold, and the committed costs:
 #   1. branch check: no HOT function of sparky.h (hot_functions.py) and
 #      nothing it calls has a conditional, table, indirect or backward branch
 #      in the disassembly of SELFTEST.elf (branchcheck.sh);
@@ -14,23 +13,29 @@
 #      every direction and mode, rest, NaN/inf inputs, singular theta, theta
 #      in every trig quadrant, invalid parameters, out-of-range enums;
 #      sin/cos/sincos 26 more x values covering every quadrant);
-#   4. docs/mcu-costs.md is, byte for byte, what mcu_costs.py renders from
-#      the instructions measured in 3 and the deepest stack of each whole
-#      call (stackdepth.py over LIB_OBJ_DIR's -fcallgraph-info files).  The
-#      file is for the library at -O2: with other settings (ARM_LIB_OPT_USED,
-#      as firmware/stm32.mk passes it) it is said not to be compared, and
-#      that counts neither as a pass nor as a failure.
-# --write (make mcu-costs): 4 writes docs/mcu-costs.md instead, and only when
-# 1-3 passed, so the file never records a count that varies or a hot path
+#   4. the cycle model (cycles.sh, SELFTEST.map beside SELFTEST.elf) runs
+#      and passes its own checks, giving each tick class's upper estimate;
+#   5. docs/mcu-costs.md is, byte for byte, what mcu_costs.py renders from
+#      the instructions measured in 3, the deepest stack of each whole call
+#      (stackdepth.py over LIB_OBJ_DIR's -fcallgraph-info files), the
+#      library's flash in the flash image (libsize.sh on FLASH.map) and the
+#      highest tick rate at which every class of 4 fits its budget (the
+#      limit `make firmware` puts on FW_TICK_HZ).  The file is for the
+#      library at -O2: with other settings (ARM_LIB_OPT_USED, as
+#      firmware/stm32.mk passes it) it is said not to be compared, and that
+#      counts neither as a pass nor as a failure.
+# --write (make mcu-costs): 5 writes docs/mcu-costs.md instead, and only when
+# 1-4 passed, so the file never records a count that varies or a hot path
 # that branches; at other settings than -O2 it fails rather than write.
-# With ICOUNT_LOG, that log of a count run is checked instead of running
-# qemu again (firmware-report passes its own).  Logs go to OUT_DIR.
+# With ICOUNT_LOG (and CYCLES, cyclemodel.py's output for that run), those
+# are checked instead of running qemu again (firmware-report passes its
+# own).  Logs go to OUT_DIR.
 # Ends with "N passed, N failed"; exit status 0 only when nothing failed.
 set -u
 write=0
 [ "${1:-}" = --write ] && { write=1; shift; }
-[ $# -ge 4 ] || { echo "usage: check-fixed-cost.sh [--write] QEMU_COMMAND SELFTEST.elf OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG]" >&2; exit 2; }
-qemu=$1 telf=$2 out=$3 libobj=$4 ilog=${5:-}
+[ $# -ge 5 ] || { echo "usage: check-fixed-cost.sh [--write] QEMU_COMMAND SELFTEST.elf FLASH.map OUT_DIR LIB_OBJ_DIR [ICOUNT_LOG [CYCLES]]" >&2; exit 2; }
+qemu=$1 telf=$2 fmap=$3 out=$4 libobj=$5 ilog=${6:-} cycles=${7:-}
 here=$(dirname "$0")
 costs=docs/mcu-costs.md
 pass=0 fail=0
@@ -100,7 +105,25 @@ for f in $hot; do
   fi
 done
 
-# 4. docs/mcu-costs.md
+# 4. the cycle model
+if [ -z "$cycles" ]; then
+  cycles=$out/cycles.txt
+  "$here/cycles.sh" "$qemu" "$telf" "${telf%.elf}.map" "$ilog" "$cycles"
+fi
+if grep -qx 'cycles-check: PASS' "$cycles" 2>/dev/null; then
+  ok "cycle model: $(awk '$1 == "cycles-verdict" { printf "%s%s ..%s", sep, $2, $4; sep = ", " }' "$cycles") upper cycles"
+else
+  grep '^cycles-check FAILED' "$cycles" 2>/dev/null | head -10
+  bad "cycle model failed (full output: $cycles)"
+fi
+if read -r lcode lrodata < <("$here/libsize.sh" "$fmap" "$libobj"); then
+  ok "library in the flash image: $((lcode + lrodata)) B"
+else
+  lcode=x lrodata=x
+  bad "cannot read the library's size from $fmap"
+fi
+
+# 5. docs/mcu-costs.md
 opts=$(echo "${ARM_LIB_OPT_USED:-}" | tr ' ' '\n' | sed -n 's/^[^:]*://p' | sort -u | tr '\n' ' ')
 shown=${opts% }
 if [ "$opts" != "-O2 " ]; then
@@ -114,7 +137,8 @@ elif [ "$write" = 1 ] && [ "$fail" -gt 0 ]; then
 else
   python3 "$here/stackdepth.py" "$(echo $hot_syms | tr ' ' ',')" "" "" "$libobj"/*.ci > "$out/stackdepth.txt" 2>&1
   mode=check; [ "$write" = 1 ] && mode=write
-  python3 "$here/mcu_costs.py" $mode "$costs" "$ilog" "$out/stackdepth.txt" $hot > "$out/mcu_costs.txt" 2>&1
+  python3 "$here/mcu_costs.py" $mode "$costs" "$ilog" "$out/stackdepth.txt" "$cycles" \
+    firmware/port/stm32f405/tick.h "$lcode" "$lrodata" $hot > "$out/mcu_costs.txt" 2>&1
   mrc=$?
   if [ "$mrc" -eq 0 ]; then
     ok "$(sed -n 's/^ok: //p' "$out/mcu_costs.txt" | tail -1)"
@@ -123,7 +147,7 @@ else
     bad "$costs not written (full listing: $out/mcu_costs.txt)"
   else
     grep -v '^ok: ' "$out/mcu_costs.txt" | head -60
-    bad "$costs is not what was measured: run make mcu-costs and say in the commit message why each figure changed (full listing: $out/mcu_costs.txt)"
+    bad "$costs is not what was measured: run make mcu-costs and say in the commit message why each figure changed, every growth above all (full listing: $out/mcu_costs.txt)"
   fi
 fi
 echo "$pass passed, $fail failed"

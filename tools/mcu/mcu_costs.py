@@ -1,12 +1,23 @@
 #!/usr/bin/env python3
-"""mcu_costs.py write|check COSTS_MD ICOUNT_LOG DEPTH_FILE HOT_NAME...
+"""mcu_costs.py write|check COSTS_MD ICOUNT_LOG DEPTH_FILE CYCLES_FILE TICK_H LIB_CODE_B LIB_RODATA_B HOT_NAME...
 
-The instructions and stack per call of the HOT functions on the Cortex-M4F,
-as docs/mcu-costs.md gives them.  The file is rendered from what was
-measured: for each HOT function (the names given, sparky_..., in header
-order), the instructions of its icount-summary line in ICOUNT_LOG (the
-self-test's count run) and the stack of the "stack-depth sparky_f32_NAME
-BYTES via ..." line of DEPTH_FILE (stackdepth.py).
+The costs on the Cortex-M4F as docs/mcu-costs.md gives them, rendered from
+what was measured:
+  - for each HOT function (the names given, sparky_..., in header order),
+    the instructions of its icount-summary line in ICOUNT_LOG (the
+    self-test's count run) and the stack of the "stack-depth
+    sparky_f32_NAME BYTES via ..." line of DEPTH_FILE (stackdepth.py);
+  - the library's code and read-only data linked in the flash image
+    (LIB_CODE_B, LIB_RODATA_B: libsize.sh on its map);
+  - the tick budget: for each tick class of the "cycles-verdict CLASS LOWER
+    UPPER" lines of CYCLES_FILE (cyclemodel.py), the highest tick rate the
+    port can run (TICK_H's TICK_RATE_MIN_HZ..TICK_RATE_MAX_HZ dividing
+    TICK_TIMER_HZ) at which its upper estimate is at most TICK_SHARE of
+    the period at SYSCLK_HZ, and the highest at which every class fits,
+    which `make firmware` reads back as the limit of FW_TICK_HZ.
+The instruction counts and the flash are ratchets: any change fails the
+check until the file is rewritten, a growth said as such.  The rates move
+only when a class crosses from one allowed rate to the next.
 
   write  writes COSTS_MD (make mcu-costs);
   check  compares COSTS_MD with the rendering, byte for byte, so a figure,
@@ -42,12 +53,19 @@ a `sparky_model`, checked once by `sparky_model_init`, and calls the
 `sparky_params` check it on every call and hold a model and a
 linearisation on the stack.
 
-A library change that moves a figure fails `make check-mcu-fixed-cost`
-until `make mcu-costs` rewrites this file; the commit that carries the new
-figures says why they changed (any growth is explained).
+The instruction counts and the library's flash below are ratchets: a
+change that moves a figure fails `make check-mcu-fixed-cost` until `make
+mcu-costs` rewrites this file, and the commit that carries the new figures
+says why they changed (any growth is explained there).
 
 """
 NAME_W = 30
+# The tick budget: each class's upper cycle estimate within this share of
+# the period, at the clock the cycle model assumes (the PLL's 168 MHz).
+TICK_SHARE_NUM, TICK_SHARE_DEN = 1, 4
+SYSCLK_HZ = 168_000_000
+CLASSES = ("quiet", "sending-only", "receiving", "burst", "boot")
+RATE_LINE = "Highest tick rate at which every class fits: "
 ROW = re.compile(r"^\|\s*`(sparky_\w+)`\s*\|\s*(\d+)\s*\|\s*(\d+) B\s*\|\s*$")
 
 
@@ -75,12 +93,65 @@ def row_text(name, n, stack):
     return "| %-*s | %12d | %7d B |" % (NAME_W, f"`{name}`", n, stack)
 
 
-def render(figures):
-    """The file's text for [(name, instructions, stack)] in header order."""
+def tick_rates(tick_h_text):
+    """The rates tick_start() accepts, from tick.h's defines, ascending."""
+    d = dict(re.findall(r"^#define (TICK_\w+) (\d+)u?\s*$", tick_h_text, re.M))
+    lo, hi, timer = (int(d[k]) for k in ("TICK_RATE_MIN_HZ", "TICK_RATE_MAX_HZ", "TICK_TIMER_HZ"))
+    return [r for r in range(lo, hi + 1) if timer % r == 0]
+
+
+def class_uppers(cycles_text):
+    """{class: worst upper estimate} of the cycles-verdict lines."""
+    out = {}
+    for line in cycles_text.splitlines():
+        f = line.split()
+        if len(f) == 4 and f[0] == "cycles-verdict" and f[3].isdigit():
+            out[f[1]] = int(f[3])
+    return out
+
+
+def fits(upper, rate_hz):
+    """upper cycles within TICK_SHARE of the period at rate_hz."""
+    return upper * rate_hz * TICK_SHARE_DEN <= SYSCLK_HZ * TICK_SHARE_NUM
+
+
+def highest_rate(upper, rates):
+    """The highest of rates at which upper fits, or 0 when none does."""
+    return max((r for r in rates if fits(upper, r)), default=0)
+
+
+def rate_text(r):
+    return f"{r} Hz" if r else "none"
+
+
+def render_tick(uppers, rates):
+    per = [(c, highest_rate(uppers[c], rates)) for c in CLASSES]
+    limit = min(r for _, r in per)
+    lines = ["", "## Tick budget", "",
+             "Each class of the self-test's scripted ticks of `fw_core_tick` must take",
+             f"at most {100 * TICK_SHARE_NUM // TICK_SHARE_DEN} % of the tick period on its upper cycle estimate "
+             "(`tools/mcu/cyclemodel.py`:",
+             "the largest documented counts, flash at 5 wait states without the ART,",
+             f"at {SYSCLK_HZ // 1_000_000} MHz; the figures: `make firmware-report`).  The highest rate of",
+             f"the port's ({rates[0]}..{rates[-1]} Hz dividing 1 MHz) at which each class fits:",
+             "",
+             "| tick class   | fits up to |",
+             "|--------------|-----------:|"]
+    lines += ["| %-12s | %10s |" % (c, rate_text(r)) for c, r in per]
+    lines += ["", f"{RATE_LINE}{rate_text(limit)} (`make firmware` refuses a higher `FW_TICK_HZ`)."]
+    return "\n".join(lines) + "\n"
+
+
+def render(figures, lib_flash, uppers, rates):
+    """The file's text for [(name, instructions, stack)] in header order,
+    the library's (code, rodata) bytes and the classes' upper estimates."""
     lines = ["| %-*s | %12s | %9s |" % (NAME_W, "function", "instructions", "stack"),
              "|%s|%s:|%s:|" % ("-" * (NAME_W + 2), "-" * 13, "-" * 10)]
     lines += [row_text(*f) for f in figures]
-    return PREAMBLE + "\n".join(lines) + "\n"
+    code, rodata = lib_flash
+    lines += ["", f"Library in the flash image (what the firmware links): {code + rodata} B "
+                  f"of flash ({code} B code, {rodata} B read-only data)."]
+    return PREAMBLE + "\n".join(lines) + "\n" + render_tick(uppers, rates)
 
 
 def figures_of(counts, stacks, hot):
@@ -109,8 +180,10 @@ def table_rows(text):
 def compare(path, have, want, figures):
     """(list of (ok, message)) for the file's text have against want."""
     if have == want:
+        m = re.search("^" + re.escape(RATE_LINE) + "(.*) \\(", want, re.M)
         return [(True, f"{path} gives the measured instructions and stack of "
-                       f"all {len(figures)} HOT functions")]
+                       f"all {len(figures)} HOT functions, the library's flash, and the "
+                       f"highest tick rate ({m.group(1) if m else '?'})")]
     results = []
     rows = table_rows(have)
     hot = {name for name, _, _ in figures}
@@ -120,10 +193,18 @@ def compare(path, have, want, figures):
             results.append((False, f"{name}: {len(got)} rows in {path}, want one: "
                                    f"'{row_text(name, n, st)}'"))
         elif got[0] != (n, st):
-            results.append((False, f"{name}: {path} says {got[0][0]} instructions, "
+            how = "grew" if n > got[0][0] or st > got[0][1] else "moved"
+            results.append((False, f"{name}: {how}: {path} says {got[0][0]} instructions, "
                                    f"{got[0][1]} B stack; measured {n}, {st} B"))
     for name in sorted(set(rows) - hot):
         results.append((False, f"{name}: a row in {path} but not a HOT function"))
+    for label, pattern in (("library flash", r"^Library in the flash image.*: (\d+) B"),
+                           ("highest tick rate", "^" + re.escape(RATE_LINE) + r"(\d+) Hz")):
+        h, w = re.search(pattern, have, re.M), re.search(pattern, want, re.M)
+        if w and (not h or h.group(1) != w.group(1)):
+            how = "grew: " if h and int(w.group(1)) > int(h.group(1)) and label.endswith("flash") else ""
+            results.append((False, f"{label}: {how}{path} says {h.group(1) if h else 'nothing'}, "
+                                   f"measured {w.group(1)}"))
     diff = difflib.unified_diff(have.splitlines(), want.splitlines(),
                                 f"{path} (committed)", f"{path} (measured)", lineterm="")
     results.append((False, f"{path} differs from what was measured:\n" + "\n".join(diff)))
@@ -131,7 +212,8 @@ def compare(path, have, want, figures):
 
 
 def main(argv):
-    if len(argv) < 6 or argv[1] not in ("write", "check"):
+    if (len(argv) < 10 or argv[1] not in ("write", "check")
+            or not argv[7].isdigit() or not argv[8].isdigit()):
         sys.stderr.write(__doc__)
         return 2
     mode, path = argv[1], argv[2]
@@ -140,15 +222,22 @@ def main(argv):
             counts = measured_counts(f.read())
         with open(argv[4], encoding="utf-8") as f:
             stacks = measured_stacks(f.read())
-    except OSError as e:
+        with open(argv[5], encoding="utf-8") as f:
+            uppers = class_uppers(f.read())
+        with open(argv[6], encoding="utf-8") as f:
+            rates = tick_rates(f.read())
+    except (OSError, KeyError) as e:
         sys.stderr.write(f"mcu_costs.py: {e}\n")
         return 2
-    figures, missing = figures_of(counts, stacks, argv[5:])
+    figures, missing = figures_of(counts, stacks, argv[9:])
+    missing += [f"tick class {c}: no cycles-verdict line" for c in CLASSES if c not in uppers]
+    if not rates:
+        missing.append(f"no tick rate allowed by {argv[6]}")
     if missing:
         for msg in missing:
             print(f"FAILED: {msg} (nothing compared or written)")
         return 1
-    want = render(figures)
+    want = render(figures, (int(argv[7]), int(argv[8])), uppers, rates)
     if mode == "write":
         try:
             with open(path, "w", encoding="utf-8") as f:

@@ -81,18 +81,8 @@ done
 # ---- 2. library code size ---------------------------------------------------
 echo
 echo "== 2. library code size as linked (input sections from $armobj/lib/*.o, from the map files)"
-libsize() { # map -> "text rodata"
-  awk -v dir="$armobj/lib/" '
-    function hex(h,   i, c, v) { sub(/^0x/, "", h); v = 0; h = tolower(h); for (i = 1; i <= length(h); i++) { c = index("0123456789abcdef", substr(h, i, 1)); if (c == 0) break; v = v * 16 + c - 1 }; return v }
-    /^Linker script and memory map/ { live = 1; next }
-    !live { next }
-    /^ \.(text|rodata)[^ ]*$/ { sec = $1; getline; if (index($0, dir) && $2 ~ /^0x/) add(sec, $2); next }
-    /^ \.(text|rodata)[^ ]* +0x/ { if (index($0, dir)) add($1, $3) }
-    function add(s, h) { v = hex(h); if (s ~ /^\.text/) t += v; else r += v }
-    END { printf "%d %d\n", t, r }' "$1"
-}
-read -r lt lr < <(libsize "$map")
-read -r tt tr < <(libsize "$tmap")
+read -r lt lr < <("$(dirname "$0")/libsize.sh" "$map" "$armobj/lib")
+read -r tt tr < <("$(dirname "$0")/libsize.sh" "$tmap" "$armobj/lib")
 echo "flash image (what the core links):      code $lt B + read-only data $lr B = $((lt + lr)) B   <- the budget's figure"
 echo "self-test image (every HOT function):   code $tt B + read-only data $tr B = $((tt + tr)) B   (information)"
 for o in "$armobj"/lib/*.o; do arm-none-eabi-nm --defined-only "$o" | awk '$2 ~ /^[tT]$/ {print $3}'; done | sort -u > "$tmp/libsyms"
@@ -176,31 +166,9 @@ tick_max=$(awk '$1 == "icount-summary" && $2 == "fw_core_tick" { print $6 }' "$t
 tick_min=$(awk '$1 == "icount-summary" && $2 == "fw_core_tick" { print $5 }' "$tmp/icount.log")
 varies=$(awk '$1 == "icount-summary" && $2 != "fw_core_tick" && $4 != "same" { printf " %s", $2 }' "$tmp/icount.log")
 
-# The cycle model's two traced runs of the same count mode (section 7; about
-# 100 MB each in $tmp), side by side: the instruction stream outside the
-# archive members (newlib), and the registers before each register-based
-# load outside them (-dfilter: only those).
-here=$(dirname "$0")
+# The cycle model (section 7): the count run traced twice more (cycles.sh).
 cyc_ok=0
-if filter=$(python3 "$here/cyclemodel.py" --filter "$telf" "$tmap") && [ -n "$filter" ] &&
-   code=$(python3 "$here/cyclemodel.py" --code-filter "$tmap") && [ -n "$code" ]; then
-  timeout 300 $qemu -icount shift=10 -singlestep -d exec,nochain -dfilter "$code" -D "$tmp/trace.log" \
-    -semihosting-config enable=on,target=native,arg=count -kernel "$telf" > "$tmp/trace-count.log" 2>&1 &
-  tpid=$!
-  timeout 300 $qemu -icount shift=10 -singlestep -d exec,cpu,nochain -dfilter "$filter" -D "$tmp/regs.log" \
-    -semihosting-config enable=on,target=native,arg=count -kernel "$telf" > "$tmp/regs-count.log" 2>&1
-  rrc=$?
-  wait "$tpid"
-  trc=$?
-  if [ "$trc" -eq 0 ] && [ "$rrc" -eq 0 ]; then
-    python3 "$here/cyclemodel.py" "$telf" "$tmp/trace.log" "$tmp/icount.log" --regs "$tmp/regs.log" > "$tmp/cycles" 2>&1 && cyc_ok=1
-  else
-    echo "cycles-check FAILED: traced runs ended with status $trc (trace) and $rrc (registers)" > "$tmp/cycles"
-  fi
-  rm -f "$tmp/trace.log" "$tmp/regs.log"
-else
-  echo "cycles-check FAILED: cyclemodel.py --filter $telf $tmap / --code-filter $tmap" > "$tmp/cycles"
-fi
+"$(dirname "$0")/cycles.sh" "$qemu" "$telf" "$tmap" "$tmp/icount.log" "$tmp/cycles" && cyc_ok=1
 
 # ---- 6. budgets -------------------------------------------------------------------
 echo
@@ -302,7 +270,7 @@ cyc_status=$(sed -n 's/^cycles-check: //p' "$out")
 echo "cycle model (section 7): ${cyc_status:-FAIL}"
 echo
 echo "== fixed-cost properties (must hold; the same checks as make check-mcu-fixed-cost)"
-"$(dirname "$0")/check-fixed-cost.sh" "$qemu" "$telf" "$fwb/fixed-cost" "$armobj/lib" "$fwb/icount.log"
+"$(dirname "$0")/check-fixed-cost.sh" "$qemu" "$telf" "$map" "$fwb/fixed-cost" "$armobj/lib" "$fwb/icount.log" "$tmp/cycles"
 frc=$?
 [ "${cyc_status:-FAIL}" = PASS ] || exit 1
 exit "$frc"
