@@ -8,11 +8,14 @@
  * firmware/params), and the TIM2 tick at FW_TICK_HZ.  Each tick runs in
  * thread mode: bus upkeep, fw_core_tick() (which drives the motor hook
  * exactly once), and the DWT cycle count of the whole tick.
- * A fault anywhere sets zero torque and resets the MCU.
+ * A fault anywhere sets zero torque and resets the MCU; so does the
+ * independent watchdog (iwdg.h), started before the first tick and refreshed
+ * only when a tick completes, when the loop stalls.
  */
 #include "cycles.h"
 #include "fw_core.h"
 #include "hal.h"
+#include "iwdg.h"
 #include "motor.h"
 #include "port.h"
 #include "regs.h"
@@ -31,6 +34,21 @@
 
 static fw_core core;
 static stm32_hal hal;
+static iwdg watchdog;
+
+/* IWDG_TICK_TIMEOUT_MS at the typical LSI.  Should the settings or the wait
+ * for the LSI domain fail, it still runs (on the reset values, 512 ms
+ * typical): a slower reset, never none. */
+static void watchdog_start(void) {
+  iwdg_attach(&watchdog, (iwdg_regs *)(uintptr_t)IWDG_BASE);
+  uint8_t prescaler = 0u;
+  uint16_t reload = IWDG_RLR_MAX;
+  if (iwdg_settings(IWDG_TICK_TIMEOUT_MS, IWDG_LSI_TYP_HZ, &prescaler, &reload) != IWDG_OK) {
+    prescaler = 0u;
+    reload = IWDG_RLR_MAX;
+  }
+  (void)iwdg_start(&watchdog, prescaler, reload);
+}
 
 int main(void) {
   cycles_init();
@@ -46,6 +64,7 @@ int main(void) {
     motor_output_safe();
     port_reset();
   }
+  watchdog_start();
   uint32_t last = tick_count();
   for (;;) {
     last = tick_wait(last);
@@ -57,6 +76,7 @@ int main(void) {
      * TickStats and Counters frames. */
     const fw_tick_report rep = {tick_missed(), cycles_get()->worst};
     fw_core_port_report(&core, &rep);
+    iwdg_refresh(&watchdog);
   }
 }
 

@@ -9,7 +9,10 @@
 # exits): 4 s under qemu with -no-reboot, so a fault (whose handler resets the
 # MCU) or a return from main ends qemu early.  It passes when qemu is still
 # running at the end, and qemu's log of accesses to unmodelled devices shows the
-# bounded CAN set-up and the tick loop reading the DWT cycle counter.
+# bounded CAN set-up, the tick loop reading the DWT cycle counter, and the
+# independent watchdog's start sequence and its refresh after a completed
+# tick (qemu 7.2 does not model the IWDG: its registers at 0x40003000 are an
+# unimplemented device there, labelled I2S2ext, so no reset can be seen).
 # What qemu cannot show is printed by the image as "check NOT TESTED" and
 # counted apart, never as a pass.
 # The last line is "N passed, N failed" (the image's checks plus these).
@@ -38,6 +41,20 @@ if [ -n "$flash" ]; then
   can_polls=$(grep -c 'CAN1: unimplemented device read  (size 4, offset 0x004)' "$flog")
   dwt_reads=$(grep -c 'Read of unassigned area of PPB: offset 0x1004' "$flog")
   echo "flash image: qemu status $frc after 4 s (124: still running), $can_polls polls of CAN1 MSR, $dwt_reads DWT CYCCNT reads (log $flog)"
+  # IWDG KR = 0xCCCC (start), 0x5555 (unlock), PR, RLR, then KR = 0xAAAA
+  # (reload) at the start and after each completed tick, in this order.
+  wdg=$(sed -n 's/^\(IWDG\|I2S2ext\): unimplemented device write (size 4, offset \(0x00[048]\), value \(0x0000[0-9a-f]*\))$/\2=\3/p' "$flog" |
+    grep -E '^0x000=0x0000(cccc|5555|aaaa)$|^0x00[48]=' | tr '\n' ' ')
+  refreshes=$(echo "$wdg" | tr ' ' '\n' | grep -c '^0x000=0x0000aaaa$')
+  echo "flash image: IWDG writes: ${wdg:-none}"
+  case "$wdg" in
+    "0x000=0x0000cccc 0x000=0x00005555 0x004="*" 0x008="*" 0x000=0x0000aaaa 0x000=0x0000aaaa"*)
+      echo "check ok: flash image starts the IWDG (start, unlock, prescaler, reload) and refreshes it after completed ticks ($((refreshes - 1)) ticks)"
+      pass=$((pass+1)) ;;
+    *)
+      echo "check FAILED: flash image did not start the IWDG and refresh it after a completed tick"
+      fail=$((fail+1)) ;;
+  esac
   if [ "$frc" -eq 124 ] && [ "$can_polls" -ge 1 ] && [ "$dwt_reads" -ge 2 ]; then
     echo "check ok: flash image boots, gives up on the missing bxCAN after its bounded wait, and runs its tick loop without a fault or reset"
     pass=$((pass+1))
@@ -48,5 +65,6 @@ if [ -n "$flash" ]; then
 fi
 untested=$(sed -n 's/^\([0-9]*\) not tested under this emulator.*/\1/p' "$log" | tail -1)
 echo "not tested under qemu (not counted as passes): ${untested:-?} (the PLL path, TIM2's period, the DWT counter: see README.md)"
+echo "not tested under qemu: the IWDG's countdown and reset (not modelled; tests/stm32/test_iwdg.c runs the driver against a model)"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ] && [ "$img_pass" -gt 0 ]
