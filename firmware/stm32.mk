@@ -26,7 +26,8 @@
 #                         OpenOCD); needs an ST-LINK and the board (not tried here)
 #
 # Build variables: FW_NODE_ID (1), FW_TICK_HZ (1000; 100..10000 dividing 1 MHz, and
-# at most the highest rate of the tick budget in docs/mcu-costs.md).
+# at most the highest rate of the tick budget in docs/mcu-costs.md), FW_TICK_TIMER
+# (7: the tick's timer, board configuration, below).
 # The toolchain is Debian's gcc-arm-none-eabi + libnewlib-arm-none-eabi; without
 # it `make` skips the images (and says so) and these targets fail with a message.
 
@@ -41,6 +42,12 @@ HAVE_ARM_CC := $(shell command -v $(ARM_CC) 2>/dev/null)
 
 FW_NODE_ID ?= 1
 FW_TICK_HZ ?= 1000
+# The tick's timer, board configuration: 2, 3, 4, 5 or 7 (TIMn on APB1).
+# TIM7 is free on ODrive v3.6 (which uses TIM1-5, 8, 13, 14); qemu models
+# TIM2-5 only, so the images run under qemu (the self-test and a copy of
+# the flash image) tick on TIM2 (QEMU_TICK_TIMER).
+FW_TICK_TIMER ?= 7
+QEMU_TICK_TIMER := 2
 # The tick budget: the highest FW_TICK_HZ at which every tick class's upper
 # cycle estimate is at most 25 % of the period, as make mcu-costs measured
 # and wrote it into docs/mcu-costs.md (check-mcu-fixed-cost keeps it true).
@@ -110,12 +117,21 @@ $(FW_STM_STAMP): FORCE
 	  echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): docs/mcu-costs.md gives no highest tick rate (make mcu-costs writes it)" >&2; exit 1;; esac; \
 	if [ $(FW_TICK_HZ) -gt $(FW_TICK_HZ_MAX) ]; then \
 	  echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): above $(FW_TICK_HZ_MAX) Hz, the highest rate at which every tick class's upper cycle estimate fits in 25 % of the period (docs/mcu-costs.md)" >&2; exit 1; fi
-	$(call fw_stamp,$@,FW_NODE_ID=$(FW_NODE_ID) FW_TICK_HZ=$(FW_TICK_HZ) FW_BUILD_ID=$(or $(FW_BUILD_ID),0))
+	@case '$(FW_TICK_TIMER)' in 2|3|4|5|7) ;; \
+	  *) echo "firmware: FW_TICK_TIMER=$(FW_TICK_TIMER): expected 2, 3, 4, 5 or 7 (TIMn on APB1; 7 is free on ODrive v3.6)" >&2; exit 1;; esac
+	$(call fw_stamp,$@,FW_NODE_ID=$(FW_NODE_ID) FW_TICK_HZ=$(FW_TICK_HZ) FW_TICK_TIMER=$(FW_TICK_TIMER) FW_BUILD_ID=$(or $(FW_BUILD_ID),0))
 $(ARM_OBJ)/port/%.o: $(STM_DIR)/%.c $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR) $(FW_STM_STAMP)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) \
 	  -DFW_NODE_ID=$(FW_NODE_ID) -DFW_TICK_HZ=$(FW_TICK_HZ) -DFW_BUILD_ID=$(or $(FW_BUILD_ID),0) \
-	  -c $< -o $@
+	  -DFW_TICK_TIMER=$(FW_TICK_TIMER) -c $< -o $@
+# The tick on the timer qemu models, for the images run there.
+ARM_QEMU_TICK_OBJ := $(ARM_OBJ)/port-qemu/tick.o
+ARM_PORT_QEMU_OBJ := $(filter-out $(ARM_OBJ)/port/tick.o,$(ARM_PORT_OBJ)) $(ARM_QEMU_TICK_OBJ)
+$(ARM_QEMU_TICK_OBJ): $(STM_DIR)/tick.c $(STM_HDR) $(FW_STM_STAMP)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) \
+	  -DFW_TICK_TIMER=$(QEMU_TICK_TIMER) -c $< -o $@
 $(ARM_OBJ)/port/startup.o: $(STM_DIR)/startup.S
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_ARCH) -c $< -o $@
@@ -127,6 +143,12 @@ $(FW_ELF): $(ARM_MAIN_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) $(STM_
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs --specs=nosys.specs -Wl,-Map=$(FWB)/sparky-stm32f405.map \
 	  -o $@ $(ARM_MAIN_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) -lm
+# The same image ticking on QEMU_TICK_TIMER, for the smoke run under qemu.
+FW_QEMU_ELF := $(FWB)/sparky-stm32f405-qemu.elf
+$(FW_QEMU_ELF): $(ARM_MAIN_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs --specs=nosys.specs \
+	  -o $@ $(ARM_MAIN_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) -lm
 $(FWB)/%.bin: $(FWB)/%.elf
 	$(ARM_OBJCOPY) -O binary $< $@
 $(FWB)/%.hex: $(FWB)/%.elf
@@ -190,17 +212,18 @@ $(STM_GEN)/expected.c: $(STM_HOST_OBJ)/gen_expected data/sparky.params
 	$(STM_HOST_OBJ)/gen_expected data/sparky.params $@
 
 FW_TEST_ELF := $(FWB)/sparky-stm32f405-selftest.elf
-$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
+$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) \
                 $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_LDFLAGS) --specs=rdimon.specs -Wl,-Map=$(FWB)/sparky-stm32f405-selftest.map \
-	  -o $@ $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
+	  -o $@ $(ARM_TEST_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) \
 	  $(ARM_LIB_OBJ) -lm
 
 QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \
             -semihosting-config enable=on,target=native
-firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
-	@$(STM_TEST_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
+firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware $(FW_QEMU_ELF)
+	@$(STM_TEST_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_QEMU_ELF) \
+	  $(FW_ELF) $(FW_TICK_TIMER)
 
 # Each library source's optimisation ("dynamics.c:-O2 ..."): printed by the
 # report; docs/mcu-costs.md is compared only when all are -O2.

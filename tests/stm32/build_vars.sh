@@ -1,6 +1,6 @@
 #!/bin/sh
 # tests/stm32/build_vars.sh MAKE BUILD - the STM32F405 image follows its build
-# variables (FW_NODE_ID, FW_TICK_HZ): a changed value rebuilds the port, the
+# variables (FW_NODE_ID, FW_TICK_HZ, FW_TICK_TIMER): a changed value rebuilds the port, the
 # defaults again give the same image bit for bit, nothing is rebuilt when
 # nothing changed, and a value the port cannot run is refused before anything
 # is compiled, with the image left as it was: a node id or rate out of range,
@@ -49,8 +49,14 @@ if fw FW_TICK_HZ="$max" FW_NODE_ID=5 && ! cmp -s "$ELF" "$tmp/tick.elf" && ! cmp
 else
   bad "FW_NODE_ID=5 did not change the image"
 fi
-if fw && cmp -s "$ELF" "$tmp/default.elf"; then
-  ok "the defaults again give the default image bit for bit"
+if fw FW_TICK_TIMER=2 && ! cmp -s "$ELF" "$tmp/default.elf" &&
+  arm-none-eabi-nm "$ELF" | grep -q ' T TIM2_IRQHandler$'; then
+  ok "FW_TICK_TIMER=2 gives another image, ticking on TIM2"
+else
+  bad "FW_TICK_TIMER=2 did not give an image with the tick on TIM2"
+fi
+if fw && cmp -s "$ELF" "$tmp/default.elf" && arm-none-eabi-nm "$ELF" | grep -q ' T TIM7_IRQHandler$'; then
+  ok "the defaults again give the default image bit for bit (the tick on TIM7)"
 else
   bad "the defaults again did not give the default image"
 fi
@@ -63,7 +69,7 @@ if [ -z "$over" ]; then
   echo "not tested: a rate above the tick budget's highest ($max Hz: no higher rate divides 1 MHz)"
 fi
 for v in ${over:+FW_TICK_HZ=$over} FW_TICK_HZ=3001 FW_TICK_HZ=50 FW_TICK_HZ=20000 FW_TICK_HZ=1e3 FW_TICK_HZ= FW_NODE_ID=0 FW_NODE_ID=64 \
-  FW_NODE_ID=0x3; do
+  FW_NODE_ID=0x3 FW_TICK_TIMER=6 FW_TICK_TIMER=1 FW_TICK_TIMER=; do
   if fw "$v"; then
     bad "$v accepted"
   elif grep -q "^firmware: ${v%%=*}=" "$tmp/err" && ! grep -q 'arm-none-eabi-gcc' "$tmp/out" &&

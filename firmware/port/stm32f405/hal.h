@@ -1,6 +1,6 @@
 /*
  * hal.h - the firmware core's hardware layer (firmware/core/fw_hw.h) on the
- * STM32F405: bxCAN1 (bxcan.h), the TIM2 tick as the clock (tick.h), the
+ * STM32F405: bxCAN1 (bxcan.h), the timer tick as the clock (tick.h), the
  * motor-output hook (motor.h) and the DWT cycle counter (cycles.h).
  *
  * CAN1 on PB8 (RX) / PB9 (TX), alternate function 9, 1 Mbit/s.  Filters:

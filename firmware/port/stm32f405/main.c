@@ -5,7 +5,7 @@
  * Reset_Handler has enabled the FPU, set up .data/.bss and the clocks
  * (port_system_init).  Here: the DWT, the hardware layer (CAN1 at 1 Mbit/s),
  * the core with the compiled-in parameters (data/sparky.params through
- * firmware/params), and the TIM2 tick at FW_TICK_HZ.  Each tick runs in
+ * firmware/params), and the timer tick at FW_TICK_HZ.  Each tick runs in
  * thread mode: bus upkeep, fw_core_tick() (which drives the motor hook
  * exactly once), and the DWT cycle count of the whole tick.
  * A fault anywhere sets zero torque and resets the MCU; so does the

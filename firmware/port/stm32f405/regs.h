@@ -52,6 +52,10 @@
 #define IRQ_CAN1_RX0 20u
 #define IRQ_CAN1_SCE 22u
 #define IRQ_TIM2 28u
+#define IRQ_TIM3 29u
+#define IRQ_TIM4 30u
+#define IRQ_TIM5 50u
+#define IRQ_TIM7 55u
 #define IRQ_COUNT 82u
 
 /* ---- RCC (RM0090 section 7.3), base 0x40023800 ---------------------------- */
@@ -83,6 +87,10 @@
 #define RCC_AHB1ENR_GPIOBEN (1u << 1)
 #define RCC_APB1ENR REG32(RCC_BASE + 0x40u)
 #define RCC_APB1ENR_TIM2EN (1u << 0)
+#define RCC_APB1ENR_TIM3EN (1u << 1)
+#define RCC_APB1ENR_TIM4EN (1u << 2)
+#define RCC_APB1ENR_TIM5EN (1u << 3)
+#define RCC_APB1ENR_TIM7EN (1u << 5)
 #define RCC_APB1ENR_CAN1EN (1u << 25)
 #define RCC_APB1ENR_PWREN (1u << 28)
 #define RCC_APB1RSTR REG32(RCC_BASE + 0x20u)
@@ -105,15 +113,29 @@
 #define GPIOB_PUPDR REG32(GPIOB_BASE + 0x0Cu)
 #define GPIOB_AFRH REG32(GPIOB_BASE + 0x24u)
 
-/* ---- TIM2 (RM0090 section 18.4), a 32-bit general-purpose timer on APB1 -- */
+/* ---- TIM2..TIM5 (RM0090 18.4) and TIM6/TIM7 (20.4) on APB1 ---------------
+ * The registers the tick uses sit at the same offsets in the general-purpose
+ * timers (TIM2, TIM5 32-bit; TIM3, TIM4 16-bit) and the basic ones (TIM6,
+ * TIM7, 16-bit, no pins); the others are reserved in a basic timer. */
+typedef struct stm32_tim {
+  volatile uint32_t CR1;   /* 0x00 */
+  volatile uint32_t CR2;   /* 0x04 */
+  volatile uint32_t SMCR;  /* 0x08 */
+  volatile uint32_t DIER;  /* 0x0C */
+  volatile uint32_t SR;    /* 0x10: UIF rc_w0 */
+  volatile uint32_t EGR;   /* 0x14 */
+  volatile uint32_t CCMR1; /* 0x18 */
+  volatile uint32_t CCMR2; /* 0x1C */
+  volatile uint32_t CCER;  /* 0x20 */
+  volatile uint32_t CNT;   /* 0x24 */
+  volatile uint32_t PSC;   /* 0x28 */
+  volatile uint32_t ARR;   /* 0x2C */
+} stm32_tim;
 #define TIM2_BASE 0x40000000u
-#define TIM2_CR1 REG32(TIM2_BASE + 0x00u)
-#define TIM2_DIER REG32(TIM2_BASE + 0x0Cu)
-#define TIM2_SR REG32(TIM2_BASE + 0x10u)
-#define TIM2_EGR REG32(TIM2_BASE + 0x14u)
-#define TIM2_CNT REG32(TIM2_BASE + 0x24u)
-#define TIM2_PSC REG32(TIM2_BASE + 0x28u)
-#define TIM2_ARR REG32(TIM2_BASE + 0x2Cu)
+#define TIM3_BASE 0x40000400u
+#define TIM4_BASE 0x40000800u
+#define TIM5_BASE 0x40000C00u
+#define TIM7_BASE 0x40001400u
 #define TIM_CR1_CEN (1u << 0)
 #define TIM_CR1_URS (1u << 2)
 #define TIM_DIER_UIE (1u << 0)

@@ -4,15 +4,52 @@
 #include "clock.h"
 #include "regs.h"
 
+/* The timer, board configuration (FW_TICK_TIMER, firmware/stm32.mk): TIM7 by
+ * default, a basic timer with no pins that ODrive v3.6 leaves free (it uses
+ * TIM1 and TIM8 for the gate drivers, TIM2 for the brake resistor, TIM3 and
+ * TIM4 for the encoders, TIM5 for PWM input, TIM13 and TIM14 for timing). */
+#ifndef FW_TICK_TIMER
+#define FW_TICK_TIMER 7
+#endif
+#if FW_TICK_TIMER == 2
+#define TICK_TIM_BASE TIM2_BASE
+#define TICK_IRQ IRQ_TIM2
+#define TICK_RCC_EN RCC_APB1ENR_TIM2EN
+#define TICK_IRQHandler TIM2_IRQHandler
+#elif FW_TICK_TIMER == 3
+#define TICK_TIM_BASE TIM3_BASE
+#define TICK_IRQ IRQ_TIM3
+#define TICK_RCC_EN RCC_APB1ENR_TIM3EN
+#define TICK_IRQHandler TIM3_IRQHandler
+#elif FW_TICK_TIMER == 4
+#define TICK_TIM_BASE TIM4_BASE
+#define TICK_IRQ IRQ_TIM4
+#define TICK_RCC_EN RCC_APB1ENR_TIM4EN
+#define TICK_IRQHandler TIM4_IRQHandler
+#elif FW_TICK_TIMER == 5
+#define TICK_TIM_BASE TIM5_BASE
+#define TICK_IRQ IRQ_TIM5
+#define TICK_RCC_EN RCC_APB1ENR_TIM5EN
+#define TICK_IRQHandler TIM5_IRQHandler
+#elif FW_TICK_TIMER == 7
+#define TICK_TIM_BASE TIM7_BASE
+#define TICK_IRQ IRQ_TIM7
+#define TICK_RCC_EN RCC_APB1ENR_TIM7EN
+#define TICK_IRQHandler TIM7_IRQHandler
+#else
+#error "FW_TICK_TIMER: 2, 3, 4, 5 or 7 (an APB1 timer with its own interrupt)"
+#endif
+#define TIM ((stm32_tim *)(uintptr_t)TICK_TIM_BASE)
+
 static volatile uint32_t ticks;
 static uint32_t missed;
 static uint32_t rate;
 static uint32_t period_us;
 
-void TIM2_IRQHandler(void);
-void TIM2_IRQHandler(void) {
-  if ((TIM2_SR & TIM_SR_UIF) != 0u) {
-    TIM2_SR = ~TIM_SR_UIF; /* rc_w0: write 0 to clear UIF only */
+void TICK_IRQHandler(void);
+void TICK_IRQHandler(void) {
+  if ((TIM->SR & TIM_SR_UIF) != 0u) {
+    TIM->SR = ~TIM_SR_UIF; /* rc_w0: write 0 to clear UIF only */
     ticks = ticks + 1u;
   }
 }
@@ -25,29 +62,29 @@ tick_status tick_start(uint32_t rate_hz) {
   if (timclk % TICK_TIMER_HZ != 0u || timclk == 0u) {
     return TICK_ERR_CLOCK;
   }
-  RCC_APB1ENR |= RCC_APB1ENR_TIM2EN;
+  RCC_APB1ENR |= TICK_RCC_EN;
   (void)RCC_APB1ENR;
-  TIM2_CR1 = 0u;
-  TIM2_PSC = timclk / TICK_TIMER_HZ - 1u;
+  TIM->CR1 = 0u;
+  TIM->PSC = timclk / TICK_TIMER_HZ - 1u;
   period_us = TICK_TIMER_HZ / rate_hz;
-  TIM2_ARR = period_us - 1u;
-  TIM2_CNT = 0u;
-  TIM2_CR1 = TIM_CR1_URS; /* only overflow raises UIF, not the UG below */
-  TIM2_EGR = TIM_EGR_UG;  /* load PSC and ARR now */
-  TIM2_SR = 0u;
+  TIM->ARR = period_us - 1u;
+  TIM->CNT = 0u;
+  TIM->CR1 = TIM_CR1_URS; /* only overflow raises UIF, not the UG below */
+  TIM->EGR = TIM_EGR_UG;  /* load PSC and ARR now */
+  TIM->SR = 0u;
   ticks = 0u;
   missed = 0u;
   rate = rate_hz;
-  TIM2_DIER = TIM_DIER_UIE;
-  nvic_enable(IRQ_TIM2, 2u);
-  TIM2_CR1 = TIM_CR1_URS | TIM_CR1_CEN;
+  TIM->DIER = TIM_DIER_UIE;
+  nvic_enable(TICK_IRQ, 2u);
+  TIM->CR1 = TIM_CR1_URS | TIM_CR1_CEN;
   return TICK_OK;
 }
 
 void tick_stop(void) {
-  TIM2_CR1 = 0u;
-  TIM2_DIER = 0u;
-  nvic_disable(IRQ_TIM2);
+  TIM->CR1 = 0u;
+  TIM->DIER = 0u;
+  nvic_disable(TICK_IRQ);
   rate = 0u;
 }
 
@@ -58,7 +95,7 @@ uint32_t tick_time_us(void) {
   uint32_t t0, cnt, t1;
   do {
     t0 = ticks;
-    cnt = TIM2_CNT;
+    cnt = TIM->CNT;
     t1 = ticks;
   } while (t0 != t1);
   return t0 * period_us + cnt;

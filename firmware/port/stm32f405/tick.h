@@ -1,8 +1,12 @@
 /*
- * tick.h - the control tick from TIM2 (RM0090 chapter 18), an update
- * interrupt at TICK_RATE_MIN_HZ..TICK_RATE_MAX_HZ (1 kHz by default).
+ * tick.h - the control tick from an APB1 timer (RM0090 chapters 18 and 20),
+ * an update interrupt at TICK_RATE_MIN_HZ..TICK_RATE_MAX_HZ (1 kHz by
+ * default).  The timer is board configuration (FW_TICK_TIMER in
+ * firmware/stm32.mk: TIM2, TIM3, TIM4, TIM5 or TIM7; TIM7 by default, which
+ * ODrive v3.6 leaves free; the images run under qemu use TIM2, which qemu
+ * models).
  *
- * TIM2 counts at 1 MHz (prescaler from clock_info.tim_apb1_hz, 84 MHz at
+ * The timer counts at 1 MHz (prescaler from clock_info.tim_apb1_hz, 84 MHz at
  * 168 MHz SYSCLK), so the period is exact for rates that divide 1 MHz.
  * The interrupt only counts; the control loop waits for the count to change
  * (tick_wait) and runs the tick in thread mode, so a tick that runs long
@@ -24,17 +28,17 @@ typedef enum tick_status {
   TICK_ERR_CLOCK = 2  /**< timer clock is not a multiple of 1 MHz */
 } tick_status;
 
-/** Start TIM2 at rate_hz and enable its interrupt. */
+/** Start the tick timer at rate_hz and enable its interrupt. */
 tick_status tick_start(uint32_t rate_hz);
 
-/** Stop TIM2 and its interrupt. */
+/** Stop the tick timer and its interrupt. */
 void tick_stop(void);
 
 /** Interrupts counted since tick_start (wraps at 2^32). */
 uint32_t tick_count(void);
 
 /** Microseconds since tick_start, monotonic between ticks too
- *  (tick count times the period plus TIM2's counter); wraps at 2^32. */
+ *  (tick count times the period plus the timer's counter); wraps at 2^32. */
 uint32_t tick_time_us(void);
 
 /** Wait (WFI) until tick_count() differs from last; returns the new count.

@@ -14,7 +14,13 @@
  * GNU toolchain's conventional name. */
 extern uint32_t _estack; /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
 void Reset_Handler(void);
+/* The timers the tick may use (tick.c defines the configured one's handler;
+ * the others stay on the fault path). */
 void TIM2_IRQHandler(void);
+void TIM3_IRQHandler(void);
+void TIM4_IRQHandler(void);
+void TIM5_IRQHandler(void);
+void TIM7_IRQHandler(void);
 void CAN1_TX_IRQHandler(void);
 void CAN1_RX0_IRQHandler(void);
 
@@ -27,6 +33,12 @@ static void Fault_Handler(void) {
   motor_output_safe();
   port_fatal(ipsr & 0x1FFu, SCB_CFSR, SCB_HFSR, SCB_BFAR);
 }
+
+void TIM2_IRQHandler(void) __attribute__((weak, alias("Fault_Handler")));
+void TIM3_IRQHandler(void) __attribute__((weak, alias("Fault_Handler")));
+void TIM4_IRQHandler(void) __attribute__((weak, alias("Fault_Handler")));
+void TIM5_IRQHandler(void) __attribute__((weak, alias("Fault_Handler")));
+void TIM7_IRQHandler(void) __attribute__((weak, alias("Fault_Handler")));
 
 void port_reset(void) {
   __asm volatile("dsb" ::: "memory");
@@ -66,8 +78,16 @@ __attribute__((section(".isr_vector"), used)) const vector_table vector_table_fl
         /* IRQ 21-27 */
         F, F, F, F, F, F, F,
         TIM2_IRQHandler, /* IRQ 28 */
-        /* IRQ 29-81 (53 entries) */
-        F8, F8, F8, F8, F8, F8, F, F, F, F, F,
+        TIM3_IRQHandler, /* IRQ 29 */
+        TIM4_IRQHandler, /* IRQ 30 */
+        /* IRQ 31-49 */
+        F8, F8, F, F, F,
+        TIM5_IRQHandler, /* IRQ 50 */
+        /* IRQ 51-54 */
+        F, F, F, F,
+        TIM7_IRQHandler, /* IRQ 55 */
+        /* IRQ 56-81 (26 entries) */
+        F8, F8, F8, F, F,
     }};
 
 _Static_assert(sizeof(vector_table) == 4u * (16u + IRQ_COUNT), "vector table size");

@@ -1,5 +1,5 @@
 #!/bin/bash
-# run-selftest.sh QEMU_COMMAND SELFTEST.elf LOG [FLASH.elf]
+# run-selftest.sh QEMU_COMMAND SELFTEST.elf LOG [FLASH.elf [BOARD.elf TIMER]]
 #
 # Runs the self-test image under qemu (semihosting), keeps the full output
 # (every reference vector) in LOG and prints everything else.  Passes only
@@ -13,11 +13,16 @@
 # independent watchdog's start sequence and its refresh after a completed
 # tick (qemu 7.2 does not model the IWDG: its registers at 0x40003000 are an
 # unimplemented device there, labelled I2S2ext, so no reset can be seen).
+# FLASH.elf is the flash image ticking on a timer qemu models (TIM2).  With
+# BOARD.elf, the flash image as built for the board, ticking on TIM<TIMER>:
+# 2 s under qemu, it must still be running and, when TIMER is 7 (which qemu
+# 7.2 does not model: "timer[7]", an unimplemented device), have programmed
+# TIM7 (its ARR) and started it (CR1 = URS | CEN).
 # What qemu cannot show is printed by the image as "check NOT TESTED" and
 # counted apart, never as a pass.
 # The last line is "N passed, N failed" (the image's checks plus these).
 set -u
-qemu=$1 elf=$2 log=$3 flash=${4:-}
+qemu=$1 elf=$2 log=$3 flash=${4:-} board=${5:-} timer=${6:-}
 mkdir -p "$(dirname "$log")"
 start=$(date +%s.%N)
 timeout 120 $qemu -kernel "$elf" >"$log.tmp" 2>&1
@@ -60,6 +65,25 @@ if [ -n "$flash" ]; then
     pass=$((pass+1))
   else
     echo "check FAILED: flash image did not keep running its tick loop under qemu"
+    fail=$((fail+1))
+  fi
+fi
+if [ -n "$board" ]; then
+  blog="${log%.log}-board.log"
+  timeout 2 $qemu -no-reboot -d unimp,guest_errors -kernel "$board" > /dev/null 2> "$blog"
+  brc=$?
+  if [ "$timer" = 7 ]; then
+    arr=$(grep -c '^timer\[7\]: unimplemented device write (size 4, offset 0x02c, value ' "$blog")
+    cen=$(grep -c '^timer\[7\]: unimplemented device write (size 4, offset 0x000, value 0x00000005)$' "$blog")
+  else
+    arr=1 cen=1
+  fi
+  echo "board image (tick on TIM$timer): qemu status $brc after 2 s (124: still running) (log $blog)"
+  if [ "$brc" -eq 124 ] && [ "$arr" -ge 1 ] && [ "$cen" -ge 1 ]; then
+    echo "check ok: board image boots and starts its tick on TIM$timer without a fault"
+    pass=$((pass+1))
+  else
+    echo "check FAILED: board image did not start its tick on TIM$timer (or faulted)"
     fail=$((fail+1))
   fi
 fi
