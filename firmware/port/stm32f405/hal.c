@@ -6,6 +6,7 @@
 #include "motor.h"
 #include "regs.h"
 #include "tick.h"
+#include "tick_time.h"
 
 #define CAN_BITRATE 1000000u
 #define NODE_MASK 0x7E0u /* id = node << 5 | command: the node bits */
@@ -74,12 +75,7 @@ static int hal_receive(void *ctx, fw_frame *f) {
  * tick (at least every 10 ms), far more often than its 71-minute wrap. */
 static uint64_t hal_now_us(void *ctx) {
   stm32_hal *h = ctx;
-  uint32_t t = tick_time_us();
-  if (t < h->time_last_us) {
-    h->time_high_us += (uint64_t)1 << 32;
-  }
-  h->time_last_us = t;
-  return h->time_high_us | t;
+  return tick_time_extend(tick_time_us(), &h->time_last_us, &h->time_high_us);
 }
 
 static void hal_set_torque(void *ctx, sparky_real torque_Nm) {

@@ -3,6 +3,7 @@
 
 #include "clock.h"
 #include "regs.h"
+#include "tick_time.h"
 
 /* The timer, board configuration (FW_TICK_TIMER, firmware/stm32.mk): TIM7 by
  * default, a basic timer with no pins that ODrive v3.6 leaves free (it uses
@@ -47,12 +48,7 @@ static uint32_t rate;
 static uint32_t period_us;
 
 void TICK_IRQHandler(void);
-void TICK_IRQHandler(void) {
-  if ((TIM->SR & TIM_SR_UIF) != 0u) {
-    TIM->SR = ~TIM_SR_UIF; /* rc_w0: write 0 to clear UIF only */
-    ticks = ticks + 1u;
-  }
-}
+void TICK_IRQHandler(void) { tick_time_service(TIM, &ticks); }
 
 tick_status tick_start(uint32_t rate_hz) {
   if (rate_hz < TICK_RATE_MIN_HZ || rate_hz > TICK_RATE_MAX_HZ || TICK_TIMER_HZ % rate_hz != 0u) {
@@ -90,16 +86,7 @@ void tick_stop(void) {
 
 uint32_t tick_count(void) { return ticks; }
 
-uint32_t tick_time_us(void) {
-  /* Read the count around the counter so an update in between is seen. */
-  uint32_t t0, cnt, t1;
-  do {
-    t0 = ticks;
-    cnt = TIM->CNT;
-    t1 = ticks;
-  } while (t0 != t1);
-  return t0 * period_us + cnt;
-}
+uint32_t tick_time_us(void) { return tick_time_read(TIM, &ticks, period_us); }
 
 uint32_t tick_wait(uint32_t last) {
   uint32_t now;

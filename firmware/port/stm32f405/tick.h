@@ -37,8 +37,8 @@ void tick_stop(void);
 /** Interrupts counted since tick_start (wraps at 2^32). */
 uint32_t tick_count(void);
 
-/** Microseconds since tick_start, monotonic between ticks too
- *  (tick count times the period plus the timer's counter); wraps at 2^32. */
+/** Microseconds since tick_start, monotonic between ticks too, and while an
+ *  update is pending before its interrupt runs (tick_time.h); wraps at 2^32. */
 uint32_t tick_time_us(void);
 
 /** Wait (WFI) until tick_count() differs from last; returns the new count.
