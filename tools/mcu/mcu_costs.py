@@ -53,8 +53,8 @@ a `sparky_model`, checked once by `sparky_model_init`, and calls the
 `sparky_params` check it on every call and hold a model and a
 linearisation on the stack.
 
-The instruction counts and the library's flash below are ratchets: a
-change that moves a figure fails `make check-mcu-fixed-cost` until `make
+The instructions, the stacks and the library's flash below are ratchets:
+a change that moves a figure fails `make check-mcu-fixed-cost` until `make
 mcu-costs` rewrites this file, and the commit that carries the new figures
 says why they changed (any growth is explained there).
 
@@ -127,18 +127,23 @@ def rate_text(r):
 def render_tick(uppers, rates):
     per = [(c, highest_rate(uppers[c], rates)) for c in CLASSES]
     limit = min(r for _, r in per)
+    share = 100 * TICK_SHARE_NUM // TICK_SHARE_DEN
     lines = ["", "## Tick budget", "",
-             "Each class of the self-test's scripted ticks of `fw_core_tick` must take",
-             f"at most {100 * TICK_SHARE_NUM // TICK_SHARE_DEN} % of the tick period on its upper cycle estimate "
-             "(`tools/mcu/cyclemodel.py`:",
-             "the largest documented counts, flash at 5 wait states without the ART,",
-             f"at {SYSCLK_HZ // 1_000_000} MHz; the figures: `make firmware-report`).  The highest rate of",
-             f"the port's ({rates[0]}..{rates[-1]} Hz dividing 1 MHz) at which each class fits:",
+             "Each class of the self-test's scripted ticks of `fw_core_tick` takes at most",
+             f"{share} % of the tick period on its upper cycle estimate "
+             "(`tools/mcu/cyclemodel.py`: the",
+             "largest documented counts, flash at 5 wait states without the ART, at",
+             f"{SYSCLK_HZ // 1_000_000} MHz; the figures: `make firmware-report`).  "
+             "The highest rate the port runs",
+             f"({rates[0]}..{rates[-1]} Hz dividing 1 MHz) at which each class fits "
+             "(a rate moves only when a",
+             "class's estimate crosses to the next one):",
              "",
              "| tick class   | fits up to |",
              "|--------------|-----------:|"]
     lines += ["| %-12s | %10s |" % (c, rate_text(r)) for c, r in per]
-    lines += ["", f"{RATE_LINE}{rate_text(limit)} (`make firmware` refuses a higher `FW_TICK_HZ`)."]
+    lines += ["", f"{RATE_LINE}{rate_text(limit)} (`make firmware` refuses a higher",
+              "`FW_TICK_HZ`)."]
     return "\n".join(lines) + "\n"
 
 
@@ -150,7 +155,7 @@ def render(figures, lib_flash, uppers, rates):
     lines += [row_text(*f) for f in figures]
     code, rodata = lib_flash
     lines += ["", f"Library in the flash image (what the firmware links): {code + rodata} B "
-                  f"of flash ({code} B code, {rodata} B read-only data)."]
+                  "of flash", f"({code} B code, {rodata} B read-only data)."]
     return PREAMBLE + "\n".join(lines) + "\n" + render_tick(uppers, rates)
 
 
