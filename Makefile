@@ -55,9 +55,9 @@ INSTALL_TARGETS :=
 include mk/deps.mk
 include lib/lib.mk
 include bench/bench.mk
+include firmware/firmware.mk
 include cli/cli.mk
 include docs/docs.mk
-include firmware/firmware.mk
 include firmware/stm32.mk
 include tests/cli/clitests.mk
 include tests/firmware/firmware_tests.mk

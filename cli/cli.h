@@ -103,6 +103,21 @@ typedef int (*cli_extra_fn)(int code, const char *arg, void *ctx);
 int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt *extras,
                      cli_extra_fn fn, void *ctx, cli_common *c);
 
+struct option; /* <getopt.h> */
+
+/** What cli_next_option returns for a refused option. */
+enum { CLI_OPT_REFUSED = -2 };
+
+/** getopt_long(argc, argv, shortopts, longopts) of the options
+ *  longopts[0..n) (terminated), which the caller has reset (optind = 1,
+ *  opterr = 0): the next option's code, '?' or ':' as getopt_long gives
+ *  them, -1 at the end; or CLI_OPT_REFUSED, after the usage error "sub:
+ *  unknown option '--pre' (see sparky-dyn sub --help)", for a long option
+ *  given by a mere prefix of its name (getopt_long takes any unique one: a
+ *  prefix would silently become another option, --theta as --theta-grid). */
+int cli_next_option(const char *sub, int argc, char **argv, const char *shortopts,
+                    const struct option *longopts, size_t n);
+
 /** Receives the long options a subcommand accepts (shared and its own, n
  *  of them; code and repeatable as given to getopt_long) and its accept
  *  bits; see cli_set_describer. */
@@ -159,7 +174,7 @@ int cmd_can(int argc, char **argv);
 
 /** For the shell completion: the i-th subcommand of `can` ("send", "param
  *  get", ...) with its options in *opts (" --iface --node ... "), NULL past
- *  the last or when built without the CAN tools. */
+ *  the last (cli/can/can_util.c). */
 const char *cmd_can_subcommand(size_t i, const char **opts);
 
 /** 1 when the `can` option opt ("--iface") takes a value, 0 when it is a

@@ -1,34 +1,37 @@
-/* cmd_can.c - `sparky-dyn can ...`: the SocketCAN host tools live in
- * cli/can/ (another part of the tree); this file only dispatches to them.
- * cli_can_main is referenced weakly, so the command still links (and says
- * so clearly) while cli/can/ has no entry point yet. */
-#include <stddef.h>
+/* cmd_can.c - `sparky-dyn can SUBCOMMAND [options]`: the host tools for the
+ * motor controller on SocketCAN; the subcommands are in cli/can/. */
+#include <string.h>
 
 #include "can/can_cmd.h"
 #include "cli.h"
 
-/* Redeclared on purpose: the weak attribute is what lets the command link
- * without cli/can/'s entry point. */
-extern int cli_can_main(int argc, char **argv) __attribute__((weak)); /* NOLINT(readability-redundant-declaration) */
-
-/* The same for what the shell completion reads of the CAN tools' tables. */
-// NOLINTNEXTLINE(readability-redundant-declaration)
-extern const char *cli_can_subcommand(size_t i, const char **opts) __attribute__((weak));
-// NOLINTNEXTLINE(readability-redundant-declaration)
-extern int cli_can_option_takes_value(const char *opt) __attribute__((weak));
-
-const char *cmd_can_subcommand(size_t i, const char **opts) {
-  return cli_can_subcommand != NULL ? cli_can_subcommand(i, opts) : NULL;
-}
-
-int cmd_can_option_takes_value(const char *opt) {
-  return cli_can_option_takes_value != NULL ? cli_can_option_takes_value(opt) : -1;
-}
+static const struct {
+  const char *name;
+  int (*run)(const can_opts *o);
+} bus_cmds[] = {
+    {"send", can_cmd_send},       {"monitor", can_cmd_monitor},
+    {"log", can_cmd_log},         {"decode", can_cmd_decode},
+    {"estop", can_cmd_estop},     {"clear-faults", can_cmd_clear_faults},
+    {"version", can_cmd_version},
+};
 
 int cmd_can(int argc, char **argv) {
-  if (cli_can_main == NULL) {
-    cli_error("can: built without CAN tools (cli/can/ provided no cli_can_main at build time)");
-    return CLI_RUNTIME;
+  if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 ||
+      strcmp(argv[1], "help") == 0) {
+    can_usage(argc < 2 ? stderr : stdout);
+    return argc < 2 ? CLI_USAGE : CLI_OK;
   }
-  return cli_can_main(argc, argv);
+  const char *sub = argv[1];
+  if (strcmp(sub, "param") == 0) {
+    return can_cmd_param(argc - 1, argv + 1);
+  }
+  for (size_t i = 0; i < sizeof bus_cmds / sizeof bus_cmds[0]; ++i) {
+    if (strcmp(sub, bus_cmds[i].name) == 0) {
+      can_opts o;
+      int rc;
+      return can_parse_or_help(argc - 1, argv + 1, sub, &o, &rc) ? rc : bus_cmds[i].run(&o);
+    }
+  }
+  cli_error("can: unknown subcommand '%s'" CAN_SEE_HELP, sub);
+  return CLI_USAGE;
 }

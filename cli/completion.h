@@ -22,8 +22,9 @@ typedef struct cli_subcommand {
 } cli_subcommand;
 
 /** Write the bash completion script for the n subcommands subs to f.
- *  "can" is described by the CAN tools' table, "completion" by its one
- *  argument (bash); every other one is run with cli_set_describer set.
+ *  "can" is described by its own table (cmd_can_subcommand), "completion"
+ *  by its one argument (bash); every other one is run with
+ *  cli_set_describer set.
  *  Returns 0, or -1 (message printed) if a table does not fit. */
 int cli_completion_bash(FILE *f, const cli_subcommand *subs, size_t n);
 

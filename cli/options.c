@@ -67,7 +67,7 @@ enum {
   OPT_VERBOSE,
   OPT_QUIET,
   OPT_HELP,
-  OPT_REFUSED /* next_option: a long option given by a prefix */
+  OPT_REFUSED = CLI_OPT_REFUSED /* cli_next_option: a long option given by a prefix */
 };
 
 typedef struct common_opt {
@@ -474,13 +474,10 @@ static int long_name_exact(const struct option *longopts, size_t n, const char *
   return 0;
 }
 
-/* getopt_long's next option code, -1 at the end, or OPT_REFUSED (usage
- * error printed) for a long option given by a mere prefix of its name
- * (see long_name_exact). */
-static int next_option(const cli_common *c, int argc, char **argv, const struct option *longopts,
-                       size_t n) {
+int cli_next_option(const char *sub, int argc, char **argv, const char *shortopts,
+                    const struct option *longopts, size_t n) {
   int longindex = -1;
-  int code = getopt_long(argc, argv, ":hqvo:", longopts, &longindex);
+  int code = getopt_long(argc, argv, shortopts, longopts, &longindex);
   if (code == -1) {
     return -1;
   }
@@ -492,7 +489,7 @@ static int next_option(const cli_common *c, int argc, char **argv, const struct 
    * (or 0, unknown) for a long one's */
   int is_long = longindex >= 0 || ((code == '?' || code == ':') && !(optopt > ' ' && optopt < 127));
   if (is_long && !long_name_exact(longopts, n, elt)) {
-    cli_error("%s: unknown option '%s' (see %s %s --help)", c->sub, elt, CLI_PROG, c->sub);
+    cli_error("%s: unknown option '%s' (see %s %s --help)", sub, elt, CLI_PROG, sub);
     return OPT_REFUSED;
   }
   return code;
@@ -567,7 +564,7 @@ int cli_common_parse(int argc, char **argv, unsigned accept, const cli_extra_opt
   unsigned given = 0; /* bits (code - OPT_PARAMS) of the value options seen */
   unsigned char extra_seen[MAX_OPTS] = {0}; /* by index in extras */
   int code;
-  while ((code = next_option(c, argc, argv, longopts, n)) != -1) {
+  while ((code = cli_next_option(c->sub, argc, argv, ":hqvo:", longopts, n)) != -1) {
     if (code == OPT_REFUSED)
       return CLI_USAGE;
     const char *arg = optarg;

@@ -13,7 +13,9 @@
 #                      firmware/core/fw_core.h (in CHECK_TARGETS)
 #
 # The core is built twice: against libsparky (double) for the host and
-# against libsparky_f32 (float, SPARKY_SINGLE) as the MCU uses it.
+# against libsparky_f32 (float, SPARKY_SINGLE) as the MCU uses it.  The
+# packing code does not depend on the precision: it is built once, into
+# libsparky_proto, which the firmware and sparky-dyn (cli/) both link.
 
 FW_CORE_SRC := $(wildcard firmware/core/*.c)
 FW_PROTO_SRC := firmware/proto/sparky_can.c
@@ -24,12 +26,17 @@ FW_HDR := $(wildcard firmware/core/*.h) firmware/proto/sparky_can.h \
 FW_INC := -Ilib/include -Ifirmware/core -Ifirmware/proto -Ifirmware/params
 FW_CFLAGS := $(CFLAGS_COMMON) $(FW_INC)
 
-FW_OBJ_D := $(patsubst firmware/%.c,$(OBJ)/firmware/d/%.o,$(FW_CORE_SRC) $(FW_PROTO_SRC))
-FW_OBJ_F := $(patsubst firmware/%.c,$(OBJ)/firmware/f/%.o,$(FW_CORE_SRC) $(FW_PROTO_SRC))
+FW_OBJ_D := $(patsubst firmware/%.c,$(OBJ)/firmware/d/%.o,$(FW_CORE_SRC))
+FW_OBJ_F := $(patsubst firmware/%.c,$(OBJ)/firmware/f/%.o,$(FW_CORE_SRC))
+FW_PROTO_OBJ := $(patsubst firmware/%.c,$(OBJ)/firmware/%.o,$(FW_PROTO_SRC))
 FW_CORE_A := $(LIBDIR)/libsparky_fw.a
 FW_CORE_F32_A := $(LIBDIR)/libsparky_fw_f32.a
+FW_PROTO_A := $(LIBDIR)/libsparky_proto.a
 
 $(OBJ)/firmware/d/%.o: firmware/%.c
+	@mkdir -p $(@D)
+	$(CC) $(FW_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(OBJ)/firmware/proto/%.o: firmware/proto/%.c
 	@mkdir -p $(@D)
 	$(CC) $(FW_CFLAGS) $(DEPFLAGS) -c $< -o $@
 $(OBJ)/firmware/f/%.o: firmware/%.c
@@ -40,6 +47,9 @@ $(FW_CORE_A): $(FW_OBJ_D)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 $(FW_CORE_F32_A): $(FW_OBJ_F)
+	@mkdir -p $(@D)
+	rm -f $@ && ar rcs $@ $^
+$(FW_PROTO_A): $(FW_PROTO_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
@@ -76,9 +86,9 @@ $(FW_LINUX_A): $(FW_LINUX_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
-$(BIN)/sparky-fw: $(FW_LINUX_MAIN_OBJ) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A)
+$(BIN)/sparky-fw: $(FW_LINUX_MAIN_OBJ) $(FW_LINUX_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
 	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $(FW_LINUX_MAIN_OBJ) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A) -lm
+	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $(FW_LINUX_MAIN_OBJ) $(FW_LINUX_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) -lm
 
 .PHONY: sparky-fw
 sparky-fw: $(BIN)/sparky-fw
@@ -93,7 +103,7 @@ INSTALL_TARGETS += install-sparky-fw
 
 ALL_TARGETS += firmware-core
 .PHONY: firmware-core
-firmware-core: $(FW_CORE_A) $(FW_CORE_F32_A)
+firmware-core: $(FW_CORE_A) $(FW_CORE_F32_A) $(FW_PROTO_A)
 
 # --- generated code ------------------------------------------------------------
 # cantools pinned by firmware/proto/requirements.txt, in a venv of our own.

@@ -13,8 +13,9 @@
  *   can version  --iface I --node N
  *
  * Exit status: 0 ok, 1 runtime failure (no CAN, timeout, refused), 2 usage.
- * This file has the entry point and the bus subcommands but param, which is
- * can_param.c; what they share (options, messages, frames) is can_util.h.
+ * This file has the bus subcommands but param, which is can_param.c;
+ * cli/cmd_can.c dispatches to them; what they share (options, frames) is
+ * can_util.h.
  */
 #include "can_cmd.h"
 
@@ -29,6 +30,8 @@
 
 #include "../../firmware/core/fw_core.h"
 #include "../../firmware/proto/sparky_can.h"
+#include "../atomic.h"
+#include "can_print_gen.h"
 #include "can_sock.h"
 #include "can_util.h"
 
@@ -69,7 +72,7 @@ static int pick(const char *opt, const char *v, const char *const *names, int n,
     int w = snprintf(list + used, sizeof list - used, " %s", names[i]);
     used += w > 0 ? (size_t)w : 0u;
   }
-  can_error("%s: '%s' is not one of%s", opt, v, list);
+  cli_error("can: %s: '%s' is not one of%s", opt, v, list);
   return -1;
 }
 
@@ -91,10 +94,9 @@ static int next_seq(int fd, long node, double timeout_s, uint8_t *seq) {
   int r = can_wait_for(fd, hb, NULL, NULL, can_mono_s() + timeout_s, &m);
   if (r <= 0) {
     if (r == 0) {
-      (void)fprintf(stderr,
-              "sparky-dyn: can: send: no Heartbeat from node %ld within %g s to take the sequence number "
-              "from (give --seq, or is the node running?)\n",
-              node, timeout_s);
+      cli_error("can: send: no Heartbeat from node %ld within %g s to take the sequence number "
+                "from (give --seq, or is the node running?)",
+                node, timeout_s);
     }
     return -1;
   }
@@ -109,28 +111,45 @@ static int cmp_double(const void *a, const void *b) {
   return x < y ? -1 : x > y;
 }
 
-static int cmd_send(const can_opts *o) {
+/* The option s of opt as a number in the DBC range [lo, hi] of the Command
+ * signal it sets (CAN_LIMIT_COMMAND_*): 0 (in *out; nothing when s is
+ * NULL), or -1 (said). */
+static int command_num(const char *opt, const char *s, double lo, double hi, double *out) {
+  return s == NULL ? 0 : can_num(opt, s, lo, hi, out);
+}
+
+/* What `can send` sends, from its options: the Command (its seq set per
+ * frame) and how often, to whom. */
+typedef struct send_plan {
+  struct sparky_can_command_t cmd;
   long node;
   double timeout_s;
-  if (can_bus_opts(o, &node, &timeout_s) != 0 || can_need(o->mode, "--mode") != 0) {
-    return RC_USAGE;
-  }
+  long seq;    /* of the first frame; -1: the node's CmdSeqEcho + 1 */
+  long repeat; /* frames */
+  double period_ms;
+  int wait_reply;
+} send_plan;
+
+/* --mode, --contact-mode and --direction into p->cmd. */
+static int send_enums(const can_opts *o, send_plan *p) {
   static const char *const modes[] = {"idle", "torque", "accel"};
   static const char *const contacts[] = {"push", "lift-push", "lift-pull"};
   static const char *const dirs[] = {"rest", "forward", "backward"};
   int mode = 0, contact = 0, dir = 1;
-  double setpoint = 0, theta = 1.5708, phi = 0, period_ms = 10;
-  long seq = -1, repeat = 1;
   if (pick("--mode", o->mode, modes, 3, &mode) != 0 ||
       (o->contact != NULL && pick("--contact-mode", o->contact, contacts, 3, &contact) != 0) ||
       (o->direction != NULL && pick("--direction", o->direction, dirs, 3, &dir) != 0)) {
-    return RC_USAGE;
+    return -1;
   }
-  if (mode != 0 && can_need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0) {
-    return RC_USAGE;
-  }
-  /* The node takes none of these from an idle Command (docs/protocol.md):
-   * a value given would be silently dropped. */
+  p->cmd.mode = (uint8_t)mode;
+  p->cmd.contact_mode = (uint8_t)contact;
+  p->cmd.direction = (uint8_t)dir;
+  return 0;
+}
+
+/* The node takes none of the setpoint's options from an idle Command
+ * (docs/protocol.md): a value given would be silently dropped. */
+static int idle_takes_none(const can_opts *o) {
   static const struct {
     const char *name;
     size_t off;
@@ -139,109 +158,189 @@ static int cmd_send(const can_opts *o) {
                        {"--phi", offsetof(can_opts, phi)},
                        {"--contact-mode", offsetof(can_opts, contact)},
                        {"--direction", offsetof(can_opts, direction)}};
-  for (size_t k = 0; mode == 0 && k < sizeof setpoint_only / sizeof setpoint_only[0]; ++k) {
+  for (size_t k = 0; k < sizeof setpoint_only / sizeof setpoint_only[0]; ++k) {
     if (*(const char *const *)(const void *)((const char *)o + setpoint_only[k].off) != NULL) {
-      return can_usage_error("send: %s: --mode idle takes none (only torque and accel do)",
-                             setpoint_only[k].name);
+      cli_error("can: send: %s: --mode idle takes none (only torque and accel do)" CAN_SEE_HELP,
+                setpoint_only[k].name);
+      return -1;
     }
   }
-  if ((mode == 1 && can_num("--setpoint (N*m)", o->setpoint, -300, 300, &setpoint) != 0) ||
-      (mode == 2 && can_num("--setpoint (m/s^2)", o->setpoint, -30, 30, &setpoint) != 0) ||
-      (o->theta != NULL && can_num("--theta (rad)", o->theta, 0.002, 3.1396, &theta) != 0) ||
-      (o->phi != NULL && can_num("--phi (rad)", o->phi, -1.5708, 1.5708, &phi) != 0) ||
-      (o->seq != NULL && can_whole("--seq", o->seq, 0, 255, &seq) != 0) ||
-      (o->repeat != NULL && can_whole("--repeat", o->repeat, 1, 100000000, &repeat) != 0) ||
-      (o->period_ms != NULL && can_num("--period-ms", o->period_ms, 0, 60000, &period_ms) != 0)) {
-    return RC_USAGE;
+  return 0;
+}
+
+/* The setpoint, --theta and --phi, each within its signal's DBC range,
+ * encoded into p->cmd. */
+static int send_setpoint(const can_opts *o, send_plan *p) {
+  double setpoint = 0, theta = 1.5708, phi = 0;
+  int torque = p->cmd.mode == 1, accel = p->cmd.mode == 2;
+  if ((torque && command_num("--setpoint (N*m)", o->setpoint, CAN_LIMIT_COMMAND_TORQUE_SETPOINT_MIN,
+                             CAN_LIMIT_COMMAND_TORQUE_SETPOINT_MAX, &setpoint) != 0) ||
+      (accel && command_num("--setpoint (m/s^2)", o->setpoint, CAN_LIMIT_COMMAND_ACCEL_SETPOINT_MIN,
+                            CAN_LIMIT_COMMAND_ACCEL_SETPOINT_MAX, &setpoint) != 0) ||
+      command_num("--theta (rad)", o->theta, CAN_LIMIT_COMMAND_THETA_MIN,
+                  CAN_LIMIT_COMMAND_THETA_MAX, &theta) != 0 ||
+      command_num("--phi (rad)", o->phi, CAN_LIMIT_COMMAND_PHI_MIN, CAN_LIMIT_COMMAND_PHI_MAX,
+                  &phi) != 0) {
+    return -1;
+  }
+  if (torque) {
+    p->cmd.torque_setpoint = sparky_can_command_torque_setpoint_encode((float)setpoint);
+  } else if (accel) {
+    p->cmd.accel_setpoint = sparky_can_command_accel_setpoint_encode((float)setpoint);
+  }
+  p->cmd.theta = sparky_can_command_theta_encode((float)theta);
+  p->cmd.phi = sparky_can_command_phi_encode((float)phi);
+  return 0;
+}
+
+/* Every option of `can send` into *p, checked before the bus is opened:
+ * 0, or -1 (a usage error, said). */
+static int send_plan_from(const can_opts *o, send_plan *p) {
+  memset(p, 0, sizeof *p);
+  sparky_can_command_init(&p->cmd);
+  p->seq = -1;
+  p->repeat = 1;
+  p->period_ms = 10;
+  p->wait_reply = o->wait_reply;
+  if (can_bus_opts(o, &p->node, &p->timeout_s) != 0 || can_need(o->mode, "--mode") != 0 ||
+      send_enums(o, p) != 0) {
+    return -1;
+  }
+  if (p->cmd.mode == 0 ? idle_takes_none(o) != 0
+                       : can_need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0) {
+    return -1;
+  }
+  if (send_setpoint(o, p) != 0 ||
+      (o->seq != NULL && can_whole("--seq", o->seq, (long)CAN_LIMIT_COMMAND_SEQ_MIN,
+                                   (long)CAN_LIMIT_COMMAND_SEQ_MAX, &p->seq) != 0) ||
+      (o->repeat != NULL && can_whole("--repeat", o->repeat, 1, 100000000, &p->repeat) != 0) ||
+      (o->period_ms != NULL &&
+       can_num("--period-ms", o->period_ms, 0, 60000, &p->period_ms) != 0)) {
+    return -1;
+  }
+  return 0;
+}
+
+/* What the frames sent so far came to: the replies waited for and their
+ * latencies (microseconds, as many as replies). */
+typedef struct send_tally {
+  long sent, replies;
+  double *lat_us;
+} send_tally;
+
+/* With --wait-reply: the TelemetryTorque echoing the seq of the Command
+ * sent at t0 (can_mono_s), its latency into t (printed for a few frames).
+ * 0 (also when none came in time: counted by the caller), -1 a receive
+ * error. */
+static int await_echo(int fd, const send_plan *p, uint8_t seq, double t0, send_tally *t) {
+  can_msg r;
+  echo_arg e = {seq};
+  uint32_t tlm_id = FW_FRAME_ID((uint32_t)p->node, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID);
+  int w = can_wait_for(fd, tlm_id, echo_match, &e, t0 + p->timeout_s, &r);
+  if (w < 0) {
+    return -1;
+  }
+  if (w == 1) {
+    double us = (can_mono_s() - t0) * 1e6;
+    t->lat_us[t->replies++] = us;
+    if (p->repeat <= 10) {
+      char desc[600];
+      (void)can_describe(&r, desc, sizeof desc);
+      (void)printf("reply %s latency_us=%.0f\n", desc, us);
+    }
+  }
+  return 0;
+}
+
+/* One Command with sequence number seq, said for a few frames, and its
+ * echo waited for with --wait-reply.  0, or -1 (said by can_sock). */
+static int send_one(int fd, const send_plan *p, uint8_t seq, send_tally *t) {
+  struct sparky_can_command_t m = p->cmd;
+  m.seq = seq;
+  uint8_t d[8];
+  sparky_can_command_pack(d, &m, 8);
+  can_msg f = can_frame(p->node, SPARKY_CAN_COMMAND_FRAME_ID, d);
+  double t0 = can_mono_s();
+  if (can_sock_send(fd, &f) != 0) {
+    return -1;
+  }
+  t->sent++;
+  if (p->repeat <= 10) {
+    char desc[600];
+    (void)can_describe(&f, desc, sizeof desc); /* the text says what is wrong */
+    (void)printf("sent %s\n", desc);
+  }
+  return p->wait_reply ? await_echo(fd, p, seq, t0, t) : 0;
+}
+
+/* Sleep until *t_next (can_mono_s seconds), then set the next deadline. */
+static void pace(double *t_next, double period_ms) {
+  *t_next += period_ms * 1e-3;
+  double wait = *t_next - can_mono_s();
+  if (wait > 0) {
+    struct timespec ts = {(time_t)wait, (long)((wait - floor(wait)) * 1e9)};
+    nanosleep(&ts, NULL);
+  }
+}
+
+/* The summary lines on stdout; with --wait-reply a Command without its echo
+ * is a failure (CLI_RUNTIME, said), unless rc already is one. */
+static int send_summary(const send_plan *p, uint8_t s8, send_tally *t, int rc) {
+  (void)printf("sent %ld command(s) to node %ld, seq %u..%u\n", t->sent, p->node, (unsigned)s8,
+               (unsigned)(uint8_t)(s8 + (uint8_t)(t->sent > 0 ? t->sent - 1 : 0)));
+  if (!p->wait_reply) {
+    return rc;
+  }
+  if (t->replies > 0) {
+    double *lat = t->lat_us;
+    size_t n = (size_t)t->replies;
+    qsort(lat, n, sizeof *lat, cmp_double);
+    (void)printf("replies %ld/%ld median_us=%.0f p99_us=%.0f max_us=%.0f\n", t->replies, t->sent,
+                 lat[(n - 1) / 2], lat[(size_t)((double)(n - 1) * 0.99)], lat[n - 1]);
+  } else {
+    (void)printf("replies 0/%ld\n", t->sent);
+  }
+  if (t->replies != t->sent && rc == CLI_OK) {
+    cli_error("can: send: %ld of %ld commands got no TelemetryTorque echoing their seq within %g s",
+              t->sent - t->replies, t->sent, p->timeout_s);
+    rc = CLI_RUNTIME;
+  }
+  return rc;
+}
+
+/* --repeat Commands, one each --period-ms, from sequence number s8 on. */
+static int send_all(int fd, const send_plan *p, uint8_t s8) {
+  send_tally t = {0, 0, NULL};
+  if (p->wait_reply && (t.lat_us = calloc((size_t)p->repeat, sizeof *t.lat_us)) == NULL) {
+    cli_error("can: send: out of memory");
+    return CLI_RUNTIME;
+  }
+  int rc = CLI_OK;
+  double t_next = can_mono_s();
+  for (long i = 0; i < p->repeat && rc == CLI_OK; ++i) {
+    if (send_one(fd, p, (uint8_t)(s8 + (uint8_t)i), &t) != 0) {
+      rc = CLI_RUNTIME;
+    } else if (i + 1 < p->repeat) {
+      pace(&t_next, p->period_ms);
+    }
+  }
+  rc = send_summary(p, s8, &t, rc);
+  free(t.lat_us);
+  return rc;
+}
+
+int can_cmd_send(const can_opts *o) {
+  send_plan p;
+  if (send_plan_from(o, &p) != 0) {
+    return CLI_USAGE;
   }
   int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
-  uint8_t s8;
-  if (seq >= 0) {
-    s8 = (uint8_t)seq;
-  } else if (next_seq(fd, node, timeout_s, &s8) != 0) {
-    can_sock_close(fd);
-    return RC_RUNTIME;
-  }
-  struct sparky_can_command_t m;
-  sparky_can_command_init(&m);
-  m.mode = (uint8_t)mode;
-  m.contact_mode = (uint8_t)contact;
-  m.direction = (uint8_t)dir;
-  if (mode == 1) {
-    m.torque_setpoint = sparky_can_command_torque_setpoint_encode((float)setpoint);
-  } else if (mode == 2) {
-    m.accel_setpoint = sparky_can_command_accel_setpoint_encode((float)setpoint);
-  }
-  m.theta = sparky_can_command_theta_encode((float)theta);
-  m.phi = sparky_can_command_phi_encode((float)phi);
-  double *lat = o->wait_reply ? calloc((size_t)repeat, sizeof *lat) : NULL;
-  if (o->wait_reply && lat == NULL) {
-    (void)fprintf(stderr, "sparky-dyn: can: send: out of memory\n");
-    can_sock_close(fd);
-    return RC_RUNTIME;
-  }
-  long sent = 0, replies = 0;
-  int rc = RC_OK;
-  double t_next = can_mono_s();
-  uint32_t tlm_id = FW_FRAME_ID((uint32_t)node, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID);
-  for (long i = 0; i < repeat && rc == RC_OK; ++i) {
-    m.seq = (uint8_t)(s8 + (uint8_t)i);
-    uint8_t d[8];
-    sparky_can_command_pack(d, &m, 8);
-    can_msg f = can_frame(node, SPARKY_CAN_COMMAND_FRAME_ID, d);
-    double t0 = can_mono_s();
-    if (can_sock_send(fd, &f) != 0) {
-      rc = RC_RUNTIME;
-      break;
-    }
-    sent++;
-    if (repeat <= 10) {
-      char desc[600];
-      (void)can_describe(&f, desc, sizeof desc); /* the text says what is wrong */
-      (void)printf("sent %s\n", desc);
-    }
-    if (o->wait_reply) {
-      can_msg r;
-      echo_arg e = {m.seq};
-      int w = can_wait_for(fd, tlm_id, echo_match, &e, t0 + timeout_s, &r);
-      if (w < 0) {
-        rc = RC_RUNTIME;
-      } else if (w == 1) {
-        lat[replies++] = (can_mono_s() - t0) * 1e6;
-        if (repeat <= 10) {
-          char desc[600];
-          (void)can_describe(&r, desc, sizeof desc);
-          (void)printf("reply %s latency_us=%.0f\n", desc, lat[replies - 1]);
-        }
-      }
-    }
-    t_next += period_ms * 1e-3;
-    double wait = t_next - can_mono_s();
-    if (i + 1 < repeat && wait > 0) {
-      struct timespec ts = {(time_t)wait, (long)((wait - floor(wait)) * 1e9)};
-      nanosleep(&ts, NULL);
-    }
-  }
-  (void)printf("sent %ld command(s) to node %ld, seq %u..%u\n", sent, node, (unsigned)s8,
-         (unsigned)(uint8_t)(s8 + (uint8_t)(sent > 0 ? sent - 1 : 0)));
-  if (o->wait_reply) {
-    if (replies > 0) {
-      qsort(lat, (size_t)replies, sizeof *lat, cmp_double);
-      (void)printf("replies %ld/%ld median_us=%.0f p99_us=%.0f max_us=%.0f\n", replies, sent,
-             lat[(size_t)(replies - 1) / 2], lat[(size_t)((double)(replies - 1) * 0.99)], lat[replies - 1]);
-    } else {
-      (void)printf("replies 0/%ld\n", sent);
-    }
-    if (replies != sent && rc == RC_OK) {
-      (void)fprintf(stderr, "sparky-dyn: can: send: %ld of %ld commands got no TelemetryTorque echoing their seq within %g s\n",
-              sent - replies, sent, timeout_s);
-      rc = RC_RUNTIME;
-    }
-  }
-  free(lat);
+  uint8_t s8 = (uint8_t)p.seq;
+  int rc =
+      p.seq < 0 && next_seq(fd, p.node, p.timeout_s, &s8) != 0 ? CLI_RUNTIME : send_all(fd, &p, s8);
   can_sock_close(fd);
   return rc;
 }
@@ -260,10 +359,10 @@ static int limits(const can_opts *o, long *count, double *duration) {
   return 0;
 }
 
-/* --node of monitor and decode: 1..63 into *node, or -1 (every node). */
+/* --node of monitor and decode: 1..FW_NODE_MAX into *node, or -1 (every node). */
 static int node_filter(const can_opts *o, long *node) {
   *node = -1;
-  return o->node != NULL ? can_whole("--node", o->node, 1, 63, node) : 0;
+  return o->node != NULL ? can_whole("--node", o->node, 1, (long)FW_NODE_MAX, node) : 0;
 }
 
 /* 1 if m is to be shown under node_filter()'s node: a frame of that node
@@ -275,23 +374,21 @@ static int of_node(const can_msg *m, long node) {
          (!m->ext && ((long)(m->id >> 5) == node || m->id == SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID));
 }
 
-static int cmd_monitor(const can_opts *o) {
-  long count;
-  double duration;
-  long node;
-  if (can_need(o->iface, "--iface") != 0 || limits(o, &count, &duration) != 0 ||
-      node_filter(o, &node) != 0) {
-    return RC_USAGE;
-  }
-  int fd = can_sock_open(o->iface, 1);
-  if (fd < 0) {
-    return RC_RUNTIME;
-  }
+/* A frame received (receive_frames): 0 taken (counted), 1 left out, -1
+ * a failure that ends the capture (said by the callee). */
+typedef int (*frame_fn)(const can_msg *m, void *ctx);
+
+enum { RECV_DONE = 0, RECV_FAILED = -1, TAKE_FAILED = -2 };
+
+/* Frames from fd, each to take, until count of them were taken (count < 0:
+ * no limit), duration seconds passed (< 0: none), or SIGINT/SIGTERM.
+ * RECV_DONE, RECV_FAILED (a receive error, said by can_sock) or
+ * TAKE_FAILED; *n is the number taken either way. */
+static int receive_frames(int fd, long count, double duration, frame_fn take, void *ctx, long *n) {
   catch_stop_signals();
   double end = duration >= 0 ? can_mono_s() + duration : -1;
-  long n = 0;
-  int rc = RC_OK;
-  while (!g_stop && (count < 0 || n < count)) {
+  *n = 0;
+  while (!g_stop && (count < 0 || *n < count)) {
     double left = end < 0 ? -1 : end - can_mono_s();
     if (end >= 0 && left <= 0) {
       break;
@@ -299,110 +396,117 @@ static int cmd_monitor(const can_opts *o) {
     can_msg m;
     int r = can_sock_recv(fd, &m, left);
     if (r == -1) {
-      rc = RC_RUNTIME;
-      break;
+      return RECV_FAILED;
     }
-    if (r != 1 || !of_node(&m, node)) {
-      continue;
+    int t = r == 1 ? take(&m, ctx) : 1;
+    if (t < 0) {
+      return TAKE_FAILED;
     }
-    char log[64], desc[600];
-    can_format_log(&m, o->iface, log, sizeof log);
-    (void)can_describe(&m, desc, sizeof desc);
-    if (printf("%s %s\n", log, desc) < 0 || fflush(stdout) != 0) {
-      (void)fprintf(stderr, "sparky-dyn: can: monitor: write error on standard output\n");
-      rc = RC_RUNTIME;
-      break;
-    }
-    n++;
+    *n += t == 0;
   }
-  can_sock_close(fd);
-  return rc;
+  return RECV_DONE;
 }
 
-static int cmd_log(const can_opts *o) {
+typedef struct monitor_ctx {
+  const char *iface;
+  long node;
+} monitor_ctx;
+
+/* One decoded line on stdout per frame of the --node (all without). */
+static int monitor_frame(const can_msg *m, void *ctx) {
+  const monitor_ctx *c = ctx;
+  if (!of_node(m, c->node)) {
+    return 1;
+  }
+  char log[64], desc[600];
+  can_format_log(m, c->iface, log, sizeof log);
+  (void)can_describe(m, desc, sizeof desc);
+  if (printf("%s %s\n", log, desc) < 0 || fflush(stdout) != 0) {
+    cli_error("can: monitor: write error on standard output");
+    return -1;
+  }
+  return 0;
+}
+
+int can_cmd_monitor(const can_opts *o) {
+  long count;
+  double duration;
+  monitor_ctx c = {o->iface, -1};
+  if (can_need(o->iface, "--iface") != 0 || limits(o, &count, &duration) != 0 ||
+      node_filter(o, &c.node) != 0) {
+    return CLI_USAGE;
+  }
+  int fd = can_sock_open(o->iface, 1);
+  if (fd < 0) {
+    return CLI_RUNTIME;
+  }
+  long n;
+  int r = receive_frames(fd, count, duration, monitor_frame, &c, &n);
+  can_sock_close(fd);
+  return r == RECV_DONE ? CLI_OK : CLI_RUNTIME;
+}
+
+typedef struct log_ctx {
+  const char *iface;
+  FILE *f;
+} log_ctx;
+
+/* One candump -L line per frame. */
+static int log_frame(const can_msg *m, void *ctx) {
+  const log_ctx *c = ctx;
+  char line[64];
+  can_format_log(m, c->iface, line, sizeof line);
+  return fprintf(c->f, "%s\n", line) < 0 ? -1 : 0;
+}
+
+/* The capture's file in place (atomic.h: it appears whole, when done) and
+ * the outcome said.  A capture cut short by a receive error is kept: the
+ * frames read before the interface failed (taken down, say) are a true
+ * record of the bus up to then; the status says it is short. */
+static int log_finish(atomic_file *af, const can_opts *o, int r, long n) {
+  char err[8400];
+  if (r == TAKE_FAILED) {
+    atomic_abort(af);
+    cli_error("can: log: write error on %s; not written", o->output);
+    return CLI_RUNTIME;
+  }
+  if (atomic_commit(af, err, sizeof err) != 0) {
+    cli_error("can: log: %s", err);
+    return CLI_RUNTIME;
+  }
+  if (r == RECV_FAILED) {
+    cli_error("can: log: capture on %s stopped early by a receive error; the %ld frame(s) read "
+              "before it are in %s",
+              o->iface, n, o->output);
+    return CLI_RUNTIME;
+  }
+  (void)printf("logged %ld frame(s) to %s\n", n, o->output);
+  return CLI_OK;
+}
+
+int can_cmd_log(const can_opts *o) {
   long count;
   double duration;
   if (can_need(o->iface, "--iface") != 0 || can_need(o->output, "--output") != 0 ||
       limits(o, &count, &duration) != 0) {
-    return RC_USAGE;
+    return CLI_USAGE;
   }
   int fd = can_sock_open(o->iface, 1);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
-  size_t len = strlen(o->output);
-  char *tmp = malloc(len + 16);
-  if (tmp == NULL) {
+  atomic_file af;
+  char err[8400];
+  if (atomic_open(&af, o->output, err, sizeof err) != 0) {
+    cli_error("can: log: %s", err);
     can_sock_close(fd);
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
-  (void)snprintf(tmp, len + 16, "%s.tmpXXXXXX", o->output);
-  int tfd = mkstemp(tmp);
-  FILE *out = tfd >= 0 ? fdopen(tfd, "w") : NULL;
-  if (out == NULL) {
-    can_error("log: cannot create %s: %s", tmp, strerror(errno));
-    if (tfd >= 0) {
-      /* Nothing was written to it: a failing close loses nothing. */
-      (void)close(tfd);
-      unlink(tmp);
-    }
-    free(tmp);
-    can_sock_close(fd);
-    return RC_RUNTIME;
-  }
-  catch_stop_signals();
-  double end = duration >= 0 ? can_mono_s() + duration : -1;
-  long n = 0;
-  int write_failed = 0;
-  int receive_failed = 0;
-  while (!g_stop && (count < 0 || n < count)) {
-    double left = end < 0 ? -1 : end - can_mono_s();
-    if (end >= 0 && left <= 0) {
-      break;
-    }
-    can_msg m;
-    int r = can_sock_recv(fd, &m, left);
-    if (r == -1) {
-      receive_failed = 1;
-      break;
-    }
-    if (r != 1) {
-      continue;
-    }
-    char line[64];
-    can_format_log(&m, o->iface, line, sizeof line);
-    if (fprintf(out, "%s\n", line) < 0) {
-      write_failed = 1;
-      break;
-    }
-    n++;
-  }
+  log_ctx c = {o->iface, af.f};
+  long n;
+  int r = receive_frames(fd, count, duration, log_frame, &c, &n);
   can_sock_close(fd);
-  if (fclose(out) != 0 || write_failed) {
-    can_error("log: write error on %s; %s not written", tmp, o->output);
-    unlink(tmp);
-    free(tmp);
-    return RC_RUNTIME;
-  }
-  if (rename(tmp, o->output) != 0) {
-    can_error("log: rename %s -> %s: %s", tmp, o->output, strerror(errno));
-    unlink(tmp);
-    free(tmp);
-    return RC_RUNTIME;
-  }
-  free(tmp);
-  if (receive_failed) {
-    /* The frames read before the interface failed (taken down, say) are a
-       true record of the bus up to then: keep them, and say the capture
-       is short, with status 1. */
-    can_error(
-        "log: capture on %s stopped early by a receive error; the %ld frame(s) read before it "
-        "are in %s",
-        o->iface, n, o->output);
-    return RC_RUNTIME;
-  }
-  (void)printf("logged %ld frame(s) to %s\n", n, o->output);
-  return RC_OK;
+  return log_finish(&af, o, r, n);
 }
 
 /* One input line, read byte by byte: fgets() cannot tell a NUL byte from
@@ -442,76 +546,90 @@ static void drop_rest_of_line(FILE *in) {
   } while (ch != EOF && ch != '\n');
 }
 
-static int cmd_decode(const can_opts *o) {
-  long node;
-  if (node_filter(o, &node) != 0) {
-    return RC_USAGE;
+/* What decode has read so far. */
+typedef struct decode_tally {
+  long lineno, bad_lines, undecoded, frames;
+} decode_tally;
+
+/* One whole line (no NUL byte): a comment or blank line is skipped, a
+ * candump line of the --node decoded onto stdout, anything else a bad line
+ * (said).  0, or an errno value when stdout failed. */
+static int decode_line(char *line, long node, decode_tally *t) {
+  line[strcspn(line, "\r")] = '\0';
+  const char *p = line + strspn(line, " \t");
+  if (*p == '\0' || *p == '#') {
+    return 0;
   }
-  FILE *in = stdin;
-  if (o->input != NULL && strcmp(o->input, "-") != 0) {
-    in = fopen(o->input, "r");
-    if (in == NULL) {
-      can_error("decode: %s: %s", o->input, strerror(errno));
-      return RC_RUNTIME;
-    }
+  can_msg m;
+  char iface[64];
+  if (can_parse_line(line, &m, iface, sizeof iface) != 0) {
+    /* quoted up to 120 characters: enough to recognise it */
+    cli_error("can: decode: line %ld: not a candump line: %.120s%s", t->lineno, line,
+              strlen(line) > 120 ? "..." : "");
+    t->bad_lines++;
+    return 0;
   }
-  /* A stream filter (candump | decode | grep): each line out as it is
-   * decoded, not in 4 KiB blocks when stdout is a pipe. */
-  (void)setvbuf(stdout, NULL, _IOLBF, 0);
+  if (!of_node(&m, node)) {
+    return 0;
+  }
+  t->frames++;
+  char log[64], desc[600];
+  can_format_log(&m, iface, log, sizeof log);
+  if (can_describe(&m, desc, sizeof desc) != 0) {
+    t->undecoded++;
+  }
+  return printf("%s %s\n", log, desc) < 0 ? (errno != 0 ? errno : EIO) : 0;
+}
+
+/* Every line of in through decode_line: 0, or an errno value when stdout
+ * failed (what follows would be lost too, so reading stops there). */
+static int decode_stream(FILE *in, long node, decode_tally *t) {
   char line[1024];
-  long lineno = 0, bad_lines = 0, undecoded = 0, frames = 0;
-  int wr_err = 0;
   for (;;) {
     size_t len = 0;
     int nul = 0;
     line_status ls = read_line(in, line, sizeof line, &len, &nul);
     if (ls == LINE_EOF) {
-      break;
+      return 0;
     }
-    lineno++;
+    t->lineno++;
     if (nul || ls == LINE_LONG) {
       /* Reported at once, before the rest of a long line is skipped: that
        * rest may never end (/dev/zero), and the message is then already out. */
       if (nul) {
-        can_error("decode: line %ld: NUL byte, not a candump line (binary data?)", lineno);
+        cli_error("can: decode: line %ld: NUL byte, not a candump line (binary data?)", t->lineno);
       } else {
-        can_error("decode: line %ld: longer than %zu characters, not a candump line", lineno,
-                  sizeof line - 1);
+        cli_error("can: decode: line %ld: longer than %zu characters, not a candump line",
+                  t->lineno, sizeof line - 1);
       }
-      bad_lines++;
+      t->bad_lines++;
       if (ls == LINE_LONG) {
         drop_rest_of_line(in);
       }
       continue;
     }
-    line[strcspn(line, "\r")] = '\0';
-    const char *p = line + strspn(line, " \t");
-    if (*p == '\0' || *p == '#') {
-      continue;
-    }
-    can_msg m;
-    char iface[64];
-    if (can_parse_line(line, &m, iface, sizeof iface) != 0) {
-      /* quoted up to 120 characters: enough to recognise it */
-      can_error("decode: line %ld: not a candump line: %.120s%s", lineno, line,
-                strlen(line) > 120 ? "..." : "");
-      bad_lines++;
-      continue;
-    }
-    if (!of_node(&m, node)) {
-      continue;
-    }
-    frames++;
-    char log[64], desc[600];
-    can_format_log(&m, iface, log, sizeof log);
-    if (can_describe(&m, desc, sizeof desc) != 0) {
-      undecoded++;
-    }
-    if (printf("%s %s\n", log, desc) < 0) {
-      wr_err = errno != 0 ? errno : EIO;
-      break; /* what follows would be lost too */
+    int e = decode_line(line, node, t);
+    if (e != 0) {
+      return e;
     }
   }
+}
+
+int can_cmd_decode(const can_opts *o) {
+  long node;
+  if (node_filter(o, &node) != 0) {
+    return CLI_USAGE;
+  }
+  FILE *in = stdin;
+  if (o->input != NULL && strcmp(o->input, "-") != 0 && (in = fopen(o->input, "r")) == NULL) {
+    cli_error("can: decode: %s: %s", o->input, strerror(errno));
+    return CLI_RUNTIME;
+  }
+  /* A stream filter (candump | decode | grep): each line out as it is
+   * decoded, not in 4 KiB blocks when stdout is a pipe. */
+  (void)setvbuf(stdout, NULL, _IOLBF, 0);
+  decode_tally t = {0, 0, 0, 0};
+  int wr_err = decode_stream(in, node, &t);
   if (!wr_err && fflush(stdout) != 0) {
     wr_err = errno != 0 ? errno : EIO;
   }
@@ -520,41 +638,41 @@ static int cmd_decode(const can_opts *o) {
     (void)fclose(in); /* read-only: nothing to lose */
   }
   if (wr_err) {
-    can_error("decode: standard output: write error: %s", strerror(wr_err));
-    return RC_RUNTIME;
+    cli_error("can: decode: standard output: write error: %s", strerror(wr_err));
+    return CLI_RUNTIME;
   }
   if (rd_err) {
-    (void)fprintf(stderr, "sparky-dyn: can: decode: read error\n");
-    return RC_RUNTIME;
+    cli_error("can: decode: read error");
+    return CLI_RUNTIME;
   }
   if (o->strict) {
-    (void)fprintf(
-        stderr, "sparky-dyn: can: decode: %ld frame(s), %ld not decoded cleanly, %ld bad line(s)\n",
-        frames, undecoded, bad_lines);
+    cli_error("can: decode: %ld frame(s), %ld not decoded cleanly, %ld bad line(s)", t.frames,
+              t.undecoded, t.bad_lines);
   }
-  return bad_lines > 0 || (o->strict && undecoded > 0) ? RC_RUNTIME : RC_OK;
+  return t.bad_lines > 0 || (o->strict && t.undecoded > 0) ? CLI_RUNTIME : CLI_OK;
 }
 
 /* ------------------------------------------------------------------------ */
 /* estop, clear-faults, version                                             */
 /* ------------------------------------------------------------------------ */
 
-static int cmd_estop(const can_opts *o) {
+int can_cmd_estop(const can_opts *o) {
   long node = 0;
   if (can_need(o->iface, "--iface") != 0) {
-    return RC_USAGE;
+    return CLI_USAGE;
   }
   if (o->all && o->node != NULL) {
     /* EstopBroadcast stops every node: a --node beside it would be ignored */
-    return can_usage_error("estop: --node and --all exclude each other%s", "");
+    cli_error("can: estop: --node and --all exclude each other" CAN_SEE_HELP);
+    return CLI_USAGE;
   }
   if (!o->all && (can_need(o->node, "--node (or --all)") != 0 ||
-                  can_whole("--node", o->node, 1, 63, &node) != 0)) {
-    return RC_USAGE;
+                  can_whole("--node", o->node, 1, (long)FW_NODE_MAX, &node) != 0)) {
+    return CLI_USAGE;
   }
   int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   uint8_t d[8] = {0};
   can_msg f =
@@ -562,28 +680,28 @@ static int cmd_estop(const can_opts *o) {
   if (o->all) {
     f.id = SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID;
   }
-  int rc = can_sock_send(fd, &f) == 0 ? RC_OK : RC_RUNTIME;
+  int rc = can_sock_send(fd, &f) == 0 ? CLI_OK : CLI_RUNTIME;
   can_sock_close(fd);
-  if (rc == RC_OK) {
+  if (rc == CLI_OK) {
     (void)printf(o->all ? "sent EstopBroadcast (every node)\n" : "sent Estop to node %ld\n", node);
   }
   return rc;
 }
 
-static int cmd_clear_faults(const can_opts *o) {
+int can_cmd_clear_faults(const can_opts *o) {
   long node;
   double timeout_s;
   if (can_bus_opts(o, &node, &timeout_s) != 0) {
-    return RC_USAGE;
+    return CLI_USAGE;
   }
   int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   uint8_t d[8] = {(uint8_t)(o->clear_estop ? 1 : 0), 0, 0, 0, 0, 0, 0, 0};
   can_msg f = can_frame(node, SPARKY_CAN_CLEAR_FAULTS_FRAME_ID, d);
-  int rc = can_sock_send(fd, &f) == 0 ? RC_OK : RC_RUNTIME;
-  if (rc == RC_OK) {
+  int rc = can_sock_send(fd, &f) == 0 ? CLI_OK : CLI_RUNTIME;
+  if (rc == CLI_OK) {
     /* Report the state of the next heartbeat sent after the request. */
     can_msg hb;
     double t0 = can_mono_s();
@@ -592,31 +710,32 @@ static int cmd_clear_faults(const can_opts *o) {
     if (w == 1) {
       char desc[600];
       (void)can_describe(&hb, desc, sizeof desc);
-      (void)printf("sent ClearFaults%s to node %ld; next %s\n", o->clear_estop ? " (ClearEstop)" : "", node, desc);
+      (void)printf("sent ClearFaults%s to node %ld; next %s\n",
+                   o->clear_estop ? " (ClearEstop)" : "", node, desc);
     } else {
-      (void)printf("sent ClearFaults%s to node %ld (no heartbeat seen within %g s)\n", o->clear_estop ? " (ClearEstop)" : "",
-             node, timeout_s);
+      (void)printf("sent ClearFaults%s to node %ld (no heartbeat seen within %g s)\n",
+                   o->clear_estop ? " (ClearEstop)" : "", node, timeout_s);
     }
   }
   can_sock_close(fd);
   return rc;
 }
 
-static int cmd_version(const can_opts *o) {
+int can_cmd_version(const can_opts *o) {
   long node;
   double timeout_s;
   if (can_bus_opts(o, &node, &timeout_s) != 0) {
-    return RC_USAGE;
+    return CLI_USAGE;
   }
   int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   uint8_t d[8] = {can_token_now(), 0, 0, 0, 0, 0, 0, 0};
   can_msg f = can_frame(node, SPARKY_CAN_VERSION_GET_FRAME_ID, d);
   if (can_sock_send(fd, &f) != 0) {
     can_sock_close(fd);
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   can_msg v;
   int w = can_wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_VERSION_FRAME_ID), NULL, NULL,
@@ -624,56 +743,14 @@ static int cmd_version(const can_opts *o) {
   can_sock_close(fd);
   if (w != 1) {
     if (w == 0) {
-      (void)fprintf(stderr, "sparky-dyn: can: version: no Version frame from node %ld within %g s\n", node, timeout_s);
+      cli_error("can: version: no Version frame from node %ld within %g s", node, timeout_s);
     }
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   struct sparky_can_version_t m;
   sparky_can_version_unpack(&m, v.data, 8);
-  (void)printf("node %ld: protocol %u.%u, firmware %u.%u.%u, build %06x\n", node, (unsigned)m.protocol_major,
-         (unsigned)m.protocol_minor, (unsigned)m.firmware_major, (unsigned)m.firmware_minor,
-         (unsigned)m.firmware_patch, (unsigned)m.build_id);
-  return RC_OK;
-}
-
-/* ------------------------------------------------------------------------ */
-
-/* ------------------------------------------------------------------------ */
-
-int cli_can_main(int argc, char **argv) {
-  if (argc < 2 || strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0 || strcmp(argv[1], "help") == 0) {
-    can_usage(argc < 2 ? stderr : stdout);
-    return argc < 2 ? RC_USAGE : RC_OK;
-  }
-  const char *sub = argv[1];
-  if (strcmp(sub, "param") == 0) {
-    return can_cmd_param(argc - 1, argv + 1);
-  }
-  can_opts o;
-  int r;
-  if (can_parse_or_help(argc, argv, 2, sub, &o, &r)) {
-    return r;
-  }
-  if (strcmp(sub, "send") == 0) {
-    return cmd_send(&o);
-  }
-  if (strcmp(sub, "monitor") == 0) {
-    return cmd_monitor(&o);
-  }
-  if (strcmp(sub, "log") == 0) {
-    return cmd_log(&o);
-  }
-  if (strcmp(sub, "decode") == 0) {
-    return cmd_decode(&o);
-  }
-  if (strcmp(sub, "estop") == 0) {
-    return cmd_estop(&o);
-  }
-  if (strcmp(sub, "clear-faults") == 0) {
-    return cmd_clear_faults(&o);
-  }
-  if (strcmp(sub, "version") == 0) {
-    return cmd_version(&o);
-  }
-  return can_usage_error("unknown subcommand '%s'%s", sub, "");
+  (void)printf("node %ld: protocol %u.%u, firmware %u.%u.%u, build %06x\n", node,
+               (unsigned)m.protocol_major, (unsigned)m.protocol_minor, (unsigned)m.firmware_major,
+               (unsigned)m.firmware_minor, (unsigned)m.firmware_patch, (unsigned)m.build_id);
+  return CLI_OK;
 }

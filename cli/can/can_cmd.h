@@ -1,21 +1,25 @@
-/* can_cmd.h - `sparky-dyn can ...`: host tools on SocketCAN (send, param,
- * monitor, log, decode, estop, clear-faults, version). */
+/* can_cmd.h - the subcommands of `sparky-dyn can` (cli/cmd_can.c
+ * dispatches to them): host tools for the Sparky motor controller on
+ * SocketCAN (protocol: data/sparky.dbc, docs/protocol.md).  Each returns the
+ * exit status: CLI_OK, CLI_RUNTIME (no CAN, no reply, refused; decode: a bad
+ * line) or CLI_USAGE (cli.h). */
 #ifndef SPARKY_CLI_CAN_CMD_H
 #define SPARKY_CLI_CAN_CMD_H
 
-#include <stddef.h>
+#include "can_util.h"
 
-/** Entry point of `sparky-dyn can`.  argv[0] is "can".  Returns the process
- *  exit status (0 ok, 1 runtime failure, 2 usage error). */
-int cli_can_main(int argc, char **argv);
+/* The bus subcommands of can_cmd.c (o: their parsed options). */
+int can_cmd_send(const can_opts *o);
+int can_cmd_monitor(const can_opts *o);
+int can_cmd_log(const can_opts *o);
+int can_cmd_decode(const can_opts *o);
+int can_cmd_estop(const can_opts *o);
+int can_cmd_clear_faults(const can_opts *o);
+int can_cmd_version(const can_opts *o);
 
-/** For the shell completion (sparky-dyn completion): the i-th subcommand
- *  ("send", "param get", ...) with its options in *opts, as can_parse_opts
- *  takes them (" --iface --node ... "); NULL past the last. */
-const char *cli_can_subcommand(size_t i, const char **opts);
-
-/** 1 when option opt ("--iface") takes a value, 0 for a flag, -1 when no
- *  subcommand has it. */
-int cli_can_option_takes_value(const char *opt);
+/** `sparky-dyn can param ...` (argv[0] is "param"): get, set, list, dump,
+ *  load (can_param.c); parses its own options (its second word chooses
+ *  them). */
+int can_cmd_param(int argc, char **argv);
 
 #endif

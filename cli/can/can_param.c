@@ -12,6 +12,8 @@
 #include "../atomic.h"
 #include "../paramfile.h"
 #include "../parse.h"
+#include "can_cmd.h"
+#include "can_print_gen.h"
 #include "can_util.h"
 
 /* ------------------------------------------------------------------------ */
@@ -100,13 +102,11 @@ static void say_refused(const char *op, const char *name, long node,
   char v[32];
   float_text(v, sizeof v, pr->value);
   if (pr->status == FW_PARAM_INVALID) {
-    (void)fprintf(
-        stderr, "sparky-dyn: can: param %s %s: refused by node %ld: %s: %s (value in force: %s)\n",
-        op, name, node, status_name(pr->status), sparky_error_name((sparky_error)pr->error), v);
+    cli_error("can: param %s %s: refused by node %ld: %s: %s (value in force: %s)", op, name, node,
+              status_name(pr->status), sparky_error_name((sparky_error)pr->error), v);
   } else {
-    (void)fprintf(stderr,
-                  "sparky-dyn: can: param %s %s: refused by node %ld: %s (value in force: %s)\n",
-                  op, name, node, status_name(pr->status), v);
+    cli_error("can: param %s %s: refused by node %ld: %s (value in force: %s)", op, name, node,
+              status_name(pr->status), v);
   }
 }
 
@@ -119,7 +119,7 @@ static int param_list(void) {
                  d->read_only ? "read-only"
                               : (d->id <= FW_PARAM_EQ6_INERTIA ? "rw (library-validated)" : "rw"));
   }
-  return RC_OK;
+  return CLI_OK;
 }
 
 /* ------------------------------------------------------------------------ */
@@ -139,15 +139,16 @@ static int read_model(int fd, long node, const char *op, double timeout_s,
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     const fw_param_desc *d = model_desc(i);
     if (d == NULL) {
-      can_error("param %s: %s is not a model parameter of the firmware (its table and the CLI's "
-                "keys differ)",
-                op, cli_param_keys[i]);
+      cli_error(
+          "can: param %s: %s is not a model parameter of the firmware (its table and the CLI's "
+          "keys differ)",
+          op, cli_param_keys[i]);
       return -1;
     }
     struct sparky_can_param_reply_t pr;
     int w = param_request(fd, node, d->id, (uint8_t)(token + i), 0, 0.0f, timeout_s, &pr);
     if (w == 0) {
-      can_error("param %s: no ParamReply for %s from node %ld within %g s", op, d->name, node,
+      cli_error("can: param %s: no ParamReply for %s from node %ld within %g s", op, d->name, node,
                 timeout_s);
     }
     if (w != 1) {
@@ -185,42 +186,42 @@ static int param_dump(const can_opts *o, long node, double timeout_s) {
   if (o->output != NULL &&
       atomic_classify(o->output, resolved, sizeof resolved, err, sizeof err) == ATOMIC_REFUSED) {
     /* found before the bus is asked anything */
-    can_error("param dump: %s", err);
-    return RC_USAGE;
+    cli_error("can: param dump: %s", err);
+    return CLI_USAGE;
   }
   int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   float v[CLI_PARAM_COUNT];
   int r = read_model(fd, node, "dump", timeout_s, v);
   can_sock_close(fd);
   if (r != 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   if (o->output == NULL) {
     if (write_model_file(stdout, node, v) != 0 || fflush(stdout) != 0) {
-      can_error("param dump: write error on standard output: %s", strerror(errno));
-      return RC_RUNTIME;
+      cli_error("can: param dump: write error on standard output: %s", strerror(errno));
+      return CLI_RUNTIME;
     }
-    return RC_OK;
+    return CLI_OK;
   }
   /* whole or not at all, as every output file of sparky-dyn */
   atomic_file af;
   if (atomic_open(&af, o->output, err, sizeof err) != 0) {
-    can_error("param dump: %s", err);
-    return RC_RUNTIME;
+    cli_error("can: param dump: %s", err);
+    return CLI_RUNTIME;
   }
   if (write_model_file(af.f, node, v) != 0) {
     atomic_abort(&af);
-    can_error("param dump: write error on %s; not written", o->output);
-    return RC_RUNTIME;
+    cli_error("can: param dump: write error on %s; not written", o->output);
+    return CLI_RUNTIME;
   }
   if (atomic_commit(&af, err, sizeof err) != 0) {
-    can_error("param dump: %s", err);
-    return RC_RUNTIME;
+    cli_error("can: param dump: %s", err);
+    return CLI_RUNTIME;
   }
-  return RC_OK;
+  return CLI_OK;
 }
 
 /* sparky_params_validate() of the model of values v (as the node would hold
@@ -236,32 +237,33 @@ static sparky_error model_error(const float v[CLI_PARAM_COUNT]) {
 
 /* The file's values as 32-bit floats into want, checked as the node will
  * check them: each within the firmware's limits, the set valid.  0, or
- * RC_USAGE (said). */
+ * CLI_USAGE (said). */
 static int load_values(const char *path, float want[CLI_PARAM_COUNT]) {
   sparky_params p;
   char err[8400];
   if (cli_params_load(path, &p, err, sizeof err) != 0) {
-    can_error("param load: %s", err);
-    return RC_USAGE;
+    cli_error("can: param load: %s", err);
+    return CLI_USAGE;
   }
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     const fw_param_desc *d = model_desc(i);
     double v = (double)*cli_param_field(&p, cli_param_keys[i]);
     if (d == NULL || !(v >= (double)d->min && v <= (double)d->max) ||
         (d->integer && v != floor(v))) {
-      can_error("param load: %s: %s = %.9g is beyond the node's limits [%g, %g]%s (sparky-dyn can "
-                "param list)",
-                path, cli_param_keys[i], v, d != NULL ? (double)d->min : 0.0,
-                d != NULL ? (double)d->max : 0.0,
-                d != NULL && d->integer ? ", a whole number" : "");
-      return RC_USAGE;
+      cli_error(
+          "can: param load: %s: %s = %.9g is beyond the node's limits [%g, %g]%s (sparky-dyn can "
+          "param list)",
+          path, cli_param_keys[i], v, d != NULL ? (double)d->min : 0.0,
+          d != NULL ? (double)d->max : 0.0, d != NULL && d->integer ? ", a whole number" : "");
+      return CLI_USAGE;
     }
     want[i] = (float)v;
   }
   sparky_error e = model_error(want);
   if (e != SPARKY_OK) {
-    can_error("param load: %s: the node would refuse this set: %s", path, sparky_error_name(e));
-    return RC_USAGE;
+    cli_error("can: param load: %s: the node would refuse this set: %s", path,
+              sparky_error_name(e));
+    return CLI_USAGE;
   }
   return 0;
 }
@@ -291,10 +293,66 @@ static int next_write(const float cur[CLI_PARAM_COUNT], const float want[CLI_PAR
   return -1;
 }
 
+/* ParamSet of model key i to want[i] (token: the request's), checked
+ * against the node's ParamReply, which carries the value in force after
+ * the write: 0, or -1 (said). */
+static int write_key(int fd, long node, size_t i, uint8_t token, double timeout_s,
+                     const float want[CLI_PARAM_COUNT]) {
+  const fw_param_desc *d = model_desc(i);
+  struct sparky_can_param_reply_t pr;
+  int w = param_request(fd, node, d->id, token, 1, want[i], timeout_s, &pr);
+  if (w == 0) {
+    cli_error("can: param load: no ParamReply for %s from node %ld within %g s", d->name, node,
+              timeout_s);
+  }
+  if (w != 1) {
+    return -1;
+  }
+  if (pr.status != FW_PARAM_OK) {
+    say_refused("load", d->name, node, &pr);
+    return -1;
+  }
+  if (!same_float(pr.value, want[i])) {
+    char held[32], asked[32];
+    float_text(held, sizeof held, pr.value);
+    float_text(asked, sizeof asked, want[i]);
+    cli_error("can: param load: node %ld answered ok for %s but holds %s, not %s", node, d->name,
+              held, asked);
+    return -1;
+  }
+  return 0;
+}
+
+/* The todo keys where cur and want differ written one by one, in an order
+ * that keeps the node's set valid (next_write), each said on stdout; cur
+ * follows.  CLI_OK, or CLI_RUNTIME (said) with *written of them done. */
+static int write_changes(int fd, long node, double timeout_s, float cur[CLI_PARAM_COUNT],
+                         const float want[CLI_PARAM_COUNT], int todo, int *written) {
+  uint8_t token = can_token_now();
+  *written = 0;
+  for (; todo > 0; --todo) {
+    int i = next_write(cur, want);
+    if (i < 0) {
+      cli_error("can: param load: no order of writes keeps node %ld's set valid", node);
+      return CLI_RUNTIME;
+    }
+    if (write_key(fd, node, (size_t)i, (uint8_t)(token + *written), timeout_s, want) != 0) {
+      return CLI_RUNTIME;
+    }
+    char from[32], to[32];
+    float_text(from, sizeof from, cur[i]);
+    float_text(to, sizeof to, want[i]);
+    (void)printf("%s: %s -> %s\n", model_desc((size_t)i)->name, from, to);
+    cur[i] = want[i];
+    (*written)++;
+  }
+  return CLI_OK;
+}
+
 static int param_load(const can_opts *o, long node, double timeout_s) {
   float want[CLI_PARAM_COUNT], cur[CLI_PARAM_COUNT];
   if (can_need(o->input, "--input") != 0) {
-    return RC_USAGE;
+    return CLI_USAGE;
   }
   int r = load_values(o->input, want);
   if (r != 0) {
@@ -302,180 +360,165 @@ static int param_load(const can_opts *o, long node, double timeout_s) {
   }
   int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   if (read_model(fd, node, "load", timeout_s, cur) != 0) {
     can_sock_close(fd);
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
-  int written = 0, todo = 0;
+  int changed = 0, written = 0;
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
-    todo += !same_float(cur[i], want[i]);
+    changed += !same_float(cur[i], want[i]);
   }
-  const int changed = todo;
-  uint8_t token = can_token_now();
-  int rc = RC_OK;
-  for (; todo > 0; --todo) {
-    int i = next_write(cur, want);
-    if (i < 0) {
-      can_error("param load: no order of writes keeps node %ld's set valid", node);
-      rc = RC_RUNTIME;
-      break;
-    }
-    const fw_param_desc *d = model_desc((size_t)i);
-    struct sparky_can_param_reply_t pr;
-    int w = param_request(fd, node, d->id, (uint8_t)(token + written), 1, want[i], timeout_s, &pr);
-    if (w == 0) {
-      can_error("param load: no ParamReply for %s from node %ld within %g s", d->name, node,
-                timeout_s);
-    }
-    if (w == 1 && pr.status != FW_PARAM_OK) {
-      say_refused("load", d->name, node, &pr);
-    } else if (w == 1 && !same_float(pr.value, want[i])) {
-      /* ParamReply carries the value in force after the write */
-      char held[32], asked[32];
-      float_text(held, sizeof held, pr.value);
-      float_text(asked, sizeof asked, want[i]);
-      can_error("param load: node %ld answered ok for %s but holds %s, not %s", node, d->name, held,
-                asked);
-    }
-    if (w != 1 || pr.status != FW_PARAM_OK || !same_float(pr.value, want[i])) {
-      rc = RC_RUNTIME;
-      break;
-    }
-    char from[32], to[32];
-    float_text(from, sizeof from, cur[i]);
-    float_text(to, sizeof to, want[i]);
-    (void)printf("%s: %s -> %s\n", d->name, from, to);
-    cur[i] = want[i];
-    written++;
-  }
+  int rc = write_changes(fd, node, timeout_s, cur, want, changed, &written);
   can_sock_close(fd);
-  if (rc != RC_OK) {
+  if (rc != CLI_OK) {
     /* what the node holds now, so that nothing is left unsaid */
-    can_error("param load: stopped: %d of the %d changed parameter(s) written (listed above), the "
-              "other %d keep "
-              "their values on node %ld",
+    cli_error("can: param load: stopped: %d of the %d changed parameter(s) written (listed above), "
+              "the other %d keep their values on node %ld",
               written, changed, changed - written, node);
     return rc;
   }
   (void)printf("node %ld: %d parameter(s) written, %d already as in %s\n", node, written,
                CLI_PARAM_COUNT - changed, o->input);
-  return RC_OK;
+  return CLI_OK;
 }
 
-int can_cmd_param(int argc, char **argv) {
-  if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
-    can_usage(stdout);
-    return RC_OK;
-  }
-  if (argc < 2 || argv[1][0] == '-') {
-    (void)fprintf(
-        stderr,
-        "sparky-dyn: can: param needs get, set, list, dump or load (try sparky-dyn can --help)\n");
-    return RC_USAGE;
-  }
-  const char *op = argv[1];
-  char sub[32];
-  (void)snprintf(sub, sizeof sub, "param %s", op);
-  can_opts o;
-  int r;
-  if (can_parse_or_help(argc, argv, 2, sub, &o, &r)) {
-    return r;
-  }
-  if (strcmp(op, "list") == 0) {
-    return param_list();
-  }
-  if (strcmp(op, "dump") == 0 || strcmp(op, "load") == 0) {
-    long node;
-    double timeout_s;
-    if (can_bus_opts(&o, &node, &timeout_s) != 0) {
-      return RC_USAGE;
+/* --name or --id of param get / set: the firmware's entry into *d.  An id
+ * the firmware does not know is sent anyway (said), as *unknown.  0, or -1
+ * (a usage error, said). */
+static int param_target(const can_opts *o, fw_param_desc *unknown, const fw_param_desc **d) {
+  if (o->name != NULL) {
+    *d = fw_param_by_name(o->name);
+    if (*d == NULL) {
+      cli_error("can: param: unknown name '%s' (sparky-dyn can param list)", o->name);
+      return -1;
     }
-    return op[0] == 'd' ? param_dump(&o, node, timeout_s) : param_load(&o, node, timeout_s);
+    return 0;
   }
-  int set = strcmp(op, "set") == 0;
-  if (!set && strcmp(op, "get") != 0) {
-    return can_usage_error("param: '%s' is not get, set, list, dump or load%s", op, "");
+  long id;
+  if (can_whole("--id", o->id, (long)CAN_LIMIT_PARAM_GET_PARAM_ID_MIN,
+                (long)CAN_LIMIT_PARAM_GET_PARAM_ID_MAX, &id) != 0) {
+    return -1;
   }
-  if (o.name != NULL && o.id != NULL) {
+  *d = fw_param_by_id((uint32_t)id);
+  if (*d == NULL) {
+    cli_error("can: param: no parameter has id %ld (sending anyway)", id);
+    unknown->id = (uint8_t)id;
+    unknown->name = o->id;
+    unknown->unit = "";
+    *d = unknown;
+  }
+  return 0;
+}
+
+/* --value of param set into *value: 0, or -1 (a usage error, said). */
+static int param_value(const can_opts *o, float *value) {
+  double v = 0.0;
+  if (can_need(o->value, "--value") != 0) {
+    return -1;
+  }
+  cli_num_status st = cli_parse_double(o->value, &v);
+  if (st == CLI_NUM_EMPTY || st == CLI_NUM_SYNTAX) {
+    cli_error("can: --value: '%s' is not a number", o->value);
+    return -1;
+  }
+  /* The value travels as a 32-bit float: NaN, infinity and anything that
+   * rounds to infinity can only be refused by the node, so they are a
+   * usage error here, before a socket is opened.  A finite value beyond a
+   * parameter's limits is still sent: the node judges it (and says why). */
+  if (st != CLI_NUM_OK || fabs(v) > (double)FLT_MAX) {
+    cli_error(
+        "can: --value: '%s' is not a finite number (a 32-bit float, |V| <= %.17g)" CAN_SEE_HELP,
+        o->value, (double)FLT_MAX);
+    return -1;
+  }
+  *value = (float)v;
+  return 0;
+}
+
+/* param get, or param set (set 1): one request, and the value in force
+ * that the node's reply carries printed. */
+static int param_get_set(const can_opts *o, const char *op, int set) {
+  if (o->name != NULL && o->id != NULL) {
     /* one parameter per request: which of the two was meant is a guess */
-    return can_usage_error("param %s: --name and --id exclude each other (give one)%s", op, "");
+    cli_error("can: param %s: --name and --id exclude each other (give one)" CAN_SEE_HELP, op);
+    return CLI_USAGE;
   }
   long node;
   double timeout_s;
-  if (can_bus_opts(&o, &node, &timeout_s) != 0) {
-    return RC_USAGE;
+  if (can_bus_opts(o, &node, &timeout_s) != 0) {
+    return CLI_USAGE;
   }
+  if (o->name == NULL && o->id == NULL) {
+    cli_error("can: param %s needs --name KEY (or --id N)", op);
+    return CLI_USAGE;
+  }
+  fw_param_desc unknown;
+  memset(&unknown, 0, sizeof unknown);
   const fw_param_desc *d = NULL;
-  if (o.name != NULL) {
-    d = fw_param_by_name(o.name);
-    if (d == NULL) {
-      can_error("param: unknown name '%s' (sparky-dyn can param list)", o.name);
-      return RC_USAGE;
-    }
-  } else if (o.id != NULL) {
-    long id;
-    if (can_whole("--id", o.id, 0, 255, &id) != 0) {
-      return RC_USAGE;
-    }
-    d = fw_param_by_id((uint32_t)id);
-    if (d == NULL) {
-      (void)fprintf(stderr, "sparky-dyn: can: param: no parameter has id %ld (sending anyway)\n",
-                    id);
-    }
-    static fw_param_desc unknown;
-    if (d == NULL) {
-      unknown.id = (uint8_t)id;
-      unknown.name = o.id;
-      unknown.unit = "";
-      d = &unknown;
-    }
-  } else {
-    (void)fprintf(stderr, "sparky-dyn: can: param %s needs --name KEY (or --id N)\n", op);
-    return RC_USAGE;
-  }
   float value = 0.0f;
-  if (set) {
-    double v = 0.0;
-    if (can_need(o.value, "--value") != 0) {
-      return RC_USAGE;
-    }
-    cli_num_status st = cli_parse_double(o.value, &v);
-    if (st == CLI_NUM_EMPTY || st == CLI_NUM_SYNTAX) {
-      can_error("--value: '%s' is not a number", o.value);
-      return RC_USAGE;
-    }
-    /* The value travels as a 32-bit float: NaN, infinity and anything that
-     * rounds to infinity can only be refused by the node, so they are a
-     * usage error here, before a socket is opened.  A finite value beyond a
-     * parameter's limits is still sent: the node judges it (and says why). */
-    if (st != CLI_NUM_OK || fabs(v) > (double)FLT_MAX) {
-      return can_usage_error(
-          "--value: '%s' is not a finite number (a 32-bit float, |V| <= %.17g)%s", o.value,
-          (double)FLT_MAX, "");
-    }
-    value = (float)v;
+  if (param_target(o, &unknown, &d) != 0 || (set && param_value(o, &value) != 0)) {
+    return CLI_USAGE;
   }
-  int fd = can_sock_open(o.iface, 0);
+  int fd = can_sock_open(o->iface, 0);
   if (fd < 0) {
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   struct sparky_can_param_reply_t pr;
   int w = param_request(fd, node, d->id, can_token_now(), set, value, timeout_s, &pr);
   can_sock_close(fd);
   if (w != 1) {
     if (w == 0) {
-      (void)fprintf(stderr,
-                    "sparky-dyn: can: param %s %s: no ParamReply from node %ld within %g s\n", op,
-                    d->name, node, timeout_s);
+      cli_error("can: param %s %s: no ParamReply from node %ld within %g s", op, d->name, node,
+                timeout_s);
     }
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   if (pr.status != FW_PARAM_OK) {
     say_refused(op, d->name, node, &pr);
-    return RC_RUNTIME;
+    return CLI_RUNTIME;
   }
   (void)printf("%s = %.9g%s%s\n", d->name, (double)pr.value, d->unit[0] ? " " : "", d->unit);
-  return RC_OK;
+  return CLI_OK;
+}
+
+/* param dump or param load (load 1). */
+static int param_file(const can_opts *o, int load) {
+  long node;
+  double timeout_s;
+  if (can_bus_opts(o, &node, &timeout_s) != 0) {
+    return CLI_USAGE;
+  }
+  return load ? param_load(o, node, timeout_s) : param_dump(o, node, timeout_s);
+}
+
+int can_cmd_param(int argc, char **argv) {
+  if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
+    can_usage(stdout);
+    return CLI_OK;
+  }
+  if (argc < 2 || argv[1][0] == '-') {
+    cli_error("can: param needs get, set, list, dump or load" CAN_SEE_HELP);
+    return CLI_USAGE;
+  }
+  const char *op = argv[1];
+  char sub[32];
+  (void)snprintf(sub, sizeof sub, "param %s", op);
+  can_opts o;
+  int rc;
+  if (can_parse_or_help(argc - 1, argv + 1, sub, &o, &rc)) {
+    return rc;
+  }
+  if (strcmp(op, "list") == 0) {
+    return param_list();
+  }
+  if (strcmp(op, "dump") == 0 || strcmp(op, "load") == 0) {
+    return param_file(&o, op[0] == 'l');
+  }
+  if (strcmp(op, "get") == 0 || strcmp(op, "set") == 0) {
+    return param_get_set(&o, op, op[0] == 's');
+  }
+  cli_error("can: param: '%s' is not get, set, list, dump or load" CAN_SEE_HELP, op);
+  return CLI_USAGE;
 }

@@ -19,4 +19,42 @@ const char *can_print_name(uint32_t frame_id);
  *  does not define, -2 for a length other than the message's. */
 int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char *buf, size_t n);
 
+/* The range the DBC gives each signal of the frames the host sends, in
+ * its physical unit: CAN_LIMIT_<MESSAGE>_<SIGNAL>_MIN and _MAX, for the
+ * host tools to check what they are asked to send. */
+#define CAN_LIMIT_ESTOP_BROADCAST_SOURCE_MIN (0.0)
+#define CAN_LIMIT_ESTOP_BROADCAST_SOURCE_MAX (255.0)
+#define CAN_LIMIT_ESTOP_SOURCE_MIN (0.0)
+#define CAN_LIMIT_ESTOP_SOURCE_MAX (255.0)
+#define CAN_LIMIT_COMMAND_MODE_MIN (0.0)
+#define CAN_LIMIT_COMMAND_MODE_MAX (2.0)
+#define CAN_LIMIT_COMMAND_CONTACT_MODE_MIN (0.0)
+#define CAN_LIMIT_COMMAND_CONTACT_MODE_MAX (2.0)
+#define CAN_LIMIT_COMMAND_DIRECTION_MIN (0.0)
+#define CAN_LIMIT_COMMAND_DIRECTION_MAX (2.0)
+#define CAN_LIMIT_COMMAND_SEQ_MIN (0.0)
+#define CAN_LIMIT_COMMAND_SEQ_MAX (255.0)
+#define CAN_LIMIT_COMMAND_TORQUE_SETPOINT_MIN (-300.0)
+#define CAN_LIMIT_COMMAND_TORQUE_SETPOINT_MAX (300.0)
+#define CAN_LIMIT_COMMAND_ACCEL_SETPOINT_MIN (-30.0)
+#define CAN_LIMIT_COMMAND_ACCEL_SETPOINT_MAX (30.0)
+#define CAN_LIMIT_COMMAND_THETA_MIN (0.002)
+#define CAN_LIMIT_COMMAND_THETA_MAX (3.1396)
+#define CAN_LIMIT_COMMAND_PHI_MIN (-1.5708)
+#define CAN_LIMIT_COMMAND_PHI_MAX (1.5708)
+#define CAN_LIMIT_CLEAR_FAULTS_CLEAR_ESTOP_MIN (0.0)
+#define CAN_LIMIT_CLEAR_FAULTS_CLEAR_ESTOP_MAX (1.0)
+#define CAN_LIMIT_PARAM_SET_PARAM_ID_MIN (0.0)
+#define CAN_LIMIT_PARAM_SET_PARAM_ID_MAX (255.0)
+#define CAN_LIMIT_PARAM_SET_TOKEN_MIN (0.0)
+#define CAN_LIMIT_PARAM_SET_TOKEN_MAX (255.0)
+#define CAN_LIMIT_PARAM_SET_VALUE_MIN (-1000000.0)
+#define CAN_LIMIT_PARAM_SET_VALUE_MAX (1000000.0)
+#define CAN_LIMIT_PARAM_GET_PARAM_ID_MIN (0.0)
+#define CAN_LIMIT_PARAM_GET_PARAM_ID_MAX (255.0)
+#define CAN_LIMIT_PARAM_GET_TOKEN_MIN (0.0)
+#define CAN_LIMIT_PARAM_GET_TOKEN_MAX (255.0)
+#define CAN_LIMIT_VERSION_GET_TOKEN_MIN (0.0)
+#define CAN_LIMIT_VERSION_GET_TOKEN_MAX (255.0)
+
 #endif

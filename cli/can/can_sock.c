@@ -16,6 +16,7 @@
 #include <unistd.h>
 
 #include "../../firmware/core/fw_core.h"
+#include "../cli.h"
 #include "can_print_gen.h"
 
 double can_now_s(void) {
@@ -29,7 +30,7 @@ double can_now_s(void) {
 
 void can_sock_close(int fd) {
   if (close(fd) != 0) {
-    (void)fprintf(stderr, "sparky-dyn: can: warning: close: %s\n", strerror(errno));
+    cli_error("can: warning: close: %s", strerror(errno));
   }
 }
 
@@ -38,12 +39,11 @@ int can_sock_open(const char *iface, int want_errors) {
   if (fd < 0) {
     int e = errno;
     if (e == EAFNOSUPPORT || e == EPROTONOSUPPORT) {
-      (void)fprintf(stderr,
-              "sparky-dyn: can: cannot create a CAN socket: %s (this kernel has no SocketCAN support; "
-              "load the can and can_raw modules, or run inside the vcan test VM)\n",
-              strerror(e));
+      cli_error("can: cannot create a CAN socket: %s (this kernel has no SocketCAN support; "
+                "load the can and can_raw modules, or run inside the vcan test VM)",
+                strerror(e));
     } else {
-      (void)fprintf(stderr, "sparky-dyn: can: socket(PF_CAN): %s\n", strerror(e));
+      cli_error("can: socket(PF_CAN): %s", strerror(e));
     }
     return -1;
   }
@@ -51,16 +51,15 @@ int can_sock_open(const char *iface, int want_errors) {
   memset(&ifr, 0, sizeof ifr);
   unsigned idx = if_nametoindex(iface);
   if (idx == 0 || strlen(iface) >= sizeof ifr.ifr_name) {
-    (void)fprintf(stderr,
-            "sparky-dyn: can: %s: no such interface (for a virtual bus: ip link add dev %s type vcan && "
-            "ip link set %s up)\n",
-            iface, iface, iface);
+    cli_error("can: %s: no such interface (for a virtual bus: ip link add dev %s type vcan && "
+              "ip link set %s up)",
+              iface, iface, iface);
     can_sock_close(fd);
     return -1;
   }
   memcpy(ifr.ifr_name, iface, strlen(iface));
   if (ioctl(fd, SIOCGIFFLAGS, &ifr) == 0 && !(ifr.ifr_flags & IFF_UP)) {
-    (void)fprintf(stderr, "sparky-dyn: can: %s: interface is down (ip link set %s up)\n", iface, iface);
+    cli_error("can: %s: interface is down (ip link set %s up)", iface, iface);
     can_sock_close(fd);
     return -1;
   }
@@ -73,7 +72,7 @@ int can_sock_open(const char *iface, int want_errors) {
   addr.can_family = AF_CAN;
   addr.can_ifindex = (int)idx;
   if (bind(fd, (struct sockaddr *)&addr, sizeof addr) != 0) {
-    (void)fprintf(stderr, "sparky-dyn: can: bind %s: %s\n", iface, strerror(errno));
+    cli_error("can: bind %s: %s", iface, strerror(errno));
     can_sock_close(fd);
     return -1;
   }
@@ -96,10 +95,10 @@ int can_sock_send(int fd, const can_msg *m) {
       nanosleep(&ts, NULL);
       continue;
     }
-    (void)fprintf(stderr, "sparky-dyn: can: send: %s\n", n < 0 ? strerror(errno) : "short write");
+    cli_error("can: send: %s", n < 0 ? strerror(errno) : "short write");
     return -1;
   }
-  (void)fprintf(stderr, "sparky-dyn: can: send: transmit queue full for 100 ms (is anyone acknowledging?)\n");
+  cli_error("can: send: transmit queue full for 100 ms (is anyone acknowledging?)");
   return -1;
 }
 
@@ -111,7 +110,7 @@ int can_sock_recv(int fd, can_msg *m, double timeout_s) {
     if (errno == EINTR) {
       return -2;
     }
-    (void)fprintf(stderr, "sparky-dyn: can: poll: %s\n", strerror(errno));
+    cli_error("can: poll: %s", strerror(errno));
     return -1;
   }
   if (r == 0) {
@@ -123,7 +122,7 @@ int can_sock_recv(int fd, can_msg *m, double timeout_s) {
     if (errno == EINTR) {
       return -2;
     }
-    (void)fprintf(stderr, "sparky-dyn: can: read: %s\n", strerror(errno));
+    cli_error("can: read: %s", strerror(errno));
     return -1;
   }
   if (n != (ssize_t)sizeof cf) {
@@ -181,22 +180,31 @@ static int hexval(int c) {
 }
 
 /* "ID#DATA" of the log format. */
-static int parse_frame_token(const char *s, can_msg *m) {
-  const char *hash = strchr(s, '#');
-  if (hash == NULL) {
+/* The identifier's len hexadecimal digits at s into *id: 0, or -1 when
+ * len is not 3 (standard) or 8 (extended) or a digit is not hexadecimal. */
+static int hex_id(const char *s, size_t len, uint32_t *id) {
+  if (len != 3 && len != 8) {
     return -1;
   }
-  size_t idlen = (size_t)(hash - s);
-  if (idlen != 3 && idlen != 8) {
-    return -1;
-  }
-  uint32_t id = 0;
-  for (size_t i = 0; i < idlen; ++i) {
+  *id = 0;
+  for (size_t i = 0; i < len; ++i) {
     int v = hexval((unsigned char)s[i]);
     if (v < 0) {
       return -1;
     }
-    id = id << 4 | (uint32_t)v;
+    *id = *id << 4 | (uint32_t)v;
+  }
+  return 0;
+}
+
+/* The frame of a -L log line, "ID#DATA" (or "ID#R" with an optional
+ * length), into *m: 0, or -1. */
+static int parse_frame_token(const char *s, can_msg *m) {
+  const char *hash = strchr(s, '#');
+  uint32_t id = 0;
+  size_t idlen = hash != NULL ? (size_t)(hash - s) : 0;
+  if (hash == NULL || hex_id(s, idlen, &id) != 0) {
+    return -1;
   }
   memset(m->data, 0, sizeof m->data);
   m->err = idlen == 8 && (id & CAN_ERR_FLAG) != 0;
@@ -227,6 +235,66 @@ static int parse_frame_token(const char *s, can_msg *m) {
   return 0;
 }
 
+/* The -L log format, "(T) IFACE ID#DATA", from p (at its '('): 0, or -1. */
+static int parse_log_format(const char *p, can_msg *m, char ifbuf[64]) {
+  char *end = NULL;
+  m->t_s = strtod(p + 1, &end);
+  if (end == NULL || *end != ')') {
+    return -1;
+  }
+  char tok[64];
+  if (sscanf(end + 1, " %63s %63s", ifbuf, tok) != 2 || parse_frame_token(tok, m) != 0) {
+    return -1;
+  }
+  return 0;
+}
+
+/* The data bytes "DD DD .." (dlc of them) or "remote request" at q. */
+static int parse_default_data(const char *q, unsigned dlc, can_msg *m) {
+  q += strspn(q, " \t");
+  if (strncmp(q, "remote request", 14) == 0) {
+    m->rtr = 1;
+    return 0;
+  }
+  for (unsigned i = 0; i < dlc; ++i) {
+    q += strspn(q, " \t");
+    int hi = hexval((unsigned char)q[0]);
+    int lo = hi < 0 ? -1 : hexval((unsigned char)q[1]);
+    if (hi < 0 || lo < 0) {
+      return -1;
+    }
+    m->data[i] = (uint8_t)(hi << 4 | lo);
+    q += 2;
+  }
+  return 0;
+}
+
+/* candump's default format, "IFACE ID [N] DD DD ..", from q: 0, or -1. */
+static int parse_default_format(const char *q, can_msg *m, char ifbuf[64]) {
+  size_t n_if = strcspn(q, " \t");
+  if (n_if == 0 || n_if >= 64) {
+    return -1;
+  }
+  memcpy(ifbuf, q, n_if);
+  ifbuf[n_if] = '\0';
+  q += n_if;
+  q += strspn(q, " \t");
+  size_t idlen = strcspn(q, " \t");
+  uint32_t id = 0;
+  if (hex_id(q, idlen, &id) != 0) {
+    return -1;
+  }
+  q += idlen;
+  q += strspn(q, " \t");
+  if (q[0] != '[' || q[1] < '0' || q[1] > '8' || q[2] != ']') {
+    return -1;
+  }
+  m->ext = idlen == 8;
+  m->id = id;
+  m->dlc = (uint8_t)(q[1] - '0');
+  return parse_default_data(q + 3, m->dlc, m);
+}
+
 int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n) {
   memset(m, 0, sizeof *m);
   const char *p = line;
@@ -234,65 +302,8 @@ int can_parse_line(const char *line, can_msg *m, char *iface, size_t iface_n) {
     ++p;
   }
   char ifbuf[64] = "";
-  if (*p == '(') {
-    char *end = NULL;
-    m->t_s = strtod(p + 1, &end);
-    if (end == NULL || *end != ')') {
-      return -1;
-    }
-    char tok[64];
-    if (sscanf(end + 1, " %63s %63s", ifbuf, tok) != 2 || parse_frame_token(tok, m) != 0) {
-      return -1;
-    }
-  } else if (*p != '\0' && *p != '#') {
-    /* default candump format: IFACE ID [N] DD DD .. */
-    const char *q = p;
-    size_t n_if = strcspn(q, " \t");
-    if (n_if == 0 || n_if >= sizeof ifbuf) {
-      return -1;
-    }
-    memcpy(ifbuf, q, n_if);
-    ifbuf[n_if] = '\0';
-    q += n_if;
-    q += strspn(q, " \t");
-    size_t idlen = strcspn(q, " \t");
-    if (idlen != 3 && idlen != 8) {
-      return -1;
-    }
-    uint32_t id = 0;
-    for (size_t i = 0; i < idlen; ++i) {
-      int v = hexval((unsigned char)q[i]);
-      if (v < 0) {
-        return -1;
-      }
-      id = id << 4 | (uint32_t)v;
-    }
-    q += idlen;
-    q += strspn(q, " \t");
-    if (q[0] != '[' || q[1] < '0' || q[1] > '8' || q[2] != ']') {
-      return -1;
-    }
-    unsigned dlc = (unsigned)(q[1] - '0');
-    q += 3;
-    m->ext = idlen == 8;
-    m->id = id;
-    m->dlc = (uint8_t)dlc;
-    q += strspn(q, " \t");
-    if (strncmp(q, "remote request", 14) == 0) {
-      m->rtr = 1;
-    } else {
-      for (unsigned i = 0; i < dlc; ++i) {
-        q += strspn(q, " \t");
-        int hi = hexval((unsigned char)q[0]);
-        int lo = hi < 0 ? -1 : hexval((unsigned char)q[1]);
-        if (hi < 0 || lo < 0) {
-          return -1;
-        }
-        m->data[i] = (uint8_t)(hi << 4 | lo);
-        q += 2;
-      }
-    }
-  } else {
+  if (*p == '\0' || *p == '#' ||
+      (*p == '(' ? parse_log_format(p, m, ifbuf) : parse_default_format(p, m, ifbuf)) != 0) {
     return -1;
   }
   if (iface != NULL && iface_n > 0) {
@@ -319,13 +330,15 @@ int can_describe(const can_msg *m, char *buf, size_t n) {
     return 1;
   }
   if (m->rtr) {
-    (void)snprintf(buf, n, "node=%u %s: remote request (not used by the protocol)", (unsigned)node, name);
+    (void)snprintf(buf, n, "node=%u %s: remote request (not used by the protocol)", (unsigned)node,
+                   name);
     return 1;
   }
   char sig[512];
   int r = can_print_signals(dbc_id, m->data, m->dlc, sig, sizeof sig);
   if (r < 0) {
-    (void)snprintf(buf, n, "node=%u %s: wrong length %u (expected 8)", (unsigned)node, name, (unsigned)m->dlc);
+    (void)snprintf(buf, n, "node=%u %s: wrong length %u (expected 8)", (unsigned)node, name,
+                   (unsigned)m->dlc);
     return 1;
   }
   (void)snprintf(buf, n, "node=%u %s%s", (unsigned)node, name, sig);

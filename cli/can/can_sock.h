@@ -1,5 +1,5 @@
 /* can_sock.h - SocketCAN access and frame text for the host tools
- * (`sparky-dyn can ...`).  Self-contained: libc only. */
+ * (`sparky-dyn can ...`); errors are said with cli_error (cli.h). */
 #ifndef SPARKY_CLI_CAN_SOCK_H
 #define SPARKY_CLI_CAN_SOCK_H
 
@@ -8,11 +8,11 @@
 
 /** One received or sent classic CAN frame. */
 typedef struct can_msg {
-  uint32_t id;      /**< 11-bit, or 29-bit when ext */
+  uint32_t id; /**< 11-bit, or 29-bit when ext */
   uint8_t ext, rtr, err;
-  uint8_t dlc;      /**< 0..8 */
+  uint8_t dlc; /**< 0..8 */
   uint8_t data[8];
-  double t_s;       /**< receive time, seconds since the epoch (CLOCK_REALTIME) */
+  double t_s; /**< receive time, seconds since the epoch (CLOCK_REALTIME) */
 } can_msg;
 
 /** Open a CAN_RAW socket bound to iface (all frames, error frames too when

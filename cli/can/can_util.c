@@ -1,7 +1,7 @@
 /* can_util.c - what the `sparky-dyn can` subcommands share (can_util.h). */
 #include "can_util.h"
 
-#include <stdarg.h>
+#include <getopt.h>
 #include <stddef.h>
 #include <string.h>
 #include <time.h>
@@ -9,24 +9,26 @@
 #include "../../firmware/core/fw_core.h"
 #include "../../firmware/port/linux/lx_ifname.h"
 #include "../parse.h"
-#include "can_cmd.h"
 
 /* ------------------------------------------------------------------------ */
 /* Options                                                                  */
 /* ------------------------------------------------------------------------ */
 
+/* Each option of the subcommands: a text field of can_opts (str_off) or a
+ * flag (flag_off); the other offset is NO_FIELD. */
+#define NO_FIELD ((size_t)-1)
 typedef struct opt_def {
-  const char *name;
-  size_t str_off; /* offset of a const char * field, or (size_t)-1 */
+  const char *name; /* without the "--" */
+  size_t str_off;
   size_t flag_off;
 } opt_def;
 
 #define S(f)                                                                                       \
-  { "--" #f, offsetof(can_opts, f), (size_t)-1 }
+  { #f, offsetof(can_opts, f), NO_FIELD }
 #define SN(n, f)                                                                                   \
-  { n, offsetof(can_opts, f), (size_t)-1 }
+  { n, offsetof(can_opts, f), NO_FIELD }
 #define F(n, f)                                                                                    \
-  { n, (size_t)-1, offsetof(can_opts, f) }
+  { n, NO_FIELD, offsetof(can_opts, f) }
 static const opt_def opt_table[] = {
     S(iface),
     S(node),
@@ -34,7 +36,7 @@ static const opt_def opt_table[] = {
     S(setpoint),
     S(theta),
     S(phi),
-    SN("--contact-mode", contact),
+    SN("contact-mode", contact),
     S(direction),
     S(seq),
     S(name),
@@ -46,51 +48,14 @@ static const opt_def opt_table[] = {
     S(count),
     S(duration),
     S(repeat),
-    SN("--period-ms", period_ms),
-    F("--wait-reply", wait_reply),
-    F("--clear-estop", clear_estop),
-    F("--all", all),
-    F("--strict", strict),
-    F("--help", help),
-    F("-h", help),
+    SN("period-ms", period_ms),
+    F("wait-reply", wait_reply),
+    F("clear-estop", clear_estop),
+    F("all", all),
+    F("strict", strict),
+    F("help", help),
 };
-
-/* "sparky-dyn: can: MESSAGE SUFFIX\n" on stderr, every control byte of
- * MESSAGE as \xNN: option values, file names and log lines quoted in it
- * could otherwise move the cursor, recolour or clear the user's terminal,
- * or split the one-line message.  A message over 1023 bytes is cut there. */
-__attribute__((format(printf, 2, 0))) static void can_verror(const char *suffix, const char *fmt,
-                                                             va_list ap) {
-  char msg[1024];
-  int n = vsnprintf(msg, sizeof msg, fmt, ap);
-  (void)fputs("sparky-dyn: can: ", stderr);
-  for (const unsigned char *p =
-           (const unsigned char *)(n < 0 ? "(message could not be formatted)" : msg);
-       *p != '\0'; ++p) {
-    if (*p < 0x20u || *p == 0x7fu) {
-      (void)fprintf(stderr, "\\x%02x", (unsigned)*p);
-    } else {
-      (void)fputc(*p, stderr);
-    }
-  }
-  (void)fputs(suffix, stderr);
-  (void)fputc('\n', stderr);
-}
-
-__attribute__((format(printf, 1, 2))) void can_error(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  can_verror("", fmt, ap);
-  va_end(ap);
-}
-
-__attribute__((format(printf, 1, 2))) int can_usage_error(const char *fmt, ...) {
-  va_list ap;
-  va_start(ap, fmt);
-  can_verror(" (try sparky-dyn can --help)", fmt, ap);
-  va_end(ap);
-  return RC_USAGE;
-}
+#define N_OPTS (sizeof opt_table / sizeof opt_table[0])
 
 /* The options each subcommand takes (as its usage line lists them; --help
  * and -h always): any other is a usage error, not silently ignored. */
@@ -114,14 +79,14 @@ static const struct {
     {"version", " --iface --node --timeout "},
 };
 
-/* 1 if subcommand sub takes option name; an unknown sub takes all (it is
+/* 1 if subcommand sub takes option --name; an unknown sub takes all (it is
  * refused afterwards as a subcommand). */
 static int sub_takes(const char *sub, const char *name) {
-  if (strcmp(name, "--help") == 0 || strcmp(name, "-h") == 0) {
+  if (strcmp(name, "help") == 0) {
     return 1;
   }
   char word[40];
-  (void)snprintf(word, sizeof word, " %s ", name);
+  (void)snprintf(word, sizeof word, " --%s ", name);
   for (size_t k = 0; k < sizeof sub_opts / sizeof sub_opts[0]; ++k) {
     if (strcmp(sub_opts[k].sub, sub) == 0) {
       return strstr(sub_opts[k].opts, word) != NULL;
@@ -130,20 +95,7 @@ static int sub_takes(const char *sub, const char *name) {
   return 1;
 }
 
-/* The option of opt_table that command-line element elt names, in full:
- * "--name" or "--name=VALUE" (as getopt_long takes them in the rest of
- * sparky-dyn); NULL if none. */
-static const opt_def *opt_named(const char *elt) {
-  size_t len = strncmp(elt, "--", 2) == 0 ? strcspn(elt, "=") : strlen(elt);
-  for (size_t k = 0; k < sizeof opt_table / sizeof opt_table[0]; ++k) {
-    if (strlen(opt_table[k].name) == len && strncmp(elt, opt_table[k].name, len) == 0) {
-      return &opt_table[k];
-    }
-  }
-  return NULL;
-}
-
-const char *cli_can_subcommand(size_t i, const char **opts) {
+const char *cmd_can_subcommand(size_t i, const char **opts) {
   if (i >= sizeof sub_opts / sizeof sub_opts[0]) {
     return NULL;
   }
@@ -151,70 +103,115 @@ const char *cli_can_subcommand(size_t i, const char **opts) {
   return sub_opts[i].sub;
 }
 
-int cli_can_option_takes_value(const char *opt) {
-  const opt_def *d = opt_named(opt);
-  if (d == NULL || strchr(opt, '=') != NULL) {
-    return -1;
+int cmd_can_option_takes_value(const char *opt) {
+  for (size_t k = 0; k < N_OPTS; ++k) {
+    if (strncmp(opt, "--", 2) == 0 && strcmp(opt + 2, opt_table[k].name) == 0) {
+      return opt_table[k].flag_off == NO_FIELD;
+    }
   }
-  return d->flag_off == (size_t)-1;
+  return -1;
 }
 
-int can_parse_opts(int argc, char **argv, int first, const char *sub, can_opts *o) {
+/* getopt_long's '?' or ':' (cli_next_option) as the usage error it is,
+ * worded as cli_common_parse words it. */
+static int getopt_error(int code, char **argv, const struct option *longopts) {
+  if (code == ':') {
+    cli_error("can: option '%s' needs a value" CAN_SEE_HELP, argv[optind - 1]);
+  } else if (optopt > ' ' && optopt < 127) {
+    cli_error("can: unknown option '-%c'" CAN_SEE_HELP, optopt);
+  } else if (optopt > 0 && (size_t)optopt <= N_OPTS) {
+    cli_error("can: option '--%s' takes no value" CAN_SEE_HELP, longopts[optopt - 1].name);
+  } else {
+    cli_error("can: unknown option '%s'" CAN_SEE_HELP, argv[optind - 1]);
+  }
+  return CLI_USAGE;
+}
+
+/* Option opt_table[k] with getopt_long's optarg into *o, once. */
+static int take_option(const char *sub, size_t k, unsigned char *seen, can_opts *o) {
+  const opt_def *d = &opt_table[k];
+  if (!sub_takes(sub, d->name)) {
+    cli_error("can: %s does not take --%s" CAN_SEE_HELP, sub, d->name);
+    return CLI_USAGE;
+  }
+  /* the last of two values silently winning hides a typo in a script */
+  if (seen[k]++ != 0) {
+    cli_error("can: option '--%s' given twice" CAN_SEE_HELP, d->name);
+    return CLI_USAGE;
+  }
+  if (d->flag_off != NO_FIELD) {
+    *(int *)(void *)((char *)o + d->flag_off) = 1;
+  } else {
+    *(const char **)(void *)((char *)o + d->str_off) = optarg;
+  }
+  return CLI_OK;
+}
+
+/* --iface: a name Linux could give an interface, checked up front so that
+ * a typo is a usage error rather than "no such interface". */
+static int iface_ok(const char *iface) {
+  if (iface == NULL || lx_iface_name_ok(iface)) {
+    return CLI_OK;
+  }
+  int printable = 1;
+  for (const unsigned char *p = (const unsigned char *)iface; *p != '\0'; ++p) {
+    printable = printable && *p >= ' ' && *p != 0x7fu;
+  }
+  /* a name with control bytes is not echoed, even escaped: it is no name */
+  cli_error("can: --iface: '%s'%s is not a network interface name (1 to 15 characters, no '/', "
+            "':' or spaces)",
+            printable ? iface : "", printable ? "" : " (with control characters)");
+  return CLI_USAGE;
+}
+
+static int parse_opts(int argc, char **argv, const char *sub, can_opts *o) {
   memset(o, 0, sizeof *o);
-  unsigned char seen[sizeof opt_table / sizeof opt_table[0]] = {0};
-  for (int i = first; i < argc; ++i) {
-    const opt_def *d = opt_named(argv[i]);
-    if (d == NULL) {
-      return can_usage_error("unknown option or argument '%s'%s", argv[i], "");
-    }
-    if (!sub_takes(sub, d->name)) {
-      return can_usage_error("%s does not take %s%s", sub, d->name, "");
-    }
-    /* the last of two values silently winning hides a typo in a script */
-    if (seen[d - opt_table]++ != 0) {
-      return can_usage_error("option '%s' given twice%s", d->name, "");
-    }
-    const char *eq = strchr(argv[i], '=');
-    if (d->flag_off != (size_t)-1) {
-      if (eq != NULL) {
-        return can_usage_error("%s takes no value%s", d->name, "");
-      }
-      *(int *)(void *)((char *)o + d->flag_off) = 1;
-      continue;
-    }
-    if (eq == NULL && i + 1 >= argc) {
-      return can_usage_error("%s needs a value%s", argv[i], "");
-    }
-    *(const char **)(void *)((char *)o + d->str_off) = eq != NULL ? eq + 1 : argv[++i];
+  /* every option of every subcommand, so that one of another is named as
+   * such (sub_takes); the code of opt_table[k] is k + 1 */
+  struct option longopts[N_OPTS + 1];
+  for (size_t k = 0; k < N_OPTS; ++k) {
+    longopts[k] = (struct option){
+        opt_table[k].name, opt_table[k].flag_off == NO_FIELD ? required_argument : no_argument,
+        NULL, (int)k + 1};
   }
-  if (o->iface != NULL && !lx_iface_name_ok(o->iface)) {
-    int printable = 1;
-    for (const unsigned char *p = (const unsigned char *)o->iface; *p != '\0'; ++p) {
-      printable = printable && *p >= ' ' && *p != 0x7fu;
+  longopts[N_OPTS] = (struct option){NULL, 0, NULL, 0};
+  unsigned char seen[N_OPTS] = {0};
+  optind = 1;
+  opterr = 0;
+  int code;
+  while ((code = cli_next_option("can", argc, argv, ":h", longopts, N_OPTS)) != -1) {
+    if (code == CLI_OPT_REFUSED) {
+      return CLI_USAGE;
     }
-    /* a name with control bytes is not echoed: they would reach the terminal */
-    return can_usage_error(
-        "--iface: '%s'%s is not a network interface name (1 to 15 characters, no '/', ':' or "
-        "spaces)",
-        printable ? o->iface : "", printable ? "" : " (with control characters)");
+    if (code == '?' || code == ':') {
+      return getopt_error(code, argv, longopts);
+    }
+    size_t k = code == 'h' ? N_OPTS - 1 : (size_t)code - 1; /* -h is --help */
+    if (take_option(sub, k, seen, o) != CLI_OK) {
+      return CLI_USAGE;
+    }
   }
-  return RC_OK;
+  if (optind < argc) {
+    cli_error("can: unexpected argument '%s'" CAN_SEE_HELP, argv[optind]);
+    return CLI_USAGE;
+  }
+  return iface_ok(o->iface);
 }
 
-int can_parse_or_help(int argc, char **argv, int first, const char *sub, can_opts *o, int *rc) {
-  *rc = can_parse_opts(argc, argv, first, sub, o);
-  if (*rc == RC_OK && o->help) {
+int can_parse_or_help(int argc, char **argv, const char *sub, can_opts *o, int *rc) {
+  *rc = parse_opts(argc, argv, sub, o);
+  if (*rc == CLI_OK && o->help) {
     can_usage(stdout);
     return 1;
   }
-  return *rc != RC_OK;
+  return *rc != CLI_OK;
 }
 
 /* A decimal number in [lo, hi], as everywhere in sparky-dyn (parse.h). */
 int can_num(const char *opt, const char *s, double lo, double hi, double *out) {
   double v = 0.0;
   if (cli_parse_double(s, &v) != CLI_NUM_OK || !(v >= lo && v <= hi)) {
-    can_error("%s: '%s' is not a number in [%g, %g]", opt, s, lo, hi);
+    cli_error("can: %s: '%s' is not a number in [%g, %g]", opt, s, lo, hi);
     return -1;
   }
   *out = v;
@@ -224,7 +221,7 @@ int can_num(const char *opt, const char *s, double lo, double hi, double *out) {
 /* A whole number in [lo, hi], in decimal digits. */
 int can_whole(const char *opt, const char *s, long lo, long hi, long *out) {
   if (cli_parse_whole(s, lo, hi, out) != 0) {
-    can_error("%s: '%s' is not a whole number in [%ld, %ld] (in digits)", opt, s, lo, hi);
+    cli_error("can: %s: '%s' is not a whole number in [%ld, %ld] (in digits)", opt, s, lo, hi);
     return -1;
   }
   return 0;
@@ -232,16 +229,16 @@ int can_whole(const char *opt, const char *s, long lo, long hi, long *out) {
 
 int can_need(const char *v, const char *opt) {
   if (v == NULL) {
-    (void)fprintf(stderr, "sparky-dyn: can: %s is required (try sparky-dyn can --help)\n", opt);
+    cli_error("can: %s is required" CAN_SEE_HELP, opt);
     return -1;
   }
   return 0;
 }
 
-/* --iface and --node (1..63) shared by the bus subcommands. */
+/* --iface and --node (1..FW_NODE_MAX) shared by the bus subcommands. */
 int can_bus_opts(const can_opts *o, long *node, double *timeout_s) {
   if (can_need(o->iface, "--iface") != 0 || can_need(o->node, "--node") != 0 ||
-      can_whole("--node", o->node, 1, 63, node) != 0) {
+      can_whole("--node", o->node, 1, (long)FW_NODE_MAX, node) != 0) {
     return -1;
   }
   *timeout_s = 1.0;

@@ -1,7 +1,7 @@
 /*
  * can_util.h - what the `sparky-dyn can` subcommands share (internal to
- * cli/can/): their options, messages, number parsing, frames and waiting for
- * the node's answer.
+ * cli/can/): their options, number parsing, frames and waiting for the
+ * node's answer.
  */
 #ifndef SPARKY_CLI_CAN_UTIL_H
 #define SPARKY_CLI_CAN_UTIL_H
@@ -9,10 +9,13 @@
 #include <stdint.h>
 #include <stdio.h>
 
+#include "../cli.h"
 #include "can_sock.h"
 
-/** Exit statuses of every subcommand. */
-enum { RC_OK = 0, RC_RUNTIME = 1, RC_USAGE = 2 };
+/* Messages are cli_error()'s, "sparky-dyn: can: ..."; exit statuses
+ * CLI_OK, CLI_RUNTIME and CLI_USAGE (cli.h).  A usage error ends with this
+ * hint. */
+#define CAN_SEE_HELP " (see " CLI_PROG " can --help)"
 
 /** The command line of one subcommand: each option's text as given (NULL
  *  when absent), each flag 0 or 1. */
@@ -22,33 +25,26 @@ typedef struct can_opts {
   int wait_reply, clear_estop, all, strict, help;
 } can_opts;
 
-/** Parse argv[first..argc) for subcommand sub ("send", "param get", ...):
- *  "--name VALUE" or "--name=VALUE", names in full, each at most once, only
- *  the options sub takes.  RC_OK, or RC_USAGE (said on stderr). */
-int can_parse_opts(int argc, char **argv, int first, const char *sub, can_opts *o);
-
-/** can_parse_opts(), and --help answered (it wins over anything missing):
- *  1 when the subcommand is done with status *rc (a usage error, or 0 after
- *  the usage text on stdout), 0 when it should go on with *o. */
-int can_parse_or_help(int argc, char **argv, int first, const char *sub, can_opts *o, int *rc);
-
-/** "sparky-dyn: can: MESSAGE" on stderr, control bytes shown as \xNN. */
-__attribute__((format(printf, 1, 2))) void can_error(const char *fmt, ...);
-
-/** can_error() with a hint to --help; returns RC_USAGE. */
-__attribute__((format(printf, 1, 2))) int can_usage_error(const char *fmt, ...);
+/** The options of subcommand sub ("send", "param get", ...) into *o:
+ *  argv[0] is the subcommand's last word, its options follow, parsed as
+ *  everywhere in sparky-dyn (cli_next_option: names in full, "--name VALUE"
+ *  or "--name=VALUE"); each at most once, only those sub takes, no other
+ *  arguments.  Returns 1 when the subcommand is done with status *rc: a
+ *  usage error (said), or CLI_OK after --help (or -h: the usage on stdout;
+ *  it wins over anything missing); 0 when it should go on with *o. */
+int can_parse_or_help(int argc, char **argv, const char *sub, can_opts *o, int *rc);
 
 /** Option opt's text s as a decimal number in [lo, hi] into *out: 0, or -1
- *  (said). */
+ *  (said: "OPT: 'S' is not a number in [LO, HI]"). */
 int can_num(const char *opt, const char *s, double lo, double hi, double *out);
 
 /** The same for a whole number in decimal digits. */
 int can_whole(const char *opt, const char *s, long lo, long hi, long *out);
 
-/** -1 (said: "OPT is required") when v is NULL, else 0. */
+/** -1 (said: "OPT is required", a usage error) when v is NULL, else 0. */
 int can_need(const char *v, const char *opt);
 
-/** --iface and --node (1..63), required, and --timeout (default 1 s). */
+/** --iface and --node (1..FW_NODE_MAX, 63), required, and --timeout (default 1 s). */
 int can_bus_opts(const can_opts *o, long *node, double *timeout_s);
 
 /** Monotonic seconds (for deadlines). */
@@ -71,9 +67,5 @@ uint8_t can_token_now(void);
 
 /** The usage text of `sparky-dyn can` on f. */
 void can_usage(FILE *f);
-
-/** `sparky-dyn can param ...` (argv[0] is "param"): get, set, list, dump,
- *  load (can_param.c). */
-int can_cmd_param(int argc, char **argv);
 
 #endif

@@ -137,6 +137,20 @@ def render(db, dbc):
          " *  does not define, -2 for a length other than the message's. */",
          "int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char *buf, size_t n);",
          "",
+         "/* The range the DBC gives each signal of the frames the host sends, in",
+         " * its physical unit: CAN_LIMIT_<MESSAGE>_<SIGNAL>_MIN and _MAX, for the",
+         " * host tools to check what they are asked to send. */"]
+    for msg in msgs:
+        if "Host" not in (msg.senders or []):
+            continue
+        m = camel_to_snake_case(msg.name).upper()
+        for sig in msg.signals:
+            if sig.minimum is None or sig.maximum is None:
+                continue
+            s = camel_to_snake_case(sig.name).upper()
+            h.append(f"#define CAN_LIMIT_{m}_{s}_MIN ({float(sig.minimum)!r})")
+            h.append(f"#define CAN_LIMIT_{m}_{s}_MAX ({float(sig.maximum)!r})")
+    h += ["",
          "#endif",
          ""]
     return "\n".join(c), "\n".join(h)

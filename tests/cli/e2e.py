@@ -703,17 +703,9 @@ def test_subcommands(d):
     feas = [r for r in rows[1:] if r[4] == "1"]
     check(len(feas) > 0 and all(float(r[3]) in (float(r[5]), float(r[6])) for r in feas),
           "envelope lift-pull: the best torque is an end of the feasible interval")
-    # can: dispatched to cli/can/ when built with it, else a clear error
-    have_can = False
-    for f in os.listdir(os.path.join(ROOT, "cli", "can")):
-        if f.endswith(".c"):
-            with open(os.path.join(ROOT, "cli", "can", f), errors="replace") as src:
-                have_can = have_can or "cli_can_main(" in src.read()
+    # can: a subcommand like the others (its own tests: tests/firmware/test_can_cli.sh)
     rc, out, err = run(["can", "--help"])
-    if have_can:
-        check("built without CAN tools" not in err, "can: dispatched to the CAN tools")
-    else:
-        check(rc == 1 and "built without CAN tools" in err, "can without cli/can/*.c: clear error, exit 1")
+    check(rc == 0 and out.startswith("usage: sparky-dyn can") and err == "", "can --help: its usage, exit 0")
 
 
 def usage_case(args, needles, what, cwd=ROOT, env=None):
@@ -2184,9 +2176,6 @@ def test_completion(d):
     check(complete(script, ["sparky-dyn", "completion", ""]) == ["bash", "--help"], "completion <TAB>: bash")
     # can: its subcommands and each one's options, as can --help lists them
     rc, out, err = run(["can", "--help"])
-    if "built without CAN tools" in err:
-        check(complete(script, ["sparky-dyn", "can", ""]) == ["--help"], "can without the CAN tools: --help only")
-        return
     helps = can_help_options(out)
     firsts = list(dict.fromkeys(s.split()[0] for s in helps))
     check(complete(script, ["sparky-dyn", "can", ""]) == firsts + ["--help"],

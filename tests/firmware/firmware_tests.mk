@@ -6,9 +6,7 @@
 #                         (SPARKY_SINGLE) builds of the library and the core,
 #                         compiles the core for the Cortex-M4F, and runs the
 #                         host tools' end-to-end tests that need no bus
-#                         (tests/firmware/test_can_cli.sh) with the driver
-#                         $(BUILD)/tests/firmware/sparky-can (= sparky-dyn can,
-#                         static, libc only: also handy in a minimal VM)
+#                         (tests/firmware/test_can_cli.sh on sparky-dyn can)
 FWT_BUILD := $(BUILD)/tests/firmware
 FWT_OBJ := $(OBJ)/tests/firmware
 FWT_CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
@@ -27,10 +25,10 @@ $(FWT_OBJ)/f/%.o: tests/firmware/%.c
 	@mkdir -p $(@D)
 	$(CC) $(FWT_CFLAGS) -D_GNU_SOURCE -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
 
-$(FWT_BUILD)/test_firmware: $(FWT_OBJ_D) $(FW_LINUX_A) $(FW_CORE_A) $(SPARKY_A)
+$(FWT_BUILD)/test_firmware: $(FWT_OBJ_D) $(FW_LINUX_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(FWT_CHECK_LIBS) -lm
-$(FWT_BUILD)/test_firmware_f32: $(FWT_OBJ_F) $(FW_CORE_F32_A) $(SPARKY_F32_A)
+$(FWT_BUILD)/test_firmware_f32: $(FWT_OBJ_F) $(FW_CORE_F32_A) $(FW_PROTO_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ $(FWT_CHECK_LIBS) -lm
 
@@ -49,7 +47,7 @@ $(FWT_BUILD)/arm/.ok: $(FW_CORE_SRC) $(FW_PROTO_SRC) $(FW_HDR)
 firmware-tests: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32
 ALL_TARGETS += firmware-tests
 
-check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/sparky-can $(FW_VENV)/.cantools-ok \
+check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(BIN)/sparky-dyn $(FW_VENV)/.cantools-ok \
                 $(BIN)/sparky-fw
 	@pass=0; fail=0; \
 	echo "--- double build"; if $(FWT_BUILD)/test_firmware; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
@@ -60,27 +58,8 @@ check-firmware: $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_
 	else fail=$$((fail+1)); fi; \
 	echo "--- sparky-fw command line and error paths"; \
 	if tests/firmware/test_fw_cli.sh $(BIN)/sparky-fw; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
-	echo "--- host tools (cli/can) without a bus"; \
-	if tests/firmware/test_can_cli.sh $(FWT_BUILD)/sparky-can $(FW_PY) data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	echo "--- host tools (sparky-dyn can) without a bus"; \
+	if tests/firmware/test_can_cli.sh $(BIN)/sparky-dyn $(FW_PY) data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 CHECK_TARGETS += check-firmware
 DEB_PACKAGES += check gcc-arm-none-eabi libnewlib-arm-none-eabi
-
-# The host tools (cli/can/) with a driver of their own.
-FWT_CAN_SRC := $(wildcard cli/can/*.c)
-FWT_CAN_OBJ := $(patsubst cli/can/%.c,$(FWT_OBJ)/can/%.o,$(FWT_CAN_SRC))
-FWT_CAN_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli/can
-$(FWT_OBJ)/can/%.o: cli/can/%.c
-	@mkdir -p $(@D)
-	$(CC) $(FWT_CAN_CFLAGS) $(DEPFLAGS) -c $< -o $@
-# cli/can/ reads numbers and parameter files, and writes files, with the
-# CLI's own modules: their objects as cli/cli.mk builds them for sparky-dyn.
-FWT_CLI_USED := parse atomic paramfile textfile
-FWT_CLI_OBJ := $(patsubst %,$(OBJ)/cli/%.o,$(FWT_CLI_USED))
-$(FWT_BUILD)/sparky-can: $(FWT_OBJ)/can_driver.o $(FWT_CAN_OBJ) $(FWT_CLI_OBJ) $(SPARKY_A)
-	@mkdir -p $(@D)
-	$(CC) $(LDFLAGS) $(FW_STATIC) -o $@ $^ $(INIH_LIBS) -lm
-$(FWT_OBJ)/can_driver.o: tests/firmware/can_driver.c
-	@mkdir -p $(@D)
-	$(CC) $(FWT_CAN_CFLAGS) $(DEPFLAGS) -c $< -o $@
-firmware-tests: $(FWT_BUILD)/sparky-can

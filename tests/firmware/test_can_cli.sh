@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
-# test_can_cli.sh SPARKY_CAN PYTHON DBC - end-to-end tests of the host tools
-# (`sparky-dyn can ...`, through the driver that links cli/can/ alone) that
-# need no CAN bus: usage errors, the clear error where the kernel has no CAN
+# test_can_cli.sh SPARKY_DYN PYTHON DBC - end-to-end tests of the host tools
+# (`sparky-dyn can ...`) that need no CAN bus: usage errors, the clear error where the kernel has no CAN
 # (or the interface does not exist), the parameter table, and decoding of
 # candump logs checked against cantools decoding the same log with the DBC.
 # Prints one line per test and "N passed, N failed".
 set -u
-T=$1 PY=$2 DBC=$3
+DYN=$1 PY=$2 DBC=$3
+# T ARGS: sparky-dyn can ARGS
+T() { "$DYN" can "$@"; }
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 pass=0 fail=0
@@ -18,7 +19,7 @@ expect() {
   local rc=$1 pat=$2 name=$3
   shift 4
   local out got
-  out=$("$T" "$@" 2>&1)
+  out=$(T "$@" 2>&1)
   got=$?
   if [ "$got" -eq "$rc" ] && echo "$out" | grep -Eq -- "$pat"; then ok "$name"; else ko "$name (rc=$got, want $rc; output: $(echo "$out" | head -c 300))"; fi
 }
@@ -44,13 +45,24 @@ expect 2 "--value: '0x10' is not a number" "a hexadecimal param value refused" -
 # --option=VALUE, as getopt_long takes it elsewhere in sparky-dyn.
 expect 1 "no SocketCAN support|no such interface" "--option=VALUE forms accepted" -- send --iface=sparkytest0 --node=1 --mode=idle --seq=1
 expect 2 "option '--node' given twice" "--node and --node=V given twice" -- send --iface vcan0 --node 1 --node=2 --mode idle
-expect 2 "--strict takes no value" "a flag with =VALUE" -- decode --strict=1 --input /dev/null
+expect 2 "option '--strict' takes no value" "a flag with =VALUE" -- decode --strict=1 --input /dev/null
 expect 2 "--iface: '' is not a network interface name" "--iface= (empty)" -- monitor --iface=
-expect 2 "unknown option or argument '--nod=1'" "a prefix with =VALUE is unknown" -- send --iface vcan0 --nod=1 --mode idle
+expect 2 "unknown option '--nod=1'" "a prefix with =VALUE is unknown" -- send --iface vcan0 --nod=1 --mode idle
 expect 2 "not one of idle torque accel" "bad mode" -- send --iface vcan0 --node 1 --mode fast
 expect 2 "setpoint.*required" "torque without setpoint" -- send --iface vcan0 --node 1 --mode torque
 expect 2 "not a number in \[-300, 300\]" "torque setpoint beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 301
 expect 2 "theta.*not a number" "theta beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --theta 0
+# Each range is the DBC's signal range (data/sparky.dbc, through the generated code).
+expect 2 "--setpoint \(m/s\^2\): '30.5' is not a number in \[-30, 30\]" "accel setpoint beyond the DBC range" -- send --iface vcan0 --node 1 --mode accel --setpoint 30.5
+expect 2 "--theta \(rad\): '3.14' is not a number in \[0.002, 3.1396\]" "theta above the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --theta 3.14
+expect 2 "--phi \(rad\): '-1.6' is not a number in \[-1.5708, 1.5708\]" "phi below the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --phi -1.6
+expect 2 "--seq: '256' is not a whole number in \[0, 255\]" "seq beyond the DBC range" -- send --iface vcan0 --node 1 --mode idle --seq 256
+expect 2 "--id: '256' is not a whole number in \[0, 255\]" "param id beyond the DBC range" -- param get --iface vcan0 --node 1 --id 256
+# The command line is parsed as in the rest of sparky-dyn.
+expect 2 "unexpected argument 'extra'" "a positional argument" -- send --iface vcan0 --node 1 --mode idle extra
+expect 2 "unknown option '-q'" "a short option can does not take" -- decode -q --input /dev/null
+expect 2 "option '--help' takes no value" "--help=1" -- monitor --help=1
+expect 0 "^usage: sparky-dyn can" "-h: the usage" -- version -h
 expect 2 "unknown name 'nope'" "param get unknown name" -- param get --iface vcan0 --node 1 --name nope
 expect 2 "--value is required" "param set without value" -- param set --iface vcan0 --node 1 --name T_max
 expect 2 "needs get, set, list, dump or load" "param without operation" -- param
@@ -133,17 +145,17 @@ line(1.4, "TelemetryForces", {"FLx": 120.5, "FLy": -3.2, "FOx": -60.0, "FOy": 14
 line(1.5, "Version", {"ProtocolMajor": 1, "ProtocolMinor": 0, "FirmwareMajor": 1, "FirmwareMinor": 0, "FirmwarePatch": 0, "BuildId": 0xABCDEF})
 line(1.6, "EstopBroadcast", {"Source": 3})
 PYEOF
-out=$("$T" decode --strict --input "$tmp/in.log" 2>"$tmp/strict.err"); rc=$?
+out=$(T decode --strict --input "$tmp/in.log" 2>"$tmp/strict.err"); rc=$?
 [ $rc -eq 0 ] && grep -q "7 frame(s), 0 not decoded cleanly, 0 bad line(s)" "$tmp/strict.err" && ok "decode --strict of cantools-encoded frames" || ko "decode --strict rc=$rc: $(cat "$tmp/strict.err") $out"
 # --node: that node's frames and the EstopBroadcast, nothing else.
-n5=$("$T" decode --strict --node 5 --input "$tmp/in.log" 2>"$tmp/n5.err"); rc=$?
+n5=$(T decode --strict --node 5 --input "$tmp/in.log" 2>"$tmp/n5.err"); rc=$?
 [ $rc -eq 0 ] && [ "$(echo "$n5" | grep -c .)" -eq 2 ] && echo "$n5" | grep -q "node=5 TelemetryForces" &&
   echo "$n5" | grep -q "EstopBroadcast" && grep -q "^sparky-dyn: can: decode: 2 frame(s)" "$tmp/n5.err" &&
   ok "decode --node 5: its frame and the EstopBroadcast" || ko "decode --node 5 rc=$rc: $n5 $(cat "$tmp/n5.err")"
-n1=$("$T" decode --node 1 --input "$tmp/in.log" 2>&1); rc=$?
+n1=$(T decode --node 1 --input "$tmp/in.log" 2>&1); rc=$?
 [ $rc -eq 0 ] && [ "$(echo "$n1" | grep -c .)" -eq 6 ] && ! echo "$n1" | grep -q "node=5" &&
   ok "decode --node 1: its 5 frames and the EstopBroadcast" || ko "decode --node 1 rc=$rc: $n1"
-out2=$("$T" decode --strict "--input=$tmp/in.log" 2>/dev/null); rc=$?
+out2=$(T decode --strict "--input=$tmp/in.log" 2>/dev/null); rc=$?
 [ $rc -eq 0 ] && [ "$out2" = "$out" ] && ok "decode --input=FILE: the same as --input FILE" || ko "decode --input=FILE rc=$rc"
 for pat in "node=1 Command Mode=torque ContactMode=push Direction=forward Seq=7 TorqueSetpoint=5.25Nm Theta=1.2rad Phi=0.1rad" \
            "node=1 Command Mode=accel ContactMode=lift_pull Direction=backward Seq=8 AccelSetpoint=-0.5m/s\^2" \
@@ -162,22 +174,22 @@ if echo "$cdec" | grep -q "TorqueSetpoint: 5.25 Nm" && echo "$cdec" | grep -q "S
 
 # Bad frames are reported, and --strict fails on them.
 printf '(2.0) vcan0 023#1901\n(2.1) vcan0 03F#0000000000000000\n(2.2) vcan0 023#0301000000000000\nnot a frame\n' > "$tmp/bad.log"
-out=$("$T" decode --input "$tmp/bad.log" 2>&1); rc=$?
+out=$(T decode --input "$tmp/bad.log" 2>&1); rc=$?
 echo "$out" | grep -q "Command: wrong length 2" && ok "decode: wrong length reported" || ko "decode: wrong length: $out"
 echo "$out" | grep -q "unknown command id 0x1F" && ok "decode: unknown id reported" || ko "decode: unknown id: $out"
 echo "$out" | grep -q "line 4: not a candump line" && ok "decode: bad line reported" || ko "decode: bad line: $out"
 [ $rc -eq 1 ] && ok "decode: bad line gives status 1" || ko "decode: bad line rc=$rc"
-printf '(2.2) vcan0 023#0301000000000000\n' | "$T" decode --strict >/dev/null 2>&1
+printf '(2.2) vcan0 023#0301000000000000\n' | T decode --strict >/dev/null 2>&1
 [ $? -eq 1 ] && ok "decode --strict fails on a frame that does not decode (mode 3)" || ko "decode --strict accepted mode 3"
 # The default candump format is read too.
-printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | "$T" decode | grep -q "ParamReply ParamId=13 Token=7 Status=ok Error=0 Value=30" \
+printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | T decode | grep -q "ParamReply ParamId=13 Token=7 Status=ok Error=0 Value=30" \
   && ok "decode: default candump format" || ko "decode: default candump format"
 # A value-table name that happens to contain "unknown" is a clean decode;
 # an out-of-range value is not.
-out=$(printf '(2.3) vcan0 027#0D07010000000000\n' | "$T" decode --strict 2>&1); rc=$?
+out=$(printf '(2.3) vcan0 027#0D07010000000000\n' | T decode --strict 2>&1); rc=$?
 [ $rc -eq 0 ] && echo "$out" | grep -q "Status=unknown_id" && ok "decode --strict accepts ParamReply Status=unknown_id" \
   || ko "decode --strict on Status=unknown_id: rc=$rc $out"
-out=$(printf '(2.4) vcan0 027#0D07090000000000\n' | "$T" decode --strict 2>&1); rc=$?
+out=$(printf '(2.4) vcan0 027#0D07090000000000\n' | T decode --strict 2>&1); rc=$?
 [ $rc -eq 1 ] && echo "$out" | grep -q "Status=9!" && ok "decode --strict fails on an out-of-range status" \
   || ko "decode --strict on Status=9: rc=$rc $out"
 
@@ -189,7 +201,7 @@ expect_escaped() {
   local rc=$1 shown=$2 name=$3
   shift 4
   local got
-  "$T" "$@" > /dev/null 2> "$tmp/esc.err"
+  T "$@" > /dev/null 2> "$tmp/esc.err"
   got=$?
   local raw
   raw=$(tr -d '\n' < "$tmp/esc.err" | tr -d '\040-\377' | wc -c)
@@ -202,7 +214,7 @@ expect_escaped 2 "--count: '1\x1b[31m' is not a whole number" "a whole-number op
 expect_escaped 2 "--duration: '1\x1b[31m' is not a number" "a number option's control bytes escaped" -- monitor --iface vcan0 --duration "$(printf '1\033[31m')"
 expect_escaped 2 "--mode: '\x07idle' is not one of idle torque accel" "an enumeration option's control bytes escaped" -- send --iface vcan0 --node 1 --mode "$(printf '\007idle')"
 expect_escaped 2 "unknown name 'T\x09max'" "a parameter name's control bytes escaped" -- param get --iface vcan0 --node 1 --name "$(printf 'T\tmax')"
-expect_escaped 2 "unknown option or argument '--x\x1b'" "an unknown option's control bytes escaped" -- decode "$(printf -- '--x\033')"
+expect_escaped 2 "unknown option '--x\x1b'" "an unknown option's control bytes escaped" -- decode "$(printf -- '--x\033')"
 expect_escaped 1 "decode: $tmp/no\x0adir/f:" "a file name's control bytes escaped" -- decode --input "$(printf '%s/no\ndir/f' "$tmp")"
 
 # A line longer than decode's 1023-character buffer is one bad line (not
@@ -214,7 +226,7 @@ expect_escaped 1 "decode: $tmp/no\x0adir/f:" "a file name's control bytes escape
   printf 'y%.0s' $(seq 300); printf '\n'
   printf '(2.0) vcan0 027#0D07000000000000%991s' '' # 1023 characters
 } > "$tmp/long.log"
-out=$("$T" decode --strict --input "$tmp/long.log" 2> "$tmp/long.err"); rc=$?
+out=$(T decode --strict --input "$tmp/long.log" 2> "$tmp/long.err"); rc=$?
 if [ $rc -eq 1 ] && grep -q "line 1: longer than 1023 characters" "$tmp/long.err" &&
   grep -q "line 3: not a candump line: y\{120\}\.\.\.$" "$tmp/long.err" &&
   grep -q "2 frame(s), 0 not decoded cleanly, 2 bad line(s)" "$tmp/long.err" &&
@@ -233,7 +245,7 @@ fi
   printf '(1.5) vcan0 027#0D07000000000000\n'
   head -c 1000 /dev/zero
 } > "$tmp/nul.log"
-out=$("$T" decode --strict --input "$tmp/nul.log" 2> "$tmp/nul.err"); rc=$?
+out=$(T decode --strict --input "$tmp/nul.log" 2> "$tmp/nul.err"); rc=$?
 if [ $rc -eq 1 ] && grep -q "line 1: NUL byte, not a candump line" "$tmp/nul.err" &&
   grep -q "line 3: NUL byte, not a candump line" "$tmp/nul.err" &&
   grep -q "1 frame(s), 0 not decoded cleanly, 2 bad line(s)" "$tmp/nul.err" &&
@@ -244,14 +256,14 @@ else
 fi
 # Standard output that fails (a full disk): said, status 1, not a silent 0.
 printf '(1.0) vcan0 027#0D07000000000000\n' > "$tmp/one.log"
-"$T" decode --input "$tmp/one.log" > /dev/full 2> "$tmp/full.err"; rc=$?
+T decode --input "$tmp/one.log" > /dev/full 2> "$tmp/full.err"; rc=$?
 if [ $rc -eq 1 ] && grep -q "decode: standard output: write error: No space left on device" "$tmp/full.err"; then
   ok "decode to /dev/full: write error said, status 1"
 else
   ko "decode to /dev/full: rc=$rc; stderr: $(head -c 300 "$tmp/full.err")"
 fi
 # Line by line into a pipe: the first line arrives while the input is still open.
-{ printf '(1.0) vcan0 027#0D07000000000000\n'; sleep 3; } | "$T" decode > "$tmp/live.out" 2>&1 &
+{ printf '(1.0) vcan0 027#0D07000000000000\n'; sleep 3; } | T decode > "$tmp/live.out" 2>&1 &
 live=$!
 sleep 1
 if grep -q "ParamReply ParamId=13" "$tmp/live.out"; then
@@ -261,7 +273,7 @@ else
 fi
 wait $live
 head -c 1000 /dev/zero > "$tmp/zero.log"
-"$T" decode --input "$tmp/zero.log" > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
+T decode --input "$tmp/zero.log" > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
 if [ $rc -eq 1 ] && grep -q "line 1: NUL byte" "$tmp/zero.err" && [ ! -s "$tmp/zero.out" ]; then
   ok "decode: a file of NUL bytes is reported, status 1"
 else
@@ -269,7 +281,7 @@ else
 fi
 # /dev/zero is one line that never ends: it is reported within a second (then
 # skipped up to a line break that never comes, so timeout ends the run), once.
-timeout 1 "$T" decode --input /dev/zero > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
+timeout 1 "$DYN" can decode --input /dev/zero > "$tmp/zero.out" 2> "$tmp/zero.err"; rc=$?
 if grep -q "line 1: NUL byte, not a candump line" "$tmp/zero.err" && [ "$(wc -l < "$tmp/zero.err")" -eq 1 ] &&
   [ ! -s "$tmp/zero.out" ]; then
   ok "decode --input /dev/zero: the bad line is reported at once (rc=$rc)"
@@ -278,7 +290,7 @@ else
 fi
 # A stream: a bad line is reported while the pipe is still open (decode
 # makes progress line by line, with no limit on the total).
-( printf 'x\000y\n'; sleep 1.5 ) | timeout 1 "$T" decode > /dev/null 2> "$tmp/pipe.err"
+( printf 'x\000y\n'; sleep 1.5 ) | timeout 1 "$DYN" can decode > /dev/null 2> "$tmp/pipe.err"
 if grep -q "line 1: NUL byte" "$tmp/pipe.err"; then
   ok "decode from a pipe still open: the NUL line is reported at once"
 else

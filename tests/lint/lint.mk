@@ -38,7 +38,7 @@ LINT_CONFIGS_lib := -DSPARKY_LINT_DOUBLE -DSPARKY_SINGLE
 
 LINT_PARTS += cli
 LINT_SRC_cli := $(wildcard cli/*.c cli/can/*.c)
-LINT_DEFS_cli := -D_GNU_SOURCE -Ilib/include -Icli -Icli/can -DCLI_HAVE_CAN=1 \
+LINT_DEFS_cli := -D_GNU_SOURCE -Ilib/include -Icli \
                  -DSPARKY_DYN_DATADIR='"/usr/local/share/sparky-dyn"'
 # cppcheck does not read system headers: it is told the SUNDIALS major
 # version, and checks cli/ode.c's paths for 6.x and for 7.x.

@@ -38,10 +38,10 @@ $(FUZZ_OBJ)/reg/fuzz_fw.o: tests/fuzz/fuzz_fw.c
 $(FUZZ_OBJ)/reg/fuzz_fw_f32.o: tests/fuzz/fuzz_fw.c
 	@mkdir -p $(@D)
 	$(CC) $(FUZZ_REG_CFLAGS) $(FUZZ_FW_INC) -DSPARKY_SINGLE $(DEPFLAGS) -c $< -o $@
-$(FUZZ_DIR)/regress_fw: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_fw.o $(FW_CORE_A) $(SPARKY_A)
+$(FUZZ_DIR)/regress_fw: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_fw.o $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
-$(FUZZ_DIR)/regress_fw_f32: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_fw_f32.o $(FW_CORE_F32_A) $(SPARKY_F32_A)
+$(FUZZ_DIR)/regress_fw_f32: $(FUZZ_OBJ)/reg/fuzz_main.o $(FUZZ_OBJ)/reg/fuzz_fw_f32.o $(FW_CORE_F32_A) $(FW_PROTO_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
 
