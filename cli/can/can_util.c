@@ -53,9 +53,10 @@ static const opt_def opt_table[] = {
     F("clear-estop", clear_estop),
     F("all", all),
     F("strict", strict),
-    F("help", help),
+    F("help", help), /* the last: HELP_K */
 };
 #define N_OPTS (sizeof opt_table / sizeof opt_table[0])
+#define HELP_K (N_OPTS - 1)
 
 /* The options each subcommand takes (as its usage line lists them; --help
  * and -h always): any other is a usage error, not silently ignored. */
@@ -135,7 +136,7 @@ static int take_option(const char *sub, size_t k, unsigned char *seen, can_opts 
     return CLI_USAGE;
   }
   /* the last of two values silently winning hides a typo in a script */
-  if (seen[k]++ != 0) {
+  if (seen[k]++ != 0 && k != HELP_K) {
     cli_error("can: option '--%s' given twice" CAN_SEE_HELP, d->name);
     return CLI_USAGE;
   }
@@ -153,14 +154,9 @@ static int iface_ok(const char *iface) {
   if (iface == NULL || lx_iface_name_ok(iface)) {
     return CLI_OK;
   }
-  int printable = 1;
-  for (const unsigned char *p = (const unsigned char *)iface; *p != '\0'; ++p) {
-    printable = printable && *p >= ' ' && *p != 0x7fu;
-  }
-  /* a name with control bytes is not echoed, even escaped: it is no name */
-  cli_error("can: --iface: '%s'%s is not a network interface name (1 to 15 characters, no '/', "
+  cli_error("can: --iface: '%s' is not a network interface name (1 to 15 characters, no '/', "
             "':' or spaces)",
-            printable ? iface : "", printable ? "" : " (with control characters)");
+            iface);
   return CLI_USAGE;
 }
 
@@ -186,7 +182,7 @@ static int parse_opts(int argc, char **argv, const char *sub, can_opts *o) {
     if (code == '?' || code == ':') {
       return getopt_error(code, argv, longopts);
     }
-    size_t k = code == 'h' ? N_OPTS - 1 : (size_t)code - 1; /* -h is --help */
+    size_t k = code == 'h' ? HELP_K : (size_t)code - 1;
     if (take_option(sub, k, seen, o) != CLI_OK) {
       return CLI_USAGE;
     }

@@ -63,6 +63,7 @@ expect 2 "unexpected argument 'extra'" "a positional argument" -- send --iface v
 expect 2 "unknown option '-q'" "a short option can does not take" -- decode -q --input /dev/null
 expect 2 "option '--help' takes no value" "--help=1" -- monitor --help=1
 expect 0 "^usage: sparky-dyn can" "-h: the usage" -- version -h
+expect 0 "^usage: sparky-dyn can" "-h and --help together" -- decode -h --help
 expect 2 "unknown name 'nope'" "param get unknown name" -- param get --iface vcan0 --node 1 --name nope
 expect 2 "--value is required" "param set without value" -- param set --iface vcan0 --node 1 --name T_max
 expect 2 "needs get, set, list, dump or load" "param without operation" -- param
@@ -71,7 +72,6 @@ expect 0 "^39 +node_id .*read-only" "param list has read-only node_id" -- param 
 expect 2 "needs a value" "option without value" -- monitor --iface
 expect 2 "--iface: 'waytoolonganame0' is not a network interface name" "an interface name over 15 characters" -- monitor --iface waytoolonganame0
 expect 2 "--iface: '' is not a network interface name" "an empty interface name" -- monitor --iface ""
-expect 2 "--iface: '' \(with control characters\) is not" "a control byte in the interface name, not echoed" -- monitor --iface "$(printf 'can\0330')"
 expect 2 "option '--node' given twice" "an option given twice" -- send --iface vcan0 --node 1 --node 2 --mode idle
 expect 2 "option '--strict' given twice" "a flag given twice" -- decode --strict --strict --input /dev/null
 expect 2 "--output is required" "log without --output" -- log --iface vcan0
@@ -214,6 +214,7 @@ expect_escaped 2 "--count: '1\x1b[31m' is not a whole number" "a whole-number op
 expect_escaped 2 "--duration: '1\x1b[31m' is not a number" "a number option's control bytes escaped" -- monitor --iface vcan0 --duration "$(printf '1\033[31m')"
 expect_escaped 2 "--mode: '\x07idle' is not one of idle torque accel" "an enumeration option's control bytes escaped" -- send --iface vcan0 --node 1 --mode "$(printf '\007idle')"
 expect_escaped 2 "unknown name 'T\x09max'" "a parameter name's control bytes escaped" -- param get --iface vcan0 --node 1 --name "$(printf 'T\tmax')"
+expect_escaped 2 "--iface: 'can\x1b0' is not a network interface name" "an interface name's control bytes escaped" -- monitor --iface "$(printf 'can\0330')"
 expect_escaped 2 "unknown option '--x\x1b'" "an unknown option's control bytes escaped" -- decode "$(printf -- '--x\033')"
 expect_escaped 1 "decode: $tmp/no\x0adir/f:" "a file name's control bytes escaped" -- decode --input "$(printf '%s/no\ndir/f' "$tmp")"
 
