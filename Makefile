@@ -69,6 +69,7 @@ include tests/reference/reference.mk
 include tests/stm32/stm32.mk
 include tests/unit/unit.mk
 include tests/vcan/vcan.mk
+include python/python.mk
 
 .PHONY: all check install clean run
 all: $(ALL_TARGETS)

@@ -1,0 +1,442 @@
+"""The library's functions over numpy arrays (see the package docstring)."""
+
+from __future__ import annotations
+
+from typing import Any, Callable, Literal, Mapping, Union
+
+import numpy as np
+import numpy.typing as npt
+
+from . import _core
+from ._params import Params
+
+ArrayLike = npt.ArrayLike
+DType = Union[type[np.float64], type[np.float32], np.dtype[Any], str]
+Direction = Literal["forward", "backward", "rest"]
+Mode = Literal["push", "lift-push", "lift-pull"]
+OnInvalid = Literal["raise", "nan"]
+
+DIRECTIONS: dict[str, int] = {"forward": 1, "backward": -1, "rest": 0}
+MODES: dict[str, int] = {"push": 0, "lift-push": 1, "lift-pull": 2}
+#: The strategies' names in push_pull's fields, indexed by mode.
+STRATEGIES: tuple[str, ...] = ("push", "lift_push", "lift_pull")
+
+#: Bits of flag_bits that mean a result has no physical meaning.
+FLAGS_INVALID: int = _core.FLAGS_INVALID
+FLAG_INPUT: int = _core.FLAG_INPUT
+FLAG_INFEASIBLE: int = _core.FLAG_INFEASIBLE
+#: Every flag bit by its library name ("floor", "contact", ..., "infeasible").
+FLAGS: dict[str, int] = {
+    str(_core.flag_name(1 << i)): 1 << i for i in range(_core.FLAG_COUNT)
+}
+
+_DEFAULT: list[Params] = []
+
+
+def flag_names(bits: int) -> list[str]:
+    """The library's names of the bits set in a flag_bits value, lowest first.
+
+    Examples
+    --------
+    >>> import sparky
+    >>> sparky.flag_names(0b101)
+    ['floor', 'contact_dir']
+    """
+    bits = int(bits)
+    return [name for name, bit in FLAGS.items() if bits & bit]
+
+
+def _params(params: Params | Mapping[str, float] | None) -> Params:
+    if params is None:
+        if not _DEFAULT:
+            _DEFAULT.append(Params())
+        return _DEFAULT[0]
+    if isinstance(params, Params):
+        return params
+    if isinstance(params, Mapping):
+        return Params(params)
+    raise TypeError("params must be a sparky.Params, a mapping of every key, or None")
+
+
+def _single(dtype: DType) -> bool:
+    dt = np.dtype(dtype)
+    if dt == np.float64:
+        return False
+    if dt == np.float32:
+        return True
+    raise ValueError(f"dtype must be float64 (libsparky) or float32 (libsparky_f32), not {dt}")
+
+
+def _choice(table: Mapping[str, int], value: object, what: str) -> int:
+    if isinstance(value, str) and value.replace("_", "-") in table:
+        return table[value.replace("_", "-")]
+    raise ValueError(f"{what} must be one of {', '.join(table)}, not {value!r}")
+
+
+def _row_dtype(kind: int, single: bool) -> np.dtype[np.void]:
+    fields, itemsize = _core.fields(kind, single)
+    return _dtype_of(fields, itemsize, single)
+
+
+def _dtype_of(fields: list[tuple[str, str, int]], itemsize: int, single: bool,
+              prefix: list[tuple[str, Any, int]] | None = None,
+              shift: int = 0) -> np.dtype[np.void]:
+    real = np.float32 if single else np.float64
+    kinds = {"f": real, "u": np.uint32, "i": np.int32, "b": np.bool_}
+    spec = list(prefix or []) + [(n, kinds[k], off + shift) for n, k, off in fields]
+    return np.dtype({"names": [s[0] for s in spec], "formats": [s[1] for s in spec],
+                     "offsets": [s[2] for s in spec], "itemsize": itemsize})
+
+
+def _inverse_dtype(single: bool) -> np.dtype[np.void]:
+    fields, _ = _core.fields(_core.KIND_STATE, single)
+    t_off, s_off, itemsize = _core.inverse_layout(single)
+    real = np.float32 if single else np.float64
+    return _dtype_of(fields, itemsize, single, prefix=[("torque", real, t_off)], shift=s_off)
+
+
+def _inputs(single: bool, **named: ArrayLike) -> tuple[tuple[int, ...], list[np.ndarray[Any, Any]]]:
+    """The named inputs broadcast together, as flat contiguous arrays."""
+    dt = np.float32 if single else np.float64
+    arrays = []
+    for name, value in named.items():
+        a = np.asarray(value)
+        if a.dtype.kind not in "biuf":
+            raise TypeError(f"{name} must be real numbers, not {a.dtype}")
+        arrays.append(a.astype(dt, copy=False))
+    try:
+        b = np.broadcast(*arrays)
+    except ValueError:
+        shapes = ", ".join(f"{n} {np.shape(a)}" for n, a in zip(named, arrays))
+        raise ValueError(f"the inputs do not broadcast together: {shapes}") from None
+    shape = b.shape
+    flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1) for a in arrays]
+    return shape, flat
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.17g}" if x == x else "nan"
+
+
+def _describe(bits: int) -> str:
+    names = "|".join(flag_names(bits & FLAGS_INVALID))
+    if bits & FLAG_INPUT:
+        return (f"{names}: an input beyond the model's domain, |torque| and |accel| <= "
+                f"{_core.VALUE_MAX:g}, |theta| and |phi| <= {_core.TRIG_MAX_RAD:g} rad")
+    return names
+
+
+def _where(shape: tuple[int, ...], k: int) -> str:
+    return "" if shape == () else f" (at index {tuple(int(i) for i in np.unravel_index(k, shape))})"
+
+
+def _check(out: np.ndarray[Any, Any], shape: tuple[int, ...], on_invalid: str,
+           named: dict[str, np.ndarray[Any, Any]], what: str) -> None:
+    """Raise ValueError for the first bad input, or (on_invalid='raise') the
+    first point with no physical solution."""
+    bits = out["flag_bits"]
+    mask = FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID
+    bad = np.flatnonzero(bits & mask)
+    if bad.size == 0:
+        return
+    k = int(bad[0])
+    vals = " ".join(f"{n}={_fmt(float(a[k]))}" for n, a in named.items())
+    count = "" if bad.size == 1 else f"; {bad.size} of {bits.size} points"
+    hint = "" if bits[k] & FLAG_INPUT else " (on_invalid='nan' returns NaN there instead)"
+    raise ValueError(f"{vals}{_where(shape, k)}: {what} ({_describe(int(bits[k]))}){count}{hint}")
+
+
+def _finish(out: np.ndarray[Any, Any], shape: tuple[int, ...]) -> np.recarray[Any, Any]:
+    return out.reshape(shape).view(np.recarray)
+
+
+def _on_invalid(value: str) -> str:
+    if value not in ("raise", "nan"):
+        raise ValueError(f"on_invalid must be 'raise' or 'nan', not {value!r}")
+    return value
+
+
+def _run(fn: Callable[..., int], kind_dtype: np.dtype[np.void], single: bool,
+         names: dict[str, ArrayLike], extra: tuple[int, ...], on_invalid: str,
+         what: str, model: _core.Model) -> np.recarray[Any, Any]:
+    shape, flat = _inputs(single, **names)
+    out = np.zeros(flat[0].size, dtype=kind_dtype)  # padding too: rows compare as bytes
+    fn(model, *flat, *extra, out)
+    _check(out, shape, _on_invalid(on_invalid), dict(zip(names, flat)), what)
+    return _finish(out, shape)
+
+
+def forward(theta: ArrayLike, phi: ArrayLike, torque: ArrayLike,
+            direction: Direction = "forward", mode: Mode = "push",
+            params: Params | Mapping[str, float] | None = None, *,
+            dtype: DType = np.float64, on_invalid: OnInvalid = "raise") -> np.recarray[Any, Any]:
+    """Forward dynamics: the state that a motor torque gives.
+
+    Solves the balances (sparky_forward) at every point of the broadcast of
+    theta, phi and torque, through the library's batch path (one
+    linearisation per theta, phi, evaluated at many torques with
+    sparky_linear_evaluate_n), with the GIL released.
+
+    Parameters
+    ----------
+    theta : array_like
+        Link angle at the contact, from the vertical, rad.
+    phi : array_like
+        Torso lean, from the vertical, rad.
+    torque : array_like
+        Motor torque of both wheels together, N*m; > 0 drives forward.
+    direction : {"forward", "backward", "rest"}
+        Direction of the object's velocity (the sign of Coulomb friction);
+        "rest": the box does not move, a = 0.
+    mode : {"push", "lift-push", "lift-pull"}
+        Contact strategy: side push, corner lift-push, corner lift-pull.
+    params : Params or mapping, optional
+        The parameter set (default: the default Sparky).
+    dtype : np.float64 or np.float32
+        float32 computes with libsparky_f32, as the microcontroller does
+        (inputs rounded to float, results in float32 fields).
+    on_invalid : {"raise", "nan"}
+        At a point with no physical solution (flags geometry, ill_posed or
+        numeric): raise ValueError, or, with "nan", NaN in its result fields
+        (as ``sparky-dyn sweep --format npy``), flag_bits saying why.
+
+    Returns
+    -------
+    numpy.recarray
+        Shape of the broadcast inputs, the fields of ``sparky-dyn eval``'s
+        state columns but the text column flags: a (m/s^2), N_x, N_y, F_Wx,
+        F_Wy, F_Lx, F_Ly, F_Ox, F_Oy (N), x_p, h_L (m), flag_bits (uint32),
+        feasible (bool: no flag set), margin_floor, margin_contact,
+        margin_contact_dir (N), margin_tip_front, margin_tip_back (N*m),
+        margin_slip (N), margin_torque (N*m), margin_stick (N),
+        margin_geometry, margin_wellposed.  A violated constraint is a
+        result: its bit in flag_bits, its margin < 0, feasible False.
+
+    Raises
+    ------
+    ValueError
+        An input that is NaN, infinite or beyond the model's domain (|torque|
+        <= 1e6 N*m, |theta|, |phi| <= 4096 rad), whatever on_invalid says; a
+        point with no physical solution unless on_invalid="nan"; an unknown
+        direction, mode or dtype; parameters the library rejects; inputs that
+        do not broadcast.  The message names the input values, their index
+        and the library's flag names.
+
+    Examples
+    --------
+    >>> import numpy as np, sparky
+    >>> s = sparky.forward(1.3, 0.1, 8.0)
+    >>> round(float(s.a), 3), bool(s.feasible)
+    (0.862, True)
+    >>> sparky.forward(1.3, 0.1, np.linspace(0, 30, 7)).shape
+    (7,)
+    """
+    single = _single(dtype)
+    model = _params(params).model(single)
+    d = _choice(DIRECTIONS, direction, "direction")
+    m = _choice(MODES, mode, "mode")
+    return _run(_core.forward, _row_dtype(_core.KIND_STATE, single), single,
+                {"theta": theta, "phi": phi, "torque": torque}, (d, m), on_invalid,
+                "no physical solution", model)
+
+
+def inverse(theta: ArrayLike, phi: ArrayLike, accel: ArrayLike,
+            direction: Direction = "forward", mode: Mode = "push",
+            params: Params | Mapping[str, float] | None = None, *,
+            dtype: DType = np.float64, on_invalid: OnInvalid = "raise") -> np.recarray[Any, Any]:
+    """Inverse dynamics: the torque that gives an acceleration, and its state.
+
+    sparky_inverse at every point of the broadcast inputs, then the forward
+    solution at that torque (as ``sparky-dyn eval --accel`` and ``sweep
+    --accel``).  Constraints are not applied: see flag_bits and feasible, or
+    :func:`torque_range`.
+
+    Parameters
+    ----------
+    theta, phi : array_like
+        Link angle and torso lean, rad.
+    accel : array_like
+        Target acceleration of robot and object, m/s^2.
+    direction : {"forward", "backward"}
+        Direction of the object's velocity ("rest" is refused: the box does
+        not move, so no torque sets its acceleration).
+    mode, params, dtype, on_invalid
+        As :func:`forward`.  No physical solution includes "no torque gives
+        this acceleration" (ill_posed: the torque hardly moves the box).
+
+    Returns
+    -------
+    numpy.recarray
+        Field torque (N*m), then :func:`forward`'s fields at that torque.
+
+    Raises
+    ------
+    ValueError
+        As :func:`forward`, and for direction "rest".
+    """
+    single = _single(dtype)
+    model = _params(params).model(single)
+    d = _choice(DIRECTIONS, direction, "direction")
+    if d == 0:
+        raise ValueError("inverse with direction 'rest': the box does not move, so no torque "
+                         "sets its acceleration (give forward or backward)")
+    m = _choice(MODES, mode, "mode")
+    return _run(_core.inverse, _inverse_dtype(single), single,
+                {"theta": theta, "phi": phi, "accel": accel}, (d, m), on_invalid,
+                "no torque gives this acceleration", model)
+
+
+def torque_range(theta: ArrayLike, phi: ArrayLike, direction: Direction = "forward",
+                 mode: Mode = "push", params: Params | Mapping[str, float] | None = None, *,
+                 dtype: DType = np.float64,
+                 on_invalid: OnInvalid = "raise") -> np.recarray[Any, Any]:
+    """The interval of torques that satisfy every constraint (sparky_torque_range).
+
+    Parameters
+    ----------
+    theta, phi : array_like
+        Link angle and torso lean, rad.
+    direction, mode, params, dtype, on_invalid
+        As :func:`forward`.
+
+    Returns
+    -------
+    numpy.recarray
+        Fields torque_lo, torque_hi (N*m, ends included; both 0 when empty),
+        lo_bits, hi_bits (the flag bits of the constraints bounding each end),
+        flag_bits (torque-independent flags, infeasible when empty) and
+        feasible (bool: the interval is not empty).
+    """
+    single = _single(dtype)
+    model = _params(params).model(single)
+    d = _choice(DIRECTIONS, direction, "direction")
+    m = _choice(MODES, mode, "mode")
+    return _run(_core.torque_range, _row_dtype(_core.KIND_RANGE, single), single,
+                {"theta": theta, "phi": phi}, (d, m), on_invalid, "no physical solution", model)
+
+
+def envelope(theta: ArrayLike, phi: ArrayLike, direction: Direction = "forward",
+             mode: Mode = "push", params: Params | Mapping[str, float] | None = None, *,
+             dtype: DType = np.float64, on_invalid: OnInvalid = "raise") -> np.recarray[Any, Any]:
+    """The best feasible acceleration and its torque (sparky_envelope).
+
+    Parameters
+    ----------
+    theta, phi : array_like
+        Link angle and torso lean, rad.
+    direction, mode, params, dtype, on_invalid
+        As :func:`forward`.
+
+    Returns
+    -------
+    numpy.recarray
+        The columns of ``sparky-dyn envelope`` but the text ones: a_best
+        (m/s^2: the largest a moving forward, the most negative backward;
+        0 when infeasible), torque (N*m), feasible (bool), torque_lo,
+        torque_hi (the feasible range), limit_bits (the constraints binding
+        at the optimum) and flag_bits.
+    """
+    single = _single(dtype)
+    model = _params(params).model(single)
+    d = _choice(DIRECTIONS, direction, "direction")
+    m = _choice(MODES, mode, "mode")
+    return _run(_core.envelope, _row_dtype(_core.KIND_ENVELOPE, single), single,
+                {"theta": theta, "phi": phi}, (d, m), on_invalid, "no physical solution", model)
+
+
+def push_pull(theta: ArrayLike, phi: ArrayLike,
+              params: Params | Mapping[str, float] | None = None, *,
+              dtype: DType = np.float64, on_invalid: OnInvalid = "raise") -> np.recarray[Any, Any]:
+    """Compare the strategies at each theta, phi (sparky_push_pull).
+
+    Push and lift-push move the box forward, lift-pull backward; each at its
+    envelope's torque.  ``sparky-dyn push-pull`` maximises this over a
+    theta x phi grid: take the maximum of gain_* over your grid for its
+    numbers.
+
+    Parameters
+    ----------
+    theta, phi : array_like
+        Link angle and torso lean, rad.
+    params, dtype, on_invalid
+        As :func:`forward`.
+
+    Returns
+    -------
+    numpy.recarray
+        For each strategy S in push, lift_push, lift_pull: gain_S (m/s^2,
+        the best acceleration in its direction of travel, 0 when
+        infeasible; may be negative: then it only brakes the box),
+        feasible_S (bool), torque_S (N*m) and limit_bits_S; then
+        winner_index (the feasible strategy of largest gain, 0 push, 1
+        lift-push, 2 lift-pull, provided that gain is positive, as the CLI
+        rules; else -1), least_bad_index (the library's winner: largest
+        gain even when negative; -1 when none is feasible) and flag_bits
+        (the invalid flags of the three evaluations).
+    """
+    single = _single(dtype)
+    model = _params(params).model(single)
+    return _run(_core.push_pull, _row_dtype(_core.KIND_PUSH_PULL, single), single,
+                {"theta": theta, "phi": phi}, (), on_invalid, "no physical solution", model)
+
+
+STATE_FIELDS: tuple[str, ...] = ("a", "N_x", "N_y", "F_Wx", "F_Wy", "F_Lx", "F_Ly", "F_Ox", "F_Oy",
+                                  "x_p", "h_L")
+
+
+def residuals(theta: ArrayLike, phi: ArrayLike, torque: ArrayLike, state: Any,
+              direction: Direction = "forward",
+              params: Params | Mapping[str, float] | None = None, *,
+              dtype: DType = np.float64) -> np.recarray[Any, Any]:
+    """Residuals of the nine balances for any state (sparky_residuals).
+
+    A checker: it does not solve, so it takes any state, e.g. one of
+    :func:`forward`'s results, or your own.
+
+    Parameters
+    ----------
+    theta, phi, torque : array_like
+        The input the state is for (rad, rad, N*m).
+    state : record array or mapping
+        Fields (keys) a (m/s^2), N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox,
+        F_Oy (N), x_p and h_L (m: the centre of pressure and the contact
+        height above G, for Eq. 9), each broadcasting with the inputs.
+    direction : {"forward", "backward", "rest"}
+        Selects the friction law (moving: Coulomb; rest: a = 0).
+    params, dtype
+        As :func:`forward`.
+
+    Returns
+    -------
+    numpy.recarray
+        eq1 .. eq9 (Eqs. 1-9 of the source, N or N*m), friction (N) and
+        force_scale (N: the largest force involved, for relative tests).
+
+    Raises
+    ------
+    ValueError
+        A non-finite input or state value, or an angle beyond |x| <= 4096
+        rad (the library's checker would return NaN there); a state without
+        one of the fields.
+    """
+    single = _single(dtype)
+    model = _params(params).model(single)
+    d = _choice(DIRECTIONS, direction, "direction")
+    try:
+        comps = {f: state[f] for f in STATE_FIELDS}
+    except (KeyError, ValueError, IndexError, TypeError):
+        raise ValueError(f"state must have the fields {', '.join(STATE_FIELDS)}") from None
+    names: dict[str, ArrayLike] = {"theta": theta, "phi": phi, "torque": torque, **comps}
+    shape, flat = _inputs(single, **names)
+    for name, a in zip(names, flat):
+        angle = name in ("theta", "phi")
+        bad = np.flatnonzero(~(np.abs(a) <= _core.TRIG_MAX_RAD) if angle else ~np.isfinite(a))
+        if bad.size:
+            k = int(bad[0])
+            rule = f"finite, |{name}| <= {_core.TRIG_MAX_RAD:g} rad" if angle else "finite"
+            raise ValueError(f"{name}={_fmt(float(a[k]))}{_where(shape, k)}: beyond the "
+                             f"checker's domain ({rule})")
+    st = np.ascontiguousarray(np.stack(flat[3:], axis=1))
+    out = np.zeros(flat[0].size, dtype=_row_dtype(_core.KIND_RESIDUALS, single))
+    _core.residuals(model, flat[0], flat[1], flat[2], st, d, out)
+    return _finish(out, shape)

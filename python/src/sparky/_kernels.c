@@ -1,0 +1,354 @@
+/*
+ * _kernels.c - the array loops of the sparky extension over libsparky, in
+ * one precision: compiled once as is (libsparky, double) and once from
+ * _kernels_f32.c with SPARKY_SINGLE (libsparky_f32, float).  No Python here:
+ * the module (_core.c) calls these with the GIL released.
+ *
+ * Every loop takes n inputs in contiguous arrays of sparky_real and writes
+ * n rows of a struct declared here; the module builds the numpy dtype of
+ * each row from the field tables below (offsetof, so nothing is guessed).
+ * Where an evaluation is invalid (SPARKY_FLAGS_INVALID) its result fields
+ * are NaN and only the invalid flags are kept, as `sparky-dyn sweep
+ * --format npy` writes them: the library's finite stand-in numbers carry no
+ * meaning and must not pass for results.
+ */
+#include "_kernels.h"
+
+#include <math.h>
+#include <string.h>
+
+#include "sparky/sparky.h"
+
+/* Inputs sharing theta and phi with the previous one share its
+ * linearisation; at most this many torques are evaluated per call of
+ * sparky_linear_evaluate_n (the block lives on the stack). */
+#define KBLOCK 256
+
+typedef struct state_row {
+  sparky_real a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy, x_p, h_L;
+  uint32_t flag_bits;
+  uint8_t feasible;
+  sparky_real margin[10];
+} state_row;
+
+typedef struct inverse_row {
+  sparky_real torque;
+  state_row st;
+} inverse_row;
+
+typedef struct range_row {
+  sparky_real torque_lo, torque_hi;
+  uint32_t lo_bits, hi_bits, flag_bits;
+  uint8_t feasible;
+} range_row;
+
+typedef struct envelope_row {
+  sparky_real a_best, torque;
+  uint8_t feasible;
+  sparky_real torque_lo, torque_hi;
+  uint32_t limit_bits, flag_bits;
+} envelope_row;
+
+typedef struct strategy_cols {
+  sparky_real gain, torque;
+  uint8_t feasible;
+  uint32_t limit_bits;
+} strategy_cols;
+
+typedef struct push_pull_row {
+  strategy_cols s[SPARKY_MODE_COUNT];
+  int32_t winner_index, least_bad_index;
+  uint32_t flag_bits;
+} push_pull_row;
+
+typedef struct residual_row {
+  sparky_real eq[9];
+  sparky_real friction, force_scale;
+} residual_row;
+
+#define F(type, field, kind) {#field, kind, offsetof(type, field)}
+#define FN(name, type, field, kind) {name, kind, offsetof(type, field)}
+
+static const kfield state_fields[] = {
+    F(state_row, a, 'f'),           F(state_row, N_x, 'f'),
+    F(state_row, N_y, 'f'),         F(state_row, F_Wx, 'f'),
+    F(state_row, F_Wy, 'f'),        F(state_row, F_Lx, 'f'),
+    F(state_row, F_Ly, 'f'),        F(state_row, F_Ox, 'f'),
+    F(state_row, F_Oy, 'f'),        F(state_row, x_p, 'f'),
+    F(state_row, h_L, 'f'),         F(state_row, flag_bits, 'u'),
+    F(state_row, feasible, 'b'),    FN("margin_floor", state_row, margin[0], 'f'),
+    FN("margin_contact", state_row, margin[1], 'f'),
+    FN("margin_contact_dir", state_row, margin[2], 'f'),
+    FN("margin_tip_front", state_row, margin[3], 'f'),
+    FN("margin_tip_back", state_row, margin[4], 'f'),
+    FN("margin_slip", state_row, margin[5], 'f'),
+    FN("margin_torque", state_row, margin[6], 'f'),
+    FN("margin_stick", state_row, margin[7], 'f'),
+    FN("margin_geometry", state_row, margin[8], 'f'),
+    FN("margin_wellposed", state_row, margin[9], 'f'),
+    {NULL, 0, 0}};
+
+static const kfield range_fields[] = {
+    F(range_row, torque_lo, 'f'), F(range_row, torque_hi, 'f'), F(range_row, lo_bits, 'u'),
+    F(range_row, hi_bits, 'u'),   F(range_row, flag_bits, 'u'), F(range_row, feasible, 'b'),
+    {NULL, 0, 0}};
+
+static const kfield envelope_fields[] = {
+    F(envelope_row, a_best, 'f'),    F(envelope_row, torque, 'f'),
+    F(envelope_row, feasible, 'b'),  F(envelope_row, torque_lo, 'f'),
+    F(envelope_row, torque_hi, 'f'), F(envelope_row, limit_bits, 'u'),
+    F(envelope_row, flag_bits, 'u'), {NULL, 0, 0}};
+
+#define PP(m, sname)                                                                      \
+  FN("gain_" sname, push_pull_row, s[m].gain, 'f'),                                       \
+      FN("feasible_" sname, push_pull_row, s[m].feasible, 'b'),                           \
+      FN("torque_" sname, push_pull_row, s[m].torque, 'f'),                               \
+      FN("limit_bits_" sname, push_pull_row, s[m].limit_bits, 'u')
+static const kfield push_pull_fields[] = {PP(0, "push"),
+                                          PP(1, "lift_push"),
+                                          PP(2, "lift_pull"),
+                                          F(push_pull_row, winner_index, 'i'),
+                                          F(push_pull_row, least_bad_index, 'i'),
+                                          F(push_pull_row, flag_bits, 'u'),
+                                          {NULL, 0, 0}};
+
+static const kfield residual_fields[] = {
+    FN("eq1", residual_row, eq[0], 'f'), FN("eq2", residual_row, eq[1], 'f'),
+    FN("eq3", residual_row, eq[2], 'f'), FN("eq4", residual_row, eq[3], 'f'),
+    FN("eq5", residual_row, eq[4], 'f'), FN("eq6", residual_row, eq[5], 'f'),
+    FN("eq7", residual_row, eq[6], 'f'), FN("eq8", residual_row, eq[7], 'f'),
+    FN("eq9", residual_row, eq[8], 'f'), F(residual_row, friction, 'f'),
+    F(residual_row, force_scale, 'f'),   {NULL, 0, 0}};
+
+const kfield *KNAME(fields)(int kind, size_t *itemsize) {
+  switch (kind) {
+    case KIND_STATE: *itemsize = sizeof(state_row); return state_fields;
+    case KIND_RANGE: *itemsize = sizeof(range_row); return range_fields;
+    case KIND_ENVELOPE: *itemsize = sizeof(envelope_row); return envelope_fields;
+    case KIND_PUSH_PULL: *itemsize = sizeof(push_pull_row); return push_pull_fields;
+    case KIND_RESIDUALS: *itemsize = sizeof(residual_row); return residual_fields;
+    default: *itemsize = 0; return NULL;
+  }
+}
+
+size_t KNAME(inverse_torque_offset)(void) { return offsetof(inverse_row, torque); }
+size_t KNAME(inverse_state_offset)(void) { return offsetof(inverse_row, st); }
+size_t KNAME(inverse_itemsize)(void) { return sizeof(inverse_row); }
+
+size_t KNAME(model_size)(void) { return sizeof(sparky_model); }
+size_t KNAME(real_size)(void) { return sizeof(sparky_real); }
+
+static void params_from(const double v[KPARAM_COUNT], sparky_params *p) {
+  sparky_real *f[KPARAM_COUNT] = {&p->m1_kg, &p->m2_kg, &p->M_kg,    &p->r1_m,   &p->r2_m,
+                                  &p->l2_m,  &p->mu3,   &p->g_mps2,  &p->e_x_m,  &p->e_y_m,
+                                  &p->l_L_m, &p->mu_w,  &p->mu_L,    &p->T_max_Nm,
+                                  &p->eq6_inertia};
+  for (size_t i = 0; i < KPARAM_COUNT; ++i) *f[i] = (sparky_real)v[i];
+}
+
+uint32_t KNAME(model_init)(void *model, const double v[KPARAM_COUNT], int *first_error) {
+  sparky_params p;
+  params_from(v, &p);
+  uint32_t bits = sparky_model_init((sparky_model *)model, &p);
+  *first_error = (int)sparky_params_first_error(bits);
+  return bits;
+}
+
+const char *KNAME(error_name)(int code) { return sparky_error_name((sparky_error)code); }
+const char *KNAME(flag_name)(uint32_t bit) { return sparky_flag_name(bit); }
+const char *KNAME(mode_name)(int mode) { return sparky_mode_name((sparky_mode)mode); }
+
+static const sparky_real knan = (sparky_real)NAN;
+
+static void state_to_row(const sparky_state *st, state_row *r) {
+  const sparky_margins *m = &st->margins;
+  const sparky_real v[11] = {st->a_mps2, st->N_x_N,  st->N_y_N,  st->F_Wx_N, st->F_Wy_N, st->F_Lx_N,
+                             st->F_Ly_N, st->F_Ox_N, st->F_Oy_N, st->x_p_m,  st->h_L_m};
+  const sparky_real mg[10] = {m->floor_N,   m->contact_N, m->contact_dir_N, m->tip_front_Nm,
+                              m->tip_back_Nm, m->slip_N,  m->torque_Nm,     m->stick_N,
+                              m->geometry,  m->wellposed};
+  const int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
+  sparky_real *out = &r->a;
+  for (int i = 0; i < 11; ++i) out[i] = invalid ? knan : v[i];
+  for (int i = 0; i < 10; ++i) r->margin[i] = invalid ? knan : mg[i];
+  r->flag_bits = invalid ? (st->flags & SPARKY_FLAGS_INVALID) : st->flags;
+  r->feasible = st->flags == 0u ? 1u : 0u;
+}
+
+static int same_angles(const sparky_real *theta, const sparky_real *phi, size_t k) {
+  return theta[k] == theta[k - 1] && phi[k] == phi[k - 1];
+}
+
+/* The input at k with a torque of 0 (the linearisation checks it too). */
+static sparky_input angles_at(const sparky_real *theta, const sparky_real *phi, size_t k) {
+  sparky_input in = {theta[k], phi[k], 0.0};
+  return in;
+}
+
+uint32_t KNAME(forward)(const void *model, const void *theta_v, const void *phi_v,
+                        const void *torque_v, size_t n, int dir, int mode, void *rows_v) {
+  const sparky_model *m = model;
+  const sparky_real *theta = theta_v, *phi = phi_v, *torque = torque_v;
+  state_row *rows = rows_v;
+  sparky_state st[KBLOCK];
+  sparky_linear lin;
+  uint32_t all = 0u;
+  size_t k = 0;
+  while (k < n) {
+    sparky_input in = angles_at(theta, phi, k);
+    (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
+    size_t run = 1;
+    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run)) ++run;
+    all |= sparky_linear_evaluate_n(&lin, torque + k, run, st);
+    for (size_t j = 0; j < run; ++j) state_to_row(&st[j], &rows[k + j]);
+    k += run;
+  }
+  return all;
+}
+
+uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_v,
+                        const void *accel_v, size_t n, int dir, int mode, void *rows_v) {
+  const sparky_model *m = model;
+  const sparky_real *theta = theta_v, *phi = phi_v, *accel = accel_v;
+  inverse_row *rows = rows_v;
+  sparky_state st[KBLOCK];
+  sparky_real torque[KBLOCK];
+  uint32_t inv[KBLOCK];
+  sparky_linear lin;
+  uint32_t all = 0u;
+  size_t k = 0;
+  while (k < n) {
+    sparky_input in = angles_at(theta, phi, k);
+    (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
+    size_t run = 1;
+    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run)) ++run;
+    for (size_t j = 0; j < run; ++j) {
+      torque[j] = 0.0;
+      inv[j] = sparky_linear_inverse(&lin, accel[k + j], &torque[j]);
+    }
+    (void)sparky_linear_evaluate_n(&lin, torque, run, st);
+    for (size_t j = 0; j < run; ++j) {
+      /* no torque gives a: the evaluation at the stand-in 0 is no answer */
+      uint32_t bad = (inv[j] | st[j].flags) & SPARKY_FLAGS_INVALID;
+      if (bad != 0u) st[j].flags = bad;
+      state_to_row(&st[j], &rows[k + j].st);
+      rows[k + j].torque = bad != 0u ? knan : torque[j];
+      all |= st[j].flags;
+    }
+    k += run;
+  }
+  return all;
+}
+
+static void range_to_row(const sparky_torque_interval *r, range_row *o) {
+  const int invalid = (r->flags & SPARKY_FLAGS_INVALID) != 0u;
+  o->torque_lo = invalid ? knan : r->lo_Nm;
+  o->torque_hi = invalid ? knan : r->hi_Nm;
+  o->lo_bits = r->lo_bits;
+  o->hi_bits = r->hi_bits;
+  o->flag_bits = r->flags;
+  o->feasible = (r->flags & SPARKY_FLAG_INFEASIBLE) == 0u ? 1u : 0u;
+}
+
+uint32_t KNAME(torque_range)(const void *model, const void *theta_v, const void *phi_v, size_t n,
+                             int dir, int mode, void *rows_v) {
+  const sparky_model *m = model;
+  const sparky_real *theta = theta_v, *phi = phi_v;
+  range_row *rows = rows_v;
+  uint32_t all = 0u;
+  for (size_t k = 0; k < n; ++k) {
+    sparky_input in = angles_at(theta, phi, k);
+    sparky_linear lin;
+    sparky_torque_interval r;
+    (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
+    all |= sparky_linear_torque_range(&lin, &r);
+    range_to_row(&r, &rows[k]);
+  }
+  return all;
+}
+
+static void envelope_to_row(const sparky_envelope_result *e, envelope_row *o) {
+  const int invalid = (e->flags & SPARKY_FLAGS_INVALID) != 0u;
+  const int feasible = (e->flags & SPARKY_FLAG_INFEASIBLE) == 0u;
+  o->a_best = invalid ? knan : e->a_mps2;
+  o->torque = invalid ? knan : e->torque_Nm;
+  o->feasible = feasible ? 1u : 0u;
+  o->torque_lo = invalid ? knan : e->range.lo_Nm;
+  o->torque_hi = invalid ? knan : e->range.hi_Nm;
+  o->limit_bits = e->limit_bits;
+  o->flag_bits = e->flags;
+}
+
+uint32_t KNAME(envelope)(const void *model, const void *theta_v, const void *phi_v, size_t n,
+                         int dir, int mode, void *rows_v) {
+  const sparky_model *m = model;
+  const sparky_real *theta = theta_v, *phi = phi_v;
+  envelope_row *rows = rows_v;
+  uint32_t all = 0u;
+  for (size_t k = 0; k < n; ++k) {
+    sparky_input in = angles_at(theta, phi, k);
+    sparky_linear lin;
+    sparky_envelope_result e;
+    (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
+    all |= sparky_linear_envelope(&lin, &e);
+    envelope_to_row(&e, &rows[k]);
+  }
+  return all;
+}
+
+uint32_t KNAME(push_pull)(const void *model, const void *theta_v, const void *phi_v, size_t n,
+                          void *rows_v) {
+  const sparky_model *m = model;
+  const sparky_real *theta = theta_v, *phi = phi_v;
+  push_pull_row *rows = rows_v;
+  uint32_t all = 0u;
+  for (size_t k = 0; k < n; ++k) {
+    sparky_input in = angles_at(theta, phi, k);
+    sparky_strategy_comparison c;
+    uint32_t bad = sparky_push_pull(&m->p, &in, &c) | m->flags;
+    push_pull_row *o = &rows[k];
+    for (int s = 0; s < SPARKY_MODE_COUNT; ++s) {
+      const int invalid = (c.env[s].flags & SPARKY_FLAGS_INVALID) != 0u;
+      o->s[s].gain = invalid ? knan : c.gain_mps2[s];
+      o->s[s].torque = invalid ? knan : c.env[s].torque_Nm;
+      o->s[s].feasible = (c.feasible_mask >> s) & 1u ? 1u : 0u;
+      o->s[s].limit_bits = c.env[s].limit_bits;
+    }
+    o->least_bad_index = c.winner;
+    /* the CLI's rule: a strategy that can only brake the box wins nothing */
+    o->winner_index = (c.winner >= 0 && c.gain_mps2[c.winner] > 0.0) ? c.winner : -1;
+    o->flag_bits = bad & SPARKY_FLAGS_INVALID;
+    all |= o->flag_bits;
+  }
+  return all;
+}
+
+void KNAME(residuals)(const void *model, const void *theta_v, const void *phi_v,
+                      const void *torque_v, const void *state_v, size_t n, int dir, void *rows_v) {
+  const sparky_model *m = model;
+  const sparky_real *theta = theta_v, *phi = phi_v, *torque = torque_v;
+  /* a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy, x_p, h_L */
+  const sparky_real(*state)[KSTATE_COUNT] = state_v;
+  residual_row *rows = rows_v;
+  for (size_t k = 0; k < n; ++k) {
+    sparky_input in = {theta[k], phi[k], torque[k]};
+    sparky_state st;
+    memset(&st, 0, sizeof st);
+    st.a_mps2 = state[k][0];
+    st.N_x_N = state[k][1];
+    st.N_y_N = state[k][2];
+    st.F_Wx_N = state[k][3];
+    st.F_Wy_N = state[k][4];
+    st.F_Lx_N = state[k][5];
+    st.F_Ly_N = state[k][6];
+    st.F_Ox_N = state[k][7];
+    st.F_Oy_N = state[k][8];
+    st.x_p_m = state[k][9];
+    st.h_L_m = state[k][10];
+    sparky_residual_report res;
+    sparky_residuals(&m->p, &in, (sparky_direction)dir, &st, &res);
+    for (int i = 0; i < 9; ++i) rows[k].eq[i] = res.eq[i];
+    rows[k].friction = res.friction;
+    rows[k].force_scale = res.force_scale_N;
+  }
+}
