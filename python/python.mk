@@ -47,3 +47,9 @@ CHECK_TARGETS += check-python
 install-python-note:
 	@echo "The Python package is not installed by make install: pip install python/ (into your venv)"
 INSTALL_TARGETS += install-python-note
+
+# check-cli-docs runs the README's Python example with the installed package
+# (not in the sanitized pass, which has no venv of its own: skipped there).
+ifneq ($(SANITIZE),1)
+check-cli-docs: python
+endif

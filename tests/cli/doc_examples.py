@@ -70,6 +70,42 @@ def readme_inline(text):
     return re.findall(r"`((?:build/bin/)?sparky-dyn [^`]+)`", text)
 
 
+def check_readme_python(readme, binary, tmp):
+    """The README's Python example (its section's block that starts with
+    `import`) runs with the venv beside the binary, where `make python`
+    installs sparky (skipped when it is not there), writes its plot and
+    prints the count the prose quotes, which is sweep --stats's."""
+    m = re.search(r"^## Python\n(.*?)^## ", readme, re.M | re.S)
+    if not check(m is not None, "README: a Python section"):
+        return
+    blocks = re.findall(r"((?:^    .*\n)+)", m.group(1), re.M)
+    code = [b for b in blocks if b.startswith("    import ")]
+    if not check(len(code) == 1, "README: the Python section has one example starting with import"):
+        return
+    src = "".join(ln[4:] + "\n" for ln in code[0].splitlines())
+    check(len(src.splitlines()) <= 10, "README: the Python example is at most ten lines")
+    py = os.path.join(os.path.dirname(os.path.abspath(binary)), "..", "venv", "bin", "python3")
+    if not os.path.exists(py) or subprocess.run([py, "-c", "import sparky"], capture_output=True).returncode != 0:
+        skip("README: the Python example (no sparky in %s: make python)" % os.path.normpath(py))
+        return
+    env = dict(os.environ, MPLBACKEND="Agg")
+    p = subprocess.run([py, "-c", src], cwd=tmp, capture_output=True, text=True, env=env)
+    if not check(p.returncode == 0, "README: the Python example exits %d: %s" % (p.returncode, p.stderr.strip()[-300:])):
+        return
+    check(os.path.exists(os.path.join(tmp, "feasible.png")), "README: the Python example writes feasible.png")
+    claim = re.search(r"It prints `([^`]+)`", m.group(1))
+    if check(claim is not None, "README: the Python section quotes what the example prints"):
+        check(p.stdout.strip() == claim.group(1), "README: the Python example prints %r, the README says %r"
+              % (p.stdout.strip(), claim.group(1)))
+    sweep = re.search(r"`sparky-dyn (sweep [^`]+--stats)`", m.group(1))
+    got = re.search(r"feasible at (\d+) of (\d+) points", p.stdout)
+    if check(sweep is not None and got is not None, "README: the Python section names the sweep it agrees with"):
+        r = run_cmd(binary, "sparky-dyn " + sweep.group(1) + " -q", tmp)
+        rows = list(csv.DictReader(io.StringIO(r.out))) if r.rc == 0 else []
+        check(len(rows) == 1 and (rows[0]["feasible"], rows[0]["points"]) == got.groups(),
+              "README: the Python example's count %s of %s is sweep --stats's (%s)" % (got.group(1), got.group(2), rows))
+
+
 def man_text(line):
     """A man page line as it reads: escapes undone, font changes dropped."""
     line = re.sub(r"\\f[BIRP]", "", line)
@@ -706,6 +742,7 @@ def main():
                 check(False, "man page EXAMPLES: a line neither sparky-dyn nor python3: " + line)
 
         check_study(readme, study_runs, binary)
+        check_readme_python(readme, binary, tmp)
         check_heaviest(readme, binary)
         check_keys(readme)
         check_make_run(readme)
