@@ -153,6 +153,28 @@ def latency_section(w, rdir, m):
     w("")
 
 
+PYTHON_INTRO = (
+    "`sparky.forward` (python/, `make python`) over 1e6 points beside numpy versions of the "
+    "same outputs written as a user would (docs/model.md's closed form, vectorised, margins "
+    "and flags; checked against sparky.forward first), beside `sparky-dyn sweep --format npy` "
+    "on the same grid with its numpy.load, and the cost of one call on scalars beside a plain "
+    "Python call.")
+
+
+def python_section(w, rdir):
+    """Section 8 from bench/python_bench.py --markdown (python.md), when it ran."""
+    w("## 8. The Python package: sparky.forward against numpy and the CLI")
+    w("")
+    w(PYTHON_INTRO)
+    w("")
+    path = os.path.join(rdir, "python.md")
+    if os.path.exists(path):
+        w(open(path).read().rstrip("\n"))
+    else:
+        w("Not run: build/venv had no sparky when `make bench` ran (`make python`).")
+    w("")
+
+
 def main():
     rdir, out = sys.argv[1], sys.argv[2]
     m = load(os.path.join(rdir, "machine.kv"))
@@ -389,6 +411,7 @@ def main():
         L.append(sim.rstrip("\n"))
     w("")
     latency_section(w, rdir, m)
+    python_section(w, rdir)
     text = "\n".join(L) + "\n"
     tmp = out + ".tmp"
     with open(tmp, "w") as f:

@@ -60,6 +60,13 @@ echo "== 4-6. simulate, sweep, growth (sim_bench.py)"
 cp "$BIN/sparky-dyn" "$R/sparky-dyn"
 SPARKY_DYN="$R/sparky-dyn" "$PY" bench/sim_bench.py --out "$R/sim.kv" --md "$R/sim.md" \
   --eval-kv "$R/eval.kv" --plots bench | tee "$R/sim.txt"
+echo "== 8. the Python package (python_bench.py, with build/venv's sparky: make python)"
+if "$BUILD/venv/bin/python3" -c "import sparky" 2>/dev/null; then
+  "$BUILD/venv/bin/python3" bench/python_bench.py --cli "$R/sparky-dyn" --markdown > "$R/python.md"
+  cat "$R/python.md"
+else
+  echo "skipped: no sparky in $BUILD/venv (make python)"
+fi
 echo "loadavg_end $(cut -d ' ' -f 1-3 /proc/loadavg)" >> "$R/machine.kv"
 
 "$PY" bench/gen_results.py "$R" bench/RESULTS.md

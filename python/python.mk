@@ -53,3 +53,10 @@ INSTALL_TARGETS += install-python-note
 ifneq ($(SANITIZE),1)
 check-cli-docs: python
 endif
+
+# make bench runs bench/python_bench.py with the installed package
+# (bench/RESULTS.md section 8); bench-python runs it alone and prints it.
+bench: python
+.PHONY: bench-python
+bench-python: python $(BIN)/sparky-dyn
+	$(PY_PY) bench/python_bench.py --cli $(BIN)/sparky-dyn --markdown

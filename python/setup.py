@@ -23,7 +23,8 @@ HERE = Path(__file__).resolve().parent
 ROOT = Path(os.environ.get("SPARKY_SOURCE_ROOT", HERE.parent)).resolve()
 LIB_SRC = sorted((ROOT / "lib" / "src").glob("*.c"))
 DATA = [ROOT / "data" / "sparky.params", ROOT / "data" / "sparky.dbc"]
-CFLAGS = ["-std=c11", "-O2", "-ffp-contract=off", "-fno-math-errno"]
+CFLAGS = ["-std=c11", "-O2", "-ffp-contract=off", "-fno-math-errno", "-Wall", "-Wextra", "-Wconversion",
+          "-Wdouble-promotion", "-Wshadow"]
 
 if not LIB_SRC:
     raise SystemExit(f"sparky: no library sources under {ROOT / 'lib' / 'src'} "

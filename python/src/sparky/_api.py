@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
 from typing import Any, Callable, Literal, Mapping, Union
 
 import numpy as np
@@ -73,6 +74,7 @@ def _choice(table: Mapping[str, int], value: object, what: str) -> int:
     raise ValueError(f"{what} must be one of {', '.join(table)}, not {value!r}")
 
 
+@lru_cache(maxsize=None)
 def _row_dtype(kind: int, single: bool) -> np.dtype[np.void]:
     fields, itemsize = _core.fields(kind, single)
     return _dtype_of(fields, itemsize, single)
@@ -88,6 +90,7 @@ def _dtype_of(fields: list[tuple[str, str, int]], itemsize: int, single: bool,
                      "offsets": [s[2] for s in spec], "itemsize": itemsize})
 
 
+@lru_cache(maxsize=None)
 def _inverse_dtype(single: bool) -> np.dtype[np.void]:
     fields, _ = _core.fields(_core.KIND_STATE, single)
     t_off, s_off, itemsize = _core.inverse_layout(single)
@@ -104,6 +107,8 @@ def _inputs(single: bool, **named: ArrayLike) -> tuple[tuple[int, ...], list[np.
         if a.dtype.kind not in "biuf":
             raise TypeError(f"{name} must be real numbers, not {a.dtype}")
         arrays.append(a.astype(dt, copy=False))
+    if all(a.ndim == 0 for a in arrays):  # scalars: the per-call cost is all there is
+        return (), [a.reshape(1) for a in arrays]
     try:
         b = np.broadcast(*arrays)
     except ValueError:
@@ -130,15 +135,15 @@ def _where(shape: tuple[int, ...], k: int) -> str:
     return "" if shape == () else f" (at index {tuple(int(i) for i in np.unravel_index(k, shape))})"
 
 
-def _check(out: np.ndarray[Any, Any], shape: tuple[int, ...], on_invalid: str,
+def _check(out: np.ndarray[Any, Any], flags_or: int, shape: tuple[int, ...], on_invalid: str,
            named: dict[str, np.ndarray[Any, Any]], what: str) -> None:
     """Raise ValueError for the first bad input, or (on_invalid='raise') the
     first point with no physical solution."""
+    if not (flags_or & (FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID)):
+        return
     bits = out["flag_bits"]
     mask = FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID
     bad = np.flatnonzero(bits & mask)
-    if bad.size == 0:
-        return
     k = int(bad[0])
     vals = " ".join(f"{n}={_fmt(float(a[k]))}" for n, a in named.items())
     count = "" if bad.size == 1 else f"; {bad.size} of {bits.size} points"
@@ -160,9 +165,9 @@ def _run(fn: Callable[..., int], kind_dtype: np.dtype[np.void], single: bool,
          names: dict[str, ArrayLike], extra: tuple[int, ...], on_invalid: str,
          what: str, model: _core.Model) -> np.recarray[Any, Any]:
     shape, flat = _inputs(single, **names)
-    out = np.zeros(flat[0].size, dtype=kind_dtype)  # padding too: rows compare as bytes
-    fn(model, *flat, *extra, out)
-    _check(out, shape, _on_invalid(on_invalid), dict(zip(names, flat)), what)
+    out = np.empty(flat[0].size, dtype=kind_dtype)  # every byte written, padding included
+    flags_or = fn(model, *flat, *extra, out)
+    _check(out, flags_or, shape, _on_invalid(on_invalid), dict(zip(names, flat)), what)
     return _finish(out, shape)
 
 

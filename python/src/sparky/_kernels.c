@@ -160,7 +160,12 @@ const char *KNAME(mode_name)(int mode) { return sparky_mode_name((sparky_mode)mo
 
 static const sparky_real knan = (sparky_real)NAN;
 
-static void state_to_row(const sparky_state *st, state_row *r) {
+/* Rows are filled in a zeroed local and copied whole, so that their padding
+ * bytes are 0 too: the result array needs no zero-fill of its own, and equal
+ * results are equal bytes. */
+static void state_to_row(const sparky_state *st, state_row *dst) {
+  state_row row, *r = &row;
+  memset(r, 0, sizeof row);
   const sparky_margins *m = &st->margins;
   const sparky_real v[11] = {st->a_mps2, st->N_x_N,  st->N_y_N,  st->F_Wx_N, st->F_Wy_N, st->F_Lx_N,
                              st->F_Ly_N, st->F_Ox_N, st->F_Oy_N, st->x_p_m,  st->h_L_m};
@@ -173,6 +178,7 @@ static void state_to_row(const sparky_state *st, state_row *r) {
   for (int i = 0; i < 10; ++i) r->margin[i] = invalid ? knan : mg[i];
   r->flag_bits = invalid ? (st->flags & SPARKY_FLAGS_INVALID) : st->flags;
   r->feasible = st->flags == 0u ? 1u : 0u;
+  memcpy(dst, r, sizeof row);
 }
 
 static int same_angles(const sparky_real *theta, const sparky_real *phi, size_t k) {
@@ -231,8 +237,8 @@ uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_
       /* no torque gives a: the evaluation at the stand-in 0 is no answer */
       uint32_t bad = (inv[j] | st[j].flags) & SPARKY_FLAGS_INVALID;
       if (bad != 0u) st[j].flags = bad;
-      state_to_row(&st[j], &rows[k + j].st);
       rows[k + j].torque = bad != 0u ? knan : torque[j];
+      state_to_row(&st[j], &rows[k + j].st);
       all |= st[j].flags;
     }
     k += run;
@@ -240,7 +246,9 @@ uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_
   return all;
 }
 
-static void range_to_row(const sparky_torque_interval *r, range_row *o) {
+static void range_to_row(const sparky_torque_interval *r, range_row *dst) {
+  range_row row, *o = &row;
+  memset(o, 0, sizeof row);
   const int invalid = (r->flags & SPARKY_FLAGS_INVALID) != 0u;
   o->torque_lo = invalid ? knan : r->lo_Nm;
   o->torque_hi = invalid ? knan : r->hi_Nm;
@@ -248,6 +256,7 @@ static void range_to_row(const sparky_torque_interval *r, range_row *o) {
   o->hi_bits = r->hi_bits;
   o->flag_bits = r->flags;
   o->feasible = (r->flags & SPARKY_FLAG_INFEASIBLE) == 0u ? 1u : 0u;
+  memcpy(dst, o, sizeof row);
 }
 
 uint32_t KNAME(torque_range)(const void *model, const void *theta_v, const void *phi_v, size_t n,
@@ -267,7 +276,9 @@ uint32_t KNAME(torque_range)(const void *model, const void *theta_v, const void 
   return all;
 }
 
-static void envelope_to_row(const sparky_envelope_result *e, envelope_row *o) {
+static void envelope_to_row(const sparky_envelope_result *e, envelope_row *dst) {
+  envelope_row row, *o = &row;
+  memset(o, 0, sizeof row);
   const int invalid = (e->flags & SPARKY_FLAGS_INVALID) != 0u;
   const int feasible = (e->flags & SPARKY_FLAG_INFEASIBLE) == 0u;
   o->a_best = invalid ? knan : e->a_mps2;
@@ -277,6 +288,7 @@ static void envelope_to_row(const sparky_envelope_result *e, envelope_row *o) {
   o->torque_hi = invalid ? knan : e->range.hi_Nm;
   o->limit_bits = e->limit_bits;
   o->flag_bits = e->flags;
+  memcpy(dst, o, sizeof row);
 }
 
 uint32_t KNAME(envelope)(const void *model, const void *theta_v, const void *phi_v, size_t n,
@@ -306,7 +318,8 @@ uint32_t KNAME(push_pull)(const void *model, const void *theta_v, const void *ph
     sparky_input in = angles_at(theta, phi, k);
     sparky_strategy_comparison c;
     uint32_t bad = sparky_push_pull(&m->p, &in, &c) | m->flags;
-    push_pull_row *o = &rows[k];
+    push_pull_row row, *o = &row;
+    memset(o, 0, sizeof row);
     for (int s = 0; s < SPARKY_MODE_COUNT; ++s) {
       const int invalid = (c.env[s].flags & SPARKY_FLAGS_INVALID) != 0u;
       o->s[s].gain = invalid ? knan : c.gain_mps2[s];
@@ -316,9 +329,10 @@ uint32_t KNAME(push_pull)(const void *model, const void *theta_v, const void *ph
     }
     o->least_bad_index = c.winner;
     /* the CLI's rule: a strategy that can only brake the box wins nothing */
-    o->winner_index = (c.winner >= 0 && c.gain_mps2[c.winner] > 0.0) ? c.winner : -1;
+    o->winner_index = (c.winner >= 0 && c.gain_mps2[c.winner] > (sparky_real)0.0) ? c.winner : -1;
     o->flag_bits = bad & SPARKY_FLAGS_INVALID;
     all |= o->flag_bits;
+    memcpy(&rows[k], o, sizeof row);
   }
   return all;
 }
@@ -328,7 +342,7 @@ void KNAME(residuals)(const void *model, const void *theta_v, const void *phi_v,
   const sparky_model *m = model;
   const sparky_real *theta = theta_v, *phi = phi_v, *torque = torque_v;
   /* a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy, x_p, h_L */
-  const sparky_real(*state)[KSTATE_COUNT] = state_v;
+  const sparky_real(*state)[KSTATE_COUNT] = (const sparky_real(*)[KSTATE_COUNT])state_v;
   residual_row *rows = rows_v;
   for (size_t k = 0; k < n; ++k) {
     sparky_input in = {theta[k], phi[k], torque[k]};
