@@ -18,7 +18,8 @@ PY_REQ := python/requirements.txt
 PY_OUT := $(abspath $(BUILD))/python
 PY_SRC := python/setup.py python/pyproject.toml $(wildcard python/src/sparky/*.py) \
           $(wildcard python/src/sparky/*.pyi) $(wildcard python/src/sparky/*.[ch]) \
-          $(LIB_SRC) $(LIB_HDR) data/sparky.params data/sparky.dbc
+          $(LIB_SRC) $(LIB_HDR) $(FW_CORE_SRC) $(FW_PROTO_SRC) $(FW_HDR) \
+          data/sparky.params data/sparky.dbc
 
 $(PY_VENV)/.python-deps-ok: $(PY_REQ) $(FW_VENV)/.cantools-ok
 	$(PY_VENV)/bin/pip install --quiet --disable-pip-version-check -r $(PY_REQ)

@@ -22,6 +22,10 @@ from setuptools.command.build_py import build_py
 HERE = Path(__file__).resolve().parent
 ROOT = Path(os.environ.get("SPARKY_SOURCE_ROOT", HERE.parent)).resolve()
 LIB_SRC = sorted((ROOT / "lib" / "src").glob("*.c"))
+# The motor controller's core, as sparky-fw links it (double), for sparky.can's
+# simulated node.
+FW_SRC = sorted((ROOT / "firmware" / "core").glob("*.c")) + [ROOT / "firmware" / "proto" / "sparky_can.c"]
+FW_INC = [ROOT / "firmware" / d for d in ("core", "proto", "params")]
 DATA = [ROOT / "data" / "sparky.params", ROOT / "data" / "sparky.dbc"]
 CFLAGS = ["-std=c11", "-O2", "-ffp-contract=off", "-fno-math-errno", "-Wall", "-Wextra", "-Wconversion",
           "-Wdouble-promotion", "-Wshadow"]
@@ -75,9 +79,10 @@ def lib_version() -> str:
 
 core = Extension(
     "sparky._core",
-    sources=["src/sparky/_core.c", "src/sparky/_kernels.c", "src/sparky/_kernels_f32.c"]
-    + [str(p) for p in LIB_SRC],
-    include_dirs=[str(ROOT / "lib" / "include"), numpy.get_include()],
+    sources=["src/sparky/_core.c", "src/sparky/_kernels.c", "src/sparky/_kernels_f32.c",
+             "src/sparky/_fwsim.c"] + [str(p) for p in LIB_SRC + FW_SRC],
+    include_dirs=[str(ROOT / "lib" / "include")] + [str(d) for d in FW_INC]
+    + [numpy.get_include()],
     extra_compile_args=CFLAGS,
 )
 

@@ -14,6 +14,7 @@
 
 #include <string.h>
 
+#include "_fwsim.h"
 #include "_kernels.h"
 /* constants only: the calls go through _kernels.c, one translation unit per precision */
 #include "sparky/sparky.h"
@@ -347,6 +348,10 @@ PyMODINIT_FUNC PyInit__core(void) {
   Py_INCREF(&ModelType);
   if (PyModule_AddObject(mod, "Model", (PyObject *)&ModelType) < 0) {
     Py_DECREF(&ModelType);
+    Py_DECREF(mod);
+    return NULL;
+  }
+  if (sk_fwsim_register(mod) < 0) {
     Py_DECREF(mod);
     return NULL;
   }

@@ -231,6 +231,12 @@ class Params(Mapping[str, float]):
                              f"{_KEYLIST}; or use Params(**overrides) over the default set)")
         return values
 
+    @staticmethod
+    def valid(values: Mapping[str, float], single: bool = False) -> bool:
+        """True when the library accepts the complete set `values`
+        (sparky_params_check() of libsparky, or libsparky_f32 for single)."""
+        return _core.Model([float(values[k]) for k in KEYS], single).check_bits == 0
+
     @classmethod
     def from_file(cls, path: PathLike) -> Params:
         """The parameter set of a file (as ``Params(path)``)."""
