@@ -39,9 +39,11 @@ static int Model_init(ModelObject *self, PyObject *args, PyObject *kwds) {
   static char *kwlist[] = {"values", "single", NULL};
   PyObject *values = NULL;
   int single = 0;
-  if (!PyArg_ParseTupleAndKeywords(args, kwds, "Op", kwlist, &values, &single)) return -1;
+  if (!PyArg_ParseTupleAndKeywords(args, kwds, "Op", kwlist, &values, &single))
+    return -1;
   PyObject *seq = PySequence_Fast(values, "values must be a sequence of 15 numbers");
-  if (seq == NULL) return -1;
+  if (seq == NULL)
+    return -1;
   if (PySequence_Fast_GET_SIZE(seq) != KPARAM_COUNT) {
     Py_DECREF(seq);
     PyErr_Format(PyExc_ValueError, "values must hold %d numbers", KPARAM_COUNT);
@@ -138,8 +140,9 @@ static void *row_array(PyObject *o, size_t itemsize, npy_intp n) {
       !PyArray_ISWRITEABLE((PyArrayObject *)o) ||
       (size_t)PyArray_ITEMSIZE((PyArrayObject *)o) != itemsize ||
       PyArray_SIZE((PyArrayObject *)o) != n) {
-    PyErr_Format(PyExc_TypeError, "out must be a writable contiguous array of %zd rows of %zu bytes",
-                 (Py_ssize_t)n, itemsize);
+    PyErr_Format(PyExc_TypeError,
+                 "out must be a writable contiguous array of %zd rows of %zu bytes", (Py_ssize_t)n,
+                 itemsize);
     return NULL;
   }
   return PyArray_DATA((PyArrayObject *)o);
@@ -163,35 +166,44 @@ typedef uint32_t (*eval2_fn)(const void *, const void *, const void *, size_t, i
 static PyObject *run3(PyObject *args, eval3_fn fd, eval3_fn ff, int inverse) {
   PyObject *mo, *t, *p, *x, *out;
   int dir, mode;
-  if (!PyArg_ParseTuple(args, "OOOOiiO", &mo, &t, &p, &x, &dir, &mode, &out)) return NULL;
+  if (!PyArg_ParseTuple(args, "OOOOiiO", &mo, &t, &p, &x, &dir, &mode, &out))
+    return NULL;
   ModelObject *m = as_model(mo);
-  if (m == NULL) return NULL;
+  if (m == NULL)
+    return NULL;
   npy_intp n = -1;
   const void *tv = real_array(t, m, "theta", &n);
   const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
   const void *xv = pv ? real_array(x, m, inverse ? "accel" : "torque", &n) : NULL;
-  if (xv == NULL) return NULL;
+  if (xv == NULL)
+    return NULL;
   size_t itemsize = inverse ? (m->single ? sk_f_inverse_itemsize() : sk_d_inverse_itemsize())
                             : itemsize_of(KIND_STATE, m->single);
   void *rows = row_array(out, itemsize, n);
-  if (rows == NULL) return NULL;
+  if (rows == NULL)
+    return NULL;
   uint32_t all;
-  Py_BEGIN_ALLOW_THREADS all = (m->single ? ff : fd)(m->model, tv, pv, xv, (size_t)n, dir, mode, rows);
+  Py_BEGIN_ALLOW_THREADS all =
+      (m->single ? ff : fd)(m->model, tv, pv, xv, (size_t)n, dir, mode, rows);
   Py_END_ALLOW_THREADS return PyLong_FromUnsignedLong(all);
 }
 
 static PyObject *run2(PyObject *args, eval2_fn fd, eval2_fn ff, int kind) {
   PyObject *mo, *t, *p, *out;
   int dir, mode;
-  if (!PyArg_ParseTuple(args, "OOOiiO", &mo, &t, &p, &dir, &mode, &out)) return NULL;
+  if (!PyArg_ParseTuple(args, "OOOiiO", &mo, &t, &p, &dir, &mode, &out))
+    return NULL;
   ModelObject *m = as_model(mo);
-  if (m == NULL) return NULL;
+  if (m == NULL)
+    return NULL;
   npy_intp n = -1;
   const void *tv = real_array(t, m, "theta", &n);
   const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
-  if (pv == NULL) return NULL;
+  if (pv == NULL)
+    return NULL;
   void *rows = row_array(out, itemsize_of(kind, m->single), n);
-  if (rows == NULL) return NULL;
+  if (rows == NULL)
+    return NULL;
   uint32_t all;
   Py_BEGIN_ALLOW_THREADS all = (m->single ? ff : fd)(m->model, tv, pv, (size_t)n, dir, mode, rows);
   Py_END_ALLOW_THREADS return PyLong_FromUnsignedLong(all);
@@ -217,15 +229,19 @@ static PyObject *py_envelope(PyObject *self, PyObject *args) {
 static PyObject *py_push_pull(PyObject *self, PyObject *args) {
   (void)self;
   PyObject *mo, *t, *p, *out;
-  if (!PyArg_ParseTuple(args, "OOOO", &mo, &t, &p, &out)) return NULL;
+  if (!PyArg_ParseTuple(args, "OOOO", &mo, &t, &p, &out))
+    return NULL;
   ModelObject *m = as_model(mo);
-  if (m == NULL) return NULL;
+  if (m == NULL)
+    return NULL;
   npy_intp n = -1;
   const void *tv = real_array(t, m, "theta", &n);
   const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
-  if (pv == NULL) return NULL;
+  if (pv == NULL)
+    return NULL;
   void *rows = row_array(out, itemsize_of(KIND_PUSH_PULL, m->single), n);
-  if (rows == NULL) return NULL;
+  if (rows == NULL)
+    return NULL;
   uint32_t all;
   Py_BEGIN_ALLOW_THREADS all = m->single ? sk_f_push_pull(m->model, tv, pv, (size_t)n, rows)
                                          : sk_d_push_pull(m->model, tv, pv, (size_t)n, rows);
@@ -238,20 +254,26 @@ static PyObject *py_residuals(PyObject *self, PyObject *args) {
   (void)self;
   PyObject *mo, *t, *p, *x, *s, *out;
   int dir;
-  if (!PyArg_ParseTuple(args, "OOOOOiO", &mo, &t, &p, &x, &s, &dir, &out)) return NULL;
+  if (!PyArg_ParseTuple(args, "OOOOOiO", &mo, &t, &p, &x, &s, &dir, &out))
+    return NULL;
   ModelObject *m = as_model(mo);
-  if (m == NULL) return NULL;
+  if (m == NULL)
+    return NULL;
   npy_intp n = -1;
   const void *tv = real_array(t, m, "theta", &n);
   const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
   const void *xv = pv ? real_array(x, m, "torque", &n) : NULL;
-  if (xv == NULL) return NULL;
+  if (xv == NULL)
+    return NULL;
   npy_intp ns = n * KSTATE_COUNT;
   const void *sv = real_array(s, m, "state", &ns);
-  if (sv == NULL) return NULL;
+  if (sv == NULL)
+    return NULL;
   void *rows = row_array(out, itemsize_of(KIND_RESIDUALS, m->single), n);
-  if (rows == NULL) return NULL;
-  Py_BEGIN_ALLOW_THREADS if (m->single) sk_f_residuals(m->model, tv, pv, xv, sv, (size_t)n, dir, rows);
+  if (rows == NULL)
+    return NULL;
+  Py_BEGIN_ALLOW_THREADS if (m->single)
+      sk_f_residuals(m->model, tv, pv, xv, sv, (size_t)n, dir, rows);
   else sk_d_residuals(m->model, tv, pv, xv, sv, (size_t)n, dir, rows);
   Py_END_ALLOW_THREADS Py_RETURN_NONE;
 }
@@ -264,7 +286,8 @@ static PyObject *py_residuals(PyObject *self, PyObject *args) {
 static PyObject *py_fields(PyObject *self, PyObject *args) {
   (void)self;
   int kind, single;
-  if (!PyArg_ParseTuple(args, "ip", &kind, &single)) return NULL;
+  if (!PyArg_ParseTuple(args, "ip", &kind, &single))
+    return NULL;
   size_t itemsize = 0;
   const kfield *f = single ? sk_f_fields(kind, &itemsize) : sk_d_fields(kind, &itemsize);
   if (f == NULL) {
@@ -272,7 +295,8 @@ static PyObject *py_fields(PyObject *self, PyObject *args) {
     return NULL;
   }
   PyObject *list = PyList_New(0);
-  if (list == NULL) return NULL;
+  if (list == NULL)
+    return NULL;
   for (; f->name != NULL; ++f) {
     PyObject *item = Py_BuildValue("(sCn)", f->name, (int)f->kind, (Py_ssize_t)f->offset);
     if (item == NULL || PyList_Append(list, item) != 0) {
@@ -289,46 +313,58 @@ static PyObject *py_fields(PyObject *self, PyObject *args) {
 static PyObject *py_inverse_layout(PyObject *self, PyObject *args) {
   (void)self;
   int single;
-  if (!PyArg_ParseTuple(args, "p", &single)) return NULL;
+  if (!PyArg_ParseTuple(args, "p", &single))
+    return NULL;
   if (single)
     return Py_BuildValue("(nnn)", (Py_ssize_t)sk_f_inverse_torque_offset(),
-                         (Py_ssize_t)sk_f_inverse_state_offset(), (Py_ssize_t)sk_f_inverse_itemsize());
+                         (Py_ssize_t)sk_f_inverse_state_offset(),
+                         (Py_ssize_t)sk_f_inverse_itemsize());
   return Py_BuildValue("(nnn)", (Py_ssize_t)sk_d_inverse_torque_offset(),
-                       (Py_ssize_t)sk_d_inverse_state_offset(), (Py_ssize_t)sk_d_inverse_itemsize());
+                       (Py_ssize_t)sk_d_inverse_state_offset(),
+                       (Py_ssize_t)sk_d_inverse_itemsize());
 }
 
 static PyObject *py_error_name(PyObject *self, PyObject *args) {
   (void)self;
   int code, single = 0;
-  if (!PyArg_ParseTuple(args, "i|p", &code, &single)) return NULL;
+  if (!PyArg_ParseTuple(args, "i|p", &code, &single))
+    return NULL;
   return PyUnicode_FromString(single ? sk_f_error_name(code) : sk_d_error_name(code));
 }
 
 static PyObject *py_flag_name(PyObject *self, PyObject *args) {
   (void)self;
   unsigned long bit;
-  if (!PyArg_ParseTuple(args, "k", &bit)) return NULL;
+  if (!PyArg_ParseTuple(args, "k", &bit))
+    return NULL;
   const char *s = bit <= 0xffffffffUL ? sk_d_flag_name((uint32_t)bit) : NULL;
-  if (s == NULL) Py_RETURN_NONE;
+  if (s == NULL)
+    Py_RETURN_NONE;
   return PyUnicode_FromString(s);
 }
 
 static PyObject *py_mode_name(PyObject *self, PyObject *args) {
   (void)self;
   int mode;
-  if (!PyArg_ParseTuple(args, "i", &mode)) return NULL;
+  if (!PyArg_ParseTuple(args, "i", &mode))
+    return NULL;
   const char *s = sk_d_mode_name(mode);
-  if (s == NULL) Py_RETURN_NONE;
+  if (s == NULL)
+    Py_RETURN_NONE;
   return PyUnicode_FromString(s);
 }
 
 static PyMethodDef methods[] = {
-    {"forward", py_forward, METH_VARARGS, "forward(model, theta, phi, torque, dir, mode, out) -> flags OR"},
-    {"inverse", py_inverse, METH_VARARGS, "inverse(model, theta, phi, accel, dir, mode, out) -> flags OR"},
-    {"torque_range", py_torque_range, METH_VARARGS, "torque_range(model, theta, phi, dir, mode, out)"},
+    {"forward", py_forward, METH_VARARGS,
+     "forward(model, theta, phi, torque, dir, mode, out) -> flags OR"},
+    {"inverse", py_inverse, METH_VARARGS,
+     "inverse(model, theta, phi, accel, dir, mode, out) -> flags OR"},
+    {"torque_range", py_torque_range, METH_VARARGS,
+     "torque_range(model, theta, phi, dir, mode, out)"},
     {"envelope", py_envelope, METH_VARARGS, "envelope(model, theta, phi, dir, mode, out)"},
     {"push_pull", py_push_pull, METH_VARARGS, "push_pull(model, theta, phi, out)"},
-    {"residuals", py_residuals, METH_VARARGS, "residuals(model, theta, phi, torque, state, dir, out)"},
+    {"residuals", py_residuals, METH_VARARGS,
+     "residuals(model, theta, phi, torque, state, dir, out)"},
     {"fields", py_fields, METH_VARARGS, "fields(kind, single) -> (fields, itemsize)"},
     {"inverse_layout", py_inverse_layout, METH_VARARGS, "inverse_layout(single)"},
     {"error_name", py_error_name, METH_VARARGS, "sparky_error_name(code)"},
@@ -336,15 +372,23 @@ static PyMethodDef methods[] = {
     {"mode_name", py_mode_name, METH_VARARGS, "sparky_mode_name(mode) or None"},
     {NULL, NULL, 0, NULL}};
 
-static struct PyModuleDef moduledef = {PyModuleDef_HEAD_INIT, "_core",
-                                       "libsparky from numpy (private; use the sparky package).", -1,
-                                       methods, NULL, NULL, NULL, NULL};
+static struct PyModuleDef moduledef = {PyModuleDef_HEAD_INIT,
+                                       "_core",
+                                       "libsparky from numpy (private; use the sparky package).",
+                                       -1,
+                                       methods,
+                                       NULL,
+                                       NULL,
+                                       NULL,
+                                       NULL};
 
 PyMODINIT_FUNC PyInit__core(void) {
   import_array();
-  if (PyType_Ready(&ModelType) < 0) return NULL;
+  if (PyType_Ready(&ModelType) < 0)
+    return NULL;
   PyObject *mod = PyModule_Create(&moduledef);
-  if (mod == NULL) return NULL;
+  if (mod == NULL)
+    return NULL;
   Py_INCREF(&ModelType);
   if (PyModule_AddObject(mod, "Model", (PyObject *)&ModelType) < 0) {
     Py_DECREF(&ModelType);

@@ -37,14 +37,16 @@ typedef struct {
 
 static int sim_send(void *ctx, const fw_frame *f) {
   SimObject *s = ctx;
-  if (s->tx_fail || s->tx_count == SIM_TX_CAP) return 1;
+  if (s->tx_fail || s->tx_count == SIM_TX_CAP)
+    return 1;
   s->tx[s->tx_count++] = *f;
   return 0;
 }
 
 static int sim_receive(void *ctx, fw_frame *f) {
   SimObject *s = ctx;
-  if (s->rx_count == 0) return 0;
+  if (s->rx_count == 0)
+    return 0;
   *f = s->rx[s->rx_head];
   s->rx_head = (s->rx_head + 1) % SIM_RX_CAP;
   --s->rx_count;
@@ -125,12 +127,14 @@ static PyObject *Sim_push(SimObject *self, PyObject *args, PyObject *kwds) {
  * fw_core_tick() runs, the frames it sent are returned. */
 static PyObject *Sim_tick(SimObject *self, PyObject *args) {
   unsigned long long dt_us;
-  if (!PyArg_ParseTuple(args, "K", &dt_us)) return NULL;
+  if (!PyArg_ParseTuple(args, "K", &dt_us))
+    return NULL;
   self->now_us += dt_us;
   self->tx_count = 0;
   fw_core_tick(&self->core);
   PyObject *list = PyList_New((Py_ssize_t)self->tx_count);
-  if (list == NULL) return NULL;
+  if (list == NULL)
+    return NULL;
   for (size_t i = 0; i < self->tx_count; ++i) {
     const fw_frame *f = &self->tx[i];
     PyObject *item = Py_BuildValue("(Iy#I)", (unsigned int)f->id, (const char *)f->data,
@@ -146,8 +150,10 @@ static PyObject *Sim_tick(SimObject *self, PyObject *args) {
 
 static PyObject *Sim_set_bus_off(SimObject *self, PyObject *args) {
   int off;
-  if (!PyArg_ParseTuple(args, "p", &off)) return NULL;
-  if (off && !self->bus.bus_off) ++self->bus.bus_off_count;
+  if (!PyArg_ParseTuple(args, "p", &off))
+    return NULL;
+  if (off && !self->bus.bus_off)
+    ++self->bus.bus_off_count;
   self->bus.bus_off = (uint8_t)off;
   Py_RETURN_NONE;
 }
@@ -171,7 +177,8 @@ static PyObject *Sim_get_now(SimObject *self, void *c) {
 static PyObject *Sim_get_rejects(SimObject *self, void *c) {
   (void)c;
   PyObject *t = PyTuple_New(FW_REJ_COUNT);
-  if (t == NULL) return NULL;
+  if (t == NULL)
+    return NULL;
   for (int i = 0; i < FW_REJ_COUNT; ++i) {
     PyObject *v = PyLong_FromUnsignedLong(self->core.rejects[i]);
     if (v == NULL) {
@@ -221,7 +228,8 @@ static PyObject *param_table(PyObject *self, PyObject *noargs) {
   (void)self;
   (void)noargs;
   PyObject *list = PyList_New(FW_PARAM_COUNT);
-  if (list == NULL) return NULL;
+  if (list == NULL)
+    return NULL;
   for (int i = 0; i < FW_PARAM_COUNT; ++i) {
     const fw_param_desc *d = &fw_param_table[i];
     PyObject *item = Py_BuildValue("(IssddII)", (unsigned)d->id, d->name, d->unit, (double)d->min,
@@ -240,13 +248,15 @@ static PyMethodDef fw_methods[] = {
     {NULL, NULL, 0, NULL}};
 
 int sk_fwsim_register(PyObject *mod) {
-  if (PyType_Ready(&SimType) < 0) return -1;
+  if (PyType_Ready(&SimType) < 0)
+    return -1;
   Py_INCREF(&SimType);
   if (PyModule_AddObject(mod, "SimCore", (PyObject *)&SimType) < 0) {
     Py_DECREF(&SimType);
     return -1;
   }
-  if (PyModule_AddFunctions(mod, fw_methods) < 0) return -1;
+  if (PyModule_AddFunctions(mod, fw_methods) < 0)
+    return -1;
   if (PyModule_AddIntConstant(mod, "FW_PROTOCOL_MAJOR", FW_PROTOCOL_MAJOR) < 0 ||
       PyModule_AddIntConstant(mod, "FW_PROTOCOL_MINOR", FW_PROTOCOL_MINOR) < 0 ||
       PyModule_AddIntConstant(mod, "FW_FRAME_EXT", FW_FRAME_EXT) < 0 ||

@@ -66,32 +66,43 @@ typedef struct residual_row {
   sparky_real friction, force_scale;
 } residual_row;
 
-#define F(type, field, kind) {#field, kind, offsetof(type, field)}
-#define FN(name, type, field, kind) {name, kind, offsetof(type, field)}
+#define F(type, field, kind)                                                                       \
+  { #field, kind, offsetof(type, field) }
+#define FN(name, type, field, kind)                                                                \
+  { name, kind, offsetof(type, field) }
 
-static const kfield state_fields[] = {
-    F(state_row, a, 'f'),           F(state_row, N_x, 'f'),
-    F(state_row, N_y, 'f'),         F(state_row, F_Wx, 'f'),
-    F(state_row, F_Wy, 'f'),        F(state_row, F_Lx, 'f'),
-    F(state_row, F_Ly, 'f'),        F(state_row, F_Ox, 'f'),
-    F(state_row, F_Oy, 'f'),        F(state_row, x_p, 'f'),
-    F(state_row, h_L, 'f'),         F(state_row, flag_bits, 'u'),
-    F(state_row, feasible, 'b'),    FN("margin_floor", state_row, margin[0], 'f'),
-    FN("margin_contact", state_row, margin[1], 'f'),
-    FN("margin_contact_dir", state_row, margin[2], 'f'),
-    FN("margin_tip_front", state_row, margin[3], 'f'),
-    FN("margin_tip_back", state_row, margin[4], 'f'),
-    FN("margin_slip", state_row, margin[5], 'f'),
-    FN("margin_torque", state_row, margin[6], 'f'),
-    FN("margin_stick", state_row, margin[7], 'f'),
-    FN("margin_geometry", state_row, margin[8], 'f'),
-    FN("margin_wellposed", state_row, margin[9], 'f'),
-    {NULL, 0, 0}};
+static const kfield state_fields[] = {F(state_row, a, 'f'),
+                                      F(state_row, N_x, 'f'),
+                                      F(state_row, N_y, 'f'),
+                                      F(state_row, F_Wx, 'f'),
+                                      F(state_row, F_Wy, 'f'),
+                                      F(state_row, F_Lx, 'f'),
+                                      F(state_row, F_Ly, 'f'),
+                                      F(state_row, F_Ox, 'f'),
+                                      F(state_row, F_Oy, 'f'),
+                                      F(state_row, x_p, 'f'),
+                                      F(state_row, h_L, 'f'),
+                                      F(state_row, flag_bits, 'u'),
+                                      F(state_row, feasible, 'b'),
+                                      FN("margin_floor", state_row, margin[0], 'f'),
+                                      FN("margin_contact", state_row, margin[1], 'f'),
+                                      FN("margin_contact_dir", state_row, margin[2], 'f'),
+                                      FN("margin_tip_front", state_row, margin[3], 'f'),
+                                      FN("margin_tip_back", state_row, margin[4], 'f'),
+                                      FN("margin_slip", state_row, margin[5], 'f'),
+                                      FN("margin_torque", state_row, margin[6], 'f'),
+                                      FN("margin_stick", state_row, margin[7], 'f'),
+                                      FN("margin_geometry", state_row, margin[8], 'f'),
+                                      FN("margin_wellposed", state_row, margin[9], 'f'),
+                                      {NULL, 0, 0}};
 
-static const kfield range_fields[] = {
-    F(range_row, torque_lo, 'f'), F(range_row, torque_hi, 'f'), F(range_row, lo_bits, 'u'),
-    F(range_row, hi_bits, 'u'),   F(range_row, flag_bits, 'u'), F(range_row, feasible, 'b'),
-    {NULL, 0, 0}};
+static const kfield range_fields[] = {F(range_row, torque_lo, 'f'),
+                                      F(range_row, torque_hi, 'f'),
+                                      F(range_row, lo_bits, 'u'),
+                                      F(range_row, hi_bits, 'u'),
+                                      F(range_row, flag_bits, 'u'),
+                                      F(range_row, feasible, 'b'),
+                                      {NULL, 0, 0}};
 
 static const kfield envelope_fields[] = {
     F(envelope_row, a_best, 'f'),    F(envelope_row, torque, 'f'),
@@ -99,10 +110,10 @@ static const kfield envelope_fields[] = {
     F(envelope_row, torque_hi, 'f'), F(envelope_row, limit_bits, 'u'),
     F(envelope_row, flag_bits, 'u'), {NULL, 0, 0}};
 
-#define PP(m, sname)                                                                      \
-  FN("gain_" sname, push_pull_row, s[m].gain, 'f'),                                       \
-      FN("feasible_" sname, push_pull_row, s[m].feasible, 'b'),                           \
-      FN("torque_" sname, push_pull_row, s[m].torque, 'f'),                               \
+#define PP(m, sname)                                                                               \
+  FN("gain_" sname, push_pull_row, s[m].gain, 'f'),                                                \
+      FN("feasible_" sname, push_pull_row, s[m].feasible, 'b'),                                    \
+      FN("torque_" sname, push_pull_row, s[m].torque, 'f'),                                        \
       FN("limit_bits_" sname, push_pull_row, s[m].limit_bits, 'u')
 static const kfield push_pull_fields[] = {PP(0, "push"),
                                           PP(1, "lift_push"),
@@ -122,12 +133,12 @@ static const kfield residual_fields[] = {
 
 const kfield *KNAME(fields)(int kind, size_t *itemsize) {
   switch (kind) {
-    case KIND_STATE: *itemsize = sizeof(state_row); return state_fields;
-    case KIND_RANGE: *itemsize = sizeof(range_row); return range_fields;
-    case KIND_ENVELOPE: *itemsize = sizeof(envelope_row); return envelope_fields;
-    case KIND_PUSH_PULL: *itemsize = sizeof(push_pull_row); return push_pull_fields;
-    case KIND_RESIDUALS: *itemsize = sizeof(residual_row); return residual_fields;
-    default: *itemsize = 0; return NULL;
+  case KIND_STATE: *itemsize = sizeof(state_row); return state_fields;
+  case KIND_RANGE: *itemsize = sizeof(range_row); return range_fields;
+  case KIND_ENVELOPE: *itemsize = sizeof(envelope_row); return envelope_fields;
+  case KIND_PUSH_PULL: *itemsize = sizeof(push_pull_row); return push_pull_fields;
+  case KIND_RESIDUALS: *itemsize = sizeof(residual_row); return residual_fields;
+  default: *itemsize = 0; return NULL;
   }
 }
 
@@ -139,11 +150,11 @@ size_t KNAME(model_size)(void) { return sizeof(sparky_model); }
 size_t KNAME(real_size)(void) { return sizeof(sparky_real); }
 
 static void params_from(const double v[KPARAM_COUNT], sparky_params *p) {
-  sparky_real *f[KPARAM_COUNT] = {&p->m1_kg, &p->m2_kg, &p->M_kg,    &p->r1_m,   &p->r2_m,
-                                  &p->l2_m,  &p->mu3,   &p->g_mps2,  &p->e_x_m,  &p->e_y_m,
-                                  &p->l_L_m, &p->mu_w,  &p->mu_L,    &p->T_max_Nm,
-                                  &p->eq6_inertia};
-  for (size_t i = 0; i < KPARAM_COUNT; ++i) *f[i] = (sparky_real)v[i];
+  sparky_real *f[KPARAM_COUNT] = {&p->m1_kg, &p->m2_kg, &p->M_kg,   &p->r1_m,     &p->r2_m,
+                                  &p->l2_m,  &p->mu3,   &p->g_mps2, &p->e_x_m,    &p->e_y_m,
+                                  &p->l_L_m, &p->mu_w,  &p->mu_L,   &p->T_max_Nm, &p->eq6_inertia};
+  for (size_t i = 0; i < KPARAM_COUNT; ++i)
+    *f[i] = (sparky_real)v[i];
 }
 
 uint32_t KNAME(model_init)(void *model, const double v[KPARAM_COUNT], int *first_error) {
@@ -169,13 +180,15 @@ static void state_to_row(const sparky_state *st, state_row *dst) {
   const sparky_margins *m = &st->margins;
   const sparky_real v[11] = {st->a_mps2, st->N_x_N,  st->N_y_N,  st->F_Wx_N, st->F_Wy_N, st->F_Lx_N,
                              st->F_Ly_N, st->F_Ox_N, st->F_Oy_N, st->x_p_m,  st->h_L_m};
-  const sparky_real mg[10] = {m->floor_N,   m->contact_N, m->contact_dir_N, m->tip_front_Nm,
-                              m->tip_back_Nm, m->slip_N,  m->torque_Nm,     m->stick_N,
-                              m->geometry,  m->wellposed};
+  const sparky_real mg[10] = {m->floor_N,     m->contact_N, m->contact_dir_N, m->tip_front_Nm,
+                              m->tip_back_Nm, m->slip_N,    m->torque_Nm,     m->stick_N,
+                              m->geometry,    m->wellposed};
   const int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
   sparky_real *out = &r->a;
-  for (int i = 0; i < 11; ++i) out[i] = invalid ? knan : v[i];
-  for (int i = 0; i < 10; ++i) r->margin[i] = invalid ? knan : mg[i];
+  for (int i = 0; i < 11; ++i)
+    out[i] = invalid ? knan : v[i];
+  for (int i = 0; i < 10; ++i)
+    r->margin[i] = invalid ? knan : mg[i];
   r->flag_bits = invalid ? (st->flags & SPARKY_FLAGS_INVALID) : st->flags;
   r->feasible = st->flags == 0u ? 1u : 0u;
   memcpy(dst, r, sizeof row);
@@ -204,9 +217,11 @@ uint32_t KNAME(forward)(const void *model, const void *theta_v, const void *phi_
     sparky_input in = angles_at(theta, phi, k);
     (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
     size_t run = 1;
-    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run)) ++run;
+    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run))
+      ++run;
     all |= sparky_linear_evaluate_n(&lin, torque + k, run, st);
-    for (size_t j = 0; j < run; ++j) state_to_row(&st[j], &rows[k + j]);
+    for (size_t j = 0; j < run; ++j)
+      state_to_row(&st[j], &rows[k + j]);
     k += run;
   }
   return all;
@@ -227,7 +242,8 @@ uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_
     sparky_input in = angles_at(theta, phi, k);
     (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
     size_t run = 1;
-    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run)) ++run;
+    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run))
+      ++run;
     for (size_t j = 0; j < run; ++j) {
       torque[j] = 0.0;
       inv[j] = sparky_linear_inverse(&lin, accel[k + j], &torque[j]);
@@ -236,7 +252,8 @@ uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_
     for (size_t j = 0; j < run; ++j) {
       /* no torque gives a: the evaluation at the stand-in 0 is no answer */
       uint32_t bad = (inv[j] | st[j].flags) & SPARKY_FLAGS_INVALID;
-      if (bad != 0u) st[j].flags = bad;
+      if (bad != 0u)
+        st[j].flags = bad;
       rows[k + j].torque = bad != 0u ? knan : torque[j];
       state_to_row(&st[j], &rows[k + j].st);
       all |= st[j].flags;
@@ -361,7 +378,8 @@ void KNAME(residuals)(const void *model, const void *theta_v, const void *phi_v,
     st.h_L_m = state[k][10];
     sparky_residual_report res;
     sparky_residuals(&m->p, &in, (sparky_direction)dir, &st, &res);
-    for (int i = 0; i < 9; ++i) rows[k].eq[i] = res.eq[i];
+    for (int i = 0; i < 9; ++i)
+      rows[k].eq[i] = res.eq[i];
     rows[k].friction = res.friction;
     rows[k].force_scale = res.force_scale_N;
   }

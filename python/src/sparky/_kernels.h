@@ -29,27 +29,27 @@ typedef struct kfield {
 enum { KIND_STATE = 0, KIND_RANGE, KIND_ENVELOPE, KIND_PUSH_PULL, KIND_RESIDUALS };
 
 #define SK_DECLARE(P)                                                                              \
-  const kfield *sk_##P##_fields(int kind, size_t *itemsize);                                      \
-  size_t sk_##P##_inverse_torque_offset(void);                                                    \
-  size_t sk_##P##_inverse_state_offset(void);                                                     \
-  size_t sk_##P##_inverse_itemsize(void);                                                         \
-  size_t sk_##P##_model_size(void);                                                               \
-  size_t sk_##P##_real_size(void);                                                                \
-  uint32_t sk_##P##_model_init(void *model, const double v[KPARAM_COUNT], int *first_error);      \
-  const char *sk_##P##_error_name(int code);                                                      \
-  const char *sk_##P##_flag_name(uint32_t bit);                                                   \
-  const char *sk_##P##_mode_name(int mode);                                                       \
-  uint32_t sk_##P##_forward(const void *model, const void *theta, const void *phi,                \
-                            const void *torque, size_t n, int dir, int mode, void *rows);         \
-  uint32_t sk_##P##_inverse(const void *model, const void *theta, const void *phi,                \
-                            const void *accel, size_t n, int dir, int mode, void *rows);          \
-  uint32_t sk_##P##_torque_range(const void *model, const void *theta, const void *phi, size_t n, \
-                                 int dir, int mode, void *rows);                                  \
-  uint32_t sk_##P##_envelope(const void *model, const void *theta, const void *phi, size_t n,     \
-                             int dir, int mode, void *rows);                                      \
-  uint32_t sk_##P##_push_pull(const void *model, const void *theta, const void *phi, size_t n,    \
-                              void *rows);                                                        \
-  void sk_##P##_residuals(const void *model, const void *theta, const void *phi,                  \
+  const kfield *sk_##P##_fields(int kind, size_t *itemsize);                                       \
+  size_t sk_##P##_inverse_torque_offset(void);                                                     \
+  size_t sk_##P##_inverse_state_offset(void);                                                      \
+  size_t sk_##P##_inverse_itemsize(void);                                                          \
+  size_t sk_##P##_model_size(void);                                                                \
+  size_t sk_##P##_real_size(void);                                                                 \
+  uint32_t sk_##P##_model_init(void *model, const double v[KPARAM_COUNT], int *first_error);       \
+  const char *sk_##P##_error_name(int code);                                                       \
+  const char *sk_##P##_flag_name(uint32_t bit);                                                    \
+  const char *sk_##P##_mode_name(int mode);                                                        \
+  uint32_t sk_##P##_forward(const void *model, const void *theta, const void *phi,                 \
+                            const void *torque, size_t n, int dir, int mode, void *rows);          \
+  uint32_t sk_##P##_inverse(const void *model, const void *theta, const void *phi,                 \
+                            const void *accel, size_t n, int dir, int mode, void *rows);           \
+  uint32_t sk_##P##_torque_range(const void *model, const void *theta, const void *phi, size_t n,  \
+                                 int dir, int mode, void *rows);                                   \
+  uint32_t sk_##P##_envelope(const void *model, const void *theta, const void *phi, size_t n,      \
+                             int dir, int mode, void *rows);                                       \
+  uint32_t sk_##P##_push_pull(const void *model, const void *theta, const void *phi, size_t n,     \
+                              void *rows);                                                         \
+  void sk_##P##_residuals(const void *model, const void *theta, const void *phi,                   \
                           const void *torque, const void *state, size_t n, int dir, void *rows);
 
 SK_DECLARE(d)
