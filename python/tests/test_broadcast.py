@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -73,3 +74,29 @@ def test_float32_fields() -> None:
         kind = s.dtype[name]
         assert kind in (np.float32, np.uint32, np.bool_), name
     assert sparky.envelope(1.3, 0.1, dtype="float32").a_best.dtype == np.float32
+
+
+def test_gil_is_released_during_the_loop() -> None:
+    """Another Python thread keeps running while a large call computes."""
+    th = np.linspace(0.2, 1.4, 1_000_000)  # every point its own linearisation: a long loop
+    stamps: list[float] = []
+    stop = threading.Event()
+
+    def ticker() -> None:
+        while not stop.is_set():
+            stamps.append(time.perf_counter())
+            time.sleep(0.001)
+
+    t = threading.Thread(target=ticker)
+    t.start()
+    time.sleep(0.02)
+    t0 = time.perf_counter()
+    sparky.forward(th, 0.1, 8.0)
+    t1 = time.perf_counter()
+    stop.set()
+    t.join()
+    during = [x for x in stamps if t0 <= x <= t1]
+    gaps = np.diff([t0, *during, t1])
+    assert t1 - t0 > 0.05
+    # held through the loop, the ticker would stop for all of it
+    assert float(gaps.max()) < 0.5 * (t1 - t0), (float(gaps.max()), t1 - t0, len(during))
