@@ -39,8 +39,9 @@ python: $(PY_VENV)/.sparky-python-ok
 # The tests run the installed wheel (not the source tree) from python/tests;
 # mypy --strict is one of them (tests/test_typing.py), so pytest's summary is
 # the suite's.
-check-python: python $(BIN)/sparky-dyn $(BIN)/sparky-fw
+check-python: python $(BIN)/sparky-dyn $(SPARKY_F32_A)
 	cd python && SPARKY_DYN=$(abspath $(BIN))/sparky-dyn SPARKY_SOURCE_ROOT=$(abspath .) \
+	  SPARKY_LIBDIR=$(abspath $(LIBDIR)) \
 	  MYPY_CACHE_DIR=$(PY_OUT)/mypy-cache $(abspath $(PY_PY)) -m pytest -q -p no:cacheprovider tests
 CHECK_TARGETS += check-python
 

@@ -4,6 +4,7 @@ against the CLI on the same inputs, and against the library's promises."""
 from __future__ import annotations
 
 import math
+import os
 import subprocess
 import tempfile
 from pathlib import Path
@@ -209,7 +210,7 @@ int main(void) {
 def test_float32_is_libsparky_f32() -> None:
     """dtype=float32 gives what a C program linked with libsparky_f32 computes."""
     root = Path(__file__).resolve().parents[2]
-    lib = root / "build" / "lib" / "libsparky_f32.a"
+    lib = Path(os.environ.get("SPARKY_LIBDIR", root / "build" / "lib")) / "libsparky_f32.a"
     if not lib.is_file():
         pytest.fail(f"{lib} is missing: run make")
     rng = np.random.default_rng(7)
