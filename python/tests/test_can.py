@@ -272,3 +272,40 @@ def test_node_arguments() -> None:
         sparky._core.SimCore(node_id=0)
     assert set(sc.PARAMS) >= set(sparky.KEYS) | {"watchdog_s", "telemetry_hz", "tick_hz"}
     assert np.isclose(sc.PARAMS["watchdog_s"].max, 60)
+
+
+def test_bus_off(rig: tuple[sc.Node, sc.SimulatedNode, can.BusABC]) -> None:
+    node, sim, host = rig
+    node.command_torque(6.0, theta=1.2, phi=0.1)
+    settle(sim)
+    assert sim.state == "active"
+    drain(host)
+    sim.core.set_bus_off(True)
+    sim.tick()
+    assert sim.state == "fault" and sim.torque == 0.0
+    fault = node._wait("Fault", timeout=0)
+    assert fault["Code"] == 3 and fault["Detail"] == 1  # bus_off, the first time
+    node.clear_faults()
+    settle(sim)
+    assert sim.state == "fault"  # the condition remains
+    sim.core.set_bus_off(False)
+    node.clear_faults()
+    settle(sim)
+    assert sim.state == "idle"
+
+
+def test_sim_core_refuses_what_is_no_frame() -> None:
+    core = sparky._core.SimCore(node_id=3)
+    with pytest.raises(ValueError, match="at most 8 bytes"):
+        core.push(3 << 5 | 3, bytes(9))
+    with pytest.raises(ValueError, match="tick_hz"):
+        sparky._core.SimCore(node_id=3, tick_hz=0)
+    for _ in range(1024):
+        core.push(3 << 5 | 8, bytes(8))
+    with pytest.raises(OverflowError, match="queue is full"):
+        core.push(3 << 5 | 8, bytes(8))
+    core.tick(1000)  # boot, and 16 + 64 frames a tick: handled, then drained as overrun
+    assert core.state == 1 and core.rejects[REJECT_OVERRUN] == 64 and core.queued == 1024 - 80
+
+
+REJECT_OVERRUN = sc.REJECT_CLASSES.index("overrun")
