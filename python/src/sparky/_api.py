@@ -91,6 +91,12 @@ def _dtype_of(fields: list[tuple[str, str, int]], itemsize: int, single: bool,
 
 
 @lru_cache(maxsize=None)
+def _record(dt: np.dtype[np.void]) -> np.dtype[np.void]:
+    """dt with np.record as its scalar type (what a record array holds)."""
+    return np.dtype((np.record, dt))
+
+
+@lru_cache(maxsize=None)
 def _inverse_dtype(single: bool) -> np.dtype[np.void]:
     fields, _ = _core.fields(_core.KIND_STATE, single)
     t_off, s_off, itemsize = _core.inverse_layout(single)
@@ -141,7 +147,7 @@ def _check(out: np.ndarray[Any, Any], flags_or: int, shape: tuple[int, ...], on_
     first point with no physical solution."""
     if not (flags_or & (FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID)):
         return
-    bits = out["flag_bits"]
+    bits = np.asarray(out["flag_bits"]).reshape(-1)
     mask = FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID
     bad = np.flatnonzero(bits & mask)
     k = int(bad[0])
@@ -165,10 +171,12 @@ def _run(fn: Callable[..., int], kind_dtype: np.dtype[np.void], single: bool,
          names: dict[str, ArrayLike], extra: tuple[int, ...], on_invalid: str,
          what: str, model: _core.Model) -> np.recarray[Any, Any]:
     shape, flat = _inputs(single, **names)
-    out = np.empty(flat[0].size, dtype=kind_dtype)  # every byte written, padding included
+    # the result itself, made as a record array of its final shape: the C
+    # loop fills it (every byte, padding included) through its flat buffer
+    out: np.recarray[Any, Any] = np.ndarray.__new__(np.recarray, shape, _record(kind_dtype))
     flags_or = fn(model, *flat, *extra, out)
     _check(out, flags_or, shape, _on_invalid(on_invalid), dict(zip(names, flat)), what)
-    return _finish(out, shape)
+    return out
 
 
 def forward(theta: ArrayLike, phi: ArrayLike, torque: ArrayLike,
