@@ -72,8 +72,8 @@ def readme_inline(text):
 
 def check_readme_python(readme, binary, tmp):
     """The README's Python example (its section's block that starts with
-    `import`) runs with the venv beside the binary, where `make python`
-    installs sparky (skipped when it is not there), writes its plot and
+    `import`) runs with the venv of the build, where `make python` installs
+    sparky (skipped, and said, when there is none), writes its plot and
     prints the count the prose quotes, which is sweep --stats's."""
     m = re.search(r"^## Python\n(.*?)^## ", readme, re.M | re.S)
     if not check(m is not None, "README: a Python section"):
@@ -84,10 +84,15 @@ def check_readme_python(readme, binary, tmp):
         return
     src = "".join(ln[4:] + "\n" for ln in code[0].splitlines())
     check(len(src.splitlines()) <= 10, "README: the Python example is at most ten lines")
-    py = os.path.join(os.path.dirname(os.path.abspath(binary)), "..", "venv", "bin", "python3")
-    if not os.path.exists(py) or subprocess.run([py, "-c", "import sparky"], capture_output=True).returncode != 0:
-        skip("README: the Python example (no sparky in %s: make python)" % os.path.normpath(py))
+    # the venv of the binary's build tree, else the default build's (the
+    # sanitized pass has none of its own; the package is not what it checks)
+    venvs = [os.path.join(os.path.dirname(os.path.abspath(binary)), "..", "venv"), os.path.join(ROOT, "build", "venv")]
+    pys = [os.path.normpath(os.path.join(v, "bin", "python3")) for v in venvs]
+    ok = [p for p in pys if os.path.exists(p) and subprocess.run([p, "-c", "import sparky"], capture_output=True).returncode == 0]
+    if not ok:
+        skip("README: the Python example (no sparky in %s: make python)" % " or ".join(pys))
         return
+    py = ok[0]
     env = dict(os.environ, MPLBACKEND="Agg")
     p = subprocess.run([py, "-c", src], cwd=tmp, capture_output=True, text=True, env=env)
     if not check(p.returncode == 0, "README: the Python example exits %d: %s" % (p.returncode, p.stderr.strip()[-300:])):
