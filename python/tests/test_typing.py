@@ -10,7 +10,7 @@ from mypy import api
 
 def test_mypy_strict() -> None:
     root = Path(__file__).resolve().parents[1]
-    cache = os.environ.get("MYPY_CACHE_DIR", str(root / "build" / "mypy-cache"))
+    cache = os.environ.get("MYPY_CACHE_DIR", str(root.parent / "build" / "python" / "mypy-cache"))
     cwd = os.getcwd()
     os.chdir(root)
     try:
