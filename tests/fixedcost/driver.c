@@ -24,6 +24,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "sparky/full.h"
 #include "sparky/sparky.h"
 
 #define NOINLINE __attribute__((noinline, noclone))
@@ -106,6 +107,26 @@ NOINLINE static uint32_t fcw_linear_inverse(const sparky_linear *lin, sparky_rea
 }
 NOINLINE static uint32_t fcw_linear_envelope(const sparky_linear *lin, sparky_envelope_result *e) {
   return sparky_linear_envelope(lin, e);
+}
+
+/* The full planar dynamics (sparky/full.h). */
+NOINLINE static uint32_t fcw_body_params_check(const sparky_body_params *b) { return sparky_body_params_check(b); }
+NOINLINE static uint32_t fcw_full_model_init(sparky_full_model *m, const sparky_params *p,
+                                             const sparky_body_params *b) {
+  return sparky_full_model_init(m, p, b);
+}
+NOINLINE static uint32_t fcw_full_evaluate(const sparky_full_model *m, const sparky_full_state *x,
+                                           const sparky_full_mode *mo, const sparky_full_input *u,
+                                           sparky_full_result *r) {
+  return sparky_full_evaluate(m, x, mo, u, r);
+}
+NOINLINE static uint32_t fcw_full_impulse(const sparky_full_model *m, const sparky_full_state *x,
+                                          const sparky_full_mode *mo, const sparky_full_input *u,
+                                          sparky_full_state *after, sparky_full_result *r) {
+  return sparky_full_impulse(m, x, mo, u, after, r);
+}
+NOINLINE static sparky_real fcw_full_energy(const sparky_full_model *m, const sparky_full_state *x) {
+  return sparky_full_energy(m, x);
 }
 
 /* A control that is NOT fixed-cost (a data-dependent loop): run.sh requires
@@ -272,6 +293,35 @@ int main(void) {
     sink_u = fcw_linear_inverse(&lin, c->a_target, &T);
     sink_r = T;
     sink_u = fcw_linear_envelope(&lin, &env);
+    /* The full model on this case's parameters with default bodies (bad
+     * ones in the invalid cases), a state built from the case's values
+     * (NaN, inf and huge ones among them) and every mode, valid or not. */
+    sparky_body_params bp;
+    sparky_body_params_default(&c->p, &bp);
+    if (i % 10 == 2) ((sparky_real *)(void *)&bp)[(unsigned)i / 10u % 3u] = R(bad_values[(unsigned)i / 30u % N_BAD]);
+    sparky_full_model fm;
+    sparky_full_state fx, fafter;
+    sparky_full_result fr;
+    sink_u = fcw_body_params_check(&bp);
+    sink_u = fcw_full_model_init(&fm, &c->p, &bp);
+    fx.x_m = c->x;
+    fx.phi_rad = c->in.phi_rad;
+    fx.xb_m = c->F_Lx;
+    fx.yb_m = c->mu3;
+    fx.beta_rad = R(uni(-0.3, 0.3));
+    fx.psi_rad = c->x;
+    fx.v_mps = c->a_target;
+    fx.phi_dot_radps = R(uni(-2.0, 2.0));
+    fx.vbx_mps = c->a_target;
+    fx.vby_mps = R(uni(-1.0, 1.0));
+    fx.beta_dot_radps = R(uni(-2.0, 2.0));
+    fx.psi_dot_radps = R(uni(-50.0, 50.0));
+    const sparky_full_input fu = {c->in.torque_Nm, c->in.theta_rad - c->in.phi_rad};
+    const sparky_full_mode fmo = {(int32_t)(next_u64() % 4u) - 1, (int32_t)(next_u64() % 5u) - 1,
+                                  (int32_t)(next_u64() % 4u) - 1, (int32_t)(next_u64() % 4u) - 2};
+    sink_u = fcw_full_evaluate(&fm, &fx, &fmo, &fu, &fr);
+    sink_u = fcw_full_impulse(&fm, &fx, &fmo, &fu, &fafter, &fr);
+    sink_r = fcw_full_energy(&fm, &fx);
     sink_u = fcw_control_loop((uint32_t)i);
     calls++;
   }
@@ -280,7 +330,8 @@ int main(void) {
                                       "push_pull", "corner_tip_lift", "model_init",
                                       "model_forward", "model_linearize", "linear_evaluate",
                                       "linear_torque_range", "linear_inverse", "linear_envelope",
-                                      "control_loop"};
+                                      "body_params_check", "full_model_init", "full_evaluate",
+                                      "full_impulse", "full_energy", "control_loop"};
   for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
     printf("calls fcw_%s %ld\n", names[k], calls);
   }

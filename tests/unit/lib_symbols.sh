@@ -28,10 +28,12 @@ defined() {
     grep -vE '^(__odr_asan[._]|__asan_|___asan_)' | sort -u
 }
 
-api_f32=$(sed -nE 's/^#define sparky_[a-z0-9_]+ (sparky_f32_[a-z0-9_]+)$/\1/p' "$hdr" | sort -u)
+# The public API is the #define lists of every header beside HEADER
+# (sparky.h and full.h).
+api_f32=$(sed -nE 's/^#define sparky_[a-z0-9_]+ (sparky_f32_[a-z0-9_]+)$/\1/p' "$(dirname "$hdr")"/*.h | sort -u)
 api_d=$(echo "$api_f32" | sed 's/^sparky_f32_/sparky_/')
 n_api=$(echo "$api_f32" | grep -c .)
-[ "$n_api" -ge 10 ] && ok "sparky.h names $n_api public functions" || ko "sparky.h: only $n_api names in its #define list"
+[ "$n_api" -ge 10 ] && ok "the public headers name $n_api functions" || ko "sparky.h: only $n_api names in its #define list"
 
 defined -g "$dir/libsparky.a" > "$tmp/d.a"
 defined -g "$dir/libsparky_f32.a" > "$tmp/f.a"
@@ -57,7 +59,7 @@ for lib in libsparky libsparky_f32; do
   extra=$(echo "$want" | comm -13 - "$tmp/so")
   missing=$(echo "$want" | comm -23 - "$tmp/so")
   if [ -z "$extra" ] && [ -z "$missing" ]; then
-    ok "$(basename "$so") exports exactly the $n_api functions of sparky.h"
+    ok "$(basename "$so") exports exactly the $n_api functions of the public headers"
   else
     ko "$(basename "$so"): exported beyond sparky.h: $(echo "$extra" | head -n 5 | tr '\n' ' ');" \
        "declared but not exported: $(echo "$missing" | head -n 5 | tr '\n' ' ')"

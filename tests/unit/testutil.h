@@ -127,5 +127,6 @@ Suite *suite_robust(void);
 Suite *suite_constraints(void);
 Suite *suite_envelope(void);
 Suite *suite_model(void);
+Suite *suite_full(void);
 
 #endif
