@@ -12,6 +12,7 @@
 #include "profile.h"
 #include "progress.h"
 #include "sim.h"
+#include "sim_full.h"
 #include "sim_report.h"
 #include "statecols.h"
 
@@ -45,6 +46,11 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"atol", 1, O_ATOL, 0},
                                        {"on-violation", 1, O_ON_VIOLATION, 0},
                                        {"max-events", 1, O_MAX_EVENTS, 0},
+                                       {"model", 1, SIM_FULL_O_MODEL, 0},
+                                       {"wheel-inertia", 1, SIM_FULL_O_JW, 0},
+                                       {"torso-inertia", 1, SIM_FULL_O_I2, 0},
+                                       {"restitution", 1, SIM_FULL_O_RESTITUTION, 0},
+                                       {"compare", 0, SIM_FULL_O_COMPARE, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
@@ -78,7 +84,10 @@ static void usage(FILE *f) {
         "                       (end the run there, exit 0) or fail (end it there, exit 3);\n"
         "                       the rows up to the violation are written either way\n"
         "  --max-events N       give up after N events (1 to 100000000, in digits;\n"
-        "                       default 10000)\n\n"
+        "                       default 10000)\n",
+        f);
+  sim_full_usage(f);
+  fputs("\n"
         "Inputs are constant (--theta --phi --torque) unless --profile or --track-profile\n"
         "(which exclude --theta --phi --torque) or --track-velocity (which excludes\n"
         "--torque).  Columns: t,x,v,a,N_x,...,margin_wellposed (as eval), torque,theta,\n"
@@ -117,6 +126,7 @@ typedef struct sim_opts {
   int track;
   int gain_given;
   int fail_on_violation; /**< --on-violation fail: exit CLI_VIOLATION at a violation */
+  sim_full_opts full;    /**< --model and the full model's body parameters */
 } sim_opts;
 
 static int num(const char *opt, const char *arg, double *out) {
@@ -156,7 +166,7 @@ static int on_opt(int code, const char *arg, void *ctx) {
       return CLI_USAGE;
     }
     return CLI_OK;
-  default: return CLI_USAGE;
+  default: return code >= SIM_FULL_O_MODEL ? sim_full_option(code, arg, &o->full) : CLI_USAGE;
   }
 }
 
@@ -655,6 +665,16 @@ int cmd_simulate(int argc, char **argv) {
   o.cfg.p = c.params;
   o.cfg.mode = c.mode;
   o.cfg.u = c.in;
+  if ((o.full.body_given || o.full.compare) && !o.full.full) {
+    cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need --model full");
+    cli_profile_free(&prof);
+    return CLI_USAGE;
+  }
+  if (o.full.full) {
+    rc = sim_full_command(&c, &o.cfg, &o.full);
+    cli_profile_free(&prof);
+    return rc;
+  }
   sim_job j;
   memset(&j, 0, sizeof j);
   j.c = &c;

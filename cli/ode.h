@@ -19,7 +19,7 @@ typedef int (*ode_root_fn)(double t, const double *y, double *g, void *user);
 typedef struct ode ode;
 
 /** Largest state dimension and number of root functions. */
-#define ODE_MAX_N 8
+#define ODE_MAX_N 16
 #define ODE_MAX_ROOTS 16
 
 /** Outcomes of ode_advance (>= 0) */

@@ -2941,6 +2941,74 @@ def test_params_overlay(d):
     check(rc != 2 and "param load" not in err, "overlay: can param load accepts an overlay (%r)" % err.strip())
 
 
+
+def test_simulate_full(d):
+    """simulate --model full: in the source's mode with massless wheels it is
+    the quasi-static model; the wheel inertia slows it; a hard push leaves
+    the mode (the hand slides up the face, the box tips) and ends in a jam
+    (exit 4, rows kept); energy never rises with friction and is kept
+    without; bad options of the full model are usage errors."""
+    base = ["simulate", "--theta", "1.2", "--phi", "0.3", "--duration", "1", "--dt-out", "0.1", "--format", "csv"]
+    rc, qs, err = run(base + ["--torque", "10", "-q"])
+    rc2, full, err2 = run(base + ["--torque", "10", "--model", "full", "--wheel-inertia", "0", "-v"])
+    q = [r for r in csv.DictReader(io.StringIO(qs)) if r["event"] == "none"]
+    f = [r for r in csv.DictReader(io.StringIO(full)) if r["event"] == "none"]
+    same = len(q) == len(f) == 11 and all(
+        abs(float(a["t"]) - float(b["t"])) < 1e-12 and abs(float(a["x"]) - float(b["x"])) <= 1e-7 * (1 + abs(float(a["x"])))
+        and abs(float(a["v"]) - float(b["v"])) <= 1e-7 * (1 + abs(float(a["v"])))
+        and abs(float(a["a"]) - float(b["x_dd"])) <= 1e-9 * (1 + abs(float(a["a"]))) for a, b in zip(q, f))
+    modes = {(r["wheels"], r["hand"], r["box"], r["box_floor"]) for r in f}
+    check(rc == 0 and rc2 == 0 and same and modes == {("roll", "stick", "flat", "slide_fwd")}
+          and "start: wheels roll, hand stick, box flat, box support slide_fwd" in err2,
+          "simulate --model full --wheel-inertia 0: the source's mode, x, v and a as the quasi-static model (%d %d %r)"
+          % (rc, rc2, err2.strip()))
+    rc, full, err = run(base + ["--torque", "10", "--model", "full", "-q"])
+    f = [r for r in csv.DictReader(io.StringIO(full)) if r["event"] == "none"]
+    ratio = float(f[-1]["x_dd"]) / float(q[-1]["a"]) if f and q else 0
+    check(rc == 0 and err == "" and 0.9 < ratio < 0.99 and abs(float(f[-1]["psi_dd"]) * 0.1 - float(f[-1]["x_dd"])) < 1e-9,
+          "simulate --model full: solid-disc wheels add their inertia to the moving mass (a ratio %.6g, %r)" % (ratio, err))
+    o = os.path.join(d, "full-jam.csv")
+    rc, out, err = run(base[:-2] + ["--torque", "14", "--model", "full", "-v", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    events = [r["event"] for r in rows if r["event"] != "none"]
+    hands = {r["hand"] for r in rows}
+    check(rc == 4 and events[:1] == ["start"] and events[-1:] == ["jam"] and "slide_up" in hands
+          and any(r["box"] == "tip_front" for r in rows) and "jam at t =" in err and "cone: wheels roll, hand slide_up" in err,
+          "simulate --model full: a hard push slides the hand up the face, tips the box and ends in a jam, exit 4, rows kept (%d %r)"
+          % (rc, err.strip()[-300:]))
+    rc, out, err = run(base + ["--torque", "0", "--v0", "1", "--model", "full", "-q"])
+    e = [float(r["energy"]) for r in csv.DictReader(io.StringIO(out))]
+    check(rc in (0, 4) and len(e) > 3 and all(b <= a + 1e-9 * abs(a) for a, b in zip(e, e[1:])) and e[-1] < e[0] - 1,
+          "simulate --model full: with friction the energy never rises (%d, %s)" % (rc, e[:1] + e[-1:]))
+    rc, out, err = run(base + ["--torque", "0", "--v0", "0.5", "--model", "full", "-q", "--set", "mu3=0", "--set", "mu_L=0",
+                               "--set", "mu_w=0"])
+    e = [float(r["energy"]) for r in csv.DictReader(io.StringIO(out))]
+    check(rc in (0, 4) and len(e) > 3 and max(e) - min(e) <= 1e-6 * abs(e[0]),
+          "simulate --model full: without friction nor torque the energy is constant (%d, spread %.3g J)"
+          % (rc, (max(e) - min(e)) if e else -1))
+    rc, out, err = run(base + ["--torque", "10", "--model", "full", "--wheel-inertia", "0", "--compare"])
+    rows = [r for r in csv.DictReader(io.StringIO(out)) if r["event"] == "none"]
+    check(rc == 0 and len(rows) == 11 and all(abs(float(r["dx"])) < 1e-9 and abs(float(r["dv"])) < 1e-9 for r in rows)
+          and "stays in the source's mode" in err and "--compare: the full and the quasi-static model differ by up to" in err,
+          "simulate --model full --compare: dx and dv columns, 0 to rounding in the source's mode (%d %r)" % (rc, err.strip()))
+    rc, out, err = run(base + ["--torque", "14", "--model", "full", "--compare"])
+    rows = [r for r in csv.DictReader(io.StringIO(out)) if r["event"] == "none" and r["dv"] != ""]
+    check(rc == 4 and rows and max(abs(float(r["dv"])) for r in rows) > 0.1 and "is out of the source's mode from t = 0 s" in err,
+          "simulate --model full --compare: a hard push: the models part, said on stderr (%d %r)" % (rc, err.strip()[-200:]))
+    for args, what in ((["--torque", "5", "--compare"], "need --model full"),
+                       (["--torque", "5", "--wheel-inertia", "0.01"], "need --model full"),
+                       (["--model", "bogus"], "is not quasi-static or full"),
+                       (["--torque", "5", "--model", "full", "--restitution", "2"], "restitution"),
+                       (["--torque", "5", "--model", "full", "--wheel-inertia", "-1"], "wheel-inertia"),
+                       (["--model", "full", "--track-velocity", "0.5"], "constant inputs"),
+                       (["--torque", "5", "--model", "full", "--mode", "lift-push"], "side push"),
+                       (["--torque", "5", "--model", "full", "--theta", "0.5"], "does not touch")):
+        o = os.path.join(d, "full-bad.csv")
+        rc, out, err = run(["simulate", "-o", o] + args)
+        check(rc == 2 and what in err and not os.path.exists(o) and len(err.strip().split("\n")) == 1,
+              "simulate %s: usage error, exit 2, no file (%d %r)" % (" ".join(args), rc, err.strip()))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -2974,6 +3042,7 @@ def main():
         test_track_profile(d)
         test_violation_report(d)
         test_jam(d)
+        test_simulate_full(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)

@@ -1,0 +1,56 @@
+/*
+ * sim_full.h - `sparky-dyn simulate --model full`: the full planar dynamics
+ * (lib's sparky/full.h) integrated with CVODE, one contact mode at a time.
+ *
+ * Between events the state of every body (12 numbers) follows the current
+ * mode's accelerations.  The margins of the mode's conditions are CVODE root
+ * functions; at a root the next mode is chosen by enumeration of every
+ * mode (docs/model.md 10.5): the one whose forces and relative motions
+ * satisfy the contact conditions at that state.  A contact that closes (the
+ * hand reaching the face, a tipping box landing) is an impact first
+ * (sparky_full_impulse, restitution from --restitution, 0 by default).
+ * None or several consistent modes is a jam: the run ends there, its rows
+ * kept.  After every mode change the velocities are projected onto the new
+ * mode's constraints (a plastic impulse of rounding size).
+ */
+#ifndef SPARKY_CLI_SIM_FULL_H
+#define SPARKY_CLI_SIM_FULL_H
+
+#include <stdio.h>
+
+#include "cli.h"
+#include "sim.h"
+
+/* Option codes of cmd_simulate.c's table handed to sim_full_option(): above
+ * every character (a short option) and below the shared options' codes. */
+enum {
+  SIM_FULL_O_MODEL = 500,
+  SIM_FULL_O_JW,
+  SIM_FULL_O_I2,
+  SIM_FULL_O_RESTITUTION,
+  SIM_FULL_O_COMPARE
+};
+
+/** The options of the full model. */
+typedef struct sim_full_opts {
+  int full;       /**< --model full (else quasi-static, the default) */
+  int body_given; /**< any of --wheel-inertia --torso-inertia --restitution */
+  int jw_given, i2_given, e_given;
+  double J_w_kgm2, I2_kgm2, restitution;
+  int compare; /**< --compare: the quasi-static model beside it */
+} sim_full_opts;
+
+/** The --help lines of the options above. */
+void sim_full_usage(FILE *f);
+
+/** Parse one of the SIM_FULL_O_* options.  CLI_OK or CLI_USAGE (message
+ *  printed). */
+int sim_full_option(int code, const char *arg, sim_full_opts *o);
+
+/** Run the full model with the common options c and the simulation
+ *  settings cfg (already parsed; its source must be SIM_CONST), write the
+ *  rows (cli_emit) and return the exit status: CLI_OK, CLI_USAGE,
+ *  CLI_RUNTIME, or CLI_JAM (rows kept). */
+int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o);
+
+#endif
