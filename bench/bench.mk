@@ -87,3 +87,10 @@ DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binu
 .PHONY: bench-full-mujoco
 bench-full-mujoco: $(BIN)/sparky-dyn $(BENCH_STAMP)
 	$(BENCH_VENV)/bin/python bench/full_mujoco.py $(BIN)/sparky-dyn
+
+# Where the quasi-static model holds: a map of simulate --model full runs
+# (bench/full_validity.py; writes docs/figures/full-validity.png).
+.PHONY: bench-full-validity
+bench-full-validity: $(BIN)/sparky-dyn
+	@mkdir -p $(BUILD)/bench
+	python3 bench/full_validity.py $(BIN)/sparky-dyn $(BUILD)/bench/full-validity.csv docs/figures/full-validity.png
