@@ -458,8 +458,8 @@ static int check_settings(const sim_config *cfg, char *err, size_t errlen) {
     return -1;
   }
   if (!isfinite(cfg->x0_m) || !isfinite(cfg->v0_mps) || fabs(cfg->x0_m) > SPARKY_VALUE_MAX ||
-      fabs(cfg->v0_mps) > SPARKY_VALUE_MAX) {
-    snprintf(err, errlen, "--x0 and --v0 must be finite and at most 1e6 in magnitude");
+      fabs(cfg->v0_mps) > SPARKY_VALUE_MAX || !(fabs(cfg->u.torque_Nm) <= SPARKY_VALUE_MAX)) {
+    snprintf(err, errlen, "--x0, --v0 and --torque must be finite and at most 1e6 in magnitude");
     return -1;
   }
   return 0;

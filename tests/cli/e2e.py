@@ -3002,7 +3002,8 @@ def test_simulate_full(d):
                        (["--torque", "5", "--model", "full", "--wheel-inertia", "-1"], "wheel-inertia"),
                        (["--model", "full", "--track-velocity", "0.5"], "constant inputs"),
                        (["--torque", "5", "--model", "full", "--mode", "lift-push"], "side push"),
-                       (["--torque", "5", "--model", "full", "--theta", "0.5"], "does not touch")):
+                       (["--torque", "5", "--model", "full", "--theta", "0.5"], "does not touch"),
+                       (["--torque", "1e9", "--model", "full"], "and --torque must be finite")):
         o = os.path.join(d, "full-bad.csv")
         rc, out, err = run(["simulate", "-o", o] + args)
         check(rc == 2 and what in err and not os.path.exists(o) and len(err.strip().split("\n")) == 1,
