@@ -674,6 +674,82 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
   return out_end(&w) != 0 ? CLI_DATA_WRITE_ERROR : 0;
 }
 
+/* Column of name as gnuplot counts (from 1). */
+static int col_of(int compare, const char *name) {
+  out_col cols[NCOLS];
+  const int n = columns(cols, compare);
+  for (int i = 0; i < n; ++i)
+    if (strcmp(cols[i].name, name) == 0)
+      return i + 1;
+  return 0;
+}
+
+/* One bar per contact over time, coloured by its mode (the legend in the
+ * panel's title): where each contact's mode changes. */
+static void plot_modes(FILE *f, const char *data, int cmp) {
+  static const char *const col[4] = {"wheels", "hand", "box", "box_floor"};
+  /* each contact's modes, coloured 1, 2, 3 (4: separated) in this order */
+  static const char *const names[4][3] = {{"roll", "slip_fwd", "slip_back"},
+                                          {"stick", "slide_up", "slide_down"},
+                                          {"flat", "tip_front", "tip_back"},
+                                          {"stick", "slide_fwd", "slide_back"}};
+  const int t = col_of(cmp, "t");
+  fputs("set title 'contact modes (blue roll/stick/flat, orange slip or slide forward, up, tip "
+        "front, red backward, down, tip back, grey separated)' noenhanced\n"
+        "set ytics ('wheels' 4, 'hand' 3, 'box' 2, 'box floor' 1)\nset yrange [0.5:4.5]\n"
+        "unset ylabel\nset cbrange [0.5:4.5]\nunset colorbox\nset palette maxcolors 4\n"
+        "set palette defined (1 '#2166ac', 2 '#f4a582', 3 '#b2182b', 4 '#999999')\nplot ",
+        f);
+  for (int k = 0; k < 4; ++k) {
+    if (k == 0) {
+      gp_quote(f, data);
+    } else {
+      fputs(", ''", f);
+    }
+    const int c = col_of(cmp, col[k]);
+    fprintf(
+        f,
+        " using %d:(%d):(strcol(%d) eq '%s' ? 1 : strcol(%d) eq '%s' ? 2 : strcol(%d) eq '%s' ? "
+        "3 : 4) every ::1 with lines lw 10 palette notitle",
+        t, 4 - k, c, names[k][0], c, names[k][1], c, names[k][2]);
+  }
+  fputc('\n', f);
+}
+
+static void plot_full(FILE *f, const char *data, void *ctx) {
+  const full_run *r = ctx;
+  const int cmp = r->compare;
+  const int t = col_of(cmp, "t"), x = col_of(cmp, "x"), xb = col_of(cmp, "xb"),
+            ev = col_of(cmp, "event"), phi = col_of(cmp, "phi"), beta = col_of(cmp, "beta");
+  const int flx = col_of(cmp, "F_Lx"), fly = col_of(cmp, "F_Ly"), foy = col_of(cmp, "F_Oy"),
+            fwy = col_of(cmp, "F_Wy");
+  fputs("set multiplot layout 4,1 title 'sparky-dyn simulate --model full'\n"
+        "set lmargin at screen 0.09\nset rmargin at screen 0.78\nset xlabel 't [s]'\n"
+        "set title 'positions (points: events)'\nset ylabel 'x [m]'\nplot ",
+        f);
+  gp_quote(f, data);
+  fprintf(f,
+          " using %d:%d every ::1 with lines lw 2 title 'axle x', '' using %d:%d every ::1 with "
+          "lines lw 2 title 'box x_b', '' using %d:(strcol(%d) ne 'none' ? $%d : 1/0) every ::1 "
+          "with points pt 7 title 'event'\n",
+          t, x, t, xb, t, ev, x);
+  fputs("set title 'torso pitch and box tilt'\nset ylabel 'angle [rad]'\nplot ", f);
+  gp_quote(f, data);
+  fprintf(f,
+          " using %d:%d every ::1 with lines lw 2 title 'phi', '' using %d:%d every ::1 with lines "
+          "lw 2 title 'beta'\n",
+          t, phi, t, beta);
+  fputs("set title 'contact forces'\nset ylabel 'force [N]'\nplot ", f);
+  gp_quote(f, data);
+  fprintf(f,
+          " using %d:%d every ::1 with lines title 'F_{Lx}', '' using %d:%d every ::1 with lines "
+          "title 'F_{Ly}', '' using %d:%d every ::1 with lines title 'F_{Oy}', '' using %d:%d "
+          "every ::1 with lines title 'F_{Wy}'\n",
+          t, flx, t, fly, t, foy, t, fwy);
+  plot_modes(f, data, cmp);
+  fputs("unset multiplot\n", f);
+}
+
 static int qs_sink(const sim_sample *s, void *ctx) {
   full_run *r = ctx;
   if (s->event != NULL)
@@ -741,13 +817,11 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
               "--profile, --track-velocity and --track-profile are the quasi-static model's");
     return CLI_USAGE;
   }
-  if (cfg->stop_on_violation || c->mode_given || c->plot != NULL || c->gnuplot != NULL) {
+  if (cfg->stop_on_violation || c->mode_given) {
     cli_error("simulate: --model full: %s is not available (%s)",
-              cfg->stop_on_violation ? "--on-violation"
-                                     : (c->mode_given ? "--mode" : "--plot/--gnuplot"),
+              cfg->stop_on_violation ? "--on-violation" : "--mode",
               cfg->stop_on_violation ? "a constraint's end is a mode change there, not a violation"
-              : c->mode_given        ? "the full model is the side push"
-                                     : "not implemented for the full model yet");
+                                     : "the full model is the side push");
     return CLI_USAGE;
   }
   if (check_settings(cfg, err, sizeof err) != 0) {
@@ -803,7 +877,7 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   if (c->verbose)
     fprintf(stderr, CLI_PROG ": simulate: full model: %zu rows, %ld events, %ld CVODE steps\n", r.n,
             r.events, r.steps);
-  rc = cli_emit(c, write_rows, &r, NULL, NULL);
+  rc = cli_emit(c, write_rows, &r, plot_full, &r);
   free(r.rows);
   free(r.qs);
   return rc == CLI_OK && r.jammed ? CLI_JAM : rc;

@@ -2976,6 +2976,11 @@ def test_simulate_full(d):
           and any(r["box"] == "tip_front" for r in rows) and "jam at t =" in err and "cone: wheels roll, hand slide_up" in err,
           "simulate --model full: a hard push slides the hand up the face, tips the box and ends in a jam, exit 4, rows kept (%d %r)"
           % (rc, err.strip()[-300:]))
+    png = os.path.join(d, "full-jam.png")
+    rc, out, err = run(base[:-2] + ["--torque", "14", "--model", "full", "-q", "-o", o + ".2", "--plot", png])
+    check(rc == 4 and os.path.exists(png) and open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n",
+          "simulate --model full --plot: the motion and the modes drawn, also for a run ending in a jam (%d %r)"
+          % (rc, err.strip()[-200:]))
     rc, out, err = run(base + ["--torque", "0", "--v0", "1", "--model", "full", "-q"])
     e = [float(r["energy"]) for r in csv.DictReader(io.StringIO(out))]
     check(rc in (0, 4) and len(e) > 3 and all(b <= a + 1e-9 * abs(a) for a, b in zip(e, e[1:])) and e[-1] < e[0] - 1,
