@@ -140,10 +140,9 @@ typedef struct fm_sys {
 
 static sparky_real as_real(uint32_t c) { return sp_sel(c, SP_R(1.0), SP_R(0.0)); }
 
-/* max and min by mask: gcc turned sp_max's conditional form into a branch
+/* max by mask: gcc turned sp_max's conditional form into a branch
  * here (make fixed-cost saw the count vary). */
 static sparky_real fm_max(sparky_real a, sparky_real b) { return sp_sel(sp_gt(a, b), a, b); }
-static sparky_real fm_min(sparky_real a, sparky_real b) { return sp_sel(sp_lt(a, b), a, b); }
 
 FULL_STAGE void mode_numbers(const sparky_full_model *m, const fm_x *x, fm_sys *y) {
   const sparky_params *q = &m->base.p;
@@ -305,21 +304,49 @@ FULL_STAGE void build_system(const fm_sys *y, const sparky_real f[ND], const spa
   }
 }
 
-/* Gaussian elimination in row order, no pivoting (10.4).  Returns the
- * smallest pivot relative to its row's scale; a pivot below
- * SPARKY_WELLPOSED_MIN of it is replaced by the scale (finite numbers,
- * flagged by the caller). */
-FULL_STAGE sparky_real eliminate(sparky_real A[NR][NR + 1], const sparky_real scale[NR],
-                                 sparky_real lam[NR]) {
-  sparky_real worst = SP_R(1.0), inv[NR];
+/* The frictionless system's matrix J W J^T over the active rows (identity
+ * elsewhere) into out->A0: the reference of the well-posedness ratio. */
+FULL_STAGE void build_reference(const fm_sys *y, sparky_full_result *out) {
+  sparky_real B[ND], WB[ND];
+  for (int j = 0; j < NR; ++j) {
+    for (int i = 0; i < ND; ++i)
+      B[i] = out->J[j][i] * y->active[j];
+    apply_W(y, B, WB);
+    for (int i = 0; i < NR; ++i) {
+      const sparky_real id = as_real((uint32_t)(i == j));
+      out->A0[i][j] = sp_sel((uint32_t)(y->active[i] > SP_R(0.0)), dot(out->J[i], WB), id);
+    }
+  }
+  for (int i = 0; i < NR; ++i)
+    out->A0[i][NR] = SP_R(0.0);
+}
+
+/* A pivot below this share of its row's scale makes the fixed order's
+ * rounding exceed the build's accuracy (the error grows as eps / share):
+ * 1e-9 in double, 1e-3 in float. */
+#if SPARKY_REAL_IS_FLOAT
+#define FULL_PIVOT_MIN SP_R(1e-3)
+#else
+#define FULL_PIVOT_MIN SP_R(1e-9)
+#endif
+
+/* Gaussian elimination in row order, no pivoting (10.4): the pivots into
+ * piv, the solution into lam.  Returns 1 when a pivot is below
+ * FULL_PIVOT_MIN of its row's scale (or not finite): the order without
+ * pivoting cannot solve it accurately; the scale is used instead (finite
+ * numbers, flagged by the caller). */
+FULL_STAGE uint32_t eliminate(sparky_real A[NR][NR + 1], const sparky_real scale[NR],
+                              sparky_real lam[NR], sparky_real piv[NR]) {
+  sparky_real inv[NR];
+  uint32_t singular = 0u;
   for (int k = 0; k < NR; ++k)
     lam[k] = SP_R(0.0);
   for (int k = 0; k < NR; ++k) {
     const sparky_real sc = fm_max(scale[k], SP_R(1e-30));
-    const sparky_real rel = A[k][k] / sc;
-    const uint32_t ok = (uint32_t)(rel >= (sparky_real)SPARKY_WELLPOSED_MIN);
-    worst = fm_min(worst, sp_sel(sp_finite(rel), rel, SP_R(-1.0)));
-    inv[k] = SP_R(1.0) / sp_sel(ok, A[k][k], sc);
+    const uint32_t ok = (uint32_t)(sp_abs(A[k][k]) >= FULL_PIVOT_MIN * sc);
+    singular |= ok ^ 1u;
+    piv[k] = sp_sel(ok, A[k][k], sc);
+    inv[k] = SP_R(1.0) / piv[k];
     for (int i = k + 1; i < NR; ++i) {
       const sparky_real fct = A[i][k] * inv[k];
       for (int j = k; j <= NR; ++j)
@@ -332,7 +359,26 @@ FULL_STAGE sparky_real eliminate(sparky_real A[NR][NR + 1], const sparky_real sc
       r -= A[k][j] * lam[j];
     lam[k] = r * inv[k];
   }
-  return worst;
+  return singular;
+}
+
+/* Solve the mode's system for the multipliers and measure its
+ * well-posedness: det(J W B) / det(J W J^T), the factor by which sliding
+ * friction scales the contacts' effective inverse mass (the snapshot's
+ * D / (S Mt) in the source's mode).  *ratio is -1 when not finite; returns
+ * 1 when either elimination met a numerically zero pivot. */
+FULL_STAGE uint32_t solve_contacts(const fm_sys *y, sparky_full_result *out,
+                                   const sparky_real scale[NR], sparky_real lam[NR],
+                                   sparky_real *ratio) {
+  sparky_real piv[NR], piv0[NR], lam0[NR];
+  uint32_t singular = eliminate(out->A, scale, lam, piv);
+  build_reference(y, out);
+  singular |= eliminate(out->A0, scale, lam0, piv0);
+  sparky_real r = SP_R(1.0);
+  for (int k = 0; k < NR; ++k)
+    r *= piv[k] / piv0[k];
+  *ratio = sp_sel(sp_finite(r), r, SP_R(-1.0));
+  return singular;
 }
 
 /* q'' (or the velocity change) from the multipliers: W (f + B lambda). */
@@ -480,7 +526,8 @@ static void solve(const sparky_full_model *m, const fm_x *x, sparky_real live,
   sparky_real f[ND], qd[ND] = {x->v, x->phid, x->vbx, x->vby, x->bd}, scale[NR], lam[NR], qdd[ND];
   free_forces(m, x, &y, f);
   build_system(&y, f, qd, m->b.restitution, out, scale);
-  const sparky_real worst = eliminate(out->A, scale, lam);
+  sparky_real worst;
+  y.flags |= sp_bit_if(solve_contacts(&y, out, scale, lam, &worst), SPARKY_FLAG_ILL_POSED);
   accelerations(&y, f, lam, out, qdd);
   forces(m, x, &y, lam, qdd, out);
   margins(m, x, &y, worst, out);

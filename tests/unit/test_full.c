@@ -153,6 +153,9 @@ START_TEST(test_full_source_mode_is_closed_form) {
               FULL_TOL * case_scale(&p, &in, &c) * length_scale(&p));
     ck_assert(fabsl(L(f.margins.tip_front_Nm) - L(st.margins.tip_front_Nm)) <=
               FULL_TOL * case_scale(&p, &in, &c) * length_scale(&p));
+    ck_assert_msg(fabsl(L(f.margins.wellposed) - L(st.margins.wellposed)) <= FULL_TOL,
+                  "wellposed: full %.17Lg, snapshot %.17Lg", L(f.margins.wellposed),
+                  L(st.margins.wellposed));
     ck_assert(fabsl(L(f.margins.cone_N) - L(st.margins.contact_dir_N)) <=
               FULL_TOL * case_scale(&p, &in, &c));
     compared++;
@@ -208,6 +211,60 @@ START_TEST(test_full_source_mode_with_wheel_inertia) {
   printf("full: source mode vs the closed form with J_w > 0: %d cases, worst %.3Lg of the scale\n",
          compared, worst_rel);
   ck_assert_int_ge(compared, 1000);
+}
+END_TEST
+
+/* Friction jamming (the Painleve case): in the source's mode the full
+ * model's well-posedness is the snapshot's, so it flags ILL_POSED where
+ * sparky_forward does, moving backward with high floor friction. */
+START_TEST(test_full_jam_where_the_snapshot_jams) {
+  rng r;
+  rng_init(&r, 0xf014);
+  int jammed = 0, free_ = 0, extra = 0;
+  for (int i = 0; i < 20000; ++i) {
+    sparky_params p;
+    sparky_input in;
+    int s;
+    if (!source_case(&r, &p, &in, &s))
+      continue;
+    p.mu3 = R(rng_uniform(&r, 0.5, 20.0));
+    s = -1;
+    sparky_state st;
+    const uint32_t fl = sparky_forward(&p, &in, SPARKY_DIR_BACKWARD, SPARKY_MODE_PUSH, &st);
+    if ((fl & (SPARKY_FLAGS_INVALID & ~(uint32_t)SPARKY_FLAG_ILL_POSED)) != 0u)
+      continue;
+    if (fabsl(L(st.margins.wellposed)) < 1e3L * FULL_TOL)
+      continue; /* within rounding of the boundary */
+    sparky_body_params b;
+    sparky_body_params_default(&p, &b);
+    b.J_w_kgm2 = R(0.0);
+    sparky_full_model m;
+    ck_assert_uint_eq(sparky_full_model_init(&m, &p, &b), 0u);
+    sparky_full_state x;
+    sparky_full_input u;
+    sparky_full_mode mode;
+    source_state(&p, &in, s, &x, &u, &mode);
+    sparky_full_result f;
+    const uint32_t ff = sparky_full_evaluate(&m, &x, &mode, &u, &f);
+    const int a = (fl & SPARKY_FLAG_ILL_POSED) != 0u, b2 = (ff & SPARKY_FLAG_ILL_POSED) != 0u;
+#if SPARKY_REAL_IS_FLOAT
+    /* float also flags a solve whose fixed order would lose its accuracy */
+    extra += b2 && !a;
+    if (b2 && !a)
+      continue;
+#endif
+    ck_assert_msg(a == b2, "theta %g phi %g mu3 %g: snapshot ill-posed %d (%g), full %d (%g)",
+                  D(in.theta_rad), D(in.phi_rad), D(p.mu3), a, D(st.margins.wellposed), b2,
+                  D(f.margins.wellposed));
+    jammed += a;
+    free_ += !a;
+  }
+  printf("full: friction jamming moving backward: %d jammed, %d free, flagged alike; %d more "
+         "flagged by the full model (float: its solve's accuracy)\n",
+         jammed, free_, extra);
+  ck_assert_int_le(extra, free_ / 10);
+  ck_assert_int_ge(jammed, 500);
+  ck_assert_int_ge(free_, 500);
 }
 END_TEST
 
@@ -576,6 +633,7 @@ Suite *suite_full(void) {
   tcase_set_timeout(tc, 120);
   tcase_add_test(tc, test_full_source_mode_is_closed_form);
   tcase_add_test(tc, test_full_source_mode_with_wheel_inertia);
+  tcase_add_test(tc, test_full_jam_where_the_snapshot_jams);
   tcase_add_test(tc, test_full_energy);
   tcase_add_test(tc, test_full_impact);
   tcase_add_test(tc, test_full_bad_input);

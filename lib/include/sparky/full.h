@@ -187,8 +187,11 @@ typedef struct sparky_full_margins {
   sparky_real tilt_rad;      /**< tipping: s_tip beta (TILT) */
   sparky_real stick_N;       /**< box support sticking: mu3 F_Oy - |F_Ox| (STICK) */
   sparky_real floor_dir_mps; /**< box support sliding: s_3 v_P (SLIDE_DIR) */
-  sparky_real wellposed;     /**< smallest relative pivot of the solve - SPARKY_WELLPOSED_MIN
-                                   (ILL_POSED below 0); 1 - MIN for the identity rows */
+  sparky_real wellposed;     /**< det(J W B) / det(J W J^T) - SPARKY_WELLPOSED_MIN: the factor by
+                              which sliding friction scales the contacts' effective inverse
+                              mass (docs/model.md 10.4; in the source's mode the snapshot's
+                              D / (l2 sin(theta) Mt)); ILL_POSED below 0; 1 - MIN without
+                              sliding friction */
 } sparky_full_margins;
 
 /** Bits of sparky_full_result.applies, one per margin, in the struct's order. */
@@ -248,6 +251,9 @@ typedef struct sparky_full_result {
   sparky_real J[SPARKY_FULL_ROWS][SPARKY_FULL_DOF];
   sparky_real c[SPARKY_FULL_ROWS];
   sparky_real A[SPARKY_FULL_ROWS][SPARKY_FULL_ROWS + 1];
+  /** The same for the frictionless reference J W J^T (right-hand side 0),
+   *  eliminated: the denominator of margins.wellposed. */
+  sparky_real A0[SPARKY_FULL_ROWS][SPARKY_FULL_ROWS + 1];
 } sparky_full_result;
 
 /** Evaluate one mode: accelerations, forces, relative motion, margins and
@@ -256,10 +262,15 @@ typedef struct sparky_full_result {
  *  rest in the source's mode instead; a slipping wheel mode with J_w
  *  below SPARKY_VALUE_MIN has no finite wheel acceleration:
  *  SPARKY_FLAG_ILL_POSED, and psi'' is computed as if J_w were
- *  SPARKY_VALUE_MIN.  ILL_POSED also when a pivot of the solve falls below
- *  SPARKY_WELLPOSED_MIN of its row's scale (margins.wellposed: the Painleve
- *  case), or when the robot's mass matrix is singular (a slipping wheel's
- *  friction coupling); the numbers then stay finite and carry no meaning.
+ *  SPARKY_VALUE_MIN.  ILL_POSED also when margins.wellposed is negative
+ *  (the Painleve case: sliding friction cancels the contacts' inertia),
+ *  when the solve in its fixed order meets a pivot below 1e-9 (double)
+ *  or 1e-3 (float) of its row's scale J_k diag(M)^-1 J_k^T (nearly
+ *  dependent rows, a singular geometry, or a step whose rounding would
+ *  exceed the build's accuracy: so the float build flags some cases near
+ *  the Painleve boundary that the double build solves), or when the robot's mass matrix is singular
+ *  (a slipping wheel's friction coupling); the numbers then stay finite and
+ *  carry no meaning.
  *  An output that overflows zeroes every output and sets
  *  SPARKY_FLAG_NUMERIC.  Returns out->flags.  HOT. */
 uint32_t sparky_full_evaluate(const sparky_full_model *m, const sparky_full_state *s,
