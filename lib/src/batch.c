@@ -9,9 +9,10 @@
  * doubles or eight floats per AVX2 register where the CPU has AVX2 (asked
  * with __builtin_cpu_supports on each call: no state kept here).
  *
- * The lane code (batch_lanes.h, compiled once per width) repeats
- * sparky_linear_evaluate() -> sp_evaluate() (dynamics.c) operation for
- * operation, in the same order and with the same operands: IEEE addition,
+ * The lane code is sp_evaluate()'s own: evaluate_lanes.h, written once over
+ * a lane type, compiled for one lane in dynamics.c and here, through
+ * batch_lanes.h, once per register width.  Each lane performs the scalar
+ * operations in the same order on the same operands: IEEE addition,
  * multiplication and division are exact per lane (the library is built with
  * -ffp-contract=off, and the AVX2 code is not allowed FMA, so nothing is
  * fused), the compares become lane masks, and sp_sel, sp_abs, sp_min and
@@ -19,8 +20,7 @@
  * the scalar a < b ? a : b and a > b ? a : b, the second operand for a NaN)
  * with the same results.  Each out[k] is therefore sparky_linear_evaluate()'s
  * bit for bit, on every path; tests/unit/test_model.c checks each path
- * (sp_evaluate_n_path).  A change to sp_evaluate() must be made in
- * batch_lanes.h too.
+ * (sp_evaluate_n_path).
  *
  * Without SSE2 (the Cortex-M4F, whose FPU has no vector unit) the function
  * is the plain loop over sparky_linear_evaluate().

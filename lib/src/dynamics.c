@@ -187,85 +187,39 @@ uint32_t sparky_linearize(const sparky_params *p, const sparky_input *in, sparky
   return sp_linearize_finish(lin);
 }
 
-/* x * 0 is NaN exactly when x is NaN or infinite: the sum of those products
- * is a two-instruction finiteness test per output. */
-static sparky_real poison(sparky_real a, sparky_real b, sparky_real c, sparky_real d) {
-  return a * SP_R(0.0) + b * SP_R(0.0) + c * SP_R(0.0) + d * SP_R(0.0);
+/* sp_evaluate() is the lane kernel of evaluate_lanes.h at one lane: the
+ * plain scalar operations of fixed.h. */
+#define SP_LN(x) x##_1
+#define sp_lreal sparky_real
+#define sp_lmask uint32_t
+#define sp_lbits uint32_t
+#define SP_LSET1(x) (x)
+#define SP_LBITS(x) (x)
+#define SP_LMASK1(c) (c)
+#define SP_LNOT(m) ((m) ^ 1u)
+#define SP_LLT(a, b) sp_lt(a, b)
+#define SP_LIS_ZERO(x) ((uint32_t)((x) == SP_R(0.0)))
+#define SP_LBIT_IF(m, b) sp_bit_if(m, b)
+#define SP_LUSEL(m, a, b) sp_usel(m, a, b)
+#define SP_LSEL(m, a, b) sp_sel(m, a, b)
+#define SP_LABS(x) sp_abs(x)
+#define SP_LMIN(a, b) sp_min(a, b)
+#define SP_LMAX(a, b) sp_max(a, b)
+#define SP_LRATIO_OR_ZERO(n, d, lim) sp_ratio_or_zero(n, d, lim)
+#define SP_LZERO4_IF(m, a, b, x, y) sp_zero4_if(m, a, b, x, y)
+#define SP_LBOUNDED(x, lim) sp_bounded(x, lim)
+#define SP_LPUT(out, f, x) ((out)->f = (x))
+#define SP_LPUT_FLAGS(out, x) ((out)->flags = (x))
+#include "evaluate_lanes.h"
+
+void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out) {
+  sp_evaluate_lanes_1(lin, T, input_bad, out);
 }
 
-#define SP_VIOLATED_BIT(i) sp_bit_if(sp_violated(lin->constraint[i], T), sp_constraint_bit[i])
-
-/* The outputs stay in registers until the overflow test: an overflowed set
- * is replaced by zeros (a flagged 0 is safer for a caller that ignores flags
- * than an infinity) with predicated moves before the one store of each, not
- * by rewriting the stored state; its constraint bits are dropped. */
-void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out) {
-  const sparky_affine *c = lin->constraint;
-  sparky_real a = sp_affine_at(lin->a, T);
-  sparky_real N_x = sp_affine_at(lin->N_x, T);
-  sparky_real N_y = sp_affine_at(lin->N_y, T);
-  sparky_real F_Wx = sp_affine_at(lin->F_Wx, T);
-  sparky_real F_Wy = sp_affine_at(lin->F_Wy, T);
-  sparky_real F_Lx = sp_affine_at(lin->F_Lx, T);
-  sparky_real F_Ly = sp_affine_at(lin->F_Ly, T);
-  sparky_real F_Ox = sp_affine_at(lin->F_Ox, T);
-  sparky_real F_Oy = sp_affine_at(lin->F_Oy, T);
-
-  sparky_real m_L = sp_affine_at(lin->tip_moment, T);
-  sparky_real x_p = sp_ratio_or_zero(m_L, F_Oy, SP_R(1e-30)); /* 0 without a floor reaction */
-
-  sparky_real g_floor = sp_affine_at(c[0], T);
-  sparky_real g_contact = sp_affine_at(c[1], T);
-  sparky_real g_dir = sp_min(sp_affine_at(c[2], T), sp_affine_at(c[3], T));
-  sparky_real g_front = sp_affine_at(c[4], T);
-  sparky_real g_back = sp_affine_at(c[5], T);
-  sparky_real g_slip = sp_min(sp_affine_at(c[6], T), sp_affine_at(c[7], T));
-  sparky_real g_torque = sp_min(sp_affine_at(c[8], T), sp_affine_at(c[9], T));
-  sparky_real g_stick = sp_min(sp_affine_at(c[10], T), sp_affine_at(c[11], T));
-  sparky_real g_geometry = lin->geometry_margin;
-  sparky_real g_wellposed = lin->wellposed_margin;
-
-  uint32_t flags = lin->flags | sp_bit_if(input_bad, SPARKY_FLAG_INPUT) | SP_VIOLATED_BIT(0) |
-                   SP_VIOLATED_BIT(1) | SP_VIOLATED_BIT(2) | SP_VIOLATED_BIT(3) |
-                   SP_VIOLATED_BIT(4) | SP_VIOLATED_BIT(5) | SP_VIOLATED_BIT(6) |
-                   SP_VIOLATED_BIT(7) | SP_VIOLATED_BIT(8) | SP_VIOLATED_BIT(9) |
-                   SP_VIOLATED_BIT(10) | SP_VIOLATED_BIT(11);
-
-  sparky_real z = poison(a, N_x, N_y, F_Wx) + poison(F_Wy, F_Lx, F_Ly, F_Ox) +
-                  poison(F_Oy, x_p, g_floor, g_contact) + poison(g_dir, g_front, g_back, g_slip) +
-                  poison(g_torque, g_stick, g_geometry, g_wellposed);
-  uint32_t overflow = (uint32_t)(z == SP_R(0.0)) ^ 1u;
-  sp_zero4_if(overflow, &a, &N_x, &N_y, &F_Wx);
-  sp_zero4_if(overflow, &F_Wy, &F_Lx, &F_Ly, &F_Ox);
-  sp_zero4_if(overflow, &F_Oy, &x_p, &g_floor, &g_contact);
-  sp_zero4_if(overflow, &g_dir, &g_front, &g_back, &g_slip);
-  sp_zero4_if(overflow, &g_torque, &g_stick, &g_geometry, &g_wellposed);
-
-  out->a_mps2 = a;
-  out->N_x_N = N_x;
-  out->N_y_N = N_y;
-  out->F_Wx_N = F_Wx;
-  out->F_Wy_N = F_Wy;
-  out->F_Lx_N = F_Lx;
-  out->F_Ly_N = F_Ly;
-  out->F_Ox_N = F_Ox;
-  out->F_Oy_N = F_Oy;
-  out->x_p_m = x_p;
-  out->h_L_m = lin->h_L_m;
-  sparky_margins *g = &out->margins;
-  g->floor_N = g_floor;
-  g->contact_N = g_contact;
-  g->contact_dir_N = g_dir;
-  g->tip_front_Nm = g_front;
-  g->tip_back_Nm = g_back;
-  g->slip_N = g_slip;
-  g->torque_Nm = g_torque;
-  g->stick_N = g_stick;
-  g->geometry = g_geometry;
-  g->wellposed = g_wellposed;
-  /* As sparky_model_forward(): bits tested on overflowed numbers mean
-   * nothing, so an overflow keeps only the invalid flags. */
-  out->flags = sp_usel(overflow, (flags & SPARKY_FLAGS_INVALID) | SPARKY_FLAG_NUMERIC, flags);
+uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm, sparky_state *out) {
+  uint32_t ok = sp_torque_ok_1(lin, torque_Nm);
+  sp_evaluate(lin, sp_sel(ok, torque_Nm, SP_R(0.0)), ok ^ 1u, out);
+  return out->flags;
 }
 
 uint32_t sparky_forward(const sparky_params *p, const sparky_input *in, sparky_direction dir,

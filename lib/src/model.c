@@ -176,14 +176,6 @@ uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, spa
   return out->flags;
 }
 
-uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm, sparky_state *out) {
-  /* With any bad input the torque is 0, as in sparky_forward(). */
-  uint32_t ok = sp_bounded(torque_Nm, (sparky_real)SPARKY_VALUE_MAX) &
-                (uint32_t)((lin->flags & SPARKY_FLAG_INPUT) == 0u);
-  sp_evaluate(lin, sp_sel(ok, torque_Nm, SP_R(0.0)), ok ^ 1u, out);
-  return out->flags;
-}
-
 uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2, sparky_real *torque_Nm) {
   uint32_t a_ok = sp_bounded(a_mps2, (sparky_real)SPARKY_VALUE_MAX);
   /* The torque must move a noticeably, against the frictionless gain. */

@@ -91,18 +91,4 @@ SP_INTERNAL uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_r
  *  subnormal-sized terms). */
 #define SP_TINY SP_R(1e-30)
 
-/** 1 if constraint c is violated at T beyond rounding: the margin is below
- *  -(SP_TOL times its largest term + SP_TINY).  max, not a sum, so that the
- *  tolerance cannot overflow where the margin does not. */
-static inline uint32_t sp_violated(sparky_affine c, sparky_real T) {
-  sparky_real m = c.c0 + c.c1 * T;
-  sparky_real scale = sp_max(sp_abs(c.c0), sp_abs(c.c1 * T));
-  /* -(SP_TOL scale + SP_TINY) computed as (-SP_TOL) scale + (-SP_TINY): the
-   * same number (rounding to nearest is symmetric, so negated operands give
-   * the negated result exactly) without the negation (batch_lanes.h too). */
-  return sp_lt(m, (-SP_TOL) * scale + (-SP_TINY));
-}
-
-static inline sparky_real sp_affine_at(sparky_affine c, sparky_real T) { return c.c0 + c.c1 * T; }
-
 #endif
