@@ -1,10 +1,10 @@
 /*
- * dynamics.c - the closed-form solution of the Newton-Euler balances.
+ * dynamics.c - the linearisation and its evaluation.
  *
  * Every unknown is affine in the torque T once theta, phi, the direction and
- * the mode are fixed, so the solve produces coefficient pairs (c0, c1) and
- * the forward dynamics, the envelope and the inverse all read off them.
- * See docs/model.md for the derivation of each line.
+ * the mode are fixed: here the solve of equations.h produces coefficient
+ * pairs (c0, c1), and the forward dynamics, the envelope and the inverse all
+ * read off them; the evaluation at T is evaluate_lanes.h at one lane.
  */
 #include <math.h> /* NAN only: the library calls nothing of libm */
 
@@ -29,18 +29,71 @@ static sparky_affine aff_add(sparky_affine x, sparky_affine y) {
   return aff(x.c0 + y.c0, x.c1 + y.c1);
 }
 
+static sparky_affine aff_sub(sparky_affine x, sparky_affine y) {
+  return aff(x.c0 - y.c0, x.c1 - y.c1);
+}
+
 static sparky_affine aff_sel(uint32_t c, sparky_affine x, sparky_affine y) {
   return aff(sp_sel(c, x.c0, y.c0), sp_sel(c, x.c1, y.c1));
 }
 
-/* The contact-direction constraints of each mode, as two affine functions:
- * push: friction cone mu_L F_Lx -/+ F_Ly; lift modes: F_Ly >= 0 (twice). */
-static void contact_dir_constraints(uint32_t is_push, sparky_real mu_L, sparky_affine F_Lx,
-                                    sparky_affine F_Ly, sparky_affine *c_a, sparky_affine *c_b) {
-  sparky_affine cone = aff_scale(mu_L, F_Lx);
-  *c_a = aff_sel(is_push, aff_add(cone, aff_scale(SP_R(-1.0), F_Ly)), F_Ly);
-  *c_b = aff_sel(is_push, aff_add(cone, F_Ly), F_Ly);
+/* x / d: one division for both coefficients. */
+static sparky_affine aff_div(sparky_affine x, sparky_real d) { return aff_scale(SP_R(1.0) / d, x); }
+
+/* A constraint pair: both sides must be >= 0. */
+typedef struct sp_aff_pair {
+  sparky_affine lo, hi;
+} sp_aff_pair;
+
+static sp_aff_pair aff_pair(sparky_affine lo, sparky_affine hi) {
+  sp_aff_pair r;
+  r.lo = lo;
+  r.hi = hi;
+  return r;
 }
+
+static sp_aff_pair aff_pair_sel(uint32_t c, sp_aff_pair x, sp_aff_pair y) {
+  return aff_pair(aff_sel(c, x.lo, y.lo), aff_sel(c, x.hi, y.hi));
+}
+
+/* The solve of equations.h as affine functions of T. */
+#define SP_EN(x) x##_affine
+#define sp_num sparky_affine
+#define sp_npair sp_aff_pair
+#define SP_NC(k) aff(k, SP_R(0.0))
+#define SP_NT(k) aff(SP_R(0.0), k)
+#define SP_NLIN(k0, k1) aff(k0, k1)
+#define SP_NADD(x, y) aff_add(x, y)
+#define SP_NSUB(x, y) aff_sub(x, y)
+#define SP_NSCALE(k, x) aff_scale(k, x)
+#define SP_NDIV(x, d) aff_div(x, d)
+#define SP_NSEL(c, x, y) aff_sel(c, x, y)
+#define SP_NNEG_IF(c, x) aff_scale(sp_sel(c, SP_R(-1.0), SP_R(1.0)), x)
+#define SP_NPAIR_PM(b, x) aff_pair(aff_sub(b, x), aff_add(b, x))
+#define SP_NPAIR_T(k) aff_pair(aff(k, SP_R(-1.0)), aff(k, SP_R(1.0)))
+#define SP_NPAIR1(x) aff_pair(x, x)
+#define SP_NPAIR_SEL(c, x, y) aff_pair_sel(c, x, y)
+/* Into a sparky_linear, the constraints in the order of sparky.h. */
+enum {
+  SP_C_floor,
+  SP_C_contact,
+  SP_C_contact_dir,
+  SP_C_tip_front = 4,
+  SP_C_tip_back,
+  SP_C_slip,
+  SP_C_torque = 8,
+  SP_C_stick = 10
+};
+#define sp_eout sparky_linear
+#define SP_EPUT(u, f, x) ((u)->f = (x))
+#define SP_ECON(u, c, x) ((u)->constraint[SP_C_##c] = (x))
+#define SP_ECON2(u, c, p)                                                                          \
+  do {                                                                                             \
+    sp_aff_pair p_ = (p);                                                                          \
+    (u)->constraint[SP_C_##c] = p_.lo;                                                             \
+    (u)->constraint[SP_C_##c + 1] = p_.hi;                                                         \
+  } while (0)
+#include "equations.h"
 
 /* Applies X to the affine members of a linearisation two at a time. */
 #define SP_EACH_AFFINE_PAIR(X, lin)                                                              \
@@ -70,100 +123,11 @@ static uint32_t sanitize_linear(sparky_linear *lin) {
 }
 
 uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x, sparky_linear *lin) {
-  const sparky_params *q = &m->p;
-  sparky_real s = x->s;
-  sparky_real moving = s * s;
-  int32_t md = x->mode;
-
-  sparky_real st, ct, sphi, cphi;
-  sp_sincos_in_domain(x->theta, &st, &ct); /* checked by sp_sanitize_inputs */
-  sp_sincos_in_domain(x->phi, &sphi, &cphi);
-
-  sparky_real K = m->K_kg;
-  sparky_real Mt = m->Mt_kg;
-  sparky_real Fg1 = m->Fg1_N;
-  sparky_real Fg2 = m->Fg2_N;
-  sparky_real FG = m->FG_N;
-  sparky_real inv_r1 = m->inv_r1_pm;
-
-  /* Eq. 12 divides by S = l2 sin(theta); keep S away from 0. */
-  sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);
-  uint32_t geometry_ok = (uint32_t)(geometry_margin >= SP_R(0.0));
-  sparky_real S = q->l2_m * sp_sel(geometry_ok, st, ((sparky_real)SPARKY_SIN_THETA_MIN));
-  sparky_real C = q->l2_m * ct;
-
-  /* Eq. 6 solved for F_Ly with F_Lx = T/r1 - K a (Eq. 11):
-   *   S F_Ly = n0 + n1 T - Q a. */
-  sparky_real n0 = -m->r2_Fg2_Nm * sphi;
-  sparky_real n1 = SP_R(1.0) + C * inv_r1;
-  sparky_real Q = C * K - m->r2_m2_eq6 * cphi;
-
-  /* Eq. 7 with Coulomb friction F_Ox = -s mu3 F_Oy and Eq. 8, times S:
-   *   D a = (S/r1 + s mu3 n1) T + s mu3 (n0 - S FG). */
-  sparky_real smu = s * q->mu3;
-  sparky_real D = S * Mt + smu * Q;
-  sparky_real wellposed_margin = D / (S * Mt) - ((sparky_real)SPARKY_WELLPOSED_MIN);
-  uint32_t wellposed_ok = (uint32_t)(wellposed_margin >= SP_R(0.0));
-  sparky_real D_safe = sp_sel(wellposed_ok, D, ((sparky_real)SPARKY_WELLPOSED_MIN) * S * Mt);
-  sparky_real inv_D = SP_R(1.0) / D_safe;
-  sparky_real inv_S = SP_R(1.0) / S;
-
-  sparky_affine a = aff(smu * (n0 - S * FG) * inv_D, moving * (S * inv_r1 + smu * n1) * inv_D);
-  sparky_affine F_Wx = aff(SP_R(0.0), inv_r1);                                  /* Eq. 3 */
-  sparky_affine N_x = aff_add(aff_scale(m->two_m1_kg, a), aff_scale(SP_R(-1.0), F_Wx)); /* Eq. 1 */
-  sparky_affine F_Lx = aff_add(F_Wx, aff_scale(-K, a));                         /* Eq. 11 */
-  sparky_affine F_Ly = aff_scale(inv_S, aff_add(aff(n0, n1), aff_scale(-Q, a))); /* Eq. 12 */
-  sparky_affine N_y = aff_add(aff(Fg2, SP_R(0.0)), F_Ly);                       /* Eq. 5 */
-  sparky_affine F_Wy = aff_add(aff(Fg1, SP_R(0.0)), N_y);                       /* Eq. 2 */
-  sparky_affine F_Oy = aff_add(aff(FG, SP_R(0.0)), aff_scale(SP_R(-1.0), F_Ly)); /* Eq. 8 */
-  /* Moving: Coulomb.  At rest: whatever Eq. 7 needs (a = 0). */
-  sparky_affine F_Ox = aff_sel(x->moving, aff_scale(-smu, F_Oy),
-                               aff_add(aff_scale(q->M_kg, a), aff_scale(SP_R(-1.0), F_Lx)));
-
-  uint32_t is_push = (uint32_t)(md == (int32_t)SPARKY_MODE_PUSH);
-  uint32_t is_pull = (uint32_t)(md == (int32_t)SPARKY_MODE_LIFT_PULL);
-  sparky_real h = sp_sel(is_push, q->l_L_m, m->half_ey_m);
-  sparky_real half_ex = m->half_ex_m;
-  /* Moment of the robot's and the friction's forces about G (Eq. 9). */
-  sparky_affine tip_moment = aff_add(aff_add(aff_scale(h, F_Lx), aff_scale(half_ex, F_Ly)),
-                                     aff_scale(-m->half_ey_m, F_Ox));
-
-  lin->a = a;
-  lin->N_x = N_x;
-  lin->N_y = N_y;
-  lin->F_Wx = F_Wx;
-  lin->F_Wy = F_Wy;
-  lin->F_Lx = F_Lx;
-  lin->F_Ly = F_Ly;
-  lin->F_Ox = F_Ox;
-  lin->F_Oy = F_Oy;
-  lin->tip_moment = tip_moment;
-  lin->h_L_m = h;
-  lin->geometry_margin = geometry_margin;
-  lin->wellposed_margin = wellposed_margin;
+  uint32_t flags = sp_solve_affine(m, x, SP_R(0.0), lin);
   lin->gain_ref = m->gain_ref;
-  lin->s = s;
-  lin->mode = md;
-
-  sparky_affine *c = lin->constraint;
-  c[0] = F_Oy;
-  c[1] = aff_scale(sp_sel(is_pull, SP_R(-1.0), SP_R(1.0)), F_Lx);
-  contact_dir_constraints(is_push, q->mu_L, F_Lx, F_Ly, &c[2], &c[3]);
-  c[4] = aff_add(aff_scale(half_ex, F_Oy), aff_scale(SP_R(-1.0), tip_moment));
-  c[5] = aff_add(aff_scale(half_ex, F_Oy), tip_moment);
-  c[6] = aff_add(aff_scale(q->mu_w, F_Wy), aff_scale(SP_R(-1.0), F_Wx));
-  c[7] = aff_add(aff_scale(q->mu_w, F_Wy), F_Wx);
-  c[8] = aff(q->T_max_Nm, SP_R(-1.0));
-  c[9] = aff(q->T_max_Nm, SP_R(1.0));
-  sparky_real at_rest = SP_R(1.0) - moving;
-  sparky_affine stick = aff_scale(at_rest * q->mu3, F_Oy);
-  sparky_affine F_Ox_rest = aff_scale(at_rest, F_Ox);
-  c[10] = aff_add(stick, aff_scale(SP_R(-1.0), F_Ox_rest));
-  c[11] = aff_add(stick, F_Ox_rest);
-
-  lin->flags = sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
-               sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
-               sp_bit_if(x->bad, SPARKY_FLAG_INPUT) | m->flags;
+  lin->s = x->s;
+  lin->mode = x->mode;
+  lin->flags = flags | sp_bit_if(x->bad, SPARKY_FLAG_INPUT) | m->flags;
   return lin->flags;
 }
 

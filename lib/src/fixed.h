@@ -234,6 +234,14 @@ static inline void sp_clear4_if(uint32_t c, sparky_real *a, sparky_real *b, spar
 #define SP_INTERNAL
 #endif
 
+/** For the one-source solve (equations.h), compiled into its caller: gcc
+ *  would otherwise call it from the float build, spilling what is live. */
+#if defined(__GNUC__)
+#define SP_ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define SP_ALWAYS_INLINE inline
+#endif
+
 /** 1 if sparky_params_check(p) would return 0; cheaper (params.c). */
 SP_INTERNAL uint32_t sp_params_ok(const sparky_params *p);
 

@@ -3,10 +3,10 @@
  * forward solution at one torque.
  *
  * sparky_model_forward() is the library's cheapest full evaluation: it
- * solves the balances at the given torque with scalars (one value per
- * unknown where the linearisation carries two), skips the parameter check
- * the model already holds, and tests the eight constraint groups on their
- * margins with one rounding tolerance.  See docs/model.md for each line.
+ * solves the balances (equations.h, the linearisation's source) at the given
+ * torque with scalars (one value per unknown where the linearisation carries
+ * two), skips the parameter check the model already holds, and tests the
+ * eight constraint groups on their margins with one rounding tolerance.
  */
 #include "solve.h"
 #include "trig.h"
@@ -57,77 +57,65 @@ uint32_t sparky_model_linearize(const sparky_model *m, const sparky_input *in, s
   return sp_linearize_finish(lin);
 }
 
+/* The solve of equations.h with plain reals, at the torque T. */
+#define SP_EN(x) x##_at
+#define sp_num sparky_real
+#define sp_npair sparky_real
+#define SP_NC(k) (k)
+#define SP_NT(k) (T * (k))
+#define SP_NLIN(k0, k1) ((k0) + (k1) * T)
+#define SP_NADD(x, y) ((x) + (y))
+#define SP_NSUB(x, y) ((x) - (y))
+#define SP_NSCALE(k, x) ((k) * (x))
+#define SP_NDIV(x, d) ((x) / (d))
+#define SP_NSEL(c, x, y) sp_sel(c, x, y)
+#define SP_NNEG_IF(c, x) sp_sel(c, -(x), x)
+#define SP_NPAIR_PM(b, x) ((b) - sp_abs(x))
+#define SP_NPAIR_T(k) ((k) - sp_abs(T))
+#define SP_NPAIR1(x) (x)
+#define SP_NPAIR_SEL(c, x, y) sp_sel(c, x, y)
+/* The unknowns and the margin of each constraint group at T. */
+typedef struct sp_solution_at {
+  sparky_real a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy, tip_moment, h_L_m;
+  sparky_real geometry_margin, wellposed_margin;
+  sparky_real floor, contact, contact_dir, tip_front, tip_back, slip, torque, stick;
+} sp_solution_at;
+#define sp_eout sp_solution_at
+#define SP_EPUT(u, f, x) ((u)->f = (x))
+#define SP_ECON(u, c, x) ((u)->c = (x))
+#define SP_ECON2(u, c, x) ((u)->c = (x))
+#include "equations.h"
+
 uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, sparky_direction dir,
                               sparky_mode mode, sparky_state *out) {
   const sparky_params *q = &m->p;
   sp_inputs x;
   sp_sanitize_inputs(in, dir, mode, &x);
-  sparky_real s = x.s;
-  sparky_real moving = s * s;
   sparky_real T = x.T;
+  sp_solution_at u;
+  uint32_t solve_flags = sp_solve_at(m, &x, T, &u);
 
-  sparky_real st, ct, sphi, cphi;
-  sp_sincos_in_domain(x.theta, &st, &ct); /* checked by sp_sanitize_inputs */
-  sp_sincos_in_domain(x.phi, &sphi, &cphi);
-
-  /* The same solve as sp_model_linearize_raw(), evaluated at T. */
-  sparky_real geometry_margin = st - ((sparky_real)SPARKY_SIN_THETA_MIN);
-  uint32_t geometry_ok = (uint32_t)(geometry_margin >= SP_R(0.0));
-  sparky_real S = q->l2_m * sp_sel(geometry_ok, st, ((sparky_real)SPARKY_SIN_THETA_MIN));
-  sparky_real C = q->l2_m * ct;
-  sparky_real n0 = -m->r2_Fg2_Nm * sphi;
-  sparky_real n1 = SP_R(1.0) + C * m->inv_r1_pm;
-  sparky_real Q = C * m->K_kg - m->r2_m2_eq6 * cphi;
-  sparky_real smu = s * q->mu3;
-  sparky_real SMt = S * m->Mt_kg;
-  sparky_real D = SMt + smu * Q;
-  sparky_real wellposed_margin = D / SMt - ((sparky_real)SPARKY_WELLPOSED_MIN);
-  uint32_t wellposed_ok = (uint32_t)(wellposed_margin >= SP_R(0.0));
-  sparky_real D_safe = sp_sel(wellposed_ok, D, ((sparky_real)SPARKY_WELLPOSED_MIN) * SMt);
-
-  sparky_real inv_S = SP_R(1.0) / S;
-  sparky_real F_Wx = T * m->inv_r1_pm;                                        /* Eq. 3 */
-  sparky_real a = (smu * (n0 - S * m->FG_N) + moving * (S * F_Wx + smu * n1 * T)) / D_safe;
-  sparky_real Ka = m->K_kg * a;
-  sparky_real F_Lx = F_Wx - Ka;                                               /* Eq. 11 */
-  sparky_real F_Ly = (n0 + n1 * T - Q * a) * inv_S;                                /* Eq. 12 */
-  sparky_real F_Oy = m->FG_N - F_Ly;                                          /* Eq. 8 */
-  sparky_real F_Ox = sp_sel(x.moving, -smu * F_Oy, q->M_kg * a - F_Lx);
-  sparky_real F_Wy = m->Fg1_N + m->Fg2_N + F_Ly;                              /* Eqs. 2, 5 */
-
-  uint32_t is_push = (uint32_t)(x.mode == (int32_t)SPARKY_MODE_PUSH);
-  uint32_t is_pull = (uint32_t)(x.mode == (int32_t)SPARKY_MODE_LIFT_PULL);
-  sparky_real h = sp_sel(is_push, q->l_L_m, m->half_ey_m);
-  sparky_real m_L = h * F_Lx + m->half_ex_m * F_Ly - m->half_ey_m * F_Ox;     /* Eq. 9 about G */
-
-  sparky_real N_x = m->two_m1_kg * a - F_Wx;                                 /* Eq. 1 */
-  sparky_real N_y = m->Fg2_N + F_Ly;                                          /* Eq. 5 */
-  sparky_real x_p = sp_ratio_or_zero(m_L, F_Oy, SP_R(1e-30)); /* 0 without a floor reaction */
-
-  sparky_real at_rest = SP_R(1.0) - moving;
-  sparky_real tip_base = m->half_ex_m * F_Oy;
-  sparky_real F_Ox_rest = at_rest * F_Ox;
-  sparky_real g_floor = F_Oy;
-  sparky_real g_contact = sp_sel(is_pull, -F_Lx, F_Lx);
-  sparky_real g_dir = sp_sel(is_push, q->mu_L * F_Lx - sp_abs(F_Ly), F_Ly);
-  sparky_real g_front = tip_base - m_L;
-  sparky_real g_back = tip_base + m_L;
-  sparky_real g_slip = q->mu_w * F_Wy - sp_abs(F_Wx);
-  sparky_real g_torque = q->T_max_Nm - sp_abs(T);
-  sparky_real g_stick = at_rest * q->mu3 * F_Oy - sp_abs(F_Ox_rest);
+  sparky_real a = u.a, N_x = u.N_x, N_y = u.N_y, F_Wx = u.F_Wx, F_Wy = u.F_Wy;
+  sparky_real F_Lx = u.F_Lx, F_Ly = u.F_Ly, F_Ox = u.F_Ox, F_Oy = u.F_Oy;
+  sparky_real h = u.h_L_m;
+  sparky_real geometry_margin = u.geometry_margin, wellposed_margin = u.wellposed_margin;
+  /* 0 without a floor reaction */
+  sparky_real x_p = sp_ratio_or_zero(u.tip_moment, F_Oy, SP_R(1e-30));
+  sparky_real g_floor = u.floor, g_contact = u.contact, g_dir = u.contact_dir;
+  sparky_real g_front = u.tip_front, g_back = u.tip_back, g_slip = u.slip;
+  sparky_real g_torque = u.torque, g_stick = u.stick;
+  sparky_real at_rest = SP_R(1.0) - x.s * x.s;
 
   /* Rounding tolerance of each margin: 64 epsilons of the sum of the
    * magnitudes of the forces (moments) it adds up, which bounds the
    * rounding error of that sum. */
-  sparky_real aLx = sp_abs(F_Wx) + sp_abs(Ka);
+  sparky_real aLx = sp_abs(F_Wx) + sp_abs(m->K_kg * a);
   sparky_real aLy = sp_abs(F_Ly);
   sparky_real aOy = m->FG_N + aLy;
   sparky_real aOx = sp_abs(F_Ox);
   sparky_real tip_sc = sp_abs(h) * aLx + m->half_ex_m * (aOy + aLy) + m->half_ey_m * aOx;
   sparky_real tiny = SP_TINY;
-  uint32_t flags = m->flags | sp_bit_if(x.bad, SPARKY_FLAG_INPUT) |
-                   sp_bit_if(geometry_ok ^ 1u, SPARKY_FLAG_GEOMETRY) |
-                   sp_bit_if(wellposed_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
+  uint32_t flags = m->flags | sp_bit_if(x.bad, SPARKY_FLAG_INPUT) | solve_flags |
                    sp_below_bit(g_floor, SP_TOL * aOy + tiny, 0u) |
                    sp_below_bit(g_contact, SP_TOL * aLx + tiny, 1u) |
                    sp_below_bit(g_dir, SP_TOL * (q->mu_L * aLx + aLy) + tiny, 2u) |
