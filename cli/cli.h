@@ -13,6 +13,10 @@
  * of constraint.h and sim_report.h), eq6_inertia = -1 (the source's printed
  * Eq. 6) is in force (a one-line note); all of these silenced by --quiet;
  * and the progress bars of sweep and simulate on a terminal (progress.h).
+ * Messages are message.h's, the names of modes, directions, flags and
+ * formats names.h's (both included here); what cli_common_parse checks after
+ * the options has its own modules: the output files (outpaths.h) and the
+ * parameter set (paramset.h).
  */
 #ifndef SPARKY_CLI_CLI_H
 #define SPARKY_CLI_CLI_H
@@ -20,22 +24,14 @@
 #include <stddef.h>
 #include <stdio.h>
 
+#include "message.h"
+#include "names.h"
 #include "sparky/sparky.h"
 
 /** simulate only: CLI_VIOLATION (3) --on-violation fail ended the run at
  *  a constraint violation; CLI_JAM (4) the motion jammed (no physical
  *  solution to continue).  In both the rows up to there are written. */
 enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2, CLI_VIOLATION = 3, CLI_JAM = 4 };
-
-#define CLI_PROG "sparky-dyn"
-
-/** Print "sparky-dyn: MESSAGE\n" on stderr (one line): control bytes in the
- *  message (from a file or an argument it quotes) are shown as \xNN. */
-void cli_error(const char *fmt, ...) __attribute__((format(printf, 1, 2)));
-
-/** Output format of tabular data.  CLI_FMT_NPY (NumPy .npy, binary) only
- *  for subcommands that accept CLI_OPT_NPY (sweep). */
-typedef enum cli_format { CLI_FMT_AUTO = 0, CLI_FMT_TABLE, CLI_FMT_CSV, CLI_FMT_JSON, CLI_FMT_NPY } cli_format;
 
 /** Upper bound on --set options on one command line. */
 #define CLI_MAX_SETS 64
@@ -141,28 +137,8 @@ int cli_check_varied(const cli_common *c, const char *name, const char *axis);
  *  "sub: --opt: 'arg' why". */
 int cli_number_option(const char *sub, const char *opt, const char *arg, double *out);
 
-/** Nonzero when paths a and b name the same file (symbolic links
- *  resolved; a path that does not exist yet compares by its directory's real
- *  path and its name). */
-int cli_same_file(const char *a, const char *b);
-
-/** Usage error (message printed, CLI_USAGE returned) when the input file
- *  given by option opt is also one of c's output files; else CLI_OK. */
-int cli_check_input(const cli_common *c, const char *opt, const char *path);
-
-/** Resolve CLI_FMT_AUTO: table when the data go to a terminal, else CSV. */
-cli_format cli_resolve_format(cli_format f, FILE *dest);
-
 /** Help text of the shared options (printed by each subcommand's --help). */
 void cli_print_common_help(FILE *f, unsigned accept);
-
-/** Names of the set flag bits joined by '|' ("none" when 0) into buf. */
-const char *cli_flag_names(unsigned flags, char *buf, size_t len);
-
-/** Parse a mode / direction name; return 0 on success, -1 if unknown. */
-int cli_parse_mode(const char *s, sparky_mode *m);
-int cli_parse_direction(const char *s, sparky_direction *d);
-const char *cli_direction_name(sparky_direction d);
 
 /* Subcommands: argv[0] is the subcommand's name. */
 int cmd_eval(int argc, char **argv);

@@ -7,6 +7,7 @@
 #include "cli.h"
 #include "fmt_shortest.h"
 #include "gnuplot.h"
+#include "outpaths.h"
 #include "output.h"
 #include "parse.h"
 #include "profile.h"

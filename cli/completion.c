@@ -78,7 +78,7 @@ static void put_value(FILE *f, const described *d, const char *o) {
     fprintf(f, "%s %s %s", cli_direction_name(SPARKY_DIR_FORWARD),
             cli_direction_name(SPARKY_DIR_BACKWARD), cli_direction_name(SPARKY_DIR_REST));
   } else if (strcmp(o, "format") == 0) {
-    /* the names options.c's --format takes */
+    /* the names cli_parse_format (names.h) takes */
     fputs((d->accept & CLI_OPT_NPY) != 0u ? "table csv json npy" : "table csv json", f);
   } else if (strcmp(o, "on-violation") == 0) {
     fputs("continue stop fail", f); /* cmd_simulate.c's */

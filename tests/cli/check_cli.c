@@ -23,6 +23,7 @@
 #include "paramfile.h"
 #include "parse.h"
 #include "profile.h"
+#include "samefile.h"
 #include "sim.h"
 #include "sim_report.h"
 #include "strategy_core.h"
