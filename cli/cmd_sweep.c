@@ -16,6 +16,7 @@
 #include "progress.h"
 #include "statecols.h"
 #include "sweep_core.h"
+#include "sweep_writer.h"
 
 enum { O_VARY = 1, O_ALL, O_STATS, O_ACCEL };
 static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 1},

@@ -20,7 +20,7 @@ void out_format_double(char *buf, size_t len, double v) {
 }
 
 /* CSV row assembled in memory and written with one call.  (sweep's CSV and
- * npy grids have their own buffered writer, sweep_core.h.)  A short fwrite sets the stream's error flag, which
+ * npy grids have their own buffered writer, sweep_writer.h.)  A short fwrite sets the stream's error flag, which
  * out_end checks once per output (ferror), so the counts are not kept. */
 static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *cells) {
   char line[4096];
@@ -146,7 +146,7 @@ int out_row(out_writer *w, const out_cell *cells) {
   case CLI_FMT_CSV:
     csv_row(f, w->cols, w->ncols, cells);
     break;
-  case CLI_FMT_NPY: return -1; /* sweep writes npy itself (sweep_core.h) */
+  case CLI_FMT_NPY: return -1; /* sweep writes npy itself (sweep_writer.h) */
   case CLI_FMT_JSON:
     fputs(w->nrows > 0 ? ",\n  {" : "\n  {", f);
     for (size_t i = 0; i < w->ncols; ++i) {

@@ -14,7 +14,7 @@
  * blank (no meaningful value, e.g. a singular grid point): empty in CSV,
  * null in JSON, blank in the table.
  * NumPy .npy (CLI_FMT_NPY) is not written by out_writer: only sweep writes it
- * (sweep_core.h), with the header from out_npy_header below.
+ * (sweep_writer.h), with the header from out_npy_header below.
  */
 #ifndef SPARKY_CLI_OUTPUT_H
 #define SPARKY_CLI_OUTPUT_H

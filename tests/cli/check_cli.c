@@ -28,6 +28,7 @@
 #include "sim_report.h"
 #include "strategy_core.h"
 #include "sweep_core.h"
+#include "sweep_writer.h"
 #include "textfile.h"
 
 #ifndef PARAMS_FILE
