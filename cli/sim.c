@@ -2,6 +2,7 @@
 #include "sim.h"
 
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -549,149 +550,190 @@ static int end_at_jam(emitter *e, double t, const double *y) {
   return emit(e, t, y, "jam");
 }
 
-int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen) {
+/* One integration: what the steps of sim_run share. */
+typedef struct run {
+  sim *s;
+  ode *o;
+  emitter e;
+  double t;
+  double y[2];
+  long k;            /* the next output sample is at k dt_out (or at the end) */
+  int entered;       /* check_violations: a violation started at t */
+  long steps_before; /* CVODE's step count restarts at every reinitialisation */
+  char *err;
+  size_t errlen;
+} run;
+
+/* What a step of a run leads to. */
+enum { RUN_ON, RUN_OVER, RUN_FAILED /* the message is in err */ };
+
+__attribute__((format(printf, 2, 3))) static int run_failed(run *r, const char *fmt, ...) {
+  va_list ap;
+  va_start(ap, fmt);
+  vsnprintf(r->err, r->errlen, fmt, ap);
+  va_end(ap);
+  return RUN_FAILED;
+}
+
+static int ode_failed(run *r) { return run_failed(r, "%s", ode_message(r->o)); }
+
+/* The output sample at t, due at tout; the run is over at the last. */
+static int sample(run *r, double tout) {
+  if (emit(&r->e, r->t, r->y, NULL) != 0) {
+    return run_failed(r, "output failed");
+  }
+  if (tout >= r->s->c->duration_s) {
+    return RUN_OVER;
+  }
+  ++r->k;
+  return RUN_ON;
+}
+
+/* The rows at t = 0: the state, the event the start decided, the
+ * violations there. */
+static int start(run *r, const char *first_event) {
+  const sim_config *c = r->s->c;
+  if (emit(&r->e, r->t, r->y, NULL) != 0 ||
+      (first_event != NULL && emit(&r->e, r->t, r->y, first_event) != 0) ||
+      check_violations(&r->e, r->t, r->y, &r->entered) != 0) {
+    return run_failed(r, "output failed");
+  }
+  if (r->entered && c->stop_on_violation) {
+    r->e.res->stopped = 1;
+    return RUN_OVER;
+  }
+  if (!has_knots(c) && ode_set_stop(r->o, c->duration_s) != 0) {
+    return ode_failed(r);
+  }
+  return RUN_ON;
+}
+
+/* CVODE towards tout, stopping at the next knot (knot) and at roots; its
+ * return code in *code. */
+static int advance(run *r, double tout, double knot, int *code, int *rr) {
+  const sim_config *c = r->s->c;
+  if (has_knots(c) && ode_set_stop(r->o, fmin(knot, c->duration_s)) != 0) {
+    return ode_failed(r);
+  }
+  *code = ode_advance(r->o, tout, &r->t, r->y, rr);
+  if (*code < 0) {
+    if (r->s->invalid) {
+      char names[256];
+      return run_failed(
+          r, "at t = %.9g s the model became invalid (%s)", r->s->invalid_t,
+          cli_flag_names(r->s->invalid_flags & SPARKY_FLAGS_INVALID, names, sizeof names));
+    }
+    return ode_failed(r);
+  }
+  if (r->e.res->events > c->max_events) {
+    return run_failed(r, "more than %ld events by t = %.9g s (chattering?)", c->max_events, r->t);
+  }
+  return RUN_ON;
+}
+
+/* Where CVODE's return code leaves the motion at t: 1 at a jam, -1 when the
+ * model became invalid, else 0, with *ev the event to report and *restart
+ * set when the integration must start afresh here. */
+static int motion_at(run *r, int code, const int *rr, double knot, const char **ev, int *restart) {
+  sim *s = r->s;
+  int jam = moving_jam(s, r->t, r->y, code == ODE_ROOT ? rr[R_JAM] : 0);
+  if (!jam && code == ODE_ROOT && rr[0] != 0)
+    jam = on_motion_root(s, r->t, r->y, rr[0], ev, restart);
+  if (jam < 0) {
+    return -1;
+  }
+  /* A profile knot (CVODE says "reached" when it is also the output time,
+   * and "root" when it found one there): the inputs have a kink here,
+   * which the history of the segment before it must not carry across, and
+   * the segment that the integration goes through from here is the next
+   * one (t_seg). */
+  if (code == ODE_TSTOP || r->t >= knot)
+    *restart = 1;
+  if (!jam && s->c->source == SIM_TRACK_PROFILE && r->t >= knot && *ev == NULL)
+    jam = at_plan_knot(s, r->t, r->y, ev);
+  return jam < 0 ? -1 : jam;
+}
+
+/* CVODE starts afresh at t. */
+static int restart_at(run *r) {
+  r->steps_before += ode_steps(r->o);
+  if (ode_reinit(r->o, r->t, r->y) != 0) {
+    return ode_failed(r);
+  }
+  r->s->t_seg = r->t;
+  return RUN_ON;
+}
+
+/* One step: to the next output sample, root or knot, and what it brings. */
+static int step(run *r) {
+  const sim_config *c = r->s->c;
+  double tout = fmin((double)r->k * c->dt_out_s, c->duration_s);
+  /* A sample within rounding of the current time (a profile knot or an
+   * event landing on the output grid): CVODE refuses an output time that
+   * close to a fresh start, so emit the sample here. */
+  if (within_rounding(r->t, tout)) {
+    return sample(r, tout);
+  }
+  const double knot = knot_after(c, r->t); /* where the inputs have a kink */
+  int code = 0;
+  int rr[ODE_MAX_ROOTS];
+  if (advance(r, tout, knot, &code, rr) != RUN_ON) {
+    return RUN_FAILED;
+  }
+  const char *ev = NULL;
+  int restart = 0;
+  int jam = motion_at(r, code, rr, knot, &ev, &restart);
+  if (jam < 0) {
+    return run_failed(r, "at t = %.9g s the model became invalid", r->t);
+  }
+  if (jam) {
+    return end_at_jam(&r->e, r->t, r->y) != 0 ? run_failed(r, "output failed") : RUN_OVER;
+  }
+  if (restart && restart_at(r) != RUN_ON) {
+    return RUN_FAILED;
+  }
+  if ((ev != NULL && emit(&r->e, r->t, r->y, ev) != 0) ||
+      check_violations(&r->e, r->t, r->y, &r->entered) != 0) {
+    return run_failed(r, "output failed");
+  }
+  if (r->entered && c->stop_on_violation) {
+    r->e.res->stopped = 1;
+    return RUN_OVER;
+  }
+  if (code == ODE_REACHED || (code == ODE_TSTOP && r->t >= tout)) {
+    return sample(r, tout);
+  }
+  return RUN_ON;
+}
+
+int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err,
+            size_t errlen) {
   memset(res, 0, sizeof *res);
   if (check_config(c, err, errlen) != 0) {
     return 2;
   }
   sim s = {c, margin_tol(&c->p), SPARKY_DIR_REST, 0, 0.0, 0u, 0.0, c->atol};
-  if (c->source == SIM_TRACK_PROFILE) s.v_rest = plan_rest_speed(c);
+  if (c->source == SIM_TRACK_PROFILE)
+    s.v_rest = plan_rest_speed(c);
   const char *first_event = NULL;
   if (check_inputs(&s, err, errlen) != 0 || start_direction(&s, &first_event, err, errlen) != 0) {
     return 2;
   }
-  double y[2] = {c->x0_m, c->v0_mps};
-  double t = 0.0;
+  run r = {.s = &s, .y = {c->x0_m, c->v0_mps}, .k = 1, .err = err, .errlen = errlen};
   const ode_problem pb = {2, NROOTS, rhs, roots, &s};
-  ode *o = ode_create(&pb, 0.0, y, c->rtol, c->atol, err, errlen);
-  if (o == NULL) {
+  r.o = ode_create(&pb, 0.0, r.y, c->rtol, c->atol, err, errlen);
+  if (r.o == NULL) {
     return 1;
   }
-  emitter e = {&s, sink, ctx, res, 0u};
-  int rc = 0;
-  int entered = 0;
-  long steps_before = 0; /* CVODE's step count restarts at every reinitialisation */
-  if (emit(&e, t, y, NULL) != 0 || (first_event != NULL && emit(&e, t, y, first_event) != 0) ||
-      check_violations(&e, t, y, &entered) != 0) {
-    snprintf(err, errlen, "output failed");
-    ode_free(o);
-    return 1;
+  r.e = (emitter){&s, sink, ctx, res, 0u};
+  int st = start(&r, first_event);
+  while (st == RUN_ON) {
+    st = step(&r);
   }
-  if (entered && c->stop_on_violation) {
-    res->stopped = 1;
-    goto done;
-  }
-  if (!has_knots(c) && ode_set_stop(o, c->duration_s) != 0) {
-    snprintf(err, errlen, "%s", ode_message(o));
-    rc = 1;
-    goto done;
-  }
-  for (long k = 1;;) {
-    double tout = fmin((double)k * c->dt_out_s, c->duration_s);
-    /* A sample within rounding of the current time (a profile knot or an
-     * event landing on the output grid): CVODE refuses an output time that
-     * close to a fresh start, so emit the sample here. */
-    if (within_rounding(t, tout)) {
-      if (emit(&e, t, y, NULL) != 0) {
-        snprintf(err, errlen, "output failed");
-        rc = 1;
-        break;
-      }
-      if (tout >= c->duration_s) {
-        break;
-      }
-      ++k;
-      continue;
-    }
-    const double knot = knot_after(c, t); /* where the inputs have a kink */
-    if (has_knots(c) && ode_set_stop(o, fmin(knot, c->duration_s)) != 0) {
-      snprintf(err, errlen, "%s", ode_message(o));
-      rc = 1;
-      break;
-    }
-    int rr[ODE_MAX_ROOTS];
-    int r = ode_advance(o, tout, &t, y, rr);
-    if (r < 0) {
-      if (s.invalid) {
-        char names[256];
-        snprintf(err, errlen, "at t = %.9g s the model became invalid (%s)", s.invalid_t,
-                 cli_flag_names(s.invalid_flags & SPARKY_FLAGS_INVALID, names, sizeof names));
-      } else {
-        snprintf(err, errlen, "%s", ode_message(o));
-      }
-      rc = 1;
-      break;
-    }
-    if (res->events > c->max_events) {
-      snprintf(err, errlen, "more than %ld events by t = %.9g s (chattering?)", c->max_events, t);
-      rc = 1;
-      break;
-    }
-    const char *ev = NULL;
-    int restart = 0;
-    int jam = moving_jam(&s, t, y, r == ODE_ROOT ? rr[R_JAM] : 0);
-    if (!jam && r == ODE_ROOT && rr[0] != 0)
-      jam = on_motion_root(&s, t, y, rr[0], &ev, &restart);
-    if (jam < 0) {
-      snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
-      rc = 1;
-      break;
-    }
-    /* A profile knot (CVODE says "reached" when it is also the output time,
-     * and "root" when it found one there): the inputs have a kink here,
-     * which the history of the segment before it must not carry across, and
-     * the segment that the integration goes through from here is the next
-     * one (t_seg). */
-    if (r == ODE_TSTOP || t >= knot) restart = 1;
-    if (!jam && c->source == SIM_TRACK_PROFILE && t >= knot && ev == NULL)
-      jam = at_plan_knot(&s, t, y, &ev);
-    if (jam < 0) {
-      snprintf(err, errlen, "at t = %.9g s the model became invalid", t);
-      rc = 1;
-      break;
-    }
-    if (jam) {
-      if (end_at_jam(&e, t, y) != 0) {
-        snprintf(err, errlen, "output failed");
-        rc = 1;
-      }
-      break;
-    }
-    if (restart) {
-      steps_before += ode_steps(o);
-    }
-    if (restart && ode_reinit(o, t, y) != 0) {
-      snprintf(err, errlen, "%s", ode_message(o));
-      rc = 1;
-      break;
-    }
-    if (restart) s.t_seg = t;
-    if ((ev != NULL && emit(&e, t, y, ev) != 0) || check_violations(&e, t, y, &entered) != 0) {
-      snprintf(err, errlen, "output failed");
-      rc = 1;
-      break;
-    }
-    if (entered && c->stop_on_violation) {
-      res->stopped = 1;
-      break;
-    }
-    if (r == ODE_REACHED || (r == ODE_TSTOP && t >= tout)) {
-      if (emit(&e, t, y, NULL) != 0) {
-        snprintf(err, errlen, "output failed");
-        rc = 1;
-        break;
-      }
-      if (tout >= c->duration_s) {
-        break;
-      }
-      ++k;
-    }
-  }
-done:
-  res->t_end_s = t;
-  res->x_end_m = y[0];
-  res->v_end_mps = y[1];
-  res->steps = steps_before + ode_steps(o);
-  ode_free(o);
-  return rc;
+  res->t_end_s = r.t;
+  res->x_end_m = r.y[0];
+  res->v_end_mps = r.y[1];
+  res->steps = r.steps_before + ode_steps(r.o);
+  ode_free(r.o);
+  return st == RUN_FAILED ? 1 : 0;
 }
