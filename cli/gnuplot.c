@@ -346,6 +346,127 @@ static int data_file(atomic_file *af, const char *path, cli_format fmt, cli_data
 
 enum { F_OUT, F_DATA, F_SCRIPT, F_IMAGE, F_COUNT };
 
+/* One cli_emit: what it writes, and its files, each pending (finished, not
+ * yet renamed) until all are written. */
+typedef struct emission {
+  const cli_common *c;
+  cli_format fmt; /* of the data: --output's, or standard output's */
+  cli_data_fn data;
+  void *data_ctx;
+  cli_plot_fn plot;
+  void *plot_ctx;
+  atomic_file af[F_COUNT];
+  int used[F_COUNT];
+  int keep_data; /* 0: the CSV copy is a temporary file for --plot alone */
+} emission;
+
+/* The CSV file the plot reads: now (*read_path) and in the saved script
+ * (final_path): --output's when it is one, else a file of its own. */
+static int plot_data(emission *m, char *final_path, size_t len, const char **read_path) {
+  const cli_common *c = m->c;
+  if (c->output != NULL && m->fmt == CLI_FMT_CSV && !m->af[F_OUT].direct) {
+    snprintf(final_path, len, "%s", c->output);
+    *read_path = m->af[F_OUT].tmp;
+    return CLI_OK;
+  }
+  if (c->gnuplot != NULL) {
+    derived(final_path, len, c->gnuplot, ".csv");
+  } else {
+    snprintf(final_path, len, "%s.data.csv", c->plot);
+    m->keep_data = 0;
+  }
+  int rc = data_file(&m->af[F_DATA], final_path, CLI_FMT_CSV, m->data, m->data_ctx);
+  if (rc != CLI_OK) {
+    return rc;
+  }
+  m->used[F_DATA] = 1;
+  if (m->af[F_DATA].direct) {
+    cli_error("%s: the plot's data file must be a regular file", final_path);
+    return CLI_RUNTIME;
+  }
+  *read_path = m->af[F_DATA].tmp;
+  return CLI_OK;
+}
+
+/* --gnuplot's script, reading data_path and drawing into --plot's image or
+ * FILE.png. */
+static int write_script(emission *m, const char *data_path) {
+  const cli_common *c = m->c;
+  char image[4200], err[8192];
+  if (c->plot != NULL) {
+    snprintf(image, sizeof image, "%s", c->plot);
+  } else {
+    derived(image, sizeof image, c->gnuplot, ".png");
+  }
+  atomic_file *script = &m->af[F_SCRIPT];
+  if (atomic_open(script, c->gnuplot, err, sizeof err) != 0) {
+    cli_error("--gnuplot %s", err);
+    return CLI_RUNTIME;
+  }
+  m->used[F_SCRIPT] = 1;
+  script_header(script->f, image, image);
+  m->plot(script->f, data_path, m->plot_ctx);
+  fputs("unset output\n", script->f);
+  if (atomic_finish(script, err, sizeof err) != 0) {
+    cli_error("%s", err);
+    return CLI_RUNTIME;
+  }
+  return CLI_OK;
+}
+
+/* The plot's files: its data, --gnuplot's script, --plot's image. */
+static int plot_files(emission *m) {
+  char final_path[4200];
+  const char *read_path = NULL;
+  int rc = plot_data(m, final_path, sizeof final_path, &read_path);
+  if (rc == CLI_OK && m->c->gnuplot != NULL) {
+    rc = write_script(m, final_path);
+  }
+  if (rc == CLI_OK && m->c->plot != NULL) {
+    rc = render(m->c->plot, read_path, m->plot, m->plot_ctx, m->c->verbose, &m->af[F_IMAGE]);
+    if (rc == CLI_OK)
+      m->used[F_IMAGE] = 1;
+  }
+  return rc;
+}
+
+/* The data on standard output: last, since once there they cannot be
+ * taken back. */
+static int data_to_stdout(const emission *m) {
+  errno = 0;
+  int drc = m->data(stdout, m->fmt, m->data_ctx);
+  int saved = errno != 0 ? errno : EIO;
+  if (drc == 0 && (fflush(stdout) != 0 || ferror(stdout))) {
+    drc = CLI_DATA_WRITE_ERROR;
+    saved = errno != 0 ? errno : EIO;
+  }
+  if (drc != 0) {
+    if (drc == CLI_DATA_WRITE_ERROR) {
+      cli_error("standard output: write error: %s", strerror(saved));
+    }
+    return CLI_RUNTIME;
+  }
+  return CLI_OK;
+}
+
+/* Every pending file renamed onto its name; the plot's temporary data
+ * removed. */
+static int install_all(emission *m) {
+  char err[8192];
+  for (int i = 0; i < F_COUNT; ++i) {
+    if (!m->used[i])
+      continue;
+    m->used[i] = 0;
+    if (i == F_DATA && !m->keep_data) {
+      atomic_abort(&m->af[i]);
+    } else if (atomic_install(&m->af[i], err, sizeof err) != 0) {
+      cli_error("%s", err);
+      return CLI_RUNTIME;
+    }
+  }
+  return CLI_OK;
+}
+
 /* Which files --gnuplot wrote beside the ones named, and what its script
  * will draw into: a name the user did not give must not go unsaid. */
 static void note_script(const cli_common *c, int derived_data) {
@@ -366,117 +487,42 @@ static void note_script(const cli_common *c, int derived_data) {
 }
 
 int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot, void *plot_ctx) {
-  atomic_file af[F_COUNT];
-  int used[F_COUNT] = {0, 0, 0, 0};
-  int keep_data = 1; /* 0: the CSV copy is a temporary file for --plot alone */
-  cli_format fmt = c->format;
+  emission m = {.c = c,
+                .fmt = c->format,
+                .data = data,
+                .data_ctx = data_ctx,
+                .plot = plot,
+                .plot_ctx = plot_ctx,
+                .keep_data = 1};
   int rc = CLI_OK;
-  char err[8192];
-  int want_plot = plot != NULL && (c->gnuplot != NULL || c->plot != NULL);
-
   if (c->output != NULL) {
-    if (fmt == CLI_FMT_AUTO) {
-      fmt = CLI_FMT_CSV;
+    if (m.fmt == CLI_FMT_AUTO) {
+      m.fmt = CLI_FMT_CSV;
     }
-    rc = data_file(&af[F_OUT], c->output, fmt, data, data_ctx);
-    if (rc != CLI_OK) goto fail;
-    used[F_OUT] = 1;
+    rc = data_file(&m.af[F_OUT], c->output, m.fmt, data, data_ctx);
+    m.used[F_OUT] = rc == CLI_OK;
   } else {
-    fmt = cli_resolve_format(fmt, stdout);
+    m.fmt = cli_resolve_format(m.fmt, stdout);
   }
-  if (want_plot) {
-    /* The CSV file the plot reads: now (read_path) and in the saved script
-     * (final_path). */
-    char final_path[4200];
-    const char *read_path;
-    if (c->output != NULL && fmt == CLI_FMT_CSV && !af[F_OUT].direct) {
-      snprintf(final_path, sizeof final_path, "%s", c->output);
-      read_path = af[F_OUT].tmp;
-    } else {
-      if (c->gnuplot != NULL) {
-        derived(final_path, sizeof final_path, c->gnuplot, ".csv");
-      } else {
-        snprintf(final_path, sizeof final_path, "%s.data.csv", c->plot);
-        keep_data = 0;
-      }
-      rc = data_file(&af[F_DATA], final_path, CLI_FMT_CSV, data, data_ctx);
-      if (rc != CLI_OK) goto fail;
-      used[F_DATA] = 1;
-      if (af[F_DATA].direct) {
-        cli_error("%s: the plot's data file must be a regular file", final_path);
-        rc = CLI_RUNTIME;
-        goto fail;
-      }
-      read_path = af[F_DATA].tmp;
-    }
-    if (c->gnuplot != NULL) {
-      char image[4200];
-      if (c->plot != NULL) {
-        snprintf(image, sizeof image, "%s", c->plot);
-      } else {
-        derived(image, sizeof image, c->gnuplot, ".png");
-      }
-      if (atomic_open(&af[F_SCRIPT], c->gnuplot, err, sizeof err) != 0) {
-        cli_error("--gnuplot %s", err);
-        rc = CLI_RUNTIME;
-        goto fail;
-      }
-      used[F_SCRIPT] = 1;
-      script_header(af[F_SCRIPT].f, image, image);
-      plot(af[F_SCRIPT].f, final_path, plot_ctx);
-      fputs("unset output\n", af[F_SCRIPT].f);
-      if (atomic_finish(&af[F_SCRIPT], err, sizeof err) != 0) {
-        cli_error("%s", err);
-        rc = CLI_RUNTIME;
-        goto fail;
-      }
-    }
-    if (c->plot != NULL) {
-      rc = render(c->plot, read_path, plot, plot_ctx, c->verbose, &af[F_IMAGE]);
-      if (rc != CLI_OK) goto fail;
-      used[F_IMAGE] = 1;
-    }
+  if (rc == CLI_OK && plot != NULL && (c->gnuplot != NULL || c->plot != NULL)) {
+    rc = plot_files(&m);
   }
-  if (c->output == NULL) {
-    /* Last: once on stdout the data cannot be taken back. */
-    errno = 0;
-    int drc = data(stdout, fmt, data_ctx);
-    int saved = errno != 0 ? errno : EIO;
-    if (drc == 0 && (fflush(stdout) != 0 || ferror(stdout))) {
-      drc = CLI_DATA_WRITE_ERROR;
-      saved = errno != 0 ? errno : EIO;
-    }
-    if (drc != 0) {
-      if (drc == CLI_DATA_WRITE_ERROR) {
-        cli_error("standard output: write error: %s", strerror(saved));
-      }
-      rc = CLI_RUNTIME;
-      goto fail;
-    }
+  if (rc == CLI_OK && c->output == NULL) {
+    rc = data_to_stdout(&m);
   }
-  const int derived_data = used[F_DATA] && keep_data;
-  for (int i = 0; i < F_COUNT; ++i) {
-    if (!used[i]) continue;
-    if (i == F_DATA && !keep_data) {
-      atomic_abort(&af[i]);
-      used[i] = 0;
-      continue;
+  const int derived_data = m.used[F_DATA] && m.keep_data;
+  if (rc == CLI_OK) {
+    rc = install_all(&m);
+  }
+  if (rc != CLI_OK) {
+    for (int i = 0; i < F_COUNT; ++i) {
+      if (m.used[i])
+        atomic_abort(&m.af[i]);
     }
-    if (atomic_install(&af[i], err, sizeof err) != 0) {
-      cli_error("%s", err);
-      used[i] = 0;
-      rc = CLI_RUNTIME;
-      goto fail;
-    }
-    used[i] = 0;
+    return rc;
   }
   if (!c->quiet && c->gnuplot != NULL && (derived_data || c->plot == NULL)) {
     note_script(c, derived_data);
   }
   return CLI_OK;
-fail:
-  for (int i = 0; i < F_COUNT; ++i) {
-    if (used[i]) atomic_abort(&af[i]);
-  }
-  return rc == CLI_OK ? CLI_RUNTIME : rc;
 }

@@ -70,122 +70,165 @@ static int check_knot_angles(const char *name, int line, const double v[NCOL], c
   return -1;
 }
 
-/* Parses buf in place (it is cut into lines and fields): the file's own
- * buffer, so that a large profile is not held twice. */
-static int parse_in_place(const char *name, char *buf, cli_profile_kind kind, cli_profile *p, char *err,
-                          size_t errlen) {
-  memset(p, 0, sizeof *p);
-  p->kind = kind;
-  const char *const *names = col_names[kind];
-  const char *hdr = header_text[kind];
+/* A profile being read: where, what kind, the header's column order, and
+ * where a message goes. */
+typedef struct reader {
+  const char *name;
+  cli_profile_kind kind;
+  cli_profile *p;
   int order[NCOL]; /* order[field index] = column id */
+  size_t cap;      /* knots the arrays hold */
+  int line;
+  char *err;
+  size_t errlen;
+} reader;
+
+/* Cut row at every comma (empty fields are kept, and then rejected) into
+ * fields[0..NCOL]; returns how many fields there are, also past NCOL + 1. */
+static int split_fields(char *row, char *fields[NCOL + 1]) {
+  int nf = 0;
+  for (char *f = row;;) {
+    if (nf <= NCOL)
+      fields[nf] = f;
+    ++nf;
+    char *comma = strchr(f, ',');
+    if (comma == NULL)
+      break;
+    *comma = '\0';
+    f = comma + 1;
+  }
+  return nf;
+}
+
+/* The header: each of the kind's columns once, in any order. */
+static int read_header(reader *r, char **fields, int nf) {
+  const char *const *names = col_names[r->kind];
+  const char *hdr = header_text[r->kind];
+  if (nf != NCOL) {
+    snprintf(r->err, r->errlen, "%s:%d: header must name exactly the columns %s", r->name, r->line,
+             hdr);
+    return -1;
+  }
+  int seen[NCOL] = {0};
+  for (int i = 0; i < NCOL; ++i) {
+    trim(&fields[i]);
+    int id = -1;
+    for (int k = 0; k < NCOL; ++k) {
+      if (strcmp(fields[i], names[k]) == 0)
+        id = k;
+    }
+    if (id < 0 || seen[id]) {
+      int other = id < 0 && strcmp(fields[i], col_names[1 - r->kind][COL_VALUE]) == 0;
+      snprintf(r->err, r->errlen, "%s:%d: column '%s': %s (header must be %s%s)", r->name, r->line,
+               fields[i], id < 0 ? "unknown column" : "duplicate column", hdr,
+               other ? other_hint[r->kind] : "");
+      return -1;
+    }
+    seen[id] = 1;
+    r->order[i] = id;
+  }
+  return 0;
+}
+
+/* The fields of a data row as numbers, v[column id]. */
+static int read_values(reader *r, char **fields, double v[NCOL]) {
+  for (int i = 0; i < NCOL; ++i) {
+    double x = 0.0;
+    cli_num_status st = cli_parse_double(fields[i], &x);
+    if (st != CLI_NUM_OK) {
+      trim(&fields[i]);
+      snprintf(r->err, r->errlen, "%s:%d: column '%s': value '%s' %s", r->name, r->line,
+               col_names[r->kind][r->order[i]], fields[i], cli_num_status_text(st));
+      return -1;
+    }
+    v[r->order[i]] = x;
+  }
+  return 0;
+}
+
+/* A data row: a knot after the previous one, appended to the profile. */
+static int read_knot(reader *r, char **fields, int nf) {
+  cli_profile *p = r->p;
+  if (nf != NCOL) {
+    snprintf(r->err, r->errlen, "%s:%d: expected %d fields (%s), found %d", r->name, r->line, NCOL,
+             header_text[r->kind], nf);
+    return -1;
+  }
+  if (p->n == r->cap) {
+    size_t ncap = r->cap == 0 ? 64 : 2 * r->cap;
+    if (p->n >= CLI_PROFILE_MAX || grow(p, ncap) != 0) {
+      snprintf(r->err, r->errlen, "%s:%d: too many knots or out of memory", r->name, r->line);
+      return -1;
+    }
+    r->cap = ncap;
+  }
+  double v[NCOL];
+  if (read_values(r, fields, v) != 0 ||
+      check_knot_angles(r->name, r->line, v, r->err, r->errlen) != 0)
+    return -1;
+  if (p->n > 0 && !(v[COL_T] > p->t_s[p->n - 1])) {
+    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+    snprintf(r->err, r->errlen,
+             "%s:%d: column 't': %s is not after the previous time %s (t must increase)", r->name,
+             r->line, fmt_num(b0, v[COL_T]), fmt_num(b1, p->t_s[p->n - 1]));
+    return -1;
+  }
+  p->t_s[p->n] = v[COL_T];
+  (r->kind == CLI_PROFILE_VELOCITY ? p->v_mps : p->torque_Nm)[p->n] = v[COL_VALUE];
+  p->theta_rad[p->n] = v[COL_THETA];
+  p->phi_rad[p->n] = v[COL_PHI];
+  p->n++;
+  return 0;
+}
+
+/* Every line of buf: blank lines and '#' comments skipped, the header, then
+ * the knots. */
+static int read_lines(reader *r, char *buf) {
   int have_header = 0;
-  size_t cap = 0;
-  int line = 0;
-  int rc = 0;
   char *cur = buf;
   /* A UTF-8 byte order mark (spreadsheets' "CSV UTF-8"), as in parameter
    * files: invisible, it made the header's 't' an "unknown column 't'". */
   if (strncmp(cur, "\xEF\xBB\xBF", 3) == 0) {
     cur += 3;
   }
-  while (cur != NULL && rc == 0) {
+  while (cur != NULL) {
     char *nl = strchr(cur, '\n');
     if (nl != NULL) *nl = '\0';
     char *row = cur;
     cur = nl != NULL ? nl + 1 : NULL;
-    ++line;
+    ++r->line;
     trim(&row);
     if (row[0] == '\0' || row[0] == '#') {
       continue;
     }
     char *fields[NCOL + 1];
-    int nf = 0;
-    /* Split on every comma (empty fields are kept, and then rejected). */
-    for (char *f = row;;) {
-      if (nf <= NCOL) fields[nf] = f;
-      ++nf;
-      char *comma = strchr(f, ',');
-      if (comma == NULL) break;
-      *comma = '\0';
-      f = comma + 1;
+    int nf = split_fields(row, fields);
+    if ((have_header ? read_knot(r, fields, nf) : read_header(r, fields, nf)) != 0) {
+      return -1;
     }
-    if (!have_header) {
-      if (nf != NCOL) {
-        snprintf(err, errlen, "%s:%d: header must name exactly the columns %s", name, line, hdr);
-        rc = -1;
-        break;
-      }
-      int seen[NCOL] = {0};
-      for (int i = 0; i < NCOL; ++i) {
-        trim(&fields[i]);
-        int id = -1;
-        for (int k = 0; k < NCOL; ++k) {
-          if (strcmp(fields[i], names[k]) == 0) id = k;
-        }
-        if (id < 0 || seen[id]) {
-          int other = id < 0 && strcmp(fields[i], col_names[1 - kind][COL_VALUE]) == 0;
-          snprintf(err, errlen, "%s:%d: column '%s': %s (header must be %s%s)", name, line, fields[i],
-                   id < 0 ? "unknown column" : "duplicate column", hdr, other ? other_hint[kind] : "");
-          rc = -1;
-          break;
-        }
-        seen[id] = 1;
-        order[i] = id;
-      }
-      have_header = 1;
-      continue;
-    }
-    if (nf != NCOL) {
-      snprintf(err, errlen, "%s:%d: expected %d fields (%s), found %d", name, line, NCOL, hdr, nf);
-      rc = -1;
-      break;
-    }
-    if (p->n == cap) {
-      size_t ncap = cap == 0 ? 64 : 2 * cap;
-      if (p->n >= CLI_PROFILE_MAX || grow(p, ncap) != 0) {
-        snprintf(err, errlen, "%s:%d: too many knots or out of memory", name, line);
-        rc = -1;
-        break;
-      }
-      cap = ncap;
-    }
-    double v[NCOL];
-    for (int i = 0; i < NCOL; ++i) {
-      double x = 0.0;
-      cli_num_status st = cli_parse_double(fields[i], &x);
-      if (st != CLI_NUM_OK) {
-        trim(&fields[i]);
-        snprintf(err, errlen, "%s:%d: column '%s': value '%s' %s", name, line, names[order[i]], fields[i],
-                 cli_num_status_text(st));
-        rc = -1;
-        break;
-      }
-      v[order[i]] = x;
-    }
-    if (rc != 0 || (rc = check_knot_angles(name, line, v, err, errlen)) != 0)
-      break;
-    if (p->n > 0 && !(v[COL_T] > p->t_s[p->n - 1])) {
-      char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
-      snprintf(err, errlen, "%s:%d: column 't': %s is not after the previous time %s (t must increase)",
-               name, line, fmt_num(b0, v[COL_T]), fmt_num(b1, p->t_s[p->n - 1]));
-      rc = -1;
-      break;
-    }
-    p->t_s[p->n] = v[COL_T];
-    (kind == CLI_PROFILE_VELOCITY ? p->v_mps : p->torque_Nm)[p->n] = v[COL_VALUE];
-    p->theta_rad[p->n] = v[COL_THETA];
-    p->phi_rad[p->n] = v[COL_PHI];
-    p->n++;
+    have_header = 1;
   }
-  if (rc == 0 && !have_header) {
-    snprintf(err, errlen, "%s:%d: empty profile (expected a header %s)", name, line, hdr);
-    rc = -1;
+  if (!have_header) {
+    snprintf(r->err, r->errlen, "%s:%d: empty profile (expected a header %s)", r->name, r->line,
+             header_text[r->kind]);
+    return -1;
   }
-  if (rc == 0 && p->n == 0) {
-    snprintf(err, errlen, "%s:%d: no data rows after the header", name, line);
-    rc = -1;
+  if (r->p->n == 0) {
+    snprintf(r->err, r->errlen, "%s:%d: no data rows after the header", r->name, r->line);
+    return -1;
   }
+  return 0;
+}
+
+/* Parses buf in place (it is cut into lines and fields): the file's own
+ * buffer, so that a large profile is not held twice. */
+static int parse_in_place(const char *name, char *buf, cli_profile_kind kind, cli_profile *p,
+                          char *err, size_t errlen) {
+  memset(p, 0, sizeof *p);
+  p->kind = kind;
+  reader r = {.name = name, .kind = kind, .p = p, .errlen = errlen};
+  r.err = err;
+  int rc = read_lines(&r, buf);
   if (rc != 0) {
     cli_profile_free(p);
   }

@@ -87,7 +87,9 @@ static int check_angles(const sweep_spec *s, char *err, size_t errlen) {
   return 0;
 }
 
-int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
+/* The axes' names: one or two, different, each an input or a parameter
+ * that takes a range. */
+static int check_axis_names(const sweep_spec *s, char *err, size_t errlen) {
   if (s->naxes < 1 || s->naxes > 2) {
     snprintf(err, errlen, "give one or two --vary axes");
     return -1;
@@ -110,17 +112,12 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
       return -1;
     }
   }
-  if (check_accel_mode(s, err, errlen) != 0) return -1;
-  double total = sweep_points(s);
-  if (total > SWEEP_MAX_POINTS) {
-    snprintf(err, errlen, "--vary: the grid has %.0f points, more than 1e8", total);
-    return -1;
-  }
-  /* Inputs in the documented domain: outside it the library flags INPUT and
-   * the numbers mean nothing.  The torque is an input only in the forward
-   * mode, the acceleration only in accel_mode. */
-  if (check_angles(s, err, errlen) != 0)
-    return -1;
+  return 0;
+}
+
+/* |torque| (forward mode) or |accel| (accel_mode) at most SPARKY_VALUE_MAX,
+ * at both ends of its axis or as the fixed value. */
+static int check_magnitudes(const sweep_spec *s, char *err, size_t errlen) {
   static const char *const inputs[2] = {"torque", "accel"};
   static const char *const units[2] = {" N*m (SPARKY_VALUE_MAX)", " m/s^2 (SPARKY_VALUE_MAX)"};
   const double fixed[2] = {(double)s->in.torque_Nm, s->accel_mps2};
@@ -147,6 +144,15 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
       return -1;
     }
   }
+  return 0;
+}
+
+/* Every corner of the grid a valid parameter set (validity is convex in
+ * every key, so the corners suffice). */
+static int check_corners(const sweep_spec *s, char *err, size_t errlen) {
+  sparky_params p;
+  sparky_input in = s->in;
+  sparky_real accel = (sparky_real)s->accel_mps2;
   for (int corner = 0; corner < (1 << s->naxes); ++corner) {
     p = s->p;
     for (size_t a = 0; a < s->naxes; ++a) {
@@ -169,6 +175,22 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
     }
   }
   return 0;
+}
+
+int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
+  if (check_axis_names(s, err, errlen) != 0 || check_accel_mode(s, err, errlen) != 0)
+    return -1;
+  double total = sweep_points(s);
+  if (total > SWEEP_MAX_POINTS) {
+    snprintf(err, errlen, "--vary: the grid has %.0f points, more than 1e8", total);
+    return -1;
+  }
+  /* Inputs in the documented domain: outside it the library flags INPUT and
+   * the numbers mean nothing.  The torque is an input only in the forward
+   * mode, the acceleration only in accel_mode. */
+  if (check_angles(s, err, errlen) != 0 || check_magnitudes(s, err, errlen) != 0)
+    return -1;
+  return check_corners(s, err, errlen);
 }
 
 double sweep_points(const sweep_spec *s) {
@@ -289,96 +311,133 @@ static int run_accel(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
   return rc;
 }
 
-int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
-  if (s->accel_mode) return run_accel(s, b, fn, ctx);
-  sparky_params p = s->p;
-  sparky_input in = s->in;
-  sparky_real accel = 0.0; /* no axis writes it: sweep_check */
-  sparky_real *f0 = target(&p, &in, &accel, s->axis[0].name);
-  sparky_real *f1 = s->naxes > 1 ? target(&p, &in, &accel, s->axis[1].name) : NULL;
-  const int param0 = f0 != &in.torque_Nm && f0 != &in.theta_rad && f0 != &in.phi_rad;
-  const int param1 = f1 != NULL && f1 != &in.torque_Nm && f1 != &in.theta_rad && f1 != &in.phi_rad;
-  const int rows = (f1 != NULL ? f1 : f0) == &in.torque_Nm; /* torque innermost */
-  const long n1 = s->naxes > 1 ? s->axis[1].n : 1;
-  double *tab = inner_table(s);
+/* A forward grid being evaluated: the model at the current parameters,
+ * the fields the axes write (in p or in), and the block being filled. */
+typedef struct fwd_grid {
+  const sweep_spec *s;
+  sparky_params p;
+  sparky_input in;
+  sparky_real accel;  /* no axis writes it: sweep_check */
+  sparky_real *f0;    /* what axis 0 writes */
+  sparky_real *f1;    /* what axis 1 writes, NULL with one axis */
+  int param0, param1; /* the axis is a parameter: the model follows it */
+  const double *tab;  /* inner_table(s), or NULL */
   sparky_model m;
+  sweep_block *b;
+  sweep_block_fn fn;
+  void *ctx;
+} fwd_grid;
+
+/* Torque the inner (or only) axis: one linearisation per row, its torques
+ * evaluated by chunks that fill the block (sparky_linear_evaluate_n:
+ * several torques per SIMD register, each state bit for bit
+ * sparky_linear_evaluate's). */
+static int run_rows(fwd_grid *g) {
+  const sweep_spec *s = g->s;
+  sweep_block *b = g->b;
+  const long nrows = s->naxes > 1 ? s->axis[0].n : 1;
+  const cli_range *inner = s->naxes > 1 ? &s->axis[1] : &s->axis[0];
+  const long ncols = inner->n; /* tab holds them */
+  sparky_real torques[SWEEP_BLOCK];
   sparky_linear lin;
-  /* sweep_check proved every grid corner valid (validity is convex), so no
-   * model is the harmless substitute; were one, its points would carry
-   * SPARKY_FLAG_PARAMS and be written as invalid. */
-  (void)sparky_model_init(&m, &p);
   int rc = 0;
-  b->n = 0;
-  if (rows) {
-    /* One linearisation per row, its torques evaluated by chunks that fill
-     * the block (sparky_linear_evaluate_n: several torques per SIMD
-     * register, each state bit for bit sparky_linear_evaluate's). */
-    const long nrows = s->naxes > 1 ? s->axis[0].n : 1;
-    const cli_range *inner = s->naxes > 1 ? &s->axis[1] : &s->axis[0];
-    const long ncols = s->naxes > 1 ? n1 : s->axis[0].n; /* tab holds n1 values */
-    sparky_real torques[SWEEP_BLOCK];
-    for (long i = 0; i < nrows && rc == 0; ++i) {
-      double v0 = 0.0;
-      if (s->naxes > 1) {
-        v0 = cli_range_value(&s->axis[0], i);
-        *f0 = (sparky_real)v0;
-        if (param0) (void)sparky_model_init(&m, &p);
+  for (long i = 0; i < nrows && rc == 0; ++i) {
+    double v0 = 0.0;
+    if (s->naxes > 1) {
+      v0 = cli_range_value(&s->axis[0], i);
+      *g->f0 = (sparky_real)v0;
+      if (g->param0)
+        (void)sparky_model_init(&g->m, &g->p);
+    }
+    for (long j = 0; j < ncols && rc == 0;) {
+      const size_t room = SWEEP_BLOCK - b->n;
+      const size_t cnt = (size_t)(ncols - j) < room ? (size_t)(ncols - j) : room;
+      for (size_t t = 0; t < cnt; ++t) {
+        const long jt = j + (long)t;
+        const double v = g->tab != NULL ? g->tab[jt] : cli_range_value(inner, jt);
+        double *vals = b->vals[b->n + t];
+        vals[0] = s->naxes > 1 ? v0 : v;
+        vals[1] = s->naxes > 1 ? v : 0.0;
+        vals[2] = 0.0;
+        torques[t] = (sparky_real)v;
       }
-      for (long j = 0; j < ncols && rc == 0;) {
-        const size_t room = SWEEP_BLOCK - b->n;
-        const size_t cnt = (size_t)(ncols - j) < room ? (size_t)(ncols - j) : room;
-        for (size_t t = 0; t < cnt; ++t) {
-          const long jt = j + (long)t;
-          const double v = tab != NULL ? tab[jt] : cli_range_value(inner, jt);
-          double *vals = b->vals[b->n + t];
-          vals[0] = s->naxes > 1 ? v0 : v;
-          vals[1] = s->naxes > 1 ? v : 0.0;
-          vals[2] = 0.0;
-          torques[t] = (sparky_real)v;
-        }
-        if (j == 0) {
-          /* at the row's first torque, as a point-by-point evaluation would
-           * (its flags go into st.flags) */
-          in.torque_Nm = torques[0];
-          (void)sparky_model_linearize(&m, &in, s->dir, s->mode, &lin);
-        }
-        /* the flags are in st.flags, for fn */
-        (void)sparky_linear_evaluate_n(&lin, torques, cnt, &b->st[b->n]);
-        b->n += cnt;
-        j += (long)cnt;
-        if (b->n == SWEEP_BLOCK) {
-          rc = fn(b, ctx);
-          b->n = 0;
-        }
+      if (j == 0) {
+        /* at the row's first torque, as a point-by-point evaluation would
+         * (its flags go into st.flags) */
+        g->in.torque_Nm = torques[0];
+        (void)sparky_model_linearize(&g->m, &g->in, s->dir, s->mode, &lin);
+      }
+      /* the flags are in st.flags, for fn */
+      (void)sparky_linear_evaluate_n(&lin, torques, cnt, &b->st[b->n]);
+      b->n += cnt;
+      j += (long)cnt;
+      if (b->n == SWEEP_BLOCK) {
+        rc = g->fn(b, g->ctx);
+        b->n = 0;
       }
     }
   }
-  /* otherwise every point on its own (sparky_model_forward) */
-  for (long i = 0; !rows && i < s->axis[0].n && rc == 0; ++i) {
+  return rc;
+}
+
+/* Any other grid: every point on its own (sparky_model_forward). */
+static int run_points(fwd_grid *g) {
+  const sweep_spec *s = g->s;
+  sweep_block *b = g->b;
+  const long n1 = s->naxes > 1 ? s->axis[1].n : 1;
+  int rc = 0;
+  for (long i = 0; i < s->axis[0].n && rc == 0; ++i) {
     const double v0 = cli_range_value(&s->axis[0], i);
-    *f0 = (sparky_real)v0;
-    if (param0) (void)sparky_model_init(&m, &p);
+    *g->f0 = (sparky_real)v0;
+    if (g->param0)
+      (void)sparky_model_init(&g->m, &g->p);
     for (long j = 0; j < n1; ++j) {
       double v1 = 0.0;
-      if (f1 != NULL) {
-        v1 = tab != NULL ? tab[j] : cli_range_value(&s->axis[1], j);
-        *f1 = (sparky_real)v1;
-        if (param1) (void)sparky_model_init(&m, &p);
+      if (g->f1 != NULL) {
+        v1 = g->tab != NULL ? g->tab[j] : cli_range_value(&s->axis[1], j);
+        *g->f1 = (sparky_real)v1;
+        if (g->param1)
+          (void)sparky_model_init(&g->m, &g->p);
       }
       const size_t k = b->n;
       b->vals[k][0] = v0;
       b->vals[k][1] = v1;
       b->vals[k][2] = 0.0;
       /* the flags are in st.flags, for fn */
-      (void)sparky_model_forward(&m, &in, s->dir, s->mode, &b->st[k]);
+      (void)sparky_model_forward(&g->m, &g->in, s->dir, s->mode, &b->st[k]);
       if (++b->n == SWEEP_BLOCK) {
-        rc = fn(b, ctx);
+        rc = g->fn(b, g->ctx);
         b->n = 0;
         if (rc != 0) break;
       }
     }
   }
-  if (rc == 0 && b->n > 0) rc = fn(b, ctx);
+  return rc;
+}
+
+static int is_input(const sparky_input *in, const sparky_real *f) {
+  return f == &in->torque_Nm || f == &in->theta_rad || f == &in->phi_rad;
+}
+
+int sweep_run_blocks(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, void *ctx) {
+  if (s->accel_mode)
+    return run_accel(s, b, fn, ctx);
+  fwd_grid g = {.s = s, .p = s->p, .in = s->in, .accel = 0.0, .b = b, .fn = fn, .ctx = ctx};
+  g.f0 = target(&g.p, &g.in, &g.accel, s->axis[0].name);
+  g.f1 = s->naxes > 1 ? target(&g.p, &g.in, &g.accel, s->axis[1].name) : NULL;
+  g.param0 = !is_input(&g.in, g.f0);
+  g.param1 = g.f1 != NULL && !is_input(&g.in, g.f1);
+  const int rows = (g.f1 != NULL ? g.f1 : g.f0) == &g.in.torque_Nm; /* torque innermost */
+  double *tab = inner_table(s);
+  g.tab = tab;
+  /* sweep_check proved every grid corner valid (validity is convex), so no
+   * model is the harmless substitute; were one, its points would carry
+   * SPARKY_FLAG_PARAMS and be written as invalid. */
+  (void)sparky_model_init(&g.m, &g.p);
+  g.b->n = 0;
+  int rc = rows ? run_rows(&g) : run_points(&g);
+  if (rc == 0 && g.b->n > 0)
+    rc = fn(g.b, ctx); /* the last, partial block */
   free(tab);
   return rc;
 }
