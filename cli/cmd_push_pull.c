@@ -361,6 +361,79 @@ static int run_heaviest(const cli_common *c, const pp_opts *o) {
   return rc;
 }
 
+/* The --vary axis (default M=5:60:56): a parameter key not fixed too, the
+ * grids not too large, a valid parameter set at both ends.  *field is the
+ * varied field of *p. */
+static int check_vary(const cli_common *c, pp_opts *o, sparky_params *p, sparky_real **field) {
+  if (!o->have_vary) {
+    char err[256];
+    cli_parse_range("M=5:60:56", &o->vary, err, sizeof err);
+  }
+  char axis[64];
+  snprintf(axis, sizeof axis, o->have_vary ? "--vary %s" : "the default --vary %s=5:60:56",
+           o->vary.name);
+  if (cli_check_varied(c, o->vary.name, axis) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  *field = cli_param_field(p, o->vary.name);
+  if (*field == NULL || strcmp(o->vary.name, "eq6_inertia") == 0) {
+    cli_error("push-pull: --vary: '%s' is not a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L "
+              "mu_w mu_L T_max)",
+              o->vary.name);
+    return CLI_USAGE;
+  }
+  if (pp_check_angle_grids("push-pull", &o->theta, &o->phi) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  if (o->vary.n > 100000) {
+    cli_error("push-pull: --vary: at most 100000 values");
+    return CLI_USAGE;
+  }
+  /* As sweep and envelope: a typo in N must not start a run of days. */
+  double evals = (double)o->vary.n * (double)o->theta.n * (double)o->phi.n;
+  if (evals > 1e8) {
+    cli_error("push-pull: --vary x --theta-grid x --phi-grid is %.0f grid points, more than 1e8",
+              evals);
+    return CLI_USAGE;
+  }
+  for (int end = 0; end < 2; ++end) {
+    **field = (sparky_real)(end ? o->vary.stop : o->vary.start);
+    sparky_error e = sparky_params_validate(p);
+    if (e != SPARKY_OK) {
+      char b[FMT_SHORTEST_BUF];
+      cli_error("push-pull: --vary %s=%s: invalid parameters: %s", o->vary.name,
+                fmt_num(b, (double)**field), sparky_error_name(e));
+      return CLI_USAGE;
+    }
+  }
+  return CLI_OK;
+}
+
+/* Each strategy's best over the theta x phi grid at every value of the
+ * axis, into best[]; the evaluations without a physical solution said. */
+static void best_over_axis(const cli_common *c, const pp_opts *o, sparky_params *p,
+                           sparky_real *field, pp_best *best) {
+  unsigned bad_all = 0;
+  long bad_points = 0;
+  for (long i = 0; i < o->vary.n; ++i) {
+    *field = (sparky_real)cli_range_value(&o->vary, i);
+    unsigned bad = pp_best_over_grid(p, &o->theta, &o->phi, &best[i]);
+    if (bad != 0u) {
+      bad_all |= bad;
+      bad_points += best[i].invalid_points;
+    }
+  }
+  /* a jammed solution counts as infeasible: said by default, not only with -v */
+  if (!c->quiet && bad_all != 0u) {
+    char names[256];
+    fprintf(stderr,
+            CLI_PROG ": push-pull: %ld of %.0f theta x phi evaluations had no physical solution "
+                     "for some strategy (%s); they count as infeasible\n",
+            bad_points, (double)o->vary.n * (double)o->theta.n * (double)o->phi.n,
+            cli_flag_names(bad_all, names, sizeof names));
+  }
+}
+
 int cmd_push_pull(int argc, char **argv) {
   static pp_opts o;
   memset(&o, 0, sizeof o);
@@ -378,64 +451,13 @@ int cmd_push_pull(int argc, char **argv) {
   if (o.heaviest) {
     return run_heaviest(&c, &o);
   }
-  if (!o.have_vary) {
-    char err[256];
-    cli_parse_range("M=5:60:56", &o.vary, err, sizeof err);
-  }
-  char axis[64];
-  snprintf(axis, sizeof axis, o.have_vary ? "--vary %s" : "the default --vary %s=5:60:56",
-           o.vary.name);
-  if (cli_check_varied(&c, o.vary.name, axis) != CLI_OK) {
-    return CLI_USAGE;
-  }
   sparky_params p = c.params;
-  sparky_real *field = cli_param_field(&p, o.vary.name);
-  if (field == NULL || strcmp(o.vary.name, "eq6_inertia") == 0) {
-    cli_error("push-pull: --vary: '%s' is not a parameter key (m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
-              o.vary.name);
-    return CLI_USAGE;
-  }
-  if (pp_check_angle_grids("push-pull", &o.theta, &o.phi) != CLI_OK) {
-    return CLI_USAGE;
-  }
-  if (o.vary.n > 100000) {
-    cli_error("push-pull: --vary: at most 100000 values");
-    return CLI_USAGE;
-  }
-  /* As sweep and envelope: a typo in N must not start a run of days. */
-  double evals = (double)o.vary.n * (double)o.theta.n * (double)o.phi.n;
-  if (evals > 1e8) {
-    cli_error("push-pull: --vary x --theta-grid x --phi-grid is %.0f grid points, more than 1e8",
-              evals);
+  sparky_real *field = NULL;
+  if (check_vary(&c, &o, &p, &field) != CLI_OK) {
     return CLI_USAGE;
   }
   static pp_best best[100000];
-  for (int end = 0; end < 2; ++end) {
-    *field = (sparky_real)(end ? o.vary.stop : o.vary.start);
-    sparky_error e = sparky_params_validate(&p);
-    if (e != SPARKY_OK) {
-      char b[FMT_SHORTEST_BUF];
-      cli_error("push-pull: --vary %s=%s: invalid parameters: %s", o.vary.name,
-                fmt_num(b, (double)*field), sparky_error_name(e));
-      return CLI_USAGE;
-    }
-  }
-  unsigned bad_all = 0;
-  long bad_points = 0;
-  for (long i = 0; i < o.vary.n; ++i) {
-    *field = (sparky_real)cli_range_value(&o.vary, i);
-    unsigned bad = pp_best_over_grid(&p, &o.theta, &o.phi, &best[i]);
-    if (bad != 0u) {
-      bad_all |= bad;
-      bad_points += best[i].invalid_points;
-    }
-  }
-  /* a jammed solution counts as infeasible: said by default, not only with -v */
-  if (!c.quiet && bad_all != 0u) {
-    char names[256];
-    fprintf(stderr, CLI_PROG ": push-pull: %ld of %.0f theta x phi evaluations had no physical solution for some strategy (%s); they count as infeasible\n",
-            bad_points, (double)o.vary.n * (double)o.theta.n * (double)o.phi.n, cli_flag_names(bad_all, names, sizeof names));
-  }
+  best_over_axis(&c, &o, &p, field, best);
   if (c.verbose) {
     summary(&o, best);
   }

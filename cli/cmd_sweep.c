@@ -522,6 +522,66 @@ static int npy_target_ok(const cli_common *c) {
   return CLI_OK;
 }
 
+/* The axes and the options that fix what they vary: no quantity both
+ * varied and fixed, no torque given where it is the result, no npy where
+ * it cannot go.  *accel_axis: an axis is "accel". */
+static int check_axes(const cli_common *c, const sweep_opts *o, int *accel_axis) {
+  if (o->naxes == 0) {
+    cli_error("sweep: give at least one --vary NAME=START:STOP:N");
+    return CLI_USAGE;
+  }
+  *accel_axis = 0;
+  for (size_t a = 0; a < o->naxes; ++a) {
+    char axis[64];
+    snprintf(axis, sizeof axis, "--vary %s", o->axis[a].name);
+    if (cli_check_varied(c, o->axis[a].name, axis) != CLI_OK)
+      return CLI_USAGE;
+    *accel_axis |= strcmp(o->axis[a].name, "accel") == 0;
+  }
+  if (o->accel_given && *accel_axis) {
+    cli_error("sweep: --vary accel and --accel exclude each other (accel is either varied or fixed)");
+    return CLI_USAGE;
+  }
+  if ((o->accel_given || *accel_axis) && c->torque_given) {
+    cli_error("sweep: %s and --torque exclude each other (the torque is the result)",
+              o->accel_given ? "--accel" : "--vary accel");
+    return CLI_USAGE;
+  }
+  if (c->format == CLI_FMT_NPY) {
+    if (o->stats) {
+      cli_error("sweep: --stats writes one summary row: --format table, csv or json, not npy");
+      return CLI_USAGE;
+    }
+    if (npy_target_ok(c) != CLI_OK)
+      return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+/* The grid of the command line, checked (sweep_check); its columns. */
+static int prepare_job(sweep_job *j, const cli_common *c, const sweep_opts *o, int accel_axis) {
+  memset(j, 0, sizeof *j);
+  j->c = c;
+  j->all = o->all;
+  j->spec.p = c->params;
+  j->spec.in = c->in;
+  j->spec.dir = c->dir;
+  j->spec.mode = c->mode;
+  j->spec.naxes = o->naxes;
+  memcpy(j->spec.axis, o->axis, sizeof o->axis);
+  j->spec.accel_mode = o->accel_given || accel_axis;
+  j->spec.accel_mps2 = o->accel_mps2;
+  char err[512];
+  if (sweep_check(&j->spec, err, sizeof err) != 0) {
+    cli_error("sweep: %s", err);
+    return CLI_USAGE;
+  }
+  build_columns(j);
+  j->total = sweep_points(&j->spec);
+  j->progress = !c->quiet && isatty(STDERR_FILENO) && j->total > 1e6;
+  return CLI_OK;
+}
+
 int cmd_sweep(int argc, char **argv) {
   sweep_opts o;
   memset(&o, 0, sizeof o);
@@ -535,55 +595,15 @@ int cmd_sweep(int argc, char **argv) {
     usage(stdout);
     return CLI_OK;
   }
-  if (o.naxes == 0) {
-    cli_error("sweep: give at least one --vary NAME=START:STOP:N");
-    return CLI_USAGE;
-  }
   int accel_axis = 0;
-  for (size_t a = 0; a < o.naxes; ++a) {
-    char axis[64];
-    snprintf(axis, sizeof axis, "--vary %s", o.axis[a].name);
-    if (cli_check_varied(&c, o.axis[a].name, axis) != CLI_OK)
-      return CLI_USAGE;
-    accel_axis |= strcmp(o.axis[a].name, "accel") == 0;
-  }
-  if (o.accel_given && accel_axis) {
-    cli_error("sweep: --vary accel and --accel exclude each other (accel is either varied or fixed)");
+  if (check_axes(&c, &o, &accel_axis) != CLI_OK) {
     return CLI_USAGE;
-  }
-  if ((o.accel_given || accel_axis) && c.torque_given) {
-    cli_error("sweep: %s and --torque exclude each other (the torque is the result)",
-              o.accel_given ? "--accel" : "--vary accel");
-    return CLI_USAGE;
-  }
-  if (c.format == CLI_FMT_NPY) {
-    if (o.stats) {
-      cli_error("sweep: --stats writes one summary row: --format table, csv or json, not npy");
-      return CLI_USAGE;
-    }
-    if (npy_target_ok(&c) != CLI_OK) return CLI_USAGE;
   }
   static sweep_job j; /* large; one per process */
-  memset(&j, 0, sizeof j);
-  j.c = &c;
-  j.all = o.all;
-  j.spec.p = c.params;
-  j.spec.in = c.in;
-  j.spec.dir = c.dir;
-  j.spec.mode = c.mode;
-  j.spec.naxes = o.naxes;
-  memcpy(j.spec.axis, o.axis, sizeof o.axis);
-  j.spec.accel_mode = o.accel_given || accel_axis;
-  j.spec.accel_mps2 = o.accel_mps2;
-  char err[512];
-  if (sweep_check(&j.spec, err, sizeof err) != 0) {
-    cli_error("sweep: %s", err);
+  if (prepare_job(&j, &c, &o, accel_axis) != CLI_OK) {
     j.c = NULL;
     return CLI_USAGE;
   }
-  build_columns(&j);
-  j.total = sweep_points(&j.spec);
-  j.progress = !c.quiet && isatty(STDERR_FILENO) && j.total > 1e6;
   if (o.stats) {
     if (c.plot != NULL || c.gnuplot != NULL) {
       cli_error("sweep: --stats makes no plot (drop --plot/--gnuplot)");

@@ -138,37 +138,26 @@ static void show_captured(FILE *f, const char *prog) {
   }
 }
 
-int gp_run(const char *script, int verbose, char *err, size_t errlen) {
-  const char *prog = getenv("SPARKY_DYN_GNUPLOT");
-  if (prog == NULL || prog[0] == '\0') {
-    prog = "gnuplot";
-  }
+/* gnuplot (prog) started on script, its stdout and stderr into cap, and
+ * recorded as the child a signal that ends us must end too
+ * (atomic_set_child): signals are held from the spawn until it is
+ * recorded, and gnuplot starts with our usual mask.  0 and *pid, or -1
+ * with the message in err. */
+static int spawn_gnuplot(const char *prog, const char *script, FILE *cap, pid_t *pid, char *err,
+                         size_t errlen) {
   char *argv[3] = {(char *)prog, (char *)script, NULL};
-  /* gnuplot's stdout and stderr go to an anonymous temporary file: its
-   * warnings are noise unless it fails (or --verbose), and stdout carries
-   * our data only. */
-  FILE *cap = tmpfile();
-  if (cap == NULL) {
-    snprintf(err, errlen, "cannot create a temporary file for gnuplot's messages: %s", strerror(errno));
-    return -1;
-  }
   posix_spawn_file_actions_t fa;
   if (posix_spawn_file_actions_init(&fa) != 0 ||
       posix_spawn_file_actions_adddup2(&fa, fileno(cap), STDOUT_FILENO) != 0 ||
       posix_spawn_file_actions_adddup2(&fa, fileno(cap), STDERR_FILENO) != 0) {
     snprintf(err, errlen, "cannot set up gnuplot's output");
-    (void)fclose(cap); /* read only */
     return -1;
   }
-  /* gnuplot writes a pending image: a signal that ends us must end it too
-   * (atomic_set_child).  Signals are held from the spawn until it is
-   * recorded; gnuplot starts with our usual mask. */
   sigset_t saved;
   posix_spawnattr_t attr;
   if (atomic_block_signals(&saved) != 0) {
     snprintf(err, errlen, "cannot block signals: %s", strerror(errno));
     posix_spawn_file_actions_destroy(&fa);
-    (void)fclose(cap); /* read only */
     return -1;
   }
   int attr_rc = posix_spawnattr_init(&attr);
@@ -180,38 +169,63 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
     (void)atomic_unblock_signals(&saved); /* error path: the setup failure is reported */
     snprintf(err, errlen, "cannot set up gnuplot's signal mask");
     posix_spawn_file_actions_destroy(&fa);
-    (void)fclose(cap); /* read only */
     return -1;
   }
-  pid_t pid;
-  int rc = posix_spawnp(&pid, prog, &fa, &attr, argv, environ);
+  int rc = posix_spawnp(pid, prog, &fa, &attr, argv, environ);
   posix_spawnattr_destroy(&attr);
   posix_spawn_file_actions_destroy(&fa);
   if (rc == 0) {
-    atomic_set_child((long)pid);
+    atomic_set_child((long)*pid);
   }
   if (atomic_unblock_signals(&saved) != 0) {
     /* cannot happen (a valid mask); signals then stay held until exit */
   }
-  if (rc != 0) {
-    (void)fclose(cap); /* read only */
-    if (rc == ENOENT) {
-      snprintf(err, errlen, "gnuplot not found ('%s' is not on PATH); install gnuplot (Debian: apt-get install gnuplot-nox) or drop --plot", prog);
-    } else {
-      snprintf(err, errlen, "cannot run %s: %s", prog, strerror(rc));
-    }
-    return -1;
+  if (rc == ENOENT) {
+    snprintf(err, errlen,
+             "gnuplot not found ('%s' is not on PATH); install gnuplot (Debian: apt-get install "
+             "gnuplot-nox) or drop --plot",
+             prog);
+  } else if (rc != 0) {
+    snprintf(err, errlen, "cannot run %s: %s", prog, strerror(rc));
   }
-  int status = 0;
-  while (waitpid(pid, &status, 0) < 0) {
+  return rc == 0 ? 0 : -1;
+}
+
+/* gnuplot's exit status into *status (waitpid, through EINTR); then it is
+ * no longer the child to end.  0, or -1 with the message in err. */
+static int wait_gnuplot(pid_t pid, const char *prog, int *status, char *err, size_t errlen) {
+  while (waitpid(pid, status, 0) < 0) {
     if (errno != EINTR) {
       atomic_set_child(0);
       snprintf(err, errlen, "waiting for %s: %s", prog, strerror(errno));
-      (void)fclose(cap); /* read only */
       return -1;
     }
   }
   atomic_set_child(0);
+  return 0;
+}
+
+int gp_run(const char *script, int verbose, char *err, size_t errlen) {
+  const char *prog = getenv("SPARKY_DYN_GNUPLOT");
+  if (prog == NULL || prog[0] == '\0') {
+    prog = "gnuplot";
+  }
+  /* gnuplot's stdout and stderr go to an anonymous temporary file: its
+   * warnings are noise unless it fails (or --verbose), and stdout carries
+   * our data only. */
+  FILE *cap = tmpfile();
+  if (cap == NULL) {
+    snprintf(err, errlen, "cannot create a temporary file for gnuplot's messages: %s",
+             strerror(errno));
+    return -1;
+  }
+  pid_t pid = 0;
+  int status = 0;
+  if (spawn_gnuplot(prog, script, cap, &pid, err, errlen) != 0 ||
+      wait_gnuplot(pid, prog, &status, err, errlen) != 0) {
+    (void)fclose(cap); /* read only */
+    return -1;
+  }
   int failed = !WIFEXITED(status) || WEXITSTATUS(status) != 0;
   if (failed || verbose) {
     show_captured(cap, prog);
