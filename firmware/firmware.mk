@@ -10,7 +10,11 @@
 #                      fresh generation, if a DBC signal lacks a unit /
 #                      comment (firmware/proto/check_dbc_doc.py), or if the
 #                      DBC's VERSION is not FW_PROTOCOL_MAJOR.MINOR of
-#                      firmware/core/fw_core.h (in CHECK_TARGETS)
+#                      firmware/core/fw_core.h, if the DBC's ParamId value
+#                      tables are not firmware/params/gen_params.py's list or
+#                      not the firmware's table (check_param_ids.py), or if
+#                      cantools users' checks fail (test_dbc_tools.py)
+#                      (in CHECK_TARGETS)
 #
 # The core is built twice: against libsparky (double) for the host and
 # against libsparky_f32 (float, SPARKY_SINGLE) as the MCU uses it.
@@ -108,6 +112,7 @@ $(FW_VENV)/.cantools-ok: $(FW_REQ)
 
 .PHONY: regen check-proto
 regen: $(FW_VENV)/.cantools-ok
+	python3 firmware/params/gen_params.py --dbc data/sparky.dbc
 	firmware/proto/regen.sh $(FW_PY) data/sparky.dbc firmware/proto
 	python3 firmware/params/gen_params.py data/sparky.params firmware/params/sparky_params_default.h
 	$(FW_PY) cli/can/gen_print.py data/sparky.dbc cli/can
@@ -136,6 +141,11 @@ check-proto: $(FW_VENV)/.cantools-ok
 	else echo "FAIL: cantools cannot parse data/sparky.dbc"; fail=$$((fail+1)); fi; \
 	if $(FW_PY) firmware/proto/check_dbc_doc.py data/sparky.dbc; then echo "ok: every DBC signal has a unit or a comment, enums explained"; pass=$$((pass+1)); \
 	else fail=$$((fail+1)); fi; \
+	if python3 firmware/params/gen_params.py --dbc --check data/sparky.dbc; then \
+	  echo "ok: data/sparky.dbc ParamId value tables match firmware/params/gen_params.py"; pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	if $(FW_PY) firmware/proto/check_param_ids.py data/sparky.dbc firmware/core/fw_params.h firmware/core/fw_params.c; then \
+	  pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	if $(FW_PY) firmware/proto/test_dbc_tools.py data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	dbcv=$$(sed -n 's/^VERSION "sparky-can \([0-9]*\.[0-9]*\)"$$/\1/p' data/sparky.dbc); \
 	fwv=$$(sed -n 's/^#define FW_PROTOCOL_MAJOR \([0-9]*\)$$/\1/p' firmware/core/fw_core.h).$$(sed -n 's/^#define FW_PROTOCOL_MINOR \([0-9]*\)$$/\1/p' firmware/core/fw_core.h); \
 	if [ -n "$$dbcv" ] && [ "$$dbcv" = "$$fwv" ]; then echo "ok: data/sparky.dbc VERSION $$dbcv is the firmware's protocol (fw_core.h)"; pass=$$((pass+1)); \

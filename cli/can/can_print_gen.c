@@ -130,8 +130,12 @@ static int fmt_command(const uint8_t *d, char *buf, size_t n) {
   if (m.mode == 2) {
     ADD(" AccelSetpoint=%.6gm/s^2%s", (double)sparky_can_command_accel_setpoint_decode(m.accel_setpoint), range_mark(&bad, sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint)));
   }
-  ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
-  ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), range_mark(&bad, sparky_can_command_phi_is_in_range(m.phi)));
+  if (m.mode == 1 || m.mode == 2) {
+    ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
+  }
+  if (m.mode == 1 || m.mode == 2) {
+    ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), range_mark(&bad, sparky_can_command_phi_is_in_range(m.phi)));
+  }
   return bad;
 }
 
@@ -153,7 +157,32 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   if (sparky_can_param_set_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id)));
+  switch ((long long)m.param_id) {
+  case 0: ADD(" ParamId=%s%s", "m1", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 1: ADD(" ParamId=%s%s", "m2", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 2: ADD(" ParamId=%s%s", "M", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 3: ADD(" ParamId=%s%s", "r1", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 4: ADD(" ParamId=%s%s", "r2", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 5: ADD(" ParamId=%s%s", "l2", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 6: ADD(" ParamId=%s%s", "mu3", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 7: ADD(" ParamId=%s%s", "g", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 8: ADD(" ParamId=%s%s", "e_x", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 9: ADD(" ParamId=%s%s", "e_y", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 10: ADD(" ParamId=%s%s", "l_L", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 11: ADD(" ParamId=%s%s", "mu_w", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 12: ADD(" ParamId=%s%s", "mu_L", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 13: ADD(" ParamId=%s%s", "T_max", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 14: ADD(" ParamId=%s%s", "eq6_inertia", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 32: ADD(" ParamId=%s%s", "watchdog_s", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 33: ADD(" ParamId=%s%s", "timeout_action", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 34: ADD(" ParamId=%s%s", "stop_ramp_Nmps", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 35: ADD(" ParamId=%s%s", "telemetry_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 36: ADD(" ParamId=%s%s", "heartbeat_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
   ADD(" Value=%.9g%s", (double)m.value, range_mark(&bad, sparky_can_param_set_value_is_in_range(m.value)));
   return bad;
@@ -166,7 +195,32 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   if (sparky_can_param_get_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id)));
+  switch ((long long)m.param_id) {
+  case 0: ADD(" ParamId=%s%s", "m1", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 1: ADD(" ParamId=%s%s", "m2", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 2: ADD(" ParamId=%s%s", "M", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 3: ADD(" ParamId=%s%s", "r1", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 4: ADD(" ParamId=%s%s", "r2", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 5: ADD(" ParamId=%s%s", "l2", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 6: ADD(" ParamId=%s%s", "mu3", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 7: ADD(" ParamId=%s%s", "g", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 8: ADD(" ParamId=%s%s", "e_x", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 9: ADD(" ParamId=%s%s", "e_y", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 10: ADD(" ParamId=%s%s", "l_L", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 11: ADD(" ParamId=%s%s", "mu_w", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 12: ADD(" ParamId=%s%s", "mu_L", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 13: ADD(" ParamId=%s%s", "T_max", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 14: ADD(" ParamId=%s%s", "eq6_inertia", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 32: ADD(" ParamId=%s%s", "watchdog_s", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 33: ADD(" ParamId=%s%s", "timeout_action", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 34: ADD(" ParamId=%s%s", "stop_ramp_Nmps", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 35: ADD(" ParamId=%s%s", "telemetry_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 36: ADD(" ParamId=%s%s", "heartbeat_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
   return bad;
 }
@@ -178,7 +232,32 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   if (sparky_can_param_reply_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id)));
+  switch ((long long)m.param_id) {
+  case 0: ADD(" ParamId=%s%s", "m1", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 1: ADD(" ParamId=%s%s", "m2", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 2: ADD(" ParamId=%s%s", "M", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 3: ADD(" ParamId=%s%s", "r1", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 4: ADD(" ParamId=%s%s", "r2", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 5: ADD(" ParamId=%s%s", "l2", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 6: ADD(" ParamId=%s%s", "mu3", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 7: ADD(" ParamId=%s%s", "g", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 8: ADD(" ParamId=%s%s", "e_x", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 9: ADD(" ParamId=%s%s", "e_y", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 10: ADD(" ParamId=%s%s", "l_L", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 11: ADD(" ParamId=%s%s", "mu_w", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 12: ADD(" ParamId=%s%s", "mu_L", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 13: ADD(" ParamId=%s%s", "T_max", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 14: ADD(" ParamId=%s%s", "eq6_inertia", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 32: ADD(" ParamId=%s%s", "watchdog_s", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 33: ADD(" ParamId=%s%s", "timeout_action", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 34: ADD(" ParamId=%s%s", "stop_ramp_Nmps", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 35: ADD(" ParamId=%s%s", "telemetry_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 36: ADD(" ParamId=%s%s", "heartbeat_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));
   switch ((long long)m.status) {
   case 0: ADD(" Status=%s%s", "ok", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;

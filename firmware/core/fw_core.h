@@ -154,10 +154,10 @@ extern "C" {
 #endif
 
 #define FW_PROTOCOL_MAJOR 1
-#define FW_PROTOCOL_MINOR 1
+#define FW_PROTOCOL_MINOR 2
 #define FW_VERSION_MAJOR 1
-#define FW_VERSION_MINOR 1
-#define FW_VERSION_PATCH 3 /* 1.1.3: compiled-in eq6_inertia is +1 (Newton-Euler) */
+#define FW_VERSION_MINOR 2
+#define FW_VERSION_PATCH 0
 
 /** Frames fully handled per tick. */
 #define FW_RX_HANDLE_MAX 16

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
 """gen_params.py PARAMS_FILE OUT_HEADER - compiled-in firmware defaults.
+   gen_params.py --dbc [--check] DBC - the DBC's parameter-id value tables.
 
 Reads data/sparky.params (the one source of truth for the default model:
 `key = value`, SI units, '#' comments) and writes a C header defining
@@ -8,6 +9,15 @@ macro per value.  Every key of sparky_params must appear exactly once; an
 unknown key, a duplicate, a missing key or a value that is not a finite number
 is an error (exit 1, nothing written).  The header is written to a temporary
 file and renamed, so a failed run never leaves a partial file.
+
+With --dbc, the ParamId signals of the DBC (every message with one: ParamSet,
+ParamGet, ParamReply) get a value table naming every parameter id (VAL_) and
+a comment listing each id with its name and unit (CM_ SG_), made from FIELDS
+(ids 0.., in order) and CONTROLLER (ids 32..) below: the same list the
+firmware's table (firmware/core/fw_params.c) holds, which check-proto
+compares (firmware/proto/check_param_ids.py).  Other lines of the DBC are
+left as they are; the file is rewritten through a temporary file.  With
+--check nothing is written: exit 1 when the DBC differs.
 Python standard library only.
 """
 import math
@@ -22,6 +32,98 @@ FIELDS = [
     ("l_L", "l_L_m"), ("mu_w", "mu_w"), ("mu_L", "mu_L"), ("T_max", "T_max_Nm"),
     ("eq6_inertia", "eq6_inertia"),
 ]
+
+# Units of the model fields, by the unit suffix of the field name (the
+# project's rule: units in names); a field without one of these suffixes is
+# dimensionless.
+SUFFIX_UNITS = {"kg": "kg", "m": "m", "mps2": "m/s^2", "Nm": "N*m", "s": "s", "rad": "rad",
+                "kgm2": "kg*m^2", "mps": "m/s", "N": "N", "Hz": "Hz"}
+
+# The controller settings (fw_config), ids from 32: (id, name, unit).
+CONTROLLER = [
+    (32, "watchdog_s", "s"), (33, "timeout_action", "-"), (34, "stop_ramp_Nmps", "N*m/s"),
+    (35, "telemetry_hz", "Hz"), (36, "heartbeat_hz", "Hz"), (37, "reply_on_command", "-"),
+    (38, "tick_hz", "Hz"), (39, "node_id", "-"),
+]
+CONTROLLER_FIRST_ID = 32
+
+
+def field_unit(field):
+    suffix = field.rsplit("_", 1)[-1] if "_" in field else ""
+    return SUFFIX_UNITS.get(suffix, "-")
+
+
+def param_ids():
+    """Every parameter as (id, name, unit), in id order."""
+    if len(FIELDS) > CONTROLLER_FIRST_ID:
+        raise ValueError(f"{len(FIELDS)} model parameters: ids would reach {CONTROLLER_FIRST_ID}")
+    model = [(i, key, field_unit(field)) for i, (key, field) in enumerate(FIELDS)]
+    return model + CONTROLLER
+
+
+def dbc_param_lines(text):
+    """text with its ParamId VAL_ and CM_ SG_ lines made from param_ids()."""
+    ids = param_ids()
+    val = " ".join(f'{i} "{name}"' for i, name, _ in ids)
+    listing = ", ".join(f"{i} {name} [{unit}]" for i, name, unit in ids)
+    lines = text.split("\n")
+    msgs = {}
+    cur = None
+    for line in lines:
+        if line.startswith("BO_ "):
+            cur = (line.split()[1], line.split()[2].rstrip(":"))
+        elif cur is not None and line.strip().startswith("SG_ ParamId "):
+            msgs[cur[0]] = cur[1]
+    if not msgs:
+        raise ValueError("the DBC has no ParamId signal")
+    out = []
+    for line in lines:
+        head = line.split(" ")
+        if line.startswith("VAL_ ") and len(head) > 2 and head[2] == "ParamId":
+            continue
+        if line.startswith("CM_ SG_ ") and len(head) > 3 and head[3] == "ParamId" and head[2] in msgs:
+            what = "Parameter id of the request" if msgs[head[2]].endswith("Reply") else "Parameter id"
+            line = f'CM_ SG_ {head[2]} ParamId "{what} (limits: docs/protocol.md): {listing}.";'
+        out.append(line)
+    last_val = max((k for k, l in enumerate(out) if l.startswith("VAL_ ")), default=len(out) - 1)
+    out[last_val + 1:last_val + 1] = [f"VAL_ {m} ParamId {val} ;" for m in msgs]
+    return "\n".join(out)
+
+
+def dbc_main(args):
+    check = "--check" in args
+    rest = [a for a in args if a != "--check"]
+    if len(rest) != 1:
+        print("usage: gen_params.py --dbc [--check] DBC", file=sys.stderr)
+        return 2
+    try:
+        with open(rest[0], encoding="utf-8", newline="") as f:
+            text = f.read()
+        new = dbc_param_lines(text)
+    except (OSError, ValueError) as e:
+        print(f"gen_params: {e}", file=sys.stderr)
+        return 1
+    if check:
+        if new != text:
+            print(f"gen_params: the ParamId value tables of {rest[0]} differ from the parameter list "
+                  "(run make regen)", file=sys.stderr)
+            return 1
+        return 0
+    return write_atomic(rest[0], new)
+
+
+def write_atomic(path, text):
+    outdir = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(dir=outdir, prefix=".gen_params.")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8", newline="") as f:
+            f.write(text)
+        os.replace(tmp, path)
+    except OSError as e:
+        os.unlink(tmp)
+        print(f"gen_params: {e}", file=sys.stderr)
+        return 1
+    return 0
 
 
 def parse(path):
@@ -83,6 +185,8 @@ def render(src, values):
 
 
 def main(argv):
+    if len(argv) > 1 and argv[1] == "--dbc":
+        return dbc_main(argv[2:])
     if len(argv) != 3:
         print("usage: gen_params.py PARAMS_FILE OUT_HEADER", file=sys.stderr)
         return 2
@@ -91,18 +195,7 @@ def main(argv):
     except (OSError, ValueError) as e:
         print(f"gen_params: {e}", file=sys.stderr)
         return 1
-    text = render(argv[1], values)
-    outdir = os.path.dirname(os.path.abspath(argv[2]))
-    fd, tmp = tempfile.mkstemp(dir=outdir, prefix=".gen_params.")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.replace(tmp, argv[2])
-    except OSError as e:
-        os.unlink(tmp)
-        print(f"gen_params: {e}", file=sys.stderr)
-        return 1
-    return 0
+    return write_atomic(argv[2], render(argv[1], values))
 
 
 if __name__ == "__main__":

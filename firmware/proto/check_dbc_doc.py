@@ -16,7 +16,11 @@ Fails (exit 1, one line per problem) unless:
     (EVENT_MESSAGES) none;
   - the telemetry group's messages (Telemetry*) start half a period after
     the heartbeat group's (GenMsgStartDelayTime = GenMsgCycleTime / 2, as
-    fw_core.c boot() schedules them), the other messages with no delay.
+    fw_core.c boot() schedules them), the other messages with no delay;
+  - every signal comment (CM_ SG_) is about a signal of its message
+    (cantools drops one that is not, silently);
+  - the database comment's "ids 0xA..0xB" of node 1 are the lowest and the
+    highest id of node 1's messages.
 """
 import re
 import sys
@@ -35,6 +39,26 @@ def start_delay_ms(m):
     attrs = m.dbc.attributes if m.dbc is not None else {}
     a = attrs.get("GenMsgStartDelayTime")
     return int(a.value) if a is not None else 0
+
+
+def raw_checks(path, db):
+    """Checks on the text, for what cantools does not keep."""
+    with open(path, encoding="utf-8") as f:
+        text = f.read()
+    bad = []
+    sigs = {(m.frame_id, s.name) for m in db.messages for s in m.signals}
+    for fid, name in re.findall(r"^CM_ SG_ (\d+) (\w+) ", text, re.M):
+        if (int(fid), name) not in sigs:
+            bad.append(f"CM_ SG_ {fid} {name}: message {fid} has no signal {name}")
+    ids = sorted(m.frame_id for m in db.messages if m.frame_id >> 5 == 1)
+    claim = re.search(r"defined for node 1 \(ids (0x[0-9A-Fa-f]+)\.\.(0x[0-9A-Fa-f]+)", db.dbc.comment
+                      if db.dbc is not None and getattr(db.dbc, "comment", None) else text)
+    if claim is None:
+        bad.append("the database comment does not say node 1's ids (\"defined for node 1 (ids 0x..0x\")")
+    elif (int(claim.group(1), 16), int(claim.group(2), 16)) != (ids[0], ids[-1]):
+        bad.append(f"the database comment says node 1's ids are {claim.group(1)}..{claim.group(2)}, "
+                   f"the messages use {ids[0]:#04x}..{ids[-1]:#04x}")
+    return bad
 
 
 def main(argv):
@@ -70,6 +94,7 @@ def main(argv):
         want = (m.cycle_time or 0) // 2 if m.name.startswith("Telemetry") else 0
         if delay != want:
             bad.append(f"{m.name}: GenMsgStartDelayTime {delay} ms, the firmware starts it after {want} ms")
+    bad += raw_checks(argv[1], db)
     for b in bad:
         print("FAIL: " + b)
     print(f"{total} signals checked, {len(bad)} problems")

@@ -653,11 +653,6 @@ int sparky_can_command_pack(
     dst_p[0] |= pack_left_shift_u8(src_p->contact_mode, 2u, 0x0cu);
     dst_p[0] |= pack_left_shift_u8(src_p->direction, 4u, 0x30u);
     dst_p[1] |= pack_left_shift_u8(src_p->seq, 0u, 0xffu);
-    dst_p[4] |= pack_left_shift_u16(src_p->theta, 0u, 0xffu);
-    dst_p[5] |= pack_right_shift_u16(src_p->theta, 8u, 0xffu);
-    phi = (uint16_t)src_p->phi;
-    dst_p[6] |= pack_left_shift_u16(phi, 0u, 0xffu);
-    dst_p[7] |= pack_right_shift_u16(phi, 8u, 0xffu);
 
     switch (src_p->mode) {
 
@@ -668,12 +663,22 @@ int sparky_can_command_pack(
         torque_setpoint = (uint16_t)src_p->torque_setpoint;
         dst_p[2] |= pack_left_shift_u16(torque_setpoint, 0u, 0xffu);
         dst_p[3] |= pack_right_shift_u16(torque_setpoint, 8u, 0xffu);
+        dst_p[4] |= pack_left_shift_u16(src_p->theta, 0u, 0xffu);
+        dst_p[5] |= pack_right_shift_u16(src_p->theta, 8u, 0xffu);
+        phi = (uint16_t)src_p->phi;
+        dst_p[6] |= pack_left_shift_u16(phi, 0u, 0xffu);
+        dst_p[7] |= pack_right_shift_u16(phi, 8u, 0xffu);
         break;
 
     case 2:
         accel_setpoint = (uint16_t)src_p->accel_setpoint;
         dst_p[2] |= pack_left_shift_u16(accel_setpoint, 0u, 0xffu);
         dst_p[3] |= pack_right_shift_u16(accel_setpoint, 8u, 0xffu);
+        dst_p[4] |= pack_left_shift_u16(src_p->theta, 0u, 0xffu);
+        dst_p[5] |= pack_right_shift_u16(src_p->theta, 8u, 0xffu);
+        phi = (uint16_t)src_p->phi;
+        dst_p[6] |= pack_left_shift_u16(phi, 0u, 0xffu);
+        dst_p[7] |= pack_right_shift_u16(phi, 8u, 0xffu);
         break;
 
     default:
@@ -700,11 +705,6 @@ int sparky_can_command_unpack(
     dst_p->contact_mode = unpack_right_shift_u8(src_p[0], 2u, 0x0cu);
     dst_p->direction = unpack_right_shift_u8(src_p[0], 4u, 0x30u);
     dst_p->seq = unpack_right_shift_u8(src_p[1], 0u, 0xffu);
-    dst_p->theta = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
-    dst_p->theta |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
-    phi = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
-    phi |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
-    dst_p->phi = (int16_t)phi;
 
     switch (dst_p->mode) {
 
@@ -715,12 +715,22 @@ int sparky_can_command_unpack(
         torque_setpoint = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
         torque_setpoint |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
         dst_p->torque_setpoint = (int16_t)torque_setpoint;
+        dst_p->theta = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+        dst_p->theta |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+        phi = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+        phi |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+        dst_p->phi = (int16_t)phi;
         break;
 
     case 2:
         accel_setpoint = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
         accel_setpoint |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
         dst_p->accel_setpoint = (int16_t)accel_setpoint;
+        dst_p->theta = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+        dst_p->theta |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+        phi = unpack_right_shift_u16(src_p[6], 0u, 0xffu);
+        phi |= unpack_left_shift_u16(src_p[7], 8u, 0xffu);
+        dst_p->phi = (int16_t)phi;
         break;
 
     default:

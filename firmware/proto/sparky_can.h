@@ -167,6 +167,78 @@ extern "C" {
 #define SPARKY_CAN_COMMAND_DIRECTION_FORWARD_CHOICE (1u)
 #define SPARKY_CAN_COMMAND_DIRECTION_BACKWARD_CHOICE (2u)
 
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_M1_CHOICE (0u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_M2_CHOICE (1u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_M_CHOICE (2u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_R1_CHOICE (3u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_R2_CHOICE (4u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_L2_CHOICE (5u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_MU3_CHOICE (6u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_G_CHOICE (7u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_E_X_CHOICE (8u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_E_Y_CHOICE (9u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_L_L_CHOICE (10u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_MU_W_CHOICE (11u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_MU_L_CHOICE (12u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_T_MAX_CHOICE (13u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_EQ6_INERTIA_CHOICE (14u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_WATCHDOG_S_CHOICE (32u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_TIMEOUT_ACTION_CHOICE (33u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_STOP_RAMP_NMPS_CHOICE (34u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_TELEMETRY_HZ_CHOICE (35u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_HEARTBEAT_HZ_CHOICE (36u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_REPLY_ON_COMMAND_CHOICE (37u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_TICK_HZ_CHOICE (38u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_NODE_ID_CHOICE (39u)
+
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_M1_CHOICE (0u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_M2_CHOICE (1u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_M_CHOICE (2u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_R1_CHOICE (3u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_R2_CHOICE (4u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_L2_CHOICE (5u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_MU3_CHOICE (6u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_G_CHOICE (7u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_E_X_CHOICE (8u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_E_Y_CHOICE (9u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_L_L_CHOICE (10u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_MU_W_CHOICE (11u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_MU_L_CHOICE (12u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_T_MAX_CHOICE (13u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_EQ6_INERTIA_CHOICE (14u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_WATCHDOG_S_CHOICE (32u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_TIMEOUT_ACTION_CHOICE (33u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_STOP_RAMP_NMPS_CHOICE (34u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_TELEMETRY_HZ_CHOICE (35u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_HEARTBEAT_HZ_CHOICE (36u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_REPLY_ON_COMMAND_CHOICE (37u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_TICK_HZ_CHOICE (38u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_NODE_ID_CHOICE (39u)
+
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M1_CHOICE (0u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M2_CHOICE (1u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M_CHOICE (2u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_R1_CHOICE (3u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_R2_CHOICE (4u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_L2_CHOICE (5u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_MU3_CHOICE (6u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_G_CHOICE (7u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_E_X_CHOICE (8u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_E_Y_CHOICE (9u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_L_L_CHOICE (10u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_MU_W_CHOICE (11u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_MU_L_CHOICE (12u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_T_MAX_CHOICE (13u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_EQ6_INERTIA_CHOICE (14u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_WATCHDOG_S_CHOICE (32u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_TIMEOUT_ACTION_CHOICE (33u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_STOP_RAMP_NMPS_CHOICE (34u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_TELEMETRY_HZ_CHOICE (35u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_HEARTBEAT_HZ_CHOICE (36u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_REPLY_ON_COMMAND_CHOICE (37u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_TICK_HZ_CHOICE (38u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_NODE_ID_CHOICE (39u)
+
 #define SPARKY_CAN_PARAM_REPLY_STATUS_OK_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_UNKNOWN_ID_CHOICE (1u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_NOT_FINITE_CHOICE (2u)
@@ -527,7 +599,7 @@ struct sparky_can_command_t {
     int16_t accel_setpoint;
 
     /**
-     * Link angle at the contact, from the vertical.
+     * Link angle at the contact, from the vertical (torque and accel modes; an idle Command leaves it 0, unchecked).
      *
      * Range: 20..31396 (0.002..3.1396 rad)
      * Scale: 0.0001
@@ -536,7 +608,7 @@ struct sparky_can_command_t {
     uint16_t theta;
 
     /**
-     * Torso lean, from the vertical.
+     * Torso lean, from the vertical (torque and accel modes; an idle Command leaves it 0, unchecked).
      *
      * Range: -15708..15708 (-1.5708..1.5708 rad)
      * Scale: 0.0001
@@ -572,7 +644,7 @@ struct sparky_can_clear_faults_t {
  */
 struct sparky_can_param_set_t {
     /**
-     * Parameter id (docs/protocol.md table).
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -608,7 +680,7 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
-     * Parameter id (docs/protocol.md table).
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -635,7 +707,7 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
-     * Parameter id of the request.
+     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1

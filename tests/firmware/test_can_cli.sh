@@ -148,7 +148,7 @@ out2=$("$T" decode --strict "--input=$tmp/in.log" 2>/dev/null); rc=$?
 for pat in "node=1 Command Mode=torque ContactMode=push Direction=forward Seq=7 TorqueSetpoint=5.25Nm Theta=1.2rad Phi=0.1rad" \
            "node=1 Command Mode=accel ContactMode=lift_pull Direction=backward Seq=8 AccelSetpoint=-0.5m/s\^2" \
            "node=1 Heartbeat State=active ControlMode=torque .*HbSeq=9 CmdSeqEcho=7 .*LimiterBits=32 Uptime=12.3s" \
-           "node=1 ParamReply ParamId=13 Token=5 Status=invalid Error=8 Value=30" \
+           "node=1 ParamReply ParamId=T_max Token=5 Status=invalid Error=8 Value=30" \
            "node=5 TelemetryForces FLx=120.5N FLy=-3.2N FOx=-60N FOy=147.1N" \
            "BuildId=11259375" "node=0 EstopBroadcast Source=3"; do
   if echo "$out" | grep -Eq -- "$pat"; then ok "decoded: $pat"; else ko "not decoded: $pat"; fi
@@ -170,7 +170,7 @@ echo "$out" | grep -q "line 4: not a candump line" && ok "decode: bad line repor
 printf '(2.2) vcan0 023#0301000000000000\n' | "$T" decode --strict >/dev/null 2>&1
 [ $? -eq 1 ] && ok "decode --strict fails on a frame that does not decode (mode 3)" || ko "decode --strict accepted mode 3"
 # The default candump format is read too.
-printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | "$T" decode | grep -q "ParamReply ParamId=13 Token=7 Status=ok Error=0 Value=30" \
+printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | "$T" decode | grep -q "ParamReply ParamId=T_max Token=7 Status=ok Error=0 Value=30" \
   && ok "decode: default candump format" || ko "decode: default candump format"
 # A value-table name that happens to contain "unknown" is a clean decode;
 # an out-of-range value is not.
@@ -218,7 +218,7 @@ out=$("$T" decode --strict --input "$tmp/long.log" 2> "$tmp/long.err"); rc=$?
 if [ $rc -eq 1 ] && grep -q "line 1: longer than 1023 characters" "$tmp/long.err" &&
   grep -q "line 3: not a candump line: y\{120\}\.\.\.$" "$tmp/long.err" &&
   grep -q "2 frame(s), 0 not decoded cleanly, 2 bad line(s)" "$tmp/long.err" &&
-  [ "$(echo "$out" | grep -c 'ParamReply ParamId=13')" -eq 2 ] && [ "$(wc -c < "$tmp/long.err")" -lt 600 ]; then
+  [ "$(echo "$out" | grep -c 'ParamReply ParamId=T_max')" -eq 2 ] && [ "$(wc -c < "$tmp/long.err")" -lt 600 ]; then
   ok "decode: an overlong line is one bad line, quoted lines cut at 120 characters"
 else
   ko "decode of overlong lines: rc=$rc; stderr: $(head -c 400 "$tmp/long.err"); stdout: $out"
@@ -237,7 +237,7 @@ out=$("$T" decode --strict --input "$tmp/nul.log" 2> "$tmp/nul.err"); rc=$?
 if [ $rc -eq 1 ] && grep -q "line 1: NUL byte, not a candump line" "$tmp/nul.err" &&
   grep -q "line 3: NUL byte, not a candump line" "$tmp/nul.err" &&
   grep -q "1 frame(s), 0 not decoded cleanly, 2 bad line(s)" "$tmp/nul.err" &&
-  [ "$(echo "$out" | grep -c .)" -eq 1 ] && echo "$out" | grep -q "ParamReply ParamId=13"; then
+  [ "$(echo "$out" | grep -c .)" -eq 1 ] && echo "$out" | grep -q "ParamReply ParamId=T_max"; then
   ok "decode: a line with a NUL byte is one bad line, status 1"
 else
   ko "decode of NUL bytes: rc=$rc; stderr: $(head -c 400 "$tmp/nul.err" | od -c | head -5); stdout: $out"
@@ -254,7 +254,7 @@ fi
 { printf '(1.0) vcan0 027#0D07000000000000\n'; sleep 3; } | "$T" decode > "$tmp/live.out" 2>&1 &
 live=$!
 sleep 1
-if grep -q "ParamReply ParamId=13" "$tmp/live.out"; then
+if grep -q "ParamReply ParamId=T_max" "$tmp/live.out"; then
   ok "decode: each line written as it is decoded (input a pipe still open, output a file)"
 else
   ko "decode: nothing written after 1 s (output held back in a buffer?): $(head -c 200 "$tmp/live.out")"

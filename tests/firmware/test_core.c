@@ -211,7 +211,7 @@ START_TEST(version_frame_contents) {
   struct sparky_can_version_t m;
   ck_assert_int_eq(sparky_can_version_unpack(&m, v->data, 8), 0);
   ck_assert_uint_eq(m.protocol_major, 1);
-  ck_assert_uint_eq(m.protocol_minor, 1);
+  ck_assert_uint_eq(m.protocol_minor, 2);
   ck_assert_uint_eq(m.firmware_major, FW_VERSION_MAJOR);
   ck_assert_uint_eq(m.firmware_minor, FW_VERSION_MINOR);
   ck_assert_uint_eq(m.firmware_patch, FW_VERSION_PATCH);

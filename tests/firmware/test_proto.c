@@ -63,8 +63,10 @@ START_TEST(rt_host_to_node) {
     a.seq = (uint8_t)U(8, 4);
     if (a.mode == 1) a.torque_setpoint = S16(5);
     if (a.mode == 2) a.accel_setpoint = S16(6);
-    a.theta = (uint16_t)U(16, 7);
-    a.phi = S16(8);
+    /* Theta and Phi belong to the torque and accel modes: an idle Command
+     * carries neither (bytes 4..7 are 0). */
+    if (a.mode != 0) a.theta = (uint16_t)U(16, 7);
+    if (a.mode != 0) a.phi = S16(8);
   });
   ROUND_TRIP(clear_faults, a.clear_estop = (uint8_t)U(1, 1));
   ROUND_TRIP(param_set, {

@@ -136,7 +136,7 @@ test_cansend_answered() {
     fi
 }
 
-# The DBC's VERSION line ("sparky-can 1.1") gives the protocol version.
+# The DBC's VERSION line ("sparky-can 1.2") gives the protocol version.
 dbc_protocol() {
     sed -n 's/^VERSION "[^0-9]*\([0-9][0-9]*\.[0-9][0-9]*\)".*/\1/p' "$DBC_FILE" 2>/dev/null | head -n 1
 }
