@@ -181,6 +181,7 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
@@ -219,6 +220,7 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
@@ -256,6 +258,7 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));
@@ -484,6 +487,57 @@ static int fmt_reject_totals_b(const uint8_t *d, char *buf, size_t n) {
   return bad;
 }
 
+static int fmt_param_save(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_save_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_param_save_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_save_token_is_in_range(m.token)));
+  return bad;
+}
+
+static int fmt_param_erase(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_erase_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_param_erase_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_erase_token_is_in_range(m.token)));
+  return bad;
+}
+
+static int fmt_param_store_reply(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_store_reply_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_param_store_reply_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_store_reply_token_is_in_range(m.token)));
+  switch ((long long)m.op) {
+  case 0: ADD(" Op=%s%s", "save", range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  case 1: ADD(" Op=%s%s", "erase", range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  case 2: ADD(" Op=%s%s", "boot", range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  default: ADD(" Op=%lld%s", (long long)m.op, range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  }
+  switch ((long long)m.status) {
+  case 0: ADD(" Status=%s%s", "ok", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 1: ADD(" Status=%s%s", "no_store", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 2: ADD(" Status=%s%s", "wrong_state", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 3: ADD(" Status=%s%s", "flash_error", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 4: ADD(" Status=%s%s", "invalid", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 5: ADD(" Status=%s%s", "defaults", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 6: ADD(" Status=%s%s", "bad_copies", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  default: ADD(" Status=%lld%s", (long long)m.status, range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  }
+  ADD(" ValidCopies=%llucopies%s", (unsigned long long)m.valid_copies, range_mark(&bad, sparky_can_param_store_reply_valid_copies_is_in_range(m.valid_copies)));
+  ADD(" CopySeq=%llu%s", (unsigned long long)m.copy_seq, range_mark(&bad, sparky_can_param_store_reply_copy_seq_is_in_range(m.copy_seq)));
+  return bad;
+}
+
 const char *can_print_name(uint32_t frame_id) {
   switch (frame_id) {
   case 0x000u: return "EstopBroadcast";
@@ -510,6 +564,9 @@ const char *can_print_name(uint32_t frame_id) {
   case 0x034u: return "TelemetryStatus";
   case 0x035u: return "RejectTotalsA";
   case 0x036u: return "RejectTotalsB";
+  case 0x037u: return "ParamSave";
+  case 0x038u: return "ParamErase";
+  case 0x039u: return "ParamStoreReply";
   default: return NULL;
   }
 }
@@ -543,6 +600,9 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
   case 0x034u: return dlc == 8 ? fmt_telemetry_status(data, buf, n) : -2;
   case 0x035u: return dlc == 8 ? fmt_reject_totals_a(data, buf, n) : -2;
   case 0x036u: return dlc == 8 ? fmt_reject_totals_b(data, buf, n) : -2;
+  case 0x037u: return dlc == 8 ? fmt_param_save(data, buf, n) : -2;
+  case 0x038u: return dlc == 8 ? fmt_param_erase(data, buf, n) : -2;
+  case 0x039u: return dlc == 8 ? fmt_param_store_reply(data, buf, n) : -2;
   default: return -1;
   }
 }

@@ -514,6 +514,58 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
   send_param_reply(c, m.param_id, m.token, st, err);
 }
 
+enum { STORE_OP_SAVE = 0, STORE_OP_ERASE = 1, STORE_OP_BOOT = 2 };
+
+static void send_store_reply(fw_core *c, uint8_t token, uint8_t op, fw_store_status st) {
+  struct sparky_can_param_store_reply_t r;
+  uint8_t d[8];
+  memset(&r, 0, sizeof r);
+  r.token = token;
+  r.op = op;
+  r.status = (uint8_t)st;
+  r.valid_copies = (uint8_t)(c->store.valid_copies & 3u);
+  r.copy_seq = c->store.seq;
+  send_frame(c, SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID, sparky_can_param_store_reply_pack(d, &r, sizeof d), d);
+}
+
+/* ParamSave / ParamErase: blocks for the flash (the torque is 0: never in
+ * ACTIVE).  A refusal of the frame is counted (state: ACTIVE; range: no
+ * store, or a set that fails the boot checks); a flash error is not the
+ * frame's fault and only reported. */
+static void handle_store(fw_core *c, const uint8_t *data, uint8_t op) {
+  struct sparky_can_param_save_t m; /* ParamErase has the same layout: Token in byte 0 */
+  if (!unpacked(c, sparky_can_param_save_unpack(&m, data, 8))) {
+    return;
+  }
+  fw_store_status st;
+  if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
+    st = FW_STORE_WRONG_STATE;
+  } else if (!c->have_store) {
+    st = FW_STORE_NONE;
+  } else if (op == STORE_OP_SAVE) {
+    st = fw_store_save(&c->flash, &c->params, &c->cfg, &c->store);
+  } else {
+    st = fw_store_erase(&c->flash, &c->store);
+  }
+  if (st == FW_STORE_WRONG_STATE) {
+    reject(c, FW_REJ_STATE);
+  } else if (st == FW_STORE_NONE || st == FW_STORE_INVALID) {
+    reject(c, FW_REJ_RANGE);
+  }
+  send_store_reply(c, m.token, op, st);
+}
+
+void fw_core_attach_store(fw_core *c, const fw_flash *flash, const fw_store_info *loaded) {
+  if (c == NULL || flash == NULL) {
+    return;
+  }
+  c->flash = *flash;
+  c->have_store = 1u;
+  if (loaded != NULL) {
+    c->store = *loaded;
+  }
+}
+
 static void handle_param_get(fw_core *c, const uint8_t *data) {
   struct sparky_can_param_get_t m;
   if (!unpacked(c, sparky_can_param_get_unpack(&m, data, 8))) {
@@ -608,7 +660,9 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
                             cmd == (SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK) ||
-                            cmd == (SPARKY_CAN_VERSION_GET_FRAME_ID & FW_CMD_MASK));
+                            cmd == (SPARKY_CAN_VERSION_GET_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_PARAM_SAVE_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK));
   if (!known) {
     reject(c, FW_REJ_UNKNOWN_ID);
     return;
@@ -622,6 +676,8 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
   case SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK: handle_clear_faults(c, f->data); break;
   case SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK: handle_param_set(c, f->data); break;
   case SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK: handle_param_get(c, f->data); break;
+  case SPARKY_CAN_PARAM_SAVE_FRAME_ID & FW_CMD_MASK: handle_store(c, f->data, STORE_OP_SAVE); break;
+  case SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK: handle_store(c, f->data, STORE_OP_ERASE); break;
   default: send_version(c); break; /* VersionGet */
   }
 }
@@ -784,6 +840,7 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
   cfg.telemetry_hz = (sparky_real)tick_hz < R(100.0) ? (sparky_real)tick_hz : R(100.0);
   cfg.heartbeat_hz = (sparky_real)tick_hz < R(10.0) ? (sparky_real)tick_hz : R(10.0);
   cfg.reply_on_command = 0u;
+  cfg.boot_node_id = 0u;
   return cfg;
 }
 
@@ -834,6 +891,9 @@ static void boot(fw_core *c) {
   c->next_hb_us = c->now_us;
   c->next_tlm_us = c->now_us + c->tlm_period_us / 2u; /* apart: periodic() */
   send_version(c);
+  if (c->have_store) {
+    send_store_reply(c, 0u, STORE_OP_BOOT, (fw_store_status)c->store.status);
+  }
   if (bits != 0u || cfg_bad) {
     raise_fault(c, FW_FAULT_PARAMS, cfg_bad ? 0x80000000u : bits);
   } else {

@@ -148,6 +148,7 @@
 
 #include "fw_hw.h"
 #include "fw_params.h"
+#include "fw_store.h"
 
 #ifdef __cplusplus
 extern "C" {
@@ -164,9 +165,9 @@ extern "C" {
 /** Frames discarded (counted as overrun) per tick after the handled ones. */
 #define FW_RX_DRAIN_MAX 64
 /** Upper bound of send() calls per tick: one reply per handled frame, four
- *  fault events, Version, eight heartbeat-group and six telemetry frames,
- *  one reply-on-command TelemetryTorque. */
-#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 1 + 8 + 6 + 1)
+ *  fault events, Version and the boot ParamStoreReply, eight heartbeat-group
+ *  and six telemetry frames, one reply-on-command TelemetryTorque. */
+#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 2 + 8 + 6 + 1)
 /** Command candidates kept per tick (see 4b): evaluated newest first. */
 #define FW_CMD_CANDIDATES 2
 
@@ -305,6 +306,8 @@ typedef struct fw_core {
                                              of a tick); the others only ran the inverse and the
                                              clamp on the kept linearisation and range */
   fw_tick_report port;                  /**< the port's last fw_core_port_report() (0s if none) */
+  fw_flash flash;                       /**< the parameter store (valid while have_store) */
+  fw_store_info store;                  /**< the last load / save (fw_core_attach_store) */
   uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
   uint32_t wd_limit_us;                 /**< watchdog_s in us */
   uint32_t uptime_ms, uptime_rem_us;    /**< uptime since boot (ms wraps after 49 days) */
@@ -332,6 +335,7 @@ typedef struct fw_core {
   uint8_t tlm_waited;    /**< telemetry waited in the previous tick (periodic) */
   uint8_t hb_seq, tlm_seq, fault_seq;
   uint8_t bus_off_prev;
+  uint8_t have_store;    /**< fw_core_attach_store() was called with a flash */
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,
@@ -363,6 +367,14 @@ const sparky_state *fw_core_forward(fw_core *c);
  *  next heartbeat group (TickStats.PortTickCyclesMax, Counters.MissedTicks).
  *  Optional; call between ticks from the tick's context.  NULL r: ignored. */
 void fw_core_port_report(fw_core *c, const fw_tick_report *r);
+
+/** Give the core the port's parameter store (fw_store.h) and what the port's
+ *  fw_store_load() found at boot (params and cfg given to fw_core_init()
+ *  are its result).  Optional; call after fw_core_init(), before the first
+ *  tick.  Then ParamSave / ParamErase work (else they are answered
+ *  no_store), and the first tick sends a ParamStoreReply (Op = boot) after
+ *  Version.  NULL flash: ignored. */
+void fw_core_attach_store(fw_core *c, const fw_flash *flash, const fw_store_info *loaded);
 
 /** Evaluate a setpoint on a checked model (usually &c->model; pure, used by
  *  the tick and by tests): one sparky_model_linearize() into out->lin, then

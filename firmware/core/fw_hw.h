@@ -79,6 +79,27 @@ typedef struct fw_hw {
   void (*bus_status)(void *ctx, fw_bus_status *st);
 } fw_hw;
 
+/** Two flash sectors for the saved parameters (fw_store.h), numbered 0 and
+ *  1 by the store (the port maps them: STM32F405 sectors 10 and 11, two
+ *  slots of a file on Linux).  Flash semantics: erase sets every byte of a
+ *  sector to 0xFF; programming can only clear bits (a word programmed twice
+ *  holds the AND).  Unlike fw_hw, these calls block for as long as the part
+ *  needs (an erase may take seconds); the core calls them only on a
+ *  ParamSave / ParamErase request, never while ACTIVE.  Each returns 0 on
+ *  success, non-zero on any failure (a bad sector, offset or length, a
+ *  controller error). */
+typedef struct fw_flash {
+  void *ctx;
+  uint32_t sector_bytes; /**< usable bytes per sector, >= FW_STORE_RECORD_MAX_BYTES */
+  /** Erase sector 0 or 1. */
+  int (*erase)(void *ctx, unsigned sector);
+  /** Program n_words 32-bit words at byte offset (a multiple of 4) of the sector. */
+  int (*program)(void *ctx, unsigned sector, uint32_t offset, const uint32_t *words,
+                 uint32_t n_words);
+  /** Read n_bytes at byte offset of the sector into buf. */
+  int (*read)(void *ctx, unsigned sector, uint32_t offset, void *buf, uint32_t n_bytes);
+} fw_flash;
+
 /** Tick statistics only the port can see (optional).
  *
  * The core measures its own fw_core_tick() (hw.cycles); what happens around

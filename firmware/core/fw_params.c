@@ -32,6 +32,7 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     {"reply_on_command", "", 0.0f, 1.0f, FW_PARAM_REPLY_ON_COMMAND, 0, 1},
     {"tick_hz", "Hz", 1.0f, 10000.0f, FW_PARAM_TICK_HZ, 1, 1},
     {"node_id", "", 1.0f, 63.0f, FW_PARAM_NODE_ID, 1, 1},
+    {"boot_node_id", "", 0.0f, 63.0f, FW_PARAM_BOOT_NODE_ID, 0, 1},
 };
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
@@ -102,6 +103,7 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
   case FW_PARAM_HEARTBEAT_HZ: *value = (float)cfg->heartbeat_hz; break;
   case FW_PARAM_REPLY_ON_COMMAND: *value = (float)cfg->reply_on_command; break;
   case FW_PARAM_TICK_HZ: *value = (float)cfg->tick_hz; break;
+  case FW_PARAM_BOOT_NODE_ID: *value = (float)cfg->boot_node_id; break;
   default: *value = (float)cfg->node_id; break; /* FW_PARAM_NODE_ID */
   }
   return FW_PARAM_OK;
@@ -151,9 +153,8 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
   return fw_param_set_checked(p, cfg, NULL, id, value, sparky_err);
 }
 
-fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model,
-                                     uint32_t id, float value, sparky_error *sparky_err) {
-  *sparky_err = SPARKY_OK;
+/* The id's own limits: known, writable, finite, within min/max, whole. */
+static fw_param_status desc_check(uint32_t id, float value) {
   const fw_param_desc *d = fw_param_by_id(id);
   if (d == NULL) {
     return FW_PARAM_UNKNOWN_ID;
@@ -167,18 +168,47 @@ fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_mo
   if (value < d->min || value > d->max || (d->integer && value != (float)(int32_t)value)) {
     return FW_PARAM_OUT_OF_RANGE;
   }
+  return FW_PARAM_OK;
+}
+
+/* A writable controller setting (desc_check passed) into *cfg. */
+static void write_cfg(fw_config *cfg, uint32_t id, float value) {
+  switch (id) {
+  case FW_PARAM_WATCHDOG_S: cfg->watchdog_s = (sparky_real)value; break;
+  case FW_PARAM_TIMEOUT_ACTION: cfg->timeout_action = (uint8_t)value; break;
+  case FW_PARAM_STOP_RAMP: cfg->stop_ramp_Nmps = (sparky_real)value; break;
+  case FW_PARAM_TELEMETRY_HZ: cfg->telemetry_hz = (sparky_real)value; break;
+  case FW_PARAM_HEARTBEAT_HZ: cfg->heartbeat_hz = (sparky_real)value; break;
+  case FW_PARAM_BOOT_NODE_ID: cfg->boot_node_id = (uint8_t)value; break;
+  default: cfg->reply_on_command = (uint8_t)value; break; /* FW_PARAM_REPLY_ON_COMMAND */
+  }
+}
+
+fw_param_status fw_param_put(sparky_params *p, fw_config *cfg, uint32_t id, float value) {
+  fw_param_status st = desc_check(id, value);
+  if (st != FW_PARAM_OK) {
+    return st;
+  }
+  if (fw_param_is_model(id)) {
+    *model_field(p, id) = (sparky_real)value;
+  } else {
+    write_cfg(cfg, id, value);
+  }
+  return FW_PARAM_OK;
+}
+
+fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model,
+                                     uint32_t id, float value, sparky_error *sparky_err) {
+  *sparky_err = SPARKY_OK;
+  fw_param_status st = desc_check(id, value);
+  if (st != FW_PARAM_OK) {
+    return st;
+  }
   if (fw_param_is_model(id)) {
     return set_model_param(p, model, id, value, sparky_err);
   }
   fw_config cand = *cfg;
-  switch (id) {
-  case FW_PARAM_WATCHDOG_S: cand.watchdog_s = (sparky_real)value; break;
-  case FW_PARAM_TIMEOUT_ACTION: cand.timeout_action = (uint8_t)value; break;
-  case FW_PARAM_STOP_RAMP: cand.stop_ramp_Nmps = (sparky_real)value; break;
-  case FW_PARAM_TELEMETRY_HZ: cand.telemetry_hz = (sparky_real)value; break;
-  case FW_PARAM_HEARTBEAT_HZ: cand.heartbeat_hz = (sparky_real)value; break;
-  default: cand.reply_on_command = (uint8_t)value; break; /* FW_PARAM_REPLY_ON_COMMAND */
-  }
+  write_cfg(&cand, id, value);
   if (fw_config_check(&cand) != 0) {
     return FW_PARAM_OUT_OF_RANGE;
   }
@@ -191,7 +221,8 @@ int fw_config_check(const fw_config *cfg) {
            cfg->watchdog_s >= (sparky_real)0.001 && cfg->watchdog_s <= (sparky_real)60.0 &&
            cfg->timeout_action <= 1u && cfg->stop_ramp_Nmps >= (sparky_real)0.001 &&
            cfg->stop_ramp_Nmps <= (sparky_real)1e5 && rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
-           rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u;
+           rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u &&
+           cfg->boot_node_id <= 63u;
   return ok ? 0 : -1;
 }
 

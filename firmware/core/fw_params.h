@@ -53,6 +53,9 @@ typedef struct fw_config {
   sparky_real heartbeat_hz;     /**< heartbeat rate, [0.1, tick_hz] Hz */
   uint8_t reply_on_command;     /**< 1: also send TelemetryTorque in the tick of each
                                      accepted Command (round-trip replies) */
+  uint8_t boot_node_id;         /**< node id for the next boot once saved (ParamSave):
+                                     0 = the port's own (--node, FW_NODE_ID), else 1..63;
+                                     never changes node_id at run time */
 } fw_config;
 
 /** Parameter ids. */
@@ -79,7 +82,8 @@ enum {
   FW_PARAM_HEARTBEAT_HZ = 36,
   FW_PARAM_REPLY_ON_COMMAND = 37,
   FW_PARAM_TICK_HZ = 38,  /* read-only */
-  FW_PARAM_NODE_ID = 39   /* read-only */
+  FW_PARAM_NODE_ID = 39,  /* read-only */
+  FW_PARAM_BOOT_NODE_ID = 40
 };
 
 /** ParamReply status codes (ParamReply.Status). */
@@ -107,7 +111,7 @@ typedef struct fw_param_desc {
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */
-#define FW_PARAM_COUNT 23
+#define FW_PARAM_COUNT 24
 extern const fw_param_desc fw_param_table[FW_PARAM_COUNT];
 
 /** Descriptor by id, NULL if unknown. */
@@ -136,6 +140,13 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
  *  *sparky_err as fw_param_set(). */
 fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model,
                                      uint32_t id, float value, sparky_error *sparky_err);
+
+/** Write parameter id as a load from flash does: the id's own limits
+ *  (known, writable, finite, min/max, whole number) but not the checks of
+ *  the whole set, which the caller makes once after the last write
+ *  (fw_model_check, fw_config_check).  Returns FW_PARAM_OK or why not
+ *  (nothing changes then). */
+fw_param_status fw_param_put(sparky_params *p, fw_config *cfg, uint32_t id, float value);
 
 /** 1 if id names a model parameter (one of sparky_params), 0 otherwise. */
 int fw_param_is_model(uint32_t id);

@@ -43,7 +43,7 @@ SUFFIX_UNITS = {"kg": "kg", "m": "m", "mps2": "m/s^2", "Nm": "N*m", "s": "s", "r
 CONTROLLER = [
     (32, "watchdog_s", "s"), (33, "timeout_action", "-"), (34, "stop_ramp_Nmps", "N*m/s"),
     (35, "telemetry_hz", "Hz"), (36, "heartbeat_hz", "Hz"), (37, "reply_on_command", "-"),
-    (38, "tick_hz", "Hz"), (39, "node_id", "-"),
+    (38, "tick_hz", "Hz"), (39, "node_id", "-"), (40, "boot_node_id", "-"),
 ]
 CONTROLLER_FIRST_ID = 32
 

@@ -28,8 +28,9 @@ import sys
 import cantools
 
 # Sent by the node on an event, not on a period: a fault raised or
-# cleared, an answer to ParamGet/ParamSet, an answer to VersionGet (and at boot).
-EVENT_MESSAGES = {"Fault", "ParamReply", "Version"}
+# cleared, an answer to ParamGet/ParamSet, an answer to VersionGet (and at boot),
+# an answer to ParamSave/ParamErase (and at boot).
+EVENT_MESSAGES = {"Fault", "ParamReply", "Version", "ParamStoreReply"}
 
 COUNTER = re.compile(r"(^Rej|Count$|Errors$|Failures$|Overrun$|Ticks$|Superseded$)")
 

@@ -3470,6 +3470,285 @@ bool sparky_can_reject_totals_b_rej_overrun_is_in_phys_range(float value)
     return ((value >= 0.0f) && (value <= 65535.0f));
 }
 
+int sparky_can_param_save_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_param_save_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->token, 0u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_param_save_unpack(
+    struct sparky_can_param_save_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->token = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_param_save_init(struct sparky_can_param_save_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_param_save_t));
+
+    return 0;
+}
+
+uint8_t sparky_can_param_save_token_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_save_token_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_save_token_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_param_save_token_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+int sparky_can_param_erase_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_param_erase_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->token, 0u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_param_erase_unpack(
+    struct sparky_can_param_erase_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->token = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_param_erase_init(struct sparky_can_param_erase_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_param_erase_t));
+
+    return 0;
+}
+
+uint8_t sparky_can_param_erase_token_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_erase_token_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_erase_token_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_param_erase_token_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+int sparky_can_param_store_reply_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_param_store_reply_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u8(src_p->token, 0u, 0xffu);
+    dst_p[1] |= pack_left_shift_u8(src_p->op, 0u, 0x03u);
+    dst_p[2] |= pack_left_shift_u8(src_p->status, 0u, 0xffu);
+    dst_p[3] |= pack_left_shift_u8(src_p->valid_copies, 0u, 0x03u);
+    dst_p[4] |= pack_left_shift_u32(src_p->copy_seq, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(src_p->copy_seq, 8u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->copy_seq, 16u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(src_p->copy_seq, 24u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_param_store_reply_unpack(
+    struct sparky_can_param_store_reply_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->token = unpack_right_shift_u8(src_p[0], 0u, 0xffu);
+    dst_p->op = unpack_right_shift_u8(src_p[1], 0u, 0x03u);
+    dst_p->status = unpack_right_shift_u8(src_p[2], 0u, 0xffu);
+    dst_p->valid_copies = unpack_right_shift_u8(src_p[3], 0u, 0x03u);
+    dst_p->copy_seq = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    dst_p->copy_seq |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    dst_p->copy_seq |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+    dst_p->copy_seq |= unpack_left_shift_u32(src_p[7], 24u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_param_store_reply_init(struct sparky_can_param_store_reply_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_param_store_reply_t));
+
+    return 0;
+}
+
+uint8_t sparky_can_param_store_reply_token_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_store_reply_token_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_store_reply_token_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_param_store_reply_token_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t sparky_can_param_store_reply_op_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_store_reply_op_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_store_reply_op_is_in_range(uint8_t value)
+{
+    return (value <= 2u);
+}
+
+bool sparky_can_param_store_reply_op_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 2.0f));
+}
+
+uint8_t sparky_can_param_store_reply_status_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_store_reply_status_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_store_reply_status_is_in_range(uint8_t value)
+{
+    return (value <= 6u);
+}
+
+bool sparky_can_param_store_reply_status_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 6.0f));
+}
+
+uint8_t sparky_can_param_store_reply_valid_copies_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_store_reply_valid_copies_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_store_reply_valid_copies_is_in_range(uint8_t value)
+{
+    return (value <= 2u);
+}
+
+bool sparky_can_param_store_reply_valid_copies_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 2.0f));
+}
+
+uint32_t sparky_can_param_store_reply_copy_seq_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_param_store_reply_copy_seq_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_param_store_reply_copy_seq_is_in_range(uint32_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_param_store_reply_copy_seq_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4294967295.0f));
+}
+
 #if defined(__clang__)
 #pragma clang diagnostic pop
 #endif

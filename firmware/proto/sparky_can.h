@@ -69,6 +69,9 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID (0x34u)
 #define SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID (0x35u)
 #define SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID (0x36u)
+#define SPARKY_CAN_PARAM_SAVE_FRAME_ID (0x37u)
+#define SPARKY_CAN_PARAM_ERASE_FRAME_ID (0x38u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID (0x39u)
 
 /* Frame lengths in bytes. */
 #define SPARKY_CAN_ESTOP_BROADCAST_LENGTH (8u)
@@ -95,6 +98,9 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_LENGTH (8u)
 #define SPARKY_CAN_REJECT_TOTALS_A_LENGTH (8u)
 #define SPARKY_CAN_REJECT_TOTALS_B_LENGTH (8u)
+#define SPARKY_CAN_PARAM_SAVE_LENGTH (8u)
+#define SPARKY_CAN_PARAM_ERASE_LENGTH (8u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_LENGTH (8u)
 
 /* Extended or standard frame types. */
 #define SPARKY_CAN_ESTOP_BROADCAST_IS_EXTENDED (0)
@@ -121,6 +127,9 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_IS_EXTENDED (0)
 #define SPARKY_CAN_REJECT_TOTALS_A_IS_EXTENDED (0)
 #define SPARKY_CAN_REJECT_TOTALS_B_IS_EXTENDED (0)
+#define SPARKY_CAN_PARAM_SAVE_IS_EXTENDED (0)
+#define SPARKY_CAN_PARAM_ERASE_IS_EXTENDED (0)
+#define SPARKY_CAN_PARAM_STORE_REPLY_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define SPARKY_CAN_HEARTBEAT_CYCLE_TIME_MS (100u)
@@ -190,6 +199,7 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_REPLY_ON_COMMAND_CHOICE (37u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_TICK_HZ_CHOICE (38u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_NODE_ID_CHOICE (39u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_BOOT_NODE_ID_CHOICE (40u)
 
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M2_CHOICE (1u)
@@ -214,6 +224,7 @@ extern "C" {
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_REPLY_ON_COMMAND_CHOICE (37u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_TICK_HZ_CHOICE (38u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_NODE_ID_CHOICE (39u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_BOOT_NODE_ID_CHOICE (40u)
 
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M2_CHOICE (1u)
@@ -238,6 +249,7 @@ extern "C" {
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_REPLY_ON_COMMAND_CHOICE (37u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_TICK_HZ_CHOICE (38u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_NODE_ID_CHOICE (39u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_BOOT_NODE_ID_CHOICE (40u)
 
 #define SPARKY_CAN_PARAM_REPLY_STATUS_OK_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_UNKNOWN_ID_CHOICE (1u)
@@ -246,6 +258,18 @@ extern "C" {
 #define SPARKY_CAN_PARAM_REPLY_STATUS_INVALID_CHOICE (4u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_WRONG_STATE_CHOICE (5u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_READ_ONLY_CHOICE (6u)
+
+#define SPARKY_CAN_PARAM_STORE_REPLY_OP_SAVE_CHOICE (0u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_OP_ERASE_CHOICE (1u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_OP_BOOT_CHOICE (2u)
+
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_OK_CHOICE (0u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_NO_STORE_CHOICE (1u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_WRONG_STATE_CHOICE (2u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_FLASH_ERROR_CHOICE (3u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_INVALID_CHOICE (4u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_DEFAULTS_CHOICE (5u)
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_BAD_COPIES_CHOICE (6u)
 
 /* Frame Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_NAME "EstopBroadcast"
@@ -272,6 +296,9 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_NAME "TelemetryStatus"
 #define SPARKY_CAN_REJECT_TOTALS_A_NAME "RejectTotalsA"
 #define SPARKY_CAN_REJECT_TOTALS_B_NAME "RejectTotalsB"
+#define SPARKY_CAN_PARAM_SAVE_NAME "ParamSave"
+#define SPARKY_CAN_PARAM_ERASE_NAME "ParamErase"
+#define SPARKY_CAN_PARAM_STORE_REPLY_NAME "ParamStoreReply"
 
 /* Signal Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_SOURCE_NAME "Source"
@@ -368,6 +395,13 @@ extern "C" {
 #define SPARKY_CAN_REJECT_TOTALS_B_REJ_STATE_NAME "RejState"
 #define SPARKY_CAN_REJECT_TOTALS_B_REJ_SEQ_NAME "RejSeq"
 #define SPARKY_CAN_REJECT_TOTALS_B_REJ_OVERRUN_NAME "RejOverrun"
+#define SPARKY_CAN_PARAM_SAVE_TOKEN_NAME "Token"
+#define SPARKY_CAN_PARAM_ERASE_TOKEN_NAME "Token"
+#define SPARKY_CAN_PARAM_STORE_REPLY_TOKEN_NAME "Token"
+#define SPARKY_CAN_PARAM_STORE_REPLY_OP_NAME "Op"
+#define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_NAME "Status"
+#define SPARKY_CAN_PARAM_STORE_REPLY_VALID_COPIES_NAME "ValidCopies"
+#define SPARKY_CAN_PARAM_STORE_REPLY_COPY_SEQ_NAME "CopySeq"
 
 /**
  * Signals in message EstopBroadcast.
@@ -644,7 +678,7 @@ struct sparky_can_clear_faults_t {
  */
 struct sparky_can_param_set_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -680,7 +714,7 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -707,7 +741,7 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
-     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-].
+     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -1359,6 +1393,96 @@ struct sparky_can_reject_totals_b_t {
      * Offset: 0
      */
     uint16_t rej_overrun;
+};
+
+/**
+ * Signals in message ParamSave.
+ *
+ * Save the parameters in force (every writable ParamId) to the node's flash, as the newer of two copies; answered by ParamStoreReply. Refused while ACTIVE; the node stops for the erase and programming (up to about 2 s on the STM32F405).
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_param_save_t {
+    /**
+     * Echoed in ParamStoreReply.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t token;
+};
+
+/**
+ * Signals in message ParamErase.
+ *
+ * Erase both saved copies: the next boot uses the compiled-in defaults (the parameters in force do not change); answered by ParamStoreReply. Refused while ACTIVE.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_param_erase_t {
+    /**
+     * Echoed in ParamStoreReply.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t token;
+};
+
+/**
+ * Signals in message ParamStoreReply.
+ *
+ * Answer to ParamSave / ParamErase, and sent at boot after Version by a node with a parameter store: what was loaded.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_param_store_reply_t {
+    /**
+     * Token of the request (0 at boot).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t token;
+
+    /**
+     * 0 save, 1 erase, 2 boot (the load at boot).
+     *
+     * Range: 0..2 (0..2 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t op;
+
+    /**
+     * 0 ok (boot: a saved copy is in force), 1 no_store (the port has none), 2 wrong_state (ACTIVE), 3 flash_error (the older copy, if any, is kept), 4 invalid (the parameters in force fail the boot checks: not saved), 5 defaults (boot: no copy, compiled-in defaults), 6 bad_copies (boot: no valid copy, compiled-in defaults).
+     *
+     * Range: 0..6 (0..6 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t status;
+
+    /**
+     * Copies in flash that pass their CRC after the operation (0 after an erase).
+     *
+     * Range: 0..2 (0..2 copies)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t valid_copies;
+
+    /**
+     * Sequence number of the copy written (save) or in force (boot; 0 for the defaults); +1 per save.
+     *
+     * Range: 0..4294967295 (0..4294967295 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t copy_seq;
 };
 
 /**
@@ -6008,6 +6132,397 @@ bool sparky_can_reject_totals_b_rej_overrun_is_in_range(uint16_t value);
  * @return true if in range, false otherwise.
  */
 bool sparky_can_reject_totals_b_rej_overrun_is_in_phys_range(float value);
+
+/**
+ * Pack message ParamSave.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_param_save_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_param_save_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message ParamSave.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_param_save_unpack(
+    struct sparky_can_param_save_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from ParamSave.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_param_save_init(struct sparky_can_param_save_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_param_save_token_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_save_token_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_save_token_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_save_token_is_in_phys_range(float value);
+
+/**
+ * Pack message ParamErase.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_param_erase_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_param_erase_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message ParamErase.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_param_erase_unpack(
+    struct sparky_can_param_erase_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from ParamErase.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_param_erase_init(struct sparky_can_param_erase_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_param_erase_token_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_erase_token_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_erase_token_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_erase_token_is_in_phys_range(float value);
+
+/**
+ * Pack message ParamStoreReply.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_param_store_reply_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_param_store_reply_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message ParamStoreReply.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_param_store_reply_unpack(
+    struct sparky_can_param_store_reply_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from ParamStoreReply.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_param_store_reply_init(struct sparky_can_param_store_reply_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_param_store_reply_token_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_store_reply_token_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_token_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_token_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_param_store_reply_op_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_store_reply_op_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_op_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_op_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_param_store_reply_status_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_store_reply_status_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_status_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_status_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_param_store_reply_valid_copies_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_store_reply_valid_copies_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_valid_copies_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_valid_copies_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_param_store_reply_copy_seq_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_param_store_reply_copy_seq_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_copy_seq_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_param_store_reply_copy_seq_is_in_phys_range(float value);
 
 
 #ifdef __cplusplus

@@ -863,7 +863,7 @@ START_TEST(reject_unknown_id_every_other_id) {
   uint32_t n = 0;
   for (uint32_t cmd = 0; cmd <= FW_CMD_MASK; ++cmd) {
     int received = cmd == 0x00u || cmd == 0x03u || cmd == 0x04u || cmd == 0x05u || cmd == 0x06u ||
-                   cmd == 0x08u;
+                   cmd == 0x08u || cmd == 0x17u || cmd == 0x18u;
     if (!received) {
       fake_push(&hw, FW_FRAME_ID(NODE, cmd), d, 8, 0);
       ++n;
@@ -879,7 +879,7 @@ START_TEST(reject_unknown_id_every_other_id) {
     ck_assert_uint_eq(core.rejects[FW_REJ_UNKNOWN_ID], n);
     ck_assert_uint_eq(rejects_total(), n);
   }
-  ck_assert_uint_eq(n, 26u + 31u);
+  ck_assert_uint_eq(n, 24u + 31u);
 }
 END_TEST
 
@@ -1179,7 +1179,9 @@ START_TEST(param_get_every_id) {
     ck_assert_ptr_eq(fw_param_by_name(d->name), d);
     ck_assert_ptr_eq(fw_param_by_id(d->id), d);
   }
-  FEQ(last_reply().value, (float)NODE, 1e-6); /* node_id is last */
+  param_get(FW_PARAM_NODE_ID, 2);
+  tick();
+  FEQ(last_reply().value, (float)NODE, 1e-6);
   param_get(200, 3);
   tick();
   ck_assert_uint_eq(last_reply().status, FW_PARAM_UNKNOWN_ID);
@@ -1206,8 +1208,8 @@ END_TEST
 START_TEST(param_refusals_counted_by_class) {
   tick();
   param_set(FW_PARAM_TICK_HZ, 500.0f, 1);
-  param_set(40, 1.0f, 2);
-  param_get(40, 3);
+  param_set(60, 1.0f, 2);
+  param_get(60, 3);
   param_set(FW_PARAM_WATCHDOG_S, 100.0f, 4);
   tick();
   ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 4);
@@ -1245,10 +1247,10 @@ START_TEST(param_set_status_order) {
     uint8_t status, error;
     fw_reject cls;
   } cases[] = {
-      {0, 40, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {0, 60, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
       {0, FW_PARAM_NODE_ID, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
       {0, FW_PARAM_M1, -INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {0, 40, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
+      {0, 60, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
       {0, 15, 2e6f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
       {0, FW_PARAM_TICK_HZ, 20000.0f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
       {0, FW_PARAM_NODE_ID, 0.5f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
@@ -1259,8 +1261,8 @@ START_TEST(param_set_status_order) {
       {0, FW_PARAM_EQ6_INERTIA, 2.0f, FW_PARAM_INVALID, SPARKY_ERR_OPTION, FW_REJ_RANGE},
       {0, FW_PARAM_M1, -1.0f, FW_PARAM_INVALID, SPARKY_ERR_MASS, FW_REJ_RANGE},
       {1, FW_PARAM_WATCHDOG_S, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {1, 40, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {1, 40, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+      {1, 60, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {1, 60, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_TICK_HZ, 500.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_M1, 2e6f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_M1, -1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
