@@ -31,3 +31,22 @@ CHECK_TARGETS += stm32-test
 check-fw-build-vars: firmware-need-arm
 	@sh tests/stm32/build_vars.sh "$(MAKE)" "$(BUILD)"
 CHECK_TARGETS += check-fw-build-vars
+
+# The flash driver (firmware/port/stm32f405/flash.c) against a model of the
+# flash interface's registers (tests/stm32/flash_model.c), and the parameter
+# store (firmware/core/fw_store.c) over it: part of stm32-test.
+STM32T_FLASH_BIN := $(STM32T_OBJ)/test_flash
+STM32T_FLASH_CFLAGS = $(STM32T_CFLAGS) $(FW_INC)
+STM32T_FLASH_OBJS := $(STM32T_OBJ)/flash.o $(STM32T_OBJ)/flash_model.o $(STM32T_OBJ)/test_flash.o
+$(STM32T_OBJ)/flash.o: firmware/port/stm32f405/flash.c
+	@mkdir -p $(@D)
+	$(CC) $(STM32T_FLASH_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(STM32T_OBJ)/flash_model.o $(STM32T_OBJ)/test_flash.o: $(STM32T_OBJ)/%.o: tests/stm32/%.c
+	@mkdir -p $(@D)
+	$(CC) $(STM32T_FLASH_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(STM32T_FLASH_BIN): $(STM32T_FLASH_OBJS) $(FW_CORE_A) $(SPARKY_A)
+	$(CC) $(LDFLAGS) -o $@ $^ $(STM32T_LIBS) -lm
+stm32-test: stm32-test-flash
+.PHONY: stm32-test-flash
+stm32-test-flash: $(STM32T_FLASH_BIN)
+	$(STM32T_FLASH_BIN)
