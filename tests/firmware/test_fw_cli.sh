@@ -61,5 +61,17 @@ elif [ $rc -eq 0 ] && echo "$out" | grep -q "no such interface" && echo "$out" |
 else
   ko "missing CAN / interface (rc=$rc: $(echo "$out" | head -c 300))"
 fi
+# --param-file: created erased before the bus is opened (two 4096-byte
+# slots of 0xFF), a file of another size refused, no --node without a saved
+# boot_node_id refused, an unwritable place said.
+pf=$(mktemp -d)
+expect 2 "no --node, and $pf/p.bin has no saved boot_node_id" "--param-file without --node nor a saved id" -- --iface vcan0 --param-file "$pf/p.bin"
+if [ "$(wc -c < "$pf/p.bin")" -eq 8192 ] && [ "$(tr -d '\377' < "$pf/p.bin" | wc -c)" -eq 0 ] && [ -z "$(ls "$pf" | grep -v '^p.bin$')" ]; then
+  ok "--param-file: a missing file is created erased (8192 bytes of 0xFF, no temporary left)"
+else ko "--param-file: created file: $(ls -l "$pf")"; fi
+printf 'not a store' > "$pf/bad.bin"
+expect 1 "not a parameter file \(8192 bytes expected\)" "--param-file of another size refused" -- --iface vcan0 --node 1 --param-file "$pf/bad.bin"
+expect 1 "--param-file: $pf/none/p.bin: cannot create" "--param-file in a missing directory" -- --iface vcan0 --node 1 --param-file "$pf/none/p.bin"
+rm -rf "$pf"
 echo "$pass passed, $fail failed"
 [ "$fail" -eq 0 ]
