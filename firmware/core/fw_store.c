@@ -52,7 +52,7 @@ static int read_word(const fw_flash *f, unsigned sector, uint32_t index, uint32_
 
 /* Check one sector's copy: header, then the CRC streamed word by word. */
 static int scan_copy(const fw_flash *f, unsigned sector, copy_info *ci) {
-  uint32_t h[HEADER_WORDS];
+  uint32_t h[HEADER_WORDS] = {0};
   ci->valid = 0;
   if (f->read(f->ctx, sector, 0u, h, sizeof h) != 0) {
     return -1;
@@ -63,7 +63,7 @@ static int scan_copy(const fw_flash *f, unsigned sector, copy_info *ci) {
     return 0;
   }
   uint32_t crc = fw_store_crc32(0u, h, sizeof h);
-  uint32_t w;
+  uint32_t w = 0u;
   for (uint32_t i = 0; i < 2u * pairs; ++i) {
     if (read_word(f, sector, HEADER_WORDS + i, &w) != 0) {
       return -1;
@@ -84,7 +84,7 @@ static int scan_copy(const fw_flash *f, unsigned sector, copy_info *ci) {
 static int apply_copy(const fw_flash *f, unsigned sector, const copy_info *ci, sparky_params *p,
                       fw_config *cfg) {
   for (uint32_t i = 0; i < ci->pairs; ++i) {
-    uint32_t pair[2];
+    uint32_t pair[2] = {0u, 0u};
     if (f->read(f->ctx, sector, 4u * (HEADER_WORDS + 2u * i), pair, sizeof pair) != 0) {
       return -1;
     }
@@ -162,8 +162,8 @@ static uint32_t writable_pair(const sparky_params *p, const fw_config *cfg, uint
 /* Program the header and the pairs (not the CRC word); the CRC so far into *crc. */
 static int program_body(const fw_flash *f, unsigned sector, uint32_t seq, const sparky_params *p,
                         const fw_config *cfg, uint32_t *crc) {
-  uint32_t id;
-  float v;
+  uint32_t id = 0u;
+  float v = 0.0f;
   uint32_t pairs = writable_pair(p, cfg, 0xFFFFFFFFu, &id, &v);
   uint32_t h[HEADER_WORDS] = {FW_STORE_MAGIC, FW_STORE_FORMAT | (pairs << 16), seq};
   *crc = fw_store_crc32(0u, h, sizeof h);
@@ -171,11 +171,11 @@ static int program_body(const fw_flash *f, unsigned sector, uint32_t seq, const 
     return -1;
   }
   for (uint32_t k = 0; k < pairs; k += CHUNK_PAIRS) {
-    uint32_t buf[2u * CHUNK_PAIRS];
-    uint32_t n = pairs - k < CHUNK_PAIRS ? pairs - k : CHUNK_PAIRS;
-    for (uint32_t j = 0; j < n; ++j) {
-      (void)writable_pair(p, cfg, k + j, &buf[2u * j], &v);
-      buf[2u * j + 1u] = float_bits(v);
+    uint32_t buf[2u * CHUNK_PAIRS] = {0};
+    uint32_t n = 0;
+    for (uint32_t *w = buf; n < CHUNK_PAIRS && k + n < pairs; ++n, w += 2) {
+      (void)writable_pair(p, cfg, k + n, &w[0], &v);
+      w[1] = float_bits(v);
     }
     *crc = fw_store_crc32(*crc, buf, 8u * n);
     if (f->program(f->ctx, sector, 4u * (HEADER_WORDS + 2u * k), buf, 2u * n) != 0) {
@@ -205,8 +205,8 @@ fw_store_status fw_store_save(const fw_flash *flash, const sparky_params *p, con
   unsigned target = have ? 1u - keep : 0u;
   uint32_t seq = have ? ci[keep].seq + 1u : 1u;
   seq = seq == 0u ? 1u : seq;
-  uint32_t crc;
-  int pairs;
+  uint32_t crc = 0u;
+  int pairs = -1;
   if (flash->erase(flash->ctx, target) != 0 ||
       (pairs = program_body(flash, target, seq, p, cfg, &crc)) < 0 ||
       flash->program(flash->ctx, target, 4u * (HEADER_WORDS + 2u * (uint32_t)pairs), &crc, 1u) != 0) {

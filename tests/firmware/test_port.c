@@ -9,12 +9,14 @@
 #include <linux/can/error.h>
 #include <netinet/in.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include "fw_core.h"
 #include "lx_link.h"
+#include "lx_store.h"
 #include "sparky_can.h"
 #include "sparky_params_default.h"
 
@@ -393,6 +395,48 @@ START_TEST(rx_lost_saturates) {
 }
 END_TEST
 
+/* --param-file's store (lx_store.c): a new file is created erased, saves
+ * and loads go through it like flash, a file of another size is refused. */
+START_TEST(param_file_store) {
+  char dir[] = "/tmp/sparky-lxstore-XXXXXX";
+  ck_assert_ptr_nonnull(mkdtemp(dir));
+  char path[256];
+  (void)snprintf(path, sizeof path, "%s/p.bin", dir);
+  lx_store st;
+  fw_flash t;
+  char msg[300];
+  ck_assert_int_eq(lx_store_open(&st, path, &t, msg, sizeof msg), 0);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  fw_config cfg = fw_config_default(1, 1000);
+  fw_store_info info;
+  ck_assert_int_eq(fw_store_load(&t, &p, &cfg, &info), FW_STORE_DEFAULTS);
+  p.T_max_Nm = (sparky_real)17;
+  ck_assert_int_eq(fw_store_save(&t, &p, &cfg, &info), FW_STORE_OK);
+  p.T_max_Nm = (sparky_real)18;
+  ck_assert_int_eq(fw_store_save(&t, &p, &cfg, &info), FW_STORE_OK);
+  uint32_t w = 0u; /* programming ANDs: a word once cleared stays cleared */
+  ck_assert_int_eq(t.program(t.ctx, 0, LX_STORE_SLOT_BYTES - 4u, &w, 1), 0);
+  w = 0xFFFFFFFFu;
+  ck_assert_int_eq(t.program(t.ctx, 0, LX_STORE_SLOT_BYTES - 4u, &w, 1), 0);
+  ck_assert_int_eq(t.read(t.ctx, 0, LX_STORE_SLOT_BYTES - 4u, &w, 4), 0);
+  ck_assert_uint_eq(w, 0u);
+  ck_assert_int_eq(t.program(t.ctx, 0, LX_STORE_SLOT_BYTES, &w, 1), -1);
+  lx_store_close(&st);
+  ck_assert_int_eq(lx_store_open(&st, path, &t, msg, sizeof msg), 0);
+  sparky_params q = SPARKY_PARAMS_DEFAULT_INIT;
+  fw_config qc = fw_config_default(1, 1000);
+  ck_assert_int_eq(fw_store_load(&t, &q, &qc, &info), FW_STORE_OK);
+  ck_assert(q.T_max_Nm == (sparky_real)18);
+  ck_assert_uint_eq(info.seq, 2);
+  lx_store_close(&st);
+  ck_assert_int_eq(truncate(path, 100), 0);
+  ck_assert_int_eq(lx_store_open(&st, path, &t, msg, sizeof msg), -1);
+  ck_assert_ptr_nonnull(strstr(msg, "not a parameter file"));
+  ck_assert_int_eq(unlink(path), 0);
+  ck_assert_int_eq(rmdir(dir), 0);
+}
+END_TEST
+
 Suite *port_suite(void);
 Suite *port_suite(void) {
   Suite *s = suite_create("firmware-port-linux");
@@ -403,6 +447,7 @@ Suite *port_suite(void) {
   tcase_add_test(tc, interface_down_detected_by_check);
   tcase_add_test(tc, send_while_down_fails_counted);
   tcase_add_test(tc, socketcan_error_is_clear);
+  tcase_add_test(tc, param_file_store);
   suite_add_tcase(s, tc);
   TCase *drops = tcase_create("receive drops");
   tcase_add_test(drops, rx_lost_summed_over_reopens);

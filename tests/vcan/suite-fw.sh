@@ -304,6 +304,75 @@ stop_fw() {
     FW_PID=""
 }
 
+# ask FILTER FRAME: send FRAME (cansend) until candump has seen one frame
+# with id FILTER; prints that frame as ID#DATA ("" when none came).
+ask() {
+    : > "$WORK/ask.out"
+    candump -L -n 1 -T 6000 "$IFACE,$1:7FF" > "$WORK/ask.out" 2>&1 &
+    apid=$!
+    candump_ready "$WORK/ask.out" "$2" || true
+    stop_bg "$apid"
+    awk '{print $3}' "$WORK/ask.out"
+}
+
+# boot_reply ID ARGS...: start sparky-fw ARGS in the background (pid in
+# SP_PID) and print the ParamStoreReply (ID) it sends at boot.
+boot_reply() {
+    id=$1
+    shift
+    : > "$WORK/boot.out"
+    candump -L -n 1 -T 5000 "$IFACE,$id:7FF" > "$WORK/boot.out" 2>&1 &
+    bpid=$!
+    sleep 0.5
+    "$SPARKY_FW" --iface "$IFACE" --quiet "$@" > "$WORK/fw-saved.log" 2>&1 &
+    SP_PID=$!
+    wait "$bpid" 2>/dev/null
+    awk '{print $3}' "$WORK/boot.out"
+}
+
+stop_sp() { kill -TERM "$SP_PID" 2>/dev/null; wait "$SP_PID" 2>/dev/null; }
+
+# Saved parameters on the bus (docs/protocol.md, Saved parameters): a node
+# with --param-file saves T_max and boot_node_id (ParamSave), comes back
+# after a restart on the saved node id with the saved T_max, erases
+# (ParamErase) and boots on the defaults again.  A second sparky-fw, on
+# node 3 then 9, beside the one under test (node 1).
+test_saved_params() {
+    name=fw-saved-params
+    t0=$(uptime_cs)
+    pf="$WORK/params.bin"
+    rm -f "$pf"
+    ok=1
+    why=""
+    r=$(boot_reply 079 --node 3 --param-file "$pf")
+    case "$r" in 079#000205*) ;; *) ok=0; why="$why boot on an empty file: '$r' (want Op 2, Status 5 defaults);" ;; esac
+    r=$(ask 067 065#0D0100000000A041) # ParamSet T_max = 20
+    [ "$r" = "067#0D0100000000A041" ] || { ok=0; why="$why ParamSet T_max: '$r';"; }
+    r=$(ask 067 065#2802000000001041) # ParamSet boot_node_id = 9
+    [ "$r" = "067#2802000000001041" ] || { ok=0; why="$why ParamSet boot_node_id: '$r';"; }
+    r=$(ask 079 077#2A00000000000000) # ParamSave
+    case "$r" in 079#2A0000*) ;; *) ok=0; why="$why ParamSave: '$r' (want Token 2A, Op 0, Status 0);" ;; esac
+    stop_sp
+    r=$(boot_reply 139 --param-file "$pf")
+    case "$r" in 139#000200*) ;; *) ok=0; why="$why restart without --node: '$r' (want node 9, Op 2, Status 0);" ;; esac
+    r=$(ask 127 126#0D05000000000000) # ParamGet T_max on node 9
+    [ "$r" = "127#0D0500000000A041" ] || { ok=0; why="$why ParamGet T_max after the restart: '$r' (want 20);" ;}
+    r=$(ask 139 138#2B00000000000000) # ParamErase
+    case "$r" in 139#2B010000*) ;; *) ok=0; why="$why ParamErase: '$r' (want Op 1, Status 0, 0 copies);" ;; esac
+    stop_sp
+    r=$(boot_reply 079 --node 3 --param-file "$pf")
+    case "$r" in 079#000205*) ;; *) ok=0; why="$why boot after the erase: '$r' (want Status 5 defaults);" ;; esac
+    r=$(ask 067 066#0D06000000000000) # ParamGet T_max: the default again
+    case "$r" in 067#0D060000*) [ "$r" != "067#0D0600000000A041" ] || { ok=0; why="$why T_max still 20 after the erase;"; } ;;
+    *) ok=0; why="$why ParamGet after the erase: '$r';" ;; esac
+    stop_sp
+    if [ $ok -eq 1 ]; then
+        pass "$name (save, restart on the saved node 9 with T_max 20, erase, defaults again; $(elapsed "$t0"))"
+    else
+        fail "$name ($why sparky-fw: $(tr '\n' ';' < "$WORK/fw-saved.log" | head -c 300))"
+    fi
+}
+
 if [ ! -x "$FC" ]; then
     fail "fw-tests ($FC is missing: the harness's firmware client was not built)"
 elif start_fw; then
@@ -316,6 +385,7 @@ elif start_fw; then
     FC_RT=$RT
     run_fc fw-bad-frames badframes --hold-pid "$FW_PID"
     test_iface_down_up
+    test_saved_params
     if [ -n "$SPARKY_DYN" ]; then
         . "$(dirname "$0")/suite-dyn.sh"
     fi

@@ -59,20 +59,17 @@ static int st_program(void *ctx, unsigned sector, uint32_t offset, const uint32_
       n > (LX_STORE_SLOT_BYTES - offset) / 4u) {
     return -1;
   }
-  uint32_t cur[64];
-  for (uint32_t done = 0; done < n;) {
-    uint32_t k = n - done < 64u ? n - done : 64u;
-    off_t at = (off_t)sector * LX_STORE_SLOT_BYTES + offset + 4u * done;
-    if (io_all(s->fd, 0, cur, 4u * k, at) != 0) {
-      return fail(s);
-    }
-    for (uint32_t i = 0; i < k; ++i) {
-      cur[i] &= w[done + i]; /* flash: bits only go from 1 to 0 */
-    }
-    if (io_all(s->fd, 1, cur, 4u * k, at) != 0) {
-      return fail(s);
-    }
-    done += k;
+  uint32_t cur[LX_STORE_SLOT_BYTES / 4u];
+  const off_t at = (off_t)sector * LX_STORE_SLOT_BYTES + (off_t)offset;
+  const size_t bytes = (size_t)n * 4u;
+  if (io_all(s->fd, 0, cur, bytes, at) != 0) {
+    return fail(s);
+  }
+  for (uint32_t i = 0; i < n; ++i) {
+    cur[i] &= w[i]; /* flash: bits only go from 1 to 0 */
+  }
+  if (io_all(s->fd, 1, cur, bytes, at) != 0) {
+    return fail(s);
   }
   return fsync(s->fd) != 0 ? fail(s) : 0;
 }

@@ -220,8 +220,11 @@ static int run_ticks(fw_core *core, lx_link *link, const lx_args *a, uint64_t *l
       count_late(&rep, &next, &t, period_ns);
     }
     fw_core_port_report(core, &rep);
-    int r = 0;
-    while (!is_late && !g_stop && (r = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL)) == EINTR) {
+    if (!is_late) {
+      int r;
+      do {
+        r = clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, NULL);
+      } while (r == EINTR && !g_stop);
     }
   }
   return 0;

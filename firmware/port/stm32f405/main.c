@@ -36,7 +36,10 @@ static stm32_hal hal;
 static stm32_flash flash;
 
 /* End of what the image occupies in flash (code, then .data's initial values). */
-extern const uint32_t _sidata, _sdata, _edata;
+/* The linker script's symbols (stm32f405.ld). */
+extern const uint32_t _sidata; /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
+extern const uint32_t _sdata;  /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
+extern const uint32_t _edata;  /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
 
 /* The saved parameters over the defaults in *p, *cfg; the store's table in
  * *t, or no store (NULL) if the image reaches the store's sectors. */
