@@ -145,7 +145,7 @@ check-proto: $(FW_VENV)/.cantools-ok
 	  echo "ok: data/sparky.dbc ParamId value tables match firmware/params/gen_params.py"; pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	if $(FW_PY) firmware/proto/check_param_ids.py data/sparky.dbc firmware/core/fw_params.h firmware/core/fw_params.c; then \
 	  pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
-	if $(FW_PY) firmware/proto/test_dbc_tools.py data/sparky.dbc; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	if $(FW_PY) firmware/proto/test_dbc_tools.py data/sparky.dbc docs/protocol.md; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	dbcv=$$(sed -n 's/^VERSION "sparky-can \([0-9]*\.[0-9]*\)"$$/\1/p' data/sparky.dbc); \
 	fwv=$$(sed -n 's/^#define FW_PROTOCOL_MAJOR \([0-9]*\)$$/\1/p' firmware/core/fw_core.h).$$(sed -n 's/^#define FW_PROTOCOL_MINOR \([0-9]*\)$$/\1/p' firmware/core/fw_core.h); \
 	if [ -n "$$dbcv" ] && [ "$$dbcv" = "$$fwv" ]; then echo "ok: data/sparky.dbc VERSION $$dbcv is the firmware's protocol (fw_core.h)"; pass=$$((pass+1)); \

@@ -182,6 +182,19 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 41: ADD(" ParamId=%s%s", "div_telemetry_torque", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 42: ADD(" ParamId=%s%s", "div_telemetry_forces", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 43: ADD(" ParamId=%s%s", "div_telemetry_margins_a", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 44: ADD(" ParamId=%s%s", "div_telemetry_margins_b", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 45: ADD(" ParamId=%s%s", "div_telemetry_range", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 46: ADD(" ParamId=%s%s", "div_telemetry_status", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 47: ADD(" ParamId=%s%s", "div_bus_health", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 48: ADD(" ParamId=%s%s", "div_rejects", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 49: ADD(" ParamId=%s%s", "div_reject_totals_a", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 50: ADD(" ParamId=%s%s", "div_reject_totals_b", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
@@ -221,6 +234,19 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 41: ADD(" ParamId=%s%s", "div_telemetry_torque", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 42: ADD(" ParamId=%s%s", "div_telemetry_forces", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 43: ADD(" ParamId=%s%s", "div_telemetry_margins_a", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 44: ADD(" ParamId=%s%s", "div_telemetry_margins_b", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 45: ADD(" ParamId=%s%s", "div_telemetry_range", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 46: ADD(" ParamId=%s%s", "div_telemetry_status", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 47: ADD(" ParamId=%s%s", "div_bus_health", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 48: ADD(" ParamId=%s%s", "div_rejects", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 49: ADD(" ParamId=%s%s", "div_reject_totals_a", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 50: ADD(" ParamId=%s%s", "div_reject_totals_b", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
@@ -259,6 +285,19 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 41: ADD(" ParamId=%s%s", "div_telemetry_torque", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 42: ADD(" ParamId=%s%s", "div_telemetry_forces", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 43: ADD(" ParamId=%s%s", "div_telemetry_margins_a", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 44: ADD(" ParamId=%s%s", "div_telemetry_margins_b", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 45: ADD(" ParamId=%s%s", "div_telemetry_range", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 46: ADD(" ParamId=%s%s", "div_telemetry_status", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 47: ADD(" ParamId=%s%s", "div_bus_health", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 48: ADD(" ParamId=%s%s", "div_rejects", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 49: ADD(" ParamId=%s%s", "div_reject_totals_a", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 50: ADD(" ParamId=%s%s", "div_reject_totals_b", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));

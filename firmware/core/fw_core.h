@@ -314,6 +314,8 @@ typedef struct fw_core {
   uint32_t dt_us;                       /**< time since the previous tick (saturated) */
   uint32_t tick_cycles, tick_cycles_max; /**< fw_core_tick() duration, hw.cycles units */
   uint32_t tx_this_tick;
+  uint16_t per_count[FW_PER_COUNT];     /**< groups since each periodic message went out,
+                                             modulo its divider (periodic_due) */
 
   /* flags and 8-bit counters */
   uint8_t fault_bits;    /**< latched faults */

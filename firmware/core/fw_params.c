@@ -33,6 +33,21 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     {"tick_hz", "Hz", 1.0f, 10000.0f, FW_PARAM_TICK_HZ, 1, 1},
     {"node_id", "", 1.0f, 63.0f, FW_PARAM_NODE_ID, 1, 1},
     {"boot_node_id", "", 0.0f, 63.0f, FW_PARAM_BOOT_NODE_ID, 0, 1},
+#define DIV(name, k) {name, "", 0.0f, (float)FW_DIV_MAX, FW_PARAM_DIV_FIRST + (k), 0, 1}
+    DIV("div_telemetry_torque", FW_PER_TLM_TORQUE),
+    DIV("div_telemetry_forces", FW_PER_TLM_FORCES),
+    DIV("div_telemetry_margins_a", FW_PER_TLM_MARGINS_A),
+    DIV("div_telemetry_margins_b", FW_PER_TLM_MARGINS_B),
+    DIV("div_telemetry_range", FW_PER_TLM_RANGE),
+    DIV("div_telemetry_status", FW_PER_TLM_STATUS),
+    DIV("div_bus_health", FW_PER_HB_BUS_HEALTH),
+    DIV("div_rejects", FW_PER_HB_REJECTS),
+    DIV("div_reject_totals_a", FW_PER_HB_REJECT_TOTALS_A),
+    DIV("div_reject_totals_b", FW_PER_HB_REJECT_TOTALS_B),
+    DIV("div_timing", FW_PER_HB_TIMING),
+    DIV("div_tick_stats", FW_PER_HB_TICK_STATS),
+    DIV("div_counters", FW_PER_HB_COUNTERS),
+#undef DIV
 };
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
@@ -93,6 +108,10 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
   }
   if (id <= FW_PARAM_EQ6_INERTIA) {
     *value = (float)model_value(p, id);
+    return FW_PARAM_OK;
+  }
+  if (id >= FW_PARAM_DIV_FIRST) {
+    *value = (float)cfg->div[id - FW_PARAM_DIV_FIRST]; /* a known id: < FIRST + FW_PER_COUNT */
     return FW_PARAM_OK;
   }
   switch (id) {
@@ -173,6 +192,10 @@ static fw_param_status desc_check(uint32_t id, float value) {
 
 /* A writable controller setting (desc_check passed) into *cfg. */
 static void write_cfg(fw_config *cfg, uint32_t id, float value) {
+  if (id >= FW_PARAM_DIV_FIRST) {
+    cfg->div[id - FW_PARAM_DIV_FIRST] = (uint16_t)value;
+    return;
+  }
   switch (id) {
   case FW_PARAM_WATCHDOG_S: cfg->watchdog_s = (sparky_real)value; break;
   case FW_PARAM_TIMEOUT_ACTION: cfg->timeout_action = (uint8_t)value; break;
@@ -223,6 +246,9 @@ int fw_config_check(const fw_config *cfg) {
            cfg->stop_ramp_Nmps <= (sparky_real)1e5 && rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
            rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u &&
            cfg->boot_node_id <= 63u;
+  for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
+    ok = ok && cfg->div[k] <= FW_DIV_MAX;
+  }
   return ok ? 0 : -1;
 }
 

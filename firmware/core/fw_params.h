@@ -14,7 +14,8 @@
  *           candidate copy, which must pass sparky_params_validate(), and
  *           also the protocol's own limits (T_max <= FW_TORQUE_MAX_NM, the
  *           largest torque a frame can carry).
- *   32..    controller settings (fw_config): see fw_param_info[].
+ *   32..    controller settings (fw_config): see fw_param_table[]; 41..53
+ *           the periodic messages' rate dividers (fw_periodic).
  * Values are floats on the wire (IEEE float32).  No heap, no stdio.
  */
 #ifndef SPARKY_FW_PARAMS_H
@@ -41,6 +42,30 @@ typedef enum fw_timeout_action {
                             stop_ramp_Nmps, starting in that tick */
 } fw_timeout_action;
 
+/** The periodic messages beside Heartbeat, each with a rate divider
+ *  (parameters FW_PARAM_DIV_FIRST + index): the message goes out in every
+ *  N-th group of its kind, the first group included (N = its divider,
+ *  1 = every group, 0 = never).  Order: the telemetry group, then the
+ *  heartbeat group, as sent. */
+typedef enum fw_periodic {
+  FW_PER_TLM_TORQUE = 0,
+  FW_PER_TLM_FORCES,
+  FW_PER_TLM_MARGINS_A,
+  FW_PER_TLM_MARGINS_B,
+  FW_PER_TLM_RANGE,
+  FW_PER_TLM_STATUS,
+  FW_PER_HB_BUS_HEALTH,
+  FW_PER_HB_REJECTS,
+  FW_PER_HB_REJECT_TOTALS_A,
+  FW_PER_HB_REJECT_TOTALS_B,
+  FW_PER_HB_TIMING,
+  FW_PER_HB_TICK_STATS,
+  FW_PER_HB_COUNTERS,
+  FW_PER_COUNT
+} fw_periodic;
+/** Largest rate divider. */
+#define FW_DIV_MAX 1000u
+
 /** Controller settings (runtime-changeable ones have a parameter id). */
 typedef struct fw_config {
   uint8_t node_id;              /**< 1..63 (read-only at run time) */
@@ -56,6 +81,8 @@ typedef struct fw_config {
   uint8_t boot_node_id;         /**< node id for the next boot once saved (ParamSave):
                                      0 = the port's own (--node, FW_NODE_ID), else 1..63;
                                      never changes node_id at run time */
+  uint16_t div[FW_PER_COUNT];   /**< rate dividers of the periodic messages (fw_periodic),
+                                     0 (off) .. FW_DIV_MAX; 1 by default */
 } fw_config;
 
 /** Parameter ids. */
@@ -83,7 +110,8 @@ enum {
   FW_PARAM_REPLY_ON_COMMAND = 37,
   FW_PARAM_TICK_HZ = 38,  /* read-only */
   FW_PARAM_NODE_ID = 39,  /* read-only */
-  FW_PARAM_BOOT_NODE_ID = 40
+  FW_PARAM_BOOT_NODE_ID = 40,
+  FW_PARAM_DIV_FIRST = 41 /* 41..53: the rate dividers, in fw_periodic order */
 };
 
 /** ParamReply status codes (ParamReply.Status). */
@@ -111,7 +139,7 @@ typedef struct fw_param_desc {
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */
-#define FW_PARAM_COUNT 24
+#define FW_PARAM_COUNT (24 + FW_PER_COUNT)
 extern const fw_param_desc fw_param_table[FW_PARAM_COUNT];
 
 /** Descriptor by id, NULL if unknown. */

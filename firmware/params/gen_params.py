@@ -44,7 +44,10 @@ CONTROLLER = [
     (32, "watchdog_s", "s"), (33, "timeout_action", "-"), (34, "stop_ramp_Nmps", "N*m/s"),
     (35, "telemetry_hz", "Hz"), (36, "heartbeat_hz", "Hz"), (37, "reply_on_command", "-"),
     (38, "tick_hz", "Hz"), (39, "node_id", "-"), (40, "boot_node_id", "-"),
-]
+] + [(41 + k, "div_" + m, "-") for k, m in enumerate(
+    ["telemetry_torque", "telemetry_forces", "telemetry_margins_a", "telemetry_margins_b", "telemetry_range",
+     "telemetry_status", "bus_health", "rejects", "reject_totals_a", "reject_totals_b", "timing", "tick_stats",
+     "counters"])]
 CONTROLLER_FIRST_ID = 32
 
 

@@ -28,7 +28,13 @@ def enum_ids(h_text):
 def fw_table(h_text, c_text):
     ids = enum_ids(h_text)
     rows = re.findall(r'\{"([^"]+)", "([^"]*)",[^{}]*?(FW_PARAM_[A-Z0-9_]+),', c_text)
-    return {ids[e]: (name, unit) for name, unit, e in rows}
+    table = {ids[e]: (name, unit) for name, unit, e in rows if e != "FW_PARAM_DIV_FIRST"}
+    # The rate dividers: DIV(name, FW_PER_x), id FW_PARAM_DIV_FIRST + x's index.
+    per = re.search(r"typedef enum fw_periodic \{(.*?)\}", h_text, re.S).group(1)
+    order = re.findall(r"(FW_PER_[A-Z0-9_]+)", per)
+    for name, e in re.findall(r'DIV\("([^"]+)", (FW_PER_[A-Z0-9_]+)\)', c_text):
+        table[ids["FW_PARAM_DIV_FIRST"] + order.index(e)] = (name, "")
+    return table
 
 
 def norm_unit(u):

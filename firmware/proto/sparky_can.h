@@ -200,6 +200,19 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_TICK_HZ_CHOICE (38u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_NODE_ID_CHOICE (39u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_BOOT_NODE_ID_CHOICE (40u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TELEMETRY_TORQUE_CHOICE (41u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TELEMETRY_FORCES_CHOICE (42u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TELEMETRY_MARGINS_A_CHOICE (43u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TELEMETRY_MARGINS_B_CHOICE (44u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TELEMETRY_RANGE_CHOICE (45u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TELEMETRY_STATUS_CHOICE (46u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_BUS_HEALTH_CHOICE (47u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_REJECTS_CHOICE (48u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_REJECT_TOTALS_A_CHOICE (49u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_REJECT_TOTALS_B_CHOICE (50u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TIMING_CHOICE (51u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
 
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M2_CHOICE (1u)
@@ -225,6 +238,19 @@ extern "C" {
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_TICK_HZ_CHOICE (38u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_NODE_ID_CHOICE (39u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_BOOT_NODE_ID_CHOICE (40u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TELEMETRY_TORQUE_CHOICE (41u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TELEMETRY_FORCES_CHOICE (42u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TELEMETRY_MARGINS_A_CHOICE (43u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TELEMETRY_MARGINS_B_CHOICE (44u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TELEMETRY_RANGE_CHOICE (45u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TELEMETRY_STATUS_CHOICE (46u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_BUS_HEALTH_CHOICE (47u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_REJECTS_CHOICE (48u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_REJECT_TOTALS_A_CHOICE (49u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_REJECT_TOTALS_B_CHOICE (50u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TIMING_CHOICE (51u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
 
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M2_CHOICE (1u)
@@ -250,6 +276,19 @@ extern "C" {
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_TICK_HZ_CHOICE (38u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_NODE_ID_CHOICE (39u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_BOOT_NODE_ID_CHOICE (40u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TELEMETRY_TORQUE_CHOICE (41u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TELEMETRY_FORCES_CHOICE (42u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TELEMETRY_MARGINS_A_CHOICE (43u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TELEMETRY_MARGINS_B_CHOICE (44u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TELEMETRY_RANGE_CHOICE (45u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TELEMETRY_STATUS_CHOICE (46u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_BUS_HEALTH_CHOICE (47u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_REJECTS_CHOICE (48u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_REJECT_TOTALS_A_CHOICE (49u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_REJECT_TOTALS_B_CHOICE (50u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TIMING_CHOICE (51u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
 
 #define SPARKY_CAN_PARAM_REPLY_STATUS_OK_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_UNKNOWN_ID_CHOICE (1u)
@@ -678,7 +717,7 @@ struct sparky_can_clear_faults_t {
  */
 struct sparky_can_param_set_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -714,7 +753,7 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -741,7 +780,7 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
-     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-].
+     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""test_dbc_tools.py DBC - what a user of data/sparky.dbc with cantools gets.
+"""test_dbc_tools.py DBC [DOC] - what a user of data/sparky.dbc with cantools gets.
 
 Checks, each printed as ok/FAIL, then "N passed, N failed":
   - an idle Command encodes from Mode, ContactMode, Direction and Seq alone
@@ -11,7 +11,9 @@ Checks, each printed as ok/FAIL, then "N passed, N failed":
     16-bit signal of a message the node sends;
   - dbc_for_node.py's outputs load, and merge with each other and with the
     DBC, without a cantools warning, and decode node 5's frames; its bad
-    command lines exit 2.
+    command lines exit 2;
+  - with DOC (docs/protocol.md): its bus budget's frames per second and bus
+    loads are those of the DBC's GenMsgCycleTime (the default rates).
 """
 import io
 import logging
@@ -48,6 +50,24 @@ def node_dbc(dbc, *args):
     p = subprocess.run([sys.executable, os.path.join(HERE, "dbc_for_node.py"), *args[:-1], dbc, *args[-1]],
                        capture_output=True, text=True)
     return p.returncode, p.stdout
+
+
+def budget(db, doc):
+    """The figures of the document's Bus budget, from the DBC."""
+    with open(doc, encoding="utf-8") as f:
+        text = f.read()
+    node = [m for m in db.messages if "Motor" in m.senders and m.cycle_time]
+    fps = round(sum(1000 / m.cycle_time for m in node))
+    nominal, worst = 111, 135  # bit times of an 8-byte base frame, without / with the worst stuffing
+    check(f"**{fps} frames/s**: {fps * nominal / 1000:.1f} kbit/s ({fps * nominal / 1e4:.1f} %" in text
+          and f"{fps * worst / 1000:.1f} kbit/s ({fps * worst / 1e4:.1f} %)" in text,
+          f"protocol.md's bus budget: {fps} frames/s at the DBC's cycle times")
+    per = fps + 1000
+    check(f"{per} frames/s: {per * nominal / 1e4:.1f} % of the" in text and f"{per * worst / 1e4:.1f} % with" in text,
+          f"protocol.md's bus budget: {per} frames/s with a 1 kHz Command stream")
+    fit = [int(lim * 1e6 // (per * b)) for lim in (1.0, 0.8) for b in (nominal, worst)]
+    check(f"| 5 | 4 |" in text and f"| 4 | 3 |" in text and fit == [5, 4, 4, 3],
+          f"protocol.md's nodes per bus: {fit}")
 
 
 def main(argv):
@@ -112,6 +132,8 @@ def main(argv):
     for args in (["0"], ["64"], ["5", "5"], ["x"], []):
         rc, _ = node_dbc(dbc, args)
         check(rc == 2, f"dbc_for_node.py {' '.join(args)}: exit 2 (got {rc})")
+    if len(argv) > 2:
+        budget(db, argv[2])
     print(f"{results[0]} passed, {results[1]} failed")
     return 1 if results[1] else 0
 

@@ -1881,6 +1881,52 @@ START_TEST(periodic_rates) {
 }
 END_TEST
 
+/* docs/protocol.md, Bus budget: each periodic message but Heartbeat has a
+ * rate divider (every N-th group, the first included; 0 off), a parameter
+ * like any other (limits, ACTIVE refused), kept per message. */
+START_TEST(periodic_message_dividers) {
+  tick();
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_FORCES, 0.0f, 1);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_RANGE, 4.0f, 2);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_TORQUE, 2.0f, 3);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_HB_TIMING, 5.0f, 4);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_HB_REJECTS, 0.0f, 5);
+  tick();
+  ck_assert_uint_eq(core.cfg.div[FW_PER_TLM_RANGE], 4);
+  fake_clear_tx(&hw);
+  ticks(2000); /* 200 telemetry groups, 20 heartbeat groups */
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)), 0);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)), 50);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 100);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)), 200);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)), 200);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 20);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID)), 4);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_REJECTS_FRAME_ID)), 0);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_BUS_HEALTH_FRAME_ID)), 20);
+  /* TelemetryStatus names the last TelemetryTorque sent. */
+  const fw_frame *st = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID));
+  const fw_frame *tq = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+  ck_assert_uint_eq(st->data[4], tq->data[7]);
+  /* Limits: whole numbers 0..1000. */
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_RANGE, 1001.0f, 6);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OUT_OF_RANGE);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_RANGE, 2.5f, 7);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OUT_OF_RANGE);
+  ck_assert_uint_eq(core.cfg.div[FW_PER_TLM_RANGE], 4);
+  /* Back to 1: every group again. */
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_FORCES, 1.0f, 8);
+  tick();
+  fake_clear_tx(&hw);
+  ticks(1000);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)), 100);
+  ck_assert_ptr_eq(fw_param_by_name("div_telemetry_forces"),
+                   fw_param_by_id(FW_PARAM_DIV_FIRST + FW_PER_TLM_FORCES));
+}
+END_TEST
+
 /* Late ticks (1, 3, 2 ms apart) keep the rates: the schedule is on the
  * node's clock, not on the tick count. */
 START_TEST(periodic_rates_with_late_ticks) {
@@ -2903,6 +2949,7 @@ Suite *core_suite(void) {
   tcase_add_test(pe, rx_overrun_sum_saturates);
   tcase_add_test(pe, dbc_cycle_times_are_the_default_rates);
   tcase_add_test(pe, heartbeat_uptime_wraps);
+  tcase_add_test(pe, periodic_message_dividers);
   tcase_add_test(pe, telemetry_status_uptime);
   tcase_add_test(pe, uptime_exact_after_long_stall);
   suite_add_tcase(s, pe);
