@@ -112,10 +112,12 @@
  *   range      a signal outside its DBC range, an enum out of range, a
  *              Command whose theta/phi/mode make the model invalid
  *              (SPARKY_FLAGS_INVALID), ParamSet out of limits / invalid
- *              model / read-only / unknown parameter id, ParamGet of an unknown id
+ *              model / read-only / unknown parameter id, ParamGet of an unknown id,
+ *              ParamSave / ParamErase without a store (fw_core_attach_store),
+ *              ParamSave of a set that fails the boot checks
  *   state      Command with mode torque/accel in FAULT, any Command in
- *              ESTOP, ParamSet in ACTIVE, ClearFaults without ClearEstop
- *              in ESTOP
+ *              ESTOP, ParamSet / ParamSave / ParamErase in ACTIVE,
+ *              ClearFaults without ClearEstop in ESTOP
  *   seq        Command whose Seq does not advance from the last ACCEPTED
  *              Command's (Heartbeat.CmdSeqEcho): (seq - last) mod 256 is 0
  *              or >= 128.  Commands that were rejected or superseded do not

@@ -316,7 +316,8 @@ ask() {
 }
 
 # boot_reply ID ARGS...: start sparky-fw ARGS in the background (pid in
-# SP_PID) and print the ParamStoreReply (ID) it sends at boot.
+# SP_PID: call it in this shell, not in $(...)) and put the ParamStoreReply
+# (ID) it sends at boot in BOOT_REPLY.
 boot_reply() {
     id=$1
     shift
@@ -327,10 +328,10 @@ boot_reply() {
     "$SPARKY_FW" --iface "$IFACE" --quiet "$@" > "$WORK/fw-saved.log" 2>&1 &
     SP_PID=$!
     wait "$bpid" 2>/dev/null
-    awk '{print $3}' "$WORK/boot.out"
+    BOOT_REPLY=$(awk '{print $3}' "$WORK/boot.out")
 }
 
-stop_sp() { kill -TERM "$SP_PID" 2>/dev/null; wait "$SP_PID" 2>/dev/null; }
+stop_sp() { [ -n "$SP_PID" ] && kill -TERM "$SP_PID" 2>/dev/null && wait "$SP_PID" 2>/dev/null; SP_PID=""; }
 
 # Saved parameters on the bus (docs/protocol.md, Saved parameters): a node
 # with --param-file saves T_max and boot_node_id (ParamSave), comes back
@@ -344,7 +345,8 @@ test_saved_params() {
     rm -f "$pf"
     ok=1
     why=""
-    r=$(boot_reply 079 --node 3 --param-file "$pf")
+    boot_reply 079 --node 3 --param-file "$pf"
+    r=$BOOT_REPLY
     case "$r" in 079#000205*) ;; *) ok=0; why="$why boot on an empty file: '$r' (want Op 2, Status 5 defaults);" ;; esac
     r=$(ask 067 065#0D0100000000A041) # ParamSet T_max = 20
     [ "$r" = "067#0D0100000000A041" ] || { ok=0; why="$why ParamSet T_max: '$r';"; }
@@ -353,14 +355,16 @@ test_saved_params() {
     r=$(ask 079 077#2A00000000000000) # ParamSave
     case "$r" in 079#2A0000*) ;; *) ok=0; why="$why ParamSave: '$r' (want Token 2A, Op 0, Status 0);" ;; esac
     stop_sp
-    r=$(boot_reply 139 --param-file "$pf")
+    boot_reply 139 --param-file "$pf"
+    r=$BOOT_REPLY
     case "$r" in 139#000200*) ;; *) ok=0; why="$why restart without --node: '$r' (want node 9, Op 2, Status 0);" ;; esac
     r=$(ask 127 126#0D05000000000000) # ParamGet T_max on node 9
     [ "$r" = "127#0D0500000000A041" ] || { ok=0; why="$why ParamGet T_max after the restart: '$r' (want 20);" ;}
     r=$(ask 139 138#2B00000000000000) # ParamErase
     case "$r" in 139#2B010000*) ;; *) ok=0; why="$why ParamErase: '$r' (want Op 1, Status 0, 0 copies);" ;; esac
     stop_sp
-    r=$(boot_reply 079 --node 3 --param-file "$pf")
+    boot_reply 079 --node 3 --param-file "$pf"
+    r=$BOOT_REPLY
     case "$r" in 079#000205*) ;; *) ok=0; why="$why boot after the erase: '$r' (want Status 5 defaults);" ;; esac
     r=$(ask 067 066#0D06000000000000) # ParamGet T_max: the default again
     case "$r" in 067#0D060000*) [ "$r" != "067#0D0600000000A041" ] || { ok=0; why="$why T_max still 20 after the erase;"; } ;;
