@@ -698,6 +698,85 @@ static int periodic_due(fw_core *c, fw_periodic m) {
   return due_now;
 }
 
+static void send_bus_health(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_bus_health_t bh;
+  memset(&bh, 0, sizeof bh);
+  bh.tx_errors = c->bus.tx_errors;
+  bh.rx_errors = c->bus.rx_errors;
+  bh.bus_off_count = sat_u16(c->bus.bus_off_count);
+  /* Each term alone may be near 2^32: a 32-bit sum could wrap to a small number. */
+  uint64_t overrun = (uint64_t)c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost;
+  bh.rx_overrun = overrun > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)overrun;
+  bh.tx_failures = sat_u16(c->tx_failures);
+  send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, sparky_can_bus_health_pack(d, &bh, sizeof d), d);
+}
+
+static void send_rejects(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_rejects_t rj;
+  memset(&rj, 0, sizeof rj);
+  rj.rej_dlc = low8(c->rejects[FW_REJ_DLC]);
+  rj.rej_unknown_id = low8(c->rejects[FW_REJ_UNKNOWN_ID]);
+  rj.rej_format = low8(c->rejects[FW_REJ_FORMAT]);
+  rj.rej_not_finite = low8(c->rejects[FW_REJ_NOT_FINITE]);
+  rj.rej_range = low8(c->rejects[FW_REJ_RANGE]);
+  rj.rej_state = low8(c->rejects[FW_REJ_STATE]);
+  rj.rej_seq = low8(c->rejects[FW_REJ_SEQ]);
+  rj.rej_overrun = low8(c->rejects[FW_REJ_OVERRUN]);
+  send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, sparky_can_rejects_pack(d, &rj, sizeof d), d);
+}
+
+static void send_reject_totals_a(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_reject_totals_a_t ra;
+  memset(&ra, 0, sizeof ra);
+  ra.rej_dlc = sat_u16(c->rejects[FW_REJ_DLC]);
+  ra.rej_unknown_id = sat_u16(c->rejects[FW_REJ_UNKNOWN_ID]);
+  ra.rej_format = sat_u16(c->rejects[FW_REJ_FORMAT]);
+  ra.rej_not_finite = sat_u16(c->rejects[FW_REJ_NOT_FINITE]);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
+}
+
+static void send_reject_totals_b(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_reject_totals_b_t rb;
+  memset(&rb, 0, sizeof rb);
+  rb.rej_range = sat_u16(c->rejects[FW_REJ_RANGE]);
+  rb.rej_state = sat_u16(c->rejects[FW_REJ_STATE]);
+  rb.rej_seq = sat_u16(c->rejects[FW_REJ_SEQ]);
+  rb.rej_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN]);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
+}
+
+static void send_timing(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_timing_t tm;
+  memset(&tm, 0, sizeof tm);
+  tm.uptime_ms = c->uptime_ms;
+  tm.tick_cycles = c->tick_cycles;
+  send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, sparky_can_timing_pack(d, &tm, sizeof d), d);
+}
+
+static void send_tick_stats(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_tick_stats_t ts;
+  memset(&ts, 0, sizeof ts);
+  ts.tick_cycles_max = c->tick_cycles_max;
+  ts.port_tick_cycles_max = c->port.tick_cycles_max;
+  send_frame(c, SPARKY_CAN_TICK_STATS_FRAME_ID, sparky_can_tick_stats_pack(d, &ts, sizeof d), d);
+}
+
+static void send_counters(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_counters_t ct;
+  memset(&ct, 0, sizeof ct);
+  ct.missed_ticks = c->port.missed_ticks;
+  ct.commands_superseded = sat_u16(c->commands_superseded);
+  ct.internal_errors = sat_u16(c->internal_errors);
+  send_frame(c, SPARKY_CAN_COUNTERS_FRAME_ID, sparky_can_counters_pack(d, &ct, sizeof d), d);
+}
+
 static void send_heartbeat_group(fw_core *c) {
   uint8_t d[8];
 
@@ -714,75 +793,31 @@ static void send_heartbeat_group(fw_core *c) {
   send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, sparky_can_heartbeat_pack(d, &hb, sizeof d), d);
 
   if (periodic_due(c, FW_PER_HB_BUS_HEALTH)) {
-    struct sparky_can_bus_health_t bh;
-    memset(&bh, 0, sizeof bh);
-    bh.tx_errors = c->bus.tx_errors;
-    bh.rx_errors = c->bus.rx_errors;
-    bh.bus_off_count = sat_u16(c->bus.bus_off_count);
-    /* Each term alone may be near 2^32: a 32-bit sum could wrap to a small number. */
-    uint64_t overrun = (uint64_t)c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost;
-    bh.rx_overrun = overrun > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)overrun;
-    bh.tx_failures = sat_u16(c->tx_failures);
-    send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, sparky_can_bus_health_pack(d, &bh, sizeof d), d);
+    send_bus_health(c);
   }
 
   if (periodic_due(c, FW_PER_HB_REJECTS)) {
-    struct sparky_can_rejects_t rj;
-    memset(&rj, 0, sizeof rj);
-    rj.rej_dlc = low8(c->rejects[FW_REJ_DLC]);
-    rj.rej_unknown_id = low8(c->rejects[FW_REJ_UNKNOWN_ID]);
-    rj.rej_format = low8(c->rejects[FW_REJ_FORMAT]);
-    rj.rej_not_finite = low8(c->rejects[FW_REJ_NOT_FINITE]);
-    rj.rej_range = low8(c->rejects[FW_REJ_RANGE]);
-    rj.rej_state = low8(c->rejects[FW_REJ_STATE]);
-    rj.rej_seq = low8(c->rejects[FW_REJ_SEQ]);
-    rj.rej_overrun = low8(c->rejects[FW_REJ_OVERRUN]);
-    send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, sparky_can_rejects_pack(d, &rj, sizeof d), d);
+    send_rejects(c);
   }
 
   if (periodic_due(c, FW_PER_HB_REJECT_TOTALS_A)) {
-    struct sparky_can_reject_totals_a_t ra;
-    memset(&ra, 0, sizeof ra);
-    ra.rej_dlc = sat_u16(c->rejects[FW_REJ_DLC]);
-    ra.rej_unknown_id = sat_u16(c->rejects[FW_REJ_UNKNOWN_ID]);
-    ra.rej_format = sat_u16(c->rejects[FW_REJ_FORMAT]);
-    ra.rej_not_finite = sat_u16(c->rejects[FW_REJ_NOT_FINITE]);
-    send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
+    send_reject_totals_a(c);
   }
 
   if (periodic_due(c, FW_PER_HB_REJECT_TOTALS_B)) {
-    struct sparky_can_reject_totals_b_t rb;
-    memset(&rb, 0, sizeof rb);
-    rb.rej_range = sat_u16(c->rejects[FW_REJ_RANGE]);
-    rb.rej_state = sat_u16(c->rejects[FW_REJ_STATE]);
-    rb.rej_seq = sat_u16(c->rejects[FW_REJ_SEQ]);
-    rb.rej_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN]);
-    send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
+    send_reject_totals_b(c);
   }
 
   if (periodic_due(c, FW_PER_HB_TIMING)) {
-    struct sparky_can_timing_t tm;
-    memset(&tm, 0, sizeof tm);
-    tm.uptime_ms = c->uptime_ms;
-    tm.tick_cycles = c->tick_cycles;
-    send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, sparky_can_timing_pack(d, &tm, sizeof d), d);
+    send_timing(c);
   }
 
   if (periodic_due(c, FW_PER_HB_TICK_STATS)) {
-    struct sparky_can_tick_stats_t ts;
-    memset(&ts, 0, sizeof ts);
-    ts.tick_cycles_max = c->tick_cycles_max;
-    ts.port_tick_cycles_max = c->port.tick_cycles_max;
-    send_frame(c, SPARKY_CAN_TICK_STATS_FRAME_ID, sparky_can_tick_stats_pack(d, &ts, sizeof d), d);
+    send_tick_stats(c);
   }
 
   if (periodic_due(c, FW_PER_HB_COUNTERS)) {
-    struct sparky_can_counters_t ct;
-    memset(&ct, 0, sizeof ct);
-    ct.missed_ticks = c->port.missed_ticks;
-    ct.commands_superseded = sat_u16(c->commands_superseded);
-    ct.internal_errors = sat_u16(c->internal_errors);
-    send_frame(c, SPARKY_CAN_COUNTERS_FRAME_ID, sparky_can_counters_pack(d, &ct, sizeof d), d);
+    send_counters(c);
   }
 }
 
@@ -804,65 +839,84 @@ static void send_telemetry_torque(fw_core *c) {
   send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
 }
 
+static void send_telemetry_forces(fw_core *c, const sparky_state *s, int v) {
+  uint8_t d[8];
+  struct sparky_can_telemetry_forces_t f;
+  memset(&f, 0, sizeof f);
+  f.f_lx = or_invalid(v, FW_ENC_F_LX(sat(s->F_Lx_N, FORCE_LIM)));
+  f.f_ly = or_invalid(v, FW_ENC_F_LY(sat(s->F_Ly_N, FORCE_LIM)));
+  f.f_ox = or_invalid(v, FW_ENC_F_OX(sat(s->F_Ox_N, FORCE_LIM)));
+  f.f_oy = or_invalid(v, FW_ENC_F_OY(sat(s->F_Oy_N, FORCE_LIM)));
+  send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, sparky_can_telemetry_forces_pack(d, &f, sizeof d), d);
+}
+
+static void send_telemetry_margins_a(fw_core *c, const sparky_state *s, int v) {
+  uint8_t d[8];
+  struct sparky_can_telemetry_margins_a_t a;
+  memset(&a, 0, sizeof a);
+  a.margin_floor = or_invalid(v, FW_ENC_MARGIN_FLOOR(sat(s->margins.floor_N, FORCE_LIM)));
+  a.margin_contact = or_invalid(v, FW_ENC_MARGIN_CONTACT(sat(s->margins.contact_N, FORCE_LIM)));
+  a.margin_contact_dir = or_invalid(v, FW_ENC_MARGIN_CONTACT_DIR(sat(s->margins.contact_dir_N, FORCE_LIM)));
+  a.margin_slip = or_invalid(v, FW_ENC_MARGIN_SLIP(sat(s->margins.slip_N, FORCE_LIM)));
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, sparky_can_telemetry_margins_a_pack(d, &a, sizeof d), d);
+}
+
+static void send_telemetry_margins_b(fw_core *c, const sparky_state *s, int v) {
+  uint8_t d[8];
+  struct sparky_can_telemetry_margins_b_t b;
+  memset(&b, 0, sizeof b);
+  b.margin_tip_front = or_invalid(v, FW_ENC_MARGIN_TIP_FRONT(sat(s->margins.tip_front_Nm, MOMENT_LIM)));
+  b.margin_tip_back = or_invalid(v, FW_ENC_MARGIN_TIP_BACK(sat(s->margins.tip_back_Nm, MOMENT_LIM)));
+  b.margin_torque = or_invalid(v, FW_ENC_MARGIN_TORQUE(sat(s->margins.torque_Nm, TORQUE_LIM)));
+  b.margin_stick = or_invalid(v, FW_ENC_MARGIN_STICK(sat(s->margins.stick_N, FORCE_LIM)));
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, sparky_can_telemetry_margins_b_pack(d, &b, sizeof d), d);
+}
+
+static void send_telemetry_range(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_telemetry_range_t r;
+  memset(&r, 0, sizeof r);
+  int ev = eval_valid(c);
+  r.torque_lo = or_invalid(ev, FW_ENC_TORQUE_LO(sat(c->out.range.lo_Nm, TORQUE_LIM)));
+  r.torque_hi = or_invalid(ev, FW_ENC_TORQUE_HI(sat(c->out.range.hi_Nm, TORQUE_LIM)));
+  r.lo_bits = (uint16_t)(c->out.range.lo_bits & 0x3FFFu);
+  r.hi_bits = (uint16_t)(c->out.range.hi_bits & 0x3FFFu);
+  send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, sparky_can_telemetry_range_pack(d, &r, sizeof d), d);
+}
+
+static void send_telemetry_status(fw_core *c, const sparky_state *s) {
+  uint8_t d[8];
+  struct sparky_can_telemetry_status_t ts;
+  memset(&ts, 0, sizeof ts);
+  ts.forward_flags = (uint16_t)(s->flags & 0x3FFFu);
+  ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
+  ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the last TelemetryTorque sent */
+  ts.uptime_ms = c->uptime_ms & 0xFFFFFFu; /* modulo 2^24, as the DBC says */
+  send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
+}
+
 /* The telemetry group; returns 1 when its TelemetryTorque went out. */
 static int send_telemetry(fw_core *c) {
-  uint8_t d[8];
   const sparky_state *s = fw_core_forward(c);
   int torque_sent = periodic_due(c, FW_PER_TLM_TORQUE);
   if (torque_sent) {
     send_telemetry_torque(c);
   }
-
   int v = fwd_valid(s);
   if (periodic_due(c, FW_PER_TLM_FORCES)) {
-    struct sparky_can_telemetry_forces_t f;
-    memset(&f, 0, sizeof f);
-    f.f_lx = or_invalid(v, FW_ENC_F_LX(sat(s->F_Lx_N, FORCE_LIM)));
-    f.f_ly = or_invalid(v, FW_ENC_F_LY(sat(s->F_Ly_N, FORCE_LIM)));
-    f.f_ox = or_invalid(v, FW_ENC_F_OX(sat(s->F_Ox_N, FORCE_LIM)));
-    f.f_oy = or_invalid(v, FW_ENC_F_OY(sat(s->F_Oy_N, FORCE_LIM)));
-    send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, sparky_can_telemetry_forces_pack(d, &f, sizeof d), d);
+    send_telemetry_forces(c, s, v);
   }
-
   if (periodic_due(c, FW_PER_TLM_MARGINS_A)) {
-    struct sparky_can_telemetry_margins_a_t a;
-    memset(&a, 0, sizeof a);
-    a.margin_floor = or_invalid(v, FW_ENC_MARGIN_FLOOR(sat(s->margins.floor_N, FORCE_LIM)));
-    a.margin_contact = or_invalid(v, FW_ENC_MARGIN_CONTACT(sat(s->margins.contact_N, FORCE_LIM)));
-    a.margin_contact_dir = or_invalid(v, FW_ENC_MARGIN_CONTACT_DIR(sat(s->margins.contact_dir_N, FORCE_LIM)));
-    a.margin_slip = or_invalid(v, FW_ENC_MARGIN_SLIP(sat(s->margins.slip_N, FORCE_LIM)));
-    send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, sparky_can_telemetry_margins_a_pack(d, &a, sizeof d), d);
+    send_telemetry_margins_a(c, s, v);
   }
-
   if (periodic_due(c, FW_PER_TLM_MARGINS_B)) {
-    struct sparky_can_telemetry_margins_b_t b;
-    memset(&b, 0, sizeof b);
-    b.margin_tip_front = or_invalid(v, FW_ENC_MARGIN_TIP_FRONT(sat(s->margins.tip_front_Nm, MOMENT_LIM)));
-    b.margin_tip_back = or_invalid(v, FW_ENC_MARGIN_TIP_BACK(sat(s->margins.tip_back_Nm, MOMENT_LIM)));
-    b.margin_torque = or_invalid(v, FW_ENC_MARGIN_TORQUE(sat(s->margins.torque_Nm, TORQUE_LIM)));
-    b.margin_stick = or_invalid(v, FW_ENC_MARGIN_STICK(sat(s->margins.stick_N, FORCE_LIM)));
-    send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, sparky_can_telemetry_margins_b_pack(d, &b, sizeof d), d);
+    send_telemetry_margins_b(c, s, v);
   }
-
   if (periodic_due(c, FW_PER_TLM_RANGE)) {
-    struct sparky_can_telemetry_range_t r;
-    memset(&r, 0, sizeof r);
-    int ev = eval_valid(c);
-    r.torque_lo = or_invalid(ev, FW_ENC_TORQUE_LO(sat(c->out.range.lo_Nm, TORQUE_LIM)));
-    r.torque_hi = or_invalid(ev, FW_ENC_TORQUE_HI(sat(c->out.range.hi_Nm, TORQUE_LIM)));
-    r.lo_bits = (uint16_t)(c->out.range.lo_bits & 0x3FFFu);
-    r.hi_bits = (uint16_t)(c->out.range.hi_bits & 0x3FFFu);
-    send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, sparky_can_telemetry_range_pack(d, &r, sizeof d), d);
+    send_telemetry_range(c);
   }
-
   if (periodic_due(c, FW_PER_TLM_STATUS)) {
-    struct sparky_can_telemetry_status_t ts;
-    memset(&ts, 0, sizeof ts);
-    ts.forward_flags = (uint16_t)(s->flags & 0x3FFFu);
-    ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
-    ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the last TelemetryTorque sent */
-    ts.uptime_ms = c->uptime_ms & 0xFFFFFFu; /* modulo 2^24, as the DBC says */
-    send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
+    send_telemetry_status(c, s);
   }
   return torque_sent;
 }

@@ -133,7 +133,8 @@ fw_store_status fw_store_load(const fw_flash *flash, sparky_params *p, fw_config
       return FW_STORE_OK;
     }
   }
-  info->status = read_failed ? FW_STORE_FLASH_ERROR : (present ? FW_STORE_BAD_COPIES : FW_STORE_DEFAULTS);
+  info->status =
+      read_failed ? FW_STORE_FLASH_ERROR : (present ? FW_STORE_BAD_COPIES : FW_STORE_DEFAULTS);
   return (fw_store_status)info->status;
 }
 
@@ -143,8 +144,8 @@ fw_store_status fw_store_load(const fw_flash *flash, sparky_params *p, fw_config
 
 /* The writable parameters, in table order: pair k into *id, *value.
  * Returns the count when pair is past the end. */
-static uint32_t writable_pair(const sparky_params *p, const fw_config *cfg, uint32_t k, uint32_t *id,
-                              float *value) {
+static uint32_t writable_pair(const sparky_params *p, const fw_config *cfg, uint32_t k,
+                              uint32_t *id, float *value) {
   uint32_t n = 0;
   for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
     if (fw_param_table[i].read_only) {
@@ -209,7 +210,8 @@ fw_store_status fw_store_save(const fw_flash *flash, const sparky_params *p, con
   int pairs = -1;
   if (flash->erase(flash->ctx, target) != 0 ||
       (pairs = program_body(flash, target, seq, p, cfg, &crc)) < 0 ||
-      flash->program(flash->ctx, target, 4u * (HEADER_WORDS + 2u * (uint32_t)pairs), &crc, 1u) != 0) {
+      flash->program(flash->ctx, target, 4u * (HEADER_WORDS + 2u * (uint32_t)pairs), &crc, 1u) !=
+          0) {
     return FW_STORE_FLASH_ERROR;
   }
   copy_info check;

@@ -51,14 +51,14 @@ extern "C" {
 
 /** Result of a save, an erase or a load (ParamStoreReply.Status). */
 typedef enum fw_store_status {
-  FW_STORE_OK = 0,            /**< done (load: a saved copy is in force) */
-  FW_STORE_NONE = 1,          /**< the port has no flash for parameters */
-  FW_STORE_WRONG_STATE = 2,   /**< refused while ACTIVE (or at boot) */
-  FW_STORE_FLASH_ERROR = 3,   /**< an erase, program or read failed, or the record
+  FW_STORE_OK = 0,          /**< done (load: a saved copy is in force) */
+  FW_STORE_NONE = 1,        /**< the port has no flash for parameters */
+  FW_STORE_WRONG_STATE = 2, /**< refused while ACTIVE (or at boot) */
+  FW_STORE_FLASH_ERROR = 3, /**< an erase, program or read failed, or the record
                                    read back differs (the older copy, if any, is kept) */
-  FW_STORE_INVALID = 4,       /**< the parameters in force fail the boot checks: not saved */
-  FW_STORE_DEFAULTS = 5,      /**< load: no copy at all, the compiled defaults are in force */
-  FW_STORE_BAD_COPIES = 6     /**< load: copies exist but none is valid (CRC, format or
+  FW_STORE_INVALID = 4,     /**< the parameters in force fail the boot checks: not saved */
+  FW_STORE_DEFAULTS = 5,    /**< load: no copy at all, the compiled defaults are in force */
+  FW_STORE_BAD_COPIES = 6   /**< load: copies exist but none is valid (CRC, format or
                                    values): the compiled defaults are in force */
 } fw_store_status;
 

@@ -201,7 +201,8 @@ END_TEST
 
 /* A copy with a good CRC but a value outside its limits, or a set the
  * boot checks refuse, is not loaded; an unknown id is skipped. */
-static void write_record(ram_flash *f, unsigned sector, uint32_t seq, const uint32_t *pairs, uint32_t n) {
+static void write_record(ram_flash *f, unsigned sector, uint32_t seq, const uint32_t *pairs,
+                         uint32_t n) {
   uint32_t w[3 + 2 * 8 + 1];
   w[0] = FW_STORE_MAGIC;
   w[1] = FW_STORE_FORMAT | (n << 16);
@@ -240,7 +241,8 @@ START_TEST(copy_values_checked) {
     cfg = fw_config_default(NODE, 1000u);
     ck_assert_int_eq(fw_store_load(&t, &p, &cfg, &info), FW_STORE_OK); /* the older copy */
     ck_assert_uint_eq(info.seq, 7u);
-    ck_assert(p.M_kg == (sparky_real)12.0 && cfg.watchdog_s == (sparky_real)0.1 && cfg.tick_hz == 1000u);
+    ck_assert(p.M_kg == (sparky_real)12.0 && cfg.watchdog_s == (sparky_real)0.1 &&
+              cfg.tick_hz == 1000u);
   }
   memset(f.mem[0], 0xFF, SECTOR_BYTES);
   ck_assert_int_eq(fw_store_load(&t, &p, &cfg, &info), FW_STORE_BAD_COPIES);
@@ -303,8 +305,8 @@ static void save_with_cut(int before_tags) {
       }
       ck_assert_int_ne(st, FW_STORE_OK);
       ck_assert_msg(tag == before_tags - 1 || (mode != CUT_NOTHING && tag == before_tags),
-                    "cut at call %u (mode %d) after %d saves: boot found set %d", cut, mode, before_tags,
-                    tag);
+                    "cut at call %u (mode %d) after %d saves: boot found set %d", cut, mode,
+                    before_tags, tag);
       /* and a save after the loss works */
       ck_assert_int_eq(fw_store_save(&t, &p, &cfg, &info), FW_STORE_OK);
       ck_assert_int_eq(boot_tag(&t, &info), before_tags);
@@ -340,7 +342,9 @@ static void boot_with_store(void) {
   hw.now_us += 1000u;
 }
 
-static void push(uint32_t fid, const uint8_t *d) { fake_push(&hw, FW_FRAME_ID(NODE, fid), d, 8, 0); }
+static void push(uint32_t fid, const uint8_t *d) {
+  fake_push(&hw, FW_FRAME_ID(NODE, fid), d, 8, 0);
+}
 
 static struct sparky_can_param_store_reply_t store_reply(void) {
   const fw_frame *f = fake_last(&hw, FW_FRAME_ID(NODE, SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID));
@@ -379,7 +383,7 @@ START_TEST(frames_save_boot_erase) {
   ck_assert_uint_eq(r.token, 42);
   ck_assert_uint_eq(r.copy_seq, 1);
   ck_assert_uint_eq(core.cfg.node_id, NODE); /* boot_node_id waits for the next boot */
-  boot_with_store();                          /* a reset */
+  boot_with_store();                         /* a reset */
   r = store_reply();
   ck_assert_uint_eq(r.status, FW_STORE_OK);
   ck_assert_uint_eq(r.copy_seq, 1);

@@ -13,7 +13,9 @@ void flash_model_init(flash_model *m) {
   m->busy_polls = 3u;
 }
 
-static int sector_index(uint32_t snb) { return snb == FLASH_STORE_SECTOR0 ? 0 : (snb == FLASH_STORE_SECTOR1 ? 1 : -1); }
+static int sector_index(uint32_t snb) {
+  return snb == FLASH_STORE_SECTOR0 ? 0 : (snb == FLASH_STORE_SECTOR1 ? 1 : -1);
+}
 
 static void keyr(flash_model *m) {
   uint32_t k = m->regs.KEYR;

@@ -34,9 +34,9 @@ typedef struct flash_model {
   uint32_t cell[2][MODEL_SECTOR_WORDS]; /* what the flash holds */
   uint32_t hw_sr, hw_cr;
   uint32_t pub_sr, pub_cr; /* as last published in regs: a difference is a write */
-  int key_state;      /* 0: expect KEY1, 1: expect KEY2 */
-  int locked_hard;    /* a wrong key: locked until reset */
-  unsigned busy_left; /* syncs until BSY clears */
+  int key_state;           /* 0: expect KEY1, 1: expect KEY2 */
+  int locked_hard;         /* a wrong key: locked until reset */
+  unsigned busy_left;      /* syncs until BSY clears */
   unsigned busy_polls;
   uint32_t inject_error;
   unsigned erases, programs, cache_resets, violations;

@@ -31,8 +31,8 @@ enum {
 
 typedef struct lx_args {
   const char *iface;
-  const char *param_file;  /**< NULL: no saved parameters */
-  long node;               /**< -1 when not given */
+  const char *param_file; /**< NULL: no saved parameters */
+  long node;              /**< -1 when not given */
   long rate;
   double telemetry_hz, heartbeat_hz, watchdog_s, stop_ramp, duration_s;
   int ramp, reply, have_tlm, have_hb, quiet, version;

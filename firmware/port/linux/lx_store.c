@@ -47,7 +47,8 @@ static int st_erase(void *ctx, unsigned sector) {
     return -1;
   }
   memset(ff, 0xFF, sizeof ff);
-  if (io_all(s->fd, 1, ff, sizeof ff, (off_t)sector * LX_STORE_SLOT_BYTES) != 0 || fsync(s->fd) != 0) {
+  if (io_all(s->fd, 1, ff, sizeof ff, (off_t)sector * LX_STORE_SLOT_BYTES) != 0 ||
+      fsync(s->fd) != 0) {
     return fail(s);
   }
   return 0;
@@ -96,8 +97,8 @@ static int create_erased(const char *path, char *msg, unsigned msg_len) {
   }
   unsigned char ff[LX_STORE_SLOT_BYTES];
   memset(ff, 0xFF, sizeof ff);
-  int ok = io_all(fd, 1, ff, sizeof ff, 0) == 0 && io_all(fd, 1, ff, sizeof ff, LX_STORE_SLOT_BYTES) == 0 &&
-           fsync(fd) == 0;
+  int ok = io_all(fd, 1, ff, sizeof ff, 0) == 0 &&
+           io_all(fd, 1, ff, sizeof ff, LX_STORE_SLOT_BYTES) == 0 && fsync(fd) == 0;
   int err = errno;
   if (close(fd) != 0 || !ok || rename(tmp, path) != 0) {
     err = ok ? errno : err;

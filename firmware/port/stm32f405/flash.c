@@ -89,7 +89,8 @@ int stm32_flash_erase(stm32_flash *f, unsigned sector) {
     lock(f);
     return -1;
   }
-  f->regs->CR = FLASH_CR_PSIZE_X32 | FLASH_CR_SER | ((uint32_t)f->snb[sector] << FLASH_CR_SNB_SHIFT);
+  f->regs->CR =
+      FLASH_CR_PSIZE_X32 | FLASH_CR_SER | ((uint32_t)f->snb[sector] << FLASH_CR_SNB_SHIFT);
   sync(f);
   f->regs->CR |= FLASH_CR_STRT;
   sync(f);
@@ -126,8 +127,10 @@ int stm32_flash_program(stm32_flash *f, unsigned sector, uint32_t offset, const 
   return rc;
 }
 
-int stm32_flash_read(stm32_flash *f, unsigned sector, uint32_t offset, void *buf, uint32_t n_bytes) {
-  if (sector > 1u || buf == NULL || offset > f->sector_bytes || n_bytes > f->sector_bytes - offset) {
+int stm32_flash_read(stm32_flash *f, unsigned sector, uint32_t offset, void *buf,
+                     uint32_t n_bytes) {
+  if (sector > 1u || buf == NULL || offset > f->sector_bytes ||
+      n_bytes > f->sector_bytes - offset) {
     return -1;
   }
   const volatile uint8_t *src = (const volatile uint8_t *)f->mem[sector] + offset;
@@ -138,7 +141,9 @@ int stm32_flash_read(stm32_flash *f, unsigned sector, uint32_t offset, void *buf
   return 0;
 }
 
-static int t_erase(void *ctx, unsigned sector) { return stm32_flash_erase((stm32_flash *)ctx, sector); }
+static int t_erase(void *ctx, unsigned sector) {
+  return stm32_flash_erase((stm32_flash *)ctx, sector);
+}
 static int t_program(void *ctx, unsigned sector, uint32_t offset, const uint32_t *w, uint32_t n) {
   return stm32_flash_program((stm32_flash *)ctx, sector, offset, w, n);
 }

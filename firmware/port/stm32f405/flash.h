@@ -55,7 +55,8 @@ typedef struct stm32_flash_regs {
 #define FLASH_SR_PGPERR (1u << 6)
 #define FLASH_SR_PGSERR (1u << 7)
 #define FLASH_SR_BSY (1u << 16)
-#define FLASH_SR_ERRORS (FLASH_SR_OPERR | FLASH_SR_WRPERR | FLASH_SR_PGAERR | FLASH_SR_PGPERR | FLASH_SR_PGSERR)
+#define FLASH_SR_ERRORS                                                                            \
+  (FLASH_SR_OPERR | FLASH_SR_WRPERR | FLASH_SR_PGAERR | FLASH_SR_PGPERR | FLASH_SR_PGSERR)
 
 #define FLASH_CR_PG (1u << 0)
 #define FLASH_CR_SER (1u << 1)
@@ -73,16 +74,16 @@ typedef struct stm32_flash_regs {
 #define FLASH_SECTOR_BYTES (128u * 1024u)
 
 typedef struct stm32_flash {
-  stm32_flash_regs *regs;        /**< FLASH_IF_BASE, or a host model */
-  volatile uint32_t *mem[2];     /**< the two sectors' memory (word-aligned) */
-  uint8_t snb[2];                /**< their sector numbers (SNB) */
-  uint32_t sector_bytes;         /**< bytes per sector */
-  uint32_t wait_limit;           /**< polls of BSY before giving up, >= 1 */
+  stm32_flash_regs *regs;    /**< FLASH_IF_BASE, or a host model */
+  volatile uint32_t *mem[2]; /**< the two sectors' memory (word-aligned) */
+  uint8_t snb[2];            /**< their sector numbers (SNB) */
+  uint32_t sector_bytes;     /**< bytes per sector */
+  uint32_t wait_limit;       /**< polls of BSY before giving up, >= 1 */
   /** Called after each register or memory write the hardware acts on and at
    *  each poll of a wait: NULL on the MCU; the host model's hook. */
   void (*sync)(void *ctx);
   void *sync_ctx;
-  uint32_t last_error;           /**< SR error flags of the last failed call, or
+  uint32_t last_error; /**< SR error flags of the last failed call, or
                                       FLASH_SR_BSY for a timeout, 0 if none */
 } stm32_flash;
 
