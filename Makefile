@@ -55,9 +55,9 @@ INSTALL_TARGETS :=
 include mk/deps.mk
 include lib/lib.mk
 include bench/bench.mk
+include firmware/firmware.mk
 include cli/cli.mk
 include docs/docs.mk
-include firmware/firmware.mk
 include firmware/stm32.mk
 include tests/cli/clitests.mk
 include tests/firmware/firmware_tests.mk
@@ -69,6 +69,7 @@ include tests/reference/reference.mk
 include tests/stm32/stm32.mk
 include tests/unit/unit.mk
 include tests/vcan/vcan.mk
+include python/python.mk
 
 .PHONY: all check install clean run
 all: $(ALL_TARGETS)

@@ -81,3 +81,16 @@ bench: $(BENCH_BINS) $(BIN)/sparky-dyn $(BENCH_STAMP) $(BENCH_MCU_DEPS)
 
 CHECK_TARGETS += check-bench-smoke
 DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binutils
+
+# The full model (simulate --model full) against an equivalent MuJoCo model
+# on four scenarios (bench/full_mujoco.py; not part of check).
+.PHONY: bench-full-mujoco
+bench-full-mujoco: $(BIN)/sparky-dyn $(BENCH_STAMP)
+	$(BENCH_VENV)/bin/python bench/full_mujoco.py $(BIN)/sparky-dyn
+
+# Where the quasi-static model holds: a map of simulate --model full runs
+# (bench/full_validity.py; writes docs/figures/full-validity.png).
+.PHONY: bench-full-validity
+bench-full-validity: $(BIN)/sparky-dyn
+	@mkdir -p $(BUILD)/bench
+	python3 bench/full_validity.py $(BIN)/sparky-dyn $(BUILD)/bench/full-validity.csv docs/figures/full-validity.png

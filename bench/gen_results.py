@@ -49,7 +49,7 @@ def mcu_section(w, rdir, m):
         w("Not run: no ARM toolchain or qemu-system-arm when `make bench` ran (`make deps`).")
         w("")
         return
-    w("Command: `firmware/port/stm32f405/report.sh` (what `make firmware-report` runs; output "
+    w("Command: `tools/mcu/report.sh` (what `make firmware-report` runs; output "
       "in build/bench/results/mcu_report.txt): the self-test image's count mode on "
       "`qemu-system-arm -M netduinoplus2 -icount shift=10`, SysTick calibrated against 200 "
       "NOPs, interrupts masked; 16 inputs per function (push, lift-push, lift-pull, rest, NaN "
@@ -150,6 +150,28 @@ def latency_section(w, rdir, m):
     w("sparky-fw answers at the end of its next 1 ms tick, so about one tick period of its "
       "latency is by design; the tail (p99, max) is the VM's scheduling on this shared 2-core "
       "machine as much as the firmware's.")
+    w("")
+
+
+PYTHON_INTRO = (
+    "`sparky.forward` (python/, `make python`) over 1e6 points beside numpy versions of the "
+    "same outputs written as a user would (docs/model.md's closed form, vectorised, margins "
+    "and flags; checked against sparky.forward first), beside `sparky-dyn sweep --format npy` "
+    "on the same grid with its numpy.load, and the cost of one call on scalars beside a plain "
+    "Python call.")
+
+
+def python_section(w, rdir):
+    """Section 8 from bench/python_bench.py --markdown (python.md), when it ran."""
+    w("## 8. The Python package: sparky.forward against numpy and the CLI")
+    w("")
+    w(PYTHON_INTRO)
+    w("")
+    path = os.path.join(rdir, "python.md")
+    if os.path.exists(path):
+        w(open(path).read().rstrip("\n"))
+    else:
+        w("Not run: build/venv had no sparky when `make bench` ran (`make python`).")
     w("")
 
 
@@ -389,6 +411,7 @@ def main():
         L.append(sim.rstrip("\n"))
     w("")
     latency_section(w, rdir, m)
+    python_section(w, rdir)
     text = "\n".join(L) + "\n"
     tmp = out + ".tmp"
     with open(tmp, "w") as f:

@@ -1,4 +1,6 @@
 # firmware/stm32.mk - the STM32F405 (Cortex-M4F, 168 MHz, bxCAN) images.
+# The port is firmware/port/stm32f405/, the self-test image tests/stm32/selftest/,
+# the measuring tools tools/mcu/.
 #
 #   make firmware         flash image build/firmware/sparky-stm32f405.{elf,bin,hex,map}
 #   make firmware-test    self-test image on qemu-system-arm -M netduinoplus2 (semihosting):
@@ -23,7 +25,9 @@
 #   make flash            write the flash image with st-flash (FLASH_TOOL=openocd for
 #                         OpenOCD); needs an ST-LINK and the board (not tried here)
 #
-# Build variables: FW_NODE_ID (1), FW_TICK_HZ (1000; 100..10000 dividing 1 MHz).
+# Build variables: FW_NODE_ID (1), FW_TICK_HZ (1000; 100..10000 dividing 1 MHz, and
+# at most the highest rate of the tick budget in docs/mcu-costs.md), FW_TICK_TIMER
+# (7: the tick's timer, board configuration, below).
 # The toolchain is Debian's gcc-arm-none-eabi + libnewlib-arm-none-eabi; without
 # it `make` skips the images (and says so) and these targets fail with a message.
 
@@ -38,6 +42,16 @@ HAVE_ARM_CC := $(shell command -v $(ARM_CC) 2>/dev/null)
 
 FW_NODE_ID ?= 1
 FW_TICK_HZ ?= 1000
+# The tick's timer, board configuration: 2, 3, 4, 5 or 7 (TIMn on APB1).
+# TIM7 is free on ODrive v3.6 (which uses TIM1-5, 8, 13, 14); qemu models
+# TIM2-5 only, so the images run under qemu (the self-test and a copy of
+# the flash image) tick on TIM2 (QEMU_TICK_TIMER).
+FW_TICK_TIMER ?= 7
+QEMU_TICK_TIMER := 2
+# The tick budget: the highest FW_TICK_HZ at which every tick class's upper
+# cycle estimate is at most 25 % of the period, as make mcu-costs measured
+# and wrote it into docs/mcu-costs.md (check-mcu-fixed-cost keeps it true).
+FW_TICK_HZ_MAX := $(shell sed -n 's/^Highest tick rate at which every class fits: \([0-9]*\) Hz .*/\1/p' docs/mcu-costs.md)
 # Stack limits that fail the build (bytes per function, -Werror=stack-usage):
 # the library's budget (issue 6), the port and the core, the self-test code
 # (semihosting printf buffers).
@@ -46,6 +60,10 @@ FW_PORT_STACK_MAX ?= 512
 FW_TEST_STACK_MAX ?= 1024
 
 STM_DIR := firmware/port/stm32f405
+# The tools that measure the images (tools/mcu/) and the self-test image's
+# sources (tests/stm32/selftest/), apart from the port.
+MCU_TOOLS := tools/mcu
+STM_TEST_DIR := tests/stm32/selftest
 FWB := $(BUILD)/firmware
 ARM_OBJ := $(OBJ)/arm
 
@@ -82,6 +100,7 @@ $(ARM_OBJ)/fw/%.o: firmware/%.c $(STM_CORE_HDR) $(LIB_HDR)
 # --- the port ---------------------------------------------------------------------
 STM_HDR := $(wildcard $(STM_DIR)/*.h)
 STM_PORT_SRC := bxcan.c clock.c tick.c cycles.c motor.c vectors.c system.c hal.c flash.c
+STM_PORT_SRC += iwdg.c
 ARM_PORT_OBJ := $(patsubst %.c,$(ARM_OBJ)/port/%.o,$(STM_PORT_SRC)) $(ARM_OBJ)/port/startup.o
 ARM_MAIN_OBJ := $(ARM_OBJ)/port/main.o
 # The port is compiled with the node id, the tick rate and the build id:
@@ -94,12 +113,25 @@ $(FW_STM_STAMP): FORCE
 	@case '$(FW_TICK_HZ)' in ''|*[!0-9]*) bad=1;; \
 	  *) bad=$$(( $(FW_TICK_HZ) < 100 || $(FW_TICK_HZ) > 10000 || 1000000 % $(FW_TICK_HZ) != 0 ));; esac; \
 	if [ "$$bad" != 0 ]; then echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): expected 100..10000 Hz dividing 1 MHz" >&2; exit 1; fi
-	$(call fw_stamp,$@,FW_NODE_ID=$(FW_NODE_ID) FW_TICK_HZ=$(FW_TICK_HZ) FW_BUILD_ID=$(or $(FW_BUILD_ID),0))
+	@case '$(FW_TICK_HZ_MAX)' in ''|*[!0-9]*) \
+	  echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): docs/mcu-costs.md gives no highest tick rate (make mcu-costs writes it)" >&2; exit 1;; esac; \
+	if [ $(FW_TICK_HZ) -gt $(FW_TICK_HZ_MAX) ]; then \
+	  echo "firmware: FW_TICK_HZ=$(FW_TICK_HZ): above $(FW_TICK_HZ_MAX) Hz, the highest rate at which every tick class's upper cycle estimate fits in 25 % of the period (docs/mcu-costs.md)" >&2; exit 1; fi
+	@case '$(FW_TICK_TIMER)' in 2|3|4|5|7) ;; \
+	  *) echo "firmware: FW_TICK_TIMER=$(FW_TICK_TIMER): expected 2, 3, 4, 5 or 7 (TIMn on APB1; 7 is free on ODrive v3.6)" >&2; exit 1;; esac
+	$(call fw_stamp,$@,FW_NODE_ID=$(FW_NODE_ID) FW_TICK_HZ=$(FW_TICK_HZ) FW_TICK_TIMER=$(FW_TICK_TIMER) FW_BUILD_ID=$(or $(FW_BUILD_ID),0))
 $(ARM_OBJ)/port/%.o: $(STM_DIR)/%.c $(STM_HDR) $(STM_CORE_HDR) $(LIB_HDR) $(FW_STM_STAMP)
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) \
 	  -DFW_NODE_ID=$(FW_NODE_ID) -DFW_TICK_HZ=$(FW_TICK_HZ) -DFW_BUILD_ID=$(or $(FW_BUILD_ID),0) \
-	  -c $< -o $@
+	  -DFW_TICK_TIMER=$(FW_TICK_TIMER) -c $< -o $@
+# The tick on the timer qemu models, for the images run there.
+ARM_QEMU_TICK_OBJ := $(ARM_OBJ)/port-qemu/tick.o
+ARM_PORT_QEMU_OBJ := $(filter-out $(ARM_OBJ)/port/tick.o,$(ARM_PORT_OBJ)) $(ARM_QEMU_TICK_OBJ)
+$(ARM_QEMU_TICK_OBJ): $(STM_DIR)/tick.c $(STM_HDR) $(FW_STM_STAMP)
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_CFLAGS) -Werror=stack-usage=$(FW_PORT_STACK_MAX) $(STM_CORE_INC) \
+	  -DFW_TICK_TIMER=$(QEMU_TICK_TIMER) -c $< -o $@
 $(ARM_OBJ)/port/startup.o: $(STM_DIR)/startup.S
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_ARCH) -c $< -o $@
@@ -111,6 +143,12 @@ $(FW_ELF): $(ARM_MAIN_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) $(STM_
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs --specs=nosys.specs -Wl,-Map=$(FWB)/sparky-stm32f405.map \
 	  -o $@ $(ARM_MAIN_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) -lm
+# The same image ticking on QEMU_TICK_TIMER, for the smoke run under qemu.
+FW_QEMU_ELF := $(FWB)/sparky-stm32f405-qemu.elf
+$(FW_QEMU_ELF): $(ARM_MAIN_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
+	@mkdir -p $(@D)
+	$(ARM_CC) $(ARM_LDFLAGS) --specs=nano.specs --specs=nosys.specs \
+	  -o $@ $(ARM_MAIN_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) $(ARM_LIB_OBJ) -lm
 $(FWB)/%.bin: $(FWB)/%.elf
 	$(ARM_OBJCOPY) -O binary $< $@
 $(FWB)/%.hex: $(FWB)/%.elf
@@ -140,7 +178,6 @@ firmware-skipped:
 endif
 
 # --- the self-test image --------------------------------------------------------------
-STM_TEST_DIR := $(STM_DIR)/selftest
 STM_GEN := $(FWB)/gen
 STM_HOST_OBJ := $(OBJ)/stm32host
 STM_TEST_HDR := $(wildcard $(STM_TEST_DIR)/*.h)
@@ -175,40 +212,43 @@ $(STM_GEN)/expected.c: $(STM_HOST_OBJ)/gen_expected data/sparky.params
 	$(STM_HOST_OBJ)/gen_expected data/sparky.params $@
 
 FW_TEST_ELF := $(FWB)/sparky-stm32f405-selftest.elf
-$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
+$(FW_TEST_ELF): $(ARM_TEST_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) \
                 $(ARM_LIB_OBJ) $(STM_DIR)/stm32f405.ld
 	@mkdir -p $(@D)
 	$(ARM_CC) $(ARM_LDFLAGS) --specs=rdimon.specs -Wl,-Map=$(FWB)/sparky-stm32f405-selftest.map \
-	  -o $@ $(ARM_TEST_OBJ) $(ARM_PORT_OBJ) $(ARM_CORE_OBJ) \
+	  -o $@ $(ARM_TEST_OBJ) $(ARM_PORT_QEMU_OBJ) $(ARM_CORE_OBJ) \
 	  $(ARM_LIB_OBJ) -lm
 
 QEMU_STM := $(QEMU_ARM) -M netduinoplus2 -display none -serial none -monitor none \
             -semihosting-config enable=on,target=native
-firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
-	@$(STM_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_ELF)
+firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware $(FW_QEMU_ELF)
+	@$(STM_TEST_DIR)/run-selftest.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/selftest.log $(FW_QEMU_ELF) \
+	  $(FW_ELF) $(FW_TICK_TIMER)
 
 # Each library source's optimisation ("dynamics.c:-O2 ..."): printed by the
 # report; docs/mcu-costs.md is compared only when all are -O2.
 ARM_LIB_OPT_USED = $(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(STM_DIR)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
+	  $(MCU_TOOLS)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
 
 # Flash against instruction counts for -O2, -Os and mixed (three
 # firmware-report runs in $(BUILD)-opt-*; a few minutes; not part of check).
 firmware-opt-compare: firmware-need-arm firmware-need-qemu
-	@$(STM_DIR)/opt-compare.sh "$(MAKE)" $(BUILD)
+	@$(MCU_TOOLS)/opt-compare.sh "$(MAKE)" $(BUILD)
 
-check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
+check-mcu-fixed-cost: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) $(FW_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(STM_DIR)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+	  $(MCU_TOOLS)/check-fixed-cost.sh "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/sparky-stm32f405.map \
+	    $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # The same measurements, written to docs/mcu-costs.md (which the check above
 # compares); not in make all or check, as the file is committed.
 .PHONY: mcu-costs
-mcu-costs: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF)
+mcu-costs: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) $(FW_ELF)
 	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
-	  $(STM_DIR)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/fixed-cost $(ARM_OBJ)/lib
+	  $(MCU_TOOLS)/check-fixed-cost.sh --write "$(QEMU_STM)" $(FW_TEST_ELF) $(FWB)/sparky-stm32f405.map \
+	    $(FWB)/fixed-cost $(ARM_OBJ)/lib
 
 # st-flash (Debian package stlink-tools) writes the raw binary at the start of
 # flash; OpenOCD (package openocd) programs the ELF through an ST-LINK.
