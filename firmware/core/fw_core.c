@@ -99,6 +99,11 @@ static uint32_t period_us(sparky_real hz) {
 }
 
 static void update_periods(fw_core *c) {
+  uint8_t all = 1u;
+  for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
+    all = (uint8_t)(all && c->cfg.div[k] == 1u);
+  }
+  c->div_all_one = all;
   c->hb_period_us = period_us(c->cfg.heartbeat_hz);
   if (c->hb_period_us == 0u) {
     c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
@@ -792,31 +797,32 @@ static void send_heartbeat_group(fw_core *c) {
   hb.uptime = (uint16_t)((c->uptime_ms / 100u) & 0xFFFFu);
   send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, sparky_can_heartbeat_pack(d, &hb, sizeof d), d);
 
-  if (periodic_due(c, FW_PER_HB_BUS_HEALTH)) {
+  int every = c->div_all_one; /* as in send_telemetry */
+  if (every || periodic_due(c, FW_PER_HB_BUS_HEALTH)) {
     send_bus_health(c);
   }
 
-  if (periodic_due(c, FW_PER_HB_REJECTS)) {
+  if (every || periodic_due(c, FW_PER_HB_REJECTS)) {
     send_rejects(c);
   }
 
-  if (periodic_due(c, FW_PER_HB_REJECT_TOTALS_A)) {
+  if (every || periodic_due(c, FW_PER_HB_REJECT_TOTALS_A)) {
     send_reject_totals_a(c);
   }
 
-  if (periodic_due(c, FW_PER_HB_REJECT_TOTALS_B)) {
+  if (every || periodic_due(c, FW_PER_HB_REJECT_TOTALS_B)) {
     send_reject_totals_b(c);
   }
 
-  if (periodic_due(c, FW_PER_HB_TIMING)) {
+  if (every || periodic_due(c, FW_PER_HB_TIMING)) {
     send_timing(c);
   }
 
-  if (periodic_due(c, FW_PER_HB_TICK_STATS)) {
+  if (every || periodic_due(c, FW_PER_HB_TICK_STATS)) {
     send_tick_stats(c);
   }
 
-  if (periodic_due(c, FW_PER_HB_COUNTERS)) {
+  if (every || periodic_due(c, FW_PER_HB_COUNTERS)) {
     send_counters(c);
   }
 }
@@ -898,24 +904,28 @@ static void send_telemetry_status(fw_core *c, const sparky_state *s) {
 /* The telemetry group; returns 1 when its TelemetryTorque went out. */
 static int send_telemetry(fw_core *c) {
   const sparky_state *s = fw_core_forward(c);
-  int torque_sent = periodic_due(c, FW_PER_TLM_TORQUE);
+  /* With every divider 1 (the default) the group sends every frame
+   * without a look at the dividers: the tick that sends is the dearest of
+   * the quiet ones (docs/mcu-costs.md). */
+  int every = c->div_all_one;
+  int torque_sent = every || periodic_due(c, FW_PER_TLM_TORQUE);
   if (torque_sent) {
     send_telemetry_torque(c);
   }
   int v = fwd_valid(s);
-  if (periodic_due(c, FW_PER_TLM_FORCES)) {
+  if (every || periodic_due(c, FW_PER_TLM_FORCES)) {
     send_telemetry_forces(c, s, v);
   }
-  if (periodic_due(c, FW_PER_TLM_MARGINS_A)) {
+  if (every || periodic_due(c, FW_PER_TLM_MARGINS_A)) {
     send_telemetry_margins_a(c, s, v);
   }
-  if (periodic_due(c, FW_PER_TLM_MARGINS_B)) {
+  if (every || periodic_due(c, FW_PER_TLM_MARGINS_B)) {
     send_telemetry_margins_b(c, s, v);
   }
-  if (periodic_due(c, FW_PER_TLM_RANGE)) {
+  if (every || periodic_due(c, FW_PER_TLM_RANGE)) {
     send_telemetry_range(c);
   }
-  if (periodic_due(c, FW_PER_TLM_STATUS)) {
+  if (every || periodic_due(c, FW_PER_TLM_STATUS)) {
     send_telemetry_status(c, s);
   }
   return torque_sent;

@@ -340,6 +340,8 @@ typedef struct fw_core {
   uint8_t hb_seq, tlm_seq, fault_seq;
   uint8_t bus_off_prev;
   uint8_t have_store;    /**< fw_core_attach_store() was called with a flash */
+  uint8_t div_all_one;   /**< every cfg.div is 1 (the default): the groups send every frame
+                              without consulting per_count (set by each change of cfg) */
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,
