@@ -130,8 +130,12 @@ static int fmt_command(const uint8_t *d, char *buf, size_t n) {
   if (m.mode == 2) {
     ADD(" AccelSetpoint=%.6gm/s^2%s", (double)sparky_can_command_accel_setpoint_decode(m.accel_setpoint), range_mark(&bad, sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint)));
   }
-  ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
-  ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), range_mark(&bad, sparky_can_command_phi_is_in_range(m.phi)));
+  if (m.mode == 1 || m.mode == 2) {
+    ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
+  }
+  if (m.mode == 1 || m.mode == 2) {
+    ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), range_mark(&bad, sparky_can_command_phi_is_in_range(m.phi)));
+  }
   return bad;
 }
 
@@ -153,7 +157,46 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   if (sparky_can_param_set_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id)));
+  switch ((long long)m.param_id) {
+  case 0: ADD(" ParamId=%s%s", "m1", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 1: ADD(" ParamId=%s%s", "m2", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 2: ADD(" ParamId=%s%s", "M", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 3: ADD(" ParamId=%s%s", "r1", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 4: ADD(" ParamId=%s%s", "r2", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 5: ADD(" ParamId=%s%s", "l2", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 6: ADD(" ParamId=%s%s", "mu3", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 7: ADD(" ParamId=%s%s", "g", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 8: ADD(" ParamId=%s%s", "e_x", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 9: ADD(" ParamId=%s%s", "e_y", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 10: ADD(" ParamId=%s%s", "l_L", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 11: ADD(" ParamId=%s%s", "mu_w", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 12: ADD(" ParamId=%s%s", "mu_L", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 13: ADD(" ParamId=%s%s", "T_max", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 14: ADD(" ParamId=%s%s", "eq6_inertia", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 32: ADD(" ParamId=%s%s", "watchdog_s", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 33: ADD(" ParamId=%s%s", "timeout_action", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 34: ADD(" ParamId=%s%s", "stop_ramp_Nmps", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 35: ADD(" ParamId=%s%s", "telemetry_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 36: ADD(" ParamId=%s%s", "heartbeat_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 41: ADD(" ParamId=%s%s", "div_telemetry_torque", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 42: ADD(" ParamId=%s%s", "div_telemetry_forces", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 43: ADD(" ParamId=%s%s", "div_telemetry_margins_a", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 44: ADD(" ParamId=%s%s", "div_telemetry_margins_b", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 45: ADD(" ParamId=%s%s", "div_telemetry_range", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 46: ADD(" ParamId=%s%s", "div_telemetry_status", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 47: ADD(" ParamId=%s%s", "div_bus_health", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 48: ADD(" ParamId=%s%s", "div_rejects", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 49: ADD(" ParamId=%s%s", "div_reject_totals_a", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 50: ADD(" ParamId=%s%s", "div_reject_totals_b", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
   ADD(" Value=%.9g%s", (double)m.value, range_mark(&bad, sparky_can_param_set_value_is_in_range(m.value)));
   return bad;
@@ -166,7 +209,46 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   if (sparky_can_param_get_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id)));
+  switch ((long long)m.param_id) {
+  case 0: ADD(" ParamId=%s%s", "m1", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 1: ADD(" ParamId=%s%s", "m2", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 2: ADD(" ParamId=%s%s", "M", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 3: ADD(" ParamId=%s%s", "r1", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 4: ADD(" ParamId=%s%s", "r2", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 5: ADD(" ParamId=%s%s", "l2", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 6: ADD(" ParamId=%s%s", "mu3", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 7: ADD(" ParamId=%s%s", "g", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 8: ADD(" ParamId=%s%s", "e_x", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 9: ADD(" ParamId=%s%s", "e_y", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 10: ADD(" ParamId=%s%s", "l_L", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 11: ADD(" ParamId=%s%s", "mu_w", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 12: ADD(" ParamId=%s%s", "mu_L", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 13: ADD(" ParamId=%s%s", "T_max", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 14: ADD(" ParamId=%s%s", "eq6_inertia", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 32: ADD(" ParamId=%s%s", "watchdog_s", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 33: ADD(" ParamId=%s%s", "timeout_action", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 34: ADD(" ParamId=%s%s", "stop_ramp_Nmps", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 35: ADD(" ParamId=%s%s", "telemetry_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 36: ADD(" ParamId=%s%s", "heartbeat_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 41: ADD(" ParamId=%s%s", "div_telemetry_torque", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 42: ADD(" ParamId=%s%s", "div_telemetry_forces", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 43: ADD(" ParamId=%s%s", "div_telemetry_margins_a", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 44: ADD(" ParamId=%s%s", "div_telemetry_margins_b", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 45: ADD(" ParamId=%s%s", "div_telemetry_range", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 46: ADD(" ParamId=%s%s", "div_telemetry_status", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 47: ADD(" ParamId=%s%s", "div_bus_health", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 48: ADD(" ParamId=%s%s", "div_rejects", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 49: ADD(" ParamId=%s%s", "div_reject_totals_a", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 50: ADD(" ParamId=%s%s", "div_reject_totals_b", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
   return bad;
 }
@@ -178,7 +260,46 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   if (sparky_can_param_reply_unpack(&m, d, 8) != 0) {
     return -2;
   }
-  ADD(" ParamId=%llu%s", (unsigned long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id)));
+  switch ((long long)m.param_id) {
+  case 0: ADD(" ParamId=%s%s", "m1", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 1: ADD(" ParamId=%s%s", "m2", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 2: ADD(" ParamId=%s%s", "M", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 3: ADD(" ParamId=%s%s", "r1", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 4: ADD(" ParamId=%s%s", "r2", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 5: ADD(" ParamId=%s%s", "l2", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 6: ADD(" ParamId=%s%s", "mu3", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 7: ADD(" ParamId=%s%s", "g", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 8: ADD(" ParamId=%s%s", "e_x", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 9: ADD(" ParamId=%s%s", "e_y", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 10: ADD(" ParamId=%s%s", "l_L", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 11: ADD(" ParamId=%s%s", "mu_w", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 12: ADD(" ParamId=%s%s", "mu_L", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 13: ADD(" ParamId=%s%s", "T_max", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 14: ADD(" ParamId=%s%s", "eq6_inertia", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 32: ADD(" ParamId=%s%s", "watchdog_s", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 33: ADD(" ParamId=%s%s", "timeout_action", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 34: ADD(" ParamId=%s%s", "stop_ramp_Nmps", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 35: ADD(" ParamId=%s%s", "telemetry_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 36: ADD(" ParamId=%s%s", "heartbeat_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 37: ADD(" ParamId=%s%s", "reply_on_command", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 38: ADD(" ParamId=%s%s", "tick_hz", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 39: ADD(" ParamId=%s%s", "node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 40: ADD(" ParamId=%s%s", "boot_node_id", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 41: ADD(" ParamId=%s%s", "div_telemetry_torque", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 42: ADD(" ParamId=%s%s", "div_telemetry_forces", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 43: ADD(" ParamId=%s%s", "div_telemetry_margins_a", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 44: ADD(" ParamId=%s%s", "div_telemetry_margins_b", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 45: ADD(" ParamId=%s%s", "div_telemetry_range", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 46: ADD(" ParamId=%s%s", "div_telemetry_status", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 47: ADD(" ParamId=%s%s", "div_bus_health", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 48: ADD(" ParamId=%s%s", "div_rejects", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 49: ADD(" ParamId=%s%s", "div_reject_totals_a", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 50: ADD(" ParamId=%s%s", "div_reject_totals_b", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));
   switch ((long long)m.status) {
   case 0: ADD(" Status=%s%s", "ok", range_mark(&bad, sparky_can_param_reply_status_is_in_range(m.status))); break;
@@ -405,6 +526,57 @@ static int fmt_reject_totals_b(const uint8_t *d, char *buf, size_t n) {
   return bad;
 }
 
+static int fmt_param_save(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_save_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_param_save_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_save_token_is_in_range(m.token)));
+  return bad;
+}
+
+static int fmt_param_erase(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_erase_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_param_erase_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_erase_token_is_in_range(m.token)));
+  return bad;
+}
+
+static int fmt_param_store_reply(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_param_store_reply_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_param_store_reply_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_store_reply_token_is_in_range(m.token)));
+  switch ((long long)m.op) {
+  case 0: ADD(" Op=%s%s", "save", range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  case 1: ADD(" Op=%s%s", "erase", range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  case 2: ADD(" Op=%s%s", "boot", range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  default: ADD(" Op=%lld%s", (long long)m.op, range_mark(&bad, sparky_can_param_store_reply_op_is_in_range(m.op))); break;
+  }
+  switch ((long long)m.status) {
+  case 0: ADD(" Status=%s%s", "ok", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 1: ADD(" Status=%s%s", "no_store", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 2: ADD(" Status=%s%s", "wrong_state", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 3: ADD(" Status=%s%s", "flash_error", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 4: ADD(" Status=%s%s", "invalid", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 5: ADD(" Status=%s%s", "defaults", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  case 6: ADD(" Status=%s%s", "bad_copies", range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  default: ADD(" Status=%lld%s", (long long)m.status, range_mark(&bad, sparky_can_param_store_reply_status_is_in_range(m.status))); break;
+  }
+  ADD(" ValidCopies=%llucopies%s", (unsigned long long)m.valid_copies, range_mark(&bad, sparky_can_param_store_reply_valid_copies_is_in_range(m.valid_copies)));
+  ADD(" CopySeq=%llu%s", (unsigned long long)m.copy_seq, range_mark(&bad, sparky_can_param_store_reply_copy_seq_is_in_range(m.copy_seq)));
+  return bad;
+}
+
 const char *can_print_name(uint32_t frame_id) {
   switch (frame_id) {
   case 0x000u: return "EstopBroadcast";
@@ -431,6 +603,9 @@ const char *can_print_name(uint32_t frame_id) {
   case 0x034u: return "TelemetryStatus";
   case 0x035u: return "RejectTotalsA";
   case 0x036u: return "RejectTotalsB";
+  case 0x037u: return "ParamSave";
+  case 0x038u: return "ParamErase";
+  case 0x039u: return "ParamStoreReply";
   default: return NULL;
   }
 }
@@ -464,6 +639,9 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
   case 0x034u: return dlc == 8 ? fmt_telemetry_status(data, buf, n) : -2;
   case 0x035u: return dlc == 8 ? fmt_reject_totals_a(data, buf, n) : -2;
   case 0x036u: return dlc == 8 ? fmt_reject_totals_b(data, buf, n) : -2;
+  case 0x037u: return dlc == 8 ? fmt_param_save(data, buf, n) : -2;
+  case 0x038u: return dlc == 8 ? fmt_param_erase(data, buf, n) : -2;
+  case 0x039u: return dlc == 8 ? fmt_param_store_reply(data, buf, n) : -2;
   default: return -1;
   }
 }

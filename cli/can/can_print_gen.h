@@ -56,5 +56,9 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
 #define CAN_LIMIT_PARAM_GET_TOKEN_MAX (255.0)
 #define CAN_LIMIT_VERSION_GET_TOKEN_MIN (0.0)
 #define CAN_LIMIT_VERSION_GET_TOKEN_MAX (255.0)
+#define CAN_LIMIT_PARAM_SAVE_TOKEN_MIN (0.0)
+#define CAN_LIMIT_PARAM_SAVE_TOKEN_MAX (255.0)
+#define CAN_LIMIT_PARAM_ERASE_TOKEN_MIN (0.0)
+#define CAN_LIMIT_PARAM_ERASE_TOKEN_MAX (255.0)
 
 #endif

@@ -99,6 +99,11 @@ static uint32_t period_us(sparky_real hz) {
 }
 
 static void update_periods(fw_core *c) {
+  uint8_t all = 1u;
+  for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
+    all = (uint8_t)(all && c->cfg.div[k] == 1u);
+  }
+  c->div_all_one = all;
   c->hb_period_us = period_us(c->cfg.heartbeat_hz);
   if (c->hb_period_us == 0u) {
     c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
@@ -514,6 +519,58 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
   send_param_reply(c, m.param_id, m.token, st, err);
 }
 
+enum { STORE_OP_SAVE = 0, STORE_OP_ERASE = 1, STORE_OP_BOOT = 2 };
+
+static void send_store_reply(fw_core *c, uint8_t token, uint8_t op, fw_store_status st) {
+  struct sparky_can_param_store_reply_t r;
+  uint8_t d[8];
+  memset(&r, 0, sizeof r);
+  r.token = token;
+  r.op = op;
+  r.status = (uint8_t)st;
+  r.valid_copies = (uint8_t)(c->store.valid_copies & 3u);
+  r.copy_seq = c->store.seq;
+  send_frame(c, SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID, sparky_can_param_store_reply_pack(d, &r, sizeof d), d);
+}
+
+/* ParamSave / ParamErase: blocks for the flash (the torque is 0: never in
+ * ACTIVE).  A refusal of the frame is counted (state: ACTIVE; range: no
+ * store, or a set that fails the boot checks); a flash error is not the
+ * frame's fault and only reported. */
+static void handle_store(fw_core *c, const uint8_t *data, uint8_t op) {
+  struct sparky_can_param_save_t m; /* ParamErase has the same layout: Token in byte 0 */
+  if (!unpacked(c, sparky_can_param_save_unpack(&m, data, 8))) {
+    return;
+  }
+  fw_store_status st;
+  if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
+    st = FW_STORE_WRONG_STATE;
+  } else if (!c->have_store) {
+    st = FW_STORE_NONE;
+  } else if (op == STORE_OP_SAVE) {
+    st = fw_store_save(&c->flash, &c->params, &c->cfg, &c->store);
+  } else {
+    st = fw_store_erase(&c->flash, &c->store);
+  }
+  if (st == FW_STORE_WRONG_STATE) {
+    reject(c, FW_REJ_STATE);
+  } else if (st == FW_STORE_NONE || st == FW_STORE_INVALID) {
+    reject(c, FW_REJ_RANGE);
+  }
+  send_store_reply(c, m.token, op, st);
+}
+
+void fw_core_attach_store(fw_core *c, const fw_flash *flash, const fw_store_info *loaded) {
+  if (c == NULL || flash == NULL) {
+    return;
+  }
+  c->flash = *flash;
+  c->have_store = 1u;
+  if (loaded != NULL) {
+    c->store = *loaded;
+  }
+}
+
 static void handle_param_get(fw_core *c, const uint8_t *data) {
   struct sparky_can_param_get_t m;
   if (!unpacked(c, sparky_can_param_get_unpack(&m, data, 8))) {
@@ -608,7 +665,9 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
                             cmd == (SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK) ||
-                            cmd == (SPARKY_CAN_VERSION_GET_FRAME_ID & FW_CMD_MASK));
+                            cmd == (SPARKY_CAN_VERSION_GET_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_PARAM_SAVE_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK));
   if (!known) {
     reject(c, FW_REJ_UNKNOWN_ID);
     return;
@@ -622,6 +681,8 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
   case SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK: handle_clear_faults(c, f->data); break;
   case SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK: handle_param_set(c, f->data); break;
   case SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK: handle_param_get(c, f->data); break;
+  case SPARKY_CAN_PARAM_SAVE_FRAME_ID & FW_CMD_MASK: handle_store(c, f->data, STORE_OP_SAVE); break;
+  case SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK: handle_store(c, f->data, STORE_OP_ERASE); break;
   default: send_version(c); break; /* VersionGet */
   }
 }
@@ -629,6 +690,97 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
 /* ------------------------------------------------------------------------ */
 /* Periodic frames                                                          */
 /* ------------------------------------------------------------------------ */
+
+/* Does periodic message m go out in this group?  Every cfg.div[m]-th group,
+ * the first included; never with a divider 0. */
+static int periodic_due(fw_core *c, fw_periodic m) {
+  uint16_t d = c->cfg.div[m];
+  if (d == 0u) {
+    return 0;
+  }
+  int due_now = c->per_count[m] == 0u;
+  c->per_count[m] = (uint16_t)(c->per_count[m] + 1u >= d ? 0u : c->per_count[m] + 1u);
+  return due_now;
+}
+
+static void send_bus_health(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_bus_health_t bh;
+  memset(&bh, 0, sizeof bh);
+  bh.tx_errors = c->bus.tx_errors;
+  bh.rx_errors = c->bus.rx_errors;
+  bh.bus_off_count = sat_u16(c->bus.bus_off_count);
+  /* Each term alone may be near 2^32: a 32-bit sum could wrap to a small number. */
+  uint64_t overrun = (uint64_t)c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost;
+  bh.rx_overrun = overrun > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)overrun;
+  bh.tx_failures = sat_u16(c->tx_failures);
+  send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, sparky_can_bus_health_pack(d, &bh, sizeof d), d);
+}
+
+static void send_rejects(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_rejects_t rj;
+  memset(&rj, 0, sizeof rj);
+  rj.rej_dlc = low8(c->rejects[FW_REJ_DLC]);
+  rj.rej_unknown_id = low8(c->rejects[FW_REJ_UNKNOWN_ID]);
+  rj.rej_format = low8(c->rejects[FW_REJ_FORMAT]);
+  rj.rej_not_finite = low8(c->rejects[FW_REJ_NOT_FINITE]);
+  rj.rej_range = low8(c->rejects[FW_REJ_RANGE]);
+  rj.rej_state = low8(c->rejects[FW_REJ_STATE]);
+  rj.rej_seq = low8(c->rejects[FW_REJ_SEQ]);
+  rj.rej_overrun = low8(c->rejects[FW_REJ_OVERRUN]);
+  send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, sparky_can_rejects_pack(d, &rj, sizeof d), d);
+}
+
+static void send_reject_totals_a(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_reject_totals_a_t ra;
+  memset(&ra, 0, sizeof ra);
+  ra.rej_dlc = sat_u16(c->rejects[FW_REJ_DLC]);
+  ra.rej_unknown_id = sat_u16(c->rejects[FW_REJ_UNKNOWN_ID]);
+  ra.rej_format = sat_u16(c->rejects[FW_REJ_FORMAT]);
+  ra.rej_not_finite = sat_u16(c->rejects[FW_REJ_NOT_FINITE]);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
+}
+
+static void send_reject_totals_b(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_reject_totals_b_t rb;
+  memset(&rb, 0, sizeof rb);
+  rb.rej_range = sat_u16(c->rejects[FW_REJ_RANGE]);
+  rb.rej_state = sat_u16(c->rejects[FW_REJ_STATE]);
+  rb.rej_seq = sat_u16(c->rejects[FW_REJ_SEQ]);
+  rb.rej_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN]);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
+}
+
+static void send_timing(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_timing_t tm;
+  memset(&tm, 0, sizeof tm);
+  tm.uptime_ms = c->uptime_ms;
+  tm.tick_cycles = c->tick_cycles;
+  send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, sparky_can_timing_pack(d, &tm, sizeof d), d);
+}
+
+static void send_tick_stats(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_tick_stats_t ts;
+  memset(&ts, 0, sizeof ts);
+  ts.tick_cycles_max = c->tick_cycles_max;
+  ts.port_tick_cycles_max = c->port.tick_cycles_max;
+  send_frame(c, SPARKY_CAN_TICK_STATS_FRAME_ID, sparky_can_tick_stats_pack(d, &ts, sizeof d), d);
+}
+
+static void send_counters(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_counters_t ct;
+  memset(&ct, 0, sizeof ct);
+  ct.missed_ticks = c->port.missed_ticks;
+  ct.commands_superseded = sat_u16(c->commands_superseded);
+  ct.internal_errors = sat_u16(c->internal_errors);
+  send_frame(c, SPARKY_CAN_COUNTERS_FRAME_ID, sparky_can_counters_pack(d, &ct, sizeof d), d);
+}
 
 static void send_heartbeat_group(fw_core *c) {
   uint8_t d[8];
@@ -645,63 +797,34 @@ static void send_heartbeat_group(fw_core *c) {
   hb.uptime = (uint16_t)((c->uptime_ms / 100u) & 0xFFFFu);
   send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, sparky_can_heartbeat_pack(d, &hb, sizeof d), d);
 
-  struct sparky_can_bus_health_t bh;
-  memset(&bh, 0, sizeof bh);
-  bh.tx_errors = c->bus.tx_errors;
-  bh.rx_errors = c->bus.rx_errors;
-  bh.bus_off_count = sat_u16(c->bus.bus_off_count);
-  /* Each term alone may be near 2^32: a 32-bit sum could wrap to a small number. */
-  uint64_t overrun = (uint64_t)c->rejects[FW_REJ_OVERRUN] + c->bus.rx_lost;
-  bh.rx_overrun = overrun > 0xFFFFu ? (uint16_t)0xFFFFu : (uint16_t)overrun;
-  bh.tx_failures = sat_u16(c->tx_failures);
-  send_frame(c, SPARKY_CAN_BUS_HEALTH_FRAME_ID, sparky_can_bus_health_pack(d, &bh, sizeof d), d);
+  int every = c->div_all_one; /* as in send_telemetry */
+  if (every || periodic_due(c, FW_PER_HB_BUS_HEALTH)) {
+    send_bus_health(c);
+  }
 
-  struct sparky_can_rejects_t rj;
-  memset(&rj, 0, sizeof rj);
-  rj.rej_dlc = low8(c->rejects[FW_REJ_DLC]);
-  rj.rej_unknown_id = low8(c->rejects[FW_REJ_UNKNOWN_ID]);
-  rj.rej_format = low8(c->rejects[FW_REJ_FORMAT]);
-  rj.rej_not_finite = low8(c->rejects[FW_REJ_NOT_FINITE]);
-  rj.rej_range = low8(c->rejects[FW_REJ_RANGE]);
-  rj.rej_state = low8(c->rejects[FW_REJ_STATE]);
-  rj.rej_seq = low8(c->rejects[FW_REJ_SEQ]);
-  rj.rej_overrun = low8(c->rejects[FW_REJ_OVERRUN]);
-  send_frame(c, SPARKY_CAN_REJECTS_FRAME_ID, sparky_can_rejects_pack(d, &rj, sizeof d), d);
+  if (every || periodic_due(c, FW_PER_HB_REJECTS)) {
+    send_rejects(c);
+  }
 
-  struct sparky_can_reject_totals_a_t ra;
-  memset(&ra, 0, sizeof ra);
-  ra.rej_dlc = sat_u16(c->rejects[FW_REJ_DLC]);
-  ra.rej_unknown_id = sat_u16(c->rejects[FW_REJ_UNKNOWN_ID]);
-  ra.rej_format = sat_u16(c->rejects[FW_REJ_FORMAT]);
-  ra.rej_not_finite = sat_u16(c->rejects[FW_REJ_NOT_FINITE]);
-  send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
+  if (every || periodic_due(c, FW_PER_HB_REJECT_TOTALS_A)) {
+    send_reject_totals_a(c);
+  }
 
-  struct sparky_can_reject_totals_b_t rb;
-  memset(&rb, 0, sizeof rb);
-  rb.rej_range = sat_u16(c->rejects[FW_REJ_RANGE]);
-  rb.rej_state = sat_u16(c->rejects[FW_REJ_STATE]);
-  rb.rej_seq = sat_u16(c->rejects[FW_REJ_SEQ]);
-  rb.rej_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN]);
-  send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
+  if (every || periodic_due(c, FW_PER_HB_REJECT_TOTALS_B)) {
+    send_reject_totals_b(c);
+  }
 
-  struct sparky_can_timing_t tm;
-  memset(&tm, 0, sizeof tm);
-  tm.uptime_ms = c->uptime_ms;
-  tm.tick_cycles = c->tick_cycles;
-  send_frame(c, SPARKY_CAN_TIMING_FRAME_ID, sparky_can_timing_pack(d, &tm, sizeof d), d);
+  if (every || periodic_due(c, FW_PER_HB_TIMING)) {
+    send_timing(c);
+  }
 
-  struct sparky_can_tick_stats_t ts;
-  memset(&ts, 0, sizeof ts);
-  ts.tick_cycles_max = c->tick_cycles_max;
-  ts.port_tick_cycles_max = c->port.tick_cycles_max;
-  send_frame(c, SPARKY_CAN_TICK_STATS_FRAME_ID, sparky_can_tick_stats_pack(d, &ts, sizeof d), d);
+  if (every || periodic_due(c, FW_PER_HB_TICK_STATS)) {
+    send_tick_stats(c);
+  }
 
-  struct sparky_can_counters_t ct;
-  memset(&ct, 0, sizeof ct);
-  ct.missed_ticks = c->port.missed_ticks;
-  ct.commands_superseded = sat_u16(c->commands_superseded);
-  ct.internal_errors = sat_u16(c->internal_errors);
-  send_frame(c, SPARKY_CAN_COUNTERS_FRAME_ID, sparky_can_counters_pack(d, &ct, sizeof d), d);
+  if (every || periodic_due(c, FW_PER_HB_COUNTERS)) {
+    send_counters(c);
+  }
 }
 
 /* Are the numbers of the forward solution / the setpoint's evaluation usable? */
@@ -722,12 +845,8 @@ static void send_telemetry_torque(fw_core *c) {
   send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
 }
 
-static void send_telemetry(fw_core *c) {
+static void send_telemetry_forces(fw_core *c, const sparky_state *s, int v) {
   uint8_t d[8];
-  const sparky_state *s = fw_core_forward(c);
-  send_telemetry_torque(c);
-
-  int v = fwd_valid(s);
   struct sparky_can_telemetry_forces_t f;
   memset(&f, 0, sizeof f);
   f.f_lx = or_invalid(v, FW_ENC_F_LX(sat(s->F_Lx_N, FORCE_LIM)));
@@ -735,7 +854,10 @@ static void send_telemetry(fw_core *c) {
   f.f_ox = or_invalid(v, FW_ENC_F_OX(sat(s->F_Ox_N, FORCE_LIM)));
   f.f_oy = or_invalid(v, FW_ENC_F_OY(sat(s->F_Oy_N, FORCE_LIM)));
   send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, sparky_can_telemetry_forces_pack(d, &f, sizeof d), d);
+}
 
+static void send_telemetry_margins_a(fw_core *c, const sparky_state *s, int v) {
+  uint8_t d[8];
   struct sparky_can_telemetry_margins_a_t a;
   memset(&a, 0, sizeof a);
   a.margin_floor = or_invalid(v, FW_ENC_MARGIN_FLOOR(sat(s->margins.floor_N, FORCE_LIM)));
@@ -743,7 +865,10 @@ static void send_telemetry(fw_core *c) {
   a.margin_contact_dir = or_invalid(v, FW_ENC_MARGIN_CONTACT_DIR(sat(s->margins.contact_dir_N, FORCE_LIM)));
   a.margin_slip = or_invalid(v, FW_ENC_MARGIN_SLIP(sat(s->margins.slip_N, FORCE_LIM)));
   send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, sparky_can_telemetry_margins_a_pack(d, &a, sizeof d), d);
+}
 
+static void send_telemetry_margins_b(fw_core *c, const sparky_state *s, int v) {
+  uint8_t d[8];
   struct sparky_can_telemetry_margins_b_t b;
   memset(&b, 0, sizeof b);
   b.margin_tip_front = or_invalid(v, FW_ENC_MARGIN_TIP_FRONT(sat(s->margins.tip_front_Nm, MOMENT_LIM)));
@@ -751,7 +876,10 @@ static void send_telemetry(fw_core *c) {
   b.margin_torque = or_invalid(v, FW_ENC_MARGIN_TORQUE(sat(s->margins.torque_Nm, TORQUE_LIM)));
   b.margin_stick = or_invalid(v, FW_ENC_MARGIN_STICK(sat(s->margins.stick_N, FORCE_LIM)));
   send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, sparky_can_telemetry_margins_b_pack(d, &b, sizeof d), d);
+}
 
+static void send_telemetry_range(fw_core *c) {
+  uint8_t d[8];
   struct sparky_can_telemetry_range_t r;
   memset(&r, 0, sizeof r);
   int ev = eval_valid(c);
@@ -760,14 +888,47 @@ static void send_telemetry(fw_core *c) {
   r.lo_bits = (uint16_t)(c->out.range.lo_bits & 0x3FFFu);
   r.hi_bits = (uint16_t)(c->out.range.hi_bits & 0x3FFFu);
   send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, sparky_can_telemetry_range_pack(d, &r, sizeof d), d);
+}
 
+static void send_telemetry_status(fw_core *c, const sparky_state *s) {
+  uint8_t d[8];
   struct sparky_can_telemetry_status_t ts;
   memset(&ts, 0, sizeof ts);
   ts.forward_flags = (uint16_t)(s->flags & 0x3FFFu);
   ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
-  ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the TelemetryTorque sent above */
+  ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the last TelemetryTorque sent */
   ts.uptime_ms = c->uptime_ms & 0xFFFFFFu; /* modulo 2^24, as the DBC says */
   send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
+}
+
+/* The telemetry group; returns 1 when its TelemetryTorque went out. */
+static int send_telemetry(fw_core *c) {
+  const sparky_state *s = fw_core_forward(c);
+  /* With every divider 1 (the default) the group sends every frame
+   * without a look at the dividers: the tick that sends is the dearest of
+   * the quiet ones (docs/mcu-costs.md). */
+  int every = c->div_all_one;
+  int torque_sent = every || periodic_due(c, FW_PER_TLM_TORQUE);
+  if (torque_sent) {
+    send_telemetry_torque(c);
+  }
+  int v = fwd_valid(s);
+  if (every || periodic_due(c, FW_PER_TLM_FORCES)) {
+    send_telemetry_forces(c, s, v);
+  }
+  if (every || periodic_due(c, FW_PER_TLM_MARGINS_A)) {
+    send_telemetry_margins_a(c, s, v);
+  }
+  if (every || periodic_due(c, FW_PER_TLM_MARGINS_B)) {
+    send_telemetry_margins_b(c, s, v);
+  }
+  if (every || periodic_due(c, FW_PER_TLM_RANGE)) {
+    send_telemetry_range(c);
+  }
+  if (every || periodic_due(c, FW_PER_TLM_STATUS)) {
+    send_telemetry_status(c, s);
+  }
+  return torque_sent;
 }
 
 /* ------------------------------------------------------------------------ */
@@ -784,6 +945,10 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
   cfg.telemetry_hz = (sparky_real)tick_hz < R(100.0) ? (sparky_real)tick_hz : R(100.0);
   cfg.heartbeat_hz = (sparky_real)tick_hz < R(10.0) ? (sparky_real)tick_hz : R(10.0);
   cfg.reply_on_command = 0u;
+  cfg.boot_node_id = 0u;
+  for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
+    cfg.div[k] = 1u;
+  }
   return cfg;
 }
 
@@ -834,6 +999,9 @@ static void boot(fw_core *c) {
   c->next_hb_us = c->now_us;
   c->next_tlm_us = c->now_us + c->tlm_period_us / 2u; /* apart: periodic() */
   send_version(c);
+  if (c->have_store) {
+    send_store_reply(c, 0u, STORE_OP_BOOT, (fw_store_status)c->store.status);
+  }
   if (bits != 0u || cfg_bad) {
     raise_fault(c, FW_FAULT_PARAMS, cfg_bad ? 0x80000000u : bits);
   } else {
@@ -978,8 +1146,9 @@ static void periodic(fw_core *c) {
   int tlm_waits = telemetry_waits(c, hb);
   c->tlm_waited = (uint8_t)tlm_waits;
   if (!tlm_waits && c->tlm_period_us != 0u && due(c->now_us, &c->next_tlm_us, c->tlm_period_us)) {
-    send_telemetry(c);
-    c->reply_due = 0u; /* the periodic TelemetryTorque already carries the echo */
+    if (send_telemetry(c)) {
+      c->reply_due = 0u; /* the periodic TelemetryTorque already carries the echo */
+    }
   }
   if (c->reply_due) {
     send_telemetry_torque(c);

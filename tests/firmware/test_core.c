@@ -211,7 +211,7 @@ START_TEST(version_frame_contents) {
   struct sparky_can_version_t m;
   ck_assert_int_eq(sparky_can_version_unpack(&m, v->data, 8), 0);
   ck_assert_uint_eq(m.protocol_major, 1);
-  ck_assert_uint_eq(m.protocol_minor, 1);
+  ck_assert_uint_eq(m.protocol_minor, 2);
   ck_assert_uint_eq(m.firmware_major, FW_VERSION_MAJOR);
   ck_assert_uint_eq(m.firmware_minor, FW_VERSION_MINOR);
   ck_assert_uint_eq(m.firmware_patch, FW_VERSION_PATCH);
@@ -863,7 +863,7 @@ START_TEST(reject_unknown_id_every_other_id) {
   uint32_t n = 0;
   for (uint32_t cmd = 0; cmd <= FW_CMD_MASK; ++cmd) {
     int received = cmd == 0x00u || cmd == 0x03u || cmd == 0x04u || cmd == 0x05u || cmd == 0x06u ||
-                   cmd == 0x08u;
+                   cmd == 0x08u || cmd == 0x17u || cmd == 0x18u;
     if (!received) {
       fake_push(&hw, FW_FRAME_ID(NODE, cmd), d, 8, 0);
       ++n;
@@ -879,7 +879,7 @@ START_TEST(reject_unknown_id_every_other_id) {
     ck_assert_uint_eq(core.rejects[FW_REJ_UNKNOWN_ID], n);
     ck_assert_uint_eq(rejects_total(), n);
   }
-  ck_assert_uint_eq(n, 26u + 31u);
+  ck_assert_uint_eq(n, 24u + 31u);
 }
 END_TEST
 
@@ -1179,7 +1179,9 @@ START_TEST(param_get_every_id) {
     ck_assert_ptr_eq(fw_param_by_name(d->name), d);
     ck_assert_ptr_eq(fw_param_by_id(d->id), d);
   }
-  FEQ(last_reply().value, (float)NODE, 1e-6); /* node_id is last */
+  param_get(FW_PARAM_NODE_ID, 2);
+  tick();
+  FEQ(last_reply().value, (float)NODE, 1e-6);
   param_get(200, 3);
   tick();
   ck_assert_uint_eq(last_reply().status, FW_PARAM_UNKNOWN_ID);
@@ -1206,8 +1208,8 @@ END_TEST
 START_TEST(param_refusals_counted_by_class) {
   tick();
   param_set(FW_PARAM_TICK_HZ, 500.0f, 1);
-  param_set(40, 1.0f, 2);
-  param_get(40, 3);
+  param_set(60, 1.0f, 2);
+  param_get(60, 3);
   param_set(FW_PARAM_WATCHDOG_S, 100.0f, 4);
   tick();
   ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 4);
@@ -1245,10 +1247,10 @@ START_TEST(param_set_status_order) {
     uint8_t status, error;
     fw_reject cls;
   } cases[] = {
-      {0, 40, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {0, 60, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
       {0, FW_PARAM_NODE_ID, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
       {0, FW_PARAM_M1, -INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {0, 40, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
+      {0, 60, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
       {0, 15, 2e6f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
       {0, FW_PARAM_TICK_HZ, 20000.0f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
       {0, FW_PARAM_NODE_ID, 0.5f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
@@ -1259,8 +1261,8 @@ START_TEST(param_set_status_order) {
       {0, FW_PARAM_EQ6_INERTIA, 2.0f, FW_PARAM_INVALID, SPARKY_ERR_OPTION, FW_REJ_RANGE},
       {0, FW_PARAM_M1, -1.0f, FW_PARAM_INVALID, SPARKY_ERR_MASS, FW_REJ_RANGE},
       {1, FW_PARAM_WATCHDOG_S, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {1, 40, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {1, 40, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+      {1, 60, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {1, 60, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_TICK_HZ, 500.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_M1, 2e6f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_M1, -1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
@@ -1876,6 +1878,52 @@ START_TEST(periodic_rates) {
   sparky_can_timing_unpack(&tm, t->data, 8);
   ck_assert_uint_eq(tm.tick_cycles, 1000); /* the fake counter */
   ck_assert_uint_eq(tm.uptime_ms, 3000);   /* last heartbeat at tick 3000 */
+}
+END_TEST
+
+/* docs/protocol.md, Bus budget: each periodic message but Heartbeat has a
+ * rate divider (every N-th group, the first included; 0 off), a parameter
+ * like any other (limits, ACTIVE refused), kept per message. */
+START_TEST(periodic_message_dividers) {
+  tick();
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_FORCES, 0.0f, 1);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_RANGE, 4.0f, 2);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_TORQUE, 2.0f, 3);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_HB_TIMING, 5.0f, 4);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_HB_REJECTS, 0.0f, 5);
+  tick();
+  ck_assert_uint_eq(core.cfg.div[FW_PER_TLM_RANGE], 4);
+  fake_clear_tx(&hw);
+  ticks(2000); /* 200 telemetry groups, 20 heartbeat groups */
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)), 0);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)), 50);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)), 100);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)), 200);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)), 200);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_HEARTBEAT_FRAME_ID)), 20);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TIMING_FRAME_ID)), 4);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_REJECTS_FRAME_ID)), 0);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_BUS_HEALTH_FRAME_ID)), 20);
+  /* TelemetryStatus names the last TelemetryTorque sent. */
+  const fw_frame *st = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID));
+  const fw_frame *tq = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID));
+  ck_assert_uint_eq(st->data[4], tq->data[7]);
+  /* Limits: whole numbers 0..1000. */
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_RANGE, 1001.0f, 6);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OUT_OF_RANGE);
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_RANGE, 2.5f, 7);
+  tick();
+  ck_assert_uint_eq(last_reply().status, FW_PARAM_OUT_OF_RANGE);
+  ck_assert_uint_eq(core.cfg.div[FW_PER_TLM_RANGE], 4);
+  /* Back to 1: every group again. */
+  param_set(FW_PARAM_DIV_FIRST + FW_PER_TLM_FORCES, 1.0f, 8);
+  tick();
+  fake_clear_tx(&hw);
+  ticks(1000);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)), 100);
+  ck_assert_ptr_eq(fw_param_by_name("div_telemetry_forces"),
+                   fw_param_by_id(FW_PARAM_DIV_FIRST + FW_PER_TLM_FORCES));
 }
 END_TEST
 
@@ -2901,6 +2949,7 @@ Suite *core_suite(void) {
   tcase_add_test(pe, rx_overrun_sum_saturates);
   tcase_add_test(pe, dbc_cycle_times_are_the_default_rates);
   tcase_add_test(pe, heartbeat_uptime_wraps);
+  tcase_add_test(pe, periodic_message_dividers);
   tcase_add_test(pe, telemetry_status_uptime);
   tcase_add_test(pe, uptime_exact_after_long_stall);
   suite_add_tcase(s, pe);
