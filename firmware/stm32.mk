@@ -10,7 +10,7 @@
 #   make firmware-report  flash/RAM use, library code size, worst stack per function,
 #                         branch check of the hot path from the disassembly, instruction
 #                         counts per call under qemu -icount, against the budgets
-#   make check-mcu-fixed-cost  (in make check) fails when a HOT function of sparky.h
+#   make check-mcu-fixed-cost  (in make check) fails when a HOT function of sparky.h or full.h
 #                         or anything it calls has a conditional/indirect/backward
 #                         branch in its Cortex-M4F disassembly, or executes a
 #                         different instruction count for any input under qemu -icount
@@ -82,11 +82,21 @@ ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles -T $(STM_DIR)/stm32f405.ld -Wl,--gc-sec
 # tick and per sparky_model_forward (the control budgets), -Os about 0.9 KB
 # less flash, still well above the 4 KiB goal (figures in the README).
 ARM_LIB_OPT ?= -O2
+# ARM_LIB_LOOPS_<file>: added after the optimisation.  The full model's
+# solve is written as loops of fixed trip count (5 rows, 5 coordinates);
+# gcc -O2 keeps them as loops and turns the zeroing of its rows into a
+# memset call, both branches that the branch check of check-mcu-fixed-cost
+# rejects.  These flags unroll them completely (small helpers inlined into
+# the loops so that their row index is a constant) and keep the zeroing
+# inline: straight-line code, each function's frame within FW_LIB_STACK_MAX.
+ARM_LIB_LOOPS_full ?= -fpeel-loops -fno-tree-loop-distribute-patterns \
+  --param max-completely-peeled-insns=8000 --param max-completely-peel-times=64 \
+  --param max-inline-insns-auto=60
 ARM_LIB_OBJ := $(patsubst lib/src/%.c,$(ARM_OBJ)/lib/%.o,$(LIB_SRC))
 $(ARM_OBJ)/lib/%.o: lib/src/%.c $(LIB_HDR)
 	@mkdir -p $(@D)
-	$(ARM_CC) $(ARM_CFLAGS) $(or $(ARM_LIB_OPT_$*),$(ARM_LIB_OPT)) -Werror=stack-usage=$(FW_LIB_STACK_MAX) \
-	  -Ilib/include -c $< -o $@
+	$(ARM_CC) $(ARM_CFLAGS) $(or $(ARM_LIB_OPT_$*),$(ARM_LIB_OPT)) $(ARM_LIB_LOOPS_$*) \
+	  -Werror=stack-usage=$(FW_LIB_STACK_MAX) -Ilib/include -c $< -o $@
 
 # --- the core and the generated packing code (firmware/core, firmware/proto) ---
 STM_CORE_SRC := $(wildcard firmware/core/*.c) $(wildcard firmware/proto/*.c)

@@ -3,22 +3,29 @@
 #
 # make check-mcu-fixed-cost: the fixed-cost properties of the library's hot
 # path on the Cortex-M4F, which must hold, and the committed costs:
-#   1. branch check: no HOT function of sparky.h (hot_functions.py) and
-#      nothing it calls has a conditional, table, indirect or backward branch
-#      in the disassembly of SELFTEST.elf (branchcheck.sh);
+#   1. branch check: no HOT function of sparky.h and full.h
+#      (hot_functions.py) and nothing it calls has a conditional, table,
+#      indirect or backward branch in the disassembly of SELFTEST.elf
+#      (branchcheck.sh);
 #   2. the self-test image's count mode runs under qemu -icount shift=10
 #      with exit status 0 and a usable calibration;
 #   3. each HOT function has been measured (an icount-summary line) and
 #      executed the same number of instructions for every input (16 cases:
 #      every direction and mode, rest, NaN/inf inputs, singular theta, theta
 #      in every trig quadrant, invalid parameters, out-of-range enums;
-#      sin/cos/sincos 26 more x values covering every quadrant);
+#      sin/cos/sincos 26 more x values covering every quadrant; the full
+#      model's functions 16 cases of their own: every mode of every
+#      contact, NaN/inf/out-of-domain state and input, invalid modes,
+#      invalid parameters and body parameters, ill-posed and overflowing
+#      cases, angles in every quadrant, each checked to raise its flags);
 #   4. the cycle model (cycles.sh, SELFTEST.map beside SELFTEST.elf) runs
 #      and passes its own checks, giving each tick class's upper estimate;
 #   5. docs/mcu-costs.md is, byte for byte, what mcu_costs.py renders from
 #      the instructions measured in 3, the deepest stack of each whole call
 #      (stackdepth.py over LIB_OBJ_DIR's -fcallgraph-info files), the
-#      library's flash in the flash image (libsize.sh on FLASH.map) and the
+#      library's flash in the flash image (libsize.sh on FLASH.map; the
+#      library sources it does not link are named, with their bytes in
+#      SELFTEST.map) and the
 #      highest tick rate at which every class of 4 fits its budget (the
 #      limit `make firmware` puts on FW_TICK_HZ).  The file is for the
 #      library at -O2: with other settings (ARM_LIB_OPT_USED, as
@@ -48,13 +55,14 @@ if [ ! -f "$telf" ]; then
   exit 1
 fi
 
-if ! hot=$(python3 "$here/hot_functions.py" lib/include/sparky/sparky.h); then
-  bad "cannot list the HOT functions of lib/include/sparky/sparky.h"
+headers="lib/include/sparky/sparky.h lib/include/sparky/full.h"
+if ! hot=$(python3 "$here/hot_functions.py" $headers); then
+  bad "cannot list the HOT functions of $headers"
   echo "$pass passed, $fail failed"
   exit 1
 fi
 hot_syms=$(echo "$hot" | sed 's/^sparky_/sparky_f32_/' | tr '\n' ' ')
-echo "HOT functions (sparky.h): $(echo "$hot" | tr '\n' ' ')"
+echo "HOT functions (sparky.h, full.h): $(echo "$hot" | tr '\n' ' ')"
 
 # 1. branches
 "$here/branchcheck.sh" "$telf" $hot_syms > "$out/branchcheck.txt" 2>&1
@@ -78,7 +86,7 @@ if [ -z "$ilog" ]; then
   irc=$?
   mv "$ilog.tmp" "$ilog"
   if [ "$irc" -eq 0 ]; then ok "count run under qemu -icount: exit status 0"
-  else bad "count run under qemu -icount: exit status $irc (124: timed out; 1: a count varied; 2: no usable counter)"; fi
+  else bad "count run under qemu -icount: exit status $irc (124: timed out; 1: a count varied; 2: no usable counter; 4: a full-model case did not raise its flags, see icount-full-case lines; 1 and 4 OR-ed)"; fi
 fi
 if [ ! -f "$ilog" ]; then
   bad "no count log $ilog"
@@ -122,6 +130,16 @@ else
   lcode=x lrodata=x
   bad "cannot read the library's size from $fmap"
 fi
+# The library sources the flash image does not link at all, with their
+# bytes in the self-test image: the table says the flash figure is not theirs.
+unlinked=
+for o in "$libobj"/*.o; do
+  read -r fc fr < <("$here/libsize.sh" "$fmap" "$libobj" "$(basename "$o")") || continue
+  read -r tc tr < <("$here/libsize.sh" "${telf%.elf}.map" "$libobj" "$(basename "$o")") || continue
+  if [ $((fc + fr)) -eq 0 ] && [ $((tc + tr)) -gt 0 ]; then
+    unlinked="$unlinked${unlinked:+,}$(basename "$o" .o).c=$((tc + tr))"
+  fi
+done
 
 # 5. docs/mcu-costs.md
 opts=$(echo "${ARM_LIB_OPT_USED:-}" | tr ' ' '\n' | sed -n 's/^[^:]*://p' | sort -u | tr '\n' ' ')
@@ -137,7 +155,7 @@ elif [ "$write" = 1 ] && [ "$fail" -gt 0 ]; then
 else
   python3 "$here/stackdepth.py" "$(echo $hot_syms | tr ' ' ',')" "" "" "$libobj"/*.ci > "$out/stackdepth.txt" 2>&1
   mode=check; [ "$write" = 1 ] && mode=write
-  python3 "$here/mcu_costs.py" $mode "$costs" "$ilog" "$out/stackdepth.txt" "$cycles" \
+  python3 "$here/mcu_costs.py" --unlinked "$unlinked" $mode "$costs" "$ilog" "$out/stackdepth.txt" "$cycles" \
     firmware/port/stm32f405/tick.h "$lcode" "$lrodata" $hot > "$out/mcu_costs.txt" 2>&1
   mrc=$?
   if [ "$mrc" -eq 0 ]; then

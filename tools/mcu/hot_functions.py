@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
-"""hot_functions.py SPARKY_H - print the library functions marked HOT in
-sparky.h, one name a line (sparky_...), in header order.
+"""hot_functions.py HEADER... - print the library functions marked HOT in
+the headers (sparky.h, full.h), one name a line (sparky_...), in header
+order, the headers in the order given.
 
 A function is HOT when the documentation comment right before its
 declaration says "HOT" (as a word; "Not HOT" does not count) or "Fixed
@@ -47,18 +48,23 @@ def hot_functions(text):
 
 
 def main():
-    if len(sys.argv) != 2:
-        sys.stderr.write("usage: hot_functions.py SPARKY_H\n")
+    if len(sys.argv) < 2:
+        sys.stderr.write("usage: hot_functions.py HEADER...\n")
         return 2
-    try:
-        with open(sys.argv[1], encoding="utf-8") as f:
-            names = hot_functions(f.read())
-    except OSError as e:
-        sys.stderr.write(f"hot_functions.py: {e}\n")
-        return 1
-    if not names:
-        sys.stderr.write("hot_functions.py: no HOT function found\n")
-        return 1
+    names = []
+    for path in sys.argv[1:]:
+        try:
+            with open(path, encoding="utf-8") as f:
+                found = hot_functions(f.read())
+        except OSError as e:
+            sys.stderr.write(f"hot_functions.py: {e}\n")
+            return 1
+        # Each header is the manual of its functions: one without a HOT
+        # function is a header read by mistake, or marks gone missing.
+        if not found:
+            sys.stderr.write(f"hot_functions.py: no HOT function found in {path}\n")
+            return 1
+        names += [n for n in found if n not in names]
     print("\n".join(names))
     return 0
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""mcu_costs.py write|check COSTS_MD ICOUNT_LOG DEPTH_FILE CYCLES_FILE TICK_H LIB_CODE_B LIB_RODATA_B HOT_NAME...
+"""mcu_costs.py [--unlinked SRC=BYTES,...] write|check COSTS_MD ICOUNT_LOG DEPTH_FILE CYCLES_FILE TICK_H LIB_CODE_B LIB_RODATA_B HOT_NAME...
 
 The costs on the Cortex-M4F as docs/mcu-costs.md gives them, rendered from
 what was measured:
@@ -8,7 +8,10 @@ what was measured:
     self-test's count run) and the stack of the "stack-depth
     sparky_f32_NAME BYTES via ..." line of DEPTH_FILE (stackdepth.py);
   - the library's code and read-only data linked in the flash image
-    (LIB_CODE_B, LIB_RODATA_B: libsize.sh on its map);
+    (LIB_CODE_B, LIB_RODATA_B: libsize.sh on its map), and, with
+    --unlinked, the library sources the flash image does not link at all
+    with their bytes in the self-test image (which links every HOT
+    function), so that the flash figure is not read as theirs;
   - the tick budget: for each tick class of the "cycles-verdict CLASS LOWER
     UPPER" lines of CYCLES_FILE (cyclemodel.py), the highest tick rate the
     port can run (TICK_H's TICK_RATE_MIN_HZ..TICK_RATE_MAX_HZ dividing
@@ -30,6 +33,7 @@ measured or COSTS_MD differs, 2 on a usage or read error.
 import difflib
 import re
 import sys
+import textwrap
 
 # The rendering is the whole file, so that it has a single source: a hand
 # edit of docs/mcu-costs.md is a difference the check reports.
@@ -42,16 +46,21 @@ PREAMBLE = """\
 
 The float build of the library (`libsparky_f32`) on the STM32F405's
 Cortex-M4F, compiled by Debian 12's `arm-none-eabi-gcc` at -O2, for every
-function that `lib/include/sparky/sparky.h` marks HOT: the instructions of
-one call (the same for every input, see FIXED COST in `sparky.h`; counted
-under `qemu -icount`) and the deepest stack of the whole call (the
-function and all it calls, from gcc's `-fcallgraph-info`).  Cycles are
+function that `lib/include/sparky/sparky.h` and `lib/include/sparky/full.h`
+mark HOT: the instructions of one call (the same for every input, see
+FIXED COST in `sparky.h`; counted under `qemu -icount`) and the deepest
+stack of the whole call (the function and all it calls, from gcc's
+`-fcallgraph-info`).  `full.c` is compiled with its fixed-count loops
+unrolled (`ARM_LIB_LOOPS_full` in `firmware/stm32.mk`), which makes it
+straight-line code for the branch check.  Cycles are
 more than instructions (flash wait states, divisions): `make
 firmware-report` brackets them and gives the code size.  A firmware holds
 a `sparky_model`, checked once by `sparky_model_init`, and calls the
 `model_` and `linear_` functions; the entry points that take a
 `sparky_params` check it on every call and hold a model and a
-linearisation on the stack.
+linearisation on the stack.  The full model's functions take a
+`sparky_full_model`, checked once by `sparky_full_model_init`, and write
+a `sparky_full_result` that the caller provides (not in the stack figures).
 
 The instructions, the stacks and the library's flash below are ratchets:
 a change that moves a figure fails `make check-mcu-fixed-cost` until `make
@@ -147,15 +156,27 @@ def render_tick(uppers, rates):
     return "\n".join(lines) + "\n"
 
 
-def render(figures, lib_flash, uppers, rates):
+def unlinked_text(unlinked):
+    """The sentence on the sources [(src, bytes)] the flash image does not link."""
+    if not unlinked:
+        return []
+    text = ("Not in that figure: the library sources the firmware does not link (nothing "
+            "in it calls them), with their flash as the self-test image links them: " +
+            ", ".join(f"`{src}` {n} B" for src, n in unlinked) + ".")
+    return textwrap.wrap(text, 76, break_on_hyphens=False)
+
+
+def render(figures, lib_flash, uppers, rates, unlinked=()):
     """The file's text for [(name, instructions, stack)] in header order,
-    the library's (code, rodata) bytes and the classes' upper estimates."""
+    the library's (code, rodata) bytes, the classes' upper estimates and
+    the sources not linked [(src, bytes)]."""
     lines = ["| %-*s | %12s | %9s |" % (NAME_W, "function", "instructions", "stack"),
              "|%s|%s:|%s:|" % ("-" * (NAME_W + 2), "-" * 13, "-" * 10)]
     lines += [row_text(*f) for f in figures]
     code, rodata = lib_flash
     lines += ["", f"Library in the flash image (what the firmware links): {code + rodata} B "
                   "of flash", f"({code} B code, {rodata} B read-only data)."]
+    lines += unlinked_text(unlinked)
     return PREAMBLE + "\n".join(lines) + "\n" + render_tick(uppers, rates)
 
 
@@ -216,7 +237,26 @@ def compare(path, have, want, figures):
     return results
 
 
+def parse_unlinked(spec):
+    """[(src, bytes)] of "full.c=15348,trig.c=888" (empty: none)."""
+    out = []
+    for item in filter(None, spec.split(",")):
+        src, _, n = item.partition("=")
+        if not src or not n.isdigit():
+            raise ValueError(f"--unlinked: '{item}' is not SRC=BYTES")
+        out.append((src, int(n)))
+    return out
+
+
 def main(argv):
+    unlinked = []
+    if len(argv) > 2 and argv[1] == "--unlinked":
+        try:
+            unlinked = parse_unlinked(argv[2])
+        except ValueError as e:
+            sys.stderr.write(f"mcu_costs.py: {e}\n")
+            return 2
+        argv = argv[:1] + argv[3:]
     if (len(argv) < 10 or argv[1] not in ("write", "check")
             or not argv[7].isdigit() or not argv[8].isdigit()):
         sys.stderr.write(__doc__)
@@ -242,7 +282,7 @@ def main(argv):
         for msg in missing:
             print(f"FAILED: {msg} (nothing compared or written)")
         return 1
-    want = render(figures, (int(argv[7]), int(argv[8])), uppers, rates)
+    want = render(figures, (int(argv[7]), int(argv[8])), uppers, rates, unlinked)
     if mode == "write":
         try:
             with open(path, "w", encoding="utf-8") as f:

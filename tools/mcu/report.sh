@@ -11,7 +11,7 @@
 #      worst call chain from each entry point (stackdepth.py): the
 #      firmware's, each library function the core calls, every HOT function;
 #   4. the branch check of the library's hot path from the disassembly of the
-#      linked self-test image: every HOT function of sparky.h and every
+#      linked self-test image: every HOT function of sparky.h and full.h and every
 #      function they call (followed through bl), no conditional branch
 #      (b<cond>), no cbz/cbnz, no table branch, no backward branch (loop), no
 #      indirect branch other than a return; IT blocks are allowed;
@@ -55,8 +55,8 @@ done
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-# The HOT functions as sparky.h marks them, as the float build's symbols.
-hot=$(python3 "$(dirname "$0")/hot_functions.py" lib/include/sparky/sparky.h) || { echo "report: cannot list the HOT functions of sparky.h"; exit 1; }
+# The HOT functions as sparky.h and full.h mark them, as the float build's symbols.
+hot=$(python3 "$(dirname "$0")/hot_functions.py" lib/include/sparky/sparky.h lib/include/sparky/full.h) || { echo "report: cannot list the HOT functions of sparky.h and full.h"; exit 1; }
 hot_syms=$(echo "$hot" | sed 's/^sparky_/sparky_f32_/' | tr '\n' ' ')
 
 {
@@ -108,7 +108,7 @@ cat "$armobj"/fw/*/*.su "$armobj"/port/*.su 2>/dev/null | awk -F'\t' '{ split($1
 echo "worst call chains (-fcallgraph-info=su; indirect calls through fw_hw assumed to reach any HAL function):"
 # The firmware's own entry points, then the library functions the core calls
 # (fw_core_evaluate and control(): the tick's library calls), then every HOT
-# function of sparky.h as an entry point of its own.
+# function of sparky.h and full.h as an entry point of its own.
 fw_lib="sparky_f32_model_init sparky_f32_model_linearize sparky_f32_linear_torque_range sparky_f32_linear_inverse sparky_f32_linear_evaluate"
 roots="main fw_core_tick fw_core_evaluate TIM2_IRQHandler $fw_lib"
 for f in $hot_syms; do case " $roots " in *" $f "*) ;; *) roots="$roots $f" ;; esac; done
@@ -125,7 +125,7 @@ awk -v fwlib=" $fw_lib " '
     for (i = 1; i <= nf; i++) print "    " fw[i]
     print "  the library functions the core calls (whole call, each):"
     for (i = 1; i <= nl; i++) print "    " lib[i]
-    print "  every other HOT function of sparky.h as an entry point:"
+    print "  every other HOT function of sparky.h and full.h as an entry point:"
     for (i = 1; i <= nh; i++) print "    " hot[i]
     for (i = 1; i <= no; i++) print "  " other[i]
   }' "$tmp/depth"
@@ -146,7 +146,9 @@ echo "== 5. instructions per call on the emulated Cortex-M4F (qemu -icount shift
 echo "   normal push / lift-push / lift-pull, rest, NaN theta, theta 0 (singular), theta beyond the trig domain,"
 echo "   infinite torque, NaN parameter, negative friction, enums out of range, over-torque with tipping,"
 echo "   theta in trig quadrants 1, 2, 3 and negative; sin/cos/sincos also 26 more x: every quadrant of both"
-echo "   signs and its edges, the domain limit and beyond, NaN, +-inf, -0, subnormal, 3e38)"
+echo "   signs and its edges, the domain limit and beyond, NaN, +-inf, -0, subnormal, 3e38; the full model's"
+echo "   functions 16 cases of their own: every contact mode, NaN/inf/out-of-domain state and input, invalid modes,"
+echo "   parameters and body parameters, ill-posed, overflow, angles in every quadrant)"
 timeout 300 $qemu -icount shift=10 -semihosting-config enable=on,target=native,arg=count -kernel "$telf" > "$tmp/icount.log" 2>&1
 irc=$?
 cp "$tmp/icount.log" "$fwb/icount.log"
@@ -250,7 +252,7 @@ fwchain=$(awk -v fwlib=" $fw_lib " '$1 == "stack-depth" && index(fwlib, " " $2 "
 libchain=$(awk '$1 == "stack-depth" && $2 ~ /^sparky_f32_/ && $3 > m { m = $3; w = $2 } END { print m + 0, w }' "$tmp/depth")
 echo "library stack <= 256 B per call: largest single frame $libmax B -> $(verdict $((libmax <= 256))); whole call (the function"
 echo "  and everything it calls): as the firmware calls the library, worst ${fwchain#* } ${fwchain%% *} B -> $(verdict $((${fwchain%% *} <= 256)));"
-echo "  worst HOT entry point of sparky.h, ${libchain#* } ${libchain%% *} B -> $(verdict $((${libchain%% *} <= 256)))"
+echo "  worst HOT entry point of sparky.h and full.h, ${libchain#* } ${libchain%% *} B -> $(verdict $((${libchain%% *} <= 256)))"
 echo "main stack: worst chain ${main_depth:-?} B + 104 B exception frame <= $stack_reserved B reserved -> $(verdict $(( ${main_depth:-999999} + 104 <= stack_reserved )))"
 echo "no heap in the flash image: $(if arm-none-eabi-nm "$elf" | grep -qw -e malloc -e _sbrk -e _malloc_r; then echo "malloc/_sbrk linked -> NOT MET"; else echo "no malloc/_sbrk linked -> MET"; fi)"
 echo "hot path without branches or loops: $branch_verdict -> $(verdict $([ "$branch_verdict" = PASS ] && echo 1 || echo 0))"

@@ -31,6 +31,10 @@
  * execute the same instructions for every input (bad inputs are flagged and
  * replaced, outputs are always finite); no heap, no stdio, reentrant.  The
  * float build names them sparky_f32_full_*.
+ *
+ * COST ON THE MICROCONTROLLER as in sparky.h: docs/mcu-costs.md gives the
+ * instructions and stack per call of each function marked HOT or Fixed cost
+ * here, as measured on the STM32F405.
  */
 #ifndef SPARKY_FULL_H
 #define SPARKY_FULL_H

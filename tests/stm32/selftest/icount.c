@@ -23,6 +23,7 @@
 
 #include "regs.h"
 #include "selftest_core.h"
+#include "sparky/full.h"
 
 typedef struct bench_case {
   const char *name;
@@ -219,6 +220,196 @@ static void make_sincos_cases(void) {
   }
 }
 
+/* The full model (sparky/full.h): its own cases, each with its model
+ * prepared outside the measurement, a state, a mode and an input, and the
+ * flag bits its evaluation must raise (checked, so that every case really
+ * takes the path it is named after: a harness whose bad inputs are not
+ * seen as bad would measure one path sixteen times). */
+typedef struct full_case {
+  const char *name;
+  sparky_params p;
+  sparky_body_params b;
+  sparky_full_model m;
+  sparky_full_state s;
+  sparky_full_mode mode;
+  sparky_full_input in;
+  uint32_t init_expect;     /* bits sparky_full_model_init must return */
+  uint32_t evaluate_expect; /* flags sparky_full_evaluate must set */
+} full_case;
+
+static sparky_full_model out_full_model;
+static sparky_full_result out_full;
+static sparky_full_state out_full_after;
+
+static NOINLINE void run_body_params_check(void *ctx) {
+  const full_case *c = ctx;
+  out_u = sparky_body_params_check(&c->b);
+}
+static NOINLINE void run_full_model_init(void *ctx) {
+  const full_case *c = ctx;
+  out_u = sparky_full_model_init(&out_full_model, &c->p, &c->b);
+}
+static NOINLINE void run_full_evaluate(void *ctx) {
+  const full_case *c = ctx;
+  out_u = sparky_full_evaluate(&c->m, &c->s, &c->mode, &c->in, &out_full);
+}
+static NOINLINE void run_full_impulse(void *ctx) {
+  const full_case *c = ctx;
+  out_u = sparky_full_impulse(&c->m, &c->s, &c->mode, &c->in, &out_full_after, &out_full);
+}
+static NOINLINE void run_full_energy(void *ctx) {
+  const full_case *c = ctx;
+  out_f[0] = sparky_full_energy(&c->m, &c->s);
+}
+
+#define NFULL 16u
+static full_case full_cases[NFULL];
+
+/* The source's configuration at rest, in contact: arm at theta - phi, the
+ * box's rear face at the hand, flat on the floor. */
+static void full_base(const sparky_params *p, float theta, float phi, full_case *c) {
+  float st, ct;
+  sparky_sincos(theta, &st, &ct);
+  memset(c, 0, sizeof *c);
+  c->p = *p;
+  sparky_body_params_default(p, &c->b);
+  c->s.phi_rad = phi;
+  c->s.xb_m = p->l2_m * st + 0.5f * p->e_x_m;
+  c->s.yb_m = 0.5f * p->e_y_m;
+  c->in.torque_Nm = 8.0f;
+  c->in.arm_rad = theta - phi;
+  c->mode.floor = 1;
+}
+
+static void make_full_cases(const sparky_params *p) {
+  const float nan = nanf_bits();
+  const float inf = HUGE_VALF;
+  const uint32_t params_bit = 1u << SPARKY_ERR_NOT_FINITE;
+  for (unsigned i = 0; i < NFULL; ++i) {
+    full_base(p, 1.1f, 0.05f, &full_cases[i]);
+  }
+  full_case *c = full_cases;
+  c[0].name = "source-mode-sliding";
+  c[0].s.v_mps = 0.3f, c[0].s.vbx_mps = 0.3f, c[0].s.psi_dot_radps = 0.3f / p->r1_m;
+  c[1].name = "hand-up-tip-front";
+  c[1].mode.hand = SPARKY_HAND_SLIDE_UP, c[1].mode.support = SPARKY_SUPPORT_TIP_FRONT,
+  c[1].mode.floor = 0, c[1].s.beta_rad = 0.05f, c[1].s.beta_dot_radps = 0.2f,
+  c[1].s.phi_dot_radps = -0.4f, c[1].in.torque_Nm = 30.0f;
+  c[2].name = "slip-back-tip-back";
+  c[2].mode.wheel = -1, c[2].mode.hand = SPARKY_HAND_SLIDE_DOWN,
+  c[2].mode.support = SPARKY_SUPPORT_TIP_BACK, c[2].mode.floor = -1, c[2].in.torque_Nm = -12.0f,
+  c[2].s.beta_rad = -0.05f, c[2].s.v_mps = -0.2f, c[2].s.psi_dot_radps = 40.0f,
+  c[2].s.vbx_mps = -0.2f;
+  c[3].name = "rest-sticking";
+  c[3].mode.floor = 0, c[3].in.torque_Nm = 0.0f;
+  c[4].name = "hand-separated";
+  c[4].mode.hand = SPARKY_HAND_SEPARATED, c[4].s.xb_m += 0.1f, c[4].s.vbx_mps = 0.1f;
+  c[5].name = "nan-pitch";
+  c[5].s.phi_rad = nan;
+  c[5].evaluate_expect = SPARKY_FLAG_INPUT;
+  c[6].name = "inf-torque";
+  c[6].in.torque_Nm = inf;
+  c[6].evaluate_expect = SPARKY_FLAG_INPUT;
+  c[7].name = "angle-beyond-domain";
+  c[7].s.psi_rad = 5000.0f;
+  c[7].evaluate_expect = SPARKY_FLAG_INPUT;
+  c[8].name = "bad-modes";
+  c[8].mode.wheel = 2, c[8].mode.hand = 3, c[8].mode.support = -2, c[8].mode.floor = 9;
+  c[8].evaluate_expect = SPARKY_FLAG_INPUT;
+  c[9].name = "nan-params";
+  c[9].p.M_kg = nan, c[9].b.I2_kgm2 = inf;
+  c[9].init_expect = params_bit, c[9].evaluate_expect = SPARKY_FLAG_PARAMS;
+  c[10].name = "bad-body-params";
+  c[10].b.J_w_kgm2 = -1.0f, c[10].b.I2_kgm2 = nan, c[10].b.restitution = 2.0f;
+  c[10].init_expect = params_bit | (1u << SPARKY_ERR_MASS) | (1u << SPARKY_ERR_OPTION);
+  c[10].evaluate_expect = SPARKY_FLAG_PARAMS;
+  c[11].name = "massless-wheel-slipping";
+  c[11].b.J_w_kgm2 = 0.0f, c[11].mode.wheel = 1, c[11].s.psi_dot_radps = -5.0f;
+  c[11].evaluate_expect = SPARKY_FLAG_ILL_POSED;
+  /* the source's mode moving backward, steep arm, high floor friction */
+  full_base(p, 0.3f, 0.05f, &c[12]);
+  c[12].name = "painleve-high-friction";
+  c[12].p.mu3 = 5.0f, c[12].mode.floor = -1, c[12].s.v_mps = -0.3f, c[12].s.vbx_mps = -0.3f,
+  c[12].in.torque_Nm = -8.0f;
+  c[12].evaluate_expect = SPARKY_FLAG_ILL_POSED;
+  /* valid but extreme: a wheel of 1e6 m, a torso of 1e6 kg, fast */
+  c[13].name = "overflow";
+  c[13].p.m2_kg = 1e6f, c[13].p.r1_m = 1e6f, c[13].p.g_mps2 = 1.0f, c[13].p.e_y_m = 1.0f,
+  c[13].p.mu_L = 0.01f;
+  sparky_body_params_default(&c[13].p, &c[13].b);
+  c[13].b.J_w_kgm2 = 1e-3f;
+  c[13].mode = (sparky_full_mode){-1, SPARKY_HAND_SLIDE_DOWN, SPARKY_SUPPORT_TIP_BACK, 1};
+  c[13].s = (sparky_full_state){0.01f,   2.997f, 1000.0f, 1e6f, 2.214f, 1.062f,
+                                1000.0f, -1e6f,  1e6f,    0.5f, 0.01f,  0.01f};
+  c[13].in.torque_Nm = 0.5f, c[13].in.arm_rad = 0.153f;
+  c[13].evaluate_expect = SPARKY_FLAG_NUMERIC;
+  /* angles in every quadrant of the trigonometric range reduction */
+  full_base(p, 4.6f, 2.9f, &c[14]);
+  c[14].name = "angles-quadrants-1-2-3";
+  c[14].s.beta_rad = -3.0f, c[14].s.psi_rad = 1.6f, c[14].s.phi_dot_radps = 1.0f;
+  full_base(p, 0.0f, 0.0f, &c[15]);
+  c[15].name = "arm-vertical-elastic";
+  c[15].b.restitution = 1.0f, c[15].s.psi_rad = -4.7f, c[15].s.vbx_mps = -0.3f;
+  for (unsigned i = 0; i < NFULL; ++i) {
+    (void)sparky_full_model_init(&full_cases[i].m, &full_cases[i].p, &full_cases[i].b);
+  }
+}
+
+/* Each case's flags (the paths the counts cover), and the bits each must
+ * raise; 0 when every case raised them. */
+static int check_full_cases(void) {
+  int rc = 0;
+  for (unsigned i = 0; i < NFULL; ++i) {
+    const full_case *c = &full_cases[i];
+    sparky_full_model m;
+    const uint32_t init = sparky_full_model_init(&m, &c->p, &c->b);
+    const uint32_t ev = sparky_full_evaluate(&c->m, &c->s, &c->mode, &c->in, &out_full);
+    const uint32_t im =
+        sparky_full_impulse(&c->m, &c->s, &c->mode, &c->in, &out_full_after, &out_full);
+    const int ok = (init & c->init_expect) == c->init_expect &&
+                   (init == 0u) == (c->init_expect == 0u) &&
+                   (ev & c->evaluate_expect) == c->evaluate_expect;
+    printf("icount-full-case %s init 0x%lx evaluate 0x%lx impulse 0x%lx: %s\n", c->name,
+           (unsigned long)init, (unsigned long)ev, (unsigned long)im,
+           ok ? "ok" : "MISSING an expected bit");
+    rc |= !ok;
+  }
+  return rc;
+}
+
+typedef struct full_bench {
+  const char *name;
+  void (*fn)(void *ctx);
+} full_bench;
+
+static const full_bench full_benches[] = {
+    {"sparky_body_params_check", run_body_params_check},
+    {"sparky_full_model_init", run_full_model_init},
+    {"sparky_full_evaluate", run_full_evaluate},
+    {"sparky_full_impulse", run_full_impulse},
+    {"sparky_full_energy", run_full_energy},
+};
+
+/* As the loop of icount_run, over the full model's cases: 1 when a count
+ * varied, 4 when a case did not raise its flags (OR-ed). */
+static int run_full_benches(void) {
+  int rc = check_full_cases() ? 4 : 0;
+  for (unsigned b = 0; b < sizeof full_benches / sizeof full_benches[0]; ++b) {
+    uint32_t lo = UINT32_MAX, hi = 0u;
+    for (unsigned i = 0; i < NFULL; ++i) {
+      (void)icount_instructions(full_benches[b].fn, &full_cases[i]);
+      uint32_t n = icount_instructions(full_benches[b].fn, &full_cases[i]);
+      printf("icount %s %s %lu\n", full_benches[b].name, full_cases[i].name, (unsigned long)n);
+      lo = n < lo ? n : lo;
+      hi = n > hi ? n : hi;
+    }
+    printf("icount-summary %s %lu %s %lu %lu %u\n", full_benches[b].name, (unsigned long)hi,
+           lo == hi ? "same" : "VARIES", (unsigned long)lo, (unsigned long)hi, NFULL);
+    rc |= lo != hi ? 1 : 0;
+  }
+  return rc;
+}
+
 typedef struct bench {
   const char *name;
   bench_fn fn;
@@ -322,6 +513,8 @@ int icount_run(const sparky_params *p) {
       rc = 1;
     }
   }
+  make_full_cases(p);
+  rc |= run_full_benches();
   rc |= selftest_core_icount();
   printf("icount: %s\n", rc == 0 ? "PASS" : "FAIL");
   return rc;
