@@ -238,8 +238,10 @@ firmware-test: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware $(FW
 # Each library source's optimisation ("dynamics.c:-O2 ..."): printed by the
 # report; docs/mcu-costs.md is compared only when all are -O2.
 ARM_LIB_OPT_USED = $(foreach f,$(LIB_SRC),$(notdir $(f)):$(or $(ARM_LIB_OPT_$(basename $(notdir $(f)))),$(ARM_LIB_OPT)))
+# And the sources' extra loop flags ("full.c:-fpeel-loops ...").
+ARM_LIB_LOOPS_USED = $(strip $(foreach f,$(LIB_SRC),$(if $(ARM_LIB_LOOPS_$(basename $(notdir $(f)))),$(notdir $(f)):$(strip $(ARM_LIB_LOOPS_$(basename $(notdir $(f))))))))
 firmware-report: firmware-need-arm firmware-need-qemu $(FW_TEST_ELF) firmware
-	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" \
+	@ARM_LIB_OPT_USED="$(ARM_LIB_OPT_USED)" ARM_LIB_LOOPS_USED="$(ARM_LIB_LOOPS_USED)" \
 	  $(MCU_TOOLS)/report.sh "$(QEMU_STM)" $(FWB) $(ARM_OBJ) $(FW_LIB_STACK_MAX)
 
 # Flash against instruction counts for -O2, -Os and mixed (three

@@ -64,6 +64,7 @@ echo "== firmware report: STM32F405 (Cortex-M4F), sparky $(sed -n 's/^#define SP
 echo "toolchain: $(arm-none-eabi-gcc --version | head -1); $($qemu -version 2>/dev/null | head -1 || true)"
 echo "library objects built with: ${ARM_LIB_OPT_USED:-(not given)} (firmware/stm32.mk ARM_LIB_OPT, ARM_LIB_OPT_<file>;"
 echo "  make firmware-opt-compare measures the alternatives)"
+echo "loop flags after those: ${ARM_LIB_LOOPS_USED:-(none)} (firmware/stm32.mk ARM_LIB_LOOPS_<file>)"
 
 # ---- 1. memory --------------------------------------------------------------
 echo
