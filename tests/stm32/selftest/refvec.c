@@ -2,7 +2,11 @@
  * without regenerating (the expected file is regenerated on every build). */
 #include "refvec.h"
 
+#include <stddef.h>
+#include <stdio.h>
 #include <string.h>
+
+#include "sparky/full.h"
 
 typedef struct sink {
   refvec_emit_fn emit;
@@ -241,6 +245,70 @@ static void special_input(unsigned k, const sparky_params *p, sparky_params *q, 
   }
 }
 
+/* Every real output of the full model up to its margins (the fields are
+ * all float, without padding), then the bit sets. */
+static void put_full(sink *s, const sparky_full_result *r) {
+  const float *v = (const float *)(const void *)r;
+  const size_t n = offsetof(sparky_full_result, applies) / sizeof(float);
+  for (size_t k = 0; k < n; ++k) {
+    char field[16];
+    (void)snprintf(field, sizeof field, "out%u", (unsigned)k);
+    putf(s, field, v[k]);
+  }
+  putu(s, "applies", r->applies);
+  putu(s, "flags", r->flags);
+}
+
+/* The full model: every mode of every contact (and invalid ones) over the
+ * sweep's angles (singular and beyond the trig domain among them) and
+ * torques, from the source's pose with small velocities. */
+static void run_full(sink *s, const sparky_params *p) {
+  /* static: the result's matrices would exceed the self-test's stack limit */
+  static sparky_full_result r;
+  static sparky_full_model m;
+  sparky_body_params b;
+  sparky_body_params_default(p, &b);
+  s->group = "full_model_init";
+  s->index = 0u;
+  putu(s, "ret", sparky_full_model_init(&m, p, &b));
+  for (unsigned i = 0; i < 24u; ++i) {
+    const float theta = theta_list[i % N(theta_list)], phi = phi_list[i % N(phi_list)];
+    float st, ct;
+    sparky_sincos(theta, &st, &ct);
+    sparky_full_state x = {0.1f,
+                           phi,
+                           p->l2_m * st + 0.5f * p->e_x_m,
+                           0.5f * p->e_y_m,
+                           0.02f * (float)((int)(i % 5u) - 2),
+                           0.3f,
+                           0.2f,
+                           -0.3f,
+                           0.2f,
+                           0.01f,
+                           0.1f,
+                           2.0f};
+    const sparky_full_input in = {torque_list[i % N(torque_list)], theta - phi};
+    const sparky_full_mode mode = {(int32_t)(i % 3u) - 1, (int32_t)(i % 5u) - 1,
+                                   (int32_t)(i / 3u % 3u) - 1, (int32_t)(i / 2u % 4u) - 1};
+    s->index = i;
+    s->group = "full_evaluate";
+    putu(s, "ret", sparky_full_evaluate(&m, &x, &mode, &in, &r));
+    put_full(s, &r);
+    sparky_full_state after;
+    s->group = "full_impulse";
+    putu(s, "ret", sparky_full_impulse(&m, &x, &mode, &in, &after, &r));
+    put_full(s, &r);
+    const float *a = (const float *)(const void *)&after;
+    for (size_t k = 0; k < sizeof after / sizeof(float); ++k) {
+      char field[16];
+      (void)snprintf(field, sizeof field, "after%u", (unsigned)k);
+      putf(s, field, a[k]);
+    }
+    s->group = "full_energy";
+    putf(s, "energy", sparky_full_energy(&m, &x));
+  }
+}
+
 unsigned refvec_run(const sparky_params *p, refvec_emit_fn emit, void *ctx) {
   sink s = {emit, ctx, 0u, "", 0u};
 
@@ -391,5 +459,6 @@ unsigned refvec_run(const sparky_params *p, refvec_emit_fn emit, void *ctx) {
     putu(&s, "feasible", cmp.feasible_mask);
     putu(&s, "winner", (uint32_t)cmp.winner);
   }
+  run_full(&s, p);
   return s.count;
 }
