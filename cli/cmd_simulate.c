@@ -672,7 +672,11 @@ int cmd_simulate(int argc, char **argv) {
     return CLI_USAGE;
   }
   if (o.full.full) {
-    rc = sim_full_command(&c, &o.cfg, &o.full);
+    int stopped = 0;
+    o.full.fail_on_violation = o.fail_on_violation;
+    rc = sim_full_command(&c, &o.cfg, &o.full, &stopped);
+    if (rc != CLI_USAGE && rc != CLI_RUNTIME && !c.quiet && prof_path != NULL)
+      note_profile_span(prof_opt, &prof, o.cfg.duration_s, stopped || rc == CLI_JAM);
     cli_profile_free(&prof);
     return rc;
   }

@@ -10,12 +10,14 @@
 #include "gnuplot.h"
 #include "ode.h"
 #include "output.h"
+#include "sim_report.h"
 #include "sparky/full.h"
 
 #define NY 12 /* the state: sparky_full_state's twelve numbers */
 #define NM 13 /* the margins of the mode's conditions (sparky_full_margins, but wellposed) */
 #define R_WELLPOSED NM
-#define NROOTS (NM + 1)
+#define R_SAT (NM + 1) /* the controller's saturation margin */
+#define NROOTS (NM + 2)
 #define MAX_ROWS 20000000u
 #define MAX_SAMPLES 50000000.0
 
@@ -51,8 +53,14 @@ int sim_full_option(int code, const char *arg, sim_full_opts *o) {
 void sim_full_usage(FILE *f) {
   fputs("  --model M            quasi-static (the default: the source's snapshot, robot and\n"
         "                       box moving together) or full (every body's own motion and\n"
-        "                       every contact's mode, with constant inputs; see\n"
-        "                       sparky-dyn(1), SIMULATE)\n"
+        "                       every contact's mode; see sparky-dyn(1), FULL MODEL).\n"
+        "                       With full: --profile gives the torque (its first knot the\n"
+        "                       pose; theta - phi must not change: the arm is rigid),\n"
+        "                       the controllers see the full model's state (column\n"
+        "                       v_ref), --on-violation stop/fail ends the run at the\n"
+        "                       first mode change away from the source's mode (wheels\n"
+        "                       rolling, hand sticking, box flat; exit 0/3, rows kept),\n"
+        "                       --mode push only (the lift modes are not modelled)\n"
         "  --wheel-inertia J    (--model full) inertia of each wheel, kg m^2 (default a\n"
         "                       solid disc, m1 r1^2 / 2)\n"
         "  --torso-inertia I    (--model full) inertia of the torso about its centre of\n"
@@ -85,9 +93,13 @@ typedef struct row {
 typedef struct full_run {
   const cli_common *c;
   const sim_config *cfg;
-  sparky_full_model m;  /* with the user's restitution: impacts */
-  sparky_full_model m0; /* plastic: projections */
-  sparky_full_input u;
+  sparky_full_model m;         /* with the user's restitution: impacts */
+  sparky_full_model m0;        /* plastic: projections */
+  double arm_rad;              /* theta - phi, held by the arm's joints */
+  double theta0_rad, phi0_rad; /* the start pose (--theta --phi, or the profile at t = 0) */
+  double t_seg;                /* where the current integration started (0 or a restart) */
+  int tracking;                /* a velocity controller sets the torque */
+  int stopped;                 /* --on-violation: the run ended where it left the source's mode */
   sparky_full_mode mode;
   tols tol;
   row *rows;
@@ -120,13 +132,99 @@ static double kind_tol(const tols *t, int kind) {
   return k[kind];
 }
 
+/* ---- inputs: constant, a torque profile, or the velocity controller ---------- */
+
+/* The controller's findings at one state: its reference, its saturation
+ * margin (N*m, 1 without a controller) and whether no torque was feasible. */
+typedef struct ctl_out {
+  double v_ref_mps, sat_Nm;
+  int no_feasible;
+} ctl_out;
+
+static sparky_direction sign_dir(double v) {
+  return v > 0.0 ? SPARKY_DIR_FORWARD : (v < 0.0 ? SPARKY_DIR_BACKWARD : SPARKY_DIR_REST);
+}
+
+/* The reference at t: v_ref and the slope a_ref of the segment that the
+ * integration from t_seg goes through (sim.h, INPUTS: CVODE evaluates at
+ * its stop time, the next knot, with the slope of the segment ending there). */
+static void reference(const sim_config *c, double t, double t_seg, double *v_ref, double *a_ref) {
+  *v_ref = c->v_ref_mps;
+  *a_ref = 0.0;
+  if (c->source != SIM_TRACK_PROFILE)
+    return;
+  double unused;
+  cli_profile_ref_at(c->profile, t, v_ref, &unused);
+  cli_profile_ref_at(c->profile, t_seg, &unused, a_ref);
+}
+
+/* The quasi-static simulate's velocity controller (sim.h, INPUTS) on the
+ * full model's state: a_cmd = a_ref + K (v_ref - v) with the axle's v, the
+ * torque from sparky_inverse at the current pitch (theta = phi + the arm),
+ * clamped into sparky_torque_range (into [-T_max, T_max] where that is
+ * empty or invalid), for the direction of the box's floor mode (the
+ * reference's while the box sticks). */
+static double controller_torque(const full_run *r, double t, double t_seg,
+                                const sparky_full_state *x, const sparky_full_mode *md,
+                                ctl_out *k) {
+  const sim_config *c = r->cfg;
+  double v_ref, a_ref;
+  reference(c, t, t_seg, &v_ref, &a_ref);
+  k->v_ref_mps = v_ref;
+  const sparky_direction dc = md->floor > 0   ? SPARKY_DIR_FORWARD
+                              : md->floor < 0 ? SPARKY_DIR_BACKWARD
+                                              : sign_dir(v_ref != 0.0 ? v_ref : a_ref);
+  if (dc == SPARKY_DIR_REST)
+    return 0.0;
+  const sparky_input in = {(sparky_real)(x->phi_rad + r->arm_rad), (sparky_real)x->phi_rad, 0};
+  const double a_cmd =
+      fmin(fmax(a_ref + c->gain_per_s * (v_ref - x->v_mps), -SPARKY_VALUE_MAX), SPARKY_VALUE_MAX);
+  sparky_real tq = 0;
+  (void)sparky_inverse(&c->p, &in, dc, (sparky_real)a_cmd, &tq); /* invalid: tq 0, clamped */
+  sparky_torque_interval rg;
+  (void)sparky_torque_range(&c->p, &in, dc, c->mode, &rg);
+  double lo = (double)rg.lo_Nm, hi = (double)rg.hi_Nm;
+  if ((rg.flags & (SPARKY_FLAG_INFEASIBLE | SPARKY_FLAGS_INVALID)) != 0u) {
+    k->no_feasible = 1;
+    lo = -(double)c->p.T_max_Nm;
+    hi = (double)c->p.T_max_Nm;
+  }
+  const double T = (double)tq;
+  k->sat_Nm = fmin(T - lo, hi - T);
+  return fmin(fmax(T, lo), hi);
+}
+
+/* The inputs at t in mode md (t_seg as reference()); k may be NULL. */
+static sparky_full_input inputs_at(const full_run *r, double t, double t_seg,
+                                   const sparky_full_state *x, const sparky_full_mode *md,
+                                   ctl_out *k) {
+  ctl_out none;
+  if (k == NULL)
+    k = &none;
+  *k = (ctl_out){0.0, 1.0, 0};
+  sparky_full_input u = {r->cfg->u.torque_Nm, (sparky_real)r->arm_rad};
+  if (r->cfg->source == SIM_PROFILE) {
+    sparky_input in;
+    cli_profile_at(r->cfg->profile, t, &in);
+    u.torque_Nm = in.torque_Nm;
+  } else if (r->tracking) {
+    u.torque_Nm = (sparky_real)controller_torque(r, t, t_seg, x, md, k);
+  }
+  return u;
+}
+
+static uint32_t evaluate_at(const full_run *r, double t, double t_seg, const sparky_full_state *x,
+                            const sparky_full_mode *md, sparky_full_result *f) {
+  const sparky_full_input u = inputs_at(r, t, t_seg, x, md, NULL);
+  return sparky_full_evaluate(&r->m, x, md, &u, f);
+}
+
 static int rhs(double t, const double *y, double *ydot, void *user) {
-  (void)t;
   full_run *r = user;
   sparky_full_state x;
   sparky_full_result f;
   to_state(y, &x);
-  const uint32_t fl = sparky_full_evaluate(&r->m, &x, &r->mode, &r->u, &f);
+  const uint32_t fl = evaluate_at(r, t, r->t_seg, &x, &r->mode, &f);
   /* ill-posed alone stays finite: the wellposed root locates it */
   if ((fl & SPARKY_FLAGS_INVALID & ~(uint32_t)SPARKY_FLAG_ILL_POSED) != 0u) {
     r->invalid = 1;
@@ -141,16 +239,19 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
 }
 
 static int roots(double t, const double *y, double *g, void *user) {
-  (void)t;
   full_run *r = user;
   sparky_full_state x;
   sparky_full_result f;
   to_state(y, &x);
-  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &r->u, &f); /* flags: rhs checks them */
+  ctl_out ctl;
+  const sparky_full_input u = inputs_at(r, t, r->t_seg, &x, &r->mode, &ctl);
+  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &u, &f); /* flags: rhs checks them */
   const double *mg = margin_array(&f);
   for (int k = 0; k < NM; ++k)
     g[k] = (f.applies & (1u << k)) != 0u ? mg[k] + kind_tol(&r->tol, margin_kind[k]) : 1.0;
   g[R_WELLPOSED] = f.margins.wellposed;
+  /* as the quasi-static simulate: a clamping controller holds the margin at 0 */
+  g[R_SAT] = r->tracking ? ctl.sat_Nm + r->tol.force : 1.0;
   return 0;
 }
 
@@ -241,14 +342,15 @@ static void nth_mode(int i, sparky_full_mode *md) {
 
 /* The mode at x: 1 found (*out), 0 none, 2 several with different
  * motions (both a jam). */
-static int choose_mode(const full_run *r, const sparky_full_state *x, sparky_full_mode *out) {
+static int choose_mode(const full_run *r, double t, const sparky_full_state *x,
+                       sparky_full_mode *out) {
   int found = 0;
   sparky_full_result first, f;
   memset(&first, 0, sizeof first);
   for (int i = 0; i < N_MODES; ++i) {
     sparky_full_mode md;
     nth_mode(i, &md);
-    (void)sparky_full_evaluate(&r->m, x, &md, &r->u, &f); /* flags: consistent() */
+    (void)evaluate_at(r, t, t, x, &md, &f); /* flags: consistent() */
     if (!admissible(r, &f, x, &md) || !consistent(r, &f, x, &md))
       continue;
     if (found == 0) {
@@ -264,10 +366,11 @@ static int choose_mode(const full_run *r, const sparky_full_state *x, sparky_ful
 
 /* Project the velocities onto the mode's rows (a plastic impulse of the
  * size of the integration's error). */
-static void project(const full_run *r, sparky_full_state *x, const sparky_full_mode *md) {
+static void project(const full_run *r, double t, sparky_full_state *x, const sparky_full_mode *md) {
   sparky_full_state after;
   sparky_full_result f;
-  (void)sparky_full_impulse(&r->m0, x, md, &r->u, &after, &f); /* same model as the choice */
+  const sparky_full_input u = inputs_at(r, t, t, x, md, NULL);
+  (void)sparky_full_impulse(&r->m0, x, md, &u, &after, &f); /* same model as the choice */
   *x = after;
 }
 
@@ -275,7 +378,7 @@ static void project(const full_run *r, sparky_full_state *x, const sparky_full_m
  * landing.  The impulse into the first post-impact mode whose impulses
  * press and stay in their cones; returns 1 done (x updated), 0 no impact
  * at x, -1 no consistent outcome. */
-static int impact(const full_run *r, sparky_full_state *x, int hand_closes, int lands) {
+static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands) {
   if (!hand_closes && !lands)
     return 0;
   for (int i = 0; i < N_MODES; ++i) {
@@ -289,7 +392,8 @@ static int impact(const full_run *r, sparky_full_state *x, int hand_closes, int 
       continue;
     sparky_full_state after;
     sparky_full_result f;
-    const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &r->u, &after, &f);
+    const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
+    const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &u, &after, &f);
     if ((fl & SPARKY_FLAGS_INVALID) != 0u)
       continue;
     const double *mg = margin_array(&f);
@@ -363,16 +467,16 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
   sparky_full_state x;
   sparky_full_result f;
   to_state(y, &x);
-  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &r->u, &f); /* flags checked by rhs */
+  (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags checked by rhs */
   const int hand_closes = r->mode.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 && f.gap_dot_mps < 0;
   const int lands = r->mode.support != 0 && rr[10] != 0 && r->mode.support * x.beta_dot_radps < 0;
-  const int im = impact(r, &x, hand_closes, lands);
+  const int im = impact(r, t, &x, hand_closes, lands);
   if (im < 0) {
     snprintf(err, errlen, "impact at t = %.9g s with no consistent outcome", t);
     return 1;
   }
   sparky_full_mode next;
-  const int got = choose_mode(r, &x, &next);
+  const int got = choose_mode(r, t, &x, &next);
   if (got != 1) {
     /* the wheels' load reaching zero: they would leave the floor, a hop */
     const int hop = rr[0] != 0;
@@ -384,7 +488,7 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
     return 1;
   }
   r->mode = next;
-  project(r, &x, &next);
+  project(r, t, &x, &next);
   from_state(&x, y);
   if (add_row(r, t, &x, im > 0 ? "impact" : root_event(rr)) != 0) {
     snprintf(err, errlen, "too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
@@ -397,7 +501,7 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
 /* The source's configuration at rest (or at --v0), the box against the hand. */
 static int initial_state(const full_run *r, sparky_full_state *x, char *err, size_t errlen) {
   const sparky_params *p = &r->m.base.p;
-  const double th = (double)r->cfg->u.theta_rad, phi = (double)r->cfg->u.phi_rad;
+  const double th = r->theta0_rad, phi = r->phi0_rad;
   const double hL = (double)p->r1_m + (double)p->l2_m * cos(th); /* height of L */
   memset(x, 0, sizeof *x);
   if (!(sin(th) > 0.0) || hL <= 0.0 || hL >= (double)p->e_y_m) {
@@ -465,78 +569,177 @@ static int check_settings(const sim_config *cfg, char *err, size_t errlen) {
   return 0;
 }
 
-/* The integration from the initial mode to --duration (or a jam). */
+/* The source's mode (docs/model.md 10.7): wheels rolling, hand sticking,
+ * box flat, its support sliding or at rest. */
+static int in_source_mode(const sparky_full_mode *m) {
+  return m->wheel == 0 && m->hand == SPARKY_HAND_STICK && m->support == SPARKY_SUPPORT_FLAT;
+}
+
+/* --on-violation stop or fail: a constraint of the source's mode ending is
+ * the full model leaving that mode; the run ends at the first such change
+ * (its event row kept). */
+static int stops_here(full_run *r) {
+  if (r->cfg->stop_on_violation && !in_source_mode(&r->mode))
+    r->stopped = 1;
+  return r->stopped;
+}
+
+/* Profiles restart the integration at their knots (the inputs' kinks). */
+static int has_knots(const sim_config *c) {
+  return c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE;
+}
+
+/* The first knot after t not within rounding of it (CVODE refuses a stop
+ * time that close to its start), HUGE_VAL if none. */
+static double knot_after(const sim_config *c, double t) {
+  if (!has_knots(c))
+    return HUGE_VAL;
+  const cli_profile *p = c->profile;
+  size_t k = cli_profile_next_knot(p, t);
+  while (k < p->n && p->t_s[k] - t <= 1e-10 * fmax(1.0, fabs(t)))
+    ++k;
+  return k < p->n ? p->t_s[k] : HUGE_VAL;
+}
+
+/* At a knot the controller's torque jumps with the slope fed forward (a
+ * torque profile's only bends): the mode is kept while it stays
+ * consistent, else chosen again (the event "knot").  0 go on, 1 jam. */
+static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
+  sparky_full_state x;
+  sparky_full_result f;
+  to_state(y, &x);
+  (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags: consistent() */
+  if (admissible(r, &f, &x, &r->mode) && consistent(r, &f, &x, &r->mode))
+    return 0;
+  sparky_full_mode next;
+  const int got = choose_mode(r, t, &x, &next);
+  if (got != 1) {
+    snprintf(err, errlen, "%s at t = %.9g s (a profile knot)",
+             got == 0 ? "no contact mode is consistent"
+                      : "several contact modes with different motions are consistent",
+             t);
+    return 1;
+  }
+  const int same = memcmp(&next, &r->mode, sizeof next) == 0;
+  r->mode = next;
+  project(r, t, &x, &next);
+  from_state(&x, y);
+  if (same)
+    return 0;
+  if (add_row(r, t, &x, "knot") != 0) {
+    snprintf(err, errlen, "too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
+    return -1;
+  }
+  note_mode(r, t, "knot");
+  return 0;
+}
+
+/* The roots at t: the controller saturating or no longer (an event row,
+ * the mode kept), then a mode change for any other.  0 go on, 1 jam, -1
+ * failure. */
+static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
+  if (rr[R_SAT] != 0) {
+    sparky_full_state x;
+    to_state(y, &x);
+    if (add_row(r, t, &x, rr[R_SAT] < 0 ? "saturation" : "saturation_cleared") != 0) {
+      snprintf(err, errlen, "too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
+      return -1;
+    }
+  }
+  for (int k = 0; k < R_SAT; ++k)
+    if (rr[k] != 0)
+      return on_root(r, t, y, rr, err, errlen);
+  return 0;
+}
+
+/* The run ends at a jam at t (its row kept). */
+static int end_at_jam(full_run *r, double t, const double *y) {
+  r->jammed = 1;
+  r->jam_t = t;
+  sparky_full_state x;
+  to_state(y, &x);
+  return add_row(r, t, &x, "jam") != 0 ? -1 : 0;
+}
+
+/* The message of a failed CVODE step. */
+static void advance_error(const full_run *r, const ode *o, double t, char *err, size_t errlen) {
+  if (r->invalid) {
+    char names[256];
+    snprintf(err, errlen, "at t = %.9g s the model became invalid (%s)", t,
+             cli_flag_names(r->invalid_flags & SPARKY_FLAGS_INVALID, names, sizeof names));
+  } else {
+    snprintf(err, errlen, "%s", ode_message(o));
+  }
+}
+
+/* One step of the loop below: from t to the next sample, event or knot.
+ * 0 go on, 1 the run ends (duration, jam, --on-violation), -1 failure. */
+static int step(full_run *r, ode *o, double *t, double *y, long *k, char *err, size_t errlen) {
+  const sim_config *cfg = r->cfg;
+  const double tout = fmin((double)*k * cfg->dt_out_s, cfg->duration_s);
+  int a = ODE_REACHED, rr[ODE_MAX_ROOTS];
+  const double knot = knot_after(cfg, *t);
+  if (tout - *t > 1e-10 * fmax(1.0, *t)) {
+    if (has_knots(cfg) && ode_set_stop(o, fmin(knot, cfg->duration_s)) != 0) {
+      snprintf(err, errlen, "%s", ode_message(o));
+      return -1;
+    }
+    a = ode_advance(o, tout, t, y, rr);
+  }
+  if (a < 0) {
+    advance_error(r, o, *t, err, errlen);
+    return -1;
+  }
+  int e = a == ODE_ROOT ? at_roots(r, *t, y, rr, err, errlen) : 0;
+  if (e == 0 && *t >= knot)
+    e = at_knot(r, *t, y, err, errlen);
+  if (e != 0)
+    return e < 0 || end_at_jam(r, *t, y) != 0 ? -1 : 1;
+  if (a == ODE_ROOT && r->events > cfg->max_events) {
+    snprintf(err, errlen, "more than %ld events by t = %.9g s (chattering?)", cfg->max_events, *t);
+    return -1;
+  }
+  if (stops_here(r))
+    return 1;
+  if (a == ODE_ROOT || *t >= knot) {
+    r->steps += ode_steps(o);
+    r->t_seg = *t;
+    if (ode_reinit(o, *t, y) != 0) {
+      snprintf(err, errlen, "%s", ode_message(o));
+      return -1;
+    }
+  }
+  if (a == ODE_ROOT || (a == ODE_TSTOP && *t < tout))
+    return 0;
+  sparky_full_state x;
+  to_state(y, &x);
+  if (add_row(r, tout, &x, NULL) != 0) {
+    snprintf(err, errlen, "too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
+    return -1;
+  }
+  *t = tout;
+  ++*k;
+  return tout >= cfg->duration_s ? 1 : 0;
+}
+
+/* The integration from the initial mode to --duration (or a jam, or the
+ * first change away from the source's mode with --on-violation). */
 static int integrate(full_run *r, double *y, char *err, size_t errlen) {
   const sim_config *cfg = r->cfg;
   const ode_problem pb = {NY, NROOTS, rhs, roots, r};
   ode *o = ode_create(&pb, 0.0, y, cfg->rtol, cfg->atol, err, errlen);
   if (o == NULL)
     return -1;
-  int rc = 0;
   double t = 0.0;
-  if (ode_set_stop(o, cfg->duration_s) != 0) {
+  long k = 1;
+  int rc = has_knots(cfg) ? 0 : (ode_set_stop(o, cfg->duration_s) != 0 ? -1 : 0);
+  if (rc != 0)
     snprintf(err, errlen, "%s", ode_message(o));
-    ode_free(o);
-    return -1;
-  }
-  for (long k = 1;;) {
-    const double tout = fmin((double)k * cfg->dt_out_s, cfg->duration_s);
-    int rr[ODE_MAX_ROOTS];
-    const int a = tout - t <= 1e-10 * fmax(1.0, t) ? ODE_REACHED : ode_advance(o, tout, &t, y, rr);
-    if (a < 0) {
-      if (r->invalid) {
-        char names[256];
-        snprintf(err, errlen, "at t = %.9g s the model became invalid (%s)", t,
-                 cli_flag_names(r->invalid_flags & SPARKY_FLAGS_INVALID, names, sizeof names));
-      } else {
-        snprintf(err, errlen, "%s", ode_message(o));
-      }
-      rc = -1;
-      break;
-    }
-    if (a == ODE_ROOT) {
-      const int e = on_root(r, t, y, rr, err, errlen);
-      if (e < 0) {
-        rc = -1;
-        break;
-      }
-      if (e > 0) {
-        r->jammed = 1;
-        r->jam_t = t;
-        sparky_full_state x;
-        to_state(y, &x);
-        rc = add_row(r, t, &x, "jam") != 0 ? -1 : 0;
-        break;
-      }
-      if (r->events > cfg->max_events) {
-        snprintf(err, errlen, "more than %ld events by t = %.9g s (chattering?)", cfg->max_events,
-                 t);
-        rc = -1;
-        break;
-      }
-      r->steps += ode_steps(o);
-      if (ode_reinit(o, t, y) != 0) {
-        snprintf(err, errlen, "%s", ode_message(o));
-        rc = -1;
-        break;
-      }
-      continue;
-    }
-    sparky_full_state x;
-    to_state(y, &x);
-    if (add_row(r, tout, &x, NULL) != 0) {
-      snprintf(err, errlen, "too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
-      rc = -1;
-      break;
-    }
-    t = tout;
-    if (tout >= cfg->duration_s)
-      break;
-    ++k;
-  }
+  while (rc == 0)
+    rc = step(r, o, &t, y, &k, err, errlen);
   r->steps += ode_steps(o);
   ode_free(o);
-  return rc;
+  return rc < 0 ? -1 : 0;
 }
 
 /* ---- output -------------------------------------------------------------------- */
@@ -555,9 +758,17 @@ static const char *const res_units[N_RES] = {
     "m/s^2", "rad/s^2", "m/s^2", "m/s^2", "rad/s^2", "rad/s^2", "N", "N", "N",   "N",   "N", "N",
     "N",     "N",       "N",     "N",     "N*m",     "m",       "m", "m", "m/s", "m/s", "m"};
 static const char *const margin_units[5] = {"N", "N*m", "m/s", "m", "rad"};
-#define NCOLS (1 + NY + N_RES + NM + 1 + 3 + 4 + 2 + 5 + 2)
+#define NCOLS (1 + NY + N_RES + NM + 1 + 3 + 1 + 4 + 2 + 5 + 2)
+/* Bits of the column set: --compare's columns, the controller's v_ref. */
+#define COLS_COMPARE 1
+#define COLS_TRACK 2
 
-static int columns(out_col *cols, int compare) {
+static int col_set(const full_run *r) {
+  return (r->compare ? COLS_COMPARE : 0) | (r->tracking ? COLS_TRACK : 0);
+}
+
+static int columns(out_col *cols, int set) {
+  const int compare = (set & COLS_COMPARE) != 0;
   int n = 0;
   static char names[NM][32];
   cols[n++] = (out_col){"t", "s", 0};
@@ -573,6 +784,8 @@ static int columns(out_col *cols, int compare) {
   cols[n++] = (out_col){"torque", "N*m", 0};
   cols[n++] = (out_col){"theta", "rad", 0};
   cols[n++] = (out_col){"energy", "J", 0};
+  if ((set & COLS_TRACK) != 0)
+    cols[n++] = (out_col){"v_ref", "m/s", 0};
   if (compare) {
     static const char *const cn[5] = {"x_qs", "v_qs", "a_qs", "dx", "dv"};
     static const char *const cu[5] = {"m", "m/s", "m/s^2", "m", "m/s"};
@@ -626,13 +839,15 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
   full_run *r = ctx;
   r->mq = 0;
   out_col cols[NCOLS];
-  const int ncols = columns(cols, r->compare);
+  const int ncols = columns(cols, col_set(r));
   out_writer w;
   out_begin(&w, f, fmt, cols, (size_t)ncols, 0);
   for (size_t i = 0; i < r->n; ++i) {
     const row *rw = &r->rows[i];
     sparky_full_result res;
-    const uint32_t fl = sparky_full_evaluate(&r->m, &rw->x, &rw->mode, &r->u, &res);
+    ctl_out ctl;
+    const sparky_full_input u = inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &ctl);
+    const uint32_t fl = sparky_full_evaluate(&r->m, &rw->x, &rw->mode, &u, &res);
     out_cell cells[NCOLS];
     char flags[512];
     int n = 0;
@@ -654,9 +869,11 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     for (int k = 0; k < NM; ++k)
       cells[n++] = (out_cell){mg[k], (res.applies & (1u << k)) != 0u ? NULL : OUT_BLANK};
     cells[n++] = (out_cell){res.margins.wellposed, NULL};
-    cells[n++] = (out_cell){r->u.torque_Nm, NULL};
-    cells[n++] = (out_cell){rw->x.phi_rad + r->u.arm_rad, NULL};
+    cells[n++] = (out_cell){u.torque_Nm, NULL};
+    cells[n++] = (out_cell){rw->x.phi_rad + u.arm_rad, NULL};
     cells[n++] = (out_cell){sparky_full_energy(&r->m, &rw->x), NULL};
+    if (r->tracking)
+      cells[n++] = (out_cell){ctl.v_ref_mps, NULL};
     if (r->compare)
       n += compare_cells(r, rw, cells + n);
     cells[n++] = (out_cell){0.0, wheel_name(rw->mode.wheel)};
@@ -718,7 +935,7 @@ static void plot_modes(FILE *f, const char *data, int cmp) {
 
 static void plot_full(FILE *f, const char *data, void *ctx) {
   const full_run *r = ctx;
-  const int cmp = r->compare;
+  const int cmp = col_set(r);
   const int t = col_of(cmp, "t"), x = col_of(cmp, "x"), xb = col_of(cmp, "xb"),
             ev = col_of(cmp, "event"), phi = col_of(cmp, "phi"), beta = col_of(cmp, "beta");
   const int flx = col_of(cmp, "F_Lx"), fly = col_of(cmp, "F_Ly"), foy = col_of(cmp, "F_Oy"),
@@ -810,63 +1027,192 @@ static int run_compare(full_run *r, char *err, size_t errlen) {
   return 0;
 }
 
-int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o) {
+/* The start pose and the arm's angle: --theta and --phi, or a profile's
+ * first knot (t = 0).  The arm is rigid: a profile whose theta - phi
+ * changes is refused; its later theta and phi are not followed (the pitch
+ * is a state), said on stderr. */
+static int start_pose(full_run *r, char *err, size_t errlen) {
+  const sim_config *cfg = r->cfg;
+  r->theta0_rad = (double)cfg->u.theta_rad;
+  r->phi0_rad = (double)cfg->u.phi_rad;
+  if (has_knots(cfg)) {
+    sparky_input in;
+    cli_profile_at(cfg->profile, 0.0, &in);
+    r->theta0_rad = (double)in.theta_rad;
+    r->phi0_rad = (double)in.phi_rad;
+  }
+  r->arm_rad = r->theta0_rad - r->phi0_rad;
+  if (!has_knots(cfg))
+    return 0;
+  const cli_profile *p = cfg->profile;
+  int moves = 0;
+  for (size_t k = 0; k < p->n; ++k) {
+    const double arm = p->theta_rad[k] - p->phi_rad[k];
+    if (fabs(arm - r->arm_rad) > 1e-9) {
+      char bt[FMT_SHORTEST_BUF], b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
+      snprintf(err, errlen,
+               "profile knot %zu (t=%s s): theta - phi = %s, at t = 0 %s: the full model holds the "
+               "arm rigid (theta - phi fixed by its joints)",
+               k + 1, fmt_num(bt, p->t_s[k]), fmt_num(b0, arm), fmt_num(b1, r->arm_rad));
+      return -1;
+    }
+    moves |= p->phi_rad[k] != r->phi0_rad;
+  }
+  if (moves && !r->c->quiet)
+    fprintf(stderr,
+            CLI_PROG ": simulate: --model full: the profile's theta and phi give the start pose "
+                     "(t = 0); their later values are not followed (the pitch is a state)\n");
+  return 0;
+}
+
+/* The controller's settings, as the quasi-static simulate checks them. */
+static int check_controller(const sim_config *cfg, char *err, size_t errlen) {
+  if (cfg->source != SIM_TRACK && cfg->source != SIM_TRACK_PROFILE)
+    return 0;
+  if (!(cfg->gain_per_s > 0.0) || cfg->gain_per_s > SPARKY_VALUE_MAX ||
+      !(fabs(cfg->v_ref_mps) <= SPARKY_VALUE_MAX)) {
+    snprintf(err, errlen,
+             "--gain must be positive, --gain and --track-velocity finite and at most "
+             "1e6 in magnitude");
+    return -1;
+  }
+  for (size_t k = 0; cfg->source == SIM_TRACK_PROFILE && k < cfg->profile->n; ++k) {
+    if (!(fabs(cfg->profile->v_mps[k]) <= SPARKY_VALUE_MAX)) {
+      char bt[FMT_SHORTEST_BUF];
+      snprintf(err, errlen, "profile knot %zu (t=%s s): v must be at most 1e6 m/s in magnitude",
+               k + 1, fmt_num(bt, cfg->profile->t_s[k]));
+      return -1;
+    }
+  }
+  return 0;
+}
+
+/* The torque applied beyond T_max (constant, or at a profile's knots),
+ * said on stderr: the full model applies it all the same. */
+static void note_torque(const full_run *r) {
+  const sim_config *cfg = r->cfg;
+  if (r->c->quiet)
+    return;
+  const double Tmax = (double)cfg->p.T_max_Nm;
+  if (cfg->source == SIM_CONST && fabs(cfg->u.torque_Nm) > Tmax)
+    fprintf(stderr,
+            CLI_PROG
+            ": simulate: the torque %.9g N*m exceeds T_max %.9g N*m (applied all the same)\n",
+            (double)cfg->u.torque_Nm, Tmax);
+  size_t over = 0;
+  for (size_t k = 0; cfg->source == SIM_PROFILE && k < cfg->profile->n; ++k)
+    over += fabs(cfg->profile->torque_Nm[k]) > Tmax;
+  if (over > 0)
+    fprintf(stderr,
+            CLI_PROG ": simulate: the profile's torque exceeds T_max %.9g N*m at %zu of its %zu "
+                     "knots (applied all the same)\n",
+            Tmax, over, cfg->profile->n);
+}
+
+/* With a controller: its saturation, infeasibility and tracking error as
+ * the quasi-static simulate reports them (sim_report), from the rows. */
+static void report_controller(const full_run *r) {
+  if (!r->tracking || r->c->quiet)
+    return;
+  sim_report rep;
+  sim_report_init(&rep, r->cfg);
+  for (size_t i = 0; i < r->n; ++i) {
+    const row *rw = &r->rows[i];
+    ctl_out k;
+    (void)inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &k);
+    sim_sample s;
+    memset(&s, 0, sizeof s);
+    s.t_s = rw->t;
+    s.x_m = rw->x.x_m;
+    s.v_mps = rw->x.v_mps;
+    s.v_ref_mps = k.v_ref_mps;
+    s.violated = k.sat_Nm < -r->tol.force ? 1u << SIM_V_SATURATION : 0u;
+    s.no_feasible_torque = k.no_feasible;
+    s.event = rw->event;
+    sim_report_add(&rep, &s);
+  }
+  (void)sim_report_print(&rep, stderr);
+}
+
+/* The start: the mode at t = 0, its rows, the controller saturated from
+ * the start.  0, or -1 (message) without a physical start. */
+static int start(full_run *r, sparky_full_state *x, char *err, size_t errlen) {
+  const int got = choose_mode(r, 0.0, x, &r->mode);
+  if (got != 1) {
+    snprintf(err, errlen, "at t = 0 %s: no physical start (jam)",
+             got == 0 ? "no contact mode is consistent" : "several contact modes are consistent");
+    return -1;
+  }
+  project(r, 0.0, x, &r->mode);
+  ctl_out k;
+  (void)inputs_at(r, 0.0, 0.0, x, &r->mode, &k);
+  if (add_row(r, 0.0, x, NULL) != 0 || add_row(r, 0.0, x, "start") != 0 ||
+      (r->tracking && k.sat_Nm < -r->tol.force && add_row(r, 0.0, x, "saturation") != 0)) {
+    snprintf(err, errlen, "out of memory");
+    return -2;
+  }
+  note_mode(r, 0.0, "start");
+  return 0;
+}
+
+/* What is refused before the run: a lift mode, bad settings. */
+static int check_command(const cli_common *c, const sim_config *cfg, char *err, size_t errlen) {
+  if (c->mode_given && cfg->mode != SPARKY_MODE_PUSH) {
+    snprintf(err, errlen,
+             "--model full: --mode %s is not available (the full model is the side push: the hand "
+             "on the box's rear face; the lift modes' corner holds are not part of it)",
+             sparky_mode_name(cfg->mode));
+    return -1;
+  }
+  return check_settings(cfg, err, errlen) != 0 || check_controller(cfg, err, errlen) != 0 ? -1 : 0;
+}
+
+/* After the run (not with -q): where --on-violation ended it. */
+static void note_stop(const full_run *r, const sim_full_opts *o) {
+  if (!r->stopped || r->c->quiet)
+    return;
+  const row *last = &r->rows[r->n - 1];
+  fprintf(stderr,
+          CLI_PROG ": simulate: the run ends at t = %.6g s, where the full model leaves the "
+                   "source's mode (wheels %s, hand %s, box %s; --on-violation %s)\n",
+          last->t, wheel_name(last->mode.wheel), hand_name(last->mode.hand),
+          support_name(last->mode.support), o->fail_on_violation ? "fail" : "stop");
+}
+
+int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                     int *stopped) {
   char err[1024];
-  if (cfg->source != SIM_CONST) {
-    cli_error("simulate: --model full takes constant inputs (--theta --phi --torque) for now; "
-              "--profile, --track-velocity and --track-profile are the quasi-static model's");
-    return CLI_USAGE;
-  }
-  if (cfg->stop_on_violation || c->mode_given) {
-    cli_error("simulate: --model full: %s is not available (%s)",
-              cfg->stop_on_violation ? "--on-violation" : "--mode",
-              cfg->stop_on_violation ? "a constraint's end is a mode change there, not a violation"
-                                     : "the full model is the side push");
-    return CLI_USAGE;
-  }
-  if (check_settings(cfg, err, sizeof err) != 0) {
-    cli_error("simulate: %s", err);
-    return CLI_USAGE;
-  }
+  *stopped = 0;
   full_run r;
   memset(&r, 0, sizeof r);
   r.c = c;
   r.cfg = cfg;
-  r.u.torque_Nm = cfg->u.torque_Nm;
-  r.u.arm_rad = cfg->u.theta_rad - cfg->u.phi_rad;
+  r.tracking = cfg->source == SIM_TRACK || cfg->source == SIM_TRACK_PROFILE;
   sparky_full_state x;
-  if (init_models(&r, o, err, sizeof err) != 0 || initial_state(&r, &x, err, sizeof err) != 0) {
+  if (check_command(c, cfg, err, sizeof err) != 0 || start_pose(&r, err, sizeof err) != 0 ||
+      init_models(&r, o, err, sizeof err) != 0 || initial_state(&r, &x, err, sizeof err) != 0) {
     cli_error("simulate: %s", err);
     return CLI_USAGE;
   }
-  const int got = choose_mode(&r, &x, &r.mode);
-  if (got != 1) {
-    cli_error("simulate: at t = 0 %s: no physical start (jam)",
-              got == 0 ? "no contact mode is consistent" : "several contact modes are consistent");
-    return CLI_USAGE;
+  const int st = start(&r, &x, err, sizeof err);
+  if (st != 0) {
+    cli_error("simulate: %s", err);
+    free(r.rows);
+    return st == -1 ? CLI_USAGE : CLI_RUNTIME;
   }
-  project(&r, &x, &r.mode);
+  note_torque(&r);
   double y[NY];
   from_state(&x, y);
-  int rc = CLI_OK;
-  if (add_row(&r, 0.0, &x, NULL) != 0 || add_row(&r, 0.0, &x, "start") != 0) {
-    cli_error("simulate: out of memory");
-    free(r.rows);
-    return CLI_RUNTIME;
-  }
-  note_mode(&r, 0.0, "start");
-  if (!c->quiet && fabs(cfg->u.torque_Nm) > cfg->p.T_max_Nm)
-    fprintf(stderr,
-            CLI_PROG
-            ": simulate: the torque %.9g N*m exceeds T_max %.9g N*m (applied all the same)\n",
-            cfg->u.torque_Nm, cfg->p.T_max_Nm);
-  if (integrate(&r, y, err, sizeof err) != 0) {
+  if (!stops_here(&r) && integrate(&r, y, err, sizeof err) != 0) {
     cli_error("simulate: %s", err);
     free(r.rows);
     return CLI_RUNTIME;
   }
   if (r.jammed)
     cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.jam_t, err);
+  report_controller(&r);
+  note_stop(&r, o);
+  *stopped = r.stopped;
   r.compare = o->compare;
   if (r.compare && run_compare(&r, err, sizeof err) != 0) {
     cli_error("simulate: --compare: the quasi-static model: %s", err);
@@ -877,8 +1223,10 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   if (c->verbose)
     fprintf(stderr, CLI_PROG ": simulate: full model: %zu rows, %ld events, %ld CVODE steps\n", r.n,
             r.events, r.steps);
-  rc = cli_emit(c, write_rows, &r, plot_full, &r);
+  int rc = cli_emit(c, write_rows, &r, plot_full, &r);
   free(r.rows);
   free(r.qs);
+  if (rc == CLI_OK && r.stopped && o->fail_on_violation)
+    rc = CLI_VIOLATION;
   return rc == CLI_OK && r.jammed ? CLI_JAM : rc;
 }

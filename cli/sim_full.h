@@ -12,6 +12,15 @@
  * None or several consistent modes is a jam: the run ends there, its rows
  * kept.  After every mode change the velocities are projected onto the new
  * mode's constraints (a plastic impulse of rounding size).
+ *
+ * INPUTS are the quasi-static simulate's (sim.h): constant, a torque
+ * profile (CVODE restarted at its knots; its first knot gives the pose, its
+ * theta - phi must be the same at every knot: the arm is rigid), or the
+ * velocity controller on the full model's state (the axle's v, the pitch
+ * phi; the direction of the box's floor mode), whose saturation margin is
+ * a root function.  At a knot a mode no longer consistent is chosen again.
+ * With --on-violation stop or fail the run ends at the first mode change
+ * away from the source's mode (wheels rolling, hand sticking, box flat).
  */
 #ifndef SPARKY_CLI_SIM_FULL_H
 #define SPARKY_CLI_SIM_FULL_H
@@ -37,7 +46,8 @@ typedef struct sim_full_opts {
   int body_given; /**< any of --wheel-inertia --torso-inertia --restitution */
   int jw_given, i2_given, e_given;
   double J_w_kgm2, I2_kgm2, restitution;
-  int compare; /**< --compare: the quasi-static model beside it */
+  int compare;           /**< --compare: the quasi-static model beside it */
+  int fail_on_violation; /**< --on-violation fail (exit CLI_VIOLATION where the run stops) */
 } sim_full_opts;
 
 /** The --help lines of the options above. */
@@ -48,9 +58,13 @@ void sim_full_usage(FILE *f);
 int sim_full_option(int code, const char *arg, sim_full_opts *o);
 
 /** Run the full model with the common options c and the simulation
- *  settings cfg (already parsed; its source must be SIM_CONST), write the
- *  rows (cli_emit) and return the exit status: CLI_OK, CLI_USAGE,
- *  CLI_RUNTIME, or CLI_JAM (rows kept). */
-int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o);
+ *  settings cfg (already parsed: constant inputs, a torque profile or the
+ *  velocity controller, see sparky-dyn(1)), write the rows (cli_emit) and
+ *  return the exit status: CLI_OK, CLI_USAGE, CLI_RUNTIME, CLI_VIOLATION
+ *  (--on-violation fail ended the run where the full model left the
+ *  source's mode, rows kept) or CLI_JAM (rows kept).  *stopped is set when
+ *  cfg->stop_on_violation ended the run there. */
+int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                     int *stopped);
 
 #endif

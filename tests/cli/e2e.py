@@ -3005,7 +3005,6 @@ def test_simulate_full(d):
                        (["--model", "bogus"], "is not quasi-static or full"),
                        (["--torque", "5", "--model", "full", "--restitution", "2"], "restitution"),
                        (["--torque", "5", "--model", "full", "--wheel-inertia", "-1"], "wheel-inertia"),
-                       (["--model", "full", "--track-velocity", "0.5"], "constant inputs"),
                        (["--torque", "5", "--model", "full", "--mode", "lift-push"], "side push"),
                        (["--torque", "5", "--model", "full", "--theta", "0.5"], "does not touch"),
                        (["--torque", "1e9", "--model", "full"], "and --torque must be finite")):
@@ -3013,6 +3012,68 @@ def test_simulate_full(d):
         rc, out, err = run(["simulate", "-o", o] + args)
         check(rc == 2 and what in err and not os.path.exists(o) and len(err.strip().split("\n")) == 1,
               "simulate %s: usage error, exit 2, no file (%d %r)" % (" ".join(args), rc, err.strip()))
+
+
+def test_simulate_full_inputs(d):
+    """simulate --model full with the quasi-static simulate's inputs: a torque
+    profile and both controllers follow the quasi-static runs in the source's
+    mode (massless wheels); the controller's saturation is an event and
+    reported; --on-violation stop / fail end the run where the full model
+    leaves the source's mode (exit 0 / 3, rows kept); a profile bending the
+    arm, a lift --mode and bad controller settings are usage errors."""
+    prof = os.path.join(d, "full-prof.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,6,1.2,0.3\n0.5,9,1.2,0.3\n1,7,1.2,0.3\n")
+    plan = os.path.join(d, "full-plan.csv")
+    with open(plan, "w") as f:
+        f.write("t,v,theta,phi\n0,0,1.2,0.3\n0.5,0.3,1.2,0.3\n1,0.3,1.2,0.3\n1.5,0,1.2,0.3\n")
+    base = ["--duration", "1.4", "--dt-out", "0.1", "--format", "csv"]
+    for inputs, col in ((["--profile", prof], "x"), (["--track-velocity", "0.3", "--theta", "1.2", "--phi", "0.3"], "v"),
+                        (["--track-profile", plan], "v")):
+        rc, qs, err = run(["simulate", "-q"] + inputs + base)
+        rc2, full, err2 = run(["simulate", "-q", "--model", "full", "--wheel-inertia", "0"] + inputs + base)
+        q = [r for r in csv.DictReader(io.StringIO(qs)) if r["event"] == "none"]
+        f = [r for r in csv.DictReader(io.StringIO(full)) if r["event"] == "none"]
+        diff = max((abs(float(a[col]) - float(b[col])) for a, b in zip(q, f)), default=1)
+        tq = max((abs(float(a["torque"]) - float(b["torque"])) for a, b in zip(q, f)), default=1)
+        modes = {(r["wheels"], r["hand"], r["box"]) for r in f}
+        check(rc == 0 and rc2 == 0 and len(q) == len(f) == 15 and diff < 1e-9 and tq < 1e-6
+              and modes == {("roll", "stick", "flat")} and ("v_ref" in f[0]) == (col == "v"),
+              "simulate --model full %s: the quasi-static run in the source's mode (%d %d, |d%s| %.3g, |dT| %.3g, %r)"
+              % (inputs[0], rc, rc2, col, diff, tq, err2.strip()[-200:]))
+    rc, out, err = run(["simulate", "--model", "full", "--track-velocity", "2", "--gain", "50", "--theta", "1.2", "--phi", "0.3",
+                        "--duration", "0.3", "--dt-out", "0.1", "--format", "csv"])
+    ev = [r["event"] for r in csv.DictReader(io.StringIO(out))]
+    check(rc == 0 and "saturation" in ev and "the controller saturated" in err and "tracking error v_ref - v" in err,
+          "simulate --model full --track-velocity: saturation is an event and reported as the quasi-static simulate does (%d %r)"
+          % (rc, err.strip()[-300:]))
+    for how, want in (("stop", 0), ("fail", 3)):
+        o = os.path.join(d, "full-stop-%s.csv" % how)
+        rc, out, err = run(["simulate", "--model", "full", "--profile", prof, "--duration", "1",
+                            "--set", "mu_L=0.2", "--on-violation", how, "-o", o])
+        rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+        last = rows[-1] if rows else {}
+        check(rc == want and rows and last.get("event") not in ("none", "start", None)
+              and (last.get("wheels"), last.get("hand"), last.get("box")) != ("roll", "stick", "flat")
+              and all((r["wheels"], r["hand"], r["box"]) == ("roll", "stick", "flat") for r in rows[:-1])
+              and ("leaves the source's mode" in err and "--on-violation %s" % how in err),
+              "simulate --model full --on-violation %s: ends where the source's mode is left, exit %d, rows kept (%d %r)"
+              % (how, want, rc, err.strip()[-200:]))
+    bent = os.path.join(d, "full-bent.csv")
+    with open(bent, "w") as f:
+        f.write("t,torque,theta,phi\n0,6,1.2,0.3\n1,6,1.3,0.3\n")
+    for args, what in ((["--profile", bent], "holds the arm rigid"),
+                       (["--torque", "5", "--mode", "lift-pull"], "side push"),
+                       (["--track-velocity", "0.3", "--gain", "-1"], "--gain must be positive"),
+                       (["--profile", prof, "--torque", "3"], "exclude each other")):
+        o = os.path.join(d, "full-bad-in.csv")
+        rc, out, err = run(["simulate", "--model", "full", "-o", o] + args)
+        check(rc == 2 and what in err and not os.path.exists(o) and len(err.strip().split("\n")) == 1,
+              "simulate --model full %s: usage error, exit 2, no file (%d %r)" % (" ".join(args), rc, err.strip()))
+    rc, out, err = run(["simulate", "--model", "full", "--torque", "5", "--theta", "1.2", "--phi", "0.3", "--mode", "push",
+                        "--duration", "0.1", "-q", "--format", "csv"])
+    check(rc == 0 and out.count("\n") > 2, "simulate --model full --mode push: the full model's own mode is accepted (%d %r)"
+          % (rc, err.strip()))
 
 
 def main():
@@ -3049,6 +3110,7 @@ def main():
         test_violation_report(d)
         test_jam(d)
         test_simulate_full(d)
+        test_simulate_full_inputs(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
