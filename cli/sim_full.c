@@ -340,6 +340,17 @@ static void nth_mode(int i, sparky_full_mode *md) {
 }
 #define N_MODES 108
 
+/* The mode the controller aims its torque by while the next mode is
+ * chosen: the box's motion at x, or the reference's at rest (as the
+ * quasi-static simulate's controller from rest), one torque for every
+ * candidate. */
+static sparky_full_mode aim_at(const full_run *r, const sparky_full_state *x) {
+  const double tv = 10 * r->tol.vel;
+  sparky_full_mode aim = {0, SPARKY_HAND_STICK, SPARKY_SUPPORT_FLAT, 0};
+  aim.floor = x->vbx_mps > tv ? 1 : (x->vbx_mps < -tv ? -1 : 0);
+  return aim;
+}
+
 /* The mode at x: 1 found (*out), 0 none, 2 several with different
  * motions (both a jam). */
 static int choose_mode(const full_run *r, double t, const sparky_full_state *x,
@@ -347,10 +358,12 @@ static int choose_mode(const full_run *r, double t, const sparky_full_state *x,
   int found = 0;
   sparky_full_result first, f;
   memset(&first, 0, sizeof first);
+  const sparky_full_mode aim = aim_at(r, x);
+  const sparky_full_input u = inputs_at(r, t, t, x, &aim, NULL);
   for (int i = 0; i < N_MODES; ++i) {
     sparky_full_mode md;
     nth_mode(i, &md);
-    (void)evaluate_at(r, t, t, x, &md, &f); /* flags: consistent() */
+    (void)sparky_full_evaluate(&r->m, x, &md, &u, &f); /* flags: consistent() */
     if (!admissible(r, &f, x, &md) || !consistent(r, &f, x, &md))
       continue;
     if (found == 0) {
@@ -603,13 +616,21 @@ static double knot_after(const sim_config *c, double t) {
 
 /* At a knot the controller's torque jumps with the slope fed forward (a
  * torque profile's only bends): the mode is kept while it stays
- * consistent, else chosen again (the event "knot").  0 go on, 1 jam. */
+ * consistent, else chosen again (the event "knot").  Where a velocity
+ * plan rests (v_ref 0) with the box at rest to within rounding, it is
+ * chosen again all the same: the controller aims by the plan there, where
+ * a sliding mode's torque would hold the box creeping on (sim.h, INPUTS).
+ * 0 go on, 1 jam. */
 static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
   sparky_full_state x;
   sparky_full_result f;
   to_state(y, &x);
   (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags: consistent() */
-  if (admissible(r, &f, &x, &r->mode) && consistent(r, &f, &x, &r->mode))
+  double v_ref = 1.0, a_ref = 0.0;
+  if (r->cfg->source == SIM_TRACK_PROFILE)
+    reference(r->cfg, t, t, &v_ref, &a_ref);
+  const int plan_rest = v_ref == 0.0 && aim_at(r, &x).floor == 0;
+  if (!plan_rest && admissible(r, &f, &x, &r->mode) && consistent(r, &f, &x, &r->mode))
     return 0;
   sparky_full_mode next;
   const int got = choose_mode(r, t, &x, &next);

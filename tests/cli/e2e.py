@@ -3041,6 +3041,13 @@ def test_simulate_full_inputs(d):
               and modes == {("roll", "stick", "flat")} and ("v_ref" in f[0]) == (col == "v"),
               "simulate --model full %s: the quasi-static run in the source's mode (%d %d, |d%s| %.3g, |dT| %.3g, %r)"
               % (inputs[0], rc, rc2, col, diff, tq, err2.strip()[-200:]))
+    rc, out, err = run(["simulate", "--model", "full", "--wheel-inertia", "0", "--track-profile", plan, "--duration", "1.6",
+                        "--dt-out", "0.1", "--format", "csv", "-q"])
+    knot = [r for r in csv.DictReader(io.StringIO(out)) if r["event"] == "knot"]
+    check(rc == 0 and len(knot) == 1 and abs(float(knot[0]["t"]) - 1.5) < 1e-12 and knot[0]["box_floor"] == "stick"
+          and float(knot[0]["torque"]) == 0 and abs(float(knot[0]["vbx"])) < 1e-9,
+          "simulate --model full --track-profile: where the plan rests the box sticks (event knot), not creeping on (%d %r)"
+          % (rc, [(r["t"], r["box_floor"], r["torque"]) for r in knot]))
     rc, out, err = run(["simulate", "--model", "full", "--track-velocity", "2", "--gain", "50", "--theta", "1.2", "--phi", "0.3",
                         "--duration", "0.3", "--dt-out", "0.1", "--format", "csv"])
     ev = [r["event"] for r in csv.DictReader(io.StringIO(out))]
