@@ -9,6 +9,7 @@
 #include "gnuplot.h"
 #include "outpaths.h"
 #include "output.h"
+#include "paramfile.h"
 #include "parse.h"
 #include "profile.h"
 #include "progress.h"
@@ -666,6 +667,16 @@ int cmd_simulate(int argc, char **argv) {
   o.cfg.p = c.params;
   o.cfg.mode = c.mode;
   o.cfg.u = c.in;
+  for (size_t i = 0; i < c.nsets && !o.full.full; ++i) {
+    cli_body_set unused;
+    memset(&unused, 0, sizeof unused);
+    if (cli_params_set_body(&unused, c.sets[i], err, sizeof err) == 1) {
+      cli_error("simulate: --set %s: the body keys J_w, I2 and restitution need --model full",
+                c.sets[i]);
+      cli_profile_free(&prof);
+      return CLI_USAGE;
+    }
+  }
   if ((o.full.body_given || o.full.compare) && !o.full.full) {
     cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need --model full");
     cli_profile_free(&prof);

@@ -20,6 +20,19 @@
 const char *const cli_param_keys[CLI_PARAM_COUNT] = {
     "m1", "m2", "M", "r1", "r2", "l2", "mu3", "g", "e_x", "e_y", "l_L", "mu_w", "mu_L", "T_max", "eq6_inertia"};
 
+const char *const cli_body_keys[CLI_BODY_KEY_COUNT] = {"J_w", "I2", "restitution"};
+
+/* Index of a body key, or -1. */
+static int body_index(const char *key) {
+  for (int i = 0; i < CLI_BODY_KEY_COUNT; ++i)
+    if (strcmp(key, cli_body_keys[i]) == 0)
+      return i;
+  return -1;
+}
+
+#define ALL_KEYS                                                                                   \
+  "m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia; J_w I2 restitution"
+
 const char *cli_param_unit(const char *key) {
   static const char *const units[CLI_PARAM_COUNT] = {"kg", "kg", "kg", "m", "m", "m", "", "m/s^2",
                                                      "m",  "m",  "m",  "",  "",  "N*m", ""};
@@ -56,6 +69,8 @@ typedef struct load_ctx {
   sparky_params *p;
   int line;
   int seen_line[CLI_PARAM_COUNT];
+  double body[CLI_BODY_KEY_COUNT]; /* the body keys' values */
+  int body_line[CLI_BODY_KEY_COUNT];
   int nkeys;       /* keys given so far */
   char base[4096]; /* the 'base = ...' directive's value, "" if none */
   int base_line;
@@ -179,18 +194,20 @@ static int handler(void *user, const char *section, const char *name, const char
     return base_directive(c, value);
   }
   sparky_real *field = cli_param_field(c->p, name);
-  if (field == NULL) {
-    snprintf(c->err, c->errlen, "%s:%d: unknown key '%s' (keys: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia)",
-             c->path, c->line, name);
+  const int body = body_index(name);
+  if (field == NULL && body < 0) {
+    snprintf(c->err, c->errlen, "%s:%d: unknown key '%s' (keys: " ALL_KEYS ")", c->path, c->line,
+             name);
     return 0;
   }
   size_t idx = 0;
-  while (strcmp(cli_param_keys[idx], name) != 0) {
+  while (field != NULL && strcmp(cli_param_keys[idx], name) != 0) {
     ++idx;
   }
-  if (c->seen_line[idx] != 0) {
-    snprintf(c->err, c->errlen, "%s:%d: key '%s': duplicate (first given on line %d)", c->path, c->line, name,
-             c->seen_line[idx]);
+  const int first = field != NULL ? c->seen_line[idx] : c->body_line[body];
+  if (first != 0) {
+    snprintf(c->err, c->errlen, "%s:%d: key '%s': duplicate (first given on line %d)", c->path,
+             c->line, name, first);
     return 0;
   }
   double v = 0.0;
@@ -200,10 +217,15 @@ static int handler(void *user, const char *section, const char *name, const char
              cli_num_status_text(st));
     return 0;
   }
-  c->seen_line[idx] = c->line;
   c->nkeys++;
-  *field = (sparky_real)v;
   c->failed = 0;
+  if (field == NULL) {
+    c->body_line[body] = c->line;
+    c->body[body] = v;
+    return 1;
+  }
+  c->seen_line[idx] = c->line;
+  *field = (sparky_real)v;
   return 1;
 }
 
@@ -287,9 +309,11 @@ static int seen_file(const cli_param_origin *o, const char *path, struct stat *i
 
 /* Read the chain of files from path through its bases into o (names,
  * identities) with each file's own keys in own[i] (seen[i][k]: the line of
- * key k in file i, 0 when not given).  0, or -1 with the message in err. */
+ * key k in file i, 0 when not given), the body keys of the first file that
+ * gives each into *body.  0, or -1 with the message in err. */
 static int read_chain(const char *path, cli_param_origin *o, sparky_params own[CLI_PARAM_MAX_FILES],
-                      int seen[CLI_PARAM_MAX_FILES][CLI_PARAM_COUNT], char *err, size_t errlen) {
+                      int seen[CLI_PARAM_MAX_FILES][CLI_PARAM_COUNT], cli_body_set *body, char *err,
+                      size_t errlen) {
   load_ctx c;
   char asked[sizeof c.base]; /* the value of the directive that named file i */
   asked[0] = '\0';
@@ -315,6 +339,14 @@ static int read_chain(const char *path, cli_param_origin *o, sparky_params own[C
       return -1;
     }
     memcpy(seen[i], c.seen_line, sizeof c.seen_line);
+    for (int k = 0; k < CLI_BODY_KEY_COUNT; ++k) {
+      if (c.body_line[k] != 0 && !body->given[k]) { /* the file over its bases wins */
+        body->given[k] = 1;
+        body->value[k] = c.body[k];
+        body->file[k] = (int)i;
+        body->line[k] = c.body_line[k];
+      }
+    }
     if (c.base_line == 0) {
       return 0;
     }
@@ -343,11 +375,12 @@ static int read_chain(const char *path, cli_param_origin *o, sparky_params own[C
 
 /* Load path and its bases into *p: the last file of the chain gives every
  * key, each file above it overrides its own. */
-static int load_chain(const char *path, sparky_params *p, cli_param_origin *o, char *err,
-                      size_t errlen) {
+static int load_chain(const char *path, sparky_params *p, cli_param_origin *o, cli_body_set *body,
+                      char *err, size_t errlen) {
   sparky_params own[CLI_PARAM_MAX_FILES];
   int seen[CLI_PARAM_MAX_FILES][CLI_PARAM_COUNT];
-  if (read_chain(path, o, own, seen, err, errlen) != 0) {
+  memset(body, 0, sizeof *body);
+  if (read_chain(path, o, own, seen, body, err, errlen) != 0) {
     return -1;
   }
   const size_t last = o->nfiles - 1;
@@ -376,7 +409,25 @@ static int load_chain(const char *path, sparky_params *p, cli_param_origin *o, c
 int cli_params_load_origin(const char *path, sparky_params *p, cli_param_origin *o, char *err,
                            size_t errlen) {
   memset(o, 0, sizeof *o);
-  return load_chain(path, p, o, err, errlen);
+  cli_body_set body;
+  return load_chain(path, p, o, &body, err, errlen);
+}
+
+int cli_params_load_body(const char *path, cli_body_set *b, char *err, size_t errlen) {
+  cli_param_origin *o = malloc(sizeof *o);
+  if (o == NULL) {
+    snprintf(err, errlen, "%s: out of memory", path);
+    return -1;
+  }
+  memset(o, 0, sizeof *o);
+  sparky_params p;
+  memset(&p, 0, sizeof p);
+  const int rc = load_chain(path, &p, o, b, err, errlen);
+  for (int k = 0; rc == 0 && k < CLI_BODY_KEY_COUNT; ++k)
+    if (b->given[k])
+      snprintf(b->where[k], sizeof b->where[k], "%s:%d", o->files[b->file[k]], b->line[k]);
+  free(o);
+  return rc;
 }
 
 int cli_params_load(const char *path, sparky_params *p, char *err, size_t errlen) {
@@ -399,7 +450,45 @@ int cli_params_load_lines(const char *path, sparky_params *p, int lines[CLI_PARA
   return rc;
 }
 
+/* An assignment's key into key; -1 (message) when it has none. */
+static int set_key(const char *assignment, char *key, size_t len, char *err, size_t errlen) {
+  const char *eq = strchr(assignment, '=');
+  const size_t klen = eq != NULL ? (size_t)(eq - assignment) : 0;
+  if (eq == NULL || klen == 0 || klen >= len) {
+    snprintf(err, errlen, "--set '%s': expected KEY=VALUE", assignment);
+    return -1;
+  }
+  memcpy(key, assignment, klen);
+  key[klen] = '\0';
+  return 0;
+}
+
+int cli_params_set_body(cli_body_set *b, const char *assignment, char *err, size_t errlen) {
+  char key[64];
+  if (set_key(assignment, key, sizeof key, err, errlen) != 0)
+    return -1;
+  const int k = body_index(key);
+  if (k < 0)
+    return 0;
+  double v = 0.0;
+  const cli_num_status st = cli_parse_double(assignment + strlen(key) + 1, &v);
+  if (st != CLI_NUM_OK) {
+    snprintf(err, errlen, "--set: key '%s': value '%s' %s", key, assignment + strlen(key) + 1,
+             cli_num_status_text(st));
+    return -1;
+  }
+  b->given[k] = 1;
+  b->value[k] = v;
+  snprintf(b->where[k], sizeof b->where[k], "--set %.4000s", assignment);
+  return 1;
+}
+
 int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t errlen) {
+  cli_body_set unused;
+  memset(&unused, 0, sizeof unused);
+  const int body = cli_params_set_body(&unused, assignment, err, errlen);
+  if (body != 0)
+    return body < 0 ? -1 : 0; /* a body key: checked here, applied by its user */
   const char *eq = strchr(assignment, '=');
   if (eq == NULL) {
     snprintf(err, errlen, "--set '%s': expected KEY=VALUE", assignment);
@@ -415,7 +504,7 @@ int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t e
   key[klen] = '\0';
   sparky_real *field = cli_param_field(p, key);
   if (field == NULL) {
-    snprintf(err, errlen, "--set: unknown key '%s' (keys: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia)", key);
+    snprintf(err, errlen, "--set: unknown key '%s' (keys: " ALL_KEYS ")", key);
     return -1;
   }
   double v = 0.0;

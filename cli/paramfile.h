@@ -20,6 +20,17 @@
  * characters before its comment (comments may be longer), and the file at
  * most CLI_PARAM_MAX_BYTES; a NUL byte is an error.  Parsing is done
  * by libinih (Debian's libinih-dev).
+ *
+ * BODY KEYS.  J_w, I2 and restitution (sparky/full.h's sparky_body_params:
+ * kg m^2, kg m^2, 1) are the full model's own parameters (`simulate --model
+ * full`).  They are optional in every file, each at most once per file (a
+ * file over its bases wins), and a base directive must precede them as the
+ * other keys; absent, the documented defaults apply (a solid disc, a rod,
+ * plastic).  data/sparky.params does not give them: the firmware's
+ * generator (firmware/params/gen_params.py) takes exactly the keys of
+ * sparky_params.  cli_params_load() checks and skips them;
+ * cli_params_load_body() reads them; --set accepts them (cli_params_set
+ * checks and skips them, cli_params_set_body applies them).
  */
 #ifndef SPARKY_CLI_PARAMFILE_H
 #define SPARKY_CLI_PARAMFILE_H
@@ -45,6 +56,34 @@
 
 /** Most files in one chain of bases (the file given and its bases). */
 #define CLI_PARAM_MAX_FILES 8
+
+/** Number of body keys (see BODY KEYS). */
+#define CLI_BODY_KEY_COUNT 3
+
+/** Body key names: J_w, I2, restitution (sparky_body_params' order). */
+extern const char *const cli_body_keys[CLI_BODY_KEY_COUNT];
+
+/** The body keys given (by a file's chain, then --set), in cli_body_keys'
+ *  order: given[k] set when key k was given, value[k] its number (finite:
+ *  the reader refuses NaN and infinity; ranges are checked by
+ *  sparky_body_params_check), where[k] who gave it ("FILE:LINE" or
+ *  "--set KEY=VALUE"), for messages. */
+typedef struct cli_body_set {
+  int given[CLI_BODY_KEY_COUNT];
+  double value[CLI_BODY_KEY_COUNT];
+  int file[CLI_BODY_KEY_COUNT]; /**< internal: index in the chain of files */
+  int line[CLI_BODY_KEY_COUNT]; /**< the line in that file */
+  char where[CLI_BODY_KEY_COUNT][4200];
+} cli_body_set;
+
+/** Load path (as cli_params_load, with its bases, as strictly) and write
+ *  the body keys it gives into *b (the rest of b cleared).  Returns 0, or
+ *  -1 with the message in err. */
+int cli_params_load_body(const char *path, cli_body_set *b, char *err, size_t errlen);
+
+/** Apply one "KEY=VALUE" of a body key to *b: 1 applied, 0 not a body key
+ *  (b untouched), -1 a malformed assignment or value (message in err). */
+int cli_params_set_body(cli_body_set *b, const char *assignment, char *err, size_t errlen);
 
 /** Where each key of a loaded set came from. */
 typedef struct cli_param_origin {
@@ -85,8 +124,9 @@ int cli_params_load_origin(const char *path, sparky_params *p, cli_param_origin 
  *  the reason (value and rule, e.g. "0.0001 is below 1e-3 ...") in reason. */
 int cli_param_key_check(const sparky_params *p, size_t idx, char *reason, size_t len);
 
-/** Apply one "KEY=VALUE" override.  On failure writes a message into err
- *  and returns -1. */
+/** Apply one "KEY=VALUE" override.  A body key is checked (its value a
+ *  number) and leaves p as it is (0).  On failure writes a message into
+ *  err and returns -1. */
 int cli_params_set(sparky_params *p, const char *assignment, char *err, size_t errlen);
 
 /** Find the default parameter file: $SPARKY_DYN_PARAMS if set and not empty;

@@ -10,6 +10,7 @@
 #include "gnuplot.h"
 #include "ode.h"
 #include "output.h"
+#include "paramfile.h"
 #include "sim_report.h"
 #include "sparky/full.h"
 
@@ -61,12 +62,14 @@ void sim_full_usage(FILE *f) {
         "                       first mode change away from the source's mode (wheels\n"
         "                       rolling, hand sticking, box flat; exit 0/3, rows kept),\n"
         "                       --mode push only (the lift modes are not modelled)\n"
-        "  --wheel-inertia J    (--model full) inertia of each wheel, kg m^2 (default a\n"
-        "                       solid disc, m1 r1^2 / 2)\n"
+        "  --wheel-inertia J    (--model full) inertia of each wheel, kg m^2 (default the\n"
+        "                       parameter key J_w, else a solid disc, m1 r1^2 / 2)\n"
         "  --torso-inertia I    (--model full) inertia of the torso about its centre of\n"
-        "                       mass, kg m^2 (default a rod from the axle, m2 r2^2 / 3)\n"
-        "  --restitution E      (--model full) restitution of impacts, 0..1 (default 0:\n"
-        "                       plastic)\n"
+        "                       mass, kg m^2 (default the parameter key I2, else a rod\n"
+        "                       from the axle, m2 r2^2 / 3)\n"
+        "  --restitution E      (--model full) restitution of impacts, 0..1 (default the\n"
+        "                       parameter key restitution, else 0: plastic); the keys\n"
+        "                       J_w I2 restitution may be in --params files and --set\n"
         "  --compare            (--model full) run the quasi-static model on the same\n"
         "                       inputs too: its x, v, a and the differences as columns\n"
         "                       x_qs v_qs a_qs dx dv, and their largest on stderr\n",
@@ -535,22 +538,79 @@ static int initial_state(const full_run *r, sparky_full_state *x, char *err, siz
   return 0;
 }
 
+/* The body parameters: the documented defaults, over them the body keys of
+ * the parameter file (and its bases), then --set, then the options; who
+ * gave each into where[k] (sparky_body_params' order).  -1 (message) when
+ * the file cannot be read or a --set is malformed. */
+static int body_params(const full_run *r, const sim_full_opts *o, sparky_body_params *b,
+                       cli_body_set *given, char *err, size_t errlen) {
+  sparky_body_params_default(&r->cfg->p, b);
+  if (cli_params_load_body(r->c->params_used, given, err, errlen) != 0)
+    return -1;
+  for (size_t i = 0; i < r->c->nsets; ++i)
+    if (cli_params_set_body(given, r->c->sets[i], err, errlen) < 0)
+      return -1;
+  const int opt[CLI_BODY_KEY_COUNT] = {o->jw_given, o->i2_given, o->e_given};
+  const double val[CLI_BODY_KEY_COUNT] = {o->J_w_kgm2, o->I2_kgm2, o->restitution};
+  static const char *const name[CLI_BODY_KEY_COUNT] = {"--wheel-inertia", "--torso-inertia",
+                                                       "--restitution"};
+  sparky_real *field[CLI_BODY_KEY_COUNT] = {&b->J_w_kgm2, &b->I2_kgm2, &b->restitution};
+  for (int k = 0; k < CLI_BODY_KEY_COUNT; ++k) {
+    if (opt[k]) {
+      given->given[k] = 1;
+      given->value[k] = val[k];
+      snprintf(given->where[k], sizeof given->where[k], "%s", name[k]);
+    }
+    if (given->given[k])
+      *field[k] = (sparky_real)given->value[k];
+    else
+      snprintf(given->where[k], sizeof given->where[k], "the default");
+  }
+  return 0;
+}
+
+/* The first invalid body parameter of b, named with who gave it: each
+ * checked by sparky_body_params_check with the others at their (valid)
+ * defaults. */
+static void body_error(const full_run *r, const sparky_body_params *b, const cli_body_set *given,
+                       char *err, size_t errlen) {
+  for (int k = 0; k < CLI_BODY_KEY_COUNT; ++k) {
+    sparky_body_params one;
+    sparky_body_params_default(&r->cfg->p, &one);
+    const double v[CLI_BODY_KEY_COUNT] = {(double)b->J_w_kgm2, (double)b->I2_kgm2,
+                                          (double)b->restitution};
+    sparky_real *field[CLI_BODY_KEY_COUNT] = {&one.J_w_kgm2, &one.I2_kgm2, &one.restitution};
+    *field[k] = (sparky_real)v[k];
+    const uint32_t bits = sparky_body_params_check(&one);
+    if (bits == 0u)
+      continue;
+    char bv[FMT_SHORTEST_BUF];
+    snprintf(err, errlen, "%s = %s (%s): %s", cli_body_keys[k], fmt_num(bv, v[k]), given->where[k],
+             k == 2 ? "the restitution must be in [0, 1]"
+                    : "an inertia must be finite, at least 0 and at most 1e6 kg m^2");
+    return;
+  }
+  snprintf(err, errlen, "invalid body parameters");
+}
+
 static int init_models(full_run *r, const sim_full_opts *o, char *err, size_t errlen) {
   const sparky_params *p = &r->cfg->p;
   sparky_body_params b;
-  sparky_body_params_default(p, &b);
-  if (o->jw_given)
-    b.J_w_kgm2 = o->J_w_kgm2;
-  if (o->i2_given)
-    b.I2_kgm2 = o->I2_kgm2;
-  if (o->e_given)
-    b.restitution = o->restitution;
+  cli_body_set given;
+  if (body_params(r, o, &b, &given, err, errlen) != 0)
+    return -1;
   const uint32_t bits = sparky_full_model_init(&r->m, p, &b);
   if (bits != 0u) {
-    snprintf(err, errlen, "--wheel-inertia %.9g, --torso-inertia %.9g, --restitution %.9g: %s",
-             (double)b.J_w_kgm2, (double)b.I2_kgm2, (double)b.restitution,
-             sparky_error_name(sparky_params_first_error(bits)));
+    body_error(r, &b, &given, err, errlen);
     return -1;
+  }
+  if (r->c->verbose) {
+    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF], b2[FMT_SHORTEST_BUF];
+    fprintf(stderr,
+            CLI_PROG ": simulate: body parameters: J_w = %s kg m^2 (%s), I2 = %s kg m^2 (%s), "
+                     "restitution = %s (%s)\n",
+            fmt_num(b0, (double)b.J_w_kgm2), given.where[0], fmt_num(b1, (double)b.I2_kgm2),
+            given.where[1], fmt_num(b2, (double)b.restitution), given.where[2]);
   }
   b.restitution = 0.0;
   (void)sparky_full_model_init(&r->m0, p, &b); /* valid: the set above less its restitution */

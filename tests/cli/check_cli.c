@@ -557,6 +557,34 @@ START_TEST(params_set) {
 }
 END_TEST
 
+/* The body keys: optional in a whole file, read by cli_params_load_body,
+ * skipped by cli_params_load (the set unchanged), each once; --set checks
+ * and skips them, cli_params_set_body applies them. */
+START_TEST(params_body_keys) {
+  char err[1024];
+  sparky_params p, q;
+  cli_body_set b;
+  ck_assert_msg(cli_params_load(PARAMS_FILE, &q, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(cli_params_load_body(PARAMS_FILE, &b, err, sizeof err) == 0, "%s", err);
+  ck_assert(!b.given[0] && !b.given[1] && !b.given[2]);
+  const char *path = params_variant(NULL, "J_w = 0.25\nrestitution = 1\n");
+  ck_assert_msg(cli_params_load(path, &p, err, sizeof err) == 0, "%s", err);
+  ck_assert(memcmp(&p, &q, sizeof p) == 0);
+  ck_assert_msg(cli_params_load_body(path, &b, err, sizeof err) == 0, "%s", err);
+  ck_assert(b.given[0] && b.value[0] == 0.25 && !b.given[1] && b.given[2] && b.value[2] == 1.0);
+  ck_assert_msg(strstr(b.where[0], "p.params:") != NULL, "%s", b.where[0]);
+  expect_load_error(params_variant(NULL, "I2 = 1\nI2 = 2\n"), "key 'I2'", "duplicate");
+  expect_load_error(params_variant(NULL, "J_w = nan\n"), "key 'J_w'", "not finite");
+  ck_assert_int_eq(cli_params_set(&p, "I2=0.5", err, sizeof err), 0);
+  ck_assert(memcmp(&p, &q, sizeof p) == 0);
+  ck_assert_int_eq(cli_params_set(&p, "I2=much", err, sizeof err), -1);
+  ck_assert_int_eq(cli_params_set_body(&b, "I2=0.5", err, sizeof err), 1);
+  ck_assert(b.given[1] && b.value[1] == 0.5 && strcmp(b.where[1], "--set I2=0.5") == 0);
+  ck_assert_int_eq(cli_params_set_body(&b, "M=3", err, sizeof err), 0);
+  ck_assert_int_eq(cli_params_set_body(&b, "J_w=", err, sizeof err), -1);
+}
+END_TEST
+
 START_TEST(params_default_path_env) {
   char out[512], err[1024];
   setenv("SPARKY_DYN_PARAMS", "/some/where.params", 1);
@@ -3265,6 +3293,7 @@ static Suite *suite(void) {
   tcase_add_test(t, params_default_file);
   tcase_add_test(t, params_errors);
   tcase_add_test(t, params_set);
+  tcase_add_test(t, params_body_keys);
   tcase_add_test(t, params_format_strict);
   tcase_add_test(t, params_key_check);
   tcase_add_test(t, params_default_path_env);

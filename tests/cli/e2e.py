@@ -3083,6 +3083,65 @@ def test_simulate_full_inputs(d):
           % (rc, err.strip()))
 
 
+def test_simulate_full_body_keys(d):
+    """The full model's body parameters J_w, I2 and restitution as parameter
+    keys: optional in a file (over its bases) and in --set, the options
+    winning; absent, the documented defaults; bad values, duplicates and a
+    --set of them without --model full are usage errors naming where they
+    came from; other subcommands read a file with them unchanged."""
+    def params(name, text):
+        path = os.path.join(d, name)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
+    body = params("body.params", "base = default\nJ_w = 0.002\nI2 = 0.9\nrestitution = 0.3\n")
+    over = params("body-over.params", "base = body.params\nJ_w = 0.004\n")
+    base = ["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--torque", "10", "--duration", "0.3",
+            "--dt-out", "0.1", "--format", "csv", "-v"]
+    def body_line(err):
+        return next((ln for ln in err.splitlines() if "body parameters:" in ln), "")
+    rc, out_opt, err = run(base + ["--wheel-inertia", "0.002", "--torso-inertia", "0.9", "--restitution", "0.3"])
+    rc2, out_file, err2 = run(base + ["--params", body])
+    rc3, out_set, err3 = run(base + ["--set", "J_w=0.002", "--set", "I2=0.9", "--set", "restitution=0.3"])
+    check(rc == rc2 == rc3 == 0 and out_opt == out_file == out_set
+          and "J_w = 0.002 kg m^2 (%s:2), I2 = 0.9 kg m^2 (%s:3), restitution = 0.3 (%s:4)" % (body, body, body) in err2
+          and "(--set J_w=0.002)" in body_line(err3) and "(--wheel-inertia)" in body_line(err),
+          "simulate --model full: body keys from a file and --set as the options, their origin with -v (%d %d %d %r)"
+          % (rc, rc2, rc3, body_line(err2)))
+    rc, out, err = run(base + ["--params", over, "--set", "I2=0.5", "--torso-inertia", "0.7"])
+    line = body_line(err)
+    check(rc == 0 and "J_w = 0.004 kg m^2 (%s:2)" % over in line and "I2 = 0.7 kg m^2 (--torso-inertia)" in line
+          and "restitution = 0.3 (%s:4)" % body in line,
+          "simulate --model full: a file over its base, --set over the file, the option over --set (%d %r)" % (rc, line))
+    rc, out, err = run(base)
+    line = body_line(err)
+    check(rc == 0 and "J_w = 0.00" in line and "(the default)" in line and "restitution = 0 (the default)" in line,
+          "simulate --model full: without body keys the documented defaults (%d %r)" % (rc, line))
+    bad_file = params("body-bad.params", "base = default\nJ_w = -3\n")
+    dup = params("body-dup.params", "base = default\nI2 = 1\nI2 = 2\n")
+    text = params("body-text.params", "base = default\nrestitution = half\n")
+    for args, what in ((["--params", bad_file], "J_w = -3 (%s:2): an inertia must be" % bad_file),
+                       (["--params", dup], "%s:3: key 'I2': duplicate (first given on line 2)" % dup),
+                       (["--params", text], "%s:2: key 'restitution': value 'half'" % text),
+                       (["--set", "restitution=2"], "restitution = 2 (--set restitution=2): the restitution must be in [0, 1]"),
+                       (["--set", "I2=-1", "--torso-inertia", "0.5", "--wheel-inertia", "-0.1"],
+                        "J_w = -0.1 (--wheel-inertia)"),
+                       (["--set", "J_w=1", "--set", "J_w=2"], "already set by --set")):
+        o = os.path.join(d, "body-bad.csv")
+        rc, out, err = run(base[:-1] + ["-o", o] + args)
+        check(rc == 2 and what in err and not os.path.exists(o) and len(err.strip().split("\n")) == 1,
+              "simulate --model full %s: usage error naming where, exit 2, no file (%d %r)" % (" ".join(args), rc, err.strip()))
+    rc, out, err = run(["simulate", "--torque", "5", "--set", "J_w=0"])
+    check(rc == 2 and "need --model full" in err, "simulate --set J_w without --model full: usage error (%d %r)" % (rc, err.strip()))
+    rc, a, err = run(["eval", "--theta", "1.2", "--phi", "0.3", "--torque", "10", "--params", body])
+    rc2, b, err2 = run(["eval", "--theta", "1.2", "--phi", "0.3", "--torque", "10"])
+    check(rc == rc2 == 0 and a == b and err == "", "eval: a parameter file with body keys reads as without them (%d %d %r)"
+          % (rc, rc2, err.strip()))
+    rc, out, err = run(["eval", "--params", params("body-unknown.params", "base = default\nJ_x = 1\n")])
+    check(rc == 2 and "unknown key 'J_x'" in err and "J_w I2 restitution" in err,
+          "parameter file: an unknown key's message lists the body keys too (%d %r)" % (rc, err.strip()))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3118,6 +3177,7 @@ def main():
         test_jam(d)
         test_simulate_full(d)
         test_simulate_full_inputs(d)
+        test_simulate_full_body_keys(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)

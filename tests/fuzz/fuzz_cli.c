@@ -110,7 +110,14 @@ static void check_set(const char *text) {
     memcpy(key, text, klen);
     key[klen] = '\0';
     sparky_real *field = cli_param_field(&p, key);
-    FUZZ_REQUIRE(field != NULL, "--set accepted unknown key '%s'", key);
+    if (field == NULL) { /* a body key: checked, applied by its user (simulate --model full) */
+      int body = 0;
+      for (size_t i = 0; i < CLI_BODY_KEY_COUNT; ++i)
+        body |= strcmp(key, cli_body_keys[i]) == 0;
+      FUZZ_REQUIRE(body, "--set accepted unknown key '%s'", key);
+      FUZZ_REQUIRE(memcmp(&p, &q, sizeof p) == 0, "--set '%s' (a body key) changed the set", text);
+      return;
+    }
     FUZZ_REQUIRE(isfinite(*field), "--set '%s' stored %g", text, (double)*field);
     size_t off = (size_t)((char *)field - (char *)&p);
     memcpy((char *)&q + off, field, sizeof *field);
