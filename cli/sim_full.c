@@ -1180,14 +1180,28 @@ static void note_torque(const full_run *r) {
             CLI_PROG
             ": simulate: the torque %.9g N*m exceeds T_max %.9g N*m (applied all the same)\n",
             (double)cfg->u.torque_Nm, Tmax);
-  size_t over = 0;
-  for (size_t k = 0; cfg->source == SIM_PROFILE && k < cfg->profile->n; ++k)
-    over += fabs(cfg->profile->torque_Nm[k]) > Tmax;
-  if (over > 0)
+  if (cfg->source != SIM_PROFILE)
+    return;
+  /* linear between knots: the largest |T| of the run is at a knot inside
+   * it or at one of its ends */
+  const cli_profile *p = cfg->profile;
+  double worst = 0.0, worst_t = 0.0;
+  for (size_t k = 0; k <= p->n + 1; ++k) {
+    const double t = k < p->n ? p->t_s[k] : (k == p->n ? 0.0 : cfg->duration_s);
+    if (t < 0.0 || t > cfg->duration_s)
+      continue;
+    sparky_input in;
+    cli_profile_at(p, t, &in);
+    if (fabs((double)in.torque_Nm) > fabs(worst)) {
+      worst = (double)in.torque_Nm;
+      worst_t = t;
+    }
+  }
+  if (fabs(worst) > Tmax)
     fprintf(stderr,
-            CLI_PROG ": simulate: the profile's torque exceeds T_max %.9g N*m at %zu of its %zu "
-                     "knots (applied all the same)\n",
-            Tmax, over, cfg->profile->n);
+            CLI_PROG ": simulate: the profile's torque exceeds T_max %.9g N*m, up to %.9g N*m at t "
+                     "= %.9g s (applied all the same)\n",
+            Tmax, worst, worst_t);
 }
 
 /* With a controller: its saturation, infeasibility and tracking error as

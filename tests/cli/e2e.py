@@ -3066,6 +3066,23 @@ def test_simulate_full_inputs(d):
               and ("leaves the source's mode" in err and "--on-violation %s" % how in err),
               "simulate --model full --on-violation %s: ends where the source's mode is left, exit %d, rows kept (%d %r)"
               % (how, want, rc, err.strip()[-200:]))
+    big = os.path.join(d, "full-big.csv")
+    with open(big, "w") as f:
+        f.write("t,torque,theta,phi\n0,6,1.2,0.3\n0.5,40,1.2,0.3\n")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", big, "--duration", "0.3", "--format", "csv"])
+    rc2, out, err2 = run(["simulate", "--model", "full", "--profile", big, "--duration", "0.5", "--format", "csv"])
+    check(rc in (0, 4) and "exceeds T_max" not in err and rc2 in (0, 4)
+          and "the profile's torque exceeds T_max 30 N*m, up to 40 N*m at t = 0.5 s (applied all the same)" in err2,
+          "simulate --model full --profile: a torque beyond T_max within the run is said, one beyond its end is not (%r %r)"
+          % (err.strip()[-200:], err2.strip()[-200:]))
+    o = os.path.join(d, "full-stop-0.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--torque", "14", "--on-violation",
+                        "fail", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    check(rc == 3 and [r["event"] for r in rows] == ["none", "start"] and rows[-1]["box"] == "tip_front"
+          and "the run ends at t = 0 s, where the full model leaves the source's mode" in err,
+          "simulate --model full --on-violation fail: a start outside the source's mode ends the run at t = 0, exit 3 (%d %r)"
+          % (rc, err.strip()[-200:]))
     bent = os.path.join(d, "full-bent.csv")
     with open(bent, "w") as f:
         f.write("t,torque,theta,phi\n0,6,1.2,0.3\n1,6,1.3,0.3\n")
