@@ -224,7 +224,7 @@ def test_rejects(rig: tuple[sc.Node, sc.SimulatedNode, can.BusABC]) -> None:
     cmd = sc.frame_id(5, "Command")
     host.send(can.Message(arbitration_id=cmd, data=b"\x01\x01\x00\x00", is_extended_id=False))
     host.send(can.Message(arbitration_id=cmd, data=bytes(8), is_extended_id=True))
-    host.send(can.Message(arbitration_id=5 << 5 | 0x17, data=bytes(8), is_extended_id=False))
+    host.send(can.Message(arbitration_id=5 << 5 | 0x1F, data=bytes(8), is_extended_id=False))
     settle(sim)
     seq = node.command_torque(6.0, theta=1.2, phi=0.1)
     assert isinstance(seq, int)

@@ -269,10 +269,11 @@ class Node:
                 raise ValueError(f"{name} = {v!r} is not a finite number")
         seq = (self._seq + 1) % 256
         signals: dict[str, Any] = {"Mode": mode, "ContactMode": _MODE_CODES[contact.replace("_", "-")],
-                                   "Direction": _DIRECTION_CODES[direction], "Seq": seq,
-                                   "Theta": theta, "Phi": phi}
-        if mode != 0:  # the multiplexed setpoint: none in idle
+                                   "Direction": _DIRECTION_CODES[direction], "Seq": seq}
+        if mode != 0:  # the multiplexed setpoint and posture: none in idle
             signals["AccelSetpoint" if mode == 2 else "TorqueSetpoint"] = setpoint
+            signals["Theta"] = theta
+            signals["Phi"] = phi
         self._send("Command", signals)
         self._seq = seq
         if wait_reply:
