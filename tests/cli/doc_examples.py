@@ -642,7 +642,7 @@ def check_protocol(binary, text, tmp):
             msg = re.match(r"(\w+)", comment).group(1)
             check(" %s " % msg in line + " " or line.endswith(" " + msg),
                   "protocol.md: %s#%s is a %s; decoded: %s" % (i, d, msg, line))
-            for pat, sig in ((r"\(id (\d+)\)", "ParamId"), (r"token (\d+)", "Token"), (r"seq (\d+)", "Seq")):
+            for pat, sig in ((r"(\w+) \(id \d+\)", "ParamId"), (r"token (\d+)", "Token"), (r"seq (\d+)", "Seq")):
                 v = re.search(pat, comment)
                 if v:
                     check("%s=%s" % (sig, v.group(1)) in line.split(),
