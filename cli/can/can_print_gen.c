@@ -132,8 +132,6 @@ static int fmt_command(const uint8_t *d, char *buf, size_t n) {
   }
   if (m.mode == 1 || m.mode == 2) {
     ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
-  }
-  if (m.mode == 1 || m.mode == 2) {
     ADD(" Phi=%.6grad%s", (double)sparky_can_command_phi_decode(m.phi), range_mark(&bad, sparky_can_command_phi_is_in_range(m.phi)));
   }
   return bad;

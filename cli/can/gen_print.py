@@ -62,15 +62,26 @@ def message_code(msg):
              "    return -2;",
              "  }"]
     mux = [s for s in msg.signals if s.is_multiplexer]
+    # Neighbouring signals of the same multiplexer values share one `if`
+    # (two equal conditions in a row would be a repeated test), and the
+    # signals keep the DBC's order.
+    groups = []
     for sig in msg.signals:
-        if sig.multiplexer_ids:
+        ids = tuple(sig.multiplexer_ids or ())
+        if groups and ids and groups[-1][0] == ids:
+            groups[-1][1].append(sig)
+        else:
+            groups.append((ids, [sig]))
+    for ids, sigs in groups:
+        if ids:
             muxsig = camel_to_snake_case(mux[0].name)
-            cond = " || ".join(f"m.{muxsig} == {i}" for i in sig.multiplexer_ids)
+            cond = " || ".join(f"m.{muxsig} == {i}" for i in ids)
             lines.append(f"  if ({cond}) {{")
-            lines += ["  " + l for l in signal_code(msg, sig)]
+            for sig in sigs:
+                lines += ["  " + l for l in signal_code(msg, sig)]
             lines.append("  }")
         else:
-            lines += signal_code(msg, sig)
+            lines += signal_code(msg, sigs[0])
     lines += ["  return bad;", "}", ""]
     return lines
 

@@ -8,10 +8,6 @@
   <suppress><id>missingIncludeSystem</id></suppress>
   <!-- cppcheck's "information" reports about its own configuration search. -->
   <suppress><id>checkersReport</id></suppress>
-  <!-- cli/can/gen_print.py writes one `if` per multiplexed signal: two signals of the same
-       multiplexer values (Command's Theta and Phi, modes 1 and 2) give two equal conditions in
-       the generated printer, by construction. -->
-  <suppress><id>duplicateCondition</id><fileName>cli/can/can_print_gen.c</fileName></suppress>
   <!-- Not every suppression above fires on every part of the tree. -->
   <suppress><id>unmatchedSuppression</id></suppress>
 </suppressions>
