@@ -1,5 +1,6 @@
-/* can_param.c - `sparky-dyn can param get|set|list|dump|load`: the node's
- * parameters by ParamGet / ParamSet (docs/protocol.md, Parameters). */
+/* can_param.c - `sparky-dyn can param get|set|list|dump|load|save|erase`:
+ * the node's parameters by ParamGet / ParamSet, and its saved copy by
+ * ParamSave / ParamErase (docs/protocol.md, Parameters, Saved parameters). */
 #include <errno.h>
 #include <float.h>
 #include <math.h>
@@ -493,13 +494,128 @@ static int param_file(const can_opts *o, int load) {
   return load ? param_load(o, node, timeout_s) : param_dump(o, node, timeout_s);
 }
 
+/* ------------------------------------------------------------------------ */
+/* param save, param erase: the node's saved copy                           */
+/* ------------------------------------------------------------------------ */
+
+/* A save stops the node for a sector erase of at most 2 s (STM32F405,
+ * docs/protocol.md, Saved parameters): the default wait leaves room. */
+#define STORE_TIMEOUT_S 5.0
+
+/* ParamStoreReply.Status as the DBC names it, and what it means here. */
+static const char *store_status_name(unsigned s) {
+  static const char *const names[] = {"ok",          "no_store", "wrong_state", "flash_error",
+                                      "invalid",     "defaults", "bad_copies"};
+  return s < sizeof names / sizeof names[0] ? names[s] : "unknown status";
+}
+
+static const char *store_status_why(unsigned s) {
+  switch (s) {
+  case SPARKY_CAN_PARAM_STORE_REPLY_STATUS_NO_STORE_CHOICE:
+    return "the node has no parameter store (sparky-fw without --param-file)";
+  case SPARKY_CAN_PARAM_STORE_REPLY_STATUS_WRONG_STATE_CHOICE:
+    return "refused while the node is ACTIVE (stop it first: send --mode idle)";
+  case SPARKY_CAN_PARAM_STORE_REPLY_STATUS_FLASH_ERROR_CHOICE:
+    return "a flash erase, program or read failed; the older copy, if any, is kept";
+  case SPARKY_CAN_PARAM_STORE_REPLY_STATUS_INVALID_CHOICE:
+    return "the parameters in force fail the boot checks: nothing saved";
+  default:
+    return "not an answer to a save or an erase";
+  }
+}
+
+typedef struct store_arg {
+  uint8_t token, op;
+} store_arg;
+
+/* The reply to this request: its token and operation (not a boot report). */
+static int store_match(const can_msg *m, void *arg) {
+  const store_arg *a = arg;
+  struct sparky_can_param_store_reply_t r;
+  return sparky_can_param_store_reply_unpack(&r, m->data, 8) == 0 && r.token == a->token &&
+         r.op == a->op;
+}
+
+/* ParamSave (erase 0) or ParamErase (erase 1) of token, and the node's
+ * ParamStoreReply to it into *reply: as param_request. */
+static int store_request(int fd, long node, int erase, uint8_t token, double timeout_s,
+                         struct sparky_can_param_store_reply_t *reply) {
+  uint8_t data[8];
+  if (erase) {
+    struct sparky_can_param_erase_t m;
+    sparky_can_param_erase_init(&m);
+    m.token = token;
+    sparky_can_param_erase_pack(data, &m, 8);
+  } else {
+    struct sparky_can_param_save_t m;
+    sparky_can_param_save_init(&m);
+    m.token = token;
+    sparky_can_param_save_pack(data, &m, 8);
+  }
+  can_msg f = can_frame(
+      node, erase ? SPARKY_CAN_PARAM_ERASE_FRAME_ID : SPARKY_CAN_PARAM_SAVE_FRAME_ID, data);
+  if (can_sock_send(fd, &f) != 0) {
+    return -1;
+  }
+  can_msg rep;
+  store_arg sa = {token, (uint8_t)(erase ? SPARKY_CAN_PARAM_STORE_REPLY_OP_ERASE_CHOICE
+                                         : SPARKY_CAN_PARAM_STORE_REPLY_OP_SAVE_CHOICE)};
+  int w = can_wait_for(fd, FW_FRAME_ID((uint32_t)node, SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID),
+                       store_match, &sa, can_mono_s() + timeout_s, &rep);
+  if (w == 1) {
+    (void)sparky_can_param_store_reply_unpack(reply, rep.data, 8);
+  }
+  return w;
+}
+
+/* param save or param erase (erase 1): the request, the status said. */
+static int param_store(const can_opts *o, int erase) {
+  const char *op = erase ? "erase" : "save";
+  long node;
+  double timeout_s;
+  if (can_bus_opts(o, &node, &timeout_s) != 0) {
+    return CLI_USAGE;
+  }
+  if (o->timeout == NULL) {
+    timeout_s = STORE_TIMEOUT_S;
+  }
+  int fd = can_sock_open(o->iface, 0);
+  if (fd < 0) {
+    return CLI_RUNTIME;
+  }
+  struct sparky_can_param_store_reply_t r;
+  int w = store_request(fd, node, erase, can_token_now(), timeout_s, &r);
+  can_sock_close(fd);
+  if (w != 1) {
+    if (w == 0) {
+      cli_error("can: param %s: no ParamStoreReply from node %ld within %g s", op, node,
+                timeout_s);
+    }
+    return CLI_RUNTIME;
+  }
+  if (r.status != SPARKY_CAN_PARAM_STORE_REPLY_STATUS_OK_CHOICE) {
+    cli_error("can: param %s: refused by node %ld: %s: %s (valid copies: %u)", op, node,
+              store_status_name(r.status), store_status_why(r.status), (unsigned)r.valid_copies);
+    return CLI_RUNTIME;
+  }
+  if (erase) {
+    (void)printf("node %ld: param erase: ok (valid copies: %u; the next boot uses the "
+                 "compiled-in defaults)\n",
+                 node, (unsigned)r.valid_copies);
+  } else {
+    (void)printf("node %ld: param save: ok (copy %lu, valid copies: %u)\n", node,
+                 (unsigned long)r.copy_seq, (unsigned)r.valid_copies);
+  }
+  return CLI_OK;
+}
+
 int can_cmd_param(int argc, char **argv) {
   if (argc >= 2 && (strcmp(argv[1], "--help") == 0 || strcmp(argv[1], "-h") == 0)) {
     can_usage(stdout);
     return CLI_OK;
   }
   if (argc < 2 || argv[1][0] == '-') {
-    cli_error("can: param needs get, set, list, dump or load" CAN_SEE_HELP);
+    cli_error("can: param needs get, set, list, dump, load, save or erase" CAN_SEE_HELP);
     return CLI_USAGE;
   }
   const char *op = argv[1];
@@ -519,6 +635,9 @@ int can_cmd_param(int argc, char **argv) {
   if (strcmp(op, "get") == 0 || strcmp(op, "set") == 0) {
     return param_get_set(&o, op, op[0] == 's');
   }
-  cli_error("can: param: '%s' is not get, set, list, dump or load" CAN_SEE_HELP, op);
+  if (strcmp(op, "save") == 0 || strcmp(op, "erase") == 0) {
+    return param_store(&o, op[0] == 'e');
+  }
+  cli_error("can: param: '%s' is not get, set, list, dump, load, save or erase" CAN_SEE_HELP, op);
   return CLI_USAGE;
 }

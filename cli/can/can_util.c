@@ -72,6 +72,8 @@ static const struct {
     {"param list", " "},
     {"param dump", " --iface --node --output --timeout "},
     {"param load", " --iface --node --input --timeout "},
+    {"param save", " --iface --node --timeout "},
+    {"param erase", " --iface --node --timeout "},
     {"monitor", " --iface --node --count --duration "},
     {"log", " --iface --output --count --duration "},
     {"decode", " --input --node --strict "},
@@ -308,6 +310,11 @@ void can_usage(FILE *f) {
       "  param load --iface I --node N --input FILE [--timeout S]\n"
       "       write a parameter file's model to the node: the changed keys only, in an\n"
       "       order the node accepts; the file is checked first (invalid: status 2, nothing sent)\n"
+      "  param save --iface I --node N [--timeout S (5)]\n"
+      "  param erase --iface I --node N [--timeout S (5)]\n"
+      "       save the parameters in force to the node's flash (ParamSave), or erase the\n"
+      "       saved copies (ParamErase: the next boot uses the compiled-in defaults);\n"
+      "       prints the node's status; refused while the node is ACTIVE (status 1)\n"
       "  monitor --iface I [--node N] [--count N] [--duration S]   one decoded line per frame\n"
       "  log --iface I --output FILE [--count N] [--duration S]\n"
       "       candump -L log format (canplayer -I FILE replays it); FILE appears when done;\n"

@@ -26,7 +26,7 @@ expect() {
 
 expect 2 "usage: sparky-dyn can" "no subcommand is a usage error" --
 expect 0 "param get --iface" "help" -- --help
-for sub in "param" "param get" "param set" "param list" "send" "monitor" "log" "decode" "estop" "clear-faults" \
+for sub in "param" "param get" "param set" "param list" "param save" "param erase" "send" "monitor" "log" "decode" "estop" "clear-faults" \
   "version"; do
   # shellcheck disable=SC2086 # the subcommand's words are meant to split
   expect 0 "^usage: sparky-dyn can" "$sub --help: the usage, status 0" -- $sub --help
@@ -66,7 +66,7 @@ expect 0 "^usage: sparky-dyn can" "-h: the usage" -- version -h
 expect 0 "^usage: sparky-dyn can" "-h and --help together" -- decode -h --help
 expect 2 "unknown name 'nope'" "param get unknown name" -- param get --iface vcan0 --node 1 --name nope
 expect 2 "--value is required" "param set without value" -- param set --iface vcan0 --node 1 --name T_max
-expect 2 "needs get, set, list, dump or load" "param without operation" -- param
+expect 2 "needs get, set, list, dump, load, save or erase" "param without operation" -- param
 expect 0 "^13 +T_max +Nm" "param list has T_max" -- param list
 expect 0 "^39 +node_id .*read-only" "param list has read-only node_id" -- param list
 expect 2 "needs a value" "option without value" -- monitor --iface
@@ -114,13 +114,23 @@ expect 2 "param dump: $tmp: is a directory" "param dump to a directory, before t
 expect 2 "param dump does not take --input" "param dump with --input" -- param dump --iface vcan0 --node 1 --input x
 expect 2 "param load does not take --output" "param load with --output" -- param load --iface vcan0 --node 1 --input x --output y
 expect 0 "param dump --iface I --node N \[--output FILE\]" "help lists param dump" -- param --help
-expect 2 "'frob' is not get, set, list, dump or load" "param with an unknown operation" -- param frob
+expect 2 "'frob' is not get, set, list, dump, load, save or erase" "param with an unknown operation" -- param frob
+# param save / erase: ParamSave / ParamErase, checked before the bus.
+expect 0 "param save --iface I --node N \[--timeout S \(5\)\]" "help lists param save" -- param --help
+expect 0 "param erase --iface I --node N \[--timeout S \(5\)\]" "help lists param erase" -- param --help
+expect 2 "--node is required" "param save without --node" -- param save --iface vcan0
+expect 2 "--iface is required" "param erase without --iface" -- param erase --node 1
+expect 2 "param save does not take --name" "param save with --name" -- param save --iface vcan0 --node 1 --name T_max
+expect 2 "param erase does not take --value" "param erase with --value" -- param erase --iface vcan0 --node 1 --value 3
+expect 2 "--timeout: '0' is not a number in \[0.001, 3600\]" "param save --timeout 0" -- param save --iface vcan0 --node 1 --timeout 0
+expect 2 "unexpected argument 'now'" "param erase with a positional argument" -- param erase --iface vcan0 --node 1 now
 expect 1 "no SocketCAN support|no such interface" "param dump: clear error, no file left" -- param dump --iface sparkytest0 --node 1 --output "$tmp/never.params"
 expect 1 "no SocketCAN support|no such interface" "param load of a valid file: clear error" -- param load --iface sparkytest0 --node 1 --input data/sparky.params
 
 # No CAN in this kernel (or no such interface): a clear error and status 1.
 for sub in "send --iface sparkytest0 --node 1 --mode idle --seq 1" "param get --iface sparkytest0 --node 1 --name T_max" \
            "monitor --iface sparkytest0 --count 1" "version --iface sparkytest0 --node 1" "estop --iface sparkytest0 --all" \
+           "param save --iface sparkytest0 --node 1" "param erase --iface sparkytest0 --node 1 --timeout 0.5" \
            "clear-faults --iface sparkytest0 --node 1"; do
   # shellcheck disable=SC2086
   expect 1 "no SocketCAN support|no such interface" "clear error: $sub" -- $sub

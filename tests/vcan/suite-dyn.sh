@@ -240,9 +240,46 @@ test_dyn_param_dump_load() {
     fi
 }
 
+# param save / erase (ParamSave, ParamErase): the node under test has no
+# store (no_store, status 1); a second sparky-fw on node 3 with
+# --param-file saves, refuses a save while ACTIVE, and erases.
+test_dyn_param_store() {
+    name=dyn-param-save-erase
+    pf="$WORK/dyn-params.bin"
+    rm -f "$pf"
+    dyn param save --iface "$IFACE" --node "$NODE"
+    r0=$RC
+    o0=$(oneline "$OUT")
+    boot_reply 079 --node 3 --param-file "$pf"
+    dyn param save --iface "$IFACE" --node 3
+    r1=$RC
+    o1=$(oneline "$OUT")
+    dyn param set --timeout "$PARAM_WAIT" --iface "$IFACE" --node 3 --name watchdog_s --value 5
+    rw=$RC
+    dyn send --iface "$IFACE" --node 3 --mode torque --setpoint 1 --theta 1.4 --phi 0
+    ra=$RC
+    dyn param save --iface "$IFACE" --node 3
+    r2=$RC
+    o2=$(oneline "$OUT")
+    dyn send --iface "$IFACE" --node 3 --mode idle
+    dyn param erase --iface "$IFACE" --node 3
+    r3=$RC
+    o3=$(oneline "$OUT")
+    stop_sp
+    if [ $r0 -eq 1 ] && echo "$o0" | grep -q 'no_store' && [ $r1 -eq 0 ] &&
+        echo "$o1" | grep -q '^node 3: param save: ok (copy 1, valid copies: 1)' &&
+        [ $rw -eq 0 ] && [ $ra -eq 0 ] && [ $r2 -eq 1 ] && echo "$o2" | grep -q 'wrong_state.*ACTIVE' &&
+        [ $r3 -eq 0 ] && echo "$o3" | grep -q '^node 3: param erase: ok (valid copies: 0'; then
+        pass "$name (no store: $o0; save: $o1; while ACTIVE: $o2; erase: $o3)"
+    else
+        fail "$name (no store rc=$r0 '$o0'; save rc=$r1 '$o1'; watchdog rc=$rw, torque rc=$ra; ACTIVE save rc=$r2 '$o2'; erase rc=$r3 '$o3')"
+    fi
+}
+
 test_dyn_version
 test_dyn_param
 test_dyn_param_dump_load
+test_dyn_param_store
 test_dyn_send
 test_dyn_monitor
 test_dyn_monitor_node
