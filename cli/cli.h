@@ -114,6 +114,13 @@ enum { CLI_OPT_REFUSED = -2 };
 int cli_next_option(const char *sub, int argc, char **argv, const char *shortopts,
                     const struct option *longopts, size_t n);
 
+/** The usage error for cli_next_option's '?' (an unknown option, or a
+ *  value given to a flag) or ':' (a value missing), said as "sub: ... (see
+ *  sparky-dyn sub --help)"; longopts[0..n) names the option of a code.
+ *  Returns CLI_USAGE. */
+int cli_option_error(const char *sub, int code, char **argv, const struct option *longopts,
+                     size_t n);
+
 /** Receives the long options a subcommand accepts (shared and its own, n
  *  of them; code and repeatable as given to getopt_long) and its accept
  *  bits; see cli_set_describer. */

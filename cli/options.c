@@ -338,26 +338,24 @@ static int note_given(parser *p, int code) {
   return CLI_OK;
 }
 
-/* getopt_long's '?' (an unknown option, or a value given to a flag) and
- * ':' (a value missing): the message. */
-static int getopt_error(const parser *p, int code) {
-  const char *sub = p->c->sub;
+int cli_option_error(const char *sub, int code, char **argv, const struct option *longopts,
+                     size_t n) {
   if (code == ':') {
-    cli_error("%s: option '%s' needs a value", sub, p->argv[optind - 1]);
+    cli_error("%s: option '%s' needs a value (see %s %s --help)", sub, argv[optind - 1], CLI_PROG,
+              sub);
   } else if (optopt > ' ' && optopt < 127) {
     cli_error("%s: unknown option '-%c' (see %s %s --help)", sub, optopt, CLI_PROG, sub);
   } else if (optopt != 0) {
     /* getopt_long sets optopt to the option's code also for a long option
      * given a value it does not take (--quiet=1): a code is not a letter. */
     const char *name = "?";
-    for (size_t i = 0; i < p->n; ++i) {
-      if (p->longopts[i].val == optopt)
-        name = p->longopts[i].name;
+    for (size_t i = 0; i < n; ++i) {
+      if (longopts[i].val == optopt)
+        name = longopts[i].name;
     }
     cli_error("%s: option '--%s' takes no value (see %s %s --help)", sub, name, CLI_PROG, sub);
   } else {
-    cli_error("%s: unknown option '%s' (see %s %s --help)", sub, p->argv[optind - 1], CLI_PROG,
-              sub);
+    cli_error("%s: unknown option '%s' (see %s %s --help)", sub, argv[optind - 1], CLI_PROG, sub);
   }
   return CLI_USAGE;
 }
@@ -385,7 +383,7 @@ static int on_extra(parser *p, int code, const char *arg) {
 /* One option getopt_long returned, with its value arg. */
 static int take_option(parser *p, int code, const char *arg) {
   if (code == '?' || code == ':') {
-    return getopt_error(p, code);
+    return cli_option_error(p->c->sub, code, p->argv, p->longopts, p->n);
   }
   if (note_given(p, code) != CLI_OK) {
     return CLI_USAGE;

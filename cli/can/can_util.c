@@ -115,21 +115,6 @@ int cmd_can_option_takes_value(const char *opt) {
   return -1;
 }
 
-/* getopt_long's '?' or ':' (cli_next_option) as the usage error it is,
- * worded as cli_common_parse words it. */
-static int getopt_error(int code, char **argv, const struct option *longopts) {
-  if (code == ':') {
-    cli_error("can: option '%s' needs a value" CAN_SEE_HELP, argv[optind - 1]);
-  } else if (optopt > ' ' && optopt < 127) {
-    cli_error("can: unknown option '-%c'" CAN_SEE_HELP, optopt);
-  } else if (optopt > 0 && (size_t)optopt <= N_OPTS) {
-    cli_error("can: option '--%s' takes no value" CAN_SEE_HELP, longopts[optopt - 1].name);
-  } else {
-    cli_error("can: unknown option '%s'" CAN_SEE_HELP, argv[optind - 1]);
-  }
-  return CLI_USAGE;
-}
-
 /* Option opt_table[k] with getopt_long's optarg into *o, once. */
 static int take_option(const char *sub, size_t k, unsigned char *seen, can_opts *o) {
   const opt_def *d = &opt_table[k];
@@ -182,7 +167,7 @@ static int parse_opts(int argc, char **argv, const char *sub, can_opts *o) {
       return CLI_USAGE;
     }
     if (code == '?' || code == ':') {
-      return getopt_error(code, argv, longopts);
+      return cli_option_error("can", code, argv, longopts, N_OPTS);
     }
     size_t k = code == 'h' ? HELP_K : (size_t)code - 1;
     if (take_option(sub, k, seen, o) != CLI_OK) {
