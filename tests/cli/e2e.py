@@ -2091,7 +2091,7 @@ def can_help_options(text):
     from its usage line and the lines indented under it."""
     subs, cur = {}, None
     for line in text.split("\n"):
-        m = re.match(r"^  ([a-z-]+(?: (?:get|set|list|dump|load))?)(?: |$)", line)
+        m = re.match(r"^  ([a-z-]+(?: (?:get|set|list|dump|load|save|erase))?)(?: |$)", line)
         if m:
             cur = m.group(1)
             subs[cur] = set()
