@@ -34,17 +34,28 @@ else
   echo "$pass passed, $fail failed"
   exit 1
 fi
-if [ -z "$max" ] || [ "$max" -eq 1000 ]; then
-  bad "docs/mcu-costs.md gives the highest tick rate '$max': this test needs one other than the default 1000"
-  max=500
+# A rate other than the default that the budget allows: its highest, or
+# 500 Hz when the highest is the default itself.
+if [ -z "$max" ] || [ "$max" -lt 1000 ]; then
+  bad "docs/mcu-costs.md gives the highest tick rate '$max': below the default 1000 Hz"
 fi
-if fw FW_TICK_HZ="$max" && ! cmp -s "$ELF" "$tmp/default.elf"; then
-  ok "FW_TICK_HZ=$max (the tick budget's highest) after a default build gives another image"
+other=${max:-500}
+[ "$other" -eq 1000 ] && other=500
+if fw FW_TICK_HZ="$other" && ! cmp -s "$ELF" "$tmp/default.elf"; then
+  ok "FW_TICK_HZ=$other (within the tick budget's highest, ${max:-?} Hz) after a default build gives another image"
 else
-  bad "FW_TICK_HZ=$max after a default build was refused or left the image as it was: $(tail -1 "$tmp/err")"
+  bad "FW_TICK_HZ=$other after a default build was refused or left the image as it was: $(tail -1 "$tmp/err")"
 fi
+if [ -n "$max" ] && [ "$max" -ne "$other" ]; then
+  if fw FW_TICK_HZ="$max"; then
+    ok "FW_TICK_HZ=$max (the tick budget's highest) accepted"
+  else
+    bad "FW_TICK_HZ=$max (the tick budget's highest) refused: $(tail -1 "$tmp/err")"
+  fi
+fi
+fw FW_TICK_HZ="$other" || bad "FW_TICK_HZ=$other refused the second time"
 cp "$ELF" "$tmp/tick.elf"
-if fw FW_TICK_HZ="$max" FW_NODE_ID=5 && ! cmp -s "$ELF" "$tmp/tick.elf" && ! cmp -s "$ELF" "$tmp/default.elf"; then
+if fw FW_TICK_HZ="$other" FW_NODE_ID=5 && ! cmp -s "$ELF" "$tmp/tick.elf" && ! cmp -s "$ELF" "$tmp/default.elf"; then
   ok "FW_NODE_ID=5 gives a third image"
 else
   bad "FW_NODE_ID=5 did not change the image"
