@@ -14,11 +14,13 @@ struct key_slot {
   size_t offset;
 };
 
-#define SLOT(k, f) {k, offsetof(bench_params, f)}
+#define SLOT(k, f)                                                                                 \
+  { k, offsetof(bench_params, f) }
 static const struct key_slot slots[] = {
-    SLOT("m1", m1),   SLOT("m2", m2),     SLOT("M", M),       SLOT("r1", r1),
-    SLOT("r2", r2),   SLOT("l2", l2),     SLOT("mu3", mu3),   SLOT("g", g),
-    SLOT("e_x", e_x), SLOT("e_y", e_y),   SLOT("l_L", l_L),   SLOT("mu_w", mu_w),
+    SLOT("m1", m1),     SLOT("m2", m2),       SLOT("M", M),
+    SLOT("r1", r1),     SLOT("r2", r2),       SLOT("l2", l2),
+    SLOT("mu3", mu3),   SLOT("g", g),         SLOT("e_x", e_x),
+    SLOT("e_y", e_y),   SLOT("l_L", l_L),     SLOT("mu_w", mu_w),
     SLOT("mu_L", mu_L), SLOT("T_max", T_max), SLOT("eq6_inertia", eq6_inertia)};
 #define NSLOTS (sizeof slots / sizeof slots[0])
 
@@ -43,7 +45,8 @@ static int on_line(void *user, const char *section, const char *name, const char
     if (strcmp(name, slots[i].key) == 0) {
       char *end = NULL;
       double v = strtod(value, &end);
-      while (end != NULL && (*end == ' ' || *end == '\t')) end++;
+      while (end != NULL && (*end == ' ' || *end == '\t'))
+        end++;
       if (end == value || end == NULL || (*end != '\0' && *end != '#') || !isfinite(v)) {
         fprintf(stderr, "bench: key %s: not a number: '%s'\n", name, value);
         c->bad = 1;

@@ -42,19 +42,19 @@ void bbare_solve(const bench_params *p, const bench_input *in, bench_solution *s
   double moving = (double)(in->dir * in->dir);
   double T = in->torque_Nm;
   double a = (smu * (n0 - S * FG) + moving * (S / p->r1 + smu * n1) * T) / (S * Mt + smu * Q);
-  double F_Wx = T / p->r1;                  /* Eq. 3 */
-  double F_Lx = F_Wx - K * a;               /* Eq. 11 */
-  double F_Ly = (n0 + n1 * T - Q * a) / S;  /* Eq. 12 */
-  double N_y = Fg2 + F_Ly;                  /* Eq. 5 */
+  double F_Wx = T / p->r1;                 /* Eq. 3 */
+  double F_Lx = F_Wx - K * a;              /* Eq. 11 */
+  double F_Ly = (n0 + n1 * T - Q * a) / S; /* Eq. 12 */
+  double N_y = Fg2 + F_Ly;                 /* Eq. 5 */
   sol->x[BX_A] = a;
-  sol->x[BX_NX] = 2.0 * p->m1 * a - F_Wx;   /* Eq. 1 */
+  sol->x[BX_NX] = 2.0 * p->m1 * a - F_Wx; /* Eq. 1 */
   sol->x[BX_NY] = N_y;
   sol->x[BX_FWX] = F_Wx;
   sol->x[BX_FWY] = 2.0 * p->m1 * p->g + N_y; /* Eq. 2 */
   sol->x[BX_FLX] = F_Lx;
   sol->x[BX_FLY] = F_Ly;
-  sol->x[BX_FOX] = p->M * a - F_Lx;         /* Eq. 7 (Coulomb when moving, static at rest) */
-  sol->x[BX_FOY] = FG - F_Ly;               /* Eq. 8 */
+  sol->x[BX_FOX] = p->M * a - F_Lx; /* Eq. 7 (Coulomb when moving, static at rest) */
+  sol->x[BX_FOY] = FG - F_Ly;       /* Eq. 8 */
   sol->flags = 0u;
 }
 
@@ -80,7 +80,8 @@ double bbare_time_ns(const bench_params *p, const bench_input *in, size_t n, siz
   double acc = 0.0;
   double t0 = bench_now_ns();
   for (r = 0; r < reps; r++)
-    for (i = 0; i < n; i++) acc += bbare_accel(p, &in[i]);
+    for (i = 0; i < n; i++)
+      acc += bbare_accel(p, &in[i]);
   double t1 = bench_now_ns();
   *sink += acc;
   return (t1 - t0) / ((double)reps * (double)n);

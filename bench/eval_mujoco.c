@@ -97,7 +97,8 @@ static double solve(void) {
     double fz = 0.0;
     for (int i = 0; i < data->nefc; i++) {
       if (data->efc_type[i] == mjCNSTR_EQUALITY && data->efc_id[i] == e_hold) {
-        if (seen == 2) fz = data->efc_force[i];
+        if (seen == 2)
+          fz = data->efc_force[i];
         seen++;
       }
     }
@@ -112,7 +113,8 @@ int bmj_eval(const bench_input *in, double *a_mps2, double *box_mps2, double *F_
   *a_mps2 = data->qacc[v_x];
   *box_mps2 = data->qacc[v_bx];
   for (long i = 0; i < model->nv; i++)
-    if (!isfinite(data->qacc[i])) return -1;
+    if (!isfinite(data->qacc[i]))
+      return -1;
   return 0;
 }
 
@@ -135,8 +137,10 @@ double bmj_time_ns(const bench_input *in, size_t n, size_t reps, double *sink) {
 const char *bmj_version(void) { return mj_versionString(); }
 
 void bmj_close(void) {
-  if (data != NULL) mj_deleteData(data);
-  if (model != NULL) mj_deleteModel(model);
+  if (data != NULL)
+    mj_deleteData(data);
+  if (model != NULL)
+    mj_deleteModel(model);
   data = NULL;
   model = NULL;
 }

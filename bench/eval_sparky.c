@@ -76,7 +76,8 @@ void BENCH_FN(bsp_model_solve)(const bench_params *b, const bench_input *bi, ben
   sparky_input in = to_input(bi);
   sparky_state st;
   sol->flags = sparky_model_init(&m, &p) != 0u ? 0xffffffffu : 0u;
-  sol->flags |= sparky_model_forward(&m, &in, (sparky_direction)bi->dir, (sparky_mode)bi->mode, &st);
+  sol->flags |=
+      sparky_model_forward(&m, &in, (sparky_direction)bi->dir, (sparky_mode)bi->mode, &st);
   to_solution(&st, sol);
 }
 
@@ -103,7 +104,8 @@ double BENCH_FN(bsp_time_ns)(const bench_params *b, const bench_input *bi, size_
   struct bsp_item *items = make_items(bi, n);
   size_t i, r;
   sparky_real acc = 0;
-  if (items == NULL) return -1.0;
+  if (items == NULL)
+    return -1.0;
   double t0 = bench_now_ns();
   for (r = 0; r < reps; r++) {
     for (i = 0; i < n; i++) {
@@ -118,8 +120,8 @@ double BENCH_FN(bsp_time_ns)(const bench_params *b, const bench_input *bi, size_
   return (t1 - t0) / ((double)reps * (double)n);
 }
 
-double BENCH_FN(bsp_model_time_ns)(const bench_params *b, const bench_input *bi, size_t n, size_t reps,
-                                   double *sink) {
+double BENCH_FN(bsp_model_time_ns)(const bench_params *b, const bench_input *bi, size_t n,
+                                   size_t reps, double *sink) {
   sparky_params p = to_params(b);
   sparky_model m;
   struct bsp_item *items = make_items(bi, n);
@@ -144,8 +146,7 @@ double BENCH_FN(bsp_model_time_ns)(const bench_params *b, const bench_input *bi,
   return (t1 - t0) / ((double)reps * (double)n);
 }
 
-double BENCH_FN(bsp_grid_ns)(const bench_params *b, size_t n_theta, size_t n_torque,
-                             double *sink) {
+double BENCH_FN(bsp_grid_ns)(const bench_params *b, size_t n_theta, size_t n_torque, double *sink) {
   sparky_params p = to_params(b);
   sparky_real acc = 0;
   size_t i, j;

@@ -23,18 +23,21 @@ struct fc_case {
   const char *name;
   sparky_input in;
   int dir, mode;
-  int params; /* 0 default, 1 invalid mass, 2 NaN parameter, 3 jamming friction */
+  int params;      /* 0 default, 1 invalid mass, 2 NaN parameter, 3 jamming friction */
   uint32_t expect; /* flags sparky_forward must raise (at least) */
 };
 
 static sparky_params params_of(int which) {
-  sparky_params p = {(sparky_real)1.5, (sparky_real)20.0, (sparky_real)15.0, (sparky_real)0.1,
-                     (sparky_real)0.35, (sparky_real)0.6, (sparky_real)0.4, (sparky_real)9.81,
-                     (sparky_real)0.4, (sparky_real)0.4, (sparky_real)0.1, (sparky_real)0.9,
-                     (sparky_real)0.5, (sparky_real)30.0, (sparky_real)-1.0};
-  if (which == 1) p.m1_kg = (sparky_real)-1.0;
-  if (which == 2) p.r2_m = (sparky_real)NAN;
-  if (which == 3) p.mu3 = (sparky_real)100.0;
+  sparky_params p = {(sparky_real)1.5,  (sparky_real)20.0, (sparky_real)15.0, (sparky_real)0.1,
+                     (sparky_real)0.35, (sparky_real)0.6,  (sparky_real)0.4,  (sparky_real)9.81,
+                     (sparky_real)0.4,  (sparky_real)0.4,  (sparky_real)0.1,  (sparky_real)0.9,
+                     (sparky_real)0.5,  (sparky_real)30.0, (sparky_real)-1.0};
+  if (which == 1)
+    p.m1_kg = (sparky_real)-1.0;
+  if (which == 2)
+    p.r2_m = (sparky_real)NAN;
+  if (which == 3)
+    p.mu3 = (sparky_real)100.0;
   return p;
 }
 
@@ -114,7 +117,8 @@ int main(int argc, char **argv) {
   int bad = 0;
   if (argc != 2) {
     fprintf(stderr,
-            "usage: %s forward|model_forward|linearize|inverse|torque_range|envelope|push_pull|params_check|"
+            "usage: %s "
+            "forward|model_forward|linearize|inverse|torque_range|envelope|push_pull|params_check|"
             "sincos\n",
             argv[0]);
     return 2;
@@ -133,8 +137,7 @@ int main(int argc, char **argv) {
               (unsigned)flags, (unsigned)cases[i].expect);
       bad++;
     }
-    if (is_forward && cases[i].expect == 0u &&
-        (flags & SPARKY_FLAGS_INVALID) != 0u) {
+    if (is_forward && cases[i].expect == 0u && (flags & SPARKY_FLAGS_INVALID) != 0u) {
       fprintf(stderr, "%s: case %s: valid input flagged invalid (0x%x)\n", argv[0], cases[i].name,
               (unsigned)flags);
       bad++;

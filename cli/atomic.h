@@ -42,7 +42,8 @@ typedef enum atomic_kind {
  *  classify it; for ATOMIC_REPLACE also check that its directory exists and
  *  is writable.  Nothing is created.  ATOMIC_REFUSED comes with a one-line
  *  message naming target in err. */
-atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, char *err, size_t errlen);
+atomic_kind atomic_classify(const char *target, char *resolved, size_t rlen, char *err,
+                            size_t errlen);
 
 /** Whether a file can really be created beside resolved (a path that
  *  atomic_classify gave ATOMIC_REPLACE): a probe is created in its directory

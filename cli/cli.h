@@ -38,22 +38,22 @@ enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2, CLI_VIOLATION = 3, CLI_JAM = 
 
 /** Options shared by the subcommands (filled by cli_common_parse). */
 typedef struct cli_common {
-  const char *sub;          /**< subcommand name, for messages */
-  const char *params_path;  /**< --params FILE, or NULL for the default set */
+  const char *sub;                /**< subcommand name, for messages */
+  const char *params_path;        /**< --params FILE, or NULL for the default set */
   const char *sets[CLI_MAX_SETS]; /**< --set KEY=VALUE, in order */
   size_t nsets;
-  sparky_params params;     /**< loaded, --set applied, validated */
-  char params_used[4096];   /**< the file actually read */
-  sparky_input in;          /**< --theta (rad), --phi (rad), --torque (N*m) */
+  sparky_params params;                     /**< loaded, --set applied, validated */
+  char params_used[4096];                   /**< the file actually read */
+  sparky_input in;                          /**< --theta (rad), --phi (rad), --torque (N*m) */
   int theta_given, phi_given, torque_given; /**< the option was on the command line */
-  sparky_direction dir;     /**< --direction */
+  sparky_direction dir;                     /**< --direction */
   int dir_given;
-  sparky_mode mode;         /**< --mode */
+  sparky_mode mode; /**< --mode */
   int mode_given;
-  cli_format format;        /**< --format; resolved by cli_resolve_format */
-  const char *output;       /**< --output FILE, or NULL for stdout */
-  const char *gnuplot;      /**< --gnuplot FILE.gp, or NULL */
-  const char *plot;         /**< --plot FILE.png|svg, or NULL */
+  cli_format format;   /**< --format; resolved by cli_resolve_format */
+  const char *output;  /**< --output FILE, or NULL for stdout */
+  const char *gnuplot; /**< --gnuplot FILE.gp, or NULL */
+  const char *plot;    /**< --plot FILE.png|svg, or NULL */
   int verbose, quiet;
   int help;
 } cli_common;

@@ -46,10 +46,10 @@ static int on_opt(int code, const char *arg, void *ctx) {
 }
 
 #define NCOLS 10
-static const out_col cols[NCOLS] = {{"theta", "rad", 0},     {"phi", "rad", 0},       {"a_best", "m/s^2", 0},
-                                    {"torque", "N*m", 0},    {"feasible", "", 0},     {"torque_lo", "N*m", 0},
-                                    {"torque_hi", "N*m", 0}, {"limit_bits", "", 0},   {"limit", "", 1},
-                                    {"flags", "", 1}};
+static const out_col cols[NCOLS] = {
+    {"theta", "rad", 0}, {"phi", "rad", 0},       {"a_best", "m/s^2", 0},  {"torque", "N*m", 0},
+    {"feasible", "", 0}, {"torque_lo", "N*m", 0}, {"torque_hi", "N*m", 0}, {"limit_bits", "", 0},
+    {"limit", "", 1},    {"flags", "", 1}};
 
 /* The sets of constraints excluding every torque that the feasibility map
  * tells apart (one colour each; those beyond share one). */
@@ -219,7 +219,8 @@ int cmd_envelope(int argc, char **argv) {
   pp_default_grids(&o.theta, &o.phi);
   cli_common c;
   memset(&c, 0, sizeof c);
-  int rc = cli_common_parse(argc, argv, CLI_OPT_DIR | CLI_OPT_MODE | CLI_OPT_PLOT, extras, on_opt, &o, &c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_DIR | CLI_OPT_MODE | CLI_OPT_PLOT, extras, on_opt,
+                            &o, &c);
   if (rc != CLI_OK) {
     return rc;
   }
@@ -249,8 +250,9 @@ int cmd_envelope(int argc, char **argv) {
   }
   if (rc == CLI_OK && c.verbose) {
     if (j.feasible > 0) {
-      fprintf(stderr, CLI_PROG ": envelope: %ld feasible points; best %.6g m/s^2 at theta=%.6g phi=%.6g\n", j.feasible,
-              j.best, j.best_theta, j.best_phi);
+      fprintf(stderr,
+              CLI_PROG ": envelope: %ld feasible points; best %.6g m/s^2 at theta=%.6g phi=%.6g\n",
+              j.feasible, j.best, j.best_theta, j.best_phi);
     } else {
       fprintf(stderr, CLI_PROG ": envelope: no feasible point on the grid\n");
     }

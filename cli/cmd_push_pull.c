@@ -13,12 +13,10 @@
 #include "strategy_core.h"
 
 enum { O_VARY = 1, O_THETA_GRID, O_PHI_GRID, O_HEAVIEST, O_WIDE };
-static const cli_extra_opt extras[] = {{"vary", 1, O_VARY, 0},
-                                       {"heaviest", 0, O_HEAVIEST, 0},
-                                       {"wide", 0, O_WIDE, 0},
-                                       {"theta-grid", 1, O_THETA_GRID, 0},
-                                       {"phi-grid", 1, O_PHI_GRID, 0},
-                                       {NULL, 0, 0, 0}};
+static const cli_extra_opt extras[] = {
+    {"vary", 1, O_VARY, 0},         {"heaviest", 0, O_HEAVIEST, 0},
+    {"wide", 0, O_WIDE, 0},         {"theta-grid", 1, O_THETA_GRID, 0},
+    {"phi-grid", 1, O_PHI_GRID, 0}, {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
   fputs("Usage: " CLI_PROG " push-pull [--vary KEY=START:STOP:N] [options]\n"
@@ -43,7 +41,8 @@ static void usage(FILE *f) {
         "                             - where it is infeasible) and winner\n"
         "At most 1e8 points in all (values x theta x phi; beyond: exit 2); theta in\n"
         "(0, pi), phi in (-pi/2, pi/2) (beyond: exit 2).\n\n"
-        "Columns (CSV, JSON, --wide): KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 in the\n"
+        "Columns (CSV, JSON, --wide): KEY, then for S in push, lift_push, lift_pull: gain_S (m/s^2 "
+        "in the\n"
         "direction of travel), feasible_S, theta_S, phi_S, torque_S, limit_S (the binding\n"
         "constraints); then winner (name or none) and winner_index (0 1 2, -1 none):\n"
         "the feasible strategy of largest gain, none where no strategy is feasible or\n"
@@ -98,7 +97,8 @@ typedef struct pp_job {
 static void build_cols(pp_job *j) {
   const char *k = j->o->vary.name;
   const char *unit = cli_param_unit(k);
-  if (unit == NULL) unit = "";
+  if (unit == NULL)
+    unit = "";
   j->cols[0] = (out_col){k, unit, 0};
   static const char *const what[PER] = {"gain", "feasible", "theta", "phi", "torque", "limit"};
   static const char *const units[PER] = {"m/s^2", "", "rad", "rad", "N*m", ""};
@@ -164,7 +164,8 @@ static int write_pp(FILE *f, cli_format fmt, void *ctx) {
       cells[k + 4] = (out_cell){b->torque_Nm[m], NULL};
       cells[k + 5] = (out_cell){0.0, cli_flag_names(b->limit_bits[m], limits[m], sizeof limits[m])};
     }
-    cells[NCOLS - 2] = (out_cell){0.0, b->winner >= 0 ? sparky_mode_name((sparky_mode)b->winner) : "none"};
+    cells[NCOLS - 2] =
+        (out_cell){0.0, b->winner >= 0 ? sparky_mode_name((sparky_mode)b->winner) : "none"};
     cells[NCOLS - 1] = (out_cell){(double)b->winner, NULL};
     if (out_row(&w, cells) != 0) {
       cli_error("push-pull: internal error: a non-finite number");
@@ -191,8 +192,8 @@ static void plot_pp(FILE *f, const char *data, void *ctx) {
   const pp_job *j = ctx;
   fprintf(f,
           "set multiplot title 'sparky-dyn push-pull: best feasible acceleration per strategy'\n");
-  fprintf(f, "set xlabel '%s%s%s%s'\n", j->cols[0].name, j->cols[0].unit[0] ? " [" : "", j->cols[0].unit,
-          j->cols[0].unit[0] ? "]" : "");
+  fprintf(f, "set xlabel '%s%s%s%s'\n", j->cols[0].name, j->cols[0].unit[0] ? " [" : "",
+          j->cols[0].unit, j->cols[0].unit[0] ? "]" : "");
   /* one x range for both panels, whatever each draws (autoscaling skips
    * the infeasible values), the end points clear of the frame */
   const double lo = j->o->vary.start < j->o->vary.stop ? j->o->vary.start : j->o->vary.stop;
@@ -236,22 +237,24 @@ static int slows_only(const pp_best *b) { return b->winner < 0 && b->least_bad >
 static void summary(const pp_opts *o, const pp_best *best) {
   long start = 0;
   for (long i = 1; i <= o->vary.n; ++i) {
-    if (i < o->vary.n && best[i].winner == best[start].winner) continue;
+    if (i < o->vary.n && best[i].winner == best[start].winner)
+      continue;
     int w = best[start].winner;
     if (w < 0 && slows_only(&best[start])) { /* said below, with the least bad */
       start = i;
       continue;
     }
-    double g0 = w >= 0 ? best[start].gain_mps2[w] : 0.0, g1 = w >= 0 ? best[i - 1].gain_mps2[w] : 0.0;
-    fprintf(stderr, CLI_PROG ": push-pull: %s %.6g .. %.6g: %s", o->vary.name, cli_range_value(&o->vary, start),
-            cli_range_value(&o->vary, i - 1),
+    double g0 = w >= 0 ? best[start].gain_mps2[w] : 0.0,
+           g1 = w >= 0 ? best[i - 1].gain_mps2[w] : 0.0;
+    fprintf(stderr, CLI_PROG ": push-pull: %s %.6g .. %.6g: %s", o->vary.name,
+            cli_range_value(&o->vary, start), cli_range_value(&o->vary, i - 1),
             w >= 0 ? sparky_mode_name((sparky_mode)w) : "no strategy feasible");
     if (w >= 0) {
       fprintf(stderr, " wins (best %.4g .. %.4g m/s^2", g0, g1);
       for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
         if (best[start].feasible[m] && best[i - 1].feasible[m]) {
-          fprintf(stderr, "; %s %.4g .. %.4g", sparky_mode_name((sparky_mode)m), best[start].gain_mps2[m],
-                  best[i - 1].gain_mps2[m]);
+          fprintf(stderr, "; %s %.4g .. %.4g", sparky_mode_name((sparky_mode)m),
+                  best[start].gain_mps2[m], best[i - 1].gain_mps2[m]);
         } else {
           fprintf(stderr, "; %s infeasible at an end", sparky_mode_name((sparky_mode)m));
         }
@@ -271,10 +274,12 @@ static void summary(const pp_opts *o, const pp_best *best) {
       ++end;
     const int lb = best[i].least_bad;
     fprintf(stderr,
-            CLI_PROG ": push-pull: %s %.6g .. %.6g: no strategy accelerates the object (the least bad, %s, "
-                     "only brakes it: best gain %.4g .. %.4g m/s^2)\n",
+            CLI_PROG
+            ": push-pull: %s %.6g .. %.6g: no strategy accelerates the object (the least bad, %s, "
+            "only brakes it: best gain %.4g .. %.4g m/s^2)\n",
             o->vary.name, cli_range_value(&o->vary, i), cli_range_value(&o->vary, end),
-            sparky_mode_name((sparky_mode)lb), best[i].gain_mps2[lb], best[end].gain_mps2[best[end].least_bad]);
+            sparky_mode_name((sparky_mode)lb), best[i].gain_mps2[lb],
+            best[end].gain_mps2[best[end].least_bad]);
     i = end;
   }
 }
@@ -288,7 +293,7 @@ typedef struct heavy_job {
 
 static int write_heavy(FILE *f, cli_format fmt, void *ctx) {
   const heavy_job *j = ctx;
-  static const out_col cols[] = {{"strategy", "", 1}, {"M_max", "kg", 0}, {"theta", "rad", 0},
+  static const out_col cols[] = {{"strategy", "", 1}, {"M_max", "kg", 0},   {"theta", "rad", 0},
                                  {"phi", "rad", 0},   {"torque", "N*m", 0}, {"limit", "", 1}};
   out_writer w;
   out_begin(&w, f, fmt, cols, sizeof cols / sizeof cols[0], 0);
@@ -296,12 +301,13 @@ static int write_heavy(FILE *f, cli_format fmt, void *ctx) {
     const pp_heavy *h = &j->h[m];
     char limits[256];
     const char *none = j->found[m] ? NULL : ""; /* blank: it cannot move even the lightest box */
-    out_cell cells[6] = {{0.0, sparky_mode_name((sparky_mode)m)},
-                         {h->M_kg, none},
-                         {h->at.theta_rad[m], none},
-                         {h->at.phi_rad[m], none},
-                         {h->at.torque_Nm[m], none},
-                         {0.0, j->found[m] ? cli_flag_names(h->at.limit_bits[m], limits, sizeof limits) : "none"}};
+    out_cell cells[6] = {
+        {0.0, sparky_mode_name((sparky_mode)m)},
+        {h->M_kg, none},
+        {h->at.theta_rad[m], none},
+        {h->at.phi_rad[m], none},
+        {h->at.torque_Nm[m], none},
+        {0.0, j->found[m] ? cli_flag_names(h->at.limit_bits[m], limits, sizeof limits) : "none"}};
     if (out_row(&w, cells) != 0) {
       cli_error("push-pull: internal error: a non-finite number");
       return -1;
@@ -312,7 +318,8 @@ static int write_heavy(FILE *f, cli_format fmt, void *ctx) {
 
 /* Whether mode's best gain is positive at a few masses below M_kg, as the
  * bisection assumes; else the first mass where it is not, in *at_kg. */
-static int gain_falls_with_mass(const sparky_params *p, const pp_opts *o, int mode, double M_kg, double *at_kg) {
+static int gain_falls_with_mass(const sparky_params *p, const pp_opts *o, int mode, double M_kg,
+                                double *at_kg) {
   for (int k = 1; k < 8; ++k) {
     const double M = PP_HEAVY_M_MIN + (M_kg - PP_HEAVY_M_MIN) * k / 8.0;
     pp_best b;
@@ -329,26 +336,32 @@ static void say_heaviest(const heavy_job *j, int m, const sparky_params *p, cons
   const pp_heavy *h = &j->h[m];
   double bad_kg = 0.0;
   if (!j->found[m]) {
-    fprintf(stderr, CLI_PROG ": push-pull: %s cannot accelerate even a %g kg box\n", name, PP_HEAVY_M_MIN);
+    fprintf(stderr, CLI_PROG ": push-pull: %s cannot accelerate even a %g kg box\n", name,
+            PP_HEAVY_M_MIN);
   } else if (!h->bounded) {
-    fprintf(stderr, CLI_PROG ": push-pull: %s still accelerates a %g kg box (the search's limit)\n", name,
-            h->M_kg);
+    fprintf(stderr, CLI_PROG ": push-pull: %s still accelerates a %g kg box (the search's limit)\n",
+            name, h->M_kg);
   } else if (!gain_falls_with_mass(p, o, m, h->M_kg, &bad_kg)) {
     fprintf(stderr,
-            CLI_PROG ": push-pull: %s: its best gain is not positive at %.6g kg, below the %.6g kg found: it does "
-                     "not fall steadily with M, so the bisection's answer is one boundary of several\n",
+            CLI_PROG
+            ": push-pull: %s: its best gain is not positive at %.6g kg, below the %.6g kg found: "
+            "it does "
+            "not fall steadily with M, so the bisection's answer is one boundary of several\n",
             name, bad_kg, h->M_kg);
   }
 }
 
 static int run_heaviest(const cli_common *c, const pp_opts *o) {
   if (o->have_vary || c->plot != NULL || c->gnuplot != NULL) {
-    cli_error("push-pull: --heaviest and %s exclude each other (it searches M itself and has no plot)",
-              o->have_vary ? "--vary" : (c->plot != NULL ? "--plot" : "--gnuplot"));
+    cli_error(
+        "push-pull: --heaviest and %s exclude each other (it searches M itself and has no plot)",
+        o->have_vary ? "--vary" : (c->plot != NULL ? "--plot" : "--gnuplot"));
     return CLI_USAGE;
   }
-  if (cli_check_varied(c, "M", "--heaviest (which searches M)") != CLI_OK) return CLI_USAGE;
-  if (pp_check_angle_grids("push-pull", &o->theta, &o->phi) != CLI_OK) return CLI_USAGE;
+  if (cli_check_varied(c, "M", "--heaviest (which searches M)") != CLI_OK)
+    return CLI_USAGE;
+  if (pp_check_angle_grids("push-pull", &o->theta, &o->phi) != CLI_OK)
+    return CLI_USAGE;
   heavy_job j;
   memset(&j, 0, sizeof j);
   for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
@@ -356,7 +369,8 @@ static int run_heaviest(const cli_common *c, const pp_opts *o) {
   }
   int rc = cli_emit(c, write_heavy, &j, NULL, NULL);
   if (rc == CLI_OK && !c->quiet) {
-    for (int m = 0; m < SPARKY_MODE_COUNT; ++m) say_heaviest(&j, m, &c->params, o);
+    for (int m = 0; m < SPARKY_MODE_COUNT; ++m)
+      say_heaviest(&j, m, &c->params, o);
   }
   return rc;
 }

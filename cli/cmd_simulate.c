@@ -678,7 +678,8 @@ int cmd_simulate(int argc, char **argv) {
     }
   }
   if ((o.full.body_given || o.full.compare) && !o.full.full) {
-    cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need --model full");
+    cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need "
+              "--model full");
     cli_profile_free(&prof);
     return CLI_USAGE;
   }

@@ -130,7 +130,7 @@ typedef struct sweep_job {
   const cli_common *c;
   sweep_spec spec;
   int all;
-  sweep_col scols[MAX_COLS];     /* CSV (and plot data) columns */
+  sweep_col scols[MAX_COLS]; /* CSV (and plot data) columns */
   size_t nscols;
   sweep_col ncols_npy[MAX_COLS]; /* npy columns: no text column */
   size_t nnpy;
@@ -221,7 +221,8 @@ static int on_block(const sweep_block *b, void *ctx) {
   }
   int rc = sweep_writer_block(&j->sw, b);
   if (rc != 0) {
-    if (rc != SWEEP_WRITE_ERROR) cli_error("sweep: internal error: a non-finite number");
+    if (rc != SWEEP_WRITE_ERROR)
+      cli_error("sweep: internal error: a non-finite number");
     return rc;
   }
   j->done += (double)b->n;
@@ -234,15 +235,19 @@ static int sweep_grid(sweep_job *j, FILE *f, cli_format fmt) {
   if (fmt == CLI_FMT_CSV || fmt == CLI_FMT_NPY) {
     int npy = fmt == CLI_FMT_NPY;
     char err[512];
-    if (sweep_writer_begin(&j->sw, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, npy ? j->ncols_npy : j->scols,
-                           npy ? j->nnpy : j->nscols, (unsigned long long)j->total, err, sizeof err) != 0) {
+    if (sweep_writer_begin(&j->sw, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV,
+                           npy ? j->ncols_npy : j->scols, npy ? j->nnpy : j->nscols,
+                           (unsigned long long)j->total, err, sizeof err) != 0) {
       cli_error("%s", err);
       return -1;
     }
     int rc = sweep_run_blocks(&j->spec, &j->block, on_block, j);
-    if (rc == SWEEP_WRITE_ERROR) return CLI_DATA_WRITE_ERROR;
-    if (rc != 0) return -1;
-    if (sweep_writer_end(&j->sw) != 0) return CLI_DATA_WRITE_ERROR;
+    if (rc == SWEEP_WRITE_ERROR)
+      return CLI_DATA_WRITE_ERROR;
+    if (rc != 0)
+      return -1;
+    if (sweep_writer_end(&j->sw) != 0)
+      return CLI_DATA_WRITE_ERROR;
   } else {
     out_begin(&j->w, f, fmt, j->cols, j->ncols, 0);
     if (sweep_run(&j->spec, on_cell, j) != 0) {
@@ -277,13 +282,15 @@ static int write_sweep(FILE *f, cli_format fmt, void *ctx) {
 
 static int col_of(const sweep_job *j, const char *name) {
   for (size_t i = 0; i < j->ncols; ++i) {
-    if (strcmp(j->cols[i].name, name) == 0) return (int)i + 1;
+    if (strcmp(j->cols[i].name, name) == 0)
+      return (int)i + 1;
   }
   return 1;
 }
 
 static void axis_label(FILE *f, const char *which, const out_col *c) {
-  fprintf(f, "set %s '%s%s%s%s'\n", which, c->name, c->unit[0] ? " [" : "", c->unit, c->unit[0] ? "]" : "");
+  fprintf(f, "set %s '%s%s%s%s'\n", which, c->name, c->unit[0] ? " [" : "", c->unit,
+          c->unit[0] ? "]" : "");
 }
 
 /* The acceleration panel when no point has a physical solution: gnuplot
@@ -298,7 +305,8 @@ typedef struct plot_value {
 } plot_value;
 
 static plot_value plotted(const sweep_job *j) {
-  if (j->spec.accel_mode) return (plot_value){"torque", "torque [N*m]", "torque for the acceleration"};
+  if (j->spec.accel_mode)
+    return (plot_value){"torque", "torque [N*m]", "torque for the acceleration"};
   return (plot_value){"a", "a [m/s^2]", "acceleration"};
 }
 
@@ -350,7 +358,8 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
     fputs("set multiplot title 'sparky-dyn sweep'\n", f);
     gp_panel_margins(f, 0, 2, 0);
     axis_label(f, "xlabel", &j->cols[0]);
-    fprintf(f, "set ylabel '%s'\nset title '%s (points: all constraints satisfied)'\n", pv.label, pv.what);
+    fprintf(f, "set ylabel '%s'\nset title '%s (points: all constraints satisfied)'\n", pv.label,
+            pv.what);
     if (solved(j) == 0.0) {
       gp_empty_panel(f, NO_SOLUTION, j->spec.axis[0].start, j->spec.axis[0].stop, 0, 0.0, 0.0);
     } else {
@@ -362,7 +371,8 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
               bits, invalid, a, pv.label, feas, a);
     }
     gp_panel_margins(f, 1, 2, 0);
-    fputs("set ylabel 'feasible (1 = yes)'\nset yrange [-0.1:1.1]\nset title 'feasibility'\nplot ", f);
+    fputs("set ylabel 'feasible (1 = yes)'\nset yrange [-0.1:1.1]\nset title 'feasibility'\nplot ",
+          f);
     gp_quote(f, data);
     fprintf(f, " using 1:%d with steps lw 2 title 'feasible'\n", feas);
     fputs("unset multiplot\n", f);
@@ -392,7 +402,8 @@ static void plot_sweep(FILE *f, const char *data, void *ctx) {
   } else {
     fputs("plot ", f);
     gp_quote(f, data);
-    fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title '%s'\n", bits, invalid, a, pv.col);
+    fprintf(f, " using 1:2:((int($%d) & %u) ? 1/0 : $%d) with image title '%s'\n", bits, invalid, a,
+            pv.col);
   }
   gp_panel_margins(f, 1, 2, 1);
   fputs("set title \"feasible, or the first constraint\\nviolated (in the order of the flags)\"\n",
@@ -415,7 +426,8 @@ typedef struct stats_acc {
 } stats_acc;
 
 static int better(const stats_acc *s, double v) {
-  if (!s->have_best) return 1;
+  if (!s->have_best)
+    return 1;
   return s->inverse ? fabs(v) < fabs(s->best_v) : v > s->best_v;
 }
 
@@ -430,8 +442,10 @@ static int on_stat(const sweep_block *b, void *ctx) {
       s->invalid += 1.0;
       continue;
     }
-    if (v < s->v_min) s->v_min = v;
-    if (v > s->v_max) s->v_max = v;
+    if (v < s->v_min)
+      s->v_min = v;
+    if (v > s->v_max)
+      s->v_max = v;
     if (st->flags == 0u) {
       s->feasible += 1.0;
       if (better(s, v)) {
@@ -456,7 +470,8 @@ static int write_stats(FILE *f, cli_format fmt, void *ctx) {
   s.v_max = -1e300;
   struct timespec t0, t1;
   cli_clock(&t0);
-  if (sweep_run_blocks(&j->spec, &j->block, on_stat, &s) != 0) { /* on_stat never stops it; checked all the same */
+  if (sweep_run_blocks(&j->spec, &j->block, on_stat, &s) !=
+      0) { /* on_stat never stops it; checked all the same */
     cli_error("sweep: --stats: internal error");
     return -1;
   }
@@ -516,7 +531,9 @@ static int npy_target_ok(const cli_common *c) {
     }
   }
   if (tty) {
-    cli_error("sweep: --format npy is binary and %s is a terminal: give -o FILE or redirect the output", where);
+    cli_error(
+        "sweep: --format npy is binary and %s is a terminal: give -o FILE or redirect the output",
+        where);
     return CLI_USAGE;
   }
   return CLI_OK;
@@ -539,7 +556,8 @@ static int check_axes(const cli_common *c, const sweep_opts *o, int *accel_axis)
     *accel_axis |= strcmp(o->axis[a].name, "accel") == 0;
   }
   if (o->accel_given && *accel_axis) {
-    cli_error("sweep: --vary accel and --accel exclude each other (accel is either varied or fixed)");
+    cli_error(
+        "sweep: --vary accel and --accel exclude each other (accel is either varied or fixed)");
     return CLI_USAGE;
   }
   if ((o->accel_given || *accel_axis) && c->torque_given) {

@@ -72,7 +72,9 @@ static double margin_at(const sparky_margins *m, int i) {
   return (double)r;
 }
 
-double cli_constraint_margin(const sparky_margins *m, int i) { return in_range(i) ? margin_at(m, i) : 0.0; }
+double cli_constraint_margin(const sparky_margins *m, int i) {
+  return in_range(i) ? margin_at(m, i) : 0.0;
+}
 
 char *cli_constraint_describe(int i, sparky_mode mode, char *buf, size_t n) {
   if (n == 0)
@@ -100,7 +102,6 @@ static const uint32_t invalid_flags[CLI_INVALID_COUNT] = {SPARKY_FLAG_GEOMETRY,
                                                           SPARKY_FLAG_PARAMS, SPARKY_FLAG_NUMERIC};
 
 void cli_tally_init(cli_tally *t) { memset(t, 0, sizeof *t); }
-
 
 void cli_tally_flagged(cli_tally *t, uint32_t flags, const sparky_margins *m, const double *at) {
   if ((flags & SPARKY_FLAGS_INVALID) != 0u) {
@@ -205,7 +206,8 @@ static void help_entry(FILE *f, const char *name, const char *text) {
     }
     col += fprintf(f, "%.*s", (int)word, p);
     p += word;
-    while (*p == ' ') ++p;
+    while (*p == ' ')
+      ++p;
   }
   fputc('\n', f);
 }
@@ -224,8 +226,8 @@ void cli_constraint_print_help(FILE *f) {
                      strcmp(lift, pull) == 0 ? "lift-push, lift-pull" : "lift-push", lift,
                      cli_constraint_unit(i));
     } else if (strcmp(push, pull) != 0) {
-      (void)snprintf(text, sizeof text, "push, lift-push: %s; lift-pull: %s; margin in %s", push, pull,
-                     cli_constraint_unit(i));
+      (void)snprintf(text, sizeof text, "push, lift-push: %s; lift-pull: %s; margin in %s", push,
+                     pull, cli_constraint_unit(i));
     } else {
       (void)snprintf(text, sizeof text, "%s; margin in %s", push, cli_constraint_unit(i));
     }
@@ -234,6 +236,7 @@ void cli_constraint_print_help(FILE *f) {
   fputs("No physical solution (the numbers beside these flags are not to be used):\n", f);
   for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b) {
     const char *m = cli_invalid_meaning(1u << b);
-    if (m[0] != '\0') help_entry(f, sparky_flag_name(1u << b), m);
+    if (m[0] != '\0')
+      help_entry(f, sparky_flag_name(1u << b), m);
   }
 }

@@ -41,14 +41,17 @@ int eval_run(const sparky_params *p, const sparky_input *in, sparky_direction di
 }
 
 void eval_columns(out_col *cols) {
-  static const out_col head[5] = {
-      {"theta", "rad", 0}, {"phi", "rad", 0}, {"torque", "N*m", 0}, {"direction", "", 1}, {"mode", "", 1}};
+  static const out_col head[5] = {{"theta", "rad", 0},
+                                  {"phi", "rad", 0},
+                                  {"torque", "N*m", 0},
+                                  {"direction", "", 1},
+                                  {"mode", "", 1}};
   memcpy(cols, head, sizeof head);
   memcpy(cols + 5, cli_state_cols, sizeof cli_state_cols);
 }
 
-void eval_cells(const sparky_input *in, sparky_direction dir, sparky_mode mode, const sparky_state *st,
-                out_cell *cells, char *flagbuf, size_t flaglen) {
+void eval_cells(const sparky_input *in, sparky_direction dir, sparky_mode mode,
+                const sparky_state *st, out_cell *cells, char *flagbuf, size_t flaglen) {
   cells[0] = (out_cell){(double)in->theta_rad, NULL};
   cells[1] = (out_cell){(double)in->phi_rad, NULL};
   cells[2] = (out_cell){(double)in->torque_Nm, NULL};

@@ -23,7 +23,7 @@ const char *eval_invalid_text(uint32_t flags, char *buf, size_t len);
 
 /** The column descriptors and the cells of one evaluation. */
 void eval_columns(out_col *cols);
-void eval_cells(const sparky_input *in, sparky_direction dir, sparky_mode mode, const sparky_state *st,
-                out_cell *cells, char *flagbuf, size_t flaglen);
+void eval_cells(const sparky_input *in, sparky_direction dir, sparky_mode mode,
+                const sparky_state *st, out_cell *cells, char *flagbuf, size_t flaglen);
 
 #endif

@@ -18,7 +18,8 @@
 void gp_quote(FILE *f, const char *s) {
   fputc('\'', f);
   for (const char *p = s; *p != '\0'; ++p) {
-    if (*p == '\'') fputc('\'', f);
+    if (*p == '\'')
+      fputc('\'', f);
     fputc(*p, f);
   }
   fputc('\'', f);
@@ -134,7 +135,8 @@ static void show_captured(FILE *f, const char *prog) {
   while (fgets(line, sizeof line, f) != NULL) {
     fprintf(stderr, CLI_PROG ": %s: %s", prog, line);
     size_t n = strlen(line);
-    if (n > 0 && line[n - 1] != '\n') fputc('\n', stderr);
+    if (n > 0 && line[n - 1] != '\n')
+      fputc('\n', stderr);
   }
 }
 
@@ -232,11 +234,14 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen) {
   }
   (void)fclose(cap); /* read only: nothing to lose */
   if (WIFEXITED(status) && WEXITSTATUS(status) == 127) {
-    snprintf(err, errlen, "gnuplot not found ('%s' could not be run); install gnuplot (Debian: gnuplot-nox)", prog);
+    snprintf(err, errlen,
+             "gnuplot not found ('%s' could not be run); install gnuplot (Debian: gnuplot-nox)",
+             prog);
     return -1;
   }
   if (failed) {
-    snprintf(err, errlen, "%s failed on %s (status %d)", prog, script, WIFEXITED(status) ? WEXITSTATUS(status) : -1);
+    snprintf(err, errlen, "%s failed on %s (status %d)", prog, script,
+             WIFEXITED(status) ? WEXITSTATUS(status) : -1);
     return -1;
   }
   return 0;
@@ -262,7 +267,8 @@ static void script_header(FILE *f, const char *image, const char *kind) {
 
 /* Render into a pending temporary image (img): temporary script,
  * gnuplot, checks.  The image is renamed by the caller. */
-static int render(const char *image, const char *data, cli_plot_fn plot, void *ctx, int verbose, atomic_file *img) {
+static int render(const char *image, const char *data, cli_plot_fn plot, void *ctx, int verbose,
+                  atomic_file *img) {
   char err[8192];
   if (atomic_open(img, image, err, sizeof err) != 0) {
     cli_error("--plot %s", err);
@@ -335,7 +341,8 @@ static void derived(char *out, size_t len, const char *gp, const char *suffix) {
 }
 
 /* Write data into a pending atomic file (finished, not yet renamed). */
-static int data_file(atomic_file *af, const char *path, cli_format fmt, cli_data_fn data, void *ctx) {
+static int data_file(atomic_file *af, const char *path, cli_format fmt, cli_data_fn data,
+                     void *ctx) {
   char err[8192];
   if (atomic_open(af, path, err, sizeof err) != 0) {
     cli_error("%s", err);
@@ -492,15 +499,17 @@ static void note_script(const cli_common *c, int derived_data) {
     derived(image, sizeof image, c->gnuplot, ".png");
   }
   if (derived_data) {
-    fprintf(stderr, CLI_PROG ": %s: wrote %s (gnuplot script) and %s (its data); gnuplot %s draws %s\n",
+    fprintf(stderr,
+            CLI_PROG ": %s: wrote %s (gnuplot script) and %s (its data); gnuplot %s draws %s\n",
             c->sub, c->gnuplot, data, c->gnuplot, image);
   } else {
-    fprintf(stderr, CLI_PROG ": %s: wrote %s (gnuplot script, reading %s); gnuplot %s draws %s\n", c->sub,
-            c->gnuplot, c->output, c->gnuplot, image);
+    fprintf(stderr, CLI_PROG ": %s: wrote %s (gnuplot script, reading %s); gnuplot %s draws %s\n",
+            c->sub, c->gnuplot, c->output, c->gnuplot, image);
   }
 }
 
-int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot, void *plot_ctx) {
+int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot,
+             void *plot_ctx) {
   emission m = {.c = c,
                 .fmt = c->format,
                 .data = data,

@@ -99,6 +99,7 @@ int gp_run(const char *script, int verbose, char *err, size_t errlen);
 
 /** The whole output step.  plot may be NULL (no plotting).  Returns a CLI_*
  *  exit status (messages printed). */
-int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot, void *plot_ctx);
+int cli_emit(const cli_common *c, cli_data_fn data, void *data_ctx, cli_plot_fn plot,
+             void *plot_ctx);
 
 #endif

@@ -104,7 +104,8 @@ int main(int argc, char **argv) {
     return finish(CLI_OK);
   }
   if (strcmp(cmd, "--version") == 0 || strcmp(cmd, "-V") == 0) {
-    printf(CLI_PROG " %s (libsparky %s, %s)\n", SPARKY_VERSION_STRING, SPARKY_VERSION_STRING, ode_version());
+    printf(CLI_PROG " %s (libsparky %s, %s)\n", SPARKY_VERSION_STRING, SPARKY_VERSION_STRING,
+           ode_version());
     return finish(CLI_OK);
   }
   for (size_t i = 0; i < sizeof subs / sizeof subs[0]; ++i) {

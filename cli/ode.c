@@ -57,8 +57,8 @@ static void set_failure(ode *o, const char *what, int flag) {
 }
 
 #if SUNDIALS_VERSION_MAJOR >= 7
-static void err_handler(int line, const char *func, const char *file, const char *msg, SUNErrCode code,
-                        void *user, SUNContext ctx) {
+static void err_handler(int line, const char *func, const char *file, const char *msg,
+                        SUNErrCode code, void *user, SUNContext ctx) {
   (void)line;
   (void)file;
   (void)code;
@@ -104,19 +104,19 @@ void ode_free(ode *o) {
   free(o);
 }
 
-#define CHECK(call, what)                                                                           \
-  do {                                                                                              \
-    int flag_ = (call);                                                                             \
-    if (flag_ < 0) {                                                                                \
-      set_failure(o, what, flag_);                                                                  \
-      snprintf(err, errlen, "%s", o->msg);                                                          \
-      ode_free(o);                                                                                  \
-      return NULL;                                                                                  \
-    }                                                                                               \
+#define CHECK(call, what)                                                                          \
+  do {                                                                                             \
+    int flag_ = (call);                                                                            \
+    if (flag_ < 0) {                                                                               \
+      set_failure(o, what, flag_);                                                                 \
+      snprintf(err, errlen, "%s", o->msg);                                                         \
+      ode_free(o);                                                                                 \
+      return NULL;                                                                                 \
+    }                                                                                              \
   } while (0)
 
-ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol, double atol, char *err,
-                size_t errlen) {
+ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol, double atol,
+                char *err, size_t errlen) {
   const size_t n = pb->n, nroots = pb->nroots;
   if (n == 0 || n > ODE_MAX_N || nroots > ODE_MAX_ROOTS) {
     snprintf(err, errlen, "ode: bad dimensions");
@@ -143,7 +143,8 @@ ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol,
   }
 #if SUNDIALS_VERSION_MAJOR >= 7
   /* Replace the default handler (which prints) by one that keeps the text. */
-  if (SUNContext_ClearErrHandlers(o->ctx) != 0 || SUNContext_PushErrHandler(o->ctx, err_handler, o) != 0) {
+  if (SUNContext_ClearErrHandlers(o->ctx) != 0 ||
+      SUNContext_PushErrHandler(o->ctx, err_handler, o) != 0) {
     snprintf(err, errlen, "SUNContext error handler setup failed");
     ode_free(o);
     return NULL;

@@ -38,8 +38,8 @@ typedef struct ode_problem {
 
 /** Create an integrator of *pb (copied) at (t0, y0) with relative and
  *  absolute tolerances rtol, atol.  Returns NULL with a message in err. */
-ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol, double atol, char *err,
-                size_t errlen);
+ode *ode_create(const ode_problem *pb, double t0, const double *y0, double rtol, double atol,
+                char *err, size_t errlen);
 
 /** Restart at (t0, y0) (after a discontinuity).  0 or -1 (message). */
 int ode_reinit(ode *o, double t0, const double *y0);

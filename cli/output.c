@@ -13,8 +13,10 @@ static void csv_text(FILE *f, const char *s);
 void out_format_double(char *buf, size_t len, double v) {
   char tmp[FMT_SHORTEST_BUF];
   size_t n = fmt_shortest(tmp, v);
-  if (len == 0) return;
-  if (n >= len) n = len - 1; /* never for len >= FMT_SHORTEST_BUF */
+  if (len == 0)
+    return;
+  if (n >= len)
+    n = len - 1; /* never for len >= FMT_SHORTEST_BUF */
   memcpy(buf, tmp, n);
   buf[n] = '\0';
 }
@@ -30,9 +32,11 @@ static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *
       (void)fwrite(line, 1, used, f);
       used = 0;
     }
-    if (i > 0) line[used++] = ',';
+    if (i > 0)
+      line[used++] = ',';
     if (!cols[i].is_text) {
-      if (cells[i].text == NULL) used += fmt_shortest(line + used, cells[i].num);
+      if (cells[i].text == NULL)
+        used += fmt_shortest(line + used, cells[i].num);
       continue;
     }
     const char *t = cells[i].text != NULL ? cells[i].text : "";
@@ -54,8 +58,10 @@ static void csv_row(FILE *f, const out_col *cols, size_t ncols, const out_cell *
 static size_t col_width(const out_col *c) {
   size_t w = strlen(c->name);
   size_t u = strlen(c->unit) + 2;
-  if (u > w) w = u;
-  if (w < TABLE_WIDTH) w = TABLE_WIDTH;
+  if (u > w)
+    w = u;
+  if (w < TABLE_WIDTH)
+    w = TABLE_WIDTH;
   return w;
 }
 
@@ -66,7 +72,8 @@ static void csv_text(FILE *f, const char *s) {
   }
   fputc('"', f);
   for (const char *p = s; *p != '\0'; ++p) {
-    if (*p == '"') fputc('"', f);
+    if (*p == '"')
+      fputc('"', f);
     fputc(*p, f);
   }
   fputc('"', f);
@@ -87,7 +94,8 @@ static void json_text(FILE *f, const char *s) {
   fputc('"', f);
 }
 
-void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size_t ncols, int vertical) {
+void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size_t ncols,
+               int vertical) {
   w->f = f;
   w->fmt = fmt == CLI_FMT_AUTO ? CLI_FMT_CSV : fmt;
   w->cols = cols;
@@ -97,13 +105,13 @@ void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size
   switch (w->fmt) {
   case CLI_FMT_CSV:
     for (size_t i = 0; i < ncols; ++i) {
-      if (i > 0) fputc(',', f);
+      if (i > 0)
+        fputc(',', f);
       fputs(cols[i].name, f);
     }
     fputc('\n', f);
     break;
-  case CLI_FMT_NPY: /* not an out_writer format (output.h): out_row refuses it */
-    break;
+  case CLI_FMT_NPY: /* not an out_writer format (output.h): out_row refuses it */ break;
   case CLI_FMT_JSON:
     fputs("{\"units\": {", f);
     for (size_t i = 0; i < ncols; ++i) {
@@ -143,9 +151,7 @@ int out_row(out_writer *w, const out_cell *cells) {
   FILE *f = w->f;
   char buf[64];
   switch (w->fmt) {
-  case CLI_FMT_CSV:
-    csv_row(f, w->cols, w->ncols, cells);
-    break;
+  case CLI_FMT_CSV: csv_row(f, w->cols, w->ncols, cells); break;
   case CLI_FMT_NPY: return -1; /* sweep writes npy itself (sweep_writer.h) */
   case CLI_FMT_JSON:
     fputs(w->nrows > 0 ? ",\n  {" : "\n  {", f);
@@ -167,11 +173,12 @@ int out_row(out_writer *w, const out_cell *cells) {
   case CLI_FMT_TABLE:
   case CLI_FMT_AUTO:
     if (w->vertical) {
-      if (w->nrows > 0) fputc('\n', f);
+      if (w->nrows > 0)
+        fputc('\n', f);
       for (size_t i = 0; i < w->ncols; ++i) {
         if (w->cols[i].is_text || cells[i].text != NULL) {
-          fprintf(f, "%-20s %-24s %s\n", w->cols[i].name, cells[i].text != NULL ? cells[i].text : "",
-                  w->cols[i].unit);
+          fprintf(f, "%-20s %-24s %s\n", w->cols[i].name,
+                  cells[i].text != NULL ? cells[i].text : "", w->cols[i].unit);
         } else {
           fprintf(f, "%-20s %-24.10g %s\n", w->cols[i].name, cells[i].num, w->cols[i].unit);
         }
@@ -226,10 +233,12 @@ static const char *npy_descr(out_npy_type t) {
 }
 
 static int npy_name_ok(const char *s) {
-  if (s == NULL || s[0] == '\0') return 0;
+  if (s == NULL || s[0] == '\0')
+    return 0;
   for (const char *p = s; *p != '\0'; ++p) {
     char c = *p;
-    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_')) return 0;
+    if (!((c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_'))
+      return 0;
   }
   return 1;
 }
@@ -237,10 +246,10 @@ static int npy_name_ok(const char *s) {
 /* n rounded up to a multiple of 64 (numpy aligns the data to 64 bytes). */
 static size_t round_up_64(size_t n) { return (n + 63u) / 64u * 64u; }
 
-size_t out_npy_header(char *buf, size_t len, const out_npy_field *fields, size_t nfields, unsigned long long n,
-                      char *err, size_t errlen) {
+size_t out_npy_header(char *buf, size_t len, const out_npy_field *fields, size_t nfields,
+                      unsigned long long n, char *err, size_t errlen) {
   const size_t PRE = 10, MAX_TOTAL = 65535 + 10; /* magic, version, length; v1.0's limit */
-  if (len < 64u) { /* the shortest header is 64 bytes */
+  if (len < 64u) {                               /* the shortest header is 64 bytes */
     snprintf(err, errlen, "npy: buffer too small for the header");
     return 0;
   }
@@ -260,7 +269,8 @@ size_t out_npy_header(char *buf, size_t len, const out_npy_field *fields, size_t
                  f->name != NULL ? f->name : "(null)");
         return 0;
       }
-      w = snprintf(dict + used, room - used, "%s('%s', '%s')", i > 1 ? ", " : "", f->name, npy_descr(f->type));
+      w = snprintf(dict + used, room - used, "%s('%s', '%s')", i > 1 ? ", " : "", f->name,
+                   npy_descr(f->type));
     } else {
       w = snprintf(dict + used, room - used, "], 'fortran_order': False, 'shape': (%llu,), }", n);
     }

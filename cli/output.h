@@ -52,7 +52,8 @@ typedef struct out_writer {
 } out_writer;
 
 /** Start a table: writes the header (CSV, table) or the opening (JSON). */
-void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size_t ncols, int vertical);
+void out_begin(out_writer *w, FILE *f, cli_format fmt, const out_col *cols, size_t ncols,
+               int vertical);
 
 /** Write one record of ncols cells.  Returns 0, or -1 if a number is not
  *  finite (nothing written). */
@@ -93,7 +94,7 @@ size_t out_npy_size(out_npy_type t);
  *  Returns the header's length (a multiple of 64), or 0 if it does not fit
  *  in len or in version 1.0 (65535 bytes), or a name is empty or holds other
  *  than letters, digits and '_' (err says which). */
-size_t out_npy_header(char *buf, size_t len, const out_npy_field *fields, size_t nfields, unsigned long long n,
-                      char *err, size_t errlen);
+size_t out_npy_header(char *buf, size_t len, const out_npy_field *fields, size_t nfields,
+                      unsigned long long n, char *err, size_t errlen);
 
 #endif

@@ -17,8 +17,9 @@
 #define SPARKY_DYN_DATADIR "/usr/local/share/sparky-dyn"
 #endif
 
-const char *const cli_param_keys[CLI_PARAM_COUNT] = {
-    "m1", "m2", "M", "r1", "r2", "l2", "mu3", "g", "e_x", "e_y", "l_L", "mu_w", "mu_L", "T_max", "eq6_inertia"};
+const char *const cli_param_keys[CLI_PARAM_COUNT] = {"m1",  "m2",   "M",    "r1",    "r2",
+                                                     "l2",  "mu3",  "g",    "e_x",   "e_y",
+                                                     "l_L", "mu_w", "mu_L", "T_max", "eq6_inertia"};
 
 const char *const cli_body_keys[CLI_BODY_KEY_COUNT] = {"J_w", "I2", "restitution"};
 
@@ -34,7 +35,7 @@ static int body_index(const char *key) {
   "m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max eq6_inertia; J_w I2 restitution"
 
 const char *cli_param_unit(const char *key) {
-  static const char *const units[CLI_PARAM_COUNT] = {"kg", "kg", "kg", "m", "m", "m", "", "m/s^2",
+  static const char *const units[CLI_PARAM_COUNT] = {"kg", "kg", "kg", "m", "m", "m",   "", "m/s^2",
                                                      "m",  "m",  "m",  "",  "",  "N*m", ""};
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     if (strcmp(key, cli_param_keys[i]) == 0) {
@@ -49,7 +50,7 @@ sparky_real *cli_param_field(sparky_params *p, const char *key) {
    * non-const result (the caller writes through it) rules out. */
   /* cppcheck-suppress constVariable */
   sparky_real *const fields[CLI_PARAM_COUNT] = {
-      &p->m1_kg, &p->m2_kg, &p->M_kg,   &p->r1_m,  &p->r2_m, &p->l2_m,     &p->mu3,       &p->g_mps2,
+      &p->m1_kg, &p->m2_kg, &p->M_kg,  &p->r1_m, &p->r2_m, &p->l2_m,     &p->mu3,        &p->g_mps2,
       &p->e_x_m, &p->e_y_m, &p->l_L_m, &p->mu_w, &p->mu_L, &p->T_max_Nm, &p->eq6_inertia};
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     if (strcmp(key, cli_param_keys[i]) == 0) {
@@ -81,7 +82,8 @@ typedef struct load_ctx {
 
 /* The key at the start of a raw line, for messages ("?" if none). */
 static void raw_key(const char *line, char *key, size_t len) {
-  while (*line == ' ' || *line == '\t') ++line;
+  while (*line == ' ' || *line == '\t')
+    ++line;
   size_t n = strcspn(line, " \t=:;#");
   if (n == 0) {
     snprintf(key, len, "?");
@@ -116,7 +118,8 @@ static char *reader(char *str, int num, void *stream) {
   line[strcspn(line, "\r\n")] = '\0';
   line[strcspn(line, "#")] = '\0'; /* '#' starts a comment anywhere */
   size_t len = strlen(line);
-  while (len > 0 && (line[len - 1] == ' ' || line[len - 1] == '\t')) line[--len] = '\0';
+  while (len > 0 && (line[len - 1] == ' ' || line[len - 1] == '\t'))
+    line[--len] = '\0';
   /* A section header is refused where it stands, with its own line number:
    * inih would otherwise take it silently when no key follows ("[sec]" at
    * the end, "[]").  The handler's section test is only a guard now, kept
@@ -186,8 +189,8 @@ static int handler(void *user, const char *section, const char *name, const char
   }
   c->failed = 1; /* cleared at the end on success */
   if (section != NULL && section[0] != '\0') {
-    snprintf(c->err, c->errlen, "%s:%d: key '%s': sections ([%s]) are not allowed", c->path, c->line, name,
-             section);
+    snprintf(c->err, c->errlen, "%s:%d: key '%s': sections ([%s]) are not allowed", c->path,
+             c->line, name, section);
     return 0;
   }
   if (strcmp(name, "base") == 0) {
@@ -571,7 +574,8 @@ int cli_params_installed_path(char *out, size_t outlen, char *err, size_t errlen
       const char *rel[2] = {"/../../data/sparky.params", "/../share/sparky-dyn/sparky.params"};
       for (int i = 0; i < 2; ++i) {
         char cand[4200];
-        if ((size_t)snprintf(cand, sizeof cand, "%s%s", exe, rel[i]) < sizeof cand && take(cand, out, outlen)) {
+        if ((size_t)snprintf(cand, sizeof cand, "%s%s", exe, rel[i]) < sizeof cand &&
+            take(cand, out, outlen)) {
           return 0;
         }
         size_t used = strlen(tried);
@@ -600,8 +604,10 @@ int cli_params_installed_path(char *out, size_t outlen, char *err, size_t errlen
 #else
   (void)build_tree;
 #endif
-  snprintf(err, errlen, "no default parameter file found (tried %s); give --params FILE or set SPARKY_DYN_PARAMS",
-           tried);
+  snprintf(
+      err, errlen,
+      "no default parameter file found (tried %s); give --params FILE or set SPARKY_DYN_PARAMS",
+      tried);
   return -1;
 }
 
@@ -641,7 +647,8 @@ int cli_param_key_check(const sparky_params *pc, size_t idx, char *reason, size_
   if (strcmp(k, "l_L") == 0) {
     double half = 0.5 * (double)p.e_y_m;
     if (isfinite(half) && half > 0.0 && fabs(v) > half) {
-      snprintf(reason, len, "|l_L| = %.9g exceeds e_y/2 = %.9g (the contact point is off the object)", fabs(v),
+      snprintf(reason, len,
+               "|l_L| = %.9g exceeds e_y/2 = %.9g (the contact point is off the object)", fabs(v),
                half);
       return -1;
     }
@@ -649,7 +656,10 @@ int cli_param_key_check(const sparky_params *pc, size_t idx, char *reason, size_
   }
   /* the rest must be positive: masses, lengths, g, T_max */
   if (v <= 0.0) {
-    const char *what = idx <= 2 ? "a mass" : strcmp(k, "g") == 0 ? "g" : strcmp(k, "T_max") == 0 ? "T_max" : "a length";
+    const char *what = idx <= 2                  ? "a mass"
+                       : strcmp(k, "g") == 0     ? "g"
+                       : strcmp(k, "T_max") == 0 ? "T_max"
+                                                 : "a length";
     snprintf(reason, len, "%.9g: %s must be positive", v, what);
     return -1;
   }

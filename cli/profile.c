@@ -11,11 +11,13 @@
 
 enum { COL_T, COL_VALUE, COL_THETA, COL_PHI, NCOL };
 /* The columns of each kind, and the header as messages show it. */
-static const char *const col_names[2][NCOL] = {{"t", "torque", "theta", "phi"}, {"t", "v", "theta", "phi"}};
+static const char *const col_names[2][NCOL] = {{"t", "torque", "theta", "phi"},
+                                               {"t", "v", "theta", "phi"}};
 static const char *const header_text[2] = {"t,torque,theta,phi", "t,v,theta,phi"};
 /* Said when a header names the other kind's second column. */
-static const char *const other_hint[2] = {"; t,v,theta,phi is a velocity profile, for --track-profile",
-                                          "; t,torque,theta,phi is a torque profile, for --profile"};
+static const char *const other_hint[2] = {
+    "; t,v,theta,phi is a velocity profile, for --track-profile",
+    "; t,torque,theta,phi is a torque profile, for --profile"};
 
 void cli_profile_free(cli_profile *p) {
   free(p->t_s);
@@ -40,9 +42,11 @@ static int grow(cli_profile *p, size_t cap) {
 }
 
 static void trim(char **s) {
-  while (**s == ' ' || **s == '\t') ++*s;
+  while (**s == ' ' || **s == '\t')
+    ++*s;
   char *e = *s + strlen(*s);
-  while (e > *s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r' || e[-1] == '\n')) --e;
+  while (e > *s && (e[-1] == ' ' || e[-1] == '\t' || e[-1] == '\r' || e[-1] == '\n'))
+    --e;
   *e = '\0';
 }
 
@@ -193,7 +197,8 @@ static int read_lines(reader *r, char *buf) {
   }
   while (cur != NULL) {
     char *nl = strchr(cur, '\n');
-    if (nl != NULL) *nl = '\0';
+    if (nl != NULL)
+      *nl = '\0';
     char *row = cur;
     cur = nl != NULL ? nl + 1 : NULL;
     ++r->line;
@@ -235,8 +240,8 @@ static int parse_in_place(const char *name, char *buf, cli_profile_kind kind, cl
   return rc;
 }
 
-int cli_profile_parse_kind(const char *name, const char *text, cli_profile_kind kind, cli_profile *p, char *err,
-                           size_t errlen) {
+int cli_profile_parse_kind(const char *name, const char *text, cli_profile_kind kind,
+                           cli_profile *p, char *err, size_t errlen) {
   memset(p, 0, sizeof *p);
   char *buf = strdup(text);
   if (buf == NULL) {
@@ -248,7 +253,8 @@ int cli_profile_parse_kind(const char *name, const char *text, cli_profile_kind 
   return rc;
 }
 
-int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err, size_t errlen) {
+int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err,
+                      size_t errlen) {
   return cli_profile_parse_kind(name, text, CLI_PROFILE_TORQUE, p, err, errlen);
 }
 
@@ -256,7 +262,8 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
   return cli_profile_load_kind(path, CLI_PROFILE_TORQUE, p, err, errlen);
 }
 
-int cli_profile_load_kind(const char *path, cli_profile_kind kind, cli_profile *p, char *err, size_t errlen) {
+int cli_profile_load_kind(const char *path, cli_profile_kind kind, cli_profile *p, char *err,
+                          size_t errlen) {
   memset(p, 0, sizeof *p);
   /* Within CLI_PROFILE_MAX_BYTES, NUL bytes refused with their line, as the
    * file is read: the name may be a device or a pipe that never ends
@@ -286,7 +293,8 @@ size_t cli_profile_next_knot(const cli_profile *p, double t) {
 
 /* Column a at time t, with the knot index k = cli_profile_next_knot(p, t). */
 static double value_at(const cli_profile *p, const double *a, size_t k, double t) {
-  if (k == 0 || k == p->n) return a[k == 0 ? 0 : p->n - 1];
+  if (k == 0 || k == p->n)
+    return a[k == 0 ? 0 : p->n - 1];
   double t0 = p->t_s[k - 1], t1 = p->t_s[k];
   /* Never outside the two knots' values: a profile holding T_max must not
    * ask for T_max + 1 ulp between knots. */
@@ -303,5 +311,6 @@ void cli_profile_at(const cli_profile *p, double t, sparky_input *in) {
 void cli_profile_ref_at(const cli_profile *p, double t, double *v_mps, double *a_mps2) {
   size_t k = cli_profile_next_knot(p, t);
   *v_mps = value_at(p, p->v_mps, k, t);
-  *a_mps2 = k == 0 || k == p->n ? 0.0 : (p->v_mps[k] - p->v_mps[k - 1]) / (p->t_s[k] - p->t_s[k - 1]);
+  *a_mps2 =
+      k == 0 || k == p->n ? 0.0 : (p->v_mps[k] - p->v_mps[k - 1]) / (p->t_s[k] - p->t_s[k - 1]);
 }

@@ -29,10 +29,10 @@ typedef enum cli_profile_kind {
 
 typedef struct cli_profile {
   cli_profile_kind kind;
-  size_t n;           /**< number of knots, >= 1 */
-  double *t_s;        /**< knot times, strictly increasing */
-  double *torque_Nm;  /**< CLI_PROFILE_TORQUE, else NULL */
-  double *v_mps;      /**< CLI_PROFILE_VELOCITY, else NULL */
+  size_t n;          /**< number of knots, >= 1 */
+  double *t_s;       /**< knot times, strictly increasing */
+  double *torque_Nm; /**< CLI_PROFILE_TORQUE, else NULL */
+  double *v_mps;     /**< CLI_PROFILE_VELOCITY, else NULL */
   double *theta_rad;
   double *phi_rad;
 } cli_profile;
@@ -55,14 +55,15 @@ int cli_profile_load(const char *path, cli_profile *p, char *err, size_t errlen)
 
 /** Read a profile of either kind (its header must name that kind's columns;
  *  the other kind's header is refused with a hint to the other option). */
-int cli_profile_load_kind(const char *path, cli_profile_kind kind, cli_profile *p, char *err, size_t errlen);
+int cli_profile_load_kind(const char *path, cli_profile_kind kind, cli_profile *p, char *err,
+                          size_t errlen);
 
 /** Parse a torque profile from text (name is used in messages). */
 int cli_profile_parse(const char *name, const char *text, cli_profile *p, char *err, size_t errlen);
 
 /** Parse a profile of either kind from text. */
-int cli_profile_parse_kind(const char *name, const char *text, cli_profile_kind kind, cli_profile *p, char *err,
-                           size_t errlen);
+int cli_profile_parse_kind(const char *name, const char *text, cli_profile_kind kind,
+                           cli_profile *p, char *err, size_t errlen);
 
 /** Inputs at time t (linear interpolation, held outside the knots); the
  *  torque is 0 for a velocity profile (a controller sets it). */

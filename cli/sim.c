@@ -17,11 +17,11 @@
 #define NROOTS (2 + SIM_V_COUNT)
 #define MAX_SAMPLES 50000000.0
 
-static const char *const vnames[SIM_V_COUNT] = {"floor", "contact", "contact_dir", "tip_front",
-                                                "tip_back", "slip", "torque", "saturation"};
+static const char *const vnames[SIM_V_COUNT] = {"floor",    "contact", "contact_dir", "tip_front",
+                                                "tip_back", "slip",    "torque",      "saturation"};
 static const char *const vcleared[SIM_V_COUNT] = {
-    "floor_cleared", "contact_cleared", "contact_dir_cleared", "tip_front_cleared",
-    "tip_back_cleared", "slip_cleared", "torque_cleared", "saturation_cleared"};
+    "floor_cleared",    "contact_cleared", "contact_dir_cleared", "tip_front_cleared",
+    "tip_back_cleared", "slip_cleared",    "torque_cleared",      "saturation_cleared"};
 
 const char *sim_violation_name(int i) { return (i >= 0 && i < SIM_V_COUNT) ? vnames[i] : NULL; }
 
@@ -41,10 +41,10 @@ typedef struct sim {
   const sim_config *c;
   double tol; /* margins count as violated below -tol (see margin_tol) */
   sparky_direction dir;
-  int invalid;          /* the model became invalid inside the RHS */
+  int invalid; /* the model became invalid inside the RHS */
   double invalid_t;
   uint32_t invalid_flags;
-  double t_seg; /* where the current integration started (0 or the last restart) */
+  double t_seg;  /* where the current integration started (0 or the last restart) */
   double v_rest; /* below this |v| a box is at rest where its plan is (see sim_run) */
 } sim;
 
@@ -58,7 +58,8 @@ static int within_rounding(double t, double k) { return k - t <= 1e-10 * fmax(1.
  * at this knot. */
 static size_t next_real_knot(const cli_profile *p, double t) {
   size_t k = cli_profile_next_knot(p, t);
-  while (k < p->n && within_rounding(t, p->t_s[k])) ++k;
+  while (k < p->n && within_rounding(t, p->t_s[k]))
+    ++k;
   return k;
 }
 
@@ -73,7 +74,8 @@ static void reference(const sim_config *c, double t, double t_seg, double *v_ref
     size_t k = next_real_knot(p, t_seg);
     /* the start of that segment: t_seg, or the sliver's last knot */
     double from = k > 0 && p->t_s[k - 1] > t_seg ? p->t_s[k - 1] : t_seg;
-    if (from != t) cli_profile_ref_at(p, from, &v_seg, a_ref);
+    if (from != t)
+      cli_profile_ref_at(p, from, &v_seg, a_ref);
     return;
   }
   *v_ref = c->source == SIM_TRACK ? c->v_ref_mps : 0.0;
@@ -100,8 +102,8 @@ static sparky_direction controller_dir(sparky_direction dir, double v_ref, doubl
  * step (1.4e-8 m/s off at a knot, 300 times rtol) and a jump into the margins
  * (a root at the knot).  Otherwise the time from which the motion goes on
  * (a sample, an event, a restart) is in the segment that starts there. */
-static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_direction dir, sparky_input *in,
-                     sparky_state *st, double *sat) {
+static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_direction dir,
+                     sparky_input *in, sparky_state *st, double *sat) {
   const sim_config *c = s->c;
   *sat = 1.0;
   switch (c->source) {
@@ -110,7 +112,8 @@ static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_dire
   case SIM_TRACK:
   case SIM_TRACK_PROFILE: {
     *in = c->u;
-    if (c->source == SIM_TRACK_PROFILE) cli_profile_at(c->profile, t, in);
+    if (c->source == SIM_TRACK_PROFILE)
+      cli_profile_at(c->profile, t, in);
     double v_ref, a_ref;
     reference(c, t, in_cvode ? s->t_seg : t, &v_ref, &a_ref);
     const sparky_direction dc = controller_dir(dir, v_ref, a_ref);
@@ -119,7 +122,8 @@ static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_dire
       sparky_real tq = 0;
       /* Within the inverse's domain: beyond it the torque would be 0 (and
        * flagged), where a huge command means the largest torque there is. */
-      double a_cmd = fmin(fmax(a_ref + c->gain_per_s * (v_ref - v), -SPARKY_VALUE_MAX), SPARKY_VALUE_MAX);
+      double a_cmd =
+          fmin(fmax(a_ref + c->gain_per_s * (v_ref - v), -SPARKY_VALUE_MAX), SPARKY_VALUE_MAX);
       /* Invalid inputs leave tq at 0 and reappear in the flags of the
        * sparky_forward call below, which the caller checks; the range's
        * own flags are in r.flags. */
@@ -163,7 +167,8 @@ static unsigned violated_mask(const sparky_state *st, double sat, double tol) {
     /* False positive: both callers pass a state that evaluate() has just
      * filled (sparky_forward writes every margin, *sat is set first); the
      * analyzer loses that through the inlined evaluate(). */
-    if (violation_margin(st, sat, i) < -tol) mask |= 1u << i; /* NOLINT(clang-analyzer-core.UndefinedBinaryOperatorResult) */
+    if (violation_margin(st, sat, i) < -tol)
+      mask |= 1u << i; /* NOLINT(clang-analyzer-core.UndefinedBinaryOperatorResult) */
   }
   return mask;
 }
@@ -202,7 +207,8 @@ static int roots(double t, const double *y, double *g, void *user) {
   const sparky_margins *m = &st.margins;
   const double tol = s->tol;
   g[0] = s->dir == SPARKY_DIR_REST ? (double)m->stick_N + tol : y[1] * (double)s->dir;
-  for (int i = 0; i < SIM_V_COUNT; ++i) g[1 + i] = violation_margin(&st, sat, i) + tol;
+  for (int i = 0; i < SIM_V_COUNT; ++i)
+    g[1 + i] = violation_margin(&st, sat, i) + tol;
   /* Dimensionless, flagged below 0 itself: no tolerance in N here. */
   g[R_JAM] = (double)m->wellposed;
   return 0;
@@ -270,7 +276,8 @@ static int decide(const sim *s, double t, sparky_direction *out, uint32_t *bad) 
  * inputs it applied) in direction dc; 0 without a controller. */
 static int no_feasible_torque(const sim *s, const sparky_input *in, sparky_direction dc) {
   const sim_source src = s->c->source;
-  if ((src != SIM_TRACK && src != SIM_TRACK_PROFILE) || dc == SPARKY_DIR_REST) return 0;
+  if ((src != SIM_TRACK && src != SIM_TRACK_PROFILE) || dc == SPARKY_DIR_REST)
+    return 0;
   sparky_torque_interval r;
   (void)sparky_torque_range(&s->c->p, in, dc, s->c->mode, &r); /* the flags are in r.flags */
   return (r.flags & SPARKY_FLAG_INFEASIBLE) != 0u;
@@ -295,7 +302,8 @@ static int emit(emitter *e, double t, const double *y, const char *event) {
   reference(e->s->c, t, t, &smp.v_ref_mps, &a_ref);
   evaluate(e->s, t, 0, y[1], e->s->dir, &smp.in, &smp.st, &sat);
   smp.violated = violated_mask(&smp.st, sat, e->s->tol);
-  smp.no_feasible_torque = no_feasible_torque(e->s, &smp.in, controller_dir(e->s->dir, smp.v_ref_mps, a_ref));
+  smp.no_feasible_torque =
+      no_feasible_torque(e->s, &smp.in, controller_dir(e->s->dir, smp.v_ref_mps, a_ref));
   smp.event = event;
   if (event != NULL) {
     e->res->events++;
@@ -316,18 +324,22 @@ static int check_violations(emitter *e, double t, const double *y, int *entered)
   e->violated = now;
   *entered = 0;
   for (int i = 0; i < SIM_V_COUNT; ++i) {
-    if ((diff & (1u << i)) == 0u) continue;
+    if ((diff & (1u << i)) == 0u)
+      continue;
     int on = (now & (1u << i)) != 0u;
-    if (on && i != SIM_V_SATURATION) *entered = 1;
-    if (emit(e, t, y, on ? vnames[i] : vcleared[i]) != 0) return -1;
+    if (on && i != SIM_V_SATURATION)
+      *entered = 1;
+    if (emit(e, t, y, on ? vnames[i] : vcleared[i]) != 0)
+      return -1;
   }
   return 0;
 }
 
 static int check_config(const sim_config *c, char *err, size_t errlen) {
-  const double vals[] = {c->x0_m, c->v0_mps, c->duration_s, c->dt_out_s, c->rtol, c->atol, c->v_ref_mps, c->gain_per_s};
-  static const char *const names[] = {"--x0", "--v0", "--duration", "--dt-out", "--rtol", "--atol", "--track-velocity",
-                                      "--gain"};
+  const double vals[] = {c->x0_m, c->v0_mps, c->duration_s, c->dt_out_s,
+                         c->rtol, c->atol,   c->v_ref_mps,  c->gain_per_s};
+  static const char *const names[] = {"--x0",   "--v0",   "--duration",       "--dt-out",
+                                      "--rtol", "--atol", "--track-velocity", "--gain"};
   for (size_t i = 0; i < sizeof vals / sizeof vals[0]; ++i) {
     if (!isfinite(vals[i]) || fabs(vals[i]) > SPARKY_VALUE_MAX) {
       char b[FMT_SHORTEST_BUF];
@@ -336,8 +348,14 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
       return -1;
     }
   }
-  if (!(c->duration_s > 0.0)) { snprintf(err, errlen, "--duration must be positive"); return -1; }
-  if (!(c->dt_out_s > 0.0)) { snprintf(err, errlen, "--dt-out must be positive"); return -1; }
+  if (!(c->duration_s > 0.0)) {
+    snprintf(err, errlen, "--duration must be positive");
+    return -1;
+  }
+  if (!(c->dt_out_s > 0.0)) {
+    snprintf(err, errlen, "--dt-out must be positive");
+    return -1;
+  }
   if (c->duration_s / c->dt_out_s > MAX_SAMPLES) {
     snprintf(err, errlen, "--duration / --dt-out gives more than %.0f samples", MAX_SAMPLES);
     return -1;
@@ -360,7 +378,8 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
   if (c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE) {
     cli_profile_kind want = c->source == SIM_PROFILE ? CLI_PROFILE_TORQUE : CLI_PROFILE_VELOCITY;
     if (c->profile == NULL || c->profile->n == 0 || c->profile->kind != want) {
-      snprintf(err, errlen, "empty profile, or not a %s profile", want == CLI_PROFILE_TORQUE ? "torque" : "velocity");
+      snprintf(err, errlen, "empty profile, or not a %s profile",
+               want == CLI_PROFILE_TORQUE ? "torque" : "velocity");
       return -1;
     }
   }
@@ -368,7 +387,8 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
     for (size_t k = 0; k < c->profile->n; ++k) {
       if (!(fabs(c->profile->v_mps[k]) <= SPARKY_VALUE_MAX)) {
         char b[FMT_SHORTEST_BUF], bt[FMT_SHORTEST_BUF];
-        snprintf(err, errlen, "profile knot %zu (t=%s s): v %s: must be at most 1e6 m/s in magnitude", k + 1,
+        snprintf(err, errlen,
+                 "profile knot %zu (t=%s s): v %s: must be at most 1e6 m/s in magnitude", k + 1,
                  fmt_num(bt, c->profile->t_s[k]), fmt_num(b, c->profile->v_mps[k]));
         return -1;
       }
@@ -378,7 +398,9 @@ static int check_config(const sim_config *c, char *err, size_t errlen) {
 }
 
 /* Profiles restart the integration at their knots. */
-static int has_knots(const sim_config *c) { return c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE; }
+static int has_knots(const sim_config *c) {
+  return c->source == SIM_PROFILE || c->source == SIM_TRACK_PROFILE;
+}
 
 /* The invalid flags that direction dir has at time t (at v0). */
 static uint32_t invalid_at(const sim *s, double t, sparky_direction dir, sparky_input *in) {
@@ -456,7 +478,8 @@ static int start_direction(sim *s, const char **first_event, char *err, size_t e
  * only to within that, from either side (4e-13 m/s from above is seen). */
 static double plan_rest_speed(const sim_config *c) {
   double top = 0.0;
-  for (size_t k = 0; k < c->profile->n; ++k) top = fmax(top, fabs(c->profile->v_mps[k]));
+  for (size_t k = 0; k < c->profile->n; ++k)
+    top = fmax(top, fabs(c->profile->v_mps[k]));
   return c->rtol * top + c->atol;
 }
 
@@ -466,7 +489,8 @@ static double plan_rest_speed(const sim_config *c) {
  * after them, not the sliver's (a step in v over two ulps has a slope of
  * 1e15). */
 static double knot_after(const sim_config *c, double t) {
-  if (!has_knots(c)) return HUGE_VAL;
+  if (!has_knots(c))
+    return HUGE_VAL;
   size_t kn = next_real_knot(c->profile, t);
   return kn < c->profile->n ? c->profile->t_s[kn] : HUGE_VAL;
 }
@@ -475,7 +499,8 @@ static double knot_after(const sim_config *c, double t) {
  * margin fell through zero at rest (a start).  Sets *ev, *restart and the
  * direction; 1 at a jam (the direction is the jammed way), -1 when the
  * model is invalid there. */
-static int on_motion_root(sim *s, double t, double *y, int rising_or_falling, const char **ev, int *restart) {
+static int on_motion_root(sim *s, double t, double *y, int rising_or_falling, const char **ev,
+                          int *restart) {
   sparky_direction nd = s->dir;
   uint32_t bad = 0;
   int d = 0;
@@ -511,8 +536,10 @@ static int at_plan_knot(sim *s, double t, double *y, const char **ev) {
   double v_ref = 0.0, a_ref = 0.0;
   reference(s->c, t, t, &v_ref, &a_ref);
   const int plan_stop = s->dir != SPARKY_DIR_REST && v_ref == 0.0 && fabs(y[1]) <= s->v_rest;
-  if (plan_stop) y[1] = 0.0;
-  if (s->dir != SPARKY_DIR_REST && !plan_stop) return 0;
+  if (plan_stop)
+    y[1] = 0.0;
+  if (s->dir != SPARKY_DIR_REST && !plan_stop)
+    return 0;
   sparky_direction nd = s->dir;
   uint32_t bad = 0;
   const int d = decide(s, t, &nd, &bad);

@@ -85,16 +85,16 @@ typedef struct sim_config {
   sparky_params p;
   sparky_mode mode;
   sim_source source;
-  sparky_input u;              /**< SIM_CONST inputs; SIM_TRACK: theta, phi */
-  const cli_profile *profile;  /**< SIM_PROFILE, SIM_TRACK_PROFILE (of the matching kind) */
-  double v_ref_mps;            /**< SIM_TRACK target velocity */
-  double gain_per_s;           /**< SIM_TRACK*: gain K > 0, a_cmd = a_ref + K (v_ref - v) */
+  sparky_input u;             /**< SIM_CONST inputs; SIM_TRACK: theta, phi */
+  const cli_profile *profile; /**< SIM_PROFILE, SIM_TRACK_PROFILE (of the matching kind) */
+  double v_ref_mps;           /**< SIM_TRACK target velocity */
+  double gain_per_s;          /**< SIM_TRACK*: gain K > 0, a_cmd = a_ref + K (v_ref - v) */
   double x0_m, v0_mps;
-  double duration_s;           /**< > 0 */
-  double dt_out_s;             /**< > 0: sample spacing */
-  double rtol, atol;           /**< CVODE tolerances: rtol in [SIM_RTOL_MIN, 1), atol >= SIM_ATOL_MIN */
-  int stop_on_violation;       /**< stop at the first constraint violation */
-  long max_events;             /**< guard against chattering */
+  double duration_s;     /**< > 0 */
+  double dt_out_s;       /**< > 0: sample spacing */
+  double rtol, atol;     /**< CVODE tolerances: rtol in [SIM_RTOL_MIN, 1), atol >= SIM_ATOL_MIN */
+  int stop_on_violation; /**< stop at the first constraint violation */
+  long max_events;       /**< guard against chattering */
 } sim_config;
 
 /** Root / violation indices (bits of sim_sample.violated). */
@@ -120,13 +120,13 @@ const char *sim_violation_name(int i);
 typedef struct sim_sample {
   double t_s, x_m, v_mps;
   sparky_direction dir;
-  sparky_input in;         /**< inputs applied */
-  double v_ref_mps;        /**< the controller's reference velocity (0 without one) */
-  sparky_state st;         /**< solution at (t, x, v, dir) */
-  unsigned violated;       /**< bits SIM_V_* currently violated */
-  int no_feasible_torque;  /**< the controller found every torque infeasible here (it then
+  sparky_input in;        /**< inputs applied */
+  double v_ref_mps;       /**< the controller's reference velocity (0 without one) */
+  sparky_state st;        /**< solution at (t, x, v, dir) */
+  unsigned violated;      /**< bits SIM_V_* currently violated */
+  int no_feasible_torque; /**< the controller found every torque infeasible here (it then
                                 clamps into [-T_max, T_max]); 0 without a controller */
-  const char *event;       /**< NULL for a regular sample, else the event kind */
+  const char *event;      /**< NULL for a regular sample, else the event kind */
 } sim_sample;
 
 /** Receives every sample and event in time order; return 0 to go on. */
@@ -134,10 +134,10 @@ typedef int (*sim_sink)(const sim_sample *s, void *ctx);
 
 typedef struct sim_result {
   long samples, events, steps;
-  int stopped;             /**< ended early by stop_on_violation */
-  int jammed;              /**< ended at a jam (see JAMMING): the motion has no physical solution
+  int stopped;              /**< ended early by stop_on_violation */
+  int jammed;               /**< ended at a jam (see JAMMING): the motion has no physical solution
                                 to go on with; the state at the end is the jam's */
-  double jam_t_s;          /**< the jam's time (when jammed) */
+  double jam_t_s;           /**< the jam's time (when jammed) */
   sparky_direction jam_dir; /**< the direction the box had to move in there (when jammed) */
   double t_end_s;
   double x_end_m, v_end_mps;
@@ -151,6 +151,7 @@ void sim_config_defaults(sim_config *c);
  *  located jam); 2 on a bad configuration, inputs that make every direction
  *  invalid, or a start in a direction with no physical solution (message in
  *  err). */
-int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err, size_t errlen);
+int sim_run(const sim_config *c, sim_sink sink, void *ctx, sim_result *res, char *err,
+            size_t errlen);
 
 #endif

@@ -33,12 +33,14 @@ const out_col cli_state_cols[CLI_STATE_NCOLS] = {
 void cli_state_cells(const sparky_state *st, out_cell *c, char *flagbuf, size_t flaglen) {
   const sparky_margins *m = &st->margins;
   const double v[CLI_STATE_NCOLS] = {
-      (double)st->a_mps2,    (double)st->N_x_N,        (double)st->N_y_N,     (double)st->F_Wx_N,
-      (double)st->F_Wy_N,    (double)st->F_Lx_N,       (double)st->F_Ly_N,    (double)st->F_Ox_N,
-      (double)st->F_Oy_N,    (double)st->x_p_m,        (double)st->h_L_m,     0.0,
-      (double)st->flags,     st->flags == 0u ? 1.0 : 0.0, (double)m->floor_N, (double)m->contact_N,
-      (double)m->contact_dir_N, (double)m->tip_front_Nm, (double)m->tip_back_Nm, (double)m->slip_N,
-      (double)m->torque_Nm,  (double)m->stick_N,       (double)m->geometry,   (double)m->wellposed};
+      (double)st->a_mps2,     (double)st->N_x_N,           (double)st->N_y_N,
+      (double)st->F_Wx_N,     (double)st->F_Wy_N,          (double)st->F_Lx_N,
+      (double)st->F_Ly_N,     (double)st->F_Ox_N,          (double)st->F_Oy_N,
+      (double)st->x_p_m,      (double)st->h_L_m,           0.0,
+      (double)st->flags,      st->flags == 0u ? 1.0 : 0.0, (double)m->floor_N,
+      (double)m->contact_N,   (double)m->contact_dir_N,    (double)m->tip_front_Nm,
+      (double)m->tip_back_Nm, (double)m->slip_N,           (double)m->torque_Nm,
+      (double)m->stick_N,     (double)m->geometry,         (double)m->wellposed};
   for (size_t i = 0; i < CLI_STATE_NCOLS; ++i) {
     c[i].num = v[i];
     c[i].text = NULL;

@@ -59,7 +59,8 @@ void pp_default_grids(cli_range *theta, cli_range *phi) {
   cli_range_prepare(phi);
 }
 
-unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out) {
+unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi,
+                           pp_best *out) {
   memset(out, 0, sizeof *out);
   out->winner = -1;
   out->least_bad = -1;
@@ -75,7 +76,8 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
       bad |= b;
       out->invalid_points += b != 0u;
       for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
-        if ((cmp.feasible_mask & (1u << m)) == 0u) continue;
+        if ((cmp.feasible_mask & (1u << m)) == 0u)
+          continue;
         out->feasible_points[m]++;
         double g = (double)cmp.gain_mps2[m];
         if (!out->feasible[m] || g > out->gain_mps2[m]) {
@@ -90,7 +92,8 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
     }
   }
   for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
-    if (out->feasible[m] && (out->least_bad < 0 || out->gain_mps2[m] > out->gain_mps2[out->least_bad])) {
+    if (out->feasible[m] &&
+        (out->least_bad < 0 || out->gain_mps2[m] > out->gain_mps2[out->least_bad])) {
       out->least_bad = m;
     }
   }
@@ -99,18 +102,20 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
   return bad;
 }
 
-double pp_gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode,
-                           double M, pp_best *at) {
+double pp_gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi,
+                       int mode, double M, pp_best *at) {
   sparky_params q = *p;
   q.M_kg = (sparky_real)M;
   (void)pp_best_over_grid(&q, theta, phi, at); /* invalid points count as infeasible */
   return at->feasible[mode] ? at->gain_mps2[mode] : -HUGE_VAL;
 }
 
-int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, pp_heavy *out) {
+int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode,
+                pp_heavy *out) {
   memset(out, 0, sizeof *out);
   double lo = PP_HEAVY_M_MIN, hi;
-  if (!(pp_gain_at_mass(p, theta, phi, mode, lo, &out->at) > 0.0)) return -1;
+  if (!(pp_gain_at_mass(p, theta, phi, mode, lo, &out->at) > 0.0))
+    return -1;
   out->evaluations = 1;
   /* bracket: double until the mode no longer accelerates the box */
   pp_best probe;
@@ -122,7 +127,8 @@ int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range 
       return 0;
     }
     out->evaluations++;
-    if (!(pp_gain_at_mass(p, theta, phi, mode, hi, &probe) > 0.0)) break;
+    if (!(pp_gain_at_mass(p, theta, phi, mode, hi, &probe) > 0.0))
+      break;
     lo = hi;
     out->at = probe;
   }

@@ -23,24 +23,25 @@
 #include "sparky/sparky.h"
 
 typedef struct pp_best {
-  double gain_mps2[SPARKY_MODE_COUNT];  /**< best gain, 0 when infeasible */
-  double theta_rad[SPARKY_MODE_COUNT];  /**< where it is reached */
+  double gain_mps2[SPARKY_MODE_COUNT]; /**< best gain, 0 when infeasible */
+  double theta_rad[SPARKY_MODE_COUNT]; /**< where it is reached */
   double phi_rad[SPARKY_MODE_COUNT];
   double torque_Nm[SPARKY_MODE_COUNT];
   unsigned limit_bits[SPARKY_MODE_COUNT]; /**< constraints binding there */
   int feasible[SPARKY_MODE_COUNT];
   long feasible_points[SPARKY_MODE_COUNT]; /**< grid points with a feasible torque */
-  long invalid_points;                   /**< grid points where some strategy's evaluation was invalid
+  long invalid_points; /**< grid points where some strategy's evaluation was invalid
                                               (e.g. ill_posed: friction jamming); they count as infeasible */
-  int least_bad;                         /**< the feasible strategy of largest gain, -1 when none is
+  int least_bad;       /**< the feasible strategy of largest gain, -1 when none is
                                               feasible */
-  int winner;                            /**< least_bad when its gain is > 0, else -1: a strategy that
+  int winner;          /**< least_bad when its gain is > 0, else -1: a strategy that
                                               can only brake the box wins nothing */
 } pp_best;
 
 /** Maximise over the grid.  Returns the OR of the invalid flags met (0 when
  *  every point was a valid evaluation). */
-unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi, pp_best *out);
+unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const cli_range *phi,
+                           pp_best *out);
 
 /** The heaviest box a strategy can still accelerate (push-pull --heaviest):
  *  the largest object mass M at which its best gain over the theta x phi
@@ -53,7 +54,7 @@ unsigned pp_best_over_grid(const sparky_params *p, const cli_range *theta, const
 typedef struct pp_heavy {
   double M_kg;      /**< heaviest mass found with a positive gain */
   double M_fail_kg; /**< a mass within PP_HEAVY_TOL_KG above it where the gain is <= 0 */
-  int bounded;      /**< 0: the gain stays positive up to PP_HEAVY_M_MAX (M_kg is then its last bracket) */
+  int bounded; /**< 0: the gain stays positive up to PP_HEAVY_M_MAX (M_kg is then its last bracket) */
   pp_best at;       /**< the grid's best at M_kg (the posture, torque and binding constraints) */
   long evaluations; /**< grid optimisations run */
 } pp_heavy;
@@ -61,12 +62,13 @@ typedef struct pp_heavy {
 /** The best gain of mode over the grid at object mass M (the other
  *  parameters p), or -HUGE_VAL when it is infeasible there; *at holds the
  *  grid's best in both cases (invalid points count as infeasible). */
-double pp_gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, double M,
-                       pp_best *at);
+double pp_gain_at_mass(const sparky_params *p, const cli_range *theta, const cli_range *phi,
+                       int mode, double M, pp_best *at);
 
 /** Search mode's heaviest mass for the other parameters p.  Returns 0, or
  *  -1 when the mode does not accelerate even a PP_HEAVY_M_MIN kg box. */
-int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode, pp_heavy *out);
+int pp_heaviest(const sparky_params *p, const cli_range *theta, const cli_range *phi, int mode,
+                pp_heavy *out);
 
 /** --NAME-grid ARG (name "theta" or "phi") of subcommand sub (push-pull,
  *  envelope) into r.  Returns CLI_OK, or CLI_USAGE with the message printed. */

@@ -12,17 +12,23 @@
 
 /* Where an axis writes its value: an input, the target acceleration or a
  * parameter field. */
-static sparky_real *target(sparky_params *p, sparky_input *in, sparky_real *accel, const char *name) {
-  if (strcmp(name, "theta") == 0) return &in->theta_rad;
-  if (strcmp(name, "phi") == 0) return &in->phi_rad;
-  if (strcmp(name, "torque") == 0) return &in->torque_Nm;
-  if (strcmp(name, "accel") == 0) return accel;
+static sparky_real *target(sparky_params *p, sparky_input *in, sparky_real *accel,
+                           const char *name) {
+  if (strcmp(name, "theta") == 0)
+    return &in->theta_rad;
+  if (strcmp(name, "phi") == 0)
+    return &in->phi_rad;
+  if (strcmp(name, "torque") == 0)
+    return &in->torque_Nm;
+  if (strcmp(name, "accel") == 0)
+    return accel;
   return cli_param_field(p, name);
 }
 
 static int is_axis(const sweep_spec *s, const char *name) {
   for (size_t a = 0; a < s->naxes; ++a) {
-    if (strcmp(s->axis[a].name, name) == 0) return 1;
+    if (strcmp(s->axis[a].name, name) == 0)
+      return 1;
   }
   return 0;
 }
@@ -31,7 +37,8 @@ static int is_axis(const sweep_spec *s, const char *name) {
 static int check_accel_mode(const sweep_spec *s, char *err, size_t errlen) {
   if (!s->accel_mode) {
     if (is_axis(s, "accel")) {
-      snprintf(err, errlen, "--vary accel: an acceleration axis needs the inverse mode (accel_mode)");
+      snprintf(err, errlen,
+               "--vary accel: an acceleration axis needs the inverse mode (accel_mode)");
       return -1;
     }
     return 0;
@@ -50,8 +57,9 @@ static int check_accel_mode(const sweep_spec *s, char *err, size_t errlen) {
     return -1;
   }
   if (s->dir == SPARKY_DIR_REST) {
-    snprintf(err, errlen, "a target acceleration with --direction rest: the box does not move, so no "
-                          "torque sets its acceleration (give forward or backward)");
+    snprintf(err, errlen,
+             "a target acceleration with --direction rest: the box does not move, so no "
+             "torque sets its acceleration (give forward or backward)");
     return -1;
   }
   return 0;
@@ -103,11 +111,14 @@ static int check_axis_names(const sweep_spec *s, char *err, size_t errlen) {
   sparky_real accel = (sparky_real)s->accel_mps2;
   for (size_t a = 0; a < s->naxes; ++a) {
     if (strcmp(s->axis[a].name, "eq6_inertia") == 0) {
-      snprintf(err, errlen, "--vary eq6_inertia: it is a switch (-1 or +1), not a range; use --set");
+      snprintf(err, errlen,
+               "--vary eq6_inertia: it is a switch (-1 or +1), not a range; use --set");
       return -1;
     }
     if (target(&p, &in, &accel, s->axis[a].name) == NULL) {
-      snprintf(err, errlen, "--vary: unknown name '%s' (theta, phi, torque, accel or a parameter key: m1 m2 M r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
+      snprintf(err, errlen,
+               "--vary: unknown name '%s' (theta, phi, torque, accel or a parameter key: m1 m2 M "
+               "r1 r2 l2 mu3 g e_x e_y l_L mu_w mu_L T_max)",
                s->axis[a].name);
       return -1;
     }
@@ -128,7 +139,8 @@ static int check_magnitudes(const sweep_spec *s, char *err, size_t errlen) {
     const char *unit = units[k];
     int varied = 0;
     for (size_t a = 0; a < s->naxes; ++a) {
-      if (strcmp(s->axis[a].name, inputs[k]) != 0) continue;
+      if (strcmp(s->axis[a].name, inputs[k]) != 0)
+        continue;
       varied = 1;
       if (fabs(s->axis[a].start) > lim || fabs(s->axis[a].stop) > lim) {
         char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
@@ -170,7 +182,8 @@ static int check_corners(const sweep_spec *s, char *err, size_t errlen) {
                          s->axis[a].name,
                          fmt_num(b, (corner >> a) & 1 ? s->axis[a].stop : s->axis[a].start));
       }
-      snprintf(err, errlen, "--vary: the grid reaches invalid parameters at %s: %s", where, sparky_error_name(e));
+      snprintf(err, errlen, "--vary: the grid reaches invalid parameters at %s: %s", where,
+               sparky_error_name(e));
       return -1;
     }
   }
@@ -195,7 +208,8 @@ int sweep_check(const sweep_spec *s, char *err, size_t errlen) {
 
 double sweep_points(const sweep_spec *s) {
   double n = (double)s->axis[0].n;
-  if (s->naxes > 1) n *= (double)s->axis[1].n;
+  if (s->naxes > 1)
+    n *= (double)s->axis[1].n;
   return n;
 }
 
@@ -219,9 +233,11 @@ double sweep_points(const sweep_spec *s) {
  * axis too long or absent) only means computing them at each point. */
 static double *inner_table(const sweep_spec *s) {
   const long n1 = s->axis[1].n;
-  if (s->naxes < 2 || n1 > INNER_TABLE_MAX) return NULL;
+  if (s->naxes < 2 || n1 > INNER_TABLE_MAX)
+    return NULL;
   double *tab = malloc((size_t)n1 * sizeof *tab);
-  for (long j = 0; tab != NULL && j < n1; ++j) tab[j] = cli_range_value(&s->axis[1], j);
+  for (long j = 0; tab != NULL && j < n1; ++j)
+    tab[j] = cli_range_value(&s->axis[1], j);
   return tab;
 }
 
@@ -233,8 +249,8 @@ static double *inner_table(const sweep_spec *s) {
  * invalid (no torque gives a, or one beyond the model's domain) only the
  * invalid flags are kept: constraint bits of a torque that is not the answer
  * would mislead (as the library does on overflow). */
-static void solve_accel_n(const sparky_linear *lin, const sparky_real *a, size_t n, sparky_state *st,
-                          double (*vals)[SWEEP_VALS]) {
+static void solve_accel_n(const sparky_linear *lin, const sparky_real *a, size_t n,
+                          sparky_state *st, double (*vals)[SWEEP_VALS]) {
   sparky_real torque[SWEEP_BLOCK];
   uint32_t inv[SWEEP_BLOCK];
   for (size_t k = 0; k < n; ++k) {
@@ -277,7 +293,8 @@ static int run_accel(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
     const double v0 = two ? cli_range_value(&s->axis[0], i) : 0.0;
     if (two) {
       *f0 = (sparky_real)v0;
-      if (param0) (void)sparky_model_init(&m, &p);
+      if (param0)
+        (void)sparky_model_init(&m, &p);
     }
     for (long j = 0; j < inner->n && rc == 0;) {
       const size_t room = SWEEP_BLOCK - b->n;
@@ -290,7 +307,8 @@ static int run_accel(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
         vals[1] = two ? v : 0.0;
         if (!rows) {
           *fin = (sparky_real)v;
-          if (param_in) (void)sparky_model_init(&m, &p);
+          if (param_in)
+            (void)sparky_model_init(&m, &p);
         }
         a[t] = rows ? (sparky_real)v : accel;
       }
@@ -306,7 +324,8 @@ static int run_accel(const sweep_spec *s, sweep_block *b, sweep_block_fn fn, voi
       }
     }
   }
-  if (rc == 0 && b->n > 0) rc = fn(b, ctx);
+  if (rc == 0 && b->n > 0)
+    rc = fn(b, ctx);
   free(tab);
   return rc;
 }
@@ -408,7 +427,8 @@ static int run_points(fwd_grid *g) {
       if (++b->n == SWEEP_BLOCK) {
         rc = g->fn(b, g->ctx);
         b->n = 0;
-        if (rc != 0) break;
+        if (rc != 0)
+          break;
       }
     }
   }
@@ -470,7 +490,8 @@ static int each_point_of(const sweep_block *b, void *ctx) {
   const each_point *e = ctx;
   for (size_t k = 0; k < b->n; ++k) {
     int rc = e->fn(b->vals[k], &b->st[k], e->ctx);
-    if (rc != 0) return rc;
+    if (rc != 0)
+      return rc;
   }
   return 0;
 }

@@ -57,7 +57,7 @@ typedef int (*sweep_fn)(const double *vals, const sparky_state *st, void *ctx);
 
 /** Consecutive grid points, solved: what sweep_run_blocks hands over. */
 typedef struct sweep_block {
-  size_t n;                    /**< points in the block, 1 .. SWEEP_BLOCK */
+  size_t n;                             /**< points in the block, 1 .. SWEEP_BLOCK */
   double vals[SWEEP_BLOCK][SWEEP_VALS]; /**< as sweep_fn's vals */
   sparky_state st[SWEEP_BLOCK];
 } sweep_block;

@@ -504,8 +504,8 @@ static int param_file(const can_opts *o, int load) {
 
 /* ParamStoreReply.Status as the DBC names it, and what it means here. */
 static const char *store_status_name(unsigned s) {
-  static const char *const names[] = {"ok",          "no_store", "wrong_state", "flash_error",
-                                      "invalid",     "defaults", "bad_copies"};
+  static const char *const names[] = {"ok",      "no_store", "wrong_state", "flash_error",
+                                      "invalid", "defaults", "bad_copies"};
   return s < sizeof names / sizeof names[0] ? names[s] : "unknown status";
 }
 
@@ -519,8 +519,7 @@ static const char *store_status_why(unsigned s) {
     return "a flash erase, program or read failed; the older copy, if any, is kept";
   case SPARKY_CAN_PARAM_STORE_REPLY_STATUS_INVALID_CHOICE:
     return "the parameters in force fail the boot checks: nothing saved";
-  default:
-    return "not an answer to a save or an erase";
+  default: return "not an answer to a save or an erase";
   }
 }
 
@@ -588,8 +587,7 @@ static int param_store(const can_opts *o, int erase) {
   can_sock_close(fd);
   if (w != 1) {
     if (w == 0) {
-      cli_error("can: param %s: no ParamStoreReply from node %ld within %g s", op, node,
-                timeout_s);
+      cli_error("can: param %s: no ParamStoreReply from node %ld within %g s", op, node, timeout_s);
     }
     return CLI_RUNTIME;
   }

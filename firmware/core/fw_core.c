@@ -180,7 +180,8 @@ static uint8_t clear_faults(fw_core *c) {
     if (!(c->fault_bits & bit)) {
       continue;
     }
-    int still = (code == FW_FAULT_PARAMS && (fw_model_check(&c->params) != 0u || fw_config_check(&c->cfg) != 0)) ||
+    int still = (code == FW_FAULT_PARAMS &&
+                 (fw_model_check(&c->params) != 0u || fw_config_check(&c->cfg) != 0)) ||
                 (code == FW_FAULT_BUS_OFF && c->bus.bus_off);
     if (!still) {
       c->fault_bits = (uint8_t)(c->fault_bits & ~bit);
@@ -322,7 +323,8 @@ static void handle_command(fw_core *c, const uint8_t *data) {
   cmd.mode = m.mode;
   cmd.seq = m.seq;
   if (m.mode != FW_MODE_IDLE) {
-    int ok = sparky_can_command_theta_is_in_range(m.theta) && sparky_can_command_phi_is_in_range(m.phi);
+    int ok =
+        sparky_can_command_theta_is_in_range(m.theta) && sparky_can_command_phi_is_in_range(m.phi);
     if (m.mode == FW_MODE_TORQUE) {
       ok = ok && sparky_can_command_torque_setpoint_is_in_range(m.torque_setpoint);
       cmd.setpoint = (sparky_real)sparky_can_command_torque_setpoint_decode(m.torque_setpoint);
@@ -530,7 +532,8 @@ static void send_store_reply(fw_core *c, uint8_t token, uint8_t op, fw_store_sta
   r.status = (uint8_t)st;
   r.valid_copies = (uint8_t)(c->store.valid_copies & 3u);
   r.copy_seq = c->store.seq;
-  send_frame(c, SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID, sparky_can_param_store_reply_pack(d, &r, sizeof d), d);
+  send_frame(c, SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID,
+             sparky_can_param_store_reply_pack(d, &r, sizeof d), d);
 }
 
 /* ParamSave / ParamErase: blocks for the flash (the torque is 0: never in
@@ -677,12 +680,14 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
     return;
   }
   switch (cmd) {
-  case SPARKY_CAN_COMMAND_FRAME_ID & FW_CMD_MASK: handle_command(c, f->data); break;
-  case SPARKY_CAN_CLEAR_FAULTS_FRAME_ID & FW_CMD_MASK: handle_clear_faults(c, f->data); break;
-  case SPARKY_CAN_PARAM_SET_FRAME_ID & FW_CMD_MASK: handle_param_set(c, f->data); break;
-  case SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK: handle_param_get(c, f->data); break;
-  case SPARKY_CAN_PARAM_SAVE_FRAME_ID & FW_CMD_MASK: handle_store(c, f->data, STORE_OP_SAVE); break;
-  case SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK: handle_store(c, f->data, STORE_OP_ERASE); break;
+  case SPARKY_CAN_COMMAND_FRAME_ID &FW_CMD_MASK: handle_command(c, f->data); break;
+  case SPARKY_CAN_CLEAR_FAULTS_FRAME_ID &FW_CMD_MASK: handle_clear_faults(c, f->data); break;
+  case SPARKY_CAN_PARAM_SET_FRAME_ID &FW_CMD_MASK: handle_param_set(c, f->data); break;
+  case SPARKY_CAN_PARAM_GET_FRAME_ID &FW_CMD_MASK: handle_param_get(c, f->data); break;
+  case SPARKY_CAN_PARAM_SAVE_FRAME_ID &FW_CMD_MASK: handle_store(c, f->data, STORE_OP_SAVE); break;
+  case SPARKY_CAN_PARAM_ERASE_FRAME_ID &FW_CMD_MASK:
+    handle_store(c, f->data, STORE_OP_ERASE);
+    break;
   default: send_version(c); break; /* VersionGet */
   }
 }
@@ -740,7 +745,8 @@ static void send_reject_totals_a(fw_core *c) {
   ra.rej_unknown_id = sat_u16(c->rejects[FW_REJ_UNKNOWN_ID]);
   ra.rej_format = sat_u16(c->rejects[FW_REJ_FORMAT]);
   ra.rej_not_finite = sat_u16(c->rejects[FW_REJ_NOT_FINITE]);
-  send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID,
+             sparky_can_reject_totals_a_pack(d, &ra, sizeof d), d);
 }
 
 static void send_reject_totals_b(fw_core *c) {
@@ -751,7 +757,8 @@ static void send_reject_totals_b(fw_core *c) {
   rb.rej_state = sat_u16(c->rejects[FW_REJ_STATE]);
   rb.rej_seq = sat_u16(c->rejects[FW_REJ_SEQ]);
   rb.rej_overrun = sat_u16(c->rejects[FW_REJ_OVERRUN]);
-  send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID, sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
+  send_frame(c, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID,
+             sparky_can_reject_totals_b_pack(d, &rb, sizeof d), d);
 }
 
 static void send_timing(fw_core *c) {
@@ -837,12 +844,13 @@ static void send_telemetry_torque(fw_core *c) {
   struct sparky_can_telemetry_torque_t t;
   memset(&t, 0, sizeof t);
   t.torque_applied = FW_ENC_TORQUE_APPLIED(sat(c->torque_Nm, TORQUE_LIM));
-  t.torque_requested = or_invalid(
-      eval_valid(c), FW_ENC_TORQUE_REQUESTED(sat(c->out.torque_req_Nm, TORQUE_LIM)));
+  t.torque_requested =
+      or_invalid(eval_valid(c), FW_ENC_TORQUE_REQUESTED(sat(c->out.torque_req_Nm, TORQUE_LIM)));
   t.accel_predicted = or_invalid(fwd_valid(s), FW_ENC_ACCEL_PREDICTED(sat(s->a_mps2, ACCEL_LIM)));
   t.cmd_seq_echo = c->cmd.seq;
   t.tlm_seq = c->tlm_seq++;
-  send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID,
+             sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
 }
 
 static void send_telemetry_forces(fw_core *c, const sparky_state *s, int v) {
@@ -853,7 +861,8 @@ static void send_telemetry_forces(fw_core *c, const sparky_state *s, int v) {
   f.f_ly = or_invalid(v, FW_ENC_F_LY(sat(s->F_Ly_N, FORCE_LIM)));
   f.f_ox = or_invalid(v, FW_ENC_F_OX(sat(s->F_Ox_N, FORCE_LIM)));
   f.f_oy = or_invalid(v, FW_ENC_F_OY(sat(s->F_Oy_N, FORCE_LIM)));
-  send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID, sparky_can_telemetry_forces_pack(d, &f, sizeof d), d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID,
+             sparky_can_telemetry_forces_pack(d, &f, sizeof d), d);
 }
 
 static void send_telemetry_margins_a(fw_core *c, const sparky_state *s, int v) {
@@ -862,20 +871,25 @@ static void send_telemetry_margins_a(fw_core *c, const sparky_state *s, int v) {
   memset(&a, 0, sizeof a);
   a.margin_floor = or_invalid(v, FW_ENC_MARGIN_FLOOR(sat(s->margins.floor_N, FORCE_LIM)));
   a.margin_contact = or_invalid(v, FW_ENC_MARGIN_CONTACT(sat(s->margins.contact_N, FORCE_LIM)));
-  a.margin_contact_dir = or_invalid(v, FW_ENC_MARGIN_CONTACT_DIR(sat(s->margins.contact_dir_N, FORCE_LIM)));
+  a.margin_contact_dir =
+      or_invalid(v, FW_ENC_MARGIN_CONTACT_DIR(sat(s->margins.contact_dir_N, FORCE_LIM)));
   a.margin_slip = or_invalid(v, FW_ENC_MARGIN_SLIP(sat(s->margins.slip_N, FORCE_LIM)));
-  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, sparky_can_telemetry_margins_a_pack(d, &a, sizeof d), d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID,
+             sparky_can_telemetry_margins_a_pack(d, &a, sizeof d), d);
 }
 
 static void send_telemetry_margins_b(fw_core *c, const sparky_state *s, int v) {
   uint8_t d[8];
   struct sparky_can_telemetry_margins_b_t b;
   memset(&b, 0, sizeof b);
-  b.margin_tip_front = or_invalid(v, FW_ENC_MARGIN_TIP_FRONT(sat(s->margins.tip_front_Nm, MOMENT_LIM)));
-  b.margin_tip_back = or_invalid(v, FW_ENC_MARGIN_TIP_BACK(sat(s->margins.tip_back_Nm, MOMENT_LIM)));
+  b.margin_tip_front =
+      or_invalid(v, FW_ENC_MARGIN_TIP_FRONT(sat(s->margins.tip_front_Nm, MOMENT_LIM)));
+  b.margin_tip_back =
+      or_invalid(v, FW_ENC_MARGIN_TIP_BACK(sat(s->margins.tip_back_Nm, MOMENT_LIM)));
   b.margin_torque = or_invalid(v, FW_ENC_MARGIN_TORQUE(sat(s->margins.torque_Nm, TORQUE_LIM)));
   b.margin_stick = or_invalid(v, FW_ENC_MARGIN_STICK(sat(s->margins.stick_N, FORCE_LIM)));
-  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID, sparky_can_telemetry_margins_b_pack(d, &b, sizeof d), d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID,
+             sparky_can_telemetry_margins_b_pack(d, &b, sizeof d), d);
 }
 
 static void send_telemetry_range(fw_core *c) {
@@ -887,7 +901,8 @@ static void send_telemetry_range(fw_core *c) {
   r.torque_hi = or_invalid(ev, FW_ENC_TORQUE_HI(sat(c->out.range.hi_Nm, TORQUE_LIM)));
   r.lo_bits = (uint16_t)(c->out.range.lo_bits & 0x3FFFu);
   r.hi_bits = (uint16_t)(c->out.range.hi_bits & 0x3FFFu);
-  send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, sparky_can_telemetry_range_pack(d, &r, sizeof d), d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID,
+             sparky_can_telemetry_range_pack(d, &r, sizeof d), d);
 }
 
 static void send_telemetry_status(fw_core *c, const sparky_state *s) {
@@ -898,7 +913,8 @@ static void send_telemetry_status(fw_core *c, const sparky_state *s) {
   ts.eval_flags = (uint16_t)(c->out.flags & 0x3FFFu);
   ts.tlm_seq = (uint8_t)(c->tlm_seq - 1u); /* the last TelemetryTorque sent */
   ts.uptime_ms = c->uptime_ms & 0xFFFFFFu; /* modulo 2^24, as the DBC says */
-  send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
+  send_frame(c, SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID,
+             sparky_can_telemetry_status_pack(d, &ts, sizeof d), d);
 }
 
 /* The telemetry group; returns 1 when its TelemetryTorque went out. */
@@ -990,9 +1006,9 @@ static void boot(fw_core *c) {
   int cfg_bad = fw_config_check(&c->cfg) != 0;
   if (cfg_bad) {
     /* Keep running with sane periods so the fault can be reported. */
-    fw_config d = fw_config_default(c->cfg.node_id >= 1u && c->cfg.node_id <= 63u ? c->cfg.node_id : 63u,
-                                    c->cfg.tick_hz >= 1u && c->cfg.tick_hz <= 10000u ? c->cfg.tick_hz
-                                                                                   : 1000u);
+    fw_config d = fw_config_default(
+        c->cfg.node_id >= 1u && c->cfg.node_id <= 63u ? c->cfg.node_id : 63u,
+        c->cfg.tick_hz >= 1u && c->cfg.tick_hz <= 10000u ? c->cfg.tick_hz : 1000u);
     c->cfg = d;
   }
   update_periods(c);

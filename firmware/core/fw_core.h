@@ -178,8 +178,8 @@ extern "C" {
 #define FW_CMD_MASK 0x1Fu
 #define FW_NODE_MAX 63u
 /** Frame id of command cmd_id (a *_FRAME_ID of sparky_can.h, node 1) for node. */
-#define FW_FRAME_ID(node, frame_id_node1) \
-  ((((uint32_t)(node)) << FW_NODE_SHIFT) | ((uint32_t)(frame_id_node1) & FW_CMD_MASK))
+#define FW_FRAME_ID(node, frame_id_node1)                                                          \
+  ((((uint32_t)(node)) << FW_NODE_SHIFT) | ((uint32_t)(frame_id_node1)&FW_CMD_MASK))
 
 typedef enum fw_state {
   FW_STATE_BOOT = 0,
@@ -189,18 +189,24 @@ typedef enum fw_state {
   FW_STATE_ESTOP = 4
 } fw_state;
 
-typedef enum fw_control_mode { FW_MODE_IDLE = 0, FW_MODE_TORQUE = 1, FW_MODE_ACCEL = 2 } fw_control_mode;
+typedef enum fw_control_mode {
+  FW_MODE_IDLE = 0,
+  FW_MODE_TORQUE = 1,
+  FW_MODE_ACCEL = 2
+} fw_control_mode;
 
 /** Fault codes (Fault.Code); latched fault bit = 1 << (code - 1). */
 typedef enum fw_fault {
   FW_FAULT_NONE = 0,
-  FW_FAULT_WATCHDOG = 1, /**< no valid Command for watchdog_s while ACTIVE; detail: ms since the last */
-  FW_FAULT_PARAMS = 2,   /**< parameter set invalid at boot; detail: fw_model_check() bits
+  FW_FAULT_WATCHDOG =
+      1, /**< no valid Command for watchdog_s while ACTIVE; detail: ms since the last */
+  FW_FAULT_PARAMS = 2,  /**< parameter set invalid at boot; detail: fw_model_check() bits
                               (sparky_params_check() bits, FW_MODEL_TMAX_BIT when T_max
                               > FW_TORQUE_MAX_NM), or 0x80000000 when the controller config
                               is invalid */
-  FW_FAULT_BUS_OFF = 3,  /**< the CAN controller went bus-off / the link went down; detail: count */
-  FW_FAULT_NUMERIC = 4,  /**< the library flagged an invalid evaluation while ACTIVE; detail: flags */
+  FW_FAULT_BUS_OFF = 3, /**< the CAN controller went bus-off / the link went down; detail: count */
+  FW_FAULT_NUMERIC =
+      4, /**< the library flagged an invalid evaluation while ACTIVE; detail: flags */
   FW_FAULT_COUNT = 5
 } fw_fault;
 
@@ -256,17 +262,17 @@ typedef struct fw_identity {
  *  padding small. */
 typedef struct fw_core {
   /* time */
-  uint64_t now_us;                      /**< clock at this tick */
-  uint64_t boot_us;                     /**< clock at the first tick */
-  uint64_t last_now_us;                 /**< clock at the previous tick */
-  uint64_t last_cmd_us;                 /**< time of the last accepted Command */
-  uint64_t next_hb_us, next_tlm_us;     /**< due times on the node's clock */
-  uint64_t ticks;                       /**< ticks run */
+  uint64_t now_us;                  /**< clock at this tick */
+  uint64_t boot_us;                 /**< clock at the first tick */
+  uint64_t last_now_us;             /**< clock at the previous tick */
+  uint64_t last_cmd_us;             /**< time of the last accepted Command */
+  uint64_t next_hb_us, next_tlm_us; /**< due times on the node's clock */
+  uint64_t ticks;                   /**< ticks run */
 
   /* configuration and model */
   fw_hw hw;
   fw_config cfg;
-  sparky_params params;  /**< the parameters in force (ParamGet reads them) */
+  sparky_params params; /**< the parameters in force (ParamGet reads them) */
   /** params checked once (sparky_model_init()): what every evaluation
    *  uses.  Re-initialised whenever params change (fw_core_init, the first
    *  tick, every accepted ParamSet); code that writes params directly must
@@ -275,53 +281,53 @@ typedef struct fw_core {
   fw_identity ident;
 
   /* setpoint and output */
-  fw_command cmd;        /**< the setpoint in force */
+  fw_command cmd;                     /**< the setpoint in force */
   fw_command cand[FW_CMD_CANDIDATES]; /**< this tick's newest Commands that passed the frame
                                             checks, oldest first (n_cand of them) */
-  fw_eval out;           /**< the last evaluation (fw_core_evaluate() of out_cmd on model,
+  fw_eval out;              /**< the last evaluation (fw_core_evaluate() of out_cmd on model,
                               bit for bit); after control() always that of cmd */
-  fw_command out_cmd;    /**< the setpoint out was evaluated for (valid while out_cached) */
-  sparky_state st;       /**< forward solution (sparky_linear_evaluate() on out.lin at
+  fw_command out_cmd;       /**< the setpoint out was evaluated for (valid while out_cached) */
+  sparky_state st;          /**< forward solution (sparky_linear_evaluate() on out.lin at
                               st_torque_Nm; valid while st_cached): read it through
                               fw_core_forward(), which computes it when needed */
   sparky_real st_torque_Nm; /**< the torque st was evaluated at */
-  sparky_real torque_Nm; /**< torque given to set_torque() this tick */
+  sparky_real torque_Nm;    /**< torque given to set_torque() this tick */
   fw_state state;
   fw_bus_status bus;
 
   /* counters and periods (every counter but frames_handled saturates at 2^32 - 1) */
-  uint32_t rejects[FW_REJ_COUNT];       /**< frames rejected, by fw_reject reason */
-  uint32_t tx_failures;                 /**< frames not sent: over FW_TX_MAX_PER_TICK in a tick,
+  uint32_t rejects[FW_REJ_COUNT];        /**< frames rejected, by fw_reject reason */
+  uint32_t tx_failures;                  /**< frames not sent: over FW_TX_MAX_PER_TICK in a tick,
                                              or refused by hw.send (BusHealth.TxFailures) */
-  uint32_t frames_handled;              /**< received standard data frames addressed to this
+  uint32_t frames_handled;               /**< received standard data frames addressed to this
                                              node or broadcast (Estops included), rejected
                                              later or not; not other nodes' traffic, extended
                                              or remote frames, or the drained ones; modulo
                                              2^32, for deltas (not sent on the bus) */
-  uint32_t commands_superseded;         /**< Commands replaced by a later one in the same tick */
-  uint32_t internal_errors;             /**< failed generated pack/unpack calls */
-  uint32_t evaluations;                 /**< setpoint evaluations since fw_core_init() (a new
+  uint32_t commands_superseded;          /**< Commands replaced by a later one in the same tick */
+  uint32_t internal_errors;              /**< failed generated pack/unpack calls */
+  uint32_t evaluations;                  /**< setpoint evaluations since fw_core_init() (a new
                                              setpoint or model), for diagnostics and the cycle
                                              report */
-  uint32_t linearizations;              /**< those that linearised (a new model, theta, phi,
+  uint32_t linearizations;               /**< those that linearised (a new model, theta, phi,
                                              contact mode or direction used: the expensive part
                                              of a tick); the others only ran the inverse and the
                                              clamp on the kept linearisation and range */
-  fw_tick_report port;                  /**< the port's last fw_core_port_report() (0s if none) */
-  fw_flash flash;                       /**< the parameter store (valid while have_store) */
-  fw_store_info store;                  /**< the last load / save (fw_core_attach_store) */
-  uint32_t hb_period_us, tlm_period_us; /**< tlm 0: off */
-  uint32_t wd_limit_us;                 /**< watchdog_s in us */
-  uint32_t uptime_ms, uptime_rem_us;    /**< uptime since boot (ms wraps after 49 days) */
-  uint32_t dt_us;                       /**< time since the previous tick (saturated) */
+  fw_tick_report port;                   /**< the port's last fw_core_port_report() (0s if none) */
+  fw_flash flash;                        /**< the parameter store (valid while have_store) */
+  fw_store_info store;                   /**< the last load / save (fw_core_attach_store) */
+  uint32_t hb_period_us, tlm_period_us;  /**< tlm 0: off */
+  uint32_t wd_limit_us;                  /**< watchdog_s in us */
+  uint32_t uptime_ms, uptime_rem_us;     /**< uptime since boot (ms wraps after 49 days) */
+  uint32_t dt_us;                        /**< time since the previous tick (saturated) */
   uint32_t tick_cycles, tick_cycles_max; /**< fw_core_tick() duration, hw.cycles units */
   uint32_t tx_this_tick;
-  uint16_t per_count[FW_PER_COUNT];     /**< groups since each periodic message went out,
+  uint16_t per_count[FW_PER_COUNT]; /**< groups since each periodic message went out,
                                              modulo its divider (periodic_due) */
 
   /* flags and 8-bit counters */
-  uint8_t fault_bits;    /**< latched faults */
-  uint8_t n_cand;        /**< candidates in cand[] */
+  uint8_t fault_bits; /**< latched faults */
+  uint8_t n_cand;     /**< candidates in cand[] */
   /** An evaluation is a pure function of (model, setpoint) and the forward
    *  solution of (out.lin, torque), so they are reused while neither
    *  changed: a tick without a new Command or parameter runs no library
@@ -330,17 +336,17 @@ typedef struct fw_core {
    *  direction used) keeps out.lin and out.range, functions of the model and
    *  the configuration only.  out_cached is cleared whenever model is replaced
    *  (fw_core_params_changed(), an accepted ParamSet of a model parameter). */
-  uint8_t out_cached;    /**< out is the evaluation of out_cmd on the current model */
-  uint8_t st_cached;     /**< st is the forward solution on out.lin at st_torque_Nm */
-  uint8_t have_seq;      /**< a Command was accepted in the current session */
-  uint8_t wd_expired;    /**< the watchdog has expired since the last accepted Command */
-  uint8_t ramping;       /**< controlled stop in progress */
-  uint8_t reply_due;     /**< send TelemetryTorque at the end of this tick */
-  uint8_t tlm_waited;    /**< telemetry waited in the previous tick (periodic) */
+  uint8_t out_cached; /**< out is the evaluation of out_cmd on the current model */
+  uint8_t st_cached;  /**< st is the forward solution on out.lin at st_torque_Nm */
+  uint8_t have_seq;   /**< a Command was accepted in the current session */
+  uint8_t wd_expired; /**< the watchdog has expired since the last accepted Command */
+  uint8_t ramping;    /**< controlled stop in progress */
+  uint8_t reply_due;  /**< send TelemetryTorque at the end of this tick */
+  uint8_t tlm_waited; /**< telemetry waited in the previous tick (periodic) */
   uint8_t hb_seq, tlm_seq, fault_seq;
   uint8_t bus_off_prev;
-  uint8_t have_store;    /**< fw_core_attach_store() was called with a flash */
-  uint8_t div_all_one;   /**< every cfg.div is 1 (the default): the groups send every frame
+  uint8_t have_store;  /**< fw_core_attach_store() was called with a flash */
+  uint8_t div_all_one; /**< every cfg.div is 1 (the default): the groups send every frame
                               without consulting per_count (set by each change of cfg) */
 } fw_core;
 

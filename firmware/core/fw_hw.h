@@ -113,7 +113,7 @@ typedef struct fw_flash {
  * field by field, without zeroing it first, cannot leave a new function
  * pointer uninitialised. */
 typedef struct fw_tick_report {
-  uint32_t missed_ticks;   /**< ticks that did not run on time since boot (timer overruns,
+  uint32_t missed_ticks;    /**< ticks that did not run on time since boot (timer overruns,
                                 a schedule restarted after a stall); a running total */
   uint32_t tick_cycles_max; /**< longest whole tick since boot (port work and fw_core_tick),
                                  in the unit of hw.cycles (DWT cycles on the MCU, ns on Linux) */

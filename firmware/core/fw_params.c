@@ -33,7 +33,8 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     {"tick_hz", "Hz", 1.0f, 10000.0f, FW_PARAM_TICK_HZ, 1, 1},
     {"node_id", "", 1.0f, 63.0f, FW_PARAM_NODE_ID, 1, 1},
     {"boot_node_id", "", 0.0f, 63.0f, FW_PARAM_BOOT_NODE_ID, 0, 1},
-#define DIV(name, k) {name, "", 0.0f, (float)FW_DIV_MAX, FW_PARAM_DIV_FIRST + (k), 0, 1}
+#define DIV(name, k)                                                                               \
+  { name, "", 0.0f, (float)FW_DIV_MAX, FW_PARAM_DIV_FIRST + (k), 0, 1 }
     DIV("div_telemetry_torque", FW_PER_TLM_TORQUE),
     DIV("div_telemetry_forces", FW_PER_TLM_FORCES),
     DIV("div_telemetry_margins_a", FW_PER_TLM_MARGINS_A),
@@ -52,11 +53,14 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
 static const size_t model_offset[FW_PARAM_EQ6_INERTIA + 1] = {
-    offsetof(sparky_params, m1_kg),  offsetof(sparky_params, m2_kg),    offsetof(sparky_params, M_kg),
-    offsetof(sparky_params, r1_m),   offsetof(sparky_params, r2_m),     offsetof(sparky_params, l2_m),
-    offsetof(sparky_params, mu3),    offsetof(sparky_params, g_mps2),   offsetof(sparky_params, e_x_m),
-    offsetof(sparky_params, e_y_m),  offsetof(sparky_params, l_L_m),    offsetof(sparky_params, mu_w),
-    offsetof(sparky_params, mu_L),   offsetof(sparky_params, T_max_Nm), offsetof(sparky_params, eq6_inertia),
+    offsetof(sparky_params, m1_kg),       offsetof(sparky_params, m2_kg),
+    offsetof(sparky_params, M_kg),        offsetof(sparky_params, r1_m),
+    offsetof(sparky_params, r2_m),        offsetof(sparky_params, l2_m),
+    offsetof(sparky_params, mu3),         offsetof(sparky_params, g_mps2),
+    offsetof(sparky_params, e_x_m),       offsetof(sparky_params, e_y_m),
+    offsetof(sparky_params, l_L_m),       offsetof(sparky_params, mu_w),
+    offsetof(sparky_params, mu_L),        offsetof(sparky_params, T_max_Nm),
+    offsetof(sparky_params, eq6_inertia),
 };
 
 static sparky_real *model_field(sparky_params *p, uint32_t id) {
@@ -77,7 +81,8 @@ static sparky_real model_value(const sparky_params *p, uint32_t id) {
 
 const fw_param_desc *fw_param_by_id(uint32_t id) {
   uint32_t k = id <= FW_PARAM_EQ6_INERTIA ? id : id - CFG_FIRST_ID + CFG_FIRST_INDEX;
-  if ((id <= FW_PARAM_EQ6_INERTIA || id >= CFG_FIRST_ID) && k < FW_PARAM_COUNT && fw_param_table[k].id == id) {
+  if ((id <= FW_PARAM_EQ6_INERTIA || id >= CFG_FIRST_ID) && k < FW_PARAM_COUNT &&
+      fw_param_table[k].id == id) {
     return &fw_param_table[k];
   }
   for (unsigned i = 0; i < FW_PARAM_COUNT; ++i) {
@@ -240,10 +245,11 @@ fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_mo
 }
 
 int fw_config_check(const fw_config *cfg) {
-  int ok = cfg->node_id >= 1u && cfg->node_id <= 63u && cfg->tick_hz >= 1u && cfg->tick_hz <= 10000u &&
-           cfg->watchdog_s >= (sparky_real)0.001 && cfg->watchdog_s <= (sparky_real)60.0 &&
-           cfg->timeout_action <= 1u && cfg->stop_ramp_Nmps >= (sparky_real)0.001 &&
-           cfg->stop_ramp_Nmps <= (sparky_real)1e5 && rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
+  int ok = cfg->node_id >= 1u && cfg->node_id <= 63u && cfg->tick_hz >= 1u &&
+           cfg->tick_hz <= 10000u && cfg->watchdog_s >= (sparky_real)0.001 &&
+           cfg->watchdog_s <= (sparky_real)60.0 && cfg->timeout_action <= 1u &&
+           cfg->stop_ramp_Nmps >= (sparky_real)0.001 && cfg->stop_ramp_Nmps <= (sparky_real)1e5 &&
+           rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
            rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u &&
            cfg->boot_node_id <= 63u;
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {

@@ -68,20 +68,20 @@ typedef enum fw_periodic {
 
 /** Controller settings (runtime-changeable ones have a parameter id). */
 typedef struct fw_config {
-  uint8_t node_id;              /**< 1..63 (read-only at run time) */
-  uint32_t tick_hz;             /**< control rate, 1..10000 Hz (read-only at run time) */
-  sparky_real watchdog_s;       /**< time without a valid Command before the
+  uint8_t node_id;            /**< 1..63 (read-only at run time) */
+  uint32_t tick_hz;           /**< control rate, 1..10000 Hz (read-only at run time) */
+  sparky_real watchdog_s;     /**< time without a valid Command before the
                                      timeout action, [0.001, 60] s */
-  uint8_t timeout_action;       /**< fw_timeout_action */
-  sparky_real stop_ramp_Nmps;   /**< ramp rate of the controlled stop, (0, 1e5] N*m/s */
-  sparky_real telemetry_hz;     /**< telemetry rate, 0 (off) or [0.1, tick_hz] Hz */
-  sparky_real heartbeat_hz;     /**< heartbeat rate, [0.1, tick_hz] Hz */
-  uint8_t reply_on_command;     /**< 1: also send TelemetryTorque in the tick of each
+  uint8_t timeout_action;     /**< fw_timeout_action */
+  sparky_real stop_ramp_Nmps; /**< ramp rate of the controlled stop, (0, 1e5] N*m/s */
+  sparky_real telemetry_hz;   /**< telemetry rate, 0 (off) or [0.1, tick_hz] Hz */
+  sparky_real heartbeat_hz;   /**< heartbeat rate, [0.1, tick_hz] Hz */
+  uint8_t reply_on_command;   /**< 1: also send TelemetryTorque in the tick of each
                                      accepted Command (round-trip replies) */
-  uint8_t boot_node_id;         /**< node id for the next boot once saved (ParamSave):
+  uint8_t boot_node_id;       /**< node id for the next boot once saved (ParamSave):
                                      0 = the port's own (--node, FW_NODE_ID), else 1..63;
                                      never changes node_id at run time */
-  uint16_t div[FW_PER_COUNT];   /**< rate dividers of the periodic messages (fw_periodic),
+  uint16_t div[FW_PER_COUNT]; /**< rate dividers of the periodic messages (fw_periodic),
                                      0 (off) .. FW_DIV_MAX; 1 by default */
 } fw_config;
 
@@ -108,8 +108,8 @@ enum {
   FW_PARAM_TELEMETRY_HZ = 35,
   FW_PARAM_HEARTBEAT_HZ = 36,
   FW_PARAM_REPLY_ON_COMMAND = 37,
-  FW_PARAM_TICK_HZ = 38,  /* read-only */
-  FW_PARAM_NODE_ID = 39,  /* read-only */
+  FW_PARAM_TICK_HZ = 38, /* read-only */
+  FW_PARAM_NODE_ID = 39, /* read-only */
   FW_PARAM_BOOT_NODE_ID = 40,
   FW_PARAM_DIV_FIRST = 41 /* 41..53: the rate dividers, in fw_periodic order */
 };
@@ -117,25 +117,25 @@ enum {
 /** ParamReply status codes (ParamReply.Status). */
 typedef enum fw_param_status {
   FW_PARAM_OK = 0,
-  FW_PARAM_UNKNOWN_ID = 1,  /**< no parameter has this id */
-  FW_PARAM_NOT_FINITE = 2,  /**< the value is NaN or infinite */
-  FW_PARAM_OUT_OF_RANGE = 3,/**< outside the controller's own limit for this id */
-  FW_PARAM_INVALID = 4,     /**< the model would fail sparky_params_validate();
+  FW_PARAM_UNKNOWN_ID = 1,   /**< no parameter has this id */
+  FW_PARAM_NOT_FINITE = 2,   /**< the value is NaN or infinite */
+  FW_PARAM_OUT_OF_RANGE = 3, /**< outside the controller's own limit for this id */
+  FW_PARAM_INVALID = 4,      /**< the model would fail sparky_params_validate();
                                  ParamReply.Error is the sparky_error code */
-  FW_PARAM_WRONG_STATE = 5, /**< writes are refused while ACTIVE */
-  FW_PARAM_READ_ONLY = 6    /**< the id cannot be written */
+  FW_PARAM_WRONG_STATE = 5,  /**< writes are refused while ACTIVE */
+  FW_PARAM_READ_ONLY = 6     /**< the id cannot be written */
 } fw_param_status;
 
 /** Description of one parameter. */
 typedef struct fw_param_desc {
-  const char *name;  /**< key (data/sparky.params key for model parameters) */
-  const char *unit;  /**< SI unit, "" when dimensionless */
-  float min, max;    /**< the controller's own limits (model parameters:
+  const char *name; /**< key (data/sparky.params key for model parameters) */
+  const char *unit; /**< SI unit, "" when dimensionless */
+  float min, max;   /**< the controller's own limits (model parameters:
                           +-SPARKY_VALUE_MAX; the library validates the rest);
                           float so that the MCU needs no double arithmetic */
   uint8_t id;
   uint8_t read_only;
-  uint8_t integer;   /**< 1 when only whole numbers are meaningful */
+  uint8_t integer; /**< 1 when only whole numbers are meaningful */
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */

@@ -96,12 +96,14 @@ enum {
 #include "equations.h"
 
 /* Applies X to the affine members of a linearisation two at a time. */
+/* clang-format off */
 #define SP_EACH_AFFINE_PAIR(X, lin)                                                              \
   X((lin)->a, (lin)->N_x) X((lin)->N_y, (lin)->F_Wx) X((lin)->F_Wy, (lin)->F_Lx)                 \
   X((lin)->F_Ly, (lin)->F_Ox) X((lin)->F_Oy, (lin)->tip_moment)                                  \
   X((lin)->constraint[0], (lin)->constraint[1]) X((lin)->constraint[2], (lin)->constraint[3])    \
   X((lin)->constraint[4], (lin)->constraint[5]) X((lin)->constraint[6], (lin)->constraint[7])    \
   X((lin)->constraint[8], (lin)->constraint[9]) X((lin)->constraint[10], (lin)->constraint[11])
+/* clang-format on */
 
 /* If any coefficient overflowed, zero them all (a flagged zero map is safer
  * for a caller that ignores flags than infinities).  Returns 1 then.  x * 0
@@ -109,7 +111,8 @@ enum {
  * clearing is one predicated store a word on the Cortex-M4F. */
 static uint32_t sanitize_linear(sparky_linear *lin) {
   sparky_real z = lin->geometry_margin * SP_R(0.0) + lin->wellposed_margin * SP_R(0.0);
-#define SP_POISON(x, y) z += (x).c0 * SP_R(0.0) + (x).c1 * SP_R(0.0) + (y).c0 * SP_R(0.0) + (y).c1 * SP_R(0.0);
+#define SP_POISON(x, y)                                                                            \
+  z += (x).c0 * SP_R(0.0) + (x).c1 * SP_R(0.0) + (y).c0 * SP_R(0.0) + (y).c1 * SP_R(0.0);
   SP_EACH_AFFINE_PAIR(SP_POISON, lin)
 #undef SP_POISON
   uint32_t bad = sp_finite(z) ^ 1u;
@@ -180,7 +183,8 @@ void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sp
   sp_evaluate_lanes_1(lin, T, input_bad, out);
 }
 
-uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm, sparky_state *out) {
+uint32_t sparky_linear_evaluate(const sparky_linear *lin, sparky_real torque_Nm,
+                                sparky_state *out) {
   uint32_t ok = sp_torque_ok_1(lin, torque_Nm);
   sp_evaluate(lin, sp_sel(ok, torque_Nm, SP_R(0.0)), ok ^ 1u, out);
   return out->flags;
@@ -228,8 +232,8 @@ void sparky_residuals(const sparky_params *p, const sparky_input *in, sparky_dir
                p->l2_m * (ct * state->F_Lx_N - st * state->F_Ly_N) + angle_poison;
   res->eq[6] = p->M_kg * a - state->F_Lx_N - state->F_Ox_N;
   res->eq[7] = state->F_Ly_N - FG + state->F_Oy_N;
-  res->eq[8] = -state->F_Lx_N * state->h_L_m - state->F_Ly_N * SP_R(0.5) * p->e_x_m + state->F_Oy_N * state->x_p_m +
-               state->F_Ox_N * SP_R(0.5) * p->e_y_m;
+  res->eq[8] = -state->F_Lx_N * state->h_L_m - state->F_Ly_N * SP_R(0.5) * p->e_x_m +
+               state->F_Oy_N * state->x_p_m + state->F_Ox_N * SP_R(0.5) * p->e_y_m;
   res->friction = sp_sel(sp_gt(s * s, SP_R(0.5)), state->F_Ox_N + s * p->mu3 * state->F_Oy_N, a);
   sparky_real scale = sp_max(sp_abs(T / p->r1_m), sp_max(FG, Fg1 + Fg2));
   scale = sp_max(scale, sp_max(sp_abs(state->N_x_N), sp_abs(state->N_y_N)));

@@ -77,22 +77,27 @@ static uint32_t near_bits(const bounds *b, sparky_real t) {
   sparky_real tol = SP_R(1024.0) * SP_EPS * (sp_abs(t) + SP_R(1.0));
   uint32_t m = 0u;
   /* m collects the constraints NOT near t; inverted once at the end */
+/* clang-format off */
 #define SP_NEAR(i) m |= sign_set(tol - sp_abs(b->t[i] - t)) << (i);
   SP_NEAR(0) SP_NEAR(1) SP_NEAR(2) SP_NEAR(3) SP_NEAR(4) SP_NEAR(5)
   SP_NEAR(6) SP_NEAR(7) SP_NEAR(8) SP_NEAR(9) SP_NEAR(10) SP_NEAR(11)
 #undef SP_NEAR
-  return ~m & ((1u << SPARKY_CONSTRAINT_COUNT) - 1u);
+      /* clang-format on */
+      return ~m &
+      ((1u << SPARKY_CONSTRAINT_COUNT) - 1u);
 }
 
 /* 0 if every coefficient is finite, NaN otherwise (x * 0 is NaN exactly for
  * NaN and infinite x): two instructions a coefficient. */
 static sparky_real constraints_poison(const sparky_affine *c) {
   sparky_real z = SP_R(0.0);
+/* clang-format off */
 #define SP_POISON(i) z += c[i].c0 * SP_R(0.0) + c[i].c1 * SP_R(0.0);
   SP_POISON(0) SP_POISON(1) SP_POISON(2) SP_POISON(3) SP_POISON(4) SP_POISON(5)
   SP_POISON(6) SP_POISON(7) SP_POISON(8) SP_POISON(9) SP_POISON(10) SP_POISON(11)
 #undef SP_POISON
-  return z;
+      /* clang-format on */
+      return z;
 }
 
 /* Kept out of line: its bound table would otherwise sit in the caller's
@@ -106,13 +111,17 @@ __attribute__((noinline)) static uint32_t range_of(const sparky_linear *lin,
   b.never = 0u;
   b.lo = -SP_BIG;
   b.hi = SP_BIG;
-  fold_pair(&b, c, 0); fold_pair(&b, c, 2); fold_pair(&b, c, 4);
-  fold_pair(&b, c, 6); fold_pair(&b, c, 8); fold_pair(&b, c, 10);
+  fold_pair(&b, c, 0);
+  fold_pair(&b, c, 2);
+  fold_pair(&b, c, 4);
+  fold_pair(&b, c, 6);
+  fold_pair(&b, c, 8);
+  fold_pair(&b, c, 10);
   sparky_real lo = b.lo, hi = b.hi;
   /* A non-finite coefficient (overflow) poisons the bounds: treat as empty. */
   uint32_t overflow = sp_finite(constraints_poison(c)) ^ 1u;
-  uint32_t empty = sp_gt(lo, hi) | b.never | overflow |
-                   (uint32_t)((lin->flags & SPARKY_FLAGS_INVALID) != 0u);
+  uint32_t empty =
+      sp_gt(lo, hi) | b.never | overflow | (uint32_t)((lin->flags & SPARKY_FLAGS_INVALID) != 0u);
   uint32_t keep = 0u - (empty ^ 1u);
   r->lo_bits = flags_of_constraints(near_bits(&b, lo) & b.below) & keep;
   r->hi_bits = flags_of_constraints(near_bits(&b, hi) & b.above) & keep;
@@ -171,7 +180,8 @@ sparky_real sparky_corner_tip_lift(sparky_real mu3, sparky_real F_Oy_N, sparky_r
   return F_Oy_N * (SP_R(1.0) - s * mu3) - F_Lx_N;
 }
 
-uint32_t sparky_push_pull(const sparky_params *p, const sparky_input *in, sparky_strategy_comparison *cmp) {
+uint32_t sparky_push_pull(const sparky_params *p, const sparky_input *in,
+                          sparky_strategy_comparison *cmp) {
   uint32_t f0 = sparky_envelope(p, in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &cmp->env[0]);
   uint32_t f1 = sparky_envelope(p, in, SPARKY_DIR_FORWARD, SPARKY_MODE_LIFT_PUSH, &cmp->env[1]);
   uint32_t f2 = sparky_envelope(p, in, SPARKY_DIR_BACKWARD, SPARKY_MODE_LIFT_PULL, &cmp->env[2]);

@@ -65,7 +65,10 @@ static inline sp_bits sp_mask(uint32_t c) { return (sp_bits)0 - (sp_bits)(c & 1u
 /** c ? a : b, without a branch (c is 0 or 1). */
 static inline sparky_real sp_sel(uint32_t c, sparky_real a, sparky_real b) {
 #if SP_NATIVE_SELECT
-  __asm__("cmp %[c], #0\n\tit ne\n\tvmovne.f32 %[b], %[a]" : [b] "+t"(b) : [c] "r"(c), [a] "t"(a) : "cc");
+  __asm__("cmp %[c], #0\n\tit ne\n\tvmovne.f32 %[b], %[a]"
+          : [b] "+t"(b)
+          : [c] "r"(c), [a] "t"(a)
+          : "cc");
   return b;
 #else
   sp_bits m = sp_mask(c);
@@ -184,7 +187,8 @@ static inline sparky_real sp_ratio_or_zero(sparky_real num, sparky_real den, spa
 
 /** Replace a, b, x, y by 0 if c is 1.  On the Cortex-M4F one IT block of
  *  four predicated moves. */
-static inline void sp_zero4_if(uint32_t c, sparky_real *a, sparky_real *b, sparky_real *x, sparky_real *y) {
+static inline void sp_zero4_if(uint32_t c, sparky_real *a, sparky_real *b, sparky_real *x,
+                               sparky_real *y) {
 #if SP_NATIVE_SELECT
   sparky_real z = 0.0f;
   __asm__("cmp %[c], #0\n\titttt ne\n\tvmovne.f32 %[a], %[z]\n\tvmovne.f32 %[b], %[z]\n\t"
@@ -205,7 +209,8 @@ static inline void sp_zero4_if(uint32_t c, sparky_real *a, sparky_real *b, spark
 /** Store +0 into *a, *b, *x and *y if c is 1, leave them otherwise.  On the
  *  Cortex-M4F one IT block of four predicated stores (no loads): clearing a
  *  structure already in memory costs one instruction a word. */
-static inline void sp_clear4_if(uint32_t c, sparky_real *a, sparky_real *b, sparky_real *x, sparky_real *y) {
+static inline void sp_clear4_if(uint32_t c, sparky_real *a, sparky_real *b, sparky_real *x,
+                                sparky_real *y) {
 #if SP_NATIVE_SELECT
   /* "+m": the words are kept when c is 0, so earlier stores to them live. */
   __asm__("cmp %[c], #0\n\titttt ne\n\tstrne %[z], %[a]\n\tstrne %[z], %[b]\n\t"

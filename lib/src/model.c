@@ -14,9 +14,9 @@
 /* A harmless, valid parameter set substituted when the caller's is invalid,
  * so that invalid input still runs the same instructions and yields finite
  * numbers (flagged SPARKY_FLAG_PARAMS). */
-static const sparky_params safe_params = {
-    SP_R(1.0), SP_R(1.0), SP_R(1.0), SP_R(0.1), SP_R(0.5), SP_R(1.0), SP_R(0.0), SP_R(9.81),
-    SP_R(1.0), SP_R(1.0), SP_R(0.0), SP_R(0.0), SP_R(0.0), SP_R(1.0), SP_R(-1.0)};
+static const sparky_params safe_params = {SP_R(1.0), SP_R(1.0), SP_R(1.0),  SP_R(0.1), SP_R(0.5),
+                                          SP_R(1.0), SP_R(0.0), SP_R(9.81), SP_R(1.0), SP_R(1.0),
+                                          SP_R(0.0), SP_R(0.0), SP_R(0.0),  SP_R(1.0), SP_R(-1.0)};
 
 /* c ? a : b for pointers, without a branch. */
 static const sparky_params *params_sel(uint32_t c, const sparky_params *a, const sparky_params *b) {
@@ -63,15 +63,15 @@ uint32_t sparky_model_linearize(const sparky_model *m, const sparky_input *in, s
 #define sp_npair sparky_real
 #define SP_NC(k) (k)
 #define SP_NT(k) (T * (k))
-#define SP_NLIN(k0, k1) ((k0) + (k1) * T)
+#define SP_NLIN(k0, k1) ((k0) + (k1)*T)
 #define SP_NADD(x, y) ((x) + (y))
 #define SP_NSUB(x, y) ((x) - (y))
 #define SP_NSCALE(k, x) ((k) * (x))
 #define SP_NDIV(x, d) ((x) / (d))
 #define SP_NSEL(c, x, y) sp_sel(c, x, y)
 #define SP_NNEG_IF(c, x) sp_sel(c, -(x), x)
-#define SP_NPAIR_PM(b, x) ((b) - sp_abs(x))
-#define SP_NPAIR_T(k) ((k) - sp_abs(T))
+#define SP_NPAIR_PM(b, x) ((b)-sp_abs(x))
+#define SP_NPAIR_T(k) ((k)-sp_abs(T))
 #define SP_NPAIR1(x) (x)
 #define SP_NPAIR_SEL(c, x, y) sp_sel(c, x, y)
 /* The unknowns and the margin of each constraint group at T. */
@@ -115,21 +115,24 @@ uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, spa
   sparky_real aOx = sp_abs(F_Ox);
   sparky_real tip_sc = sp_abs(h) * aLx + m->half_ex_m * (aOy + aLy) + m->half_ey_m * aOx;
   sparky_real tiny = SP_TINY;
-  uint32_t flags = m->flags | sp_bit_if(x.bad, SPARKY_FLAG_INPUT) | solve_flags |
-                   sp_below_bit(g_floor, SP_TOL * aOy + tiny, 0u) |
-                   sp_below_bit(g_contact, SP_TOL * aLx + tiny, 1u) |
-                   sp_below_bit(g_dir, SP_TOL * (q->mu_L * aLx + aLy) + tiny, 2u) |
-                   sp_below_bit(g_front, SP_TOL * tip_sc + tiny, 3u) |
-                   sp_below_bit(g_back, SP_TOL * tip_sc + tiny, 4u) |
-                   sp_below_bit(g_slip, SP_TOL * (q->mu_w * (m->Fg1_N + m->Fg2_N + aLy) + sp_abs(F_Wx)) + tiny, 5u) |
-                   sp_below_bit(g_torque, SP_TOL * q->T_max_Nm + tiny, 6u) |
-                   sp_below_bit(g_stick, SP_TOL * at_rest * (q->mu3 * aOy + aOx) + tiny, 7u);
+  uint32_t flags =
+      m->flags | sp_bit_if(x.bad, SPARKY_FLAG_INPUT) | solve_flags |
+      sp_below_bit(g_floor, SP_TOL * aOy + tiny, 0u) |
+      sp_below_bit(g_contact, SP_TOL * aLx + tiny, 1u) |
+      sp_below_bit(g_dir, SP_TOL * (q->mu_L * aLx + aLy) + tiny, 2u) |
+      sp_below_bit(g_front, SP_TOL * tip_sc + tiny, 3u) |
+      sp_below_bit(g_back, SP_TOL * tip_sc + tiny, 4u) |
+      sp_below_bit(g_slip, SP_TOL * (q->mu_w * (m->Fg1_N + m->Fg2_N + aLy) + sp_abs(F_Wx)) + tiny,
+                   5u) |
+      sp_below_bit(g_torque, SP_TOL * q->T_max_Nm + tiny, 6u) |
+      sp_below_bit(g_stick, SP_TOL * at_rest * (q->mu3 * aOy + aOx) + tiny, 7u);
 
   /* An overflow anywhere makes the plain sum of the outputs infinite or NaN
    * (or they are within a factor 20 of overflow, where they mean nothing
    * either); then every output is zeroed and only the invalid flags kept. */
-  sparky_real sum = a + N_x + N_y + F_Wx + F_Wy + F_Lx + F_Ly + F_Ox + F_Oy + x_p + g_floor + g_contact + g_dir +
-                    g_front + g_back + g_slip + g_torque + g_stick + geometry_margin + wellposed_margin;
+  sparky_real sum = a + N_x + N_y + F_Wx + F_Wy + F_Lx + F_Ly + F_Ox + F_Oy + x_p + g_floor +
+                    g_contact + g_dir + g_front + g_back + g_slip + g_torque + g_stick +
+                    geometry_margin + wellposed_margin;
   uint32_t overflow = sp_finite(sum) ^ 1u;
   sp_zero4_if(overflow, &a, &N_x, &N_y, &F_Wx);
   sp_zero4_if(overflow, &F_Wy, &F_Lx, &F_Ly, &F_Ox);
@@ -164,7 +167,8 @@ uint32_t sparky_model_forward(const sparky_model *m, const sparky_input *in, spa
   return out->flags;
 }
 
-uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2, sparky_real *torque_Nm) {
+uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2,
+                               sparky_real *torque_Nm) {
   uint32_t a_ok = sp_bounded(a_mps2, (sparky_real)SPARKY_VALUE_MAX);
   /* The torque must move a noticeably, against the frictionless gain. */
   sparky_real gain = lin->a.c1;
@@ -172,7 +176,8 @@ uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2, spa
   sparky_real T = (sp_sel(a_ok, a_mps2, SP_R(0.0)) - lin->a.c0) / sp_sel(gain_ok, gain, SP_R(1.0));
   uint32_t T_ok = sp_finite(T);
   uint32_t flags = lin->flags | sp_bit_if(a_ok ^ 1u, SPARKY_FLAG_INPUT) |
-                   sp_bit_if(gain_ok ^ 1u, SPARKY_FLAG_ILL_POSED) | sp_bit_if(T_ok ^ 1u, SPARKY_FLAG_NUMERIC);
+                   sp_bit_if(gain_ok ^ 1u, SPARKY_FLAG_ILL_POSED) |
+                   sp_bit_if(T_ok ^ 1u, SPARKY_FLAG_NUMERIC);
   *torque_Nm = sp_sel((uint32_t)((flags & SPARKY_FLAGS_INVALID) == 0u), T, SP_R(0.0));
   return flags;
 }

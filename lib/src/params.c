@@ -42,6 +42,7 @@ static uint32_t not_nonnegative(sparky_real x) {
   return (uint32_t)(b > SP_EXP_MASK) & (uint32_t)(b != SP_SIGN_MASK);
 }
 
+/* clang-format off */
 /* Applies X to every field of sparky_params. */
 #define SP_EACH_PARAM(X)                                                                         \
   X(m1_kg) X(m2_kg) X(M_kg) X(r1_m) X(r2_m) X(l2_m) X(mu3) X(g_mps2) X(e_x_m) X(e_y_m) X(l_L_m) \
@@ -49,10 +50,13 @@ static uint32_t not_nonnegative(sparky_real x) {
 /* ... and to the ten that must be positive. */
 #define SP_EACH_POSITIVE(X)                                                                      \
   X(m1_kg) X(m2_kg) X(M_kg) X(r1_m) X(r2_m) X(l2_m) X(g_mps2) X(e_x_m) X(e_y_m) X(T_max_Nm)
+/* clang-format on */
 
 uint32_t sparky_params_check(const sparky_params *p) {
   sp_bits nonfinite = 0u, beyond = 0u;
-#define SP_OVER(f) nonfinite |= over(p->f, SP_MAX_FINITE); beyond |= over(p->f, SP_VMAX_BITS);
+#define SP_OVER(f)                                                                                 \
+  nonfinite |= over(p->f, SP_MAX_FINITE);                                                          \
+  beyond |= over(p->f, SP_VMAX_BITS);
   SP_EACH_PARAM(SP_OVER)
 #undef SP_OVER
   uint32_t small = 0u;
@@ -68,15 +72,18 @@ uint32_t sparky_params_check(const sparky_params *p) {
   uint32_t option = (uint32_t)(magnitude(p->eq6_inertia) == sp_to_bits(SP_R(1.0)));
   return err_bit(top_bit(nonfinite), SPARKY_ERR_NOT_FINITE) |
          err_bit(top_bit(beyond) | small, SPARKY_ERR_RANGE) | err_bit(masses, SPARKY_ERR_MASS) |
-         err_bit(lengths, SPARKY_ERR_LENGTH) | err_bit(not_positive(p->g_mps2), SPARKY_ERR_GRAVITY) |
-         err_bit(friction, SPARKY_ERR_FRICTION) | err_bit(not_positive(p->T_max_Nm), SPARKY_ERR_LIMIT) |
+         err_bit(lengths, SPARKY_ERR_LENGTH) |
+         err_bit(not_positive(p->g_mps2), SPARKY_ERR_GRAVITY) |
+         err_bit(friction, SPARKY_ERR_FRICTION) |
+         err_bit(not_positive(p->T_max_Nm), SPARKY_ERR_LIMIT) |
          err_bit(on_face ^ 1u, SPARKY_ERR_GEOMETRY) | err_bit(option ^ 1u, SPARKY_ERR_OPTION);
 }
 
 sparky_error sparky_params_first_error(uint32_t bits) {
-  static const sparky_error order[] = {SPARKY_ERR_NOT_FINITE, SPARKY_ERR_RANGE,    SPARKY_ERR_MASS,
-                                       SPARKY_ERR_LENGTH,     SPARKY_ERR_GRAVITY,  SPARKY_ERR_FRICTION,
-                                       SPARKY_ERR_LIMIT,      SPARKY_ERR_GEOMETRY, SPARKY_ERR_OPTION};
+  static const sparky_error order[] = {
+      SPARKY_ERR_NOT_FINITE, SPARKY_ERR_RANGE,    SPARKY_ERR_MASS,
+      SPARKY_ERR_LENGTH,     SPARKY_ERR_GRAVITY,  SPARKY_ERR_FRICTION,
+      SPARKY_ERR_LIMIT,      SPARKY_ERR_GEOMETRY, SPARKY_ERR_OPTION};
   for (unsigned i = 0; i < sizeof order / sizeof order[0]; ++i) {
     if (bits & (1u << (uint32_t)order[i])) {
       return order[i];
@@ -118,6 +125,7 @@ uint32_t sp_params_ok(const sparky_params *p) {
   uint32_t fri = friction_ok(p->mu3) & friction_ok(p->mu_w) & friction_ok(p->mu_L);
   uint32_t on_face = (uint32_t)(sp_abs(p->l_L_m) <= SP_R(0.5) * p->e_y_m);
   sp_bits k = sp_to_bits(p->eq6_inertia);
-  uint32_t option = (uint32_t)(k == sp_to_bits(SP_R(1.0))) | (uint32_t)(k == sp_to_bits(SP_R(-1.0)));
+  uint32_t option =
+      (uint32_t)(k == sp_to_bits(SP_R(1.0))) | (uint32_t)(k == sp_to_bits(SP_R(-1.0)));
   return pos & fri & on_face & option;
 }

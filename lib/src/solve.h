@@ -21,15 +21,16 @@
 
 /** Fill m from p: p itself when valid is 1, else the harmless parameter set
  *  (flagged SPARKY_FLAG_PARAMS).  check_bits is stored as given. */
-SP_INTERNAL void sp_model_fill(sparky_model *m, const sparky_params *p, uint32_t valid, uint32_t check_bits);
+SP_INTERNAL void sp_model_fill(sparky_model *m, const sparky_params *p, uint32_t valid,
+                               uint32_t check_bits);
 
 /** The inputs after checking: harmless values where they were bad. */
 typedef struct sp_inputs {
   sparky_real theta, phi, T;
-  sparky_real s;      /**< direction as -1, 0, +1 */
-  uint32_t moving;    /**< 1 if s is not 0 (an integer: no float compare) */
+  sparky_real s;   /**< direction as -1, 0, +1 */
+  uint32_t moving; /**< 1 if s is not 0 (an integer: no float compare) */
   int32_t mode;
-  uint32_t bad;       /**< 1 if anything was replaced (SPARKY_FLAG_INPUT) */
+  uint32_t bad; /**< 1 if anything was replaced (SPARKY_FLAG_INPUT) */
 } sp_inputs;
 
 /** 1 if both angles of in are inside the sin/cos domain (not NaN). */
@@ -40,8 +41,8 @@ static inline uint32_t sp_angles_ok(const sparky_input *in) {
 
 /** Check an input and its enums (see INPUT CHECKING in sparky.h).  Inline:
  *  every solver starts with it. */
-static inline void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir, sparky_mode mode,
-                                      sp_inputs *x) {
+static inline void sp_sanitize_inputs(const sparky_input *in, sparky_direction dir,
+                                      sparky_mode mode, sp_inputs *x) {
   int32_t d = (int32_t)dir;
   int32_t md = (int32_t)mode;
   uint32_t dir_ok = (uint32_t)(d >= -1) & (uint32_t)(d <= 1);
@@ -62,11 +63,12 @@ static inline void sp_sanitize_inputs(const sparky_input *in, sparky_direction d
 
 /** sparky_model_linearize() without the final overflow sweep: for callers
  *  that check their own outputs (evaluation, range, inverse). */
-SP_INTERNAL uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x, sparky_linear *lin);
+SP_INTERNAL uint32_t sp_model_linearize_raw(const sparky_model *m, const sp_inputs *x,
+                                            sparky_linear *lin);
 
 /** The same from a parameter set checked on the spot. */
-SP_INTERNAL uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in, sparky_direction dir,
-                          sparky_mode mode, sparky_linear *lin);
+SP_INTERNAL uint32_t sp_linearize_raw(const sparky_params *p, const sparky_input *in,
+                                      sparky_direction dir, sparky_mode mode, sparky_linear *lin);
 
 /** The overflow sweep of sparky_linearize(): zero every coefficient and set
  *  SPARKY_FLAG_NUMERIC if any is not finite.  Returns lin->flags. */
@@ -76,7 +78,8 @@ SP_INTERNAL uint32_t sp_linearize_finish(sparky_linear *lin);
 SP_INTERNAL extern const uint32_t sp_constraint_bit[SPARKY_CONSTRAINT_COUNT];
 
 /** Evaluate a linearisation at torque T (already sanitised) into out. */
-SP_INTERNAL void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad, sparky_state *out);
+SP_INTERNAL void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t input_bad,
+                             sparky_state *out);
 
 /** sparky_linear_evaluate_n() by one path (batch.c): 0 the loop of single
  *  calls, 1 SSE2 lanes, 2 AVX2 lanes (as much of the array as fills them,
@@ -84,8 +87,8 @@ SP_INTERNAL void sp_evaluate(const sparky_linear *lin, sparky_real T, uint32_t i
  *  falls back to the next lower one; *used says which ran (the highest used).
  *  For the unit tests, which check every path bit for bit against the single
  *  call. */
-SP_INTERNAL uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_real *torque_Nm, size_t n,
-                                        sparky_state *out, int path, int *used);
+SP_INTERNAL uint32_t sp_evaluate_n_path(const sparky_linear *lin, const sparky_real *torque_Nm,
+                                        size_t n, sparky_state *out, int path, int *used);
 
 /** Margins within this of zero are never called violated (rounding of
  *  subnormal-sized terms). */

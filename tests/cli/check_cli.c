@@ -142,7 +142,8 @@ START_TEST(range_ok) {
   ck_assert(fabs(cli_range_value(&r, 3) - 0.8) < 1e-15);
   ck_assert_int_eq(cli_parse_range("M=5:5:1", &r, err, sizeof err), 0);
   ck_assert(cli_range_value(&r, 0) == 5.0);
-  ck_assert_int_eq(cli_parse_range("torque=40:0:3", &r, err, sizeof err), 0); /* descending is fine */
+  ck_assert_int_eq(cli_parse_range("torque=40:0:3", &r, err, sizeof err),
+                   0); /* descending is fine */
   ck_assert(cli_range_value(&r, 1) == 20.0);
 }
 END_TEST
@@ -198,9 +199,10 @@ END_TEST
 START_TEST(range_bad) {
   cli_range r;
   char err[256];
-  const char *bad[] = {"theta",         "=1:2:3",        "theta=1:2",    "theta=1:2:3:4", "theta=a:2:3",
-                       "theta=1:nan:3", "theta=1:2:0",   "theta=1:2:x",  "theta=1:2:1",   "theta=1:2:-4",
-                       "theta=:2:3",    "theta=1:inf:3", "theta=1:2:2.5"};
+  const char *bad[] = {"theta",        "=1:2:3",        "theta=1:2",   "theta=1:2:3:4",
+                       "theta=a:2:3",  "theta=1:nan:3", "theta=1:2:0", "theta=1:2:x",
+                       "theta=1:2:1",  "theta=1:2:-4",  "theta=:2:3",  "theta=1:inf:3",
+                       "theta=1:2:2.5"};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
     ck_assert_msg(cli_parse_range(bad[i], &r, err, sizeof err) == -1, "accepted %s", bad[i]);
     ck_assert_msg(strlen(err) > 0 && strchr(err, '\n') == NULL, "message for %s", bad[i]);
@@ -415,13 +417,15 @@ static const char *params_variant(const char *drop_key, const char *extra) {
   char line[512];
   while (fgets(line, sizeof line, f) != NULL) {
     char key[64] = "";
-    if (drop_key != NULL && sscanf(line, " %63[A-Za-z0-9_]", key) == 1 && strcmp(key, drop_key) == 0) {
+    if (drop_key != NULL && sscanf(line, " %63[A-Za-z0-9_]", key) == 1 &&
+        strcmp(key, drop_key) == 0) {
       continue;
     }
     strncat(text, line, sizeof text - strlen(text) - 1);
   }
   fclose(f);
-  if (extra != NULL) strncat(text, extra, sizeof text - strlen(text) - 1);
+  if (extra != NULL)
+    strncat(text, extra, sizeof text - strlen(text) - 1);
   return write_tmp("p.params", text);
 }
 
@@ -430,16 +434,19 @@ static void expect_load_error(const char *path, const char *needle1, const char 
   char err[1024];
   ck_assert_int_eq(cli_params_load(path, &p, err, sizeof err), -1);
   ck_assert_msg(strstr(err, needle1) != NULL, "'%s' lacks '%s'", err, needle1);
-  if (needle2 != NULL) ck_assert_msg(strstr(err, needle2) != NULL, "'%s' lacks '%s'", err, needle2);
+  if (needle2 != NULL)
+    ck_assert_msg(strstr(err, needle2) != NULL, "'%s' lacks '%s'", err, needle2);
   ck_assert(strchr(err, '\n') == NULL);
 }
 
 START_TEST(params_errors) {
   /* Each message names the file, the line and the key. */
   expect_load_error(write_tmp("a.params", "m1 = 1\nfoo = 3\n"), "a.params:2:", "'foo'");
-  expect_load_error(params_variant(NULL, "m2 = 3\n"), ":28:", "'m2': duplicate (first given on line 14)");
+  expect_load_error(params_variant(NULL, "m2 = 3\n"),
+                    ":28:", "'m2': duplicate (first given on line 14)");
   expect_load_error(params_variant("mu3", "mu3 =\n"), "'mu3'", "missing");
-  expect_load_error(params_variant("mu3", "mu3 = abc\n"), "'mu3': value 'abc' is not a number", NULL);
+  expect_load_error(params_variant("mu3", "mu3 = abc\n"), "'mu3': value 'abc' is not a number",
+                    NULL);
   expect_load_error(params_variant("g", "g = nan\n"), "'g'", "not finite");
   expect_load_error(params_variant("g", "g = inf\n"), "'g'", "not finite");
   expect_load_error(params_variant("g", "g = 9.81 m/s\n"), "'g'", "not a number");
@@ -475,12 +482,16 @@ START_TEST(params_format_strict) {
   comment[0] = '#';
   comment[sizeof comment - 2] = '\n';
   comment[sizeof comment - 1] = '\0';
-  ck_assert_msg(cli_params_load(params_variant(NULL, comment), &p, err, sizeof err) == 0, "%s", err);
-  ck_assert_msg(cli_params_load(params_variant("M", "M = 31#kg\n"), &p, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(cli_params_load(params_variant(NULL, comment), &p, err, sizeof err) == 0, "%s",
+                err);
+  ck_assert_msg(cli_params_load(params_variant("M", "M = 31#kg\n"), &p, err, sizeof err) == 0, "%s",
+                err);
   ck_assert(p.M_kg == 31.0);
   /* Lines: where each key was given. */
   int lines[CLI_PARAM_COUNT];
-  ck_assert_msg(cli_params_load_lines(params_variant("M", "M = 32\n"), &p, lines, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(
+      cli_params_load_lines(params_variant("M", "M = 32\n"), &p, lines, err, sizeof err) == 0, "%s",
+      err);
   ck_assert_int_eq(lines[2], 27);
   ck_assert_int_eq(lines[1], 14);
   /* The limit is CLI_PARAM_MAX_LINE characters of key = value. */
@@ -498,13 +509,15 @@ static void expect_key_error(const char *key, double v, const char *needle) {
   sparky_params p = default_params();
   *cli_param_field(&p, key) = v;
   size_t idx = 0;
-  while (strcmp(cli_param_keys[idx], key) != 0) ++idx;
+  while (strcmp(cli_param_keys[idx], key) != 0)
+    ++idx;
   char reason[512];
   ck_assert_int_eq(cli_param_key_check(&p, idx, reason, sizeof reason), -1);
   ck_assert_msg(strstr(reason, needle) != NULL, "%s=%g: '%s' lacks '%s'", key, v, reason, needle);
   for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) {
     if (i != idx && strcmp(key, "e_y") != 0) {
-      ck_assert_msg(cli_param_key_check(&p, i, reason, sizeof reason) == 0, "%s blamed for %s", cli_param_keys[i], key);
+      ck_assert_msg(cli_param_key_check(&p, i, reason, sizeof reason) == 0, "%s blamed for %s",
+                    cli_param_keys[i], key);
     }
   }
   ck_assert_int_ne(sparky_params_validate(&p), SPARKY_OK); /* the library agrees */
@@ -513,7 +526,8 @@ static void expect_key_error(const char *key, double v, const char *needle) {
 START_TEST(params_key_check) {
   sparky_params p = default_params();
   char reason[512];
-  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) ck_assert_int_eq(cli_param_key_check(&p, i, reason, sizeof reason), 0);
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i)
+    ck_assert_int_eq(cli_param_key_check(&p, i, reason, sizeof reason), 0);
   expect_key_error("m2", -3, "must be positive");
   expect_key_error("m2", 0, "must be positive");
   expect_key_error("m2", 1e-4, "below 1e-3");
@@ -532,7 +546,8 @@ START_TEST(params_key_check) {
   p.m2_kg = 1e-3;
   p.mu3 = 0.0;
   p.M_kg = 1e6;
-  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i) ck_assert_int_eq(cli_param_key_check(&p, i, reason, sizeof reason), 0);
+  for (size_t i = 0; i < CLI_PARAM_COUNT; ++i)
+    ck_assert_int_eq(cli_param_key_check(&p, i, reason, sizeof reason), 0);
   ck_assert_int_eq(sparky_params_validate(&p), SPARKY_OK);
 }
 END_TEST
@@ -552,7 +567,8 @@ START_TEST(params_set) {
   ck_assert_int_eq(cli_params_set(&p, "M=heavy", err, sizeof err), -1);
   ck_assert_int_eq(cli_params_set(&p, "M=nan", err, sizeof err), -1);
   ck_assert(p.M_kg == 42.5);
-  ck_assert_int_eq(cli_params_set(&p, "M=-1", err, sizeof err), 0); /* parsed; validation rejects it */
+  ck_assert_int_eq(cli_params_set(&p, "M=-1", err, sizeof err),
+                   0); /* parsed; validation rejects it */
   ck_assert_int_eq(sparky_params_validate(&p), SPARKY_ERR_MASS);
 }
 END_TEST
@@ -599,7 +615,10 @@ END_TEST
 START_TEST(profile_ok) {
   cli_profile p;
   char err[512];
-  ck_assert_int_eq(cli_profile_parse("p.csv", "# comment\nt,torque,theta,phi\n0,0,1,0.1\n\n2,20,1.2,0.3\n", &p, err, sizeof err), 0);
+  ck_assert_int_eq(cli_profile_parse("p.csv",
+                                     "# comment\nt,torque,theta,phi\n0,0,1,0.1\n\n2,20,1.2,0.3\n",
+                                     &p, err, sizeof err),
+                   0);
   ck_assert_uint_eq(p.n, 2);
   sparky_input in;
   cli_profile_at(&p, 1.0, &in);
@@ -614,7 +633,8 @@ START_TEST(profile_ok) {
   ck_assert_uint_eq(cli_profile_next_knot(&p, 2.0), 2);
   cli_profile_free(&p);
   /* columns in another order */
-  ck_assert_int_eq(cli_profile_parse("p.csv", "phi,theta,t,torque\n0.1,1,0,5\n", &p, err, sizeof err), 0);
+  ck_assert_int_eq(
+      cli_profile_parse("p.csv", "phi,theta,t,torque\n0.1,1,0,5\n", &p, err, sizeof err), 0);
   cli_profile_at(&p, 0.0, &in);
   ck_assert(in.torque_Nm == 5.0 && in.theta_rad == 1.0 && in.phi_rad == 0.1);
   cli_profile_free(&p);
@@ -628,7 +648,9 @@ END_TEST
 START_TEST(profile_between_knots_exact) {
   cli_profile p;
   char err[512];
-  ck_assert_int_eq(cli_profile_parse("p.csv", "t,torque,theta,phi\n0,30,1.2,0.1\n2,30,1.2,-0.3\n", &p, err, sizeof err), 0);
+  ck_assert_int_eq(cli_profile_parse("p.csv", "t,torque,theta,phi\n0,30,1.2,0.1\n2,30,1.2,-0.3\n",
+                                     &p, err, sizeof err),
+                   0);
   for (int i = 0; i <= 1000; ++i) {
     sparky_input in;
     cli_profile_at(&p, (double)i * 0.002, &in);
@@ -660,14 +682,16 @@ START_TEST(profile_errors) {
   expect_profile_error("t,torque,theta\n0,1,1\n", "p.csv:1: header");
   expect_profile_error("t,torque,theta,psi\n0,1,1,0\n", "column 'psi': unknown");
   expect_profile_error("t,torque,t,phi\n", "duplicate");
-  expect_profile_error("t,torque,theta,phi\n0,1,1,0\n1,x,1,0\n", "p.csv:3: column 'torque': value 'x' is not a number");
+  expect_profile_error("t,torque,theta,phi\n0,1,1,0\n1,x,1,0\n",
+                       "p.csv:3: column 'torque': value 'x' is not a number");
   expect_profile_error("t,torque,theta,phi\n0,1,nan,0\n", "p.csv:2: column 'theta'");
   expect_profile_error("t,torque,theta,phi\n0,1,1,inf\n", "not finite");
   expect_profile_error("t,torque,theta,phi\n0,1,1,0\n0,1,1,0\n", "p.csv:3: column 't'");
   expect_profile_error("t,torque,theta,phi\n1,1,1,0\n0.5,1,1,0\n", "t must increase");
   /* the times as typed, not 0.10000000000000001 */
-  expect_profile_error("t,torque,theta,phi\n0.2,1,1,0\n0.1,1,1,0\n",
-                       "p.csv:3: column 't': 0.1 is not after the previous time 0.2 (t must increase)");
+  expect_profile_error(
+      "t,torque,theta,phi\n0.2,1,1,0\n0.1,1,1,0\n",
+      "p.csv:3: column 't': 0.1 is not after the previous time 0.2 (t must increase)");
   expect_profile_error("t,torque,theta,phi\n0,1,1\n", "p.csv:2: expected 4 fields");
   expect_profile_error("t,torque,theta,phi\n0,1,1,0,\n", "expected 4 fields");
   expect_profile_error("t,torque,theta,phi\n0,,1,0\n", "column 'torque'");
@@ -693,8 +717,10 @@ END_TEST
 START_TEST(profile_velocity_kind) {
   cli_profile p;
   char err[512];
-  ck_assert_int_eq(cli_profile_parse_kind("plan", "v,t,phi,theta\n0,0,0.3,1.2\n0.5,1,0.3,1.2\n0.5,3,0.4,1.3\n0,4,0.4,1.3\n",
-                                          CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+  ck_assert_int_eq(cli_profile_parse_kind(
+                       "plan",
+                       "v,t,phi,theta\n0,0,0.3,1.2\n0.5,1,0.3,1.2\n0.5,3,0.4,1.3\n0,4,0.4,1.3\n",
+                       CLI_PROFILE_VELOCITY, &p, err, sizeof err),
                    0);
   ck_assert_int_eq(p.kind, CLI_PROFILE_VELOCITY);
   ck_assert_ptr_null(p.torque_Nm);
@@ -703,7 +729,8 @@ START_TEST(profile_velocity_kind) {
   double v, a;
   const double t_a[] = {-1.0, 0.0, 0.5, 1.0, 2.0, 3.0, 3.5, 4.0, 9.0};
   const double v_want[] = {0.0, 0.0, 0.25, 0.5, 0.5, 0.5, 0.25, 0.0, 0.0};
-  const double a_want[] = {0.0, 0.5, 0.5, 0.0, 0.0, -0.5, -0.5, 0.0, 0.0}; /* at a knot: the segment after it */
+  const double a_want[] = {0.0,  0.5,  0.5, 0.0, 0.0,
+                           -0.5, -0.5, 0.0, 0.0}; /* at a knot: the segment after it */
   for (size_t i = 0; i < sizeof t_a / sizeof t_a[0]; ++i) {
     cli_profile_ref_at(&p, t_a[i], &v, &a);
     ck_assert_msg(v == v_want[i] && a == a_want[i], "t %g: v %g a %g", t_a[i], v, a);
@@ -712,21 +739,29 @@ START_TEST(profile_velocity_kind) {
   cli_profile_at(&p, 2.0, &in);
   ck_assert(in.torque_Nm == 0.0 && in.theta_rad == 1.25 && fabs(in.phi_rad - 0.35) < 1e-15);
   cli_profile_free(&p);
-  ck_assert_int_eq(cli_profile_parse_kind("one", "t,v,theta,phi\n2,0.3,1,0\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+  ck_assert_int_eq(cli_profile_parse_kind("one", "t,v,theta,phi\n2,0.3,1,0\n", CLI_PROFILE_VELOCITY,
+                                          &p, err, sizeof err),
                    0);
   cli_profile_ref_at(&p, 2.0, &v, &a);
   ck_assert(v == 0.3 && a == 0.0); /* a single knot: held */
   cli_profile_free(&p);
-  ck_assert_int_eq(cli_profile_parse_kind("x", "t,torque,theta,phi\n0,1,1,0\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+  ck_assert_int_eq(cli_profile_parse_kind("x", "t,torque,theta,phi\n0,1,1,0\n",
+                                          CLI_PROFILE_VELOCITY, &p, err, sizeof err),
                    -1);
-  ck_assert_msg(strstr(err, "column 'torque': unknown column (header must be t,v,theta,phi; t,torque,theta,phi is "
-                            "a torque profile, for --profile)") != NULL,
-                "%s", err);
+  ck_assert_msg(
+      strstr(err,
+             "column 'torque': unknown column (header must be t,v,theta,phi; t,torque,theta,phi is "
+             "a torque profile, for --profile)") != NULL,
+      "%s", err);
   ck_assert_int_eq(cli_profile_parse("x", "t,v,theta,phi\n0,1,1,0\n", &p, err, sizeof err), -1);
-  ck_assert_msg(strstr(err, "t,v,theta,phi is a velocity profile, for --track-profile") != NULL, "%s", err);
-  ck_assert_int_eq(cli_profile_parse_kind("x", "t,v,theta\n0,1,1\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err), -1);
+  ck_assert_msg(strstr(err, "t,v,theta,phi is a velocity profile, for --track-profile") != NULL,
+                "%s", err);
+  ck_assert_int_eq(
+      cli_profile_parse_kind("x", "t,v,theta\n0,1,1\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+      -1);
   ck_assert_msg(strstr(err, "exactly the columns t,v,theta,phi") != NULL, "%s", err);
-  ck_assert_int_eq(cli_profile_parse_kind("x", "t,v,theta,phi\n0,nan,1,0\n", CLI_PROFILE_VELOCITY, &p, err, sizeof err),
+  ck_assert_int_eq(cli_profile_parse_kind("x", "t,v,theta,phi\n0,nan,1,0\n", CLI_PROFILE_VELOCITY,
+                                          &p, err, sizeof err),
                    -1);
   ck_assert_msg(strstr(err, "column 'v'") != NULL, "%s", err);
 }
@@ -815,7 +850,8 @@ START_TEST(output_csv_roundtrip) {
     char *end = NULL;
     double back = strtod(line, &end);
     ck_assert_msg(back == vals[i], "%s", line);
-    if (i == 1) ck_assert(strstr(line, "\"a,b\"") != NULL);
+    if (i == 1)
+      ck_assert(strstr(line, "\"a,b\"") != NULL);
   }
   ck_assert_ptr_null(fgets(line, sizeof line, f));
   fclose(f);
@@ -861,11 +897,14 @@ static int sig_digits(const char *t) {
   char d[64];
   int n = 0;
   for (const char *p = t; *p != '\0' && *p != 'e'; ++p) {
-    if (*p >= '0' && *p <= '9') d[n++] = *p;
+    if (*p >= '0' && *p <= '9')
+      d[n++] = *p;
   }
   int lo = 0;
-  while (lo < n - 1 && d[lo] == '0') ++lo;
-  while (n - 1 > lo && d[n - 1] == '0') --n;
+  while (lo < n - 1 && d[lo] == '0')
+    ++lo;
+  while (n - 1 > lo && d[n - 1] == '0')
+    --n;
   return n - lo;
 }
 
@@ -874,7 +913,8 @@ static int min_printf_digits(double v) {
   for (int p = 1; p <= 17; ++p) {
     char b[64];
     snprintf(b, sizeof b, "%.*g", p, v);
-    if (strtod(b, NULL) == v) return p;
+    if (strtod(b, NULL) == v)
+      return p;
   }
   return 17;
 }
@@ -899,8 +939,8 @@ static int shortest_ok(double v) {
     return 0;
   }
   if (v != 0.0 && sig_digits(b) > min_printf_digits(v)) {
-    fprintf(stderr, "fmt_shortest(%.17g) = '%s': %d digits, %%.%dg reads back\n", v, b, sig_digits(b),
-            min_printf_digits(v));
+    fprintf(stderr, "fmt_shortest(%.17g) = '%s': %d digits, %%.%dg reads back\n", v, b,
+            sig_digits(b), min_printf_digits(v));
     return 0;
   }
   return 1;
@@ -925,22 +965,56 @@ START_TEST(shortest_round_trip) {
       memcpy(&v, &b, sizeof v);
       break;
     }
-    default: v = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * pow(10.0, (double)((int)(s % 16u) - 8)); break;
+    default:
+      v = ((double)(s >> 11) / 9007199254740992.0 - 0.5) * pow(10.0, (double)((int)(s % 16u) - 8));
+      break;
     }
-    if (!isfinite(v)) continue;
-    if (!shortest_ok(v)) ++bad;
-    if (bad > 5) break;
+    if (!isfinite(v))
+      continue;
+    if (!shortest_ok(v))
+      ++bad;
+    if (bad > 5)
+      break;
   }
-  const double edge[] = {0.0, -0.0, 5e-324, -5e-324, 2.2250738585072009e-308, DBL_MIN, DBL_MAX, -DBL_MAX,
-                         1e-5, 1e-4, 9.9999999999999995e-08, 0.1, 0.3, 1.0 / 3.0, 2.0 / 3.0, 1e15, 1e16, 1e17,
-                         9007199254740993.0, 123456789012345678.0, 1e21, 1e22, 1e23, 1.7976931348623157e308,
-                         4.9406564584124654e-324, 1.5, -2.25e-310, 0.30000000000000004, 100.0, 1e300, 1e-300};
+  const double edge[] = {0.0,
+                         -0.0,
+                         5e-324,
+                         -5e-324,
+                         2.2250738585072009e-308,
+                         DBL_MIN,
+                         DBL_MAX,
+                         -DBL_MAX,
+                         1e-5,
+                         1e-4,
+                         9.9999999999999995e-08,
+                         0.1,
+                         0.3,
+                         1.0 / 3.0,
+                         2.0 / 3.0,
+                         1e15,
+                         1e16,
+                         1e17,
+                         9007199254740993.0,
+                         123456789012345678.0,
+                         1e21,
+                         1e22,
+                         1e23,
+                         1.7976931348623157e308,
+                         4.9406564584124654e-324,
+                         1.5,
+                         -2.25e-310,
+                         0.30000000000000004,
+                         100.0,
+                         1e300,
+                         1e-300};
   for (size_t i = 0; i < sizeof edge / sizeof edge[0]; ++i) {
-    if (!shortest_ok(edge[i])) ++bad;
+    if (!shortest_ok(edge[i]))
+      ++bad;
   }
   /* powers of two: the rounding interval is lopsided there */
   for (int e = -1074; e <= 1023; ++e) {
-    if (!shortest_ok(ldexp(1.0, e))) ++bad;
+    if (!shortest_ok(ldexp(1.0, e)))
+      ++bad;
   }
   ck_assert_int_eq(bad, 0);
 }
@@ -975,8 +1049,8 @@ START_TEST(shortest_layout) {
   for (size_t i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
     char b[FMT_SHORTEST_BUF];
     size_t n = fmt_shortest(b, cases[i].v);
-    ck_assert_msg(strcmp(b, cases[i].text) == 0 && n == strlen(cases[i].text), "%.17g: '%s', want '%s'",
-                  cases[i].v, b, cases[i].text);
+    ck_assert_msg(strcmp(b, cases[i].text) == 0 && n == strlen(cases[i].text),
+                  "%.17g: '%s', want '%s'", cases[i].v, b, cases[i].text);
   }
   char b[FMT_SHORTEST_BUF];
   fmt_shortest(b, NAN);
@@ -1068,7 +1142,8 @@ START_TEST(atomic_targets) {
   ck_assert_int_eq(atomic_classify(tmpdir, res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
   ck_assert(strstr(err, "is a directory") != NULL);
   ck_assert_int_eq(atomic_classify("", res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
-  ck_assert_int_eq(atomic_classify("/nonexistent/d/x.csv", res, sizeof res, err, sizeof err), ATOMIC_REFUSED);
+  ck_assert_int_eq(atomic_classify("/nonexistent/d/x.csv", res, sizeof res, err, sizeof err),
+                   ATOMIC_REFUSED);
   ck_assert(strstr(err, "/nonexistent/d/x.csv") != NULL);
   /* symlink to a regular file: the target is replaced, the link kept */
   write_tmp("target.csv", "old\n");
@@ -1116,7 +1191,9 @@ START_TEST(atomic_finish_install) {
   fputs("more\n", af.f);
   close(fileno(af.f));
   ck_assert_int_eq(atomic_finish(&af, err, sizeof err), -1);
-  ck_assert_msg(strstr(err, target) != NULL && strstr(err, "write error: Bad file descriptor") != NULL, "%s", err);
+  ck_assert_msg(strstr(err, target) != NULL &&
+                    strstr(err, "write error: Bad file descriptor") != NULL,
+                "%s", err);
   ck_assert_int_eq(access(af.tmp, F_OK), -1);
 }
 END_TEST
@@ -1141,9 +1218,11 @@ START_TEST(eval_core_matches_library) {
   sparky_input in = {1.0, 0.1, 10.0};
   sparky_state st, ref;
   char err[256];
-  ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err), 0);
+  ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err),
+                   0);
   sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &ref);
-  ck_assert(st.a_mps2 == ref.a_mps2 && st.F_Lx_N == ref.F_Lx_N && st.F_Oy_N == ref.F_Oy_N && st.flags == ref.flags);
+  ck_assert(st.a_mps2 == ref.a_mps2 && st.F_Lx_N == ref.F_Lx_N && st.F_Oy_N == ref.F_Oy_N &&
+            st.flags == ref.flags);
   ck_assert(memcmp(&st.margins, &ref.margins, sizeof st.margins) == 0);
   out_col cols[EVAL_NCOLS];
   out_cell cells[EVAL_NCOLS];
@@ -1153,7 +1232,8 @@ START_TEST(eval_core_matches_library) {
   const char *want[] = {"a", "N_x", "N_y", "F_Wx", "F_Wy", "F_Lx", "F_Ly", "F_Ox", "F_Oy"};
   for (size_t k = 0; k < 9; ++k) {
     int found = 0;
-    for (size_t i = 0; i < EVAL_NCOLS; ++i) found |= strcmp(cols[i].name, want[k]) == 0;
+    for (size_t i = 0; i < EVAL_NCOLS; ++i)
+      found |= strcmp(cols[i].name, want[k]) == 0;
     ck_assert_msg(found, "column %s", want[k]);
   }
   ck_assert(cells[5].num == ref.a_mps2);
@@ -1165,7 +1245,8 @@ START_TEST(eval_core_invalid) {
   sparky_input in = {0.0, 0.1, 10.0}; /* theta = 0: Eq. 12 singular */
   sparky_state st;
   char err[256];
-  ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err), -1);
+  ck_assert_int_eq(eval_run(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st, err, sizeof err),
+                   -1);
   ck_assert(strstr(err, "geometry") != NULL);
 }
 END_TEST
@@ -1173,7 +1254,8 @@ END_TEST
 START_TEST(flag_names_join) {
   char buf[128];
   ck_assert_str_eq(cli_flag_names(0, buf, sizeof buf), "none");
-  ck_assert_str_eq(cli_flag_names(SPARKY_FLAG_TIP_FRONT | SPARKY_FLAG_SLIP, buf, sizeof buf), "tip_front|slip");
+  ck_assert_str_eq(cli_flag_names(SPARKY_FLAG_TIP_FRONT | SPARKY_FLAG_SLIP, buf, sizeof buf),
+                   "tip_front|slip");
 }
 END_TEST
 
@@ -1186,7 +1268,8 @@ typedef struct collect {
 
 static int collect_sink(const sim_sample *s, void *ctx) {
   collect *c = ctx;
-  if (c->n < 4096) c->s[c->n++] = *s;
+  if (c->n < 4096)
+    c->s[c->n++] = *s;
   return 0;
 }
 
@@ -1221,7 +1304,8 @@ START_TEST(sim_analytic_decelerating) {
     ck_assert_msg(fabs(s->x_m - x) <= 1e-9 * fabs(x), "t=%g x=%.17g want %.17g", s->t_s, s->x_m, x);
     if (s->t_s < tstop * (1 - 1e-9)) {
       double v = c.v0_mps + a * s->t_s;
-      ck_assert_msg(fabs(s->v_mps - v) <= 1e-9 * fabs(c.v0_mps), "t=%g v=%.17g want %.17g", s->t_s, s->v_mps, v);
+      ck_assert_msg(fabs(s->v_mps - v) <= 1e-9 * fabs(c.v0_mps), "t=%g v=%.17g want %.17g", s->t_s,
+                    s->v_mps, v);
       ck_assert(s->st.a_mps2 == a);
     } else {
       ck_assert(s->v_mps == 0.0);
@@ -1229,7 +1313,8 @@ START_TEST(sim_analytic_decelerating) {
     }
     if (s->event != NULL && strcmp(s->event, "stop") == 0) {
       saw_stop = 1;
-      ck_assert_msg(fabs(s->t_s - tstop) <= 1e-9 * tstop, "stop at %.17g want %.17g", s->t_s, tstop);
+      ck_assert_msg(fabs(s->t_s - tstop) <= 1e-9 * tstop, "stop at %.17g want %.17g", s->t_s,
+                    tstop);
     }
   }
   ck_assert(saw_stop);
@@ -1295,7 +1380,9 @@ END_TEST
 START_TEST(sim_profile_start_event) {
   cli_profile prof;
   char err[512];
-  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,0,1,0.1\n1,10,1,0.1\n", &prof, err, sizeof err), 0);
+  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,0,1,0.1\n1,10,1,0.1\n", &prof,
+                                     err, sizeof err),
+                   0);
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
@@ -1308,7 +1395,8 @@ START_TEST(sim_profile_start_event) {
   ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
   double t_start = -1;
   for (size_t i = 0; i < col.n; ++i) {
-    if (col.s[i].event != NULL && strcmp(col.s[i].event, "start") == 0) t_start = col.s[i].t_s;
+    if (col.s[i].event != NULL && strcmp(col.s[i].event, "start") == 0)
+      t_start = col.s[i].t_s;
   }
   ck_assert(t_start > 0.0 && t_start < 1.0);
   /* just before: FORWARD gives a <= 0; just after: a > 0 */
@@ -1328,7 +1416,9 @@ START_TEST(sim_violation_stop) {
   cli_profile prof;
   char err[512];
   /* torque rising past T_max = 30 at t = 0.75 */
-  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,0,1.4,0.1\n1,40,1.4,0.1\n", &prof, err, sizeof err), 0);
+  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,0,1.4,0.1\n1,40,1.4,0.1\n",
+                                     &prof, err, sizeof err),
+                   0);
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
@@ -1352,7 +1442,9 @@ END_TEST
 START_TEST(sim_torque_event_time) {
   cli_profile prof;
   char err[512];
-  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,20,1.4,0.1\n1,40,1.4,0.1\n", &prof, err, sizeof err), 0);
+  ck_assert_int_eq(cli_profile_parse("ramp", "t,torque,theta,phi\n0,20,1.4,0.1\n1,40,1.4,0.1\n",
+                                     &prof, err, sizeof err),
+                   0);
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
@@ -1365,9 +1457,11 @@ START_TEST(sim_torque_event_time) {
   ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "%s", err);
   double t_torque = -1;
   for (size_t i = 0; i < col.n; ++i) {
-    if (col.s[i].event != NULL && strcmp(col.s[i].event, "torque") == 0) t_torque = col.s[i].t_s;
+    if (col.s[i].event != NULL && strcmp(col.s[i].event, "torque") == 0)
+      t_torque = col.s[i].t_s;
   }
-  ck_assert_msg(fabs(t_torque - 0.5) < 1e-6, "torque event at %.17g", t_torque); /* |T| = 30 at t = 0.5 */
+  ck_assert_msg(fabs(t_torque - 0.5) < 1e-6, "torque event at %.17g",
+                t_torque); /* |T| = 30 at t = 0.5 */
   cli_profile_free(&prof);
 }
 END_TEST
@@ -1382,8 +1476,10 @@ END_TEST
 START_TEST(sim_profile_knot_on_output_grid) {
   cli_profile prof;
   char err[512];
-  ck_assert_int_eq(
-      cli_profile_parse("kink", "t,torque,theta,phi\n0,20,1,0.1\n1,20,1,0.1\n2,5,1,0.1\n", &prof, err, sizeof err), 0);
+  ck_assert_int_eq(cli_profile_parse("kink",
+                                     "t,torque,theta,phi\n0,20,1,0.1\n1,20,1,0.1\n2,5,1,0.1\n",
+                                     &prof, err, sizeof err),
+                   0);
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
@@ -1405,15 +1501,16 @@ START_TEST(sim_profile_knot_on_output_grid) {
   const double v1 = 2.0 + a20, x1 = 2.0 + a20 / 2.0;
   const double v2 = v1 + a20 + (a5 - a20) / 2.0, x2 = x1 + v1 + a20 / 2.0 + (a5 - a20) / 6.0;
   ck_assert(v2 > 0.0 && res.t_end_s == 2.0); /* moving forward throughout: no event */
-  ck_assert_msg(fabs(res.x_end_m - x2) < 1e-11 && fabs(res.v_end_mps - v2) < 1e-9, "x %.17g vs %.17g, v %.17g vs %.17g",
-                res.x_end_m, x2, res.v_end_mps, v2);
+  ck_assert_msg(fabs(res.x_end_m - x2) < 1e-11 && fabs(res.v_end_mps - v2) < 1e-9,
+                "x %.17g vs %.17g, v %.17g vs %.17g", res.x_end_m, x2, res.v_end_mps, v2);
   cli_profile_free(&prof);
 }
 END_TEST
 
 /* The velocity controller on a constant reference at theta 1.2, phi 0.3,
  * run into col. */
-static void run_tracking(sim_config *c, double v_ref, double gain, double duration_s, double dt_s, sim_result *res) {
+static void run_tracking(sim_config *c, double v_ref, double gain, double duration_s, double dt_s,
+                         sim_result *res) {
   sim_config_defaults(c);
   c->p = default_params();
   c->source = SIM_TRACK;
@@ -1446,10 +1543,12 @@ END_TEST
  * (no reverse event: only the plan's direction is tried at v = 0). */
 /* The controller following the velocity profile text (parsed into prof),
  * from v0, run into col. */
-static void run_plan_from(const char *text, double v0, double duration_s, double dt_s, cli_profile *prof,
-                          sim_result *res) {
+static void run_plan_from(const char *text, double v0, double duration_s, double dt_s,
+                          cli_profile *prof, sim_result *res) {
   char err[512];
-  ck_assert_msg(cli_profile_parse_kind("plan", text, CLI_PROFILE_VELOCITY, prof, err, sizeof err) == 0, "%s", err);
+  ck_assert_msg(cli_profile_parse_kind("plan", text, CLI_PROFILE_VELOCITY, prof, err, sizeof err) ==
+                    0,
+                "%s", err);
   sim_config c;
   sim_config_defaults(&c);
   c.p = default_params();
@@ -1463,7 +1562,8 @@ static void run_plan_from(const char *text, double v0, double duration_s, double
 }
 
 /* The same from rest. */
-static void run_plan(const char *text, double duration_s, double dt_s, cli_profile *prof, sim_result *res) {
+static void run_plan(const char *text, double duration_s, double dt_s, cli_profile *prof,
+                     sim_result *res) {
   run_plan_from(text, 0.0, duration_s, dt_s, prof, res);
 }
 
@@ -1471,21 +1571,25 @@ START_TEST(sim_track_profile_follows_plan) {
   cli_profile prof;
   sim_result res;
   /* dt 0.25: the knots are output times */
-  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.5,1.2,0.3\n3,0.5,1.3,0.35\n4,0,1.3,0.35\n", 5.0, 0.25, &prof, &res);
+  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.5,1.2,0.3\n3,0.5,1.3,0.35\n4,0,1.3,0.35\n", 5.0, 0.25,
+           &prof, &res);
   int stops = 0, starts = 0;
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
     double v_ref, a_ref;
     cli_profile_ref_at(&prof, q->t_s, &v_ref, &a_ref);
     ck_assert(q->v_ref_mps == v_ref);
-    ck_assert_msg(fabs(q->v_mps - v_ref) < 1e-8, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps, v_ref);
-    ck_assert_msg(q->event == NULL || strcmp(q->event, "reverse") != 0, "reverse at t %.17g", q->t_s);
+    ck_assert_msg(fabs(q->v_mps - v_ref) < 1e-8, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps,
+                  v_ref);
+    ck_assert_msg(q->event == NULL || strcmp(q->event, "reverse") != 0, "reverse at t %.17g",
+                  q->t_s);
     stops += q->event != NULL && strcmp(q->event, "stop") == 0;
     starts += q->event != NULL && strcmp(q->event, "start") == 0;
   }
   ck_assert_int_eq(starts, 1);
   ck_assert_int_eq(stops, 1);
-  ck_assert_msg(fabs(res.x_end_m - 1.5) < 1e-8 && res.v_end_mps == 0.0, "x %.17g", res.x_end_m); /* 0.25 + 1 + 0.25 */
+  ck_assert_msg(fabs(res.x_end_m - 1.5) < 1e-8 && res.v_end_mps == 0.0, "x %.17g",
+                res.x_end_m); /* 0.25 + 1 + 0.25 */
   cli_profile_free(&prof);
 }
 END_TEST
@@ -1500,14 +1604,16 @@ END_TEST
 START_TEST(sim_track_profile_error_decays) {
   cli_profile prof;
   sim_result res;
-  run_plan_from("t,v,theta,phi\n0,0.3,1.2,0.3\n1,0.3,1.2,0.3\n2,0.5,1.2,0.3\n3,0.5,1.25,0.32\n4,0.2,1.25,0.32\n", 0.35,
-                5.0, 0.01, &prof, &res);
+  run_plan_from("t,v,theta,phi\n0,0.3,1.2,0.3\n1,0.3,1.2,0.3\n2,0.5,1.2,0.3\n3,0.5,1.25,0.32\n4,0."
+                "2,1.25,0.32\n",
+                0.35, 5.0, 0.01, &prof, &res);
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
     ck_assert_msg(q->event == NULL, "event %s at t %.17g", q->event, q->t_s);
     const double e = 0.05 * exp(-5.0 * q->t_s);
-    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps - e) < 5e-10, "t %.17g: v - v_ref %.17g, closed form %.17g", q->t_s,
-                  q->v_mps - q->v_ref_mps, e);
+    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps - e) < 5e-10,
+                  "t %.17g: v - v_ref %.17g, closed form %.17g", q->t_s, q->v_mps - q->v_ref_mps,
+                  e);
   }
   ck_assert(res.t_end_s == 5.0);
   cli_profile_free(&prof);
@@ -1522,17 +1628,18 @@ END_TEST
 START_TEST(sim_track_profile_reverses) {
   cli_profile prof;
   sim_result res;
-  run_plan_from("t,v,theta,phi\n0,0.3,1.2,0.3\n1,0.3,1.2,0.3\n2,-0.3,1.2,0.3\n3,-0.3,1.2,0.3\n", 0.3, 3.0, 0.3,
-                &prof, &res);
+  run_plan_from("t,v,theta,phi\n0,0.3,1.2,0.3\n1,0.3,1.2,0.3\n2,-0.3,1.2,0.3\n3,-0.3,1.2,0.3\n",
+                0.3, 3.0, 0.3, &prof, &res);
   int reverses = 0;
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
-    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps,
-                  q->v_ref_mps);
+    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s,
+                  q->v_mps, q->v_ref_mps);
     reverses += q->event != NULL && strcmp(q->event, "reverse") == 0;
   }
   ck_assert_int_eq(reverses, 1);
-  ck_assert_msg(fabs(res.x_end_m) < 1e-9 && res.t_end_s == 3.0, "x %.17g", res.x_end_m); /* 0.3 + 0 - 0.3 */
+  ck_assert_msg(fabs(res.x_end_m) < 1e-9 && res.t_end_s == 3.0, "x %.17g",
+                res.x_end_m); /* 0.3 + 0 - 0.3 */
   cli_profile_free(&prof);
 }
 END_TEST
@@ -1544,7 +1651,8 @@ END_TEST
 START_TEST(sim_track_profile_starts_at_knot) {
   cli_profile prof;
   sim_result res;
-  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n0.5,0,1.2,0.3\n1.5,0.3,1.2,0.3\n2.5,0.3,1.2,0.3\n", 2.5, 0.25, &prof, &res);
+  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n0.5,0,1.2,0.3\n1.5,0.3,1.2,0.3\n2.5,0.3,1.2,0.3\n", 2.5,
+           0.25, &prof, &res);
   int starts = 0;
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
@@ -1552,8 +1660,8 @@ START_TEST(sim_track_profile_starts_at_knot) {
       ck_assert_msg(q->t_s == 0.5 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g", q->t_s);
       ++starts;
     }
-    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s, q->v_mps,
-                  q->v_ref_mps);
+    ck_assert_msg(fabs(q->v_mps - q->v_ref_mps) < 1e-10, "t %.17g: v %.17g, v_ref %.17g", q->t_s,
+                  q->v_mps, q->v_ref_mps);
   }
   ck_assert_int_eq(starts, 1);
   ck_assert_msg(fabs(res.x_end_m - 0.45) < 1e-9, "x %.17g", res.x_end_m); /* 0.15 + 0.3 */
@@ -1569,10 +1677,12 @@ END_TEST
 START_TEST(sim_profile_knots_ulps_apart) {
   cli_profile prof;
   char err[512];
-  ck_assert_int_eq(cli_profile_parse("ulps", "t,torque,theta,phi\n0,10,1.2,0.3\n1,12,1.2,0.3\n1.0000000000000002,14,1.2,"
-                                             "0.3\n2,14,1.2,0.3\n",
-                                     &prof, err, sizeof err),
-                   0);
+  ck_assert_int_eq(
+      cli_profile_parse("ulps",
+                        "t,torque,theta,phi\n0,10,1.2,0.3\n1,12,1.2,0.3\n1.0000000000000002,14,1.2,"
+                        "0.3\n2,14,1.2,0.3\n",
+                        &prof, err, sizeof err),
+      0);
   double x_end[2];
   const double dts[2] = {0.5, 0.3};
   for (int k = 0; k < 2; ++k) {
@@ -1584,20 +1694,24 @@ START_TEST(sim_profile_knots_ulps_apart) {
     c.dt_out_s = dts[k];
     col.n = 0;
     sim_result res;
-    ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "dt %g: %s", dts[k], err);
+    ck_assert_msg(sim_run(&c, collect_sink, &col, &res, err, sizeof err) == 0, "dt %g: %s", dts[k],
+                  err);
     x_end[k] = res.x_end_m;
   }
   ck_assert_msg(fabs(x_end[0] - x_end[1]) < 1e-9, "x %.17g vs %.17g", x_end[0], x_end[1]);
   cli_profile_free(&prof);
   for (int k = 0; k < 2; ++k) {
     sim_result res;
-    run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.3,1.2,0.3\n1.0000000000000002,0.5,1.2,0.3\n2,0.5,1.2,0.3\n", 2.0, dts[k],
-             &prof, &res);
+    run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.3,1.2,0.3\n1.0000000000000002,0.5,1.2,0.3\n2,0.5,1.2,"
+             "0.3\n",
+             2.0, dts[k], &prof, &res);
     for (size_t i = 0; i < col.n; ++i) {
       const sim_sample *q = &col.s[i];
-      if (q->t_s <= 1.0) continue;
+      if (q->t_s <= 1.0)
+        continue;
       double want = 0.5 - 0.2 * exp(-5.0 * (q->t_s - 1.0));
-      ck_assert_msg(fabs(q->v_mps - want) < 1e-9, "dt %g t %.17g: v %.17g, want %.17g", dts[k], q->t_s, q->v_mps, want);
+      ck_assert_msg(fabs(q->v_mps - want) < 1e-9, "dt %g t %.17g: v %.17g, want %.17g", dts[k],
+                    q->t_s, q->v_mps, want);
     }
     cli_profile_free(&prof);
   }
@@ -1614,17 +1728,21 @@ END_TEST
 START_TEST(sim_track_profile_rest_obeys_friction) {
   cli_profile prof;
   sim_result res;
-  run_plan("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.002,0.01,1.2,0.3\n1,0.3,1.2,0.3\n", 1.0, 0.1, &prof, &res);
-  const double tol = 1e-9 * (double)((default_params().M_kg + 2 * default_params().m1_kg + default_params().m2_kg) *
-                                     default_params().g_mps2);
+  run_plan("t,v,theta,phi\n0,-0.01,1.2,0.3\n0.002,0.01,1.2,0.3\n1,0.3,1.2,0.3\n", 1.0, 0.1, &prof,
+           &res);
+  const double tol =
+      1e-9 *
+      (double)((default_params().M_kg + 2 * default_params().m1_kg + default_params().m2_kg) *
+               default_params().g_mps2);
   int started = 0;
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
     ck_assert_msg(q->dir != SPARKY_DIR_REST || (double)q->st.margins.stick_N >= -tol,
-                  "t %.17g: at rest with the stick margin %.17g", q->t_s, (double)q->st.margins.stick_N);
+                  "t %.17g: at rest with the stick margin %.17g", q->t_s,
+                  (double)q->st.margins.stick_N);
     if (q->event != NULL && strcmp(q->event, "start") == 0) {
-      ck_assert_msg(q->t_s == 0.0 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g, direction %d", q->t_s,
-                    (int)q->dir);
+      ck_assert_msg(q->t_s == 0.0 && q->dir == SPARKY_DIR_FORWARD, "start at t %.17g, direction %d",
+                    q->t_s, (int)q->dir);
       started = 1;
     }
   }
@@ -1645,7 +1763,8 @@ static const double plan_dts[] = {0.01, 0.25, 0.3, 0.5, 1.0};
 START_TEST(sim_track_profile_stops_at_plan_end) {
   cli_profile prof;
   sim_result res;
-  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.4,1.2,0.3\n3,0.4,1.35,0.4\n4,0,1.35,0.4\n", 6.0, plan_dts[_i], &prof, &res);
+  run_plan("t,v,theta,phi\n0,0,1.2,0.3\n1,0.4,1.2,0.3\n3,0.4,1.35,0.4\n4,0,1.35,0.4\n", 6.0,
+           plan_dts[_i], &prof, &res);
   int stops = 0;
   for (size_t i = 0; i < col.n; ++i) {
     const sim_sample *q = &col.s[i];
@@ -1653,9 +1772,10 @@ START_TEST(sim_track_profile_stops_at_plan_end) {
       ck_assert_msg(fabs(q->t_s - 4.0) <= 1e-9, "dt %g: stop at t %.17g", plan_dts[_i], q->t_s);
       ++stops;
     }
-    ck_assert_msg(q->t_s < 4.0 || (q->dir == SPARKY_DIR_REST && q->v_mps == 0.0 && q->in.torque_Nm == 0.0),
-                  "dt %g, t %.17g: v %.17g, torque %.17g, direction %d", plan_dts[_i], q->t_s, q->v_mps,
-                  (double)q->in.torque_Nm, (int)q->dir);
+    ck_assert_msg(q->t_s < 4.0 ||
+                      (q->dir == SPARKY_DIR_REST && q->v_mps == 0.0 && q->in.torque_Nm == 0.0),
+                  "dt %g, t %.17g: v %.17g, torque %.17g, direction %d", plan_dts[_i], q->t_s,
+                  q->v_mps, (double)q->in.torque_Nm, (int)q->dir);
   }
   ck_assert_int_eq(stops, 1);
   ck_assert_msg(fabs(res.x_end_m - 1.2) < 1e-9, "x %.17g", res.x_end_m);
@@ -1672,8 +1792,9 @@ START_TEST(sim_track_profile_not_against_plan) {
   /* v_ref 0.01 m/s braking at 1 m/s^2: a_cmd = -1 + 5 (0.01 - 0) < 0 at rest */
   run_plan("t,v,theta,phi\n0,0.01,1.2,0.3\n0.01,0,1.2,0.3\n", 0.5, 0.1, &prof, &res);
   for (size_t i = 0; i < col.n; ++i) {
-    ck_assert_msg(col.s[i].v_mps >= 0.0 && col.s[i].dir != SPARKY_DIR_BACKWARD, "t %.17g: v %.17g, direction %d",
-                  col.s[i].t_s, col.s[i].v_mps, (int)col.s[i].dir);
+    ck_assert_msg(col.s[i].v_mps >= 0.0 && col.s[i].dir != SPARKY_DIR_BACKWARD,
+                  "t %.17g: v %.17g, direction %d", col.s[i].t_s, col.s[i].v_mps,
+                  (int)col.s[i].dir);
   }
   ck_assert(res.x_end_m == 0.0);
   cli_profile_free(&prof);
@@ -1689,8 +1810,8 @@ START_TEST(sim_track_huge_command_saturates) {
   run_tracking(&c, 1e6, 1e6, 0.1, 0.05, &res);
   sparky_torque_interval r;
   (void)sparky_torque_range(&c.p, &c.u, SPARKY_DIR_FORWARD, c.mode, &r);
-  ck_assert_msg(col.s[0].in.torque_Nm > 0.0 && fabs(col.s[0].in.torque_Nm - r.hi_Nm) < 1e-9, "torque %.17g, hi %.17g",
-                col.s[0].in.torque_Nm, r.hi_Nm);
+  ck_assert_msg(col.s[0].in.torque_Nm > 0.0 && fabs(col.s[0].in.torque_Nm - r.hi_Nm) < 1e-9,
+                "torque %.17g, hi %.17g", col.s[0].in.torque_Nm, r.hi_Nm);
   ck_assert((col.s[0].violated & (1u << SIM_V_SATURATION)) != 0u);
   ck_assert(res.v_end_mps > 0.0);
 }
@@ -1723,7 +1844,9 @@ static sparky_params jam_params(jam_set j) {
  * at its constant theta 0.347, phi 0.225 while forward is well-posed. */
 static void jam_example(sim_config *c) {
   sim_config_defaults(c);
-  c->p = jam_params((jam_set){0.970644525926069, 57.53482139703773, 43.42049815155451, 0.21959587646736062, 0.2220618760839718, 0.5729809388420977, 0.6163406861754592});
+  c->p = jam_params((jam_set){0.970644525926069, 57.53482139703773, 43.42049815155451,
+                              0.21959587646736062, 0.2220618760839718, 0.5729809388420977,
+                              0.6163406861754592});
   c->u = (sparky_input){0.34704597550108895, 0.22504416045367565, 4.947153563179023};
   c->v0_mps = 0.5;
   c->duration_s = 2.0;
@@ -1995,7 +2118,8 @@ typedef struct sweep_count {
 
 static int count_cell(const double *v, const sparky_state *st, void *ctx) {
   sweep_count *c = ctx;
-  if (c->n == 0) memcpy(c->first, v, sizeof c->first);
+  if (c->n == 0)
+    memcpy(c->first, v, sizeof c->first);
   memcpy(c->last, v, sizeof c->last);
   c->n++;
   c->feasible += st->flags == 0u;
@@ -2102,7 +2226,8 @@ static void grid_spec(sweep_spec *s, const char *a0, const char *a1) {
     s->naxes = 2;
   }
   /* an acceleration axis: the inverse mode, as sweep sets it */
-  s->accel_mode = strcmp(s->axis[0].name, "accel") == 0 || (a1 != NULL && strcmp(s->axis[1].name, "accel") == 0);
+  s->accel_mode = strcmp(s->axis[0].name, "accel") == 0 ||
+                  (a1 != NULL && strcmp(s->axis[1].name, "accel") == 0);
   ck_assert_msg(sweep_check(s, err, sizeof err) == 0, "%s", err);
 }
 
@@ -2130,10 +2255,12 @@ static int generic_cell(const double *vals, const sparky_state *st, void *ctx) {
       continue;
     }
     size_t k = 0; /* by name: independent of sweep_col.state */
-    while (strcmp(cli_state_cols[k].name, g->cols[i].name) != 0) ++k;
+    while (strcmp(cli_state_cols[k].name, g->cols[i].name) != 0)
+      ++k;
     ck_assert_uint_eq(g->cols[i].state, k);
     cells[i] = state[k];
-    if ((st->flags & SPARKY_FLAGS_INVALID) != 0u && g->cols[i].kind == SWEEP_COL_REAL) cells[i].text = OUT_BLANK;
+    if ((st->flags & SPARKY_FLAGS_INVALID) != 0u && g->cols[i].kind == SWEEP_COL_REAL)
+      cells[i].text = OUT_BLANK;
   }
   return out_row(&g->w, cells);
 }
@@ -2162,7 +2289,8 @@ START_TEST(sweep_csv_matches_generic) {
       size_t n = sweep_columns(&s, all, 0, cols);
       ck_assert_uint_eq(n, s.naxes + (size_t)s.accel_mode + (all ? CLI_STATE_NCOLS : 9u));
       out_col ocols[SWEEP_MAX_COLS];
-      for (size_t i = 0; i < n; ++i) ocols[i] = (out_col){cols[i].name, cols[i].unit, cols[i].kind == SWEEP_COL_FLAGS};
+      for (size_t i = 0; i < n; ++i)
+        ocols[i] = (out_col){cols[i].name, cols[i].unit, cols[i].kind == SWEEP_COL_FLAGS};
       char *gbuf = NULL, *fbuf = NULL;
       size_t glen = 0, flen = 0;
       FILE *gf = open_memstream(&gbuf, &glen);
@@ -2179,15 +2307,16 @@ START_TEST(sweep_csv_matches_generic) {
       ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
       fclose(gf);
       fclose(ff);
-      ck_assert_msg(glen == flen && memcmp(gbuf, fbuf, glen) == 0, "grid %zu all=%d: %zu vs %zu bytes", g, all,
-                    glen, flen);
+      ck_assert_msg(glen == flen && memcmp(gbuf, fbuf, glen) == 0,
+                    "grid %zu all=%d: %zu vs %zu bytes", g, all, glen, flen);
       if (g == 0) {
         ck_assert(strstr(fbuf, "geometry") != NULL); /* invalid points present */
-        ck_assert(strstr(fbuf, ",,") != NULL);        /* and blank */
+        ck_assert(strstr(fbuf, ",,") != NULL);       /* and blank */
         ck_assert(strstr(fbuf, "nan") == NULL);
       }
-      if (g == 0 && all) ck_assert(flen > SWEEP_BUF_BYTES); /* several blocks */
-      if (s.accel_mode) { /* the torque column; theta 0.0005 (geometry): blank */
+      if (g == 0 && all)
+        ck_assert(flen > SWEEP_BUF_BYTES); /* several blocks */
+      if (s.accel_mode) {                  /* the torque column; theta 0.0005 (geometry): blank */
         ck_assert(strncmp(fbuf, "accel,theta,torque,a,", 21) == 0);
         ck_assert(strstr(fbuf, "\n-1,0.0005,,,") != NULL);
       }
@@ -2204,10 +2333,11 @@ START_TEST(sweep_column_sets) {
   grid_spec(&s, "theta=0.2:1.4:3", "torque=0:40:3");
   sweep_col cols[SWEEP_MAX_COLS];
   size_t n = sweep_columns(&s, 0, 0, cols);
-  const char *want[] = {"theta", "torque", "a", "F_Lx", "F_Ly", "F_Ox", "F_Oy", "x_p", "feasible", "flag_bits",
-                        "flags"};
+  const char *want[] = {"theta", "torque", "a",        "F_Lx",      "F_Ly", "F_Ox",
+                        "F_Oy",  "x_p",    "feasible", "flag_bits", "flags"};
   ck_assert_uint_eq(n, 11);
-  for (size_t i = 0; i < n; ++i) ck_assert_str_eq(cols[i].name, want[i]);
+  for (size_t i = 0; i < n; ++i)
+    ck_assert_str_eq(cols[i].name, want[i]);
   ck_assert_str_eq(cols[0].unit, "rad");
   ck_assert_str_eq(cols[1].unit, "N*m");
   n = sweep_columns(&s, 0, 1, cols);
@@ -2215,14 +2345,16 @@ START_TEST(sweep_column_sets) {
   ck_assert_str_eq(cols[9].name, "flag_bits");
   n = sweep_columns(&s, 1, 1, cols);
   ck_assert_uint_eq(n, 2 + CLI_STATE_NCOLS - 1);
-  for (size_t i = 0; i < n; ++i) ck_assert_int_ne(cols[i].kind, SWEEP_COL_FLAGS);
+  for (size_t i = 0; i < n; ++i)
+    ck_assert_int_ne(cols[i].kind, SWEEP_COL_FLAGS);
 }
 END_TEST
 
 /* The npy header: magic, version 1.0, little-endian length, the dict,
  * spaces, '\n', data aligned to 64 bytes; bad names and overflows refused. */
 START_TEST(npy_header_layout) {
-  const out_npy_field f[3] = {{"theta", OUT_NPY_F8}, {"flag_bits", OUT_NPY_U4}, {"feasible", OUT_NPY_U1}};
+  const out_npy_field f[3] = {
+      {"theta", OUT_NPY_F8}, {"flag_bits", OUT_NPY_U4}, {"feasible", OUT_NPY_U1}};
   char buf[1024], err[256];
   size_t h = out_npy_header(buf, sizeof buf, f, 3, 1234567ull, err, sizeof err);
   ck_assert_uint_eq(h % 64, 0);
@@ -2234,8 +2366,10 @@ START_TEST(npy_header_layout) {
   const char *dict = "{'descr': [('theta', '<f8'), ('flag_bits', '<u4'), ('feasible', '|u1')], "
                      "'fortran_order': False, 'shape': (1234567,), }";
   ck_assert(memcmp(buf + 10, dict, strlen(dict)) == 0);
-  for (size_t i = 10 + strlen(dict); i < h - 1; ++i) ck_assert_int_eq(buf[i], ' ');
-  ck_assert_uint_eq(out_npy_size(OUT_NPY_F8) + out_npy_size(OUT_NPY_U4) + out_npy_size(OUT_NPY_U1), 13);
+  for (size_t i = 10 + strlen(dict); i < h - 1; ++i)
+    ck_assert_int_eq(buf[i], ' ');
+  ck_assert_uint_eq(out_npy_size(OUT_NPY_F8) + out_npy_size(OUT_NPY_U4) + out_npy_size(OUT_NPY_U1),
+                    13);
   /* names numpy could not take as written */
   const out_npy_field bad[1] = {{"it's", OUT_NPY_F8}};
   ck_assert_uint_eq(out_npy_header(buf, sizeof buf, bad, 1, 1, err, sizeof err), 0);
@@ -2246,7 +2380,8 @@ START_TEST(npy_header_layout) {
   ck_assert_uint_eq(out_npy_header(buf, 64, f, 3, 1, err, sizeof err), 0);
   static out_npy_field many[3000];
   static char big[200000];
-  for (size_t i = 0; i < 3000; ++i) many[i] = (out_npy_field){"a_rather_long_field_name", OUT_NPY_F8};
+  for (size_t i = 0; i < 3000; ++i)
+    many[i] = (out_npy_field){"a_rather_long_field_name", OUT_NPY_F8};
   ck_assert_uint_eq(out_npy_header(big, sizeof big, many, 3000, 1, err, sizeof err), 0);
   ck_assert(strstr(err, "does not fit") != NULL);
 }
@@ -2298,7 +2433,8 @@ START_TEST(npy_records_match_library) {
       FILE *f = open_memstream(&buf, &len);
       char err[256];
       unsigned long long pts = (unsigned long long)sweep_points(&s);
-      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, SWEEP_ENC_NPY, cols, n, pts, err, sizeof err), 0);
+      ck_assert_int_eq(
+          sweep_writer_begin(&the_writer, f, SWEEP_ENC_NPY, cols, n, pts, err, sizeof err), 0);
       ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
       ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
       fclose(f);
@@ -2315,9 +2451,11 @@ START_TEST(npy_records_match_library) {
         for (long j = 0; j < n1; ++j, ++k) {
           sparky_params p = s.p;
           sparky_input in = s.in;
-          double v0 = cli_range_value(&s.axis[0], i), v1 = s.naxes > 1 ? cli_range_value(&s.axis[1], j) : 0.0;
+          double v0 = cli_range_value(&s.axis[0], i),
+                 v1 = s.naxes > 1 ? cli_range_value(&s.axis[1], j) : 0.0;
           set_axis(&p, &in, s.axis[0].name, v0);
-          if (s.naxes > 1) set_axis(&p, &in, s.axis[1].name, v1);
+          if (s.naxes > 1)
+            set_axis(&p, &in, s.axis[1].name, v1);
           sparky_state st;
           /* torque innermost: sparky_forward() exactly; else the model's
            * direct evaluation, itself within rounding of sparky_forward() */
@@ -2333,7 +2471,8 @@ START_TEST(npy_records_match_library) {
             uint32_t rf = sparky_forward(&p, &in, s.dir, s.mode, &ref);
             ck_assert_uint_eq(rf & SPARKY_FLAGS_INVALID, flags & SPARKY_FLAGS_INVALID);
             double scale = fabs(ref.F_Wy_N) + fabs(ref.F_Oy_N) + fabs(ref.N_y_N) + 1.0;
-            ck_assert_msg((rf & SPARKY_FLAGS_INVALID) != 0u || fabs(st.a_mps2 - ref.a_mps2) <= 1e-9 * scale,
+            ck_assert_msg((rf & SPARKY_FLAGS_INVALID) != 0u ||
+                              fabs(st.a_mps2 - ref.a_mps2) <= 1e-9 * scale,
                           "model_forward a %.17g vs sparky_forward %.17g", st.a_mps2, ref.a_mps2);
           }
           int bad = (flags & SPARKY_FLAGS_INVALID) != 0u;
@@ -2344,7 +2483,8 @@ START_TEST(npy_records_match_library) {
           cli_state_cells(&st, cells, fb, sizeof fb);
           for (size_t c = 0; c < n; ++c) {
             if (cols[c].kind == SWEEP_COL_FLAG_BITS) {
-              ck_assert_msg(get_u32(r) == flags, "grid %zu point %ld: flags %u vs %u", g, k, get_u32(r), flags);
+              ck_assert_msg(get_u32(r) == flags, "grid %zu point %ld: flags %u vs %u", g, k,
+                            get_u32(r), flags);
               r += 4;
               continue;
             }
@@ -2361,12 +2501,14 @@ START_TEST(npy_records_match_library) {
               continue;
             }
             size_t q = 0;
-            while (strcmp(cli_state_cols[q].name, cols[c].name) != 0) ++q;
+            while (strcmp(cli_state_cols[q].name, cols[c].name) != 0)
+              ++q;
             if (bad) {
               ck_assert_msg(isnan(v), "%s at an invalid point: %g", cols[c].name, v);
             } else {
-              ck_assert_msg(memcmp(&v, &cells[q].num, 8) == 0, "grid %zu point %ld %s: %.17g vs %.17g", g, k,
-                            cols[c].name, v, cells[q].num);
+              ck_assert_msg(memcmp(&v, &cells[q].num, 8) == 0,
+                            "grid %zu point %ld %s: %.17g vs %.17g", g, k, cols[c].name, v,
+                            cells[q].num);
             }
           }
         }
@@ -2445,12 +2587,13 @@ static int accel_point(const double *vals, const sparky_state *st, void *ctx) {
   in.torque_Nm = T;
   uint32_t ff = sparky_forward(&p, &in, s->dir, s->mode, &ref);
   if (((fi | ff) & SPARKY_FLAGS_INVALID) != 0u) {
-    ck_assert_msg(st->flags == ((fi | ff) & SPARKY_FLAGS_INVALID), "point %ld: flags %#x, want %#x", r->k,
-                  st->flags, (fi | ff) & SPARKY_FLAGS_INVALID);
+    ck_assert_msg(st->flags == ((fi | ff) & SPARKY_FLAGS_INVALID), "point %ld: flags %#x, want %#x",
+                  r->k, st->flags, (fi | ff) & SPARKY_FLAGS_INVALID);
     ck_assert(vals[2] == 0.0);
     r->invalid++;
   } else {
-    ck_assert_msg(memcmp(&vals[2], &T, sizeof T) == 0, "point %ld: torque %.17g vs %.17g", r->k, vals[2], T);
+    ck_assert_msg(memcmp(&vals[2], &T, sizeof T) == 0, "point %ld: torque %.17g vs %.17g", r->k,
+                  vals[2], T);
     /* field by field: the padding after flags is not part of the state */
     out_cell got[CLI_STATE_NCOLS], want[CLI_STATE_NCOLS];
     char fg[256], fw[256];
@@ -2458,8 +2601,9 @@ static int accel_point(const double *vals, const sparky_state *st, void *ctx) {
     cli_state_cells(&ref, want, fw, sizeof fw);
     ck_assert_uint_eq(st->flags, ref.flags);
     for (size_t q = 0; q < CLI_STATE_NCOLS; ++q) {
-      ck_assert_msg(memcmp(&got[q].num, &want[q].num, sizeof got[q].num) == 0, "point %ld %s: %.17g vs %.17g", r->k,
-                    cli_state_cols[q].name, got[q].num, want[q].num);
+      ck_assert_msg(memcmp(&got[q].num, &want[q].num, sizeof got[q].num) == 0,
+                    "point %ld %s: %.17g vs %.17g", r->k, cli_state_cols[q].name, got[q].num,
+                    want[q].num);
     }
     r->feasible += st->flags == 0u;
   }
@@ -2511,8 +2655,10 @@ START_TEST(sweep_accel_matches_library) {
       ck_assert_int_gt(r.invalid, 0); /* sin(theta) < 1e-3: geometry */
       ck_assert_int_lt(r.invalid, r.k);
     }
-    if (grids[g].accel == 1e6) ck_assert_int_eq(r.invalid, r.k); /* every torque beyond the domain */
-    if (g == 1) ck_assert_int_gt(r.feasible, 0);
+    if (grids[g].accel == 1e6)
+      ck_assert_int_eq(r.invalid, r.k); /* every torque beyond the domain */
+    if (g == 1)
+      ck_assert_int_gt(r.feasible, 0);
   }
 }
 END_TEST
@@ -2539,20 +2685,21 @@ START_TEST(sweep_blocks_match_points) {
       size_t l1 = 0, l2 = 0;
       char err[256];
       FILE *f = open_memstream(&b1, &l1);
-      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols, n, 143, err,
-                                          sizeof err),
+      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols,
+                                          n, 143, err, sizeof err),
                        0);
       ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
       ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
       fclose(f);
       f = open_memstream(&b2, &l2);
-      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols, n, 143, err,
-                                          sizeof err),
+      ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols,
+                                          n, 143, err, sizeof err),
                        0);
       ck_assert_int_eq(sweep_run_blocks(&s, &blk, block_to_writer, &the_writer), 0);
       ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
       fclose(f);
-      ck_assert_msg(l1 == l2 && memcmp(b1, b2, l1) == 0, "npy=%d all=%d: %zu vs %zu bytes", npy, all, l1, l2);
+      ck_assert_msg(l1 == l2 && memcmp(b1, b2, l1) == 0, "npy=%d all=%d: %zu vs %zu bytes", npy,
+                    all, l1, l2);
       free(b1);
       free(b2);
     }
@@ -2572,7 +2719,8 @@ START_TEST(npy_other_column_order) {
   sweep_col cols[7];
   for (size_t i = 0; i < 7; ++i) {
     size_t k = 0;
-    while (k < na && strcmp(all[k].name, want[i]) != 0) ++k;
+    while (k < na && strcmp(all[k].name, want[i]) != 0)
+      ++k;
     ck_assert_uint_lt(k, na);
     cols[i] = all[k];
   }
@@ -2580,7 +2728,8 @@ START_TEST(npy_other_column_order) {
   size_t len = 0;
   FILE *f = open_memstream(&buf, &len);
   char err[256];
-  ck_assert_int_eq(sweep_writer_begin(&the_writer, f, SWEEP_ENC_NPY, cols, 7, 60, err, sizeof err), 0);
+  ck_assert_int_eq(sweep_writer_begin(&the_writer, f, SWEEP_ENC_NPY, cols, 7, 60, err, sizeof err),
+                   0);
   ck_assert_int_eq(sweep_run(&s, writer_cell, &the_writer), 0);
   ck_assert_int_eq(sweep_writer_end(&the_writer), 0);
   fclose(f);
@@ -2635,8 +2784,8 @@ START_TEST(sweep_writer_errors) {
     char *buf = NULL;
     size_t len = 0;
     FILE *f = open_memstream(&buf, &len);
-    ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols, n, 2, err,
-                                        sizeof err),
+    ck_assert_int_eq(sweep_writer_begin(&the_writer, f, npy ? SWEEP_ENC_NPY : SWEEP_ENC_CSV, cols,
+                                        n, 2, err, sizeof err),
                      0);
     size_t before = the_writer.used;
     sparky_state bad = st;
@@ -2661,16 +2810,19 @@ START_TEST(sweep_writer_errors) {
   }
   /* the text column has no place in npy */
   size_t n = sweep_columns(&s, 0, 0, cols);
-  ck_assert_int_eq(sweep_writer_begin(&the_writer, stdout, SWEEP_ENC_NPY, cols, n, 3, err, sizeof err), -1);
+  ck_assert_int_eq(
+      sweep_writer_begin(&the_writer, stdout, SWEEP_ENC_NPY, cols, n, 3, err, sizeof err), -1);
   ck_assert(strstr(err, "flags") != NULL);
   /* a full device: the failing block write is reported */
   FILE *full = fopen("/dev/full", "w");
   if (full != NULL) {
     grid_spec(&s, "theta=0.2:1.4:20000", NULL);
     n = sweep_columns(&s, 1, 1, cols);
-    ck_assert_int_eq(sweep_writer_begin(&the_writer, full, SWEEP_ENC_NPY, cols, n, 20000, err, sizeof err), 0);
+    ck_assert_int_eq(
+        sweep_writer_begin(&the_writer, full, SWEEP_ENC_NPY, cols, n, 20000, err, sizeof err), 0);
     int rc = sweep_run(&s, writer_cell, &the_writer);
-    if (rc == 0) rc = sweep_writer_end(&the_writer);
+    if (rc == 0)
+      rc = sweep_writer_end(&the_writer);
     ck_assert_int_ne(rc, 0);
     fclose(full);
   }
@@ -2708,21 +2860,25 @@ START_TEST(push_pull_best_is_grid_max) {
     int any = 0;
     for (long i = 0; i < th.n; ++i) {
       for (long j = 0; j < ph.n; ++j) {
-        sparky_input in = {(sparky_real)cli_range_value(&th, i), (sparky_real)cli_range_value(&ph, j), 0};
+        sparky_input in = {(sparky_real)cli_range_value(&th, i),
+                           (sparky_real)cli_range_value(&ph, j), 0};
         sparky_strategy_comparison cmp;
         sparky_push_pull(&p, &in, &cmp);
         if (cmp.feasible_mask & (1u << m)) {
           any = 1;
-          if (cmp.gain_mps2[m] > best) best = cmp.gain_mps2[m];
+          if (cmp.gain_mps2[m] > best)
+            best = cmp.gain_mps2[m];
         }
       }
     }
     ck_assert_int_eq(b.feasible[m], any);
-    if (any) ck_assert(b.gain_mps2[m] == best);
+    if (any)
+      ck_assert(b.gain_mps2[m] == best);
   }
   ck_assert(b.winner >= 0);
   for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
-    if (b.feasible[m]) ck_assert(b.gain_mps2[b.winner] >= b.gain_mps2[m]);
+    if (b.feasible[m])
+      ck_assert(b.gain_mps2[b.winner] >= b.gain_mps2[m]);
   }
 }
 END_TEST
@@ -2816,7 +2972,8 @@ START_TEST(constraint_table) {
   m.slip_N = 6;
   m.torque_Nm = 7;
   m.stick_N = 8;
-  static const char *const units[CLI_CONSTRAINT_COUNT] = {"N", "N", "N", "N*m", "N*m", "N", "N*m", "N"};
+  static const char *const units[CLI_CONSTRAINT_COUNT] = {"N",   "N", "N",   "N*m",
+                                                          "N*m", "N", "N*m", "N"};
   for (int i = 0; i < CLI_CONSTRAINT_COUNT; ++i) {
     /* the flag bits' order, and the library's names */
     ck_assert_uint_eq(cli_constraint_flag(i), 1u << i);
@@ -2828,7 +2985,8 @@ START_TEST(constraint_table) {
     }
     char buf[256];
     char want[256];
-    snprintf(want, sizeof want, "%s (%s)", cli_constraint_name(i), cli_constraint_meaning(i, SPARKY_MODE_PUSH));
+    snprintf(want, sizeof want, "%s (%s)", cli_constraint_name(i),
+             cli_constraint_meaning(i, SPARKY_MODE_PUSH));
     ck_assert_str_eq(cli_constraint_describe(i, SPARKY_MODE_PUSH, buf, sizeof buf), want);
   }
   /* the grasp decides what contact and contact_dir mean */
@@ -2836,7 +2994,8 @@ START_TEST(constraint_table) {
   ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(2, SPARKY_MODE_LIFT_PUSH), "presses down"));
   ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(2, SPARKY_MODE_LIFT_PULL), "presses down"));
   ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(1, SPARKY_MODE_PUSH), "pull (F_Lx < 0)"));
-  ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(1, SPARKY_MODE_LIFT_PULL), "push (F_Lx > 0)"));
+  ck_assert_ptr_nonnull(
+      strstr(cli_constraint_meaning(1, SPARKY_MODE_LIFT_PULL), "push (F_Lx > 0)"));
   ck_assert_ptr_nonnull(strstr(cli_constraint_meaning(3, SPARKY_MODE_PUSH), "not the robot"));
   /* out of range */
   for (int i = -1; i <= CLI_CONSTRAINT_COUNT; i += CLI_CONSTRAINT_COUNT + 1) {
@@ -2854,7 +3013,8 @@ START_TEST(constraint_table) {
 END_TEST
 
 /* ------------------------------------------------------------ sim report */
-static sim_sample report_sample(double t, unsigned violated, double margin, double v, double v_ref, int no_torque) {
+static sim_sample report_sample(double t, unsigned violated, double margin, double v, double v_ref,
+                                int no_torque) {
   sim_sample s;
   memset(&s, 0, sizeof s);
   s.t_s = t;
@@ -2898,10 +3058,13 @@ START_TEST(sim_report_spans) {
   ck_assert_int_eq(lines, 2);
   char want[1024];
   snprintf(want, sizeof want,
-           "sparky-dyn: simulate: floor violated at t = 1 s (0 s in all), worst margin -4 N at t = 1 s: %s\n"
-           "sparky-dyn: simulate: contact_dir violated in 4 intervals: 0.1..0.2, 0.3..0.4, 0.5..0.6, ..., last "
+           "sparky-dyn: simulate: floor violated at t = 1 s (0 s in all), worst margin -4 N at t = "
+           "1 s: %s\n"
+           "sparky-dyn: simulate: contact_dir violated in 4 intervals: 0.1..0.2, 0.3..0.4, "
+           "0.5..0.6, ..., last "
            "0.7..1.5 s (1.1 s in all), worst margin -7.5 N at t = 0.3 s: %s\n",
-           cli_constraint_meaning(0, SPARKY_MODE_PUSH), cli_constraint_meaning(2, SPARKY_MODE_PUSH));
+           cli_constraint_meaning(0, SPARKY_MODE_PUSH),
+           cli_constraint_meaning(2, SPARKY_MODE_PUSH));
   ck_assert_str_eq(text, want);
   free(text);
 }
@@ -2934,14 +3097,17 @@ START_TEST(sim_report_controller) {
   ck_assert_uint_eq(sim_report_violated(&r), sat);
   char *text = report_text(&r, &lines);
   ck_assert_int_eq(lines, 3);
-  ck_assert_str_eq(text,
-                   "sparky-dyn: simulate: no feasible torque from t = 2 to 3 s (1 of 3 s): every torque violates a "
-                   "constraint there: the motion shown is not physically achievable (the controller clamped into "
-                   "[-T_max, T_max])\n"
-                   "sparky-dyn: simulate: the controller saturated (its torque clamped to the feasible range) from t "
-                   "= 1 to 3 s (2 of 3 s)\n"
-                   "sparky-dyn: simulate: the controller's tracking error v_ref - v: final -2 m/s, largest -2 m/s at "
-                   "t = 3 s\n");
+  ck_assert_str_eq(text, "sparky-dyn: simulate: no feasible torque from t = 2 to 3 s (1 of 3 s): "
+                         "every torque violates a "
+                         "constraint there: the motion shown is not physically achievable (the "
+                         "controller clamped into "
+                         "[-T_max, T_max])\n"
+                         "sparky-dyn: simulate: the controller saturated (its torque clamped to "
+                         "the feasible range) from t "
+                         "= 1 to 3 s (2 of 3 s)\n"
+                         "sparky-dyn: simulate: the controller's tracking error v_ref - v: final "
+                         "-2 m/s, largest -2 m/s at "
+                         "t = 3 s\n");
   free(text);
 }
 END_TEST
@@ -3348,7 +3514,8 @@ static Suite *suite(void) {
   tcase_add_test(t, sim_track_profile_starts_at_knot);
   tcase_add_test(t, sim_track_profile_rest_obeys_friction);
   tcase_add_test(t, sim_profile_knots_ulps_apart);
-  tcase_add_loop_test(t, sim_track_profile_stops_at_plan_end, 0, (int)(sizeof plan_dts / sizeof plan_dts[0]));
+  tcase_add_loop_test(t, sim_track_profile_stops_at_plan_end, 0,
+                      (int)(sizeof plan_dts / sizeof plan_dts[0]));
   tcase_add_test(t, sim_bad_config);
   tcase_add_test(t, sim_jam_direction_not_taken);
   tcase_add_test(t, sim_jam_refused_at_start);

@@ -16,7 +16,7 @@ typedef struct fake_hw {
   unsigned rx_calls; /* receive() calls, for the per-tick bound */
   fw_frame tx[FAKE_TX_CAP];
   unsigned tx_count;
-  int tx_fail;          /* send() fails while non-zero */
+  int tx_fail; /* send() fails while non-zero */
   uint64_t now_us;
   sparky_real torque_Nm;
   unsigned torque_calls;

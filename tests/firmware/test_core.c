@@ -55,10 +55,12 @@ static void ticks(unsigned n) {
   }
 }
 
-static void push8(uint32_t frame_id_node1, const uint8_t d[8]) { fake_push(&hw, id_of(frame_id_node1), d, 8, 0); }
+static void push8(uint32_t frame_id_node1, const uint8_t d[8]) {
+  fake_push(&hw, id_of(frame_id_node1), d, 8, 0);
+}
 
-static void send_cmd(uint8_t mode, double setpoint, double theta, double phi, uint8_t contact, uint8_t dir,
-                     uint8_t seq) {
+static void send_cmd(uint8_t mode, double setpoint, double theta, double phi, uint8_t contact,
+                     uint8_t dir, uint8_t seq) {
   struct sparky_can_command_t m;
   uint8_t d[8];
   sparky_can_command_init(&m);
@@ -692,16 +694,16 @@ END_TEST
 /* Command at the tick at t = 1 ms; watchdog 0.1 s: the tick at 101 ms is the
  * first whose age reaches 100 ms, and the torque is 0 in that very tick. */
 START_TEST(watchdog_to_the_tick) {
-  tick();                  /* t = 0: boot */
+  tick(); /* t = 0: boot */
   torque_cmd(5.0, 1);
-  tick();                  /* t = 1 ms: accepted */
+  tick(); /* t = 1 ms: accepted */
   for (unsigned i = 0; i < 99; ++i) {
-    tick();                /* t = 2 .. 100 ms: age 1 .. 99 ms */
+    tick(); /* t = 2 .. 100 ms: age 1 .. 99 ms */
     ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
     ck_assert_double_eq_tol((double)hw.torque_Nm, 5.0, 1e-4);
   }
   ck_assert_uint_eq(hw.now_us, 101000u);
-  tick();                  /* t = 101 ms: age 100 ms */
+  tick(); /* t = 101 ms: age 100 ms */
   ck_assert_int_eq(core.state, FW_STATE_FAULT);
   ck_assert(hw.torque_Nm == 0);
   struct sparky_can_fault_t f = last_fault();
@@ -722,7 +724,7 @@ START_TEST(watchdog_fed_by_commands_only) {
     param_get(FW_PARAM_T_MAX, 1);
     uint8_t d[8] = {0};
     push8(SPARKY_CAN_VERSION_GET_FRAME_ID, d);
-    torque_cmd(5.0, 1); /* duplicate seq: rejected, must not feed */
+    torque_cmd(5.0, 1);   /* duplicate seq: rejected, must not feed */
     torque_cmd(999.0, 2); /* out of range: rejected, must not feed */
     tick();
   }
@@ -935,8 +937,14 @@ START_TEST(reject_not_finite) {
 END_TEST
 
 static void raw_cmd(uint8_t b0, uint8_t seq, int16_t sp, uint16_t theta, int16_t phi) {
-  uint8_t d[8] = {b0, seq, (uint8_t)((uint16_t)sp & 0xFF), (uint8_t)((uint16_t)sp >> 8), (uint8_t)(theta & 0xFF),
-                  (uint8_t)(theta >> 8), (uint8_t)((uint16_t)phi & 0xFF), (uint8_t)((uint16_t)phi >> 8)};
+  uint8_t d[8] = {b0,
+                  seq,
+                  (uint8_t)((uint16_t)sp & 0xFF),
+                  (uint8_t)((uint16_t)sp >> 8),
+                  (uint8_t)(theta & 0xFF),
+                  (uint8_t)(theta >> 8),
+                  (uint8_t)((uint16_t)phi & 0xFF),
+                  (uint8_t)((uint16_t)phi >> 8)};
   push8(SPARKY_CAN_COMMAND_FRAME_ID, d);
 }
 
@@ -990,8 +998,13 @@ END_TEST
  * it would take effect; nothing changes. */
 START_TEST(reject_range_by_library) {
   boot_active(5.0);
-  fw_command bad = {FW_MODE_TORQUE, SPARKY_MODE_PUSH, -1, 0, (sparky_real)1.0,
-                    (sparky_real)sparky_can_command_theta_decode(20), (sparky_real)sparky_can_command_phi_decode(-15708)};
+  fw_command bad = {FW_MODE_TORQUE,
+                    SPARKY_MODE_PUSH,
+                    -1,
+                    0,
+                    (sparky_real)1.0,
+                    (sparky_real)sparky_can_command_theta_decode(20),
+                    (sparky_real)sparky_can_command_phi_decode(-15708)};
   fw_eval ev;
   fw_core_evaluate(&core.model, &bad, &ev);
   ck_assert_msg(ev.flags != 0, "the test's configuration is valid for the model: pick another");
@@ -1185,7 +1198,8 @@ START_TEST(param_get_every_id) {
   param_get(200, 3);
   tick();
   ck_assert_uint_eq(last_reply().status, FW_PARAM_UNKNOWN_ID);
-  ck_assert(last_reply().value == 0.0f); /* no value for an unknown id: 0, not the previous reply's */
+  ck_assert(last_reply().value ==
+            0.0f); /* no value for an unknown id: 0, not the previous reply's */
   ck_assert_ptr_null(fw_param_by_name("nope"));
   ck_assert_ptr_null(fw_param_by_name(NULL));
   /* fw_param_by_id's direct index agrees with a plain search for every id a
@@ -1353,10 +1367,10 @@ START_TEST(param_set_validated_by_library) {
     float v;
     sparky_error e;
   } cases[] = {
-      {FW_PARAM_M1, -1.0f, SPARKY_ERR_MASS},     {FW_PARAM_M, 0.0f, SPARKY_ERR_MASS},
-      {FW_PARAM_R1, 0.0f, SPARKY_ERR_LENGTH},    {FW_PARAM_G, -9.81f, SPARKY_ERR_GRAVITY},
+      {FW_PARAM_M1, -1.0f, SPARKY_ERR_MASS},      {FW_PARAM_M, 0.0f, SPARKY_ERR_MASS},
+      {FW_PARAM_R1, 0.0f, SPARKY_ERR_LENGTH},     {FW_PARAM_G, -9.81f, SPARKY_ERR_GRAVITY},
       {FW_PARAM_MU3, -0.1f, SPARKY_ERR_FRICTION}, {FW_PARAM_T_MAX, 0.0f, SPARKY_ERR_LIMIT},
-      {FW_PARAM_L_L, 0.3f, SPARKY_ERR_GEOMETRY}, {FW_PARAM_EQ6_INERTIA, 0.0f, SPARKY_ERR_OPTION},
+      {FW_PARAM_L_L, 0.3f, SPARKY_ERR_GEOMETRY},  {FW_PARAM_EQ6_INERTIA, 0.0f, SPARKY_ERR_OPTION},
   };
   for (unsigned i = 0; i < sizeof cases / sizeof cases[0]; ++i) {
     sparky_params before = core.params;
@@ -1365,14 +1379,19 @@ START_TEST(param_set_validated_by_library) {
     struct sparky_can_param_reply_t r = last_reply();
     ck_assert_uint_eq(r.status, FW_PARAM_INVALID);
     ck_assert_uint_eq(r.error, cases[i].e);
-    ck_assert_int_eq(memcmp(&before, &core.params, sizeof before), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
+    ck_assert_int_eq(
+        memcmp(&before, &core.params, sizeof before),
+        0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
   }
   /* eq6_inertia is an integer option: 0.5 out of range, 1 valid. */
   sparky_error e;
-  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 0.5f, &e), FW_PARAM_OUT_OF_RANGE);
-  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 2.0f, &e), FW_PARAM_INVALID);
+  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 0.5f, &e),
+                   FW_PARAM_OUT_OF_RANGE);
+  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 2.0f, &e),
+                   FW_PARAM_INVALID);
   ck_assert_int_eq(e, SPARKY_ERR_OPTION);
-  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 1.0f, &e), FW_PARAM_OK);
+  ck_assert_int_eq(fw_param_set(&core.params, &core.cfg, FW_PARAM_EQ6_INERTIA, 1.0f, &e),
+                   FW_PARAM_OK);
   /* Read-only and unknown ids. */
   param_set(FW_PARAM_NODE_ID, 5.0f, 1);
   tick();
@@ -1443,15 +1462,25 @@ START_TEST(param_set_checked_matches_param_set) {
     fw_param_status s2 = fw_param_set_checked(&p2, &c2, &m, cases[i].id, cases[i].v, &e2);
     ck_assert_int_eq(s1, s2);
     ck_assert_int_eq(e1, e2);
-    ck_assert_int_eq(memcmp(&p1, &p2, sizeof p1), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
-    ck_assert_int_eq(memcmp(&c1, &c2, sizeof c1), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): both copies of one struct */
+    ck_assert_int_eq(
+        memcmp(&p1, &p2, sizeof p1),
+        0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
+    ck_assert_int_eq(
+        memcmp(&c1, &c2, sizeof c1),
+        0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): both copies of one struct */
     if (s2 == FW_PARAM_OK && fw_param_is_model(cases[i].id)) {
       sparky_model fresh;
       ck_assert_uint_eq(sparky_model_init(&fresh, &p2), 0u);
-      ck_assert_int_eq(memcmp(&fresh, &m, sizeof m), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact */
-      ck_assert_int_ne(memcmp(&kept, &m, sizeof m), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): it did change */
+      ck_assert_int_eq(
+          memcmp(&fresh, &m, sizeof m),
+          0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact */
+      ck_assert_int_ne(
+          memcmp(&kept, &m, sizeof m),
+          0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): it did change */
     } else {
-      ck_assert_int_eq(memcmp(&kept, &m, sizeof m), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): untouched */
+      ck_assert_int_eq(
+          memcmp(&kept, &m, sizeof m),
+          0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): untouched */
     }
   }
   ck_assert(fw_param_is_model(FW_PARAM_EQ6_INERTIA) && !fw_param_is_model(FW_PARAM_WATCHDOG_S));
@@ -1462,7 +1491,8 @@ END_TEST
 /* Clamp and limiter reports                                                */
 /* ------------------------------------------------------------------------ */
 
-static sparky_torque_interval range_at(double theta, double phi, sparky_direction dir, sparky_mode mode) {
+static sparky_torque_interval range_at(double theta, double phi, sparky_direction dir,
+                                       sparky_mode mode) {
   sparky_input in = {(sparky_real)theta, (sparky_real)phi, 0};
   sparky_torque_interval r;
   (void)sparky_torque_range(&core.params, &in, dir, mode, &r);
@@ -1495,8 +1525,9 @@ START_TEST(torque_clamped_and_reported) {
   struct sparky_can_telemetry_torque_t m;
   sparky_can_telemetry_torque_unpack(&m, t->data, 8);
   ck_assert_int_eq(m.torque_requested, -25000);
-  ck_assert_double_eq_tol((double)sparky_can_telemetry_torque_torque_applied_decode(m.torque_applied),
-                          (double)r.lo_Nm, 0.006);
+  ck_assert_double_eq_tol(
+      (double)sparky_can_telemetry_torque_torque_applied_decode(m.torque_applied), (double)r.lo_Nm,
+      0.006);
   const fw_frame *rf = fake_last(&hw, id_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID));
   struct sparky_can_telemetry_range_t rm;
   sparky_can_telemetry_range_unpack(&rm, rf->data, 8);
@@ -1511,7 +1542,8 @@ END_TEST
 
 START_TEST(accel_mode_inverse_then_clamp) {
   tick();
-  fw_command cmd = {FW_MODE_ACCEL, SPARKY_MODE_PUSH, 1, 0, (sparky_real)0.2, (sparky_real)1.2, (sparky_real)0.1};
+  fw_command cmd = {FW_MODE_ACCEL,    SPARKY_MODE_PUSH, 1, 0, (sparky_real)0.2,
+                    (sparky_real)1.2, (sparky_real)0.1};
   fw_eval ev;
   fw_core_evaluate(&core.model, &cmd, &ev);
   ck_assert_uint_eq(ev.flags, 0);
@@ -1576,17 +1608,22 @@ END_TEST
  * raw-parameter sparky_torque_range(). */
 START_TEST(clamped_torque_exactly_feasible) {
   tick();
-  const uint32_t constraint_bits = SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR |
-                                   SPARKY_FLAG_TIP_FRONT | SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_SLIP |
-                                   SPARKY_FLAG_TORQUE | SPARKY_FLAG_STICK;
+  const uint32_t constraint_bits =
+      SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR | SPARKY_FLAG_TIP_FRONT |
+      SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_SLIP | SPARKY_FLAG_TORQUE | SPARKY_FLAG_STICK;
   unsigned clamped = 0, evaluated = 0;
   for (int i = 1; i < 60; ++i) {
     for (int j = -12; j <= 12; j += 3) {
       for (unsigned k = 0; k < 18u; ++k) {
-        fw_command cmd = {(uint8_t)(k % 2u ? FW_MODE_ACCEL : FW_MODE_TORQUE), (uint8_t)(k / 2u % 3u),
-                          (int8_t)((int)(k / 6u % 3u) - 1), 0, 0, (sparky_real)(0.05 * i), (sparky_real)(0.1 * j)};
+        fw_command cmd = {(uint8_t)(k % 2u ? FW_MODE_ACCEL : FW_MODE_TORQUE),
+                          (uint8_t)(k / 2u % 3u),
+                          (int8_t)((int)(k / 6u % 3u) - 1),
+                          0,
+                          0,
+                          (sparky_real)(0.05 * i),
+                          (sparky_real)(0.1 * j)};
         cmd.setpoint = (sparky_real)(cmd.mode == FW_MODE_TORQUE ? 300.0 * ((i + j) % 2 ? 1 : -1)
-                                                                 : 29.0 * ((i + j) % 2 ? 1 : -1));
+                                                                : 29.0 * ((i + j) % 2 ? 1 : -1));
         fw_eval ev;
         fw_core_evaluate(&core.model, &cmd, &ev);
         if (ev.flags != 0u || (ev.range.flags & SPARKY_FLAG_INFEASIBLE)) {
@@ -1596,13 +1633,17 @@ START_TEST(clamped_torque_exactly_feasible) {
         clamped += ev.limiter_bits != 0u;
         sparky_state st;
         uint32_t fl = sparky_linear_evaluate(&ev.lin, ev.torque_Nm, &st);
-        ck_assert_msg((fl & constraint_bits) == 0u, "theta %g phi %g mode %u dir %d: torque %.9g in [%.9g, %.9g] flagged 0x%x",
-                      (double)cmd.theta_rad, (double)cmd.phi_rad, (unsigned)cmd.contact_mode, (int)cmd.dir,
-                      (double)ev.torque_Nm, (double)ev.range.lo_Nm, (double)ev.range.hi_Nm, (unsigned)fl);
+        ck_assert_msg((fl & constraint_bits) == 0u,
+                      "theta %g phi %g mode %u dir %d: torque %.9g in [%.9g, %.9g] flagged 0x%x",
+                      (double)cmd.theta_rad, (double)cmd.phi_rad, (unsigned)cmd.contact_mode,
+                      (int)cmd.dir, (double)ev.torque_Nm, (double)ev.range.lo_Nm,
+                      (double)ev.range.hi_Nm, (unsigned)fl);
         sparky_input in = {cmd.theta_rad, cmd.phi_rad, 0};
         sparky_torque_interval r;
-        ck_assert_uint_eq(sparky_torque_range(&core.params, &in, ev.dir, (sparky_mode)cmd.contact_mode, &r) &
-                              SPARKY_FLAGS_INVALID, 0);
+        ck_assert_uint_eq(
+            sparky_torque_range(&core.params, &in, ev.dir, (sparky_mode)cmd.contact_mode, &r) &
+                SPARKY_FLAGS_INVALID,
+            0);
         FEQ(ev.range.lo_Nm, r.lo_Nm, TOL * (1.0 + fabs((double)r.lo_Nm)));
         FEQ(ev.range.hi_Nm, r.hi_Nm, TOL * (1.0 + fabs((double)r.hi_Nm)));
       }
@@ -1623,7 +1664,9 @@ END_TEST
  * rejected ones leave it; fw_core_params_changed() after a direct write. */
 START_TEST(model_follows_params) {
   tick();
-  ck_assert_int_eq(memcmp(&core.model.p, &core.params, sizeof core.params), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
+  ck_assert_int_eq(
+      memcmp(&core.model.p, &core.params, sizeof core.params),
+      0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact, no padding */
   ck_assert_uint_eq(core.model.flags, 0);
   param_set(FW_PARAM_MU3, 0.25f, 1);
   tick();
@@ -1633,7 +1676,9 @@ START_TEST(model_follows_params) {
   param_set(FW_PARAM_M, -3.0f, 2); /* invalid: rejected, nothing changes */
   tick();
   ck_assert_uint_eq(last_reply().status, FW_PARAM_INVALID);
-  ck_assert_int_eq(memcmp(&before, &core.model, sizeof before), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact copy */
+  ck_assert_int_eq(
+      memcmp(&before, &core.model, sizeof before),
+      0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): bit-exact copy */
   core.params.T_max_Nm = (sparky_real)2.0;
   fw_core_params_changed(&core);
   FEQ(core.model.p.T_max_Nm, 2.0, 1e-7);
@@ -1658,7 +1703,9 @@ START_TEST(evaluation_reused_until_a_change) {
   ticks(50); /* no frame in (watchdog 0.1 s): the cached evaluation, unchanged */
   ck_assert_uint_eq(core.out_cached, 1);
   ck_assert(core.out.torque_Nm == first.torque_Nm && core.out.range.hi_Nm == first.range.hi_Nm);
-  ck_assert_int_eq(memcmp(&core.out_cmd, &evaluated, sizeof evaluated), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): the same copy */
+  ck_assert_int_eq(
+      memcmp(&core.out_cmd, &evaluated, sizeof evaluated),
+      0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c): the same copy */
   FEQ(hw.torque_Nm, 20.0, 1e-5);
   /* A direct write (port code may do it) with fw_core_params_changed(): the
    * next tick, without a Command, is evaluated on the new model. */
@@ -2377,11 +2424,14 @@ END_TEST
 
 /* A Command the library rejects (theta 0.002 rad, phi -pi/2: model invalid
  * for it, as in reject_range_by_library). */
-static void invalid_model_cmd(uint8_t seq) { raw_cmd(1 | (0 << 2) | (2 << 4), seq, 100, 20, -15708); }
+static void invalid_model_cmd(uint8_t seq) {
+  raw_cmd(1 | (0 << 2) | (2 << 4), seq, 100, 20, -15708);
+}
 
 static struct sparky_can_counters_t last_counters(void) {
   struct sparky_can_counters_t m;
-  ck_assert_int_eq(sparky_can_counters_unpack(&m, last_of(SPARKY_CAN_COUNTERS_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_counters_unpack(&m, last_of(SPARKY_CAN_COUNTERS_FRAME_ID)->data, 8),
+                   0);
   return m;
 }
 
@@ -2401,8 +2451,8 @@ START_TEST(valid_then_invalid_every_tick) {
     torque_cmd(T, good);
     invalid_model_cmd(++seq);
     tick();
-    ck_assert_msg(core.state == FW_STATE_ACTIVE, "tick %u: state %d (faults 0x%x)", i, (int)core.state,
-                  (unsigned)core.fault_bits);
+    ck_assert_msg(core.state == FW_STATE_ACTIVE, "tick %u: state %d (faults 0x%x)", i,
+                  (int)core.state, (unsigned)core.fault_bits);
     FEQ(hw.torque_Nm, T, 1e-4);
     ck_assert_uint_eq(core.cmd.seq, good);
   }
@@ -2410,7 +2460,7 @@ START_TEST(valid_then_invalid_every_tick) {
   ck_assert_uint_eq(core.wd_expired, 0);
   ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], range0 + 1000);
   ck_assert_uint_eq(core.rejects[FW_REJ_SEQ], 0);
-  ck_assert_uint_eq(core.commands_superseded, 0); /* the valid one was not superseded */
+  ck_assert_uint_eq(core.commands_superseded, 0);     /* the valid one was not superseded */
   ck_assert_uint_eq(last_hb().cmd_seq_echo % 2u, 0u); /* a valid one's Seq (even) */
 }
 END_TEST
@@ -2421,8 +2471,8 @@ END_TEST
 START_TEST(superseded_counted_and_reported) {
   setup_wide_range();
   boot_active(5.0);
-  torque_cmd(6.0, 2); /* pushed out by the third: superseded */
-  torque_cmd(7.0, 3); /* the newest valid one: wins */
+  torque_cmd(6.0, 2);   /* pushed out by the third: superseded */
+  torque_cmd(7.0, 3);   /* the newest valid one: wins */
   invalid_model_cmd(4); /* newest: evaluated first, rejected */
   tick();
   FEQ(hw.torque_Nm, 7.0, 1e-4);
@@ -2458,39 +2508,55 @@ START_TEST(invalid_telemetry_not_sent_as_values) {
   boot_active(5.0);
   ticks(10);
   struct sparky_can_telemetry_status_t st;
-  ck_assert_int_eq(sparky_can_telemetry_status_unpack(&st, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_status_unpack(
+                       &st, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8),
+                   0);
   ck_assert_uint_eq(st.forward_flags & SPARKY_FLAGS_INVALID, 0);
   ck_assert_uint_eq(st.eval_flags, 0);
   struct sparky_can_telemetry_forces_t fo;
-  ck_assert_int_eq(sparky_can_telemetry_forces_unpack(&fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_forces_unpack(
+                       &fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8),
+                   0);
   ck_assert_int_ne(fo.f_oy, -32768);
   core.cmd.theta_rad = (sparky_real)0.0; /* sin(theta) = 0: GEOMETRY */
   ticks(10);
-  ck_assert_int_eq(sparky_can_telemetry_status_unpack(&st, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_status_unpack(
+                       &st, last_of(SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID)->data, 8),
+                   0);
   ck_assert_uint_ne(st.forward_flags & SPARKY_FLAG_GEOMETRY, 0);
   ck_assert_uint_ne(st.eval_flags & SPARKY_FLAG_GEOMETRY, 0);
   struct sparky_can_telemetry_torque_t tt;
-  ck_assert_int_eq(sparky_can_telemetry_torque_unpack(&tt, last_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_torque_unpack(
+                       &tt, last_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)->data, 8),
+                   0);
   ck_assert_uint_eq(st.tlm_seq, tt.tlm_seq);
   ck_assert_int_eq(tt.torque_applied, 0); /* what set_torque() got: always valid */
   ck_assert_int_eq(tt.accel_predicted, -32768);
   ck_assert_int_eq(tt.torque_requested, -32768);
-  ck_assert_int_eq(sparky_can_telemetry_forces_unpack(&fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_forces_unpack(
+                       &fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8),
+                   0);
   ck_assert_int_eq(fo.f_lx, -32768);
   ck_assert_int_eq(fo.f_ly, -32768);
   ck_assert_int_eq(fo.f_ox, -32768);
   ck_assert_int_eq(fo.f_oy, -32768);
   ck_assert(!sparky_can_telemetry_forces_f_oy_is_in_range(fo.f_oy)); /* outside the DBC range */
   struct sparky_can_telemetry_margins_a_t ma;
-  ck_assert_int_eq(sparky_can_telemetry_margins_a_unpack(&ma, last_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_margins_a_unpack(
+                       &ma, last_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)->data, 8),
+                   0);
   ck_assert_int_eq(ma.margin_floor, -32768);
   ck_assert_int_eq(ma.margin_slip, -32768);
   struct sparky_can_telemetry_margins_b_t mb;
-  ck_assert_int_eq(sparky_can_telemetry_margins_b_unpack(&mb, last_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_telemetry_margins_b_unpack(
+                       &mb, last_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)->data, 8),
+                   0);
   ck_assert_int_eq(mb.margin_tip_front, -32768);
   ck_assert_int_eq(mb.margin_stick, -32768);
   struct sparky_can_telemetry_range_t rg;
-  ck_assert_int_eq(sparky_can_telemetry_range_unpack(&rg, last_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(
+      sparky_can_telemetry_range_unpack(&rg, last_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)->data, 8),
+      0);
   ck_assert_int_eq(rg.torque_lo, -32768);
   ck_assert_int_eq(rg.torque_hi, -32768);
   ck_assert_uint_eq(core.internal_errors, 0);
@@ -2513,9 +2579,9 @@ static float sat_ref(sparky_real x, float lim) {
  * (forced white-box into the forward solution, which control() reuses while
  * the torque does not change). */
 START_TEST(telemetry_encoding_matches_generated) {
-  static const float probe[] = {NAN, INFINITY, -INFINITY, 1e30f, -1e30f, -0.0f, 0.0f,
-                                3000.0f, -3000.0f, 3000.05f, 300.0f, -300.0f, 0.05f,
-                                -0.05f, 0.005f, -0.0005f, 2.5f, -2.5f, 12.345f, 1e-40f};
+  static const float probe[] = {NAN,     INFINITY, -INFINITY, 1e30f,  -1e30f,  -0.0f, 0.0f,
+                                3000.0f, -3000.0f, 3000.05f,  300.0f, -300.0f, 0.05f, -0.05f,
+                                0.005f,  -0.0005f, 2.5f,      -2.5f,  12.345f, 1e-40f};
   const unsigned n = sizeof probe / sizeof probe[0];
   boot_active(5.0);
   ticks(10);
@@ -2529,7 +2595,8 @@ START_TEST(telemetry_encoding_matches_generated) {
     core.st.F_Ox_N = -v;
     core.st.F_Oy_N = -w;
     mg->floor_N = v, mg->contact_N = w, mg->contact_dir_N = -v, mg->slip_N = -w;
-    mg->tip_front_Nm = v * (sparky_real)0.1, mg->tip_back_Nm = w, mg->torque_Nm = -v, mg->stick_N = v;
+    mg->tip_front_Nm = v * (sparky_real)0.1, mg->tip_back_Nm = w, mg->torque_Nm = -v,
+    mg->stick_N = v;
     core.out.range.lo_Nm = w * (sparky_real)0.1;
     core.out.range.hi_Nm = v;
     core.out.torque_req_Nm = -w;
@@ -2541,29 +2608,52 @@ START_TEST(telemetry_encoding_matches_generated) {
     struct sparky_can_telemetry_margins_a_t ma;
     struct sparky_can_telemetry_margins_b_t mb;
     struct sparky_can_telemetry_range_t rg;
-    ck_assert_int_eq(sparky_can_telemetry_torque_unpack(&tt, last_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)->data, 8), 0);
-    ck_assert_int_eq(sparky_can_telemetry_forces_unpack(&fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8), 0);
-    ck_assert_int_eq(sparky_can_telemetry_margins_a_unpack(&ma, last_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)->data, 8), 0);
-    ck_assert_int_eq(sparky_can_telemetry_margins_b_unpack(&mb, last_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)->data, 8), 0);
-    ck_assert_int_eq(sparky_can_telemetry_range_unpack(&rg, last_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)->data, 8), 0);
+    ck_assert_int_eq(sparky_can_telemetry_torque_unpack(
+                         &tt, last_of(SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID)->data, 8),
+                     0);
+    ck_assert_int_eq(sparky_can_telemetry_forces_unpack(
+                         &fo, last_of(SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID)->data, 8),
+                     0);
+    ck_assert_int_eq(sparky_can_telemetry_margins_a_unpack(
+                         &ma, last_of(SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID)->data, 8),
+                     0);
+    ck_assert_int_eq(sparky_can_telemetry_margins_b_unpack(
+                         &mb, last_of(SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID)->data, 8),
+                     0);
+    ck_assert_int_eq(sparky_can_telemetry_range_unpack(
+                         &rg, last_of(SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID)->data, 8),
+                     0);
     ck_assert_uint_eq(core.st.flags & SPARKY_FLAGS_INVALID, 0); /* sent as values, not -32768 */
     ck_assert_uint_eq(core.out.flags, 0);
-    ck_assert_int_eq(tt.torque_applied, sparky_can_telemetry_torque_torque_applied_encode(sat_ref(core.torque_Nm, 300.0f)));
-    ck_assert_int_eq(tt.torque_requested, sparky_can_telemetry_torque_torque_requested_encode(sat_ref(-w, 300.0f)));
-    ck_assert_int_eq(tt.accel_predicted, sparky_can_telemetry_torque_accel_predicted_encode(sat_ref(core.st.a_mps2, 30.0f)));
+    ck_assert_int_eq(tt.torque_applied, sparky_can_telemetry_torque_torque_applied_encode(
+                                            sat_ref(core.torque_Nm, 300.0f)));
+    ck_assert_int_eq(tt.torque_requested,
+                     sparky_can_telemetry_torque_torque_requested_encode(sat_ref(-w, 300.0f)));
+    ck_assert_int_eq(tt.accel_predicted, sparky_can_telemetry_torque_accel_predicted_encode(
+                                             sat_ref(core.st.a_mps2, 30.0f)));
     ck_assert_int_eq(fo.f_lx, sparky_can_telemetry_forces_f_lx_encode(sat_ref(v, 3000.0f)));
     ck_assert_int_eq(fo.f_ly, sparky_can_telemetry_forces_f_ly_encode(sat_ref(w, 3000.0f)));
     ck_assert_int_eq(fo.f_ox, sparky_can_telemetry_forces_f_ox_encode(sat_ref(-v, 3000.0f)));
     ck_assert_int_eq(fo.f_oy, sparky_can_telemetry_forces_f_oy_encode(sat_ref(-w, 3000.0f)));
-    ck_assert_int_eq(ma.margin_floor, sparky_can_telemetry_margins_a_margin_floor_encode(sat_ref(v, 3000.0f)));
-    ck_assert_int_eq(ma.margin_contact, sparky_can_telemetry_margins_a_margin_contact_encode(sat_ref(w, 3000.0f)));
-    ck_assert_int_eq(ma.margin_contact_dir, sparky_can_telemetry_margins_a_margin_contact_dir_encode(sat_ref(-v, 3000.0f)));
-    ck_assert_int_eq(ma.margin_slip, sparky_can_telemetry_margins_a_margin_slip_encode(sat_ref(-w, 3000.0f)));
-    ck_assert_int_eq(mb.margin_tip_front, sparky_can_telemetry_margins_b_margin_tip_front_encode(sat_ref(mg->tip_front_Nm, 300.0f)));
-    ck_assert_int_eq(mb.margin_tip_back, sparky_can_telemetry_margins_b_margin_tip_back_encode(sat_ref(w, 300.0f)));
-    ck_assert_int_eq(mb.margin_torque, sparky_can_telemetry_margins_b_margin_torque_encode(sat_ref(-v, 300.0f)));
-    ck_assert_int_eq(mb.margin_stick, sparky_can_telemetry_margins_b_margin_stick_encode(sat_ref(v, 3000.0f)));
-    ck_assert_int_eq(rg.torque_lo, sparky_can_telemetry_range_torque_lo_encode(sat_ref(core.out.range.lo_Nm, 300.0f)));
+    ck_assert_int_eq(ma.margin_floor,
+                     sparky_can_telemetry_margins_a_margin_floor_encode(sat_ref(v, 3000.0f)));
+    ck_assert_int_eq(ma.margin_contact,
+                     sparky_can_telemetry_margins_a_margin_contact_encode(sat_ref(w, 3000.0f)));
+    ck_assert_int_eq(
+        ma.margin_contact_dir,
+        sparky_can_telemetry_margins_a_margin_contact_dir_encode(sat_ref(-v, 3000.0f)));
+    ck_assert_int_eq(ma.margin_slip,
+                     sparky_can_telemetry_margins_a_margin_slip_encode(sat_ref(-w, 3000.0f)));
+    ck_assert_int_eq(mb.margin_tip_front, sparky_can_telemetry_margins_b_margin_tip_front_encode(
+                                              sat_ref(mg->tip_front_Nm, 300.0f)));
+    ck_assert_int_eq(mb.margin_tip_back,
+                     sparky_can_telemetry_margins_b_margin_tip_back_encode(sat_ref(w, 300.0f)));
+    ck_assert_int_eq(mb.margin_torque,
+                     sparky_can_telemetry_margins_b_margin_torque_encode(sat_ref(-v, 300.0f)));
+    ck_assert_int_eq(mb.margin_stick,
+                     sparky_can_telemetry_margins_b_margin_stick_encode(sat_ref(v, 3000.0f)));
+    ck_assert_int_eq(rg.torque_lo, sparky_can_telemetry_range_torque_lo_encode(
+                                       sat_ref(core.out.range.lo_Nm, 300.0f)));
     ck_assert_int_eq(rg.torque_hi, sparky_can_telemetry_range_torque_hi_encode(sat_ref(v, 300.0f)));
     if (!(probe[i] == probe[i])) {
       ck_assert_int_eq(fo.f_lx, 0); /* NaN is sent as 0, never as a value */
@@ -2590,7 +2680,8 @@ START_TEST(tick_cycles_wide_and_port_stats) {
   ck_assert_int_eq(sparky_can_timing_unpack(&tm, last_of(SPARKY_CAN_TIMING_FRAME_ID)->data, 8), 0);
   ck_assert_uint_eq(tm.tick_cycles, 150000u);
   struct sparky_can_tick_stats_t ts;
-  ck_assert_int_eq(sparky_can_tick_stats_unpack(&ts, last_of(SPARKY_CAN_TICK_STATS_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(
+      sparky_can_tick_stats_unpack(&ts, last_of(SPARKY_CAN_TICK_STATS_FRAME_ID)->data, 8), 0);
   ck_assert_uint_eq(ts.tick_cycles_max, 200000u);
   ck_assert_uint_eq(ts.port_tick_cycles_max, 333333u);
   ck_assert_uint_eq(last_counters().missed_ticks, 7u);
@@ -2601,7 +2692,8 @@ END_TEST
 START_TEST(port_stats_default_zero) {
   ticks(101);
   struct sparky_can_tick_stats_t ts;
-  ck_assert_int_eq(sparky_can_tick_stats_unpack(&ts, last_of(SPARKY_CAN_TICK_STATS_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(
+      sparky_can_tick_stats_unpack(&ts, last_of(SPARKY_CAN_TICK_STATS_FRAME_ID)->data, 8), 0);
   ck_assert_uint_eq(ts.port_tick_cycles_max, 0u);
   ck_assert_uint_eq(ts.tick_cycles_max, 1000u);
   ck_assert_uint_eq(last_counters().missed_ticks, 0u);
@@ -2629,11 +2721,14 @@ START_TEST(reject_totals_wide_and_saturating) {
     tick();
   }
   struct sparky_can_reject_totals_a_t ra;
-  ck_assert_int_eq(sparky_can_reject_totals_a_unpack(&ra, last_of(SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(
+      sparky_can_reject_totals_a_unpack(&ra, last_of(SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID)->data, 8),
+      0);
   ck_assert_uint_eq(ra.rej_unknown_id, 300);
   ck_assert_uint_eq(ra.rej_dlc, 0);
   struct sparky_can_rejects_t rj;
-  ck_assert_int_eq(sparky_can_rejects_unpack(&rj, last_of(SPARKY_CAN_REJECTS_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(sparky_can_rejects_unpack(&rj, last_of(SPARKY_CAN_REJECTS_FRAME_ID)->data, 8),
+                   0);
   ck_assert_uint_eq(rj.rej_unknown_id, 300 % 256);
   /* Every class reaches its total (B: range, state, seq, overrun). */
   invalid_model_cmd(200);
@@ -2642,7 +2737,9 @@ START_TEST(reject_totals_wide_and_saturating) {
     tick();
   }
   struct sparky_can_reject_totals_b_t rb;
-  ck_assert_int_eq(sparky_can_reject_totals_b_unpack(&rb, last_of(SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(
+      sparky_can_reject_totals_b_unpack(&rb, last_of(SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID)->data, 8),
+      0);
   ck_assert_uint_eq(rb.rej_range, core.rejects[FW_REJ_RANGE]);
   ck_assert_uint_eq(rb.rej_seq, core.rejects[FW_REJ_SEQ]);
   ck_assert_uint_ge(rb.rej_seq, 1);
@@ -2650,7 +2747,9 @@ START_TEST(reject_totals_wide_and_saturating) {
   core.rejects[FW_REJ_STATE] = 65541u;
   core.rejects[FW_REJ_OVERRUN] = 0xFFFFFFFFu;
   ticks(100);
-  ck_assert_int_eq(sparky_can_reject_totals_b_unpack(&rb, last_of(SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID)->data, 8), 0);
+  ck_assert_int_eq(
+      sparky_can_reject_totals_b_unpack(&rb, last_of(SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID)->data, 8),
+      0);
   ck_assert_uint_eq(rb.rej_state, 65535);
   ck_assert_uint_eq(rb.rej_overrun, 65535);
   /* The 32-bit count itself saturates too. */
@@ -2713,7 +2812,8 @@ START_TEST(estop_of_any_length_obeyed) {
     tick();
     ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
     uint32_t n = core.rejects[FW_REJ_DLC];
-    fake_push(&hw, dlc % 2 ? id_of(SPARKY_CAN_ESTOP_FRAME_ID) : SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID, d, dlc, 0);
+    fake_push(&hw, dlc % 2 ? id_of(SPARKY_CAN_ESTOP_FRAME_ID) : SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID,
+              d, dlc, 0);
     tick();
     ck_assert_msg(core.state == FW_STATE_ESTOP, "Estop of %u bytes not obeyed", (unsigned)dlc);
     ck_assert(hw.torque_Nm == 0);

@@ -21,11 +21,11 @@
 #include "sparky_params_default.h"
 
 typedef struct fake_net {
-  int peer;        /* the test's end */
-  int fail_opens;  /* the next N opens fail with fail_errno */
+  int peer;       /* the test's end */
+  int fail_opens; /* the next N opens fail with fail_errno */
   int fail_errno;
   int opens;
-  int check_err;   /* returned (negated) by check when non-zero */
+  int check_err; /* returned (negated) by check when non-zero */
 } fake_net;
 
 static int fn_open(void *arg, const char *iface, uint8_t node, int *ifindex) {

@@ -14,21 +14,23 @@
 
 /* Pack, unpack, compare the structs; pack into too short a buffer fails;
  * every frame is 8 bytes.  Fills the struct from `fill` with seed s. */
-#define ROUND_TRIP(name, fill)                                                 \
-  do {                                                                         \
-    for (unsigned s = 0; s < 64; ++s) {                                        \
-      struct sparky_can_##name##_t a, b;                                       \
-      uint8_t buf[8];                                                          \
-      memset(&a, 0, sizeof a);                                                 \
-      memset(&b, 0, sizeof b); /* (unselected multiplexed signals stay 0) */                                              \
-      fill;                                                                    \
-      ck_assert_int_eq(sparky_can_##name##_pack(buf, &a, sizeof buf), 8);      \
-      ck_assert_int_eq(sparky_can_##name##_unpack(&b, buf, sizeof buf), 0);    \
-      /* bit-exact round trip; both zero-filled first, so padding agrees */   \
-      ck_assert_int_eq(memcmp(&a, &b, sizeof a), 0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c) */ \
-      ck_assert_int_eq(sparky_can_##name##_pack(buf, &a, 7), -EINVAL);         \
-      ck_assert_int_eq(sparky_can_##name##_unpack(&b, buf, 7), -EINVAL);       \
-    }                                                                          \
+#define ROUND_TRIP(name, fill)                                                                     \
+  do {                                                                                             \
+    for (unsigned s = 0; s < 64; ++s) {                                                            \
+      struct sparky_can_##name##_t a, b;                                                           \
+      uint8_t buf[8];                                                                              \
+      memset(&a, 0, sizeof a);                                                                     \
+      memset(&b, 0, sizeof b); /* (unselected multiplexed signals stay 0) */                       \
+      fill;                                                                                        \
+      ck_assert_int_eq(sparky_can_##name##_pack(buf, &a, sizeof buf), 8);                          \
+      ck_assert_int_eq(sparky_can_##name##_unpack(&b, buf, sizeof buf), 0);                        \
+      /* bit-exact round trip; both zero-filled first, so padding agrees */                        \
+      ck_assert_int_eq(                                                                            \
+          memcmp(&a, &b, sizeof a),                                                                \
+          0); /* NOLINT(bugprone-suspicious-memory-comparison,cert-exp42-c,cert-flp37-c) */        \
+      ck_assert_int_eq(sparky_can_##name##_pack(buf, &a, 7), -EINVAL);                             \
+      ck_assert_int_eq(sparky_can_##name##_unpack(&b, buf, 7), -EINVAL);                           \
+    }                                                                                              \
   } while (0)
 
 /* Pseudo-random raw values, including the extremes (seeds 0 and 1). */
@@ -61,12 +63,16 @@ START_TEST(rt_host_to_node) {
     a.contact_mode = (uint8_t)U(2, 2);
     a.direction = (uint8_t)U(2, 3);
     a.seq = (uint8_t)U(8, 4);
-    if (a.mode == 1) a.torque_setpoint = S16(5);
-    if (a.mode == 2) a.accel_setpoint = S16(6);
+    if (a.mode == 1)
+      a.torque_setpoint = S16(5);
+    if (a.mode == 2)
+      a.accel_setpoint = S16(6);
     /* Theta and Phi belong to the torque and accel modes: an idle Command
      * carries neither (bytes 4..7 are 0). */
-    if (a.mode != 0) a.theta = (uint16_t)U(16, 7);
-    if (a.mode != 0) a.phi = S16(8);
+    if (a.mode != 0)
+      a.theta = (uint16_t)U(16, 7);
+    if (a.mode != 0)
+      a.phi = S16(8);
   });
   ROUND_TRIP(clear_faults, a.clear_estop = (uint8_t)U(1, 1));
   ROUND_TRIP(param_set, {
@@ -221,13 +227,13 @@ START_TEST(phys_round_trip) {
   for (int i = -300; i <= 300; ++i) {
     float T = (float)i * 0.9973f;
     FEQ(sparky_can_command_torque_setpoint_decode(sparky_can_command_torque_setpoint_encode(T)), T,
-                           0.005f + 1e-4f);
+        0.005f + 1e-4f);
     float a = (float)i * 0.0997f;
     FEQ(sparky_can_command_accel_setpoint_decode(sparky_can_command_accel_setpoint_encode(a)), a,
-                           0.0005f + 1e-5f);
+        0.0005f + 1e-5f);
     float F = (float)i * 9.97f;
     FEQ(sparky_can_telemetry_forces_f_lx_decode(sparky_can_telemetry_forces_f_lx_encode(F)), F,
-                           0.05f + 1e-3f);
+        0.05f + 1e-3f);
   }
 }
 END_TEST
@@ -251,15 +257,29 @@ START_TEST(saturation_limits_match_dbc) {
 END_TEST
 
 START_TEST(id_scheme) {
-  const uint32_t ids[] = {
-      SPARKY_CAN_ESTOP_FRAME_ID,           SPARKY_CAN_FAULT_FRAME_ID,           SPARKY_CAN_HEARTBEAT_FRAME_ID,
-      SPARKY_CAN_COMMAND_FRAME_ID,         SPARKY_CAN_CLEAR_FAULTS_FRAME_ID,    SPARKY_CAN_PARAM_SET_FRAME_ID,
-      SPARKY_CAN_PARAM_GET_FRAME_ID,       SPARKY_CAN_PARAM_REPLY_FRAME_ID,     SPARKY_CAN_VERSION_GET_FRAME_ID,
-      SPARKY_CAN_VERSION_FRAME_ID,         SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID, SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID,
-      SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID, SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID,
-      SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID, SPARKY_CAN_BUS_HEALTH_FRAME_ID,      SPARKY_CAN_REJECTS_FRAME_ID,
-      SPARKY_CAN_TIMING_FRAME_ID,          SPARKY_CAN_TICK_STATS_FRAME_ID,      SPARKY_CAN_COUNTERS_FRAME_ID,
-      SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID, SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID};
+  const uint32_t ids[] = {SPARKY_CAN_ESTOP_FRAME_ID,
+                          SPARKY_CAN_FAULT_FRAME_ID,
+                          SPARKY_CAN_HEARTBEAT_FRAME_ID,
+                          SPARKY_CAN_COMMAND_FRAME_ID,
+                          SPARKY_CAN_CLEAR_FAULTS_FRAME_ID,
+                          SPARKY_CAN_PARAM_SET_FRAME_ID,
+                          SPARKY_CAN_PARAM_GET_FRAME_ID,
+                          SPARKY_CAN_PARAM_REPLY_FRAME_ID,
+                          SPARKY_CAN_VERSION_GET_FRAME_ID,
+                          SPARKY_CAN_VERSION_FRAME_ID,
+                          SPARKY_CAN_TELEMETRY_TORQUE_FRAME_ID,
+                          SPARKY_CAN_TELEMETRY_FORCES_FRAME_ID,
+                          SPARKY_CAN_TELEMETRY_MARGINS_A_FRAME_ID,
+                          SPARKY_CAN_TELEMETRY_MARGINS_B_FRAME_ID,
+                          SPARKY_CAN_TELEMETRY_RANGE_FRAME_ID,
+                          SPARKY_CAN_BUS_HEALTH_FRAME_ID,
+                          SPARKY_CAN_REJECTS_FRAME_ID,
+                          SPARKY_CAN_TIMING_FRAME_ID,
+                          SPARKY_CAN_TICK_STATS_FRAME_ID,
+                          SPARKY_CAN_COUNTERS_FRAME_ID,
+                          SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID,
+                          SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID,
+                          SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID};
   for (unsigned i = 0; i < sizeof ids / sizeof ids[0]; ++i) {
     ck_assert_uint_eq(ids[i] >> FW_NODE_SHIFT, 1u); /* the DBC describes node 1 */
     ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..22 in order */

@@ -44,7 +44,9 @@ static volatile uint32_t sink_u;
 static volatile sparky_real sink_r;
 
 /* ---- the measured wrappers ---- */
-NOINLINE static void fcw_sincos(sparky_real x, sparky_real *s, sparky_real *c) { sparky_sincos(x, s, c); }
+NOINLINE static void fcw_sincos(sparky_real x, sparky_real *s, sparky_real *c) {
+  sparky_sincos(x, s, c);
+}
 /* sparky_sin and sparky_cos are HOT in their own right (they are not
  * sparky_sincos as far as the header is concerned).  The wrapper of sin is
  * fcw_sine, not fcw_sin: with --dump-after=fcw_sin beside
@@ -62,16 +64,16 @@ NOINLINE static uint32_t fcw_forward(const sparky_params *p, const sparky_input 
                                      sparky_state *st) {
   return sparky_forward(p, in, (sparky_direction)d, (sparky_mode)m, st);
 }
-NOINLINE static uint32_t fcw_inverse(const sparky_params *p, const sparky_input *in, int d, sparky_real a,
-                                     sparky_real *T) {
+NOINLINE static uint32_t fcw_inverse(const sparky_params *p, const sparky_input *in, int d,
+                                     sparky_real a, sparky_real *T) {
   return sparky_inverse(p, in, (sparky_direction)d, a, T);
 }
 NOINLINE static void fcw_residuals(const sparky_params *p, const sparky_input *in, int d,
                                    const sparky_state *st, sparky_residual_report *rep) {
   sparky_residuals(p, in, (sparky_direction)d, st, rep);
 }
-NOINLINE static uint32_t fcw_torque_range(const sparky_params *p, const sparky_input *in, int d, int m,
-                                          sparky_torque_interval *r) {
+NOINLINE static uint32_t fcw_torque_range(const sparky_params *p, const sparky_input *in, int d,
+                                          int m, sparky_torque_interval *r) {
   return sparky_torque_range(p, in, (sparky_direction)d, (sparky_mode)m, r);
 }
 NOINLINE static uint32_t fcw_envelope(const sparky_params *p, const sparky_input *in, int d, int m,
@@ -82,27 +84,33 @@ NOINLINE static uint32_t fcw_push_pull(const sparky_params *p, const sparky_inpu
                                        sparky_strategy_comparison *c) {
   return sparky_push_pull(p, in, c);
 }
-NOINLINE static sparky_real fcw_corner_tip_lift(sparky_real mu3, sparky_real F_Oy, sparky_real F_Lx, int d) {
+NOINLINE static sparky_real fcw_corner_tip_lift(sparky_real mu3, sparky_real F_Oy, sparky_real F_Lx,
+                                                int d) {
   return sparky_corner_tip_lift(mu3, F_Oy, F_Lx, (sparky_direction)d);
 }
 
 /* The pre-validated model and the functions on a linearisation. */
-NOINLINE static uint32_t fcw_model_init(sparky_model *m, const sparky_params *p) { return sparky_model_init(m, p); }
-NOINLINE static uint32_t fcw_model_forward(const sparky_model *m, const sparky_input *in, int d, int mo,
-                                           sparky_state *st) {
+NOINLINE static uint32_t fcw_model_init(sparky_model *m, const sparky_params *p) {
+  return sparky_model_init(m, p);
+}
+NOINLINE static uint32_t fcw_model_forward(const sparky_model *m, const sparky_input *in, int d,
+                                           int mo, sparky_state *st) {
   return sparky_model_forward(m, in, (sparky_direction)d, (sparky_mode)mo, st);
 }
-NOINLINE static uint32_t fcw_model_linearize(const sparky_model *m, const sparky_input *in, int d, int mo,
-                                             sparky_linear *lin) {
+NOINLINE static uint32_t fcw_model_linearize(const sparky_model *m, const sparky_input *in, int d,
+                                             int mo, sparky_linear *lin) {
   return sparky_model_linearize(m, in, (sparky_direction)d, (sparky_mode)mo, lin);
 }
-NOINLINE static uint32_t fcw_linear_evaluate(const sparky_linear *lin, sparky_real T, sparky_state *st) {
+NOINLINE static uint32_t fcw_linear_evaluate(const sparky_linear *lin, sparky_real T,
+                                             sparky_state *st) {
   return sparky_linear_evaluate(lin, T, st);
 }
-NOINLINE static uint32_t fcw_linear_torque_range(const sparky_linear *lin, sparky_torque_interval *r) {
+NOINLINE static uint32_t fcw_linear_torque_range(const sparky_linear *lin,
+                                                 sparky_torque_interval *r) {
   return sparky_linear_torque_range(lin, r);
 }
-NOINLINE static uint32_t fcw_linear_inverse(const sparky_linear *lin, sparky_real a, sparky_real *T) {
+NOINLINE static uint32_t fcw_linear_inverse(const sparky_linear *lin, sparky_real a,
+                                            sparky_real *T) {
   return sparky_linear_inverse(lin, a, T);
 }
 NOINLINE static uint32_t fcw_linear_envelope(const sparky_linear *lin, sparky_envelope_result *e) {
@@ -110,7 +118,9 @@ NOINLINE static uint32_t fcw_linear_envelope(const sparky_linear *lin, sparky_en
 }
 
 /* The full planar dynamics (sparky/full.h). */
-NOINLINE static uint32_t fcw_body_params_check(const sparky_body_params *b) { return sparky_body_params_check(b); }
+NOINLINE static uint32_t fcw_body_params_check(const sparky_body_params *b) {
+  return sparky_body_params_check(b);
+}
 NOINLINE static uint32_t fcw_full_model_init(sparky_full_model *m, const sparky_params *p,
                                              const sparky_body_params *b) {
   return sparky_full_model_init(m, p, b);
@@ -125,7 +135,8 @@ NOINLINE static uint32_t fcw_full_impulse(const sparky_full_model *m, const spar
                                           sparky_full_state *after, sparky_full_result *r) {
   return sparky_full_impulse(m, x, mo, u, after, r);
 }
-NOINLINE static sparky_real fcw_full_energy(const sparky_full_model *m, const sparky_full_state *x) {
+NOINLINE static sparky_real fcw_full_energy(const sparky_full_model *m,
+                                            const sparky_full_state *x) {
   return sparky_full_energy(m, x);
 }
 
@@ -147,12 +158,14 @@ static uint64_t next_u64(void) {
   z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
   return z ^ (z >> 31);
 }
-static double uni(double lo, double hi) { return lo + (hi - lo) * (double)(next_u64() >> 11) * 0x1.0p-53; }
+static double uni(double lo, double hi) {
+  return lo + (hi - lo) * (double)(next_u64() >> 11) * 0x1.0p-53;
+}
 static sparky_real R(double x) { return (sparky_real)x; }
 
 static void default_params(sparky_params *p) {
-  const sparky_params d = {R(1.5),  R(20.0), R(15.0), R(0.1), R(0.35), R(0.6), R(0.4), R(9.81),
-                           R(0.4),  R(0.4),  R(0.1),  R(0.9), R(0.5),  R(30.0), R(-1.0)};
+  const sparky_params d = {R(1.5), R(20.0), R(15.0), R(0.1), R(0.35), R(0.6),  R(0.4), R(9.81),
+                           R(0.4), R(0.4),  R(0.1),  R(0.9), R(0.5),  R(30.0), R(-1.0)};
   *p = d;
 }
 
@@ -174,8 +187,8 @@ static void random_params(sparky_params *p) {
   p->eq6_inertia = R(next_u64() & 1u ? 1.0 : -1.0);
 }
 
-static const double bad_values[] = {NAN, INFINITY, -INFINITY, 0.0, -0.0, -1.0, 2e6, -2e6, 1e-4,
-                                    1e-30, 1e30, 0.5, 3.0};
+static const double bad_values[] = {NAN,  INFINITY, -INFINITY, 0.0,  -0.0, -1.0, 2e6,
+                                    -2e6, 1e-4,     1e-30,     1e30, 0.5,  3.0};
 #define N_BAD (sizeof bad_values / sizeof bad_values[0])
 
 static void make_cases(void) {
@@ -196,7 +209,8 @@ static void make_cases(void) {
     switch (kind) {
     case 0: /* singular theta */
     {
-      const double th[] = {0.0, -0.0, 3.141592653589793, 1e-4, 9.99e-4, -0.5, 4.0, 6.283185307179586};
+      const double th[] = {0.0,  -0.0, 3.141592653589793, 1e-4, 9.99e-4,
+                           -0.5, 4.0,  6.283185307179586};
       c->in.theta_rad = R(th[(unsigned)i / 10u % 8u]);
       break;
     }
@@ -204,10 +218,14 @@ static void make_cases(void) {
     {
       double v = bad_values[(unsigned)i / 10u % N_BAD];
       unsigned which = (unsigned)i / 130u % 4u;
-      if (which == 0) c->in.theta_rad = R(v);
-      if (which == 1) c->in.phi_rad = R(v);
-      if (which == 2) c->in.torque_Nm = R(v * 1e7);
-      if (which == 3) c->a_target = R(v * 1e7);
+      if (which == 0)
+        c->in.theta_rad = R(v);
+      if (which == 1)
+        c->in.phi_rad = R(v);
+      if (which == 2)
+        c->in.torque_Nm = R(v * 1e7);
+      if (which == 3)
+        c->a_target = R(v * 1e7);
       c->x = R(v * 1e4);
       c->mu3 = R(v);
       c->F_Oy = R(v * 1e3);
@@ -242,8 +260,7 @@ static void make_cases(void) {
       default_params(&c->p);
       c->dir = 0;
       break;
-    default: /* random valid */
-      break;
+    default: /* random valid */ break;
     }
   }
 }
@@ -298,7 +315,9 @@ int main(void) {
      * (NaN, inf and huge ones among them) and every mode, valid or not. */
     sparky_body_params bp;
     sparky_body_params_default(&c->p, &bp);
-    if (i % 10 == 2) ((sparky_real *)(void *)&bp)[(unsigned)i / 10u % 3u] = R(bad_values[(unsigned)i / 30u % N_BAD]);
+    if (i % 10 == 2)
+      ((sparky_real *)(void *)&bp)[(unsigned)i / 10u % 3u] =
+          R(bad_values[(unsigned)i / 30u % N_BAD]);
     sparky_full_model fm;
     sparky_full_state fx, fafter;
     sparky_full_result fr;
@@ -325,13 +344,13 @@ int main(void) {
     sink_u = fcw_control_loop((uint32_t)i);
     calls++;
   }
-  static const char *const names[] = {"sincos",   "params_check", "linearize",    "forward",
-                                      "inverse",  "residuals",    "torque_range", "envelope",
-                                      "push_pull", "corner_tip_lift", "model_init",
-                                      "model_forward", "model_linearize", "linear_evaluate",
-                                      "linear_torque_range", "linear_inverse", "linear_envelope",
-                                      "body_params_check", "full_model_init", "full_evaluate",
-                                      "full_impulse", "full_energy", "control_loop"};
+  static const char *const names[] = {
+      "sincos",          "params_check",      "linearize",           "forward",
+      "inverse",         "residuals",         "torque_range",        "envelope",
+      "push_pull",       "corner_tip_lift",   "model_init",          "model_forward",
+      "model_linearize", "linear_evaluate",   "linear_torque_range", "linear_inverse",
+      "linear_envelope", "body_params_check", "full_model_init",     "full_evaluate",
+      "full_impulse",    "full_energy",       "control_loop"};
   for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
     printf("calls fcw_%s %ld\n", names[k], calls);
   }

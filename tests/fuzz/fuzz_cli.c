@@ -213,13 +213,15 @@ static void check_at(const cli_profile *p, double t, size_t k_expect, int at_kno
   cli_profile_at(p, t, &in);
   double v_ref = 0.0, a_ref = 0.0;
   if (p->kind == CLI_PROFILE_VELOCITY) {
-    FUZZ_REQUIRE(in.torque_Nm == 0.0, "velocity profile_at(%.17g): torque %g", t, (double)in.torque_Nm);
+    FUZZ_REQUIRE(in.torque_Nm == 0.0, "velocity profile_at(%.17g): torque %g", t,
+                 (double)in.torque_Nm);
     cli_profile_ref_at(p, t, &v_ref, &a_ref);
     /* the slope may overflow to an infinity between knots a subnormal apart, never to NaN */
     FUZZ_REQUIRE(!isnan(a_ref), "profile_ref_at(%.17g): slope NaN", t);
   }
   const double *col[3] = {value_col(p), p->theta_rad, p->phi_rad};
-  const sparky_real got[3] = {p->kind == CLI_PROFILE_VELOCITY ? v_ref : in.torque_Nm, in.theta_rad, in.phi_rad};
+  const sparky_real got[3] = {p->kind == CLI_PROFILE_VELOCITY ? v_ref : in.torque_Nm, in.theta_rad,
+                              in.phi_rad};
   size_t k = cli_profile_next_knot(p, t);
   FUZZ_REQUIRE(k == k_expect, "next_knot(%.17g) = %zu, expected %zu", t, k, k_expect);
   for (int c = 0; c < 3; ++c) {
@@ -248,14 +250,15 @@ static void fuzz_profile(const char *text, cli_profile_kind kind) {
   int rc = cli_profile_parse_kind("fuzz.csv", text, kind, &p, err, sizeof err);
   if (rc != 0) {
     FUZZ_REQUIRE(rc == -1, "cli_profile_parse returned %d", rc);
-    FUZZ_REQUIRE(p.n == 0 && p.t_s == NULL && p.torque_Nm == NULL && p.v_mps == NULL && p.theta_rad == NULL &&
-                     p.phi_rad == NULL,
+    FUZZ_REQUIRE(p.n == 0 && p.t_s == NULL && p.torque_Nm == NULL && p.v_mps == NULL &&
+                     p.theta_rad == NULL && p.phi_rad == NULL,
                  "failed parse left n = %zu and arrays", p.n);
     check_message(err, "fuzz.csv", "profile");
     return;
   }
   FUZZ_REQUIRE(p.kind == kind && p.n >= 1 && p.n <= CLI_PROFILE_MAX, "profile with %zu knots", p.n);
-  FUZZ_REQUIRE((kind == CLI_PROFILE_VELOCITY ? p.torque_Nm : p.v_mps) == NULL, "the other kind's column allocated");
+  FUZZ_REQUIRE((kind == CLI_PROFILE_VELOCITY ? p.torque_Nm : p.v_mps) == NULL,
+               "the other kind's column allocated");
   for (size_t i = 0; i < p.n; ++i) {
     FUZZ_REQUIRE(isfinite(p.t_s[i]) && isfinite(value_col(&p)[i]) && isfinite(p.theta_rad[i]) &&
                      isfinite(p.phi_rad[i]),

@@ -195,7 +195,6 @@ static int is_clear_frame(const fake *k, const fw_frame *f) {
   return f->id == node_id_of(k, SPARKY_CAN_CLEAR_FAULTS_FRAME_ID);
 }
 
-
 /* Equal bit for bit (as reals compare; no NaN reaches these). */
 static int same_eval(const fw_eval *a, const fw_eval *b) {
   return a->torque_req_Nm == b->torque_req_Nm && a->torque_Nm == b->torque_Nm &&
@@ -207,12 +206,13 @@ static int same_eval(const fw_eval *a, const fw_eval *b) {
 
 static int same_state(const sparky_state *a, const sparky_state *b) {
   const sparky_margins *g = &a->margins, *h = &b->margins;
-  return a->flags == b->flags && a->a_mps2 == b->a_mps2 && a->N_x_N == b->N_x_N && a->N_y_N == b->N_y_N &&
-         a->F_Wx_N == b->F_Wx_N && a->F_Wy_N == b->F_Wy_N && a->F_Lx_N == b->F_Lx_N &&
-         a->F_Ly_N == b->F_Ly_N && a->F_Ox_N == b->F_Ox_N && a->F_Oy_N == b->F_Oy_N &&
-         a->x_p_m == b->x_p_m && a->h_L_m == b->h_L_m && g->floor_N == h->floor_N &&
-         g->contact_N == h->contact_N && g->contact_dir_N == h->contact_dir_N &&
-         g->tip_front_Nm == h->tip_front_Nm && g->tip_back_Nm == h->tip_back_Nm && g->slip_N == h->slip_N &&
+  return a->flags == b->flags && a->a_mps2 == b->a_mps2 && a->N_x_N == b->N_x_N &&
+         a->N_y_N == b->N_y_N && a->F_Wx_N == b->F_Wx_N && a->F_Wy_N == b->F_Wy_N &&
+         a->F_Lx_N == b->F_Lx_N && a->F_Ly_N == b->F_Ly_N && a->F_Ox_N == b->F_Ox_N &&
+         a->F_Oy_N == b->F_Oy_N && a->x_p_m == b->x_p_m && a->h_L_m == b->h_L_m &&
+         g->floor_N == h->floor_N && g->contact_N == h->contact_N &&
+         g->contact_dir_N == h->contact_dir_N && g->tip_front_Nm == h->tip_front_Nm &&
+         g->tip_back_Nm == h->tip_back_Nm && g->slip_N == h->slip_N &&
          g->torque_Nm == h->torque_Nm && g->stick_N == h->stick_N;
 }
 
@@ -237,11 +237,11 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   int params_ok = sparky_params_check(&c->params) == 0u;
   /* The core's checked model follows its parameters (re-initialised on every
    * change): the same set when valid, the flagged harmless set when not. */
-  FUZZ_REQUIRE(params_ok ? (c->model.flags == 0u &&
-                            memcmp(&c->model.p, &c->params, sizeof c->params) == 0)
-                         : c->model.flags == SPARKY_FLAG_PARAMS,
-               "model out of step with the parameters (model flags 0x%x, params %s)",
-               (unsigned)c->model.flags, params_ok ? "valid" : "invalid");
+  FUZZ_REQUIRE(
+      params_ok ? (c->model.flags == 0u && memcmp(&c->model.p, &c->params, sizeof c->params) == 0)
+                : c->model.flags == SPARKY_FLAG_PARAMS,
+      "model out of step with the parameters (model flags 0x%x, params %s)",
+      (unsigned)c->model.flags, params_ok ? "valid" : "invalid");
   FUZZ_REQUIRE(params_ok || T == 0, "invalid parameters (boot fault) and torque %g", (double)T);
   FUZZ_REQUIRE(!params_ok || fabs((double)T) <= (double)c->params.T_max_Nm,
                "|torque| %.9g > T_max %.9g (state %d, ramping %u)", (double)T,
@@ -316,7 +316,8 @@ static void tick_and_check(fw_core *c, fake *k, const snapshot *before, int firs
   {
     fw_eval fresh;
     fw_core_evaluate(&c->model, &c->cmd, &fresh);
-    FUZZ_REQUIRE(same_eval(&fresh, &c->out), "cached evaluation differs from a fresh one of the setpoint");
+    FUZZ_REQUIRE(same_eval(&fresh, &c->out),
+                 "cached evaluation differs from a fresh one of the setpoint");
     sparky_state st;
     if (c->st_cached) {
       uint32_t fk = sparky_linear_evaluate(&fresh.lin, c->st_torque_Nm, &st);

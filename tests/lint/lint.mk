@@ -1,6 +1,7 @@
 # tests/lint/: static analysis, the clang build, valgrind memcheck, and the soak run.
 #
-#   make lint            cppcheck and clang-tidy on lib/, cli/ and firmware/; fails on any finding
+#   make lint            clang-format, cppcheck and clang-tidy on lib/, cli/ and firmware/;
+#                        fails on any finding
 #   make check-lint      the same, but only the (part, tool) pairs in LINT_GATE fail the
 #                        check; the others are printed as "reported" (CHECK_TARGETS)
 #   make check-clang     lib/ built with clang -Werror (both precisions, gating); cli/ and
@@ -9,7 +10,8 @@
 #   make check-memcheck  valgrind memcheck over the fuzz regression drivers and a set of
 #                        sparky-dyn runs (eval, simulate, sweep, push-pull, envelope,
 #                        bad input); prints every command it ran (CHECK_TARGETS)
-#   make format-check    clang-format --dry-run over lib/, cli/, firmware/ (report only)
+#   make format-check    clang-format --dry-run over the C sources (also a check-lint pair)
+#   make format          clang-format -i over the same files
 #   make soak            SOAK_SECONDS=600: the firmware on vcan (tests/vcan harness)
 #
 # Configuration: .clang-tidy and .clang-format at the top, tests/lint/cppcheck-suppressions.xml.
@@ -25,7 +27,7 @@ VALGRIND ?= valgrind
 
 # (part, tool) pairs that fail check-lint (tool: cppcheck or tidy).  A pair
 # joins once it runs clean; `make lint` always checks every pair.
-LINT_GATE ?= lib:cppcheck lib:tidy cli:cppcheck cli:tidy firmware:cppcheck firmware:tidy firmware-stm32:cppcheck firmware-stm32:tidy
+LINT_GATE ?= tree:format lib:cppcheck lib:tidy cli:cppcheck cli:tidy firmware:cppcheck firmware:tidy firmware-stm32:cppcheck firmware-stm32:tidy
 # Parts whose clang -Werror build fails check-clang (lib always does).
 CLANG_GATE ?= cli firmware-core firmware-linux firmware-stm32
 
@@ -95,7 +97,7 @@ lint-tidy-$(1):
 endef
 $(foreach p,$(LINT_PARTS),$(eval $(call lint_part_rules,$(p))))
 
-LINT_PAIRS := $(foreach p,$(LINT_PARTS),$(p):cppcheck $(p):tidy)
+LINT_PAIRS := $(foreach p,$(LINT_PARTS),$(p):cppcheck $(p):tidy) tree:format
 # $(1) = 1 to fail on every pair, 0 to fail on LINT_GATE pairs only.
 define lint_all
 	@pass=0; fail=0; reported=""; for pair in $(LINT_PAIRS); do \
@@ -179,18 +181,13 @@ check-memcheck: $(MEMCHECK_DEPS)
 	@tests/lint/memcheck.sh $(BIN) $(FUZZ_DIR) $(LINT_DIR)/memcheck $(MEMCHECK_MODE)
 
 # --- clang-format ----------------------------------------------------------------
-# Report only: what clang-format would change in each part (files are their
-# owners'; nobody reformats someone else's code).
-.PHONY: format-check
-format-check:
-	@for part in lib cli firmware tests/fuzz; do \
-	  files=$$(find $$part -name '*.[ch]' -not -path 'firmware/proto/*' 2>/dev/null | sort); \
-	  [ -n "$$files" ] || continue; n=0; lines=0; \
-	  for f in $$files; do \
-	    k=$$(clang-format --dry-run $$f 2>&1 | grep -c 'warning:'); \
-	    if [ $$k -gt 0 ]; then n=$$((n+1)); lines=$$((lines+k)); echo "  $$f: $$k places"; fi; \
-	  done; echo "format $$part: $$(echo $$files | wc -w) files, $$n would change ($$lines places)"; \
-	done
+# The tree follows .clang-format (a gating pair of check-lint); `make format`
+# applies it.  Generated sources are left as their generators write them.
+.PHONY: format format-check lint-format-tree
+format:
+	@tests/lint/format.sh fix
+format-check lint-format-tree:
+	@tests/lint/format.sh check
 
 DEB_PACKAGES += cppcheck clang clang-tidy clang-format valgrind
 CHECK_TARGETS += check-lint check-clang check-memcheck

@@ -3,7 +3,8 @@
 
 #include <string.h>
 
-#define TSR_MB_BITS(n) (BXCAN_TSR_RQCP(n) | BXCAN_TSR_TXOK(n) | BXCAN_TSR_ALST(n) | BXCAN_TSR_TERR(n))
+#define TSR_MB_BITS(n)                                                                             \
+  (BXCAN_TSR_RQCP(n) | BXCAN_TSR_TXOK(n) | BXCAN_TSR_ALST(n) | BXCAN_TSR_TERR(n))
 #define RESET_MCR 0x00010002u
 #define RESET_MSR 0x00000C02u
 #define RESET_TSR 0x1C000000u
@@ -23,7 +24,8 @@ static void publish(bxcan_model *m) {
   uint32_t tsr = m->hw_tsr & ~(3u << BXCAN_TSR_CODE_SHIFT);
   unsigned code = 0u;
   for (unsigned n = 3u; n-- > 0u;) {
-    if ((tsr & BXCAN_TSR_TME(n)) && !(m->prefer_highest && (tsr & BXCAN_TSR_TME(code)) && code > n)) {
+    if ((tsr & BXCAN_TSR_TME(n)) &&
+        !(m->prefer_highest && (tsr & BXCAN_TSR_TME(code)) && code > n)) {
       code = n; /* lowest-numbered empty mailbox, or the highest with prefer_highest */
     }
   }
@@ -225,7 +227,8 @@ static int filter_match(const bxcan_model *m, uint32_t idreg, unsigned *fifo, un
 
 int bxcan_model_deliver(bxcan_model *m, uint32_t id, int extended, int rtr, uint8_t dlc,
                         const uint8_t *data) {
-  uint32_t idreg = extended ? ((id << BXCAN_IR_EXID_SHIFT) | BXCAN_IR_IDE) : (id << BXCAN_IR_STID_SHIFT);
+  uint32_t idreg =
+      extended ? ((id << BXCAN_IR_EXID_SHIFT) | BXCAN_IR_IDE) : (id << BXCAN_IR_STID_SHIFT);
   idreg |= rtr ? BXCAN_IR_RTR : 0u;
   unsigned fifo = 0u, fmi = 0u;
   if (!filter_match(m, idreg, &fifo, &fmi) || fifo != 0u) {

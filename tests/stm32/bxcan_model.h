@@ -46,20 +46,20 @@ typedef struct bxcan_model {
   bxcan_regs shadow;
   uint32_t prev_fmr;
   /* test knobs and observations */
-  int dead;               /* 1: never acknowledge INRQ/SLEEP */
-  int prefer_highest;     /* 1: TSR.CODE names the highest-numbered empty mailbox (RM0090 only
+  int dead;              /* 1: never acknowledge INRQ/SLEEP */
+  int prefer_highest;    /* 1: TSR.CODE names the highest-numbered empty mailbox (RM0090 only
                              says "the next free"; the driver must follow CODE) */
-  unsigned syncs;         /* sync calls */
-  unsigned resets;        /* MCR.RESET seen */
-  unsigned init_entries;  /* transitions into initialisation mode */
+  unsigned syncs;        /* sync calls */
+  unsigned resets;       /* MCR.RESET seen */
+  unsigned init_entries; /* transitions into initialisation mode */
   unsigned init_exits;
-  unsigned violations;    /* rule violations (see above) */
-  unsigned aborted;       /* ABRQ requests */
+  unsigned violations;              /* rule violations (see above) */
+  unsigned aborted;                 /* ABRQ requests */
   uint32_t tx_log[MODEL_TX_LOG][4]; /* TIR, TDTR, TDLR, TDHR of each transmitted frame */
   unsigned tx_log_mailbox[MODEL_TX_LOG];
   unsigned tx_n;
-  int recovery_armed;     /* bus-off and the software has requested init mode (ABOM = 0) */
-  int recovery_ready;     /* ... and left it again: the bus-idle sequence may complete */
+  int recovery_armed; /* bus-off and the software has requested init mode (ABOM = 0) */
+  int recovery_ready; /* ... and left it again: the bus-idle sequence may complete */
 } bxcan_model;
 
 /** Power-on state (reset values of RM0090 32.9). */

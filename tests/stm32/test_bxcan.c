@@ -99,7 +99,8 @@ START_TEST(init_programs_controller) {
   ck_assert(mcr & BXCAN_MCR_INRQ);
   ck_assert(mcr & BXCAN_MCR_TXFP);
   ck_assert(mcr & BXCAN_MCR_ABOM);
-  ck_assert(!(mcr & (BXCAN_MCR_SLEEP | BXCAN_MCR_NART | BXCAN_MCR_TTCM | BXCAN_MCR_AWUM | BXCAN_MCR_RFLM)));
+  ck_assert(!(
+      mcr & (BXCAN_MCR_SLEEP | BXCAN_MCR_NART | BXCAN_MCR_TTCM | BXCAN_MCR_AWUM | BXCAN_MCR_RFLM)));
   ck_assert(model.regs.MSR & BXCAN_MSR_INAK);
   bxcan_timing t;
   ck_assert_int_eq(bxcan_compute_timing(42000000u, 1000000u, &t), BXCAN_OK);

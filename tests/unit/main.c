@@ -7,7 +7,8 @@
 
 int main(void) {
   printf("sparky unit tests, %s build (sparky_real = %s), seed 0x%llx (SPARKY_TEST_SEED)\n",
-         PRECISION_NAME, SPARKY_REAL_IS_FLOAT ? "float" : "double", (unsigned long long)test_seed());
+         PRECISION_NAME, SPARKY_REAL_IS_FLOAT ? "float" : "double",
+         (unsigned long long)test_seed());
   SRunner *sr = srunner_create(suite_params());
   srunner_add_suite(sr, suite_trig());
   srunner_add_suite(sr, suite_dynamics());

@@ -10,7 +10,8 @@ static const sparky_direction DIRS[3] = {SPARKY_DIR_BACKWARD, SPARKY_DIR_REST, S
 
 /* A margin and its flag: flag => margin < 0; margin >= 0 => no flag; a margin
  * clearly negative (beyond rounding of its scale) => flag. */
-static void check_flag(uint32_t flags, uint32_t bit, sparky_real margin, ld scale, const char *name) {
+static void check_flag(uint32_t flags, uint32_t bit, sparky_real margin, ld scale,
+                       const char *name) {
   int set = (flags & bit) != 0u;
   if (set) {
     ck_assert_msg(margin < R(0.0), "%s flagged but margin %g >= 0", name, D(margin));
@@ -23,7 +24,6 @@ static void check_flag(uint32_t flags, uint32_t bit, sparky_real margin, ld scal
                   scale);
   }
 }
-
 
 START_TEST(test_margins) {
   rng r;
@@ -41,7 +41,8 @@ START_TEST(test_margins) {
         sparky_mode mode = (sparky_mode)m;
         sparky_state st;
         uint32_t f = sparky_forward(&p, &in, dir, mode, &st);
-        if (f & SPARKY_FLAGS_INVALID) continue;
+        if (f & SPARKY_FLAGS_INVALID)
+          continue;
         n++;
         const sparky_margins *g = &st.margins;
         ld Fs = force_scale(&p, &in, &st), Ls = length_scale(&p);
@@ -51,7 +52,8 @@ START_TEST(test_margins) {
         ld tol = 8.0L * TOL_REL;
         /* each margin is what the header defines */
         ck_assert(fabsl(L(g->floor_N) - FOy) <= tol * Fs);
-        ck_assert(fabsl(L(g->contact_N) - (mode == SPARKY_MODE_LIFT_PULL ? -FLx : FLx)) <= tol * Fs);
+        ck_assert(fabsl(L(g->contact_N) - (mode == SPARKY_MODE_LIFT_PULL ? -FLx : FLx)) <=
+                  tol * Fs);
         ld cdir = mode == SPARKY_MODE_PUSH ? L(p.mu_L) * FLx - fabsl(FLy) : FLy;
         ck_assert_msg(fabsl(L(g->contact_dir_N) - cdir) <= tol * Fs * (1.0L + L(p.mu_L)),
                       "contact_dir %g vs %Lg", D(g->contact_dir_N), cdir);
@@ -68,13 +70,14 @@ START_TEST(test_margins) {
         }
         /* centre of pressure: Eq. 9 solved for x_p */
         if (fabsl(FOy) > 1e-3L * Fs) {
-          ck_assert_msg(fabsl(L(st.x_p_m) * FOy - mL) <= tol * Fs * Ls, "x_p %g: x_p F_Oy %Lg vs m_L %Lg",
-                        D(st.x_p_m), L(st.x_p_m) * FOy, mL);
+          ck_assert_msg(fabsl(L(st.x_p_m) * FOy - mL) <= tol * Fs * Ls,
+                        "x_p %g: x_p F_Oy %Lg vs m_L %Lg", D(st.x_p_m), L(st.x_p_m) * FOy, mL);
         }
         /* flags agree with the margins' signs */
         check_flag(f, SPARKY_FLAG_FLOOR, g->floor_N, Fs, "floor");
         check_flag(f, SPARKY_FLAG_CONTACT, g->contact_N, Fs, "contact");
-        check_flag(f, SPARKY_FLAG_CONTACT_DIR, g->contact_dir_N, Fs * (1.0L + L(p.mu_L)), "contact_dir");
+        check_flag(f, SPARKY_FLAG_CONTACT_DIR, g->contact_dir_N, Fs * (1.0L + L(p.mu_L)),
+                   "contact_dir");
         check_flag(f, SPARKY_FLAG_TIP_FRONT, g->tip_front_Nm, Fs * Ls, "tip_front");
         check_flag(f, SPARKY_FLAG_TIP_BACK, g->tip_back_Nm, Fs * Ls, "tip_back");
         check_flag(f, SPARKY_FLAG_SLIP, g->slip_N, Fs * (1.0L + L(p.mu_w)), "slip");
@@ -85,10 +88,14 @@ START_TEST(test_margins) {
         /* tipping in terms of the centre of pressure, when the box is clearly on the floor */
         if (FOy > 1e-3L * Fs) {
           ld xp = L(st.x_p_m), band = 1e3L * TOL_REL * Fs * Ls / FOy;
-          if (xp > hx + band) ck_assert(f & SPARKY_FLAG_TIP_FRONT);
-          if (xp < hx - band) ck_assert(!(f & SPARKY_FLAG_TIP_FRONT));
-          if (xp < -hx - band) ck_assert(f & SPARKY_FLAG_TIP_BACK);
-          if (xp > -hx + band) ck_assert(!(f & SPARKY_FLAG_TIP_BACK));
+          if (xp > hx + band)
+            ck_assert(f & SPARKY_FLAG_TIP_FRONT);
+          if (xp < hx - band)
+            ck_assert(!(f & SPARKY_FLAG_TIP_FRONT));
+          if (xp < -hx - band)
+            ck_assert(f & SPARKY_FLAG_TIP_BACK);
+          if (xp > -hx + band)
+            ck_assert(!(f & SPARKY_FLAG_TIP_BACK));
         }
       }
     }
@@ -117,7 +124,8 @@ START_TEST(test_every_flag) {
     sparky_torque_interval range;
     f |= sparky_torque_range(&p, &in, dir, mode, &range);
     seen |= f;
-    for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b) count[b] += (f >> b) & 1u;
+    for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b)
+      count[b] += (f >> b) & 1u;
   }
   sparky_params p;
   default_params(&p);
@@ -146,10 +154,12 @@ START_TEST(test_every_flag) {
   const uint32_t reachable = ((1u << SPARKY_FLAG_COUNT) - 1u) & ~(uint32_t)SPARKY_FLAG_NUMERIC;
 #endif
   printf("flags (%s) raised in 20000 random cases:", PRECISION_NAME);
-  for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b) printf(" %s %ld", sparky_flag_name(1u << b), count[b]);
+  for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b)
+    printf(" %s %ld", sparky_flag_name(1u << b), count[b]);
   printf("\n");
   for (unsigned b = 0; b < SPARKY_FLAG_COUNT; ++b) {
-    if (!(reachable & (1u << b))) continue;
+    if (!(reachable & (1u << b)))
+      continue;
     ck_assert_msg(seen & (1u << b), "flag %s never raised", sparky_flag_name(1u << b));
   }
 }

@@ -32,8 +32,10 @@ static void check_balances(const sparky_params *p, const sparky_input *in, spark
     ld scale = is_moment(i) ? Fs * Ls : Fs;
     ld lib = fabsl(L(rep.eq[i])) / scale;
     ld own = fabsl(ind.eq[i]) / scale;
-    if (lib > acc->worst) acc->worst = lib;
-    if (own > acc->worst) acc->worst = own;
+    if (lib > acc->worst)
+      acc->worst = lib;
+    if (own > acc->worst)
+      acc->worst = own;
     ck_assert_msg(lib <= TOL_REL && own <= TOL_REL,
                   "Eq. %d residual: library %.3Lg, independent %.3Lg (x scale %.3Lg; limit %.1Lg); "
                   "theta %.17g phi %.17g T %.17g dir %d mode %d",
@@ -81,10 +83,11 @@ START_TEST(test_residuals_random) {
       }
     }
   }
-  printf("residuals (%s): %ld solutions checked (all 3 directions x 3 modes), worst residual "
-         "%.3Lg of the scale (limit %.0Lg); not checked: %ld geometry-flagged, %ld ill-posed-flagged "
-         "(their numbers carry no meaning; see the ill-posed test)\n",
-         PRECISION_NAME, acc.cases, acc.worst, TOL_REL, acc.skipped_geometry, acc.skipped_ill_posed);
+  printf(
+      "residuals (%s): %ld solutions checked (all 3 directions x 3 modes), worst residual "
+      "%.3Lg of the scale (limit %.0Lg); not checked: %ld geometry-flagged, %ld ill-posed-flagged "
+      "(their numbers carry no meaning; see the ill-posed test)\n",
+      PRECISION_NAME, acc.cases, acc.worst, TOL_REL, acc.skipped_geometry, acc.skipped_ill_posed);
   ck_assert_int_gt(acc.cases, 8 * N_RANDOM);
 }
 END_TEST
@@ -215,8 +218,9 @@ START_TEST(test_linearize_consistency) {
                         1e3L * TOL_REL * (1.0L + fabsl(c)),
                     "coefficient of a %Lg vs independent %Lg",
                     L(lin.wellposed_margin) + (ld)SPARKY_WELLPOSED_MIN, c);
-      ck_assert(fabsl(L(lin.geometry_margin) - (sinl(L(in.theta_rad)) - (ld)SPARKY_SIN_THETA_MIN)) <=
-                2.0L * L(sparky_precision()));
+      ck_assert(
+          fabsl(L(lin.geometry_margin) - (sinl(L(in.theta_rad)) - (ld)SPARKY_SIN_THETA_MIN)) <=
+          2.0L * L(sparky_precision()));
     }
   }
 }
@@ -261,16 +265,19 @@ START_TEST(test_inverse_roundtrip) {
       sparky_linearize(&p, &in, DIRS[d], SPARKY_MODE_PUSH, &lin);
       ld Tref = fabsl(L(in.torque_Nm));
       ld off = fabsl(L(lin.a.c0) / L(lin.a.c1));
-      if (off > Tref) Tref = off;
+      if (off > Tref)
+        Tref = off;
       ld plain = fabsl(L(T) - L(in.torque_Nm)) / fabsl(L(in.torque_Nm));
-      if (fabsl(L(in.torque_Nm)) >= off && plain > worst_plain) worst_plain = plain;
+      if (fabsl(L(in.torque_Nm)) >= off && plain > worst_plain)
+        worst_plain = plain;
 #if SPARKY_REAL_IS_FLOAT
       ld tol = 1e-5L;
 #else
       ld tol = 1e-12L;
 #endif
       ld err = fabsl(L(T) - L(in.torque_Nm)) / Tref;
-      if (err > worst) worst = err;
+      if (err > worst)
+        worst = err;
       n++;
       ck_assert_msg(err <= tol, "inverse(forward(%.17g)) = %.17g: rel. error %.3Lg > %.0Lg",
                     D(in.torque_Nm), D(T), err, tol);
@@ -280,7 +287,8 @@ START_TEST(test_inverse_roundtrip) {
       sparky_state st2;
       sparky_forward(&p, &in2, DIRS[d], SPARKY_MODE_PUSH, &st2);
       ld Mt = L(p.M_kg) + 2.0L * L(p.m1_kg) + L(p.m2_kg);
-      ck_assert(fabsl(L(st2.a_mps2) - L(st.a_mps2)) <= 4.0L * TOL_REL * force_scale(&p, &in, &st) / Mt);
+      ck_assert(fabsl(L(st2.a_mps2) - L(st.a_mps2)) <=
+                4.0L * TOL_REL * force_scale(&p, &in, &st) / Mt);
     }
   }
   printf("inverse (%s): %ld round trips, worst torque error %.3Lg relative to max(|T|, |a0/a1|) "
@@ -303,7 +311,8 @@ START_TEST(test_eq10_11_12) {
     for (int d = 0; d < 3; d += 2) {
       sparky_direction dir = DIRS[d];
       sparky_state st;
-      if (sparky_forward(&p, &in, dir, random_mode(&r), &st) & SPARKY_FLAGS_INVALID) continue;
+      if (sparky_forward(&p, &in, dir, random_mode(&r), &st) & SPARKY_FLAGS_INVALID)
+        continue;
       n++;
       ld m1 = L(p.m1_kg), m2 = L(p.m2_kg), M = L(p.M_kg), mu3 = L(p.mu3), r1 = L(p.r1_m);
       ld r2 = L(p.r2_m), l2 = L(p.l2_m), g = L(p.g_mps2);
@@ -324,9 +333,11 @@ START_TEST(test_eq10_11_12) {
        * enters with the opposite sign (Newton-Euler about the axle). */
       ld FLy12;
       if (p.eq6_inertia < R(0.0)) {
-        FLy12 = (T - r2 * (sinl(ph) * Fg2 + cosl(ph) * m2 * a) + l2 * cosl(th) * FLx) / (l2 * sinl(th));
+        FLy12 =
+            (T - r2 * (sinl(ph) * Fg2 + cosl(ph) * m2 * a) + l2 * cosl(th) * FLx) / (l2 * sinl(th));
       } else {
-        FLy12 = (T - r2 * (sinl(ph) * Fg2 - cosl(ph) * m2 * a) + l2 * cosl(th) * FLx) / (l2 * sinl(th));
+        FLy12 =
+            (T - r2 * (sinl(ph) * Fg2 - cosl(ph) * m2 * a) + l2 * cosl(th) * FLx) / (l2 * sinl(th));
       }
       ck_assert_msg(fabsl(FLy12 - FLy) * l2 * sinl(th) <= TOL_REL * Fs * Ls,
                     "Eq. 12 (e6 %g): %Lg vs F_Ly %Lg", D(p.eq6_inertia), FLy12, FLy);
@@ -373,15 +384,19 @@ START_TEST(test_eq13_fixed_point) {
     random_input(&r, &p, &in);
     for (int d = 0; d < 3; d += 2) {
       sparky_state st;
-      if (sparky_forward(&p, &in, DIRS[d], SPARKY_MODE_PUSH, &st) & SPARKY_FLAGS_INVALID) continue;
+      if (sparky_forward(&p, &in, DIRS[d], SPARKY_MODE_PUSH, &st) & SPARKY_FLAGS_INVALID)
+        continue;
       ld a = L(st.a_mps2);
       eq13_parts q = eq13(&p, &in, (int)DIRS[d], a, force_scale(&p, &in, &st));
       ld err = fabsl(q.num - q.den * a) / q.scale;
-      if (err > worst) worst = err;
+      if (err > worst)
+        worst = err;
       n++;
       den_small += fabsl(q.den) < 0.1L;
-      ck_assert_msg(err <= TOL_REL, "Eq. 13: a = %Lg, RHS(a) = %Lg, |num - den a| = %.3Lg x scale "
-                    "(dir %d, e6 %g)", a, q.num / q.den, err, (int)DIRS[d], D(p.eq6_inertia));
+      ck_assert_msg(err <= TOL_REL,
+                    "Eq. 13: a = %Lg, RHS(a) = %Lg, |num - den a| = %.3Lg x scale "
+                    "(dir %d, e6 %g)",
+                    a, q.num / q.den, err, (int)DIRS[d], D(p.eq6_inertia));
     }
   }
   printf("Eq. 13 fixed point (%s): %ld cases, worst |num(a) - den a| = %.3Lg of the scale; "
@@ -431,7 +446,8 @@ START_TEST(test_limit_rest) {
       sparky_state st;
       uint32_t f = sparky_forward(&p, &in, SPARKY_DIR_REST, (sparky_mode)m, &st);
       ck_assert_uint_eq(f & SPARKY_FLAG_ILL_POSED, 0u);
-      if (f & SPARKY_FLAGS_INVALID) continue;
+      if (f & SPARKY_FLAGS_INVALID)
+        continue;
       ck_assert(st.a_mps2 == R(0.0));
       ld Fs = force_scale(&p, &in, &st);
       ck_assert_msg(fabsl(L(st.F_Ox_N) + L(st.F_Lx_N)) <= TOL_REL * Fs, "F_Ox %g, F_Lx %g",
@@ -461,7 +477,8 @@ START_TEST(test_directions) {
     sparky_state fw, bw;
     uint32_t ff = sparky_forward(&p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &fw);
     uint32_t fb = sparky_forward(&p, &in, SPARKY_DIR_BACKWARD, SPARKY_MODE_PUSH, &bw);
-    if ((ff | fb) & SPARKY_FLAGS_INVALID) continue;
+    if ((ff | fb) & SPARKY_FLAGS_INVALID)
+      continue;
     ld Fs = force_scale(&p, &in, &fw);
     ck_assert(fabsl(L(fw.F_Ox_N) + L(p.mu3) * L(fw.F_Oy_N)) <= TOL_REL * Fs);
     Fs = force_scale(&p, &in, &bw);
@@ -493,19 +510,22 @@ START_TEST(test_ill_posed) {
     for (int d = 0; d < 3; ++d) {
       sparky_state st;
       uint32_t f = sparky_forward(&p, &in, DIRS[d], SPARKY_MODE_PUSH, &st);
-      if (f & SPARKY_FLAG_GEOMETRY) continue;
+      if (f & SPARKY_FLAG_GEOMETRY)
+        continue;
       ld c = indep_coefficient_of_a(&p, &in, (int)DIRS[d]);
       n[d]++;
       int flagged = (f & SPARKY_FLAG_ILL_POSED) != 0;
       /* the margin is the coefficient minus the threshold */
-      ck_assert_msg(fabsl(L(st.margins.wellposed) - (c - thr)) <= 1e3L * TOL_REL * (1.0L + fabsl(c)),
+      ck_assert_msg(fabsl(L(st.margins.wellposed) - (c - thr)) <=
+                        1e3L * TOL_REL * (1.0L + fabsl(c)),
                     "margin %g vs independent %Lg", D(st.margins.wellposed), c - thr);
       if (fabsl(c - thr) <= 1e3L * TOL_REL * (1.0L + fabsl(c))) {
         border++; /* too close to the threshold to call */
         continue;
       }
-      ck_assert_msg(flagged == (c < thr), "coefficient of a %Lg (threshold %Lg) but flag %d, dir %d",
-                    c, thr, flagged, (int)DIRS[d]);
+      ck_assert_msg(flagged == (c < thr),
+                    "coefficient of a %Lg (threshold %Lg) but flag %d, dir %d", c, thr, flagged,
+                    (int)DIRS[d]);
       ck_assert_msg(flagged == (st.margins.wellposed < R(0.0)), "flag disagrees with its margin");
       ill[d] += flagged;
     }

@@ -32,9 +32,11 @@ static void own_interval(const sparky_linear *lin, ld *lo, ld *hi, int *never) {
   for (int i = 0; i < SPARKY_CONSTRAINT_COUNT; ++i) {
     ld c0 = L(lin->constraint[i].c0), c1 = L(lin->constraint[i].c1);
     if (c1 > 0.0L) {
-      if (-c0 / c1 > *lo) *lo = -c0 / c1;
+      if (-c0 / c1 > *lo)
+        *lo = -c0 / c1;
     } else if (c1 < 0.0L) {
-      if (-c0 / c1 < *hi) *hi = -c0 / c1;
+      if (-c0 / c1 < *hi)
+        *hi = -c0 / c1;
     } else if (c0 < 0.0L) {
       *never = 1;
     }
@@ -67,11 +69,13 @@ START_TEST(test_torque_range) {
       infeasible++;
       ck_assert(rg.lo_Nm == R(0.0) && rg.hi_Nm == R(0.0));
       ck_assert_uint_eq(rg.lo_bits | rg.hi_bits, 0u);
-      if (f & SPARKY_FLAGS_INVALID) continue;
+      if (f & SPARKY_FLAGS_INVALID)
+        continue;
       /* the test's own interval is empty too (beyond rounding) */
       ld tolT = 10.0L * STEP_REL * (fabsl(olo) + fabsl(ohi) + L(Tm));
       ck_assert_msg(never || olo > ohi - tolT, "reported infeasible but [%Lg, %Lg]", olo, ohi);
-      if (!never && olo < ohi + tolT) continue; /* too close to call */
+      if (!never && olo < ohi + tolT)
+        continue; /* too close to call */
       /* and a dense scan over the torque limits finds no feasible torque */
       for (int k = 0; k <= 400; ++k) {
         sparky_state st;
@@ -87,7 +91,8 @@ START_TEST(test_torque_range) {
     ck_assert_msg(lo <= hi, "lo %Lg > hi %Lg", lo, hi);
     ck_assert(lo >= -L(Tm) && hi <= L(Tm));
     ck_assert_msg(fabsl(lo - olo) <= 1e-6L * (fabsl(lo) + 1e-3L * L(Tm)) + 8.0L * TOL_REL * L(Tm) &&
-                      fabsl(hi - ohi) <= 1e-6L * (fabsl(hi) + 1e-3L * L(Tm)) + 8.0L * TOL_REL * L(Tm),
+                      fabsl(hi - ohi) <=
+                          1e-6L * (fabsl(hi) + 1e-3L * L(Tm)) + 8.0L * TOL_REL * L(Tm),
                   "range [%Lg, %Lg] vs own [%Lg, %Lg]", lo, hi, olo, ohi);
     ck_assert_uint_ne(rg.lo_bits, 0u);
     ck_assert_uint_ne(rg.hi_bits, 0u);
@@ -97,10 +102,11 @@ START_TEST(test_torque_range) {
     for (int k = 1; k < 64; ++k) {
       sparky_state st;
       sparky_real T = R((double)(lo + (hi - lo) * (ld)k / 64.0L));
-      if (L(T) <= lo || L(T) >= hi) continue;
+      if (L(T) <= lo || L(T) >= hi)
+        continue;
       uint32_t ff = forward_at(&p, &in, dir, mode, T, &st);
-      ck_assert_msg((ff & TORQUE_FLAGS) == 0u, "T = %g inside [%Lg, %Lg] flagged 0x%x", D(T), lo, hi,
-                    ff);
+      ck_assert_msg((ff & TORQUE_FLAGS) == 0u, "T = %g inside [%Lg, %Lg] flagged 0x%x", D(T), lo,
+                    hi, ff);
     }
     /* the ends themselves are feasible (sparky.h: ends included) */
     {
@@ -120,9 +126,10 @@ START_TEST(test_torque_range) {
     ck_assert_msg(fhi & rg.hi_bits, "T just above hi = %Lg: flags 0x%x, hi_bits 0x%x", hi, fhi,
                   rg.hi_bits);
   }
-  printf("torque range (%s): %ld feasible intervals checked inside and just outside, %ld infeasible "
-         "(%ld valid ones confirmed by a 401-point scan)\n",
-         PRECISION_NAME, feasible, infeasible, scanned_empty);
+  printf(
+      "torque range (%s): %ld feasible intervals checked inside and just outside, %ld infeasible "
+      "(%ld valid ones confirmed by a 401-point scan)\n",
+      PRECISION_NAME, feasible, infeasible, scanned_empty);
   ck_assert_int_gt(feasible, 500);
   ck_assert_int_gt(scanned_empty, 100);
 }
@@ -197,7 +204,8 @@ START_TEST(test_envelope_best) {
     uint32_t ff = forward_at(&p, &in, dir, mode, env.torque_Nm, &st);
     ck_assert(st.a_mps2 == env.a_mps2 && env.state.a_mps2 == env.a_mps2);
     ck_assert_uint_eq(ff, env.state.flags);
-    ck_assert_msg((ff & TORQUE_FLAGS) == 0u, "envelope torque %g violates 0x%x", D(env.torque_Nm), ff);
+    ck_assert_msg((ff & TORQUE_FLAGS) == 0u, "envelope torque %g violates 0x%x", D(env.torque_Nm),
+                  ff);
     if (dir == SPARKY_DIR_REST) {
       ck_assert(env.a_mps2 == R(0.0));
       sparky_real hold = rg.lo_Nm > R(0.0) ? rg.lo_Nm : (rg.hi_Nm < R(0.0) ? rg.hi_Nm : R(0.0));
@@ -240,10 +248,13 @@ START_TEST(test_envelope_best) {
     for (int k = 0; k <= 400; ++k) {
       sparky_real T = R(-D(Tm) + 2.0 * D(Tm) * k / 400.0);
       uint32_t fk = forward_at(&p, &in, dir, mode, T, &st);
-      if (fk & (TORQUE_FLAGS | SPARKY_FLAGS_INVALID)) continue;
+      if (fk & (TORQUE_FLAGS | SPARKY_FLAGS_INVALID))
+        continue;
       scanned++;
-      ck_assert_msg(s * L(st.a_mps2) <= best + atol, "T = %g gives a = %g, better than the envelope's "
-                    "%g at T = %g", D(T), D(st.a_mps2), D(env.a_mps2), D(env.torque_Nm));
+      ck_assert_msg(s * L(st.a_mps2) <= best + atol,
+                    "T = %g gives a = %g, better than the envelope's "
+                    "%g at T = %g",
+                    D(T), D(st.a_mps2), D(env.a_mps2), D(env.torque_Nm));
     }
   }
   printf("envelope (%s): %ld feasible cases, %ld feasible scan points none better than the "
@@ -263,7 +274,8 @@ START_TEST(test_push_pull) {
     sparky_input in;
     random_params(&r, &p);
     random_input(&r, &p, &in);
-    if (i % 2 == 0) default_params(&p);
+    if (i % 2 == 0)
+      default_params(&p);
     sparky_strategy_comparison cmp;
     uint32_t f = sparky_push_pull(&p, &in, &cmp);
     const sparky_direction dir[3] = {SPARKY_DIR_FORWARD, SPARKY_DIR_FORWARD, SPARKY_DIR_BACKWARD};
@@ -319,7 +331,8 @@ START_TEST(test_corner_tip_lift_formula) {
     ck_assert(fabsl(L(sparky_corner_tip_lift(mu, FOy, FLx, SPARKY_DIR_BACKWARD)) -
                     (L(FOy) * (1.0L + L(mu)) - L(FLx))) <= tol);
     /* at rest no friction moment */
-    ck_assert(fabsl(L(sparky_corner_tip_lift(mu, FOy, FLx, SPARKY_DIR_REST)) - (L(FOy) - L(FLx))) <= tol);
+    ck_assert(fabsl(L(sparky_corner_tip_lift(mu, FOy, FLx, SPARKY_DIR_REST)) - (L(FOy) - L(FLx))) <=
+              tol);
     /* any other direction value: the moment balance with F_Ox = 0, as at rest */
     static const int other[] = {-2, 2, 3, 100, -100, 2147483647, -2147483647 - 1};
     for (size_t k = 0; k < sizeof other / sizeof other[0]; ++k) {
@@ -361,14 +374,18 @@ START_TEST(test_eq14_15_at_threshold) {
     sparky_direction dir = pull ? SPARKY_DIR_BACKWARD : SPARKY_DIR_FORWARD;
     sparky_mode mode = pull ? SPARKY_MODE_LIFT_PULL : SPARKY_MODE_LIFT_PUSH;
     sparky_linear lin;
-    if (sparky_linearize(&p, &in, dir, mode, &lin) & SPARKY_FLAGS_INVALID) continue;
+    if (sparky_linearize(&p, &in, dir, mode, &lin) & SPARKY_FLAGS_INVALID)
+      continue;
     sparky_affine tip = lin.constraint[4]; /* tip front: (e_x/2) F_Oy - m_L */
-    if (fabsl(L(tip.c1)) < 1e-9L) continue;
+    if (fabsl(L(tip.c1)) < 1e-9L)
+      continue;
     ld Tstar = -L(tip.c0) / L(tip.c1);
-    if (fabsl(Tstar) > 1e5L) continue;
+    if (fabsl(Tstar) > 1e5L)
+      continue;
     sparky_state st;
     in.torque_Nm = R((double)Tstar);
-    if (sparky_forward(&p, &in, dir, mode, &st) & SPARKY_FLAGS_INVALID) continue;
+    if (sparky_forward(&p, &in, dir, mode, &st) & SPARKY_FLAGS_INVALID)
+      continue;
     ld Fs = force_scale(&p, &in, &st), Ls = length_scale(&p);
     ck_assert_msg(fabsl(L(st.margins.tip_front_Nm)) <= 8.0L * TOL_REL * Fs * Ls,
                   "tip margin %g at the threshold", D(st.margins.tip_front_Nm));
@@ -384,7 +401,8 @@ START_TEST(test_eq14_15_at_threshold) {
     n[pull]++;
   }
   printf("Eqs. 14/15 (%s): %ld pushing-forward and %ld pulling-backward states at the tipping "
-         "threshold\n", PRECISION_NAME, n[0], n[1]);
+         "threshold\n",
+         PRECISION_NAME, n[0], n[1]);
   ck_assert_int_ge(n[0], 1000);
   ck_assert_int_ge(n[1], 1000);
 }

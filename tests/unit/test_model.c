@@ -10,8 +10,8 @@
 #include "testutil.h"
 
 #if SPARKY_REAL_IS_FLOAT
-#define AGREE_REL 2e-4L  /* model_forward vs forward, of the force scale */
-#define BAND_REL 3e-5L   /* margins this close to 0 may flag either way (4x the tolerance) */
+#define AGREE_REL 2e-4L /* model_forward vs forward, of the force scale */
+#define BAND_REL 3e-5L  /* margins this close to 0 may flag either way (4x the tolerance) */
 #define STEP_REL 1e-3
 #else
 #define AGREE_REL 1e-9L
@@ -27,10 +27,12 @@ static int same_real(sparky_real a, sparky_real b) { return memcmp(&a, &b, sizeo
 
 static int same_state(const sparky_state *a, const sparky_state *b) {
   const sparky_margins *x = &a->margins, *y = &b->margins;
-  return same_real(a->a_mps2, b->a_mps2) && same_real(a->N_x_N, b->N_x_N) && same_real(a->N_y_N, b->N_y_N) &&
-         same_real(a->F_Wx_N, b->F_Wx_N) && same_real(a->F_Wy_N, b->F_Wy_N) && same_real(a->F_Lx_N, b->F_Lx_N) &&
-         same_real(a->F_Ly_N, b->F_Ly_N) && same_real(a->F_Ox_N, b->F_Ox_N) && same_real(a->F_Oy_N, b->F_Oy_N) &&
-         same_real(a->x_p_m, b->x_p_m) && same_real(a->h_L_m, b->h_L_m) && same_real(x->floor_N, y->floor_N) &&
+  return same_real(a->a_mps2, b->a_mps2) && same_real(a->N_x_N, b->N_x_N) &&
+         same_real(a->N_y_N, b->N_y_N) && same_real(a->F_Wx_N, b->F_Wx_N) &&
+         same_real(a->F_Wy_N, b->F_Wy_N) && same_real(a->F_Lx_N, b->F_Lx_N) &&
+         same_real(a->F_Ly_N, b->F_Ly_N) && same_real(a->F_Ox_N, b->F_Ox_N) &&
+         same_real(a->F_Oy_N, b->F_Oy_N) && same_real(a->x_p_m, b->x_p_m) &&
+         same_real(a->h_L_m, b->h_L_m) && same_real(x->floor_N, y->floor_N) &&
          same_real(x->contact_N, y->contact_N) && same_real(x->contact_dir_N, y->contact_dir_N) &&
          same_real(x->tip_front_Nm, y->tip_front_Nm) && same_real(x->tip_back_Nm, y->tip_back_Nm) &&
          same_real(x->slip_N, y->slip_N) && same_real(x->torque_Nm, y->torque_Nm) &&
@@ -42,15 +44,18 @@ static int same_linear(const sparky_linear *a, const sparky_linear *b) {
   const sparky_affine *x = &a->a, *y = &b->a;
   /* a .. tip_moment are ten consecutive affine members */
   for (int i = 0; i < 10; ++i) {
-    if (!same_real(x[i].c0, y[i].c0) || !same_real(x[i].c1, y[i].c1)) return 0;
-  }
-  for (int i = 0; i < SPARKY_CONSTRAINT_COUNT; ++i) {
-    if (!same_real(a->constraint[i].c0, b->constraint[i].c0) || !same_real(a->constraint[i].c1, b->constraint[i].c1))
+    if (!same_real(x[i].c0, y[i].c0) || !same_real(x[i].c1, y[i].c1))
       return 0;
   }
-  return a->flags == b->flags && same_real(a->h_L_m, b->h_L_m) && same_real(a->gain_ref, b->gain_ref) &&
-         same_real(a->geometry_margin, b->geometry_margin) && same_real(a->wellposed_margin, b->wellposed_margin) &&
-         same_real(a->s, b->s) && a->mode == b->mode;
+  for (int i = 0; i < SPARKY_CONSTRAINT_COUNT; ++i) {
+    if (!same_real(a->constraint[i].c0, b->constraint[i].c0) ||
+        !same_real(a->constraint[i].c1, b->constraint[i].c1))
+      return 0;
+  }
+  return a->flags == b->flags && same_real(a->h_L_m, b->h_L_m) &&
+         same_real(a->gain_ref, b->gain_ref) && same_real(a->geometry_margin, b->geometry_margin) &&
+         same_real(a->wellposed_margin, b->wellposed_margin) && same_real(a->s, b->s) &&
+         a->mode == b->mode;
 }
 
 /* sparky_model's derived fields against their definitions in sparky.h. */
@@ -122,9 +127,11 @@ START_TEST(test_model_init) {
     sparky_torque_interval rg;
     sparky_envelope_result env;
     sparky_real T = R(1.0);
-    ck_assert(sparky_model_forward(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st) & SPARKY_FLAG_PARAMS);
+    ck_assert(sparky_model_forward(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st) &
+              SPARKY_FLAG_PARAMS);
     ck_assert(state_all_finite(&st));
-    ck_assert(sparky_model_linearize(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin) & SPARKY_FLAG_PARAMS);
+    ck_assert(sparky_model_linearize(&m, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &lin) &
+              SPARKY_FLAG_PARAMS);
     ck_assert(sparky_linear_evaluate(&lin, in.torque_Nm, &st) & SPARKY_FLAG_PARAMS);
     ck_assert(sparky_linear_torque_range(&lin, &rg) & SPARKY_FLAG_INFEASIBLE);
     ck_assert(rg.lo_Nm == R(0.0) && rg.hi_Nm == R(0.0));
@@ -133,7 +140,8 @@ START_TEST(test_model_init) {
     ck_assert(sparky_linear_envelope(&lin, &env) & SPARKY_FLAG_PARAMS);
     ck_assert(env.torque_Nm == R(0.0));
   }
-  printf("model init (%s): %ld invalid sets replaced by the stand-in and flagged\n", PRECISION_NAME, invalid);
+  printf("model init (%s): %ld invalid sets replaced by the stand-in and flagged\n", PRECISION_NAME,
+         invalid);
   ck_assert_int_gt(invalid, 1000);
 }
 END_TEST
@@ -149,7 +157,8 @@ START_TEST(test_linear_same_as_params) {
     sparky_input in;
     random_params(&r, &p);
     random_input(&r, &p, &in);
-    if (i % 7 == 0) extreme_case(&r, &p, &in);
+    if (i % 7 == 0)
+      extreme_case(&r, &p, &in);
     sparky_direction dir = DIRS[i % 3];
     sparky_mode mode = (sparky_mode)((i / 3) % SPARKY_MODE_COUNT);
     sparky_model m;
@@ -175,10 +184,12 @@ START_TEST(test_linear_same_as_params) {
     sparky_state sa, sb;
     sparky_forward(&p, &in, dir, mode, &sa);
     sparky_linear_evaluate(&lb, in.torque_Nm, &sb);
-    ck_assert_msg(same_state(&sa, &sb), "case %d: sparky_linear_evaluate differs from sparky_forward", i);
+    ck_assert_msg(same_state(&sa, &sb),
+                  "case %d: sparky_linear_evaluate differs from sparky_forward", i);
 
     sparky_torque_interval ra, rb;
-    ck_assert_uint_eq(sparky_torque_range(&p, &in, dir, mode, &ra), sparky_linear_torque_range(&lb, &rb));
+    ck_assert_uint_eq(sparky_torque_range(&p, &in, dir, mode, &ra),
+                      sparky_linear_torque_range(&lb, &rb));
     ck_assert(same_real(ra.lo_Nm, rb.lo_Nm) && same_real(ra.hi_Nm, rb.hi_Nm));
     ck_assert(ra.lo_bits == rb.lo_bits && ra.hi_bits == rb.hi_bits && ra.flags == rb.flags);
 
@@ -191,8 +202,10 @@ START_TEST(test_linear_same_as_params) {
     ck_assert_uint_eq(sparky_inverse(&p, &in, dir, acc, &Ta), sparky_linear_inverse(&lb, acc, &Tb));
     ck_assert(same_real(Ta, Tb));
   }
-  printf("linear functions (%s): 6000 cases bit-identical to the parameter functions; %ld overflowed "
-         "linearisations flagged NUMERIC instead\n", PRECISION_NAME, numeric);
+  printf(
+      "linear functions (%s): 6000 cases bit-identical to the parameter functions; %ld overflowed "
+      "linearisations flagged NUMERIC instead\n",
+      PRECISION_NAME, numeric);
 }
 END_TEST
 
@@ -336,25 +349,48 @@ START_TEST(test_model_forward_agrees) {
     ck_assert_uint_eq(fb, b.flags);
     ck_assert(state_all_finite(&b));
     ck_assert_uint_eq(fa & SPARKY_FLAGS_INVALID, fb & SPARKY_FLAGS_INVALID);
-    if (fa & SPARKY_FLAGS_INVALID) continue;
+    if (fa & SPARKY_FLAGS_INVALID)
+      continue;
     n++;
     ld F = force_scale(&p, &in, &a);
     ld Lsc = length_scale(&p);
     ld acc_scale = F / L(p.M_kg + 2 * p.m1_kg + p.m2_kg);
     ld d = fabsl(L(a.a_mps2) - L(b.a_mps2)) / acc_scale;
-    const sparky_real fa_v[] = {a.N_x_N, a.N_y_N, a.F_Wx_N, a.F_Wy_N, a.F_Lx_N, a.F_Ly_N, a.F_Ox_N, a.F_Oy_N,
-                                a.margins.floor_N, a.margins.contact_N, a.margins.contact_dir_N, a.margins.slip_N,
+    const sparky_real fa_v[] = {a.N_x_N,
+                                a.N_y_N,
+                                a.F_Wx_N,
+                                a.F_Wy_N,
+                                a.F_Lx_N,
+                                a.F_Ly_N,
+                                a.F_Ox_N,
+                                a.F_Oy_N,
+                                a.margins.floor_N,
+                                a.margins.contact_N,
+                                a.margins.contact_dir_N,
+                                a.margins.slip_N,
                                 a.margins.stick_N};
-    const sparky_real fb_v[] = {b.N_x_N, b.N_y_N, b.F_Wx_N, b.F_Wy_N, b.F_Lx_N, b.F_Ly_N, b.F_Ox_N, b.F_Oy_N,
-                                b.margins.floor_N, b.margins.contact_N, b.margins.contact_dir_N, b.margins.slip_N,
+    const sparky_real fb_v[] = {b.N_x_N,
+                                b.N_y_N,
+                                b.F_Wx_N,
+                                b.F_Wy_N,
+                                b.F_Lx_N,
+                                b.F_Ly_N,
+                                b.F_Ox_N,
+                                b.F_Oy_N,
+                                b.margins.floor_N,
+                                b.margins.contact_N,
+                                b.margins.contact_dir_N,
+                                b.margins.slip_N,
                                 b.margins.stick_N};
-    for (unsigned k = 0; k < sizeof fa_v / sizeof fa_v[0]; ++k) d = fmaxl(d, fabsl(L(fa_v[k]) - L(fb_v[k])) / F);
+    for (unsigned k = 0; k < sizeof fa_v / sizeof fa_v[0]; ++k)
+      d = fmaxl(d, fabsl(L(fa_v[k]) - L(fb_v[k])) / F);
     d = fmaxl(d, fabsl(L(a.margins.tip_front_Nm) - L(b.margins.tip_front_Nm)) / (F * Lsc));
     d = fmaxl(d, fabsl(L(a.margins.tip_back_Nm) - L(b.margins.tip_back_Nm)) / (F * Lsc));
     d = fmaxl(d, fabsl(L(a.margins.torque_Nm) - L(b.margins.torque_Nm)) / L(p.T_max_Nm));
     ck_assert(same_real(a.margins.geometry, b.margins.geometry));
     ck_assert(a.h_L_m == b.h_L_m);
-    if (fabsl(L(a.F_Oy_N)) > 1e-3L * F) { /* x_p = m_L / F_Oy: relative to the moment scale over F_Oy */
+    if (fabsl(L(a.F_Oy_N)) >
+        1e-3L * F) { /* x_p = m_L / F_Oy: relative to the moment scale over F_Oy */
       d = fmaxl(d, fabsl(L(a.x_p_m) - L(b.x_p_m)) * fabsl(L(a.F_Oy_N)) / (F * Lsc));
     }
     ck_assert_msg(d <= AGREE_REL, "case %d: model_forward differs by %Lg of the scale", i, d);
@@ -362,20 +398,23 @@ START_TEST(test_model_forward_agrees) {
     uint32_t diff = (fa ^ fb) & TORQUE_FLAGS;
     if (diff != 0u) {
       /* only a constraint whose margin is within rounding of 0 may differ */
-      const sparky_real mg[] = {a.margins.floor_N,      a.margins.contact_N,   a.margins.contact_dir_N,
-                                a.margins.tip_front_Nm, a.margins.tip_back_Nm, a.margins.slip_N,
-                                a.margins.torque_Nm,    a.margins.stick_N};
+      const sparky_real mg[] = {a.margins.floor_N,       a.margins.contact_N,
+                                a.margins.contact_dir_N, a.margins.tip_front_Nm,
+                                a.margins.tip_back_Nm,   a.margins.slip_N,
+                                a.margins.torque_Nm,     a.margins.stick_N};
       const ld sc[] = {F, F, F, F * Lsc, F * Lsc, F, L(p.T_max_Nm), F};
       for (unsigned k = 0; k < 8; ++k) {
         if (diff & (1u << k)) {
-          ck_assert_msg(fabsl(L(mg[k])) <= BAND_REL * sc[k], "case %d: flag %s differs with margin %g", i,
-                        sparky_flag_name(1u << k), D(mg[k]));
+          ck_assert_msg(fabsl(L(mg[k])) <= BAND_REL * sc[k],
+                        "case %d: flag %s differs with margin %g", i, sparky_flag_name(1u << k),
+                        D(mg[k]));
         }
       }
       banded++;
     }
   }
-  printf("model forward (%s): %ld valid cases, worst difference %.3Lg of the scale (limit %.0Lg); %ld with a "
+  printf("model forward (%s): %ld valid cases, worst difference %.3Lg of the scale (limit %.0Lg); "
+         "%ld with a "
          "flag differing at a margin within rounding of 0\n",
          PRECISION_NAME, n, worst, AGREE_REL, banded);
   ck_assert_int_gt(n, 20000);
@@ -383,20 +422,22 @@ START_TEST(test_model_forward_agrees) {
 END_TEST
 
 static sparky_real margin_of(const sparky_margins *g, unsigned k) {
-  const sparky_real v[8] = {g->floor_N,      g->contact_N,   g->contact_dir_N, g->tip_front_Nm,
-                            g->tip_back_Nm,  g->slip_N,      g->torque_Nm,     g->stick_N};
+  const sparky_real v[8] = {g->floor_N,     g->contact_N, g->contact_dir_N, g->tip_front_Nm,
+                            g->tip_back_Nm, g->slip_N,    g->torque_Nm,     g->stick_N};
   return v[k];
 }
 
 /* flags, plus the bits of want whose margin is within rounding of 0 (the
  * documented exception: such a violation is too small to tell from rounding
  * at the scale of the forces involved). */
-static uint32_t flagged_or_within_rounding(uint32_t flags, const sparky_state *st, const sparky_params *p,
-                                           const sparky_input *in, uint32_t want) {
+static uint32_t flagged_or_within_rounding(uint32_t flags, const sparky_state *st,
+                                           const sparky_params *p, const sparky_input *in,
+                                           uint32_t want) {
   ld F = force_scale(p, in, st);
   ld sc[8] = {F, F, F, F * length_scale(p), F * length_scale(p), F, L(p->T_max_Nm), F};
   for (unsigned k = 0; k < 8; ++k) {
-    if ((want & (1u << k)) && !(flags & (1u << k)) && fabsl(L(margin_of(&st->margins, k))) <= BAND_REL * sc[k]) {
+    if ((want & (1u << k)) && !(flags & (1u << k)) &&
+        fabsl(L(margin_of(&st->margins, k))) <= BAND_REL * sc[k]) {
       flags |= 1u << k;
       rounding_calls++;
     }
@@ -422,13 +463,15 @@ START_TEST(test_model_forward_range) {
     sparky_linear lin;
     sparky_torque_interval rg;
     sparky_model_linearize(&m, &in, dir, mode, &lin);
-    if (sparky_linear_torque_range(&lin, &rg) & SPARKY_FLAG_INFEASIBLE) continue;
+    if (sparky_linear_torque_range(&lin, &rg) & SPARKY_FLAG_INFEASIBLE)
+      continue;
     checked++;
     ld lo = L(rg.lo_Nm), hi = L(rg.hi_Nm), Tm = L(p.T_max_Nm);
     sparky_state st;
     for (int k = 1; k < 16; ++k) {
       in.torque_Nm = R((double)(lo + (hi - lo) * (ld)k / 16.0L));
-      if (L(in.torque_Nm) <= lo || L(in.torque_Nm) >= hi) continue;
+      if (L(in.torque_Nm) <= lo || L(in.torque_Nm) >= hi)
+        continue;
       uint32_t f = sparky_model_forward(&m, &in, dir, mode, &st);
       ck_assert_msg((f & TORQUE_FLAGS) == 0u, "case %d: T = %g inside [%Lg, %Lg] flagged 0x%x", i,
                     D(in.torque_Nm), lo, hi, f);
@@ -436,15 +479,16 @@ START_TEST(test_model_forward_range) {
     in.torque_Nm = R((double)(lo - STEP_REL * (fabsl(lo) + 1e-3L * Tm)));
     uint32_t flo = sparky_model_forward(&m, &in, dir, mode, &st), fhi;
     flo = flagged_or_within_rounding(flo, &st, &p, &in, rg.lo_bits);
-    ck_assert_msg(flo & rg.lo_bits, "case %d: just below lo = %Lg: flags 0x%x, lo_bits 0x%x", i, lo, flo,
-                  rg.lo_bits);
+    ck_assert_msg(flo & rg.lo_bits, "case %d: just below lo = %Lg: flags 0x%x, lo_bits 0x%x", i, lo,
+                  flo, rg.lo_bits);
     in.torque_Nm = R((double)(hi + STEP_REL * (fabsl(hi) + 1e-3L * Tm)));
     fhi = sparky_model_forward(&m, &in, dir, mode, &st);
     fhi = flagged_or_within_rounding(fhi, &st, &p, &in, rg.hi_bits);
-    ck_assert_msg(fhi & rg.hi_bits, "case %d: just above hi = %Lg: flags 0x%x, hi_bits 0x%x", i, hi, fhi,
-                  rg.hi_bits);
+    ck_assert_msg(fhi & rg.hi_bits, "case %d: just above hi = %Lg: flags 0x%x, hi_bits 0x%x", i, hi,
+                  fhi, rg.hi_bits);
   }
-  printf("model forward range (%s): %ld feasible intervals checked inside and just outside; %ld bounds within "
+  printf("model forward range (%s): %ld feasible intervals checked inside and just outside; %ld "
+         "bounds within "
          "rounding of 0 just outside (not flagged, margin below %.0Lg of the scale)\n",
          PRECISION_NAME, checked, rounding_calls, BAND_REL);
   ck_assert_int_lt(rounding_calls, checked / 20);
@@ -461,9 +505,12 @@ START_TEST(test_model_forward_robust) {
     sparky_params p;
     sparky_input in;
     extreme_case(&r, &p, &in);
-    if (i % 5 == 0) in.theta_rad = R(NAN);
-    if (i % 11 == 0) in.torque_Nm = R(INFINITY);
-    if (i % 13 == 0) in.phi_rad = R(1e9);
+    if (i % 5 == 0)
+      in.theta_rad = R(NAN);
+    if (i % 11 == 0)
+      in.torque_Nm = R(INFINITY);
+    if (i % 13 == 0)
+      in.phi_rad = R(1e9);
     sparky_direction dir = (sparky_direction)((int)rng_below(&r, 5) - 2);
     sparky_mode mode = (sparky_mode)((int)rng_below(&r, 5) - 1);
     sparky_model m;
@@ -471,7 +518,8 @@ START_TEST(test_model_forward_robust) {
     sparky_state a, b;
     uint32_t fa = sparky_forward(&p, &in, dir, mode, &a);
     uint32_t fb = sparky_model_forward(&m, &in, dir, mode, &b);
-    ck_assert_msg(state_all_finite(&b), "case %d: model_forward output not finite (flags 0x%x)", i, fb);
+    ck_assert_msg(state_all_finite(&b), "case %d: model_forward output not finite (flags 0x%x)", i,
+                  fb);
     const uint32_t same = SPARKY_FLAG_INPUT | SPARKY_FLAG_PARAMS | SPARKY_FLAG_GEOMETRY;
     ck_assert_uint_eq(fa & same, fb & same);
     if (fb & SPARKY_FLAG_NUMERIC) {
@@ -564,7 +612,8 @@ static void check_evaluate_n(const sparky_linear *lin, const sparky_real *t, siz
                              const char *what, long *count) {
   enum { MAXN = 1100 };
   static sparky_state got[MAXN + 1], want[MAXN];
-  if (n > MAXN) ck_abort_msg("%s: n %zu > %d", what, n, (int)MAXN);
+  if (n > MAXN)
+    ck_abort_msg("%s: n %zu > %d", what, n, (int)MAXN);
   uint32_t expect = 0u;
   for (size_t k = 0; k < n; ++k) {
     memset(&want[k], 0xa5, sizeof want[k]);
@@ -585,13 +634,15 @@ static void check_evaluate_n(const sparky_linear *lin, const sparky_real *t, siz
     /* ck_abort_msg only on a failure: each ck_assert costs Check a write to
      * its pipe, and these are millions of comparisons. */
     if (path >= 0) {
-      if (used < 0 || used > path) ck_abort_msg("%s: path %d ran as %d", what, path, used);
+      if (used < 0 || used > path)
+        ck_abort_msg("%s: path %d ran as %d", what, path, used);
       evaluate_n_path_runs[used]++;
     }
     for (size_t k = 0; k < n; ++k) {
       if (!same_state(&got[k], &want[k]))
-        ck_abort_msg("%s: path %d, n %zu, k %zu, torque %.9g: evaluate_n differs (flags 0x%x, 0x%x)",
-                     what, path, n, k, D(t[k]), got[k].flags, want[k].flags);
+        ck_abort_msg(
+            "%s: path %d, n %zu, k %zu, torque %.9g: evaluate_n differs (flags 0x%x, 0x%x)", what,
+            path, n, k, D(t[k]), got[k].flags, want[k].flags);
     }
     if (all != expect)
       ck_abort_msg("%s: path %d, n %zu: returned 0x%x, the OR of the flags is 0x%x", what, path, n,
@@ -757,8 +808,8 @@ START_TEST(test_linear_evaluate_n_lengths) {
     t[k] = R(-40.0 + 0.08 * (double)k);
   t[500] = R(NAN); /* one bad torque flags its own state only */
   long count = 0;
-  static const size_t lens[] = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,   15,
-                                16, 17, 23, 24, 25, 31, 32, 33, 63, 64, 65, 999, 1000};
+  static const size_t lens[] = {0,  1,  2,  3,  4,  5,  6,  7,  8,  9,  15,  16,
+                                17, 23, 24, 25, 31, 32, 33, 63, 64, 65, 999, 1000};
   for (size_t i = 0; i < sizeof lens / sizeof lens[0]; ++i)
     check_evaluate_n(&lin, t, lens[i], "lengths", &count);
   static sparky_state st[1000];

@@ -64,8 +64,8 @@ START_TEST(test_not_finite) {
       sparky_params p = valid();
       sparky_real *field = (sparky_real *)(void *)&p + f;
       *field = bad[k];
-      ck_assert_msg(sparky_params_validate(&p) == SPARKY_ERR_NOT_FINITE, "field %zu value %d: %s", f,
-                    k, sparky_error_name(sparky_params_validate(&p)));
+      ck_assert_msg(sparky_params_validate(&p) == SPARKY_ERR_NOT_FINITE, "field %zu value %d: %s",
+                    f, k, sparky_error_name(sparky_params_validate(&p)));
       uint32_t bits = sparky_params_check(&p);
       ck_assert_msg(bits & BIT(SPARKY_ERR_NOT_FINITE), "field %zu: bits 0x%x", f, bits);
     }
@@ -95,10 +95,13 @@ START_TEST(test_range_small) {
   for (int f = 0; f < 15; ++f) {
     sparky_params p = valid();
     sparky_real *field = (sparky_real *)(void *)&p;
-    int positive = f <= 5 || f == 7 || f == 8 || f == 9 || f == 13; /* m1 m2 M r1 r2 l2 g e_x e_y T_max */
-    if (!positive) continue;
+    int positive =
+        f <= 5 || f == 7 || f == 8 || f == 9 || f == 13; /* m1 m2 M r1 r2 l2 g e_x e_y T_max */
+    if (!positive)
+      continue;
     field[f] = R(SPARKY_VALUE_MIN * 0.5);
-    if (f == 9) p.l_L_m = R(0.0);
+    if (f == 9)
+      p.l_L_m = R(0.0);
     ck_assert_msg(sparky_params_validate(&p) == SPARKY_ERR_RANGE, "field %d = MIN/2: %s", f,
                   sparky_error_name(sparky_params_validate(&p)));
     ck_assert_uint_eq(sparky_params_check(&p), BIT(SPARKY_ERR_RANGE));
@@ -125,9 +128,12 @@ START_TEST(test_mass) {
     for (int z = 0; z < 2; ++z) {
       sparky_params p = valid();
       sparky_real v = z ? R(0.0) : R(-1.0);
-      if (which == 0) p.m1_kg = v;
-      if (which == 1) p.m2_kg = v;
-      if (which == 2) p.M_kg = v;
+      if (which == 0)
+        p.m1_kg = v;
+      if (which == 1)
+        p.m2_kg = v;
+      if (which == 2)
+        p.M_kg = v;
       expect(&p, SPARKY_ERR_MASS, BIT(SPARKY_ERR_MASS));
     }
   }
@@ -140,15 +146,18 @@ START_TEST(test_length) {
       sparky_params p = valid();
       p.l_L_m = R(0.0); /* keep |l_L| <= e_y/2 valid while e_y is tested */
       sparky_real v = z ? R(0.0) : R(-0.5);
-      if (which == 0) p.r1_m = v;
-      if (which == 1) p.r2_m = v;
-      if (which == 2) p.l2_m = v;
-      if (which == 3) p.e_x_m = v;
+      if (which == 0)
+        p.r1_m = v;
+      if (which == 1)
+        p.r2_m = v;
+      if (which == 2)
+        p.l2_m = v;
+      if (which == 3)
+        p.e_x_m = v;
       if (which == 4) {
         /* e_y <= 0 also puts l_L = 0 off the face (|0| > e_y/2 when e_y < 0). */
         p.e_y_m = v;
-        expect(&p, SPARKY_ERR_LENGTH,
-               BIT(SPARKY_ERR_LENGTH) | (z ? 0u : BIT(SPARKY_ERR_GEOMETRY)));
+        expect(&p, SPARKY_ERR_LENGTH, BIT(SPARKY_ERR_LENGTH) | (z ? 0u : BIT(SPARKY_ERR_GEOMETRY)));
         continue;
       }
       expect(&p, SPARKY_ERR_LENGTH, BIT(SPARKY_ERR_LENGTH));
@@ -169,9 +178,12 @@ END_TEST
 START_TEST(test_friction) {
   for (int which = 0; which < 3; ++which) {
     sparky_params p = valid();
-    if (which == 0) p.mu3 = R(-0.01);
-    if (which == 1) p.mu_w = R(-0.01);
-    if (which == 2) p.mu_L = R(-1e-9);
+    if (which == 0)
+      p.mu3 = R(-0.01);
+    if (which == 1)
+      p.mu_w = R(-0.01);
+    if (which == 2)
+      p.mu_L = R(-1e-9);
     expect(&p, SPARKY_ERR_FRICTION, BIT(SPARKY_ERR_FRICTION));
   }
 }
@@ -312,48 +324,61 @@ static uint32_t reference_check(const sparky_params *p) {
   const int positive[15] = {1, 1, 1, 1, 1, 1, 0, 1, 1, 1, 0, 0, 0, 1, 0};
   uint32_t bits = 0u;
   for (int i = 0; i < 15; ++i) {
-    if (!isfinite(f[i])) bits |= BIT(SPARKY_ERR_NOT_FINITE);
-    if (!(fabs((double)f[i]) <= SPARKY_VALUE_MAX)) bits |= BIT(SPARKY_ERR_RANGE);
-    if (positive[i] && f[i] > R(0.0) && f[i] < R(SPARKY_VALUE_MIN)) bits |= BIT(SPARKY_ERR_RANGE);
+    if (!isfinite(f[i]))
+      bits |= BIT(SPARKY_ERR_NOT_FINITE);
+    if (!(fabs((double)f[i]) <= SPARKY_VALUE_MAX))
+      bits |= BIT(SPARKY_ERR_RANGE);
+    if (positive[i] && f[i] > R(0.0) && f[i] < R(SPARKY_VALUE_MIN))
+      bits |= BIT(SPARKY_ERR_RANGE);
   }
-  if (!(p->m1_kg > 0 && p->m2_kg > 0 && p->M_kg > 0)) bits |= BIT(SPARKY_ERR_MASS);
-  if (!(p->r1_m > 0 && p->r2_m > 0 && p->l2_m > 0 && p->e_x_m > 0 && p->e_y_m > 0)) bits |= BIT(SPARKY_ERR_LENGTH);
-  if (!(p->g_mps2 > 0)) bits |= BIT(SPARKY_ERR_GRAVITY);
-  if (!(p->mu3 >= 0 && p->mu_w >= 0 && p->mu_L >= 0)) bits |= BIT(SPARKY_ERR_FRICTION);
-  if (!(p->T_max_Nm > 0)) bits |= BIT(SPARKY_ERR_LIMIT);
+  if (!(p->m1_kg > 0 && p->m2_kg > 0 && p->M_kg > 0))
+    bits |= BIT(SPARKY_ERR_MASS);
+  if (!(p->r1_m > 0 && p->r2_m > 0 && p->l2_m > 0 && p->e_x_m > 0 && p->e_y_m > 0))
+    bits |= BIT(SPARKY_ERR_LENGTH);
+  if (!(p->g_mps2 > 0))
+    bits |= BIT(SPARKY_ERR_GRAVITY);
+  if (!(p->mu3 >= 0 && p->mu_w >= 0 && p->mu_L >= 0))
+    bits |= BIT(SPARKY_ERR_FRICTION);
+  if (!(p->T_max_Nm > 0))
+    bits |= BIT(SPARKY_ERR_LIMIT);
   /* in the build's precision, as documented: e_y/2 rounds for a subnormal e_y */
   sparky_real half_ey = R(0.5) * p->e_y_m;
-  if (!(p->l_L_m <= half_ey && -p->l_L_m <= half_ey)) bits |= BIT(SPARKY_ERR_GEOMETRY);
-  if (!(p->eq6_inertia == R(1.0) || p->eq6_inertia == R(-1.0))) bits |= BIT(SPARKY_ERR_OPTION);
+  if (!(p->l_L_m <= half_ey && -p->l_L_m <= half_ey))
+    bits |= BIT(SPARKY_ERR_GEOMETRY);
+  if (!(p->eq6_inertia == R(1.0) || p->eq6_inertia == R(-1.0)))
+    bits |= BIT(SPARKY_ERR_OPTION);
   return bits;
 }
 
 /* Values on and around every limit the check knows, of both signs. */
 static size_t edge_values(sparky_real *v) {
-  const sparky_real base[] = {R(0.0),
-                              R(1.0),
-                              R(0.5),
-                              R(9.81),
-                              R(SPARKY_VALUE_MIN),
-                              R(SPARKY_VALUE_MAX),
-                              R(SPARKY_VALUE_MIN) * R(0.5),
-                              R(2.0) * R(SPARKY_VALUE_MAX),
+  const sparky_real base[] = {
+    R(0.0),
+    R(1.0),
+    R(0.5),
+    R(9.81),
+    R(SPARKY_VALUE_MIN),
+    R(SPARKY_VALUE_MAX),
+    R(SPARKY_VALUE_MIN) * R(0.5),
+    R(2.0) * R(SPARKY_VALUE_MAX),
 #if SPARKY_REAL_IS_FLOAT
-                              FLT_MIN,
-                              FLT_MIN / R(4.0),
-                              FLT_MAX,
-                              FLT_TRUE_MIN,
+    FLT_MIN,
+    FLT_MIN / R(4.0),
+    FLT_MAX,
+    FLT_TRUE_MIN,
 #else
-                              DBL_MIN,
-                              DBL_MIN / R(4.0),
-                              DBL_MAX,
-                              DBL_TRUE_MIN,
+    DBL_MIN,
+    DBL_MIN / R(4.0),
+    DBL_MAX,
+    DBL_TRUE_MIN,
 #endif
-                              R(INFINITY),
-                              R(NAN)};
+    R(INFINITY),
+    R(NAN)
+  };
   size_t n = 0;
   for (size_t i = 0; i < sizeof base / sizeof base[0]; ++i) {
-    const sparky_real around[3] = {base[i], next_toward(base[i], R(-INFINITY)), next_toward(base[i], R(INFINITY))};
+    const sparky_real around[3] = {base[i], next_toward(base[i], R(-INFINITY)),
+                                   next_toward(base[i], R(INFINITY))};
     for (int k = 0; k < 3; ++k) {
       v[n++] = around[k];
       v[n++] = -around[k];
@@ -370,8 +395,9 @@ START_TEST(test_check_matches_reference) {
     for (size_t k = 0; k < nv; ++k) {
       sparky_params p = valid();
       ((sparky_real *)(void *)&p)[f] = v[k];
-      ck_assert_msg(sparky_params_check(&p) == reference_check(&p), "field %zu = %a: 0x%x, reference 0x%x", f,
-                    (double)v[k], sparky_params_check(&p), reference_check(&p));
+      ck_assert_msg(sparky_params_check(&p) == reference_check(&p),
+                    "field %zu = %a: 0x%x, reference 0x%x", f, (double)v[k],
+                    sparky_params_check(&p), reference_check(&p));
     }
   }
   /* several fields at once, drawn at random from the edge values */

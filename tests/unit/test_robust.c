@@ -56,8 +56,8 @@ static uint32_t run_all(const sparky_params *p, const sparky_input *in, sparky_d
   }
   ck_assert(cmp.winner >= -1 && cmp.winner < SPARKY_MODE_COUNT);
   ck_assert_msg(linear_all_finite(&lin),
-                "%s: linearize output not finite (flags 0x%x; r1 %g, T %g: a = %g + %g T)", what, fl,
-                D(p->r1_m), D(in->torque_Nm), D(lin.a.c0), D(lin.a.c1));
+                "%s: linearize output not finite (flags 0x%x; r1 %g, T %g: a = %g + %g T)", what,
+                fl, D(p->r1_m), D(in->torque_Nm), D(lin.a.c0), D(lin.a.c1));
   if (want != 0u) {
     ck_assert_msg(fl & want, "%s: linearize flags 0x%x lack 0x%x", what, fl, want);
     ck_assert_msg(ff & want, "%s: forward flags 0x%x lack 0x%x", what, ff, want);
@@ -94,7 +94,8 @@ START_TEST(test_bad_params) {
       sparky_params p;
       default_params(&p);
       ((sparky_real *)(void *)&p)[f] = R(vals[k]);
-      if (sparky_params_check(&p) == 0u) continue; /* e.g. mu3 = 0 or l_L = 0 is valid */
+      if (sparky_params_check(&p) == 0u)
+        continue; /* e.g. mu3 = 0 or l_L = 0 is valid */
       for (int d = -1; d <= 1; ++d) {
         for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
           char what[96];
@@ -116,10 +117,13 @@ START_TEST(test_bad_inputs) {
   for (int which = 0; which < 3; ++which) {
     for (size_t k = 0; k < sizeof vals / sizeof vals[0]; ++k) {
       sparky_input in = {R(1.0), R(0.2), R(5.0)};
-      if (which == 0) in.theta_rad = R(vals[k]);
-      if (which == 1) in.phi_rad = R(vals[k]);
+      if (which == 0)
+        in.theta_rad = R(vals[k]);
+      if (which == 1)
+        in.phi_rad = R(vals[k]);
       if (which == 2) {
-        if (fabs(vals[k]) == 5000.0) continue; /* a valid torque */
+        if (fabs(vals[k]) == 5000.0)
+          continue; /* a valid torque */
         in.torque_Nm = R(vals[k]);
       }
       for (int d = -1; d <= 1; ++d) {
@@ -161,7 +165,8 @@ START_TEST(test_bad_enums) {
   }
   /* corner_tip_lift with an out-of-range direction is finite */
   for (size_t i = 0; i < sizeof dirs / sizeof dirs[0]; ++i) {
-    ck_assert(is_finite_real(sparky_corner_tip_lift(R(0.4), R(100.0), R(30.0), (sparky_direction)dirs[i])));
+    ck_assert(is_finite_real(
+        sparky_corner_tip_lift(R(0.4), R(100.0), R(30.0), (sparky_direction)dirs[i])));
   }
 }
 END_TEST
@@ -276,15 +281,25 @@ END_TEST
 START_TEST(test_singular_theta) {
   sparky_params p;
   default_params(&p);
-  const double th[] = {0.0, -0.0, 3.141592653589793, 1e-4, 3.141592653589793 - 1e-4, 9.99e-4, -0.5,
-                       4.0, 6.283185307179586, -3.0, 1e-30};
+  const double th[] = {0.0,
+                       -0.0,
+                       3.141592653589793,
+                       1e-4,
+                       3.141592653589793 - 1e-4,
+                       9.99e-4,
+                       -0.5,
+                       4.0,
+                       6.283185307179586,
+                       -3.0,
+                       1e-30};
   for (size_t k = 0; k < sizeof th / sizeof th[0]; ++k) {
     for (int d = -1; d <= 1; ++d) {
       for (int m = 0; m < SPARKY_MODE_COUNT; ++m) {
         sparky_input in = {R(th[k]), R(0.1), R(10.0)};
         char what[64];
         snprintf(what, sizeof what, "theta %g dir %d mode %d", th[k], d, m);
-        uint32_t f = run_all(&p, &in, (sparky_direction)d, (sparky_mode)m, SPARKY_FLAG_GEOMETRY, what);
+        uint32_t f =
+            run_all(&p, &in, (sparky_direction)d, (sparky_mode)m, SPARKY_FLAG_GEOMETRY, what);
         sparky_state st;
         sparky_forward(&p, &in, (sparky_direction)d, (sparky_mode)m, &st);
         ck_assert(st.margins.geometry < R(0.0));
@@ -292,7 +307,8 @@ START_TEST(test_singular_theta) {
         /* the residuals of a flagged state are still finite numbers */
         sparky_residual_report rep;
         sparky_residuals(&p, &in, (sparky_direction)d, &st, &rep);
-        for (int i = 0; i < 9; ++i) ck_assert(is_finite_real(rep.eq[i]));
+        for (int i = 0; i < 9; ++i)
+          ck_assert(is_finite_real(rep.eq[i]));
         ck_assert(is_finite_real(rep.friction) && is_finite_real(rep.force_scale_N));
       }
     }
@@ -324,9 +340,10 @@ START_TEST(test_extreme_values) {
     invalid += (f & SPARKY_FLAGS_INVALID) != 0u;
     n++;
   }
-  printf("extreme values (%s): %ld valid cases over the whole parameter ranges, %ld flagged invalid, "
-         "%ld of them NUMERIC; all outputs of all functions finite\n",
-         PRECISION_NAME, n, invalid, numeric);
+  printf(
+      "extreme values (%s): %ld valid cases over the whole parameter ranges, %ld flagged invalid, "
+      "%ld of them NUMERIC; all outputs of all functions finite\n",
+      PRECISION_NAME, n, invalid, numeric);
 #if SPARKY_REAL_IS_FLOAT
   ck_assert_int_gt(numeric, 0);
 #else
@@ -350,7 +367,8 @@ START_TEST(test_numeric_flag) {
     sparky_mode mode = random_mode(&r);
     sparky_state st;
     uint32_t f = sparky_forward(&p, &in, dir, mode, &st);
-    if (!(f & SPARKY_FLAG_NUMERIC)) continue;
+    if (!(f & SPARKY_FLAG_NUMERIC))
+      continue;
     found++;
     ck_assert_msg((f & ~(uint32_t)SPARKY_FLAGS_INVALID) == 0u, "NUMERIC with flags 0x%x", f);
     ck_assert(state_all_finite(&st));

@@ -44,7 +44,7 @@ START_TEST(test_trig_domain) {
     measure(R(rng_uniform(&r, -4.0, 4.0)), &e);
   }
   /* around every multiple of pi/4 (quadrant and reduction boundaries) */
-  for (long k = -(long)(X / 0.7853981633974483) ; k <= (long)(X / 0.7853981633974483); ++k) {
+  for (long k = -(long)(X / 0.7853981633974483); k <= (long)(X / 0.7853981633974483); ++k) {
     double c = (double)k * 0.78539816339744830962;
     sparky_real x = R(c);
     measure(x, &e);
@@ -54,8 +54,8 @@ START_TEST(test_trig_domain) {
     measure(R(c - 1e-7), &e);
   }
   /* the ends of the domain and tiny arguments */
-  const sparky_real ends[] = {R(X), R(-X), next_toward(R(X), R(0.0)), R(0.0), R(-0.0),
-                              R(1e-30), R(-1e-30), R(1e-20)};
+  const sparky_real ends[] = {
+      R(X), R(-X), next_toward(R(X), R(0.0)), R(0.0), R(-0.0), R(1e-30), R(-1e-30), R(1e-20)};
   for (size_t i = 0; i < sizeof ends / sizeof ends[0]; ++i) {
     measure(ends[i], &e);
   }
@@ -77,8 +77,9 @@ END_TEST
 
 START_TEST(test_trig_outside) {
   const double X = SPARKY_TRIG_MAX_RAD;
-  const sparky_real bad[] = {R(NAN),     R(-NAN),    R(INFINITY), R(-INFINITY), R(X * 1.001),
-                             R(-X * 1.001), R(1e7),  R(-1e30),    next_toward(R(X), R(INFINITY))};
+  const sparky_real bad[] = {R(NAN),       R(-NAN),      R(INFINITY),
+                             R(-INFINITY), R(X * 1.001), R(-X * 1.001),
+                             R(1e7),       R(-1e30),     next_toward(R(X), R(INFINITY))};
   for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i) {
     sparky_real s = R(7.0), c = R(7.0);
     sparky_sincos(bad[i], &s, &c);

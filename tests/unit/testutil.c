@@ -186,12 +186,11 @@ int is_finite_real(sparky_real x) { return isfinite(x) ? 1 : 0; }
 
 int state_all_finite(const sparky_state *st) {
   const sparky_margins *g = &st->margins;
-  const sparky_real v[] = {st->a_mps2,      st->N_x_N,      st->N_y_N,        st->F_Wx_N,
-                           st->F_Wy_N,      st->F_Lx_N,     st->F_Ly_N,       st->F_Ox_N,
-                           st->F_Oy_N,      st->x_p_m,      st->h_L_m,        g->floor_N,
-                           g->contact_N,    g->contact_dir_N, g->tip_front_Nm, g->tip_back_Nm,
-                           g->slip_N,       g->torque_Nm,   g->stick_N,       g->geometry,
-                           g->wellposed};
+  const sparky_real v[] = {
+      st->a_mps2,   st->N_x_N,        st->N_y_N,       st->F_Wx_N,     st->F_Wy_N, st->F_Lx_N,
+      st->F_Ly_N,   st->F_Ox_N,       st->F_Oy_N,      st->x_p_m,      st->h_L_m,  g->floor_N,
+      g->contact_N, g->contact_dir_N, g->tip_front_Nm, g->tip_back_Nm, g->slip_N,  g->torque_Nm,
+      g->stick_N,   g->geometry,      g->wellposed};
   for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
     if (!isfinite(v[i])) {
       return 0;
@@ -203,7 +202,7 @@ int state_all_finite(const sparky_state *st) {
 static int affine_finite(sparky_affine a) { return isfinite(a.c0) && isfinite(a.c1); }
 
 int linear_all_finite(const sparky_linear *lin) {
-  const sparky_affine v[] = {lin->a,    lin->N_x,  lin->N_y,  lin->F_Wx,      lin->F_Wy,
+  const sparky_affine v[] = {lin->a,    lin->N_x,  lin->N_y,  lin->F_Wx, lin->F_Wy,
                              lin->F_Lx, lin->F_Ly, lin->F_Ox, lin->F_Oy, lin->tip_moment};
   for (size_t i = 0; i < sizeof v / sizeof v[0]; ++i) {
     if (!affine_finite(v[i])) {

@@ -110,8 +110,8 @@ ld length_scale(const sparky_params *p);
 ld indep_coefficient_of_a(const sparky_params *p, const sparky_input *in, int s);
 
 /** Torque-dependent flag bits (the constraints that are affine in T). */
-#define TORQUE_FLAGS                                                                           \
-  (SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR | SPARKY_FLAG_TIP_FRONT | \
+#define TORQUE_FLAGS                                                                               \
+  (SPARKY_FLAG_FLOOR | SPARKY_FLAG_CONTACT | SPARKY_FLAG_CONTACT_DIR | SPARKY_FLAG_TIP_FRONT |     \
    SPARKY_FLAG_TIP_BACK | SPARKY_FLAG_SLIP | SPARKY_FLAG_TORQUE | SPARKY_FLAG_STICK)
 
 /** 1 if every numeric field of the state is finite. */

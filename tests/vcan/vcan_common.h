@@ -45,7 +45,7 @@ int vt_parse_long(const char *s, long lo, long hi, long *out);
 /** Latency summary of n samples in nanoseconds (sorted in place), in
  *  microseconds.  All zero when n == 0. */
 struct vt_stats {
-    double median_us, p99_us, max_us;
+  double median_us, p99_us, max_us;
 };
 void vt_stats(uint64_t *ns, size_t n, struct vt_stats *out);
 

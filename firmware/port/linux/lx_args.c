@@ -62,7 +62,6 @@ static int parse_whole(const char *opt, const char *s, long lo, long hi, long *o
   return 0;
 }
 
-
 /* 1 if s has no control bytes (it may be echoed to the terminal). */
 static int printable(const char *s) {
   for (const unsigned char *p = (const unsigned char *)s; *p != '\0'; ++p) {
@@ -190,4 +189,3 @@ int lx_parse_args(int argc, char **argv, lx_args *a) {
   }
   return 0;
 }
-

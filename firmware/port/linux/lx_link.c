@@ -30,11 +30,10 @@ const char *lx_error_hint(int err) {
     return "this kernel has no SocketCAN support (load the can and can_raw modules, "
            "or run inside the vcan test VM)";
   case ENODEV:
-    return "no such interface (for a virtual bus: ip link add dev vcan0 type vcan && ip link set vcan0 up)";
-  case ENETDOWN:
-    return "interface is down (ip link set IFACE up)";
-  default:
-    return strerror(err);
+    return "no such interface (for a virtual bus: ip link add dev vcan0 type vcan && ip link set "
+           "vcan0 up)";
+  case ENETDOWN: return "interface is down (ip link set IFACE up)";
+  default: return strerror(err);
   }
 }
 

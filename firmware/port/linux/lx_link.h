@@ -50,9 +50,9 @@ typedef struct lx_link {
   const char *iface;
   uint8_t node;
   lx_ops ops;
-  int fd;        /**< -1 while down */
+  int fd; /**< -1 while down */
   int ifindex;
-  int last_err;  /**< errno of the last failure, 0 when up */
+  int last_err; /**< errno of the last failure, 0 when up */
   int ever_up;
   uint64_t now_us; /**< time of the last lx_link_service(): the clock of the
                         back-off, also for losses seen in send/receive */

@@ -59,7 +59,6 @@ static int ts_before(const struct timespec *a, const struct timespec *b) {
   return a->tv_sec < b->tv_sec || (a->tv_sec == b->tv_sec && a->tv_nsec < b->tv_nsec);
 }
 
-
 /* The settings: defaults, then the saved ones (params, cfg on entry), then
  * the options given.  0, or -1 with the reason said. */
 static int apply_options(const lx_args *a, fw_config *cfg) {
@@ -69,7 +68,8 @@ static int apply_options(const lx_args *a, fw_config *cfg) {
   } else if (cfg->boot_node_id != 0u) {
     cfg->node_id = cfg->boot_node_id;
   } else {
-    (void)fprintf(stderr, "sparky-fw: no --node, and %s has no saved boot_node_id\n", a->param_file);
+    (void)fprintf(stderr, "sparky-fw: no --node, and %s has no saved boot_node_id\n",
+                  a->param_file);
     return -1;
   }
   if (seen[LX_OPT_WATCHDOG]) {
@@ -112,8 +112,8 @@ static const char *store_said(uint8_t status) {
 /* --param-file: open (or create) it and load the newest valid copy over
  * *params, *cfg.  Returns the store's table, NULL without --param-file;
  * exits 1 when the file cannot be used. */
-static const fw_flash *load_saved(const lx_args *a, lx_store *st, fw_flash *t, sparky_params *params,
-                                  fw_config *cfg, fw_store_info *info) {
+static const fw_flash *load_saved(const lx_args *a, lx_store *st, fw_flash *t,
+                                  sparky_params *params, fw_config *cfg, fw_store_info *info) {
   (void)fw_store_load(NULL, params, cfg, info);
   if (a->param_file == NULL) {
     return NULL;
@@ -148,13 +148,15 @@ static int open_link(lx_link *link, const char *iface, uint8_t node) {
   lx_link_init(link, iface, node, &lx_socketcan_ops);
   lx_link_service(link, lx_now_us()); /* first attempt, silent: reported below */
   if (link->fd < 0 && (link->last_err == EAFNOSUPPORT || link->last_err == EPROTONOSUPPORT)) {
-    (void)fprintf(stderr, "sparky-fw: %s: cannot create a CAN socket: %s\n", iface, lx_error_hint(link->last_err));
+    (void)fprintf(stderr, "sparky-fw: %s: cannot create a CAN socket: %s\n", iface,
+                  lx_error_hint(link->last_err));
     return -1;
   }
   link->log = log_line;
   char msg[512];
   if (link->fd < 0) {
-    (void)snprintf(msg, sizeof msg, "%s: cannot open: %s; retrying with back-off (ticking meanwhile)", iface,
+    (void)snprintf(msg, sizeof msg,
+                   "%s: cannot open: %s; retrying with back-off (ticking meanwhile)", iface,
                    lx_error_hint(link->last_err));
   } else {
     (void)snprintf(msg, sizeof msg, "%s: up", iface);
@@ -165,19 +167,22 @@ static int open_link(lx_link *link, const char *iface, uint8_t node) {
 
 static void say_start(const fw_config *cfg, const char *iface) {
   if (!g_quiet) {
-    (void)fprintf(stderr,
-                  "sparky-fw: node %u on %s at %u Hz (ids 0x%03x-0x%03x; telemetry %g Hz, heartbeat %g Hz, "
-                  "watchdog %g s, timeout action %s)\n",
-                  (unsigned)cfg->node_id, iface, (unsigned)cfg->tick_hz, (unsigned)cfg->node_id << 5,
-                  ((unsigned)cfg->node_id << 5) | 0x1Fu, (double)cfg->telemetry_hz, (double)cfg->heartbeat_hz,
-                  (double)cfg->watchdog_s, cfg->timeout_action == FW_TIMEOUT_RAMP ? "ramp" : "zero");
+    (void)fprintf(
+        stderr,
+        "sparky-fw: node %u on %s at %u Hz (ids 0x%03x-0x%03x; telemetry %g Hz, heartbeat %g Hz, "
+        "watchdog %g s, timeout action %s)\n",
+        (unsigned)cfg->node_id, iface, (unsigned)cfg->tick_hz, (unsigned)cfg->node_id << 5,
+        ((unsigned)cfg->node_id << 5) | 0x1Fu, (double)cfg->telemetry_hz, (double)cfg->heartbeat_hz,
+        (double)cfg->watchdog_s, cfg->timeout_action == FW_TIMEOUT_RAMP ? "ramp" : "zero");
   }
 }
 
 /* A tick more than a period late: the periods that passed without a tick
  * (at least one) join the report; the schedule restarts from now. */
-static void count_late(fw_tick_report *rep, struct timespec *next, const struct timespec *now, long period_ns) {
-  double behind_ns = (double)(now->tv_sec - next->tv_sec) * 1e9 + (double)(now->tv_nsec - next->tv_nsec);
+static void count_late(fw_tick_report *rep, struct timespec *next, const struct timespec *now,
+                       long period_ns) {
+  double behind_ns =
+      (double)(now->tv_sec - next->tv_sec) * 1e9 + (double)(now->tv_nsec - next->tv_nsec);
   double skipped = behind_ns / (double)period_ns;
   uint64_t add = skipped >= 4e9 ? 4000000000u : (uint64_t)skipped;
   uint64_t total = (uint64_t)rep->missed_ticks + (add < 1u ? 1u : add);
@@ -252,8 +257,9 @@ int main(int argc, char **argv) {
   int pr = lx_parse_args(argc, argv, &a);
   if (pr == 1) {
     if (a.version) {
-      (void)printf("sparky-fw %d.%d.%d (protocol %d.%d, build %06x)\n", FW_VERSION_MAJOR, FW_VERSION_MINOR,
-                   FW_VERSION_PATCH, FW_PROTOCOL_MAJOR, FW_PROTOCOL_MINOR, (unsigned)(FW_BUILD_ID & 0xFFFFFF));
+      (void)printf("sparky-fw %d.%d.%d (protocol %d.%d, build %06x)\n", FW_VERSION_MAJOR,
+                   FW_VERSION_MINOR, FW_VERSION_PATCH, FW_PROTOCOL_MAJOR, FW_PROTOCOL_MINOR,
+                   (unsigned)(FW_BUILD_ID & 0xFFFFFF));
     }
     return 0;
   }

@@ -73,10 +73,10 @@ typedef struct bxcan_regs {
   volatile uint32_t IER;  /**< 0x014 interrupt enable */
   volatile uint32_t ESR;  /**< 0x018 error status */
   volatile uint32_t BTR;  /**< 0x01C bit timing */
-  uint32_t reserved0[88];             /* 0x020 - 0x17F */
-  bxcan_tx_mailbox tx[3];             /**< 0x180 */
-  bxcan_rx_mailbox rx[2];             /**< 0x1B0: FIFO0, FIFO1 output mailboxes */
-  uint32_t reserved1[12];             /* 0x1D0 - 0x1FF */
+  uint32_t reserved0[88]; /* 0x020 - 0x17F */
+  bxcan_tx_mailbox tx[3]; /**< 0x180 */
+  bxcan_rx_mailbox rx[2]; /**< 0x1B0: FIFO0, FIFO1 output mailboxes */
+  uint32_t reserved1[12]; /* 0x1D0 - 0x1FF */
   volatile uint32_t FMR;  /**< 0x200 filter master */
   volatile uint32_t FM1R; /**< 0x204 filter mode (0 = mask) */
   uint32_t reserved2;
@@ -84,8 +84,8 @@ typedef struct bxcan_regs {
   uint32_t reserved3;
   volatile uint32_t FFA1R; /**< 0x214 FIFO assignment (0 = FIFO0) */
   uint32_t reserved4;
-  volatile uint32_t FA1R; /**< 0x21C filter activation */
-  uint32_t reserved5[8];  /* 0x220 - 0x23F */
+  volatile uint32_t FA1R;       /**< 0x21C filter activation */
+  uint32_t reserved5[8];        /* 0x220 - 0x23F */
   bxcan_filter_bank filter[28]; /**< 0x240 */
 } bxcan_regs;
 
@@ -186,12 +186,13 @@ typedef enum bxcan_recovery {
 } bxcan_recovery;
 
 typedef struct bxcan_config {
-  uint32_t pclk_hz;          /**< APB1 clock feeding the controller (42 MHz at 168 MHz SYSCLK) */
-  uint32_t bitrate;          /**< bit/s, e.g. 1000000 */
-  bxcan_recovery recovery;   /**< bus-off policy */
-  uint32_t recovery_holdoff; /**< software recovery: bxcan_poll() calls in bus-off before restart, >= 1 */
-  uint8_t loopback;          /**< 1: BTR.LBKM (self-test without a bus) */
-  uint8_t silent;            /**< 1: BTR.SILM (listen only) */
+  uint32_t pclk_hz;        /**< APB1 clock feeding the controller (42 MHz at 168 MHz SYSCLK) */
+  uint32_t bitrate;        /**< bit/s, e.g. 1000000 */
+  bxcan_recovery recovery; /**< bus-off policy */
+  uint32_t
+      recovery_holdoff; /**< software recovery: bxcan_poll() calls in bus-off before restart, >= 1 */
+  uint8_t loopback;     /**< 1: BTR.LBKM (self-test without a bus) */
+  uint8_t silent;       /**< 1: BTR.SILM (listen only) */
 } bxcan_config;
 
 /** Bit timing (in time quanta; RM0090 32.7.7): bit = (1 + ts1 + ts2) tq,
@@ -207,29 +208,29 @@ typedef struct bxcan_timing {
  *  except rx_overrun and rx_dropped, which saturate at 2^32 - 1 so that
  *  bxcan_rx_lost(), a total of lost frames, never goes down. */
 typedef struct bxcan_stats {
-  uint32_t tx_queued;   /**< frames placed in a mailbox */
-  uint32_t tx_ok;       /**< transmissions completed (TSR.TXOK) */
-  uint32_t tx_failed;   /**< completed without success (arbitration lost with NART, error, abort) */
-  uint32_t tx_busy;     /**< bxcan_send() refused: all mailboxes pending */
-  uint32_t rx_frames;   /**< frames taken from FIFO0 */
-  uint32_t rx_overrun;  /**< FIFO0 overruns (a frame was lost); saturates */
-  uint32_t bus_errors;  /**< new last-error codes seen (stuff, form, ack, bit, CRC) */
-  uint32_t bus_off;     /**< entries into bus-off */
-  uint32_t recoveries;  /**< software restarts after bus-off */
-  uint32_t timeouts;    /**< hardware waits that hit wait_limit */
-  uint32_t tx_dropped;  /**< bxcan_enqueue() refused: transmit ring full */
-  uint32_t rx_dropped;  /**< frames taken from FIFO0 by the interrupt with the receive ring full;
+  uint32_t tx_queued;  /**< frames placed in a mailbox */
+  uint32_t tx_ok;      /**< transmissions completed (TSR.TXOK) */
+  uint32_t tx_failed;  /**< completed without success (arbitration lost with NART, error, abort) */
+  uint32_t tx_busy;    /**< bxcan_send() refused: all mailboxes pending */
+  uint32_t rx_frames;  /**< frames taken from FIFO0 */
+  uint32_t rx_overrun; /**< FIFO0 overruns (a frame was lost); saturates */
+  uint32_t bus_errors; /**< new last-error codes seen (stuff, form, ack, bit, CRC) */
+  uint32_t bus_off;    /**< entries into bus-off */
+  uint32_t recoveries; /**< software restarts after bus-off */
+  uint32_t timeouts;   /**< hardware waits that hit wait_limit */
+  uint32_t tx_dropped; /**< bxcan_enqueue() refused: transmit ring full */
+  uint32_t rx_dropped; /**< frames taken from FIFO0 by the interrupt with the receive ring full;
                              saturates */
 } bxcan_stats;
 
 /** Error state from ESR as of the last bxcan_poll(). */
 typedef struct bxcan_error_state {
-  uint8_t tec;       /**< transmit error counter */
-  uint8_t rec;       /**< receive error counter */
-  uint8_t lec;       /**< last error code 0..7 (7: none since the last poll) */
-  uint8_t warning;   /**< a counter >= 96 */
-  uint8_t passive;   /**< a counter > 127 */
-  uint8_t bus_off;   /**< TEC > 255 */
+  uint8_t tec;     /**< transmit error counter */
+  uint8_t rec;     /**< receive error counter */
+  uint8_t lec;     /**< last error code 0..7 (7: none since the last poll) */
+  uint8_t warning; /**< a counter >= 96 */
+  uint8_t passive; /**< a counter > 127 */
+  uint8_t bus_off; /**< TEC > 255 */
 } bxcan_error_state;
 
 typedef struct bxcan {
@@ -243,11 +244,11 @@ typedef struct bxcan {
   bxcan_config config;
   bxcan_stats stats;
   bxcan_error_state err;
-  uint32_t off_polls;  /**< consecutive polls seen in bus-off (software recovery) */
-  uint8_t running;     /**< 1 after a successful bxcan_init() */
-  uint8_t irq_mode;    /**< 1 after bxcan_irq_enable(): the rings are in use */
-  bxcan_ring rxq;      /**< FIFO0 -> bxcan_dequeue (interrupt mode) */
-  bxcan_ring txq;      /**< bxcan_enqueue -> mailboxes (interrupt mode) */
+  uint32_t off_polls; /**< consecutive polls seen in bus-off (software recovery) */
+  uint8_t running;    /**< 1 after a successful bxcan_init() */
+  uint8_t irq_mode;   /**< 1 after bxcan_irq_enable(): the rings are in use */
+  bxcan_ring rxq;     /**< FIFO0 -> bxcan_dequeue (interrupt mode) */
+  bxcan_ring txq;     /**< bxcan_enqueue -> mailboxes (interrupt mode) */
 } bxcan;
 
 /** Bit timing for a clock and bit rate with the sample point nearest 87.5 %

@@ -25,19 +25,19 @@ typedef enum clock_source {
 
 typedef enum clock_fault {
   CLOCK_FAULT_NONE = 0,
-  CLOCK_FAULT_HSE = 1,    /**< HSERDY not set in time */
-  CLOCK_FAULT_PLL = 2,    /**< PLLRDY not set in time */
-  CLOCK_FAULT_SWITCH = 3  /**< SWS did not report the PLL in time */
+  CLOCK_FAULT_HSE = 1,   /**< HSERDY not set in time */
+  CLOCK_FAULT_PLL = 2,   /**< PLLRDY not set in time */
+  CLOCK_FAULT_SWITCH = 3 /**< SWS did not report the PLL in time */
 } clock_fault;
 
 typedef struct clock_info {
   uint32_t sysclk_hz;
   uint32_t hclk_hz;
-  uint32_t pclk1_hz;  /**< APB1: bxCAN */
+  uint32_t pclk1_hz; /**< APB1: bxCAN */
   uint32_t pclk2_hz;
   uint32_t tim_apb1_hz; /**< clock of TIM2..7 (x2 when the APB1 prescaler is not 1) */
   clock_source source;
-  clock_fault fault;  /**< why the fallback was taken */
+  clock_fault fault; /**< why the fallback was taken */
 } clock_info;
 
 /** Polls of each ready bit before the fallback (at 16 MHz about 30 ms). */

@@ -81,7 +81,8 @@ static int guarded_erase(void *ctx, unsigned sector) {
   return rc;
 }
 
-static int guarded_program(void *ctx, unsigned sector, uint32_t offset, const uint32_t *w, uint32_t n) {
+static int guarded_program(void *ctx, unsigned sector, uint32_t offset, const uint32_t *w,
+                           uint32_t n) {
   uint8_t p;
   uint16_t r;
   watchdog_stretch(&p, &r);
@@ -92,13 +93,15 @@ static int guarded_program(void *ctx, unsigned sector, uint32_t offset, const ui
 
 /* End of what the image occupies in flash (code, then .data's initial values):
  * the linker script's symbols (stm32f405.ld). */
-extern const uint32_t _sidata; /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
-extern const uint32_t _sdata;  /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
-extern const uint32_t _edata;  /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
+extern const uint32_t
+    _sidata;                  /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
+extern const uint32_t _sdata; /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
+extern const uint32_t _edata; /* NOLINT(bugprone-reserved-identifier,cert-dcl37-c,cert-dcl51-cpp) */
 
 /* The saved parameters over the defaults in *p, *cfg; the store's table in
  * *t, or no store (NULL) if the image reaches the store's sectors. */
-static const fw_flash *load_saved(fw_flash *t, sparky_params *p, fw_config *cfg, fw_store_info *info) {
+static const fw_flash *load_saved(fw_flash *t, sparky_params *p, fw_config *cfg,
+                                  fw_store_info *info) {
   uintptr_t image_end = (uintptr_t)&_sidata + ((uintptr_t)&_edata - (uintptr_t)&_sdata);
   if (image_end > FLASH_STORE_BASE) {
     (void)fw_store_load(NULL, p, cfg, info);
@@ -126,7 +129,8 @@ int main(void) {
    * FAULT with zero torque, which is what a node without a bus must do. */
   (void)stm32_hal_init(&hal, cfg.node_id, (bxcan_regs *)(uintptr_t)CAN1_BASE, &hw);
   const fw_identity ident = {(uint32_t)FW_BUILD_ID};
-  if (fw_core_init(&core, &hw, &cfg, &params, &ident) != 0 || tick_start((uint32_t)FW_TICK_HZ) != TICK_OK) {
+  if (fw_core_init(&core, &hw, &cfg, &params, &ident) != 0 ||
+      tick_start((uint32_t)FW_TICK_HZ) != TICK_OK) {
     motor_output_safe();
     port_reset();
   }

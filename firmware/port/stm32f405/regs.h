@@ -70,17 +70,17 @@
 #define RCC_CR_PLLON (1u << 24)
 #define RCC_CR_PLLRDY (1u << 25)
 #define RCC_PLLCFGR REG32(RCC_BASE + 0x04u)
-#define RCC_PLLCFGR_PLLM_SHIFT 0u   /* [5:0]  VCO input = PLL input / M (must be 1-2 MHz) */
-#define RCC_PLLCFGR_PLLN_SHIFT 6u   /* [14:6] VCO = input * N (100-432 MHz) */
-#define RCC_PLLCFGR_PLLP_SHIFT 16u  /* [17:16] SYSCLK = VCO / P, P = 2, 4, 6, 8 coded 0-3 */
+#define RCC_PLLCFGR_PLLM_SHIFT 0u  /* [5:0]  VCO input = PLL input / M (must be 1-2 MHz) */
+#define RCC_PLLCFGR_PLLN_SHIFT 6u  /* [14:6] VCO = input * N (100-432 MHz) */
+#define RCC_PLLCFGR_PLLP_SHIFT 16u /* [17:16] SYSCLK = VCO / P, P = 2, 4, 6, 8 coded 0-3 */
 #define RCC_PLLCFGR_PLLSRC_HSE (1u << 22)
-#define RCC_PLLCFGR_PLLQ_SHIFT 24u  /* [27:24] USB/SDIO clock = VCO / Q (48 MHz) */
+#define RCC_PLLCFGR_PLLQ_SHIFT 24u /* [27:24] USB/SDIO clock = VCO / Q (48 MHz) */
 #define RCC_CFGR REG32(RCC_BASE + 0x08u)
 #define RCC_CFGR_SW_MASK 0x3u
 #define RCC_CFGR_SW_HSI 0x0u
 #define RCC_CFGR_SW_PLL 0x2u
 #define RCC_CFGR_SWS_SHIFT 2u
-#define RCC_CFGR_HPRE_SHIFT 4u  /* AHB prescaler: 0 = /1 */
+#define RCC_CFGR_HPRE_SHIFT 4u   /* AHB prescaler: 0 = /1 */
 #define RCC_CFGR_PPRE1_SHIFT 10u /* APB1: 0b101 = /4 */
 #define RCC_CFGR_PPRE2_SHIFT 13u /* APB2: 0b100 = /2 */
 #define RCC_AHB1ENR REG32(RCC_BASE + 0x30u)

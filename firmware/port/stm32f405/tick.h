@@ -24,8 +24,8 @@
 
 typedef enum tick_status {
   TICK_OK = 0,
-  TICK_ERR_RATE = 1,  /**< rate outside [MIN, MAX] or not a divisor of 1 MHz */
-  TICK_ERR_CLOCK = 2  /**< timer clock is not a multiple of 1 MHz */
+  TICK_ERR_RATE = 1, /**< rate outside [MIN, MAX] or not a divisor of 1 MHz */
+  TICK_ERR_CLOCK = 2 /**< timer clock is not a multiple of 1 MHz */
 } tick_status;
 
 /** Start the tick timer at rate_hz and enable its interrupt. */

@@ -65,29 +65,53 @@ __attribute__((section(".isr_vector"), used)) const vector_table vector_table_fl
         F,             /* 4 MemManage */
         F,             /* 5 BusFault */
         F,             /* 6 UsageFault */
-        0, 0, 0, 0,    /* 7-10 reserved */
-        F,             /* 11 SVCall */
-        F,             /* 12 DebugMonitor */
-        0,             /* 13 reserved */
-        F,             /* 14 PendSV */
-        F,             /* 15 SysTick (used as a counter only, never with TICKINT) */
+        0,
+        0,
+        0,
+        0, /* 7-10 reserved */
+        F, /* 11 SVCall */
+        F, /* 12 DebugMonitor */
+        0, /* 13 reserved */
+        F, /* 14 PendSV */
+        F, /* 15 SysTick (used as a counter only, never with TICKINT) */
         /* IRQ 0-18 */
-        F8, F8, F, F, F,
+        F8,
+        F8,
+        F,
+        F,
+        F,
         CAN1_TX_IRQHandler,  /* IRQ 19 */
         CAN1_RX0_IRQHandler, /* IRQ 20 */
         /* IRQ 21-27 */
-        F, F, F, F, F, F, F,
+        F,
+        F,
+        F,
+        F,
+        F,
+        F,
+        F,
         TIM2_IRQHandler, /* IRQ 28 */
         TIM3_IRQHandler, /* IRQ 29 */
         TIM4_IRQHandler, /* IRQ 30 */
         /* IRQ 31-49 */
-        F8, F8, F, F, F,
+        F8,
+        F8,
+        F,
+        F,
+        F,
         TIM5_IRQHandler, /* IRQ 50 */
         /* IRQ 51-54 */
-        F, F, F, F,
+        F,
+        F,
+        F,
+        F,
         TIM7_IRQHandler, /* IRQ 55 */
         /* IRQ 56-81 (26 entries) */
-        F8, F8, F8, F, F,
+        F8,
+        F8,
+        F8,
+        F,
+        F,
     }};
 
 _Static_assert(sizeof(vector_table) == 4u * (16u + IRQ_COUNT), "vector table size");

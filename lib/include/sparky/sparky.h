@@ -258,28 +258,29 @@ typedef struct sparky_input {
  *  sparky_forward(), sparky_linear_evaluate() and _n, the envelope's
  *  states) clears them, keeping only the SPARKY_FLAGS_INVALID bits. */
 enum {
-  SPARKY_FLAG_FLOOR = 1u << 0,       /**< F_Oy < 0: the object leaves the floor */
-  SPARKY_FLAG_CONTACT = 1u << 1,     /**< contact lost: F_Lx has the wrong sign for the mode */
-  SPARKY_FLAG_CONTACT_DIR = 1u << 2, /**< contact force outside what the mode allows (friction cone / lift sign) */
-  SPARKY_FLAG_TIP_FRONT = 1u << 3,   /**< centre of pressure beyond the front edge: tips forward */
-  SPARKY_FLAG_TIP_BACK = 1u << 4,    /**< centre of pressure beyond the rear edge: tips backward */
-  SPARKY_FLAG_SLIP = 1u << 5,        /**< wheels slip: |F_Wx| > mu_w F_Wy */
-  SPARKY_FLAG_TORQUE = 1u << 6,      /**< |T| > T_max */
-  SPARKY_FLAG_STICK = 1u << 7,       /**< at rest, static friction cannot hold: the object would slide */
-  SPARKY_FLAG_GEOMETRY = 1u << 8,    /**< sin(theta) < SPARKY_SIN_THETA_MIN: Eq. 12 singular */
-  SPARKY_FLAG_ILL_POSED = 1u << 9,   /**< friction jamming: no unique physical solution */
-  SPARKY_FLAG_INPUT = 1u << 10,      /**< an input is NaN, infinite, beyond the trig domain or
+  SPARKY_FLAG_FLOOR = 1u << 0,   /**< F_Oy < 0: the object leaves the floor */
+  SPARKY_FLAG_CONTACT = 1u << 1, /**< contact lost: F_Lx has the wrong sign for the mode */
+  SPARKY_FLAG_CONTACT_DIR =
+      1u << 2, /**< contact force outside what the mode allows (friction cone / lift sign) */
+  SPARKY_FLAG_TIP_FRONT = 1u << 3, /**< centre of pressure beyond the front edge: tips forward */
+  SPARKY_FLAG_TIP_BACK = 1u << 4,  /**< centre of pressure beyond the rear edge: tips backward */
+  SPARKY_FLAG_SLIP = 1u << 5,      /**< wheels slip: |F_Wx| > mu_w F_Wy */
+  SPARKY_FLAG_TORQUE = 1u << 6,    /**< |T| > T_max */
+  SPARKY_FLAG_STICK = 1u << 7, /**< at rest, static friction cannot hold: the object would slide */
+  SPARKY_FLAG_GEOMETRY = 1u << 8,   /**< sin(theta) < SPARKY_SIN_THETA_MIN: Eq. 12 singular */
+  SPARKY_FLAG_ILL_POSED = 1u << 9,  /**< friction jamming: no unique physical solution */
+  SPARKY_FLAG_INPUT = 1u << 10,     /**< an input is NaN, infinite, beyond the trig domain or
                                           SPARKY_VALUE_MAX, or an enum is out of range */
-  SPARKY_FLAG_PARAMS = 1u << 11,     /**< the parameter set is invalid (see sparky_params_check) */
-  SPARKY_FLAG_NUMERIC = 1u << 12,    /**< an output overflowed; outputs were zeroed (but h_L_m) */
-  SPARKY_FLAG_INFEASIBLE = 1u << 13  /**< (envelope, torque range) no torque satisfies every
+  SPARKY_FLAG_PARAMS = 1u << 11,    /**< the parameter set is invalid (see sparky_params_check) */
+  SPARKY_FLAG_NUMERIC = 1u << 12,   /**< an output overflowed; outputs were zeroed (but h_L_m) */
+  SPARKY_FLAG_INFEASIBLE = 1u << 13 /**< (envelope, torque range) no torque satisfies every
                                           constraint, or the evaluation is invalid */
 };
 /** Number of flag bits defined above. */
 #define SPARKY_FLAG_COUNT 14
 /** Bits that mean the numbers carry no physical meaning at all. */
-#define SPARKY_FLAGS_INVALID                                                      \
-  (SPARKY_FLAG_GEOMETRY | SPARKY_FLAG_ILL_POSED | SPARKY_FLAG_INPUT | SPARKY_FLAG_PARAMS | \
+#define SPARKY_FLAGS_INVALID                                                                       \
+  (SPARKY_FLAG_GEOMETRY | SPARKY_FLAG_ILL_POSED | SPARKY_FLAG_INPUT | SPARKY_FLAG_PARAMS |         \
    SPARKY_FLAG_NUMERIC)
 
 /** Static name of one flag bit ("floor", "contact", ...); NULL for a value
@@ -291,14 +292,15 @@ typedef struct sparky_margins {
   sparky_real floor_N;       /**< F_Oy */
   sparky_real contact_N;     /**< F_Lx (push modes) or -F_Lx (pull mode) */
   sparky_real contact_dir_N; /**< push: mu_L F_Lx - |F_Ly|; lift modes: F_Ly */
-  sparky_real tip_front_Nm;  /**< (e_x/2) F_Oy - m_L, where m_L = h F_Lx + (e_x/2) F_Ly - (e_y/2) F_Ox
+  sparky_real
+      tip_front_Nm;        /**< (e_x/2) F_Oy - m_L, where m_L = h F_Lx + (e_x/2) F_Ly - (e_y/2) F_Ox
                                   and h is the contact height above G (moment form of Eq. 9) */
-  sparky_real tip_back_Nm;   /**< (e_x/2) F_Oy + m_L */
-  sparky_real slip_N;        /**< mu_w F_Wy - |F_Wx| */
-  sparky_real torque_Nm;     /**< T_max - |T| */
-  sparky_real stick_N;       /**< at rest: mu3 F_Oy - |F_Ox|; 0 when moving */
-  sparky_real geometry;      /**< sin(theta) - SPARKY_SIN_THETA_MIN (dimensionless) */
-  sparky_real wellposed;     /**< D / (l2 sin(theta) (M + 2 m1 + m2)) - SPARKY_WELLPOSED_MIN, where D is
+  sparky_real tip_back_Nm; /**< (e_x/2) F_Oy + m_L */
+  sparky_real slip_N;      /**< mu_w F_Wy - |F_Wx| */
+  sparky_real torque_Nm;   /**< T_max - |T| */
+  sparky_real stick_N;     /**< at rest: mu3 F_Oy - |F_Ox|; 0 when moving */
+  sparky_real geometry;    /**< sin(theta) - SPARKY_SIN_THETA_MIN (dimensionless) */
+  sparky_real wellposed; /**< D / (l2 sin(theta) (M + 2 m1 + m2)) - SPARKY_WELLPOSED_MIN, where D is
                                   the coefficient of a (docs/model.md); 1 - MIN without friction */
 } sparky_margins;
 
@@ -308,17 +310,17 @@ typedef struct sparky_margins {
 
 /** Solution of the balances for one input. */
 typedef struct sparky_state {
-  sparky_real a_mps2; /**< acceleration of robot and object */
+  sparky_real a_mps2;         /**< acceleration of robot and object */
   sparky_real N_x_N, N_y_N;   /**< link on wheels at the axle */
   sparky_real F_Wx_N, F_Wy_N; /**< floor on both wheels */
   sparky_real F_Lx_N, F_Ly_N; /**< robot on object at L */
   sparky_real F_Ox_N, F_Oy_N; /**< floor on object (resultant) */
-  sparky_real x_p_m;  /**< centre of pressure of F_Oy, x from G (Eq. 9 in general
+  sparky_real x_p_m;          /**< centre of pressure of F_Oy, x from G (Eq. 9 in general
                            form); 0 when |F_Oy| <= 1e-30 N.  With F_Oy > 0: no
                            tipping iff |x_p| <= e_x/2 (the margins decide). */
-  sparky_real h_L_m;  /**< height of L above G used (l_L, or e_y/2 for corner modes) */
+  sparky_real h_L_m;          /**< height of L above G used (l_L, or e_y/2 for corner modes) */
   sparky_margins margins;
-  uint32_t flags;     /**< SPARKY_FLAG_* bits */
+  uint32_t flags; /**< SPARKY_FLAG_* bits */
 } sparky_state;
 
 /* INPUT CHECKING: every function taking a sparky_input checks all of it,
@@ -353,9 +355,9 @@ typedef struct sparky_linear {
    *  CONTACT_DIR x2, TIP_FRONT, TIP_BACK, SLIP x2, TORQUE x2, STICK x2, and
    *  each margin of sparky_margins is the smaller of its constraints. */
   sparky_affine constraint[SPARKY_CONSTRAINT_COUNT];
-  sparky_real gain_ref;     /**< 1 / (r1 (M + 2 m1 + m2)): da/dT without friction */
-  sparky_real s;            /**< direction as -1, 0, +1 */
-  int32_t mode;             /**< mode used (sanitised) */
+  sparky_real gain_ref; /**< 1 / (r1 (M + 2 m1 + m2)): da/dT without friction */
+  sparky_real s;        /**< direction as -1, 0, +1 */
+  int32_t mode;         /**< mode used (sanitised) */
 } sparky_linear;
 
 /** Solve Eqs. 1-8 with Coulomb friction for fixed theta, phi, direction and
@@ -437,13 +439,13 @@ uint32_t sparky_torque_range(const sparky_params *p, const sparky_input *in, spa
  *  exactly 0, then as at rest).  When infeasible, a, torque and limit_bits
  *  are 0 and state is the forward solution at torque 0. */
 typedef struct sparky_envelope_result {
-  sparky_real a_mps2;         /**< best acceleration (0 when infeasible) */
-  sparky_real torque_Nm;      /**< torque achieving it (0 when infeasible) */
-  uint32_t limit_bits;        /**< constraint(s) that bind at the optimum: range.lo_bits
+  sparky_real a_mps2;    /**< best acceleration (0 when infeasible) */
+  sparky_real torque_Nm; /**< torque achieving it (0 when infeasible) */
+  uint32_t limit_bits;   /**< constraint(s) that bind at the optimum: range.lo_bits
                                    and/or hi_bits of the end taken; 0 at rest with 0 inside */
-  uint32_t flags;             /**< as sparky_torque_range.flags */
+  uint32_t flags;        /**< as sparky_torque_range.flags */
   sparky_torque_interval range;
-  sparky_state state;         /**< forward solution at torque_Nm */
+  sparky_state state; /**< forward solution at torque_Nm */
 } sparky_envelope_result;
 
 /** Compute the envelope (in->torque_Nm not used, but checked).  Returns
@@ -480,17 +482,17 @@ uint32_t sparky_envelope(const sparky_params *p, const sparky_input *in, sparky_
  *  p holds a harmless valid set and flags holds SPARKY_FLAG_PARAMS, which
  *  every result computed from the model then carries. */
 typedef struct sparky_model {
-  sparky_params p;      /**< the parameters used (the caller's, or the harmless set) */
-  uint32_t flags;       /**< 0, or SPARKY_FLAG_PARAMS when the caller's set was invalid */
-  uint32_t check_bits;  /**< sparky_params_check() of the caller's set (0 when valid) */
-  sparky_real K_kg;     /**< 2 m1 + m2: the mass translating with the robot */
-  sparky_real Mt_kg;    /**< M + 2 m1 + m2: the total mass */
-  sparky_real two_m1_kg;           /**< 2 m1: both wheels */
-  sparky_real Fg1_N, Fg2_N, FG_N;  /**< weights: both wheels, torso, object */
-  sparky_real inv_r1_pm;           /**< 1 / r1 */
-  sparky_real gain_ref;            /**< 1 / (r1 Mt): da/dT without friction */
-  sparky_real r2_Fg2_Nm;           /**< r2 m2 g: the torso's gravity moment at phi = pi/2 */
-  sparky_real r2_m2_eq6;           /**< eq6_inertia r2 m2: Eq. 6's inertial coefficient */
+  sparky_params p;                /**< the parameters used (the caller's, or the harmless set) */
+  uint32_t flags;                 /**< 0, or SPARKY_FLAG_PARAMS when the caller's set was invalid */
+  uint32_t check_bits;            /**< sparky_params_check() of the caller's set (0 when valid) */
+  sparky_real K_kg;               /**< 2 m1 + m2: the mass translating with the robot */
+  sparky_real Mt_kg;              /**< M + 2 m1 + m2: the total mass */
+  sparky_real two_m1_kg;          /**< 2 m1: both wheels */
+  sparky_real Fg1_N, Fg2_N, FG_N; /**< weights: both wheels, torso, object */
+  sparky_real inv_r1_pm;          /**< 1 / r1 */
+  sparky_real gain_ref;           /**< 1 / (r1 Mt): da/dT without friction */
+  sparky_real r2_Fg2_Nm;          /**< r2 m2 g: the torso's gravity moment at phi = pi/2 */
+  sparky_real r2_m2_eq6;          /**< eq6_inertia r2 m2: Eq. 6's inertial coefficient */
   sparky_real half_ex_m, half_ey_m; /**< e_x / 2, e_y / 2 */
 } sparky_model;
 
@@ -553,7 +555,8 @@ uint32_t sparky_linear_torque_range(const sparky_linear *lin, sparky_torque_inte
 
 /** sparky_inverse() of a linearisation (its mode does not matter: a does not
  *  depend on it).  Returns the flags as sparky_inverse().  HOT. */
-uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2, sparky_real *torque_Nm);
+uint32_t sparky_linear_inverse(const sparky_linear *lin, sparky_real a_mps2,
+                               sparky_real *torque_Nm);
 
 /** sparky_envelope() of a linearisation.  Returns env->flags.  HOT. */
 uint32_t sparky_linear_envelope(const sparky_linear *lin, sparky_envelope_result *env);
@@ -581,12 +584,13 @@ typedef struct sparky_strategy_comparison {
    *  even the best feasible torque then only slows the object down. */
   sparky_real gain_mps2[SPARKY_MODE_COUNT];
   uint32_t feasible_mask; /**< bit m set when strategy m has a feasible torque */
-  int32_t winner;         /**< feasible mode with the largest gain (ties: lower index); -1 if none */
+  int32_t winner; /**< feasible mode with the largest gain (ties: lower index); -1 if none */
 } sparky_strategy_comparison;
 
 /** Compare strategies (in->torque_Nm not used, but checked).  Returns the OR of the
  *  invalid flags of the three envelopes.  HOT. */
-uint32_t sparky_push_pull(const sparky_params *p, const sparky_input *in, sparky_strategy_comparison *cmp);
+uint32_t sparky_push_pull(const sparky_params *p, const sparky_input *in,
+                          sparky_strategy_comparison *cmp);
 
 /* ------------------------------------------------------------------------ */
 /* Fixed-cost trigonometry                                                  */

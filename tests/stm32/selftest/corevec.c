@@ -155,37 +155,46 @@ static void estop(fake *f) {
 static void script(fake *f, unsigned t) {
   static const uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
   switch (t) {
-  case 2: command(f, 1u, 10.0f, 1.0f, 0.05f, 1u, 0u, 1u); break;           /* IDLE -> ACTIVE */
-  case 5: command(f, 1u, 50.0f, 1.0f, 0.05f, 1u, 0u, 2u); break;           /* clamped */
-  case 8: command(f, 2u, 0.5f, 1.1f, 0.0f, 1u, 1u, 3u); break;             /* accel, lift-push */
+  case 2: command(f, 1u, 10.0f, 1.0f, 0.05f, 1u, 0u, 1u); break; /* IDLE -> ACTIVE */
+  case 5: command(f, 1u, 50.0f, 1.0f, 0.05f, 1u, 0u, 2u); break; /* clamped */
+  case 8: command(f, 2u, 0.5f, 1.1f, 0.0f, 1u, 1u, 3u); break;   /* accel, lift-push */
   case 10:
-    push(f, SPARKY_CAN_COMMAND_FRAME_ID, junk, 4u, 0u);                    /* dlc */
-    push(f, 0x1Fu, junk, 8u, 0u);                                          /* unknown id */
-    push(f, SPARKY_CAN_COMMAND_FRAME_ID, junk, 8u, FW_FRAME_EXT);          /* format */
-    param_set(f, 6u, NAN, 1u);                                              /* NaN value */
-    command(f, 1u, 5.0f, 1.0f, 0.0f, 1u, 0u, 1u);                          /* seq back */
-    command(f, 1u, 5.0f, 0.0f, 0.0f, 1u, 0u, 4u);                          /* theta 0: range */
+    push(f, SPARKY_CAN_COMMAND_FRAME_ID, junk, 4u, 0u);           /* dlc */
+    push(f, 0x1Fu, junk, 8u, 0u);                                 /* unknown id */
+    push(f, SPARKY_CAN_COMMAND_FRAME_ID, junk, 8u, FW_FRAME_EXT); /* format */
+    param_set(f, 6u, NAN, 1u);                                    /* NaN value */
+    command(f, 1u, 5.0f, 1.0f, 0.0f, 1u, 0u, 1u);                 /* seq back */
+    command(f, 1u, 5.0f, 0.0f, 0.0f, 1u, 0u, 4u);                 /* theta 0: range */
     break;
-  case 12: param_get(f, 13u, 7u); param_set(f, 6u, 0.3f, 8u); break;      /* set in ACTIVE: state */
-  case 15: command(f, 0u, 0.0f, 1.0f, 0.0f, 1u, 0u, 5u); break;            /* -> IDLE */
-  case 16: param_set(f, 6u, 0.3f, 9u); param_get(f, 6u, 10u); break;      /* mu3 = 0.3 */
-  case 25: command(f, 2u, -1.0f, 0.9f, -0.1f, 2u, 2u, 6u); break;          /* lift-pull back, Telemetry */
+  case 12:
+    param_get(f, 13u, 7u);
+    param_set(f, 6u, 0.3f, 8u);
+    break;                                                      /* set in ACTIVE: state */
+  case 15: command(f, 0u, 0.0f, 1.0f, 0.0f, 1u, 0u, 5u); break; /* -> IDLE */
+  case 16:
+    param_set(f, 6u, 0.3f, 9u);
+    param_get(f, 6u, 10u);
+    break;                                                        /* mu3 = 0.3 */
+  case 25: command(f, 2u, -1.0f, 0.9f, -0.1f, 2u, 2u, 6u); break; /* lift-pull back, Telemetry */
   case 40: command(f, 2u, -0.5f, 0.9f, -0.1f, 2u, 2u, 7u); break;
   /* no Command from tick 41: the watchdog (0.1 s) expires near tick 140 */
-  case 170: clear_faults(f, 0u); break;                                    /* FAULT -> IDLE */
-  case 180: command(f, 1u, 4.0f, 1.2f, 0.0f, 0u, 0u, 8u); break;           /* rest, torque */
-  case 190: estop(f); break;                                               /* -> ESTOP */
-  case 195: command(f, 1u, 4.0f, 1.2f, 0.0f, 1u, 0u, 9u); break;           /* refused in ESTOP */
-  case 200: clear_faults(f, 0u); clear_faults(f, 1u); break;               /* state, then IDLE */
+  case 170: clear_faults(f, 0u); break;                          /* FAULT -> IDLE */
+  case 180: command(f, 1u, 4.0f, 1.2f, 0.0f, 0u, 0u, 8u); break; /* rest, torque */
+  case 190: estop(f); break;                                     /* -> ESTOP */
+  case 195: command(f, 1u, 4.0f, 1.2f, 0.0f, 1u, 0u, 9u); break; /* refused in ESTOP */
+  case 200:
+    clear_faults(f, 0u);
+    clear_faults(f, 1u);
+    break; /* state, then IDLE */
   case 215:
-    for (uint8_t i = 0; i < 20u; ++i) {                                    /* over the max, Telemetry */
+    for (uint8_t i = 0; i < 20u; ++i) { /* over the max, Telemetry */
       command(f, 1u, (float)i, 1.0f, 0.0f, 1u, 0u, (uint8_t)(10u + i));
     }
     break;
-  case 230: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 40u); break;          /* envelope clamp */
-  case 232: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 41u); break;          /* the same setpoint again */
-  case 234: command(f, 1u, 20.0f, 1.2f, 0.1f, 1u, 0u, 42u); break;          /* feasible, new config */
-  case 236: command(f, 1u, 10.0f, 1.2f, 0.1f, 1u, 0u, 43u); break;          /* new torque, kept config */
+  case 230: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 40u); break; /* envelope clamp */
+  case 232: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 41u); break; /* the same setpoint again */
+  case 234: command(f, 1u, 20.0f, 1.2f, 0.1f, 1u, 0u, 42u); break; /* feasible, new config */
+  case 236: command(f, 1u, 10.0f, 1.2f, 0.1f, 1u, 0u, 43u); break; /* new torque, kept config */
   default: break;
   }
 }

@@ -87,8 +87,12 @@ static NOINLINE void run_torque_range(const bench_case *c) {
 static NOINLINE void run_envelope(const bench_case *c) {
   out_u = sparky_envelope(&c->p, &c->in, c->dir, c->mode, &out_env);
 }
-static NOINLINE void run_push_pull(const bench_case *c) { out_u = sparky_push_pull(&c->p, &c->in, &out_cmp); }
-static NOINLINE void run_model_init(const bench_case *c) { out_u = sparky_model_init(&out_model, &c->p); }
+static NOINLINE void run_push_pull(const bench_case *c) {
+  out_u = sparky_push_pull(&c->p, &c->in, &out_cmp);
+}
+static NOINLINE void run_model_init(const bench_case *c) {
+  out_u = sparky_model_init(&out_model, &c->p);
+}
 static NOINLINE void run_model_forward(const bench_case *c) {
   out_u = sparky_model_forward(&c->model, &c->in, c->dir, c->mode, &out_state);
 }
@@ -106,7 +110,9 @@ static NOINLINE void run_linear_inverse(const bench_case *c) {
   out_u = sparky_linear_inverse(&c->lin, c->a_mps2, &T);
   out_f[0] = T;
 }
-static NOINLINE void run_linear_envelope(const bench_case *c) { out_u = sparky_linear_envelope(&c->lin, &out_env); }
+static NOINLINE void run_linear_envelope(const bench_case *c) {
+  out_u = sparky_linear_envelope(&c->lin, &out_env);
+}
 static NOINLINE void run_corner(const bench_case *c) {
   out_f[0] = sparky_corner_tip_lift(c->p.mu3, c->in.torque_Nm, c->a_mps2, c->dir);
 }
@@ -199,13 +205,13 @@ static void make_sincos_cases(void) {
     const char *name;
     float x;
   } finite[] = {
-      {"q0-zero", 0.0f},          {"q0-small", 0.3f},        {"q0-edge", 0.785f},
-      {"q1-edge", 0.786f},        {"q1-pi/2", 1.5707964f},   {"q1-mid", 1.9f},
-      {"q2-edge", 2.357f},        {"q2-pi", 3.1415927f},     {"q2-mid", 3.6f},
-      {"q3-3pi/2", 4.712389f},    {"q3-mid", 5.2f},          {"q0-2pi", 6.2831855f},
-      {"neg-q3", -1.5707964f},    {"neg-q2", -3.1415927f},   {"neg-q1", -4.712389f},
-      {"neg-q0", -6.2831855f},    {"large-q1", 1000.0f},     {"large-neg", -2047.3f},
-      {"domain-limit", 4096.0f},  {"beyond-domain", 4096.5f}, {"subnormal", 1e-40f},
+      {"q0-zero", 0.0f},         {"q0-small", 0.3f},         {"q0-edge", 0.785f},
+      {"q1-edge", 0.786f},       {"q1-pi/2", 1.5707964f},    {"q1-mid", 1.9f},
+      {"q2-edge", 2.357f},       {"q2-pi", 3.1415927f},      {"q2-mid", 3.6f},
+      {"q3-3pi/2", 4.712389f},   {"q3-mid", 5.2f},           {"q0-2pi", 6.2831855f},
+      {"neg-q3", -1.5707964f},   {"neg-q2", -3.1415927f},    {"neg-q1", -4.712389f},
+      {"neg-q0", -6.2831855f},   {"large-q1", 1000.0f},      {"large-neg", -2047.3f},
+      {"domain-limit", 4096.0f}, {"beyond-domain", 4096.5f}, {"subnormal", 1e-40f},
   };
   unsigned n = 0u;
   for (; n < sizeof finite / sizeof finite[0]; ++n) {
@@ -473,7 +479,8 @@ int icount_run(const sparky_params *p) {
   uint32_t base2 = measure(run_empty, &cases[0]);
   uint32_t nops = measure(run_nops, &cases[0]);
   uint32_t per200 = nops > base ? nops - base : 0u;
-  printf("icount-calibration: empty call %lu ticks (again %lu), +200 nop %lu ticks: %.3f ticks per instruction\n",
+  printf("icount-calibration: empty call %lu ticks (again %lu), +200 nop %lu ticks: %.3f ticks per "
+         "instruction\n",
          (unsigned long)base, (unsigned long)base2, (unsigned long)per200, (double)per200 / 200.0);
   /* The two empty calls may differ by a tick or so (the virtual clock's
    * rounding, which moves with the code's placement); more than half an

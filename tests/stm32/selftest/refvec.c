@@ -110,8 +110,9 @@ static void put_linear(sink *s, const sparky_linear *lin) {
  * harmless set: p is emitted whole too). */
 static void put_model(sink *s, const sparky_model *m) {
   const sparky_real *p = &m->p.m1_kg;
-  static const char *const pname[15] = {"p.m1", "p.m2", "p.M",   "p.r1",  "p.r2",  "p.l2",  "p.mu3", "p.g",
-                                        "p.e_x", "p.e_y", "p.l_L", "p.mu_w", "p.mu_L", "p.T_max", "p.eq6"};
+  static const char *const pname[15] = {"p.m1",  "p.m2",   "p.M",    "p.r1",    "p.r2",
+                                        "p.l2",  "p.mu3",  "p.g",    "p.e_x",   "p.e_y",
+                                        "p.l_L", "p.mu_w", "p.mu_L", "p.T_max", "p.eq6"};
   for (unsigned k = 0; k < 15u; ++k) {
     putf(s, pname[k], p[k]);
   }
@@ -164,7 +165,8 @@ static const uint32_t trig_x_bits[] = {
     0xFFC00001u, /* negative NaN with payload */
 };
 
-static const float theta_list[] = {0.3f, 0.8f, 1.2f, 1.5707964f, 2.5f, 0.0f, 1e-4f, 3.1415f, 5000.0f};
+static const float theta_list[] = {0.3f, 0.8f,  1.2f,    1.5707964f, 2.5f,
+                                   0.0f, 1e-4f, 3.1415f, 5000.0f};
 static const float phi_list[] = {0.0f, 0.1f, -0.2f};
 static const float torque_list[] = {-40.0f, -5.0f, 0.0f, 3.0f, 12.0f, 35.0f, 0.5f};
 static const int dir_list[] = {-1, 0, 1};
@@ -217,9 +219,10 @@ static sparky_params bad_params(const sparky_params *p, int kind) {
     q.l_L_m = q.e_y_m;
   } else if (kind == 4) {
     /* found by a random search over valid sets: heavy, long, slippery */
-    const sparky_params x = {0x1.b257eep+12f, 0x1.01c0f6p+12f, 0x1.0b2c3ap-2f, 0x1.915fe2p+13f, 0x1.3d9b92p+16f,
-                             0x1.d74642p-9f,  0x1.e306cap+17f, 0x1.3d493ep+17f, 0x1.6430bep+18f, 0x1.6e259cp+8f,
-                             0x1.6e259cp+6f,  0x1.1a0104p+1f,  0x1.f842cep+17f, 0x1.88acb6p-3f,  -1.0f};
+    const sparky_params x = {
+        0x1.b257eep+12f, 0x1.01c0f6p+12f, 0x1.0b2c3ap-2f,  0x1.915fe2p+13f, 0x1.3d9b92p+16f,
+        0x1.d74642p-9f,  0x1.e306cap+17f, 0x1.3d493ep+17f, 0x1.6430bep+18f, 0x1.6e259cp+8f,
+        0x1.6e259cp+6f,  0x1.1a0104p+1f,  0x1.f842cep+17f, 0x1.88acb6p-3f,  -1.0f};
     q = x;
   }
   return q;

@@ -23,18 +23,18 @@
 #include "bxcan.h"
 #include "clock.h"
 #include "cycles.h"
+#include "fw_core.h"
 #include "hal.h"
+#include "icount.h"
 #include "motor.h"
 #include "port.h"
-#include "regs.h"
-#include "tick.h"
-#include "icount.h"
 #include "refvec.h"
 #include "refvec_expected.h"
-#include "semihost.h"
-#include "fw_core.h"
-#include "sparky_params_default.h"
+#include "regs.h"
 #include "selftest_core.h"
+#include "semihost.h"
+#include "sparky_params_default.h"
+#include "tick.h"
 
 extern void initialise_monitor_handles(void);
 
@@ -90,7 +90,8 @@ static void check_startup(void) {
           "clock set-up: PLL/HSE locked at 168 MHz", buf);
   } else {
     check(ci->fault != CLOCK_FAULT_NONE && ci->sysclk_hz == 16000000u,
-          "clock set-up returned after its bounded waits, fallback to HSI 16 MHz with a fault code", buf);
+          "clock set-up returned after its bounded waits, fallback to HSI 16 MHz with a fault code",
+          buf);
     untested("clock set-up: HSE start, PLL lock and switch to 168 MHz",
              "qemu's netduinoplus2 models no RCC oscillators or PLL (needs the board)");
   }
@@ -257,7 +258,8 @@ static void check_hal(void) {
   uint64_t t1 = hw.now_us(hw.ctx);
   snprintf(buf, sizeof buf, "%llu us, then %llu us after a simulated 32-bit wrap",
            (unsigned long long)t0, (unsigned long long)t1);
-  check(t1 >= ((uint64_t)1 << 32) && t1 > t0, "HAL clock is 64-bit and monotonic across the wrap", buf);
+  check(t1 >= ((uint64_t)1 << 32) && t1 > t0, "HAL clock is 64-bit and monotonic across the wrap",
+        buf);
   hw.set_torque(hw.ctx, 3.0f);
   check(motor_output_last() == 3.0f, "HAL set_torque reaches the motor hook", "");
 
@@ -275,7 +277,8 @@ static void check_hal(void) {
     check(rc == 0 && hal_core.state == FW_STATE_IDLE, "core on the HAL reaches IDLE", buf);
   } else {
     check(rc == 0 && hal_core.state == FW_STATE_FAULT &&
-              (hal_core.fault_bits & (1u << (FW_FAULT_BUS_OFF - 1))) != 0u && motor_output_last() == 0.0f,
+              (hal_core.fault_bits & (1u << (FW_FAULT_BUS_OFF - 1))) != 0u &&
+              motor_output_last() == 0.0f,
           "core on the HAL without CAN faults (bus-off) with zero torque", buf);
   }
   motor_output_safe();
@@ -289,7 +292,8 @@ static void check_motor(void) {
   int ok2 = motor_output_last() == 0.0f && motor_output_rejected() == before + 1u;
   motor_output_set(as_float(0xFF800000u));
   int ok3 = motor_output_last() == 0.0f && motor_output_rejected() == before + 2u;
-  check(ok1 && ok2 && ok3, "motor hook passes finite torque, replaces NaN/inf by 0 and counts it", "");
+  check(ok1 && ok2 && ok3, "motor hook passes finite torque, replaces NaN/inf by 0 and counts it",
+        "");
   motor_output_safe();
 }
 
@@ -305,8 +309,10 @@ static void check_cycles(void) {
   }
   cycles_tick_done(a);
   char buf[128];
-  snprintf(buf, sizeof buf, "DWT_CTRL 0x%08lx, CYCCNT delta %lu over a 100-iteration loop, %lu tick(s) recorded",
-           (unsigned long)ctrl, (unsigned long)cycles_get()->last, (unsigned long)cycles_get()->ticks);
+  snprintf(buf, sizeof buf,
+           "DWT_CTRL 0x%08lx, CYCCNT delta %lu over a 100-iteration loop, %lu tick(s) recorded",
+           (unsigned long)ctrl, (unsigned long)cycles_get()->last,
+           (unsigned long)cycles_get()->ticks);
   if ((ctrl >> 28) != 0u) {
     /* A DWT is present: the loop takes at least 100 cycles, and the
      * statistics must hold that delta. */
@@ -316,7 +322,8 @@ static void check_cycles(void) {
   } else {
     printf("info: %s\n", buf);
     untested("DWT cycle counter measures a tick",
-             "qemu models no DWT (DWT_CTRL and CYCCNT read 0); the flash image's smoke run only shows the reads do not fault");
+             "qemu models no DWT (DWT_CTRL and CYCCNT read 0); the flash image's smoke run only "
+             "shows the reads do not fault");
   }
 }
 

@@ -20,8 +20,8 @@ typedef struct cmp {
   unsigned printed;
 } cmp;
 
-static void core_emit(void *ctx, const char *group, unsigned index, const char *field, uint32_t bits,
-                      int is_float) {
+static void core_emit(void *ctx, const char *group, unsigned index, const char *field,
+                      uint32_t bits, int is_float) {
   cmp *c = ctx;
   uint32_t want = c->n < corevec_expected_count ? corevec_expected[c->n] : ~bits;
   (void)is_float; /* torques too must match exactly: REFVEC_ULP_TOLERANCE is 0 */
@@ -50,15 +50,17 @@ void selftest_core(selftest_check_fn check) {
 typedef struct tick_meas {
   fw_core *core;
   uint32_t count[COREVEC_TICKS];
-  uint32_t rx[COREVEC_TICKS]; /* frames taken in the tick (handled + drained as overrun) */
-  uint32_t tx[COREVEC_TICKS]; /* frames sent in the tick */
-  uint32_t ev[COREVEC_TICKS]; /* setpoint evaluations in the tick */
+  uint32_t rx[COREVEC_TICKS];  /* frames taken in the tick (handled + drained as overrun) */
+  uint32_t tx[COREVEC_TICKS];  /* frames sent in the tick */
+  uint32_t ev[COREVEC_TICKS];  /* setpoint evaluations in the tick */
   uint32_t lin[COREVEC_TICKS]; /* those that linearised (a new configuration or model) */
 } tick_meas;
 
 static void tick_body(void *ctx) { fw_core_tick(((tick_meas *)ctx)->core); }
 
-static uint32_t taken(const fw_core *core) { return core->frames_handled + core->rejects[FW_REJ_OVERRUN]; }
+static uint32_t taken(const fw_core *core) {
+  return core->frames_handled + core->rejects[FW_REJ_OVERRUN];
+}
 
 static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
   tick_meas *m = ctx;
@@ -140,7 +142,8 @@ int selftest_core_icount(void) {
     }
   }
   printf("icount-summary fw_core_tick %lu %s %lu %lu %u\n", (unsigned long)hi,
-         lo == hi ? "same" : "varies-with-frames", (unsigned long)lo, (unsigned long)hi, COREVEC_TICKS);
+         lo == hi ? "same" : "varies-with-frames", (unsigned long)lo, (unsigned long)hi,
+         COREVEC_TICKS);
   printf("icount-core: min %lu, mean %lu, max %lu instructions (max at scripted tick %u)\n",
          (unsigned long)lo, (unsigned long)(sum / COREVEC_TICKS), (unsigned long)hi, hi_tick);
   print_classes(&meas);
