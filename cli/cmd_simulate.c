@@ -583,6 +583,171 @@ static void note_profile_span(const char *opt, const cli_profile *p, double dura
   }
 }
 
+/* The sources of the inputs exclude each other: each check names the pair. */
+static int check_input_sources(const sim_opts *o, const cli_common *c) {
+  const int tracking = o->track || o->track_profile_path != NULL;
+  if (o->track && o->profile_path != NULL) {
+    cli_error("simulate: --profile and --track-velocity exclude each other");
+    return CLI_USAGE;
+  }
+  if (o->track_profile_path != NULL && (o->track || o->profile_path != NULL)) {
+    cli_error("simulate: --track-profile and %s exclude each other (one source of inputs)",
+              o->track ? "--track-velocity" : "--profile");
+    return CLI_USAGE;
+  }
+  if (o->gain_given && !tracking) {
+    /* the gain belongs to the velocity controller: without it, it would be
+     * silently ignored */
+    cli_error("simulate: --gain needs --track-velocity or --track-profile (it is the velocity "
+              "controller's gain)");
+    return CLI_USAGE;
+  }
+  if (o->track && c->torque_given) {
+    cli_error("simulate: --torque and --track-velocity exclude each other (the controller sets the "
+              "torque)");
+    return CLI_USAGE;
+  }
+  const char *given = c->theta_given ? "theta" : c->phi_given ? "phi" : "torque";
+  if (o->profile_path != NULL && (c->theta_given || c->phi_given || c->torque_given)) {
+    cli_error(
+        "simulate: --%s and --profile exclude each other (the profile gives torque, theta and phi)",
+        given);
+    return CLI_USAGE;
+  }
+  if (o->track_profile_path != NULL && (c->theta_given || c->phi_given || c->torque_given)) {
+    cli_error("simulate: --%s and --track-profile exclude each other (the profile gives theta and "
+              "phi, the "
+              "controller the torque)",
+              given);
+    return CLI_USAGE;
+  }
+  if (o->profile_path != NULL && cli_check_input(c, "--profile", o->profile_path) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  if (o->track_profile_path != NULL &&
+      cli_check_input(c, "--track-profile", o->track_profile_path) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+/* The profile of --profile or --track-profile, if one is given, loaded into
+ * prof and set as the run's source (else --track-velocity's, or the constant
+ * torque's). */
+static int load_input_source(sim_opts *o, cli_profile *prof, char *err, size_t err_size) {
+  const char *prof_path = o->profile_path != NULL ? o->profile_path : o->track_profile_path;
+  if (prof_path == NULL) {
+    if (o->track)
+      o->cfg.source = SIM_TRACK;
+    return CLI_OK;
+  }
+  const char *prof_opt = o->profile_path != NULL ? "--profile" : "--track-profile";
+  cli_profile_kind kind = o->profile_path != NULL ? CLI_PROFILE_TORQUE : CLI_PROFILE_VELOCITY;
+  if (cli_profile_load_kind(prof_path, kind, prof, err, err_size) != 0) {
+    cli_error("simulate: %s", err);
+    return CLI_USAGE;
+  }
+  if (check_profile_span(prof_opt, prof_path, prof, o->cfg.duration_s) != CLI_OK) {
+    return CLI_USAGE;
+  }
+  o->cfg.source = kind == CLI_PROFILE_TORQUE ? SIM_PROFILE : SIM_TRACK_PROFILE;
+  o->cfg.profile = prof;
+  return CLI_OK;
+}
+
+/* The full model's options and --set keys, refused without --model full
+ * (they would otherwise be silently ignored). */
+static int check_full_only(const sim_opts *o, const cli_common *c, char *err, size_t err_size) {
+  if (o->full.full)
+    return CLI_OK;
+  for (size_t i = 0; i < c->nsets; ++i) {
+    cli_body_set unused;
+    memset(&unused, 0, sizeof unused);
+    if (cli_params_set_body(&unused, c->sets[i], err, err_size) == 1) {
+      cli_error("simulate: --set %s: the body keys J_w, I2 and restitution need --model full",
+                c->sets[i]);
+      return CLI_USAGE;
+    }
+  }
+  if (o->full.body_given || o->full.compare) {
+    cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need "
+              "--model full");
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+static int run_full(sim_opts *o, cli_common *c) {
+  int stopped = 0;
+  o->full.fail_on_violation = o->fail_on_violation;
+  int rc = sim_full_command(c, &o->cfg, &o->full, &stopped);
+  if (rc != CLI_USAGE && rc != CLI_RUNTIME && !c->quiet && o->cfg.profile != NULL)
+    note_profile_span(o->profile_path != NULL ? "--profile" : "--track-profile", o->cfg.profile,
+                      o->cfg.duration_s, stopped || rc == CLI_JAM);
+  return rc;
+}
+
+/* What the user must know of a finished quasi-static run, on stderr. */
+static void report_quasi_static(const sim_opts *o, const cli_common *c, const sim_job *j,
+                                const sim_result *res) {
+  if (!c->quiet) {
+    if (o->cfg.profile != NULL) {
+      note_profile_span(o->profile_path != NULL ? "--profile" : "--track-profile", o->cfg.profile,
+                        o->cfg.duration_s, res->stopped);
+    }
+    (void)sim_report_print(&j->report, stderr);
+    if (res->stopped) {
+      fprintf(
+          stderr,
+          CLI_PROG
+          ": simulate: the run ends at t = %.6g s, at the first violation (--on-violation %s)\n",
+          res->t_end_s, o->fail_on_violation ? "fail" : "stop");
+    }
+  }
+  if (c->verbose) {
+    fprintf(stderr,
+            CLI_PROG ": simulate: %ld samples, %ld events, %ld CVODE steps, end t=%.9g s x=%.9g m "
+                     "v=%.9g m/s%s\n",
+            res->samples, res->events, res->steps, res->t_end_s, res->x_end_m, res->v_end_mps,
+            res->stopped ? " (stopped at a violation)" : (res->jammed ? " (ended at a jam)" : ""));
+  }
+  if (res->jammed) {
+    cli_error(
+        "simulate: jam at t = %.9g s (x = %.9g m, v = %.9g m/s, direction %s): ill_posed (friction "
+        "jamming: no unique sliding solution); the run ends there",
+        res->jam_t_s, res->x_end_m, res->v_end_mps, cli_direction_name(res->jam_dir));
+  }
+}
+
+static int run_quasi_static(const sim_opts *o, cli_common *c, char *err, size_t err_size) {
+  sim_job j;
+  memset(&j, 0, sizeof j);
+  j.c = c;
+  j.cfg = &o->cfg;
+  j.tracking = o->track || o->track_profile_path != NULL;
+  sim_report_init(&j.report, &o->cfg);
+  j.progress = !c->quiet && o->cfg.duration_s / o->cfg.dt_out_s > PROGRESS_MIN_ROWS;
+  cli_progress_begin(&j.bar, "simulate", o->cfg.duration_s, j.progress, NULL);
+  sim_result res;
+  int src = sim_run(&o->cfg, sink, &j, &res, err, err_size);
+  cli_progress_end(&j.bar);
+  if (src != 0) {
+    if (j.too_many) {
+      cli_error("simulate: too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
+    } else {
+      cli_error("simulate: %s", err);
+    }
+    free(j.rows);
+    return src == 2 ? CLI_USAGE : CLI_RUNTIME;
+  }
+  report_quasi_static(o, c, &j, &res);
+  int rc = cli_emit(c, write_sim, &j, plot_sim, &j);
+  if (rc == CLI_OK && res.stopped && o->fail_on_violation)
+    rc = CLI_VIOLATION;
+  free(j.rows);
+  return rc == CLI_OK && res.jammed ? CLI_JAM : rc;
+}
+
 int cmd_simulate(int argc, char **argv) {
   sim_opts o;
   memset(&o, 0, sizeof o);
@@ -598,151 +763,20 @@ int cmd_simulate(int argc, char **argv) {
     usage(stdout);
     return CLI_OK;
   }
-  if (o.track && o.profile_path != NULL) {
-    cli_error("simulate: --profile and --track-velocity exclude each other");
-    return CLI_USAGE;
-  }
-  if (o.track_profile_path != NULL && (o.track || o.profile_path != NULL)) {
-    cli_error("simulate: --track-profile and %s exclude each other (one source of inputs)",
-              o.track ? "--track-velocity" : "--profile");
-    return CLI_USAGE;
-  }
-  const int tracking = o.track || o.track_profile_path != NULL;
-  if (o.gain_given && !tracking) {
-    /* the gain belongs to the velocity controller: without it, it would be
-     * silently ignored */
-    cli_error("simulate: --gain needs --track-velocity or --track-profile (it is the velocity "
-              "controller's gain)");
-    return CLI_USAGE;
-  }
-  if (o.track && c.torque_given) {
-    cli_error("simulate: --torque and --track-velocity exclude each other (the controller sets the "
-              "torque)");
-    return CLI_USAGE;
-  }
-  if (o.profile_path != NULL && (c.theta_given || c.phi_given || c.torque_given)) {
-    cli_error(
-        "simulate: --%s and --profile exclude each other (the profile gives torque, theta and phi)",
-        c.theta_given ? "theta"
-        : c.phi_given ? "phi"
-                      : "torque");
-    return CLI_USAGE;
-  }
-  if (o.track_profile_path != NULL && (c.theta_given || c.phi_given || c.torque_given)) {
-    cli_error("simulate: --%s and --track-profile exclude each other (the profile gives theta and "
-              "phi, the "
-              "controller the torque)",
-              c.theta_given ? "theta"
-              : c.phi_given ? "phi"
-                            : "torque");
-    return CLI_USAGE;
-  }
-  if (o.profile_path != NULL && cli_check_input(&c, "--profile", o.profile_path) != CLI_OK) {
-    return CLI_USAGE;
-  }
-  if (o.track_profile_path != NULL &&
-      cli_check_input(&c, "--track-profile", o.track_profile_path) != CLI_OK) {
-    return CLI_USAGE;
-  }
+  rc = check_input_sources(&o, &c);
+  if (rc != CLI_OK)
+    return rc;
   cli_profile prof;
   memset(&prof, 0, sizeof prof);
   char err[8192];
-  const char *prof_path = o.profile_path != NULL ? o.profile_path : o.track_profile_path;
-  const char *prof_opt = o.profile_path != NULL ? "--profile" : "--track-profile";
-  if (prof_path != NULL) {
-    cli_profile_kind kind = o.profile_path != NULL ? CLI_PROFILE_TORQUE : CLI_PROFILE_VELOCITY;
-    if (cli_profile_load_kind(prof_path, kind, &prof, err, sizeof err) != 0) {
-      cli_error("simulate: %s", err);
-      return CLI_USAGE;
-    }
-    if (check_profile_span(prof_opt, prof_path, &prof, o.cfg.duration_s) != CLI_OK) {
-      cli_profile_free(&prof);
-      return CLI_USAGE;
-    }
-    o.cfg.source = kind == CLI_PROFILE_TORQUE ? SIM_PROFILE : SIM_TRACK_PROFILE;
-    o.cfg.profile = &prof;
-  } else if (o.track) {
-    o.cfg.source = SIM_TRACK;
-  }
+  rc = load_input_source(&o, &prof, err, sizeof err);
   o.cfg.p = c.params;
   o.cfg.mode = c.mode;
   o.cfg.u = c.in;
-  for (size_t i = 0; i < c.nsets && !o.full.full; ++i) {
-    cli_body_set unused;
-    memset(&unused, 0, sizeof unused);
-    if (cli_params_set_body(&unused, c.sets[i], err, sizeof err) == 1) {
-      cli_error("simulate: --set %s: the body keys J_w, I2 and restitution need --model full",
-                c.sets[i]);
-      cli_profile_free(&prof);
-      return CLI_USAGE;
-    }
-  }
-  if ((o.full.body_given || o.full.compare) && !o.full.full) {
-    cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need "
-              "--model full");
-    cli_profile_free(&prof);
-    return CLI_USAGE;
-  }
-  if (o.full.full) {
-    int stopped = 0;
-    o.full.fail_on_violation = o.fail_on_violation;
-    rc = sim_full_command(&c, &o.cfg, &o.full, &stopped);
-    if (rc != CLI_USAGE && rc != CLI_RUNTIME && !c.quiet && prof_path != NULL)
-      note_profile_span(prof_opt, &prof, o.cfg.duration_s, stopped || rc == CLI_JAM);
-    cli_profile_free(&prof);
-    return rc;
-  }
-  sim_job j;
-  memset(&j, 0, sizeof j);
-  j.c = &c;
-  j.cfg = &o.cfg;
-  j.tracking = tracking;
-  sim_report_init(&j.report, &o.cfg);
-  j.progress = !c.quiet && o.cfg.duration_s / o.cfg.dt_out_s > PROGRESS_MIN_ROWS;
-  cli_progress_begin(&j.bar, "simulate", o.cfg.duration_s, j.progress, NULL);
-  sim_result res;
-  int src = sim_run(&o.cfg, sink, &j, &res, err, sizeof err);
-  cli_progress_end(&j.bar);
-  if (src != 0) {
-    if (j.too_many) {
-      cli_error("simulate: too many rows (at most %u); use a larger --dt-out", MAX_ROWS);
-    } else {
-      cli_error("simulate: %s", err);
-    }
-    free(j.rows);
-    cli_profile_free(&prof);
-    return src == 2 ? CLI_USAGE : CLI_RUNTIME;
-  }
-  if (!c.quiet) {
-    if (prof_path != NULL) {
-      note_profile_span(prof_opt, &prof, o.cfg.duration_s, res.stopped);
-    }
-    (void)sim_report_print(&j.report, stderr);
-    if (res.stopped) {
-      fprintf(
-          stderr,
-          CLI_PROG
-          ": simulate: the run ends at t = %.6g s, at the first violation (--on-violation %s)\n",
-          res.t_end_s, o.fail_on_violation ? "fail" : "stop");
-    }
-  }
-  if (c.verbose) {
-    fprintf(stderr,
-            CLI_PROG ": simulate: %ld samples, %ld events, %ld CVODE steps, end t=%.9g s x=%.9g m "
-                     "v=%.9g m/s%s\n",
-            res.samples, res.events, res.steps, res.t_end_s, res.x_end_m, res.v_end_mps,
-            res.stopped ? " (stopped at a violation)" : (res.jammed ? " (ended at a jam)" : ""));
-  }
-  if (res.jammed) {
-    cli_error(
-        "simulate: jam at t = %.9g s (x = %.9g m, v = %.9g m/s, direction %s): ill_posed (friction "
-        "jamming: no unique sliding solution); the run ends there",
-        res.jam_t_s, res.x_end_m, res.v_end_mps, cli_direction_name(res.jam_dir));
-  }
-  rc = cli_emit(&c, write_sim, &j, plot_sim, &j);
-  if (rc == CLI_OK && res.stopped && o.fail_on_violation)
-    rc = CLI_VIOLATION;
-  free(j.rows);
+  if (rc == CLI_OK)
+    rc = check_full_only(&o, &c, err, sizeof err);
+  if (rc == CLI_OK)
+    rc = o.full.full ? run_full(&o, &c) : run_quasi_static(&o, &c, err, sizeof err);
   cli_profile_free(&prof);
-  return rc == CLI_OK && res.jammed ? CLI_JAM : rc;
+  return rc;
 }
