@@ -62,6 +62,7 @@ include firmware/stm32.mk
 include tests/cli/clitests.mk
 include tests/firmware/firmware_tests.mk
 include tests/fixedcost/fixedcost.mk
+include tests/full/full.mk
 include tests/fuzz/fuzz.mk
 include tests/install/install.mk
 include tests/lint/lint.mk

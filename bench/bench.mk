@@ -83,7 +83,8 @@ CHECK_TARGETS += check-bench-smoke
 DEB_PACKAGES += libeigen3-dev libinih-dev valgrind gnuplot-nox python3-venv binutils
 
 # The full model (simulate --model full) against an equivalent MuJoCo model
-# on four scenarios (bench/full_mujoco.py; not part of check).
+# on five scenarios, without bounds (bench/full_mujoco.py; the bounds are
+# check-full-mujoco's, tests/full/full.mk).
 .PHONY: bench-full-mujoco
 bench-full-mujoco: $(BIN)/sparky-dyn $(BENCH_STAMP)
 	$(BENCH_VENV)/bin/python bench/full_mujoco.py $(BIN)/sparky-dyn

@@ -13,12 +13,15 @@ full-dynamics.md).  MuJoCo's contacts are soft where the full model is
 rigid: the contacts penetrate (about 1e-4 m under these loads), sticking
 contacts creep, and a mode change is a smooth transition over a few
 milliseconds rather than an event; the comparison bounds the differences
-and does not tune them away.
+(tests/full/check_full_mujoco.py) and does not tune them away.
 
-Usage: full_mujoco.py SPARKY_DYN [--out DIR]
-Prints, per scenario, the largest differences of x, phi, xb and beta over
-the compared time, and the time of the hand's loss of contact in each.
-Exit status 0 when every scenario stays within its bound, 1 otherwise.
+This file is also the module that the test imports: the model (mjcf), the
+scenarios, both runs (run_sparky, run_mujoco), MuJoCo's contact-state
+detectors and the comparison (compare).
+
+Usage: full_mujoco.py SPARKY_DYN
+Prints, per scenario, the largest differences of the trajectories and the
+time of every mode change in both (no bounds: the test has them).
 """
 import argparse
 import csv
@@ -27,6 +30,8 @@ import math
 import os
 import subprocess
 import sys
+import tempfile
+from dataclasses import dataclass
 
 import mujoco
 import numpy as np
@@ -45,24 +50,32 @@ def load_params(path):
     return p
 
 
-def mjcf(p, theta, phi, mu_w):
-    """The model at the source's configuration: the box against the hand."""
+# The contacts' time constant (critically damped) and impedance: as stiff as
+# MuJoCo's guidance allows at the 1e-4 s step (a time constant of at least
+# two steps), on each pair (a pair does not take a geom's defaults).
+SOLREF_S = 0.0005
+
+
+def mjcf(p, theta, phi, mu_w, timestep=1e-4, jw_scale=1.0):
+    """The model at the source's configuration: the box against the hand.
+    jw_scale multiplies the wheels' inertia (1: the full model's default)."""
     arm = theta - phi
     m1, m2, M, r1, r2, l2 = p["m1"], p["m2"], p["M"], p["r1"], p["r2"], p["l2"]
     ex, ey = p["e_x"], p["e_y"]
-    Jw = 0.5 * m1 * r1 * r1        # the full model's default, per wheel
-    I2 = m2 * r2 * r2 / 3.0        # likewise
-    rh = 0.005                     # the hand's sphere
+    Jw = 0.5 * m1 * r1 * r1 * jw_scale  # the full model's default, per wheel
+    I2 = m2 * r2 * r2 / 3.0  # likewise
+    rh = 0.005  # the hand's sphere
     # the hand in the torso's frame, moved back by its radius along world x
     hx = l2 * math.sin(arm) - rh * math.cos(phi)
     hz = l2 * math.cos(arm) - rh * math.sin(phi)
     xb = l2 * math.sin(theta) + 0.5 * ex
+    SOFT = f'solref="{SOLREF_S} 1" solimp="0.99 0.999 0.0001"'
     return f"""
 <mujoco>
   <compiler angle="radian"/>
-  <option timestep="1e-4" gravity="0 0 -{p['g']}" cone="elliptic" impratio="10"
+  <option timestep="{timestep}" gravity="0 0 -{p['g']}" cone="elliptic" impratio="10"
           noslip_iterations="30" integrator="implicitfast"/>
-  <default><geom contype="0" conaffinity="0" solref="0.0005 1" solimp="0.99 0.999 0.0001"/></default>
+  <default><geom contype="0" conaffinity="0"/></default>
   <worldbody>
     <geom name="floor" type="plane" size="50 2 0.1"/>
     <body name="base" pos="0 0 {r1}">
@@ -88,61 +101,309 @@ def mjcf(p, theta, phi, mu_w):
     </body>
   </worldbody>
   <contact>
-    <pair geom1="wheel" geom2="floor" condim="3" friction="{mu_w} {mu_w}"/>
-    <pair geom1="hand" geom2="box" condim="3" friction="{p['mu_L']} {p['mu_L']}"/>
-    <pair geom1="box" geom2="floor" condim="3" friction="{p['mu3']} {p['mu3']}"/>
+    <pair geom1="wheel" geom2="floor" condim="3" {SOFT} friction="{mu_w} {mu_w}"/>
+    <pair geom1="hand" geom2="box" condim="3" {SOFT} friction="{p['mu_L']} {p['mu_L']}"/>
+    <pair geom1="box" geom2="floor" condim="3" {SOFT} friction="{p['mu3']} {p['mu3']}"/>
   </contact>
   <actuator><motor joint="wheel" gear="1" ctrlrange="-1000 1000"/></actuator>
 </mujoco>"""
 
 
-def run_mujoco(p, theta, phi, torque, mu_w, duration, dt_out):
-    m = mujoco.MjModel.from_xml_string(mjcf(p, theta, phi, mu_w))
-    d = mujoco.MjData(m)
-    q = {n: m.joint(n).qposadr[0] for n in ("x", "z", "phi", "wheel", "xb", "zb", "beta")}
-    d.ctrl[0] = torque
-    hand, box = m.geom("hand").id, m.geom("box").id
-    rows, lost, apart = [], None, 0
-    n_out = int(round(dt_out / m.opt.timestep))
-    for k in range(int(round(duration / m.opt.timestep)) + 1):
-        if k % n_out == 0:
-            rows.append((d.time, d.qpos[q["x"]], phi + d.qpos[q["phi"]], p["l2"] * math.sin(theta) + 0.5 * p["e_x"]
-                         + d.qpos[q["xb"]], d.qpos[q["beta"]]))
-        # the hand has lost the box once it has been apart for 5 ms (soft
-        # contacts flicker at a light touch); the time is when that began
-        touching = any({d.contact[i].geom1, d.contact[i].geom2} == {hand, box} and d.contact[i].dist < 0
-                       for i in range(d.ncon))
-        apart = 0 if touching else apart + 1
-        if lost is None and apart == 50:
-            lost = d.time - 49 * m.opt.timestep
-        mujoco.mj_step(m, d)
-    return np.array(rows), lost
+@dataclass
+class Scenario:
+    """One run from the source's configuration at rest: a torque profile
+    (knots (t, T), linear between them, as simulate --profile), the pose
+    and the wheels' friction; overrides are --set keys of both models."""
+    key: str
+    name: str
+    theta: float
+    phi: float
+    knots: tuple
+    duration: float
+    mu_w: float = 0.9
 
 
-def run_sparky(exe, theta, phi, torque, mu_w, duration, dt_out):
-    args = [exe, "simulate", "--model", "full", "--theta", str(theta), "--phi", str(phi), "--torque", str(torque),
-            "--duration", str(duration), "--dt-out", str(dt_out), "--format", "csv", "-q", "--set", f"mu_w={mu_w}"]
-    out = subprocess.run(args, capture_output=True, text=True)
-    if out.returncode not in (0, 4):
-        sys.exit(f"sparky-dyn failed ({out.returncode}): {out.stderr}")
-    rows = list(csv.DictReader(io.StringIO(out.stdout)))
-    lost = next((float(r["t"]) for r in rows if r["hand"] == "separated"), None)
-    reg = [r for r in rows if r["event"] == "none"]
-    modes = []
-    for r in rows:
-        md = "/".join((r["wheels"], r["hand"], r["box"], r["box_floor"]))
-        if not modes or modes[-1][1] != md:
-            modes.append((float(r["t"]), md))
-    return np.array([[float(r[k]) for k in ("t", "x", "phi", "xb", "beta")] for r in reg]), lost, modes
-
-
+# Each leaves the source's mode (wheels rolling, hand sticking, box flat)
+# part-way through a ramp of the torque, so that every mode change is an
+# event at t > 0 in both models.
 SCENARIOS = [
-    # name, theta, phi, torque, mu_w, duration, bounds (x m, phi rad, xb m, beta rad)
-    ("hard push: the hand slides up, the box tips", 1.2, 0.3, 14.0, 0.9, 0.3, (0.02, 0.1, 0.02, 0.05)),
-    ("slippery floor: the wheels spin", 1.2, 0.3, 10.0, 0.05, 0.3, (0.02, 0.1, 0.02, 0.05)),
-    ("torque reversed: contact lost", 1.2, 0.3, -5.0, 0.9, 0.3, (0.02, 0.1, 0.02, 0.05)),
-    ("source's mode: pushing, all contacts hold", 1.2, 0.3, 10.0, 0.9, 0.3, (0.02, 0.1, 0.02, 0.05)),
+    Scenario("tip", "a hard push tips the box, then the hand slides up", 1.2, 0.3, ((0.0, 8.0), (0.3, 16.0)), 0.3),
+    Scenario("slide", "the box starts sliding, then the hand slides up the face", 1.5, 0.0,
+             ((0.0, 2.0), (0.3, 14.0)), 0.25),
+    Scenario("release", "the torque drops, the hand slides down and loses the box", 1.2, 0.3,
+             ((0.0, 10.0), (0.1, 10.0), (0.2, -5.0)), 0.3),
+    Scenario("spin", "the wheels spin on a slippery floor", 1.2, 0.3, ((0.0, 8.0), (0.3, 16.0)), 0.15, mu_w=0.4),
+    Scenario("land", "the box tips, the torque drops, the box lands (plastic)", 1.2, 0.3,
+             ((0.0, 8.0), (0.1, 14.0), (0.15, 14.0), (0.17, 4.0)), 0.35),
 ]
+
+# Contacts and the mode classes both models are reduced to (MuJoCo's
+# detectors cannot tell a slide's direction from its onset reliably, the
+# full model's modes are mapped onto the same classes).
+CONTACTS = ("wheels", "hand", "box", "box_floor")
+CLASS_OF = {
+    "wheels": {"roll": "roll", "slip_fwd": "slip", "slip_back": "slip"},
+    "hand": {"stick": "stick", "slide_up": "slide", "slide_down": "slide", "separated": "separated"},
+    "box": {"flat": "flat", "tip_front": "tip", "tip_back": "tip"},
+    "box_floor": {"stick": "stick", "slide_fwd": "slide", "slide_back": "slide"},
+}
+
+# The detectors, the same for both models (applied to MuJoCo's every step
+# and to the full model's rows every DT_DETECT_S): each signal averaged over
+# AVERAGE_S (MuJoCo's soft contacts ring from step to step), classified by
+# its threshold, and a class change kept when it has held DEBOUNCE_S, at the
+# time it began less half the averaging window (the average's lag).
+DETECT = {
+    "hand_N": 5.0,  # the hand presses the face: its normal force above this
+    "hand_mps": 0.05,  # the hand slides: |h'| above this (MuJoCo's sticking hand creeps at about 0.013 m/s)
+    "tilt_rad": 1e-4,  # the box tips: |beta| above this (its soft support tilts it by about 3e-5 rad)
+    "slip_mps": 0.003,  # wheels or box slip: the contact point's velocity above this
+}
+AVERAGE_S = 0.004
+DEBOUNCE_S = 0.003
+DT_DETECT_S = 0.0005
+
+
+def classify(sig):
+    """The contact classes of one (averaged) signal vector: the hand's
+    normal force, h', beta, the wheels' and the box's support point's slip
+    velocities."""
+    hand_n, h_dot, beta, wheel_slip, floor_slip = sig
+    return {
+        "wheels": "slip" if abs(wheel_slip) > DETECT["slip_mps"] else "roll",
+        "hand": ("separated" if hand_n < DETECT["hand_N"]
+                 else ("slide" if abs(h_dot) > DETECT["hand_mps"] else "stick")),
+        "box": "tip" if abs(beta) > DETECT["tilt_rad"] else "flat",
+        "box_floor": "slide" if abs(floor_slip) > DETECT["slip_mps"] else "stick",
+    }
+
+
+def detect(t, sig, start):
+    """The class changes [(t, contact, class)] of signals sig[i] at times
+    t[i] (uniform steps), from the classes start."""
+    dt = t[1] - t[0]
+    n_avg = max(1, int(round(AVERAGE_S / dt)))
+    n_deb = max(1, int(round(DEBOUNCE_S / dt)))
+    c = np.cumsum(np.vstack([np.zeros(sig.shape[1]), sig]), axis=0)
+    cur, cand, since, events = dict(start), {}, {}, []
+    for k in range(len(t)):
+        lo = max(0, k + 1 - n_avg)
+        state = classify((c[k + 1] - c[lo]) / (k + 1 - lo))
+        for ct in CONTACTS:
+            s = state[ct]
+            if s == cur[ct]:
+                cand.pop(ct, None)
+                continue
+            if cand.get(ct) != s:
+                cand[ct], since[ct] = s, k
+            if k - since[ct] + 1 >= n_deb:
+                events.append((max(0.0, t[since[ct]] - 0.5 * (n_avg - 1) * dt), ct, s))
+                cur[ct] = s
+                cand.pop(ct)
+    return events
+
+
+def torque_at(knots, t):
+    if t <= knots[0][0]:
+        return knots[0][1]
+    for (t0, T0), (t1, T1) in zip(knots, knots[1:]):
+        if t <= t1:
+            return T0 + (T1 - T0) * (t - t0) / (t1 - t0)
+    return knots[-1][1]
+
+
+SPARKY_COLS = ("t", "x", "phi", "xb", "beta", "F_Lx", "F_Oy", "F_Wx")
+
+
+def _sparky_rows(exe, sc, dt_out, extra):
+    with tempfile.NamedTemporaryFile("w", suffix=".csv", delete=False) as f:
+        f.write("t,torque,theta,phi\n")
+        for t, T in sc.knots:
+            f.write(f"{t!r},{T!r},{sc.theta!r},{sc.phi!r}\n")
+        prof = f.name
+    try:
+        args = [exe, "simulate", "--model", "full", "--profile", prof, "--duration", repr(sc.duration),
+                "--dt-out", repr(dt_out), "--format", "csv", "-q", "--set", f"mu_w={sc.mu_w!r}", *extra]
+        out = subprocess.run(args, capture_output=True, text=True)
+    finally:
+        os.unlink(prof)
+    if out.returncode not in (0, 4):
+        raise RuntimeError(f"sparky-dyn failed ({out.returncode}): {out.stderr}")
+    return list(csv.DictReader(io.StringIO(out.stdout))), out
+
+
+@dataclass
+class SparkyRun:
+    """The full model's run: its samples every 0.01 s (SPARKY_COLS), whether
+    its mode changes within 0.01 s of each (no forces compared there:
+    MuJoCo's transitions take milliseconds and ring), its mode changes [(t, contact, class)] from its events, the
+    detectors' changes on its rows, its exit status, last event and start
+    classes."""
+    rows: np.ndarray
+    changed: np.ndarray
+    events: list
+    detected: list
+    rc: int
+    last: str
+    stderr: str
+    start: dict
+    jam_landing: float = None
+
+
+def run_sparky(exe, sc, extra=()):
+    rows, out = _sparky_rows(exe, sc, 0.01, extra)
+    reg = [r for r in rows if r["event"] == "none"]
+    start = {c: CLASS_OF[c][rows[0][c]] for c in CONTACTS}
+    events, last = [], dict(start)
+    for r in rows:
+        for c in CONTACTS:
+            k = CLASS_OF[c][r[c]]
+            if k != last[c]:
+                events.append((float(r["t"]), c, k))
+                last[c] = k
+    t_reg = np.array([float(r["t"]) for r in reg])
+    changed = np.array([any(abs(te - t) <= 0.01 + 1e-9 for te, _, _ in events) for t in t_reg])
+    ev = [r["event"] for r in rows if r["event"] != "none"]
+    jam_landing = None
+    if ev and ev[-1] == "jam" and rows[-1]["box"] != "flat" and abs(float(rows[-1]["beta"])) < 1e-6:
+        # the run ends where the tipping box lands (the impact found no
+        # consistent outcome): the landing's time
+        jam_landing = float(rows[-1]["t"])
+        events.append((jam_landing, "box", "flat"))
+    fine, _ = _sparky_rows(exe, sc, DT_DETECT_S, extra)
+    fine = [r for r in fine if r["event"] == "none"]
+    t = np.array([float(r["t"]) for r in fine])
+    h = np.array([float(r["h"]) for r in fine])
+    sig = np.column_stack([
+        [float(r["lambda_n"]) for r in fine], np.gradient(h, t), [float(r["beta"]) for r in fine],
+        [float(r["wheel_slip_v"]) for r in fine], [float(r["floor_slip_v"]) for r in fine]])
+    return SparkyRun(np.array([[float(r[k]) for k in SPARKY_COLS] for r in reg]), changed, events,
+                     detect(t, sig, start), out.returncode, ev[-1] if ev else None, out.stderr.strip(), start,
+                     jam_landing)
+
+
+class _Mj:
+    """The MuJoCo run's state reduced to the full model's quantities."""
+
+    def __init__(self, p, sc, timestep, jw_scale=1.0):
+        self.p, self.sc = p, sc
+        self.m = mujoco.MjModel.from_xml_string(mjcf(p, sc.theta, sc.phi, sc.mu_w, timestep=timestep,
+                                                     jw_scale=jw_scale))
+        self.d = mujoco.MjData(self.m)
+        self.q = {n: self.m.joint(n).qposadr[0] for n in ("x", "z", "phi", "wheel", "xb", "zb", "beta")}
+        self.v = {n: self.m.joint(n).dofadr[0] for n in ("x", "z", "phi", "wheel", "xb", "zb", "beta")}
+        self.g = {n: self.m.geom(n).id for n in ("hand", "box", "wheel", "floor")}
+        self.xb0 = p["l2"] * math.sin(sc.theta) + 0.5 * p["e_x"]
+        self.f6 = np.zeros(6)
+
+    def contacts(self):
+        """Per pair, the world force on the second body (box, box, wheels:
+        the robot's on the box, the floor's on the box and on the wheels)
+        and its contact points."""
+        d, g = self.d, self.g
+        out = {"hand": [], "floor": [], "wheel": []}
+        for i in range(d.ncon):
+            c = d.contact[i]
+            pair = {c.geom1, c.geom2}
+            if pair == {g["hand"], g["box"]}:
+                key, onto = "hand", g["box"]
+            elif pair == {g["box"], g["floor"]}:
+                key, onto = "floor", g["box"]
+            elif pair == {g["wheel"], g["floor"]}:
+                key, onto = "wheel", g["wheel"]
+            else:
+                continue
+            mujoco.mj_contactForce(self.m, d, i, self.f6)
+            # the contact force acts on geom2 along the frame's normal (from
+            # geom1 to geom2), its reaction on geom1
+            fw = c.frame.reshape(3, 3).T @ self.f6[:3]
+            if c.geom2 != onto:
+                fw = -fw
+            out[key].append((fw, c.pos.copy()))
+        return out
+
+    def sample(self):
+        d, q, v, p = self.d, self.q, self.v, self.p
+        phi = self.sc.phi + d.qpos[q["phi"]]
+        psi_dot = d.qvel[v["phi"]] + d.qvel[v["wheel"]]  # the wheel's absolute rate
+        beta = d.qpos[q["beta"]]
+        xb, zb = self.xb0 + d.qpos[q["xb"]], 0.5 * p["e_y"] + d.qpos[q["zb"]]
+        ct = self.contacts()
+        F_L = sum((f for f, _ in ct["hand"]), np.zeros(3))
+        F_O = sum((f for f, _ in ct["floor"]), np.zeros(3))
+        F_W = sum((f for f, _ in ct["wheel"]), np.zeros(3))
+        fwd = np.array([math.cos(beta), 0.0, -math.sin(beta)])
+        # the hand's slip along the face: L's velocity relative to the box's
+        # material point at L, along the face's up direction
+        theta = phi + (self.sc.theta - self.sc.phi)
+        L = np.array([d.qpos[q["x"]] + p["l2"] * math.sin(theta), p["r1"] + d.qpos[q["z"]] + p["l2"] * math.cos(theta)])
+        vL = np.array([d.qvel[v["x"]] + p["l2"] * math.cos(theta) * d.qvel[v["phi"]],
+                       d.qvel[v["z"]] - p["l2"] * math.sin(theta) * d.qvel[v["phi"]]])
+        bd = d.qvel[v["beta"]]
+        rel = L - np.array([xb, zb])
+        # a point fixed in the box rotating at beta' (positive clockwise seen with x right, y up)
+        vbox = np.array([d.qvel[v["xb"]] + bd * rel[1], d.qvel[v["zb"]] - bd * rel[0]])
+        up = np.array([math.sin(beta), math.cos(beta)])
+        h_dot = (vL - vbox) @ up
+        # the box's support point: the bottom's centre (flat), the edge it tips about
+        cx = math.copysign(0.5 * p["e_x"], beta) if abs(beta) > DETECT["tilt_rad"] else 0.0
+        P = np.array([xb + cx * math.cos(beta) - 0.5 * p["e_y"] * math.sin(beta),
+                      zb - cx * math.sin(beta) - 0.5 * p["e_y"] * math.cos(beta)])
+        floor_slip = d.qvel[v["xb"]] + bd * (P[1] - zb)
+        wheel_slip = d.qvel[v["x"]] - p["r1"] * psi_dot
+        sig = (F_L @ fwd, h_dot, beta, wheel_slip, floor_slip)
+        row = (d.time, d.qpos[q["x"]], phi, xb, beta, F_L[0], F_O[2], F_W[0])
+        return row, np.array(sig)
+
+
+def run_mujoco(p, sc, start, timestep=1e-4, dt_out=0.01, jw_scale=1.0):
+    """MuJoCo's samples every dt_out (SPARKY_COLS; the forces averaged over
+    the dt_out before each sample, as its soft contacts ring from step to
+    step) and its contact-class changes by the detectors from the start's
+    classes (the full model's at t = 0)."""
+    r = _Mj(p, sc, timestep, jw_scale)
+    n_out = int(round(dt_out / timestep))
+    rows, ts, sigs, forces = [], [], [], []
+    for k in range(int(round(sc.duration / timestep)) + 1):
+        r.d.ctrl[0] = torque_at(sc.knots, r.d.time)
+        mujoco.mj_forward(r.m, r.d)
+        row, sig = r.sample()
+        ts.append(r.d.time)
+        sigs.append(sig)
+        forces.append(row[5:])
+        if k % n_out == 0:
+            rows.append(row[:5] + tuple(np.mean(forces[-n_out:], axis=0)))
+        mujoco.mj_step(r.m, r.d)
+    return np.array(rows), detect(np.array(ts), np.array(sigs), start)
+
+
+def pair_events(s_ev, j_ev):
+    """Each of the full model's class changes with MuJoCo's first change of
+    the same contact into the same class not yet paired: [(contact, class,
+    t_full, t_mujoco or None)], and MuJoCo's unpaired changes."""
+    used, out = set(), []
+    for t, c, k in s_ev:
+        match = next((i for i, (tj, cj, kj) in enumerate(j_ev) if i not in used and cj == c and kj == k), None)
+        if match is not None:
+            used.add(match)
+        out.append((c, k, t, j_ev[match][0] if match is not None else None))
+    return out, [e for i, e in enumerate(j_ev) if i not in used]
+
+
+def compare(s, j):
+    """The largest |difference| per column of SPARKY_COLS but t over the
+    samples both runs have: the positions over all, the forces over those
+    after t = 0 (MuJoCo's contacts start unloaded) not within 0.01 s of a
+    mode change of the full model.  Returns (dict, samples, samples with
+    forces)."""
+    n = min(len(s.rows), len(j))
+    d = np.abs(s.rows[:n, 1:] - j[:n, 1:])
+    ok = (s.rows[:n, 0] > 0) & ~s.changed[:n]
+    out = {}
+    for i, c in enumerate(SPARKY_COLS[1:]):
+        col = d[:, i] if i < 4 else d[ok, i]
+        out[c] = float(np.max(col)) if col.size else 0.0
+    return out, n, int(np.sum(ok))
 
 
 def main():
@@ -150,22 +411,20 @@ def main():
     ap.add_argument("sparky_dyn")
     a = ap.parse_args()
     p = load_params(os.path.join(ROOT, "data", "sparky.params"))
-    fails = 0
-    for name, theta, phi, torque, mu_w, duration, bounds in SCENARIOS:
-        s, s_lost, modes = run_sparky(a.sparky_dyn, theta, phi, torque, mu_w, duration, 0.01)
-        j, j_lost = run_mujoco(p, theta, phi, torque, mu_w, duration, 0.01)
-        n = min(len(s), len(j))
-        diff = np.max(np.abs(s[:n, 1:] - j[:n, 1:]), axis=0)
-        within = bool(np.all(diff <= np.array(bounds)))
-        fails += 0 if within else 1
-        print(f"{name}: full model's modes (from t, wheels/hand/box/support): "
-              + "; ".join(f"{t:.4g} s {md}" for t, md in modes))
-        print(f"  {n} samples to t = {s[n - 1, 0]:.3g} s; "
-              f"largest |difference|: x {diff[0]:.3g} m, phi {diff[1]:.3g} rad, xb {diff[2]:.3g} m, "
-              f"beta {diff[3]:.3g} rad; hand loses the box at t = {s_lost} s (full), {j_lost} s (MuJoCo): "
-              f"{'within' if within else 'OUTSIDE'} the bounds {bounds}")
-    print(f"{len(SCENARIOS) - fails} passed, {fails} failed")
-    return 0 if fails == 0 else 1
+    for sc in SCENARIOS:
+        s = run_sparky(a.sparky_dyn, sc)
+        j, j_ev = run_mujoco(p, sc, s.start)
+        diff, n, nf = compare(s, j)
+        print(f"{sc.name}: {n} samples to t = {s.rows[n - 1, 0]:.3g} s ({nf} with forces; exit {s.rc}, last event "
+              f"{s.last}); largest |difference|: " + ", ".join(f"{c} {v:.3g}" for c, v in diff.items()))
+        for t, c, k in s.events:
+            print(f"  full model event {t:.4f} s: {c} -> {k}")
+        pairs, extra = pair_events(s.detected, j_ev)
+        for c, k, ts, tj in pairs:
+            print(f"  detected {c} -> {k}: full {ts:.4f} s, MuJoCo " + (f"{tj:.4f} s" if tj is not None else "none"))
+        for tj, c, k in extra:
+            print(f"  MuJoCo only: {c} -> {k} at {tj:.4f} s")
+    return 0
 
 
 if __name__ == "__main__":
