@@ -10,7 +10,7 @@ a hinge about y.  Only three contact pairs exist: wheels-floor (mu_w),
 hand-box (mu_L), box-floor (mu3), with elliptic cones, impratio 10,
 noslip iterations, stiff solref and a 1e-4 s timestep (shared notes,
 full-dynamics.md).  MuJoCo's contacts are soft where the full model is
-rigid: the contacts penetrate (about 1e-4 m under these loads), sticking
+rigid: the contacts penetrate (a few micrometres under these loads), sticking
 contacts creep, and a mode change is a smooth transition over a few
 milliseconds rather than an event; the comparison bounds the differences
 (tests/full/check_full_mujoco.py) and does not tune them away.

@@ -21,7 +21,7 @@ Checked per scenario, each against a bound written below with its reason:
     difference, so that the detectors' own lag (a slip velocity needs time
     to reach its threshold) cancels.
 The differences are MuJoCo's soft contacts (docs/model.md 10.9): its
-contacts penetrate (about 1e-5 m here), its sticking contacts creep (the
+contacts penetrate (a few micrometres here), its sticking contacts creep (the
 hand at about 0.013 m/s in the source's mode), its contact forces ring from
 step to step (about 15 N even in 0.01 s averages), and a light contact
 flickers.
@@ -66,16 +66,16 @@ FLAT = {"x": 0.004, "phi": 0.015, "xb": 0.0015, "beta": 5e-4, "F_Lx": 35.0, "F_O
 # show in both models.  Reasons:
 #  box tips: MuJoCo's soft support lets its tilt start before the rigid
 #     centre of pressure reaches the edge (the front corners sink, the rear
-#     ones unload gradually): 0.05 s on a ramp whose tipping margin closes
-#     at 19 N m/s;
+#     ones unload gradually), and on a slow ramp a small offset of the
+#     tipping margin is a long time: 0.05 s;
 #  hand slides: MuJoCo's sticking hand creeps at a rate that grows with its
 #     tangential force, so its slip velocity reaches the detector's
 #     threshold before the rigid hand leaves its cone: 0.1 s where the box
 #     tips at the same time (the face turns under the hand), 0.04 s
 #     elsewhere;
-#  hand separates: MuJoCo's light contact flickers and lets go when its
-#     normal force, which the torso's drifted pitch has lowered, is still
-#     some 20 N in the rigid model: 0.035 s;
+#  hand separates: MuJoCo's light contact flickers and lets go while the
+#     rigid model's normal force, falling at about 1 N per ms, is still
+#     some 20 N: 0.035 s;
 #  slips (wheels, box): the slip velocity grows from zero in both at about
 #     the same rate; the soft contacts' creep advances MuJoCo's: 0.025 s;
 #  landing: MuJoCo's box, which began to tip earlier, reaches a larger
