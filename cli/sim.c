@@ -10,6 +10,7 @@
 #include "constraint.h"
 #include "fmt_shortest.h"
 #include "ode.h"
+#include "tracker.h"
 
 /* Roots: g[0] (v reaches 0, or the stick margin at rest), the violations,
  * then the well-posedness margin (a jam). */
@@ -116,30 +117,12 @@ static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_dire
       cli_profile_at(c->profile, t, in);
     double v_ref, a_ref;
     reference(c, t, in_cvode ? s->t_seg : t, &v_ref, &a_ref);
-    const sparky_direction dc = controller_dir(dir, v_ref, a_ref);
-    double T = 0.0;
-    if (dc != SPARKY_DIR_REST) {
-      sparky_real tq = 0;
-      /* Within the inverse's domain: beyond it the torque would be 0 (and
-       * flagged), where a huge command means the largest torque there is. */
-      double a_cmd =
-          fmin(fmax(a_ref + c->gain_per_s * (v_ref - v), -SPARKY_VALUE_MAX), SPARKY_VALUE_MAX);
-      /* Invalid inputs leave tq at 0 and reappear in the flags of the
-       * sparky_forward call below, which the caller checks; the range's
-       * own flags are in r.flags. */
-      (void)sparky_inverse(&c->p, in, dc, (sparky_real)a_cmd, &tq);
-      sparky_torque_interval r;
-      (void)sparky_torque_range(&c->p, in, dc, c->mode, &r);
-      double lo = (double)r.lo_Nm, hi = (double)r.hi_Nm;
-      if ((r.flags & SPARKY_FLAG_INFEASIBLE) != 0u) {
-        lo = -(double)c->p.T_max_Nm;
-        hi = (double)c->p.T_max_Nm;
-      }
-      T = (double)tq;
-      *sat = fmin(T - lo, hi - T);
-      T = fmin(fmax(T, lo), hi);
-    }
-    in->torque_Nm = (sparky_real)T;
+    /* invalid inputs reappear in the flags of the sparky_forward call
+     * below, which the caller checks */
+    const tracker_out k = tracker_torque(&c->p, in, controller_dir(dir, v_ref, a_ref), c->mode,
+                                         v_ref, a_ref, c->gain_per_s, v, SPARKY_FLAG_INFEASIBLE);
+    *sat = k.sat_Nm;
+    in->torque_Nm = (sparky_real)k.torque_Nm;
     break;
   }
   }

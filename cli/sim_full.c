@@ -13,6 +13,7 @@
 #include "paramfile.h"
 #include "sim_report.h"
 #include "sparky/full.h"
+#include "tracker.h"
 
 #define NY 12 /* the state: sparky_full_state's twelve numbers */
 #define NM 13 /* the margins of the mode's conditions (sparky_full_margins, but wellposed) */
@@ -161,11 +162,10 @@ static void reference(const sim_config *c, double t, double t_seg, double *v_ref
   cli_profile_ref_at(c->profile, t_seg, &unused, a_ref);
 }
 
-/* The quasi-static simulate's velocity controller (sim.h, INPUTS) on the
- * full model's state: a_cmd = a_ref + K (v_ref - v) with the axle's v, the
- * torque from sparky_inverse at the current pitch (theta = phi + the arm),
- * clamped into sparky_torque_range (into [-T_max, T_max] where that is
- * empty or invalid), for the direction of the box's floor mode (the
+/* The quasi-static simulate's velocity controller (tracker.h) on the full
+ * model's state: the axle's v, the torque for the current pitch (theta =
+ * phi + the arm), clamped into [-T_max, T_max] where the feasible interval
+ * is empty or invalid, for the direction of the box's floor mode (the
  * reference's while the box sticks). */
 static double controller_torque(const full_run *r, double t, double t_seg,
                                 const sparky_full_state *x, const sparky_full_mode *md,
@@ -179,22 +179,14 @@ static double controller_torque(const full_run *r, double t, double t_seg,
                                               : sign_dir(v_ref != 0.0 ? v_ref : a_ref);
   if (dc == SPARKY_DIR_REST)
     return 0.0;
+  const uint32_t wide = SPARKY_FLAG_INFEASIBLE | SPARKY_FLAGS_INVALID;
   const sparky_input in = {(sparky_real)(x->phi_rad + r->arm_rad), (sparky_real)x->phi_rad, 0};
-  const double a_cmd =
-      fmin(fmax(a_ref + c->gain_per_s * (v_ref - x->v_mps), -SPARKY_VALUE_MAX), SPARKY_VALUE_MAX);
-  sparky_real tq = 0;
-  (void)sparky_inverse(&c->p, &in, dc, (sparky_real)a_cmd, &tq); /* invalid: tq 0, clamped */
-  sparky_torque_interval rg;
-  (void)sparky_torque_range(&c->p, &in, dc, c->mode, &rg);
-  double lo = (double)rg.lo_Nm, hi = (double)rg.hi_Nm;
-  if ((rg.flags & (SPARKY_FLAG_INFEASIBLE | SPARKY_FLAGS_INVALID)) != 0u) {
+  const tracker_out o =
+      tracker_torque(&c->p, &in, dc, c->mode, v_ref, a_ref, c->gain_per_s, x->v_mps, wide);
+  if ((o.range_flags & wide) != 0u)
     k->no_feasible = 1;
-    lo = -(double)c->p.T_max_Nm;
-    hi = (double)c->p.T_max_Nm;
-  }
-  const double T = (double)tq;
-  k->sat_Nm = fmin(T - lo, hi - T);
-  return fmin(fmax(T, lo), hi);
+  k->sat_Nm = o.sat_Nm;
+  return o.torque_Nm;
 }
 
 /* The inputs at t in mode md (t_seg as reference()); k may be NULL. */
