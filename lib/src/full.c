@@ -27,6 +27,19 @@ static const sparky_body_params safe_body = {SP_R(0.005), SP_R(0.083333333333333
 #define FULL_STAGE static
 #endif
 
+/* The loops of the solve have fixed trip counts (5 rows, 5 coordinates,
+ * 13 margins, the result's fields).  FULL_UNROLL unrolls them completely on
+ * every target, so the host's build runs them as straight-line code too
+ * (fewer instructions per call: make fixed-cost).  The Cortex-M4F build
+ * also needs ARM_LIB_LOOPS_full (firmware/stm32.mk: small helpers inlined
+ * so that their row index is a constant, no memset); the few loops left
+ * unmarked are those the pragma made longer there (make mcu-costs). */
+#if defined(__GNUC__)
+#define FULL_UNROLL _Pragma("GCC unroll 64")
+#else
+#define FULL_UNROLL
+#endif
+
 /* Sums of outputs beyond this count as an overflow (far inside both formats). */
 #define FULL_OVERFLOW SP_R(1e30)
 
@@ -217,6 +230,7 @@ FULL_STAGE void contact_rows(const sparky_full_model *m, const fm_x *x, fm_sys *
   /* the box's support point P = G + c_a f - (e_y/2) u */
   const sparky_real hey = m->base.half_ey_m;
   const sparky_real px = y->c_a * cb - hey * sb, py = -y->c_a * sb - hey * cb;
+  FULL_UNROLL
   for (int j = 0; j < ND; ++j) {
     out->J[0][j] = Jn[j];
     out->J[1][j] = Jt[j];
@@ -247,15 +261,18 @@ FULL_STAGE void contact_rows(const sparky_full_model *m, const fm_x *x, fm_sys *
  * J^T with the sliding friction of its contact and the slipping wheels'
  * share of the hand's vertical force; zero for inactive rows. */
 static void force_column(const fm_sys *y, const sparky_full_result *out, int k, sparky_real B[ND]) {
+  FULL_UNROLL
   for (int j = 0; j < ND; ++j)
     B[j] = out->J[k][j];
   /* k 0: + sig_L J_t, k 2: + sig_3 J_3 (tangential of its contact) */
   const sparky_real sig = k == 0 ? y->sig_L : (k == 2 ? y->sig_3 : SP_R(0.0));
+  FULL_UNROLL
   for (int j = 0; j < ND; ++j)
     B[j] += sig * out->J[k + (k == 0 || k == 2)][j];
   /* F_Ly per unit multiplier: f_y + sig_L u_y for lambda_n, u_y for lambda_t */
   const sparky_real Fly = k == 0 ? -y->sb + y->sig_L * y->cb : (k == 1 ? y->cb : SP_R(0.0));
   B[0] += y->sig_w * Fly;
+  FULL_UNROLL
   for (int j = 0; j < ND; ++j)
     B[j] *= y->active[k];
 }
@@ -270,6 +287,7 @@ static void free_forces(const sparky_full_model *m, const fm_x *x, const fm_sys 
   f[2] = SP_R(0.0);
   f[3] = -m->base.FG_N;
   f[4] = SP_R(0.0);
+  FULL_UNROLL
   for (int j = 0; j < ND; ++j)
     f[j] *= y->live;
 }
@@ -281,6 +299,7 @@ FULL_STAGE void build_system(const fm_sys *y, const sparky_real f[ND], const spa
                              sparky_real scale[NR]) {
   sparky_real Wf[ND], B[ND], WB[ND];
   apply_W(y, f, Wf);
+  FULL_UNROLL
   for (int j = 0; j < NR; ++j) {
     force_column(y, out, j, B);
     apply_W(y, B, WB);
@@ -290,6 +309,7 @@ FULL_STAGE void build_system(const fm_sys *y, const sparky_real f[ND], const spa
     }
   }
   const sparky_real Md[ND] = {y->Wa, y->Wd, y->inv_M, y->inv_M, y->inv_Ib};
+  FULL_UNROLL
   for (int i = 0; i < NR; ++i) {
     /* normal rows (hand, floor, the floor's rotation) bounce with e */
     const sparky_real normal = as_real((uint32_t)(i == 0 || i == 2 || i == 4));
@@ -298,6 +318,7 @@ FULL_STAGE void build_system(const fm_sys *y, const sparky_real f[ND], const spa
                             (SP_R(1.0) - y->live) * (SP_R(1.0) + restitution * normal) * jqd;
     out->A[i][NR] = rhs * y->active[i];
     sparky_real sc = SP_R(0.0);
+    FULL_UNROLL
     for (int j = 0; j < ND; ++j)
       sc += out->J[i][j] * out->J[i][j] * sp_abs(Md[j]);
     scale[i] = sp_sel((uint32_t)(y->active[i] > SP_R(0.0)), sc, SP_R(1.0));
@@ -308,6 +329,7 @@ FULL_STAGE void build_system(const fm_sys *y, const sparky_real f[ND], const spa
  * elsewhere) into out->A0: the reference of the well-posedness ratio. */
 FULL_STAGE void build_reference(const fm_sys *y, sparky_full_result *out) {
   sparky_real B[ND], WB[ND];
+  FULL_UNROLL
   for (int j = 0; j < NR; ++j) {
     for (int i = 0; i < ND; ++i)
       B[i] = out->J[j][i] * y->active[j];
@@ -317,6 +339,7 @@ FULL_STAGE void build_reference(const fm_sys *y, sparky_full_result *out) {
       out->A0[i][j] = sp_sel((uint32_t)(y->active[i] > SP_R(0.0)), dot(out->J[i], WB), id);
     }
   }
+  FULL_UNROLL
   for (int i = 0; i < NR; ++i)
     out->A0[i][NR] = SP_R(0.0);
 }
@@ -339,22 +362,28 @@ FULL_STAGE uint32_t eliminate(sparky_real A[NR][NR + 1], const sparky_real scale
                               sparky_real lam[NR], sparky_real piv[NR]) {
   sparky_real inv[NR];
   uint32_t singular = 0u;
+  FULL_UNROLL
   for (int k = 0; k < NR; ++k)
     lam[k] = SP_R(0.0);
+  FULL_UNROLL
   for (int k = 0; k < NR; ++k) {
     const sparky_real sc = fm_max(scale[k], SP_R(1e-30));
     const uint32_t ok = (uint32_t)(sp_abs(A[k][k]) >= FULL_PIVOT_MIN * sc);
     singular |= ok ^ 1u;
     piv[k] = sp_sel(ok, A[k][k], sc);
     inv[k] = SP_R(1.0) / piv[k];
+    FULL_UNROLL
     for (int i = k + 1; i < NR; ++i) {
       const sparky_real fct = A[i][k] * inv[k];
+      FULL_UNROLL
       for (int j = k; j <= NR; ++j)
         A[i][j] -= fct * A[k][j];
     }
   }
+  FULL_UNROLL
   for (int k = NR - 1; k >= 0; --k) {
     sparky_real r = A[k][NR];
+    FULL_UNROLL
     for (int j = k + 1; j < NR; ++j)
       r -= A[k][j] * lam[j];
     lam[k] = r * inv[k];
@@ -375,6 +404,7 @@ FULL_STAGE uint32_t solve_contacts(const fm_sys *y, sparky_full_result *out,
   build_reference(y, out);
   singular |= eliminate(out->A0, scale, lam0, piv0);
   sparky_real r = SP_R(1.0);
+  FULL_UNROLL
   for (int k = 0; k < NR; ++k)
     r *= piv[k] / piv0[k];
   *ratio = sp_sel(sp_finite(r), r, SP_R(-1.0));
@@ -385,10 +415,13 @@ FULL_STAGE uint32_t solve_contacts(const fm_sys *y, sparky_full_result *out,
 FULL_STAGE void accelerations(const fm_sys *y, const sparky_real f[ND], const sparky_real lam[NR],
                               const sparky_full_result *out, sparky_real qdd[ND]) {
   sparky_real Q[ND], B[ND];
+  FULL_UNROLL
   for (int j = 0; j < ND; ++j)
     Q[j] = f[j];
+  FULL_UNROLL
   for (int k = 0; k < NR; ++k) {
     force_column(y, out, k, B);
+    FULL_UNROLL
     for (int j = 0; j < ND; ++j)
       Q[j] += B[j] * lam[k];
   }
@@ -481,6 +514,7 @@ FULL_STAGE void margins(const sparky_full_model *m, const fm_x *x, const fm_sys 
   static const uint8_t kind[13] = {0, 0, 2, 0, 0, 2, 2, 0, 1, 1, 2, 0, 2};
   sparky_real *dst = &g->wheel_load_N;
   uint32_t applies = 0u, flags = 0u;
+  FULL_UNROLL
   for (int k = 0; k < 13; ++k) {
     const sparky_real tol = kind[k] == 0 ? tf : (kind[k] == 1 ? tm : tv);
     dst[k] = sp_sel(a[k], v[k], SP_R(0.0));
@@ -502,9 +536,11 @@ FULL_STAGE void margins(const sparky_full_model *m, const fm_x *x, const fm_sys 
 FULL_STAGE void overflow_check(sparky_full_result *out) {
   sparky_real *r = (sparky_real *)(void *)out;
   sparky_real sum = SP_R(0.0);
+  FULL_UNROLL
   for (size_t k = 0; k < FULL_NOUT; ++k)
     sum += sp_abs(r[k]);
   const uint32_t bad = sp_bounded(sum, FULL_OVERFLOW) ^ 1u;
+  FULL_UNROLL
   for (size_t k = 0; k < FULL_NOUT; ++k)
     r[k] = sp_sel(bad, SP_R(0.0), r[k]);
   out->flags = sp_usel(bad, (out->flags & SPARKY_FLAGS_INVALID) | SPARKY_FLAG_NUMERIC, out->flags);
