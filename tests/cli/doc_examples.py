@@ -567,6 +567,59 @@ def check_heaviest(text, binary):
           "README: push-pull --heaviest gives %r (README %r)" % ((got, slippery), m.groups()))
 
 
+def check_full_validity(text, binary):
+    """Where the source's mode holds after a step from rest (the full
+    model's validity map, at one point): no transient, the closed form's
+    acceleration but for the wheels' inertia; at a harder torque the mode
+    is left at once."""
+    m = re.search(r"`(sparky-dyn simulate --model full --compare [^`]+)`\s+stays in the source's mode for "
+                  r"the whole (\S+) s, its largest pitch rate (\S+) rad/s\s+\(to rounding\), its acceleration "
+                  r"(\S+) % off the closed form's \((\S+) % with\s+`--wheel-inertia 0`\)\. With `--torque "
+                  r"(\S+)` it leaves the source's mode at\s+t = (\S+) s \(the box tips\), and the hand slides "
+                  r"up the face from (\S+) s\.", text)
+    if not check(m is not None, "README: the full model's validity claim is in the expected words"):
+        return
+    cmd, dur, rate_q, rel_q, rel0_q, hard, t_left_q, t_slide_q = m.groups()
+
+    def run(c):
+        with tempfile.TemporaryDirectory(prefix="sparky-doc-") as tmp:
+            r = run_cmd(binary, c + " --format csv -q", tmp)
+        return r.rc, (list(csv.DictReader(io.StringIO(r.out))) if r.rc in (0, 4) else [])
+
+    def source(x):
+        return (x["wheels"], x["hand"], x["box"]) == ("roll", "stick", "flat")
+
+    def measures(rows):
+        left = next((float(x["t"]) for x in rows if not source(x)), None)
+        rate = max((abs(float(x["phi_dot"])) for x in rows), default=float("nan"))
+        rel = max((abs(float(x["x_dd"]) - float(x["a_qs"])) / abs(float(x["a_qs"])) for x in rows
+                   if x["event"] == "none" and x["a_qs"] != "" and abs(float(x["a_qs"])) > 1e-9), default=None)
+        return left, rate, rel
+
+    rc, rows = run(cmd)
+    left, rate, rel = measures(rows)
+    check(rc == 0 and bool(rows) and left is None and rounds_to(float(rows[-1]["t"]), dur),
+          "README: `%s` stays in the source's mode for %s s (exit %d, left at %s)" % (cmd, dur, rc, left))
+    check(rate <= 1e-9 and rounds_to(rate, rate_q), "README: `%s`: largest pitch rate %s rad/s, to rounding; "
+          "the run: %r" % (cmd, rate_q, rate))
+    check(rel is not None and rounds_to(100 * rel, rel_q),
+          "README: `%s`: acceleration %s %% off the closed form's; the run: %r" % (cmd, rel_q, rel and 100 * rel))
+    rc, rows = run(cmd + " --wheel-inertia 0")
+    _, _, rel0 = measures(rows)
+    check(rc == 0 and rel0 is not None and rel0 <= 1e-9 and rounds_to(100 * rel0, rel0_q),
+          "README: with --wheel-inertia 0 the acceleration is the closed form's (%s %%); the run: %r (exit %d)"
+          % (rel0_q, rel0, rc))
+    rc, rows = run(re.sub(r"--torque \S+", "--torque " + hard, cmd))
+    left, _, _ = measures(rows)
+    tips = [float(x["t"]) for x in rows if x["box"] == "tip_front"][:1]
+    slide = [float(x["t"]) for x in rows if x["hand"] == "slide_up"][:1]
+    check(left is not None and rounds_to(left, t_left_q) and tips and rounds_to(tips[0], t_left_q),
+          "README: with --torque %s the source's mode is left at t = %s s, the box tipping; the run: %s, tips %s"
+          % (hard, t_left_q, left, tips))
+    check(bool(slide) and rounds_to(slide[0], t_slide_q),
+          "README: with --torque %s the hand slides up the face from %s s; the run: %s" % (hard, t_slide_q, slide))
+
+
 def check_keys(text):
     """Keys: m1 m2 ... in the README = the keys of data/sparky.params."""
     m = re.search(r"Keys: `([^`]+)`", text)
@@ -749,6 +802,7 @@ def main():
         check_study(readme, study_runs, binary)
         check_readme_python(readme, binary, tmp)
         check_heaviest(readme, binary)
+        check_full_validity(readme, binary)
         check_keys(readme)
         check_make_run(readme)
         check_exit_statuses(binary, tmp)
