@@ -119,8 +119,9 @@ static void evaluate(const sim *s, double t, int in_cvode, double v, sparky_dire
     reference(c, t, in_cvode ? s->t_seg : t, &v_ref, &a_ref);
     /* invalid inputs reappear in the flags of the sparky_forward call
      * below, which the caller checks */
+    const tracker_ref ref = {v_ref, a_ref, c->gain_per_s};
     const tracker_out k = tracker_torque(&c->p, in, controller_dir(dir, v_ref, a_ref), c->mode,
-                                         v_ref, a_ref, c->gain_per_s, v, SPARKY_FLAG_INFEASIBLE);
+                                         &ref, v, SPARKY_FLAG_INFEASIBLE);
     *sat = k.sat_Nm;
     in->torque_Nm = (sparky_real)k.torque_Nm;
     break;

@@ -181,8 +181,8 @@ static double controller_torque(const full_run *r, double t, double t_seg,
     return 0.0;
   const uint32_t wide = SPARKY_FLAG_INFEASIBLE | SPARKY_FLAGS_INVALID;
   const sparky_input in = {(sparky_real)(x->phi_rad + r->arm_rad), (sparky_real)x->phi_rad, 0};
-  const tracker_out o =
-      tracker_torque(&c->p, &in, dc, c->mode, v_ref, a_ref, c->gain_per_s, x->v_mps, wide);
+  const tracker_ref ref = {v_ref, a_ref, c->gain_per_s};
+  const tracker_out o = tracker_torque(&c->p, &in, dc, c->mode, &ref, x->v_mps, wide);
   if ((o.range_flags & wide) != 0u)
     k->no_feasible = 1;
   k->sat_Nm = o.sat_Nm;

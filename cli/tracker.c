@@ -4,15 +4,16 @@
 #include <math.h>
 
 tracker_out tracker_torque(const sparky_params *p, const sparky_input *in, sparky_direction dc,
-                           sparky_mode mode, double v_ref_mps, double a_ref_mps2, double gain_per_s,
-                           double v_mps, uint32_t wide_flags) {
+                           sparky_mode mode, const tracker_ref *ref, double v_mps,
+                           uint32_t wide_flags) {
   tracker_out o = {0.0, 1.0, 0u};
   if (dc == SPARKY_DIR_REST)
     return o;
   /* Within the inverse's domain: beyond it the torque would be 0 (and
    * flagged), where a huge command means the largest torque there is. */
-  const double a_cmd = fmin(fmax(a_ref_mps2 + gain_per_s * (v_ref_mps - v_mps), -SPARKY_VALUE_MAX),
-                            SPARKY_VALUE_MAX);
+  const double a_cmd =
+      fmin(fmax(ref->a_ref_mps2 + ref->gain_per_s * (ref->v_ref_mps - v_mps), -SPARKY_VALUE_MAX),
+           SPARKY_VALUE_MAX);
   sparky_real tq = 0;
   /* Invalid inputs leave tq at 0 and reappear in the flags of the model
    * evaluated with the torque, which the caller checks; the range's own

@@ -21,6 +21,13 @@
 
 #include "sparky/sparky.h"
 
+/** The reference the controller follows at one time, and its gain. */
+typedef struct tracker_ref {
+  double v_ref_mps;  /**< reference velocity */
+  double a_ref_mps2; /**< its slope (the feed forward) */
+  double gain_per_s; /**< K > 0 */
+} tracker_ref;
+
 /** What the controller found at one state. */
 typedef struct tracker_out {
   double torque_Nm;     /**< the torque applied: the law's, clamped into [lo, hi] */
@@ -29,10 +36,9 @@ typedef struct tracker_out {
 } tracker_out;
 
 /** The law above for direction dc (SPARKY_DIR_REST: no torque, torque 0,
- *  sat_Nm 1, range_flags 0), reference velocity v_ref_mps and its slope
- *  a_ref_mps2, gain_per_s > 0, at the velocity v_mps. */
+ *  sat_Nm 1, range_flags 0) and the reference ref at the velocity v_mps. */
 tracker_out tracker_torque(const sparky_params *p, const sparky_input *in, sparky_direction dc,
-                           sparky_mode mode, double v_ref_mps, double a_ref_mps2, double gain_per_s,
-                           double v_mps, uint32_t wide_flags);
+                           sparky_mode mode, const tracker_ref *ref, double v_mps,
+                           uint32_t wide_flags);
 
 #endif
