@@ -94,3 +94,23 @@ bench-full-mujoco: $(BIN)/sparky-dyn $(BENCH_STAMP)
 bench-full-validity: $(BIN)/sparky-dyn
 	@mkdir -p $(BUILD)/bench
 	python3 bench/full_validity.py $(BIN)/sparky-dyn $(BUILD)/bench/full-validity.csv docs/figures/full-validity.png
+
+# simulate --model full timed in process (bench/full_speed.c links the CLI's
+# core library; cli/cli.mk is included after this file, hence the paths
+# spelled out here and the CLI's variables used in the recipes only) against
+# MuJoCo on the same scenarios (bench/full_speed.py; part of make bench,
+# its --smoke form in check-bench-smoke).
+BENCH_FULL_SPEED := $(BIN)/bench_full_speed
+$(BENCH_OBJ)/full_speed.o: bench/full_speed.c
+	@mkdir -p $(@D)
+	$(CC) $(CLI_CFLAGS) $(DEPFLAGS) -c $< -o $@
+$(BENCH_FULL_SPEED): $(BENCH_OBJ)/full_speed.o $(OBJ)/cli/libsparkydyn.a $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $< $(OBJ)/cli/libsparkydyn.a $(CLI_LDLIBS)
+check-bench-smoke bench: $(BENCH_FULL_SPEED)
+
+.PHONY: bench-full-speed
+bench-full-speed: $(BENCH_FULL_SPEED) $(BIN)/sparky-dyn $(BENCH_STAMP)
+	@mkdir -p $(BUILD)/bench
+	$(BENCH_VENV)/bin/python bench/full_speed.py --speed-bin $(BENCH_FULL_SPEED) \
+	  --cli $(BIN)/sparky-dyn --out $(BUILD)/bench/full_speed.kv --md $(BUILD)/bench/full_speed.md

@@ -412,6 +412,14 @@ def main():
     w("")
     latency_section(w, rdir, m)
     python_section(w, rdir)
+    full_md = os.path.join(rdir, "full_speed.md")
+    if os.path.exists(full_md):
+        w(open(full_md).read().rstrip("\n"))
+    else:
+        w("## 9. The full model: `simulate --model full` against MuJoCo")
+        w("")
+        w("Not run in this `make bench`.")
+    w("")
     text = "\n".join(L) + "\n"
     tmp = out + ".tmp"
     with open(tmp, "w") as f:

@@ -67,6 +67,9 @@ if "$BUILD/venv/bin/python3" -c "import sparky" 2>/dev/null; then
 else
   echo "skipped: no sparky in $BUILD/venv (make python)"
 fi
+echo "== 9. the full model against MuJoCo (full_speed.py)"
+"$PY" bench/full_speed.py --speed-bin "$BIN/bench_full_speed" --cli "$R/sparky-dyn" \
+  --out "$R/full_speed.kv" --md "$R/full_speed.md" | tee "$R/full_speed.txt"
 echo "loadavg_end $(cut -d ' ' -f 1-3 /proc/loadavg)" >> "$R/machine.kv"
 
 "$PY" bench/gen_results.py "$R" bench/RESULTS.md

@@ -25,6 +25,8 @@ else
 fi
 step "sim_bench.py --smoke (sparky-dyn simulate/sweep vs scipy)" \
   env SPARKY_DYN="$BIN/sparky-dyn" "$PY" bench/sim_bench.py --smoke
+step "full_speed.py --smoke (simulate --model full vs MuJoCo, in process)" \
+  "$PY" bench/full_speed.py --smoke --speed-bin "$BIN/bench_full_speed" --cli "$BIN/sparky-dyn"
 echo "bench smoke: $pass passed, $fail failed"
 echo "$pass passed, $fail failed"
 [ $fail -eq 0 ]
