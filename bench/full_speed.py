@@ -53,6 +53,9 @@ import numpy as np  # noqa: E402
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 THETA, PHI, DT_OUT = 1.2, 0.3, 0.01
+# Given explicitly: make bench runs a copy of the program outside the tree,
+# where it would not find its default parameter file.
+PARAMS = os.path.join(ROOT, "data", "sparky.params")
 SCENARIOS = [
     # key, label, torque N m, duration s, MuJoCo's answer bounded (the same motion)
     ("source", "T = 10 N m, 0.3 s: the source's mode throughout", 10.0, 0.3, True),
@@ -77,7 +80,8 @@ def problem(msg):
 
 
 def sim_args(torque, duration, rtol=None, atol=None):
-    a = ["simulate", "--model", "full", "--theta", repr(THETA), "--phi", repr(PHI), "--torque", repr(torque),
+    a = ["simulate", "--model", "full", "--params", PARAMS, "--theta", repr(THETA), "--phi", repr(PHI),
+         "--torque", repr(torque),
          "--duration", repr(duration), "--dt-out", repr(DT_OUT), "--format", "csv", "-q"]
     if rtol is not None:
         a += ["--rtol", rtol, "--atol", atol]
@@ -218,7 +222,7 @@ def bench_scenario(a, p, key, label, torque, duration, bounded, tmp, out, md):
     w = md.append
     w(f"### {label}")
     w("")
-    w(f"`sparky-dyn {' '.join(args)}` ({len(my_ev)} events after the start: "
+    w(f"`sparky-dyn {' '.join(args).replace(PARAMS, 'data/sparky.params')}` ({len(my_ev)} events after the start: "
       f"{', '.join(f'{k} at {t:.4g} s' for t, k in my_ev) or 'none'}; {steps} CVODE steps).")
     w("")
     w("| contender | median time | real time / run time | largest position error | largest angle error "

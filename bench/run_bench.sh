@@ -62,7 +62,9 @@ SPARKY_DYN="$R/sparky-dyn" "$PY" bench/sim_bench.py --out "$R/sim.kv" --md "$R/s
   --eval-kv "$R/eval.kv" --plots bench | tee "$R/sim.txt"
 echo "== 8. the Python package (python_bench.py, with build/venv's sparky: make python)"
 if "$BUILD/venv/bin/python3" -c "import sparky" 2>/dev/null; then
-  "$BUILD/venv/bin/python3" bench/python_bench.py --cli "$R/sparky-dyn" --markdown > "$R/python.md"
+  # the copy of the program outside the tree finds no default parameter file
+  SPARKY_DYN_PARAMS="$PWD/data/sparky.params" \
+    "$BUILD/venv/bin/python3" bench/python_bench.py --cli "$R/sparky-dyn" --markdown > "$R/python.md"
   cat "$R/python.md"
 else
   echo "skipped: no sparky in $BUILD/venv (make python)"

@@ -41,9 +41,9 @@
  *
  * INPUTS: constant; from a profile (profile.h; CVODE is stopped and
  * restarted at every knot, where the inputs have kinks); or a velocity
- * controller: a_cmd = a_ref + gain (v_ref - v), torque =
- * sparky_inverse(a_cmd) clamped into sparky_torque_range (into [-T_max,
- * T_max] when that interval is empty); at rest the controller's torque is
+ * controller (tracker.h, which the full model's shares): a_cmd = a_ref +
+ * gain (v_ref - v), torque = sparky_inverse(a_cmd) clamped into
+ * sparky_torque_range (into [-T_max, T_max] when that interval is empty); at rest the controller's torque is
  * computed for the direction of v_ref (of a_ref where v_ref is 0), and from
  * rest the box goes where that torque drives it (both directions are tried
  * with it, as with constant inputs).  The
