@@ -62,11 +62,16 @@ SPARKY_DYN="$R/sparky-dyn" "$PY" bench/sim_bench.py --out "$R/sim.kv" --md "$R/s
   --eval-kv "$R/eval.kv" --plots bench | tee "$R/sim.txt"
 echo "== 8. the Python package (python_bench.py, with build/venv's sparky: make python)"
 if "$BUILD/venv/bin/python3" -c "import sparky" 2>/dev/null; then
-  "$BUILD/venv/bin/python3" bench/python_bench.py --cli "$R/sparky-dyn" --markdown > "$R/python.md"
+  # the copy of the program outside the tree finds no default parameter file
+  SPARKY_DYN_PARAMS="$PWD/data/sparky.params" \
+    "$BUILD/venv/bin/python3" bench/python_bench.py --cli "$R/sparky-dyn" --markdown > "$R/python.md"
   cat "$R/python.md"
 else
   echo "skipped: no sparky in $BUILD/venv (make python)"
 fi
+echo "== 9. the full model against MuJoCo (full_speed.py)"
+"$PY" bench/full_speed.py --speed-bin "$BIN/bench_full_speed" --cli "$R/sparky-dyn" \
+  --out "$R/full_speed.kv" --md "$R/full_speed.md" | tee "$R/full_speed.txt"
 echo "loadavg_end $(cut -d ' ' -f 1-3 /proc/loadavg)" >> "$R/machine.kv"
 
 "$PY" bench/gen_results.py "$R" bench/RESULTS.md
