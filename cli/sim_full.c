@@ -390,37 +390,81 @@ static void project(const full_run *r, double t, sparky_full_state *x, const spa
   *x = after;
 }
 
+/* Whether the impulse into md pressed and kept inside its cones (the
+ * impulses' margins; the wheels' load is not one). */
+static int impulse_forces_ok(const full_run *r, const sparky_full_result *f) {
+  const double *mg = margin_array(f);
+  for (int k = 1; k < NM; ++k) {
+    const int kind = margin_kind[k];
+    if ((f->applies & (1u << k)) != 0u && kind < 2 && mg[k] < -0.1 * kind_tol(&r->tol, kind))
+      return 0;
+  }
+  return 1;
+}
+
+/* Whether the velocities after an impact into md are md's motion (each
+ * sliding contact sliding its way, a separated hand not moving into the
+ * face; a closed contact may bounce, with restitution) and the impact
+ * gave no energy. */
+static int impact_outcome_ok(const full_run *r, double t, const sparky_full_state *before,
+                             const sparky_full_state *after, const sparky_full_mode *md) {
+  sparky_full_result f;
+  (void)evaluate_at(r, t, t, after, md, &f); /* flags: the impulse's were checked */
+  const double tv = 10 * r->tol.vel;
+  if (md->wheel * f.wheel_slip_mps < -tv || md->floor * f.floor_slip_mps < -tv)
+    return 0;
+  if ((md->hand == SPARKY_HAND_SLIDE_UP || md->hand == SPARKY_HAND_SLIDE_DOWN) &&
+      md->hand * f.h_dot_mps < -tv)
+    return 0;
+  if (md->hand == SPARKY_HAND_SEPARATED && f.gap_m <= 10 * r->tol.pos && f.gap_dot_mps < -tv)
+    return 0;
+  const double e0 = (double)sparky_full_energy(&r->m, before);
+  const double e1 = (double)sparky_full_energy(&r->m, after);
+  return e1 <= e0 + 1e-9 * fmax(1.0, fabs(e0));
+}
+
+/* Whether md is a candidate outcome of the impact.  Pass 0 keeps the
+ * modes of the contacts the impact does not close; pass 1 lets them
+ * change (rolling wheels slip, a hand on a landing box slides or
+ * leaves). */
+static int impact_candidate(const full_run *r, const sparky_full_mode *md, int hand_closes,
+                            int lands, int pass) {
+  const sparky_full_mode *m = &r->mode;
+  if (lands ? md->support != SPARKY_SUPPORT_FLAT : md->support != m->support)
+    return 0;
+  if (hand_closes && md->hand == SPARKY_HAND_SEPARATED)
+    return 0;
+  if (pass == 0)
+    return md->wheel == m->wheel && (hand_closes || md->hand == m->hand);
+  /* rolling wheels may start to slip, slipping ones keep slipping (their
+   * friction impulse is bounded by their small normal impulse); a
+   * separated hand that does not close stays separated */
+  if (md->wheel != m->wheel && m->wheel != 0)
+    return 0;
+  return hand_closes || m->hand != SPARKY_HAND_SEPARATED || md->hand == SPARKY_HAND_SEPARATED;
+}
+
 /* An impact: the hand reaching the face (gap closing) or a tipping box
  * landing.  The impulse into the first post-impact mode whose impulses
- * press and stay in their cones; returns 1 done (x updated), 0 no impact
- * at x, -1 no consistent outcome. */
+ * press and stay in their cones and whose velocities after it are its
+ * motion, without a gain of energy; returns 1 done (x updated), 0 no
+ * impact at x, -1 no consistent outcome. */
 static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands) {
   if (!hand_closes && !lands)
     return 0;
-  for (int i = 0; i < N_MODES; ++i) {
-    sparky_full_mode md;
-    nth_mode(i, &md);
-    if (md.wheel != r->mode.wheel)
-      continue;
-    if (hand_closes ? md.hand == SPARKY_HAND_SEPARATED : md.hand != r->mode.hand)
-      continue;
-    if (lands ? md.support != SPARKY_SUPPORT_FLAT : md.support != r->mode.support)
-      continue;
-    sparky_full_state after;
-    sparky_full_result f;
-    const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
-    const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &u, &after, &f);
-    if ((fl & SPARKY_FLAGS_INVALID) != 0u)
-      continue;
-    const double *mg = margin_array(&f);
-    int ok = 1;
-    for (int k = 0; k < NM; ++k) {
-      const int kind = margin_kind[k];
-      if ((f.applies & (1u << k)) != 0u && kind < 2 && k != 0 &&
-          mg[k] < -0.1 * kind_tol(&r->tol, kind))
-        ok = 0;
-    }
-    if (ok) {
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int i = 0; i < N_MODES; ++i) {
+      sparky_full_mode md;
+      nth_mode(i, &md);
+      if (!impact_candidate(r, &md, hand_closes, lands, pass))
+        continue;
+      sparky_full_state after;
+      sparky_full_result f;
+      const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
+      const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &u, &after, &f);
+      if ((fl & SPARKY_FLAGS_INVALID) != 0u || !impulse_forces_ok(r, &f) ||
+          !impact_outcome_ok(r, t, x, &after, &md))
+        continue;
       *x = after;
       return 1;
     }

@@ -3159,6 +3159,32 @@ def test_simulate_full_body_keys(d):
           "parameter file: an unknown key's message lists the body keys too (%d %r)" % (rc, err.strip()))
 
 
+def full_rows_consistent(rows):
+    """The rows whose motion contradicts their modes: a sliding contact moving
+    against its direction, a separated hand inside the face."""
+    bad = []
+    for r in rows:
+        slip = {"slide_fwd": 1, "slide_back": -1}.get(r["box_floor"], 0)
+        if slip and slip * float(r["floor_slip_v"]) < -1e-6:
+            bad.append((r["t"], r["event"], "box_floor", r["box_floor"], r["floor_slip_v"]))
+        if r["hand"] == "separated" and float(r["gap"]) < -1e-6:
+            bad.append((r["t"], r["event"], "gap", r["gap"]))
+    return bad
+
+
+def test_simulate_full_landing(d):
+    """simulate --model full: a tipping box that lands while the hand slides
+    on its face is an impact whose outcome is physical (the hand may leave
+    the face), not a jam; every row's motion is its mode's."""
+    o = os.path.join(d, "full-landing.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--duration", "0.5", "-v", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    events = [r["event"] for r in rows if r["event"] != "none"]
+    check("impact" in events and "no consistent outcome" not in err and not full_rows_consistent(rows),
+          "simulate --model full: the box landing under the sliding hand is an impact, not a jam (%d %s %r)"
+          % (rc, events, err.strip()[-300:]))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3195,6 +3221,7 @@ def main():
         test_simulate_full(d)
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
+        test_simulate_full_landing(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
