@@ -3185,6 +3185,20 @@ def test_simulate_full_landing(d):
           % (rc, events, err.strip()[-300:]))
 
 
+def test_simulate_full_bounce(d):
+    """simulate --model full --restitution: a landing box bounces back onto
+    the edge it tipped about (one mode, not a jam between both edges)."""
+    o = os.path.join(d, "full-bounce.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--restitution", "0.3", "--duration", "0.3",
+                        "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    impacts = [r for r in rows if r["event"] == "impact"]
+    check(rc == 0 and impacts and impacts[0]["box"] == "tip_front" and float(impacts[0]["beta_dot"]) > 0
+          and not full_rows_consistent(rows),
+          "simulate --model full --restitution 0.3: the landing box bounces onto its front edge (%d %r)"
+          % (rc, err.strip()[-300:]))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3222,6 +3236,7 @@ def main():
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
         test_simulate_full_landing(d)
+        test_simulate_full_bounce(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
