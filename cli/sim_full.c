@@ -424,22 +424,25 @@ static int impact_outcome_ok(const full_run *r, double t, const sparky_full_stat
   return e1 <= e0 + 1e-9 * fmax(1.0, fabs(e0));
 }
 
-/* Whether md is a candidate outcome of the impact.  Pass 0 keeps the
- * modes of the contacts the impact does not close; pass 1 lets them
- * change (rolling wheels slip, a hand on a landing box slides or
- * leaves). */
+/* Whether md is a candidate outcome of the impact, by stages: bit 0 clear
+ * keeps the modes of the contacts the impact does not close, set lets
+ * them change (rolling wheels slip, a hand on a landing box slides or
+ * leaves); bit 1 clear lands the box flat, set on the edge that strikes
+ * the floor alone (its front edge then free to lift: a bounce with
+ * restitution, which the flat rows would hold down). */
 static int impact_candidate(const full_run *r, const sparky_full_mode *md, int hand_closes,
-                            int lands, int pass) {
+                            int lands, int stage) {
   const sparky_full_mode *m = &r->mode;
-  if (lands ? md->support != SPARKY_SUPPORT_FLAT : md->support != m->support)
+  const int32_t landing_support = (stage & 2) != 0 ? -m->support : SPARKY_SUPPORT_FLAT;
+  if (lands ? md->support != landing_support : ((stage & 2) != 0 || md->support != m->support))
     return 0;
   if (hand_closes && md->hand == SPARKY_HAND_SEPARATED)
     return 0;
-  if (pass == 0)
+  if ((stage & 1) == 0)
     return md->wheel == m->wheel && (hand_closes || md->hand == m->hand);
-  /* rolling wheels may start to slip, slipping ones keep slipping (their
-   * friction impulse is bounded by their small normal impulse); a
-   * separated hand that does not close stays separated */
+  /* slipping wheels keep slipping (their friction impulse is bounded by
+   * their small normal impulse); a separated hand that does not close
+   * stays separated */
   if (md->wheel != m->wheel && m->wheel != 0)
     return 0;
   return hand_closes || m->hand != SPARKY_HAND_SEPARATED || md->hand == SPARKY_HAND_SEPARATED;
@@ -453,11 +456,11 @@ static int impact_candidate(const full_run *r, const sparky_full_mode *md, int h
 static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands) {
   if (!hand_closes && !lands)
     return 0;
-  for (int pass = 0; pass < 2; ++pass) {
+  for (int stage = 0; stage < 4; ++stage) {
     for (int i = 0; i < N_MODES; ++i) {
       sparky_full_mode md;
       nth_mode(i, &md);
-      if (!impact_candidate(r, &md, hand_closes, lands, pass))
+      if (!impact_candidate(r, &md, hand_closes, lands, stage))
         continue;
       sparky_full_state after;
       sparky_full_result f;

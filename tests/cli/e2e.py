@@ -3199,6 +3199,22 @@ def test_simulate_full_bounce(d):
           % (rc, err.strip()[-300:]))
 
 
+def test_simulate_full_edge_bounce(d):
+    """simulate --model full --restitution: a box landing with restitution
+    strikes the floor with its rear edge alone, its front edge free to
+    lift; the flat rows would have to pull the front edge down (a jam)."""
+    prof = os.path.join(d, "full-edge-bounce.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,14,1.2,0.3\n0.08,14,1.2,0.3\n0.081,0,1.2,0.3\n")
+    o = os.path.join(d, "full-edge-bounce-out.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", prof, "--set", "mu3=0.6", "--restitution", "0.5",
+                        "--duration", "0.4", "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    check(rc == 0 and any(r["event"] == "impact" for r in rows) and not full_rows_consistent(rows),
+          "simulate --model full --restitution 0.5: the landing box bounces off its rear edge, no jam (%d %r)"
+          % (rc, err.strip()[-300:]))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3237,6 +3253,7 @@ def main():
         test_simulate_full_body_keys(d)
         test_simulate_full_landing(d)
         test_simulate_full_bounce(d)
+        test_simulate_full_edge_bounce(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
