@@ -17,8 +17,9 @@
 #define NY 12 /* the state: sparky_full_state's twelve numbers */
 #define NM 13 /* the margins of the mode's conditions (sparky_full_margins, but wellposed) */
 #define R_WELLPOSED NM
-#define R_SAT (NM + 1) /* the controller's saturation margin */
-#define NROOTS (NM + 2)
+#define R_SAT (NM + 1)  /* the controller's saturation margin */
+#define R_GEOM (NM + 2) /* where the model's geometry ends (geometry_margin) */
+#define NROOTS (NM + 3)
 #define MAX_ROWS 20000000u
 #define MAX_SAMPLES 50000000.0
 
@@ -241,6 +242,34 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
   return 0;
 }
 
+/* Where the model's geometry ends, each >= 0 inside it, in its own unit
+ * (m or rad; names[k] says what its end means): the hand in contact
+ * within the height of the box's rear face (a corner is not modelled),
+ * a separated hand behind the face's plane only above or below the box,
+ * the torso above the horizontal and the hand above the floor (a fall is
+ * not modelled).  Returns the index of the least into *least. */
+#define N_GEOM 4
+static const char *const geometry_names[N_GEOM] = {
+    "the hand reaches the top or bottom edge of the box's rear face",
+    "the hand reaches the box's top or bottom face", "the torso reaches the floor (it falls over)",
+    "the hand reaches the floor"};
+static double geometry_margin(const full_run *r, const sparky_full_state *x,
+                              const sparky_full_result *f, const sparky_full_mode *md, int *least) {
+  const double hey = (double)r->m.base.half_ey_m, hand = fabs(f->h_m);
+  const int on = md->hand != SPARKY_HAND_SEPARATED;
+  const double g[N_GEOM] = {on ? hey - hand : 1.0, !on && f->gap_m < 0.0 ? hand - hey : 1.0,
+                            0.5 * M_PI - fabs(x->phi_rad),
+                            (double)r->m.base.p.r1_m +
+                                (double)r->m.base.p.l2_m * cos(x->phi_rad + r->arm_rad)};
+  int k = 0;
+  for (int i = 1; i < N_GEOM; ++i)
+    if (g[i] < g[k])
+      k = i;
+  if (least != NULL)
+    *least = k;
+  return g[k];
+}
+
 static int roots(double t, const double *y, double *g, void *user) {
   full_run *r = user;
   sparky_full_state x;
@@ -252,7 +281,11 @@ static int roots(double t, const double *y, double *g, void *user) {
   const double *mg = margin_array(&f);
   for (int k = 0; k < NM; ++k)
     g[k] = (f.applies & (1u << k)) != 0u ? mg[k] + kind_tol(&r->tol, margin_kind[k]) : 1.0;
+  /* the separated hand closes on the face only within its height */
+  if (r->mode.hand == SPARKY_HAND_SEPARATED)
+    g[6] = fmax(f.gap_m, fabs(f.h_m) - (double)r->m.base.half_ey_m) + r->tol.pos;
   g[R_WELLPOSED] = f.margins.wellposed;
+  g[R_GEOM] = geometry_margin(r, &x, &f, &r->mode, NULL);
   /* as the quasi-static simulate: a clamping controller holds the margin at 0 */
   g[R_SAT] = r->tracking ? ctl.sat_Nm + r->tol.force : 1.0;
   return 0;
@@ -272,7 +305,8 @@ static int admissible(const full_run *r, const sparky_full_result *f, const spar
     if (f->gap_m < -tp)
       return 0;
   } else {
-    if (fabs(f->gap_m) > tp || fabs(f->gap_dot_mps) > tv)
+    if (fabs(f->gap_m) > tp || fabs(f->gap_dot_mps) > tv ||
+        fabs(f->h_m) > (double)r->m.base.half_ey_m + tp)
       return 0;
     if (md->hand == SPARKY_HAND_STICK ? fabs(f->h_dot_mps) > tv : md->hand * f->h_dot_mps < -tv)
       return 0;
@@ -767,6 +801,17 @@ static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
  * the mode kept), then a mode change for any other.  0 go on, 1 jam, -1
  * failure. */
 static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
+  if (rr[R_GEOM] < 0) {
+    sparky_full_state x;
+    sparky_full_result f;
+    int k;
+    to_state(y, &x);
+    (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags: checked by rhs */
+    (void)geometry_margin(r, &x, &f, &r->mode, &k);
+    snprintf(err, errlen, "%s at t = %.9g s, which the full model does not model",
+             geometry_names[k], t);
+    return 1;
+  }
   if (rr[R_SAT] != 0) {
     sparky_full_state x;
     to_state(y, &x);

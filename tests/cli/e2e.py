@@ -3172,16 +3172,28 @@ def full_rows_consistent(rows):
     return bad
 
 
+def full_landing_profile(d):
+    """A push hard enough to tip the box (T = 14 N m, theta 1.2, phi 0.3),
+    cut after 0.08 s: the box lands again under the hand."""
+    prof = os.path.join(d, "full-landing-profile.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,14,1.2,0.3\n0.08,14,1.2,0.3\n0.081,0,1.2,0.3\n")
+    return prof
+
+
 def test_simulate_full_landing(d):
-    """simulate --model full: a tipping box that lands while the hand slides
-    on its face is an impact whose outcome is physical (the hand may leave
-    the face), not a jam; every row's motion is its mode's."""
+    """simulate --model full: a tipping box that lands under the hand is an
+    impact whose outcome is physical (the hand may leave the face), not a
+    jam; every row's motion is its mode's."""
     o = os.path.join(d, "full-landing.csv")
-    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--duration", "0.5", "-v", "-o", o])
+    rc, out, err = run(["simulate", "--model", "full", "--profile", full_landing_profile(d), "--duration", "0.3", "-v",
+                        "-o", o])
     rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
     events = [r["event"] for r in rows if r["event"] != "none"]
-    check("impact" in events and "no consistent outcome" not in err and not full_rows_consistent(rows),
-          "simulate --model full: the box landing under the sliding hand is an impact, not a jam (%d %s %r)"
+    landing = [r for r in rows if r["event"] == "impact"]
+    check(rc == 0 and landing and landing[0]["box"] == "flat" and "no consistent outcome" not in err
+          and not full_rows_consistent(rows),
+          "simulate --model full: the box landing under the hand is an impact, not a jam (%d %s %r)"
           % (rc, events, err.strip()[-300:]))
 
 
@@ -3189,8 +3201,8 @@ def test_simulate_full_bounce(d):
     """simulate --model full --restitution: a landing box bounces back onto
     the edge it tipped about (one mode, not a jam between both edges)."""
     o = os.path.join(d, "full-bounce.csv")
-    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--restitution", "0.3", "--duration", "0.3",
-                        "-q", "-o", o])
+    rc, out, err = run(["simulate", "--model", "full", "--profile", full_landing_profile(d), "--restitution", "0.3",
+                        "--duration", "0.17", "-q", "-o", o])
     rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
     impacts = [r for r in rows if r["event"] == "impact"]
     check(rc == 0 and impacts and impacts[0]["box"] == "tip_front" and float(impacts[0]["beta_dot"]) > 0
@@ -3213,6 +3225,26 @@ def test_simulate_full_edge_bounce(d):
     check(rc == 0 and any(r["event"] == "impact" for r in rows) and not full_rows_consistent(rows),
           "simulate --model full --restitution 0.5: the landing box bounces off its rear edge, no jam (%d %r)"
           % (rc, err.strip()[-300:]))
+
+
+def test_simulate_full_geometry(d):
+    """simulate --model full: the hand pushes only on the box's rear face
+    (within its height), and the robot does not fall through the floor:
+    where the hand reaches the face's edge or the torso or the hand reach
+    the floor, which the model does not model, the run ends (jam, exit 4,
+    rows kept, said on stderr)."""
+    for args, what in ((["--theta", "1.1", "--phi", "0.3", "--torque", "14"], "edge of the box's rear face"),
+                       (["--theta", "1.2", "--torque", "10"], "edge of the box's rear face"),
+                       (["--theta", "1.2", "--phi", "0.3", "--torque", "-5"], "reaches the floor")):
+        o = os.path.join(d, "full-geometry.csv")
+        rc, out, err = run(["simulate", "--model", "full", "--duration", "1", "--dt-out", "0.001", "-q", "-o", o] + args)
+        rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+        on_face = all(abs(float(r["h"])) <= 0.2 + 1e-6 for r in rows if r["hand"] != "separated")
+        above = all(abs(float(r["phi"])) <= math.pi / 2 + 1e-6
+                    and 0.1 + 0.6 * math.cos(float(r["theta"])) >= -1e-6 for r in rows)
+        check(rc == 4 and rows and on_face and above and rows[-1]["event"] == "jam" and what in err,
+              "simulate --model full %s: the run ends where the model's geometry ends (%s), exit 4 (%d %r)"
+              % (" ".join(args), what, rc, err.strip()[-300:]))
 
 
 def main():
@@ -3254,6 +3286,7 @@ def main():
         test_simulate_full_landing(d)
         test_simulate_full_bounce(d)
         test_simulate_full_edge_bounce(d)
+        test_simulate_full_geometry(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
