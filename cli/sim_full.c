@@ -1165,7 +1165,10 @@ static int qs_sink(const sim_sample *s, void *ctx) {
  * differences and where the full model left the source's mode. */
 static int run_compare(full_run *r, char *err, size_t errlen) {
   sim_result res;
-  const int rc = sim_run(r->cfg, qs_sink, r, &res, err, errlen);
+  sim_config qc = *r->cfg; /* at the full model's start pose (without --theta, source_theta) */
+  if (!has_knots(&qc))
+    qc.u.theta_rad = (sparky_real)r->theta0_rad;
+  const int rc = sim_run(&qc, qs_sink, r, &res, err, errlen);
   if (rc != 0)
     return -1;
   if (r->c->quiet)
@@ -1201,8 +1204,17 @@ static int run_compare(full_run *r, char *err, size_t errlen) {
   return 0;
 }
 
-/* The start pose and the arm's angle: --theta and --phi, or a profile's
- * first knot (t = 0).  The arm is rigid: a profile whose theta - phi
+/* The link angle of the source's configuration: the hand at the contact
+ * height l_L above the box's centre, cos(theta) = (e_y/2 + l_L - r1) / l2;
+ * fallback where no angle reaches it. */
+static double source_theta(const sparky_params *p, double fallback) {
+  const double c = (0.5 * (double)p->e_y_m + (double)p->l_L_m - (double)p->r1_m) / (double)p->l2_m;
+  return fabs(c) < 1.0 ? acos(c) : fallback;
+}
+
+/* The start pose and the arm's angle: --theta (default the source's
+ * configuration's, source_theta) and --phi, or a profile's first knot
+ * (t = 0).  The arm is rigid: a profile whose theta - phi
  * changes is refused; its later theta and phi are not followed (the pitch
  * is a state), said on stderr. */
 static int start_pose(full_run *r, char *err, size_t errlen) {
@@ -1215,6 +1227,8 @@ static int start_pose(full_run *r, char *err, size_t errlen) {
     r->theta0_rad = (double)in.theta_rad;
     r->phi0_rad = (double)in.phi_rad;
   }
+  if (!has_knots(cfg) && !r->c->theta_given)
+    r->theta0_rad = source_theta(&cfg->p, r->theta0_rad);
   r->arm_rad = r->theta0_rad - r->phi0_rad;
   if (!has_knots(cfg))
     return 0;

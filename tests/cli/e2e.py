@@ -3247,6 +3247,25 @@ def test_simulate_full_geometry(d):
               % (" ".join(args), what, rc, err.strip()[-300:]))
 
 
+def test_simulate_full_default_pose(d):
+    """simulate --model full without --theta starts in the source's
+    configuration: the hand on the box's rear face at the contact height
+    l_L above its centre (cos theta = (e_y/2 + l_L - r1) / l2)."""
+    rc, out, err = run(["simulate", "--model", "full", "--duration", "0.1", "--format", "csv", "-q"])
+    rows = list(csv.DictReader(io.StringIO(out))) if rc in (0, 4) else []
+    want = math.acos((0.2 + 0.1 - 0.1) / 0.6)
+    check(rows and abs(float(rows[0]["theta"]) - want) < 1e-12 and abs(float(rows[0]["h"]) - 0.1) < 1e-12,
+          "simulate --model full: without --theta the hand at l_L on the face, theta %.6g (%d %r)"
+          % (want, rc, err.strip()[-200:]))
+    rc, out, err = run(["simulate", "--model", "full", "--compare", "--duration", "0.1", "--format", "csv", "-q"])
+    rc2, qs, err2 = run(["simulate", "--theta", repr(want), "--duration", "0.1", "--format", "csv", "-q"])
+    f = [r for r in csv.DictReader(io.StringIO(out)) if r["event"] == "none"]
+    q = [r for r in csv.DictReader(io.StringIO(qs)) if r["event"] == "none"]
+    check(f and q and abs(float(f[0]["a_qs"]) - float(q[0]["a"])) <= 1e-12 * (1 + abs(float(q[0]["a"]))),
+          "simulate --model full --compare without --theta: the quasi-static model at the same pose (%d %d %r)"
+          % (rc, rc2, (f[:1] and f[0]["a_qs"], q[:1] and q[0]["a"])))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3287,6 +3306,7 @@ def main():
         test_simulate_full_bounce(d)
         test_simulate_full_edge_bounce(d)
         test_simulate_full_geometry(d)
+        test_simulate_full_default_pose(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
