@@ -245,7 +245,8 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
 /* Where the model's geometry ends, each >= 0 inside it, in its own unit
  * (m or rad; names[k] says what its end means): the hand in contact
  * within the height of the box's rear face (a corner is not modelled),
- * a separated hand behind the face's plane only above or below the box,
+ * a separated hand behind the face's plane (beyond rounding) only above
+ * or below the box,
  * the torso above the horizontal and the hand above the floor (a fall is
  * not modelled).  Returns the index of the least into *least. */
 #define N_GEOM 4
@@ -257,10 +258,10 @@ static double geometry_margin(const full_run *r, const sparky_full_state *x,
                               const sparky_full_result *f, const sparky_full_mode *md, int *least) {
   const double hey = (double)r->m.base.half_ey_m, hand = fabs(f->h_m);
   const int on = md->hand != SPARKY_HAND_SEPARATED;
-  const double g[N_GEOM] = {on ? hey - hand : 1.0, !on && f->gap_m < 0.0 ? hand - hey : 1.0,
-                            0.5 * M_PI - fabs(x->phi_rad),
-                            (double)r->m.base.p.r1_m +
-                                (double)r->m.base.p.l2_m * cos(x->phi_rad + r->arm_rad)};
+  const double g[N_GEOM] = {
+      on ? hey - hand : 1.0, !on && f->gap_m < -10 * r->tol.pos ? hand - hey : 1.0,
+      0.5 * M_PI - fabs(x->phi_rad),
+      (double)r->m.base.p.r1_m + (double)r->m.base.p.l2_m * cos(x->phi_rad + r->arm_rad)};
   int k = 0;
   for (int i = 1; i < N_GEOM; ++i)
     if (g[i] < g[k])

@@ -3245,6 +3245,12 @@ def test_simulate_full_geometry(d):
         check(rc == 4 and rows and on_face and above and rows[-1]["event"] == "jam" and what in err,
               "simulate --model full %s: the run ends where the model's geometry ends (%s), exit 4 (%d %r)"
               % (" ".join(args), what, rc, err.strip()[-300:]))
+    # the hand leaving the face backward, behind its plane by rounding only
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.25", "--phi", "0.1", "--v0", "-0.5", "--torque",
+                        "0", "--set", "mu3=1", "--set", "mu_L=2", "--duration", "0.3", "-q", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and rows and abs(float(rows[-1]["t"]) - 0.3) < 1e-12,
+          "simulate --model full: a hand leaving the face is not inside the box (%d %r)" % (rc, err.strip()[-200:]))
 
 
 def test_simulate_full_default_pose(d):
