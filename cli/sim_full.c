@@ -1370,6 +1370,31 @@ static int check_command(const cli_common *c, const sim_config *cfg, char *err, 
   return check_settings(cfg, err, errlen) != 0 || check_controller(cfg, err, errlen) != 0 ? -1 : 0;
 }
 
+/* After the run (not with -q, nor with --on-violation stop or fail, which
+ * say where they end it): where the full model first left the source's
+ * mode, and how many mode changes followed (the event column, -v). */
+static void note_left_mode(const full_run *r) {
+  if (r->c->quiet || r->cfg->stop_on_violation)
+    return;
+  size_t first = r->n, changes = 0;
+  for (size_t i = 0; i < r->n; ++i) {
+    const row *rw = &r->rows[i];
+    if (first == r->n && !in_source_mode(&rw->mode))
+      first = i;
+    if (i > 0 && memcmp(&rw->mode, &r->rows[i - 1].mode, sizeof rw->mode) != 0)
+      changes++;
+  }
+  if (first == r->n)
+    return;
+  const row *rw = &r->rows[first];
+  fprintf(stderr,
+          CLI_PROG ": simulate: the full model leaves the source's mode at t = %.9g s (wheels %s, "
+                   "hand %s, box %s); %zu mode changes in the run (the event column; -v names "
+                   "each)\n",
+          rw->t, wheel_name(rw->mode.wheel), hand_name(rw->mode.hand),
+          support_name(rw->mode.support), changes);
+}
+
 /* After the run (not with -q): where --on-violation ended it. */
 static void note_stop(const full_run *r, const sim_full_opts *o) {
   if (!r->stopped || r->c->quiet)
@@ -1415,6 +1440,7 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
     cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.jam_t, err);
   report_controller(&r);
   note_stop(&r, o);
+  note_left_mode(&r);
   *stopped = r.stopped;
   r.compare = o->compare;
   if (r.compare && run_compare(&r, err, sizeof err) != 0) {

@@ -3272,6 +3272,19 @@ def test_simulate_full_default_pose(d):
           % (rc, rc2, (f[:1] and f[0]["a_qs"], q[:1] and q[0]["a"])))
 
 
+def test_simulate_full_mode_note(d):
+    """simulate --model full: leaving the source's mode is said on stderr
+    without -v (as the quasi-static simulate says a violated constraint),
+    not with -q, and not when the run stays in it."""
+    base = ["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--duration", "0.3", "--format", "csv"]
+    rc, out, err = run(base + ["--torque", "14"])
+    rc2, out2, err2 = run(base + ["--torque", "14", "-q"])
+    rc3, out3, err3 = run(base + ["--torque", "10"])
+    check(rc == 0 and "leaves the source's mode at t = 0 s" in err and "mode changes" in err
+          and "source's mode" not in err2 and rc3 == 0 and err3 == "",
+          "simulate --model full: leaving the source's mode is said on stderr (%r %r %r)" % (err, err2, err3))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3313,6 +3326,7 @@ def main():
         test_simulate_full_edge_bounce(d)
         test_simulate_full_geometry(d)
         test_simulate_full_default_pose(d)
+        test_simulate_full_mode_note(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
