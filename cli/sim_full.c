@@ -699,9 +699,17 @@ static int init_models(full_run *r, const sim_full_opts *o, char *err, size_t er
   (void)sparky_full_model_init(&r->m0, p, &b); /* valid: the set above less its restitution */
   const double w = (double)r->m.scale_N;
   const double len = (double)(p->e_x_m + p->e_y_m);
-  r->tol = (tols){1e-9 * w, 1e-9 * w * len, 1e-9, 1e-9, 1e-9, 1e-9 * (double)p->g_mps2};
+  /* the mode logic can tell no finer than the integration is accurate */
+  const double k = fmax(1e-9, fmax(100.0 * r->cfg->atol, 10.0 * r->cfg->rtol));
+  r->tol = (tols){k * w, k * w * len, k, k, k, k * (double)p->g_mps2};
   return 0;
 }
+
+/* The coarsest integration the mode logic works with: its tolerances
+ * follow the integration's (init_models), and coarser ones blur the
+ * contact conditions (several modes consistent at once). */
+#define FULL_RTOL_MAX 1e-3
+#define FULL_ATOL_MAX 1e-6
 
 static int check_settings(const sim_config *cfg, char *err, size_t errlen) {
   if (!(cfg->duration_s > 0.0) || !(cfg->dt_out_s > 0.0) || !isfinite(cfg->duration_s) ||
@@ -715,6 +723,13 @@ static int check_settings(const sim_config *cfg, char *err, size_t errlen) {
   }
   if (!(cfg->rtol >= SIM_RTOL_MIN) || cfg->rtol >= 1.0 || !(cfg->atol >= SIM_ATOL_MIN)) {
     snprintf(err, errlen, "--rtol must be in [1e-14, 1) and --atol at least 1e-30");
+    return -1;
+  }
+  if (cfg->rtol > FULL_RTOL_MAX || cfg->atol > FULL_ATOL_MAX) {
+    snprintf(err, errlen,
+             "--model full: --rtol must be at most %g and --atol at most %g (the contact modes "
+             "are told apart to the integration's accuracy: coarser, they are not)",
+             FULL_RTOL_MAX, FULL_ATOL_MAX);
     return -1;
   }
   if (!isfinite(cfg->x0_m) || !isfinite(cfg->v0_mps) || fabs(cfg->x0_m) > SPARKY_VALUE_MAX ||

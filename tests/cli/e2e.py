@@ -3285,6 +3285,30 @@ def test_simulate_full_mode_note(d):
           "simulate --model full: leaving the source's mode is said on stderr (%r %r %r)" % (err, err2, err3))
 
 
+def test_simulate_full_tolerances(d):
+    """simulate --model full with an ordinary CVODE accuracy (rtol 1e-4,
+    1e-3): the mode logic's tolerances follow the integration's, so a
+    looser run is less accurate but not a jam (no contact mode
+    consistent) that the tight run does not have."""
+    base = ["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--torque", "14", "--duration", "0.3",
+            "--format", "csv", "-q"]
+    rc, out, err = run(base)
+    ref = [r for r in csv.DictReader(io.StringIO(out))]
+    for tol in (["--rtol", "1e-4", "--atol", "1e-8"], ["--rtol", "1e-3", "--atol", "1e-6"]):
+        rc2, out2, err2 = run(base + tol)
+        rows = [r for r in csv.DictReader(io.StringIO(out2))]
+        dx = abs(float(rows[-1]["x"]) - float(ref[-1]["x"])) if rows and ref else 1.0
+        check(rc == 0 and rc2 == 0 and dx < 1e-2,
+              "simulate --model full %s: no spurious jam, x within 1 cm of the tight run (%d %d, dx %.3g, %r)"
+              % (" ".join(tol), rc, rc2, dx, err2.strip()[-200:]))
+    for tol in (["--rtol", "1e-2"], ["--atol", "1e-4"], ["--rtol", "0.5", "--atol", "1e300"]):
+        o = os.path.join(d, "full-coarse.csv")
+        rc, out, err = run(base[:-3] + ["-o", o] + tol)
+        check(rc == 2 and not os.path.exists(o) and "--model full: --rtol must be at most" in err,
+              "simulate --model full %s: too coarse for the mode logic, exit 2, no file (%d %r)"
+              % (" ".join(tol), rc, err.strip()))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3327,6 +3351,7 @@ def main():
         test_simulate_full_geometry(d)
         test_simulate_full_default_pose(d)
         test_simulate_full_mode_note(d)
+        test_simulate_full_tolerances(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
