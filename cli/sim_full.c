@@ -824,8 +824,12 @@ static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, 
     to_state(y, &x);
     (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags: checked by rhs */
     (void)geometry_margin(r, &x, &f, &r->mode, &k);
+    /* behind the face's plane within its height: the hand is in the box */
+    const int inside = k == 1 && fabs(f.h_m) < (double)r->m.base.half_ey_m - 10 * r->tol.pos;
     snprintf(err, errlen, "%s at t = %.9g s, which the full model does not model",
-             geometry_names[k], t);
+             inside ? "the hand is inside the box (it crossed the rear face without an impact)"
+                    : geometry_names[k],
+             t);
     return 1;
   }
   if (rr[R_SAT] != 0) {

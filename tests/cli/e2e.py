@@ -3245,6 +3245,19 @@ def test_simulate_full_geometry(d):
         check(rc == 4 and rows and on_face and above and rows[-1]["event"] == "jam" and what in err,
               "simulate --model full %s: the run ends where the model's geometry ends (%s), exit 4 (%d %r)"
               % (" ".join(args), what, rc, err.strip()[-300:]))
+    # the hand entering the face without an impact (after the landing of a
+    # tipped box, the wheels switching between rolling and slipping): the
+    # run ends there rather than carry the hand on inside the box
+    prof = os.path.join(d, "full-enter.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,8,1.2,0.3\n0.1,14,1.2,0.3\n0.15,14,1.2,0.3\n0.17,4,1.2,0.3\n")
+    o = os.path.join(d, "full-enter-out.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", prof, "--duration", "0.35", "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    inside = [r["t"] for r in rows if r["hand"] == "separated" and float(r["gap"]) < -1e-6]
+    check(rows and not inside and (rc == 0 or "inside the box" in err),
+          "simulate --model full: a separated hand never inside the box (%d %s %r)"
+          % (rc, inside[:3], err.strip()[-200:]))
     # the hand leaving the face backward, behind its plane by rounding only
     rc, out, err = run(["simulate", "--model", "full", "--theta", "1.25", "--phi", "0.1", "--v0", "-0.5", "--torque",
                         "0", "--set", "mu3=1", "--set", "mu_L=2", "--duration", "0.3", "-q", "--format", "csv"])
