@@ -18,8 +18,9 @@
 #define NY 12 /* the state: sparky_full_state's twelve numbers */
 #define NM 13 /* the margins of the mode's conditions (sparky_full_margins, but wellposed) */
 #define R_WELLPOSED NM
-#define R_SAT (NM + 1) /* the controller's saturation margin */
-#define NROOTS (NM + 2)
+#define R_SAT (NM + 1)  /* the controller's saturation margin */
+#define R_GEOM (NM + 2) /* where the model's geometry ends (geometry_margin) */
+#define NROOTS (NM + 3)
 #define MAX_ROWS 20000000u
 #define MAX_SAMPLES 50000000.0
 
@@ -233,6 +234,35 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
   return 0;
 }
 
+/* Where the model's geometry ends, each >= 0 inside it, in its own unit
+ * (m or rad; names[k] says what its end means): the hand in contact
+ * within the height of the box's rear face (a corner is not modelled),
+ * a separated hand behind the face's plane (beyond rounding) only above
+ * or below the box,
+ * the torso above the horizontal and the hand above the floor (a fall is
+ * not modelled).  Returns the index of the least into *least. */
+#define N_GEOM 4
+static const char *const geometry_names[N_GEOM] = {
+    "the hand reaches the top or bottom edge of the box's rear face",
+    "the hand reaches the box's top or bottom face", "the torso reaches the floor (it falls over)",
+    "the hand reaches the floor"};
+static double geometry_margin(const full_run *r, const sparky_full_state *x,
+                              const sparky_full_result *f, const sparky_full_mode *md, int *least) {
+  const double hey = (double)r->m.base.half_ey_m, hand = fabs(f->h_m);
+  const int on = md->hand != SPARKY_HAND_SEPARATED;
+  const double g[N_GEOM] = {
+      on ? hey - hand : 1.0, !on && f->gap_m < -10 * r->tol.pos ? hand - hey : 1.0,
+      0.5 * M_PI - fabs(x->phi_rad),
+      (double)r->m.base.p.r1_m + (double)r->m.base.p.l2_m * cos(x->phi_rad + r->arm_rad)};
+  int k = 0;
+  for (int i = 1; i < N_GEOM; ++i)
+    if (g[i] < g[k])
+      k = i;
+  if (least != NULL)
+    *least = k;
+  return g[k];
+}
+
 static int roots(double t, const double *y, double *g, void *user) {
   full_run *r = user;
   sparky_full_state x;
@@ -244,7 +274,11 @@ static int roots(double t, const double *y, double *g, void *user) {
   const double *mg = margin_array(&f);
   for (int k = 0; k < NM; ++k)
     g[k] = (f.applies & (1u << k)) != 0u ? mg[k] + kind_tol(&r->tol, margin_kind[k]) : 1.0;
+  /* the separated hand closes on the face only within its height */
+  if (r->mode.hand == SPARKY_HAND_SEPARATED)
+    g[6] = fmax(f.gap_m, fabs(f.h_m) - (double)r->m.base.half_ey_m) + r->tol.pos;
   g[R_WELLPOSED] = f.margins.wellposed;
+  g[R_GEOM] = geometry_margin(r, &x, &f, &r->mode, NULL);
   /* as the quasi-static simulate: a clamping controller holds the margin at 0 */
   g[R_SAT] = r->tracking ? ctl.sat_Nm + r->tol.force : 1.0;
   return 0;
@@ -264,7 +298,8 @@ static int admissible(const full_run *r, const sparky_full_result *f, const spar
     if (f->gap_m < -tp)
       return 0;
   } else {
-    if (fabs(f->gap_m) > tp || fabs(f->gap_dot_mps) > tv)
+    if (fabs(f->gap_m) > tp || fabs(f->gap_dot_mps) > tv ||
+        fabs(f->h_m) > (double)r->m.base.half_ey_m + tp)
       return 0;
     if (md->hand == SPARKY_HAND_STICK ? fabs(f->h_dot_mps) > tv : md->hand * f->h_dot_mps < -tv)
       return 0;
@@ -272,8 +307,9 @@ static int admissible(const full_run *r, const sparky_full_result *f, const spar
   if (md->support == SPARKY_SUPPORT_FLAT) {
     if (fabs(x->beta_rad) > ta || fabs(x->beta_dot_radps) > tv)
       return 0;
-  } else if (md->support * x->beta_rad < -ta) {
-    return 0;
+  } else if (md->support * x->beta_rad < -ta ||
+             (fabs(x->beta_rad) <= ta && md->support * x->beta_dot_radps < -tv)) {
+    return 0; /* flat, it tips only onto the edge it rotates about */
   }
   if (fabs(f->support_height_m) > tp)
     return 0;
@@ -382,37 +418,84 @@ static void project(const full_run *r, double t, sparky_full_state *x, const spa
   *x = after;
 }
 
+/* Whether the impulse into md pressed and kept inside its cones (the
+ * impulses' margins; the wheels' load is not one). */
+static int impulse_forces_ok(const full_run *r, const sparky_full_result *f) {
+  const double *mg = margin_array(f);
+  for (int k = 1; k < NM; ++k) {
+    const int kind = margin_kind[k];
+    if ((f->applies & (1u << k)) != 0u && kind < 2 && mg[k] < -0.1 * kind_tol(&r->tol, kind))
+      return 0;
+  }
+  return 1;
+}
+
+/* Whether the velocities after an impact into md are md's motion (each
+ * sliding contact sliding its way, a separated hand not moving into the
+ * face; a closed contact may bounce, with restitution) and the impact
+ * gave no energy. */
+static int impact_outcome_ok(const full_run *r, double t, const sparky_full_state *before,
+                             const sparky_full_state *after, const sparky_full_mode *md) {
+  sparky_full_result f;
+  (void)evaluate_at(r, t, t, after, md, &f); /* flags: the impulse's were checked */
+  const double tv = 10 * r->tol.vel;
+  if (md->wheel * f.wheel_slip_mps < -tv || md->floor * f.floor_slip_mps < -tv)
+    return 0;
+  if ((md->hand == SPARKY_HAND_SLIDE_UP || md->hand == SPARKY_HAND_SLIDE_DOWN) &&
+      md->hand * f.h_dot_mps < -tv)
+    return 0;
+  if (md->hand == SPARKY_HAND_SEPARATED && f.gap_m <= 10 * r->tol.pos && f.gap_dot_mps < -tv)
+    return 0;
+  const double e0 = (double)sparky_full_energy(&r->m, before);
+  const double e1 = (double)sparky_full_energy(&r->m, after);
+  return e1 <= e0 + 1e-9 * fmax(1.0, fabs(e0));
+}
+
+/* Whether md is a candidate outcome of the impact, by stages: bit 0 clear
+ * keeps the modes of the contacts the impact does not close, set lets
+ * them change (rolling wheels slip, a hand on a landing box slides or
+ * leaves); bit 1 clear lands the box flat, set on the edge that strikes
+ * the floor alone (its front edge then free to lift: a bounce with
+ * restitution, which the flat rows would hold down). */
+static int impact_candidate(const full_run *r, const sparky_full_mode *md, int hand_closes,
+                            int lands, int stage) {
+  const sparky_full_mode *m = &r->mode;
+  const int32_t landing_support = (stage & 2) != 0 ? -m->support : SPARKY_SUPPORT_FLAT;
+  if (lands ? md->support != landing_support : ((stage & 2) != 0 || md->support != m->support))
+    return 0;
+  if (hand_closes && md->hand == SPARKY_HAND_SEPARATED)
+    return 0;
+  if ((stage & 1) == 0)
+    return md->wheel == m->wheel && (hand_closes || md->hand == m->hand);
+  /* slipping wheels keep slipping (their friction impulse is bounded by
+   * their small normal impulse); a separated hand that does not close
+   * stays separated */
+  if (md->wheel != m->wheel && m->wheel != 0)
+    return 0;
+  return hand_closes || m->hand != SPARKY_HAND_SEPARATED || md->hand == SPARKY_HAND_SEPARATED;
+}
+
 /* An impact: the hand reaching the face (gap closing) or a tipping box
  * landing.  The impulse into the first post-impact mode whose impulses
- * press and stay in their cones; returns 1 done (x updated), 0 no impact
- * at x, -1 no consistent outcome. */
+ * press and stay in their cones and whose velocities after it are its
+ * motion, without a gain of energy; returns 1 done (x updated), 0 no
+ * impact at x, -1 no consistent outcome. */
 static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands) {
   if (!hand_closes && !lands)
     return 0;
-  for (int i = 0; i < N_MODES; ++i) {
-    sparky_full_mode md;
-    nth_mode(i, &md);
-    if (md.wheel != r->mode.wheel)
-      continue;
-    if (hand_closes ? md.hand == SPARKY_HAND_SEPARATED : md.hand != r->mode.hand)
-      continue;
-    if (lands ? md.support != SPARKY_SUPPORT_FLAT : md.support != r->mode.support)
-      continue;
-    sparky_full_state after;
-    sparky_full_result f;
-    const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
-    const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &u, &after, &f);
-    if ((fl & SPARKY_FLAGS_INVALID) != 0u)
-      continue;
-    const double *mg = margin_array(&f);
-    int ok = 1;
-    for (int k = 0; k < NM; ++k) {
-      const int kind = margin_kind[k];
-      if ((f.applies & (1u << k)) != 0u && kind < 2 && k != 0 &&
-          mg[k] < -0.1 * kind_tol(&r->tol, kind))
-        ok = 0;
-    }
-    if (ok) {
+  for (int stage = 0; stage < 4; ++stage) {
+    for (int i = 0; i < N_MODES; ++i) {
+      sparky_full_mode md;
+      nth_mode(i, &md);
+      if (!impact_candidate(r, &md, hand_closes, lands, stage))
+        continue;
+      sparky_full_state after;
+      sparky_full_result f;
+      const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
+      const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &u, &after, &f);
+      if ((fl & SPARKY_FLAGS_INVALID) != 0u || !impulse_forces_ok(r, &f) ||
+          !impact_outcome_ok(r, t, x, &after, &md))
+        continue;
       *x = after;
       return 1;
     }
@@ -608,9 +691,17 @@ static int init_models(full_run *r, const sim_full_opts *o, char *err, size_t er
   (void)sparky_full_model_init(&r->m0, p, &b); /* valid: the set above less its restitution */
   const double w = (double)r->m.scale_N;
   const double len = (double)(p->e_x_m + p->e_y_m);
-  r->tol = (tols){1e-9 * w, 1e-9 * w * len, 1e-9, 1e-9, 1e-9, 1e-9 * (double)p->g_mps2};
+  /* the mode logic can tell no finer than the integration is accurate */
+  const double k = fmax(1e-9, fmax(100.0 * r->cfg->atol, 10.0 * r->cfg->rtol));
+  r->tol = (tols){k * w, k * w * len, k, k, k, k * (double)p->g_mps2};
   return 0;
 }
+
+/* The coarsest integration the mode logic works with: its tolerances
+ * follow the integration's (init_models), and coarser ones blur the
+ * contact conditions (several modes consistent at once). */
+#define FULL_RTOL_MAX 1e-3
+#define FULL_ATOL_MAX 1e-6
 
 static int check_settings(const sim_config *cfg, char *err, size_t errlen) {
   if (!(cfg->duration_s > 0.0) || !(cfg->dt_out_s > 0.0) || !isfinite(cfg->duration_s) ||
@@ -624,6 +715,13 @@ static int check_settings(const sim_config *cfg, char *err, size_t errlen) {
   }
   if (!(cfg->rtol >= SIM_RTOL_MIN) || cfg->rtol >= 1.0 || !(cfg->atol >= SIM_ATOL_MIN)) {
     snprintf(err, errlen, "--rtol must be in [1e-14, 1) and --atol at least 1e-30");
+    return -1;
+  }
+  if (cfg->rtol > FULL_RTOL_MAX || cfg->atol > FULL_ATOL_MAX) {
+    snprintf(err, errlen,
+             "--model full: --rtol must be at most %g and --atol at most %g (the contact modes "
+             "are told apart to the integration's accuracy: coarser, they are not)",
+             FULL_RTOL_MAX, FULL_ATOL_MAX);
     return -1;
   }
   if (!isfinite(cfg->x0_m) || !isfinite(cfg->v0_mps) || fabs(cfg->x0_m) > SPARKY_VALUE_MAX ||
@@ -711,6 +809,21 @@ static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
  * the mode kept), then a mode change for any other.  0 go on, 1 jam, -1
  * failure. */
 static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
+  if (rr[R_GEOM] < 0) {
+    sparky_full_state x;
+    sparky_full_result f;
+    int k;
+    to_state(y, &x);
+    (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags: checked by rhs */
+    (void)geometry_margin(r, &x, &f, &r->mode, &k);
+    /* behind the face's plane within its height: the hand is in the box */
+    const int inside = k == 1 && fabs(f.h_m) < (double)r->m.base.half_ey_m - 10 * r->tol.pos;
+    snprintf(err, errlen, "%s at t = %.9g s, which the full model does not model",
+             inside ? "the hand is inside the box (it crossed the rear face without an impact)"
+                    : geometry_names[k],
+             t);
+    return 1;
+  }
   if (rr[R_SAT] != 0) {
     sparky_full_state x;
     to_state(y, &x);
@@ -1064,7 +1177,10 @@ static int qs_sink(const sim_sample *s, void *ctx) {
  * differences and where the full model left the source's mode. */
 static int run_compare(full_run *r, char *err, size_t errlen) {
   sim_result res;
-  const int rc = sim_run(r->cfg, qs_sink, r, &res, err, errlen);
+  sim_config qc = *r->cfg; /* at the full model's start pose (without --theta, source_theta) */
+  if (!has_knots(&qc))
+    qc.u.theta_rad = (sparky_real)r->theta0_rad;
+  const int rc = sim_run(&qc, qs_sink, r, &res, err, errlen);
   if (rc != 0)
     return -1;
   if (r->c->quiet)
@@ -1100,8 +1216,17 @@ static int run_compare(full_run *r, char *err, size_t errlen) {
   return 0;
 }
 
-/* The start pose and the arm's angle: --theta and --phi, or a profile's
- * first knot (t = 0).  The arm is rigid: a profile whose theta - phi
+/* The link angle of the source's configuration: the hand at the contact
+ * height l_L above the box's centre, cos(theta) = (e_y/2 + l_L - r1) / l2;
+ * fallback where no angle reaches it. */
+static double source_theta(const sparky_params *p, double fallback) {
+  const double c = (0.5 * (double)p->e_y_m + (double)p->l_L_m - (double)p->r1_m) / (double)p->l2_m;
+  return fabs(c) < 1.0 ? acos(c) : fallback;
+}
+
+/* The start pose and the arm's angle: --theta (default the source's
+ * configuration's, source_theta) and --phi, or a profile's first knot
+ * (t = 0).  The arm is rigid: a profile whose theta - phi
  * changes is refused; its later theta and phi are not followed (the pitch
  * is a state), said on stderr. */
 static int start_pose(full_run *r, char *err, size_t errlen) {
@@ -1114,6 +1239,8 @@ static int start_pose(full_run *r, char *err, size_t errlen) {
     r->theta0_rad = (double)in.theta_rad;
     r->phi0_rad = (double)in.phi_rad;
   }
+  if (!has_knots(cfg) && !r->c->theta_given)
+    r->theta0_rad = source_theta(&cfg->p, r->theta0_rad);
   r->arm_rad = r->theta0_rad - r->phi0_rad;
   if (!has_knots(cfg))
     return 0;
@@ -1254,6 +1381,31 @@ static int check_command(const cli_common *c, const sim_config *cfg, char *err, 
   return check_settings(cfg, err, errlen) != 0 || check_controller(cfg, err, errlen) != 0 ? -1 : 0;
 }
 
+/* After the run (not with -q, nor with --on-violation stop or fail, which
+ * say where they end it): where the full model first left the source's
+ * mode, and how many mode changes followed (the event column, -v). */
+static void note_left_mode(const full_run *r) {
+  if (r->c->quiet || r->cfg->stop_on_violation)
+    return;
+  size_t first = r->n, changes = 0;
+  for (size_t i = 0; i < r->n; ++i) {
+    const row *rw = &r->rows[i];
+    if (first == r->n && !in_source_mode(&rw->mode))
+      first = i;
+    if (i > 0 && memcmp(&rw->mode, &r->rows[i - 1].mode, sizeof rw->mode) != 0)
+      changes++;
+  }
+  if (first == r->n)
+    return;
+  const row *rw = &r->rows[first];
+  fprintf(stderr,
+          CLI_PROG ": simulate: the full model leaves the source's mode at t = %.9g s (wheels %s, "
+                   "hand %s, box %s); %zu mode changes in the run (the event column; -v names "
+                   "each)\n",
+          rw->t, wheel_name(rw->mode.wheel), hand_name(rw->mode.hand),
+          support_name(rw->mode.support), changes);
+}
+
 /* After the run (not with -q): where --on-violation ended it. */
 static void note_stop(const full_run *r, const sim_full_opts *o) {
   if (!r->stopped || r->c->quiet)
@@ -1299,6 +1451,7 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
     cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.jam_t, err);
   report_controller(&r);
   note_stop(&r, o);
+  note_left_mode(&r);
   *stopped = r.stopped;
   r.compare = o->compare;
   if (r.compare && run_compare(&r, err, sizeof err) != 0) {

@@ -3159,6 +3159,169 @@ def test_simulate_full_body_keys(d):
           "parameter file: an unknown key's message lists the body keys too (%d %r)" % (rc, err.strip()))
 
 
+def full_rows_consistent(rows):
+    """The rows whose motion contradicts their modes: a sliding contact moving
+    against its direction, a separated hand inside the face."""
+    bad = []
+    for r in rows:
+        slip = {"slide_fwd": 1, "slide_back": -1}.get(r["box_floor"], 0)
+        if slip and slip * float(r["floor_slip_v"]) < -1e-6:
+            bad.append((r["t"], r["event"], "box_floor", r["box_floor"], r["floor_slip_v"]))
+        if r["hand"] == "separated" and float(r["gap"]) < -1e-6:
+            bad.append((r["t"], r["event"], "gap", r["gap"]))
+    return bad
+
+
+def full_landing_profile(d):
+    """A push hard enough to tip the box (T = 14 N m, theta 1.2, phi 0.3),
+    cut after 0.08 s: the box lands again under the hand."""
+    prof = os.path.join(d, "full-landing-profile.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,14,1.2,0.3\n0.08,14,1.2,0.3\n0.081,0,1.2,0.3\n")
+    return prof
+
+
+def test_simulate_full_landing(d):
+    """simulate --model full: a tipping box that lands under the hand is an
+    impact whose outcome is physical (the hand may leave the face), not a
+    jam; every row's motion is its mode's."""
+    o = os.path.join(d, "full-landing.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", full_landing_profile(d), "--duration", "0.3", "-v",
+                        "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    events = [r["event"] for r in rows if r["event"] != "none"]
+    landing = [r for r in rows if r["event"] == "impact"]
+    check(rc == 0 and landing and landing[0]["box"] == "flat" and "no consistent outcome" not in err
+          and not full_rows_consistent(rows),
+          "simulate --model full: the box landing under the hand is an impact, not a jam (%d %s %r)"
+          % (rc, events, err.strip()[-300:]))
+
+
+def test_simulate_full_bounce(d):
+    """simulate --model full --restitution: a landing box bounces back onto
+    the edge it tipped about (one mode, not a jam between both edges)."""
+    o = os.path.join(d, "full-bounce.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", full_landing_profile(d), "--restitution", "0.3",
+                        "--duration", "0.17", "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    impacts = [r for r in rows if r["event"] == "impact"]
+    check(rc == 0 and impacts and impacts[0]["box"] == "tip_front" and float(impacts[0]["beta_dot"]) > 0
+          and not full_rows_consistent(rows),
+          "simulate --model full --restitution 0.3: the landing box bounces onto its front edge (%d %r)"
+          % (rc, err.strip()[-300:]))
+
+
+def test_simulate_full_edge_bounce(d):
+    """simulate --model full --restitution: a box landing with restitution
+    strikes the floor with its rear edge alone, its front edge free to
+    lift; the flat rows would have to pull the front edge down (a jam)."""
+    prof = os.path.join(d, "full-edge-bounce.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,14,1.2,0.3\n0.08,14,1.2,0.3\n0.081,0,1.2,0.3\n")
+    o = os.path.join(d, "full-edge-bounce-out.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", prof, "--set", "mu3=0.6", "--restitution", "0.5",
+                        "--duration", "0.4", "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    check(rc == 0 and any(r["event"] == "impact" for r in rows) and not full_rows_consistent(rows),
+          "simulate --model full --restitution 0.5: the landing box bounces off its rear edge, no jam (%d %r)"
+          % (rc, err.strip()[-300:]))
+
+
+def test_simulate_full_geometry(d):
+    """simulate --model full: the hand pushes only on the box's rear face
+    (within its height), and the robot does not fall through the floor:
+    where the hand reaches the face's edge or the torso or the hand reach
+    the floor, which the model does not model, the run ends (jam, exit 4,
+    rows kept, said on stderr)."""
+    for args, what in ((["--theta", "1.1", "--phi", "0.3", "--torque", "14"], "edge of the box's rear face"),
+                       (["--theta", "1.2", "--torque", "10"], "edge of the box's rear face"),
+                       (["--theta", "1.2", "--phi", "0.3", "--torque", "-5"], "reaches the floor")):
+        o = os.path.join(d, "full-geometry.csv")
+        rc, out, err = run(["simulate", "--model", "full", "--duration", "1", "--dt-out", "0.001", "-q", "-o", o] + args)
+        rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+        on_face = all(abs(float(r["h"])) <= 0.2 + 1e-6 for r in rows if r["hand"] != "separated")
+        above = all(abs(float(r["phi"])) <= math.pi / 2 + 1e-6
+                    and 0.1 + 0.6 * math.cos(float(r["theta"])) >= -1e-6 for r in rows)
+        check(rc == 4 and rows and on_face and above and rows[-1]["event"] == "jam" and what in err,
+              "simulate --model full %s: the run ends where the model's geometry ends (%s), exit 4 (%d %r)"
+              % (" ".join(args), what, rc, err.strip()[-300:]))
+    # the hand entering the face without an impact (after the landing of a
+    # tipped box, the wheels switching between rolling and slipping): the
+    # run ends there rather than carry the hand on inside the box
+    prof = os.path.join(d, "full-enter.csv")
+    with open(prof, "w") as f:
+        f.write("t,torque,theta,phi\n0,8,1.2,0.3\n0.1,14,1.2,0.3\n0.15,14,1.2,0.3\n0.17,4,1.2,0.3\n")
+    o = os.path.join(d, "full-enter-out.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--profile", prof, "--duration", "0.35", "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    inside = [r["t"] for r in rows if r["hand"] == "separated" and float(r["gap"]) < -1e-6]
+    check(rows and not inside and (rc == 0 or "inside the box" in err),
+          "simulate --model full: a separated hand never inside the box (%d %s %r)"
+          % (rc, inside[:3], err.strip()[-200:]))
+    # the hand leaving the face backward, behind its plane by rounding only
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.25", "--phi", "0.1", "--v0", "-0.5", "--torque",
+                        "0", "--set", "mu3=1", "--set", "mu_L=2", "--duration", "0.3", "-q", "--format", "csv"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and rows and abs(float(rows[-1]["t"]) - 0.3) < 1e-12,
+          "simulate --model full: a hand leaving the face is not inside the box (%d %r)" % (rc, err.strip()[-200:]))
+
+
+def test_simulate_full_default_pose(d):
+    """simulate --model full without --theta starts in the source's
+    configuration: the hand on the box's rear face at the contact height
+    l_L above its centre (cos theta = (e_y/2 + l_L - r1) / l2)."""
+    rc, out, err = run(["simulate", "--model", "full", "--duration", "0.1", "--format", "csv", "-q"])
+    rows = list(csv.DictReader(io.StringIO(out))) if rc in (0, 4) else []
+    want = math.acos((0.2 + 0.1 - 0.1) / 0.6)
+    check(rows and abs(float(rows[0]["theta"]) - want) < 1e-12 and abs(float(rows[0]["h"]) - 0.1) < 1e-12,
+          "simulate --model full: without --theta the hand at l_L on the face, theta %.6g (%d %r)"
+          % (want, rc, err.strip()[-200:]))
+    rc, out, err = run(["simulate", "--model", "full", "--compare", "--duration", "0.1", "--format", "csv", "-q"])
+    rc2, qs, err2 = run(["simulate", "--theta", repr(want), "--duration", "0.1", "--format", "csv", "-q"])
+    f = [r for r in csv.DictReader(io.StringIO(out)) if r["event"] == "none"]
+    q = [r for r in csv.DictReader(io.StringIO(qs)) if r["event"] == "none"]
+    check(f and q and abs(float(f[0]["a_qs"]) - float(q[0]["a"])) <= 1e-12 * (1 + abs(float(q[0]["a"]))),
+          "simulate --model full --compare without --theta: the quasi-static model at the same pose (%d %d %r)"
+          % (rc, rc2, (f[:1] and f[0]["a_qs"], q[:1] and q[0]["a"])))
+
+
+def test_simulate_full_mode_note(d):
+    """simulate --model full: leaving the source's mode is said on stderr
+    without -v (as the quasi-static simulate says a violated constraint),
+    not with -q, and not when the run stays in it."""
+    base = ["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--duration", "0.3", "--format", "csv"]
+    rc, out, err = run(base + ["--torque", "14"])
+    rc2, out2, err2 = run(base + ["--torque", "14", "-q"])
+    rc3, out3, err3 = run(base + ["--torque", "10"])
+    check(rc == 0 and "leaves the source's mode at t = 0 s" in err and "mode changes" in err
+          and "source's mode" not in err2 and rc3 == 0 and err3 == "",
+          "simulate --model full: leaving the source's mode is said on stderr (%r %r %r)" % (err, err2, err3))
+
+
+def test_simulate_full_tolerances(d):
+    """simulate --model full with an ordinary CVODE accuracy (rtol 1e-4,
+    1e-3): the mode logic's tolerances follow the integration's, so a
+    looser run is less accurate but not a jam (no contact mode
+    consistent) that the tight run does not have."""
+    base = ["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--torque", "14", "--duration", "0.3",
+            "--format", "csv", "-q"]
+    rc, out, err = run(base)
+    ref = [r for r in csv.DictReader(io.StringIO(out))]
+    for tol in (["--rtol", "1e-4", "--atol", "1e-8"], ["--rtol", "1e-3", "--atol", "1e-6"]):
+        rc2, out2, err2 = run(base + tol)
+        rows = [r for r in csv.DictReader(io.StringIO(out2))]
+        dx = abs(float(rows[-1]["x"]) - float(ref[-1]["x"])) if rows and ref else 1.0
+        check(rc == 0 and rc2 == 0 and dx < 1e-2,
+              "simulate --model full %s: no spurious jam, x within 1 cm of the tight run (%d %d, dx %.3g, %r)"
+              % (" ".join(tol), rc, rc2, dx, err2.strip()[-200:]))
+    for tol in (["--rtol", "1e-2"], ["--atol", "1e-4"], ["--rtol", "0.5", "--atol", "1e300"]):
+        o = os.path.join(d, "full-coarse.csv")
+        rc, out, err = run(base[:-3] + ["-o", o] + tol)
+        check(rc == 2 and not os.path.exists(o) and "--model full: --rtol must be at most" in err,
+              "simulate --model full %s: too coarse for the mode logic, exit 2, no file (%d %r)"
+              % (" ".join(tol), rc, err.strip()))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3195,6 +3358,13 @@ def main():
         test_simulate_full(d)
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
+        test_simulate_full_landing(d)
+        test_simulate_full_bounce(d)
+        test_simulate_full_edge_bounce(d)
+        test_simulate_full_geometry(d)
+        test_simulate_full_default_pose(d)
+        test_simulate_full_mode_note(d)
+        test_simulate_full_tolerances(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
