@@ -97,3 +97,9 @@ run-main: $(BIN)/sparky-dyn
 	$(BIN)/sparky-dyn envelope --verbose --mode lift-push \
 	  --output $(RUN_OUT)/envelope.csv --plot $(RUN_OUT)/envelope.png
 	@echo "== wrote $(RUN_OUT)/simulate.csv simulate.png push-pull.csv push-pull.png envelope.csv envelope.png"
+
+# cli/gains_lqr.cc, the one module of `gains` with Eigen's dense algebra and
+# matrix exponential (Debian's libeigen3-dev, as tests/reference uses).
+CLI_EIGEN_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3 2>/dev/null || echo -I/usr/include/eigen3))
+$(OBJ)/cli/gains_lqr.o: CLI_CXXFLAGS += $(CLI_EIGEN_CFLAGS)
+DEB_PACKAGES += libeigen3-dev

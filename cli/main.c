@@ -18,6 +18,8 @@ static const cli_subcommand subs[] = {
     {"push-pull", cmd_push_pull, "compare push, lift-push and lift-pull over masses or frictions"},
     {"envelope", cmd_envelope, "largest feasible acceleration over a theta x phi grid"},
     {"can", cmd_can, "motor-controller tools on SocketCAN: send, param, monitor, log, decode, ..."},
+    {"gains", cmd_gains,
+     "LQR gains that balance Sparky: the full model linearised, discrete Riccati"},
     {"completion", cmd_completion, "print the bash completion script (make install installs it)"},
 };
 

@@ -48,3 +48,18 @@ golden-cli: $(BIN)/sparky-dyn
 
 CHECK_TARGETS += check-cli-unit check-cli-e2e check-cli-docs check-cli-sundials7
 DEB_PACKAGES += check python3 python3-numpy cmake clang-tidy
+
+# check-cli-gains: Check suite of `gains`' cores (cli/gains_core.c,
+# cli/gains_lqr.cc): linearisation against the closed form, the zero-order
+# hold, the Riccati design, its failures and margins, the gains file.
+GAINS_TEST_BIN := $(BIN)/check_gains
+$(OBJ)/tests/cli/check_gains.o: tests/cli/check_gains.c tests/cli/clitests.mk
+	@mkdir -p $(@D)
+	$(CC) $(CLI_CFLAGS) $(CHECK_CFLAGS) -Wno-conversion -Wno-double-promotion $(DEPFLAGS) -c $< -o $@
+$(GAINS_TEST_BIN): $(OBJ)/tests/cli/check_gains.o $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $< $(CLI_CORE_A) $(CLI_LDLIBS) $(CHECK_LIBS)
+.PHONY: check-cli-gains
+check-cli-gains: $(GAINS_TEST_BIN)
+	CK_FORK=yes $(GAINS_TEST_BIN)
+CHECK_TARGETS += check-cli-gains

@@ -3159,6 +3159,57 @@ def test_simulate_full_body_keys(d):
           "parameter file: an unknown key's message lists the body keys too (%d %r)" % (rc, err.strip()))
 
 
+def read_gains(text):
+    """The keys of a gains file and its comment lines."""
+    keys, comments = {}, []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            comments.append(line)
+            continue
+        body = line.split("#")[0].strip()
+        if body:
+            k, v = (x.strip() for x in body.split("=", 1))
+            keys[k] = float(v)
+    return keys, comments
+
+
+def test_gains(d):
+    """gains: the LQR design about balance; its file holds the gains with the
+    closed-loop eigenvalues inside the unit circle and a small Riccati
+    residual; every bad input exit 2 and no file; no convergence exit 1."""
+    o = os.path.join(d, "sparky.gains")
+    rc, out, err = run(["gains", "-o", o])
+    text = open(o).read() if os.path.exists(o) else ""
+    keys, comments = read_gains(text)
+    cl = [c for c in comments if c.startswith("# closed-loop eigenvalues:")]
+    mods = [float(m) for m in re.findall(r"\(\|z\| ([0-9.e+-]+)\)", cl[0])] if cl else []
+    res = [float(m) for m in re.findall(r"residual ([0-9.e+-]+)", text)]
+    print("gains: K = %s; closed-loop |z| %s; residual %s" % (
+        [keys.get(k) for k in ("K_x", "K_v", "K_phi", "K_phi_dot")], mods, res))
+    check(rc == 0 and err == "" and out == "" and sorted(keys) == sorted(["rate_Hz", "K_x", "K_v", "K_phi", "K_phi_dot"])
+          and keys["rate_Hz"] == 1000 and len(mods) == 4 and all(m < 1 for m in mods) and res and res[0] < 1e-9
+          and keys["K_phi"] < 0 and "# phase margin:" in text,
+          "gains: K written, every closed-loop |z| < 1, residual < 1e-9 (%d %r)" % (rc, err.strip()))
+    rc, out2, err = run(["gains", "-o", "-", "--rate-hz", "200", "--q", "100,1,100,1", "--r", "0.1", "-v"])
+    keys2, _ = read_gains(out2)
+    check(rc == 0 and keys2.get("rate_Hz") == 200 and "Riccati iterations, residual" in err
+          and "Q = diag(100, 1, 100, 1), R = 0.1" in out2 and keys2.get("K_x") != keys.get("K_x"),
+          "gains -o - --rate-hz --q --r -v: the design's inputs in the file, the summary on stderr (%d %r)" % (rc, err.strip()))
+    for args, needles in [(["--rate-hz", "0"], ["--rate-hz", "outside"]), (["--rate-hz", "nan"], ["not finite"]),
+                          (["--q", "1,2,3"], ["--q", "four numbers"]), (["--q", "1,2,3,-4"], ["four numbers >= 0"]),
+                          (["--q", "a,b,c,d"], ["--q"]), (["--r", "0"], ["--r", "above 0"]), (["--r", "x"], ["--r"]),
+                          (["--max-iter", "0"], ["--max-iter"]), (["--format", "csv"], ["--format does not apply"]),
+                          (["--set", "m2=-1"], ["m2"]), (["--set", "J_w=-1"], ["body parameters"]),
+                          (["--params", os.path.join(d, "none.params")], ["none.params", "cannot open"]),
+                          (["extra"], [])]:
+        expect_usage(["gains"] + args, needles, "gains " + " ".join(args), d, out_name="bad.gains")
+    out_path = os.path.join(d, "noconv.gains")
+    rc, out, err = run(["gains", "--max-iter", "10", "-o", out_path])
+    check(rc == 1 and "did not converge: 10 iterations" in err and "no gains written" in err
+          and not os.path.exists(out_path),
+          "gains --max-iter 10: did not converge, exit 1, no file (%d %r)" % (rc, err.strip()))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3195,6 +3246,7 @@ def main():
         test_simulate_full(d)
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
+        test_gains(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
