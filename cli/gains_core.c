@@ -9,6 +9,7 @@
 
 #include "fmt_shortest.h"
 #include "parse.h"
+#include "sparky/ctrl.h"
 #include "textfile.h"
 
 const char *const gains_file_keys[GAINS_FILE_KEYS] = {"rate_Hz", "K_x", "K_v", "K_phi",
@@ -86,20 +87,13 @@ int gains_linearise_numeric(const sparky_full_model *m, double Ac[GAINS_N][GAINS
 
 void gains_linearise_analytic(const sparky_full_model *m, double Ac[GAINS_N][GAINS_N],
                               double Bc[GAINS_N]) {
-  const sparky_params *p = &m->base.p;
-  const double r1 = (double)p->r1_m, g = (double)p->g_mps2;
-  const double mr = (double)m->m2r2_kgm, Iphi = (double)m->Iphi_kgm2;
-  const double Kw = (double)(2 * p->m1_kg + p->m2_kg) + (double)m->wheel_mass_kg;
-  const double D = Kw * Iphi - mr * mr;
-  memset(Ac, 0, sizeof(double[GAINS_N][GAINS_N]));
-  Ac[0][1] = 1.0;
-  Ac[2][3] = 1.0;
-  Ac[1][2] = -mr * mr * g / D;
-  Ac[3][2] = Kw * mr * g / D;
-  Bc[0] = 0.0;
-  Bc[1] = (Iphi / r1 + mr) / D;
-  Bc[2] = 0.0;
-  Bc[3] = -(mr / r1 + Kw) / D;
+  sparky_ctrl_plant pl;
+  (void)sparky_ctrl_plant_linear(m, &pl); /* m is valid: the caller's sparky_full_model_init */
+  for (int i = 0; i < GAINS_N; ++i) {
+    for (int j = 0; j < GAINS_N; ++j)
+      Ac[i][j] = (double)pl.A[i][j];
+    Bc[i] = (double)pl.B[i];
+  }
 }
 
 static void write_matrix_comment(FILE *f, const char *name, const double a[GAINS_N][GAINS_N]) {

@@ -45,7 +45,8 @@ typedef struct gains_file {
 int gains_linearise_numeric(const sparky_full_model *m, double Ac[GAINS_N][GAINS_N],
                             double Bc[GAINS_N], char *err, size_t errlen);
 
-/** The closed form of docs/model.md 11.1 for the same plant. */
+/** The closed form of docs/model.md 11.1 for the same plant
+ *  (sparky_ctrl_plant_linear). */
 void gains_linearise_analytic(const sparky_full_model *m, double Ac[GAINS_N][GAINS_N],
                               double Bc[GAINS_N]);
 

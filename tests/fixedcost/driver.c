@@ -24,6 +24,7 @@
 #include <stdio.h>
 #include <string.h>
 
+#include "sparky/ctrl.h"
 #include "sparky/full.h"
 #include "sparky/sparky.h"
 
@@ -138,6 +139,18 @@ NOINLINE static uint32_t fcw_full_impulse(const sparky_full_model *m, const spar
 NOINLINE static sparky_real fcw_full_energy(const sparky_full_model *m,
                                             const sparky_full_state *x) {
   return sparky_full_energy(m, x);
+}
+
+NOINLINE static void fcw_ctrl_reset(sparky_ctrl_state *s, const sparky_ctrl_meas *z) {
+  sparky_ctrl_reset(s, z);
+}
+NOINLINE static uint32_t fcw_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase) {
+  return sparky_ctrl_set_phase(s, phase);
+}
+NOINLINE static uint32_t fcw_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
+                                       const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp,
+                                       sparky_ctrl_output *out) {
+  return sparky_ctrl_step(c, s, z, sp, out);
 }
 
 /* A control that is NOT fixed-cost (a data-dependent loop): run.sh requires
@@ -341,6 +354,26 @@ int main(void) {
     sink_u = fcw_full_evaluate(&fm, &fx, &fmo, &fu, &fr);
     sink_u = fcw_full_impulse(&fm, &fx, &fmo, &fu, &fafter, &fr);
     sink_r = fcw_full_energy(&fm, &fx);
+    /* The controller on this model, with gains and measurements from the
+     * case's values (bad ones among them), every phase (valid or not), in
+     * and out of contact, the range of this case's linearisation. */
+    const sparky_real K[4] = {c->F_Lx, c->a_target, c->in.torque_Nm, c->mu3};
+    sparky_ctrl_config cc;
+    sink_u = sparky_ctrl_config_init(&cc, &fm, K, R(uni(-10.0, 2000.0)));
+    const sparky_ctrl_meas cz = {c->x, c->a_target, c->in.phi_rad, fx.phi_dot_radps};
+    sparky_ctrl_state cs;
+    fcw_ctrl_reset(&cs, &cz);
+    sink_u = fcw_ctrl_set_phase(&cs, (uint32_t)(next_u64() % 8u));
+    cs.phase = (uint32_t)(next_u64() % 8u);
+    cs.above = (uint32_t)(next_u64() % 12u);
+    cs.contact = (uint32_t)(next_u64() % 2u);
+    sparky_ctrl_setpoint csp;
+    csp.v_mps = c->a_target;
+    csp.v_plan_mps = c->F_Lx;
+    csp.T_ff_Nm = c->in.torque_Nm;
+    csp.range = rg;
+    sparky_ctrl_output cout;
+    sink_u = fcw_ctrl_step(&cc, &cs, &cz, &csp, &cout);
     sink_u = fcw_control_loop((uint32_t)i);
     calls++;
   }
@@ -350,7 +383,8 @@ int main(void) {
       "push_pull",       "corner_tip_lift",   "model_init",          "model_forward",
       "model_linearize", "linear_evaluate",   "linear_torque_range", "linear_inverse",
       "linear_envelope", "body_params_check", "full_model_init",     "full_evaluate",
-      "full_impulse",    "full_energy",       "control_loop"};
+      "full_impulse",    "full_energy",       "control_loop",        "ctrl_step",
+      "ctrl_reset",      "ctrl_set_phase"};
   for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
     printf("calls fcw_%s %ld\n", names[k], calls);
   }

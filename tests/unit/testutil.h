@@ -128,5 +128,6 @@ Suite *suite_constraints(void);
 Suite *suite_envelope(void);
 Suite *suite_model(void);
 Suite *suite_full(void);
+Suite *suite_ctrl(void);
 
 #endif

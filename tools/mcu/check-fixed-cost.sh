@@ -55,7 +55,7 @@ if [ ! -f "$telf" ]; then
   exit 1
 fi
 
-headers="lib/include/sparky/sparky.h lib/include/sparky/full.h"
+headers="lib/include/sparky/sparky.h lib/include/sparky/full.h lib/include/sparky/ctrl.h"
 if ! hot=$(python3 "$here/hot_functions.py" $headers); then
   bad "cannot list the HOT functions of $headers"
   echo "$pass passed, $fail failed"

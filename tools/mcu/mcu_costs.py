@@ -46,10 +46,11 @@ PREAMBLE = """\
 
 The float build of the library (`libsparky_f32`) on the STM32F405's
 Cortex-M4F, compiled by Debian 12's `arm-none-eabi-gcc` at -O2, for every
-function that `lib/include/sparky/sparky.h` and `lib/include/sparky/full.h`
-mark HOT: the instructions of one call (the same for every input, see
-FIXED COST in `sparky.h`; counted under `qemu -icount`) and the deepest
-stack of the whole call (the function and all it calls, from gcc's
+function that `lib/include/sparky/sparky.h`, `lib/include/sparky/full.h`
+and `lib/include/sparky/ctrl.h` mark HOT: the instructions of one call
+(the same for every input, see FIXED COST in `sparky.h`; counted under
+`qemu -icount`) and the deepest stack of the whole call (the function and
+all it calls, from gcc's
 `-fcallgraph-info`).  `full.c` is compiled with its fixed-count loops
 unrolled (`ARM_LIB_LOOPS_full` in `firmware/stm32.mk`), which makes it
 straight-line code for the branch check.  Cycles are
@@ -61,6 +62,8 @@ a `sparky_model`, checked once by `sparky_model_init`, and calls the
 linearisation on the stack.  The full model's functions take a
 `sparky_full_model`, checked once by `sparky_full_model_init`, and write
 a `sparky_full_result` that the caller provides (not in the stack figures).
+The controller's step takes its `sparky_ctrl_config` (made once by
+`sparky_ctrl_config_init`) and the caller's `sparky_ctrl_state`.
 
 The instructions, the stacks and the library's flash below are ratchets:
 a change that moves a figure fails `make check-mcu-fixed-cost` until `make

@@ -56,7 +56,7 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 # The HOT functions as sparky.h and full.h mark them, as the float build's symbols.
-hot=$(python3 "$(dirname "$0")/hot_functions.py" lib/include/sparky/sparky.h lib/include/sparky/full.h) || { echo "report: cannot list the HOT functions of sparky.h and full.h"; exit 1; }
+hot=$(python3 "$(dirname "$0")/hot_functions.py" lib/include/sparky/sparky.h lib/include/sparky/full.h lib/include/sparky/ctrl.h) || { echo "report: cannot list the HOT functions of sparky.h and full.h"; exit 1; }
 hot_syms=$(echo "$hot" | sed 's/^sparky_/sparky_f32_/' | tr '\n' ' ')
 
 {

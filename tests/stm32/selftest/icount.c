@@ -23,6 +23,7 @@
 
 #include "regs.h"
 #include "selftest_core.h"
+#include "sparky/ctrl.h"
 #include "sparky/full.h"
 
 typedef struct bench_case {
@@ -271,6 +272,51 @@ static NOINLINE void run_full_energy(void *ctx) {
 #define NFULL 16u
 static full_case full_cases[NFULL];
 
+/* The controller on each full case's model: gains, measurements and set
+ * point from the case's state and input (its NaN/inf among them), a phase
+ * per case (every phase, and invalid ones), in and out of contact. */
+static sparky_ctrl_config ctrl_cfg[NFULL];
+static sparky_ctrl_state ctrl_st[NFULL];
+static sparky_ctrl_meas ctrl_z[NFULL];
+static sparky_ctrl_setpoint ctrl_sp[NFULL];
+static sparky_ctrl_output out_ctrl;
+
+static NOINLINE void run_ctrl_step(void *ctx) {
+  const unsigned i = (unsigned)((const full_case *)ctx - full_cases);
+  out_u = sparky_ctrl_step(&ctrl_cfg[i], &ctrl_st[i], &ctrl_z[i], &ctrl_sp[i], &out_ctrl);
+}
+
+static NOINLINE void run_ctrl_reset(void *ctx) {
+  const unsigned i = (unsigned)((const full_case *)ctx - full_cases);
+  sparky_ctrl_state st;
+  sparky_ctrl_reset(&st, &ctrl_z[i]);
+  out_f[0] = st.x_ref_m;
+}
+static NOINLINE void run_ctrl_set_phase(void *ctx) {
+  const unsigned i = (unsigned)((const full_case *)ctx - full_cases);
+  out_u = sparky_ctrl_set_phase(&ctrl_st[i], (i * 3u) % 9u);
+}
+
+static void make_ctrl_cases(void) {
+  static const float K[4] = {-194.15f, -142.69f, -391.78f, -78.97f};
+  for (unsigned i = 0; i < NFULL; ++i) {
+    const full_case *c = &full_cases[i];
+    (void)sparky_ctrl_config_init(&ctrl_cfg[i], &c->m, K, i == 5u ? -1.0f : 1000.0f);
+    const sparky_ctrl_meas z = {c->s.x_m, c->s.v_mps, c->s.phi_rad, c->s.phi_dot_radps};
+    ctrl_z[i] = z;
+    sparky_ctrl_reset(&ctrl_st[i], &z);
+    ctrl_st[i].phase = i % 8u;
+    ctrl_st[i].contact = i & 1u;
+    memset(&ctrl_sp[i], 0, sizeof ctrl_sp[i]);
+    ctrl_sp[i].v_mps = c->s.v_mps;
+    ctrl_sp[i].v_plan_mps = c->s.vbx_mps;
+    ctrl_sp[i].T_ff_Nm = c->in.torque_Nm;
+    ctrl_sp[i].range.lo_Nm = -5.0f;
+    ctrl_sp[i].range.hi_Nm = i == 3u ? -6.0f : 5.0f;
+    ctrl_sp[i].range.hi_bits = SPARKY_FLAG_SLIP;
+  }
+}
+
 /* The source's configuration at rest, in contact: arm at theta - phi, the
  * box's rear face at the hand, flat on the floor. */
 static void full_base(const sparky_params *p, float theta, float phi, full_case *c) {
@@ -394,6 +440,9 @@ static const full_bench full_benches[] = {
     {"sparky_full_evaluate", run_full_evaluate},
     {"sparky_full_impulse", run_full_impulse},
     {"sparky_full_energy", run_full_energy},
+    {"sparky_ctrl_reset", run_ctrl_reset},
+    {"sparky_ctrl_set_phase", run_ctrl_set_phase},
+    {"sparky_ctrl_step", run_ctrl_step},
 };
 
 /* As the loop of icount_run, over the full model's cases: 1 when a count
@@ -521,6 +570,7 @@ int icount_run(const sparky_params *p) {
     }
   }
   make_full_cases(p);
+  make_ctrl_cases();
   rc |= run_full_benches();
   rc |= selftest_core_icount();
   printf("icount: %s\n", rc == 0 ? "PASS" : "FAIL");

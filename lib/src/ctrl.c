@@ -1,0 +1,241 @@
+/* ctrl.c - the balance and push controller (sparky/ctrl.h, docs/model.md
+ * section 11).  Fixed cost: every phase's law is computed and the phase
+ * selects one with sp_sel. */
+#include "sparky/ctrl.h"
+
+#include "fixed.h"
+
+uint32_t sparky_ctrl_plant_linear(const sparky_full_model *m, sparky_ctrl_plant *pl) {
+  const sparky_params *p = &m->base.p;
+  const sparky_real mr = m->m2r2_kgm, Iphi = m->Iphi_kgm2;
+  const sparky_real Kw = SP_R(2.0) * p->m1_kg + p->m2_kg + m->wheel_mass_kg;
+  /* the robot's mass matrix is positive definite for a valid set */
+  const sparky_real inv_D = SP_R(1.0) / (Kw * Iphi - mr * mr);
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j)
+      pl->A[i][j] = SP_R(0.0);
+    pl->B[i] = SP_R(0.0);
+  }
+  pl->A[0][1] = SP_R(1.0);
+  pl->A[2][3] = SP_R(1.0);
+  pl->A[1][2] = -mr * mr * p->g_mps2 * inv_D;
+  pl->A[3][2] = Kw * mr * p->g_mps2 * inv_D;
+  pl->B[1] = (Iphi / p->r1_m + mr) * inv_D;
+  pl->B[3] = -(mr / p->r1_m + Kw) * inv_D;
+  return m->flags;
+}
+
+uint32_t sparky_ctrl_config_init(sparky_ctrl_config *c, const sparky_full_model *m,
+                                 const sparky_real K[4], sparky_real rate_Hz) {
+  const sparky_params *p = &m->base.p;
+  sparky_ctrl_plant pl;
+  const uint32_t flags = sparky_ctrl_plant_linear(m, &pl);
+  uint32_t ok = sp_finite(rate_Hz) & sp_pos(rate_Hz) & sp_bounded(rate_Hz, SPARKY_VALUE_MAX);
+  for (int i = 0; i < 4; ++i)
+    ok &= sp_bounded(K[i], SPARKY_VALUE_MAX);
+  c->rate_Hz = sp_sel(ok, rate_Hz, SP_R(1000.0));
+  for (int i = 0; i < 4; ++i)
+    c->K[i] = sp_sel(ok, K[i], SP_R(0.0));
+  const sparky_real Kw = SP_R(2.0) * p->m1_kg + p->m2_kg + m->wheel_mass_kg;
+  c->T_max_Nm = p->T_max_Nm;
+  c->accel_max_mps2 = SP_R(0.5);
+  c->contact_speed_mps = SP_R(0.1);
+  c->ff_Nm_per_mps2 = Kw * p->r1_m;
+  c->lean_rad_per_mps2 = (m->m2r2_kgm + Kw * p->r1_m) / (m->m2r2_kgm * p->g_mps2);
+  c->push_gain_Nm_per_mps = sp_abs(c->K[1]);
+  c->pred_phi_mps2_per_rad = pl.A[1][2];
+  c->pred_T_mps2_per_Nm = pl.B[1];
+  c->mass_eff_kg = Kw;
+  c->accel_filter = SP_R(0.05);
+  c->contact_force_N = SP_R(5.0);
+  c->contact_samples = 10u;
+  return flags | sp_bit_if(ok ^ 1u, SPARKY_FLAG_PARAMS);
+}
+
+void sparky_ctrl_reset(sparky_ctrl_state *s, const sparky_ctrl_meas *z) {
+  const uint32_t x_ok = sp_bounded(z->x_m, SPARKY_VALUE_MAX);
+  const uint32_t v_ok = sp_bounded(z->v_mps, SPARKY_VALUE_MAX);
+  s->phase = SPARKY_CTRL_BALANCE;
+  s->x_ref_m = sp_sel(x_ok, z->x_m, SP_R(0.0));
+  s->v_ref_mps = SP_R(0.0);
+  s->a_ref_mps2 = SP_R(0.0);
+  s->v_prev_mps = sp_sel(v_ok, z->v_mps, SP_R(0.0));
+  s->accel_mps2 = SP_R(0.0);
+  s->torque_prev_Nm = SP_R(0.0);
+  s->force_est_N = SP_R(0.0);
+  s->above = 0u;
+  s->below = 0u;
+  s->contact = 0u;
+}
+
+uint32_t sparky_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase) {
+  const uint32_t ok = (uint32_t)(phase < (uint32_t)SPARKY_CTRL_PHASES);
+  s->phase = sp_usel(ok, phase, s->phase);
+  return sp_bit_if(ok ^ 1u, SPARKY_FLAG_INPUT);
+}
+
+static sparky_real clamp(sparky_real x, sparky_real lo, sparky_real hi) {
+  return sp_min(sp_max(x, lo), hi);
+}
+
+/* 1 when every constant of c is usable (ctrl.h's validity). */
+static uint32_t config_ok(const sparky_ctrl_config *c) {
+  const sparky_real lim = SPARKY_VALUE_MAX;
+  uint32_t ok = sp_pos(c->rate_Hz) & sp_bounded(c->rate_Hz, lim) & sp_pos(c->T_max_Nm) &
+                sp_bounded(c->T_max_Nm, lim) & sp_pos(c->accel_max_mps2) &
+                sp_bounded(c->accel_max_mps2, lim) & sp_pos(c->contact_speed_mps) &
+                sp_bounded(c->contact_speed_mps, lim) & sp_pos(c->contact_force_N) &
+                sp_bounded(c->contact_force_N, lim) & sp_pos(c->mass_eff_kg) &
+                sp_bounded(c->mass_eff_kg, lim) & sp_pos(c->accel_filter) &
+                (uint32_t)(c->accel_filter <= SP_R(1.0)) & (uint32_t)(c->contact_samples >= 1u);
+  /* written out: a loop would be a backward branch on the Cortex-M4F */
+  ok &= sp_bounded(c->K[0], lim) & sp_bounded(c->K[1], lim) & sp_bounded(c->K[2], lim) &
+        sp_bounded(c->K[3], lim) & sp_bounded(c->ff_Nm_per_mps2, lim) &
+        sp_bounded(c->lean_rad_per_mps2, lim) & sp_bounded(c->push_gain_Nm_per_mps, lim) &
+        sp_bounded(c->pred_phi_mps2_per_rad, lim) & sp_bounded(c->pred_T_mps2_per_Nm, lim);
+  return ok;
+}
+
+/* 1 when the measurements and the set point are usable. */
+static uint32_t input_ok(const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp) {
+  const sparky_real lim = SPARKY_VALUE_MAX;
+  return sp_bounded(z->x_m, lim) & sp_bounded(z->v_mps, lim) &
+         sp_bounded(z->phi_rad, SPARKY_TRIG_MAX_RAD) & sp_bounded(z->phi_dot_radps, lim) &
+         sp_bounded(sp->v_mps, lim) & sp_bounded(sp->v_plan_mps, lim) &
+         sp_bounded(sp->T_ff_Nm, lim) & sp_bounded(sp->range.lo_Nm, lim) &
+         sp_bounded(sp->range.hi_Nm, lim);
+}
+
+/* The reference's target velocity for the phase. */
+static sparky_real target_velocity(const sparky_ctrl_config *c, uint32_t phase,
+                                   const sparky_ctrl_setpoint *sp) {
+  const sparky_real cs = c->contact_speed_mps;
+  sparky_real vt = sp->v_mps;
+  vt = sp_sel((uint32_t)(phase == SPARKY_CTRL_APPROACH), clamp(vt, -cs, cs), vt);
+  vt = sp_sel((uint32_t)(phase == SPARKY_CTRL_BACK_AWAY), -sp_abs(vt), vt);
+  vt = sp_sel((uint32_t)(phase == SPARKY_CTRL_BALANCE) | (uint32_t)(phase == SPARKY_CTRL_RELEASE),
+              SP_R(0.0), vt);
+  return sp_sel((uint32_t)(phase == SPARKY_CTRL_PUSH), sp->v_plan_mps, vt);
+}
+
+/* The new reference (x_ref, v_ref, a_ref) of the sample into ref[0..2]:
+ * the velocity ramped at accel_max towards the target; in push the
+ * position follows the robot (the push law has no position term), so that
+ * balance after release holds where the robot is. */
+static void advance_reference(const sparky_ctrl_config *c, const sparky_ctrl_state *s,
+                              uint32_t phase, const sparky_ctrl_meas *z,
+                              const sparky_ctrl_setpoint *sp, sparky_real ref[3]) {
+  const sparky_real dt = SP_R(1.0) / c->rate_Hz;
+  const sparky_real dv_max = c->accel_max_mps2 * dt;
+  const sparky_real dv = clamp(target_velocity(c, phase, sp) - s->v_ref_mps, -dv_max, dv_max);
+  const sparky_real v = s->v_ref_mps + dv;
+  ref[0] = sp_sel((uint32_t)(phase == SPARKY_CTRL_PUSH), z->x_m, s->x_ref_m + v * dt);
+  ref[1] = v;
+  ref[2] = dv * c->rate_Hz;
+}
+
+/* The law's torque before the clamp (docs/model.md 11.5). */
+static sparky_real command(const sparky_ctrl_config *c, uint32_t phase, const sparky_ctrl_meas *z,
+                           const sparky_ctrl_setpoint *sp, const sparky_real ref[3]) {
+  const sparky_real phi_ref = c->lean_rad_per_mps2 * ref[2];
+  const sparky_real u_bal = -(c->K[0] * (z->x_m - ref[0]) + c->K[1] * (z->v_mps - ref[1]) +
+                              c->K[2] * (z->phi_rad - phi_ref) + c->K[3] * z->phi_dot_radps) +
+                            c->ff_Nm_per_mps2 * ref[2];
+  const sparky_real u_push = sp->T_ff_Nm + c->push_gain_Nm_per_mps * (sp->v_plan_mps - z->v_mps);
+  return sp_sel((uint32_t)(phase == SPARKY_CTRL_PUSH), u_push, u_bal);
+}
+
+/* Clamp cmd to the phase's interval into out (torque, lo, hi, limit_bits,
+ * flags). */
+static void clamp_torque(const sparky_ctrl_config *c, uint32_t push, const sparky_ctrl_setpoint *sp,
+                         sparky_real cmd, sparky_ctrl_output *out) {
+  const sparky_real T = c->T_max_Nm;
+  const uint32_t empty = push & (((sp->range.flags & SPARKY_FLAG_INFEASIBLE) != 0u) |
+                                 (uint32_t)(sp->range.lo_Nm > sp->range.hi_Nm));
+  const sparky_real rlo = sp_max(sp->range.lo_Nm, -T), rhi = sp_min(sp->range.hi_Nm, T);
+  const sparky_real lo = sp_sel(empty, SP_R(0.0), sp_sel(push, rlo, -T));
+  const sparky_real hi = sp_sel(empty, SP_R(0.0), sp_sel(push, rhi, T));
+  const uint32_t lo_bits =
+      sp_usel(push, sp->range.lo_bits, 0u) | sp_bit_if((uint32_t)(lo <= -T), SPARKY_FLAG_TORQUE);
+  const uint32_t hi_bits =
+      sp_usel(push, sp->range.hi_bits, 0u) | sp_bit_if((uint32_t)(hi >= T), SPARKY_FLAG_TORQUE);
+  const uint32_t below = (uint32_t)(cmd < lo), above = (uint32_t)(cmd > hi);
+  out->command_Nm = cmd;
+  out->lo_Nm = lo;
+  out->hi_Nm = hi;
+  /* chosen with the flags already computed: as sp_min beside the same
+   * compare, gcc made a branch of it */
+  out->torque_Nm = sp_sel(below, lo, sp_sel(above, hi, cmd));
+  out->limit_bits = sp_usel(below, lo_bits, 0u) | sp_usel(above, hi_bits, 0u);
+  out->flags |=
+      sp_bit_if(below | above, SPARKY_CTRL_FLAG_CLAMPED) | sp_bit_if(empty, SPARKY_CTRL_FLAG_RANGE);
+}
+
+/* The contact estimate of docs/model.md 11.7 into n (a copy of s updated),
+ * from the measurement and the previous sample's torque. */
+static void update_contact(const sparky_ctrl_config *c, const sparky_ctrl_state *s,
+                           const sparky_ctrl_meas *z, sparky_ctrl_state *n) {
+  const sparky_real a_meas = (z->v_mps - s->v_prev_mps) * c->rate_Hz;
+  const sparky_real acc = s->accel_mps2 + c->accel_filter * (a_meas - s->accel_mps2);
+  const sparky_real pred =
+      c->pred_phi_mps2_per_rad * z->phi_rad + c->pred_T_mps2_per_Nm * s->torque_prev_Nm;
+  const sparky_real F = c->mass_eff_kg * (pred - acc);
+  const uint32_t above = (uint32_t)(F > c->contact_force_N);
+  const uint32_t below = (uint32_t)(F < SP_R(0.5) * c->contact_force_N);
+  const uint32_t cap = 0x7fffffffu;
+  n->above = sp_usel(above, s->above + (uint32_t)(s->above < cap), 0u);
+  n->below = sp_usel(below, s->below + (uint32_t)(s->below < cap), 0u);
+  const uint32_t on = (uint32_t)(n->above >= c->contact_samples);
+  const uint32_t off = (uint32_t)(n->below >= c->contact_samples);
+  n->contact = sp_usel(s->contact & 1u, off ^ 1u, on);
+  n->v_prev_mps = z->v_mps;
+  n->accel_mps2 = acc;
+  n->force_est_N = F;
+}
+
+/* *s = ok ? *n : *s, field by field. */
+static void commit_state(uint32_t ok, const sparky_ctrl_state *n, sparky_ctrl_state *s) {
+  s->x_ref_m = sp_sel(ok, n->x_ref_m, s->x_ref_m);
+  s->v_ref_mps = sp_sel(ok, n->v_ref_mps, s->v_ref_mps);
+  s->a_ref_mps2 = sp_sel(ok, n->a_ref_mps2, s->a_ref_mps2);
+  s->v_prev_mps = sp_sel(ok, n->v_prev_mps, s->v_prev_mps);
+  s->accel_mps2 = sp_sel(ok, n->accel_mps2, s->accel_mps2);
+  s->torque_prev_Nm = sp_sel(ok, n->torque_prev_Nm, s->torque_prev_Nm);
+  s->force_est_N = sp_sel(ok, n->force_est_N, s->force_est_N);
+  s->above = sp_usel(ok, n->above, s->above);
+  s->below = sp_usel(ok, n->below, s->below);
+  s->contact = sp_usel(ok, n->contact, s->contact);
+  s->phase = sp_usel(ok, n->phase, s->phase);
+}
+
+uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
+                          const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp,
+                          sparky_ctrl_output *out) {
+  const uint32_t cfg = config_ok(c), in = input_ok(z, sp);
+  const uint32_t phase_ok = (uint32_t)(s->phase < (uint32_t)SPARKY_CTRL_PHASES);
+  const uint32_t ok = cfg & in & phase_ok;
+  const uint32_t phase = sp_usel(phase_ok, s->phase, SPARKY_CTRL_BALANCE);
+  out->flags =
+      sp_bit_if(cfg ^ 1u, SPARKY_FLAG_PARAMS) | sp_bit_if((in & phase_ok) ^ 1u, SPARKY_FLAG_INPUT);
+  sparky_real ref[3];
+  advance_reference(c, s, phase, z, sp, ref);
+  const sparky_real cmd = command(c, phase, z, sp, ref);
+  clamp_torque(c, (uint32_t)(phase == SPARKY_CTRL_PUSH), sp, cmd, out);
+  sparky_ctrl_state n = *s;
+  n.phase = phase;
+  n.x_ref_m = ref[0];
+  n.v_ref_mps = ref[1];
+  n.a_ref_mps2 = ref[2];
+  update_contact(c, s, z, &n);
+  /* a bad sample applies no torque and leaves the memory as it was */
+  out->torque_Nm = sp_sel(ok, out->torque_Nm, SP_R(0.0));
+  out->command_Nm = sp_sel(ok, out->command_Nm, SP_R(0.0));
+  out->lo_Nm = sp_sel(ok, out->lo_Nm, SP_R(0.0));
+  out->hi_Nm = sp_sel(ok, out->hi_Nm, SP_R(0.0));
+  out->limit_bits = sp_usel(ok, out->limit_bits, 0u);
+  n.torque_prev_Nm = out->torque_Nm;
+  commit_state(ok, &n, s);
+  out->contact = s->contact;
+  out->force_est_N = s->force_est_N;
+  return out->flags;
+}
