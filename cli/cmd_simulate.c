@@ -14,6 +14,7 @@
 #include "profile.h"
 #include "progress.h"
 #include "sim.h"
+#include "sim_closed.h"
 #include "sim_full.h"
 #include "sim_report.h"
 #include "statecols.h"
@@ -53,6 +54,12 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"torso-inertia", 1, SIM_FULL_O_I2, 0},
                                        {"restitution", 1, SIM_FULL_O_RESTITUTION, 0},
                                        {"compare", 0, SIM_FULL_O_COMPARE, 0},
+                                       {"controller", 1, SIM_CLOSED_O_CONTROLLER, 0},
+                                       {"ctrl-delay", 1, SIM_CLOSED_O_DELAY, 0},
+                                       {"imu-noise", 1, SIM_CLOSED_O_NOISE, 0},
+                                       {"seed", 1, SIM_CLOSED_O_SEED, 0},
+                                       {"ctrl-velocity", 1, SIM_CLOSED_O_VELOCITY, 0},
+                                       {"ctrl-stop-at", 1, SIM_CLOSED_O_STOP_AT, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
@@ -89,6 +96,7 @@ static void usage(FILE *f) {
         "                       default 10000)\n",
         f);
   sim_full_usage(f);
+  sim_closed_usage(f);
   fputs("\n"
         "Inputs are constant (--theta --phi --torque) unless --profile or --track-profile\n"
         "(which exclude --theta --phi --torque) or --track-velocity (which excludes\n"
@@ -127,8 +135,9 @@ typedef struct sim_opts {
   const char *track_profile_path;
   int track;
   int gain_given;
-  int fail_on_violation; /**< --on-violation fail: exit CLI_VIOLATION at a violation */
-  sim_full_opts full;    /**< --model and the full model's body parameters */
+  int fail_on_violation;  /**< --on-violation fail: exit CLI_VIOLATION at a violation */
+  sim_full_opts full;     /**< --model and the full model's body parameters */
+  sim_closed_opts closed; /**< --controller and the closed loop's options */
 } sim_opts;
 
 static int num(const char *opt, const char *arg, double *out) {
@@ -168,7 +177,10 @@ static int on_opt(int code, const char *arg, void *ctx) {
       return CLI_USAGE;
     }
     return CLI_OK;
-  default: return code >= SIM_FULL_O_MODEL ? sim_full_option(code, arg, &o->full) : CLI_USAGE;
+  default:
+    if (code >= SIM_CLOSED_O_CONTROLLER)
+      return sim_closed_option(code, arg, &o->closed);
+    return code >= SIM_FULL_O_MODEL ? sim_full_option(code, arg, &o->full) : CLI_USAGE;
   }
 }
 
@@ -682,6 +694,18 @@ int cmd_simulate(int argc, char **argv) {
               "--model full");
     cli_profile_free(&prof);
     return CLI_USAGE;
+  }
+  if ((o.closed.controller != NULL || o.closed.any) &&
+      (!o.full.full || o.closed.controller == NULL)) {
+    cli_error("simulate: --controller needs --model full, and --ctrl-delay, --imu-noise, --seed, "
+              "--ctrl-velocity, --ctrl-stop-at need --controller");
+    cli_profile_free(&prof);
+    return CLI_USAGE;
+  }
+  if (o.closed.controller != NULL) {
+    rc = sim_closed_command(&c, &o.cfg, &o.full, &o.closed);
+    cli_profile_free(&prof);
+    return rc;
   }
   if (o.full.full) {
     int stopped = 0;

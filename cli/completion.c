@@ -31,7 +31,7 @@ static void collect(const char *sub, unsigned accept, const cli_extra_opt *opts,
  * "--OPT FILE" of every --help is here). */
 static int takes_file(const char *name) {
   static const char *const files[] = {"params",  "output",        "gnuplot", "plot",
-                                      "profile", "track-profile", "input"};
+                                      "profile", "track-profile", "input",   "controller"};
   const char *bare = strncmp(name, "--", 2) == 0 ? name + 2 : name;
   for (size_t i = 0; i < sizeof files / sizeof files[0]; ++i) {
     if (strcmp(bare, files[i]) == 0)

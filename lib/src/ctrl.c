@@ -42,6 +42,7 @@ uint32_t sparky_ctrl_config_init(sparky_ctrl_config *c, const sparky_full_model 
   c->contact_speed_mps = SP_R(0.1);
   c->ff_Nm_per_mps2 = Kw * p->r1_m;
   c->lean_rad_per_mps2 = (m->m2r2_kgm + Kw * p->r1_m) / (m->m2r2_kgm * p->g_mps2);
+  c->ff_filter = SP_R(1.0) / (SP_R(1.0) + SP_R(0.2) * c->rate_Hz);
   c->push_gain_Nm_per_mps = sp_abs(c->K[1]);
   c->pred_phi_mps2_per_rad = pl.A[1][2];
   c->pred_T_mps2_per_Nm = pl.B[1];
@@ -86,8 +87,9 @@ static uint32_t config_ok(const sparky_ctrl_config *c) {
                 sp_bounded(c->accel_max_mps2, lim) & sp_pos(c->contact_speed_mps) &
                 sp_bounded(c->contact_speed_mps, lim) & sp_pos(c->contact_force_N) &
                 sp_bounded(c->contact_force_N, lim) & sp_pos(c->mass_eff_kg) &
-                sp_bounded(c->mass_eff_kg, lim) & sp_pos(c->accel_filter) &
-                (uint32_t)(c->accel_filter <= SP_R(1.0)) & (uint32_t)(c->contact_samples >= 1u);
+                sp_bounded(c->mass_eff_kg, lim) & sp_pos(c->accel_filter) & sp_pos(c->ff_filter) &
+                (uint32_t)(c->ff_filter <= SP_R(1.0)) & (uint32_t)(c->accel_filter <= SP_R(1.0)) &
+                (uint32_t)(c->contact_samples >= 1u);
   /* written out: a loop would be a backward branch on the Cortex-M4F */
   ok &= sp_bounded(c->K[0], lim) & sp_bounded(c->K[1], lim) & sp_bounded(c->K[2], lim) &
         sp_bounded(c->K[3], lim) & sp_bounded(c->ff_Nm_per_mps2, lim) &
@@ -119,7 +121,8 @@ static sparky_real target_velocity(const sparky_ctrl_config *c, uint32_t phase,
 }
 
 /* The new reference (x_ref, v_ref, a_ref) of the sample into ref[0..2]:
- * the velocity ramped at accel_max towards the target; in push the
+ * the velocity ramped at accel_max towards the target, its acceleration
+ * filtered (ff_filter) for the lean and the feed-forward; in push the
  * position follows the robot (the push law has no position term), so that
  * balance after release holds where the robot is. */
 static void advance_reference(const sparky_ctrl_config *c, const sparky_ctrl_state *s,
@@ -131,7 +134,7 @@ static void advance_reference(const sparky_ctrl_config *c, const sparky_ctrl_sta
   const sparky_real v = s->v_ref_mps + dv;
   ref[0] = sp_sel((uint32_t)(phase == SPARKY_CTRL_PUSH), z->x_m, s->x_ref_m + v * dt);
   ref[1] = v;
-  ref[2] = dv * c->rate_Hz;
+  ref[2] = s->a_ref_mps2 + c->ff_filter * (dv * c->rate_Hz - s->a_ref_mps2);
 }
 
 /* The law's torque before the clamp (docs/model.md 11.5). */

@@ -3210,6 +3210,69 @@ def test_gains(d):
           "gains --max-iter 10: did not converge, exit 1, no file (%d %r)" % (rc, err.strip()))
 
 
+def test_simulate_closed(d):
+    """simulate --model full --controller: the balance controller of gains
+    against the full model.  From 0.05 rad of pitch at rest it returns to
+    balance (|phi| never above its start, below 1e-3 rad after 5 s) within
+    5 cm of its start; it drives at 0.3 m/s and stops; one sample of delay
+    and 0.5 deg/s of IMU noise change neither; bad options exit 2; a fall
+    or a slip ends the run, exit 1, rows kept."""
+    g = os.path.join(d, "closed.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    base = ["simulate", "--model", "full", "--controller", g, "--format", "csv"]
+
+    def rows_of(out):
+        return [{k: (float(v) if k != "phase" else v) for k, v in r.items()} for r in csv.DictReader(io.StringIO(out))]
+
+    rc, out, err = run(base + ["--phi", "0.05", "--duration", "5", "--dt-out", "0.01"])
+    rows = rows_of(out) if rc == 0 else []
+    mphi = max(abs(r["phi"]) for r in rows) if rows else 9
+    mx = max(abs(r["x"]) for r in rows) if rows else 9
+    end = rows[-1] if rows else {"t": 0, "phi": 9, "v": 9, "x": 9}
+    print("closed loop, balance: largest |phi| %.6g rad, largest |x| %.6g m; at t = %g s phi %.3g rad, v %.3g m/s, x %.3g m"
+          % (mphi, mx, end["t"], end["phi"], end["v"], end["x"]))
+    check(rc0 == 0 and rc == 0 and abs(end["t"] - 5) < 1e-9 and mphi <= 0.05 + 1e-9 and abs(end["phi"]) < 1e-3
+          and abs(end["v"]) < 1e-3 and mx < 0.05 and "closed loop at 1000 Hz" in err,
+          "simulate --controller: back to balance from 0.05 rad, within 5 cm of the start (%d %r)" % (rc, err.strip()))
+    rc, out, err = run(base + ["--ctrl-velocity", "0.3", "--ctrl-stop-at", "3", "--duration", "7", "--dt-out", "0.01", "-q"])
+    rows = rows_of(out) if rc == 0 else []
+    at3 = [r for r in rows if abs(r["t"] - 3) < 1e-9]
+    mphi = max(abs(r["phi"]) for r in rows) if rows else 9
+    end = rows[-1] if rows else {"v": 9, "x": 0}
+    late = [r["x"] for r in rows if r["t"] >= 6.5]
+    print("closed loop, drive: v at 3 s %s m/s, largest |phi| %.4g rad, at 7 s v %.3g m/s, x %.4g m"
+          % (at3[0]["v"] if at3 else None, mphi, end["v"], end["x"]))
+    check(rc == 0 and err == "" and at3 and abs(at3[0]["v"] - 0.3) < 0.01 and mphi < 0.15 and abs(end["v"]) < 0.005
+          and late and max(late) - min(late) < 0.005 and {r["phase"] for r in rows} == {"drive", "balance"},
+          "simulate --controller --ctrl-velocity 0.3 --ctrl-stop-at 3: drives at 0.3 m/s, then stops balanced (%d %r)"
+          % (rc, err.strip()))
+    rc, out, err = run(base + ["--phi", "0.05", "--duration", "5", "--dt-out", "0.01", "--ctrl-delay", "1",
+                               "--imu-noise", "%.9g" % (0.5 * math.pi / 180), "--seed", "3", "-q"])
+    rows = rows_of(out) if rc == 0 else []
+    mx = max(abs(r["x"]) for r in rows) if rows else 9
+    tail = [abs(r["phi"]) for r in rows if r["t"] >= 4]
+    check(rc == 0 and mx < 0.05 and tail and max(tail) < 2e-3 and max(abs(r["phi"]) for r in rows) <= 0.05 + 1e-3,
+          "simulate --controller with one sample of delay and 0.5 deg/s of IMU noise: still balanced (%d, %g m, %s)"
+          % (rc, mx, max(tail) if tail else None))
+    o = os.path.join(d, "fall.csv")
+    rc, out, err = run(base + ["--phi", "0.5", "--duration", "5", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    check(rc == 1 and "the closed loop ends there" in err and len(rows) >= 2,
+          "simulate --controller from 0.5 rad: the run ends where the mode fails, exit 1, rows kept (%d %r)" % (rc, err.strip()))
+    bad = os.path.join(d, "bad.gains")
+    with open(bad, "w") as f:
+        f.write("rate_Hz = 1000\nK_x = 1\n")
+    for args, needles in [(["simulate", "--controller", g], ["needs --model full"]),
+                          (["simulate", "--model", "full", "--ctrl-delay", "1"], ["need --controller"]),
+                          (base[:4] + [os.path.join(d, "none.gains")], ["none.gains", "cannot open"]),
+                          (base[:4] + [bad], ["bad.gains", "K_v", "missing"]),
+                          (base + ["--ctrl-delay", "65"], ["--ctrl-delay"]),
+                          (base + ["--imu-noise", "-1"], ["--imu-noise"]),
+                          (base + ["--ctrl-stop-at", "2"], ["--ctrl-stop-at needs --ctrl-velocity"]),
+                          (base + ["--torque", "3"], ["--controller runs the robot alone"])]:
+        expect_usage(args, needles, " ".join(args[4:] if len(args) > 4 else args), d, out_name="closed-bad.csv")
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3247,6 +3310,7 @@ def main():
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
         test_gains(d)
+        test_simulate_closed(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)

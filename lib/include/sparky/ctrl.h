@@ -98,6 +98,10 @@ typedef struct sparky_ctrl_config {
   sparky_real ff_Nm_per_mps2;        /**< u_ff per planned acceleration: K_w r1 */
   sparky_real lean_rad_per_mps2;     /**< phi_ref per planned acceleration: (m2 r2 + K_w r1) /
                                          (m2 g r2) */
+  sparky_real ff_filter;             /**< first-order filter coefficient, in (0, 1], of the
+                                          reference's acceleration that feeds the lean and the
+                                          feed-forward (default: a 0.2 s time constant at
+                                          rate_Hz): a step of it would kick the torso at once */
   sparky_real push_gain_Nm_per_mps;  /**< push: velocity feedback (default K_v's magnitude) */
   sparky_real pred_phi_mps2_per_rad; /**< free robot: x'' per pitch, the plant's A[1][2] */
   sparky_real pred_T_mps2_per_Nm;    /**< free robot: x'' per torque, the plant's B[1] */
