@@ -3320,6 +3320,118 @@ def test_simulate_full_tolerances(d):
         check(rc == 2 and not os.path.exists(o) and "--model full: --rtol must be at most" in err,
               "simulate --model full %s: too coarse for the mode logic, exit 2, no file (%d %r)"
               % (" ".join(tol), rc, err.strip()))
+def read_gains(text):
+    """The keys of a gains file and its comment lines."""
+    keys, comments = {}, []
+    for line in text.splitlines():
+        if line.startswith("#"):
+            comments.append(line)
+            continue
+        body = line.split("#")[0].strip()
+        if body:
+            k, v = (x.strip() for x in body.split("=", 1))
+            keys[k] = float(v)
+    return keys, comments
+
+
+def test_gains(d):
+    """gains: the LQR design about balance; its file holds the gains with the
+    closed-loop eigenvalues inside the unit circle and a small Riccati
+    residual; every bad input exit 2 and no file; no convergence exit 1."""
+    o = os.path.join(d, "sparky.gains")
+    rc, out, err = run(["gains", "-o", o])
+    text = open(o).read() if os.path.exists(o) else ""
+    keys, comments = read_gains(text)
+    cl = [c for c in comments if c.startswith("# closed-loop eigenvalues:")]
+    mods = [float(m) for m in re.findall(r"\(\|z\| ([0-9.e+-]+)\)", cl[0])] if cl else []
+    res = [float(m) for m in re.findall(r"residual ([0-9.e+-]+)", text)]
+    print("gains: K = %s; closed-loop |z| %s; residual %s" % (
+        [keys.get(k) for k in ("K_x", "K_v", "K_phi", "K_phi_dot")], mods, res))
+    check(rc == 0 and err == "" and out == "" and sorted(keys) == sorted(["rate_Hz", "K_x", "K_v", "K_phi", "K_phi_dot"])
+          and keys["rate_Hz"] == 1000 and len(mods) == 4 and all(m < 1 for m in mods) and res and res[0] < 1e-9
+          and keys["K_phi"] < 0 and "# phase margin:" in text,
+          "gains: K written, every closed-loop |z| < 1, residual < 1e-9 (%d %r)" % (rc, err.strip()))
+    rc, out2, err = run(["gains", "-o", "-", "--rate-hz", "200", "--q", "100,1,100,1", "--r", "0.1", "-v"])
+    keys2, _ = read_gains(out2)
+    check(rc == 0 and keys2.get("rate_Hz") == 200 and "Riccati iterations, residual" in err
+          and "Q = diag(100, 1, 100, 1), R = 0.1" in out2 and keys2.get("K_x") != keys.get("K_x"),
+          "gains -o - --rate-hz --q --r -v: the design's inputs in the file, the summary on stderr (%d %r)" % (rc, err.strip()))
+    for args, needles in [(["--rate-hz", "0"], ["--rate-hz", "outside"]), (["--rate-hz", "nan"], ["not finite"]),
+                          (["--q", "1,2,3"], ["--q", "four numbers"]), (["--q", "1,2,3,-4"], ["four numbers >= 0"]),
+                          (["--q", "a,b,c,d"], ["--q"]), (["--r", "0"], ["--r", "above 0"]), (["--r", "x"], ["--r"]),
+                          (["--max-iter", "0"], ["--max-iter"]), (["--format", "csv"], ["--format does not apply"]),
+                          (["--set", "m2=-1"], ["m2"]), (["--set", "J_w=-1"], ["body parameters"]),
+                          (["--params", os.path.join(d, "none.params")], ["none.params", "cannot open"]),
+                          (["extra"], [])]:
+        expect_usage(["gains"] + args, needles, "gains " + " ".join(args), d, out_name="bad.gains")
+    out_path = os.path.join(d, "noconv.gains")
+    rc, out, err = run(["gains", "--max-iter", "10", "-o", out_path])
+    check(rc == 1 and "did not converge: 10 iterations" in err and "no gains written" in err
+          and not os.path.exists(out_path),
+          "gains --max-iter 10: did not converge, exit 1, no file (%d %r)" % (rc, err.strip()))
+
+
+def test_simulate_closed(d):
+    """simulate --model full --controller: the balance controller of gains
+    against the full model.  From 0.05 rad of pitch at rest it returns to
+    balance (|phi| never above its start, below 1e-3 rad after 5 s) within
+    5 cm of its start; it drives at 0.3 m/s and stops; one sample of delay
+    and 0.5 deg/s of IMU noise change neither; bad options exit 2; a fall
+    or a slip ends the run, exit 1, rows kept."""
+    g = os.path.join(d, "closed.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    base = ["simulate", "--model", "full", "--controller", g, "--format", "csv"]
+
+    def rows_of(out):
+        return [{k: (float(v) if k != "phase" else v) for k, v in r.items()} for r in csv.DictReader(io.StringIO(out))]
+
+    rc, out, err = run(base + ["--phi", "0.05", "--duration", "5", "--dt-out", "0.01"])
+    rows = rows_of(out) if rc == 0 else []
+    mphi = max(abs(r["phi"]) for r in rows) if rows else 9
+    mx = max(abs(r["x"]) for r in rows) if rows else 9
+    end = rows[-1] if rows else {"t": 0, "phi": 9, "v": 9, "x": 9}
+    print("closed loop, balance: largest |phi| %.6g rad, largest |x| %.6g m; at t = %g s phi %.3g rad, v %.3g m/s, x %.3g m"
+          % (mphi, mx, end["t"], end["phi"], end["v"], end["x"]))
+    check(rc0 == 0 and rc == 0 and abs(end["t"] - 5) < 1e-9 and mphi <= 0.05 + 1e-9 and abs(end["phi"]) < 1e-3
+          and abs(end["v"]) < 1e-3 and mx < 0.05 and "closed loop at 1000 Hz" in err,
+          "simulate --controller: back to balance from 0.05 rad, within 5 cm of the start (%d %r)" % (rc, err.strip()))
+    rc, out, err = run(base + ["--ctrl-velocity", "0.3", "--ctrl-stop-at", "3", "--duration", "7", "--dt-out", "0.01", "-q"])
+    rows = rows_of(out) if rc == 0 else []
+    at3 = [r for r in rows if abs(r["t"] - 3) < 1e-9]
+    mphi = max(abs(r["phi"]) for r in rows) if rows else 9
+    end = rows[-1] if rows else {"v": 9, "x": 0}
+    late = [r["x"] for r in rows if r["t"] >= 6.5]
+    print("closed loop, drive: v at 3 s %s m/s, largest |phi| %.4g rad, at 7 s v %.3g m/s, x %.4g m"
+          % (at3[0]["v"] if at3 else None, mphi, end["v"], end["x"]))
+    check(rc == 0 and err == "" and at3 and abs(at3[0]["v"] - 0.3) < 0.01 and mphi < 0.15 and abs(end["v"]) < 0.005
+          and late and max(late) - min(late) < 0.005 and {r["phase"] for r in rows} == {"drive", "balance"},
+          "simulate --controller --ctrl-velocity 0.3 --ctrl-stop-at 3: drives at 0.3 m/s, then stops balanced (%d %r)"
+          % (rc, err.strip()))
+    rc, out, err = run(base + ["--phi", "0.05", "--duration", "5", "--dt-out", "0.01", "--ctrl-delay", "1",
+                               "--imu-noise", "%.9g" % (0.5 * math.pi / 180), "--seed", "3", "-q"])
+    rows = rows_of(out) if rc == 0 else []
+    mx = max(abs(r["x"]) for r in rows) if rows else 9
+    tail = [abs(r["phi"]) for r in rows if r["t"] >= 4]
+    check(rc == 0 and mx < 0.05 and tail and max(tail) < 2e-3 and max(abs(r["phi"]) for r in rows) <= 0.05 + 1e-3,
+          "simulate --controller with one sample of delay and 0.5 deg/s of IMU noise: still balanced (%d, %g m, %s)"
+          % (rc, mx, max(tail) if tail else None))
+    o = os.path.join(d, "fall.csv")
+    rc, out, err = run(base + ["--phi", "0.5", "--duration", "5", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    check(rc == 1 and "the closed loop ends there" in err and len(rows) >= 2,
+          "simulate --controller from 0.5 rad: the run ends where the mode fails, exit 1, rows kept (%d %r)" % (rc, err.strip()))
+    bad = os.path.join(d, "bad.gains")
+    with open(bad, "w") as f:
+        f.write("rate_Hz = 1000\nK_x = 1\n")
+    for args, needles in [(["simulate", "--controller", g], ["needs --model full"]),
+                          (["simulate", "--model", "full", "--ctrl-delay", "1"], ["need --controller"]),
+                          (base[:4] + [os.path.join(d, "none.gains")], ["none.gains", "cannot open"]),
+                          (base[:4] + [bad], ["bad.gains", "K_v", "missing"]),
+                          (base + ["--ctrl-delay", "65"], ["--ctrl-delay"]),
+                          (base + ["--imu-noise", "-1"], ["--imu-noise"]),
+                          (base + ["--ctrl-stop-at", "2"], ["--ctrl-stop-at needs --ctrl-velocity"]),
+                          (base + ["--torque", "3"], ["--controller runs the robot alone"])]:
+        expect_usage(args, needles, " ".join(args[4:] if len(args) > 4 else args), d, out_name="closed-bad.csv")
 
 
 def main():
@@ -3365,6 +3477,8 @@ def main():
         test_simulate_full_default_pose(d)
         test_simulate_full_mode_note(d)
         test_simulate_full_tolerances(d)
+        test_gains(d)
+        test_simulate_closed(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
