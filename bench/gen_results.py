@@ -161,6 +161,28 @@ PYTHON_INTRO = (
     "Python call.")
 
 
+PYTHON_NOTES = (
+    "What this shows. sparky.forward returns a fresh record array of 176-byte rows (the CLI's "
+    "24 columns), so every call maps new memory and writes all of it: the floor rows measure "
+    "that cost alone, in the same rounds, and bound the ratio to numpy that any version "
+    "returning such an array could reach, however fast its arithmetic. On a grid the C loop "
+    "linearises once per theta (sparky_model_linearize) and evaluates the torques of the row "
+    "in the library's SIMD lanes (sparky_linear_evaluate_n), writing each state straight into "
+    "its row, the GIL released; what it adds to the floor is the library's evaluation (a "
+    "profile, perf record, puts the rest of a call in the kernel's zeroing of the new pages "
+    "and in the copy into the rows). The numpy version computes the theta-only terms once per "
+    "row by broadcasting and writes its columns into arrays that the allocator recycles from "
+    "call to call (each smaller than glibc's mmap threshold), so it pays the page zeroing only "
+    "once. The 10 times target is therefore out of reach for a fresh 176-byte row per point "
+    "on this machine; sparky.forward's margin over the floor is the library's own evaluation. "
+    "Scattered points (each its own theta and phi) linearise at every point, bit for bit "
+    "sparky_forward as eval computes, where numpy does only the forward solve. A scalar call "
+    "computes in C from the Python floats without making an input array; what it costs is "
+    "the Python layer (the checks of its arguments, the choice of model) and numpy's making "
+    "of the 0-d record array (numpy.recarray runs Python code on each new array), the "
+    "library's evaluation a small part of it (callgrind).")
+
+
 def python_section(w, rdir):
     """Section 8 from bench/python_bench.py --markdown (python.md), when it ran."""
     w("## 8. The Python package: sparky.forward against numpy and the CLI")
@@ -170,6 +192,8 @@ def python_section(w, rdir):
     path = os.path.join(rdir, "python.md")
     if os.path.exists(path):
         w(open(path).read().rstrip("\n"))
+        w("")
+        w(PYTHON_NOTES)
     else:
         w("Not run: build/venv had no sparky when `make bench` ran (`make python`).")
     w("")

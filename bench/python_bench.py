@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -106,12 +107,32 @@ def check_numpy(p: dict[str, float], theta: Any, phi: Any, T: Any) -> str:
     return f"max |difference| {worst / scale:.1e} of the force scale, flags differ at {diff}"
 
 
-def best(fn: Callable[[], object], repeat: int) -> list[float]:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
+FLOOR_FRESH = "floor: a fresh float64 array of the result's bytes, filled (np.empty + fill)"
+FLOOR_REUSED = "floor: the same bytes filled in an array allocated once"
+
+
+def timed(fn: Callable[[], object]) -> tuple[float, float]:
+    """(wall, CPU) seconds of one call.  CPU is this thread's user + system
+    time (the kernel's zeroing of fresh pages included) plus, for a
+    subprocess, the children's; on a shared machine it leaves out the
+    periods spent waiting for a core, which wall time counts."""
+    c0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0, t0 = time.perf_counter(), time.thread_time()
+    fn()
+    t1, w1 = time.thread_time(), time.perf_counter()
+    c1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    child = (c1.ru_utime - c0.ru_utime) + (c1.ru_stime - c0.ru_stime)
+    return w1 - w0, t1 - t0 + child
+
+
+def rounds(contenders: dict[str, Callable[[], object]],
+           repeat: int) -> dict[str, list[tuple[float, float]]]:
+    """Each contender once per round, the order rotating each round."""
+    times: dict[str, list[tuple[float, float]]] = {k: [] for k in contenders}
+    names = list(contenders)
+    for r in range(repeat):
+        for name in names[r % len(names):] + names[:r % len(names)]:
+            times[name].append(timed(contenders[name]))
     return times
 
 
@@ -150,6 +171,10 @@ def main() -> None:
         sp_ = rng.uniform(-0.5, 0.5, n * n)
         sq_ = rng.uniform(-30.0, 30.0, n * n)
         check_numpy(p, st_, sp_, sq_)
+        # the memory floor: the bytes of sparky.forward's result written once,
+        # into a fresh array (as every call's result is) and into one reused
+        result_bytes = n * n * sparky.forward(1.3, 0.1, 8.0).dtype.itemsize
+        reused = np.empty(result_bytes // 8)
         th_full, tq_full = np.meshgrid(theta[:, 0], torque[0], indexing="ij")
         contenders = {
             "sparky.forward": lambda: sparky.forward(theta, 0.1, torque, on_invalid="nan"),
@@ -160,49 +185,96 @@ def main() -> None:
             "sparky-dyn sweep --format npy + numpy.load": cli,
             "scattered: sparky.forward": lambda: sparky.forward(st_, sp_, sq_, on_invalid="nan"),
             "scattered: numpy closed form": lambda: numpy_forward(p, st_, sp_, sq_),
+            FLOOR_FRESH: lambda: np.empty(result_bytes // 8).fill(1.0),
+            FLOOR_REUSED: lambda: reused.fill(1.0),
         }
-        times: dict[str, list[float]] = {k: [] for k in contenders}
-        for _ in range(args.repeat):  # interleaved: the machine is shared
-            for name, fn in contenders.items():
-                times[name] += best(fn, 1)
-    med = {k: statistics.median(v) for k, v in times.items()}
+        times = rounds(contenders, args.repeat)
 
     def plain(a: float, b: float, c: float) -> float:
         return a + b + c
 
     number = 20000
-    t_scalar = statistics.median(timeit.repeat(lambda: sparky.forward(1.3, 0.1, 8.0),
-                                               number=number, repeat=args.repeat)) / number
-    t_plain = statistics.median(timeit.repeat(lambda: plain(1.3, 0.1, 8.0), number=number,
-                                              repeat=args.repeat)) / number
+    calls = rounds({"sparky": lambda: timeit.timeit(lambda: sparky.forward(1.3, 0.1, 8.0),
+                                                    number=number),
+                    "plain": lambda: timeit.timeit(lambda: plain(1.3, 0.1, 8.0),
+                                                   number=number)}, args.repeat)
+    report(args, n, times, calls, number, agreement)
+
+
+def median(xs: list[float]) -> float:
+    return statistics.median(xs)
+
+
+def report(args: argparse.Namespace, n: int, times: dict[str, list[tuple[float, float]]],
+           calls: dict[str, list[tuple[float, float]]], number: int, agreement: str) -> None:
     points = n * n
-    rows = [(k, v, v / med["scattered: sparky.forward" if k.startswith("scattered") else
-                         "sparky.forward"]) for k, v in med.items()]
+    nbytes = points * sparky.forward(1.3, 0.1, 8.0).dtype.itemsize
+    wall = {k: median([w for w, _ in v]) for k, v in times.items()}
+    cpu = {k: median([c for _, c in v]) for k, v in times.items()}
+
+    def base(k: str) -> str:
+        return "scattered: sparky.forward" if k.startswith("scattered") else "sparky.forward"
+
+    def per_round(k: str, ref: str, i: int) -> list[float]:
+        return [a[i] / b[i] for a, b in zip(times[k], times[ref])]
+
+    fastest_np = min((k for k in times if k.startswith("numpy")), key=lambda k: cpu[k])
+    cli = "sparky-dyn sweep --format npy + numpy.load"
+    r_np = per_round(fastest_np, "sparky.forward", 1)
+    r_cli = per_round("sparky.forward", cli, 1)
+    r_np_wall = per_round(fastest_np, "sparky.forward", 0)
+    r_cli_wall = per_round("sparky.forward", cli, 0)
+    # the best ratio to numpy that any sparky.forward returning a fresh
+    # record array could reach, were computing its rows free: numpy's time
+    # over the floor of writing their bytes once into fresh memory
+    r_floor = per_round(fastest_np, FLOOR_FRESH, 1)
+    r_above = per_round("sparky.forward", FLOOR_FRESH, 1)
+    t_scalar = median([c for _, c in calls["sparky"]]) / number
+    t_plain = median([c for _, c in calls["plain"]]) / number
     if args.markdown:
         print(f"`bench/python_bench.py --n {n} --repeat {args.repeat}` ({points:,} points, "
-              f"theta x torque, phi 0.1, push, forward; medians of {args.repeat} interleaved "
-              f"runs; {platform.machine()}, {os.cpu_count()} CPUs, Python "
-              f"{platform.python_version()}, numpy {np.__version__}):\n")
-        print("| contender | time (s) | ns per point | time / sparky.forward (same points) |")
-        print("|---|---|---|---|")
-        for k, v, r in rows:
-            print(f"| {k} | {v:.3f} | {v / points * 1e9:.1f} | {r:.2f} |")
+              f"theta x torque, phi 0.1, push, forward; {args.repeat} rounds, the contenders "
+              f"interleaved in each (order rotating), medians; CPU time is the calling "
+              f"thread's user + system time (the kernel's zeroing of the result's fresh pages "
+              f"included), plus the child's for the CLI; {platform.machine()}, "
+              f"{os.cpu_count()} CPUs, Python {platform.python_version()}, numpy "
+              f"{np.__version__}):\n")
+        print("| contender | CPU (s) | wall (s) | CPU ns per point | CPU / sparky.forward "
+              "(same points) |")
+        print("|---|---:|---:|---:|---:|")
+        for k in times:
+            print(f"| {k} | {cpu[k]:.3f} | {wall[k]:.3f} | {cpu[k] / points * 1e9:.1f} | "
+                  f"{cpu[k] / cpu[base(k)]:.2f} |")
         print(f"\nThe numpy version against sparky.forward: {agreement}.\n")
-        ratio_np = min(v for k, v in med.items() if k.startswith("numpy")) / med["sparky.forward"]
-        ratio_cli = med["sparky.forward"] / med["sparky-dyn sweep --format npy + numpy.load"]
-        print(f"Targets: sparky.forward at least 10 times faster than the fastest numpy version "
-              f"on the grid: {'met' if ratio_np >= 10 else 'NOT met'} ({ratio_np:.2f} times); "
-              f"within 1.5 times of sweep --format npy: {'met' if ratio_cli <= 1.5 else 'NOT met'} "
-              f"(sparky.forward takes {ratio_cli:.2f} of its time).\n")
-        print("| per call, scalar inputs | time (us) | / plain call |")
-        print("|---|---|---|")
+        ratio_np, ratio_cli = median(r_np), median(r_cli)
+        print(f"Targets, in CPU time (medians of the per-round ratios, their range in "
+              f"brackets; wall time beside): sparky.forward at least 10 times faster than the "
+              f"fastest numpy version on the grid ({fastest_np}): "
+              f"{'met' if ratio_np >= 10 else '**not met**'}, {ratio_np:.2f} times "
+              f"({min(r_np):.2f}..{max(r_np):.2f}; wall {median(r_np_wall):.2f}); within 1.5 "
+              f"times of sweep --format npy: {'met' if ratio_cli <= 1.5 else '**not met**'}, "
+              f"sparky.forward takes {ratio_cli:.2f} of its time ({min(r_cli):.2f}.."
+              f"{max(r_cli):.2f}; wall {median(r_cli_wall):.2f}).\n")
+        print(f"The floor: writing the result's {cpu[FLOOR_FRESH] / points * 1e9:.1f} ns per "
+              f"point into fresh memory (its {nbytes // 10**6} MB at "
+              f"{nbytes / cpu[FLOOR_FRESH] / 1e9:.1f} GB/s, the kernel's zeroing of the new "
+              f"pages included; {nbytes / cpu[FLOOR_REUSED] / 1e9:.1f} GB/s into memory "
+              f"already mapped) bounds the ratio to numpy at {median(r_floor):.2f} "
+              f"({min(r_floor):.2f}..{max(r_floor):.2f}) even if the rows cost nothing to "
+              f"compute; sparky.forward takes {median(r_above):.2f} times the floor.\n")
+        print("| per call, scalar inputs (CPU time, median of the rounds) | time (us) | "
+              "/ plain call |")
+        print("|---|---:|---:|")
         print(f"| sparky.forward(1.3, 0.1, 8.0) | {t_scalar * 1e6:.2f} | "
               f"{t_scalar / t_plain:.0f} |")
         print(f"| plain Python function of three arguments | {t_plain * 1e6:.3f} | 1 |")
     else:
-        for k, v, r in rows:
-            print(f"{k}: {v:.3f} s ({v / points * 1e9:.1f} ns/point, {r:.2f} x sparky.forward)")
+        for k in times:
+            print(f"{k}: CPU {cpu[k]:.3f} s, wall {wall[k]:.3f} s ({cpu[k] / points * 1e9:.1f} "
+                  f"CPU ns/point, {cpu[k] / cpu[base(k)]:.2f} x sparky.forward)")
         print(f"numpy vs sparky.forward: {agreement}")
+        print(f"floor (fresh memory) bounds the ratio to numpy at "
+              f"{median(r_floor):.2f}; sparky.forward takes {median(r_above):.2f} x the floor")
         print(f"per call: sparky.forward {t_scalar * 1e6:.2f} us, plain function "
               f"{t_plain * 1e6:.3f} us")
 

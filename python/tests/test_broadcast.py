@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import threading
+from typing import Any
 import time
 
 import numpy as np
@@ -100,3 +101,48 @@ def test_gil_is_released_during_the_loop() -> None:
     assert t1 - t0 > 0.05
     # held through the loop, the ticker would stop for all of it
     assert float(gaps.max()) < 0.5 * (t1 - t0), (float(gaps.max()), t1 - t0, len(during))
+
+
+Three = tuple[Any, Any, Any]
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_python_numbers_are_their_arrays(dtype: type) -> None:
+    """Python floats and ints take a path of their own (no arrays): the same bytes."""
+    cases: list[Three] = [(1.3, 0.1, 8.0), (1, 0, 8), (np.float64(1.3), 0.1, -3),
+                          (1.3, 0.1, 999_999), (1.3, True, 8.0), (1.3, 0.1, np.float32(8.5))]
+    for t, p, x in cases:
+        one = sparky.forward(t, p, x, dtype=dtype)
+        arrays = sparky.forward(np.asarray(t), np.asarray(p), np.asarray(x), dtype=dtype)
+        assert one.shape == () and isinstance(one, np.recarray)
+        assert one.tobytes() == arrays.tobytes(), (t, p, x)
+        at, ap = np.asarray(t), np.asarray(p)
+        for fn in (sparky.envelope, sparky.torque_range, sparky.push_pull):
+            assert fn(t, p, dtype=dtype).tobytes() == fn(at, ap, dtype=dtype).tobytes()
+        assert (sparky.inverse(t, p, 0.3, dtype=dtype).tobytes()
+                == sparky.inverse(at, ap, np.asarray(0.3), dtype=dtype).tobytes())
+    bad_cases: list[Three] = [(1.3, 0.1, 2**24 + 1), (1.3, 0.1, 2**70), (float("nan"), 0.1, 8.0)]
+    for t, p, x in bad_cases:
+        with pytest.raises((ValueError, TypeError)) as one_error:
+            sparky.forward(t, p, x, dtype=dtype)
+        with pytest.raises((ValueError, TypeError)) as array_error:
+            sparky.forward(np.asarray(t), np.asarray(p), np.asarray(x), dtype=dtype)
+        assert one_error.type is array_error.type
+        assert str(one_error.value) == str(array_error.value)
+
+
+def test_strides_of_every_kind() -> None:
+    """Reversed, strided and 0-d inputs, and a grid along either axis, as contiguous copies."""
+    th = np.linspace(0.3, 1.5, 24)
+    tq = np.linspace(-20, 20, 30)
+    cases: list[Three] = [
+        (th[::-1], 0.1, tq[:24]), (th[::2], np.asarray(0.1), tq[::2][:12]),
+        (th[:, None], 0.1, tq[None, :]), (th[None, :], 0.1, tq[:, None]),
+        (th[:, None, None], np.array([0.0, 0.2])[None, :, None], tq[None, None, ::3])]
+    for t, p, q in cases:
+        got = sparky.forward(t, p, q)
+        bt, bp, bq = (np.ascontiguousarray(x) for x in np.broadcast_arrays(t, p, q))
+        assert got.tobytes() == sparky.forward(bt, bp, bq).tobytes()
+        assert got.flags.c_contiguous
+        inv = sparky.inverse(t, p, 0.01 * np.asarray(q))
+        assert inv.tobytes() == sparky.inverse(bt, bp, 0.01 * bq).tobytes()

@@ -210,15 +210,28 @@ def test_private_module_checks_its_arguments() -> None:
     m = sparky.Params().model()
     out = np.empty(3, dtype=sparky.forward(1.3, 0.1, 8.0).dtype)
     x = np.ones(3)
+    K = sparky._core.KIND_STATE
+    run = sparky._core.run
     with pytest.raises(TypeError, match="model"):
-        sparky._core.forward(None, x, x, x, 1, 0, out)  # type: ignore[arg-type]
+        run(K, None, (x, x, x), 1, 0, out)  # type: ignore[arg-type]
     with pytest.raises(TypeError, match="float64"):
-        sparky._core.forward(m, x.astype(np.float32), x, x, 1, 0, out)
-    with pytest.raises(TypeError, match="contiguous"):
-        sparky._core.forward(m, np.ones(6)[::2], x, x, 1, 0, out)
-    with pytest.raises(ValueError, match="expected 3"):
-        sparky._core.forward(m, x, np.ones(4), x, 1, 0, out)
+        run(K, m, (x.astype(np.float32), x, x), 1, 0, out)
+    with pytest.raises(TypeError, match="aligned"):
+        unaligned = np.frombuffer(np.zeros(25, np.uint8).data, np.float64, 3, offset=1)
+        run(K, m, (unaligned, x, x), 1, 0, out)
+    with pytest.raises(ValueError, match="broadcast"):
+        run(K, m, (x, np.ones(4), x), 1, 0, out)
+    with pytest.raises(ValueError):  # out smaller than the broadcast of the inputs
+        run(K, m, (np.ones(6), x[:1], x[:1]), 1, 0, out)
     with pytest.raises(TypeError, match="out must be"):
-        sparky._core.forward(m, x, x, x, 1, 0, np.empty(3))
+        run(K, m, (x, x, x), 1, 0, np.empty(3))
+    with pytest.raises(ValueError, match="takes 3 inputs"):
+        run(K, m, (x, x), 1, 0, out)
+    with pytest.raises(ValueError, match="no loop"):
+        run(sparky._core.KIND_RESIDUALS, m, (x, x, x), 1, 0, out)
+    with pytest.raises(TypeError, match="not the row"):
+        sparky._core.point(K, m, (1.0, 0.1, 8.0), 1, 0, np.dtype(np.float64))
+    assert sparky._core.point(K, m, (1.0, 0.1, "8"), 1, 0, out.dtype) is None
+    assert sparky._core.point(K, m, (1.0, 0.1, 2**70), 1, 0, out.dtype) is None
     with pytest.raises(ValueError):
         sparky._core.Model([1.0] * 14, False)

@@ -60,6 +60,8 @@ def _params(params: Params | Mapping[str, float] | None) -> Params:
 
 
 def _single(dtype: DType) -> bool:
+    if dtype is np.float64:  # the default, without numpy's dtype machinery
+        return False
     dt = np.dtype(dtype)
     if dt == np.float64:
         return False
@@ -69,6 +71,8 @@ def _single(dtype: DType) -> bool:
 
 
 def _choice(table: Mapping[str, int], value: object, what: str) -> int:
+    if isinstance(value, str) and value in table:
+        return table[value]
     if isinstance(value, str) and value.replace("_", "-") in table:
         return table[value.replace("_", "-")]
     raise ValueError(f"{what} must be one of {', '.join(table)}, not {value!r}")
@@ -104,23 +108,32 @@ def _inverse_dtype(single: bool) -> np.dtype[np.void]:
     return _dtype_of(fields, itemsize, single, prefix=[("torque", real, t_off)], shift=s_off)
 
 
-def _inputs(single: bool, **named: ArrayLike) -> tuple[tuple[int, ...], list[np.ndarray[Any, Any]]]:
-    """The named inputs broadcast together, as flat contiguous arrays."""
+def _arrays(single: bool, named: Mapping[str, ArrayLike]) -> list[np.ndarray[Any, Any]]:
+    """The named inputs as aligned arrays of the real type (no copy when they are)."""
     dt = np.float32 if single else np.float64
     arrays = []
     for name, value in named.items():
         a = np.asarray(value)
         if a.dtype.kind not in "biuf":
             raise TypeError(f"{name} must be real numbers, not {a.dtype}")
-        arrays.append(a.astype(dt, copy=False))
-    if all(a.ndim == 0 for a in arrays):  # scalars: the per-call cost is all there is
-        return (), [a.reshape(1) for a in arrays]
+        a = a.astype(dt, copy=False)
+        arrays.append(a if a.flags.aligned else a.copy())
+    return arrays
+
+
+def _shape(named: Mapping[str, ArrayLike], arrays: list[np.ndarray[Any, Any]]) -> tuple[int, ...]:
+    """The broadcast shape of the inputs (no array of it is made)."""
     try:
-        b = np.broadcast(*arrays)
+        return np.broadcast_shapes(*(a.shape for a in arrays))
     except ValueError:
         shapes = ", ".join(f"{n} {np.shape(a)}" for n, a in zip(named, arrays))
         raise ValueError(f"the inputs do not broadcast together: {shapes}") from None
-    shape = b.shape
+
+
+def _inputs(single: bool, **named: ArrayLike) -> tuple[tuple[int, ...], list[np.ndarray[Any, Any]]]:
+    """The named inputs broadcast together, as flat contiguous arrays."""
+    arrays = _arrays(single, named)
+    shape = _shape(named, arrays)
     flat = [np.ascontiguousarray(np.broadcast_to(a, shape)).reshape(-1) for a in arrays]
     return shape, flat
 
@@ -141,17 +154,16 @@ def _where(shape: tuple[int, ...], k: int) -> str:
     return "" if shape == () else f" (at index {tuple(int(i) for i in np.unravel_index(k, shape))})"
 
 
-def _check(out: np.ndarray[Any, Any], flags_or: int, shape: tuple[int, ...], on_invalid: str,
-           named: dict[str, np.ndarray[Any, Any]], what: str) -> None:
-    """Raise ValueError for the first bad input, or (on_invalid='raise') the
-    first point with no physical solution."""
-    if not (flags_or & (FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID)):
-        return
+def _fail(out: np.ndarray[Any, Any], mask: int, shape: tuple[int, ...],
+          named: dict[str, ArrayLike], what: str) -> None:
+    """Raise ValueError for the first point with a flag of mask: a bad input
+    (FLAG_INPUT), or (on_invalid='raise') a point with no physical solution."""
     bits = np.asarray(out["flag_bits"]).reshape(-1)
-    mask = FLAG_INPUT if on_invalid == "nan" else FLAGS_INVALID
     bad = np.flatnonzero(bits & mask)
     k = int(bad[0])
-    vals = " ".join(f"{n}={_fmt(float(a[k]))}" for n, a in named.items())
+    index = np.unravel_index(k, shape) if shape else ()
+    vals = " ".join(f"{n}={_fmt(float(np.broadcast_to(np.asarray(a), shape)[index]))}"
+                    for n, a in named.items())
     count = "" if bad.size == 1 else f"; {bad.size} of {bits.size} points"
     hint = "" if bits[k] & FLAG_INPUT else " (on_invalid='nan' returns NaN there instead)"
     raise ValueError(f"{vals}{_where(shape, k)}: {what} ({_describe(int(bits[k]))}){count}{hint}")
@@ -161,21 +173,58 @@ def _finish(out: np.ndarray[Any, Any], shape: tuple[int, ...]) -> np.recarray[An
     return out.reshape(shape).view(np.recarray)
 
 
-def _on_invalid(value: str) -> str:
-    if value not in ("raise", "nan"):
-        raise ValueError(f"on_invalid must be 'raise' or 'nan', not {value!r}")
-    return value
+def _mask(on_invalid: str) -> int:
+    """The flags that raise: bad inputs always; with 'raise', every point
+    with no physical solution."""
+    if on_invalid == "raise":
+        return FLAGS_INVALID
+    if on_invalid == "nan":
+        return FLAG_INPUT
+    raise ValueError(f"on_invalid must be 'raise' or 'nan', not {on_invalid!r}")
 
 
-def _run(fn: Callable[..., int], kind_dtype: np.dtype[np.void], single: bool,
-         names: dict[str, ArrayLike], extra: tuple[int, ...], on_invalid: str,
-         what: str, model: _core.Model) -> np.recarray[Any, Any]:
-    shape, flat = _inputs(single, **names)
-    # the result itself, made as a record array of its final shape: the C
-    # loop fills it (every byte, padding included) through its flat buffer
-    out: np.recarray[Any, Any] = np.ndarray.__new__(np.recarray, shape, _record(kind_dtype))
-    flags_or = fn(model, *flat, *extra, out)
-    _check(out, flags_or, shape, _on_invalid(on_invalid), dict(zip(names, flat)), what)
+def _setup(params: Params | Mapping[str, float] | None, dtype: DType) -> tuple[bool, _core.Model]:
+    """The precision and the checked model of a call."""
+    if params is None and dtype is np.float64:  # the default, in a few steps
+        if _DEFAULT:
+            return False, _DEFAULT[0].model(False)
+    single = _single(dtype)
+    return single, _params(params).model(single)
+
+
+_RECORDS: dict[tuple[int, bool], np.dtype[np.void]] = {}
+
+
+def _rows(kind: int, single: bool) -> np.dtype[np.void]:
+    """The record dtype of a kind's rows."""
+    rec = _RECORDS.get((kind, single))
+    if rec is None:
+        row = _inverse_dtype(single) if kind == _core.KIND_INVERSE else _row_dtype(kind, single)
+        rec = _RECORDS[(kind, single)] = _record(row)
+    return rec
+
+
+def _run(kind: int, single: bool, model: _core.Model, names: tuple[str, ...],
+         values: tuple[ArrayLike, ...], d: int, m: int, on_invalid: str,
+         what: str) -> np.recarray[Any, Any]:
+    mask = _mask(on_invalid)
+    rec = _rows(kind, single)
+    # Python numbers: one point, computed in C with no array made but its row
+    got = _core.point(kind, model, values, d, m, rec)
+    if got is not None:
+        out, flags = got
+        shape: tuple[int, ...] = ()
+    else:
+        named = dict(zip(names, values))
+        arrays = _arrays(single, named)
+        shape = _shape(named, arrays)
+        # the result itself, made as a record array of its final shape: the
+        # C loop broadcasts the inputs and fills it (every byte, padding
+        # included)
+        out = np.ndarray.__new__(np.recarray, shape, rec)
+        flags = _core.run(kind, model, tuple(arrays), d, m, out)
+    if flags & mask:
+        _fail(out, mask, shape, dict(zip(names, values)), what)
     return out
 
 
@@ -244,13 +293,11 @@ def forward(theta: ArrayLike, phi: ArrayLike, torque: ArrayLike,
     >>> sparky.forward(1.3, 0.1, np.linspace(0, 30, 7)).shape
     (7,)
     """
-    single = _single(dtype)
-    model = _params(params).model(single)
+    single, model = _setup(params, dtype)
     d = _choice(DIRECTIONS, direction, "direction")
     m = _choice(MODES, mode, "mode")
-    return _run(_core.forward, _row_dtype(_core.KIND_STATE, single), single,
-                {"theta": theta, "phi": phi, "torque": torque}, (d, m), on_invalid,
-                "no physical solution", model)
+    return _run(_core.KIND_STATE, single, model, ("theta", "phi", "torque"), (theta, phi, torque),
+                d, m, on_invalid, "no physical solution")
 
 
 def inverse(theta: ArrayLike, phi: ArrayLike, accel: ArrayLike,
@@ -287,16 +334,14 @@ def inverse(theta: ArrayLike, phi: ArrayLike, accel: ArrayLike,
     ValueError
         As :func:`forward`, and for direction "rest".
     """
-    single = _single(dtype)
-    model = _params(params).model(single)
+    single, model = _setup(params, dtype)
     d = _choice(DIRECTIONS, direction, "direction")
     if d == 0:
         raise ValueError("inverse with direction 'rest': the box does not move, so no torque "
                          "sets its acceleration (give forward or backward)")
     m = _choice(MODES, mode, "mode")
-    return _run(_core.inverse, _inverse_dtype(single), single,
-                {"theta": theta, "phi": phi, "accel": accel}, (d, m), on_invalid,
-                "no torque gives this acceleration", model)
+    return _run(_core.KIND_INVERSE, single, model, ("theta", "phi", "accel"), (theta, phi, accel),
+                d, m, on_invalid, "no torque gives this acceleration")
 
 
 def torque_range(theta: ArrayLike, phi: ArrayLike, direction: Direction = "forward",
@@ -320,12 +365,11 @@ def torque_range(theta: ArrayLike, phi: ArrayLike, direction: Direction = "forwa
         flag_bits (torque-independent flags, infeasible when empty) and
         feasible (bool: the interval is not empty).
     """
-    single = _single(dtype)
-    model = _params(params).model(single)
+    single, model = _setup(params, dtype)
     d = _choice(DIRECTIONS, direction, "direction")
     m = _choice(MODES, mode, "mode")
-    return _run(_core.torque_range, _row_dtype(_core.KIND_RANGE, single), single,
-                {"theta": theta, "phi": phi}, (d, m), on_invalid, "no physical solution", model)
+    return _run(_core.KIND_RANGE, single, model, ("theta", "phi"), (theta, phi), d, m,
+                on_invalid, "no physical solution")
 
 
 def envelope(theta: ArrayLike, phi: ArrayLike, direction: Direction = "forward",
@@ -349,12 +393,11 @@ def envelope(theta: ArrayLike, phi: ArrayLike, direction: Direction = "forward",
         torque_hi (the feasible range), limit_bits (the constraints binding
         at the optimum) and flag_bits.
     """
-    single = _single(dtype)
-    model = _params(params).model(single)
+    single, model = _setup(params, dtype)
     d = _choice(DIRECTIONS, direction, "direction")
     m = _choice(MODES, mode, "mode")
-    return _run(_core.envelope, _row_dtype(_core.KIND_ENVELOPE, single), single,
-                {"theta": theta, "phi": phi}, (d, m), on_invalid, "no physical solution", model)
+    return _run(_core.KIND_ENVELOPE, single, model, ("theta", "phi"), (theta, phi), d, m,
+                on_invalid, "no physical solution")
 
 
 def push_pull(theta: ArrayLike, phi: ArrayLike,
@@ -387,10 +430,9 @@ def push_pull(theta: ArrayLike, phi: ArrayLike,
         gain even when negative; -1 when none is feasible) and flag_bits
         (the invalid flags of the three evaluations).
     """
-    single = _single(dtype)
-    model = _params(params).model(single)
-    return _run(_core.push_pull, _row_dtype(_core.KIND_PUSH_PULL, single), single,
-                {"theta": theta, "phi": phi}, (), on_invalid, "no physical solution", model)
+    single, model = _setup(params, dtype)
+    return _run(_core.KIND_PUSH_PULL, single, model, ("theta", "phi"), (theta, phi), 0, 0,
+                on_invalid, "no physical solution")
 
 
 STATE_FIELDS: tuple[str, ...] = ("a", "N_x", "N_y", "F_Wx", "F_Wy", "F_Lx", "F_Ly", "F_Ox", "F_Oy",
@@ -432,8 +474,7 @@ def residuals(theta: ArrayLike, phi: ArrayLike, torque: ArrayLike, state: Any,
         rad (the library's checker would return NaN there); a state without
         one of the fields.
     """
-    single = _single(dtype)
-    model = _params(params).model(single)
+    single, model = _setup(params, dtype)
     d = _choice(DIRECTIONS, direction, "direction")
     try:
         comps = {f: state[f] for f in STATE_FIELDS}

@@ -14,6 +14,11 @@
 
 #include <string.h>
 
+#if NPY_ABI_VERSION < 0x02000000
+#define PyDataType_ELSIZE(descr) ((descr)->elsize)
+#define PyDataType_SET_ELSIZE(descr, size) ((descr)->elsize = (int)(size))
+#endif
+
 #include "_fwsim.h"
 #include "_kernels.h"
 /* constants only: the calls go through _kernels.c, one translation unit per precision */
@@ -149,6 +154,8 @@ static void *row_array(PyObject *o, size_t itemsize, npy_intp n) {
 }
 
 static size_t itemsize_of(int kind, int single) {
+  if (kind == KIND_INVERSE)
+    return single ? sk_f_inverse_itemsize() : sk_d_inverse_itemsize();
   size_t s = 0;
   (void)(single ? sk_f_fields(kind, &s) : sk_d_fields(kind, &s));
   return s;
@@ -158,94 +165,217 @@ static size_t itemsize_of(int kind, int single) {
 /* The loops                                                                 */
 /* ------------------------------------------------------------------------ */
 
-typedef uint32_t (*eval3_fn)(const void *, const void *, const void *, const void *, size_t, int,
-                             int, void *);
-typedef uint32_t (*eval2_fn)(const void *, const void *, const void *, size_t, int, int, void *);
+/* The strided loop of each row kind, in both precisions, and its inputs. */
+typedef struct kernel {
+  int inputs;    /* theta, phi, and a third (torque or accel) when 3 */
+  kloop loop[2]; /* [0] libsparky, [1] libsparky_f32 */
+} kernel;
 
-/* forward / inverse: (model, theta, phi, x, direction, mode, out) -> OR of flags */
-static PyObject *run3(PyObject *args, eval3_fn fd, eval3_fn ff, int inverse) {
-  PyObject *mo, *t, *p, *x, *out;
-  int dir, mode;
-  if (!PyArg_ParseTuple(args, "OOOOiiO", &mo, &t, &p, &x, &dir, &mode, &out))
+static const kernel kernels[] = {
+    [KIND_STATE] = {3, {sk_d_forward, sk_f_forward}},
+    [KIND_RANGE] = {2, {sk_d_torque_range, sk_f_torque_range}},
+    [KIND_ENVELOPE] = {2, {sk_d_envelope, sk_f_envelope}},
+    [KIND_PUSH_PULL] = {2, {sk_d_push_pull, sk_f_push_pull}},
+    [KIND_RESIDUALS] = {0, {NULL, NULL}},
+    [KIND_INVERSE] = {3, {sk_d_inverse, sk_f_inverse}},
+};
+
+#define KMAX_OPERANDS 4
+
+static const kernel *kernel_of(int kind) {
+  if (kind < 0 || (size_t)kind >= sizeof kernels / sizeof kernels[0] || kernels[kind].inputs == 0) {
+    PyErr_Format(PyExc_ValueError, "no loop for row kind %d", kind);
     return NULL;
-  ModelObject *m = as_model(mo);
-  if (m == NULL)
+  }
+  return &kernels[kind];
+}
+
+/* numpy.recarray: what the package returns. */
+static PyTypeObject *recarray_type;
+
+/* The package's own arguments to run and point: the kernel, the model and
+ * the tuple of inputs of its length. */
+static const kernel *loop_args(int kind, PyObject *mo, PyObject *inputs, ModelObject **m) {
+  const kernel *k = kernel_of(kind);
+  if (k == NULL || (*m = as_model(mo)) == NULL)
     return NULL;
-  npy_intp n = -1;
-  const void *tv = real_array(t, m, "theta", &n);
-  const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
-  const void *xv = pv ? real_array(x, m, inverse ? "accel" : "torque", &n) : NULL;
-  if (xv == NULL)
+  if (PyTuple_GET_SIZE(inputs) != k->inputs) {
+    PyErr_Format(PyExc_ValueError, "row kind %d takes %d inputs, not %zd", kind, k->inputs,
+                 PyTuple_GET_SIZE(inputs));
     return NULL;
-  size_t itemsize = inverse ? (m->single ? sk_f_inverse_itemsize() : sk_d_inverse_itemsize())
-                            : itemsize_of(KIND_STATE, m->single);
-  void *rows = row_array(out, itemsize, n);
-  if (rows == NULL)
+  }
+  return k;
+}
+
+/* Every input an aligned array of the model's real type, of any strides;
+ * out a writable aligned array of the kind's rows of their broadcast shape. */
+static int check_operands(PyObject *inputs, PyObject *out, const ModelObject *m, int kind,
+                          PyArrayObject **ops) {
+  int want = m->single ? NPY_FLOAT32 : NPY_FLOAT64;
+  Py_ssize_t n = PyTuple_GET_SIZE(inputs);
+  for (Py_ssize_t i = 0; i < n; ++i) {
+    PyObject *o = PyTuple_GET_ITEM(inputs, i);
+    if (!PyArray_Check(o) || PyArray_TYPE((PyArrayObject *)o) != want ||
+        !PyArray_ISALIGNED((PyArrayObject *)o)) {
+      PyErr_Format(PyExc_TypeError, "input %zd must be an aligned %s array", i,
+                   m->single ? "float32" : "float64");
+      return -1;
+    }
+    ops[i] = (PyArrayObject *)o;
+  }
+  size_t itemsize = itemsize_of(kind, m->single);
+  if (!PyArray_Check(out) || !PyArray_ISWRITEABLE((PyArrayObject *)out) ||
+      !PyArray_ISALIGNED((PyArrayObject *)out) ||
+      (size_t)PyArray_ITEMSIZE((PyArrayObject *)out) != itemsize) {
+    PyErr_Format(PyExc_TypeError, "out must be a writable aligned array of rows of %zu bytes",
+                 itemsize);
+    return -1;
+  }
+  ops[n] = (PyArrayObject *)out;
+  return 0;
+}
+
+/* The kernel over every point of the iterator, in its inner loops (numpy
+ * broadcasts: a stride 0 is a repeated value), the GIL released. */
+static int iterate(NpyIter *it, kloop loop, const ModelObject *m, int nop, int dir, int mode,
+                   uint32_t *all) {
+  *all = 0u;
+  if (NpyIter_GetIterSize(it) == 0)
+    return 0;
+  NpyIter_IterNextFunc *next = NpyIter_GetIterNext(it, NULL);
+  if (next == NULL)
+    return -1;
+  char **data = NpyIter_GetDataPtrArray(it);
+  const npy_intp *strides = NpyIter_GetInnerStrideArray(it);
+  const npy_intp *size = NpyIter_GetInnerLoopSizePtr(it);
+  uint32_t flags = 0u;
+  Py_BEGIN_ALLOW_THREADS;
+  do {
+    ptrdiff_t stride[KMAX_OPERANDS];
+    for (int i = 0; i < nop; ++i)
+      stride[i] = (ptrdiff_t)strides[i];
+    flags |= loop(m->model, data, stride, (size_t)*size, dir, mode);
+  } while (next(it));
+  Py_END_ALLOW_THREADS;
+  *all = flags;
+  return 0;
+}
+
+/* run(kind, model, inputs, dir, mode, out) -> OR of flags: the inputs
+ * broadcast together into out, written whole. */
+static PyObject *py_run(PyObject *self, PyObject *args) {
+  (void)self;
+  int kind, dir, mode;
+  PyObject *mo, *inputs, *out;
+  if (!PyArg_ParseTuple(args, "iOO!iiO", &kind, &mo, &PyTuple_Type, &inputs, &dir, &mode, &out))
+    return NULL;
+  ModelObject *m;
+  const kernel *k = loop_args(kind, mo, inputs, &m);
+  PyArrayObject *ops[KMAX_OPERANDS];
+  if (k == NULL || check_operands(inputs, out, m, kind, ops) != 0)
+    return NULL;
+  int nop = k->inputs + 1;
+  npy_uint32 op_flags[KMAX_OPERANDS];
+  for (int i = 0; i < nop; ++i)
+    op_flags[i] = i < k->inputs ? NPY_ITER_READONLY : NPY_ITER_WRITEONLY;
+  NpyIter *it = NpyIter_MultiNew(nop, ops, NPY_ITER_EXTERNAL_LOOP | NPY_ITER_ZEROSIZE_OK,
+                                 NPY_KEEPORDER, NPY_NO_CASTING, op_flags, NULL);
+  if (it == NULL)
     return NULL;
   uint32_t all;
-  Py_BEGIN_ALLOW_THREADS all =
-      (m->single ? ff : fd)(m->model, tv, pv, xv, (size_t)n, dir, mode, rows);
-  Py_END_ALLOW_THREADS return PyLong_FromUnsignedLong(all);
+  int rc = iterate(it, k->loop[m->single], m, nop, dir, mode, &all);
+  if (NpyIter_Deallocate(it) != NPY_SUCCEED || rc != 0)
+    return NULL;
+  return PyLong_FromUnsignedLong(all);
 }
 
-static PyObject *run2(PyObject *args, eval2_fn fd, eval2_fn ff, int kind) {
-  PyObject *mo, *t, *p, *out;
-  int dir, mode;
-  if (!PyArg_ParseTuple(args, "OOOiiO", &mo, &t, &p, &dir, &mode, &out))
-    return NULL;
-  ModelObject *m = as_model(mo);
-  if (m == NULL)
-    return NULL;
-  npy_intp n = -1;
-  const void *tv = real_array(t, m, "theta", &n);
-  const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
-  if (pv == NULL)
-    return NULL;
-  void *rows = row_array(out, itemsize_of(kind, m->single), n);
-  if (rows == NULL)
-    return NULL;
-  uint32_t all;
-  Py_BEGIN_ALLOW_THREADS all = (m->single ? ff : fd)(m->model, tv, pv, (size_t)n, dir, mode, rows);
-  Py_END_ALLOW_THREADS return PyLong_FromUnsignedLong(all);
+/* A Python float (or subclass: numpy.float64) or int of 64 bits as the
+ * model's real, rounded once, as numpy.asarray(x).astype(real) rounds it.
+ * 0: not such a number (the caller takes the array path). */
+static int scalar_of(PyObject *o, int single, double *d, float *f) {
+  if (PyFloat_Check(o)) {
+    *d = PyFloat_AS_DOUBLE(o);
+    *f = (float)*d;
+    return 1;
+  }
+  if (PyLong_CheckExact(o)) {
+    int overflow = 0;
+    long long v = PyLong_AsLongLongAndOverflow(o, &overflow);
+    if (overflow != 0 || (v == -1 && PyErr_Occurred())) {
+      PyErr_Clear();
+      return 0;
+    }
+    if (single)
+      *f = (float)v;
+    else
+      *d = (double)v;
+    return 1;
+  }
+  return 0;
 }
 
-static PyObject *py_forward(PyObject *self, PyObject *args) {
-  (void)self;
-  return run3(args, sk_d_forward, sk_f_forward, 0);
-}
-static PyObject *py_inverse(PyObject *self, PyObject *args) {
-  (void)self;
-  return run3(args, sk_d_inverse, sk_f_inverse, 1);
-}
-static PyObject *py_torque_range(PyObject *self, PyObject *args) {
-  (void)self;
-  return run2(args, sk_d_torque_range, sk_f_torque_range, KIND_RANGE);
-}
-static PyObject *py_envelope(PyObject *self, PyObject *args) {
-  (void)self;
-  return run2(args, sk_d_envelope, sk_f_envelope, KIND_ENVELOPE);
+/* A 0-d numpy.recarray of the row dtype descr, its bytes not initialised
+ * (the loop writes every one).  numpy looks up a structured dtype's fields
+ * to zero-fill the memory of every array it allocates, which costs more than
+ * the point itself: the memory is an unstructured array of the row's size,
+ * which the record array views. */
+static PyObject *new_row(PyArray_Descr *descr) {
+  PyArray_Descr *bytes = PyArray_DescrNewFromType(NPY_VOID);
+  if (bytes == NULL)
+    return NULL;
+  PyDataType_SET_ELSIZE(bytes, PyDataType_ELSIZE(descr));
+  PyObject *base = PyArray_NewFromDescr(&PyArray_Type, bytes, 0, NULL, NULL, NULL, 0, NULL);
+  if (base == NULL)
+    return NULL;
+  Py_INCREF(descr);
+  PyObject *row = PyArray_NewFromDescr(recarray_type, descr, 0, NULL, NULL,
+                                       PyArray_DATA((PyArrayObject *)base), NPY_ARRAY_CARRAY, NULL);
+  if (row == NULL) {
+    Py_DECREF(base);
+    return NULL;
+  }
+  if (PyArray_SetBaseObject((PyArrayObject *)row, base) != 0) { /* base taken, even then */
+    Py_DECREF(row);
+    return NULL;
+  }
+  return row;
 }
 
-static PyObject *py_push_pull(PyObject *self, PyObject *args) {
+/* point(kind, model, values, dir, mode, dtype) -> (row, flags) or None:
+ * the fast path of one point given as Python numbers, its row a 0-d
+ * numpy.recarray of dtype; None when a value is not a float or an int of
+ * 64 bits (then the package broadcasts arrays). */
+static PyObject *py_point(PyObject *self, PyObject *args) {
   (void)self;
-  PyObject *mo, *t, *p, *out;
-  if (!PyArg_ParseTuple(args, "OOOO", &mo, &t, &p, &out))
+  int kind, dir, mode;
+  PyObject *mo, *values;
+  PyArray_Descr *descr;
+  if (!PyArg_ParseTuple(args, "iOO!iiO!", &kind, &mo, &PyTuple_Type, &values, &dir, &mode,
+                        &PyArrayDescr_Type, &descr))
     return NULL;
-  ModelObject *m = as_model(mo);
-  if (m == NULL)
+  ModelObject *m;
+  const kernel *k = loop_args(kind, mo, values, &m);
+  if (k == NULL)
     return NULL;
-  npy_intp n = -1;
-  const void *tv = real_array(t, m, "theta", &n);
-  const void *pv = tv ? real_array(p, m, "phi", &n) : NULL;
-  if (pv == NULL)
+  if ((size_t)PyDataType_ELSIZE(descr) != itemsize_of(kind, m->single)) {
+    PyErr_SetString(PyExc_TypeError, "dtype is not the row of this kind");
     return NULL;
-  void *rows = row_array(out, itemsize_of(KIND_PUSH_PULL, m->single), n);
-  if (rows == NULL)
+  }
+  double d[KMAX_OPERANDS - 1];
+  float f[KMAX_OPERANDS - 1];
+  for (int i = 0; i < k->inputs; ++i)
+    if (!scalar_of(PyTuple_GET_ITEM(values, i), m->single, &d[i], &f[i]))
+      Py_RETURN_NONE;
+  PyObject *out = new_row(descr);
+  if (out == NULL)
     return NULL;
-  uint32_t all;
-  Py_BEGIN_ALLOW_THREADS all = m->single ? sk_f_push_pull(m->model, tv, pv, (size_t)n, rows)
-                                         : sk_d_push_pull(m->model, tv, pv, (size_t)n, rows);
-  Py_END_ALLOW_THREADS return PyLong_FromUnsignedLong(all);
+  char *data[KMAX_OPERANDS];
+  ptrdiff_t stride[KMAX_OPERANDS] = {0, 0, 0, 0};
+  for (int i = 0; i < k->inputs; ++i)
+    data[i] = m->single ? (char *)&f[i] : (char *)&d[i];
+  data[k->inputs] = PyArray_DATA((PyArrayObject *)out);
+  uint32_t all = k->loop[m->single](m->model, data, stride, 1, dir, mode);
+  return Py_BuildValue("(Nk)", out, (unsigned long)all);
 }
 
 /* residuals(model, theta, phi, torque, state, direction, out): state is a
@@ -355,14 +485,9 @@ static PyObject *py_mode_name(PyObject *self, PyObject *args) {
 }
 
 static PyMethodDef methods[] = {
-    {"forward", py_forward, METH_VARARGS,
-     "forward(model, theta, phi, torque, dir, mode, out) -> flags OR"},
-    {"inverse", py_inverse, METH_VARARGS,
-     "inverse(model, theta, phi, accel, dir, mode, out) -> flags OR"},
-    {"torque_range", py_torque_range, METH_VARARGS,
-     "torque_range(model, theta, phi, dir, mode, out)"},
-    {"envelope", py_envelope, METH_VARARGS, "envelope(model, theta, phi, dir, mode, out)"},
-    {"push_pull", py_push_pull, METH_VARARGS, "push_pull(model, theta, phi, out)"},
+    {"run", py_run, METH_VARARGS, "run(kind, model, inputs, dir, mode, out) -> flags OR"},
+    {"point", py_point, METH_VARARGS,
+     "point(kind, model, values, dir, mode, dtype) -> (row, flags OR) or None"},
     {"residuals", py_residuals, METH_VARARGS,
      "residuals(model, theta, phi, torque, state, dir, out)"},
     {"fields", py_fields, METH_VARARGS, "fields(kind, single) -> (fields, itemsize)"},
@@ -395,6 +520,15 @@ PyMODINIT_FUNC PyInit__core(void) {
     Py_DECREF(mod);
     return NULL;
   }
+  PyObject *np = PyImport_ImportModule("numpy");
+  PyObject *rec = np != NULL ? PyObject_GetAttrString(np, "recarray") : NULL;
+  Py_XDECREF(np);
+  if (rec == NULL || !PyType_Check(rec)) {
+    Py_XDECREF(rec);
+    Py_DECREF(mod);
+    return NULL;
+  }
+  recarray_type = (PyTypeObject *)rec;
   if (sk_fwsim_register(mod) < 0) {
     Py_DECREF(mod);
     return NULL;
@@ -404,6 +538,7 @@ PyMODINIT_FUNC PyInit__core(void) {
       PyModule_AddIntConstant(mod, "KIND_ENVELOPE", KIND_ENVELOPE) < 0 ||
       PyModule_AddIntConstant(mod, "KIND_PUSH_PULL", KIND_PUSH_PULL) < 0 ||
       PyModule_AddIntConstant(mod, "KIND_RESIDUALS", KIND_RESIDUALS) < 0 ||
+      PyModule_AddIntConstant(mod, "KIND_INVERSE", KIND_INVERSE) < 0 ||
       PyModule_AddIntConstant(mod, "FLAG_COUNT", SPARKY_FLAG_COUNT) < 0 ||
       PyModule_AddIntConstant(mod, "FLAGS_INVALID", SPARKY_FLAGS_INVALID) < 0 ||
       PyModule_AddIntConstant(mod, "FLAG_INPUT", SPARKY_FLAG_INPUT) < 0 ||

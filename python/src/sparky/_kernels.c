@@ -21,13 +21,15 @@
 
 /* Inputs sharing theta and phi with the previous one share its
  * linearisation; at most this many torques are evaluated per call of
- * sparky_linear_evaluate_n (the block lives on the stack). */
-#define KBLOCK 256
+ * sparky_linear_evaluate_n (the block lives on the stack, small enough that
+ * the states stay in the first-level cache until copied into the rows). */
+#define KBLOCK 64
 
 typedef struct state_row {
   sparky_real a, N_x, N_y, F_Wx, F_Wy, F_Lx, F_Ly, F_Ox, F_Oy, x_p, h_L;
   uint32_t flag_bits;
   uint8_t feasible;
+  uint8_t reserved[3]; /* written 0: no field (the padding before margin) */
   sparky_real margin[10];
 } state_row;
 
@@ -35,6 +37,14 @@ typedef struct inverse_row {
   sparky_real torque;
   state_row st;
 } inverse_row;
+
+/* No padding but reserved: every byte of a row is one its loop writes. */
+_Static_assert(offsetof(state_row, margin) == offsetof(state_row, reserved) + 3 &&
+                   sizeof(state_row) == offsetof(state_row, margin) + 10 * sizeof(sparky_real),
+               "state_row: padding other than reserved");
+_Static_assert(offsetof(inverse_row, st) == sizeof(sparky_real) &&
+                   sizeof(inverse_row) == sizeof(sparky_real) + sizeof(state_row),
+               "inverse_row: padding");
 
 typedef struct range_row {
   sparky_real torque_lo, torque_hi;
@@ -171,67 +181,109 @@ const char *KNAME(mode_name)(int mode) { return sparky_mode_name((sparky_mode)mo
 
 static const sparky_real knan = (sparky_real)NAN;
 
-/* Rows are filled in a zeroed local and copied whole, so that their padding
- * bytes are 0 too: the result array needs no zero-fill of its own, and equal
- * results are equal bytes. */
-static void state_to_row(const sparky_state *st, state_row *dst) {
-  state_row row, *r = &row;
-  memset(r, 0, sizeof row);
-  const sparky_margins *m = &st->margins;
-  const sparky_real v[11] = {st->a_mps2, st->N_x_N,  st->N_y_N,  st->F_Wx_N, st->F_Wy_N, st->F_Lx_N,
-                             st->F_Ly_N, st->F_Ox_N, st->F_Oy_N, st->x_p_m,  st->h_L_m};
-  const sparky_real mg[10] = {m->floor_N,     m->contact_N, m->contact_dir_N, m->tip_front_Nm,
-                              m->tip_back_Nm, m->slip_N,    m->torque_Nm,     m->stick_N,
-                              m->geometry,    m->wellposed};
-  const int invalid = (st->flags & SPARKY_FLAGS_INVALID) != 0u;
-  sparky_real *out = &r->a;
-  for (int i = 0; i < 11; ++i)
-    out[i] = invalid ? knan : v[i];
-  for (int i = 0; i < 10; ++i)
-    r->margin[i] = invalid ? knan : mg[i];
-  r->flag_bits = invalid ? (st->flags & SPARKY_FLAGS_INVALID) : st->flags;
-  r->feasible = st->flags == 0u ? 1u : 0u;
-  memcpy(dst, r, sizeof row);
+/* The real at byte offset k * stride of p (stride 0: a broadcast value). */
+static sparky_real real_at(const char *p, ptrdiff_t stride, size_t k) {
+  return *(const sparky_real *)(const void *)(p + (ptrdiff_t)k * stride);
 }
 
-static int same_angles(const sparky_real *theta, const sparky_real *phi, size_t k) {
-  return theta[k] == theta[k - 1] && phi[k] == phi[k - 1];
+static void *row_at(char *rows, ptrdiff_t stride, size_t k) { return rows + (ptrdiff_t)k * stride; }
+
+/* Every byte of the row is written, padding included, so that the result
+ * array needs no zero-fill of its own and equal results are equal bytes.
+ * The row's value and margin blocks have sparky_state's order (a .. h_L,
+ * then sparky_margins), so each is one copy. */
+static void state_to_row(const sparky_state *st, state_row *r) {
+  _Static_assert(offsetof(sparky_state, h_L_m) == (KSTATE_COUNT - 1) * sizeof(sparky_real) &&
+                     offsetof(state_row, h_L) == (KSTATE_COUNT - 1) * sizeof(sparky_real),
+                 "a .. h_L: eleven reals in both");
+  _Static_assert(sizeof r->margin == sizeof st->margins, "margins: ten reals");
+  if ((st->flags & SPARKY_FLAGS_INVALID) != 0u) {
+    sparky_real *v = &r->a;
+    for (int i = 0; i < KSTATE_COUNT; ++i)
+      v[i] = knan;
+    for (int i = 0; i < 10; ++i)
+      r->margin[i] = knan;
+    r->flag_bits = st->flags & SPARKY_FLAGS_INVALID;
+  } else {
+    memcpy(&r->a, &st->a_mps2, KSTATE_COUNT * sizeof(sparky_real));
+    memcpy(r->margin, &st->margins, sizeof r->margin);
+    r->flag_bits = st->flags;
+  }
+  r->feasible = st->flags == 0u ? 1u : 0u;
+  memset(r->reserved, 0, sizeof r->reserved);
 }
 
 /* The input at k with a torque of 0 (the linearisation checks it too). */
-static sparky_input angles_at(const sparky_real *theta, const sparky_real *phi, size_t k) {
-  sparky_input in = {theta[k], phi[k], 0.0};
+static sparky_input angles_at(const char *const data[], const ptrdiff_t stride[], size_t k) {
+  sparky_input in = {real_at(data[0], stride[0], k), real_at(data[1], stride[1], k), 0.0};
   return in;
 }
 
-uint32_t KNAME(forward)(const void *model, const void *theta_v, const void *phi_v,
-                        const void *torque_v, size_t n, int dir, int mode, void *rows_v) {
+/* How many points from k (at most KBLOCK) share the angles of point k, so
+ * share its linearisation.  A NaN angle shares with nothing. */
+static size_t same_angles_run(const char *const data[], const ptrdiff_t stride[], size_t k,
+                              size_t n) {
+  size_t most = n - k < KBLOCK ? n - k : KBLOCK;
+  if (stride[0] == 0 && stride[1] == 0)
+    return most;
+  const sparky_real t = real_at(data[0], stride[0], k), p = real_at(data[1], stride[1], k);
+  size_t run = 1;
+  while (run < most && real_at(data[0], stride[0], k + run) == t &&
+         real_at(data[1], stride[1], k + run) == p)
+    ++run;
+  return run;
+}
+
+/* The run of third inputs from k as a contiguous array: in place when they
+ * are, else gathered into buf. */
+static const sparky_real *run_values(const char *p, ptrdiff_t stride, size_t k, size_t run,
+                                     sparky_real buf[KBLOCK]) {
+  if (stride == (ptrdiff_t)sizeof(sparky_real))
+    return (const sparky_real *)(const void *)(p + (ptrdiff_t)k * stride);
+  for (size_t j = 0; j < run; ++j)
+    buf[j] = real_at(p, stride, k + j);
+  return buf;
+}
+
+/* Whether point k needs a linearisation of its own: the first point, or
+ * angles that differ from the previous point's (a run ended at KBLOCK with
+ * the same angles keeps the linearisation, which is a pure function of
+ * them). */
+static int new_angles(const char *const data[], const ptrdiff_t stride[], size_t k) {
+  if (k == 0)
+    return 1;
+  if (stride[0] == 0 && stride[1] == 0)
+    return 0;
+  return !(real_at(data[0], stride[0], k) == real_at(data[0], stride[0], k - 1) &&
+           real_at(data[1], stride[1], k) == real_at(data[1], stride[1], k - 1));
+}
+
+uint32_t KNAME(forward)(const void *model, char *const data[], const ptrdiff_t stride[], size_t n,
+                        int dir, int mode) {
+
   const sparky_model *m = model;
-  const sparky_real *theta = theta_v, *phi = phi_v, *torque = torque_v;
-  state_row *rows = rows_v;
   sparky_state st[KBLOCK];
+  sparky_real buf[KBLOCK];
   sparky_linear lin;
   uint32_t all = 0u;
   size_t k = 0;
   while (k < n) {
-    sparky_input in = angles_at(theta, phi, k);
-    (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
-    size_t run = 1;
-    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run))
-      ++run;
-    all |= sparky_linear_evaluate_n(&lin, torque + k, run, st);
+    if (new_angles((const char *const *)data, stride, k)) {
+      sparky_input in = angles_at((const char *const *)data, stride, k);
+      (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
+    }
+    size_t run = same_angles_run((const char *const *)data, stride, k, n);
+    all |= sparky_linear_evaluate_n(&lin, run_values(data[2], stride[2], k, run, buf), run, st);
     for (size_t j = 0; j < run; ++j)
-      state_to_row(&st[j], &rows[k + j]);
+      state_to_row(&st[j], row_at(data[3], stride[3], k + j));
     k += run;
   }
   return all;
 }
 
-uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_v,
-                        const void *accel_v, size_t n, int dir, int mode, void *rows_v) {
+uint32_t KNAME(inverse)(const void *model, char *const data[], const ptrdiff_t stride[], size_t n,
+                        int dir, int mode) {
   const sparky_model *m = model;
-  const sparky_real *theta = theta_v, *phi = phi_v, *accel = accel_v;
-  inverse_row *rows = rows_v;
   sparky_state st[KBLOCK];
   sparky_real torque[KBLOCK];
   uint32_t inv[KBLOCK];
@@ -239,23 +291,24 @@ uint32_t KNAME(inverse)(const void *model, const void *theta_v, const void *phi_
   uint32_t all = 0u;
   size_t k = 0;
   while (k < n) {
-    sparky_input in = angles_at(theta, phi, k);
-    (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
-    size_t run = 1;
-    while (k + run < n && run < KBLOCK && same_angles(theta, phi, k + run))
-      ++run;
+    if (new_angles((const char *const *)data, stride, k)) {
+      sparky_input in = angles_at((const char *const *)data, stride, k);
+      (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
+    }
+    size_t run = same_angles_run((const char *const *)data, stride, k, n);
     for (size_t j = 0; j < run; ++j) {
       torque[j] = 0.0;
-      inv[j] = sparky_linear_inverse(&lin, accel[k + j], &torque[j]);
+      inv[j] = sparky_linear_inverse(&lin, real_at(data[2], stride[2], k + j), &torque[j]);
     }
     (void)sparky_linear_evaluate_n(&lin, torque, run, st);
     for (size_t j = 0; j < run; ++j) {
+      inverse_row *row = row_at(data[3], stride[3], k + j);
       /* no torque gives a: the evaluation at the stand-in 0 is no answer */
       uint32_t bad = (inv[j] | st[j].flags) & SPARKY_FLAGS_INVALID;
       if (bad != 0u)
         st[j].flags = bad;
-      rows[k + j].torque = bad != 0u ? knan : torque[j];
-      state_to_row(&st[j], &rows[k + j].st);
+      row->torque = bad != 0u ? knan : torque[j];
+      state_to_row(&st[j], &row->st);
       all |= st[j].flags;
     }
     k += run;
@@ -276,19 +329,17 @@ static void range_to_row(const sparky_torque_interval *r, range_row *dst) {
   memcpy(dst, o, sizeof row);
 }
 
-uint32_t KNAME(torque_range)(const void *model, const void *theta_v, const void *phi_v, size_t n,
-                             int dir, int mode, void *rows_v) {
+uint32_t KNAME(torque_range)(const void *model, char *const data[], const ptrdiff_t stride[],
+                             size_t n, int dir, int mode) {
   const sparky_model *m = model;
-  const sparky_real *theta = theta_v, *phi = phi_v;
-  range_row *rows = rows_v;
   uint32_t all = 0u;
   for (size_t k = 0; k < n; ++k) {
-    sparky_input in = angles_at(theta, phi, k);
+    sparky_input in = angles_at((const char *const *)data, stride, k);
     sparky_linear lin;
     sparky_torque_interval r;
     (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
     all |= sparky_linear_torque_range(&lin, &r);
-    range_to_row(&r, &rows[k]);
+    range_to_row(&r, row_at(data[2], stride[2], k));
   }
   return all;
 }
@@ -308,31 +359,29 @@ static void envelope_to_row(const sparky_envelope_result *e, envelope_row *dst) 
   memcpy(dst, o, sizeof row);
 }
 
-uint32_t KNAME(envelope)(const void *model, const void *theta_v, const void *phi_v, size_t n,
-                         int dir, int mode, void *rows_v) {
+uint32_t KNAME(envelope)(const void *model, char *const data[], const ptrdiff_t stride[], size_t n,
+                         int dir, int mode) {
   const sparky_model *m = model;
-  const sparky_real *theta = theta_v, *phi = phi_v;
-  envelope_row *rows = rows_v;
   uint32_t all = 0u;
   for (size_t k = 0; k < n; ++k) {
-    sparky_input in = angles_at(theta, phi, k);
+    sparky_input in = angles_at((const char *const *)data, stride, k);
     sparky_linear lin;
     sparky_envelope_result e;
     (void)sparky_model_linearize(m, &in, (sparky_direction)dir, (sparky_mode)mode, &lin);
     all |= sparky_linear_envelope(&lin, &e);
-    envelope_to_row(&e, &rows[k]);
+    envelope_to_row(&e, row_at(data[2], stride[2], k));
   }
   return all;
 }
 
-uint32_t KNAME(push_pull)(const void *model, const void *theta_v, const void *phi_v, size_t n,
-                          void *rows_v) {
+uint32_t KNAME(push_pull)(const void *model, char *const data[], const ptrdiff_t stride[], size_t n,
+                          int dir, int mode) {
+  (void)dir;
+  (void)mode;
   const sparky_model *m = model;
-  const sparky_real *theta = theta_v, *phi = phi_v;
-  push_pull_row *rows = rows_v;
   uint32_t all = 0u;
   for (size_t k = 0; k < n; ++k) {
-    sparky_input in = angles_at(theta, phi, k);
+    sparky_input in = angles_at((const char *const *)data, stride, k);
     sparky_strategy_comparison c;
     uint32_t bad = sparky_push_pull(&m->p, &in, &c) | m->flags;
     push_pull_row row, *o = &row;
@@ -349,7 +398,7 @@ uint32_t KNAME(push_pull)(const void *model, const void *theta_v, const void *ph
     o->winner_index = (c.winner >= 0 && c.gain_mps2[c.winner] > (sparky_real)0.0) ? c.winner : -1;
     o->flag_bits = bad & SPARKY_FLAGS_INVALID;
     all |= o->flag_bits;
-    memcpy(&rows[k], o, sizeof row);
+    memcpy(row_at(data[2], stride[2], k), o, sizeof row);
   }
   return all;
 }

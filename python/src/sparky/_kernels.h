@@ -26,7 +26,19 @@ typedef struct kfield {
   size_t offset;
 } kfield;
 
-enum { KIND_STATE = 0, KIND_RANGE, KIND_ENVELOPE, KIND_PUSH_PULL, KIND_RESIDUALS };
+/** Row kinds: forward's state, torque_range's, envelope's, push_pull's,
+ *  residuals', and inverse's (torque then a state row). */
+enum { KIND_STATE = 0, KIND_RANGE, KIND_ENVELOPE, KIND_PUSH_PULL, KIND_RESIDUALS, KIND_INVERSE };
+
+/** A strided loop (forward .. push_pull below): n points; data holds a
+ *  pointer to each input (theta, phi, then torque or accel where the kind
+ *  has a third) and last the first result row; stride the byte step of each
+ *  between points (0: the same value for every point, as numpy broadcasts).
+ *  Inputs are sparky_real of the precision, aligned; rows are the kind's.
+ *  Returns the OR of the points' flags.  No Python calls: runs without the
+ *  GIL.  dir and mode are ignored by push_pull (it compares the modes). */
+typedef uint32_t (*kloop)(const void *model, char *const data[], const ptrdiff_t stride[], size_t n,
+                          int dir, int mode);
 
 #define SK_DECLARE(P)                                                                              \
   const kfield *sk_##P##_fields(int kind, size_t *itemsize);                                       \
@@ -39,16 +51,16 @@ enum { KIND_STATE = 0, KIND_RANGE, KIND_ENVELOPE, KIND_PUSH_PULL, KIND_RESIDUALS
   const char *sk_##P##_error_name(int code);                                                       \
   const char *sk_##P##_flag_name(uint32_t bit);                                                    \
   const char *sk_##P##_mode_name(int mode);                                                        \
-  uint32_t sk_##P##_forward(const void *model, const void *theta, const void *phi,                 \
-                            const void *torque, size_t n, int dir, int mode, void *rows);          \
-  uint32_t sk_##P##_inverse(const void *model, const void *theta, const void *phi,                 \
-                            const void *accel, size_t n, int dir, int mode, void *rows);           \
-  uint32_t sk_##P##_torque_range(const void *model, const void *theta, const void *phi, size_t n,  \
-                                 int dir, int mode, void *rows);                                   \
-  uint32_t sk_##P##_envelope(const void *model, const void *theta, const void *phi, size_t n,      \
-                             int dir, int mode, void *rows);                                       \
-  uint32_t sk_##P##_push_pull(const void *model, const void *theta, const void *phi, size_t n,     \
-                              void *rows);                                                         \
+  uint32_t sk_##P##_forward(const void *model, char *const data[], const ptrdiff_t stride[],       \
+                            size_t n, int dir, int mode);                                          \
+  uint32_t sk_##P##_inverse(const void *model, char *const data[], const ptrdiff_t stride[],       \
+                            size_t n, int dir, int mode);                                          \
+  uint32_t sk_##P##_torque_range(const void *model, char *const data[], const ptrdiff_t stride[],  \
+                                 size_t n, int dir, int mode);                                     \
+  uint32_t sk_##P##_envelope(const void *model, char *const data[], const ptrdiff_t stride[],      \
+                             size_t n, int dir, int mode);                                         \
+  uint32_t sk_##P##_push_pull(const void *model, char *const data[], const ptrdiff_t stride[],     \
+                              size_t n, int dir, int mode);                                        \
   void sk_##P##_residuals(const void *model, const void *theta, const void *phi,                   \
                           const void *torque, const void *state, size_t n, int dir, void *rows);
 
