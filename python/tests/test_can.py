@@ -196,6 +196,124 @@ def test_params(rig: tuple[sc.Node, sc.SimulatedNode, can.BusABC]) -> None:
         node.param_load(sparky.Params(T_max=500.0))
 
 
+def boot(flash: bytes | None = None, store: bool = True) -> tuple[sc.Node, sc.SimulatedNode,
+                                                                    can.BusABC, can.BusABC]:
+    """A host Node and a simulated node 5 with a parameter store; the host's
+    bus is opened first, so it sees the node's boot report."""
+    ch = f"sparky-store-{next(_channels)}"
+    host = can.Bus(interface="virtual", channel=ch)
+    nb = can.Bus(interface="virtual", channel=ch)
+    sim = sc.SimulatedNode(nb, node_id=5, store=store, flash=flash)
+    return sc.Node(host, 5, timeout=1.0), sim, host, nb
+
+
+def boot_report(node: sc.Node) -> dict[str, int]:
+    return {k: int(v) for k, v in node._wait("ParamStoreReply", lambda x: x["Op"] == 2).items()}
+
+
+def test_param_save_and_erase_survive_a_reboot() -> None:
+    node, sim, host, nb = boot()
+    with sim:
+        r = boot_report(node)
+        assert (r["Status"], r["ValidCopies"], r["CopySeq"]) == (5, 0, 0)  # defaults
+        assert node.param_set("M", 40.0) == 40.0 and node.param_set("watchdog_s", 0.5) == 0.5
+        assert node.param_save() == sc.Stored(copy_seq=1, valid_copies=1)
+        assert node.param_set("M", 25.0) == 25.0
+        assert node.param_save() == sc.Stored(copy_seq=2, valid_copies=2)
+        flash = sim.flash
+    host.shutdown()
+    nb.shutdown()
+    assert flash is not None and len(flash) == sparky._core.FW_SIM_FLASH_BYTES
+    # the "reboot": a new node on the old flash loads the newest copy
+    node, sim, host, nb = boot(flash)
+    with sim:
+        r = boot_report(node)
+        assert (r["Status"], r["ValidCopies"], r["CopySeq"]) == (0, 2, 2)
+        assert node.param_get("M") == 25.0 and node.param_get("watchdog_s") == 0.5
+        erased = node.param_erase()
+        assert erased.valid_copies == 0
+        assert node.param_get("M") == 25.0  # the parameters in force do not change
+        flash = sim.flash
+    host.shutdown()
+    nb.shutdown()
+    node, sim, host, nb = boot(flash)
+    with sim:
+        assert boot_report(node)["Status"] == 5
+        assert node.param_dump() == sparky.Params()
+    host.shutdown()
+    nb.shutdown()
+
+
+def test_param_store_refusals() -> None:
+    # no store: refused, as sparky-fw without --param-file
+    node, sim, host, nb = boot(store=False)
+    with sim:
+        for op in (node.param_save, node.param_erase):
+            with pytest.raises(sc.StoreRefused, match="no_store: the node has no parameter store") as e:
+                op()
+            assert e.value.status == "no_store" and e.value.valid_copies == 0
+        assert sim.flash is None
+        assert sim.rejects["range"] == 2  # the firmware counts them as rejects too
+    host.shutdown()
+    nb.shutdown()
+    node, sim, host, nb = boot()
+    with sim:
+        assert node.param_save().copy_seq == 1
+        # ACTIVE: refused, nothing saved
+        node.command_torque(6.0, theta=1.2, phi=0.1)
+        settle(sim)
+        assert sim.state == "active"
+        for op in (node.param_save, node.param_erase):
+            with pytest.raises(sc.StoreRefused, match="wrong_state: refused while the node is "
+                                                      "ACTIVE") as e:
+                op()
+            assert e.value.status == "wrong_state" and e.value.valid_copies == 1
+        node.command_idle()
+        settle(sim)
+        # a failing flash: the older copy is kept
+        sim.fail_flash()
+        with pytest.raises(sc.StoreRefused, match="flash_error: .* the older copy, if any, is "
+                                                  "kept") as e:
+            node.param_save()
+        assert e.value.status == "flash_error"
+        sim.fail_flash(False)
+        assert node.param_save() == sc.Stored(copy_seq=2, valid_copies=2)
+        # an answer that does not come
+        sim.stop()
+        with pytest.raises(sc.NodeTimeout, match="param save: no ParamStoreReply from node 5 "
+                                                 "within 0.1 s"):
+            node.param_save(timeout=0.1)
+    host.shutdown()
+    nb.shutdown()
+
+
+def test_sim_store_arguments() -> None:
+    nb = can.Bus(interface="virtual", channel=f"sparky-store-{next(_channels)}")
+    with pytest.raises(ValueError, match="give store=True"):
+        sc.SimulatedNode(nb, flash=b"\xff" * sparky._core.FW_SIM_FLASH_BYTES)
+    with pytest.raises(ValueError, match="flash must be"):
+        sc.SimulatedNode(nb, store=True, flash=b"\xff" * 10)
+    with pytest.raises(TypeError):
+        sc.SimulatedNode(nb, store=True, flash=12)  # type: ignore[arg-type]
+    # a corrupted copy fails its CRC: the defaults, said at boot
+    node, sim, host, nb2 = boot()
+    with sim:
+        node.param_set("M", 30.0)
+        node.param_save()
+        image = bytearray(sim.flash or b"")
+    host.shutdown()
+    nb2.shutdown()
+    image[20] ^= 0x01
+    node, sim, host, nb2 = boot(bytes(image))
+    with sim:
+        r = boot_report(node)
+        assert r["Status"] == 6 and r["ValidCopies"] == 0  # bad_copies
+        assert node.param_get("M") == 15.0
+    host.shutdown()
+    nb2.shutdown()
+    nb.shutdown()
+
+
 def test_estop(rig: tuple[sc.Node, sc.SimulatedNode, can.BusABC]) -> None:
     node, sim, _ = rig
     node.command_torque(6.0, theta=1.2, phi=0.1)

@@ -4,7 +4,8 @@
 with the package) and the rules of ``sparky-dyn can``: commands with an
 advancing sequence number, parameters by ParamGet/ParamSet with a token and
 the value in force read back, a model written only in an order that keeps it
-valid, Estop, ClearFaults, Version, and decoded telemetry in which a number
+valid, the saved copy in the node's flash (ParamSave / ParamErase), Estop,
+ClearFaults, Version, and decoded telemetry in which a number
 the node flags invalid (the raw minimum -32768, below every DBC range) is NaN
 and named in :attr:`Telemetry.invalid`, never passed off as a value.
 
@@ -45,6 +46,21 @@ STATES: tuple[str, ...] = ("boot", "idle", "active", "fault", "estop")
 #: Rejected-frame classes, in the firmware's order (fw_reject).
 REJECT_CLASSES: tuple[str, ...] = ("dlc", "unknown_id", "format", "not_finite", "range", "state",
                                    "seq", "overrun")
+#: ParamStoreReply.Status names, by value.
+STORE_STATUS: tuple[str, ...] = ("ok", "no_store", "wrong_state", "flash_error", "invalid",
+                                 "defaults", "bad_copies")
+#: What a refused save or erase means (as ``sparky-dyn can param save|erase`` says it).
+_STORE_WHY: dict[str, str] = {
+    "no_store": "the node has no parameter store (sparky-fw without --param-file, a "
+                "SimulatedNode without store=True)",
+    "wrong_state": "refused while the node is ACTIVE (stop it first: command_idle())",
+    "flash_error": "a flash erase, program or read failed; the older copy, if any, is kept",
+    "invalid": "the parameters in force fail the boot checks: nothing saved",
+}
+_STORE_OPS = {"save": 0, "erase": 1}
+#: A save stops the node for a sector erase (up to about 2 s on the
+#: STM32F405): the default wait for its answer leaves room, as the CLI's.
+STORE_TIMEOUT_S = 5.0
 #: ParamReply.Status names, by value.
 PARAM_STATUS: tuple[str, ...] = ("ok", "unknown_id", "not_finite", "out_of_range", "invalid",
                                  "wrong_state", "read_only")
@@ -99,6 +115,32 @@ class ParamRefused(NodeError):
     def __init__(self, message: str, status: str, error: str | None, value: float) -> None:
         super().__init__(message)
         self.status, self.error, self.value = status, error, value
+
+
+class StoreRefused(NodeError):
+    """A ParamStoreReply with a status other than ok: the save or erase was not done.
+
+    Attributes
+    ----------
+    status : str
+        One of :data:`STORE_STATUS` ("no_store", "wrong_state",
+        "flash_error", "invalid").
+    valid_copies : int
+        Saved copies on the node that pass their CRC (0..2).
+    """
+
+    def __init__(self, message: str, status: str, valid_copies: int) -> None:
+        super().__init__(message)
+        self.status, self.valid_copies = status, valid_copies
+
+
+class Stored(NamedTuple):
+    """What a save or an erase did (ParamStoreReply)."""
+
+    #: Sequence number of the copy written (save); after an erase, as the node reports it.
+    copy_seq: int
+    #: Saved copies that pass their CRC after the operation (0..2; 0 after an erase).
+    valid_copies: int
 
 
 class Version(NamedTuple):
@@ -452,6 +494,59 @@ class Node:
             cur[k] = want[k]
             written.append(k)
 
+    def _store(self, op: str, timeout: float | None) -> Stored:
+        token = self._next_token()
+        code = _STORE_OPS[op]
+        self._send("ParamSave" if op == "save" else "ParamErase", {"Token": token})
+        wait = STORE_TIMEOUT_S if timeout is None else float(timeout)
+        try:
+            r = self._wait("ParamStoreReply", lambda x: x["Token"] == token and x["Op"] == code,
+                           timeout=wait)
+        except NodeTimeout:
+            raise NodeTimeout(f"param {op}: no ParamStoreReply from node {self.node_id} within "
+                              f"{wait:g} s") from None
+        status = int(r["Status"])
+        copies = int(r["ValidCopies"])
+        if status != 0:
+            name = STORE_STATUS[status] if status < len(STORE_STATUS) else str(status)
+            why = _STORE_WHY.get(name, "not an answer to a save or an erase")
+            raise StoreRefused(f"param {op}: refused by node {self.node_id}: {name}: {why} "
+                               f"(valid copies: {copies})", name, copies)
+        return Stored(int(r["CopySeq"]), copies)
+
+    def param_save(self, timeout: float | None = None) -> Stored:
+        """Save the parameters in force to the node's flash (ParamSave), as
+        the newer of its two copies: the next boot loads them.  As
+        ``sparky-dyn can param save``.
+
+        Parameters
+        ----------
+        timeout : float, optional
+            Seconds to wait for the answer (default :data:`STORE_TIMEOUT_S`:
+            the node stops for the flash erase).
+
+        Returns
+        -------
+        Stored
+            The sequence number of the copy written and the valid copies.
+
+        Raises
+        ------
+        StoreRefused
+            The node has no store ("no_store"), is ACTIVE ("wrong_state"),
+            its flash failed ("flash_error"), or the set fails the boot checks
+            ("invalid"); nothing was saved.
+        NodeTimeout
+            No answer in time.
+        """
+        return self._store("save", timeout)
+
+    def param_erase(self, timeout: float | None = None) -> Stored:
+        """Erase both saved copies (ParamErase): the next boot uses the
+        compiled-in defaults; the parameters in force do not change.  As
+        ``sparky-dyn can param erase``; raises as :meth:`param_save`."""
+        return self._store("erase", timeout)
+
     # -- telemetry ----------------------------------------------------------------
     def telemetry(self, timeout: float | None = None,
                   count: int | None = None) -> Iterator[Telemetry]:
@@ -500,6 +595,14 @@ class SimulatedNode:
         The control rate; each tick advances the node's clock by 1/tick_hz.
     build_id : int
         Reported in Version.
+    store : bool
+        Give the node a parameter store (two flash sectors in memory), as
+        sparky-fw has with --param-file: then ParamSave / ParamErase work
+        (else they are refused, no_store), and boot loads the newest valid
+        saved copy and reports it (ParamStoreReply, Op boot).
+    flash : bytes, optional
+        The store's flash to boot from (:attr:`flash` of another node: its
+        saved copies survive the "reboot"); default erased.  Needs store.
 
     Notes
     -----
@@ -512,8 +615,8 @@ class SimulatedNode:
     """
 
     def __init__(self, bus: can.BusABC, node_id: int = 1, tick_hz: int = 1000, *,
-                 build_id: int = 0) -> None:
-        self.core = _core.SimCore(node_id, tick_hz, build_id)
+                 build_id: int = 0, store: bool = False, flash: bytes | None = None) -> None:
+        self.core = _core.SimCore(node_id, tick_hz, build_id, store, flash)
         self.bus, self.node_id, self.tick_hz = bus, node_id, tick_hz
         self.dt_us = 1_000_000 // tick_hz
         self._lock = threading.Lock()
@@ -530,6 +633,17 @@ class SimulatedNode:
     def torque(self) -> float:
         """The torque the core gave the motor in its last tick (N*m)."""
         return float(self.core.torque_Nm)
+
+    @property
+    def flash(self) -> bytes | None:
+        """The store's flash (both sectors), to boot another node from; None without a store."""
+        with self._lock:
+            return self.core.flash
+
+    def fail_flash(self, fail: bool = True) -> None:
+        """Make every erase, program and read of the store's flash fail (or work again)."""
+        with self._lock:
+            self.core.set_flash_fail(fail)
 
     @property
     def rejects(self) -> dict[str, int]:
