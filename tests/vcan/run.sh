@@ -19,6 +19,9 @@
 #   SPARKY_VCAN_CACHE      kernel cache (default $BUILD/vcan/cache)
 #   SPARKY_VCAN_TIMEOUT    seconds before the VM is killed (default 420)
 #   BUILD TOOLS SPARKY_FW SPARKY_DYN DBC VENV_PY   set by tests/vcan/vcan.mk
+#   SPARKY_PY              a venv's python3 with the sparky package, python-can and
+#                          cantools (build/venv): the Python client's test
+#                          (suite-py.sh); in the VM a copy of that venv
 set -u
 HERE=$(cd "$(dirname "$0")" && pwd)
 BUILD=${BUILD:-build}
@@ -28,6 +31,7 @@ SPARKY_FW=${SPARKY_FW:-}
 SPARKY_DYN=${SPARKY_DYN:-}
 DBC=${DBC:-}
 VENV_PY=${VENV_PY:-}
+SPARKY_PY=${SPARKY_PY:-}
 CACHE=${SPARKY_VCAN_CACHE:-$VCAN_DIR/cache}
 MODE=${SPARKY_VCAN_MODE:-auto}
 VM_TIMEOUT=${SPARKY_VCAN_TIMEOUT:-420}
@@ -99,6 +103,7 @@ t_start=$SECONDS
 if [ "$MODE" = host ]; then
     echo "INFO: bus: the host's own vcan0"
     IFACE=vcan0 TOOLS="$TOOLS" SPARKY_FW="$SPARKY_FW" SPARKY_DYN="$SPARKY_DYN" DBC_FILE="$DBC" WORK="$VCAN_DIR/work" \
+        SPARKY_PY="$SPARKY_PY" \
         sh "$HERE/suite.sh" 2>&1 | clean_stream | show_results
     [ "${CREATED_VCAN:-0}" = 1 ] && ip link del dev vcan0
 elif [ "$MODE" = vm ]; then

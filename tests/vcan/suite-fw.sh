@@ -393,6 +393,9 @@ elif start_fw; then
     if [ -n "$SPARKY_DYN" ]; then
         . "$(dirname "$0")/suite-dyn.sh"
     fi
+    if [ -n "${SPARKY_PY:-}" ]; then
+        . "$(dirname "$0")/suite-py.sh"
+    fi
     stop_fw
     info "sparky-fw log: $(head -n 5 "$FW_LOG" | tr '\n' ';')"
 fi

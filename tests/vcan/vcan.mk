@@ -56,9 +56,11 @@ VCAN_DEPS := $(VCAN_PROGS) $(VCAN_FW) $(VCAN_DYN) $(VCAN_VENV)/.cantools-ok
 vcan-tools: $(VCAN_PROGS)
 ALL_TARGETS += vcan-tools
 
-check-vcan: $(VCAN_DEPS)
+# The Python client's test runs sparky.can from the package's venv
+# (python/python.mk: make python), copied into the VM.
+check-vcan: $(VCAN_DEPS) python
 	@BUILD=$(BUILD) TOOLS=$(VCAN_BIN) SPARKY_FW=$(VCAN_FW) SPARKY_DYN=$(VCAN_DYN) \
-	  DBC=$(VCAN_DBC) VENV_PY=$(VCAN_PY) tests/vcan/run.sh
+	  DBC=$(VCAN_DBC) VENV_PY=$(VCAN_PY) SPARKY_PY=$(abspath $(PY_PY)) tests/vcan/run.sh
 CHECK_TARGETS += check-vcan
 
 DEB_PACKAGES += qemu-system-x86 busybox-static cpio can-utils xz-utils python3-venv

@@ -38,7 +38,7 @@ done
 echo "INFO: vm: SCHED_FIFO $SOFTIRQ_PRIO for${softirq_rt:- no softirq thread (chrt failed)}"
 if [ "$setup_ok" = 1 ]; then
     . /opt/sparky/tests/env
-    export SPARKY_FW SPARKY_DYN DBC_FILE
+    export SPARKY_FW SPARKY_DYN DBC_FILE SPARKY_PY
     IFACE=vcan0 TOOLS=/opt/sparky/bin WORK=/tmp/vcan-suite sh /opt/sparky/tests/suite.sh
     echo "@@EXIT $?"
 else

@@ -96,14 +96,56 @@ vm_add_module() {
 # vm_add_program SRC [DEST]: copy an executable and the shared libraries ldd
 # lists, each to the same path inside the initramfs.
 vm_add_program() {
-    local src=$1 dst=${2:-$1} lib
+    local src=$1 dst=${2:-$1}
     [ -f "$src" ] || vm_fail "program $src not found" || return 1
     mkdir -p "$VM_ROOT$(dirname "$dst")"
     cp -L "$src" "$VM_ROOT$dst" || vm_fail "cannot copy $src" || return 1
-    for lib in $(ldd "$src" 2> /dev/null | sed -n -e 's/.*=> \(\/[^ ]*\) .*/\1/p' -e 's/^[[:space:]]*\(\/[^ ]*\) .*/\1/p'); do
+    vm_add_libs "$src"
+}
+
+# vm_add_libs FILE: the shared libraries ldd lists for FILE (a program or a
+# shared object), each to the same path inside the initramfs.
+vm_add_libs() {
+    local lib
+    for lib in $(ldd "$1" 2> /dev/null | sed -n -e 's/.*=> \(\/[^ ]*\) .*/\1/p' -e 's/^[[:space:]]*\(\/[^ ]*\) .*/\1/p'); do
         [ -e "$VM_ROOT$lib" ] && continue
         mkdir -p "$VM_ROOT$(dirname "$lib")"
-        cp -L "$lib" "$VM_ROOT$lib" || vm_fail "cannot copy $lib for $src" || return 1
+        cp -L "$lib" "$VM_ROOT$lib" || vm_fail "cannot copy $lib for $1" || return 1
+    done
+}
+
+# What the Python client's test (suite-py.sh) imports from the venv's
+# site-packages: the package and its runtime requirements, python-can and
+# cantools with theirs.
+VM_PY_PACKAGES="sparky numpy numpy.libs can cantools bitstruct textparser argparse_addons.py
+crccheck wrapt packaging typing_extensions.py"
+
+# vm_add_python: the venv of SPARKY_PY (its pyvenv.cfg and the interpreter,
+# copied), the base installation's standard library without its tests, GUI
+# and build parts, and VM_PY_PACKAGES, all at their host paths, with the
+# shared libraries of every extension module.  The VM has no network: all
+# of it is in the initramfs.
+vm_add_python() {
+    local venv stdlib site p f
+    venv=$(cd "$(dirname "$SPARKY_PY")/.." && pwd)
+    [ -f "$venv/pyvenv.cfg" ] || vm_fail "$SPARKY_PY is not in a venv (no pyvenv.cfg)" || return 1
+    stdlib=$("$SPARKY_PY" -c 'import sysconfig; print(sysconfig.get_path("stdlib"))') &&
+        site=$("$SPARKY_PY" -c 'import sysconfig; print(sysconfig.get_path("purelib"))') ||
+        vm_fail "$SPARKY_PY does not run" || return 1
+    vm_add_program "$SPARKY_PY" "$venv/bin/python3" || return 1
+    cp "$venv/pyvenv.cfg" "$VM_ROOT$venv/" || vm_fail "cannot copy $venv/pyvenv.cfg" || return 1
+    mkdir -p "$VM_ROOT$stdlib" "$VM_ROOT$site" || vm_fail "cannot create $VM_ROOT$stdlib" || return 1
+    (cd "$stdlib" && tar -cf - --exclude=./test --exclude=./idlelib --exclude=./tkinter \
+        --exclude=./ensurepip --exclude=./lib2to3 --exclude=./turtledemo --exclude='./config-*' \
+        --exclude=./site-packages .) | (cd "$VM_ROOT$stdlib" && tar -xf -) ||
+        vm_fail "cannot copy the standard library $stdlib" || return 1
+    for p in $VM_PY_PACKAGES; do
+        [ -e "$site/$p" ] || vm_fail "$site/$p is missing (make python)" || return 1
+        cp -a "$site/$p" "$VM_ROOT$site/" || vm_fail "cannot copy $site/$p" || return 1
+    done
+    for f in $(find "$stdlib/lib-dynload" -name '*.so') $(cd "$VM_ROOT$site" && find . -name '*.so*'); do
+        case "$f" in ./*) f="$site/${f#./}" ;; esac
+        vm_add_libs "$f" || return 1
     done
 }
 
@@ -150,7 +192,10 @@ vm_prepare() {
     if [ -n "$SPARKY_DYN" ]; then
         vm_add_program "$SPARKY_DYN" /opt/sparky/bin/sparky-dyn || return 1
     fi
-    cp "$HERE"/suite*.sh "$VM_ROOT/opt/sparky/tests/" || vm_fail "cannot copy the suite" || return 1
+    if [ -n "${SPARKY_PY:-}" ]; then
+        vm_add_python || return 1
+    fi
+    cp "$HERE"/suite*.sh "$HERE"/py_node.py "$VM_ROOT/opt/sparky/tests/" || vm_fail "cannot copy the suite" || return 1
     if [ -n "$DBC" ]; then
         cp "$DBC" "$VM_ROOT/opt/sparky/tests/sparky.dbc" || vm_fail "cannot copy $DBC" || return 1
     fi
@@ -159,6 +204,7 @@ vm_prepare() {
         echo "SPARKY_FW=${SPARKY_FW:+/opt/sparky/bin/sparky-fw}"
         echo "SPARKY_DYN=${SPARKY_DYN:+/opt/sparky/bin/sparky-dyn}"
         echo "DBC_FILE=${DBC:+/opt/sparky/tests/sparky.dbc}"
+        echo "SPARKY_PY=${SPARKY_PY:+$(cd "$(dirname "$SPARKY_PY")/.." && pwd)/bin/python3}"
     } > "$VM_ROOT/opt/sparky/tests/env" || return 1
     (cd "$VM_ROOT" && find . -print0 | LC_ALL=C sort -z | cpio --null -o -H newc --quiet | gzip -1 > "$VM_INITRD.tmp") ||
         vm_fail "cannot build the initramfs" || return 1
@@ -169,7 +215,11 @@ vm_prepare() {
 vm_boot() {
     # -accel tcg: KVM is present on such machines but hangs.  -no-reboot with
     # panic=-1: a kernel panic ends qemu instead of looping.  No network.
+    # -cpu: TCG's default qemu64 lacks SSSE3, SSE4.1/4.2 and POPCNT, which
+    # numpy's wheels require (x86-64-v2; without them the Python client's
+    # test dies of SIGILL); the tools built here use none of them.
     timeout --kill-after=10 "$VM_TIMEOUT" qemu-system-x86_64 -accel tcg -m 1024 -smp 2 \
+        -cpu qemu64,+ssse3,+sse4.1,+sse4.2,+popcnt \
         -display none -monitor none -serial stdio -no-reboot -net none \
         -kernel "$VMLINUZ" -initrd "$VM_INITRD" \
         -append "console=ttyS0 quiet loglevel=3 panic=-1 rdinit=/init" < /dev/null 2>&1
