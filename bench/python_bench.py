@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """python_bench.py - the sparky Python package against the alternatives.
 
-In one process, interleaved, medians of --repeat runs:
+In one process, interleaved (the order rotating each round), medians of
+--repeat rounds:
   1. sparky.forward over a theta x torque grid (default 1000 x 1000 = 1e6
      points, phi fixed, push, forward);
   2. the same outputs (a, the eight forces, x_p, h_L, every margin, the
@@ -12,7 +13,13 @@ In one process, interleaved, medians of --repeat runs:
      subprocess, numpy.load of its file included (what a user of the CLI
      does to get the same array);
   4. the overhead per call on a scalar: sparky.forward(1.3, 0.1, 8.0)
-     beside a plain Python function of three arguments.
+     beside a plain Python function of three arguments;
+  5. the memory floor: the bytes of sparky.forward's result written once
+     into a fresh array and into one allocated once, which bounds the ratio
+     to numpy of anything that returns such an array.
+Each is timed in wall time and in CPU time (the calling thread's user +
+system time, the child's for the CLI); the targets are judged in CPU time,
+which leaves out the waits for a core on a shared machine.
 
 Usage: python_bench.py --cli build/bin/sparky-dyn [--n 1000] [--repeat 5] [--markdown]
 Prints the figures (with --markdown, the table for bench/RESULTS.md).
