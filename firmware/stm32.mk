@@ -110,7 +110,7 @@ $(ARM_OBJ)/fw/%.o: firmware/%.c $(STM_CORE_HDR) $(LIB_HDR)
 # --- the port ---------------------------------------------------------------------
 STM_HDR := $(wildcard $(STM_DIR)/*.h)
 STM_PORT_SRC := bxcan.c clock.c tick.c cycles.c motor.c vectors.c system.c hal.c flash.c
-STM_PORT_SRC += iwdg.c
+STM_PORT_SRC += iwdg.c sensors.c
 ARM_PORT_OBJ := $(patsubst %.c,$(ARM_OBJ)/port/%.o,$(STM_PORT_SRC)) $(ARM_OBJ)/port/startup.o
 ARM_MAIN_OBJ := $(ARM_OBJ)/port/main.o
 # The port is compiled with the node id, the tick rate and the build id:

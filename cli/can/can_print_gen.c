@@ -59,6 +59,7 @@ static int fmt_fault(const uint8_t *d, char *buf, size_t n) {
   case 2: ADD(" Code=%s%s", "params_invalid", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
   case 3: ADD(" Code=%s%s", "bus_off", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
   case 4: ADD(" Code=%s%s", "numeric", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
+  case 5: ADD(" Code=%s%s", "sensor", range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
   default: ADD(" Code=%lld%s", (long long)m.code, range_mark(&bad, sparky_can_fault_code_is_in_range(m.code))); break;
   }
   ADD(" Active=%llu%s", (unsigned long long)m.active, range_mark(&bad, sparky_can_fault_active_is_in_range(m.active)));
@@ -193,6 +194,7 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 54: ADD(" ParamId=%s%s", "sensors_required", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
@@ -245,6 +247,7 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 54: ADD(" ParamId=%s%s", "sensors_required", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
@@ -296,6 +299,7 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   case 51: ADD(" ParamId=%s%s", "div_timing", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 54: ADD(" ParamId=%s%s", "sensors_required", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));
@@ -575,6 +579,56 @@ static int fmt_param_store_reply(const uint8_t *d, char *buf, size_t n) {
   return bad;
 }
 
+static int fmt_sensor_imu(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_sensor_imu_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_sensor_imu_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" Pitch=%.6grad%s", (double)sparky_can_sensor_imu_pitch_decode(m.pitch), range_mark(&bad, sparky_can_sensor_imu_pitch_is_in_range(m.pitch)));
+  ADD(" PitchRate=%.6grad/s%s", (double)sparky_can_sensor_imu_pitch_rate_decode(m.pitch_rate), range_mark(&bad, sparky_can_sensor_imu_pitch_rate_is_in_range(m.pitch_rate)));
+  ADD(" ImuSeq=%llu%s", (unsigned long long)m.imu_seq, range_mark(&bad, sparky_can_sensor_imu_imu_seq_is_in_range(m.imu_seq)));
+  ADD(" SampleTimeUs=%lluus%s", (unsigned long long)m.sample_time_us, range_mark(&bad, sparky_can_sensor_imu_sample_time_us_is_in_range(m.sample_time_us)));
+  return bad;
+}
+
+static int fmt_sensor_wheel(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_sensor_wheel_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_sensor_wheel_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" WheelPosition=%.6gm%s", (double)sparky_can_sensor_wheel_wheel_position_decode(m.wheel_position), range_mark(&bad, sparky_can_sensor_wheel_wheel_position_is_in_range(m.wheel_position)));
+  ADD(" WheelVelocity=%.6gm/s%s", (double)sparky_can_sensor_wheel_wheel_velocity_decode(m.wheel_velocity), range_mark(&bad, sparky_can_sensor_wheel_wheel_velocity_is_in_range(m.wheel_velocity)));
+  ADD(" WheelSeq=%llu%s", (unsigned long long)m.wheel_seq, range_mark(&bad, sparky_can_sensor_wheel_wheel_seq_is_in_range(m.wheel_seq)));
+  return bad;
+}
+
+static int fmt_drive_torque(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_drive_torque_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_drive_torque_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" TorqueApplied=%.6gNm%s", (double)sparky_can_drive_torque_torque_applied_decode(m.torque_applied), range_mark(&bad, sparky_can_drive_torque_torque_applied_is_in_range(m.torque_applied)));
+  switch ((long long)m.state) {
+  case 0: ADD(" State=%s%s", "boot", range_mark(&bad, sparky_can_drive_torque_state_is_in_range(m.state))); break;
+  case 1: ADD(" State=%s%s", "idle", range_mark(&bad, sparky_can_drive_torque_state_is_in_range(m.state))); break;
+  case 2: ADD(" State=%s%s", "active", range_mark(&bad, sparky_can_drive_torque_state_is_in_range(m.state))); break;
+  case 3: ADD(" State=%s%s", "fault", range_mark(&bad, sparky_can_drive_torque_state_is_in_range(m.state))); break;
+  case 4: ADD(" State=%s%s", "estop", range_mark(&bad, sparky_can_drive_torque_state_is_in_range(m.state))); break;
+  default: ADD(" State=%lld%s", (long long)m.state, range_mark(&bad, sparky_can_drive_torque_state_is_in_range(m.state))); break;
+  }
+  ADD(" SensorsFresh=%llu%s", (unsigned long long)m.sensors_fresh, range_mark(&bad, sparky_can_drive_torque_sensors_fresh_is_in_range(m.sensors_fresh)));
+  ADD(" ImuSeqEcho=%llu%s", (unsigned long long)m.imu_seq_echo, range_mark(&bad, sparky_can_drive_torque_imu_seq_echo_is_in_range(m.imu_seq_echo)));
+  ADD(" WheelSeqEcho=%llu%s", (unsigned long long)m.wheel_seq_echo, range_mark(&bad, sparky_can_drive_torque_wheel_seq_echo_is_in_range(m.wheel_seq_echo)));
+  ADD(" SampleTimeEcho=%lluus%s", (unsigned long long)m.sample_time_echo, range_mark(&bad, sparky_can_drive_torque_sample_time_echo_is_in_range(m.sample_time_echo)));
+  return bad;
+}
+
 const char *can_print_name(uint32_t frame_id) {
   switch (frame_id) {
   case 0x000u: return "EstopBroadcast";
@@ -604,6 +658,9 @@ const char *can_print_name(uint32_t frame_id) {
   case 0x037u: return "ParamSave";
   case 0x038u: return "ParamErase";
   case 0x039u: return "ParamStoreReply";
+  case 0x03au: return "SensorImu";
+  case 0x03bu: return "SensorWheel";
+  case 0x03cu: return "DriveTorque";
   default: return NULL;
   }
 }
@@ -640,6 +697,9 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
   case 0x037u: return dlc == 8 ? fmt_param_save(data, buf, n) : -2;
   case 0x038u: return dlc == 8 ? fmt_param_erase(data, buf, n) : -2;
   case 0x039u: return dlc == 8 ? fmt_param_store_reply(data, buf, n) : -2;
+  case 0x03au: return dlc == 8 ? fmt_sensor_imu(data, buf, n) : -2;
+  case 0x03bu: return dlc == 8 ? fmt_sensor_wheel(data, buf, n) : -2;
+  case 0x03cu: return dlc == 8 ? fmt_drive_torque(data, buf, n) : -2;
   default: return -1;
   }
 }

@@ -108,6 +108,9 @@ static void update_periods(fw_core *c) {
   if (c->hb_period_us == 0u) {
     c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
   }
+  /* tick_hz >= 1 by fw_config_check (boot() replaces a bad config first). */
+  c->sens_max_age_us =
+      c->cfg.tick_hz != 0u ? FW_SENSOR_MAX_AGE_TICKS * (1000000u / c->cfg.tick_hz) : 0u;
   /* watchdog_s <= 60 s: the limit fits 32 bits. */
   c->wd_limit_us = (uint32_t)(c->cfg.watchdog_s * R(1.0e6) + R(0.5));
   uint32_t t = period_us(c->cfg.telemetry_hz);
@@ -166,8 +169,8 @@ static void raise_fault(fw_core *c, fw_fault code, uint32_t detail) {
     c->state = FW_STATE_FAULT;
   }
   /* A controlled stop only for the watchdog, and only when asked for. */
-  c->ramping = (uint8_t)(code == FW_FAULT_WATCHDOG && c->cfg.timeout_action == FW_TIMEOUT_RAMP &&
-                         c->state == FW_STATE_FAULT);
+  c->ramping = (uint8_t)((code == FW_FAULT_WATCHDOG || code == FW_FAULT_SENSOR) &&
+                         c->cfg.timeout_action == FW_TIMEOUT_RAMP && c->state == FW_STATE_FAULT);
   if (!c->ramping) {
     c->torque_Nm = R(0.0);
   }
@@ -182,7 +185,9 @@ static uint8_t clear_faults(fw_core *c) {
     }
     int still = (code == FW_FAULT_PARAMS &&
                  (fw_model_check(&c->params) != 0u || fw_config_check(&c->cfg) != 0)) ||
-                (code == FW_FAULT_BUS_OFF && c->bus.bus_off);
+                (code == FW_FAULT_BUS_OFF && c->bus.bus_off) ||
+                (code == FW_FAULT_SENSOR && c->cfg.sensors_required &&
+                 c->sens_fresh != (FW_SENSOR_IMU | FW_SENSOR_WHEEL));
     if (!still) {
       c->fault_bits = (uint8_t)(c->fault_bits & ~bit);
       send_fault(c, (fw_fault)code, 0u, 0u);
@@ -623,6 +628,186 @@ static void handle_clear_faults(fw_core *c, const uint8_t *data) {
   }
 }
 
+/* ------------------------------------------------------------------------ */
+/* Sensors                                                                  */
+/* ------------------------------------------------------------------------ */
+
+/* A sensor frame is the board's stand-in: refused while the board is the
+ * source (a plant and a board must not both steer the controller). */
+static int sensor_frame_wanted(fw_core *c) {
+  if (c->sens_board) {
+    reject(c, FW_REJ_STATE);
+    return 0;
+  }
+  return 1;
+}
+
+static void handle_sensor_imu(fw_core *c, const uint8_t *data) {
+  struct sparky_can_sensor_imu_t m;
+  if (!sensor_frame_wanted(c) || !unpacked(c, sparky_can_sensor_imu_unpack(&m, data, 8))) {
+    return;
+  }
+  if (!sparky_can_sensor_imu_pitch_is_in_range(m.pitch) ||
+      !sparky_can_sensor_imu_pitch_rate_is_in_range(m.pitch_rate)) {
+    reject(c, FW_REJ_RANGE);
+    c->sens_bad = (uint8_t)(c->sens_bad | FW_SENSOR_IMU);
+    return;
+  }
+  if ((c->sens_have & FW_SENSOR_IMU) && m.imu_seq == c->sens.imu_seq) {
+    return; /* the same sample again: not new */
+  }
+  c->sens.pitch_rad = (sparky_real)sparky_can_sensor_imu_pitch_decode(m.pitch);
+  c->sens.pitch_rate_radps = (sparky_real)sparky_can_sensor_imu_pitch_rate_decode(m.pitch_rate);
+  c->sens.imu_seq = m.imu_seq;
+  c->sens.imu_stamp_us = m.sample_time_us;
+  c->sens.imu_us = c->now_us;
+  c->sens_have = (uint8_t)(c->sens_have | FW_SENSOR_IMU);
+}
+
+static void handle_sensor_wheel(fw_core *c, const uint8_t *data) {
+  struct sparky_can_sensor_wheel_t m;
+  if (!sensor_frame_wanted(c) || !unpacked(c, sparky_can_sensor_wheel_unpack(&m, data, 8))) {
+    return;
+  }
+  if (!sparky_can_sensor_wheel_wheel_position_is_in_range(m.wheel_position) ||
+      !sparky_can_sensor_wheel_wheel_velocity_is_in_range(m.wheel_velocity)) {
+    reject(c, FW_REJ_RANGE);
+    c->sens_bad = (uint8_t)(c->sens_bad | FW_SENSOR_WHEEL);
+    return;
+  }
+  if ((c->sens_have & FW_SENSOR_WHEEL) && m.wheel_seq == c->sens.wheel_seq) {
+    return;
+  }
+  c->sens.wheel_pos_m =
+      (sparky_real)sparky_can_sensor_wheel_wheel_position_decode(m.wheel_position);
+  c->sens.wheel_vel_mps =
+      (sparky_real)sparky_can_sensor_wheel_wheel_velocity_decode(m.wheel_velocity);
+  c->sens.wheel_seq = m.wheel_seq;
+  c->sens.wheel_us = c->now_us;
+  c->sens_have = (uint8_t)(c->sens_have | FW_SENSOR_WHEEL);
+}
+
+/* Finite and within +-lim (NaN fails the compare). */
+static int in_range(sparky_real x, float lim) { return fabsf((float)x) <= lim; }
+/* Not finite: NaN or infinite (x - x is NaN for both). */
+static int not_finite(sparky_real x) { return !(x - x == R(0.0)); }
+
+/* One part of a board sample: valid (kept), else counted and marked bad. */
+static int board_part_ok(fw_core *c, uint8_t part, uint64_t t_us, sparky_real a, float lim_a,
+                         sparky_real b, float lim_b) {
+  if (not_finite(a) || not_finite(b)) {
+    reject(c, FW_REJ_NOT_FINITE);
+  } else if (!in_range(a, lim_a) || !in_range(b, lim_b) || t_us > c->now_us) {
+    reject(c, FW_REJ_RANGE);
+  } else {
+    c->sens_have = (uint8_t)(c->sens_have | part);
+    return 1;
+  }
+  c->sens_bad = (uint8_t)(c->sens_bad | part);
+  return 0;
+}
+
+/* The board's new parts into c->sens, each only when valid. */
+static void read_board_sensors(fw_core *c) {
+  fw_sensors s = c->sens;
+  int bits = c->sens_hw.read(c->sens_hw.ctx, &s);
+  c->sens_board = (uint8_t)(bits != FW_SENSOR_NOT_FITTED);
+  if (bits == FW_SENSOR_NOT_FITTED) {
+    return;
+  }
+  if ((bits & FW_SENSOR_IMU) &&
+      board_part_ok(c, FW_SENSOR_IMU, s.imu_us, s.pitch_rad, FW_SENSOR_PITCH_MAX_RAD,
+                    s.pitch_rate_radps, FW_SENSOR_RATE_MAX_RADPS)) {
+    c->sens.imu_us = s.imu_us;
+    c->sens.pitch_rad = s.pitch_rad;
+    c->sens.pitch_rate_radps = s.pitch_rate_radps;
+    c->sens.imu_seq = s.imu_seq;
+    c->sens.imu_stamp_us = 0u;
+  }
+  if ((bits & FW_SENSOR_WHEEL) &&
+      board_part_ok(c, FW_SENSOR_WHEEL, s.wheel_us, s.wheel_pos_m, FW_SENSOR_POS_MAX_M,
+                    s.wheel_vel_mps, FW_SENSOR_VEL_MAX_MPS)) {
+    c->sens.wheel_us = s.wheel_us;
+    c->sens.wheel_pos_m = s.wheel_pos_m;
+    c->sens.wheel_vel_mps = s.wheel_vel_mps;
+    c->sens.wheel_seq = s.wheel_seq;
+  }
+}
+
+/* Is a part with a valid sample taken at t_us young enough at now? */
+static int young(const fw_core *c, uint64_t t_us) {
+  return c->now_us - t_us <= (uint64_t)c->sens_max_age_us;
+}
+
+/* Step 4a: the board's sample (when it is the source), then freshness. */
+static void update_sensors(fw_core *c) {
+  if (c->have_sens_hw) {
+    read_board_sensors(c);
+  }
+  uint8_t fresh = 0u;
+  if ((c->sens_have & FW_SENSOR_IMU) && young(c, c->sens.imu_us)) {
+    fresh = (uint8_t)(fresh | FW_SENSOR_IMU);
+  }
+  if ((c->sens_have & FW_SENSOR_WHEEL) && young(c, c->sens.wheel_us)) {
+    fresh = (uint8_t)(fresh | FW_SENSOR_WHEEL);
+  }
+  c->sens_fresh = (uint8_t)(fresh & ~c->sens_bad);
+}
+
+/* Age in tick periods of a part that is not fresh (65535: never, or more). */
+static uint32_t age_ticks(const fw_core *c, uint8_t part, uint64_t t_us) {
+  if (!(c->sens_have & part)) {
+    return 0xFFFFu;
+  }
+  uint64_t period = c->sens_max_age_us / FW_SENSOR_MAX_AGE_TICKS;
+  uint64_t n = period != 0u ? (c->now_us - t_us) / period : 0xFFFFu;
+  return n > 0xFFFFu ? 0xFFFFu : (uint32_t)n;
+}
+
+/* Fault.Detail of a sensor fault: the reasons and the older part's age. */
+static uint32_t sensor_detail(const fw_core *c) {
+  uint32_t d = 0u, age = 0u;
+  if (!(c->sens_fresh & FW_SENSOR_IMU)) {
+    d |= FW_SENSOR_DETAIL_IMU_STALE;
+    age = age_ticks(c, FW_SENSOR_IMU, c->sens.imu_us);
+  }
+  if (!(c->sens_fresh & FW_SENSOR_WHEEL)) {
+    d |= FW_SENSOR_DETAIL_WHEEL_STALE;
+    uint32_t a = age_ticks(c, FW_SENSOR_WHEEL, c->sens.wheel_us);
+    age = a > age ? a : age;
+  }
+  d |= (c->sens_bad & FW_SENSOR_IMU) ? FW_SENSOR_DETAIL_IMU_INVALID : 0u;
+  d |= (c->sens_bad & FW_SENSOR_WHEEL) ? FW_SENSOR_DETAIL_WHEEL_INVALID : 0u;
+  d |= (c->have_sens_hw && !c->sens_board) ? FW_SENSOR_DETAIL_NOT_FITTED : 0u;
+  d |= (c->sens_have != (FW_SENSOR_IMU | FW_SENSOR_WHEEL)) ? FW_SENSOR_DETAIL_NEVER : 0u;
+  return d | age << 16;
+}
+
+/* Step 5b: a node that needs its sensors cannot go on without them. */
+static void check_sensors(fw_core *c) {
+  if (c->cfg.sensors_required && c->state == FW_STATE_ACTIVE &&
+      c->sens_fresh != (FW_SENSOR_IMU | FW_SENSOR_WHEEL)) {
+    raise_fault(c, FW_FAULT_SENSOR, sensor_detail(c));
+    c->cmd.mode = FW_MODE_IDLE;
+  }
+}
+
+void fw_core_attach_sensors(fw_core *c, const fw_sensor_hw *s) {
+  if (c == NULL || s == NULL || s->read == NULL) {
+    return;
+  }
+  c->sens_hw = *s;
+  c->have_sens_hw = 1u;
+  c->sens_board = 1u; /* until its first read() says otherwise */
+}
+
+const fw_sensors *fw_core_sensors(const fw_core *c, unsigned *fresh) {
+  if (fresh != NULL) {
+    *fresh = c->sens_fresh;
+  }
+  return &c->sens;
+}
+
 /* A standard data frame with this node's Estop id or the broadcast Estop
  * id, of any length: a malformed Estop is still an Estop.  (A remote frame
  * is a request, not a command: rejected, format.) */
@@ -670,7 +855,9 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
                             cmd == (SPARKY_CAN_PARAM_GET_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_VERSION_GET_FRAME_ID & FW_CMD_MASK) ||
                             cmd == (SPARKY_CAN_PARAM_SAVE_FRAME_ID & FW_CMD_MASK) ||
-                            cmd == (SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK));
+                            cmd == (SPARKY_CAN_PARAM_ERASE_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_SENSOR_IMU_FRAME_ID & FW_CMD_MASK) ||
+                            cmd == (SPARKY_CAN_SENSOR_WHEEL_FRAME_ID & FW_CMD_MASK));
   if (!known) {
     reject(c, FW_REJ_UNKNOWN_ID);
     return;
@@ -688,6 +875,8 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
   case SPARKY_CAN_PARAM_ERASE_FRAME_ID &FW_CMD_MASK:
     handle_store(c, f->data, STORE_OP_ERASE);
     break;
+  case SPARKY_CAN_SENSOR_IMU_FRAME_ID &FW_CMD_MASK: handle_sensor_imu(c, f->data); break;
+  case SPARKY_CAN_SENSOR_WHEEL_FRAME_ID &FW_CMD_MASK: handle_sensor_wheel(c, f->data); break;
   default: send_version(c); break; /* VersionGet */
   }
 }
@@ -853,6 +1042,19 @@ static void send_telemetry_torque(fw_core *c) {
              sparky_can_telemetry_torque_pack(d, &t, sizeof d), d);
 }
 
+static void send_drive_torque(fw_core *c) {
+  uint8_t d[8];
+  struct sparky_can_drive_torque_t t;
+  memset(&t, 0, sizeof t);
+  t.torque_applied = FW_ENC_TORQUE_APPLIED(sat(c->torque_Nm, TORQUE_LIM));
+  t.state = (uint8_t)c->state;
+  t.sensors_fresh = c->sens_fresh;
+  t.imu_seq_echo = c->sens.imu_seq;
+  t.wheel_seq_echo = c->sens.wheel_seq;
+  t.sample_time_echo = c->sens.imu_stamp_us & 0xFFFFFFu;
+  send_frame(c, SPARKY_CAN_DRIVE_TORQUE_FRAME_ID, sparky_can_drive_torque_pack(d, &t, sizeof d), d);
+}
+
 static void send_telemetry_forces(fw_core *c, const sparky_state *s, int v) {
   uint8_t d[8];
   struct sparky_can_telemetry_forces_t f;
@@ -962,6 +1164,7 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
   cfg.heartbeat_hz = (sparky_real)tick_hz < R(10.0) ? (sparky_real)tick_hz : R(10.0);
   cfg.reply_on_command = 0u;
   cfg.boot_node_id = 0u;
+  cfg.sensors_required = 0u;
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
     cfg.div[k] = 1u;
   }
@@ -1170,6 +1373,9 @@ static void periodic(fw_core *c) {
     send_telemetry_torque(c);
     c->reply_due = 0u;
   }
+  if (c->cfg.sensors_required) {
+    send_drive_torque(c);
+  }
 }
 
 void fw_core_port_report(fw_core *c, const fw_tick_report *r) {
@@ -1187,10 +1393,13 @@ void fw_core_tick(fw_core *c) {
   }
   count_uptime(c);
   update_bus(c);
+  c->sens_bad = 0u;
   read_frames(c);
   update_bus(c); /* a link lost while receiving counts in this tick */
+  update_sensors(c);
   commit_command(c);
   watchdog(c);
+  check_sensors(c);
   control(c);
   periodic(c);
   c->ticks++;

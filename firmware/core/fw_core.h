@@ -20,7 +20,9 @@
  *   IDLE   -> ACTIVE  accepted Command with mode torque or accel
  *   ACTIVE -> IDLE    accepted Command with mode idle
  *   ACTIVE -> FAULT   watchdog expiry (fault watchdog; timeout action),
- *                     bus-off (fault bus_off), invalid evaluation (numeric)
+ *                     bus-off (fault bus_off), invalid evaluation (numeric),
+ *                     sensors_required without fresh sensors (sensor;
+ *                     timeout action)
  *   IDLE   -> FAULT   bus-off
  *   FAULT  -> IDLE    ClearFaults, once no fault condition remains
  *                     (params valid, bus not off)
@@ -28,9 +30,9 @@
  *   ESTOP  -> IDLE    ClearFaults with ClearEstop = 1 (-> FAULT if a fault
  *                     condition remains)
  *   Torque is 0 in every state but ACTIVE, except during a controlled stop
- *   (FAULT by watchdog with timeout_action = ramp: linear ramp to 0 at
- *   stop_ramp_Nmps over the node's clock, its magnitude also capped at the
- *   T_max in force).
+ *   (FAULT by watchdog or sensor with timeout_action = ramp: linear ramp to
+ *   0 at stop_ramp_Nmps over the node's clock, its magnitude also capped at
+ *   the T_max in force).
  *
  * PER TICK (fixed work; the order matters for the timing guarantees):
  *   1. read the clock once (now);
@@ -40,6 +42,8 @@
  *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
  *      except that an Estop among them is still obeyed; bus status again
  *      (a link lost while receiving faults in this same tick);
+ *   4a. sensors (see SENSORS): the board's read() when attached, else the
+ *      sensor frames of step 4; then which parts are fresh;
  *   4b. of the Commands of the tick that passed the frame checks (ranges,
  *      state, sequence), the LAST one that also passes the library's
  *      evaluation takes effect.  The work is bounded: the core keeps the
@@ -56,6 +60,8 @@
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the
  *      deadline;
+ *   5b. sensor check: with sensors_required = 1, in ACTIVE, a part that is
+ *      not fresh raises fault sensor, before step 6 applies a torque;
  *   6. evaluate the setpoint with the library (reused from 4b when a
  *      Command took effect, and from an earlier tick while the setpoint
  *      and the parameters are unchanged: an evaluation is a pure function
@@ -82,7 +88,32 @@
  *      heartbeat group goes out in the next tick (due times unchanged),
  *      unless it waited in the previous tick or its period is under two
  *      ticks.  With ticks on time and a rate dividing tick_hz this is
- *      exactly every tick_hz / rate ticks.
+ *      exactly every tick_hz / rate ticks.  Last, while sensors_required
+ *      = 1: DriveTorque, every tick (the torque of step 6, for a plant).
+ *
+ * SENSORS (fw_sensors, fw_hw.h): the IMU part (pitch, pitch rate) and the
+ *   wheel part (position, velocity) each have their own time.  Source: the
+ *   board (fw_core_attach_sensors()) while its read() answers anything but
+ *   FW_SENSOR_NOT_FITTED; otherwise the bus: SensorImu / SensorWheel frames,
+ *   decoded in step 4 and stamped with the tick's now_us.  A board sample
+ *   not finite is counted as not_finite, one out of range (or measured
+ *   after now) as range; a sensor frame out of range (the raw -32768 of a
+ *   sender without a measurement included) is rejected, range; a sensor
+ *   frame at a node whose board is the source is rejected, state.  A
+ *   rejected sample is not used.  A bus sample whose Seq repeats the last
+ *   one's is not new (not counted, not used).  A part is fresh when its last
+ *   valid sample is at most FW_SENSOR_MAX_AGE_TICKS tick periods old (on
+ *   time ticks: a part survives 3 ticks without a sample and is stale in
+ *   the 4th) and no sample of it was rejected in this tick.
+ *   With sensors_required = 0 (the default) this is all: the samples are
+ *   kept for the controller (fw_core_sensors()), nothing faults.  With
+ *   sensors_required = 1, in ACTIVE, a part that is not fresh raises fault
+ *   sensor in that tick; its action is the watchdog's (timeout_action:
+ *   torque 0 at once, or the ramp).  A balancing robot without its sensors
+ *   cannot balance: it falls over either way (the ramp only spares the
+ *   drive train the step), which is why the Fault frame (code 5, the reason
+ *   and age in Detail) goes out at once.  The fault clears with ClearFaults
+ *   once both parts are fresh again (as seen at the previous tick's end).
  *
  * COMMANDS: the setpoint stays in force until the next accepted Command.
  *   torque mode: the requested torque is clamped into the feasible interval
@@ -109,13 +140,15 @@
  *              broadcast id other than EstopBroadcast
  *   dlc        length != 8
  *   not_finite ParamSet value NaN or infinite
- *   range      a signal outside its DBC range, an enum out of range, a
+ *   range      a signal outside its DBC range (a sensor frame's too), an enum
+ *              out of range, a
  *              Command whose theta/phi/mode make the model invalid
  *              (SPARKY_FLAGS_INVALID), ParamSet out of limits / invalid
  *              model / read-only / unknown parameter id, ParamGet of an unknown id,
  *              ParamSave / ParamErase without a store (fw_core_attach_store),
  *              ParamSave of a set that fails the boot checks
- *   state      Command with mode torque/accel in FAULT, any Command in
+ *   state      a sensor frame while the board is the sensor source,
+ *              Command with mode torque/accel in FAULT, any Command in
  *              ESTOP, ParamSet / ParamSave / ParamErase in ACTIVE,
  *              ClearFaults without ClearEstop in ESTOP
  *   seq        Command whose Seq does not advance from the last ACCEPTED
@@ -157,19 +190,20 @@ extern "C" {
 #endif
 
 #define FW_PROTOCOL_MAJOR 1
-#define FW_PROTOCOL_MINOR 2
+#define FW_PROTOCOL_MINOR 3
 #define FW_VERSION_MAJOR 1
-#define FW_VERSION_MINOR 2
+#define FW_VERSION_MINOR 3
 #define FW_VERSION_PATCH 0
 
 /** Frames fully handled per tick. */
 #define FW_RX_HANDLE_MAX 16
 /** Frames discarded (counted as overrun) per tick after the handled ones. */
 #define FW_RX_DRAIN_MAX 64
-/** Upper bound of send() calls per tick: one reply per handled frame, four
+/** Upper bound of send() calls per tick: one reply per handled frame, five
  *  fault events, Version and the boot ParamStoreReply, eight heartbeat-group
- *  and six telemetry frames, one reply-on-command TelemetryTorque. */
-#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 4 + 2 + 8 + 6 + 1)
+ *  and six telemetry frames, one reply-on-command TelemetryTorque, one
+ *  DriveTorque. */
+#define FW_TX_MAX_PER_TICK (FW_RX_HANDLE_MAX + 5 + 2 + 8 + 6 + 1 + 1)
 /** Command candidates kept per tick (see 4b): evaluated newest first. */
 #define FW_CMD_CANDIDATES 2
 
@@ -206,9 +240,23 @@ typedef enum fw_fault {
                               is invalid */
   FW_FAULT_BUS_OFF = 3, /**< the CAN controller went bus-off / the link went down; detail: count */
   FW_FAULT_NUMERIC =
-      4, /**< the library flagged an invalid evaluation while ACTIVE; detail: flags */
-  FW_FAULT_COUNT = 5
+      4,               /**< the library flagged an invalid evaluation while ACTIVE; detail: flags */
+  FW_FAULT_SENSOR = 5, /**< sensors_required and a sensor part not fresh while ACTIVE;
+                             detail: FW_SENSOR_DETAIL_* bits | age in ticks << 16 */
+  FW_FAULT_COUNT = 6
 } fw_fault;
+
+/** Fault.Detail of FW_FAULT_SENSOR: why (bits 0-5) and how old (bits 16-31:
+ *  the age in tick periods of the older part that is not fresh, saturated at
+ *  65535, which also means "never received"). */
+enum {
+  FW_SENSOR_DETAIL_IMU_STALE = 1u << 0,     /**< no fresh IMU sample (stale or none yet) */
+  FW_SENSOR_DETAIL_WHEEL_STALE = 1u << 1,   /**< no fresh wheel sample (stale or none yet) */
+  FW_SENSOR_DETAIL_IMU_INVALID = 1u << 2,   /**< an IMU sample of this tick was rejected */
+  FW_SENSOR_DETAIL_WHEEL_INVALID = 1u << 3, /**< a wheel sample of this tick was rejected */
+  FW_SENSOR_DETAIL_NOT_FITTED = 1u << 4,    /**< the board's table says no sensor fitted */
+  FW_SENSOR_DETAIL_NEVER = 1u << 5          /**< a part never had a valid sample since boot */
+};
 
 /** Rejected-frame classes (index into fw_core.rejects). */
 typedef enum fw_reject {
@@ -315,6 +363,9 @@ typedef struct fw_core {
                                              clamp on the kept linearisation and range */
   fw_tick_report port;                   /**< the port's last fw_core_port_report() (0s if none) */
   fw_flash flash;                        /**< the parameter store (valid while have_store) */
+  fw_sensor_hw sens_hw;                  /**< the board's sensors (valid while have_sens_hw) */
+  fw_sensors sens;                       /**< the last valid sample of each part */
+  uint32_t sens_max_age_us;              /**< FW_SENSOR_MAX_AGE_TICKS tick periods */
   fw_store_info store;                   /**< the last load / save (fw_core_attach_store) */
   uint32_t hb_period_us, tlm_period_us;  /**< tlm 0: off */
   uint32_t wd_limit_us;                  /**< watchdog_s in us */
@@ -345,9 +396,14 @@ typedef struct fw_core {
   uint8_t tlm_waited; /**< telemetry waited in the previous tick (periodic) */
   uint8_t hb_seq, tlm_seq, fault_seq;
   uint8_t bus_off_prev;
-  uint8_t have_store;  /**< fw_core_attach_store() was called with a flash */
-  uint8_t div_all_one; /**< every cfg.div is 1 (the default): the groups send every frame
+  uint8_t have_store;   /**< fw_core_attach_store() was called with a flash */
+  uint8_t div_all_one;  /**< every cfg.div is 1 (the default): the groups send every frame
                               without consulting per_count (set by each change of cfg) */
+  uint8_t have_sens_hw; /**< fw_core_attach_sensors() was called with a table */
+  uint8_t sens_board;   /**< the board is the sensor source (its last read() was fitted) */
+  uint8_t sens_have;    /**< FW_SENSOR_* parts with a valid sample since boot */
+  uint8_t sens_bad;     /**< FW_SENSOR_* parts with a sample rejected in this tick */
+  uint8_t sens_fresh;   /**< FW_SENSOR_* parts fresh in this tick (step 4a) */
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,
@@ -387,6 +443,16 @@ void fw_core_port_report(fw_core *c, const fw_tick_report *r);
  *  no_store), and the first tick sends a ParamStoreReply (Op = boot) after
  *  Version.  NULL flash: ignored. */
 void fw_core_attach_store(fw_core *c, const fw_flash *flash, const fw_store_info *loaded);
+
+/** Give the core the board's sensors (fw_sensor_hw, fw_hw.h).  Optional
+ *  (without it the sensors come from the bus); call after fw_core_init(),
+ *  before the first tick.  NULL s or s->read: ignored. */
+void fw_core_attach_sensors(fw_core *c, const fw_sensor_hw *s);
+
+/** The last valid sample of each sensor part (what a controller uses) and,
+ *  in *fresh (may be NULL), the FW_SENSOR_* bits of the parts fresh in the
+ *  last tick.  A part never received reads 0 and is not fresh. */
+const fw_sensors *fw_core_sensors(const fw_core *c, unsigned *fresh);
 
 /** Evaluate a setpoint on a checked model (usually &c->model; pure, used by
  *  the tick and by tests): one sparky_model_linearize() into out->lin, then

@@ -100,6 +100,77 @@ typedef struct fw_flash {
   int (*read)(void *ctx, unsigned sector, uint32_t offset, void *buf, uint32_t n_bytes);
 } fw_flash;
 
+/** The robot's measurements, as the balance controller needs them.
+ *
+ * Two parts, each measured by its own sensor at its own time:
+ *   IMU (torso):   pitch_rad, the torso's angle from the vertical, positive
+ *                  leaning forward (the sign of Command.Phi), in
+ *                  [-FW_SENSOR_PITCH_MAX_RAD, FW_SENSOR_PITCH_MAX_RAD]; and
+ *                  pitch_rate_radps = d(pitch)/dt, |rate| <=
+ *                  FW_SENSOR_RATE_MAX_RADPS;
+ *   wheel (encoder): wheel_pos_m, the wheel's travel on the floor (wheel
+ *                  radius r1 times the wheel angle), positive forward, from
+ *                  an origin the source chooses (power-on), |pos| <=
+ *                  FW_SENSOR_POS_MAX_M; and wheel_vel_mps = d(pos)/dt,
+ *                  |vel| <= FW_SENSOR_VEL_MAX_MPS.
+ *   Metres, not radians: the plans (t, v, theta, phi) and the box travel are
+ *   in metres; a board converts its counts with its own wheel radius and
+ *   gearing.  The ranges are those of the SensorImu / SensorWheel frames
+ *   (data/sparky.dbc), so that a board and a plant on the bus are checked
+ *   alike.
+ * *_us is when the part was measured, on the clock of hw.now_us (never in
+ * the future of the tick that reads it).  A part is FRESH in a tick when it
+ * is valid (finite, in range) and its age now_us - *_us is at most
+ * FW_SENSOR_MAX_AGE_TICKS tick periods; the core checks both (fw_core.h,
+ * SENSORS). */
+typedef struct fw_sensors {
+  uint64_t imu_us;              /**< when pitch and pitch rate were measured */
+  uint64_t wheel_us;            /**< when wheel position and velocity were measured */
+  sparky_real pitch_rad;        /**< torso pitch from the vertical, + forward */
+  sparky_real pitch_rate_radps; /**< d(pitch)/dt */
+  sparky_real wheel_pos_m;      /**< wheel travel, + forward */
+  sparky_real wheel_vel_mps;    /**< d(wheel travel)/dt */
+  uint8_t imu_seq, wheel_seq;   /**< the source's sample counters (SensorImu.ImuSeq,
+                                     SensorWheel.WheelSeq; a board counts its own) */
+  uint32_t imu_stamp_us;        /**< the sender's SampleTimeUs (bus only; 0 from a board) */
+} fw_sensors;
+
+/** Ranges of fw_sensors (the DBC's SensorImu / SensorWheel ranges). */
+#define FW_SENSOR_PITCH_MAX_RAD 3.1416f
+#define FW_SENSOR_RATE_MAX_RADPS 30.0f
+#define FW_SENSOR_POS_MAX_M 20000.0f
+#define FW_SENSOR_VEL_MAX_MPS 30.0f
+/** A part older than this many tick periods (of cfg.tick_hz) is stale. */
+#define FW_SENSOR_MAX_AGE_TICKS 3u
+
+/** Bits of a sensor read: which parts are new. */
+enum {
+  FW_SENSOR_IMU = 1u << 0,   /**< pitch, pitch rate and imu_us are new */
+  FW_SENSOR_WHEEL = 1u << 1, /**< wheel position, velocity and wheel_us are new */
+  FW_SENSOR_NOT_FITTED = -1  /**< the board has no sensor: the bus is the source */
+};
+
+/** The board's own sensors (optional; fw_core_attach_sensors(), fw_core.h).
+ *  A port whose robot has an IMU and a wheel encoder on the board attaches
+ *  this table; the STM32F405 port does, with weak board hooks
+ *  (port/stm32f405/sensors.h).  Without it (sparky-fw), or while read()
+ *  answers FW_SENSOR_NOT_FITTED, the sensors come from the bus: the
+ *  SensorImu / SensorWheel frames a plant simulator or a host sends, which
+ *  the core decodes and stamps with its clock of the tick that received
+ *  them.  A separate table, like fw_flash, so that no port's fw_hw grows a
+ *  field it may leave uninitialised. */
+typedef struct fw_sensor_hw {
+  void *ctx;
+  /** Called once per tick, after the received frames.  Writes the parts
+   *  that have a new sample since the previous call into *out (the other
+   *  parts of *out are left as they are: the core's last sample) and
+   *  returns their FW_SENSOR_* bits (0: nothing new), or
+   *  FW_SENSOR_NOT_FITTED (then *out is untouched).  Values are as measured:
+   *  the core checks range and finiteness.  Non-blocking and bounded like
+   *  every fw_hw call. */
+  int (*read)(void *ctx, fw_sensors *out);
+} fw_sensor_hw;
+
 /** Tick statistics only the port can see (optional).
  *
  * The core measures its own fw_core_tick() (hw.cycles); what happens around

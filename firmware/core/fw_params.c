@@ -6,6 +6,9 @@
 #include <stddef.h>
 #include <string.h>
 
+_Static_assert(FW_PARAM_SENSORS_REQUIRED == FW_PARAM_DIV_FIRST + FW_PER_COUNT,
+               "sensors_required follows the last rate divider");
+
 #define VMAX 1e6f /* SPARKY_VALUE_MAX as a float constant */
 
 const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
@@ -49,6 +52,7 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     DIV("div_tick_stats", FW_PER_HB_TICK_STATS),
     DIV("div_counters", FW_PER_HB_COUNTERS),
 #undef DIV
+    {"sensors_required", "", 0.0f, 1.0f, FW_PARAM_SENSORS_REQUIRED, 0, 1},
 };
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
@@ -115,8 +119,8 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
     *value = (float)model_value(p, id);
     return FW_PARAM_OK;
   }
-  if (id >= FW_PARAM_DIV_FIRST) {
-    *value = (float)cfg->div[id - FW_PARAM_DIV_FIRST]; /* a known id: < FIRST + FW_PER_COUNT */
+  if (id >= FW_PARAM_DIV_FIRST && id < FW_PARAM_SENSORS_REQUIRED) {
+    *value = (float)cfg->div[id - FW_PARAM_DIV_FIRST];
     return FW_PARAM_OK;
   }
   switch (id) {
@@ -128,6 +132,7 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
   case FW_PARAM_REPLY_ON_COMMAND: *value = (float)cfg->reply_on_command; break;
   case FW_PARAM_TICK_HZ: *value = (float)cfg->tick_hz; break;
   case FW_PARAM_BOOT_NODE_ID: *value = (float)cfg->boot_node_id; break;
+  case FW_PARAM_SENSORS_REQUIRED: *value = (float)cfg->sensors_required; break;
   default: *value = (float)cfg->node_id; break; /* FW_PARAM_NODE_ID */
   }
   return FW_PARAM_OK;
@@ -197,7 +202,7 @@ static fw_param_status desc_check(uint32_t id, float value) {
 
 /* A writable controller setting (desc_check passed) into *cfg. */
 static void write_cfg(fw_config *cfg, uint32_t id, float value) {
-  if (id >= FW_PARAM_DIV_FIRST) {
+  if (id >= FW_PARAM_DIV_FIRST && id < FW_PARAM_SENSORS_REQUIRED) {
     cfg->div[id - FW_PARAM_DIV_FIRST] = (uint16_t)value;
     return;
   }
@@ -208,6 +213,7 @@ static void write_cfg(fw_config *cfg, uint32_t id, float value) {
   case FW_PARAM_TELEMETRY_HZ: cfg->telemetry_hz = (sparky_real)value; break;
   case FW_PARAM_HEARTBEAT_HZ: cfg->heartbeat_hz = (sparky_real)value; break;
   case FW_PARAM_BOOT_NODE_ID: cfg->boot_node_id = (uint8_t)value; break;
+  case FW_PARAM_SENSORS_REQUIRED: cfg->sensors_required = (uint8_t)value; break;
   default: cfg->reply_on_command = (uint8_t)value; break; /* FW_PARAM_REPLY_ON_COMMAND */
   }
 }
@@ -251,7 +257,7 @@ int fw_config_check(const fw_config *cfg) {
            cfg->stop_ramp_Nmps >= (sparky_real)0.001 && cfg->stop_ramp_Nmps <= (sparky_real)1e5 &&
            rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
            rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u &&
-           cfg->boot_node_id <= 63u;
+           cfg->boot_node_id <= 63u && cfg->sensors_required <= 1u;
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
     ok = ok && cfg->div[k] <= FW_DIV_MAX;
   }

@@ -15,7 +15,8 @@
  *           also the protocol's own limits (T_max <= FW_TORQUE_MAX_NM, the
  *           largest torque a frame can carry).
  *   32..    controller settings (fw_config): see fw_param_table[]; 41..53
- *           the periodic messages' rate dividers (fw_periodic).
+ *           the periodic messages' rate dividers (fw_periodic); 54
+ *           sensors_required.
  * Values are floats on the wire (IEEE float32).  No heap, no stdio.
  */
 #ifndef SPARKY_FW_PARAMS_H
@@ -83,6 +84,10 @@ typedef struct fw_config {
                                      never changes node_id at run time */
   uint16_t div[FW_PER_COUNT]; /**< rate dividers of the periodic messages (fw_periodic),
                                      0 (off) .. FW_DIV_MAX; 1 by default */
+  uint8_t sensors_required;   /**< 1: the node needs fresh, valid sensor samples (fw_sensors,
+                                     fw_hw.h) while ACTIVE, faults (FW_FAULT_SENSOR) without
+                                     them, and sends DriveTorque every tick; 0 (default): the
+                                     sensors are only reported */
 } fw_config;
 
 /** Parameter ids. */
@@ -111,7 +116,8 @@ enum {
   FW_PARAM_TICK_HZ = 38, /* read-only */
   FW_PARAM_NODE_ID = 39, /* read-only */
   FW_PARAM_BOOT_NODE_ID = 40,
-  FW_PARAM_DIV_FIRST = 41 /* 41..53: the rate dividers, in fw_periodic order */
+  FW_PARAM_DIV_FIRST = 41,       /* 41..53: the rate dividers, in fw_periodic order */
+  FW_PARAM_SENSORS_REQUIRED = 54 /* right after the dividers (fw_params.c asserts it) */
 };
 
 /** ParamReply status codes (ParamReply.Status). */
@@ -139,7 +145,7 @@ typedef struct fw_param_desc {
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */
-#define FW_PARAM_COUNT (24 + FW_PER_COUNT)
+#define FW_PARAM_COUNT (25 + FW_PER_COUNT)
 extern const fw_param_desc fw_param_table[FW_PARAM_COUNT];
 
 /** Descriptor by id, NULL if unknown. */

@@ -47,7 +47,7 @@ CONTROLLER = [
 ] + [(41 + k, "div_" + m, "-") for k, m in enumerate(
     ["telemetry_torque", "telemetry_forces", "telemetry_margins_a", "telemetry_margins_b", "telemetry_range",
      "telemetry_status", "bus_health", "rejects", "reject_totals_a", "reject_totals_b", "timing", "tick_stats",
-     "counters"])]
+     "counters"])] + [(54, "sensors_required", "-")]
 CONTROLLER_FIRST_ID = 32
 
 

@@ -315,12 +315,12 @@ float sparky_can_fault_code_decode(uint8_t value)
 
 bool sparky_can_fault_code_is_in_range(uint8_t value)
 {
-    return (value <= 4u);
+    return (value <= 5u);
 }
 
 bool sparky_can_fault_code_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 4.0f));
+    return ((value >= 0.0f) && (value <= 5.0f));
 }
 
 uint8_t sparky_can_fault_active_encode(float value)
@@ -3747,6 +3747,459 @@ bool sparky_can_param_store_reply_copy_seq_is_in_range(uint32_t value)
 bool sparky_can_param_store_reply_copy_seq_is_in_phys_range(float value)
 {
     return ((value >= 0.0f) && (value <= 4294967295.0f));
+}
+
+int sparky_can_sensor_imu_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_sensor_imu_t *src_p,
+    size_t size)
+{
+    uint16_t pitch;
+    uint16_t pitch_rate;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    pitch = (uint16_t)src_p->pitch;
+    dst_p[0] |= pack_left_shift_u16(pitch, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u16(pitch, 8u, 0xffu);
+    pitch_rate = (uint16_t)src_p->pitch_rate;
+    dst_p[2] |= pack_left_shift_u16(pitch_rate, 0u, 0xffu);
+    dst_p[3] |= pack_right_shift_u16(pitch_rate, 8u, 0xffu);
+    dst_p[4] |= pack_left_shift_u8(src_p->imu_seq, 0u, 0xffu);
+    dst_p[5] |= pack_left_shift_u32(src_p->sample_time_us, 0u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->sample_time_us, 8u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(src_p->sample_time_us, 16u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_sensor_imu_unpack(
+    struct sparky_can_sensor_imu_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    uint16_t pitch;
+    uint16_t pitch_rate;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    pitch = unpack_right_shift_u16(src_p[0], 0u, 0xffu);
+    pitch |= unpack_left_shift_u16(src_p[1], 8u, 0xffu);
+    dst_p->pitch = (int16_t)pitch;
+    pitch_rate = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+    pitch_rate |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+    dst_p->pitch_rate = (int16_t)pitch_rate;
+    dst_p->imu_seq = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+    dst_p->sample_time_us = unpack_right_shift_u32(src_p[5], 0u, 0xffu);
+    dst_p->sample_time_us |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
+    dst_p->sample_time_us |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_sensor_imu_init(struct sparky_can_sensor_imu_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_sensor_imu_t));
+
+    return 0;
+}
+
+int16_t sparky_can_sensor_imu_pitch_encode(float value)
+{
+    return (int16_t)(roundf(value / 0.0001f));
+}
+
+float sparky_can_sensor_imu_pitch_decode(int16_t value)
+{
+    return ((float)value * 0.0001f);
+}
+
+bool sparky_can_sensor_imu_pitch_is_in_range(int16_t value)
+{
+    return ((value >= -31416) && (value <= 31416));
+}
+
+bool sparky_can_sensor_imu_pitch_is_in_phys_range(float value)
+{
+    return ((value >= -3.1416f) && (value <= 3.1416f));
+}
+
+int16_t sparky_can_sensor_imu_pitch_rate_encode(float value)
+{
+    return (int16_t)(roundf(value / 0.001f));
+}
+
+float sparky_can_sensor_imu_pitch_rate_decode(int16_t value)
+{
+    return ((float)value * 0.001f);
+}
+
+bool sparky_can_sensor_imu_pitch_rate_is_in_range(int16_t value)
+{
+    return ((value >= -30000) && (value <= 30000));
+}
+
+bool sparky_can_sensor_imu_pitch_rate_is_in_phys_range(float value)
+{
+    return ((value >= -30.0f) && (value <= 30.0f));
+}
+
+uint8_t sparky_can_sensor_imu_imu_seq_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_sensor_imu_imu_seq_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_sensor_imu_imu_seq_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_sensor_imu_imu_seq_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint32_t sparky_can_sensor_imu_sample_time_us_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_sensor_imu_sample_time_us_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_sensor_imu_sample_time_us_is_in_range(uint32_t value)
+{
+    return (value <= 16777215u);
+}
+
+bool sparky_can_sensor_imu_sample_time_us_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 16777215.0f));
+}
+
+int sparky_can_sensor_wheel_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_sensor_wheel_t *src_p,
+    size_t size)
+{
+    uint16_t wheel_velocity;
+    uint32_t wheel_position;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    wheel_position = (uint32_t)src_p->wheel_position;
+    dst_p[0] |= pack_left_shift_u32(wheel_position, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u32(wheel_position, 8u, 0xffu);
+    dst_p[2] |= pack_right_shift_u32(wheel_position, 16u, 0xffu);
+    dst_p[3] |= pack_right_shift_u32(wheel_position, 24u, 0xffu);
+    wheel_velocity = (uint16_t)src_p->wheel_velocity;
+    dst_p[4] |= pack_left_shift_u16(wheel_velocity, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u16(wheel_velocity, 8u, 0xffu);
+    dst_p[6] |= pack_left_shift_u8(src_p->wheel_seq, 0u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_sensor_wheel_unpack(
+    struct sparky_can_sensor_wheel_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    uint16_t wheel_velocity;
+    uint32_t wheel_position;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    wheel_position = unpack_right_shift_u32(src_p[0], 0u, 0xffu);
+    wheel_position |= unpack_left_shift_u32(src_p[1], 8u, 0xffu);
+    wheel_position |= unpack_left_shift_u32(src_p[2], 16u, 0xffu);
+    wheel_position |= unpack_left_shift_u32(src_p[3], 24u, 0xffu);
+    dst_p->wheel_position = (int32_t)wheel_position;
+    wheel_velocity = unpack_right_shift_u16(src_p[4], 0u, 0xffu);
+    wheel_velocity |= unpack_left_shift_u16(src_p[5], 8u, 0xffu);
+    dst_p->wheel_velocity = (int16_t)wheel_velocity;
+    dst_p->wheel_seq = unpack_right_shift_u8(src_p[6], 0u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_sensor_wheel_init(struct sparky_can_sensor_wheel_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_sensor_wheel_t));
+
+    return 0;
+}
+
+int32_t sparky_can_sensor_wheel_wheel_position_encode(float value)
+{
+    return (int32_t)(roundf(value / 1e-05f));
+}
+
+float sparky_can_sensor_wheel_wheel_position_decode(int32_t value)
+{
+    return ((float)value * 1e-05f);
+}
+
+bool sparky_can_sensor_wheel_wheel_position_is_in_range(int32_t value)
+{
+    return ((value >= -2000000000) && (value <= 2000000000));
+}
+
+bool sparky_can_sensor_wheel_wheel_position_is_in_phys_range(float value)
+{
+    return ((value >= -20000.0f) && (value <= 20000.0f));
+}
+
+int16_t sparky_can_sensor_wheel_wheel_velocity_encode(float value)
+{
+    return (int16_t)(roundf(value / 0.001f));
+}
+
+float sparky_can_sensor_wheel_wheel_velocity_decode(int16_t value)
+{
+    return ((float)value * 0.001f);
+}
+
+bool sparky_can_sensor_wheel_wheel_velocity_is_in_range(int16_t value)
+{
+    return ((value >= -30000) && (value <= 30000));
+}
+
+bool sparky_can_sensor_wheel_wheel_velocity_is_in_phys_range(float value)
+{
+    return ((value >= -30.0f) && (value <= 30.0f));
+}
+
+uint8_t sparky_can_sensor_wheel_wheel_seq_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_sensor_wheel_wheel_seq_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_sensor_wheel_wheel_seq_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_sensor_wheel_wheel_seq_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+int sparky_can_drive_torque_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_drive_torque_t *src_p,
+    size_t size)
+{
+    uint16_t torque_applied;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    torque_applied = (uint16_t)src_p->torque_applied;
+    dst_p[0] |= pack_left_shift_u16(torque_applied, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u16(torque_applied, 8u, 0xffu);
+    dst_p[2] |= pack_left_shift_u8(src_p->state, 0u, 0x07u);
+    dst_p[2] |= pack_left_shift_u8(src_p->sensors_fresh, 3u, 0x18u);
+    dst_p[3] |= pack_left_shift_u8(src_p->imu_seq_echo, 0u, 0xffu);
+    dst_p[4] |= pack_left_shift_u8(src_p->wheel_seq_echo, 0u, 0xffu);
+    dst_p[5] |= pack_left_shift_u32(src_p->sample_time_echo, 0u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->sample_time_echo, 8u, 0xffu);
+    dst_p[7] |= pack_right_shift_u32(src_p->sample_time_echo, 16u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_drive_torque_unpack(
+    struct sparky_can_drive_torque_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    uint16_t torque_applied;
+
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    torque_applied = unpack_right_shift_u16(src_p[0], 0u, 0xffu);
+    torque_applied |= unpack_left_shift_u16(src_p[1], 8u, 0xffu);
+    dst_p->torque_applied = (int16_t)torque_applied;
+    dst_p->state = unpack_right_shift_u8(src_p[2], 0u, 0x07u);
+    dst_p->sensors_fresh = unpack_right_shift_u8(src_p[2], 3u, 0x18u);
+    dst_p->imu_seq_echo = unpack_right_shift_u8(src_p[3], 0u, 0xffu);
+    dst_p->wheel_seq_echo = unpack_right_shift_u8(src_p[4], 0u, 0xffu);
+    dst_p->sample_time_echo = unpack_right_shift_u32(src_p[5], 0u, 0xffu);
+    dst_p->sample_time_echo |= unpack_left_shift_u32(src_p[6], 8u, 0xffu);
+    dst_p->sample_time_echo |= unpack_left_shift_u32(src_p[7], 16u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_drive_torque_init(struct sparky_can_drive_torque_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_drive_torque_t));
+
+    return 0;
+}
+
+int16_t sparky_can_drive_torque_torque_applied_encode(float value)
+{
+    return (int16_t)(roundf(value / 0.01f));
+}
+
+float sparky_can_drive_torque_torque_applied_decode(int16_t value)
+{
+    return ((float)value * 0.01f);
+}
+
+bool sparky_can_drive_torque_torque_applied_is_in_range(int16_t value)
+{
+    return ((value >= -30000) && (value <= 30000));
+}
+
+bool sparky_can_drive_torque_torque_applied_is_in_phys_range(float value)
+{
+    return ((value >= -300.0f) && (value <= 300.0f));
+}
+
+uint8_t sparky_can_drive_torque_state_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_drive_torque_state_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_drive_torque_state_is_in_range(uint8_t value)
+{
+    return (value <= 4u);
+}
+
+bool sparky_can_drive_torque_state_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4.0f));
+}
+
+uint8_t sparky_can_drive_torque_sensors_fresh_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_drive_torque_sensors_fresh_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_drive_torque_sensors_fresh_is_in_range(uint8_t value)
+{
+    return (value <= 3u);
+}
+
+bool sparky_can_drive_torque_sensors_fresh_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 3.0f));
+}
+
+uint8_t sparky_can_drive_torque_imu_seq_echo_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_drive_torque_imu_seq_echo_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_drive_torque_imu_seq_echo_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_drive_torque_imu_seq_echo_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint8_t sparky_can_drive_torque_wheel_seq_echo_encode(float value)
+{
+    return (uint8_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_drive_torque_wheel_seq_echo_decode(uint8_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_drive_torque_wheel_seq_echo_is_in_range(uint8_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_drive_torque_wheel_seq_echo_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 255.0f));
+}
+
+uint32_t sparky_can_drive_torque_sample_time_echo_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_drive_torque_sample_time_echo_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_drive_torque_sample_time_echo_is_in_range(uint32_t value)
+{
+    return (value <= 16777215u);
+}
+
+bool sparky_can_drive_torque_sample_time_echo_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 16777215.0f));
 }
 
 #if defined(__clang__)

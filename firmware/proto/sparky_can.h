@@ -72,6 +72,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SAVE_FRAME_ID (0x37u)
 #define SPARKY_CAN_PARAM_ERASE_FRAME_ID (0x38u)
 #define SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID (0x39u)
+#define SPARKY_CAN_SENSOR_IMU_FRAME_ID (0x3au)
+#define SPARKY_CAN_SENSOR_WHEEL_FRAME_ID (0x3bu)
+#define SPARKY_CAN_DRIVE_TORQUE_FRAME_ID (0x3cu)
 
 /* Frame lengths in bytes. */
 #define SPARKY_CAN_ESTOP_BROADCAST_LENGTH (8u)
@@ -101,6 +104,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SAVE_LENGTH (8u)
 #define SPARKY_CAN_PARAM_ERASE_LENGTH (8u)
 #define SPARKY_CAN_PARAM_STORE_REPLY_LENGTH (8u)
+#define SPARKY_CAN_SENSOR_IMU_LENGTH (8u)
+#define SPARKY_CAN_SENSOR_WHEEL_LENGTH (8u)
+#define SPARKY_CAN_DRIVE_TORQUE_LENGTH (8u)
 
 /* Extended or standard frame types. */
 #define SPARKY_CAN_ESTOP_BROADCAST_IS_EXTENDED (0)
@@ -130,6 +136,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SAVE_IS_EXTENDED (0)
 #define SPARKY_CAN_PARAM_ERASE_IS_EXTENDED (0)
 #define SPARKY_CAN_PARAM_STORE_REPLY_IS_EXTENDED (0)
+#define SPARKY_CAN_SENSOR_IMU_IS_EXTENDED (0)
+#define SPARKY_CAN_SENSOR_WHEEL_IS_EXTENDED (0)
+#define SPARKY_CAN_DRIVE_TORQUE_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
 #define SPARKY_CAN_HEARTBEAT_CYCLE_TIME_MS (100u)
@@ -146,6 +155,9 @@ extern "C" {
 #define SPARKY_CAN_TELEMETRY_STATUS_CYCLE_TIME_MS (10u)
 #define SPARKY_CAN_REJECT_TOTALS_A_CYCLE_TIME_MS (100u)
 #define SPARKY_CAN_REJECT_TOTALS_B_CYCLE_TIME_MS (100u)
+#define SPARKY_CAN_SENSOR_IMU_CYCLE_TIME_MS (1u)
+#define SPARKY_CAN_SENSOR_WHEEL_CYCLE_TIME_MS (1u)
+#define SPARKY_CAN_DRIVE_TORQUE_CYCLE_TIME_MS (1u)
 
 /* Signal choices. */
 #define SPARKY_CAN_FAULT_CODE_NONE_CHOICE (0u)
@@ -153,6 +165,7 @@ extern "C" {
 #define SPARKY_CAN_FAULT_CODE_PARAMS_INVALID_CHOICE (2u)
 #define SPARKY_CAN_FAULT_CODE_BUS_OFF_CHOICE (3u)
 #define SPARKY_CAN_FAULT_CODE_NUMERIC_CHOICE (4u)
+#define SPARKY_CAN_FAULT_CODE_SENSOR_CHOICE (5u)
 
 #define SPARKY_CAN_HEARTBEAT_STATE_BOOT_CHOICE (0u)
 #define SPARKY_CAN_HEARTBEAT_STATE_IDLE_CHOICE (1u)
@@ -213,6 +226,7 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TIMING_CHOICE (51u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_SENSORS_REQUIRED_CHOICE (54u)
 
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M2_CHOICE (1u)
@@ -251,6 +265,7 @@ extern "C" {
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TIMING_CHOICE (51u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_SENSORS_REQUIRED_CHOICE (54u)
 
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M2_CHOICE (1u)
@@ -289,6 +304,7 @@ extern "C" {
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TIMING_CHOICE (51u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_SENSORS_REQUIRED_CHOICE (54u)
 
 #define SPARKY_CAN_PARAM_REPLY_STATUS_OK_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_UNKNOWN_ID_CHOICE (1u)
@@ -309,6 +325,12 @@ extern "C" {
 #define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_INVALID_CHOICE (4u)
 #define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_DEFAULTS_CHOICE (5u)
 #define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_BAD_COPIES_CHOICE (6u)
+
+#define SPARKY_CAN_DRIVE_TORQUE_STATE_BOOT_CHOICE (0u)
+#define SPARKY_CAN_DRIVE_TORQUE_STATE_IDLE_CHOICE (1u)
+#define SPARKY_CAN_DRIVE_TORQUE_STATE_ACTIVE_CHOICE (2u)
+#define SPARKY_CAN_DRIVE_TORQUE_STATE_FAULT_CHOICE (3u)
+#define SPARKY_CAN_DRIVE_TORQUE_STATE_ESTOP_CHOICE (4u)
 
 /* Frame Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_NAME "EstopBroadcast"
@@ -338,6 +360,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SAVE_NAME "ParamSave"
 #define SPARKY_CAN_PARAM_ERASE_NAME "ParamErase"
 #define SPARKY_CAN_PARAM_STORE_REPLY_NAME "ParamStoreReply"
+#define SPARKY_CAN_SENSOR_IMU_NAME "SensorImu"
+#define SPARKY_CAN_SENSOR_WHEEL_NAME "SensorWheel"
+#define SPARKY_CAN_DRIVE_TORQUE_NAME "DriveTorque"
 
 /* Signal Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_SOURCE_NAME "Source"
@@ -441,6 +466,19 @@ extern "C" {
 #define SPARKY_CAN_PARAM_STORE_REPLY_STATUS_NAME "Status"
 #define SPARKY_CAN_PARAM_STORE_REPLY_VALID_COPIES_NAME "ValidCopies"
 #define SPARKY_CAN_PARAM_STORE_REPLY_COPY_SEQ_NAME "CopySeq"
+#define SPARKY_CAN_SENSOR_IMU_PITCH_NAME "Pitch"
+#define SPARKY_CAN_SENSOR_IMU_PITCH_RATE_NAME "PitchRate"
+#define SPARKY_CAN_SENSOR_IMU_IMU_SEQ_NAME "ImuSeq"
+#define SPARKY_CAN_SENSOR_IMU_SAMPLE_TIME_US_NAME "SampleTimeUs"
+#define SPARKY_CAN_SENSOR_WHEEL_WHEEL_POSITION_NAME "WheelPosition"
+#define SPARKY_CAN_SENSOR_WHEEL_WHEEL_VELOCITY_NAME "WheelVelocity"
+#define SPARKY_CAN_SENSOR_WHEEL_WHEEL_SEQ_NAME "WheelSeq"
+#define SPARKY_CAN_DRIVE_TORQUE_TORQUE_APPLIED_NAME "TorqueApplied"
+#define SPARKY_CAN_DRIVE_TORQUE_STATE_NAME "State"
+#define SPARKY_CAN_DRIVE_TORQUE_SENSORS_FRESH_NAME "SensorsFresh"
+#define SPARKY_CAN_DRIVE_TORQUE_IMU_SEQ_ECHO_NAME "ImuSeqEcho"
+#define SPARKY_CAN_DRIVE_TORQUE_WHEEL_SEQ_ECHO_NAME "WheelSeqEcho"
+#define SPARKY_CAN_DRIVE_TORQUE_SAMPLE_TIME_ECHO_NAME "SampleTimeEcho"
 
 /**
  * Signals in message EstopBroadcast.
@@ -487,9 +525,9 @@ struct sparky_can_estop_t {
  */
 struct sparky_can_fault_t {
     /**
-     * Fault code: 0 none, 1 watchdog, 2 params_invalid, 3 bus_off, 4 numeric.
+     * Fault code: 0 none, 1 watchdog, 2 params_invalid, 3 bus_off, 4 numeric, 5 sensor.
      *
-     * Range: 0..4 (0..4 -)
+     * Range: 0..5 (0..5 -)
      * Scale: 1
      * Offset: 0
      */
@@ -523,7 +561,7 @@ struct sparky_can_fault_t {
     uint8_t fault_seq;
 
     /**
-     * Meaning depends on Code (docs/protocol.md): watchdog ms since the last Command, params check bits, bus-off count, library flags.
+     * Meaning depends on Code (docs/protocol.md): watchdog ms since the last Command, params check bits, bus-off count, library flags, sensor reason bits and age in ticks.
      *
      * Range: 0..4294967295 (0..4294967295 -)
      * Scale: 1
@@ -717,7 +755,7 @@ struct sparky_can_clear_faults_t {
  */
 struct sparky_can_param_set_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -753,7 +791,7 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -780,7 +818,7 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
-     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-].
+     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -1522,6 +1560,150 @@ struct sparky_can_param_store_reply_t {
      * Offset: 0
      */
     uint32_t copy_seq;
+};
+
+/**
+ * Signals in message SensorImu.
+ *
+ * Torso IMU sample from a plant simulator or a host standing in for the board (a node without a board IMU only; sent every tick, 1/tick_hz). The node stamps it with its own clock when it receives it; a sample older than 3 tick periods is stale (docs/protocol.md, Sensors).
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_sensor_imu_t {
+    /**
+     * Torso pitch from the vertical, positive leaning forward (the sign of Command.Phi). Raw -32768 (below the range) means no valid measurement: rejected (range).
+     *
+     * Range: -31416..31416 (-3.1416..3.1416 rad)
+     * Scale: 0.0001
+     * Offset: 0
+     */
+    int16_t pitch;
+
+    /**
+     * Torso pitch rate, d(Pitch)/dt.
+     *
+     * Range: -30000..30000 (-30..30 rad/s)
+     * Scale: 0.001
+     * Offset: 0
+     */
+    int16_t pitch_rate;
+
+    /**
+     * Sender's counter, +1 per sample (modulo 256); echoed in DriveTorque.ImuSeqEcho. A repeated ImuSeq is not a new sample.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t imu_seq;
+
+    /**
+     * Sender's clock when the sample was measured, modulo 2^24 us; not used by the node (another clock), echoed in DriveTorque.SampleTimeEcho for the sender's latency figures.
+     *
+     * Range: 0..16777215 (0..16777215 us)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t sample_time_us;
+};
+
+/**
+ * Signals in message SensorWheel.
+ *
+ * Wheel encoder sample from a plant simulator or a host standing in for the board (a node without a board encoder only; sent every tick, 1/tick_hz). Freshness as SensorImu.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_sensor_wheel_t {
+    /**
+     * Wheel travel on the floor: wheel radius r1 times the wheel angle from the encoder, positive forward, from an origin the sender chooses (at power-on, usually).
+     *
+     * Range: -2000000000..2000000000 (-20000..20000 m)
+     * Scale: 1e-05
+     * Offset: 0
+     */
+    int32_t wheel_position;
+
+    /**
+     * Wheel travel velocity, d(WheelPosition)/dt.
+     *
+     * Range: -30000..30000 (-30..30 m/s)
+     * Scale: 0.001
+     * Offset: 0
+     */
+    int16_t wheel_velocity;
+
+    /**
+     * Sender's counter, +1 per sample (modulo 256); echoed in DriveTorque.WheelSeqEcho. A repeated WheelSeq is not a new sample.
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t wheel_seq;
+};
+
+/**
+ * Signals in message DriveTorque.
+ *
+ * The torque given to the drive in this tick, sent every tick while sensors_required = 1 (the input of a plant simulator), after the drive was set.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_drive_torque_t {
+    /**
+     * Total wheel torque given to the drive in this tick (set_torque), as TelemetryTorque.TorqueApplied.
+     *
+     * Range: -30000..30000 (-300..300 Nm)
+     * Scale: 0.01
+     * Offset: 0
+     */
+    int16_t torque_applied;
+
+    /**
+     * Controller state after this tick, as Heartbeat.State: 0 boot, 1 idle, 2 active, 3 fault, 4 estop.
+     *
+     * Range: 0..4 (0..4 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t state;
+
+    /**
+     * Bit 0: the IMU sample in force is fresh, bit 1: the wheel sample is (not older than 3 tick periods, valid).
+     *
+     * Range: 0..3 (0..3 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t sensors_fresh;
+
+    /**
+     * ImuSeq of the IMU sample in force (0 before the first).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t imu_seq_echo;
+
+    /**
+     * WheelSeq of the wheel sample in force (0 before the first).
+     *
+     * Range: 0..255 (0..255 -)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint8_t wheel_seq_echo;
+
+    /**
+     * SensorImu.SampleTimeUs of the IMU sample in force (0 before the first, and for a board IMU).
+     *
+     * Range: 0..16777215 (0..16777215 us)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t sample_time_echo;
 };
 
 /**
@@ -6562,6 +6744,637 @@ bool sparky_can_param_store_reply_copy_seq_is_in_range(uint32_t value);
  * @return true if in range, false otherwise.
  */
 bool sparky_can_param_store_reply_copy_seq_is_in_phys_range(float value);
+
+/**
+ * Pack message SensorImu.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_sensor_imu_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_sensor_imu_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message SensorImu.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_sensor_imu_unpack(
+    struct sparky_can_sensor_imu_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from SensorImu.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_sensor_imu_init(struct sparky_can_sensor_imu_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+int16_t sparky_can_sensor_imu_pitch_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_imu_pitch_decode(int16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_pitch_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_pitch_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+int16_t sparky_can_sensor_imu_pitch_rate_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_imu_pitch_rate_decode(int16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_pitch_rate_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_pitch_rate_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_sensor_imu_imu_seq_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_imu_imu_seq_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_imu_seq_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_imu_seq_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_sensor_imu_sample_time_us_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_imu_sample_time_us_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_sample_time_us_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_imu_sample_time_us_is_in_phys_range(float value);
+
+/**
+ * Pack message SensorWheel.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_sensor_wheel_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_sensor_wheel_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message SensorWheel.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_sensor_wheel_unpack(
+    struct sparky_can_sensor_wheel_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from SensorWheel.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_sensor_wheel_init(struct sparky_can_sensor_wheel_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+int32_t sparky_can_sensor_wheel_wheel_position_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_wheel_wheel_position_decode(int32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_wheel_wheel_position_is_in_range(int32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_wheel_wheel_position_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+int16_t sparky_can_sensor_wheel_wheel_velocity_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_wheel_wheel_velocity_decode(int16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_wheel_wheel_velocity_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_wheel_wheel_velocity_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_sensor_wheel_wheel_seq_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sensor_wheel_wheel_seq_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_wheel_wheel_seq_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sensor_wheel_wheel_seq_is_in_phys_range(float value);
+
+/**
+ * Pack message DriveTorque.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_drive_torque_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_drive_torque_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message DriveTorque.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_drive_torque_unpack(
+    struct sparky_can_drive_torque_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from DriveTorque.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_drive_torque_init(struct sparky_can_drive_torque_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+int16_t sparky_can_drive_torque_torque_applied_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_drive_torque_torque_applied_decode(int16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_torque_applied_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_torque_applied_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_drive_torque_state_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_drive_torque_state_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_state_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_state_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_drive_torque_sensors_fresh_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_drive_torque_sensors_fresh_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_sensors_fresh_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_sensors_fresh_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_drive_torque_imu_seq_echo_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_drive_torque_imu_seq_echo_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_imu_seq_echo_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_imu_seq_echo_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint8_t sparky_can_drive_torque_wheel_seq_echo_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_drive_torque_wheel_seq_echo_decode(uint8_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_wheel_seq_echo_is_in_range(uint8_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_wheel_seq_echo_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_drive_torque_sample_time_echo_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_drive_torque_sample_time_echo_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_sample_time_echo_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_drive_torque_sample_time_echo_is_in_phys_range(float value);
 
 
 #ifdef __cplusplus

@@ -13,7 +13,10 @@ Checks, each printed as ok/FAIL, then "N passed, N failed":
     DBC, without a cantools warning, and decode node 5's frames; its bad
     command lines exit 2;
   - with DOC (docs/protocol.md): its bus budget's frames per second and bus
-    loads are those of the DBC's GenMsgCycleTime (the default rates).
+    loads are those of the DBC's GenMsgCycleTime (the default rates: without
+    DriveTorque, which a node sends only with sensors_required = 1), and its
+    closed-loop budget those of the DBC's cycle times with DriveTorque and
+    the sensor frames a plant sends.
 """
 import io
 import logging
@@ -52,11 +55,30 @@ def node_dbc(dbc, *args):
     return p.returncode, p.stdout
 
 
+# Cyclic messages a node does not send at the default settings.
+OFF_BY_DEFAULT = {"DriveTorque"}
+# The frames of a closed loop with a plant on the bus, beside the defaults.
+LOOP = ("DriveTorque", "SensorImu", "SensorWheel")
+
+
+def loop_budget(db, text, fps):
+    """The closed-loop figures: the default traffic, DriveTorque and the sensor frames."""
+    nominal, worst = 111, 135
+    loop = fps + round(sum(1000 / db.get_message_by_name(n).cycle_time for n in LOOP))
+    check(f"**{loop} frames/s**: {loop * nominal / 1e4:.1f} % of the bus without stuffing, "
+          f"{loop * worst / 1e4:.1f} % with the worst" in text,
+          f"protocol.md's closed-loop budget: {loop} frames/s at the DBC's cycle times")
+    fit = [int(lim * 1e6 // (loop * b)) for lim in (1.0, 0.8) for b in (nominal, worst)]
+    check(f"| closed loop | {fit[0]} | {fit[1]} | {fit[2]} | {fit[3]} |" in text,
+          f"protocol.md's closed-loop nodes per bus: {fit}")
+
+
 def budget(db, doc):
     """The figures of the document's Bus budget, from the DBC."""
     with open(doc, encoding="utf-8") as f:
         text = f.read()
-    node = [m for m in db.messages if "Motor" in m.senders and m.cycle_time]
+    node = [m for m in db.messages
+            if "Motor" in m.senders and m.cycle_time and m.name not in OFF_BY_DEFAULT]
     fps = round(sum(1000 / m.cycle_time for m in node))
     nominal, worst = 111, 135  # bit times of an 8-byte base frame, without / with the worst stuffing
     check(f"**{fps} frames/s**: {fps * nominal / 1000:.1f} kbit/s ({fps * nominal / 1e4:.1f} %" in text
@@ -68,6 +90,7 @@ def budget(db, doc):
     fit = [int(lim * 1e6 // (per * b)) for lim in (1.0, 0.8) for b in (nominal, worst)]
     check(f"| 5 | 4 |" in text and f"| 4 | 3 |" in text and fit == [5, 4, 4, 3],
           f"protocol.md's nodes per bus: {fit}")
+    loop_budget(db, text, fps)
 
 
 def main(argv):

@@ -88,3 +88,32 @@ const fw_frame *fake_last(const fake_hw *f, uint32_t id) {
 }
 
 void fake_clear_tx(fake_hw *f) { f->tx_count = 0; }
+
+static int f_sensors(void *ctx, fw_sensors *out) {
+  fake_sensors *s = ctx;
+  s->calls++;
+  int r = s->ret;
+  if (r > 0 && (r & FW_SENSOR_IMU)) {
+    out->imu_us = s->next.imu_us;
+    out->pitch_rad = s->next.pitch_rad;
+    out->pitch_rate_radps = s->next.pitch_rate_radps;
+    out->imu_seq = s->next.imu_seq;
+  }
+  if (r > 0 && (r & FW_SENSOR_WHEEL)) {
+    out->wheel_us = s->next.wheel_us;
+    out->wheel_pos_m = s->next.wheel_pos_m;
+    out->wheel_vel_mps = s->next.wheel_vel_mps;
+    out->wheel_seq = s->next.wheel_seq;
+  }
+  if (!s->hold && r > 0) {
+    s->ret = 0;
+  }
+  return r;
+}
+
+fw_sensor_hw fake_sensor_table(fake_sensors *s) {
+  fw_sensor_hw t;
+  t.ctx = s;
+  t.read = f_sensors;
+  return t;
+}

@@ -25,7 +25,18 @@ typedef struct fake_hw {
   fw_bus_status bus;
 } fake_hw;
 
+/* A scripted board sensor source (fw_sensor_hw): read() answers ret and,
+ * for the FW_SENSOR_* bits in ret, copies those parts of next; then ret
+ * drops to 0 (one sample per script step) unless hold is set. */
+typedef struct fake_sensors {
+  int ret;
+  int hold;
+  fw_sensors next;
+  unsigned calls;
+} fake_sensors;
+
 void fake_init(fake_hw *f);
+fw_sensor_hw fake_sensor_table(fake_sensors *s);
 fw_hw fake_table(fake_hw *f);
 /* Queue a frame for the core to receive. */
 void fake_push(fake_hw *f, uint32_t id, const uint8_t *data, uint8_t dlc, uint8_t flags);

@@ -7,12 +7,14 @@ Suite *proto_suite(void);
 Suite *encode_suite(void);
 Suite *port_suite(void);
 Suite *store_suite(void);
+Suite *sensors_suite(void);
 
 int main(void) {
   SRunner *sr = srunner_create(core_suite());
   srunner_add_suite(sr, proto_suite());
   srunner_add_suite(sr, encode_suite());
   srunner_add_suite(sr, store_suite());
+  srunner_add_suite(sr, sensors_suite());
 #ifdef FW_TEST_PORT
   srunner_add_suite(sr, port_suite());
 #endif

@@ -213,7 +213,7 @@ START_TEST(version_frame_contents) {
   struct sparky_can_version_t m;
   ck_assert_int_eq(sparky_can_version_unpack(&m, v->data, 8), 0);
   ck_assert_uint_eq(m.protocol_major, 1);
-  ck_assert_uint_eq(m.protocol_minor, 2);
+  ck_assert_uint_eq(m.protocol_minor, 3);
   ck_assert_uint_eq(m.firmware_major, FW_VERSION_MAJOR);
   ck_assert_uint_eq(m.firmware_minor, FW_VERSION_MINOR);
   ck_assert_uint_eq(m.firmware_patch, FW_VERSION_PATCH);
@@ -856,8 +856,9 @@ START_TEST(reject_unknown_id) {
 END_TEST
 
 /* docs/protocol.md, Identifiers and RejUnknownId: of this node's command ids
- * only Estop, Command, ClearFaults, ParamSet, ParamGet and VersionGet are
- * received; every node-to-host id and the reserved 0x17..0x1F are rejected
+ * only Estop, Command, ClearFaults, ParamSet, ParamGet, VersionGet,
+ * ParamSave, ParamErase, SensorImu and SensorWheel are received; every
+ * node-to-host id and the reserved 0x1D..0x1F are rejected
  * (unknown id), as is every broadcast id but 0; nothing else moves. */
 START_TEST(reject_unknown_id_every_other_id) {
   boot_active(5.0);
@@ -865,7 +866,7 @@ START_TEST(reject_unknown_id_every_other_id) {
   uint32_t n = 0;
   for (uint32_t cmd = 0; cmd <= FW_CMD_MASK; ++cmd) {
     int received = cmd == 0x00u || cmd == 0x03u || cmd == 0x04u || cmd == 0x05u || cmd == 0x06u ||
-                   cmd == 0x08u || cmd == 0x17u || cmd == 0x18u;
+                   cmd == 0x08u || cmd == 0x17u || cmd == 0x18u || cmd == 0x1Au || cmd == 0x1Bu;
     if (!received) {
       fake_push(&hw, FW_FRAME_ID(NODE, cmd), d, 8, 0);
       ++n;
@@ -881,7 +882,7 @@ START_TEST(reject_unknown_id_every_other_id) {
     ck_assert_uint_eq(core.rejects[FW_REJ_UNKNOWN_ID], n);
     ck_assert_uint_eq(rejects_total(), n);
   }
-  ck_assert_uint_eq(n, 24u + 31u);
+  ck_assert_uint_eq(n, 22u + 31u);
 }
 END_TEST
 

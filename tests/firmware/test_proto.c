@@ -85,6 +85,17 @@ START_TEST(rt_host_to_node) {
     a.token = (uint8_t)U(8, 2);
   });
   ROUND_TRIP(version_get, a.token = (uint8_t)U(8, 1));
+  ROUND_TRIP(sensor_imu, {
+    a.pitch = S16(1);
+    a.pitch_rate = S16(2);
+    a.imu_seq = (uint8_t)U(8, 3);
+    a.sample_time_us = U(24, 4);
+  });
+  ROUND_TRIP(sensor_wheel, {
+    a.wheel_position = (int32_t)U(32, 1);
+    a.wheel_velocity = S16(2);
+    a.wheel_seq = (uint8_t)U(8, 3);
+  });
 }
 END_TEST
 
@@ -120,6 +131,14 @@ START_TEST(rt_node_to_host) {
     a.firmware_minor = (uint8_t)U(8, 4);
     a.firmware_patch = (uint8_t)U(8, 5);
     a.build_id = U(24, 6);
+  });
+  ROUND_TRIP(drive_torque, {
+    a.torque_applied = S16(1);
+    a.state = (uint8_t)U(3, 2);
+    a.sensors_fresh = (uint8_t)U(2, 3);
+    a.imu_seq_echo = (uint8_t)U(8, 4);
+    a.wheel_seq_echo = (uint8_t)U(8, 5);
+    a.sample_time_echo = U(24, 6);
   });
   ROUND_TRIP(telemetry_torque, {
     a.torque_applied = S16(1);
@@ -253,6 +272,23 @@ START_TEST(saturation_limits_match_dbc) {
   ck_assert(sparky_can_telemetry_range_torque_hi_is_in_phys_range((float)FW_TORQUE_MAX_NM));
   ck_assert(sparky_can_command_torque_setpoint_is_in_phys_range((float)FW_TORQUE_MAX_NM));
   ck_assert(!sparky_can_command_torque_setpoint_is_in_phys_range((float)FW_TORQUE_MAX_NM + 0.01f));
+  ck_assert(sparky_can_drive_torque_torque_applied_is_in_phys_range(300.0f));
+  ck_assert(!sparky_can_drive_torque_torque_applied_is_in_phys_range(300.01f));
+  /* The sensor ranges the core checks a board's samples against (fw_hw.h)
+   * are the frames' ranges: a board and a plant are judged alike. */
+  ck_assert(sparky_can_sensor_imu_pitch_is_in_phys_range(FW_SENSOR_PITCH_MAX_RAD));
+  ck_assert(!sparky_can_sensor_imu_pitch_is_in_phys_range(FW_SENSOR_PITCH_MAX_RAD + 1e-3f));
+  ck_assert(sparky_can_sensor_imu_pitch_rate_is_in_phys_range(-FW_SENSOR_RATE_MAX_RADPS));
+  ck_assert(!sparky_can_sensor_imu_pitch_rate_is_in_phys_range(FW_SENSOR_RATE_MAX_RADPS + 1e-2f));
+  ck_assert(sparky_can_sensor_wheel_wheel_position_is_in_phys_range(FW_SENSOR_POS_MAX_M));
+  ck_assert(!sparky_can_sensor_wheel_wheel_position_is_in_phys_range(FW_SENSOR_POS_MAX_M + 1.0f));
+  ck_assert(sparky_can_sensor_wheel_wheel_velocity_is_in_phys_range(FW_SENSOR_VEL_MAX_MPS));
+  ck_assert(
+      !sparky_can_sensor_wheel_wheel_velocity_is_in_phys_range(FW_SENSOR_VEL_MAX_MPS + 1e-2f));
+  /* The "no measurement" raw minimum is below each sensor signal's range. */
+  ck_assert(!sparky_can_sensor_imu_pitch_is_in_range(-32768));
+  ck_assert(!sparky_can_sensor_imu_pitch_rate_is_in_range(-32768));
+  ck_assert(!sparky_can_sensor_wheel_wheel_velocity_is_in_range(-32768));
 }
 END_TEST
 
@@ -279,10 +315,16 @@ START_TEST(id_scheme) {
                           SPARKY_CAN_COUNTERS_FRAME_ID,
                           SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID,
                           SPARKY_CAN_REJECT_TOTALS_A_FRAME_ID,
-                          SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID};
+                          SPARKY_CAN_REJECT_TOTALS_B_FRAME_ID,
+                          SPARKY_CAN_PARAM_SAVE_FRAME_ID,
+                          SPARKY_CAN_PARAM_ERASE_FRAME_ID,
+                          SPARKY_CAN_PARAM_STORE_REPLY_FRAME_ID,
+                          SPARKY_CAN_SENSOR_IMU_FRAME_ID,
+                          SPARKY_CAN_SENSOR_WHEEL_FRAME_ID,
+                          SPARKY_CAN_DRIVE_TORQUE_FRAME_ID};
   for (unsigned i = 0; i < sizeof ids / sizeof ids[0]; ++i) {
     ck_assert_uint_eq(ids[i] >> FW_NODE_SHIFT, 1u); /* the DBC describes node 1 */
-    ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..22 in order */
+    ck_assert_uint_eq(ids[i] & FW_CMD_MASK, i);     /* command ids 0..28 in order */
     ck_assert_uint_eq(FW_FRAME_ID(63, ids[i]), (63u << 5) | i);
     ck_assert_uint_le(FW_FRAME_ID(63, ids[i]), 0x7FFu);
   }

@@ -9,7 +9,8 @@ mode=${1:-check}
 CLANG_FORMAT=${CLANG_FORMAT:-clang-format}
 files=$(git ls-files -- 'lib/*.[ch]' 'cli/*.[ch]' 'firmware/*.[ch]' 'tests/*.[ch]' \
                         'python/*.[ch]' 'tools/*.[ch]' 'bench/*.[ch]' \
-        | grep -v -e '^firmware/proto/' -e '^cli/can/can_print_gen\.' || true)
+        | grep -v -e '^firmware/proto/' -e '^cli/can/can_print_gen\.' \
+                  -e '^firmware/params/sparky_params_default\.h$' || true)
 n=0; bad=0
 for f in $files; do
   n=$((n + 1))

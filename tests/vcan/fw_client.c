@@ -43,6 +43,16 @@
  *               so that it lands before the node's next tick.
  *   recover     After the interface came back: ClearFaults until the firmware
  *               answers (within --timeout-ms), then a torque round trip.
+ *   sensors     A plant's sensor frames (SensorImu, SensorWheel) at --rate-hz
+ *               for --duration-ms with sensors_required = 1 and torque
+ *               Commands at 50 Hz: DriveTorque every tick with the torque,
+ *               state ACTIVE, both parts fresh, the samples' Seq echoed, no
+ *               fault; then the frames stop: Fault sensor (both parts stale,
+ *               age >= 4 ticks) and DriveTorque at 0 N*m in FAULT; an
+ *               out-of-range SensorImu counted (range); the node left IDLE
+ *               with sensors_required = 0.  Exits 3 when a fault in the
+ *               first phase came with the client itself stopped for longer
+ *               than the node's stale bound (3 tick periods).
  *   idle        Send an idle Command and ClearFaults: leave the node in IDLE.
  *
  * Pose of the torque Commands (defaults: a feasible push): --theta 1.4
@@ -127,6 +137,9 @@ struct fc {
   unsigned long pr_count;
   struct sparky_can_fault_t fault;
   unsigned long fault_count;
+  /* DriveTorque (sensors_required = 1) */
+  struct sparky_can_drive_torque_t dt;
+  unsigned long dt_count;
   unsigned long frames, others;
   /* Called for every TelemetryTorque / Heartbeat, in arrival order (after the
      * fields above are updated). */
@@ -218,6 +231,10 @@ static int fc_poll(struct fc *c, int timeout_ms) {
   case SPARKY_CAN_FAULT_FRAME_ID &CMD_MASK:
     sparky_can_fault_unpack(&c->fault, f.data, 8);
     c->fault_count++;
+    break;
+  case SPARKY_CAN_DRIVE_TORQUE_FRAME_ID &CMD_MASK:
+    sparky_can_drive_torque_unpack(&c->dt, f.data, 8);
+    c->dt_count++;
     break;
   default: break;
   }
@@ -392,7 +409,8 @@ static int fc_open(struct fc *c, const struct opts *o, int need_heartbeat) {
                                     SPARKY_CAN_BUS_HEALTH_FRAME_ID,
                                     SPARKY_CAN_REJECTS_FRAME_ID,
                                     SPARKY_CAN_TIMING_FRAME_ID,
-                                    SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID};
+                                    SPARKY_CAN_TELEMETRY_STATUS_FRAME_ID,
+                                    SPARKY_CAN_DRIVE_TORQUE_FRAME_ID};
   struct can_filter flt[sizeof wanted / sizeof wanted[0]];
   for (size_t i = 0; i < sizeof wanted / sizeof wanted[0]; i++) {
     flt[i].can_id = node_id_of(o->node, wanted[i]);
@@ -1447,12 +1465,158 @@ static int sc_recover(struct fc *c) {
   return 0;
 }
 
+/* --- sensors ------------------------------------------------------------- */
+/* One sample pair as a plant sends it (raw_pitch: the encoded pitch, or a
+ * raw value out of range). */
+static int send_sample(struct fc *c, int16_t raw_pitch, uint8_t seq) {
+  struct sparky_can_sensor_imu_t a;
+  struct sparky_can_sensor_wheel_t w;
+  uint8_t d[8];
+  memset(&a, 0, sizeof a);
+  memset(&w, 0, sizeof w);
+  a.pitch = raw_pitch;
+  a.pitch_rate = sparky_can_sensor_imu_pitch_rate_encode(0.05f);
+  a.imu_seq = seq;
+  a.sample_time_us = (uint32_t)((vt_now_ns() / 1000u) & 0xFFFFFFu);
+  w.wheel_position = sparky_can_sensor_wheel_wheel_position_encode(0.001f * (float)seq);
+  w.wheel_velocity = sparky_can_sensor_wheel_wheel_velocity_encode(0.2f);
+  w.wheel_seq = seq;
+  sparky_can_sensor_imu_pack(d, &a, 8);
+  if (fc_send(c, SPARKY_CAN_SENSOR_IMU_FRAME_ID, d) != 0)
+    return -1;
+  sparky_can_sensor_wheel_pack(d, &w, 8);
+  return fc_send(c, SPARKY_CAN_SENSOR_WHEEL_FRAME_ID, d);
+}
+
+/* Phase 1: n sample pairs at the period, a torque Command every 20 ms.
+ * Returns the largest gap between two sends (ns); *seq is the last Seq. */
+static uint64_t sensor_phase(struct fc *c, long n, uint64_t period, uint8_t *seq) {
+  uint64_t next = vt_now_ns(), prev = 0, max_gap = 0, last_cmd = 0;
+  int16_t pitch = sparky_can_sensor_imu_pitch_encode(0.02f);
+  for (long i = 0; i < n; i++) {
+    for (uint64_t now; (now = vt_now_ns()) < next;) {
+      int wait_ms = (int)((next - now) / 1000000u);
+      if (wait_ms == 0) {
+        vt_sleep_until(next);
+        break;
+      }
+      if (fc_poll(c, wait_ms) == -1)
+        break;
+    }
+    while (fc_poll(c, 0) == 1) {
+    }
+    uint64_t t = vt_now_ns();
+    if (prev != 0 && t - prev > max_gap)
+      max_gap = t - prev;
+    prev = t;
+    *seq = (uint8_t)(*seq + 1u);
+    if (send_sample(c, pitch, *seq) != 0)
+      break;
+    /* The first Command after a few samples, so that both parts are fresh. */
+    if (i >= 5 && t - last_cmd >= 20000000u) {
+      (void)fc_command(c, 1, c->o->torque);
+      last_cmd = t;
+    }
+    next += period;
+    if (next + 4u * period < vt_now_ns())
+      next = vt_now_ns(); /* far behind: no burst, the gap is counted */
+  }
+  return max_gap;
+}
+
+/* Phase 2: Commands go on, samples stop; wait for the sensor fault.
+ * Returns the ms from the last sample to the Fault frame, -1 if none. */
+static double stale_phase(struct fc *c, unsigned long faults0) {
+  uint64_t t0 = vt_now_ns(), last_cmd = 0, end = t0 + 1000000000u;
+  while (vt_now_ns() < end) {
+    uint64_t t = vt_now_ns();
+    if (t - last_cmd >= 20000000u) {
+      (void)fc_command(c, 1, c->o->torque);
+      last_cmd = t;
+    }
+    if (fc_poll(c, 5) == -1)
+      return -1.0;
+    if (c->fault_count != faults0 && c->fault.code == 5u && c->fault.active == 1u)
+      return (double)(vt_now_ns() - t0) / 1e6;
+  }
+  return -1.0;
+}
+
+/* An out-of-range SensorImu (raw -32768, "no measurement"): counted, range. */
+static void range_phase(struct fc *c, uint8_t seq) {
+  (void)fc_sync(c, 1);
+  uint8_t range0 = c->rej.rej_range;
+  (void)send_sample(c, (int16_t)-32768, (uint8_t)(seq + 1u));
+  (void)fc_sync(c, 1);
+  check(rej_delta(c->rej.rej_range, range0) == 1, "out-of-range SensorImu: RejRange moved by %d",
+        rej_delta(c->rej.rej_range, range0));
+}
+
+static int sc_sensors(struct fc *c) {
+  const struct opts *o = c->o;
+  long n = o->rate_hz * o->duration_ms / 1000;
+  if (n <= 0)
+    return 2;
+  if (!fc_to_idle(c) || !fc_set_ok(c, FW_PARAM_SENSORS_REQUIRED, 1.0f))
+    return 1;
+  unsigned long faults0 = c->fault_count, dt0 = c->dt_count;
+  uint8_t seq = 0;
+  uint64_t period = 1000000000u / (uint64_t)o->rate_hz;
+  uint64_t max_gap = sensor_phase(c, n, period, &seq);
+  (void)fc_drain(c, 20);
+  unsigned long dts = c->dt_count - dt0;
+  int faulted = c->fault_count != faults0;
+  struct sparky_can_drive_torque_t d1 = c->dt;
+  double stale_bound_ms = 3.0 * 1000.0 / (double)o->rate_hz;
+  if (faulted && (double)max_gap / 1e6 > stale_bound_ms) {
+    printf("fw-client sensors: the client was stopped for %.1f ms (> the stale bound %.1f ms): "
+           "fault %u detail 0x%08x\n",
+           (double)max_gap / 1e6, stale_bound_ms, (unsigned)c->fault.code,
+           (unsigned)c->fault.detail);
+    (void)fc_set_ok(c, FW_PARAM_SENSORS_REQUIRED, 0.0f);
+    (void)fc_to_idle(c);
+    return 3;
+  }
+  check(!faulted,
+        "a fault while the samples came (code %u, detail 0x%08x; largest send gap %.1f ms)",
+        (unsigned)c->fault.code, (unsigned)c->fault.detail, (double)max_gap / 1e6);
+  check(dts >= (unsigned long)(n * 8 / 10), "%lu DriveTorque frames for %ld samples", dts, n);
+  double T1 = (double)sparky_can_drive_torque_torque_applied_decode(d1.torque_applied);
+  check(
+      d1.state == ST_ACTIVE && d1.sensors_fresh == 3u && fabs(T1 - o->torque) < 0.006,
+      "DriveTorque at the end of the samples: state %s, fresh %u, %.2f N*m (want active, 3, %.2f)",
+      state_name(d1.state), (unsigned)d1.sensors_fresh, T1, o->torque);
+  check(rej_delta(seq, d1.imu_seq_echo) <= 8 && d1.imu_seq_echo == d1.wheel_seq_echo,
+        "DriveTorque echoes Seq %u / %u, the last sent %u", (unsigned)d1.imu_seq_echo,
+        (unsigned)d1.wheel_seq_echo, (unsigned)seq);
+  faults0 = c->fault_count;
+  double fault_ms = stale_phase(c, faults0);
+  check(fault_ms >= 0.0, "no Fault sensor within 1 s of the last sample");
+  uint32_t detail = c->fault.detail;
+  check(fault_ms < 0.0 || ((detail & 0x3Fu) == 0x03u && (detail >> 16) >= 4u),
+        "Fault sensor detail 0x%08x (want both parts stale, age >= 4 ticks)", (unsigned)detail);
+  (void)fc_wait_count(c, &c->dt_count, 3, 1000);
+  struct sparky_can_drive_torque_t d2 = c->dt;
+  check(d2.state == ST_FAULT && d2.torque_applied == 0 && d2.sensors_fresh == 0u,
+        "DriveTorque after the fault: state %s, raw torque %d, fresh %u (want fault, 0, 0)",
+        state_name(d2.state), (int)d2.torque_applied, (unsigned)d2.sensors_fresh);
+  range_phase(c, seq);
+  int back = fc_set_ok(c, FW_PARAM_SENSORS_REQUIRED, 0.0f) && fc_to_idle(c);
+  printf("fw-client sensors: %ld sample pairs at %ld Hz (largest send gap %.1f ms), %lu "
+         "DriveTorque, %.2f N*m, fresh %u; samples stop -> Fault sensor %.1f ms after the last "
+         "(detail 0x%08x: age %u ticks), DriveTorque %s at 0 N*m; out-of-range sample counted\n",
+         n, o->rate_hz, (double)max_gap / 1e6, dts, T1, (unsigned)d1.sensors_fresh, fault_ms,
+         (unsigned)detail, (unsigned)(detail >> 16), state_name(d2.state));
+  return back ? 0 : 1;
+}
+
 static int sc_idle(struct fc *c) { return fc_to_idle(c) ? 0 : 1; }
 
 static void usage(void) {
   fprintf(
       stderr,
-      "usage: fw-client version|heartbeat|param|roundtrip|stream|watchdog|badframes|recover|idle\n"
+      "usage: fw-client "
+      "version|heartbeat|param|roundtrip|stream|watchdog|badframes|recover|sensors|idle\n"
       "         --iface IF [--node N] [--count N] [--duration-ms MS] [--rate-hz HZ] [--bound-ms "
       "MS]\n"
       "         [--timeout-ms MS] [--theta RAD] [--phi RAD] [--contact 0..2] [--dir 0..2]\n"
@@ -1534,9 +1698,11 @@ int main(int argc, char **argv) {
   static const struct {
     const char *name;
     int (*fn)(struct fc *);
-  } sc[] = {{"version", sc_version},     {"heartbeat", sc_heartbeat}, {"param", sc_param},
-            {"roundtrip", sc_roundtrip}, {"stream", sc_stream},       {"watchdog", sc_watchdog},
-            {"badframes", sc_badframes}, {"recover", sc_recover},     {"idle", sc_idle}};
+  } sc[] = {{"version", sc_version},     {"heartbeat", sc_heartbeat},
+            {"param", sc_param},         {"roundtrip", sc_roundtrip},
+            {"stream", sc_stream},       {"watchdog", sc_watchdog},
+            {"badframes", sc_badframes}, {"recover", sc_recover},
+            {"sensors", sc_sensors},     {"idle", sc_idle}};
   for (size_t i = 0; i < sizeof sc / sizeof sc[0]; i++) {
     if (strcmp(argv[1], sc[i].name) != 0)
       continue;

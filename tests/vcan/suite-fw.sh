@@ -390,6 +390,8 @@ elif start_fw; then
     run_fc fw-bad-frames badframes --hold-pid "$FW_PID"
     test_iface_down_up
     test_saved_params
+    # A plant's sensor frames at the tick rate, DriveTorque back, the stale fault.
+    run_fc_stream fw-sensors-drive-stale sensors --rate-hz "$FW_RATE" --duration-ms 2000
     if [ -n "$SPARKY_DYN" ]; then
         . "$(dirname "$0")/suite-dyn.sh"
     fi

@@ -6,7 +6,8 @@
  * (port_system_init).  Here: the DWT, the saved parameters (flash sectors
  * 10 and 11, flash.h; else the compiled-in ones, data/sparky.params through
  * firmware/params), the hardware layer (CAN1 at 1 Mbit/s, at the saved
- * boot_node_id, else FW_NODE_ID), the core, and the timer tick at FW_TICK_HZ.  Each tick runs in
+ * boot_node_id, else FW_NODE_ID), the core with the board's sensor hooks
+ * (sensors.h), and the timer tick at FW_TICK_HZ.  Each tick runs in
  * thread mode: bus upkeep, fw_core_tick() (which drives the motor hook
  * exactly once), and the DWT cycle count of the whole tick.
  * A fault anywhere sets zero torque and resets the MCU; so does the
@@ -21,6 +22,7 @@
 #include "motor.h"
 #include "port.h"
 #include "regs.h"
+#include "sensors.h"
 #include "sparky_params_default.h"
 #include "tick.h"
 
@@ -135,6 +137,8 @@ int main(void) {
     port_reset();
   }
   fw_core_attach_store(&core, st, &stored);
+  const fw_sensor_hw sensors = stm32_sensors_table(&hal);
+  fw_core_attach_sensors(&core, &sensors);
   watchdog_start();
   uint32_t last = tick_count();
   for (;;) {

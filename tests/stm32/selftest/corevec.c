@@ -1,7 +1,9 @@
 /* corevec.c - see corevec.h.  The script covers every state (BOOT, IDLE,
  * ACTIVE, FAULT by watchdog, ESTOP), torque and acceleration commands with and
- * without clamping, every bad-frame class, parameter get/set, and a burst
- * beyond FW_RX_HANDLE_MAX. */
+ * without clamping, every bad-frame class, parameter get/set, a burst
+ * beyond FW_RX_HANDLE_MAX, and the sensor path: sensors_required = 1, the
+ * sensor frames of a plant every tick (a burst among them), DriveTorque,
+ * and the sensor fault when they stop. */
 #include "corevec.h"
 
 #include <math.h>
@@ -151,6 +153,49 @@ static void estop(fake *f) {
   }
 }
 
+/* The two sensor frames a plant sends before each tick (sample k). */
+static void sensors(fake *f, uint8_t k) {
+  struct sparky_can_sensor_imu_t a;
+  struct sparky_can_sensor_wheel_t w;
+  memset(&a, 0, sizeof a);
+  memset(&w, 0, sizeof w);
+  a.pitch = sparky_can_sensor_imu_pitch_encode(0.001f * (float)k);
+  a.pitch_rate = sparky_can_sensor_imu_pitch_rate_encode(-0.02f);
+  a.imu_seq = k;
+  a.sample_time_us = 1000u * k;
+  w.wheel_position = sparky_can_sensor_wheel_wheel_position_encode(0.0005f * (float)k);
+  w.wheel_velocity = sparky_can_sensor_wheel_wheel_velocity_encode(0.5f);
+  w.wheel_seq = k;
+  uint8_t b[8];
+  if (sparky_can_sensor_imu_pack(b, &a, sizeof b) == 8) {
+    push(f, SPARKY_CAN_SENSOR_IMU_FRAME_ID, b, 8u, 0u);
+  }
+  if (sparky_can_sensor_wheel_pack(b, &w, sizeof b) == 8) {
+    push(f, SPARKY_CAN_SENSOR_WHEEL_FRAME_ID, b, 8u, 0u);
+  }
+}
+
+/* Ticks 240..279: a closed loop with a plant (sensors_required = 1). */
+static void script_sensors(fake *f, unsigned t) {
+  if (t == 240u) {
+    command(f, 0u, 0.0f, 1.0f, 0.0f, 1u, 0u, 44u); /* -> IDLE, for the ParamSet */
+  } else if (t == 241u) {
+    param_set(f, 54u, 1.0f, 11u); /* sensors_required */
+  }
+  if (t >= 242u && t < 270u) {
+    sensors(f, (uint8_t)(t - 241u));
+  }
+  if (t == 243u || t == 250u || t == 256u) {
+    command(f, 1u, 5.0f + (float)(t - 243u), 1.2f, 0.1f, 1u, 0u, (uint8_t)(t - 198u));
+  } else if (t == 260u) {
+    for (uint8_t i = 0; i < 20u; ++i) { /* a burst with the sensor frames of the tick */
+      command(f, 1u, (float)i, 1.2f, 0.1f, 1u, 0u, (uint8_t)(70u + i));
+    }
+  } else if (t > 260u && t < 280u) {
+    command(f, 1u, 3.0f, 1.2f, 0.1f, 1u, 0u, (uint8_t)(t - 170u)); /* sensors stop at 270 */
+  }
+}
+
 /* The frames arriving before tick t. */
 static void script(fake *f, unsigned t) {
   static const uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
@@ -195,7 +240,7 @@ static void script(fake *f, unsigned t) {
   case 232: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 41u); break; /* the same setpoint again */
   case 234: command(f, 1u, 20.0f, 1.2f, 0.1f, 1u, 0u, 42u); break; /* feasible, new config */
   case 236: command(f, 1u, 10.0f, 1.2f, 0.1f, 1u, 0u, 43u); break; /* new torque, kept config */
-  default: break;
+  default: script_sensors(f, t); break;
   }
 }
 
