@@ -104,6 +104,7 @@ static void update_periods(fw_core *c) {
     all = (uint8_t)(all && c->cfg.div[k] == 1u);
   }
   c->div_all_one = all;
+  c->sens_on = (uint8_t)(c->sens_on | c->cfg.sensors_required);
   c->hb_period_us = period_us(c->cfg.heartbeat_hz);
   if (c->hb_period_us == 0u) {
     c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
@@ -635,6 +636,7 @@ static void handle_clear_faults(fw_core *c, const uint8_t *data) {
 /* A sensor frame is the board's stand-in: refused while the board is the
  * source (a plant and a board must not both steer the controller). */
 static int sensor_frame_wanted(fw_core *c) {
+  c->sens_on = 1u;
   if (c->sens_board) {
     reject(c, FW_REJ_STATE);
     return 0;
@@ -739,19 +741,15 @@ static int young(const fw_core *c, uint64_t t_us) {
   return c->now_us - t_us <= (uint64_t)c->sens_max_age_us;
 }
 
-/* Step 4a: the board's sample (when it is the source), then freshness. */
+/* Step 5b, first half: the board's sample (when it is the source), then freshness. */
 static void update_sensors(fw_core *c) {
   if (c->have_sens_hw) {
     read_board_sensors(c);
   }
-  uint8_t fresh = 0u;
-  if ((c->sens_have & FW_SENSOR_IMU) && young(c, c->sens.imu_us)) {
-    fresh = (uint8_t)(fresh | FW_SENSOR_IMU);
-  }
-  if ((c->sens_have & FW_SENSOR_WHEEL) && young(c, c->sens.wheel_us)) {
-    fresh = (uint8_t)(fresh | FW_SENSOR_WHEEL);
-  }
-  c->sens_fresh = (uint8_t)(fresh & ~c->sens_bad);
+  unsigned imu = (c->sens_have & FW_SENSOR_IMU) && young(c, c->sens.imu_us) ? FW_SENSOR_IMU : 0u;
+  unsigned wheel =
+      (c->sens_have & FW_SENSOR_WHEEL) && young(c, c->sens.wheel_us) ? FW_SENSOR_WHEEL : 0u;
+  c->sens_fresh = (uint8_t)((imu | wheel) & ~(unsigned)c->sens_bad);
 }
 
 /* Age in tick periods of a part that is not fresh (65535: never, or more). */
@@ -759,9 +757,13 @@ static uint32_t age_ticks(const fw_core *c, uint8_t part, uint64_t t_us) {
   if (!(c->sens_have & part)) {
     return 0xFFFFu;
   }
-  uint64_t period = c->sens_max_age_us / FW_SENSOR_MAX_AGE_TICKS;
-  uint64_t n = period != 0u ? (c->now_us - t_us) / period : 0xFFFFu;
-  return n > 0xFFFFu ? 0xFFFFu : (uint32_t)n;
+  /* 32-bit division (hardware on the MCU; a 64-bit one is a library call):
+   * an age past 2^32 us is past 65535 ticks at any tick rate. */
+  uint32_t period = c->sens_max_age_us / FW_SENSOR_MAX_AGE_TICKS;
+  uint64_t age_us = c->now_us - t_us;
+  uint32_t age32 = age_us > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)age_us;
+  uint32_t n = period != 0u ? age32 / period : 0xFFFFu;
+  return n > 0xFFFFu ? 0xFFFFu : n;
 }
 
 /* Fault.Detail of a sensor fault: the reasons and the older part's age. */
@@ -783,13 +785,15 @@ static uint32_t sensor_detail(const fw_core *c) {
   return d | age << 16;
 }
 
-/* Step 5b: a node that needs its sensors cannot go on without them. */
+/* Step 5b: a node that needs its sensors cannot go on without them.  The
+ * tick's rejected samples are forgotten after it. */
 static void check_sensors(fw_core *c) {
   if (c->cfg.sensors_required && c->state == FW_STATE_ACTIVE &&
       c->sens_fresh != (FW_SENSOR_IMU | FW_SENSOR_WHEEL)) {
     raise_fault(c, FW_FAULT_SENSOR, sensor_detail(c));
     c->cmd.mode = FW_MODE_IDLE;
   }
+  c->sens_bad = 0u;
 }
 
 void fw_core_attach_sensors(fw_core *c, const fw_sensor_hw *s) {
@@ -798,6 +802,7 @@ void fw_core_attach_sensors(fw_core *c, const fw_sensor_hw *s) {
   }
   c->sens_hw = *s;
   c->have_sens_hw = 1u;
+  c->sens_on = 1u;
   c->sens_board = 1u; /* until its first read() says otherwise */
 }
 
@@ -1393,13 +1398,16 @@ void fw_core_tick(fw_core *c) {
   }
   count_uptime(c);
   update_bus(c);
-  c->sens_bad = 0u;
   read_frames(c);
   update_bus(c); /* a link lost while receiving counts in this tick */
-  update_sensors(c);
   commit_command(c);
   watchdog(c);
-  check_sensors(c);
+  /* A node without a board sensor, a sensor frame or sensors_required has
+   * nothing fresh and nothing to check: one test per tick. */
+  if (c->sens_on) {
+    update_sensors(c);
+    check_sensors(c);
+  }
   control(c);
   periodic(c);
   c->ticks++;

@@ -42,8 +42,6 @@
  *      FW_RX_DRAIN_MAX more without decoding them (counted as overrun),
  *      except that an Estop among them is still obeyed; bus status again
  *      (a link lost while receiving faults in this same tick);
- *   4a. sensors (see SENSORS): the board's read() when attached, else the
- *      sensor frames of step 4; then which parts are fresh;
  *   4b. of the Commands of the tick that passed the frame checks (ranges,
  *      state, sequence), the LAST one that also passes the library's
  *      evaluation takes effect.  The work is bounded: the core keeps the
@@ -60,8 +58,10 @@
  *      >= watchdog_s, the fault is raised and the torque drops in this
  *      same tick, so the drop comes at most one tick period after the
  *      deadline;
- *   5b. sensor check: with sensors_required = 1, in ACTIVE, a part that is
- *      not fresh raises fault sensor, before step 6 applies a torque;
+ *   5b. sensors (see SENSORS): the board's read() when attached, else the
+ *      sensor frames of step 4; which parts are fresh; then, with
+ *      sensors_required = 1, in ACTIVE, a part that is not fresh raises
+ *      fault sensor, before step 6 applies a torque;
  *   6. evaluate the setpoint with the library (reused from 4b when a
  *      Command took effect, and from an earlier tick while the setpoint
  *      and the parameters are unchanged: an evaluation is a pure function
@@ -400,10 +400,12 @@ typedef struct fw_core {
   uint8_t div_all_one;  /**< every cfg.div is 1 (the default): the groups send every frame
                               without consulting per_count (set by each change of cfg) */
   uint8_t have_sens_hw; /**< fw_core_attach_sensors() was called with a table */
+  uint8_t sens_on;      /**< the sensor steps run: a board attached, a sensor frame seen,
+                             or sensors_required set (once set, for good) */
   uint8_t sens_board;   /**< the board is the sensor source (its last read() was fitted) */
   uint8_t sens_have;    /**< FW_SENSOR_* parts with a valid sample since boot */
   uint8_t sens_bad;     /**< FW_SENSOR_* parts with a sample rejected in this tick */
-  uint8_t sens_fresh;   /**< FW_SENSOR_* parts fresh in this tick (step 4a) */
+  uint8_t sens_fresh;   /**< FW_SENSOR_* parts fresh in this tick (step 5b) */
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,

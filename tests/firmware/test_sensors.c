@@ -498,6 +498,45 @@ START_TEST(sensors_required_parameter) {
 }
 END_TEST
 
+/* sensors_required switched on by ParamSet (the node booted without it):
+ * the same checks from then on. */
+START_TEST(required_by_param_set_faults_when_stale) {
+  start(0, FW_TIMEOUT_ZERO, 0);
+  tick();
+  param_set(FW_PARAM_SENSORS_REQUIRED, 1.0f, 1);
+  tick();
+  ck_assert_uint_eq(core.cfg.sensors_required, 1u);
+  sample(1);
+  torque_cmd(1.0, 1);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  for (uint8_t k = 0; k < 4; ++k) {
+    torque_cmd(1.0, (uint8_t)(2 + k));
+    tick();
+  }
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(last_fault().code, FW_FAULT_SENSOR);
+}
+END_TEST
+
+/* A rejected sample spoils its own tick only: the next valid one is fresh. */
+START_TEST(rejected_sample_spoils_its_tick_only) {
+  start(0, FW_TIMEOUT_ZERO, 0);
+  tick();
+  sample(1);
+  tick();
+  imu_raw(-32768, 0, 2, 0u);
+  tick();
+  unsigned fresh = 0;
+  (void)fw_core_sensors(&core, &fresh);
+  ck_assert_uint_eq(fresh, FW_SENSOR_WHEEL); /* the IMU's last valid one is young, but spoiled */
+  imu(0.1, 0.0, 3, 0u);
+  tick();
+  (void)fw_core_sensors(&core, &fresh);
+  ck_assert_uint_eq(fresh, BOTH);
+}
+END_TEST
+
 Suite *sensors_suite(void);
 Suite *sensors_suite(void) {
   Suite *s = suite_create(SPARKY_REAL_IS_FLOAT ? "firmware-sensors-f32" : "firmware-sensors");
@@ -513,6 +552,8 @@ Suite *sensors_suite(void) {
   tcase_add_test(bus, out_of_range_frame_rejected_and_faults);
   tcase_add_test(bus, short_sensor_frame_rejected_dlc);
   tcase_add_test(bus, sensors_required_parameter);
+  tcase_add_test(bus, required_by_param_set_faults_when_stale);
+  tcase_add_test(bus, rejected_sample_spoils_its_tick_only);
   suite_add_tcase(s, bus);
   TCase *brd = tcase_create("board");
   tcase_add_test(brd, board_fresh_stale_nan);

@@ -4,6 +4,9 @@
 #include "tick.h"
 #include "tick_time.h"
 
+/* The defaults write no output (nothing is fitted): the parameters are a
+ * board's outputs all the same. */
+/* NOLINTBEGIN(readability-non-const-parameter) */
 __attribute__((weak)) int board_imu_read(float *pitch_rad, float *pitch_rate_radps,
                                          uint32_t *measured_us) {
   (void)pitch_rad;
@@ -19,6 +22,7 @@ __attribute__((weak)) int board_encoder_read(float *wheel_pos_m, float *wheel_ve
   (void)measured_us;
   return -1;
 }
+/* NOLINTEND(readability-non-const-parameter) */
 
 /* A hook's 32-bit time on the core's 64-bit clock: now minus the age. */
 static uint64_t on_core_clock(stm32_hal *h, uint32_t measured_us) {
