@@ -246,7 +246,7 @@ typedef enum fw_fault {
   FW_FAULT_COUNT = 6
 } fw_fault;
 
-/** Fault.Detail of FW_FAULT_SENSOR: why (bits 0-5) and how old (bits 16-31:
+/** Fault.Detail of FW_FAULT_SENSOR: why (bits 0-5) and how old (bits 16-31, whole periods:
  *  the age in tick periods of the older part that is not fresh, saturated at
  *  65535, which also means "never received"). */
 enum {

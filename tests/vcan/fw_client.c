@@ -48,7 +48,7 @@
  *               Commands at 50 Hz: DriveTorque every tick with the torque,
  *               state ACTIVE, both parts fresh, the samples' Seq echoed, no
  *               fault; then the frames stop: Fault sensor (both parts stale,
- *               age >= 4 ticks) and DriveTorque at 0 N*m in FAULT; an
+ *               more than 3 ticks old) and DriveTorque at 0 N*m in FAULT; an
  *               out-of-range SensorImu counted (range); the node left IDLE
  *               with sensors_required = 0.  Exits 3 when a fault in the
  *               first phase came with the client itself stopped for longer
@@ -1581,11 +1581,14 @@ static int sc_sensors(struct fc *c) {
         "a fault while the samples came (code %u, detail 0x%08x; largest send gap %.1f ms)",
         (unsigned)c->fault.code, (unsigned)c->fault.detail, (double)max_gap / 1e6);
   check(dts >= (unsigned long)(n * 8 / 10), "%lu DriveTorque frames for %ld samples", dts, n);
+  /* The torque applied is the Command's, clamped into the feasible range:
+   * what TelemetryTorque.TorqueApplied says too, and not 0. */
   double T1 = (double)sparky_can_drive_torque_torque_applied_decode(d1.torque_applied);
-  check(
-      d1.state == ST_ACTIVE && d1.sensors_fresh == 3u && fabs(T1 - o->torque) < 0.006,
-      "DriveTorque at the end of the samples: state %s, fresh %u, %.2f N*m (want active, 3, %.2f)",
-      state_name(d1.state), (unsigned)d1.sensors_fresh, T1, o->torque);
+  check(d1.state == ST_ACTIVE && d1.sensors_fresh == 3u && T1 != 0.0 && c->tt_count > 0 &&
+            fabs(T1 - tt_applied(c)) < 0.006,
+        "DriveTorque at the end of the samples: state %s, fresh %u, %.2f N*m (want active, 3, "
+        "TelemetryTorque's %.2f N*m)",
+        state_name(d1.state), (unsigned)d1.sensors_fresh, T1, tt_applied(c));
   check(rej_delta(seq, d1.imu_seq_echo) <= 8 && d1.imu_seq_echo == d1.wheel_seq_echo,
         "DriveTorque echoes Seq %u / %u, the last sent %u", (unsigned)d1.imu_seq_echo,
         (unsigned)d1.wheel_seq_echo, (unsigned)seq);
@@ -1593,8 +1596,10 @@ static int sc_sensors(struct fc *c) {
   double fault_ms = stale_phase(c, faults0);
   check(fault_ms >= 0.0, "no Fault sensor within 1 s of the last sample");
   uint32_t detail = c->fault.detail;
-  check(fault_ms < 0.0 || ((detail & 0x3Fu) == 0x03u && (detail >> 16) >= 4u),
-        "Fault sensor detail 0x%08x (want both parts stale, age >= 4 ticks)", (unsigned)detail);
+  /* Stale = more than 3 tick periods old: Detail's whole periods are at
+   * least 3 (4 on punctual ticks; a late tick is stale at 3.x). */
+  check(fault_ms < 0.0 || ((detail & 0x3Fu) == 0x03u && (detail >> 16) >= 3u),
+        "Fault sensor detail 0x%08x (want both parts stale, age >= 3 ticks)", (unsigned)detail);
   (void)fc_wait_count(c, &c->dt_count, 3, 1000);
   struct sparky_can_drive_torque_t d2 = c->dt;
   check(d2.state == ST_FAULT && d2.torque_applied == 0 && d2.sensors_fresh == 0u,

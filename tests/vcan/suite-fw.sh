@@ -377,6 +377,29 @@ test_saved_params() {
     fi
 }
 
+# A plant's sensor frames (SensorImu, SensorWheel) every tick, DriveTorque
+# back every tick, and the stale fault when they stop (fw-client sensors), on
+# a second sparky-fw (node 2) ticking at SENSOR_RATE.  The stale bound is 3
+# ticks: 3 ms at 1 kHz, shorter than the stalls an emulated VM gives its
+# clients (tests/vcan/README.md, Sensors on the bus); at 50 Hz it is 60 ms.
+SENSOR_RATE=${SENSOR_RATE:-50}
+test_sensors() {
+    t0=$(uptime_cs)
+    "$SPARKY_FW" --iface "$IFACE" --node 2 --rate "$SENSOR_RATE" --quiet > "$WORK/fw-sensors.log" 2>&1 &
+    SP_PID=$!
+    n=0
+    until "$FC" version --iface "$IFACE" --node 2 > /dev/null 2>&1 || [ $n -ge 50 ]; do
+        n=$((n + 1))
+        sleep 0.1
+    done
+    node_was=$NODE
+    NODE=2
+    run_fc_stream fw-sensors-drive-stale sensors --rate-hz "$SENSOR_RATE" --duration-ms 2000
+    NODE=$node_was
+    stop_sp
+    info "fw-sensors-drive-stale: node 2 at $SENSOR_RATE Hz ($(elapsed "$t0")); its log: $(tr '\n' ';' < "$WORK/fw-sensors.log" | head -c 300)"
+}
+
 if [ ! -x "$FC" ]; then
     fail "fw-tests ($FC is missing: the harness's firmware client was not built)"
 elif start_fw; then
@@ -390,8 +413,7 @@ elif start_fw; then
     run_fc fw-bad-frames badframes --hold-pid "$FW_PID"
     test_iface_down_up
     test_saved_params
-    # A plant's sensor frames at the tick rate, DriveTorque back, the stale fault.
-    run_fc_stream fw-sensors-drive-stale sensors --rate-hz "$FW_RATE" --duration-ms 2000
+    test_sensors
     if [ -n "$SPARKY_DYN" ]; then
         . "$(dirname "$0")/suite-dyn.sh"
     fi
