@@ -53,6 +53,14 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"torso-inertia", 1, SIM_FULL_O_I2, 0},
                                        {"restitution", 1, SIM_FULL_O_RESTITUTION, 0},
                                        {"compare", 0, SIM_FULL_O_COMPARE, 0},
+                                       {"phi-rate0", 1, SIM_FULL_O_INIT + SFI_PHI_RATE, 0},
+                                       {"wheel-slip0", 1, SIM_FULL_O_INIT + SFI_WHEEL_SLIP, 0},
+                                       {"wheel-angle0", 1, SIM_FULL_O_INIT + SFI_WHEEL_ANG, 0},
+                                       {"gap0", 1, SIM_FULL_O_INIT + SFI_GAP, 0},
+                                       {"box-tilt0", 1, SIM_FULL_O_INIT + SFI_TILT, 0},
+                                       {"box-tilt-rate0", 1, SIM_FULL_O_INIT + SFI_TILT_RATE, 0},
+                                       {"box-v0", 1, SIM_FULL_O_INIT + SFI_BOX_V, 0},
+                                       {"box-y0", 1, SIM_FULL_O_INIT + SFI_BOX_Y, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {
@@ -673,6 +681,14 @@ static int check_full_only(const sim_opts *o, const cli_common *c, char *err, si
     cli_error("simulate: --wheel-inertia, --torso-inertia, --restitution and --compare need "
               "--model full");
     return CLI_USAGE;
+  }
+  for (int k = 0; k < SFI_COUNT; ++k) {
+    if (o->full.init.given[k]) {
+      cli_error("simulate: --%s needs --model full (the quasi-static model's only state is --x0 "
+                "--v0: robot and box move together)",
+                sim_full_init_names[k]);
+      return CLI_USAGE;
+    }
   }
   return CLI_OK;
 }

@@ -49,7 +49,10 @@ int sim_full_option(int code, const char *arg, sim_full_opts *o) {
     o->e_given = o->body_given = 1;
     return cli_number_option("simulate", "restitution", arg, &o->restitution);
   case SIM_FULL_O_COMPARE: o->compare = 1; return CLI_OK;
-  default: return CLI_USAGE;
+  default:
+    return code >= SIM_FULL_O_INIT && code < SIM_FULL_O_INIT + SFI_COUNT
+               ? sim_full_init_option(code - SIM_FULL_O_INIT, arg, &o->init)
+               : CLI_USAGE;
   }
 }
 
@@ -76,6 +79,7 @@ void sim_full_usage(FILE *f) {
         "                       inputs too: its x, v, a and the differences as columns\n"
         "                       x_qs v_qs a_qs dx dv, and their largest on stderr\n",
         f);
+  sim_full_init_usage(f);
 }
 
 /* ---- the run ---------------------------------------------------------------- */
@@ -589,28 +593,14 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
   return 0;
 }
 
-/* The source's configuration at rest (or at --v0), the box against the hand. */
-static int initial_state(const full_run *r, sparky_full_state *x, char *err, size_t errlen) {
-  const sparky_params *p = &r->m.base.p;
-  const double th = r->theta0_rad, phi = r->phi0_rad;
-  const double hL = (double)p->r1_m + (double)p->l2_m * cos(th); /* height of L */
-  memset(x, 0, sizeof *x);
-  if (!(sin(th) > 0.0) || hL <= 0.0 || hL >= (double)p->e_y_m) {
-    char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
-    snprintf(err, errlen,
-             "theta=%s: the hand (at height %s m, ahead of the axle: %s) does not touch the box's "
-             "rear face (height e_y)",
-             fmt_num(b0, th), fmt_num(b1, hL), sin(th) > 0.0 ? "yes" : "no");
-    return -1;
-  }
-  x->x_m = r->cfg->x0_m;
-  x->phi_rad = phi;
-  x->xb_m = r->cfg->x0_m + (double)p->l2_m * sin(th) + 0.5 * (double)p->e_x_m;
-  x->yb_m = 0.5 * (double)p->e_y_m;
-  x->v_mps = r->cfg->v0_mps;
-  x->vbx_mps = r->cfg->v0_mps;
-  x->psi_dot_radps = r->cfg->v0_mps / (double)p->r1_m;
-  return 0;
+/* The initial state: the source's configuration at rest (or at --v0),
+ * the box against the hand, unless the initial-state options say
+ * otherwise (sim_full_init.h). */
+static int initial_state(const full_run *r, const sim_full_opts *o, sparky_full_state *x, char *err,
+                         size_t errlen) {
+  const sim_full_start s = {r->cfg->x0_m, r->cfg->v0_mps, r->theta0_rad, r->phi0_rad,
+                            10 * r->tol.pos};
+  return sim_full_init_state(&r->m, &s, &o->init, x, err, errlen);
 }
 
 /* The body parameters: the documented defaults, over them the body keys of
@@ -1348,24 +1338,138 @@ static void report_controller(const full_run *r) {
   (void)sim_report_print(&rep, stderr);
 }
 
-/* The start: the mode at t = 0, its rows, the controller saturated from
- * the start.  0, or -1 (message) without a physical start. */
-static int start(full_run *r, sparky_full_state *x, char *err, size_t errlen) {
-  const int got = choose_mode(r, 0.0, x, &r->mode);
-  if (got != 1) {
-    snprintf(err, errlen, "at t = 0 %s: no physical start (jam)",
-             got == 0 ? "no contact mode is consistent" : "several contact modes are consistent");
+/* What the margins' failing at the start mean (margin_names' order). */
+static const char *const margin_meaning[NM] = {
+    "the wheels would leave the floor (F_Wy < 0; a hop is not modelled)",
+    "the wheels cannot roll (|F_Wx| > mu_w F_Wy)",
+    "the wheels slip against their direction",
+    "the hand would have to pull the box",
+    "the hand's force leaves its friction cone",
+    "the hand slides against its direction",
+    "the hand is inside the box",
+    "the box would leave the floor (F_Oy < 0)",
+    "the box would tip forward",
+    "the box would tip backward",
+    "the box's tilt has the other sign",
+    "the box's support leaves its friction cone",
+    "the box slides against its direction"};
+
+/* The force margins of f below their tolerance (bits as applies). */
+static uint32_t failing_margins(const full_run *r, const sparky_full_result *f) {
+  const double *mg = margin_array(f);
+  uint32_t bits = 0u;
+  for (int k = 0; k < NM; ++k) {
+    const int kind = margin_kind[k];
+    if ((f->applies & (1u << k)) != 0u && kind < 2 && mg[k] < -0.1 * kind_tol(&r->tol, kind))
+      bits |= 1u << k;
+  }
+  return bits;
+}
+
+/* Why no mode is consistent at the start: the condition every mode that
+ * fits the state's motion fails, or the wheels that can neither roll nor
+ * (J_w = 0) slip. */
+static void explain_no_start(const full_run *r, const sparky_full_state *x, char *err,
+                             size_t errlen) {
+  const sparky_full_mode aim = aim_at(r, x);
+  const sparky_full_input u = inputs_at(r, 0.0, 0.0, x, &aim, NULL);
+  uint32_t common = ~0u, rolling = ~0u;
+  int fitting = 0;
+  for (int i = 0; i < N_MODES; ++i) {
+    sparky_full_mode md;
+    sparky_full_result f;
+    nth_mode(i, &md);
+    (void)sparky_full_evaluate(&r->m, x, &md, &u, &f); /* flags: below */
+    if (!admissible(r, &f, x, &md))
+      continue;
+    const uint32_t bits = failing_margins(r, &f);
+    if ((f.flags & SPARKY_FLAGS_INVALID) == 0u)
+      common &= bits;
+    if (md.wheel == 0)
+      rolling &= bits;
+    fitting = 1;
+  }
+  const double jw = (double)r->m.b.J_w_kgm2;
+  if (fitting && (rolling & SPARKY_FULL_M_WHEEL_SLIP) != 0u && jw < SPARKY_VALUE_MIN) {
+    char bj[FMT_SHORTEST_BUF];
+    snprintf(err, errlen,
+             "at t = 0 the wheels cannot roll (the floor's friction mu_w F_Wy is less than the "
+             "|F_Wx| rolling needs) and slipping needs a wheel inertia J_w of at least %g kg m^2 "
+             "(here %s: --wheel-inertia or the key J_w): no physical start",
+             SPARKY_VALUE_MIN, fmt_num(bj, jw));
+    return;
+  }
+  for (int k = 0; fitting && common != ~0u && k < NM; ++k) {
+    if ((common & (1u << k)) != 0u) {
+      snprintf(err, errlen,
+               "at t = 0 no contact mode is consistent: in every mode that fits the initial "
+               "motion %s (margin_%s): no physical start",
+               margin_meaning[k], margin_names[k]);
+      return;
+    }
+  }
+  snprintf(err, errlen,
+           "at t = 0 no contact mode is consistent with the initial state and inputs (no mode "
+           "whose forces and motion satisfy its contacts): no physical start (jam)");
+}
+
+/* A start with the hand on the face moving into it: an impact at t = 0
+ * (the hand's velocity makes it, as at an event).  0 none, 1 done (the
+ * state before it a row), -1 no consistent outcome (message). */
+static int start_impact(full_run *r, sparky_full_state *x, char *err, size_t errlen) {
+  sparky_full_result f;
+  (void)evaluate_at(r, 0.0, 0.0, x, &r->mode, &f); /* flags: choose_mode's */
+  if (r->mode.hand != SPARKY_HAND_SEPARATED || fabs(f.gap_m) > 10 * r->tol.pos ||
+      !(f.gap_dot_mps < -10 * r->tol.vel))
+    return 0;
+  if (add_row(r, 0.0, x, NULL) != 0) {
+    snprintf(err, errlen, "out of memory");
+    return -2;
+  }
+  if (impact(r, 0.0, x, 1, 0) < 0) {
+    snprintf(err, errlen,
+             "at t = 0 the hand moves into the box's face (the gap's rate %.9g m/s at gap 0): an "
+             "impact with no consistent outcome: no physical start",
+             f.gap_dot_mps);
     return -1;
   }
+  return 1;
+}
+
+/* The mode at t = 0 (chosen by choose_mode, as at an event); -1 (message)
+ * without a physical start. */
+static int start_mode(full_run *r, sparky_full_state *x, char *err, size_t errlen) {
+  const int got = choose_mode(r, 0.0, x, &r->mode);
+  if (got == 0)
+    explain_no_start(r, x, err, errlen);
+  else if (got != 1)
+    snprintf(err, errlen,
+             "at t = 0 several contact modes with different motions are consistent (the "
+             "Painleve case: friction jamming): no physical start (jam)");
+  return got == 1 ? 0 : -1;
+}
+
+/* The start: the mode at t = 0 (after an impact where the hand moves into
+ * the face), its rows, the controller saturated from the start.  0, -1
+ * (message) without a physical start, -2 out of memory. */
+static int start(full_run *r, sparky_full_state *x, char *err, size_t errlen) {
+  if (start_mode(r, x, err, errlen) != 0)
+    return -1;
+  const int im = start_impact(r, x, err, errlen);
+  if (im < 0)
+    return im;
+  if (im > 0 && start_mode(r, x, err, errlen) != 0)
+    return -1;
   project(r, 0.0, x, &r->mode);
   ctl_out k;
   (void)inputs_at(r, 0.0, 0.0, x, &r->mode, &k);
-  if (add_row(r, 0.0, x, NULL) != 0 || add_row(r, 0.0, x, "start") != 0 ||
+  if ((im == 0 && add_row(r, 0.0, x, NULL) != 0) ||
+      add_row(r, 0.0, x, im > 0 ? "impact" : "start") != 0 ||
       (r->tracking && k.sat_Nm < -r->tol.force && add_row(r, 0.0, x, "saturation") != 0)) {
     snprintf(err, errlen, "out of memory");
     return -2;
   }
-  note_mode(r, 0.0, "start");
+  note_mode(r, 0.0, im > 0 ? "impact" : "start");
   return 0;
 }
 
@@ -1429,7 +1533,7 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   r.tracking = cfg->source == SIM_TRACK || cfg->source == SIM_TRACK_PROFILE;
   sparky_full_state x;
   if (check_command(c, cfg, err, sizeof err) != 0 || start_pose(&r, err, sizeof err) != 0 ||
-      init_models(&r, o, err, sizeof err) != 0 || initial_state(&r, &x, err, sizeof err) != 0) {
+      init_models(&r, o, err, sizeof err) != 0 || initial_state(&r, o, &x, err, sizeof err) != 0) {
     cli_error("simulate: %s", err);
     return CLI_USAGE;
   }
@@ -1454,6 +1558,10 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   note_left_mode(&r);
   *stopped = r.stopped;
   r.compare = o->compare;
+  if (r.compare && o->init.any && !c->quiet)
+    fprintf(stderr, CLI_PROG ": simulate: --compare: the quasi-static model starts from --x0 --v0 "
+                             "alone (robot and box together, in contact), not from the full "
+                             "model's initial-state options\n");
   if (r.compare && run_compare(&r, err, sizeof err) != 0) {
     cli_error("simulate: --compare: the quasi-static model: %s", err);
     free(r.rows);

@@ -29,6 +29,7 @@
 
 #include "cli.h"
 #include "sim.h"
+#include "sim_full_init.h"
 
 /* Option codes of cmd_simulate.c's table handed to sim_full_option(): above
  * every character (a short option) and below the shared options' codes. */
@@ -37,7 +38,8 @@ enum {
   SIM_FULL_O_JW,
   SIM_FULL_O_I2,
   SIM_FULL_O_RESTITUTION,
-  SIM_FULL_O_COMPARE
+  SIM_FULL_O_COMPARE,
+  SIM_FULL_O_INIT /**< the initial-state options: SIM_FULL_O_INIT + SFI_* (sim_full_init.h) */
 };
 
 /** The options of the full model. */
@@ -47,6 +49,7 @@ typedef struct sim_full_opts {
   int jw_given, i2_given, e_given;
   double J_w_kgm2, I2_kgm2, restitution;
   int compare;           /**< --compare: the quasi-static model beside it */
+  sim_full_init init;    /**< the initial state's options beyond --x0 --v0 --theta --phi */
   int fail_on_violation; /**< --on-violation fail (exit CLI_VIOLATION where the run stops) */
 } sim_full_opts;
 

@@ -3322,6 +3322,138 @@ def test_simulate_full_tolerances(d):
               % (" ".join(tol), rc, err.strip()))
 
 
+def test_simulate_full_initial_state(d):
+    """simulate --model full: the initial state of every body from the
+    options (--gap0 --box-y0 --box-tilt0 --box-tilt-rate0 --box-v0
+    --phi-rate0 --wheel-slip0 --wheel-angle0): their defaults are the
+    source's configuration at rest, in contact; a given state is the first
+    row, its mode follows from it; bad states (penetration, a tilt beyond
+    the tipping range, out of range, no consistent mode) are usage errors
+    that say what is wrong, exit 2, no file; without --model full each
+    option is refused."""
+    base = ["simulate", "--model", "full", "--duration", "0.3", "--format", "csv", "-q"]
+    pose = ["--theta", "1.2", "--phi", "0.3", "--torque", "10"]
+    rc, a, err = run(base + pose)
+    zeros = ["--gap0", "0", "--box-tilt0", "0", "--box-tilt-rate0", "0", "--phi-rate0", "0", "--wheel-slip0", "0",
+             "--wheel-angle0", "0", "--box-y0", "0.2", "--box-v0", "0"]
+    rc2, b, err2 = run(base + pose + zeros)
+    check(rc == rc2 == 0 and a == b and a.count("\n") > 3,
+          "simulate --model full: the initial-state options at their defaults give the default run (%d %d %r)"
+          % (rc, rc2, err2.strip()))
+    rc, a, err = run(base + ["--v0", "0.5"])
+    rc2, b, err2 = run(base + ["--v0", "0.5", "--box-v0", "0.5"])
+    check(rc == rc2 and a == b and a, "simulate --model full --v0: in contact the box moves with the hand (%d %d)" % (rc, rc2))
+    # a state given whole is the first row, its mode the one it implies
+    given = ["--gap0", "0.3", "--phi-rate0", "0.2", "--wheel-slip0", "0.05", "--wheel-angle0", "1", "--box-tilt0", "0.1",
+             "--box-tilt-rate0", "0.3", "--box-v0", "0.1", "--x0", "0.5", "--v0", "0.2"]
+    rc, out, err = run(base + given)
+    rows = list(csv.DictReader(io.StringIO(out)))
+    r0 = rows[0] if rows else {}
+    num = lambda k: float(r0.get(k, "nan"))
+    ok = rows and all(abs(num(k) - want) < 1e-12 for k, want in (
+        ("gap", 0.3), ("phi_dot", 0.2), ("psi", 1), ("beta", 0.1), ("beta_dot", 0.3), ("vbx", 0.1), ("x", 0.5),
+        ("v", 0.2), ("support_height", 0))) and abs(num("v") - 0.1 * num("psi_dot") - 0.05) < 1e-12
+    check(rc in (0, 4) and ok and (r0["wheels"], r0["hand"], r0["box"]) == ("slip_fwd", "separated", "tip_front")
+          and rows[1]["event"] == "start",
+          "simulate --model full: every body's initial state as given, the mode it implies (%d %r %r)"
+          % (rc, r0, err.strip()[-200:]))
+    # robot 0.3 m behind the box, upright, no torque: an (unstable) equilibrium that holds
+    rc, out, err = run(base + ["--gap0", "0.3", "--phi", "0", "--torque", "0"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and len(rows) > 30 and {r["hand"] for r in rows} == {"separated"}
+          and {float(r["phi"]) for r in rows} == {0.0} and len({r["xb"] for r in rows}) == 1
+          and [r["event"] for r in rows if r["event"] != "none"] == ["start"],
+          "simulate --model full --gap0 0.3 --phi 0 --torque 0: apart and upright, nothing moves (%d %r)"
+          % (rc, err.strip()))
+    # leaning forward without a controller it falls: the run says so and ends there
+    o = os.path.join(d, "full-falls.csv")
+    rc, out, err = run(base[:3] + ["--gap0", "0.3", "--torque", "0", "--duration", "1", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    phis = [float(r["phi"]) for r in rows]
+    check(rc == 4 and rows and rows[-1]["event"] == "jam" and "jam at t =" in err
+          and ("the torso reaches the floor (it falls over)" in err or "the hand reaches the floor" in err)
+          and {r["hand"] for r in rows} == {"separated"} and phis == sorted(phis) and phis[-1] > 0.5
+          and "leaves the source's mode at t = 0 s (wheels roll, hand separated" in err,
+          "simulate --model full --gap0 0.3 --torque 0: the robot falls, said on stderr, exit 4 (%d %r)"
+          % (rc, err.strip()[-300:]))
+    # driving at the box from 2 cm, the hand meets its face: an impact where the gap closes
+    o = os.path.join(d, "full-meets.csv")
+    rc, out, err = run(base[:3] + ["--gap0", "0.02", "--duration", "0.3", "-v", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    before = [r for r in rows if r["hand"] == "separated"]
+    meet = [r for r in rows if r["event"] not in ("none", "start")]
+    check(rows and before and meet and abs(float(meet[0]["gap"])) < 1e-6
+          and all(float(r["gap"]) > 0 for r in before[:-1]) and "start: wheels roll, hand separated" in err
+          and ("impact" in meet[0]["event"] or "impact at t = %.9g s" % float(meet[0]["t"]) in err),
+          "simulate --model full --gap0 0.02: the hand meets the box, an impact where the gap closes (%d %r %r)"
+          % (rc, [(r["t"], r["gap"], r["event"]) for r in meet[:2]], err.strip()[-300:]))
+    # at gap 0 a hand moving into the face starts with an impact; one moving away is a valid start
+    rc, out, err = run(base + ["--v0", "0.2", "--box-v0", "0"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rows and rows[0]["hand"] == "separated" and rows[1]["event"] == "impact" and float(rows[1]["t"]) == 0
+          and rows[1]["hand"] != "separated",
+          "simulate --model full: the hand moving into the face at t = 0 is an impact (%d %r)"
+          % (rc, [(r["t"], r["hand"], r["event"]) for r in rows[:3]]))
+    rc, out, err = run(base + ["--box-v0", "0.3"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rows and rows[1]["event"] == "start" and rows[0]["hand"] == "separated" and abs(float(rows[0]["gap"])) < 1e-12
+          and "no physical start" not in err,
+          "simulate --model full --box-v0 0.3: a contact opening at t = 0 is a valid start (%d %r)" % (rc, err.strip()[-200:]))
+    # a tilted box stands on its edge, the hand on its face
+    rc, out, err = run(base + ["--box-tilt0", "-0.1"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rows and rows[0]["box"] == "tip_back" and abs(float(rows[0]["support_height"])) < 1e-12
+          and abs(float(rows[0]["gap"])) < 1e-12 and rows[0]["hand"] != "separated",
+          "simulate --model full --box-tilt0 -0.1: the box on its rear edge, the hand on its face (%d %r)"
+          % (rc, rows[:1]))
+    bad = [(["--gap0", "-0.01"], "--gap0 -0.01: the hand is inside the box (penetration)"),
+           (["--box-y0", "0.15"], "--box-y0 0.15: the box is below the floor (penetration"),
+           (["--box-y0", "0.25"], "--box-y0 0.25: the box is above the floor"),
+           (["--box-tilt0", "0.1", "--box-y0", "0.2"], "the box is below the floor"),
+           (["--theta", "2.5"], "the hand is below the floor"),
+           (["--phi", "1.6"], "--phi 1.6: must be in (-pi/2, pi/2)"),
+           (["--theta", "0.5"], "does not touch the box's rear face"),
+           (["--set", "l2=0.15", "--theta", "0.5"], "the wheels are inside the box (penetration"),
+           (["--box-tilt0", "0.8"], "--box-tilt0 0.8: beyond the box's tipping range (|tilt| < atan(e_x / e_y) = 0.785398"),
+           (["--box-tilt0", "-0.79"], "beyond the box's tipping range"),
+           (["--wheel-inertia", "0", "--wheel-slip0", "0.1"], "slipping wheels need a wheel inertia J_w of at least"),
+           (["--gap0", "nan"], "--gap0: 'nan' is not finite"),
+           (["--box-v0", "inf"], "--box-v0: 'inf' is not finite"),
+           (["--phi-rate0", "2e6"], "--phi-rate0 2e6: must be at most 1e6 in magnitude"),
+           (["--wheel-angle0", "5000"], "--wheel-angle0 5000: must be at most 4096 rad in magnitude"),
+           (["--v0", "1e6"], "psi_dot, the wheels' rate (v - wheel slip) / r1 (--v0 --wheel-slip0), = 10000000 is beyond "
+                             "the full model's range"),
+           (["--wheel-inertia", "0", "--set", "mu_w=0.01"],
+            "the wheels cannot roll (the floor's friction mu_w F_Wy is less than the |F_Wx| rolling needs) and slipping "
+            "needs a wheel inertia J_w of at least 0.001 kg m^2 (here 0"),
+           (["--phi-rate0", "1000"], "in every mode that fits the initial motion the wheels would leave the floor"),
+           (["--gap0", "x"], "--gap0: 'x'")]
+    for args, what in bad:
+        o = os.path.join(d, "full-init-bad.csv")
+        rc, out, err = run(["simulate", "--model", "full", "-o", o] + args)
+        check(rc == 2 and what in err and not os.path.exists(o) and len(err.strip().split("\n")) == 1
+              and "no physical start (jam)" not in err,
+              "simulate --model full %s: usage error saying what is wrong, exit 2, no file (%d %r)"
+              % (" ".join(args), rc, err.strip()))
+    rc, out, err = run(base[:-1] + ["--gap0", "0.3", "--compare"])
+    rc2, out, err2 = run(base[:-1] + ["--compare"])
+    check(rc in (0, 4) and "--compare: the quasi-static model starts from --x0 --v0 alone" in err
+          and "starts from --x0" not in err2,
+          "simulate --model full --compare with an initial state: said that the quasi-static run starts in contact (%r)"
+          % err.strip()[-300:])
+    for opt in ("gap0", "box-y0", "box-tilt0", "box-v0", "box-tilt-rate0", "phi-rate0", "wheel-slip0", "wheel-angle0"):
+        o = os.path.join(d, "full-init-qs.csv")
+        rc, out, err = run(["simulate", "-o", o, "--" + opt, "0"])
+        check(rc == 2 and "--%s needs --model full" % opt in err and not os.path.exists(o),
+              "simulate --%s without --model full: usage error (%d %r)" % (opt, rc, err.strip()))
+    rc, out, err = run(["simulate", "--help"])
+    check(all(re.search(r"^  --%s [A-Z]+ +\S.*(m|rad|m/s|rad/s)\b" % o, out, re.M) or
+              re.search(r"^  --%s [A-Z]+ +.*\n +.*(m|rad|m/s|rad/s)\b" % o, out, re.M)
+              for o in ("gap0", "box-y0", "box-tilt0", "box-v0", "box-tilt-rate0", "phi-rate0", "wheel-slip0",
+                        "wheel-angle0")),
+          "simulate --help: each initial-state option with its unit")
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3365,6 +3497,7 @@ def main():
         test_simulate_full_default_pose(d)
         test_simulate_full_mode_note(d)
         test_simulate_full_tolerances(d)
+        test_simulate_full_initial_state(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
