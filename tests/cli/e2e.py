@@ -3399,6 +3399,13 @@ def test_simulate_full_initial_state(d):
     check(rows and rows[1]["event"] == "start" and rows[0]["hand"] == "separated" and abs(float(rows[0]["gap"])) < 1e-12
           and "no physical start" not in err,
           "simulate --model full --box-v0 0.3: a contact opening at t = 0 is a valid start (%d %r)" % (rc, err.strip()[-200:]))
+    # in contact the box keeps the hand's pace whatever the rates: the hand starts on the face
+    rc, out, err = run(base + ["--phi-rate0", "0.2", "--box-tilt0", "0.1", "--box-tilt-rate0", "0.3", "--v0", "0.1"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rows and rows[0]["hand"] in ("stick", "slide_up", "slide_down") and abs(float(rows[0]["gap"])) < 1e-12
+          and rows[0]["box"] == "tip_front" and abs(float(rows[0]["support_height"])) < 1e-12,
+          "simulate --model full: pitch and tilt rates in contact, the gap's rate 0 by default (%d %r)"
+          % (rc, rows[:1]))
     # a tilted box stands on its edge, the hand on its face
     rc, out, err = run(base + ["--box-tilt0", "-0.1"])
     rows = list(csv.DictReader(io.StringIO(out)))
