@@ -1366,15 +1366,34 @@ static uint32_t failing_margins(const full_run *r, const sparky_full_result *f) 
   return bits;
 }
 
+/* Why the mode md fails at the start (f its evaluation), appended to buf. */
+static void append_reason(const full_run *r, const sparky_full_mode *md,
+                          const sparky_full_result *f, char *buf, size_t len) {
+  const uint32_t bits = failing_margins(r, f);
+  const char *why = "its relative motions would start against the mode";
+  if ((f->flags & SPARKY_FLAG_ILL_POSED) != 0u)
+    why = "ill_posed (friction jamming, or slipping wheels without inertia)";
+  else if ((f->flags & SPARKY_FLAGS_INVALID) != 0u)
+    why = "the model is invalid there";
+  for (int k = NM - 1; k >= 0; --k)
+    if ((bits & (1u << k)) != 0u && (f->flags & SPARKY_FLAGS_INVALID) == 0u)
+      why = margin_meaning[k];
+  const size_t u = strlen(buf);
+  snprintf(buf + u, len - u, "%swheels %s, hand %s, box %s, support %s: %s", u > 0 ? "; " : "",
+           wheel_name(md->wheel), hand_name(md->hand), support_name(md->support),
+           floor_name(md->floor), why);
+}
+
 /* Why no mode is consistent at the start: the condition every mode that
  * fits the state's motion fails, or the wheels that can neither roll nor
- * (J_w = 0) slip. */
+ * (J_w = 0) slip, or else each fitting mode's (the first three). */
 static void explain_no_start(const full_run *r, const sparky_full_state *x, char *err,
                              size_t errlen) {
   const sparky_full_mode aim = aim_at(r, x);
   const sparky_full_input u = inputs_at(r, 0.0, 0.0, x, &aim, NULL);
   uint32_t common = ~0u, rolling = ~0u;
   int fitting = 0;
+  char each[600] = "";
   for (int i = 0; i < N_MODES; ++i) {
     sparky_full_mode md;
     sparky_full_result f;
@@ -1387,7 +1406,8 @@ static void explain_no_start(const full_run *r, const sparky_full_state *x, char
       common &= bits;
     if (md.wheel == 0)
       rolling &= bits;
-    fitting = 1;
+    if (fitting++ < 3)
+      append_reason(r, &md, &f, each, sizeof each);
   }
   const double jw = (double)r->m.b.J_w_kgm2;
   if (fitting && (rolling & SPARKY_FULL_M_WHEEL_SLIP) != 0u && jw < SPARKY_VALUE_MIN) {
@@ -1409,8 +1429,9 @@ static void explain_no_start(const full_run *r, const sparky_full_state *x, char
     }
   }
   snprintf(err, errlen,
-           "at t = 0 no contact mode is consistent with the initial state and inputs (no mode "
-           "whose forces and motion satisfy its contacts): no physical start (jam)");
+           "at t = 0 no contact mode is consistent with the initial state and inputs (%d modes "
+           "fit its motion%s%s%s): no physical start (jam)",
+           fitting, fitting > 0 ? ": " : "", each, fitting > 3 ? "; ..." : "");
 }
 
 /* A start with the hand on the face moving into it: an impact at t = 0

@@ -7,9 +7,9 @@
 #include "cli.h"
 #include "fmt_shortest.h"
 
-const char *const sim_full_init_names[SFI_COUNT] = {
-    "gap0", "box-y0", "box-tilt0", "box-v0", "box-tilt-rate0", "phi-rate0", "wheel-slip0",
-    "wheel-angle0"};
+const char *const sim_full_init_names[SFI_COUNT] = {"gap0",        "box-y0",         "box-tilt0",
+                                                    "box-v0",      "box-tilt-rate0", "phi-rate0",
+                                                    "wheel-slip0", "wheel-angle0"};
 
 /* The largest magnitude of each option: angles as the library's sin/cos
  * domain, the rest as its values. */
@@ -114,8 +114,8 @@ static void hand_motion(const sparky_params *p, const sim_full_start *s, double 
 
 /* The hand above the floor and at the height of the box's rear face
  * (h: along the face from the box's centre). */
-static int check_hand(const sparky_params *p, const sim_full_start *s, const double L[2],
-                      double h, char *err, size_t errlen) {
+static int check_hand(const sparky_params *p, const sim_full_start *s, const double L[2], double h,
+                      char *err, size_t errlen) {
   char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
   if (L[1] < -s->tol_m) {
     snprintf(err, errlen,
@@ -131,8 +131,7 @@ static int check_hand(const sparky_params *p, const sim_full_start *s, const dou
              "theta=%s: the hand (at height %s m, %s m from the box's centre along its rear "
              "face) does not touch the box's rear face (at most e_y/2 = %s m from its centre): "
              "the face is the full model's only hand contact",
-             fmt_num(b0, s->theta_rad), fmt_num(b1, L[1]), fmt_num(b2, h),
-             fmt_num(b3, hey));
+             fmt_num(b0, s->theta_rad), fmt_num(b1, L[1]), fmt_num(b2, h), fmt_num(b3, hey));
     return -1;
   }
   return 0;
@@ -201,15 +200,16 @@ static int check_range(const sparky_full_state *x, char *err, size_t errlen) {
     if (fabs(y[k]) <= lim)
       continue;
     char b0[FMT_SHORTEST_BUF];
-    snprintf(err, errlen, "the initial %s = %s is beyond the full model's range (at most %s in magnitude)",
+    snprintf(err, errlen,
+             "the initial %s = %s is beyond the full model's range (at most %s in magnitude)",
              what[k], fmt_num(b0, y[k]), angle ? "4096 rad" : "1e6");
     return -1;
   }
   return 0;
 }
 
-int sim_full_init_state(const sparky_full_model *m, const sim_full_start *s,
-                        const sim_full_init *o, sparky_full_state *x, char *err, size_t errlen) {
+int sim_full_init_state(const sparky_full_model *m, const sim_full_start *s, const sim_full_init *o,
+                        sparky_full_state *x, char *err, size_t errlen) {
   const sparky_params *p = &m->base.p;
   memset(x, 0, sizeof *x);
   if (check_options(m, o, err, errlen) != 0)
@@ -235,18 +235,13 @@ int sim_full_init_state(const sparky_full_model *m, const sim_full_start *s,
   /* the gap's rate -L'.f + G'.f + beta' h, 0 at the hand's pace */
   const double Lf = Ld[0] * F.fx + Ld[1] * F.fy;
   const double vbx = opt_or(o, SFI_BOX_V, gap > 0.0 ? 0.0 : (Lf - vby * F.fy - bd * h) / F.fx);
-  *x = (sparky_full_state){s->x0_m,
-                           s->phi_rad,
-                           xb,
-                           o->given[SFI_BOX_Y] ? o->value[SFI_BOX_Y] : yb,
-                           b,
-                           opt_or(o, SFI_WHEEL_ANG, 0.0),
-                           s->v0_mps,
-                           w,
-                           vbx,
-                           vby,
-                           bd,
-                           (s->v0_mps - opt_or(o, SFI_WHEEL_SLIP, 0.0)) / (double)p->r1_m};
+  *x = (sparky_full_state){
+      s->x0_m,   s->phi_rad,
+      xb,        o->given[SFI_BOX_Y] ? o->value[SFI_BOX_Y] : yb,
+      b,         opt_or(o, SFI_WHEEL_ANG, 0.0),
+      s->v0_mps, w,
+      vbx,       vby,
+      bd,        (s->v0_mps - opt_or(o, SFI_WHEEL_SLIP, 0.0)) / (double)p->r1_m};
   if (check_box_height(o, yb, s->tol_m, err, errlen) != 0 ||
       check_wheels(p, x, &F, s->tol_m, err, errlen) != 0 || check_range(x, err, errlen) != 0)
     return -1;

@@ -67,14 +67,14 @@ void sim_full_init_usage(FILE *f);
 
 /** The start pose and rates the robot options give (the rest are o's). */
 typedef struct sim_full_start {
-  double x0_m, v0_mps;        /**< --x0 --v0 */
-  double theta_rad, phi_rad;  /**< the start pose */
-  double tol_m;               /**< how far a position may miss a contact (the mode logic's) */
+  double x0_m, v0_mps;       /**< --x0 --v0 */
+  double theta_rad, phi_rad; /**< the start pose */
+  double tol_m;              /**< how far a position may miss a contact (the mode logic's) */
 } sim_full_start;
 
 /** Build the initial state *x of the model m from s and o, and check it
  *  (see above).  0, or -1 with the message in err. */
-int sim_full_init_state(const sparky_full_model *m, const sim_full_start *s,
-                        const sim_full_init *o, sparky_full_state *x, char *err, size_t errlen);
+int sim_full_init_state(const sparky_full_model *m, const sim_full_start *s, const sim_full_init *o,
+                        sparky_full_state *x, char *err, size_t errlen);
 
 #endif

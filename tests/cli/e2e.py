@@ -3435,6 +3435,12 @@ def test_simulate_full_initial_state(d):
             "needs a wheel inertia J_w of at least 0.001 kg m^2 (here 0"),
            (["--phi-rate0", "1000"], "in every mode that fits the initial motion the wheels would leave the floor"),
            (["--gap0", "x"], "--gap0: 'x'")]
+    # no consistent mode where each fitting one fails otherwise: each one's reason
+    o = os.path.join(d, "full-init-bad.csv")
+    rc, out, err = run(["simulate", "--model", "full", "-o", o, "--box-tilt-rate0", "20"])
+    check(rc == 2 and not os.path.exists(o) and re.search(r"\(\d+ modes fit its motion: wheels \w+, hand \w+, box \w+, "
+                                                          r"support \w+: the ", err) and "no physical start" in err,
+          "simulate --model full --box-tilt-rate0 20: no start, each fitting mode's reason said (%d %r)" % (rc, err.strip()))
     for args, what in bad:
         o = os.path.join(d, "full-init-bad.csv")
         rc, out, err = run(["simulate", "--model", "full", "-o", o] + args)
