@@ -134,7 +134,7 @@ SCENARIOS = [
              ((0.0, 10.0), (0.1, 10.0), (0.2, -5.0)), 0.3),
     Scenario("spin", "the wheels spin on a slippery floor", 1.2, 0.3, ((0.0, 8.0), (0.3, 16.0)), 0.15, mu_w=0.4),
     Scenario("land", "the box tips, the torque drops, the box lands (plastic)", 1.2, 0.3,
-             ((0.0, 8.0), (0.1, 14.0), (0.15, 14.0), (0.17, 4.0)), 0.35),
+             ((0.0, 8.0), (0.1, 14.0), (0.15, 14.0), (0.17, 4.0)), 0.4),
 ]
 
 # Contacts and the mode classes both models are reduced to (MuJoCo's

@@ -98,6 +98,7 @@ typedef struct full_run {
   const sim_config *cfg;
   sparky_full_model m;         /* with the user's restitution: impacts */
   sparky_full_model m0;        /* plastic: projections */
+  sparky_full_model m_free;    /* mu_w 0: the wheels unloaded for an impact's instant */
   double arm_rad;              /* theta - phi, held by the arm's joints */
   double theta0_rad, phi0_rad; /* the start pose (--theta --phi, or the profile at t = 0) */
   double t_seg;                /* where the current integration started (0 or a restart) */
@@ -390,42 +391,152 @@ static void project(const full_run *r, double t, sparky_full_state *x, const spa
   *x = after;
 }
 
+/* ---- impacts ------------------------------------------------------------------ */
+
+/* An impact (docs/model.md 10.6) is the velocity-level complementarity
+ * problem over all three contacts at once: each candidate is an impulse
+ * mode of every contact (sparky_full_impulse into one of the 108 modes),
+ * and it is an outcome when its impulses press and keep their friction law
+ * and its velocities after satisfy every contact's conditions. */
+
+/* Whether the geometry at x lets candidate md's contacts carry an impulse:
+ * the hand in contact only at a closed gap, the flat support only at
+ * beta = 0, a tipping one only on its side, rolling wheels only where they
+ * roll (the rolling impulse assumes no slip before it). */
+static int impact_geometry(const full_run *r, const sparky_full_result *pre,
+                           const sparky_full_state *x, const sparky_full_mode *md) {
+  const tols *t = &r->tol;
+  if (md->hand != SPARKY_HAND_SEPARATED && fabs(pre->gap_m) > 10 * t->pos)
+    return 0;
+  if (md->support == SPARKY_SUPPORT_FLAT ? fabs(x->beta_rad) > 10 * t->ang
+                                         : md->support * x->beta_rad < -10 * t->ang)
+    return 0;
+  if (md->wheel == 0 && fabs(pre->wheel_slip_mps) > 10 * t->vel)
+    return 0;
+  return 1;
+}
+
+/* The hop below which the wheels count as staying on the floor at an
+ * impact whose load impulse on them is negative (m): a micrometre, below
+ * a real contact's compliance. */
+#define HOP_MAX_M 1e-6
+
+/* Whether the impulses of f press and keep their laws: the hand's and the
+ * floor's normal impulses at least 0, the flat box's impulse inside its
+ * bottom, sticking contacts' impulses inside their cones.  The wheels'
+ * load impulse: at least 0 for loaded wheels (rolling or slipping); for
+ * unloaded ones (no friction impulse) at most 0, and so small that the
+ * hop it would start (v^2 / 2g with v its share of the robot's mass)
+ * stays below HOP_MAX_M: the axle is held at r1, a hop is not modelled. */
+static int impulses_press(const full_run *r, const sparky_full_result *f, int unloaded) {
+  if ((f->flags & SPARKY_FLAGS_INVALID) != 0u)
+    return 0;
+  const double *mg = margin_array(f);
+  for (int k = 0; k < NM; ++k) {
+    const int kind = margin_kind[k];
+    if (unloaded && kind == 0 && (k == 0 || k == 1))
+      continue; /* the wheels' load and cone, below */
+    if ((f->applies & (1u << k)) != 0u && kind < 2 && mg[k] < -0.1 * kind_tol(&r->tol, kind))
+      return 0;
+  }
+  const double load = (double)f->F_Wy_N, tol = 0.1 * r->tol.force;
+  if (!unloaded)
+    return load >= -tol;
+  const double hop = (double)r->m.base.K_kg * sqrt(2.0 * (double)r->m.base.p.g_mps2 * HOP_MAX_M);
+  return load <= tol && load >= -hop;
+}
+
+/* The vertical velocity of the box's bottom edge on side `side` (+1 front,
+ * -1 back): the box's material point G + side (e_x/2) f - (e_y/2) u. */
+static double edge_velocity(const full_run *r, const sparky_full_state *x, int side) {
+  const double c = side * 0.5 * (double)r->m.base.p.e_x_m, hey = 0.5 * (double)r->m.base.p.e_y_m;
+  return x->vby_mps - x->beta_dot_radps * (c * cos(x->beta_rad) - hey * sin(x->beta_rad));
+}
+
+/* Whether the velocities after candidate md (*after, evaluated into *post)
+ * satisfy every contact's conditions: a contact without an impulse (the
+ * separating hand, a lifting bottom edge) moves apart at least at -e times
+ * its closing velocity before; a sliding contact slides the way its
+ * friction opposes.  Contacts with an impulse meet their targets in the
+ * solve itself. */
+static int velocities_after(const full_run *r, const sparky_full_result *pre,
+                            const sparky_full_state *x, const sparky_full_state *after,
+                            const sparky_full_result *post, const sparky_full_mode *md) {
+  const double tv = 10 * r->tol.vel, e = (double)r->m.b.restitution;
+  if (md->hand == SPARKY_HAND_SEPARATED) {
+    if (fabs(pre->gap_m) <= 10 * r->tol.pos &&
+        post->gap_dot_mps < -e * fmin(pre->gap_dot_mps, 0.0) - tv)
+      return 0;
+  } else if (md->hand != SPARKY_HAND_STICK && md->hand * post->h_dot_mps < -tv) {
+    return 0;
+  }
+  for (int side = -1; side <= 1; side += 2) {
+    const int lifts = md->support != SPARKY_SUPPORT_FLAT && md->support != side;
+    if (lifts && fabs(x->beta_rad) <= 10 * r->tol.ang &&
+        edge_velocity(r, after, side) < -e * fmin(edge_velocity(r, x, side), 0.0) - tv)
+      return 0;
+  }
+  if (md->floor != 0 && md->floor * post->floor_slip_mps < -tv)
+    return 0;
+  if (md->wheel != 0 && md->wheel * post->wheel_slip_mps < -tv)
+    return 0;
+  return 1;
+}
+
+/* Candidate i of an impact (nth_mode's modes, then those with unloaded
+ * wheels): its impulse from x into *after; 1 when it is an outcome. */
+static int impact_candidate(const full_run *r, double t, const sparky_full_result *pre,
+                            const sparky_full_state *x, int i, sparky_full_state *after,
+                            sparky_full_result *f) {
+  const int unloaded = i >= N_MODES;
+  sparky_full_mode md;
+  nth_mode(unloaded ? i - N_MODES : i, &md);
+  if (unloaded && md.wheel != 1)
+    return 0; /* without friction the slip's direction does not matter */
+  if (!impact_geometry(r, pre, x, &md))
+    return 0;
+  sparky_full_result post;
+  const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
+  (void)sparky_full_impulse(unloaded ? &r->m_free : &r->m, x, &md, &u, after, f);
+  if (!impulses_press(r, f, unloaded))
+    return 0;
+  (void)sparky_full_evaluate(&r->m, after, &md, &u, &post); /* its relative velocities */
+  if (unloaded)
+    md.wheel = 0; /* no friction: any slip after */
+  return velocities_after(r, pre, x, after, &post, &md);
+}
+
 /* An impact: the hand reaching the face (gap closing) or a tipping box
- * landing.  The impulse into the first post-impact mode whose impulses
- * press and stay in their cones; returns 1 done (x updated), 0 no impact
- * at x, -1 no consistent outcome. */
-static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands) {
+ * landing.  Every combination of the contacts' impulse modes is solved;
+ * of the outcomes (impact_candidate), the one that leaves the least
+ * energy (maximal dissipation; the first in the candidates' order among
+ * those within rounding of it).  Returns 1 done (x updated, *imp its
+ * impulses), 0 no impact at x, -1 no outcome. */
+static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands,
+                  sparky_full_result *imp) {
   if (!hand_closes && !lands)
     return 0;
-  for (int i = 0; i < N_MODES; ++i) {
-    sparky_full_mode md;
-    nth_mode(i, &md);
-    if (md.wheel != r->mode.wheel)
-      continue;
-    if (hand_closes ? md.hand == SPARKY_HAND_SEPARATED : md.hand != r->mode.hand)
-      continue;
-    if (lands ? md.support != SPARKY_SUPPORT_FLAT : md.support != r->mode.support)
-      continue;
+  sparky_full_result pre;
+  (void)evaluate_at(r, t, t, x, &r->mode, &pre); /* flags checked by rhs */
+  sparky_full_state best = *x;
+  double best_J = HUGE_VAL;
+  const double tol_J = 1e-9 * fmax(1.0, fabs((double)sparky_full_energy(&r->m, x)));
+  for (int i = 0; i < 2 * N_MODES; ++i) {
     sparky_full_state after;
     sparky_full_result f;
-    const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
-    const uint32_t fl = sparky_full_impulse(&r->m, x, &md, &u, &after, &f);
-    if ((fl & SPARKY_FLAGS_INVALID) != 0u)
+    if (!impact_candidate(r, t, &pre, x, i, &after, &f))
       continue;
-    const double *mg = margin_array(&f);
-    int ok = 1;
-    for (int k = 0; k < NM; ++k) {
-      const int kind = margin_kind[k];
-      if ((f.applies & (1u << k)) != 0u && kind < 2 && k != 0 &&
-          mg[k] < -0.1 * kind_tol(&r->tol, kind))
-        ok = 0;
-    }
-    if (ok) {
-      *x = after;
-      return 1;
+    const double J = (double)sparky_full_energy(&r->m, &after);
+    if (J < best_J - tol_J) {
+      best_J = J;
+      best = after;
+      *imp = f;
     }
   }
-  return -1;
+  if (best_J == HUGE_VAL)
+    return -1;
+  *x = best;
+  return 1;
 }
 
 /* ---- rows and events ---------------------------------------------------------------- */
@@ -467,6 +578,22 @@ static void note_mode(const full_run *r, double t, const char *why) {
           floor_name(r->mode.floor));
 }
 
+/* -v: an impact's impulses (N s; F_L robot on box, F_O floor on box, F_W
+ * floor on the wheels) and the energy it leaves. */
+static void note_impact(const full_run *r, double t, const sparky_full_result *f, double before_J,
+                        double after_J) {
+  if (!r->c->verbose)
+    return;
+  fprintf(stderr,
+          CLI_PROG
+          ": simulate: t=%.9g s: impact impulses (N s): F_Lx %.9g F_Ly %.9g lambda_n %.9g "
+          "lambda_t %.9g F_Ox %.9g F_Oy %.9g tau_O %.9g F_Wx %.9g F_Wy %.9g; energy %.12g J "
+          "to %.12g J\n",
+          t, (double)f->F_Lx_N, (double)f->F_Ly_N, (double)f->lambda_n_N, (double)f->lambda_t_N,
+          (double)f->F_Ox_N, (double)f->F_Oy_N, (double)f->tau_O_Nm, (double)f->F_Wx_N,
+          (double)f->F_Wy_N, before_J, after_J);
+}
+
 /* The names of the roots that fired (their margins), for the event row. */
 static const char *root_event(const int *rr) {
   if (rr[R_WELLPOSED] != 0)
@@ -486,7 +613,12 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
   (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags checked by rhs */
   const int hand_closes = r->mode.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 && f.gap_dot_mps < 0;
   const int lands = r->mode.support != 0 && rr[10] != 0 && r->mode.support * x.beta_dot_radps < 0;
-  const int im = impact(r, t, &x, hand_closes, lands);
+  sparky_full_result imp;
+  memset(&imp, 0, sizeof imp);
+  const double energy_before = (double)sparky_full_energy(&r->m, &x);
+  const int im = impact(r, t, &x, hand_closes, lands, &imp);
+  if (im > 0)
+    note_impact(r, t, &imp, energy_before, (double)sparky_full_energy(&r->m, &x));
   if (im < 0) {
     snprintf(err, errlen, "impact at t = %.9g s with no consistent outcome", t);
     return 1;
@@ -612,6 +744,9 @@ static int init_models(full_run *r, const sim_full_opts *o, char *err, size_t er
             fmt_num(b0, (double)b.J_w_kgm2), given.where[0], fmt_num(b1, (double)b.I2_kgm2),
             given.where[1], fmt_num(b2, (double)b.restitution), given.where[2]);
   }
+  sparky_params p_free = *p;
+  p_free.mu_w = 0.0;
+  (void)sparky_full_model_init(&r->m_free, &p_free, &b); /* valid: mu_w 0 is */
   b.restitution = 0.0;
   (void)sparky_full_model_init(&r->m0, p, &b); /* valid: the set above less its restitution */
   const double w = (double)r->m.scale_N;
@@ -727,10 +862,16 @@ static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, 
       return -1;
     }
   }
-  for (int k = 0; k < R_SAT; ++k)
-    if (rr[k] != 0)
-      return on_root(r, t, y, rr, err, errlen);
-  return 0;
+  /* a margin rising through its root is no event: it only starts below
+   * its tolerance where a mode change left it there (a contact an impact
+   * closed and the next mode opens with zero velocity, at the gap's root) */
+  int rr_fall[ODE_MAX_ROOTS] = {0};
+  int any = 0;
+  for (int k = 0; k < R_SAT; ++k) {
+    rr_fall[k] = rr[k] < 0 ? rr[k] : 0;
+    any |= rr_fall[k] != 0;
+  }
+  return any ? on_root(r, t, y, rr_fall, err, errlen) : 0;
 }
 
 /* The run ends at a jam at t (its row kept). */

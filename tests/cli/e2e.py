@@ -3159,6 +3159,90 @@ def test_simulate_full_body_keys(d):
           "parameter file: an unknown key's message lists the body keys too (%d %r)" % (rc, err.strip()))
 
 
+IMPACT_RE = re.compile(r"t=(\S+) s: impact impulses \(N s\): F_Lx (\S+) F_Ly (\S+) lambda_n (\S+) lambda_t (\S+) "
+                       r"F_Ox (\S+) F_Oy (\S+) tau_O (\S+) F_Wx (\S+) F_Wy (\S+); energy (\S+) J to (\S+) J")
+
+
+def impact_physics(pre, post, imp):
+    """[(what, ok)]: one impact's impulses (from -v) against the states
+    just before (pre) and after it (post), the default Sparky: the energy
+    does not rise, every impulse presses and keeps its friction law, and
+    each body's momentum changes by the impulses on it (the free
+    directions' not at all)."""
+    m1, m2, M, r1, r2, ex = 1.5, 20.0, 15.0, 0.1, 0.35, 0.4
+    mu_L, mu3, mu_w, Jw = 0.5, 0.4, 0.9, 0.5 * 1.5 * 0.1 * 0.1
+    F = dict(zip(("FLx", "FLy", "n", "t", "FOx", "FOy", "tau", "FWx", "FWy"), imp[1:10]))
+    g = lambda r, k: float(r[k])
+    d = lambda k: g(post, k) - g(pre, k)
+    tol = 2e-4  # N s: the pre state is 1e-7 s before the impact (forces of a few hundred N)
+    px = lambda r: (2 * m1 + m2) * g(r, "v") + m2 * r2 * math.cos(g(r, "phi")) * g(r, "phi_dot") + M * g(r, "vbx")
+    wheels_ok = (abs(F["FWx"]) <= 1e-12 and F["FWy"] <= 1e-12) or abs(F["FWx"]) <= mu_w * F["FWy"] + 1e-9
+    return [
+        ("the energy does not rise (%.12g to %.12g J; columns %s to %s)" % (imp[10], imp[11], pre["energy"], post["energy"]),
+         imp[11] <= imp[10] + 1e-9 * abs(imp[10]) and g(post, "energy") <= g(pre, "energy") + 1e-3),
+        ("the hand's and the floor's impulses press (%g, %g N s), the box's inside its bottom (tau_O %g)"
+         % (F["n"], F["FOy"], F["tau"]),
+         F["n"] >= -1e-12 and F["FOy"] >= -1e-12 and abs(F["tau"]) <= 0.5 * ex * F["FOy"] + 1e-9),
+        ("friction impulses inside their cones (hand %g / %g, floor %g / %g, wheels %g / %g)"
+         % (F["t"], F["n"], F["FOx"], F["FOy"], F["FWx"], F["FWy"]),
+         abs(F["t"]) <= mu_L * F["n"] + 1e-9 and abs(F["FOx"]) <= mu3 * F["FOy"] + 1e-9 and wheels_ok),
+        ("the box's momentum changes by the impulses on it (x %g = %g, y %g = %g N s)"
+         % (M * d("vbx"), F["FLx"] + F["FOx"], M * d("vby"), F["FLy"] + F["FOy"]),
+         abs(M * d("vbx") - F["FLx"] - F["FOx"]) <= tol and abs(M * d("vby") - F["FLy"] - F["FOy"]) <= tol),
+        ("the horizontal momentum of all bodies changes by the floor's impulses (%g = %g N s)"
+         % (px(post) - px(pre), F["FWx"] + F["FOx"]),
+         abs(px(post) - px(pre) - F["FWx"] - F["FOx"]) <= tol),
+        ("the wheels' spin changes by their friction impulse only (%g = %g N m s)" % (2 * Jw * d("psi_dot"), -r1 * F["FWx"]),
+         abs(2 * Jw * d("psi_dot") + r1 * F["FWx"]) <= tol * r1),
+    ]
+
+
+def test_simulate_full_impacts(d):
+    """simulate --model full: impacts are solved over every contact at once.
+    The box landing with the hand stuck to it (the hand lets go: every
+    impulse presses) and the hand reaching the face again (its impulse
+    would lift the wheels by far less than a micrometre: they take no
+    friction impulse) run on without a jam; across each impact the energy
+    does not rise, every impulse presses, and the momenta change by the
+    impulses (the robot's not at all where the hand lets go)."""
+    cases = (("land", "0,8,1.2,0.3\n0.1,14,1.2,0.3\n0.15,14,1.2,0.3\n0.17,4,1.2,0.3\n", 0.4),
+             ("reach", "0,2,1.3,0.3\n0.3,20,1.3,0.3\n", 0.3))
+    for name, knots, duration in cases:
+        prof = os.path.join(d, "impact-%s.csv" % name)
+        with open(prof, "w") as f:
+            f.write("t,torque,theta,phi\n" + knots)
+        base = ["simulate", "--model", "full", "--profile", prof, "--dt-out", "0.01", "--format", "csv"]
+        rc, out, err = run(base + ["--duration", repr(duration), "-v"])
+        rows = list(csv.DictReader(io.StringIO(out)))
+        events = [r["event"] for r in rows if r["event"] != "none"]
+        imps = [[float(v) for v in m.groups()] for m in IMPACT_RE.finditer(err)]
+        check(rc == 0 and "jam" not in events and imps and "impact" in events and float(rows[-1]["t"]) == duration,
+              "simulate --model full, %s: the impact has an outcome, the run goes on to its end (%d, events %s, %r)"
+              % (name, rc, events, err.strip()[-300:]))
+        if not imps or "impact" not in events:
+            continue
+        imp = imps[0]
+        post = next(r for r in rows if r["event"] == "impact")
+        rc2, out2, err2 = run(base + ["--duration", repr(imp[0] - 1e-7), "-q"])
+        pre = list(csv.DictReader(io.StringIO(out2)))[-1] if rc2 == 0 else None
+        check(pre is not None and pre["event"] == "none", "simulate --model full, %s: the state just before the impact (%d %r)"
+              % (name, rc2, err2.strip()))
+        if pre is None:
+            continue
+        for what, ok in impact_physics(pre, post, imp):
+            check(ok, "simulate --model full, %s impact at t = %.9g s: %s" % (name, imp[0], what))
+        if name == "land":
+            free = [abs(float(post[k]) - float(pre[k])) <= 1e-4 for k in ("v", "phi_dot", "psi_dot")]
+            check(post["box"] == "flat" and post["hand"] == "separated" and all(free),
+                  "simulate --model full, land: the box lands flat, the hand lets go, the robot's velocities "
+                  "do not jump (%s %s, dv %s, dphi' %s)" % (post["box"], post["hand"], float(post["v"]) - float(pre["v"]),
+                                                         float(post["phi_dot"]) - float(pre["phi_dot"])))
+        else:
+            check(post["hand"] != "separated" and any(r["hand"] != "separated" for r in rows[-3:]),
+                  "simulate --model full, reach: the hand reaches the face and goes on pushing (%s, last %s)"
+                  % (post["hand"], rows[-1]["hand"]))
+
+
 def main():
     global BIN
     args = sys.argv[1:]
@@ -3195,6 +3279,7 @@ def main():
         test_simulate_full(d)
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
+        test_simulate_full_impacts(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)

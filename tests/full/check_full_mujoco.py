@@ -32,8 +32,11 @@ Usage: check_full_mujoco.py SPARKY_DYN [--sparky-arg ARG]...
 Prints a line per scenario, then `N passed, N failed`; exit 0 when none failed.
 """
 import argparse
+import copy
 import os
 import sys
+
+import numpy as np
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "bench"))
@@ -90,6 +93,21 @@ EVENTS = {
 }
 TRAJ = {"tip": TIPPING, "slide": FLAT, "release": FLAT, "spin": TIPPING, "land": TIPPING}
 
+# After the landing (land scenario): MuJoCo's box lands later (above), and
+# then its hand bounces on the face (it lets go and strikes again every few
+# ms, its 0.01 s averages of F_Lx swinging between 0 and some 120 N) while
+# the rigid, plastic hand strikes once and slides down the face with a
+# steady force.  The forces are compared sample by sample up to the first
+# of the two landings (between them one box has landed and its hand struck
+# again while the other still tips: the landing's time difference, bounded
+# above) and, from 0.01 s after MuJoCo's (its soft landing settles), as means
+# over the rest of the run: those means average the bouncing out (a few N
+# of each other), the bounds leave room for the bounces that a short mean
+# still catches (one bounce more or less in a 0.06 s mean moves it by about
+# 10 N).  The positions are compared throughout with the bounds above.
+POST_LANDING_MEANS = {"F_Lx": 15.0, "F_Oy": 30.0, "F_Wx": 10.0}
+FORCES = ("F_Lx", "F_Oy", "F_Wx")
+
 
 def first_after(events, contact, cls, t0=-1.0):
     return next((t for t, c, k in events if c == contact and k == cls and t > t0), None)
@@ -124,6 +142,30 @@ def check_events(sc, s, j_ev):
     return out
 
 
+def landing_split(s, j, j_ev):
+    """The land scenario: MuJoCo's landing time (its first flat after its
+    tip), the full run with the samples from the first of both models'
+    landings excluded from the sample-by-sample forces, and the means of the forces of both over the
+    samples from 0.01 s after MuJoCo's landing ({column: (full, MuJoCo)});
+    (None, s, {}) where MuJoCo's box does not land."""
+    t_land = first_after(j_ev, "box", "flat", first_after(j_ev, "box", "tip") or 0.0)
+    if t_land is None:
+        return None, s, {}
+    n = min(len(s.rows), len(j))
+    t = s.rows[:n, 0]
+    cut = copy.copy(s)
+    cut.changed = s.changed.copy()
+    t_full = first_after(s.events, "box", "flat")
+    cut.changed[:n] |= t >= min(t_land, t_full if t_full is not None else t_land)
+    late = t >= t_land + 0.01
+    means = {}
+    if late.any():
+        for c in FORCES:
+            i = fm.SPARKY_COLS.index(c)
+            means[c] = (float(np.mean(s.rows[:n][late, i])), float(np.mean(j[:n][late, i])))
+    return t_land, cut, means
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("sparky_dyn")
@@ -139,19 +181,30 @@ def main():
             failed += 1
             continue
         j, j_ev = fm.run_mujoco(p, sc, s.start)
-        diff, n, nf = fm.compare(s, j)
+        means, post = {}, ""
+        if sc.key == "land":
+            t_land, cut, means = landing_split(s, j, j_ev)
+            diff, n, nf = fm.compare(cut, j)
+        else:
+            diff, n, nf = fm.compare(s, j)
         bounds = TRAJ[sc.key]
         over = [c for c, v in diff.items() if not v <= bounds[c]]
+        if sc.key == "land":
+            # past the landing: the run goes on, and the forces' means agree
+            over += [f"{c}_after_landing" for c in FORCES
+                     if c not in means or not abs(means[c][0] - means[c][1]) <= POST_LANDING_MEANS[c]]
+            post = "; after the landing, means full/MuJoCo: " + (", ".join(
+                f"{c} {a:.1f}/{b:.1f} (bound {POST_LANDING_MEANS[c]:g})" for c, (a, b) in means.items())
+                or "NONE (MuJoCo's box did not land, or no samples after it)")
         evs = check_events(sc, s, j_ev)
         ok = not over and all(e_ok for _, e_ok in evs) and n >= 0.8 * (sc.duration / 0.01)
-        # the land scenario's full run ends in a jam at the landing (an
-        # impact with no consistent outcome); the others run to the end
-        ok = ok and (s.rc == 0 or (sc.key == "land" and s.jam_landing is not None))
+        # every scenario runs to its end (exit 0: no jam, no failure)
+        ok = ok and s.rc == 0
         passed, failed = passed + ok, failed + (not ok)
         traj = ", ".join(f"{c} {v:.3g}/{bounds[c]:g}" for c, v in diff.items())
         print(f"{'PASS' if ok else 'FAIL'} {sc.key} ({sc.name}): {n} samples to t = {s.rows[n - 1, 0]:.3g} s "
               f"({nf} with forces), exit {s.rc}{' (jam at the landing)' if s.jam_landing is not None else ''}; "
-              f"largest |difference|/bound: {traj}{'; OUTSIDE: ' + ' '.join(over) if over else ''}")
+              f"largest |difference|/bound: {traj}{post}{'; OUTSIDE: ' + ' '.join(over) if over else ''}")
         for text, e_ok in evs:
             print(f"    {'ok ' if e_ok else 'BAD'} {text}")
     print(f"{passed} passed, {failed} failed")
