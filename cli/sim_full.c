@@ -493,11 +493,17 @@ static int impact_candidate(const full_run *r, double t, const sparky_full_resul
   nth_mode(unloaded ? i - N_MODES : i, &md);
   if (unloaded && md.wheel != 1)
     return 0; /* without friction the slip's direction does not matter */
+  /* wheels of no inertia cannot slip (ILL_POSED), but rolling they take no
+   * friction impulse: unloaded, they roll (wheels of some inertia below
+   * SPARKY_VALUE_MIN have no unloaded candidate: their slip is ILL_POSED) */
+  const int massless = !((double)r->m.b.J_w_kgm2 > 0.0);
+  if (unloaded && massless)
+    md.wheel = 0;
   if (!impact_geometry(r, pre, x, &md))
     return 0;
   sparky_full_result post;
   const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
-  (void)sparky_full_impulse(unloaded ? &r->m_free : &r->m, x, &md, &u, after, f);
+  (void)sparky_full_impulse(unloaded && !massless ? &r->m_free : &r->m, x, &md, &u, after, f);
   if (!impulses_press(r, f, unloaded))
     return 0;
   (void)sparky_full_evaluate(&r->m, after, &md, &u, &post); /* its relative velocities */

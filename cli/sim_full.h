@@ -8,7 +8,10 @@
  * mode (docs/model.md 10.5): the one whose forces and relative motions
  * satisfy the contact conditions at that state.  A contact that closes (the
  * hand reaching the face, a tipping box landing) is an impact first
- * (sparky_full_impulse, restitution from --restitution, 0 by default).
+ * (sparky_full_impulse, restitution from --restitution, 0 by default): the
+ * complementarity problem of every contact at once, by enumeration of
+ * their impulse modes, the outcome leaving the least energy (docs/model.md
+ * 10.6).
  * None or several consistent modes is a jam: the run ends there, its rows
  * kept.  After every mode change the velocities are projected onto the new
  * mode's constraints (a plastic impulse of rounding size).
