@@ -417,9 +417,9 @@ static int impact_geometry(const full_run *r, const sparky_full_result *pre,
 }
 
 /* The hop below which the wheels count as staying on the floor at an
- * impact whose load impulse on them is negative (m): a micrometre, below
- * a real contact's compliance. */
-#define HOP_MAX_M 1e-6
+ * impact whose load impulse on them is negative (m): 10 micrometres, far
+ * below a tyre's deflection under the robot's weight. */
+#define HOP_MAX_M 1e-5
 
 /* Whether the impulses of f press and keep their laws: the hand's and the
  * floor's normal impulses at least 0, the flat box's impulse inside its

@@ -3201,7 +3201,7 @@ def test_simulate_full_impacts(d):
     """simulate --model full: impacts are solved over every contact at once.
     The box landing with the hand stuck to it (the hand lets go: every
     impulse presses) and the hand reaching the face again (its impulse
-    would lift the wheels by far less than a micrometre: they take no
+    would lift the wheels by far less than 10 micrometres: they take no
     friction impulse) run on without a jam; across each impact the energy
     does not rise, every impulse presses, and the momenta change by the
     impulses (the robot's not at all where the hand lets go)."""
