@@ -281,8 +281,9 @@ static int admissible(const full_run *r, const sparky_full_result *f, const spar
   if (md->support == SPARKY_SUPPORT_FLAT) {
     if (fabs(x->beta_rad) > ta || fabs(x->beta_dot_radps) > tv)
       return 0;
-  } else if (md->support * x->beta_rad < -ta) {
-    return 0;
+  } else if (md->support * x->beta_rad < -ta ||
+             (fabs(x->beta_rad) <= ta && md->support * x->beta_dot_radps < -tv)) {
+    return 0; /* on the other side, or at beta = 0 tipping the other way (an edge sinks) */
   }
   if (fabs(f->support_height_m) > tp)
     return 0;
