@@ -81,14 +81,19 @@ run:
 	@$(MAKE) --no-print-directory deps
 	@$(MAKE) --no-print-directory run-main
 
-# Tests run one after another so their summaries stay readable; each runner
-# prints its own summary and the last line says how many suites passed
-# (mk/run-suites.sh, which also counts suites skipped on request: its
-# SPARKY_CHECK_SKIP_FILE is $(CHECK_SKIP_FILE)).
+# `make check`: the packages, then everything the suites run built on
+# CHECK_JOBS cores (all, and CHECK_BUILD below), then the suites one after
+# another so their summaries stay readable (mk/run-suites.sh): each runner
+# prints its own summary and the last line says how many suites passed (the
+# runner also counts suites skipped on request: its SPARKY_CHECK_SKIP_FILE
+# is $(CHECK_SKIP_FILE)).
+# A program that does not build does not stop the check unless `all` fails:
+# the suite that needs it fails and says why.
+CHECK_JOBS ?= 2
 CHECK_SKIP_FILE = $(abspath $(BUILD))/check-skipped
 check:
 	@$(MAKE) --no-print-directory deps
-	@$(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -j$(CHECK_JOBS) -k $(CHECK_PREBUILD) || $(MAKE) --no-print-directory all
 	@mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_TARGETS)
 
 # The suites of host code once more under AddressSanitizer + UndefinedBehaviorSanitizer,
@@ -113,6 +118,32 @@ endif
 .PHONY: check-sanitize
 check-sanitize:
 	@$(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san check
+
+# What each suite runs, built before the first suite on CHECK_JOBS cores (a
+# suite builds what it needs itself as well: a program missing here costs
+# time, not a check).  The sanitized pass builds only its suites' programs.
+CHECK_BUILD_check-bench-smoke := $(BENCH_BINS) $(BENCH_STAMP)
+CHECK_BUILD_check-proto := $(FW_VENV)/.cantools-ok
+CHECK_BUILD_firmware-test := $(FW_TEST_ELF) $(FW_QEMU_ELF) $(FW_ELF)
+CHECK_BUILD_check-mcu-fixed-cost := $(FW_TEST_ELF) $(FW_ELF)
+CHECK_BUILD_check-cli-unit := $(CLI_TEST_BIN)
+CHECK_BUILD_check-cli-e2e := $(BIN)/sparky-dyn
+CHECK_BUILD_check-cli-docs := $(BIN)/sparky-dyn $(if $(filter 1,$(SANITIZE)),,python)
+CHECK_BUILD_check-firmware := $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/arm/.ok \
+                              $(BIN)/sparky-dyn $(BIN)/sparky-fw $(FW_VENV)/.cantools-ok
+CHECK_BUILD_fixed-cost := $(FC_DRIVER_D) $(FC_DRIVER_F)
+CHECK_BUILD_check-fuzz-regress := $(FUZZ_REGRESS_BINS)
+CHECK_BUILD_check-fuzz := $(FUZZ_BINS)
+CHECK_BUILD_check-clang := $(CLANG_LIB_OBJ)
+CHECK_BUILD_check-memcheck := $(MEMCHECK_DEPS)
+CHECK_BUILD_check-reference := $(REF_BIN)
+CHECK_BUILD_stm32-test := $(STM32T_BIN) $(STM32T_IWDG_BIN) $(STM32T_TICK_BIN) $(STM32T_FLASH_BIN)
+CHECK_BUILD_check-unit := $(UNIT_BIN_D) $(UNIT_BIN_F)
+CHECK_BUILD_check-lib-symbols := $(SPARKY_A) $(SPARKY_F32_A) $(SPARKY_SO) $(SPARKY_F32_SO)
+CHECK_BUILD_check-vcan := $(VCAN_DEPS)
+CHECK_BUILD_check-python := python $(BIN)/sparky-dyn $(SPARKY_F32_A)
+CHECK_BUILD := $(sort $(foreach t,$(CHECK_TARGETS),$(CHECK_BUILD_$(t))))
+CHECK_PREBUILD := $(if $(filter 1,$(SANITIZED_ONLY)),,all) $(CHECK_BUILD)
 
 install: all $(INSTALL_TARGETS)
 
