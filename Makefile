@@ -82,11 +82,11 @@ run:
 	@$(MAKE) --no-print-directory run-main
 
 # `make check`: the packages, then everything the suites run built on
-# CHECK_JOBS cores (all, and CHECK_BUILD below), then the suites one after
-# another so their summaries stay readable (mk/run-suites.sh): each runner
-# prints its own summary and the last line says how many suites passed (the
-# runner also counts suites skipped on request: its SPARKY_CHECK_SKIP_FILE
-# is $(CHECK_SKIP_FILE)).
+# CHECK_JOBS cores (all, and CHECK_BUILD below), then the suites
+# (mk/run-suites.sh): each runner prints its own summary, a suite that runs
+# beside another prints its output whole when it ends, and the last line
+# says how many suites passed (the runner also counts suites skipped on
+# request: its SPARKY_CHECK_SKIP_FILE is $(CHECK_SKIP_FILE).<suite>).
 # A program that does not build does not stop the check unless `all` fails:
 # the suite that needs it fails and says why.
 CHECK_JOBS ?= 2
@@ -94,7 +94,8 @@ CHECK_SKIP_FILE = $(abspath $(BUILD))/check-skipped
 check:
 	@$(MAKE) --no-print-directory deps
 	@$(MAKE) --no-print-directory -j$(CHECK_JOBS) -k $(CHECK_PREBUILD) || $(MAKE) --no-print-directory all
-	@mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_TARGETS)
+	@CHECK_JOBS=$(CHECK_JOBS) CHECK_ALONE="$(CHECK_ALONE)" \
+	  mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_ORDER)
 
 # The suites of host code once more under AddressSanitizer + UndefinedBehaviorSanitizer,
 # in its own build tree ($(BUILD)-san), as the last suite of `make check` (so
@@ -118,6 +119,22 @@ endif
 .PHONY: check-sanitize
 check-sanitize:
 	@$(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san check
+
+# Suites that run by themselves, the machine otherwise idle (the others run
+# CHECK_JOBS at a time): those that time or count what they run or drive a
+# real-time bus (bench smoke, the qemu runs of the Cortex-M4F images, the
+# callgrind counts, the vcan VM), those that use every core themselves
+# (check-fuzz: its targets two at a time; check-sanitize: its own suites),
+# and check-fw-build-vars, which rebuilds the flash image the others read.
+CHECK_ALONE := check-bench-smoke firmware-test check-mcu-fixed-cost fixed-cost check-fuzz \
+               check-fw-build-vars check-vcan check-sanitize
+# The order: the suites that run alone first, then the others (the longest,
+# which use two cores themselves at times, at the head), check-sanitize last.
+CHECK_LONG := check-lint check-cli-sundials7
+CHECK_ORDER = $(filter-out check-sanitize,$(filter $(CHECK_ALONE),$(CHECK_TARGETS))) \
+              $(filter $(CHECK_LONG),$(CHECK_TARGETS)) \
+              $(filter-out $(CHECK_ALONE) $(CHECK_LONG),$(CHECK_TARGETS)) \
+              $(filter check-sanitize,$(CHECK_TARGETS))
 
 # What each suite runs, built before the first suite on CHECK_JOBS cores (a
 # suite builds what it needs itself as well: a program missing here costs
