@@ -2,7 +2,8 @@
 #
 #   make fuzz                 run every target for FUZZ_SECONDS (default 60) each
 #   make fuzz-lib             one target (fuzz-<name> for each name in FUZZ_NAMES)
-#   make check-fuzz           CI: every target for FUZZ_CI_SECONDS (default 20) each; fails on a finding
+#   make check-fuzz           CI: every target for FUZZ_CI_SECONDS (default 20) each, FUZZ_CI_JOBS
+#                             (default 2) at a time; fails on a finding
 #   make check-fuzz-regress   every corpus and regression input through a standalone driver
 #                             built with $(CC) (so also gcc, SANITIZE=1 and valgrind see them)
 #   make fuzz-merge           minimise what `make fuzz` found back into tests/fuzz/corpus/
@@ -109,11 +110,20 @@ fuzz: fuzz-build
 	  if $(MAKE) --no-print-directory fuzz-$$n; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
 	done; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 
+# check-fuzz runs FUZZ_CI_JOBS targets at a time (each a single process, so
+# each has a core of its own for its FUZZ_CI_SECONDS), their output printed
+# target by target.
+FUZZ_CI_JOBS ?= 2
 check-fuzz: fuzz-build
-	@pass=0; fail=0; for n in $(FUZZ_NAMES); do \
-	  if $(MAKE) --no-print-directory fuzz-$$n FUZZ_SECONDS=$(FUZZ_CI_SECONDS); then \
-	    pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
-	done; echo "fuzz targets: $(FUZZ_NAMES)"; echo "$$pass passed, $$fail failed"; test $$fail -eq 0
+	@rm -f $(FUZZ_DIR)/ci-*.out $(FUZZ_DIR)/ci-*.rc; \
+	printf '%s\n' $(FUZZ_NAMES) | xargs -P $(FUZZ_CI_JOBS) -I{} sh -c \
+	  '$(MAKE) --no-print-directory fuzz-{} FUZZ_SECONDS=$(FUZZ_CI_SECONDS) > $(FUZZ_DIR)/ci-{}.out 2>&1; \
+	   echo $$? > $(FUZZ_DIR)/ci-{}.rc'; \
+	pass=0; fail=0; for n in $(FUZZ_NAMES); do \
+	  cat $(FUZZ_DIR)/ci-$$n.out; \
+	  if [ "$$(cat $(FUZZ_DIR)/ci-$$n.rc 2>/dev/null)" = 0 ]; then pass=$$((pass+1)); else fail=$$((fail+1)); fi; \
+	done; echo "fuzz targets: $(FUZZ_NAMES) ($(FUZZ_CI_JOBS) at a time, $(FUZZ_CI_SECONDS) s each)"; \
+	echo "$$pass passed, $$fail failed"; test $$fail -eq 0
 
 # Every seed and regression input through the standalone driver: all of a
 # target's files in one process; if that fails, one process per file, so the
