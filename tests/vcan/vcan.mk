@@ -35,22 +35,15 @@ $(VCAN_TOOL): $(VCAN_OBJ)/vcan_tool.o $(VCAN_OBJ)/vcan_common.o
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^
 
-# cantools (from PyPI) in a venv of our own, for decoding candump captures.
-VCAN_VENV := $(BUILD)/vcan/venv
-VCAN_PY := $(VCAN_VENV)/bin/python3
-# The versions the firmware's generator pins.
-VCAN_REQ := firmware/proto/requirements.txt
-$(VCAN_VENV)/.cantools-ok: $(VCAN_REQ)
-	@rm -rf $(VCAN_VENV)
-	python3 -m venv $(VCAN_VENV)
-	$(VCAN_VENV)/bin/pip install --quiet --disable-pip-version-check -r $(VCAN_REQ)
-	@touch $@
+# cantools for decoding candump captures: the build's venv (firmware/firmware.mk's
+# FW_VENV, with the versions the firmware's generator pins).
+VCAN_PY := $(FW_PY)
 
 # The firmware port (firmware/firmware.mk), the CLI (cli/cli.mk) and the DBC.
 VCAN_DBC := data/sparky.dbc
 VCAN_FW := $(BIN)/sparky-fw
 VCAN_DYN := $(BIN)/sparky-dyn
-VCAN_DEPS := $(VCAN_PROGS) $(VCAN_FW) $(VCAN_DYN) $(VCAN_VENV)/.cantools-ok
+VCAN_DEPS := $(VCAN_PROGS) $(VCAN_FW) $(VCAN_DYN) $(FW_VENV)/.cantools-ok
 
 .PHONY: vcan-tools check-vcan
 vcan-tools: $(VCAN_PROGS)
