@@ -13,8 +13,9 @@
 #                         README quotes still come out
 #   make check-cli-sundials7
 #                         the CLI built with -Werror against SUNDIALS 7.1.1 and
-#                         check-cli-unit + check-cli-e2e run on it (source from
-#                         PyPI, built under $(BUILD)/sundials7: tests/cli/sundials7.sh)
+#                         check-cli-unit + the e2e groups that reach SUNDIALS
+#                         (e2e.py --ode) run on it (source from PyPI, built
+#                         under $(BUILD)/sundials7: tests/cli/sundials7.sh)
 #   make golden-cli       regenerate data/golden/*.csv (review the diff!)
 
 CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
@@ -34,8 +35,10 @@ $(CLI_TEST_BIN): $(OBJ)/tests/cli/check_cli.o $(CLI_CORE_A) $(FW_CORE_A) $(FW_PR
 check-cli-unit: $(CLI_TEST_BIN)
 	CK_FORK=yes $(CLI_TEST_BIN)
 
+# E2E_FLAGS: --ode for the groups that reach SUNDIALS only (check-cli-sundials7).
+E2E_FLAGS ?=
 check-cli-e2e: $(BIN)/sparky-dyn
-	python3 tests/cli/e2e.py $(BIN)/sparky-dyn
+	python3 tests/cli/e2e.py $(E2E_FLAGS) $(BIN)/sparky-dyn
 
 check-cli-docs: $(BIN)/sparky-dyn
 	python3 tests/cli/doc_examples.py $(BIN)/sparky-dyn

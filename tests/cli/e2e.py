@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """End-to-end tests of the built sparky-dyn binary.
 
-Usage: e2e.py [--regenerate] BUILD/bin/sparky-dyn
+Usage: e2e.py [--regenerate | --ode] BUILD/bin/sparky-dyn
 
 Checks: --help/--version; golden CSVs (data/golden/, compared numerically with
 a tight tolerance); simulate against the analytic answer of constant inputs;
@@ -12,6 +12,11 @@ from any directory and after `make install`.  Ends with `N passed, N failed`.
 
 --regenerate rewrites the golden files from the current binary (review the
 diff before committing: a change means the numbers changed).
+
+--ode runs only the test groups that can reach cli/ode.c, the one file
+that calls SUNDIALS (reaches_ode() gives the rule): check-cli-sundials7 runs
+them against SUNDIALS 7, where every other group would run code compiled
+from the same sources with the same flags as in check-cli-e2e.
 """
 import ast
 import csv
@@ -3159,15 +3164,54 @@ def test_simulate_full_body_keys(d):
           "parameter file: an unknown key's message lists the body keys too (%d %r)" % (rc, err.strip()))
 
 
+def reaches_ode(fn):
+    """--ode's rule: True when fn, or a module-level function or value it
+    names (followed through those functions), mentions "simulate" or
+    "--version": the only subcommand that calls cli/ode.c (the SUNDIALS
+    code) and the option that prints SUNDIALS' version.  Conservative: a
+    group that only mentions them is kept too."""
+    import inspect
+    seen, todo = set(), [fn]
+    while todo:
+        f = todo.pop()
+        if f in seen:
+            continue
+        seen.add(f)
+        code = [f.__code__]
+        while code:
+            c = code.pop()
+            code += [k for k in c.co_consts if inspect.iscode(k)]
+            for name in c.co_names:
+                v = globals().get(name)
+                if inspect.isfunction(v) and v.__module__ == __name__:
+                    todo.append(v)
+                elif isinstance(v, (str, list, tuple, dict)) and ("simulate" in repr(v) or "--version" in repr(v)):
+                    return True
+        src = inspect.getsource(f)
+        if "simulate" in src or "--version" in src:
+            return True
+    return False
+
+
 def main():
     global BIN
     args = sys.argv[1:]
     regenerate = "--regenerate" in args
-    args = [a for a in args if a != "--regenerate"]
+    # --ode (check-cli-sundials7): only the test groups that reaches_ode()
+    # selects; the others run the same code whatever the SUNDIALS release.
+    ode_only = "--ode" in args
+    args = [a for a in args if a not in ("--regenerate", "--ode")]
     if len(args) != 1:
         print(__doc__)
         return 2
     BIN = os.path.abspath(args[0])
+    if ode_only:
+        groups = sorted(n for n, v in globals().items() if n.startswith("test_") and callable(v))
+        left = [n for n in groups if not reaches_ode(globals()[n])]
+        for n in left:
+            globals()[n] = lambda *a: None
+        print("e2e --ode: %d of %d test groups (those that run simulate or --version); not run here: %s"
+              % (len(groups) - len(left), len(groups), " ".join(left)))
     test_golden(regenerate)
     if regenerate:
         return 0

@@ -19,9 +19,13 @@
 # Check tests in BUILD_DIR/sundials7/tree with -Werror against it (make
 # SUNDIALS_PREFIX=...), check that the binary names 7.1.1 and loads the 7.x
 # libraries from the prefix, run clang-tidy over cli/ode.c with the 7.x
-# headers, then run check-cli-unit and check-cli-e2e there
-# (the e2e goldens were written with 6.4: simulate cells are compared within
-# the tolerance stated in tests/cli/e2e.py).  Ends with "N passed, N failed".
+# headers, then run check-cli-unit and check-cli-e2e's groups that reach
+# SUNDIALS there (e2e.py --ode: the groups that run simulate, the one
+# subcommand that calls cli/ode.c, or --version; every other group runs code
+# compiled from the same sources with the same flags as in check-cli-e2e,
+# and cli/ode.c is the only file that includes a SUNDIALS header).  The e2e
+# goldens were written with 6.4: simulate cells are compared within the
+# tolerance stated in tests/cli/e2e.py.  Ends with "N passed, N failed".
 set -uo pipefail
 
 if [ $# -ne 1 ]; then
@@ -137,10 +141,10 @@ else
   fail "clang-tidy cli/ode.c with the SUNDIALS $WANT_VERSION headers (findings above)"
 fi
 
-# 5. The CLI's own suites in that tree.
+# 5. The CLI's own suites in that tree (e2e: the groups that reach SUNDIALS).
 for t in check-cli-unit check-cli-e2e; do
   echo "--- $t against SUNDIALS $WANT_VERSION"
-  if sub_make "$t"; then
+  if sub_make "$t" E2E_FLAGS=--ode; then
     ok "$t against SUNDIALS $WANT_VERSION"
   else
     fail "$t against SUNDIALS $WANT_VERSION"
