@@ -110,9 +110,13 @@ endif
 # with the sanitizers.  The others would repeat the plain pass's verdict:
 # lint and clang builds, generated code, the Cortex-M4F image under qemu and
 # its counts, instruction counts under callgrind, the SUNDIALS 7 rebuild,
-# install, benchmarks, the fuzzers (which choose their own sanitizers).
+# install, benchmarks, the fuzzers (which choose their own sanitizers), and
+# check-memcheck, whose sanitized form (its commands run directly, ASan
+# checking them) is the same fuzz regression drivers over the same inputs
+# as check-fuzz-regress and a few CLI runs of the classes check-cli-e2e runs
+# by the hundred, both in this pass.
 SANITIZED_SUITES := check-unit check-reference check-cli-unit check-cli-e2e check-cli-docs check-firmware \
-                    stm32-test check-vcan check-fuzz-regress check-memcheck
+                    stm32-test check-vcan check-fuzz-regress
 ifeq ($(SANITIZED_ONLY),1)
 CHECK_TARGETS := $(filter $(SANITIZED_SUITES),$(CHECK_TARGETS))
 endif
