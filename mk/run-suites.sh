@@ -85,6 +85,11 @@ reap() {
   finish "$t" $rc
 }
 
+# Interrupted: end the suites still running in the background.
+stop_all() { for p in "${!pid_of[@]}"; do kill "$p" 2>/dev/null; done; }
+trap 'stop_all; exit 130' INT
+trap 'stop_all; exit 143' TERM
+
 start_all=$(now_ds)
 for t in "$@"; do
   if [ "$jobs" -le 1 ] || [[ $alone_list == *" $t "* ]]; then
