@@ -86,7 +86,7 @@ def mcu_section(w, rdir, m):
         except StopIteration:
             i = None
         if i is not None:
-            w("Budgets of issue 6 (goals; reported, not enforced), as the report prints them:")
+            w("The microcontroller budgets (goals; reported, not enforced), as the report prints them:")
             w("")
             for t in text[i + 1:]:
                 if t.startswith("(report written") or t.startswith("=="):

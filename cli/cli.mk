@@ -36,8 +36,9 @@ CLI_CFLAGS := $(CFLAGS_COMMON) -D_GNU_SOURCE -Ilib/include -Icli $(INIH_CFLAGS) 
 # (std::to_chars, shortest round-trip digits); no exceptions, no RTTI.
 CLI_CXXFLAGS := $(filter-out -std=c11,$(CFLAGS_COMMON)) -std=c++17 -fno-exceptions -fno-rtti -Icli
 # libstdc++ from its static archive: the shared library's loading and start-up
-# cost every sparky-dyn run about 1 ms (callgrind, `eval`: 0.59 -> 2.33 million
-# instructions); the archive links in only what fmt_shortest uses (~180 kB).
+# (relocations, its static initialisers) would cost every sparky-dyn run more
+# instructions than an eval itself (callgrind on `sparky-dyn eval` shows both);
+# the archive links in only what fmt_shortest uses.
 CLI_LIBSTDCXX := $(shell p=$$($(CXX) -print-file-name=libstdc++.a 2>/dev/null); test -f "$$p" && echo "$$p" || echo -lstdc++)
 CLI_LDLIBS := $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_LIBSTDCXX) -lm
 

@@ -47,9 +47,9 @@
  *  terminator, and one spare. */
 #define CLI_PARAM_MAX_LINE 197
 
-/** Largest parameter file, in bytes: 1 MiB.  A real one is about 1.4 kB
- *  (data/sparky.params: 15 keys and their comments), and even 15 keys at
- *  the longest line plus long comments stay far below; the limit is there
+/** Largest parameter file, in bytes: 1 MiB.  A real one (data/sparky.params:
+ *  one line per key, with comments) is far smaller, and even every key at
+ *  the longest line plus long comments stays far below; the limit is there
  *  because a name such as /dev/zero, a FIFO or /dev/stdin may never end.
  *  At most CLI_PARAM_MAX_BYTES + 1 bytes are read before refusing. */
 #define CLI_PARAM_MAX_BYTES ((size_t)1 << 20)

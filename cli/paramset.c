@@ -113,7 +113,7 @@ int cli_paramset_load(cli_common *c) {
   if (check_sets_once(c) != CLI_OK) {
     return CLI_USAGE;
   }
-  static cli_param_origin origin; /* 33 kB: not on the stack */
+  static cli_param_origin origin; /* too large for the stack (cli_param_origin) */
   if (load_file(c, &origin) != CLI_OK) {
     return CLI_USAGE;
   }

@@ -3,9 +3,10 @@
  * and NumPy .npy) that sweep's hot loop feeds with the blocks of
  * sweep_run_blocks (sweep_core.h).
  *
- * Why a writer of its own: a grid has up to 1e8 points, and the library
- * solves one in about 100 ns; the generic out_writer (output.h) costs more
- * than that per row (cells, flag names, checks per cell).  sweep_writer
+ * Why a writer of its own: a grid has up to 1e8 points, and the generic
+ * out_writer (output.h) costs more per row (cells, flag names, checks per
+ * cell) than the library's solve of the point (bench/RESULTS.md gives the
+ * time per solve).  sweep_writer
  * decides everything per column once (sweep_columns: what each column reads,
  * by offset), keeps one output buffer for the whole run (no allocation, no
  * name lookup per point), caches the flag names per flag set, and writes in

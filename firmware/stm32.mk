@@ -53,7 +53,7 @@ QEMU_TICK_TIMER := 2
 # and wrote it into docs/mcu-costs.md (check-mcu-fixed-cost keeps it true).
 FW_TICK_HZ_MAX := $(shell sed -n 's/^Highest tick rate at which every class fits: \([0-9]*\) Hz .*/\1/p' docs/mcu-costs.md)
 # Stack limits that fail the build (bytes per function, -Werror=stack-usage):
-# the library's budget (issue 6), the port and the core, the self-test code
+# the library's budget (256 B), the port and the core, the self-test code
 # (semihosting printf buffers).
 FW_LIB_STACK_MAX ?= 256
 FW_PORT_STACK_MAX ?= 512
@@ -79,8 +79,8 @@ ARM_LDFLAGS := $(ARM_ARCH) -nostartfiles -T $(STM_DIR)/stm32f405.ld -Wl,--gc-sec
 # on these variables).  firmware-report prints what was used.
 # The default is -O2: make firmware-opt-compare measures -O2, -Os and -Os
 # with dynamics.c and model.c at -O2; -O2 gives the fewest instructions per
-# tick and per sparky_model_forward (the control budgets), -Os about 0.9 KB
-# less flash, still well above the 4 KiB goal (figures in the README).
+# tick and per sparky_model_forward (the control budgets), -Os less flash,
+# still above the 4 KiB goal (make firmware-opt-compare prints the figures).
 ARM_LIB_OPT ?= -O2
 # ARM_LIB_LOOPS_<file>: added after the optimisation.  The full model's
 # solve is written as loops of fixed trip count (5 rows, 5 coordinates);

@@ -4,9 +4,10 @@
  * (raw = (int16_t)roundf(value / scale)), without a division or a libm call.
  *
  * Why: the generated encoder is a VDIV (14 cycles on the Cortex-M4F) and a
- * call of newlib's roundf (about 16 instructions) per signal, 17 signals per
- * telemetry group; this is about 12 instructions inline, one of them a
- * 1-cycle multiply and two fused multiply-adds (VFMA, 3 cycles each).
+ * call of newlib's roundf per signal, 17 signals per telemetry group; this
+ * is a few instructions inline, one of them a 1-cycle multiply and two
+ * fused multiply-adds (VFMA, 3 cycles each); docs/mcu-costs.md has the
+ * measured counts.
  *
  * How, and why it is exact:
  *   1. the quotient: q0 = value * (1/scale) rounded, corrected by one

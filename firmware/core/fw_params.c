@@ -73,8 +73,8 @@ static sparky_real model_value(const sparky_params *p, uint32_t id) {
 
 /* The table holds the model ids 0..14 at their own index and the controller
  * ids 32..39 right after them: ParamGet/ParamSet find theirs in one look
- * (the search below took up to 23 compares, about 120 instructions on the
- * Cortex-M4F).  The search stays as the fallback, so an edit of the table
+ * (the search below takes a compare per entry before it).  The search
+ * stays as the fallback, so an edit of the table
  * that breaks the layout costs time, never a wrong answer. */
 #define CFG_FIRST_ID FW_PARAM_WATCHDOG_S
 #define CFG_FIRST_INDEX (FW_PARAM_EQ6_INERTIA + 1u)

@@ -161,11 +161,11 @@ fw_param_status fw_param_set(sparky_params *p, fw_config *cfg, uint32_t id, floa
 /** fw_param_set() for a caller that keeps a sparky_model of *p (the core):
  *  a model parameter's candidate set is checked once, by sparky_model_init()
  *  into *model, where fw_param_set() followed by sparky_model_init() checks
- *  it twice (about 250 instructions on the Cortex-M4F).  *model must be the
- *  model of *p on entry; it is the model of the new *p on FW_PARAM_OK, and
- *  the same as on entry (bit for bit) after any failure or for a controller
- *  parameter, which it does not depend on.  Returns the same statuses and
- *  *sparky_err as fw_param_set(). */
+ *  it twice (docs/mcu-costs.md gives a check's cost: sparky_model_init).
+ *  *model must be the model of *p on entry; it is the model of the new *p
+ *  on FW_PARAM_OK, and the same as on entry (bit for bit) after any failure
+ *  or for a controller parameter, which it does not depend on.  Returns the
+ *  same statuses and *sparky_err as fw_param_set(). */
 fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_model *model,
                                      uint32_t id, float value, sparky_error *sparky_err);
 

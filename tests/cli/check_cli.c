@@ -329,7 +329,7 @@ static int load_overlay(const char *path, sparky_params *p, cli_param_origin *o,
  * it overrides; bases nest (relative to the file naming them), every file
  * is as strict as a whole one, and errors name the file that has them. */
 START_TEST(params_overlay) {
-  static cli_param_origin o; /* 33 kB */
+  static cli_param_origin o; /* too large for the stack */
   sparky_params p, want = default_params();
   char path[600], base[600];
   const char *top = write_tmp("top.params", "# small override\nbase = default\n\nM = 20 # kg\n");
@@ -2021,7 +2021,7 @@ static double jam_uniform(double lo, double hi) {
   return lo + (hi - lo) * (double)(z >> 11) * 0x1.0p-53;
 }
 
-/* Over random parameter sets (fixed seed) like the issue's: every run that
+/* Over random parameter sets (fixed seed) like the unit tests': every run that
  * starts in a well-posed direction runs (0), to its end or to a jam whose
  * row is ill-posed; one that starts in an ill-posed direction is refused
  * (2).  Before, one run in seven was refused for a direction it never

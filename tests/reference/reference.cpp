@@ -31,7 +31,7 @@
 namespace {
 
 constexpr int kCases = 40000;          // random parameter sets and inputs
-constexpr double kTolRel = 1e-10;      // relative to the force scale (issue 2)
+constexpr double kTolRel = 1e-10;      // relative to the force scale (sparky.h)
 constexpr double kBand = 1e-9;         // rounding band around the thresholds
 
 using Mat9 = Eigen::Matrix<double, 9, 9>;

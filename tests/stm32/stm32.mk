@@ -40,7 +40,7 @@ CHECK_TARGETS += stm32-test
 
 # The flash image follows FW_NODE_ID and FW_TICK_HZ and refuses values the
 # port cannot run (tests/stm32/build_vars.sh; rebuilds the port objects of
-# $(BUILD) twice, about 20 s, and leaves the default image).
+# $(BUILD) twice and leaves the default image).
 .PHONY: check-fw-build-vars
 check-fw-build-vars: firmware-need-arm
 	@sh tests/stm32/build_vars.sh "$(MAKE)" "$(BUILD)"

@@ -19,7 +19,7 @@ typedef struct stats {
 } stats;
 
 /* Residuals of a forward solution, from the library and from the test's own
- * evaluation, against the tolerance of the issue. */
+ * evaluation, against TOL_REL (testutil.h). */
 static void check_balances(const sparky_params *p, const sparky_input *in, sparky_direction dir,
                            sparky_mode mode, const sparky_state *st, stats *acc) {
   sparky_residual_report rep;
@@ -259,7 +259,7 @@ START_TEST(test_inverse_roundtrip) {
       /* Relative to |T|, or to the friction offset's torque equivalent
        * |a0/a1| when T is smaller than that: T = (a - a0)/a1 cancels a0, so
        * no formula can do better than eps |a0/a1|.  Tolerance 1e-12 (double)
-       * as the issue asks; float 1e-5, i.e. ~80 ulp of float, the same
+       * as tests/unit/unit.mk states; float 1e-5, i.e. ~80 ulp of float, the same
        * relative bound the float residuals meet. */
       sparky_linear lin;
       sparky_linearize(&p, &in, DIRS[d], SPARKY_MODE_PUSH, &lin);

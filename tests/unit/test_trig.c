@@ -66,7 +66,7 @@ START_TEST(test_trig_domain) {
                 e.at_sin, D(sparky_precision()));
   ck_assert_msg(e.max_cos <= D(sparky_precision()), "cos error %g at %.17g exceeds %g", e.max_cos,
                 e.at_cos, D(sparky_precision()));
-  /* the documented bounds are those of the issue (float ~1e-6, double ~1e-15) */
+  /* the bounds sparky.h documents for sparky_precision() (float ~1e-6, double ~1e-15) */
 #if SPARKY_REAL_IS_FLOAT
   ck_assert(D(sparky_precision()) <= 2e-6);
 #else

@@ -20,7 +20,7 @@
 
 /* ---- precision-dependent tolerances ---- */
 #if SPARKY_REAL_IS_FLOAT
-/** Residuals and equation checks, relative to the force scale (issue 2). */
+/** Residuals and equation checks, relative to the force scale (unit.mk's tolerances). */
 #define TOL_REL 1e-5L
 #define PRECISION_NAME "float"
 #else

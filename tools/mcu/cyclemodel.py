@@ -8,7 +8,7 @@ usage: cyclemodel.py SELFTEST.elf TRACE.log ICOUNT.log [--regs REGS.log]
        cyclemodel.py --calibrate
 
 qemu has no cycle model and no DWT, so `make firmware-report` measures
-instructions.  The budget of issue 6 is in cycles; this turns the stream of
+instructions.  The tick budget is in cycles; this turns the stream of
 executed instructions (qemu -singlestep -d exec,nochain: one "Trace" line per
 instruction) into two estimates per measured call, using the Cortex-M4 TRM
 r0p1 cycle counts ("Processor instruction timings", table 3-1, and the FPU's

@@ -20,7 +20,7 @@
 #   5. instructions per call of each hot function and of the core's tick
 #      (by kind of tick), measured on the emulated core (qemu -icount
 #      shift=10, SysTick);
-#   6. the budgets of issue 6, each MET or NOT MET; forward dynamics +
+#   6. the microcontroller budgets, each MET or NOT MET; forward dynamics +
 #      constraints is sparky_model_forward (parameters checked once, at a
 #      change, by sparky_model_init); the tick's budget is in cycles, judged
 #      on section 7's bracket: MET when the upper estimate of every tick
@@ -175,7 +175,7 @@ cyc_ok=0
 
 # ---- 6. budgets -------------------------------------------------------------------
 echo
-echo "== 6. budgets (issue 6)"
+echo "== 6. budgets"
 verdict() { if [ "$1" = 1 ]; then echo "MET"; else echo "NOT MET"; fi; }
 for v in fwd fwd_raw c_lin c_rng c_inv c_ev c_init tick_max tick_min tick_mean; do
   [ -n "${!v}" ] || printf -v "$v" '%s' 999999

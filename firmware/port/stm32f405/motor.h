@@ -7,7 +7,7 @@
  * board_motor_apply(), which a board port provides (PWM duty or the current
  * set-point of its FOC loop: torque / (k_t * gear)).  This port's default
  * board_motor_apply() is weak and only records, because the drive stage is
- * board-specific (the issue names no board); a board file overrides it.
+ * board-specific (no board is chosen for this port); a board file overrides it.
  * motor_output_safe() commands zero torque from any context (faults).
  */
 #ifndef STM32F405_MOTOR_H
