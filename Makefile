@@ -87,13 +87,14 @@ run:
 # beside another prints its output whole when it ends, and the last line
 # says how many suites passed (the runner also counts suites skipped on
 # request: its SPARKY_CHECK_SKIP_FILE is $(CHECK_SKIP_FILE).<suite>).
-# A program that does not build does not stop the check unless `all` fails:
-# the suite that needs it fails and says why.
+# A program that does not build does not stop the check unless `all` fails
+# (the plain pass): the suite that needs it fails and says why.
 CHECK_JOBS ?= 2
 CHECK_SKIP_FILE = $(abspath $(BUILD))/check-skipped
 check:
 	@$(MAKE) --no-print-directory deps
-	@$(MAKE) --no-print-directory -j$(CHECK_JOBS) -k $(CHECK_PREBUILD) || $(MAKE) --no-print-directory all
+	@$(MAKE) --no-print-directory -j$(CHECK_JOBS) -k $(CHECK_PREBUILD) || [ "$(SANITIZED_ONLY)" = 1 ] || \
+	  $(MAKE) --no-print-directory all
 	@CHECK_JOBS=$(CHECK_JOBS) CHECK_ALONE="$(CHECK_ALONE)" \
 	  mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_ORDER)
 
