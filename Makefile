@@ -121,11 +121,13 @@ SANITIZED_SUITES := check-unit check-reference check-cli-unit check-cli-e2e chec
 ifeq ($(SANITIZED_ONLY),1)
 CHECK_TARGETS := $(filter $(SANITIZED_SUITES),$(CHECK_TARGETS))
 endif
-# The Python venv (cantools, pinned) holds no code of ours that the
-# sanitizers instrument: the sanitized pass uses this tree's.
+# The Python venv (cantools, pinned) and the vcan VM's kernel (Debian's,
+# fetched once) hold no code of ours that the sanitizers instrument: the
+# sanitized pass uses this tree's.
 .PHONY: check-sanitize
 check-sanitize:
-	@$(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san FW_VENV=$(abspath $(FW_VENV)) check
+	@SPARKY_VCAN_CACHE=$${SPARKY_VCAN_CACHE:-$(abspath $(BUILD))/vcan/cache} \
+	  $(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san FW_VENV=$(abspath $(FW_VENV)) check
 
 # Suites that run by themselves, the machine otherwise idle (the others run
 # CHECK_JOBS at a time): those that time or count what they run or drive a
