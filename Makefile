@@ -82,15 +82,22 @@ run:
 	@$(MAKE) --no-print-directory deps
 	@$(MAKE) --no-print-directory run-main
 
-# Tests run one after another so their summaries stay readable; each runner
-# prints its own summary and the last line says how many suites passed
-# (mk/run-suites.sh, which also counts suites skipped on request: its
-# SPARKY_CHECK_SKIP_FILE is $(CHECK_SKIP_FILE)).
+# `make check`: the packages, then everything the suites run built on
+# CHECK_JOBS cores (all, and CHECK_BUILD below), then the suites
+# (mk/run-suites.sh): each runner prints its own summary, a suite that runs
+# beside another prints its output whole when it ends, and the last line
+# says how many suites passed (the runner also counts suites skipped on
+# request: its SPARKY_CHECK_SKIP_FILE is $(CHECK_SKIP_FILE).<suite>).
+# A program that does not build does not stop the check unless `all` fails
+# (the plain pass): the suite that needs it fails and says why.
+CHECK_JOBS ?= 2
 CHECK_SKIP_FILE = $(abspath $(BUILD))/check-skipped
 check:
 	@$(MAKE) --no-print-directory deps
-	@$(MAKE) --no-print-directory all
-	@mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_TARGETS)
+	@$(MAKE) --no-print-directory -j$(CHECK_JOBS) -k $(CHECK_PREBUILD) || [ "$(SANITIZED_ONLY)" = 1 ] || \
+	  $(MAKE) --no-print-directory all
+	@CHECK_JOBS=$(CHECK_JOBS) CHECK_ALONE="$(CHECK_ALONE)" \
+	  mk/run-suites.sh "$(MAKE)" "$(CHECK_SKIP_FILE)" $(CHECK_ORDER)
 
 # The suites of host code once more under AddressSanitizer + UndefinedBehaviorSanitizer,
 # in its own build tree ($(BUILD)-san), as the last suite of `make check` (so
@@ -105,15 +112,67 @@ endif
 # with the sanitizers.  The others would repeat the plain pass's verdict:
 # lint and clang builds, generated code, the Cortex-M4F image under qemu and
 # its counts, instruction counts under callgrind, the SUNDIALS 7 rebuild,
-# install, benchmarks, the fuzzers (which choose their own sanitizers).
+# install, benchmarks, the fuzzers (which choose their own sanitizers), and
+# check-memcheck, whose sanitized form (its commands run directly, ASan
+# checking them) is the same fuzz regression drivers over the same inputs
+# as check-fuzz-regress and a few CLI runs of the classes check-cli-e2e runs
+# by the hundred, both in this pass.
 SANITIZED_SUITES := check-unit check-reference check-cli-unit check-cli-e2e check-cli-docs check-firmware \
-                    stm32-test check-vcan check-fuzz-regress check-memcheck
+                    stm32-test check-vcan check-fuzz-regress
 ifeq ($(SANITIZED_ONLY),1)
 CHECK_TARGETS := $(filter $(SANITIZED_SUITES),$(CHECK_TARGETS))
 endif
+# The Python venv (cantools, pinned) and the vcan VM's kernel (Debian's,
+# fetched once) hold no code of ours that the sanitizers instrument: the
+# sanitized pass uses this tree's.
 .PHONY: check-sanitize
 check-sanitize:
-	@$(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san check
+	@SPARKY_VCAN_CACHE=$${SPARKY_VCAN_CACHE:-$(abspath $(BUILD))/vcan/cache} \
+	  $(MAKE) --no-print-directory SANITIZE=1 SANITIZED_ONLY=1 BUILD=$(BUILD)-san FW_VENV=$(abspath $(FW_VENV)) check
+
+# Suites that run by themselves, the machine otherwise idle (the others run
+# CHECK_JOBS at a time): those that time or count what they run or drive a
+# real-time bus (bench smoke, the qemu runs of the Cortex-M4F images, the
+# callgrind counts, the vcan VM), those that use every core themselves
+# (check-fuzz: its targets two at a time; check-sanitize: its own suites),
+# and check-fw-build-vars, which rebuilds the flash image the others read.
+CHECK_ALONE := check-bench-smoke firmware-test check-mcu-fixed-cost fixed-cost check-fuzz \
+               check-fw-build-vars check-vcan check-sanitize
+# The order: the suites that run alone first, then the others (the longest,
+# which use two cores themselves at times, at the head), check-sanitize last.
+CHECK_LONG := check-lint check-cli-sundials7
+CHECK_ORDER = $(filter-out check-sanitize,$(filter $(CHECK_ALONE),$(CHECK_TARGETS))) \
+              $(filter $(CHECK_LONG),$(CHECK_TARGETS)) \
+              $(filter-out $(CHECK_ALONE) $(CHECK_LONG),$(CHECK_TARGETS)) \
+              $(filter check-sanitize,$(CHECK_TARGETS))
+
+# What each suite runs, built before the first suite on CHECK_JOBS cores (a
+# suite builds what it needs itself as well: a program missing here costs
+# time, not a check).  The sanitized pass builds only its suites' programs.
+CHECK_BUILD_check-bench-smoke := $(BENCH_BINS) $(BENCH_STAMP)
+CHECK_BUILD_check-proto := $(FW_VENV)/.cantools-ok
+CHECK_BUILD_firmware-test := $(FW_TEST_ELF) $(FW_QEMU_ELF) $(FW_ELF)
+CHECK_BUILD_check-mcu-fixed-cost := $(FW_TEST_ELF) $(FW_ELF)
+CHECK_BUILD_check-cli-unit := $(CLI_TEST_BIN)
+CHECK_BUILD_check-cli-e2e := $(BIN)/sparky-dyn
+CHECK_BUILD_check-cli-docs := $(BIN)/sparky-dyn $(if $(filter 1,$(SANITIZE)),,python)
+CHECK_BUILD_check-firmware := $(FWT_BUILD)/test_firmware $(FWT_BUILD)/test_firmware_f32 $(FWT_BUILD)/arm/.ok \
+                              $(BIN)/sparky-dyn $(BIN)/sparky-fw $(FW_VENV)/.cantools-ok
+CHECK_BUILD_fixed-cost := $(FC_DRIVER_D) $(FC_DRIVER_F)
+CHECK_BUILD_check-fuzz-regress := $(FUZZ_REGRESS_BINS)
+CHECK_BUILD_check-fuzz := $(FUZZ_BINS)
+CHECK_BUILD_check-clang := $(CLANG_LIB_OBJ)
+CHECK_BUILD_check-memcheck := $(MEMCHECK_DEPS)
+CHECK_BUILD_check-reference := $(REF_BIN)
+CHECK_BUILD_stm32-test := $(STM32T_BIN) $(STM32T_IWDG_BIN) $(STM32T_TICK_BIN) $(STM32T_FLASH_BIN)
+CHECK_BUILD_check-unit := $(UNIT_BIN_D) $(UNIT_BIN_F)
+CHECK_BUILD_check-lib-symbols := $(SPARKY_A) $(SPARKY_F32_A) $(SPARKY_SO) $(SPARKY_F32_SO)
+CHECK_BUILD_check-vcan := $(VCAN_DEPS)
+CHECK_BUILD_check-python := python $(BIN)/sparky-dyn $(SPARKY_F32_A)
+CHECK_BUILD_check-full-mujoco := $(BIN)/sparky-dyn $(BENCH_STAMP)
+CHECK_BUILD_check-cli-gains := $(GAINS_TEST_BIN)
+CHECK_BUILD := $(sort $(foreach t,$(CHECK_TARGETS),$(CHECK_BUILD_$(t))))
+CHECK_PREBUILD := $(if $(filter 1,$(SANITIZED_ONLY)),,all) $(CHECK_BUILD)
 
 install: all $(INSTALL_TARGETS)
 
