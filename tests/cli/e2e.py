@@ -3505,7 +3505,9 @@ def test_simulate_full_initial_state(d):
           "simulate --model full --gap0 0.02: the hand meets the box, an impact where the gap closes (%d %r %r)"
           % (rc, [(r["t"], r["gap"], r["event"]) for r in meet[:2]], err.strip()[-300:]))
     # at gap 0 a hand moving into the face starts with an impact; one moving away is a valid start
-    rc, out, err = run(base + ["--v0", "0.2", "--box-v0", "0"])
+    # (0.1 m/s: at 0.2 m/s the strike's impulse would lift the wheels off the floor, a hop
+    # beyond the impact's bound, which ends as no consistent outcome: docs/model.md 10.6)
+    rc, out, err = run(base + ["--v0", "0.1", "--box-v0", "0"])
     rows = list(csv.DictReader(io.StringIO(out)))
     check(rows and rows[0]["hand"] == "separated" and rows[1]["event"] == "impact" and float(rows[1]["t"]) == 0
           and rows[1]["hand"] != "separated",
