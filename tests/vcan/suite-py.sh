@@ -2,7 +2,7 @@
 # the Python package's client (sparky.can.Node over python-can's socketcan
 # interface, tests/vcan/py_node.py) against the firmware.  SPARKY_PY is the
 # interpreter of a venv that has the package, python-can and cantools
-# (build/venv; in the VM, a copy of it at the same path).
+# (build/venv; in the VM, a copy of it at /opt/sparky/venv, see vm.sh).
 test_python_node() {
     name=py-sparky-can-node
     t0=$(uptime_cs)

@@ -120,30 +120,37 @@ vm_add_libs() {
 VM_PY_PACKAGES="sparky numpy numpy.libs can cantools bitstruct textparser argparse_addons.py
 crccheck wrapt packaging typing_extensions.py"
 
+# The venv's place in the VM: not at its host path, which may lie under
+# /tmp (a fresh clone's build), where the VM's /init mounts a tmpfs.
+VM_PY_VENV=/opt/sparky/venv
+
 # vm_add_python: the venv of SPARKY_PY (its pyvenv.cfg and the interpreter,
-# copied), the base installation's standard library without its tests, GUI
-# and build parts, and VM_PY_PACKAGES, all at their host paths, with the
-# shared libraries of every extension module.  The VM has no network: all
-# of it is in the initramfs.
+# copied) at VM_PY_VENV with VM_PY_PACKAGES in its site-packages, and the
+# base installation's standard library without its tests, GUI and build
+# parts at its host path, with the shared libraries of every extension
+# module.  The VM has no network: all of it is in the initramfs.
 vm_add_python() {
-    local venv stdlib site p f
+    local venv stdlib site vsite p f
     venv=$(cd "$(dirname "$SPARKY_PY")/.." && pwd)
     [ -f "$venv/pyvenv.cfg" ] || vm_fail "$SPARKY_PY is not in a venv (no pyvenv.cfg)" || return 1
     stdlib=$("$SPARKY_PY" -c 'import sysconfig; print(sysconfig.get_path("stdlib"))') &&
         site=$("$SPARKY_PY" -c 'import sysconfig; print(sysconfig.get_path("purelib"))') ||
         vm_fail "$SPARKY_PY does not run" || return 1
-    vm_add_program "$SPARKY_PY" "$venv/bin/python3" || return 1
-    cp "$venv/pyvenv.cfg" "$VM_ROOT$venv/" || vm_fail "cannot copy $venv/pyvenv.cfg" || return 1
-    mkdir -p "$VM_ROOT$stdlib" "$VM_ROOT$site" || vm_fail "cannot create $VM_ROOT$stdlib" || return 1
+    case "$stdlib" in /tmp/*) vm_fail "the standard library $stdlib is under /tmp, which the VM mounts over" || return 1 ;; esac
+    case "$site" in "$venv"/*) vsite=$VM_PY_VENV/${site#"$venv"/} ;;
+    *) vm_fail "$SPARKY_PY's site-packages $site is not inside its venv $venv" || return 1 ;; esac
+    vm_add_program "$SPARKY_PY" "$VM_PY_VENV/bin/python3" || return 1
+    cp "$venv/pyvenv.cfg" "$VM_ROOT$VM_PY_VENV/" || vm_fail "cannot copy $venv/pyvenv.cfg" || return 1
+    mkdir -p "$VM_ROOT$stdlib" "$VM_ROOT$vsite" || vm_fail "cannot create $VM_ROOT$stdlib" || return 1
     (cd "$stdlib" && tar -cf - --exclude=./test --exclude=./idlelib --exclude=./tkinter \
         --exclude=./ensurepip --exclude=./lib2to3 --exclude=./turtledemo --exclude='./config-*' \
         --exclude=./site-packages .) | (cd "$VM_ROOT$stdlib" && tar -xf -) ||
         vm_fail "cannot copy the standard library $stdlib" || return 1
     for p in $VM_PY_PACKAGES; do
         [ -e "$site/$p" ] || vm_fail "$site/$p is missing (make python)" || return 1
-        cp -a "$site/$p" "$VM_ROOT$site/" || vm_fail "cannot copy $site/$p" || return 1
+        cp -a "$site/$p" "$VM_ROOT$vsite/" || vm_fail "cannot copy $site/$p" || return 1
     done
-    for f in $(find "$stdlib/lib-dynload" -name '*.so') $(cd "$VM_ROOT$site" && find . -name '*.so*'); do
+    for f in $(find "$stdlib/lib-dynload" -name '*.so') $(cd "$VM_ROOT$vsite" && find . -name '*.so*'); do
         case "$f" in ./*) f="$site/${f#./}" ;; esac
         vm_add_libs "$f" || return 1
     done
@@ -204,7 +211,7 @@ vm_prepare() {
         echo "SPARKY_FW=${SPARKY_FW:+/opt/sparky/bin/sparky-fw}"
         echo "SPARKY_DYN=${SPARKY_DYN:+/opt/sparky/bin/sparky-dyn}"
         echo "DBC_FILE=${DBC:+/opt/sparky/tests/sparky.dbc}"
-        echo "SPARKY_PY=${SPARKY_PY:+$(cd "$(dirname "$SPARKY_PY")/.." && pwd)/bin/python3}"
+        echo "SPARKY_PY=${SPARKY_PY:+$VM_PY_VENV/bin/python3}"
     } > "$VM_ROOT/opt/sparky/tests/env" || return 1
     (cd "$VM_ROOT" && find . -print0 | LC_ALL=C sort -z | cpio --null -o -H newc --quiet | gzip -1 > "$VM_INITRD.tmp") ||
         vm_fail "cannot build the initramfs" || return 1
