@@ -320,6 +320,19 @@ int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_ful
               "--ctrl-velocity");
     return CLI_USAGE;
   }
+  if (c->plot != NULL || c->gnuplot != NULL) {
+    cli_error("simulate: --controller writes its rows only: --plot and --gnuplot are not drawn "
+              "for the closed loop (plot the CSV)");
+    return CLI_USAGE;
+  }
+  for (int i = 0; i < SFI_COUNT; ++i) {
+    if (full->init.given[i]) {
+      cli_error("simulate: --controller starts balanced at rest from --x0 --v0 --phi: not with "
+                "--%s",
+                sim_full_init_names[i]);
+      return CLI_USAGE;
+    }
+  }
   gains_file g;
   char err[8192];
   if (gains_read_file(o->controller, &g, err, sizeof err) != 0) {

@@ -3435,7 +3435,9 @@ def test_simulate_closed(d):
                           (base + ["--ctrl-delay", "65"], ["--ctrl-delay"]),
                           (base + ["--imu-noise", "-1"], ["--imu-noise"]),
                           (base + ["--ctrl-stop-at", "2"], ["--ctrl-stop-at needs --ctrl-velocity"]),
-                          (base + ["--torque", "3"], ["--controller runs the robot alone"])]:
+                          (base + ["--torque", "3"], ["--controller runs the robot alone"]),
+                          (base + ["--plot", os.path.join(d, "closed.png")], ["--plot and --gnuplot are not drawn"]),
+                          (base + ["--gap0", "0.1"], ["not with --gap0"])]:
         expect_usage(args, needles, " ".join(args[4:] if len(args) > 4 else args), d, out_name="closed-bad.csv")
 
 
