@@ -59,6 +59,22 @@ def test_version_is_the_firmware_and_the_dbc(rig: tuple[sc.Node, sc.SimulatedNod
     assert v.build_id == 0xABCDEF
 
 
+def test_a_request_is_not_answered_by_what_was_queued_before_it() -> None:
+    ch = f"sparky-stale-{next(_channels)}"
+    host, nb, other = (can.Bus(interface="virtual", channel=ch) for _ in range(3))
+    stale = sc.database().get_message_by_name("Version").encode(
+        {"ProtocolMajor": 0, "ProtocolMinor": 0, "FirmwareMajor": 0, "FirmwareMinor": 0,
+         "FirmwarePatch": 0, "BuildId": 0x123456})
+    try:
+        other.send(can.Message(arbitration_id=sc.frame_id(5, "Version"), data=stale,
+                               is_extended_id=False))
+        with sc.SimulatedNode(nb, node_id=5, build_id=0xABCDEF):
+            assert sc.Node(host, 5, timeout=1.0).version().build_id == 0xABCDEF
+    finally:
+        for b in (host, nb, other):
+            b.shutdown()
+
+
 def test_state_machine_and_torque(rig: tuple[sc.Node, sc.SimulatedNode, can.BusABC]) -> None:
     node, sim, host = rig
     assert sim.state == "idle" and sim.torque == 0.0

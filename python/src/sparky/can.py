@@ -239,6 +239,11 @@ def decode_telemetry(message: str, data: bytes) -> tuple[dict[str, float], set[s
     return values, invalid, saturated
 
 
+# Frames dropped at most before a request: a few times a SocketCAN socket's
+# default receive queue.
+_DROP_QUEUED_MAX = 4096
+
+
 class Node:
     """A client of one motor controller node.
 
@@ -255,6 +260,9 @@ class Node:
     -----
     The Node reads the bus while it waits for an answer and drops the frames
     that are not that answer; iterate :meth:`telemetry` for the stream.
+    Before each request it also drops the frames already queued on the bus:
+    none of them can be the answer, and on a SocketCAN socket whose receive
+    queue a slow host let fill, the kernel would drop the answer instead.
     """
 
     def __init__(self, bus: can.BusABC, node_id: int, *, timeout: float = 0.5) -> None:
@@ -277,6 +285,18 @@ class Node:
         nid = self.node_id if node_id is None else node_id
         fid = 0 if message == "EstopBroadcast" else nid << 5 | (msg.frame_id & 0x1F)
         self.bus.send(can.Message(arbitration_id=fid, data=data, is_extended_id=False))
+
+    def _drop_queued(self) -> None:
+        """Read away what the bus holds now, up to a bound (a bus whose
+        traffic outpaces this loop would otherwise hold it forever)."""
+        for _ in range(_DROP_QUEUED_MAX):
+            if self.bus.recv(timeout=0.0) is None:
+                return
+
+    def _request(self, message: str, signals: Mapping[str, Any]) -> None:
+        """Send a frame that the node answers: the queue dropped first."""
+        self._drop_queued()
+        self._send(message, signals)
 
     def _wait(self, message: str, match: Any = None, timeout: float | None = None) -> dict[str, Any]:
         """The next frame `message` of this node (that `match` accepts), decoded."""
@@ -316,7 +336,7 @@ class Node:
             signals["AccelSetpoint" if mode == 2 else "TorqueSetpoint"] = setpoint
             signals["Theta"] = theta
             signals["Phi"] = phi
-        self._send("Command", signals)
+        (self._request if wait_reply else self._send)("Command", signals)
         self._seq = seq
         if wait_reply:
             return self._wait("TelemetryTorque", lambda d: d["CmdSeqEcho"] == seq)
@@ -383,7 +403,7 @@ class Node:
 
     def version(self) -> Version:
         """VersionGet, and the node's Version."""
-        self._send("VersionGet", {"Token": self._next_token()})
+        self._request("VersionGet", {"Token": self._next_token()})
         d = self._wait("Version")
         return Version((int(d["ProtocolMajor"]), int(d["ProtocolMinor"])),
                        (int(d["FirmwareMajor"]), int(d["FirmwareMinor"]),
@@ -400,9 +420,9 @@ class Node:
     def _param(self, d: ParamDesc, write: bool, value: float = 0.0) -> float:
         token = self._next_token()
         if write:
-            self._send("ParamSet", {"ParamId": d.id, "Token": token, "Value": value})
+            self._request("ParamSet", {"ParamId": d.id, "Token": token, "Value": value})
         else:
-            self._send("ParamGet", {"ParamId": d.id, "Token": token})
+            self._request("ParamGet", {"ParamId": d.id, "Token": token})
         try:
             r = self._wait("ParamReply", lambda x: x["Token"] == token and x["ParamId"] == d.id)
         except NodeTimeout:
@@ -497,7 +517,7 @@ class Node:
     def _store(self, op: str, timeout: float | None) -> Stored:
         token = self._next_token()
         code = _STORE_OPS[op]
-        self._send("ParamSave" if op == "save" else "ParamErase", {"Token": token})
+        self._request("ParamSave" if op == "save" else "ParamErase", {"Token": token})
         wait = STORE_TIMEOUT_S if timeout is None else float(timeout)
         try:
             r = self._wait("ParamStoreReply", lambda x: x["Token"] == token and x["Op"] == code,
