@@ -88,6 +88,7 @@ static int fmt_heartbeat(const uint8_t *d, char *buf, size_t n) {
   case 0: ADD(" ControlMode=%s%s", "idle", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
   case 1: ADD(" ControlMode=%s%s", "torque", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
   case 2: ADD(" ControlMode=%s%s", "accel", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
+  case 3: ADD(" ControlMode=%s%s", "velocity", range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
   default: ADD(" ControlMode=%lld%s", (long long)m.control_mode, range_mark(&bad, sparky_can_heartbeat_control_mode_is_in_range(m.control_mode))); break;
   }
   ADD(" WatchdogExpired=%llu%s", (unsigned long long)m.watchdog_expired, range_mark(&bad, sparky_can_heartbeat_watchdog_expired_is_in_range(m.watchdog_expired)));
@@ -110,6 +111,7 @@ static int fmt_command(const uint8_t *d, char *buf, size_t n) {
   case 0: ADD(" Mode=%s%s", "idle", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
   case 1: ADD(" Mode=%s%s", "torque", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
   case 2: ADD(" Mode=%s%s", "accel", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
+  case 3: ADD(" Mode=%s%s", "velocity", range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
   default: ADD(" Mode=%lld%s", (long long)m.mode, range_mark(&bad, sparky_can_command_mode_is_in_range(m.mode))); break;
   }
   switch ((long long)m.contact_mode) {
@@ -130,6 +132,9 @@ static int fmt_command(const uint8_t *d, char *buf, size_t n) {
   }
   if (m.mode == 2) {
     ADD(" AccelSetpoint=%.6gm/s^2%s", (double)sparky_can_command_accel_setpoint_decode(m.accel_setpoint), range_mark(&bad, sparky_can_command_accel_setpoint_is_in_range(m.accel_setpoint)));
+  }
+  if (m.mode == 3) {
+    ADD(" VelocitySetpoint=%.6gm/s%s", (double)sparky_can_command_velocity_setpoint_decode(m.velocity_setpoint), range_mark(&bad, sparky_can_command_velocity_setpoint_is_in_range(m.velocity_setpoint)));
   }
   if (m.mode == 1 || m.mode == 2) {
     ADD(" Theta=%.6grad%s", (double)sparky_can_command_theta_decode(m.theta), range_mark(&bad, sparky_can_command_theta_is_in_range(m.theta)));
@@ -195,6 +200,11 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 54: ADD(" ParamId=%s%s", "sensors_required", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 55: ADD(" ParamId=%s%s", "K_x", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 56: ADD(" ParamId=%s%s", "K_v", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 57: ADD(" ParamId=%s%s", "K_phi", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 58: ADD(" ParamId=%s%s", "K_phi_dot", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 59: ADD(" ParamId=%s%s", "ctrl_accel_max", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
@@ -248,6 +258,11 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 54: ADD(" ParamId=%s%s", "sensors_required", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 55: ADD(" ParamId=%s%s", "K_x", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 56: ADD(" ParamId=%s%s", "K_v", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 57: ADD(" ParamId=%s%s", "K_phi", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 58: ADD(" ParamId=%s%s", "K_phi_dot", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 59: ADD(" ParamId=%s%s", "ctrl_accel_max", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
@@ -300,6 +315,11 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   case 52: ADD(" ParamId=%s%s", "div_tick_stats", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 53: ADD(" ParamId=%s%s", "div_counters", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 54: ADD(" ParamId=%s%s", "sensors_required", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 55: ADD(" ParamId=%s%s", "K_x", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 56: ADD(" ParamId=%s%s", "K_v", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 57: ADD(" ParamId=%s%s", "K_phi", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 58: ADD(" ParamId=%s%s", "K_phi_dot", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 59: ADD(" ParamId=%s%s", "ctrl_accel_max", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));

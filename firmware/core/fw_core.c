@@ -175,6 +175,9 @@ static void raise_fault(fw_core *c, fw_fault code, uint32_t detail) {
   if (!c->ramping) {
     c->torque_Nm = R(0.0);
   }
+  if (code != FW_FAULT_WATCHDOG && code != FW_FAULT_BUS_OFF) {
+    c->balancing = 0u; /* blind or numerically lost: the balanced stop cannot go on */
+  }
 }
 
 /* Clear every latched fault whose condition is gone; returns the remaining bits. */
@@ -187,7 +190,7 @@ static uint8_t clear_faults(fw_core *c) {
     int still = (code == FW_FAULT_PARAMS &&
                  (fw_model_check(&c->params) != 0u || fw_config_check(&c->cfg) != 0)) ||
                 (code == FW_FAULT_BUS_OFF && c->bus.bus_off) ||
-                (code == FW_FAULT_SENSOR && c->cfg.sensors_required &&
+                (code == FW_FAULT_SENSOR && (c->cfg.sensors_required || c->balancing) &&
                  c->sens_fresh != (FW_SENSOR_IMU | FW_SENSOR_WHEEL));
     if (!still) {
       c->fault_bits = (uint8_t)(c->fault_bits & ~bit);
@@ -243,7 +246,7 @@ static void apply_setpoint(const fw_command *cmd, fw_eval *out) {
   }
   out->flags = flags & SPARKY_FLAGS_INVALID;
   out->torque_req_Nm = req;
-  if (cmd->mode == FW_MODE_IDLE || out->flags != 0u) {
+  if (cmd->mode == FW_MODE_IDLE || cmd->mode == FW_MODE_VELOCITY || out->flags != 0u) {
     out->torque_Nm = R(0.0);
     out->limiter_bits = 0u;
     return;
@@ -287,6 +290,7 @@ static int unpacked(fw_core *c, int rc) {
 static void go_estop(fw_core *c) {
   c->state = FW_STATE_ESTOP;
   c->ramping = 0u;
+  c->balancing = 0u;
   c->torque_Nm = R(0.0);
   c->cmd.mode = FW_MODE_IDLE;
   /* This tick's Commands came before the stop: rejected (state) now, so that
@@ -301,6 +305,7 @@ static void go_estop(fw_core *c) {
 static void to_idle(fw_core *c) {
   c->state = FW_STATE_IDLE;
   c->ramping = 0u;
+  c->balancing = 0u;
   c->torque_Nm = R(0.0);
   c->cmd.mode = FW_MODE_IDLE;
   c->have_seq = 0u;
@@ -321,14 +326,21 @@ static void handle_command(fw_core *c, const uint8_t *data) {
     return;
   }
   fw_command cmd = c->cmd;
-  if (m.mode > FW_MODE_ACCEL || !sparky_can_command_contact_mode_is_in_range(m.contact_mode) ||
+  if (m.mode > FW_MODE_VELOCITY || !sparky_can_command_contact_mode_is_in_range(m.contact_mode) ||
       !sparky_can_command_direction_is_in_range(m.direction)) {
     reject(c, FW_REJ_RANGE);
     return;
   }
   cmd.mode = m.mode;
   cmd.seq = m.seq;
-  if (m.mode != FW_MODE_IDLE) {
+  if (m.mode == FW_MODE_VELOCITY) {
+    /* the robot alone: the configuration of the setpoint before is kept */
+    if (!sparky_can_command_velocity_setpoint_is_in_range(m.velocity_setpoint)) {
+      reject(c, FW_REJ_RANGE);
+      return;
+    }
+    cmd.setpoint = (sparky_real)sparky_can_command_velocity_setpoint_decode(m.velocity_setpoint);
+  } else if (m.mode != FW_MODE_IDLE) {
     int ok =
         sparky_can_command_theta_is_in_range(m.theta) && sparky_can_command_phi_is_in_range(m.phi);
     if (m.mode == FW_MODE_TORQUE) {
@@ -431,7 +443,28 @@ static void evaluate_setpoint(fw_core *c, const fw_command *cmd) {
   c->out_cached = 1u;
 }
 
+/* The measurements of the controller: the last valid sensor samples. */
+static sparky_ctrl_meas ctrl_meas(const fw_core *c) {
+  sparky_ctrl_meas z;
+  z.x_m = c->sens.wheel_pos_m;
+  z.v_mps = c->sens.wheel_vel_mps;
+  z.phi_rad = c->sens.pitch_rad;
+  z.phi_dot_radps = c->sens.pitch_rate_radps;
+  return z;
+}
+
+/* Velocity mode begins: at rest in balance where the robot stands. */
+static void start_closed_loop(fw_core *c) {
+  sparky_ctrl_meas z = ctrl_meas(c);
+  sparky_ctrl_reset(&c->ctrl, &z);
+  (void)sparky_ctrl_set_phase(&c->ctrl, SPARKY_CTRL_DRIVE);
+  c->sens_on = 1u;
+}
+
 static void accept_command(fw_core *c, const fw_command *cmd) {
+  if (cmd->mode == FW_MODE_VELOCITY && c->cmd.mode != FW_MODE_VELOCITY) {
+    start_closed_loop(c);
+  }
   c->cmd = *cmd;
   c->have_seq = 1u;
   c->last_cmd_us = c->now_us;
@@ -468,7 +501,8 @@ static void commit_command(fw_core *c) {
     if (!c->out_cached || !same_setpoint(&c->out_cmd, cmd)) {
       evaluate_setpoint(c, cmd);
     }
-    if (cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) {
+    if ((cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) ||
+        (cmd->mode == FW_MODE_VELOCITY && !c->ctrl_ok)) {
       reject(c, FW_REJ_RANGE);
       continue;
     }
@@ -498,6 +532,69 @@ static void send_param_reply(fw_core *c, uint8_t id, uint8_t token, fw_param_sta
   send_frame(c, SPARKY_CAN_PARAM_REPLY_FRAME_ID, sparky_can_param_reply_pack(d, &r, sizeof d), d);
 }
 
+/* ------------------------------------------------------------------------ */
+/* The closed loop's configuration                                          */
+/* ------------------------------------------------------------------------ */
+
+/* Coefficients a[0..3] of det(sI - M) = s^4 + a3 s^3 + a2 s^2 + a1 s + a0
+ * (Faddeev-LeVerrier). */
+static void char_poly4(sparky_real M[4][4], sparky_real a[4]) {
+  sparky_real N[4][4] = {{R(0.0)}}, P[4][4];
+  sparky_real ck = R(1.0);
+  for (int k = 1; k <= 4; ++k) {
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        N[i][j] += (i == j) ? ck : R(0.0);
+      }
+    }
+    sparky_real tr = R(0.0);
+    for (int i = 0; i < 4; ++i) {
+      for (int j = 0; j < 4; ++j) {
+        sparky_real s = R(0.0);
+        for (int l = 0; l < 4; ++l) {
+          s += M[i][l] * N[l][j];
+        }
+        P[i][j] = s;
+      }
+      tr += P[i][i];
+    }
+    ck = -tr / (sparky_real)k;
+    a[4 - k] = ck;
+    memcpy(N, P, sizeof N);
+  }
+}
+
+/* 1 when u = -K z stabilises the plant about balance: every root of the
+ * closed loop's characteristic polynomial in the open left half plane
+ * (Routh-Hurwitz for a quartic).  Zero gains never do. */
+static int gains_stabilise(const sparky_ctrl_plant *pl, const sparky_real K[4]) {
+  sparky_real M[4][4], a[4];
+  for (int i = 0; i < 4; ++i) {
+    for (int j = 0; j < 4; ++j) {
+      M[i][j] = pl->A[i][j] - pl->B[i] * K[j];
+    }
+  }
+  char_poly4(M, a);
+  return a[3] > R(0.0) && a[2] > R(0.0) && a[1] > R(0.0) && a[0] > R(0.0) &&
+         a[3] * a[2] - a[1] > R(0.0) &&
+         a[3] * a[2] * a[1] - a[1] * a[1] - a[3] * a[3] * a[0] > R(0.0);
+}
+
+/* The controller's constants from the parameters in force and the gains in
+ * cfg, at the tick rate; ctrl_ok says whether velocity mode may start.
+ * Called whenever a parameter changes (not per tick). */
+static void configure_ctrl(fw_core *c) {
+  sparky_full_model fm;
+  sparky_body_params b;
+  sparky_ctrl_plant pl;
+  sparky_body_params_default(&c->params, &b);
+  uint32_t bad = sparky_full_model_init(&fm, &c->params, &b);
+  bad |= sparky_ctrl_config_init(&c->ctrl_cfg, &fm, c->cfg.ctrl_K, (sparky_real)c->cfg.tick_hz);
+  bad |= sparky_ctrl_plant_linear(&fm, &pl);
+  c->ctrl_cfg.accel_max_mps2 = c->cfg.ctrl_accel_max_mps2;
+  c->ctrl_ok = (uint8_t)(bad == 0u && gains_stabilise(&pl, c->cfg.ctrl_K));
+}
+
 static void handle_param_set(fw_core *c, const uint8_t *data) {
   struct sparky_can_param_set_t m;
   if (!unpacked(c, sparky_can_param_set_unpack(&m, data, 8))) {
@@ -519,6 +616,7 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
     if (fw_param_is_model(m.param_id)) {
       model_replaced(c);
     }
+    configure_ctrl(c);
     break;
   case FW_PARAM_NOT_FINITE: reject(c, FW_REJ_NOT_FINITE); break;
   case FW_PARAM_WRONG_STATE: reject(c, FW_REJ_STATE); break;
@@ -787,9 +885,16 @@ static uint32_t sensor_detail(const fw_core *c) {
 
 /* Step 5b: a node that needs its sensors cannot go on without them.  The
  * tick's rejected samples are forgotten after it. */
+static int closed_loop(const fw_core *c) {
+  return (c->state == FW_STATE_ACTIVE && c->cmd.mode == FW_MODE_VELOCITY) || c->balancing;
+}
+
+static int sensors_needed(const fw_core *c) {
+  return (c->cfg.sensors_required && c->state == FW_STATE_ACTIVE) || closed_loop(c);
+}
+
 static void check_sensors(fw_core *c) {
-  if (c->cfg.sensors_required && c->state == FW_STATE_ACTIVE &&
-      c->sens_fresh != (FW_SENSOR_IMU | FW_SENSOR_WHEEL)) {
+  if (sensors_needed(c) && c->sens_fresh != (FW_SENSOR_IMU | FW_SENSOR_WHEEL)) {
     raise_fault(c, FW_FAULT_SENSOR, sensor_detail(c));
     c->cmd.mode = FW_MODE_IDLE;
   }
@@ -983,6 +1088,15 @@ static void send_counters(fw_core *c) {
   send_frame(c, SPARKY_CAN_COUNTERS_FRAME_ID, sparky_can_counters_pack(d, &ct, sizeof d), d);
 }
 
+/* What clamps the torque now: the controller's limit in closed loop. */
+static uint32_t limiter_bits(const fw_core *c) {
+  return closed_loop(c) ? c->ctrl_out.limit_bits : c->out.limiter_bits;
+}
+
+static sparky_real torque_requested(const fw_core *c) {
+  return closed_loop(c) ? c->ctrl_out.command_Nm : c->out.torque_req_Nm;
+}
+
 static void send_heartbeat_group(fw_core *c) {
   uint8_t d[8];
 
@@ -994,7 +1108,7 @@ static void send_heartbeat_group(fw_core *c) {
   hb.hb_seq = c->hb_seq++;
   hb.cmd_seq_echo = c->cmd.seq;
   hb.fault_bits = c->fault_bits;
-  hb.limiter_bits = (uint16_t)(c->out.limiter_bits & 0x3FFFu);
+  hb.limiter_bits = (uint16_t)(limiter_bits(c) & 0x3FFFu);
   hb.uptime = (uint16_t)((c->uptime_ms / 100u) & 0xFFFFu);
   send_frame(c, SPARKY_CAN_HEARTBEAT_FRAME_ID, sparky_can_heartbeat_pack(d, &hb, sizeof d), d);
 
@@ -1039,7 +1153,7 @@ static void send_telemetry_torque(fw_core *c) {
   memset(&t, 0, sizeof t);
   t.torque_applied = FW_ENC_TORQUE_APPLIED(sat(c->torque_Nm, TORQUE_LIM));
   t.torque_requested =
-      or_invalid(eval_valid(c), FW_ENC_TORQUE_REQUESTED(sat(c->out.torque_req_Nm, TORQUE_LIM)));
+      or_invalid(eval_valid(c), FW_ENC_TORQUE_REQUESTED(sat(torque_requested(c), TORQUE_LIM)));
   t.accel_predicted = or_invalid(fwd_valid(s), FW_ENC_ACCEL_PREDICTED(sat(s->a_mps2, ACCEL_LIM)));
   t.cmd_seq_echo = c->cmd.seq;
   t.tlm_seq = c->tlm_seq++;
@@ -1170,6 +1284,10 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
   cfg.reply_on_command = 0u;
   cfg.boot_node_id = 0u;
   cfg.sensors_required = 0u;
+  for (unsigned k = 0; k < 4u; ++k) {
+    cfg.ctrl_K[k] = R(0.0);
+  }
+  cfg.ctrl_accel_max_mps2 = R(0.5);
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
     cfg.div[k] = 1u;
   }
@@ -1204,6 +1322,7 @@ void fw_core_params_changed(fw_core *c) {
    * SPARKY_FLAG_PARAMS; the fault itself comes from fw_model_check_bits(). */
   (void)sparky_model_init(&c->model, &c->params);
   model_replaced(c);
+  configure_ctrl(c);
 }
 
 static void boot(fw_core *c) {
@@ -1293,8 +1412,14 @@ static void watchdog(fw_core *c) {
   if (c->state == FW_STATE_ACTIVE) {
     c->wd_expired = 1u;
     uint32_t age32 = age_us > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)age_us;
+    int was_closed = c->cmd.mode == FW_MODE_VELOCITY;
     raise_fault(c, FW_FAULT_WATCHDOG, age32 / 1000u); /* 32-bit division: hardware on the MCU */
     c->cmd.mode = FW_MODE_IDLE;
+    if (was_closed) {
+      /* a balancing robot falls at torque 0: stop, balancing (fw_core.h) */
+      c->balancing = 1u;
+      c->ramping = 0u;
+    }
   }
 }
 
@@ -1323,8 +1448,31 @@ const sparky_state *fw_core_forward(fw_core *c) {
   return &c->st;
 }
 
+/* One sample of the closed loop (velocity mode, balanced stop). */
+static void control_closed_loop(fw_core *c) {
+  sparky_ctrl_meas z = ctrl_meas(c);
+  sparky_ctrl_setpoint sp;
+  memset(&sp, 0, sizeof sp);
+  sp.v_mps = c->balancing ? R(0.0) : c->cmd.setpoint;
+  uint32_t f = sparky_ctrl_step(&c->ctrl_cfg, &c->ctrl, &z, &sp, &c->ctrl_out);
+  if (f & SPARKY_FLAGS_INVALID) {
+    raise_fault(c, FW_FAULT_NUMERIC, f);
+    c->cmd.mode = FW_MODE_IDLE;
+    c->torque_Nm = R(0.0);
+    return;
+  }
+  c->torque_Nm = c->ctrl_out.torque_Nm;
+}
+
 static void control(fw_core *c) {
   evaluate_command(c);
+  if (closed_loop(c)) {
+    control_closed_loop(c);
+    if (closed_loop(c)) {
+      c->hw.set_torque(c->hw.ctx, c->torque_Nm);
+      return;
+    }
+  }
   if (c->state == FW_STATE_ACTIVE) {
     if (c->out.flags != 0u) {
       raise_fault(c, FW_FAULT_NUMERIC, c->out.flags);
@@ -1378,7 +1526,7 @@ static void periodic(fw_core *c) {
     send_telemetry_torque(c);
     c->reply_due = 0u;
   }
-  if (c->cfg.sensors_required) {
+  if (c->cfg.sensors_required || closed_loop(c)) {
     send_drive_torque(c);
   }
 }

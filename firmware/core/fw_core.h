@@ -128,6 +128,33 @@
  *     acceleration (the object starts to slide that way); REST with 0 holds
  *     torque 0 clamped into the rest interval.
  *   idle mode: torque 0; Theta, Phi and the setpoint are not checked.
+ *   velocity mode (closed loop, VelocitySetpoint in m/s): every tick the
+ *     node runs sparky_ctrl_step() (lib ctrl.h, phase drive) on its sensors
+ *     (fw_core_sensors()) with the gains of parameters K_x K_v K_phi
+ *     K_phi_dot (ids 55..58) and ctrl_accel_max (59): the reference
+ *     velocity ramps to the setpoint, the torque is clamped to T_max as the
+ *     library clamps away from the box, and LimiterBits say what clamped
+ *     (SPARKY_FLAG_TORQUE).  Theta, Phi, ContactMode and Direction are not
+ *     used (the robot alone; the evaluation kept for telemetry is that of
+ *     the last torque / accel setpoint's configuration).  A velocity
+ *     Command is refused (rejected, range) while the gains are not valid:
+ *     zero, or not stabilising the plant about balance
+ *     (sparky_ctrl_plant_linear(): every closed-loop pole of A - B K in
+ *     the left half plane); fw_core.ctrl_ok says which.  Closed loop needs
+ *     its sensors as sensors_required = 1 does: a velocity Command
+ *     without fresh sensors raises fault sensor in the tick it is
+ *     accepted, before any torque is applied (torque 0: the robot cannot
+ *     balance blind), and so does a part going stale later; DriveTorque
+ *     goes out every tick.  The controller starts at rest at the measured
+ *     position (sparky_ctrl_reset()) when velocity mode begins.
+ *   WATCHDOG in velocity mode: a balancing robot falls over at torque 0, so
+ *     the timeout action is a BALANCED STOP whatever timeout_action says:
+ *     fault watchdog as always (state FAULT, Fault frame), but the
+ *     controller keeps running with setpoint 0 m/s (the reference
+ *     decelerates on the ramp and the robot holds its place, balancing)
+ *     until ClearFaults (-> IDLE: torque 0; the host takes the robot back
+ *     first), Estop, or a sensor / numeric fault (torque 0).  Estop is the
+ *     hard cut-off: torque 0 in the same tick, in every mode.
  *
  * REJECTED FRAMES (counted per class in 32 bits, saturating; reported whole
  * in RejectTotalsA/B, 16 bits saturating at 65535, and as their low 8 bits,
@@ -179,6 +206,7 @@
 
 #include <stdint.h>
 
+#include <sparky/ctrl.h>
 #include <sparky/sparky.h>
 
 #include "fw_hw.h"
@@ -190,9 +218,9 @@ extern "C" {
 #endif
 
 #define FW_PROTOCOL_MAJOR 1
-#define FW_PROTOCOL_MINOR 3
+#define FW_PROTOCOL_MINOR 4
 #define FW_VERSION_MAJOR 1
-#define FW_VERSION_MINOR 3
+#define FW_VERSION_MINOR 4
 #define FW_VERSION_PATCH 0
 
 /** Frames fully handled per tick. */
@@ -226,7 +254,9 @@ typedef enum fw_state {
 typedef enum fw_control_mode {
   FW_MODE_IDLE = 0,
   FW_MODE_TORQUE = 1,
-  FW_MODE_ACCEL = 2
+  FW_MODE_ACCEL = 2,
+  FW_MODE_VELOCITY = 3 /**< closed loop: the node balances with sparky_ctrl_step() on its
+                            sensors and drives at the setpoint's velocity (COMMANDS) */
 } fw_control_mode;
 
 /** Fault codes (Fault.Code); latched fault bit = 1 << (code - 1). */
@@ -406,6 +436,13 @@ typedef struct fw_core {
   uint8_t sens_have;    /**< FW_SENSOR_* parts with a valid sample since boot */
   uint8_t sens_bad;     /**< FW_SENSOR_* parts with a sample rejected in this tick */
   uint8_t sens_fresh;   /**< FW_SENSOR_* parts fresh in this tick (step 5b) */
+  uint8_t ctrl_ok;      /**< the gains in cfg are valid (velocity mode allowed) */
+  uint8_t balancing;    /**< the watchdog's balanced stop is running (state FAULT) */
+
+  /* closed loop (velocity mode) */
+  sparky_ctrl_config ctrl_cfg; /**< from the model and cfg's gains (fw_core_params_changed) */
+  sparky_ctrl_state ctrl;      /**< the controller's memory */
+  sparky_ctrl_output ctrl_out; /**< its last output (telemetry: requested torque, limiter) */
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,

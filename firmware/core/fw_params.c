@@ -53,6 +53,11 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     DIV("div_counters", FW_PER_HB_COUNTERS),
 #undef DIV
     {"sensors_required", "", 0.0f, 1.0f, FW_PARAM_SENSORS_REQUIRED, 0, 1},
+    {"K_x", "N*m/m", -VMAX, VMAX, FW_PARAM_K_X, 0, 0},
+    {"K_v", "N*m*s/m", -VMAX, VMAX, FW_PARAM_K_V, 0, 0},
+    {"K_phi", "N*m/rad", -VMAX, VMAX, FW_PARAM_K_PHI, 0, 0},
+    {"K_phi_dot", "N*m*s/rad", -VMAX, VMAX, FW_PARAM_K_PHI_DOT, 0, 0},
+    {"ctrl_accel_max", "m/s^2", 0.01f, 10.0f, FW_PARAM_CTRL_ACCEL_MAX, 0, 0},
 };
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
@@ -133,6 +138,11 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
   case FW_PARAM_TICK_HZ: *value = (float)cfg->tick_hz; break;
   case FW_PARAM_BOOT_NODE_ID: *value = (float)cfg->boot_node_id; break;
   case FW_PARAM_SENSORS_REQUIRED: *value = (float)cfg->sensors_required; break;
+  case FW_PARAM_K_X:
+  case FW_PARAM_K_V:
+  case FW_PARAM_K_PHI:
+  case FW_PARAM_K_PHI_DOT: *value = (float)cfg->ctrl_K[id - FW_PARAM_K_X]; break;
+  case FW_PARAM_CTRL_ACCEL_MAX: *value = (float)cfg->ctrl_accel_max_mps2; break;
   default: *value = (float)cfg->node_id; break; /* FW_PARAM_NODE_ID */
   }
   return FW_PARAM_OK;
@@ -214,6 +224,11 @@ static void write_cfg(fw_config *cfg, uint32_t id, float value) {
   case FW_PARAM_HEARTBEAT_HZ: cfg->heartbeat_hz = (sparky_real)value; break;
   case FW_PARAM_BOOT_NODE_ID: cfg->boot_node_id = (uint8_t)value; break;
   case FW_PARAM_SENSORS_REQUIRED: cfg->sensors_required = (uint8_t)value; break;
+  case FW_PARAM_K_X:
+  case FW_PARAM_K_V:
+  case FW_PARAM_K_PHI:
+  case FW_PARAM_K_PHI_DOT: cfg->ctrl_K[id - FW_PARAM_K_X] = (sparky_real)value; break;
+  case FW_PARAM_CTRL_ACCEL_MAX: cfg->ctrl_accel_max_mps2 = (sparky_real)value; break;
   default: cfg->reply_on_command = (uint8_t)value; break; /* FW_PARAM_REPLY_ON_COMMAND */
   }
 }
@@ -257,7 +272,12 @@ int fw_config_check(const fw_config *cfg) {
            cfg->stop_ramp_Nmps >= (sparky_real)0.001 && cfg->stop_ramp_Nmps <= (sparky_real)1e5 &&
            rate_ok(cfg->telemetry_hz, cfg->tick_hz, 1) &&
            rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u &&
-           cfg->boot_node_id <= 63u && cfg->sensors_required <= 1u;
+           cfg->boot_node_id <= 63u && cfg->sensors_required <= 1u &&
+           cfg->ctrl_accel_max_mps2 >= (sparky_real)0.01f &&
+           cfg->ctrl_accel_max_mps2 <= (sparky_real)10.0f;
+  for (unsigned k = 0; k < 4u; ++k) {
+    ok = ok && cfg->ctrl_K[k] >= (sparky_real)-VMAX && cfg->ctrl_K[k] <= (sparky_real)VMAX;
+  }
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
     ok = ok && cfg->div[k] <= FW_DIV_MAX;
   }

@@ -16,7 +16,9 @@
  *           largest torque a frame can carry).
  *   32..    controller settings (fw_config): see fw_param_table[]; 41..53
  *           the periodic messages' rate dividers (fw_periodic); 54
- *           sensors_required.
+ *           sensors_required; 55..58 the closed-loop gains K_x K_v K_phi
+ *           K_phi_dot (the keys of the gains file `sparky-dyn gains` writes),
+ *           59 ctrl_accel_max (the velocity ramp of the closed loop).
  * Values are floats on the wire (IEEE float32).  No heap, no stdio.
  */
 #ifndef SPARKY_FW_PARAMS_H
@@ -69,25 +71,30 @@ typedef enum fw_periodic {
 
 /** Controller settings (runtime-changeable ones have a parameter id). */
 typedef struct fw_config {
-  uint8_t node_id;            /**< 1..63 (read-only at run time) */
-  uint32_t tick_hz;           /**< control rate, 1..10000 Hz (read-only at run time) */
-  sparky_real watchdog_s;     /**< time without a valid Command before the
+  uint8_t node_id;                 /**< 1..63 (read-only at run time) */
+  uint32_t tick_hz;                /**< control rate, 1..10000 Hz (read-only at run time) */
+  sparky_real watchdog_s;          /**< time without a valid Command before the
                                      timeout action, [0.001, 60] s */
-  uint8_t timeout_action;     /**< fw_timeout_action */
-  sparky_real stop_ramp_Nmps; /**< ramp rate of the controlled stop, (0, 1e5] N*m/s */
-  sparky_real telemetry_hz;   /**< telemetry rate, 0 (off) or [0.1, tick_hz] Hz */
-  sparky_real heartbeat_hz;   /**< heartbeat rate, [0.1, tick_hz] Hz */
-  uint8_t reply_on_command;   /**< 1: also send TelemetryTorque in the tick of each
+  uint8_t timeout_action;          /**< fw_timeout_action */
+  sparky_real stop_ramp_Nmps;      /**< ramp rate of the controlled stop, (0, 1e5] N*m/s */
+  sparky_real telemetry_hz;        /**< telemetry rate, 0 (off) or [0.1, tick_hz] Hz */
+  sparky_real heartbeat_hz;        /**< heartbeat rate, [0.1, tick_hz] Hz */
+  uint8_t reply_on_command;        /**< 1: also send TelemetryTorque in the tick of each
                                      accepted Command (round-trip replies) */
-  uint8_t boot_node_id;       /**< node id for the next boot once saved (ParamSave):
+  uint8_t boot_node_id;            /**< node id for the next boot once saved (ParamSave):
                                      0 = the port's own (--node, FW_NODE_ID), else 1..63;
                                      never changes node_id at run time */
-  uint16_t div[FW_PER_COUNT]; /**< rate dividers of the periodic messages (fw_periodic),
+  uint16_t div[FW_PER_COUNT];      /**< rate dividers of the periodic messages (fw_periodic),
                                      0 (off) .. FW_DIV_MAX; 1 by default */
-  uint8_t sensors_required;   /**< 1: the node needs fresh, valid sensor samples (fw_sensors,
+  uint8_t sensors_required;        /**< 1: the node needs fresh, valid sensor samples (fw_sensors,
                                      fw_hw.h) while ACTIVE, faults (FW_FAULT_SENSOR) without
                                      them, and sends DriveTorque every tick; 0 (default): the
                                      sensors are only reported */
+  sparky_real ctrl_K[4];           /**< closed-loop gains (sparky_ctrl_config.K): K_x N*m/m, K_v
+                                     N*m*s/m, K_phi N*m/rad, K_phi_dot N*m*s/rad, each within
+                                     +-1e6; 0 by default (no gains: velocity mode refused) */
+  sparky_real ctrl_accel_max_mps2; /**< the closed loop's velocity ramp, [0.01, 10] m/s^2
+                                     (default 0.5, sparky_ctrl_config_init()'s) */
 } fw_config;
 
 /** Parameter ids. */
@@ -116,8 +123,13 @@ enum {
   FW_PARAM_TICK_HZ = 38, /* read-only */
   FW_PARAM_NODE_ID = 39, /* read-only */
   FW_PARAM_BOOT_NODE_ID = 40,
-  FW_PARAM_DIV_FIRST = 41,       /* 41..53: the rate dividers, in fw_periodic order */
-  FW_PARAM_SENSORS_REQUIRED = 54 /* right after the dividers (fw_params.c asserts it) */
+  FW_PARAM_DIV_FIRST = 41,        /* 41..53: the rate dividers, in fw_periodic order */
+  FW_PARAM_SENSORS_REQUIRED = 54, /* right after the dividers (fw_params.c asserts it) */
+  FW_PARAM_K_X = 55,              /* 55..58: the closed-loop gains, the gains file's keys */
+  FW_PARAM_K_V = 56,
+  FW_PARAM_K_PHI = 57,
+  FW_PARAM_K_PHI_DOT = 58,
+  FW_PARAM_CTRL_ACCEL_MAX = 59
 };
 
 /** ParamReply status codes (ParamReply.Status). */
@@ -145,7 +157,7 @@ typedef struct fw_param_desc {
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */
-#define FW_PARAM_COUNT (25 + FW_PER_COUNT)
+#define FW_PARAM_COUNT (30 + FW_PER_COUNT)
 extern const fw_param_desc fw_param_table[FW_PARAM_COUNT];
 
 /** Descriptor by id, NULL if unknown. */

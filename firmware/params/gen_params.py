@@ -47,7 +47,8 @@ CONTROLLER = [
 ] + [(41 + k, "div_" + m, "-") for k, m in enumerate(
     ["telemetry_torque", "telemetry_forces", "telemetry_margins_a", "telemetry_margins_b", "telemetry_range",
      "telemetry_status", "bus_health", "rejects", "reject_totals_a", "reject_totals_b", "timing", "tick_stats",
-     "counters"])] + [(54, "sensors_required", "-")]
+     "counters"])] + [(54, "sensors_required", "-"), (55, "K_x", "N*m/m"), (56, "K_v", "N*m*s/m"),
+                  (57, "K_phi", "N*m/rad"), (58, "K_phi_dot", "N*m*s/rad"), (59, "ctrl_accel_max", "m/s^2")]
 CONTROLLER_FIRST_ID = 32
 
 

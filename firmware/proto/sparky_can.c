@@ -498,12 +498,12 @@ float sparky_can_heartbeat_control_mode_decode(uint8_t value)
 
 bool sparky_can_heartbeat_control_mode_is_in_range(uint8_t value)
 {
-    return (value <= 2u);
+    return (value <= 3u);
 }
 
 bool sparky_can_heartbeat_control_mode_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 2.0f));
+    return ((value >= 0.0f) && (value <= 3.0f));
 }
 
 uint8_t sparky_can_heartbeat_watchdog_expired_encode(float value)
@@ -642,6 +642,7 @@ int sparky_can_command_pack(
     uint16_t accel_setpoint;
     uint16_t phi;
     uint16_t torque_setpoint;
+    uint16_t velocity_setpoint;
 
     if (size < 8u) {
         return (-EINVAL);
@@ -681,6 +682,12 @@ int sparky_can_command_pack(
         dst_p[7] |= pack_right_shift_u16(phi, 8u, 0xffu);
         break;
 
+    case 3:
+        velocity_setpoint = (uint16_t)src_p->velocity_setpoint;
+        dst_p[2] |= pack_left_shift_u16(velocity_setpoint, 0u, 0xffu);
+        dst_p[3] |= pack_right_shift_u16(velocity_setpoint, 8u, 0xffu);
+        break;
+
     default:
         break;
     }
@@ -696,6 +703,7 @@ int sparky_can_command_unpack(
     uint16_t accel_setpoint;
     uint16_t phi;
     uint16_t torque_setpoint;
+    uint16_t velocity_setpoint;
 
     if (size < 8u) {
         return (-EINVAL);
@@ -733,6 +741,12 @@ int sparky_can_command_unpack(
         dst_p->phi = (int16_t)phi;
         break;
 
+    case 3:
+        velocity_setpoint = unpack_right_shift_u16(src_p[2], 0u, 0xffu);
+        velocity_setpoint |= unpack_left_shift_u16(src_p[3], 8u, 0xffu);
+        dst_p->velocity_setpoint = (int16_t)velocity_setpoint;
+        break;
+
     default:
         break;
     }
@@ -761,12 +775,12 @@ float sparky_can_command_mode_decode(uint8_t value)
 
 bool sparky_can_command_mode_is_in_range(uint8_t value)
 {
-    return (value <= 2u);
+    return (value <= 3u);
 }
 
 bool sparky_can_command_mode_is_in_phys_range(float value)
 {
-    return ((value >= 0.0f) && (value <= 2.0f));
+    return ((value >= 0.0f) && (value <= 3.0f));
 }
 
 uint8_t sparky_can_command_contact_mode_encode(float value)
@@ -869,6 +883,26 @@ bool sparky_can_command_accel_setpoint_is_in_range(int16_t value)
 bool sparky_can_command_accel_setpoint_is_in_phys_range(float value)
 {
     return ((value >= -30.0f) && (value <= 30.0f));
+}
+
+int16_t sparky_can_command_velocity_setpoint_encode(float value)
+{
+    return (int16_t)(roundf(value / 0.001f));
+}
+
+float sparky_can_command_velocity_setpoint_decode(int16_t value)
+{
+    return ((float)value * 0.001f);
+}
+
+bool sparky_can_command_velocity_setpoint_is_in_range(int16_t value)
+{
+    return ((value >= -5000) && (value <= 5000));
+}
+
+bool sparky_can_command_velocity_setpoint_is_in_phys_range(float value)
+{
+    return ((value >= -5.0f) && (value <= 5.0f));
 }
 
 uint16_t sparky_can_command_theta_encode(float value)

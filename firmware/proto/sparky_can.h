@@ -176,10 +176,12 @@ extern "C" {
 #define SPARKY_CAN_HEARTBEAT_CONTROL_MODE_IDLE_CHOICE (0u)
 #define SPARKY_CAN_HEARTBEAT_CONTROL_MODE_TORQUE_CHOICE (1u)
 #define SPARKY_CAN_HEARTBEAT_CONTROL_MODE_ACCEL_CHOICE (2u)
+#define SPARKY_CAN_HEARTBEAT_CONTROL_MODE_VELOCITY_CHOICE (3u)
 
 #define SPARKY_CAN_COMMAND_MODE_IDLE_CHOICE (0u)
 #define SPARKY_CAN_COMMAND_MODE_TORQUE_CHOICE (1u)
 #define SPARKY_CAN_COMMAND_MODE_ACCEL_CHOICE (2u)
+#define SPARKY_CAN_COMMAND_MODE_VELOCITY_CHOICE (3u)
 
 #define SPARKY_CAN_COMMAND_CONTACT_MODE_PUSH_CHOICE (0u)
 #define SPARKY_CAN_COMMAND_CONTACT_MODE_LIFT_PUSH_CHOICE (1u)
@@ -227,6 +229,11 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_SENSORS_REQUIRED_CHOICE (54u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_K_X_CHOICE (55u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_K_V_CHOICE (56u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_K_PHI_CHOICE (57u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_K_PHI_DOT_CHOICE (58u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_CTRL_ACCEL_MAX_CHOICE (59u)
 
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M2_CHOICE (1u)
@@ -266,6 +273,11 @@ extern "C" {
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_SENSORS_REQUIRED_CHOICE (54u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_K_X_CHOICE (55u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_K_V_CHOICE (56u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_K_PHI_CHOICE (57u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_K_PHI_DOT_CHOICE (58u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_CTRL_ACCEL_MAX_CHOICE (59u)
 
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M2_CHOICE (1u)
@@ -305,6 +317,11 @@ extern "C" {
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_TICK_STATS_CHOICE (52u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_DIV_COUNTERS_CHOICE (53u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_SENSORS_REQUIRED_CHOICE (54u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_K_X_CHOICE (55u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_K_V_CHOICE (56u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_K_PHI_CHOICE (57u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_K_PHI_DOT_CHOICE (58u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_CTRL_ACCEL_MAX_CHOICE (59u)
 
 #define SPARKY_CAN_PARAM_REPLY_STATUS_OK_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_UNKNOWN_ID_CHOICE (1u)
@@ -386,6 +403,7 @@ extern "C" {
 #define SPARKY_CAN_COMMAND_SEQ_NAME "Seq"
 #define SPARKY_CAN_COMMAND_TORQUE_SETPOINT_NAME "TorqueSetpoint"
 #define SPARKY_CAN_COMMAND_ACCEL_SETPOINT_NAME "AccelSetpoint"
+#define SPARKY_CAN_COMMAND_VELOCITY_SETPOINT_NAME "VelocitySetpoint"
 #define SPARKY_CAN_COMMAND_THETA_NAME "Theta"
 #define SPARKY_CAN_COMMAND_PHI_NAME "Phi"
 #define SPARKY_CAN_CLEAR_FAULTS_CLEAR_ESTOP_NAME "ClearEstop"
@@ -588,9 +606,9 @@ struct sparky_can_heartbeat_t {
     uint8_t state;
 
     /**
-     * Mode of the setpoint in force: 0 idle, 1 torque, 2 acceleration.
+     * Mode of the setpoint in force: 0 idle, 1 torque, 2 acceleration, 3 velocity (closed loop).
      *
-     * Range: 0..2 (0..2 -)
+     * Range: 0..3 (0..3 -)
      * Scale: 1
      * Offset: 0
      */
@@ -660,9 +678,9 @@ struct sparky_can_heartbeat_t {
  */
 struct sparky_can_command_t {
     /**
-     * Multiplexer: 0 idle, 1 torque (TorqueSetpoint), 2 acceleration (AccelSetpoint).
+     * Multiplexer: 0 idle, 1 torque (TorqueSetpoint), 2 acceleration (AccelSetpoint), 3 velocity (VelocitySetpoint: the node balances on its sensors with the controller and drives at this velocity).
      *
-     * Range: 0..2 (0..2 -)
+     * Range: 0..3 (0..3 -)
      * Scale: 1
      * Offset: 0
      */
@@ -710,6 +728,15 @@ struct sparky_can_command_t {
     int16_t accel_setpoint;
 
     /**
+     * Closed-loop mode: the wheel velocity to drive at, reached on the controller's ramp (ctrl_accel_max).
+     *
+     * Range: -5000..5000 (-5..5 m/s)
+     * Scale: 0.001
+     * Offset: 0
+     */
+    int16_t velocity_setpoint;
+
+    /**
      * Link angle at the contact, from the vertical (torque and accel modes; an idle Command leaves it 0, unchecked).
      *
      * Range: 20..31396 (0.002..3.1396 rad)
@@ -755,7 +782,7 @@ struct sparky_can_clear_faults_t {
  */
 struct sparky_can_param_set_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -791,7 +818,7 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -818,7 +845,7 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
-     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-].
+     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -2730,6 +2757,46 @@ bool sparky_can_command_accel_setpoint_is_in_range(int16_t value);
  * @return true if in range, false otherwise.
  */
 bool sparky_can_command_accel_setpoint_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+int16_t sparky_can_command_velocity_setpoint_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_command_velocity_setpoint_decode(int16_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_command_velocity_setpoint_is_in_range(int16_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_command_velocity_setpoint_is_in_phys_range(float value);
 
 /**
  * Encode given signal by applying scaling and offset.

@@ -8,6 +8,7 @@ Suite *encode_suite(void);
 Suite *port_suite(void);
 Suite *store_suite(void);
 Suite *sensors_suite(void);
+Suite *closed_suite(void);
 
 int main(void) {
   SRunner *sr = srunner_create(core_suite());
@@ -15,6 +16,7 @@ int main(void) {
   srunner_add_suite(sr, encode_suite());
   srunner_add_suite(sr, store_suite());
   srunner_add_suite(sr, sensors_suite());
+  srunner_add_suite(sr, closed_suite());
 #ifdef FW_TEST_PORT
   srunner_add_suite(sr, port_suite());
 #endif

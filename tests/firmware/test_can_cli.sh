@@ -189,8 +189,8 @@ echo "$out" | grep -q "Command: wrong length 2" && ok "decode: wrong length repo
 echo "$out" | grep -q "unknown command id 0x1F" && ok "decode: unknown id reported" || ko "decode: unknown id: $out"
 echo "$out" | grep -q "line 4: not a candump line" && ok "decode: bad line reported" || ko "decode: bad line: $out"
 [ $rc -eq 1 ] && ok "decode: bad line gives status 1" || ko "decode: bad line rc=$rc"
-printf '(2.2) vcan0 023#0301000000000000\n' | T decode --strict >/dev/null 2>&1
-[ $? -eq 1 ] && ok "decode --strict fails on a frame that does not decode (mode 3)" || ko "decode --strict accepted mode 3"
+printf '(2.2) vcan0 023#0D01000000000000\n' | T decode --strict >/dev/null 2>&1
+[ $? -eq 1 ] && ok "decode --strict fails on a frame that does not decode (contact mode 3)" || ko "decode --strict accepted contact mode 3"
 # The default candump format is read too.
 printf '  vcan0  027   [8]  0D 07 00 00 00 00 F0 41\n' | T decode | grep -q "ParamReply ParamId=T_max Token=7 Status=ok Error=0 Value=30" \
   && ok "decode: default candump format" || ko "decode: default candump format"

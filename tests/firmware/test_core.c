@@ -213,7 +213,7 @@ START_TEST(version_frame_contents) {
   struct sparky_can_version_t m;
   ck_assert_int_eq(sparky_can_version_unpack(&m, v->data, 8), 0);
   ck_assert_uint_eq(m.protocol_major, 1);
-  ck_assert_uint_eq(m.protocol_minor, 3);
+  ck_assert_uint_eq(m.protocol_minor, 4);
   ck_assert_uint_eq(m.firmware_major, FW_VERSION_MAJOR);
   ck_assert_uint_eq(m.firmware_minor, FW_VERSION_MINOR);
   ck_assert_uint_eq(m.firmware_patch, FW_VERSION_PATCH);
@@ -952,7 +952,7 @@ static void raw_cmd(uint8_t b0, uint8_t seq, int16_t sp, uint16_t theta, int16_t
 START_TEST(reject_range) {
   boot_active(5.0);
   uint32_t n = core.rejects[FW_REJ_RANGE];
-  raw_cmd(3, 2, 100, 12000, 0); /* mode 3 */
+  raw_cmd(3, 2, 5001, 12000, 0); /* velocity 5.001 m/s */
   tick();
   expect_rejected(FW_REJ_RANGE, n++);
   raw_cmd(1 | (3 << 2), 2, 100, 12000, 0); /* contact mode 3 */

@@ -16,7 +16,7 @@ expect() {
   if [ "$got" -eq "$rc" ] && echo "$out" | grep -Eq -- "$pat"; then ok "$name"; else ko "$name (rc=$got, want $rc; output: $(echo "$out" | head -c 300))"; fi
 }
 expect 0 "usage: sparky-fw --iface IFACE --node N" "--help" -- --help
-expect 0 "^sparky-fw 1\.3\.0 \(protocol 1\.3, build [0-9a-f]{6}\)" "--version" -- --version
+expect 0 "^sparky-fw 1\.4\.0 \(protocol 1\.4, build [0-9a-f]{6}\)" "--version" -- --version
 expect 2 "--iface and --node are required" "no arguments" --
 expect 2 "--node: '0' is not a whole number in \[1, 63\]" "node 0" -- --iface vcan0 --node 0
 expect 2 "--node: '1.5' is not a whole number" "fractional node" -- --iface vcan0 --node 1.5
