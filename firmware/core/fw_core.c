@@ -536,48 +536,22 @@ static void send_param_reply(fw_core *c, uint8_t id, uint8_t token, fw_param_sta
 /* The closed loop's configuration                                          */
 /* ------------------------------------------------------------------------ */
 
-/* Coefficients a[0..3] of det(sI - M) = s^4 + a3 s^3 + a2 s^2 + a1 s + a0
- * (Faddeev-LeVerrier). */
-static void char_poly4(sparky_real M[4][4], sparky_real a[4]) {
-  sparky_real N[4][4] = {{R(0.0)}}, P[4][4];
-  sparky_real ck = R(1.0);
-  for (int k = 1; k <= 4; ++k) {
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        N[i][j] += (i == j) ? ck : R(0.0);
-      }
-    }
-    sparky_real tr = R(0.0);
-    for (int i = 0; i < 4; ++i) {
-      for (int j = 0; j < 4; ++j) {
-        sparky_real s = R(0.0);
-        for (int l = 0; l < 4; ++l) {
-          s += M[i][l] * N[l][j];
-        }
-        P[i][j] = s;
-      }
-      tr += P[i][i];
-    }
-    ck = -tr / (sparky_real)k;
-    a[4 - k] = ck;
-    memcpy(N, P, sizeof N);
-  }
-}
-
 /* 1 when u = -K z stabilises the plant about balance: every root of the
- * closed loop's characteristic polynomial in the open left half plane
- * (Routh-Hurwitz for a quartic).  Zero gains never do. */
+ * closed loop's characteristic polynomial det(sI - (A - B K)) =
+ * s^4 + a3 s^3 + a2 s^2 + a1 s + a0 in the open left half plane
+ * (Routh-Hurwitz for a quartic).  The coefficients in closed form for the
+ * plant's shape (ctrl.h: x' = v, phi' = phi_dot, and only A[1][2],
+ * A[3][2], B[1], B[3] beyond them): straight-line code, no loops.  Zero
+ * gains never stabilise (a0 = 0). */
 static int gains_stabilise(const sparky_ctrl_plant *pl, const sparky_real K[4]) {
-  sparky_real M[4][4], a[4];
-  for (int i = 0; i < 4; ++i) {
-    for (int j = 0; j < 4; ++j) {
-      M[i][j] = pl->A[i][j] - pl->B[i] * K[j];
-    }
-  }
-  char_poly4(M, a);
-  return a[3] > R(0.0) && a[2] > R(0.0) && a[1] > R(0.0) && a[0] > R(0.0) &&
-         a[3] * a[2] - a[1] > R(0.0) &&
-         a[3] * a[2] * a[1] - a[1] * a[1] - a[3] * a[3] * a[0] > R(0.0);
+  const sparky_real b1 = pl->B[1], b3 = pl->B[3], a12 = pl->A[1][2], a32 = pl->A[3][2];
+  const sparky_real coupling = a12 * b3 - a32 * b1;
+  const sparky_real a3 = b1 * K[1] + b3 * K[3];
+  const sparky_real a2 = b1 * K[0] + b3 * K[2] - a32;
+  const sparky_real a1 = K[1] * coupling;
+  const sparky_real a0 = K[0] * coupling;
+  return a3 > R(0.0) && a2 > R(0.0) && a1 > R(0.0) && a0 > R(0.0) && a3 * a2 - a1 > R(0.0) &&
+         a3 * a2 * a1 - a1 * a1 - a3 * a3 * a0 > R(0.0);
 }
 
 /* The controller's constants from the parameters in force and the gains in

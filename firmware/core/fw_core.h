@@ -17,12 +17,13 @@
  * STATES (Heartbeat.State) and transitions:
  *   BOOT   -> IDLE    first tick, when the parameters and config are valid
  *   BOOT   -> FAULT   first tick otherwise (fault params_invalid)
- *   IDLE   -> ACTIVE  accepted Command with mode torque or accel
+ *   IDLE   -> ACTIVE  accepted Command with mode torque, accel or velocity
  *   ACTIVE -> IDLE    accepted Command with mode idle
  *   ACTIVE -> FAULT   watchdog expiry (fault watchdog; timeout action),
  *                     bus-off (fault bus_off), invalid evaluation (numeric),
  *                     sensors_required without fresh sensors (sensor;
- *                     timeout action)
+ *                     timeout action); velocity mode: see COMMANDS (the
+ *                     watchdog's balanced stop, the sensor fault)
  *   IDLE   -> FAULT   bus-off
  *   FAULT  -> IDLE    ClearFaults, once no fault condition remains
  *                     (params valid, bus not off)

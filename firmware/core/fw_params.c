@@ -210,26 +210,65 @@ static fw_param_status desc_check(uint32_t id, float value) {
   return FW_PARAM_OK;
 }
 
-/* A writable controller setting (desc_check passed) into *cfg. */
-static void write_cfg(fw_config *cfg, uint32_t id, float value) {
+/* A controller setting's value as stored: real fields in real, the whole
+ * numbers (dividers, flags, ids) in whole. */
+typedef struct cfg_value {
+  sparky_real real;
+  uint16_t whole;
+} cfg_value;
+
+static cfg_value cfg_value_of(uint32_t id, float value) {
+  const fw_param_desc *d = fw_param_by_id(id);
+  cfg_value v = {(sparky_real)value, 0u};
+  v.whole = d != NULL && d->integer ? (uint16_t)value : 0u;
+  return v;
+}
+
+/* The field of a writable controller setting id: for restoring it exactly. */
+static cfg_value read_cfg(const fw_config *cfg, uint32_t id) {
+  cfg_value v = {(sparky_real)0.0f, 0u};
   if (id >= FW_PARAM_DIV_FIRST && id < FW_PARAM_SENSORS_REQUIRED) {
-    cfg->div[id - FW_PARAM_DIV_FIRST] = (uint16_t)value;
-    return;
+    v.whole = cfg->div[id - FW_PARAM_DIV_FIRST];
+    return v;
   }
   switch (id) {
-  case FW_PARAM_WATCHDOG_S: cfg->watchdog_s = (sparky_real)value; break;
-  case FW_PARAM_TIMEOUT_ACTION: cfg->timeout_action = (uint8_t)value; break;
-  case FW_PARAM_STOP_RAMP: cfg->stop_ramp_Nmps = (sparky_real)value; break;
-  case FW_PARAM_TELEMETRY_HZ: cfg->telemetry_hz = (sparky_real)value; break;
-  case FW_PARAM_HEARTBEAT_HZ: cfg->heartbeat_hz = (sparky_real)value; break;
-  case FW_PARAM_BOOT_NODE_ID: cfg->boot_node_id = (uint8_t)value; break;
-  case FW_PARAM_SENSORS_REQUIRED: cfg->sensors_required = (uint8_t)value; break;
+  case FW_PARAM_WATCHDOG_S: v.real = cfg->watchdog_s; break;
+  case FW_PARAM_TIMEOUT_ACTION: v.whole = cfg->timeout_action; break;
+  case FW_PARAM_STOP_RAMP: v.real = cfg->stop_ramp_Nmps; break;
+  case FW_PARAM_TELEMETRY_HZ: v.real = cfg->telemetry_hz; break;
+  case FW_PARAM_HEARTBEAT_HZ: v.real = cfg->heartbeat_hz; break;
+  case FW_PARAM_BOOT_NODE_ID: v.whole = cfg->boot_node_id; break;
+  case FW_PARAM_SENSORS_REQUIRED: v.whole = cfg->sensors_required; break;
   case FW_PARAM_K_X:
   case FW_PARAM_K_V:
   case FW_PARAM_K_PHI:
-  case FW_PARAM_K_PHI_DOT: cfg->ctrl_K[id - FW_PARAM_K_X] = (sparky_real)value; break;
-  case FW_PARAM_CTRL_ACCEL_MAX: cfg->ctrl_accel_max_mps2 = (sparky_real)value; break;
-  default: cfg->reply_on_command = (uint8_t)value; break; /* FW_PARAM_REPLY_ON_COMMAND */
+  case FW_PARAM_K_PHI_DOT: v.real = cfg->ctrl_K[id - FW_PARAM_K_X]; break;
+  case FW_PARAM_CTRL_ACCEL_MAX: v.real = cfg->ctrl_accel_max_mps2; break;
+  default: v.whole = cfg->reply_on_command; break; /* FW_PARAM_REPLY_ON_COMMAND */
+  }
+  return v;
+}
+
+/* A writable controller setting (desc_check passed) into *cfg. */
+static void write_cfg(fw_config *cfg, uint32_t id, cfg_value v) {
+  if (id >= FW_PARAM_DIV_FIRST && id < FW_PARAM_SENSORS_REQUIRED) {
+    cfg->div[id - FW_PARAM_DIV_FIRST] = v.whole;
+    return;
+  }
+  switch (id) {
+  case FW_PARAM_WATCHDOG_S: cfg->watchdog_s = v.real; break;
+  case FW_PARAM_TIMEOUT_ACTION: cfg->timeout_action = (uint8_t)v.whole; break;
+  case FW_PARAM_STOP_RAMP: cfg->stop_ramp_Nmps = v.real; break;
+  case FW_PARAM_TELEMETRY_HZ: cfg->telemetry_hz = v.real; break;
+  case FW_PARAM_HEARTBEAT_HZ: cfg->heartbeat_hz = v.real; break;
+  case FW_PARAM_BOOT_NODE_ID: cfg->boot_node_id = (uint8_t)v.whole; break;
+  case FW_PARAM_SENSORS_REQUIRED: cfg->sensors_required = (uint8_t)v.whole; break;
+  case FW_PARAM_K_X:
+  case FW_PARAM_K_V:
+  case FW_PARAM_K_PHI:
+  case FW_PARAM_K_PHI_DOT: cfg->ctrl_K[id - FW_PARAM_K_X] = v.real; break;
+  case FW_PARAM_CTRL_ACCEL_MAX: cfg->ctrl_accel_max_mps2 = v.real; break;
+  default: cfg->reply_on_command = (uint8_t)v.whole; break; /* FW_PARAM_REPLY_ON_COMMAND */
   }
 }
 
@@ -241,7 +280,7 @@ fw_param_status fw_param_put(sparky_params *p, fw_config *cfg, uint32_t id, floa
   if (fw_param_is_model(id)) {
     *model_field(p, id) = (sparky_real)value;
   } else {
-    write_cfg(cfg, id, value);
+    write_cfg(cfg, id, cfg_value_of(id, value));
   }
   return FW_PARAM_OK;
 }
@@ -256,12 +295,14 @@ fw_param_status fw_param_set_checked(sparky_params *p, fw_config *cfg, sparky_mo
   if (fw_param_is_model(id)) {
     return set_model_param(p, model, id, value, sparky_err);
   }
-  fw_config cand = *cfg;
-  write_cfg(&cand, id, value);
-  if (fw_config_check(&cand) != 0) {
+  /* In place, the old value kept: a copy of the whole fw_config would be a
+   * memcpy call on the MCU (outside the traced, fixed-cost code). */
+  cfg_value old = read_cfg(cfg, id);
+  write_cfg(cfg, id, cfg_value_of(id, value));
+  if (fw_config_check(cfg) != 0) {
+    write_cfg(cfg, id, old);
     return FW_PARAM_OUT_OF_RANGE;
   }
-  *cfg = cand;
   return FW_PARAM_OK;
 }
 

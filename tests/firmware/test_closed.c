@@ -343,8 +343,7 @@ START_TEST(gains_by_param_set) {
   float v = 0.0f;
   ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, FW_PARAM_K_PHI, &v), FW_PARAM_OK);
   ck_assert(v == GAINS[2]);
-  ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, FW_PARAM_CTRL_ACCEL_MAX, &v),
-                   FW_PARAM_OK);
+  ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, FW_PARAM_CTRL_ACCEL_MAX, &v), FW_PARAM_OK);
   ck_assert(v == 0.5f);
   ck_assert_ptr_nonnull(fw_param_by_name("K_phi_dot"));
   /* the ramp's limits */

@@ -3,7 +3,8 @@
  * without clamping, every bad-frame class, parameter get/set, a burst
  * beyond FW_RX_HANDLE_MAX, and the sensor path: sensors_required = 1, the
  * sensor frames of a plant every tick (a burst among them), DriveTorque,
- * and the sensor fault when they stop. */
+ * and the sensor fault when they stop; then the closed loop (velocity
+ * mode: gains by ParamSet, the controller every tick, a burst among it). */
 #include "corevec.h"
 
 #include <math.h>
@@ -102,6 +103,8 @@ static void command(fake *f, uint8_t mode, float setpoint, float theta, float ph
     m.torque_setpoint = sparky_can_command_torque_setpoint_encode(setpoint);
   } else if (mode == 2u) {
     m.accel_setpoint = sparky_can_command_accel_setpoint_encode(setpoint);
+  } else if (mode == 3u) {
+    m.velocity_setpoint = sparky_can_command_velocity_setpoint_encode(setpoint);
   }
   m.theta = sparky_can_command_theta_encode(theta);
   m.phi = sparky_can_command_phi_encode(phi);
@@ -196,6 +199,28 @@ static void script_sensors(fake *f, unsigned t) {
   }
 }
 
+/* Ticks 282..339: velocity mode, the controller on the plant's samples. */
+static void script_closed(fake *f, unsigned t) {
+  static const float K[4] = {-194.1538f, -142.6920f, -391.7788f, -78.96825f};
+  if (t == 282u) {
+    for (uint8_t i = 0; i < 4u; ++i) {
+      param_set(f, (uint8_t)(55u + i), K[i], (uint8_t)(20u + i)); /* K_x .. K_phi_dot */
+    }
+  }
+  if (t >= 283u) {
+    sensors(f, (uint8_t)(t - 241u));
+  }
+  if (t == 286u) {
+    clear_faults(f, 0u); /* the sensors are fresh again: FAULT -> IDLE */
+  } else if (t == 288u || t == 300u || t == 310u || t == 320u || t == 330u) {
+    command(f, 3u, 0.2f, 1.0f, 0.0f, 0u, 0u, (uint8_t)(t - 168u)); /* velocity */
+  } else if (t == 315u) {
+    for (uint8_t i = 0; i < 20u; ++i) { /* a burst while the controller runs */
+      command(f, 3u, 0.01f * (float)i, 1.0f, 0.0f, 0u, 0u, (uint8_t)(200u + i));
+    }
+  }
+}
+
 /* The frames arriving before tick t. */
 static void script(fake *f, unsigned t) {
   static const uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
@@ -240,7 +265,13 @@ static void script(fake *f, unsigned t) {
   case 232: command(f, 2u, 30.0f, 1.0f, 0.0f, 1u, 0u, 41u); break; /* the same setpoint again */
   case 234: command(f, 1u, 20.0f, 1.2f, 0.1f, 1u, 0u, 42u); break; /* feasible, new config */
   case 236: command(f, 1u, 10.0f, 1.2f, 0.1f, 1u, 0u, 43u); break; /* new torque, kept config */
-  default: script_sensors(f, t); break;
+  default:
+    if (t < 282u) {
+      script_sensors(f, t);
+    } else {
+      script_closed(f, t);
+    }
+    break;
   }
 }
 
