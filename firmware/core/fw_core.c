@@ -1311,6 +1311,7 @@ static void boot(fw_core *c) {
         c->cfg.node_id >= 1u && c->cfg.node_id <= 63u ? c->cfg.node_id : 63u,
         c->cfg.tick_hz >= 1u && c->cfg.tick_hz <= 10000u ? c->cfg.tick_hz : 1000u);
     c->cfg = d;
+    configure_ctrl(c); /* the defaults' gains (none), not the rejected ones */
   }
   update_periods(c);
   c->next_hb_us = c->now_us;

@@ -373,6 +373,36 @@ static void blind_ticks(int ret, unsigned n) {
   }
 }
 
+/* A configuration that fails the boot checks is replaced by the defaults,
+ * whose gains are none: its own gains never drive the robot. */
+START_TEST(gains_of_a_rejected_config_not_used) {
+  fake_init(&hw);
+  memset(&board, 0, sizeof board);
+  fw_hw t = fake_table(&hw);
+  fw_config cfg = fw_config_default(NODE, TICK_HZ);
+  for (int i = 0; i < 4; ++i) {
+    cfg.ctrl_K[i] = (sparky_real)GAINS[i];
+  }
+  cfg.watchdog_s = 0; /* invalid */
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  ck_assert_int_eq(fw_core_init(&core, &t, &cfg, &p, NULL), 0);
+  fw_sensor_hw s = fake_sensor_table(&board);
+  fw_core_attach_sensors(&core, &s);
+  memset(z, 0, sizeof z);
+  idle_ticks(2);
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(core.ctrl_ok, 0u);
+  uint8_t d[8] = {0};
+  push8(SPARKY_CAN_CLEAR_FAULTS_FRAME_ID, d);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  velocity_cmd(0.0);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 1u);
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+}
+END_TEST
+
 START_TEST(refused_without_fresh_sensors) {
   start();
   blind_ticks(FW_SENSOR_NOT_FITTED, 2); /* no sensor at all */
@@ -464,6 +494,7 @@ Suite *closed_suite(void) {
   tcase_add_test(tc, clamped_torque_sets_the_limiter_bits);
   tcase_add_test(tc, refused_without_gains);
   tcase_add_test(tc, gains_by_param_set);
+  tcase_add_test(tc, gains_of_a_rejected_config_not_used);
   tcase_add_test(tc, refused_without_fresh_sensors);
   tcase_add_test(tc, sensors_lost_in_closed_loop_fault);
   tcase_add_test(tc, torque_mode_unchanged_after_closed_loop);
