@@ -61,7 +61,7 @@ void sparky_ctrl_reset(sparky_ctrl_state *s, const sparky_ctrl_meas *z) {
   s->v_ref_mps = SP_R(0.0);
   s->a_ref_mps2 = SP_R(0.0);
   s->v_prev_mps = sp_sel(v_ok, z->v_mps, SP_R(0.0));
-  s->accel_mps2 = SP_R(0.0);
+  s->accel_err_mps2 = SP_R(0.0);
   s->torque_prev_Nm = SP_R(0.0);
   s->force_est_N = SP_R(0.0);
   s->above = 0u;
@@ -179,10 +179,14 @@ static void clamp_torque(const sparky_ctrl_config *c, uint32_t push, const spark
 static void update_contact(const sparky_ctrl_config *c, const sparky_ctrl_state *s,
                            const sparky_ctrl_meas *z, sparky_ctrl_state *n) {
   const sparky_real a_meas = (z->v_mps - s->v_prev_mps) * c->rate_Hz;
-  const sparky_real acc = s->accel_mps2 + c->accel_filter * (a_meas - s->accel_mps2);
   const sparky_real pred =
       c->pred_phi_mps2_per_rad * z->phi_rad + c->pred_T_mps2_per_Nm * s->torque_prev_Nm;
-  const sparky_real F = c->mass_eff_kg * (pred - acc);
+  /* the residual is filtered, not the measurement alone: a filtered
+   * measurement against an unfiltered prediction lags it in every
+   * transient of the free robot's own torque, and reads as a force */
+  const sparky_real err =
+      s->accel_err_mps2 + c->accel_filter * ((pred - a_meas) - s->accel_err_mps2);
+  const sparky_real F = c->mass_eff_kg * err;
   const uint32_t above = (uint32_t)(F > c->contact_force_N);
   const uint32_t below = (uint32_t)(F < SP_R(0.5) * c->contact_force_N);
   const uint32_t cap = 0x7fffffffu;
@@ -192,7 +196,7 @@ static void update_contact(const sparky_ctrl_config *c, const sparky_ctrl_state 
   const uint32_t off = (uint32_t)(n->below >= c->contact_samples);
   n->contact = sp_usel(s->contact & 1u, off ^ 1u, on);
   n->v_prev_mps = z->v_mps;
-  n->accel_mps2 = acc;
+  n->accel_err_mps2 = err;
   n->force_est_N = F;
 }
 
@@ -202,7 +206,7 @@ static void commit_state(uint32_t ok, const sparky_ctrl_state *n, sparky_ctrl_st
   s->v_ref_mps = sp_sel(ok, n->v_ref_mps, s->v_ref_mps);
   s->a_ref_mps2 = sp_sel(ok, n->a_ref_mps2, s->a_ref_mps2);
   s->v_prev_mps = sp_sel(ok, n->v_prev_mps, s->v_prev_mps);
-  s->accel_mps2 = sp_sel(ok, n->accel_mps2, s->accel_mps2);
+  s->accel_err_mps2 = sp_sel(ok, n->accel_err_mps2, s->accel_err_mps2);
   s->torque_prev_Nm = sp_sel(ok, n->torque_prev_Nm, s->torque_prev_Nm);
   s->force_est_N = sp_sel(ok, n->force_est_N, s->force_est_N);
   s->above = sp_usel(ok, n->above, s->above);

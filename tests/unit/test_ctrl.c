@@ -300,6 +300,41 @@ START_TEST(ctrl_bad_measurement) {
 }
 END_TEST
 
+/* The free robot's own transients are no contact: approaching from rest
+ * (the torque's kick, the lean, the non-minimum-phase roll back) and
+ * stopping, the force estimate stays below the threshold. */
+START_TEST(ctrl_no_contact_when_free) {
+  sparky_full_model m;
+  default_model(&m);
+  sparky_ctrl_config c;
+  default_config(&m, &c);
+  double z[4] = {0.0, 0.0, 0.0, 0.0};
+  sparky_ctrl_state s;
+  const sparky_ctrl_meas q0 = meas_of(z);
+  sparky_ctrl_reset(&s, &q0);
+  ck_assert_uint_eq(sparky_ctrl_set_phase(&s, SPARKY_CTRL_APPROACH), 0u);
+  sparky_ctrl_setpoint sp;
+  memset(&sp, 0, sizeof sp);
+  sp.v_mps = (sparky_real)0.1;
+  double worst = 0.0;
+  uint32_t any = 0u;
+  for (int k = 0; k < 4000; ++k) {
+    if (k == 2000)
+      ck_assert_uint_eq(sparky_ctrl_set_phase(&s, SPARKY_CTRL_BACK_AWAY), 0u);
+    const sparky_ctrl_meas q = meas_of(z);
+    sparky_ctrl_output out;
+    (void)sparky_ctrl_step(&c, &s, &q, &sp, &out);
+    hold(&m, z, (double)out.torque_Nm, 1.0 / (double)c.rate_Hz);
+    worst = fmax(worst, fabs((double)out.force_est_N));
+    any |= out.contact;
+  }
+  printf("ctrl free robot (%s): largest |force estimate| %.4g N (threshold %.4g N)\n",
+         PRECISION_NAME, worst, (double)c.contact_force_N);
+  ck_assert_uint_eq(any, 0u);
+  ck_assert_double_lt(worst, 0.5 * (double)c.contact_force_N);
+}
+END_TEST
+
 /* A robot that decelerates without a torque that explains it is pressing
  * on something: contact after contact_samples, released after as many
  * samples of a small estimate. */
@@ -350,6 +385,7 @@ Suite *suite_ctrl(void) {
   tcase_add_test(t, ctrl_clamps_and_bits);
   tcase_add_test(t, ctrl_bad_measurement);
   tcase_add_test(t, ctrl_contact_estimate);
+  tcase_add_test(t, ctrl_no_contact_when_free);
   suite_add_tcase(s, t);
   return s;
 }

@@ -106,8 +106,9 @@ typedef struct sparky_ctrl_config {
   sparky_real pred_phi_mps2_per_rad; /**< free robot: x'' per pitch, the plant's A[1][2] */
   sparky_real pred_T_mps2_per_Nm;    /**< free robot: x'' per torque, the plant's B[1] */
   sparky_real mass_eff_kg;           /**< force estimate per acceleration error: K_w */
-  sparky_real accel_filter;          /**< first-order filter coefficient of the measured
-                                          acceleration, in (0, 1] (default 0.05) */
+  sparky_real accel_filter;          /**< first-order filter coefficient of the residual
+                                          (predicted minus measured acceleration), in (0, 1]
+                                          (default 0.05) */
   sparky_real contact_force_N;       /**< contact threshold of the force estimate (default 5 N)*/
   uint32_t contact_samples;          /**< samples above it for contact (default 10) */
 } sparky_ctrl_config;
@@ -128,7 +129,8 @@ typedef struct sparky_ctrl_state {
   sparky_real v_ref_mps;      /**< the reference velocity */
   sparky_real a_ref_mps2;     /**< its last change per second */
   sparky_real v_prev_mps;     /**< the previous sample's measured velocity */
-  sparky_real accel_mps2;     /**< the filtered measured acceleration */
+  sparky_real accel_err_mps2; /**< the filtered residual: the free robot's predicted
+                                   acceleration minus the measured one */
   sparky_real torque_prev_Nm; /**< the torque applied at the previous sample */
   sparky_real force_est_N;    /**< the estimated horizontal force of the box on the robot's
                                    hand, positive pushing the robot back */
