@@ -60,6 +60,9 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"seed", 1, SIM_CLOSED_O_SEED, 0},
                                        {"ctrl-velocity", 1, SIM_CLOSED_O_VELOCITY, 0},
                                        {"ctrl-stop-at", 1, SIM_CLOSED_O_STOP_AT, 0},
+                                       {"ctrl-scenario", 1, SIM_CLOSED_O_SCENARIO, 0},
+                                       {"ctrl-box-mass", 1, SIM_CLOSED_O_CTRL_MASS, 0},
+                                       {"ctrl-mu3", 1, SIM_CLOSED_O_CTRL_MU3, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {

@@ -27,7 +27,14 @@ void sim_closed_usage(FILE *f) {
         "  --imu-noise RMS      Gaussian noise on the measured pitch rate (rad/s, default 0)\n"
         "  --seed N             the noise's seed (default 1)\n"
         "  --ctrl-velocity V    drive at V (m/s) from t = 0, then balance (default: balance)\n"
-        "  --ctrl-stop-at T     when to stop driving (s; with --ctrl-velocity)\n",
+        "  --ctrl-stop-at T     when to stop driving (s; with --ctrl-velocity)\n"
+        "  --ctrl-scenario push the push scenario against the full model with the box: 0.3 m\n"
+        "                       behind it at rest, approach, push 1 m (peak 0.5 m/s), release,\n"
+        "                       back away 0.2 m, balance; the full model's rows, figures on\n"
+        "                       stderr (run --duration 16 or more for 5 s of balance)\n"
+        "  --ctrl-box-mass M    with push: the box mass the controller assumes (kg; default\n"
+        "                       the plant's M)\n"
+        "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n",
         f);
 }
 
@@ -71,6 +78,27 @@ int sim_closed_option(int code, const char *arg, sim_closed_opts *o) {
       return CLI_USAGE;
     }
     return CLI_OK;
+  case SIM_CLOSED_O_SCENARIO:
+    if (strcmp(arg, "push") != 0) {
+      cli_error("simulate: --ctrl-scenario: '%s' is not a scenario (push)", arg);
+      return CLI_USAGE;
+    }
+    o->push = 1;
+    return CLI_OK;
+  case SIM_CLOSED_O_CTRL_MASS:
+  case SIM_CLOSED_O_CTRL_MU3: {
+    const int mass = code == SIM_CLOSED_O_CTRL_MASS;
+    if (cli_number_option("simulate", mass ? "ctrl-box-mass" : "ctrl-mu3", arg, &v) != CLI_OK)
+      return CLI_USAGE;
+    if (!(mass ? v > 0.0 && v <= 1e4 : v >= 0.0 && v <= 10.0)) {
+      cli_error("simulate: --%s: '%s' is outside %s", mass ? "ctrl-box-mass" : "ctrl-mu3", arg,
+                mass ? "(0, 1e4] kg" : "0 .. 10");
+      return CLI_USAGE;
+    }
+    *(mass ? &o->mass_given : &o->mu3_given) = 1;
+    *(mass ? &o->ctrl_mass_kg : &o->ctrl_mu3) = v;
+    return CLI_OK;
+  }
   default: /* SIM_CLOSED_O_STOP_AT */
     o->stop_given = 1;
     if (cli_number_option("simulate", "ctrl-stop-at", arg, &o->stop_at_s) != CLI_OK)
@@ -311,10 +339,265 @@ static void report(const closed_run *r, const gains_file *g) {
           e->v, e->phi, r->clamped);
 }
 
+/* ---- the push scenario (docs/model.md 11.9) ------------------------------------- */
+
+#define PUSH_GAP_M 0.3        /* the box ahead of the hand at the start */
+#define PUSH_DIST_M 1.0       /* the plan's distance */
+#define PUSH_PEAK_MPS 0.5     /* its peak velocity */
+#define PUSH_ACCEL_MPS2 0.5   /* its ramps */
+#define PUSH_BACK_M 0.2       /* backing away after the release */
+#define PUSH_BACK_MPS 0.1     /* at this speed */
+#define PUSH_STAND_S 5.0      /* balance at the end */
+#define PUSH_APPROACH_MPS 0.1 /* the approach's speed (the controller's contact speed at most) */
+/* After the impact the contact settles (the impact's velocity jump, the
+ * estimate's filter): margins are judged from this long after the hand
+ * closes (docs/model.md 11.9). */
+#define PUSH_TRANSIENT_S 0.05
+
+typedef struct push_run {
+  const sim_closed_opts *o;
+  sparky_params p_ctrl; /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
+  sparky_ctrl_config cc;
+  sparky_ctrl_state st;
+  int started;
+  double pending[SIM_CLOSED_MAX_DELAY + 1];
+  uint64_t rng;
+  double t_push, theta_c, phi_c; /* push: its start and the pose there */
+  double t_closed, v_closed;     /* the hand's first contact, the speed before it */
+  int closed;
+  double x_back, t_back, t_balance; /* back away from (where, when), balance from */
+  int x_back_given;
+  double xb0, xb_end, t_end, t_release;
+  double phi_max_dev, phi_push_dev; /* largest |phi| outside / in push */
+  double margin_min;
+  const char *margin_name;
+  double margin_t;
+  long left_mode, clamped, samples;
+  double v_prev;
+} push_run;
+
+/* The plan at tau from its start: v and a (a trapezoid at PUSH_ACCEL up to
+ * PUSH_PEAK, as long at it as PUSH_DIST needs). */
+static void push_plan(double tau, double *v, double *a) {
+  const double tr = PUSH_PEAK_MPS / PUSH_ACCEL_MPS2;
+  const double tc = PUSH_DIST_M / PUSH_PEAK_MPS - tr; /* the cruise */
+  *v = 0.0;
+  *a = 0.0;
+  if (tau < 0.0 || tau >= 2.0 * tr + tc)
+    return;
+  if (tau < tr) {
+    *v = PUSH_ACCEL_MPS2 * tau;
+    *a = PUSH_ACCEL_MPS2;
+  } else if (tau < tr + tc) {
+    *v = PUSH_PEAK_MPS;
+  } else {
+    *v = PUSH_PEAK_MPS - PUSH_ACCEL_MPS2 * (tau - tr - tc);
+    *a = -PUSH_ACCEL_MPS2;
+  }
+}
+static double push_plan_s(void) {
+  return PUSH_PEAK_MPS / PUSH_ACCEL_MPS2 + PUSH_DIST_M / PUSH_PEAK_MPS;
+}
+
+/* The phase changes at t from what the robot measures (the contact its
+ * estimate detects) and the plan's clock. */
+static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
+  const uint32_t ph = q->st.phase;
+  uint32_t next = ph;
+  if (ph == SPARKY_CTRL_APPROACH && q->st.contact) {
+    next = SPARKY_CTRL_PUSH;
+    q->t_push = t;
+    q->phi_c = z->phi_rad;
+  } else if (ph == SPARKY_CTRL_PUSH && t - q->t_push >= push_plan_s()) {
+    next = SPARKY_CTRL_RELEASE;
+    q->t_release = t;
+  } else if (ph == SPARKY_CTRL_RELEASE && !q->st.contact) {
+    next = SPARKY_CTRL_BACK_AWAY;
+    q->x_back = z->x_m;
+    q->t_back = t;
+    q->x_back_given = 1;
+  } else if (ph == SPARKY_CTRL_BACK_AWAY && z->x_m <= q->x_back - PUSH_BACK_M) {
+    next = SPARKY_CTRL_BALANCE;
+    q->t_balance = t;
+  }
+  (void)sparky_ctrl_set_phase(&q->st, next);
+}
+
+/* The push's set point at t: the plan's velocity, the inverse dynamics of
+ * its acceleration at the contact's pose and the feasible range there. */
+static void push_setpoint(const push_run *q, double t, sparky_ctrl_setpoint *sp) {
+  memset(sp, 0, sizeof *sp);
+  sp->v_mps = PUSH_APPROACH_MPS;
+  if (q->st.phase == SPARKY_CTRL_BACK_AWAY)
+    sp->v_mps = PUSH_BACK_MPS;
+  if (q->st.phase != SPARKY_CTRL_PUSH)
+    return;
+  double v, a;
+  push_plan(t - q->t_push, &v, &a);
+  sp->v_plan_mps = v;
+  const sparky_input in = {(sparky_real)q->theta_c, (sparky_real)q->phi_c, 0};
+  sparky_real T = 0;
+  (void)sparky_inverse(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, (sparky_real)a, &T);
+  sp->T_ff_Nm = T;
+  (void)sparky_torque_range(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+}
+
+/* The margins of the source's constraints that apply in the push (after
+ * the contact's transient): the least so far, and samples out of the
+ * source's mode. */
+static void push_margins(push_run *q, double t, const sparky_full_mode *md,
+                         const sparky_full_result *f) {
+  if (q->st.phase != SPARKY_CTRL_PUSH || !q->closed || t < q->t_closed + PUSH_TRANSIENT_S)
+    return;
+  const sparky_full_margins *m = &f->margins;
+  const double v[7] = {m->wheel_load_N, m->wheel_slip_N, m->contact_N,  m->cone_N,
+                       m->floor_N,      m->tip_front_Nm, m->tip_back_Nm};
+  static const uint32_t bit[7] = {
+      SPARKY_FULL_M_WHEEL_LOAD, SPARKY_FULL_M_WHEEL_SLIP, SPARKY_FULL_M_CONTACT, SPARKY_FULL_M_CONE,
+      SPARKY_FULL_M_FLOOR,      SPARKY_FULL_M_TIP_FRONT,  SPARKY_FULL_M_TIP_BACK};
+  static const char *const name[7] = {"wheel_load", "wheel_slip", "contact", "cone",
+                                      "floor",      "tip_front",  "tip_back"};
+  for (int k = 0; k < 7; ++k) {
+    if ((f->applies & bit[k]) != 0u && (q->margin_name == NULL || v[k] < q->margin_min)) {
+      q->margin_min = v[k];
+      q->margin_name = name[k];
+      q->margin_t = t;
+    }
+  }
+  q->left_mode +=
+      md->wheel != 0 || md->hand != SPARKY_HAND_STICK || md->support != SPARKY_SUPPORT_FLAT;
+}
+
+/* The first sample: the controller starts at rest where the robot
+ * stands and approaches. */
+static void push_start(push_run *q, const sparky_full_state *x, const sparky_ctrl_meas *z) {
+  sparky_ctrl_reset(&q->st, z);
+  (void)sparky_ctrl_set_phase(&q->st, SPARKY_CTRL_APPROACH);
+  q->started = 1;
+  q->xb0 = x->xb_m;
+  q->v_prev = x->v_mps;
+}
+
+/* The figures of the sample (push_report). */
+static void push_record(push_run *q, double t, const sparky_full_state *x,
+                        const sparky_ctrl_output *out) {
+  q->clamped += (out->flags & SPARKY_CTRL_FLAG_CLAMPED) != 0u;
+  const double dev = fabs(x->phi_rad);
+  if (q->st.phase == SPARKY_CTRL_PUSH)
+    q->phi_push_dev = fmax(q->phi_push_dev, dev);
+  else
+    q->phi_max_dev = fmax(q->phi_max_dev, dev);
+  q->xb_end = x->xb_m;
+  q->t_end = t;
+  q->v_prev = x->v_mps;
+  q->samples++;
+}
+
+/* The sampler (sim_full.h): the controller's sample at t. */
+static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm, char *err,
+                       size_t errlen) {
+  push_run *q = ctx;
+  const double t = smp->t_s;
+  const sparky_full_state *x = smp->x;
+  const sparky_full_mode *md = smp->md;
+  const sim_closed_opts *o = q->o;
+  sparky_ctrl_meas z = {x->x_m, x->v_mps, x->phi_rad,
+                        x->phi_dot_radps + o->noise_radps * gauss(&q->rng)};
+  if (!q->started)
+    push_start(q, x, &z);
+  if (!q->closed && md->hand != SPARKY_HAND_SEPARATED) {
+    q->closed = 1;
+    q->t_closed = t;
+    q->v_closed = q->v_prev;
+  }
+  push_phase(q, t, &z);
+  q->theta_c = q->phi_c + smp->u->arm_rad;
+  push_margins(q, t, md, smp->f);
+  sparky_ctrl_setpoint sp;
+  push_setpoint(q, t, &sp);
+  sparky_ctrl_output out;
+  (void)sparky_ctrl_step(&q->cc, &q->st, &z, &sp, &out);
+  memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
+  q->pending[0] = out.torque_Nm;
+  *torque_Nm = q->pending[o->delay];
+  push_record(q, t, x, &out);
+  if (fabs(x->phi_rad) > SIM_CLOSED_FALL_RAD) {
+    snprintf(err, errlen, "t = %.6g s: the robot fell (pitch beyond 1 rad)", t);
+    return -1;
+  }
+  return 0;
+}
+
+/* "at t = T s" of a stage reached, "not reached" otherwise, into buf. */
+static const char *stage_at(char *buf, size_t len, int reached, double t) {
+  if (reached)
+    snprintf(buf, len, "at t = %.6g s", t);
+  else
+    snprintf(buf, len, "not reached");
+  return buf;
+}
+
+static void push_report(const push_run *q) {
+  char b[5][48];
+  const int pushed = q->t_push > 0.0, released = q->t_release > 0.0, bal = q->t_balance > 0.0;
+  fprintf(stderr,
+          CLI_PROG ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
+                   "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
+                   "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
+                   "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
+                   "mode; %ld clamped samples\n",
+          stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
+          stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
+          stage_at(b[2], sizeof b[2], released, q->t_release),
+          stage_at(b[3], sizeof b[3], q->x_back_given, q->t_back),
+          stage_at(b[4], sizeof b[4], bal, q->t_balance), bal ? q->t_end - q->t_balance : 0.0,
+          q->xb_end - q->xb0, q->phi_max_dev, q->phi_push_dev,
+          q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
+          q->left_mode, q->clamped);
+}
+
+/* --ctrl-scenario push. */
+static int push_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *full,
+                        const sim_closed_opts *o, const gains_file *g, closed_run *r) {
+  if (c->theta_given || c->torque_given || cfg->source != SIM_CONST || full->compare ||
+      o->velocity_given || o->stop_given) {
+    cli_error("simulate: --ctrl-scenario push sets its own start and phases: not with --theta, "
+              "--torque, a profile, --track-velocity, --compare, --ctrl-velocity, --ctrl-stop-at");
+    return CLI_USAGE;
+  }
+  push_run *q = calloc(1, sizeof *q);
+  if (q == NULL) {
+    cli_error("simulate: out of memory");
+    return CLI_RUNTIME;
+  }
+  q->o = o;
+  q->rng = r->rng;
+  q->p_ctrl = c->params;
+  if (o->mass_given)
+    q->p_ctrl.M_kg = (sparky_real)o->ctrl_mass_kg;
+  if (o->mu3_given)
+    q->p_ctrl.mu3 = (sparky_real)o->ctrl_mu3;
+  const sparky_real K[4] = {g->K[0], g->K[1], g->K[2], g->K[3]};
+  (void)sparky_ctrl_config_init(&q->cc, &r->m, K, g->rate_Hz); /* checked by the caller */
+  sim_config run = *cfg;
+  run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
+  const sim_full_sampler smp = {g->rate_Hz, PUSH_GAP_M, push_sample, q};
+  int stopped = 0;
+  const int rc = sim_full_command_sampled(c, &run, full, &smp, &stopped);
+  if (q->started && !c->quiet)
+    push_report(q);
+  free(q);
+  return rc;
+}
+
 int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *full,
                        const sim_closed_opts *o) {
-  if (full->compare || full->e_given || cfg->source != SIM_CONST || c->torque_given ||
-      c->theta_given || (o->stop_given && !o->velocity_given)) {
+  if ((o->mass_given || o->mu3_given) && !o->push) {
+    cli_error("simulate: --ctrl-box-mass and --ctrl-mu3 need --ctrl-scenario push");
+    return CLI_USAGE;
+  }
+  if (!o->push && (full->compare || full->e_given || cfg->source != SIM_CONST || c->torque_given ||
+                   c->theta_given || (o->stop_given && !o->velocity_given))) {
     cli_error("simulate: --controller runs the robot alone: not with --compare, --restitution, "
               "--theta, --torque, a profile or --track-velocity; --ctrl-stop-at needs "
               "--ctrl-velocity");
@@ -341,6 +624,11 @@ int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_ful
   if (sparky_ctrl_config_init(&cc, &r.m, K, g.rate_Hz) != 0u) {
     cli_error("simulate: --controller %s: gains or rate out of range", o->controller);
     return CLI_USAGE;
+  }
+  if (o->push) {
+    const int prc = push_command(c, cfg, full, o, &g, &r);
+    free(r.rows);
+    return prc;
   }
   const int lrc = loop(&r, &cc, &g, err, sizeof err);
   if (lrc != 0)

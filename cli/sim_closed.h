@@ -12,6 +12,13 @@
  * the run with an error, as does a pitch beyond SIM_CLOSED_FALL_RAD (the
  * robot fell).  The phases: balance, or drive at --ctrl-velocity until
  * --ctrl-stop-at, then balance.
+ *
+ * --ctrl-scenario push is the push scenario of docs/model.md 11.9 against
+ * the full hybrid model with the box (sim_full_command_sampled: its
+ * contacts, events and impacts; its rows): the box PUSH_GAP_M ahead of the
+ * hand at rest, approach at the contact speed until the controller detects
+ * the contact, push along the plan (PUSH_DIST_M, peak PUSH_PEAK_MPS),
+ * release, back away PUSH_BACK_M, balance.  Its figures go to stderr.
  */
 #ifndef SPARKY_CLI_SIM_CLOSED_H
 #define SPARKY_CLI_SIM_CLOSED_H
@@ -29,7 +36,10 @@ enum {
   SIM_CLOSED_O_NOISE,
   SIM_CLOSED_O_SEED,
   SIM_CLOSED_O_VELOCITY,
-  SIM_CLOSED_O_STOP_AT
+  SIM_CLOSED_O_STOP_AT,
+  SIM_CLOSED_O_SCENARIO,
+  SIM_CLOSED_O_CTRL_MASS,
+  SIM_CLOSED_O_CTRL_MU3
 };
 
 /** Largest --ctrl-delay (samples). */
@@ -47,7 +57,12 @@ typedef struct sim_closed_opts {
   double velocity_mps; /**< --ctrl-velocity */
   int stop_given;
   double stop_at_s; /**< --ctrl-stop-at */
-  int any;          /**< any of the options but --controller */
+  int push;         /**< --ctrl-scenario push (sim_closed_push) */
+  int mass_given;
+  double ctrl_mass_kg; /**< --ctrl-box-mass: the controller's belief of M (default the plant's) */
+  int mu3_given;
+  double ctrl_mu3; /**< --ctrl-mu3: its belief of mu3 (default the plant's) */
+  int any;         /**< any of the options but --controller */
 } sim_closed_opts;
 
 /** The --help lines of the options above. */

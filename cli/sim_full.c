@@ -93,6 +93,7 @@ typedef struct row {
   sparky_full_state x;
   sparky_full_mode mode;
   const char *event;
+  double held_Nm; /* a sampler's torque held from t on */
 } row;
 
 typedef struct full_run {
@@ -119,6 +120,10 @@ typedef struct full_run {
   double *qs; /* t, x, v, a per sample */
   size_t nq, capq;
   size_t mq; /* matching cursor while writing */
+  /* a sampled torque (sim_full_command_sampled): held between samples */
+  const sim_full_sampler *sampler;
+  double held_Nm;
+  long sample_k; /* the last sample taken */
 } full_run;
 
 static void to_state(const double *y, sparky_full_state *x) { memcpy(x, y, sizeof *x); }
@@ -199,7 +204,9 @@ static sparky_full_input inputs_at(const full_run *r, double t, double t_seg,
     k = &none;
   *k = (ctl_out){0.0, 1.0, 0};
   sparky_full_input u = {r->cfg->u.torque_Nm, (sparky_real)r->arm_rad};
-  if (r->cfg->source == SIM_PROFILE) {
+  if (r->sampler != NULL) {
+    u.torque_Nm = (sparky_real)r->held_Nm;
+  } else if (r->cfg->source == SIM_PROFILE) {
     sparky_input in;
     cli_profile_at(r->cfg->profile, t, &in);
     u.torque_Nm = in.torque_Nm;
@@ -514,7 +521,7 @@ static int add_row(full_run *r, double t, const sparky_full_state *x, const char
     r->rows = q;
     r->cap = ncap;
   }
-  r->rows[r->n++] = (row){t, *x, r->mode, event};
+  r->rows[r->n++] = (row){t, *x, r->mode, event, r->held_Nm};
   if (event != NULL)
     r->events++;
   return 0;
@@ -764,6 +771,35 @@ static double knot_after(const sim_config *c, double t) {
   return k < p->n ? p->t_s[k] : HUGE_VAL;
 }
 
+/* Integration stops: a profile's knots or a sampler's samples. */
+static int has_breaks(const full_run *r) { return has_knots(r->cfg) || r->sampler != NULL; }
+
+/* The time of sample k. */
+static double sample_time(const full_run *r, long k) { return (double)k / r->sampler->rate_Hz; }
+
+/* The first knot or sample after t (knot_after). */
+static double break_after(const full_run *r, double t) {
+  const double knot = knot_after(r->cfg, t);
+  if (r->sampler == NULL)
+    return knot;
+  return fmin(knot, sample_time(r, r->sample_k + 1));
+}
+
+/* A sample at t when one is due: the sampler's torque held from t on.  0,
+ * or -1 (its message). */
+static int take_sample(full_run *r, double t, const double *y, char *err, size_t errlen) {
+  if (r->sampler == NULL || t < sample_time(r, r->sample_k + 1) - 1e-10 * fmax(1.0, fabs(t)))
+    return 0;
+  r->sample_k++;
+  sparky_full_state x;
+  sparky_full_result f;
+  to_state(y, &x);
+  const sparky_full_input u = inputs_at(r, t, t, &x, &r->mode, NULL);
+  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &u, &f); /* flags: the sampler's */
+  const sim_full_sample smp = {t, &x, &r->mode, &u, &f};
+  return r->sampler->sample(r->sampler->ctx, &smp, &r->held_Nm, err, errlen) != 0 ? -1 : 0;
+}
+
 /* At a knot the controller's torque jumps with the slope fed forward (a
  * torque profile's only bends): the mode is kept while it stays
  * consistent, else chosen again (the event "knot").  Where a velocity
@@ -864,9 +900,9 @@ static int step(full_run *r, ode *o, double *t, double *y, long *k, char *err, s
   const sim_config *cfg = r->cfg;
   const double tout = fmin((double)*k * cfg->dt_out_s, cfg->duration_s);
   int a = ODE_REACHED, rr[ODE_MAX_ROOTS];
-  const double knot = knot_after(cfg, *t);
+  const double knot = break_after(r, *t);
   if (tout - *t > 1e-10 * fmax(1.0, *t)) {
-    if (has_knots(cfg) && ode_set_stop(o, fmin(knot, cfg->duration_s)) != 0) {
+    if (has_breaks(r) && ode_set_stop(o, fmin(knot, cfg->duration_s)) != 0) {
       snprintf(err, errlen, "%s", ode_message(o));
       return -1;
     }
@@ -877,6 +913,8 @@ static int step(full_run *r, ode *o, double *t, double *y, long *k, char *err, s
     return -1;
   }
   int e = a == ODE_ROOT ? at_roots(r, *t, y, rr, err, errlen) : 0;
+  if (e == 0 && *t >= knot)
+    e = take_sample(r, *t, y, err, errlen);
   if (e == 0 && *t >= knot)
     e = at_knot(r, *t, y, err, errlen);
   if (e != 0)
@@ -918,7 +956,7 @@ static int integrate(full_run *r, double *y, char *err, size_t errlen) {
     return -1;
   double t = 0.0;
   long k = 1;
-  int rc = has_knots(cfg) ? 0 : (ode_set_stop(o, cfg->duration_s) != 0 ? -1 : 0);
+  int rc = has_breaks(r) ? 0 : (ode_set_stop(o, cfg->duration_s) != 0 ? -1 : 0);
   if (rc != 0)
     snprintf(err, errlen, "%s", ode_message(o));
   while (rc == 0)
@@ -1032,7 +1070,9 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     const row *rw = &r->rows[i];
     sparky_full_result res;
     ctl_out ctl;
-    const sparky_full_input u = inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &ctl);
+    sparky_full_input u = inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &ctl);
+    if (r->sampler != NULL)
+      u.torque_Nm = (sparky_real)rw->held_Nm;
     const uint32_t fl = sparky_full_evaluate(&r->m, &rw->x, &rw->mode, &u, &res);
     out_cell cells[NCOLS];
     char flags[512];
@@ -1418,14 +1458,17 @@ static void note_stop(const full_run *r, const sim_full_opts *o) {
           support_name(last->mode.support), o->fail_on_violation ? "fail" : "stop");
 }
 
-int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
-                     int *stopped) {
+/* The run of sim_full_command(), its torque from s when not NULL. */
+static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                    const sim_full_sampler *s, int *stopped) {
   char err[1024];
   *stopped = 0;
   full_run r;
   memset(&r, 0, sizeof r);
   r.c = c;
   r.cfg = cfg;
+  r.sampler = s;
+  r.sample_k = -1; /* the first at t = 0 */
   r.tracking = cfg->source == SIM_TRACK || cfg->source == SIM_TRACK_PROFILE;
   sparky_full_state x;
   if (check_command(c, cfg, err, sizeof err) != 0 || start_pose(&r, err, sizeof err) != 0 ||
@@ -1433,6 +1476,8 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
     cli_error("simulate: %s", err);
     return CLI_USAGE;
   }
+  if (s != NULL)
+    x.xb_m += s->box_gap_m;
   const int st = start(&r, &x, err, sizeof err);
   if (st != 0) {
     cli_error("simulate: %s", err);
@@ -1442,6 +1487,13 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   note_torque(&r);
   double y[NY];
   from_state(&x, y);
+  /* the first sample at t = 0, in the mode chosen there without it */
+  if (s != NULL && (take_sample(&r, 0.0, y, err, sizeof err) != 0 ||
+                    at_knot(&r, 0.0, y, err, sizeof err) != 0)) {
+    cli_error("simulate: %s", err);
+    free(r.rows);
+    return CLI_RUNTIME;
+  }
   if (!stops_here(&r) && integrate(&r, y, err, sizeof err) != 0) {
     cli_error("simulate: %s", err);
     free(r.rows);
@@ -1469,4 +1521,14 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   if (rc == CLI_OK && r.stopped && o->fail_on_violation)
     rc = CLI_VIOLATION;
   return rc == CLI_OK && r.jammed ? CLI_JAM : rc;
+}
+
+int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                     int *stopped) {
+  return run_full(c, cfg, o, NULL, stopped);
+}
+
+int sim_full_command_sampled(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                             const sim_full_sampler *s, int *stopped) {
+  return run_full(c, cfg, o, s, stopped);
 }

@@ -29,6 +29,7 @@
 
 #include "cli.h"
 #include "sim.h"
+#include "sparky/full.h"
 
 /* Option codes of cmd_simulate.c's table handed to sim_full_option(): above
  * every character (a short option) and below the shared options' codes. */
@@ -66,5 +67,35 @@ int sim_full_option(int code, const char *arg, sim_full_opts *o);
  *  cfg->stop_on_violation ended the run there. */
 int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
                      int *stopped);
+
+/** A torque sampled at rate_Hz and held until the next sample (a
+ *  zero-order hold): a controller in closed loop with the full model.  The
+ *  run stops CVODE at every sample t_k = k / rate_Hz, calls sample() with
+ *  the state and the mode there, holds the torque it returns, and checks
+ *  the mode again under it (as at a profile's knot: kept while consistent,
+ *  else chosen again), so the samples drive the same contacts, events and
+ *  impacts as every other input. */
+/** What a sampler sees at a sample. */
+typedef struct sim_full_sample {
+  double t_s;                  /**< the sample's time, k / rate_Hz */
+  const sparky_full_state *x;  /**< the state there */
+  const sparky_full_mode *md;  /**< its mode */
+  const sparky_full_input *u;  /**< the torque held until t and the arm's theta - phi */
+  const sparky_full_result *f; /**< the evaluation of x in md under u (margins, forces) */
+} sim_full_sample;
+
+typedef struct sim_full_sampler {
+  double rate_Hz;   /**< samples per second, > 0 */
+  double box_gap_m; /**< the box this far ahead of the hand at t = 0 (>= 0): the hand separated */
+  /** The torque (N*m) to hold from s->t_s on into *torque_Nm; 0 go on,
+   *  else the run ends there with its message in err (a failure: exit 1). */
+  int (*sample)(void *ctx, const sim_full_sample *s, double *torque_Nm, char *err, size_t errlen);
+  void *ctx;
+} sim_full_sampler;
+
+/** sim_full_command() with the torque from s (cfg's source must be
+ *  SIM_CONST; its torque is not used).  The same rows and exit status. */
+int sim_full_command_sampled(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                             const sim_full_sampler *s, int *stopped);
 
 #endif

@@ -3371,6 +3371,36 @@ def test_gains(d):
           "gains --max-iter 10: did not converge, exit 1, no file (%d %r)" % (rc, err.strip()))
 
 
+def test_simulate_push(d):
+    """simulate --model full --controller --ctrl-scenario push: the
+    controller's samples drive the full hybrid model with the box.  From
+    rest 0.3 m behind the box the robot approaches, its hand closes on the
+    face at 0.1 m/s or less (an impact of the full model) and the
+    controller detects the contact from what it measures within 50 ms of
+    it, not before (no false contact from its own start).  The push, the
+    release, the back-away and the stand are not yet checked here: the
+    run ends after the impact (docs/model.md 11.9).  Bad options exit 2."""
+    g = os.path.join(d, "push.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    base = ["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push",
+            "--duration", "16", "--dt-out", "0.01", "--format", "csv"]
+    rc, out, err = run(base)
+    m = re.search(r"push scenario: hand closes at t = (\S+) s at (\S+) m/s; contact detected at t = (\S+) s", err)
+    closes, speed, detected = (float(m.group(1)), float(m.group(2)), float(m.group(3))) if m else (0, 9, 0)
+    print("push scenario: hand closes at t = %g s at %g m/s, contact detected at t = %g s (exit %d); %s"
+          % (closes, speed, detected, rc, err.strip().splitlines()[-1] if err.strip() else ""))
+    check(rc0 == 0 and m is not None and 2.5 < closes < 4.0 and 0.05 < speed <= 0.1 + 1e-9
+          and closes <= detected <= closes + 0.05 and out.startswith("t,"),
+          "simulate --ctrl-scenario push: the hand closes at <= 0.1 m/s and the contact is detected within 50 ms (%d %r)"
+          % (rc, err.strip()))
+    for args, needles in [(base + ["--ctrl-velocity", "0.1"], ["--ctrl-scenario push sets its own"]),
+                          (base[:5] + ["--ctrl-scenario", "pull"], ["'pull' is not a scenario"]),
+                          (base[:5] + ["--ctrl-box-mass", "10"], ["need --ctrl-scenario push"]),
+                          (base + ["--ctrl-box-mass", "-1"], ["--ctrl-box-mass"]),
+                          (base + ["--ctrl-mu3", "x"], ["--ctrl-mu3"])]:
+        expect_usage(args, needles, " ".join(args[4:]), d, out_name="push-bad.csv")
+
+
 def test_simulate_closed(d):
     """simulate --model full --controller: the balance controller of gains
     against the full model.  From 0.05 rad of pitch at rest it returns to
@@ -3479,6 +3509,7 @@ def main():
         test_simulate_full_tolerances(d)
         test_gains(d)
         test_simulate_closed(d)
+        test_simulate_push(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
