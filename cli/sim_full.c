@@ -649,6 +649,48 @@ static const char *root_event(const int *rr) {
   return "mode";
 }
 
+/* Whether a contact whose closing root fell is reached at rest: by the
+ * integration's measure it still opens (rate at least 0), but its
+ * acceleration closes it before the opening carries it farther than its
+ * position tolerance (10 tol, as admissible()).  The margin then fell
+ * within the integration's error at the contact's turning point; kept
+ * open, the margin would stay below its root and the closing that follows
+ * would be no event (docs/model.md 10.6). */
+static int reached_at_rest(double rate, double acc, double tol_acc, double tol_pos) {
+  return rate >= 0.0 && acc < -tol_acc && rate * rate <= 2.0 * 10.0 * tol_pos * -acc;
+}
+
+/* At a falling gap or tilt root where the hand or the landing box is
+ * reached at rest (reached_at_rest): its normal velocity projected to zero
+ * (the flight within the tolerance and the plastic impact ending it, taken
+ * at once), so that the mode is chosen at the contact.  Returns 1 when x
+ * was projected. */
+static int reach_at_rest(const full_run *r, double t, sparky_full_state *x,
+                         const sparky_full_result *f, const int *rr) {
+  const tols *tl = &r->tol;
+  sparky_full_mode md = r->mode;
+  const double tv = 10 * tl->vel, s = (double)md.support;
+  const double gap_rate = (double)f->gap_dot_mps, tilt_rate = s * x->beta_dot_radps;
+  const int hand = md.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 &&
+                   reached_at_rest(gap_rate, f->gap_dd_mps2, tl->acc, tl->pos);
+  const int land = md.support != 0 && rr[10] != 0 &&
+                   reached_at_rest(tilt_rate, s * f->beta_dd_radps2, tl->acc, tl->ang);
+  if (!hand && !land)
+    return 0;
+  if (hand) /* sliding the way the hand moves along the face, else sticking */
+    md.hand = f->h_dot_mps > tv ? 1 : (f->h_dot_mps < -tv ? -1 : SPARKY_HAND_STICK);
+  if (land)
+    md.support = SPARKY_SUPPORT_FLAT;
+  project(r, t, x, &md);
+  if (r->c->verbose)
+    fprintf(stderr,
+            CLI_PROG ": simulate: t=%.9g s: %s reached at rest (opening at %.3g %s by the "
+                     "integration, its acceleration closing it: projected to 0)\n",
+            t, hand ? "the hand's gap" : "the box's tilt", hand ? gap_rate : tilt_rate,
+            hand ? "m/s" : "rad/s");
+  return 1;
+}
+
 /* At a root: impact if a contact closes, then the next mode; 0 go on, 1
  * jam, -1 failure (message). */
 static int on_root(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
@@ -658,6 +700,7 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
   (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags checked by rhs */
   const int hand_closes = r->mode.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 && f.gap_dot_mps < 0;
   const int lands = r->mode.support != 0 && rr[10] != 0 && r->mode.support * x.beta_dot_radps < 0;
+  (void)reach_at_rest(r, t, &x, &f, rr);
   sparky_full_result imp;
   memset(&imp, 0, sizeof imp);
   const double energy_before = (double)sparky_full_energy(&r->m, &x);
