@@ -128,7 +128,8 @@ typedef struct full_run {
   /* a sampled torque (sim_full_command_sampled): held between samples */
   const sim_full_sampler *sampler;
   double held_Nm;
-  long sample_k; /* the last sample taken */
+  long sample_k;     /* the last sample taken */
+  int sampler_ended; /* the sampler ended the run (its message): rows kept, exit 1 */
 } full_run;
 
 static void to_state(const double *y, sparky_full_state *x) { memcpy(x, y, sizeof *x); }
@@ -924,7 +925,10 @@ static int take_sample(full_run *r, double t, const double *y, char *err, size_t
   const sparky_full_input u = inputs_at(r, t, t, &x, &r->mode, NULL);
   (void)sparky_full_evaluate(&r->m, &x, &r->mode, &u, &f); /* flags: the sampler's */
   const sim_full_sample smp = {t, &x, &r->mode, &u, &f};
-  return r->sampler->sample(r->sampler->ctx, &smp, &r->held_Nm, err, errlen) != 0 ? -1 : 0;
+  if (r->sampler->sample(r->sampler->ctx, &smp, &r->held_Nm, err, errlen) == 0)
+    return 0;
+  r->sampler_ended = 1;
+  return -1;
 }
 
 /* At a knot the controller's torque jumps with the slope fed forward (a
@@ -1769,9 +1773,11 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
     return CLI_RUNTIME;
   }
   if (!stops_here(&r) && integrate(&r, y, err, sizeof err) != 0) {
-    cli_error("simulate: %s", err);
-    free(r.rows);
-    return CLI_RUNTIME;
+    cli_error("simulate: %s%s", err, r.sampler_ended ? "; the run ends there" : "");
+    if (!r.sampler_ended) {
+      free(r.rows);
+      return CLI_RUNTIME;
+    }
   }
   if (r.jammed)
     cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.jam_t, err);
@@ -1798,6 +1804,8 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
   free(r.qs);
   if (rc == CLI_OK && r.stopped && o->fail_on_violation)
     rc = CLI_VIOLATION;
+  if (rc == CLI_OK && r.sampler_ended)
+    rc = CLI_RUNTIME;
   return rc == CLI_OK && r.jammed ? CLI_JAM : rc;
 }
 

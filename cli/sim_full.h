@@ -94,7 +94,8 @@ typedef struct sim_full_sampler {
   double rate_Hz;   /**< samples per second, > 0 */
   double box_gap_m; /**< the box this far ahead of the hand at t = 0 (>= 0): the hand separated */
   /** The torque (N*m) to hold from s->t_s on into *torque_Nm; 0 go on,
-   *  else the run ends there with its message in err (a failure: exit 1). */
+   *  else the run ends there with its message in err (exit 1, the rows to
+   *  there kept). */
   int (*sample)(void *ctx, const sim_full_sample *s, double *torque_Nm, char *err, size_t errlen);
   void *ctx;
 } sim_full_sampler;

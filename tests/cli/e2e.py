@@ -3384,7 +3384,8 @@ def test_simulate_push(d):
     controller detects the contact from what it measures within 50 ms of
     it, not before (no false contact from its own start).  The push, the
     release, the back-away and the stand are not yet checked here: the
-    run ends after the impact (docs/model.md 11.9).  Bad options exit 2."""
+    run ends in the push (docs/model.md 11.9), its rows kept.  Bad options
+    exit 2."""
     g = os.path.join(d, "push.gains")
     rc0, _, _ = run(["gains", "-o", g])
     base = ["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push",
