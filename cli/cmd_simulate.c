@@ -68,6 +68,9 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"box-tilt-rate0", 1, SIM_FULL_O_INIT + SFI_TILT_RATE, 0},
                                        {"box-v0", 1, SIM_FULL_O_INIT + SFI_BOX_V, 0},
                                        {"box-y0", 1, SIM_FULL_O_INIT + SFI_BOX_Y, 0},
+                                       {"ctrl-scenario", 1, SIM_CLOSED_O_SCENARIO, 0},
+                                       {"ctrl-box-mass", 1, SIM_CLOSED_O_CTRL_MASS, 0},
+                                       {"ctrl-mu3", 1, SIM_CLOSED_O_CTRL_MU3, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {

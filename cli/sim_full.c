@@ -97,6 +97,7 @@ typedef struct row {
   sparky_full_state x;
   sparky_full_mode mode;
   const char *event;
+  double held_Nm; /* a sampler's torque held from t on */
 } row;
 
 typedef struct full_run {
@@ -124,6 +125,11 @@ typedef struct full_run {
   double *qs; /* t, x, v, a per sample */
   size_t nq, capq;
   size_t mq; /* matching cursor while writing */
+  /* a sampled torque (sim_full_command_sampled): held between samples */
+  const sim_full_sampler *sampler;
+  double held_Nm;
+  long sample_k;     /* the last sample taken */
+  int sampler_ended; /* the sampler ended the run (its message): rows kept, exit 1 */
 } full_run;
 
 static void to_state(const double *y, sparky_full_state *x) { memcpy(x, y, sizeof *x); }
@@ -204,7 +210,9 @@ static sparky_full_input inputs_at(const full_run *r, double t, double t_seg,
     k = &none;
   *k = (ctl_out){0.0, 1.0, 0};
   sparky_full_input u = {r->cfg->u.torque_Nm, (sparky_real)r->arm_rad};
-  if (r->cfg->source == SIM_PROFILE) {
+  if (r->sampler != NULL) {
+    u.torque_Nm = (sparky_real)r->held_Nm;
+  } else if (r->cfg->source == SIM_PROFILE) {
     sparky_input in;
     cli_profile_at(r->cfg->profile, t, &in);
     u.torque_Nm = in.torque_Nm;
@@ -588,7 +596,7 @@ static int add_row(full_run *r, double t, const sparky_full_state *x, const char
     r->rows = q;
     r->cap = ncap;
   }
-  r->rows[r->n++] = (row){t, *x, r->mode, event};
+  r->rows[r->n++] = (row){t, *x, r->mode, event, r->held_Nm};
   if (event != NULL)
     r->events++;
   return 0;
@@ -642,6 +650,48 @@ static const char *root_event(const int *rr) {
   return "mode";
 }
 
+/* Whether a contact whose closing root fell is reached at rest: by the
+ * integration's measure it still opens (rate at least 0), but its
+ * acceleration closes it before the opening carries it farther than its
+ * position tolerance (10 tol, as admissible()).  The margin then fell
+ * within the integration's error at the contact's turning point; kept
+ * open, the margin would stay below its root and the closing that follows
+ * would be no event (docs/model.md 10.6). */
+static int reached_at_rest(double rate, double acc, double tol_acc, double tol_pos) {
+  return rate >= 0.0 && acc < -tol_acc && rate * rate <= 2.0 * 10.0 * tol_pos * -acc;
+}
+
+/* At a falling gap or tilt root where the hand or the landing box is
+ * reached at rest (reached_at_rest): its normal velocity projected to zero
+ * (the flight within the tolerance and the plastic impact ending it, taken
+ * at once), so that the mode is chosen at the contact.  Returns 1 when x
+ * was projected. */
+static int reach_at_rest(const full_run *r, double t, sparky_full_state *x,
+                         const sparky_full_result *f, const int *rr) {
+  const tols *tl = &r->tol;
+  sparky_full_mode md = r->mode;
+  const double tv = 10 * tl->vel, s = (double)md.support;
+  const double gap_rate = (double)f->gap_dot_mps, tilt_rate = s * x->beta_dot_radps;
+  const int hand = md.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 &&
+                   reached_at_rest(gap_rate, f->gap_dd_mps2, tl->acc, tl->pos);
+  const int land = md.support != 0 && rr[10] != 0 &&
+                   reached_at_rest(tilt_rate, s * f->beta_dd_radps2, tl->acc, tl->ang);
+  if (!hand && !land)
+    return 0;
+  if (hand) /* sliding the way the hand moves along the face, else sticking */
+    md.hand = f->h_dot_mps > tv ? 1 : (f->h_dot_mps < -tv ? -1 : SPARKY_HAND_STICK);
+  if (land)
+    md.support = SPARKY_SUPPORT_FLAT;
+  project(r, t, x, &md);
+  if (r->c->verbose)
+    fprintf(stderr,
+            CLI_PROG ": simulate: t=%.9g s: %s reached at rest (opening at %.3g %s by the "
+                     "integration, its acceleration closing it: projected to 0)\n",
+            t, hand ? "the hand's gap" : "the box's tilt", hand ? gap_rate : tilt_rate,
+            hand ? "m/s" : "rad/s");
+  return 1;
+}
+
 /* At a root: impact if a contact closes, then the next mode; 0 go on, 1
  * jam, -1 failure (message). */
 static int on_root(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
@@ -651,6 +701,7 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
   (void)evaluate_at(r, t, t, &x, &r->mode, &f); /* flags checked by rhs */
   const int hand_closes = r->mode.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 && f.gap_dot_mps < 0;
   const int lands = r->mode.support != 0 && rr[10] != 0 && r->mode.support * x.beta_dot_radps < 0;
+  (void)reach_at_rest(r, t, &x, &f, rr);
   sparky_full_result imp;
   memset(&imp, 0, sizeof imp);
   const double energy_before = (double)sparky_full_energy(&r->m, &x);
@@ -848,6 +899,38 @@ static double knot_after(const sim_config *c, double t) {
   return k < p->n ? p->t_s[k] : HUGE_VAL;
 }
 
+/* Integration stops: a profile's knots or a sampler's samples. */
+static int has_breaks(const full_run *r) { return has_knots(r->cfg) || r->sampler != NULL; }
+
+/* The time of sample k. */
+static double sample_time(const full_run *r, long k) { return (double)k / r->sampler->rate_Hz; }
+
+/* The first knot or sample after t (knot_after). */
+static double break_after(const full_run *r, double t) {
+  const double knot = knot_after(r->cfg, t);
+  if (r->sampler == NULL)
+    return knot;
+  return fmin(knot, sample_time(r, r->sample_k + 1));
+}
+
+/* A sample at t when one is due: the sampler's torque held from t on.  0,
+ * or -1 (its message). */
+static int take_sample(full_run *r, double t, const double *y, char *err, size_t errlen) {
+  if (r->sampler == NULL || t < sample_time(r, r->sample_k + 1) - 1e-10 * fmax(1.0, fabs(t)))
+    return 0;
+  r->sample_k++;
+  sparky_full_state x;
+  sparky_full_result f;
+  to_state(y, &x);
+  const sparky_full_input u = inputs_at(r, t, t, &x, &r->mode, NULL);
+  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &u, &f); /* flags: the sampler's */
+  const sim_full_sample smp = {t, &x, &r->mode, &u, &f};
+  if (r->sampler->sample(r->sampler->ctx, &smp, &r->held_Nm, err, errlen) == 0)
+    return 0;
+  r->sampler_ended = 1;
+  return -1;
+}
+
 /* At a knot the controller's torque jumps with the slope fed forward (a
  * torque profile's only bends): the mode is kept while it stays
  * consistent, else chosen again (the event "knot").  Where a velocity
@@ -954,9 +1037,9 @@ static int step(full_run *r, ode *o, double *t, double *y, long *k, char *err, s
   const sim_config *cfg = r->cfg;
   const double tout = fmin((double)*k * cfg->dt_out_s, cfg->duration_s);
   int a = ODE_REACHED, rr[ODE_MAX_ROOTS];
-  const double knot = knot_after(cfg, *t);
+  const double knot = break_after(r, *t);
   if (tout - *t > 1e-10 * fmax(1.0, *t)) {
-    if (has_knots(cfg) && ode_set_stop(o, fmin(knot, cfg->duration_s)) != 0) {
+    if (has_breaks(r) && ode_set_stop(o, fmin(knot, cfg->duration_s)) != 0) {
       snprintf(err, errlen, "%s", ode_message(o));
       return -1;
     }
@@ -967,6 +1050,8 @@ static int step(full_run *r, ode *o, double *t, double *y, long *k, char *err, s
     return -1;
   }
   int e = a == ODE_ROOT ? at_roots(r, *t, y, rr, err, errlen) : 0;
+  if (e == 0 && *t >= knot)
+    e = take_sample(r, *t, y, err, errlen);
   if (e == 0 && *t >= knot)
     e = at_knot(r, *t, y, err, errlen);
   if (e != 0)
@@ -1008,7 +1093,7 @@ static int integrate(full_run *r, double *y, char *err, size_t errlen) {
     return -1;
   double t = 0.0;
   long k = 1;
-  int rc = has_knots(cfg) ? 0 : (ode_set_stop(o, cfg->duration_s) != 0 ? -1 : 0);
+  int rc = has_breaks(r) ? 0 : (ode_set_stop(o, cfg->duration_s) != 0 ? -1 : 0);
   if (rc != 0)
     snprintf(err, errlen, "%s", ode_message(o));
   while (rc == 0)
@@ -1122,7 +1207,9 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     const row *rw = &r->rows[i];
     sparky_full_result res;
     ctl_out ctl;
-    const sparky_full_input u = inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &ctl);
+    sparky_full_input u = inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &ctl);
+    if (r->sampler != NULL)
+      u.torque_Nm = (sparky_real)rw->held_Nm;
     const uint32_t fl = sparky_full_evaluate(&r->m, &rw->x, &rw->mode, &u, &res);
     out_cell cells[NCOLS];
     char flags[512];
@@ -1649,14 +1736,17 @@ static void note_stop(const full_run *r, const sim_full_opts *o) {
           support_name(last->mode.support), o->fail_on_violation ? "fail" : "stop");
 }
 
-int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
-                     int *stopped) {
+/* The run of sim_full_command(), its torque from s when not NULL. */
+static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                    const sim_full_sampler *s, int *stopped) {
   char err[1024];
   *stopped = 0;
   full_run r;
   memset(&r, 0, sizeof r);
   r.c = c;
   r.cfg = cfg;
+  r.sampler = s;
+  r.sample_k = -1; /* the first at t = 0 */
   r.tracking = cfg->source == SIM_TRACK || cfg->source == SIM_TRACK_PROFILE;
   sparky_full_state x;
   if (check_command(c, cfg, err, sizeof err) != 0 || start_pose(&r, err, sizeof err) != 0 ||
@@ -1664,6 +1754,8 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
     cli_error("simulate: %s", err);
     return CLI_USAGE;
   }
+  if (s != NULL)
+    x.xb_m += s->box_gap_m;
   const int st = start(&r, &x, err, sizeof err);
   if (st != 0) {
     cli_error("simulate: %s", err);
@@ -1673,10 +1765,19 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   note_torque(&r);
   double y[NY];
   from_state(&x, y);
-  if (!stops_here(&r) && integrate(&r, y, err, sizeof err) != 0) {
+  /* the first sample at t = 0, in the mode chosen there without it */
+  if (s != NULL && (take_sample(&r, 0.0, y, err, sizeof err) != 0 ||
+                    at_knot(&r, 0.0, y, err, sizeof err) != 0)) {
     cli_error("simulate: %s", err);
     free(r.rows);
     return CLI_RUNTIME;
+  }
+  if (!stops_here(&r) && integrate(&r, y, err, sizeof err) != 0) {
+    cli_error("simulate: %s%s", err, r.sampler_ended ? "; the run ends there" : "");
+    if (!r.sampler_ended) {
+      free(r.rows);
+      return CLI_RUNTIME;
+    }
   }
   if (r.jammed)
     cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.jam_t, err);
@@ -1703,5 +1804,17 @@ int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_
   free(r.qs);
   if (rc == CLI_OK && r.stopped && o->fail_on_violation)
     rc = CLI_VIOLATION;
+  if (rc == CLI_OK && r.sampler_ended)
+    rc = CLI_RUNTIME;
   return rc == CLI_OK && r.jammed ? CLI_JAM : rc;
+}
+
+int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                     int *stopped) {
+  return run_full(c, cfg, o, NULL, stopped);
+}
+
+int sim_full_command_sampled(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                             const sim_full_sampler *s, int *stopped) {
+  return run_full(c, cfg, o, s, stopped);
 }
