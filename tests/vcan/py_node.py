@@ -24,8 +24,14 @@ def run(iface: str, node_id: int) -> str:
 
     bus = can.Bus(interface="socketcan", channel=iface)
     try:
-        node = sc.Node(bus, node_id, timeout=2.0)
+        # The VM is emulated: on a loaded host its processes, the node's
+        # included, stall for seconds (its late-tick count in the log says
+        # how much), so answers get a generous deadline and the line says
+        # how long the first one took.
+        node = sc.Node(bus, node_id, timeout=5.0)
+        t0 = time.monotonic()
         v = node.version()
+        version_s = time.monotonic() - t0
         want = (sparky._core.FW_PROTOCOL_MAJOR, sparky._core.FW_PROTOCOL_MINOR)
         if v.protocol != want:
             raise AssertionError(f"protocol {v.protocol}, the package's {want}")
@@ -60,7 +66,7 @@ def run(iface: str, node_id: int) -> str:
             node.clear_faults()
         node.param_set("watchdog_s", watchdog_s)
         return (f"ok: protocol {v.protocol[0]}.{v.protocol[1]}, M {mass:g} -> {mass + 5:g} -> "
-                f"{mass:g}, watchdog_s {watchdog_s:g} -> 2 -> {watchdog_s:g}, TorqueApplied {group['TorqueApplied']:g} AccelPredicted "
+                f"{mass:g} (Version in {version_s:.3f} s), watchdog_s {watchdog_s:g} -> 2 -> {watchdog_s:g}, TorqueApplied {group['TorqueApplied']:g} AccelPredicted "
                 f"{group['AccelPredicted']:g} (TlmSeq {group.seq}), then {state}")
     finally:
         bus.shutdown()
