@@ -14,6 +14,7 @@
 #include "output.h"
 #include "paramfile.h"
 #include "parse.h"
+#include "sim_closed_plot.h"
 #include "sparky/ctrl.h"
 
 /* Most rows kept (as the other simulations). */
@@ -114,6 +115,7 @@ int sim_closed_option(int code, const char *arg, sim_closed_opts *o) {
 typedef struct crow {
   double t, x, v, phi, phi_dot, torque, command;
   uint32_t phase, limit_bits;
+  double v_ref, v_set, lo, hi; /* the reference, the set point, the clamp's interval */
 } crow;
 
 typedef struct closed_run {
@@ -245,8 +247,10 @@ static int loop(closed_run *r, const sparky_ctrl_config *cc, const gains_file *g
     r->clamped += (out.flags & SPARKY_CTRL_FLAG_CLAMPED) != 0u;
     r->max_abs_phi = fmax(r->max_abs_phi, fabs(y[2]));
     r->max_abs_dx = fmax(r->max_abs_dx, fabs(y[0] - r->x_start));
-    const crow w = {t,        y[0],          y[1], y[2], y[3], r->torque_Nm, out.command_Nm,
-                    st.phase, out.limit_bits};
+    const double v_set = st.phase == SPARKY_CTRL_BALANCE ? 0.0 : sp.v_mps;
+    const crow w = {
+        t,        y[0],           y[1],         y[2],  y[3],      r->torque_Nm, out.command_Nm,
+        st.phase, out.limit_bits, st.v_ref_mps, v_set, out.lo_Nm, out.hi_Nm};
     if ((k % every == 0 || k == nsteps) && add_row(r, &w) != 0) {
       snprintf(err, errlen, "too many rows; use a larger --dt-out");
       rc = -1;
@@ -272,15 +276,19 @@ static int loop(closed_run *r, const sparky_ctrl_config *cc, const gains_file *g
   return rc;
 }
 
+/* The rows' columns (write_rows) and the phase column's values. */
+static const out_col closed_cols[] = {
+    {"t", "s", 0},           {"x", "m", 0},        {"v", "m/s", 0},       {"phi", "rad", 0},
+    {"phi_dot", "rad/s", 0}, {"torque", "N*m", 0}, {"command", "N*m", 0}, {"phase", "", 1},
+    {"limit_bits", "", 0},   {"v_ref", "m/s", 0},  {"v_set", "m/s", 0},   {"torque_lo", "N*m", 0},
+    {"torque_hi", "N*m", 0}};
+static const char *const phase_names[SPARKY_CTRL_PHASES] = {"balance", "drive",   "approach",
+                                                            "push",    "release", "back_away"};
+
 static int write_rows(FILE *f, cli_format fmt, void *ctx) {
   const closed_run *r = ctx;
-  static const out_col cols[] = {
-      {"t", "s", 0},         {"x", "m", 0},           {"v", "m/s", 0},
-      {"phi", "rad", 0},     {"phi_dot", "rad/s", 0}, {"torque", "N*m", 0},
-      {"command", "N*m", 0}, {"phase", "", 1},        {"limit_bits", "", 0}};
-  static const char *const phase_names[SPARKY_CTRL_PHASES] = {"balance", "drive",   "approach",
-                                                              "push",    "release", "back_away"};
-  const size_t nc = sizeof cols / sizeof cols[0];
+  const out_col *cols = closed_cols;
+  const size_t nc = sizeof closed_cols / sizeof closed_cols[0];
   out_writer w;
   out_begin(&w, f, fmt, cols, nc, 0);
   for (size_t i = 0; i < r->n; ++i) {
@@ -293,13 +301,96 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
                               {q->torque, NULL},
                               {q->command, NULL},
                               {0.0, phase_names[q->phase % SPARKY_CTRL_PHASES]},
-                              {(double)q->limit_bits, NULL}};
+                              {(double)q->limit_bits, NULL},
+                              {q->v_ref, NULL},
+                              {q->v_set, NULL},
+                              {q->lo, NULL},
+                              {q->hi, NULL}};
     if (out_row(&w, cells) != 0) {
       cli_error("simulate: internal error: a non-finite number in the closed loop's rows");
       return -1;
     }
   }
   return out_end(&w) != 0 ? CLI_DATA_WRITE_ERROR : 0;
+}
+
+/* Column of name as gnuplot counts (from 1). */
+static int closed_col(const char *name) {
+  for (size_t i = 0; i < sizeof closed_cols / sizeof closed_cols[0]; ++i)
+    if (strcmp(closed_cols[i].name, name) == 0)
+      return (int)i + 1;
+  return 0;
+}
+
+/* An event of the plot (the count of all, the first CLOSED_PLOT_MAX_EVENTS kept). */
+static void plot_event(closed_plot *p, double t, const char *label) {
+  if (p->nevents < CLOSED_PLOT_MAX_EVENTS)
+    p->events[p->nevents++] = (closed_plot_event){t, label};
+  p->events_total++;
+}
+
+/* The plot's columns, ranges, phase spans and events (phase changes, the
+ * run's end when it ended early) from the rows. */
+static void plot_setup(const closed_run *r, const char *end_why, closed_plot *p) {
+  *p = (closed_plot){.col_t = closed_col("t"),
+                     .col_v = closed_col("v"),
+                     .col_v_ref = closed_col("v_ref"),
+                     .col_v_set = closed_col("v_set"),
+                     .col_phi = closed_col("phi"),
+                     .col_torque = closed_col("torque"),
+                     .col_command = closed_col("command"),
+                     .col_lo = closed_col("torque_lo"),
+                     .col_hi = closed_col("torque_hi"),
+                     .col_phase = closed_col("phase"),
+                     .col_limit_bits = closed_col("limit_bits"),
+                     .phase_names = phase_names,
+                     .nphases = SPARKY_CTRL_PHASES,
+                     .fall_rad = SIM_CLOSED_FALL_RAD,
+                     .t_lo_s = r->rows[0].t,
+                     .t_hi_s = r->rows[r->n - 1].t,
+                     .phi_lo = r->rows[0].phi,
+                     .phi_hi = r->rows[0].phi};
+  int prev = -1;
+  for (size_t i = 0; i < r->n; ++i) {
+    const crow *q = &r->rows[i];
+    p->phi_lo = fmin(p->phi_lo, q->phi);
+    p->phi_hi = fmax(p->phi_hi, q->phi);
+    const int ph = (int)(q->phase % SPARKY_CTRL_PHASES);
+    if (ph != prev) {
+      if (i > 0)
+        plot_event(p, q->t, phase_names[ph]);
+      if (p->nspans < CLOSED_PLOT_MAX_SPANS)
+        p->spans[p->nspans++] = (closed_plot_span){q->t, q->t, ph};
+      p->spans_total++;
+      prev = ph;
+    }
+    if (p->spans_total == p->nspans)
+      p->spans[p->nspans - 1].t1_s = i + 1 < r->n ? r->rows[i + 1].t : q->t;
+  }
+  if (end_why != NULL) {
+    /* loop()'s "t = T s: WHY; the closed loop ends there": WHY */
+    const char *why = strstr(end_why, ": "), *tail = strstr(end_why, "; the closed loop");
+    why = why != NULL ? why + 2 : end_why;
+    const int len = tail != NULL && tail > why ? (int)(tail - why) : (int)strlen(why);
+    snprintf(p->end_label, sizeof p->end_label, "the run ends: %.*s", len, why);
+    plot_event(p, p->t_hi_s, p->end_label);
+  }
+}
+
+static void plot_rows(FILE *f, const char *data, void *ctx) { closed_plot_write(f, data, ctx); }
+
+/* The rows (at least one) and their plot (cli_emit); end_why says why the
+ * run ended early (loop()'s message), NULL when it did not. */
+static int emit_rows(closed_run *r, const char *end_why) {
+  closed_plot *plot = calloc(1, sizeof *plot);
+  if (plot == NULL) {
+    cli_error("simulate: out of memory");
+    return CLI_RUNTIME;
+  }
+  plot_setup(r, end_why, plot);
+  const int rc = cli_emit(r->c, write_rows, r, plot_rows, plot);
+  free(plot);
+  return rc;
 }
 
 /* The full model of the parameters: body keys of the file and --set over
@@ -603,11 +694,6 @@ int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_ful
               "--ctrl-velocity");
     return CLI_USAGE;
   }
-  if (c->plot != NULL || c->gnuplot != NULL) {
-    cli_error("simulate: --controller writes its rows only: --plot and --gnuplot are not drawn "
-              "for the closed loop (plot the CSV)");
-    return CLI_USAGE;
-  }
   for (int i = 0; i < SFI_COUNT; ++i) {
     if (full->init.given[i]) {
       cli_error("simulate: --controller starts balanced at rest from --x0 --v0 --phi: not with "
@@ -648,7 +734,7 @@ int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_ful
     cli_error("simulate: %s", err);
   if (r.n > 0 && !c->quiet)
     report(&r, &g);
-  int rc = r.n > 0 ? cli_emit(c, write_rows, &r, NULL, NULL) : CLI_OK;
+  int rc = r.n > 0 ? emit_rows(&r, lrc != 0 ? err : NULL) : CLI_OK;
   free(r.rows);
   return lrc != 0 ? CLI_RUNTIME : rc;
 }

@@ -3467,9 +3467,99 @@ def test_simulate_closed(d):
                           (base + ["--imu-noise", "-1"], ["--imu-noise"]),
                           (base + ["--ctrl-stop-at", "2"], ["--ctrl-stop-at needs --ctrl-velocity"]),
                           (base + ["--torque", "3"], ["--controller runs the robot alone"]),
-                          (base + ["--plot", os.path.join(d, "closed.png")], ["--plot and --gnuplot are not drawn"]),
                           (base + ["--gap0", "0.1"], ["not with --gap0"])]:
         expect_usage(args, needles, " ".join(args[4:] if len(args) > 4 else args), d, out_name="closed-bad.csv")
+
+
+def plot_elements(script):
+    """Each plot element of a gnuplot script: (its using columns, its
+    title), the columns those of the using spec (a bare N, or $N in an
+    expression)."""
+    out = []
+    for line in script.splitlines():
+        if not line.startswith("plot "):
+            continue
+        for el in re.split(r", (?='' |keyentry|-?[\d.]+ with)", line[5:]):
+            u = re.search(r" using (.+?) (?:every|with) ", el)
+            cols = []
+            for part in re.split(r":(?![^(]*\))", u.group(1)) if u else []:
+                # a bare number is a column; in an expression, $N
+                cols += [int(part)] if part.isdigit() else [int(n) for n in re.findall(r"\$(\d+)", part)]
+            t = re.search(r" title '((?:[^']|'')*)'", el)
+            out.append((cols, t.group(1) if t else None))
+    return out
+
+
+def test_simulate_closed_plot(d):
+    """simulate --model full --controller --plot/--gnuplot: the closed
+    loop's plot (pitch and its fall band, velocity with the reference and
+    the set point, torque in its feasible band, phases shaded, events
+    marked): the PNG is written, the saved script reads columns of the CSV
+    that exist (each curve the column it names) and renders on its own; a
+    phase change is an event; a run that ends early draws its end; a
+    failing gnuplot or a bad option leaves no file; --ctrl-scenario push
+    draws the full model's plot."""
+    g = os.path.join(d, "cplot.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    csvp, gp, png = (os.path.join(d, "cplot" + x) for x in (".csv", ".gp", ".png"))
+    drive = ["simulate", "--model", "full", "--controller", g, "--ctrl-velocity", "0.3", "--ctrl-stop-at", "3",
+             "--duration", "5", "--dt-out", "0.01", "-q"]
+    rc, out, err = run(drive + ["-o", csvp, "--gnuplot", gp, "--plot", png])
+    ok, w, h, size = png_ok(png) if rc == 0 else (False, 0, 0, 0)
+    check(rc0 == 0 and rc == 0 and err == "" and ok and (w, h) == (1000, 750) and size > 8000,
+          "simulate --controller --plot: exit 0, a 1000x750 PNG (%d %r %d bytes)" % (rc, err.strip(), size))
+    header = open(csvp).readline().strip().split(",") if rc == 0 else []
+    script = read(gp) if rc == 0 else ""
+    els = plot_elements(script)
+    used = sorted({c for cols, _ in els for c in cols})
+    named = {t: [header[c - 1] for c in cols if 0 < c <= len(header)] for cols, t in els if t}
+    want = {"phi": ["t", "phi"], "v": ["t", "v"], "v_{ref}": ["t", "v_ref"], "set point": ["t", "v_set"],
+            "torque": ["t", "torque"], "command": ["t", "command"], "feasible band": ["t", "torque_lo", "torque_hi"],
+            "clamped": ["t", "limit_bits", "torque"]}
+    check(used and all(1 <= c <= len(header) for c in used) and all(named.get(k) == v for k, v in want.items())
+          and csvp in script and "fall band |phi| < 1 rad" in script,
+          "simulate --controller --gnuplot: every column the script reads exists, each curve the column it names (%r)"
+          % {k: named.get(k) for k in want})
+    check("set object 1 rect" in script and "set object 2 rect" in script and "set arrow 1 from first 3," in script
+          and "set label 1 'balance' at first 3," in script and "title 'drive'" in script and "title 'balance'" in script,
+          "simulate --controller plot: the phases shaded, the change to balance at 3 s an event, the phases keyed")
+    os.remove(png)
+    p = subprocess.run(["gnuplot", gp], capture_output=True, text=True, cwd=d)
+    check(p.returncode == 0 and png_ok(png)[0], "simulate --controller: the saved script renders (%r)" % p.stderr[-300:])
+    # the data on stdout, the plot alone: the temporary CSV copy removed
+    png2 = os.path.join(d, "cplot-alone.png")
+    rc, out, err = run(drive + ["--plot", png2, "--format", "csv"])
+    check(rc == 0 and out.startswith("t,x,v,") and png_ok(png2)[0] and no_leftovers(d, "cplot-alone.png."),
+          "simulate --controller --plot alone: data on stdout, PNG, no leftovers (%d)" % rc)
+    # a fall ends the run (exit 1, rows kept): the plot shows where and why
+    fall = [os.path.join(d, "cfall" + x) for x in (".csv", ".gp", ".png")]
+    rc, out, err = run(["simulate", "--model", "full", "--controller", g, "--phi", "0.5", "--duration", "5", "-q",
+                        "-o", fall[0], "--gnuplot", fall[1], "--plot", fall[2]])
+    script = read(fall[1]) if os.path.exists(fall[1]) else ""
+    check(rc == 1 and png_ok(fall[2])[0] and "'the run ends: the wheels would slip'" in script
+          and "title 'fall band'" in script,
+          "simulate --controller from 0.5 rad --plot: exit 1, the plot of the rows kept with the run's end (%d %r)"
+          % (rc, err.strip()))
+    # gnuplot failing: exit 1, no file at all
+    bad = [os.path.join(d, "cfail" + x) for x in (".csv", ".gp", ".png")]
+    rc, out, err = run(drive + ["-o", bad[0], "--gnuplot", bad[1], "--plot", bad[2]],
+                       env={"SPARKY_DYN_GNUPLOT": "/nonexistent/gnuplot"})
+    check(rc == 1 and "gnuplot not found" in err and no_leftovers(d, "cfail"),
+          "simulate --controller --plot without gnuplot: exit 1, no partial file (%d %r)" % (rc, err.strip()))
+    rc, out, err = run(drive + ["-o", bad[0], "--plot", os.path.join(d, "nodir", "x.png")])
+    check(rc == 2 and "nodir" in err and no_leftovers(d, "cfail") and not os.path.exists(os.path.join(d, "nodir")),
+          "simulate --controller --plot into a missing directory: exit 2, no partial file (%d %r)" % (rc, err.strip()))
+    expect_usage(drive + ["--ctrl-delay", "x", "--plot", bad[2]], ["--ctrl-delay"], "--controller --plot, bad option",
+                 d, out_name="cfail")
+    # the initial-state options stay refused, with --plot too
+    expect_usage(drive + ["--gap0", "0.1", "--plot", bad[2]], ["not with --gap0"], "--controller --plot --gap0", d,
+                 out_name="cfail")
+    # the push scenario: the full model's plot
+    pp = os.path.join(d, "cpush.png")
+    rc, out, err = run(["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push", "--duration", "3.3",
+                        "--dt-out", "0.01", "-q", "--format", "csv", "--plot", pp])
+    check(rc == 0 and out.startswith("t,") and png_ok(pp)[0],
+          "simulate --ctrl-scenario push --plot: the full model's plot (%d %r)" % (rc, err.strip()[-200:]))
 
 
 def test_simulate_full_initial_state(d):
@@ -3783,6 +3873,7 @@ def main():
         test_simulate_full_tolerances(d)
         test_gains(d)
         test_simulate_closed(d)
+        test_simulate_closed_plot(d)
         test_simulate_full_initial_state(d)
         test_simulate_full_impacts(d)
         test_simulate_push(d)
