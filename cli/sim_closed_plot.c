@@ -59,10 +59,8 @@ static void pitch_panel(FILE *f, const char *data, const closed_plot *p) {
   const double m = fmax(fabs(p->phi_lo), fabs(p->phi_hi));
   const double fall = p->fall_rad;
   /* the data's range, or the whole band once the pitch uses half of it */
-  double half = m > 0.0 ? 1.15 * m : 0.01;
-  const int band = half >= 0.5 * fall;
-  if (band)
-    half = 1.1 * fall;
+  const int band = m >= 0.5 * fall;
+  const double half = band ? 1.1 * fall : m > 0.0 ? 1.15 * m : 0.01;
   fprintf(f,
           "set title 'torso pitch (fall band |phi| < %.3g rad: the largest |phi| %.3g rad is %.3g "
           "%% of it%s)' noenhanced\n"
