@@ -3,6 +3,7 @@
  * controller on SocketCAN (protocol: data/sparky.dbc, docs/protocol.md).
  *
  *   can send     --iface I --node N --mode torque|accel|idle [--setpoint X] ...
+ *   can send     --iface I --node N --mode velocity --velocity V ...
  *   can param    get|set|list --iface I --node N --name KEY [--value V]
  *   can param    dump|load --iface I --node N [--output FILE | --input FILE]
  *   can monitor  --iface I [--count N] [--duration S]
@@ -132,11 +133,11 @@ typedef struct send_plan {
 
 /* --mode, --contact-mode and --direction into p->cmd. */
 static int send_enums(const can_opts *o, send_plan *p) {
-  static const char *const modes[] = {"idle", "torque", "accel"};
+  static const char *const modes[] = {"idle", "torque", "accel", "velocity"};
   static const char *const contacts[] = {"push", "lift-push", "lift-pull"};
   static const char *const dirs[] = {"rest", "forward", "backward"};
   int mode = 0, contact = 0, dir = 1;
-  if (pick("--mode", o->mode, modes, 3, &mode) != 0 ||
+  if (pick("--mode", o->mode, modes, 4, &mode) != 0 ||
       (o->contact != NULL && pick("--contact-mode", o->contact, contacts, 3, &contact) != 0) ||
       (o->direction != NULL && pick("--direction", o->direction, dirs, 3, &dir) != 0)) {
     return -1;
@@ -147,36 +148,57 @@ static int send_enums(const can_opts *o, send_plan *p) {
   return 0;
 }
 
-/* The node takes none of the setpoint's options from an idle Command
- * (docs/protocol.md): a value given would be silently dropped. */
-static int idle_takes_none(const can_opts *o) {
+/* The Command modes (the DBC's Mode values) as bits of which take an option. */
+#define MODE_BIT(m) (1u << (m))
+#define TORQUE_ACCEL                                                                               \
+  (MODE_BIT(SPARKY_CAN_COMMAND_MODE_TORQUE_CHOICE) | MODE_BIT(SPARKY_CAN_COMMAND_MODE_ACCEL_CHOICE))
+
+/* The node reads each set point option in some modes only (docs/protocol.md:
+ * an idle Command none, a velocity Command its VelocitySetpoint alone): one
+ * given to another mode would be silently dropped, so it is refused. */
+static int mode_takes_them(const can_opts *o, unsigned mode) {
   static const struct {
     const char *name;
     size_t off;
-  } setpoint_only[] = {{"--setpoint", offsetof(can_opts, setpoint)},
-                       {"--theta", offsetof(can_opts, theta)},
-                       {"--phi", offsetof(can_opts, phi)},
-                       {"--contact-mode", offsetof(can_opts, contact)},
-                       {"--direction", offsetof(can_opts, direction)}};
+    unsigned modes;
+    const char *takers;
+  } setpoint_only[] = {
+      {"--setpoint", offsetof(can_opts, setpoint), TORQUE_ACCEL, "torque and accel do"},
+      {"--theta", offsetof(can_opts, theta), TORQUE_ACCEL, "torque and accel do"},
+      {"--phi", offsetof(can_opts, phi), TORQUE_ACCEL, "torque and accel do"},
+      {"--contact-mode", offsetof(can_opts, contact), TORQUE_ACCEL, "torque and accel do"},
+      {"--direction", offsetof(can_opts, direction), TORQUE_ACCEL, "torque and accel do"},
+      {"--velocity", offsetof(can_opts, velocity),
+       MODE_BIT(SPARKY_CAN_COMMAND_MODE_VELOCITY_CHOICE), "velocity does"}};
   for (size_t k = 0; k < sizeof setpoint_only / sizeof setpoint_only[0]; ++k) {
-    if (*(const char *const *)(const void *)((const char *)o + setpoint_only[k].off) != NULL) {
-      cli_error("can: send: %s: --mode idle takes none (only torque and accel do)" CAN_SEE_HELP,
-                setpoint_only[k].name);
-      return -1;
+    if (*(const char *const *)(const void *)((const char *)o + setpoint_only[k].off) == NULL ||
+        (setpoint_only[k].modes & MODE_BIT(mode)) != 0u) {
+      continue;
     }
+    if (mode == SPARKY_CAN_COMMAND_MODE_IDLE_CHOICE)
+      cli_error("can: send: %s: --mode idle takes none (only %s)" CAN_SEE_HELP,
+                setpoint_only[k].name, setpoint_only[k].takers);
+    else
+      cli_error("can: send: %s: --mode %s does not take it (only %s)" CAN_SEE_HELP,
+                setpoint_only[k].name, o->mode, setpoint_only[k].takers);
+    return -1;
   }
   return 0;
 }
 
-/* The setpoint, --theta and --phi, each within its signal's DBC range,
- * encoded into p->cmd. */
+/* The setpoint (or --velocity), --theta and --phi, each within its
+ * signal's DBC range, encoded into p->cmd. */
 static int send_setpoint(const can_opts *o, send_plan *p) {
-  double setpoint = 0, theta = 1.5708, phi = 0;
-  int torque = p->cmd.mode == 1, accel = p->cmd.mode == 2;
+  double setpoint = 0, theta = 1.5708, phi = 0, velocity = 0;
+  int torque = p->cmd.mode == SPARKY_CAN_COMMAND_MODE_TORQUE_CHOICE,
+      accel = p->cmd.mode == SPARKY_CAN_COMMAND_MODE_ACCEL_CHOICE,
+      vel = p->cmd.mode == SPARKY_CAN_COMMAND_MODE_VELOCITY_CHOICE;
   if ((torque && command_num("--setpoint (N*m)", o->setpoint, CAN_LIMIT_COMMAND_TORQUE_SETPOINT_MIN,
                              CAN_LIMIT_COMMAND_TORQUE_SETPOINT_MAX, &setpoint) != 0) ||
       (accel && command_num("--setpoint (m/s^2)", o->setpoint, CAN_LIMIT_COMMAND_ACCEL_SETPOINT_MIN,
                             CAN_LIMIT_COMMAND_ACCEL_SETPOINT_MAX, &setpoint) != 0) ||
+      (vel && command_num("--velocity (m/s)", o->velocity, CAN_LIMIT_COMMAND_VELOCITY_SETPOINT_MIN,
+                          CAN_LIMIT_COMMAND_VELOCITY_SETPOINT_MAX, &velocity) != 0) ||
       command_num("--theta (rad)", o->theta, CAN_LIMIT_COMMAND_THETA_MIN,
                   CAN_LIMIT_COMMAND_THETA_MAX, &theta) != 0 ||
       command_num("--phi (rad)", o->phi, CAN_LIMIT_COMMAND_PHI_MIN, CAN_LIMIT_COMMAND_PHI_MAX,
@@ -187,6 +209,8 @@ static int send_setpoint(const can_opts *o, send_plan *p) {
     p->cmd.torque_setpoint = sparky_can_command_torque_setpoint_encode((float)setpoint);
   } else if (accel) {
     p->cmd.accel_setpoint = sparky_can_command_accel_setpoint_encode((float)setpoint);
+  } else if (vel) {
+    p->cmd.velocity_setpoint = sparky_can_command_velocity_setpoint_encode((float)velocity);
   }
   p->cmd.theta = sparky_can_command_theta_encode((float)theta);
   p->cmd.phi = sparky_can_command_phi_encode((float)phi);
@@ -206,8 +230,12 @@ static int send_plan_from(const can_opts *o, send_plan *p) {
       send_enums(o, p) != 0) {
     return -1;
   }
-  if (p->cmd.mode == 0 ? idle_takes_none(o) != 0
-                       : can_need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0) {
+  const unsigned mode = p->cmd.mode;
+  if (mode_takes_them(o, mode) != 0 ||
+      (mode == SPARKY_CAN_COMMAND_MODE_VELOCITY_CHOICE &&
+       can_need(o->velocity, "--velocity (for --mode velocity)") != 0) ||
+      ((MODE_BIT(mode) & TORQUE_ACCEL) != 0u &&
+       can_need(o->setpoint, "--setpoint (for --mode torque|accel)") != 0)) {
     return -1;
   }
   if (send_setpoint(o, p) != 0 ||
@@ -327,6 +355,15 @@ static int send_all(int fd, const send_plan *p, uint8_t s8) {
   rc = send_summary(p, s8, &t, rc);
   free(t.lat_us);
   return rc;
+}
+
+int can_send_command_data(const can_opts *o, uint8_t data[8]) {
+  send_plan p;
+  if (send_plan_from(o, &p) != 0) {
+    return -1;
+  }
+  p.cmd.seq = (uint8_t)(p.seq < 0 ? 0 : p.seq);
+  return sparky_can_command_pack(data, &p.cmd, 8) == 8 ? 0 : -1;
 }
 
 int can_cmd_send(const can_opts *o) {

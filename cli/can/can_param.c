@@ -6,13 +6,16 @@
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "../../firmware/core/fw_core.h"
 #include "../../firmware/core/fw_params.h"
 #include "../../firmware/proto/sparky_can.h"
 #include "../atomic.h"
+#include "../gains_core.h"
 #include "../paramfile.h"
 #include "../parse.h"
+#include "../textfile.h"
 #include "can_cmd.h"
 #include "can_print_gen.h"
 #include "can_util.h"
@@ -350,10 +353,171 @@ static int write_changes(int fd, long node, double timeout_s, float cur[CLI_PARA
   return CLI_OK;
 }
 
+/* ------------------------------------------------------------------------ */
+/* param load of a gains file (`sparky-dyn gains`)                          */
+/* ------------------------------------------------------------------------ */
+
+/* 1 when path is a regular file that sets a key of a gains file (rate_Hz,
+ * K_x, ...): `sparky-dyn gains` writes those, a parameter file none.  A
+ * pipe or device is not looked into (it could be read once only). */
+static int is_gains_file(const char *path) {
+  struct stat st;
+  char *text = NULL, err[256];
+  size_t len = 0;
+  if (stat(path, &st) != 0 || !S_ISREG(st.st_mode) ||
+      cli_read_text_file(path, (size_t)1 << 20, "gains file", &text, &len, err, sizeof err) != 0)
+    return 0;
+  int found = 0;
+  for (const char *line = text; !found && line != NULL && *line != '\0';) {
+    line += strspn(line, " \t");
+    const size_t n = strcspn(line, " \t=\n");
+    for (int k = 0; k < GAINS_FILE_KEYS; ++k)
+      found |= n == strlen(gains_file_keys[k]) && strncmp(line, gains_file_keys[k], n) == 0 &&
+               line[n + strspn(line + n, " \t")] == '=';
+    line = strchr(line, '\n');
+    line = line != NULL ? line + 1 : NULL;
+  }
+  free(text);
+  return found;
+}
+
+/* The node's entry of gain k (K_x .. K_phi_dot, the gains file's order). */
+static const fw_param_desc *gain_desc(int k) { return fw_param_by_name(gains_file_keys[k + 1]); }
+
+/* The gains file's gains as 32-bit floats into want, each within the
+ * node's limits: 0, or CLI_USAGE (said). */
+static int gains_values(const char *path, gains_file *g, float want[GAINS_N]) {
+  char err[8400];
+  if (gains_read_file(path, g, err, sizeof err) != 0) {
+    cli_error("can: param load: %s", err);
+    return CLI_USAGE;
+  }
+  for (int k = 0; k < GAINS_N; ++k) {
+    const fw_param_desc *d = gain_desc(k);
+    if (d == NULL || !(g->K[k] >= (double)d->min && g->K[k] <= (double)d->max)) {
+      cli_error("can: param load: %s: %s = %.9g is beyond the node's limits [%g, %g] (sparky-dyn "
+                "can param list)",
+                path, gains_file_keys[k + 1], g->K[k], d != NULL ? (double)d->min : 0.0,
+                d != NULL ? (double)d->max : 0.0);
+      return CLI_USAGE;
+    }
+    want[k] = (float)g->K[k];
+  }
+  return 0;
+}
+
+/* ParamGet of d into *v: 0, or -1 (said). */
+static int get_one(int fd, long node, const fw_param_desc *d, uint8_t token, double timeout_s,
+                   float *v) {
+  struct sparky_can_param_reply_t pr;
+  int w = param_request(fd, node, d->id, token, 0, 0.0f, timeout_s, &pr);
+  if (w == 0)
+    cli_error("can: param load: no ParamReply for %s from node %ld within %g s", d->name, node,
+              timeout_s);
+  if (w != 1)
+    return -1;
+  if (pr.status != FW_PARAM_OK) {
+    say_refused("load", d->name, node, &pr);
+    return -1;
+  }
+  *v = pr.value;
+  return 0;
+}
+
+/* ParamSet of d to v, checked against the ParamReply (the value in force
+ * after the write): 0, or -1 (said). */
+static int set_one(int fd, long node, const fw_param_desc *d, uint8_t token, double timeout_s,
+                   float v) {
+  struct sparky_can_param_reply_t pr;
+  int w = param_request(fd, node, d->id, token, 1, v, timeout_s, &pr);
+  if (w == 0)
+    cli_error("can: param load: no ParamReply for %s from node %ld within %g s", d->name, node,
+              timeout_s);
+  if (w != 1)
+    return -1;
+  if (pr.status != FW_PARAM_OK) {
+    say_refused("load", d->name, node, &pr);
+    return -1;
+  }
+  if (!same_float(pr.value, v)) {
+    char held[32], asked[32];
+    float_text(held, sizeof held, pr.value);
+    float_text(asked, sizeof asked, v);
+    cli_error("can: param load: node %ld answered ok for %s but holds %s, not %s", node, d->name,
+              held, asked);
+    return -1;
+  }
+  return 0;
+}
+
+/* The node's tick rate against the file's rate_Hz (the controller runs at
+ * the tick rate and the node never sees the file): 0, or -1 (said). */
+static int rate_matches(int fd, long node, const char *path, const gains_file *g,
+                        double timeout_s) {
+  const fw_param_desc *d = fw_param_by_name("tick_hz");
+  float tick = 0.0f;
+  if (d == NULL || get_one(fd, node, d, can_token_now(), timeout_s, &tick) != 0)
+    return -1;
+  if ((double)tick != g->rate_Hz) {
+    cli_error("can: param load: %s: rate_Hz = %.9g is not node %ld's tick_hz %.9g: gains for "
+              "another rate would not balance it (sparky-dyn gains --rate-hz %.9g); nothing "
+              "written",
+              path, g->rate_Hz, node, (double)tick, (double)tick);
+    return -1;
+  }
+  return 0;
+}
+
+/* param load of a gains file: rate_Hz checked against the node's tick_hz,
+ * then the gains that differ written (ParamSet, each read back), said on
+ * stdout as the model's keys are. */
+static int gains_load(const can_opts *o, long node, double timeout_s) {
+  gains_file g;
+  float want[GAINS_N], cur[GAINS_N];
+  int rc = gains_values(o->input, &g, want);
+  if (rc != 0)
+    return rc;
+  int fd = can_sock_open(o->iface, 0);
+  if (fd < 0)
+    return CLI_RUNTIME;
+  const uint8_t token = (uint8_t)(can_token_now() + 1u);
+  rc = rate_matches(fd, node, o->input, &g, timeout_s) != 0 ? CLI_RUNTIME : CLI_OK;
+  for (int k = 0; rc == CLI_OK && k < GAINS_N; ++k)
+    rc = get_one(fd, node, gain_desc(k), (uint8_t)(token + k), timeout_s, &cur[k]) != 0
+             ? CLI_RUNTIME
+             : CLI_OK;
+  int written = 0, changed = 0;
+  for (int k = 0; rc == CLI_OK && k < GAINS_N; ++k) {
+    if (same_float(cur[k], want[k]))
+      continue;
+    changed++;
+    if (set_one(fd, node, gain_desc(k), (uint8_t)(token + GAINS_N + k), timeout_s, want[k]) != 0) {
+      rc = CLI_RUNTIME;
+      cli_error("can: param load: stopped: %d gain(s) written (listed above), the others keep "
+                "their values on node %ld",
+                written, node);
+      break;
+    }
+    char from[32], to[32];
+    float_text(from, sizeof from, cur[k]);
+    float_text(to, sizeof to, want[k]);
+    (void)printf("%s: %s -> %s\n", gain_desc(k)->name, from, to);
+    written++;
+  }
+  can_sock_close(fd);
+  if (rc == CLI_OK)
+    (void)printf("node %ld: %d gain(s) written, %d already as in %s (rate_Hz %.9g = tick_hz)\n",
+                 node, written, GAINS_N - changed, o->input, g.rate_Hz);
+  return rc;
+}
+
 static int param_load(const can_opts *o, long node, double timeout_s) {
   float want[CLI_PARAM_COUNT], cur[CLI_PARAM_COUNT];
   if (can_need(o->input, "--input") != 0) {
     return CLI_USAGE;
+  }
+  if (is_gains_file(o->input)) {
+    return gains_load(o, node, timeout_s);
   }
   int r = load_values(o->input, want);
   if (r != 0) {

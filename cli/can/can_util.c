@@ -39,6 +39,7 @@ static const opt_def opt_table[] = {
     SN("contact-mode", contact),
     S(direction),
     S(seq),
+    S(velocity),
     S(name),
     S(id),
     S(value),
@@ -66,7 +67,7 @@ static const struct {
 } sub_opts[] = {
     {"send",
      " --iface --node --mode --setpoint --theta --phi --contact-mode --direction --seq --repeat "
-     "--period-ms --wait-reply --timeout "},
+     "--period-ms --wait-reply --timeout --velocity "},
     {"param get", " --iface --node --name --id --timeout "},
     {"param set", " --iface --node --name --id --value --timeout "},
     {"param list", " "},
@@ -280,13 +281,16 @@ void can_usage(FILE *f) {
   (void)fprintf(
       f,
       "usage: sparky-dyn can SUBCOMMAND [options]   (protocol: data/sparky.dbc, docs/protocol.md)\n"
-      "  send --iface I --node N --mode idle|torque|accel [--setpoint X]\n"
+      "  send --iface I --node N --mode idle|torque|accel|velocity [--setpoint X]\n"
       "       [--theta RAD (1.5708)] [--phi RAD (0)] [--contact-mode push|lift-push|lift-pull]\n"
-      "       [--direction forward|rest|backward] [--seq S (default: node's echo + 1)]\n"
+      "       [--direction forward|rest|backward] [--velocity V]\n"
+      "       [--seq S (default: node's echo + 1)]\n"
       "       [--repeat N] [--period-ms P (10)] [--wait-reply] [--timeout S (1)]\n"
       "       setpoint in N*m (torque) or m/s^2 (accel); --mode idle takes no setpoint,\n"
-      "       angle, contact mode or direction; --wait-reply waits for the\n"
-      "       TelemetryTorque echoing each seq and prints the latencies\n"
+      "       angle, contact mode or direction; --mode velocity (closed loop: the node\n"
+      "       balances and drives) takes --velocity in m/s and none of the others;\n"
+      "       --wait-reply waits for the TelemetryTorque echoing each seq and prints the\n"
+      "       latencies\n"
       "  param get --iface I --node N --name KEY | --id ID [--timeout S]\n"
       "  param set --iface I --node N --name KEY | --id ID --value V [--timeout S]\n"
       "  param list                      the parameter table (names, ids, units, limits)\n"

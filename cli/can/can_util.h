@@ -21,6 +21,7 @@
  *  when absent), each flag 0 or 1. */
 typedef struct can_opts {
   const char *iface, *node, *mode, *setpoint, *theta, *phi, *contact, *direction, *seq;
+  const char *velocity; /* send --mode velocity's set point */
   const char *name, *id, *value, *timeout, *output, *input, *count, *duration, *repeat, *period_ms;
   int wait_reply, clear_estop, all, strict, help;
 } can_opts;

@@ -13,7 +13,9 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "../../firmware/proto/sparky_can.h"
 #include "atomic.h"
+#include "can/can_cmd.h"
 #include "cli.h"
 #include "constraint.h"
 #include "eval_core.h"
@@ -128,6 +130,74 @@ START_TEST(whole_parse) {
     ck_assert_int_eq(n, 7); /* untouched */
   }
   ck_assert_int_eq(cli_parse_whole("3", 4, 9, &n), -1); /* below min */
+}
+END_TEST
+
+/* `can send`'s Command from its options, as it would go on the bus: argv
+ * after "send"; 0 and the frame unpacked into *m, or -1 (refused). */
+static int send_frame(const char *const *args, size_t n, struct sparky_can_command_t *m) {
+  char *argv[24];
+  argv[0] = (char *)"send";
+  for (size_t i = 0; i < n; ++i)
+    argv[i + 1] = (char *)args[i];
+  can_opts o;
+  int rc = 0;
+  if (can_parse_or_help((int)n + 1, argv, "send", &o, &rc))
+    return -1;
+  uint8_t d[8];
+  if (can_send_command_data(&o, d) != 0)
+    return -1;
+  return sparky_can_command_unpack(m, d, 8) == 0 ? 0 : -1;
+}
+#define SEND(m, ...)                                                                               \
+  send_frame((const char *const[]){"--iface", "vcan0", "--node", "1", "--seq", "7", __VA_ARGS__},  \
+             sizeof((const char *const[]){"--iface", "vcan0", "--node", "1", "--seq", "7",         \
+                                          __VA_ARGS__}) /                                          \
+                 sizeof(const char *),                                                             \
+             m)
+
+/* --mode velocity --velocity V: Command Mode 3 with VelocitySetpoint V (the
+ * DBC's range, through the generated code), none of the other modes'
+ * options; the other modes refuse --velocity. */
+START_TEST(can_send_velocity) {
+  struct sparky_can_command_t m;
+  ck_assert_int_eq(SEND(&m, "--mode", "velocity", "--velocity", "0.25"), 0);
+  ck_assert_uint_eq(m.mode, SPARKY_CAN_COMMAND_MODE_VELOCITY_CHOICE);
+  ck_assert_uint_eq(m.seq, 7);
+  ck_assert_double_eq_tol(sparky_can_command_velocity_setpoint_decode(m.velocity_setpoint), 0.25,
+                          1e-9);
+  ck_assert_int_eq(m.theta, 0); /* not in a velocity Command */
+  ck_assert_int_eq(m.phi, 0);
+  static const char *const ok[] = {"-5", "5", "0", "-0.001"};
+  for (size_t i = 0; i < sizeof ok / sizeof ok[0]; ++i) {
+    ck_assert_msg(SEND(&m, "--mode", "velocity", "--velocity", ok[i]) == 0, "%s refused", ok[i]);
+    ck_assert_double_eq_tol(sparky_can_command_velocity_setpoint_decode(m.velocity_setpoint),
+                            atof(ok[i]), 1e-9);
+  }
+  static const char *const bad[] = {"5.001", "-5.001", "nan", "inf", "x", "", "0x1p0"};
+  for (size_t i = 0; i < sizeof bad / sizeof bad[0]; ++i)
+    ck_assert_msg(SEND(&m, "--mode", "velocity", "--velocity", bad[i]) == -1, "'%s' taken", bad[i]);
+  ck_assert_int_eq(SEND(&m, "--mode", "velocity"), -1); /* --velocity required */
+  static const char *const others[][2] = {{"--setpoint", "1"},
+                                          {"--theta", "1"},
+                                          {"--phi", "0.1"},
+                                          {"--contact-mode", "push"},
+                                          {"--direction", "forward"}};
+  for (size_t i = 0; i < sizeof others / sizeof others[0]; ++i)
+    ck_assert_msg(SEND(&m, "--mode", "velocity", "--velocity", "0.1", others[i][0], others[i][1]) ==
+                      -1,
+                  "velocity with %s taken", others[i][0]);
+  ck_assert_int_eq(SEND(&m, "--mode", "torque", "--setpoint", "1", "--velocity", "0.1"), -1);
+  ck_assert_int_eq(SEND(&m, "--mode", "accel", "--setpoint", "1", "--velocity", "0.1"), -1);
+  ck_assert_int_eq(SEND(&m, "--mode", "idle", "--velocity", "0.1"), -1);
+  /* the other modes as before */
+  ck_assert_int_eq(SEND(&m, "--mode", "torque", "--setpoint", "6", "--theta", "1.2"), 0);
+  ck_assert_uint_eq(m.mode, SPARKY_CAN_COMMAND_MODE_TORQUE_CHOICE);
+  ck_assert_double_eq_tol(sparky_can_command_torque_setpoint_decode(m.torque_setpoint), 6.0, 1e-9);
+  ck_assert_double_eq_tol(sparky_can_command_theta_decode(m.theta), 1.2, 1e-4); /* its step */
+  ck_assert_int_eq(SEND(&m, "--mode", "idle"), 0);
+  ck_assert_uint_eq(m.mode, SPARKY_CAN_COMMAND_MODE_IDLE_CHOICE);
+  ck_assert_int_eq(SEND(&m, "--mode", "fast"), -1);
 }
 END_TEST
 
@@ -3444,6 +3514,7 @@ static Suite *suite(void) {
   tcase_add_test(t, num_bad);
   tcase_add_test(t, count_parse);
   tcase_add_test(t, whole_parse);
+  tcase_add_test(t, can_send_velocity);
   tcase_add_test(t, range_ok);
   tcase_add_test(t, range_decimal_points);
   tcase_add_test(t, range_bad);

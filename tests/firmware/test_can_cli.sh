@@ -48,7 +48,7 @@ expect 2 "option '--node' given twice" "--node and --node=V given twice" -- send
 expect 2 "option '--strict' takes no value" "a flag with =VALUE" -- decode --strict=1 --input /dev/null
 expect 2 "--iface: '' is not a network interface name" "--iface= (empty)" -- monitor --iface=
 expect 2 "unknown option '--nod=1'" "a prefix with =VALUE is unknown" -- send --iface vcan0 --nod=1 --mode idle
-expect 2 "not one of idle torque accel" "bad mode" -- send --iface vcan0 --node 1 --mode fast
+expect 2 "not one of idle torque accel velocity" "bad mode" -- send --iface vcan0 --node 1 --mode fast
 expect 2 "setpoint.*required" "torque without setpoint" -- send --iface vcan0 --node 1 --mode torque
 expect 2 "not a number in \[-300, 300\]" "torque setpoint beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 301
 expect 2 "theta.*not a number" "theta beyond the DBC range" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --theta 0
@@ -89,6 +89,19 @@ for o in "--theta 1" "--phi 0.1" "--contact-mode lift-push" "--direction rest"; 
   # shellcheck disable=SC2086 # the option and its value are meant to split
   expect 2 "send: ${o%% *}: --mode idle takes none" "send idle with ${o%% *}" -- send --iface vcan0 --node 1 --mode idle $o
 done
+# Velocity mode (closed loop): --velocity in the DBC's range, none of the
+# other modes' options (the node does not read them), and only it takes --velocity.
+expect 0 "send --iface I --node N --mode idle\|torque\|accel\|velocity" "help lists --mode velocity" -- send --help
+expect 2 "--velocity \(for --mode velocity\) is required" "velocity without --velocity" -- send --iface vcan0 --node 1 --mode velocity
+expect 2 "--velocity \(m/s\): '5.5' is not a number in \[-5, 5\]" "velocity beyond the DBC range" -- send --iface vcan0 --node 1 --mode velocity --velocity 5.5
+expect 2 "--velocity \(m/s\): 'nan' is not a number in \[-5, 5\]" "velocity NaN" -- send --iface vcan0 --node 1 --mode velocity --velocity nan
+for o in "--setpoint 1" "--theta 1" "--phi 0.1" "--contact-mode lift-push" "--direction rest"; do
+  # shellcheck disable=SC2086 # the option and its value are meant to split
+  expect 2 "send: ${o%% *}: --mode velocity does not take it \(only torque and accel do\)" "send velocity with ${o%% *}" -- send --iface vcan0 --node 1 --mode velocity --velocity 0.1 $o
+done
+expect 2 "send: --velocity: --mode idle takes none \(only velocity does\)" "send idle with --velocity" -- send --iface vcan0 --node 1 --mode idle --velocity 0.1
+expect 2 "send: --velocity: --mode torque does not take it \(only velocity does\)" "send torque with --velocity" -- send --iface vcan0 --node 1 --mode torque --setpoint 1 --velocity 0.1
+expect 1 "no SocketCAN support|no such interface" "send velocity, valid: clear error without CAN" -- send --iface sparkytest0 --node 1 --mode velocity --velocity -0.2 --seq 1
 # An option the subcommand does not take (each known to another one) is a
 # usage error, not ignored.
 expect 2 "estop does not take --setpoint" "estop with a setpoint" -- estop --iface vcan0 --node 1 --setpoint 5
@@ -126,6 +139,15 @@ expect 2 "--timeout: '0' is not a number in \[0.001, 3600\]" "param save --timeo
 expect 2 "unexpected argument 'now'" "param erase with a positional argument" -- param erase --iface vcan0 --node 1 now
 expect 1 "no SocketCAN support|no such interface" "param dump: clear error, no file left" -- param dump --iface sparkytest0 --node 1 --output "$tmp/never.params"
 expect 1 "no SocketCAN support|no such interface" "param load of a valid file: clear error" -- param load --iface sparkytest0 --node 1 --input data/sparky.params
+# param load of a gains file (sparky-dyn gains): checked before the bus as a parameter file is.
+"$DYN" gains -q -o "$tmp/node.gains"
+sed 's/^K_v *=.*/K_v = 2e6/' "$tmp/node.gains" > "$tmp/big.gains"
+grep -v '^K_phi_dot' "$tmp/node.gains" > "$tmp/short.gains"
+sed 's/^K_x *=.*/K_x = fast/' "$tmp/node.gains" > "$tmp/syntax.gains"
+expect 2 "param load: .*big.gains: K_v = 2000000 is beyond the node's limits \[-1e\+06, 1e\+06\]" "param load of gains beyond the node's limits, before the bus" -- param load --iface vcan0 --node 1 --input "$tmp/big.gains"
+expect 2 "param load: .*short.gains: key 'K_phi_dot' is missing" "param load of a gains file without K_phi_dot" -- param load --iface vcan0 --node 1 --input "$tmp/short.gains"
+expect 2 "param load: .*syntax.gains:[0-9]+: .*K_x" "param load of a malformed gains file" -- param load --iface vcan0 --node 1 --input "$tmp/syntax.gains"
+expect 1 "no SocketCAN support|no such interface" "param load of a valid gains file: clear error" -- param load --iface sparkytest0 --node 1 --input "$tmp/node.gains"
 
 # No CAN in this kernel (or no such interface): a clear error and status 1.
 for sub in "send --iface sparkytest0 --node 1 --mode idle --seq 1" "param get --iface sparkytest0 --node 1 --name T_max" \

@@ -240,6 +240,44 @@ test_dyn_param_dump_load() {
     fi
 }
 
+# param load of the gains file `sparky-dyn gains` writes (for the node's
+# model, dumped, at its tick rate): K_x .. K_phi_dot written and read
+# back, a second load writes
+# nothing, a file for another rate is refused (status 1) before any write;
+# the gains back to 0 (the default) at the end.
+test_dyn_gains_load() {
+    name=dyn-gains-load
+    fc idle > /dev/null 2>&1
+    g="$WORK/node.gains" g2="$WORK/other.gains" z="$WORK/zero.gains"
+    pdump
+    "$DYN" gains -q --params "$WORK/dump.params" --rate-hz "$FW_RATE" -o "$g" > "$WORK/gains.err" 2>&1
+    rg=$?
+    "$DYN" gains -q --params "$WORK/dump.params" --rate-hz $((FW_RATE / 2)) -o "$g2" >> "$WORK/gains.err" 2>&1
+    rg2=$?
+    printf 'rate_Hz = %s\nK_x = 0\nK_v = 0\nK_phi = 0\nK_phi_dot = 0\n' "$FW_RATE" > "$z"
+    pload "$g"
+    r1=$RC l1=$LINE
+    pload "$g"
+    r2=$RC l2=$LINE
+    dyn param get --timeout "$PARAM_WAIT" --iface "$IFACE" --node "$NODE" --name K_phi
+    r3=$RC got=$(echo "$OUT" | sed -n 's/^K_phi = \([^ ]*\).*/\1/p')
+    want=$(sed -n 's/^K_phi = \([^ ]*\).*/\1/p' "$g")
+    close=$(awk -v a="$got" -v b="$want" 'BEGIN { d = a - b; if (d < 0) d = -d; m = b < 0 ? -b : b; print (a != "" && d <= 1e-6 * m) ? 1 : 0 }')
+    pload "$g2"
+    r4=$RC l4=$LINE
+    pload "$z"
+    r5=$RC l5=$LINE
+    l1want="K_x: 0 -> [-0-9.e]*;K_v: 0 -> [-0-9.e]*;K_phi: 0 -> [-0-9.e]*;K_phi_dot: 0 -> [-0-9.e]*;node $NODE: 4 gain(s) written, 0 already as in"
+    if [ $rg -eq 0 ] && [ $rg2 -eq 0 ] && [ $r1 -eq 0 ] && echo "$l1" | grep -q "^$l1want" && [ $r2 -eq 0 ] &&
+        echo "$l2" | grep -q "^node $NODE: 0 gain(s) written, 4 already as in" && [ $r3 -eq 0 ] && [ "$close" = 1 ] &&
+        [ $r4 -eq 1 ] && echo "$l4" | grep -q "is not node $NODE's tick_hz $FW_RATE" && [ $r5 -eq 0 ] &&
+        echo "$l5" | grep -q "node $NODE: 4 gain(s) written"; then
+        pass "$name (load of sparky-dyn gains --rate-hz $FW_RATE: $l1; again: $l2; K_phi read back $got; another rate: $l4; zeros: $l5)"
+    else
+        fail "$name (gains rc=$rg/$rg2 '$(oneline "$(cat "$WORK/gains.err")")'; load rc=$r1 '$l1'; again rc=$r2 '$l2'; get rc=$r3 '$got' want '$want'; other rate rc=$r4 '$l4'; zeros rc=$r5 '$l5')"
+    fi
+}
+
 # param save / erase (ParamSave, ParamErase): the node under test has no
 # store (no_store, status 1); a second sparky-fw on node 3 with
 # --param-file saves, refuses a save while ACTIVE, and erases.
@@ -279,6 +317,7 @@ test_dyn_param_store() {
 test_dyn_version
 test_dyn_param
 test_dyn_param_dump_load
+test_dyn_gains_load
 test_dyn_param_store
 test_dyn_send
 test_dyn_monitor
