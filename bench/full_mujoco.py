@@ -227,7 +227,7 @@ def _sparky_rows(exe, sc, dt_out, extra):
         out = subprocess.run(args, capture_output=True, text=True)
     finally:
         os.unlink(prof)
-    if out.returncode not in (0, 4):
+    if out.returncode not in (0, 4, 5):
         raise RuntimeError(f"sparky-dyn failed ({out.returncode}): {out.stderr}")
     return list(csv.DictReader(io.StringIO(out.stdout))), out
 

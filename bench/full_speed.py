@@ -91,7 +91,7 @@ def sim_args(torque, duration, rtol=None, atol=None):
 def sparky_rows(cli, torque, duration, rtol=None, atol=None):
     """The regular samples (t, x, phi, xb, beta) and the event rows."""
     p = subprocess.run([cli] + sim_args(torque, duration, rtol, atol), capture_output=True, text=True)
-    if p.returncode not in (0, 4):
+    if p.returncode not in (0, 4, 5):
         raise RuntimeError(f"sparky-dyn exited {p.returncode}: {p.stderr.strip()[-300:]}")
     rows = list(csv.DictReader(io.StringIO(p.stdout)))
     reg = np.array([[float(r[k]) for k in ("t", "x", "phi", "xb", "beta")] for r in rows if r["event"] == "none"])
@@ -153,7 +153,7 @@ def whole(cli, args):
     t0 = time.perf_counter()
     p = subprocess.run([cli] + args, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     w = time.perf_counter() - t0
-    if p.returncode not in (0, 4):
+    if p.returncode not in (0, 4, 5):
         raise RuntimeError(f"sparky-dyn exited {p.returncode}: {p.stderr.strip()[-300:]}")
     return w
 

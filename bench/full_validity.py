@@ -23,7 +23,7 @@ def run(exe, theta, phi, torque):
     args = [exe, "simulate", "--model", "full", "--compare", "--theta", f"{theta:.6g}", "--phi", f"{phi:.6g}",
             "--torque", f"{torque:.6g}", "--duration", "0.5", "--dt-out", "0.01", "--format", "csv", "-q"]
     p = subprocess.run(args, capture_output=True, text=True)
-    if p.returncode not in (0, 4):
+    if p.returncode not in (0, 4, 5):
         return None
     rows = list(csv.DictReader(io.StringIO(p.stdout)))
     left = None

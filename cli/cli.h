@@ -30,8 +30,17 @@
 
 /** simulate only: CLI_VIOLATION (3) --on-violation fail ended the run at
  *  a constraint violation; CLI_JAM (4) the motion jammed (no physical
- *  solution to continue).  In both the rows up to there are written. */
-enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2, CLI_VIOLATION = 3, CLI_JAM = 4 };
+ *  solution to continue); CLI_MODEL_END (5, --model full) the bodies
+ *  reached what the model does not model (the robot falls, the box falls
+ *  over, the wheels lift...).  In each the rows up to there are written. */
+enum {
+  CLI_OK = 0,
+  CLI_RUNTIME = 1,
+  CLI_USAGE = 2,
+  CLI_VIOLATION = 3,
+  CLI_JAM = 4,
+  CLI_MODEL_END = 5
+};
 
 /** Upper bound on --set options on one command line. */
 #define CLI_MAX_SETS 64

@@ -135,7 +135,8 @@ static void usage(FILE *f) {
         "flags), 1 runtime failure, 2 usage error or bad input, 3 --on-violation fail\n"
         "ended the run at a violation (the rows up to it are written),\n"
         "4 the motion jammed (no physical solution to continue; the rows up to the jam\n"
-        "are written).\n\n",
+        "are written), 5 (--model full) an end of the model: the bodies reached what it\n"
+        "does not model (the event end_*; the rows up to it are written).\n\n",
         f);
   cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_MODE | CLI_OPT_PLOT);
 }
@@ -725,7 +726,7 @@ static int run_full(sim_opts *o, cli_common *c) {
   int rc = sim_full_command(c, &o->cfg, &o->full, &stopped);
   if (rc != CLI_USAGE && rc != CLI_RUNTIME && !c->quiet && o->cfg.profile != NULL)
     note_profile_span(o->profile_path != NULL ? "--profile" : "--track-profile", o->cfg.profile,
-                      o->cfg.duration_s, stopped || rc == CLI_JAM);
+                      o->cfg.duration_s, stopped || rc == CLI_JAM || rc == CLI_MODEL_END);
   return rc;
 }
 

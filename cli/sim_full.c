@@ -66,7 +66,13 @@ void sim_full_usage(FILE *f) {
         "                       v_ref), --on-violation stop/fail ends the run at the\n"
         "                       first mode change away from the source's mode (wheels\n"
         "                       rolling, hand sticking, box flat; exit 0/3, rows kept),\n"
-        "                       --mode push only (the lift modes are not modelled)\n"
+        "                       --mode push only (the lift modes are not modelled).\n"
+        "                       A run ends early at a jam (no unique contact solution:\n"
+        "                       event jam, exit 4) or at an end of the model (the bodies\n"
+        "                       reach what it does not model: events end_fall,\n"
+        "                       end_box_falls, end_wheels_lift, end_box_lifts,\n"
+        "                       end_hand_off_face, end_hand_in_box, end_wheels_in_box;\n"
+        "                       exit 5), its rows kept, a line on stderr (also with -q)\n"
         "  --wheel-inertia J    (--model full) inertia of each wheel, kg m^2 (default the\n"
         "                       parameter key J_w, else a solid disc, m1 r1^2 / 2)\n"
         "  --torso-inertia I    (--model full) inertia of the torso about its centre of\n"
@@ -92,6 +98,31 @@ typedef struct tols {
   double force, moment, vel, pos, ang, acc;
 } tols;
 
+/* How a run ends before --duration: a jam (the contact problem has no
+ * unique solution: docs/model.md 10.5, 10.6), or an end of the model (its
+ * assumptions stop holding: the bodies reach what it does not model).
+ * Each is the event of the run's last row (end_event). */
+typedef enum end_kind {
+  END_NONE,
+  END_JAM,           /* no consistent mode or several; an impact with no outcome */
+  END_FALL,          /* the torso reaches the horizontal or the hand the floor */
+  END_BOX_FALLS,     /* the box tips past its tipping range */
+  END_WHEELS_LIFT,   /* the wheels would leave the floor (a hop) */
+  END_BOX_LIFTS,     /* the box would leave the floor (a flight) */
+  END_HAND_OFF_FACE, /* the hand reaches an edge of the rear face, or the top or bottom */
+  END_HAND_IN_BOX,   /* the hand crossed the rear face without an impact */
+  END_WHEELS_IN_BOX  /* the wheels reach the box */
+} end_kind;
+static const char *const end_event[] = {"none",
+                                        "jam",
+                                        "end_fall",
+                                        "end_box_falls",
+                                        "end_wheels_lift",
+                                        "end_box_lifts",
+                                        "end_hand_off_face",
+                                        "end_hand_in_box",
+                                        "end_wheels_in_box"};
+
 typedef struct row {
   double t;
   sparky_full_state x;
@@ -107,6 +138,7 @@ typedef struct full_run {
   sparky_full_model m0;        /* plastic: projections */
   sparky_full_model m_free;    /* mu_w 0: the wheels unloaded for an impact's instant */
   double arm_rad;              /* theta - phi, held by the arm's joints */
+  double tip_range_rad;        /* the box's tipping range (sim_full_tip_range_rad) */
   double theta0_rad, phi0_rad; /* the start pose (--theta --phi, or the profile at t = 0) */
   double t_seg;                /* where the current integration started (0 or a restart) */
   int tracking;                /* a velocity controller sets the torque */
@@ -116,8 +148,8 @@ typedef struct full_run {
   row *rows;
   size_t n, cap;
   long events, steps;
-  int jammed;
-  double jam_t;
+  end_kind end; /* why the run ended before --duration (its message in the caller's err) */
+  double end_t;
   int invalid;
   uint32_t invalid_flags;
   /* --compare: the quasi-static model's samples */
@@ -133,6 +165,34 @@ typedef struct full_run {
 } full_run;
 
 static void to_state(const double *y, sparky_full_state *x) { memcpy(x, y, sizeof *x); }
+
+/* The state as the library is given it.  The wheels' angle enters no force
+ * (its rate does), so the library sees it modulo 2 pi: a long run's angle
+ * never leaves the library's range (SPARKY_TRIG_MAX_RAD), while the state
+ * integrated, and the rows, keep the angle turned through. */
+static sparky_full_state lib_state(const sparky_full_state *x) {
+  sparky_full_state s = *x;
+  s.psi_rad = remainder(x->psi_rad, 2.0 * M_PI);
+  return s;
+}
+
+/* sparky_full_evaluate() of x (lib_state). */
+static uint32_t full_eval(const sparky_full_model *m, const sparky_full_state *x,
+                          const sparky_full_mode *md, const sparky_full_input *u,
+                          sparky_full_result *f) {
+  const sparky_full_state s = lib_state(x);
+  return sparky_full_evaluate(m, &s, md, u, f);
+}
+
+/* sparky_full_impulse() of x (lib_state), *after keeping x's angle. */
+static uint32_t full_impulse(const sparky_full_model *m, const sparky_full_state *x,
+                             const sparky_full_mode *md, const sparky_full_input *u,
+                             sparky_full_state *after, sparky_full_result *f) {
+  const sparky_full_state s = lib_state(x);
+  const uint32_t fl = sparky_full_impulse(m, &s, md, u, after, f);
+  after->psi_rad = x->psi_rad;
+  return fl;
+}
 static void from_state(const sparky_full_state *x, double *y) { memcpy(y, x, sizeof *x); }
 
 static const double *margin_array(const sparky_full_result *f) { return &f->margins.wheel_load_N; }
@@ -225,7 +285,7 @@ static sparky_full_input inputs_at(const full_run *r, double t, double t_seg,
 static uint32_t evaluate_at(const full_run *r, double t, double t_seg, const sparky_full_state *x,
                             const sparky_full_mode *md, sparky_full_result *f) {
   const sparky_full_input u = inputs_at(r, t, t_seg, x, md, NULL);
-  return sparky_full_evaluate(&r->m, x, md, &u, f);
+  return full_eval(&r->m, x, md, &u, f);
 }
 
 static int rhs(double t, const double *y, double *ydot, void *user) {
@@ -248,25 +308,35 @@ static int rhs(double t, const double *y, double *ydot, void *user) {
 }
 
 /* Where the model's geometry ends, each >= 0 inside it, in its own unit
- * (m or rad; names[k] says what its end means): the hand in contact
- * within the height of the box's rear face (a corner is not modelled),
- * a separated hand behind the face's plane (beyond rounding) only above
- * or below the box,
- * the torso above the horizontal and the hand above the floor (a fall is
- * not modelled).  Returns the index of the least into *least. */
-#define N_GEOM 4
+ * (m or rad; geometry_names[k] says what its end means, geometry_end[k]
+ * its event): the hand in contact within the height of the box's rear face
+ * (a corner is not modelled), a separated hand behind the face's plane
+ * (beyond rounding) only above or below the box, the torso above the
+ * horizontal and the hand above the floor (a fall is not modelled), the
+ * box within its tipping range (past it, it falls over onto a face), the
+ * wheels outside the box (to the start's tolerance).  Returns the least,
+ * its index into *least. */
+#define N_GEOM 6
 static const char *const geometry_names[N_GEOM] = {
     "the hand reaches the top or bottom edge of the box's rear face",
-    "the hand reaches the box's top or bottom face", "the torso reaches the floor (it falls over)",
-    "the hand reaches the floor"};
+    "the hand reaches the box's top or bottom face",
+    "the torso reaches the floor (the robot falls over)",
+    "the hand reaches the floor (the robot falls over)",
+    "the box tips past its tipping range, atan(e_x / e_y) (over its edge: it falls over)",
+    "the wheels reach the box"};
+static const end_kind geometry_end[N_GEOM] = {
+    END_HAND_OFF_FACE, END_HAND_OFF_FACE, END_FALL, END_FALL, END_BOX_FALLS, END_WHEELS_IN_BOX};
 static double geometry_margin(const full_run *r, const sparky_full_state *x,
                               const sparky_full_result *f, const sparky_full_mode *md, int *least) {
+  const sparky_params *p = &r->m.base.p;
   const double hey = (double)r->m.base.half_ey_m, hand = fabs(f->h_m);
   const int on = md->hand != SPARKY_HAND_SEPARATED;
-  const double g[N_GEOM] = {
-      on ? hey - hand : 1.0, !on && f->gap_m < -10 * r->tol.pos ? hand - hey : 1.0,
-      0.5 * M_PI - fabs(x->phi_rad),
-      (double)r->m.base.p.r1_m + (double)r->m.base.p.l2_m * cos(x->phi_rad + r->arm_rad)};
+  const double g[N_GEOM] = {on ? hey - hand : 1.0,
+                            !on && f->gap_m < -10 * r->tol.pos ? hand - hey : 1.0,
+                            0.5 * M_PI - fabs(x->phi_rad),
+                            (double)p->r1_m + (double)p->l2_m * cos(x->phi_rad + r->arm_rad),
+                            r->tip_range_rad - fabs(x->beta_rad),
+                            sim_full_wheel_clearance_m(p, x) + 10 * r->tol.pos};
   int k = 0;
   for (int i = 1; i < N_GEOM; ++i)
     if (g[i] < g[k])
@@ -283,7 +353,7 @@ static int roots(double t, const double *y, double *g, void *user) {
   to_state(y, &x);
   ctl_out ctl;
   const sparky_full_input u = inputs_at(r, t, r->t_seg, &x, &r->mode, &ctl);
-  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &u, &f); /* flags: rhs checks them */
+  (void)full_eval(&r->m, &x, &r->mode, &u, &f); /* flags: rhs checks them */
   const double *mg = margin_array(&f);
   for (int k = 0; k < NM; ++k)
     g[k] = (f.applies & (1u << k)) != 0u ? mg[k] + kind_tol(&r->tol, margin_kind[k]) : 1.0;
@@ -407,7 +477,7 @@ static int choose_mode(const full_run *r, double t, const sparky_full_state *x,
   for (int i = 0; i < N_MODES; ++i) {
     sparky_full_mode md;
     nth_mode(i, &md);
-    (void)sparky_full_evaluate(&r->m, x, &md, &u, &f); /* flags: consistent() */
+    (void)full_eval(&r->m, x, &md, &u, &f); /* flags: consistent() */
     if (!admissible(r, &f, x, &md) || !consistent(r, &f, x, &md))
       continue;
     if (found == 0) {
@@ -427,7 +497,7 @@ static void project(const full_run *r, double t, sparky_full_state *x, const spa
   sparky_full_state after;
   sparky_full_result f;
   const sparky_full_input u = inputs_at(r, t, t, x, md, NULL);
-  (void)sparky_full_impulse(&r->m0, x, md, &u, &after, &f); /* same model as the choice */
+  (void)full_impulse(&r->m0, x, md, &u, &after, &f); /* same model as the choice */
   *x = after;
 }
 
@@ -467,8 +537,10 @@ static int impact_geometry(const full_run *r, const sparky_full_result *pre,
  * load impulse: at least 0 for loaded wheels (rolling or slipping); for
  * unloaded ones (no friction impulse) at most 0, and so small that the
  * hop it would start (v^2 / 2g with v its share of the robot's mass)
- * stays below HOP_MAX_M: the axle is held at r1, a hop is not modelled. */
-static int impulses_press(const full_run *r, const sparky_full_result *f, int unloaded) {
+ * stays below hop_max_m (HOP_MAX_M: the axle is held at r1, a hop is not
+ * modelled; HUGE_VAL asks whether a hop would be the outcome). */
+static int impulses_press(const full_run *r, const sparky_full_result *f, int unloaded,
+                          double hop_max_m) {
   if ((f->flags & SPARKY_FLAGS_INVALID) != 0u)
     return 0;
   const double *mg = margin_array(f);
@@ -482,7 +554,7 @@ static int impulses_press(const full_run *r, const sparky_full_result *f, int un
   const double load = (double)f->F_Wy_N, tol = 0.1 * r->tol.force;
   if (!unloaded)
     return load >= -tol;
-  const double hop = (double)r->m.base.K_kg * sqrt(2.0 * (double)r->m.base.p.g_mps2 * HOP_MAX_M);
+  const double hop = (double)r->m.base.K_kg * sqrt(2.0 * (double)r->m.base.p.g_mps2 * hop_max_m);
   return load <= tol && load >= -hop;
 }
 
@@ -526,8 +598,8 @@ static int velocities_after(const full_run *r, const sparky_full_result *pre,
 /* Candidate i of an impact (nth_mode's modes, then those with unloaded
  * wheels): its impulse from x into *after; 1 when it is an outcome. */
 static int impact_candidate(const full_run *r, double t, const sparky_full_result *pre,
-                            const sparky_full_state *x, int i, sparky_full_state *after,
-                            sparky_full_result *f) {
+                            const sparky_full_state *x, int i, double hop_max_m,
+                            sparky_full_state *after, sparky_full_result *f) {
   const int unloaded = i >= N_MODES;
   sparky_full_mode md;
   nth_mode(unloaded ? i - N_MODES : i, &md);
@@ -543,10 +615,10 @@ static int impact_candidate(const full_run *r, double t, const sparky_full_resul
     return 0;
   sparky_full_result post;
   const sparky_full_input u = inputs_at(r, t, t, x, &md, NULL);
-  (void)sparky_full_impulse(unloaded && !massless ? &r->m_free : &r->m, x, &md, &u, after, f);
-  if (!impulses_press(r, f, unloaded))
+  (void)full_impulse(unloaded && !massless ? &r->m_free : &r->m, x, &md, &u, after, f);
+  if (!impulses_press(r, f, unloaded, hop_max_m))
     return 0;
-  (void)sparky_full_evaluate(&r->m, after, &md, &u, &post); /* its relative velocities */
+  (void)full_eval(&r->m, after, &md, &u, &post); /* its relative velocities */
   if (unloaded)
     md.wheel = 0; /* no friction: any slip after */
   return velocities_after(r, pre, x, after, &post, &md);
@@ -556,10 +628,11 @@ static int impact_candidate(const full_run *r, double t, const sparky_full_resul
  * landing.  Every combination of the contacts' impulse modes is solved;
  * of the outcomes (impact_candidate), the one that leaves the least
  * energy (maximal dissipation; the first in the candidates' order among
- * those within rounding of it).  Returns 1 done (x updated, *imp its
- * impulses), 0 no impact at x, -1 no outcome. */
+ * those within rounding of it); the wheels may unload at most a hop of
+ * hop_max_m.  Returns 1 done (x updated, *imp its impulses), 0 no impact
+ * at x, -1 no outcome. */
 static int impact(const full_run *r, double t, sparky_full_state *x, int hand_closes, int lands,
-                  sparky_full_result *imp) {
+                  double hop_max_m, sparky_full_result *imp) {
   if (!hand_closes && !lands)
     return 0;
   sparky_full_result pre;
@@ -570,7 +643,7 @@ static int impact(const full_run *r, double t, sparky_full_state *x, int hand_cl
   for (int i = 0; i < 2 * N_MODES; ++i) {
     sparky_full_state after;
     sparky_full_result f;
-    if (!impact_candidate(r, t, &pre, x, i, &after, &f))
+    if (!impact_candidate(r, t, &pre, x, i, hop_max_m, &after, &f))
       continue;
     const double J = (double)sparky_full_energy(&r->m, &after);
     if (J < best_J - tol_J) {
@@ -692,8 +765,79 @@ static int reach_at_rest(const full_run *r, double t, sparky_full_state *x,
   return 1;
 }
 
+static uint32_t failing_margins(const full_run *r, const sparky_full_result *f);
+
+/* The force margins that every mode fitting x's motion (admissible) fails
+ * (SPARKY_FULL_M_* bits; 0 when no mode fits), as the start's explanation
+ * reads them: SPARKY_FULL_M_WHEEL_LOAD, no mode keeps the wheels on the
+ * floor (they would lift: a hop); SPARKY_FULL_M_FLOOR, none keeps the box
+ * on it (a flight).  Neither is modelled. */
+static uint32_t failing_everywhere(const full_run *r, double t, const sparky_full_state *x) {
+  const sparky_full_mode aim = aim_at(r, x);
+  const sparky_full_input u = inputs_at(r, t, t, x, &aim, NULL);
+  uint32_t common = ~0u;
+  int fitting = 0;
+  for (int i = 0; i < N_MODES; ++i) {
+    sparky_full_mode md;
+    sparky_full_result f;
+    nth_mode(i, &md);
+    (void)full_eval(&r->m, x, &md, &u, &f); /* flags: below */
+    if (!admissible(r, &f, x, &md) || (f.flags & SPARKY_FLAGS_INVALID) != 0u)
+      continue;
+    common &= failing_margins(r, &f);
+    fitting++;
+  }
+  return fitting > 0 ? common : 0u;
+}
+
+/* Where no mode (got 0) or several (2) are consistent at x: the run's
+ * end, into r->end, and its message: the wheels or the box lifting off
+ * the floor (failing_everywhere) ends the model, anything else is a jam.
+ * where names the occasion (a root's margin, a knot). */
+static void no_mode_end(full_run *r, double t, const sparky_full_state *x, int got,
+                        const char *where, char *err, size_t errlen) {
+  const uint32_t common = got == 0 ? failing_everywhere(r, t, x) : 0u;
+  if ((common & (SPARKY_FULL_M_WHEEL_LOAD | SPARKY_FULL_M_FLOOR)) != 0u) {
+    const int wheels = (common & SPARKY_FULL_M_WHEEL_LOAD) != 0u;
+    r->end = wheels ? END_WHEELS_LIFT : END_BOX_LIFTS;
+    snprintf(err, errlen,
+             "%s would leave the floor (%s below 0 in every mode that fits the motion; the "
+             "event: %s), which the full model does not model (%s)",
+             wheels ? "the wheels" : "the box", wheels ? "F_Wy" : "F_Oy", where,
+             wheels ? "a hop" : "a flight");
+    return;
+  }
+  r->end = END_JAM;
+  snprintf(err, errlen, "%s at t = %.9g s (%s)",
+           got == 0 ? "no contact mode is consistent"
+                    : "several contact modes with different motions are consistent",
+           t, where);
+}
+
+/* An impact at x with no outcome: the wheels lifting ends the model
+ * where an outcome exists once the wheels may hop (impulses_press), else
+ * a jam; into r->end and err. */
+static void no_impact_end(full_run *r, double t, const sparky_full_state *x, int hand_closes,
+                          int lands, char *err, size_t errlen) {
+  sparky_full_state hop = *x;
+  sparky_full_result imp;
+  memset(&imp, 0, sizeof imp);
+  if (impact(r, t, &hop, hand_closes, lands, HUGE_VAL, &imp) > 0) {
+    const double v = -(double)imp.F_Wy_N / (double)r->m.base.K_kg;
+    r->end = END_WHEELS_LIFT;
+    snprintf(err, errlen,
+             "the impact at t = %.9g s would lift the wheels off the floor (a load impulse of "
+             "%.3g N s, a hop of %.3g m, beyond the %g m the model takes as staying on the "
+             "floor), which the full model does not model",
+             t, (double)imp.F_Wy_N, v * v / (2.0 * (double)r->m.base.p.g_mps2), HOP_MAX_M);
+    return;
+  }
+  r->end = END_JAM;
+  snprintf(err, errlen, "impact at t = %.9g s with no consistent outcome", t);
+}
+
 /* At a root: impact if a contact closes, then the next mode; 0 go on, 1
- * jam, -1 failure (message). */
+ * the run ends (r->end), -1 failure (message). */
 static int on_root(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
   sparky_full_state x;
   sparky_full_result f;
@@ -705,23 +849,17 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
   sparky_full_result imp;
   memset(&imp, 0, sizeof imp);
   const double energy_before = (double)sparky_full_energy(&r->m, &x);
-  const int im = impact(r, t, &x, hand_closes, lands, &imp);
+  const int im = impact(r, t, &x, hand_closes, lands, HOP_MAX_M, &imp);
   if (im > 0)
     note_impact(r, t, &imp, energy_before, (double)sparky_full_energy(&r->m, &x));
   if (im < 0) {
-    snprintf(err, errlen, "impact at t = %.9g s with no consistent outcome", t);
+    no_impact_end(r, t, &x, hand_closes, lands, err, errlen);
     return 1;
   }
   sparky_full_mode next;
   const int got = choose_mode(r, t, &x, &next);
   if (got != 1) {
-    /* the wheels' load reaching zero: they would leave the floor, a hop */
-    const int hop = rr[0] != 0;
-    snprintf(err, errlen, "%s at t = %.9g s (%s%s)",
-             got == 0 ? "no contact mode is consistent"
-                      : "several contact modes with different motions are consistent",
-             t, root_event(rr),
-             hop ? ": the wheels would leave the floor, which the full model does not model" : "");
+    no_mode_end(r, t, &x, got, root_event(rr), err, errlen);
     return 1;
   }
   r->mode = next;
@@ -829,6 +967,7 @@ static int init_models(full_run *r, const sim_full_opts *o, char *err, size_t er
   /* the mode logic can tell no finer than the integration is accurate */
   const double k = fmax(1e-9, fmax(100.0 * r->cfg->atol, 10.0 * r->cfg->rtol));
   r->tol = (tols){k * w, k * w * len, k, k, k, k * (double)p->g_mps2};
+  r->tip_range_rad = sim_full_tip_range_rad(p);
   return 0;
 }
 
@@ -923,7 +1062,7 @@ static int take_sample(full_run *r, double t, const double *y, char *err, size_t
   sparky_full_result f;
   to_state(y, &x);
   const sparky_full_input u = inputs_at(r, t, t, &x, &r->mode, NULL);
-  (void)sparky_full_evaluate(&r->m, &x, &r->mode, &u, &f); /* flags: the sampler's */
+  (void)full_eval(&r->m, &x, &r->mode, &u, &f); /* flags: the sampler's */
   const sim_full_sample smp = {t, &x, &r->mode, &u, &f};
   if (r->sampler->sample(r->sampler->ctx, &smp, &r->held_Nm, err, errlen) == 0)
     return 0;
@@ -937,7 +1076,7 @@ static int take_sample(full_run *r, double t, const double *y, char *err, size_t
  * plan rests (v_ref 0) with the box at rest to within rounding, it is
  * chosen again all the same: the controller aims by the plan there, where
  * a sliding mode's torque would hold the box creeping on (sim.h, INPUTS).
- * 0 go on, 1 jam. */
+ * 0 go on, 1 the run ends (r->end), -1 failure. */
 static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
   sparky_full_state x;
   sparky_full_result f;
@@ -952,10 +1091,7 @@ static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
   sparky_full_mode next;
   const int got = choose_mode(r, t, &x, &next);
   if (got != 1) {
-    snprintf(err, errlen, "%s at t = %.9g s (a profile knot)",
-             got == 0 ? "no contact mode is consistent"
-                      : "several contact modes with different motions are consistent",
-             t);
+    no_mode_end(r, t, &x, got, "a profile knot", err, errlen);
     return 1;
   }
   const int same = memcmp(&next, &r->mode, sizeof next) == 0;
@@ -973,8 +1109,8 @@ static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
 }
 
 /* The roots at t: the controller saturating or no longer (an event row,
- * the mode kept), then a mode change for any other.  0 go on, 1 jam, -1
- * failure. */
+ * the mode kept), then a mode change for any other.  0 go on, 1 the run
+ * ends (r->end: a jam or an end of the model), -1 failure. */
 static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, size_t errlen) {
   if (rr[R_GEOM] < 0) {
     sparky_full_state x;
@@ -985,10 +1121,10 @@ static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, 
     (void)geometry_margin(r, &x, &f, &r->mode, &k);
     /* behind the face's plane within its height: the hand is in the box */
     const int inside = k == 1 && fabs(f.h_m) < (double)r->m.base.half_ey_m - 10 * r->tol.pos;
-    snprintf(err, errlen, "%s at t = %.9g s, which the full model does not model",
+    r->end = inside ? END_HAND_IN_BOX : geometry_end[k];
+    snprintf(err, errlen, "%s, which the full model does not model",
              inside ? "the hand is inside the box (it crossed the rear face without an impact)"
-                    : geometry_names[k],
-             t);
+                    : geometry_names[k]);
     return 1;
   }
   if (rr[R_SAT] != 0) {
@@ -1011,13 +1147,15 @@ static int at_roots(full_run *r, double t, double *y, const int *rr, char *err, 
   return any ? on_root(r, t, y, rr_fall, err, errlen) : 0;
 }
 
-/* The run ends at a jam at t (its row kept). */
-static int end_at_jam(full_run *r, double t, const double *y) {
-  r->jammed = 1;
-  r->jam_t = t;
+/* The run ends at t, a jam or an end of the model (r->end): its row kept,
+ * its event the end's. */
+static int end_run(full_run *r, double t, const double *y) {
+  if (r->end == END_NONE)
+    r->end = END_JAM;
+  r->end_t = t;
   sparky_full_state x;
   to_state(y, &x);
-  return add_row(r, t, &x, "jam") != 0 ? -1 : 0;
+  return add_row(r, t, &x, end_event[r->end]) != 0 ? -1 : 0;
 }
 
 /* The message of a failed CVODE step. */
@@ -1055,7 +1193,7 @@ static int step(full_run *r, ode *o, double *t, double *y, long *k, char *err, s
   if (e == 0 && *t >= knot)
     e = at_knot(r, *t, y, err, errlen);
   if (e != 0)
-    return e < 0 || end_at_jam(r, *t, y) != 0 ? -1 : 1;
+    return e < 0 || end_run(r, *t, y) != 0 ? -1 : 1;
   if (a == ODE_ROOT && r->events > cfg->max_events) {
     snprintf(err, errlen, "more than %ld events by t = %.9g s (chattering?)", cfg->max_events, *t);
     return -1;
@@ -1210,7 +1348,7 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     sparky_full_input u = inputs_at(r, rw->t, rw->t, &rw->x, &rw->mode, &ctl);
     if (r->sampler != NULL)
       u.torque_Nm = (sparky_real)rw->held_Nm;
-    const uint32_t fl = sparky_full_evaluate(&r->m, &rw->x, &rw->mode, &u, &res);
+    const uint32_t fl = full_eval(&r->m, &rw->x, &rw->mode, &u, &res);
     out_cell cells[NCOLS];
     char flags[512];
     int n = 0;
@@ -1585,7 +1723,7 @@ static void explain_no_start(const full_run *r, const sparky_full_state *x, char
     sparky_full_mode md;
     sparky_full_result f;
     nth_mode(i, &md);
-    (void)sparky_full_evaluate(&r->m, x, &md, &u, &f); /* flags: below */
+    (void)full_eval(&r->m, x, &md, &u, &f); /* flags: below */
     if (!admissible(r, &f, x, &md))
       continue;
     const uint32_t bits = failing_margins(r, &f);
@@ -1637,7 +1775,7 @@ static int start_impact(full_run *r, sparky_full_state *x, char *err, size_t err
   sparky_full_result imp;
   memset(&imp, 0, sizeof imp);
   const double energy_before = (double)sparky_full_energy(&r->m, x);
-  const int im = impact(r, 0.0, x, 1, 0, &imp);
+  const int im = impact(r, 0.0, x, 1, 0, HOP_MAX_M, &imp);
   if (im > 0)
     note_impact(r, 0.0, &imp, energy_before, (double)sparky_full_energy(&r->m, x));
   if (im < 0) {
@@ -1779,8 +1917,11 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
       return CLI_RUNTIME;
     }
   }
-  if (r.jammed)
-    cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.jam_t, err);
+  if (r.end == END_JAM)
+    cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.end_t, err);
+  else if (r.end != END_NONE)
+    cli_error("simulate: end of the model at t = %.9g s (%s): %s; the run ends there", r.end_t,
+              end_event[r.end], err);
   report_controller(&r);
   note_stop(&r, o);
   note_left_mode(&r);
@@ -1806,7 +1947,9 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
     rc = CLI_VIOLATION;
   if (rc == CLI_OK && r.sampler_ended)
     rc = CLI_RUNTIME;
-  return rc == CLI_OK && r.jammed ? CLI_JAM : rc;
+  if (rc == CLI_OK && r.end != END_NONE)
+    rc = r.end == END_JAM ? CLI_JAM : CLI_MODEL_END;
+  return rc;
 }
 
 int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,

@@ -13,7 +13,9 @@
  * their impulse modes, the outcome leaving the least energy (docs/model.md
  * 10.6).
  * None or several consistent modes is a jam: the run ends there, its rows
- * kept.  After every mode change the velocities are projected onto the new
+ * kept.  So does an end of the model (the bodies reach what it does not
+ * model: a fall, the box falling over, the wheels lifting, the hand off the
+ * box's rear face, the wheels at the box), each with its own event.  After every mode change the velocities are projected onto the new
  * mode's constraints (a plastic impulse of rounding size).
  *
  * INPUTS are the quasi-static simulate's (sim.h): constant, a torque
@@ -69,8 +71,11 @@ int sim_full_option(int code, const char *arg, sim_full_opts *o);
  *  velocity controller, see sparky-dyn(1)), write the rows (cli_emit) and
  *  return the exit status: CLI_OK, CLI_USAGE, CLI_RUNTIME, CLI_VIOLATION
  *  (--on-violation fail ended the run where the full model left the
- *  source's mode, rows kept) or CLI_JAM (rows kept).  *stopped is set when
- *  cfg->stop_on_violation ended the run there. */
+ *  source's mode, rows kept), CLI_JAM (no unique contact solution: the
+ *  event jam, rows kept) or CLI_MODEL_END (an end of the model: the event
+ *  end_fall, end_box_falls, end_wheels_lift, end_hand_off_face,
+ *  end_hand_in_box or end_wheels_in_box, rows kept; see sparky-dyn(1)).
+ *  *stopped is set when cfg->stop_on_violation ended the run there. */
 int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
                      int *stopped);
 

@@ -11,11 +11,10 @@ const char *const sim_full_init_names[SFI_COUNT] = {"gap0",        "box-y0",    
                                                     "box-v0",      "box-tilt-rate0", "phi-rate0",
                                                     "wheel-slip0", "wheel-angle0"};
 
-/* The largest magnitude of each option: angles as the library's sin/cos
- * domain, the rest as its values. */
-static double option_max(int k) {
-  return k == SFI_WHEEL_ANG || k == SFI_TILT ? SPARKY_TRIG_MAX_RAD : SPARKY_VALUE_MAX;
-}
+/* The largest magnitude of each option: the tilt as the library's sin/cos
+ * domain, the rest (the wheels' angle too: it enters no force, and the
+ * library sees it modulo 2 pi) as its values. */
+static double option_max(int k) { return k == SFI_TILT ? SPARKY_TRIG_MAX_RAD : SPARKY_VALUE_MAX; }
 
 int sim_full_init_option(int k, const char *arg, sim_full_init *o) {
   double v = 0.0;
@@ -40,7 +39,7 @@ void sim_full_init_usage(FILE *f) {
         "  --wheel-slip0 S      the wheels' slip v - r1 psi', m/s (default 0: rolling;\n"
         "                       slipping needs J_w > 0)\n"
         "  --wheel-angle0 A     the wheels' angle psi, rad (default 0; no effect on the\n"
-        "                       motion)\n"
+        "                       motion, at most 1e6 in magnitude)\n"
         "  --gap0 G             gap from the hand to the box's rear face, m, >= 0 (default\n"
         "                       0: in contact); the box's x follows\n"
         "  --box-tilt0 B        the box's tilt, rad, positive forward, within its tipping\n"
@@ -73,7 +72,7 @@ static int check_options(const sparky_full_model *m, const sim_full_init *o, cha
                          size_t errlen) {
   const sparky_params *p = &m->base.p;
   char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
-  const double tip = atan2((double)p->e_x_m, (double)p->e_y_m);
+  const double tip = sim_full_tip_range_rad(p);
   const double b = opt_or(o, SFI_TILT, 0.0);
   if (fabs(b) >= tip) {
     snprintf(err, errlen,
@@ -137,22 +136,31 @@ static int check_hand(const sparky_params *p, const sim_full_start *s, const dou
   return 0;
 }
 
-/* The wheels (a disc of radius r1 about the axle) outside the box. */
-static int check_wheels(const sparky_params *p, const sparky_full_state *x, const frame *F,
-                        double tol, char *err, size_t errlen) {
+double sim_full_tip_range_rad(const sparky_params *p) {
+  return atan2((double)p->e_x_m, (double)p->e_y_m);
+}
+
+double sim_full_wheel_clearance_m(const sparky_params *p, const sparky_full_state *x) {
+  const frame F = box_frame(x->beta_rad);
   const double dx = x->x_m - x->xb_m, dy = (double)p->r1_m - x->yb_m;
-  const double a = dx * F->fx + dy * F->fy, c = dx * F->ux + dy * F->uy;
+  const double a = dx * F.fx + dy * F.fy, c = dx * F.ux + dy * F.uy;
   const double hx = 0.5 * (double)p->e_x_m, hy = 0.5 * (double)p->e_y_m;
   const double ca = fmax(-hx, fmin(hx, a)), cc = fmax(-hy, fmin(hy, c));
-  const double dist = hypot(a - ca, c - cc);
-  if (dist >= (double)p->r1_m - tol)
+  return hypot(a - ca, c - cc) - (double)p->r1_m;
+}
+
+/* The wheels (a disc of radius r1 about the axle) outside the box. */
+static int check_wheels(const sparky_params *p, const sparky_full_state *x, double tol, char *err,
+                        size_t errlen) {
+  const double clear = sim_full_wheel_clearance_m(p, x);
+  if (clear >= -tol)
     return 0;
   char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF];
   snprintf(err, errlen,
            "the wheels are inside the box (penetration: the axle %s m from it, the wheels' "
            "radius r1 = %s m); the hand reaches too little ahead of the axle for this gap and "
            "tilt",
-           fmt_num(b0, dist), fmt_num(b1, (double)p->r1_m));
+           fmt_num(b0, clear + (double)p->r1_m), fmt_num(b1, (double)p->r1_m));
   return -1;
 }
 
@@ -195,7 +203,7 @@ static int check_range(const sparky_full_state *x, char *err, size_t errlen) {
       "psi_dot, the wheels' rate (v - wheel slip) / r1 (--v0 --wheel-slip0),"};
   const double *y = &x->x_m;
   for (int k = 0; k < 12; ++k) {
-    const int angle = k == 1 || k == 4 || k == 5;
+    const int angle = k == 1 || k == 4; /* psi enters no sin or cos */
     const double lim = angle ? SPARKY_TRIG_MAX_RAD : SPARKY_VALUE_MAX;
     if (fabs(y[k]) <= lim)
       continue;
@@ -243,7 +251,7 @@ int sim_full_init_state(const sparky_full_model *m, const sim_full_start *s, con
       vbx,       vby,
       bd,        (s->v0_mps - opt_or(o, SFI_WHEEL_SLIP, 0.0)) / (double)p->r1_m};
   if (check_box_height(o, yb, s->tol_m, err, errlen) != 0 ||
-      check_wheels(p, x, &F, s->tol_m, err, errlen) != 0 || check_range(x, err, errlen) != 0)
+      check_wheels(p, x, s->tol_m, err, errlen) != 0 || check_range(x, err, errlen) != 0)
     return -1;
   return 0;
 }

@@ -19,7 +19,7 @@
  * 0 but --box-v0, which in contact follows --v0).
  *
  * Refused (a message naming the option and what is wrong): a value not
- * finite or beyond 1e6 in magnitude (angles 4096 rad); a state beyond the
+ * finite or beyond 1e6 in magnitude (the tilt 4096 rad); a state beyond the
  * model's range (sparky_full_state: e.g. the wheels' rate); the hand inside
  * the box (a negative gap) or below the floor, the hand not at the height
  * of the box's rear face (the model's only hand contact), the wheels inside
@@ -71,6 +71,18 @@ typedef struct sim_full_start {
   double theta_rad, phi_rad; /**< the start pose */
   double tol_m;              /**< how far a position may miss a contact (the mode logic's) */
 } sim_full_start;
+
+/** The box's tipping range atan(e_x / e_y) (rad): tilted beyond it about
+ *  an edge, its centre is past that edge and it falls over onto a face
+ *  (not modelled: refused at the start, the end event end_box_falls in a
+ *  run). */
+double sim_full_tip_range_rad(const sparky_params *p);
+
+/** How far the wheels (a disc of radius r1 about the axle) are from the box
+ *  (m, the box's tilt and position in x): negative when they overlap it.
+ *  Refused at the start below minus the start's tolerance; the end event
+ *  end_wheels_in_box in a run. */
+double sim_full_wheel_clearance_m(const sparky_params *p, const sparky_full_state *x);
 
 /** Build the initial state *x of the model m from s and o, and check it
  *  (see above).  0, or -1 with the message in err. */

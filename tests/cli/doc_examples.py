@@ -584,7 +584,7 @@ def check_full_validity(text, binary):
     def run(c):
         with tempfile.TemporaryDirectory(prefix="sparky-doc-") as tmp:
             r = run_cmd(binary, c + " --format csv -q", tmp)
-        return r.rc, (list(csv.DictReader(io.StringIO(r.out))) if r.rc in (0, 4) else [])
+        return r.rc, (list(csv.DictReader(io.StringIO(r.out))) if r.rc in (0, 4, 5) else [])
 
     def source(x):
         return (x["wheels"], x["hand"], x["box"]) == ("roll", "stick", "flat")

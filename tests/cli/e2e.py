@@ -2950,8 +2950,8 @@ def test_params_overlay(d):
 def test_simulate_full(d):
     """simulate --model full: in the source's mode with massless wheels it is
     the quasi-static model; the wheel inertia slows it; a hard push leaves
-    the mode (the hand slides up the face, the box tips) and ends in a jam
-    (exit 4, rows kept); energy never rises with friction and is kept
+    the mode (the hand slides up the face, the box tips) and ends where the
+    wheels would lift (an end of the model, exit 5, rows kept); energy never rises with friction and is kept
     without; bad options of the full model are usage errors."""
     base = ["simulate", "--theta", "1.2", "--phi", "0.3", "--duration", "1", "--dt-out", "0.1", "--format", "csv"]
     rc, qs, err = run(base + ["--torque", "10", "-q"])
@@ -2977,23 +2977,25 @@ def test_simulate_full(d):
     rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
     events = [r["event"] for r in rows if r["event"] != "none"]
     hands = {r["hand"] for r in rows}
-    check(rc == 4 and events[:1] == ["start"] and events[-1:] == ["jam"] and "slide_up" in hands
-          and any(r["box"] == "tip_front" for r in rows) and "jam at t =" in err and "cone: wheels roll, hand slide_up" in err,
-          "simulate --model full: a hard push slides the hand up the face, tips the box and ends in a jam, exit 4, rows kept (%d %r)"
-          % (rc, err.strip()[-300:]))
+    check(rc == 5 and events[:1] == ["start"] and events[-1:] == ["end_wheels_lift"] and "slide_up" in hands
+          and any(r["box"] == "tip_front" for r in rows) and "jam" not in events and "jam at t =" not in err
+          and "end of the model at t = " in err and "(end_wheels_lift): the wheels would leave the floor" in err
+          and "cone: wheels roll, hand slide_up" in err,
+          "simulate --model full: a hard push slides the hand up the face, tips the box and ends where the wheels "
+          "would lift, exit 5, rows kept (%d %r)" % (rc, err.strip()[-300:]))
     png = os.path.join(d, "full-jam.png")
     rc, out, err = run(base[:-2] + ["--torque", "14", "--model", "full", "-q", "-o", o + ".2", "--plot", png])
-    check(rc == 4 and os.path.exists(png) and open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n",
-          "simulate --model full --plot: the motion and the modes drawn, also for a run ending in a jam (%d %r)"
+    check(rc == 5 and os.path.exists(png) and open(png, "rb").read(8) == b"\x89PNG\r\n\x1a\n",
+          "simulate --model full --plot: the motion and the modes drawn, also for a run ending early (%d %r)"
           % (rc, err.strip()[-200:]))
     rc, out, err = run(base + ["--torque", "0", "--v0", "1", "--model", "full", "-q"])
     e = [float(r["energy"]) for r in csv.DictReader(io.StringIO(out))]
-    check(rc in (0, 4) and len(e) > 3 and all(b <= a + 1e-9 * abs(a) for a, b in zip(e, e[1:])) and e[-1] < e[0] - 1,
+    check(rc in (0, 4, 5) and len(e) > 3 and all(b <= a + 1e-9 * abs(a) for a, b in zip(e, e[1:])) and e[-1] < e[0] - 1,
           "simulate --model full: with friction the energy never rises (%d, %s)" % (rc, e[:1] + e[-1:]))
     rc, out, err = run(base + ["--torque", "0", "--v0", "0.5", "--model", "full", "-q", "--set", "mu3=0", "--set", "mu_L=0",
                                "--set", "mu_w=0"])
     e = [float(r["energy"]) for r in csv.DictReader(io.StringIO(out))]
-    check(rc in (0, 4) and len(e) > 3 and max(e) - min(e) <= 1e-6 * abs(e[0]),
+    check(rc in (0, 4, 5) and len(e) > 3 and max(e) - min(e) <= 1e-6 * abs(e[0]),
           "simulate --model full: without friction nor torque the energy is constant (%d, spread %.3g J)"
           % (rc, (max(e) - min(e)) if e else -1))
     rc, out, err = run(base + ["--torque", "10", "--model", "full", "--wheel-inertia", "0", "--compare"])
@@ -3003,7 +3005,7 @@ def test_simulate_full(d):
           "simulate --model full --compare: dx and dv columns, 0 to rounding in the source's mode (%d %r)" % (rc, err.strip()))
     rc, out, err = run(base + ["--torque", "14", "--model", "full", "--compare"])
     rows = [r for r in csv.DictReader(io.StringIO(out)) if r["event"] == "none" and r["dv"] != ""]
-    check(rc == 4 and rows and max(abs(float(r["dv"])) for r in rows) > 0.1 and "is out of the source's mode from t = 0 s" in err,
+    check(rc == 5 and rows and max(abs(float(r["dv"])) for r in rows) > 0.1 and "is out of the source's mode from t = 0 s" in err,
           "simulate --model full --compare: a hard push: the models part, said on stderr (%d %r)" % (rc, err.strip()[-200:]))
     for args, what in ((["--torque", "5", "--compare"], "need --model full"),
                        (["--torque", "5", "--wheel-inertia", "0.01"], "need --model full"),
@@ -3076,7 +3078,7 @@ def test_simulate_full_inputs(d):
         f.write("t,torque,theta,phi\n0,6,1.2,0.3\n0.5,40,1.2,0.3\n")
     rc, out, err = run(["simulate", "--model", "full", "--profile", big, "--duration", "0.3", "--format", "csv"])
     rc2, out, err2 = run(["simulate", "--model", "full", "--profile", big, "--duration", "0.5", "--format", "csv"])
-    check(rc in (0, 4) and "exceeds T_max" not in err and rc2 in (0, 4)
+    check(rc in (0, 4, 5) and "exceeds T_max" not in err and rc2 in (0, 4, 5)
           and "the profile's torque exceeds T_max 30 N*m, up to 40 N*m at t = 0.5 s (applied all the same)" in err2,
           "simulate --model full --profile: a torque beyond T_max within the run is said, one beyond its end is not (%r %r)"
           % (err.strip()[-200:], err2.strip()[-200:]))
@@ -3236,20 +3238,22 @@ def test_simulate_full_geometry(d):
     """simulate --model full: the hand pushes only on the box's rear face
     (within its height), and the robot does not fall through the floor:
     where the hand reaches the face's edge or the torso or the hand reach
-    the floor, which the model does not model, the run ends (jam, exit 4,
-    rows kept, said on stderr)."""
-    for args, what in ((["--theta", "1.1", "--phi", "0.3", "--torque", "14"], "edge of the box's rear face"),
-                       (["--theta", "1.2", "--torque", "10"], "edge of the box's rear face"),
-                       (["--theta", "1.2", "--phi", "0.3", "--torque", "-5"], "reaches the floor")):
+    the floor, which the model does not model, the run ends (an end of the
+    model, its own event, exit 5, rows kept, said on stderr)."""
+    for args, what, ev in ((["--theta", "1.1", "--phi", "0.3", "--torque", "14"], "edge of the box's rear face",
+                            "end_hand_off_face"),
+                           (["--theta", "1.2", "--torque", "10"], "edge of the box's rear face", "end_hand_off_face"),
+                           (["--theta", "1.2", "--phi", "0.3", "--torque", "-5"], "reaches the floor", "end_fall")):
         o = os.path.join(d, "full-geometry.csv")
         rc, out, err = run(["simulate", "--model", "full", "--duration", "1", "--dt-out", "0.001", "-q", "-o", o] + args)
         rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
         on_face = all(abs(float(r["h"])) <= 0.2 + 1e-6 for r in rows if r["hand"] != "separated")
         above = all(abs(float(r["phi"])) <= math.pi / 2 + 1e-6
                     and 0.1 + 0.6 * math.cos(float(r["theta"])) >= -1e-6 for r in rows)
-        check(rc == 4 and rows and on_face and above and rows[-1]["event"] == "jam" and what in err,
-              "simulate --model full %s: the run ends where the model's geometry ends (%s), exit 4 (%d %r)"
-              % (" ".join(args), what, rc, err.strip()[-300:]))
+        check(rc == 5 and rows and on_face and above and rows[-1]["event"] == ev and what in err
+              and "end of the model at t = " in err and "(%s)" % ev in err,
+              "simulate --model full %s: the run ends where the model's geometry ends (%s, %s), exit 5 (%d %r)"
+              % (" ".join(args), what, ev, rc, err.strip()[-300:]))
     # the hand entering the face without an impact (after the landing of a
     # tipped box, the wheels switching between rolling and slipping): the
     # run ends there rather than carry the hand on inside the box
@@ -3271,12 +3275,85 @@ def test_simulate_full_geometry(d):
           "simulate --model full: a hand leaving the face is not inside the box (%d %r)" % (rc, err.strip()[-200:]))
 
 
+def full_wheel_clearance(r, p):
+    """The wheels' distance from the box (m) in a row of simulate --model
+    full, negative when they overlap it (the default Sparky's r1, e_x, e_y
+    unless p says otherwise)."""
+    r1, hx, hy = p.get("r1", 0.1), p.get("e_x", 0.4) / 2, p.get("e_y", 0.4) / 2
+    b = float(r["beta"])
+    dx, dy = float(r["x"]) - float(r["xb"]), r1 - float(r["yb"])
+    a, c = dx * math.cos(b) - dy * math.sin(b), dx * math.sin(b) + dy * math.cos(b)
+    return math.hypot(a - max(-hx, min(hx, a)), c - max(-hy, min(hy, c))) - r1
+
+
+def test_simulate_full_ends(d):
+    """simulate --model full: an end of the model (the bodies reach what it
+    does not model) is not a jam (no unique contact solution): each end has
+    its own event and the message "end of the model at t = ...", exit 5,
+    the rows up to it kept, said also with -q; a jam stays exit 4.  Each
+    in-run check the start has ends the run where its margin crosses: the
+    box tipping past atan(e_x / e_y), the wheels reaching the box, the
+    wheels or the box leaving the floor; the wheels' angle, which enters
+    no force, runs on past the library's angle range."""
+    tip = math.atan2(0.4, 0.4)
+    box = ["--theta", "1.3", "--phi", "0", "--gap0", "0.1", "--box-tilt0", "0.5", "--torque", "0"]
+    cases = (
+        # the box tipped hard enough to pass over its edge: it falls over
+        (box + ["--box-tilt-rate0", "4"], "end_box_falls", "the box tips past its tipping range",
+         lambda rows: all(abs(float(r["beta"])) <= tip + 1e-9 for r in rows)
+         and abs(abs(float(rows[-1]["beta"])) - tip) < 1e-6),
+        # so hard that the floor would have to pull it down: a flight
+        (box + ["--box-tilt-rate0", "6"], "end_box_lifts", "the box would leave the floor",
+         lambda rows: float(rows[-1]["t"]) < 0.01),
+        # the robot falls back after losing the box, its wheels rolling under it
+        (["--theta", "1.2", "--phi", "0.3", "--torque", "10", "--set", "mu3=0.9"], "end_wheels_in_box",
+         "the wheels reach the box", lambda rows: all(full_wheel_clearance(r, {}) >= -1e-6 for r in rows)
+         and abs(full_wheel_clearance(rows[-1], {})) < 1e-6),
+        # the hand strikes the face at 1.5 m/s: the impact would throw the wheels up
+        (["--theta", "1.2", "--phi", "0.3", "--torque", "0", "--gap0", "0.05", "--v0", "1.5"], "end_wheels_lift",
+         "would lift the wheels off the floor", lambda rows: rows[-2]["hand"] == "separated"),
+        (["--theta", "1.2", "--phi", "0.3", "--torque", "-5"], "end_fall", "the hand reaches the floor",
+         lambda rows: abs(0.1 + 0.6 * math.cos(float(rows[-1]["theta"]))) < 1e-6),
+    )
+    for args, ev, what, shape in cases:
+        o = os.path.join(d, "full-end.csv")
+        rc, out, err = run(["simulate", "--model", "full", "--duration", "1", "--dt-out", "0.01", "-q", "-o", o] + args)
+        rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+        events = [r["event"] for r in rows if r["event"] != "none"]
+        m = re.match(r"sparky-dyn: simulate: end of the model at t = (\S+) s \((\w+)\): (.*); the run ends there$", err.strip())
+        check(rc == 5 and rows and events[-1:] == [ev] and "jam" not in events and len(err.strip().split("\n")) == 1
+              and m is not None and abs(float(m.group(1)) - float(rows[-1]["t"])) < 1e-8 and m.group(2) == ev
+              and what in m.group(3) and shape(rows),
+              "simulate --model full %s: the end of the model %s, exit 5, its row last, one line on stderr with -q (%d %s %r)"
+              % (" ".join(args), ev, rc, events[-2:], err.strip()[-300:]))
+    # a jam is still a jam: the hand striking the face under 30 N m, no impact outcome
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--phi", "0.3", "--torque", "30", "--gap0", "0.02",
+                        "--duration", "1", "--format", "csv", "-q"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 4 and rows and rows[-1]["event"] == "jam" and "end of the model" not in err
+          and "jam at t = " in err and "with no consistent outcome; the run ends there" in err,
+          "simulate --model full: an impact with no consistent outcome is a jam, exit 4 (%d %r)" % (rc, err.strip()))
+    # the wheels' angle: backing away from the box at 10 m/s for 60 s turns them by 6000 rad, past the
+    # library's 4096 rad of angles; it enters no force, so the run goes on
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.2", "--phi", "0", "--gap0", "0.3", "--torque", "0",
+                        "--v0", "-10", "--duration", "60", "--dt-out", "1", "--format", "csv", "--wheel-angle0", "1e5", "-q"])
+    rows = list(csv.DictReader(io.StringIO(out)))
+    check(rc == 0 and err == "" and len(rows) == 62 and float(rows[-1]["t"]) == 60
+          and all(abs(float(r["psi"]) - 1e5 - float(r["x"]) / 0.1) < 1e-6 for r in rows)
+          and abs(float(rows[-1]["psi"]) - (1e5 - 6000)) < 1e-6 and {r["phi"] for r in rows} == {"0"},
+          "simulate --model full: the wheels' angle runs on, x / r1 turned through, far past 4096 rad (%d %s %r)"
+          % (rc, rows[-1]["psi"] if rows else None, err.strip()[-200:]))
+    rc, out, err = run(["simulate", "--help"])
+    check(rc == 0 and "end of the model" in out and "end_box_falls" in out and "5 (--model full) an end of the model" in out,
+          "simulate --help: the ends of the full model and exit status 5 (%d)" % rc)
+
+
 def test_simulate_full_default_pose(d):
     """simulate --model full without --theta starts in the source's
     configuration: the hand on the box's rear face at the contact height
     l_L above its centre (cos theta = (e_y/2 + l_L - r1) / l2)."""
     rc, out, err = run(["simulate", "--model", "full", "--duration", "0.1", "--format", "csv", "-q"])
-    rows = list(csv.DictReader(io.StringIO(out))) if rc in (0, 4) else []
+    rows = list(csv.DictReader(io.StringIO(out))) if rc in (0, 4, 5) else []
     want = math.acos((0.2 + 0.1 - 0.1) / 0.6)
     check(rows and abs(float(rows[0]["theta"]) - want) < 1e-12 and abs(float(rows[0]["h"]) - 0.1) < 1e-12,
           "simulate --model full: without --theta the hand at l_L on the face, theta %.6g (%d %r)"
@@ -3503,7 +3580,7 @@ def test_simulate_full_initial_state(d):
     ok = rows and all(abs(num(k) - want) < 1e-12 for k, want in (
         ("gap", 0.3), ("phi_dot", 0.2), ("psi", 1), ("beta", 0.1), ("beta_dot", 0.3), ("vbx", 0.1), ("x", 0.5),
         ("v", 0.2), ("support_height", 0))) and abs(num("v") - 0.1 * num("psi_dot") - 0.05) < 1e-12
-    check(rc in (0, 4) and ok and (r0["wheels"], r0["hand"], r0["box"]) == ("slip_fwd", "separated", "tip_front")
+    check(rc in (0, 4, 5) and ok and (r0["wheels"], r0["hand"], r0["box"]) == ("slip_fwd", "separated", "tip_front")
           and rows[1]["event"] == "start",
           "simulate --model full: every body's initial state as given, the mode it implies (%d %r %r)"
           % (rc, r0, err.strip()[-200:]))
@@ -3520,11 +3597,11 @@ def test_simulate_full_initial_state(d):
     rc, out, err = run(base[:3] + ["--gap0", "0.3", "--torque", "0", "--duration", "1", "-o", o])
     rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
     phis = [float(r["phi"]) for r in rows]
-    check(rc == 4 and rows and rows[-1]["event"] == "jam" and "jam at t =" in err
+    check(rc == 5 and rows and rows[-1]["event"] == "end_fall" and "end of the model at t =" in err
           and ("the torso reaches the floor (it falls over)" in err or "the hand reaches the floor" in err)
           and {r["hand"] for r in rows} == {"separated"} and phis == sorted(phis) and phis[-1] > 0.5
           and "leaves the source's mode at t = 0 s (wheels roll, hand separated" in err,
-          "simulate --model full --gap0 0.3 --torque 0: the robot falls, said on stderr, exit 4 (%d %r)"
+          "simulate --model full --gap0 0.3 --torque 0: the robot falls, said on stderr, exit 5 (%d %r)"
           % (rc, err.strip()[-300:]))
     # driving at the box from 2 cm, the hand meets its face: an impact where the gap closes
     o = os.path.join(d, "full-meets.csv")
@@ -3579,7 +3656,7 @@ def test_simulate_full_initial_state(d):
            (["--gap0", "nan"], "--gap0: 'nan' is not finite"),
            (["--box-v0", "inf"], "--box-v0: 'inf' is not finite"),
            (["--phi-rate0", "2e6"], "--phi-rate0 2e6: must be at most 1e6 in magnitude"),
-           (["--wheel-angle0", "5000"], "--wheel-angle0 5000: must be at most 4096 rad in magnitude"),
+           (["--wheel-angle0", "2e6"], "--wheel-angle0 2e6: must be at most 1e6 in magnitude"),
            (["--v0", "1e6"], "psi_dot, the wheels' rate (v - wheel slip) / r1 (--v0 --wheel-slip0), = 10000000 is beyond "
                              "the full model's range"),
            (["--wheel-inertia", "0", "--set", "mu_w=0.01"],
@@ -3602,7 +3679,7 @@ def test_simulate_full_initial_state(d):
               % (" ".join(args), rc, err.strip()))
     rc, out, err = run(base[:-1] + ["--gap0", "0.3", "--compare"])
     rc2, out, err2 = run(base[:-1] + ["--compare"])
-    check(rc in (0, 4) and "--compare: the quasi-static model starts from --x0 --v0 alone" in err
+    check(rc in (0, 4, 5) and "--compare: the quasi-static model starts from --x0 --v0 alone" in err
           and "starts from --x0" not in err2,
           "simulate --model full --compare with an initial state: said that the quasi-static run starts in contact (%r)"
           % err.strip()[-300:])
@@ -3778,6 +3855,7 @@ def main():
         test_simulate_full_bounce(d)
         test_simulate_full_edge_bounce(d)
         test_simulate_full_geometry(d)
+        test_simulate_full_ends(d)
         test_simulate_full_default_pose(d)
         test_simulate_full_mode_note(d)
         test_simulate_full_tolerances(d)
