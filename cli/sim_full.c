@@ -465,20 +465,38 @@ static sparky_full_mode aim_at(const full_run *r, const sparky_full_state *x) {
   return aim;
 }
 
+/* The relative motion at the contacts of every mode with support s at x
+ * into kin[s + 1]: the gap, the hand's place and rate on the face, the
+ * wheels' and the support point's slip and its height, all that
+ * admissible() reads of an evaluation, depend on the state and, through
+ * the support point, on the box's support alone (the same input flags in
+ * every mode).  So one evaluation per support tells which modes can be
+ * admissible before any of them is solved. */
+static void support_motion(const full_run *r, const sparky_full_state *x,
+                           const sparky_full_input *u, sparky_full_result kin[3]) {
+  for (int s = SPARKY_SUPPORT_TIP_BACK; s <= SPARKY_SUPPORT_TIP_FRONT; ++s) {
+    const sparky_full_mode md = {0, SPARKY_HAND_STICK, s, 0};
+    (void)full_eval(&r->m, x, &md, u, &kin[s + 1]); /* flags: each candidate's own */
+  }
+}
+
 /* The mode at x: 1 found (*out), 0 none, 2 several with different
  * motions (both a jam). */
 static int choose_mode(const full_run *r, double t, const sparky_full_state *x,
                        sparky_full_mode *out) {
   int found = 0;
-  sparky_full_result first, f;
+  sparky_full_result first, f, kin[3];
   memset(&first, 0, sizeof first);
   const sparky_full_mode aim = aim_at(r, x);
   const sparky_full_input u = inputs_at(r, t, t, x, &aim, NULL);
+  support_motion(r, x, &u, kin);
   for (int i = 0; i < N_MODES; ++i) {
     sparky_full_mode md;
     nth_mode(i, &md);
+    if (!admissible(r, &kin[md.support + 1], x, &md))
+      continue; /* pruned before its solve: the same answer, admissible() reads motion only */
     (void)full_eval(&r->m, x, &md, &u, &f); /* flags: consistent() */
-    if (!admissible(r, &f, x, &md) || !consistent(r, &f, x, &md))
+    if (!consistent(r, &f, x, &md))
       continue;
     if (found == 0) {
       *out = md;
