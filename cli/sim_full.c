@@ -819,9 +819,9 @@ static void no_mode_end(full_run *r, double t, const sparky_full_state *x, int g
     const int wheels = (common & SPARKY_FULL_M_WHEEL_LOAD) != 0u;
     r->end = wheels ? END_WHEELS_LIFT : END_BOX_LIFTS;
     snprintf(err, errlen,
-             "%s would leave the floor (%s below 0 in every mode that fits the motion; the "
-             "event: %s), which the full model does not model (%s)",
-             wheels ? "the wheels" : "the box", wheels ? "F_Wy" : "F_Oy", where,
+             "%s would leave the floor (at %s: %s below 0 in every mode that fits the "
+             "motion), which the full model does not model (%s)",
+             wheels ? "the wheels" : "the box", where, wheels ? "F_Wy" : "F_Oy",
              wheels ? "a hop" : "a flight");
     return;
   }
