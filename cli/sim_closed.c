@@ -341,29 +341,52 @@ static void report(const closed_run *r, const gains_file *g) {
 
 /* ---- the push scenario (docs/model.md 11.9) ------------------------------------- */
 
-#define PUSH_GAP_M 0.3        /* the box ahead of the hand at the start */
-#define PUSH_DIST_M 1.0       /* the plan's distance */
-#define PUSH_PEAK_MPS 0.5     /* its peak velocity */
-#define PUSH_ACCEL_MPS2 0.5   /* its ramps */
-#define PUSH_BACK_M 0.2       /* backing away after the release */
-#define PUSH_BACK_MPS 0.1     /* at this speed */
-#define PUSH_STAND_S 5.0      /* balance at the end */
+#define PUSH_GAP_M 0.3  /* the box ahead of the hand at the start */
+#define PUSH_DIST_M 1.0 /* the box's distance */
+/* The release takes the robot's weight back from the box by pushing it a
+ * little further (docs/model.md 11.5): the plan stops that short. */
+#define PUSH_RELEASE_M 0.02
+#define PUSH_PLAN_M (PUSH_DIST_M - PUSH_RELEASE_M)
+/* In the release the torque may pass the cone's upper edge by this factor:
+ * the hand slides up the face as the torso rises (docs/model.md 11.5). */
+#define PUSH_RELEASE_FRACTION 1.5
+#define PUSH_PEAK_MPS 0.5         /* its peak velocity */
+#define PUSH_ACCEL_MPS2 0.25      /* its ramps */
+#define PUSH_BACK_M 0.2           /* backing away after the release */
+#define PUSH_BACK_MPS 0.1         /* at this speed */
+#define PUSH_BACK_ACCEL_MPS2 0.05 /* and this ramp */
+#define PUSH_STAND_S 5.0          /* balance at the end */
 #define PUSH_APPROACH_MPS 0.1 /* the approach's speed (the controller's contact speed at most) */
 /* After the impact the contact settles (the impact's velocity jump, the
  * estimate's filter): margins are judged from this long after the hand
  * closes (docs/model.md 11.9). */
 #define PUSH_TRANSIENT_S 0.05
+/* The plan's lean: this far from the least lean that holds the hand in
+ * its cone to the most (push_configure; docs/model.md 11.5), and the
+ * search's bound. */
+#define PUSH_LEAN_BIAS 0.1
+#define PUSH_LEAN_MAX_RAD 0.8
+/* The plan's first part: at rest, the torso leans onto the box, its torque
+ * at most this fraction of the cone's lower edge (docs/model.md 11.5). */
+#define PUSH_LEAN_IN_MAX_S 3.0
+#define PUSH_LEAN_IN_FRACTION 0.9
+/* The lean-in ends at this fraction of the plan's first lean. */
+#define PUSH_LEAN_REACHED 0.5
 
 typedef struct push_run {
   const sim_closed_opts *o;
-  sparky_params p_ctrl; /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
+  const sparky_full_model *m; /* the robot, for the contact's lean */
+  double arm_rad;             /* the arm's theta - phi */
+  sparky_params p_ctrl;       /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
   sparky_ctrl_config cc;
   sparky_ctrl_state st;
   int started;
   double pending[SIM_CLOSED_MAX_DELAY + 1];
   uint64_t rng;
-  double t_push, theta_c, phi_c; /* push: its start and the pose there */
-  double t_closed, v_closed;     /* the hand's first contact, the speed before it */
+  double t_push, theta_c, phi_c;  /* push: its start and the pose there */
+  double t_plan;                  /* the plan's start, after the lean-in (0: leaning in) */
+  double phi_d, lean_lo, lean_hi; /* the plan's lean, the cone's bounds of it */
+  double t_closed, v_closed;      /* the hand's first contact, the speed before it */
   int closed;
   double x_back, t_back, t_balance; /* back away from (where, when), balance from */
   int x_back_given;
@@ -380,7 +403,7 @@ typedef struct push_run {
  * PUSH_PEAK, as long at it as PUSH_DIST needs). */
 static void push_plan(double tau, double *v, double *a) {
   const double tr = PUSH_PEAK_MPS / PUSH_ACCEL_MPS2;
-  const double tc = PUSH_DIST_M / PUSH_PEAK_MPS - tr; /* the cruise */
+  const double tc = PUSH_PLAN_M / PUSH_PEAK_MPS - tr; /* the cruise */
   *v = 0.0;
   *a = 0.0;
   if (tau < 0.0 || tau >= 2.0 * tr + tc)
@@ -396,7 +419,52 @@ static void push_plan(double tau, double *v, double *a) {
   }
 }
 static double push_plan_s(void) {
-  return PUSH_PEAK_MPS / PUSH_ACCEL_MPS2 + PUSH_DIST_M / PUSH_PEAK_MPS;
+  return PUSH_PEAK_MPS / PUSH_ACCEL_MPS2 + PUSH_PLAN_M / PUSH_PEAK_MPS;
+}
+
+/* The plan's feed-forward torque: sparky_inverse of the acceleration a at
+ * the pose of the pitch phi (the arm held), as the controller believes the
+ * box (p_ctrl). */
+static double push_inverse(const push_run *q, double phi, double a) {
+  const sparky_input in = {(sparky_real)(phi + q->arm_rad), (sparky_real)phi, 0};
+  sparky_real T = 0;
+  (void)sparky_inverse(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, (sparky_real)a, &T);
+  return (double)T;
+}
+
+/* The hand's cone margin (mu_L F_Lx - |F_Ly|, N) in the source's mode at
+ * the pitch phi and the acceleration a, the torque sparky_inverse's. */
+static double push_cone_margin(const push_run *q, double phi, double a) {
+  const sparky_input in0 = {(sparky_real)(phi + q->arm_rad), (sparky_real)phi, 0};
+  sparky_input in = in0;
+  in.torque_Nm = (sparky_real)push_inverse(q, phi, a);
+  sparky_state st;
+  (void)sparky_forward(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+  return (double)st.margins.contact_dir_N;
+}
+
+/* The pitch in [lo, hi] where the cone margin at a crosses zero, rising
+ * with the pitch when rising, else falling (bisection). */
+static double push_cone_edge(const push_run *q, double a, int rising, double lo, double hi) {
+  for (int k = 0; k < 50; ++k) {
+    const double mid = 0.5 * (lo + hi);
+    if ((push_cone_margin(q, mid, a) >= 0.0) == (rising != 0))
+      hi = mid;
+    else
+      lo = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+/* The plan's lean (docs/model.md 11.5): the pitch at which the hand stays
+ * inside its friction cone through the whole plan, accelerating (the hand
+ * would slide up below phi_lo) and braking (it would slide down above
+ * phi_hi); PUSH_LEAN_BIAS of the way from phi_lo to phi_hi. */
+static void push_configure(push_run *q) {
+  q->lean_lo = push_cone_edge(q, PUSH_ACCEL_MPS2, 1, 0.0, PUSH_LEAN_MAX_RAD);
+  q->lean_hi = push_cone_edge(q, -PUSH_ACCEL_MPS2, 0, q->lean_lo, PUSH_LEAN_MAX_RAD);
+  q->phi_d = q->lean_lo + PUSH_LEAN_BIAS * (q->lean_hi - q->lean_lo);
+  q->cc.push_lean_rad = (sparky_real)q->phi_d;
 }
 
 /* The phase changes at t from what the robot measures (the contact its
@@ -408,11 +476,23 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     next = SPARKY_CTRL_PUSH;
     q->t_push = t;
     q->phi_c = z->phi_rad;
-  } else if (ph == SPARKY_CTRL_PUSH && t - q->t_push >= push_plan_s()) {
+    push_configure(q);
+  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan <= 0.0 &&
+             (z->phi_rad >= q->lean_lo + PUSH_LEAN_REACHED * (q->phi_d - q->lean_lo) ||
+              t - q->t_push >= PUSH_LEAN_IN_MAX_S)) {
+    /* the plan leans as the torso stands now, inside the cone's band */
+    q->t_plan = t;
+    q->st.x_ref_m = z->x_m; /* the plan's distance from where the lean-in left the robot */
+    q->phi_d = fmin(fmax(z->phi_rad, q->lean_lo), q->lean_hi);
+    q->cc.push_lean_rad = (sparky_real)q->phi_d;
+  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan > 0.0 && t - q->t_plan >= push_plan_s()) {
     next = SPARKY_CTRL_RELEASE;
     q->t_release = t;
   } else if (ph == SPARKY_CTRL_RELEASE && !q->st.contact) {
     next = SPARKY_CTRL_BACK_AWAY;
+    /* gently: a balancing robot starts backward by rolling forward first,
+     * and the hand has just left the face */
+    q->cc.accel_max_mps2 = (sparky_real)PUSH_BACK_ACCEL_MPS2;
     q->x_back = z->x_m;
     q->t_back = t;
     q->x_back_given = 1;
@@ -425,21 +505,45 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
 
 /* The push's set point at t: the plan's velocity, the inverse dynamics of
  * its acceleration at the contact's pose and the feasible range there. */
-static void push_setpoint(const push_run *q, double t, sparky_ctrl_setpoint *sp) {
+static void push_setpoint(const push_run *q, double t, const sparky_ctrl_meas *z,
+                          sparky_ctrl_setpoint *sp) {
   memset(sp, 0, sizeof *sp);
   sp->v_mps = PUSH_APPROACH_MPS;
   if (q->st.phase == SPARKY_CTRL_BACK_AWAY)
     sp->v_mps = PUSH_BACK_MPS;
+  if (q->st.phase == SPARKY_CTRL_RELEASE) {
+    /* taking the weight back: the torso rises as the hand slides up the
+     * face, the box held by its static friction (docs/model.md 11.5) */
+    const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
+    (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+    sp->range.hi_Nm *= (sparky_real)PUSH_RELEASE_FRACTION;
+    sp->range.lo_Nm = -(sparky_real)q->cc.T_max_Nm;
+    sp->range.lo_bits = SPARKY_FLAG_TORQUE;
+    return;
+  }
   if (q->st.phase != SPARKY_CTRL_PUSH)
     return;
   double v, a;
-  push_plan(t - q->t_push, &v, &a);
+  push_plan(q->t_plan > 0.0 ? t - q->t_plan : -1.0, &v, &a);
   sp->v_plan_mps = v;
-  const sparky_input in = {(sparky_real)q->theta_c, (sparky_real)q->phi_c, 0};
-  sparky_real T = 0;
-  (void)sparky_inverse(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, (sparky_real)a, &T);
-  sp->T_ff_Nm = T;
-  (void)sparky_torque_range(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+  sp->T_ff_Nm = (sparky_real)push_inverse(q, q->phi_d, a);
+  const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
+  const int lean_in = q->t_plan <= 0.0;
+  sparky_torque_interval rest;
+  (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_REST, SPARKY_MODE_PUSH, &rest);
+  (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+  /* the lean-in: below the cone's lower edge the hand slides down the face
+   * and the torso leans onto the box (docs/model.md 11.5); the hand keeps
+   * pressing so throughout */
+  const sparky_real lo_press = rest.lo_Nm * (sparky_real)PUSH_LEAN_IN_FRACTION;
+  if (lean_in) {
+    sp->range = rest;
+    sp->range.hi_Nm = sp->range.hi_Nm > lo_press ? sp->range.hi_Nm : lo_press;
+    sp->range.lo_Nm = lo_press;
+  } else if (sp->range.lo_Nm < lo_press) {
+    sp->range.lo_Nm = lo_press;
+    sp->range.lo_bits = rest.lo_bits;
+  }
 }
 
 /* The margins of the source's constraints that apply in the push (after
@@ -510,11 +614,12 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
     q->t_closed = t;
     q->v_closed = q->v_prev;
   }
+  q->arm_rad = smp->u->arm_rad;
   push_phase(q, t, &z);
   q->theta_c = q->phi_c + smp->u->arm_rad;
   push_margins(q, t, md, smp->f);
   sparky_ctrl_setpoint sp;
-  push_setpoint(q, t, &sp);
+  push_setpoint(q, t, &z, &sp);
   sparky_ctrl_output out;
   (void)sparky_ctrl_step(&q->cc, &q->st, &z, &sp, &out);
   memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
@@ -571,6 +676,7 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
     return CLI_RUNTIME;
   }
   q->o = o;
+  q->m = &r->m;
   q->rng = r->rng;
   q->p_ctrl = c->params;
   if (o->mass_given)

@@ -44,6 +44,8 @@ uint32_t sparky_ctrl_config_init(sparky_ctrl_config *c, const sparky_full_model 
   c->lean_rad_per_mps2 = (m->m2r2_kgm + Kw * p->r1_m) / (m->m2r2_kgm * p->g_mps2);
   c->ff_filter = SP_R(1.0) / (SP_R(1.0) + SP_R(0.2) * c->rate_Hz);
   c->push_gain_Nm_per_mps = sp_abs(c->K[1]);
+  c->push_x_gain_Nm_per_m = sp_abs(c->K[0]);
+  c->push_lean_rad = SP_R(0.0);
   c->pred_phi_mps2_per_rad = pl.A[1][2];
   c->pred_T_mps2_per_Nm = pl.B[1];
   c->mass_eff_kg = Kw;
@@ -64,6 +66,7 @@ void sparky_ctrl_reset(sparky_ctrl_state *s, const sparky_ctrl_meas *z) {
   s->accel_err_mps2 = SP_R(0.0);
   s->torque_prev_Nm = SP_R(0.0);
   s->force_est_N = SP_R(0.0);
+  s->lean_rad = SP_R(0.0);
   s->above = 0u;
   s->below = 0u;
   s->contact = 0u;
@@ -71,6 +74,12 @@ void sparky_ctrl_reset(sparky_ctrl_state *s, const sparky_ctrl_meas *z) {
 
 uint32_t sparky_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase) {
   const uint32_t ok = (uint32_t)(phase < (uint32_t)SPARKY_CTRL_PHASES);
+  /* the push's plan starts where the contact stopped the robot: its
+   * velocity reference from the last measured velocity, not the approach's */
+  const uint32_t enter_push =
+      ok & (uint32_t)(phase == SPARKY_CTRL_PUSH) & (uint32_t)(s->phase != SPARKY_CTRL_PUSH);
+  s->v_ref_mps = sp_sel(enter_push, s->v_prev_mps, s->v_ref_mps);
+  s->a_ref_mps2 = sp_sel(enter_push, SP_R(0.0), s->a_ref_mps2);
   s->phase = sp_usel(ok, phase, s->phase);
   return sp_bit_if(ok ^ 1u, SPARKY_FLAG_INPUT);
 }
@@ -94,6 +103,7 @@ static uint32_t config_ok(const sparky_ctrl_config *c) {
   ok &= sp_bounded(c->K[0], lim) & sp_bounded(c->K[1], lim) & sp_bounded(c->K[2], lim) &
         sp_bounded(c->K[3], lim) & sp_bounded(c->ff_Nm_per_mps2, lim) &
         sp_bounded(c->lean_rad_per_mps2, lim) & sp_bounded(c->push_gain_Nm_per_mps, lim) &
+        sp_bounded(c->push_x_gain_Nm_per_m, lim) & sp_bounded(c->push_lean_rad, SP_R(1.0)) &
         sp_bounded(c->pred_phi_mps2_per_rad, lim) & sp_bounded(c->pred_T_mps2_per_Nm, lim);
   return ok;
 }
@@ -121,31 +131,50 @@ static sparky_real target_velocity(const sparky_ctrl_config *c, uint32_t phase,
 }
 
 /* The new reference (x_ref, v_ref, a_ref) of the sample into ref[0..2]:
- * the velocity ramped at accel_max towards the target, its acceleration
- * filtered (ff_filter) for the lean and the feed-forward; in push the
- * position follows the robot (the push law has no position term), so that
- * balance after release holds where the robot is. */
+ * the velocity ramped at accel_max towards the target, the position its
+ * integral (in push the plan's distance), its acceleration filtered
+ * (ff_filter) for the lean and the feed-forward. */
 static void advance_reference(const sparky_ctrl_config *c, const sparky_ctrl_state *s,
                               uint32_t phase, const sparky_ctrl_meas *z,
-                              const sparky_ctrl_setpoint *sp, sparky_real ref[3]) {
+                              const sparky_ctrl_setpoint *sp, sparky_real ref[4]) {
   const sparky_real dt = SP_R(1.0) / c->rate_Hz;
   const sparky_real dv_max = c->accel_max_mps2 * dt;
   const sparky_real dv = clamp(target_velocity(c, phase, sp) - s->v_ref_mps, -dv_max, dv_max);
   const sparky_real v = s->v_ref_mps + dv;
-  ref[0] = sp_sel((uint32_t)(phase == SPARKY_CTRL_PUSH), z->x_m, s->x_ref_m + v * dt);
+  /* leaving the contact the plan is over: the position follows the
+   * robot, so that backing away and balance hold where it let go */
+  ref[0] = sp_sel((uint32_t)(phase == SPARKY_CTRL_RELEASE), z->x_m, s->x_ref_m + v * dt);
   ref[1] = v;
   ref[2] = s->a_ref_mps2 + c->ff_filter * (dv * c->rate_Hz - s->a_ref_mps2);
 }
 
-/* The law's torque before the clamp (docs/model.md 11.5). */
-static sparky_real command(const sparky_ctrl_config *c, uint32_t phase, const sparky_ctrl_meas *z,
-                           const sparky_ctrl_setpoint *sp, const sparky_real ref[3]) {
-  const sparky_real phi_ref = c->lean_rad_per_mps2 * ref[2];
+/* The law's torque before the clamp (docs/model.md 11.5), and the lean
+ * into ref[3]: the free robot's of a_ref, in push filtered (ff_filter)
+ * towards the plan's. */
+static sparky_real command(const sparky_ctrl_config *c, const sparky_ctrl_state *s, uint32_t phase,
+                           const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp,
+                           sparky_real ref[4]) {
+  const uint32_t push = (uint32_t)(phase == SPARKY_CTRL_PUSH);
+  /* in contact the robot and the box are one mass pushed by the wheels:
+   * position and velocity feedback with that plant's sign (not the
+   * balance's, which leans first) give the torque the push wants ... */
+  const sparky_real T_want = sp->T_ff_Nm + c->push_x_gain_Nm_per_m * (ref[0] - z->x_m) +
+                             c->push_gain_Nm_per_mps * (ref[1] - z->v_mps);
+  /* ... which the hand holds only at a lean (the plan's): the pitch
+   * feedback as in balance, on that lean, which the hand reaches by
+   * sliding down the face (less torque first: the torso falls onto the
+   * box) */
+  /* leaving the contact the lean returns to the free robot's as smoothly:
+   * a step of it would throw the torso back at once */
+  const uint32_t release = (uint32_t)(phase == SPARKY_CTRL_RELEASE);
+  const sparky_real lean_free = c->lean_rad_per_mps2 * ref[2];
+  const sparky_real lean_to = sp_sel(push, c->push_lean_rad, lean_free);
+  ref[3] = sp_sel(push | release, s->lean_rad + c->ff_filter * (lean_to - s->lean_rad), lean_free);
+  const sparky_real u_pitch = -(c->K[2] * (z->phi_rad - ref[3]) + c->K[3] * z->phi_dot_radps);
   const sparky_real u_bal = -(c->K[0] * (z->x_m - ref[0]) + c->K[1] * (z->v_mps - ref[1]) +
-                              c->K[2] * (z->phi_rad - phi_ref) + c->K[3] * z->phi_dot_radps) +
+                              c->K[2] * (z->phi_rad - ref[3]) + c->K[3] * z->phi_dot_radps) +
                             c->ff_Nm_per_mps2 * ref[2];
-  const sparky_real u_push = sp->T_ff_Nm + c->push_gain_Nm_per_mps * (sp->v_plan_mps - z->v_mps);
-  return sp_sel((uint32_t)(phase == SPARKY_CTRL_PUSH), u_push, u_bal);
+  return sp_sel(push, T_want + u_pitch, u_bal);
 }
 
 /* Clamp cmd to the phase's interval into out (torque, lo, hi, limit_bits,
@@ -209,6 +238,7 @@ static void commit_state(uint32_t ok, const sparky_ctrl_state *n, sparky_ctrl_st
   s->accel_err_mps2 = sp_sel(ok, n->accel_err_mps2, s->accel_err_mps2);
   s->torque_prev_Nm = sp_sel(ok, n->torque_prev_Nm, s->torque_prev_Nm);
   s->force_est_N = sp_sel(ok, n->force_est_N, s->force_est_N);
+  s->lean_rad = sp_sel(ok, n->lean_rad, s->lean_rad);
   s->above = sp_usel(ok, n->above, s->above);
   s->below = sp_usel(ok, n->below, s->below);
   s->contact = sp_usel(ok, n->contact, s->contact);
@@ -224,15 +254,18 @@ uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
   const uint32_t phase = sp_usel(phase_ok, s->phase, SPARKY_CTRL_BALANCE);
   out->flags =
       sp_bit_if(cfg ^ 1u, SPARKY_FLAG_PARAMS) | sp_bit_if((in & phase_ok) ^ 1u, SPARKY_FLAG_INPUT);
-  sparky_real ref[3];
+  sparky_real ref[4];
   advance_reference(c, s, phase, z, sp, ref);
-  const sparky_real cmd = command(c, phase, z, sp, ref);
-  clamp_torque(c, (uint32_t)(phase == SPARKY_CTRL_PUSH), sp, cmd, out);
+  const sparky_real cmd = command(c, s, phase, z, sp, ref);
+  /* in contact (push, release) the set point's feasible range clamps */
+  clamp_torque(c, (uint32_t)(phase == SPARKY_CTRL_PUSH) | (uint32_t)(phase == SPARKY_CTRL_RELEASE),
+               sp, cmd, out);
   sparky_ctrl_state n = *s;
   n.phase = phase;
   n.x_ref_m = ref[0];
   n.v_ref_mps = ref[1];
   n.a_ref_mps2 = ref[2];
+  n.lean_rad = ref[3];
   update_contact(c, s, z, &n);
   /* a bad sample applies no torque and leaves the memory as it was */
   out->torque_Nm = sp_sel(ok, out->torque_Nm, SP_R(0.0));

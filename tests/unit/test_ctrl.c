@@ -258,9 +258,12 @@ START_TEST(ctrl_clamps_and_bits) {
   (void)sparky_ctrl_step(&c, &s, &still, &sp, &out);
   ck_assert(out.torque_Nm == -5);
   ck_assert_uint_eq(out.limit_bits, SPARKY_FLAG_CONTACT);
+  /* inside the range the law's command passes (its pitch and position
+   * terms beside the feed-forward) */
   sp.T_ff_Nm = 3;
   f = sparky_ctrl_step(&c, &s, &still, &sp, &out);
-  ck_assert(out.torque_Nm == 3 && out.limit_bits == 0u && (f & SPARKY_CTRL_FLAG_CLAMPED) == 0u);
+  ck_assert(out.torque_Nm == out.command_Nm && out.torque_Nm > -5 && out.torque_Nm < 8);
+  ck_assert(out.limit_bits == 0u && (f & SPARKY_CTRL_FLAG_CLAMPED) == 0u);
   sp.range.flags = SPARKY_FLAG_INFEASIBLE;
   f = sparky_ctrl_step(&c, &s, &still, &sp, &out);
   ck_assert(out.torque_Nm == 0);

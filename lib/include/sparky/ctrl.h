@@ -52,7 +52,8 @@ enum {
   SPARKY_CTRL_BALANCE = 0,  /**< hold the position where the phase began */
   SPARKY_CTRL_DRIVE = 1,    /**< ramp to the set point's velocity */
   SPARKY_CTRL_APPROACH = 2, /**< as drive, at most the contact speed */
-  SPARKY_CTRL_PUSH = 3,     /**< in contact: the plan's feed-forward, clamped to its range */
+  SPARKY_CTRL_PUSH = 3,     /**< in contact: the plan's feed-forward and lean, clamped to its
+                                 range */
   SPARKY_CTRL_RELEASE = 4,  /**< as drive towards 0 (leaving the contact) */
   SPARKY_CTRL_BACK_AWAY = 5 /**< as drive, backward (the set point's velocity, negated if > 0) */
 };
@@ -103,6 +104,10 @@ typedef struct sparky_ctrl_config {
                                           feed-forward (default: a 0.2 s time constant at
                                           rate_Hz): a step of it would kick the torso at once */
   sparky_real push_gain_Nm_per_mps;  /**< push: velocity feedback (default K_v's magnitude) */
+  sparky_real push_x_gain_Nm_per_m;  /**< push: position feedback on the plan's distance (default
+                                          K_x's magnitude) */
+  sparky_real push_lean_rad;         /**< push: the plan's lean in contact (rad, default 0; the
+                                          caller's plan sets it, docs/model.md 11.5) */
   sparky_real pred_phi_mps2_per_rad; /**< free robot: x'' per pitch, the plant's A[1][2] */
   sparky_real pred_T_mps2_per_Nm;    /**< free robot: x'' per torque, the plant's B[1] */
   sparky_real mass_eff_kg;           /**< force estimate per acceleration error: K_w */
@@ -134,6 +139,9 @@ typedef struct sparky_ctrl_state {
   sparky_real torque_prev_Nm; /**< the torque applied at the previous sample */
   sparky_real force_est_N;    /**< the estimated horizontal force of the box on the robot's
                                    hand, positive pushing the robot back */
+  sparky_real lean_rad;       /**< the pitch reference (rad): the free robot's lean of a_ref
+                                   outside push, in push filtered (ff_filter) towards
+                                   push_lean_rad */
   uint32_t above, below;      /**< samples the estimate has been above the threshold / below
                                    half of it */
   uint32_t contact;           /**< 1 while contact is detected */
@@ -182,8 +190,11 @@ uint32_t sparky_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase);
 
 /** One sample: advance the reference (ramped at accel_max), compute
  *  u = -K (z - z_ref) + u_ff (balance, drive, approach, release, back
- *  away) or T_ff + push_gain (v_plan - v) (push), clamp it (docs/model.md
- *  11.5), update the contact estimate with the torque applied.  Returns
+ *  away) or, in push, T_ff + push_x_gain (x_ref - x) + push_gain
+ *  (v_ref - v) - K_phi (phi - lean) - K_phi_dot phi' with the lean
+ *  filtered (ff_filter) towards push_lean_rad (docs/model.md 11.5), clamp
+ *  it, update the contact estimate with the torque applied.  Entering push
+ *  restarts the reference velocity from the last measured one.  Returns
  *  out->flags.  HOT. */
 uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
                           const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp,
