@@ -366,6 +366,7 @@ static void report(const closed_run *r, const gains_file *g) {
  * search's bound. */
 #define PUSH_LEAN_BIAS 0.1
 #define PUSH_LEAN_MAX_RAD 0.8
+#define PUSH_LEAN_STEP_RAD 0.002
 /* The plan's first part: at rest, the torso leans onto the box, its torque
  * at most this fraction of the cone's lower edge (docs/model.md 11.5). */
 #define PUSH_LEAN_IN_MAX_S 3.0
@@ -386,6 +387,8 @@ typedef struct push_run {
   double t_push, theta_c, phi_c;  /* push: its start and the pose there */
   double t_plan;                  /* the plan's start, after the lean-in (0: leaning in) */
   double phi_d, lean_lo, lean_hi; /* the plan's lean, the cone's bounds of it */
+  int lean_ok;                    /* a lean holds the cone through the plan */
+  sparky_real accel_max;          /* the controller's ramp away from the box */
   double t_closed, v_closed;      /* the hand's first contact, the speed before it */
   int closed;
   double x_back, t_back, t_balance; /* back away from (where, when), balance from */
@@ -443,26 +446,43 @@ static double push_cone_margin(const push_run *q, double phi, double a) {
   return (double)st.margins.contact_dir_N;
 }
 
-/* The pitch in [lo, hi] where the cone margin at a crosses zero, rising
- * with the pitch when rising, else falling (bisection). */
-static double push_cone_edge(const push_run *q, double a, int rising, double lo, double hi) {
-  for (int k = 0; k < 50; ++k) {
-    const double mid = 0.5 * (lo + hi);
-    if ((push_cone_margin(q, mid, a) >= 0.0) == (rising != 0))
-      hi = mid;
-    else
-      lo = mid;
-  }
-  return 0.5 * (lo + hi);
+/* The least cone margin of the plan's accelerations (accelerating,
+ * cruising, braking) at the pitch phi. */
+static double push_plan_margin(const push_run *q, double phi) {
+  const double up = push_cone_margin(q, phi, PUSH_ACCEL_MPS2);
+  const double cruise = push_cone_margin(q, phi, 0.0);
+  const double down = push_cone_margin(q, phi, -PUSH_ACCEL_MPS2);
+  return fmin(up, fmin(cruise, down));
 }
 
-/* The plan's lean (docs/model.md 11.5): the pitch at which the hand stays
- * inside its friction cone through the whole plan, accelerating (the hand
- * would slide up below phi_lo) and braking (it would slide down above
- * phi_hi); PUSH_LEAN_BIAS of the way from phi_lo to phi_hi. */
+/* The plan's lean (docs/model.md 11.5): the band of pitches at which the
+ * hand stays inside its friction cone through the whole plan (below it
+ * the hand would slide up the face accelerating, above it slide down
+ * braking), on a grid of PUSH_LEAN_STEP_RAD from 0; the lean is
+ * PUSH_LEAN_BIAS of the way across it.  With no such pitch, the one of
+ * the largest margin. */
 static void push_configure(push_run *q) {
-  q->lean_lo = push_cone_edge(q, PUSH_ACCEL_MPS2, 1, 0.0, PUSH_LEAN_MAX_RAD);
-  q->lean_hi = push_cone_edge(q, -PUSH_ACCEL_MPS2, 0, q->lean_lo, PUSH_LEAN_MAX_RAD);
+  int first = -1, last = -1, best = 0;
+  double best_m = -HUGE_VAL;
+  const int n = (int)lround(PUSH_LEAN_MAX_RAD / PUSH_LEAN_STEP_RAD);
+  for (int k = 0; k <= n; ++k) {
+    const double m = push_plan_margin(q, k * PUSH_LEAN_STEP_RAD);
+    if (m > best_m) {
+      best_m = m;
+      best = k;
+    }
+    if (m >= 0.0 && first < 0)
+      first = k;
+    if (m >= 0.0 && first >= 0 && last == k - 1)
+      last = k;
+    if (first < 0 || last < 0)
+      last = first;
+  }
+  if (first < 0)
+    first = last = best;
+  q->lean_lo = first * PUSH_LEAN_STEP_RAD;
+  q->lean_hi = last * PUSH_LEAN_STEP_RAD;
+  q->lean_ok = best_m >= 0.0;
   q->phi_d = q->lean_lo + PUSH_LEAN_BIAS * (q->lean_hi - q->lean_lo);
   q->cc.push_lean_rad = (sparky_real)q->phi_d;
 }
@@ -498,6 +518,7 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     q->x_back_given = 1;
   } else if (ph == SPARKY_CTRL_BACK_AWAY && z->x_m <= q->x_back - PUSH_BACK_M) {
     next = SPARKY_CTRL_BALANCE;
+    q->cc.accel_max_mps2 = q->accel_max; /* away from the box: the usual ramp */
     q->t_balance = t;
   }
   (void)sparky_ctrl_set_phase(&q->st, next);
@@ -650,7 +671,7 @@ static void push_report(const push_run *q) {
                    "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
                    "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
                    "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
-                   "mode; %ld clamped samples\n",
+                   "mode; %ld clamped samples; plan lean %.4g rad (cone band %.4g .. %.4g rad%s)\n",
           stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
           stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
           stage_at(b[2], sizeof b[2], released, q->t_release),
@@ -658,7 +679,8 @@ static void push_report(const push_run *q) {
           stage_at(b[4], sizeof b[4], bal, q->t_balance), bal ? q->t_end - q->t_balance : 0.0,
           q->xb_end - q->xb0, q->phi_max_dev, q->phi_push_dev,
           q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
-          q->left_mode, q->clamped);
+          q->left_mode, q->clamped, q->phi_d, q->lean_lo, q->lean_hi,
+          q->lean_ok ? "" : ", empty: the largest margin's");
 }
 
 /* --ctrl-scenario push. */
@@ -685,6 +707,7 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
     q->p_ctrl.mu3 = (sparky_real)o->ctrl_mu3;
   const sparky_real K[4] = {g->K[0], g->K[1], g->K[2], g->K[3]};
   (void)sparky_ctrl_config_init(&q->cc, &r->m, K, g->rate_Hz); /* checked by the caller */
+  q->accel_max = q->cc.accel_max_mps2;
   sim_config run = *cfg;
   run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
   const sim_full_sampler smp = {g->rate_Hz, PUSH_GAP_M, push_sample, q};

@@ -3376,29 +3376,119 @@ def test_gains(d):
           "gains --max-iter 10: did not converge, exit 1, no file (%d %r)" % (rc, err.strip()))
 
 
+# The push scenario's pass criteria (docs/model.md 11.9), from the run's
+# CSV and its report line: the pitch band, the box's distance, the margins
+# in contact after the impact's transient, the box's tipping in the
+# release, the back-away and the stand.
+PUSH_PHI_BAND = 0.15  # rad: |phi| throughout (the lean of the plan and of each ramp inside it)
+PUSH_BOX_M, PUSH_BOX_TOL = 1.0, 0.02
+PUSH_TRANSIENT_S = 0.05  # after the hand closes: the impact's velocity jump
+PUSH_TIP_S = 0.05  # the release may lift the box's rear edge this long
+PUSH_MARGINS = ["margin_wheel_load", "margin_wheel_slip", "margin_contact", "margin_cone", "margin_floor",
+                "margin_tip_front", "margin_tip_back"]
+
+
+def push_report(err):
+    """The figures of the push scenario's report line (None where absent)."""
+    pat = {"closes": r"hand closes at t = (\S+) s", "speed": r"hand closes at t = \S+ s at (\S+) m/s",
+           "detected": r"contact detected at t = (\S+) s", "release": r"release at t = (\S+) s",
+           "back": r"back away at t = (\S+) s", "balance": r"balance at t = (\S+) s",
+           "stood": r"balance at t = \S+ s, (\S+) s stood", "lean": r"plan lean (\S+) rad"}
+    out = {}
+    for k, rx in pat.items():
+        m = re.search(rx, err)
+        out[k] = float(m.group(1).rstrip(",;")) if m else None
+    return out
+
+
+def push_verdict(rows, rep):
+    """(figures, failures) of the pass criteria for one run."""
+    num = lambda r, k: float(r[k]) if r.get(k, "") != "" else None
+    fails, fig = [], {}
+    if not rows or None in (rep["closes"], rep["back"], rep["balance"], rep["stood"]):
+        return fig, ["the scenario did not reach the stand (%r)" % rep]
+    t = [float(r["t"]) for r in rows]
+    fig["phi_max"] = max(abs(float(r["phi"])) for r in rows)
+    fig["box"] = float(rows[-1]["xb"]) - float(rows[0]["xb"])
+    closed = next((t[i] for i, r in enumerate(rows) if r["hand"] != "separated"), None)
+    contact = [r for i, r in enumerate(rows) if r["hand"] != "separated" and t[i] >= closed + PUSH_TRANSIENT_S
+               and t[i] < rep["back"]]
+    least = {}
+    for k in PUSH_MARGINS:
+        vals = [num(r, k) for r in contact if num(r, k) is not None]
+        if vals:
+            least[k] = min(vals)
+    fig["margin"] = min(least.values()) if least else None
+    fig["margin_name"] = min(least, key=least.get) if least else None
+    tip = [t[i] for i, r in enumerate(rows) if r["box"] != "flat" and t[i] >= closed + PUSH_TRANSIENT_S]
+    fig["tip_s"] = (max(tip) - min(tip)) if tip else 0.0
+    at = lambda tt: min(rows, key=lambda r: abs(float(r["t"]) - tt))
+    fig["backed"] = float(at(rep["back"])["x"]) - float(at(rep["balance"])["x"])
+    tail = [r for r in rows if float(r["t"]) >= t[-1] - 1.0]
+    fig["tail_phi"] = max(abs(float(r["phi"])) for r in tail)
+    fig["tail_v"] = max(abs(float(r["v"])) for r in tail)
+    after = [r for r in rows if float(r["t"]) >= rep["balance"]]
+    if fig["phi_max"] > PUSH_PHI_BAND:
+        fails.append("pitch %.4g rad beyond the band %g" % (fig["phi_max"], PUSH_PHI_BAND))
+    if abs(fig["box"] - PUSH_BOX_M) > PUSH_BOX_TOL:
+        fails.append("box moved %.4g m, not %g +- %g" % (fig["box"], PUSH_BOX_M, PUSH_BOX_TOL))
+    if fig["margin"] is None or fig["margin"] < -1e-6:
+        fails.append("margin %s %r in contact" % (fig["margin_name"], fig["margin"]))
+    if fig["tip_s"] > PUSH_TIP_S:
+        fails.append("the box tipped for %.3g s" % fig["tip_s"])
+    if fig["backed"] < 0.2 - 1e-3:
+        fails.append("backed away %.4g m" % fig["backed"])
+    if rep["stood"] < 5.0 or fig["tail_phi"] > 2e-3 or fig["tail_v"] > 0.02 or \
+            any(r["hand"] != "separated" for r in after):
+        fails.append("stand: %.3g s, |phi| %.3g rad, |v| %.3g m/s at the end" % (rep["stood"], fig["tail_phi"], fig["tail_v"]))
+    return fig, fails
+
+
 def test_simulate_push(d):
     """simulate --model full --controller --ctrl-scenario push: the
     controller's samples drive the full hybrid model with the box.  From
     rest 0.3 m behind the box the robot approaches, its hand closes on the
     face at 0.1 m/s or less (an impact of the full model) and the
     controller detects the contact from what it measures within 50 ms of
-    it, not before (no false contact from its own start).  The push, the
-    release, the back-away and the stand are not yet checked here: the
-    run ends in the push (docs/model.md 11.9), its rows kept.  Bad options
+    it, not before (no false contact from its own start); it leans onto
+    the box, pushes it 1.0 m (within 2 cm) along the plan, releases, backs
+    away 0.2 m and stands 5 s, its pitch within the band throughout, every
+    margin in contact non-negative after the impact's transient.  The same
+    with the box's mass -50 % and +50 %, mu3 -30 %, and with 0.5 deg/s of
+    IMU noise and one sample of delay (docs/model.md 11.9).  Bad options
     exit 2."""
     g = os.path.join(d, "push.gains")
     rc0, _, _ = run(["gains", "-o", g])
     base = ["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push",
-            "--duration", "16", "--dt-out", "0.01", "--format", "csv"]
+            "--duration", "20", "--dt-out", "0.01", "--format", "csv"]
     rc, out, err = run(base)
-    m = re.search(r"push scenario: hand closes at t = (\S+) s at (\S+) m/s; contact detected at t = (\S+) s", err)
-    closes, speed, detected = (float(m.group(1)), float(m.group(2)), float(m.group(3))) if m else (0, 9, 0)
+    rep = push_report(err)
+    closes, speed, detected = rep["closes"] or 0, rep["speed"] or 9, rep["detected"] or 0
     print("push scenario: hand closes at t = %g s at %g m/s, contact detected at t = %g s (exit %d); %s"
           % (closes, speed, detected, rc, err.strip().splitlines()[-1] if err.strip() else ""))
-    check(rc0 == 0 and m is not None and 2.5 < closes < 4.0 and 0.05 < speed <= 0.1 + 1e-9
+    check(rc0 == 0 and rep["closes"] is not None and 2.5 < closes < 4.0 and 0.05 < speed <= 0.1 + 1e-9
           and closes <= detected <= closes + 0.05 and out.startswith("t,"),
           "simulate --ctrl-scenario push: the hand closes at <= 0.1 m/s and the contact is detected within 50 ms (%d %r)"
           % (rc, err.strip()))
+    cases = [("nominal", []), ("box mass -50 %", ["--set", "M=7.5"]), ("box mass +50 %", ["--set", "M=22.5"]),
+             ("mu3 -30 %", ["--set", "mu3=0.28"]),
+             ("IMU noise 0.5 deg/s, one sample of delay",
+              ["--imu-noise", "%.9g" % (0.5 * math.pi / 180), "--ctrl-delay", "1", "--seed", "3"])]
+    for name, extra in cases:
+        rc, out, err = run(base + extra) if extra else (rc, out, err)
+        rows = list(csv.DictReader(io.StringIO(out))) if out.startswith("t,") else []
+        rep = push_report(err)
+        fig, fails = push_verdict(rows, rep)
+        g4 = lambda v: "%.4g" % v if isinstance(v, float) else str(v)
+        print("push scenario, %s: exit %d; box moved %s m; largest |phi| %s rad; least margin in contact %s %s; "
+              "box tipped %s s; backed away %s m; stood %s s, at the end |phi| %s rad, |v| %s m/s; plan lean %s rad"
+              % (name, rc, g4(fig.get("box")), g4(fig.get("phi_max")), fig.get("margin_name"), g4(fig.get("margin")),
+                 g4(fig.get("tip_s")), g4(fig.get("backed")), g4(rep["stood"]), g4(fig.get("tail_phi")),
+                 g4(fig.get("tail_v")), g4(rep["lean"])))
+        check(rc == 0 and not fails,
+              "simulate --ctrl-scenario push, %s: box at 1.0 m +- 2 cm, balanced throughout, margins >= 0, "
+              "back away and stand (%s)" % (name, "; ".join(fails) or "box %.4g m, |phi| <= %.4g rad"
+                                           % (fig["box"], fig["phi_max"])))
     for args, needles in [(base + ["--ctrl-velocity", "0.1"], ["--ctrl-scenario push sets its own"]),
                           (base[:5] + ["--ctrl-scenario", "pull"], ["'pull' is not a scenario"]),
                           (base[:5] + ["--ctrl-box-mass", "10"], ["need --ctrl-scenario push"]),
