@@ -31,7 +31,7 @@ void sim_closed_usage(FILE *f) {
         "  --ctrl-scenario push the push scenario against the full model with the box: 0.3 m\n"
         "                       behind it at rest, approach, push 1 m (peak 0.5 m/s), release,\n"
         "                       back away 0.2 m, balance; the full model's rows, figures on\n"
-        "                       stderr (run --duration 16 or more for 5 s of balance)\n"
+        "                       stderr (run --duration 17 or more for 5 s of balance)\n"
         "  --ctrl-box-mass M    with push: the box mass the controller assumes (kg; default\n"
         "                       the plant's M)\n"
         "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n",
@@ -368,11 +368,13 @@ static void report(const closed_run *r, const gains_file *g) {
 #define PUSH_LEAN_MAX_RAD 0.8
 #define PUSH_LEAN_STEP_RAD 0.002
 /* The plan's first part: at rest, the torso leans onto the box, its torque
- * at most this fraction of the cone's lower edge (docs/model.md 11.5). */
+ * clamped from below at this fraction of the cone's lower edge at rest
+ * (docs/model.md 11.9). */
 #define PUSH_LEAN_IN_MAX_S 3.0
 #define PUSH_LEAN_IN_FRACTION 0.9
-/* The lean-in ends at this fraction of the plan's first lean. */
-#define PUSH_LEAN_REACHED 0.5
+/* The lean-in ends this far from the band's lower end to the lean, or after
+ * PUSH_LEAN_IN_MAX_S. */
+#define PUSH_LEAN_REACHED 0.25
 
 typedef struct push_run {
   const sim_closed_opts *o;
@@ -664,14 +666,19 @@ static const char *stage_at(char *buf, size_t len, int reached, double t) {
 }
 
 static void push_report(const push_run *q) {
-  char b[5][48];
+  char b[5][48], lean[128];
   const int pushed = q->t_push > 0.0, released = q->t_release > 0.0, bal = q->t_balance > 0.0;
+  if (pushed)
+    snprintf(lean, sizeof lean, "plan lean %.4g rad (cone band %.4g .. %.4g rad%s)", q->phi_d,
+             q->lean_lo, q->lean_hi, q->lean_ok ? "" : ", empty: the largest margin's");
+  else
+    snprintf(lean, sizeof lean, "no plan made");
   fprintf(stderr,
           CLI_PROG ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
                    "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
                    "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
                    "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
-                   "mode; %ld clamped samples; plan lean %.4g rad (cone band %.4g .. %.4g rad%s)\n",
+                   "mode; %ld clamped samples; %s\n",
           stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
           stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
           stage_at(b[2], sizeof b[2], released, q->t_release),
@@ -679,8 +686,7 @@ static void push_report(const push_run *q) {
           stage_at(b[4], sizeof b[4], bal, q->t_balance), bal ? q->t_end - q->t_balance : 0.0,
           q->xb_end - q->xb0, q->phi_max_dev, q->phi_push_dev,
           q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
-          q->left_mode, q->clamped, q->phi_d, q->lean_lo, q->lean_hi,
-          q->lean_ok ? "" : ", empty: the largest margin's");
+          q->left_mode, q->clamped, lean);
 }
 
 /* --ctrl-scenario push. */

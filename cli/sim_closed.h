@@ -17,8 +17,9 @@
  * the full hybrid model with the box (sim_full_command_sampled: its
  * contacts, events and impacts; its rows): the box PUSH_GAP_M ahead of the
  * hand at rest, approach at the contact speed until the controller detects
- * the contact, push along the plan (PUSH_DIST_M, peak PUSH_PEAK_MPS),
- * release, back away PUSH_BACK_M, balance.  Its figures go to stderr.
+ * the contact, lean onto the box, push along the plan (PUSH_DIST_M, peak
+ * PUSH_PEAK_MPS), release, back away PUSH_BACK_M, balance.  Its figures go
+ * to stderr.
  */
 #ifndef SPARKY_CLI_SIM_CLOSED_H
 #define SPARKY_CLI_SIM_CLOSED_H

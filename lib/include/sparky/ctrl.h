@@ -54,7 +54,9 @@ enum {
   SPARKY_CTRL_APPROACH = 2, /**< as drive, at most the contact speed */
   SPARKY_CTRL_PUSH = 3,     /**< in contact: the plan's feed-forward and lean, clamped to its
                                  range */
-  SPARKY_CTRL_RELEASE = 4,  /**< as drive towards 0 (leaving the contact) */
+  SPARKY_CTRL_RELEASE = 4,  /**< balance leaving the contact: the lean back to the free
+                                 robot's, the position following the robot, clamped to the
+                                 set point's range */
   SPARKY_CTRL_BACK_AWAY = 5 /**< as drive, backward (the set point's velocity, negated if > 0) */
 };
 /** Number of phases. */
@@ -88,7 +90,8 @@ enum {
 /** The controller's constants.  Fill it with sparky_ctrl_config_init(),
  *  then change the tuning fields if wanted.  Valid: every field finite,
  *  rate_Hz > 0, T_max_Nm > 0, accel_max_mps2 > 0, contact_speed_mps > 0,
- *  contact_force_N > 0, contact_samples >= 1, mass_eff_kg > 0;
+ *  contact_force_N > 0, contact_samples >= 1, mass_eff_kg > 0,
+ *  |push_lean_rad| <= 1;
  *  sparky_ctrl_step() flags SPARKY_FLAG_PARAMS otherwise and outputs 0 N m. */
 typedef struct sparky_ctrl_config {
   sparky_real rate_Hz;  /**< sample rate (Hz) */
@@ -130,7 +133,8 @@ uint32_t sparky_ctrl_config_init(sparky_ctrl_config *c, const sparky_full_model 
 /** The controller's memory between samples.  Fill it with sparky_ctrl_reset(). */
 typedef struct sparky_ctrl_state {
   uint32_t phase;             /**< SPARKY_CTRL_* */
-  sparky_real x_ref_m;        /**< the reference position */
+  sparky_real x_ref_m;        /**< the reference position (the caller may move it: where the
+                                   position feedback aims, e.g. a plan's start) */
   sparky_real v_ref_mps;      /**< the reference velocity */
   sparky_real a_ref_mps2;     /**< its last change per second */
   sparky_real v_prev_mps;     /**< the previous sample's measured velocity */
@@ -161,7 +165,9 @@ typedef struct sparky_ctrl_setpoint {
   sparky_real v_plan_mps;       /**< push: the plan's velocity */
   sparky_real T_ff_Nm;          /**< push: the feed-forward torque (sparky_inverse of the plan's
                                   acceleration at its theta and phi) */
-  sparky_torque_interval range; /**< push: the feasible range at the plan's pose */
+  sparky_torque_interval range; /**< push and release: the range that clamps (the feasible range
+                                     at the pose, widened where the caller means the hand to
+                                     slide; docs/model.md 11.5, 11.9) */
 } sparky_ctrl_setpoint;
 
 /** One sample's result. */
@@ -170,7 +176,8 @@ typedef struct sparky_ctrl_output {
   sparky_real command_Nm;   /**< the law's torque before the clamp */
   sparky_real lo_Nm, hi_Nm; /**< the clamp's interval */
   uint32_t limit_bits;      /**< the end that clamped: SPARKY_FLAG_TORQUE away from the box,
-                                  the range's lo_bits or hi_bits in push; 0 unclamped */
+                                  the range's lo_bits or hi_bits in push and release; 0
+                                  unclamped */
   uint32_t contact;         /**< contact detected (docs/model.md 11.7) */
   sparky_real force_est_N;  /**< the force estimate */
   uint32_t flags;           /**< SPARKY_FLAG_INPUT (a measurement or the set point not finite:
