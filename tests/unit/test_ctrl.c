@@ -376,6 +376,67 @@ START_TEST(ctrl_contact_estimate) {
 }
 END_TEST
 
+/* The push law in contact, in this build's precision: the hand sticking at
+ * the plan's lean (the source's mode, sparky_forward as the plant, the box
+ * held by its friction at rest), the plan a trapezoid of 0.25 m/s^2 to
+ * 0.5 m/s over 0.98 m (as the push scenario's, docs/model.md 11.9), its
+ * feed-forward sparky_inverse and its clamp sparky_torque_range at the
+ * pose: the robot ends within 5 mm of the plan's distance, at rest, and
+ * follows it within 3 cm/s (the start from rest lags); the float build as
+ * the double one. */
+START_TEST(ctrl_push_follows_plan) {
+  sparky_full_model m;
+  default_model(&m);
+  sparky_ctrl_config c;
+  default_config(&m, &c);
+  const sparky_params *p = &m.base.p;
+  const double lean = 0.04, tr = 2.0, tc = 0.98 / 0.5 - tr, dt = 1e-3;
+  c.push_lean_rad = (sparky_real)lean;
+  const sparky_input pose = {(sparky_real)(1.2309594173407745 + lean), (sparky_real)lean, 0};
+  double x = 0.0, v = 0.0, worst = 0.0;
+  sparky_ctrl_meas z = {0, 0, (sparky_real)lean, 0};
+  sparky_ctrl_state s;
+  sparky_ctrl_reset(&s, &z);
+  ck_assert_uint_eq(sparky_ctrl_set_phase(&s, SPARKY_CTRL_PUSH), 0u);
+  uint32_t flags = 0u;
+  long clamped = 0;
+  const int n = (int)lround((2.0 * tr + tc + 1.0) / dt);
+  for (int k = 0; k < n; ++k) {
+    const double t = k * dt;
+    const double a_plan = t < tr ? 0.25 : (t < tr + tc ? 0.0 : (t < 2.0 * tr + tc ? -0.25 : 0.0));
+    const double v_plan =
+        t < tr ? 0.25 * t : (t < tr + tc ? 0.5 : fmax(0.0, 0.5 - 0.25 * (t - tr - tc)));
+    sparky_ctrl_setpoint sp;
+    memset(&sp, 0, sizeof sp);
+    sp.v_plan_mps = (sparky_real)v_plan;
+    (void)sparky_inverse(p, &pose, SPARKY_DIR_FORWARD, (sparky_real)a_plan, &sp.T_ff_Nm);
+    (void)sparky_torque_range(p, &pose, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp.range);
+    z.x_m = (sparky_real)x;
+    z.v_mps = (sparky_real)v;
+    sparky_ctrl_output out;
+    flags |= sparky_ctrl_step(&c, &s, &z, &sp, &out);
+    clamped += (out.flags & SPARKY_CTRL_FLAG_CLAMPED) != 0u;
+    sparky_input in = pose;
+    in.torque_Nm = out.torque_Nm;
+    sparky_state st;
+    (void)sparky_forward(p, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+    double a = (double)st.a_mps2;
+    if (v <= 0.0 && a < 0.0) /* at rest the floor's friction holds the box */
+      a = 0.0;
+    v = fmax(0.0, v + a * dt);
+    x += v * dt;
+    worst = fmax(worst, fabs(v - v_plan));
+  }
+  printf("ctrl push in contact (%s): %.5g m of 0.98 m, v %.3g m/s at the end, largest |v - v_plan| "
+         "%.3g m/s, %ld clamped samples\n",
+         PRECISION_NAME, x, v, worst, clamped);
+  ck_assert_uint_eq(flags & (SPARKY_FLAG_INPUT | SPARKY_FLAG_PARAMS), 0u);
+  ck_assert_double_lt(fabs(x - 0.98), 0.005);
+  ck_assert_double_lt(v, 1e-3);
+  ck_assert_double_lt(worst, 0.03);
+}
+END_TEST
+
 Suite *suite_ctrl(void) {
   Suite *s = suite_create("ctrl");
   TCase *t = tcase_create("ctrl");
@@ -389,6 +450,7 @@ Suite *suite_ctrl(void) {
   tcase_add_test(t, ctrl_bad_measurement);
   tcase_add_test(t, ctrl_contact_estimate);
   tcase_add_test(t, ctrl_no_contact_when_free);
+  tcase_add_test(t, ctrl_push_follows_plan);
   suite_add_tcase(s, t);
   return s;
 }
