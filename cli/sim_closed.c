@@ -378,9 +378,8 @@ static void report(const closed_run *r, const gains_file *g) {
 
 typedef struct push_run {
   const sim_closed_opts *o;
-  const sparky_full_model *m; /* the robot, for the contact's lean */
-  double arm_rad;             /* the arm's theta - phi */
-  sparky_params p_ctrl;       /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
+  double arm_rad;       /* the arm's theta - phi */
+  sparky_params p_ctrl; /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
   sparky_ctrl_config cc;
   sparky_ctrl_state st;
   int started;
@@ -474,11 +473,9 @@ static void push_configure(push_run *q) {
       best = k;
     }
     if (m >= 0.0 && first < 0)
-      first = k;
-    if (m >= 0.0 && first >= 0 && last == k - 1)
+      first = last = k;
+    else if (m >= 0.0 && last == k - 1) /* the first band only */
       last = k;
-    if (first < 0 || last < 0)
-      last = first;
   }
   if (first < 0)
     first = last = best;
@@ -536,7 +533,8 @@ static void push_setpoint(const push_run *q, double t, const sparky_ctrl_meas *z
     sp->v_mps = PUSH_BACK_MPS;
   if (q->st.phase == SPARKY_CTRL_RELEASE) {
     /* taking the weight back: the torso rises as the hand slides up the
-     * face, the box held by its static friction (docs/model.md 11.5) */
+     * face, past the cone's upper edge while the box moves on a little
+     * (docs/model.md 11.9) */
     const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
     (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
     sp->range.hi_Nm *= (sparky_real)PUSH_RELEASE_FRACTION;
@@ -704,7 +702,6 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
     return CLI_RUNTIME;
   }
   q->o = o;
-  q->m = &r->m;
   q->rng = r->rng;
   q->p_ctrl = c->params;
   if (o->mass_given)
