@@ -32,7 +32,7 @@ void sim_closed_usage(FILE *f) {
         "  --ctrl-scenario push the push scenario against the full model with the box: 0.3 m\n"
         "                       behind it at rest, approach, push 1 m (peak 0.5 m/s), release,\n"
         "                       back away 0.2 m, balance; the full model's rows, figures on\n"
-        "                       stderr (run --duration 16 or more for 5 s of balance)\n"
+        "                       stderr (run --duration 17 or more for 5 s of balance)\n"
         "  --ctrl-box-mass M    with push: the box mass the controller assumes (kg; default\n"
         "                       the plant's M)\n"
         "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n",
@@ -432,29 +432,56 @@ static void report(const closed_run *r, const gains_file *g) {
 
 /* ---- the push scenario (docs/model.md 11.9) ------------------------------------- */
 
-#define PUSH_GAP_M 0.3        /* the box ahead of the hand at the start */
-#define PUSH_DIST_M 1.0       /* the plan's distance */
-#define PUSH_PEAK_MPS 0.5     /* its peak velocity */
-#define PUSH_ACCEL_MPS2 0.5   /* its ramps */
-#define PUSH_BACK_M 0.2       /* backing away after the release */
-#define PUSH_BACK_MPS 0.1     /* at this speed */
-#define PUSH_STAND_S 5.0      /* balance at the end */
+#define PUSH_GAP_M 0.3  /* the box ahead of the hand at the start */
+#define PUSH_DIST_M 1.0 /* the box's distance */
+/* The release takes the robot's weight back from the box by pushing it a
+ * little further (docs/model.md 11.5): the plan stops that short. */
+#define PUSH_RELEASE_M 0.02
+#define PUSH_PLAN_M (PUSH_DIST_M - PUSH_RELEASE_M)
+/* In the release the torque may pass the cone's upper edge by this factor:
+ * the hand slides up the face as the torso rises (docs/model.md 11.5). */
+#define PUSH_RELEASE_FRACTION 1.5
+#define PUSH_PEAK_MPS 0.5         /* its peak velocity */
+#define PUSH_ACCEL_MPS2 0.25      /* its ramps */
+#define PUSH_BACK_M 0.2           /* backing away after the release */
+#define PUSH_BACK_MPS 0.1         /* at this speed */
+#define PUSH_BACK_ACCEL_MPS2 0.05 /* and this ramp */
+#define PUSH_STAND_S 5.0          /* balance at the end */
 #define PUSH_APPROACH_MPS 0.1 /* the approach's speed (the controller's contact speed at most) */
 /* After the impact the contact settles (the impact's velocity jump, the
  * estimate's filter): margins are judged from this long after the hand
  * closes (docs/model.md 11.9). */
 #define PUSH_TRANSIENT_S 0.05
+/* The plan's lean: this far from the least lean that holds the hand in
+ * its cone to the most (push_configure; docs/model.md 11.5), and the
+ * search's bound. */
+#define PUSH_LEAN_BIAS 0.1
+#define PUSH_LEAN_MAX_RAD 0.8
+#define PUSH_LEAN_STEP_RAD 0.002
+/* The plan's first part: at rest, the torso leans onto the box, its torque
+ * clamped from below at this fraction of the cone's lower edge at rest
+ * (docs/model.md 11.9). */
+#define PUSH_LEAN_IN_MAX_S 3.0
+#define PUSH_LEAN_IN_FRACTION 0.9
+/* The lean-in ends this far from the band's lower end to the lean, or after
+ * PUSH_LEAN_IN_MAX_S. */
+#define PUSH_LEAN_REACHED 0.25
 
 typedef struct push_run {
   const sim_closed_opts *o;
+  double arm_rad;       /* the arm's theta - phi */
   sparky_params p_ctrl; /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
   sparky_ctrl_config cc;
   sparky_ctrl_state st;
   int started;
   double pending[SIM_CLOSED_MAX_DELAY + 1];
   uint64_t rng;
-  double t_push, theta_c, phi_c; /* push: its start and the pose there */
-  double t_closed, v_closed;     /* the hand's first contact, the speed before it */
+  double t_push, theta_c, phi_c;  /* push: its start and the pose there */
+  double t_plan;                  /* the plan's start, after the lean-in (0: leaning in) */
+  double phi_d, lean_lo, lean_hi; /* the plan's lean, the cone's bounds of it */
+  int lean_ok;                    /* a lean holds the cone through the plan */
+  sparky_real accel_max;          /* the controller's ramp away from the box */
+  double t_closed, v_closed;      /* the hand's first contact, the speed before it */
   int closed;
   double x_back, t_back, t_balance; /* back away from (where, when), balance from */
   int x_back_given;
@@ -471,7 +498,7 @@ typedef struct push_run {
  * PUSH_PEAK, as long at it as PUSH_DIST needs). */
 static void push_plan(double tau, double *v, double *a) {
   const double tr = PUSH_PEAK_MPS / PUSH_ACCEL_MPS2;
-  const double tc = PUSH_DIST_M / PUSH_PEAK_MPS - tr; /* the cruise */
+  const double tc = PUSH_PLAN_M / PUSH_PEAK_MPS - tr; /* the cruise */
   *v = 0.0;
   *a = 0.0;
   if (tau < 0.0 || tau >= 2.0 * tr + tc)
@@ -487,7 +514,67 @@ static void push_plan(double tau, double *v, double *a) {
   }
 }
 static double push_plan_s(void) {
-  return PUSH_PEAK_MPS / PUSH_ACCEL_MPS2 + PUSH_DIST_M / PUSH_PEAK_MPS;
+  return PUSH_PEAK_MPS / PUSH_ACCEL_MPS2 + PUSH_PLAN_M / PUSH_PEAK_MPS;
+}
+
+/* The plan's feed-forward torque: sparky_inverse of the acceleration a at
+ * the pose of the pitch phi (the arm held), as the controller believes the
+ * box (p_ctrl). */
+static double push_inverse(const push_run *q, double phi, double a) {
+  const sparky_input in = {(sparky_real)(phi + q->arm_rad), (sparky_real)phi, 0};
+  sparky_real T = 0;
+  (void)sparky_inverse(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, (sparky_real)a, &T);
+  return (double)T;
+}
+
+/* The hand's cone margin (mu_L F_Lx - |F_Ly|, N) in the source's mode at
+ * the pitch phi and the acceleration a, the torque sparky_inverse's. */
+static double push_cone_margin(const push_run *q, double phi, double a) {
+  const sparky_input in0 = {(sparky_real)(phi + q->arm_rad), (sparky_real)phi, 0};
+  sparky_input in = in0;
+  in.torque_Nm = (sparky_real)push_inverse(q, phi, a);
+  sparky_state st;
+  (void)sparky_forward(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+  return (double)st.margins.contact_dir_N;
+}
+
+/* The least cone margin of the plan's accelerations (accelerating,
+ * cruising, braking) at the pitch phi. */
+static double push_plan_margin(const push_run *q, double phi) {
+  const double up = push_cone_margin(q, phi, PUSH_ACCEL_MPS2);
+  const double cruise = push_cone_margin(q, phi, 0.0);
+  const double down = push_cone_margin(q, phi, -PUSH_ACCEL_MPS2);
+  return fmin(up, fmin(cruise, down));
+}
+
+/* The plan's lean (docs/model.md 11.5): the band of pitches at which the
+ * hand stays inside its friction cone through the whole plan (below it
+ * the hand would slide up the face accelerating, above it slide down
+ * braking), on a grid of PUSH_LEAN_STEP_RAD from 0; the lean is
+ * PUSH_LEAN_BIAS of the way across it.  With no such pitch, the one of
+ * the largest margin. */
+static void push_configure(push_run *q) {
+  int first = -1, last = -1, best = 0;
+  double best_m = -HUGE_VAL;
+  const int n = (int)lround(PUSH_LEAN_MAX_RAD / PUSH_LEAN_STEP_RAD);
+  for (int k = 0; k <= n; ++k) {
+    const double m = push_plan_margin(q, k * PUSH_LEAN_STEP_RAD);
+    if (m > best_m) {
+      best_m = m;
+      best = k;
+    }
+    if (m >= 0.0 && first < 0)
+      first = last = k;
+    else if (m >= 0.0 && last == k - 1) /* the first band only */
+      last = k;
+  }
+  if (first < 0)
+    first = last = best;
+  q->lean_lo = first * PUSH_LEAN_STEP_RAD;
+  q->lean_hi = last * PUSH_LEAN_STEP_RAD;
+  q->lean_ok = best_m >= 0.0;
+  q->phi_d = q->lean_lo + PUSH_LEAN_BIAS * (q->lean_hi - q->lean_lo);
+  q->cc.push_lean_rad = (sparky_real)q->phi_d;
 }
 
 /* The phase changes at t from what the robot measures (the contact its
@@ -499,16 +586,29 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     next = SPARKY_CTRL_PUSH;
     q->t_push = t;
     q->phi_c = z->phi_rad;
-  } else if (ph == SPARKY_CTRL_PUSH && t - q->t_push >= push_plan_s()) {
+    push_configure(q);
+  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan <= 0.0 &&
+             (z->phi_rad >= q->lean_lo + PUSH_LEAN_REACHED * (q->phi_d - q->lean_lo) ||
+              t - q->t_push >= PUSH_LEAN_IN_MAX_S)) {
+    /* the plan leans as the torso stands now, inside the cone's band */
+    q->t_plan = t;
+    q->st.x_ref_m = z->x_m; /* the plan's distance from where the lean-in left the robot */
+    q->phi_d = fmin(fmax(z->phi_rad, q->lean_lo), q->lean_hi);
+    q->cc.push_lean_rad = (sparky_real)q->phi_d;
+  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan > 0.0 && t - q->t_plan >= push_plan_s()) {
     next = SPARKY_CTRL_RELEASE;
     q->t_release = t;
   } else if (ph == SPARKY_CTRL_RELEASE && !q->st.contact) {
     next = SPARKY_CTRL_BACK_AWAY;
+    /* gently: a balancing robot starts backward by rolling forward first,
+     * and the hand has just left the face */
+    q->cc.accel_max_mps2 = (sparky_real)PUSH_BACK_ACCEL_MPS2;
     q->x_back = z->x_m;
     q->t_back = t;
     q->x_back_given = 1;
   } else if (ph == SPARKY_CTRL_BACK_AWAY && z->x_m <= q->x_back - PUSH_BACK_M) {
     next = SPARKY_CTRL_BALANCE;
+    q->cc.accel_max_mps2 = q->accel_max; /* away from the box: the usual ramp */
     q->t_balance = t;
   }
   (void)sparky_ctrl_set_phase(&q->st, next);
@@ -516,21 +616,46 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
 
 /* The push's set point at t: the plan's velocity, the inverse dynamics of
  * its acceleration at the contact's pose and the feasible range there. */
-static void push_setpoint(const push_run *q, double t, sparky_ctrl_setpoint *sp) {
+static void push_setpoint(const push_run *q, double t, const sparky_ctrl_meas *z,
+                          sparky_ctrl_setpoint *sp) {
   memset(sp, 0, sizeof *sp);
   sp->v_mps = PUSH_APPROACH_MPS;
   if (q->st.phase == SPARKY_CTRL_BACK_AWAY)
     sp->v_mps = PUSH_BACK_MPS;
+  if (q->st.phase == SPARKY_CTRL_RELEASE) {
+    /* taking the weight back: the torso rises as the hand slides up the
+     * face, past the cone's upper edge while the box moves on a little
+     * (docs/model.md 11.9) */
+    const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
+    (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+    sp->range.hi_Nm *= (sparky_real)PUSH_RELEASE_FRACTION;
+    sp->range.lo_Nm = -(sparky_real)q->cc.T_max_Nm;
+    sp->range.lo_bits = SPARKY_FLAG_TORQUE;
+    return;
+  }
   if (q->st.phase != SPARKY_CTRL_PUSH)
     return;
   double v, a;
-  push_plan(t - q->t_push, &v, &a);
+  push_plan(q->t_plan > 0.0 ? t - q->t_plan : -1.0, &v, &a);
   sp->v_plan_mps = v;
-  const sparky_input in = {(sparky_real)q->theta_c, (sparky_real)q->phi_c, 0};
-  sparky_real T = 0;
-  (void)sparky_inverse(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, (sparky_real)a, &T);
-  sp->T_ff_Nm = T;
-  (void)sparky_torque_range(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+  sp->T_ff_Nm = (sparky_real)push_inverse(q, q->phi_d, a);
+  const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
+  const int lean_in = q->t_plan <= 0.0;
+  sparky_torque_interval rest;
+  (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_REST, SPARKY_MODE_PUSH, &rest);
+  (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+  /* the lean-in: below the cone's lower edge the hand slides down the face
+   * and the torso leans onto the box (docs/model.md 11.5); the hand keeps
+   * pressing so throughout */
+  const sparky_real lo_press = rest.lo_Nm * (sparky_real)PUSH_LEAN_IN_FRACTION;
+  if (lean_in) {
+    sp->range = rest;
+    sp->range.hi_Nm = sp->range.hi_Nm > lo_press ? sp->range.hi_Nm : lo_press;
+    sp->range.lo_Nm = lo_press;
+  } else if (sp->range.lo_Nm < lo_press) {
+    sp->range.lo_Nm = lo_press;
+    sp->range.lo_bits = rest.lo_bits;
+  }
 }
 
 /* The margins of the source's constraints that apply in the push (after
@@ -601,11 +726,12 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
     q->t_closed = t;
     q->v_closed = q->v_prev;
   }
+  q->arm_rad = smp->u->arm_rad;
   push_phase(q, t, &z);
   q->theta_c = q->phi_c + smp->u->arm_rad;
   push_margins(q, t, md, smp->f);
   sparky_ctrl_setpoint sp;
-  push_setpoint(q, t, &sp);
+  push_setpoint(q, t, &z, &sp);
   sparky_ctrl_output out;
   (void)sparky_ctrl_step(&q->cc, &q->st, &z, &sp, &out);
   memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
@@ -629,14 +755,19 @@ static const char *stage_at(char *buf, size_t len, int reached, double t) {
 }
 
 static void push_report(const push_run *q) {
-  char b[5][48];
+  char b[5][48], lean[128];
   const int pushed = q->t_push > 0.0, released = q->t_release > 0.0, bal = q->t_balance > 0.0;
+  if (pushed)
+    snprintf(lean, sizeof lean, "plan lean %.4g rad (cone band %.4g .. %.4g rad%s)", q->phi_d,
+             q->lean_lo, q->lean_hi, q->lean_ok ? "" : ", empty: the largest margin's");
+  else
+    snprintf(lean, sizeof lean, "no plan made");
   fprintf(stderr,
           CLI_PROG ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
                    "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
                    "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
                    "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
-                   "mode; %ld clamped samples\n",
+                   "mode; %ld clamped samples; %s\n",
           stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
           stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
           stage_at(b[2], sizeof b[2], released, q->t_release),
@@ -644,7 +775,7 @@ static void push_report(const push_run *q) {
           stage_at(b[4], sizeof b[4], bal, q->t_balance), bal ? q->t_end - q->t_balance : 0.0,
           q->xb_end - q->xb0, q->phi_max_dev, q->phi_push_dev,
           q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
-          q->left_mode, q->clamped);
+          q->left_mode, q->clamped, lean);
 }
 
 /* --ctrl-scenario push. */
@@ -670,6 +801,7 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
     q->p_ctrl.mu3 = (sparky_real)o->ctrl_mu3;
   const sparky_real K[4] = {g->K[0], g->K[1], g->K[2], g->K[3]};
   (void)sparky_ctrl_config_init(&q->cc, &r->m, K, g->rate_Hz); /* checked by the caller */
+  q->accel_max = q->cc.accel_max_mps2;
   sim_config run = *cfg;
   run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
   const sim_full_sampler smp = {g->rate_Hz, PUSH_GAP_M, push_sample, q};
