@@ -155,6 +155,7 @@ int cmd_push_pull(int argc, char **argv);
 int cmd_envelope(int argc, char **argv);
 int cmd_can(int argc, char **argv);
 int cmd_gains(int argc, char **argv);
+int cmd_plant(int argc, char **argv);
 
 /** For the shell completion: the i-th subcommand of `can` ("send", "param
  *  get", ...) with its options in *opts (" --iface --node ... "), NULL past

@@ -20,6 +20,7 @@ static const cli_subcommand subs[] = {
     {"can", cmd_can, "motor-controller tools on SocketCAN: send, param, monitor, log, decode, ..."},
     {"gains", cmd_gains,
      "LQR gains that balance Sparky: the full model linearised, discrete Riccati"},
+    {"plant", cmd_plant, "the full model in real time on a CAN bus: a node's sensors and drive"},
     {"completion", cmd_completion, "print the bash completion script (make install installs it)"},
 };
 

@@ -13,6 +13,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "../../firmware/proto/sparky_can.h"
 #include "atomic.h"
 #include "cli.h"
 #include "constraint.h"
@@ -22,6 +23,7 @@
 #include "output.h"
 #include "paramfile.h"
 #include "parse.h"
+#include "plant_frames.h"
 #include "profile.h"
 #include "samefile.h"
 #include "sim.h"
@@ -3437,6 +3439,96 @@ START_TEST(constraint_help_names_every_flag) {
 }
 END_TEST
 
+/* ---- plant frames (plant_frames.h) -------------------------------------- */
+
+/* A sample packs into the DBC's raw values, rounded at the DBC's scales in
+ * double (a wheel travel of 1234.56789 m survives, which float does not). */
+START_TEST(plant_pack_round_trip) {
+  const plant_sample s = {0.01234, -1.5, 1234.56789, 0.4567, 200, 0x1ABCDEFu};
+  uint8_t imu[8], wheel[8];
+  ck_assert_int_eq(plant_pack_sensors(&s, imu, wheel), 0);
+  struct sparky_can_sensor_imu_t im;
+  struct sparky_can_sensor_wheel_t wh;
+  ck_assert_int_eq(sparky_can_sensor_imu_unpack(&im, imu, 8), 0);
+  ck_assert_int_eq(sparky_can_sensor_wheel_unpack(&wh, wheel, 8), 0);
+  ck_assert_int_eq(im.pitch, 123);
+  ck_assert_int_eq(im.pitch_rate, -1500);
+  ck_assert_int_eq(im.imu_seq, 200);
+  ck_assert_uint_eq(im.sample_time_us, 0xABCDEFu); /* modulo 2^24 */
+  ck_assert_int_eq(wh.wheel_position, 123456789);
+  ck_assert_int_eq(wh.wheel_velocity, 457);
+  ck_assert_int_eq(wh.wheel_seq, 200);
+  /* the scales are the DBC's: the generated decoders agree */
+  ck_assert_double_eq_tol(sparky_can_sensor_imu_pitch_decode(im.pitch), 0.0123, 1e-7);
+  ck_assert_double_eq_tol(sparky_can_sensor_imu_pitch_rate_decode(im.pitch_rate), -1.5, 1e-6);
+  ck_assert_double_eq_tol(sparky_can_sensor_wheel_wheel_velocity_decode(wh.wheel_velocity), 0.457,
+                          1e-6);
+  ck_assert_double_eq_tol(sparky_can_sensor_wheel_wheel_position_decode(100000), 1.0, 1e-6);
+}
+END_TEST
+
+/* Outside its range or not finite: the raw minimum ("no valid
+ * measurement"), said in the result's bits; the other signals unchanged. */
+START_TEST(plant_pack_out_of_range) {
+  const plant_sample s = {3.2, NAN, -25000.0, 31.0, 1, 0};
+  uint8_t imu[8], wheel[8];
+  ck_assert_int_eq(plant_pack_sensors(&s, imu, wheel),
+                   PLANT_BAD_PITCH | PLANT_BAD_PITCH_RATE | PLANT_BAD_WHEEL | PLANT_BAD_WHEEL_RATE);
+  struct sparky_can_sensor_imu_t im;
+  struct sparky_can_sensor_wheel_t wh;
+  ck_assert_int_eq(sparky_can_sensor_imu_unpack(&im, imu, 8), 0);
+  ck_assert_int_eq(sparky_can_sensor_wheel_unpack(&wh, wheel, 8), 0);
+  ck_assert_int_eq(im.pitch, INT16_MIN);
+  ck_assert_int_eq(im.pitch_rate, INT16_MIN);
+  ck_assert_int_eq(wh.wheel_position, INT32_MIN);
+  ck_assert_int_eq(wh.wheel_velocity, INT16_MIN);
+  ck_assert(!sparky_can_sensor_imu_pitch_is_in_range(im.pitch));
+  ck_assert(!sparky_can_sensor_wheel_wheel_position_is_in_range(wh.wheel_position));
+  /* the edges are in range */
+  const plant_sample e = {3.1416, -30.0, 20000.0, -30.0, 2, 0};
+  ck_assert_int_eq(plant_pack_sensors(&e, imu, wheel), 0);
+}
+END_TEST
+
+static void drive_frame(int16_t torque_raw, uint8_t state, uint8_t fresh, uint8_t d[8]) {
+  struct sparky_can_drive_torque_t m;
+  memset(&m, 0, sizeof m);
+  m.torque_applied = torque_raw;
+  m.state = state;
+  m.sensors_fresh = fresh;
+  m.imu_seq_echo = 7;
+  m.sample_time_echo = 123456;
+  ck_assert_int_eq(sparky_can_drive_torque_pack(d, &m, 8), 8);
+}
+
+/* DriveTorque: decoded in N*m; every malformed frame rejected by class,
+ * the output untouched. */
+START_TEST(plant_unpack_drive_classes) {
+  uint8_t d[8];
+  plant_drive out;
+  drive_frame(-1234, 2, 3, d);
+  ck_assert_int_eq(plant_unpack_drive(0, 0, 0, 8, d, &out), PLANT_REJ_NONE);
+  ck_assert_double_eq_tol(out.torque_Nm, -12.34, 1e-12);
+  ck_assert_int_eq(out.state, 2);
+  ck_assert_int_eq(out.sensors_fresh, 3);
+  ck_assert_int_eq(out.imu_seq_echo, 7);
+  ck_assert_uint_eq(out.sample_echo_us, 123456u);
+  plant_drive keep = out;
+  ck_assert_int_eq(plant_unpack_drive(1, 0, 0, 8, d, &out), PLANT_REJ_FORMAT);
+  ck_assert_int_eq(plant_unpack_drive(0, 1, 0, 8, d, &out), PLANT_REJ_FORMAT);
+  ck_assert_int_eq(plant_unpack_drive(0, 0, 1, 8, d, &out), PLANT_REJ_FORMAT);
+  ck_assert_int_eq(plant_unpack_drive(0, 0, 0, 7, d, &out), PLANT_REJ_DLC);
+  drive_frame(30001, 2, 3, d);
+  ck_assert_int_eq(plant_unpack_drive(0, 0, 0, 8, d, &out), PLANT_REJ_RANGE);
+  drive_frame(100, 5, 3, d);
+  ck_assert_int_eq(plant_unpack_drive(0, 0, 0, 8, d, &out), PLANT_REJ_RANGE);
+  ck_assert_double_eq(out.torque_Nm, keep.torque_Nm);
+  ck_assert_str_eq(plant_reject_name(PLANT_REJ_RANGE), "range");
+  ck_assert_str_eq(plant_reject_name(PLANT_REJ_DLC), "dlc");
+  ck_assert_str_eq(plant_reject_name(PLANT_REJ_FORMAT), "format");
+}
+END_TEST
+
 static Suite *suite(void) {
   Suite *s = suite_create("cli");
   TCase *t = tcase_create("parse");
@@ -3546,6 +3638,11 @@ static Suite *suite(void) {
   tcase_add_test(t, envelope_report_lines);
   tcase_add_test(t, push_pull_infeasible_lines);
   tcase_add_test(t, angle_grids_checked);
+  suite_add_tcase(s, t);
+  t = tcase_create("plant");
+  tcase_add_test(t, plant_pack_round_trip);
+  tcase_add_test(t, plant_pack_out_of_range);
+  tcase_add_test(t, plant_unpack_drive_classes);
   suite_add_tcase(s, t);
   return s;
 }

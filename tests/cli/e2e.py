@@ -3699,6 +3699,50 @@ def test_simulate_full_impacts(d):
             check(post["hand"] != "separated" and any(r["hand"] != "separated" for r in rows[-3:]),
                   "simulate --model full, reach: the hand reaches the face and goes on pushing (%s, last %s)"
                   % (post["hand"], rows[-1]["hand"]))
+
+def test_plant(d):
+    """plant: every argument error is a usage error before any socket; on a
+    kernel without CAN (or a missing interface) a clear runtime error, no
+    output file."""
+    base = ["plant", "--iface", "vcan0", "--node", "1"]
+    cases = [
+        (["plant", "--node", "1"], ["--iface and --node are required"], "no --iface"),
+        (["plant", "--iface", "vcan0"], ["--iface and --node are required"], "no --node"),
+        (["plant", "--iface", "vcan0", "--node", "0"], ["--node", "'0'", "1 .. 63"], "node 0"),
+        (["plant", "--iface", "vcan0", "--node", "64"], ["--node", "'64'"], "node 64"),
+        (["plant", "--iface", "vcan0", "--node", "1.5"], ["--node", "'1.5'"], "node 1.5"),
+        (["plant", "--iface", "", "--node", "1"], ["--iface", "not an interface name"], "empty iface"),
+        (["plant", "--iface", "x" * 16, "--node", "1"], ["--iface", "1 to 15 characters"], "long iface"),
+        (base + ["--rate", "0"], ["--rate", "'0'", "1 .. 10000 Hz"], "rate 0"),
+        (base + ["--rate", "20000"], ["--rate", "'20000'"], "rate 20000"),
+        (base + ["--rate", "fast"], ["--rate", "'fast'"], "rate text"),
+        (base + ["--duration", "0"], ["--duration", "'0'"], "duration 0"),
+        (base + ["--duration", "nan"], ["--duration"], "duration nan"),
+        (base + ["--duration", "1e9"], ["--duration", "86400"], "duration 1e9"),
+        (base + ["--dt-out", "-1"], ["--dt-out"], "dt-out -1"),
+        (base + ["--box-gap", "-0.1"], ["--box-gap", "0 .. 1000 m"], "box-gap -0.1"),
+        (base + ["--timeout", "0"], ["--timeout"], "timeout 0"),
+        (base + ["--hold", "0"], ["--hold"], "hold 0"),
+        (base + ["--fall-pitch", "2"], ["--fall-pitch", "0.01 .. 1.5 rad"], "fall-pitch 2"),
+        (base + ["--torque", "1"], ["--torque", "the node's (DriveTorque)"], "--torque"),
+        (base + ["--rtol", "x"], ["--rtol"], "rtol text"),
+        (base + ["--direction", "forward"], ["unknown option '--direction'"], "--direction"),
+        (base + ["extra"], ["extra"], "positional"),
+    ]
+    for args, needles, what in cases:
+        usage_case(args, needles, "plant " + what)
+    rc, out, err = run(["plant", "--help"])
+    check(rc == 0 and "--iface IF" in out and "--hold S" in out and err == "", "plant --help: exit %d" % rc)
+    # No CAN in this kernel (the project's CI machines), or no such
+    # interface where there is: exit 1, one clear line, no output file.
+    out_path = os.path.join(d, "plant.csv")
+    rc, out, err = run(["plant", "--iface", "sparkyno0", "--node", "1", "--output", out_path], timeout=20)
+    lines = err.strip().split("\n")
+    clear = "no SocketCAN support" in err or "sparkyno0: no such interface" in err
+    check(rc == 1 and len(lines) == 1 and lines[0].startswith("sparky-dyn: can: ") and clear,
+          "plant without a bus: exit %d, stderr %r" % (rc, err.strip()))
+    check(out == "" and not os.path.exists(out_path), "plant without a bus: no output")
+
 def reaches_ode(fn):
     """--ode's rule: True when fn, or a module-level function or value it
     names (followed through those functions), mentions "simulate" or
@@ -3782,6 +3826,7 @@ def main():
         test_simulate_full_mode_note(d)
         test_simulate_full_tolerances(d)
         test_gains(d)
+        test_plant(d)
         test_simulate_closed(d)
         test_simulate_full_initial_state(d)
         test_simulate_full_impacts(d)

@@ -422,4 +422,9 @@ elif start_fw; then
     fi
     stop_fw
     info "sparky-fw log: $(head -n 5 "$FW_LOG" | tr '\n' ';')"
+    # The closed loop on the bus, with node 1 stopped (its 1 kHz ticks
+    # would share the controller's CPU).
+    if [ -n "$SPARKY_DYN" ]; then
+        . "$(dirname "$0")/suite-plant.sh"
+    fi
 fi

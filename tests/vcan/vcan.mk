@@ -10,7 +10,8 @@ VCAN_CFLAGS := $(CFLAGS_COMMON)
 
 VCAN_TOOL := $(VCAN_BIN)/vcan-tool
 VCAN_FC := $(VCAN_BIN)/fw-client
-VCAN_PROGS := $(VCAN_TOOL) $(VCAN_FC)
+VCAN_PLANT_HOST := $(VCAN_BIN)/plant-host
+VCAN_PROGS := $(VCAN_TOOL) $(VCAN_FC) $(VCAN_PLANT_HOST)
 
 # fw-client: the firmware test client, on the packing code generated from the
 # DBC (firmware/proto/) and the parameter table (firmware/core/fw_params.c),
@@ -24,6 +25,15 @@ $(VCAN_OBJ)/fw/%.o: firmware/%.c
 	$(CC) $(VCAN_CFLAGS) $(VCAN_FC_INC) $(DEPFLAGS) -c $< -o $@
 $(VCAN_FC): $(VCAN_OBJ)/fw_client.o $(VCAN_OBJ)/vcan_common.o $(VCAN_OBJ)/fw/proto/sparky_can.o \
             $(VCAN_OBJ)/fw/core/fw_params.o $(SPARKY_A)
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ -lm
+
+# plant-host: the closed-loop tests' host (velocity Commands), on the same
+# generated packing code.
+$(VCAN_OBJ)/plant_host.o: tests/vcan/plant_host.c
+	@mkdir -p $(@D)
+	$(CC) $(VCAN_CFLAGS) $(VCAN_FC_INC) $(DEPFLAGS) -c $< -o $@
+$(VCAN_PLANT_HOST): $(VCAN_OBJ)/plant_host.o $(VCAN_OBJ)/vcan_common.o $(VCAN_OBJ)/fw/proto/sparky_can.o
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $^ -lm
 

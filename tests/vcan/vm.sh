@@ -198,6 +198,11 @@ vm_prepare() {
     fi
     if [ -n "$SPARKY_DYN" ]; then
         vm_add_program "$SPARKY_DYN" /opt/sparky/bin/sparky-dyn || return 1
+        # The default parameter file where sparky-dyn looks beside its
+        # binary (the closed-loop tests' gains and plant need it).
+        mkdir -p "$VM_ROOT/opt/sparky/share/sparky-dyn" &&
+            cp "${VM_PARAMS:-$HERE/../../data/sparky.params}" "$VM_ROOT/opt/sparky/share/sparky-dyn/sparky.params" ||
+            vm_fail "cannot copy the default parameter file" || return 1
     fi
     if [ -n "${SPARKY_PY:-}" ]; then
         vm_add_python || return 1

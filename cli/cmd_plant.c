@@ -1,0 +1,202 @@
+/* cmd_plant.c - `sparky-dyn plant`: the full model of robot and box in real
+ * time on a CAN bus, standing in for the board a motor-controller node
+ * drives (plant.h; sparky-dyn(1)). */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "parse.h"
+#include "plant.h"
+#include "sim.h"
+#include "sim_closed.h"
+#include "sim_full.h"
+
+enum {
+  O_IFACE = 1,
+  O_NODE,
+  O_RATE,
+  O_DURATION,
+  O_DT_OUT,
+  O_BOX_GAP,
+  O_TIMEOUT,
+  O_RTOL,
+  O_ATOL,
+  O_HOLD,
+  O_FALL
+};
+
+static const cli_extra_opt extras[] = {
+    {"iface", 1, O_IFACE, 0},       {"node", 1, O_NODE, 0},       {"rate", 1, O_RATE, 0},
+    {"duration", 1, O_DURATION, 0}, {"dt-out", 1, O_DT_OUT, 0},   {"box-gap", 1, O_BOX_GAP, 0},
+    {"timeout", 1, O_TIMEOUT, 0},   {"rtol", 1, O_RTOL, 0},       {"atol", 1, O_ATOL, 0},
+    {"hold", 1, O_HOLD, 0},         {"fall-pitch", 1, O_FALL, 0}, {NULL, 0, 0, 0}};
+
+/* Defaults: a run of 10 s, rows every 10 ms, the box out of reach. */
+#define PLANT_DEFAULT_DURATION_S 10.0
+#define PLANT_DEFAULT_DT_OUT_S 0.01
+#define PLANT_DEFAULT_BOX_GAP_M 100.0
+#define PLANT_MAX_DURATION_S 86400.0
+#define PLANT_MAX_BOX_GAP_M 1000.0
+
+static void usage(FILE *f) {
+  fputs("Usage: " CLI_PROG " plant --iface IF --node N [options]\n"
+        "The board of a Sparky motor-controller node on SocketCAN: the full model of robot\n"
+        "and box (simulate --model full) in real time at the node's tick rate.  Each tick\n"
+        "(an absolute deadline on CLOCK_MONOTONIC) it sends the sensor frames a board\n"
+        "would (SensorImu: pitch, pitch rate, the sample time; SensorWheel: wheel travel\n"
+        "and velocity) and holds the torque of the node's newest DriveTorque over the\n"
+        "tick (a zero-order hold; without a new one for 3 ticks the drive's command is\n"
+        "lost and the torque is 0 N*m, counted).  The node needs sensors_required = 1 or\n"
+        "velocity mode to send DriveTorque.  The robot starts at rest upright, the box\n"
+        "--box-gap ahead of the hand.  The rows are simulate --model full's (CSV on\n"
+        "stdout or -o; --plot).  A pitch beyond 1 rad is a fall: the run ends there.\n\n"
+        "  --iface IF           the CAN interface (e.g. vcan0)\n"
+        "  --node N             the node (1 .. 63)\n"
+        "  --rate HZ            the tick rate (1 .. 10000; default: the node's tick_hz,\n"
+        "                       asked with ParamGet)\n"
+        "  --timeout S          wait this long for the node's answer (default 1)\n"
+        "  --duration S         real (and simulated) time to run (default 10; at most 86400)\n"
+        "  --dt-out S           row spacing (default 0.01)\n"
+        "  --box-gap M          the box this far ahead of the hand (0 .. 1000 m, default 100:\n"
+        "                       out of reach)\n"
+        "  --hold S             hold the robot at rest in its initial pose (on a stand:\n"
+        "                       the samples of that pose each tick) until the node goes\n"
+        "                       active, at most S s (exit 1 after); t = 0 is the release\n"
+        "  --fall-pitch RAD     a pitch beyond this is a fall (0.01 .. 1.5, default 1, as\n"
+        "                       simulate's); with the arm in the source's pose the hand\n"
+        "                       reaches the floor first when the robot falls forward: the\n"
+        "                       full model ends there (exit 4)\n"
+        "  --rtol R, --atol A   CVODE tolerances (simulate's defaults and limits)\n\n"
+        "--phi is the initial pitch (default 0 here: upright), --theta the arm's angle as\n"
+        "in simulate --model full;\n"
+        "--torque is the node's to give.  Unless -q, stderr notes each change of the\n"
+        "node's state (from DriveTorque.State) and ends with a summary line of NAME=value\n"
+        "counts: ticks, late (reached over half a period after the deadline), missed\n"
+        "(over a period: no frames sent, the model integrated through), max_late_ms,\n"
+        "frames_out, drive_in, rejects (by class), held, lost, DriveTorques by node state\n"
+        "and non-zero among them, the applied torques' sample age in ticks.\n"
+        "Exit status: 0 the run reached --duration, 1 the robot fell (said on stderr, also\n"
+        "with -q; the rows up to the fall are written) or the bus failed, 2 usage error,\n"
+        "4 the motion jammed (as simulate).\n\n",
+        f);
+  cli_print_common_help(f, CLI_OPT_INPUT | CLI_OPT_PLOT);
+}
+
+typedef struct plant_opts {
+  const char *iface;
+  long node;
+  double rate_Hz, timeout_s, box_gap_m;
+  double hold_s;   /**< --hold: at most this long (0: no hold) */
+  double fall_rad; /**< --fall-pitch */
+  sim_config cfg;
+} plant_opts;
+
+/* A number option within [lo, hi]; CLI_OK or CLI_USAGE (said). */
+static int bounded(const char *opt, const char *arg, double lo, double hi, const char *unit,
+                   double *out) {
+  if (cli_number_option("plant", opt, arg, out) != CLI_OK)
+    return CLI_USAGE;
+  if (!(*out >= lo && *out <= hi)) {
+    cli_error("plant: --%s: '%s' is outside %g .. %g%s", opt, arg, lo, hi, unit);
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+static int on_opt(int code, const char *arg, void *ctx) {
+  plant_opts *o = ctx;
+  switch (code) {
+  case O_IFACE:
+    if (arg[0] == '\0' || strlen(arg) >= 16) {
+      cli_error("plant: --iface: '%s' is not an interface name (1 to 15 characters)", arg);
+      return CLI_USAGE;
+    }
+    o->iface = arg;
+    return CLI_OK;
+  case O_NODE:
+    if (cli_parse_whole(arg, 1, 63, &o->node) != 0) {
+      cli_error("plant: --node: '%s' is not a node id in 1 .. 63", arg);
+      return CLI_USAGE;
+    }
+    return CLI_OK;
+  case O_RATE: return bounded("rate", arg, 1.0, 10000.0, " Hz", &o->rate_Hz);
+  case O_TIMEOUT: return bounded("timeout", arg, 0.001, 60.0, " s", &o->timeout_s);
+  case O_DURATION:
+    return bounded("duration", arg, 1e-3, PLANT_MAX_DURATION_S, " s", &o->cfg.duration_s);
+  case O_DT_OUT: return bounded("dt-out", arg, 1e-6, PLANT_MAX_DURATION_S, " s", &o->cfg.dt_out_s);
+  case O_BOX_GAP: return bounded("box-gap", arg, 0.0, PLANT_MAX_BOX_GAP_M, " m", &o->box_gap_m);
+  case O_FALL: return bounded("fall-pitch", arg, 0.01, 1.5, " rad", &o->fall_rad);
+  case O_HOLD: return bounded("hold", arg, 0.001, 3600.0, " s", &o->hold_s);
+  case O_RTOL: return cli_number_option("plant", "rtol", arg, &o->cfg.rtol);
+  default: /* O_ATOL */ return cli_number_option("plant", "atol", arg, &o->cfg.atol);
+  }
+}
+
+/* What the command line must hold beyond each option's own check. */
+static int check_options(const plant_opts *o, const cli_common *c) {
+  if (o->iface == NULL || o->node == 0) {
+    cli_error("plant: --iface and --node are required (see " CLI_PROG " plant --help)");
+    return CLI_USAGE;
+  }
+  if (c->torque_given) {
+    cli_error("plant: --torque: the torque is the node's (DriveTorque), not an option");
+    return CLI_USAGE;
+  }
+  return CLI_OK;
+}
+
+/* The run's summary and its fall, on stderr. */
+static void report(const plant_bus *b, const cli_common *c, double duration_s) {
+  if (b->fell)
+    cli_error("plant: event fall: the robot fell at t = %.4f s (pitch %.4g rad); the run ends "
+              "there (of --duration %g s)",
+              b->fell_t_s, b->fell_pitch_rad, duration_s);
+  if (!c->quiet)
+    plant_bus_summary(b, stderr);
+}
+
+int cmd_plant(int argc, char **argv) {
+  plant_opts o;
+  memset(&o, 0, sizeof o);
+  sim_config_defaults(&o.cfg);
+  o.cfg.duration_s = PLANT_DEFAULT_DURATION_S;
+  o.cfg.dt_out_s = PLANT_DEFAULT_DT_OUT_S;
+  o.timeout_s = 1.0;
+  o.box_gap_m = PLANT_DEFAULT_BOX_GAP_M;
+  o.fall_rad = SIM_CLOSED_FALL_RAD;
+  cli_common c;
+  memset(&c, 0, sizeof c);
+  int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_PLOT, extras, on_opt, &o, &c);
+  if (rc != CLI_OK)
+    return rc;
+  if (c.help) {
+    usage(stdout);
+    return CLI_OK;
+  }
+  rc = check_options(&o, &c);
+  if (rc != CLI_OK)
+    return rc;
+  o.cfg.p = c.params;
+  o.cfg.mode = SPARKY_MODE_PUSH;
+  o.cfg.source = SIM_CONST;
+  o.cfg.u = c.in;
+  o.cfg.u.torque_Nm = 0;
+  o.cfg.u.phi_rad = c.phi_given ? c.in.phi_rad : 0; /* balanced: upright */
+  sim_full_opts full;
+  memset(&full, 0, sizeof full);
+  full.full = 1;
+  plant_bus b;
+  if (plant_bus_open(&b, o.iface, o.node, o.rate_Hz, o.timeout_s, c.quiet) != 0)
+    return CLI_RUNTIME;
+  b.r1_m = (double)c.params.r1_m;
+  b.hold_s = o.hold_s;
+  b.fall_rad = o.fall_rad;
+  const sim_full_sampler smp = {b.rate_Hz, o.box_gap_m, plant_bus_sample, &b};
+  int stopped = 0;
+  rc = sim_full_command_sampled(&c, &o.cfg, &full, &smp, &stopped);
+  if (b.started)
+    report(&b, &c, o.cfg.duration_s);
+  plant_bus_close(&b);
+  return rc;
+}

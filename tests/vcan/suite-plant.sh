@@ -1,0 +1,235 @@
+# suite-plant.sh - closed loop on the bus: sparky-fw balances the full model
+# that `sparky-dyn plant` runs in real time (tests/vcan/README.md, Closed
+# loop on the bus).  Sourced by suite-fw.sh (POSIX sh) when SPARKY_DYN is
+# set, after node 1 has stopped.  Uses pass/fail/notrun/info/field/
+# wait_for_line/elapsed from suite.sh, RT_FW, RT_APART.
+#
+# One run: node PLANT_NODE (sparky-fw at PLANT_RATE Hz, sensors_required 1,
+# the gains of `sparky-dyn gains --rate-hz PLANT_RATE` loaded with `can
+# param set`) and the plant on the controller's CPU at its priority; the
+# host (plant-host: velocity Commands every 20 ms) beside the plant.  The
+# plant holds the robot at rest leaning PLANT_PHI0 (--hold: on a stand)
+# until the node goes active, at the host's first Command; released, it
+# falls in well under a second unless the node balances it.  The host asks
+# 0 m/s for 10.5 s, drives at PLANT_DRIVE_MPS for 2 s, then stops; the
+# watchdog's balanced stop runs for PLANT_HOLD_S; then `can estop`.  Three
+# tests read the run: the plant's notes of the node's state changes, its
+# summary and its CSV.
+# The rate: at 1 kHz the node's stale bound (3 ticks, 3 ms) is shorter than
+# the stalls this emulated VM gives its processes (tens of ms on a busy
+# machine), and so is 100 Hz's; at 50 Hz it is 60 ms.  The gains are
+# designed for that loop: torque weight PLANT_GAINS_R, whose delay margin
+# covers the bus's one-tick delay and a stall of two more ticks
+# (README.md, Closed loop on the bus).
+PLANT_NODE=4
+PLANT_RATE=${PLANT_RATE:-50}
+PLANT_GAINS_R=${PLANT_GAINS_R:-10}
+# The pitch band and drift of standing, the speed of "stopped".
+PLANT_BAND_RAD=${PLANT_BAND_RAD:-0.02}
+PLANT_DRIFT_M=${PLANT_DRIFT_M:-0.05}
+PLANT_STOP_MPS=${PLANT_STOP_MPS:-0.02}
+PLANT_DRIVE_MPS=0.3
+PLANT_PHI0=0.01
+# The fall: beyond 0.5 rad, short of the lean at which the hand (in the
+# source's pose, the full model's start) would reach the floor.
+PLANT_FALL_RAD=0.5
+PLANT_WATCHDOG_S=0.5
+PLANT_HOLD_S=4
+PLANT_DURATION_S=40
+PDYN=$SPARKY_DYN
+# The plant on the first CPU at the controller's priority, beside the host
+# (which sleeps between its Commands): the board and the node are two
+# machines, and on one vCPU the plant's integration delayed the node's ticks.
+PLANT_RT=$(echo "$RT_APART" | sed 's/chrt -f 40/chrt -f 50/')
+# Tolerances the plant's integration keeps pace with in the VM.
+PLANT_TOL=${PLANT_TOL:---rtol 1e-8 --atol 1e-10}
+
+plant_param() {
+    "$PDYN" can param set --timeout 5 --iface "$IFACE" --node "$PLANT_NODE" --name "$1" --value "$2" > "$WORK/plant-param.out" 2>&1
+}
+
+# gains_key KEY: the value of KEY in the gains file.
+gains_key() { sed -n "s/^$1 = \([^ ]*\).*/\1/p" "$WORK/plant-gains.txt"; }
+
+# plant_node: start the node and load its closed loop.  0, or 1 with PR_WHY.
+plant_node() {
+    $RT_FW "$SPARKY_FW" --iface "$IFACE" --node "$PLANT_NODE" --rate "$PLANT_RATE" --quiet > "$WORK/fw-plant.log" 2>&1 &
+    PN_PID=$!
+    n=0
+    until "$FC" version --iface "$IFACE" --node "$PLANT_NODE" > /dev/null 2>&1; do
+        n=$((n + 1))
+        [ $n -lt 50 ] || { PR_WHY="node $PLANT_NODE does not answer: $(tr '\n' ';' < "$WORK/fw-plant.log" | head -c 300)"; return 1; }
+        sleep 0.1
+    done
+    for k in K_x K_v K_phi K_phi_dot; do
+        plant_param "$k" "$(gains_key "$k")" || { PR_WHY="param set $k: $(tr '\n' ';' < "$WORK/plant-param.out")"; return 1; }
+    done
+    plant_param sensors_required 1 && plant_param watchdog_s "$PLANT_WATCHDOG_S" ||
+        { PR_WHY="param set: $(tr '\n' ';' < "$WORK/plant-param.out")"; return 1; }
+}
+
+plant_stop_node() {
+    kill -TERM "$PN_PID" 2> /dev/null
+    wait "$PN_PID" 2> /dev/null
+    PN_PID=""
+}
+
+# note_t FROM TO: the plant's time of the node's state change FROM -> TO
+# ("" when it did not happen).
+note_t() {
+    sed -n "s/^sparky-dyn: plant: t = \([0-9.]*\) s: node $PLANT_NODE $1 -> $2,.*/\1/p" "$WORK/plant.err" | head -n 1
+}
+
+# csv_window T0 T1: largest |phi|, x range, |v| at the end over T0 <= t <= T1
+# of the plant's CSV: "maxphi xmin xmax vend n".
+csv_window() {
+    awk -F, -v a="$1" -v b="$2" '
+        NR == 1 { for (i = 1; i <= NF; i++) c[$i] = i; next }
+        $c["t"] + 0 >= a + 0 && $c["t"] + 0 <= b + 0 {
+            p = $c["phi"] + 0; if (p < 0) p = -p; if (p > m) m = p
+            x = $c["x"] + 0; if (n == 0 || x < lo) lo = x; if (n == 0 || x > hi) hi = x
+            v = $c["v"] + 0; n++
+        }
+        END { printf "%.5f %.5f %.5f %.5f %d\n", m, lo, hi, v, n }' "$WORK/plant.csv"
+}
+
+# plant_run: one closed-loop run; sets PR_RC (0 ran, 1 broken: PR_WHY, 3
+# the machine starved it: PR_WHY) and leaves plant.err, plant.csv.
+plant_run() {
+    PR_WHY=""
+    rm -f "$WORK/plant.csv"
+    : > "$WORK/plant.err"
+    if ! plant_node; then
+        plant_stop_node
+        PR_RC=1
+        return
+    fi
+    $PLANT_RT "$PDYN" plant --iface "$IFACE" --node "$PLANT_NODE" --duration "$PLANT_DURATION_S" $PLANT_TOL \
+        --hold 20 --phi "$PLANT_PHI0" --fall-pitch "$PLANT_FALL_RAD" \
+        -o "$WORK/plant.csv" > /dev/null 2> "$WORK/plant.err" &
+    pp=$!
+    wait_for_line "$WORK/plant.err" "node $PLANT_NODE .* -> idle" 50
+    $RT_APART "$TOOLS/plant-host" --iface "$IFACE" --node "$PLANT_NODE" --period-ms 20 \
+        --phase 0:10500 --phase "$PLANT_DRIVE_MPS:2000" --max-gap-ms 400 \
+        > "$WORK/plant-host.out" 2>&1
+    PR_HOST=$?
+    sleep "$PLANT_HOLD_S"
+    PR_HB=$("$PDYN" can monitor --iface "$IFACE" --node "$PLANT_NODE" --duration 0.5 2> /dev/null | grep ' Heartbeat ' | tail -n 1)
+    "$PDYN" can estop --iface "$IFACE" --node "$PLANT_NODE" > "$WORK/plant-estop.out" 2>&1
+    PR_ESTOP=$?
+    wait "$pp"
+    PR_PLANT=$?
+    plant_stop_node
+    PR_SUM=$(grep 'plant: summary:' "$WORK/plant.err")
+    PR_RC=0
+    # A sensor fault (FaultBits bit 4) with the plant itself stopped for 2
+    # of the node's 3 stale ticks (the rest of the bound goes to the
+    # delivery and the node's own tick, which the same VM delays), or the
+    # host stopped for the watchdog, is the machine's: the test's
+    # precondition did not hold.  A sensor fault without is a failure.
+    late=$(field max_late_ms "$PR_SUM")
+    bound=$(awk -v r="$PLANT_RATE" 'BEGIN { print 2000 / r }')
+    sensor=$(awk -v b="$(field FaultBits "$PR_HB")" 'BEGIN { print (int(b / 16) % 2) }')
+    if [ "$PR_HOST" -eq 3 ] || { [ "$sensor" = 1 ] && awk -v l="${late:-0}" -v b="$bound" 'BEGIN { exit !(l + 0 >= b + 0) }'; }; then
+        PR_RC=3
+        PR_WHY="host rc=$PR_HOST ($(tr '\n' ';' < "$WORK/plant-host.out")); plant max late ${late:-?} ms (at least $bound ms: 2 ticks), node's FaultBits $(field FaultBits "$PR_HB")"
+    fi
+}
+
+plant_figures() {
+    echo "loop at $PLANT_RATE Hz (node and plant; 1 kHz is not held in this emulated VM, see README; gains --r $PLANT_GAINS_R, delay margin $(sed -n 's/.*delay margin \([0-9.e-]*\) s.*/\1/p' "$WORK/plant-gains.txt") s); plant: ticks=$(field ticks "$PR_SUM") late=$(field late "$PR_SUM") missed=$(field missed "$PR_SUM") max_late_ms=$(field max_late_ms "$PR_SUM") frames_out=$(field frames_out "$PR_SUM") drive_in=$(field drive_in "$PR_SUM") rejects=$(field rejects "$PR_SUM") held=$(field held "$PR_SUM") lost=$(field lost "$PR_SUM") work_mean_ms=$(field work_mean_ms "$PR_SUM") work_max_ms=$(field work_max_ms "$PR_SUM") age1=$(field age1 "$PR_SUM") age2=$(field age2 "$PR_SUM") age3plus=$(field age3plus "$PR_SUM")"
+}
+
+# (1) Standing balanced for 10 s at 0 m/s from the release (t = 0).
+test_plant_stand() {
+    name=plant-stand-balanced-10s
+    if ! grep -q "^sparky-dyn: plant: holding, .* node $PLANT_NODE idle -> active" "$WORK/plant.err"; then
+        fail "$name (the node never went active: $(tr '\n' ';' < "$WORK/plant.err" | head -c 600))"
+        return
+    fi
+    ta=0
+    tw=0
+    tb=10
+    set -- $(csv_window "$tw" "$tb")
+    drift=$(awk -v l="$2" -v h="$3" 'BEGIN { printf "%.4f", h - l }')
+    ok=$(awk -v m="$1" -v d="$drift" -v n="$5" -v bm="$PLANT_BAND_RAD" -v bd="$PLANT_DRIFT_M" \
+        -v want="$(awk -v r=10 'BEGIN { print 0.9 * r / 0.01 }')" 'BEGIN { print (n >= want && m <= bm && d <= bd) ? 1 : 0 }')
+    fault=$(note_t active fault)
+    early=$(awk -v f="${fault:-1e9}" -v b="$tb" 'BEGIN { print (f + 0 < b + 0) ? 1 : 0 }')
+    if [ "$ok" = 1 ] && [ "$early" = 0 ]; then
+        pass "$name (released leaning $PLANT_PHI0 rad when the node went active; over 10 s: largest |pitch| $1 rad (band $PLANT_BAND_RAD), drift $drift m (at most $PLANT_DRIFT_M), $5 rows; $(plant_figures))"
+    else
+        fail "$name (released leaning $PLANT_PHI0 rad; over 10 s: largest |pitch| $1 rad (band $PLANT_BAND_RAD), drift $drift m (at most $PLANT_DRIFT_M), $5 rows; a fault at t = ${fault:-none}; $(plant_figures))"
+    fi
+}
+
+# (2) The host's Commands stop: the watchdog's balanced stop.
+test_plant_watchdog_stop() {
+    name=plant-watchdog-balanced-stop
+    tf=$(note_t active fault)
+    te=$(note_t fault estop)
+    bits=$(field FaultBits "$PR_HB")
+    if [ -z "$tf" ] || [ -z "$te" ]; then
+        fail "$name (state changes: fault at '${tf:-none}', estop at '${te:-none}'; heartbeat '$PR_HB'; $(tr '\n' ';' < "$WORK/plant.err" | head -c 600))"
+        return
+    fi
+    set -- $(csv_window "$(awk -v f="$tf" 'BEGIN { print f - 0.2 }')" "$tf")
+    v_before=$4
+    set -- $(csv_window "$tf" "$te")
+    nz=$(field nonzero_fault "$PR_SUM")
+    ok=$(awk -v m="$1" -v v="$4" -v vb="$v_before" -v bm="$PLANT_BAND_RAD" -v bs="$PLANT_STOP_MPS" -v nz="${nz:-0}" \
+        -v want="$PLANT_DRIVE_MPS" 'BEGIN { if (v < 0) v = -v; print (m <= bm && v <= bs && vb >= want / 2 && nz > 0) ? 1 : 0 }')
+    if [ "$ok" = 1 ] && [ "$bits" = 1 ]; then
+        pass "$name (Commands stopped at $PLANT_DRIVE_MPS m/s; fault watchdog at t = $tf s (Heartbeat FaultBits $bits), v $v_before m/s before; balanced stop for $(awk -v a="$tf" -v b="$te" 'BEGIN { printf "%.2f", b - a }') s: largest |pitch| $1 rad (band $PLANT_BAND_RAD), travel $(awk -v l="$2" -v h="$3" 'BEGIN { printf "%.3f", h - l }') m, |v| $4 m/s at the Estop (at most $PLANT_STOP_MPS); $nz DriveTorques in FAULT not 0 (balancing))"
+    else
+        fail "$name (fault at t = $tf s, FaultBits '${bits:-?}' (want 1: watchdog); v before $v_before m/s (want about $PLANT_DRIVE_MPS); largest |pitch| $1 rad (band $PLANT_BAND_RAD); v at the Estop $4 m/s (at most $PLANT_STOP_MPS); non-zero torques in FAULT ${nz:-?}; $(plant_figures))"
+    fi
+}
+
+# (3) Estop: torque off at once, and the plant reports the fall it causes.
+test_plant_estop_fall() {
+    name=plant-estop-torque-off-fall
+    te=$(note_t '[a-z()]*' estop)
+    line=$(grep "^sparky-dyn: plant: t = .* node $PLANT_NODE [a-z()]* -> estop" "$WORK/plant.err" | head -n 1)
+    at=$(echo "$line" | sed -n 's/.*DriveTorque \([-0-9.]*\) N\*m (before: \([-0-9.]*\) N\*m).*/\1 \2/p')
+    set -- $at
+    tq=${1:-?}
+    before=${2:-?}
+    nz=$(field nonzero_estop "$PR_SUM")
+    fall=$(sed -n 's/^sparky-dyn: plant: event fall: the robot fell at t = \([0-9.]*\) s.*/\1/p' "$WORK/plant.err")
+    ok=$(awk -v t="$tq" -v nz="${nz:-1}" -v f="${fall:-0}" -v e="${te:-1e9}" -v rc="$PR_PLANT" \
+        'BEGIN { print (t == "0.00" || t == "-0.00") && nz == 0 && f > e && rc == 1 ? 1 : 0 }')
+    if [ "$ok" = 1 ] && [ "$PR_ESTOP" -eq 0 ]; then
+        pass "$name (Estop at t = $te s: DriveTorque $tq N*m in that tick (before: $before N*m), no torque in ESTOP after ($(field estop "$PR_SUM") DriveTorques, 0 not 0); the plant reports the fall at t = $fall s, $(awk -v a="$te" -v b="$fall" 'BEGIN { printf "%.2f", b - a }') s later, exit status $PR_PLANT; $(plant_figures))"
+    else
+        fail "$name (can estop rc=$PR_ESTOP; estop at '${te:-none}' with DriveTorque '$tq' (before '$before'); non-zero in ESTOP '${nz:-?}'; fall at '${fall:-none}'; plant exit $PR_PLANT; $(tr '\n' ';' < "$WORK/plant.err" | tail -c 600))"
+    fi
+}
+
+test_plant() {
+    t0=$(uptime_cs)
+    if ! "$PDYN" gains --rate-hz "$PLANT_RATE" --r "$PLANT_GAINS_R" -o "$WORK/plant-gains.txt" 2> "$WORK/plant-gains.err"; then
+        fail "plant-gains (sparky-dyn gains --rate-hz $PLANT_RATE --r $PLANT_GAINS_R: $(tr '\n' ';' < "$WORK/plant-gains.err"))"
+        return
+    fi
+    try=1
+    while :; do
+        plant_run
+        [ "$PR_RC" -eq 3 ] && [ $try -lt 3 ] || break
+        info "plant: run $try starved by the machine, trying again: $PR_WHY"
+        try=$((try + 1))
+    done
+    if [ "$PR_RC" -eq 1 ]; then
+        fail "plant-setup ($PR_WHY)"
+    elif [ "$PR_RC" -eq 3 ]; then
+        notrun "plant-stand-balanced-10s, plant-watchdog-balanced-stop, plant-estop-torque-off-fall: the machine starved the loop in all $try runs: $PR_WHY"
+    else
+        test_plant_stand
+        test_plant_watchdog_stop
+        test_plant_estop_fall
+    fi
+    info "plant: run $try, $(elapsed "$t0"); notes: $(grep -v 'summary' "$WORK/plant.err" | tr '\n' ';' | head -c 800)"
+    info "plant: $PR_SUM"
+}
+
+test_plant
