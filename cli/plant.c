@@ -194,11 +194,11 @@ static void hold_torque(plant_bus *b, int got, const plant_drive *d, uint32_t no
   if (!b->have_drive)
     return; /* 0 N*m until the first DriveTorque */
   b->since_drive++;
-  if (b->since_drive < PLANT_HOLD_TICKS) {
+  if (b->since_drive <= PLANT_HOLD_TICKS) {
     b->n.held++;
     return;
   }
-  b->n.lost_times += b->since_drive == PLANT_HOLD_TICKS;
+  b->n.lost_times += b->since_drive == PLANT_HOLD_TICKS + 1;
   b->n.lost++;
   b->torque_Nm = 0.0;
 }
@@ -224,6 +224,10 @@ static int send_samples(plant_bus *b, const sparky_full_state *x, uint32_t now_u
   if (can_sock_send(b->fd, &mi) != 0 || can_sock_send(b->fd, &mw) != 0)
     return -1;
   b->n.frames_out += 2;
+  const int64_t now_ns = mono_ns();
+  if (b->sent_ns != 0)
+    b->n.max_gap_s = fmax(b->n.max_gap_s, (double)(now_ns - b->sent_ns) * 1e-9);
+  b->sent_ns = now_ns;
   return 0;
 }
 
@@ -294,7 +298,11 @@ int plant_bus_sample(void *ctx, const sim_full_sample *s, double *torque_Nm, cha
   *torque_Nm = b->torque_Nm;
   b->n.late += late_ns > period_ns / 2;
   b->n.max_late_s = fmax(b->n.max_late_s, (double)late_ns * 1e-9);
-  if (late_ns > period_ns) {
+  /* Catching up after a stall, the ticks come faster than their period:
+   * the node gets no burst of stale samples, but never a gap longer than
+   * the stall either (only a tick within half a period of the last samples
+   * sent is skipped). */
+  if (b->sent_ns != 0 && mono_ns() - b->sent_ns < period_ns / 2) {
     b->n.missed++;
   } else if (send_samples(b, s->x, now_us) != 0) {
     snprintf(err, errlen, "t = %.6g s: sending the sensor frames failed (see above)", s->t_s);
@@ -317,23 +325,23 @@ void plant_bus_summary(const plant_bus *b, FILE *f) {
   long rej = 0;
   for (int i = 1; i < PLANT_REJ_COUNT; ++i)
     rej += n->rejects[i];
-  fprintf(f,
-          CLI_PROG ": plant: summary: node=%ld rate_hz=%g ticks=%ld late=%ld missed=%ld "
-                   "max_late_ms=%.3f work_mean_ms=%.3f work_max_ms=%.3f frames_out=%ld "
-                   "bad_samples=%ld drive_in=%ld rejects=%ld "
-                   "rej_format=%ld rej_dlc=%ld rej_range=%ld held=%ld lost=%ld lost_times=%ld "
-                   "idle=%ld active=%ld fault=%ld estop=%ld nonzero_idle=%ld nonzero_active=%ld "
-                   "nonzero_fault=%ld nonzero_estop=%ld age0=%ld age1=%ld age2=%ld age3plus=%ld "
-                   "hold_ticks=%ld\n",
-          b->node, b->rate_Hz, n->ticks, n->late, n->missed, n->max_late_s * 1e3,
-          n->ticks > 1 ? n->work_s * 1e3 / (double)(n->ticks - 1) : 0.0, n->max_work_s * 1e3,
-          n->frames_out, n->bad_samples, n->drive_in, rej, n->rejects[PLANT_REJ_FORMAT],
-          n->rejects[PLANT_REJ_DLC], n->rejects[PLANT_REJ_RANGE], n->held, n->lost, n->lost_times,
-          n->by_state[FW_STATE_IDLE], n->by_state[FW_STATE_ACTIVE], n->by_state[FW_STATE_FAULT],
-          n->by_state[FW_STATE_ESTOP], n->nonzero_state[FW_STATE_IDLE],
-          n->nonzero_state[FW_STATE_ACTIVE], n->nonzero_state[FW_STATE_FAULT],
-          n->nonzero_state[FW_STATE_ESTOP], n->age[0], n->age[1], n->age[2], n->age[3],
-          n->hold_ticks);
+  fprintf(
+      f,
+      CLI_PROG ": plant: summary: node=%ld rate_hz=%g ticks=%ld late=%ld missed=%ld "
+               "max_late_ms=%.3f work_mean_ms=%.3f work_max_ms=%.3f max_gap_ms=%.3f frames_out=%ld "
+               "bad_samples=%ld drive_in=%ld rejects=%ld "
+               "rej_format=%ld rej_dlc=%ld rej_range=%ld held=%ld lost=%ld lost_times=%ld "
+               "idle=%ld active=%ld fault=%ld estop=%ld nonzero_idle=%ld nonzero_active=%ld "
+               "nonzero_fault=%ld nonzero_estop=%ld age0=%ld age1=%ld age2=%ld age3plus=%ld "
+               "hold_ticks=%ld\n",
+      b->node, b->rate_Hz, n->ticks, n->late, n->missed, n->max_late_s * 1e3,
+      n->ticks > 1 ? n->work_s * 1e3 / (double)(n->ticks - 1) : 0.0, n->max_work_s * 1e3,
+      n->max_gap_s * 1e3, n->frames_out, n->bad_samples, n->drive_in, rej,
+      n->rejects[PLANT_REJ_FORMAT], n->rejects[PLANT_REJ_DLC], n->rejects[PLANT_REJ_RANGE], n->held,
+      n->lost, n->lost_times, n->by_state[FW_STATE_IDLE], n->by_state[FW_STATE_ACTIVE],
+      n->by_state[FW_STATE_FAULT], n->by_state[FW_STATE_ESTOP], n->nonzero_state[FW_STATE_IDLE],
+      n->nonzero_state[FW_STATE_ACTIVE], n->nonzero_state[FW_STATE_FAULT],
+      n->nonzero_state[FW_STATE_ESTOP], n->age[0], n->age[1], n->age[2], n->age[3], n->hold_ticks);
   if (n->drive_in == 0)
     fprintf(f,
             CLI_PROG ": plant: warning: no DriveTorque from node %ld: the torque stayed 0 N*m "

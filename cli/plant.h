@@ -12,8 +12,8 @@
  *   2. reads every DriveTorque of its node that came since the last tick
  *      (at most PLANT_RX_MAX frames a tick; the rest wait for the next);
  *   3. holds over [t_k, t_k+1) the newest DriveTorque's torque; when none
- *      came in this tick it holds the last one for up to PLANT_HOLD_TICKS
- *      ticks in all, then applies 0 N*m, as a drive whose command stopped
+ *      came in this tick it holds the last one through up to PLANT_HOLD_TICKS
+ *      such ticks, and from the next on applies 0 N*m, as a drive whose command stopped
  *      cuts its torque (counted: ticks held, ticks at 0 for a lost command,
  *      and how often the command was lost); before the first DriveTorque the
  *      torque is 0;
@@ -32,12 +32,13 @@
  * robot is released and the model runs in real time.  The state held is
  * the initial pose moved by one tick of free motion (a lean of phi0 grows
  * by phi0 (cosh(1 / (rate_Hz tau)) - 1), tau the fall's time constant).
- * A tick reached more than a period after its deadline (the process was
- * stopped: the next tick's deadline has passed too) sends nothing: the
- * model still integrates through it under the held torque, as the real
- * robot would move, but the node gets no burst of stale samples.  Such ticks
- * are counted as missed; ticks reached more than half a period late
- * (missed or not) as late.
+ * A tick reached late (the process was stopped, or the integration took
+ * longer than a period) sends at once; while the plant catches up, a tick
+ * reached within half a period of the last samples sent sends nothing (it
+ * is counted as missed): the model still integrates through it under the
+ * held torque, as the real robot would move, but the node gets no burst of
+ * stale samples and no gap longer than the stall.  Ticks reached more than
+ * half a period after their deadline are counted as late.
  *
  * The node's torque is computed from a sample the plant sent earlier: the
  * summary counts the applied torques by that sample's age in ticks (from
@@ -52,9 +53,11 @@
 #include "plant_frames.h"
 #include "sim_full.h"
 
-/** Ticks a torque is held without a new DriveTorque before the plant
- *  applies 0 N*m: the node's own freshness bound for sensor samples
- *  (docs/protocol.md, Sensors), the same on both sides of the loop. */
+/** Ticks without a new DriveTorque through which the plant holds the last
+ *  torque; in the next it applies 0 N*m.  The node's own freshness bound
+ *  for sensor samples (docs/protocol.md, Sensors: a part survives three
+ *  ticks without a sample and is stale in the fourth), the same on both
+ *  sides of the loop. */
 #define PLANT_HOLD_TICKS 3
 /** Most frames read in one tick (a flood cannot stall the loop). */
 #define PLANT_RX_MAX 256
@@ -65,13 +68,15 @@
 
 /** What the summary counts. */
 typedef struct plant_counts {
-  long ticks;                    /**< ticks taken (samples of the model) */
-  long late;                     /**< ticks reached more than half a period after their deadline */
-  long missed;                   /**< ticks reached more than a period late: nothing sent */
+  long ticks; /**< ticks taken (samples of the model) */
+  long late;  /**< ticks reached more than half a period after their deadline */
+  long
+      missed; /**< ticks that sent nothing, catching up: within half a period of the last samples sent */
   double max_late_s;             /**< the latest a tick was reached after its deadline */
   double work_s, max_work_s;     /**< the integration between ticks (from one tick's end to the
                                 next one's start): its sum and its largest */
   long frames_out;               /**< SensorImu and SensorWheel frames sent */
+  double max_gap_s;              /**< the longest time between two ticks' samples sent */
   long bad_samples;              /**< ticks with a signal sent as "no valid measurement" */
   long drive_in;                 /**< DriveTorque frames accepted */
   long rejects[PLANT_REJ_COUNT]; /**< DriveTorque frames rejected, by class */
@@ -97,6 +102,7 @@ typedef struct plant_bus {
   int started;       /**< the clock's origin is set */
   int64_t origin_ns; /**< CLOCK_MONOTONIC of tick 0 */
   int64_t done_ns;   /**< CLOCK_MONOTONIC at the end of the last tick */
+  int64_t sent_ns;   /**< CLOCK_MONOTONIC of the last samples sent (0 before) */
   double torque_Nm;  /**< the torque held */
   long since_drive;  /**< ticks since the last DriveTorque */
   int have_drive;    /**< a DriveTorque came */

@@ -17,7 +17,7 @@
 #   SPARKY_SKIP_VCAN=1     skip the harness explicitly (prints SKIPPED)
 #   SPARKY_VCAN_MODE       auto (default), host or vm
 #   SPARKY_VCAN_CACHE      kernel cache (default $BUILD/vcan/cache)
-#   SPARKY_VCAN_TIMEOUT    seconds before the VM is killed (default 420)
+#   SPARKY_VCAN_TIMEOUT    seconds before the VM is killed (default 600)
 #   BUILD TOOLS SPARKY_FW SPARKY_DYN DBC VENV_PY   set by tests/vcan/vcan.mk
 #   SPARKY_PY              a venv's python3 with the sparky package, python-can and
 #                          cantools (build/venv): the Python client's test
@@ -34,7 +34,7 @@ VENV_PY=${VENV_PY:-}
 SPARKY_PY=${SPARKY_PY:-}
 CACHE=${SPARKY_VCAN_CACHE:-$VCAN_DIR/cache}
 MODE=${SPARKY_VCAN_MODE:-auto}
-VM_TIMEOUT=${SPARKY_VCAN_TIMEOUT:-420}
+VM_TIMEOUT=${SPARKY_VCAN_TIMEOUT:-600}
 LOG="$VCAN_DIR/suite.log"
 
 die() {

@@ -28,11 +28,15 @@ PLANT_GAINS_R=${PLANT_GAINS_R:-10}
 PLANT_BAND_RAD=${PLANT_BAND_RAD:-0.02}
 PLANT_DRIFT_M=${PLANT_DRIFT_M:-0.05}
 PLANT_STOP_MPS=${PLANT_STOP_MPS:-0.02}
+# The balanced stop decelerates on the ramp ctrl_accel_max: the robot
+# leans back to brake, so its band is wider, well short of the fall.
+PLANT_STOP_BAND_RAD=${PLANT_STOP_BAND_RAD:-0.15}
 PLANT_DRIVE_MPS=0.3
 PLANT_PHI0=0.01
-# The fall: beyond 0.5 rad, short of the lean at which the hand (in the
-# source's pose, the full model's start) would reach the floor.
-PLANT_FALL_RAD=0.5
+# The fall: beyond 0.3 rad, short of the lean (0.51 rad) at which the
+# hand (in the source's pose, the full model's start) would reach the
+# floor and the full model end.
+PLANT_FALL_RAD=0.3
 PLANT_WATCHDOG_S=0.5
 PLANT_HOLD_S=4
 PLANT_DURATION_S=40
@@ -122,22 +126,22 @@ plant_run() {
     plant_stop_node
     PR_SUM=$(grep 'plant: summary:' "$WORK/plant.err")
     PR_RC=0
-    # A sensor fault (FaultBits bit 4) with the plant itself stopped for 2
-    # of the node's 3 stale ticks (the rest of the bound goes to the
-    # delivery and the node's own tick, which the same VM delays), or the
-    # host stopped for the watchdog, is the machine's: the test's
+    # A sensor fault (FaultBits bit 4) after the plant itself went 2 of the
+    # node's 3 stale ticks without sending (max_gap_ms; the third goes to
+    # the delivery and the node's own tick, which the same VM delays), or
+    # with the host stopped for the watchdog, is the machine's: the test's
     # precondition did not hold.  A sensor fault without is a failure.
-    late=$(field max_late_ms "$PR_SUM")
+    late=$(field max_gap_ms "$PR_SUM")
     bound=$(awk -v r="$PLANT_RATE" 'BEGIN { print 2000 / r }')
     sensor=$(awk -v b="$(field FaultBits "$PR_HB")" 'BEGIN { print (int(b / 16) % 2) }')
     if [ "$PR_HOST" -eq 3 ] || { [ "$sensor" = 1 ] && awk -v l="${late:-0}" -v b="$bound" 'BEGIN { exit !(l + 0 >= b + 0) }'; }; then
         PR_RC=3
-        PR_WHY="host rc=$PR_HOST ($(tr '\n' ';' < "$WORK/plant-host.out")); plant max late ${late:-?} ms (at least $bound ms: 2 ticks), node's FaultBits $(field FaultBits "$PR_HB")"
+        PR_WHY="host rc=$PR_HOST ($(tr '\n' ';' < "$WORK/plant-host.out")); plant's longest gap between samples ${late:-?} ms (at least $bound ms: 2 ticks), node's FaultBits $(field FaultBits "$PR_HB")"
     fi
 }
 
 plant_figures() {
-    echo "loop at $PLANT_RATE Hz (node and plant; 1 kHz is not held in this emulated VM, see README; gains --r $PLANT_GAINS_R, delay margin $(sed -n 's/.*delay margin \([0-9.e-]*\) s.*/\1/p' "$WORK/plant-gains.txt") s); plant: ticks=$(field ticks "$PR_SUM") late=$(field late "$PR_SUM") missed=$(field missed "$PR_SUM") max_late_ms=$(field max_late_ms "$PR_SUM") frames_out=$(field frames_out "$PR_SUM") drive_in=$(field drive_in "$PR_SUM") rejects=$(field rejects "$PR_SUM") held=$(field held "$PR_SUM") lost=$(field lost "$PR_SUM") work_mean_ms=$(field work_mean_ms "$PR_SUM") work_max_ms=$(field work_max_ms "$PR_SUM") age1=$(field age1 "$PR_SUM") age2=$(field age2 "$PR_SUM") age3plus=$(field age3plus "$PR_SUM")"
+    echo "loop at $PLANT_RATE Hz (node and plant; 1 kHz is not held in this emulated VM, see README; gains --r $PLANT_GAINS_R, delay margin $(sed -n 's/.*delay margin \([0-9.e-]*\) s.*/\1/p' "$WORK/plant-gains.txt") s); plant: ticks=$(field ticks "$PR_SUM") late=$(field late "$PR_SUM") missed=$(field missed "$PR_SUM") max_late_ms=$(field max_late_ms "$PR_SUM") max_gap_ms=$(field max_gap_ms "$PR_SUM") frames_out=$(field frames_out "$PR_SUM") drive_in=$(field drive_in "$PR_SUM") rejects=$(field rejects "$PR_SUM") held=$(field held "$PR_SUM") lost=$(field lost "$PR_SUM") work_mean_ms=$(field work_mean_ms "$PR_SUM") work_max_ms=$(field work_max_ms "$PR_SUM") age1=$(field age1 "$PR_SUM") age2=$(field age2 "$PR_SUM") age3plus=$(field age3plus "$PR_SUM")"
 }
 
 # (1) Standing balanced for 10 s at 0 m/s from the release (t = 0).
@@ -177,12 +181,12 @@ test_plant_watchdog_stop() {
     v_before=$4
     set -- $(csv_window "$tf" "$te")
     nz=$(field nonzero_fault "$PR_SUM")
-    ok=$(awk -v m="$1" -v v="$4" -v vb="$v_before" -v bm="$PLANT_BAND_RAD" -v bs="$PLANT_STOP_MPS" -v nz="${nz:-0}" \
+    ok=$(awk -v m="$1" -v v="$4" -v vb="$v_before" -v bm="$PLANT_STOP_BAND_RAD" -v bs="$PLANT_STOP_MPS" -v nz="${nz:-0}" \
         -v want="$PLANT_DRIVE_MPS" 'BEGIN { if (v < 0) v = -v; print (m <= bm && v <= bs && vb >= want / 2 && nz > 0) ? 1 : 0 }')
     if [ "$ok" = 1 ] && [ "$bits" = 1 ]; then
-        pass "$name (Commands stopped at $PLANT_DRIVE_MPS m/s; fault watchdog at t = $tf s (Heartbeat FaultBits $bits), v $v_before m/s before; balanced stop for $(awk -v a="$tf" -v b="$te" 'BEGIN { printf "%.2f", b - a }') s: largest |pitch| $1 rad (band $PLANT_BAND_RAD), travel $(awk -v l="$2" -v h="$3" 'BEGIN { printf "%.3f", h - l }') m, |v| $4 m/s at the Estop (at most $PLANT_STOP_MPS); $nz DriveTorques in FAULT not 0 (balancing))"
+        pass "$name (Commands stopped at $PLANT_DRIVE_MPS m/s; fault watchdog at t = $tf s (Heartbeat FaultBits $bits), v $v_before m/s before; balanced stop for $(awk -v a="$tf" -v b="$te" 'BEGIN { printf "%.2f", b - a }') s: largest |pitch| $1 rad (band $PLANT_STOP_BAND_RAD), travel $(awk -v l="$2" -v h="$3" 'BEGIN { printf "%.3f", h - l }') m, |v| $4 m/s at the Estop (at most $PLANT_STOP_MPS); $nz DriveTorques in FAULT not 0 (balancing))"
     else
-        fail "$name (fault at t = $tf s, FaultBits '${bits:-?}' (want 1: watchdog); v before $v_before m/s (want about $PLANT_DRIVE_MPS); largest |pitch| $1 rad (band $PLANT_BAND_RAD); v at the Estop $4 m/s (at most $PLANT_STOP_MPS); non-zero torques in FAULT ${nz:-?}; $(plant_figures))"
+        fail "$name (fault at t = $tf s, FaultBits '${bits:-?}' (want 1: watchdog); v before $v_before m/s (want about $PLANT_DRIVE_MPS); largest |pitch| $1 rad (band $PLANT_STOP_BAND_RAD); v at the Estop $4 m/s (at most $PLANT_STOP_MPS); non-zero torques in FAULT ${nz:-?}; $(plant_figures))"
     fi
 }
 
@@ -198,7 +202,7 @@ test_plant_estop_fall() {
     nz=$(field nonzero_estop "$PR_SUM")
     fall=$(sed -n 's/^sparky-dyn: plant: event fall: the robot fell at t = \([0-9.]*\) s.*/\1/p' "$WORK/plant.err")
     ok=$(awk -v t="$tq" -v nz="${nz:-1}" -v f="${fall:-0}" -v e="${te:-1e9}" -v rc="$PR_PLANT" \
-        'BEGIN { print (t == "0.00" || t == "-0.00") && nz == 0 && f > e && rc == 1 ? 1 : 0 }')
+        'BEGIN { ok = (t == "0.00" || t == "-0.00") && nz == 0 && f + 0 > e + 0 && rc == 1; print ok ? 1 : 0 }')
     if [ "$ok" = 1 ] && [ "$PR_ESTOP" -eq 0 ]; then
         pass "$name (Estop at t = $te s: DriveTorque $tq N*m in that tick (before: $before N*m), no torque in ESTOP after ($(field estop "$PR_SUM") DriveTorques, 0 not 0); the plant reports the fall at t = $fall s, $(awk -v a="$te" -v b="$fall" 'BEGIN { printf "%.2f", b - a }') s later, exit status $PR_PLANT; $(plant_figures))"
     else
