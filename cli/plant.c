@@ -239,6 +239,9 @@ static int hold(plant_bus *b, const sim_full_sample *smp, char *err, size_t errl
   const int64_t start_ns = mono_ns();
   for (int64_t due_ns = start_ns;; due_ns += period_ns) {
     sleep_until(due_ns);
+    const int64_t now_ns = mono_ns();
+    if (now_ns - due_ns > period_ns)
+      due_ns = now_ns; /* stopped for longer than a tick: the held pose, no burst */
     const double t_s = (double)(due_ns - start_ns) * 1e-9;
     plant_drive d;
     if (read_drives(b, t_s, &d, err, errlen) < 0 ||
