@@ -25,6 +25,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import math
 import struct
 import threading
@@ -35,6 +36,7 @@ from importlib import resources
 from typing import Any, NamedTuple
 
 import can
+from can.interfaces.socketcan import SocketcanBus
 import cantools
 import numpy as np
 
@@ -258,11 +260,14 @@ class Node:
 
     Notes
     -----
-    The Node reads the bus while it waits for an answer and drops the frames
-    that are not that answer; iterate :meth:`telemetry` for the stream.
-    Before each request it also drops the frames already queued on the bus:
-    none of them can be the answer, and on a SocketCAN socket whose receive
-    queue a slow host let fill, the kernel would drop the answer instead.
+    While the Node waits for an answer it listens to that frame alone: it
+    sets the bus's filters to it (in the kernel on SocketCAN) and restores
+    them after, and it drops what was queued before its request.  The
+    other frames of that time are not delivered; iterate :meth:`telemetry`
+    for the stream.  Filtering matters on a real bus: a node sends about a
+    thousand frames a second, more than a slow Python host reads, and a
+    SocketCAN socket whose queue is full drops what comes next, the answer
+    included.
     """
 
     def __init__(self, bus: can.BusABC, node_id: int, *, timeout: float = 0.5) -> None:
@@ -293,12 +298,37 @@ class Node:
             if self.bus.recv(timeout=0.0) is None:
                 return
 
-    def _request(self, message: str, signals: Mapping[str, Any]) -> None:
-        """Send a frame that the node answers: the queue dropped first."""
-        self._drop_queued()
-        self._send(message, signals)
+    @contextlib.contextmanager
+    def _listening(self, *messages: str) -> Iterator[None]:
+        """On SocketCAN, the kernel's filters set to this node's `messages`
+        for the block (elsewhere the waiting loop's own test is the filter:
+        python-can's software filter would end a zero timeout at the first
+        frame it drops)."""
+        if not isinstance(self.bus, SocketcanBus):
+            yield
+            return
+        saved = self.bus.filters
+        self.bus.set_filters([{"can_id": frame_id(self.node_id, m), "can_mask": 0x7FF,
+                               "extended": False} for m in messages])
+        try:
+            yield
+        finally:
+            self.bus.set_filters(saved)
+
+    def _exchange(self, message: str, signals: Mapping[str, Any], answer: str, match: Any = None,
+                  timeout: float | None = None) -> dict[str, Any]:
+        """Send `message` and return its `answer` (that `match` accepts)."""
+        with self._listening(answer):
+            self._drop_queued()
+            self._send(message, signals)
+            return self._next(answer, match, timeout)
 
     def _wait(self, message: str, match: Any = None, timeout: float | None = None) -> dict[str, Any]:
+        """The next frame `message` of this node (that `match` accepts)."""
+        with self._listening(message):
+            return self._next(message, match, timeout)
+
+    def _next(self, message: str, match: Any, timeout: float | None) -> dict[str, Any]:
         """The next frame `message` of this node (that `match` accepts), decoded."""
         fid = frame_id(self.node_id, message)
         msg = database().get_message_by_name(message)
@@ -336,11 +366,15 @@ class Node:
             signals["AccelSetpoint" if mode == 2 else "TorqueSetpoint"] = setpoint
             signals["Theta"] = theta
             signals["Phi"] = phi
-        (self._request if wait_reply else self._send)("Command", signals)
-        self._seq = seq
-        if wait_reply:
-            return self._wait("TelemetryTorque", lambda d: d["CmdSeqEcho"] == seq)
-        return seq
+        if not wait_reply:
+            self._send("Command", signals)
+            self._seq = seq
+            return seq
+        with self._listening("TelemetryTorque"):
+            self._drop_queued()
+            self._send("Command", signals)
+            self._seq = seq
+            return self._next("TelemetryTorque", lambda d: d["CmdSeqEcho"] == seq, None)
 
     def command_torque(self, torque: float, theta: float = math.pi / 2, phi: float = 0.0,
                        direction: str = "forward", mode: str = "push",
@@ -393,8 +427,9 @@ class Node:
 
     def rejects(self, timeout: float | None = None) -> dict[str, int]:
         """The node's rejected frames by class (RejectTotalsA/B of the next heartbeat group)."""
-        a = self._wait("RejectTotalsA", timeout=timeout)
-        b = self._wait("RejectTotalsB", timeout=timeout)
+        with self._listening("RejectTotalsA", "RejectTotalsB"):  # one group's pair
+            a = self._next("RejectTotalsA", None, timeout)
+            b = self._next("RejectTotalsB", None, timeout)
         both = {**a, **b}
         names = {"dlc": "RejDlc", "unknown_id": "RejUnknownId", "format": "RejFormat",
                  "not_finite": "RejNotFinite", "range": "RejRange", "state": "RejState",
@@ -403,8 +438,7 @@ class Node:
 
     def version(self) -> Version:
         """VersionGet, and the node's Version."""
-        self._request("VersionGet", {"Token": self._next_token()})
-        d = self._wait("Version")
+        d = self._exchange("VersionGet", {"Token": self._next_token()}, "Version")
         return Version((int(d["ProtocolMajor"]), int(d["ProtocolMinor"])),
                        (int(d["FirmwareMajor"]), int(d["FirmwareMinor"]),
                         int(d["FirmwarePatch"])), int(d["BuildId"]))
@@ -419,12 +453,12 @@ class Node:
 
     def _param(self, d: ParamDesc, write: bool, value: float = 0.0) -> float:
         token = self._next_token()
+        signals: dict[str, Any] = {"ParamId": d.id, "Token": token}
         if write:
-            self._request("ParamSet", {"ParamId": d.id, "Token": token, "Value": value})
-        else:
-            self._request("ParamGet", {"ParamId": d.id, "Token": token})
+            signals["Value"] = value
         try:
-            r = self._wait("ParamReply", lambda x: x["Token"] == token and x["ParamId"] == d.id)
+            r = self._exchange("ParamSet" if write else "ParamGet", signals, "ParamReply",
+                               lambda x: x["Token"] == token and x["ParamId"] == d.id)
         except NodeTimeout:
             raise NodeTimeout(f"param {'set' if write else 'get'}: no ParamReply for {d.name} "
                               f"from node {self.node_id} within {self.timeout:g} s") from None
@@ -517,11 +551,11 @@ class Node:
     def _store(self, op: str, timeout: float | None) -> Stored:
         token = self._next_token()
         code = _STORE_OPS[op]
-        self._request("ParamSave" if op == "save" else "ParamErase", {"Token": token})
         wait = STORE_TIMEOUT_S if timeout is None else float(timeout)
         try:
-            r = self._wait("ParamStoreReply", lambda x: x["Token"] == token and x["Op"] == code,
-                           timeout=wait)
+            r = self._exchange("ParamSave" if op == "save" else "ParamErase", {"Token": token},
+                               "ParamStoreReply",
+                               lambda x: x["Token"] == token and x["Op"] == code, timeout=wait)
         except NodeTimeout:
             raise NodeTimeout(f"param {op}: no ParamStoreReply from node {self.node_id} within "
                               f"{wait:g} s") from None
