@@ -29,7 +29,7 @@ START_TEST(test_margins) {
   rng r;
   rng_init(&r, 51);
   long n = 0;
-  for (int i = 0; i < 10000; ++i) {
+  for (int i = 0; i < SAMPLES(10000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -100,7 +100,7 @@ START_TEST(test_margins) {
       }
     }
   }
-  ck_assert_int_gt(n, 50000);
+  ck_assert_int_gt(n, SAMPLES(50000));
 }
 END_TEST
 

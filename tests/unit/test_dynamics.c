@@ -6,7 +6,7 @@
 
 #include "testutil.h"
 
-#define N_RANDOM 20000
+#define N_RANDOM SAMPLES(20000)
 
 static const sparky_direction DIRS[3] = {SPARKY_DIR_BACKWARD, SPARKY_DIR_REST, SPARKY_DIR_FORWARD};
 
@@ -179,7 +179,7 @@ END_TEST
 START_TEST(test_linearize_consistency) {
   rng r;
   rng_init(&r, 32);
-  for (int i = 0; i < 5000; ++i) {
+  for (int i = 0; i < SAMPLES(5000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -409,7 +409,7 @@ END_TEST
 START_TEST(test_limit_frictionless) {
   rng r;
   rng_init(&r, 36);
-  for (int i = 0; i < 5000; ++i) {
+  for (int i = 0; i < SAMPLES(5000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -437,7 +437,7 @@ END_TEST
 START_TEST(test_limit_rest) {
   rng r;
   rng_init(&r, 37);
-  for (int i = 0; i < 5000; ++i) {
+  for (int i = 0; i < SAMPLES(5000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -469,7 +469,7 @@ START_TEST(test_directions) {
   rng r;
   rng_init(&r, 38);
   long n = 0;
-  for (int i = 0; i < 5000; ++i) {
+  for (int i = 0; i < SAMPLES(5000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -490,7 +490,7 @@ START_TEST(test_directions) {
       n++;
     }
   }
-  ck_assert_int_gt(n, 1000);
+  ck_assert_int_gt(n, SAMPLES(1000));
 }
 END_TEST
 

@@ -47,7 +47,7 @@ START_TEST(test_torque_range) {
   rng r;
   rng_init(&r, 61);
   long feasible = 0, infeasible = 0, scanned_empty = 0;
-  for (int i = 0; i < 6000; ++i) {
+  for (int i = 0; i < SAMPLES(6000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -130,8 +130,8 @@ START_TEST(test_torque_range) {
       "torque range (%s): %ld feasible intervals checked inside and just outside, %ld infeasible "
       "(%ld valid ones confirmed by a 401-point scan)\n",
       PRECISION_NAME, feasible, infeasible, scanned_empty);
-  ck_assert_int_gt(feasible, 500);
-  ck_assert_int_gt(scanned_empty, 100);
+  ck_assert_int_gt(feasible, SAMPLES(500));
+  ck_assert_int_gt(scanned_empty, SAMPLES(100));
 }
 END_TEST
 
@@ -177,7 +177,7 @@ START_TEST(test_envelope_best) {
   rng r;
   rng_init(&r, 62);
   long feasible = 0, scanned = 0, bound = 0;
-  for (int i = 0; i < 4000; ++i) {
+  for (int i = 0; i < SAMPLES(4000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -260,8 +260,8 @@ START_TEST(test_envelope_best) {
   printf("envelope (%s): %ld feasible cases, %ld feasible scan points none better than the "
          "envelope; %ld named limits binding at the optimum\n",
          PRECISION_NAME, feasible, scanned, bound);
-  ck_assert_int_gt(feasible, 300);
-  ck_assert_int_gt(bound, 200);
+  ck_assert_int_gt(feasible, SAMPLES(300));
+  ck_assert_int_gt(bound, SAMPLES(200));
 }
 END_TEST
 

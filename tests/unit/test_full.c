@@ -600,7 +600,7 @@ END_TEST
 START_TEST(test_full_random_finite) {
   rng r;
   rng_init(&r, 0xf013);
-  for (int i = 0; i < 20000; ++i) {
+  for (int i = 0; i < SAMPLES(20000); ++i) {
     sparky_params p;
     random_params(&r, &p);
     sparky_body_params b;

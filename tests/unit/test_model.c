@@ -334,7 +334,7 @@ START_TEST(test_model_forward_agrees) {
   rng_init(&r, 93);
   long n = 0, banded = 0;
   ld worst = 0.0L;
-  for (int i = 0; i < 30000; ++i) {
+  for (int i = 0; i < SAMPLES(30000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);
@@ -417,7 +417,7 @@ START_TEST(test_model_forward_agrees) {
          "%ld with a "
          "flag differing at a margin within rounding of 0\n",
          PRECISION_NAME, n, worst, AGREE_REL, banded);
-  ck_assert_int_gt(n, 20000);
+  ck_assert_int_gt(n, SAMPLES(20000));
 }
 END_TEST
 
@@ -674,7 +674,7 @@ START_TEST(test_linear_evaluate_n_identical) {
   sparky_real t[NT];
   long count = 0;
   const long *flagged = evaluate_n_flagged;
-  for (int i = 0; i < 2000; ++i) {
+  for (int i = 0; i < SAMPLES(2000); ++i) {
     sparky_params p;
     sparky_input in;
     random_params(&r, &p);

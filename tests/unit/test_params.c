@@ -403,7 +403,7 @@ START_TEST(test_check_matches_reference) {
   /* several fields at once, drawn at random from the edge values */
   rng r;
   rng_init(&r, 29);
-  for (int i = 0; i < 200000; ++i) {
+  for (int i = 0; i < SAMPLES(200000); ++i) {
     sparky_params p = valid();
     unsigned n = 1u + rng_below(&r, 4u);
     for (unsigned j = 0; j < n; ++j) {

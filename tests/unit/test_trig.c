@@ -32,14 +32,14 @@ START_TEST(test_trig_domain) {
   trig_err e = {0.0, 0.0, 0.0, 0.0};
   const double X = SPARKY_TRIG_MAX_RAD;
   /* a uniform grid over the whole domain */
-  const long n = 400000;
+  const long n = SAMPLES(400000);
   for (long i = 0; i <= n; ++i) {
     measure(R(-X + 2.0 * X * (double)i / (double)n), &e);
   }
   /* random points, and a dense look at small arguments */
   rng r;
   rng_init(&r, 21);
-  for (int i = 0; i < 200000; ++i) {
+  for (int i = 0; i < SAMPLES(200000); ++i) {
     measure(R(rng_uniform(&r, -X, X)), &e);
     measure(R(rng_uniform(&r, -4.0, 4.0)), &e);
   }
@@ -96,7 +96,7 @@ START_TEST(test_trig_identities) {
   rng r;
   rng_init(&r, 22);
   const double X = SPARKY_TRIG_MAX_RAD;
-  for (int i = 0; i < 200000; ++i) {
+  for (int i = 0; i < SAMPLES(200000); ++i) {
     sparky_real x = R(rng_uniform(&r, -X, X));
     sparky_real s, c, sn, cn;
     sparky_sincos(x, &s, &c);

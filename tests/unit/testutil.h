@@ -61,6 +61,23 @@ double rng_log_uniform(rng *r, double lo, double hi);
 /** Uniform integer in [0, n). */
 unsigned rng_below(rng *r, unsigned n);
 
+/* ---- sample sizes ---- */
+
+/* The number of cases of a long random or grid sweep: n, or n divided by
+ * TEST_SAMPLE_DIVISOR where unit.mk defines it (the build under
+ * AddressSanitizer + UndefinedBehaviorSanitizer, SANITIZE=1).  The plain
+ * pass judges the numbers over the full sample; the sanitized pass runs the
+ * same tests, with the same generators and the same assertions, to find
+ * memory errors and undefined behaviour on the paths they take, and the
+ * sanitizers multiply the cost of every case.  Its smaller sample takes
+ * every path through lib/ that the full one takes (`make
+ * unit-sample-coverage` checks it).  Counts a sweep asserts scale with it:
+ * SAMPLES(n) of the full sample's threshold. */
+#ifndef TEST_SAMPLE_DIVISOR
+#define TEST_SAMPLE_DIVISOR 1
+#endif
+#define SAMPLES(n) ((n) / TEST_SAMPLE_DIVISOR)
+
 /* ---- random physical cases ---- */
 
 /** A valid parameter set with plausible values (ranges in testutil.c):

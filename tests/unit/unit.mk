@@ -2,6 +2,8 @@
 # against libsparky (double) and, with -DSPARKY_SINGLE, libsparky_f32 (float).
 #
 #   make check-unit     run both (Check prints a summary per precision)
+#   make unit-sample-coverage  the sanitized pass's smaller sample reaches
+#                       every line and branch the full one does (below)
 #   make check-lib-symbols  the archives' and shared libraries' symbols
 #                       (tests/unit/lib_symbols.sh) (CHECK_TARGETS)
 #
@@ -19,6 +21,17 @@ UNIT_SRC := $(wildcard tests/unit/*.c)
 UNIT_CHECK_CFLAGS := $(shell pkg-config --cflags check 2>/dev/null)
 UNIT_CHECK_LIBS := $(shell pkg-config --libs check 2>/dev/null || echo -lcheck)
 UNIT_CFLAGS := $(CFLAGS_COMMON) -Ilib/include -Itests/unit $(UNIT_CHECK_CFLAGS)
+# The long sweeps' sample under the sanitizers: a tenth (testutil.h,
+# SAMPLES).  The sanitizers look for memory errors and undefined behaviour
+# on the paths the tests take; `make unit-sample-coverage` checks, suite by
+# suite and in both precisions, that the tenth executes every line and takes
+# every branch of lib/src that the full sample does (gcov's counts of two
+# --coverage builds compared: tests/unit/sample_coverage.py).  What the
+# sweeps count (flags raised, constraints that bind, cases checked) stays
+# asserted, the thresholds scaled.  Run it when a sweep or lib/ changes.
+UNIT_SAN_SAMPLE_DIVISOR := 10
+UNIT_SAMPLE_DIVISOR ?= $(if $(filter 1,$(SANITIZE)),$(UNIT_SAN_SAMPLE_DIVISOR),1)
+UNIT_CFLAGS += -DTEST_SAMPLE_DIVISOR=$(UNIT_SAMPLE_DIVISOR)
 
 UNIT_OBJ_D := $(patsubst tests/unit/%.c,$(OBJ)/tests/unit/d/%.o,$(UNIT_SRC))
 UNIT_OBJ_F := $(patsubst tests/unit/%.c,$(OBJ)/tests/unit/f/%.o,$(UNIT_SRC))
@@ -50,6 +63,10 @@ check-unit: $(UNIT_BIN_D) $(UNIT_BIN_F)
 	$(UNIT_BIN_F) || rc=1; \
 	exit $$rc
 CHECK_TARGETS += check-unit
+
+.PHONY: unit-sample-coverage
+unit-sample-coverage:
+	@python3 tests/unit/sample_coverage.py $(BUILD)/sample-coverage $(UNIT_SAN_SAMPLE_DIVISOR)
 
 # Both precisions link into one program; each exports exactly sparky.h's API.
 .PHONY: check-lib-symbols
