@@ -752,6 +752,23 @@ static int reached_at_rest(double rate, double acc, double tol_acc, double tol_p
   return rate >= 0.0 && acc < -tol_acc && rate * rate <= 2.0 * 10.0 * tol_pos * -acc;
 }
 
+/* -v: a contact reached at rest (reached_at_rest), its normal velocity
+ * projected to zero. */
+static void note_at_rest(const full_run *r, double t, int hand, double rate) {
+  if (r->c->verbose)
+    fprintf(stderr,
+            CLI_PROG ": simulate: t=%.9g s: %s reached at rest (opening at %.3g %s by the "
+                     "integration, its acceleration closing it: projected to 0)\n",
+            t, hand ? "the hand's gap" : "the box's tilt", rate, hand ? "m/s" : "rad/s");
+}
+
+/* The hand's mode on reaching the face at rest: sliding the way it moves
+ * along the face, else sticking. */
+static int32_t hand_on_face(const full_run *r, const sparky_full_result *f) {
+  const double tv = 10 * r->tol.vel;
+  return f->h_dot_mps > tv ? 1 : (f->h_dot_mps < -tv ? -1 : SPARKY_HAND_STICK);
+}
+
 /* At a falling gap or tilt root where the hand or the landing box is
  * reached at rest (reached_at_rest): its normal velocity projected to zero
  * (the flight within the tolerance and the plastic impact ending it, taken
@@ -761,7 +778,7 @@ static int reach_at_rest(const full_run *r, double t, sparky_full_state *x,
                          const sparky_full_result *f, const int *rr) {
   const tols *tl = &r->tol;
   sparky_full_mode md = r->mode;
-  const double tv = 10 * tl->vel, s = (double)md.support;
+  const double s = (double)md.support;
   const double gap_rate = (double)f->gap_dot_mps, tilt_rate = s * x->beta_dot_radps;
   const int hand = md.hand == SPARKY_HAND_SEPARATED && rr[6] != 0 &&
                    reached_at_rest(gap_rate, f->gap_dd_mps2, tl->acc, tl->pos);
@@ -769,18 +786,56 @@ static int reach_at_rest(const full_run *r, double t, sparky_full_state *x,
                    reached_at_rest(tilt_rate, s * f->beta_dd_radps2, tl->acc, tl->ang);
   if (!hand && !land)
     return 0;
-  if (hand) /* sliding the way the hand moves along the face, else sticking */
-    md.hand = f->h_dot_mps > tv ? 1 : (f->h_dot_mps < -tv ? -1 : SPARKY_HAND_STICK);
+  if (hand)
+    md.hand = hand_on_face(r, f);
   if (land)
     md.support = SPARKY_SUPPORT_FLAT;
   project(r, t, x, &md);
-  if (r->c->verbose)
-    fprintf(stderr,
-            CLI_PROG ": simulate: t=%.9g s: %s reached at rest (opening at %.3g %s by the "
-                     "integration, its acceleration closing it: projected to 0)\n",
-            t, hand ? "the hand's gap" : "the box's tilt", hand ? gap_rate : tilt_rate,
-            hand ? "m/s" : "rad/s");
+  note_at_rest(r, t, hand, hand ? gap_rate : tilt_rate);
   return 1;
+}
+
+/* Where mode md, chosen at x, leaves a contact at its closing root (a
+ * separated hand at the face, within its height; a tipping box at
+ * beta = 0) opening so slowly that its acceleration in md closes it again
+ * within its position tolerance (reached_at_rest): an impact let the
+ * contact go, then another event (the wheels' slip stopping) turned its
+ * acceleration.  Its margin starts at its root, so that return would
+ * cross no root: the hand would pass into the box unseen.  Such a
+ * contact is reached at rest there: x projected onto md with it closed.
+ * Returns 1 when x was projected. */
+static int settle_at_rest(const full_run *r, double t, sparky_full_state *x,
+                          const sparky_full_mode *md) {
+  const tols *tl = &r->tol;
+  sparky_full_result f;
+  (void)evaluate_at(r, t, t, x, md, &f); /* flags: the mode's choice checked them */
+  const double s = (double)md->support;
+  const double gap_rate = (double)f.gap_dot_mps, tilt_rate = s * x->beta_dot_radps;
+  const int hand = md->hand == SPARKY_HAND_SEPARATED && fabs(f.gap_m) <= 10 * tl->pos &&
+                   fabs(f.h_m) <= (double)r->m.base.half_ey_m &&
+                   reached_at_rest(gap_rate, f.gap_dd_mps2, tl->acc, tl->pos);
+  const int land = md->support != 0 && fabs(x->beta_rad) <= 10 * tl->ang &&
+                   reached_at_rest(tilt_rate, s * f.beta_dd_radps2, tl->acc, tl->ang);
+  if (!hand && !land)
+    return 0;
+  sparky_full_mode contact = *md;
+  if (hand)
+    contact.hand = hand_on_face(r, &f);
+  if (land)
+    contact.support = SPARKY_SUPPORT_FLAT;
+  project(r, t, x, &contact);
+  note_at_rest(r, t, hand, hand ? gap_rate : tilt_rate);
+  return 1;
+}
+
+/* The mode at x (choose_mode), where it would leave a contact to close
+ * again unseen first settling it (settle_at_rest) and choosing again. */
+static int choose_at_rest(const full_run *r, double t, sparky_full_state *x,
+                          sparky_full_mode *out) {
+  const int got = choose_mode(r, t, x, out);
+  if (got != 1 || !settle_at_rest(r, t, x, out))
+    return got;
+  return choose_mode(r, t, x, out);
 }
 
 static uint32_t failing_margins(const full_run *r, const sparky_full_result *f);
@@ -875,7 +930,7 @@ static int on_root(full_run *r, double t, double *y, const int *rr, char *err, s
     return 1;
   }
   sparky_full_mode next;
-  const int got = choose_mode(r, t, &x, &next);
+  const int got = choose_at_rest(r, t, &x, &next);
   if (got != 1) {
     no_mode_end(r, t, &x, got, root_event(rr), err, errlen);
     return 1;
@@ -1104,10 +1159,11 @@ static int at_knot(full_run *r, double t, double *y, char *err, size_t errlen) {
   if (r->cfg->source == SIM_TRACK_PROFILE)
     reference(r->cfg, t, t, &v_ref, &a_ref);
   const int plan_rest = v_ref == 0.0 && aim_at(r, &x).floor == 0;
-  if (!plan_rest && admissible(r, &f, &x, &r->mode) && consistent(r, &f, &x, &r->mode))
+  if (!plan_rest && admissible(r, &f, &x, &r->mode) && consistent(r, &f, &x, &r->mode) &&
+      !settle_at_rest(r, t, &x, &r->mode))
     return 0;
   sparky_full_mode next;
-  const int got = choose_mode(r, t, &x, &next);
+  const int got = choose_at_rest(r, t, &x, &next);
   if (got != 1) {
     no_mode_end(r, t, &x, got, "a profile knot", err, errlen);
     return 1;

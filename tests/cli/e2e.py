@@ -3204,6 +3204,25 @@ def test_simulate_full_landing(d):
           % (rc, events, err.strip()[-300:]))
 
 
+def test_simulate_full_reclose(d):
+    """simulate --model full: a box landing under the hand whose impact lets
+    the hand go with the wheels slipping; the slip stops within a
+    microsecond and the hand's gap, opened by less than its tolerance,
+    closes again: the contact is reached at rest there (-v says so), not
+    crossed without an impact (the hand inside the box, exit 5)."""
+    o = os.path.join(d, "full-reclose.csv")
+    rc, out, err = run(["simulate", "--model", "full", "--theta", "1.23", "--phi", "0", "--v0", "0.065",
+                        "--phi-rate0", "-0.03", "--box-tilt0", "3e-5", "--box-tilt-rate0", "0.042", "--box-v0", "0.055",
+                        "--torque", "-5", "--set", "mu3=0.52", "--duration", "0.05", "-v", "-o", o])
+    rows = list(csv.DictReader(open(o))) if os.path.exists(o) else []
+    landing = [r for r in rows if r["event"] == "impact" and r["box"] == "flat"]
+    inside = [(r["t"], r["gap"]) for r in rows if r["hand"] == "separated" and float(r["gap"]) < -1e-8]
+    check(rc == 0 and rows and abs(float(rows[-1]["t"]) - 0.05) < 1e-12 and landing and not inside
+          and "the hand's gap reached at rest" in err and not full_rows_consistent(rows),
+          "simulate --model full: the hand let go by a landing and closing again at once is in contact, "
+          "not inside the box (%d %s %r)" % (rc, inside[:3], err.strip()[-300:]))
+
+
 def test_simulate_full_bounce(d):
     """simulate --model full --restitution: a landing box bounces back onto
     the edge it tipped about (one mode, not a jam between both edges)."""
@@ -4032,6 +4051,7 @@ def main():
         test_simulate_full_inputs(d)
         test_simulate_full_body_keys(d)
         test_simulate_full_landing(d)
+        test_simulate_full_reclose(d)
         test_simulate_full_bounce(d)
         test_simulate_full_edge_bounce(d)
         test_simulate_full_geometry(d)
