@@ -3221,6 +3221,17 @@ def test_simulate_full_reclose(d):
           and "the hand's gap reached at rest" in err and not full_rows_consistent(rows),
           "simulate --model full: the hand let go by a landing and closing again at once is in contact, "
           "not inside the box (%d %s %r)" % (rc, inside[:3], err.strip()[-300:]))
+    # the same at the push scenario's approach with mu3 +30 % (docs/model.md 11.9)
+    g = os.path.join(d, "reclose.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    rc, out, err = run(["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push", "--set", "mu3=0.52",
+                        "--duration", "3.3", "--dt-out", "0.01", "-q", "-o", o])
+    rows = list(csv.DictReader(open(o))) if rc == 0 and os.path.exists(o) else []
+    inside = [(r["t"], r["gap"]) for r in rows if r["hand"] == "separated" and float(r["gap"]) < -1e-8]
+    check(rc0 == 0 and rc == 0 and rows and abs(float(rows[-1]["t"]) - 3.3) < 1e-12 and not inside
+          and any(r["event"] == "impact" and r["box"] == "flat" for r in rows),
+          "simulate --ctrl-scenario push --set mu3=0.52: the box tipped by the approach's impact lands, the hand "
+          "stays out of the box (%d %s %r)" % (rc, inside[:3], err.strip()[-300:]))
 
 
 def test_simulate_full_bounce(d):
