@@ -103,4 +103,11 @@ run-main: $(BIN)/sparky-dyn
 # matrix exponential (Debian's libeigen3-dev, as tests/reference uses).
 CLI_EIGEN_CFLAGS := $(patsubst -I%,-isystem %,$(shell pkg-config --cflags eigen3 2>/dev/null || echo -I/usr/include/eigen3))
 $(OBJ)/cli/gains_lqr.o: CLI_CXXFLAGS += $(CLI_EIGEN_CFLAGS)
+# The sanitizers' instrumentation of Eigen's fixed-size templates, optimised,
+# made this one file the sanitized build's long pole; at -O0 they check the
+# same code (optimisation adds no checks), and gains runs little in the
+# sanitized suites.
+ifeq ($(SANITIZE),1)
+$(OBJ)/cli/gains_lqr.o: CLI_CXXFLAGS += -O0
+endif
 DEB_PACKAGES += libeigen3-dev
