@@ -134,8 +134,12 @@ START_TEST(whole_parse) {
 }
 END_TEST
 
+/* The data of the last frame send_frame() made. */
+static uint8_t sent_data[8];
+
 /* `can send`'s Command from its options, as it would go on the bus: argv
- * after "send"; 0 and the frame unpacked into *m, or -1 (refused). */
+ * after "send"; 0 and the frame unpacked into *m (zeroed first: the
+ * unpacker sets only the signals of the frame's mode), or -1 (refused). */
 static int send_frame(const char *const *args, size_t n, struct sparky_can_command_t *m) {
   char *argv[24];
   argv[0] = (char *)"send";
@@ -148,6 +152,8 @@ static int send_frame(const char *const *args, size_t n, struct sparky_can_comma
   uint8_t d[8];
   if (can_send_command_data(&o, d) != 0)
     return -1;
+  memcpy(sent_data, d, sizeof d);
+  memset(m, 0, sizeof *m);
   return sparky_can_command_unpack(m, d, 8) == 0 ? 0 : -1;
 }
 #define SEND(m, ...)                                                                               \
@@ -167,8 +173,8 @@ START_TEST(can_send_velocity) {
   ck_assert_uint_eq(m.seq, 7);
   ck_assert_double_eq_tol(sparky_can_command_velocity_setpoint_decode(m.velocity_setpoint), 0.25,
                           1e-9);
-  ck_assert_int_eq(m.theta, 0); /* not in a velocity Command */
-  ck_assert_int_eq(m.phi, 0);
+  for (size_t i = 4; i < 8; ++i) /* where Theta and Phi are in the other modes: zero */
+    ck_assert_uint_eq(sent_data[i], 0);
   static const char *const ok[] = {"-5", "5", "0", "-0.001"};
   for (size_t i = 0; i < sizeof ok / sizeof ok[0]; ++i) {
     ck_assert_msg(SEND(&m, "--mode", "velocity", "--velocity", ok[i]) == 0, "%s refused", ok[i]);
