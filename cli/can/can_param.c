@@ -297,34 +297,55 @@ static int next_write(const float cur[CLI_PARAM_COUNT], const float want[CLI_PAR
   return -1;
 }
 
-/* ParamSet of model key i to want[i] (token: the request's), checked
- * against the node's ParamReply, which carries the value in force after
- * the write: 0, or -1 (said). */
-static int write_key(int fd, long node, size_t i, uint8_t token, double timeout_s,
-                     const float want[CLI_PARAM_COUNT]) {
-  const fw_param_desc *d = model_desc(i);
-  struct sparky_can_param_reply_t pr;
-  int w = param_request(fd, node, d->id, token, 1, want[i], timeout_s, &pr);
-  if (w == 0) {
+/* A ParamGet (set 0) or ParamSet (set 1, of v) of d for param load, its
+ * reply into *pr: 0 when the node answered ok, or -1 (said). */
+static int load_request(int fd, long node, const fw_param_desc *d, uint8_t token, int set, float v,
+                        double timeout_s, struct sparky_can_param_reply_t *pr) {
+  int w = param_request(fd, node, d->id, token, set, v, timeout_s, pr);
+  if (w == 0)
     cli_error("can: param load: no ParamReply for %s from node %ld within %g s", d->name, node,
               timeout_s);
-  }
-  if (w != 1) {
+  if (w != 1)
+    return -1;
+  if (pr->status != FW_PARAM_OK) {
+    say_refused("load", d->name, node, pr);
     return -1;
   }
-  if (pr.status != FW_PARAM_OK) {
-    say_refused("load", d->name, node, &pr);
+  return 0;
+}
+
+/* ParamGet of d into *v: 0, or -1 (said). */
+static int get_one(int fd, long node, const fw_param_desc *d, uint8_t token, double timeout_s,
+                   float *v) {
+  struct sparky_can_param_reply_t pr;
+  if (load_request(fd, node, d, token, 0, 0.0f, timeout_s, &pr) != 0)
     return -1;
-  }
-  if (!same_float(pr.value, want[i])) {
+  *v = pr.value;
+  return 0;
+}
+
+/* ParamSet of d to v, checked against the ParamReply (the value in force
+ * after the write): 0, or -1 (said). */
+static int set_one(int fd, long node, const fw_param_desc *d, uint8_t token, double timeout_s,
+                   float v) {
+  struct sparky_can_param_reply_t pr;
+  if (load_request(fd, node, d, token, 1, v, timeout_s, &pr) != 0)
+    return -1;
+  if (!same_float(pr.value, v)) {
     char held[32], asked[32];
     float_text(held, sizeof held, pr.value);
-    float_text(asked, sizeof asked, want[i]);
+    float_text(asked, sizeof asked, v);
     cli_error("can: param load: node %ld answered ok for %s but holds %s, not %s", node, d->name,
               held, asked);
     return -1;
   }
   return 0;
+}
+
+/* ParamSet of model key i to want[i] (token: the request's): set_one. */
+static int write_key(int fd, long node, size_t i, uint8_t token, double timeout_s,
+                     const float want[CLI_PARAM_COUNT]) {
+  return set_one(fd, node, model_desc(i), token, timeout_s, want[i]);
 }
 
 /* The todo keys where cur and want differ written one by one, in an order
@@ -402,50 +423,6 @@ static int gains_values(const char *path, gains_file *g, float want[GAINS_N]) {
       return CLI_USAGE;
     }
     want[k] = (float)g->K[k];
-  }
-  return 0;
-}
-
-/* ParamGet of d into *v: 0, or -1 (said). */
-static int get_one(int fd, long node, const fw_param_desc *d, uint8_t token, double timeout_s,
-                   float *v) {
-  struct sparky_can_param_reply_t pr;
-  int w = param_request(fd, node, d->id, token, 0, 0.0f, timeout_s, &pr);
-  if (w == 0)
-    cli_error("can: param load: no ParamReply for %s from node %ld within %g s", d->name, node,
-              timeout_s);
-  if (w != 1)
-    return -1;
-  if (pr.status != FW_PARAM_OK) {
-    say_refused("load", d->name, node, &pr);
-    return -1;
-  }
-  *v = pr.value;
-  return 0;
-}
-
-/* ParamSet of d to v, checked against the ParamReply (the value in force
- * after the write): 0, or -1 (said). */
-static int set_one(int fd, long node, const fw_param_desc *d, uint8_t token, double timeout_s,
-                   float v) {
-  struct sparky_can_param_reply_t pr;
-  int w = param_request(fd, node, d->id, token, 1, v, timeout_s, &pr);
-  if (w == 0)
-    cli_error("can: param load: no ParamReply for %s from node %ld within %g s", d->name, node,
-              timeout_s);
-  if (w != 1)
-    return -1;
-  if (pr.status != FW_PARAM_OK) {
-    say_refused("load", d->name, node, &pr);
-    return -1;
-  }
-  if (!same_float(pr.value, v)) {
-    char held[32], asked[32];
-    float_text(held, sizeof held, pr.value);
-    float_text(asked, sizeof asked, v);
-    cli_error("can: param load: node %ld answered ok for %s but holds %s, not %s", node, d->name,
-              held, asked);
-    return -1;
   }
   return 0;
 }
