@@ -105,7 +105,7 @@ BENCH_FULL_SPEED := $(BIN)/bench_full_speed
 $(BENCH_OBJ)/full_speed.o: bench/full_speed.c
 	@mkdir -p $(@D)
 	$(CC) $(CLI_CFLAGS) $(DEPFLAGS) -c $< -o $@
-$(BENCH_FULL_SPEED): $(BENCH_OBJ)/full_speed.o $(OBJ)/cli/libsparkydyn.a $(SPARKY_A)
+$(BENCH_FULL_SPEED): $(BENCH_OBJ)/full_speed.o $(OBJ)/cli/libsparkydyn.a $(SPARKY_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $< $(OBJ)/cli/libsparkydyn.a $(CLI_LDLIBS)
 check-bench-smoke bench: $(BENCH_FULL_SPEED)

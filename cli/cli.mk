@@ -40,7 +40,16 @@ CLI_CXXFLAGS := $(filter-out -std=c11,$(CFLAGS_COMMON)) -std=c++17 -fno-exceptio
 # instructions than an eval itself (callgrind on `sparky-dyn eval` shows both);
 # the archive links in only what fmt_shortest uses.
 CLI_LIBSTDCXX := $(shell p=$$($(CXX) -print-file-name=libstdc++.a 2>/dev/null); test -f "$$p" && echo "$$p" || echo -lstdc++)
-CLI_LDLIBS := $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_LIBSTDCXX) -lm
+# The float library beside the double one: `simulate --ctrl-precision float`
+# runs the controller as the microcontroller does (cli/ctrl_f32.h).  No
+# symbol renaming is needed: the float build names every global symbol of
+# its own sparky_f32_* / sp_f32_* (sparky.h's list; check-lib-symbols checks
+# that the two archives define none in common).  What cannot share a file
+# are the types (sparky_real double in one, float in the other), so one
+# file, cli/ctrl_f32.c, is compiled as float (it defines SPARKY_SINGLE
+# itself, so that the lint and clang builds see it as the build does) and
+# the values cross through the precision-neutral types of cli/ctrl_f32.h.
+CLI_LDLIBS := $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) $(SPARKY_F32_A) $(SUNDIALS_LIBS) $(INIH_LIBS) $(CLI_LIBSTDCXX) -lm
 
 CLI_OBJ := $(patsubst cli/%.c,$(OBJ)/cli/%.o,$(CLI_SRC)) $(patsubst cli/%.cc,$(OBJ)/cli/%.o,$(CLI_CXX_SRC))
 CLI_MAIN_OBJ := $(OBJ)/cli/main.o
@@ -58,7 +67,7 @@ $(CLI_CORE_A): $(CLI_OBJ)
 	@mkdir -p $(@D)
 	rm -f $@ && ar rcs $@ $^
 
-$(BIN)/sparky-dyn: $(CLI_MAIN_OBJ) $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
+$(BIN)/sparky-dyn: $(CLI_MAIN_OBJ) $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $(CLI_MAIN_OBJ) $(CLI_CORE_A) $(CLI_LDLIBS)
 

@@ -71,6 +71,7 @@ static const cli_extra_opt extras[] = {{"x0", 1, O_X0, 0},
                                        {"ctrl-scenario", 1, SIM_CLOSED_O_SCENARIO, 0},
                                        {"ctrl-box-mass", 1, SIM_CLOSED_O_CTRL_MASS, 0},
                                        {"ctrl-mu3", 1, SIM_CLOSED_O_CTRL_MU3, 0},
+                                       {"ctrl-precision", 1, SIM_CLOSED_O_PRECISION, 0},
                                        {NULL, 0, 0, 0}};
 
 static void usage(FILE *f) {

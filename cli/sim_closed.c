@@ -35,7 +35,9 @@ void sim_closed_usage(FILE *f) {
         "                       stderr (run --duration 17 or more for 5 s of balance)\n"
         "  --ctrl-box-mass M    with push: the box mass the controller assumes (kg; default\n"
         "                       the plant's M)\n"
-        "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n",
+        "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n"
+        "  --ctrl-precision P   the controller's library: double (libsparky, the default) or\n"
+        "                       float (libsparky_f32, as the microcontroller runs it)\n",
         f);
 }
 
@@ -78,6 +80,13 @@ int sim_closed_option(int code, const char *arg, sim_closed_opts *o) {
       cli_error("simulate: --ctrl-velocity: '%s' is outside -10 .. 10 m/s", arg);
       return CLI_USAGE;
     }
+    return CLI_OK;
+  case SIM_CLOSED_O_PRECISION:
+    if (strcmp(arg, "double") != 0 && strcmp(arg, "float") != 0) {
+      cli_error("simulate: --ctrl-precision: '%s' is not a precision (double, float)", arg);
+      return CLI_USAGE;
+    }
+    o->precision = strcmp(arg, "float") == 0 ? CTRL_PRECISION_FLOAT : CTRL_PRECISION_DOUBLE;
     return CLI_OK;
   case SIM_CLOSED_O_SCENARIO:
     if (strcmp(arg, "push") != 0) {
@@ -227,20 +236,20 @@ static int loop(closed_run *r, const sparky_ctrl_config *cc, const gains_file *g
     return -1;
   sparky_ctrl_state st;
   const sparky_ctrl_meas z0 = {y[0], y[1], y[2], y[3]};
-  sparky_ctrl_reset(&st, &z0);
+  ctrl_prec_reset(r->o->precision, &st, &z0);
   double pending[SIM_CLOSED_MAX_DELAY + 1] = {0.0};
   const long nsteps = (long)ceil(cfg->duration_s * g->rate_Hz - 1e-9);
   const long every = lround(fmax(1.0, cfg->dt_out_s * g->rate_Hz));
   int rc = 0;
   for (long k = 0; k <= nsteps && rc == 0; ++k) {
     const double t = (double)k * dt;
-    (void)sparky_ctrl_set_phase(&st, phase_at(r->o, t));
+    (void)ctrl_prec_set_phase(r->o->precision, &st, phase_at(r->o, t));
     sparky_ctrl_meas z = {y[0], y[1], y[2], y[3] + r->o->noise_radps * gauss(&r->rng)};
     sparky_ctrl_setpoint sp;
     memset(&sp, 0, sizeof sp);
     sp.v_mps = r->o->velocity_mps;
     sparky_ctrl_output out;
-    (void)sparky_ctrl_step(cc, &st, &z, &sp, &out);
+    (void)ctrl_prec_step(r->o->precision, cc, &st, &z, &sp, &out);
     memmove(pending + 1, pending, (size_t)r->o->delay * sizeof pending[0]);
     pending[0] = out.torque_Nm;
     r->torque_Nm = pending[r->o->delay];
@@ -423,11 +432,13 @@ static int init_model(closed_run *r, const sim_full_opts *full, char *err, size_
 static void report(const closed_run *r, const gains_file *g) {
   const crow *e = &r->rows[r->n - 1];
   fprintf(stderr,
-          CLI_PROG ": simulate: closed loop at %.6g Hz (delay %ld samples, IMU noise %.3g rad/s): "
-                   "largest |phi| %.4g rad, largest |x - x0| %.4g m; at t = %.6g s x = %.6g m, v = "
-                   "%.4g m/s, phi = %.4g rad; %ld clamped samples\n",
-          g->rate_Hz, r->o->delay, r->o->noise_radps, r->max_abs_phi, r->max_abs_dx, e->t, e->x,
-          e->v, e->phi, r->clamped);
+          CLI_PROG
+          ": simulate: closed loop at %.6g Hz (delay %ld samples, IMU noise %.3g rad/s%s): "
+          "largest |phi| %.4g rad, largest |x - x0| %.4g m; at t = %.6g s x = %.6g m, v = "
+          "%.4g m/s, phi = %.4g rad; %ld clamped samples\n",
+          g->rate_Hz, r->o->delay, r->o->noise_radps,
+          r->o->precision == CTRL_PRECISION_FLOAT ? ", the float controller" : "", r->max_abs_phi,
+          r->max_abs_dx, e->t, e->x, e->v, e->phi, r->clamped);
 }
 
 /* ---- the push scenario (docs/model.md 11.9) ------------------------------------- */
@@ -611,7 +622,7 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     q->cc.accel_max_mps2 = q->accel_max; /* away from the box: the usual ramp */
     q->t_balance = t;
   }
-  (void)sparky_ctrl_set_phase(&q->st, next);
+  (void)ctrl_prec_set_phase(q->o->precision, &q->st, next);
 }
 
 /* The push's set point at t: the plan's velocity, the inverse dynamics of
@@ -687,8 +698,8 @@ static void push_margins(push_run *q, double t, const sparky_full_mode *md,
 /* The first sample: the controller starts at rest where the robot
  * stands and approaches. */
 static void push_start(push_run *q, const sparky_full_state *x, const sparky_ctrl_meas *z) {
-  sparky_ctrl_reset(&q->st, z);
-  (void)sparky_ctrl_set_phase(&q->st, SPARKY_CTRL_APPROACH);
+  ctrl_prec_reset(q->o->precision, &q->st, z);
+  (void)ctrl_prec_set_phase(q->o->precision, &q->st, SPARKY_CTRL_APPROACH);
   q->started = 1;
   q->xb0 = x->xb_m;
   q->v_prev = x->v_mps;
@@ -733,7 +744,7 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
   sparky_ctrl_setpoint sp;
   push_setpoint(q, t, &z, &sp);
   sparky_ctrl_output out;
-  (void)sparky_ctrl_step(&q->cc, &q->st, &z, &sp, &out);
+  (void)ctrl_prec_step(o->precision, &q->cc, &q->st, &z, &sp, &out);
   memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
   q->pending[0] = out.torque_Nm;
   *torque_Nm = q->pending[o->delay];
@@ -800,7 +811,8 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
   if (o->mu3_given)
     q->p_ctrl.mu3 = (sparky_real)o->ctrl_mu3;
   const sparky_real K[4] = {g->K[0], g->K[1], g->K[2], g->K[3]};
-  (void)sparky_ctrl_config_init(&q->cc, &r->m, K, g->rate_Hz); /* checked by the caller */
+  (void)ctrl_prec_config_init(o->precision, &q->cc, &r->m, K,
+                              g->rate_Hz); /* checked by the caller */
   q->accel_max = q->cc.accel_max_mps2;
   sim_config run = *cfg;
   run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
@@ -852,7 +864,7 @@ int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_ful
   }
   sparky_ctrl_config cc;
   const sparky_real K[4] = {g.K[0], g.K[1], g.K[2], g.K[3]};
-  if (sparky_ctrl_config_init(&cc, &r.m, K, g.rate_Hz) != 0u) {
+  if (ctrl_prec_config_init(o->precision, &cc, &r.m, K, g.rate_Hz) != 0u) {
     cli_error("simulate: --controller %s: gains or rate out of range", o->controller);
     return CLI_USAGE;
   }

@@ -20,6 +20,11 @@
  * the contact, lean onto the box, push along the plan (PUSH_DIST_M, peak
  * PUSH_PEAK_MPS), release, back away PUSH_BACK_M, balance.  Its figures go
  * to stderr.
+ *
+ * --ctrl-precision float runs the controller (sparky_ctrl_*) in the float
+ * library as the microcontroller does (ctrl_prec.h) against the double
+ * plant; the scenarios' set points are computed in double, rounded at the
+ * boundary.
  */
 #ifndef SPARKY_CLI_SIM_CLOSED_H
 #define SPARKY_CLI_SIM_CLOSED_H
@@ -27,6 +32,7 @@
 #include <stdio.h>
 
 #include "cli.h"
+#include "ctrl_prec.h"
 #include "sim.h"
 #include "sim_full.h"
 
@@ -40,7 +46,8 @@ enum {
   SIM_CLOSED_O_STOP_AT,
   SIM_CLOSED_O_SCENARIO,
   SIM_CLOSED_O_CTRL_MASS,
-  SIM_CLOSED_O_CTRL_MU3
+  SIM_CLOSED_O_CTRL_MU3,
+  SIM_CLOSED_O_PRECISION
 };
 
 /** Largest --ctrl-delay (samples). */
@@ -62,8 +69,9 @@ typedef struct sim_closed_opts {
   int mass_given;
   double ctrl_mass_kg; /**< --ctrl-box-mass: the controller's belief of M (default the plant's) */
   int mu3_given;
-  double ctrl_mu3; /**< --ctrl-mu3: its belief of mu3 (default the plant's) */
-  int any;         /**< any of the options but --controller */
+  double ctrl_mu3;          /**< --ctrl-mu3: its belief of mu3 (default the plant's) */
+  int any;                  /**< any of the options but --controller */
+  ctrl_precision precision; /**< --ctrl-precision: the controller's library (double) */
 } sim_closed_opts;
 
 /** The --help lines of the options above. */

@@ -27,7 +27,7 @@ $(OBJ)/tests/cli/check_cli.o: tests/cli/check_cli.c tests/cli/clitests.mk
 	$(CC) $(CLI_CFLAGS) $(CHECK_CFLAGS) -Wno-conversion -Wno-double-promotion \
 	  -DPARAMS_FILE='"data/sparky.params"' $(DEPFLAGS) -c $< -o $@
 
-$(CLI_TEST_BIN): $(OBJ)/tests/cli/check_cli.o $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
+$(CLI_TEST_BIN): $(OBJ)/tests/cli/check_cli.o $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $< $(CLI_CORE_A) $(CLI_LDLIBS) $(CHECK_LIBS)
 
@@ -59,7 +59,7 @@ GAINS_TEST_BIN := $(BIN)/check_gains
 $(OBJ)/tests/cli/check_gains.o: tests/cli/check_gains.c tests/cli/clitests.mk
 	@mkdir -p $(@D)
 	$(CC) $(CLI_CFLAGS) $(CHECK_CFLAGS) -Wno-conversion -Wno-double-promotion $(DEPFLAGS) -c $< -o $@
-$(GAINS_TEST_BIN): $(OBJ)/tests/cli/check_gains.o $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A)
+$(GAINS_TEST_BIN): $(OBJ)/tests/cli/check_gains.o $(CLI_CORE_A) $(FW_CORE_A) $(FW_PROTO_A) $(SPARKY_A) $(SPARKY_F32_A)
 	@mkdir -p $(@D)
 	$(CC) $(LDFLAGS) -o $@ $< $(CLI_CORE_A) $(CLI_LDLIBS) $(CHECK_LIBS)
 .PHONY: check-cli-gains
