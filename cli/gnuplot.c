@@ -252,13 +252,25 @@ static int ends_with(const char *s, const char *suf) {
   return a >= b && strcmp(s + a - b, suf) == 0;
 }
 
+/* The terminals of the images, their height (px) left to fill in. */
+#define GP_TERM_SVG "svg size 1000,%d dynamic enhanced font 'sans,11'"
+#define GP_TERM_PNG "pngcairo size 1000,%d enhanced font 'sans,10'"
+#define GP_HEIGHT_PX 750
+
+void gp_canvas_height(FILE *f, int height_px) {
+  fprintf(f,
+          "if (GPVAL_TERM eq 'svg') { set terminal " GP_TERM_SVG
+          " } else { set terminal " GP_TERM_PNG " }\n",
+          height_px, height_px);
+}
+
 /* Header of every script: output file, terminal by kind's extension, CSV. */
 static void script_header(FILE *f, const char *image, const char *kind) {
   fputs("# gnuplot script written by " CLI_PROG " (run: gnuplot THIS_FILE)\n", f);
   if (ends_with(kind, ".svg")) {
-    fputs("set terminal svg size 1000,750 dynamic enhanced font 'sans,11'\n", f);
+    fprintf(f, "set terminal " GP_TERM_SVG "\n", GP_HEIGHT_PX);
   } else {
-    fputs("set terminal pngcairo size 1000,750 enhanced font 'sans,10'\n", f);
+    fprintf(f, "set terminal " GP_TERM_PNG "\n", GP_HEIGHT_PX);
   }
   fputs("set output ", f);
   gp_quote(f, image);

@@ -49,6 +49,11 @@ void gp_quote(FILE *f, const char *s);
 void gp_empty_panel(FILE *f, const char *message, double x_lo, double x_hi, int y_is_axis,
                     double y_lo, double y_hi);
 
+/** A taller image than the 1000 x 750 pixels of every plot (its width and
+ *  font kept, the terminal the script's, SVG or PNG): for a multiplot of
+ *  more panels.  Before the first plot. */
+void gp_canvas_height(FILE *f, int height_px);
+
 /** Fixed margins for panel `panel` (0-based) of a multiplot of `n` panels,
  *  side by side (across != 0) or one above another: multiplot's layout
  *  sizes each panel by its own tick labels, colour bar and key, so that

@@ -338,6 +338,23 @@ static void plot_event(closed_plot *p, double t, const char *label) {
   p->events_total++;
 }
 
+/* The phase at t of the rows (or samples) in time order, t_next the next
+ * one's time (t at the last), *prev the one before (-1 at the first): a
+ * new span and an event where it changes, the current span extended. */
+static void plot_phase_at(closed_plot *p, double t, double t_next, uint32_t phase, int *prev) {
+  const int ph = (int)(phase % SPARKY_CTRL_PHASES);
+  if (ph != *prev) {
+    if (*prev >= 0)
+      plot_event(p, t, phase_names[ph]);
+    if (p->nspans < CLOSED_PLOT_MAX_SPANS)
+      p->spans[p->nspans++] = (closed_plot_span){t, t, ph};
+    p->spans_total++;
+    *prev = ph;
+  }
+  if (p->spans_total == p->nspans)
+    p->spans[p->nspans - 1].t1_s = t_next;
+}
+
 /* The plot's columns, ranges, phase spans and events (phase changes, the
  * run's end when it ended early) from the rows. */
 static void plot_setup(const closed_run *r, const char *end_why, closed_plot *p) {
@@ -364,17 +381,7 @@ static void plot_setup(const closed_run *r, const char *end_why, closed_plot *p)
     const crow *q = &r->rows[i];
     p->phi_lo = fmin(p->phi_lo, q->phi);
     p->phi_hi = fmax(p->phi_hi, q->phi);
-    const int ph = (int)(q->phase % SPARKY_CTRL_PHASES);
-    if (ph != prev) {
-      if (i > 0)
-        plot_event(p, q->t, phase_names[ph]);
-      if (p->nspans < CLOSED_PLOT_MAX_SPANS)
-        p->spans[p->nspans++] = (closed_plot_span){q->t, q->t, ph};
-      p->spans_total++;
-      prev = ph;
-    }
-    if (p->spans_total == p->nspans)
-      p->spans[p->nspans - 1].t1_s = i + 1 < r->n ? r->rows[i + 1].t : q->t;
+    plot_phase_at(p, q->t, i + 1 < r->n ? r->rows[i + 1].t : q->t, q->phase, &prev);
   }
   if (end_why != NULL) {
     /* loop()'s "t = T s: WHY; the closed loop ends there": WHY */
@@ -478,10 +485,21 @@ static void report(const closed_run *r, const gains_file *g) {
  * PUSH_LEAN_IN_MAX_S. */
 #define PUSH_LEAN_REACHED 0.25
 
+/* The controller's record of one sample (its columns in the rows: push_cols). */
+typedef struct push_rec {
+  uint32_t phase, limit_bits, contact;
+  double v_ref, v_set, command, lo, hi, force_est;
+} push_rec;
+
 typedef struct push_run {
   const sim_closed_opts *o;
-  double arm_rad;       /* the arm's theta - phi */
-  sparky_params p_ctrl; /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
+  const sim_full_record *rec_cols; /* its record's columns (the plot numbers them) */
+  push_rec *rec;                   /* every sample's, in order */
+  size_t nrec, caprec;
+  double phi_lo, phi_hi; /* the pitch's range at the samples */
+  double rate_Hz;        /* the samples' */
+  double arm_rad;        /* the arm's theta - phi */
+  sparky_params p_ctrl;  /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
   sparky_ctrl_config cc;
   sparky_ctrl_state st;
   int started;
@@ -720,6 +738,117 @@ static void push_record(push_run *q, double t, const sparky_full_state *x,
   q->samples++;
 }
 
+/* The set point's velocity the controller aims at in the phase (as
+ * sparky_ctrl_step's target before the ramp). */
+static double push_v_set(const sparky_ctrl_config *cc, uint32_t phase,
+                         const sparky_ctrl_setpoint *sp) {
+  const double cs = (double)cc->contact_speed_mps, v = (double)sp->v_mps;
+  switch (phase) {
+  case SPARKY_CTRL_DRIVE: return v;
+  case SPARKY_CTRL_APPROACH: return fmin(fmax(v, -cs), cs);
+  case SPARKY_CTRL_PUSH: return (double)sp->v_plan_mps;
+  case SPARKY_CTRL_BACK_AWAY: return -fabs(v);
+  default: return 0.0;
+  }
+}
+
+/* The sample's record kept (push_cells, push_plot); -1 out of memory. */
+static int push_keep(push_run *q, double phi, const sparky_ctrl_setpoint *sp,
+                     const sparky_ctrl_output *out) {
+  if (q->nrec == q->caprec) {
+    const size_t ncap = q->caprec == 0 ? 4096 : 2 * q->caprec;
+    push_rec *w = ncap <= SIM_CLOSED_MAX_ROWS ? realloc(q->rec, ncap * sizeof *w) : NULL;
+    if (w == NULL)
+      return -1;
+    q->rec = w;
+    q->caprec = ncap;
+  }
+  q->phi_lo = q->nrec == 0 ? phi : fmin(q->phi_lo, phi);
+  q->phi_hi = q->nrec == 0 ? phi : fmax(q->phi_hi, phi);
+  q->rec[q->nrec++] = (push_rec){q->st.phase,
+                                 out->limit_bits,
+                                 out->contact,
+                                 (double)q->st.v_ref_mps,
+                                 push_v_set(&q->cc, q->st.phase, sp),
+                                 (double)out->command_Nm,
+                                 (double)out->lo_Nm,
+                                 (double)out->hi_Nm,
+                                 (double)out->force_est_N};
+  return 0;
+}
+
+/* The controller's columns after the full model's (sim_full_record). */
+static const out_col push_cols[] = {
+    {"phase", "", 1},      {"v_ref", "m/s", 0},     {"v_set", "m/s", 0},
+    {"command", "N*m", 0}, {"torque_lo", "N*m", 0}, {"torque_hi", "N*m", 0},
+    {"limit_bits", "", 0}, {"force_est", "N", 0},   {"contact_detected", "", 0}};
+#define PUSH_NCOLS (sizeof push_cols / sizeof push_cols[0])
+
+/* The cells of a row from sample k (blank before the first). */
+static void push_cells(void *ctx, long k, out_cell *cells) {
+  const push_run *q = ctx;
+  if (k < 0 || (size_t)k >= q->nrec) {
+    for (size_t i = 0; i < PUSH_NCOLS; ++i)
+      cells[i] = (out_cell){0.0, OUT_BLANK};
+    return;
+  }
+  const push_rec *w = &q->rec[k];
+  const double num[PUSH_NCOLS - 1] = {
+      w->v_ref,     w->v_set,          w->command, w->lo, w->hi, (double)w->limit_bits,
+      w->force_est, (double)w->contact};
+  cells[0] = (out_cell){0.0, phase_names[w->phase % SPARKY_CTRL_PHASES]};
+  for (size_t i = 1; i < PUSH_NCOLS; ++i)
+    cells[i] = (out_cell){num[i - 1], NULL};
+}
+
+/* The push's plot (sim_closed_plot.h): its phases and events from the
+ * samples, its columns the full model's and the controller's. */
+static void push_plot(FILE *f, const char *data, void *ctx) {
+  const push_run *q = ctx;
+  const sim_full_record *s = q->rec_cols;
+  closed_plot *p = calloc(1, sizeof *p);
+  if (p == NULL || q->nrec == 0) {
+    gp_empty_panel(f, p == NULL ? "out of memory" : "no samples", 0.0, 1.0, 0, 0.0, 1.0);
+    free(p);
+    return;
+  }
+  const double dt = 1.0 / q->rate_Hz;
+  *p = (closed_plot){.col_t = sim_full_record_col(s, "t"),
+                     .col_v = sim_full_record_col(s, "v"),
+                     .col_v_ref = sim_full_record_col(s, "v_ref"),
+                     .col_v_set = sim_full_record_col(s, "v_set"),
+                     .col_phi = sim_full_record_col(s, "phi"),
+                     .col_torque = sim_full_record_col(s, "torque"),
+                     .col_command = sim_full_record_col(s, "command"),
+                     .col_lo = sim_full_record_col(s, "torque_lo"),
+                     .col_hi = sim_full_record_col(s, "torque_hi"),
+                     .col_phase = sim_full_record_col(s, "phase"),
+                     .col_limit_bits = sim_full_record_col(s, "limit_bits"),
+                     .phase_names = phase_names,
+                     .nphases = SPARKY_CTRL_PHASES,
+                     .fall_rad = SIM_CLOSED_FALL_RAD,
+                     .t_lo_s = 0.0,
+                     .t_hi_s = q->t_end,
+                     .phi_lo = q->phi_lo,
+                     .phi_hi = q->phi_hi,
+                     .col_x = sim_full_record_col(s, "x"),
+                     .col_xb = sim_full_record_col(s, "xb"),
+                     .col_vb = sim_full_record_col(s, "vbx"),
+                     .col_modes = {sim_full_record_col(s, "t"), sim_full_record_col(s, "wheels"),
+                                   sim_full_record_col(s, "hand"), sim_full_record_col(s, "box"),
+                                   sim_full_record_col(s, "box_floor")},
+                     .box_target_m = q->xb0 + PUSH_DIST_M};
+  int prev = -1;
+  for (size_t k = 0; k < q->nrec; ++k) {
+    if (q->closed && k > 0 && (double)k * dt >= q->t_closed && (double)(k - 1) * dt < q->t_closed)
+      plot_event(p, q->t_closed, "hand closes");
+    plot_phase_at(p, (double)k * dt, k + 1 < q->nrec ? (double)(k + 1) * dt : (double)k * dt,
+                  q->rec[k].phase, &prev);
+  }
+  closed_plot_write(f, data, p);
+  free(p);
+}
+
 /* The sampler (sim_full.h): the controller's sample at t. */
 static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm, char *err,
                        size_t errlen) {
@@ -749,6 +878,10 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
   q->pending[0] = out.torque_Nm;
   *torque_Nm = q->pending[o->delay];
   push_record(q, t, x, &out);
+  if (push_keep(q, x->phi_rad, &sp, &out) != 0) {
+    snprintf(err, errlen, "t = %.6g s: out of memory", t);
+    return -1;
+  }
   if (fabs(x->phi_rad) > SIM_CLOSED_FALL_RAD) {
     snprintf(err, errlen, "t = %.6g s: the robot fell (pitch beyond 1 rad)", t);
     return -1;
@@ -817,10 +950,14 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
   sim_config run = *cfg;
   run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
   const sim_full_sampler smp = {g->rate_Hz, PUSH_GAP_M, push_sample, q};
+  const sim_full_record rec = {PUSH_NCOLS, push_cols, push_cells, push_plot, q};
+  q->rec_cols = &rec;
+  q->rate_Hz = g->rate_Hz;
   int stopped = 0;
-  const int rc = sim_full_command_sampled(c, &run, full, &smp, &stopped);
+  const int rc = sim_full_command_recorded(c, &run, full, &smp, &rec, &stopped);
   if (q->started && !c->quiet)
     push_report(q);
+  free(q->rec);
   free(q);
   return rc;
 }

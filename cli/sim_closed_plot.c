@@ -4,6 +4,7 @@
 #include <math.h>
 
 #include "gnuplot.h"
+#include "sim_full.h"
 
 /* The phases' colours (SPARKY_CTRL_* order; wraps beyond). */
 static unsigned phase_rgb(int k) {
@@ -37,20 +38,25 @@ static void shading_and_events(FILE *f, const closed_plot *p) {
             i + 1, p->events[i].t_s, p->events[i].t_s);
 }
 
-/* The events' labels, in the first panel only. */
+/* The events' labels, in the first panel only; an event close to the one
+ * before has its label a line lower, so that they do not overlap. */
 static void event_labels(FILE *f, const closed_plot *p, int set) {
+  int level = 0;
   for (int i = 0; i < p->nevents; ++i) {
     if (!set) {
       fprintf(f, "unset label %d\n", i + 1);
       continue;
     }
+    const double span = p->t_hi_s > p->t_lo_s ? p->t_hi_s - p->t_lo_s : 1.0;
+    level = i > 0 && p->events[i].t_s - p->events[i - 1].t_s < 0.1 * span ? (level + 1) % 4 : 0;
     fprintf(f, "set label %d ", i + 1);
     gp_quote(f, p->events[i].label);
     /* a label in the right half ends at its event: it would run past the axis */
     const int right = p->events[i].t_s > 0.5 * (p->t_lo_s + p->t_hi_s);
     fprintf(f,
-            " at first %.17g, graph 0.92 %s font ',8' noenhanced front textcolor rgb '#303030'\n",
-            p->events[i].t_s, right ? "right offset char -0.3,0" : "left offset char 0.3,0");
+            " at first %.17g, graph %.2f %s font ',8' noenhanced front textcolor rgb '#303030'\n",
+            p->events[i].t_s, 0.92 - 0.12 * level,
+            right ? "right offset char -0.3,0" : "left offset char 0.3,0");
   }
 }
 
@@ -78,18 +84,38 @@ static void pitch_panel(FILE *f, const char *data, const closed_plot *p) {
   fputc('\n', f);
 }
 
-/* Panel 2: the wheel velocity, the ramped reference and the set point. */
-static void velocity_panel(FILE *f, const char *data, const closed_plot *p) {
+/* The push's panel: the axle's and the box's positions, the box's target. */
+static void position_panel(FILE *f, const char *data, const closed_plot *p) {
   fputs("set autoscale y\nset offsets 0, 0, graph 0.08, graph 0.08\n"
-        "set title 'wheel velocity, the reference (ramped) and the set point'\n"
-        "set ylabel 'v [m/s]'\nplot ",
+        "set title 'positions: the axle and the box (its target dashed)'\n"
+        "set ylabel 'x [m]'\nplot ",
         f);
+  gp_quote(f, data);
+  fprintf(f,
+          " using %d:%d every ::1 with lines lw 2 lc rgb '#1f3f8f' title 'axle x', '' using %d:%d "
+          "every ::1 with lines lw 2 lc rgb '#8c564b' title 'box x_b', %.17g with lines dt 2 lw "
+          "1.5 lc rgb '#8c564b' title 'box target'\n",
+          p->col_t, p->col_x, p->col_t, p->col_xb, p->box_target_m);
+}
+
+/* Panel 2: the wheel velocity, the ramped reference and the set point (and
+ * in the push the box's velocity). */
+static void velocity_panel(FILE *f, const char *data, const closed_plot *p) {
+  fprintf(f,
+          "set autoscale y\nset offsets 0, 0, graph 0.08, graph 0.08\n"
+          "set title 'wheel velocity%s, the reference (ramped) and the set point'\n"
+          "set ylabel 'v [m/s]'\nplot ",
+          p->col_vb > 0 ? " and the box''s" : "");
   gp_quote(f, data);
   fprintf(f,
           " using %d:%d every ::1 with lines lw 2 lc rgb '#1f3f8f' title 'v', '' using %d:%d "
           "every ::1 with lines lw 1.5 lc rgb '#ff7f0e' title 'v_{ref}', '' using %d:%d every ::1 "
-          "with lines dt 2 lw 1.5 lc rgb '#202020' title 'set point'\n",
+          "with lines dt 2 lw 1.5 lc rgb '#202020' title 'set point'",
           p->col_t, p->col_v, p->col_t, p->col_v_ref, p->col_t, p->col_v_set);
+  if (p->col_vb > 0)
+    fprintf(f, ", '' using %d:%d every ::1 with lines lw 1.5 lc rgb '#8c564b' title 'box v_b'",
+            p->col_t, p->col_vb);
+  fputc('\n', f);
 }
 
 /* Panel 3: the torque, its command and the clamp's interval. */
@@ -162,9 +188,14 @@ static void phase_panel(FILE *f, const char *data, const closed_plot *p) {
 }
 
 void closed_plot_write(FILE *f, const char *data, const closed_plot *p) {
-  fputs("set multiplot layout 4,1 title 'sparky-dyn simulate --controller (the robot alone; "
-        "shading: phase; dashed: events",
-        f);
+  const int push = p->col_xb > 0;
+  if (push)
+    gp_canvas_height(f, CLOSED_PLOT_PUSH_HEIGHT_PX);
+  fprintf(f,
+          "set multiplot layout %d,1 title 'sparky-dyn simulate --controller (%s; shading: phase; "
+          "dashed: events",
+          push ? 5 : 4,
+          push ? "the push scenario, the full model with the box" : "the robot alone");
   if (p->events_total > p->nevents || p->spans_total > p->nspans)
     fprintf(f, "; %d of %ld events and %d of %ld phase spans drawn", p->nevents, p->events_total,
             p->nspans, p->spans_total);
@@ -174,8 +205,15 @@ void closed_plot_write(FILE *f, const char *data, const closed_plot *p) {
   event_labels(f, p, 1);
   pitch_panel(f, data, p);
   event_labels(f, p, 0);
+  if (push)
+    position_panel(f, data, p);
   velocity_panel(f, data, p);
   torque_panel(f, data, p);
-  phase_panel(f, data, p);
+  if (push) {
+    fputs("set offsets 0, 0, 0, 0\n", f);
+    sim_full_plot_modes(f, data, p->col_modes);
+  } else {
+    phase_panel(f, data, p);
+  }
   fputs("unset multiplot\nunset object\nunset arrow\n", f);
 }

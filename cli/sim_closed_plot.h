@@ -16,6 +16,12 @@
  * Every panel is shaded by the phase, and the events (each phase change,
  * the run's end when it ended early) are dashed vertical lines across the
  * panels, labelled in the first.
+ *
+ * The push scenario (col_xb > 0: the full model with the box) has five
+ * panels: the pitch; the positions of the axle and the box with the box's
+ * target; the velocities, the box's beside the wheels'; the torque; the
+ * contact modes of the full model (sim_full_plot_modes), the phases being
+ * the shading and the labelled events (with the hand's closing).
  */
 #ifndef SPARKY_CLI_SIM_CLOSED_PLOT_H
 #define SPARKY_CLI_SIM_CLOSED_PLOT_H
@@ -26,6 +32,8 @@
  *  bar still shows every phase; the title says how many were left out). */
 #define CLOSED_PLOT_MAX_EVENTS 24
 #define CLOSED_PLOT_MAX_SPANS 64
+/** The push scenario's image height (px; its five panels). */
+#define CLOSED_PLOT_PUSH_HEIGHT_PX 1250
 
 /** One span of rows in one phase: [t0_s, t1_s]. */
 typedef struct closed_plot_span {
@@ -57,6 +65,10 @@ typedef struct closed_plot {
   int nevents;         /**< events kept */
   long events_total;   /**< events in the run */
   char end_label[128]; /**< the run's end's label, when it ended early (an event's) */
+  /* the push scenario's (0 otherwise) */
+  int col_x, col_xb, col_vb; /**< the axle's and the box's positions, the box's velocity */
+  int col_modes[5];          /**< t, wheels, hand, box, box_floor (sim_full_plot_modes) */
+  double box_target_m;       /**< where the box should end (m) */
 } closed_plot;
 
 /** The plot commands (a cli_plot_fn's body) for the CSV at data. */

@@ -129,6 +129,7 @@ typedef struct row {
   sparky_full_mode mode;
   const char *event;
   double held_Nm; /* a sampler's torque held from t on */
+  long sample_k;  /* the sampler's sample in force (-1 before the first) */
 } row;
 
 typedef struct full_run {
@@ -159,6 +160,7 @@ typedef struct full_run {
   size_t mq; /* matching cursor while writing */
   /* a sampled torque (sim_full_command_sampled): held between samples */
   const sim_full_sampler *sampler;
+  const sim_full_record *record; /* the sampler's columns and plot, or NULL */
   double held_Nm;
   long sample_k;     /* the last sample taken */
   int sampler_ended; /* the sampler ended the run (its message): rows kept, exit 1 */
@@ -687,7 +689,7 @@ static int add_row(full_run *r, double t, const sparky_full_state *x, const char
     r->rows = q;
     r->cap = ncap;
   }
-  r->rows[r->n++] = (row){t, *x, r->mode, event, r->held_Nm};
+  r->rows[r->n++] = (row){t, *x, r->mode, event, r->held_Nm, r->sample_k};
   if (event != NULL)
     r->events++;
   return 0;
@@ -1411,8 +1413,11 @@ static int compare_cells(full_run *r, const row *rw, out_cell *cells) {
 static int write_rows(FILE *f, cli_format fmt, void *ctx) {
   full_run *r = ctx;
   r->mq = 0;
-  out_col cols[NCOLS];
-  const int ncols = columns(cols, col_set(r));
+  out_col cols[NCOLS + SIM_FULL_MAX_RECORD_COLS];
+  int ncols = columns(cols, col_set(r));
+  const size_t own = r->record != NULL ? r->record->ncols : 0;
+  for (size_t k = 0; k < own; ++k)
+    cols[ncols++] = r->record->cols[k];
   out_writer w;
   out_begin(&w, f, fmt, cols, (size_t)ncols, 0);
   for (size_t i = 0; i < r->n; ++i) {
@@ -1423,7 +1428,7 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     if (r->sampler != NULL)
       u.torque_Nm = (sparky_real)rw->held_Nm;
     const uint32_t fl = full_eval(&r->m, &rw->x, &rw->mode, &u, &res);
-    out_cell cells[NCOLS];
+    out_cell cells[NCOLS + SIM_FULL_MAX_RECORD_COLS];
     char flags[512];
     int n = 0;
     cells[n++] = (out_cell){rw->t, NULL};
@@ -1458,6 +1463,8 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     flag_text(fl, flags, sizeof flags);
     cells[n++] = (out_cell){0.0, flags};
     cells[n++] = (out_cell){0.0, rw->event != NULL ? rw->event : "none"};
+    if (own > 0)
+      r->record->cells(r->record->ctx, rw->sample_k, cells + n);
     if (out_row(&w, cells) != 0) {
       cli_error("simulate: internal error: a non-finite number at t = %.9g s", rw->t);
       return -1;
@@ -1478,14 +1485,13 @@ static int col_of(int compare, const char *name) {
 
 /* One bar per contact over time, coloured by its mode (the legend in the
  * panel's title): where each contact's mode changes. */
-static void plot_modes(FILE *f, const char *data, int cmp) {
-  static const char *const col[4] = {"wheels", "hand", "box", "box_floor"};
+void sim_full_plot_modes(FILE *f, const char *data, const int col[5]) {
   /* each contact's modes, coloured 1, 2, 3 (4: separated) in this order */
   static const char *const names[4][3] = {{"roll", "slip_fwd", "slip_back"},
                                           {"stick", "slide_up", "slide_down"},
                                           {"flat", "tip_front", "tip_back"},
                                           {"stick", "slide_fwd", "slide_back"}};
-  const int t = col_of(cmp, "t");
+  const int t = col[0];
   fputs("set title 'contact modes (blue roll/stick/flat, orange slip or slide forward, up, tip "
         "front, red backward, down, tip back, grey separated)' noenhanced\n"
         "set ytics ('wheels' 4, 'hand' 3, 'box' 2, 'box floor' 1)\nset yrange [0.5:4.5]\n"
@@ -1498,7 +1504,7 @@ static void plot_modes(FILE *f, const char *data, int cmp) {
     } else {
       fputs(", ''", f);
     }
-    const int c = col_of(cmp, col[k]);
+    const int c = col[k + 1];
     fprintf(
         f,
         " using %d:(%d):(strcol(%d) eq '%s' ? 1 : strcol(%d) eq '%s' ? 2 : strcol(%d) eq '%s' ? "
@@ -1538,8 +1544,31 @@ static void plot_full(FILE *f, const char *data, void *ctx) {
           "title 'F_{Ly}', '' using %d:%d every ::1 with lines title 'F_{Oy}', '' using %d:%d "
           "every ::1 with lines title 'F_{Wy}'\n",
           t, flx, t, fly, t, foy, t, fwy);
-  plot_modes(f, data, cmp);
+  const int modes[5] = {t, col_of(cmp, "wheels"), col_of(cmp, "hand"), col_of(cmp, "box"),
+                        col_of(cmp, "box_floor")};
+  sim_full_plot_modes(f, data, modes);
   fputs("unset multiplot\n", f);
+}
+
+int sim_full_record_col(const sim_full_record *rec, const char *name) {
+  const int n = col_of(0, name);
+  if (n > 0)
+    return n;
+  out_col cols[NCOLS];
+  const int own0 = columns(cols, 0);
+  for (size_t k = 0; k < rec->ncols; ++k)
+    if (strcmp(rec->cols[k].name, name) == 0)
+      return own0 + (int)k + 1;
+  return 0;
+}
+
+/* The plot of a sampled run: the sampler's when it has one. */
+static void plot_run(FILE *f, const char *data, void *ctx) {
+  const full_run *r = ctx;
+  if (r->record != NULL && r->record->plot != NULL)
+    r->record->plot(f, data, r->record->ctx);
+  else
+    plot_full(f, data, ctx);
 }
 
 static int qs_sink(const sim_sample *s, void *ctx) {
@@ -1948,9 +1977,10 @@ static void note_stop(const full_run *r, const sim_full_opts *o) {
           support_name(last->mode.support), o->fail_on_violation ? "fail" : "stop");
 }
 
-/* The run of sim_full_command(), its torque from s when not NULL. */
+/* The run of sim_full_command(), its torque from s when not NULL, rec's
+ * columns and plot when not NULL. */
 static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
-                    const sim_full_sampler *s, int *stopped) {
+                    const sim_full_sampler *s, const sim_full_record *rec, int *stopped) {
   char err[1024];
   *stopped = 0;
   full_run r;
@@ -1958,8 +1988,14 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
   r.c = c;
   r.cfg = cfg;
   r.sampler = s;
+  r.record = s != NULL ? rec : NULL;
   r.sample_k = -1; /* the first at t = 0 */
   r.tracking = cfg->source == SIM_TRACK || cfg->source == SIM_TRACK_PROFILE;
+  if (s != NULL && (o->compare || (rec != NULL && rec->ncols > SIM_FULL_MAX_RECORD_COLS))) {
+    cli_error("simulate: %s", o->compare ? "a sampled torque: not with --compare"
+                                         : "internal error: too many columns of the sampler");
+    return CLI_USAGE;
+  }
   sparky_full_state x;
   if (check_command(c, cfg, err, sizeof err) != 0 || start_pose(&r, err, sizeof err) != 0 ||
       init_models(&r, o, err, sizeof err) != 0 || initial_state(&r, o, &x, err, sizeof err) != 0) {
@@ -2014,7 +2050,7 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
   if (c->verbose)
     fprintf(stderr, CLI_PROG ": simulate: full model: %zu rows, %ld events, %ld CVODE steps\n", r.n,
             r.events, r.steps);
-  int rc = cli_emit(c, write_rows, &r, plot_full, &r);
+  int rc = cli_emit(c, write_rows, &r, plot_run, &r);
   free(r.rows);
   free(r.qs);
   if (rc == CLI_OK && r.stopped && o->fail_on_violation)
@@ -2028,10 +2064,15 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
 
 int sim_full_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
                      int *stopped) {
-  return run_full(c, cfg, o, NULL, stopped);
+  return run_full(c, cfg, o, NULL, NULL, stopped);
 }
 
 int sim_full_command_sampled(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
                              const sim_full_sampler *s, int *stopped) {
-  return run_full(c, cfg, o, s, stopped);
+  return run_full(c, cfg, o, s, NULL, stopped);
+}
+
+int sim_full_command_recorded(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                              const sim_full_sampler *s, const sim_full_record *rec, int *stopped) {
+  return run_full(c, cfg, o, s, rec, stopped);
 }

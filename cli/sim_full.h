@@ -33,6 +33,7 @@
 #include <stdio.h>
 
 #include "cli.h"
+#include "output.h"
 #include "sim.h"
 #include "sim_full_init.h"
 #include "sparky/full.h"
@@ -106,8 +107,44 @@ typedef struct sim_full_sampler {
 } sim_full_sampler;
 
 /** sim_full_command() with the torque from s (cfg's source must be
- *  SIM_CONST; its torque is not used).  The same rows and exit status. */
+ *  SIM_CONST, its torque not used; not with --compare: CLI_USAGE).  The
+ *  same rows and exit status. */
 int sim_full_command_sampled(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
                              const sim_full_sampler *s, int *stopped);
+
+/** What a sampler adds to the rows (e.g. a controller's record of each
+ *  sample) and its plot of them. */
+typedef struct sim_full_record {
+  size_t ncols; /**< its columns, after the full model's (at most SIM_FULL_MAX_RECORD_COLS) */
+  const out_col *cols; /**< their names, units, text or number */
+  /** Fill cells[0 .. ncols - 1] of a row from the sample in force there,
+   *  sample_k (the last taken at or before the row's time, counted from 0
+   *  at t = 0; -1 before the first).  Every number finite (a row that is
+   *  not fails the output). */
+  void (*cells)(void *ctx, long sample_k, out_cell *cells);
+  /** The plot of the rows (a cli_plot_fn) in place of the full model's,
+   *  NULL for the full model's; sim_full_record_col() numbers the columns. */
+  void (*plot)(FILE *f, const char *data_path, void *ctx);
+  void *ctx;
+} sim_full_record;
+
+/** Most columns of a record. */
+#define SIM_FULL_MAX_RECORD_COLS 16
+
+/** sim_full_command_sampled() with rec's columns in every row and its
+ *  plot (rec NULL: none). */
+int sim_full_command_recorded(const cli_common *c, const sim_config *cfg, const sim_full_opts *o,
+                              const sim_full_sampler *s, const sim_full_record *rec, int *stopped);
+
+/** The number (gnuplot's, from 1) of the column name in the rows of
+ *  sim_full_command_recorded() with rec (the full model's, then rec's); 0
+ *  when there is none. */
+int sim_full_record_col(const sim_full_record *rec, const char *name);
+
+/** The full model's contact-mode panel (a plot of a multiplot): one bar
+ *  per contact over time, coloured by its mode, from the CSV at data, its
+ *  columns numbered (gnuplot's, from 1) in col: t, wheels, hand, box,
+ *  box_floor. */
+void sim_full_plot_modes(FILE *f, const char *data, const int col[5]);
 
 #endif

@@ -3695,7 +3695,7 @@ def test_simulate_closed_plot(d):
     that exist (each curve the column it names) and renders on its own; a
     phase change is an event; a run that ends early draws its end; a
     failing gnuplot or a bad option leaves no file; --ctrl-scenario push
-    draws the full model's plot."""
+    draws a plot (its own: test_simulate_push_plot)."""
     g = os.path.join(d, "cplot.gains")
     rc0, _, _ = run(["gains", "-o", g])
     csvp, gp, png = (os.path.join(d, "cplot" + x) for x in (".csv", ".gp", ".png"))
@@ -3756,7 +3756,181 @@ def test_simulate_closed_plot(d):
     rc, out, err = run(["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push", "--duration", "3.3",
                         "--dt-out", "0.01", "-q", "--format", "csv", "--plot", pp])
     check(rc == 0 and out.startswith("t,") and png_ok(pp)[0],
-          "simulate --ctrl-scenario push --plot: the full model's plot (%d %r)" % (rc, err.strip()[-200:]))
+          "simulate --ctrl-scenario push --plot: a plot (%d %r)" % (rc, err.strip()[-200:]))
+
+
+# The float controller against the double one (docs/model.md 11.9): the
+# differences float rounding can explain.
+# Positions: the reference position is integrated in float, one rounding of
+# at most half an ulp below 2 m (6e-8 m) a sample; over 20000 samples (20 s
+# at 1 kHz) 1.2e-3 m, which the position feedback follows.
+PREC_POS_TOL = 1.2e-3
+# The largest pitch: the lean is proportional to the reference
+# acceleration, each sample's difference of two float velocities (2.5e-4
+# m/s at 0.25 m/s^2) rounded by up to 3e-8 m/s (half an ulp below 1 m/s),
+# 1.2e-4 of it: of the largest lean, 0.08 rad, 1e-5 rad; ten times that.
+PREC_PHI_TOL = 1e-4
+# The hand's closing: the approach's reference rounding over its 3100
+# samples (below 0.5 m, 3e-8 m each) is 9e-5 m, 0.9 ms at 0.1 m/s; the
+# detection one sample more; a phase's start (release, back away,
+# balance) the position bound at the back-away's 0.1 m/s (12 ms) and one
+# sample.
+PREC_CLOSE_TOL_S, PREC_DETECT_TOL_S, PREC_PHASE_TOL_S = 1e-3, 2e-3, 13e-3
+
+
+def closed_balance_fails(rows):
+    """test_simulate_closed's criteria for the balance from 0.05 rad."""
+    end = rows[-1] if rows else {"t": 0, "phi": 9, "v": 9, "x": 9}
+    mphi = max(abs(r["phi"]) for r in rows) if rows else 9
+    mx = max(abs(r["x"]) for r in rows) if rows else 9
+    ok = abs(end["t"] - 5) < 1e-9 and mphi <= 0.05 + 1e-9 and abs(end["phi"]) < 1e-3 and abs(end["v"]) < 1e-3 \
+        and mx < 0.05
+    return [] if ok else ["balance: |phi| <= %.4g, end phi %.3g v %.3g, |x| <= %.3g" % (mphi, end["phi"], end["v"], mx)]
+
+
+def closed_drive_fails(rows):
+    """test_simulate_closed's criteria for the drive at 0.3 m/s and the stop at 3 s."""
+    at3 = [r for r in rows if abs(r["t"] - 3) < 1e-9]
+    mphi = max(abs(r["phi"]) for r in rows) if rows else 9
+    end = rows[-1] if rows else {"v": 9, "x": 0}
+    late = [r["x"] for r in rows if r["t"] >= 6.5]
+    ok = at3 and abs(at3[0]["v"] - 0.3) < 0.01 and mphi < 0.15 and abs(end["v"]) < 0.005 and late \
+        and max(late) - min(late) < 0.005 and {r["phase"] for r in rows} == {"drive", "balance"}
+    return [] if ok else ["drive: v(3 s) %r, |phi| <= %.4g, end v %.3g" % (at3[0]["v"] if at3 else None, mphi, end["v"])]
+
+
+def test_simulate_ctrl_precision(d):
+    """simulate --controller --ctrl-precision float: the controller in the
+    float library (as the microcontroller runs it) against the double full
+    model.  The push scenario (nominal, box mass -50 % and +50 %, mu3
+    -30 %, 0.5 deg/s of IMU noise with one sample of delay) and the
+    balance and drive scenarios pass the double run's criteria in both
+    precisions (push_verdict; test_simulate_closed's), and the float run
+    differs from the double one by no more than float rounding explains
+    (docs/model.md 11.9): the box's displacement and the robot's final
+    position by 1.2 mm, the largest |phi| by 1e-4 rad, the hand's closing
+    by 1 ms, the contact's detection by 2 ms, each phase's start by 13 ms;
+    and it does differ (a float run, not the double one again).  A bad
+    precision exits 2."""
+    g = os.path.join(d, "prec.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    check(rc0 == 0, "gains for --ctrl-precision (%d)" % rc0)
+    base = ["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push",
+            "--duration", "20", "--dt-out", "0.01", "--format", "csv"]
+    cases = [("nominal", []), ("box mass -50 %", ["--set", "M=7.5"]), ("box mass +50 %", ["--set", "M=22.5"]),
+             ("mu3 -30 %", ["--set", "mu3=0.28"]),
+             ("IMU noise 0.5 deg/s, one sample of delay",
+              ["--imu-noise", "%.9g" % (0.5 * math.pi / 180), "--ctrl-delay", "1", "--seed", "3"])]
+    differs = False
+    for name, extra in cases:
+        got = {}
+        for prec in ("double", "float"):
+            rc, out, err = run(base + extra + ["--ctrl-precision", prec])
+            rows = list(csv.DictReader(io.StringIO(out))) if out.startswith("t,") else []
+            rep = push_report(err)
+            fig, fails = push_verdict(rows, rep)
+            fig["x_end"] = float(rows[-1]["x"]) if rows else None
+            got[prec] = (rc, fig, rep, fails)
+            check(rc == 0 and not fails, "push scenario, %s, --ctrl-precision %s: the pass criteria (%s)"
+                  % (name, prec, "; ".join(fails) or "box %.5g m" % fig["box"]))
+        (_, fd, rd, _), (_, ff, rf, _) = got["double"], got["float"]
+        if None in (fd.get("box"), ff.get("box"), fd.get("x_end"), ff.get("x_end")):
+            continue
+        dif = lambda a, b: abs(a - b) if None not in (a, b) else float("inf")
+        diffs = {"box": dif(fd["box"], ff["box"]), "x_end": dif(fd["x_end"], ff["x_end"]),
+                 "phi_max": dif(fd["phi_max"], ff["phi_max"]), "closes": dif(rd["closes"], rf["closes"]),
+                 "detected": dif(rd["detected"], rf["detected"])}
+        for k in ("release", "back", "balance"):
+            diffs[k] = dif(rd[k], rf[k])
+        tol = {"box": PREC_POS_TOL, "x_end": PREC_POS_TOL, "phi_max": PREC_PHI_TOL, "closes": PREC_CLOSE_TOL_S,
+               "detected": PREC_DETECT_TOL_S, "release": PREC_PHASE_TOL_S, "back": PREC_PHASE_TOL_S,
+               "balance": PREC_PHASE_TOL_S}
+        print("push scenario, %s: float - double: %s" % (name, ", ".join("%s %.3g" % kv for kv in diffs.items())))
+        check(all(diffs[k] <= tol[k] for k in tol),
+              "push scenario, %s: float and double within the stated tolerances (%s)"
+              % (name, ", ".join("%s %.3g > %g" % (k, diffs[k], tol[k]) for k in tol if diffs[k] > tol[k]) or "all"))
+        differs = differs or diffs["x_end"] > 0
+    check(differs, "--ctrl-precision float: the float run's positions differ from the double run's (it ran)")
+
+    def rows_of(out):
+        return [{k: (float(v) if k != "phase" else v) for k, v in r.items()} for r in csv.DictReader(io.StringIO(out))]
+
+    closed = ["simulate", "--model", "full", "--controller", g, "--format", "csv", "--dt-out", "0.01"]
+    for name, args, fails_of in [("balance", ["--phi", "0.05", "--duration", "5"], closed_balance_fails),
+                                 ("drive", ["--ctrl-velocity", "0.3", "--ctrl-stop-at", "3", "--duration", "7"],
+                                  closed_drive_fails)]:
+        got = {}
+        for prec in ("double", "float"):
+            rc, out, err = run(closed + args + ["--ctrl-precision", prec])
+            rows = rows_of(out) if rc == 0 else []
+            got[prec] = rows
+            fails = fails_of(rows)
+            check(rc == 0 and not fails and (prec == "double") == ("the float controller" not in err),
+                  "closed loop, %s, --ctrl-precision %s: the pass criteria, the precision reported (%d %s)"
+                  % (name, prec, rc, "; ".join(fails)))
+        rd, rf = got["double"], got["float"]
+        if rd and rf and len(rd) == len(rf):
+            dx = abs(rd[-1]["x"] - rf[-1]["x"])
+            dphi = abs(max(abs(r["phi"]) for r in rd) - max(abs(r["phi"]) for r in rf))
+            print("closed loop, %s: float - double: final x %.3g m, largest |phi| %.3g rad" % (name, dx, dphi))
+            check(dx <= PREC_POS_TOL and dphi <= PREC_PHI_TOL,
+                  "closed loop, %s: float and double within the stated tolerances (x %.3g m, |phi| %.3g rad)"
+                  % (name, dx, dphi))
+        else:
+            check(False, "closed loop, %s: both precisions' rows, as many (%d, %d)" % (name, len(rd), len(rf)))
+    for bad in ["single", "Float", ""]:
+        expect_usage(closed + ["--ctrl-precision", bad], ["--ctrl-precision", "not a precision"],
+                     "--ctrl-precision %r" % bad, d, out_name="prec-bad.csv")
+    expect_usage(["simulate", "--model", "full", "--ctrl-precision", "float"], ["need --controller"],
+                 "--ctrl-precision without --controller", d, out_name="prec-bad.csv")
+
+
+def test_simulate_push_plot(d):
+    """simulate --ctrl-scenario push --plot/--gnuplot: the controller's view
+    of the push scenario (pitch and its fall band, the positions of axle
+    and box with the box's target, the velocities with the reference and
+    the set point, the torque in its feasible band with the clamped
+    samples, the full model's contact modes; phases shaded, the hand's
+    closing and each phase change an event): a 1000 x 1250 PNG, not
+    empty, the saved script reads columns of the CSV that exist (each
+    curve the column it names: the controller's record after the full
+    model's columns) and renders on its own."""
+    g = os.path.join(d, "pplot.gains")
+    rc0, _, _ = run(["gains", "-o", g])
+    csvp, gp, png = (os.path.join(d, "pplot" + x) for x in (".csv", ".gp", ".png"))
+    rc, out, err = run(["simulate", "--model", "full", "--controller", g, "--ctrl-scenario", "push",
+                        "--duration", "13", "--dt-out", "0.01", "-q", "-o", csvp, "--gnuplot", gp, "--plot", png])
+    ok, w, h, size = png_ok(png) if rc == 0 and os.path.exists(png) else (False, 0, 0, 0)
+    check(rc0 == 0 and rc == 0 and err == "" and ok and (w, h) == (1000, 1250) and size > 40000,
+          "simulate --ctrl-scenario push --plot: exit 0, a 1000x1250 PNG (%d %r %d bytes)" % (rc, err.strip(), size))
+    rows = list(csv.DictReader(open(csvp))) if rc == 0 else []
+    header = open(csvp).readline().strip().split(",") if rc == 0 else []
+    phases = {r["phase"] for r in rows}
+    check(rows and header[-9:] == ["phase", "v_ref", "v_set", "command", "torque_lo", "torque_hi", "limit_bits",
+                                   "force_est", "contact_detected"]
+          and {"approach", "push", "release", "back_away", "balance"} <= phases
+          and any(r["torque_lo"] != "" and float(r["torque_lo"]) > 0 for r in rows),
+          "simulate --ctrl-scenario push: the controller's record after the full model's columns (%r)" % sorted(phases))
+    script = read(gp) if rc == 0 else ""
+    els = plot_elements(script)
+    used = sorted({c for cols, _ in els for c in cols})
+    named = {t: [header[c - 1] for c in cols if 0 < c <= len(header)] for cols, t in els if t}
+    want = {"phi": ["t", "phi"], "axle x": ["t", "x"], "box x_b": ["t", "xb"], "v": ["t", "v"],
+            "v_{ref}": ["t", "v_ref"], "set point": ["t", "v_set"], "box v_b": ["t", "vbx"],
+            "torque": ["t", "torque"], "command": ["t", "command"], "feasible band": ["t", "torque_lo", "torque_hi"],
+            "clamped": ["t", "limit_bits", "torque"]}
+    check(used and all(1 <= c <= len(header) for c in used) and all(named.get(k) == v for k, v in want.items())
+          and "contact modes" in script and "title 'box target'" in script,
+          "simulate --ctrl-scenario push --gnuplot: every column the script reads exists, each curve the column it "
+          "names (%r)" % {k: named.get(k) for k in want if named.get(k) != want[k]})
+    labels = re.findall(r"set label \d+ '([^']*)'", script)
+    check(labels[:6] == ["hand closes", "push", "release", "back_away", "balance"][:len(labels[:6])]
+          and len(labels) == 5,
+          "simulate --ctrl-scenario push plot: the hand's closing and each phase change are events (%r)" % labels)
+    os.remove(png)
+    p = subprocess.run(["gnuplot", gp], capture_output=True, text=True, cwd=d)
+    check(p.returncode == 0 and png_ok(png)[0], "simulate --ctrl-scenario push: the saved script renders (%r)"
+          % p.stderr[-300:])
 
 
 def test_simulate_full_initial_state(d):
@@ -4121,6 +4295,8 @@ def main():
         test_simulate_full_initial_state(d)
         test_simulate_full_impacts(d)
         test_simulate_push(d)
+        test_simulate_ctrl_precision(d)
+        test_simulate_push_plot(d)
         test_help_own_options()
         test_unix_habits(d)
         test_progress(d)
