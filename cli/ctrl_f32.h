@@ -129,51 +129,53 @@ uint32_t ctrl_f32_step(const ctrl_f32_config *c, ctrl_f32_state *s, const ctrl_f
 #define CTRL_F32_FROM_U(f) to->f = from->f;
 #define CTRL_F32_FROM_I(f) ctrl_f32_from_lib_interval(&from->f, &to->f);
 
-/* The checks and both copies of one list between ctrl_f32_NAME and LIB. */
-#define CTRL_F32_COPIES(NAME, LIB, list)                                                           \
+/* The checks and both copies of one list between ctrl_f32_NAME and the
+ * library's structure CTRL_F32_LIB. */
+#define CTRL_F32_COPIES(NAME, list)                                                                \
   typedef struct ctrl_f32_mirror_##NAME {                                                          \
     list(CTRL_F32_MIR_R, CTRL_F32_MIR_A, CTRL_F32_MIR_U, CTRL_F32_MIR_I)                           \
   } ctrl_f32_mirror_##NAME;                                                                        \
-  _Static_assert(sizeof(ctrl_f32_mirror_##NAME) == sizeof(LIB), #LIB ": a field not listed");      \
-  static inline void ctrl_f32_to_lib_##NAME(const ctrl_f32_##NAME *from, LIB *to) {                \
+  _Static_assert(sizeof(ctrl_f32_mirror_##NAME) == sizeof(CTRL_F32_LIB),                           \
+                 #NAME ": a field of the library's not listed");                                   \
+  static inline void ctrl_f32_to_lib_##NAME(const ctrl_f32_##NAME *from, CTRL_F32_LIB *to) {       \
     list(CTRL_F32_TO_R, CTRL_F32_TO_A, CTRL_F32_TO_U, CTRL_F32_TO_I)                               \
   }                                                                                                \
-  static inline void ctrl_f32_from_lib_##NAME(const LIB *from, ctrl_f32_##NAME *to) {              \
+  static inline void ctrl_f32_from_lib_##NAME(const CTRL_F32_LIB *from, ctrl_f32_##NAME *to) {     \
     list(CTRL_F32_FROM_R, CTRL_F32_FROM_A, CTRL_F32_FROM_U, CTRL_F32_FROM_I)                       \
   }
 
 #define CTRL_F32_LIB sparky_torque_interval
 CTRL_F32_INTERVAL(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(interval, CTRL_F32_INTERVAL)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(interval, sparky_torque_interval, CTRL_F32_INTERVAL)
 #define CTRL_F32_LIB sparky_params
 CTRL_F32_PARAMS(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(params, CTRL_F32_PARAMS)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(params, sparky_params, CTRL_F32_PARAMS)
 #define CTRL_F32_LIB sparky_body_params
 CTRL_F32_BODY(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(body, CTRL_F32_BODY)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(body, sparky_body_params, CTRL_F32_BODY)
 #define CTRL_F32_LIB sparky_ctrl_config
 CTRL_F32_CONFIG(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(config, CTRL_F32_CONFIG)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(config, sparky_ctrl_config, CTRL_F32_CONFIG)
 #define CTRL_F32_LIB sparky_ctrl_state
 CTRL_F32_STATE(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(state, CTRL_F32_STATE)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(state, sparky_ctrl_state, CTRL_F32_STATE)
 #define CTRL_F32_LIB sparky_ctrl_meas
 CTRL_F32_MEAS(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(meas, CTRL_F32_MEAS)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(meas, sparky_ctrl_meas, CTRL_F32_MEAS)
 #define CTRL_F32_LIB sparky_ctrl_setpoint
 CTRL_F32_SETPOINT(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(setpoint, CTRL_F32_SETPOINT)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(setpoint, sparky_ctrl_setpoint, CTRL_F32_SETPOINT)
 #define CTRL_F32_LIB sparky_ctrl_output
 CTRL_F32_OUTPUT(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
+CTRL_F32_COPIES(output, CTRL_F32_OUTPUT)
 #undef CTRL_F32_LIB
-CTRL_F32_COPIES(output, sparky_ctrl_output, CTRL_F32_OUTPUT)
 #endif /* CTRL_F32_CONVERT */
 
 #endif
