@@ -104,14 +104,13 @@ uint32_t ctrl_f32_step(const ctrl_f32_config *c, ctrl_f32_state *s, const ctrl_f
 #ifdef CTRL_F32_CONVERT
 #include "sparky/ctrl.h"
 
-/* Each listed field where the library's structure has it, of its kind,
- * and the list complete: a mirror of the list has the structure's size. */
-#define CTRL_F32_CHK_R(f) _Static_assert(sizeof(((CTRL_F32_LIB *)0)->f) == sizeof(sparky_real), #f);
-#define CTRL_F32_CHK_A(f)                                                                          \
-  _Static_assert(sizeof(((CTRL_F32_LIB *)0)->f) == 4 * sizeof(sparky_real), #f);
-#define CTRL_F32_CHK_U(f) _Static_assert(sizeof(((CTRL_F32_LIB *)0)->f) == sizeof(uint32_t), #f);
-#define CTRL_F32_CHK_I(f)                                                                          \
-  _Static_assert(sizeof(((CTRL_F32_LIB *)0)->f) == sizeof(sparky_torque_interval), #f);
+/* Each listed field where the library's structure has it, of its kind
+ * (lib_ a pointer to the structure); the list complete: a mirror of the
+ * list has the structure's size. */
+#define CTRL_F32_CHK_R(f) _Static_assert(sizeof(lib_->f) == sizeof(sparky_real), #f);
+#define CTRL_F32_CHK_A(f) _Static_assert(sizeof(lib_->f) == 4 * sizeof(sparky_real), #f);
+#define CTRL_F32_CHK_U(f) _Static_assert(sizeof(lib_->f) == sizeof(uint32_t), #f);
+#define CTRL_F32_CHK_I(f) _Static_assert(sizeof(lib_->f) == sizeof(sparky_torque_interval), #f);
 #define CTRL_F32_MIR_R(f) sparky_real f;
 #define CTRL_F32_MIR_A(f) sparky_real f[4];
 #define CTRL_F32_MIR_U(f) uint32_t f;
@@ -130,52 +129,39 @@ uint32_t ctrl_f32_step(const ctrl_f32_config *c, ctrl_f32_state *s, const ctrl_f
 #define CTRL_F32_FROM_I(f) ctrl_f32_from_lib_interval(&from->f, &to->f);
 
 /* The checks and both copies of one list between ctrl_f32_NAME and the
- * library's structure CTRL_F32_LIB. */
-#define CTRL_F32_COPIES(NAME, list)                                                                \
+ * library's structure LIB. */
+#define CTRL_F32_COPIES(NAME, LIB, list)                                                           \
+  typedef LIB ctrl_f32_lib_##NAME; /* NOLINT(bugprone-macro-parentheses): a type name */           \
+  static inline void ctrl_f32_check_##NAME(void) {                                                 \
+    const ctrl_f32_lib_##NAME *lib_ = NULL;                                                        \
+    (void)lib_;                                                                                    \
+    list(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)                           \
+  }                                                                                                \
   typedef struct ctrl_f32_mirror_##NAME {                                                          \
     list(CTRL_F32_MIR_R, CTRL_F32_MIR_A, CTRL_F32_MIR_U, CTRL_F32_MIR_I)                           \
   } ctrl_f32_mirror_##NAME;                                                                        \
-  _Static_assert(sizeof(ctrl_f32_mirror_##NAME) == sizeof(CTRL_F32_LIB),                           \
+  _Static_assert(sizeof(ctrl_f32_mirror_##NAME) == sizeof(ctrl_f32_lib_##NAME),                    \
                  #NAME ": a field of the library's not listed");                                   \
-  static inline void ctrl_f32_to_lib_##NAME(const ctrl_f32_##NAME *from, CTRL_F32_LIB *to) {       \
+  static inline void ctrl_f32_to_lib_##NAME(const ctrl_f32_##NAME *from,                           \
+                                            ctrl_f32_lib_##NAME *to) {                             \
     list(CTRL_F32_TO_R, CTRL_F32_TO_A, CTRL_F32_TO_U, CTRL_F32_TO_I)                               \
   }                                                                                                \
-  static inline void ctrl_f32_from_lib_##NAME(const CTRL_F32_LIB *from, ctrl_f32_##NAME *to) {     \
+  static inline void ctrl_f32_from_lib_##NAME(const ctrl_f32_lib_##NAME *from,                     \
+                                              ctrl_f32_##NAME *to) {                               \
     list(CTRL_F32_FROM_R, CTRL_F32_FROM_A, CTRL_F32_FROM_U, CTRL_F32_FROM_I)                       \
   }
 
-#define CTRL_F32_LIB sparky_torque_interval
-CTRL_F32_INTERVAL(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(interval, CTRL_F32_INTERVAL)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_params
-CTRL_F32_PARAMS(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(params, CTRL_F32_PARAMS)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_body_params
-CTRL_F32_BODY(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(body, CTRL_F32_BODY)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_ctrl_config
-CTRL_F32_CONFIG(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(config, CTRL_F32_CONFIG)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_ctrl_state
-CTRL_F32_STATE(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(state, CTRL_F32_STATE)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_ctrl_meas
-CTRL_F32_MEAS(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(meas, CTRL_F32_MEAS)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_ctrl_setpoint
-CTRL_F32_SETPOINT(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(setpoint, CTRL_F32_SETPOINT)
-#undef CTRL_F32_LIB
-#define CTRL_F32_LIB sparky_ctrl_output
-CTRL_F32_OUTPUT(CTRL_F32_CHK_R, CTRL_F32_CHK_A, CTRL_F32_CHK_U, CTRL_F32_CHK_I)
-CTRL_F32_COPIES(output, CTRL_F32_OUTPUT)
-#undef CTRL_F32_LIB
+/* Every structure (the interval first: the set point's copy calls it). */
+#define CTRL_F32_STRUCTS(X)                                                                        \
+  X(interval, sparky_torque_interval, CTRL_F32_INTERVAL)                                           \
+  X(params, sparky_params, CTRL_F32_PARAMS)                                                        \
+  X(body, sparky_body_params, CTRL_F32_BODY)                                                       \
+  X(config, sparky_ctrl_config, CTRL_F32_CONFIG)                                                   \
+  X(state, sparky_ctrl_state, CTRL_F32_STATE)                                                      \
+  X(meas, sparky_ctrl_meas, CTRL_F32_MEAS)                                                         \
+  X(setpoint, sparky_ctrl_setpoint, CTRL_F32_SETPOINT)                                             \
+  X(output, sparky_ctrl_output, CTRL_F32_OUTPUT)
+CTRL_F32_STRUCTS(CTRL_F32_COPIES)
 #endif /* CTRL_F32_CONVERT */
 
 #endif

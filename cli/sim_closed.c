@@ -185,15 +185,27 @@ static double gauss(uint64_t *s) {
   return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
 }
 
+/* Room for one more of the n elements of size each in *buf (its
+ * capacity *cap, from first, doubled, at most SIM_CLOSED_MAX_ROWS): 0, or
+ * -1 out of memory. */
+static int room_for_one(void **buf, size_t *cap, size_t n, size_t size, size_t first) {
+  if (n < *cap)
+    return 0;
+  const size_t ncap = *cap == 0 ? first : 2 * *cap;
+  void *q = ncap <= SIM_CLOSED_MAX_ROWS ? realloc(*buf, ncap * size) : NULL;
+  if (q == NULL)
+    return -1;
+  *buf = q;
+  *cap = ncap;
+  return 0;
+}
+
 static int add_row(closed_run *r, const crow *w) {
-  if (r->n == r->cap) {
-    const size_t ncap = r->cap == 0 ? 1024 : 2 * r->cap;
-    crow *q = ncap <= SIM_CLOSED_MAX_ROWS ? realloc(r->rows, ncap * sizeof *q) : NULL;
-    if (q == NULL)
-      return -1;
-    r->rows = q;
-    r->cap = ncap;
-  }
+  void *buf = r->rows;
+  const int rc = room_for_one(&buf, &r->cap, r->n, sizeof *r->rows, 1024);
+  r->rows = buf;
+  if (rc != 0)
+    return -1;
   r->rows[r->n++] = *w;
   return 0;
 }
@@ -755,14 +767,11 @@ static double push_v_set(const sparky_ctrl_config *cc, uint32_t phase,
 /* The sample's record kept (push_cells, push_plot); -1 out of memory. */
 static int push_keep(push_run *q, double phi, const sparky_ctrl_setpoint *sp,
                      const sparky_ctrl_output *out) {
-  if (q->nrec == q->caprec) {
-    const size_t ncap = q->caprec == 0 ? 4096 : 2 * q->caprec;
-    push_rec *w = ncap <= SIM_CLOSED_MAX_ROWS ? realloc(q->rec, ncap * sizeof *w) : NULL;
-    if (w == NULL)
-      return -1;
-    q->rec = w;
-    q->caprec = ncap;
-  }
+  void *buf = q->rec;
+  const int rc = room_for_one(&buf, &q->caprec, q->nrec, sizeof *q->rec, 4096);
+  q->rec = buf;
+  if (rc != 0)
+    return -1;
   q->phi_lo = q->nrec == 0 ? phi : fmin(q->phi_lo, phi);
   q->phi_hi = q->nrec == 0 ? phi : fmax(q->phi_hi, phi);
   q->rec[q->nrec++] = (push_rec){q->st.phase,
