@@ -35,7 +35,9 @@ void sim_closed_usage(FILE *f) {
         "                       stderr (run --duration 17 or more for 5 s of balance)\n"
         "  --ctrl-box-mass M    with push: the box mass the controller assumes (kg; default\n"
         "                       the plant's M)\n"
-        "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n",
+        "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n"
+        "  --ctrl-precision P   the controller's library: double (libsparky, the default) or\n"
+        "                       float (libsparky_f32, as the microcontroller runs it)\n",
         f);
 }
 
@@ -78,6 +80,13 @@ int sim_closed_option(int code, const char *arg, sim_closed_opts *o) {
       cli_error("simulate: --ctrl-velocity: '%s' is outside -10 .. 10 m/s", arg);
       return CLI_USAGE;
     }
+    return CLI_OK;
+  case SIM_CLOSED_O_PRECISION:
+    if (strcmp(arg, "double") != 0 && strcmp(arg, "float") != 0) {
+      cli_error("simulate: --ctrl-precision: '%s' is not a precision (double, float)", arg);
+      return CLI_USAGE;
+    }
+    o->precision = strcmp(arg, "float") == 0 ? CTRL_PRECISION_FLOAT : CTRL_PRECISION_DOUBLE;
     return CLI_OK;
   case SIM_CLOSED_O_SCENARIO:
     if (strcmp(arg, "push") != 0) {
@@ -176,15 +185,27 @@ static double gauss(uint64_t *s) {
   return sqrt(-2.0 * log(u)) * cos(6.283185307179586 * v);
 }
 
+/* Room for one more of the n elements of size each in *buf (its
+ * capacity *cap, from first, doubled, at most SIM_CLOSED_MAX_ROWS): 0, or
+ * -1 out of memory. */
+static int room_for_one(void **buf, size_t *cap, size_t n, size_t size, size_t first) {
+  if (n < *cap)
+    return 0;
+  const size_t ncap = *cap == 0 ? first : 2 * *cap;
+  void *q = ncap <= SIM_CLOSED_MAX_ROWS ? realloc(*buf, ncap * size) : NULL;
+  if (q == NULL)
+    return -1;
+  *buf = q;
+  *cap = ncap;
+  return 0;
+}
+
 static int add_row(closed_run *r, const crow *w) {
-  if (r->n == r->cap) {
-    const size_t ncap = r->cap == 0 ? 1024 : 2 * r->cap;
-    crow *q = ncap <= SIM_CLOSED_MAX_ROWS ? realloc(r->rows, ncap * sizeof *q) : NULL;
-    if (q == NULL)
-      return -1;
-    r->rows = q;
-    r->cap = ncap;
-  }
+  void *buf = r->rows;
+  const int rc = room_for_one(&buf, &r->cap, r->n, sizeof *r->rows, 1024);
+  r->rows = buf;
+  if (rc != 0)
+    return -1;
   r->rows[r->n++] = *w;
   return 0;
 }
@@ -227,20 +248,20 @@ static int loop(closed_run *r, const sparky_ctrl_config *cc, const gains_file *g
     return -1;
   sparky_ctrl_state st;
   const sparky_ctrl_meas z0 = {y[0], y[1], y[2], y[3]};
-  sparky_ctrl_reset(&st, &z0);
+  ctrl_prec_reset(r->o->precision, &st, &z0);
   double pending[SIM_CLOSED_MAX_DELAY + 1] = {0.0};
   const long nsteps = (long)ceil(cfg->duration_s * g->rate_Hz - 1e-9);
   const long every = lround(fmax(1.0, cfg->dt_out_s * g->rate_Hz));
   int rc = 0;
   for (long k = 0; k <= nsteps && rc == 0; ++k) {
     const double t = (double)k * dt;
-    (void)sparky_ctrl_set_phase(&st, phase_at(r->o, t));
+    (void)ctrl_prec_set_phase(r->o->precision, &st, phase_at(r->o, t));
     sparky_ctrl_meas z = {y[0], y[1], y[2], y[3] + r->o->noise_radps * gauss(&r->rng)};
     sparky_ctrl_setpoint sp;
     memset(&sp, 0, sizeof sp);
     sp.v_mps = r->o->velocity_mps;
     sparky_ctrl_output out;
-    (void)sparky_ctrl_step(cc, &st, &z, &sp, &out);
+    (void)ctrl_prec_step(r->o->precision, cc, &st, &z, &sp, &out);
     memmove(pending + 1, pending, (size_t)r->o->delay * sizeof pending[0]);
     pending[0] = out.torque_Nm;
     r->torque_Nm = pending[r->o->delay];
@@ -329,6 +350,23 @@ static void plot_event(closed_plot *p, double t, const char *label) {
   p->events_total++;
 }
 
+/* The phase at t of the rows (or samples) in time order, t_next the next
+ * one's time (t at the last), *prev the one before (-1 at the first): a
+ * new span and an event where it changes, the current span extended. */
+static void plot_phase_at(closed_plot *p, double t, double t_next, uint32_t phase, int *prev) {
+  const int ph = (int)(phase % SPARKY_CTRL_PHASES);
+  if (ph != *prev) {
+    if (*prev >= 0)
+      plot_event(p, t, phase_names[ph]);
+    if (p->nspans < CLOSED_PLOT_MAX_SPANS)
+      p->spans[p->nspans++] = (closed_plot_span){t, t, ph};
+    p->spans_total++;
+    *prev = ph;
+  }
+  if (p->spans_total == p->nspans)
+    p->spans[p->nspans - 1].t1_s = t_next;
+}
+
 /* The plot's columns, ranges, phase spans and events (phase changes, the
  * run's end when it ended early) from the rows. */
 static void plot_setup(const closed_run *r, const char *end_why, closed_plot *p) {
@@ -355,17 +393,7 @@ static void plot_setup(const closed_run *r, const char *end_why, closed_plot *p)
     const crow *q = &r->rows[i];
     p->phi_lo = fmin(p->phi_lo, q->phi);
     p->phi_hi = fmax(p->phi_hi, q->phi);
-    const int ph = (int)(q->phase % SPARKY_CTRL_PHASES);
-    if (ph != prev) {
-      if (i > 0)
-        plot_event(p, q->t, phase_names[ph]);
-      if (p->nspans < CLOSED_PLOT_MAX_SPANS)
-        p->spans[p->nspans++] = (closed_plot_span){q->t, q->t, ph};
-      p->spans_total++;
-      prev = ph;
-    }
-    if (p->spans_total == p->nspans)
-      p->spans[p->nspans - 1].t1_s = i + 1 < r->n ? r->rows[i + 1].t : q->t;
+    plot_phase_at(p, q->t, i + 1 < r->n ? r->rows[i + 1].t : q->t, q->phase, &prev);
   }
   if (end_why != NULL) {
     /* loop()'s "t = T s: WHY; the closed loop ends there": WHY */
@@ -423,11 +451,13 @@ static int init_model(closed_run *r, const sim_full_opts *full, char *err, size_
 static void report(const closed_run *r, const gains_file *g) {
   const crow *e = &r->rows[r->n - 1];
   fprintf(stderr,
-          CLI_PROG ": simulate: closed loop at %.6g Hz (delay %ld samples, IMU noise %.3g rad/s): "
-                   "largest |phi| %.4g rad, largest |x - x0| %.4g m; at t = %.6g s x = %.6g m, v = "
-                   "%.4g m/s, phi = %.4g rad; %ld clamped samples\n",
-          g->rate_Hz, r->o->delay, r->o->noise_radps, r->max_abs_phi, r->max_abs_dx, e->t, e->x,
-          e->v, e->phi, r->clamped);
+          CLI_PROG
+          ": simulate: closed loop at %.6g Hz (delay %ld samples, IMU noise %.3g rad/s%s): "
+          "largest |phi| %.4g rad, largest |x - x0| %.4g m; at t = %.6g s x = %.6g m, v = "
+          "%.4g m/s, phi = %.4g rad; %ld clamped samples\n",
+          g->rate_Hz, r->o->delay, r->o->noise_radps,
+          r->o->precision == CTRL_PRECISION_FLOAT ? ", the float controller" : "", r->max_abs_phi,
+          r->max_abs_dx, e->t, e->x, e->v, e->phi, r->clamped);
 }
 
 /* ---- the push scenario (docs/model.md 11.9) ------------------------------------- */
@@ -467,10 +497,21 @@ static void report(const closed_run *r, const gains_file *g) {
  * PUSH_LEAN_IN_MAX_S. */
 #define PUSH_LEAN_REACHED 0.25
 
+/* The controller's record of one sample (its columns in the rows: push_cols). */
+typedef struct push_rec {
+  uint32_t phase, limit_bits, contact;
+  double v_ref, v_set, command, lo, hi, force_est;
+} push_rec;
+
 typedef struct push_run {
   const sim_closed_opts *o;
-  double arm_rad;       /* the arm's theta - phi */
-  sparky_params p_ctrl; /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
+  const sim_full_record *rec_cols; /* its record's columns (the plot numbers them) */
+  push_rec *rec;                   /* every sample's, in order */
+  size_t nrec, caprec;
+  double phi_lo, phi_hi; /* the pitch's range at the samples */
+  double rate_Hz;        /* the samples' */
+  double arm_rad;        /* the arm's theta - phi */
+  sparky_params p_ctrl;  /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
   sparky_ctrl_config cc;
   sparky_ctrl_state st;
   int started;
@@ -611,7 +652,7 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     q->cc.accel_max_mps2 = q->accel_max; /* away from the box: the usual ramp */
     q->t_balance = t;
   }
-  (void)sparky_ctrl_set_phase(&q->st, next);
+  (void)ctrl_prec_set_phase(q->o->precision, &q->st, next);
 }
 
 /* The push's set point at t: the plan's velocity, the inverse dynamics of
@@ -687,8 +728,8 @@ static void push_margins(push_run *q, double t, const sparky_full_mode *md,
 /* The first sample: the controller starts at rest where the robot
  * stands and approaches. */
 static void push_start(push_run *q, const sparky_full_state *x, const sparky_ctrl_meas *z) {
-  sparky_ctrl_reset(&q->st, z);
-  (void)sparky_ctrl_set_phase(&q->st, SPARKY_CTRL_APPROACH);
+  ctrl_prec_reset(q->o->precision, &q->st, z);
+  (void)ctrl_prec_set_phase(q->o->precision, &q->st, SPARKY_CTRL_APPROACH);
   q->started = 1;
   q->xb0 = x->xb_m;
   q->v_prev = x->v_mps;
@@ -707,6 +748,114 @@ static void push_record(push_run *q, double t, const sparky_full_state *x,
   q->t_end = t;
   q->v_prev = x->v_mps;
   q->samples++;
+}
+
+/* The set point's velocity the controller aims at in the phase (as
+ * sparky_ctrl_step's target before the ramp). */
+static double push_v_set(const sparky_ctrl_config *cc, uint32_t phase,
+                         const sparky_ctrl_setpoint *sp) {
+  const double cs = (double)cc->contact_speed_mps, v = (double)sp->v_mps;
+  switch (phase) {
+  case SPARKY_CTRL_DRIVE: return v;
+  case SPARKY_CTRL_APPROACH: return fmin(fmax(v, -cs), cs);
+  case SPARKY_CTRL_PUSH: return (double)sp->v_plan_mps;
+  case SPARKY_CTRL_BACK_AWAY: return -fabs(v);
+  default: return 0.0;
+  }
+}
+
+/* The sample's record kept (push_cells, push_plot); -1 out of memory. */
+static int push_keep(push_run *q, double phi, const sparky_ctrl_setpoint *sp,
+                     const sparky_ctrl_output *out) {
+  void *buf = q->rec;
+  const int rc = room_for_one(&buf, &q->caprec, q->nrec, sizeof *q->rec, 4096);
+  q->rec = buf;
+  if (rc != 0)
+    return -1;
+  q->phi_lo = q->nrec == 0 ? phi : fmin(q->phi_lo, phi);
+  q->phi_hi = q->nrec == 0 ? phi : fmax(q->phi_hi, phi);
+  q->rec[q->nrec++] = (push_rec){q->st.phase,
+                                 out->limit_bits,
+                                 out->contact,
+                                 (double)q->st.v_ref_mps,
+                                 push_v_set(&q->cc, q->st.phase, sp),
+                                 (double)out->command_Nm,
+                                 (double)out->lo_Nm,
+                                 (double)out->hi_Nm,
+                                 (double)out->force_est_N};
+  return 0;
+}
+
+/* The controller's columns after the full model's (sim_full_record). */
+static const out_col push_cols[] = {
+    {"phase", "", 1},      {"v_ref", "m/s", 0},     {"v_set", "m/s", 0},
+    {"command", "N*m", 0}, {"torque_lo", "N*m", 0}, {"torque_hi", "N*m", 0},
+    {"limit_bits", "", 0}, {"force_est", "N", 0},   {"contact_detected", "", 0}};
+#define PUSH_NCOLS (sizeof push_cols / sizeof push_cols[0])
+
+/* The cells of a row from sample k (blank before the first). */
+static void push_cells(void *ctx, long k, out_cell *cells) {
+  const push_run *q = ctx;
+  if (k < 0 || (size_t)k >= q->nrec) {
+    for (size_t i = 0; i < PUSH_NCOLS; ++i)
+      cells[i] = (out_cell){0.0, OUT_BLANK};
+    return;
+  }
+  const push_rec *w = &q->rec[k];
+  const double num[PUSH_NCOLS - 1] = {
+      w->v_ref,     w->v_set,          w->command, w->lo, w->hi, (double)w->limit_bits,
+      w->force_est, (double)w->contact};
+  cells[0] = (out_cell){0.0, phase_names[w->phase % SPARKY_CTRL_PHASES]};
+  for (size_t i = 1; i < PUSH_NCOLS; ++i)
+    cells[i] = (out_cell){num[i - 1], NULL};
+}
+
+/* The push's plot (sim_closed_plot.h): its phases and events from the
+ * samples, its columns the full model's and the controller's. */
+static void push_plot(FILE *f, const char *data, void *ctx) {
+  const push_run *q = ctx;
+  const sim_full_record *s = q->rec_cols;
+  closed_plot *p = calloc(1, sizeof *p);
+  if (p == NULL || q->nrec == 0) {
+    gp_empty_panel(f, p == NULL ? "out of memory" : "no samples", 0.0, 1.0, 0, 0.0, 1.0);
+    free(p);
+    return;
+  }
+  const double dt = 1.0 / q->rate_Hz;
+  *p = (closed_plot){.col_t = sim_full_record_col(s, "t"),
+                     .col_v = sim_full_record_col(s, "v"),
+                     .col_v_ref = sim_full_record_col(s, "v_ref"),
+                     .col_v_set = sim_full_record_col(s, "v_set"),
+                     .col_phi = sim_full_record_col(s, "phi"),
+                     .col_torque = sim_full_record_col(s, "torque"),
+                     .col_command = sim_full_record_col(s, "command"),
+                     .col_lo = sim_full_record_col(s, "torque_lo"),
+                     .col_hi = sim_full_record_col(s, "torque_hi"),
+                     .col_phase = sim_full_record_col(s, "phase"),
+                     .col_limit_bits = sim_full_record_col(s, "limit_bits"),
+                     .phase_names = phase_names,
+                     .nphases = SPARKY_CTRL_PHASES,
+                     .fall_rad = SIM_CLOSED_FALL_RAD,
+                     .t_lo_s = 0.0,
+                     .t_hi_s = q->t_end,
+                     .phi_lo = q->phi_lo,
+                     .phi_hi = q->phi_hi,
+                     .col_x = sim_full_record_col(s, "x"),
+                     .col_xb = sim_full_record_col(s, "xb"),
+                     .col_vb = sim_full_record_col(s, "vbx"),
+                     .col_modes = {sim_full_record_col(s, "t"), sim_full_record_col(s, "wheels"),
+                                   sim_full_record_col(s, "hand"), sim_full_record_col(s, "box"),
+                                   sim_full_record_col(s, "box_floor")},
+                     .box_target_m = q->xb0 + PUSH_DIST_M};
+  int prev = -1;
+  for (size_t k = 0; k < q->nrec; ++k) {
+    if (q->closed && k > 0 && (double)k * dt >= q->t_closed && (double)(k - 1) * dt < q->t_closed)
+      plot_event(p, q->t_closed, "hand closes");
+    plot_phase_at(p, (double)k * dt, k + 1 < q->nrec ? (double)(k + 1) * dt : (double)k * dt,
+                  q->rec[k].phase, &prev);
+  }
+  closed_plot_write(f, data, p);
+  free(p);
 }
 
 /* The sampler (sim_full.h): the controller's sample at t. */
@@ -733,11 +882,15 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
   sparky_ctrl_setpoint sp;
   push_setpoint(q, t, &z, &sp);
   sparky_ctrl_output out;
-  (void)sparky_ctrl_step(&q->cc, &q->st, &z, &sp, &out);
+  (void)ctrl_prec_step(o->precision, &q->cc, &q->st, &z, &sp, &out);
   memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
   q->pending[0] = out.torque_Nm;
   *torque_Nm = q->pending[o->delay];
   push_record(q, t, x, &out);
+  if (push_keep(q, x->phi_rad, &sp, &out) != 0) {
+    snprintf(err, errlen, "t = %.6g s: out of memory", t);
+    return -1;
+  }
   if (fabs(x->phi_rad) > SIM_CLOSED_FALL_RAD) {
     snprintf(err, errlen, "t = %.6g s: the robot fell (pitch beyond 1 rad)", t);
     return -1;
@@ -800,15 +953,20 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
   if (o->mu3_given)
     q->p_ctrl.mu3 = (sparky_real)o->ctrl_mu3;
   const sparky_real K[4] = {g->K[0], g->K[1], g->K[2], g->K[3]};
-  (void)sparky_ctrl_config_init(&q->cc, &r->m, K, g->rate_Hz); /* checked by the caller */
+  (void)ctrl_prec_config_init(o->precision, &q->cc, &r->m, K,
+                              g->rate_Hz); /* checked by the caller */
   q->accel_max = q->cc.accel_max_mps2;
   sim_config run = *cfg;
   run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
   const sim_full_sampler smp = {g->rate_Hz, PUSH_GAP_M, push_sample, q};
+  const sim_full_record rec = {PUSH_NCOLS, push_cols, push_cells, push_plot, q};
+  q->rec_cols = &rec;
+  q->rate_Hz = g->rate_Hz;
   int stopped = 0;
-  const int rc = sim_full_command_sampled(c, &run, full, &smp, &stopped);
+  const int rc = sim_full_command_recorded(c, &run, full, &smp, &rec, &stopped);
   if (q->started && !c->quiet)
     push_report(q);
+  free(q->rec);
   free(q);
   return rc;
 }
@@ -852,7 +1010,7 @@ int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_ful
   }
   sparky_ctrl_config cc;
   const sparky_real K[4] = {g.K[0], g.K[1], g.K[2], g.K[3]};
-  if (sparky_ctrl_config_init(&cc, &r.m, K, g.rate_Hz) != 0u) {
+  if (ctrl_prec_config_init(o->precision, &cc, &r.m, K, g.rate_Hz) != 0u) {
     cli_error("simulate: --controller %s: gains or rate out of range", o->controller);
     return CLI_USAGE;
   }
