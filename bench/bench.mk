@@ -3,6 +3,8 @@
 #   make bench              build and run every benchmark, write bench/RESULTS.md and plots
 #   make bench-build        only build the benchmark programs
 #   make check-bench-smoke  each benchmark runs a few iterations and checks its answers
+#   make bench-sil          the firmware's timings on a vcan bus (a qemu VM without vcan
+#                           here): echo, command-to-torque, the 1 kHz closed loop
 #
 # MuJoCo, scipy and numpy come from PyPI into the venv $(BENCH_VENV)
 # (bench/requirements.txt); nothing else outside Debian.
@@ -115,3 +117,13 @@ bench-full-speed: $(BENCH_FULL_SPEED) $(BIN)/sparky-dyn $(BENCH_STAMP)
 	@mkdir -p $(BUILD)/bench
 	$(BENCH_VENV)/bin/python bench/full_speed.py --speed-bin $(BENCH_FULL_SPEED) \
 	  --cli $(BIN)/sparky-dyn --out $(BUILD)/bench/full_speed.kv --md $(BUILD)/bench/full_speed.md
+
+# The firmware's timings on a vcan bus, in the vcan harness's VM when the
+# kernel has no vcan (bench/sil_bench.sh; section 10 of bench/RESULTS.md,
+# also bench/sil_results.md).  Not part of make bench or make check: it
+# boots the VM SIL_RUNS times (default 2), several minutes.  The tools are
+# tests/vcan/vcan.mk's (included after this file, hence the paths).
+.PHONY: bench-sil
+bench-sil: vcan-tools $(BIN)/sparky-fw $(BIN)/sparky-dyn
+	BUILD=$(BUILD) TOOLS=$(BUILD)/vcan/bin SPARKY_FW=$(BIN)/sparky-fw SPARKY_DYN=$(BIN)/sparky-dyn \
+	  ./bench/sil_bench.sh

@@ -198,6 +198,17 @@ def python_section(w, rdir):
     w("")
 
 
+def sil_section(w):
+    """Section 10 as the last `make bench-sil` wrote it (bench/sil_results.md):
+    that bench boots the vcan VM for minutes, so make bench carries its
+    figures, dated, rather than running it."""
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "sil_results.md")
+    if os.path.exists(path):
+        with open(path) as f:
+            w(f.read().rstrip("\n"))
+        w("")
+
+
 def main():
     rdir, out = sys.argv[1], sys.argv[2]
     m = load(os.path.join(rdir, "machine.kv"))
@@ -443,6 +454,7 @@ def main():
         w("")
         w("Not run in this `make bench`.")
     w("")
+    sil_section(w)
     text = "\n".join(L) + "\n"
     tmp = out + ".tmp"
     with open(tmp, "w") as f:

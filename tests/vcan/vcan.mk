@@ -67,3 +67,20 @@ check-vcan: $(VCAN_DEPS) python
 CHECK_TARGETS += check-vcan
 
 DEB_PACKAGES += qemu-system-x86 busybox-static cpio can-utils xz-utils python3-venv
+
+# sil-bench: the timings of make bench-sil (bench/sil_bench.sh), on the same
+# generated packing code.  Built with the harness's clients, so that the VM
+# carries it; its option handling is checked by check-sil-bench-opts.
+VCAN_SIL_BENCH := $(VCAN_BIN)/sil-bench
+$(VCAN_OBJ)/sil_bench.o: tests/vcan/sil_bench.c
+	@mkdir -p $(@D)
+	$(CC) $(VCAN_CFLAGS) -D_GNU_SOURCE $(VCAN_FC_INC) $(DEPFLAGS) -c $< -o $@
+$(VCAN_SIL_BENCH): $(VCAN_OBJ)/sil_bench.o $(VCAN_OBJ)/vcan_common.o $(VCAN_OBJ)/fw/proto/sparky_can.o
+	@mkdir -p $(@D)
+	$(CC) $(LDFLAGS) -o $@ $^ -lm
+vcan-tools: $(VCAN_SIL_BENCH)
+
+.PHONY: check-sil-bench-opts
+check-sil-bench-opts: $(VCAN_SIL_BENCH)
+	@tests/vcan/sil_bench_opts.sh $(VCAN_SIL_BENCH)
+CHECK_TARGETS += check-sil-bench-opts
