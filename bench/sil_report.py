@@ -168,7 +168,7 @@ def counts_table(w, runs):
         lambda r: first(r, 'command')['missed_ticks_during'])
     row("node 1: worst core tick / whole tick (TickStats, us)",
         lambda r: f"{fnum(first(r, 'command')['tick_max_us'])} / {fnum(first(r, 'command')['port_tick_max_us'])}")
-    row("loop: plant runs (each ended by a fall but the last), plant time covered (s)",
+    row("loop: plant runs, plant time covered (s)",
         lambda r: f"{loop_sums(r)['segments']}, {loop_sums(r)['ticks'] / 1000:.1f}")
     row("loop: plant runs ended by a fall; the node's sensor fault after the release: "
         "median, longest (plant time, s)", fault_summary)
@@ -246,8 +246,9 @@ What is measured:
   1 kHz with `--reply-on-command` (it answers in the tick that accepts the Command); torque
   Commands (Mode 1, 2.00 to 5.99 N*m, each its own, at theta 1.4 rad, phi 0, push: feasible
   with the default parameters, so TorqueApplied is the torque asked for), one outstanding, the
-  next sent 2 ms plus a uniform 0 to 1 ms after the one before, so that Commands reach the node
-  at every phase of its tick.  It is made of (1) the tick's own quantisation: the Command waits
+  next sent 2 ms plus a uniform 0 to 1 ms after the one before (or as soon as the answer to
+  that one came, when it came later), so that Commands reach the node at every phase of its
+  tick.  It is made of (1) the tick's own quantisation: the Command waits
   in the node's socket for the node's next tick, 0 to 1 ms, uniform (median 0.5 ms, p99 0.99
   ms, at most 1 ms); (2) the node's processing in that tick up to the send (its core tick,
   Timing.TickCycles: nanoseconds in the Linux port); (3) the rest, the VM's scheduling: how late

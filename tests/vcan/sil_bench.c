@@ -23,8 +23,9 @@
  *          probe on the bus to the answer on the bus, and user to user.
  * command  torque Commands (Mode 1) to a node started with
  *          --reply-on-command, one outstanding, each with its own torque and
- *          Seq, sent P us plus a random 0 .. 999 us after the one before (so
- *          that Commands arrive at every phase of the node's tick); per
+ *          Seq, sent P us plus a random 0 .. 999 us after the one before, or
+ *          as soon as its answer came when that was later (so that Commands
+ *          arrive at every phase of the node's tick); per
  *          Command the time from the Command on the bus to the first
  *          TelemetryTorque on the bus that echoes its Seq with its torque as
  *          TorqueRequested.  Also the node's MissedTicks (Counters) before
