@@ -23,14 +23,31 @@ enum {
   O_RTOL,
   O_ATOL,
   O_HOLD,
-  O_FALL
+  O_FALL,
+  O_LOCKSTEP,
+  O_LOCKSTEP_TIMEOUT,
+  O_DROP,
+  O_JITTER,
+  O_SEED
 };
 
-static const cli_extra_opt extras[] = {
-    {"iface", 1, O_IFACE, 0},       {"node", 1, O_NODE, 0},       {"rate", 1, O_RATE, 0},
-    {"duration", 1, O_DURATION, 0}, {"dt-out", 1, O_DT_OUT, 0},   {"box-gap", 1, O_BOX_GAP, 0},
-    {"timeout", 1, O_TIMEOUT, 0},   {"rtol", 1, O_RTOL, 0},       {"atol", 1, O_ATOL, 0},
-    {"hold", 1, O_HOLD, 0},         {"fall-pitch", 1, O_FALL, 0}, {NULL, 0, 0, 0}};
+static const cli_extra_opt extras[] = {{"iface", 1, O_IFACE, 0},
+                                       {"node", 1, O_NODE, 0},
+                                       {"rate", 1, O_RATE, 0},
+                                       {"duration", 1, O_DURATION, 0},
+                                       {"dt-out", 1, O_DT_OUT, 0},
+                                       {"box-gap", 1, O_BOX_GAP, 0},
+                                       {"timeout", 1, O_TIMEOUT, 0},
+                                       {"rtol", 1, O_RTOL, 0},
+                                       {"atol", 1, O_ATOL, 0},
+                                       {"hold", 1, O_HOLD, 0},
+                                       {"fall-pitch", 1, O_FALL, 0},
+                                       {"lockstep", 0, O_LOCKSTEP, 0},
+                                       {"lockstep-timeout", 1, O_LOCKSTEP_TIMEOUT, 0},
+                                       {"drop-sensors", 1, O_DROP, 0},
+                                       {"sensor-jitter", 1, O_JITTER, 0},
+                                       {"seed", 1, O_SEED, 0},
+                                       {NULL, 0, 0, 0}};
 
 /* Defaults: a run of 10 s, rows every 10 ms, the box out of reach. */
 #define PLANT_DEFAULT_DURATION_S 10.0
@@ -40,7 +57,7 @@ static const cli_extra_opt extras[] = {
 #define PLANT_MAX_BOX_GAP_M 1000.0
 
 static void usage(FILE *f) {
-  fputs("Usage: " CLI_PROG " plant --iface IF --node N [options]\n"
+  fputs("Usage: " CLI_PROG " plant --iface IF --node N [--lockstep] [options]\n"
         "The board of a Sparky motor-controller node on SocketCAN: the full model of\n"
         "robot and box (simulate --model full) in real time at the node's tick rate.\n"
         "Each tick (an absolute deadline on CLOCK_MONOTONIC) it sends the sensor\n"
@@ -71,6 +88,22 @@ static void usage(FILE *f) {
         "                       when the robot falls forward: the full model ends\n"
         "                       there (exit 4)\n"
         "  --rtol R, --atol A   CVODE tolerances (simulate's defaults and limits)\n"
+        "  --lockstep           the bench's sync producer instead of real time: each tick\n"
+        "                       sends the sensor frames, then Sync (broadcast id 0x001:\n"
+        "                       TickCount, PeriodUs), waits for the node's DriveTorque\n"
+        "                       (sparky-fw --tick sync ticks once per Sync), applies it,\n"
+        "                       integrates one period: simulated time runs as fast as the\n"
+        "                       bus allows and a stall of any process stops the bench\n"
+        "                       (--duration is simulated time; the summary gives the\n"
+        "                       ratio to wall time)\n"
+        "  --lockstep-timeout S wall time to wait for a tick's DriveTorque (0.001 .. 60,\n"
+        "                       default 1): a miss is counted (drive_timeouts) and said\n"
+        "                       once, the last torque held; 4 in a row end the run (exit 1)\n"
+        "  --drop-sensors P     with --lockstep: drop each sensor frame with probability P\n"
+        "                       (0 .. 0.5, default 0), seeded by --seed\n"
+        "  --sensor-jitter S    with --lockstep: send the sample of a tick 0 .. S s earlier,\n"
+        "                       uniformly (late in simulated time; 0 .. 8 ticks)\n"
+        "  --seed N             the draws' seed (default 1)\n"
         "\n"
         "--phi is the initial pitch (default 0 here: upright), --theta the arm's angle\n"
         "as in simulate --model full; --torque is the node's to give.  Unless -q,\n"
@@ -95,6 +128,9 @@ typedef struct plant_opts {
   double rate_Hz, timeout_s, box_gap_m;
   double hold_s;   /**< --hold: at most this long (0: no hold) */
   double fall_rad; /**< --fall-pitch */
+  int lockstep, drop_given, jitter_given;
+  double lockstep_timeout_s, drop_p, jitter_s;
+  long seed;
   sim_config cfg;
 } plant_opts;
 
@@ -134,6 +170,19 @@ static int on_opt(int code, const char *arg, void *ctx) {
   case O_BOX_GAP: return bounded("box-gap", arg, 0.0, PLANT_MAX_BOX_GAP_M, " m", &o->box_gap_m);
   case O_FALL: return bounded("fall-pitch", arg, 0.01, 1.5, " rad", &o->fall_rad);
   case O_HOLD: return bounded("hold", arg, 0.001, 3600.0, " s", &o->hold_s);
+  case O_LOCKSTEP: o->lockstep = 1; return CLI_OK;
+  case O_LOCKSTEP_TIMEOUT:
+    return bounded("lockstep-timeout", arg, 0.001, 60.0, " s", &o->lockstep_timeout_s);
+  case O_DROP: o->drop_given = 1; return bounded("drop-sensors", arg, 0.0, 0.5, "", &o->drop_p);
+  case O_JITTER:
+    o->jitter_given = 1;
+    return bounded("sensor-jitter", arg, 0.0, 1.0, " s", &o->jitter_s);
+  case O_SEED:
+    if (cli_parse_whole(arg, 0, 2147483647L, &o->seed) != 0) {
+      cli_error("plant: --seed: '%s' is not a whole number in 0 .. 2147483647", arg);
+      return CLI_USAGE;
+    }
+    return CLI_OK;
   case O_RTOL: return cli_number_option("plant", "rtol", arg, &o->cfg.rtol);
   default: /* O_ATOL */ return cli_number_option("plant", "atol", arg, &o->cfg.atol);
   }
@@ -145,11 +194,28 @@ static int check_options(const plant_opts *o, const cli_common *c) {
     cli_error("plant: --iface and --node are required (see " CLI_PROG " plant --help)");
     return CLI_USAGE;
   }
+  if (!o->lockstep && (o->drop_given || o->jitter_given || o->lockstep_timeout_s > 0.0)) {
+    cli_error("plant: --drop-sensors, --sensor-jitter and --lockstep-timeout need --lockstep");
+    return CLI_USAGE;
+  }
   if (c->torque_given) {
     cli_error("plant: --torque: the torque is the node's (DriveTorque), not an option");
     return CLI_USAGE;
   }
   return CLI_OK;
+}
+
+/* --sensor-jitter in whole ticks of rate_Hz (at most PLANT_JITTER_MAX_TICKS):
+ * 1, or 0 after saying why not. */
+static int jitter_fits(const plant_opts *o, double rate_Hz, int *ticks) {
+  const double n = o->jitter_s * rate_Hz;
+  if (fabs(n - round(n)) > 1e-6 || round(n) > PLANT_JITTER_MAX_TICKS) {
+    cli_error("plant: --sensor-jitter: %g s is not a whole number of ticks at %g Hz, at most %d",
+              o->jitter_s, rate_Hz, PLANT_JITTER_MAX_TICKS);
+    return 0;
+  }
+  *ticks = (int)round(n);
+  return 1;
 }
 
 /* The run's summary and its fall, on stderr. */
@@ -171,6 +237,7 @@ int cmd_plant(int argc, char **argv) {
   o.timeout_s = 1.0;
   o.box_gap_m = PLANT_DEFAULT_BOX_GAP_M;
   o.fall_rad = SIM_CLOSED_FALL_RAD;
+  o.seed = 1;
   cli_common c;
   memset(&c, 0, sizeof c);
   int rc = cli_common_parse(argc, argv, CLI_OPT_INPUT | CLI_OPT_PLOT, extras, on_opt, &o, &c);
@@ -192,12 +259,24 @@ int cmd_plant(int argc, char **argv) {
   sim_full_opts full;
   memset(&full, 0, sizeof full);
   full.full = 1;
+  int jitter_ticks = 0;
+  if (o.lockstep && o.rate_Hz > 0.0 && !jitter_fits(&o, o.rate_Hz, &jitter_ticks))
+    return CLI_USAGE; /* before any socket when the rate is given */
   plant_bus b;
   if (plant_bus_open(&b, o.iface, o.node, o.rate_Hz, o.timeout_s, c.quiet) != 0)
     return CLI_RUNTIME;
   b.r1_m = (double)c.params.r1_m;
   b.hold_s = o.hold_s;
   b.fall_rad = o.fall_rad;
+  b.lockstep = o.lockstep;
+  b.lockstep_timeout_s = o.lockstep_timeout_s > 0.0 ? o.lockstep_timeout_s : 1.0;
+  b.drop_p = o.drop_p;
+  b.rng = 0x9e3779b97f4a7c15ull ^ (uint64_t)(o.seed + 1);
+  b.jitter_ticks = jitter_ticks;
+  if (o.lockstep && !jitter_fits(&o, b.rate_Hz, &b.jitter_ticks)) {
+    plant_bus_close(&b);
+    return CLI_USAGE;
+  }
   const sim_full_sampler smp = {b.rate_Hz, o.box_gap_m, plant_bus_sample, &b};
   int stopped = 0;
   rc = sim_full_command_sampled(&c, &o.cfg, &full, &smp, &stopped);

@@ -203,8 +203,8 @@ static void hold_torque(plant_bus *b, int got, const plant_drive *d, uint32_t no
   b->torque_Nm = 0.0;
 }
 
-/* Send the board's samples of state x (step 4).  0, or -1 (said). */
-static int send_samples(plant_bus *b, const sparky_full_state *x, uint32_t now_us) {
+/* The board's sample of state x at now_us (the next sequence number). */
+static plant_sample make_sample(plant_bus *b, const sparky_full_state *x, uint32_t now_us) {
   const double r1_m = b->r1_m;
   const plant_sample s = {(double)x->phi_rad,
                           (double)x->phi_dot_radps,
@@ -212,18 +212,31 @@ static int send_samples(plant_bus *b, const sparky_full_state *x, uint32_t now_u
                           r1_m * (double)x->psi_dot_radps,
                           b->seq++,
                           now_us};
-  uint8_t imu[8], wheel[8];
-  const int bad = plant_pack_sensors(&s, imu, wheel);
+  return s;
+}
+
+/* Send sample s: SensorImu when imu, SensorWheel when wheel.  0, or -1 (said). */
+static int send_frames(plant_bus *b, const plant_sample *s, int imu, int wheel) {
+  uint8_t di[8], dw[8];
+  const int bad = plant_pack_sensors(s, di, dw);
   if (bad < 0) {
     cli_error("plant: internal error: cannot pack the sensor frames");
     return -1;
   }
   b->n.bad_samples += bad != 0;
-  const can_msg mi = can_frame(b->node, SPARKY_CAN_SENSOR_IMU_FRAME_ID, imu);
-  const can_msg mw = can_frame(b->node, SPARKY_CAN_SENSOR_WHEEL_FRAME_ID, wheel);
-  if (can_sock_send(b->fd, &mi) != 0 || can_sock_send(b->fd, &mw) != 0)
+  const can_msg mi = can_frame(b->node, SPARKY_CAN_SENSOR_IMU_FRAME_ID, di);
+  const can_msg mw = can_frame(b->node, SPARKY_CAN_SENSOR_WHEEL_FRAME_ID, dw);
+  if ((imu && can_sock_send(b->fd, &mi) != 0) || (wheel && can_sock_send(b->fd, &mw) != 0))
     return -1;
-  b->n.frames_out += 2;
+  b->n.frames_out += imu + wheel;
+  return 0;
+}
+
+/* Send the board's samples of state x (step 4).  0, or -1 (said). */
+static int send_samples(plant_bus *b, const sparky_full_state *x, uint32_t now_us) {
+  const plant_sample s = make_sample(b, x, now_us);
+  if (send_frames(b, &s, 1, 1) != 0)
+    return -1;
   const int64_t now_ns = mono_ns();
   if (b->sent_ns != 0)
     b->n.max_gap_s = fmax(b->n.max_gap_s, (double)(now_ns - b->sent_ns) * 1e-9);
@@ -266,9 +279,196 @@ static int hold(plant_bus *b, const sim_full_sample *smp, char *err, size_t errl
   }
 }
 
+/* ---- lockstep (plant.h, LOCKSTEP) ---------------------------------------- */
+
+/* A uniform deviate in [0, 1) (xorshift64*). */
+static double draw01(uint64_t *r) {
+  *r ^= *r >> 12;
+  *r ^= *r << 25;
+  *r ^= *r >> 27;
+  return (double)((*r * 2685821657736338717ull) >> 11) / 9007199254740992.0;
+}
+
+/* The tick's period in us, and the bench's clock at the next Sync. */
+static uint32_t period_us(const plant_bus *b) { return (uint32_t)lround(1e6 / b->rate_Hz); }
+static uint32_t bench_us(const plant_bus *b) {
+  return (uint32_t)(((uint64_t)b->tick_count * period_us(b)) & 0xFFFFFFu);
+}
+
+/* One part's frame: sent, or dropped (counted, and the longest run). */
+static int keep_part(plant_bus *b, long *run, long *dropped) {
+  if (b->drop_p > 0.0 && draw01(&b->rng) < b->drop_p) {
+    (*dropped)++;
+    (*run)++;
+    b->n.longest_drop_run = *run > b->n.longest_drop_run ? *run : b->n.longest_drop_run;
+    return 0;
+  }
+  *run = 0;
+  return 1;
+}
+
+/* The tick's samples of x (drops, jitter), then Sync.  0, or -1 (said). */
+static int send_tick(plant_bus *b, const sparky_full_state *x) {
+  memmove(b->past + 1, b->past, PLANT_JITTER_MAX_TICKS * sizeof b->past[0]);
+  b->past[0] = make_sample(b, x, bench_us(b));
+  b->npast += b->npast <= PLANT_JITTER_MAX_TICKS;
+  long d = 0;
+  if (b->jitter_ticks > 0) {
+    d = (long)(draw01(&b->rng) * (double)(b->jitter_ticks + 1));
+    d = d < b->npast - 1 ? d : b->npast - 1;
+  }
+  const int imu = keep_part(b, &b->drop_run_imu, &b->n.dropped_imu);
+  const int wheel = keep_part(b, &b->drop_run_wheel, &b->n.dropped_wheel);
+  b->n.delayed[d]++;
+  if (send_frames(b, &b->past[d], imu, wheel) != 0)
+    return -1;
+  const struct sparky_can_sync_t sy = {b->tick_count, period_us(b)};
+  can_msg m;
+  memset(&m, 0, sizeof m);
+  m.id = SPARKY_CAN_SYNC_FRAME_ID;
+  m.dlc = 8;
+  if (sparky_can_sync_pack(m.data, &sy, 8) != 8) {
+    cli_error("plant: internal error: cannot pack Sync");
+    return -1;
+  }
+  if (can_sock_send(b->fd, &m) != 0)
+    return -1;
+  b->tick_count++;
+  return 0;
+}
+
+/* Wait for the tick's DriveTorque: 1 with it in *d, 0 on the timeout, -1
+ * on a socket error (said in err). */
+static int wait_drive(plant_bus *b, double t_s, plant_drive *d, char *err, size_t errlen) {
+  const int64_t t0 = mono_ns();
+  const int64_t end = t0 + (int64_t)llround(b->lockstep_timeout_s * 1e9);
+  int got = 0;
+  for (int64_t now = t0; !got && now < end; now = mono_ns()) {
+    can_msg m;
+    const int r = can_sock_recv(b->fd, &m, (double)(end - now) * 1e-9);
+    if (r == 0)
+      break;
+    if (r == -2)
+      continue;
+    if (r < 0) {
+      snprintf(err, errlen, "t = %.6g s: the bus failed (see above)", t_s);
+      return -1;
+    }
+    const plant_reject why = plant_unpack_drive(m.ext, m.rtr, m.err, m.dlc, m.data, d);
+    if (why != PLANT_REJ_NONE) {
+      b->n.rejects[why]++;
+      continue;
+    }
+    take_drive(b, d, t_s);
+    got = 1;
+  }
+  const double w = (double)(mono_ns() - t0) * 1e-9;
+  b->n.wait_s += w;
+  b->n.max_wait_s = fmax(b->n.max_wait_s, w);
+  return got;
+}
+
+/* One lockstep tick of state x: 1 a DriveTorque came (in *d), 0 it did
+ * not (counted), -1 the run ends (err). */
+static int lockstep_tick(plant_bus *b, const sparky_full_state *x, double t_s, plant_drive *d,
+                         char *err, size_t errlen) {
+  plant_drive stale;
+  const long before = b->n.drive_in;
+  if (read_drives(b, t_s, &stale, err, errlen) < 0)
+    return -1;
+  b->n.stale_drives += b->n.drive_in - before;
+  b->n.drive_in = before;
+  if (send_tick(b, x) != 0) {
+    snprintf(err, errlen, "t = %.6g s: sending the tick's frames failed (see above)", t_s);
+    return -1;
+  }
+  const int got = wait_drive(b, t_s, d, err, errlen);
+  if (got < 0)
+    return -1;
+  if (got) {
+    b->timeouts_in_row = 0;
+    return 1;
+  }
+  b->n.drive_timeouts++;
+  if (b->n.drive_timeouts == 1)
+    cli_error("plant: warning: --lockstep: t = %.6g s: no DriveTorque from node %ld within %g s of "
+              "Sync %lu (counted: drive_timeouts in the summary)",
+              t_s, b->node, b->lockstep_timeout_s, (unsigned long)(b->tick_count - 1u));
+  if (++b->timeouts_in_row > PLANT_HOLD_TICKS) {
+    snprintf(err, errlen,
+             "t = %.6g s: --lockstep: no DriveTorque from node %ld for %ld Syncs in a row (%g s "
+             "each): the node does not tick on Syncs (sparky-fw --tick sync?)",
+             t_s, b->node, b->timeouts_in_row, b->lockstep_timeout_s);
+    return -1;
+  }
+  return 0;
+}
+
+/* The hold in lockstep: a Sync per held tick until the node goes active
+ * (at most hold_s of wall time).  0, or -1 with the reason in err. */
+static int lockstep_hold(plant_bus *b, const sim_full_sample *smp, char *err, size_t errlen) {
+  const int64_t start_ns = mono_ns();
+  for (;;) {
+    plant_drive d;
+    if (lockstep_tick(b, smp->x, 0.0, &d, err, errlen) < 0)
+      return -1;
+    b->n.hold_ticks++;
+    if (b->state == FW_STATE_ACTIVE)
+      return 0;
+    if ((double)(mono_ns() - start_ns) * 1e-9 >= b->hold_s) {
+      snprintf(err, errlen,
+               "--hold: node %ld did not go active within %g s (its state: %s); the robot was "
+               "never released",
+               b->node, b->hold_s, b->state < 0 ? "no DriveTorque" : state_names[b->state]);
+      return -1;
+    }
+  }
+}
+
+/* The fall check of step 5: 0, or -1 with the reason in err. */
+static int check_fall(plant_bus *b, const sim_full_sample *s, char *err, size_t errlen) {
+  if (fabs((double)s->x->phi_rad) <= b->fall_rad)
+    return 0;
+  b->fell = 1;
+  b->fell_t_s = s->t_s;
+  b->fell_pitch_rad = (double)s->x->phi_rad;
+  snprintf(err, errlen, "t = %.6g s: the robot fell (pitch %.4g rad, beyond %g rad)", s->t_s,
+           (double)s->x->phi_rad, b->fall_rad);
+  return -1;
+}
+
+static int lockstep_sample(plant_bus *b, const sim_full_sample *s, double *torque_Nm, char *err,
+                           size_t errlen) {
+  if (!b->started && b->hold_s > 0.0) {
+    if (s->t_s <= 0.0) {
+      *torque_Nm = 0.0; /* the first tick integrates at once, before the hold */
+      return 0;
+    }
+    if (lockstep_hold(b, s, err, errlen) != 0)
+      return -1;
+  }
+  if (!b->started) {
+    b->started = 1;
+    b->wall0_ns = mono_ns();
+  }
+  b->n.ticks++;
+  const uint32_t now_us = bench_us(b);
+  plant_drive d;
+  memset(&d, 0, sizeof d);
+  const int got = lockstep_tick(b, s->x, s->t_s, &d, err, errlen);
+  b->wall1_ns = mono_ns();
+  if (got < 0)
+    return -1;
+  hold_torque(b, got, &d, now_us);
+  *torque_Nm = b->torque_Nm;
+  return check_fall(b, s, err, errlen);
+}
+
 int plant_bus_sample(void *ctx, const sim_full_sample *s, double *torque_Nm, char *err,
                      size_t errlen) {
   plant_bus *b = ctx;
+  if (b->lockstep)
+    return lockstep_sample(b, s, torque_Nm, err, errlen);
   if (!b->started && b->hold_s > 0.0) {
     if (s->t_s <= 0.0) {
       *torque_Nm = 0.0; /* the first tick integrates at once, before the hold */
@@ -312,15 +512,7 @@ int plant_bus_sample(void *ctx, const sim_full_sample *s, double *torque_Nm, cha
     return -1;
   }
   b->done_ns = mono_ns();
-  if (fabs((double)s->x->phi_rad) > b->fall_rad) {
-    b->fell = 1;
-    b->fell_t_s = s->t_s;
-    b->fell_pitch_rad = (double)s->x->phi_rad;
-    snprintf(err, errlen, "t = %.6g s: the robot fell (pitch %.4g rad, beyond %g rad)", s->t_s,
-             (double)s->x->phi_rad, b->fall_rad);
-    return -1;
-  }
-  return 0;
+  return check_fall(b, s, err, errlen);
 }
 
 void plant_bus_summary(const plant_bus *b, FILE *f) {
@@ -345,6 +537,21 @@ void plant_bus_summary(const plant_bus *b, FILE *f) {
       n->by_state[FW_STATE_FAULT], n->by_state[FW_STATE_ESTOP], n->nonzero_state[FW_STATE_IDLE],
       n->nonzero_state[FW_STATE_ACTIVE], n->nonzero_state[FW_STATE_FAULT],
       n->nonzero_state[FW_STATE_ESTOP], n->age[0], n->age[1], n->age[2], n->age[3], n->hold_ticks);
+  if (b->lockstep) {
+    const double wall_s = (double)(b->wall1_ns - b->wall0_ns) * 1e-9;
+    const double sim_s = (double)n->ticks / b->rate_Hz;
+    fprintf(f,
+            CLI_PROG ": plant: lockstep: sim_s=%.3f wall_s=%.3f sim_per_wall=%.3f "
+                     "wait_mean_ms=%.3f wait_max_ms=%.3f drive_timeouts=%ld stale_drives=%ld "
+                     "syncs=%lu dropped_imu=%ld dropped_wheel=%ld longest_drop_run=%ld "
+                     "jitter_ticks=%d delayed0=%ld delayed1=%ld delayed2=%ld\n",
+            sim_s, wall_s, wall_s > 0.0 ? sim_s / wall_s : 0.0,
+            n->ticks + n->hold_ticks > 0 ? n->wait_s * 1e3 / (double)(n->ticks + n->hold_ticks)
+                                         : 0.0,
+            n->max_wait_s * 1e3, n->drive_timeouts, n->stale_drives, (unsigned long)b->tick_count,
+            n->dropped_imu, n->dropped_wheel, n->longest_drop_run, b->jitter_ticks, n->delayed[0],
+            n->delayed[1], n->delayed[2]);
+  }
   if (n->drive_in == 0)
     fprintf(f,
             CLI_PROG ": plant: warning: no DriveTorque from node %ld: the torque stayed 0 N*m "

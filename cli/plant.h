@@ -40,6 +40,28 @@
  * stale samples and no gap longer than the stall.  Ticks reached more than
  * half a period after their deadline are counted as late.
  *
+ * LOCKSTEP (lockstep = 1; `plant --lockstep`): the plant is the bench's
+ * sync producer (docs/protocol.md, Sync) and runs as fast as the bus
+ * allows, with no sleep and no deadline.  At each tick it reads what came
+ * (DriveTorques of the node's clock ticks before the first Sync: their
+ * state changes are noted, their torque is not applied, counted as
+ * stale_drives), sends the tick's samples (SensorImu, SensorWheel; each
+ * dropped with probability drop_p, and with jitter_ticks > 0 the sample of
+ * a tick 0 .. jitter_ticks earlier, drawn uniformly: delivered late in
+ * simulated time, the random draws seeded by seed), then Sync (TickCount
+ * +1 per tick, PeriodUs the tick period), and waits up to
+ * lockstep_timeout_s of wall time for the node's DriveTorque, which it
+ * holds over the tick (the torque of the tick's own samples: sample age
+ * 0).  A DriveTorque that does not come within the timeout is counted
+ * (drive_timeouts) and said once, and the tick holds the last torque by
+ * step 3's rule; after PLANT_HOLD_TICKS + 1 of them in a row the run ends
+ * with an error (the node does not tick on Syncs).  The hold runs the
+ * same way (a Sync per held tick), for at most hold_s of wall time.  The
+ * sample time (SampleTimeUs) is the bench's clock, TickCount times the
+ * period.  The summary adds the wall time, the simulated time and their
+ * ratio, the wall time spent waiting for DriveTorques (mean, largest),
+ * the timeouts and the frames dropped and delayed.
+ *
  * The node's torque is computed from a sample the plant sent earlier: the
  * summary counts the applied torques by that sample's age in ticks (from
  * DriveTorque.SampleTimeEcho), 1 when the node answers within its tick.
@@ -63,6 +85,8 @@
 #define PLANT_RX_MAX 256
 /** Bins of the sample age of the applied torques: 0, 1, 2, 3 ticks and more. */
 #define PLANT_AGE_BINS 4
+/** Largest jitter_ticks of lockstep (samples delivered this many ticks late). */
+#define PLANT_JITTER_MAX_TICKS 8
 /** Node states as DriveTorque.State (FW_STATE_*: boot .. estop). */
 #define PLANT_STATES 5
 
@@ -87,6 +111,14 @@ typedef struct plant_counts {
   long nonzero_state[PLANT_STATES]; /**< of those, with a torque other than 0 */
   long age[PLANT_AGE_BINS];         /**< applied torques by their sample's age (ticks) */
   long hold_ticks;                  /**< ticks of plant_bus_hold() (not in ticks) */
+  /* lockstep only */
+  long drive_timeouts; /**< ticks whose DriveTorque did not come within the timeout */
+  long stale_drives;   /**< DriveTorques read before a tick's Sync (not applied) */
+  long dropped_imu;    /**< SensorImu frames dropped (drop_p) */
+  long dropped_wheel;  /**< SensorWheel frames dropped */
+  long delayed[PLANT_JITTER_MAX_TICKS + 1]; /**< samples sent by their delay in ticks */
+  long longest_drop_run;                    /**< most ticks in a row with a part's frame dropped */
+  double wait_s, max_wait_s;                /**< wall time waiting for DriveTorques: sum, largest */
 } plant_counts;
 
 /** One plant on one bus.  Fill it with plant_bus_open(); the fields are
@@ -111,6 +143,17 @@ typedef struct plant_bus {
   double fell_t_s;   /**< when the robot fell (valid when fell) */
   double fell_pitch_rad;
   int fell;
+  /* lockstep (the caller sets the first five before the first tick) */
+  int lockstep;
+  double lockstep_timeout_s; /**< wall time to wait for a tick's DriveTorque (> 0) */
+  double drop_p;             /**< probability of dropping each sensor frame, 0 .. 0.5 */
+  int jitter_ticks;          /**< 0 .. PLANT_JITTER_MAX_TICKS */
+  uint64_t rng;              /**< the draws' state (seeded by the caller, not 0) */
+  uint32_t tick_count;       /**< the next Sync's TickCount */
+  long timeouts_in_row, drop_run_imu, drop_run_wheel;
+  int64_t wall0_ns, wall1_ns; /**< CLOCK_MONOTONIC at the first and the last tick */
+  plant_sample past[PLANT_JITTER_MAX_TICKS + 1]; /**< the last ticks' samples, newest first */
+  long npast;
   plant_counts n;
 } plant_bus;
 

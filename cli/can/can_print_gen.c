@@ -35,6 +35,18 @@ static int fmt_estop_broadcast(const uint8_t *d, char *buf, size_t n) {
   return bad;
 }
 
+static int fmt_sync(const uint8_t *d, char *buf, size_t n) {
+  struct sparky_can_sync_t m;
+  size_t k = 0;
+  int bad = 0;
+  if (sparky_can_sync_unpack(&m, d, 8) != 0) {
+    return -2;
+  }
+  ADD(" TickCount=%llu%s", (unsigned long long)m.tick_count, range_mark(&bad, sparky_can_sync_tick_count_is_in_range(m.tick_count)));
+  ADD(" PeriodUs=%lluus%s", (unsigned long long)m.period_us, range_mark(&bad, sparky_can_sync_period_us_is_in_range(m.period_us)));
+  return bad;
+}
+
 static int fmt_estop(const uint8_t *d, char *buf, size_t n) {
   struct sparky_can_estop_t m;
   size_t k = 0;
@@ -652,6 +664,7 @@ static int fmt_drive_torque(const uint8_t *d, char *buf, size_t n) {
 const char *can_print_name(uint32_t frame_id) {
   switch (frame_id) {
   case 0x000u: return "EstopBroadcast";
+  case 0x001u: return "Sync";
   case 0x020u: return "Estop";
   case 0x021u: return "Fault";
   case 0x022u: return "Heartbeat";
@@ -691,6 +704,7 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
   }
   switch (frame_id) {
   case 0x000u: return dlc == 8 ? fmt_estop_broadcast(data, buf, n) : -2;
+  case 0x001u: return dlc == 8 ? fmt_sync(data, buf, n) : -2;
   case 0x020u: return dlc == 8 ? fmt_estop(data, buf, n) : -2;
   case 0x021u: return dlc == 8 ? fmt_fault(data, buf, n) : -2;
   case 0x022u: return dlc == 8 ? fmt_heartbeat(data, buf, n) : -2;

@@ -24,6 +24,10 @@ int can_print_signals(uint32_t frame_id, const uint8_t *data, uint8_t dlc, char 
  * host tools to check what they are asked to send. */
 #define CAN_LIMIT_ESTOP_BROADCAST_SOURCE_MIN (0.0)
 #define CAN_LIMIT_ESTOP_BROADCAST_SOURCE_MAX (255.0)
+#define CAN_LIMIT_SYNC_TICK_COUNT_MIN (0.0)
+#define CAN_LIMIT_SYNC_TICK_COUNT_MAX (4294967295.0)
+#define CAN_LIMIT_SYNC_PERIOD_US_MIN (1.0)
+#define CAN_LIMIT_SYNC_PERIOD_US_MAX (1000000.0)
 #define CAN_LIMIT_ESTOP_SOURCE_MIN (0.0)
 #define CAN_LIMIT_ESTOP_SOURCE_MAX (255.0)
 #define CAN_LIMIT_COMMAND_MODE_MIN (0.0)

@@ -926,6 +926,9 @@ static void handle_frame(fw_core *c, const fw_frame *f) {
     reject(c, FW_REJ_FORMAT);
     return;
   }
+  if (f->id == SPARKY_CAN_SYNC_FRAME_ID) {
+    return; /* a bench's tick (Sync): the port's tick source, not a frame for the core */
+  }
   uint32_t node = (f->id >> FW_NODE_SHIFT) & FW_NODE_MAX;
   uint32_t cmd = f->id & FW_CMD_MASK;
   if (node != c->cfg.node_id && node != 0u) {

@@ -10,7 +10,10 @@
  *
  * PROTOCOL (data/sparky.dbc, docs/protocol.md): 11-bit ids
  *   id = node_id << 5 | command_id, node_id 1..63, command_id 0..31;
- *   node id 0 is the broadcast address (EstopBroadcast, id 0, only).
+ *   node id 0 is the broadcast address: EstopBroadcast (id 0) and Sync
+ *   (id 1, a simulated bench's tick: the port's tick source, firmware/port/
+ *   linux/lx_sync.h; the core ignores it, uncounted, as another node's
+ *   traffic).
  *   All frames are 8 bytes, little-endian; packing is the cantools-generated
  *   firmware/proto/sparky_can.[ch].
  *
@@ -165,7 +168,7 @@
  *              standard id > 0x7FF, or a Command with reserved bits (6-7 of
  *              byte 0) set
  *   unknown_id command id not in the protocol for this direction, or a
- *              broadcast id other than EstopBroadcast
+ *              broadcast id other than EstopBroadcast and Sync
  *   dlc        length != 8
  *   not_finite ParamSet value NaN or infinite
  *   range      a signal outside its DBC range (a sensor frame's too), an enum
@@ -219,9 +222,9 @@ extern "C" {
 #endif
 
 #define FW_PROTOCOL_MAJOR 1
-#define FW_PROTOCOL_MINOR 4
+#define FW_PROTOCOL_MINOR 5
 #define FW_VERSION_MAJOR 1
-#define FW_VERSION_MINOR 4
+#define FW_VERSION_MINOR 5
 #define FW_VERSION_PATCH 0
 
 /** Frames fully handled per tick. */

@@ -5,8 +5,8 @@ data/sparky.dbc defines node 1's messages (node 1 owns ids 0x20..0x3F:
 command ids 0..31; the DBC's comment says which of them are used); node N
 uses id = N << 5 | (id & 0x1F).  This prints one DBC holding every message
 of each NODE given, its ids moved, its name suffixed with the node
-("Heartbeat" becomes "Heartbeat_n5"), and EstopBroadcast (id 0) once, unless
---no-broadcast.  Distinct names and ids make the outputs merge with each
+("Heartbeat" becomes "Heartbeat_n5"), and the broadcast messages (node 0:
+EstopBroadcast, id 0, and Sync, id 1) once, unless --no-broadcast.  Distinct names and ids make the outputs merge with each
 other and with data/sparky.dbc without cantools' "Overwriting message"
 warnings (give --no-broadcast to every DBC merged with one that already has
 EstopBroadcast, such as data/sparky.dbc):
@@ -31,8 +31,8 @@ def usage():
 def node_messages(template, node):
     out = []
     for m in template:
-        if m.frame_id == 0:
-            continue
+        if m.frame_id >> 5 == 0:
+            continue  # a broadcast message (node 0): once, below
         n = copy.deepcopy(m)
         n.frame_id = (node << 5) | (m.frame_id & 0x1F)
         n.name = f"{m.name}_n{node}"
@@ -51,7 +51,7 @@ def main(argv):
         return usage()
     db = cantools.database.load_file(args[0])
     template = list(db.messages)
-    messages = [m for m in template if m.frame_id == 0] if broadcast else []
+    messages = [m for m in template if m.frame_id >> 5 == 0] if broadcast else []
     for node in nodes:
         messages += node_messages(template, node)
     db.messages[:] = messages

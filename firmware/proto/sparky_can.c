@@ -189,6 +189,99 @@ bool sparky_can_estop_broadcast_source_is_in_phys_range(float value)
     return ((value >= 0.0f) && (value <= 255.0f));
 }
 
+int sparky_can_sync_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_sync_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    memset(&dst_p[0], 0, 8);
+
+    dst_p[0] |= pack_left_shift_u32(src_p->tick_count, 0u, 0xffu);
+    dst_p[1] |= pack_right_shift_u32(src_p->tick_count, 8u, 0xffu);
+    dst_p[2] |= pack_right_shift_u32(src_p->tick_count, 16u, 0xffu);
+    dst_p[3] |= pack_right_shift_u32(src_p->tick_count, 24u, 0xffu);
+    dst_p[4] |= pack_left_shift_u32(src_p->period_us, 0u, 0xffu);
+    dst_p[5] |= pack_right_shift_u32(src_p->period_us, 8u, 0xffu);
+    dst_p[6] |= pack_right_shift_u32(src_p->period_us, 16u, 0xffu);
+
+    return (8);
+}
+
+int sparky_can_sync_unpack(
+    struct sparky_can_sync_t *dst_p,
+    const uint8_t *src_p,
+    size_t size)
+{
+    if (size < 8u) {
+        return (-EINVAL);
+    }
+
+    dst_p->tick_count = unpack_right_shift_u32(src_p[0], 0u, 0xffu);
+    dst_p->tick_count |= unpack_left_shift_u32(src_p[1], 8u, 0xffu);
+    dst_p->tick_count |= unpack_left_shift_u32(src_p[2], 16u, 0xffu);
+    dst_p->tick_count |= unpack_left_shift_u32(src_p[3], 24u, 0xffu);
+    dst_p->period_us = unpack_right_shift_u32(src_p[4], 0u, 0xffu);
+    dst_p->period_us |= unpack_left_shift_u32(src_p[5], 8u, 0xffu);
+    dst_p->period_us |= unpack_left_shift_u32(src_p[6], 16u, 0xffu);
+
+    return (0);
+}
+
+int sparky_can_sync_init(struct sparky_can_sync_t *msg_p)
+{
+    if (msg_p == NULL) return -1;
+
+    memset(msg_p, 0, sizeof(struct sparky_can_sync_t));
+
+    return 0;
+}
+
+uint32_t sparky_can_sync_tick_count_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_sync_tick_count_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_sync_tick_count_is_in_range(uint32_t value)
+{
+    (void)value;
+
+    return (true);
+}
+
+bool sparky_can_sync_tick_count_is_in_phys_range(float value)
+{
+    return ((value >= 0.0f) && (value <= 4294967295.0f));
+}
+
+uint32_t sparky_can_sync_period_us_encode(float value)
+{
+    return (uint32_t)(cantools_unsigned_from_double(roundf(value)));
+}
+
+float sparky_can_sync_period_us_decode(uint32_t value)
+{
+    return ((float)value);
+}
+
+bool sparky_can_sync_period_us_is_in_range(uint32_t value)
+{
+    return ((value >= 1u) && (value <= 1000000u));
+}
+
+bool sparky_can_sync_period_us_is_in_phys_range(float value)
+{
+    return ((value >= 1.0f) && (value <= 1000000.0f));
+}
+
 int sparky_can_estop_pack(
     uint8_t *dst_p,
     const struct sparky_can_estop_t *src_p,

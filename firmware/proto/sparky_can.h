@@ -46,6 +46,7 @@ extern "C" {
 
 /* Frame ids. */
 #define SPARKY_CAN_ESTOP_BROADCAST_FRAME_ID (0x00u)
+#define SPARKY_CAN_SYNC_FRAME_ID (0x01u)
 #define SPARKY_CAN_ESTOP_FRAME_ID (0x20u)
 #define SPARKY_CAN_FAULT_FRAME_ID (0x21u)
 #define SPARKY_CAN_HEARTBEAT_FRAME_ID (0x22u)
@@ -78,6 +79,7 @@ extern "C" {
 
 /* Frame lengths in bytes. */
 #define SPARKY_CAN_ESTOP_BROADCAST_LENGTH (8u)
+#define SPARKY_CAN_SYNC_LENGTH (8u)
 #define SPARKY_CAN_ESTOP_LENGTH (8u)
 #define SPARKY_CAN_FAULT_LENGTH (8u)
 #define SPARKY_CAN_HEARTBEAT_LENGTH (8u)
@@ -110,6 +112,7 @@ extern "C" {
 
 /* Extended or standard frame types. */
 #define SPARKY_CAN_ESTOP_BROADCAST_IS_EXTENDED (0)
+#define SPARKY_CAN_SYNC_IS_EXTENDED (0)
 #define SPARKY_CAN_ESTOP_IS_EXTENDED (0)
 #define SPARKY_CAN_FAULT_IS_EXTENDED (0)
 #define SPARKY_CAN_HEARTBEAT_IS_EXTENDED (0)
@@ -141,6 +144,7 @@ extern "C" {
 #define SPARKY_CAN_DRIVE_TORQUE_IS_EXTENDED (0)
 
 /* Frame cycle times in milliseconds. */
+#define SPARKY_CAN_SYNC_CYCLE_TIME_MS (1u)
 #define SPARKY_CAN_HEARTBEAT_CYCLE_TIME_MS (100u)
 #define SPARKY_CAN_TELEMETRY_TORQUE_CYCLE_TIME_MS (10u)
 #define SPARKY_CAN_TELEMETRY_FORCES_CYCLE_TIME_MS (10u)
@@ -351,6 +355,7 @@ extern "C" {
 
 /* Frame Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_NAME "EstopBroadcast"
+#define SPARKY_CAN_SYNC_NAME "Sync"
 #define SPARKY_CAN_ESTOP_NAME "Estop"
 #define SPARKY_CAN_FAULT_NAME "Fault"
 #define SPARKY_CAN_HEARTBEAT_NAME "Heartbeat"
@@ -383,6 +388,8 @@ extern "C" {
 
 /* Signal Names. */
 #define SPARKY_CAN_ESTOP_BROADCAST_SOURCE_NAME "Source"
+#define SPARKY_CAN_SYNC_TICK_COUNT_NAME "TickCount"
+#define SPARKY_CAN_SYNC_PERIOD_US_NAME "PeriodUs"
 #define SPARKY_CAN_ESTOP_SOURCE_NAME "Source"
 #define SPARKY_CAN_FAULT_CODE_NAME "Code"
 #define SPARKY_CAN_FAULT_ACTIVE_NAME "Active"
@@ -514,6 +521,33 @@ struct sparky_can_estop_broadcast_t {
      * Offset: 0
      */
     uint8_t source;
+};
+
+/**
+ * Signals in message Sync.
+ *
+ * Tick of a simulated bench (since 1.5): a plant simulator, the sync producer, sends it after each tick's sensor frames; a node started with a sync tick source (sparky-fw --tick sync) runs one control tick per Sync, its clock TickCount x PeriodUs (docs/protocol.md, Sync). Other nodes ignore it (not counted). Broadcast, the highest priority after EstopBroadcast.
+ *
+ * All signal values are as on the CAN bus.
+ */
+struct sparky_can_sync_t {
+    /**
+     * The producer's tick counter, +1 per tick (modulo 2^32); a gap is counted as missed ticks, a count that does not advance is refused.
+     *
+     * Range: 0..4294967295 (0..4294967295 ticks)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t tick_count;
+
+    /**
+     * The producer's tick period; a node whose tick period (1e6 / tick_hz, rounded) differs refuses the Sync.
+     *
+     * Range: 1..1000000 (1..1000000 us)
+     * Scale: 1
+     * Offset: 0
+     */
+    uint32_t period_us;
 };
 
 /**
@@ -1809,6 +1843,123 @@ bool sparky_can_estop_broadcast_source_is_in_range(uint8_t value);
  * @return true if in range, false otherwise.
  */
 bool sparky_can_estop_broadcast_source_is_in_phys_range(float value);
+
+/**
+ * Pack message Sync.
+ *
+ * @param[out] dst_p Buffer to pack the message into.
+ * @param[in] src_p Data to pack.
+ * @param[in] size Size of dst_p.
+ *
+ * @return Size of packed data, or negative error code.
+ */
+int sparky_can_sync_pack(
+    uint8_t *dst_p,
+    const struct sparky_can_sync_t *src_p,
+    size_t size);
+
+/**
+ * Unpack message Sync.
+ *
+ * @param[out] dst_p Object to unpack the message into.
+ * @param[in] src_p Message to unpack.
+ * @param[in] size Size of src_p.
+ *
+ * @return zero(0) or negative error code.
+ */
+int sparky_can_sync_unpack(
+    struct sparky_can_sync_t *dst_p,
+    const uint8_t *src_p,
+    size_t size);
+
+/**
+ * Init message fields to default values from Sync.
+ *
+ * @param[in] msg_p Message to init.
+ *
+ * @return zero(0) on success or (-1) in case of nullptr argument.
+ */
+int sparky_can_sync_init(struct sparky_can_sync_t *msg_p);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_sync_tick_count_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sync_tick_count_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sync_tick_count_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sync_tick_count_is_in_phys_range(float value);
+
+/**
+ * Encode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to encode.
+ *
+ * @return Encoded signal.
+ */
+uint32_t sparky_can_sync_period_us_encode(float value);
+
+/**
+ * Decode given signal by applying scaling and offset.
+ *
+ * @param[in] value Signal to decode.
+ *
+ * @return Decoded signal.
+ */
+float sparky_can_sync_period_us_decode(uint32_t value);
+
+/**
+ * Check that given signal is in allowed range.
+ *
+ * @param[in] value Signal to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sync_period_us_is_in_range(uint32_t value);
+
+/**
+ * Check that given physical value is in allowed range before encoding.
+ *
+ * Use this BEFORE calling _encode() to avoid silent integer overflow:
+ *   encode(-1.0) on a [0,100] signal wraps to 255 and passes is_in_range().
+ *   is_in_phys_range(-1.0) correctly returns false.
+ *
+ * @param[in] value Physical signal value to check.
+ *
+ * @return true if in range, false otherwise.
+ */
+bool sparky_can_sync_period_us_is_in_phys_range(float value);
 
 /**
  * Pack message Estop.

@@ -141,17 +141,20 @@ def main(argv):
         d.add_dbc_string(n9)
         return d
 
+    nb = sum(1 for m in db.messages if m.frame_id >> 5 == 0)  # broadcast: EstopBroadcast, Sync
     d, warn = warnings_of(merged)
-    check(warn == "" and len(d.messages) == 3 * len(db.messages) - 2,
+    check(warn == "" and len(d.messages) == 3 * len(db.messages) - 2 * nb,
           f"sparky.dbc + node 5 + node 9 merge without warnings ({len(d.messages)} messages) {warn.strip()}")
     b, warn = warnings_of(lambda: cantools.database.load_string(bus))
-    check(warn == "" and len(b.messages) == 2 * len(db.messages) - 1,
+    check(warn == "" and len(b.messages) == 2 * len(db.messages) - nb,
           f"a DBC for nodes 5 and 7 loads without warnings ({len(b.messages)} messages) {warn.strip()}")
     hb = d.get_message_by_frame_id((5 << 5) | 0x02)
     v = hb.decode(bytes([1, 7, 0, 0, 0, 0, 0, 0]))
     check(hb.name == "Heartbeat_n5" and v["HbSeq"] == 7 and str(v["State"]) == "idle",
           f"node 5's Heartbeat decodes as Heartbeat_n5 ({hb.name} {v})")
     check(b.get_message_by_frame_id(0).name == "EstopBroadcast", "EstopBroadcast is in the multi-node DBC once")
+    check(b.get_message_by_frame_id(1).name == "Sync" and nb == 2,
+          f"Sync (id 1) is in the multi-node DBC once, as a broadcast ({nb} broadcast messages)")
     for args in (["0"], ["64"], ["5", "5"], ["x"], []):
         rc, _ = node_dbc(dbc, args)
         check(rc == 2, f"dbc_for_node.py {' '.join(args)}: exit 2 (got {rc})")

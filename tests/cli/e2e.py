@@ -4015,11 +4015,25 @@ def test_plant(d):
         (base + ["--rtol", "x"], ["--rtol"], "rtol text"),
         (base + ["--direction", "forward"], ["unknown option '--direction'"], "--direction"),
         (base + ["extra"], ["extra"], "positional"),
+        (base + ["--drop-sensors", "0.05"], ["need --lockstep"], "drop without lockstep"),
+        (base + ["--sensor-jitter", "0.002"], ["need --lockstep"], "jitter without lockstep"),
+        (base + ["--lockstep-timeout", "1"], ["need --lockstep"], "timeout without lockstep"),
+        (base + ["--lockstep", "--lockstep-timeout", "0"], ["--lockstep-timeout", "0.001 .. 60 s"],
+         "lockstep-timeout 0"),
+        (base + ["--lockstep", "--drop-sensors", "0.6"], ["--drop-sensors", "0 .. 0.5"], "drop 0.6"),
+        (base + ["--lockstep", "--drop-sensors", "nan"], ["--drop-sensors"], "drop nan"),
+        (base + ["--lockstep", "--sensor-jitter", "-0.001"], ["--sensor-jitter"], "jitter negative"),
+        (base + ["--lockstep", "--rate", "1000", "--sensor-jitter", "0.0015"],
+         ["--sensor-jitter", "not a whole number of ticks at 1000 Hz"], "jitter half a tick"),
+        (base + ["--lockstep", "--rate", "1000", "--sensor-jitter", "0.009"],
+         ["--sensor-jitter", "at most 8"], "jitter 9 ticks"),
+        (base + ["--lockstep", "--seed", "-1"], ["--seed", "'-1'"], "seed -1"),
     ]
     for args, needles, what in cases:
         usage_case(args, needles, "plant " + what)
     rc, out, err = run(["plant", "--help"])
-    check(rc == 0 and "--iface IF" in out and "--hold S" in out and err == "", "plant --help: exit %d" % rc)
+    check(rc == 0 and "--iface IF" in out and "--hold S" in out and "--lockstep" in out and err == "",
+          "plant --help: exit %d" % rc)
     # No CAN in this kernel (the project's CI machines), or no such
     # interface where there is: exit 1, one clear line, no output file.
     out_path = os.path.join(d, "plant.csv")

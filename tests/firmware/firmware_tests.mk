@@ -14,7 +14,7 @@ FWT_CHECK_LIBS := $(or $(shell pkg-config --libs check 2>/dev/null),-lcheck -lsu
 FWT_CFLAGS := $(FW_CFLAGS) -Itests/firmware -Ifirmware/port/linux $(FWT_CHECK_CFLAGS)
 FWT_SRC_COMMON := tests/firmware/main.c tests/firmware/fake_hw.c tests/firmware/test_core.c tests/firmware/test_proto.c tests/firmware/test_sensors.c tests/firmware/test_closed.c \
                   tests/firmware/test_encode.c tests/firmware/test_store.c
-FWT_SRC_D := $(FWT_SRC_COMMON) tests/firmware/test_port.c
+FWT_SRC_D := $(FWT_SRC_COMMON) tests/firmware/test_port.c tests/firmware/test_sync.c
 FWT_OBJ_D := $(patsubst tests/firmware/%.c,$(FWT_OBJ)/d/%.o,$(FWT_SRC_D))
 FWT_OBJ_F := $(patsubst tests/firmware/%.c,$(FWT_OBJ)/f/%.o,$(FWT_SRC_COMMON))
 

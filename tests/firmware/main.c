@@ -6,6 +6,7 @@ Suite *core_suite(void);
 Suite *proto_suite(void);
 Suite *encode_suite(void);
 Suite *port_suite(void);
+Suite *sync_suite(void);
 Suite *store_suite(void);
 Suite *sensors_suite(void);
 Suite *closed_suite(void);
@@ -19,6 +20,7 @@ int main(void) {
   srunner_add_suite(sr, closed_suite());
 #ifdef FW_TEST_PORT
   srunner_add_suite(sr, port_suite());
+  srunner_add_suite(sr, sync_suite());
 #endif
   srunner_run_all(sr, CK_NORMAL);
   int failed = srunner_ntests_failed(sr);

@@ -213,7 +213,7 @@ START_TEST(version_frame_contents) {
   struct sparky_can_version_t m;
   ck_assert_int_eq(sparky_can_version_unpack(&m, v->data, 8), 0);
   ck_assert_uint_eq(m.protocol_major, 1);
-  ck_assert_uint_eq(m.protocol_minor, 4);
+  ck_assert_uint_eq(m.protocol_minor, 5);
   ck_assert_uint_eq(m.firmware_major, FW_VERSION_MAJOR);
   ck_assert_uint_eq(m.firmware_minor, FW_VERSION_MINOR);
   ck_assert_uint_eq(m.firmware_patch, FW_VERSION_PATCH);
@@ -859,7 +859,9 @@ END_TEST
  * only Estop, Command, ClearFaults, ParamSet, ParamGet, VersionGet,
  * ParamSave, ParamErase, SensorImu and SensorWheel are received; every
  * node-to-host id and the reserved 0x1D..0x1F are rejected
- * (unknown id), as is every broadcast id but 0; nothing else moves. */
+ * (unknown id), as is every broadcast id but 0 (EstopBroadcast) and 1
+ * (Sync: the port's tick source, ignored and not counted, not even as
+ * handled); nothing else moves. */
 START_TEST(reject_unknown_id_every_other_id) {
   boot_active(5.0);
   uint8_t d[8] = {0};
@@ -871,18 +873,22 @@ START_TEST(reject_unknown_id_every_other_id) {
       fake_push(&hw, FW_FRAME_ID(NODE, cmd), d, 8, 0);
       ++n;
     }
+    uint32_t handled = core.frames_handled;
     if (cmd != 0u) {
       fake_push(&hw, cmd, d, 8, 0); /* broadcast (node 0) */
-      ++n;
+      n += cmd != SPARKY_CAN_SYNC_FRAME_ID;
     }
     tick();
+    if (cmd == SPARKY_CAN_SYNC_FRAME_ID) {
+      ck_assert_uint_eq(core.frames_handled, handled + 1u); /* this node's id 1 (Fault) only */
+    }
     ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
     FEQ(hw.torque_Nm, 5.0, 1e-4);
     ck_assert_uint_eq(core.cmd.seq, 1);
     ck_assert_uint_eq(core.rejects[FW_REJ_UNKNOWN_ID], n);
     ck_assert_uint_eq(rejects_total(), n);
   }
-  ck_assert_uint_eq(n, 22u + 31u);
+  ck_assert_uint_eq(n, 22u + 30u);
 }
 END_TEST
 

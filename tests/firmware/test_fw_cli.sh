@@ -16,7 +16,7 @@ expect() {
   if [ "$got" -eq "$rc" ] && echo "$out" | grep -Eq -- "$pat"; then ok "$name"; else ko "$name (rc=$got, want $rc; output: $(echo "$out" | head -c 300))"; fi
 }
 expect 0 "usage: sparky-fw --iface IFACE --node N" "--help" -- --help
-expect 0 "^sparky-fw 1\.4\.0 \(protocol 1\.4, build [0-9a-f]{6}\)" "--version" -- --version
+expect 0 "^sparky-fw 1\.5\.0 \(protocol 1\.5, build [0-9a-f]{6}\)" "--version" -- --version
 expect 2 "--iface and --node are required" "no arguments" --
 expect 2 "--node: '0' is not a whole number in \[1, 63\]" "node 0" -- --iface vcan0 --node 0
 expect 2 "--node: '1.5' is not a whole number" "fractional node" -- --iface vcan0 --node 1.5
@@ -42,6 +42,14 @@ expect 2 "--iface: '' is not a network interface name" "an empty interface name"
 expect 2 "--iface: 'can/0' is not a network interface name" "a '/' in the interface name" -- --iface can/0 --node 1
 expect 2 "option '--rate' given twice" "an option given twice" -- --iface vcan0 --node 1 --rate 1000 --rate 500
 expect 2 "option '--reply-on-command' given twice" "a flag given twice" -- --iface vcan0 --node 1 --reply-on-command --reply-on-command
+# The tick source (--tick sync: one tick per Sync of a simulated bench).
+expect 2 "--tick: 'bus' is neither clock nor sync" "a tick source neither clock nor sync" -- --iface vcan0 --node 1 --tick bus
+expect 2 "--sync-timeout-ms needs --tick sync" "a Sync timeout without --tick sync" -- --iface vcan0 --node 1 --sync-timeout-ms 500
+expect 2 "--sync-timeout-ms needs --tick sync" "a Sync timeout with --tick clock" -- --iface vcan0 --node 1 --tick clock --sync-timeout-ms 500
+expect 2 "--sync-timeout-ms: '0' is not a whole number in \[1, 60000\]" "a Sync timeout of 0" -- --iface vcan0 --node 1 --tick sync --sync-timeout-ms 0
+expect 2 "--sync-timeout-ms: '1.5' is not a whole number" "a fractional Sync timeout" -- --iface vcan0 --node 1 --tick sync --sync-timeout-ms 1.5
+expect 2 "option '--tick' given twice" "--tick given twice" -- --iface vcan0 --node 1 --tick sync --tick clock
+expect 0 "--tick SOURCE" "--help names --tick" -- --help
 # An error is one line and a hint, not the whole usage text.
 out=$(timeout 10 "$FW" --iface vcan0 --node 0 2>&1)
 if [ "$(echo "$out" | wc -l)" -eq 2 ] && echo "$out" | tail -n 1 | grep -q "try 'sparky-fw --help'"; then

@@ -53,11 +53,12 @@ plant_param() {
 }
 
 # gains_key KEY: the value of KEY in the gains file.
-gains_key() { sed -n "s/^$1 = \([^ ]*\).*/\1/p" "$WORK/plant-gains.txt"; }
+gains_key() { sed -n "s/^$1 = \([^ ]*\).*/\1/p" "$WORK/${PLANT_GAINS_FILE:-plant-gains.txt}"; }
 
-# plant_node: start the node and load its closed loop.  0, or 1 with PR_WHY.
+# plant_node [ARGS]: start the node (ARGS: more of its options) and load
+# its closed loop.  0, or 1 with PR_WHY.
 plant_node() {
-    $RT_FW "$SPARKY_FW" --iface "$IFACE" --node "$PLANT_NODE" --rate "$PLANT_RATE" --quiet > "$WORK/fw-plant.log" 2>&1 &
+    $RT_FW "$SPARKY_FW" --iface "$IFACE" --node "$PLANT_NODE" --rate "$PLANT_RATE" "$@" > "$WORK/fw-plant.log" 2>&1 &
     PN_PID=$!
     n=0
     until "$FC" version --iface "$IFACE" --node "$PLANT_NODE" > /dev/null 2>&1; do
@@ -103,7 +104,7 @@ plant_run() {
     PR_WHY=""
     rm -f "$WORK/plant.csv"
     : > "$WORK/plant.err"
-    if ! plant_node; then
+    if ! plant_node --quiet; then
         plant_stop_node
         PR_RC=1
         return
@@ -141,12 +142,16 @@ plant_run() {
 }
 
 plant_figures() {
+    if [ -n "$LS_SUFFIX" ]; then
+        ls_figures
+        return
+    fi
     echo "loop at $PLANT_RATE Hz (node and plant; 1 kHz is not held in this emulated VM, see README; gains --r $PLANT_GAINS_R, delay margin $(sed -n 's/.*delay margin \([0-9.e-]*\) s.*/\1/p' "$WORK/plant-gains.txt") s); plant: ticks=$(field ticks "$PR_SUM") late=$(field late "$PR_SUM") missed=$(field missed "$PR_SUM") max_late_ms=$(field max_late_ms "$PR_SUM") max_gap_ms=$(field max_gap_ms "$PR_SUM") frames_out=$(field frames_out "$PR_SUM") drive_in=$(field drive_in "$PR_SUM") rejects=$(field rejects "$PR_SUM") held=$(field held "$PR_SUM") lost=$(field lost "$PR_SUM") work_mean_ms=$(field work_mean_ms "$PR_SUM") work_max_ms=$(field work_max_ms "$PR_SUM") age1=$(field age1 "$PR_SUM") age2=$(field age2 "$PR_SUM") age3plus=$(field age3plus "$PR_SUM")"
 }
 
 # (1) Standing balanced for 10 s at 0 m/s from the release (t = 0).
 test_plant_stand() {
-    name=plant-stand-balanced-10s
+    name=plant-stand-balanced-10s$LS_SUFFIX
     if ! grep -q "^sparky-dyn: plant: holding, .* node $PLANT_NODE idle -> active" "$WORK/plant.err"; then
         fail "$name (the node never went active: $(tr '\n' ';' < "$WORK/plant.err" | head -c 600))"
         return
@@ -169,7 +174,7 @@ test_plant_stand() {
 
 # (2) The host's Commands stop: the watchdog's balanced stop.
 test_plant_watchdog_stop() {
-    name=plant-watchdog-balanced-stop
+    name=plant-watchdog-balanced-stop$LS_SUFFIX
     tf=$(note_t active fault)
     te=$(note_t fault estop)
     bits=$(field FaultBits "$PR_HB")
@@ -192,7 +197,7 @@ test_plant_watchdog_stop() {
 
 # (3) Estop: torque off at once, and the plant reports the fall it causes.
 test_plant_estop_fall() {
-    name=plant-estop-torque-off-fall
+    name=plant-estop-torque-off-fall$LS_SUFFIX
     te=$(note_t '[a-z()]*' estop)
     line=$(grep "^sparky-dyn: plant: t = .* node $PLANT_NODE [a-z()]* -> estop" "$WORK/plant.err" | head -n 1)
     at=$(echo "$line" | sed -n 's/.*DriveTorque \([-0-9.]*\) N\*m (before: \([-0-9.]*\) N\*m).*/\1 \2/p')
@@ -237,3 +242,88 @@ test_plant() {
 }
 
 test_plant
+
+# --- the same three tests at 1 kHz in lockstep --------------------------------
+# The plant is the bench's sync producer (plant --lockstep): per tick the
+# sensor frames, then Sync; the node (sparky-fw --tick sync) ticks once per
+# Sync and the plant waits for its DriveTorque before it integrates the
+# next millisecond.  Simulated time runs as fast as the bus allows, and the
+# VM's stalls stop the whole bench instead of ageing the samples: the loop
+# runs at the controller's own rate with the default gains.  The host
+# (plant-host --sync) and its Estop follow the bench's time too.  Timing is
+# virtual here: the real-time tests above keep 50 Hz.
+PLANT_LS_RATE=${PLANT_LS_RATE:-1000}
+# Wall time the plant waits for a tick's DriveTorque, and the node for a
+# Sync: far beyond this VM's stalls (up to about 140 ms seen).
+PLANT_LS_WAIT_S=${PLANT_LS_WAIT_S:-2}
+PLANT_LS_SYNC_TIMEOUT_MS=${PLANT_LS_SYNC_TIMEOUT_MS:-5000}
+
+ls_figures() {
+    echo "lockstep at $PLANT_LS_RATE Hz (default gains, delay margin $(sed -n 's/.*delay margin \([0-9.e-]*\) s.*/\1/p' "$WORK/plant-ls-gains.txt") s); $(echo "$PR_LS" | sed 's/^sparky-dyn: plant: lockstep: //'); plant: ticks=$(field ticks "$PR_SUM") hold_ticks=$(field hold_ticks "$PR_SUM") frames_out=$(field frames_out "$PR_SUM") drive_in=$(field drive_in "$PR_SUM") rejects=$(field rejects "$PR_SUM") held=$(field held "$PR_SUM") lost=$(field lost "$PR_SUM") age0=$(field age0 "$PR_SUM") age1=$(field age1 "$PR_SUM") age2=$(field age2 "$PR_SUM") age3plus=$(field age3plus "$PR_SUM"); node: $(grep 'sparky-fw: sync:' "$WORK/fw-plant.log" | sed 's/^sparky-fw: sync: //')"
+}
+
+# ls_run: the lockstep run; PR_RC 0 ran, 1 broken (PR_WHY).
+ls_run() {
+    PR_WHY=""
+    rm -f "$WORK/plant.csv"
+    : > "$WORK/plant.err"
+    PLANT_RATE=$PLANT_LS_RATE
+    PLANT_GAINS_FILE=plant-ls-gains.txt
+    if ! plant_node --tick sync --sync-timeout-ms "$PLANT_LS_SYNC_TIMEOUT_MS"; then
+        plant_stop_node
+        PR_RC=1
+        return
+    fi
+    "$PDYN" can monitor --iface "$IFACE" --node "$PLANT_NODE" --duration 600 > "$WORK/plant-mon.out" 2> /dev/null &
+    mon=$!
+    $PLANT_RT "$PDYN" plant --iface "$IFACE" --node "$PLANT_NODE" --duration 20 $PLANT_TOL \
+        --lockstep --lockstep-timeout "$PLANT_LS_WAIT_S" \
+        --hold 20 --phi "$PLANT_PHI0" --fall-pitch "$PLANT_FALL_RAD" \
+        -o "$WORK/plant.csv" > /dev/null 2> "$WORK/plant.err" &
+    pp=$!
+    wait_for_line "$WORK/plant.err" "node $PLANT_NODE .* -> idle" 50
+    $RT_APART "$TOOLS/plant-host" --iface "$IFACE" --node "$PLANT_NODE" --period-ms 20 --sync \
+        --phase 0:10500 --phase "$PLANT_DRIVE_MPS:2000" --max-gap-ms 400 \
+        --estop-after-ms $((PLANT_HOLD_S * 1000)) > "$WORK/plant-host.out" 2>&1
+    PR_HOST=$?
+    wait "$pp"
+    PR_PLANT=$?
+    kill "$mon" 2> /dev/null
+    wait "$mon" 2> /dev/null
+    plant_stop_node
+    PLANT_RATE=$PLANT_LS_RATE_WAS
+    PLANT_GAINS_FILE=
+    PR_HB=$(grep ' Heartbeat ' "$WORK/plant-mon.out" | grep -v 'State=estop' | tail -n 1)
+    PR_ESTOP=$PR_HOST
+    PR_SUM=$(grep 'plant: summary:' "$WORK/plant.err")
+    PR_LS=$(grep 'plant: lockstep:' "$WORK/plant.err")
+    PR_RC=0
+    if [ "$PR_HOST" -ne 0 ] || ! grep -q 'Estop sent' "$WORK/plant-host.out"; then
+        PR_RC=1
+        PR_WHY="plant-host rc=$PR_HOST: $(tr '\n' ';' < "$WORK/plant-host.out"); plant: $(tr '\n' ';' < "$WORK/plant.err" | tail -c 600)"
+    fi
+}
+
+test_plant_lockstep() {
+    t0=$(uptime_cs)
+    if ! "$PDYN" gains -o "$WORK/plant-ls-gains.txt" 2> "$WORK/plant-gains.err"; then
+        fail "plant-lockstep-gains (sparky-dyn gains: $(tr '\n' ';' < "$WORK/plant-gains.err"))"
+        return
+    fi
+    PLANT_LS_RATE_WAS=$PLANT_RATE
+    ls_run
+    LS_SUFFIX=-1khz-lockstep
+    if [ "$PR_RC" -ne 0 ]; then
+        fail "plant-lockstep-setup ($PR_WHY)"
+    else
+        test_plant_stand
+        test_plant_watchdog_stop
+        test_plant_estop_fall
+    fi
+    LS_SUFFIX=
+    info "plant lockstep: $(elapsed "$t0"); notes: $(grep -v 'summary\|lockstep:' "$WORK/plant.err" | tr '\n' ';' | head -c 800); node: $(tr '\n' ';' < "$WORK/fw-plant.log" | head -c 600)"
+    info "plant lockstep: $PR_SUM; $PR_LS"
+}
+
+test_plant_lockstep
+

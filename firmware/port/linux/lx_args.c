@@ -11,24 +11,31 @@
 
 void lx_usage(FILE *f) {
   (void)fprintf(
-      f, "usage: sparky-fw --iface IFACE --node N [options]\n"
-         "  --iface IFACE          SocketCAN interface (vcan0, can0)\n"
-         "  --node N               node id 1..63 (frame id = N << 5 | command)\n"
-         "  --rate HZ              control rate, 1..10000 (default 1000)\n"
-         "  --telemetry-hz HZ      telemetry rate, 0 (off) or 0.1..rate (default 100)\n"
-         "  --heartbeat-hz HZ      heartbeat rate, 0.1..rate (default 10)\n"
-         "  --watchdog-s S         command timeout, 0.001..60 (default 0.1)\n"
-         "  --timeout-action A     zero (torque 0 at once) or ramp (controlled stop)\n"
-         "  --stop-ramp NMPS       ramp rate of the controlled stop, N*m/s (default 100)\n"
-         "  --reply-on-command     send TelemetryTorque in the tick of each accepted Command\n"
-         "  --param-file PATH      saved parameters: loaded at start (newest valid copy), written\n"
-         "                         by ParamSave (two copies, each with a CRC); created if missing\n"
-         "  --duration S           stop after S seconds (default: run until SIGINT/SIGTERM)\n"
-         "  --quiet                no messages on stderr\n"
-         "  --version              print the version and exit\n"
-         "A value follows its option or is joined to it (--node=3); numbers are decimal,\n"
-         "N and HZ of --node and --rate digits only.\n"
-         "Protocol: data/sparky.dbc, docs/protocol.md.\n");
+      f,
+      "usage: sparky-fw --iface IFACE --node N [options]\n"
+      "  --iface IFACE          SocketCAN interface (vcan0, can0)\n"
+      "  --node N               node id 1..63 (frame id = N << 5 | command)\n"
+      "  --rate HZ              control rate, 1..10000 (default 1000)\n"
+      "  --telemetry-hz HZ      telemetry rate, 0 (off) or 0.1..rate (default 100)\n"
+      "  --heartbeat-hz HZ      heartbeat rate, 0.1..rate (default 10)\n"
+      "  --watchdog-s S         command timeout, 0.001..60 (default 0.1)\n"
+      "  --timeout-action A     zero (torque 0 at once) or ramp (controlled stop)\n"
+      "  --stop-ramp NMPS       ramp rate of the controlled stop, N*m/s (default 100)\n"
+      "  --reply-on-command     send TelemetryTorque in the tick of each accepted Command\n"
+      "  --param-file PATH      saved parameters: loaded at start (newest valid copy), written\n"
+      "                         by ParamSave (two copies, each with a CRC); created if missing\n"
+      "  --tick SOURCE          clock (default: tick_hz on CLOCK_MONOTONIC) or sync: one tick\n"
+      "                         per Sync frame of a simulated bench (the clock until the first;\n"
+      "                         the node's time advances one period per tick)\n"
+      "  --sync-timeout-ms MS   with --tick sync: no Sync for MS ms of wall time is a loss,\n"
+      "                         said and counted: back on the clock (the samples go stale:\n"
+      "                         fault sensor in closed loop); 1..60000 (default 1000)\n"
+      "  --duration S           stop after S seconds (default: run until SIGINT/SIGTERM)\n"
+      "  --quiet                no messages on stderr\n"
+      "  --version              print the version and exit\n"
+      "A value follows its option or is joined to it (--node=3); numbers are decimal,\n"
+      "N and HZ of --node and --rate digits only.\n"
+      "Protocol: data/sparky.dbc, docs/protocol.md.\n");
 }
 
 /* A decimal number in [lo, hi].  strtod alone would also take C's
@@ -72,10 +79,15 @@ static int printable(const char *s) {
   return 1;
 }
 
-static const char *const opt_names[LX_OPT_COUNT] = {
-    "--help",       "-h",          "--version",  "--reply-on-command", "--quiet",
-    "--iface",      "--node",      "--rate",     "--telemetry-hz",     "--heartbeat-hz",
-    "--watchdog-s", "--stop-ramp", "--duration", "--timeout-action",   "--param-file"};
+static const char *const opt_names[LX_OPT_COUNT] = {"--help",           "-h",
+                                                    "--version",        "--reply-on-command",
+                                                    "--quiet",          "--iface",
+                                                    "--node",           "--rate",
+                                                    "--telemetry-hz",   "--heartbeat-hz",
+                                                    "--watchdog-s",     "--stop-ramp",
+                                                    "--duration",       "--timeout-action",
+                                                    "--param-file",     "--tick",
+                                                    "--sync-timeout-ms"};
 
 /* The option command-line element elt names in full ("--name" or
  * "--name=VALUE"), or -1. */
@@ -123,6 +135,15 @@ static int take_value(int k, const char *o, const char *v, lx_args *a) {
   case LX_OPT_WATCHDOG: return parse_num(o, v, 0.001, 60, &a->watchdog_s);
   case LX_OPT_STOP_RAMP: return parse_num(o, v, 0.001, 1e5, &a->stop_ramp);
   case LX_OPT_DURATION: return parse_num(o, v, 0, 1e9, &a->duration_s);
+  case LX_OPT_SYNC_TIMEOUT: return parse_whole(o, v, 1, 60000, &a->sync_timeout_ms);
+  case LX_OPT_TICK:
+    if (strcmp(v, "clock") == 0 || strcmp(v, "sync") == 0) {
+      a->tick_sync = strcmp(v, "sync") == 0;
+      return 0;
+    }
+    (void)fprintf(stderr, "sparky-fw: --tick: '%s' is neither clock nor sync\n",
+                  printable(v) ? v : "(with control characters)");
+    return -1;
   case LX_OPT_TIMEOUT_ACTION:
     if (strcmp(v, "zero") == 0 || strcmp(v, "ramp") == 0) {
       a->ramp = strcmp(v, "ramp") == 0;
@@ -145,6 +166,7 @@ int lx_parse_args(int argc, char **argv, lx_args *a) {
   a->watchdog_s = 0.1;
   a->stop_ramp = 100;
   a->duration_s = -1;
+  a->sync_timeout_ms = 1000;
   unsigned char *seen = a->seen;
   for (int i = 1; i < argc; ++i) {
     const char *elt = argv[i];
@@ -185,6 +207,10 @@ int lx_parse_args(int argc, char **argv, lx_args *a) {
   if (a->iface == NULL || (a->node < 0 && a->param_file == NULL)) {
     (void)fprintf(stderr, "sparky-fw: --iface and --node are required (--node may come from a "
                           "--param-file with a saved boot_node_id)\n");
+    return -1;
+  }
+  if (seen[LX_OPT_SYNC_TIMEOUT] && !a->tick_sync) {
+    (void)fprintf(stderr, "sparky-fw: --sync-timeout-ms needs --tick sync\n");
     return -1;
   }
   return 0;

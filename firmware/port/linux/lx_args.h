@@ -26,6 +26,8 @@ enum {
   LX_OPT_DURATION,
   LX_OPT_TIMEOUT_ACTION,
   LX_OPT_PARAM_FILE,
+  LX_OPT_TICK,
+  LX_OPT_SYNC_TIMEOUT,
   LX_OPT_COUNT
 };
 
@@ -36,6 +38,8 @@ typedef struct lx_args {
   long rate;
   double telemetry_hz, heartbeat_hz, watchdog_s, stop_ramp, duration_s;
   int ramp, reply, have_tlm, have_hb, quiet, version;
+  int tick_sync;        /**< --tick sync: one tick per Sync (lx_sync.h); 0: the clock */
+  long sync_timeout_ms; /**< --sync-timeout-ms: no Sync this long is a loss (default 1000) */
   unsigned char seen[LX_OPT_COUNT]; /**< each option given (1) or not (0) */
 } lx_args;
 

@@ -4,19 +4,22 @@
  *   sparky-fw --iface vcan0 --node 1 [--rate 1000] [--telemetry-hz 100]
  *             [--heartbeat-hz 10] [--watchdog-s 0.1] [--timeout-action zero|ramp]
  *             [--stop-ramp NMPS] [--reply-on-command] [--param-file PATH] [--duration S]
- *             [--quiet]
+ *             [--tick clock|sync] [--sync-timeout-ms MS] [--quiet]
  *
  * With --param-file the saved parameters (lx_store.h, fw_store.h) are loaded
  * over the compiled-in defaults; options given on the command line win over
  * saved values (a saved boot_node_id is the node id unless --node is given).
  * Ticks at --rate Hz on CLOCK_MONOTONIC (clock_nanosleep, absolute deadlines;
  * a tick more than one period late is counted and the schedule restarts
- * from now instead of bursting).  Messages go to stderr, one line per state
+ * from now instead of bursting).  With --tick sync it runs one tick per Sync
+ * frame of a simulated bench instead, on the sync clock of lx_sync.h (the
+ * clock until the first Sync and after a loss).  Messages go to stderr, one line per state
  * change of the link.  SIGINT / SIGTERM: torque 0, close, exit 0.
  * Exit status: 0 clean stop, 1 runtime failure (no CAN in the kernel),
  * 2 usage error.
  */
 #include <errno.h>
+#include <poll.h>
 #include <signal.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -27,6 +30,7 @@
 #include "lx_args.h"
 #include "lx_link.h"
 #include "lx_store.h"
+#include "lx_sync.h"
 #include "sparky_params_default.h"
 
 #ifndef FW_BUILD_ID
@@ -165,15 +169,16 @@ static int open_link(lx_link *link, const char *iface, uint8_t node) {
   return 0;
 }
 
-static void say_start(const fw_config *cfg, const char *iface) {
+static void say_start(const fw_config *cfg, const char *iface, int tick_sync) {
   if (!g_quiet) {
     (void)fprintf(
         stderr,
         "sparky-fw: node %u on %s at %u Hz (ids 0x%03x-0x%03x; telemetry %g Hz, heartbeat %g Hz, "
-        "watchdog %g s, timeout action %s)\n",
+        "watchdog %g s, timeout action %s%s)\n",
         (unsigned)cfg->node_id, iface, (unsigned)cfg->tick_hz, (unsigned)cfg->node_id << 5,
         ((unsigned)cfg->node_id << 5) | 0x1Fu, (double)cfg->telemetry_hz, (double)cfg->heartbeat_hz,
-        (double)cfg->watchdog_s, cfg->timeout_action == FW_TIMEOUT_RAMP ? "ramp" : "zero");
+        (double)cfg->watchdog_s, cfg->timeout_action == FW_TIMEOUT_RAMP ? "ramp" : "zero",
+        tick_sync ? "; tick source: Sync frames (--tick sync)" : "");
   }
 }
 
@@ -235,6 +240,92 @@ static int run_ticks(fw_core *core, lx_link *link, const lx_args *a, uint64_t *l
   return 0;
 }
 
+/* Wait until a frame is readable on fd or CLOCK_MONOTONIC reaches until_us
+ * (a signal ends the wait early); fd < 0 (the link is down): sleep. */
+static void wait_frames(int fd, uint64_t until_us) {
+  uint64_t now = lx_now_us();
+  if (now >= until_us) {
+    return;
+  }
+  uint64_t d = until_us - now;
+  struct timespec ts = {(time_t)(d / 1000000u), (long)(d % 1000000u) * 1000L};
+  struct pollfd p = {fd, POLLIN, 0};
+  (void)ppoll(&p, fd >= 0 ? 1u : 0u, &ts, NULL); /* a timeout, a frame or a signal: all fine */
+}
+
+/* One tick of the core on the sync layer, and the port's report. */
+static void sync_tick(fw_core *core, lx_sync *s, fw_tick_report *rep) {
+  uint32_t c0 = core->hw.cycles(core->hw.ctx);
+  fw_core_tick(core);
+  uint32_t whole = core->hw.cycles(core->hw.ctx) - c0;
+  rep->tick_cycles_max = whole > rep->tick_cycles_max ? whole : rep->tick_cycles_max;
+  rep->missed_ticks = s->missed > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)s->missed;
+  fw_core_port_report(core, rep);
+}
+
+/* --tick sync (lx_sync.h): a tick per accepted Sync; on the clock at the
+ * rate before the first and after a loss (no Sync for the timeout). */
+static int run_sync_ticks(fw_core *core, lx_link *link, lx_sync *s, const lx_args *a) {
+  const uint64_t period_us = s->period_us, timeout_us = (uint64_t)a->sync_timeout_ms * 1000u;
+  const uint64_t start_us = lx_now_us();
+  uint64_t next_us = start_us, last_sync_us = 0;
+  int synced = 0;
+  fw_tick_report rep = {0u, 0u};
+  while (!g_stop) {
+    uint64_t now = lx_now_us();
+    if (a->duration_s >= 0 && (double)(now - start_us) >= a->duration_s * 1e6) {
+      break;
+    }
+    lx_link_service(link, now);
+    if (lx_sync_pump(s)) {
+      if (!synced) {
+        char msg[160];
+        (void)snprintf(msg, sizeof msg, "Sync: ticking on Syncs from TickCount %lu",
+                       (unsigned long)s->last_count);
+        log_line(NULL, msg);
+      }
+      synced = 1;
+      last_sync_us = now;
+      sync_tick(core, s, &rep);
+      continue;
+    }
+    if (synced && now - last_sync_us < timeout_us) {
+      wait_frames(link->fd, last_sync_us + timeout_us);
+      continue;
+    }
+    if (synced) {
+      synced = 0;
+      s->losses++;
+      char msg[200];
+      (void)snprintf(msg, sizeof msg,
+                     "no Sync for %ld ms (loss %lu): ticking on the clock at %u Hz until the next",
+                     a->sync_timeout_ms, (unsigned long)s->losses, (unsigned)a->rate);
+      log_line(NULL, msg);
+      next_us = now;
+    }
+    if (now >= next_us) {
+      lx_sync_clock_tick(s);
+      sync_tick(core, s, &rep);
+      next_us = now - next_us > period_us ? now + period_us : next_us + period_us;
+    } else {
+      wait_frames(link->fd, next_us);
+    }
+  }
+  return 0;
+}
+
+static void say_sync(const lx_sync *s) {
+  if (!g_quiet) {
+    (void)fprintf(stderr,
+                  "sparky-fw: sync: %llu ticks on Syncs, %llu missed (TickCount gaps), %llu Syncs "
+                  "refused, %llu losses (no Sync for the timeout), %llu frames dropped (queue "
+                  "full)\n",
+                  (unsigned long long)s->syncs, (unsigned long long)s->missed,
+                  (unsigned long long)s->refused, (unsigned long long)s->losses,
+                  (unsigned long long)s->dropped);
+  }
+}
+
 static void say_summary(const fw_core *core, const lx_link *link, uint64_t late_ticks) {
   if (g_quiet) {
     return;
@@ -279,16 +370,26 @@ int main(int argc, char **argv) {
     return 1;
   }
   static fw_core core;
+  static lx_sync sync;
   fw_hw hw = lx_link_hw(&link);
+  lx_sync_init(&sync, &hw, cfg.tick_hz);
+  sync.log = log_line;
+  fw_hw core_hw = a.tick_sync ? lx_sync_hw(&sync) : hw;
   fw_identity ident = {(uint32_t)(FW_BUILD_ID & 0xFFFFFF)};
-  if (fw_core_init(&core, &hw, &cfg, &params, &ident) != 0) {
+  if (fw_core_init(&core, &core_hw, &cfg, &params, &ident) != 0) {
     (void)fprintf(stderr, "sparky-fw: internal error: core init failed\n");
     return 1;
   }
   fw_core_attach_store(&core, st, &info);
-  say_start(&cfg, a.iface);
+  say_start(&cfg, a.iface, a.tick_sync);
   uint64_t late_ticks = 0;
-  int rc = run_ticks(&core, &link, &a, &late_ticks) == 0 ? 0 : 1;
+  int rc;
+  if (a.tick_sync) {
+    rc = run_sync_ticks(&core, &link, &sync, &a) == 0 ? 0 : 1;
+    say_sync(&sync);
+  } else {
+    rc = run_ticks(&core, &link, &a, &late_ticks) == 0 ? 0 : 1;
+  }
   hw.set_torque(hw.ctx, (sparky_real)0.0);
   lx_link_close(&link);
   lx_store_close(&store);
