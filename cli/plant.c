@@ -295,33 +295,49 @@ static uint32_t bench_us(const plant_bus *b) {
   return (uint32_t)(((uint64_t)b->tick_count * period_us(b)) & 0xFFFFFFu);
 }
 
-/* One part's frame: sent, or dropped (counted, and the longest run). */
-static int keep_part(plant_bus *b, long *run, long *dropped) {
+/* A part's frame of a sample: kept, or dropped (drop_p; counted). */
+static int keep_part(plant_bus *b, long *dropped) {
   if (b->drop_p > 0.0 && draw01(&b->rng) < b->drop_p) {
     (*dropped)++;
-    (*run)++;
-    b->n.longest_drop_run = *run > b->n.longest_drop_run ? *run : b->n.longest_drop_run;
     return 0;
   }
-  *run = 0;
   return 1;
 }
 
-/* The tick's samples of x (drops, jitter), then Sync.  0, or -1 (said). */
+/* A part's frame arrived at tick k: the longest run of ticks without one. */
+static void part_arrived(plant_bus *b, long *last_tick, long k) {
+  const long gap = k - *last_tick;
+  b->n.longest_gap_ticks = gap > b->n.longest_gap_ticks ? gap : b->n.longest_gap_ticks;
+  *last_tick = k;
+}
+
+/* The tick's samples of x, then Sync.  Each sample draws its delay in
+ * ticks (0 .. jitter_ticks) and whether each part's frame is lost; at
+ * tick k the frames of the samples due at k go out, oldest first (the
+ * node keeps the newest).  0, or -1 (said). */
 static int send_tick(plant_bus *b, const sparky_full_state *x) {
+  const long k = (long)b->tick_count;
   memmove(b->past + 1, b->past, PLANT_JITTER_MAX_TICKS * sizeof b->past[0]);
-  b->past[0] = make_sample(b, x, bench_us(b));
+  plant_pending *q = &b->past[0];
+  q->s = make_sample(b, x, bench_us(b));
+  q->due = k;
+  if (b->jitter_ticks > 0)
+    q->due += (long)(draw01(&b->rng) * (double)(b->jitter_ticks + 1));
+  q->imu = keep_part(b, &b->n.dropped_imu);
+  q->wheel = keep_part(b, &b->n.dropped_wheel);
+  b->n.delayed[q->due - k]++;
   b->npast += b->npast <= PLANT_JITTER_MAX_TICKS;
-  long d = 0;
-  if (b->jitter_ticks > 0) {
-    d = (long)(draw01(&b->rng) * (double)(b->jitter_ticks + 1));
-    d = d < b->npast - 1 ? d : b->npast - 1;
+  for (long i = b->npast - 1; i >= 0; --i) {
+    const plant_pending *p = &b->past[i];
+    if (p->due != k)
+      continue;
+    if (p->imu)
+      part_arrived(b, &b->last_imu_tick, k);
+    if (p->wheel)
+      part_arrived(b, &b->last_wheel_tick, k);
+    if ((p->imu || p->wheel) && send_frames(b, &p->s, p->imu, p->wheel) != 0)
+      return -1;
   }
-  const int imu = keep_part(b, &b->drop_run_imu, &b->n.dropped_imu);
-  const int wheel = keep_part(b, &b->drop_run_wheel, &b->n.dropped_wheel);
-  b->n.delayed[d]++;
-  if (send_frames(b, &b->past[d], imu, wheel) != 0)
-    return -1;
   const struct sparky_can_sync_t sy = {b->tick_count, period_us(b)};
   can_msg m;
   memset(&m, 0, sizeof m);
@@ -543,13 +559,13 @@ void plant_bus_summary(const plant_bus *b, FILE *f) {
     fprintf(f,
             CLI_PROG ": plant: lockstep: sim_s=%.3f wall_s=%.3f sim_per_wall=%.3f "
                      "wait_mean_ms=%.3f wait_max_ms=%.3f drive_timeouts=%ld stale_drives=%ld "
-                     "syncs=%lu dropped_imu=%ld dropped_wheel=%ld longest_drop_run=%ld "
+                     "syncs=%lu dropped_imu=%ld dropped_wheel=%ld longest_gap_ticks=%ld "
                      "jitter_ticks=%d delayed0=%ld delayed1=%ld delayed2=%ld\n",
             sim_s, wall_s, wall_s > 0.0 ? sim_s / wall_s : 0.0,
             n->ticks + n->hold_ticks > 0 ? n->wait_s * 1e3 / (double)(n->ticks + n->hold_ticks)
                                          : 0.0,
             n->max_wait_s * 1e3, n->drive_timeouts, n->stale_drives, (unsigned long)b->tick_count,
-            n->dropped_imu, n->dropped_wheel, n->longest_drop_run, b->jitter_ticks, n->delayed[0],
+            n->dropped_imu, n->dropped_wheel, n->longest_gap_ticks, b->jitter_ticks, n->delayed[0],
             n->delayed[1], n->delayed[2]);
   }
   if (n->drive_in == 0)

@@ -46,9 +46,10 @@
  * (DriveTorques of the node's clock ticks before the first Sync: their
  * state changes are noted, their torque is not applied, counted as
  * stale_drives), sends the tick's samples (SensorImu, SensorWheel; each
- * dropped with probability drop_p, and with jitter_ticks > 0 the sample of
- * a tick 0 .. jitter_ticks earlier, drawn uniformly: delivered late in
- * simulated time, the random draws seeded by seed), then Sync (TickCount
+ * dropped with probability drop_p; with jitter_ticks > 0 each sample is
+ * delivered 0 .. jitter_ticks ticks late, drawn uniformly: at a tick the
+ * frames of every sample due then go out, oldest first; the draws come
+ * from rng, seeded by the caller), then Sync (TickCount
  * +1 per tick, PeriodUs the tick period), and waits up to
  * lockstep_timeout_s of wall time for the node's DriveTorque, which it
  * holds over the tick (the torque of the tick's own samples: sample age
@@ -60,7 +61,8 @@
  * sample time (SampleTimeUs) is the bench's clock, TickCount times the
  * period.  The summary adds the wall time, the simulated time and their
  * ratio, the wall time spent waiting for DriveTorques (mean, largest),
- * the timeouts and the frames dropped and delayed.
+ * the timeouts, the frames dropped and delayed, and the longest time from
+ * one frame of a part to its next (in ticks).
  *
  * The node's torque is computed from a sample the plant sent earlier: the
  * summary counts the applied torques by that sample's age in ticks (from
@@ -117,9 +119,18 @@ typedef struct plant_counts {
   long dropped_imu;    /**< SensorImu frames dropped (drop_p) */
   long dropped_wheel;  /**< SensorWheel frames dropped */
   long delayed[PLANT_JITTER_MAX_TICKS + 1]; /**< samples sent by their delay in ticks */
-  long longest_drop_run;                    /**< most ticks in a row with a part's frame dropped */
-  double wait_s, max_wait_s;                /**< wall time waiting for DriveTorques: sum, largest */
+  long longest_gap_ticks;    /**< most ticks from one frame of a part to its next (1: every
+                              tick; the node's stale bound: a part is stale at 4) */
+  double wait_s, max_wait_s; /**< wall time waiting for DriveTorques: sum, largest */
 } plant_counts;
+
+/** A sample of lockstep on its way: due at tick due (its own tick plus the
+ *  delay drawn), with the parts whose frames are not lost. */
+typedef struct plant_pending {
+  plant_sample s;
+  long due;
+  int imu, wheel;
+} plant_pending;
 
 /** One plant on one bus.  Fill it with plant_bus_open(); the fields are
  *  read-only for the caller. */
@@ -150,9 +161,10 @@ typedef struct plant_bus {
   int jitter_ticks;          /**< 0 .. PLANT_JITTER_MAX_TICKS */
   uint64_t rng;              /**< the draws' state (seeded by the caller, not 0) */
   uint32_t tick_count;       /**< the next Sync's TickCount */
-  long timeouts_in_row, drop_run_imu, drop_run_wheel;
-  int64_t wall0_ns, wall1_ns; /**< CLOCK_MONOTONIC at the first and the last tick */
-  plant_sample past[PLANT_JITTER_MAX_TICKS + 1]; /**< the last ticks' samples, newest first */
+  long timeouts_in_row;
+  long last_imu_tick, last_wheel_tick; /**< the ticks the parts' last frames went out */
+  int64_t wall0_ns, wall1_ns;          /**< CLOCK_MONOTONIC at the first and the last tick */
+  plant_pending past[PLANT_JITTER_MAX_TICKS + 1]; /**< the last ticks' samples, newest first */
   long npast;
   plant_counts n;
 } plant_bus;

@@ -110,8 +110,9 @@ static void update_periods(fw_core *c) {
     c->hb_period_us = 1000000u; /* heartbeat_hz >= 0.1 by fw_config_check */
   }
   /* tick_hz >= 1 by fw_config_check (boot() replaces a bad config first). */
-  c->sens_max_age_us =
-      c->cfg.tick_hz != 0u ? FW_SENSOR_MAX_AGE_TICKS * (1000000u / c->cfg.tick_hz) : 0u;
+  c->sens_max_age_us = c->cfg.tick_hz != 0u
+                           ? (uint32_t)c->cfg.sensor_max_age_ticks * (1000000u / c->cfg.tick_hz)
+                           : 0u;
   /* watchdog_s <= 60 s: the limit fits 32 bits. */
   c->wd_limit_us = (uint32_t)(c->cfg.watchdog_s * R(1.0e6) + R(0.5));
   uint32_t t = period_us(c->cfg.telemetry_hz);
@@ -831,7 +832,9 @@ static uint32_t age_ticks(const fw_core *c, uint8_t part, uint64_t t_us) {
   }
   /* 32-bit division (hardware on the MCU; a 64-bit one is a library call):
    * an age past 2^32 us is past 65535 ticks at any tick rate. */
-  uint32_t period = c->sens_max_age_us / FW_SENSOR_MAX_AGE_TICKS;
+  uint32_t period = c->cfg.sensor_max_age_ticks != 0u
+                        ? c->sens_max_age_us / c->cfg.sensor_max_age_ticks
+                        : 0u; /* never 0: fw_config_check */
   uint64_t age_us = c->now_us - t_us;
   uint32_t age32 = age_us > 0xFFFFFFFFu ? 0xFFFFFFFFu : (uint32_t)age_us;
   uint32_t n = period != 0u ? age32 / period : 0xFFFFu;
@@ -1265,6 +1268,7 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
     cfg.ctrl_K[k] = R(0.0);
   }
   cfg.ctrl_accel_max_mps2 = R(0.5);
+  cfg.sensor_max_age_ticks = (uint16_t)FW_SENSOR_MAX_AGE_TICKS;
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
     cfg.div[k] = 1u;
   }

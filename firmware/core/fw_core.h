@@ -106,7 +106,8 @@
  *   frame at a node whose board is the source is rejected, state.  A
  *   rejected sample is not used.  A bus sample whose Seq repeats the last
  *   one's is not new (not counted, not used).  A part is fresh when its last
- *   valid sample is at most FW_SENSOR_MAX_AGE_TICKS tick periods old (on
+ *   valid sample is at most cfg.sensor_max_age_ticks tick periods old
+ *   (FW_SENSOR_MAX_AGE_TICKS by default; on
  *   time ticks: a part survives 3 ticks without a sample and is stale in
  *   the 4th) and no sample of it was rejected in this tick.
  *   With sensors_required = 0 (the default) this is all: the samples are
@@ -399,7 +400,7 @@ typedef struct fw_core {
   fw_flash flash;                        /**< the parameter store (valid while have_store) */
   fw_sensor_hw sens_hw;                  /**< the board's sensors (valid while have_sens_hw) */
   fw_sensors sens;                       /**< the last valid sample of each part */
-  uint32_t sens_max_age_us;              /**< FW_SENSOR_MAX_AGE_TICKS tick periods */
+  uint32_t sens_max_age_us;              /**< cfg.sensor_max_age_ticks tick periods */
   fw_store_info store;                   /**< the last load / save (fw_core_attach_store) */
   uint32_t hb_period_us, tlm_period_us;  /**< tlm 0: off */
   uint32_t wd_limit_us;                  /**< watchdog_s in us */

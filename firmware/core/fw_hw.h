@@ -140,8 +140,12 @@ typedef struct fw_sensors {
 #define FW_SENSOR_RATE_MAX_RADPS 30.0f
 #define FW_SENSOR_POS_MAX_M 20000.0f
 #define FW_SENSOR_VEL_MAX_MPS 30.0f
-/** A part older than this many tick periods (of cfg.tick_hz) is stale. */
+/** A part older than this many tick periods (of cfg.tick_hz) is stale: the
+ *  default of fw_config.sensor_max_age_ticks, which a port may raise up to
+ *  FW_SENSOR_MAX_AGE_TICKS_MAX (a simulated bench whose sensor frames come
+ *  late or get lost on purpose). */
 #define FW_SENSOR_MAX_AGE_TICKS 3u
+#define FW_SENSOR_MAX_AGE_TICKS_MAX 1000u
 
 /** Bits of a sensor read: which parts are new. */
 enum {

@@ -3,6 +3,8 @@
  */
 #include "fw_params.h"
 
+#include "fw_hw.h"
+
 #include <stddef.h>
 #include <string.h>
 
@@ -315,7 +317,8 @@ int fw_config_check(const fw_config *cfg) {
            rate_ok(cfg->heartbeat_hz, cfg->tick_hz, 0) && cfg->reply_on_command <= 1u &&
            cfg->boot_node_id <= 63u && cfg->sensors_required <= 1u &&
            cfg->ctrl_accel_max_mps2 >= (sparky_real)0.01f &&
-           cfg->ctrl_accel_max_mps2 <= (sparky_real)10.0f;
+           cfg->ctrl_accel_max_mps2 <= (sparky_real)10.0f && cfg->sensor_max_age_ticks >= 1u &&
+           cfg->sensor_max_age_ticks <= FW_SENSOR_MAX_AGE_TICKS_MAX;
   for (unsigned k = 0; k < 4u; ++k) {
     ok = ok && cfg->ctrl_K[k] >= (sparky_real)-VMAX && cfg->ctrl_K[k] <= (sparky_real)VMAX;
   }

@@ -95,6 +95,10 @@ typedef struct fw_config {
                                      +-1e6; 0 by default (no gains: velocity mode refused) */
   sparky_real ctrl_accel_max_mps2; /**< the closed loop's velocity ramp, [0.01, 10] m/s^2
                                      (default 0.5, sparky_ctrl_config_init()'s) */
+  uint16_t sensor_max_age_ticks;   /**< a sensor part older than this many tick periods is
+                                     stale, 1..FW_SENSOR_MAX_AGE_TICKS_MAX (default
+                                     FW_SENSOR_MAX_AGE_TICKS); the port's setting (sparky-fw
+                                     --sensor-max-age-ticks), not a parameter: never saved */
 } fw_config;
 
 /** Parameter ids. */

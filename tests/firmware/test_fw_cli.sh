@@ -50,6 +50,8 @@ expect 2 "--sync-timeout-ms: '0' is not a whole number in \[1, 60000\]" "a Sync 
 expect 2 "--sync-timeout-ms: '1.5' is not a whole number" "a fractional Sync timeout" -- --iface vcan0 --node 1 --tick sync --sync-timeout-ms 1.5
 expect 2 "option '--tick' given twice" "--tick given twice" -- --iface vcan0 --node 1 --tick sync --tick clock
 expect 0 "--tick SOURCE" "--help names --tick" -- --help
+expect 2 "--sensor-max-age-ticks: '0' is not a whole number in \[1, 1000\]" "a stale bound of 0 ticks" -- --iface vcan0 --node 1 --sensor-max-age-ticks 0
+expect 2 "--sensor-max-age-ticks: '1001' is not a whole number in \[1, 1000\]" "a stale bound over 1000 ticks" -- --iface vcan0 --node 1 --sensor-max-age-ticks 1001
 # An error is one line and a hint, not the whole usage text.
 out=$(timeout 10 "$FW" --iface vcan0 --node 0 2>&1)
 if [ "$(echo "$out" | wc -l)" -eq 2 ] && echo "$out" | tail -n 1 | grep -q "try 'sparky-fw --help'"; then

@@ -242,6 +242,40 @@ START_TEST(core_sensor_stale_in_sync_ticks) {
 }
 END_TEST
 
+/* A port's stale bound (fw_config.sensor_max_age_ticks): 6 ticks without a
+ * sample are still fresh, the 7th is stale; 0 is not a valid config. */
+START_TEST(core_sensor_bound_set_by_the_port) {
+  fw_hw h = lx_sync_hw(&sy);
+  fw_config cfg = fw_config_default((uint8_t)NODE, RATE);
+  cfg.sensors_required = 1u;
+  cfg.sensor_max_age_ticks = 0u;
+  ck_assert_int_ne(fw_config_check(&cfg), 0);
+  cfg.sensor_max_age_ticks = 6u;
+  ck_assert_int_eq(fw_config_check(&cfg), 0);
+  sparky_params p = SPARKY_PARAMS_DEFAULT_INIT;
+  ck_assert_int_eq(fw_core_init(&core, &h, &cfg, &p, NULL), 0);
+  sensors(1);
+  sync_tick(1);
+  struct sparky_can_command_t c;
+  memset(&c, 0, sizeof c);
+  c.mode = 1;
+  c.seq = 1;
+  c.theta = 15708;
+  uint8_t d[8];
+  ck_assert_int_eq(sparky_can_command_pack(d, &c, 8), 8);
+  fake_push(&link_hw, FW_FRAME_ID(NODE, SPARKY_CAN_COMMAND_FRAME_ID), d, 8, 0);
+  sensors(2);
+  sync_tick(2);
+  for (uint32_t k = 3; k <= 8; ++k) { /* six ticks without a sample */
+    sync_tick(k);
+    ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  }
+  sync_tick(9);
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(core.fault_bits, 1u << (FW_FAULT_SENSOR - 1));
+}
+END_TEST
+
 Suite *sync_suite(void);
 Suite *sync_suite(void) {
   Suite *s = suite_create("firmware-port-linux-sync");
@@ -254,6 +288,7 @@ Suite *sync_suite(void) {
   tcase_add_test(tc, full_queue_dropped_in_rx_lost);
   tcase_add_test(tc, core_watchdog_counts_sync_ticks);
   tcase_add_test(tc, core_sensor_stale_in_sync_ticks);
+  tcase_add_test(tc, core_sensor_bound_set_by_the_port);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -257,6 +257,16 @@ PLANT_LS_RATE=${PLANT_LS_RATE:-1000}
 # Sync: far beyond this VM's stalls (up to about 140 ms seen).
 PLANT_LS_WAIT_S=${PLANT_LS_WAIT_S:-2}
 PLANT_LS_SYNC_TIMEOUT_MS=${PLANT_LS_SYNC_TIMEOUT_MS:-5000}
+# Plant, node and host on one vCPU (the node's), all at the controller's
+# priority: in lockstep they take turns, and a hand-over between two vCPUs
+# waits for the other vCPU's thread of the emulator (the first runs across
+# two vCPUs, on a busy machine: 3.5 ms a tick waiting for the DriveTorque,
+# against 0.5 ms on a quiet one).  The host at a lower priority starved:
+# the plant and the node take turns without a moment in which both wait.
+PLANT_LS_RT=$RT_FW
+# The flood's cangen on the other vCPU (on the loop's it would only get
+# what the three leave).
+PLANT_FLOOD_PIN=$(echo "$RT_APART" | sed 's/ *chrt -f [0-9]*//')
 
 ls_figures() {
     echo "lockstep at $PLANT_LS_RATE Hz (default gains, delay margin $(sed -n 's/.*delay margin \([0-9.e-]*\) s.*/\1/p' "$WORK/plant-ls-gains.txt") s); $(echo "$PR_LS" | sed 's/^sparky-dyn: plant: lockstep: //'); plant: ticks=$(field ticks "$PR_SUM") hold_ticks=$(field hold_ticks "$PR_SUM") frames_out=$(field frames_out "$PR_SUM") drive_in=$(field drive_in "$PR_SUM") rejects=$(field rejects "$PR_SUM") held=$(field held "$PR_SUM") lost=$(field lost "$PR_SUM") age0=$(field age0 "$PR_SUM") age1=$(field age1 "$PR_SUM") age2=$(field age2 "$PR_SUM") age3plus=$(field age3plus "$PR_SUM"); node: $(grep 'sparky-fw: sync:' "$WORK/fw-plant.log" | sed 's/^sparky-fw: sync: //')"
@@ -276,13 +286,13 @@ ls_run() {
     fi
     "$PDYN" can monitor --iface "$IFACE" --node "$PLANT_NODE" --duration 600 > "$WORK/plant-mon.out" 2> /dev/null &
     mon=$!
-    $PLANT_RT "$PDYN" plant --iface "$IFACE" --node "$PLANT_NODE" --duration 20 $PLANT_TOL \
+    $PLANT_LS_RT "$PDYN" plant --iface "$IFACE" --node "$PLANT_NODE" --duration 20 $PLANT_TOL \
         --lockstep --lockstep-timeout "$PLANT_LS_WAIT_S" \
         --hold 20 --phi "$PLANT_PHI0" --fall-pitch "$PLANT_FALL_RAD" \
         -o "$WORK/plant.csv" > /dev/null 2> "$WORK/plant.err" &
     pp=$!
     wait_for_line "$WORK/plant.err" "node $PLANT_NODE .* -> idle" 50
-    $RT_APART "$TOOLS/plant-host" --iface "$IFACE" --node "$PLANT_NODE" --period-ms 20 --sync \
+    $PLANT_LS_RT "$TOOLS/plant-host" --iface "$IFACE" --node "$PLANT_NODE" --period-ms 20 --sync \
         --phase 0:10500 --phase "$PLANT_DRIVE_MPS:2000" --max-gap-ms 400 \
         --estop-after-ms $((PLANT_HOLD_S * 1000)) > "$WORK/plant-host.out" 2>&1
     PR_HOST=$?
@@ -327,3 +337,220 @@ test_plant_lockstep() {
 
 test_plant_lockstep
 
+# --- lockstep under disturbance: lost and late samples, a flood ---------------
+# The same bench, a shorter run: released, 0 m/s for 3 s, PLANT_DRIVE_MPS
+# for 2 s, 0 m/s for 3 s (the host's Commands in the bench's time), then
+# the watchdog's balanced stop to the end at 9 s.  Still balanced: no fault
+# while the host sends (the first, the watchdog's, comes after its last
+# Command), |pitch| within PLANT_STOP_BAND_RAD over the whole run, no fall,
+# at rest (|v| at most PLANT_STOP_MPS) at the end.
+PLANT_DIST_END_S=9
+PLANT_DIST_NODE_ARGS=
+PLANT_DIST_FLOOD=
+PLANT_DIST_HOST_S=8
+# (b) 5 % of the sensor frames dropped (each frame on its own), and the
+# samples sent 0 .. 2 ms late in the bench's time (a tick's frames carry
+# the sample of a tick 0, 1 or 2 earlier), both drawn from a fixed seed:
+# the run is the same every time (its longest run of drops is printed:
+# the node's stale bound is 3 ticks, 4 drops in a row of a part would
+# fault it).
+PLANT_DROP=${PLANT_DROP:-0.05}
+PLANT_JITTER_S=${PLANT_JITTER_S:-0.002}
+PLANT_DROP_SEED=${PLANT_DROP_SEED:-7}
+# The node's stale bound for that run: 8 ticks (8 ms).  At its default, 3
+# ticks, this disturbance faults the node, rightly: the first runs with it
+# had 5 ticks from one frame of a part to its next within 1.5 s (2 of
+# jitter, and the frames lost), and at 1 kHz even 4 drops in a row, likely
+# in 9000 ticks at 5 %, are stale.
+PLANT_DIST_AGE=${PLANT_DIST_AGE:-8}
+
+# ls_dist_run EXTRA...: one disturbed run (EXTRA: the plant's options);
+# PR_RC 0 ran, 1 broken (PR_WHY).
+ls_dist_run() {
+    PR_WHY=""
+    rm -f "$WORK/plant.csv"
+    : > "$WORK/plant.err"
+    PLANT_RATE=$PLANT_LS_RATE
+    PLANT_GAINS_FILE=plant-ls-gains.txt
+    if ! plant_node --tick sync --sync-timeout-ms "$PLANT_LS_SYNC_TIMEOUT_MS" $PLANT_DIST_NODE_ARGS; then
+        plant_stop_node
+        PLANT_RATE=$PLANT_LS_RATE_WAS
+        PLANT_GAINS_FILE=
+        PR_RC=1
+        return
+    fi
+    if [ -n "$PLANT_DIST_FLOOD" ]; then
+        # after the node's set-up: its ParamReplies drown in a flood
+        $PLANT_FLOOD_PIN cangen "$IFACE" -g 0 -p 10 -I 143 -L 8 -D r > "$WORK/plant-cangen.err" 2>&1 &
+        cg=$!
+    fi
+    $PLANT_LS_RT "$PDYN" plant --iface "$IFACE" --node "$PLANT_NODE" --duration "$PLANT_DIST_END_S" $PLANT_TOL \
+        --lockstep --lockstep-timeout "$PLANT_LS_WAIT_S" \
+        --hold 20 --phi "$PLANT_PHI0" --fall-pitch "$PLANT_FALL_RAD" "$@" \
+        -o "$WORK/plant.csv" > /dev/null 2> "$WORK/plant.err" &
+    pp=$!
+    wait_for_line "$WORK/plant.err" "node $PLANT_NODE .* -> idle" 50
+    $PLANT_LS_RT "$TOOLS/plant-host" --iface "$IFACE" --node "$PLANT_NODE" --period-ms 20 --sync \
+        --phase 0:3000 --phase "$PLANT_DRIVE_MPS:2000" --phase 0:3000 --max-gap-ms 400 \
+        > "$WORK/plant-host.out" 2>&1
+    PR_HOST=$?
+    wait "$pp"
+    PR_PLANT=$?
+    plant_stop_node
+    PLANT_RATE=$PLANT_LS_RATE_WAS
+    PLANT_GAINS_FILE=
+    PR_SUM=$(grep 'plant: summary:' "$WORK/plant.err")
+    PR_LS=$(grep 'plant: lockstep:' "$WORK/plant.err")
+    PR_RC=0
+    if [ "$PR_HOST" -ne 0 ]; then
+        PR_RC=1
+        PR_WHY="plant-host rc=$PR_HOST: $(tr '\n' ';' < "$WORK/plant-host.out"); plant: $(tr '\n' ';' < "$WORK/plant.err" | tail -c 600)"
+    fi
+}
+
+# dist_verdict NAME WHAT EXTRA_FIGURES: the verdict of a disturbed run.
+dist_verdict() {
+    name=$1
+    set -- "$1" "$2" "$3" $(csv_window 0 "$PLANT_DIST_END_S")
+    tf=$(note_t active fault)
+    ok=$(awk -v m="$4" -v v="$7" -v n="$8" -v tf="${tf:-1e9}" -v th="$PLANT_DIST_HOST_S" -v bm="$PLANT_STOP_BAND_RAD" \
+        -v bs="$PLANT_STOP_MPS" -v rc="$PR_PLANT" -v want="$(awk -v r="$PLANT_DIST_END_S" 'BEGIN { print 0.9 * r / 0.01 }')" \
+        'BEGIN { if (v < 0) v = -v; print (m <= bm && v <= bs && tf + 0 >= th + 0 && rc == 0 && n >= want) ? 1 : 0 }')
+    figs="$2: largest |pitch| $4 rad over ${PLANT_DIST_END_S} s (band $PLANT_STOP_BAND_RAD), travel $(awk -v l="$5" -v h="$6" 'BEGIN { printf "%.3f", h - l }') m, |v| $7 m/s at the end (at most $PLANT_STOP_MPS), $8 rows; first fault at t = ${tf:-none} s (the watchdog's, after the host's last Command at $PLANT_DIST_HOST_S s); plant exit $PR_PLANT; $3; $(ls_figures)"
+    if [ "$ok" = 1 ]; then
+        pass "$name ($figs)"
+    else
+        fail "$name ($figs; notes: $(grep -v 'summary\|lockstep:' "$WORK/plant.err" | tr '\n' ';' | head -c 600))"
+    fi
+}
+
+test_plant_drop_jitter() {
+    t0=$(uptime_cs)
+    PLANT_DIST_NODE_ARGS="--sensor-max-age-ticks $PLANT_DIST_AGE"
+    ls_dist_run --drop-sensors "$PLANT_DROP" --sensor-jitter "$PLANT_JITTER_S" --seed "$PLANT_DROP_SEED"
+    PLANT_DIST_NODE_ARGS=
+    LS_SUFFIX=-dist
+    if [ "$PR_RC" -ne 0 ]; then
+        fail "plant-lockstep-drop-jitter ($PR_WHY)"
+    else
+        dist_verdict plant-lockstep-drop-jitter-balanced \
+            "$PLANT_DROP of the sensor frames dropped, 0 .. $PLANT_JITTER_S s late (seed $PLANT_DROP_SEED), the node's stale bound $PLANT_DIST_AGE ticks (sparky-fw --sensor-max-age-ticks)" \
+            "dropped: IMU $(field dropped_imu "$PR_LS"), wheel $(field dropped_wheel "$PR_LS") of $(field syncs "$PR_LS") each, longest time from one frame of a part to its next $(field longest_gap_ticks "$PR_LS") ticks (stale from $((PLANT_DIST_AGE + 1)))"
+    fi
+    LS_SUFFIX=
+    info "plant drop+jitter: $(elapsed "$t0"); $PR_SUM; $PR_LS"
+}
+
+# (c) cangen floods the bus beside the loop at the bus's normal priority
+# (as fw-cangen-flood-1khz: full rate, an unrelated id, at normal priority,
+# on the other vCPU).  The node's filter drops those frames; its rejects,
+# the kernel's drops and the plant's rejects are counted and printed.
+test_plant_flood() {
+    t0=$(uptime_cs)
+    tx0=$(cat "/sys/class/net/$IFACE/statistics/tx_packets" 2> /dev/null || echo 0)
+    "$PDYN" can monitor --iface "$IFACE" --node "$PLANT_NODE" --duration 600 > "$WORK/plant-mon.out" 2> /dev/null &
+    mon=$!
+    cg=""
+    PLANT_DIST_FLOOD=1
+    ls_dist_run
+    PLANT_DIST_FLOOD=
+    tx1=$(cat "/sys/class/net/$IFACE/statistics/tx_packets" 2> /dev/null || echo 0)
+    kill "$cg" "$mon" 2> /dev/null
+    wait "$cg" "$mon" 2> /dev/null
+    rt=$(grep ' RejectTotalsB ' "$WORK/plant-mon.out" | tail -n 1)
+    ra=$(grep ' RejectTotalsA ' "$WORK/plant-mon.out" | tail -n 1)
+    bh=$(grep ' BusHealth ' "$WORK/plant-mon.out" | tail -n 1)
+    LS_SUFFIX=-dist
+    if [ "$PR_RC" -ne 0 ]; then
+        fail "plant-lockstep-flood ($PR_WHY)"
+    elif [ -z "$rt" ] || [ -z "$bh" ]; then
+        fail "plant-lockstep-flood (no RejectTotals / BusHealth frame of node $PLANT_NODE seen beside the loop)"
+    else
+        dist_verdict plant-lockstep-flood-balanced \
+            "cangen at full rate beside the loop: $((tx1 - tx0)) frames on the bus in all over $(field wall_s "$PR_LS") s" \
+            "node's rejects: dlc $(field RejDlc "$ra") unknown_id $(field RejUnknownId "$ra") format $(field RejFormat "$ra") not_finite $(field RejNotFinite "$ra") range $(field RejRange "$rt") state $(field RejState "$rt") seq $(field RejSeq "$rt") overrun $(field RejOverrun "$rt"); BusHealth RxOverrun $(field RxOverrun "$bh") TxFailures $(field TxFailures "$bh"); plant's rejects $(field rejects "$PR_SUM")"
+    fi
+    LS_SUFFIX=
+    info "plant flood: $(elapsed "$t0"); $PR_SUM; $PR_LS"
+}
+
+test_plant_drop_jitter
+test_plant_flood
+
+# (d) The error paths of lockstep: a DriveTorque that does not come, Syncs
+# that stop, a node that does not tick on Syncs.  The bench as above with a
+# host streaming 0 m/s; once the node is active it is stopped (SIGSTOP)
+# for PLANT_LS_STALL_S, longer than the plant's wait: the plant counts the
+# ticks without a DriveTorque and says so, holds the torque and goes on
+# when the node is back.  Then the plant is stopped for longer than the
+# node's Sync timeout: the node says it lost the Syncs, ticks on its own
+# clock, its samples go stale and it faults sensor (Heartbeat FaultBits
+# bit 4), torque 0: the plant, resumed, reports the fall.  Last, a plant
+# with no node at all: 4 Syncs without a DriveTorque end it, exit 1.
+PLANT_LS_STALL_S=0.5
+PLANT_ERR_WAIT_S=0.2
+PLANT_ERR_SYNC_MS=300
+
+test_plant_lockstep_errors() {
+    name=plant-lockstep-lost-drivetorque-lost-sync
+    t0=$(uptime_cs)
+    rm -f "$WORK/plant.csv"
+    : > "$WORK/plant.err"
+    PLANT_RATE=$PLANT_LS_RATE
+    PLANT_GAINS_FILE=plant-ls-gains.txt
+    if ! plant_node --tick sync --sync-timeout-ms "$PLANT_ERR_SYNC_MS"; then
+        plant_stop_node
+        PLANT_RATE=$PLANT_LS_RATE_WAS
+        PLANT_GAINS_FILE=
+        fail "$name (setup: $PR_WHY)"
+        return
+    fi
+    "$PDYN" can monitor --iface "$IFACE" --node "$PLANT_NODE" --duration 600 > "$WORK/plant-mon.out" 2> /dev/null &
+    mon=$!
+    $PLANT_LS_RT "$PDYN" plant --iface "$IFACE" --node "$PLANT_NODE" --duration 30 $PLANT_TOL \
+        --lockstep --lockstep-timeout "$PLANT_ERR_WAIT_S" \
+        --hold 20 --phi "$PLANT_PHI0" --fall-pitch "$PLANT_FALL_RAD" \
+        -o "$WORK/plant.csv" > /dev/null 2> "$WORK/plant.err" &
+    pp=$!
+    wait_for_line "$WORK/plant.err" "node $PLANT_NODE .* -> idle" 50
+    $PLANT_LS_RT "$TOOLS/plant-host" --iface "$IFACE" --node "$PLANT_NODE" --period-ms 20 --sync --sync-timeout-ms 20000 \
+        --phase 0:25000 > "$WORK/plant-host.out" 2>&1 &
+    hp=$!
+    wait_for_line "$WORK/plant.err" "node $PLANT_NODE idle -> active" 100
+    sleep 1
+    kill -STOP "$PN_PID"
+    sleep "$PLANT_LS_STALL_S"
+    kill -CONT "$PN_PID"
+    sleep 1
+    kill -STOP "$pp"
+    sleep 1
+    kill -CONT "$pp"
+    wait "$pp"
+    prc=$?
+    kill "$hp" "$mon" 2> /dev/null
+    wait "$hp" "$mon" 2> /dev/null
+    plant_stop_node
+    PLANT_RATE=$PLANT_LS_RATE_WAS
+    PLANT_GAINS_FILE=
+    sum=$(grep 'plant: lockstep:' "$WORK/plant.err")
+    to=$(field drive_timeouts "$sum")
+    warned=$(grep -c 'warning: --lockstep: .* no DriveTorque from node' "$WORK/plant.err")
+    loss=$(grep -c 'no Sync for '"$PLANT_ERR_SYNC_MS"' ms (loss 1): ticking on the clock' "$WORK/fw-plant.log")
+    bits=$(grep ' Heartbeat ' "$WORK/plant-mon.out" | grep 'State=fault' | tail -n 1)
+    sensor=$(awk -v b="$(field FaultBits "$bits")" 'BEGIN { print (int(b / 16) % 2) }')
+    fall=$(grep -c 'plant: event fall' "$WORK/plant.err")
+    # A plant alone: no node ticks on its Syncs.
+    $PLANT_LS_RT "$PDYN" plant --iface "$IFACE" --node 9 --rate 1000 --duration 5 --lockstep \
+        --lockstep-timeout "$PLANT_ERR_WAIT_S" -o "$WORK/plant-alone.csv" > /dev/null 2> "$WORK/plant-alone.err"
+    arc=$?
+    alone=$(grep -c 'no DriveTorque from node 9 for 4 Syncs in a row' "$WORK/plant-alone.err")
+    figs="node stopped $PLANT_LS_STALL_S s: $to ticks without a DriveTorque within $PLANT_ERR_WAIT_S s (drive_timeouts), said $warned time(s); plant stopped 1 s: the node's log says the loss $loss time(s), FaultBits '$(field FaultBits "$bits")' (sensor: bit 4), the plant's fall $fall, exit $prc; a plant with no node: exit $arc, '$(tr '\n' ';' < "$WORK/plant-alone.err" | head -c 300)'; $(elapsed "$t0")"
+    if [ "${to:-0}" -ge 1 ] && [ "$warned" = 1 ] && [ "$loss" = 1 ] && [ "$sensor" = 1 ] && [ "$fall" = 1 ] && [ "$prc" -eq 1 ] &&
+        [ "$arc" -eq 1 ] && [ "$alone" = 1 ]; then
+        pass "$name ($figs)"
+    else
+        fail "$name ($figs; plant: $(tr '\n' ';' < "$WORK/plant.err" | tail -c 600); node: $(tr '\n' ';' < "$WORK/fw-plant.log" | tail -c 400))"
+    fi
+}
+
+test_plant_lockstep_errors

@@ -30,6 +30,9 @@ void lx_usage(FILE *f) {
       "  --sync-timeout-ms MS   with --tick sync: no Sync for MS ms of wall time is a loss,\n"
       "                         said and counted: back on the clock (the samples go stale:\n"
       "                         fault sensor in closed loop); 1..60000 (default 1000)\n"
+      "  --sensor-max-age-ticks N  a sensor sample older than N tick periods is stale,\n"
+      "                         1..1000 (default 3; for a bench that delays or drops\n"
+      "                         its sensor frames on purpose)\n"
       "  --duration S           stop after S seconds (default: run until SIGINT/SIGTERM)\n"
       "  --quiet                no messages on stderr\n"
       "  --version              print the version and exit\n"
@@ -79,15 +82,24 @@ static int printable(const char *s) {
   return 1;
 }
 
-static const char *const opt_names[LX_OPT_COUNT] = {"--help",           "-h",
-                                                    "--version",        "--reply-on-command",
-                                                    "--quiet",          "--iface",
-                                                    "--node",           "--rate",
-                                                    "--telemetry-hz",   "--heartbeat-hz",
-                                                    "--watchdog-s",     "--stop-ramp",
-                                                    "--duration",       "--timeout-action",
-                                                    "--param-file",     "--tick",
-                                                    "--sync-timeout-ms"};
+static const char *const opt_names[LX_OPT_COUNT] = {"--help",
+                                                    "-h",
+                                                    "--version",
+                                                    "--reply-on-command",
+                                                    "--quiet",
+                                                    "--iface",
+                                                    "--node",
+                                                    "--rate",
+                                                    "--telemetry-hz",
+                                                    "--heartbeat-hz",
+                                                    "--watchdog-s",
+                                                    "--stop-ramp",
+                                                    "--duration",
+                                                    "--timeout-action",
+                                                    "--param-file",
+                                                    "--tick",
+                                                    "--sync-timeout-ms",
+                                                    "--sensor-max-age-ticks"};
 
 /* The option command-line element elt names in full ("--name" or
  * "--name=VALUE"), or -1. */
@@ -136,6 +148,7 @@ static int take_value(int k, const char *o, const char *v, lx_args *a) {
   case LX_OPT_STOP_RAMP: return parse_num(o, v, 0.001, 1e5, &a->stop_ramp);
   case LX_OPT_DURATION: return parse_num(o, v, 0, 1e9, &a->duration_s);
   case LX_OPT_SYNC_TIMEOUT: return parse_whole(o, v, 1, 60000, &a->sync_timeout_ms);
+  case LX_OPT_SENSOR_AGE: return parse_whole(o, v, 1, 1000, &a->sensor_age);
   case LX_OPT_TICK:
     if (strcmp(v, "clock") == 0 || strcmp(v, "sync") == 0) {
       a->tick_sync = strcmp(v, "sync") == 0;

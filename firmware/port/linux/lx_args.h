@@ -28,6 +28,7 @@ enum {
   LX_OPT_PARAM_FILE,
   LX_OPT_TICK,
   LX_OPT_SYNC_TIMEOUT,
+  LX_OPT_SENSOR_AGE,
   LX_OPT_COUNT
 };
 
@@ -40,6 +41,7 @@ typedef struct lx_args {
   int ramp, reply, have_tlm, have_hb, quiet, version;
   int tick_sync;        /**< --tick sync: one tick per Sync (lx_sync.h); 0: the clock */
   long sync_timeout_ms; /**< --sync-timeout-ms: no Sync this long is a loss (default 1000) */
+  long sensor_age;      /**< --sensor-max-age-ticks (fw_config.sensor_max_age_ticks) */
   unsigned char seen[LX_OPT_COUNT]; /**< each option given (1) or not (0) */
 } lx_args;
 

@@ -4,7 +4,8 @@
  *   sparky-fw --iface vcan0 --node 1 [--rate 1000] [--telemetry-hz 100]
  *             [--heartbeat-hz 10] [--watchdog-s 0.1] [--timeout-action zero|ramp]
  *             [--stop-ramp NMPS] [--reply-on-command] [--param-file PATH] [--duration S]
- *             [--tick clock|sync] [--sync-timeout-ms MS] [--quiet]
+ *             [--tick clock|sync] [--sync-timeout-ms MS] [--sensor-max-age-ticks N]
+ *             [--quiet]
  *
  * With --param-file the saved parameters (lx_store.h, fw_store.h) are loaded
  * over the compiled-in defaults; options given on the command line win over
@@ -84,6 +85,9 @@ static int apply_options(const lx_args *a, fw_config *cfg) {
   }
   if (seen[LX_OPT_STOP_RAMP]) {
     cfg->stop_ramp_Nmps = (sparky_real)a->stop_ramp;
+  }
+  if (seen[LX_OPT_SENSOR_AGE]) {
+    cfg->sensor_max_age_ticks = (uint16_t)a->sensor_age;
   }
   if (seen[LX_OPT_REPLY]) {
     cfg->reply_on_command = 1u;
