@@ -10,7 +10,10 @@
  *
  * PROTOCOL (data/sparky.dbc, docs/protocol.md): 11-bit ids
  *   id = node_id << 5 | command_id, node_id 1..63, command_id 0..31;
- *   node id 0 is the broadcast address (EstopBroadcast, id 0, only).
+ *   node id 0 is the broadcast address: EstopBroadcast (id 0) and Sync
+ *   (id 1, a simulated bench's tick: the port's tick source, firmware/port/
+ *   linux/lx_sync.h; the core ignores it, uncounted, as another node's
+ *   traffic).
  *   All frames are 8 bytes, little-endian; packing is the cantools-generated
  *   firmware/proto/sparky_can.[ch].
  *
@@ -103,7 +106,8 @@
  *   frame at a node whose board is the source is rejected, state.  A
  *   rejected sample is not used.  A bus sample whose Seq repeats the last
  *   one's is not new (not counted, not used).  A part is fresh when its last
- *   valid sample is at most FW_SENSOR_MAX_AGE_TICKS tick periods old (on
+ *   valid sample is at most cfg.sensor_max_age_ticks tick periods old
+ *   (FW_SENSOR_MAX_AGE_TICKS by default; on
  *   time ticks: a part survives 3 ticks without a sample and is stale in
  *   the 4th) and no sample of it was rejected in this tick.
  *   With sensors_required = 0 (the default) this is all: the samples are
@@ -165,7 +169,7 @@
  *              standard id > 0x7FF, or a Command with reserved bits (6-7 of
  *              byte 0) set
  *   unknown_id command id not in the protocol for this direction, or a
- *              broadcast id other than EstopBroadcast
+ *              broadcast id other than EstopBroadcast and Sync
  *   dlc        length != 8
  *   not_finite ParamSet value NaN or infinite
  *   range      a signal outside its DBC range (a sensor frame's too), an enum
@@ -219,9 +223,9 @@ extern "C" {
 #endif
 
 #define FW_PROTOCOL_MAJOR 1
-#define FW_PROTOCOL_MINOR 4
+#define FW_PROTOCOL_MINOR 5
 #define FW_VERSION_MAJOR 1
-#define FW_VERSION_MINOR 4
+#define FW_VERSION_MINOR 5
 #define FW_VERSION_PATCH 0
 
 /** Frames fully handled per tick. */
@@ -396,7 +400,7 @@ typedef struct fw_core {
   fw_flash flash;                        /**< the parameter store (valid while have_store) */
   fw_sensor_hw sens_hw;                  /**< the board's sensors (valid while have_sens_hw) */
   fw_sensors sens;                       /**< the last valid sample of each part */
-  uint32_t sens_max_age_us;              /**< FW_SENSOR_MAX_AGE_TICKS tick periods */
+  uint32_t sens_max_age_us;              /**< cfg.sensor_max_age_ticks tick periods */
   fw_store_info store;                   /**< the last load / save (fw_core_attach_store) */
   uint32_t hb_period_us, tlm_period_us;  /**< tlm 0: off */
   uint32_t wd_limit_us;                  /**< watchdog_s in us */
