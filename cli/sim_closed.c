@@ -32,9 +32,10 @@ void sim_closed_usage(FILE *f) {
         "  --ctrl-scenario push the push scenario against the full model with the box: 0.3 m\n"
         "                       behind it at rest, approach, push 1 m (peak 0.5 m/s), release,\n"
         "                       back away 0.2 m, balance; the full model's rows, figures on\n"
-        "                       stderr (run --duration 17 or more for 5 s of balance)\n"
-        "  --ctrl-box-mass M    with push: the box mass the controller assumes (kg; default\n"
-        "                       the plant's M)\n"
+        "                       stderr (run --duration 17 or more for 5 s of balance); a\n"
+        "                       push that cannot follow its plan is said, exit 1\n"
+        "  --ctrl-box-mass M    with push: the box mass the controller assumes before its\n"
+        "                       load estimate corrects it (kg; default the plant's M)\n"
         "  --ctrl-mu3 MU        with push: the box-floor friction it assumes (default mu3)\n",
         f);
 }
@@ -466,6 +467,31 @@ static void report(const closed_run *r, const gains_file *g) {
 /* The lean-in ends this far from the band's lower end to the lean, or after
  * PUSH_LEAN_IN_MAX_S. */
 #define PUSH_LEAN_REACHED 0.25
+/* The load estimate's box for the limiter (docs/model.md 11.9): the
+ * believed box with its mass scaled so that it resists as measured, by at
+ * most this fraction either way. */
+#define PUSH_MASS_SPREAD 0.5
+/* The load estimate feeds the limiter's box once the box moves faster than
+ * this (before, the hand's force is static friction, not the box's
+ * resistance). */
+#define PUSH_EST_MIN_MPS 0.05
+/* The push followed its plan when the box ends this close to PUSH_DIST_M
+ * (otherwise the scenario says so and exits 1). */
+#define PUSH_BOX_TOL_M 0.02
+/* The plan holds the pitch at its lean (the hand sticking): a pitch this
+ * far from it means the box tips or the hand slides, and the push is
+ * aborted (released at once; docs/model.md 11.9). */
+#define PUSH_ABORT_RAD 0.05
+/* The release ends when the contact is no longer detected, or after this
+ * long (then the robot backs away: the hand can only push). */
+#define PUSH_RELEASE_MAX_S 2.0
+/* The reference governor (docs/model.md 11.9): the plan's clock runs at
+ * the rate s in (0, 1] so that the plan's acceleration s^2 A + V s' stays
+ * within PUSH_GOV_FRACTION of the best the limiter's range allows at the
+ * pose now (sparky_envelope); s falls at most PUSH_GOV_RATE per second. */
+#define PUSH_GOV_FRACTION 0.9
+#define PUSH_GOV_RATE 2.0
+#define PUSH_GOV_MIN 0.05
 
 typedef struct push_run {
   const sim_closed_opts *o;
@@ -492,6 +518,18 @@ typedef struct push_run {
   double margin_t;
   long left_mode, clamped, samples;
   double v_prev;
+  double a_f;             /* the measured acceleration, filtered as the load estimate */
+  double rho;             /* the box's resistance over the believed one (1 until estimated) */
+  int est_on;             /* the estimate feeds the limiter's box */
+  double x_plan0;         /* where the plan started */
+  double plan_end_err;    /* the plan's distance minus the robot's at the plan's end */
+  int aborted;            /* the push ended before the plan's end (PUSH_ABORT_RAD) */
+  int release_timeout;    /* the release ended by PUSH_RELEASE_MAX_S */
+  double tau, rate;       /* the plan's clock and its rate (the governor) */
+  double v_plan, a_plan;  /* the governed plan's velocity and acceleration now */
+  double rate_min;        /* the least rate */
+  uint32_t clamp_bits;    /* every constraint that clamped in the push */
+  sparky_params p_lim[1]; /* the limiter's box: the believed one of the estimated mass */
 } push_run;
 
 /* The plan at tau from its start: v and a (a trapezoid at PUSH_ACCEL up to
@@ -547,6 +585,49 @@ static double push_plan_margin(const push_run *q, double phi) {
   return fmin(up, fmin(cruise, down));
 }
 
+/* The box of the belief with its mass scaled by mass. */
+static sparky_params push_box(const push_run *q, double mass) {
+  sparky_params p = q->p_ctrl;
+  p.M_kg = (sparky_real)(mass * q->p_ctrl.M_kg);
+  return p;
+}
+
+/* The hand's force (r1 F_Lx, N m) of the believed box at the acceleration
+ * a, at the plan's lean. */
+static double push_box_torque(const push_run *q, double a) {
+  sparky_input in = {(sparky_real)(q->phi_d + q->arm_rad), (sparky_real)q->phi_d, 0};
+  in.torque_Nm = (sparky_real)push_inverse(q, q->phi_d, a);
+  sparky_state st;
+  (void)sparky_forward(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
+  return (double)(q->p_ctrl.r1_m * st.F_Lx_N);
+}
+
+/* The limiter's boxes from the load estimate (docs/model.md 11.9): the
+ * resistance alone does not tell a heavier box from a rougher floor, so
+ * the two extremes of the design's set whose resistance is the one
+ * measured (rho times the believed box's): the heaviest and the
+ * roughest; the limiter takes the range both allow. */
+static void push_estimate(push_run *q, const sparky_ctrl_meas *z, const sparky_ctrl_output *out) {
+  const double a_meas = (z->v_mps - q->v_prev) * q->cc.rate_Hz;
+  q->a_f += (double)q->cc.load_filter * (a_meas - q->a_f);
+  q->est_on = q->t_plan > 0.0 && q->st.phase == SPARKY_CTRL_PUSH;
+  if (!q->est_on)
+    return;
+  /* a box held by static friction resists at least what the hand gives
+   * it: at rest the estimate only raises the mass from the belief */
+  const double mlo = 1.0 - PUSH_MASS_SPREAD, mhi = 1.0 + PUSH_MASS_SPREAD;
+  const double at_least = z->v_mps > PUSH_EST_MIN_MPS ? mlo : 1.0;
+  const double ref = push_box_torque(q, q->a_f);
+  q->rho = ref > 0.0 ? fmin(fmax((double)out->load_Nm / ref, at_least), mhi) : 1.0;
+  q->p_lim[0] = push_box(q, q->rho);
+}
+
+/* The plan's lean (docs/model.md 11.5): the band of pitches at which the
+ * hand stays inside its friction cone through the whole plan (below it
+ * the hand would slide up the face accelerating, above it slide down
+ * braking), on a grid of PUSH_LEAN_STEP_RAD from 0; the lean is
+ * PUSH_LEAN_BIAS of the way across it.  With no such pitch, the one of
+ * the largest margin. */
 /* The plan's lean (docs/model.md 11.5): the band of pitches at which the
  * hand stays inside its friction cone through the whole plan (below it
  * the hand would slide up the face accelerating, above it slide down
@@ -587,19 +668,29 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     q->t_push = t;
     q->phi_c = z->phi_rad;
     push_configure(q);
+    q->cc.load_gain = 0; /* the lean-in presses at rest: no plan to correct yet */
   } else if (ph == SPARKY_CTRL_PUSH && q->t_plan <= 0.0 &&
              (z->phi_rad >= q->lean_lo + PUSH_LEAN_REACHED * (q->phi_d - q->lean_lo) ||
               t - q->t_push >= PUSH_LEAN_IN_MAX_S)) {
     /* the plan leans as the torso stands now, inside the cone's band */
     q->t_plan = t;
+    q->tau = 0.0;
+    q->rate = q->rate_min = 1.0;
     q->st.x_ref_m = z->x_m; /* the plan's distance from where the lean-in left the robot */
+    q->x_plan0 = z->x_m;
+    q->cc.load_gain = 1;
     q->phi_d = fmin(fmax(z->phi_rad, q->lean_lo), q->lean_hi);
     q->cc.push_lean_rad = (sparky_real)q->phi_d;
-  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan > 0.0 && t - q->t_plan >= push_plan_s()) {
+  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan > 0.0 &&
+             (q->tau >= push_plan_s() || fabs(z->phi_rad - q->phi_d) > PUSH_ABORT_RAD)) {
     next = SPARKY_CTRL_RELEASE;
     q->t_release = t;
-  } else if (ph == SPARKY_CTRL_RELEASE && !q->st.contact) {
+    q->aborted = q->tau < push_plan_s();
+    q->plan_end_err = PUSH_PLAN_M - (z->x_m - q->x_plan0);
+  } else if (ph == SPARKY_CTRL_RELEASE &&
+             (!q->st.contact || t - q->t_release >= PUSH_RELEASE_MAX_S)) {
     next = SPARKY_CTRL_BACK_AWAY;
+    q->release_timeout = q->st.contact != 0u;
     /* gently: a balancing robot starts backward by rolling forward first,
      * and the hand has just left the face */
     q->cc.accel_max_mps2 = (sparky_real)PUSH_BACK_ACCEL_MPS2;
@@ -612,6 +703,47 @@ static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
     q->t_balance = t;
   }
   (void)sparky_ctrl_set_phase(&q->st, next);
+}
+
+/* The reference governor's step at the pose now (docs/model.md 11.9):
+ * the plan's clock rate so that the governed plan's acceleration stays
+ * within what the limiter's range allows, then the clock, the governed
+ * velocity and acceleration.  A plan the range allows runs at rate 1,
+ * unchanged. */
+static void push_govern(push_run *q, const sparky_ctrl_meas *z) {
+  if (q->st.phase != SPARKY_CTRL_PUSH || q->t_plan <= 0.0)
+    return;
+  const double dt = 1.0 / (double)q->cc.rate_Hz;
+  const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
+  sparky_envelope_result env;
+  const uint32_t f = sparky_envelope(q->est_on ? &q->p_lim[0] : &q->p_ctrl, &now,
+                                     SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &env);
+  const double a_ok = (f & (SPARKY_FLAGS_INVALID | SPARKY_FLAG_INFEASIBLE)) != 0u
+                          ? 0.0
+                          : PUSH_GOV_FRACTION * fmax((double)env.a_mps2, 0.0);
+  double V, A;
+  push_plan(q->tau, &V, &A);
+  const double target = A > 0.0 ? fmin(1.0, sqrt(a_ok / A)) : 1.0;
+  /* rising, the clock's own acceleration V s' counts against a_ok */
+  const double up = fmax(0.0, a_ok - q->rate * q->rate * A) / fmax(V, 0.05) * dt;
+  const double down = PUSH_GOV_RATE * dt;
+  const double prev = q->rate;
+  q->rate = fmax(PUSH_GOV_MIN, q->rate + fmin(fmax(target - q->rate, -down), up));
+  q->rate_min = fmin(q->rate_min, q->rate);
+  q->tau += q->rate * dt;
+  q->v_plan = q->rate * V;
+  q->a_plan = q->rate * q->rate * A + V * (q->rate - prev) / dt;
+}
+
+/* The limiter's range moving forward at the pose now: the believed box's,
+ * or once the load estimate feeds it the torques both of its boxes allow
+ * (the bits of the end that binds). */
+static void push_range(const push_run *q, const sparky_input *now, sparky_torque_interval *r) {
+  if (!q->est_on) {
+    (void)sparky_torque_range(&q->p_ctrl, now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, r);
+    return;
+  }
+  (void)sparky_torque_range(&q->p_lim[0], now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, r);
 }
 
 /* The push's set point at t: the plan's velocity, the inverse dynamics of
@@ -627,7 +759,8 @@ static void push_setpoint(const push_run *q, double t, const sparky_ctrl_meas *z
      * face, past the cone's upper edge while the box moves on a little
      * (docs/model.md 11.9) */
     const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
-    (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+    (void)sparky_torque_range(q->t_plan > 0.0 ? &q->p_lim[0] : &q->p_ctrl, &now, SPARKY_DIR_FORWARD,
+                              SPARKY_MODE_PUSH, &sp->range);
     sp->range.hi_Nm *= (sparky_real)PUSH_RELEASE_FRACTION;
     sp->range.lo_Nm = -(sparky_real)q->cc.T_max_Nm;
     sp->range.lo_bits = SPARKY_FLAG_TORQUE;
@@ -635,15 +768,16 @@ static void push_setpoint(const push_run *q, double t, const sparky_ctrl_meas *z
   }
   if (q->st.phase != SPARKY_CTRL_PUSH)
     return;
-  double v, a;
-  push_plan(q->t_plan > 0.0 ? t - q->t_plan : -1.0, &v, &a);
+  (void)t;
+  const double v = q->t_plan > 0.0 ? q->v_plan : 0.0, a = q->t_plan > 0.0 ? q->a_plan : 0.0;
   sp->v_plan_mps = v;
   sp->T_ff_Nm = (sparky_real)push_inverse(q, q->phi_d, a);
+  sp->T_box_Nm = (sparky_real)push_box_torque(q, a);
   const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
   const int lean_in = q->t_plan <= 0.0;
   sparky_torque_interval rest;
   (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_REST, SPARKY_MODE_PUSH, &rest);
-  (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &sp->range);
+  push_range(q, &now, &sp->range);
   /* the lean-in: below the cone's lower edge the hand slides down the face
    * and the torso leans onto the box (docs/model.md 11.5); the hand keeps
    * pressing so throughout */
@@ -728,12 +862,16 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
   }
   q->arm_rad = smp->u->arm_rad;
   push_phase(q, t, &z);
+  push_govern(q, &z);
   q->theta_c = q->phi_c + smp->u->arm_rad;
   push_margins(q, t, md, smp->f);
   sparky_ctrl_setpoint sp;
   push_setpoint(q, t, &z, &sp);
   sparky_ctrl_output out;
   (void)sparky_ctrl_step(&q->cc, &q->st, &z, &sp, &out);
+  push_estimate(q, &z, &out);
+  if (q->st.phase == SPARKY_CTRL_PUSH)
+    q->clamp_bits |= out.limit_bits;
   memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
   q->pending[0] = out.torque_Nm;
   *torque_Nm = q->pending[o->delay];
@@ -755,7 +893,7 @@ static const char *stage_at(char *buf, size_t len, int reached, double t) {
 }
 
 static void push_report(const push_run *q) {
-  char b[5][48], lean[128];
+  char b[6][48], lean[128];
   const int pushed = q->t_push > 0.0, released = q->t_release > 0.0, bal = q->t_balance > 0.0;
   if (pushed)
     snprintf(lean, sizeof lean, "plan lean %.4g rad (cone band %.4g .. %.4g rad%s)", q->phi_d,
@@ -767,7 +905,8 @@ static void push_report(const push_run *q) {
                    "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
                    "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
                    "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
-                   "mode; %ld clamped samples; %s\n",
+                   "mode; %ld clamped samples; %s; plan from %s, its clock at least %.3g of real "
+                   "time%s\n",
           stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
           stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
           stage_at(b[2], sizeof b[2], released, q->t_release),
@@ -775,7 +914,49 @@ static void push_report(const push_run *q) {
           stage_at(b[4], sizeof b[4], bal, q->t_balance), bal ? q->t_end - q->t_balance : 0.0,
           q->xb_end - q->xb0, q->phi_max_dev, q->phi_push_dev,
           q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
-          q->left_mode, q->clamped, lean);
+          q->left_mode, q->clamped, lean, stage_at(b[5], sizeof b[5], q->t_plan > 0.0, q->t_plan),
+          q->t_plan > 0.0 ? q->rate_min : 1.0,
+          q->release_timeout ? "; the release did not let go: backed away after 2 s" : "");
+}
+
+/* The names of the constraint bits into buf ("none" for 0). */
+static const char *bit_names(uint32_t bits, char *buf, size_t len) {
+  size_t n = 0;
+  buf[0] = '\0';
+  for (unsigned k = 0; k < SPARKY_FLAG_COUNT; ++k) {
+    const char *name = (bits & (1u << k)) != 0u ? sparky_flag_name(1u << k) : NULL;
+    if (name != NULL && n < len)
+      n += (size_t)snprintf(buf + n, len - n, "%s%s", n > 0 ? ", " : "", name);
+  }
+  if (n == 0)
+    snprintf(buf, len, "none");
+  return buf;
+}
+
+/* CLI_OK when the push followed its plan (the box at PUSH_DIST_M within
+ * PUSH_BOX_TOL_M), else CLI_RUNTIME with what happened on stderr: a push
+ * that cannot follow its plan is never a silent success. */
+static int push_outcome(const push_run *q) {
+  const double moved = q->xb_end - q->xb0;
+  char bits[160];
+  if (q->aborted) {
+    cli_error("simulate: push scenario: the push did not follow its plan: aborted at t = %.6g s, "
+              "the pitch more than %g rad from the plan's lean (the box tipping or the hand "
+              "sliding); the box moved %.4g m; %ld clamped samples (by %s)",
+              q->t_release, PUSH_ABORT_RAD, moved, q->clamped,
+              bit_names(q->clamp_bits, bits, sizeof bits));
+    return CLI_RUNTIME;
+  }
+  if (fabs(moved - PUSH_DIST_M) <= PUSH_BOX_TOL_M)
+    return CLI_OK;
+  cli_error("simulate: push scenario: the push did not follow its plan: the box moved %.4g m, "
+            "not %g m +- %g m; %s%.4g m short of the plan at its end; %ld clamped samples (by "
+            "%s)%s",
+            moved, PUSH_DIST_M, PUSH_BOX_TOL_M, q->t_release > 0.0 ? "the robot " : "no release, ",
+            q->t_release > 0.0 ? q->plan_end_err : 0.0, q->clamped,
+            bit_names(q->clamp_bits, bits, sizeof bits),
+            q->lean_ok ? "" : "; no lean holds the hand in its cone through the plan");
+  return CLI_RUNTIME;
 }
 
 /* --ctrl-scenario push. */
@@ -809,8 +990,11 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
   const int rc = sim_full_command_sampled(c, &run, full, &smp, &stopped);
   if (q->started && !c->quiet)
     push_report(q);
+  /* judged when the plan was carried out (a shorter run says how far it
+   * got in the report) */
+  const int outcome = rc == CLI_OK && q->t_release > 0.0 ? push_outcome(q) : rc;
   free(q);
-  return rc;
+  return outcome;
 }
 
 int sim_closed_command(const cli_common *c, const sim_config *cfg, const sim_full_opts *full,

@@ -1426,9 +1426,18 @@ const sparky_state *fw_core_forward(fw_core *c) {
 /* One sample of the closed loop (velocity mode, balanced stop). */
 static void control_closed_loop(fw_core *c) {
   sparky_ctrl_meas z = ctrl_meas(c);
+  /* field by field: a memset of it is a library call at this size, which
+   * the tick's fixed-cost trace does not follow */
   sparky_ctrl_setpoint sp;
-  memset(&sp, 0, sizeof sp);
   sp.v_mps = c->balancing ? R(0.0) : c->cmd.setpoint;
+  sp.v_plan_mps = R(0.0);
+  sp.T_ff_Nm = R(0.0);
+  sp.T_box_Nm = R(0.0);
+  sp.range.lo_Nm = R(0.0);
+  sp.range.hi_Nm = R(0.0);
+  sp.range.lo_bits = 0u;
+  sp.range.hi_bits = 0u;
+  sp.range.flags = 0u;
   uint32_t f = sparky_ctrl_step(&c->ctrl_cfg, &c->ctrl, &z, &sp, &c->ctrl_out);
   if (f & SPARKY_FLAGS_INVALID) {
     raise_fault(c, FW_FAULT_NUMERIC, f);

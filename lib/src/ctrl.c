@@ -52,6 +52,8 @@ uint32_t sparky_ctrl_config_init(sparky_ctrl_config *c, const sparky_full_model 
   c->accel_filter = SP_R(0.05);
   c->contact_force_N = SP_R(5.0);
   c->contact_samples = 10u;
+  c->load_filter = SP_R(1.0) / (SP_R(1.0) + SP_R(0.05) * c->rate_Hz);
+  c->load_gain = SP_R(0.0);
   return flags | sp_bit_if(ok ^ 1u, SPARKY_FLAG_PARAMS);
 }
 
@@ -70,6 +72,7 @@ void sparky_ctrl_reset(sparky_ctrl_state *s, const sparky_ctrl_meas *z) {
   s->above = 0u;
   s->below = 0u;
   s->contact = 0u;
+  s->load_Nm = SP_R(0.0);
 }
 
 uint32_t sparky_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase) {
@@ -98,7 +101,9 @@ static uint32_t config_ok(const sparky_ctrl_config *c) {
                 sp_bounded(c->contact_force_N, lim) & sp_pos(c->mass_eff_kg) &
                 sp_bounded(c->mass_eff_kg, lim) & sp_pos(c->accel_filter) & sp_pos(c->ff_filter) &
                 (uint32_t)(c->ff_filter <= SP_R(1.0)) & (uint32_t)(c->accel_filter <= SP_R(1.0)) &
-                (uint32_t)(c->contact_samples >= 1u);
+                (uint32_t)(c->contact_samples >= 1u) & sp_pos(c->load_filter) &
+                (uint32_t)(c->load_filter <= SP_R(1.0)) & (uint32_t)(c->load_gain >= SP_R(0.0)) &
+                (uint32_t)(c->load_gain <= SP_R(1.0));
   /* written out: a loop would be a backward branch on the Cortex-M4F */
   ok &= sp_bounded(c->K[0], lim) & sp_bounded(c->K[1], lim) & sp_bounded(c->K[2], lim) &
         sp_bounded(c->K[3], lim) & sp_bounded(c->ff_Nm_per_mps2, lim) &
@@ -114,8 +119,8 @@ static uint32_t input_ok(const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *
   return sp_bounded(z->x_m, lim) & sp_bounded(z->v_mps, lim) &
          sp_bounded(z->phi_rad, SPARKY_TRIG_MAX_RAD) & sp_bounded(z->phi_dot_radps, lim) &
          sp_bounded(sp->v_mps, lim) & sp_bounded(sp->v_plan_mps, lim) &
-         sp_bounded(sp->T_ff_Nm, lim) & sp_bounded(sp->range.lo_Nm, lim) &
-         sp_bounded(sp->range.hi_Nm, lim);
+         sp_bounded(sp->T_ff_Nm, lim) & sp_bounded(sp->T_box_Nm, lim) &
+         sp_bounded(sp->range.lo_Nm, lim) & sp_bounded(sp->range.hi_Nm, lim);
 }
 
 /* The reference's target velocity for the phase. */
@@ -158,7 +163,8 @@ static sparky_real command(const sparky_ctrl_config *c, const sparky_ctrl_state 
   /* in contact the robot and the box are one mass pushed by the wheels:
    * position and velocity feedback with that plant's sign (not the
    * balance's, which leans first) give the torque the push wants ... */
-  const sparky_real T_want = sp->T_ff_Nm + c->push_x_gain_Nm_per_m * (ref[0] - z->x_m) +
+  const sparky_real T_want = sp->T_ff_Nm + c->load_gain * (s->load_Nm - sp->T_box_Nm) +
+                             c->push_x_gain_Nm_per_m * (ref[0] - z->x_m) +
                              c->push_gain_Nm_per_mps * (ref[1] - z->v_mps);
   /* ... which the hand holds only at a lean (the plan's): the pitch
    * feedback as in balance, on that lean, which the hand reaches by
@@ -203,8 +209,9 @@ static void clamp_torque(const sparky_ctrl_config *c, uint32_t push, const spark
       sp_bit_if(below | above, SPARKY_CTRL_FLAG_CLAMPED) | sp_bit_if(empty, SPARKY_CTRL_FLAG_RANGE);
 }
 
-/* The contact estimate of docs/model.md 11.7 into n (a copy of s updated),
- * from the measurement and the previous sample's torque. */
+/* The contact estimate of docs/model.md 11.7 and the load estimate of 11.9
+ * into n's fields of them (n's phase already the sample's), from s, the
+ * measurement and the previous sample's torque. */
 static void update_contact(const sparky_ctrl_config *c, const sparky_ctrl_state *s,
                            const sparky_ctrl_meas *z, sparky_ctrl_state *n) {
   const sparky_real a_meas = (z->v_mps - s->v_prev_mps) * c->rate_Hz;
@@ -227,6 +234,15 @@ static void update_contact(const sparky_ctrl_config *c, const sparky_ctrl_state 
   n->v_prev_mps = z->v_mps;
   n->accel_err_mps2 = err;
   n->force_est_N = F;
+  /* the load (docs/model.md 11.9): in push the hand holds the pitch, so
+   * the x row alone says what the box takes of the torque applied; the
+   * free robot's model of the contact estimate does not hold there */
+  const sparky_real load_max = SP_R(2.0) * c->T_max_Nm;
+  const sparky_real raw =
+      clamp(s->torque_prev_Nm - c->ff_Nm_per_mps2 * a_meas, -load_max, load_max);
+  const sparky_real in_push = s->load_Nm + c->load_filter * (raw - s->load_Nm);
+  n->load_Nm = sp_sel((uint32_t)(n->phase == SPARKY_CTRL_PUSH), in_push,
+                      clamp(c->ff_Nm_per_mps2 * err, -load_max, load_max));
 }
 
 /* *s = ok ? *n : *s, field by field. */
@@ -242,6 +258,7 @@ static void commit_state(uint32_t ok, const sparky_ctrl_state *n, sparky_ctrl_st
   s->above = sp_usel(ok, n->above, s->above);
   s->below = sp_usel(ok, n->below, s->below);
   s->contact = sp_usel(ok, n->contact, s->contact);
+  s->load_Nm = sp_sel(ok, n->load_Nm, s->load_Nm);
   s->phase = sp_usel(ok, n->phase, s->phase);
 }
 
@@ -260,7 +277,7 @@ uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
   /* in contact (push, release) the set point's feasible range clamps */
   clamp_torque(c, (uint32_t)(phase == SPARKY_CTRL_PUSH) | (uint32_t)(phase == SPARKY_CTRL_RELEASE),
                sp, cmd, out);
-  sparky_ctrl_state n = *s;
+  sparky_ctrl_state n; /* every field is written below: a copy of *s would be a memcpy call */
   n.phase = phase;
   n.x_ref_m = ref[0];
   n.v_ref_mps = ref[1];
@@ -277,5 +294,6 @@ uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
   commit_state(ok, &n, s);
   out->contact = s->contact;
   out->force_est_N = s->force_est_N;
+  out->load_Nm = s->load_Nm;
   return out->flags;
 }

@@ -437,6 +437,110 @@ START_TEST(ctrl_push_follows_plan) {
 }
 END_TEST
 
+/* The load estimate (docs/model.md 11.9) in push on a plant that is the
+ * x row with the pitch held: the robot's mass K_w r1 per torque and a
+ * constant load L (N m) the box takes, x'' = (T - L) / (K_w r1).  It
+ * converges to L within its filter's time constant and a few samples, and
+ * the feed-forward's correction makes the push follow the plan of a box
+ * that resists more than the set point believes. */
+START_TEST(ctrl_load_estimate_converges) {
+  sparky_full_model m;
+  default_model(&m);
+  sparky_ctrl_config c;
+  default_config(&m, &c);
+  const double load = 6.5, believed = 4.5, dt = 1e-3;
+  const double tau = 0.05; /* the default's time constant */
+  c.load_gain = (sparky_real)1.0;
+  sparky_ctrl_meas z = {0, 0, 0, 0};
+  sparky_ctrl_state s;
+  sparky_ctrl_reset(&s, &z);
+  ck_assert_uint_eq(sparky_ctrl_set_phase(&s, SPARKY_CTRL_PUSH), 0u);
+  double x = 0.0, v = 0.0, at_5tau = 0.0, worst_after = 0.0;
+  const int n = 3000;
+  for (int k = 0; k < n; ++k) {
+    const double v_plan = fmin(0.25 * k * dt, 0.3);
+    sparky_ctrl_setpoint sp;
+    memset(&sp, 0, sizeof sp);
+    sp.v_plan_mps = (sparky_real)v_plan;
+    sp.T_ff_Nm = (sparky_real)believed;
+    sp.T_box_Nm = (sparky_real)believed;
+    sp.range.lo_Nm = (sparky_real)-30.0;
+    sp.range.hi_Nm = (sparky_real)30.0;
+    z.x_m = (sparky_real)x;
+    z.v_mps = (sparky_real)v;
+    sparky_ctrl_output out;
+    const uint32_t f = sparky_ctrl_step(&c, &s, &z, &sp, &out);
+    ck_assert_uint_eq(f & (SPARKY_FLAG_INPUT | SPARKY_FLAG_PARAMS), 0u);
+    ck_assert(isfinite((double)out.load_Nm));
+    const double a = ((double)out.torque_Nm - load) / (double)c.ff_Nm_per_mps2;
+    v += a * dt;
+    x += v * dt;
+    if (k == (int)lround(5.0 * tau / dt))
+      at_5tau = (double)out.load_Nm;
+    if (k * dt > 10.0 * tau)
+      worst_after = fmax(worst_after, fabs((double)out.load_Nm - load));
+  }
+  printf("ctrl load estimate (%s): %.4g N m after 5 tau, within %.3g N m of %g after 10 tau; "
+         "v %.4g m/s of 0.3\n",
+         PRECISION_NAME, at_5tau, worst_after, load, v);
+  ck_assert_double_lt(fabs(at_5tau - load), 0.05 * load);
+  ck_assert_double_lt(worst_after, 0.01 * load);
+  ck_assert_double_lt(fabs(v - 0.3), 0.01);
+}
+END_TEST
+
+/* The load estimate stays bounded (2 T_max) under an absurd measurement,
+ * keeps its value on a bad one (no NaN into the memory), and a bad
+ * load_gain or load_filter is a parameter error with 0 N m. */
+START_TEST(ctrl_load_estimate_bounded) {
+  sparky_full_model m;
+  default_model(&m);
+  sparky_ctrl_config c;
+  default_config(&m, &c);
+  sparky_ctrl_meas z = {0, 0, 0, 0};
+  sparky_ctrl_state s;
+  sparky_ctrl_reset(&s, &z);
+  ck_assert_uint_eq(sparky_ctrl_set_phase(&s, SPARKY_CTRL_PUSH), 0u);
+  sparky_ctrl_setpoint sp;
+  memset(&sp, 0, sizeof sp);
+  sp.range.lo_Nm = (sparky_real)-30.0;
+  sp.range.hi_Nm = (sparky_real)30.0;
+  sparky_ctrl_output out;
+  const double bound = 2.0 * (double)c.T_max_Nm;
+  for (int k = 0; k < 2000; ++k) {
+    z.v_mps = (sparky_real)((k % 2) ? -1e5 : 1e5); /* a differenced velocity of 2e8 m/s^2 */
+    (void)sparky_ctrl_step(&c, &s, &z, &sp, &out);
+    ck_assert(isfinite((double)out.load_Nm));
+    ck_assert_double_le(fabs((double)out.load_Nm), bound);
+  }
+  const sparky_real kept = s.load_Nm;
+  const sparky_real bad[3] = {(sparky_real)NAN, (sparky_real)INFINITY, (sparky_real)1e30};
+  for (int i = 0; i < 3; ++i) {
+    z.v_mps = bad[i];
+    const uint32_t f = sparky_ctrl_step(&c, &s, &z, &sp, &out);
+    ck_assert_uint_ne(f & SPARKY_FLAG_INPUT, 0u);
+    ck_assert(s.load_Nm == kept);
+    ck_assert(isfinite((double)out.load_Nm));
+    z.v_mps = 0;
+    sp.T_box_Nm = bad[i];
+    ck_assert_uint_ne(sparky_ctrl_step(&c, &s, &z, &sp, &out) & SPARKY_FLAG_INPUT, 0u);
+    ck_assert(s.load_Nm == kept);
+    ck_assert(out.torque_Nm == (sparky_real)0.0);
+    sp.T_box_Nm = 0;
+  }
+  const sparky_real gains[3] = {(sparky_real)-0.1, (sparky_real)1.5, (sparky_real)NAN};
+  for (int i = 0; i < 3; ++i) {
+    sparky_ctrl_config b = c;
+    b.load_gain = gains[i];
+    ck_assert_uint_ne(sparky_ctrl_step(&b, &s, &z, &sp, &out) & SPARKY_FLAG_PARAMS, 0u);
+    ck_assert(out.torque_Nm == (sparky_real)0.0);
+    b = c;
+    b.load_filter = gains[i] - (sparky_real)0.1; /* <= 0, > 1, NaN */
+    ck_assert_uint_ne(sparky_ctrl_step(&b, &s, &z, &sp, &out) & SPARKY_FLAG_PARAMS, 0u);
+  }
+}
+END_TEST
+
 Suite *suite_ctrl(void) {
   Suite *s = suite_create("ctrl");
   TCase *t = tcase_create("ctrl");
@@ -451,6 +555,8 @@ Suite *suite_ctrl(void) {
   tcase_add_test(t, ctrl_contact_estimate);
   tcase_add_test(t, ctrl_no_contact_when_free);
   tcase_add_test(t, ctrl_push_follows_plan);
+  tcase_add_test(t, ctrl_load_estimate_converges);
+  tcase_add_test(t, ctrl_load_estimate_bounded);
   suite_add_tcase(s, t);
   return s;
 }

@@ -91,7 +91,7 @@ enum {
  *  then change the tuning fields if wanted.  Valid: every field finite,
  *  rate_Hz > 0, T_max_Nm > 0, accel_max_mps2 > 0, contact_speed_mps > 0,
  *  contact_force_N > 0, contact_samples >= 1, mass_eff_kg > 0,
- *  |push_lean_rad| <= 1;
+ *  |push_lean_rad| <= 1, load_filter in (0, 1], load_gain in [0, 1];
  *  sparky_ctrl_step() flags SPARKY_FLAG_PARAMS otherwise and outputs 0 N m. */
 typedef struct sparky_ctrl_config {
   sparky_real rate_Hz;  /**< sample rate (Hz) */
@@ -119,6 +119,13 @@ typedef struct sparky_ctrl_config {
                                           (default 0.05) */
   sparky_real contact_force_N;       /**< contact threshold of the force estimate (default 5 N)*/
   uint32_t contact_samples;          /**< samples above it for contact (default 10) */
+  sparky_real load_filter;           /**< first-order filter coefficient, in (0, 1], of the load
+                                          estimate (default: a 0.05 s time constant at rate_Hz;
+                                          docs/model.md 11.9) */
+  sparky_real load_gain;             /**< push: the weight, in [0, 1], of the load estimate's
+                                          correction of the feed-forward (default 0: T_ff as
+                                          the set point gives it; a caller that sets T_box_Nm
+                                          sets it, 1 for the whole correction) */
 } sparky_ctrl_config;
 
 /** Fill c for the robot of m (the linearisation of docs/model.md 11.1)
@@ -149,6 +156,9 @@ typedef struct sparky_ctrl_state {
   uint32_t above, below;      /**< samples the estimate has been above the threshold / below
                                    half of it */
   uint32_t contact;           /**< 1 while contact is detected */
+  sparky_real load_Nm;        /**< the load estimate (docs/model.md 11.9): r1 times the
+                                   horizontal force of the box on the hand, i.e. the part of
+                                   the torque the box takes; bounded by 2 T_max in magnitude */
 } sparky_ctrl_state;
 
 /** What the robot measures at a sample. */
@@ -165,6 +175,9 @@ typedef struct sparky_ctrl_setpoint {
   sparky_real v_plan_mps;       /**< push: the plan's velocity */
   sparky_real T_ff_Nm;          /**< push: the feed-forward torque (sparky_inverse of the plan's
                                   acceleration at its theta and phi) */
+  sparky_real T_box_Nm;         /**< push: the part of T_ff that the box takes as the plan
+                                     believes it (r1 F_Lx of that inverse); the load estimate
+                                     replaces it by what the robot measures (load_gain) */
   sparky_torque_interval range; /**< push and release: the range that clamps (the feasible range
                                      at the pose, widened where the caller means the hand to
                                      slide; docs/model.md 11.5, 11.9) */
@@ -180,6 +193,7 @@ typedef struct sparky_ctrl_output {
                                   unclamped */
   uint32_t contact;         /**< contact detected (docs/model.md 11.7) */
   sparky_real force_est_N;  /**< the force estimate */
+  sparky_real load_Nm;      /**< the load estimate (sparky_ctrl_state.load_Nm) */
   uint32_t flags;           /**< SPARKY_FLAG_INPUT (a measurement or the set point not finite:
                                   the torque is 0, the state is kept), SPARKY_FLAG_PARAMS,
                                   SPARKY_CTRL_FLAG_* */
@@ -197,12 +211,18 @@ uint32_t sparky_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase);
 
 /** One sample: advance the reference (ramped at accel_max), compute
  *  u = -K (z - z_ref) + u_ff (balance, drive, approach, release, back
- *  away) or, in push, T_ff + push_x_gain (x_ref - x) + push_gain
- *  (v_ref - v) - K_phi (phi - lean) - K_phi_dot phi' with the lean
- *  filtered (ff_filter) towards push_lean_rad (docs/model.md 11.5), clamp
- *  it, update the contact estimate with the torque applied.  Entering push
- *  restarts the reference velocity from the last measured one.  Returns
- *  out->flags.  HOT. */
+ *  away) or, in push, T_ff + load_gain (load - T_box) + push_x_gain
+ *  (x_ref - x) + push_gain (v_ref - v) - K_phi (phi - lean) - K_phi_dot
+ *  phi' with the lean filtered (ff_filter) towards push_lean_rad
+ *  (docs/model.md 11.5, 11.9), clamp it, update the contact and the load
+ *  estimates with the torque applied.  The load estimate (docs/model.md
+ *  11.9): in push, where the hand holds the pitch, the x row alone,
+ *  load = r1 F_hand = T_prev - ff_Nm_per_mps2 x''_meas, filtered
+ *  (load_filter); outside push it is the contact estimate times r1; it
+ *  converges to a constant load with the filter's time constant (plus the
+ *  sample the torque takes to act), is bounded by 2 T_max and keeps its
+ *  value on a bad sample.  Entering push restarts the reference velocity
+ *  from the last measured one.  Returns out->flags.  HOT. */
 uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
                           const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp,
                           sparky_ctrl_output *out);
