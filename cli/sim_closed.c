@@ -901,12 +901,13 @@ static void push_report(const push_run *q) {
   else
     snprintf(lean, sizeof lean, "no plan made");
   fprintf(stderr,
-          CLI_PROG ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
-                   "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
-                   "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
-                   "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
-                   "mode; %ld clamped samples; %s; plan from %s, its clock at least %.3g of real "
-                   "time%s\n",
+          CLI_PROG
+          ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
+          "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
+          "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
+          "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
+          "mode; %ld clamped samples; %s; the plan began %s, its clock at least %.3g of real "
+          "time%s\n",
           stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
           stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
           stage_at(b[2], sizeof b[2], released, q->t_release),
