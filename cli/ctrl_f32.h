@@ -38,14 +38,15 @@
   R(rate_Hz) A(K) R(T_max_Nm) R(accel_max_mps2) R(contact_speed_mps) R(ff_Nm_per_mps2)           \
   R(lean_rad_per_mps2) R(ff_filter) R(push_gain_Nm_per_mps) R(push_x_gain_Nm_per_m)              \
   R(push_lean_rad) R(pred_phi_mps2_per_rad) R(pred_T_mps2_per_Nm) R(mass_eff_kg)                 \
-  R(accel_filter) R(contact_force_N) U(contact_samples)
+  R(accel_filter) R(contact_force_N) U(contact_samples) R(load_filter) R(load_gain)
 #define CTRL_F32_STATE(R, A, U, I)                                                                \
   U(phase) R(x_ref_m) R(v_ref_mps) R(a_ref_mps2) R(v_prev_mps) R(accel_err_mps2)                 \
-  R(torque_prev_Nm) R(force_est_N) R(lean_rad) U(above) U(below) U(contact)
+  R(torque_prev_Nm) R(force_est_N) R(lean_rad) U(above) U(below) U(contact) R(load_Nm)
 #define CTRL_F32_MEAS(R, A, U, I) R(x_m) R(v_mps) R(phi_rad) R(phi_dot_radps)
-#define CTRL_F32_SETPOINT(R, A, U, I) R(v_mps) R(v_plan_mps) R(T_ff_Nm) I(range)
+#define CTRL_F32_SETPOINT(R, A, U, I) R(v_mps) R(v_plan_mps) R(T_ff_Nm) R(T_box_Nm) I(range)
 #define CTRL_F32_OUTPUT(R, A, U, I)                                                               \
-  R(torque_Nm) R(command_Nm) R(lo_Nm) R(hi_Nm) U(limit_bits) U(contact) R(force_est_N) U(flags)
+  R(torque_Nm) R(command_Nm) R(lo_Nm) R(hi_Nm) U(limit_bits) U(contact) R(force_est_N)            \
+  R(load_Nm) U(flags)
 /* clang-format on */
 
 #define CTRL_F32_DECL_R(f) double f;
