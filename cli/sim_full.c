@@ -712,9 +712,9 @@ static const char *floor_name(int32_t f) {
 static void note_mode(const full_run *r, double t, const char *why) {
   if (!r->c->verbose)
     return;
-  fprintf(stderr, CLI_PROG ": simulate: t=%.9g s: %s: wheels %s, hand %s, box %s, box support %s\n",
-          t, why, wheel_name(r->mode.wheel), hand_name(r->mode.hand), support_name(r->mode.support),
-          floor_name(r->mode.floor));
+  fprintf(stderr, CLI_PROG ": %s: t=%.9g s: %s: wheels %s, hand %s, box %s, box support %s\n",
+          r->c->sub, t, why, wheel_name(r->mode.wheel), hand_name(r->mode.hand),
+          support_name(r->mode.support), floor_name(r->mode.floor));
 }
 
 /* -v: an impact's impulses (N s; F_L robot on box, F_O floor on box, F_W
@@ -725,12 +725,12 @@ static void note_impact(const full_run *r, double t, const sparky_full_result *f
     return;
   fprintf(stderr,
           CLI_PROG
-          ": simulate: t=%.9g s: impact impulses (N s): F_Lx %.9g F_Ly %.9g lambda_n %.9g "
+          ": %s: t=%.9g s: impact impulses (N s): F_Lx %.9g F_Ly %.9g lambda_n %.9g "
           "lambda_t %.9g F_Ox %.9g F_Oy %.9g tau_O %.9g F_Wx %.9g F_Wy %.9g; energy %.12g J "
           "to %.12g J\n",
-          t, (double)f->F_Lx_N, (double)f->F_Ly_N, (double)f->lambda_n_N, (double)f->lambda_t_N,
-          (double)f->F_Ox_N, (double)f->F_Oy_N, (double)f->tau_O_Nm, (double)f->F_Wx_N,
-          (double)f->F_Wy_N, before_J, after_J);
+          r->c->sub, t, (double)f->F_Lx_N, (double)f->F_Ly_N, (double)f->lambda_n_N,
+          (double)f->lambda_t_N, (double)f->F_Ox_N, (double)f->F_Oy_N, (double)f->tau_O_Nm,
+          (double)f->F_Wx_N, (double)f->F_Wy_N, before_J, after_J);
 }
 
 /* The names of the roots that fired (their margins), for the event row. */
@@ -759,9 +759,9 @@ static int reached_at_rest(double rate, double acc, double tol_acc, double tol_p
 static void note_at_rest(const full_run *r, double t, int hand, double rate) {
   if (r->c->verbose)
     fprintf(stderr,
-            CLI_PROG ": simulate: t=%.9g s: %s reached at rest (opening at %.3g %s by the "
+            CLI_PROG ": %s: t=%.9g s: %s reached at rest (opening at %.3g %s by the "
                      "integration, its acceleration closing it: projected to 0)\n",
-            t, hand ? "the hand's gap" : "the box's tilt", rate, hand ? "m/s" : "rad/s");
+            r->c->sub, t, hand ? "the hand's gap" : "the box's tilt", rate, hand ? "m/s" : "rad/s");
 }
 
 /* The hand's mode on reaching the face at rest: sliding the way it moves
@@ -1027,10 +1027,11 @@ static int init_models(full_run *r, const sim_full_opts *o, char *err, size_t er
   if (r->c->verbose) {
     char b0[FMT_SHORTEST_BUF], b1[FMT_SHORTEST_BUF], b2[FMT_SHORTEST_BUF];
     fprintf(stderr,
-            CLI_PROG ": simulate: body parameters: J_w = %s kg m^2 (%s), I2 = %s kg m^2 (%s), "
+            CLI_PROG ": %s: body parameters: J_w = %s kg m^2 (%s), I2 = %s kg m^2 (%s), "
                      "restitution = %s (%s)\n",
-            fmt_num(b0, (double)b.J_w_kgm2), given.where[0], fmt_num(b1, (double)b.I2_kgm2),
-            given.where[1], fmt_num(b2, (double)b.restitution), given.where[2]);
+            r->c->sub, fmt_num(b0, (double)b.J_w_kgm2), given.where[0],
+            fmt_num(b1, (double)b.I2_kgm2), given.where[1], fmt_num(b2, (double)b.restitution),
+            given.where[2]);
   }
   sparky_params p_free = *p;
   p_free.mu_w = 0.0;
@@ -1466,7 +1467,7 @@ static int write_rows(FILE *f, cli_format fmt, void *ctx) {
     if (own > 0)
       r->record->cells(r->record->ctx, rw->sample_k, cells + n);
     if (out_row(&w, cells) != 0) {
-      cli_error("simulate: internal error: a non-finite number at t = %.9g s", rw->t);
+      cli_error("%s: internal error: a non-finite number at t = %.9g s", r->c->sub, rw->t);
       return -1;
     }
   }
@@ -1620,17 +1621,17 @@ static int run_compare(full_run *r, char *err, size_t errlen) {
       dv = fabs(rw->x.v_mps - q[2]), tv = rw->t;
   }
   fprintf(stderr,
-          CLI_PROG ": simulate: --compare: the full and the quasi-static model differ by up to "
+          CLI_PROG ": %s: --compare: the full and the quasi-static model differ by up to "
                    "%.6g m in x (t = %.6g s) and %.6g m/s in v (t = %.6g s); ",
-          dx, tx, dv, tv);
+          r->c->sub, dx, tx, dv, tv);
   if (left < 0)
     fprintf(stderr, "the full model stays in the source's mode (wheels rolling, hand sticking, box "
                     "flat and sliding) throughout\n");
   else
     fprintf(stderr, "the full model is out of the source's mode from t = %.9g s\n", left);
   if (res.jammed)
-    fprintf(stderr, CLI_PROG ": simulate: --compare: the quasi-static run jammed at t = %.9g s\n",
-            res.jam_t_s);
+    fprintf(stderr, CLI_PROG ": %s: --compare: the quasi-static run jammed at t = %.9g s\n",
+            r->c->sub, res.jam_t_s);
   return 0;
 }
 
@@ -1678,8 +1679,9 @@ static int start_pose(full_run *r, char *err, size_t errlen) {
   }
   if (moves && !r->c->quiet)
     fprintf(stderr,
-            CLI_PROG ": simulate: --model full: the profile's theta and phi give the start pose "
-                     "(t = 0); their later values are not followed (the pitch is a state)\n");
+            CLI_PROG ": %s: --model full: the profile's theta and phi give the start pose "
+                     "(t = 0); their later values are not followed (the pitch is a state)\n",
+            r->c->sub);
   return 0;
 }
 
@@ -1714,9 +1716,8 @@ static void note_torque(const full_run *r) {
   const double Tmax = (double)cfg->p.T_max_Nm;
   if (cfg->source == SIM_CONST && fabs(cfg->u.torque_Nm) > Tmax)
     fprintf(stderr,
-            CLI_PROG
-            ": simulate: the torque %.9g N*m exceeds T_max %.9g N*m (applied all the same)\n",
-            (double)cfg->u.torque_Nm, Tmax);
+            CLI_PROG ": %s: the torque %.9g N*m exceeds T_max %.9g N*m (applied all the same)\n",
+            r->c->sub, (double)cfg->u.torque_Nm, Tmax);
   if (cfg->source != SIM_PROFILE)
     return;
   /* linear between knots: the largest |T| of the run is at a knot inside
@@ -1736,9 +1737,9 @@ static void note_torque(const full_run *r) {
   }
   if (fabs(worst) > Tmax)
     fprintf(stderr,
-            CLI_PROG ": simulate: the profile's torque exceeds T_max %.9g N*m, up to %.9g N*m at t "
+            CLI_PROG ": %s: the profile's torque exceeds T_max %.9g N*m, up to %.9g N*m at t "
                      "= %.9g s (applied all the same)\n",
-            Tmax, worst, worst_t);
+            r->c->sub, Tmax, worst, worst_t);
 }
 
 /* With a controller: its saturation, infeasibility and tracking error as
@@ -1958,10 +1959,10 @@ static void note_left_mode(const full_run *r) {
     return;
   const row *rw = &r->rows[first];
   fprintf(stderr,
-          CLI_PROG ": simulate: the full model leaves the source's mode at t = %.9g s (wheels %s, "
+          CLI_PROG ": %s: the full model leaves the source's mode at t = %.9g s (wheels %s, "
                    "hand %s, box %s); %zu mode changes in the run (the event column; -v names "
                    "each)\n",
-          rw->t, wheel_name(rw->mode.wheel), hand_name(rw->mode.hand),
+          r->c->sub, rw->t, wheel_name(rw->mode.wheel), hand_name(rw->mode.hand),
           support_name(rw->mode.support), changes);
 }
 
@@ -1971,9 +1972,9 @@ static void note_stop(const full_run *r, const sim_full_opts *o) {
     return;
   const row *last = &r->rows[r->n - 1];
   fprintf(stderr,
-          CLI_PROG ": simulate: the run ends at t = %.6g s, where the full model leaves the "
+          CLI_PROG ": %s: the run ends at t = %.6g s, where the full model leaves the "
                    "source's mode (wheels %s, hand %s, box %s; --on-violation %s)\n",
-          last->t, wheel_name(last->mode.wheel), hand_name(last->mode.hand),
+          r->c->sub, last->t, wheel_name(last->mode.wheel), hand_name(last->mode.hand),
           support_name(last->mode.support), o->fail_on_violation ? "fail" : "stop");
 }
 
@@ -1992,21 +1993,22 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
   r.sample_k = -1; /* the first at t = 0 */
   r.tracking = cfg->source == SIM_TRACK || cfg->source == SIM_TRACK_PROFILE;
   if (s != NULL && (o->compare || (rec != NULL && rec->ncols > SIM_FULL_MAX_RECORD_COLS))) {
-    cli_error("simulate: %s", o->compare ? "a sampled torque: not with --compare"
-                                         : "internal error: too many columns of the sampler");
+    cli_error("%s: %s", c->sub,
+              o->compare ? "a sampled torque: not with --compare"
+                         : "internal error: too many columns of the sampler");
     return CLI_USAGE;
   }
   sparky_full_state x;
   if (check_command(c, cfg, err, sizeof err) != 0 || start_pose(&r, err, sizeof err) != 0 ||
       init_models(&r, o, err, sizeof err) != 0 || initial_state(&r, o, &x, err, sizeof err) != 0) {
-    cli_error("simulate: %s", err);
+    cli_error("%s: %s", c->sub, err);
     return CLI_USAGE;
   }
   if (s != NULL)
     x.xb_m += s->box_gap_m;
   const int st = start(&r, &x, err, sizeof err);
   if (st != 0) {
-    cli_error("simulate: %s", err);
+    cli_error("%s: %s", c->sub, err);
     free(r.rows);
     return st == -1 ? CLI_USAGE : CLI_RUNTIME;
   }
@@ -2016,21 +2018,21 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
   /* the first sample at t = 0, in the mode chosen there without it */
   if (s != NULL && (take_sample(&r, 0.0, y, err, sizeof err) != 0 ||
                     at_knot(&r, 0.0, y, err, sizeof err) != 0)) {
-    cli_error("simulate: %s", err);
+    cli_error("%s: %s", c->sub, err);
     free(r.rows);
     return CLI_RUNTIME;
   }
   if (!stops_here(&r) && integrate(&r, y, err, sizeof err) != 0) {
-    cli_error("simulate: %s%s", err, r.sampler_ended ? "; the run ends there" : "");
+    cli_error("%s: %s%s", c->sub, err, r.sampler_ended ? "; the run ends there" : "");
     if (!r.sampler_ended) {
       free(r.rows);
       return CLI_RUNTIME;
     }
   }
   if (r.end == END_JAM)
-    cli_error("simulate: jam at t = %.9g s: %s; the run ends there", r.end_t, err);
+    cli_error("%s: jam at t = %.9g s: %s; the run ends there", c->sub, r.end_t, err);
   else if (r.end != END_NONE)
-    cli_error("simulate: end of the model at t = %.9g s (%s): %s; the run ends there", r.end_t,
+    cli_error("%s: end of the model at t = %.9g s (%s): %s; the run ends there", c->sub, r.end_t,
               end_event[r.end], err);
   report_controller(&r);
   note_stop(&r, o);
@@ -2038,18 +2040,20 @@ static int run_full(const cli_common *c, const sim_config *cfg, const sim_full_o
   *stopped = r.stopped;
   r.compare = o->compare;
   if (r.compare && o->init.any && !c->quiet)
-    fprintf(stderr, CLI_PROG ": simulate: --compare: the quasi-static model starts from --x0 --v0 "
-                             "alone (robot and box together, in contact), not from the full "
-                             "model's initial-state options\n");
+    fprintf(stderr,
+            CLI_PROG ": %s: --compare: the quasi-static model starts from --x0 --v0 "
+                     "alone (robot and box together, in contact), not from the full "
+                     "model's initial-state options\n",
+            c->sub);
   if (r.compare && run_compare(&r, err, sizeof err) != 0) {
-    cli_error("simulate: --compare: the quasi-static model: %s", err);
+    cli_error("%s: --compare: the quasi-static model: %s", c->sub, err);
     free(r.rows);
     free(r.qs);
     return CLI_RUNTIME;
   }
   if (c->verbose)
-    fprintf(stderr, CLI_PROG ": simulate: full model: %zu rows, %ld events, %ld CVODE steps\n", r.n,
-            r.events, r.steps);
+    fprintf(stderr, CLI_PROG ": %s: full model: %zu rows, %ld events, %ld CVODE steps\n", c->sub,
+            r.n, r.events, r.steps);
   int rc = cli_emit(c, write_rows, &r, plot_run, &r);
   free(r.rows);
   free(r.qs);
