@@ -60,3 +60,53 @@ uint32_t ctrl_f32_step(const ctrl_f32_config *c, ctrl_f32_state *s, const ctrl_f
   ctrl_f32_from_lib_output(&of, out);
   return flags;
 }
+
+uint32_t ctrl_f32_push_plan_init(ctrl_f32_push_plan *pl, const ctrl_f32_params *p, double arm_rad) {
+  sparky_params pf;
+  sparky_ctrl_push_plan plf;
+  ctrl_f32_to_lib_params(p, &pf);
+  const uint32_t flags = sparky_ctrl_push_plan_init(&plf, &pf, (sparky_real)arm_rad);
+  ctrl_f32_from_lib_push_plan(&plf, pl);
+  return flags;
+}
+
+void ctrl_f32_push_reset(const ctrl_f32_config *c, ctrl_f32_state *cs, ctrl_f32_push_state *ps,
+                         const ctrl_f32_meas *z) {
+  sparky_ctrl_config cf;
+  sparky_ctrl_state sf;
+  sparky_ctrl_push_state psf;
+  sparky_ctrl_meas zf;
+  ctrl_f32_to_lib_config(c, &cf);
+  ctrl_f32_to_lib_state(cs, &sf);
+  ctrl_f32_to_lib_push_state(ps, &psf);
+  ctrl_f32_to_lib_meas(z, &zf);
+  sparky_ctrl_push_reset(&cf, &sf, &psf, &zf);
+  ctrl_f32_from_lib_state(&sf, cs);
+  ctrl_f32_from_lib_push_state(&psf, ps);
+}
+
+uint32_t ctrl_f32_push_step(const ctrl_f32_push_plan *pl, const ctrl_f32_params *p,
+                            ctrl_f32_config *c, ctrl_f32_state *cs, ctrl_f32_push_state *ps,
+                            const ctrl_f32_meas *z, ctrl_f32_setpoint *sp, ctrl_f32_output *out) {
+  sparky_ctrl_push_plan plf;
+  sparky_params pf;
+  sparky_ctrl_config cf;
+  sparky_ctrl_state sf;
+  sparky_ctrl_push_state psf;
+  sparky_ctrl_meas zf;
+  sparky_ctrl_setpoint spf;
+  sparky_ctrl_output of;
+  ctrl_f32_to_lib_push_plan(pl, &plf);
+  ctrl_f32_to_lib_params(p, &pf);
+  ctrl_f32_to_lib_config(c, &cf);
+  ctrl_f32_to_lib_state(cs, &sf);
+  ctrl_f32_to_lib_push_state(ps, &psf);
+  ctrl_f32_to_lib_meas(z, &zf);
+  const uint32_t flags = sparky_ctrl_push_step(&plf, &pf, &cf, &sf, &psf, &zf, &spf, &of);
+  ctrl_f32_from_lib_config(&cf, c);
+  ctrl_f32_from_lib_state(&sf, cs);
+  ctrl_f32_from_lib_push_state(&psf, ps);
+  ctrl_f32_from_lib_setpoint(&spf, sp);
+  ctrl_f32_from_lib_output(&of, out);
+  return flags;
+}

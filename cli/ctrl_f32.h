@@ -47,6 +47,17 @@
 #define CTRL_F32_OUTPUT(R, A, U, I)                                                               \
   R(torque_Nm) R(command_Nm) R(lo_Nm) R(hi_Nm) U(limit_bits) U(contact) R(force_est_N)            \
   R(load_Nm) U(flags)
+#define CTRL_F32_PUSH_PLAN(R, A, U, I)                                                            \
+  R(distance_m) R(release_m) R(peak_mps) R(accel_mps2) R(approach_mps) R(back_m) R(back_mps)     \
+  R(back_accel_mps2) R(arm_rad) R(lean_bias) R(lean_in_max_s) R(lean_in_fraction)                \
+  R(lean_reached) R(mass_spread) R(est_min_mps) R(abort_rad) R(release_max_s)                    \
+  R(release_fraction) R(gov_fraction) R(gov_rate_per_s) R(gov_min) R(lean_lo_rad) R(lean_hi_rad) \
+  U(lean_ok)
+#define CTRL_F32_PUSH_STATE(R, A, U, I)                                                           \
+  U(samples) R(accel_max_mps2) R(t_push_s) R(phi_contact_rad) R(t_plan_s) R(t_release_s)         \
+  R(t_back_s) R(t_balance_s) R(phi_plan_rad) R(x_plan0_m) R(x_back_m) R(plan_end_err_m) R(tau_s) \
+  R(rate) R(rate_min) R(v_plan_mps) R(a_plan_mps2) R(v_prev_mps) R(a_filt_mps2) R(rho)           \
+  U(est_on) U(back_given) U(aborted) U(release_timeout)
 /* clang-format on */
 
 #define CTRL_F32_DECL_R(f) double f;
@@ -57,7 +68,7 @@
 
 /** The neutral copies: the library's sparky_params, sparky_body_params,
  *  sparky_torque_interval, sparky_ctrl_config, _state, _meas, _setpoint
- *  and _output, their fields double (units and meaning as there). */
+ *  and _output, sparky_ctrl_push_plan and _push_state, their fields double (units and meaning as there). */
 typedef struct ctrl_f32_params {
   CTRL_F32_DECL(CTRL_F32_PARAMS)
 } ctrl_f32_params;
@@ -82,6 +93,12 @@ typedef struct ctrl_f32_setpoint {
 typedef struct ctrl_f32_output {
   CTRL_F32_DECL(CTRL_F32_OUTPUT)
 } ctrl_f32_output;
+typedef struct ctrl_f32_push_plan {
+  CTRL_F32_DECL(CTRL_F32_PUSH_PLAN)
+} ctrl_f32_push_plan;
+typedef struct ctrl_f32_push_state {
+  CTRL_F32_DECL(CTRL_F32_PUSH_STATE)
+} ctrl_f32_push_state;
 
 /** sparky_f32_full_model_init() of p and b, then sparky_f32_ctrl_config_init()
  *  of that model with K and rate_Hz (all rounded to float) into *c: the
@@ -97,6 +114,16 @@ void ctrl_f32_reset(ctrl_f32_state *s, const ctrl_f32_meas *z);
 uint32_t ctrl_f32_set_phase(ctrl_f32_state *s, uint32_t phase);
 uint32_t ctrl_f32_step(const ctrl_f32_config *c, ctrl_f32_state *s, const ctrl_f32_meas *z,
                        const ctrl_f32_setpoint *sp, ctrl_f32_output *out);
+
+/** sparky_f32_ctrl_push_plan_init(), _push_reset() and _push_step() on
+ *  the values given (rounded to float), the memory written back (exact).
+ *  Returns as those. */
+uint32_t ctrl_f32_push_plan_init(ctrl_f32_push_plan *pl, const ctrl_f32_params *p, double arm_rad);
+void ctrl_f32_push_reset(const ctrl_f32_config *c, ctrl_f32_state *cs, ctrl_f32_push_state *ps,
+                         const ctrl_f32_meas *z);
+uint32_t ctrl_f32_push_step(const ctrl_f32_push_plan *pl, const ctrl_f32_params *p,
+                            ctrl_f32_config *c, ctrl_f32_state *cs, ctrl_f32_push_state *ps,
+                            const ctrl_f32_meas *z, ctrl_f32_setpoint *sp, ctrl_f32_output *out);
 
 /* ---- the copies between the neutral types and the library's --------------
  * Defined where CTRL_F32_CONVERT is, after sparky/ctrl.h of the file's
@@ -161,7 +188,9 @@ uint32_t ctrl_f32_step(const ctrl_f32_config *c, ctrl_f32_state *s, const ctrl_f
   X(state, sparky_ctrl_state, CTRL_F32_STATE)                                                      \
   X(meas, sparky_ctrl_meas, CTRL_F32_MEAS)                                                         \
   X(setpoint, sparky_ctrl_setpoint, CTRL_F32_SETPOINT)                                             \
-  X(output, sparky_ctrl_output, CTRL_F32_OUTPUT)
+  X(output, sparky_ctrl_output, CTRL_F32_OUTPUT)                                                   \
+  X(push_plan, sparky_ctrl_push_plan, CTRL_F32_PUSH_PLAN)                                          \
+  X(push_state, sparky_ctrl_push_state, CTRL_F32_PUSH_STATE)
 CTRL_F32_STRUCTS(CTRL_F32_COPIES)
 #endif /* CTRL_F32_CONVERT */
 

@@ -65,3 +65,65 @@ uint32_t ctrl_prec_step(ctrl_precision pr, const sparky_ctrl_config *c, sparky_c
   ctrl_f32_to_lib_output(&of, out);
   return flags;
 }
+
+uint32_t ctrl_prec_push_plan_init(ctrl_precision pr, sparky_ctrl_push_plan *pl,
+                                  const sparky_params *p, sparky_real arm_rad) {
+  if (pr != CTRL_PRECISION_FLOAT)
+    return sparky_ctrl_push_plan_init(pl, p, arm_rad);
+  ctrl_f32_params pf;
+  ctrl_f32_push_plan plf;
+  ctrl_f32_from_lib_params(p, &pf);
+  const uint32_t flags = ctrl_f32_push_plan_init(&plf, &pf, arm_rad);
+  ctrl_f32_to_lib_push_plan(&plf, pl);
+  return flags;
+}
+
+void ctrl_prec_push_reset(ctrl_precision pr, const sparky_ctrl_config *c, sparky_ctrl_state *cs,
+                          sparky_ctrl_push_state *ps, const sparky_ctrl_meas *z) {
+  if (pr != CTRL_PRECISION_FLOAT) {
+    sparky_ctrl_push_reset(c, cs, ps, z);
+    return;
+  }
+  ctrl_f32_config cf;
+  ctrl_f32_state sf;
+  ctrl_f32_push_state psf;
+  ctrl_f32_meas zf;
+  ctrl_f32_from_lib_config(c, &cf);
+  ctrl_f32_from_lib_state(cs, &sf);
+  ctrl_f32_from_lib_push_state(ps, &psf);
+  ctrl_f32_from_lib_meas(z, &zf);
+  ctrl_f32_push_reset(&cf, &sf, &psf, &zf);
+  ctrl_f32_to_lib_state(&sf, cs);
+  ctrl_f32_to_lib_push_state(&psf, ps);
+}
+
+/* the library's eight parameters and the precision */
+// NOLINTNEXTLINE(readability-function-size)
+uint32_t ctrl_prec_push_step(ctrl_precision pr, const sparky_ctrl_push_plan *pl,
+                             const sparky_params *p, sparky_ctrl_config *c, sparky_ctrl_state *cs,
+                             sparky_ctrl_push_state *ps, const sparky_ctrl_meas *z,
+                             sparky_ctrl_setpoint *sp, sparky_ctrl_output *out) {
+  if (pr != CTRL_PRECISION_FLOAT)
+    return sparky_ctrl_push_step(pl, p, c, cs, ps, z, sp, out);
+  ctrl_f32_push_plan plf;
+  ctrl_f32_params pf;
+  ctrl_f32_config cf;
+  ctrl_f32_state sf;
+  ctrl_f32_push_state psf;
+  ctrl_f32_meas zf;
+  ctrl_f32_setpoint spf;
+  ctrl_f32_output of;
+  ctrl_f32_from_lib_push_plan(pl, &plf);
+  ctrl_f32_from_lib_params(p, &pf);
+  ctrl_f32_from_lib_config(c, &cf);
+  ctrl_f32_from_lib_state(cs, &sf);
+  ctrl_f32_from_lib_push_state(ps, &psf);
+  ctrl_f32_from_lib_meas(z, &zf);
+  const uint32_t flags = ctrl_f32_push_step(&plf, &pf, &cf, &sf, &psf, &zf, &spf, &of);
+  ctrl_f32_to_lib_config(&cf, c);
+  ctrl_f32_to_lib_state(&sf, cs);
+  ctrl_f32_to_lib_push_state(&psf, ps);
+  ctrl_f32_to_lib_setpoint(&spf, sp);
+  ctrl_f32_to_lib_output(&of, out);
+  return flags;
+}

@@ -464,64 +464,14 @@ static void report(const closed_run *r, const gains_file *g) {
 /* ---- the push scenario (docs/model.md 11.9) ------------------------------------- */
 
 #define PUSH_GAP_M 0.3  /* the box ahead of the hand at the start */
-#define PUSH_DIST_M 1.0 /* the box's distance */
-/* The release takes the robot's weight back from the box by pushing it a
- * little further (docs/model.md 11.5): the plan stops that short. */
-#define PUSH_RELEASE_M 0.02
-#define PUSH_PLAN_M (PUSH_DIST_M - PUSH_RELEASE_M)
-/* In the release the torque may pass the cone's upper edge by this factor:
- * the hand slides up the face as the torso rises (docs/model.md 11.5). */
-#define PUSH_RELEASE_FRACTION 1.5
-#define PUSH_PEAK_MPS 0.5         /* its peak velocity */
-#define PUSH_ACCEL_MPS2 0.25      /* its ramps */
-#define PUSH_BACK_M 0.2           /* backing away after the release */
-#define PUSH_BACK_MPS 0.1         /* at this speed */
-#define PUSH_BACK_ACCEL_MPS2 0.05 /* and this ramp */
-#define PUSH_STAND_S 5.0          /* balance at the end */
-#define PUSH_APPROACH_MPS 0.1 /* the approach's speed (the controller's contact speed at most) */
+#define PUSH_DIST_M 1.0 /* the box's distance (the plan's, sparky_ctrl_push_plan_init) */
 /* After the impact the contact settles (the impact's velocity jump, the
  * estimate's filter): margins are judged from this long after the hand
  * closes (docs/model.md 11.9). */
 #define PUSH_TRANSIENT_S 0.05
-/* The plan's lean: this far from the least lean that holds the hand in
- * its cone to the most (push_configure; docs/model.md 11.5), and the
- * search's bound. */
-#define PUSH_LEAN_BIAS 0.1
-#define PUSH_LEAN_MAX_RAD 0.8
-#define PUSH_LEAN_STEP_RAD 0.002
-/* The plan's first part: at rest, the torso leans onto the box, its torque
- * clamped from below at this fraction of the cone's lower edge at rest
- * (docs/model.md 11.9). */
-#define PUSH_LEAN_IN_MAX_S 3.0
-#define PUSH_LEAN_IN_FRACTION 0.9
-/* The lean-in ends this far from the band's lower end to the lean, or after
- * PUSH_LEAN_IN_MAX_S. */
-#define PUSH_LEAN_REACHED 0.25
-/* The load estimate's box for the limiter (docs/model.md 11.9): the
- * believed box with its mass scaled so that it resists as measured, by at
- * most this fraction either way. */
-#define PUSH_MASS_SPREAD 0.5
-/* The load estimate feeds the limiter's box once the box moves faster than
- * this (before, the hand's force is static friction, not the box's
- * resistance). */
-#define PUSH_EST_MIN_MPS 0.05
 /* The push followed its plan when the box ends this close to PUSH_DIST_M
  * (otherwise the scenario says so and exits 1). */
 #define PUSH_BOX_TOL_M 0.02
-/* The plan holds the pitch at its lean (the hand sticking): a pitch this
- * far from it means the box tips or the hand slides, and the push is
- * aborted (released at once; docs/model.md 11.9). */
-#define PUSH_ABORT_RAD 0.05
-/* The release ends when the contact is no longer detected, or after this
- * long (then the robot backs away: the hand can only push). */
-#define PUSH_RELEASE_MAX_S 2.0
-/* The reference governor (docs/model.md 11.9): the plan's clock runs at
- * the rate s in (0, 1] so that the plan's acceleration s^2 A + V s' stays
- * within PUSH_GOV_FRACTION of the best the limiter's range allows at the
- * pose now (sparky_envelope); s falls at most PUSH_GOV_RATE per second. */
-#define PUSH_GOV_FRACTION 0.9
-#define PUSH_GOV_RATE 2.0
-#define PUSH_GOV_MIN 0.05
 
 /* The controller's record of one sample (its columns in the rows: push_cols). */
 typedef struct push_rec {
@@ -529,6 +479,8 @@ typedef struct push_rec {
   double v_ref, v_set, command, lo, hi, force_est;
 } push_rec;
 
+/* The scenario: the supervisor (sparky_ctrl_push_*, the library's, in the
+ * precision chosen) and what the simulation records of it. */
 typedef struct push_run {
   const sim_closed_opts *o;
   const sim_full_record *rec_cols; /* its record's columns (the plot numbers them) */
@@ -536,302 +488,24 @@ typedef struct push_run {
   size_t nrec, caprec;
   double phi_lo, phi_hi; /* the pitch's range at the samples */
   double rate_Hz;        /* the samples' */
-  double arm_rad;        /* the arm's theta - phi */
   sparky_params p_ctrl;  /* what the controller assumes (--ctrl-box-mass, --ctrl-mu3) */
   sparky_ctrl_config cc;
   sparky_ctrl_state st;
+  sparky_ctrl_push_plan plan;
+  sparky_ctrl_push_state ps;
   int started;
   double pending[SIM_CLOSED_MAX_DELAY + 1];
   uint64_t rng;
-  double t_push, theta_c, phi_c;  /* push: its start and the pose there */
-  double t_plan;                  /* the plan's start, after the lean-in (0: leaning in) */
-  double phi_d, lean_lo, lean_hi; /* the plan's lean, the cone's bounds of it */
-  int lean_ok;                    /* a lean holds the cone through the plan */
-  sparky_real accel_max;          /* the controller's ramp away from the box */
-  double t_closed, v_closed;      /* the hand's first contact, the speed before it */
+  double t_closed, v_closed, v_prev; /* the hand's first contact, the speed before it */
   int closed;
-  double x_back, t_back, t_balance; /* back away from (where, when), balance from */
-  int x_back_given;
-  double xb0, xb_end, t_end, t_release;
+  double xb0, xb_end, t_end;
   double phi_max_dev, phi_push_dev; /* largest |phi| outside / in push */
   double margin_min;
   const char *margin_name;
   double margin_t;
   long left_mode, clamped, samples;
-  double v_prev;
-  double a_f;             /* the measured acceleration, filtered as the load estimate */
-  double rho;             /* the box's resistance over the believed one (1 until estimated) */
-  int est_on;             /* the estimate feeds the limiter's box */
-  double x_plan0;         /* where the plan started */
-  double plan_end_err;    /* the plan's distance minus the robot's at the plan's end */
-  int aborted;            /* the push ended before the plan's end (PUSH_ABORT_RAD) */
-  int release_timeout;    /* the release ended by PUSH_RELEASE_MAX_S */
-  double tau, rate;       /* the plan's clock and its rate (the governor) */
-  double v_plan, a_plan;  /* the governed plan's velocity and acceleration now */
-  double rate_min;        /* the least rate */
-  uint32_t clamp_bits;    /* every constraint that clamped in the push */
-  sparky_params p_lim[1]; /* the limiter's box: the believed one of the estimated mass */
+  uint32_t clamp_bits; /* every constraint that clamped in the push */
 } push_run;
-
-/* The plan at tau from its start: v and a (a trapezoid at PUSH_ACCEL up to
- * PUSH_PEAK, as long at it as PUSH_DIST needs). */
-static void push_plan(double tau, double *v, double *a) {
-  const double tr = PUSH_PEAK_MPS / PUSH_ACCEL_MPS2;
-  const double tc = PUSH_PLAN_M / PUSH_PEAK_MPS - tr; /* the cruise */
-  *v = 0.0;
-  *a = 0.0;
-  if (tau < 0.0 || tau >= 2.0 * tr + tc)
-    return;
-  if (tau < tr) {
-    *v = PUSH_ACCEL_MPS2 * tau;
-    *a = PUSH_ACCEL_MPS2;
-  } else if (tau < tr + tc) {
-    *v = PUSH_PEAK_MPS;
-  } else {
-    *v = PUSH_PEAK_MPS - PUSH_ACCEL_MPS2 * (tau - tr - tc);
-    *a = -PUSH_ACCEL_MPS2;
-  }
-}
-static double push_plan_s(void) {
-  return PUSH_PEAK_MPS / PUSH_ACCEL_MPS2 + PUSH_PLAN_M / PUSH_PEAK_MPS;
-}
-
-/* The plan's feed-forward torque: sparky_inverse of the acceleration a at
- * the pose of the pitch phi (the arm held), as the controller believes the
- * box (p_ctrl). */
-static double push_inverse(const push_run *q, double phi, double a) {
-  const sparky_input in = {(sparky_real)(phi + q->arm_rad), (sparky_real)phi, 0};
-  sparky_real T = 0;
-  (void)sparky_inverse(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, (sparky_real)a, &T);
-  return (double)T;
-}
-
-/* The hand's cone margin (mu_L F_Lx - |F_Ly|, N) in the source's mode at
- * the pitch phi and the acceleration a, the torque sparky_inverse's. */
-static double push_cone_margin(const push_run *q, double phi, double a) {
-  const sparky_input in0 = {(sparky_real)(phi + q->arm_rad), (sparky_real)phi, 0};
-  sparky_input in = in0;
-  in.torque_Nm = (sparky_real)push_inverse(q, phi, a);
-  sparky_state st;
-  (void)sparky_forward(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
-  return (double)st.margins.contact_dir_N;
-}
-
-/* The least cone margin of the plan's accelerations (accelerating,
- * cruising, braking) at the pitch phi. */
-static double push_plan_margin(const push_run *q, double phi) {
-  const double up = push_cone_margin(q, phi, PUSH_ACCEL_MPS2);
-  const double cruise = push_cone_margin(q, phi, 0.0);
-  const double down = push_cone_margin(q, phi, -PUSH_ACCEL_MPS2);
-  return fmin(up, fmin(cruise, down));
-}
-
-/* The box of the belief with its mass scaled by mass. */
-static sparky_params push_box(const push_run *q, double mass) {
-  sparky_params p = q->p_ctrl;
-  p.M_kg = (sparky_real)(mass * q->p_ctrl.M_kg);
-  return p;
-}
-
-/* The hand's force (r1 F_Lx, N m) of the believed box at the acceleration
- * a, at the plan's lean. */
-static double push_box_torque(const push_run *q, double a) {
-  sparky_input in = {(sparky_real)(q->phi_d + q->arm_rad), (sparky_real)q->phi_d, 0};
-  in.torque_Nm = (sparky_real)push_inverse(q, q->phi_d, a);
-  sparky_state st;
-  (void)sparky_forward(&q->p_ctrl, &in, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &st);
-  return (double)(q->p_ctrl.r1_m * st.F_Lx_N);
-}
-
-/* The limiter's boxes from the load estimate (docs/model.md 11.9): the
- * resistance alone does not tell a heavier box from a rougher floor, so
- * the two extremes of the design's set whose resistance is the one
- * measured (rho times the believed box's): the heaviest and the
- * roughest; the limiter takes the range both allow. */
-static void push_estimate(push_run *q, const sparky_ctrl_meas *z, const sparky_ctrl_output *out) {
-  const double a_meas = (z->v_mps - q->v_prev) * q->cc.rate_Hz;
-  q->a_f += (double)q->cc.load_filter * (a_meas - q->a_f);
-  q->est_on = q->t_plan > 0.0 && q->st.phase == SPARKY_CTRL_PUSH;
-  if (!q->est_on)
-    return;
-  /* a box held by static friction resists at least what the hand gives
-   * it: at rest the estimate only raises the mass from the belief */
-  const double mlo = 1.0 - PUSH_MASS_SPREAD, mhi = 1.0 + PUSH_MASS_SPREAD;
-  const double at_least = z->v_mps > PUSH_EST_MIN_MPS ? mlo : 1.0;
-  const double ref = push_box_torque(q, q->a_f);
-  q->rho = ref > 0.0 ? fmin(fmax((double)out->load_Nm / ref, at_least), mhi) : 1.0;
-  q->p_lim[0] = push_box(q, q->rho);
-}
-
-/* The plan's lean (docs/model.md 11.5): the band of pitches at which the
- * hand stays inside its friction cone through the whole plan (below it
- * the hand would slide up the face accelerating, above it slide down
- * braking), on a grid of PUSH_LEAN_STEP_RAD from 0; the lean is
- * PUSH_LEAN_BIAS of the way across it.  With no such pitch, the one of
- * the largest margin. */
-/* The plan's lean (docs/model.md 11.5): the band of pitches at which the
- * hand stays inside its friction cone through the whole plan (below it
- * the hand would slide up the face accelerating, above it slide down
- * braking), on a grid of PUSH_LEAN_STEP_RAD from 0; the lean is
- * PUSH_LEAN_BIAS of the way across it.  With no such pitch, the one of
- * the largest margin. */
-static void push_configure(push_run *q) {
-  int first = -1, last = -1, best = 0;
-  double best_m = -HUGE_VAL;
-  const int n = (int)lround(PUSH_LEAN_MAX_RAD / PUSH_LEAN_STEP_RAD);
-  for (int k = 0; k <= n; ++k) {
-    const double m = push_plan_margin(q, k * PUSH_LEAN_STEP_RAD);
-    if (m > best_m) {
-      best_m = m;
-      best = k;
-    }
-    if (m >= 0.0 && first < 0)
-      first = last = k;
-    else if (m >= 0.0 && last == k - 1) /* the first band only */
-      last = k;
-  }
-  if (first < 0)
-    first = last = best;
-  q->lean_lo = first * PUSH_LEAN_STEP_RAD;
-  q->lean_hi = last * PUSH_LEAN_STEP_RAD;
-  q->lean_ok = best_m >= 0.0;
-  q->phi_d = q->lean_lo + PUSH_LEAN_BIAS * (q->lean_hi - q->lean_lo);
-  q->cc.push_lean_rad = (sparky_real)q->phi_d;
-}
-
-/* The phase changes at t from what the robot measures (the contact its
- * estimate detects) and the plan's clock. */
-static void push_phase(push_run *q, double t, const sparky_ctrl_meas *z) {
-  const uint32_t ph = q->st.phase;
-  uint32_t next = ph;
-  if (ph == SPARKY_CTRL_APPROACH && q->st.contact) {
-    next = SPARKY_CTRL_PUSH;
-    q->t_push = t;
-    q->phi_c = z->phi_rad;
-    push_configure(q);
-    q->cc.load_gain = 0; /* the lean-in presses at rest: no plan to correct yet */
-  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan <= 0.0 &&
-             (z->phi_rad >= q->lean_lo + PUSH_LEAN_REACHED * (q->phi_d - q->lean_lo) ||
-              t - q->t_push >= PUSH_LEAN_IN_MAX_S)) {
-    /* the plan leans as the torso stands now, inside the cone's band */
-    q->t_plan = t;
-    q->tau = 0.0;
-    q->rate = q->rate_min = 1.0;
-    q->st.x_ref_m = z->x_m; /* the plan's distance from where the lean-in left the robot */
-    q->x_plan0 = z->x_m;
-    q->cc.load_gain = 1;
-    q->phi_d = fmin(fmax(z->phi_rad, q->lean_lo), q->lean_hi);
-    q->cc.push_lean_rad = (sparky_real)q->phi_d;
-  } else if (ph == SPARKY_CTRL_PUSH && q->t_plan > 0.0 &&
-             (q->tau >= push_plan_s() || fabs(z->phi_rad - q->phi_d) > PUSH_ABORT_RAD)) {
-    next = SPARKY_CTRL_RELEASE;
-    q->t_release = t;
-    q->aborted = q->tau < push_plan_s();
-    q->plan_end_err = PUSH_PLAN_M - (z->x_m - q->x_plan0);
-  } else if (ph == SPARKY_CTRL_RELEASE &&
-             (!q->st.contact || t - q->t_release >= PUSH_RELEASE_MAX_S)) {
-    next = SPARKY_CTRL_BACK_AWAY;
-    q->release_timeout = q->st.contact != 0u;
-    /* gently: a balancing robot starts backward by rolling forward first,
-     * and the hand has just left the face */
-    q->cc.accel_max_mps2 = (sparky_real)PUSH_BACK_ACCEL_MPS2;
-    q->x_back = z->x_m;
-    q->t_back = t;
-    q->x_back_given = 1;
-  } else if (ph == SPARKY_CTRL_BACK_AWAY && z->x_m <= q->x_back - PUSH_BACK_M) {
-    next = SPARKY_CTRL_BALANCE;
-    q->cc.accel_max_mps2 = q->accel_max; /* away from the box: the usual ramp */
-    q->t_balance = t;
-  }
-  (void)ctrl_prec_set_phase(q->o->precision, &q->st, next);
-}
-
-/* The reference governor's step at the pose now (docs/model.md 11.9):
- * the plan's clock rate so that the governed plan's acceleration stays
- * within what the limiter's range allows, then the clock, the governed
- * velocity and acceleration.  A plan the range allows runs at rate 1,
- * unchanged. */
-static void push_govern(push_run *q, const sparky_ctrl_meas *z) {
-  if (q->st.phase != SPARKY_CTRL_PUSH || q->t_plan <= 0.0)
-    return;
-  const double dt = 1.0 / (double)q->cc.rate_Hz;
-  const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
-  sparky_envelope_result env;
-  const uint32_t f = sparky_envelope(q->est_on ? &q->p_lim[0] : &q->p_ctrl, &now,
-                                     SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, &env);
-  const double a_ok = (f & (SPARKY_FLAGS_INVALID | SPARKY_FLAG_INFEASIBLE)) != 0u
-                          ? 0.0
-                          : PUSH_GOV_FRACTION * fmax((double)env.a_mps2, 0.0);
-  double V, A;
-  push_plan(q->tau, &V, &A);
-  const double target = A > 0.0 ? fmin(1.0, sqrt(a_ok / A)) : 1.0;
-  /* rising, the clock's own acceleration V s' counts against a_ok */
-  const double up = fmax(0.0, a_ok - q->rate * q->rate * A) / fmax(V, 0.05) * dt;
-  const double down = PUSH_GOV_RATE * dt;
-  const double prev = q->rate;
-  q->rate = fmax(PUSH_GOV_MIN, q->rate + fmin(fmax(target - q->rate, -down), up));
-  q->rate_min = fmin(q->rate_min, q->rate);
-  q->tau += q->rate * dt;
-  q->v_plan = q->rate * V;
-  q->a_plan = q->rate * q->rate * A + V * (q->rate - prev) / dt;
-}
-
-/* The limiter's range moving forward at the pose now: the believed box's,
- * or once the load estimate feeds it the torques both of its boxes allow
- * (the bits of the end that binds). */
-static void push_range(const push_run *q, const sparky_input *now, sparky_torque_interval *r) {
-  if (!q->est_on) {
-    (void)sparky_torque_range(&q->p_ctrl, now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, r);
-    return;
-  }
-  (void)sparky_torque_range(&q->p_lim[0], now, SPARKY_DIR_FORWARD, SPARKY_MODE_PUSH, r);
-}
-
-/* The push's set point at t: the plan's velocity, the inverse dynamics of
- * its acceleration at the contact's pose and the feasible range there. */
-static void push_setpoint(const push_run *q, double t, const sparky_ctrl_meas *z,
-                          sparky_ctrl_setpoint *sp) {
-  memset(sp, 0, sizeof *sp);
-  sp->v_mps = PUSH_APPROACH_MPS;
-  if (q->st.phase == SPARKY_CTRL_BACK_AWAY)
-    sp->v_mps = PUSH_BACK_MPS;
-  if (q->st.phase == SPARKY_CTRL_RELEASE) {
-    /* taking the weight back: the torso rises as the hand slides up the
-     * face, past the cone's upper edge while the box moves on a little
-     * (docs/model.md 11.9) */
-    const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
-    (void)sparky_torque_range(q->t_plan > 0.0 ? &q->p_lim[0] : &q->p_ctrl, &now, SPARKY_DIR_FORWARD,
-                              SPARKY_MODE_PUSH, &sp->range);
-    sp->range.hi_Nm *= (sparky_real)PUSH_RELEASE_FRACTION;
-    sp->range.lo_Nm = -(sparky_real)q->cc.T_max_Nm;
-    sp->range.lo_bits = SPARKY_FLAG_TORQUE;
-    return;
-  }
-  if (q->st.phase != SPARKY_CTRL_PUSH)
-    return;
-  (void)t;
-  const double v = q->t_plan > 0.0 ? q->v_plan : 0.0, a = q->t_plan > 0.0 ? q->a_plan : 0.0;
-  sp->v_plan_mps = v;
-  sp->T_ff_Nm = (sparky_real)push_inverse(q, q->phi_d, a);
-  sp->T_box_Nm = (sparky_real)push_box_torque(q, a);
-  const sparky_input now = {(sparky_real)(z->phi_rad + q->arm_rad), z->phi_rad, 0};
-  const int lean_in = q->t_plan <= 0.0;
-  sparky_torque_interval rest;
-  (void)sparky_torque_range(&q->p_ctrl, &now, SPARKY_DIR_REST, SPARKY_MODE_PUSH, &rest);
-  push_range(q, &now, &sp->range);
-  /* the lean-in: below the cone's lower edge the hand slides down the face
-   * and the torso leans onto the box (docs/model.md 11.5); the hand keeps
-   * pressing so throughout */
-  const sparky_real lo_press = rest.lo_Nm * (sparky_real)PUSH_LEAN_IN_FRACTION;
-  if (lean_in) {
-    sp->range = rest;
-    sp->range.hi_Nm = sp->range.hi_Nm > lo_press ? sp->range.hi_Nm : lo_press;
-    sp->range.lo_Nm = lo_press;
-  } else if (sp->range.lo_Nm < lo_press) {
-    sp->range.lo_Nm = lo_press;
-    sp->range.lo_bits = rest.lo_bits;
-  }
-}
 
 /* The margins of the source's constraints that apply in the push (after
  * the contact's transient): the least so far, and samples out of the
@@ -859,11 +533,12 @@ static void push_margins(push_run *q, double t, const sparky_full_mode *md,
       md->wheel != 0 || md->hand != SPARKY_HAND_STICK || md->support != SPARKY_SUPPORT_FLAT;
 }
 
-/* The first sample: the controller starts at rest where the robot
- * stands and approaches. */
-static void push_start(push_run *q, const sparky_full_state *x, const sparky_ctrl_meas *z) {
-  ctrl_prec_reset(q->o->precision, &q->st, z);
-  (void)ctrl_prec_set_phase(q->o->precision, &q->st, SPARKY_CTRL_APPROACH);
+/* The first sample: the plan for the arm held, the controller at rest
+ * where the robot stands, approaching. */
+static void push_start(push_run *q, const sparky_full_state *x, const sparky_ctrl_meas *z,
+                       double arm_rad) {
+  (void)ctrl_prec_push_plan_init(q->o->precision, &q->plan, &q->p_ctrl, (sparky_real)arm_rad);
+  ctrl_prec_push_reset(q->o->precision, &q->cc, &q->st, &q->ps, z);
   q->started = 1;
   q->xb0 = x->xb_m;
   q->v_prev = x->v_mps;
@@ -1003,22 +678,17 @@ static int push_sample(void *ctx, const sim_full_sample *smp, double *torque_Nm,
   sparky_ctrl_meas z = {x->x_m, x->v_mps, x->phi_rad,
                         x->phi_dot_radps + o->noise_radps * gauss(&q->rng)};
   if (!q->started)
-    push_start(q, x, &z);
+    push_start(q, x, &z, smp->u->arm_rad);
   if (!q->closed && md->hand != SPARKY_HAND_SEPARATED) {
     q->closed = 1;
     q->t_closed = t;
     q->v_closed = q->v_prev;
   }
-  q->arm_rad = smp->u->arm_rad;
-  push_phase(q, t, &z);
-  push_govern(q, &z);
-  q->theta_c = q->phi_c + smp->u->arm_rad;
-  push_margins(q, t, md, smp->f);
   sparky_ctrl_setpoint sp;
-  push_setpoint(q, t, &z, &sp);
   sparky_ctrl_output out;
-  (void)ctrl_prec_step(o->precision, &q->cc, &q->st, &z, &sp, &out);
-  push_estimate(q, &z, &out);
+  (void)ctrl_prec_push_step(o->precision, &q->plan, &q->p_ctrl, &q->cc, &q->st, &q->ps, &z, &sp,
+                            &out);
+  push_margins(q, t, md, smp->f);
   if (q->st.phase == SPARKY_CTRL_PUSH)
     q->clamp_bits |= out.limit_bits;
   memmove(q->pending + 1, q->pending, (size_t)o->delay * sizeof q->pending[0]);
@@ -1046,31 +716,36 @@ static const char *stage_at(char *buf, size_t len, int reached, double t) {
 }
 
 static void push_report(const push_run *q) {
-  char b[6][48], lean[128];
-  const int pushed = q->t_push > 0.0, released = q->t_release > 0.0, bal = q->t_balance > 0.0;
+  char b[6][48], lean[128], fmt_release[32];
+  snprintf(fmt_release, sizeof fmt_release, "%g s", (double)q->plan.release_max_s);
+  const int pushed = (double)q->ps.t_push_s > 0.0, released = (double)q->ps.t_release_s > 0.0,
+            bal = (double)q->ps.t_balance_s > 0.0;
   if (pushed)
-    snprintf(lean, sizeof lean, "plan lean %.4g rad (cone band %.4g .. %.4g rad%s)", q->phi_d,
-             q->lean_lo, q->lean_hi, q->lean_ok ? "" : ", empty: the largest margin's");
+    snprintf(lean, sizeof lean, "plan lean %.4g rad (cone band %.4g .. %.4g rad%s)",
+             (double)q->ps.phi_plan_rad, (double)q->plan.lean_lo_rad, (double)q->plan.lean_hi_rad,
+             q->plan.lean_ok ? "" : ", empty: the largest margin's");
   else
     snprintf(lean, sizeof lean, "no plan made");
-  fprintf(stderr,
-          CLI_PROG
-          ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
-          "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
-          "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
-          "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
-          "mode; %ld clamped samples; %s; the plan began %s, its clock at least %.3g of real "
-          "time%s\n",
-          stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
-          stage_at(b[1], sizeof b[1], pushed, q->t_push), q->phi_c,
-          stage_at(b[2], sizeof b[2], released, q->t_release),
-          stage_at(b[3], sizeof b[3], q->x_back_given, q->t_back),
-          stage_at(b[4], sizeof b[4], bal, q->t_balance), bal ? q->t_end - q->t_balance : 0.0,
-          q->xb_end - q->xb0, q->phi_max_dev, q->phi_push_dev,
-          q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
-          q->left_mode, q->clamped, lean, stage_at(b[5], sizeof b[5], q->t_plan > 0.0, q->t_plan),
-          q->t_plan > 0.0 ? q->rate_min : 1.0,
-          q->release_timeout ? "; the release did not let go: backed away after 2 s" : "");
+  fprintf(
+      stderr,
+      CLI_PROG ": simulate: push scenario: hand closes %s at %.4g m/s; contact detected %s "
+               "(pitch %.4g rad); release %s; back away %s; balance %s, %.4g s stood; box "
+               "moved %.5g m; largest |phi| %.4g rad outside the push, %.4g rad in it; least "
+               "push margin %s %.4g (at t = %.6g s); %ld push samples out of the source's "
+               "mode; %ld clamped samples; %s; the plan began %s, its clock at least %.3g of real "
+               "time%s%s\n",
+      stage_at(b[0], sizeof b[0], q->closed, q->t_closed), q->v_closed,
+      stage_at(b[1], sizeof b[1], pushed, (double)q->ps.t_push_s), (double)q->ps.phi_contact_rad,
+      stage_at(b[2], sizeof b[2], released, (double)q->ps.t_release_s),
+      stage_at(b[3], sizeof b[3], (int)q->ps.back_given, (double)q->ps.t_back_s),
+      stage_at(b[4], sizeof b[4], bal, (double)q->ps.t_balance_s),
+      bal ? q->t_end - (double)q->ps.t_balance_s : 0.0, q->xb_end - q->xb0, q->phi_max_dev,
+      q->phi_push_dev, q->margin_name != NULL ? q->margin_name : "none", q->margin_min, q->margin_t,
+      q->left_mode, q->clamped, lean,
+      stage_at(b[5], sizeof b[5], (double)q->ps.t_plan_s > 0.0, (double)q->ps.t_plan_s),
+      (double)q->ps.t_plan_s > 0.0 ? (double)q->ps.rate_min : 1.0,
+      q->ps.release_timeout ? "; the release did not let go: backed away after " : "",
+      q->ps.release_timeout ? fmt_release : "");
 }
 
 /* The names of the constraint bits into buf ("none" for 0). */
@@ -1093,11 +768,11 @@ static const char *bit_names(uint32_t bits, char *buf, size_t len) {
 static int push_outcome(const push_run *q) {
   const double moved = q->xb_end - q->xb0;
   char bits[160];
-  if (q->aborted) {
+  if (q->ps.aborted) {
     cli_error("simulate: push scenario: the push did not follow its plan: aborted at t = %.6g s, "
               "the pitch more than %g rad from the plan's lean (the box tipping or the hand "
               "sliding); the box moved %.4g m; %ld clamped samples (by %s)",
-              q->t_release, PUSH_ABORT_RAD, moved, q->clamped,
+              (double)q->ps.t_release_s, (double)q->plan.abort_rad, moved, q->clamped,
               bit_names(q->clamp_bits, bits, sizeof bits));
     return CLI_RUNTIME;
   }
@@ -1106,10 +781,11 @@ static int push_outcome(const push_run *q) {
   cli_error("simulate: push scenario: the push did not follow its plan: the box moved %.4g m, "
             "not %g m +- %g m; %s%.4g m short of the plan at its end; %ld clamped samples (by "
             "%s)%s",
-            moved, PUSH_DIST_M, PUSH_BOX_TOL_M, q->t_release > 0.0 ? "the robot " : "no release, ",
-            q->t_release > 0.0 ? q->plan_end_err : 0.0, q->clamped,
+            moved, PUSH_DIST_M, PUSH_BOX_TOL_M,
+            (double)q->ps.t_release_s > 0.0 ? "the robot " : "no release, ",
+            (double)q->ps.t_release_s > 0.0 ? (double)q->ps.plan_end_err_m : 0.0, q->clamped,
             bit_names(q->clamp_bits, bits, sizeof bits),
-            q->lean_ok ? "" : "; no lean holds the hand in its cone through the plan");
+            q->plan.lean_ok ? "" : "; no lean holds the hand in its cone through the plan");
   return CLI_RUNTIME;
 }
 
@@ -1137,7 +813,6 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
   const sparky_real K[4] = {g->K[0], g->K[1], g->K[2], g->K[3]};
   (void)ctrl_prec_config_init(o->precision, &q->cc, &r->m, K,
                               g->rate_Hz); /* checked by the caller */
-  q->accel_max = q->cc.accel_max_mps2;
   sim_config run = *cfg;
   run.u.phi_rad = c->phi_given ? c->in.phi_rad : 0; /* balanced: upright */
   const sim_full_sampler smp = {g->rate_Hz, PUSH_GAP_M, push_sample, q};
@@ -1150,7 +825,7 @@ static int push_command(const cli_common *c, const sim_config *cfg, const sim_fu
     push_report(q);
   /* judged when the plan was carried out (a shorter run says how far it
    * got in the report) */
-  const int outcome = rc == CLI_OK && q->t_release > 0.0 ? push_outcome(q) : rc;
+  const int outcome = rc == CLI_OK && (double)q->ps.t_release_s > 0.0 ? push_outcome(q) : rc;
   free(q->rec);
   free(q);
   return outcome;

@@ -16,15 +16,16 @@
  * --ctrl-scenario push is the push scenario of docs/model.md 11.9 against
  * the full hybrid model with the box (sim_full_command_sampled: its
  * contacts, events and impacts; its rows): the box PUSH_GAP_M ahead of the
- * hand at rest, approach at the contact speed until the controller detects
- * the contact, lean onto the box, push along the plan (PUSH_DIST_M, peak
- * PUSH_PEAK_MPS), release, back away PUSH_BACK_M, balance.  Its figures go
- * to stderr.
+ * hand at rest, then the library's supervisor (sparky_ctrl_push_step, its
+ * default plan): approach at the contact speed until the controller detects
+ * the contact, lean onto the box, push along the plan, release, back away,
+ * balance.  Its figures go to stderr.
  *
- * --ctrl-precision float runs the controller (sparky_ctrl_*) in the float
- * library as the microcontroller does (ctrl_prec.h) against the double
- * plant; the scenarios' set points are computed in double, rounded at the
- * boundary.
+ * --ctrl-precision float runs the controller (sparky_ctrl_*, and in push its
+ * supervisor sparky_ctrl_push_*) in the float library as the
+ * microcontroller does (ctrl_prec.h) against the double plant; the drive
+ * scenario's set point is computed in double, rounded at the boundary, the
+ * push scenario's by the float supervisor.
  */
 #ifndef SPARKY_CLI_SIM_CLOSED_H
 #define SPARKY_CLI_SIM_CLOSED_H

@@ -153,6 +153,17 @@ NOINLINE static uint32_t fcw_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_
   return sparky_ctrl_step(c, s, z, sp, out);
 }
 
+NOINLINE static void fcw_ctrl_push_reset(const sparky_ctrl_config *c, sparky_ctrl_state *cs,
+                                         sparky_ctrl_push_state *ps, const sparky_ctrl_meas *z) {
+  sparky_ctrl_push_reset(c, cs, ps, z);
+}
+NOINLINE static uint32_t fcw_ctrl_push_step(const sparky_ctrl_push_plan *pl, const sparky_params *p,
+                                            sparky_ctrl_config *c, sparky_ctrl_state *cs,
+                                            sparky_ctrl_push_state *ps, const sparky_ctrl_meas *z,
+                                            sparky_ctrl_setpoint *sp, sparky_ctrl_output *out) {
+  return sparky_ctrl_push_step(pl, p, c, cs, ps, z, sp, out);
+}
+
 /* A control that is NOT fixed-cost (a data-dependent loop): run.sh requires
  * its count to vary, which shows the measurement can see variation. */
 NOINLINE static uint32_t fcw_control_loop(uint32_t n) {
@@ -280,6 +291,10 @@ static void make_cases(void) {
 
 int main(void) {
   make_cases();
+  sparky_params push_p;
+  default_params(&push_p);
+  sparky_ctrl_push_plan push_plan;
+  (void)sparky_ctrl_push_plan_init(&push_plan, &push_p, R(1.2309594173407745));
   long calls = 0;
   for (int i = 0; i < N_CASES; ++i) {
     fc_case *c = &cases[i];
@@ -374,6 +389,25 @@ int main(void) {
     csp.range = rg;
     sparky_ctrl_output cout;
     sink_u = fcw_ctrl_step(&cc, &cs, &cz, &csp, &cout);
+    /* The push supervisor on this case's belief (bad ones among them) and
+     * the plan of the default box, sometimes invalid, in every phase and
+     * stage of its plan, with and without contact and the load estimate. */
+    sparky_ctrl_push_plan ppl = push_plan;
+    if (i % 13 == 5)
+      ppl.gov_min = R(bad_values[(unsigned)i / 13u % N_BAD]);
+    sparky_ctrl_push_state pps;
+    fcw_ctrl_push_reset(&cc, &cs, &pps, &cz);
+    cs.phase = (uint32_t)(next_u64() % 8u);
+    cs.contact = (uint32_t)(next_u64() % 2u);
+    pps.t_plan_s = R(uni(-0.5, 1.0));
+    pps.t_push_s = R(uni(0.0, 1.0));
+    pps.tau_s = R(uni(-1.0, 5.0));
+    pps.rate = R(uni(0.0, 1.0));
+    pps.est_on = (uint32_t)(next_u64() % 2u);
+    pps.rho = R(uni(0.5, 1.5));
+    pps.samples = (uint32_t)next_u64();
+    pps.phi_plan_rad = R(uni(0.0, 0.4));
+    sink_u = fcw_ctrl_push_step(&ppl, &c->p, &cc, &cs, &pps, &cz, &csp, &cout);
     sink_u = fcw_control_loop((uint32_t)i);
     calls++;
   }
@@ -384,7 +418,7 @@ int main(void) {
       "model_linearize", "linear_evaluate",   "linear_torque_range", "linear_inverse",
       "linear_envelope", "body_params_check", "full_model_init",     "full_evaluate",
       "full_impulse",    "full_energy",       "control_loop",        "ctrl_step",
-      "ctrl_reset",      "ctrl_set_phase"};
+      "ctrl_reset",      "ctrl_set_phase",    "ctrl_push_reset",     "ctrl_push_step"};
   for (size_t k = 0; k < sizeof names / sizeof names[0]; ++k) {
     printf("calls fcw_%s %ld\n", names[k], calls);
   }

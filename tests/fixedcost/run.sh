@@ -25,7 +25,7 @@ shift
 funcs=(sincos sine cos params_check linearize forward inverse residuals torque_range envelope push_pull
        corner_tip_lift model_init model_forward model_linearize linear_evaluate linear_torque_range
        linear_inverse linear_envelope body_params_check full_model_init full_evaluate full_impulse
-       full_energy control_loop ctrl_step ctrl_reset ctrl_set_phase)
+       full_energy control_loop ctrl_step ctrl_reset ctrl_set_phase ctrl_push_reset ctrl_push_step)
 mkdir -p "$out"
 dump_opts=()
 for f in "${funcs[@]}"; do dump_opts+=("--dump-after=fcw_$f"); done

@@ -18,6 +18,7 @@ int main(void) {
   srunner_add_suite(sr, suite_model());
   srunner_add_suite(sr, suite_full());
   srunner_add_suite(sr, suite_ctrl());
+  srunner_add_suite(sr, suite_push());
   srunner_run_all(sr, CK_NORMAL);
   int failed = srunner_ntests_failed(sr);
   int ran = srunner_ntests_run(sr);

@@ -146,5 +146,6 @@ Suite *suite_envelope(void);
 Suite *suite_model(void);
 Suite *suite_full(void);
 Suite *suite_ctrl(void);
+Suite *suite_push(void);
 
 #endif

@@ -44,6 +44,10 @@ extern "C" {
 #define sparky_ctrl_reset sparky_f32_ctrl_reset
 #define sparky_ctrl_set_phase sparky_f32_ctrl_set_phase
 #define sparky_ctrl_step sparky_f32_ctrl_step
+#define sparky_ctrl_push_plan_init sparky_f32_ctrl_push_plan_init
+#define sparky_ctrl_push_plan_lean sparky_f32_ctrl_push_plan_lean
+#define sparky_ctrl_push_reset sparky_f32_ctrl_push_reset
+#define sparky_ctrl_push_step sparky_f32_ctrl_push_step
 #endif
 
 /** Phases (docs/model.md 11.6).  Any other value is invalid
@@ -226,6 +230,152 @@ uint32_t sparky_ctrl_set_phase(sparky_ctrl_state *s, uint32_t phase);
 uint32_t sparky_ctrl_step(const sparky_ctrl_config *c, sparky_ctrl_state *s,
                           const sparky_ctrl_meas *z, const sparky_ctrl_setpoint *sp,
                           sparky_ctrl_output *out);
+
+/* ---- the push supervisor (docs/model.md 11.9) ------------------------------
+ * The push scenario's phases around sparky_ctrl_step(): approach at the
+ * plan's speed until the contact estimate detects the box; lean onto it
+ * at rest (the torque pressed from below at lean_in_fraction of the
+ * cone's lower edge at rest) until the pitch reaches the plan's band or
+ * lean_in_max_s passes; push along the plan (a trapezoid in velocity) with
+ * its clock governed so that the plan's acceleration stays within what the
+ * limiter's range allows, the limiter's box corrected by the load
+ * estimate; release once the plan's clock has run out or the pitch leaves
+ * the plan's lean by abort_rad (the box tipping, the hand sliding); back
+ * away back_m once the contact is no longer detected (or after
+ * release_max_s); then balance.  Everything it uses is what the robot
+ * measures (sparky_ctrl_meas) and what it believes of the box (a
+ * sparky_params, the plan's model: sparky_inverse, sparky_forward,
+ * sparky_torque_range, sparky_envelope in SPARKY_MODE_PUSH).  Times are
+ * counted in samples of c->rate_Hz from the reset, t = samples / rate_Hz
+ * in sparky_real: in float its resolution is coarser than a 1 kHz sample
+ * from 8192 s after the reset on (the stages' durations are then judged
+ * within that resolution); reset the supervisor for each scenario. */
+
+/** The plan.  Fill it with sparky_ctrl_push_plan_init(); after changing a
+ *  field call sparky_ctrl_push_plan_lean() (the lean band depends on the
+ *  box, accel_mps2, arm_rad and the lean grid).  Valid: every field finite;
+ *  distance_m > release_m >= 0; peak_mps, accel_mps2, approach_mps,
+ *  back_m, back_mps, back_accel_mps2, lean_in_max_s, release_max_s,
+ *  gov_rate_per_s > 0; lean_bias, lean_in_fraction, lean_reached in [0, 1]; mass_spread in
+ *  [0, 1); est_min_mps >= 0; abort_rad > 0; release_fraction >= 1;
+ *  gov_fraction and gov_min in (0, 1]; 0 <= lean_lo_rad <= lean_hi_rad <=
+ *  1.  sparky_ctrl_push_step() flags SPARKY_FLAG_PARAMS otherwise and
+ *  outputs 0 N m. */
+/*  The plan's velocity: up at accel_mps2 for tr = peak_mps / accel_mps2,
+ *  at peak_mps for tc = (distance_m - release_m) / peak_mps - tr, down at
+ *  accel_mps2 for tr; its clock ends at tr + (distance_m - release_m) /
+ *  peak_mps.  A plan too short for its peak (tc < 0, as the defaults':
+ *  0.98 m at 0.5 m/s and 0.25 m/s^2) turns down at tr + tc, so that the
+ *  velocity steps down by accel_mps2 |tc| at tr (the governor's rate
+ *  smooths nothing of it: the reference's ramp does). */
+typedef struct sparky_ctrl_push_plan {
+  sparky_real distance_m;       /**< the box's distance (default 1.0 m) */
+  sparky_real release_m;        /**< the plan stops this short: the release pushes the box a
+                                     little further taking the weight back (default 0.02 m) */
+  sparky_real peak_mps;         /**< the plan's peak velocity (default 0.5 m/s) */
+  sparky_real accel_mps2;       /**< its ramps (default 0.25 m/s^2) */
+  sparky_real approach_mps;     /**< the approach's speed (default 0.1 m/s; the controller's
+                                     contact_speed_mps bounds it) */
+  sparky_real back_m;           /**< backing away after the release (default 0.2 m) */
+  sparky_real back_mps;         /**< at this speed (default 0.1 m/s) */
+  sparky_real back_accel_mps2;  /**< and this ramp (default 0.05 m/s^2) */
+  sparky_real arm_rad;          /**< the arm's theta - phi, held by its joints (rad) */
+  sparky_real lean_bias;        /**< the plan's lean this far across the cone's band (0.1) */
+  sparky_real lean_in_max_s;    /**< the lean-in's longest (default 3 s) */
+  sparky_real lean_in_fraction; /**< the lean-in's torque at least this fraction of the
+                                     cone's lower edge at rest (default 0.9) */
+  sparky_real lean_reached;     /**< the lean-in ends this far from the band's lower end to
+                                     the lean (default 0.25) */
+  sparky_real mass_spread;      /**< the load estimate scales the believed box's mass by at
+                                     most this fraction either way (default 0.5) */
+  sparky_real est_min_mps;      /**< below this speed the estimate only raises the mass: the
+                                     box held by static friction (default 0.05 m/s) */
+  sparky_real abort_rad;        /**< the pitch this far from the plan's lean aborts the push
+                                     (default 0.05 rad) */
+  sparky_real release_max_s;    /**< the release's longest (default 2 s) */
+  sparky_real release_fraction; /**< in the release the torque may pass the cone's upper
+                                     edge by this factor: the hand slides up (default 1.5) */
+  sparky_real gov_fraction;     /**< the governor keeps the plan's acceleration within this
+                                     fraction of the envelope's (default 0.9) */
+  sparky_real gov_rate_per_s;   /**< its clock's rate falls at most this per second (2) */
+  sparky_real gov_min;          /**< and never below this (default 0.05) */
+  sparky_real lean_lo_rad;      /**< the first band of pitches (grid of 0.002 rad in 0 .. 0.8)
+                                     at which the hand stays in its cone through the plan's
+                                     accelerations; with none, the largest margin's pitch */
+  sparky_real lean_hi_rad;      /**< its upper end */
+  uint32_t lean_ok;             /**< 1 when a pitch holds the cone through the plan */
+} sparky_ctrl_push_plan;
+
+/** Fill pl with the defaults above for the arm's arm_rad, and its lean
+ *  band for the box p believes (sparky_ctrl_push_plan_lean()).  Returns
+ *  as sparky_ctrl_push_plan_lean().  Constant work, for when the plan or
+ *  the belief changes (a search over 401 pitches: not measured on the
+ *  microcontroller, not for a tick). */
+uint32_t sparky_ctrl_push_plan_init(sparky_ctrl_push_plan *pl, const sparky_params *p,
+                                    sparky_real arm_rad);
+
+/** The lean band of pl (lean_lo_rad, lean_hi_rad, lean_ok) for the box p
+ *  believes, from pl's accel_mps2 and arm_rad.  Returns SPARKY_FLAG_PARAMS
+ *  when p or the plan is invalid (the band is then 0 .. 0, lean_ok 0), else
+ *  0.  Constant work, as sparky_ctrl_push_plan_init(). */
+uint32_t sparky_ctrl_push_plan_lean(sparky_ctrl_push_plan *pl, const sparky_params *p);
+
+/** The supervisor's memory.  Times are from the reset (s; 0 = not yet:
+ *  the reset is at t = 0 and every stage comes later).  Fill it with
+ *  sparky_ctrl_push_reset(). */
+typedef struct sparky_ctrl_push_state {
+  uint32_t samples;            /**< samples since the reset (saturates at 2^32 - 1) */
+  sparky_real accel_max_mps2;  /**< the controller's ramp away from the box (saved) */
+  sparky_real t_push_s;        /**< contact detected: the push (lean-in) began */
+  sparky_real phi_contact_rad; /**< the pitch there */
+  sparky_real t_plan_s;        /**< the plan began (the lean-in over) */
+  sparky_real t_release_s;     /**< the release began */
+  sparky_real t_back_s;        /**< backing away began */
+  sparky_real t_balance_s;     /**< balance began */
+  sparky_real phi_plan_rad;    /**< the plan's lean (the controller's push_lean_rad) */
+  sparky_real x_plan0_m;       /**< where the plan began */
+  sparky_real x_back_m;        /**< where backing away began */
+  sparky_real plan_end_err_m;  /**< the plan's distance minus the robot's at the release */
+  sparky_real tau_s;           /**< the plan's clock */
+  sparky_real rate;            /**< its rate, in [gov_min, 1] */
+  sparky_real rate_min;        /**< its least so far (1 before the plan) */
+  sparky_real v_plan_mps;      /**< the governed plan's velocity */
+  sparky_real a_plan_mps2;     /**< and acceleration */
+  sparky_real v_prev_mps;      /**< the previous sample's measured velocity */
+  sparky_real a_filt_mps2;     /**< the measured acceleration, filtered as the load estimate */
+  sparky_real rho;             /**< the box's resistance over the believed one, in
+                                    [1 - mass_spread, 1 + mass_spread] (1 until estimated) */
+  uint32_t est_on;             /**< the load estimate feeds the limiter's box */
+  uint32_t back_given;         /**< backing away began (x_back_m set) */
+  uint32_t aborted;            /**< the push was released before the plan's end (abort_rad) */
+  uint32_t release_timeout;    /**< the release ended by release_max_s, still in contact */
+} sparky_ctrl_push_state;
+
+/** Start the scenario: sparky_ctrl_reset() of cs at the measured z, the
+ *  phase approach, ps cleared with the controller's ramp c->accel_max_mps2
+ *  saved (restored when balance begins).  HOT. */
+void sparky_ctrl_push_reset(const sparky_ctrl_config *c, sparky_ctrl_state *cs,
+                            sparky_ctrl_push_state *ps, const sparky_ctrl_meas *z);
+
+/** One sample of the scenario: the phase changes (sparky_ctrl_set_phase)
+ *  from z, the contact cs detected and the plan's clock; the reference
+ *  governor; the set point into *sp (approach_mps, back_mps; in push the
+ *  governed plan's velocity, its feed-forward sparky_inverse at the plan's
+ *  lean and the hand's part of it, the feasible range at the measured pose
+ *  of the believed box p or, once estimated, of that box with its mass
+ *  scaled by rho, pressed from below in the lean-in; in release that range
+ *  widened above by release_fraction and down to -T_max); then
+ *  sparky_ctrl_step() into *out and the load estimate's update.  It sets
+ *  c's push_lean_rad (the plan's lean), load_gain (0 in the lean-in, 1 in
+ *  the plan) and accel_max_mps2 (back_accel_mps2 backing away) and
+ *  cs->x_ref_m at the plan's start.  A measurement not finite: as
+ *  sparky_ctrl_step() (SPARKY_FLAG_INPUT, 0 N m, every memory kept); pl or
+ *  p invalid: SPARKY_FLAG_PARAMS, 0 N m, every memory kept.  *sp is
+ *  always finite.  Returns out->flags.  HOT. */
+uint32_t sparky_ctrl_push_step(const sparky_ctrl_push_plan *pl, const sparky_params *p,
+                               sparky_ctrl_config *c, sparky_ctrl_state *cs,
+                               sparky_ctrl_push_state *ps, const sparky_ctrl_meas *z,
+                               sparky_ctrl_setpoint *sp, sparky_ctrl_output *out);
 
 #ifdef __cplusplus
 }

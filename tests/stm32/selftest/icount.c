@@ -317,6 +317,47 @@ static void make_ctrl_cases(void) {
   }
 }
 
+/* The push supervisor on each full case's controller and belief (its
+ * invalid parameters among them): the plan of the default box (one case's
+ * invalid), every phase and stage of the plan, with and without contact
+ * and the load estimate. */
+static sparky_ctrl_push_plan push_pl[NFULL];
+static sparky_ctrl_push_state push_ps[NFULL];
+static sparky_ctrl_setpoint push_sp;
+
+static NOINLINE void run_ctrl_push_step(void *ctx) {
+  const unsigned i = (unsigned)((const full_case *)ctx - full_cases);
+  out_u = sparky_ctrl_push_step(&push_pl[i], &full_cases[i].p, &ctrl_cfg[i], &ctrl_st[i],
+                                &push_ps[i], &ctrl_z[i], &push_sp, &out_ctrl);
+}
+static NOINLINE void run_ctrl_push_reset(void *ctx) {
+  const unsigned i = (unsigned)((const full_case *)ctx - full_cases);
+  sparky_ctrl_state st;
+  sparky_ctrl_push_state ps;
+  sparky_ctrl_push_reset(&ctrl_cfg[i], &st, &ps, &ctrl_z[i]);
+  out_f[0] = ps.v_prev_mps;
+}
+
+static void make_push_cases(const sparky_params *p) {
+  sparky_ctrl_push_plan pl;
+  (void)sparky_ctrl_push_plan_init(&pl, p, 1.2309594f);
+  for (unsigned i = 0; i < NFULL; ++i) {
+    push_pl[i] = pl;
+    if (i == 9u)
+      push_pl[i].gov_min = 0.0f;
+    sparky_ctrl_state st;
+    sparky_ctrl_push_reset(&ctrl_cfg[i], &st, &push_ps[i], &ctrl_z[i]);
+    push_ps[i].t_plan_s = (i & 2u) != 0u ? 1.0f : 0.0f;
+    push_ps[i].t_push_s = 0.5f;
+    push_ps[i].tau_s = 0.3f * (float)i;
+    push_ps[i].rate = 0.1f * (float)(i % 10u);
+    push_ps[i].est_on = (i >> 2) & 1u;
+    push_ps[i].rho = 1.2f;
+    push_ps[i].phi_plan_rad = 0.04f;
+    push_ps[i].samples = 1000u * i;
+  }
+}
+
 /* The source's configuration at rest, in contact: arm at theta - phi, the
  * box's rear face at the hand, flat on the floor. */
 static void full_base(const sparky_params *p, float theta, float phi, full_case *c) {
@@ -443,6 +484,8 @@ static const full_bench full_benches[] = {
     {"sparky_ctrl_reset", run_ctrl_reset},
     {"sparky_ctrl_set_phase", run_ctrl_set_phase},
     {"sparky_ctrl_step", run_ctrl_step},
+    {"sparky_ctrl_push_reset", run_ctrl_push_reset},
+    {"sparky_ctrl_push_step", run_ctrl_push_step},
 };
 
 /* As the loop of icount_run, over the full model's cases: 1 when a count
@@ -571,6 +614,7 @@ int icount_run(const sparky_params *p) {
   }
   make_full_cases(p);
   make_ctrl_cases();
+  make_push_cases(p);
   rc |= run_full_benches();
   rc |= selftest_core_icount();
   printf("icount: %s\n", rc == 0 ? "PASS" : "FAIL");
