@@ -55,8 +55,11 @@
  *               than the node's stale bound (3 tick periods).
  *   idle        Send an idle Command and ClearFaults: leave the node in IDLE.
  *
- * Pose of the torque Commands (defaults: a feasible push): --theta 1.4
- * --phi 0 --contact 0 (push) --dir 1 (forward) --torque 10 (N*m). */
+ * Pose of the torque Commands (defaults): --theta 1.4 --phi 0 --contact 0
+ * (push) --dir 1 (forward) --torque 10 (N*m).  That torque is beyond the
+ * pose's feasible range (contact_dir and tip_front with the default
+ * parameters), so the node applies the range's end: the scenarios check
+ * the clamped torque the node reports, not the one asked for. */
 #define _GNU_SOURCE
 #include <errno.h>
 #include <getopt.h>
