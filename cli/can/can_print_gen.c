@@ -217,6 +217,9 @@ static int fmt_param_set(const uint8_t *d, char *buf, size_t n) {
   case 57: ADD(" ParamId=%s%s", "K_phi", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 58: ADD(" ParamId=%s%s", "K_phi_dot", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   case 59: ADD(" ParamId=%s%s", "ctrl_accel_max", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 60: ADD(" ParamId=%s%s", "ctrl_scenario", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 61: ADD(" ParamId=%s%s", "push_arm", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
+  case 62: ADD(" ParamId=%s%s", "push_distance", range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_set_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_set_token_is_in_range(m.token)));
@@ -275,6 +278,9 @@ static int fmt_param_get(const uint8_t *d, char *buf, size_t n) {
   case 57: ADD(" ParamId=%s%s", "K_phi", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 58: ADD(" ParamId=%s%s", "K_phi_dot", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   case 59: ADD(" ParamId=%s%s", "ctrl_accel_max", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 60: ADD(" ParamId=%s%s", "ctrl_scenario", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 61: ADD(" ParamId=%s%s", "push_arm", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
+  case 62: ADD(" ParamId=%s%s", "push_distance", range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_get_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_get_token_is_in_range(m.token)));
@@ -332,6 +338,9 @@ static int fmt_param_reply(const uint8_t *d, char *buf, size_t n) {
   case 57: ADD(" ParamId=%s%s", "K_phi", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 58: ADD(" ParamId=%s%s", "K_phi_dot", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   case 59: ADD(" ParamId=%s%s", "ctrl_accel_max", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 60: ADD(" ParamId=%s%s", "ctrl_scenario", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 61: ADD(" ParamId=%s%s", "push_arm", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
+  case 62: ADD(" ParamId=%s%s", "push_distance", range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   default: ADD(" ParamId=%lld%s", (long long)m.param_id, range_mark(&bad, sparky_can_param_reply_param_id_is_in_range(m.param_id))); break;
   }
   ADD(" Token=%llu%s", (unsigned long long)m.token, range_mark(&bad, sparky_can_param_reply_token_is_in_range(m.token)));

@@ -457,8 +457,16 @@ static sparky_ctrl_meas ctrl_meas(const fw_core *c) {
 /* Velocity mode begins: at rest in balance where the robot stands. */
 static void start_closed_loop(fw_core *c) {
   sparky_ctrl_meas z = ctrl_meas(c);
-  sparky_ctrl_reset(&c->ctrl, &z);
-  (void)sparky_ctrl_set_phase(&c->ctrl, SPARKY_CTRL_DRIVE);
+  if (c->cfg.ctrl_scenario == FW_SCENARIO_PUSH) {
+    /* a scenario run before may have left the supervisor's settings */
+    c->ctrl_cfg.accel_max_mps2 = c->cfg.ctrl_accel_max_mps2;
+    c->ctrl_cfg.push_lean_rad = R(0.0);
+    c->ctrl_cfg.load_gain = R(0.0);
+    sparky_ctrl_push_reset(&c->ctrl_cfg, &c->ctrl, &c->push, &z);
+  } else {
+    sparky_ctrl_reset(&c->ctrl, &z);
+    (void)sparky_ctrl_set_phase(&c->ctrl, SPARKY_CTRL_DRIVE);
+  }
   c->sens_on = 1u;
 }
 
@@ -503,7 +511,8 @@ static void commit_command(fw_core *c) {
       evaluate_setpoint(c, cmd);
     }
     if ((cmd->mode != FW_MODE_IDLE && c->out.flags != 0u) ||
-        (cmd->mode == FW_MODE_VELOCITY && !c->ctrl_ok)) {
+        (cmd->mode == FW_MODE_VELOCITY &&
+         (!c->ctrl_ok || (c->cfg.ctrl_scenario == FW_SCENARIO_PUSH && !c->push_ok)))) {
       reject(c, FW_REJ_RANGE);
       continue;
     }
@@ -555,6 +564,20 @@ static int gains_stabilise(const sparky_ctrl_plant *pl, const sparky_real K[4]) 
          a3 * a2 * a1 - a1 * a1 - a3 * a3 * a0 > R(0.0);
 }
 
+/* The push scenario's plan for the parameters and cfg in force (the lean
+ * band's search: the expensive part, here and never in a tick).  The band
+ * does not depend on the distance (ctrl.h), set after it. */
+static void configure_push(fw_core *c) {
+  c->push_ok = 0u;
+  if (c->cfg.ctrl_scenario != FW_SCENARIO_PUSH) {
+    return;
+  }
+  uint32_t bad = sparky_ctrl_push_plan_init(&c->push_plan, &c->params, c->cfg.push_arm_rad);
+  c->push_plan.distance_m = c->cfg.push_distance_m;
+  c->push_ok = (uint8_t)(bad == 0u && c->push_plan.lean_ok == 1u &&
+                         c->push_plan.distance_m > c->push_plan.release_m);
+}
+
 /* The controller's constants from the parameters in force and the gains in
  * cfg, at the tick rate; ctrl_ok says whether velocity mode may start.
  * Called whenever a parameter changes (not per tick). */
@@ -568,6 +591,7 @@ static void configure_ctrl(fw_core *c) {
   bad |= sparky_ctrl_plant_linear(&fm, &pl);
   c->ctrl_cfg.accel_max_mps2 = c->cfg.ctrl_accel_max_mps2;
   c->ctrl_ok = (uint8_t)(bad == 0u && gains_stabilise(&pl, c->cfg.ctrl_K));
+  configure_push(c);
 }
 
 static void handle_param_set(fw_core *c, const uint8_t *data) {
@@ -579,7 +603,9 @@ static void handle_param_set(fw_core *c, const uint8_t *data) {
   sparky_error err = SPARKY_OK;
   if (!(m.value == m.value) || m.value - m.value != 0.0f) {
     st = FW_PARAM_NOT_FINITE; /* a bad value is a bad frame, in any state */
-  } else if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT) {
+  } else if (c->state == FW_STATE_ACTIVE || c->state == FW_STATE_BOOT || c->balancing) {
+    /* the balanced stop runs the controller: its constants stay (and the
+     * push plan's search stays out of a tick that applies a torque) */
     st = FW_PARAM_WRONG_STATE;
   } else {
     /* a model parameter's new set is checked once, into c->model */
@@ -1268,6 +1294,9 @@ fw_config fw_config_default(uint8_t node_id, uint32_t tick_hz) {
     cfg.ctrl_K[k] = R(0.0);
   }
   cfg.ctrl_accel_max_mps2 = R(0.5);
+  cfg.ctrl_scenario = (uint8_t)FW_SCENARIO_DRIVE;
+  cfg.push_arm_rad = R(1.0);
+  cfg.push_distance_m = R(1.0);
   cfg.sensor_max_age_ticks = (uint16_t)FW_SENSOR_MAX_AGE_TICKS;
   for (unsigned k = 0; k < FW_PER_COUNT; ++k) {
     cfg.div[k] = 1u;
@@ -1401,6 +1430,12 @@ static void watchdog(fw_core *c) {
       /* a balancing robot falls at torque 0: stop, balancing (fw_core.h) */
       c->balancing = 1u;
       c->ramping = 0u;
+      if (c->cfg.ctrl_scenario == FW_SCENARIO_PUSH) {
+        /* the supervisor stops: balance where the reference is, on the
+         * ramp of drive mode (backing away may have lowered it) */
+        c->ctrl_cfg.accel_max_mps2 = c->cfg.ctrl_accel_max_mps2;
+        (void)sparky_ctrl_set_phase(&c->ctrl, SPARKY_CTRL_BALANCE);
+      }
     }
   }
 }
@@ -1445,7 +1480,10 @@ static void control_closed_loop(fw_core *c) {
   sp.range.lo_bits = 0u;
   sp.range.hi_bits = 0u;
   sp.range.flags = 0u;
-  uint32_t f = sparky_ctrl_step(&c->ctrl_cfg, &c->ctrl, &z, &sp, &c->ctrl_out);
+  uint32_t f = c->cfg.ctrl_scenario == FW_SCENARIO_PUSH && !c->balancing
+                   ? sparky_ctrl_push_step(&c->push_plan, &c->params, &c->ctrl_cfg, &c->ctrl,
+                                           &c->push, &z, &sp, &c->ctrl_out)
+                   : sparky_ctrl_step(&c->ctrl_cfg, &c->ctrl, &z, &sp, &c->ctrl_out);
   if (f & SPARKY_FLAGS_INVALID) {
     raise_fault(c, FW_FAULT_NUMERIC, f);
     c->cmd.mode = FW_MODE_IDLE;

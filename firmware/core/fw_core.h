@@ -160,6 +160,25 @@
  *     until ClearFaults (-> IDLE: torque 0; the host takes the robot back
  *     first), Estop, or a sensor / numeric fault (torque 0).  Estop is the
  *     hard cut-off: torque 0 in the same tick, in every mode.
+ *   push scenario (closed loop with parameter ctrl_scenario = 1, id 60): a
+ *     velocity-mode Command runs sparky_ctrl_push_step() (lib ctrl.h, the
+ *     push supervisor) every tick instead, the node's parameters as the
+ *     box it believes: approach at 0.1 m/s from where it stands, contact
+ *     detected from the sensors, lean-in, push push_distance (62) along
+ *     the plan, release, back away, balance; the VelocitySetpoint is not
+ *     used.  The plan (sparky_ctrl_push_plan_init() for the arm's
+ *     push_arm, 61) is computed when the parameters change (every accepted
+ *     ParamSet and at boot while ctrl_scenario = 1: a search over 401
+ *     pitches, never in a tick that applies a torque, since ParamSet is
+ *     refused in ACTIVE); a velocity Command is refused (range) while the
+ *     plan is invalid or no lean holds the hand in its cone through it
+ *     (fw_core.push_ok).  Each Command that starts closed-loop mode from
+ *     another mode starts the scenario again where the robot stands
+ *     (sparky_ctrl_push_reset()); Commands repeated within the watchdog
+ *     keep it running.  Its watchdog is the balanced stop above: the
+ *     supervisor stops, the controller's phase becomes balance (the robot
+ *     takes its weight back from the box and holds its place); Estop is
+ *     torque 0 at once.
  *
  * REJECTED FRAMES (counted per class in 32 bits, saturating; reported whole
  * in RejectTotalsA/B, 16 bits saturating at 65535, and as their low 8 bits,
@@ -181,7 +200,8 @@
  *              ParamSave of a set that fails the boot checks
  *   state      a sensor frame while the board is the sensor source,
  *              Command with mode torque/accel in FAULT, any Command in
- *              ESTOP, ParamSet / ParamSave / ParamErase in ACTIVE,
+ *              ESTOP, ParamSet / ParamSave / ParamErase in ACTIVE (ParamSet
+ *              also during the watchdog's balanced stop),
  *              ClearFaults without ClearEstop in ESTOP
  *   seq        Command whose Seq does not advance from the last ACCEPTED
  *              Command's (Heartbeat.CmdSeqEcho): (seq - last) mod 256 is 0
@@ -261,7 +281,8 @@ typedef enum fw_control_mode {
   FW_MODE_TORQUE = 1,
   FW_MODE_ACCEL = 2,
   FW_MODE_VELOCITY = 3 /**< closed loop: the node balances with sparky_ctrl_step() on its
-                            sensors and drives at the setpoint's velocity (COMMANDS) */
+                            sensors and drives at the setpoint's velocity, or runs the push
+                            scenario (cfg.ctrl_scenario; COMMANDS) */
 } fw_control_mode;
 
 /** Fault codes (Fault.Code); latched fault bit = 1 << (code - 1). */
@@ -443,11 +464,15 @@ typedef struct fw_core {
   uint8_t sens_fresh;   /**< FW_SENSOR_* parts fresh in this tick (step 5b) */
   uint8_t ctrl_ok;      /**< the gains in cfg are valid (velocity mode allowed) */
   uint8_t balancing;    /**< the watchdog's balanced stop is running (state FAULT) */
+  uint8_t push_ok;      /**< cfg.ctrl_scenario is push and its plan is valid (push_plan) */
 
   /* closed loop (velocity mode) */
-  sparky_ctrl_config ctrl_cfg; /**< from the model and cfg's gains (fw_core_params_changed) */
-  sparky_ctrl_state ctrl;      /**< the controller's memory */
-  sparky_ctrl_output ctrl_out; /**< its last output (telemetry: requested torque, limiter) */
+  sparky_ctrl_config ctrl_cfg;     /**< from the model and cfg's gains (fw_core_params_changed) */
+  sparky_ctrl_state ctrl;          /**< the controller's memory */
+  sparky_ctrl_output ctrl_out;     /**< its last output (telemetry: requested torque, limiter) */
+  sparky_ctrl_push_plan push_plan; /**< push scenario: the plan (sparky_ctrl_push_plan_init() of
+                                        params and cfg, when they change: not in the tick) */
+  sparky_ctrl_push_state push;     /**< push scenario: the supervisor's memory */
 } fw_core;
 
 /** Prepare the core: state BOOT, torque 0, counters 0.  hw functions send,

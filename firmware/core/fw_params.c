@@ -60,6 +60,9 @@ const fw_param_desc fw_param_table[FW_PARAM_COUNT] = {
     {"K_phi", "N*m/rad", -VMAX, VMAX, FW_PARAM_K_PHI, 0, 0},
     {"K_phi_dot", "N*m*s/rad", -VMAX, VMAX, FW_PARAM_K_PHI_DOT, 0, 0},
     {"ctrl_accel_max", "m/s^2", 0.01f, 10.0f, FW_PARAM_CTRL_ACCEL_MAX, 0, 0},
+    {"ctrl_scenario", "", 0.0f, 1.0f, FW_PARAM_CTRL_SCENARIO, 0, 1},
+    {"push_arm", "rad", 0.0f, 3.14f, FW_PARAM_PUSH_ARM, 0, 0},
+    {"push_distance", "m", 0.1f, 10.0f, FW_PARAM_PUSH_DISTANCE, 0, 0},
 };
 
 /* Offsets of the model fields, indexed by id 0..14 (struct order). */
@@ -145,6 +148,9 @@ fw_param_status fw_param_get(const sparky_params *p, const fw_config *cfg, uint3
   case FW_PARAM_K_PHI:
   case FW_PARAM_K_PHI_DOT: *value = (float)cfg->ctrl_K[id - FW_PARAM_K_X]; break;
   case FW_PARAM_CTRL_ACCEL_MAX: *value = (float)cfg->ctrl_accel_max_mps2; break;
+  case FW_PARAM_CTRL_SCENARIO: *value = (float)cfg->ctrl_scenario; break;
+  case FW_PARAM_PUSH_ARM: *value = (float)cfg->push_arm_rad; break;
+  case FW_PARAM_PUSH_DISTANCE: *value = (float)cfg->push_distance_m; break;
   default: *value = (float)cfg->node_id; break; /* FW_PARAM_NODE_ID */
   }
   return FW_PARAM_OK;
@@ -246,6 +252,9 @@ static cfg_value read_cfg(const fw_config *cfg, uint32_t id) {
   case FW_PARAM_K_PHI:
   case FW_PARAM_K_PHI_DOT: v.real = cfg->ctrl_K[id - FW_PARAM_K_X]; break;
   case FW_PARAM_CTRL_ACCEL_MAX: v.real = cfg->ctrl_accel_max_mps2; break;
+  case FW_PARAM_CTRL_SCENARIO: v.whole = cfg->ctrl_scenario; break;
+  case FW_PARAM_PUSH_ARM: v.real = cfg->push_arm_rad; break;
+  case FW_PARAM_PUSH_DISTANCE: v.real = cfg->push_distance_m; break;
   default: v.whole = cfg->reply_on_command; break; /* FW_PARAM_REPLY_ON_COMMAND */
   }
   return v;
@@ -270,6 +279,9 @@ static void write_cfg(fw_config *cfg, uint32_t id, cfg_value v) {
   case FW_PARAM_K_PHI:
   case FW_PARAM_K_PHI_DOT: cfg->ctrl_K[id - FW_PARAM_K_X] = v.real; break;
   case FW_PARAM_CTRL_ACCEL_MAX: cfg->ctrl_accel_max_mps2 = v.real; break;
+  case FW_PARAM_CTRL_SCENARIO: cfg->ctrl_scenario = (uint8_t)v.whole; break;
+  case FW_PARAM_PUSH_ARM: cfg->push_arm_rad = v.real; break;
+  case FW_PARAM_PUSH_DISTANCE: cfg->push_distance_m = v.real; break;
   default: cfg->reply_on_command = (uint8_t)v.whole; break; /* FW_PARAM_REPLY_ON_COMMAND */
   }
 }
@@ -318,7 +330,9 @@ int fw_config_check(const fw_config *cfg) {
            cfg->boot_node_id <= 63u && cfg->sensors_required <= 1u &&
            cfg->ctrl_accel_max_mps2 >= (sparky_real)0.01f &&
            cfg->ctrl_accel_max_mps2 <= (sparky_real)10.0f && cfg->sensor_max_age_ticks >= 1u &&
-           cfg->sensor_max_age_ticks <= FW_SENSOR_MAX_AGE_TICKS_MAX;
+           cfg->sensor_max_age_ticks <= FW_SENSOR_MAX_AGE_TICKS_MAX && cfg->ctrl_scenario <= 1u &&
+           cfg->push_arm_rad >= (sparky_real)0.0f && cfg->push_arm_rad <= (sparky_real)3.14f &&
+           cfg->push_distance_m >= (sparky_real)0.1f && cfg->push_distance_m <= (sparky_real)10.0f;
   for (unsigned k = 0; k < 4u; ++k) {
     ok = ok && cfg->ctrl_K[k] >= (sparky_real)-VMAX && cfg->ctrl_K[k] <= (sparky_real)VMAX;
   }

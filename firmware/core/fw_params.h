@@ -18,7 +18,9 @@
  *           the periodic messages' rate dividers (fw_periodic); 54
  *           sensors_required; 55..58 the closed-loop gains K_x K_v K_phi
  *           K_phi_dot (the keys of the gains file `sparky-dyn gains` writes),
- *           59 ctrl_accel_max (the velocity ramp of the closed loop).
+ *           59 ctrl_accel_max (the velocity ramp of the closed loop);
+ *           60 ctrl_scenario (what closed-loop mode runs: 0 drive, 1 the
+ *           push scenario), 61 push_arm, 62 push_distance (its plan).
  * Values are floats on the wire (IEEE float32).  No heap, no stdio.
  */
 #ifndef SPARKY_FW_PARAMS_H
@@ -99,7 +101,21 @@ typedef struct fw_config {
                                      stale, 1..FW_SENSOR_MAX_AGE_TICKS_MAX (default
                                      FW_SENSOR_MAX_AGE_TICKS); the port's setting (sparky-fw
                                      --sensor-max-age-ticks), not a parameter: never saved */
+  uint8_t ctrl_scenario;           /**< what closed-loop mode runs (fw_ctrl_scenario; default
+                                     FW_SCENARIO_DRIVE) */
+  sparky_real push_arm_rad;        /**< push: the arm's theta - phi, held by its joints,
+                                     [0, 3.14] rad (default 1.0) */
+  sparky_real push_distance_m;     /**< push: the box's planned distance, [0.1, 10] m
+                                     (default 1.0) */
 } fw_config;
+
+/** What closed-loop mode (a Command with Mode = 3) runs. */
+typedef enum fw_ctrl_scenario {
+  FW_SCENARIO_DRIVE = 0, /**< drive at the Command's velocity (sparky_ctrl_step()) */
+  FW_SCENARIO_PUSH = 1   /**< the push scenario (sparky_ctrl_push_step()): approach, push
+                              push_distance_m, release, back away, balance; the velocity
+                              set point is not used */
+} fw_ctrl_scenario;
 
 /** Parameter ids. */
 enum {
@@ -133,7 +149,10 @@ enum {
   FW_PARAM_K_V = 56,
   FW_PARAM_K_PHI = 57,
   FW_PARAM_K_PHI_DOT = 58,
-  FW_PARAM_CTRL_ACCEL_MAX = 59
+  FW_PARAM_CTRL_ACCEL_MAX = 59,
+  FW_PARAM_CTRL_SCENARIO = 60, /* fw_ctrl_scenario */
+  FW_PARAM_PUSH_ARM = 61,
+  FW_PARAM_PUSH_DISTANCE = 62
 };
 
 /** ParamReply status codes (ParamReply.Status). */
@@ -161,7 +180,7 @@ typedef struct fw_param_desc {
 } fw_param_desc;
 
 /** The table, terminated by FW_PARAM_COUNT entries. */
-#define FW_PARAM_COUNT (30 + FW_PER_COUNT)
+#define FW_PARAM_COUNT (33 + FW_PER_COUNT)
 extern const fw_param_desc fw_param_table[FW_PARAM_COUNT];
 
 /** Descriptor by id, NULL if unknown. */

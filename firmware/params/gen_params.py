@@ -48,7 +48,8 @@ CONTROLLER = [
     ["telemetry_torque", "telemetry_forces", "telemetry_margins_a", "telemetry_margins_b", "telemetry_range",
      "telemetry_status", "bus_health", "rejects", "reject_totals_a", "reject_totals_b", "timing", "tick_stats",
      "counters"])] + [(54, "sensors_required", "-"), (55, "K_x", "N*m/m"), (56, "K_v", "N*m*s/m"),
-                  (57, "K_phi", "N*m/rad"), (58, "K_phi_dot", "N*m*s/rad"), (59, "ctrl_accel_max", "m/s^2")]
+                  (57, "K_phi", "N*m/rad"), (58, "K_phi_dot", "N*m*s/rad"), (59, "ctrl_accel_max", "m/s^2"),
+                  (60, "ctrl_scenario", "-"), (61, "push_arm", "rad"), (62, "push_distance", "m")]
 CONTROLLER_FIRST_ID = 32
 
 

@@ -238,6 +238,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_K_PHI_CHOICE (57u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_K_PHI_DOT_CHOICE (58u)
 #define SPARKY_CAN_PARAM_SET_PARAM_ID_CTRL_ACCEL_MAX_CHOICE (59u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_CTRL_SCENARIO_CHOICE (60u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_PUSH_ARM_CHOICE (61u)
+#define SPARKY_CAN_PARAM_SET_PARAM_ID_PUSH_DISTANCE_CHOICE (62u)
 
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_M2_CHOICE (1u)
@@ -282,6 +285,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_K_PHI_CHOICE (57u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_K_PHI_DOT_CHOICE (58u)
 #define SPARKY_CAN_PARAM_GET_PARAM_ID_CTRL_ACCEL_MAX_CHOICE (59u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_CTRL_SCENARIO_CHOICE (60u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_PUSH_ARM_CHOICE (61u)
+#define SPARKY_CAN_PARAM_GET_PARAM_ID_PUSH_DISTANCE_CHOICE (62u)
 
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M1_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_M2_CHOICE (1u)
@@ -326,6 +332,9 @@ extern "C" {
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_K_PHI_CHOICE (57u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_K_PHI_DOT_CHOICE (58u)
 #define SPARKY_CAN_PARAM_REPLY_PARAM_ID_CTRL_ACCEL_MAX_CHOICE (59u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_CTRL_SCENARIO_CHOICE (60u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_PUSH_ARM_CHOICE (61u)
+#define SPARKY_CAN_PARAM_REPLY_PARAM_ID_PUSH_DISTANCE_CHOICE (62u)
 
 #define SPARKY_CAN_PARAM_REPLY_STATUS_OK_CHOICE (0u)
 #define SPARKY_CAN_PARAM_REPLY_STATUS_UNKNOWN_ID_CHOICE (1u)
@@ -816,7 +825,7 @@ struct sparky_can_clear_faults_t {
  */
 struct sparky_can_param_set_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2], 60 ctrl_scenario [-], 61 push_arm [rad], 62 push_distance [m].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -852,7 +861,7 @@ struct sparky_can_param_set_t {
  */
 struct sparky_can_param_get_t {
     /**
-     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2].
+     * Parameter id (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2], 60 ctrl_scenario [-], 61 push_arm [rad], 62 push_distance [m].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1
@@ -879,7 +888,7 @@ struct sparky_can_param_get_t {
  */
 struct sparky_can_param_reply_t {
     /**
-     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2].
+     * Parameter id of the request (limits: docs/protocol.md): 0 m1 [kg], 1 m2 [kg], 2 M [kg], 3 r1 [m], 4 r2 [m], 5 l2 [m], 6 mu3 [-], 7 g [m/s^2], 8 e_x [m], 9 e_y [m], 10 l_L [m], 11 mu_w [-], 12 mu_L [-], 13 T_max [N*m], 14 eq6_inertia [-], 32 watchdog_s [s], 33 timeout_action [-], 34 stop_ramp_Nmps [N*m/s], 35 telemetry_hz [Hz], 36 heartbeat_hz [Hz], 37 reply_on_command [-], 38 tick_hz [Hz], 39 node_id [-], 40 boot_node_id [-], 41 div_telemetry_torque [-], 42 div_telemetry_forces [-], 43 div_telemetry_margins_a [-], 44 div_telemetry_margins_b [-], 45 div_telemetry_range [-], 46 div_telemetry_status [-], 47 div_bus_health [-], 48 div_rejects [-], 49 div_reject_totals_a [-], 50 div_reject_totals_b [-], 51 div_timing [-], 52 div_tick_stats [-], 53 div_counters [-], 54 sensors_required [-], 55 K_x [N*m/m], 56 K_v [N*m*s/m], 57 K_phi [N*m/rad], 58 K_phi_dot [N*m*s/rad], 59 ctrl_accel_max [m/s^2], 60 ctrl_scenario [-], 61 push_arm [rad], 62 push_distance [m].
      *
      * Range: 0..255 (0..255 -)
      * Scale: 1

@@ -481,6 +481,188 @@ START_TEST(torque_mode_unchanged_after_closed_loop) {
 }
 END_TEST
 
+/* ---- the push scenario (ctrl_scenario = 1) ---------------------------------- */
+
+#define WALL_M 0.3 /* the box's face ahead of the robot at the start */
+
+static int wall_on;
+static unsigned wall_hits; /* ticks that ended at the wall */
+
+/* One closed-loop tick against the plant with a wall at WALL_M when
+ * wall_on: a box that does not move (the scripted contact: the wheels
+ * stop there). */
+static void tick_wall(void) {
+  tick();
+  if (wall_on && z[0] >= WALL_M) {
+    z[0] = WALL_M;
+    z[1] = z[1] > 0.0 ? 0.0 : z[1];
+    ++wall_hits;
+  }
+}
+
+/* n ticks of the scenario, a Command every 20 (any velocity: not used). */
+static void push_ticks(unsigned n) {
+  for (unsigned k = 0; k < n; ++k) {
+    if (k % 20u == 0u) {
+      velocity_cmd(0.0);
+    }
+    tick_wall();
+  }
+}
+
+/* IDLE with ctrl_scenario = 1 (and push_arm when arm >= 0). */
+static void start_push(float arm) {
+  start();
+  wall_on = 0;
+  wall_hits = 0u;
+  idle_ticks(2);
+  param_set(FW_PARAM_CTRL_SCENARIO, 1.0f, 1);
+  if (arm >= 0.0f) {
+    param_set(FW_PARAM_PUSH_ARM, arm, 2);
+  }
+  idle_ticks(1);
+  ck_assert_uint_eq(core.cfg.ctrl_scenario, FW_SCENARIO_PUSH);
+}
+
+START_TEST(push_plan_by_param_set) {
+  start();
+  idle_ticks(2);
+  ck_assert_uint_eq(core.push_ok, 0u); /* drive by default: no plan */
+  param_set(FW_PARAM_CTRL_SCENARIO, 1.0f, 1);
+  param_set(FW_PARAM_PUSH_DISTANCE, 0.5f, 2);
+  idle_ticks(1);
+  ck_assert_uint_eq(core.push_ok, 1u);
+  ck_assert_uint_eq(core.push_plan.lean_ok, 1u);
+  ck_assert(fabs((double)core.push_plan.arm_rad - 1.0) < 1e-6);
+  ck_assert(fabs((double)core.push_plan.distance_m - 0.5) < 1e-6);
+  ck_assert(core.push_plan.lean_hi_rad > core.push_plan.lean_lo_rad);
+  float v = 0.0f;
+  ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, FW_PARAM_PUSH_DISTANCE, &v), FW_PARAM_OK);
+  ck_assert(fabs((double)v - 0.5) < 1e-6);
+  /* out of its limits: refused, the plan kept */
+  unsigned rej = core.rejects[FW_REJ_RANGE];
+  param_set(FW_PARAM_CTRL_SCENARIO, 2.0f, 3);
+  param_set(FW_PARAM_PUSH_DISTANCE, 0.05f, 4);
+  param_set(FW_PARAM_PUSH_ARM, -0.1f, 5);
+  idle_ticks(1);
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], rej + 3u);
+  ck_assert_uint_eq(core.cfg.ctrl_scenario, FW_SCENARIO_PUSH);
+  ck_assert_uint_eq(core.push_ok, 1u);
+  /* back to drive: velocity mode as before */
+  param_set(FW_PARAM_CTRL_SCENARIO, 0.0f, 6);
+  idle_ticks(1);
+  ck_assert_uint_eq(core.push_ok, 0u);
+  drive(0.2, 3000);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_DRIVE);
+  ck_assert(fabs(z[1] - 0.2) < 0.02);
+}
+END_TEST
+
+START_TEST(push_bad_plan_refused) {
+  start_push(3.0f); /* an arm for which no lean holds the hand in its cone */
+  ck_assert_uint_eq(core.push_plan.lean_ok, 0u);
+  ck_assert_uint_eq(core.push_ok, 0u);
+  unsigned rej = core.rejects[FW_REJ_RANGE];
+  velocity_cmd(0.0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_IDLE);
+  ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], rej + 1u);
+  ck_assert(hw.torque_Nm == 0);
+  /* a good arm: accepted */
+  param_set(FW_PARAM_PUSH_ARM, 1.0f, 9);
+  idle_ticks(1);
+  ck_assert_uint_eq(core.push_ok, 1u);
+  velocity_cmd(0.0);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+}
+END_TEST
+
+START_TEST(push_phases_from_a_scripted_contact) {
+  start_push(-1.0f);
+  wall_on = 1;
+  push_ticks(1);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_APPROACH);
+  /* approaching at the contact speed, balanced, no contact yet */
+  push_ticks(2000);
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_APPROACH);
+  ck_assert(fabs(z[1] - 0.1) < 0.01);
+  ck_assert(fabs(z[2]) < 0.02);
+  ck_assert_uint_eq(core.ctrl_out.contact, 0u);
+  ck_assert(z[0] < WALL_M);
+  ck_assert_uint_eq(wall_hits, 0u);
+  /* the wall stops the wheels: the contact is detected from the sensors
+   * and the supervisor leans onto the box */
+  unsigned k = 0;
+  while (core.ctrl.phase == SPARKY_CTRL_APPROACH && k < 3000u) {
+    push_ticks(1);
+    ++k;
+  }
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_PUSH);
+  /* detected after the wall stopped the wheels, not before, the robot
+   * still at it */
+  ck_assert_uint_gt(wall_hits, 0u);
+  ck_assert_msg(fabs(z[0] - WALL_M) < 0.01, "x %g v %g phi %g k %u", z[0], z[1], z[2], k);
+  ck_assert(core.push.t_push_s > 0);
+  ck_assert_uint_eq(core.ctrl_out.contact, 1u);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert(hw.torque_Nm == hw.torque_Nm);
+  ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_DRIVE_TORQUE_FRAME_ID)) > 0u, 1u);
+  ck_assert_uint_eq(last_heartbeat().control_mode, FW_MODE_VELOCITY);
+}
+END_TEST
+
+START_TEST(push_watchdog_is_a_balanced_stop) {
+  start_push(-1.0f);
+  push_ticks(1500); /* approaching */
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_APPROACH);
+  ck_assert(z[1] > 0.05);
+  idle_ticks(150); /* the host stops talking */
+  ck_assert_int_eq(core.state, FW_STATE_FAULT);
+  ck_assert_uint_eq(faults_with(FW_FAULT_WATCHDOG, 1u), 1u);
+  ck_assert_uint_eq(core.balancing, 1u);
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_BALANCE);
+  idle_ticks(5000);
+  ck_assert(fabs(z[1]) < 0.01); /* at rest */
+  ck_assert(fabs(z[2]) < 5e-3); /* upright */
+  double x_hold = z[0];
+  idle_ticks(1000);
+  ck_assert(fabs(z[0] - x_hold) < 0.01);
+  ck_assert(hw.torque_calls > 0u);
+  /* the controller's constants stay during the stop */
+  unsigned rej = core.rejects[FW_REJ_STATE];
+  param_set(FW_PARAM_PUSH_ARM, 0.5f, 7);
+  tick();
+  ck_assert_uint_eq(core.rejects[FW_REJ_STATE], rej + 1u);
+  ck_assert(fabs((double)core.cfg.push_arm_rad - 1.0) < 1e-6);
+  /* Estop: torque off at once */
+  uint8_t d[8] = {0};
+  push8(SPARKY_CAN_ESTOP_FRAME_ID, d);
+  tick();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert_uint_eq(core.balancing, 0u);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
+START_TEST(push_estop_is_torque_off_at_once) {
+  start_push(-1.0f);
+  wall_on = 1;
+  push_ticks(4000); /* in contact, leaning on the box */
+  ck_assert_uint_eq(core.ctrl.phase >= SPARKY_CTRL_PUSH, 1u);
+  ck_assert(hw.torque_Nm != 0);
+  uint8_t d[8] = {0};
+  push8(SPARKY_CAN_ESTOP_FRAME_ID, d);
+  tick_wall();
+  ck_assert_int_eq(core.state, FW_STATE_ESTOP);
+  ck_assert(hw.torque_Nm == 0);
+  idle_ticks(5);
+  ck_assert(hw.torque_Nm == 0);
+}
+END_TEST
+
 Suite *closed_suite(void);
 Suite *closed_suite(void) {
   Suite *s = suite_create(SPARKY_REAL_IS_FLOAT ? "firmware-closed-f32" : "firmware-closed");
@@ -498,6 +680,11 @@ Suite *closed_suite(void) {
   tcase_add_test(tc, refused_without_fresh_sensors);
   tcase_add_test(tc, sensors_lost_in_closed_loop_fault);
   tcase_add_test(tc, torque_mode_unchanged_after_closed_loop);
+  tcase_add_test(tc, push_plan_by_param_set);
+  tcase_add_test(tc, push_bad_plan_refused);
+  tcase_add_test(tc, push_phases_from_a_scripted_contact);
+  tcase_add_test(tc, push_watchdog_is_a_balanced_stop);
+  tcase_add_test(tc, push_estop_is_torque_off_at_once);
   suite_add_tcase(s, tc);
   return s;
 }

@@ -1229,8 +1229,8 @@ END_TEST
 START_TEST(param_refusals_counted_by_class) {
   tick();
   param_set(FW_PARAM_TICK_HZ, 500.0f, 1);
-  param_set(60, 1.0f, 2);
-  param_get(60, 3);
+  param_set(63, 1.0f, 2);
+  param_get(63, 3);
   param_set(FW_PARAM_WATCHDOG_S, 100.0f, 4);
   tick();
   ck_assert_uint_eq(core.rejects[FW_REJ_RANGE], 4);
@@ -1268,10 +1268,10 @@ START_TEST(param_set_status_order) {
     uint8_t status, error;
     fw_reject cls;
   } cases[] = {
-      {0, 60, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {0, 63, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
       {0, FW_PARAM_NODE_ID, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
       {0, FW_PARAM_M1, -INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {0, 60, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
+      {0, 63, 1.0f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
       {0, 15, 2e6f, FW_PARAM_UNKNOWN_ID, 0, FW_REJ_RANGE},
       {0, FW_PARAM_TICK_HZ, 20000.0f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
       {0, FW_PARAM_NODE_ID, 0.5f, FW_PARAM_READ_ONLY, 0, FW_REJ_RANGE},
@@ -1282,8 +1282,8 @@ START_TEST(param_set_status_order) {
       {0, FW_PARAM_EQ6_INERTIA, 2.0f, FW_PARAM_INVALID, SPARKY_ERR_OPTION, FW_REJ_RANGE},
       {0, FW_PARAM_M1, -1.0f, FW_PARAM_INVALID, SPARKY_ERR_MASS, FW_REJ_RANGE},
       {1, FW_PARAM_WATCHDOG_S, NAN, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {1, 60, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
-      {1, 60, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
+      {1, 63, INFINITY, FW_PARAM_NOT_FINITE, 0, FW_REJ_NOT_FINITE},
+      {1, 63, 1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_TICK_HZ, 500.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_M1, 2e6f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},
       {1, FW_PARAM_M1, -1.0f, FW_PARAM_WRONG_STATE, 0, FW_REJ_STATE},

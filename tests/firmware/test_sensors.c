@@ -494,7 +494,7 @@ START_TEST(sensors_required_parameter) {
       fw_param_get(&core.params, &core.cfg, FW_PARAM_DIV_FIRST + FW_PER_COUNT - 1u, &v),
       FW_PARAM_OK);
   ck_assert(v == 1.0f);
-  ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, 60u, &v), FW_PARAM_UNKNOWN_ID);
+  ck_assert_int_eq(fw_param_get(&core.params, &core.cfg, 63u, &v), FW_PARAM_UNKNOWN_ID);
 }
 END_TEST
 
