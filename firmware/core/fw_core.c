@@ -572,6 +572,7 @@ static void configure_push(fw_core *c) {
   if (c->cfg.ctrl_scenario != FW_SCENARIO_PUSH) {
     return;
   }
+  count(&c->push_plans);
   uint32_t bad = sparky_ctrl_push_plan_init(&c->push_plan, &c->params, c->cfg.push_arm_rad);
   c->push_plan.distance_m = c->cfg.push_distance_m;
   c->push_ok = (uint8_t)(bad == 0u && c->push_plan.lean_ok == 1u &&

@@ -417,6 +417,8 @@ typedef struct fw_core {
                                              contact mode or direction used: the expensive part
                                              of a tick); the others only ran the inverse and the
                                              clamp on the kept linearisation and range */
+  uint32_t push_plans;                   /**< push plans computed (the lean band's search:
+                                             configure_push), for the cycle report */
   fw_tick_report port;                   /**< the port's last fw_core_port_report() (0s if none) */
   fw_flash flash;                        /**< the parameter store (valid while have_store) */
   fw_sensor_hw sens_hw;                  /**< the board's sensors (valid while have_sens_hw) */

@@ -879,7 +879,7 @@ def main(argv):
             max(m.art for m in ms), rng(min(m.flash_reads for m in ms), max(m.flash_reads for m in ms))))
     if len(tms) == len(ticks) and tms:
         print("fw_core_tick per class over the scripted ticks (budget 3360 cycles):")
-        for cls in ("quiet", "sending-only", "receiving", "burst", "boot", "?"):
+        for cls in ("quiet", "sending-only", "receiving", "burst", "boot", "push", "?"):
             ms = [m for m, (_, c) in zip(tms, ticks) if c == cls]
             if not ms:
                 continue

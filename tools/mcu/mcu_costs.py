@@ -77,6 +77,10 @@ NAME_W = 30
 TICK_SHARE_NUM, TICK_SHARE_DEN = 1, 4
 SYSCLK_HZ = 168_000_000
 CLASSES = ("quiet", "sending-only", "receiving", "burst", "boot")
+# The push scenario's class (the supervisor every tick): reported with its
+# own rate, outside the limit of FW_TICK_HZ, which is the drive mode's.
+PUSH_CLASSES = ("push",)
+PUSH_LINE = "Push scenario (ctrl_scenario = 1): the push class fits up to "
 RATE_LINE = "Highest tick rate at which every class fits: "
 ROW = re.compile(r"^\|\s*`(sparky_\w+)`\s*\|\s*(\d+)\s*\|\s*(\d+) B\s*\|\s*$")
 
@@ -156,6 +160,23 @@ def render_tick(uppers, rates):
     lines += ["| %-12s | %10s |" % (c, rate_text(r)) for c, r in per]
     lines += ["", f"{RATE_LINE}{rate_text(limit)} (`make firmware` refuses a higher",
               "`FW_TICK_HZ`)."]
+    push = [(c, highest_rate(uppers[c], rates)) for c in PUSH_CLASSES]
+    lines += ["", "The push scenario's ticks, outside that limit (the drive mode's):", "",
+              "| tick class   | fits up to |",
+              "|--------------|-----------:|"]
+    lines += ["| %-12s | %10s |" % (c, rate_text(r)) for c, r in push]
+    text = (f"{PUSH_LINE}{rate_text(push[0][1])}: every tick runs sparky_ctrl_push_step "
+            "(the governor's forward dynamics and envelope, the feasible range) on top of "
+            "the sensor frames.  A node that runs the push scenario must be built with "
+            "`make firmware FW_TICK_HZ=` at most that rate and given gains designed for it "
+            "(`sparky-dyn gains` at the same rate); at a higher rate its ticks exceed the "
+            "budget.  Not in the table: the "
+            "ParamSet tick that computes the plan (sparky_ctrl_push_plan_init, the lean "
+            "band's search over 401 pitches, in IDLE or FAULT only, no torque applied) is "
+            "longer than the self-test's SysTick window counts (about 97000 instructions): "
+            "the script computes the plan between ticks, and that tick's length on the "
+            "board is not measured here.")
+    lines += [""] + textwrap.wrap(text, 76, break_on_hyphens=False)
     return "\n".join(lines) + "\n"
 
 
@@ -278,7 +299,8 @@ def main(argv):
         sys.stderr.write(f"mcu_costs.py: {e}\n")
         return 2
     figures, missing = figures_of(counts, stacks, argv[9:])
-    missing += [f"tick class {c}: no cycles-verdict line" for c in CLASSES if c not in uppers]
+    missing += [f"tick class {c}: no cycles-verdict line" for c in CLASSES + PUSH_CLASSES
+                if c not in uppers]
     if not rates:
         missing.append(f"no tick rate allowed by {argv[6]}")
     if missing:

@@ -4,7 +4,8 @@
  * beyond FW_RX_HANDLE_MAX, and the sensor path: sensors_required = 1, the
  * sensor frames of a plant every tick (a burst among them), DriveTorque,
  * and the sensor fault when they stop; then the closed loop (velocity
- * mode: gains by ParamSet, the controller every tick, a burst among it). */
+ * mode: gains by ParamSet, the controller every tick, a burst among it);
+ * then the push scenario (its plan by ParamSet, the supervisor every tick). */
 #include "corevec.h"
 
 #include <math.h>
@@ -221,6 +222,22 @@ static void script_closed(fake *f, unsigned t) {
   }
 }
 
+/* Ticks 340..399: the push scenario (ctrl_scenario = 1): out of the
+ * closed loop by Estop, then the supervisor every tick on the plant's
+ * samples.  The parameter that computes the plan is written between ticks
+ * (corevec_run): its search is longer than SysTick's window that counts a
+ * tick's instructions (icount.c). */
+static void script_push(fake *f, unsigned t) {
+  sensors(f, (uint8_t)(t - 241u));
+  if (t == 340u) {
+    estop(f);
+  } else if (t == 341u) {
+    clear_faults(f, 1u); /* IDLE, a new session: any Seq */
+  } else if (t == 346u || t == 366u || t == 386u) {
+    command(f, 3u, 0.0f, 1.0f, 0.0f, 0u, 0u, (uint8_t)(t - 345u)); /* push scenario */
+  }
+}
+
 /* The frames arriving before tick t. */
 static void script(fake *f, unsigned t) {
   static const uint8_t junk[8] = {1, 2, 3, 4, 5, 6, 7, 8};
@@ -268,12 +285,17 @@ static void script(fake *f, unsigned t) {
   default:
     if (t < 282u) {
       script_sensors(f, t);
-    } else {
+    } else if (t < 340u) {
       script_closed(f, t);
+    } else {
+      script_push(f, t);
     }
     break;
   }
 }
+
+/* Before this tick the push scenario's plan is computed (script_push). */
+#define PUSH_PLAN_TICK 343u
 
 static void plain_tick(void *ctx, fw_core *core, unsigned tick) {
   (void)ctx;
@@ -300,6 +322,11 @@ unsigned corevec_run(refvec_emit_fn emit, void *ctx, corevec_tick_fn tick_fn, vo
   corevec_tick_fn run = tick_fn != NULL ? tick_fn : plain_tick;
   for (unsigned t = 0; t < COREVEC_TICKS; ++t) {
     fk.tick = t;
+    if (t == PUSH_PLAN_TICK) {
+      (void)fw_param_put(&core.params, &core.cfg, FW_PARAM_CTRL_SCENARIO, 1.0f);
+      fw_core_params_changed(&core); /* the plan, outside the ticks */
+      put(&fk, "push_ok", core.push_ok, 0);
+    }
     script(&fk, t);
     run(tick_ctx, &core, t);
     put(&fk, "state", (uint32_t)core.state, 0);

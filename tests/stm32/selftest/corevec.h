@@ -18,7 +18,7 @@ struct fw_core;
 typedef void (*corevec_tick_fn)(void *ctx, struct fw_core *core, unsigned tick);
 
 /** Ticks in the scenario (at 1 kHz). */
-#define COREVEC_TICKS 340u
+#define COREVEC_TICKS 400u
 
 /** Run the scenario; returns the number of values emitted.  tick_fn may be
  *  NULL (plain fw_core_tick). */

@@ -54,6 +54,7 @@ typedef struct tick_meas {
   uint32_t tx[COREVEC_TICKS];  /* frames sent in the tick */
   uint32_t ev[COREVEC_TICKS];  /* setpoint evaluations in the tick */
   uint32_t lin[COREVEC_TICKS]; /* those that linearised (a new configuration or model) */
+  uint8_t push[COREVEC_TICKS]; /* the push supervisor ran (ctrl_scenario push, closed loop) */
 } tick_meas;
 
 static void tick_body(void *ctx) { fw_core_tick(((tick_meas *)ctx)->core); }
@@ -68,6 +69,8 @@ static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
   uint32_t before = taken(core);
   uint32_t ev = core->evaluations, lin = core->linearizations;
   m->count[tick] = icount_instructions(tick_body, m);
+  m->push[tick] = (uint8_t)(core->cfg.ctrl_scenario == FW_SCENARIO_PUSH &&
+                            core->state == FW_STATE_ACTIVE && core->cmd.mode == FW_MODE_VELOCITY);
   m->ev[tick] = core->evaluations - ev;
   m->lin[tick] = core->linearizations - lin;
   m->rx[tick] = taken(core) - before;
@@ -79,13 +82,19 @@ static void measuring_tick(void *ctx, fw_core *core, unsigned tick) {
  * frames received (up to FW_RX_HANDLE_MAX); a burst beyond it; and the
  * first tick, once after reset (parameter check, first evaluation, Version
  * and the first heartbeat group), apart from the periodic sending. */
-#define CLASS_COUNT 5u
-static const char *const class_name[CLASS_COUNT] = {"quiet", "sending-only", "receiving", "burst",
-                                                    "boot"};
+#define CLASS_COUNT 6u
+static const char *const class_name[CLASS_COUNT] = {"quiet", "sending-only", "receiving",
+                                                    "burst", "boot",         "push"};
 
+/* The push scenario's ticks (the supervisor every tick, whatever the
+ * frames) are a class of their own: docs/mcu-costs.md gives its rate
+ * beside the others'. */
 static unsigned tick_class(const tick_meas *m, unsigned t) {
   if (t == 0u) {
     return 4u;
+  }
+  if (m->push[t]) {
+    return 5u;
   }
   return m->rx[t] > FW_RX_HANDLE_MAX ? 3u : m->rx[t] > 0u ? 2u : m->tx[t] > 0u ? 1u : 0u;
 }
