@@ -6,7 +6,9 @@
  * pitch offset, following a velocity set point, the watchdog's balanced
  * stop, Estop, the clamp and its limiter bits, the refusals (no gains,
  * gains that do not stabilise, no sensors, sensors lost), the gain
- * parameters.  Built twice: double and float library builds. */
+ * parameters; the push scenario (ctrl_scenario = 1: its plan by ParamSet,
+ * a bad plan refused, the phases against a wall that stops the wheels, its
+ * watchdog and Estop).  Built twice: double and float library builds. */
 #include <check.h>
 #include <math.h>
 #include <string.h>
@@ -611,6 +613,23 @@ START_TEST(push_phases_from_a_scripted_contact) {
   ck_assert(hw.torque_Nm == hw.torque_Nm);
   ck_assert_uint_eq(fake_count(&hw, id_of(SPARKY_CAN_DRIVE_TORQUE_FRAME_ID)) > 0u, 1u);
   ck_assert_uint_eq(last_heartbeat().control_mode, FW_MODE_VELOCITY);
+  /* a box that does not move: the pitch leaves the plan's lean, the push
+   * is aborted (and says so), released, the robot backs away and balances */
+  k = 0;
+  while (core.ctrl.phase != SPARKY_CTRL_BALANCE && k < 20000u) {
+    push_ticks(1);
+    ++k;
+  }
+  ck_assert_uint_eq(core.ctrl.phase, SPARKY_CTRL_BALANCE);
+  ck_assert_uint_eq(core.push.aborted, 1u);
+  ck_assert(core.push.t_release_s > core.push.t_push_s);
+  ck_assert(core.push.t_back_s > core.push.t_release_s);
+  ck_assert(core.push.t_balance_s > core.push.t_back_s);
+  ck_assert(z[0] < WALL_M - 0.1); /* backed away */
+  push_ticks(3000);
+  ck_assert_int_eq(core.state, FW_STATE_ACTIVE);
+  ck_assert(fabs(z[1]) < 0.02);
+  ck_assert(fabs(z[2]) < 0.01);
 }
 END_TEST
 
